@@ -1,0 +1,182 @@
+cmake_minimum_required(VERSION 3.18)
+project(facetoon VERSION 0.1.0 LANGUAGES C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+set(CMAKE_C_FLAGS_RELWITHDEBINFO "-O2 -g")
+
+option(FT_WERROR "Treat warnings as errors" OFF)
+option(FT_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(FT_BUILD_TESTS "Build the test suite" ON)
+option(FT_BUILD_BENCH "Build the benchmarks" ON)
+option(FT_NATIVE "Tune for this machine's CPU (-march=native)" OFF)
+
+include(GNUInstallDirs)
+find_package(PkgConfig)
+find_package(Threads REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wno-unused-parameter)
+if(FT_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(FT_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(FT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# ---------------------------------------------------------------------------
+# Dependencies: every one is a Debian package; say which are missing.
+# ---------------------------------------------------------------------------
+set(FT_MISSING "")
+macro(ft_pkg var pcname debpkg)
+  if(PKG_CONFIG_FOUND)
+    pkg_check_modules(${var} QUIET IMPORTED_TARGET ${pcname})
+  endif()
+  if(NOT ${var}_FOUND)
+    list(APPEND FT_MISSING ${debpkg})
+  endif()
+endmacro()
+if(NOT PKG_CONFIG_FOUND)
+  list(APPEND FT_MISSING pkg-config)
+endif()
+ft_pkg(PNG libpng libpng-dev)
+ft_pkg(JPEG libjpeg libjpeg62-turbo-dev)
+ft_pkg(EXIF libexif libexif-dev)
+ft_pkg(CJSON libcjson libcjson-dev)
+ft_pkg(XML2 libxml-2.0 libxml2-dev)
+ft_pkg(LAPACKE lapacke liblapacke-dev)
+ft_pkg(WEBP "libwebp;libwebpmux" libwebp-dev)
+ft_pkg(IMAGEQUANT imagequant libimagequant-dev)
+ft_pkg(AV "libavformat;libavcodec;libavutil;libswscale" "libavformat-dev libavcodec-dev libswscale-dev")
+find_library(GIF_LIB gif)
+find_path(GIF_INC gif_lib.h)
+if(NOT GIF_LIB OR NOT GIF_INC)
+  list(APPEND FT_MISSING libgif-dev)
+endif()
+if(FT_BUILD_TESTS)
+  ft_pkg(CMOCKA cmocka libcmocka-dev)
+endif()
+if(FT_MISSING)
+  list(REMOVE_DUPLICATES FT_MISSING)
+  string(REPLACE ";" " " FT_MISSING_STR "${FT_MISSING}")
+  message(FATAL_ERROR
+    "Missing Debian packages: ${FT_MISSING_STR}\n"
+    "Install them with: sudo scripts/setup.sh (or apt-get install ${FT_MISSING_STR})")
+endif()
+add_library(ft_gif INTERFACE)
+target_link_libraries(ft_gif INTERFACE ${GIF_LIB})
+target_include_directories(ft_gif INTERFACE ${GIF_INC})
+
+# ---------------------------------------------------------------------------
+# Modules: one folder each under src/, every .c in it belongs to the module.
+# Each module is an object library; ft_mod_<m> is a static archive of the
+# module plus its dependencies' archives, for tests and tools that need only
+# part of the library; libfacetoon holds all of them.
+# ---------------------------------------------------------------------------
+set(FT_MODULES "")
+set(FT_ALL_LIBS "")
+function(ft_module name)
+  cmake_parse_arguments(M "" "" "DEPS;LIBS" ${ARGN})
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${name}/*.c
+       ${CMAKE_SOURCE_DIR}/src/${name}/*.S)
+  if(NOT srcs)
+    set(stub ${CMAKE_BINARY_DIR}/ft_empty_${name}.c)
+    file(WRITE ${stub} "typedef int ft__empty_${name};\n")
+    set(srcs ${stub})
+  endif()
+  add_library(ft_obj_${name} OBJECT ${srcs})
+  target_include_directories(ft_obj_${name} PUBLIC ${CMAKE_SOURCE_DIR}/include
+                             PRIVATE ${CMAKE_SOURCE_DIR}/src)
+  target_compile_definitions(ft_obj_${name} PRIVATE
+    FT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    FT_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/facetoon")
+  target_link_libraries(ft_obj_${name} PUBLIC ${M_LIBS})
+  add_library(ft_mod_${name} STATIC $<TARGET_OBJECTS:ft_obj_${name}>)
+  target_include_directories(ft_mod_${name} PUBLIC ${CMAKE_SOURCE_DIR}/include)
+  set(deplibs "")
+  foreach(d ${M_DEPS})
+    list(APPEND deplibs ft_mod_${d})
+  endforeach()
+  target_link_libraries(ft_mod_${name} PUBLIC ${deplibs} ${M_LIBS})
+  foreach(d ${M_DEPS})
+    add_dependencies(ft_obj_${name} ft_mod_${d})
+  endforeach()
+  set(FT_MODULES ${FT_MODULES} ${name} PARENT_SCOPE)
+  set(FT_ALL_LIBS ${FT_ALL_LIBS} ${M_LIBS} PARENT_SCOPE)
+endfunction()
+
+ft_module(core LIBS m)
+ft_module(io DEPS core LIBS PkgConfig::PNG PkgConfig::JPEG PkgConfig::EXIF PkgConfig::CJSON)
+ft_module(warp DEPS core LIBS Threads::Threads m)
+ft_module(detect DEPS core io LIBS PkgConfig::XML2 Threads::Threads m)
+ft_module(shape DEPS core io warp detect LIBS PkgConfig::LAPACKE Threads::Threads m)
+ft_module(anim DEPS core io warp LIBS PkgConfig::CJSON m)
+ft_module(caricature DEPS core warp shape LIBS m)
+ft_module(toon DEPS core LIBS Threads::Threads m)
+ft_module(encode DEPS core io LIBS ft_gif PkgConfig::IMAGEQUANT PkgConfig::WEBP PkgConfig::AV m)
+
+set(FT_OBJECTS "")
+foreach(m ${FT_MODULES})
+  list(APPEND FT_OBJECTS $<TARGET_OBJECTS:ft_obj_${m}>)
+endforeach()
+list(REMOVE_DUPLICATES FT_ALL_LIBS)
+
+add_library(facetoon_shared SHARED ${FT_OBJECTS})
+set_target_properties(facetoon_shared PROPERTIES OUTPUT_NAME facetoon
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  C_VISIBILITY_PRESET default)
+target_link_libraries(facetoon_shared PRIVATE ${FT_ALL_LIBS})
+target_include_directories(facetoon_shared PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+
+add_library(facetoon_static STATIC ${FT_OBJECTS})
+set_target_properties(facetoon_static PROPERTIES OUTPUT_NAME facetoon)
+target_link_libraries(facetoon_static PUBLIC ${FT_ALL_LIBS})
+target_include_directories(facetoon_static PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+
+# ---------------------------------------------------------------------------
+# The command-line tool.
+# ---------------------------------------------------------------------------
+file(GLOB FT_CLI_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cli/*.c)
+add_executable(facetoon ${FT_CLI_SRC})
+target_include_directories(facetoon PRIVATE ${CMAKE_SOURCE_DIR}/cli ${CMAKE_SOURCE_DIR}/src)
+target_compile_definitions(facetoon PRIVATE FT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  FT_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/facetoon")
+target_link_libraries(facetoon PRIVATE facetoon_static PkgConfig::CJSON Threads::Threads)
+
+# ---------------------------------------------------------------------------
+# Install + pkg-config.
+# ---------------------------------------------------------------------------
+configure_file(${CMAKE_SOURCE_DIR}/cmake/facetoon.pc.in ${CMAKE_BINARY_DIR}/facetoon.pc @ONLY)
+install(TARGETS facetoon facetoon_shared facetoon_static
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/include/facetoon DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${CMAKE_BINARY_DIR}/facetoon.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/facetoon/models
+  FILES_MATCHING PATTERN "*.ftsm")
+
+if(FT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(FT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(EXISTS ${CMAKE_SOURCE_DIR}/tools/CMakeLists.txt)
+  add_subdirectory(tools)
+endif()
+if(EXISTS ${CMAKE_SOURCE_DIR}/fuzz/CMakeLists.txt)
+  add_subdirectory(fuzz)
+endif()

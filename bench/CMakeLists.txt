@@ -1,0 +1,18 @@
+# Benchmarks: bench/bench_<name>.c each become one program linked against the
+# whole library. They print figures; they assert nothing. C++ harnesses that
+# run reference implementations are added only when those are installed.
+file(GLOB FT_BENCH_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.c)
+get_filename_component(FT_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
+foreach(src ${FT_BENCH_SRCS})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/src)
+  target_link_libraries(${name} PRIVATE facetoon_static Threads::Threads)
+  target_compile_definitions(${name} PRIVATE
+    FT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" FT_SHARED_DIR="${FT_SHARED_DIR}"
+    FT_DATA_DIR="${CMAKE_SOURCE_DIR}/data")
+endforeach()
+file(GLOB FT_BENCH_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+foreach(f ${FT_BENCH_CMAKE})
+  include(${f})
+endforeach()

@@ -1,0 +1,48 @@
+/* Shared pieces of the facetoon command-line tool. The CLI owns every
+ * message and exit code; the library only returns statuses. */
+#ifndef FT_CLI_H
+#define FT_CLI_H
+
+#include <stdio.h>
+
+#include "facetoon/facetoon.h"
+
+/* Exit codes. */
+#define FT_EXIT_OK 0
+#define FT_EXIT_FAIL 1   /* runtime failure: unreadable image, no face, ... */
+#define FT_EXIT_USAGE 2  /* bad command line */
+
+/* "facetoon: <what>: <reason>" on stderr, one line; returns FT_EXIT_FAIL. */
+int ft_cli_fail(const char *what, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+/* Same for a status code. */
+int ft_cli_fail_status(const char *what, ft_status st);
+/* "facetoon: <cmd>: <reason> (see 'facetoon <cmd> --help')"; returns
+ * FT_EXIT_USAGE. */
+int ft_cli_usage(const char *cmd, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+
+/* Strict number parsing: the whole string must be a finite number in
+ * [lo, hi]. Return 1 on success. */
+int ft_cli_parse_int(const char *s, long lo, long hi, long *out);
+int ft_cli_parse_float(const char *s, double lo, double hi, double *out);
+
+/* Quiet flag shared by the progress reporting of long commands. */
+typedef struct ft_cli_common {
+    int quiet;
+} ft_cli_common;
+
+/* Subcommands: argv[0] is the subcommand's name. */
+int ft_cmd_detect(int argc, char **argv);
+int ft_cmd_landmarks(int argc, char **argv);
+int ft_cmd_render(int argc, char **argv);
+int ft_cmd_animate(int argc, char **argv);
+int ft_cmd_caricature(int argc, char **argv);
+int ft_cmd_demo(int argc, char **argv);
+int ft_cmd_train_shape(int argc, char **argv);
+
+/* Path of the built-in sample photo (data/astronaut.png in the source tree,
+ * or the installed copy); NULL when absent. */
+const char *ft_cli_sample_path(void);
+
+#endif

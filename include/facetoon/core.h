@@ -1,0 +1,92 @@
+/*
+ * facetoon/core.h - status codes, version, geometry primitives.
+ *
+ * Usage:
+ *     ft_status st = ft_image_load("in.jpg", NULL, &img);
+ *     if (st != FT_OK) fprintf(stderr, "%s\n", ft_strerror(st));
+ *
+ * Every public function that can fail returns an ft_status; FT_OK (0) is
+ * success. The library never prints, never exits and keeps no global mutable
+ * state: objects that fail in complex ways carry their own detail string.
+ */
+#ifndef FACETOON_CORE_H
+#define FACETOON_CORE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define FT_VERSION_MAJOR 0
+#define FT_VERSION_MINOR 1
+#define FT_VERSION_PATCH 0
+#define FT_VERSION_STRING "0.1.0"
+
+#if defined(__GNUC__) || defined(__clang__)
+#define FT_NODISCARD __attribute__((warn_unused_result))
+#else
+#define FT_NODISCARD
+#endif
+
+/* X-macro list of every status code: (name, message). The enum and the
+ * string table of ft_strerror() are both generated from it. */
+#define FT_STATUS_LIST(X)                                                     \
+    X(FT_OK, "success")                                                       \
+    X(FT_ERR_NOMEM, "out of memory")                                          \
+    X(FT_ERR_INVALID_ARG, "invalid argument")                                 \
+    X(FT_ERR_IO, "cannot read or write file")                                 \
+    X(FT_ERR_EMPTY, "empty file")                                             \
+    X(FT_ERR_FORMAT, "unrecognised file format")                              \
+    X(FT_ERR_TRUNCATED, "truncated file")                                     \
+    X(FT_ERR_CORRUPT, "corrupt data")                                         \
+    X(FT_ERR_TOO_LARGE, "image exceeds the pixel limit")                      \
+    X(FT_ERR_UNSUPPORTED, "unsupported feature")                              \
+    X(FT_ERR_VERSION, "unsupported model version")                            \
+    X(FT_ERR_RANGE, "value out of range")                                     \
+    X(FT_ERR_NO_FACE, "no face found")                                        \
+    X(FT_ERR_ENCODE, "encoding failed")                                       \
+    X(FT_ERR_INTERNAL, "internal error")
+
+typedef enum ft_status {
+#define FT__STATUS_ENUM(name, msg) name,
+    FT_STATUS_LIST(FT__STATUS_ENUM)
+#undef FT__STATUS_ENUM
+    FT_STATUS_COUNT
+} ft_status;
+
+/* Static English message for a status; never NULL (unknown codes give
+ * "unknown error"). */
+const char *ft_strerror(ft_status st);
+
+/* Runtime version, "MAJOR.MINOR.PATCH". */
+const char *ft_version(void);
+
+/* A point in image coordinates. Convention throughout facetoon: 0-based,
+ * the centre of the top-left pixel is (0, 0), x to the right, y down. */
+typedef struct ft_point {
+    float x, y;
+} ft_point;
+
+/* An axis-aligned rectangle, same coordinate convention. */
+typedef struct ft_rect {
+    float x, y, w, h;
+} ft_rect;
+
+/* The 68-point iBUG landmark scheme: jaw 0-16, brows 17-26, nose 27-35,
+ * eyes 36-47, mouth 48-67 (outer lip 48-59, inner lip 60-67). */
+#define FT_NLANDMARKS 68
+
+typedef struct ft_landmarks {
+    ft_point pt[FT_NLANDMARKS];
+} ft_landmarks;
+
+/* Limits applied by loaders unless the caller overrides them. */
+#define FT_MAX_DIM 65535
+#define FT_DEFAULT_MAX_PIXELS ((uint64_t)100000000) /* 100 MP */
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,16 @@
+/*
+ * facetoon/facetoon.h - umbrella header of libfacetoon.
+ *
+ * Pipeline: photo -> detect (detect.h) -> 68 landmarks (shape.h) -> rig and
+ * expression fields (rig.h, expr.h) + caricature map (caricature.h) -> one
+ * backward map (warp.h) -> toon style (toon.h) -> encoders (encode.h).
+ */
+#ifndef FACETOON_FACETOON_H
+#define FACETOON_FACETOON_H
+
+#include "facetoon/core.h"
+#include "facetoon/image.h"
+#include "facetoon/landmarks.h"
+#include "facetoon/warp.h"
+
+#endif

@@ -1,0 +1,56 @@
+/* Private helpers shared by the library's modules. Not installed. */
+#ifndef FT_INTERNAL_H
+#define FT_INTERNAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+
+#include "facetoon/core.h"
+
+/* a * b into *out; returns 0 on overflow. */
+static inline int ft__mul_size(size_t a, size_t b, size_t *out)
+{
+    if (a != 0 && b > SIZE_MAX / a)
+        return 0;
+    *out = a * b;
+    return 1;
+}
+
+/* a + b into *out; returns 0 on overflow. */
+static inline int ft__add_size(size_t a, size_t b, size_t *out)
+{
+    if (b > SIZE_MAX - a)
+        return 0;
+    *out = a + b;
+    return 1;
+}
+
+/* calloc-shaped allocation with overflow check (NULL on overflow or failure).
+ * All library allocations go through ft__malloc/ft__calloc/ft__free so that
+ * tests can inject failures (see tests/alloc_fail.c). */
+void *ft__malloc(size_t size);
+void *ft__calloc(size_t n, size_t size);
+void *ft__alloc_array(size_t n, size_t size);  /* uninitialised, checked */
+void *ft__realloc(void *p, size_t size);
+void ft__free(void *p);
+char *ft__strdup(const char *s);
+
+/* Copy a formatted message into a fixed per-object detail buffer. */
+void ft__set_detail(char *buf, size_t cap, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+static inline float ft__clampf(float v, float lo, float hi)
+{
+    return v < lo ? lo : (v > hi ? hi : v);
+}
+
+static inline int ft__clampi(int v, int lo, int hi)
+{
+    return v < lo ? lo : (v > hi ? hi : v);
+}
+
+#endif

@@ -1,0 +1,222 @@
+/* Format dispatch, whole-file reads and atomic writes. */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "../core/ft_internal.h"
+#include "io_internal.h"
+
+/* Largest encoded file we read: generous for a 100 MP PNG. */
+#define FT__MAX_FILE_BYTES ((size_t)1 << 31)
+
+void ft_load_opts_init(ft_load_opts *o)
+{
+    if (!o)
+        return;
+    memset(o, 0, sizeof *o);
+    o->max_pixels = FT_DEFAULT_MAX_PIXELS;
+}
+
+ft_file_format ft_detect_format(const uint8_t *buf, size_t len)
+{
+    static const uint8_t png_sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (!buf)
+        return FT_FORMAT_UNKNOWN;
+    if (len >= 8 && memcmp(buf, png_sig, 8) == 0)
+        return FT_FORMAT_PNG;
+    if (len >= 3 && buf[0] == 0xFF && buf[1] == 0xD8 && buf[2] == 0xFF)
+        return FT_FORMAT_JPEG;
+    return FT_FORMAT_UNKNOWN;
+}
+
+ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
+                            const ft_load_opts *opts, ft_image **out)
+{
+    ft_load_opts def;
+    uint64_t maxpx;
+
+    if (!out)
+        return FT_ERR_INVALID_ARG;
+    *out = NULL;
+    if (!buf && len)
+        return FT_ERR_INVALID_ARG;
+    if (!opts) {
+        ft_load_opts_init(&def);
+        opts = &def;
+    }
+    maxpx = opts->max_pixels ? opts->max_pixels : FT_DEFAULT_MAX_PIXELS;
+    if (len == 0)
+        return FT_ERR_EMPTY;
+    switch (ft_detect_format(buf, len)) {
+    case FT_FORMAT_PNG:
+        return ft__png_decode(buf, len, maxpx, out);
+    case FT_FORMAT_JPEG:
+        return ft__jpeg_decode(buf, len, maxpx, !opts->no_orientation, out);
+    default:
+        /* A prefix of a signature is a truncated file, not another format. */
+        if (len < 8 && (memcmp(buf, "\x89PNG\r\n\x1a\n", len) == 0 ||
+                        (len < 3 && memcmp(buf, "\xFF\xD8\xFF", len) == 0)))
+            return FT_ERR_TRUNCATED;
+        return FT_ERR_FORMAT;
+    }
+}
+
+ft_status ft_read_file(const char *path, size_t max_bytes, uint8_t **bufp,
+                       size_t *lenp)
+{
+    FILE *f;
+    uint8_t *buf = NULL;
+    size_t len = 0, cap = 0;
+
+    if (!path || !bufp || !lenp)
+        return FT_ERR_INVALID_ARG;
+    *bufp = NULL;
+    *lenp = 0;
+    f = strcmp(path, "-") == 0 ? stdin : fopen(path, "rb");
+    if (!f)
+        return FT_ERR_IO;
+    for (;;) {
+        size_t n;
+        if (len == cap) {
+            size_t ncap = cap ? cap * 2 : 65536;
+            uint8_t *nb;
+            if (cap >= max_bytes) {
+                ft__free(buf);
+                if (f != stdin)
+                    fclose(f);
+                return FT_ERR_TOO_LARGE;
+            }
+            if (ncap > max_bytes)
+                ncap = max_bytes;
+            nb = ft__realloc(buf, ncap);
+            if (!nb) {
+                ft__free(buf);
+                if (f != stdin)
+                    fclose(f);
+                return FT_ERR_NOMEM;
+            }
+            buf = nb;
+            cap = ncap;
+        }
+        n = fread(buf + len, 1, cap - len, f);
+        len += n;
+        if (n == 0) {
+            int err = ferror(f);
+            if (f != stdin)
+                fclose(f);
+            if (err) {
+                ft__free(buf);
+                return FT_ERR_IO;
+            }
+            break;
+        }
+    }
+    if (len == 0) {
+        ft__free(buf);
+        return FT_ERR_EMPTY;
+    }
+    *bufp = buf;
+    *lenp = len;
+    return FT_OK;
+}
+
+ft_status ft_image_load(const char *path, const ft_load_opts *opts,
+                        ft_image **out)
+{
+    uint8_t *buf;
+    size_t len;
+    ft_status st;
+
+    if (!out)
+        return FT_ERR_INVALID_ARG;
+    *out = NULL;
+    st = ft_read_file(path, FT__MAX_FILE_BYTES, &buf, &len);
+    if (st != FT_OK)
+        return st;
+    st = ft_image_load_mem(buf, len, opts, out);
+    ft__free(buf);
+    return st;
+}
+
+static int ft__write_all(int fd, const uint8_t *p, size_t len)
+{
+    while (len) {
+        ssize_t n = write(fd, p, len);
+        if (n < 0) {
+            if (errno == EINTR)
+                continue;
+            return 0;
+        }
+        p += n;
+        len -= (size_t)n;
+    }
+    return 1;
+}
+
+ft_status ft_write_file_atomic(const char *path, const void *buf, size_t len)
+{
+    char *tmp;
+    size_t plen;
+    int fd;
+
+    if (!path || (!buf && len))
+        return FT_ERR_INVALID_ARG;
+    if (strcmp(path, "-") == 0) {
+        fflush(stdout);
+        return ft__write_all(STDOUT_FILENO, buf, len) ? FT_OK : FT_ERR_IO;
+    }
+    plen = strlen(path);
+    tmp = ft__malloc(plen + 32);
+    if (!tmp)
+        return FT_ERR_NOMEM;
+    memcpy(tmp, path, plen);
+    memcpy(tmp + plen, ".facetoon-XXXXXX", 17);
+    fd = mkstemp(tmp);
+    if (fd < 0) {
+        ft__free(tmp);
+        return FT_ERR_IO;
+    }
+    if (!ft__write_all(fd, buf, len) || fchmod(fd, 0644) != 0 ||
+        fsync(fd) != 0) {
+        close(fd);
+        unlink(tmp);
+        ft__free(tmp);
+        return FT_ERR_IO;
+    }
+    if (close(fd) != 0 || rename(tmp, path) != 0) {
+        unlink(tmp);
+        ft__free(tmp);
+        return FT_ERR_IO;
+    }
+    ft__free(tmp);
+    return FT_OK;
+}
+
+static ft_status ft__save_encoded(ft_status st, uint8_t *buf, size_t len,
+                                  const char *path)
+{
+    if (st == FT_OK)
+        st = ft_write_file_atomic(path, buf, len);
+    free(buf);
+    return st;
+}
+
+ft_status ft_image_save_png(const ft_image *img, const char *path)
+{
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    ft_status st = ft_image_encode_png(img, &buf, &len);
+    return ft__save_encoded(st, buf, len, path);
+}
+
+ft_status ft_image_save_jpeg(const ft_image *img, int quality, const char *path)
+{
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    ft_status st = ft_image_encode_jpeg(img, quality, &buf, &len);
+    return ft__save_encoded(st, buf, len, path);
+}

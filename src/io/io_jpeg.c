@@ -1,0 +1,276 @@
+/* JPEG decode/encode through libjpeg-turbo (libjpeg API), EXIF orientation
+ * through libexif. */
+#include <stdio.h>
+#include <setjmp.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <jpeglib.h>
+#include <jerror.h>
+#include <libexif/exif-data.h>
+
+#include "../core/ft_internal.h"
+#include "io_internal.h"
+
+typedef struct {
+    struct jpeg_error_mgr pub;
+    jmp_buf jb;
+    int truncated;
+    /* jpeg_mem_dest's output lives here: memory whose address escapes,
+     * so it stays valid across the longjmp. */
+    unsigned char *outbuf;
+    unsigned long outlen;
+} ft__jpeg_err;
+
+static void ft__jpeg_error_exit(j_common_ptr cinfo)
+{
+    ft__jpeg_err *e = (ft__jpeg_err *)cinfo->err;
+    longjmp(e->jb, 1);
+}
+
+static void ft__jpeg_emit(j_common_ptr cinfo, int level)
+{
+    ft__jpeg_err *e = (ft__jpeg_err *)cinfo->err;
+    /* level -1 is a warning; premature end of data is a truncated file,
+     * which libjpeg would otherwise pad with grey. */
+    if (level < 0) {
+        if (e->pub.msg_code == JWRN_JPEG_EOF)
+            e->truncated = 1;
+        e->pub.num_warnings++;
+    }
+}
+
+static void ft__jpeg_output_message(j_common_ptr cinfo)
+{
+    (void)cinfo;
+}
+
+int ft__exif_orientation(const uint8_t *app1, size_t len)
+{
+    ExifData *ed;
+    ExifEntry *e;
+    int o = 1;
+
+    if (!app1 || len < 6 || len > 0xFFFF || memcmp(app1, "Exif\0\0", 6) != 0)
+        return 1;
+    ed = exif_data_new_from_data(app1, (unsigned int)len);
+    if (!ed)
+        return 1;
+    e = exif_data_get_entry(ed, EXIF_TAG_ORIENTATION);
+    if (e && e->format == EXIF_FORMAT_SHORT && e->components >= 1 && e->data &&
+        e->size >= 2) {
+        o = exif_get_short(e->data, exif_data_get_byte_order(ed));
+        if (o < 1 || o > 8)
+            o = 1;
+    }
+    exif_data_unref(ed);
+    return o;
+}
+
+ft_status ft__apply_orientation(const ft_image *src, int o, ft_image **out)
+{
+    /* Orientation tags: 1 normal, 2 mirror H, 3 rotate 180, 4 mirror V,
+     * 5 transpose, 6 rotate 90 CW, 7 transverse, 8 rotate 90 CCW.
+     * For each destination pixel (x, y) find the stored pixel. */
+    int swap = o >= 5;
+    int dw = swap ? src->height : src->width;
+    int dh = swap ? src->width : src->height;
+    int x, y, c, ch = src->channels;
+    ft_image *dst;
+    ft_status st = ft_image_create(dw, dh, ch, &dst);
+    if (st != FT_OK)
+        return st;
+    for (y = 0; y < dh; y++) {
+        uint8_t *d = dst->data + (ptrdiff_t)y * dst->stride;
+        for (x = 0; x < dw; x++, d += ch) {
+            int sx, sy;
+            switch (o) {
+            case 2: sx = src->width - 1 - x; sy = y; break;
+            case 3: sx = src->width - 1 - x; sy = src->height - 1 - y; break;
+            case 4: sx = x; sy = src->height - 1 - y; break;
+            case 5: sx = y; sy = x; break;
+            case 6: sx = y; sy = src->height - 1 - x; break;
+            case 7: sx = src->width - 1 - y; sy = src->height - 1 - x; break;
+            case 8: sx = src->width - 1 - y; sy = x; break;
+            default: sx = x; sy = y; break;
+            }
+            {
+                const uint8_t *s = ft_image_px(src, sx, sy);
+                for (c = 0; c < ch; c++)
+                    d[c] = s[c];
+            }
+        }
+    }
+    *out = dst;
+    return FT_OK;
+}
+
+ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
+                          int apply_orientation, ft_image **out)
+{
+    struct jpeg_decompress_struct cinfo;
+    ft__jpeg_err jerr;
+    ft_image *volatile img = NULL;
+    volatile ft_status st = FT_ERR_CORRUPT;
+    volatile int orientation = 1;
+    int channels;
+
+    *out = NULL;
+    memset(&cinfo, 0, sizeof cinfo);
+    cinfo.err = jpeg_std_error(&jerr.pub);
+    jerr.pub.error_exit = ft__jpeg_error_exit;
+    jerr.pub.emit_message = ft__jpeg_emit;
+    jerr.pub.output_message = ft__jpeg_output_message;
+    jerr.truncated = 0;
+    if (setjmp(jerr.jb)) {
+        if (jerr.truncated || jerr.pub.msg_code == JERR_INPUT_EMPTY ||
+            jerr.pub.msg_code == JERR_INPUT_EOF)
+            st = FT_ERR_TRUNCATED;
+        else if (jerr.pub.msg_code == JERR_OUT_OF_MEMORY)
+            st = FT_ERR_NOMEM;
+        else if (jerr.pub.msg_code == JERR_IMAGE_TOO_BIG)
+            st = FT_ERR_TOO_LARGE;
+        jpeg_destroy_decompress(&cinfo);
+        ft_image_destroy(img);
+        return st;
+    }
+    jpeg_create_decompress(&cinfo);
+    /* libjpeg's own memory limit guards its internal buffers. */
+    cinfo.mem->max_memory_to_use = 512L << 20;
+    jpeg_mem_src(&cinfo, buf, (unsigned long)len);
+    if (apply_orientation)
+        jpeg_save_markers(&cinfo, JPEG_APP0 + 1, 0xFFFF);
+    jpeg_read_header(&cinfo, TRUE);
+    if (jerr.truncated) {
+        st = FT_ERR_TRUNCATED;
+        longjmp(jerr.jb, 1);
+    }
+    if (cinfo.image_width > FT_MAX_DIM || cinfo.image_height > FT_MAX_DIM ||
+        (uint64_t)cinfo.image_width * cinfo.image_height > max_pixels) {
+        st = FT_ERR_TOO_LARGE;
+        longjmp(jerr.jb, 1);
+    }
+    if (apply_orientation) {
+        jpeg_saved_marker_ptr m;
+        for (m = cinfo.marker_list; m; m = m->next)
+            if (m->marker == JPEG_APP0 + 1 && m->data_length >= 6 &&
+                memcmp(m->data, "Exif\0\0", 6) == 0) {
+                orientation = ft__exif_orientation(m->data, m->data_length);
+                break;
+            }
+    }
+    if (cinfo.jpeg_color_space == JCS_GRAYSCALE) {
+        cinfo.out_color_space = JCS_GRAYSCALE;
+        channels = 1;
+    } else {
+        cinfo.out_color_space = JCS_RGB;
+        channels = 3;
+    }
+    jpeg_start_decompress(&cinfo);
+    if (cinfo.output_components != channels) {
+        st = FT_ERR_UNSUPPORTED;
+        longjmp(jerr.jb, 1);
+    }
+    {
+        ft_image *tmp;
+        ft_status cs = ft_image_create((int)cinfo.output_width,
+                                       (int)cinfo.output_height, channels, &tmp);
+        if (cs != FT_OK) {
+            st = cs;
+            longjmp(jerr.jb, 1);
+        }
+        img = tmp;
+    }
+    while (cinfo.output_scanline < cinfo.output_height) {
+        JSAMPROW row = img->data + (ptrdiff_t)cinfo.output_scanline * img->stride;
+        jpeg_read_scanlines(&cinfo, &row, 1);
+        if (jerr.truncated) {
+            st = FT_ERR_TRUNCATED;
+            longjmp(jerr.jb, 1);
+        }
+    }
+    jpeg_finish_decompress(&cinfo);
+    if (jerr.truncated) {
+        st = FT_ERR_TRUNCATED;
+        longjmp(jerr.jb, 1);
+    }
+    jpeg_destroy_decompress(&cinfo);
+    if (orientation != 1) {
+        ft_image *rot;
+        ft_status rs = ft__apply_orientation(img, orientation, &rot);
+        ft_image_destroy(img);
+        if (rs != FT_OK)
+            return rs;
+        *out = rot;
+        return FT_OK;
+    }
+    *out = img;
+    return FT_OK;
+}
+
+ft_status ft_image_encode_jpeg(const ft_image *img, int quality, uint8_t **bufp,
+                               size_t *lenp)
+{
+    struct jpeg_compress_struct cinfo;
+    ft__jpeg_err jerr;
+    uint8_t *volatile row = NULL;
+    int x;
+
+    if (!img || !img->data || !bufp || !lenp || img->width < 1 ||
+        img->height < 1 || (img->channels != 1 && img->channels != 3 &&
+                            img->channels != 4))
+        return FT_ERR_INVALID_ARG;
+    if (quality < 1 || quality > 100)
+        return FT_ERR_RANGE;
+    *bufp = NULL;
+    *lenp = 0;
+    memset(&cinfo, 0, sizeof cinfo);
+    cinfo.err = jpeg_std_error(&jerr.pub);
+    jerr.pub.error_exit = ft__jpeg_error_exit;
+    jerr.pub.emit_message = ft__jpeg_emit;
+    jerr.pub.output_message = ft__jpeg_output_message;
+    jerr.truncated = 0;
+    jerr.outbuf = NULL;
+    jerr.outlen = 0;
+    if (setjmp(jerr.jb)) {
+        jpeg_destroy_compress(&cinfo);
+        free(jerr.outbuf);
+        ft__free(row);
+        return FT_ERR_ENCODE;
+    }
+    jpeg_create_compress(&cinfo);
+    jpeg_mem_dest(&cinfo, &jerr.outbuf, &jerr.outlen);
+    cinfo.image_width = (JDIMENSION)img->width;
+    cinfo.image_height = (JDIMENSION)img->height;
+    cinfo.input_components = img->channels == 1 ? 1 : 3;
+    cinfo.in_color_space = img->channels == 1 ? JCS_GRAYSCALE : JCS_RGB;
+    jpeg_set_defaults(&cinfo);
+    jpeg_set_quality(&cinfo, quality, TRUE);
+    if (img->channels == 4) {
+        row = ft__alloc_array((size_t)img->width, 3);
+        if (!row)
+            longjmp(jerr.jb, 1);
+    }
+    jpeg_start_compress(&cinfo, TRUE);
+    while (cinfo.next_scanline < cinfo.image_height) {
+        const uint8_t *s = img->data + (ptrdiff_t)cinfo.next_scanline * img->stride;
+        JSAMPROW r;
+        if (img->channels == 4) {
+            for (x = 0; x < img->width; x++) {
+                row[3 * x] = s[4 * x];
+                row[3 * x + 1] = s[4 * x + 1];
+                row[3 * x + 2] = s[4 * x + 2];
+            }
+            r = row;
+        } else {
+            r = (JSAMPROW)s;
+        }
+        jpeg_write_scanlines(&cinfo, &r, 1);
+    }
+    jpeg_finish_compress(&cinfo);
+    jpeg_destroy_compress(&cinfo);
+    ft__free(row);
+    *bufp = jerr.outbuf;
+    *lenp = jerr.outlen;
+    return FT_OK;
+}

@@ -1,0 +1,27 @@
+# Every tests/test_<module>[_<topic>].c is one ctest test linked against
+# ft_mod_<module> (or the whole library when <module> is not a module name).
+# A test that needs data it cannot find exits 77 and is reported as skipped.
+file(GLOB FT_TEST_SRCS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
+get_filename_component(FT_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
+foreach(src ${FT_TEST_SRCS})
+  get_filename_component(name ${src} NAME_WE)
+  string(REGEX REPLACE "^test_([a-z]+).*$" "\\1" mod ${name})
+  add_executable(${name} ${src})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/src)
+  if(mod IN_LIST FT_MODULES)
+    target_link_libraries(${name} PRIVATE ft_mod_${mod} PkgConfig::CMOCKA)
+  else()
+    target_link_libraries(${name} PRIVATE facetoon_static PkgConfig::CMOCKA)
+  endif()
+  target_compile_definitions(${name} PRIVATE
+    FT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    FT_SHARED_DIR="${FT_SHARED_DIR}"
+    FT_DATA_DIR="${CMAKE_SOURCE_DIR}/data"
+    FT_CLI="$<TARGET_FILE:facetoon>"
+    FT_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp_${name}")
+  if(mod STREQUAL "cli")
+    add_dependencies(${name} facetoon)
+  endif()
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endforeach()

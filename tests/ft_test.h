@@ -1,0 +1,95 @@
+/* Test helpers: cmocka, fixtures made in code, visible skips. */
+#ifndef FT_TEST_H
+#define FT_TEST_H
+
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <math.h>
+
+#include <cmocka.h>
+
+#include "facetoon/facetoon.h"
+
+/* Exit code ctest reports as "skipped" (SKIP_RETURN_CODE). */
+#define FT_TEST_SKIP 77
+
+/* Return FT_TEST_SKIP from main, loudly, when `path` is not readable. */
+#define FT_TEST_REQUIRE_PATH(path)                                            \
+    do {                                                                      \
+        if (access((path), R_OK) != 0) {                                      \
+            printf("SKIP: %s is absent\n", (path));                           \
+            return FT_TEST_SKIP;                                              \
+        }                                                                     \
+    } while (0)
+
+/* Gradient fixture: R = x ramp, G = y ramp, B = checkerboard of `cell`. */
+static inline ft_image *ft_test_gradient(int w, int h, int channels, int cell)
+{
+    ft_image *im = NULL;
+    int x, y, c;
+    if (ft_image_create(w, h, channels, &im) != FT_OK)
+        return NULL;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            uint8_t *p = ft_image_px(im, x, y);
+            uint8_t v[4];
+            v[0] = (uint8_t)(w > 1 ? x * 255 / (w - 1) : 0);
+            v[1] = (uint8_t)(h > 1 ? y * 255 / (h - 1) : 0);
+            v[2] = (uint8_t)((((x / cell) + (y / cell)) & 1) ? 220 : 30);
+            v[3] = (uint8_t)(255 - (x + y) % 200);
+            if (channels == 1)
+                p[0] = (uint8_t)((v[0] + v[1] + v[2]) / 3);
+            else
+                for (c = 0; c < channels; c++)
+                    p[c] = v[c];
+        }
+    return im;
+}
+
+/* Peak signal-to-noise ratio in dB (inf when identical). */
+static inline double ft_test_psnr(const ft_image *a, const ft_image *b)
+{
+    double se = 0;
+    size_t n = 0;
+    int x, y, c;
+    for (y = 0; y < a->height; y++)
+        for (x = 0; x < a->width; x++)
+            for (c = 0; c < a->channels; c++) {
+                double d = (double)ft_image_px(a, x, y)[c] -
+                           (double)ft_image_px(b, x, y)[c];
+                se += d * d;
+                n++;
+            }
+    if (se == 0)
+        return 1e9;
+    return 10.0 * log10(255.0 * 255.0 / (se / (double)n));
+}
+
+/* Count of pixels differing between two same-sized images. */
+static inline long ft_test_diff_pixels(const ft_image *a, const ft_image *b)
+{
+    long n = 0;
+    int x, y;
+    for (y = 0; y < a->height; y++)
+        for (x = 0; x < a->width; x++)
+            if (memcmp(ft_image_px(a, x, y), ft_image_px(b, x, y),
+                       (size_t)a->channels) != 0)
+                n++;
+    return n;
+}
+
+/* Make (and return) the per-test temporary folder. */
+static inline const char *ft_test_tmpdir(void)
+{
+    mkdir(FT_TMP_DIR, 0755);
+    return FT_TMP_DIR;
+}
+
+#endif
