@@ -12,5 +12,8 @@
 #include "facetoon/image.h"
 #include "facetoon/landmarks.h"
 #include "facetoon/warp.h"
+#include "facetoon/detect.h"
+#include "facetoon/shape.h"
+#include "facetoon/encode.h"
 
 #endif
