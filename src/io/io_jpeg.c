@@ -246,6 +246,15 @@ ft_status ft_image_encode_jpeg(const ft_image *img, int quality, uint8_t **bufp,
     cinfo.in_color_space = img->channels == 1 ? JCS_GRAYSCALE : JCS_RGB;
     jpeg_set_defaults(&cinfo);
     jpeg_set_quality(&cinfo, quality, TRUE);
+    if (quality >= 90 && cinfo.num_components == 3) {
+        /* High quality: keep full-resolution chroma (4:4:4), as most tools
+         * do; 4:2:0 visibly smears coloured edges. */
+        int ci;
+        for (ci = 0; ci < 3; ci++) {
+            cinfo.comp_info[ci].h_samp_factor = 1;
+            cinfo.comp_info[ci].v_samp_factor = 1;
+        }
+    }
     if (img->channels == 4) {
         row = ft__alloc_array((size_t)img->width, 3);
         if (!row)

@@ -86,13 +86,13 @@ ft_status ft__png_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
         png_set_expand_gray_1_2_4_to_8(png);
     if (png_get_valid(png, info, PNG_INFO_tRNS))
         png_set_tRNS_to_alpha(png);
+    /* Grey with alpha (or with a tRNS key) becomes RGBA: facetoon images
+     * have 1, 3 or 4 channels. */
+    if (ctype == PNG_COLOR_TYPE_GRAY_ALPHA ||
+        (ctype == PNG_COLOR_TYPE_GRAY && png_get_valid(png, info, PNG_INFO_tRNS)))
+        png_set_gray_to_rgb(png);
     png_set_interlace_handling(png);
     png_read_update_info(png, info);
-    ctype = png_get_color_type(png, info);
-    if (ctype == PNG_COLOR_TYPE_GRAY_ALPHA) {
-        png_set_gray_to_rgb(png);
-        png_read_update_info(png, info);
-    }
     channels = png_get_channels(png, info);
     if ((channels != 1 && channels != 3 && channels != 4) ||
         png_get_bit_depth(png, info) != 8 ||

@@ -1,0 +1,96 @@
+/* Core: status codes, image create/destroy/view/convert. */
+#include "ft_test.h"
+
+static void test_strerror(void **state)
+{
+    int i, j;
+    (void)state;
+    for (i = 0; i < FT_STATUS_COUNT; i++) {
+        const char *m = ft_strerror((ft_status)i);
+        assert_non_null(m);
+        assert_true(strlen(m) > 3);
+        for (j = 0; j < i; j++)
+            assert_string_not_equal(m, ft_strerror((ft_status)j));
+    }
+    assert_string_equal(ft_strerror(FT_OK), "success");
+    assert_string_equal(ft_strerror((ft_status)9999), "unknown error");
+    assert_string_equal(ft_strerror((ft_status)-1), "unknown error");
+    assert_string_equal(ft_version(), FT_VERSION_STRING);
+}
+
+static void test_create_limits(void **state)
+{
+    ft_image *im = (ft_image *)0x1;
+    (void)state;
+    assert_int_equal(ft_image_create(0, 10, 3, &im), FT_ERR_INVALID_ARG);
+    assert_null(im);
+    assert_int_equal(ft_image_create(10, -1, 3, &im), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_image_create(10, 10, 2, &im), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_image_create(FT_MAX_DIM + 1, 1, 1, &im), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_image_create(10, 10, 3, NULL), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_image_create(7, 5, 3, &im), FT_OK);
+    assert_int_equal(im->width, 7);
+    assert_int_equal(im->height, 5);
+    assert_int_equal(im->stride, 21);
+    assert_int_equal(im->owns, 1);
+    assert_int_equal(ft_image_px(im, 6, 4)[2], 0); /* zeroed */
+    ft_image_destroy(im);
+    ft_image_destroy(NULL);
+}
+
+static void test_view(void **state)
+{
+    ft_image *im = ft_test_gradient(32, 24, 3, 4);
+    ft_image v, clipped;
+    (void)state;
+    assert_non_null(im);
+    v = ft_image_view(im, 4, 5, 10, 6);
+    assert_int_equal(v.width, 10);
+    assert_int_equal(v.height, 6);
+    assert_int_equal(v.owns, 0);
+    assert_int_equal(v.stride, im->stride);
+    assert_ptr_equal(v.data, ft_image_px(im, 4, 5));
+    ft_image_px(&v, 1, 1)[0] = 77;  /* writes through: no copy */
+    assert_int_equal(ft_image_px(im, 5, 6)[0], 77);
+    ft_image_destroy(&v);            /* a view is never freed */
+    clipped = ft_image_view(im, 28, 20, 10, 10);
+    assert_int_equal(clipped.width, 4);
+    assert_int_equal(clipped.height, 4);
+    clipped = ft_image_view(im, 40, 40, 5, 5);
+    assert_int_equal(clipped.width, 0);
+    assert_null(clipped.data);
+    ft_image_destroy(im);
+}
+
+static void test_convert(void **state)
+{
+    ft_image *rgb = ft_test_gradient(16, 8, 3, 2), *g = NULL, *rgba = NULL, *back = NULL;
+    (void)state;
+    assert_int_equal(ft_image_convert(rgb, 1, &g), FT_OK);
+    assert_int_equal(g->channels, 1);
+    {
+        const uint8_t *p = ft_image_px(rgb, 5, 3);
+        int expect = (77 * p[0] + 150 * p[1] + 29 * p[2] + 128) >> 8;
+        assert_int_equal(ft_image_px(g, 5, 3)[0], expect);
+    }
+    assert_int_equal(ft_image_convert(rgb, 4, &rgba), FT_OK);
+    assert_int_equal(ft_image_px(rgba, 3, 3)[3], 255);
+    assert_int_equal(ft_image_convert(rgba, 3, &back), FT_OK);
+    assert_int_equal(ft_test_diff_pixels(rgb, back), 0);
+    assert_int_equal(ft_image_copy_pixels(rgb, g), FT_ERR_INVALID_ARG);
+    ft_image_destroy(rgb);
+    ft_image_destroy(g);
+    ft_image_destroy(rgba);
+    ft_image_destroy(back);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_strerror),
+        cmocka_unit_test(test_create_limits),
+        cmocka_unit_test(test_view),
+        cmocka_unit_test(test_convert),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,88 @@
+/* .pts / JSON landmark files. */
+#include "ft_test.h"
+
+static ft_landmarks sample_points(void)
+{
+    ft_landmarks lm;
+    int i;
+    for (i = 0; i < FT_NLANDMARKS; i++) {
+        lm.pt[i].x = 10.0f + (float)i * 1.25f;
+        lm.pt[i].y = 200.0f - (float)i * 0.5f;
+    }
+    return lm;
+}
+
+static void test_pts_roundtrip(void **state)
+{
+    ft_landmarks a = sample_points(), b;
+    ft_rect box;
+    char *txt = NULL;
+    int i;
+    (void)state;
+    assert_int_equal(ft_landmarks_format_pts(&a, &txt), FT_OK);
+    assert_non_null(strstr(txt, "n_points: 68"));
+    assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 0, &b, &box), FT_OK);
+    for (i = 0; i < FT_NLANDMARKS; i++) {
+        assert_float_equal(a.pt[i].x, b.pt[i].x, 1e-3);
+        assert_float_equal(a.pt[i].y, b.pt[i].y, 1e-3);
+    }
+    assert_float_equal(box.x, 10.0f, 1e-3);
+    assert_float_equal(box.w, 67 * 1.25f, 1e-3);
+    assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 1, &b, NULL), FT_ERR_RANGE);
+    free(txt);
+}
+
+static void test_json_roundtrip(void **state)
+{
+    ft_landmarks a[2] = {sample_points(), sample_points()}, b;
+    ft_rect boxes[2] = {{1, 2, 3, 4}, {5, 6, 7, 8}}, box;
+    char *txt = NULL;
+    (void)state;
+    a[1].pt[30].x = 123.5f;
+    assert_int_equal(ft_landmarks_format_json(a, boxes, 2, &txt), FT_OK);
+    assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 1, &b, &box), FT_OK);
+    assert_float_equal(b.pt[30].x, 123.5f, 1e-3);
+    assert_float_equal(box.x, 5.0f, 1e-3);
+    assert_float_equal(box.h, 8.0f, 1e-3);
+    assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 2, &b, &box), FT_ERR_RANGE);
+    free(txt);
+}
+
+static void test_bad_landmarks(void **state)
+{
+    ft_landmarks a = sample_points(), b;
+    char *txt = NULL, *p;
+    (void)state;
+    assert_int_equal(ft_landmarks_parse("", 0, 0, &b, NULL), FT_ERR_EMPTY);
+    assert_int_equal(ft_landmarks_parse("version: 1\nn_points: 5\n{\n1 2\n}\n", 30, 0, &b, NULL),
+                     FT_ERR_CORRUPT);
+    assert_int_equal(ft_landmarks_parse("{\"faces\":[{\"points\":[[1,2]]}]}", 31, 0, &b, NULL),
+                     FT_ERR_CORRUPT);
+    assert_int_equal(ft_landmarks_parse("{\"faces\":", 9, 0, &b, NULL), FT_ERR_CORRUPT);
+    assert_int_equal(ft_landmarks_format_pts(&a, &txt), FT_OK);
+    /* truncated .pts */
+    assert_int_equal(ft_landmarks_parse(txt, strlen(txt) / 2, 0, &b, NULL), FT_ERR_CORRUPT);
+    /* NaN and inf */
+    p = strstr(txt, "{\n") + 2;
+    memcpy(p, "nan   ", 6);
+    assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 0, &b, NULL), FT_ERR_RANGE);
+    memcpy(p, "inf   ", 6);
+    assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 0, &b, NULL), FT_ERR_RANGE);
+    free(txt);
+    /* outside the image */
+    assert_int_equal(ft_landmarks_check(&a, 500, 500, 0), FT_OK);
+    assert_int_equal(ft_landmarks_check(&a, 50, 500, 0), FT_ERR_RANGE);
+    a.pt[3].y = -5;
+    assert_int_equal(ft_landmarks_check(&a, 500, 500, 2), FT_ERR_RANGE);
+    assert_int_equal(ft_landmarks_check(&a, 500, 500, 10), FT_OK);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_pts_roundtrip),
+        cmocka_unit_test(test_json_roundtrip),
+        cmocka_unit_test(test_bad_landmarks),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
