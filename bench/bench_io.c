@@ -50,7 +50,7 @@ int main(int argc, char **argv)
     printf("image %s: %dx%dx%d, best of %d runs\n", path, img->width, img->height,
            img->channels, reps);
     printf("%-28s %8.2f ms\n", "load (file as given)", t_load);
-    printf("%-28s %8.2f ms  (%zu bytes)\n", "PNG encode (level 3)", t_png_enc, plen);
+    printf("%-28s %8.2f ms  (%zu bytes)\n", "PNG encode (zlib 1, UP)", t_png_enc, plen);
     printf("%-28s %8.2f ms\n", "PNG decode", t_png_dec);
     printf("%-28s %8.2f ms  (%zu bytes)\n", "JPEG encode (q90)", t_jpg_enc, jlen);
     printf("%-28s %8.2f ms\n", "JPEG decode", t_jpg_dec);
