@@ -1,0 +1,26 @@
+#!/bin/sh
+# Installs a build into a temporary prefix and builds examples/load_and_save.c
+# against it through pkg-config, linked to the shared library (SONAME check).
+# Usage: scripts/check-install.sh BUILD_DIR
+set -eu
+top=$(cd "$(dirname "$0")/.." && pwd)
+build=${1:-$top/build}
+prefix=$(mktemp -d)
+trap 'rm -rf "$prefix"' EXIT
+cmake --install "$build" --prefix "$prefix" >/dev/null
+pc=$(find "$prefix" -name facetoon.pc | head -n 1)
+[ -n "$pc" ] || { echo "check-install: facetoon.pc not installed" >&2; exit 1; }
+# the .pc records the configured prefix; point pkg-config at the temporary one
+pkgc() { PKG_CONFIG_PATH=$(dirname "$pc") pkg-config --define-variable=prefix="$prefix" "$@" facetoon; }
+pkgc --exists
+lib=$(find "$prefix" -name 'libfacetoon.so.*.*' | head -n 1)
+soname=$(objdump -p "$lib" | awk '/SONAME/ {print $2}')
+[ "$soname" = "libfacetoon.so.0" ] || { echo "check-install: SONAME is '$soname'" >&2; exit 1; }
+libdir=$(dirname "$lib")
+# shellcheck disable=SC2046
+cc -std=c11 -Wall -Werror -o "$prefix/example" "$top/examples/load_and_save.c" \
+  $(pkgc --cflags) $(pkgc --libs)
+LD_LIBRARY_PATH="$libdir" "$prefix/example" "$top/data/astronaut.png" "$prefix/out.png"
+[ -x "$prefix/bin/facetoon" ] || { echo "check-install: facetoon not installed" >&2; exit 1; }
+"$prefix/bin/facetoon" --version >/dev/null
+echo "check-install: ok ($soname, facetoon.pc, headers, facetoon)"
