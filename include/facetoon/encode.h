@@ -14,6 +14,36 @@
  *     ft_anim_writer_destroy(w);
  *
  * Output is atomic: nothing appears at the path unless finish succeeds.
+ * Every format is assembled first (in memory, or in a temporary file next
+ * to the destination for MP4/WebM) and renamed over `path` only when
+ * complete; a PNG frame folder is written as a temporary folder renamed at
+ * the end.
+ *
+ * Formats and what they keep:
+ *   GIF   giflib + libimagequant palettes with Floyd-Steinberg dithering;
+ *         NETSCAPE2.0 loop; delays in centiseconds from the timestamps with
+ *         exact cumulative rounding (a frame whose rounded delay is 0 is
+ *         dropped; consecutive identical frames are merged into one longer
+ *         frame); frames after the first store only the changed rectangle
+ *         with unchanged pixels transparent. Alpha is flattened onto white.
+ *   MP4   H.264 (libx264, tune animation), yuv420p BT.709 limited range,
+ *         packet durations set so the last frame keeps its time, moov atom
+ *         at the front (+faststart). quality -> crf = 55 - 0.4 q (80 -> 23).
+ *   WebM  VP9 (libvpx-vp9), yuv420p, crf = 63 - 0.4 q (80 -> 31).
+ *         Video has no loop flag and no alpha (flattened onto white); odd
+ *         sizes are padded to even by repeating the last column/row.
+ *   WebP  libwebp WebPAnimEncoder; quality 100 = lossless, else lossy at q;
+ *         loop count and alpha kept.
+ *   PNG frames: a folder of frame_00000.png ... (timestamps not kept).
+ * path "-" (stdout): GIF, WebP, MP4 and WebM (the whole file is assembled
+ * first, so even MP4 with its index at the front can be streamed); not PNG
+ * frames.
+ *
+ * Threading: a writer is used by one thread at a time; distinct writers are
+ * independent. FFmpeg's log is process-global: if the application left it at
+ * its default level (AV_LOG_INFO), the first video writer lowers it to
+ * AV_LOG_QUIET so that the library never prints; any other level the
+ * application set is respected.
  */
 #ifndef FACETOON_ENCODE_H
 #define FACETOON_ENCODE_H
@@ -36,30 +66,63 @@ typedef enum ft_anim_format {
 /* From a path's extension (.gif .mp4 .webm .webp; a trailing '/' or an
  * existing folder = PNG frames); FT_ANIM_UNKNOWN otherwise. */
 ft_anim_format ft_anim_format_from_path(const char *path);
-/* From a name: "gif", "mp4", "webm", "webp", "png". */
+/* From a name: "gif", "mp4", "webm", "webp", "png" (or "frames"),
+ * case-insensitive. */
 ft_anim_format ft_anim_format_from_name(const char *name);
+/* Short name ("gif", "mp4", "webm", "webp", "png"); "unknown" otherwise. */
+const char *ft_anim_format_name(ft_anim_format f);
+/* File extension with its dot (".gif" ...); "" for PNG frames/unknown. */
+const char *ft_anim_format_extension(ft_anim_format f);
+/* 1 when finish accepts "-" (stdout) for this format. */
+int ft_anim_format_supports_stdout(ft_anim_format f);
+
+/* GIF palette choice. AUTO: one global palette when libimagequant reaches
+ * the requested quality with it over all frames, else one palette per frame
+ * (each frame's changed rectangle gets its own local colour table). */
+typedef enum ft_gif_palette {
+    FT_GIF_PALETTE_AUTO = 0,
+    FT_GIF_PALETTE_GLOBAL,
+    FT_GIF_PALETTE_PER_FRAME
+} ft_gif_palette;
 
 typedef struct ft_anim_opts {
     ft_anim_format format;
     int loop_count;      /* 0 = forever */
     int quality;         /* 0..100, format-specific meaning; default 80 */
     int threads;         /* encoder threads; 0 = automatic */
-    int reserved[8];
+    int gif_palette;     /* ft_gif_palette; default AUTO */
+    int reserved[7];
 } ft_anim_opts;
 
 void ft_anim_opts_init(ft_anim_opts *o);
 
 typedef struct ft_anim_writer ft_anim_writer;
 
+/* Create a writer for width x height frames (1..FT_MAX_DIM; video formats
+ * need at least 2x2). opts->format must be known (not FT_ANIM_UNKNOWN).
+ * Errors: FT_ERR_INVALID_ARG (size, format, quality outside 0..100, NULL),
+ * FT_ERR_UNSUPPORTED (encoder missing from this FFmpeg build),
+ * FT_ERR_NOMEM. *out is owned by the caller (ft_anim_writer_destroy); on
+ * failure *out is NULL. */
 FT_NODISCARD ft_status ft_anim_writer_create(int width, int height,
                                              const ft_anim_opts *opts,
                                              ft_anim_writer **out);
-/* Add a frame (RGB or RGBA, the writer's size) shown from timestamp_ms. */
+/* Add a frame (grey, RGB or RGBA, the writer's size; any stride) shown
+ * from timestamp_ms. Timestamps start anywhere >= 0 and must strictly
+ * increase. The frame is copied or encoded at once: the caller may reuse it.
+ * Errors: FT_ERR_INVALID_ARG (size, channels, timestamp order),
+ * FT_ERR_ENCODE, FT_ERR_NOMEM; after a failure the writer refuses further
+ * frames and finish. */
 FT_NODISCARD ft_status ft_anim_writer_add(ft_anim_writer *w,
                                           const ft_image *frame,
                                           int timestamp_ms);
 /* Write everything to path ("-" = stdout where the format allows);
- * end_ms is the end of the last frame. */
+ * end_ms (> the last timestamp) is the end of the last frame. For PNG
+ * frames, path is the folder: it must be absent, empty, or hold only an
+ * earlier frame_NNNNN.png set (which is replaced). May be called once.
+ * Errors: FT_ERR_INVALID_ARG (no frames, end_ms, stdout not allowed),
+ * FT_ERR_IO (cannot write; no partial file is left), FT_ERR_ENCODE,
+ * FT_ERR_RANGE (a GIF delay over 655.35 s), FT_ERR_NOMEM. */
 FT_NODISCARD ft_status ft_anim_writer_finish(ft_anim_writer *w,
                                              const char *path, int end_ms);
 /* Detail of the last failure; valid until the next call on w. */
