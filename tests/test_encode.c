@@ -1,0 +1,758 @@
+/* Animation writers: every written file decodes back with the library that
+ * reads its format (giflib, libavformat/libavcodec, libwebp's
+ * WebPAnimDecoder, libpng), and a failed encode leaves no partial file. */
+#define _GNU_SOURCE
+#include "ft_test.h"
+
+#include <dirent.h>
+#include <fcntl.h>
+#include <ftw.h>
+
+#include <gif_lib.h>
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
+#include <libswscale/swscale.h>
+#include <webp/demux.h>
+
+#define W 64
+#define H 48
+#define NF 10
+
+/* A moving scene: background gradient, a disc that moves, a bar whose
+ * colour changes. */
+static ft_image *scene(int w, int h, int channels, int i)
+{
+    ft_image *im = NULL;
+    int x, y;
+    assert_int_equal(ft_image_create(w, h, channels, &im), FT_OK);
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            uint8_t *p = ft_image_px(im, x, y);
+            int dx = x - (10 + 4 * i), dy = y - h / 2;
+            int r = 40 + x * 150 / w, g = 60 + y * 120 / h, b = 140;
+            if (dx * dx + dy * dy < 64) {
+                r = 230;
+                g = 200;
+                b = 40;
+            }
+            if (y > h - 8 && x > w / 4 && x < w / 2) {
+                r = 20 * i;
+                g = 250 - 20 * i;
+                b = 90;
+            }
+            p[0] = (uint8_t)r;
+            p[1] = (uint8_t)g;
+            p[2] = (uint8_t)b;
+            if (channels == 4)
+                p[3] = 255;
+        }
+    return im;
+}
+
+static void path_in_tmp(char *buf, size_t cap, const char *name)
+{
+    snprintf(buf, cap, "%s/%s", ft_test_tmpdir(), name);
+}
+
+static int leftovers(void)
+{
+    DIR *d = opendir(ft_test_tmpdir());
+    struct dirent *e;
+    int n = 0;
+    assert_non_null(d);
+    while ((e = readdir(d)) != NULL)
+        if (strstr(e->d_name, ".facetoon-") || strstr(e->d_name, "facetoon-"))
+            n++;
+    closedir(d);
+    return n;
+}
+
+static ft_status write_anim(ft_anim_format f, const char *path, int quality,
+                            int loop, int palette, int w, int h, int channels,
+                            int nf, const int *ts, int end)
+{
+    ft_anim_opts o;
+    ft_anim_writer *wr = NULL;
+    ft_status st;
+    int i;
+    ft_anim_opts_init(&o);
+    o.format = f;
+    o.quality = quality;
+    o.loop_count = loop;
+    o.gif_palette = palette;
+    o.threads = 1;
+    st = ft_anim_writer_create(w, h, &o, &wr);
+    if (st != FT_OK)
+        return st;
+    for (i = 0; i < nf; i++) {
+        ft_image *fr = scene(w, h, channels, i);
+        st = ft_anim_writer_add(wr, fr, ts ? ts[i] : i * 40);
+        ft_image_destroy(fr);
+        assert_int_equal(st, FT_OK);
+    }
+    st = ft_anim_writer_finish(wr, path, end ? end : nf * 40);
+    if (st != FT_OK)
+        printf("# finish: %s\n", ft_anim_writer_last_error(wr));
+    ft_anim_writer_destroy(wr);
+    return st;
+}
+
+/* ---- GIF ------------------------------------------------------------ */
+
+typedef struct {
+    int n, loop, has_loop;
+    int delay[64];
+    ft_image *frame[64]; /* composited canvas after each image */
+    int local_maps;
+} gif_info;
+
+static void gif_decode(const char *path, gif_info *gi)
+{
+    int err = 0, i, x, y;
+    GifFileType *g = DGifOpenFileName(path, &err);
+    ft_image *canvas = NULL;
+    memset(gi, 0, sizeof *gi);
+    gi->loop = -1;
+    assert_non_null(g);
+    assert_int_equal(DGifSlurp(g), GIF_OK);
+    assert_true(g->ImageCount <= 64);
+    gi->n = g->ImageCount;
+    assert_int_equal(ft_image_create(g->SWidth, g->SHeight, 3, &canvas), FT_OK);
+    for (i = 0; i < g->ImageCount; i++) {
+        SavedImage *si = &g->SavedImages[i];
+        GraphicsControlBlock gcb;
+        ColorMapObject *cm = si->ImageDesc.ColorMap ? si->ImageDesc.ColorMap
+                                                    : g->SColorMap;
+        int e;
+        assert_int_equal(DGifSavedExtensionToGCB(g, i, &gcb), GIF_OK);
+        gi->delay[i] = gcb.DelayTime;
+        if (si->ImageDesc.ColorMap)
+            gi->local_maps++;
+        for (e = 0; e < si->ExtensionBlockCount; e++) {
+            ExtensionBlock *b = &si->ExtensionBlocks[e];
+            if (b->Function == APPLICATION_EXT_FUNC_CODE && b->ByteCount == 11 &&
+                memcmp(b->Bytes, "NETSCAPE2.0", 11) == 0 &&
+                e + 1 < si->ExtensionBlockCount) {
+                ExtensionBlock *sb = &si->ExtensionBlocks[e + 1];
+                assert_int_equal(sb->ByteCount, 3);
+                gi->has_loop = 1;
+                gi->loop = sb->Bytes[1] | (sb->Bytes[2] << 8);
+            }
+        }
+        assert_non_null(cm);
+        for (y = 0; y < si->ImageDesc.Height; y++)
+            for (x = 0; x < si->ImageDesc.Width; x++) {
+                int c = si->RasterBits[y * si->ImageDesc.Width + x];
+                uint8_t *p;
+                if (c == gcb.TransparentColor)
+                    continue;
+                assert_true(c < cm->ColorCount);
+                p = ft_image_px(canvas, si->ImageDesc.Left + x,
+                                si->ImageDesc.Top + y);
+                p[0] = cm->Colors[c].Red;
+                p[1] = cm->Colors[c].Green;
+                p[2] = cm->Colors[c].Blue;
+            }
+        {
+            ft_image *copy = NULL;
+            assert_int_equal(ft_image_create(canvas->width, canvas->height, 3,
+                                             &copy), FT_OK);
+            assert_int_equal(ft_image_copy_pixels(canvas, copy), FT_OK);
+            gi->frame[i] = copy;
+        }
+    }
+    ft_image_destroy(canvas);
+    DGifCloseFile(g, &err);
+}
+
+static void gif_free(gif_info *gi)
+{
+    int i;
+    for (i = 0; i < gi->n; i++)
+        ft_image_destroy(gi->frame[i]);
+}
+
+static void test_gif_roundtrip(void **state)
+{
+    char path[512];
+    gif_info gi;
+    int i, sum = 0;
+    (void)state;
+    path_in_tmp(path, sizeof path, "a.gif");
+    assert_int_equal(write_anim(FT_ANIM_GIF, path, 80, 0, FT_GIF_PALETTE_GLOBAL,
+                                W, H, 3, NF, NULL, 0), FT_OK);
+    gif_decode(path, &gi);
+    assert_int_equal(gi.n, NF);
+    assert_true(gi.has_loop);
+    assert_int_equal(gi.loop, 0);
+    assert_int_equal(gi.local_maps, 0);
+    for (i = 0; i < gi.n; i++) {
+        ft_image *ref = scene(W, H, 3, i);
+        double psnr = ft_test_psnr(ref, gi.frame[i]);
+        assert_int_equal(gi.frame[i]->width, W);
+        assert_int_equal(gi.frame[i]->height, H);
+        assert_int_equal(gi.delay[i], 4);
+        sum += gi.delay[i];
+        if (psnr < 30.0)
+            printf("# frame %d PSNR %.1f dB\n", i, psnr);
+        assert_true(psnr >= 30.0);
+        ft_image_destroy(ref);
+    }
+    assert_int_equal(sum, NF * 4);
+    gif_free(&gi);
+    assert_int_equal(leftovers(), 0);
+}
+
+static void test_gif_delays_exact(void **state)
+{
+    /* 30 fps: 33.3 ms frames; delays alternate 3/3/4 cs and add up. */
+    char path[512];
+    gif_info gi;
+    int ts[NF], i, sum = 0;
+    (void)state;
+    for (i = 0; i < NF; i++)
+        ts[i] = (int)(i * 1000.0 / 30.0 + 0.5);
+    path_in_tmp(path, sizeof path, "b.gif");
+    assert_int_equal(write_anim(FT_ANIM_GIF, path, 80, 3, FT_GIF_PALETTE_AUTO,
+                                W, H, 4, NF, ts, 333), FT_OK);
+    gif_decode(path, &gi);
+    assert_int_equal(gi.n, NF);
+    assert_int_equal(gi.loop, 2); /* 3 plays = 2 repeats */
+    for (i = 0; i < gi.n; i++) {
+        assert_true(gi.delay[i] == 3 || gi.delay[i] == 4);
+        sum += gi.delay[i];
+        /* each frame starts at round(ts / 10) */
+        if (i + 1 < gi.n)
+            assert_int_equal(sum, (ts[i + 1] + 5) / 10);
+    }
+    assert_int_equal(sum, 33);
+    gif_free(&gi);
+}
+
+static void test_gif_merge_and_once(void **state)
+{
+    /* identical frames merge into one longer frame; loop 1 = no loop block;
+     * a frame shorter than 5 ms is never shown and is dropped. */
+    char path[512];
+    ft_anim_opts o;
+    ft_anim_writer *wr;
+    ft_image *a = scene(W, H, 3, 0), *b = scene(W, H, 3, 5);
+    gif_info gi;
+    (void)state;
+    ft_anim_opts_init(&o);
+    o.format = FT_ANIM_GIF;
+    o.loop_count = 1;
+    assert_int_equal(ft_anim_writer_create(W, H, &o, &wr), FT_OK);
+    assert_int_equal(ft_anim_writer_add(wr, a, 0), FT_OK);
+    assert_int_equal(ft_anim_writer_add(wr, a, 100), FT_OK);
+    assert_int_equal(ft_anim_writer_add(wr, a, 200), FT_OK);
+    assert_int_equal(ft_anim_writer_add(wr, b, 300), FT_OK);
+    assert_int_equal(ft_anim_writer_add(wr, a, 302), FT_OK); /* 0 cs */
+    assert_int_equal(ft_anim_writer_add(wr, b, 304), FT_OK);
+    path_in_tmp(path, sizeof path, "c.gif");
+    assert_int_equal(ft_anim_writer_finish(wr, path, 500), FT_OK);
+    ft_anim_writer_destroy(wr);
+    gif_decode(path, &gi);
+    assert_int_equal(gi.n, 2);
+    assert_int_equal(gi.delay[0], 30);
+    assert_int_equal(gi.delay[1], 20);
+    assert_false(gi.has_loop);
+    assert_true(ft_test_psnr(gi.frame[1], b) > 30.0);
+    gif_free(&gi);
+    ft_image_destroy(a);
+    ft_image_destroy(b);
+}
+
+/* Frames of unrelated colours: one palette cannot serve them all. */
+static ft_image *hue_frame(int i)
+{
+    ft_image *im = NULL;
+    int x, y;
+    assert_int_equal(ft_image_create(W, H, 3, &im), FT_OK);
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++) {
+            uint8_t *p = ft_image_px(im, x, y);
+            int t = x * 4 + y;
+            switch (i % 3) {
+            case 0: p[0] = (uint8_t)t; p[1] = (uint8_t)(y * 5); p[2] = 0; break;
+            case 1: p[0] = 0; p[1] = (uint8_t)t; p[2] = (uint8_t)(255 - y * 5); break;
+            default: p[0] = (uint8_t)(255 - t); p[1] = 0; p[2] = (uint8_t)t; break;
+            }
+        }
+    return im;
+}
+
+static double gif_hue_psnr(int palette, int *local_maps)
+{
+    char path[512];
+    ft_anim_opts o;
+    ft_anim_writer *wr;
+    gif_info gi;
+    double worst = 1e9;
+    int i;
+    ft_anim_opts_init(&o);
+    o.format = FT_ANIM_GIF;
+    o.quality = 100;
+    o.gif_palette = palette;
+    assert_int_equal(ft_anim_writer_create(W, H, &o, &wr), FT_OK);
+    for (i = 0; i < 6; i++) {
+        ft_image *f = hue_frame(i);
+        assert_int_equal(ft_anim_writer_add(wr, f, i * 100), FT_OK);
+        ft_image_destroy(f);
+    }
+    path_in_tmp(path, sizeof path, "hue.gif");
+    assert_int_equal(ft_anim_writer_finish(wr, path, 600), FT_OK);
+    ft_anim_writer_destroy(wr);
+    gif_decode(path, &gi);
+    assert_int_equal(gi.n, 6);
+    for (i = 0; i < 6; i++) {
+        ft_image *f = hue_frame(i);
+        double p = ft_test_psnr(f, gi.frame[i]);
+        if (p < worst)
+            worst = p;
+        ft_image_destroy(f);
+    }
+    *local_maps = gi.local_maps;
+    gif_free(&gi);
+    return worst;
+}
+
+static void test_gif_palettes(void **state)
+{
+    int lg, lp, la;
+    double g = gif_hue_psnr(FT_GIF_PALETTE_GLOBAL, &lg);
+    double p = gif_hue_psnr(FT_GIF_PALETTE_PER_FRAME, &lp);
+    double a = gif_hue_psnr(FT_GIF_PALETTE_AUTO, &la);
+    (void)state;
+    printf("# hue frames worst PSNR: global %.1f dB, per frame %.1f dB, auto %.1f dB\n",
+           g, p, a);
+    assert_int_equal(lg, 0);
+    assert_int_equal(lp, 6);
+    assert_true(p > g + 1.0);
+    assert_int_equal(la, 6); /* auto sees that one palette is not enough */
+    assert_true(a >= p - 0.01);
+}
+
+/* ---- MP4 / WebM ------------------------------------------------------ */
+
+typedef struct {
+    int n, w, h;
+    int64_t first_pts_ms, last_end_ms;
+    double worst_psnr;
+    const char *codec;
+} av_info;
+
+static void av_decode(const char *path, int ref_w, int ref_h, av_info *ai)
+{
+    AVFormatContext *fc = NULL;
+    AVCodecContext *dc;
+    const AVCodec *codec;
+    AVPacket *pkt = av_packet_alloc();
+    AVFrame *fr = av_frame_alloc();
+    struct SwsContext *sws = NULL;
+    int si, err;
+    AVRational tb;
+
+    memset(ai, 0, sizeof *ai);
+    ai->worst_psnr = 1e9;
+    ai->first_pts_ms = -1;
+    assert_int_equal(avformat_open_input(&fc, path, NULL, NULL), 0);
+    assert_true(avformat_find_stream_info(fc, NULL) >= 0);
+    si = av_find_best_stream(fc, AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0);
+    assert_true(si >= 0);
+    ai->codec = codec->name;
+    tb = fc->streams[si]->time_base;
+    dc = avcodec_alloc_context3(codec);
+    assert_non_null(dc);
+    assert_true(avcodec_parameters_to_context(dc, fc->streams[si]->codecpar) >= 0);
+    dc->thread_count = 1;
+    assert_int_equal(avcodec_open2(dc, codec, NULL), 0);
+    ai->w = dc->width;
+    ai->h = dc->height;
+    /* Where the stream ends: the container's duration (the MP4 muxer
+     * computes it from the last packet's duration). */
+    if (fc->streams[si]->duration != AV_NOPTS_VALUE)
+        ai->last_end_ms = av_rescale_q(
+            fc->streams[si]->duration +
+                (fc->streams[si]->start_time != AV_NOPTS_VALUE
+                     ? fc->streams[si]->start_time
+                     : 0),
+            tb, (AVRational){1, 1000});
+    else if (fc->duration != AV_NOPTS_VALUE)
+        ai->last_end_ms = fc->duration / 1000;
+    for (;;) {
+        int eof = av_read_frame(fc, pkt) < 0;
+        if (!eof && pkt->stream_index != si) {
+            av_packet_unref(pkt);
+            continue;
+        }
+        err = avcodec_send_packet(dc, eof ? NULL : pkt);
+        av_packet_unref(pkt);
+        assert_true(err >= 0 || err == AVERROR_EOF);
+        while ((err = avcodec_receive_frame(dc, fr)) >= 0) {
+            ft_image *rgb = NULL, *ref;
+            uint8_t *dst[4];
+            int ls[4];
+            int64_t pts = av_rescale_q(fr->best_effort_timestamp, tb,
+                                       (AVRational){1, 1000});
+            double p;
+            if (ai->first_pts_ms < 0)
+                ai->first_pts_ms = pts;
+            assert_int_equal(ft_image_create(fr->width, fr->height, 3, &rgb),
+                             FT_OK);
+            sws = sws_getCachedContext(sws, fr->width, fr->height, fr->format,
+                                       fr->width, fr->height, AV_PIX_FMT_RGB24,
+                                       SWS_BICUBIC | SWS_ACCURATE_RND |
+                                           SWS_FULL_CHR_H_INT,
+                                       NULL, NULL, NULL);
+            assert_non_null(sws);
+            sws_setColorspaceDetails(sws, sws_getCoefficients(SWS_CS_ITU709), 0,
+                                     sws_getCoefficients(SWS_CS_DEFAULT), 1, 0,
+                                     1 << 16, 1 << 16);
+            dst[0] = rgb->data;
+            ls[0] = (int)rgb->stride;
+            sws_scale(sws, (const uint8_t *const *)fr->data, fr->linesize, 0,
+                      fr->height, dst, ls);
+            ref = scene(ref_w, ref_h, 3, ai->n);
+            {
+                ft_image v = ft_image_view(rgb, 0, 0, ref_w, ref_h);
+                p = ft_test_psnr(ref, &v);
+            }
+            if (p < ai->worst_psnr)
+                ai->worst_psnr = p;
+            ft_image_destroy(ref);
+            ft_image_destroy(rgb);
+            ai->n++;
+        }
+        if (eof)
+            break;
+    }
+    sws_freeContext(sws);
+    av_frame_free(&fr);
+    av_packet_free(&pkt);
+    avcodec_free_context(&dc);
+    avformat_close_input(&fc);
+}
+
+static void check_video(ft_anim_format f, const char *name, int w, int h,
+                        const char *codec)
+{
+    char path[512];
+    av_info ai;
+    path_in_tmp(path, sizeof path, name);
+    assert_int_equal(write_anim(f, path, 80, 0, 0, w, h, 3, NF, NULL, 0), FT_OK);
+    av_decode(path, w, h, &ai);
+    printf("# %s %dx%d: %d frames, %s, ends at %lld ms, worst PSNR %.1f dB\n",
+           name, ai.w, ai.h, ai.n, ai.codec, (long long)ai.last_end_ms,
+           ai.worst_psnr);
+    assert_string_equal(ai.codec, codec);
+    assert_int_equal(ai.n, NF);
+    assert_int_equal(ai.w, (w + 1) & ~1);
+    assert_int_equal(ai.h, (h + 1) & ~1);
+    assert_int_equal(ai.first_pts_ms, 0);
+    assert_int_equal(ai.last_end_ms, NF * 40); /* last frame keeps its 40 ms */
+    assert_true(ai.worst_psnr > 28.0);
+    assert_int_equal(leftovers(), 0);
+}
+
+static void test_mp4(void **state)
+{
+    (void)state;
+    check_video(FT_ANIM_MP4, "v.mp4", W, H, "h264");
+    check_video(FT_ANIM_MP4, "odd.mp4", W - 1, H - 1, "h264");
+}
+
+static void test_webm(void **state)
+{
+    (void)state;
+    check_video(FT_ANIM_WEBM, "v.webm", W, H, "vp9");
+}
+
+/* ---- WebP -------------------------------------------------------------- */
+
+static void test_webp(void **state)
+{
+    char path[512];
+    uint8_t *buf;
+    size_t len;
+    WebPData data;
+    WebPAnimDecoderOptions dopt;
+    WebPAnimDecoder *dec;
+    WebPAnimInfo info;
+    int n = 0, q;
+    (void)state;
+    for (q = 80; q <= 100; q += 20) {
+        path_in_tmp(path, sizeof path, "a.webp");
+        assert_int_equal(write_anim(FT_ANIM_WEBP, path, q, 2, 0, W, H, 4, NF,
+                                    NULL, 0), FT_OK);
+        assert_int_equal(ft_read_file(path, 1 << 24, &buf, &len), FT_OK);
+        data.bytes = buf;
+        data.size = len;
+        assert_true(WebPAnimDecoderOptionsInit(&dopt));
+        dopt.color_mode = MODE_RGBA;
+        dec = WebPAnimDecoderNew(&data, &dopt);
+        assert_non_null(dec);
+        assert_true(WebPAnimDecoderGetInfo(dec, &info));
+        assert_int_equal(info.canvas_width, W);
+        assert_int_equal(info.canvas_height, H);
+        assert_int_equal(info.frame_count, NF);
+        assert_int_equal(info.loop_count, 2);
+        n = 0;
+        while (WebPAnimDecoderHasMoreFrames(dec)) {
+            uint8_t *px;
+            int ts;
+            ft_image view, *ref = scene(W, H, 4, n);
+            assert_true(WebPAnimDecoderGetNext(dec, &px, &ts));
+            n++;
+            assert_int_equal(ts, n * 40); /* libwebp reports frame ends */
+            view.width = W;
+            view.height = H;
+            view.channels = 4;
+            view.stride = W * 4;
+            view.data = px;
+            view.owns = 0;
+            if (q == 100)
+                assert_int_equal(ft_test_diff_pixels(ref, &view), 0);
+            else
+                assert_true(ft_test_psnr(ref, &view) > 28.0);
+            ft_image_destroy(ref);
+        }
+        assert_int_equal(n, NF);
+        WebPAnimDecoderDelete(dec);
+        free(buf);
+    }
+}
+
+/* ---- PNG frames -------------------------------------------------------- */
+
+static void test_png_frames(void **state)
+{
+    char dir[512], f[600];
+    int i;
+    FILE *fp;
+    (void)state;
+    path_in_tmp(dir, sizeof dir, "frames/");
+    for (i = 0; i < 2; i++) /* the second run replaces the first set */
+        assert_int_equal(write_anim(FT_ANIM_PNG_FRAMES, dir, 80, 0, 0, W, H, 3,
+                                    NF, NULL, 0), FT_OK);
+    for (i = 0; i < NF; i++) {
+        ft_image *im = NULL, *ref = scene(W, H, 3, i);
+        snprintf(f, sizeof f, "%sframe_%05d.png", dir, i);
+        assert_int_equal(ft_image_load(f, NULL, &im), FT_OK);
+        assert_int_equal(im->width, W);
+        assert_int_equal(ft_test_diff_pixels(im, ref), 0);
+        ft_image_destroy(im);
+        ft_image_destroy(ref);
+    }
+    snprintf(f, sizeof f, "%sframe_%05d.png", dir, NF);
+    assert_int_not_equal(access(f, F_OK), 0);
+    assert_int_equal(leftovers(), 0);
+    /* A folder with other files is never replaced. */
+    snprintf(f, sizeof f, "%snotes.txt", dir);
+    fp = fopen(f, "w");
+    assert_non_null(fp);
+    fputs("keep me\n", fp);
+    fclose(fp);
+    assert_int_equal(write_anim(FT_ANIM_PNG_FRAMES, dir, 80, 0, 0, W, H, 3, NF,
+                                NULL, 0), FT_ERR_IO);
+    assert_int_equal(access(f, R_OK), 0);
+    assert_int_equal(leftovers(), 0);
+}
+
+/* ---- failures ---------------------------------------------------------- */
+
+static void test_failed_encode_leaves_nothing(void **state)
+{
+    static const ft_anim_format fmts[] = {FT_ANIM_GIF, FT_ANIM_MP4,
+                                          FT_ANIM_WEBM, FT_ANIM_WEBP,
+                                          FT_ANIM_PNG_FRAMES};
+    static const char *const names[] = {"x.gif", "x.mp4", "x.webm", "x.webp",
+                                        "x/"};
+    char blocker[512], path[700];
+    FILE *fp;
+    size_t i;
+    (void)state;
+    /* The parent "folder" is a regular file: nothing can be created. */
+    path_in_tmp(blocker, sizeof blocker, "blocker");
+    fp = fopen(blocker, "w");
+    assert_non_null(fp);
+    fclose(fp);
+    for (i = 0; i < sizeof fmts / sizeof fmts[0]; i++) {
+        snprintf(path, sizeof path, "%s/%s", blocker, names[i]);
+        assert_int_equal(write_anim(fmts[i], path, 80, 0, 0, W, H, 3, 3, NULL,
+                                    0), FT_ERR_IO);
+    }
+    assert_int_equal(leftovers(), 0);
+    /* An existing output survives a failed rewrite untouched. */
+    path_in_tmp(path, sizeof path, "keep.gif");
+    assert_int_equal(write_anim(FT_ANIM_GIF, path, 80, 0, 0, W, H, 3, 3, NULL, 0),
+                     FT_OK);
+    {
+        struct stat a, b;
+        ft_anim_opts o;
+        ft_anim_writer *wr;
+        ft_image *fr = scene(W, H, 3, 0);
+        assert_int_equal(stat(path, &a), 0);
+        ft_anim_opts_init(&o);
+        o.format = FT_ANIM_GIF;
+        assert_int_equal(ft_anim_writer_create(W, H, &o, &wr), FT_OK);
+        assert_int_equal(ft_anim_writer_add(wr, fr, 0), FT_OK);
+        /* end before the last frame: refused, nothing written */
+        assert_int_equal(ft_anim_writer_finish(wr, path, 0), FT_ERR_INVALID_ARG);
+        ft_anim_writer_destroy(wr);
+        ft_image_destroy(fr);
+        assert_int_equal(stat(path, &b), 0);
+        assert_int_equal(a.st_size, b.st_size);
+        assert_int_equal(a.st_mtime, b.st_mtime);
+    }
+}
+
+static void test_invalid(void **state)
+{
+    ft_anim_opts o;
+    ft_anim_writer *wr = (ft_anim_writer *)0x1;
+    ft_image *fr = scene(W, H, 3, 0), *small = scene(8, 8, 3, 0);
+    ft_image two;
+    (void)state;
+    ft_anim_opts_init(&o);
+    assert_int_equal(o.quality, 80);
+    assert_int_equal(o.loop_count, 0);
+    /* unknown format */
+    assert_int_equal(ft_anim_writer_create(W, H, &o, &wr), FT_ERR_INVALID_ARG);
+    assert_null(wr);
+    o.format = FT_ANIM_GIF;
+    assert_int_equal(ft_anim_writer_create(0, H, &o, &wr), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_anim_writer_create(W, FT_MAX_DIM + 1, &o, &wr),
+                     FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_anim_writer_create(W, H, NULL, &wr), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_anim_writer_create(W, H, &o, NULL), FT_ERR_INVALID_ARG);
+    o.quality = 101;
+    assert_int_equal(ft_anim_writer_create(W, H, &o, &wr), FT_ERR_INVALID_ARG);
+    o.quality = 80;
+    o.format = FT_ANIM_MP4;
+    assert_int_equal(ft_anim_writer_create(1, 1, &o, &wr), FT_ERR_INVALID_ARG);
+    o.format = FT_ANIM_PNG_FRAMES;
+    assert_int_equal(ft_anim_writer_create(W, H, &o, &wr), FT_OK);
+    /* finish without frames */
+    assert_int_equal(ft_anim_writer_finish(wr, FT_TMP_DIR "/none/", 10),
+                     FT_ERR_INVALID_ARG);
+    assert_non_null(strstr(ft_anim_writer_last_error(wr), "no frames"));
+    assert_int_equal(ft_anim_writer_add(wr, small, 0), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_anim_writer_add(wr, NULL, 0), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_anim_writer_add(wr, fr, -1), FT_ERR_INVALID_ARG);
+    two = *fr;
+    two.channels = 2;
+    assert_int_equal(ft_anim_writer_add(wr, &two, 0), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_anim_writer_add(wr, fr, 100), FT_OK);
+    assert_int_equal(ft_anim_writer_add(wr, fr, 100), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_anim_writer_add(wr, fr, 50), FT_ERR_INVALID_ARG);
+    assert_non_null(strstr(ft_anim_writer_last_error(wr), "timestamp"));
+    /* PNG frames cannot go to stdout */
+    assert_int_equal(ft_anim_writer_finish(wr, "-", 200), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_anim_writer_finish(wr, NULL, 200), FT_ERR_INVALID_ARG);
+    ft_anim_writer_destroy(wr);
+    ft_anim_writer_destroy(NULL);
+    assert_int_equal(ft_anim_writer_add(NULL, fr, 0), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_anim_writer_finish(NULL, "x.gif", 0), FT_ERR_INVALID_ARG);
+    assert_non_null(ft_anim_writer_last_error(NULL));
+    ft_image_destroy(fr);
+    ft_image_destroy(small);
+}
+
+static void test_formats(void **state)
+{
+    (void)state;
+    assert_int_equal(ft_anim_format_from_path("a.gif"), FT_ANIM_GIF);
+    assert_int_equal(ft_anim_format_from_path("dir.x/A.GIF"), FT_ANIM_GIF);
+    assert_int_equal(ft_anim_format_from_path("a.mp4"), FT_ANIM_MP4);
+    assert_int_equal(ft_anim_format_from_path("a.webm"), FT_ANIM_WEBM);
+    assert_int_equal(ft_anim_format_from_path("a.webp"), FT_ANIM_WEBP);
+    assert_int_equal(ft_anim_format_from_path("frames/"), FT_ANIM_PNG_FRAMES);
+    assert_int_equal(ft_anim_format_from_path(ft_test_tmpdir()),
+                     FT_ANIM_PNG_FRAMES);
+    assert_int_equal(ft_anim_format_from_path("a.png"), FT_ANIM_UNKNOWN);
+    assert_int_equal(ft_anim_format_from_path("dir.gif/a"), FT_ANIM_UNKNOWN);
+    assert_int_equal(ft_anim_format_from_path("-"), FT_ANIM_UNKNOWN);
+    assert_int_equal(ft_anim_format_from_path(""), FT_ANIM_UNKNOWN);
+    assert_int_equal(ft_anim_format_from_path(NULL), FT_ANIM_UNKNOWN);
+    assert_int_equal(ft_anim_format_from_name("GIF"), FT_ANIM_GIF);
+    assert_int_equal(ft_anim_format_from_name("webm"), FT_ANIM_WEBM);
+    assert_int_equal(ft_anim_format_from_name("png"), FT_ANIM_PNG_FRAMES);
+    assert_int_equal(ft_anim_format_from_name("frames"), FT_ANIM_PNG_FRAMES);
+    assert_int_equal(ft_anim_format_from_name("avi"), FT_ANIM_UNKNOWN);
+    assert_int_equal(ft_anim_format_from_name(NULL), FT_ANIM_UNKNOWN);
+    assert_string_equal(ft_anim_format_name(FT_ANIM_WEBP), "webp");
+    assert_string_equal(ft_anim_format_extension(FT_ANIM_MP4), ".mp4");
+    assert_string_equal(ft_anim_format_extension(FT_ANIM_PNG_FRAMES), "");
+    assert_true(ft_anim_format_supports_stdout(FT_ANIM_GIF));
+    assert_true(ft_anim_format_supports_stdout(FT_ANIM_MP4));
+    assert_false(ft_anim_format_supports_stdout(FT_ANIM_PNG_FRAMES));
+}
+
+/* ---- stdout ------------------------------------------------------------ */
+
+static void to_stdout(ft_anim_format f, const char *name)
+{
+    char path[512];
+    int fd, saved;
+    fflush(stdout);
+    path_in_tmp(path, sizeof path, name);
+    fd = open(path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    assert_true(fd >= 0);
+    saved = dup(STDOUT_FILENO);
+    dup2(fd, STDOUT_FILENO);
+    close(fd);
+    assert_int_equal(write_anim(f, "-", 80, 0, 0, W, H, 3, NF, NULL, 0), FT_OK);
+    fflush(stdout);
+    dup2(saved, STDOUT_FILENO);
+    close(saved);
+}
+
+static void test_stdout(void **state)
+{
+    char path[512];
+    gif_info gi;
+    av_info ai;
+    (void)state;
+    to_stdout(FT_ANIM_GIF, "out_gif");
+    path_in_tmp(path, sizeof path, "out_gif");
+    gif_decode(path, &gi);
+    assert_int_equal(gi.n, NF);
+    gif_free(&gi);
+    to_stdout(FT_ANIM_MP4, "out_mp4");
+    path_in_tmp(path, sizeof path, "out_mp4");
+    av_decode(path, W, H, &ai);
+    assert_int_equal(ai.n, NF);
+    assert_int_equal(ai.last_end_ms, NF * 40);
+}
+
+static int rm_entry(const char *p, const struct stat *sb, int flag,
+                    struct FTW *ftw)
+{
+    (void)sb;
+    (void)flag;
+    if (ftw->level > 0)
+        remove(p);
+    return 0;
+}
+
+int main(void)
+{
+    /* Start from an empty temporary folder. */
+    nftw(ft_test_tmpdir(), rm_entry, 16, FTW_DEPTH | FTW_PHYS);
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_formats),
+        cmocka_unit_test(test_invalid),
+        cmocka_unit_test(test_gif_roundtrip),
+        cmocka_unit_test(test_gif_delays_exact),
+        cmocka_unit_test(test_gif_merge_and_once),
+        cmocka_unit_test(test_gif_palettes),
+        cmocka_unit_test(test_mp4),
+        cmocka_unit_test(test_webm),
+        cmocka_unit_test(test_webp),
+        cmocka_unit_test(test_png_frames),
+        cmocka_unit_test(test_failed_encode_leaves_nothing),
+        cmocka_unit_test(test_stdout),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
