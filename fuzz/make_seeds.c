@@ -1,0 +1,375 @@
+/*
+ * Writes the seed corpora of the fuzz targets: every seed is made here, in
+ * code (no photo or landmark file from elsewhere). Run by the build:
+ *     ft_fuzz_seeds OUTDIR      -> OUTDIR/<target>/<seed>
+ * PNG variants go through libpng directly (palette, tRNS, 16-bit, 1-bit
+ * grey, grey+alpha, Adam7) and JPEG variants through libjpeg (grey,
+ * progressive, CMYK, restart markers, EXIF orientations), so the decoder
+ * paths the fuzzer starts from are all reachable.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <png.h>
+#include <setjmp.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include <jpeglib.h>
+#include <math.h>
+#include <zlib.h>
+
+#include "facetoon/facetoon.h"
+
+static const char *g_out;
+static int g_fail;
+
+static void put(const char *target, const char *name, const void *buf,
+                size_t len)
+{
+    char path[1024];
+    FILE *f;
+    snprintf(path, sizeof path, "%s/%s", g_out, target);
+    if (mkdir(path, 0755) != 0 && errno != EEXIST) {
+        perror(path);
+        g_fail = 1;
+        return;
+    }
+    snprintf(path, sizeof path, "%s/%s/%s", g_out, target, name);
+    f = fopen(path, "wb");
+    if (!f || fwrite(buf, 1, len, f) != len || fclose(f) != 0) {
+        perror(path);
+        g_fail = 1;
+    }
+}
+
+static void put_str(const char *target, const char *name, const char *s)
+{
+    put(target, name, s, strlen(s));
+}
+
+/* ---- PNG ------------------------------------------------------------- */
+
+typedef struct {
+    uint8_t *buf;
+    size_t len, cap;
+} sink;
+
+static void sink_write(png_structp png, png_bytep d, png_size_t n)
+{
+    sink *s = png_get_io_ptr(png);
+    if (s->len + n > s->cap) {
+        size_t cap = (s->len + n) * 2;
+        uint8_t *nb = realloc(s->buf, cap);
+        if (!nb)
+            png_error(png, "oom");
+        s->buf = nb;
+        s->cap = cap;
+    }
+    memcpy(s->buf + s->len, d, n);
+    s->len += n;
+}
+
+static void sink_flush(png_structp png) { (void)png; }
+
+/* w x h PNG of colour type ctype and bit depth; pixels from a pattern. */
+static void png_seed(const char *name, int w, int h, int ctype, int depth,
+                     int interlace, int trns)
+{
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL,
+                                              NULL, NULL);
+    png_infop info = png_create_info_struct(png);
+    sink s = {NULL, 0, 0};
+    int ch, y, x, rowbytes;
+    uint8_t *row;
+
+    if (setjmp(png_jmpbuf(png))) {
+        fprintf(stderr, "png seed %s failed\n", name);
+        g_fail = 1;
+        png_destroy_write_struct(&png, &info);
+        free(s.buf);
+        return;
+    }
+    png_set_write_fn(png, &s, sink_write, sink_flush);
+    png_set_IHDR(png, info, (png_uint_32)w, (png_uint_32)h, depth, ctype,
+                 interlace ? PNG_INTERLACE_ADAM7 : PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    if (ctype == PNG_COLOR_TYPE_PALETTE) {
+        png_color pal[16];
+        png_byte alpha[16];
+        int i;
+        for (i = 0; i < 16; i++) {
+            pal[i].red = (png_byte)(i * 16);
+            pal[i].green = (png_byte)(255 - i * 16);
+            pal[i].blue = (png_byte)(i * 5);
+            alpha[i] = (png_byte)(i * 17);
+        }
+        png_set_PLTE(png, info, pal, 16);
+        if (trns)
+            png_set_tRNS(png, info, alpha, 16, NULL);
+    } else if (trns) {
+        png_color_16 t;
+        memset(&t, 0, sizeof t);
+        t.gray = 0;
+        t.red = t.green = t.blue = 0;
+        png_set_tRNS(png, info, NULL, 0, &t);
+    }
+    png_write_info(png, info);
+    ch = ctype == PNG_COLOR_TYPE_GRAY || ctype == PNG_COLOR_TYPE_PALETTE ? 1
+         : ctype == PNG_COLOR_TYPE_GRAY_ALPHA ? 2
+         : ctype == PNG_COLOR_TYPE_RGB ? 3 : 4;
+    rowbytes = (w * ch * depth + 7) / 8;
+    row = calloc((size_t)rowbytes, 1);
+    {
+        int passes = png_set_interlace_handling(png), p;
+        for (p = 0; p < passes; p++)
+            for (y = 0; y < h; y++) {
+                for (x = 0; x < rowbytes; x++)
+                    row[x] = (uint8_t)((x * 7 + y * 13) ^ (x * y));
+                if (ctype == PNG_COLOR_TYPE_PALETTE && depth == 8)
+                    for (x = 0; x < rowbytes; x++)
+                        row[x] &= 15; /* 16-entry palette */
+                png_write_row(png, row);
+            }
+    }
+    png_write_end(png, info);
+    png_destroy_write_struct(&png, &info);
+    free(row);
+    put("image", name, s.buf, s.len);
+    free(s.buf);
+}
+
+/* ---- JPEG ------------------------------------------------------------ */
+
+/* Minimal little-endian TIFF/EXIF APP1 payload holding one Orientation. */
+static size_t exif_payload(uint8_t *p, int orientation)
+{
+    static const uint8_t head[] = {
+        'E', 'x', 'i', 'f', 0, 0,
+        'I', 'I', 42, 0, 8, 0, 0, 0,       /* TIFF header, IFD0 at 8 */
+        1, 0,                              /* one entry */
+        0x12, 0x01, 3, 0, 1, 0, 0, 0,      /* 0x0112 SHORT count 1 */
+    };
+    size_t n = sizeof head;
+    memcpy(p, head, n);
+    p[n++] = (uint8_t)orientation;
+    p[n++] = 0;
+    p[n++] = 0;
+    p[n++] = 0;
+    p[n++] = 0; /* next IFD = 0 */
+    p[n++] = 0;
+    p[n++] = 0;
+    p[n++] = 0;
+    return n;
+}
+
+static void jpeg_seed(const char *name, int w, int h, int comps,
+                      J_COLOR_SPACE cs, int progressive, int restart,
+                      int orientation, size_t truncate_to)
+{
+    struct jpeg_compress_struct c;
+    struct jpeg_error_mgr jerr;
+    unsigned char *out = NULL;
+    unsigned long outlen = 0;
+    JSAMPLE *row = malloc((size_t)w * (size_t)comps);
+    int x, k;
+
+    c.err = jpeg_std_error(&jerr);
+    jpeg_create_compress(&c);
+    jpeg_mem_dest(&c, &out, &outlen);
+    c.image_width = (JDIMENSION)w;
+    c.image_height = (JDIMENSION)h;
+    c.input_components = comps;
+    c.in_color_space = cs;
+    jpeg_set_defaults(&c);
+    jpeg_set_quality(&c, 60, TRUE);
+    if (progressive)
+        jpeg_simple_progression(&c);
+    if (restart)
+        c.restart_interval = 1;
+    jpeg_start_compress(&c, TRUE);
+    if (orientation) {
+        uint8_t app1[64];
+        size_t n = exif_payload(app1, orientation);
+        jpeg_write_marker(&c, JPEG_APP0 + 1, app1, (unsigned int)n);
+    }
+    while (c.next_scanline < c.image_height) {
+        int y = (int)c.next_scanline;
+        for (x = 0; x < w; x++)
+            for (k = 0; k < comps; k++)
+                row[x * comps + k] = (JSAMPLE)((x * 255 / w) ^ (y * 40 * (k + 1)));
+        jpeg_write_scanlines(&c, &row, 1);
+    }
+    jpeg_finish_compress(&c);
+    jpeg_destroy_compress(&c);
+    free(row);
+    put("image", name, out,
+        truncate_to && truncate_to < outlen ? truncate_to : outlen);
+    free(out);
+}
+
+static void image_seeds(void)
+{
+    png_seed("grey8.png", 7, 5, PNG_COLOR_TYPE_GRAY, 8, 0, 0);
+    png_seed("grey1.png", 9, 4, PNG_COLOR_TYPE_GRAY, 1, 0, 0);
+    png_seed("grey4_trns.png", 5, 5, PNG_COLOR_TYPE_GRAY, 4, 0, 1);
+    png_seed("greyalpha.png", 6, 3, PNG_COLOR_TYPE_GRAY_ALPHA, 8, 0, 0);
+    png_seed("rgb8.png", 8, 8, PNG_COLOR_TYPE_RGB, 8, 0, 0);
+    png_seed("rgb16.png", 4, 3, PNG_COLOR_TYPE_RGB, 16, 0, 0);
+    png_seed("rgba8_adam7.png", 11, 9, PNG_COLOR_TYPE_RGB_ALPHA, 8, 1, 0);
+    png_seed("palette_trns.png", 6, 6, PNG_COLOR_TYPE_PALETTE, 4, 0, 1);
+    png_seed("palette8.png", 3, 7, PNG_COLOR_TYPE_PALETTE, 8, 0, 0);
+    jpeg_seed("rgb.jpg", 16, 16, 3, JCS_RGB, 0, 0, 0, 0);
+    jpeg_seed("grey.jpg", 9, 11, 1, JCS_GRAYSCALE, 0, 0, 0, 0);
+    jpeg_seed("progressive.jpg", 17, 9, 3, JCS_RGB, 1, 0, 0, 0);
+    jpeg_seed("restart.jpg", 24, 8, 3, JCS_RGB, 0, 1, 0, 0);
+    jpeg_seed("cmyk.jpg", 8, 8, 4, JCS_CMYK, 0, 0, 0, 0);
+    jpeg_seed("exif6.jpg", 12, 6, 3, JCS_RGB, 0, 0, 6, 0);
+    jpeg_seed("exif3_grey.jpg", 5, 7, 1, JCS_GRAYSCALE, 0, 0, 3, 0);
+    jpeg_seed("exif8.jpg", 10, 4, 3, JCS_RGB, 0, 0, 8, 0);
+    jpeg_seed("truncated.jpg", 16, 16, 3, JCS_RGB, 0, 0, 0, 200);
+    /* A PNG whose header claims 100000 x 100000 pixels (CRC valid). */
+    {
+        static const uint8_t huge[] = {
+            0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n',
+            0, 0, 0, 13, 'I', 'H', 'D', 'R',
+            0x00, 0x01, 0x86, 0xA0, 0x00, 0x01, 0x86, 0xA0, 8, 2, 0, 0, 0,
+            0, 0, 0, 0, /* CRC, patched below */
+        };
+        uint8_t b[sizeof huge];
+        uLong crc;
+        memcpy(b, huge, sizeof b);
+        crc = crc32(0L, b + 12, 17);
+        b[29] = (uint8_t)(crc >> 24);
+        b[30] = (uint8_t)(crc >> 16);
+        b[31] = (uint8_t)(crc >> 8);
+        b[32] = (uint8_t)crc;
+        put("image", "huge_header.png", b, sizeof b);
+    }
+}
+
+/* ---- landmarks --------------------------------------------------------- */
+
+static void landmark_seeds(void)
+{
+    ft_landmarks lm[2];
+    ft_rect box = {90, 80, 120, 140};
+    char *s = NULL;
+    int i;
+    /* An ellipse of 68 points, face-like enough for the parser. */
+    for (i = 0; i < FT_NLANDMARKS; i++) {
+        double t = i * 6.283185307179586 / FT_NLANDMARKS;
+        lm[0].pt[i].x = (float)(150 + 60 * cos(t));
+        lm[0].pt[i].y = (float)(150 + 70 * sin(t));
+        lm[1].pt[i].x = lm[0].pt[i].x * 0.5f + 300.25f;
+        lm[1].pt[i].y = lm[0].pt[i].y * 0.5f + 10.5f;
+    }
+    if (ft_landmarks_format_pts(&lm[0], &s) == FT_OK)
+        put_str("landmarks", "face.pts", s);
+    free(s);
+    s = NULL;
+    if (ft_landmarks_format_json(lm, NULL, 2, &s) == FT_OK)
+        put_str("landmarks", "two_faces.json", s);
+    free(s);
+    s = NULL;
+    if (ft_landmarks_format_json(lm, &box, 1, &s) == FT_OK)
+        put_str("landmarks", "box.json", s);
+    free(s);
+    put_str("landmarks", "nan.pts",
+            "version: 1\nn_points: 68\n{\nnan 1\ninf -inf\n1e7 2\n}\n");
+    put_str("landmarks", "short.pts", "version: 1\nn_points: 3\n{\n1 2\n3 4\n5 6\n}\n");
+    put_str("landmarks", "empty_faces.json", "{\"faces\":[]}");
+    put_str("landmarks", "bad_point.json",
+            "{\"faces\":[{\"box\":[1,2,3],\"points\":[[1,2],[\"x\",3],[1e400,0]]}]}");
+}
+
+/* ---- CLI numbers ----------------------------------------------------- */
+
+static void cli_seeds(void)
+{
+    static const char *const vals[] = {
+        "12", "-3", "0", "1e9", "0x10", "nan", "inf", " 5", "5 ", "1.5",
+        "-0", "2147483648", "9223372036854775808", "1e-320", "+7", "",
+        "0.25", "3e", "--1", "1,5",
+    };
+    size_t i;
+    for (i = 0; i < sizeof vals / sizeof vals[0]; i++) {
+        char name[32], buf[64];
+        size_t n = strlen(vals[i]);
+        buf[0] = (char)(i % 8);
+        buf[1] = (char)((i * 3) % 8);
+        memcpy(buf + 2, vals[i], n);
+        snprintf(name, sizeof name, "num%02zu", i);
+        put("cli_numbers", name, buf, n + 2);
+    }
+}
+
+/* ---- cascades ---------------------------------------------------------- */
+
+static const char haar_xml[] =
+    "<?xml version=\"1.0\"?>\n<opencv_storage>\n"
+    "<cascade type_id=\"opencv-cascade-classifier\"><stageType>BOOST</stageType>\n"
+    "  <featureType>HAAR</featureType>\n  <height>24</height>\n  <width>24</width>\n"
+    "  <stageParams>\n    <maxWeakCount>2</maxWeakCount></stageParams>\n"
+    "  <featureParams>\n    <maxCatCount>0</maxCatCount></featureParams>\n"
+    "  <stageNum>2</stageNum>\n  <stages>\n"
+    "    <_>\n      <maxWeakCount>2</maxWeakCount>\n"
+    "      <stageThreshold>-1.5</stageThreshold>\n      <weakClassifiers>\n"
+    "        <_>\n          <internalNodes>\n            0 -1 0 -3.1e-02</internalNodes>\n"
+    "          <leafValues>\n            2.08 -2.21</leafValues></_>\n"
+    "        <_>\n          <internalNodes>\n            0 -1 1 1.2e-02</internalNodes>\n"
+    "          <leafValues>\n            -1.86 1.32</leafValues></_></weakClassifiers></_>\n"
+    "    <_>\n      <maxWeakCount>1</maxWeakCount>\n"
+    "      <stageThreshold>-0.5</stageThreshold>\n      <weakClassifiers>\n"
+    "        <_>\n          <internalNodes>\n            0 -1 2 2.1e-02</internalNodes>\n"
+    "          <leafValues>\n            -1.5 1.06</leafValues></_></weakClassifiers></_></stages>\n"
+    "  <features>\n"
+    "    <_>\n      <rects>\n        <_>\n          6 4 12 9 -1.</_>\n"
+    "        <_>\n          6 7 12 3 3.</_></rects></_>\n"
+    "    <_>\n      <rects>\n        <_>\n          6 4 12 7 -1.</_>\n"
+    "        <_>\n          10 4 4 7 3.</_></rects></_>\n"
+    "    <_>\n      <rects>\n        <_>\n          3 9 18 9 -1.</_>\n"
+    "        <_>\n          3 12 18 3 3.</_></rects>\n      <tilted>0</tilted></_></features></cascade>\n"
+    "</opencv_storage>\n";
+
+static const char lbp_xml[] =
+    "<?xml version=\"1.0\"?>\n<opencv_storage>\n"
+    "<cascade type_id=\"opencv-cascade-classifier\">\n  <stageType>BOOST</stageType>\n"
+    "  <featureType>LBP</featureType>\n  <height>24</height>\n  <width>24</width>\n"
+    "  <stageParams>\n    <maxWeakCount>1</maxWeakCount></stageParams>\n"
+    "  <featureParams>\n    <maxCatCount>256</maxCatCount></featureParams>\n"
+    "  <stageNum>1</stageNum>\n  <stages>\n    <_>\n      <maxWeakCount>1</maxWeakCount>\n"
+    "      <stageThreshold>-0.75</stageThreshold>\n      <weakClassifiers>\n"
+    "        <_>\n          <internalNodes>\n"
+    "            0 -1 0 -67130709 -21569 -1426120013 -1275125205 -21585\n"
+    "            -16385 587145899 -24005</internalNodes>\n"
+    "          <leafValues>\n            -0.65 0.88</leafValues></_></weakClassifiers></_></stages>\n"
+    "  <features>\n    <_>\n      <rect>\n        0 0 3 5</rect></_></features></cascade>\n"
+    "</opencv_storage>\n";
+
+static void cascade_seeds(void)
+{
+    put_str("detector", "haar.xml", haar_xml);
+    put_str("detector", "lbp.xml", lbp_xml);
+    put_str("detector", "not_cascade.xml", "<?xml version=\"1.0\"?><opencv_storage/>");
+    put_str("detector", "broken.xml", "<opencv_storage><cascade><stageNum>99999999");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc != 2) {
+        fprintf(stderr, "usage: %s OUTDIR\n", argv[0]);
+        return 2;
+    }
+    g_out = argv[1];
+    if (mkdir(g_out, 0755) != 0 && errno != EEXIST) {
+        perror(g_out);
+        return 1;
+    }
+    image_seeds();
+    landmark_seeds();
+    cli_seeds();
+    cascade_seeds();
+    return g_fail;
+}

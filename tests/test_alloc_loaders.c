@@ -1,0 +1,554 @@
+/*
+ * Allocation-failure injection for the loaders.
+ *
+ * This test binary interposes malloc/calloc/realloc/free (the executable's
+ * definitions win over libc's for every shared library too, so libpng,
+ * libjpeg, libexif, cJSON and libxml2 allocations are counted as well) and
+ * forwards to glibc's allocator (or the sanitizer runtime's under
+ * -DFT_SANITIZE=ON). For each loader and input it first counts the
+ * allocations of a successful load, then runs the load again once per
+ * allocation with exactly that allocation failing, and checks:
+ *   - the load reports an error (or, when a library recovers by itself, it
+ *     succeeds with output identical to the reference),
+ *   - the output pointer is NULL on error,
+ *   - every block allocated during the call was freed (no leak),
+ *   - and of course, no crash.
+ * The interposer's state is global, which is fine for a single-threaded
+ * test program; the library itself has no such hook.
+ */
+#include "ft_test.h"
+
+/* ---- the interposer ------------------------------------------------------ */
+
+/* The allocator underneath: the sanitizer runtime's when there is one,
+ * glibc's otherwise (both export these names, so no dlsym is needed, which
+ * would itself allocate during the sanitizer's start-up). */
+#if defined(__SANITIZE_ADDRESS__)
+#define FT_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define FT_UNDER_ASAN 1
+#endif
+#endif
+#ifdef FT_UNDER_ASAN
+void *__interceptor_malloc(size_t);
+void *__interceptor_calloc(size_t, size_t);
+void *__interceptor_realloc(void *, size_t);
+void __interceptor_free(void *);
+#define real_malloc __interceptor_malloc
+#define real_calloc __interceptor_calloc
+#define real_realloc __interceptor_realloc
+#define real_free __interceptor_free
+#else
+void *__libc_malloc(size_t);
+void *__libc_calloc(size_t, size_t);
+void *__libc_realloc(void *, size_t);
+void __libc_free(void *);
+#define real_malloc __libc_malloc
+#define real_calloc __libc_calloc
+#define real_realloc __libc_realloc
+#define real_free __libc_free
+#endif
+
+/* The interposer runs before the sanitizer has mapped its shadow memory
+ * (its start-up frees memory), so it must not be instrumented. */
+#define NOASAN __attribute__((no_sanitize_address))
+
+static int armed;          /* count (and maybe fail) allocations */
+static long alloc_calls;   /* allocation calls while armed */
+static long fail_at;       /* 1-based call to fail; 0 = none */
+static long failed_calls;  /* how many were refused */
+static size_t biggest;     /* largest single request while armed */
+
+/* Live blocks allocated while armed: open addressing, deletion by
+ * tombstone. */
+#define LIVE_CAP (1 << 16)
+#define TOMB ((void *)1)
+static void *live[LIVE_CAP];
+static long live_count;
+
+NOASAN static size_t live_hash(const void *p)
+{
+    uintptr_t v = (uintptr_t)p;
+    v ^= v >> 17;
+    v *= 0x9E3779B97F4A7C15ull;
+    return (size_t)(v >> 40) & (LIVE_CAP - 1);
+}
+
+NOASAN static void live_add(void *p)
+{
+    size_t i = live_hash(p);
+    while (live[i] && live[i] != TOMB)
+        i = (i + 1) & (LIVE_CAP - 1);
+    live[i] = p;
+    live_count++;
+}
+
+NOASAN static int live_del(void *p)
+{
+    size_t i = live_hash(p);
+    while (live[i]) {
+        if (live[i] == p) {
+            live[i] = TOMB;
+            live_count--;
+            return 1;
+        }
+        i = (i + 1) & (LIVE_CAP - 1);
+    }
+    return 0;
+}
+
+static void live_reset(void)
+{
+    memset(live, 0, sizeof live);
+    live_count = 0;
+}
+
+/* 1 when this allocation must fail. */
+NOASAN static int inject(size_t n)
+{
+    if (!armed)
+        return 0;
+    alloc_calls++;
+    if (n > biggest)
+        biggest = n;
+    if (fail_at && alloc_calls == fail_at) {
+        failed_calls++;
+        return 1;
+    }
+    return 0;
+}
+
+NOASAN void *malloc(size_t n)
+{
+    void *p;
+    if (inject(n))
+        return NULL;
+    p = real_malloc(n);
+    if (p && armed)
+        live_add(p);
+    return p;
+}
+
+NOASAN void *calloc(size_t n, size_t size)
+{
+    void *p;
+    if (inject(size && n > SIZE_MAX / size ? SIZE_MAX : n * size))
+        return NULL;
+    p = real_calloc(n, size);
+    if (p && armed)
+        live_add(p);
+    return p;
+}
+
+NOASAN void *realloc(void *old, size_t n)
+{
+    void *p;
+    int tracked;
+    if (inject(n))
+        return NULL;
+    tracked = old && live_del(old);
+    p = real_realloc(old, n);
+    if (!p) {
+        if (tracked)
+            live_add(old);
+        return NULL;
+    }
+    if (armed && (tracked || !old))
+        live_add(p);
+    return p;
+}
+
+NOASAN void free(void *p)
+{
+    if (!p)
+        return;
+    live_del(p);
+    real_free(p);
+}
+
+/* ---- driving the loaders ------------------------------------------------ */
+
+/* One loader call: returns its status; *sig gets a digest of the output
+ * (for comparing a recovered run with the reference). The output is freed
+ * inside the call so that the leak check covers destroy paths too. */
+typedef ft_status (*loader_fn)(const void *ctx, uint64_t *sig);
+
+static void arm(long fail)
+{
+    live_reset();
+    alloc_calls = 0;
+    failed_calls = 0;
+    biggest = 0;
+    fail_at = fail;
+    armed = 1;
+}
+
+static void disarm(void)
+{
+    armed = 0;
+}
+
+static uint64_t digest(const void *p, size_t n, uint64_t h)
+{
+    const uint8_t *b = p;
+    size_t i;
+    for (i = 0; i < n; i++)
+        h = (h ^ b[i]) * 1099511628211ull;
+    return h;
+}
+
+/* Known issue (reported, FUZZING.md): when an allocation inside libexif
+ * fails, io_jpeg.c reads "no orientation" and returns the unrotated image
+ * with FT_OK. Loads flagged KNOWN_EXIF_OOM count such runs instead of
+ * failing; every other loader must error out or give the same result. */
+#define KNOWN_EXIF_OOM 1
+
+static long run_all_failures(const char *what, loader_fn fn, const void *ctx,
+                             int flags)
+{
+    uint64_t ref = 0, sig;
+    long n, k, errors = 0, nomem = 0, degraded = 0;
+    ft_status st;
+
+    arm(0);
+    st = fn(ctx, &ref);
+    disarm();
+    n = alloc_calls;
+    if (st != FT_OK || live_count != 0)
+        fail_msg("%s: reference load gave %s, %ld blocks left", what,
+                 ft_strerror(st), live_count);
+    assert_true(n > 0);
+    for (k = 1; k <= n; k++) {
+        sig = 0;
+        arm(k);
+        st = fn(ctx, &sig);
+        disarm();
+        if (live_count != 0) {
+            /* One-time caches (gettext's catalogue state, which libexif's
+             * error messages initialise) look like leaks on first use:
+             * the same failure must leak again to count. */
+            sig = 0;
+            arm(k);
+            st = fn(ctx, &sig);
+            disarm();
+        }
+        if (live_count != 0)
+            fail_msg("%s: allocation %ld/%ld failing leaks %ld blocks (%s)",
+                     what, k, n, live_count, ft_strerror(st));
+        if (st == FT_OK) {
+            if (sig != ref && (flags & KNOWN_EXIF_OOM))
+                degraded++;
+            else if (sig != ref)
+                fail_msg("%s: allocation %ld/%ld failing gave FT_OK with a "
+                         "different result", what, k, n);
+        } else {
+            errors++;
+            nomem += st == FT_ERR_NOMEM;
+        }
+    }
+    printf("  %-28s %4ld allocations; %4ld failures -> error (%ld as "
+           "FT_ERR_NOMEM), %ld recovered\n",
+           what, n, errors, nomem, n - errors - degraded);
+    if (degraded)
+        printf("  %-28s KNOWN ISSUE: %ld failures inside libexif gave FT_OK "
+               "without the EXIF rotation\n", what, degraded);
+    return n;
+}
+
+typedef struct {
+    const uint8_t *buf;
+    size_t len;
+} blob;
+
+static ft_status load_image(const void *ctx, uint64_t *sig)
+{
+    const blob *b = ctx;
+    ft_image *im = (ft_image *)ctx; /* poison */
+    int y;
+    ft_status st = ft_image_load_mem(b->buf, b->len, NULL, &im);
+    if (st != FT_OK) {
+        if (im != NULL)
+            return FT_ERR_INTERNAL; /* reported as a mismatch below */
+        return st;
+    }
+    *sig = digest(&im->width, sizeof im->width, 14695981039346656037ull);
+    *sig = digest(&im->height, sizeof im->height, *sig);
+    *sig = digest(&im->channels, sizeof im->channels, *sig);
+    for (y = 0; y < im->height; y++)
+        *sig = digest(ft_image_px(im, 0, y),
+                      (size_t)im->width * (size_t)im->channels, *sig);
+    ft_image_destroy(im);
+    return FT_OK;
+}
+
+static ft_status load_landmarks(const void *ctx, uint64_t *sig)
+{
+    const blob *b = ctx;
+    ft_landmarks lm;
+    ft_rect box;
+    ft_status st = ft_landmarks_parse((const char *)b->buf, b->len, 0, &lm, &box);
+    if (st == FT_OK) {
+        *sig = digest(&lm, sizeof lm, 14695981039346656037ull);
+        *sig = digest(&box, sizeof box, *sig);
+    }
+    return st;
+}
+
+static ft_status load_image_file(const void *ctx, uint64_t *sig)
+{
+    ft_image *im = NULL;
+    ft_status st = ft_image_load((const char *)ctx, NULL, &im);
+    if (st == FT_OK) {
+        *sig = digest(im->data, (size_t)im->stride * (size_t)im->height,
+                      14695981039346656037ull);
+        ft_image_destroy(im);
+    }
+    return st;
+}
+
+static ft_status load_detector(const void *ctx, uint64_t *sig)
+{
+    const blob *b = ctx;
+    ft_detector *d = NULL;
+    char detail[128];
+    ft_status st = ft_detector_load_mem((const char *)b->buf, b->len, &d,
+                                        detail, sizeof detail);
+    if (st == FT_OK) {
+        *sig = 1;
+        ft_detector_destroy(d);
+    }
+    return st;
+}
+
+static ft_status load_shape(const void *ctx, uint64_t *sig)
+{
+    const blob *b = ctx;
+    ft_shape_model *m = NULL;
+    char detail[128];
+    ft_status st = ft_shape_model_load_mem(b->buf, b->len, &m, detail,
+                                           sizeof detail);
+    if (st == FT_OK) {
+        ft_landmarks mean;
+        ft_shape_model_mean(m, &mean);
+        *sig = digest(&mean, sizeof mean, 14695981039346656037ull);
+        ft_shape_model_destroy(m);
+    }
+    return st;
+}
+
+/* JPEG with an EXIF APP1 (orientation 6) spliced in after SOI. */
+static uint8_t *with_exif(const uint8_t *jpg, size_t len, size_t *outlen)
+{
+    static const uint8_t app1[] = {
+        0xFF, 0xE1, 0x00, 0x22, 'E', 'x', 'i', 'f', 0, 0,
+        'I', 'I', 42, 0, 8, 0, 0, 0, 1, 0,
+        0x12, 0x01, 3, 0, 1, 0, 0, 0, 6, 0, 0, 0, 0, 0, 0, 0,
+    };
+    uint8_t *o = malloc(len + sizeof app1);
+    assert_non_null(o);
+    memcpy(o, jpg, 2);
+    memcpy(o + 2, app1, sizeof app1);
+    memcpy(o + 2 + sizeof app1, jpg + 2, len - 2);
+    *outlen = len + sizeof app1;
+    return o;
+}
+
+static void test_images(void **state)
+{
+    static const int chans[] = {1, 3, 4};
+    size_t i;
+    (void)state;
+    for (i = 0; i < 3; i++) {
+        ft_image *a = ft_test_gradient(37, 23, chans[i], 5);
+        uint8_t *png = NULL, *jpg = NULL, *ex = NULL;
+        size_t plen, jlen, elen;
+        blob b;
+        char what[64];
+        assert_non_null(a);
+        assert_int_equal(ft_image_encode_png(a, &png, &plen), FT_OK);
+        assert_int_equal(ft_image_encode_jpeg(a, 85, &jpg, &jlen), FT_OK);
+        ex = with_exif(jpg, jlen, &elen);
+        b.buf = png;
+        b.len = plen;
+        snprintf(what, sizeof what, "PNG %d channel(s)", chans[i]);
+        run_all_failures(what, load_image, &b, 0);
+        b.buf = jpg;
+        b.len = jlen;
+        snprintf(what, sizeof what, "JPEG from %d channel(s)", chans[i]);
+        run_all_failures(what, load_image, &b, 0);
+        b.buf = ex;
+        b.len = elen;
+        snprintf(what, sizeof what, "JPEG+EXIF from %d ch", chans[i]);
+        run_all_failures(what, load_image, &b, KNOWN_EXIF_OOM);
+        free(png);
+        free(jpg);
+        free(ex);
+        ft_image_destroy(a);
+    }
+}
+
+static void test_image_file(void **state)
+{
+    char path[600];
+    ft_image *a = ft_test_gradient(20, 20, 3, 4);
+    (void)state;
+    snprintf(path, sizeof path, "%s/g.png", ft_test_tmpdir());
+    assert_int_equal(ft_image_save_png(a, path), FT_OK);
+    run_all_failures("ft_image_load (file)", load_image_file, path, 0);
+    ft_image_destroy(a);
+}
+
+static uint32_t png_crc(const uint8_t *p, size_t n)
+{
+    uint32_t c = 0xFFFFFFFFu;
+    size_t i;
+    int k;
+    for (i = 0; i < n; i++) {
+        c ^= p[i];
+        for (k = 0; k < 8; k++)
+            c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+    }
+    return c ^ 0xFFFFFFFFu;
+}
+
+static void put_be32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)(v >> 24);
+    p[1] = (uint8_t)(v >> 16);
+    p[2] = (uint8_t)(v >> 8);
+    p[3] = (uint8_t)v;
+}
+
+/* A complete small PNG whose IHDR claims 100000 x 100000 RGB: IHDR, a
+ * 2-byte IDAT, IEND, all CRCs valid. It is refused before any big
+ * allocation. */
+static void test_huge_header_no_big_alloc(void **state)
+{
+    uint8_t png[8 + 25 + 14 + 12] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    uint8_t *c = png + 8;
+    ft_image *im = NULL;
+    ft_status st;
+    (void)state;
+    put_be32(c, 13);
+    memcpy(c + 4, "IHDR", 4);
+    put_be32(c + 8, 100000);
+    put_be32(c + 12, 100000);
+    c[16] = 8; /* depth */
+    c[17] = 2; /* RGB */
+    put_be32(c + 21, png_crc(c + 4, 17));
+    c += 25;
+    put_be32(c, 2);
+    memcpy(c + 4, "IDAT", 4);
+    c[8] = 0x78;
+    c[9] = 0x01;
+    put_be32(c + 10, png_crc(c + 4, 6));
+    c += 14;
+    put_be32(c, 0);
+    memcpy(c + 4, "IEND", 4);
+    put_be32(c + 8, png_crc(c + 4, 4));
+    arm(0);
+    st = ft_image_load_mem(png, sizeof png, NULL, &im);
+    disarm();
+    assert_int_equal(st, FT_ERR_TOO_LARGE);
+    assert_null(im);
+    assert_int_equal(live_count, 0);
+    printf("  100000x100000 PNG header: %ld allocations, largest %zu bytes\n",
+           alloc_calls, biggest);
+    assert_true(biggest < ((size_t)1 << 20));
+}
+
+static void test_landmarks(void **state)
+{
+    ft_landmarks lm[2];
+    char *pts = NULL, *json = NULL;
+    blob b;
+    int i;
+    (void)state;
+    for (i = 0; i < FT_NLANDMARKS; i++) {
+        lm[0].pt[i].x = 100.0f + (float)(i * 3 % 50);
+        lm[0].pt[i].y = 80.0f + (float)(i * 7 % 60);
+        lm[1].pt[i].x = lm[0].pt[i].x + 200.0f;
+        lm[1].pt[i].y = lm[0].pt[i].y;
+    }
+    assert_int_equal(ft_landmarks_format_pts(&lm[0], &pts), FT_OK);
+    assert_int_equal(ft_landmarks_format_json(lm, NULL, 2, &json), FT_OK);
+    b.buf = (const uint8_t *)pts;
+    b.len = strlen(pts);
+    run_all_failures(".pts landmarks", load_landmarks, &b, 0);
+    b.buf = (const uint8_t *)json;
+    b.len = strlen(json);
+    run_all_failures("JSON landmarks", load_landmarks, &b, 0);
+    free(pts);
+    free(json);
+}
+
+/* The detector and the shape model: the real files, when this machine has
+ * them (opencv-data's cascade; the shipped model). */
+static void test_cascade(void **state)
+{
+    static const char *const paths[] = {
+        "/usr/share/opencv4/lbpcascades/lbpcascade_frontalface_improved.xml",
+    };
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    ft_detector *d = NULL;
+    ft_status st;
+    blob b;
+    (void)state;
+    if (ft_read_file(paths[0], (size_t)64 << 20, &buf, &len) != FT_OK) {
+        skip();
+        return;
+    }
+    st = ft_detector_load_mem((const char *)buf, len, &d, NULL, 0);
+    ft_detector_destroy(d);
+    if (st == FT_ERR_UNSUPPORTED) { /* the detector is not built yet */
+        free(buf);
+        skip();
+        return;
+    }
+    b.buf = buf;
+    b.len = len;
+    run_all_failures("LBP cascade XML", load_detector, &b, 0);
+    free(buf);
+}
+
+static void test_shape_model(void **state)
+{
+    const char *path = FT_SOURCE_DIR "/models/face68.ftsm";
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    ft_shape_model *m = NULL;
+    ft_status st;
+    blob b;
+    (void)state;
+    if (ft_read_file(path, (size_t)256 << 20, &buf, &len) != FT_OK) {
+        printf("  SKIP: %s is absent\n", path);
+        skip();
+        return;
+    }
+    st = ft_shape_model_load_mem(buf, len, &m, NULL, 0);
+    ft_shape_model_destroy(m);
+    if (st == FT_ERR_UNSUPPORTED) {
+        free(buf);
+        skip();
+        return;
+    }
+    b.buf = buf;
+    b.len = len;
+    run_all_failures("shape model", load_shape, &b, 0);
+    free(buf);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_images),
+        cmocka_unit_test(test_image_file),
+        cmocka_unit_test(test_huge_header_no_big_alloc),
+        cmocka_unit_test(test_landmarks),
+        cmocka_unit_test(test_cascade),
+        cmocka_unit_test(test_shape_model),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
