@@ -1,0 +1,697 @@
+/* Caricature maps: Brennan exaggeration (piecewise affine over a Delaunay
+ * mesh with a fixed border ring) followed by the trapezoid mapping (closed
+ * form, row-wise monotone). See include/facetoon/caricature.h for the maths. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "facetoon/caricature.h"
+#include "../core/ft_internal.h"
+
+#define FT__RING 20                 /* fixed points on the border ellipse */
+#define FT__NFACE 60                /* mesh vertices from the landmarks (0-59) */
+#define FT__MAXV (FT__NFACE + FT__RING + 4 + 3)
+#define FT__MAXT (4 * FT__MAXV)
+
+void ft_caricature_opts_init(ft_caricature_opts *o)
+{
+    if (!o)
+        return;
+    memset(o, 0, sizeof *o);
+    o->exaggerate = 1.0f;
+    o->trapezoid = FT_TRAPEZOID_NONE;
+    o->trapezoid_amount = 0.3f;
+    o->trapezoid_shrink = 0;
+    o->falloff = 1.0f;
+}
+
+void ft_caricature_points(const ft_landmarks *face,
+                          const ft_landmarks *mean_aligned, float k,
+                          ft_landmarks *out)
+{
+    int i;
+    if (!face || !out)
+        return;
+    if (!mean_aligned) {
+        *out = *face;
+        return;
+    }
+    for (i = 0; i < FT_NLANDMARKS; i++) {
+        ft_point m = mean_aligned->pt[i], p = face->pt[i];
+        out->pt[i].x = m.x + k * (p.x - m.x);
+        out->pt[i].y = m.y + k * (p.y - m.y);
+    }
+}
+
+ft_status ft_trapezoid_parse(const char *spec, ft_caricature_opts *o)
+{
+    char name[32];
+    const char *colon;
+    size_t n;
+    ft_caricature_opts t;
+    if (!spec || !o)
+        return FT_ERR_INVALID_ARG;
+    t = *o;
+    colon = strchr(spec, ':');
+    n = colon ? (size_t)(colon - spec) : strlen(spec);
+    if (n == 0 || n >= sizeof name)
+        return FT_ERR_INVALID_ARG;
+    memcpy(name, spec, n);
+    name[n] = '\0';
+    if (strcmp(name, "none") == 0) {
+        t.trapezoid = FT_TRAPEZOID_NONE;
+    } else {
+        const char *dash = strchr(name, '-');
+        size_t base = dash ? (size_t)(dash - name) : n;
+        if (base == 7 && strncmp(name, "upright", 7) == 0)
+            t.trapezoid = FT_TRAPEZOID_UPRIGHT;
+        else if (base == 8 && strncmp(name, "inverted", 8) == 0)
+            t.trapezoid = FT_TRAPEZOID_INVERTED;
+        else
+            return FT_ERR_INVALID_ARG;
+        if (dash) {
+            if (strcmp(dash + 1, "shrink") == 0)
+                t.trapezoid_shrink = 1;
+            else if (strcmp(dash + 1, "stretch") == 0)
+                t.trapezoid_shrink = 0;
+            else
+                return FT_ERR_INVALID_ARG;
+        }
+    }
+    if (colon) {
+        char *end;
+        double a = strtod(colon + 1, &end);
+        if (end == colon + 1 || *end || !isfinite(a))
+            return FT_ERR_INVALID_ARG;
+        if (a < 0.0 || a > 1.0)
+            return FT_ERR_RANGE;
+        t.trapezoid_amount = (float)a;
+    }
+    *o = t;
+    return FT_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Delaunay triangulation (Bowyer-Watson; fewer than 100 points)            */
+/* ------------------------------------------------------------------------ */
+
+typedef struct ft__tri {
+    int v[3];
+    double cx, cy, r2;
+} ft__tri;
+
+static int ft__circum(const double *px, const double *py, ft__tri *t)
+{
+    double ax = px[t->v[0]], ay = py[t->v[0]];
+    double bx = px[t->v[1]], by = py[t->v[1]];
+    double cx = px[t->v[2]], cy = py[t->v[2]];
+    double d = 2.0 * (ax * (by - cy) + bx * (cy - ay) + cx * (ay - by));
+    double a2 = ax * ax + ay * ay, b2 = bx * bx + by * by, c2 = cx * cx + cy * cy;
+    if (fabs(d) < 1e-12)
+        return 0;
+    t->cx = (a2 * (by - cy) + b2 * (cy - ay) + c2 * (ay - by)) / d;
+    t->cy = (a2 * (cx - bx) + b2 * (ax - cx) + c2 * (bx - ax)) / d;
+    t->r2 = (ax - t->cx) * (ax - t->cx) + (ay - t->cy) * (ay - t->cy);
+    return 1;
+}
+
+/* Triangulate points 0..n-1 (px/py have room for n + 3). Returns the
+ * triangle count (counter-clockwise in image coordinates is not assumed), or
+ * -1 on a degenerate configuration. */
+static int ft__delaunay(double *px, double *py, int n, ft__tri *tris)
+{
+    double minx = px[0], maxx = px[0], miny = py[0], maxy = py[0], d, mx, my;
+    int i, j, k, nt, s0 = n, s1 = n + 1, s2 = n + 2;
+    static const int eidx[3][2] = {{0, 1}, {1, 2}, {2, 0}};
+
+    for (i = 1; i < n; i++) {
+        minx = px[i] < minx ? px[i] : minx;
+        maxx = px[i] > maxx ? px[i] : maxx;
+        miny = py[i] < miny ? py[i] : miny;
+        maxy = py[i] > maxy ? py[i] : maxy;
+    }
+    d = (maxx - minx > maxy - miny ? maxx - minx : maxy - miny) + 1.0;
+    mx = 0.5 * (minx + maxx);
+    my = 0.5 * (miny + maxy);
+    px[s0] = mx - 20 * d;
+    py[s0] = my - d;
+    px[s1] = mx + 20 * d;
+    py[s1] = my - d;
+    px[s2] = mx;
+    py[s2] = my + 20 * d;
+    tris[0].v[0] = s0;
+    tris[0].v[1] = s1;
+    tris[0].v[2] = s2;
+    if (!ft__circum(px, py, &tris[0]))
+        return -1;
+    nt = 1;
+
+    for (i = 0; i < n; i++) {
+        int edges[FT__MAXT * 3][2], ne = 0, bad[FT__MAXT], nb = 0;
+        for (j = 0; j < nt; j++) {
+            double dx = px[i] - tris[j].cx, dy = py[i] - tris[j].cy;
+            if (dx * dx + dy * dy < tris[j].r2 * (1.0 + 1e-12))
+                bad[nb++] = j;
+        }
+        /* boundary of the cavity: edges of bad triangles not shared */
+        for (j = 0; j < nb; j++) {
+            for (k = 0; k < 3; k++) {
+                int a = tris[bad[j]].v[eidx[k][0]], b = tris[bad[j]].v[eidx[k][1]];
+                int m, shared = 0;
+                for (m = 0; m < nb && !shared; m++) {
+                    int q;
+                    if (m == j)
+                        continue;
+                    for (q = 0; q < 3; q++) {
+                        int c = tris[bad[m]].v[eidx[q][0]], e = tris[bad[m]].v[eidx[q][1]];
+                        if ((c == a && e == b) || (c == b && e == a)) {
+                            shared = 1;
+                            break;
+                        }
+                    }
+                }
+                if (!shared) {
+                    edges[ne][0] = a;
+                    edges[ne][1] = b;
+                    ne++;
+                }
+            }
+        }
+        /* remove bad triangles (descending order keeps indices valid) */
+        for (j = nb - 1; j >= 0; j--)
+            tris[bad[j]] = tris[--nt];
+        for (j = 0; j < ne; j++) {
+            if (nt >= FT__MAXT)
+                return -1;
+            tris[nt].v[0] = edges[j][0];
+            tris[nt].v[1] = edges[j][1];
+            tris[nt].v[2] = i;
+            if (!ft__circum(px, py, &tris[nt]))
+                continue; /* collinear sliver: the point lay on the edge */
+            nt++;
+        }
+    }
+    /* drop triangles touching the super triangle */
+    for (j = nt - 1; j >= 0; j--)
+        if (tris[j].v[0] >= n || tris[j].v[1] >= n || tris[j].v[2] >= n)
+            tris[j] = tris[--nt];
+    return nt;
+}
+
+static double ft__orient(const double *px, const double *py, const int *v)
+{
+    return (px[v[1]] - px[v[0]]) * (py[v[2]] - py[v[0]]) -
+           (py[v[1]] - py[v[0]]) * (px[v[2]] - px[v[0]]);
+}
+
+/* ------------------------------------------------------------------------ */
+/* Face frame                                                               */
+/* ------------------------------------------------------------------------ */
+
+typedef struct ft__frame {
+    double cx, cy, hw, hh;          /* face rectangle: centre, half sizes */
+} ft__frame;
+
+static int ft__face_frame(const ft_landmarks *f, ft__frame *fr)
+{
+    double minx = 1e30, maxx = -1e30, miny = 1e30, maxy = -1e30, top;
+    int i;
+    for (i = 0; i < FT_NLANDMARKS; i++) {
+        double x = f->pt[i].x, y = f->pt[i].y;
+        if (!isfinite(x) || !isfinite(y))
+            return 0;
+        minx = x < minx ? x : minx;
+        maxx = x > maxx ? x : maxx;
+        miny = y < miny ? y : miny;
+        maxy = y > maxy ? y : maxy;
+    }
+    if (maxx - minx < 4.0 || maxy - miny < 4.0)
+        return 0;
+    /* the landmarks stop at the brows: the forehead adds about half the
+     * brow-to-chin height */
+    top = miny - 0.45 * (maxy - miny);
+    fr->cx = 0.5 * (minx + maxx);
+    fr->hw = 0.5 * (maxx - minx);
+    fr->cy = 0.5 * (top + maxy);
+    fr->hh = 0.5 * (maxy - top);
+    return 1;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Brennan mesh                                                             */
+/* ------------------------------------------------------------------------ */
+
+typedef struct ft__mesh {
+    int nv, nt;
+    double sx[FT__MAXV], sy[FT__MAXV];   /* source positions */
+    double dx[FT__MAXV], dy[FT__MAXV];   /* destination (caricatured) */
+    int lm[FT__MAXV];                    /* landmark index, -1 = fixed */
+    int moving[FT__MAXV];
+    ft__tri t[FT__MAXT];
+} ft__mesh;
+
+/* Build the mesh for displacement scale lam (effective k = 1 + lam (k-1)).
+ * Returns 1 when no triangle flips, 0 when one does, -1 on failure. */
+static int ft__mesh_build(const ft_landmarks *face, const ft_landmarks *mean,
+                          float k, double lam, const ft__frame *fr, double fall,
+                          int W, int H, ft__mesh *m)
+{
+    int i, j, nv = 0;
+    double ke = 1.0 + lam * (k - 1.0), rx, ry, bx0, by0, bx1, by1;
+    double tx[FT__MAXV + 3], ty[FT__MAXV + 3];
+
+    for (i = 0; i < FT__NFACE; i++) {
+        double x = face->pt[i].x, y = face->pt[i].y, dup = 0;
+        for (j = 0; j < nv; j++)
+            if (fabs(m->sx[j] - x) < 0.5 && fabs(m->sy[j] - y) < 0.5)
+                dup = 1;
+        if (dup)
+            continue; /* coincident landmark: follows the mesh */
+        m->sx[nv] = x;
+        m->sy[nv] = y;
+        m->dx[nv] = mean->pt[i].x + ke * (x - mean->pt[i].x);
+        m->dy[nv] = mean->pt[i].y + ke * (y - mean->pt[i].y);
+        m->lm[nv] = i;
+        m->moving[nv] = fabs(m->dx[nv] - x) > 1e-9 || fabs(m->dy[nv] - y) > 1e-9;
+        nv++;
+    }
+    /* fixed ring around the face, and an enclosing rectangle */
+    rx = fr->hw * (1.0 + fall);
+    ry = fr->hh * (1.0 + fall);
+    for (i = 0; i < FT__RING; i++) {
+        double a = 2.0 * 3.14159265358979323846 * i / FT__RING;
+        m->sx[nv] = m->dx[nv] = fr->cx + rx * cos(a);
+        m->sy[nv] = m->dy[nv] = fr->cy + ry * sin(a);
+        m->lm[nv] = -1;
+        m->moving[nv] = 0;
+        nv++;
+    }
+    bx0 = fr->cx - rx - 2.0;
+    bx1 = fr->cx + rx + 2.0;
+    by0 = fr->cy - ry - 2.0;
+    by1 = fr->cy + ry + 2.0;
+    bx0 = bx0 < -1.0 ? bx0 : -1.0;
+    by0 = by0 < -1.0 ? by0 : -1.0;
+    bx1 = bx1 > W ? bx1 : W;
+    by1 = by1 > H ? by1 : H;
+    {
+        double cxs[4] = {bx0, bx1, bx1, bx0}, cys[4] = {by0, by0, by1, by1};
+        for (i = 0; i < 4; i++) {
+            m->sx[nv] = m->dx[nv] = cxs[i];
+            m->sy[nv] = m->dy[nv] = cys[i];
+            m->lm[nv] = -1;
+            m->moving[nv] = 0;
+            nv++;
+        }
+    }
+    m->nv = nv;
+    for (i = 0; i < nv; i++) {
+        tx[i] = m->dx[i];
+        ty[i] = m->dy[i];
+    }
+    m->nt = ft__delaunay(tx, ty, nv, m->t);
+    if (m->nt <= 0)
+        return -1;
+    /* orientation in the destination and in the source must agree */
+    for (i = 0; i < m->nt; i++) {
+        double od = ft__orient(m->dx, m->dy, m->t[i].v);
+        double os = ft__orient(m->sx, m->sy, m->t[i].v);
+        if (od * os <= 0.0 || fabs(os) < 1e-6)
+            return 0;
+    }
+    return 1;
+}
+
+/* Barycentric coordinates of (x, y) in triangle v of (px, py). */
+static void ft__bary(const double *px, const double *py, const int *v, double x,
+                     double y, double *l)
+{
+    double x0 = px[v[0]], y0 = py[v[0]];
+    double d = (px[v[1]] - x0) * (py[v[2]] - y0) - (py[v[1]] - y0) * (px[v[2]] - x0);
+    l[1] = ((x - x0) * (py[v[2]] - y0) - (y - y0) * (px[v[2]] - x0)) / d;
+    l[2] = ((px[v[1]] - x0) * (y - y0) - (py[v[1]] - y0) * (x - x0)) / d;
+    l[0] = 1.0 - l[1] - l[2];
+}
+
+/* Forward position of a source point through the mesh. */
+static void ft__mesh_forward(const ft__mesh *m, double x, double y, double *ox,
+                             double *oy)
+{
+    int i, best = -1;
+    double bestmin = -1e30, l[3];
+    for (i = 0; i < m->nt; i++) {
+        double mn;
+        ft__bary(m->sx, m->sy, m->t[i].v, x, y, l);
+        mn = l[0] < l[1] ? l[0] : l[1];
+        mn = mn < l[2] ? mn : l[2];
+        if (mn > bestmin) {
+            bestmin = mn;
+            best = i;
+        }
+        if (mn >= 0.0)
+            break;
+    }
+    ft__bary(m->sx, m->sy, m->t[best].v, x, y, l);
+    *ox = l[0] * m->dx[m->t[best].v[0]] + l[1] * m->dx[m->t[best].v[1]] +
+          l[2] * m->dx[m->t[best].v[2]];
+    *oy = l[0] * m->dy[m->t[best].v[0]] + l[1] * m->dy[m->t[best].v[1]] +
+          l[2] * m->dy[m->t[best].v[2]];
+}
+
+/* Rasterise the backward map of the moving triangles into map. */
+static void ft__mesh_raster(const ft__mesh *m, ft_map *map)
+{
+    int i, x, y, W = map->width, H = map->height;
+    for (i = 0; i < m->nt; i++) {
+        const int *v = m->t[i].v;
+        double minx, maxx, miny, maxy, l[3];
+        int x0, x1, y0, y1;
+        if (!m->moving[v[0]] && !m->moving[v[1]] && !m->moving[v[2]])
+            continue;
+        minx = fmin(m->dx[v[0]], fmin(m->dx[v[1]], m->dx[v[2]]));
+        maxx = fmax(m->dx[v[0]], fmax(m->dx[v[1]], m->dx[v[2]]));
+        miny = fmin(m->dy[v[0]], fmin(m->dy[v[1]], m->dy[v[2]]));
+        maxy = fmax(m->dy[v[0]], fmax(m->dy[v[1]], m->dy[v[2]]));
+        x0 = (int)fmax(0.0, ceil(minx - 1e-6));
+        x1 = (int)fmin((double)W - 1, floor(maxx + 1e-6));
+        y0 = (int)fmax(0.0, ceil(miny - 1e-6));
+        y1 = (int)fmin((double)H - 1, floor(maxy + 1e-6));
+        if (x1 < x0 || y1 < y0)
+            continue;
+        for (y = y0; y <= y1; y++)
+            for (x = x0; x <= x1; x++) {
+                float *p;
+                ft__bary(m->dx, m->dy, v, x, y, l);
+                if (l[0] < -1e-7 || l[1] < -1e-7 || l[2] < -1e-7)
+                    continue;
+                p = map->xy + ((size_t)y * W + x) * 2;
+                p[0] = (float)(l[0] * m->sx[v[0]] + l[1] * m->sx[v[1]] + l[2] * m->sx[v[2]]);
+                p[1] = (float)(l[0] * m->sy[v[0]] + l[1] * m->sy[v[1]] + l[2] * m->sy[v[2]]);
+            }
+        ft_map_roi_add(map, x0, y0, x1 + 1, y1 + 1);
+    }
+}
+
+/* ------------------------------------------------------------------------ */
+/* Trapezoid                                                                */
+/* ------------------------------------------------------------------------ */
+
+typedef struct ft__trap {
+    ft__frame fr;
+    double q_top, q_bot;           /* backward scale at v = -1 and v = +1 */
+    double scale;                  /* injectivity limiter on (q - 1) */
+    double m_left, m_right;        /* horizontal falloff margins (units of hw) */
+    double m_top, m_bot;           /* vertical margins (units of hh) */
+} ft__trap;
+
+/* h(u) and h'(u): u inside |u| <= 1, C1 cubic down to 0 at 1 + m. */
+static double ft__h(double u, double ml, double mr, double *dh)
+{
+    double a = fabs(u), m = u < 0 ? ml : mr, t, h, d;
+    if (a <= 1.0) {
+        if (dh)
+            *dh = 1.0;
+        return u;
+    }
+    if (a >= 1.0 + m) {
+        if (dh)
+            *dh = 0.0;
+        return 0.0;
+    }
+    t = (a - 1.0) / m;
+    h = (2 * t * t * t - 3 * t * t + 1) + m * (t * t * t - 2 * t * t + t);
+    d = ((6 * t * t - 6 * t) + m * (3 * t * t - 4 * t + 1)) / m;
+    if (dh)
+        *dh = d; /* d/d|u|; h is odd so h'(u) = d for both signs */
+    return u < 0 ? -h : h;
+}
+
+static double ft__wy(double v, double mt, double mb)
+{
+    double a, m, t;
+    if (v >= -1.0 && v <= 1.0)
+        return 1.0;
+    a = fabs(v) - 1.0;
+    m = v < 0 ? mt : mb;
+    if (a >= m)
+        return 0.0;
+    t = a / m;
+    return 1.0 - t * t * (3.0 - 2.0 * t);
+}
+
+/* Backward q at v (before the limiter). */
+static double ft__q(const ft__trap *T, double v)
+{
+    double ql = T->q_top + (T->q_bot - T->q_top) * (v + 1.0) * 0.5;
+    return 1.0 + (ql - 1.0) * ft__wy(v, T->m_top, T->m_bot) * T->scale;
+}
+
+static double ft__clampd(double v, double lo, double hi)
+{
+    return v < lo ? lo : (v > hi ? hi : v);
+}
+
+static void ft__trap_setup(const ft_caricature_opts *o, const ft__frame *fr,
+                           int W, int H, ft__trap *T)
+{
+    double a = o->trapezoid_amount, s_small, s_big, qmax = 1.0, qmin = 1.0;
+    double hmin = 0.0, fall = o->falloff;
+    int y, i;
+    T->fr = *fr;
+    /* forward horizontal scale at the top and bottom of the face */
+    if (o->trapezoid_shrink) {
+        s_small = 1.0 / (1.0 + a);
+        s_big = 1.0;
+    } else {
+        s_small = 1.0;
+        s_big = 1.0 + a;
+    }
+    if (o->trapezoid == FT_TRAPEZOID_UPRIGHT) {
+        T->q_top = 1.0 / s_small;
+        T->q_bot = 1.0 / s_big;
+    } else {
+        T->q_top = 1.0 / s_big;
+        T->q_bot = 1.0 / s_small;
+    }
+    /* margins end at the frame edge where the frame is closer */
+    T->m_left = ft__clampd((fr->cx - fr->hw) / fr->hw, 0.2, fall);
+    T->m_right = ft__clampd((W - 1 - fr->cx - fr->hw) / fr->hw, 0.2, fall);
+    T->m_top = ft__clampd((fr->cy - fr->hh) / fr->hh, 0.2, fall);
+    T->m_bot = ft__clampd((H - 1 - fr->cy - fr->hh) / fr->hh, 0.2, fall);
+    T->scale = 1.0;
+    /* injectivity: F'(u) = 1 + (q - 1) h'(u) > 0 with h' in [hmin, 1] */
+    for (i = 0; i <= 400; i++) {
+        double d, u = 1.0 + (i / 400.0) * T->m_left;
+        ft__h(-u, T->m_left, T->m_right, &d);
+        hmin = d < hmin ? d : hmin;
+        u = 1.0 + (i / 400.0) * T->m_right;
+        ft__h(u, T->m_left, T->m_right, &d);
+        hmin = d < hmin ? d : hmin;
+    }
+    for (y = -1; y <= H; y++) {
+        double q = ft__q(T, (y - fr->cy) / fr->hh);
+        qmax = q > qmax ? q : qmax;
+        qmin = q < qmin ? q : qmin;
+    }
+    /* keep F' >= 0.1 everywhere */
+    if (qmax > 1.0 && (qmax - 1.0) * -hmin > 0.9)
+        T->scale = 0.9 / ((qmax - 1.0) * -hmin);
+    if (qmin < 1.0 && (1.0 - qmin) > 0.9)
+        T->scale = fmin(T->scale, 0.9 / (1.0 - qmin));
+}
+
+/* Backward: output (x, y) -> source x (y unchanged). */
+static double ft__trap_back(const ft__trap *T, double x, double y)
+{
+    double u = (x - T->fr.cx) / T->fr.hw, v = (y - T->fr.cy) / T->fr.hh;
+    double q = ft__q(T, v);
+    return T->fr.cx + T->fr.hw * (u + (q - 1.0) * ft__h(u, T->m_left, T->m_right, NULL));
+}
+
+/* Forward: source (x, y) -> output x, by bisection on the monotone F. */
+static double ft__trap_fwd(const ft__trap *T, double x, double y)
+{
+    double lo = x - 4.0 * T->fr.hw * (2.0 + T->m_left + T->m_right);
+    double hi = x + 4.0 * T->fr.hw * (2.0 + T->m_left + T->m_right);
+    int i;
+    for (i = 0; i < 80; i++) {
+        double mid = 0.5 * (lo + hi);
+        if (ft__trap_back(T, mid, y) < x)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+
+/* Bilinear sample of the displacement of map b at (x, y) (clamped). */
+static void ft__disp_at(const ft_map *b, double x, double y, double *ddx,
+                        double *ddy)
+{
+    int W = b->width, H = b->height, x0, y0, x1, y1;
+    double fx, fy, d[4][2];
+    const float *p;
+    int i;
+    int xs[4], ys[4];
+    x = ft__clampd(x, 0.0, W - 1.0);
+    y = ft__clampd(y, 0.0, H - 1.0);
+    x0 = (int)floor(x);
+    y0 = (int)floor(y);
+    x1 = x0 + 1 < W ? x0 + 1 : W - 1;
+    y1 = y0 + 1 < H ? y0 + 1 : H - 1;
+    fx = x - x0;
+    fy = y - y0;
+    xs[0] = x0; ys[0] = y0;
+    xs[1] = x1; ys[1] = y0;
+    xs[2] = x0; ys[2] = y1;
+    xs[3] = x1; ys[3] = y1;
+    for (i = 0; i < 4; i++) {
+        p = b->xy + ((size_t)ys[i] * W + xs[i]) * 2;
+        d[i][0] = p[0] - xs[i];
+        d[i][1] = p[1] - ys[i];
+    }
+    *ddx = (d[0][0] * (1 - fx) + d[1][0] * fx) * (1 - fy) +
+           (d[2][0] * (1 - fx) + d[3][0] * fx) * fy;
+    *ddy = (d[0][1] * (1 - fx) + d[1][1] * fx) * (1 - fy) +
+           (d[2][1] * (1 - fx) + d[3][1] * fx) * fy;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Public entry                                                             */
+/* ------------------------------------------------------------------------ */
+
+ft_status ft_caricature_build(const ft_landmarks *face,
+                              const ft_landmarks *mean_aligned,
+                              const ft_caricature_opts *opts, ft_map *map,
+                              ft_landmarks *out_points)
+{
+    ft_caricature_opts def;
+    ft__frame fr;
+    ft__mesh *mesh = NULL;
+    ft_map *bmap = NULL;
+    ft_landmarks pts;
+    int W, H, i, use_b, use_t, x, y;
+    ft_status st;
+
+    if (!face || !map || !map->xy || map->width < 1 || map->height < 1)
+        return FT_ERR_INVALID_ARG;
+    ft_map_set_identity(map);
+    if (!opts) {
+        ft_caricature_opts_init(&def);
+        opts = &def;
+    }
+    if (!isfinite(opts->exaggerate) || opts->exaggerate < FT_EXAGGERATE_MIN ||
+        opts->exaggerate > FT_EXAGGERATE_MAX ||
+        !isfinite(opts->trapezoid_amount) || opts->trapezoid_amount < 0.0f ||
+        opts->trapezoid_amount > 1.0f || !isfinite(opts->falloff) ||
+        opts->falloff < 0.2f || opts->falloff > 3.0f ||
+        (opts->trapezoid != FT_TRAPEZOID_NONE &&
+         opts->trapezoid != FT_TRAPEZOID_UPRIGHT &&
+         opts->trapezoid != FT_TRAPEZOID_INVERTED))
+        return FT_ERR_RANGE;
+    if (!ft__face_frame(face, &fr))
+        return FT_ERR_INVALID_ARG;
+    use_b = opts->exaggerate != 1.0f;
+    use_t = opts->trapezoid != FT_TRAPEZOID_NONE && opts->trapezoid_amount > 0.0f;
+    if (use_b) {
+        if (!mean_aligned)
+            return FT_ERR_INVALID_ARG;
+        for (i = 0; i < FT_NLANDMARKS; i++)
+            if (!isfinite(mean_aligned->pt[i].x) || !isfinite(mean_aligned->pt[i].y))
+                return FT_ERR_INVALID_ARG;
+    }
+    W = map->width;
+    H = map->height;
+    pts = *face;
+
+    if (use_b) {
+        double lo = 0.0, hi = 1.0, lam;
+        int ok;
+        mesh = ft__malloc(sizeof *mesh);
+        if (!mesh)
+            return FT_ERR_NOMEM;
+        ok = ft__mesh_build(face, mean_aligned, opts->exaggerate, 1.0, &fr,
+                            opts->falloff, W, H, mesh);
+        if (ok < 0) {
+            ft__free(mesh);
+            return FT_ERR_INVALID_ARG;
+        }
+        if (ok == 0) {
+            /* a fold: reduce the displacement until none remains */
+            for (i = 0; i < 20; i++) {
+                lam = 0.5 * (lo + hi);
+                if (ft__mesh_build(face, mean_aligned, opts->exaggerate, lam,
+                                   &fr, opts->falloff, W, H, mesh) == 1)
+                    lo = lam;
+                else
+                    hi = lam;
+            }
+            if (ft__mesh_build(face, mean_aligned, opts->exaggerate, lo, &fr,
+                               opts->falloff, W, H, mesh) != 1) {
+                ft__free(mesh);
+                return FT_ERR_INVALID_ARG;
+            }
+        }
+        for (i = 0; i < FT_NLANDMARKS; i++) {
+            double ox, oy;
+            ft__mesh_forward(mesh, face->pt[i].x, face->pt[i].y, &ox, &oy);
+            pts.pt[i].x = (float)ox;
+            pts.pt[i].y = (float)oy;
+        }
+        for (i = 0; i < mesh->nv; i++)
+            if (mesh->lm[i] >= 0) { /* vertices land exactly */
+                pts.pt[mesh->lm[i]].x = (float)mesh->dx[i];
+                pts.pt[mesh->lm[i]].y = (float)mesh->dy[i];
+            }
+        if (use_t) {
+            st = ft_map_create(W, H, &bmap);
+            if (st != FT_OK) {
+                ft__free(mesh);
+                return st;
+            }
+            ft__mesh_raster(mesh, bmap);
+        } else {
+            ft__mesh_raster(mesh, map);
+        }
+        ft__free(mesh);
+    }
+
+    if (use_t) {
+        ft__trap T;
+        int x0, x1, y0, y1;
+        ft__trap_setup(opts, &fr, W, H, &T);
+        x0 = (int)floor(fr.cx - fr.hw * (1.0 + T.m_left)) - 1;
+        x1 = (int)ceil(fr.cx + fr.hw * (1.0 + T.m_right)) + 2;
+        y0 = (int)floor(fr.cy - fr.hh * (1.0 + T.m_top)) - 1;
+        y1 = (int)ceil(fr.cy + fr.hh * (1.0 + T.m_bot)) + 2;
+        x0 = ft__clampi(x0, 0, W);
+        x1 = ft__clampi(x1, 0, W);
+        y0 = ft__clampi(y0, 0, H);
+        y1 = ft__clampi(y1, 0, H);
+        if (bmap) {
+            /* the Brennan map's ROI joins T's */
+            ft_map_roi_add(map, bmap->roi_x0, bmap->roi_y0, bmap->roi_x1,
+                           bmap->roi_y1);
+            for (y = bmap->roi_y0; y < bmap->roi_y1; y++)
+                memcpy(map->xy + ((size_t)y * W + bmap->roi_x0) * 2,
+                       bmap->xy + ((size_t)y * W + bmap->roi_x0) * 2,
+                       (size_t)(bmap->roi_x1 - bmap->roi_x0) * 2 * sizeof(float));
+        }
+        for (y = y0; y < y1; y++)
+            for (x = x0; x < x1; x++) {
+                double zx = ft__trap_back(&T, x, y), zy = y, ddx = 0, ddy = 0;
+                float *p = map->xy + ((size_t)y * W + x) * 2;
+                if (bmap)
+                    ft__disp_at(bmap, zx, zy, &ddx, &ddy);
+                p[0] = (float)(zx + ddx);
+                p[1] = (float)(zy + ddy);
+            }
+        ft_map_roi_add(map, x0, y0, x1, y1);
+        for (i = 0; i < FT_NLANDMARKS; i++)
+            pts.pt[i].x = (float)ft__trap_fwd(&T, pts.pt[i].x, pts.pt[i].y);
+        ft_map_destroy(bmap);
+    }
+    if (out_points)
+        *out_points = pts;
+    return FT_OK;
+}

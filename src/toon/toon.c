@@ -1,0 +1,821 @@
+/* Cartoon rendering: half-resolution iterated separable bilateral smoothing,
+ * soft luminance quantisation, XDoG line art on full-resolution luma.
+ *
+ * Every stage has a finite support and integer (or fixed, deterministic
+ * float) arithmetic, so a region of the output can be rendered from a window
+ * of the input that extends it by ft_toon_support() pixels, bit-identical to
+ * a full render. The frame cache of ft_toon_render relies on that.
+ *
+ * Fixed-point conventions:
+ *   bilateral weights  Q12 (spatial * range, 4096 = 1)
+ *   Gaussian kernels   Q14, luma after the horizontal pass in 8.8 (uint16)
+ *   ink multiplier     Q8 (256 = no ink)
+ */
+#include <math.h>
+#include <string.h>
+
+#include "facetoon/toon.h"
+#include "../core/ft_internal.h"
+
+#define FT__TOON_MAX_R 4            /* bilateral radius, half-res pixels */
+#define FT__TOON_MAX_G 16           /* Gaussian radius, full-res pixels */
+#define FT__TOON_SAD 766            /* |dR|+|dG|+|dB| in 0..765 */
+#define FT__TOON_INK_HALF 4096      /* ink LUT: D/16 in [-4096, 4095] */
+#define FT__TOON_TILE 16            /* frame-cache tile side */
+
+/* Derived tables for one set of options. */
+typedef struct ft__toon_params {
+    int r, iters;
+    uint16_t range[2 * FT__TOON_MAX_R + 1][FT__TOON_SAD];
+    uint8_t yq[256];                /* quantised luma */
+    int sat_q8;                     /* saturation, Q8 */
+    int g1r, g2r;                   /* Gaussian radii */
+    int32_t g1[2 * FT__TOON_MAX_G + 1], g2[2 * FT__TOON_MAX_G + 1]; /* Q14 */
+    int lines;                      /* 0: no line pass */
+    uint16_t ink[2 * FT__TOON_INK_HALF];
+    int support;
+} ft__toon_params;
+
+/* Scratch buffers, grown on demand. */
+typedef struct ft__toon_scratch {
+    uint8_t *half_a, *half_b;       /* hw * hh * 3 */
+    uint8_t *pad;                   /* (hw + 2r) * 3 */
+    int32_t *acc;                   /* hw * 3 */
+    int32_t *wsum;                  /* hw */
+    uint8_t *luma;                  /* ww * wh */
+    uint16_t *h1, *h2;              /* ww * wh */
+    uint8_t *ink;                   /* rw (one output row) */
+    size_t cap_half, cap_row, cap_full;
+} ft__toon_scratch;
+
+struct ft_toon {
+    ft_toon_opts opts;
+    ft__toon_params *params;
+    ft__toon_scratch scratch;
+    uint8_t *prev_in, *prev_out;    /* packed, width * channels per row */
+    int pw, ph, pch, has_prev;
+    long last_pixels;
+};
+
+/* ------------------------------------------------------------------------ */
+/* Options and presets                                                       */
+/* ------------------------------------------------------------------------ */
+
+void ft_toon_opts_init(ft_toon_opts *o)
+{
+    if (!o)
+        return;
+    memset(o, 0, sizeof *o);
+    o->smooth_radius = 2;
+    o->smooth_iters = 2;
+    o->smooth_sigma_color = 24.0f;
+    o->levels = 6;
+    o->quant_sharpness = 3.0f;
+    o->saturation = 1.15f;
+    o->line_sigma = 1.0f;
+    o->line_strength = 0.9f;
+    o->line_threshold = 6.0f;
+    o->line_sharpness = 0.6f;
+}
+
+static const char *const ft__toon_presets[] = {"toon", "comic", "soft",
+                                               "poster", "sketch", NULL};
+
+const char *ft_toon_preset_name(int i)
+{
+    if (i < 0 || i >= (int)(sizeof ft__toon_presets / sizeof *ft__toon_presets))
+        return NULL;
+    return ft__toon_presets[i];
+}
+
+ft_status ft_toon_preset(const char *name, ft_toon_opts *o)
+{
+    ft_toon_opts t;
+    if (!name || !o)
+        return FT_ERR_INVALID_ARG;
+    ft_toon_opts_init(&t);
+    if (strcmp(name, "toon") == 0) {
+        /* defaults */
+    } else if (strcmp(name, "comic") == 0) {
+        t.smooth_radius = 3;
+        t.smooth_iters = 3;
+        t.smooth_sigma_color = 30.0f;
+        t.levels = 4;
+        t.quant_sharpness = 6.0f;
+        t.saturation = 1.35f;
+        t.line_sigma = 1.3f;
+        t.line_strength = 1.0f;
+        t.line_threshold = 4.0f;
+        t.line_sharpness = 1.0f;
+    } else if (strcmp(name, "soft") == 0) {
+        t.smooth_radius = 2;
+        t.smooth_iters = 2;
+        t.smooth_sigma_color = 18.0f;
+        t.levels = 10;
+        t.quant_sharpness = 1.5f;
+        t.saturation = 1.05f;
+        t.line_sigma = 0.8f;
+        t.line_strength = 0.55f;
+        t.line_threshold = 8.0f;
+        t.line_sharpness = 0.4f;
+    } else if (strcmp(name, "poster") == 0) {
+        t.smooth_radius = 3;
+        t.smooth_iters = 3;
+        t.smooth_sigma_color = 36.0f;
+        t.levels = 3;
+        t.quant_sharpness = 10.0f;
+        t.saturation = 1.5f;
+        t.line_strength = 0.0f;
+    } else if (strcmp(name, "sketch") == 0) {
+        t.smooth_radius = 2;
+        t.smooth_iters = 1;
+        t.smooth_sigma_color = 20.0f;
+        t.levels = 3;
+        t.quant_sharpness = 2.0f;
+        t.saturation = 0.35f;
+        t.line_sigma = 1.1f;
+        t.line_strength = 1.0f;
+        t.line_threshold = 2.5f;
+        t.line_sharpness = 0.5f;
+    } else {
+        return FT_ERR_INVALID_ARG;
+    }
+    *o = t;
+    return FT_OK;
+}
+
+static int ft__in(float v, float lo, float hi)
+{
+    return isfinite(v) && v >= lo && v <= hi;
+}
+
+ft_status ft_toon_opts_check(const ft_toon_opts *o)
+{
+    if (!o)
+        return FT_ERR_INVALID_ARG;
+    if (o->smooth_radius < 1 || o->smooth_radius > FT__TOON_MAX_R ||
+        o->smooth_iters < 0 || o->smooth_iters > 4 ||
+        !ft__in(o->smooth_sigma_color, 1.0f, 255.0f) ||
+        (o->levels != 0 && (o->levels < 2 || o->levels > 32)) ||
+        !ft__in(o->quant_sharpness, 0.0f, 10.0f) ||
+        !ft__in(o->saturation, 0.0f, 3.0f) ||
+        !ft__in(o->line_sigma, 0.5f, 3.0f) ||
+        !ft__in(o->line_strength, 0.0f, 1.0f) ||
+        !ft__in(o->line_threshold, 0.0f, 255.0f) ||
+        !ft__in(o->line_sharpness, 0.01f, 10.0f))
+        return FT_ERR_RANGE;
+    return FT_OK;
+}
+
+static int ft__gauss_radius(float sigma)
+{
+    int r = (int)ceilf(3.0f * sigma);
+    return r > FT__TOON_MAX_G ? FT__TOON_MAX_G : r;
+}
+
+int ft_toon_support(const ft_toon_opts *o)
+{
+    int s_smooth, s_line = 0;
+    if (!o || ft_toon_opts_check(o) != FT_OK)
+        return 0;
+    /* half-res chain: iters * r bilateral, 1 for the bilinear upsampling,
+     * and the 2x2 block of the downsampling */
+    s_smooth = 2 * (o->smooth_iters * o->smooth_radius + 1) + 1;
+    if (o->line_strength > 0.0f)
+        s_line = ft__gauss_radius(1.6f * o->line_sigma);
+    return s_smooth > s_line ? s_smooth : s_line;
+}
+
+static void ft__gauss_kernel(float sigma, int r, int32_t *k)
+{
+    double w[2 * FT__TOON_MAX_G + 1], sum = 0;
+    int i, total = 0;
+    for (i = -r; i <= r; i++) {
+        w[i + r] = exp(-0.5 * (double)(i * i) / ((double)sigma * sigma));
+        sum += w[i + r];
+    }
+    for (i = 0; i <= 2 * r; i++) {
+        k[i] = (int32_t)floor(w[i] / sum * 16384.0 + 0.5);
+        total += k[i];
+    }
+    k[r] += 16384 - total; /* exact unit gain */
+}
+
+static void ft__toon_params_make(const ft_toon_opts *o, ft__toon_params *p)
+{
+    int k, d, y;
+    double sc = o->smooth_sigma_color;
+
+    p->r = o->smooth_radius;
+    p->iters = o->smooth_iters;
+    for (k = -p->r; k <= p->r; k++) {
+        /* spatial sigma = radius / 2 (kernel ends at 2 sigma) */
+        double ss = p->r / 2.0, ws = exp(-0.5 * k * k / (ss * ss));
+        for (d = 0; d < FT__TOON_SAD; d++) {
+            double dc = d / 3.0; /* mean absolute channel difference */
+            double wr = exp(-0.5 * dc * dc / (sc * sc));
+            int w = (int)floor(ws * wr * 4096.0 + 0.5);
+            if (k == 0 && w < 1)
+                w = 1; /* the centre always counts: wsum > 0 */
+            p->range[k + p->r][d] = (uint16_t)w;
+        }
+    }
+
+    for (y = 0; y < 256; y++) {
+        double v = y;
+        if (o->levels >= 2) {
+            double delta = 255.0 / (o->levels - 1), t = y / delta;
+            double lo = floor(t), f = t - lo, beta = o->quant_sharpness, s;
+            if (lo >= o->levels - 1) {
+                lo = o->levels - 1;
+                f = 0;
+            }
+            if (beta < 1e-3)
+                s = f;
+            else
+                s = 0.5 + 0.5 * tanh(beta * (f - 0.5)) / tanh(beta * 0.5);
+            v = (lo + s) * delta;
+        }
+        p->yq[y] = (uint8_t)ft__clampf((float)floor(v + 0.5), 0.0f, 255.0f);
+    }
+    p->sat_q8 = (int)floorf(o->saturation * 256.0f + 0.5f);
+
+    p->lines = o->line_strength > 0.0f;
+    p->g1r = ft__gauss_radius(o->line_sigma);
+    p->g2r = ft__gauss_radius(1.6f * o->line_sigma);
+    ft__gauss_kernel(o->line_sigma, p->g1r, p->g1);
+    ft__gauss_kernel(1.6f * o->line_sigma, p->g2r, p->g2);
+    for (d = 0; d < 2 * FT__TOON_INK_HALF; d++) {
+        /* D = G1 - G2 in luma units; ink on the dark side of edges */
+        double dv = (d - FT__TOON_INK_HALF) / 16.0, m = 1.0;
+        if (dv < -o->line_threshold)
+            m = 1.0 + o->line_strength *
+                          tanh(o->line_sharpness * (dv + o->line_threshold));
+        p->ink[d] = (uint16_t)floor(m * 256.0 + 0.5);
+    }
+    p->support = ft_toon_support(o);
+}
+
+/* ------------------------------------------------------------------------ */
+/* Scratch                                                                   */
+/* ------------------------------------------------------------------------ */
+
+static void ft__scratch_free(ft__toon_scratch *s)
+{
+    ft__free(s->half_a);
+    ft__free(s->half_b);
+    ft__free(s->pad);
+    ft__free(s->acc);
+    ft__free(s->wsum);
+    ft__free(s->luma);
+    ft__free(s->h1);
+    ft__free(s->h2);
+    ft__free(s->ink);
+    memset(s, 0, sizeof *s);
+}
+
+static int ft__grow(void **p, size_t n, size_t size)
+{
+    void *q = ft__alloc_array(n ? n : 1, size);
+    if (!q)
+        return 0;
+    ft__free(*p);
+    *p = q;
+    return 1;
+}
+
+/* Make room for a window of ww x wh full-res pixels. */
+static ft_status ft__scratch_reserve(ft__toon_scratch *s, int ww, int wh, int r)
+{
+    size_t hw = (size_t)(ww + 1) / 2, hh = (size_t)(wh + 1) / 2, nh, nf;
+    if (!ft__mul_size(hw, hh * 3, &nh) || !ft__mul_size((size_t)ww, (size_t)wh, &nf))
+        return FT_ERR_TOO_LARGE;
+    if (nh > s->cap_half) {
+        if (!ft__grow((void **)&s->half_a, nh, 1) ||
+            !ft__grow((void **)&s->half_b, nh, 1))
+            return FT_ERR_NOMEM;
+        s->cap_half = nh;
+    }
+    if ((size_t)ww + 2 * FT__TOON_MAX_R + 2 > s->cap_row) {
+        size_t n = (size_t)ww + 2 * FT__TOON_MAX_R + 2;
+        if (!ft__grow((void **)&s->pad, n, 3) ||
+            !ft__grow((void **)&s->acc, n, 3 * sizeof(int32_t)) ||
+            !ft__grow((void **)&s->wsum, n, sizeof(int32_t)) ||
+            !ft__grow((void **)&s->ink, n, 1))
+            return FT_ERR_NOMEM;
+        s->cap_row = n;
+    }
+    if (nf > s->cap_full) {
+        if (!ft__grow((void **)&s->luma, nf, 1) ||
+            !ft__grow((void **)&s->h1, nf, sizeof(uint16_t)) ||
+            !ft__grow((void **)&s->h2, nf, sizeof(uint16_t)))
+            return FT_ERR_NOMEM;
+        s->cap_full = nf;
+    }
+    (void)r;
+    return FT_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Stages                                                                    */
+/* ------------------------------------------------------------------------ */
+
+static inline void ft__rgb_at(const ft_image *im, int x, int y, int *r, int *g,
+                              int *b)
+{
+    const uint8_t *p = ft_image_px(im, x, y);
+    if (im->channels >= 3) {
+        *r = p[0];
+        *g = p[1];
+        *b = p[2];
+    } else {
+        *r = *g = *b = p[0];
+    }
+}
+
+static inline int ft__luma(int r, int g, int b)
+{
+    return (77 * r + 150 * g + 29 * b + 128) >> 8;
+}
+
+/* 2x2 box downsampling of the window into half (hw x hh x 3). */
+static void ft__downsample(const ft_image *src, int wx0, int wy0, int ww, int wh,
+                           uint8_t *half, int hw, int hh)
+{
+    int i, j;
+    int xl = wx0 + ww - 1, yl = wy0 + wh - 1;
+    for (j = 0; j < hh; j++) {
+        int y0 = wy0 + 2 * j, y1 = y0 + 1 > yl ? yl : y0 + 1;
+        uint8_t *o = half + (size_t)j * hw * 3;
+        const uint8_t *r0 = src->data + (ptrdiff_t)y0 * src->stride;
+        const uint8_t *r1 = src->data + (ptrdiff_t)y1 * src->stride;
+        int ch = src->channels;
+        for (i = 0; i < hw; i++) {
+            int x0 = wx0 + 2 * i, x1 = x0 + 1 > xl ? xl : x0 + 1;
+            const uint8_t *a = r0 + x0 * ch, *b = r0 + x1 * ch;
+            const uint8_t *c = r1 + x0 * ch, *d = r1 + x1 * ch;
+            if (ch >= 3) {
+                o[3 * i] = (uint8_t)((a[0] + b[0] + c[0] + d[0] + 2) >> 2);
+                o[3 * i + 1] = (uint8_t)((a[1] + b[1] + c[1] + d[1] + 2) >> 2);
+                o[3 * i + 2] = (uint8_t)((a[2] + b[2] + c[2] + d[2] + 2) >> 2);
+            } else {
+                uint8_t v = (uint8_t)((a[0] + b[0] + c[0] + d[0] + 2) >> 2);
+                o[3 * i] = o[3 * i + 1] = o[3 * i + 2] = v;
+            }
+        }
+    }
+}
+
+static inline int ft__sad3(const uint8_t *a, const uint8_t *b)
+{
+    int d0 = a[0] - b[0], d1 = a[1] - b[1], d2 = a[2] - b[2];
+    return (d0 < 0 ? -d0 : d0) + (d1 < 0 ? -d1 : d1) + (d2 < 0 ? -d2 : d2);
+}
+
+static inline void ft__normalise_row(const int32_t *acc, const int32_t *wsum,
+                                     int n, uint8_t *out)
+{
+    int x;
+    for (x = 0; x < n; x++) {
+        float inv = 1.0f / (float)wsum[x];
+        out[3 * x] = (uint8_t)((float)acc[3 * x] * inv + 0.5f);
+        out[3 * x + 1] = (uint8_t)((float)acc[3 * x + 1] * inv + 0.5f);
+        out[3 * x + 2] = (uint8_t)((float)acc[3 * x + 2] * inv + 0.5f);
+    }
+}
+
+/* Horizontal bilateral pass, in -> out (both hw x hh x 3). */
+static void ft__bilateral_h(const ft__toon_params *p, ft__toon_scratch *s,
+                            const uint8_t *in, uint8_t *out, int hw, int hh)
+{
+    int r = p->r, x, y, k;
+    for (y = 0; y < hh; y++) {
+        const uint8_t *row = in + (size_t)y * hw * 3;
+        uint8_t *pad = s->pad;
+        for (x = 0; x < r; x++) {
+            memcpy(pad + 3 * x, row, 3);
+            memcpy(pad + 3 * (r + hw + x), row + 3 * (hw - 1), 3);
+        }
+        memcpy(pad + 3 * r, row, (size_t)hw * 3);
+        memset(s->acc, 0, (size_t)hw * 3 * sizeof(int32_t));
+        memset(s->wsum, 0, (size_t)hw * sizeof(int32_t));
+        for (k = -r; k <= r; k++) {
+            const uint16_t *lut = p->range[k + r];
+            const uint8_t *q = pad + 3 * (r + k), *c = pad + 3 * r;
+            int32_t *acc = s->acc, *ws = s->wsum;
+            for (x = 0; x < hw; x++) {
+                int w = lut[ft__sad3(q + 3 * x, c + 3 * x)];
+                ws[x] += w;
+                acc[3 * x] += w * q[3 * x];
+                acc[3 * x + 1] += w * q[3 * x + 1];
+                acc[3 * x + 2] += w * q[3 * x + 2];
+            }
+        }
+        ft__normalise_row(s->acc, s->wsum, hw, out + (size_t)y * hw * 3);
+    }
+}
+
+/* Vertical bilateral pass, in -> out. */
+static void ft__bilateral_v(const ft__toon_params *p, ft__toon_scratch *s,
+                            const uint8_t *in, uint8_t *out, int hw, int hh)
+{
+    int r = p->r, x, y, k;
+    size_t rs = (size_t)hw * 3;
+    for (y = 0; y < hh; y++) {
+        const uint8_t *c = in + (size_t)y * rs;
+        memset(s->acc, 0, rs * sizeof(int32_t));
+        memset(s->wsum, 0, (size_t)hw * sizeof(int32_t));
+        for (k = -r; k <= r; k++) {
+            const uint16_t *lut = p->range[k + r];
+            int yy = ft__clampi(y + k, 0, hh - 1);
+            const uint8_t *q = in + (size_t)yy * rs;
+            int32_t *acc = s->acc, *ws = s->wsum;
+            for (x = 0; x < hw; x++) {
+                int w = lut[ft__sad3(q + 3 * x, c + 3 * x)];
+                ws[x] += w;
+                acc[3 * x] += w * q[3 * x];
+                acc[3 * x + 1] += w * q[3 * x + 1];
+                acc[3 * x + 2] += w * q[3 * x + 2];
+            }
+        }
+        ft__normalise_row(s->acc, s->wsum, hw, out + (size_t)y * rs);
+    }
+}
+
+/* Quantise luma and apply saturation, in place on the half-res image. */
+static void ft__quantise(const ft__toon_params *p, uint8_t *half, size_t n)
+{
+    size_t i;
+    int sat = p->sat_q8;
+    for (i = 0; i < n; i++) {
+        uint8_t *q = half + 3 * i;
+        int y = ft__luma(q[0], q[1], q[2]), yq = p->yq[y], c;
+        for (c = 0; c < 3; c++) {
+            int v = yq + ((sat * (q[c] - y)) >> 8);
+            q[c] = (uint8_t)(v < 0 ? 0 : (v > 255 ? 255 : v));
+        }
+    }
+}
+
+/* Luma of the window rows [ly0, ly1) (window-relative), all window columns. */
+static void ft__window_luma(const ft_image *src, int wx0, int wy0, int ww,
+                            int ly0, int ly1, uint8_t *luma)
+{
+    int x, y, ch = src->channels;
+    for (y = ly0; y < ly1; y++) {
+        const uint8_t *s = src->data + (ptrdiff_t)(wy0 + y) * src->stride +
+                           (ptrdiff_t)wx0 * ch;
+        uint8_t *o = luma + (size_t)y * ww;
+        if (ch == 1) {
+            memcpy(o, s, (size_t)ww);
+            continue;
+        }
+        for (x = 0; x < ww; x++, s += ch)
+            o[x] = (uint8_t)ft__luma(s[0], s[1], s[2]);
+    }
+}
+
+/* Horizontal Gaussian of luma rows [ly0, ly1), columns [lx0, lx1) (window-
+ * relative), clamped at the window edge, into h (8.8 fixed point). */
+static void ft__gauss_h(const uint8_t *luma, int ww, int ly0, int ly1, int lx0,
+                        int lx1, const int32_t *k, int r, uint16_t *h)
+{
+    int x, y, i;
+    for (y = ly0; y < ly1; y++) {
+        const uint8_t *row = luma + (size_t)y * ww;
+        uint16_t *o = h + (size_t)y * ww;
+        int xa = lx0, xb = lx1;
+        /* interior without clamping */
+        int ia = r > xa ? r : xa, ib = ww - r < xb ? ww - r : xb;
+        for (x = xa; x < xb; x++) {
+            int32_t acc = 0;
+            if (x >= ia && x < ib) {
+                const uint8_t *c = row + x - r;
+                for (i = 0; i <= 2 * r; i++)
+                    acc += k[i] * c[i];
+            } else {
+                for (i = -r; i <= r; i++)
+                    acc += k[i + r] * row[ft__clampi(x + i, 0, ww - 1)];
+            }
+            o[x] = (uint16_t)((acc + 32) >> 6);
+        }
+    }
+}
+
+/* Render dst over the region [rx0, rx1) x [ry0, ry1). */
+static ft_status ft__render_region(const ft_image *src, ft_image *dst,
+                                   const ft__toon_params *p,
+                                   ft__toon_scratch *s, int rx0, int ry0,
+                                   int rx1, int ry1)
+{
+    int W = src->width, H = src->height, A = p->support + 1;
+    int wx0, wy0, wx1, wy1, ww, wh, hw, hh, it, x, y, i;
+    int ch = src->channels;
+    ft_status st;
+
+    wx0 = (rx0 - A > 0 ? rx0 - A : 0) & ~1;
+    wy0 = (ry0 - A > 0 ? ry0 - A : 0) & ~1;
+    wx1 = rx1 + A < W ? rx1 + A : W;
+    wy1 = ry1 + A < H ? ry1 + A : H;
+    if (((wx1 - wx0) & 1) && wx1 < W)
+        wx1++;
+    if (((wy1 - wy0) & 1) && wy1 < H)
+        wy1++;
+    ww = wx1 - wx0;
+    wh = wy1 - wy0;
+    hw = (ww + 1) / 2;
+    hh = (wh + 1) / 2;
+    st = ft__scratch_reserve(s, ww, wh, p->r);
+    if (st != FT_OK)
+        return st;
+
+    /* colour: downsample, smooth, quantise */
+    ft__downsample(src, wx0, wy0, ww, wh, s->half_a, hw, hh);
+    for (it = 0; it < p->iters; it++) {
+        ft__bilateral_h(p, s, s->half_a, s->half_b, hw, hh);
+        ft__bilateral_v(p, s, s->half_b, s->half_a, hw, hh);
+    }
+    ft__quantise(p, s->half_a, (size_t)hw * hh);
+
+    /* lines: horizontal Gaussians over the rows the vertical pass needs */
+    if (p->lines) {
+        int ly0 = ry0 - wy0 - p->g2r, ly1 = ry1 - wy0 + p->g2r;
+        ly0 = ly0 < 0 ? 0 : ly0;
+        ly1 = ly1 > wh ? wh : ly1;
+        ft__window_luma(src, wx0, wy0, ww, ly0, ly1, s->luma);
+        ft__gauss_h(s->luma, ww, ly0, ly1, rx0 - wx0, rx1 - wx0, p->g1, p->g1r,
+                    s->h1);
+        ft__gauss_h(s->luma, ww, ly0, ly1, rx0 - wx0, rx1 - wx0, p->g2, p->g2r,
+                    s->h2);
+    }
+
+    for (y = ry0; y < ry1; y++) {
+        int ly = y - wy0, j = ly >> 1, ja, jb, wa, wb;
+        uint8_t *d = dst->data + (ptrdiff_t)y * dst->stride;
+        const uint8_t *srow = src->data + (ptrdiff_t)y * src->stride;
+        const uint8_t *ra, *rb;
+        /* vertical upsampling taps: 3/4 on j, 1/4 on the neighbour */
+        if (ly & 1) {
+            ja = j;
+            jb = j + 1 < hh ? j + 1 : hh - 1;
+            wa = 3;
+            wb = 1;
+        } else {
+            ja = j - 1 < 0 ? 0 : j - 1;
+            jb = j;
+            wa = 1;
+            wb = 3;
+        }
+        ra = s->half_a + (size_t)ja * hw * 3;
+        rb = s->half_a + (size_t)jb * hw * 3;
+
+        if (p->lines) {
+            int lx;
+            for (x = rx0; x < rx1; x++) {
+                int32_t a1 = 0, a2 = 0, dd;
+                lx = x - wx0;
+                for (i = -p->g1r; i <= p->g1r; i++) {
+                    int yy = ft__clampi(ly + i, 0, wh - 1);
+                    a1 += p->g1[i + p->g1r] * s->h1[(size_t)yy * ww + lx];
+                }
+                for (i = -p->g2r; i <= p->g2r; i++) {
+                    int yy = ft__clampi(ly + i, 0, wh - 1);
+                    a2 += p->g2[i + p->g2r] * s->h2[(size_t)yy * ww + lx];
+                }
+                /* (a1 - a2) is luma * 256 * 16384; index in luma / 16 */
+                dd = (a1 - a2) >> 18;
+                dd = ft__clampi(dd, -FT__TOON_INK_HALF, FT__TOON_INK_HALF - 1);
+                s->ink[x - rx0] = (uint8_t)(p->ink[dd + FT__TOON_INK_HALF] > 255
+                                                ? 255
+                                                : p->ink[dd + FT__TOON_INK_HALF]);
+            }
+        }
+
+        for (x = rx0; x < rx1; x++) {
+            int lx = x - wx0, ii = lx >> 1, ia, ib, ua, ub, c;
+            int col[3], ink = p->lines ? s->ink[x - rx0] : 255;
+            if (lx & 1) {
+                ia = ii;
+                ib = ii + 1 < hw ? ii + 1 : hw - 1;
+                ua = 3;
+                ub = 1;
+            } else {
+                ia = ii - 1 < 0 ? 0 : ii - 1;
+                ib = ii;
+                ua = 1;
+                ub = 3;
+            }
+            for (c = 0; c < 3; c++) {
+                int v = wa * (ua * ra[3 * ia + c] + ub * ra[3 * ib + c]) +
+                        wb * (ua * rb[3 * ia + c] + ub * rb[3 * ib + c]);
+                v = (v + 8) >> 4;
+                /* ink 255 means none: (v * 256 + 128) >> 8 == v */
+                col[c] = ink == 255 ? v : (v * ink + 128) >> 8;
+            }
+            if (ch == 1) {
+                d[x] = (uint8_t)ft__luma(col[0], col[1], col[2]);
+            } else {
+                uint8_t *o = d + (ptrdiff_t)x * ch;
+                o[0] = (uint8_t)col[0];
+                o[1] = (uint8_t)col[1];
+                o[2] = (uint8_t)col[2];
+                if (ch == 4)
+                    o[3] = srow[(ptrdiff_t)x * ch + 3];
+            }
+        }
+    }
+    return FT_OK;
+}
+
+static ft_status ft__check_images(const ft_image *src, const ft_image *dst)
+{
+    if (!src || !dst || !src->data || !dst->data || src->width < 1 ||
+        src->height < 1 || src->width != dst->width ||
+        src->height != dst->height || src->channels != dst->channels ||
+        (src->channels != 1 && src->channels != 3 && src->channels != 4) ||
+        src->data == dst->data)
+        return FT_ERR_INVALID_ARG;
+    return FT_OK;
+}
+
+ft_status ft_toon_apply(const ft_image *src, const ft_toon_opts *opts,
+                        ft_image *dst)
+{
+    ft_toon *t;
+    ft_status st = ft__check_images(src, dst);
+    if (st != FT_OK)
+        return st;
+    st = ft_toon_create(opts, &t);
+    if (st != FT_OK)
+        return st;
+    st = ft__render_region(src, dst, t->params, &t->scratch, 0, 0, src->width,
+                           src->height);
+    ft_toon_destroy(t);
+    return st;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Renderer with a frame cache                                               */
+/* ------------------------------------------------------------------------ */
+
+ft_status ft_toon_create(const ft_toon_opts *opts, ft_toon **out)
+{
+    ft_toon *t;
+    ft_toon_opts def;
+    ft_status st;
+    if (!out)
+        return FT_ERR_INVALID_ARG;
+    *out = NULL;
+    if (!opts) {
+        ft_toon_opts_init(&def);
+        opts = &def;
+    }
+    st = ft_toon_opts_check(opts);
+    if (st != FT_OK)
+        return st;
+    t = ft__calloc(1, sizeof *t);
+    if (!t)
+        return FT_ERR_NOMEM;
+    t->params = ft__malloc(sizeof *t->params);
+    if (!t->params) {
+        ft__free(t);
+        return FT_ERR_NOMEM;
+    }
+    t->opts = *opts;
+    ft__toon_params_make(opts, t->params);
+    *out = t;
+    return FT_OK;
+}
+
+void ft_toon_reset(ft_toon *t)
+{
+    if (t)
+        t->has_prev = 0;
+}
+
+void ft_toon_destroy(ft_toon *t)
+{
+    if (!t)
+        return;
+    ft__scratch_free(&t->scratch);
+    ft__free(t->prev_in);
+    ft__free(t->prev_out);
+    ft__free(t->params);
+    ft__free(t);
+}
+
+long ft_toon_last_rendered_pixels(const ft_toon *t)
+{
+    return t ? t->last_pixels : 0;
+}
+
+static void ft__store(const ft_image *im, uint8_t *buf)
+{
+    int y;
+    size_t row = (size_t)im->width * im->channels;
+    for (y = 0; y < im->height; y++)
+        memcpy(buf + row * y, im->data + (ptrdiff_t)y * im->stride, row);
+}
+
+ft_status ft_toon_render(ft_toon *t, const ft_image *src, ft_image *dst)
+{
+    int W, H, ch, tw, th, tx, ty, y, any = 0;
+    int bx0 = 0, by0 = 0, bx1 = 0, by1 = 0, dil;
+    size_t row, n;
+    ft_status st;
+
+    if (!t)
+        return FT_ERR_INVALID_ARG;
+    st = ft__check_images(src, dst);
+    if (st != FT_OK)
+        return st;
+    W = src->width;
+    H = src->height;
+    ch = src->channels;
+    row = (size_t)W * ch;
+    if (!ft__mul_size(row, (size_t)H, &n))
+        return FT_ERR_TOO_LARGE;
+
+    if (!t->has_prev || t->pw != W || t->ph != H || t->pch != ch) {
+        uint8_t *a = ft__alloc_array(n, 1), *b = ft__alloc_array(n, 1);
+        if (!a || !b) {
+            ft__free(a);
+            ft__free(b);
+            return FT_ERR_NOMEM;
+        }
+        st = ft__render_region(src, dst, t->params, &t->scratch, 0, 0, W, H);
+        if (st != FT_OK) {
+            ft__free(a);
+            ft__free(b);
+            return st;
+        }
+        ft__free(t->prev_in);
+        ft__free(t->prev_out);
+        t->prev_in = a;
+        t->prev_out = b;
+        ft__store(src, a);
+        ft__store(dst, b);
+        t->pw = W;
+        t->ph = H;
+        t->pch = ch;
+        t->has_prev = 1;
+        t->last_pixels = (long)W * H;
+        return FT_OK;
+    }
+
+    /* changed tiles -> bounding box, grown by the support */
+    tw = (W + FT__TOON_TILE - 1) / FT__TOON_TILE;
+    th = (H + FT__TOON_TILE - 1) / FT__TOON_TILE;
+    for (ty = 0; ty < th; ty++) {
+        int y0 = ty * FT__TOON_TILE, y1 = y0 + FT__TOON_TILE;
+        y1 = y1 > H ? H : y1;
+        for (tx = 0; tx < tw; tx++) {
+            int x0 = tx * FT__TOON_TILE, x1 = x0 + FT__TOON_TILE, changed = 0;
+            x1 = x1 > W ? W : x1;
+            for (y = y0; y < y1 && !changed; y++)
+                changed = memcmp(src->data + (ptrdiff_t)y * src->stride +
+                                     (ptrdiff_t)x0 * ch,
+                                 t->prev_in + row * y + (size_t)x0 * ch,
+                                 (size_t)(x1 - x0) * ch) != 0;
+            if (!changed)
+                continue;
+            if (!any) {
+                bx0 = x0;
+                by0 = y0;
+                bx1 = x1;
+                by1 = y1;
+                any = 1;
+            } else {
+                bx0 = x0 < bx0 ? x0 : bx0;
+                by0 = y0 < by0 ? y0 : by0;
+                bx1 = x1 > bx1 ? x1 : bx1;
+                by1 = y1 > by1 ? y1 : by1;
+            }
+        }
+    }
+    for (y = 0; y < H; y++)
+        memcpy(dst->data + (ptrdiff_t)y * dst->stride, t->prev_out + row * y, row);
+    t->last_pixels = 0;
+    if (!any)
+        return FT_OK;
+    dil = t->params->support;
+    bx0 = bx0 - dil < 0 ? 0 : bx0 - dil;
+    by0 = by0 - dil < 0 ? 0 : by0 - dil;
+    bx1 = bx1 + dil > W ? W : bx1 + dil;
+    by1 = by1 + dil > H ? H : by1 + dil;
+    st = ft__render_region(src, dst, t->params, &t->scratch, bx0, by0, bx1, by1);
+    if (st != FT_OK) {
+        t->has_prev = 0;
+        return st;
+    }
+    t->last_pixels = (long)(bx1 - bx0) * (by1 - by0);
+    for (y = by0; y < by1; y++) {
+        memcpy(t->prev_in + row * y + (size_t)bx0 * ch,
+               src->data + (ptrdiff_t)y * src->stride + (ptrdiff_t)bx0 * ch,
+               (size_t)(bx1 - bx0) * ch);
+        memcpy(t->prev_out + row * y + (size_t)bx0 * ch,
+               dst->data + (ptrdiff_t)y * dst->stride + (ptrdiff_t)bx0 * ch,
+               (size_t)(bx1 - bx0) * ch);
+    }
+    return FT_OK;
+}
