@@ -23,6 +23,16 @@ extern "C" {
 
 typedef struct ft_detector ft_detector;
 
+/* Defaults (chosen by measurement on 300-W val, see doc/bench-detect.md). */
+#define FT_DETECT_OPENCV_DATA "/usr/share/opencv4"
+#define FT_DETECT_DEFAULT_CASCADE \
+    FT_DETECT_OPENCV_DATA "/lbpcascades/lbpcascade_frontalface_improved.xml"
+#define FT_DETECT_DEFAULT_EYE_CASCADE \
+    FT_DETECT_OPENCV_DATA "/haarcascades/haarcascade_eye.xml"
+#define FT_DETECT_DEFAULT_SCALE 1.1f
+#define FT_DETECT_DEFAULT_NEIGHBORS 3
+#define FT_DETECT_DEFAULT_MIN_SIZE 30
+
 typedef struct ft_face {
     ft_rect box;        /* face box in image coordinates */
     float score;        /* confidence; higher is better */
@@ -52,6 +62,20 @@ FT_NODISCARD ft_status ft_detector_load_mem(const char *xml, size_t len,
                                             ft_detector **out, char *detail,
                                             size_t cap);
 void ft_detector_destroy(ft_detector *d);   /* NULL is a no-op */
+
+/* Paths of the default face and eye cascades (static strings). */
+const char *ft_detector_default_path(void);
+const char *ft_detector_default_eye_path(void);
+
+/* Replace the eye cascade used by opts.find_eyes (ft_detector_load loads
+ * FT_DETECT_DEFAULT_EYE_CASCADE when present; ft_detector_load_mem loads
+ * none). Not thread-safe against concurrent ft_detect on the same detector:
+ * call it before sharing d. Errors as ft_detector_load. */
+FT_NODISCARD ft_status ft_detector_load_eyes(ft_detector *d, const char *path,
+                                             char *detail, size_t cap);
+
+/* Size of the face cascade's detection window (0 x 0 for NULL). */
+void ft_detector_window(const ft_detector *d, int *w, int *h);
 
 /* Detect faces. *faces (malloc'ed, free with ft_faces_free) holds *n faces,
  * largest first; *n may be 0 (then *faces is NULL). An image smaller than

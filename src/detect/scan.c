@@ -1,0 +1,458 @@
+/* Cascade evaluation as OpenCV 4's CascadeClassifier does it: for each scale
+ * factor f (1, s, s^2, ...) whose window round(win*f) lies within
+ * [min, max], the gray image is resized (bilinear) to round(size/f), its
+ * integral, squared integral (Haar) and tilted integral (only if a feature is
+ * tilted) are built, and the cascade is run at every window position with
+ * step 2 below f = 2 (1 above) and one extra step after a window rejected by
+ * the first stage. Haar feature values are divided by the window's standard
+ * deviation times the area of its inner rect (1,1,W-2,H-2); windows whose
+ * standard deviation is below 10 grey levels are rejected outright, as in
+ * OpenCV's HaarEvaluator::setWindow. All sums are uint32 modular arithmetic:
+ * the difference of four entries is exact for any window of <= 2^24 pixels.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "core/ft_internal.h"
+#include "detect/detect_internal.h"
+
+/* Offsets of one feature for the current integral-image stride. */
+typedef struct ft__haar_opt {
+    int ofs[3][4];
+    float w[3];
+    int nrects;
+    int tilted;
+} ft__haar_opt;
+
+typedef struct ft__lbp_opt {
+    int ofs[16];
+} ft__lbp_opt;
+
+static int ft__push_rect(ft__rectvec *v, int x, int y, int w, int h)
+{
+    if (v->n == v->cap) {
+        size_t ncap = v->cap ? v->cap * 2 : 256, bytes;
+        ft__irect *q;
+        if (!ft__mul_size(ncap, sizeof *q, &bytes))
+            return 0;
+        q = ft__realloc(v->v, bytes);
+        if (!q)
+            return 0;
+        v->v = q;
+        v->cap = ncap;
+    }
+    v->v[v->n].x = x;
+    v->v[v->n].y = y;
+    v->v[v->n].w = w;
+    v->v[v->n].h = h;
+    v->n++;
+    return 1;
+}
+
+/* Bilinear resize with OpenCV's INTER_LINEAR conventions (pixel centres at
+ * +0.5, 11-bit fixed-point weights, edge clamping). */
+static void ft__resize_linear(const uint8_t *src, int sw, int sh,
+                              ptrdiff_t sstride, uint8_t *dst, int dw, int dh,
+                              int *xofs, int16_t *alpha, int32_t *rows)
+{
+    double sx_scale = (double)sw / dw, sy_scale = (double)sh / dh;
+    int32_t *r0 = rows, *r1 = rows + dw;
+    int prev0 = -1, prev1 = -1;
+    int x, y;
+    for (x = 0; x < dw; x++) {
+        double fx = (x + 0.5) * sx_scale - 0.5;
+        int sx = (int)floor(fx);
+        fx -= sx;
+        if (sx < 0)
+            fx = 0, sx = 0;
+        if (sx >= sw - 1)
+            fx = 0, sx = sw - 1;
+        xofs[x] = sx;
+        alpha[2 * x] = (int16_t)lrint((1.0 - fx) * 2048);
+        alpha[2 * x + 1] = (int16_t)(2048 - alpha[2 * x]);
+    }
+    for (y = 0; y < dh; y++) {
+        double fy = (y + 0.5) * sy_scale - 0.5;
+        int sy = (int)floor(fy), sy1, b0, b1;
+        uint8_t *d = dst + (size_t)y * (size_t)dw;
+        fy -= sy;
+        if (sy < 0)
+            fy = 0, sy = 0;
+        if (sy >= sh - 1)
+            fy = 0, sy = sh - 1;
+        sy1 = sy + 1 < sh ? sy + 1 : sy;
+        b0 = (int)lrint((1.0 - fy) * 2048);
+        b1 = 2048 - b0;
+        /* horizontal pass for the two source rows, reused across dst rows */
+        if (sy != prev0) {
+            if (sy == prev1) {
+                int32_t *t = r0;
+                r0 = r1;
+                r1 = t;
+                prev0 = prev1;
+                prev1 = -1;
+            } else {
+                const uint8_t *s = src + (ptrdiff_t)sy * sstride;
+                for (x = 0; x < dw; x++) {
+                    int a = xofs[x], a1 = a + 1 < sw ? a + 1 : a;
+                    r0[x] = s[a] * alpha[2 * x] + s[a1] * alpha[2 * x + 1];
+                }
+                prev0 = sy;
+            }
+        }
+        if (sy1 != prev1) {
+            const uint8_t *s = src + (ptrdiff_t)sy1 * sstride;
+            for (x = 0; x < dw; x++) {
+                int a = xofs[x], a1 = a + 1 < sw ? a + 1 : a;
+                r1[x] = s[a] * alpha[2 * x] + s[a1] * alpha[2 * x + 1];
+            }
+            prev1 = sy1;
+        }
+        for (x = 0; x < dw; x++)
+            d[x] = (uint8_t)((b0 * r0[x] + b1 * r1[x] + (1 << 21)) >> 22);
+    }
+}
+
+static void ft__integrals(const uint8_t *img, int w, int h, uint32_t *sum,
+                          uint32_t *sq)
+{
+    int st = w + 1, x, y;
+    memset(sum, 0, (size_t)st * sizeof *sum);
+    if (sq)
+        memset(sq, 0, (size_t)st * sizeof *sq);
+    for (y = 0; y < h; y++) {
+        const uint8_t *p = img + (size_t)y * (size_t)w;
+        uint32_t *s0 = sum + (size_t)y * st, *s1 = s0 + st;
+        uint32_t rs = 0, rq = 0;
+        s1[0] = 0;
+        if (sq) {
+            uint32_t *q0 = sq + (size_t)y * st, *q1 = q0 + st;
+            q1[0] = 0;
+            for (x = 0; x < w; x++) {
+                uint32_t v = p[x];
+                rs += v;
+                rq += v * v;
+                s1[x + 1] = s0[x + 1] + rs;
+                q1[x + 1] = q0[x + 1] + rq;
+            }
+        } else {
+            for (x = 0; x < w; x++) {
+                rs += p[x];
+                s1[x + 1] = s0[x + 1] + rs;
+            }
+        }
+    }
+}
+
+/* T = A - B where, with R_y(X) the prefix sum of row y clamped to [0, w],
+ *   A(X,Y) = sum_{y<Y} R_y(X+Y-1-y) = A(X+1,Y-1) + R_{Y-1}(X),
+ *            A(w+1,Y-1) = sum of all rows above Y-1;
+ *   B(X,Y) = sum_{y<Y} R_y(X-Y+y)   = B(X-1,Y-1) + R_{Y-1}(X-1), B(-1,.) = 0.
+ * A is updated in place left to right (reads X+1 before it is overwritten),
+ * B right to left (reads X-1 before it is overwritten). */
+void ft__tilted_integral(const uint8_t *img, int w, int h, ptrdiff_t stride,
+                         uint32_t *out, uint32_t *scratch)
+{
+    int st = w + 1, x, y;
+    uint32_t *A = scratch, *B = scratch + (w + 2);
+    uint32_t above = 0;
+    memset(out, 0, (size_t)st * sizeof *out);
+    memset(A, 0, (size_t)(w + 2) * sizeof *A);
+    memset(B, 0, (size_t)(w + 2) * sizeof *B);
+    for (y = 1; y <= h; y++) {
+        const uint8_t *p = img + (ptrdiff_t)(y - 1) * stride;
+        uint32_t *o = out + (size_t)y * (size_t)st;
+        uint32_t r = 0, total;
+        for (x = 0; x <= w; x++) {                 /* r = R(X) */
+            A[x] = (x < w ? A[x + 1] : above) + r;
+            if (x < w)
+                r += p[x];
+        }
+        total = r;
+        for (x = w; x >= 1; x--) {                 /* r = R(X-1) */
+            r -= p[x - 1];
+            B[x] = B[x - 1] + r;
+        }
+        B[0] = 0;
+        for (x = 0; x <= w; x++)
+            o[x] = A[x] - B[x];
+        above += total;
+    }
+}
+
+static void ft__haar_opts(const ft__cascade *c, int st, ft__haar_opt *o)
+{
+    int i, k;
+    for (i = 0; i < c->nfeatures; i++) {
+        const ft__haar_feat *f = &c->haar[i];
+        o[i].nrects = f->nrects;
+        o[i].tilted = f->tilted;
+        for (k = 0; k < 3; k++) {
+            const ft__haar_rect *r = &f->r[k];
+            if (k >= f->nrects) {
+                o[i].w[k] = 0.f;
+                memset(o[i].ofs[k], 0, sizeof o[i].ofs[k]);
+                continue;
+            }
+            o[i].w[k] = r->weight;
+            if (f->tilted) {
+                o[i].ofs[k][0] = r->x + st * r->y;
+                o[i].ofs[k][1] = r->x - r->h + st * (r->y + r->h);
+                o[i].ofs[k][2] = r->x + r->w + st * (r->y + r->w);
+                o[i].ofs[k][3] = r->x + r->w - r->h + st * (r->y + r->w + r->h);
+            } else {
+                o[i].ofs[k][0] = r->x + st * r->y;
+                o[i].ofs[k][1] = r->x + r->w + st * r->y;
+                o[i].ofs[k][2] = r->x + st * (r->y + r->h);
+                o[i].ofs[k][3] = r->x + r->w + st * (r->y + r->h);
+            }
+        }
+    }
+}
+
+static void ft__lbp_opts(const ft__cascade *c, int st, ft__lbp_opt *o)
+{
+    int i, r, k;
+    for (i = 0; i < c->nfeatures; i++) {
+        const ft__lbp_feat *f = &c->lbp[i];
+        for (r = 0; r < 4; r++)
+            for (k = 0; k < 4; k++)
+                o[i].ofs[r * 4 + k] = (f->x + k * f->w) + st * (f->y + r * f->h);
+    }
+}
+
+#define FT__SUM4(p, a, b, c, d) ((int32_t)((p)[a] - (p)[b] - (p)[c] + (p)[d]))
+
+static inline float ft__haar_value(const ft__haar_opt *o, const uint32_t *ps,
+                                   const uint32_t *pt)
+{
+    const uint32_t *p = o->tilted ? pt : ps;
+    float v = o->w[0] * (float)FT__SUM4(p, o->ofs[0][0], o->ofs[0][1],
+                                        o->ofs[0][2], o->ofs[0][3]) +
+              o->w[1] * (float)FT__SUM4(p, o->ofs[1][0], o->ofs[1][1],
+                                        o->ofs[1][2], o->ofs[1][3]);
+    if (o->nrects > 2)
+        v += o->w[2] * (float)FT__SUM4(p, o->ofs[2][0], o->ofs[2][1],
+                                       o->ofs[2][2], o->ofs[2][3]);
+    return v;
+}
+
+static inline int ft__lbp_code(const ft__lbp_opt *o, const uint32_t *p)
+{
+    const int *f = o->ofs;
+    int32_t cv = FT__SUM4(p, f[5], f[6], f[9], f[10]);
+    return (FT__SUM4(p, f[0], f[1], f[4], f[5]) >= cv ? 128 : 0) |
+           (FT__SUM4(p, f[1], f[2], f[5], f[6]) >= cv ? 64 : 0) |
+           (FT__SUM4(p, f[2], f[3], f[6], f[7]) >= cv ? 32 : 0) |
+           (FT__SUM4(p, f[6], f[7], f[10], f[11]) >= cv ? 16 : 0) |
+           (FT__SUM4(p, f[10], f[11], f[14], f[15]) >= cv ? 8 : 0) |
+           (FT__SUM4(p, f[9], f[10], f[13], f[14]) >= cv ? 4 : 0) |
+           (FT__SUM4(p, f[8], f[9], f[12], f[13]) >= cv ? 2 : 0) |
+           (FT__SUM4(p, f[4], f[5], f[8], f[9]) >= cv ? 1 : 0);
+}
+
+/* Returns 1 when every stage passes, -si when stage si rejects, and -1 when
+ * the window has too little variance (OpenCV's setWindow failure). */
+static int ft__run_haar(const ft__cascade *c, const ft__haar_opt *of,
+                        const uint32_t *ps, const uint32_t *pq,
+                        const uint32_t *pt, const int nofs[4], float area)
+{
+    int32_t vs = FT__SUM4(ps, nofs[0], nofs[1], nofs[2], nofs[3]);
+    uint32_t vq = pq[nofs[0]] - pq[nofs[1]] - pq[nofs[2]] + pq[nofs[3]];
+    double nf = (double)area * vq - (double)vs * vs;
+    float norm; /* area * stddev: value = weighted sum / norm */
+    int si, wi;
+    const ft__dnode *nodes = c->nodes;
+    const float *leaves = c->leaves;
+    if (nf <= 0.)
+        return -1;
+    nf = sqrt(nf);
+    if (area * (float)(1. / nf) >= 1e-1f)
+        return -1;
+    norm = (float)(1. / nf);
+    for (si = 0; si < c->nstages; si++) {
+        const ft__stage *sg = &c->stages[si];
+        float s = 0.f;
+        if (c->stumps) {
+            for (wi = 0; wi < sg->nweak; wi++) {
+                const ft__weak *wk = &c->weaks[sg->weak0 + wi];
+                const ft__dnode *nd = &nodes[wk->node0];
+                float v = ft__haar_value(&of[nd->feature], ps, pt) * norm;
+                s += leaves[wk->leaf0 + (v < nd->threshold ? 0 : 1)];
+            }
+        } else {
+            for (wi = 0; wi < sg->nweak; wi++) {
+                const ft__weak *wk = &c->weaks[sg->weak0 + wi];
+                int idx = 0;
+                do {
+                    const ft__dnode *nd = &nodes[wk->node0 + idx];
+                    float v = ft__haar_value(&of[nd->feature], ps, pt) * norm;
+                    idx = v < nd->threshold ? nd->left : nd->right;
+                } while (idx > 0);
+                s += leaves[wk->leaf0 - idx];
+            }
+        }
+        if (s < sg->threshold)
+            return -si;
+    }
+    return 1;
+}
+
+static int ft__run_lbp(const ft__cascade *c, const ft__lbp_opt *of,
+                       const uint32_t *ps)
+{
+    int si, wi;
+    const int32_t *subsets = c->subsets;
+    for (si = 0; si < c->nstages; si++) {
+        const ft__stage *sg = &c->stages[si];
+        float s = 0.f;
+        for (wi = 0; wi < sg->nweak; wi++) {
+            const ft__weak *wk = &c->weaks[sg->weak0 + wi];
+            int idx = 0;
+            do {
+                int ni = wk->node0 + idx;
+                const ft__dnode *nd = &c->nodes[ni];
+                const int32_t *sub = subsets + (size_t)ni * FT__LBP_SUBSET_WORDS;
+                int code = ft__lbp_code(&of[nd->feature], ps);
+                idx = ((uint32_t)sub[code >> 5] & (1u << (code & 31))) ? nd->left
+                                                                     : nd->right;
+            } while (idx > 0);
+            s += c->leaves[wk->leaf0 - idx];
+        }
+        if (s < sg->threshold)
+            return -si;
+    }
+    return 1;
+}
+
+ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
+                           int h, ptrdiff_t stride, double scale_factor,
+                           int min_w, int min_h, int max_w, int max_h,
+                           ft__rectvec *out)
+{
+    ft_status st = FT_OK;
+    double factor;
+    int first = 1, max_sw = 0, max_sh = 0;
+    size_t npix = 0, nint = 0;
+    uint8_t *img = NULL;
+    uint32_t *sum = NULL, *sq = NULL, *tilt = NULL, *tscratch = NULL;
+    int *xofs = NULL;
+    int16_t *alpha = NULL;
+    int32_t *rows = NULL;
+    ft__haar_opt *hopt = NULL;
+    ft__lbp_opt *lopt = NULL;
+    int W = c->win_w, H = c->win_h;
+
+    if (max_w <= 0 || max_w > w)
+        max_w = w;
+    if (max_h <= 0 || max_h > h)
+        max_h = h;
+    if (w < W || h < H)
+        return FT_OK;
+    for (factor = 1.0;; factor *= scale_factor) {
+        float sc = (float)factor;
+        int ww = (int)lrint(W * factor), wh = (int)lrint(H * factor);
+        int sw, sh, sst, x, y, ystep, y1, x1;
+        int nofs[4];
+        float area = (float)((W - 2) * (H - 2));
+        if (ww > max_w || wh > max_h)
+            break;
+        if (ww < min_w || wh < min_h)
+            continue;
+        sw = (int)lrintf((float)w / sc);
+        sh = (int)lrintf((float)h / sc);
+        if (sw < W || sh < H)
+            break;
+        if (first) {
+            /* the first scale kept is the largest image: size buffers once */
+            max_sw = sw;
+            max_sh = sh;
+            if (!ft__mul_size((size_t)sw, (size_t)sh, &npix) ||
+                !ft__mul_size((size_t)sw + 1, (size_t)sh + 1, &nint))
+                return FT_ERR_TOO_LARGE;
+            img = ft__alloc_array(npix, 1);
+            sum = ft__alloc_array(nint, sizeof *sum);
+            xofs = ft__alloc_array((size_t)sw, sizeof *xofs);
+            alpha = ft__alloc_array((size_t)sw, 2 * sizeof *alpha);
+            rows = ft__alloc_array((size_t)sw, 2 * sizeof *rows);
+            if (c->type == FT__FEAT_HAAR) {
+                sq = ft__alloc_array(nint, sizeof *sq);
+                hopt = ft__alloc_array((size_t)c->nfeatures, sizeof *hopt);
+                if (!sq || !hopt)
+                    st = FT_ERR_NOMEM;
+                if (c->has_tilted) {
+                    tilt = ft__alloc_array(nint, sizeof *tilt);
+                    tscratch = ft__alloc_array((size_t)sw + 2, 2 * sizeof *tscratch);
+                    if (!tilt || !tscratch)
+                        st = FT_ERR_NOMEM;
+                }
+            } else {
+                lopt = ft__alloc_array((size_t)c->nfeatures, sizeof *lopt);
+                if (!lopt)
+                    st = FT_ERR_NOMEM;
+            }
+            if (!img || !sum || !xofs || !alpha || !rows)
+                st = FT_ERR_NOMEM;
+            if (st != FT_OK)
+                goto done;
+            first = 0;
+        }
+        if (sw > max_sw || sh > max_sh)
+            continue; /* rounding guard; cannot happen for factor >= 1 */
+        if (sw == w && sh == h) {
+            size_t yy;
+            for (yy = 0; yy < (size_t)h; yy++)
+                memcpy(img + yy * (size_t)w, gray + (ptrdiff_t)yy * stride,
+                       (size_t)w);
+        } else {
+            ft__resize_linear(gray, w, h, stride, img, sw, sh, xofs, alpha, rows);
+        }
+        sst = sw + 1;
+        ft__integrals(img, sw, sh, sum, c->type == FT__FEAT_HAAR ? sq : NULL);
+        if (tilt)
+            ft__tilted_integral(img, sw, sh, sw, tilt, tscratch);
+        if (c->type == FT__FEAT_HAAR)
+            ft__haar_opts(c, sst, hopt);
+        else
+            ft__lbp_opts(c, sst, lopt);
+        nofs[0] = 1 + sst * 1;
+        nofs[1] = (W - 1) + sst * 1;
+        nofs[2] = 1 + sst * (H - 1);
+        nofs[3] = (W - 1) + sst * (H - 1);
+        ystep = sc >= 2.f ? 1 : 2;
+        y1 = sh - H + 1;
+        x1 = sw - W + 1;
+        for (y = 0; y < y1; y += ystep) {
+            for (x = 0; x < x1; x += ystep) {
+                size_t o = (size_t)y * (size_t)sst + (size_t)x;
+                int res;
+                if (c->type == FT__FEAT_HAAR)
+                    res = ft__run_haar(c, hopt, sum + o, sq + o,
+                                       tilt ? tilt + o : NULL, nofs, area);
+                else
+                    res = ft__run_lbp(c, lopt, sum + o);
+                if (res > 0) {
+                    if (!ft__push_rect(out, (int)lrintf(x * sc),
+                                       (int)lrintf(y * sc), ww, wh)) {
+                        st = FT_ERR_NOMEM;
+                        goto done;
+                    }
+                }
+                if (res == 0)
+                    x += ystep;
+            }
+        }
+    }
+done:
+    ft__free(img);
+    ft__free(sum);
+    ft__free(sq);
+    ft__free(tilt);
+    ft__free(tscratch);
+    ft__free(xofs);
+    ft__free(alpha);
+    ft__free(rows);
+    ft__free(hopt);
+    ft__free(lopt);
+    return st;
+}
