@@ -1,8 +1,122 @@
-/* facetoon train_shape: placeholder until its issue lands. */
+/* facetoon train-shape: train the Active Shape Model from a folder of
+ * NAME.jpg + NAME.pts (iBUG 68 points, 0-based), e.g. ../shared/faces300w/train. */
+#define _GNU_SOURCE
+#include <getopt.h>
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
 #include "cli.h"
+
+static void ft__train_usage(FILE *f)
+{
+    fprintf(f,
+        "Usage: facetoon train-shape --data DIR -o MODEL.ftsm [options]\n"
+        "Train the 68-point Active Shape Model (Procrustes + PCA shape model,\n"
+        "per-landmark profile models on an image pyramid) from DIR/NAME.jpg|png\n"
+        "+ DIR/NAME.pts; DIR/index.csv (300-W det_x0,det_y0,det_x1,det_y1) adds\n"
+        "the 300-W detector box prior. The faces are mirrored too.\n"
+        "  -d, --data DIR        training folder (required)\n"
+        "  -o, --output FILE     model file to write (required)\n"
+        "      --variance F      shape variance kept by the PCA (default 0.98)\n"
+        "      --levels N        pyramid levels, 1..4 (default 3)\n"
+        "      --max-faces N     use at most N faces (default all)\n"
+        "      --no-mirror       do not add mirrored faces\n"
+        "      --no-detector     do not learn the facetoon detector box prior\n"
+        "      --cascade FILE    detector cascade for that prior (default built-in)\n"
+        "  -q, --quiet           no progress on stderr\n"
+        "  -h, --help            this help\n");
+}
+
+static void ft__train_progress(void *user, int done, int total)
+{
+    int *last = user;
+    int pct = total > 0 ? done * 100 / total : 100;
+    if (pct / 10 != *last / 10 || done == total) {
+        fprintf(stderr, "train-shape: %d/%d faces\n", done, total);
+        *last = pct;
+    }
+}
 
 int ft_cmd_train_shape(int argc, char **argv)
 {
-    (void)argc;
-    return ft_cli_fail(argv[0], "not available in this build yet");
+    static const struct option lo[] = {
+        {"data", required_argument, 0, 'd'},
+        {"output", required_argument, 0, 'o'},
+        {"variance", required_argument, 0, 'v'},
+        {"levels", required_argument, 0, 'l'},
+        {"max-faces", required_argument, 0, 'm'},
+        {"no-mirror", no_argument, 0, 'M'},
+        {"no-detector", no_argument, 0, 'D'},
+        {"cascade", required_argument, 0, 'c'},
+        {"quiet", no_argument, 0, 'q'},
+        {"help", no_argument, 0, 'h'},
+        {0, 0, 0, 0}};
+    const char *cmd = argv[0], *data = NULL, *outp = NULL;
+    ft_shape_train_opts to;
+    ft_shape_model *m = NULL;
+    ft_shape_model_info info;
+    char detail[256];
+    int c, quiet = 0, last = -100;
+    long lv;
+    double dv;
+    ft_status st;
+    clock_t t0;
+
+    ft_shape_train_opts_init(&to);
+    optind = 0;
+    while ((c = getopt_long(argc, argv, "d:o:qh", lo, NULL)) != -1) {
+        switch (c) {
+        case 'd': data = optarg; break;
+        case 'o': outp = optarg; break;
+        case 'v':
+            if (!ft_cli_parse_float(optarg, 0.51, 1.0, &dv))
+                return ft_cli_usage(cmd, "--variance must be in [0.51, 1]");
+            to.variance = (float)dv;
+            break;
+        case 'l':
+            if (!ft_cli_parse_int(optarg, 1, 4, &lv))
+                return ft_cli_usage(cmd, "--levels must be 1..4");
+            to.n_levels = (int)lv;
+            break;
+        case 'm':
+            if (!ft_cli_parse_int(optarg, 1, 1000000, &lv))
+                return ft_cli_usage(cmd, "--max-faces must be a positive count");
+            to.max_faces = (int)lv;
+            break;
+        case 'M': to.mirror = 0; break;
+        case 'D': to.use_detector = 0; break;
+        case 'c': to.detector_cascade = optarg; break;
+        case 'q': quiet = 1; break;
+        case 'h': ft__train_usage(stdout); return FT_EXIT_OK;
+        default: return ft_cli_usage(cmd, "unknown option");
+        }
+    }
+    if (optind < argc)
+        return ft_cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
+    if (!data || !outp)
+        return ft_cli_usage(cmd, "--data DIR and -o MODEL are required");
+    if (!quiet) {
+        to.progress = ft__train_progress;
+        to.user = &last;
+    }
+    t0 = clock();
+    st = ft_shape_train(data, &to, &m, detail, sizeof detail);
+    if (st != FT_OK)
+        return ft_cli_fail(cmd, "%s%s%s", ft_strerror(st), detail[0] ? ": " : "",
+                           detail);
+    st = ft_shape_model_save(m, outp);
+    if (st != FT_OK) {
+        ft_shape_model_destroy(m);
+        return ft_cli_fail(outp, "%s", ft_strerror(st));
+    }
+    ft_shape_model_get_info(m, &info);
+    if (!quiet)
+        fprintf(stderr,
+                "train-shape: %d shapes, %d modes (%.1f%% of the variance), "
+                "%d levels, %.1f s CPU -> %s\n",
+                info.n_train, info.n_modes, 100.0 * info.variance_kept,
+                info.n_levels, (double)(clock() - t0) / CLOCKS_PER_SEC, outp);
+    ft_shape_model_destroy(m);
+    return FT_EXIT_OK;
 }

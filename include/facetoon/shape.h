@@ -41,11 +41,21 @@ void ft_shape_model_mean(const ft_shape_model *m, ft_landmarks *mean);
 void ft_shape_align_mean(const ft_shape_model *m, const ft_landmarks *face,
                          ft_landmarks *aligned);
 
+/* Which face-box convention ft_shape_fit's box follows: the model holds
+ * one learned box-to-shape prior per convention. */
+#define FT_BOX_DETECTOR 0 /* boxes from ft_detect (facetoon's detector) */
+#define FT_BOX_300W 1     /* the official 300-W detector boxes */
+
+/* Component indices of ft_fit_opts.weights. */
+enum { FT_COMP_EYES = 0, FT_COMP_BROWS, FT_COMP_CONTOUR, FT_COMP_MOUTH,
+       FT_COMP_NOSE };
+
 typedef struct ft_fit_opts {
     int use_weights;      /* 1 (default): component weights W1..W5 */
-    float weights[5];     /* eyes, brows, contour, mouth, nose */
-    int max_iters;        /* per pyramid level */
-    int reserved[6];
+    float weights[5];     /* eyes, brows, contour, mouth, nose (> 0) */
+    int max_iters;        /* per pyramid level (default 4, 1..50) */
+    int box_kind;         /* FT_BOX_DETECTOR (default) or FT_BOX_300W */
+    int reserved[5];
 } ft_fit_opts;
 
 void ft_fit_opts_init(ft_fit_opts *o);
@@ -63,6 +73,65 @@ FT_NODISCARD ft_status ft_shape_fit_from(const ft_shape_model *m,
                                          const ft_landmarks *start,
                                          const ft_fit_opts *opts,
                                          ft_landmarks *out);
+
+/* Component (FT_COMP_*) of landmark i (0..67) in the iBUG scheme; -1 when
+ * i is out of range. */
+int ft_shape_component(int i);
+
+/* Index of the mirror partner of landmark i (left/right swap); -1 when out
+ * of range. */
+int ft_shape_mirror_index(int i);
+
+/* Facts about a loaded model. */
+typedef struct ft_shape_model_info {
+    int version;        /* file format version */
+    int n_points;       /* 68 */
+    int n_modes;        /* shape modes kept by the PCA */
+    int n_levels;       /* pyramid levels of the profile models */
+    int crop_size;      /* side of the normalised face crop, pixels */
+    float variance_kept;/* fraction of shape variance the modes explain */
+    int n_train;        /* training shapes (mirrors included) */
+} ft_shape_model_info;
+
+void ft_shape_model_get_info(const ft_shape_model *m, ft_shape_model_info *info);
+
+/* Serialise a model to the versioned little-endian file format
+ * (doc/model-format.md); *buf is malloc'ed, free() it. */
+FT_NODISCARD ft_status ft_shape_model_encode(const ft_shape_model *m,
+                                             uint8_t **buf, size_t *len);
+/* Encode and write atomically. */
+FT_NODISCARD ft_status ft_shape_model_save(const ft_shape_model *m,
+                                           const char *path);
+
+/* Path of the default model that ft_shape_model_load(NULL, ...) would read
+ * (source tree first, then the installed data folder); NULL when absent. */
+const char *ft_shape_default_model_path(void);
+
+/* Training from a folder of NAME.jpg/.png + NAME.pts (iBUG, 0-based) with an
+ * optional index.csv holding 300-W detector boxes (det_x0..det_y1). */
+typedef struct ft_shape_train_opts {
+    float variance;     /* PCA variance to keep, default 0.98 */
+    int n_levels;       /* pyramid levels, default 3 (1..4) */
+    int mirror;         /* 1 (default): add the mirrored faces */
+    int max_faces;      /* 0 = all */
+    const char *detector_cascade; /* NULL: default cascade; used to learn the
+                                     FT_BOX_DETECTOR prior when it loads */
+    int use_detector;   /* 1 (default): try the detector for that prior */
+    /* progress callback (may be NULL): done of total faces */
+    void (*progress)(void *user, int done, int total);
+    void *user;
+    int reserved[6];
+} ft_shape_train_opts;
+
+void ft_shape_train_opts_init(ft_shape_train_opts *o);
+
+/* Train a model. Errors: FT_ERR_IO (folder unreadable), FT_ERR_EMPTY (no
+ * usable faces), FT_ERR_NOMEM, FT_ERR_INTERNAL (LAPACK failure); detail
+ * (may be NULL) says more. *out is owned by the caller. */
+FT_NODISCARD ft_status ft_shape_train(const char *dir,
+                                      const ft_shape_train_opts *opts,
+                                      ft_shape_model **out, char *detail,
+                                      size_t cap);
 
 #ifdef __cplusplus
 }

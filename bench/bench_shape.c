@@ -1,0 +1,229 @@
+/* bench_shape: accuracy and speed of the ASM on ../shared/faces300w/val.
+ *
+ *   bench_shape [--data DIR] [--model FILE] [--limit N] [--repeat R]
+ *
+ * For every face (NAME.jpg + NAME.pts, index.csv for the 300-W detector
+ * box) it fits the model (a) from the 300-W detector box, (b) from the box
+ * of facetoon's own detector (ft_detect; a missed face is a failure), each
+ * with the component weights and with all weights 1, and prints mean and
+ * median NME (mean point error / |g36 - g45|), the failure rate (NME > 0.10)
+ * and the mean time per fit (ft_shape_fit only, best of R repeats). */
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "facetoon/facetoon.h"
+
+#define MAXF 4096
+
+typedef struct {
+    double nme[MAXF];
+    int n, fail, missed;
+    double ms;
+    long fits;
+} run_t;
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
+static double nme_of(const ft_landmarks *p, const ft_landmarks *g)
+{
+    double s = 0, io = hypot(g->pt[36].x - g->pt[45].x, g->pt[36].y - g->pt[45].y);
+    int i;
+    for (i = 0; i < FT_NLANDMARKS; i++)
+        s += hypot(p->pt[i].x - g->pt[i].x, p->pt[i].y - g->pt[i].y);
+    return s / FT_NLANDMARKS / io;
+}
+
+static int cmpd(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static void report(const char *name, run_t *r)
+{
+    double mean = 0, med;
+    int i;
+    for (i = 0; i < r->n; i++)
+        mean += r->nme[i];
+    mean = r->n ? mean / r->n : 0;
+    qsort(r->nme, (size_t)r->n, sizeof(double), cmpd);
+    med = r->n ? r->nme[r->n / 2] : 0;
+    printf("%-34s faces %3d  NME mean %.4f  median %.4f  failures %d (%.1f%%, %d missed)  %.2f ms/fit\n",
+           name, r->n + r->missed, mean, med, r->fail + r->missed,
+           100.0 * (r->fail + r->missed) / (r->n + r->missed > 0 ? r->n + r->missed : 1),
+           r->missed, r->fits ? r->ms / r->fits : 0);
+}
+
+static void add(run_t *r, double nme, double ms)
+{
+    if (r->n < MAXF)
+        r->nme[r->n++] = nme;
+    if (nme > 0.10)
+        r->fail++;
+    r->ms += ms;
+    r->fits++;
+}
+
+int main(int argc, char **argv)
+{
+    const char *dir = FT_SHARED_DIR "/faces300w/val", *model = NULL;
+    int limit = 0, repeat = 1, i, nfaces = 0, wi;
+    char path[4096], line[1024];
+    FILE *idx;
+    ft_shape_model *m;
+    ft_detector *det = NULL;
+    char detail[256];
+    static run_t runs[4];
+    const char *names[4] = {"300-W box, weights", "300-W box, all weights 1",
+                            "facetoon detector, weights",
+                            "facetoon detector, all weights 1"};
+    for (i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--data") && i + 1 < argc) dir = argv[++i];
+        else if (!strcmp(argv[i], "--model") && i + 1 < argc) model = argv[++i];
+        else if (!strcmp(argv[i], "--limit") && i + 1 < argc) limit = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = atoi(argv[++i]);
+        else {
+            fprintf(stderr, "usage: bench_shape [--data DIR] [--model FILE] [--limit N] [--repeat R]\n");
+            return 2;
+        }
+    }
+    if (repeat < 1)
+        repeat = 1;
+    if (ft_shape_model_load(model, &m, detail, sizeof detail) != FT_OK) {
+        fprintf(stderr, "bench_shape: model: %s\n", detail);
+        return 1;
+    }
+    if (ft_detector_load(NULL, &det, detail, sizeof detail) != FT_OK) {
+        printf("facetoon detector unavailable (%s): detector rows skipped\n", detail);
+        det = NULL;
+    }
+    snprintf(path, sizeof path, "%s/index.csv", dir);
+    idx = fopen(path, "r");
+    if (!idx) {
+        printf("SKIP: %s is absent\n", path);
+        ft_shape_model_destroy(m);
+        return 0;
+    }
+    while (fgets(line, sizeof line, idx)) {
+        char *f[32], *p = line;
+        int nf = 0;
+        ft_image *img = NULL;
+        ft_landmarks gt, out;
+        ft_rect box;
+        while (nf < 32) {
+            f[nf++] = p;
+            p = strchr(p, ',');
+            if (!p)
+                break;
+            *p++ = 0;
+        }
+        if (nf < 14 || !strcmp(f[0], "name"))
+            continue;
+        if (limit && nfaces >= limit)
+            break;
+        snprintf(path, sizeof path, "%s/%s.pts", dir, f[0]);
+        if (ft_landmarks_load(path, 0, &gt, NULL) != FT_OK)
+            continue;
+        snprintf(path, sizeof path, "%s/%s.jpg", dir, f[0]);
+        if (ft_image_load(path, NULL, &img) != FT_OK)
+            continue;
+        nfaces++;
+        box.x = (float)atof(f[nf - 4]);
+        box.y = (float)atof(f[nf - 3]);
+        box.w = (float)atof(f[nf - 2]) - box.x;
+        box.h = (float)atof(f[nf - 1]) - box.y;
+        for (wi = 0; wi < 2; wi++) {
+            ft_fit_opts fo;
+            double best = 1e30;
+            int r;
+            ft_fit_opts_init(&fo);
+            fo.use_weights = wi == 0;
+            fo.box_kind = FT_BOX_300W;
+            for (r = 0; r < repeat; r++) {
+                double t0 = now_ms(), dt;
+                if (ft_shape_fit(m, img, &box, NULL, &fo, &out) != FT_OK)
+                    break;
+                dt = now_ms() - t0;
+                if (dt < best)
+                    best = dt;
+            }
+            if (best < 1e30)
+                add(&runs[wi], nme_of(&out, &gt), best);
+            else
+                runs[wi].missed++;
+        }
+        if (det) {
+            ft_detect_opts dop;
+            ft_face *faces = NULL;
+            int n = 0, k, pick = -1;
+            double bd = 1e30;
+            ft_rect gb = ft_landmarks_bbox(&gt);
+            ft_detect_opts_init(&dop);
+            dop.find_eyes = 1;
+            if (ft_detect(det, img, &dop, &faces, &n) != FT_OK)
+                n = 0;
+            /* the detection whose centre is nearest the annotated face,
+             * accepted when it lies inside the landmark box */
+            for (k = 0; k < n; k++) {
+                double cx = faces[k].box.x + faces[k].box.w / 2,
+                       cy = faces[k].box.y + faces[k].box.h / 2;
+                double d = hypot(cx - (gb.x + gb.w / 2), cy - (gb.y + gb.h / 2));
+                if (cx > gb.x && cx < gb.x + gb.w && cy > gb.y && cy < gb.y + gb.h &&
+                    d < bd) {
+                    bd = d;
+                    pick = k;
+                }
+            }
+            for (wi = 0; wi < 2; wi++) {
+                ft_fit_opts fo;
+                double best = 1e30;
+                int r;
+                if (pick < 0) {
+                    runs[2 + wi].missed++;
+                    continue;
+                }
+                ft_fit_opts_init(&fo);
+                fo.use_weights = wi == 0;
+                fo.box_kind = FT_BOX_DETECTOR;
+                for (r = 0; r < repeat; r++) {
+                    double t0 = now_ms(), dt;
+                    if (ft_shape_fit(m, img, &faces[pick].box,
+                                     faces[pick].has_eyes ? faces[pick].eye : NULL,
+                                     &fo, &out) != FT_OK)
+                        break;
+                    dt = now_ms() - t0;
+                    if (dt < best)
+                        best = dt;
+                }
+                if (best < 1e30)
+                    add(&runs[2 + wi], nme_of(&out, &gt), best);
+                else
+                    runs[2 + wi].missed++;
+            }
+            ft_faces_free(faces);
+        }
+        ft_image_destroy(img);
+    }
+    fclose(idx);
+    {
+        ft_shape_model_info info;
+        ft_shape_model_get_info(m, &info);
+        printf("model: %d modes (%.1f%% variance), %d levels, %d training shapes; "
+               "%d faces from %s\n", info.n_modes, 100 * info.variance_kept,
+               info.n_levels, info.n_train, nfaces, dir);
+    }
+    for (i = 0; i < (det ? 4 : 2); i++)
+        report(names[i], &runs[i]);
+    ft_detector_destroy(det);
+    ft_shape_model_destroy(m);
+    return 0;
+}

@@ -1,0 +1,390 @@
+/* Geometry helpers, the normalised face crop + pyramid, and the profile
+ * descriptors. Training and fitting both go through these functions, so
+ * what is measured at fit time is exactly what was modelled. */
+#include <math.h>
+#include <string.h>
+
+#include "shape_internal.h"
+
+/* eyes W1 > brows W2 > contour W3 > mouth W4, nose W5 (DESIGN.md 1). */
+const float ft__default_weights[5] = {1.0f, 0.75f, 0.5f, 0.35f, 0.3f};
+
+int ft_shape_component(int i)
+{
+    if (i < 0 || i >= FT__SM_NPTS)
+        return -1;
+    if (i <= 16)
+        return FT_COMP_CONTOUR;
+    if (i <= 26)
+        return FT_COMP_BROWS;
+    if (i <= 35)
+        return FT_COMP_NOSE;
+    if (i <= 47)
+        return FT_COMP_EYES;
+    return FT_COMP_MOUTH;
+}
+
+int ft_shape_mirror_index(int i)
+{
+    static const signed char mirror[FT__SM_NPTS] = {
+        16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0, /* jaw */
+        26, 25, 24, 23, 22, 21, 20, 19, 18, 17,                   /* brows */
+        27, 28, 29, 30, 35, 34, 33, 32, 31,                       /* nose */
+        45, 44, 43, 42, 47, 46, 39, 38, 37, 36, 41, 40,           /* eyes */
+        54, 53, 52, 51, 50, 49, 48, 59, 58, 57, 56, 55,           /* outer lip */
+        64, 63, 62, 61, 60, 67, 66, 65};                          /* inner lip */
+    if (i < 0 || i >= FT__SM_NPTS)
+        return -1;
+    return mirror[i];
+}
+
+ft__sim ft__sim_inverse(const ft__sim *t)
+{
+    ft__sim r;
+    double d = t->a * t->a + t->b * t->b;
+    if (d <= 0) {
+        r.a = 1; r.b = 0; r.tx = 0; r.ty = 0;
+        return r;
+    }
+    r.a = t->a / d;
+    r.b = -t->b / d;
+    r.tx = -(r.a * t->tx - r.b * t->ty);
+    r.ty = -(r.b * t->tx + r.a * t->ty);
+    return r;
+}
+
+ft__sim ft__sim_compose(const ft__sim *o, const ft__sim *i)
+{
+    ft__sim r;
+    r.a = o->a * i->a - o->b * i->b;
+    r.b = o->b * i->a + o->a * i->b;
+    ft__sim_apply(o, i->tx, i->ty, &r.tx, &r.ty);
+    return r;
+}
+
+ft__sim ft__sim_fit(const double *src, const double *dst, const double *w,
+                    int n)
+{
+    double sw = 0, sx = 0, sy = 0, dx = 0, dy = 0, num_a = 0, num_b = 0,
+           den = 0;
+    ft__sim t = {1, 0, 0, 0};
+    int i;
+    for (i = 0; i < n; i++) {
+        double wi = w ? w[i] : 1.0;
+        sw += wi;
+        sx += wi * src[2 * i];
+        sy += wi * src[2 * i + 1];
+        dx += wi * dst[2 * i];
+        dy += wi * dst[2 * i + 1];
+    }
+    if (sw <= 0)
+        return t;
+    sx /= sw; sy /= sw; dx /= sw; dy /= sw;
+    for (i = 0; i < n; i++) {
+        double wi = w ? w[i] : 1.0;
+        double x = src[2 * i] - sx, y = src[2 * i + 1] - sy;
+        double X = dst[2 * i] - dx, Y = dst[2 * i + 1] - dy;
+        num_a += wi * (x * X + y * Y);
+        num_b += wi * (x * Y - y * X);
+        den += wi * (x * x + y * y);
+    }
+    if (den <= 0)
+        return t;
+    t.a = num_a / den;
+    t.b = num_b / den;
+    t.tx = dx - (t.a * sx - t.b * sy);
+    t.ty = dy - (t.b * sx + t.a * sy);
+    return t;
+}
+
+double ft__shape_normalise(double *s, double *cx, double *cy)
+{
+    double mx = 0, my = 0, r = 0;
+    int i;
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        mx += s[2 * i];
+        my += s[2 * i + 1];
+    }
+    mx /= FT__SM_NPTS;
+    my /= FT__SM_NPTS;
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        s[2 * i] -= mx;
+        s[2 * i + 1] -= my;
+        r += s[2 * i] * s[2 * i] + s[2 * i + 1] * s[2 * i + 1];
+    }
+    r = sqrt(r / FT__SM_NPTS);
+    if (cx) *cx = mx;
+    if (cy) *cy = my;
+    if (!(r > 1e-9))
+        return 0;
+    for (i = 0; i < FT__SM_DIM; i++)
+        s[i] /= r;
+    return r;
+}
+
+/* ---- crop and pyramid -------------------------------------------------- */
+
+static float ft__grey_at(const ft_image *img, int x, int y)
+{
+    const uint8_t *p;
+    x = ft__clampi(x, 0, img->width - 1);
+    y = ft__clampi(y, 0, img->height - 1);
+    p = ft_image_px(img, x, y);
+    if (img->channels < 3)
+        return p[0];
+    return 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
+}
+
+static float ft__bilinear_img(const ft_image *img, double x, double y)
+{
+    int x0, y0;
+    double fx, fy;
+    float a, b, c, d;
+    if (!(x > -1e6 && x < 1e6 && y > -1e6 && y < 1e6))
+        return 0;
+    x0 = (int)floor(x);
+    y0 = (int)floor(y);
+    fx = x - x0;
+    fy = y - y0;
+    a = ft__grey_at(img, x0, y0);
+    b = ft__grey_at(img, x0 + 1, y0);
+    c = ft__grey_at(img, x0, y0 + 1);
+    d = ft__grey_at(img, x0 + 1, y0 + 1);
+    return (float)((a * (1 - fx) + b * fx) * (1 - fy) +
+                   (c * (1 - fx) + d * fx) * fy);
+}
+
+static void ft__level_derive(const ft_shape_model *m, ft__level *L,
+                             float *raw)
+{
+    int w = L->w, h = L->h, x, y;
+    float bins = (float)m->patch_bins;
+    /* separable [1 2 1]/4 blur, edge clamped: raw -> img (tmp in mag) */
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            int xl = x > 0 ? x - 1 : 0, xr = x < w - 1 ? x + 1 : w - 1;
+            L->mag[y * w + x] = 0.25f * (raw[y * w + xl] + raw[y * w + xr]) +
+                                0.5f * raw[y * w + x];
+        }
+    for (y = 0; y < h; y++) {
+        int yu = y > 0 ? y - 1 : 0, yd = y < h - 1 ? y + 1 : h - 1;
+        for (x = 0; x < w; x++)
+            L->img[y * w + x] = 0.25f * (L->mag[yu * w + x] + L->mag[yd * w + x]) +
+                                0.5f * L->mag[y * w + x];
+    }
+    for (y = 0; y < h; y++) {
+        int yu = y > 0 ? y - 1 : 0, yd = y < h - 1 ? y + 1 : h - 1;
+        for (x = 0; x < w; x++) {
+            int xl = x > 0 ? x - 1 : 0, xr = x < w - 1 ? x + 1 : w - 1;
+            float gx = 0.5f * (L->img[y * w + xr] - L->img[y * w + xl]);
+            float gy = 0.5f * (L->img[yd * w + x] - L->img[yu * w + x]);
+            float o = atan2f(gy, gx); /* -pi..pi */
+            float b = (o + 3.14159265f) * (bins / 6.2831853f);
+            if (b >= bins) b -= bins;
+            if (b < 0) b = 0;
+            L->mag[y * w + x] = sqrtf(gx * gx + gy * gy);
+            L->ori[y * w + x] = b;
+        }
+    }
+}
+
+ft_status ft__pyr_build(const ft_shape_model *m, const ft_image *img,
+                        const ft__sim *t, int flip, ft__pyr *p)
+{
+    int n = m->n_levels, C = m->crop_size, l, x, y;
+    size_t total = 0, off = 0;
+    float *raw;
+    memset(p, 0, sizeof *p);
+    for (l = 0; l < n; l++) {
+        int s = C >> l;
+        total += (size_t)s * (size_t)s * 3;
+    }
+    total += (size_t)C * (size_t)C; /* raw scratch */
+    p->block = ft__alloc_array(total, sizeof(float));
+    if (!p->block)
+        return FT_ERR_NOMEM;
+    p->n = n;
+    for (l = 0; l < n; l++) {
+        int s = C >> l;
+        size_t np = (size_t)s * (size_t)s;
+        p->lv[l].w = s;
+        p->lv[l].h = s;
+        p->lv[l].img = p->block + off; off += np;
+        p->lv[l].mag = p->block + off; off += np;
+        p->lv[l].ori = p->block + off; off += np;
+    }
+    raw = p->block + off;
+    for (y = 0; y < C; y++)
+        for (x = 0; x < C; x++) {
+            double sx, sy;
+            int cx = flip ? C - 1 - x : x;
+            ft__sim_apply(t, (double)cx, (double)y, &sx, &sy);
+            raw[y * C + x] = ft__bilinear_img(img, sx, sy);
+        }
+    for (l = 0; l < n; l++) {
+        ft__level *L = &p->lv[l];
+        if (l > 0) {
+            /* 2x2 mean of the previous level's raw image, in place */
+            int pw = p->lv[l - 1].w;
+            for (y = 0; y < L->h; y++)
+                for (x = 0; x < L->w; x++) {
+                    const float *r0 = raw + (2 * y) * pw + 2 * x;
+                    raw[y * L->w + x] =
+                        0.25f * (r0[0] + r0[1] + r0[pw] + r0[pw + 1]);
+                }
+        }
+        ft__level_derive(m, L, raw);
+    }
+    return FT_OK;
+}
+
+void ft__pyr_free(ft__pyr *p)
+{
+    if (p) {
+        ft__free(p->block);
+        p->block = NULL;
+    }
+}
+
+/* ---- descriptors ------------------------------------------------------- */
+
+void ft__contour_normal(const double *s, int i, double *nx, double *ny)
+{
+    int a = i > 0 ? i - 1 : i, b = i < 16 ? i + 1 : i;
+    double tx = s[2 * b] - s[2 * a], ty = s[2 * b + 1] - s[2 * a + 1];
+    double n = sqrt(tx * tx + ty * ty);
+    if (!(n > 1e-9)) {
+        *nx = 1;
+        *ny = 0;
+        return;
+    }
+    /* tangent rotated by +90 degrees */
+    *nx = -ty / n;
+    *ny = tx / n;
+}
+
+int ft__desc_dim(const ft_shape_model *m, int i)
+{
+    if (i <= 16)
+        return 2 * m->prof_half + 1;
+    return m->patch_cells * m->patch_cells * m->patch_bins;
+}
+
+static float ft__bilinear_f(const ft__level *L, double x, double y)
+{
+    int x0, y0, x1, y1;
+    double fx, fy;
+    const float *im = L->img;
+    if (!(x > -1e6 && x < 1e6 && y > -1e6 && y < 1e6))
+        return 0;
+    x0 = (int)floor(x);
+    y0 = (int)floor(y);
+    fx = x - x0;
+    fy = y - y0;
+    x1 = ft__clampi(x0 + 1, 0, L->w - 1);
+    y1 = ft__clampi(y0 + 1, 0, L->h - 1);
+    x0 = ft__clampi(x0, 0, L->w - 1);
+    y0 = ft__clampi(y0, 0, L->h - 1);
+    return (float)((im[y0 * L->w + x0] * (1 - fx) + im[y0 * L->w + x1] * fx) *
+                       (1 - fy) +
+                   (im[y1 * L->w + x0] * (1 - fx) + im[y1 * L->w + x1] * fx) *
+                       fy);
+}
+
+void ft__strip_sample(const ft__level *L, double x, double y, double nx,
+                      double ny, int len, float *strip)
+{
+    int c = len / 2, k;
+    for (k = 0; k < len; k++)
+        strip[k] = ft__bilinear_f(L, x + (k - c) * nx, y + (k - c) * ny);
+}
+
+void ft__prof1d_at(const float *strip, int half, int centre, float *out)
+{
+    int j, d = 2 * half + 1;
+    float s = 0;
+    for (j = 0; j < d; j++) {
+        int k = centre - half + j;
+        out[j] = 0.5f * (strip[k + 1] - strip[k - 1]);
+        s += fabsf(out[j]);
+    }
+    s = 1.0f / (s + 1.0f);
+    for (j = 0; j < d; j++)
+        out[j] *= s;
+}
+
+void ft__desc2d(const ft_shape_model *m, const ft__level *L, int u, int v,
+                float *out)
+{
+    int nc = m->patch_cells, cp = m->patch_cell_px, nb = m->patch_bins;
+    int d = nc * nc * nb, half = nc * cp / 2, cy, cx, yy, xx, j;
+    float s = 0;
+    memset(out, 0, (size_t)d * sizeof *out);
+    for (cy = 0; cy < nc; cy++)
+        for (cx = 0; cx < nc; cx++) {
+            float *h = out + (cy * nc + cx) * nb;
+            for (yy = 0; yy < cp; yy++) {
+                int y = ft__clampi(v - half + cy * cp + yy, 0, L->h - 1);
+                for (xx = 0; xx < cp; xx++) {
+                    int x = ft__clampi(u - half + cx * cp + xx, 0, L->w - 1);
+                    float mg = L->mag[y * L->w + x], o = L->ori[y * L->w + x];
+                    int b0 = (int)o;
+                    float f = o - (float)b0;
+                    int b1 = b0 + 1 == nb ? 0 : b0 + 1;
+                    if (b0 >= nb) b0 = nb - 1;
+                    h[b0] += mg * (1 - f);
+                    h[b1] += mg * f;
+                }
+            }
+        }
+    /* SIFT-style normalisation: L2, clip at 0.2, L2 again */
+    for (j = 0; j < d; j++)
+        s += out[j] * out[j];
+    s = 1.0f / (sqrtf(s) + 1e-3f * (float)d);
+    for (j = 0; j < d; j++) {
+        out[j] *= s;
+        if (out[j] > 0.2f)
+            out[j] = 0.2f;
+    }
+    s = 0;
+    for (j = 0; j < d; j++)
+        s += out[j] * out[j];
+    s = 1.0f / (sqrtf(s) + 1e-6f);
+    for (j = 0; j < d; j++)
+        out[j] *= s;
+}
+
+float ft__prof_dist(const ft__profile *p, const float *g)
+{
+    float e[FT__SM_MAX_DESC];
+    int d = p->dim, i, j;
+    float r = 0;
+    for (i = 0; i < d; i++)
+        e[i] = g[i] - p->mean[i];
+    if (p->kind == FT__PROF_1D) {
+        for (i = 0; i < d; i++) {
+            const float *row = p->icov + (size_t)i * d;
+            float acc = 0;
+            for (j = 0; j < d; j++)
+                acc += row[j] * e[j];
+            r += acc * e[i];
+        }
+        return r;
+    } else {
+        float ee = 0, proj = 0;
+        for (i = 0; i < d; i++)
+            ee += e[i] * e[i];
+        for (i = 0; i < p->rank; i++) {
+            const float *v = p->evec + (size_t)i * d;
+            float c = 0;
+            for (j = 0; j < d; j++)
+                c += v[j] * e[j];
+            proj += c * c;
+            r += c * c * p->ieval[i];
+        }
+        ee -= proj;
+        if (ee < 0)
+            ee = 0;
+        return r + ee * p->iresid;
+    }
+}

@@ -1,0 +1,537 @@
+/* The shape model file: versioned, explicit little-endian, validated on
+ * load (doc/model-format.md), and the model's mean-shape services. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "facetoon/image.h"
+#include "shape_internal.h"
+
+#define FT__SM_MAGIC "FTSM"
+#define FT__SM_HEADER_BYTES (4 + 15 * 4)
+
+/* ---- allocation --------------------------------------------------------- */
+
+static void ft__model_free_arrays(ft_shape_model *m)
+{
+    int i, n;
+    if (m->prof) {
+        n = m->n_levels * FT__SM_NPTS;
+        for (i = 0; i < n; i++) {
+            ft__free(m->prof[i].mean);
+            ft__free(m->prof[i].icov);
+            ft__free(m->prof[i].evec);
+            ft__free(m->prof[i].ieval);
+        }
+    }
+    ft__free(m->prof);
+    ft__free(m->evals);
+    ft__free(m->modes);
+    m->prof = NULL;
+    m->evals = NULL;
+    m->modes = NULL;
+}
+
+ft_status ft__model_alloc(ft_shape_model *m)
+{
+    int l, i;
+    m->evals = ft__calloc((size_t)(m->n_modes > 0 ? m->n_modes : 1), sizeof(float));
+    m->modes = ft__calloc((size_t)(m->n_modes > 0 ? m->n_modes : 1) * FT__SM_DIM,
+                          sizeof(float));
+    m->prof = ft__calloc((size_t)m->n_levels * FT__SM_NPTS, sizeof(ft__profile));
+    if (!m->evals || !m->modes || !m->prof)
+        goto fail;
+    for (l = 0; l < m->n_levels; l++)
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            ft__profile *p = &m->prof[l * FT__SM_NPTS + i];
+            p->dim = ft__desc_dim(m, i);
+            p->mean = ft__calloc((size_t)p->dim, sizeof(float));
+            if (!p->mean)
+                goto fail;
+            if (i <= 16) {
+                p->kind = FT__PROF_1D;
+                p->icov = ft__calloc((size_t)p->dim * (size_t)p->dim, sizeof(float));
+                if (!p->icov)
+                    goto fail;
+            } else {
+                p->kind = FT__PROF_2D;
+                p->rank = m->patch_rank;
+                p->evec = ft__calloc((size_t)p->rank * (size_t)p->dim + 1,
+                                     sizeof(float));
+                p->ieval = ft__calloc((size_t)p->rank + 1, sizeof(float));
+                if (!p->evec || !p->ieval)
+                    goto fail;
+            }
+        }
+    return FT_OK;
+fail:
+    ft__model_free_arrays(m);
+    return FT_ERR_NOMEM;
+}
+
+void ft_shape_model_destroy(ft_shape_model *m)
+{
+    if (!m)
+        return;
+    ft__model_free_arrays(m);
+    ft__free(m);
+}
+
+/* ---- little-endian reader/writer --------------------------------------- */
+
+static uint32_t ft__fnv1a(const uint8_t *p, size_t n)
+{
+    uint32_t h = 2166136261u;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        h ^= p[i];
+        h *= 16777619u;
+    }
+    return h;
+}
+
+typedef struct ft__rd {
+    const uint8_t *p;
+    size_t left;
+    int bad;           /* 1: ran past the end */
+} ft__rd;
+
+static uint32_t ft__rd_u32(ft__rd *r)
+{
+    uint32_t v;
+    if (r->left < 4) {
+        r->bad = 1;
+        r->left = 0;
+        return 0;
+    }
+    v = (uint32_t)r->p[0] | (uint32_t)r->p[1] << 8 | (uint32_t)r->p[2] << 16 |
+        (uint32_t)r->p[3] << 24;
+    r->p += 4;
+    r->left -= 4;
+    return v;
+}
+
+static float ft__rd_f32(ft__rd *r)
+{
+    uint32_t u = ft__rd_u32(r);
+    float f;
+    memcpy(&f, &u, 4);
+    return f;
+}
+
+/* Read n floats, all finite, after checking that they are there. */
+static int ft__rd_f32s(ft__rd *r, float *dst, size_t n, int *nonfinite)
+{
+    size_t i, bytes;
+    if (!ft__mul_size(n, 4, &bytes) || bytes > r->left) {
+        r->bad = 1;
+        return 0;
+    }
+    for (i = 0; i < n; i++) {
+        dst[i] = ft__rd_f32(r);
+        if (!isfinite(dst[i]))
+            *nonfinite = 1;
+    }
+    return 1;
+}
+
+typedef struct ft__wr {
+    uint8_t *p;
+    size_t len, cap;
+    int oom;
+} ft__wr;
+
+static void ft__wr_u32(ft__wr *w, uint32_t v)
+{
+    if (w->oom)
+        return;
+    if (w->len + 4 > w->cap) {
+        size_t nc = w->cap ? w->cap * 2 : 65536;
+        uint8_t *np = realloc(w->p, nc);
+        if (!np) {
+            w->oom = 1;
+            return;
+        }
+        w->p = np;
+        w->cap = nc;
+    }
+    w->p[w->len++] = (uint8_t)(v & 0xff);
+    w->p[w->len++] = (uint8_t)(v >> 8 & 0xff);
+    w->p[w->len++] = (uint8_t)(v >> 16 & 0xff);
+    w->p[w->len++] = (uint8_t)(v >> 24 & 0xff);
+}
+
+static void ft__wr_f32(ft__wr *w, float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, 4);
+    ft__wr_u32(w, u);
+}
+
+static void ft__wr_f32s(ft__wr *w, const float *f, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        ft__wr_f32(w, f[i]);
+}
+
+ft_status ft_shape_model_encode(const ft_shape_model *m, uint8_t **buf,
+                                size_t *len)
+{
+    ft__wr w = {NULL, 0, 0, 0};
+    int l, i;
+    if (!m || !buf || !len)
+        return FT_ERR_INVALID_ARG;
+    *buf = NULL;
+    *len = 0;
+    /* magic as bytes, then little-endian fields */
+    ft__wr_u32(&w, (uint32_t)'F' | (uint32_t)'T' << 8 | (uint32_t)'S' << 16 |
+                       (uint32_t)'M' << 24);
+    ft__wr_u32(&w, FT__SM_VERSION);
+    ft__wr_u32(&w, 0); /* flags */
+    ft__wr_u32(&w, FT__SM_NPTS);
+    ft__wr_u32(&w, (uint32_t)m->n_modes);
+    ft__wr_u32(&w, (uint32_t)m->n_levels);
+    ft__wr_u32(&w, (uint32_t)m->crop_size);
+    ft__wr_f32(&w, m->crop_scale);
+    ft__wr_u32(&w, (uint32_t)m->prof_half);
+    ft__wr_u32(&w, (uint32_t)m->patch_cells);
+    ft__wr_u32(&w, (uint32_t)m->patch_cell_px);
+    ft__wr_u32(&w, (uint32_t)m->patch_bins);
+    ft__wr_u32(&w, (uint32_t)m->patch_rank);
+    ft__wr_f32(&w, m->variance_kept);
+    ft__wr_u32(&w, (uint32_t)m->n_train);
+    ft__wr_u32(&w, (uint32_t)m->n_priors);
+    ft__wr_f32s(&w, m->mean, FT__SM_DIM);
+    ft__wr_f32s(&w, m->evals, (size_t)m->n_modes);
+    ft__wr_f32s(&w, m->modes, (size_t)m->n_modes * FT__SM_DIM);
+    for (i = 0; i < m->n_priors; i++) {
+        ft__wr_u32(&w, (uint32_t)m->priors[i].kind);
+        ft__wr_f32(&w, m->priors[i].dx);
+        ft__wr_f32(&w, m->priors[i].dy);
+        ft__wr_f32(&w, m->priors[i].scale);
+    }
+    for (l = 0; l < m->n_levels; l++)
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            const ft__profile *p = &m->prof[l * FT__SM_NPTS + i];
+            ft__wr_u32(&w, (uint32_t)p->kind);
+            ft__wr_u32(&w, (uint32_t)p->dim);
+            ft__wr_u32(&w, (uint32_t)p->rank);
+            ft__wr_f32s(&w, p->mean, (size_t)p->dim);
+            if (p->kind == FT__PROF_1D) {
+                ft__wr_f32s(&w, p->icov, (size_t)p->dim * (size_t)p->dim);
+            } else {
+                ft__wr_f32s(&w, p->ieval, (size_t)p->rank);
+                ft__wr_f32s(&w, p->evec, (size_t)p->rank * (size_t)p->dim);
+                ft__wr_f32(&w, p->iresid);
+            }
+        }
+    if (!w.oom)
+        ft__wr_u32(&w, ft__fnv1a(w.p, w.len));
+    if (w.oom) {
+        free(w.p);
+        return FT_ERR_NOMEM;
+    }
+    *buf = w.p;
+    *len = w.len;
+    return FT_OK;
+}
+
+ft_status ft_shape_model_save(const ft_shape_model *m, const char *path)
+{
+    uint8_t *buf;
+    size_t len;
+    ft_status st;
+    if (!path)
+        return FT_ERR_INVALID_ARG;
+    st = ft_shape_model_encode(m, &buf, &len);
+    if (st != FT_OK)
+        return st;
+    st = ft_write_file_atomic(path, buf, len);
+    free(buf);
+    return st;
+}
+
+#define FT__FAIL(code, ...)                                                   \
+    do {                                                                      \
+        ft__set_detail(detail, cap, __VA_ARGS__);                             \
+        st = (code);                                                          \
+        goto fail;                                                            \
+    } while (0)
+
+ft_status ft_shape_model_load_mem(const uint8_t *buf, size_t len,
+                                  ft_shape_model **out, char *detail,
+                                  size_t cap)
+{
+    ft__rd r;
+    ft_shape_model *m = NULL;
+    ft_status st = FT_OK;
+    uint32_t version, npts, v;
+    int nonfinite = 0, l, i;
+    if (detail && cap)
+        detail[0] = '\0';
+    if (!out)
+        return FT_ERR_INVALID_ARG;
+    *out = NULL;
+    if (!buf || len == 0) {
+        ft__set_detail(detail, cap, "empty model file");
+        return FT_ERR_EMPTY;
+    }
+    if (len < 4 || memcmp(buf, FT__SM_MAGIC, 4) != 0) {
+        ft__set_detail(detail, cap, "not a facetoon shape model (bad magic)");
+        return len < 4 ? FT_ERR_TRUNCATED : FT_ERR_FORMAT;
+    }
+    if (len > FT__SM_MAX_BYTES) {
+        ft__set_detail(detail, cap, "model file larger than %zu bytes",
+                       (size_t)FT__SM_MAX_BYTES);
+        return FT_ERR_TOO_LARGE;
+    }
+    r.p = buf + 4;
+    r.left = len - 4;
+    r.bad = 0;
+    version = ft__rd_u32(&r);
+    if (r.bad) {
+        ft__set_detail(detail, cap, "truncated model header");
+        return FT_ERR_TRUNCATED;
+    }
+    if (version != FT__SM_VERSION) {
+        ft__set_detail(detail, cap,
+                       "model format version %u, this build reads version %d",
+                       (unsigned)version, FT__SM_VERSION);
+        return FT_ERR_VERSION;
+    }
+    if (len < FT__SM_HEADER_BYTES + 4) {
+        ft__set_detail(detail, cap, "truncated model header (%zu bytes)", len);
+        return FT_ERR_TRUNCATED;
+    }
+    m = ft__calloc(1, sizeof *m);
+    if (!m)
+        return FT_ERR_NOMEM;
+    (void)ft__rd_u32(&r); /* flags: reserved, ignored */
+    npts = ft__rd_u32(&r);
+    m->n_modes = (int)(v = ft__rd_u32(&r));
+    if (npts != FT__SM_NPTS)
+        FT__FAIL(FT_ERR_CORRUPT, "model has %u points, expected %d",
+                 (unsigned)npts, FT__SM_NPTS);
+    if (v < 1 || v > FT__SM_DIM)
+        FT__FAIL(FT_ERR_CORRUPT, "bad mode count %u", (unsigned)v);
+    v = ft__rd_u32(&r);
+    if (v < 1 || v > FT__SM_MAX_LEVELS)
+        FT__FAIL(FT_ERR_CORRUPT, "bad pyramid level count %u", (unsigned)v);
+    m->n_levels = (int)v;
+    v = ft__rd_u32(&r);
+    if (v < 16 || v > 1024 || (v % (1u << m->n_levels)) != 0)
+        FT__FAIL(FT_ERR_CORRUPT, "bad crop size %u", (unsigned)v);
+    m->crop_size = (int)v;
+    m->crop_scale = ft__rd_f32(&r);
+    if (!(m->crop_scale > 1 && m->crop_scale < (float)m->crop_size))
+        FT__FAIL(FT_ERR_CORRUPT, "bad crop scale");
+    m->prof_half = (int)ft__rd_u32(&r);
+    m->patch_cells = (int)ft__rd_u32(&r);
+    m->patch_cell_px = (int)ft__rd_u32(&r);
+    m->patch_bins = (int)ft__rd_u32(&r);
+    m->patch_rank = (int)ft__rd_u32(&r);
+    if (m->prof_half < 1 || m->prof_half > 32 || m->patch_cells < 1 ||
+        m->patch_cells > 8 || m->patch_cell_px < 1 || m->patch_cell_px > 8 ||
+        m->patch_bins < 2 || m->patch_bins > 16 ||
+        m->patch_cells * m->patch_cells * m->patch_bins > FT__SM_MAX_DESC ||
+        m->patch_rank < 0 ||
+        m->patch_rank > m->patch_cells * m->patch_cells * m->patch_bins)
+        FT__FAIL(FT_ERR_CORRUPT, "bad profile geometry");
+    m->variance_kept = ft__rd_f32(&r);
+    m->n_train = (int)ft__rd_u32(&r);
+    v = ft__rd_u32(&r);
+    if (v > FT__SM_MAX_PRIORS)
+        FT__FAIL(FT_ERR_CORRUPT, "bad box prior count %u", (unsigned)v);
+    m->n_priors = (int)v;
+    if (r.bad)
+        FT__FAIL(FT_ERR_TRUNCATED, "truncated model header");
+    /* the remaining length must hold exactly what the sizes announce */
+    {
+        size_t need = 0, t;
+        int ok = 1;
+        size_t d1 = (size_t)(2 * m->prof_half + 1);
+        size_t d2 = (size_t)(m->patch_cells * m->patch_cells * m->patch_bins);
+        size_t rk = (size_t)m->patch_rank;
+        size_t per_level = 17 * (3 + d1 + d1 * d1) +
+                           51 * (3 + d2 + rk + rk * d2 + 1);
+        need = FT__SM_DIM + (size_t)m->n_modes * (1 + FT__SM_DIM) +
+               (size_t)m->n_priors * 4;
+        ok = ft__mul_size(per_level, (size_t)m->n_levels, &t) &&
+             ft__add_size(need, t, &need) && ft__add_size(need, 1, &need) &&
+             ft__mul_size(need, 4, &need);
+        if (!ok)
+            FT__FAIL(FT_ERR_CORRUPT, "model sizes overflow");
+        if (r.left < need)
+            FT__FAIL(FT_ERR_TRUNCATED,
+                     "truncated model: %zu bytes left, sizes need %zu",
+                     r.left, need);
+        if (r.left > need)
+            FT__FAIL(FT_ERR_CORRUPT,
+                     "%zu unexpected bytes after the model data",
+                     r.left - need);
+    }
+    {
+        uint32_t want = ft__fnv1a(buf, len - 4), have;
+        ft__rd tr = {buf + len - 4, 4, 0};
+        have = ft__rd_u32(&tr);
+        if (want != have)
+            FT__FAIL(FT_ERR_CORRUPT, "model checksum mismatch");
+    }
+    st = ft__model_alloc(m);
+    if (st != FT_OK)
+        FT__FAIL(st, "out of memory");
+    ft__rd_f32s(&r, m->mean, FT__SM_DIM, &nonfinite);
+    ft__rd_f32s(&r, m->evals, (size_t)m->n_modes, &nonfinite);
+    ft__rd_f32s(&r, m->modes, (size_t)m->n_modes * FT__SM_DIM, &nonfinite);
+    for (i = 0; i < m->n_modes; i++)
+        if (!(m->evals[i] > 0))
+            FT__FAIL(FT_ERR_CORRUPT, "shape eigenvalue %d is not positive", i);
+    for (i = 0; i < m->n_priors; i++) {
+        ft__box_prior *p = &m->priors[i];
+        p->kind = (int)ft__rd_u32(&r);
+        p->dx = ft__rd_f32(&r);
+        p->dy = ft__rd_f32(&r);
+        p->scale = ft__rd_f32(&r);
+        if ((p->kind != FT_BOX_DETECTOR && p->kind != FT_BOX_300W) ||
+            !(fabsf(p->dx) < 1 && fabsf(p->dy) < 1 && p->scale > 0.01f &&
+              p->scale < 10))
+            FT__FAIL(FT_ERR_CORRUPT, "bad box prior %d", i);
+    }
+    for (l = 0; l < m->n_levels; l++)
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            ft__profile *p = &m->prof[l * FT__SM_NPTS + i];
+            uint32_t kind = ft__rd_u32(&r), dim = ft__rd_u32(&r),
+                     rank = ft__rd_u32(&r);
+            if (kind != (uint32_t)p->kind || dim != (uint32_t)p->dim ||
+                rank != (uint32_t)p->rank)
+                FT__FAIL(FT_ERR_CORRUPT,
+                         "profile %d of level %d: kind/dim/rank %u/%u/%u",
+                         i, l, (unsigned)kind, (unsigned)dim, (unsigned)rank);
+            ft__rd_f32s(&r, p->mean, (size_t)p->dim, &nonfinite);
+            if (p->kind == FT__PROF_1D) {
+                ft__rd_f32s(&r, p->icov, (size_t)p->dim * (size_t)p->dim,
+                            &nonfinite);
+            } else {
+                ft__rd_f32s(&r, p->ieval, (size_t)p->rank, &nonfinite);
+                ft__rd_f32s(&r, p->evec, (size_t)p->rank * (size_t)p->dim,
+                            &nonfinite);
+                p->iresid = ft__rd_f32(&r);
+                if (!(p->iresid > 0))
+                    nonfinite = 1;
+            }
+        }
+    if (r.bad)
+        FT__FAIL(FT_ERR_TRUNCATED, "truncated model data");
+    if (nonfinite)
+        FT__FAIL(FT_ERR_CORRUPT, "model holds non-finite or invalid numbers");
+    *out = m;
+    return FT_OK;
+fail:
+    ft_shape_model_destroy(m);
+    return st;
+}
+
+const char *ft_shape_default_model_path(void)
+{
+    static const char *const candidates[] = {
+        FT_SOURCE_DIR "/models/shape68.ftsm",
+        FT_DATADIR "/models/shape68.ftsm",
+    };
+    size_t i;
+    for (i = 0; i < sizeof candidates / sizeof candidates[0]; i++)
+        if (access(candidates[i], R_OK) == 0)
+            return candidates[i];
+    return NULL;
+}
+
+ft_status ft_shape_model_load(const char *path, ft_shape_model **out,
+                              char *detail, size_t cap)
+{
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    ft_status st;
+    if (detail && cap)
+        detail[0] = '\0';
+    if (!out)
+        return FT_ERR_INVALID_ARG;
+    *out = NULL;
+    if (!path) {
+        path = ft_shape_default_model_path();
+        if (!path) {
+            ft__set_detail(detail, cap,
+                           "default model models/shape68.ftsm not found in "
+                           FT_SOURCE_DIR " nor " FT_DATADIR);
+            return FT_ERR_IO;
+        }
+    }
+    st = ft_read_file(path, FT__SM_MAX_BYTES, &buf, &len);
+    if (st != FT_OK) {
+        ft__set_detail(detail, cap, "%s: %s", path, ft_strerror(st));
+        return st;
+    }
+    st = ft_shape_model_load_mem(buf, len, out, detail, cap);
+    free(buf);
+    return st;
+}
+
+/* ---- mean shape --------------------------------------------------------- */
+
+void ft_shape_model_mean(const ft_shape_model *m, ft_landmarks *mean)
+{
+    int i;
+    if (!mean)
+        return;
+    memset(mean, 0, sizeof *mean);
+    if (!m)
+        return;
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        mean->pt[i].x = m->mean[2 * i];
+        mean->pt[i].y = m->mean[2 * i + 1];
+    }
+}
+
+void ft_shape_align_mean(const ft_shape_model *m, const ft_landmarks *face,
+                         ft_landmarks *aligned)
+{
+    double src[FT__SM_DIM], dst[FT__SM_DIM], w[FT__SM_NPTS];
+    ft__sim t;
+    int i;
+    if (!aligned)
+        return;
+    if (!m || !face) {
+        memset(aligned, 0, sizeof *aligned);
+        return;
+    }
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        src[2 * i] = m->mean[2 * i];
+        src[2 * i + 1] = m->mean[2 * i + 1];
+        dst[2 * i] = face->pt[i].x;
+        dst[2 * i + 1] = face->pt[i].y;
+        w[i] = ft__default_weights[ft_shape_component(i)];
+    }
+    t = ft__sim_fit(src, dst, w, FT__SM_NPTS);
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        double x, y;
+        ft__sim_apply(&t, src[2 * i], src[2 * i + 1], &x, &y);
+        aligned->pt[i].x = (float)x;
+        aligned->pt[i].y = (float)y;
+    }
+}
+
+void ft_shape_model_get_info(const ft_shape_model *m, ft_shape_model_info *info)
+{
+    if (!info)
+        return;
+    memset(info, 0, sizeof *info);
+    if (!m)
+        return;
+    info->version = FT__SM_VERSION;
+    info->n_points = FT__SM_NPTS;
+    info->n_modes = m->n_modes;
+    info->n_levels = m->n_levels;
+    info->crop_size = m->crop_size;
+    info->variance_kept = m->variance_kept;
+    info->n_train = m->n_train;
+}

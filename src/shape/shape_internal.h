@@ -1,0 +1,145 @@
+/* Private parts of the shape module: the model struct, the normalised face
+ * crop and its pyramid, the profile descriptors shared by training and
+ * fitting, and small geometry helpers. Not installed. */
+#ifndef FT_SHAPE_INTERNAL_H
+#define FT_SHAPE_INTERNAL_H
+
+#include "facetoon/shape.h"
+#include "../core/ft_internal.h"
+
+#define FT__SM_VERSION 1
+#define FT__SM_NPTS FT_NLANDMARKS
+#define FT__SM_DIM (2 * FT__SM_NPTS)
+#define FT__SM_MAX_LEVELS 4
+#define FT__SM_MAX_DESC 256
+#define FT__SM_MAX_PRIORS 4
+#define FT__SM_MAX_BYTES ((size_t)32 << 20)
+
+/* Profile kinds. */
+#define FT__PROF_1D 0   /* gradient profile along the normal, full inverse cov */
+#define FT__PROF_2D 1   /* 2D gradient-orientation patch, low-rank inverse cov */
+
+/* One landmark's profile model at one level. Mahalanobis distance:
+ *   1D: (g - mean)^T icov (g - mean)
+ *   2D: sum_k (v_k . e)^2 / lambda_k + (|e|^2 - sum_k (v_k . e)^2) / resid
+ *       with e = g - mean: the inverse of the covariance V L V^T +
+ *       resid (I - V V^T) (the r leading eigenpairs plus an isotropic rest). */
+typedef struct ft__profile {
+    int kind;
+    int dim;
+    int rank;          /* 2D only */
+    float *mean;       /* dim */
+    float *icov;       /* 1D: dim * dim */
+    float *evec;       /* 2D: rank * dim, row k = eigenvector k */
+    float *ieval;      /* 2D: rank, 1 / lambda_k */
+    float iresid;      /* 2D: 1 / resid */
+} ft__profile;
+
+typedef struct ft__box_prior {
+    int kind;          /* FT_BOX_* */
+    float dx, dy;      /* shape centroid - box centre, in box widths/heights */
+    float scale;       /* shape RMS radius / box width */
+} ft__box_prior;
+
+struct ft_shape_model {
+    int n_modes;
+    int n_levels;
+    int crop_size;     /* level-0 crop side in pixels */
+    float crop_scale;  /* RMS radius of the shape in the level-0 crop */
+    int prof_half;     /* 1D profile: 2*prof_half+1 values */
+    int patch_cells;   /* 2D: cells per side */
+    int patch_cell_px; /* 2D: cell side in level pixels */
+    int patch_bins;    /* 2D: orientation bins per cell */
+    int patch_rank;    /* 2D: eigenpairs kept per profile */
+    float variance_kept;
+    int n_train;
+    float mean[FT__SM_DIM];     /* unit RMS radius, centred */
+    float *evals;               /* n_modes */
+    float *modes;               /* n_modes * FT__SM_DIM, row k = mode k */
+    int n_priors;
+    ft__box_prior priors[FT__SM_MAX_PRIORS];
+    ft__profile *prof;          /* n_levels * FT__SM_NPTS, [level][point] */
+};
+
+/* Similarity transform: x' = a x - b y + tx, y' = b x + a y + ty. */
+typedef struct ft__sim {
+    double a, b, tx, ty;
+} ft__sim;
+
+static inline void ft__sim_apply(const ft__sim *t, double x, double y,
+                                 double *ox, double *oy)
+{
+    *ox = t->a * x - t->b * y + t->tx;
+    *oy = t->b * x + t->a * y + t->ty;
+}
+
+ft__sim ft__sim_inverse(const ft__sim *t);
+ft__sim ft__sim_compose(const ft__sim *outer, const ft__sim *inner);
+/* Weighted least-squares similarity mapping src (n points, xy interleaved)
+ * onto dst; w may be NULL (all 1). */
+ft__sim ft__sim_fit(const double *src, const double *dst, const double *w,
+                    int n);
+
+/* Normalise a 68-point shape (xy interleaved) to centroid 0 and RMS radius 1;
+ * returns the RMS radius (0 for a degenerate shape), centroid in cx, cy. */
+double ft__shape_normalise(double *s, double *cx, double *cy);
+
+/* A pyramid of the normalised grey face crop with its derived images. */
+typedef struct ft__level {
+    int w, h;
+    float *img;        /* blurred intensity */
+    float *mag;        /* gradient magnitude */
+    float *ori;        /* gradient orientation bin position in [0, bins) */
+} ft__level;
+
+typedef struct ft__pyr {
+    int n;
+    ft__level lv[FT__SM_MAX_LEVELS];
+    float *block;
+} ft__pyr;
+
+/* Sample img into a crop_size square grey crop through crop->image
+ * transform t (bilinear, edge clamped), mirrored horizontally when flip,
+ * and build the pyramid. Returns FT_ERR_NOMEM on failure. */
+ft_status ft__pyr_build(const ft_shape_model *m, const ft_image *img,
+                        const ft__sim *t, int flip, ft__pyr *p);
+void ft__pyr_free(ft__pyr *p);
+
+/* Level-0 crop coordinate <-> level-l coordinate (pixel centres). */
+static inline double ft__to_level(double x0, int l)
+{
+    return (x0 + 0.5) / (double)(1 << l) - 0.5;
+}
+static inline double ft__from_level(double xl, int l)
+{
+    return (xl + 0.5) * (double)(1 << l) - 0.5;
+}
+
+/* Unit normal of point i of a shape in level coordinates (contour only). */
+void ft__contour_normal(const double *s, int i, double *nx, double *ny);
+
+/* Descriptor length of point i. */
+int ft__desc_dim(const ft_shape_model *m, int i);
+
+/* 1D: sample the normal strip of 2*(half+search+1)+1 intensities centred on
+ * (x, y) along (nx, ny); profile at offset o (-search..search) is then built
+ * by ft__prof1d_at. */
+void ft__strip_sample(const ft__level *L, double x, double y, double nx,
+                      double ny, int len, float *strip);
+void ft__prof1d_at(const float *strip, int half, int centre, float *out);
+
+/* 2D: descriptor of the patch centred on integer pixel (u, v) of a level. */
+void ft__desc2d(const ft_shape_model *m, const ft__level *L, int u, int v,
+                float *out);
+
+/* Mahalanobis distance of descriptor g under profile p. */
+float ft__prof_dist(const ft__profile *p, const float *g);
+
+/* Allocate an empty model's arrays for the sizes set in *m (n_modes,
+ * n_levels, dims); used by the loader and by training. */
+ft_status ft__model_alloc(ft_shape_model *m);
+
+/* Default component weights (eyes, brows, contour, mouth, nose). */
+extern const float ft__default_weights[5];
+
+#endif
