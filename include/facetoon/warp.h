@@ -44,6 +44,19 @@ void ft_map_destroy(ft_map *m);           /* NULL is a no-op */
 void ft_map_set_identity(ft_map *m);      /* resets xy and empties the ROI */
 /* Grow the ROI to include the half-open rectangle (clipped to the map). */
 void ft_map_roi_add(ft_map *m, int x0, int y0, int x1, int y1);
+/* Reset only the ROI to the identity and empty it: O(ROI), so one map can
+ * be reused frame after frame when only a face region changes. */
+void ft_map_reset_roi(ft_map *m);
+
+/* Composition of two backward maps of the same size:
+ *     out.xy[y] = second.xy( first.xy[y] )     (second sampled bilinearly)
+ * i.e. a frame resampled through out equals resampling through second then
+ * through first (frame = src o second o first). Typical use: first = the
+ * expression map (in the caricature's domain), second = the caricature map.
+ * out must not be first or second. out's ROI = union of the inputs' ROIs.
+ * Errors: FT_ERR_INVALID_ARG (NULL, size mismatch, aliasing). */
+FT_NODISCARD ft_status ft_map_compose(const ft_map *first, const ft_map *second,
+                                      ft_map *out);
 
 typedef enum ft_interp {
     FT_INTERP_BILINEAR = 0,
@@ -67,9 +80,23 @@ void ft_remap_opts_init(ft_remap_opts *o);
 
 /* Resample src through map into dst. dst must have the map's size and the
  * source's channel count, and must not alias src. RGBA is interpolated
- * premultiplied. Errors: FT_ERR_INVALID_ARG on size/channel mismatch. */
+ * premultiplied. Errors: FT_ERR_INVALID_ARG on size/channel mismatch,
+ * FT_ERR_NOMEM (worker threads could not start: the rows are then done on
+ * the calling thread, so this is never returned for that reason).
+ *
+ * Grey and RGB use 8-bit fixed-point bilinear weights (result within 1 of
+ * the float formula; an integer source position returns the source pixel
+ * exactly); only the ROI is resampled, the rest is copied; opts->threads
+ * workers share the ROI rows. Non-finite map entries take the extend rule
+ * of a far-away sample. */
 FT_NODISCARD ft_status ft_remap(const ft_image *src, const ft_map *map,
                                 const ft_remap_opts *opts, ft_image *dst);
+
+/* The plain float reference of ft_remap (one thread, every pixel of the
+ * ROI through the float formula). Same contract; for tests and benches. */
+FT_NODISCARD ft_status ft_remap_reference(const ft_image *src, const ft_map *map,
+                                          const ft_remap_opts *opts,
+                                          ft_image *dst);
 
 #ifdef __cplusplus
 }

@@ -1,5 +1,6 @@
 /* Backward maps and the reference remap. */
 #include <math.h>
+#include <pthread.h>
 #include <string.h>
 
 #include "facetoon/warp.h"
@@ -115,8 +116,8 @@ static void ft__fetch(const ft_image *src, int x, int y, const ft_remap_opts *o,
             px[c] *= px[3] / 255.0f;
 }
 
-ft_status ft_remap(const ft_image *src, const ft_map *map,
-                   const ft_remap_opts *opts, ft_image *dst)
+ft_status ft_remap_reference(const ft_image *src, const ft_map *map,
+                             const ft_remap_opts *opts, ft_image *dst)
 {
     ft_remap_opts def;
     int x, y, c, ch;
@@ -168,6 +169,250 @@ ft_status ft_remap(const ft_image *src, const ft_map *map,
             for (c = 0; c < ch; c++)
                 d[c] = (uint8_t)ft__clampf(acc[c] + 0.5f, 0.0f, 255.0f);
         }
+    }
+    return FT_OK;
+}
+
+void ft_map_reset_roi(ft_map *m)
+{
+    int x, y;
+    if (!m || !m->xy)
+        return;
+    for (y = m->roi_y0; y < m->roi_y1; y++) {
+        float *p = m->xy + ((size_t)y * m->width) * 2;
+        for (x = m->roi_x0; x < m->roi_x1; x++) {
+            p[2 * x] = (float)x;
+            p[2 * x + 1] = (float)y;
+        }
+    }
+    m->roi_x0 = m->roi_y0 = m->roi_x1 = m->roi_y1 = 0;
+}
+
+ft_status ft_map_compose(const ft_map *first, const ft_map *second, ft_map *out)
+{
+    int x, y, x0, y0, x1, y1, w, h;
+    if (!first || !second || !out || !first->xy || !second->xy || !out->xy ||
+        out == first || out == second || first->width != second->width ||
+        first->height != second->height || out->width != first->width ||
+        out->height != first->height)
+        return FT_ERR_INVALID_ARG;
+    w = first->width;
+    h = first->height;
+    ft_map_reset_roi(out);
+    x0 = first->roi_x0; y0 = first->roi_y0; x1 = first->roi_x1; y1 = first->roi_y1;
+    ft_map_roi_add(out, x0, y0, x1, y1);
+    ft_map_roi_add(out, second->roi_x0, second->roi_y0, second->roi_x1,
+                   second->roi_y1);
+    for (y = out->roi_y0; y < out->roi_y1; y++) {
+        const float *pf = first->xy + ((size_t)y * w) * 2;
+        float *po = out->xy + ((size_t)y * w) * 2;
+        for (x = out->roi_x0; x < out->roi_x1; x++) {
+            float fx = pf[2 * x], fy = pf[2 * x + 1], tx, ty;
+            int ix, iy;
+            const float *q00, *q01, *q10, *q11;
+            if (!isfinite(fx) || !isfinite(fy)) {
+                po[2 * x] = fx;
+                po[2 * x + 1] = fy;
+                continue;
+            }
+            /* Outside the second map it continues as the identity. */
+            if (fx < 0.0f || fy < 0.0f || fx > (float)(w - 1) || fy > (float)(h - 1)) {
+                float cx = ft__clampf(fx, 0.0f, (float)(w - 1));
+                float cy = ft__clampf(fy, 0.0f, (float)(h - 1));
+                ix = (int)floorf(cx + 0.5f);
+                iy = (int)floorf(cy + 0.5f);
+                q00 = second->xy + ((size_t)iy * w + ix) * 2;
+                po[2 * x] = q00[0] + (fx - (float)ix);
+                po[2 * x + 1] = q00[1] + (fy - (float)iy);
+                continue;
+            }
+            ix = (int)fx;
+            iy = (int)fy;
+            if (ix > w - 2) ix = w > 1 ? w - 2 : 0;
+            if (iy > h - 2) iy = h > 1 ? h - 2 : 0;
+            tx = fx - (float)ix;
+            ty = fy - (float)iy;
+            q00 = second->xy + ((size_t)iy * w + ix) * 2;
+            q01 = w > 1 ? q00 + 2 : q00;
+            q10 = h > 1 ? q00 + (size_t)w * 2 : q00;
+            q11 = w > 1 ? q10 + 2 : q10;
+            po[2 * x] = (q00[0] * (1 - tx) + q01[0] * tx) * (1 - ty) +
+                        (q10[0] * (1 - tx) + q11[0] * tx) * ty;
+            po[2 * x + 1] = (q00[1] * (1 - tx) + q01[1] * tx) * (1 - ty) +
+                            (q10[1] * (1 - tx) + q11[1] * tx) * ty;
+        }
+    }
+    return FT_OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* Fast remap: ROI only, 8-bit fixed-point bilinear, optional threads.  */
+/* ------------------------------------------------------------------ */
+
+typedef struct ft__remap_job {
+    const ft_image *src;
+    const ft_map *map;
+    const ft_remap_opts *opts;
+    ft_image *dst;
+    int y0, y1;          /* rows of the ROI this job resamples */
+} ft__remap_job;
+
+/* One pixel through the float formula (edges, RGBA, non-finite). */
+static void ft__remap_px_slow(const ft_image *src, const ft_remap_opts *opts,
+                              float sx, float sy, uint8_t *d)
+{
+    int c, ch = src->channels;
+    float acc[4] = {0, 0, 0, 0};
+    if (!isfinite(sx) || !isfinite(sy)) {
+        sx = -1e6f;
+        sy = -1e6f;
+    }
+    sx = ft__clampf(sx, -2.0f, (float)src->width + 1.0f);
+    sy = ft__clampf(sy, -2.0f, (float)src->height + 1.0f);
+    if (opts->interp == FT_INTERP_NEAREST) {
+        ft__fetch(src, (int)floorf(sx + 0.5f), (int)floorf(sy + 0.5f), opts, acc);
+    } else {
+        int x0 = (int)floorf(sx), y0 = (int)floorf(sy);
+        float fx = sx - x0, fy = sy - y0, q[4][4];
+        ft__fetch(src, x0, y0, opts, q[0]);
+        ft__fetch(src, x0 + 1, y0, opts, q[1]);
+        ft__fetch(src, x0, y0 + 1, opts, q[2]);
+        ft__fetch(src, x0 + 1, y0 + 1, opts, q[3]);
+        for (c = 0; c < ch; c++)
+            acc[c] = (q[0][c] * (1 - fx) + q[1][c] * fx) * (1 - fy) +
+                     (q[2][c] * (1 - fx) + q[3][c] * fx) * fy;
+    }
+    if (ch == 4 && acc[3] > 0.0f)
+        for (c = 0; c < 3; c++)
+            acc[c] = acc[c] * 255.0f / acc[3];
+    for (c = 0; c < ch; c++)
+        d[c] = (uint8_t)ft__clampf(acc[c] + 0.5f, 0.0f, 255.0f);
+}
+
+static void ft__remap_row(const ft_image *src, const ft_map *map,
+                          const ft_remap_opts *opts, ft_image *dst, int y,
+                          int x0, int x1)
+{
+    const float *p = map->xy + ((size_t)y * map->width + x0) * 2;
+    uint8_t *d = dst->data + (ptrdiff_t)y * dst->stride + (ptrdiff_t)x0 * dst->channels;
+    const int ch = src->channels, sw = src->width, sh = src->height;
+    const float xmax = (float)(sw - 1), ymax = (float)(sh - 1);
+    const int fast = ch != 4 && opts->interp == FT_INTERP_BILINEAR;
+    const ptrdiff_t st = src->stride;
+    int x;
+    for (x = x0; x < x1; x++, p += 2, d += ch) {
+        float sx = p[0], sy = p[1];
+        if (fast && sx >= 0.0f && sy >= 0.0f && sx < xmax && sy < ymax) {
+            int X = (int)(sx * 256.0f + 0.5f), Y = (int)(sy * 256.0f + 0.5f);
+            int ix = X >> 8, iy = Y >> 8;
+            unsigned fx = (unsigned)(X & 255), fy = (unsigned)(Y & 255);
+            const uint8_t *s0, *s1;
+            if (ix > sw - 2) { ix = sw - 2; fx = 256; }
+            if (iy > sh - 2) { iy = sh - 2; fy = 256; }
+            s0 = src->data + (ptrdiff_t)iy * st + (ptrdiff_t)ix * ch;
+            s1 = s0 + st;
+            if (ch == 3) {
+                unsigned gx = 256 - fx, gy = 256 - fy;
+                unsigned t0 = s0[0] * gx + s0[3] * fx, b0 = s1[0] * gx + s1[3] * fx;
+                unsigned t1 = s0[1] * gx + s0[4] * fx, b1 = s1[1] * gx + s1[4] * fx;
+                unsigned t2 = s0[2] * gx + s0[5] * fx, b2 = s1[2] * gx + s1[5] * fx;
+                d[0] = (uint8_t)((t0 * gy + b0 * fy + 32768u) >> 16);
+                d[1] = (uint8_t)((t1 * gy + b1 * fy + 32768u) >> 16);
+                d[2] = (uint8_t)((t2 * gy + b2 * fy + 32768u) >> 16);
+            } else {
+                unsigned gx = 256 - fx, gy = 256 - fy;
+                unsigned t0 = s0[0] * gx + s0[1] * fx, b0 = s1[0] * gx + s1[1] * fx;
+                d[0] = (uint8_t)((t0 * gy + b0 * fy + 32768u) >> 16);
+            }
+        } else {
+            ft__remap_px_slow(src, opts, sx, sy, d);
+        }
+    }
+}
+
+/* Rows [y0, y1): ROI columns resampled, the rest copied. */
+static void ft__remap_rows(const ft_image *src, const ft_map *map,
+                           const ft_remap_opts *opts, ft_image *dst, int y0,
+                           int y1, int roi_rows)
+{
+    const int ch = src->channels, w = dst->width;
+    const int can_copy = src->width >= dst->width;
+    int y;
+    for (y = y0; y < y1; y++) {
+        uint8_t *d = dst->data + (ptrdiff_t)y * dst->stride;
+        int in = roi_rows && y >= map->roi_y0 && y < map->roi_y1;
+        int rx0 = in ? map->roi_x0 : w, rx1 = in ? map->roi_x1 : w;
+        if (can_copy && y < src->height) {
+            const uint8_t *s = src->data + (ptrdiff_t)y * src->stride;
+            if (rx0 > 0)
+                memcpy(d, s, (size_t)rx0 * ch);
+            if (rx1 < w)
+                memcpy(d + (size_t)rx1 * ch, s + (size_t)rx1 * ch,
+                       (size_t)(w - rx1) * ch);
+            if (rx1 > rx0)
+                ft__remap_row(src, map, opts, dst, y, rx0, rx1);
+        } else {
+            /* The source is smaller than the map: outside the ROI the map is
+             * the identity, resampled with the extend rule. */
+            ft__remap_row(src, map, opts, dst, y, 0, w);
+        }
+    }
+}
+
+static void *ft__remap_worker(void *arg)
+{
+    ft__remap_job *j = arg;
+    ft__remap_rows(j->src, j->map, j->opts, j->dst, j->y0, j->y1, 1);
+    return NULL;
+}
+
+#define FT__REMAP_MAX_THREADS 64
+
+ft_status ft_remap(const ft_image *src, const ft_map *map,
+                   const ft_remap_opts *opts, ft_image *dst)
+{
+    ft_remap_opts def;
+    int nt, k, ry0, ry1, h;
+    pthread_t tid[FT__REMAP_MAX_THREADS];
+    ft__remap_job job[FT__REMAP_MAX_THREADS];
+    int started[FT__REMAP_MAX_THREADS];
+
+    if (!src || !map || !dst || !src->data || !dst->data || !map->xy ||
+        dst->width != map->width || dst->height != map->height ||
+        dst->channels != src->channels || src->data == dst->data)
+        return FT_ERR_INVALID_ARG;
+    if (!opts) {
+        ft_remap_opts_init(&def);
+        opts = &def;
+    }
+    h = dst->height;
+    ry0 = ft__clampi(map->roi_y0, 0, h);
+    ry1 = ft__clampi(map->roi_y1, 0, h);
+    if (map->roi_x1 <= map->roi_x0)
+        ry1 = ry0;
+    /* Rows outside the ROI (copies) on the calling thread. */
+    ft__remap_rows(src, map, opts, dst, 0, ry0, 0);
+    ft__remap_rows(src, map, opts, dst, ry1, h, 0);
+    nt = ft__clampi(opts->threads, 1, FT__REMAP_MAX_THREADS);
+    if (ry1 - ry0 < 16 * nt)
+        nt = ft__clampi((ry1 - ry0) / 16, 1, nt);
+    for (k = 0; k < nt; k++) {
+        job[k].src = src;
+        job[k].map = map;
+        job[k].opts = opts;
+        job[k].dst = dst;
+        job[k].y0 = ry0 + (int)((long)(ry1 - ry0) * k / nt);
+        job[k].y1 = ry0 + (int)((long)(ry1 - ry0) * (k + 1) / nt);
+        started[k] = 0;
+    }
+    for (k = 1; k < nt; k++)
+        started[k] = pthread_create(&tid[k], NULL, ft__remap_worker, &job[k]) == 0;
+    ft__remap_worker(&job[0]);
+    for (k = 1; k < nt; k++) {
+        if (started[k])
+            pthread_join(tid[k], NULL);
+        else
+            ft__remap_worker(&job[k]);   /* could not start: do it here */
     }
     return FT_OK;
 }

@@ -1,0 +1,37 @@
+/* Private helpers of the anim module. */
+#ifndef FT_ANIM_INTERNAL_H
+#define FT_ANIM_INTERNAL_H
+
+#include <math.h>
+
+#include "facetoon/rig.h"
+#include "facetoon/expr.h"
+#include "facetoon/landmarks.h"
+#include "../core/ft_internal.h"
+
+/* Local frame of an organ: origin o, axis (ux, uy), up = (uy, -ux). */
+static inline void ft__to_frame(float ox, float oy, float ux, float uy,
+                                float px, float py, float *x, float *y)
+{
+    float dx = px - ox, dy = py - oy;
+    *x = dx * ux + dy * uy;
+    *y = dx * uy - dy * ux;
+}
+
+static inline void ft__from_frame(float ox, float oy, float ux, float uy,
+                                  float x, float y, float *px, float *py)
+{
+    *px = ox + x * ux + y * uy;
+    *py = oy + x * uy - y * ux;
+}
+
+static inline float ft__smooth01(float t)
+{
+    if (t <= 0.0f)
+        return 0.0f;
+    if (t >= 1.0f)
+        return 1.0f;
+    return t * t * (3.0f - 2.0f * t);
+}
+
+#endif

@@ -1,0 +1,966 @@
+/*
+ * Expression fields and the frame map (DESIGN.md section 2).
+ *
+ * Frame map, for every output pixel Y:
+ *   1. Mouth and brow fields are FORWARD displacement fields D (they say
+ *      where a photo point goes). They are summed and inverted by fixed-point
+ *      iteration Z_{k+1} = Y - D(Z_k). The mouth field is discontinuous
+ *      across the lip line inside the corners (that is what opening is): the
+ *      inversion is done once assuming the upper side and once the lower
+ *      side; a pixel with no consistent pre-image lies in the opened gap and
+ *      is painted as the synthesised mouth cavity.
+ *   2. The eyelid fields (the paper's Ritz solution, in units of a) are
+ *      applied to Z with the eyeball split: lid skin of the frame at opening
+ *      c1 is P(X + D_c0(X)) with X = (Id + D_c1)^-1 (Z); between the two
+ *      frame margins the eyeball is sampled unmoved (stretched from the
+ *      photo's visible part where c1 > c0 uncovers more).
+ *   3. One ft_remap pass, then the cavity is painted.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "anim_internal.h"
+
+typedef struct ft__eye_res {
+    float c1, d1;
+    int active;            /* differs from the photo */
+} ft__eye_res;
+
+typedef struct ft__brow_res {
+    float phi_head, phi_tail;  /* signed rotation angles about p1 */
+    float sx, sy;              /* whole-brow shift (pixels) */
+    float dhx, dhy;            /* unit p1 -> p2 */
+    float L;                   /* mean arm length */
+    float x0, y0, x1, y1;      /* box of the influence region */
+    int active;
+} ft__brow_res;
+
+typedef struct ft__mouth_res {
+    float du, dl;              /* upper lip up, lower lip down (pixels) */
+    float cu[2], cv[2];        /* corner displacement (frame: x out, y up) */
+    float rc;                  /* corner bump radius */
+    float x0, y0, x1, y1;      /* box of the influence region */
+    int active, opening;
+} ft__mouth_res;
+
+typedef struct ft__frame {
+    ft__eye_res eye[2];
+    ft__brow_res brow[2];
+    ft__mouth_res mouth;
+    float teeth;
+} ft__frame;
+
+struct ft_animator {
+    ft_rig rig;
+    int width, height;
+    ft_map *map;
+    ft_map *tmp;            /* composition target for render_with */
+    uint8_t *cav;           /* cavity flags over the ROI */
+    float *alpha;           /* cavity coverage over the ROI */
+    size_t cav_cap;
+    int cx0, cy0, cx1, cy1; /* box of cavity pixels (empty when none) */
+    ft__frame fr;
+};
+
+void ft_render_opts_init(ft_render_opts *o)
+{
+    if (!o)
+        return;
+    memset(o, 0, sizeof *o);
+    o->threads = 1;
+    o->fp_iters = 12;
+}
+
+/* ------------------------------------------------------------------ */
+/* Resolving parameters into pixel amplitudes                          */
+/* ------------------------------------------------------------------ */
+
+static float ft__cross(float ax, float ay, float bx, float by)
+{
+    return ax * by - ay * bx;
+}
+
+static void ft__resolve_eye(const ft_eye_rig *e, float open, float lower,
+                            ft__eye_res *r)
+{
+    float cmax, dmax, tot;
+    if (!isfinite(open))
+        open = 1.0f;
+    if (!isfinite(lower))
+        lower = 1.0f;
+    r->c1 = ft__clampf(open, 0.0f, 4.0f) * e->c0;
+    r->d1 = ft__clampf(lower, 0.0f, 4.0f) * e->d0;
+    /* Eyeball bound: the lid slides on a sphere of radius about a; it never
+     * opens wider than the eyeball shows, and never past the lid region. */
+    cmax = fmaxf(e->c0, fminf(0.8f * e->a, 0.55f * e->b));
+    dmax = fmaxf(e->d0, fminf(0.45f * e->a, 0.55f * e->e));
+    r->c1 = fminf(r->c1, cmax);
+    r->d1 = fminf(r->d1, dmax);
+    tot = fmaxf(e->c0 + e->d0, 1.05f * e->a);
+    if (r->c1 + r->d1 > tot)
+        r->c1 = fmaxf(0.0f, tot - r->d1);
+    r->active = fabsf(r->c1 - e->c0) > 1e-4f || fabsf(r->d1 - e->d0) > 1e-4f;
+}
+
+static void ft__resolve_brow(const ft_brow_rig *b, const ft_eye_rig *e,
+                             ft_point up, const ft_rig_params *p, int i,
+                             ft__brow_res *r)
+{
+    float lh = hypotf(b->p2.x - b->p1.x, b->p2.y - b->p1.y);
+    float lt = hypotf(b->p4.x - b->p1.x, b->p4.y - b->p1.y);
+    float raise = p->brow_raise[i] * e->a, head = p->brow_head[i] * e->a;
+    float tail = p->brow_tail[i] * e->a, in = p->brow_in[i] * e->a;
+    float up_head, up_tail, worst_down, worst_up, lim, k = 1.0f, reach;
+    int j;
+    memset(r, 0, sizeof *r);
+    if (!isfinite(raise + head + tail + in) || lh < 0.5f || lt < 0.5f)
+        return;
+    r->dhx = (b->p2.x - b->p1.x) / lh;
+    r->dhy = (b->p2.y - b->p1.y) / lh;
+    /* Keep the compression below and above the brow invertible: the largest
+     * displacement must stay under the falloff length / 1.5 (the steepest
+     * slope of the smoothstep). */
+    up_head = raise + head;
+    up_tail = raise + tail;
+    worst_down = fmaxf(0.0f, -fminf(up_head, up_tail));
+    worst_up = fmaxf(0.0f, fmaxf(up_head, up_tail));
+    lim = 0.6f * (b->reach_down - b->thick);
+    if (worst_down > lim)
+        k = fminf(k, lim / worst_down);
+    lim = 0.6f * (b->reach_up - b->thick);
+    if (worst_up > lim)
+        k = fminf(k, lim / worst_up);
+    if (fabsf(in) > 0.5f * b->thick + 0.15f * lh)
+        in = copysignf(0.5f * b->thick + 0.15f * lh, in);
+    raise *= k;
+    head *= k;
+    tail *= k;
+    r->phi_head = atanf(head / lh) *
+                  (ft__cross(r->dhx, r->dhy, up.x, up.y) >= 0 ? 1.0f : -1.0f);
+    r->phi_tail = atanf(tail / lt) *
+                  (ft__cross((b->p4.x - b->p1.x) / lt, (b->p4.y - b->p1.y) / lt,
+                             up.x, up.y) >= 0 ? 1.0f : -1.0f);
+    r->sx = raise * up.x + in * r->dhx;
+    r->sy = raise * up.y + in * r->dhy;
+    r->L = 0.5f * (lh + lt);
+    r->active = fabsf(raise) + fabsf(head) + fabsf(tail) + fabsf(in) > 1e-4f;
+    reach = fmaxf(b->reach_up, b->reach_down);
+    r->x0 = r->x1 = b->line[0].x;
+    r->y0 = r->y1 = b->line[0].y;
+    for (j = 1; j < 5; j++) {
+        r->x0 = fminf(r->x0, b->line[j].x);
+        r->x1 = fmaxf(r->x1, b->line[j].x);
+        r->y0 = fminf(r->y0, b->line[j].y);
+        r->y1 = fmaxf(r->y1, b->line[j].y);
+    }
+    r->x0 -= reach;
+    r->y0 -= reach;
+    r->x1 += reach;
+    r->y1 += reach;
+}
+
+static void ft__resolve_mouth(const ft_mouth_rig *m, const ft_rig_params *p,
+                              ft__mouth_res *r)
+{
+    float open = p->mouth_open, w = p->mouth_width, lift = p->corner_lift;
+    float ul = p->upper_lip, ll = p->lower_lip, lim, rho0, R;
+    int k;
+    memset(r, 0, sizeof *r);
+    if (!isfinite(open + w + lift + ul + ll))
+        return;
+    r->du = 0.25f * open * 2.0f * m->M + ul * m->M;
+    r->dl = 0.75f * open * 2.0f * m->M + ll * m->M;
+    /* Closing can at most shut the photo's opening. */
+    if (r->du < 0.0f)
+        r->du = fmaxf(r->du, -0.9f * m->n_up);
+    if (r->dl < 0.0f)
+        r->dl = fmaxf(r->dl, -0.9f * m->n_low);
+    /* Opening compresses the skin between lip and nose / chin: keep it
+     * invertible (smoothstep slope 1.5 over the falloff). */
+    rho0 = ft__clampf(m->N_up / m->reach_up, 0.2f, 0.7f);
+    lim = 0.6f * (1.0f - rho0) * m->reach_up;
+    r->du = fminf(r->du, lim);
+    rho0 = ft__clampf(m->N_low / m->reach_down, 0.15f, 0.6f);
+    lim = 0.6f * (1.0f - rho0) * m->reach_down;
+    r->dl = fminf(r->dl, lim);
+    r->rc = 1.1f * m->M;
+    for (k = 0; k < 2; k++) {
+        float su = k == 0 ? -1.0f : 1.0f, cu, cv, n;
+        cu = su * ft__clampf(w, -0.5f, 0.8f) * m->M * 0.5f;
+        cv = ft__clampf(lift, -1.0f, 1.0f) * m->M;
+        n = hypotf(cu, cv);
+        if (n > 0.45f * r->rc) {
+            cu *= 0.45f * r->rc / n;
+            cv *= 0.45f * r->rc / n;
+        }
+        r->cu[k] = cu;
+        r->cv[k] = cv;
+    }
+    r->opening = r->du > 1e-4f || r->dl > 1e-4f;
+    r->active = fabsf(r->du) + fabsf(r->dl) + fabsf(r->cu[0]) + fabsf(r->cv[0]) +
+                fabsf(r->cu[1]) + fabsf(r->cv[1]) > 1e-4f;
+    R = fmaxf(fmaxf(m->reach_x, m->M + r->rc), fmaxf(m->reach_up, m->reach_down));
+    r->x0 = m->center.x - R;
+    r->x1 = m->center.x + R;
+    r->y0 = m->center.y - R;
+    r->y1 = m->center.y + R;
+}
+
+static void ft__resolve(const ft_rig *rig, const ft_rig_params *p, ft__frame *f)
+{
+    int i;
+    float o0;
+    memset(f, 0, sizeof *f);
+    for (i = 0; i < 2; i++) {
+        ft__resolve_eye(&rig->eye[i], p->eye_open[i], p->lower_lid[i], &f->eye[i]);
+        ft__resolve_brow(&rig->brow[i], &rig->eye[i], rig->up, p, i, &f->brow[i]);
+    }
+    ft__resolve_mouth(&rig->mouth, p, &f->mouth);
+    /* A photo that already shows teeth keeps its own: no synthetic band. */
+    o0 = (rig->mouth.n_up + rig->mouth.n_low) / rig->mouth.M;
+    f->teeth = ft__clampf(isfinite(p->teeth) ? p->teeth : 0.0f, 0.0f, 1.0f) *
+               ft__clampf(1.0f - (o0 - 0.05f) / 0.1f, 0.0f, 1.0f);
+}
+
+/* ------------------------------------------------------------------ */
+/* Forward fields                                                      */
+/* ------------------------------------------------------------------ */
+
+/* Paper's upper-lid field in units of a; (x, y) frame coordinates, y >= 0. */
+static void ft__lid_field(float a, float b, float c, float x, float y,
+                          float *u, float *v)
+{
+    float X = x / a, Y = y / a, B = b / a, C = c / a, ex, ey;
+    if (Y < 0.0f)
+        Y = 0.0f;
+    if (Y > B || X <= -1.0f || X >= 1.0f) {
+        *u = *v = 0.0f;
+        return;
+    }
+    ex = 1.0f - X * X;
+    ey = 1.0f - Y / B;
+    *u = a * (35.0f * C * X * Y / (42.0f * B + 20.0f) * ex * ey);
+    *v = a * (C * ex * ey + 5.0f * C * B * Y / (16.0f + 2.0f * B * B) * ex * ey);
+}
+
+/* Lip line (frame "up" coordinate) and the slit profile E at x. */
+static float ft__lip_line(const ft_mouth_rig *m, float x, float *E)
+{
+    float t = x / m->m, e = 1.0f - t * t;
+    if (e < 0.0f)
+        e = 0.0f;
+    *E = e;
+    return m->mid_corner + (m->mid_center - m->mid_corner) * e;
+}
+
+/* Mouth forward field at frame point (x, y); side 0 = upper, 1 = lower. */
+static void ft__mouth_field(const ft_mouth_rig *m, const ft__mouth_res *r,
+                            float x, float y, int side, float *u, float *v)
+{
+    float E, yl = ft__lip_line(m, x, &E), s, F, rho, rho0, G, reach, nrm;
+    int k;
+    *u = 0.0f;
+    *v = 0.0f;
+    if (side == 0) {
+        s = fmaxf(0.0f, y - yl);
+        reach = m->reach_up;
+        if (r->du >= 0.0f)
+            F = E + (1.0f - E) * ft__smooth01(s / m->N_up);
+        else
+            F = E * fminf(1.0f, s / fmaxf(m->n_up, 0.5f));
+        rho0 = ft__clampf(m->N_up / reach, 0.2f, 0.7f);
+        nrm = r->du;
+    } else {
+        s = fmaxf(0.0f, yl - y);
+        reach = m->reach_down;
+        if (r->dl >= 0.0f)
+            F = E + (1.0f - E) * ft__smooth01(s / m->N_low);
+        else
+            F = E * fminf(1.0f, s / fmaxf(m->n_low, 0.5f));
+        rho0 = ft__clampf(m->N_low / reach, 0.15f, 0.6f);
+        nrm = -r->dl;
+    }
+    if (nrm != 0.0f) {
+        rho = sqrtf((x / m->reach_x) * (x / m->reach_x) + (s / reach) * (s / reach));
+        G = 1.0f - ft__smooth01((rho - rho0) / (1.0f - rho0));
+        *v = nrm * F * G;
+    }
+    for (k = 0; k < 2; k++) {
+        float cx = k == 0 ? -m->M : m->M, dx = x - cx, dy = y - m->mid_corner;
+        float q = (dx * dx + dy * dy) / (r->rc * r->rc), bmp;
+        if (q >= 1.0f)
+            continue;
+        bmp = (1.0f - q) * (1.0f - q);
+        *u += bmp * r->cu[k];
+        *v += bmp * r->cv[k];
+    }
+}
+
+/* Brow forward field at image point (px, py). */
+static void ft__brow_field(const ft_brow_rig *b, const ft__brow_res *r,
+                           ft_point up, float px, float py, float *dx, float *dy)
+{
+    float best = 1e30f, qx = 0, qy = 0, dist, side, reach, w, s, blend, phi;
+    float rx, ry, cs, sn;
+    int j;
+    *dx = *dy = 0.0f;
+    if (px < r->x0 || px > r->x1 || py < r->y0 || py > r->y1)
+        return;
+    for (j = 0; j < 4; j++) {
+        float ax = b->line[j].x, ay = b->line[j].y;
+        float ex = b->line[j + 1].x - ax, ey = b->line[j + 1].y - ay;
+        float l2 = ex * ex + ey * ey, t, cx, cy, d2;
+        t = l2 > 0 ? ((px - ax) * ex + (py - ay) * ey) / l2 : 0.0f;
+        t = ft__clampf(t, 0.0f, 1.0f);
+        cx = ax + t * ex;
+        cy = ay + t * ey;
+        d2 = (px - cx) * (px - cx) + (py - cy) * (py - cy);
+        if (d2 < best) {
+            best = d2;
+            qx = cx;
+            qy = cy;
+        }
+    }
+    dist = sqrtf(best);
+    side = dist > 1e-6f ? ((px - qx) * up.x + (py - qy) * up.y) / dist : 1.0f;
+    reach = b->reach_down + (b->reach_up - b->reach_down) * 0.5f * (side + 1.0f);
+    if (dist <= b->thick)
+        w = 1.0f;
+    else
+        w = 1.0f - ft__smooth01((dist - b->thick) / (reach - b->thick));
+    if (w <= 0.0f)
+        return;
+    /* Polar motion about p1: the angle is interpolated from the tail's to the
+     * head's across the shared edge p1-p3 (the two triangles). */
+    rx = px - b->p1.x;
+    ry = py - b->p1.y;
+    s = rx * r->dhx + ry * r->dhy;
+    blend = ft__smooth01((s / r->L + 0.35f) / 0.7f);
+    phi = r->phi_tail + (r->phi_head - r->phi_tail) * blend;
+    cs = cosf(phi);
+    sn = sinf(phi);
+    *dx = w * (cs * rx - sn * ry - rx + r->sx);
+    *dy = w * (sn * rx + cs * ry - ry + r->sy);
+}
+
+/* Sum of the mouth and brow forward fields at image point (px, py). */
+static void ft__fwd(const ft_rig *rig, const ft__frame *f, float px, float py,
+                    int side, float *dx, float *dy)
+{
+    int i;
+    *dx = *dy = 0.0f;
+    for (i = 0; i < 2; i++)
+        if (f->brow[i].active) {
+            float bx, by;
+            ft__brow_field(&rig->brow[i], &f->brow[i], rig->up, px, py, &bx, &by);
+            *dx += bx;
+            *dy += by;
+        }
+    if (f->mouth.active && px >= f->mouth.x0 && px <= f->mouth.x1 &&
+        py >= f->mouth.y0 && py <= f->mouth.y1) {
+        const ft_mouth_rig *m = &rig->mouth;
+        float x, y, u, v, ix, iy;
+        ft__to_frame(m->center.x, m->center.y, m->ux, m->uy, px, py, &x, &y);
+        if (side < 0) {
+            float E;
+            side = y >= ft__lip_line(m, x, &E) ? 0 : 1;
+        }
+        ft__mouth_field(m, &f->mouth, x, y, side, &u, &v);
+        ix = u * m->ux + v * m->uy;
+        iy = u * m->uy - v * m->ux;
+        *dx += ix;
+        *dy += iy;
+    }
+}
+
+/* Side of the lip line of an image point (0 upper, 1 lower). */
+static int ft__mouth_side(const ft_mouth_rig *m, float px, float py)
+{
+    float x, y, E;
+    ft__to_frame(m->center.x, m->center.y, m->ux, m->uy, px, py, &x, &y);
+    return y >= ft__lip_line(m, x, &E) ? 0 : 1;
+}
+
+/* Invert Y = Z + D(Z) with the mouth side fixed. Fixed-point iteration
+ * Z <- Y - D(Z) converges only where |grad D| < 1; where a field stretches
+ * the skin more than that (a raised brow, a dropped jaw) the iteration is
+ * the Newton one, Z <- Z - (I + grad D)^-1 (Z + D(Z) - Y), with the
+ * Jacobian by central differences. Returns the final residual. */
+static float ft__invert(const ft_rig *rig, const ft__frame *f, float yx,
+                        float yy, int side, int iters, float *zx, float *zy)
+{
+    const float h = 0.25f;
+    float x = yx, y = yy, dx, dy, rx, ry, res = 0.0f;
+    int it;
+    for (it = 0; it < iters; it++) {
+        float ax, ay, bx, by, j00, j01, j10, j11, det, sx, sy, n;
+        ft__fwd(rig, f, x, y, side, &dx, &dy);
+        rx = x + dx - yx;
+        ry = y + dy - yy;
+        res = fabsf(rx) + fabsf(ry);
+        if (res < 2e-3f)
+            break;
+        if (it == 0 && dx == 0.0f && dy == 0.0f)
+            break;   /* outside every field */
+        ft__fwd(rig, f, x + h, y, side, &ax, &ay);
+        ft__fwd(rig, f, x - h, y, side, &bx, &by);
+        j00 = 1.0f + (ax - bx) / (2.0f * h);
+        j10 = (ay - by) / (2.0f * h);
+        ft__fwd(rig, f, x, y + h, side, &ax, &ay);
+        ft__fwd(rig, f, x, y - h, side, &bx, &by);
+        j01 = (ax - bx) / (2.0f * h);
+        j11 = 1.0f + (ay - by) / (2.0f * h);
+        det = j00 * j11 - j01 * j10;
+        if (det > 0.05f) {
+            sx = (j11 * rx - j01 * ry) / det;
+            sy = (-j10 * rx + j00 * ry) / det;
+        } else {
+            sx = 0.5f * rx;
+            sy = 0.5f * ry;
+        }
+        n = fabsf(sx) + fabsf(sy);
+        if (n > 4.0f) {
+            sx *= 4.0f / n;
+            sy *= 4.0f / n;
+        }
+        x -= sx;
+        y -= sy;
+    }
+    if (it == iters) {
+        ft__fwd(rig, f, x, y, side, &dx, &dy);
+        res = fabsf(x + dx - yx) + fabsf(y + dy - yy);
+    }
+    *zx = x;
+    *zy = y;
+    return res;
+}
+
+/* Eye stage: the lid fields with the eyeball split. (px, py) in, source
+ * position out. Returns 1 if the point lies in this eye's region. */
+static int ft__eye_back(const ft_eye_rig *e, const ft__eye_res *r, float px,
+                        float py, int iters, float *sx, float *sy)
+{
+    float x, y, E, top1, bot1, u, v, X, Y;
+    int it;
+    ft__to_frame(e->center.x, e->center.y, e->ux, e->uy, px, py, &x, &y);
+    if (x <= -e->a || x >= e->a || y >= e->b || y <= -e->e)
+        return 0;
+    E = 1.0f - (x * x) / (e->a * e->a);
+    top1 = r->c1 * E;
+    bot1 = -r->d1 * E;
+    if (y >= top1) {
+        /* Upper lid skin: X = (Id + D_c1)^-1 (Y) in the closed state. */
+        X = x;
+        Y = y;
+        if (r->c1 > 0.0f)
+            for (it = 0; it < iters; it++) {
+                float nx, ny;
+                ft__lid_field(e->a, e->b, r->c1, X, Y, &u, &v);
+                nx = x - u;
+                ny = ft__clampf(y - v, 0.0f, e->b);
+                if (fabsf(nx - X) + fabsf(ny - Y) < 1e-3f) {
+                    X = nx;
+                    Y = ny;
+                    break;
+                }
+                X = nx;
+                Y = ny;
+            }
+        ft__lid_field(e->a, e->b, e->c0, X, Y, &u, &v);
+        X += u;
+        Y += v;
+    } else if (y <= bot1) {
+        /* Lower lid: the mirrored field (b->e, c->d, y->-y). */
+        float my = -y;
+        X = x;
+        Y = my;
+        if (r->d1 > 0.0f)
+            for (it = 0; it < iters; it++) {
+                float nx, ny;
+                ft__lid_field(e->a, e->e, r->d1, X, Y, &u, &v);
+                nx = x - u;
+                ny = ft__clampf(my - v, 0.0f, e->e);
+                if (fabsf(nx - X) + fabsf(ny - Y) < 1e-3f) {
+                    X = nx;
+                    Y = ny;
+                    break;
+                }
+                X = nx;
+                Y = ny;
+            }
+        ft__lid_field(e->a, e->e, e->d0, X, Y, &u, &v);
+        X += u;
+        Y = -(Y + v);
+    } else {
+        /* Eyeball, unmoved; where the lids open past the photo's margins,
+         * the photo's visible eyeball is stretched over the uncovered part. */
+        X = x;
+        Y = y;
+        if (y > 0.0f && r->c1 > e->c0)
+            Y = y * e->c0 / r->c1;
+        else if (y < 0.0f && r->d1 > e->d0)
+            Y = y * e->d0 / r->d1;
+    }
+    ft__from_frame(e->center.x, e->center.y, e->ux, e->uy, X, Y, sx, sy);
+    return 1;
+}
+
+/* ------------------------------------------------------------------ */
+/* Animator                                                            */
+/* ------------------------------------------------------------------ */
+
+ft_status ft_animator_create(const ft_rig *rig, int width, int height,
+                             ft_animator **out)
+{
+    ft_animator *an;
+    ft_status st;
+    if (!out)
+        return FT_ERR_INVALID_ARG;
+    *out = NULL;
+    if (!rig || width < 1 || height < 1 || width > FT_MAX_DIM || height > FT_MAX_DIM)
+        return FT_ERR_INVALID_ARG;
+    an = ft__calloc(1, sizeof *an);
+    if (!an)
+        return FT_ERR_NOMEM;
+    an->rig = *rig;
+    an->width = width;
+    an->height = height;
+    st = ft_map_create(width, height, &an->map);
+    if (st != FT_OK) {
+        ft__free(an);
+        return st;
+    }
+    *out = an;
+    return FT_OK;
+}
+
+void ft_animator_destroy(ft_animator *an)
+{
+    if (!an)
+        return;
+    ft_map_destroy(an->map);
+    ft_map_destroy(an->tmp);
+    ft__free(an->cav);
+    ft__free(an->alpha);
+    ft__free(an);
+}
+
+const ft_map *ft_animator_map(const ft_animator *an)
+{
+    return an ? an->map : NULL;
+}
+
+static void ft__box_add(int *x0, int *y0, int *x1, int *y1, float fx0, float fy0,
+                        float fx1, float fy1, int w, int h)
+{
+    int a0 = ft__clampi((int)floorf(fx0) - 1, 0, w);
+    int b0 = ft__clampi((int)floorf(fy0) - 1, 0, h);
+    int a1 = ft__clampi((int)ceilf(fx1) + 2, 0, w);
+    int b1 = ft__clampi((int)ceilf(fy1) + 2, 0, h);
+    if (a1 <= a0 || b1 <= b0)
+        return;
+    if (*x1 <= *x0 || *y1 <= *y0) {
+        *x0 = a0;
+        *y0 = b0;
+        *x1 = a1;
+        *y1 = b1;
+        return;
+    }
+    if (a0 < *x0) *x0 = a0;
+    if (b0 < *y0) *y0 = b0;
+    if (a1 > *x1) *x1 = a1;
+    if (b1 > *y1) *y1 = b1;
+}
+
+ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
+                                const ft_render_opts *opts)
+{
+    ft_rig_params neutral;
+    ft_render_opts def;
+    const ft_rig *rig;
+    ft__frame *f;
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0, i, x, y, iters, rw;
+    size_t n;
+    ft_map *m;
+
+    if (!an)
+        return FT_ERR_INVALID_ARG;
+    if (!p) {
+        ft_rig_params_neutral(&neutral);
+        p = &neutral;
+    }
+    if (!opts) {
+        ft_render_opts_init(&def);
+        opts = &def;
+    }
+    iters = opts->fp_iters > 0 ? ft__clampi(opts->fp_iters, 1, 100) : 12;
+    rig = &an->rig;
+    f = &an->fr;
+    m = an->map;
+    ft__resolve(rig, p, f);
+    ft_map_reset_roi(m);
+    an->cx0 = an->cy0 = an->cx1 = an->cy1 = 0;
+
+    for (i = 0; i < 2; i++) {
+        const ft_eye_rig *e = &rig->eye[i];
+        float R = fmaxf(e->a, fmaxf(e->b, e->e)) + 1.0f;
+        if (f->eye[i].active)
+            ft__box_add(&x0, &y0, &x1, &y1, e->center.x - R, e->center.y - R,
+                        e->center.x + R, e->center.y + R, an->width, an->height);
+        if (f->brow[i].active)
+            ft__box_add(&x0, &y0, &x1, &y1, f->brow[i].x0, f->brow[i].y0,
+                        f->brow[i].x1, f->brow[i].y1, an->width, an->height);
+    }
+    if (f->mouth.active)
+        ft__box_add(&x0, &y0, &x1, &y1, f->mouth.x0, f->mouth.y0, f->mouth.x1,
+                    f->mouth.y1, an->width, an->height);
+    if (x1 <= x0 || y1 <= y0)
+        return FT_OK;   /* neutral: the identity map */
+
+    rw = x1 - x0;
+    if (!ft__mul_size((size_t)rw, (size_t)(y1 - y0), &n))
+        return FT_ERR_TOO_LARGE;
+    if (f->mouth.opening && n > an->cav_cap) {
+        uint8_t *c = ft__alloc_array(n, 1);
+        float *al = ft__alloc_array(n, sizeof(float));
+        if (!c || !al) {
+            ft__free(c);
+            ft__free(al);
+            return FT_ERR_NOMEM;
+        }
+        ft__free(an->cav);
+        ft__free(an->alpha);
+        an->cav = c;
+        an->alpha = al;
+        an->cav_cap = n;
+    }
+    if (f->mouth.opening)
+        memset(an->cav, 0, n);
+
+    for (y = y0; y < y1; y++) {
+        float *row = m->xy + ((size_t)y * m->width) * 2;
+        for (x = x0; x < x1; x++) {
+            float zx = (float)x, zy = (float)y, sx, sy;
+            int cavity = 0;
+            if (!f->mouth.opening) {
+                if (f->mouth.active || f->brow[0].active || f->brow[1].active)
+                    ft__invert(rig, f, (float)x, (float)y, -1, iters, &zx, &zy);
+            } else {
+                /* Solve assuming the upper side, then the lower side; a pixel
+                 * whose two one-sided pre-images both fall on the wrong side
+                 * lies in the opened gap. */
+                float ux, uy, lx, ly, ru, rl;
+                int su, sl;
+                ru = ft__invert(rig, f, (float)x, (float)y, 0, iters, &ux, &uy);
+                su = ft__mouth_side(&rig->mouth, ux, uy);
+                if (su == 0 && ru < 0.05f) {
+                    zx = ux;
+                    zy = uy;
+                } else {
+                    rl = ft__invert(rig, f, (float)x, (float)y, 1, iters, &lx, &ly);
+                    sl = ft__mouth_side(&rig->mouth, lx, ly);
+                    if (sl == 1 && rl < 0.05f) {
+                        zx = lx;
+                        zy = ly;
+                    } else if (su == 1 && sl == 0) {
+                        cavity = 1;
+                        zx = 0.5f * (ux + lx);
+                        zy = 0.5f * (uy + ly);
+                    } else {
+                        zx = ru <= rl ? ux : lx;
+                        zy = ru <= rl ? uy : ly;
+                    }
+                }
+            }
+            sx = zx;
+            sy = zy;
+            for (i = 0; i < 2; i++)
+                if (f->eye[i].active &&
+                    ft__eye_back(&rig->eye[i], &f->eye[i], zx, zy, iters, &sx, &sy))
+                    break;
+            row[2 * x] = sx;
+            row[2 * x + 1] = sy;
+            if (cavity) {
+                an->cav[(size_t)(y - y0) * rw + (x - x0)] = 1;
+                if (an->cx1 <= an->cx0) {
+                    an->cx0 = x;
+                    an->cx1 = x + 1;
+                    an->cy0 = y;
+                    an->cy1 = y + 1;
+                } else {
+                    if (x < an->cx0) an->cx0 = x;
+                    if (x + 1 > an->cx1) an->cx1 = x + 1;
+                    if (y + 1 > an->cy1) an->cy1 = y + 1;
+                }
+            }
+        }
+    }
+    m->roi_x0 = x0;
+    m->roi_y0 = y0;
+    m->roi_x1 = x1;
+    m->roi_y1 = y1;
+    return FT_OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* Mouth cavity                                                        */
+/* ------------------------------------------------------------------ */
+
+static void ft__paint_cavity(ft_animator *an, ft_image *dst)
+{
+    const ft_map *m = an->map;
+    const ft_mouth_rig *mr = &an->rig.mouth;
+    int rw = m->roi_x1 - m->roi_x0, x, y, c, ch = dst->channels;
+    int bx0, by0, bx1, by1;
+    float teeth = an->fr.teeth, half;
+    if (an->cx1 <= an->cx0 || !an->cav)
+        return;
+    bx0 = ft__clampi(an->cx0 - 1, m->roi_x0, m->roi_x1);
+    by0 = ft__clampi(an->cy0 - 1, m->roi_y0, m->roi_y1);
+    bx1 = ft__clampi(an->cx1 + 1, m->roi_x0, m->roi_x1);
+    by1 = ft__clampi(an->cy1 + 1, m->roi_y0, m->roi_y1);
+    /* Coverage: 3x3 box of the cavity flags (soft, anti-aliased edges). */
+    for (y = by0; y < by1; y++)
+        for (x = bx0; x < bx1; x++) {
+            int s = 0, k = 0, dx, dy;
+            for (dy = -1; dy <= 1; dy++)
+                for (dx = -1; dx <= 1; dx++) {
+                    int xx = x + dx, yy = y + dy;
+                    if (xx < m->roi_x0 || yy < m->roi_y0 || xx >= m->roi_x1 ||
+                        yy >= m->roi_y1)
+                        continue;
+                    s += an->cav[(size_t)(yy - m->roi_y0) * rw + (xx - m->roi_x0)];
+                    k++;
+                }
+            an->alpha[(size_t)(y - m->roi_y0) * rw + (x - m->roi_x0)] =
+                k ? (float)s / (float)k : 0.0f;
+        }
+    half = fmaxf(1.0f, mr->m);
+    for (x = bx0; x < bx1; x++) {
+        int top = -1, bot = -1;
+        float xn, fy, fx, hgt;
+        for (y = an->cy0; y < an->cy1; y++)
+            if (an->cav[(size_t)(y - m->roi_y0) * rw + (x - m->roi_x0)]) {
+                if (top < 0)
+                    top = y;
+                bot = y;
+            }
+        if (top < 0) {
+            /* Edge column: take the neighbour's extent. */
+            int xx = x < an->cx0 ? an->cx0 : an->cx1 - 1;
+            for (y = an->cy0; y < an->cy1; y++)
+                if (an->cav[(size_t)(y - m->roi_y0) * rw + (xx - m->roi_x0)]) {
+                    if (top < 0)
+                        top = y;
+                    bot = y;
+                }
+            if (top < 0)
+                continue;
+        }
+        fx = (float)x;
+        {
+            float lx, ly;
+            ft__to_frame(mr->center.x, mr->center.y, mr->ux, mr->uy, fx,
+                         0.5f * (float)(top + bot), &lx, &ly);
+            xn = lx / (half * (1.0f + 0.5f * fmaxf(0.0f, 0.0f)));
+        }
+        hgt = (float)(bot - top + 1);
+        for (y = by0; y < by1; y++) {
+            float al = an->alpha[(size_t)(y - m->roi_y0) * rw + (x - m->roi_x0)];
+            float col[3], t, r2, dark, tw;
+            uint8_t *d;
+            if (al <= 0.0f)
+                continue;
+            fy = ((float)y - (float)top + 0.5f) / hgt;   /* 0 top .. 1 bottom */
+            r2 = xn * xn + (2.0f * fy - 1.0f) * (2.0f * fy - 1.0f);
+            dark = ft__clampf(1.0f - r2, 0.0f, 1.0f);
+            /* Dark red throat, darker at the centre. */
+            col[0] = 105.0f - 70.0f * dark;
+            col[1] = 30.0f - 22.0f * dark;
+            col[2] = 38.0f - 26.0f * dark;
+            /* Tongue: a soft rounded shape in the lower part. */
+            t = ft__smooth01((fy - 0.55f) / 0.25f) *
+                ft__clampf(1.0f - xn * xn / 0.5f, 0.0f, 1.0f) * 0.75f;
+            col[0] += (180.0f - col[0]) * t;
+            col[1] += (80.0f - col[1]) * t;
+            col[2] += (88.0f - col[2]) * t;
+            /* Teeth band under the upper lip, with faint gaps. */
+            if (teeth > 0.0f && hgt >= 3.0f) {
+                float band = 0.32f, edge = 1.0f / hgt;
+                tw = teeth * (1.0f - ft__smooth01((fy - band) / fmaxf(edge, 0.06f))) *
+                     ft__clampf((0.85f - fabsf(xn)) / 0.12f, 0.0f, 1.0f);
+                if (tw > 0.0f) {
+                    float gap = fabsf(fmodf(fabsf(xn) * 3.2f + 0.5f, 1.0f) - 0.5f);
+                    float shade = 1.0f - 0.18f * ft__smooth01((fy / band - 0.55f) / 0.45f);
+                    if (gap < 0.06f && half >= 8.0f)
+                        shade *= 0.82f;
+                    col[0] += (240.0f * shade - col[0]) * tw;
+                    col[1] += (236.0f * shade - col[1]) * tw;
+                    col[2] += (226.0f * shade - col[2]) * tw;
+                }
+            }
+            d = ft_image_px(dst, x, y);
+            for (c = 0; c < 3 && c < ch; c++)
+                d[c] = (uint8_t)ft__clampf((float)d[c] + (col[c] - (float)d[c]) * al + 0.5f,
+                                           0.0f, 255.0f);
+            if (ch == 1)
+                d[0] = (uint8_t)ft__clampf((float)d[0] +
+                           ((col[0] * 0.299f + col[1] * 0.587f + col[2] * 0.114f) -
+                            (float)d[0]) * al + 0.5f, 0.0f, 255.0f);
+        }
+    }
+}
+
+ft_status ft_animator_render(ft_animator *an, const ft_image *src,
+                             const ft_rig_params *p, const ft_render_opts *opts,
+                             ft_image *dst)
+{
+    return ft_animator_render_with(an, src, p, NULL, opts, dst);
+}
+
+ft_status ft_animator_render_with(ft_animator *an, const ft_image *src,
+                                  const ft_rig_params *p, const ft_map *post,
+                                  const ft_render_opts *opts, ft_image *dst)
+{
+    ft_render_opts def;
+    ft_remap_opts ro;
+    ft_status st;
+    const ft_map *use;
+    if (!an || !src || !dst || src->width != an->width || src->height != an->height ||
+        dst->width != an->width || dst->height != an->height ||
+        dst->channels != src->channels)
+        return FT_ERR_INVALID_ARG;
+    if (post && (post->width != an->width || post->height != an->height))
+        return FT_ERR_INVALID_ARG;
+    if (!opts) {
+        ft_render_opts_init(&def);
+        opts = &def;
+    }
+    st = ft_animator_build_map(an, p, opts);
+    if (st != FT_OK)
+        return st;
+    use = an->map;
+    if (post) {
+        if (!an->tmp) {
+            st = ft_map_create(an->width, an->height, &an->tmp);
+            if (st != FT_OK)
+                return st;
+        }
+        st = ft_map_compose(an->map, post, an->tmp);
+        if (st != FT_OK)
+            return st;
+        use = an->tmp;
+    }
+    ft_remap_opts_init(&ro);
+    ro.threads = opts->threads;
+    st = ft_remap(src, use, &ro, dst);
+    if (st != FT_OK)
+        return st;
+    if (!opts->no_cavity)
+        ft__paint_cavity(an, dst);
+    return FT_OK;
+}
+
+void ft_animator_eye_openings(const ft_animator *an, const ft_rig_params *p,
+                              int eye, float *c1, float *d1)
+{
+    ft__eye_res r;
+    ft_rig_params n;
+    if (!an || eye < 0 || eye > 1)
+        return;
+    if (!p) {
+        ft_rig_params_neutral(&n);
+        p = &n;
+    }
+    ft__resolve_eye(&an->rig.eye[eye], p->eye_open[eye], p->lower_lid[eye], &r);
+    if (c1)
+        *c1 = r.c1;
+    if (d1)
+        *d1 = r.d1;
+}
+
+/* Forward-map one photo point through the eye stage. */
+static void ft__eye_fwd(const ft_eye_rig *e, const ft__eye_res *r, float px,
+                        float py, int upper_hint, float *ox, float *oy)
+{
+    float x, y, E, X, Y, u, v;
+    int it;
+    *ox = px;
+    *oy = py;
+    ft__to_frame(e->center.x, e->center.y, e->ux, e->uy, px, py, &x, &y);
+    if (x <= -e->a || x >= e->a || y >= e->b || y <= -e->e)
+        return;
+    E = 1.0f - (x * x) / (e->a * e->a);
+    if ((upper_hint == 1) || (upper_hint < 0 && y >= e->c0 * E)) {
+        X = x;
+        Y = 0.0f;
+        for (it = 0; it < 30; it++) {   /* X + D_c0(X) = P */
+            ft__lid_field(e->a, e->b, e->c0, X, Y, &u, &v);
+            X = x - u;
+            Y = ft__clampf(y - v, 0.0f, e->b);
+        }
+        ft__lid_field(e->a, e->b, r->c1, X, Y, &u, &v);
+        X += u;
+        Y += v;
+    } else if ((upper_hint == 0) || (upper_hint < 0 && y <= -e->d0 * E)) {
+        float my = -y;
+        X = x;
+        Y = 0.0f;
+        for (it = 0; it < 30; it++) {
+            ft__lid_field(e->a, e->e, e->d0, X, Y, &u, &v);
+            X = x - u;
+            Y = ft__clampf(my - v, 0.0f, e->e);
+        }
+        ft__lid_field(e->a, e->e, r->d1, X, Y, &u, &v);
+        X += u;
+        Y = -(Y + v);
+    } else {
+        X = x;
+        Y = y;
+    }
+    ft__from_frame(e->center.x, e->center.y, e->ux, e->uy, X, Y, ox, oy);
+}
+
+void ft_animator_landmarks(const ft_animator *an, const ft_rig_params *p,
+                           ft_landmarks *out)
+{
+    ft__frame f;
+    ft_rig_params n;
+    int i, k;
+    if (!an || !out)
+        return;
+    if (!p) {
+        ft_rig_params_neutral(&n);
+        p = &n;
+    }
+    ft__resolve(&an->rig, p, &f);
+    for (i = 0; i < FT_NLANDMARKS; i++) {
+        ft_point q = an->rig.lm.pt[i];
+        float dx, dy, ex = q.x, ey = q.y;
+        int side = -1, hint = -1;
+        if (i >= 61 && i <= 63)
+            side = 0;
+        else if (i >= 65 && i <= 67)
+            side = 1;
+        if (i == 37 || i == 38 || i == 43 || i == 44)
+            hint = 1;
+        else if (i == 40 || i == 41 || i == 46 || i == 47)
+            hint = 0;
+        /* The eye stage is the last backward stage, so it is the first
+         * forward one. */
+        for (k = 0; k < 2; k++)
+            if ((i >= 36 + 6 * k && i < 42 + 6 * k) || hint < 0) {
+                float ox, oy;
+                ft__eye_fwd(&an->rig.eye[k], &f.eye[k], q.x, q.y,
+                            (i >= 36 + 6 * k && i < 42 + 6 * k) ? hint : -1, &ox, &oy);
+                if (ox != q.x || oy != q.y) {
+                    ex = ox;
+                    ey = oy;
+                    break;
+                }
+            }
+        ft__fwd(&an->rig, &f, ex, ey, side, &dx, &dy);
+        out->pt[i].x = ex + dx;
+        out->pt[i].y = ey + dy;
+    }
+}

@@ -1,0 +1,192 @@
+/* The face rig: eye, brow and mouth geometry measured from 68 landmarks. */
+#include <math.h>
+#include <string.h>
+
+#include "anim_internal.h"
+
+static float ft__dist(ft_point a, ft_point b)
+{
+    return hypotf(a.x - b.x, a.y - b.y);
+}
+
+static ft_point ft__mid(ft_point a, ft_point b)
+{
+    ft_point m = {(a.x + b.x) * 0.5f, (a.y + b.y) * 0.5f};
+    return m;
+}
+
+/* Opening of a lid margin through two points: y = c (1 - x^2/a^2). */
+static float ft__opening(const ft_eye_rig *e, ft_point p, ft_point q, float sign)
+{
+    ft_point pts[2] = {p, q};
+    float sum = 0.0f;
+    int i;
+    for (i = 0; i < 2; i++) {
+        float x, y, f;
+        ft__to_frame(e->center.x, e->center.y, e->ux, e->uy, pts[i].x,
+                     pts[i].y, &x, &y);
+        f = 1.0f - (x * x) / (e->a * e->a);
+        if (f < 0.3f)
+            f = 0.3f;
+        sum += sign * y / f;
+    }
+    return sum * 0.5f;
+}
+
+static void ft__eye(const ft_landmarks *lm, int left, int right, int up0,
+                    int up1, int lo0, int lo1, const int *brow, ft_eye_rig *e)
+{
+    ft_point L = lm->pt[left], R = lm->pt[right];
+    float len = ft__dist(L, R), bsum = 0.0f;
+    int i;
+    e->center = ft__mid(L, R);
+    e->ux = (R.x - L.x) / len;
+    e->uy = (R.y - L.y) / len;
+    e->a = len * 0.5f;
+    e->c0 = ft__opening(e, lm->pt[up0], lm->pt[up1], 1.0f);
+    e->d0 = ft__opening(e, lm->pt[lo0], lm->pt[lo1], -1.0f);
+    e->c0 = ft__clampf(e->c0, 0.05f * e->a, 0.9f * e->a);
+    e->d0 = ft__clampf(e->d0, 0.03f * e->a, 0.6f * e->a);
+    /* b: the upper-lid region reaches up to (just under) the brow. */
+    for (i = 0; i < 3; i++) {
+        float x, y;
+        ft__to_frame(e->center.x, e->center.y, e->ux, e->uy,
+                     lm->pt[brow[i]].x, lm->pt[brow[i]].y, &x, &y);
+        bsum += y;
+    }
+    e->b = 0.85f * bsum / 3.0f;
+    if (e->b < 1.8f * e->c0)
+        e->b = 1.8f * e->c0;
+    if (e->b < 0.6f * e->a)
+        e->b = 0.6f * e->a;
+    e->e = 2.5f * e->d0;
+    if (e->e < 0.7f * e->a)
+        e->e = 0.7f * e->a;
+}
+
+static void ft__brow(const ft_landmarks *lm, const int *idx, const ft_eye_rig *eye,
+                     float scale, ft_point up, ft_brow_rig *b)
+{
+    int i;
+    float dmin = 1e30f;
+    for (i = 0; i < 5; i++)
+        b->line[i] = lm->pt[idx[i]];
+    b->p4 = b->line[0];
+    b->p1 = b->line[2];
+    b->p2 = b->line[4];
+    b->thick = 0.05f * scale;
+    b->p3.x = b->p1.x + up.x * 2.0f * b->thick;
+    b->p3.y = b->p1.y + up.y * 2.0f * b->thick;
+    b->reach_up = 0.45f * scale;
+    /* Below, the falloff must end before the photo's upper lid margin so the
+     * eyeball is never dragged by the brow. */
+    for (i = 1; i < 4; i++) {
+        float x, y;
+        ft__to_frame(eye->center.x, eye->center.y, eye->ux, eye->uy,
+                     b->line[i].x, b->line[i].y, &x, &y);
+        if (y - eye->c0 < dmin)
+            dmin = y - eye->c0;
+    }
+    b->reach_down = ft__clampf(0.8f * dmin, 2.0f * b->thick, 0.4f * scale);
+}
+
+static float ft__up_coord(const ft_mouth_rig *m, ft_point p)
+{
+    float x, y;
+    ft__to_frame(m->center.x, m->center.y, m->ux, m->uy, p.x, p.y, &x, &y);
+    return y;
+}
+
+static void ft__mouth(const ft_landmarks *lm, ft_mouth_rig *m)
+{
+    ft_point L = lm->pt[48], R = lm->pt[54];
+    float len = ft__dist(L, R), nose, chin;
+    m->ux = (R.x - L.x) / len;
+    m->uy = (R.y - L.y) / len;
+    m->center = ft__mid(lm->pt[60], lm->pt[64]);
+    m->M = len * 0.5f;
+    m->m = ft__dist(lm->pt[60], lm->pt[64]) * 0.5f;
+    m->m = ft__clampf(m->m, 0.6f * m->M, m->M);
+    m->mid_corner = 0.5f * (ft__up_coord(m, lm->pt[60]) + ft__up_coord(m, lm->pt[64]));
+    m->mid_center = 0.5f * (ft__up_coord(m, lm->pt[62]) + ft__up_coord(m, lm->pt[66]));
+    m->n_up = fmaxf(0.0f, ft__up_coord(m, lm->pt[62]) - m->mid_center);
+    m->n_low = fmaxf(0.0f, m->mid_center - ft__up_coord(m, lm->pt[66]));
+    m->N_up = fmaxf(m->n_up + 0.1f * m->M, ft__up_coord(m, lm->pt[51]) - m->mid_center);
+    m->N_low = fmaxf(m->n_low + 0.1f * m->M, m->mid_center - ft__up_coord(m, lm->pt[57]));
+    nose = ft__up_coord(m, lm->pt[33]) - m->mid_center;
+    chin = m->mid_center - ft__up_coord(m, lm->pt[8]);
+    m->reach_x = 1.7f * m->M;
+    m->reach_up = ft__clampf(0.95f * nose, m->N_up * 1.3f, 2.0f * m->M);
+    m->reach_down = ft__clampf(1.35f * chin, m->N_low * 2.0f, 4.0f * m->M);
+}
+
+ft_status ft_rig_from_landmarks(const ft_landmarks *lm, int width, int height,
+                                ft_rig *out)
+{
+    static const int brow0[5] = {17, 18, 19, 20, 21};
+    static const int brow1[5] = {26, 25, 24, 23, 22};
+    static const int above0[3] = {18, 19, 20};
+    static const int above1[3] = {23, 24, 25};
+    ft_point c0, c1;
+    float s, ux, uy;
+    int i;
+
+    if (!lm || !out || width < 1 || height < 1)
+        return FT_ERR_INVALID_ARG;
+    for (i = 0; i < FT_NLANDMARKS; i++)
+        if (!isfinite(lm->pt[i].x) || !isfinite(lm->pt[i].y))
+            return FT_ERR_INVALID_ARG;
+    if (ft_landmarks_check(lm, width, height, 0.5f * (float)(width + height)) != FT_OK)
+        return FT_ERR_RANGE;
+    memset(out, 0, sizeof *out);
+    out->lm = *lm;
+    out->width = width;
+    out->height = height;
+    c0 = ft__mid(lm->pt[36], lm->pt[39]);
+    c1 = ft__mid(lm->pt[42], lm->pt[45]);
+    s = ft__dist(c0, c1);
+    if (!(s >= 4.0f) || ft__dist(lm->pt[36], lm->pt[39]) < 1.0f ||
+        ft__dist(lm->pt[42], lm->pt[45]) < 1.0f || ft__dist(lm->pt[48], lm->pt[54]) < 1.0f)
+        return FT_ERR_RANGE;
+    /* The face's "up": perpendicular to the line between the eyes. */
+    ux = (c1.x - c0.x) / s;
+    uy = (c1.y - c0.y) / s;
+    out->up.x = uy;
+    out->up.y = -ux;
+    out->scale = s;
+    ft__eye(lm, 36, 39, 37, 38, 41, 40, above0, &out->eye[0]);
+    ft__eye(lm, 42, 45, 43, 44, 47, 46, above1, &out->eye[1]);
+    ft__brow(lm, brow0, &out->eye[0], s, out->up, &out->brow[0]);
+    ft__brow(lm, brow1, &out->eye[1], s, out->up, &out->brow[1]);
+    ft__mouth(lm, &out->mouth);
+    /* The mouth must sit below the eyes. */
+    if (((out->mouth.center.x - c0.x) * out->up.x +
+         (out->mouth.center.y - c0.y) * out->up.y) > -0.2f * s)
+        return FT_ERR_RANGE;
+    return FT_OK;
+}
+
+void ft_rig_params_neutral(ft_rig_params *p)
+{
+    if (!p)
+        return;
+    memset(p, 0, sizeof *p);
+    p->eye_open[0] = p->eye_open[1] = 1.0f;
+    p->lower_lid[0] = p->lower_lid[1] = 1.0f;
+}
+
+void ft_rig_params_add(ft_rig_params *acc, const ft_rig_params *d, float w)
+{
+    ft_rig_params n;
+    const float *pd, *pn;
+    float *pa;
+    size_t i, count = sizeof(ft_rig_params) / sizeof(float);
+    if (!acc || !d)
+        return;
+    ft_rig_params_neutral(&n);
+    pa = (float *)acc;
+    pd = (const float *)d;
+    pn = (const float *)&n;
+    for (i = 0; i < count; i++)
+        pa[i] += w * (pd[i] - pn[i]);
+}
