@@ -225,7 +225,8 @@ static void ft__toon_params_make(const ft_toon_opts *o, ft__toon_params *p)
         double v = y;
         if (o->levels >= 2) {
             double delta = 255.0 / (o->levels - 1), t = y / delta;
-            double lo = floor(t), f = t - lo, beta = o->quant_sharpness, s;
+            double lo = floor(t), f = t - lo, s;
+            double beta = 0.5 * o->quant_sharpness * o->quant_sharpness;
             if (lo >= o->levels - 1) {
                 lo = o->levels - 1;
                 f = 0;
