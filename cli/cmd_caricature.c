@@ -1,8 +1,218 @@
-/* facetoon caricature: placeholder until its issue lands. */
+/* facetoon caricature IMAGE -o OUT.png [--exaggerate K]
+ *     [--trapezoid upright|inverted[-stretch|-shrink][:AMOUNT]]
+ *     [--style photo|toon|PRESET] [--points FILE] [--face N] [--model FILE]
+ *     [--points-out FILE.pts]
+ * One caricatured portrait: Brennan exaggeration from the model's mean face
+ * and/or a trapezoid mapping, then optionally the cartoon style. */
+#define _GNU_SOURCE
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
 #include "cli.h"
+#include "style_opts.h"
+
+static void ft__car_help(void)
+{
+    printf("Usage: facetoon caricature IMAGE -o OUT.png [options]\n"
+           "\n"
+           "Exaggerate a face like a caricature: the 68 landmarks move away from\n"
+           "the shape model's mean face (Brennan) and/or the face is mapped onto an\n"
+           "upright or inverted trapezoid; the picture follows through one smooth,\n"
+           "fold-free warp that fades back to the untouched background.\n"
+           "\n"
+           "  -o, --output FILE   the result, .png or .jpg (required)\n"
+           FT_CLI_STYLE_HELP
+           "                      (default: photo)\n"
+           "  -p, --points FILE   landmarks of the face (.pts or JSON) instead of\n"
+           "                      the detector + shape model\n"
+           "  -f, --face N        which detected face / JSON face, 0 = largest\n"
+           "  -m, --model FILE    shape model (default: the shipped one)\n"
+           "      --points-out F  also write the caricatured landmarks (.pts)\n"
+           "  -h, --help          show this help\n"
+           "\n"
+           "Example: facetoon caricature face.jpg -o out.png --exaggerate 1.8 \\\n"
+           "             --trapezoid inverted:0.3 --style comic\n"
+           "\n"
+           "Exit status: 0 ok, 1 runtime error (unreadable image, no face), 2 usage.\n");
+}
+
+static int ft__ends_with(const char *s, const char *suf)
+{
+    size_t n = strlen(s), k = strlen(suf);
+    return n >= k && strcasecmp(s + n - k, suf) == 0;
+}
 
 int ft_cmd_caricature(int argc, char **argv)
 {
-    (void)argc;
-    return ft_cli_fail(argv[0], "not available in this build yet");
+    static const struct option longopts[] = {
+        {"output", required_argument, NULL, 'o'},
+        {"points", required_argument, NULL, 'p'},
+        {"face", required_argument, NULL, 'f'},
+        {"model", required_argument, NULL, 'm'},
+        {"points-out", required_argument, NULL, 'P'},
+        {"help", no_argument, NULL, 'h'},
+        FT_CLI_STYLE_LONGOPTS,
+        {NULL, 0, NULL, 0},
+    };
+    const char *cmd = argv[0], *outp = NULL, *points = NULL, *model = NULL,
+               *points_out = NULL, *path;
+    int opt, face_index = 0, rc = FT_EXIT_FAIL, jpeg;
+    long v;
+    ft_cli_style sty;
+    ft_image *img = NULL, *warped = NULL, *styled = NULL;
+    ft_shape_model *m = NULL;
+    ft_map *map = NULL;
+    ft_landmarks face, out_pts;
+    ft_face *faces = NULL;
+    ft_status st;
+    char detail[256] = "";
+    char *text = NULL;
+
+    ft_cli_style_init(&sty, "photo");
+    optind = 0;
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, "o:p:f:m:h", longopts, NULL)) != -1) {
+        int r = ft_cli_style_option(&sty, cmd, opt, optarg);
+        if (r < 0)
+            return FT_EXIT_USAGE;
+        if (r > 0)
+            continue;
+        switch (opt) {
+        case 'o': outp = optarg; break;
+        case 'p': points = optarg; break;
+        case 'f':
+            if (!ft_cli_parse_int(optarg, 0, 100000, &v))
+                return ft_cli_usage(cmd, "--face must be an index >= 0, not '%s'", optarg);
+            face_index = (int)v;
+            break;
+        case 'm': model = optarg; break;
+        case 'P': points_out = optarg; break;
+        case 'h': ft__car_help(); return FT_EXIT_OK;
+        default:
+            if (optopt)
+                return ft_cli_usage(cmd, "option '-%c' is unknown or lacks its value",
+                                    optopt);
+            return ft_cli_usage(cmd, "unknown option or missing value: '%s'",
+                                argv[optind - 1]);
+        }
+    }
+    if (optind >= argc)
+        return ft_cli_usage(cmd, "missing IMAGE");
+    if (argc - optind > 1)
+        return ft_cli_usage(cmd, "one IMAGE expected, got %d arguments", argc - optind);
+    if (!outp)
+        return ft_cli_usage(cmd, "missing -o OUT.png");
+    jpeg = ft__ends_with(outp, ".jpg") || ft__ends_with(outp, ".jpeg");
+    if (!jpeg && !ft__ends_with(outp, ".png"))
+        return ft_cli_usage(cmd, "-o must name a .png or .jpg file, not '%s'", outp);
+    if (points_out && !ft__ends_with(points_out, ".pts"))
+        return ft_cli_usage(cmd, "--points-out must name a .pts file, not '%s'",
+                            points_out);
+    path = argv[optind];
+
+    st = ft_image_load(path, NULL, &img);
+    if (st != FT_OK)
+        return ft_cli_fail_status(path, st);
+
+    /* the model: for the detector route and for the mean face */
+    if (!points || ft_cli_style_needs_mean(&sty)) {
+        st = ft_shape_model_load(model, &m, detail, sizeof detail);
+        if (st != FT_OK) {
+            rc = ft_cli_fail(model ? model : "model", "%s",
+                             detail[0] ? detail : ft_strerror(st));
+            goto done;
+        }
+    }
+    if (points) {
+        st = ft_landmarks_load(points, face_index, &face, NULL);
+        if (st != FT_OK) {
+            rc = ft_cli_fail_status(points, st);
+            goto done;
+        }
+        if (ft_landmarks_check(&face, img->width, img->height,
+                               0.25f * (float)(img->width + img->height)) != FT_OK) {
+            rc = ft_cli_fail(points, "the points lie outside the %dx%d image",
+                             img->width, img->height);
+            goto done;
+        }
+    } else {
+        ft_detector *det = NULL;
+        ft_detect_opts dop;
+        ft_fit_opts fo;
+        int nf = 0;
+        st = ft_detector_load(NULL, &det, detail, sizeof detail);
+        if (st != FT_OK) {
+            rc = ft_cli_fail("detector", "%s", detail[0] ? detail : ft_strerror(st));
+            goto done;
+        }
+        ft_detect_opts_init(&dop);
+        dop.find_eyes = 1;
+        st = ft_detect(det, img, &dop, &faces, &nf);
+        ft_detector_destroy(det);
+        if (st != FT_OK) {
+            rc = ft_cli_fail_status(path, st);
+            goto done;
+        }
+        if (nf == 0) {
+            rc = ft_cli_fail(path, "no face found (give the landmarks with --points)");
+            goto done;
+        }
+        if (face_index >= nf) {
+            rc = ft_cli_fail(path, "--face %d: only %d face%s found", face_index, nf,
+                             nf == 1 ? "" : "s");
+            goto done;
+        }
+        ft_fit_opts_init(&fo);
+        fo.box_kind = FT_BOX_DETECTOR;
+        st = ft_shape_fit(m, img, &faces[face_index].box,
+                          faces[face_index].has_eyes ? faces[face_index].eye : NULL,
+                          &fo, &face);
+        if (st != FT_OK) {
+            rc = ft_cli_fail_status(path, st);
+            goto done;
+        }
+    }
+
+    st = ft_cli_style_caricature(&sty, m, &face, img->width, img->height, &map,
+                                 &out_pts);
+    if (st != FT_OK) {
+        rc = ft_cli_fail(path, "cannot build the caricature: %s", ft_strerror(st));
+        goto done;
+    }
+    st = ft_image_create(img->width, img->height, img->channels, &warped);
+    if (st == FT_OK)
+        st = ft_remap(img, map, NULL, warped);
+    if (st == FT_OK)
+        st = ft_cli_style_toon(&sty, NULL, warped, &styled);
+    if (st != FT_OK) {
+        rc = ft_cli_fail_status(cmd, st);
+        goto done;
+    }
+    st = jpeg ? ft_image_save_jpeg(styled, 92, outp) : ft_image_save_png(styled, outp);
+    if (st != FT_OK) {
+        rc = ft_cli_fail_status(outp, st);
+        goto done;
+    }
+    if (points_out) {
+        st = ft_landmarks_format_pts(&out_pts, &text);
+        if (st == FT_OK)
+            st = ft_write_file_atomic(points_out, text, strlen(text));
+        if (st != FT_OK) {
+            rc = ft_cli_fail_status(points_out, st);
+            goto done;
+        }
+    }
+    rc = FT_EXIT_OK;
+done:
+    free(text);
+    ft_faces_free(faces);
+    ft_map_destroy(map);
+    ft_image_destroy(img);
+    ft_image_destroy(warped);
+    ft_image_destroy(styled);
+    ft_shape_model_destroy(m);
+    return rc;
 }
