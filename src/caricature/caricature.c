@@ -253,11 +253,12 @@ typedef struct ft__mesh {
 /* Build the mesh for displacement scale lam (effective k = 1 + lam (k-1)).
  * Returns 1 when no triangle flips, 0 when one does, -1 on failure. */
 static int ft__mesh_build(const ft_landmarks *face, const ft_landmarks *mean,
-                          float k, double lam, const ft__frame *fr, double fall,
-                          int W, int H, ft__mesh *m)
+                          float k, double lam, const double *vscale,
+                          const ft__frame *fr, double fall, int W, int H,
+                          ft__mesh *m, int *flipped)
 {
-    int i, j, nv = 0;
-    double ke = 1.0 + lam * (k - 1.0), rx, ry, bx0, by0, bx1, by1;
+    int i, j, nv = 0, nflip = 0;
+    double rx, ry, bx0, by0, bx1, by1, pad;
     double tx[FT__MAXV + 3], ty[FT__MAXV + 3];
 
     for (i = 0; i < FT__NFACE; i++) {
@@ -267,6 +268,7 @@ static int ft__mesh_build(const ft_landmarks *face, const ft_landmarks *mean,
                 dup = 1;
         if (dup)
             continue; /* coincident landmark: follows the mesh */
+        double ke = 1.0 + lam * vscale[i] * (k - 1.0);
         m->sx[nv] = x;
         m->sy[nv] = y;
         m->dx[nv] = mean->pt[i].x + ke * (x - mean->pt[i].x);
@@ -286,14 +288,12 @@ static int ft__mesh_build(const ft_landmarks *face, const ft_landmarks *mean,
         m->moving[nv] = 0;
         nv++;
     }
-    bx0 = fr->cx - rx - 2.0;
-    bx1 = fr->cx + rx + 2.0;
-    by0 = fr->cy - ry - 2.0;
-    by1 = fr->cy + ry + 2.0;
-    bx0 = bx0 < -1.0 ? bx0 : -1.0;
-    by0 = by0 < -1.0 ? by0 : -1.0;
-    bx1 = bx1 > W ? bx1 : W;
-    by1 = by1 > H ? by1 : H;
+    /* far enough from the ring that the hull triangles are well shaped */
+    pad = 0.5 * (rx > ry ? rx : ry) + 8.0;
+    bx0 = fmin(fr->cx - rx, 0.0) - pad;
+    bx1 = fmax(fr->cx + rx, (double)W) + pad;
+    by0 = fmin(fr->cy - ry, 0.0) - pad;
+    by1 = fmax(fr->cy + ry, (double)H) + pad;
     {
         double cxs[4] = {bx0, bx1, bx1, bx0}, cys[4] = {by0, by0, by1, by1};
         for (i = 0; i < 4; i++) {
@@ -313,13 +313,20 @@ static int ft__mesh_build(const ft_landmarks *face, const ft_landmarks *mean,
     if (m->nt <= 0)
         return -1;
     /* orientation in the destination and in the source must agree */
+    if (flipped)
+        memset(flipped, 0, FT_NLANDMARKS * sizeof *flipped);
     for (i = 0; i < m->nt; i++) {
         double od = ft__orient(m->dx, m->dy, m->t[i].v);
         double os = ft__orient(m->sx, m->sy, m->t[i].v);
-        if (od * os <= 0.0 || fabs(os) < 1e-6)
-            return 0;
+        if (od * os <= 0.0 || fabs(os) < 1e-6) {
+            nflip++;
+            if (flipped)
+                for (j = 0; j < 3; j++)
+                    if (m->lm[m->t[i].v[j]] >= 0)
+                        flipped[m->lm[m->t[i].v[j]]] = 1;
+        }
     }
-    return 1;
+    return nflip == 0;
 }
 
 /* Barycentric coordinates of (x, y) in triangle v of (px, py). */
@@ -605,29 +612,40 @@ ft_status ft_caricature_build(const ft_landmarks *face,
     pts = *face;
 
     if (use_b) {
-        double lo = 0.0, hi = 1.0, lam;
-        int ok;
+        double lo = 0.0, hi = 1.0, lam, vscale[FT_NLANDMARKS];
+        int ok = 0, it, flipped[FT_NLANDMARKS];
         mesh = ft__malloc(sizeof *mesh);
         if (!mesh)
             return FT_ERR_NOMEM;
-        ok = ft__mesh_build(face, mean_aligned, opts->exaggerate, 1.0, &fr,
-                            opts->falloff, W, H, mesh);
+        for (i = 0; i < FT_NLANDMARKS; i++)
+            vscale[i] = 1.0;
+        /* a fold: reduce the displacement of the folding triangles' own
+         * vertices, a little at a time, until none remains */
+        for (it = 0; it < 40; it++) {
+            ok = ft__mesh_build(face, mean_aligned, opts->exaggerate, 1.0, vscale,
+                                &fr, opts->falloff, W, H, mesh, flipped);
+            if (ok != 0)
+                break;
+            for (i = 0; i < FT_NLANDMARKS; i++)
+                if (flipped[i])
+                    vscale[i] *= 0.85;
+        }
         if (ok < 0) {
             ft__free(mesh);
             return FT_ERR_INVALID_ARG;
         }
         if (ok == 0) {
-            /* a fold: reduce the displacement until none remains */
+            /* still folding: scale everything down */
             for (i = 0; i < 20; i++) {
                 lam = 0.5 * (lo + hi);
-                if (ft__mesh_build(face, mean_aligned, opts->exaggerate, lam,
-                                   &fr, opts->falloff, W, H, mesh) == 1)
+                if (ft__mesh_build(face, mean_aligned, opts->exaggerate, lam, vscale,
+                                   &fr, opts->falloff, W, H, mesh, NULL) == 1)
                     lo = lam;
                 else
                     hi = lam;
             }
-            if (ft__mesh_build(face, mean_aligned, opts->exaggerate, lo, &fr,
-                               opts->falloff, W, H, mesh) != 1) {
+            if (ft__mesh_build(face, mean_aligned, opts->exaggerate, lo, vscale, &fr,
+                               opts->falloff, W, H, mesh, NULL) != 1) {
                 ft__free(mesh);
                 return FT_ERR_INVALID_ARG;
             }
