@@ -32,6 +32,7 @@ endif()
 
 # Seed corpora, generated in code.
 add_executable(ft_fuzz_seeds make_seeds.c)
+target_include_directories(ft_fuzz_seeds PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(ft_fuzz_seeds PRIVATE facetoon_static PkgConfig::PNG
                       PkgConfig::JPEG z m)
 set(FT_FUZZ_SEEDS ${CMAKE_CURRENT_BINARY_DIR}/seeds)

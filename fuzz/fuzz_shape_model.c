@@ -1,11 +1,24 @@
 /* Fuzz target: active-shape-model file loading (ft_shape_model_load_mem).
  * Input: a model file. A model that loads must give a finite mean shape
- * and align it to a face without producing NaN. */
+ * and align it to a face. The file ends with an FNV-1a checksum of the
+ * bytes before it; an input refused for its checksum alone is loaded again
+ * with the checksum fixed, so mutations reach the fields behind it. */
 #include <math.h>
 
 #include "fuzz_common.h"
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+static uint32_t fnv1a(const uint8_t *p, size_t n)
+{
+    uint32_t h = 2166136261u;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        h ^= p[i];
+        h *= 16777619u;
+    }
+    return h;
+}
+
+static void load_one(const uint8_t *data, size_t size, int *bad_checksum)
 {
     char detail[256];
     ft_shape_model *m = (ft_shape_model *)detail; /* poison */
@@ -18,7 +31,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (st != FT_OK) {
         FT_FUZZ_CHECK(m == NULL);
         ft_fuzz_check_detail(detail, sizeof detail);
-        return 0;
+        *bad_checksum = strstr(detail, "checksum") != NULL;
+        return;
     }
     FT_FUZZ_CHECK(m != NULL);
     {
@@ -35,5 +49,27 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         ft_fuzz_touch(&aligned, sizeof aligned);
     }
     ft_shape_model_destroy(m);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    int bad_checksum = 0;
+    load_one(data, size, &bad_checksum);
+    if (bad_checksum && size >= 8) {
+        uint8_t *fixed = malloc(size);
+        uint32_t h;
+        if (!fixed)
+            return 0;
+        memcpy(fixed, data, size);
+        h = fnv1a(fixed, size - 4);
+        fixed[size - 4] = (uint8_t)h;
+        fixed[size - 3] = (uint8_t)(h >> 8);
+        fixed[size - 2] = (uint8_t)(h >> 16);
+        fixed[size - 1] = (uint8_t)(h >> 24);
+        bad_checksum = 0;
+        load_one(fixed, size, &bad_checksum);
+        FT_FUZZ_CHECK(!bad_checksum);
+        free(fixed);
+    }
     return 0;
 }

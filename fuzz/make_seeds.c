@@ -5,7 +5,8 @@
  * PNG variants go through libpng directly (palette, tRNS, 16-bit, 1-bit
  * grey, grey+alpha, Adam7) and JPEG variants through libjpeg (grey,
  * progressive, CMYK, restart markers, EXIF orientations), so the decoder
- * paths the fuzzer starts from are all reachable.
+ * paths the fuzzer starts from are all reachable. Shape models are small but
+ * complete ones written by the shape module's own encoder.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
@@ -21,6 +22,7 @@
 #include <zlib.h>
 
 #include "facetoon/facetoon.h"
+#include "shape/shape_internal.h"
 
 static const char *g_out;
 static int g_fail;
@@ -356,6 +358,83 @@ static void cascade_seeds(void)
     put_str("detector", "broken.xml", "<opencv_storage><cascade><stageNum>99999999");
 }
 
+
+static void shape_seed(const char *name, int n_modes, int n_levels,
+                       int prof_half, int cells, int bins, int rank,
+                       int n_priors)
+{
+    ft_shape_model *m = calloc(1, sizeof *m);
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    int i, l, k;
+    if (!m) {
+        g_fail = 1;
+        return;
+    }
+    m->n_modes = n_modes;
+    m->n_levels = n_levels;
+    m->crop_size = 64;
+    m->crop_scale = 20.0f;
+    m->prof_half = prof_half;
+    m->patch_cells = cells;
+    m->patch_cell_px = 2;
+    m->patch_bins = bins;
+    m->patch_rank = rank;
+    m->variance_kept = 0.95f;
+    m->n_train = 10;
+    m->n_priors = n_priors;
+    for (i = 0; i < n_priors; i++) {
+        m->priors[i].kind = i == 0 ? FT_BOX_DETECTOR : FT_BOX_300W;
+        m->priors[i].dx = 0.01f;
+        m->priors[i].dy = 0.05f;
+        m->priors[i].scale = 0.3f;
+    }
+    for (i = 0; i < FT_NLANDMARKS; i++) {
+        double t = i * 6.283185307179586 / FT_NLANDMARKS;
+        m->mean[2 * i] = (float)(0.9 * cos(t));
+        m->mean[2 * i + 1] = (float)(1.1 * sin(t));
+    }
+    if (ft__model_alloc(m) != FT_OK) {
+        g_fail = 1;
+        free(m);
+        return;
+    }
+    for (k = 0; k < n_modes; k++) {
+        m->evals[k] = 0.1f / (float)(k + 1);
+        for (i = 0; i < FT__SM_DIM; i++)
+            m->modes[k * FT__SM_DIM + i] = (float)(((i + k) % 7) - 3) / 20.0f;
+    }
+    for (l = 0; l < n_levels; l++)
+        for (i = 0; i < FT_NLANDMARKS; i++) {
+            ft__profile *p = &m->prof[l * FT_NLANDMARKS + i];
+            for (k = 0; k < p->dim; k++)
+                p->mean[k] = (float)(k % 3) * 0.1f;
+            if (p->kind == FT__PROF_1D) {
+                for (k = 0; k < p->dim; k++)
+                    p->icov[k * p->dim + k] = 1.0f;
+            } else {
+                for (k = 0; k < p->rank; k++) {
+                    p->ieval[k] = 2.0f;
+                    p->evec[k * p->dim + k % p->dim] = 1.0f;
+                }
+                p->iresid = 1.0f;
+            }
+        }
+    if (ft_shape_model_encode(m, &buf, &len) == FT_OK)
+        put("shape_model", name, buf, len);
+    else
+        g_fail = 1;
+    free(buf);
+    ft_shape_model_destroy(m);
+}
+
+static void shape_seeds(void)
+{
+    shape_seed("tiny.ftsm", 1, 1, 1, 1, 2, 0, 0);
+    shape_seed("small.ftsm", 3, 2, 2, 2, 4, 2, 1);
+    shape_seed("priors.ftsm", 2, 1, 3, 2, 2, 1, 2);
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2) {
@@ -371,5 +450,6 @@ int main(int argc, char **argv)
     landmark_seeds();
     cli_seeds();
     cascade_seeds();
+    shape_seeds();
     return g_fail;
 }

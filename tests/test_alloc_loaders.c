@@ -515,7 +515,7 @@ static void test_cascade(void **state)
 
 static void test_shape_model(void **state)
 {
-    const char *path = FT_SOURCE_DIR "/models/face68.ftsm";
+    const char *path = FT_SOURCE_DIR "/models/shape68.ftsm";
     uint8_t *buf = NULL;
     size_t len = 0;
     ft_shape_model *m = NULL;
