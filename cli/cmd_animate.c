@@ -1,8 +1,179 @@
-/* facetoon animate: placeholder until its issue lands. */
-#include "cli.h"
+/* facetoon animate: a looping animation of one photo. */
+#define _GNU_SOURCE
+#include <getopt.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "face.h"
+
+static void ft__animate_help(void)
+{
+    printf("Usage: facetoon animate IMAGE -o OUT [OPTIONS]\n"
+           "Animate the face in IMAGE: the expression eases in, holds and eases\n"
+           "out, with natural blinks.\n\n"
+           "  -o, --output OUT    .gif .mp4 .webm .webp, or a folder of PNG frames\n"
+           "                      (a path ending in '/' or an existing folder)\n"
+           "      --expr MIX      expression mix, e.g. happiness=0.8,surprise=0.2;\n"
+           "                      names: happiness (happy), sadness (sad), fear,\n"
+           "                      anger, disgust, surprise; weights 0..2\n"
+           "      --duration S    length in seconds (0 < S <= 600, default 3)\n"
+           "      --fps N         frames per second (1..120, default 25)\n"
+           "      --size N        scale the photo so its longer side is N pixels\n"
+           "      --loop          end where it starts (seamless loop)\n"
+           "      --no-blink      no automatic blinks\n"
+           "      --seed N        blink schedule (default 1)\n"
+           "      --timeline F    keyframes from a JSON file (overrides --expr,\n"
+           "                      --duration, --fps, --loop); see doc/timeline.md\n"
+           "      --eyes X        eye opening multiplier over the whole clip (0..2)\n"
+           "      --mouth X       extra mouth opening over the whole clip (-0.5..0.8)\n"
+           "      --brows X       brow raise over the whole clip (-1..1)\n"
+           "      --points FILE   landmarks (.pts or JSON) instead of detecting them\n"
+           "      --face N        which detected face (0 = the largest)\n"
+           "      --model FILE    shape model (default: the shipped one)\n"
+           "      --threads N     resampling threads (1..64, default 1)\n"
+           "  -q, --quiet         no progress on stderr\n"
+           "%s"
+           "  -h, --help          show this help\n\n"
+           "Default style: toon. Exit status: 0 ok, 1 failure, 2 usage error.\n",
+           FT_CLI_STYLE_HELP);
+}
+
+enum {
+    FT__A_EXPR = 0x1300, FT__A_DURATION, FT__A_FPS, FT__A_SIZE, FT__A_LOOP,
+    FT__A_NOBLINK, FT__A_SEED, FT__A_TIMELINE, FT__A_EYES, FT__A_MOUTH,
+    FT__A_BROWS, FT__A_POINTS, FT__A_FACE, FT__A_MODEL, FT__A_THREADS
+};
 
 int ft_cmd_animate(int argc, char **argv)
 {
-    (void)argc;
-    return ft_cli_fail(argv[0], "not available in this build yet");
+    static const struct option longopts[] = {
+        {"output", required_argument, NULL, 'o'},
+        {"expr", required_argument, NULL, FT__A_EXPR},
+        {"duration", required_argument, NULL, FT__A_DURATION},
+        {"fps", required_argument, NULL, FT__A_FPS},
+        {"size", required_argument, NULL, FT__A_SIZE},
+        {"loop", no_argument, NULL, FT__A_LOOP},
+        {"no-blink", no_argument, NULL, FT__A_NOBLINK},
+        {"seed", required_argument, NULL, FT__A_SEED},
+        {"timeline", required_argument, NULL, FT__A_TIMELINE},
+        {"eyes", required_argument, NULL, FT__A_EYES},
+        {"mouth", required_argument, NULL, FT__A_MOUTH},
+        {"brows", required_argument, NULL, FT__A_BROWS},
+        {"points", required_argument, NULL, FT__A_POINTS},
+        {"face", required_argument, NULL, FT__A_FACE},
+        {"model", required_argument, NULL, FT__A_MODEL},
+        {"threads", required_argument, NULL, FT__A_THREADS},
+        {"quiet", no_argument, NULL, 'q'},
+        {"help", no_argument, NULL, 'h'},
+        FT_CLI_STYLE_LONGOPTS,
+        {NULL, 0, NULL, 0},
+    };
+    const char *cmd = argv[0], *out = NULL;
+    ft_cli_anim_opts o;
+    double v;
+    long n;
+    int opt;
+
+    ft_cli_anim_opts_init(&o, "toon");
+    optind = 0;
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, ":o:qh", longopts, NULL)) != -1) {
+        int r = ft_cli_style_option(&o.style, cmd, opt, optarg);
+        if (r < 0)
+            return FT_EXIT_USAGE;
+        if (r > 0)
+            continue;
+        switch (opt) {
+        case 'h':
+            ft__animate_help();
+            return FT_EXIT_OK;
+        case 'o':
+            out = optarg;
+            break;
+        case 'q':
+            o.quiet = 1;
+            break;
+        case FT__A_EXPR:
+            if (!ft_cli_parse_expr(cmd, optarg, &o.mix))
+                return FT_EXIT_USAGE;
+            break;
+        case FT__A_DURATION:
+            if (!ft_cli_parse_float(optarg, 0.0, 600.0, &v) || v <= 0.0)
+                return ft_cli_usage(cmd, "--duration must be a number of seconds in (0, 600], not '%s'", optarg);
+            o.duration = (float)v;
+            break;
+        case FT__A_FPS:
+            if (!ft_cli_parse_int(optarg, 1, 120, &n))
+                return ft_cli_usage(cmd, "--fps must be an integer in 1..120, not '%s'", optarg);
+            o.fps = (int)n;
+            break;
+        case FT__A_SIZE:
+            if (!ft_cli_parse_int(optarg, 16, 8192, &n))
+                return ft_cli_usage(cmd, "--size must be an integer in 16..8192, not '%s'", optarg);
+            o.size = (int)n;
+            break;
+        case FT__A_LOOP:
+            o.loop = 1;
+            break;
+        case FT__A_NOBLINK:
+            o.blink = 0;
+            break;
+        case FT__A_SEED:
+            if (!ft_cli_parse_int(optarg, 0, 2147483647L, &n))
+                return ft_cli_usage(cmd, "--seed must be a non-negative integer, not '%s'", optarg);
+            o.seed = (unsigned)n;
+            break;
+        case FT__A_TIMELINE:
+            o.timeline = optarg;
+            break;
+        case FT__A_EYES:
+            if (!ft_cli_parse_float(optarg, 0.0, 2.0, &v))
+                return ft_cli_usage(cmd, "--eyes must be a number in 0..2, not '%s'", optarg);
+            o.eyes = (float)v;
+            break;
+        case FT__A_MOUTH:
+            if (!ft_cli_parse_float(optarg, -0.5, 0.8, &v))
+                return ft_cli_usage(cmd, "--mouth must be a number in -0.5..0.8, not '%s'", optarg);
+            o.mouth = (float)v;
+            break;
+        case FT__A_BROWS:
+            if (!ft_cli_parse_float(optarg, -1.0, 1.0, &v))
+                return ft_cli_usage(cmd, "--brows must be a number in -1..1, not '%s'", optarg);
+            o.brows = (float)v;
+            break;
+        case FT__A_POINTS:
+            o.points = optarg;
+            break;
+        case FT__A_FACE:
+            if (!ft_cli_parse_int(optarg, 0, 1000, &n))
+                return ft_cli_usage(cmd, "--face must be an integer in 0..1000, not '%s'", optarg);
+            o.face_index = (int)n;
+            break;
+        case FT__A_MODEL:
+            o.model = optarg;
+            break;
+        case FT__A_THREADS:
+            if (!ft_cli_parse_int(optarg, 1, 64, &n))
+                return ft_cli_usage(cmd, "--threads must be an integer in 1..64, not '%s'", optarg);
+            o.threads = (int)n;
+            break;
+        case ':':
+            return ft_cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
+        default:
+            return ft_cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
+        }
+    }
+    if (optind >= argc)
+        return ft_cli_usage(cmd, "missing IMAGE");
+    if (argc - optind > 1)
+        return ft_cli_usage(cmd, "one IMAGE expected, got %d arguments", argc - optind);
+    if (!out)
+        return ft_cli_usage(cmd, "missing -o OUT");
+    if (ft_anim_format_from_path(out) == FT_ANIM_UNKNOWN) {
+        size_t len = strlen(out);
+        if (len == 0 || out[len - 1] != '/')
+            return ft_cli_usage(cmd, "-o must end in .gif, .mp4, .webm or .webp, or "
+                                "name a folder ('%s/') for PNG frames", out);
+    }
+    return ft_cli_animate_one(cmd, argv[optind], out, &o);
 }

@@ -113,8 +113,6 @@ void ft_expr_unit(ft_expr e, ft_rig_params *p)
     case FT_EXPR_HAPPINESS:              /* AU6 + AU12 */
         p->corner_lift = 0.42f;          /* AU12 lip corner puller: up ... */
         p->mouth_width = 0.22f;          /* ... and outwards */
-        p->mouth_open = 0.04f;
-        p->upper_lip = 0.04f;
         p->teeth = 1.0f;
         p->lower_lid[0] = p->lower_lid[1] = 0.45f;  /* AU6 cheek raiser pushes the lower lid up */
         p->eye_open[0] = p->eye_open[1] = 0.85f;    /* ... and narrows the eye */

@@ -423,8 +423,22 @@ static float ft__invert(const ft_rig *rig, const ft__frame *f, float yx,
             sx *= 4.0f / n;
             sy *= 4.0f / n;
         }
-        x -= sx;
-        y -= sy;
+        /* Backtracking: where the distance to the brow polyline has a kink
+         * a full step can overshoot; halve it until the residual drops. */
+        {
+            int bt;
+            for (bt = 0; bt < 4; bt++) {
+                float tx = x - sx, ty = y - sy, ex, ey;
+                ft__fwd(rig, f, tx, ty, side, &ex, &ey);
+                if (fabsf(tx + ex - yx) + fabsf(ty + ey - yy) < res || bt == 3) {
+                    x = tx;
+                    y = ty;
+                    break;
+                }
+                sx *= 0.5f;
+                sy *= 0.5f;
+            }
+        }
     }
     if (it == iters) {
         ft__fwd(rig, f, x, y, side, &dx, &dy);

@@ -42,7 +42,9 @@ static void ft__eye(const ft_landmarks *lm, int left, int right, int up0,
     e->center = ft__mid(L, R);
     e->ux = (R.x - L.x) / len;
     e->uy = (R.y - L.y) / len;
-    e->a = len * 0.5f;
+    /* a: half the corner distance, widened a little so that the lid fields
+     * also cover the corners when the landmarks sit slightly inside them. */
+    e->a = len * 0.5f * 1.12f;
     e->c0 = ft__opening(e, lm->pt[up0], lm->pt[up1], 1.0f);
     e->d0 = ft__opening(e, lm->pt[lo0], lm->pt[lo1], -1.0f);
     e->c0 = ft__clampf(e->c0, 0.05f * e->a, 0.9f * e->a);

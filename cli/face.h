@@ -1,0 +1,58 @@
+/* Per-photo pipeline shared by render, animate and demo: landmarks from
+ * --points or the detector + ASM, caricature, expression frames, toon
+ * style, output. The lead's batch mode and demo call ft_cli_animate_one. */
+#ifndef FT_CLI_FACE_H
+#define FT_CLI_FACE_H
+
+#include "facetoon/facetoon.h"
+#include "facetoon/rig.h"
+#include "facetoon/expr.h"
+#include "cli.h"
+#include "style_opts.h"
+
+/* Landmarks of face `face_index` of img: from the .pts/JSON file `points`
+ * when not NULL, else detector + shape model (model: a loaded model, or NULL
+ * to load model_path / the shipped one). Prints "facetoon: <what>: ..." and
+ * returns FT_EXIT_FAIL on failure, FT_EXIT_OK on success. */
+int ft_cli_get_landmarks(const char *image_path, const ft_image *img,
+                         const char *points, int face_index,
+                         const ft_shape_model *model, const char *model_path,
+                         ft_landmarks *out);
+
+typedef struct ft_cli_anim_opts {
+    const char *points;       /* --points FILE, or NULL: detect */
+    int face_index;           /* which detected face (0 = largest) */
+    const char *model;        /* shape model path, NULL = shipped */
+    ft_expr_mix mix;          /* --expr */
+    float eyes, mouth, brows; /* --eyes (1), --mouth (0), --brows (0) */
+    float duration;           /* --duration seconds (3) */
+    int fps;                  /* --fps (25) */
+    int size;                 /* --size: longer side of the output, 0 = as the photo */
+    int loop;                 /* --loop: the animation returns to its start */
+    int blink;                /* automatic blinks (1; --no-blink = 0) */
+    unsigned seed;            /* blink schedule seed */
+    const char *timeline;     /* --timeline FILE.json, or NULL */
+    int threads;              /* remap threads (1) */
+    int quiet;                /* no progress on stderr */
+    ft_cli_style style;       /* --exaggerate / --trapezoid / --style */
+    const char *points_out;   /* render: write the frame's landmarks (.pts) */
+} ft_cli_anim_opts;
+
+void ft_cli_anim_opts_init(ft_cli_anim_opts *o, const char *style);
+
+/* One still of `in` with the options' expression, eyes, mouth and brows
+ * written to `out` (.png or .jpg). Returns an exit code (messages printed). */
+int ft_cli_render_one(const char *cmd, const char *in, const char *out,
+                      const ft_cli_anim_opts *o);
+
+/* The animation of `in` written to `out` (.gif .mp4 .webm .webp, or a
+ * folder of PNG frames for a path ending in '/' or an existing folder).
+ * Returns an exit code (messages printed). */
+int ft_cli_animate_one(const char *cmd, const char *in, const char *out,
+                       const ft_cli_anim_opts *o);
+
+/* Parse a --expr value into o->mix; 1 on success, else prints a usage
+ * message for cmd and returns 0. */
+int ft_cli_parse_expr(const char *cmd, const char *arg, ft_expr_mix *mix);
+
+#endif
