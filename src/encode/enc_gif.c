@@ -28,11 +28,36 @@
 #include "../core/ft_internal.h"
 #include "encode_internal.h"
 
-#define FT__GIF_AUTO_SLACK 3
+/* AUTO: a frame whose changed pixels come out of the global palette (after
+ * dithering) with a mean squared error per channel over this (33 dB PSNR)
+ * tries a palette of its own, kept when it cuts the error by
+ * FT__GIF_LOCAL_GAIN. (libimagequant's own remapping error is not usable:
+ * with dithering it reports the palette's error, not the image's.) */
+#define FT__GIF_AUTO_MSE 32.5
+#define FT__GIF_LOCAL_GAIN 0.7
+/* libimagequant speed (1 best .. 10 fastest) by quality. Measured on the
+ * 50-frame 512x512 bench (doc/bench-encode.md): speed 4 gives 35.0 dB in
+ * ~2x the time of speed 8 (34.2 dB); speed 7 34.5 dB. */
+#define FT__GIF_SPEED(q) ((q) >= 90 ? 4 : ((q) >= 50 ? 8 : 10))
+
+/* One frame as stored: the rectangle that changed since the frame shown
+ * before it (the whole canvas for the first), its pixels, and which of them
+ * changed (NULL: all). */
+typedef struct {
+    int x, y, w, h;
+    int start;       /* centiseconds */
+    uint8_t *px;     /* w * h * 4 RGBA */
+    uint8_t *mask;   /* w * h, 1 = changed */
+} ft__gif_frame;
 
 typedef struct {
-    uint8_t **frame;  /* packed RGBA, width * height * 4 */
+    int W, H;
+    uint8_t *pend, *shown, *spare; /* full RGBA canvases */
+    int have_pend, pend_start;
+    ft__gif_frame *fr;
     int n, cap;
+    liq_attr *attr;
+    liq_histogram *hist;           /* NULL in PER_FRAME mode */
 } ft__gif_state;
 
 typedef struct {
@@ -64,75 +89,88 @@ static int ft__gif_write(GifFileType *gif, const GifByteType *data, int len)
     return len;
 }
 
-static ft_status ft__gif_create(ft_anim_writer *w, void **state)
+static liq_attr *ft__gif_attr(const ft_anim_writer *w)
 {
-    (void)w;
-    *state = ft__calloc(1, sizeof(ft__gif_state));
-    return *state ? FT_OK : FT_ERR_NOMEM;
+    liq_attr *a = liq_attr_create();
+    if (!a)
+        return NULL;
+    /* One index stays free for transparency. */
+    if (liq_set_max_colors(a, 255) != LIQ_OK ||
+        liq_set_quality(a, 0, w->opts.quality) != LIQ_OK ||
+        liq_set_speed(a, FT__GIF_SPEED(w->opts.quality)) != LIQ_OK) {
+        liq_attr_destroy(a);
+        return NULL;
+    }
+    return a;
 }
 
-static ft_status ft__gif_add(ft_anim_writer *w, void *state,
-                             const ft_image *frame, int ts)
+static void ft__gif_destroy(void *state)
 {
     ft__gif_state *s = state;
+    int i;
+    if (!s)
+        return;
+    for (i = 0; i < s->n; i++) {
+        ft__free(s->fr[i].px);
+        ft__free(s->fr[i].mask);
+    }
+    ft__free(s->fr);
+    ft__free(s->pend);
+    ft__free(s->shown);
+    ft__free(s->spare);
+    if (s->hist)
+        liq_histogram_destroy(s->hist);
+    if (s->attr)
+        liq_attr_destroy(s->attr);
+    ft__free(s);
+}
+
+static ft_status ft__gif_create(ft_anim_writer *w, void **state)
+{
+    ft__gif_state *s = ft__calloc(1, sizeof *s);
     size_t sz;
-    (void)ts;
-    if (s->n == s->cap) {
-        int ncap = s->cap ? s->cap * 2 : 64;
-        uint8_t **nf = ft__realloc(s->frame, (size_t)ncap * sizeof *nf);
-        if (!nf)
-            return FT_ERR_NOMEM;
-        s->frame = nf;
-        s->cap = ncap;
-    }
-    if (!ft__mul_size((size_t)w->width * 4, (size_t)w->height, &sz))
-        return FT_ERR_TOO_LARGE;
-    s->frame[s->n] = ft__malloc(sz);
-    if (!s->frame[s->n])
+    if (!s)
         return FT_ERR_NOMEM;
-    ft__enc_pack(frame, s->frame[s->n], 4, w->width, w->height);
-    /* GIF here has no alpha: flatten onto white. */
-    if (frame->channels == 4) {
-        uint8_t *p = s->frame[s->n];
-        size_t i, np = sz / 4;
-        for (i = 0; i < np; i++, p += 4) {
-            unsigned a = p[3], k;
-            for (k = 0; k < 3; k++)
-                p[k] = (uint8_t)((p[k] * a + 255u * (255u - a) + 127u) / 255u);
-            p[3] = 255;
-        }
+    s->W = w->width;
+    s->H = w->height;
+    if (!ft__mul_size((size_t)w->width * 4, (size_t)w->height, &sz)) {
+        ft__free(s);
+        return FT_ERR_TOO_LARGE;
     }
-    s->n++;
+    s->pend = ft__malloc(sz);
+    s->shown = ft__malloc(sz);
+    s->spare = ft__malloc(sz);
+    s->attr = ft__gif_attr(w);
+    if (s->attr && w->opts.gif_palette != FT_GIF_PALETTE_PER_FRAME)
+        s->hist = liq_histogram_create(s->attr);
+    if (!s->pend || !s->shown || !s->spare || !s->attr ||
+        (w->opts.gif_palette != FT_GIF_PALETTE_PER_FRAME && !s->hist)) {
+        ft__gif_destroy(s);
+        return FT_ERR_NOMEM;
+    }
+    *state = s;
     return FT_OK;
 }
 
-typedef struct {
-    int src;            /* index into s->frame */
-    int delay;          /* centiseconds */
-    int x, y, w, h;     /* rectangle stored */
-} ft__gif_emit;
-
 /* Bounding box of the pixels that differ between a and b; 0 if none. */
 static int ft__gif_diff_rect(const uint8_t *a, const uint8_t *b, int w, int h,
-                             ft__gif_emit *e)
+                             ft__gif_frame *e)
 {
     int x, y, x0 = w, x1 = -1, y0 = h, y1 = -1;
-    const uint32_t *pa = (const uint32_t *)(const void *)a;
-    const uint32_t *pb = (const uint32_t *)(const void *)b;
     for (y = 0; y < h; y++) {
-        const uint32_t *ra = pa + (size_t)y * w, *rb = pb + (size_t)y * w;
+        const uint8_t *ra = a + (size_t)y * w * 4, *rb = b + (size_t)y * w * 4;
         if (memcmp(ra, rb, (size_t)w * 4) == 0)
             continue;
         if (y0 == h)
             y0 = y;
         y1 = y;
         for (x = 0; x < x0; x++)
-            if (ra[x] != rb[x]) {
+            if (memcmp(ra + 4 * x, rb + 4 * x, 4) != 0) {
                 x0 = x;
                 break;
             }
         for (x = w - 1; x > x1; x--)
-            if (ra[x] != rb[x]) {
+            if (memcmp(ra + 4 * x, rb + 4 * x, 4) != 0) {
                 x1 = x;
                 break;
             }
@@ -146,35 +184,100 @@ static int ft__gif_diff_rect(const uint8_t *a, const uint8_t *b, int w, int h,
     return 1;
 }
 
-static liq_attr *ft__gif_attr(const ft_anim_writer *w)
+/* The pending frame is shown for a while: store what it changes. */
+static ft_status ft__gif_confirm(ft_anim_writer *w, ft__gif_state *s)
 {
-    liq_attr *a = liq_attr_create();
-    if (!a)
-        return NULL;
-    /* One index stays free for transparency. */
-    if (liq_set_max_colors(a, 255) != LIQ_OK ||
-        liq_set_quality(a, 0, w->opts.quality) != LIQ_OK ||
-        liq_set_speed(a, 4) != LIQ_OK) {
-        liq_attr_destroy(a);
-        return NULL;
+    ft__gif_frame e;
+    uint8_t *t;
+    int y, x;
+    size_t row;
+
+    memset(&e, 0, sizeof e);
+    e.start = s->pend_start;
+    if (s->n == 0) {
+        e.w = s->W;
+        e.h = s->H;
+    } else if (!ft__gif_diff_rect(s->shown, s->pend, s->W, s->H, &e)) {
+        return FT_OK; /* identical: the frame shown goes on longer */
     }
-    return a;
+    if (s->n == s->cap) {
+        int ncap = s->cap ? s->cap * 2 : 64;
+        ft__gif_frame *nf = ft__realloc(s->fr, (size_t)ncap * sizeof *nf);
+        if (!nf)
+            return FT_ERR_NOMEM;
+        s->fr = nf;
+        s->cap = ncap;
+    }
+    row = (size_t)e.w * 4;
+    e.px = ft__alloc_array((size_t)e.h, row);
+    if (s->n > 0)
+        e.mask = ft__alloc_array((size_t)e.h, (size_t)e.w);
+    if (!e.px || (s->n > 0 && !e.mask)) {
+        ft__free(e.px);
+        ft__free(e.mask);
+        return FT_ERR_NOMEM;
+    }
+    for (y = 0; y < e.h; y++) {
+        const uint8_t *p = s->pend + ((size_t)(e.y + y) * s->W + e.x) * 4;
+        memcpy(e.px + y * row, p, row);
+        if (e.mask) {
+            const uint8_t *q = s->shown + ((size_t)(e.y + y) * s->W + e.x) * 4;
+            uint8_t *m = e.mask + (size_t)y * e.w;
+            for (x = 0; x < e.w; x++)
+                m[x] = memcmp(p + 4 * x, q + 4 * x, 4) != 0;
+        }
+    }
+    if (s->hist) {
+        liq_image *im = liq_image_create_rgba(s->attr, e.px, e.w, e.h, 0);
+        liq_error le = im ? liq_histogram_add_image(s->hist, s->attr, im)
+                          : LIQ_OUT_OF_MEMORY;
+        if (im)
+            liq_image_destroy(im);
+        if (le != LIQ_OK) {
+            ft__free(e.px);
+            ft__free(e.mask);
+            ft__set_detail(w->detail, sizeof w->detail,
+                           "libimagequant histogram error %d", (int)le);
+            return le == LIQ_OUT_OF_MEMORY ? FT_ERR_NOMEM : FT_ERR_ENCODE;
+        }
+    }
+    s->fr[s->n++] = e;
+    t = s->shown;
+    s->shown = s->pend;
+    s->pend = t;
+    return FT_OK;
 }
 
-/* Quantisation quality (0..100) a frame reaches with its own palette. */
-static int ft__gif_own_quality(liq_attr *a, const uint8_t *rgba, int w, int h)
+static ft_status ft__gif_add(ft_anim_writer *w, void *state,
+                             const ft_image *frame, int ts)
 {
-    liq_image *im = liq_image_create_rgba(a, rgba, w, h, 0);
-    liq_result *r = NULL;
-    int q = -1;
-    if (!im)
-        return -1;
-    if (liq_image_quantize(im, a, &r) == LIQ_OK) {
-        q = liq_get_quantization_quality(r);
-        liq_result_destroy(r);
+    ft__gif_state *s = state;
+    int c = (ts + 5) / 10;
+    uint8_t *t;
+
+    ft__enc_pack(frame, s->spare, 4, s->W, s->H);
+    if (frame->channels == 4) { /* no alpha here: flatten onto white */
+        uint8_t *p = s->spare;
+        size_t i, np = (size_t)s->W * s->H;
+        for (i = 0; i < np; i++, p += 4) {
+            unsigned a = p[3], k;
+            for (k = 0; k < 3; k++)
+                p[k] = (uint8_t)((p[k] * a + 255u * (255u - a) + 127u) / 255u);
+            p[3] = 255;
+        }
     }
-    liq_image_destroy(im);
-    return q;
+    if (s->have_pend && c > s->pend_start) {
+        ft_status st = ft__gif_confirm(w, s);
+        if (st != FT_OK)
+            return st;
+    }
+    /* else the pending frame would be on screen 0 cs: it is dropped */
+    t = s->pend;
+    s->pend = s->spare;
+    s->spare = t;
+    s->pend_start = c;
+    s->have_pend = 1;
+    return FT_OK;
 }
 
 static ColorMapObject *ft__gif_map(const liq_palette *pal, int *tidx)
@@ -199,30 +302,189 @@ static ColorMapObject *ft__gif_map(const liq_palette *pal, int *tidx)
     return m;
 }
 
+static ft_status ft__gif_giferr(ft_anim_writer *w, int err)
+{
+    ft__set_detail(w->detail, sizeof w->detail, "giflib: %s",
+                   GifErrorString(err));
+    return FT_ERR_ENCODE;
+}
+
 static ft_status ft__gif_put_frame(ft_anim_writer *w, GifFileType *gif,
-                                   const ft__gif_emit *e, const uint8_t *idx,
-                                   ColorMapObject *local, int tidx, int first)
+                                   const ft__gif_frame *e, int delay,
+                                   const uint8_t *idx, ColorMapObject *local,
+                                   int tidx, int first)
 {
     GraphicsControlBlock gcb;
     GifByteType ext[4];
     int y;
     gcb.DisposalMode = DISPOSE_DO_NOT;
     gcb.UserInputFlag = false;
-    gcb.DelayTime = e->delay;
+    gcb.DelayTime = delay;
     gcb.TransparentColor = first ? NO_TRANSPARENT_COLOR : tidx;
     EGifGCBToExtension(&gcb, ext);
     if (EGifPutExtension(gif, GRAPHICS_EXT_FUNC_CODE, 4, ext) != GIF_OK ||
         EGifPutImageDesc(gif, e->x, e->y, e->w, e->h, false, local) != GIF_OK)
-        goto fail;
+        return ft__gif_giferr(w, gif->Error);
     for (y = 0; y < e->h; y++)
         if (EGifPutLine(gif, (GifPixelType *)(idx + (size_t)y * e->w), e->w) !=
             GIF_OK)
-            goto fail;
+            return ft__gif_giferr(w, gif->Error);
     return FT_OK;
-fail:
-    ft__set_detail(w->detail, sizeof w->detail, "giflib: %s",
-                   GifErrorString(gif->Error));
-    return FT_ERR_ENCODE;
+}
+
+/* Our own remapping: libimagequant's costs a fixed ~35 ms per call on
+ * 512x512 (it rebuilds its search structures and edge maps for every image),
+ * which made the 50 rectangles of a 2 s animation cost more than the rest of
+ * the encode. Nearest colour by squared RGB distance, memoised on a 6-bit
+ * per channel grid, with serpentine Floyd-Steinberg error diffusion. */
+#define FT__GIF_CACHE (1 << 18)
+/* Dithering level 12/16 with the diffused error clamped to +-32 per channel:
+ * full-strength Floyd-Steinberg cost 2.2 dB PSNR on the bench for no
+ * visible gain over 0.75 (libimagequant's own remap also damps its error). */
+#ifndef FT__GIF_DITHER_NUM
+#define FT__GIF_DITHER_NUM 12
+#define FT__GIF_DITHER_MAX 32
+#endif
+typedef struct {
+    int n;
+    int rgb[256][3];
+    uint8_t *cache; /* FT__GIF_CACHE entries, 255 = not computed */
+} ft__gif_pal;
+
+static void ft__gif_pal_set(ft__gif_pal *p, const liq_palette *lp)
+{
+    int i;
+    p->n = (int)lp->count;
+    for (i = 0; i < p->n; i++) {
+        p->rgb[i][0] = lp->entries[i].r;
+        p->rgb[i][1] = lp->entries[i].g;
+        p->rgb[i][2] = lp->entries[i].b;
+    }
+    memset(p->cache, 255, FT__GIF_CACHE);
+}
+
+static inline int ft__gif_nearest(ft__gif_pal *p, int r, int g, int b)
+{
+    int key = ((r >> 2) << 12) | ((g >> 2) << 6) | (b >> 2), i, best = 0;
+    int cr, cg, cb, bd = 1 << 30;
+    if (p->cache[key] != 255)
+        return p->cache[key];
+    cr = (r & ~3) | 2;
+    cg = (g & ~3) | 2;
+    cb = (b & ~3) | 2;
+    for (i = 0; i < p->n; i++) {
+        int dr = p->rgb[i][0] - cr, dg = p->rgb[i][1] - cg,
+            db = p->rgb[i][2] - cb;
+        int d = dr * dr + dg * dg + db * db;
+        if (d < bd) {
+            bd = d;
+            best = i;
+        }
+    }
+    p->cache[key] = (uint8_t)best;
+    return best;
+}
+
+/* Remap e's pixels into idx with dithering; err holds 6 * (w + 2) ints.
+ * Returns the mean squared error per channel over the changed pixels. */
+static double ft__gif_dither(ft__gif_pal *p, const ft__gif_frame *e,
+                             uint8_t *idx, int *err)
+{
+    int W = e->w, x, y, c;
+    int *cur = err, *nxt = err + 3 * (W + 2);
+    double se = 0;
+    size_t cnt = 0;
+    memset(err, 0, sizeof(int) * 6 * (size_t)(W + 2));
+    for (y = 0; y < e->h; y++) {
+        int dir = (y & 1) ? -1 : 1;
+        int x0 = dir > 0 ? 0 : W - 1;
+        const uint8_t *row = e->px + (size_t)y * W * 4;
+        uint8_t *out = idx + (size_t)y * W;
+        const uint8_t *mrow = e->mask ? e->mask + (size_t)y * W : NULL;
+        memset(nxt, 0, sizeof(int) * 3 * (size_t)(W + 2));
+        for (x = x0; x >= 0 && x < W; x += dir) {
+            int v[3], k, q;
+            const int *pc;
+            for (c = 0; c < 3; c++) {
+                /* errors are kept in 1/16 units */
+                int t = row[4 * x + c] + (cur[3 * (x + 1) + c] + 8) / 16;
+                v[c] = t < 0 ? 0 : (t > 255 ? 255 : t);
+            }
+            k = ft__gif_nearest(p, v[0], v[1], v[2]);
+            out[x] = (uint8_t)k;
+            pc = p->rgb[k];
+            for (c = 0; c < 3; c++) {
+                int d = v[c] - pc[c];
+                d = d * FT__GIF_DITHER_NUM / 16;
+                d = d > FT__GIF_DITHER_MAX ? FT__GIF_DITHER_MAX
+                    : (d < -FT__GIF_DITHER_MAX ? -FT__GIF_DITHER_MAX : d);
+                cur[3 * (x + 1 + dir) + c] += d * 7;
+                nxt[3 * (x + 1 - dir) + c] += d * 3;
+                nxt[3 * (x + 1) + c] += d * 5;
+                nxt[3 * (x + 1 + dir) + c] += d;
+            }
+            if (!mrow || mrow[x]) {
+                for (c = 0; c < 3; c++) {
+                    q = (int)row[4 * x + c] - pc[c];
+                    se += (double)(q * q);
+                }
+                cnt++;
+            }
+        }
+        {
+            int *t = cur;
+            cur = nxt;
+            nxt = t;
+        }
+    }
+    return cnt ? se / (3.0 * (double)cnt) : 0.0;
+}
+
+/* Remap one stored frame into idx (e->w * e->h indices); *lmap receives a
+ * local colour table when the frame uses its own palette. */
+static ft_status ft__gif_remap(ft_anim_writer *w, ft__gif_state *s,
+                               const ft__gif_frame *e, ft__gif_pal *gpal,
+                               ft__gif_pal *lpal, int mode, uint8_t *idx,
+                               uint8_t *alt, int *err, ColorMapObject **lmap,
+                               int *ti)
+{
+    liq_image *im;
+    liq_result *local = NULL;
+    size_t n = (size_t)e->w * e->h;
+    double eg = 0;
+    liq_error le;
+
+    *lmap = NULL;
+    if (gpal) {
+        eg = ft__gif_dither(gpal, e, idx, err);
+        if (mode != FT_GIF_PALETTE_AUTO || eg <= FT__GIF_AUTO_MSE)
+            return FT_OK;
+    }
+    im = liq_image_create_rgba(s->attr, e->px, e->w, e->h, 0);
+    if (!im)
+        return FT_ERR_NOMEM;
+    le = liq_image_quantize(im, s->attr, &local);
+    liq_image_destroy(im);
+    if (le != LIQ_OK) {
+        if (gpal)
+            return FT_OK; /* keep the global palette */
+        ft__set_detail(w->detail, sizeof w->detail,
+                       "libimagequant could not build a palette (%d)", (int)le);
+        return le == LIQ_OUT_OF_MEMORY ? FT_ERR_NOMEM : FT_ERR_ENCODE;
+    }
+    ft__gif_pal_set(lpal, liq_get_palette(local));
+    if (gpal) {
+        if (ft__gif_dither(lpal, e, alt, err) >= FT__GIF_LOCAL_GAIN * eg) {
+            liq_result_destroy(local);
+            return FT_OK;
+        }
+        memcpy(idx, alt, n);
+    } else {
+        ft__gif_dither(lpal, e, idx, err);
+    }
+    *lmap = ft__gif_map(liq_get_palette(local), ti);
+    liq_result_destroy(local);
+    return *lmap ? FT_OK : FT_ERR_NOMEM;
 }
 
 static ft_status ft__gif_finish(ft_anim_writer *w, void *state,
@@ -230,213 +492,118 @@ static ft_status ft__gif_finish(ft_anim_writer *w, void *state,
                                 int end)
 {
     ft__gif_state *s = state;
-    ft__gif_emit *em = NULL;
-    int ne = 0, i, k, mode = w->opts.gif_palette, gerr = 0, tidx = 0;
-    int W = w->width, H = w->height;
-    size_t npx = (size_t)W * (size_t)H;
-    liq_attr *attr = NULL;
-    liq_histogram *hist = NULL;
+    int i, mode = w->opts.gif_palette, gerr = 0, tidx = 0, cend, k;
     liq_result *global = NULL;
     ColorMapObject *gmap = NULL;
     GifFileType *gif = NULL;
-    uint8_t *idx = NULL;
-    void **rows = NULL;
+    uint8_t *idx = NULL, *alt = NULL;
+    int *err = NULL;
+    ft__gif_pal *gpal = NULL, *lpal = NULL;
     ft__membuf mb = {NULL, 0, 0, 0};
-    ft_status st = FT_ERR_ENCODE;
+    ft_status st;
+    (void)ts;
+    (void)n;
 
-    /* 1. Which frames are shown, for how long. */
-    em = ft__alloc_array((size_t)n, sizeof *em);
-    idx = ft__malloc(npx);
-    rows = ft__alloc_array((size_t)H, sizeof *rows);
-    if (!em || !idx || !rows) {
-        st = FT_ERR_NOMEM;
-        goto out;
+    /* 1. The last frame; delays. */
+    cend = (end + 5) / 10;
+    if (cend > s->pend_start || s->n == 0) {
+        st = ft__gif_confirm(w, s);
+        if (st != FT_OK)
+            return st;
+        if (cend <= s->pend_start) /* everything shorter than 5 ms */
+            cend = s->pend_start + 1;
     }
-    for (i = 0; i < n; i++) {
-        int c0 = (ts[i] + 5) / 10;
-        int c1 = i + 1 < n ? (ts[i + 1] + 5) / 10 : (end + 5) / 10;
-        ft__gif_emit e;
-        if (c1 <= c0)
-            continue; /* never on screen */
-        e.src = i;
-        e.delay = c1 - c0;
-        e.x = e.y = 0;
-        e.w = W;
-        e.h = H;
-        if (ne > 0 && !ft__gif_diff_rect(s->frame[em[ne - 1].src],
-                                          s->frame[i], W, H, &e)) {
-            em[ne - 1].delay += c1 - c0;
-            continue;
-        }
-        em[ne++] = e;
-    }
-    if (ne == 0) { /* every frame shorter than 5 ms: show the last one */
-        em[0].src = n - 1;
-        em[0].delay = 1;
-        em[0].x = em[0].y = 0;
-        em[0].w = W;
-        em[0].h = H;
-        ne = 1;
-    }
-    for (i = 0; i < ne; i++)
-        if (em[i].delay > 65535) {
+    for (i = 0; i < s->n; i++) {
+        int d = (i + 1 < s->n ? s->fr[i + 1].start : cend) - s->fr[i].start;
+        if (d > 65535) {
             ft__set_detail(w->detail, sizeof w->detail,
                            "a GIF frame cannot last over 655.35 s");
-            st = FT_ERR_RANGE;
-            goto out;
+            return FT_ERR_RANGE;
         }
-
-    /* 2. Palette(s). */
-    attr = ft__gif_attr(w);
-    if (!attr) {
+    }
+    idx = ft__alloc_array((size_t)s->W, (size_t)s->H);
+    alt = ft__alloc_array((size_t)s->W, (size_t)s->H);
+    err = ft__alloc_array((size_t)s->W + 2, 6 * sizeof *err);
+    gpal = ft__calloc(1, sizeof *gpal);
+    lpal = ft__calloc(1, sizeof *lpal);
+    if (gpal)
+        gpal->cache = ft__malloc(FT__GIF_CACHE);
+    if (lpal)
+        lpal->cache = ft__malloc(FT__GIF_CACHE);
+    if (!idx || !alt || !err || !gpal || !lpal || !gpal->cache ||
+        !lpal->cache) {
         st = FT_ERR_NOMEM;
         goto out;
     }
-    if (mode != FT_GIF_PALETTE_PER_FRAME) {
-        hist = liq_histogram_create(attr);
-        if (!hist) {
-            st = FT_ERR_NOMEM;
-            goto out;
-        }
-        for (i = 0; i < ne; i++) {
-            /* Only the changed rectangle adds colours (the rest repeats). */
-            const ft__gif_emit *e = &em[i];
-            liq_image *im;
-            liq_error le;
-            for (k = 0; k < e->h; k++)
-                rows[k] = s->frame[e->src] +
-                          ((size_t)(e->y + k) * W + (size_t)e->x) * 4;
-            im = liq_image_create_rgba_rows(attr, rows, e->w, e->h, 0);
-            if (!im) {
-                st = FT_ERR_NOMEM;
-                goto out;
-            }
-            le = liq_histogram_add_image(hist, attr, im);
-            liq_image_destroy(im);
-            if (le != LIQ_OK) {
-                ft__set_detail(w->detail, sizeof w->detail,
-                               "libimagequant histogram error %d", (int)le);
-                goto out;
-            }
-        }
-        if (liq_histogram_quantize(hist, attr, &global) != LIQ_OK) {
+
+    /* 2. The global palette. */
+    st = FT_ERR_ENCODE;
+    if (s->hist) {
+        if (liq_histogram_quantize(s->hist, s->attr, &global) != LIQ_OK) {
             ft__set_detail(w->detail, sizeof w->detail,
                            "libimagequant could not build a palette");
             goto out;
         }
-        if (mode == FT_GIF_PALETTE_AUTO && ne > 1) {
-            int qg = liq_get_quantization_quality(global);
-            int q0 = ft__gif_own_quality(attr, s->frame[em[0].src], W, H);
-            int q1 = ft__gif_own_quality(attr, s->frame[em[ne - 1].src], W, H);
-            int qo = q0 > q1 ? q0 : q1;
-            if (qg >= 0 && qo >= 0 && qg + FT__GIF_AUTO_SLACK < qo)
-                mode = FT_GIF_PALETTE_PER_FRAME;
-        }
-        if (mode != FT_GIF_PALETTE_PER_FRAME) {
-            liq_set_dithering_level(global, 1.0f);
-            gmap = ft__gif_map(liq_get_palette(global), &tidx);
-            if (!gmap) {
-                st = FT_ERR_NOMEM;
-                goto out;
-            }
+        ft__gif_pal_set(gpal, liq_get_palette(global));
+        gmap = ft__gif_map(liq_get_palette(global), &tidx);
+        if (!gmap) {
+            st = FT_ERR_NOMEM;
+            goto out;
         }
     }
 
     /* 3. The file. */
     gif = EGifOpen(&mb, ft__gif_write, &gerr);
     if (!gif) {
-        ft__set_detail(w->detail, sizeof w->detail, "giflib: %s",
-                       GifErrorString(gerr));
+        st = ft__gif_giferr(w, gerr);
         goto out;
     }
     EGifSetGifVersion(gif, true);
-    if (EGifPutScreenDesc(gif, W, H, 8, 0, gmap) != GIF_OK) {
-        ft__set_detail(w->detail, sizeof w->detail, "giflib: %s",
-                       GifErrorString(gif->Error));
+    if (EGifPutScreenDesc(gif, s->W, s->H, 8, 0, gmap) != GIF_OK) {
+        st = ft__gif_giferr(w, gif->Error);
         goto out;
     }
-    if (w->opts.loop_count != 1 && ne > 1) {
+    if (w->opts.loop_count != 1 && s->n > 1) {
         /* NETSCAPE2.0 counts repeats after the first play; 0 = forever. */
         int rep = w->opts.loop_count == 0 ? 0 : w->opts.loop_count - 1;
         GifByteType sub[3];
+        if (rep > 65535)
+            rep = 65535;
         sub[0] = 1;
-        sub[1] = (GifByteType)(rep > 65535 ? 0xff : rep & 0xff);
-        sub[2] = (GifByteType)(rep > 65535 ? 0xff : (rep >> 8) & 0xff);
+        sub[1] = (GifByteType)(rep & 0xff);
+        sub[2] = (GifByteType)((rep >> 8) & 0xff);
         if (EGifPutExtensionLeader(gif, APPLICATION_EXT_FUNC_CODE) != GIF_OK ||
             EGifPutExtensionBlock(gif, 11, "NETSCAPE2.0") != GIF_OK ||
             EGifPutExtensionBlock(gif, 3, sub) != GIF_OK ||
             EGifPutExtensionTrailer(gif) != GIF_OK) {
-            ft__set_detail(w->detail, sizeof w->detail, "giflib: %s",
-                           GifErrorString(gif->Error));
+            st = ft__gif_giferr(w, gif->Error);
             goto out;
         }
     }
-    for (i = 0; i < ne; i++) {
-        const ft__gif_emit *e = &em[i];
-        const uint8_t *cur = s->frame[e->src];
-        const uint8_t *prev = i ? s->frame[em[i - 1].src] : NULL;
-        liq_image *im;
-        liq_result *local = NULL, *res = global;
+    for (i = 0; i < s->n; i++) {
+        const ft__gif_frame *e = &s->fr[i];
         ColorMapObject *lmap = NULL;
-        int ti = tidx, x, y;
-        liq_error le;
-
-        for (k = 0; k < e->h; k++)
-            rows[k] = (void *)(cur + ((size_t)(e->y + k) * W + (size_t)e->x) * 4);
-        im = liq_image_create_rgba_rows(attr, rows, e->w, e->h, 0);
-        if (!im) {
-            st = FT_ERR_NOMEM;
+        int ti = tidx;
+        int d = (i + 1 < s->n ? s->fr[i + 1].start : cend) - e->start;
+        st = ft__gif_remap(w, s, e, global ? gpal : NULL, lpal, mode, idx,
+                           alt, err, &lmap, &ti);
+        if (st != FT_OK)
             goto out;
+        if (e->mask) { /* unchanged pixels keep what is on screen */
+            size_t j, np = (size_t)e->w * e->h;
+            for (j = 0; j < np; j++)
+                if (!e->mask[j])
+                    idx[j] = (uint8_t)ti;
         }
-        if (mode == FT_GIF_PALETTE_PER_FRAME) {
-            if (liq_image_quantize(im, attr, &local) != LIQ_OK) {
-                liq_image_destroy(im);
-                ft__set_detail(w->detail, sizeof w->detail,
-                               "libimagequant could not build a palette");
-                goto out;
-            }
-            liq_set_dithering_level(local, 1.0f);
-            res = local;
-        }
-        le = liq_write_remapped_image(res, im, idx, (size_t)e->w * e->h);
-        if (le == LIQ_OK && local) {
-            lmap = ft__gif_map(liq_get_palette(local), &ti);
-            if (!lmap)
-                le = LIQ_OUT_OF_MEMORY;
-        }
-        liq_image_destroy(im);
-        if (local)
-            liq_result_destroy(local);
-        if (le != LIQ_OK) {
-            GifFreeMapObject(lmap);
-            ft__set_detail(w->detail, sizeof w->detail,
-                           "libimagequant remapping error %d", (int)le);
-            st = le == LIQ_OUT_OF_MEMORY ? FT_ERR_NOMEM : FT_ERR_ENCODE;
-            goto out;
-        }
-        if (prev) /* unchanged pixels keep what is on screen */
-            for (y = 0; y < e->h; y++) {
-                const uint32_t *a = (const uint32_t *)(const void *)(
-                    cur + ((size_t)(e->y + y) * W + (size_t)e->x) * 4);
-                const uint32_t *b = (const uint32_t *)(const void *)(
-                    prev + ((size_t)(e->y + y) * W + (size_t)e->x) * 4);
-                uint8_t *o = idx + (size_t)y * e->w;
-                for (x = 0; x < e->w; x++)
-                    if (a[x] == b[x])
-                        o[x] = (uint8_t)ti;
-            }
-        st = ft__gif_put_frame(w, gif, e, idx, lmap, ti, i == 0);
+        st = ft__gif_put_frame(w, gif, e, d, idx, lmap, ti, i == 0);
         GifFreeMapObject(lmap);
         if (st != FT_OK)
             goto out;
-        st = FT_ERR_ENCODE;
     }
     k = EGifCloseFile(gif, &gerr);
     gif = NULL;
     if (k != GIF_OK || mb.failed) {
-        ft__set_detail(w->detail, sizeof w->detail, "giflib: %s",
-                       mb.failed ? "out of memory" : GifErrorString(gerr));
-        st = mb.failed ? FT_ERR_NOMEM : FT_ERR_ENCODE;
+        st = mb.failed ? FT_ERR_NOMEM : ft__gif_giferr(w, gerr);
         goto out;
     }
     st = ft_write_file_atomic(path, mb.p, mb.len);
@@ -448,25 +615,17 @@ out:
     GifFreeMapObject(gmap);
     if (global)
         liq_result_destroy(global);
-    if (hist)
-        liq_histogram_destroy(hist);
-    if (attr)
-        liq_attr_destroy(attr);
     ft__free(mb.p);
-    ft__free(em);
     ft__free(idx);
-    ft__free(rows);
+    ft__free(alt);
+    ft__free(err);
+    if (gpal)
+        ft__free(gpal->cache);
+    if (lpal)
+        ft__free(lpal->cache);
+    ft__free(gpal);
+    ft__free(lpal);
     return st;
-}
-
-static void ft__gif_destroy(void *state)
-{
-    ft__gif_state *s = state;
-    int i;
-    for (i = 0; i < s->n; i++)
-        ft__free(s->frame[i]);
-    ft__free(s->frame);
-    ft__free(s);
 }
 
 const ft__enc_backend ft__enc_gif = {ft__gif_create, ft__gif_add,
