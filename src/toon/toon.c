@@ -13,6 +13,9 @@
  */
 #include <math.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "facetoon/toon.h"
 #include "../core/ft_internal.h"
@@ -30,9 +33,12 @@ typedef struct ft__toon_params {
     uint8_t yq[256];                /* quantised luma */
     int sat_q8;                     /* saturation, Q8 */
     int g1r, g2r;                   /* Gaussian radii */
-    int32_t g1[2 * FT__TOON_MAX_G + 1], g2[2 * FT__TOON_MAX_G + 1]; /* Q14 */
+    /* Gaussians: Q8 for the horizontal pass on 8-bit luma (8.8 result),
+     * Q16 for the vertical pass (high half of 16 x 16 products) */
+    uint16_t g1h[2 * FT__TOON_MAX_G + 1], g2h[2 * FT__TOON_MAX_G + 1];
+    uint16_t g1v[2 * FT__TOON_MAX_G + 1], g2v[2 * FT__TOON_MAX_G + 1];
     int lines;                      /* 0: no line pass */
-    uint16_t ink[2 * FT__TOON_INK_HALF];
+    uint8_t ink8[2 * FT__TOON_INK_HALF]; /* Q8 multiplier, 255 = none */
     int support;
 } ft__toon_params;
 
@@ -186,7 +192,10 @@ int ft_toon_support(const ft_toon_opts *o)
     return s_smooth > s_line ? s_smooth : s_line;
 }
 
-static void ft__gauss_kernel(float sigma, int r, int32_t *k)
+/* Sampled Gaussian in fixed point with `one` = unit gain; the rounding
+ * remainder goes to the centre so the weights sum to exactly `one` (Q8) or
+ * to at most `one` - 1 (Q16, which must fit 16 bits). */
+static void ft__gauss_kernel(float sigma, int r, int one, uint16_t *k)
 {
     double w[2 * FT__TOON_MAX_G + 1], sum = 0;
     int i, total = 0;
@@ -195,10 +204,12 @@ static void ft__gauss_kernel(float sigma, int r, int32_t *k)
         sum += w[i + r];
     }
     for (i = 0; i <= 2 * r; i++) {
-        k[i] = (int32_t)floor(w[i] / sum * 16384.0 + 0.5);
+        k[i] = (uint16_t)floor(w[i] / sum * one + 0.5);
         total += k[i];
     }
-    k[r] += 16384 - total; /* exact unit gain */
+    if (one > 65535)
+        one = 65535;
+    k[r] = (uint16_t)(k[r] + one - total);
 }
 
 static void ft__toon_params_make(const ft_toon_opts *o, ft__toon_params *p)
@@ -244,15 +255,20 @@ static void ft__toon_params_make(const ft_toon_opts *o, ft__toon_params *p)
     p->lines = o->line_strength > 0.0f;
     p->g1r = ft__gauss_radius(o->line_sigma);
     p->g2r = ft__gauss_radius(1.6f * o->line_sigma);
-    ft__gauss_kernel(o->line_sigma, p->g1r, p->g1);
-    ft__gauss_kernel(1.6f * o->line_sigma, p->g2r, p->g2);
+    ft__gauss_kernel(o->line_sigma, p->g1r, 256, p->g1h);
+    ft__gauss_kernel(1.6f * o->line_sigma, p->g2r, 256, p->g2h);
+    ft__gauss_kernel(o->line_sigma, p->g1r, 65536, p->g1v);
+    ft__gauss_kernel(1.6f * o->line_sigma, p->g2r, 65536, p->g2v);
     for (d = 0; d < 2 * FT__TOON_INK_HALF; d++) {
         /* D = G1 - G2 in luma units; ink on the dark side of edges */
         double dv = (d - FT__TOON_INK_HALF) / 16.0, m = 1.0;
         if (dv < -o->line_threshold)
             m = 1.0 + o->line_strength *
                           tanh(o->line_sharpness * (dv + o->line_threshold));
-        p->ink[d] = (uint16_t)floor(m * 256.0 + 0.5);
+        {
+            int v = (int)floor(m * 256.0 + 0.5);
+            p->ink8[d] = (uint8_t)(v > 255 ? 255 : v);
+        }
     }
     p->support = ft_toon_support(o);
 }
@@ -297,8 +313,8 @@ static ft_status ft__scratch_reserve(ft__toon_scratch *s, int ww, int wh, int r)
             return FT_ERR_NOMEM;
         s->cap_half = nh;
     }
-    if ((size_t)ww + 2 * FT__TOON_MAX_R + 2 > s->cap_row) {
-        size_t n = (size_t)ww + 2 * FT__TOON_MAX_R + 2;
+    if ((size_t)ww + 2 * FT__TOON_MAX_G + 2 > s->cap_row) {
+        size_t n = (size_t)ww + 2 * FT__TOON_MAX_G + 2;
         if (!ft__grow((void **)&s->pad, n, 3) ||
             !ft__grow((void **)&s->acc, n, 3 * sizeof(int32_t)) ||
             !ft__grow((void **)&s->wsum, n, sizeof(int32_t)) ||
@@ -385,34 +401,45 @@ static inline void ft__normalise_row(const int32_t *acc, const int32_t *wsum,
     }
 }
 
+/* One bilateral output pixel from 2r+1 taps at byte offsets off[] from c. */
+static inline void ft__bilateral_px(const ft__toon_params *p, const uint8_t *c,
+                                    const ptrdiff_t *off, uint8_t *o)
+{
+    int k, n = 2 * p->r + 1;
+    int32_t ws = 0, a0 = 0, a1 = 0, a2 = 0;
+    float inv;
+    for (k = 0; k < n; k++) {
+        const uint8_t *q = c + off[k];
+        int w = p->range[k][ft__sad3(q, c)];
+        ws += w;
+        a0 += w * q[0];
+        a1 += w * q[1];
+        a2 += w * q[2];
+    }
+    inv = 1.0f / (float)ws;
+    o[0] = (uint8_t)((float)a0 * inv + 0.5f);
+    o[1] = (uint8_t)((float)a1 * inv + 0.5f);
+    o[2] = (uint8_t)((float)a2 * inv + 0.5f);
+}
+
 /* Horizontal bilateral pass, in -> out (both hw x hh x 3). */
 static void ft__bilateral_h(const ft__toon_params *p, ft__toon_scratch *s,
                             const uint8_t *in, uint8_t *out, int hw, int hh)
 {
     int r = p->r, x, y, k;
+    ptrdiff_t off[2 * FT__TOON_MAX_R + 1];
+    for (k = -r; k <= r; k++)
+        off[k + r] = 3 * k;
     for (y = 0; y < hh; y++) {
         const uint8_t *row = in + (size_t)y * hw * 3;
-        uint8_t *pad = s->pad;
+        uint8_t *pad = s->pad, *o = out + (size_t)y * hw * 3;
         for (x = 0; x < r; x++) {
             memcpy(pad + 3 * x, row, 3);
             memcpy(pad + 3 * (r + hw + x), row + 3 * (hw - 1), 3);
         }
         memcpy(pad + 3 * r, row, (size_t)hw * 3);
-        memset(s->acc, 0, (size_t)hw * 3 * sizeof(int32_t));
-        memset(s->wsum, 0, (size_t)hw * sizeof(int32_t));
-        for (k = -r; k <= r; k++) {
-            const uint16_t *lut = p->range[k + r];
-            const uint8_t *q = pad + 3 * (r + k), *c = pad + 3 * r;
-            int32_t *acc = s->acc, *ws = s->wsum;
-            for (x = 0; x < hw; x++) {
-                int w = lut[ft__sad3(q + 3 * x, c + 3 * x)];
-                ws[x] += w;
-                acc[3 * x] += w * q[3 * x];
-                acc[3 * x + 1] += w * q[3 * x + 1];
-                acc[3 * x + 2] += w * q[3 * x + 2];
-            }
-        }
-        ft__normalise_row(s->acc, s->wsum, hw, out + (size_t)y * hw * 3);
+        for (x = 0; x < hw; x++)
+            ft__bilateral_px(p, pad + 3 * (r + x), off, o + 3 * x);
     }
 }
 
@@ -422,24 +449,15 @@ static void ft__bilateral_v(const ft__toon_params *p, ft__toon_scratch *s,
 {
     int r = p->r, x, y, k;
     size_t rs = (size_t)hw * 3;
+    ptrdiff_t off[2 * FT__TOON_MAX_R + 1];
+    (void)s;
     for (y = 0; y < hh; y++) {
         const uint8_t *c = in + (size_t)y * rs;
-        memset(s->acc, 0, rs * sizeof(int32_t));
-        memset(s->wsum, 0, (size_t)hw * sizeof(int32_t));
-        for (k = -r; k <= r; k++) {
-            const uint16_t *lut = p->range[k + r];
-            int yy = ft__clampi(y + k, 0, hh - 1);
-            const uint8_t *q = in + (size_t)yy * rs;
-            int32_t *acc = s->acc, *ws = s->wsum;
-            for (x = 0; x < hw; x++) {
-                int w = lut[ft__sad3(q + 3 * x, c + 3 * x)];
-                ws[x] += w;
-                acc[3 * x] += w * q[3 * x];
-                acc[3 * x + 1] += w * q[3 * x + 1];
-                acc[3 * x + 2] += w * q[3 * x + 2];
-            }
-        }
-        ft__normalise_row(s->acc, s->wsum, hw, out + (size_t)y * rs);
+        uint8_t *o = out + (size_t)y * rs;
+        for (k = -r; k <= r; k++)
+            off[k + r] = ((ptrdiff_t)ft__clampi(y + k, 0, hh - 1) - y) * (ptrdiff_t)rs;
+        for (x = 0; x < hw; x++)
+            ft__bilateral_px(p, c + 3 * x, off, o + 3 * x);
     }
 }
 
@@ -476,30 +494,95 @@ static void ft__window_luma(const ft_image *src, int wx0, int wy0, int ww,
     }
 }
 
-/* Horizontal Gaussian of luma rows [ly0, ly1), columns [lx0, lx1) (window-
- * relative), clamped at the window edge, into h (8.8 fixed point). */
-static void ft__gauss_h(const uint8_t *luma, int ww, int ly0, int ly1, int lx0,
-                        int lx1, const int32_t *k, int r, uint16_t *h)
+/* Horizontal Gaussians (both kernels) of luma rows [ly0, ly1), columns
+ * [lx0, lx1) (window-relative), clamped at the window edge, into h1/h2 in
+ * 8.8 fixed point: h = sum k_i * Y (Q8 kernel, exact in 16 bits). */
+static void ft__gauss_h2(const ft__toon_params *p, ft__toon_scratch *s, int ww,
+                         int ly0, int ly1, int lx0, int lx1)
 {
-    int x, y, i;
+    int x, y, i, R = p->g2r, n = lx1 - lx0;
     for (y = ly0; y < ly1; y++) {
-        const uint8_t *row = luma + (size_t)y * ww;
-        uint16_t *o = h + (size_t)y * ww;
-        int xa = lx0, xb = lx1;
-        /* interior without clamping */
-        int ia = r > xa ? r : xa, ib = ww - r < xb ? ww - r : xb;
-        for (x = xa; x < xb; x++) {
-            int32_t acc = 0;
-            if (x >= ia && x < ib) {
-                const uint8_t *c = row + x - r;
-                for (i = 0; i <= 2 * r; i++)
-                    acc += k[i] * c[i];
-            } else {
-                for (i = -r; i <= r; i++)
-                    acc += k[i + r] * row[ft__clampi(x + i, 0, ww - 1)];
+        const uint8_t *row = s->luma + (size_t)y * ww;
+        uint8_t *pad = s->pad; /* pad[R + j] = row[lx0 + j], clamped */
+        uint16_t *o1 = s->h1 + (size_t)y * ww + lx0, *o2 = s->h2 + (size_t)y * ww + lx0;
+        const uint8_t *c;
+        for (x = -R; x < n + R; x++)
+            pad[x + R] = row[ft__clampi(lx0 + x, 0, ww - 1)];
+        x = 0;
+#ifdef __SSE2__
+        {
+            const __m128i z = _mm_setzero_si128();
+            for (; x + 8 <= n; x += 8) {
+                __m128i a1 = z, a2 = z;
+                c = pad + R + x;
+                for (i = -p->g1r; i <= p->g1r; i++) {
+                    __m128i v = _mm_unpacklo_epi8(_mm_loadl_epi64((const __m128i *)(c + i)), z);
+                    a1 = _mm_add_epi16(a1, _mm_mullo_epi16(v, _mm_set1_epi16((short)p->g1h[i + p->g1r])));
+                }
+                for (i = -R; i <= R; i++) {
+                    __m128i v = _mm_unpacklo_epi8(_mm_loadl_epi64((const __m128i *)(c + i)), z);
+                    a2 = _mm_add_epi16(a2, _mm_mullo_epi16(v, _mm_set1_epi16((short)p->g2h[i + R])));
+                }
+                _mm_storeu_si128((__m128i *)(o1 + x), a1);
+                _mm_storeu_si128((__m128i *)(o2 + x), a2);
             }
-            o[x] = (uint16_t)((acc + 32) >> 6);
         }
+#endif
+        for (; x < n; x++) {
+            unsigned a1 = 0, a2 = 0;
+            c = pad + R + x;
+            for (i = -p->g1r; i <= p->g1r; i++)
+                a1 += (unsigned)p->g1h[i + p->g1r] * c[i];
+            for (i = -R; i <= R; i++)
+                a2 += (unsigned)p->g2h[i + R] * c[i];
+            o1[x] = (uint16_t)a1;
+            o2[x] = (uint16_t)a2;
+        }
+    }
+}
+
+/* Vertical Gaussians of h1/h2 at window row ly, columns [lx0, lx0 + n),
+ * then the XDoG ink of G1 - G2 into ink[0..n). Each tap adds the high half
+ * of h * k (Q16), identically in the SIMD and the scalar path. */
+static void ft__gauss_v_ink(const ft__toon_params *p, ft__toon_scratch *s, int ww,
+                            int wh, int ly, int lx0, int n)
+{
+    const uint16_t *r1[2 * FT__TOON_MAX_G + 1], *r2[2 * FT__TOON_MAX_G + 1];
+    int i, x;
+    for (i = -p->g1r; i <= p->g1r; i++)
+        r1[i + p->g1r] = s->h1 + (size_t)ft__clampi(ly + i, 0, wh - 1) * ww + lx0;
+    for (i = -p->g2r; i <= p->g2r; i++)
+        r2[i + p->g2r] = s->h2 + (size_t)ft__clampi(ly + i, 0, wh - 1) * ww + lx0;
+    x = 0;
+#ifdef __SSE2__
+    {
+        int16_t d[8];
+        int j;
+        for (; x + 8 <= n; x += 8) {
+            __m128i a1 = _mm_setzero_si128(), a2 = _mm_setzero_si128();
+            for (i = 0; i <= 2 * p->g1r; i++)
+                a1 = _mm_add_epi16(a1, _mm_mulhi_epu16(_mm_loadu_si128((const __m128i *)(r1[i] + x)),
+                                                       _mm_set1_epi16((short)p->g1v[i])));
+            for (i = 0; i <= 2 * p->g2r; i++)
+                a2 = _mm_add_epi16(a2, _mm_mulhi_epu16(_mm_loadu_si128((const __m128i *)(r2[i] + x)),
+                                                       _mm_set1_epi16((short)p->g2v[i])));
+            /* G1 - G2 in 8.8, then luma/16 units */
+            _mm_storeu_si128((__m128i *)d, _mm_srai_epi16(_mm_sub_epi16(_mm_srli_epi16(a1, 1),
+                                                                        _mm_srli_epi16(a2, 1)), 3));
+            for (j = 0; j < 8; j++)
+                s->ink[x + j] = p->ink8[d[j] + FT__TOON_INK_HALF];
+        }
+    }
+#endif
+    for (; x < n; x++) {
+        unsigned a1 = 0, a2 = 0;
+        int dd;
+        for (i = 0; i <= 2 * p->g1r; i++)
+            a1 = (a1 + (((unsigned)r1[i][x] * p->g1v[i]) >> 16)) & 0xFFFF;
+        for (i = 0; i <= 2 * p->g2r; i++)
+            a2 = (a2 + (((unsigned)r2[i][x] * p->g2v[i]) >> 16)) & 0xFFFF;
+        dd = ((int)(a1 >> 1) - (int)(a2 >> 1)) >> 3;
+        s->ink[x] = p->ink8[dd + FT__TOON_INK_HALF];
     }
 }
 
@@ -510,7 +593,7 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
                                    int rx1, int ry1)
 {
     int W = src->width, H = src->height, A = p->support + 1;
-    int wx0, wy0, wx1, wy1, ww, wh, hw, hh, it, x, y, i;
+    int wx0, wy0, wx1, wy1, ww, wh, hw, hh, it, x, y;
     int ch = src->channels;
     ft_status st;
 
@@ -544,10 +627,7 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
         ly0 = ly0 < 0 ? 0 : ly0;
         ly1 = ly1 > wh ? wh : ly1;
         ft__window_luma(src, wx0, wy0, ww, ly0, ly1, s->luma);
-        ft__gauss_h(s->luma, ww, ly0, ly1, rx0 - wx0, rx1 - wx0, p->g1, p->g1r,
-                    s->h1);
-        ft__gauss_h(s->luma, ww, ly0, ly1, rx0 - wx0, rx1 - wx0, p->g2, p->g2r,
-                    s->h2);
+        ft__gauss_h2(p, s, ww, ly0, ly1, rx0 - wx0, rx1 - wx0);
     }
 
     for (y = ry0; y < ry1; y++) {
@@ -570,27 +650,8 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
         ra = s->half_a + (size_t)ja * hw * 3;
         rb = s->half_a + (size_t)jb * hw * 3;
 
-        if (p->lines) {
-            int lx;
-            for (x = rx0; x < rx1; x++) {
-                int32_t a1 = 0, a2 = 0, dd;
-                lx = x - wx0;
-                for (i = -p->g1r; i <= p->g1r; i++) {
-                    int yy = ft__clampi(ly + i, 0, wh - 1);
-                    a1 += p->g1[i + p->g1r] * s->h1[(size_t)yy * ww + lx];
-                }
-                for (i = -p->g2r; i <= p->g2r; i++) {
-                    int yy = ft__clampi(ly + i, 0, wh - 1);
-                    a2 += p->g2[i + p->g2r] * s->h2[(size_t)yy * ww + lx];
-                }
-                /* (a1 - a2) is luma * 256 * 16384; index in luma / 16 */
-                dd = (a1 - a2) >> 18;
-                dd = ft__clampi(dd, -FT__TOON_INK_HALF, FT__TOON_INK_HALF - 1);
-                s->ink[x - rx0] = (uint8_t)(p->ink[dd + FT__TOON_INK_HALF] > 255
-                                                ? 255
-                                                : p->ink[dd + FT__TOON_INK_HALF]);
-            }
-        }
+        if (p->lines)
+            ft__gauss_v_ink(p, s, ww, wh, ly, rx0 - wx0, rx1 - rx0);
 
         for (x = rx0; x < rx1; x++) {
             int lx = x - wx0, ii = lx >> 1, ia, ib, ua, ub, c;
