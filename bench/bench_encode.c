@@ -204,7 +204,7 @@ int main(int argc, char **argv)
         {FT_ANIM_GIF, FT_GIF_PALETTE_GLOBAL, "GIF (global palette)", "g.gif"},
         {FT_ANIM_GIF, FT_GIF_PALETTE_PER_FRAME, "GIF (palette per frame)", "p.gif"},
         {FT_ANIM_MP4, 0, "MP4 H.264 (crf 23, faster)", "a.mp4"},
-        {FT_ANIM_WEBM, 0, "WebM VP9 (crf 31, cpu-used 5)", "a.webm"},
+        {FT_ANIM_WEBM, 0, "WebM VP9 (crf 31, realtime 7)", "a.webm"},
         {FT_ANIM_WEBP, 0, "WebP lossy q80", "a.webp"},
         {FT_ANIM_PNG_FRAMES, 0, "PNG frames", "frames/"},
     };

@@ -20,7 +20,8 @@
  * the end.
  *
  * Formats and what they keep:
- *   GIF   giflib + libimagequant palettes with Floyd-Steinberg dithering;
+ *   GIF   giflib; libimagequant palettes (speed by quality); serpentine
+ *         Floyd-Steinberg dithering at level 0.75;
  *         NETSCAPE2.0 loop; delays in centiseconds from the timestamps with
  *         exact cumulative rounding (a frame whose rounded delay is 0 is
  *         dropped; consecutive identical frames are merged into one longer
@@ -29,7 +30,8 @@
  *   MP4   H.264 (libx264, tune animation), yuv420p BT.709 limited range,
  *         packet durations set so the last frame keeps its time, moov atom
  *         at the front (+faststart). quality -> crf = 55 - 0.4 q (80 -> 23).
- *   WebM  VP9 (libvpx-vp9), yuv420p, crf = 63 - 0.4 q (80 -> 31).
+ *   WebM  VP9 (libvpx-vp9, realtime, cpu-used 7), yuv420p,
+ *         crf = 63 - 0.4 q (80 -> 31).
  *         Video has no loop flag and no alpha (flattened onto white); odd
  *         sizes are padded to even by repeating the last column/row.
  *   WebP  libwebp WebPAnimEncoder; quality 100 = lossless, else lossy at q;

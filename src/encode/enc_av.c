@@ -128,8 +128,11 @@ static ft_status ft__av_create(ft_anim_writer *w, void **state, int webm)
         s->cc->bit_rate = 0;
         snprintf(buf, sizeof buf, "%d", crf);
         av_opt_set(s->cc->priv_data, "crf", buf, 0);
-        av_opt_set(s->cc->priv_data, "deadline", "good", 0);
-        av_opt_set(s->cc->priv_data, "cpu-used", "5", 0);
+        /* realtime/cpu-used 7 measured 10x faster than good/cpu-used 5 on
+         * 512x512 (5 against 51 ms a frame) for a 16% larger file at the
+         * same crf (doc/bench-encode.md). */
+        av_opt_set(s->cc->priv_data, "deadline", "realtime", 0);
+        av_opt_set(s->cc->priv_data, "cpu-used", "7", 0);
         av_opt_set(s->cc->priv_data, "row-mt", "1", 0);
         av_opt_set(s->cc->priv_data, "lag-in-frames", "16", 0);
     } else {
