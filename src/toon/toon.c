@@ -22,14 +22,14 @@
 
 #define FT__TOON_MAX_R 4            /* bilateral radius, half-res pixels */
 #define FT__TOON_MAX_G 16           /* Gaussian radius, full-res pixels */
-#define FT__TOON_SAD 766            /* |dR|+|dG|+|dB| in 0..765 */
 #define FT__TOON_INK_HALF 4096      /* ink LUT: D/16 in [-4096, 4095] */
 #define FT__TOON_TILE 16            /* frame-cache tile side */
 
 /* Derived tables for one set of options. */
 typedef struct ft__toon_params {
     int r, iters;
-    uint16_t range[2 * FT__TOON_MAX_R + 1][FT__TOON_SAD];
+    float sk[2 * FT__TOON_MAX_R + 1];   /* spatial weights */
+    float range_a;                      /* biweight: 1 / T^2 */
     uint8_t yq[256];                /* quantised luma */
     int sat_q8;                     /* saturation, Q8 */
     int g1r, g2r;                   /* Gaussian radii */
@@ -45,6 +45,8 @@ typedef struct ft__toon_params {
 /* Scratch buffers, grown on demand. */
 typedef struct ft__toon_scratch {
     uint8_t *half_a, *half_b;       /* hw * hh * 3 */
+    float *fpl;                     /* 8 planes of hw * hh: R G B Y twice */
+    float *fpad;                    /* 4 padded rows */
     uint8_t *pad;                   /* (hw + 2r) * 3 */
     int32_t *acc;                   /* hw * 3 */
     int32_t *wsum;                  /* hw */
@@ -221,17 +223,11 @@ static void ft__toon_params_make(const ft_toon_opts *o, ft__toon_params *p)
     p->iters = o->smooth_iters;
     for (k = -p->r; k <= p->r; k++) {
         /* spatial sigma = radius / 2 (kernel ends at 2 sigma) */
-        double ss = p->r / 2.0, ws = exp(-0.5 * k * k / (ss * ss));
-        for (d = 0; d < FT__TOON_SAD; d++) {
-            double dc = d / 3.0; /* mean absolute channel difference */
-            double wr = exp(-0.5 * dc * dc / (sc * sc));
-            int w = (int)floor(ws * wr * 4096.0 + 0.5);
-            if (k == 0 && w < 1)
-                w = 1; /* the centre always counts: wsum > 0 */
-            p->range[k + p->r][d] = (uint16_t)w;
-        }
+        double ss = p->r / 2.0;
+        p->sk[k + p->r] = (float)exp(-0.5 * k * k / (ss * ss));
     }
-
+    /* range kernel on luma: Tukey biweight (1 - d^2/T^2)^2, T = 2.5 sigma */
+    p->range_a = (float)(1.0 / (2.5 * sc * 2.5 * sc));
     for (y = 0; y < 256; y++) {
         double v = y;
         if (o->levels >= 2) {
@@ -280,6 +276,8 @@ static void ft__toon_params_make(const ft_toon_opts *o, ft__toon_params *p)
 static void ft__scratch_free(ft__toon_scratch *s)
 {
     ft__free(s->half_a);
+    ft__free(s->fpl);
+    ft__free(s->fpad);
     ft__free(s->half_b);
     ft__free(s->pad);
     ft__free(s->acc);
@@ -309,13 +307,15 @@ static ft_status ft__scratch_reserve(ft__toon_scratch *s, int ww, int wh, int r)
         return FT_ERR_TOO_LARGE;
     if (nh > s->cap_half) {
         if (!ft__grow((void **)&s->half_a, nh, 1) ||
-            !ft__grow((void **)&s->half_b, nh, 1))
+            !ft__grow((void **)&s->half_b, nh, 1) ||
+            !ft__grow((void **)&s->fpl, nh / 3 * 8, sizeof(float)))
             return FT_ERR_NOMEM;
         s->cap_half = nh;
     }
     if ((size_t)ww + 2 * FT__TOON_MAX_G + 2 > s->cap_row) {
         size_t n = (size_t)ww + 2 * FT__TOON_MAX_G + 2;
         if (!ft__grow((void **)&s->pad, n, 3) ||
+            !ft__grow((void **)&s->fpad, n, 4 * sizeof(float)) ||
             !ft__grow((void **)&s->acc, n, 3 * sizeof(int32_t)) ||
             !ft__grow((void **)&s->wsum, n, sizeof(int32_t)) ||
             !ft__grow((void **)&s->ink, n, 1))
@@ -383,82 +383,136 @@ static void ft__downsample(const ft_image *src, int wx0, int wy0, int ww, int wh
     }
 }
 
-static inline int ft__sad3(const uint8_t *a, const uint8_t *b)
+/* Iterated separable bilateral filter in float planes (R, G, B, Y). The
+ * range weight is the Tukey biweight of the luma difference, computed (not
+ * looked up) so that 4 pixels go through SSE at once; the scalar path does
+ * the same IEEE single operations in the same order, so both give the same
+ * bits. One output row from 2r+1 taps: t*[k] point at the tap's samples
+ * for x = 0. */
+static void ft__bil_row(const ft__toon_params *p, const float *const *tr,
+                        const float *const *tg, const float *const *tb,
+                        const float *const *ty, const float *yc, int n,
+                        float *oR, float *oG, float *oB, float *oY)
 {
-    int d0 = a[0] - b[0], d1 = a[1] - b[1], d2 = a[2] - b[2];
-    return (d0 < 0 ? -d0 : d0) + (d1 < 0 ? -d1 : d1) + (d2 < 0 ? -d2 : d2);
-}
-
-static inline void ft__normalise_row(const int32_t *acc, const int32_t *wsum,
-                                     int n, uint8_t *out)
-{
-    int x;
-    for (x = 0; x < n; x++) {
-        float inv = 1.0f / (float)wsum[x];
-        out[3 * x] = (uint8_t)((float)acc[3 * x] * inv + 0.5f);
-        out[3 * x + 1] = (uint8_t)((float)acc[3 * x + 1] * inv + 0.5f);
-        out[3 * x + 2] = (uint8_t)((float)acc[3 * x + 2] * inv + 0.5f);
-    }
-}
-
-/* One bilateral output pixel from 2r+1 taps at byte offsets off[] from c. */
-static inline void ft__bilateral_px(const ft__toon_params *p, const uint8_t *c,
-                                    const ptrdiff_t *off, uint8_t *o)
-{
-    int k, n = 2 * p->r + 1;
-    int32_t ws = 0, a0 = 0, a1 = 0, a2 = 0;
-    float inv;
-    for (k = 0; k < n; k++) {
-        const uint8_t *q = c + off[k];
-        int w = p->range[k][ft__sad3(q, c)];
-        ws += w;
-        a0 += w * q[0];
-        a1 += w * q[1];
-        a2 += w * q[2];
-    }
-    inv = 1.0f / (float)ws;
-    o[0] = (uint8_t)((float)a0 * inv + 0.5f);
-    o[1] = (uint8_t)((float)a1 * inv + 0.5f);
-    o[2] = (uint8_t)((float)a2 * inv + 0.5f);
-}
-
-/* Horizontal bilateral pass, in -> out (both hw x hh x 3). */
-static void ft__bilateral_h(const ft__toon_params *p, ft__toon_scratch *s,
-                            const uint8_t *in, uint8_t *out, int hw, int hh)
-{
-    int r = p->r, x, y, k;
-    ptrdiff_t off[2 * FT__TOON_MAX_R + 1];
-    for (k = -r; k <= r; k++)
-        off[k + r] = 3 * k;
-    for (y = 0; y < hh; y++) {
-        const uint8_t *row = in + (size_t)y * hw * 3;
-        uint8_t *pad = s->pad, *o = out + (size_t)y * hw * 3;
-        for (x = 0; x < r; x++) {
-            memcpy(pad + 3 * x, row, 3);
-            memcpy(pad + 3 * (r + hw + x), row + 3 * (hw - 1), 3);
+    int x = 0, k, nk = 2 * p->r + 1;
+    const float a = p->range_a;
+#ifdef __SSE2__
+    {
+        const __m128 one = _mm_set1_ps(1.0f), zero = _mm_setzero_ps();
+        const __m128 va = _mm_set1_ps(a);
+        const __m128 c0 = _mm_set1_ps(0.299f), c1 = _mm_set1_ps(0.587f),
+                     c2 = _mm_set1_ps(0.114f);
+        for (; x + 4 <= n; x += 4) {
+            __m128 c = _mm_loadu_ps(yc + x), ws = zero, ar = zero, ag = zero, ab = zero;
+            __m128 inv, r, g, b;
+            for (k = 0; k < nk; k++) {
+                __m128 d = _mm_sub_ps(_mm_loadu_ps(ty[k] + x), c);
+                __m128 t = _mm_max_ps(_mm_sub_ps(one, _mm_mul_ps(_mm_mul_ps(d, d), va)), zero);
+                __m128 w = _mm_mul_ps(_mm_mul_ps(t, t), _mm_set1_ps(p->sk[k]));
+                ws = _mm_add_ps(ws, w);
+                ar = _mm_add_ps(ar, _mm_mul_ps(w, _mm_loadu_ps(tr[k] + x)));
+                ag = _mm_add_ps(ag, _mm_mul_ps(w, _mm_loadu_ps(tg[k] + x)));
+                ab = _mm_add_ps(ab, _mm_mul_ps(w, _mm_loadu_ps(tb[k] + x)));
+            }
+            inv = _mm_div_ps(one, ws);
+            r = _mm_mul_ps(ar, inv);
+            g = _mm_mul_ps(ag, inv);
+            b = _mm_mul_ps(ab, inv);
+            _mm_storeu_ps(oR + x, r);
+            _mm_storeu_ps(oG + x, g);
+            _mm_storeu_ps(oB + x, b);
+            _mm_storeu_ps(oY + x, _mm_add_ps(_mm_add_ps(_mm_mul_ps(c0, r), _mm_mul_ps(c1, g)),
+                                             _mm_mul_ps(c2, b)));
         }
-        memcpy(pad + 3 * r, row, (size_t)hw * 3);
-        for (x = 0; x < hw; x++)
-            ft__bilateral_px(p, pad + 3 * (r + x), off, o + 3 * x);
+    }
+#endif
+    for (; x < n; x++) {
+        float c = yc[x], ws = 0.0f, ar = 0.0f, ag = 0.0f, ab = 0.0f, inv, r, g, b;
+        for (k = 0; k < nk; k++) {
+            float d = ty[k][x] - c, t = 1.0f - (d * d) * a, w;
+            t = t > 0.0f ? t : 0.0f;
+            w = (t * t) * p->sk[k];
+            ws = ws + w;
+            ar = ar + w * tr[k][x];
+            ag = ag + w * tg[k][x];
+            ab = ab + w * tb[k][x];
+        }
+        inv = 1.0f / ws;
+        r = ar * inv;
+        g = ag * inv;
+        b = ab * inv;
+        oR[x] = r;
+        oG[x] = g;
+        oB[x] = b;
+        oY[x] = (0.299f * r + 0.587f * g) + 0.114f * b;
     }
 }
 
-/* Vertical bilateral pass, in -> out. */
-static void ft__bilateral_v(const ft__toon_params *p, ft__toon_scratch *s,
-                            const uint8_t *in, uint8_t *out, int hw, int hh)
+/* Horizontal pass, planes in[0..3] -> out[0..3] (hw x hh). */
+static void ft__bilateral_h(const ft__toon_params *p, ft__toon_scratch *s,
+                            float *const *in, float *const *out, int hw, int hh)
 {
-    int r = p->r, x, y, k;
-    size_t rs = (size_t)hw * 3;
-    ptrdiff_t off[2 * FT__TOON_MAX_R + 1];
-    (void)s;
+    int r = p->r, x, y, k, c, stride = hw + 2 * r;
+    const float *tp[4][2 * FT__TOON_MAX_R + 1];
+    for (c = 0; c < 4; c++)
+        for (k = 0; k <= 2 * r; k++)
+            tp[c][k] = s->fpad + (size_t)c * stride + k;
     for (y = 0; y < hh; y++) {
-        const uint8_t *c = in + (size_t)y * rs;
-        uint8_t *o = out + (size_t)y * rs;
-        for (k = -r; k <= r; k++)
-            off[k + r] = ((ptrdiff_t)ft__clampi(y + k, 0, hh - 1) - y) * (ptrdiff_t)rs;
-        for (x = 0; x < hw; x++)
-            ft__bilateral_px(p, c + 3 * x, off, o + 3 * x);
+        size_t o = (size_t)y * hw;
+        for (c = 0; c < 4; c++) {
+            const float *row = in[c] + o;
+            float *pad = s->fpad + (size_t)c * stride;
+            for (x = 0; x < r; x++) {
+                pad[x] = row[0];
+                pad[r + hw + x] = row[hw - 1];
+            }
+            memcpy(pad + r, row, (size_t)hw * sizeof(float));
+        }
+        ft__bil_row(p, tp[0], tp[1], tp[2], tp[3], in[3] + o, hw, out[0] + o,
+                    out[1] + o, out[2] + o, out[3] + o);
     }
+}
+
+/* Vertical pass, planes in -> out. */
+static void ft__bilateral_v(const ft__toon_params *p, float *const *in,
+                            float *const *out, int hw, int hh)
+{
+    int r = p->r, y, k, c;
+    const float *tp[4][2 * FT__TOON_MAX_R + 1];
+    for (y = 0; y < hh; y++) {
+        size_t o = (size_t)y * hw;
+        for (k = -r; k <= r; k++) {
+            size_t ro = (size_t)ft__clampi(y + k, 0, hh - 1) * hw;
+            for (c = 0; c < 4; c++)
+                tp[c][k + r] = in[c] + ro;
+        }
+        ft__bil_row(p, tp[0], tp[1], tp[2], tp[3], in[3] + o, hw, out[0] + o,
+                    out[1] + o, out[2] + o, out[3] + o);
+    }
+}
+
+/* Interleaved 8-bit half-res image <-> float planes R, G, B, Y. */
+static void ft__to_planes(const uint8_t *half, size_t n, float *const *pl)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        float r = half[3 * i], g = half[3 * i + 1], b = half[3 * i + 2];
+        pl[0][i] = r;
+        pl[1][i] = g;
+        pl[2][i] = b;
+        pl[3][i] = (0.299f * r + 0.587f * g) + 0.114f * b;
+    }
+}
+
+static void ft__from_planes(float *const *pl, size_t n, uint8_t *half)
+{
+    size_t i;
+    int c;
+    for (i = 0; i < n; i++)
+        for (c = 0; c < 3; c++) {
+            float v = pl[c][i] + 0.5f;
+            half[3 * i + c] = (uint8_t)(v < 0.0f ? 0.0f : (v > 255.0f ? 255.0f : v));
+        }
 }
 
 /* Quantise luma and apply saturation, in place on the half-res image. */
@@ -615,9 +669,20 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
 
     /* colour: downsample, smooth, quantise */
     ft__downsample(src, wx0, wy0, ww, wh, s->half_a, hw, hh);
-    for (it = 0; it < p->iters; it++) {
-        ft__bilateral_h(p, s, s->half_a, s->half_b, hw, hh);
-        ft__bilateral_v(p, s, s->half_b, s->half_a, hw, hh);
+    if (p->iters > 0) {
+        size_t np = (size_t)hw * hh;
+        float *pa[4], *pb[4];
+        int c;
+        for (c = 0; c < 4; c++) {
+            pa[c] = s->fpl + np * c;
+            pb[c] = s->fpl + np * (4 + c);
+        }
+        ft__to_planes(s->half_a, np, pa);
+        for (it = 0; it < p->iters; it++) {
+            ft__bilateral_h(p, s, pa, pb, hw, hh);
+            ft__bilateral_v(p, pb, pa, hw, hh);
+        }
+        ft__from_planes(pa, np, s->half_a);
     }
     ft__quantise(p, s->half_a, (size_t)hw * hh);
 
