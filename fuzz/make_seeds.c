@@ -435,6 +435,74 @@ static void shape_seeds(void)
     shape_seed("priors.ftsm", 2, 1, 3, 2, 2, 1, 2);
 }
 
+/* ---- CLI argument lists and expression mixes ----------------------------- */
+
+/* One argument-list seed: command index byte, then NUL-separated args. */
+static void args_seed(const char *name, int cmd, const char *const *args)
+{
+    char buf[1024];
+    size_t n = 0, k;
+    int i;
+    buf[n++] = (char)cmd;
+    for (i = 0; args[i]; i++) {
+        k = strlen(args[i]);
+        if (n + k + 1 > sizeof buf)
+            break;
+        if (i)
+            buf[n++] = '\0';
+        memcpy(buf + n, args[i], k);
+        n += k;
+    }
+    put("cli_args", name, buf, n);
+}
+
+static void cli_args_seeds(void)
+{
+    /* command index: 0 detect, 1 landmarks, 2 caricature, 3 render, 4 animate */
+    static const char *const a0[] = {"--json", "--min-size", "30", "in.png", NULL};
+    static const char *const a1[] = {"--cascade", "c.xml", "in.jpg", NULL};
+    static const char *const a2[] = {"-o", "out.json", "--face", "1", "--box",
+                                     "10,20,100,120", "in.png", NULL};
+    static const char *const a3[] = {"--from", "start.pts", "--no-weights",
+                                     "--draw", "d.png", "in.png", NULL};
+    static const char *const a4[] = {"-o", "out.png", "--exaggerate", "1.8",
+                                     "--trapezoid", "inverted-shrink:0.5",
+                                     "--style", "comic", "in.png", NULL};
+    static const char *const a5[] = {"--help", NULL};
+    static const char *const a6[] = {"-o", "out.png", "--expr",
+                                     "happiness=0.8,surprise=0.2", "in.png", NULL};
+    static const char *const a7[] = {"-o", "out.gif", "--fps", "25", "--duration",
+                                     "3", "--expr", "sad", "--style", "toon",
+                                     "in.jpg", NULL};
+    static const char *const a8[] = {"--min-size", "0", "in.png", NULL};
+    static const char *const a9[] = {"-x", "--bogus", NULL};
+    args_seed("detect_json", 0, a0);
+    args_seed("detect_cascade", 0, a1);
+    args_seed("landmarks_box", 1, a2);
+    args_seed("landmarks_from", 1, a3);
+    args_seed("caricature_all", 2, a4);
+    args_seed("caricature_help", 2, a5);
+    args_seed("render_expr", 3, a6);
+    args_seed("animate_all", 4, a7);
+    args_seed("detect_bad", 0, a8);
+    args_seed("animate_bad", 4, a9);
+}
+
+static void expr_mix_seeds(void)
+{
+    static const char *const mixes[] = {
+        "happiness=0.8,surprise=0.2", "sad", "fear=2", "anger=0.5,disgust=0.1",
+        "HAPPY", "surprise=", "=1", "happiness=nan", "afraid=1e-3,angry=1,sad=0",
+        "disgusted=2.0000001", "happiness=0.5,happiness=0.7", ",", "",
+    };
+    size_t i;
+    for (i = 0; i < sizeof mixes / sizeof mixes[0]; i++) {
+        char name[32];
+        snprintf(name, sizeof name, "mix%02zu", i);
+        put("expr_mix", name, mixes[i], strlen(mixes[i]));
+    }
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2) {
@@ -451,5 +519,7 @@ int main(int argc, char **argv)
     cli_seeds();
     cascade_seeds();
     shape_seeds();
+    cli_args_seeds();
+    expr_mix_seeds();
     return g_fail;
 }
