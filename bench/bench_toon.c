@@ -4,7 +4,9 @@
  *
  * Prints the median and the minimum time per frame of
  *   - ft_toon_apply (full frame, one-shot, includes the scratch allocation),
+ *   - a full frame through a reused renderer (ft_toon_reset + render),
  *   - ft_toon_render with the frame cache when a 64x64 patch changes,
+ * as wall time and as thread CPU time.
  * for every preset. Single-threaded. The machine is shared: run it pinned
  * (taskset -c 1) and repeat. It asserts nothing. */
 #define _POSIX_C_SOURCE 200809L
@@ -16,11 +18,23 @@
 #include "facetoon/facetoon.h"
 #include "facetoon/toon.h"
 
-static double ft_now_ms(void)
+static double ft_clock_ms(clockid_t id)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(id, &ts);
     return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
+/* Wall time, and CPU time of this thread (less sensitive to the other
+ * processes sharing the cores). */
+static double ft_now_ms(void)
+{
+    return ft_clock_ms(CLOCK_MONOTONIC);
+}
+
+static double ft_cpu_ms(void)
+{
+    return ft_clock_ms(CLOCK_THREAD_CPUTIME_ID);
 }
 
 static int ft_cmp_d(const void *a, const void *b)
@@ -68,45 +82,60 @@ int main(int argc, char **argv)
     const char *name;
     if (!src || reps < 1 || ft_image_create(512, 512, 3, &dst) != FT_OK)
         return 1;
-    t = malloc(sizeof *t * (size_t)reps);
+    t = malloc(sizeof *t * (size_t)reps * 2);
     if (!t)
         return 1;
-    printf("toon pass, 512x512 RGB, %d repeats, single thread\n", reps);
-    printf("%-8s %12s %12s %14s %12s\n", "preset", "full med ms", "full min ms",
-           "cached med ms", "cached px");
+    printf("toon pass, 512x512 RGB, %d repeats, single thread; ms per frame\n", reps);
+    printf("%-8s %10s %10s %10s %10s %10s %10s\n", "preset", "apply wall", "apply cpu",
+           "full wall", "full cpu", "cache cpu", "cache px");
     for (p = 0; (name = ft_toon_preset_name(p)) != NULL; p++) {
         ft_toon_opts o;
         ft_toon *tn;
-        double full_med, full_min, cache_med;
+        double aw, ac, fw, fc, cc;
+        double *c = t + reps;
         if (ft_toon_preset(name, &o) != FT_OK)
             return 1;
         for (i = 0; i < reps; i++) {
-            double t0 = ft_now_ms();
+            double t0 = ft_now_ms(), c0 = ft_cpu_ms();
             if (ft_toon_apply(src, &o, dst) != FT_OK)
                 return 1;
             t[i] = ft_now_ms() - t0;
+            c[i] = ft_cpu_ms() - c0;
         }
         qsort(t, (size_t)reps, sizeof *t, ft_cmp_d);
-        full_med = t[reps / 2];
-        full_min = t[0];
-        if (ft_toon_create(&o, &tn) != FT_OK || ft_toon_render(tn, src, dst) != FT_OK)
+        qsort(c, (size_t)reps, sizeof *c, ft_cmp_d);
+        aw = t[reps / 2];
+        ac = c[reps / 2];
+        if (ft_toon_create(&o, &tn) != FT_OK)
             return 1;
         for (i = 0; i < reps; i++) {
-            /* a 64x64 patch (an eye's worth) changes every frame */
-            int x, y;
-            double t0;
-            for (y = 200; y < 264; y++)
-                for (x = 200; x < 264; x++)
-                    ft_image_px(src, x, y)[1] ^= (uint8_t)(1 + (i & 3));
-            t0 = ft_now_ms();
+            double t0 = ft_now_ms(), c0 = ft_cpu_ms();
+            ft_toon_reset(tn);
             if (ft_toon_render(tn, src, dst) != FT_OK)
                 return 1;
             t[i] = ft_now_ms() - t0;
+            c[i] = ft_cpu_ms() - c0;
         }
         qsort(t, (size_t)reps, sizeof *t, ft_cmp_d);
-        cache_med = t[reps / 2];
-        printf("%-8s %12.2f %12.2f %14.2f %12ld\n", name, full_med, full_min,
-               cache_med, ft_toon_last_rendered_pixels(tn));
+        qsort(c, (size_t)reps, sizeof *c, ft_cmp_d);
+        fw = t[reps / 2];
+        fc = c[reps / 2];
+        for (i = 0; i < reps; i++) {
+            /* a 64x64 patch (an eye's worth) changes every frame */
+            int x, y;
+            double c0;
+            for (y = 200; y < 264; y++)
+                for (x = 200; x < 264; x++)
+                    ft_image_px(src, x, y)[1] ^= (uint8_t)(1 + (i & 3));
+            c0 = ft_cpu_ms();
+            if (ft_toon_render(tn, src, dst) != FT_OK)
+                return 1;
+            c[i] = ft_cpu_ms() - c0;
+        }
+        qsort(c, (size_t)reps, sizeof *c, ft_cmp_d);
+        cc = c[reps / 2];
+        printf("%-8s %10.2f %10.2f %10.2f %10.2f %10.2f %10ld\n", name, aw, ac, fw, fc,
+               cc, ft_toon_last_rendered_pixels(tn));
         ft_toon_destroy(tn);
     }
     free(t);

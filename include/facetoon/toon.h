@@ -57,7 +57,7 @@ typedef struct ft_toon_opts {
 void ft_toon_opts_init(ft_toon_opts *o);
 
 /* Named presets: "toon" (default), "comic" (flat colours, bold lines),
- * "soft" (gentle shading, thin lines), "poster" (few flat levels, no lines),
+ * "soft" (gentle shading, thin lines), "poster" (few flat levels, faint lines),
  * "sketch" (pale colours, strong pencil lines). Case-sensitive.
  * Errors: FT_ERR_INVALID_ARG for an unknown name (o unchanged). */
 FT_NODISCARD ft_status ft_toon_preset(const char *name, ft_toon_opts *o);

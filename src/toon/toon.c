@@ -107,14 +107,14 @@ ft_status ft_toon_preset(const char *name, ft_toon_opts *o)
     } else if (strcmp(name, "comic") == 0) {
         t.smooth_radius = 3;
         t.smooth_iters = 3;
-        t.smooth_sigma_color = 30.0f;
-        t.levels = 4;
-        t.quant_sharpness = 6.0f;
+        t.smooth_sigma_color = 28.0f;
+        t.levels = 5;
+        t.quant_sharpness = 4.0f;
         t.saturation = 1.35f;
-        t.line_sigma = 1.3f;
+        t.line_sigma = 1.2f;
         t.line_strength = 1.0f;
-        t.line_threshold = 4.0f;
-        t.line_sharpness = 1.0f;
+        t.line_threshold = 7.0f;
+        t.line_sharpness = 0.9f;
     } else if (strcmp(name, "soft") == 0) {
         t.smooth_radius = 2;
         t.smooth_iters = 2;
@@ -129,11 +129,14 @@ ft_status ft_toon_preset(const char *name, ft_toon_opts *o)
     } else if (strcmp(name, "poster") == 0) {
         t.smooth_radius = 3;
         t.smooth_iters = 3;
-        t.smooth_sigma_color = 36.0f;
-        t.levels = 3;
+        t.smooth_sigma_color = 32.0f;
+        t.levels = 4;
         t.quant_sharpness = 10.0f;
         t.saturation = 1.5f;
-        t.line_strength = 0.0f;
+        t.line_sigma = 1.0f;
+        t.line_strength = 0.6f;
+        t.line_threshold = 10.0f;
+        t.line_sharpness = 0.5f;
     } else if (strcmp(name, "sketch") == 0) {
         t.smooth_radius = 2;
         t.smooth_iters = 1;
