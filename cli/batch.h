@@ -1,0 +1,63 @@
+/* Run one job per input photo on all cores (`facetoon animate a.jpg b.jpg
+ * -o outdir/`).
+ *
+ *     char **outs;
+ *     if (ft_batch_output_paths(inputs, n, "outdir/", ".gif", &outs, err,
+ *                               sizeof err) != 0) ...;
+ *     ft_batch_opts bo;  ft_batch_opts_init(&bo);  bo.label = "animate";
+ *     int rc = ft_batch_run(inputs, outs, n, job, ctx, &bo);
+ *     ft_batch_free_paths(outs, n);
+ *     return rc;
+ *
+ * Jobs run on a pool of bo.threads workers (0 = one per online CPU, never
+ * more than the inputs). One failing photo does not stop the others: its
+ * reason is printed at once as "facetoon: <input>: <reason>", and the run
+ * ends with one summary line on stderr, e.g.
+ *     facetoon: animate: 3 of 4 photos done, 1 failed (b.jpg) in 2.4s
+ * (silenced by bo.quiet only when nothing failed). Progress over the photos
+ * goes through progress.h. The exit code is 0 when every job succeeded,
+ * 1 (FT_EXIT_FAIL) otherwise. */
+#ifndef FT_CLI_BATCH_H
+#define FT_CLI_BATCH_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+/* One photo. Returns 0 on success; otherwise writes a one-line reason into
+ * err (cap bytes) and returns non-zero. Runs on worker threads, several at
+ * once: it must not touch shared mutable state. index is the input's
+ * position. A job that itself uses threads should use 1 when the batch
+ * runs more than one worker (ft_batch_job_threads). */
+typedef int (*ft_batch_job)(void *ctx, int index, const char *input,
+                            const char *output, char *err, size_t cap);
+
+typedef struct ft_batch_opts {
+    int threads;        /* workers; 0 = online CPUs */
+    int quiet;          /* no progress; no summary unless something failed */
+    const char *label;  /* command name for messages, e.g. "animate" */
+    FILE *err;          /* messages; default stderr */
+    int progress_tty;   /* -1 auto (isatty), 0 plain lines, 1 bar */
+} ft_batch_opts;
+
+void ft_batch_opts_init(ft_batch_opts *o);
+
+/* Number of workers ft_batch_run would start for n inputs. */
+int ft_batch_workers(const ft_batch_opts *o, int n);
+
+/* Threads each job may use so that workers * job threads ~ CPUs (>= 1). */
+int ft_batch_job_threads(const ft_batch_opts *o, int n);
+
+int ft_batch_run(const char *const *inputs, char *const *outputs, int n,
+                 ft_batch_job job, void *ctx, const ft_batch_opts *o);
+
+/* Output paths: outdir/<input's base name without extension><ext>, one per
+ * input, made unique with "-2", "-3", ... when inputs share a base name
+ * (a/x.jpg, b/x.jpg -> x.gif, x-2.gif). ext "" (PNG frame folders) gives
+ * folder names ending in '/'. Creates outdir when absent (one level).
+ * Returns 0, or -1 with a reason in err. *outs (n malloc'ed strings) is
+ * freed with ft_batch_free_paths. */
+int ft_batch_output_paths(const char *const *inputs, int n, const char *outdir,
+                          const char *ext, char ***outs, char *err, size_t cap);
+void ft_batch_free_paths(char **outs, int n);
+
+#endif

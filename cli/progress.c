@@ -1,0 +1,216 @@
+/* Progress reporting on stderr: a bar on terminals, plain lines otherwise.
+ * See progress.h. */
+#define _GNU_SOURCE
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "progress.h"
+
+struct ft_progress {
+    pthread_mutex_t lock;
+    ft_progress_opts o;
+    char label[64];
+    int total, done;
+    double t0, last;     /* ms */
+    int shown;           /* something was printed */
+    int bar_len;         /* characters of the bar line on screen */
+};
+
+static double ft_prog_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
+}
+
+void ft_progress_opts_init(ft_progress_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->out = NULL;
+    o->tty = -1;
+    o->delay_ms = 1000;
+    o->interval_ms = -1;
+}
+
+static int ft_prog_columns(FILE *f)
+{
+    struct winsize ws;
+    const char *c = getenv("COLUMNS");
+    if (ioctl(fileno(f), TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0)
+        return ws.ws_col;
+    if (c && atoi(c) > 0)
+        return atoi(c);
+    return 80;
+}
+
+ft_progress *ft_progress_start_opts(const char *label, int total,
+                                    const ft_progress_opts *o)
+{
+    ft_progress *p;
+    if (!o || o->quiet)
+        return NULL;
+    p = calloc(1, sizeof *p);
+    if (!p)
+        return NULL;
+    p->o = *o;
+    if (!p->o.out)
+        p->o.out = stderr;
+    if (p->o.tty < 0)
+        p->o.tty = isatty(fileno(p->o.out));
+    if (p->o.interval_ms < 0)
+        p->o.interval_ms = p->o.tty ? 100 : 1000;
+    if (p->o.width <= 0)
+        p->o.width = p->o.tty ? ft_prog_columns(p->o.out) : 80;
+    snprintf(p->label, sizeof p->label, "%s", label ? label : "working");
+    p->total = total > 0 ? total : 1;
+    p->t0 = ft_prog_now();
+    p->last = -1e30;
+    pthread_mutex_init(&p->lock, NULL);
+    return p;
+}
+
+ft_progress *ft_progress_start(const char *label, int total, int quiet)
+{
+    ft_progress_opts o;
+    ft_progress_opts_init(&o);
+    o.quiet = quiet;
+    return ft_progress_start_opts(label, total, &o);
+}
+
+static void ft_prog_fmt_time(char *buf, size_t cap, double ms)
+{
+    long s = (long)(ms / 1000.0 + 0.5);
+    if (s < 60)
+        snprintf(buf, cap, "%lds", s);
+    else
+        snprintf(buf, cap, "%ldm%02lds", s / 60, s % 60);
+}
+
+/* Caller holds the lock. */
+static void ft_prog_draw(ft_progress *p, double now)
+{
+    double el = now - p->t0;
+    int pct = (int)(100.0 * p->done / p->total);
+    char eta[32] = "";
+    if (p->done > 0 && p->done < p->total) {
+        char t[24];
+        ft_prog_fmt_time(t, sizeof t, el * (p->total - p->done) / p->done);
+        snprintf(eta, sizeof eta, "  %s left", t);
+    }
+    if (p->o.tty) {
+        char line[512], tail[96];
+        int bw, fill, i, n;
+        /* the bar's width stays the same while the tail changes */
+        n = snprintf(tail, sizeof tail, " %d/%d 100%%  00m00s left", p->total,
+                     p->total);
+        bw = p->o.width - 1 - 10 - (int)strlen(p->label) - 1 - 2 - n;
+        snprintf(tail, sizeof tail, " %d/%d %3d%%%s", p->done, p->total, pct,
+                 eta);
+        if (bw > 40)
+            bw = 40;
+        if (bw < 5)
+            bw = 0;
+        n = snprintf(line, sizeof line, "facetoon: %s ", p->label);
+        if (bw > 0 && n + bw + 3 < (int)sizeof line) {
+            fill = bw * p->done / p->total;
+            line[n++] = '[';
+            for (i = 0; i < bw; i++)
+                line[n++] = i < fill ? '#' : '.';
+            line[n++] = ']';
+            line[n] = 0;
+        }
+        snprintf(line + n, sizeof line - (size_t)n, "%s", tail);
+        n = (int)strlen(line);
+        if (n > p->o.width - 1 && p->o.width > 1) {
+            n = p->o.width - 1;
+            line[n] = 0;
+        }
+        /* \r then the line, padded over a longer previous one */
+        fprintf(p->o.out, "\r%s%*s", line,
+                p->bar_len > n ? p->bar_len - n : 0, "");
+        p->bar_len = n;
+    } else {
+        fprintf(p->o.out, "facetoon: %s: %d/%d (%d%%)%s\n", p->label, p->done,
+                p->total, pct, eta);
+    }
+    fflush(p->o.out);
+    p->shown = 1;
+    p->last = now;
+}
+
+static void ft_prog_maybe(ft_progress *p)
+{
+    double now = ft_prog_now();
+    if (now - p->t0 < p->o.delay_ms || now - p->last < p->o.interval_ms)
+        return;
+    ft_prog_draw(p, now);
+}
+
+void ft_progress_step(ft_progress *p, int n)
+{
+    if (!p)
+        return;
+    pthread_mutex_lock(&p->lock);
+    p->done += n;
+    if (p->done > p->total)
+        p->done = p->total;
+    ft_prog_maybe(p);
+    pthread_mutex_unlock(&p->lock);
+}
+
+void ft_progress_tick(ft_progress *p)
+{
+    if (!p)
+        return;
+    pthread_mutex_lock(&p->lock);
+    ft_prog_maybe(p);
+    pthread_mutex_unlock(&p->lock);
+}
+
+void ft_progress_message(ft_progress *p, FILE *fallback, const char *line)
+{
+    if (!p) {
+        if (fallback) {
+            fprintf(fallback, "%s\n", line);
+            fflush(fallback);
+        }
+        return;
+    }
+    pthread_mutex_lock(&p->lock);
+    if (p->o.tty && p->bar_len > 0)
+        fprintf(p->o.out, "\r%*s\r", p->bar_len, "");
+    fprintf(p->o.out, "%s\n", line);
+    if (p->o.tty && p->bar_len > 0) {
+        p->bar_len = 0;
+        ft_prog_draw(p, ft_prog_now());
+    }
+    fflush(p->o.out);
+    pthread_mutex_unlock(&p->lock);
+}
+
+void ft_progress_end(ft_progress *p, int ok)
+{
+    char t[24];
+    if (!p)
+        return;
+    pthread_mutex_lock(&p->lock);
+    if (p->shown) {
+        double el = ft_prog_now() - p->t0;
+        if (el < 10000)
+            snprintf(t, sizeof t, "%.1fs", el / 1000.0);
+        else
+            ft_prog_fmt_time(t, sizeof t, el);
+        if (p->o.tty)
+            fprintf(p->o.out, "\r%*s\r", p->bar_len, "");
+        fprintf(p->o.out, "facetoon: %s: %s %d/%d in %s\n", p->label,
+                ok ? "done" : "stopped at", p->done, p->total, t);
+        fflush(p->o.out);
+    }
+    pthread_mutex_unlock(&p->lock);
+    pthread_mutex_destroy(&p->lock);
+    free(p);
+}

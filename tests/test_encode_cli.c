@@ -1,0 +1,260 @@
+/* The CLI's progress reporting (cli/progress.c) and batch runner
+ * (cli/batch.c), compiled in here: they are part of the facetoon tool, not
+ * of the library. */
+#define _GNU_SOURCE
+#include "../cli/progress.c"
+#include "../cli/batch.c"
+
+#include "ft_test.h"
+
+static char *slurp(FILE *f)
+{
+    long n;
+    char *s;
+    fflush(f);
+    n = ftell(f);
+    s = calloc((size_t)n + 1, 1);
+    rewind(f);
+    assert_int_equal(fread(s, 1, (size_t)n, f), (size_t)n);
+    return s;
+}
+
+static void test_progress_lines(void **state)
+{
+    FILE *f = tmpfile();
+    ft_progress_opts o;
+    ft_progress *p;
+    char *s;
+    (void)state;
+    ft_progress_opts_init(&o);
+    o.out = f;
+    o.tty = 0;
+    o.delay_ms = 0;
+    o.interval_ms = 0;
+    p = ft_progress_start_opts("frames", 4, &o);
+    assert_non_null(p);
+    ft_progress_step(p, 1);
+    ft_progress_step(p, 2);
+    ft_progress_step(p, 5); /* clamps at the total */
+    ft_progress_end(p, 1);
+    s = slurp(f);
+    assert_non_null(strstr(s, "facetoon: frames: 1/4 (25%)"));
+    assert_non_null(strstr(s, "facetoon: frames: 3/4 (75%)"));
+    assert_non_null(strstr(s, "facetoon: frames: 4/4 (100%)"));
+    assert_non_null(strstr(s, "facetoon: frames: done 4/4 in "));
+    assert_null(strchr(s, '\r'));
+    free(s);
+    fclose(f);
+}
+
+static void test_progress_short_work_is_silent(void **state)
+{
+    FILE *f = tmpfile();
+    ft_progress_opts o;
+    ft_progress *p;
+    (void)state;
+    ft_progress_opts_init(&o);
+    o.out = f;
+    o.tty = 1;
+    o.delay_ms = 60000; /* nothing before a minute */
+    p = ft_progress_start_opts("frames", 10, &o);
+    ft_progress_step(p, 3);
+    ft_progress_tick(p);
+    ft_progress_end(p, 1);
+    assert_int_equal(ftell(f), 0);
+    fclose(f);
+    /* quiet: no object, every call a no-op */
+    assert_null(ft_progress_start("x", 3, 1));
+    ft_progress_step(NULL, 1);
+    ft_progress_tick(NULL);
+    ft_progress_end(NULL, 0);
+}
+
+static void test_progress_bar(void **state)
+{
+    FILE *f = tmpfile();
+    ft_progress_opts o;
+    ft_progress *p;
+    char *s, *line;
+    int i;
+    (void)state;
+    ft_progress_opts_init(&o);
+    o.out = f;
+    o.tty = 1;
+    o.delay_ms = 0;
+    o.interval_ms = 0;
+    o.width = 60;
+    p = ft_progress_start_opts("animate", 20, &o);
+    for (i = 0; i < 20; i++) {
+        ft_progress_step(p, 1);
+        if (i == 9)
+            ft_progress_message(p, NULL, "facetoon: b.jpg: no face found");
+    }
+    ft_progress_end(p, 1);
+    s = slurp(f);
+    assert_non_null(strstr(s, "\rfacetoon: animate ["));
+    assert_non_null(strstr(s, "] 10/20  50%"));
+    assert_non_null(strstr(s, "[###############] 20/20 100%"));
+    assert_non_null(strstr(s, "\rfacetoon: animate: done 20/20 in "));
+    /* the message sits on a line of its own */
+    assert_non_null(strstr(s, "\rfacetoon: b.jpg: no face found\n"));
+    /* no drawn segment is wider than the terminal */
+    for (line = strtok(s, "\r\n"); line; line = strtok(NULL, "\r\n")) {
+        size_t n = strlen(line);
+        while (n > 0 && line[n - 1] == ' ')
+            n--;
+        assert_true(n < 60);
+    }
+    free(s);
+    fclose(f);
+}
+
+/* ---- batch ------------------------------------------------------------ */
+
+typedef struct {
+    pthread_mutex_t lock;
+    int runs[16];
+    int active, max_active;
+    int sleep_ms;
+} job_ctx;
+
+static int job(void *vctx, int index, const char *input, const char *output,
+               char *err, size_t cap)
+{
+    job_ctx *c = vctx;
+    pthread_mutex_lock(&c->lock);
+    c->runs[index]++;
+    if (++c->active > c->max_active)
+        c->max_active = c->active;
+    pthread_mutex_unlock(&c->lock);
+    if (c->sleep_ms)
+        usleep((useconds_t)c->sleep_ms * 1000);
+    pthread_mutex_lock(&c->lock);
+    c->active--;
+    pthread_mutex_unlock(&c->lock);
+    assert_non_null(output);
+    if (strstr(input, "bad")) {
+        snprintf(err, cap, "no face found");
+        return 1;
+    }
+    return 0;
+}
+
+static void test_batch_failures(void **state)
+{
+    const char *in[6] = {"p0.jpg", "p1.jpg", "bad2.jpg", "p3.jpg", "bad4.jpg",
+                         "p5.jpg"};
+    char *out[6] = {"o0", "o1", "o2", "o3", "o4", "o5"};
+    job_ctx c;
+    ft_batch_opts bo;
+    FILE *f = tmpfile();
+    char *s;
+    int i;
+    (void)state;
+    memset(&c, 0, sizeof c);
+    pthread_mutex_init(&c.lock, NULL);
+    c.sleep_ms = 30;
+    ft_batch_opts_init(&bo);
+    bo.threads = 3;
+    bo.label = "animate";
+    bo.err = f;
+    bo.progress_tty = 0;
+    assert_int_equal(ft_batch_workers(&bo, 6), 3);
+    assert_int_equal(ft_batch_workers(&bo, 2), 2);
+    assert_true(ft_batch_job_threads(&bo, 6) >= 1);
+    assert_int_equal(ft_batch_run(in, out, 6, job, &c, &bo), 1);
+    for (i = 0; i < 6; i++)
+        assert_int_equal(c.runs[i], 1); /* everyone ran, once */
+    assert_true(c.max_active >= 2);     /* in parallel */
+    assert_true(c.max_active <= 3);
+    s = slurp(f);
+    assert_non_null(strstr(s, "facetoon: bad2.jpg: no face found\n"));
+    assert_non_null(strstr(s, "facetoon: bad4.jpg: no face found\n"));
+    assert_non_null(strstr(s, "facetoon: animate: 4 of 6 photos done, 2 failed (first: bad"));
+    free(s);
+    fclose(f);
+
+    /* all good: exit 0, one summary; quiet: nothing at all */
+    memset(c.runs, 0, sizeof c.runs);
+    c.sleep_ms = 0;
+    f = tmpfile();
+    bo.err = f;
+    assert_int_equal(ft_batch_run(in, out, 2, job, &c, &bo), 0);
+    s = slurp(f);
+    assert_non_null(strstr(s, "facetoon: animate: 2 of 2 photos done in "));
+    free(s);
+    fclose(f);
+    f = tmpfile();
+    bo.err = f;
+    bo.quiet = 1;
+    assert_int_equal(ft_batch_run(in, out, 2, job, &c, &bo), 0);
+    assert_int_equal(ftell(f), 0);
+    /* quiet still reports failures */
+    assert_int_equal(ft_batch_run(in + 2, out, 2, job, &c, &bo), 1);
+    s = slurp(f);
+    assert_non_null(strstr(s, "bad2.jpg: no face found"));
+    assert_non_null(strstr(s, "1 of 2 photos done, 1 failed (bad2.jpg)"));
+    free(s);
+    fclose(f);
+    pthread_mutex_destroy(&c.lock);
+}
+
+static void test_batch_paths(void **state)
+{
+    const char *in[6] = {"a/x.jpg", "b/x.jpg", "y.png", "noext", "d.d/z",
+                         "a/x.JPG"};
+    char dir[512], file[600], err[256];
+    char **outs;
+    FILE *fp;
+    (void)state;
+    snprintf(dir, sizeof dir, "%s/out", ft_test_tmpdir());
+    rmdir(dir);
+    assert_int_equal(ft_batch_output_paths(in, 6, dir, ".gif", &outs, err,
+                                           sizeof err), 0);
+    snprintf(file, sizeof file, "%s/x.gif", dir);
+    assert_string_equal(outs[0], file);
+    snprintf(file, sizeof file, "%s/x-2.gif", dir);
+    assert_string_equal(outs[1], file);
+    snprintf(file, sizeof file, "%s/y.gif", dir);
+    assert_string_equal(outs[2], file);
+    snprintf(file, sizeof file, "%s/noext.gif", dir);
+    assert_string_equal(outs[3], file);
+    snprintf(file, sizeof file, "%s/z.gif", dir);
+    assert_string_equal(outs[4], file);
+    snprintf(file, sizeof file, "%s/x-3.gif", dir);
+    assert_string_equal(outs[5], file);
+    ft_batch_free_paths(outs, 6);
+    {
+        struct stat sb;
+        assert_int_equal(stat(dir, &sb), 0); /* created */
+        assert_true(S_ISDIR(sb.st_mode));
+    }
+    /* PNG frame folders; a trailing '/' on outdir */
+    snprintf(file, sizeof file, "%s/", dir);
+    assert_int_equal(ft_batch_output_paths(in, 1, file, "", &outs, err,
+                                           sizeof err), 0);
+    snprintf(file, sizeof file, "%s/x/", dir);
+    assert_string_equal(outs[0], file);
+    ft_batch_free_paths(outs, 1);
+    /* outdir is a file */
+    snprintf(file, sizeof file, "%s/plain", ft_test_tmpdir());
+    fp = fopen(file, "w");
+    assert_non_null(fp);
+    fclose(fp);
+    assert_int_equal(ft_batch_output_paths(in, 1, file, ".gif", &outs, err,
+                                           sizeof err), -1);
+    assert_null(outs);
+    assert_non_null(strstr(err, "not a folder"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_progress_lines),
+        cmocka_unit_test(test_progress_short_work_is_silent),
+        cmocka_unit_test(test_progress_bar),
+        cmocka_unit_test(test_batch_failures),
+        cmocka_unit_test(test_batch_paths),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
