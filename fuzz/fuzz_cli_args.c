@@ -29,13 +29,21 @@ static const struct {
     {"animate", ft_cmd_animate},
 };
 
+static char scratch[] = "/tmp/ft_fuzz_cli_XXXXXX";
+
+static void remove_scratch(void)
+{
+    if (chdir("/") == 0)
+        (void)rmdir(scratch); /* empty unless a command wrote a file */
+}
+
 int LLVMFuzzerInitialize(int *argc, char ***argv)
 {
-    char tmpl[] = "/tmp/ft_fuzz_cli_XXXXXX";
     (void)argc;
     (void)argv;
-    if (!mkdtemp(tmpl) || chdir(tmpl) != 0)
+    if (!mkdtemp(scratch) || chdir(scratch) != 0)
         abort();
+    atexit(remove_scratch);
     return 0;
 }
 

@@ -8,7 +8,7 @@
  * empty regression folder is fine; a run that replays nothing exits 77
  * (reported by ctest as skipped, never as passed).
  */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700 /* realpath */
 #include <dirent.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -108,22 +108,32 @@ static int replay_dir(const char *dir, long *count)
 int main(int argc, char **argv)
 {
     long count = 0;
-    int i;
+    int i, n = argc - 1;
+    char **paths = calloc((size_t)(n > 0 ? n : 1), sizeof *paths);
+    if (!paths)
+        return 1;
+    /* absolute paths first: a target's initialiser may change folder */
+    for (i = 0; i < n; i++)
+        paths[i] = realpath(argv[i + 1], NULL); /* NULL when missing */
     if (LLVMFuzzerInitialize)
         LLVMFuzzerInitialize(&argc, &argv);
-    for (i = 1; i < argc; i++) {
+    for (i = 0; i < n; i++) {
         struct stat st;
-        if (stat(argv[i], &st) != 0)
+        int rc = 0;
+        if (!paths[i] || stat(paths[i], &st) != 0)
             continue;
-        if (S_ISDIR(st.st_mode)) {
-            if (replay_dir(argv[i], &count) != 0)
-                return 1;
-        } else if (replay_file(argv[i]) < 0) {
-            return 1;
-        } else {
+        if (S_ISDIR(st.st_mode))
+            rc = replay_dir(paths[i], &count);
+        else if (replay_file(paths[i]) < 0)
+            rc = -1;
+        else
             count++;
-        }
+        if (rc != 0)
+            return 1;
     }
+    for (i = 0; i < n; i++)
+        free(paths[i]);
+    free(paths);
     printf("replayed %ld inputs\n", count);
     if (count == 0)
         printf("SKIP: no inputs to replay\n");
