@@ -259,7 +259,7 @@ static int ft__mesh_build(const ft_landmarks *face, const ft_landmarks *mean,
 {
     int i, j, nv = 0, nflip = 0;
     double rx, ry, bx0, by0, bx1, by1, pad;
-    double tx[FT__MAXV + 3], ty[FT__MAXV + 3];
+    double tx[FT__MAXV + 3] = {0}, ty[FT__MAXV + 3] = {0};
 
     for (i = 0; i < FT__NFACE; i++) {
         double x = face->pt[i].x, y = face->pt[i].y, dup = 0;
