@@ -322,6 +322,12 @@ static ft_status ft__gif_put_frame(ft_anim_writer *w, GifFileType *gif,
     gcb.DelayTime = delay;
     gcb.TransparentColor = first ? NO_TRANSPARENT_COLOR : tidx;
     EGifGCBToExtension(&gcb, ext);
+    /* giflib 5.2.1 forgets (leaks) the previous image's local colour table
+     * when an image without one follows: drop it here. */
+    if (!local && gif->Image.ColorMap) {
+        GifFreeMapObject(gif->Image.ColorMap);
+        gif->Image.ColorMap = NULL;
+    }
     if (EGifPutExtension(gif, GRAPHICS_EXT_FUNC_CODE, 4, ext) != GIF_OK ||
         EGifPutImageDesc(gif, e->x, e->y, e->w, e->h, false, local) != GIF_OK)
         return ft__gif_giferr(w, gif->Error);

@@ -150,6 +150,7 @@ static ft_status ft__png_finish(ft_anim_writer *w, void *state,
     }
     memcpy(dir, path, dl);
     dir[dl] = 0;
+    tmp[0] = 0; /* no temporary folder yet */
     if (stat(dir, &sb) == 0) {
         if (!S_ISDIR(sb.st_mode)) {
             ft__set_detail(w->detail, sizeof w->detail,
