@@ -6,7 +6,9 @@
  *   - ft_toon_apply (full frame, one-shot, includes the scratch allocation),
  *   - a full frame through a reused renderer (ft_toon_reset + render),
  *   - ft_toon_render with the frame cache when a 64x64 patch changes,
- * as wall time and as thread CPU time.
+ * as wall time and as thread CPU time; then the time to build a 512x512
+ * caricature map (Brennan k = 2 and/or an inverted trapezoid) on a
+ * synthetic face, and to remap a frame through it.
  * for every preset. Single-threaded. The machine is shared: run it pinned
  * (taskset -c 1) and repeat. It asserts nothing. */
 #define _POSIX_C_SOURCE 200809L
@@ -17,6 +19,8 @@
 
 #include "facetoon/facetoon.h"
 #include "facetoon/toon.h"
+#include "facetoon/caricature.h"
+#include "../tests/ft_test_face.h"
 
 static double ft_clock_ms(clockid_t id)
 {
@@ -137,6 +141,52 @@ int main(int argc, char **argv)
         printf("%-8s %10.2f %10.2f %10.2f %10.2f %10.2f %10ld\n", name, aw, ac, fw, fc,
                cc, ft_toon_last_rendered_pixels(tn));
         ft_toon_destroy(tn);
+    }
+    {
+        /* caricature maps */
+        ft_test_face_params fp;
+        ft_landmarks face, mean;
+        ft_map *map;
+        static const char *const what[] = {"brennan k=2", "trapezoid 0.4", "both"};
+        int w;
+        ft_test_face_default(&fp, 256.0f, 240.0f, 230.0f);
+        ft_test_face(&fp, &mean);
+        fp.jaw_w *= 1.08f;
+        fp.eye_dx *= 0.92f;
+        fp.mouth_w *= 1.12f;
+        ft_test_face(&fp, &face);
+        if (ft_map_create(512, 512, &map) != FT_OK)
+            return 1;
+        printf("\ncaricature map 512x512 (synthetic face 230 px), %d repeats\n", reps);
+        printf("%-14s %12s %12s %12s\n", "map", "build cpu", "remap cpu", "roi px");
+        for (w = 0; w < 3; w++) {
+            ft_caricature_opts co;
+            double *c = t + reps, bm, rm;
+            ft_caricature_opts_init(&co);
+            if (w != 1)
+                co.exaggerate = 2.0f;
+            if (w != 0) {
+                co.trapezoid = FT_TRAPEZOID_INVERTED;
+                co.trapezoid_amount = 0.4f;
+            }
+            for (i = 0; i < reps; i++) {
+                double c0 = ft_cpu_ms();
+                if (ft_caricature_build(&face, &mean, &co, map, NULL) != FT_OK)
+                    return 1;
+                t[i] = ft_cpu_ms() - c0;
+                c0 = ft_cpu_ms();
+                if (ft_remap(src, map, NULL, dst) != FT_OK)
+                    return 1;
+                c[i] = ft_cpu_ms() - c0;
+            }
+            qsort(t, (size_t)reps, sizeof *t, ft_cmp_d);
+            qsort(c, (size_t)reps, sizeof *c, ft_cmp_d);
+            bm = t[reps / 2];
+            rm = c[reps / 2];
+            printf("%-14s %12.2f %12.2f %12ld\n", what[w], bm, rm,
+                   (long)(map->roi_x1 - map->roi_x0) * (map->roi_y1 - map->roi_y0));
+        }
+        ft_map_destroy(map);
     }
     free(t);
     ft_image_destroy(src);
