@@ -57,6 +57,10 @@ typedef struct ft_brow_rig {
     float thick;               /* half thickness of the brow band */
     float reach_up;            /* falloff distance above the brow */
     float reach_down;          /* falloff distance below (stops above the lid) */
+    /* The brow's arch in its own frame (origin p4, x along p4 -> p2, y up):
+     * y = arc[0] + arc[1] x + arc[2] x^2 for 0 <= x <= len (least squares
+     * through the five points). Distances to the brow are measured to it. */
+    float ex, ey, len, arc[3];
 } ft_brow_rig;
 
 typedef struct ft_mouth_rig {
@@ -166,6 +170,10 @@ FT_NODISCARD ft_status ft_animator_render_with(ft_animator *an,
  * them (forward fields; for tests, toon overlays and caricature chains). */
 void ft_animator_landmarks(const ft_animator *an, const ft_rig_params *p,
                            ft_landmarks *out);
+
+/* Coverage (0..1) of the synthesised mouth cavity at frame pixel (x, y)
+ * after the last render (0 where the frame shows the photo's pixels). */
+float ft_animator_cavity(const ft_animator *an, int x, int y);
 
 /* Resolved lid openings of eye i for parameters p (after the eyeball
  * bound): upper c1 and lower d1 in pixels. */

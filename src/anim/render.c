@@ -28,9 +28,12 @@ typedef struct ft__eye_res {
 
 typedef struct ft__brow_res {
     float phi_head, phi_tail;  /* signed rotation angles about p1 */
-    float sx, sy;              /* whole-brow shift (pixels) */
+    float sx, sy;              /* whole-brow raise (pixels) */
+    float ix, iy;              /* pull towards the nose (pixels) */
+    float mx, my, ox, oy, hd;  /* midline point, outward unit, head distance */
     float dhx, dhy;            /* unit p1 -> p2 */
     float L;                   /* mean arm length */
+    float lh, lt;              /* head and tail arm lengths */
     float x0, y0, x1, y1;      /* box of the influence region */
     int active;
 } ft__brow_res;
@@ -102,6 +105,18 @@ static void ft__resolve_eye(const ft_eye_rig *e, float open, float lower,
     r->active = fabsf(r->c1 - e->c0) > 1e-4f || fabsf(r->d1 - e->d0) > 1e-4f;
 }
 
+/* Monotone soft clamp of v to [-lo, hi]: identity up to 70 % of the bound,
+ * then a tanh shoulder. */
+static float ft__sat(float v, float lo, float hi)
+{
+    float lim = v >= 0.0f ? hi : lo, a = fabsf(v), k = 0.7f * lim;
+    if (lim <= 0.0f)
+        return 0.0f;
+    if (a > k)
+        a = k + 0.3f * lim * tanhf((a - k) / (0.3f * lim));
+    return copysignf(a, v);
+}
+
 static void ft__resolve_brow(const ft_brow_rig *b, const ft_eye_rig *e,
                              ft_point up, const ft_rig_params *p, int i,
                              ft__brow_res *r)
@@ -110,39 +125,46 @@ static void ft__resolve_brow(const ft_brow_rig *b, const ft_eye_rig *e,
     float lt = hypotf(b->p4.x - b->p1.x, b->p4.y - b->p1.y);
     float raise = p->brow_raise[i] * e->a, head = p->brow_head[i] * e->a;
     float tail = p->brow_tail[i] * e->a, in = p->brow_in[i] * e->a;
-    float up_head, up_tail, worst_down, worst_up, lim, k = 1.0f, reach;
+    float reach;
     int j;
     memset(r, 0, sizeof *r);
     if (!isfinite(raise + head + tail + in) || lh < 0.5f || lt < 0.5f)
         return;
     r->dhx = (b->p2.x - b->p1.x) / lh;
     r->dhy = (b->p2.y - b->p1.y) / lh;
-    /* Keep the compression below and above the brow invertible: the largest
-     * displacement must stay under the falloff length / 1.5 (the steepest
-     * slope of the smoothstep). */
-    up_head = raise + head;
-    up_tail = raise + tail;
-    worst_down = fmaxf(0.0f, -fminf(up_head, up_tail));
-    worst_up = fmaxf(0.0f, fmaxf(up_head, up_tail));
-    lim = 0.6f * (b->reach_down - b->thick);
-    if (worst_down > lim)
-        k = fminf(k, lim / worst_down);
-    lim = 0.6f * (b->reach_up - b->thick);
-    if (worst_up > lim)
-        k = fminf(k, lim / worst_up);
-    if (fabsf(in) > 0.5f * b->thick + 0.15f * lh)
-        in = copysignf(0.5f * b->thick + 0.15f * lh, in);
-    raise *= k;
-    head *= k;
-    tail *= k;
+    /* Keep the compression below and above the brow invertible: the
+     * displacement of each end must stay under the falloff length / 1.5 (the
+     * steepest slope of the smoothstep). A soft, monotone saturation keeps
+     * the response growing with the weight up to that bound. */
+    {
+        float ldown = 0.6f * (b->reach_down - b->thick);
+        float lup = 0.6f * (b->reach_up - b->thick);
+        float r0 = ft__sat(raise, ldown, lup);
+        float h0 = ft__sat(raise + head, ldown, lup) - r0;
+        float t0 = ft__sat(raise + tail, ldown, lup) - r0;
+        raise = r0;
+        head = h0;
+        tail = t0;
+    }
+    /* The pull towards the nose shears the short skin under the brow:
+     * bound it by that falloff length as well. */
+    in = ft__sat(in, fminf(0.5f * b->thick + 0.15f * lh, 0.5f * (b->reach_down - b->thick)),
+                 fminf(0.5f * b->thick + 0.15f * lh, 0.5f * (b->reach_down - b->thick)));
+    /* Small rotations only: a steep arm would shear the skin under it. */
+    head = ft__sat(head, 0.45f * lh, 0.45f * lh);
+    tail = ft__sat(tail, 0.45f * lt, 0.45f * lt);
     r->phi_head = atanf(head / lh) *
                   (ft__cross(r->dhx, r->dhy, up.x, up.y) >= 0 ? 1.0f : -1.0f);
     r->phi_tail = atanf(tail / lt) *
                   (ft__cross((b->p4.x - b->p1.x) / lt, (b->p4.y - b->p1.y) / lt,
                              up.x, up.y) >= 0 ? 1.0f : -1.0f);
-    r->sx = raise * up.x + in * r->dhx;
-    r->sy = raise * up.y + in * r->dhy;
+    r->sx = raise * up.x;
+    r->sy = raise * up.y;
+    r->ix = in * r->dhx;
+    r->iy = in * r->dhy;
     r->L = 0.5f * (lh + lt);
+    r->lh = lh;
+    r->lt = lt;
     r->active = fabsf(raise) + fabsf(head) + fabsf(tail) + fabsf(in) > 1e-4f;
     reach = fmaxf(b->reach_up, b->reach_down);
     r->x0 = r->x1 = b->line[0].x;
@@ -209,11 +231,28 @@ static void ft__resolve_mouth(const ft_mouth_rig *m, const ft_rig_params *p,
 static void ft__resolve(const ft_rig *rig, const ft_rig_params *p, ft__frame *f)
 {
     int i;
-    float o0;
+    float o0, mx, my;
     memset(f, 0, sizeof *f);
+    /* The pull towards the nose fades out at the midline between the two
+     * brow heads, so that the two brows' fields never push into each other. */
+    mx = 0.5f * (rig->brow[0].p2.x + rig->brow[1].p2.x);
+    my = 0.5f * (rig->brow[0].p2.y + rig->brow[1].p2.y);
     for (i = 0; i < 2; i++) {
+        ft__brow_res *b = &f->brow[i];
         ft__resolve_eye(&rig->eye[i], p->eye_open[i], p->lower_lid[i], &f->eye[i]);
-        ft__resolve_brow(&rig->brow[i], &rig->eye[i], rig->up, p, i, &f->brow[i]);
+        ft__resolve_brow(&rig->brow[i], &rig->eye[i], rig->up, p, i, b);
+        b->mx = mx;
+        b->my = my;
+        b->ox = rig->brow[i].p2.x - mx;
+        b->oy = rig->brow[i].p2.y - my;
+        b->hd = hypotf(b->ox, b->oy);
+        if (b->hd > 1e-3f) {
+            b->ox /= b->hd;
+            b->oy /= b->hd;
+        } else {
+            b->ix = b->iy = 0.0f;
+            b->hd = 1.0f;
+        }
     }
     ft__resolve_mouth(&rig->mouth, p, &f->mouth);
     /* A photo that already shows teeth keeps its own: no synthetic band. */
@@ -297,39 +336,38 @@ static void ft__mouth_field(const ft_mouth_rig *m, const ft__mouth_res *r,
 }
 
 /* Brow forward field at image point (px, py). */
-static void ft__brow_field(const ft_brow_rig *b, const ft__brow_res *r,
-                           ft_point up, float px, float py, float *dx, float *dy)
+static float ft__brow_field(const ft_brow_rig *b, const ft__brow_res *r,
+                            ft_point up, float px, float py, float *dx, float *dy)
 {
-    float best = 1e30f, qx = 0, qy = 0, dist, side, reach, w, s, blend, phi;
+    float best, qx, qy, dist, side, reach, w, s, blend, phi;
     float rx, ry, cs, sn;
-    int j;
     *dx = *dy = 0.0f;
     if (px < r->x0 || px > r->x1 || py < r->y0 || py > r->y1)
-        return;
-    for (j = 0; j < 4; j++) {
-        float ax = b->line[j].x, ay = b->line[j].y;
-        float ex = b->line[j + 1].x - ax, ey = b->line[j + 1].y - ay;
-        float l2 = ex * ex + ey * ey, t, cx, cy, d2;
-        t = l2 > 0 ? ((px - ax) * ex + (py - ay) * ey) / l2 : 0.0f;
-        t = ft__clampf(t, 0.0f, 1.0f);
-        cx = ax + t * ex;
-        cy = ay + t * ey;
-        d2 = (px - cx) * (px - cx) + (py - cy) * (py - cy);
-        if (d2 < best) {
-            best = d2;
-            qx = cx;
-            qy = cy;
-        }
+        return 0.0f;
+    /* Distance to the brow's arch (a parabola in the brow frame): the
+     * vertical offset from it, plus the overshoot beyond the two ends. It
+     * is smooth (C1), unlike the distance to the polyline whose kinks would
+     * crease the field. */
+    {
+        float vx = px - b->p4.x, vy = py - b->p4.y;
+        float bx = vx * b->ex + vy * b->ey, by = vx * up.x + vy * up.y;
+        float xc = ft__clampf(bx, 0.0f, b->len);
+        float ya = b->arc[0] + b->arc[1] * xc + b->arc[2] * xc * xc;
+        float ox = bx - xc, oy = by - ya;
+        best = ox * ox + oy * oy;
+        qx = 0.0f;
+        qy = oy;   /* sign of the offset: above (> 0) or below the arch */
     }
     dist = sqrtf(best);
-    side = dist > 1e-6f ? ((px - qx) * up.x + (py - qy) * up.y) / dist : 1.0f;
+    side = dist > 1e-6f ? qy / dist : 1.0f;
+    (void)qx;
     reach = b->reach_down + (b->reach_up - b->reach_down) * 0.5f * (side + 1.0f);
     if (dist <= b->thick)
         w = 1.0f;
     else
         w = 1.0f - ft__smooth01((dist - b->thick) / (reach - b->thick));
     if (w <= 0.0f)
-        return;
+        return 0.0f;
     /* Polar motion about p1: the angle is interpolated from the tail's to the
      * head's across the shared edge p1-p3 (the two triangles). */
     rx = px - b->p1.x;
@@ -339,8 +377,14 @@ static void ft__brow_field(const ft_brow_rig *b, const ft__brow_res *r,
     phi = r->phi_tail + (r->phi_head - r->phi_tail) * blend;
     cs = cosf(phi);
     sn = sinf(phi);
-    *dx = w * (cs * rx - sn * ry - rx + r->sx);
-    *dy = w * (sn * rx + cs * ry - ry + r->sy);
+    {
+        float g = ft__smooth01(((px - r->mx) * r->ox + (py - r->my) * r->oy) / r->hd);
+        float arm = r->lt + (r->lh - r->lt) * blend, rr = hypotf(rx, ry);
+        float k = rr > arm ? arm / rr : 1.0f;   /* beyond the arm: the end's motion */
+        *dx = w * (k * (cs * rx - sn * ry - rx) + r->sx + g * r->ix);
+        *dy = w * (k * (sn * rx + cs * ry - ry) + r->sy + g * r->iy);
+    }
+    return w;
 }
 
 /* Sum of the mouth and brow forward fields at image point (px, py). */
@@ -348,14 +392,24 @@ static void ft__fwd(const ft_rig *rig, const ft__frame *f, float px, float py,
                     int side, float *dx, float *dy)
 {
     int i;
+    float wsum = 0.0f, bx = 0.0f, by = 0.0f;
     *dx = *dy = 0.0f;
     for (i = 0; i < 2; i++)
         if (f->brow[i].active) {
-            float bx, by;
-            ft__brow_field(&rig->brow[i], &f->brow[i], rig->up, px, py, &bx, &by);
-            *dx += bx;
-            *dy += by;
+            float ex, ey;
+            wsum += ft__brow_field(&rig->brow[i], &f->brow[i], rig->up, px, py, &ex, &ey);
+            bx += ex;
+            by += ey;
         }
+    /* Where the two brows' falloffs overlap (the glabella) their weights are
+     * normalised, so the skin there never moves more steeply than under one
+     * brow. */
+    if (wsum > 1.0f) {
+        bx /= wsum;
+        by /= wsum;
+    }
+    *dx = bx;
+    *dy = by;
     if (f->mouth.active && px >= f->mouth.x0 && px <= f->mouth.x1 &&
         py >= f->mouth.y0 && py <= f->mouth.y1) {
         const ft_mouth_rig *m = &rig->mouth;
@@ -586,6 +640,8 @@ static void ft__box_add(int *x0, int *y0, int *x1, int *y1, float fx0, float fy0
     if (b1 > *y1) *y1 = b1;
 }
 
+static void ft__cavity_alpha(ft_animator *an);
+
 ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
                                 const ft_render_opts *opts)
 {
@@ -713,6 +769,7 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
     m->roi_y0 = y0;
     m->roi_x1 = x1;
     m->roi_y1 = y1;
+    ft__cavity_alpha(an);
     return FT_OK;
 }
 
@@ -720,20 +777,18 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
 /* Mouth cavity                                                        */
 /* ------------------------------------------------------------------ */
 
-static void ft__paint_cavity(ft_animator *an, ft_image *dst)
+/* Coverage: 3x3 box of the cavity flags (soft, anti-aliased edges). */
+static void ft__cavity_alpha(ft_animator *an)
 {
     const ft_map *m = an->map;
-    const ft_mouth_rig *mr = &an->rig.mouth;
-    int rw = m->roi_x1 - m->roi_x0, x, y, c, ch = dst->channels;
+    int rw = m->roi_x1 - m->roi_x0, x, y;
     int bx0, by0, bx1, by1;
-    float teeth = an->fr.teeth, half;
     if (an->cx1 <= an->cx0 || !an->cav)
         return;
     bx0 = ft__clampi(an->cx0 - 1, m->roi_x0, m->roi_x1);
     by0 = ft__clampi(an->cy0 - 1, m->roi_y0, m->roi_y1);
     bx1 = ft__clampi(an->cx1 + 1, m->roi_x0, m->roi_x1);
     by1 = ft__clampi(an->cy1 + 1, m->roi_y0, m->roi_y1);
-    /* Coverage: 3x3 box of the cavity flags (soft, anti-aliased edges). */
     for (y = by0; y < by1; y++)
         for (x = bx0; x < bx1; x++) {
             int s = 0, k = 0, dx, dy;
@@ -749,6 +804,21 @@ static void ft__paint_cavity(ft_animator *an, ft_image *dst)
             an->alpha[(size_t)(y - m->roi_y0) * rw + (x - m->roi_x0)] =
                 k ? (float)s / (float)k : 0.0f;
         }
+}
+
+static void ft__paint_cavity(ft_animator *an, ft_image *dst)
+{
+    const ft_map *m = an->map;
+    const ft_mouth_rig *mr = &an->rig.mouth;
+    int rw = m->roi_x1 - m->roi_x0, x, y, c, ch = dst->channels;
+    int bx0, by0, bx1, by1;
+    float teeth = an->fr.teeth, half;
+    if (an->cx1 <= an->cx0 || !an->cav)
+        return;
+    bx0 = ft__clampi(an->cx0 - 1, m->roi_x0, m->roi_x1);
+    by0 = ft__clampi(an->cy0 - 1, m->roi_y0, m->roi_y1);
+    bx1 = ft__clampi(an->cx1 + 1, m->roi_x0, m->roi_x1);
+    by1 = ft__clampi(an->cy1 + 1, m->roi_y0, m->roi_y1);
     half = fmaxf(1.0f, mr->m);
     for (x = bx0; x < bx1; x++) {
         int top = -1, bot = -1;
@@ -977,4 +1047,17 @@ void ft_animator_landmarks(const ft_animator *an, const ft_rig_params *p,
         out->pt[i].x = ex + dx;
         out->pt[i].y = ey + dy;
     }
+}
+
+float ft_animator_cavity(const ft_animator *an, int x, int y)
+{
+    const ft_map *m;
+    if (!an || !an->alpha || an->cx1 <= an->cx0)
+        return 0.0f;
+    m = an->map;
+    if (x < an->cx0 - 1 || x >= an->cx1 + 1 || y < an->cy0 - 1 || y >= an->cy1 + 1 ||
+        x < m->roi_x0 || y < m->roi_y0 || x >= m->roi_x1 || y >= m->roi_y1)
+        return 0.0f;
+    return an->alpha[(size_t)(y - m->roi_y0) * (m->roi_x1 - m->roi_x0) +
+                     (x - m->roi_x0)];
 }

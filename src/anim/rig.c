@@ -80,16 +80,68 @@ static void ft__brow(const ft_landmarks *lm, const int *idx, const ft_eye_rig *e
     b->p3.x = b->p1.x + up.x * 2.0f * b->thick;
     b->p3.y = b->p1.y + up.y * 2.0f * b->thick;
     b->reach_up = 0.45f * scale;
-    /* Below, the falloff must end before the photo's upper lid margin so the
-     * eyeball is never dragged by the brow. */
-    for (i = 1; i < 4; i++) {
-        float x, y;
-        ft__to_frame(eye->center.x, eye->center.y, eye->ux, eye->uy,
-                     b->line[i].x, b->line[i].y, &x, &y);
-        if (y - eye->c0 < dmin)
-            dmin = y - eye->c0;
+    /* The arch: least-squares parabola through the five points in the
+     * brow's frame (x along tail -> head, y towards the face's up). */
+    {
+        double S[5] = {0, 0, 0, 0, 0}, T[3] = {0, 0, 0}, A[3][4], f;
+        int r, c, k;
+        float l = hypotf(b->p2.x - b->p4.x, b->p2.y - b->p4.y);
+        b->len = l > 1e-3f ? l : 1e-3f;
+        b->ex = (b->p2.x - b->p4.x) / b->len;
+        b->ey = (b->p2.y - b->p4.y) / b->len;
+        for (i = 0; i < 5; i++) {
+            float dx = b->line[i].x - b->p4.x, dy = b->line[i].y - b->p4.y;
+            double x = dx * b->ex + dy * b->ey, y = dx * up.x + dy * up.y, xp = 1.0;
+            for (k = 0; k < 5; k++) {
+                S[k] += xp;
+                if (k < 3)
+                    T[k] += xp * y;
+                xp *= x;
+            }
+        }
+        for (r = 0; r < 3; r++) {
+            for (c = 0; c < 3; c++)
+                A[r][c] = S[r + c];
+            A[r][3] = T[r];
+        }
+        for (r = 0; r < 3; r++) {        /* Gauss-Jordan, 3x3 */
+            int piv = r;
+            for (k = r + 1; k < 3; k++)
+                if (fabs(A[k][r]) > fabs(A[piv][r]))
+                    piv = k;
+            for (c = 0; c < 4; c++) {
+                double t = A[r][c];
+                A[r][c] = A[piv][c];
+                A[piv][c] = t;
+            }
+            if (fabs(A[r][r]) < 1e-9)
+                A[r][r] = 1e-9;
+            for (k = 0; k < 3; k++) {
+                if (k == r)
+                    continue;
+                f = A[k][r] / A[r][r];
+                for (c = 0; c < 4; c++)
+                    A[k][c] -= f * A[r][c];
+            }
+        }
+        for (r = 0; r < 3; r++)
+            b->arc[r] = (float)(A[r][3] / A[r][r]);
     }
-    b->reach_down = ft__clampf(0.8f * dmin, 2.0f * b->thick, 0.4f * scale);
+    /* Below, the falloff must end before the photo's upper lid margin so the
+     * eyeball is never dragged by the brow: measure from the arch to points
+     * of that margin. */
+    for (i = -8; i <= 8; i++) {
+        float x = eye->a * (float)i / 8.0f, y = eye->c0 * (1.0f - x * x / (eye->a * eye->a));
+        float px, py, bx, by, d;
+        ft__from_frame(eye->center.x, eye->center.y, eye->ux, eye->uy, x, y, &px, &py);
+        bx = (px - b->p4.x) * b->ex + (py - b->p4.y) * b->ey;
+        by = (px - b->p4.x) * up.x + (py - b->p4.y) * up.y;
+        d = b->arc[0] + b->arc[1] * bx + b->arc[2] * bx * bx - by;
+        if (d < dmin)
+            dmin = d;
+    }
+    b->reach_down = ft__clampf(0.8f * dmin, fminf(2.0f * b->thick, 0.9f * dmin),
+                               0.4f * scale);
 }
 
 static float ft__up_coord(const ft_mouth_rig *m, ft_point p)
