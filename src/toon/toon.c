@@ -38,7 +38,7 @@ typedef struct ft__toon_params {
     uint16_t g1h[2 * FT__TOON_MAX_G + 1], g2h[2 * FT__TOON_MAX_G + 1];
     uint16_t g1v[2 * FT__TOON_MAX_G + 1], g2v[2 * FT__TOON_MAX_G + 1];
     int lines;                      /* 0: no line pass */
-    uint8_t ink8[2 * FT__TOON_INK_HALF]; /* Q8 multiplier, 255 = none */
+    uint16_t ink16[2 * FT__TOON_INK_HALF]; /* Q8 multiplier, 256 = none */
     int support;
 } ft__toon_params;
 
@@ -52,7 +52,8 @@ typedef struct ft__toon_scratch {
     int32_t *wsum;                  /* hw */
     uint8_t *luma;                  /* ww * wh */
     uint16_t *h1, *h2;              /* ww * wh */
-    uint8_t *ink;                   /* rw (one output row) */
+    uint16_t *ink;                  /* one output row, Q8 */
+    uint16_t *vt;                   /* vertically upsampled half-res row */
     size_t cap_half, cap_row, cap_full;
 } ft__toon_scratch;
 
@@ -264,10 +265,7 @@ static void ft__toon_params_make(const ft_toon_opts *o, ft__toon_params *p)
         if (dv < -o->line_threshold)
             m = 1.0 + o->line_strength *
                           tanh(o->line_sharpness * (dv + o->line_threshold));
-        {
-            int v = (int)floor(m * 256.0 + 0.5);
-            p->ink8[d] = (uint8_t)(v > 255 ? 255 : v);
-        }
+        p->ink16[d] = (uint16_t)floor(m * 256.0 + 0.5);
     }
     p->support = ft_toon_support(o);
 }
@@ -289,6 +287,7 @@ static void ft__scratch_free(ft__toon_scratch *s)
     ft__free(s->h1);
     ft__free(s->h2);
     ft__free(s->ink);
+    ft__free(s->vt);
     memset(s, 0, sizeof *s);
 }
 
@@ -321,7 +320,8 @@ static ft_status ft__scratch_reserve(ft__toon_scratch *s, int ww, int wh, int r)
             !ft__grow((void **)&s->fpad, n, 4 * sizeof(float)) ||
             !ft__grow((void **)&s->acc, n, 3 * sizeof(int32_t)) ||
             !ft__grow((void **)&s->wsum, n, sizeof(int32_t)) ||
-            !ft__grow((void **)&s->ink, n, 1))
+            !ft__grow((void **)&s->ink, n, sizeof(uint16_t)) ||
+            !ft__grow((void **)&s->vt, n, 3 * sizeof(uint16_t)))
             return FT_ERR_NOMEM;
         s->cap_row = n;
     }
@@ -627,7 +627,7 @@ static void ft__gauss_v_ink(const ft__toon_params *p, ft__toon_scratch *s, int w
             _mm_storeu_si128((__m128i *)d, _mm_srai_epi16(_mm_sub_epi16(_mm_srli_epi16(a1, 1),
                                                                         _mm_srli_epi16(a2, 1)), 3));
             for (j = 0; j < 8; j++)
-                s->ink[x + j] = p->ink8[d[j] + FT__TOON_INK_HALF];
+                s->ink[x + j] = p->ink16[d[j] + FT__TOON_INK_HALF];
         }
     }
 #endif
@@ -639,7 +639,7 @@ static void ft__gauss_v_ink(const ft__toon_params *p, ft__toon_scratch *s, int w
         for (i = 0; i <= 2 * p->g2r; i++)
             a2 = (a2 + (((unsigned)r2[i][x] * p->g2v[i]) >> 16)) & 0xFFFF;
         dd = ((int)(a1 >> 1) - (int)(a2 >> 1)) >> 3;
-        s->ink[x] = p->ink8[dd + FT__TOON_INK_HALF];
+        s->ink[x] = p->ink16[dd + FT__TOON_INK_HALF];
     }
 }
 
@@ -720,37 +720,46 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
 
         if (p->lines)
             ft__gauss_v_ink(p, s, ww, wh, ly, rx0 - wx0, rx1 - rx0);
+        else
+            for (x = 0; x < rx1 - rx0; x++)
+                s->ink[x] = 256;
+
+        /* vertical taps once per half-res column (x 4), with one clamped
+         * column on each side: vt[3 * (i + 1) + c] for i in [-1, hw] */
+        {
+            int i0 = ((rx0 - wx0) >> 1) - 1, i1 = ((rx1 - 1 - wx0) >> 1) + 1, i, c;
+            uint16_t *vt = s->vt;
+            for (i = i0; i <= i1; i++) {
+                int ic = i < 0 ? 0 : (i >= hw ? hw - 1 : i);
+                for (c = 0; c < 3; c++)
+                    vt[3 * (i + 1) + c] =
+                        (uint16_t)(wa * ra[3 * ic + c] + wb * rb[3 * ic + c]);
+            }
+        }
 
         for (x = rx0; x < rx1; x++) {
-            int lx = x - wx0, ii = lx >> 1, ia, ib, ua, ub, c;
-            int col[3], ink = p->lines ? s->ink[x - rx0] : 255;
-            if (lx & 1) {
-                ia = ii;
-                ib = ii + 1 < hw ? ii + 1 : hw - 1;
-                ua = 3;
-                ub = 1;
-            } else {
-                ia = ii - 1 < 0 ? 0 : ii - 1;
-                ib = ii;
-                ua = 1;
-                ub = 3;
-            }
+            int lx = x - wx0, c, col[3], ink = s->ink[x - rx0];
+            /* horizontal taps: even lx = 1/4 left + 3/4 centre, odd lx =
+             * 3/4 centre + 1/4 right (centre = half-res column lx / 2) */
+            const uint16_t *P = s->vt + 3 * ((lx >> 1) + 1);
+            const uint16_t *Q = (lx & 1) ? P + 3 : P - 3;
             for (c = 0; c < 3; c++) {
-                int v = wa * (ua * ra[3 * ia + c] + ub * ra[3 * ib + c]) +
-                        wb * (ua * rb[3 * ia + c] + ub * rb[3 * ib + c]);
-                v = (v + 8) >> 4;
-                /* ink 255 means none: (v * 256 + 128) >> 8 == v */
-                col[c] = ink == 255 ? v : (v * ink + 128) >> 8;
+                int v = (3 * P[c] + Q[c] + 8) >> 4;
+                col[c] = (v * ink + 128) >> 8; /* ink 256: v unchanged */
             }
-            if (ch == 1) {
-                d[x] = (uint8_t)ft__luma(col[0], col[1], col[2]);
-            } else {
-                uint8_t *o = d + (ptrdiff_t)x * ch;
+            if (ch == 3) {
+                uint8_t *o = d + (ptrdiff_t)x * 3;
                 o[0] = (uint8_t)col[0];
                 o[1] = (uint8_t)col[1];
                 o[2] = (uint8_t)col[2];
-                if (ch == 4)
-                    o[3] = srow[(ptrdiff_t)x * ch + 3];
+            } else if (ch == 1) {
+                d[x] = (uint8_t)ft__luma(col[0], col[1], col[2]);
+            } else {
+                uint8_t *o = d + (ptrdiff_t)x * 4;
+                o[0] = (uint8_t)col[0];
+                o[1] = (uint8_t)col[1];
+                o[2] = (uint8_t)col[2];
+                o[3] = srow[(ptrdiff_t)x * 4 + 3];
             }
         }
     }
