@@ -1,0 +1,261 @@
+/* warp: identity, fast remap against the float reference, threads, ROI,
+ * composition, reset, extend rules, errors. */
+#include "ft_test.h"
+
+static ft_map *random_map(int w, int h, unsigned seed, float amp)
+{
+    ft_map *m = NULL;
+    int x, y;
+    if (ft_map_create(w, h, &m) != FT_OK)
+        return NULL;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            float *p = m->xy + ((size_t)y * w + x) * 2;
+            seed = seed * 1664525u + 1013904223u;
+            p[0] = (float)x + amp * ((float)((seed >> 8) & 0xFFFF) / 65535.0f - 0.5f);
+            seed = seed * 1664525u + 1013904223u;
+            p[1] = (float)y + amp * ((float)((seed >> 8) & 0xFFFF) / 65535.0f - 0.5f);
+        }
+    ft_map_roi_add(m, 0, 0, w, h);
+    return m;
+}
+
+static int max_abs_diff(const ft_image *a, const ft_image *b)
+{
+    int x, y, c, worst = 0;
+    for (y = 0; y < a->height; y++)
+        for (x = 0; x < a->width; x++)
+            for (c = 0; c < a->channels; c++) {
+                int d = abs((int)ft_image_px(a, x, y)[c] - (int)ft_image_px(b, x, y)[c]);
+                if (d > worst)
+                    worst = d;
+            }
+    return worst;
+}
+
+static void test_identity(void **state)
+{
+    static const int chans[3] = {1, 3, 4};
+    int k;
+    (void)state;
+    for (k = 0; k < 3; k++) {
+        ft_image *src = ft_test_gradient(37, 29, chans[k], 3), *dst = NULL;
+        ft_map *m = NULL;
+        ft_remap_opts o;
+        assert_int_equal(ft_map_create(37, 29, &m), FT_OK);
+        assert_int_equal(ft_image_create(37, 29, chans[k], &dst), FT_OK);
+        ft_remap_opts_init(&o);
+        /* identity with an empty ROI and with a full ROI */
+        memset(dst->data, 0xCD, (size_t)dst->stride * dst->height);
+        assert_int_equal(ft_remap(src, m, &o, dst), FT_OK);
+        assert_int_equal(ft_test_diff_pixels(src, dst), 0);
+        ft_map_roi_add(m, 0, 0, 37, 29);
+        memset(dst->data, 0xCD, (size_t)dst->stride * dst->height);
+        assert_int_equal(ft_remap(src, m, &o, dst), FT_OK);
+        assert_int_equal(ft_test_diff_pixels(src, dst), 0);
+        o.threads = 3;
+        memset(dst->data, 0xCD, (size_t)dst->stride * dst->height);
+        assert_int_equal(ft_remap(src, m, &o, dst), FT_OK);
+        assert_int_equal(ft_test_diff_pixels(src, dst), 0);
+        ft_map_destroy(m);
+        ft_image_destroy(src);
+        ft_image_destroy(dst);
+    }
+}
+
+/* The fixed-point path agrees with the float reference within 1 level. */
+static void test_fast_matches_reference(void **state)
+{
+    static const int chans[3] = {1, 3, 4};
+    int k, e;
+    (void)state;
+    for (k = 0; k < 3; k++)
+        for (e = 0; e < 2; e++) {
+            ft_image *src = ft_test_gradient(64, 48, chans[k], 5), *a = NULL, *b = NULL;
+            ft_map *m = random_map(64, 48, 7u + (unsigned)k, 9.0f);
+            ft_remap_opts o;
+            assert_non_null(m);
+            assert_int_equal(ft_image_create(64, 48, chans[k], &a), FT_OK);
+            assert_int_equal(ft_image_create(64, 48, chans[k], &b), FT_OK);
+            ft_remap_opts_init(&o);
+            o.extend = e ? FT_EXTEND_BACKGROUND : FT_EXTEND_CLAMP;
+            o.background[0] = 10;
+            o.background[1] = 200;
+            o.background[2] = 30;
+            assert_int_equal(ft_remap(src, m, &o, a), FT_OK);
+            assert_int_equal(ft_remap_reference(src, m, &o, b), FT_OK);
+            assert_true(max_abs_diff(a, b) <= 1);
+            ft_map_destroy(m);
+            ft_image_destroy(src);
+            ft_image_destroy(a);
+            ft_image_destroy(b);
+        }
+}
+
+static void test_threads_identical(void **state)
+{
+    ft_image *src = ft_test_gradient(80, 200, 3, 4), *a = NULL, *b = NULL;
+    ft_map *m = random_map(80, 200, 3u, 6.0f);
+    ft_remap_opts o;
+    int t;
+    (void)state;
+    assert_int_equal(ft_image_create(80, 200, 3, &a), FT_OK);
+    assert_int_equal(ft_image_create(80, 200, 3, &b), FT_OK);
+    ft_remap_opts_init(&o);
+    assert_int_equal(ft_remap(src, m, &o, a), FT_OK);
+    for (t = 2; t <= 8; t += 3) {
+        o.threads = t;
+        memset(b->data, 0, (size_t)b->stride * b->height);
+        assert_int_equal(ft_remap(src, m, &o, b), FT_OK);
+        assert_int_equal(ft_test_diff_pixels(a, b), 0);
+    }
+    ft_map_destroy(m);
+    ft_image_destroy(src);
+    ft_image_destroy(a);
+    ft_image_destroy(b);
+}
+
+/* Outside the ROI pixels are copied; inside they follow the map. */
+static void test_roi(void **state)
+{
+    ft_image *src = ft_test_gradient(50, 40, 3, 3), *dst = NULL;
+    ft_map *m = NULL;
+    int x, y;
+    (void)state;
+    assert_int_equal(ft_map_create(50, 40, &m), FT_OK);
+    assert_int_equal(ft_image_create(50, 40, 3, &dst), FT_OK);
+    for (y = 10; y < 20; y++)
+        for (x = 5; x < 25; x++)
+            m->xy[((size_t)y * 50 + x) * 2] = (float)(x + 2);
+    ft_map_roi_add(m, 5, 10, 25, 20);
+    assert_int_equal(m->roi_x0, 5);
+    assert_int_equal(m->roi_y1, 20);
+    assert_int_equal(ft_remap(src, m, NULL, dst), FT_OK);
+    for (y = 0; y < 40; y++)
+        for (x = 0; x < 50; x++) {
+            int in = x >= 5 && x < 25 && y >= 10 && y < 20;
+            assert_memory_equal(ft_image_px(dst, x, y), ft_image_px(src, in ? x + 2 : x, y), 3);
+        }
+    /* reset: identity again, empty ROI */
+    ft_map_reset_roi(m);
+    assert_int_equal(m->roi_x1 - m->roi_x0, 0);
+    assert_true(m->xy[((size_t)15 * 50 + 10) * 2] == 10.0f);
+    assert_int_equal(ft_remap(src, m, NULL, dst), FT_OK);
+    assert_int_equal(ft_test_diff_pixels(src, dst), 0);
+    ft_map_destroy(m);
+    ft_image_destroy(src);
+    ft_image_destroy(dst);
+}
+
+static void test_compose(void **state)
+{
+    ft_map *a = NULL, *b = NULL, *out = NULL, *id = NULL;
+    int x, y;
+    (void)state;
+    assert_int_equal(ft_map_create(30, 20, &a), FT_OK);
+    assert_int_equal(ft_map_create(30, 20, &b), FT_OK);
+    assert_int_equal(ft_map_create(30, 20, &out), FT_OK);
+    assert_int_equal(ft_map_create(30, 20, &id), FT_OK);
+    for (y = 0; y < 20; y++)
+        for (x = 0; x < 30; x++) {
+            a->xy[((size_t)y * 30 + x) * 2] = (float)x + 1.5f;       /* shift right 1.5 */
+            b->xy[((size_t)y * 30 + x) * 2 + 1] = (float)y - 0.75f;  /* shift up 0.75 */
+        }
+    ft_map_roi_add(a, 0, 0, 30, 20);
+    ft_map_roi_add(b, 0, 0, 30, 20);
+    assert_int_equal(ft_map_compose(a, b, out), FT_OK);
+    /* out(y) = b(a(y)): both shifts, inside where a(y) stays in the map */
+    for (y = 0; y < 20; y++)
+        for (x = 0; x < 27; x++) {
+            const float *p = out->xy + ((size_t)y * 30 + x) * 2;
+            assert_true(fabsf(p[0] - ((float)x + 1.5f)) < 1e-4f);
+            assert_true(fabsf(p[1] - ((float)y - 0.75f)) < 1e-4f);
+        }
+    /* identity on either side */
+    assert_int_equal(ft_map_compose(id, b, out), FT_OK);
+    assert_memory_equal(out->xy, b->xy, sizeof(float) * 2 * 30 * 20);
+    assert_int_equal(ft_map_compose(a, id, out), FT_OK);
+    for (y = 0; y < 20; y++)
+        for (x = 0; x < 30; x++) {
+            const float *p = out->xy + ((size_t)y * 30 + x) * 2;
+            assert_true(fabsf(p[0] - ((float)x + 1.5f)) < 1e-4f);
+            assert_true(fabsf(p[1] - (float)y) < 1e-4f);
+        }
+    assert_int_equal(ft_map_compose(a, b, a), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_map_compose(NULL, b, out), FT_ERR_INVALID_ARG);
+    ft_map_destroy(a);
+    ft_map_destroy(b);
+    ft_map_destroy(out);
+    ft_map_destroy(id);
+}
+
+static void test_extend_and_nonfinite(void **state)
+{
+    ft_image *src = ft_test_gradient(16, 16, 3, 2), *dst = NULL;
+    ft_map *m = NULL;
+    ft_remap_opts o;
+    const uint8_t *p;
+    (void)state;
+    assert_int_equal(ft_map_create(16, 16, &m), FT_OK);
+    assert_int_equal(ft_image_create(16, 16, 3, &dst), FT_OK);
+    m->xy[0] = NAN;
+    m->xy[1] = 3.0f;
+    m->xy[2] = -50.0f;
+    m->xy[3] = 0.0f;
+    m->xy[4] = 15.0f;        /* the last column: exact, no read past the edge */
+    m->xy[5] = 15.0f;
+    ft_map_roi_add(m, 0, 0, 3, 1);
+    ft_remap_opts_init(&o);
+    o.extend = FT_EXTEND_BACKGROUND;
+    o.background[0] = 1;
+    o.background[1] = 2;
+    o.background[2] = 3;
+    assert_int_equal(ft_remap(src, m, &o, dst), FT_OK);
+    p = ft_image_px(dst, 0, 0);
+    assert_true(p[0] == 1 && p[1] == 2 && p[2] == 3);
+    p = ft_image_px(dst, 1, 0);
+    assert_true(p[0] == 1 && p[1] == 2 && p[2] == 3);
+    assert_memory_equal(ft_image_px(dst, 2, 0), ft_image_px(src, 15, 15), 3);
+    o.extend = FT_EXTEND_CLAMP;
+    assert_int_equal(ft_remap(src, m, &o, dst), FT_OK);
+    assert_memory_equal(ft_image_px(dst, 1, 0), ft_image_px(src, 0, 0), 3);
+    ft_map_destroy(m);
+    ft_image_destroy(src);
+    ft_image_destroy(dst);
+}
+
+static void test_errors(void **state)
+{
+    ft_image *src = ft_test_gradient(8, 8, 3, 2), *dst = NULL, *g = NULL;
+    ft_map *m = NULL;
+    (void)state;
+    assert_int_equal(ft_map_create(0, 8, &m), FT_ERR_INVALID_ARG);
+    assert_null(m);
+    assert_int_equal(ft_map_create(8, 8, &m), FT_OK);
+    assert_int_equal(ft_image_create(9, 8, 3, &dst), FT_OK);
+    assert_int_equal(ft_image_create(8, 8, 1, &g), FT_OK);
+    assert_int_equal(ft_remap(src, m, NULL, dst), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_remap(src, m, NULL, g), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_remap(src, m, NULL, src), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_remap(NULL, m, NULL, g), FT_ERR_INVALID_ARG);
+    ft_map_destroy(NULL);
+    ft_map_reset_roi(NULL);
+    ft_map_destroy(m);
+    ft_image_destroy(src);
+    ft_image_destroy(dst);
+    ft_image_destroy(g);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_identity),
+        cmocka_unit_test(test_fast_matches_reference),
+        cmocka_unit_test(test_threads_identical),
+        cmocka_unit_test(test_roi),
+        cmocka_unit_test(test_compose),
+        cmocka_unit_test(test_extend_and_nonfinite),
+        cmocka_unit_test(test_errors),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
