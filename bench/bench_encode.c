@@ -14,7 +14,11 @@
 #include <sys/stat.h>
 
 #include <gif_lib.h>
+#include <libavcodec/avcodec.h>
+#include <libavformat/avformat.h>
 #include <libimagequant.h>
+#include <libswscale/swscale.h>
+#include <webp/demux.h>
 
 #include "bench_common.h"
 #include "facetoon/facetoon.h"
@@ -78,6 +82,104 @@ static double gif_psnr(const char *path, ft_image **frames, int nf, int *nimg)
     }
     free(canvas);
     DGifCloseFile(g, &err);
+    return shown ? sum / shown : -1;
+}
+
+/* Mean PSNR of a video's decoded frames (BT.709 limited range back to
+ * RGB) against the input frames; *nimg = frames decoded. */
+static double video_psnr(const char *path, ft_image **frames, int nf, int *nimg)
+{
+    AVFormatContext *fc = NULL;
+    AVCodecContext *dc = NULL;
+    const AVCodec *codec = NULL;
+    AVPacket *pkt = av_packet_alloc();
+    AVFrame *fr = av_frame_alloc();
+    struct SwsContext *sws = NULL;
+    uint8_t *rgb = NULL;
+    double sum = 0;
+    int si, n = 0;
+    *nimg = 0;
+    if (avformat_open_input(&fc, path, NULL, NULL) < 0 ||
+        avformat_find_stream_info(fc, NULL) < 0 ||
+        (si = av_find_best_stream(fc, AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0)) < 0 ||
+        !(dc = avcodec_alloc_context3(codec)) ||
+        avcodec_parameters_to_context(dc, fc->streams[si]->codecpar) < 0 ||
+        avcodec_open2(dc, codec, NULL) < 0)
+        return -1;
+    rgb = malloc((size_t)dc->width * dc->height * 3);
+    for (;;) {
+        int eof = av_read_frame(fc, pkt) < 0;
+        if (!eof && pkt->stream_index != si) {
+            av_packet_unref(pkt);
+            continue;
+        }
+        avcodec_send_packet(dc, eof ? NULL : pkt);
+        av_packet_unref(pkt);
+        while (avcodec_receive_frame(dc, fr) >= 0) {
+            uint8_t *dst[4] = {rgb, NULL, NULL, NULL};
+            int ls[4] = {fr->width * 3, 0, 0, 0};
+            sws = sws_getCachedContext(sws, fr->width, fr->height, fr->format,
+                                       fr->width, fr->height, AV_PIX_FMT_RGB24,
+                                       SWS_BICUBIC | SWS_ACCURATE_RND |
+                                           SWS_FULL_CHR_H_INT,
+                                       NULL, NULL, NULL);
+            sws_setColorspaceDetails(sws, sws_getCoefficients(SWS_CS_ITU709), 0,
+                                     sws_getCoefficients(SWS_CS_DEFAULT), 1, 0,
+                                     1 << 16, 1 << 16);
+            sws_scale(sws, (const uint8_t *const *)fr->data, fr->linesize, 0,
+                      fr->height, dst, ls);
+            if (n < nf)
+                sum += psnr(rgb, fr->width * 3, frames[n]->data,
+                            frames[n]->stride, SIDE, SIDE, 3,
+                            frames[n]->channels);
+            n++;
+        }
+        if (eof)
+            break;
+    }
+    *nimg = n;
+    free(rgb);
+    sws_freeContext(sws);
+    av_frame_free(&fr);
+    av_packet_free(&pkt);
+    avcodec_free_context(&dc);
+    avformat_close_input(&fc);
+    return n ? sum / (n < nf ? n : nf) : -1;
+}
+
+static double webp_psnr(const char *path, ft_image **frames, int nf, int *nimg)
+{
+    uint8_t *buf;
+    size_t len;
+    WebPData data;
+    WebPAnimDecoderOptions o;
+    WebPAnimDecoder *dec;
+    double sum = 0;
+    int n = 0, shown = 0;
+    *nimg = 0;
+    if (ft_read_file(path, (size_t)1 << 30, &buf, &len) != FT_OK)
+        return -1;
+    data.bytes = buf;
+    data.size = len;
+    WebPAnimDecoderOptionsInit(&o);
+    o.color_mode = MODE_RGBA;
+    dec = WebPAnimDecoderNew(&data, &o);
+    while (dec && WebPAnimDecoderHasMoreFrames(dec)) {
+        uint8_t *px;
+        int ts;
+        if (!WebPAnimDecoderGetNext(dec, &px, &ts))
+            break;
+        /* a decoded frame ends at ts and stands for every input frame
+         * before it (the encoder merges identical neighbours) */
+        for (; shown < nf && shown * 40 < ts; shown++)
+            sum += psnr(px, SIDE * 4, frames[shown]->data,
+                        frames[shown]->stride, SIDE, SIDE, 4,
+                        frames[shown]->channels);
+        n++;
+    }
+    WebPAnimDecoderDelete(dec);
+    free(buf);
+    *nimg = n;
     return shown ? sum / shown : -1;
 }
 
@@ -276,6 +378,14 @@ int main(int argc, char **argv)
             double p = gif_psnr(out, frames, NF, &nimg);
             printf("  %-32s   mean PSNR %.2f dB over %d frames (%d GIF images)\n",
                    "", p, NF, nimg);
+        } else if (cases[i].f == FT_ANIM_MP4 || cases[i].f == FT_ANIM_WEBM) {
+            double p = video_psnr(out, frames, NF, &nimg);
+            printf("  %-32s   mean PSNR %.2f dB (%d frames decoded)\n", "", p,
+                   nimg);
+        } else if (cases[i].f == FT_ANIM_WEBP) {
+            double p = webp_psnr(out, frames, NF, &nimg);
+            printf("  %-32s   mean PSNR %.2f dB (%d frames decoded)\n", "", p,
+                   nimg);
         }
     }
     printf("single-frame quantisers on frame 0 (PSNR against the frame):\n");

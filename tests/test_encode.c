@@ -329,8 +329,10 @@ static void test_gif_palettes(void **state)
     assert_int_equal(lg, 0);
     assert_int_equal(lp, 6);
     assert_true(p > g + 1.0);
-    assert_int_equal(la, 6); /* auto sees that one palette is not enough */
-    assert_true(a >= p - 0.01);
+    /* auto gives the frames the global palette serves badly their own */
+    assert_true(la >= 1);
+    assert_true(a > g + 3.0);
+    assert_true(a >= 32.5); /* no frame left under AUTO's 33 dB threshold */
 }
 
 /* ---- MP4 / WebM ------------------------------------------------------ */

@@ -58,6 +58,14 @@ typedef struct {
     int n, cap;
     liq_attr *attr;
     liq_histogram *hist;           /* NULL in PER_FRAME mode */
+    /* Colour counts for the global palette: c0 = pixels of the first
+     * frame, c1 = changed pixels of the later ones. At finish the first
+     * frame weighs as many times as there are frames (it stays on screen
+     * where nothing changes); adding whole rectangles instead made the
+     * palette favour the moving region and cost 2 dB elsewhere. */
+    uint32_t *hkey;                /* 0 = empty, else 0x1000000 | rgb */
+    uint32_t *hc0, *hc1;
+    size_t hcap, hn;
 } ft__gif_state;
 
 typedef struct {
@@ -118,6 +126,9 @@ static void ft__gif_destroy(void *state)
     ft__free(s->pend);
     ft__free(s->shown);
     ft__free(s->spare);
+    ft__free(s->hkey);
+    ft__free(s->hc0);
+    ft__free(s->hc1);
     if (s->hist)
         liq_histogram_destroy(s->hist);
     if (s->attr)
@@ -184,6 +195,100 @@ static int ft__gif_diff_rect(const uint8_t *a, const uint8_t *b, int w, int h,
     return 1;
 }
 
+static int ft__gif_hash_grow(ft__gif_state *s)
+{
+    size_t ncap = s->hcap ? s->hcap * 2 : ((size_t)1 << 16), i;
+    uint32_t *k = ft__calloc(ncap, sizeof *k);
+    uint32_t *c0 = ft__alloc_array(ncap, sizeof *c0);
+    uint32_t *c1 = ft__alloc_array(ncap, sizeof *c1);
+    if (!k || !c0 || !c1) {
+        ft__free(k);
+        ft__free(c0);
+        ft__free(c1);
+        return 0;
+    }
+    for (i = 0; i < s->hcap; i++)
+        if (s->hkey[i]) {
+            size_t j = (s->hkey[i] * 2654435761u) & (ncap - 1);
+            while (k[j])
+                j = (j + 1) & (ncap - 1);
+            k[j] = s->hkey[i];
+            c0[j] = s->hc0[i];
+            c1[j] = s->hc1[i];
+        }
+    ft__free(s->hkey);
+    ft__free(s->hc0);
+    ft__free(s->hc1);
+    s->hkey = k;
+    s->hc0 = c0;
+    s->hc1 = c1;
+    s->hcap = ncap;
+    return 1;
+}
+
+/* Count the colours of px (w*h RGBA; only where mask is set, if given). */
+static int ft__gif_hash_add(ft__gif_state *s, const uint8_t *px,
+                            const uint8_t *mask, size_t n, int first)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        const uint8_t *p = px + 4 * i;
+        uint32_t key;
+        size_t j;
+        if (mask && !mask[i])
+            continue;
+        if (2 * (s->hn + 1) > s->hcap && !ft__gif_hash_grow(s))
+            return 0;
+        key = 0x1000000u | ((uint32_t)p[0] << 16) | ((uint32_t)p[1] << 8) | p[2];
+        j = (key * 2654435761u) & (s->hcap - 1);
+        while (s->hkey[j] && s->hkey[j] != key)
+            j = (j + 1) & (s->hcap - 1);
+        if (!s->hkey[j]) {
+            s->hkey[j] = key;
+            s->hc0[j] = s->hc1[j] = 0;
+            s->hn++;
+        }
+        if (first)
+            s->hc0[j]++;
+        else
+            s->hc1[j]++;
+    }
+    return 1;
+}
+
+/* Feed the counted colours to libimagequant. */
+static ft_status ft__gif_hash_to_liq(ft_anim_writer *w, ft__gif_state *s)
+{
+    liq_histogram_entry *e;
+    size_t i, k = 0;
+    liq_error le;
+    if (s->hn == 0)
+        return FT_OK;
+    if (s->hn > 0x7fffffff)
+        return FT_ERR_TOO_LARGE;
+    e = ft__alloc_array(s->hn, sizeof *e);
+    if (!e)
+        return FT_ERR_NOMEM;
+    for (i = 0; i < s->hcap; i++)
+        if (s->hkey[i]) {
+            uint64_t c = (uint64_t)s->hc0[i] * (uint64_t)s->n + s->hc1[i];
+            e[k].color.r = (unsigned char)(s->hkey[i] >> 16);
+            e[k].color.g = (unsigned char)(s->hkey[i] >> 8);
+            e[k].color.b = (unsigned char)s->hkey[i];
+            e[k].color.a = 255;
+            e[k].count = c > 0xffffffffu ? 0xffffffffu : (unsigned)c;
+            k++;
+        }
+    le = liq_histogram_add_colors(s->hist, s->attr, e, (int)k, 0);
+    ft__free(e);
+    if (le != LIQ_OK) {
+        ft__set_detail(w->detail, sizeof w->detail,
+                       "libimagequant histogram error %d", (int)le);
+        return le == LIQ_OUT_OF_MEMORY ? FT_ERR_NOMEM : FT_ERR_ENCODE;
+    }
+    return FT_OK;
+}
+
 /* The pending frame is shown for a while: store what it changes. */
 static ft_status ft__gif_confirm(ft_anim_writer *w, ft__gif_state *s)
 {
@@ -227,19 +332,11 @@ static ft_status ft__gif_confirm(ft_anim_writer *w, ft__gif_state *s)
                 m[x] = memcmp(p + 4 * x, q + 4 * x, 4) != 0;
         }
     }
-    if (s->hist) {
-        liq_image *im = liq_image_create_rgba(s->attr, e.px, e.w, e.h, 0);
-        liq_error le = im ? liq_histogram_add_image(s->hist, s->attr, im)
-                          : LIQ_OUT_OF_MEMORY;
-        if (im)
-            liq_image_destroy(im);
-        if (le != LIQ_OK) {
-            ft__free(e.px);
-            ft__free(e.mask);
-            ft__set_detail(w->detail, sizeof w->detail,
-                           "libimagequant histogram error %d", (int)le);
-            return le == LIQ_OUT_OF_MEMORY ? FT_ERR_NOMEM : FT_ERR_ENCODE;
-        }
+    if (s->hist && !ft__gif_hash_add(s, e.px, e.mask, (size_t)e.w * e.h,
+                                     s->n == 0)) {
+        ft__free(e.px);
+        ft__free(e.mask);
+        return FT_ERR_NOMEM;
     }
     s->fr[s->n++] = e;
     t = s->shown;
@@ -338,14 +435,20 @@ static ft_status ft__gif_put_frame(ft_anim_writer *w, GifFileType *gif,
     return FT_OK;
 }
 
-/* Our own remapping: libimagequant's costs a fixed ~35 ms per call on
- * 512x512 (it rebuilds its search structures and edge maps for every image),
- * which made the 50 rectangles of a 2 s animation cost more than the rest of
- * the encode. Nearest colour by squared RGB distance, memoised on a 6-bit
+/* Our own remapping: libimagequant's took 35 ms for a 512x512 frame and
+ * ~4 ms for each 190x110 changed rectangle (it rebuilds its search
+ * structures and edge maps for every image), more than the rest of the
+ * encode together. Nearest colour by squared RGB distance, memoised on a 7-bit
  * per channel grid, with serpentine Floyd-Steinberg error diffusion. */
-#define FT__GIF_CACHE (1 << 18)
+#ifndef FT__GIF_CBITS
+/* bits per channel of the memo grid: 7 measured +0.45 dB over 6 on the
+ * bench for +15% GIF time (nearest colour of the cell centre, +-1 level) */
+#define FT__GIF_CBITS 7
+#endif
+#define FT__GIF_CSHIFT (8 - FT__GIF_CBITS)
+#define FT__GIF_CACHE (1 << (3 * FT__GIF_CBITS))
 /* Dithering level 12/16 with the diffused error clamped to +-32 per channel:
- * full-strength Floyd-Steinberg cost 2.2 dB PSNR on the bench for no
+ * full-strength Floyd-Steinberg cost ~2 dB PSNR on the bench for no
  * visible gain over 0.75 (libimagequant's own remap also damps its error). */
 #ifndef FT__GIF_DITHER_NUM
 #define FT__GIF_DITHER_NUM 12
@@ -371,13 +474,15 @@ static void ft__gif_pal_set(ft__gif_pal *p, const liq_palette *lp)
 
 static inline int ft__gif_nearest(ft__gif_pal *p, int r, int g, int b)
 {
-    int key = ((r >> 2) << 12) | ((g >> 2) << 6) | (b >> 2), i, best = 0;
-    int cr, cg, cb, bd = 1 << 30;
+    int key = ((r >> FT__GIF_CSHIFT) << (2 * FT__GIF_CBITS)) |
+              ((g >> FT__GIF_CSHIFT) << FT__GIF_CBITS) | (b >> FT__GIF_CSHIFT);
+    int i, best = 0, cr, cg, cb, bd = 1 << 30;
+    const int cm = (1 << FT__GIF_CSHIFT) - 1, half = (1 << FT__GIF_CSHIFT) / 2;
     if (p->cache[key] != 255)
         return p->cache[key];
-    cr = (r & ~3) | 2;
-    cg = (g & ~3) | 2;
-    cb = (b & ~3) | 2;
+    cr = (r & ~cm) | half;
+    cg = (g & ~cm) | half;
+    cb = (b & ~cm) | half;
     for (i = 0; i < p->n; i++) {
         int dr = p->rgb[i][0] - cr, dg = p->rgb[i][1] - cg,
             db = p->rgb[i][2] - cb;
@@ -545,6 +650,10 @@ static ft_status ft__gif_finish(ft_anim_writer *w, void *state,
     /* 2. The global palette. */
     st = FT_ERR_ENCODE;
     if (s->hist) {
+        st = ft__gif_hash_to_liq(w, s);
+        if (st != FT_OK)
+            goto out;
+        st = FT_ERR_ENCODE;
         if (liq_histogram_quantize(s->hist, s->attr, &global) != LIQ_OK) {
             ft__set_detail(w->detail, sizeof w->detail,
                            "libimagequant could not build a palette");
