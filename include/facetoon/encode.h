@@ -78,9 +78,12 @@ const char *ft_anim_format_extension(ft_anim_format f);
 /* 1 when finish accepts "-" (stdout) for this format. */
 int ft_anim_format_supports_stdout(ft_anim_format f);
 
-/* GIF palette choice. AUTO: one global palette when libimagequant reaches
- * the requested quality with it over all frames, else one palette per frame
- * (each frame's changed rectangle gets its own local colour table). */
+/* GIF palette choice. GLOBAL: one palette for the animation (from the
+ * time-weighted colours of all frames). PER_FRAME: each frame's changed
+ * rectangle gets its own local colour table (best PSNR, ~1.5x the time).
+ * AUTO: global, and a frame the global palette renders below 33 dB PSNR
+ * gets its own palette when that cuts its error by 30% (frames of unlike
+ * colours; a face animation stays global). */
 typedef enum ft_gif_palette {
     FT_GIF_PALETTE_AUTO = 0,
     FT_GIF_PALETTE_GLOBAL,

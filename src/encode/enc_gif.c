@@ -1,22 +1,23 @@
 /* GIF through giflib, with libimagequant palettes and Floyd-Steinberg
  * dithering.
  *
- * Frames are kept (packed RGBA) until finish, because one global palette
- * needs the colours of every frame. Then:
- *  - delays: frame i starts at round(ts_i / 10) centiseconds and ends where
- *    the next starts (the last at round(end / 10)), so rounding never
- *    accumulates; a frame with a 0 cs delay is never shown and is dropped,
- *    and a frame identical to the one before extends it;
- *  - palette: GLOBAL = one libimagequant histogram over all frames, one
- *    palette; PER_FRAME = a palette per frame (a local colour table);
- *    AUTO = global unless its quality falls more than FT__GIF_AUTO_SLACK
- *    points below what a frame's own palette reaches (first and last frame
- *    measured), then per frame;
- *  - frames after the first store only the bounding rectangle of the
- *    pixels that changed; inside it the pixels that did not change are the
- *    transparent index (disposal "do not dispose"), so they keep showing
- *    the earlier quantised colour and static areas do not flicker with the
- *    dither pattern.
+ * add() stores each frame as the bounding rectangle of the pixels that
+ * changed since the frame on screen before it (the whole canvas for the
+ * first), with a mask of which pixels changed, and counts its colours.
+ * Delays: a frame starts at round(ts / 10) centiseconds and ends where the
+ * next starts (the last at round(end / 10)), so rounding never accumulates;
+ * a frame whose start equals the next one's is never on screen and is
+ * dropped, and a frame identical to the one shown extends it.
+ * finish():
+ *  - palette: GLOBAL = one palette from the time-weighted colour counts of
+ *    all frames; PER_FRAME = libimagequant palette per frame rectangle (a
+ *    local colour table); AUTO = global, except that a frame whose changed
+ *    pixels come out worse than 33 dB with it gets its own palette when that
+ *    cuts the error by 30%;
+ *  - remap: our own serpentine Floyd-Steinberg (below);
+ *  - inside each later rectangle the unchanged pixels are the transparent
+ *    index (disposal "do not dispose"): they keep showing the earlier
+ *    quantised colour, so static areas never flicker with the dither.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <stdbool.h>
