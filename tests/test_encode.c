@@ -645,6 +645,7 @@ static void test_invalid(void **state)
     two = *fr;
     two.channels = 2;
     assert_int_equal(ft_anim_writer_add(wr, &two, 0), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_anim_writer_add(wr, fr, 2000000000), FT_ERR_RANGE);
     assert_int_equal(ft_anim_writer_add(wr, fr, 100), FT_OK);
     assert_int_equal(ft_anim_writer_add(wr, fr, 100), FT_ERR_INVALID_ARG);
     assert_int_equal(ft_anim_writer_add(wr, fr, 50), FT_ERR_INVALID_ARG);

@@ -113,8 +113,8 @@ FT_NODISCARD ft_status ft_anim_writer_create(int width, int height,
                                              const ft_anim_opts *opts,
                                              ft_anim_writer **out);
 /* Add a frame (grey, RGB or RGBA, the writer's size; any stride) shown
- * from timestamp_ms. Timestamps start anywhere >= 0 and must strictly
- * increase. The frame is copied or encoded at once: the caller may reuse it.
+ * from timestamp_ms. Timestamps start anywhere >= 0, must strictly
+ * increase and stay <= 1e9 ms (FT_ERR_RANGE beyond). The frame is copied or encoded at once: the caller may reuse it.
  * Errors: FT_ERR_INVALID_ARG (size, channels, timestamp order),
  * FT_ERR_ENCODE, FT_ERR_NOMEM; after a failure the writer refuses further
  * frames and finish. */

@@ -9,6 +9,9 @@
 #include "../core/ft_internal.h"
 #include "encode_internal.h"
 
+/* Timestamps up to ~11.6 days: keeps every centisecond/pts sum in int. */
+#define FT__ENC_MAX_MS 1000000000
+
 static const struct {
     ft_anim_format f;
     const char *name, *ext;
@@ -226,6 +229,12 @@ ft_status ft_anim_writer_add(ft_anim_writer *w, const ft_image *frame,
                        w->height);
         return FT_ERR_INVALID_ARG;
     }
+    if (timestamp_ms > FT__ENC_MAX_MS) {
+        ft__set_detail(w->detail, sizeof w->detail,
+                       "timestamp %d ms is over the %d ms limit", timestamp_ms,
+                       FT__ENC_MAX_MS);
+        return FT_ERR_RANGE;
+    }
     if (timestamp_ms < 0 ||
         (w->nframes > 0 && timestamp_ms <= w->ts[w->nframes - 1])) {
         ft__set_detail(w->detail, sizeof w->detail,
@@ -285,7 +294,7 @@ ft_status ft_anim_writer_finish(ft_anim_writer *w, const char *path, int end_ms)
         ft__set_detail(w->detail, sizeof w->detail, "no frames were added");
         return FT_ERR_INVALID_ARG;
     }
-    if (end_ms <= w->ts[w->nframes - 1]) {
+    if (end_ms <= w->ts[w->nframes - 1] || end_ms > FT__ENC_MAX_MS + 1000) {
         ft__set_detail(w->detail, sizeof w->detail,
                        "end %d ms is not after the last frame (%d ms)", end_ms,
                        w->ts[w->nframes - 1]);
