@@ -160,6 +160,55 @@ static void test_trapezoid_near_edge(void **state)
     ft_map_destroy(m);
 }
 
+static void test_rotated_face(void **state)
+{
+    /* a face rolled by 20 degrees: the trapezoid follows the face's axis,
+     * stays injective and leaves the frame edges alone */
+    ft_landmarks face, mean, rf, rm, out;
+    ft_caricature_opts o;
+    ft_map *m;
+    const double a = 20.0 * 3.14159265358979 / 180.0;
+    double ang0, ang1, w0, w1;
+    int i, y;
+    (void)state;
+    make_face(&face, &mean);
+    for (i = 0; i < FT_NLANDMARKS; i++) {
+        double dx = face.pt[i].x - 100.0, dy = face.pt[i].y - 105.0;
+        double mx = mean.pt[i].x - 100.0, my = mean.pt[i].y - 105.0;
+        rf.pt[i].x = (float)(100.0 + dx * cos(a) - dy * sin(a));
+        rf.pt[i].y = (float)(105.0 + dx * sin(a) + dy * cos(a));
+        rm.pt[i].x = (float)(100.0 + mx * cos(a) - my * sin(a));
+        rm.pt[i].y = (float)(105.0 + mx * sin(a) + my * cos(a));
+    }
+    assert_int_equal(ft_map_create(W, H, &m), FT_OK);
+    ft_caricature_opts_init(&o);
+    o.trapezoid = FT_TRAPEZOID_INVERTED;
+    o.trapezoid_amount = 0.8f;
+    o.exaggerate = 1.8f;
+    assert_int_equal(ft_caricature_build(&rf, &rm, &o, m, &out), FT_OK);
+    assert_true(min_jacobian(m) > 0.0);
+    for (y = 0; y < H; y++) {
+        assert_float_equal(at(m, 0, y)[0], 0.0f, 1e-3);
+        assert_float_equal(at(m, W - 1, y)[0], (float)(W - 1), 1e-3);
+    }
+    for (i = 0; i < FT_NLANDMARKS; i++) {
+        int px = (int)floorf(out.pt[i].x + 0.5f), py = (int)floorf(out.pt[i].y + 0.5f);
+        assert_float_equal(at(m, px, py)[0], rf.pt[i].x, 3.0);
+        assert_float_equal(at(m, px, py)[1], rf.pt[i].y, 3.0);
+    }
+    /* wide top: the brows spread along the (rotated) eye line */
+    o.exaggerate = 1.0f;
+    assert_int_equal(ft_caricature_build(&rf, NULL, &o, m, &out), FT_OK);
+    w0 = hypot(rf.pt[26].x - rf.pt[17].x, rf.pt[26].y - rf.pt[17].y);
+    w1 = hypot(out.pt[26].x - out.pt[17].x, out.pt[26].y - out.pt[17].y);
+    ang0 = atan2(rf.pt[26].y - rf.pt[17].y, rf.pt[26].x - rf.pt[17].x);
+    ang1 = atan2(out.pt[26].y - out.pt[17].y, out.pt[26].x - out.pt[17].x);
+    assert_true(w1 > w0 + 5.0);
+    assert_float_equal(ang1, ang0, 0.02);
+    assert_true(min_jacobian(m) > 0.0);
+    ft_map_destroy(m);
+}
+
 static void test_brennan_points(void **state)
 {
     ft_landmarks face, mean, out, pk;
@@ -341,6 +390,7 @@ int main(void)
         cmocka_unit_test(test_identity),
         cmocka_unit_test(test_trapezoid_injective),
         cmocka_unit_test(test_trapezoid_near_edge),
+        cmocka_unit_test(test_rotated_face),
         cmocka_unit_test(test_brennan_points),
         cmocka_unit_test(test_brennan_linear),
         cmocka_unit_test(test_pixels_follow),

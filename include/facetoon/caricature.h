@@ -29,19 +29,21 @@
  *    coincident); they follow the mesh. If a triangle would flip, the
  *    displacement of its vertices is reduced until none does.
  *
- *  T (trapezoid): in the face frame (u, v) = ((x - cx) / hw, (y - cy) / hh)
- *    of the face rectangle (landmark box extended up over the forehead), each
- *    row is scaled horizontally by s(v), linear in v from the top edge to the
- *    bottom edge of the rectangle:
+ *  T (trapezoid): in the face frame (u, v) of the face rectangle (landmark
+ *    box extended up over the forehead; u along the line through the eye
+ *    centres, so a rolled face keeps its own axis; v towards the chin; both
+ *    in face half-sizes hw, hh), each line of constant v is scaled along u by
+ *    s(v), linear in v from the top edge to the bottom edge of the rectangle:
  *        upright  (narrow top):  stretch: s = 1 at the top, 1 + a at the bottom
  *                                shrink:  s = 1/(1 + a) at the top, 1 at the bottom
  *        inverted (wide top):    the same with top and bottom exchanged
- *    The backward map is closed-form: x_src = cx + hw * F_v(u), y_src = y,
+ *    The backward map is closed-form: src = c + hw F_v(u) e_u + hh v e_v,
  *    F_v(u) = u + (q(v) - 1) h(u),  q = 1/s blended to 1 outside the
  *    rectangle, h(u) = u inside |u| <= 1 falling (C1 cubic) to 0 at the
  *    falloff margin; F_v is strictly increasing in u (the amount is limited
  *    where the margin to the frame edge is too short to guarantee it), so T
- *    is a bijection that is the identity at the frame edges.
+ *    is a bijection, and the margins end inside the frame's left and right
+ *    edges, where the map is the identity.
  *
  * With exaggerate = 1 and trapezoid_amount = 0 (or FT_TRAPEZOID_NONE) the map
  * is the identity with an empty ROI: ft_remap returns the input pixel for

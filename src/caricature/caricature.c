@@ -210,29 +210,56 @@ static double ft__orient(const double *px, const double *py, const int *v)
 
 typedef struct ft__frame {
     double cx, cy, hw, hh;          /* face rectangle: centre, half sizes */
+    double ca, sa;                  /* its x axis (along the eyes): cos, sin */
 } ft__frame;
 
+/* The face rectangle in the face's own frame: x along the line through the
+ * eye centres (roll up to +-45 degrees), y towards the chin. */
 static int ft__face_frame(const ft_landmarks *f, ft__frame *fr)
 {
     double minx = 1e30, maxx = -1e30, miny = 1e30, maxy = -1e30, top;
+    double ex[2] = {0, 0}, ey[2] = {0, 0}, ang, ox = 0, oy = 0, qx, qy;
     int i;
     for (i = 0; i < FT_NLANDMARKS; i++) {
         double x = f->pt[i].x, y = f->pt[i].y;
         if (!isfinite(x) || !isfinite(y))
             return 0;
-        minx = x < minx ? x : minx;
-        maxx = x > maxx ? x : maxx;
-        miny = y < miny ? y : miny;
-        maxy = y > maxy ? y : maxy;
+        ox += x / FT_NLANDMARKS;
+        oy += y / FT_NLANDMARKS;
+    }
+    for (i = 0; i < 6; i++) {
+        ex[0] += f->pt[36 + i].x / 6.0;
+        ey[0] += f->pt[36 + i].y / 6.0;
+        ex[1] += f->pt[42 + i].x / 6.0;
+        ey[1] += f->pt[42 + i].y / 6.0;
+    }
+    ang = atan2(ey[1] - ey[0], ex[1] - ex[0]);
+    if (!(fabs(ang) <= 0.7853981633974483))
+        ang = 0.0; /* eyes swapped or degenerate: use the image axes */
+    fr->ca = cos(ang);
+    fr->sa = sin(ang);
+    if (ang == 0.0) {
+        fr->ca = 1.0;
+        fr->sa = 0.0;
+    }
+    for (i = 0; i < FT_NLANDMARKS; i++) {
+        double dx = f->pt[i].x - ox, dy = f->pt[i].y - oy;
+        double u = dx * fr->ca + dy * fr->sa, v = -dx * fr->sa + dy * fr->ca;
+        minx = u < minx ? u : minx;
+        maxx = u > maxx ? u : maxx;
+        miny = v < miny ? v : miny;
+        maxy = v > maxy ? v : maxy;
     }
     if (maxx - minx < 4.0 || maxy - miny < 4.0)
         return 0;
     /* the landmarks stop at the brows: the forehead adds about half the
      * brow-to-chin height */
     top = miny - 0.45 * (maxy - miny);
-    fr->cx = 0.5 * (minx + maxx);
+    qx = 0.5 * (minx + maxx);
+    qy = 0.5 * (top + maxy);
+    fr->cx = ox + qx * fr->ca - qy * fr->sa;
+    fr->cy = oy + qx * fr->sa + qy * fr->ca;
     fr->hw = 0.5 * (maxx - minx);
-    fr->cy = 0.5 * (top + maxy);
     fr->hh = 0.5 * (maxy - top);
     return 1;
 }
@@ -458,12 +485,22 @@ static double ft__clampd(double v, double lo, double hi)
     return v < lo ? lo : (v > hi ? hi : v);
 }
 
+/* Corner c (0..3) of the falloff rectangle in image coordinates. */
+static void ft__trap_corner(const ft__trap *T, int c, double *x, double *y)
+{
+    const ft__frame *f = &T->fr;
+    double u = (c & 1) ? f->hw * (1.0 + T->m_right) : -f->hw * (1.0 + T->m_left);
+    double v = (c & 2) ? f->hh * (1.0 + T->m_bot) : -f->hh * (1.0 + T->m_top);
+    *x = f->cx + u * f->ca - v * f->sa;
+    *y = f->cy + u * f->sa + v * f->ca;
+}
+
 static void ft__trap_setup(const ft_caricature_opts *o, const ft__frame *fr,
                            int W, int H, ft__trap *T)
 {
     double a = o->trapezoid_amount, s_small, s_big, qmax = 1.0, qmin = 1.0;
     double hmin = 0.0, fall = o->falloff;
-    int y, i;
+    int i, it;
     T->fr = *fr;
     /* forward horizontal scale at the top and bottom of the face */
     if (o->trapezoid_shrink) {
@@ -480,11 +517,38 @@ static void ft__trap_setup(const ft_caricature_opts *o, const ft__frame *fr,
         T->q_top = 1.0 / s_big;
         T->q_bot = 1.0 / s_small;
     }
-    /* margins end at the frame edge where the frame is closer */
-    T->m_left = ft__clampd((fr->cx - fr->hw) / fr->hw, 0.2, fall);
-    T->m_right = ft__clampd((W - 1 - fr->cx - fr->hw) / fr->hw, 0.2, fall);
-    T->m_top = ft__clampd((fr->cy - fr->hh) / fr->hh, 0.2, fall);
-    T->m_bot = ft__clampd((H - 1 - fr->cy - fr->hh) / fr->hh, 0.2, fall);
+    /* margins: the falloff must end inside the frame's left and right
+     * edges, so that no sample leaves the frame there (the displacement is
+     * along the face's x axis; at the top and bottom edges of an upright
+     * face it runs along the edge) */
+    T->m_left = T->m_right = T->m_top = T->m_bot = fall;
+    if (fr->sa == 0.0) { /* upright face: exact */
+        T->m_left = ft__clampd((fr->cx - fr->hw) / fr->hw, 0.2, fall);
+        T->m_right = ft__clampd((W - 1 - fr->cx - fr->hw) / fr->hw, 0.2, fall);
+        T->m_top = ft__clampd((fr->cy - fr->hh) / fr->hh, 0.2, fall);
+        T->m_bot = ft__clampd((H - 1 - fr->cy - fr->hh) / fr->hh, 0.2, fall);
+    } else {
+        for (it = 0; it < 400; it++) {
+            int out = 0, c;
+            for (c = 0; c < 4; c++) {
+                double x, y;
+                ft__trap_corner(T, c, &x, &y);
+                if (x >= 0.0 && x <= W - 1.0)
+                    continue;
+                if (c & 1)
+                    T->m_right = fmax(0.2, T->m_right * 0.98);
+                else
+                    T->m_left = fmax(0.2, T->m_left * 0.98);
+                if (c & 2)
+                    T->m_bot = fmax(0.2, T->m_bot * 0.98);
+                else
+                    T->m_top = fmax(0.2, T->m_top * 0.98);
+                out = 1;
+            }
+            if (!out)
+                break;
+        }
+    }
     T->scale = 1.0;
     /* injectivity: F'(u) = 1 + (q - 1) h'(u) > 0 with h' in [hmin, 1] */
     for (i = 0; i <= 400; i++) {
@@ -495,8 +559,9 @@ static void ft__trap_setup(const ft_caricature_opts *o, const ft__frame *fr,
         ft__h(u, T->m_left, T->m_right, &d);
         hmin = d < hmin ? d : hmin;
     }
-    for (y = -1; y <= H; y++) {
-        double q = ft__q(T, (y - fr->cy) / fr->hh);
+    for (i = 0; i <= 2000; i++) {
+        double v = -1.0 - T->m_top + (2.0 + T->m_top + T->m_bot) * i / 2000.0;
+        double q = ft__q(T, v);
         qmax = q > qmax ? q : qmax;
         qmin = q < qmin ? q : qmin;
     }
@@ -507,28 +572,66 @@ static void ft__trap_setup(const ft_caricature_opts *o, const ft__frame *fr,
         T->scale = fmin(T->scale, 0.9 / (1.0 - qmin));
 }
 
-/* Backward: output (x, y) -> source x (y unchanged). */
-static double ft__trap_back(const ft__trap *T, double x, double y)
+/* Image point -> face frame (u, v), in face half-sizes. */
+static void ft__trap_uv(const ft__trap *T, double x, double y, double *u, double *v)
 {
-    double u = (x - T->fr.cx) / T->fr.hw, v = (y - T->fr.cy) / T->fr.hh;
-    double q = ft__q(T, v);
-    return T->fr.cx + T->fr.hw * (u + (q - 1.0) * ft__h(u, T->m_left, T->m_right, NULL));
+    double dx = x - T->fr.cx, dy = y - T->fr.cy;
+    *u = (dx * T->fr.ca + dy * T->fr.sa) / T->fr.hw;
+    *v = (-dx * T->fr.sa + dy * T->fr.ca) / T->fr.hh;
 }
 
-/* Forward: source (x, y) -> output x, by bisection on the monotone F. */
-static double ft__trap_fwd(const ft__trap *T, double x, double y)
+static void ft__trap_xy(const ft__trap *T, double u, double v, double *x, double *y)
 {
-    double lo = x - 4.0 * T->fr.hw * (2.0 + T->m_left + T->m_right);
-    double hi = x + 4.0 * T->fr.hw * (2.0 + T->m_left + T->m_right);
+    double a = u * T->fr.hw, b = v * T->fr.hh;
+    *x = T->fr.cx + a * T->fr.ca - b * T->fr.sa;
+    *y = T->fr.cy + a * T->fr.sa + b * T->fr.ca;
+}
+
+static double ft__trap_F(const ft__trap *T, double u, double v)
+{
+    return u + (ft__q(T, v) - 1.0) * ft__h(u, T->m_left, T->m_right, NULL);
+}
+
+/* Backward: output (x, y) -> source (sx, sy). Upright faces keep y
+ * exactly. */
+static void ft__trap_back(const ft__trap *T, double x, double y, double *sx,
+                          double *sy)
+{
+    double u, v;
+    if (T->fr.sa == 0.0) {
+        u = (x - T->fr.cx) / T->fr.hw;
+        v = (y - T->fr.cy) / T->fr.hh;
+        *sx = T->fr.cx + T->fr.hw * ft__trap_F(T, u, v);
+        *sy = y;
+        return;
+    }
+    ft__trap_uv(T, x, y, &u, &v);
+    ft__trap_xy(T, ft__trap_F(T, u, v), v, sx, sy);
+}
+
+/* Forward: source point -> output point, by bisection on the monotone F
+ * along the face's x axis. */
+static void ft__trap_fwd(const ft__trap *T, double x, double y, double *ox,
+                         double *oy)
+{
+    double u, v, lo, hi, span = 4.0 * (2.0 + T->m_left + T->m_right);
     int i;
+    ft__trap_uv(T, x, y, &u, &v);
+    lo = u - span;
+    hi = u + span;
     for (i = 0; i < 80; i++) {
         double mid = 0.5 * (lo + hi);
-        if (ft__trap_back(T, mid, y) < x)
+        if (ft__trap_F(T, mid, v) < u)
             lo = mid;
         else
             hi = mid;
     }
-    return 0.5 * (lo + hi);
+    if (T->fr.sa == 0.0) {
+        *ox = T->fr.cx + T->fr.hw * 0.5 * (lo + hi);
+        *oy = y;
+        return;
+    }
+    ft__trap_xy(T, 0.5 * (lo + hi), v, ox, oy);
 }
 
 /* Bilinear sample of the displacement of map b at (x, y) (clamped). */
@@ -678,14 +781,21 @@ ft_status ft_caricature_build(const ft_landmarks *face,
         ft__trap T;
         int x0, x1, y0, y1;
         ft__trap_setup(opts, &fr, W, H, &T);
-        x0 = (int)floor(fr.cx - fr.hw * (1.0 + T.m_left)) - 1;
-        x1 = (int)ceil(fr.cx + fr.hw * (1.0 + T.m_right)) + 2;
-        y0 = (int)floor(fr.cy - fr.hh * (1.0 + T.m_top)) - 1;
-        y1 = (int)ceil(fr.cy + fr.hh * (1.0 + T.m_bot)) + 2;
-        x0 = ft__clampi(x0, 0, W);
-        x1 = ft__clampi(x1, 0, W);
-        y0 = ft__clampi(y0, 0, H);
-        y1 = ft__clampi(y1, 0, H);
+        {
+            double bx0 = 1e30, by0 = 1e30, bx1 = -1e30, by1 = -1e30, cx, cy;
+            int c;
+            for (c = 0; c < 4; c++) {
+                ft__trap_corner(&T, c, &cx, &cy);
+                bx0 = fmin(bx0, cx);
+                by0 = fmin(by0, cy);
+                bx1 = fmax(bx1, cx);
+                by1 = fmax(by1, cy);
+            }
+            x0 = ft__clampi((int)fmax(-1.0, floor(bx0) - 1), 0, W);
+            x1 = ft__clampi((int)fmin(W + 1.0, ceil(bx1) + 2), 0, W);
+            y0 = ft__clampi((int)fmax(-1.0, floor(by0) - 1), 0, H);
+            y1 = ft__clampi((int)fmin(H + 1.0, ceil(by1) + 2), 0, H);
+        }
         if (bmap) {
             /* the Brennan map's ROI joins T's */
             ft_map_roi_add(map, bmap->roi_x0, bmap->roi_y0, bmap->roi_x1,
@@ -697,16 +807,21 @@ ft_status ft_caricature_build(const ft_landmarks *face,
         }
         for (y = y0; y < y1; y++)
             for (x = x0; x < x1; x++) {
-                double zx = ft__trap_back(&T, x, y), zy = y, ddx = 0, ddy = 0;
+                double zx, zy, ddx = 0, ddy = 0;
                 float *p = map->xy + ((size_t)y * W + x) * 2;
+                ft__trap_back(&T, x, y, &zx, &zy);
                 if (bmap)
                     ft__disp_at(bmap, zx, zy, &ddx, &ddy);
                 p[0] = (float)(zx + ddx);
                 p[1] = (float)(zy + ddy);
             }
         ft_map_roi_add(map, x0, y0, x1, y1);
-        for (i = 0; i < FT_NLANDMARKS; i++)
-            pts.pt[i].x = (float)ft__trap_fwd(&T, pts.pt[i].x, pts.pt[i].y);
+        for (i = 0; i < FT_NLANDMARKS; i++) {
+            double ox, oy;
+            ft__trap_fwd(&T, pts.pt[i].x, pts.pt[i].y, &ox, &oy);
+            pts.pt[i].x = (float)ox;
+            pts.pt[i].y = (float)oy;
+        }
         ft_map_destroy(bmap);
     }
     if (out_points)
