@@ -67,6 +67,8 @@ static int leftovers(void)
     return n;
 }
 
+static int g_threads = 1; /* encoder threads used by write_anim */
+
 static ft_status write_anim(ft_anim_format f, const char *path, int quality,
                             int loop, int palette, int w, int h, int channels,
                             int nf, const int *ts, int end)
@@ -80,7 +82,7 @@ static ft_status write_anim(ft_anim_format f, const char *path, int quality,
     o.quality = quality;
     o.loop_count = loop;
     o.gif_palette = palette;
-    o.threads = 1;
+    o.threads = g_threads;
     st = ft_anim_writer_create(w, h, &o, &wr);
     if (st != FT_OK)
         return st;
@@ -534,9 +536,12 @@ static void test_png_frames(void **state)
     FILE *fp;
     (void)state;
     path_in_tmp(dir, sizeof dir, "frames/");
-    for (i = 0; i < 2; i++) /* the second run replaces the first set */
+    for (i = 0; i < 2; i++) { /* the second run replaces the first set */
+        g_threads = i ? 3 : 1;  /* 3: frames encoded 3 at a time, 3+3+3+1 */
         assert_int_equal(write_anim(FT_ANIM_PNG_FRAMES, dir, 80, 0, 0, W, H, 3,
                                     NF, NULL, 0), FT_OK);
+    }
+    g_threads = 1;
     for (i = 0; i < NF; i++) {
         ft_image *im = NULL, *ref = scene(W, H, 3, i);
         snprintf(f, sizeof f, "%sframe_%05d.png", dir, i);

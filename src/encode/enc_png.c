@@ -4,6 +4,7 @@
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,29 +14,65 @@
 #include "../core/ft_internal.h"
 #include "encode_internal.h"
 
+/* Frames are PNG-encoded as they come, `threads` at a time: copies wait
+ * in pend[] until there is one per thread, then all are encoded at once
+ * (PNG encoding is most of this format's time). */
 typedef struct {
-    uint8_t **buf;
+    uint8_t **buf;        /* encoded frames */
     size_t *len;
     int n, cap;
+    int threads;
+    ft_image **pend;      /* copies waiting to be encoded */
+    int npend;
 } ft__png_state;
+
+typedef struct {
+    const ft_image *img;
+    uint8_t *buf;
+    size_t len;
+    ft_status st;
+} ft__png_job;
+
+static void *ft__png_job_run(void *arg)
+{
+    ft__png_job *j = arg;
+    j->st = ft_image_encode_png(j->img, &j->buf, &j->len);
+    return NULL;
+}
 
 static ft_status ft__png_create(ft_anim_writer *w, void **state)
 {
-    (void)w;
-    *state = ft__calloc(1, sizeof(ft__png_state));
-    return *state ? FT_OK : FT_ERR_NOMEM;
+    ft__png_state *s = ft__calloc(1, sizeof *s);
+    if (!s)
+        return FT_ERR_NOMEM;
+    s->threads = ft__enc_threads(w->opts.threads);
+    s->pend = ft__calloc((size_t)s->threads, sizeof *s->pend);
+    if (!s->pend) {
+        ft__free(s);
+        return FT_ERR_NOMEM;
+    }
+    *state = s;
+    return FT_OK;
 }
 
-static ft_status ft__png_add(ft_anim_writer *w, void *state,
-                             const ft_image *frame, int ts)
+/* Encode the waiting copies (in parallel) and append them in order. */
+static ft_status ft__png_flush(ft_anim_writer *w, ft__png_state *s)
 {
-    ft__png_state *s = state;
-    ft_status st;
-    (void)ts;
-    if (s->n == s->cap) {
+    ft__png_job job[16];
+    pthread_t tid[16];
+    int started[16] = {0};
+    int i;
+    ft_status st = FT_OK;
+
+    if (s->npend == 0)
+        return FT_OK;
+    if (s->n + s->npend > s->cap) {
         int ncap = s->cap ? s->cap * 2 : 64;
-        uint8_t **nb = ft__realloc(s->buf, (size_t)ncap * sizeof *nb);
+        uint8_t **nb;
         size_t *nl;
+        while (ncap < s->n + s->npend)
+            ncap *= 2;
+        nb = ft__realloc(s->buf, (size_t)ncap * sizeof *nb);
         if (!nb)
             return FT_ERR_NOMEM;
         s->buf = nb;
@@ -45,14 +82,58 @@ static ft_status ft__png_add(ft_anim_writer *w, void *state,
         s->len = nl;
         s->cap = ncap;
     }
-    st = ft_image_encode_png(frame, &s->buf[s->n], &s->len[s->n]);
+    for (i = 0; i < s->npend; i++) {
+        job[i].img = s->pend[i];
+        job[i].buf = NULL;
+        job[i].len = 0;
+        job[i].st = FT_ERR_INTERNAL;
+    }
+    for (i = 1; i < s->npend; i++)
+        started[i] = pthread_create(&tid[i], NULL, ft__png_job_run, &job[i]) == 0;
+    ft__png_job_run(&job[0]);
+    for (i = 1; i < s->npend; i++) {
+        if (started[i])
+            pthread_join(tid[i], NULL);
+        else
+            ft__png_job_run(&job[i]); /* no thread: do it here */
+    }
+    for (i = 0; i < s->npend; i++) {
+        if (job[i].st != FT_OK && st == FT_OK) {
+            st = job[i].st;
+            ft__set_detail(w->detail, sizeof w->detail, "PNG encoding: %s",
+                           ft_strerror(st));
+        }
+        if (st == FT_OK) {
+            s->buf[s->n] = job[i].buf;
+            s->len[s->n] = job[i].len;
+            s->n++;
+        } else {
+            free(job[i].buf);
+        }
+        ft_image_destroy(s->pend[i]);
+        s->pend[i] = NULL;
+    }
+    s->npend = 0;
+    return st;
+}
+
+static ft_status ft__png_add(ft_anim_writer *w, void *state,
+                             const ft_image *frame, int ts)
+{
+    ft__png_state *s = state;
+    ft_image *copy = NULL;
+    ft_status st;
+    (void)ts;
+    st = ft_image_create(frame->width, frame->height, frame->channels, &copy);
+    if (st != FT_OK)
+        return st;
+    st = ft_image_copy_pixels(frame, copy);
     if (st != FT_OK) {
-        ft__set_detail(w->detail, sizeof w->detail, "PNG encoding: %s",
-                       ft_strerror(st));
+        ft_image_destroy(copy);
         return st;
     }
-    s->n++;
-    return FT_OK;
+    s->pend[s->npend++] = copy;
+    return s->npend == s->threads ? ft__png_flush(w, s) : FT_OK;
 }
 
 static int ft__is_frame_name(const char *n)
@@ -137,6 +218,10 @@ static ft_status ft__png_finish(ft_anim_writer *w, void *state,
     (void)ts;
     (void)end;
 
+    st = ft__png_flush(w, s);
+    if (st != FT_OK)
+        return st;
+    st = FT_ERR_IO;
     dl = strlen(path);
     while (dl > 1 && path[dl - 1] == '/')
         dl--;
@@ -219,6 +304,9 @@ static void ft__png_destroy(void *state)
     int i;
     for (i = 0; i < s->n; i++)
         free(s->buf[i]); /* from ft_image_encode_png: plain malloc */
+    for (i = 0; i < s->npend; i++)
+        ft_image_destroy(s->pend[i]);
+    ft__free(s->pend);
     ft__free(s->buf);
     ft__free(s->len);
     ft__free(s);
