@@ -17,6 +17,7 @@
  *   3. One ft_remap pass, then the cavity is painted.
  */
 #include <math.h>
+#include <pthread.h>
 #include <string.h>
 
 #include "anim_internal.h"
@@ -61,6 +62,8 @@ struct ft_animator {
     uint8_t *cav;           /* cavity flags over the ROI */
     float *alpha;           /* cavity coverage over the ROI */
     size_t cav_cap;
+    float *nodes;           /* coarse grid of the map */
+    size_t nodes_cap;
     int cx0, cy0, cx1, cy1; /* box of cavity pixels (empty when none) */
     ft__frame fr;
 };
@@ -137,8 +140,8 @@ static void ft__resolve_brow(const ft_brow_rig *b, const ft_eye_rig *e,
      * steepest slope of the smoothstep). A soft, monotone saturation keeps
      * the response growing with the weight up to that bound. */
     {
-        float ldown = 0.6f * (b->reach_down - b->thick);
-        float lup = 0.6f * (b->reach_up - b->thick);
+        float ldown = 0.5f * (b->reach_down - b->thick);
+        float lup = 0.5f * (b->reach_up - b->thick);
         float r0 = ft__sat(raise, ldown, lup);
         float h0 = ft__sat(raise + head, ldown, lup) - r0;
         float t0 = ft__sat(raise + tail, ldown, lup) - r0;
@@ -610,6 +613,7 @@ void ft_animator_destroy(ft_animator *an)
     ft_map_destroy(an->tmp);
     ft__free(an->cav);
     ft__free(an->alpha);
+    ft__free(an->nodes);
     ft__free(an);
 }
 
@@ -642,6 +646,193 @@ static void ft__box_add(int *x0, int *y0, int *x1, int *y1, float fx0, float fy0
 
 static void ft__cavity_alpha(ft_animator *an);
 
+/* The frame map at one pixel: source position, and whether the pixel lies
+ * in the opened mouth gap. */
+static int ft__pixel(const ft_rig *rig, const ft__frame *f, int iters, float fx,
+                     float fy, float *sx, float *sy)
+{
+    float zx = fx, zy = fy;
+    int i, cavity = 0;
+    if (!f->mouth.opening) {
+        if (f->mouth.active || f->brow[0].active || f->brow[1].active)
+            ft__invert(rig, f, fx, fy, -1, iters, &zx, &zy);
+    } else {
+        /* Solve assuming the upper side, then the lower side; a pixel whose
+         * two one-sided pre-images both fall on the wrong side lies in the
+         * opened gap. */
+        float ux, uy, lx, ly, ru, rl;
+        int su, sl;
+        ru = ft__invert(rig, f, fx, fy, 0, iters, &ux, &uy);
+        su = ft__mouth_side(&rig->mouth, ux, uy);
+        if (su == 0 && ru < 0.05f) {
+            zx = ux;
+            zy = uy;
+        } else {
+            rl = ft__invert(rig, f, fx, fy, 1, iters, &lx, &ly);
+            sl = ft__mouth_side(&rig->mouth, lx, ly);
+            if (sl == 1 && rl < 0.05f) {
+                zx = lx;
+                zy = ly;
+            } else if (su == 1 && sl == 0) {
+                cavity = 1;
+                zx = 0.5f * (ux + lx);
+                zy = 0.5f * (uy + ly);
+            } else {
+                zx = ru <= rl ? ux : lx;
+                zy = ru <= rl ? uy : ly;
+            }
+        }
+    }
+    *sx = zx;
+    *sy = zy;
+    for (i = 0; i < 2; i++)
+        if (f->eye[i].active && ft__eye_back(&rig->eye[i], &f->eye[i], zx, zy, iters, sx, sy))
+            break;
+    return cavity;
+}
+
+/* Boxes (image coordinates, half-open) where the map is not smooth: the
+ * eyes (lid margins slide over the eyeball) and the lip slit (the opening
+ * gap). Everywhere else the fields are smooth and the map is interpolated
+ * from a coarse grid. */
+typedef struct ft__sharp {
+    int n;
+    int box[3][4];
+} ft__sharp;
+
+#define FT__GRID 4
+
+typedef struct ft__build_job {
+    const ft_rig *rig;
+    const ft__frame *f;
+    ft_map *m;
+    uint8_t *cav;       /* NULL when the mouth does not open */
+    const ft__sharp *sharp;
+    float *nodes;       /* (gw + 1) x (gh + 1) displacements */
+    int iters;
+    int x0, x1, y0, y1; /* ROI */
+    int gy0, gy1;       /* grid rows [gy0, gy1) of this job */
+    int ny0, ny1;       /* node rows [ny0, ny1] of this job */
+} ft__build_job;
+
+static int ft__cell_sharp(const ft__sharp *sh, int x0, int y0, int x1, int y1)
+{
+    int k;
+    for (k = 0; k < sh->n; k++)
+        if (x0 < sh->box[k][2] && x1 > sh->box[k][0] && y0 < sh->box[k][3] &&
+            y1 > sh->box[k][1])
+            return 1;
+    return 0;
+}
+
+/* Grid nodes (x0 + i G, y0 + j G), clamped to the ROI's last pixel, for
+ * node rows [gy0, gy1]: displacement from the exact map. */
+static void ft__build_nodes(ft__build_job *j)
+{
+    const int G = FT__GRID, gw = (j->x1 - j->x0 + G - 1) / G;
+    int gx, gy;
+    for (gy = j->ny0; gy <= j->ny1; gy++) {
+        int y = j->y0 + gy * G;
+        if (y > j->y1)
+            y = j->y1;
+        for (gx = 0; gx <= gw; gx++) {
+            int x = j->x0 + gx * G;
+            float *nd = j->nodes + ((size_t)gy * (gw + 1) + gx) * 2;
+            if (x > j->x1)
+                x = j->x1;
+            ft__pixel(j->rig, j->f, j->iters, (float)x, (float)y, &nd[0], &nd[1]);
+            nd[0] -= (float)x;
+            nd[1] -= (float)y;
+        }
+    }
+}
+
+static void ft__build_rows(ft__build_job *j)
+{
+    ft_map *m = j->m;
+    const int rw = j->x1 - j->x0, G = FT__GRID, gw = (j->x1 - j->x0 + G - 1) / G;
+    int gy, x, y;
+    for (gy = j->gy0; gy < j->gy1; gy++) {
+        int ya = j->y0 + gy * G, yb = ya + G < j->y1 ? ya + G : j->y1;
+        int gx;
+        /* grid nodes on the top and bottom edges of this band */
+        float top[2], bot[2];
+        for (gx = 0; j->x0 + gx * G < j->x1; gx++) {
+            int xa = j->x0 + gx * G, xb = xa + G < j->x1 ? xa + G : j->x1;
+            const float *n00 = j->nodes + ((size_t)gy * (gw + 1) + gx) * 2;
+            const float *n10 = n00 + 2, *n01 = n00 + (size_t)(gw + 1) * 2, *n11 = n01 + 2;
+            /* steep cells (displacement changing by more than a pixel
+             * across the cell) are evaluated exactly too */
+            float spread = fmaxf(fmaxf(fabsf(n00[0] - n11[0]), fabsf(n10[0] - n01[0])),
+                                 fmaxf(fabsf(n00[1] - n11[1]), fabsf(n10[1] - n01[1])));
+            spread = fmaxf(spread, fmaxf(fabsf(n00[0] - n10[0]) + fabsf(n00[1] - n01[1]),
+                                         fabsf(n11[0] - n01[0]) + fabsf(n11[1] - n10[1])));
+            if (spread > 2.5f || ft__cell_sharp(j->sharp, xa, ya, xb, yb) || xb - xa < 2 ||
+                yb - ya < 2) {
+                for (y = ya; y < yb; y++) {
+                    float *row = m->xy + ((size_t)y * m->width) * 2;
+                    for (x = xa; x < xb; x++) {
+                        int c = ft__pixel(j->rig, j->f, j->iters, (float)x, (float)y,
+                                          &row[2 * x], &row[2 * x + 1]);
+                        if (j->cav)
+                            j->cav[(size_t)(y - j->y0) * rw + (x - j->x0)] = (uint8_t)c;
+                    }
+                }
+            } else {
+                /* Smooth cell: exact corners (the far ones just outside the
+                 * cell), bilinear inside. */
+                const float *c00 = j->nodes + ((size_t)gy * (gw + 1) + gx) * 2;
+                const float *c10 = c00 + 2, *c01 = c00 + (size_t)(gw + 1) * 2, *c11 = c01 + 2;
+                float X0 = (float)xa, Y0 = (float)ya;
+                float X1 = (float)(xa + G < j->x1 ? xa + G : j->x1);
+                float Y1 = (float)(ya + G < j->y1 ? ya + G : j->y1);
+                float iw = 1.0f / (X1 - X0), ih = 1.0f / (Y1 - Y0);
+                for (y = ya; y < yb; y++) {
+                    float *row = m->xy + ((size_t)y * m->width) * 2;
+                    float v = ((float)y - Y0) * ih;
+                    float l0 = c00[0] + (c01[0] - c00[0]) * v, l1 = c00[1] + (c01[1] - c00[1]) * v;
+                    float r0 = c10[0] + (c11[0] - c10[0]) * v, r1 = c10[1] + (c11[1] - c10[1]) * v;
+                    for (x = xa; x < xb; x++) {
+                        float u = ((float)x - X0) * iw;
+                        row[2 * x] = (float)x + l0 + (r0 - l0) * u;
+                        row[2 * x + 1] = (float)y + l1 + (r1 - l1) * u;
+                    }
+                    if (j->cav)
+                        memset(j->cav + (size_t)(y - j->y0) * rw + (xa - j->x0), 0,
+                               (size_t)(xb - xa));
+                }
+            }
+        }
+        (void)top;
+        (void)bot;
+    }
+}
+
+static void *ft__build_worker(void *arg)
+{
+    ft__build_rows(arg);
+    return NULL;
+}
+
+static void *ft__nodes_worker(void *arg)
+{
+    ft__build_nodes(arg);
+    return NULL;
+}
+
+static void ft__sharp_add(ft__sharp *sh, float cx, float cy, float rx, float ry, int w, int h)
+{
+    int *b = sh->box[sh->n];
+    b[0] = ft__clampi((int)floorf(cx - rx) - 1, 0, w);
+    b[1] = ft__clampi((int)floorf(cy - ry) - 1, 0, h);
+    b[2] = ft__clampi((int)ceilf(cx + rx) + 2, 0, w);
+    b[3] = ft__clampi((int)ceilf(cy + ry) + 2, 0, h);
+    if (b[2] > b[0] && b[3] > b[1])
+        sh->n++;
+}
+
+#define FT__MAX_BUILD_THREADS 16
+
 ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
                                 const ft_render_opts *opts)
 {
@@ -649,7 +840,11 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
     ft_render_opts def;
     const ft_rig *rig;
     ft__frame *f;
-    int x0 = 0, y0 = 0, x1 = 0, y1 = 0, i, x, y, iters, rw;
+    ft__sharp sharp;
+    ft__build_job job[FT__MAX_BUILD_THREADS];
+    pthread_t tid[FT__MAX_BUILD_THREADS];
+    int started[FT__MAX_BUILD_THREADS];
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0, i, x, y, iters, rw, nt, gh;
     size_t n;
     ft_map *m;
 
@@ -670,13 +865,20 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
     ft__resolve(rig, p, f);
     ft_map_reset_roi(m);
     an->cx0 = an->cy0 = an->cx1 = an->cy1 = 0;
+    memset(&sharp, 0, sizeof sharp);
 
     for (i = 0; i < 2; i++) {
         const ft_eye_rig *e = &rig->eye[i];
         float R = fmaxf(e->a, fmaxf(e->b, e->e)) + 1.0f;
-        if (f->eye[i].active)
+        if (f->eye[i].active) {
             ft__box_add(&x0, &y0, &x1, &y1, e->center.x - R, e->center.y - R,
                         e->center.x + R, e->center.y + R, an->width, an->height);
+            /* only the band of the lid margins is sharp (the eyeball seam) */
+            float hy = fmaxf(fmaxf(e->c0, f->eye[i].c1), fmaxf(e->d0, f->eye[i].d1)) + 2.0f;
+            ft__sharp_add(&sharp, e->center.x, e->center.y,
+                          e->a + 1.0f + hy * fabsf(e->uy), hy + (e->a + 1.0f) * fabsf(e->uy),
+                          an->width, an->height);
+        }
         if (f->brow[i].active)
             ft__box_add(&x0, &y0, &x1, &y1, f->brow[i].x0, f->brow[i].y0,
                         f->brow[i].x1, f->brow[i].y1, an->width, an->height);
@@ -684,6 +886,16 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
     if (f->mouth.active)
         ft__box_add(&x0, &y0, &x1, &y1, f->mouth.x0, f->mouth.y0, f->mouth.x1,
                     f->mouth.y1, an->width, an->height);
+    if (f->mouth.opening) {
+        const ft_mouth_rig *mr = &rig->mouth;
+        /* the slit between the inner lips opens: sharp there only */
+        float lift = fmaxf(fabsf(f->mouth.cv[0]), fabsf(f->mouth.cv[1]));
+        float hx = mr->m + 3.0f + fmaxf(fabsf(f->mouth.cu[0]), fabsf(f->mouth.cu[1]));
+        float hy = fmaxf(mr->n_up + f->mouth.du, mr->n_low + f->mouth.dl) +
+                   fabsf(mr->mid_center - mr->mid_corner) + lift + 3.0f;
+        ft__sharp_add(&sharp, mr->center.x, mr->center.y, hx + hy * fabsf(mr->uy),
+                      hy + hx * fabsf(mr->uy), an->width, an->height);
+    }
     if (x1 <= x0 || y1 <= y0)
         return FT_OK;   /* neutral: the identity map */
 
@@ -704,67 +916,81 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
         an->alpha = al;
         an->cav_cap = n;
     }
-    if (f->mouth.opening)
-        memset(an->cav, 0, n);
 
-    for (y = y0; y < y1; y++) {
-        float *row = m->xy + ((size_t)y * m->width) * 2;
-        for (x = x0; x < x1; x++) {
-            float zx = (float)x, zy = (float)y, sx, sy;
-            int cavity = 0;
-            if (!f->mouth.opening) {
-                if (f->mouth.active || f->brow[0].active || f->brow[1].active)
-                    ft__invert(rig, f, (float)x, (float)y, -1, iters, &zx, &zy);
-            } else {
-                /* Solve assuming the upper side, then the lower side; a pixel
-                 * whose two one-sided pre-images both fall on the wrong side
-                 * lies in the opened gap. */
-                float ux, uy, lx, ly, ru, rl;
-                int su, sl;
-                ru = ft__invert(rig, f, (float)x, (float)y, 0, iters, &ux, &uy);
-                su = ft__mouth_side(&rig->mouth, ux, uy);
-                if (su == 0 && ru < 0.05f) {
-                    zx = ux;
-                    zy = uy;
-                } else {
-                    rl = ft__invert(rig, f, (float)x, (float)y, 1, iters, &lx, &ly);
-                    sl = ft__mouth_side(&rig->mouth, lx, ly);
-                    if (sl == 1 && rl < 0.05f) {
-                        zx = lx;
-                        zy = ly;
-                    } else if (su == 1 && sl == 0) {
-                        cavity = 1;
-                        zx = 0.5f * (ux + lx);
-                        zy = 0.5f * (uy + ly);
-                    } else {
-                        zx = ru <= rl ? ux : lx;
-                        zy = ru <= rl ? uy : ly;
-                    }
-                }
-            }
-            sx = zx;
-            sy = zy;
-            for (i = 0; i < 2; i++)
-                if (f->eye[i].active &&
-                    ft__eye_back(&rig->eye[i], &f->eye[i], zx, zy, iters, &sx, &sy))
-                    break;
-            row[2 * x] = sx;
-            row[2 * x + 1] = sy;
-            if (cavity) {
-                an->cav[(size_t)(y - y0) * rw + (x - x0)] = 1;
-                if (an->cx1 <= an->cx0) {
-                    an->cx0 = x;
-                    an->cx1 = x + 1;
-                    an->cy0 = y;
-                    an->cy1 = y + 1;
-                } else {
-                    if (x < an->cx0) an->cx0 = x;
-                    if (x + 1 > an->cx1) an->cx1 = x + 1;
-                    if (y + 1 > an->cy1) an->cy1 = y + 1;
-                }
-            }
+    gh = (y1 - y0 + FT__GRID - 1) / FT__GRID;
+    {
+        size_t nn, gw = (size_t)((rw + FT__GRID - 1) / FT__GRID) + 1;
+        if (!ft__mul_size(gw * 2, (size_t)gh + 1, &nn))
+            return FT_ERR_TOO_LARGE;
+        if (nn > an->nodes_cap) {
+            float *nd = ft__alloc_array(nn, sizeof(float));
+            if (!nd)
+                return FT_ERR_NOMEM;
+            ft__free(an->nodes);
+            an->nodes = nd;
+            an->nodes_cap = nn;
         }
     }
+    nt = ft__clampi(opts->threads, 1, FT__MAX_BUILD_THREADS);
+    if (nt > gh)
+        nt = gh;
+    for (i = 0; i < nt; i++) {
+        job[i].rig = rig;
+        job[i].f = f;
+        job[i].m = m;
+        job[i].cav = f->mouth.opening ? an->cav : NULL;
+        job[i].sharp = &sharp;
+        job[i].nodes = an->nodes;
+        job[i].iters = iters;
+        job[i].x0 = x0;
+        job[i].x1 = x1;
+        job[i].y0 = y0;
+        job[i].y1 = y1;
+        job[i].gy0 = gh * i / nt;
+        job[i].gy1 = gh * (i + 1) / nt;
+        started[i] = 0;
+    }
+    /* phase 1: grid nodes (job i: node rows [gy0, gy1), the last job also
+     * the closing row gh) */
+    for (i = 0; i < nt; i++) {
+        job[i].ny0 = job[i].gy0;
+        job[i].ny1 = i == nt - 1 ? job[i].gy1 : job[i].gy1 - 1;
+    }
+    for (i = 1; i < nt; i++)
+        started[i] = pthread_create(&tid[i], NULL, ft__nodes_worker, &job[i]) == 0;
+    ft__build_nodes(&job[0]);
+    for (i = 1; i < nt; i++) {
+        if (started[i])
+            pthread_join(tid[i], NULL);
+        else
+            ft__build_nodes(&job[i]);
+    }
+    /* phase 2: cells */
+    for (i = 1; i < nt; i++)
+        started[i] = pthread_create(&tid[i], NULL, ft__build_worker, &job[i]) == 0;
+    ft__build_rows(&job[0]);
+    for (i = 1; i < nt; i++) {
+        if (started[i])
+            pthread_join(tid[i], NULL);
+        else
+            ft__build_rows(&job[i]);
+    }
+
+    if (f->mouth.opening)
+        for (y = y0; y < y1; y++)
+            for (x = x0; x < x1; x++)
+                if (an->cav[(size_t)(y - y0) * rw + (x - x0)]) {
+                    if (an->cx1 <= an->cx0) {
+                        an->cx0 = x;
+                        an->cx1 = x + 1;
+                        an->cy0 = y;
+                        an->cy1 = y + 1;
+                    } else {
+                        if (x < an->cx0) an->cx0 = x;
+                        if (x + 1 > an->cx1) an->cx1 = x + 1;
+                        if (y + 1 > an->cy1) an->cy1 = y + 1;
+                    }
+                }
     m->roi_x0 = x0;
     m->roi_y0 = y0;
     m->roi_x1 = x1;
