@@ -3,7 +3,7 @@
  * 512x512 and 1920x1080, 1 and 2 threads, against the naive float remap.
  * Also writes the contact sheet of the six expressions.
  *
- *   bench_anim [--frames N] [--sheet OUT.png [--toon]] [IMAGE PTS]
+ *   bench_anim [--frames N] [--sheet OUT.png [--toon] [--scale S]] [IMAGE PTS]
  *
  * Default IMAGE: data/astronaut.png (public domain) with its 68 points
  * below (located by `facetoon landmarks`); without it, a synthetic image
@@ -175,7 +175,8 @@ static double ft__bench_full_remap(const ft_image *img, int reference, int reps)
 
 /* Contact sheet: neutral, the six units at weight 1, eyes closed; the face
  * cropped and shown at 2x. */
-static int ft__sheet(const ft_image *img, const ft_landmarks *lm, const char *out, int toon)
+static int ft__sheet(const ft_image *img, const ft_landmarks *lm, const char *out, int toon,
+                     int scale)
 {
     static const char *const labels[8] = {"neutral", "happiness", "sadness", "fear",
                                           "anger", "disgust", "surprise", "eyes 0"};
@@ -184,7 +185,7 @@ static int ft__sheet(const ft_image *img, const ft_landmarks *lm, const char *ou
     ft_image *frame = NULL, *styled = NULL, *sheet = NULL;
     ft_rect bb = ft_landmarks_bbox(lm);
     ft_toon_opts to;
-    int cw, ch, cx, cy, k, x, y, c, scale = 2;
+    int cw, ch, cx, cy, k, x, y, c;
     if (ft_rig_from_landmarks(lm, img->width, img->height, &rig) != FT_OK ||
         ft_animator_create(&rig, img->width, img->height, &an) != FT_OK ||
         ft_image_create(img->width, img->height, 3, &frame) != FT_OK ||
@@ -249,7 +250,7 @@ int main(int argc, char **argv)
     const char *img_path = FT_DATA_DIR "/astronaut.png", *pts_path = NULL, *sheet = NULL;
     ft_image *img = NULL, *big = NULL;
     ft_landmarks lm, lm_big;
-    int frames = 150, toon = 0, i, t, argi = 0;
+    int frames = 150, toon = 0, scale = 2, i, t, argi = 0;
     ft__bench_res r;
 
     for (i = 1; i < argc; i++) {
@@ -257,6 +258,8 @@ int main(int argc, char **argv)
             frames = atoi(argv[++i]);
         else if (strcmp(argv[i], "--sheet") == 0 && i + 1 < argc)
             sheet = argv[++i];
+        else if (strcmp(argv[i], "--scale") == 0 && i + 1 < argc)
+            scale = atoi(argv[++i]);
         else if (strcmp(argv[i], "--toon") == 0)
             toon = 1;
         else if (argi == 0) {
@@ -298,7 +301,7 @@ int main(int argc, char **argv)
             }
     }
     if (sheet)
-        return ft__sheet(img, &lm, sheet, toon);
+        return ft__sheet(img, &lm, sheet, toon, scale < 1 ? 1 : (scale > 4 ? 4 : scale));
 
     printf("naive float bilinear remap, full %dx%dx3 frame: %.2f ms (best of 20)\n",
            img->width, img->height, ft__bench_full_remap(img, 1, 20));

@@ -139,15 +139,15 @@ void ft_expr_unit(ft_expr e, ft_rig_params *p)
         p->teeth = 0.9f;
         break;
     case FT_EXPR_ANGER:                  /* AU4 + AU5 + AU7 + AU23 */
-        p->brow_raise[0] = p->brow_raise[1] = -0.32f;  /* AU4 brow lowerer */
-        p->brow_head[0] = p->brow_head[1] = -0.4f;
+        p->brow_raise[0] = p->brow_raise[1] = -0.4f;   /* AU4 brow lowerer */
+        p->brow_head[0] = p->brow_head[1] = -0.45f;
         p->brow_tail[0] = p->brow_tail[1] = 0.08f;
         p->brow_in[0] = p->brow_in[1] = 0.22f;
         p->eye_open[0] = p->eye_open[1] = 1.1f;        /* AU5 glare */
         p->lower_lid[0] = p->lower_lid[1] = 0.55f;     /* AU7 lid tightener */
-        p->mouth_width = -0.16f;                       /* AU23 lip tightener */
+        p->mouth_width = -0.2f;                        /* AU23 lip tightener */
         p->mouth_open = -0.2f;                         /* lips pressed */
-        p->corner_lift = -0.06f;
+        p->corner_lift = -0.22f;
         break;
     case FT_EXPR_DISGUST:                /* AU9 + AU15 + AU16 */
         p->upper_lip = 0.24f;            /* AU9 nose wrinkler lifts the upper lip */
