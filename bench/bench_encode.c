@@ -189,15 +189,24 @@ static long file_size(const char *path)
     return stat(path, &sb) == 0 ? (long)sb.st_size : -1;
 }
 
+static double cpu_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
+}
+
+/* Best wall time of reps runs; *cpu = the process CPU time of that run
+ * (all threads), steadier than wall time on a loaded machine. */
 static double run(ft_anim_format f, int palette, int quality, int threads,
-                  const char *path, ft_image **frames, int reps)
+                  const char *path, ft_image **frames, int reps, double *cpu)
 {
     double best = 1e30;
     int r, i;
     for (r = 0; r < reps; r++) {
         ft_anim_opts o;
         ft_anim_writer *w;
-        double t0 = ft_bench_now_ms(), t;
+        double c0 = cpu_ms(), t0 = ft_bench_now_ms(), t;
         ft_anim_opts_init(&o);
         o.format = f;
         o.gif_palette = palette;
@@ -215,8 +224,10 @@ static double run(ft_anim_format f, int palette, int quality, int threads,
         }
         ft_anim_writer_destroy(w);
         t = ft_bench_now_ms() - t0;
-        if (t < best)
+        if (t < best) {
             best = t;
+            *cpu = cpu_ms() - c0;
+        }
     }
     return best;
 }
@@ -353,11 +364,13 @@ int main(int argc, char **argv)
     ft_map_destroy(map);
     printf("bench_encode: %d frames %dx%d RGB (2 s at 25 fps) from %s, "
            "threads %d, best of %d\n", NF, SIDE, SIDE, path, threads, reps);
-    printf("  %-32s %9s %9s %10s\n", "format", "total ms", "ms/frame", "bytes");
+    printf("  %-32s %9s %9s %9s %10s\n", "format", "total ms", "ms/frame",
+           "cpu ms", "bytes");
     for (i = 0; i < (int)(sizeof cases / sizeof cases[0]); i++) {
-        double t;
+        double t, cpu = 0;
         snprintf(out, sizeof out, "%s/%s", dir, cases[i].name);
-        t = run(cases[i].f, cases[i].palette, 80, threads, out, frames, reps);
+        t = run(cases[i].f, cases[i].palette, 80, threads, out, frames, reps,
+                &cpu);
         if (t < 0) {
             printf("  %-32s failed\n", cases[i].label);
             continue;
@@ -369,10 +382,11 @@ int main(int argc, char **argv)
                 snprintf(f, sizeof f, "%s/frame_%05d.png", out, x);
                 sum += file_size(f);
             }
-            printf("  %-32s %9.1f %9.2f %10ld\n", cases[i].label, t, t / NF, sum);
+            printf("  %-32s %9.1f %9.2f %9.1f %10ld\n", cases[i].label, t,
+                   t / NF, cpu, sum);
         } else {
-            printf("  %-32s %9.1f %9.2f %10ld\n", cases[i].label, t, t / NF,
-                   file_size(out));
+            printf("  %-32s %9.1f %9.2f %9.1f %10ld\n", cases[i].label, t,
+                   t / NF, cpu, file_size(out));
         }
         if (cases[i].f == FT_ANIM_GIF) {
             double p = gif_psnr(out, frames, NF, &nimg);
