@@ -703,6 +703,32 @@ static void test_timeline_json(void **state)
     }
 }
 
+/* The threaded map build gives the same map as one thread. */
+static void test_threads_same_map(void **state)
+{
+    fx f;
+    ft_rig_params p;
+    ft_render_opts ro;
+    float *one;
+    size_t n = (size_t)2 * 128 * 128;
+    int t;
+    (void)state;
+    fx_make(&f, 128, 3);
+    fx_params(FT_EXPR_SURPRISE, 1.0f, &p);
+    ft_render_opts_init(&ro);
+    assert_int_equal(ft_animator_build_map(f.an, &p, &ro), FT_OK);
+    one = malloc(n * sizeof *one);
+    assert_non_null(one);
+    memcpy(one, ft_animator_map(f.an)->xy, n * sizeof *one);
+    for (t = 2; t <= 5; t += 3) {
+        ro.threads = t;
+        assert_int_equal(ft_animator_build_map(f.an, &p, &ro), FT_OK);
+        assert_memory_equal(one, ft_animator_map(f.an)->xy, n * sizeof *one);
+    }
+    free(one);
+    fx_free(&f);
+}
+
 static void test_controls(void **state)
 {
     fx f;
@@ -739,6 +765,7 @@ int main(void)
         cmocka_unit_test(test_expr_mix_sum),
         cmocka_unit_test(test_timeline_basic),
         cmocka_unit_test(test_timeline_json),
+        cmocka_unit_test(test_threads_same_map),
         cmocka_unit_test(test_controls),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

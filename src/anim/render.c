@@ -447,8 +447,8 @@ static float ft__invert(const ft_rig *rig, const ft__frame *f, float yx,
                         float yy, int side, int iters, float *zx, float *zy)
 {
     const float h = 0.25f;
-    float x = yx, y = yy, dx, dy, rx, ry, res = 0.0f;
-    int it;
+    float x = yx, y = yy, dx, dy, rx, ry, res = 0.0f, prev = -1.0f;
+    int it, newton = 0;
     for (it = 0; it < iters; it++) {
         float ax, ay, bx, by, j00, j01, j10, j11, det, sx, sy, n;
         ft__fwd(rig, f, x, y, side, &dx, &dy);
@@ -459,6 +459,16 @@ static float ft__invert(const ft_rig *rig, const ft__frame *f, float yx,
             break;
         if (it == 0 && dx == 0.0f && dy == 0.0f)
             break;   /* outside every field */
+        /* Plain fixed-point steps while they contract fast enough (one
+         * field evaluation each); Newton from the first slow one on. */
+        if (!newton && prev >= 0.0f && res > 0.5f * prev)
+            newton = 1;
+        prev = res;
+        if (!newton) {
+            x -= rx;
+            y -= ry;
+            continue;
+        }
         ft__fwd(rig, f, x + h, y, side, &ax, &ay);
         ft__fwd(rig, f, x - h, y, side, &bx, &by);
         j00 = 1.0f + (ax - bx) / (2.0f * h);
@@ -662,6 +672,15 @@ static int ft__pixel(const ft_rig *rig, const ft__frame *f, int iters, float fx,
          * opened gap. */
         float ux, uy, lx, ly, ru, rl;
         int su, sl;
+        if (ft__mouth_side(&rig->mouth, fx, fy) == 1) {
+            /* below the lip line: most likely the lower side's pre-image */
+            rl = ft__invert(rig, f, fx, fy, 1, iters, &lx, &ly);
+            if (ft__mouth_side(&rig->mouth, lx, ly) == 1 && rl < 0.05f) {
+                *sx = lx;
+                *sy = ly;
+                goto eyes;
+            }
+        }
         ru = ft__invert(rig, f, fx, fy, 0, iters, &ux, &uy);
         su = ft__mouth_side(&rig->mouth, ux, uy);
         if (su == 0 && ru < 0.05f) {
@@ -685,6 +704,9 @@ static int ft__pixel(const ft_rig *rig, const ft__frame *f, int iters, float fx,
     }
     *sx = zx;
     *sy = zy;
+eyes:
+    zx = *sx;
+    zy = *sy;
     for (i = 0; i < 2; i++)
         if (f->eye[i].active && ft__eye_back(&rig->eye[i], &f->eye[i], zx, zy, iters, sx, sy))
             break;
