@@ -20,6 +20,7 @@
  *    quantised colour, so static areas never flicker with the dither.
  */
 #define _POSIX_C_SOURCE 200809L
+#include <pthread.h>
 #include <stdbool.h>
 #include <string.h>
 
@@ -470,7 +471,8 @@ static void ft__gif_pal_set(ft__gif_pal *p, const liq_palette *lp)
         p->rgb[i][1] = lp->entries[i].g;
         p->rgb[i][2] = lp->entries[i].b;
     }
-    memset(p->cache, 255, FT__GIF_CACHE);
+    if (p->cache)
+        memset(p->cache, 255, FT__GIF_CACHE);
 }
 
 static inline int ft__gif_nearest(ft__gif_pal *p, int r, int g, int b)
@@ -554,7 +556,7 @@ static double ft__gif_dither(ft__gif_pal *p, const ft__gif_frame *e,
 
 /* Remap one stored frame into idx (e->w * e->h indices); *lmap receives a
  * local colour table when the frame uses its own palette. */
-static ft_status ft__gif_remap(ft_anim_writer *w, ft__gif_state *s,
+static ft_status ft__gif_remap(liq_attr *attr, char *detail, size_t cap,
                                const ft__gif_frame *e, ft__gif_pal *gpal,
                                ft__gif_pal *lpal, int mode, uint8_t *idx,
                                uint8_t *alt, int *err, ColorMapObject **lmap,
@@ -572,15 +574,15 @@ static ft_status ft__gif_remap(ft_anim_writer *w, ft__gif_state *s,
         if (mode != FT_GIF_PALETTE_AUTO || eg <= FT__GIF_AUTO_MSE)
             return FT_OK;
     }
-    im = liq_image_create_rgba(s->attr, e->px, e->w, e->h, 0);
+    im = liq_image_create_rgba(attr, e->px, e->w, e->h, 0);
     if (!im)
         return FT_ERR_NOMEM;
-    le = liq_image_quantize(im, s->attr, &local);
+    le = liq_image_quantize(im, attr, &local);
     liq_image_destroy(im);
     if (le != LIQ_OK) {
         if (gpal)
             return FT_OK; /* keep the global palette */
-        ft__set_detail(w->detail, sizeof w->detail,
+        ft__set_detail(detail, cap,
                        "libimagequant could not build a palette (%d)", (int)le);
         return le == LIQ_OUT_OF_MEMORY ? FT_ERR_NOMEM : FT_ERR_ENCODE;
     }
@@ -599,6 +601,124 @@ static ft_status ft__gif_remap(ft_anim_writer *w, ft__gif_state *s,
     return *lmap ? FT_OK : FT_ERR_NOMEM;
 }
 
+
+/* Remapping runs on opts.threads workers, one frame at a time each (with a
+ * global palette the frames are independent); the file is then written in
+ * order by the calling thread. */
+typedef struct {
+    ft__gif_state *s;
+    int mode, tidx;
+    const ft__gif_pal *gsrc;   /* global palette, NULL in PER_FRAME mode */
+    uint8_t **idx;             /* per frame: e->w * e->h indices */
+    ColorMapObject **lmap;     /* per frame: local colour table or NULL */
+    int *ti;                   /* per frame: transparent index */
+    pthread_mutex_t lock;
+    int next;
+    ft_status st;
+    char detail[FT__ENC_DETAIL];
+} ft__gif_pool;
+
+static void ft__gif_pool_fail(ft__gif_pool *p, ft_status st, const char *d)
+{
+    pthread_mutex_lock(&p->lock);
+    if (p->st == FT_OK) {
+        p->st = st;
+        ft__set_detail(p->detail, sizeof p->detail, "%s", d);
+    }
+    pthread_mutex_unlock(&p->lock);
+}
+
+static void *ft__gif_pool_worker(void *arg)
+{
+    ft__gif_pool *p = arg;
+    ft__gif_state *s = p->s;
+    ft__gif_pal *gpal = NULL, *lpal = ft__calloc(1, sizeof *lpal);
+    uint8_t *alt = ft__alloc_array((size_t)s->W, (size_t)s->H);
+    int *err = ft__alloc_array((size_t)s->W + 2, 6 * sizeof *err);
+    liq_attr *attr = liq_attr_copy(s->attr);
+    char detail[FT__ENC_DETAIL] = "";
+
+    if (lpal)
+        lpal->cache = ft__malloc(FT__GIF_CACHE);
+    if (p->gsrc) {
+        gpal = ft__malloc(sizeof *gpal);
+        if (gpal) {
+            *gpal = *p->gsrc;
+            gpal->cache = ft__malloc(FT__GIF_CACHE);
+            if (gpal->cache)
+                memset(gpal->cache, 255, FT__GIF_CACHE);
+        }
+    }
+    if (!lpal || !lpal->cache || !alt || !err || !attr ||
+        (p->gsrc && (!gpal || !gpal->cache))) {
+        ft__gif_pool_fail(p, FT_ERR_NOMEM, "out of memory");
+        goto out;
+    }
+    for (;;) {
+        int i;
+        const ft__gif_frame *e;
+        ft_status st;
+        pthread_mutex_lock(&p->lock);
+        i = p->st == FT_OK && p->next < s->n ? p->next++ : -1;
+        pthread_mutex_unlock(&p->lock);
+        if (i < 0)
+            break;
+        e = &s->fr[i];
+        p->ti[i] = p->tidx;
+        p->idx[i] = ft__alloc_array((size_t)e->w, (size_t)e->h);
+        if (!p->idx[i]) {
+            ft__gif_pool_fail(p, FT_ERR_NOMEM, "out of memory");
+            break;
+        }
+        st = ft__gif_remap(attr, detail, sizeof detail, e, gpal, lpal, p->mode,
+                           p->idx[i], alt, err, &p->lmap[i], &p->ti[i]);
+        if (st != FT_OK) {
+            ft__gif_pool_fail(p, st, detail[0] ? detail : ft_strerror(st));
+            break;
+        }
+        if (e->mask) { /* unchanged pixels keep what is on screen */
+            size_t j, np = (size_t)e->w * e->h;
+            uint8_t t = (uint8_t)p->ti[i], *o = p->idx[i];
+            for (j = 0; j < np; j++)
+                if (!e->mask[j])
+                    o[j] = t;
+        }
+    }
+out:
+    if (attr)
+        liq_attr_destroy(attr);
+    if (gpal)
+        ft__free(gpal->cache);
+    if (lpal)
+        ft__free(lpal->cache);
+    ft__free(gpal);
+    ft__free(lpal);
+    ft__free(alt);
+    ft__free(err);
+    return NULL;
+}
+
+/* Remap every frame on `threads` workers (the calling thread included). */
+static ft_status ft__gif_remap_all(ft_anim_writer *w, ft__gif_pool *p,
+                                   int threads)
+{
+    pthread_t tid[16];
+    int started = 0, i;
+    if (threads > p->s->n)
+        threads = p->s->n;
+    if (threads > 16)
+        threads = 16;
+    for (i = 1; i < threads; i++)
+        if (pthread_create(&tid[started], NULL, ft__gif_pool_worker, p) == 0)
+            started++;
+    ft__gif_pool_worker(p);
+    for (i = 0; i < started; i++)
+        pthread_join(tid[i], NULL);
+    if (p->st != FT_OK)
+        ft__set_detail(w->detail, sizeof w->detail, "%s", p->detail);
+    return p->st;
+}
+
 static ft_status ft__gif_finish(ft_anim_writer *w, void *state,
                                 const char *path, const int *ts, int n,
                                 int end)
@@ -608,9 +728,8 @@ static ft_status ft__gif_finish(ft_anim_writer *w, void *state,
     liq_result *global = NULL;
     ColorMapObject *gmap = NULL;
     GifFileType *gif = NULL;
-    uint8_t *idx = NULL, *alt = NULL;
-    int *err = NULL;
-    ft__gif_pal *gpal = NULL, *lpal = NULL;
+    ft__gif_pal *gpal = NULL;
+    ft__gif_pool pool;
     ft__membuf mb = {NULL, 0, 0, 0};
     ft_status st;
     (void)ts;
@@ -633,17 +752,15 @@ static ft_status ft__gif_finish(ft_anim_writer *w, void *state,
             return FT_ERR_RANGE;
         }
     }
-    idx = ft__alloc_array((size_t)s->W, (size_t)s->H);
-    alt = ft__alloc_array((size_t)s->W, (size_t)s->H);
-    err = ft__alloc_array((size_t)s->W + 2, 6 * sizeof *err);
+    memset(&pool, 0, sizeof pool);
+    pthread_mutex_init(&pool.lock, NULL);
+    pool.s = s;
+    pool.mode = mode;
+    pool.idx = ft__calloc((size_t)s->n, sizeof *pool.idx);
+    pool.lmap = ft__calloc((size_t)s->n, sizeof *pool.lmap);
+    pool.ti = ft__calloc((size_t)s->n, sizeof *pool.ti);
     gpal = ft__calloc(1, sizeof *gpal);
-    lpal = ft__calloc(1, sizeof *lpal);
-    if (gpal)
-        gpal->cache = ft__malloc(FT__GIF_CACHE);
-    if (lpal)
-        lpal->cache = ft__malloc(FT__GIF_CACHE);
-    if (!idx || !alt || !err || !gpal || !lpal || !gpal->cache ||
-        !lpal->cache) {
+    if (!pool.idx || !pool.lmap || !pool.ti || !gpal) {
         st = FT_ERR_NOMEM;
         goto out;
     }
@@ -660,7 +777,8 @@ static ft_status ft__gif_finish(ft_anim_writer *w, void *state,
                            "libimagequant could not build a palette");
             goto out;
         }
-        ft__gif_pal_set(gpal, liq_get_palette(global));
+        ft__gif_pal_set(gpal, liq_get_palette(global)); /* colours only */
+        pool.gsrc = gpal;
         gmap = ft__gif_map(liq_get_palette(global), &tidx);
         if (!gmap) {
             st = FT_ERR_NOMEM;
@@ -668,7 +786,14 @@ static ft_status ft__gif_finish(ft_anim_writer *w, void *state,
         }
     }
 
-    /* 3. The file. */
+    /* 3. Remap, in parallel. */
+    pool.tidx = tidx;
+    st = ft__gif_remap_all(w, &pool, ft__enc_threads(w->opts.threads));
+    if (st != FT_OK)
+        goto out;
+    st = FT_ERR_ENCODE;
+
+    /* 4. The file. */
     gif = EGifOpen(&mb, ft__gif_write, &gerr);
     if (!gif) {
         st = ft__gif_giferr(w, gerr);
@@ -698,21 +823,9 @@ static ft_status ft__gif_finish(ft_anim_writer *w, void *state,
     }
     for (i = 0; i < s->n; i++) {
         const ft__gif_frame *e = &s->fr[i];
-        ColorMapObject *lmap = NULL;
-        int ti = tidx;
         int d = (i + 1 < s->n ? s->fr[i + 1].start : cend) - e->start;
-        st = ft__gif_remap(w, s, e, global ? gpal : NULL, lpal, mode, idx,
-                           alt, err, &lmap, &ti);
-        if (st != FT_OK)
-            goto out;
-        if (e->mask) { /* unchanged pixels keep what is on screen */
-            size_t j, np = (size_t)e->w * e->h;
-            for (j = 0; j < np; j++)
-                if (!e->mask[j])
-                    idx[j] = (uint8_t)ti;
-        }
-        st = ft__gif_put_frame(w, gif, e, d, idx, lmap, ti, i == 0);
-        GifFreeMapObject(lmap);
+        st = ft__gif_put_frame(w, gif, e, d, pool.idx[i], pool.lmap[i],
+                               pool.ti[i], i == 0);
         if (st != FT_OK)
             goto out;
     }
@@ -732,15 +845,19 @@ out:
     if (global)
         liq_result_destroy(global);
     ft__free(mb.p);
-    ft__free(idx);
-    ft__free(alt);
-    ft__free(err);
+    for (i = 0; i < s->n; i++) {
+        if (pool.idx)
+            ft__free(pool.idx[i]);
+        if (pool.lmap)
+            GifFreeMapObject(pool.lmap[i]);
+    }
+    ft__free(pool.idx);
+    ft__free(pool.lmap);
+    ft__free(pool.ti);
+    pthread_mutex_destroy(&pool.lock);
     if (gpal)
         ft__free(gpal->cache);
-    if (lpal)
-        ft__free(lpal->cache);
     ft__free(gpal);
-    ft__free(lpal);
     return st;
 }
 
