@@ -119,8 +119,9 @@ static void expect_fail(const run_result *r, const char *needle)
 static void expect_usage(const run_result *r, const char *opt, const char *val)
 {
     if (r->code != 2 || count_lines(r->err) != 1 ||
-        strncmp(r->err, "facetoon: ", 10) != 0 || strstr(r->err, "unknown") ||
-        strstr(r->err, "unrecognized") ||
+        strncmp(r->err, "facetoon: ", 10) != 0 ||
+        strstr(r->err, "unknown option") || strstr(r->err, "is unknown") ||
+        strstr(r->err, "unrecognized") || strstr(r->err, "expected, got") ||
         (!strstr(r->err, opt + 2) && !strstr(r->err, val)))
         fail_msg("expected a usage error about %s %s (exit 2, one line); got "
                  "exit %d, stderr: %s", opt, val, r->code, r->err);
@@ -650,7 +651,7 @@ static void test_options_out_of_range(void **state)
         {{"animate", "-o", "@OUT", "--duration", "0", "@IMG", NULL}},
         {{"animate", "-o", "@OUT", "--duration", "-1", "@IMG", NULL}},
         {{"animate", "-o", "@OUT", "--expr", "happiness=1e9", "@IMG", NULL}},
-        {{"animate", "-o", "@OUT", "--expr", "joy=1", "@IMG", NULL}},
+        {{"animate", "-o", "@OUT", "--expr", "glee=1", "@IMG", NULL}},
         {{"caricature", "-o", "@OUT", "--exaggerate", "1e9", "@IMG", NULL}},
         {{"caricature", "-o", "@OUT", "--exaggerate", "nan", "@IMG", NULL}},
         {{"render", "-o", "@OUT", "--expr", "surprise=-1", "@IMG", NULL}},
