@@ -53,7 +53,9 @@ typedef struct ft__toon_scratch {
     uint8_t *luma;                  /* ww * wh */
     uint16_t *h1, *h2;              /* ww * wh */
     uint16_t *ink;                  /* one output row, Q8 */
-    uint16_t *vt;                   /* vertically upsampled half-res row */
+    uint16_t *vt;                   /* 3 planes of a vertically blended row */
+    uint16_t *hrow;                 /* horizontally upsampled row */
+    uint8_t *orow;                  /* 3 planes of one output row */
     size_t cap_half, cap_row, cap_full;
 } ft__toon_scratch;
 
@@ -288,6 +290,8 @@ static void ft__scratch_free(ft__toon_scratch *s)
     ft__free(s->h2);
     ft__free(s->ink);
     ft__free(s->vt);
+    ft__free(s->hrow);
+    ft__free(s->orow);
     memset(s, 0, sizeof *s);
 }
 
@@ -321,7 +325,9 @@ static ft_status ft__scratch_reserve(ft__toon_scratch *s, int ww, int wh, int r)
             !ft__grow((void **)&s->acc, n, 3 * sizeof(int32_t)) ||
             !ft__grow((void **)&s->wsum, n, sizeof(int32_t)) ||
             !ft__grow((void **)&s->ink, n, sizeof(uint16_t)) ||
-            !ft__grow((void **)&s->vt, n, 3 * sizeof(uint16_t)))
+            !ft__grow((void **)&s->vt, n, 3 * sizeof(uint16_t)) ||
+            !ft__grow((void **)&s->hrow, n, sizeof(uint16_t)) ||
+            !ft__grow((void **)&s->orow, n, 3))
             return FT_ERR_NOMEM;
         s->cap_row = n;
     }
@@ -519,18 +525,63 @@ static void ft__from_planes(float *const *pl, size_t n, uint8_t *half)
 }
 
 /* Quantise luma and apply saturation, in place on the half-res image. */
-static void ft__quantise(const ft__toon_params *p, uint8_t *half, size_t n)
+/* Quantise luma and apply saturation: interleaved half -> three planes. */
+static void ft__quantise(const ft__toon_params *p, const uint8_t *half, size_t n,
+                         uint8_t *planes)
 {
     size_t i;
-    int sat = p->sat_q8;
+    int sat = p->sat_q8, c;
     for (i = 0; i < n; i++) {
-        uint8_t *q = half + 3 * i;
-        int y = ft__luma(q[0], q[1], q[2]), yq = p->yq[y], c;
+        const uint8_t *q = half + 3 * i;
+        int y = ft__luma(q[0], q[1], q[2]), yq = p->yq[y];
         for (c = 0; c < 3; c++) {
             int v = yq + ((sat * (q[c] - y)) >> 8);
-            q[c] = (uint8_t)(v < 0 ? 0 : (v > 255 ? 255 : v));
+            planes[n * c + i] = (uint8_t)(v < 0 ? 0 : (v > 255 ? 255 : v));
         }
     }
+}
+
+/* One output row of one plane: x2 bilinear upsampling along the row of the
+ * vertically blended half-res values vt[0..K+1] (vt[k + 1] = column ia + k,
+ * 4x scale), then the ink; out[x] for x in [0, n), the first output being
+ * the odd sample of column ia when `odd`. tmp: 2K scratch. */
+static void ft__upsample_row(const uint16_t *vt, int K, int odd, const uint16_t *ink,
+                             int n, uint16_t *tmp, uint8_t *out)
+{
+    int k = 0, x = 0;
+    const uint16_t *t = tmp + odd;
+#ifdef __SSE2__
+    {
+        const __m128i eight = _mm_set1_epi16(8);
+        for (; k + 8 <= K; k += 8) {
+            __m128i L = _mm_loadu_si128((const __m128i *)(vt + k));
+            __m128i C = _mm_loadu_si128((const __m128i *)(vt + k + 1));
+            __m128i R = _mm_loadu_si128((const __m128i *)(vt + k + 2));
+            __m128i C3 = _mm_add_epi16(C, _mm_add_epi16(C, C));
+            __m128i ev = _mm_srli_epi16(_mm_add_epi16(_mm_add_epi16(L, C3), eight), 4);
+            __m128i od = _mm_srli_epi16(_mm_add_epi16(_mm_add_epi16(C3, R), eight), 4);
+            _mm_storeu_si128((__m128i *)(tmp + 2 * k), _mm_unpacklo_epi16(ev, od));
+            _mm_storeu_si128((__m128i *)(tmp + 2 * k + 8), _mm_unpackhi_epi16(ev, od));
+        }
+    }
+#endif
+    for (; k < K; k++) {
+        tmp[2 * k] = (uint16_t)((vt[k] + 3 * vt[k + 1] + 8) >> 4);
+        tmp[2 * k + 1] = (uint16_t)((3 * vt[k + 1] + vt[k + 2] + 8) >> 4);
+    }
+#ifdef __SSE2__
+    {
+        const __m128i r128 = _mm_set1_epi16(128);
+        for (; x + 8 <= n; x += 8) {
+            __m128i v = _mm_loadu_si128((const __m128i *)(t + x));
+            __m128i w = _mm_loadu_si128((const __m128i *)(ink + x));
+            v = _mm_srli_epi16(_mm_add_epi16(_mm_mullo_epi16(v, w), r128), 8);
+            _mm_storel_epi64((__m128i *)(out + x), _mm_packus_epi16(v, v));
+        }
+    }
+#endif
+    for (; x < n; x++)
+        out[x] = (uint8_t)((t[x] * ink[x] + 128) >> 8); /* ink 256: unchanged */
 }
 
 /* Luma of the window rows [ly0, ly1) (window-relative), all window columns. */
@@ -687,7 +738,7 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
         }
         ft__from_planes(pa, np, s->half_a);
     }
-    ft__quantise(p, s->half_a, (size_t)hw * hh);
+    ft__quantise(p, s->half_a, (size_t)hw * hh, s->half_b);
 
     /* lines: horizontal Gaussians over the rows the vertical pass needs */
     if (p->lines) {
@@ -702,7 +753,6 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
         int ly = y - wy0, j = ly >> 1, ja, jb, wa, wb;
         uint8_t *d = dst->data + (ptrdiff_t)y * dst->stride;
         const uint8_t *srow = src->data + (ptrdiff_t)y * src->stride;
-        const uint8_t *ra, *rb;
         /* vertical upsampling taps: 3/4 on j, 1/4 on the neighbour */
         if (ly & 1) {
             ja = j;
@@ -715,51 +765,49 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
             wa = 1;
             wb = 3;
         }
-        ra = s->half_a + (size_t)ja * hw * 3;
-        rb = s->half_a + (size_t)jb * hw * 3;
-
         if (p->lines)
             ft__gauss_v_ink(p, s, ww, wh, ly, rx0 - wx0, rx1 - rx0);
         else
             for (x = 0; x < rx1 - rx0; x++)
                 s->ink[x] = 256;
 
-        /* vertical taps once per half-res column (x 4), with one clamped
-         * column on each side: vt[3 * (i + 1) + c] for i in [-1, hw] */
         {
-            int i0 = ((rx0 - wx0) >> 1) - 1, i1 = ((rx1 - 1 - wx0) >> 1) + 1, i, c;
-            uint16_t *vt = s->vt;
-            for (i = i0; i <= i1; i++) {
-                int ic = i < 0 ? 0 : (i >= hw ? hw - 1 : i);
-                for (c = 0; c < 3; c++)
-                    vt[3 * (i + 1) + c] =
-                        (uint16_t)(wa * ra[3 * ic + c] + wb * rb[3 * ic + c]);
-            }
-        }
-
-        for (x = rx0; x < rx1; x++) {
-            int lx = x - wx0, c, col[3], ink = s->ink[x - rx0];
-            /* horizontal taps: even lx = 1/4 left + 3/4 centre, odd lx =
-             * 3/4 centre + 1/4 right (centre = half-res column lx / 2) */
-            const uint16_t *P = s->vt + 3 * ((lx >> 1) + 1);
-            const uint16_t *Q = (lx & 1) ? P + 3 : P - 3;
+            int lxs = rx0 - wx0, n = rx1 - rx0, ia = lxs >> 1;
+            int K = ((lxs + n - 1) >> 1) - ia + 1, k, c;
+            size_t np = (size_t)hw * hh, cap = s->cap_row;
+            uint8_t *o[3];
             for (c = 0; c < 3; c++) {
-                int v = (3 * P[c] + Q[c] + 8) >> 4;
-                col[c] = (v * ink + 128) >> 8; /* ink 256: v unchanged */
+                const uint8_t *pa = s->half_b + np * c + (size_t)ja * hw;
+                const uint8_t *pb = s->half_b + np * c + (size_t)jb * hw;
+                uint16_t *vt = s->vt + cap * c;
+                /* vertical taps (3/4 + 1/4, x4) of columns ia-1 .. ia+K,
+                 * clamped to the window */
+                for (k = 0; k < K + 2; k++) {
+                    int i = ft__clampi(ia - 1 + k, 0, hw - 1);
+                    vt[k] = (uint16_t)(wa * pa[i] + wb * pb[i]);
+                }
+                o[c] = s->orow + cap * c;
+                ft__upsample_row(vt, K, lxs & 1, s->ink, n, s->hrow, o[c]);
             }
             if (ch == 3) {
-                uint8_t *o = d + (ptrdiff_t)x * 3;
-                o[0] = (uint8_t)col[0];
-                o[1] = (uint8_t)col[1];
-                o[2] = (uint8_t)col[2];
+                uint8_t *q = d + (ptrdiff_t)rx0 * 3;
+                for (x = 0; x < n; x++, q += 3) {
+                    q[0] = o[0][x];
+                    q[1] = o[1][x];
+                    q[2] = o[2][x];
+                }
             } else if (ch == 1) {
-                d[x] = (uint8_t)ft__luma(col[0], col[1], col[2]);
+                for (x = 0; x < n; x++)
+                    d[rx0 + x] = (uint8_t)ft__luma(o[0][x], o[1][x], o[2][x]);
             } else {
-                uint8_t *o = d + (ptrdiff_t)x * 4;
-                o[0] = (uint8_t)col[0];
-                o[1] = (uint8_t)col[1];
-                o[2] = (uint8_t)col[2];
-                o[3] = srow[(ptrdiff_t)x * 4 + 3];
+                uint8_t *q = d + (ptrdiff_t)rx0 * 4;
+                const uint8_t *al = srow + (ptrdiff_t)rx0 * 4 + 3;
+                for (x = 0; x < n; x++, q += 4) {
+                    q[0] = o[0][x];
+                    q[1] = o[1][x];
+                    q[2] = o[2][x];
+                    q[3] = al[4 * x];
+                }
             }
         }
     }
