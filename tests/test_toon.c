@@ -151,6 +151,43 @@ static void test_cache_equals_full(void **state)
     ft_image_destroy(cached);
 }
 
+static void test_cache_many_regions(void **state)
+{
+    /* patches at odd and even offsets, of odd and even sizes, near the
+     * edges: every cached frame equals a full render, for every preset */
+    const int w = 203, h = 151;
+    ft_image *src = portrait(w, h, 3), *full = blank(src), *cached = blank(src);
+    ft_toon *t;
+    ft_toon_opts o;
+    const char *name;
+    int f, x, y, pi;
+    unsigned seed = 12345;
+    (void)state;
+    for (pi = 0; (name = ft_toon_preset_name(pi)) != NULL; pi++) {
+        assert_int_equal(ft_toon_preset(name, &o), FT_OK);
+        assert_int_equal(ft_toon_create(&o, &t), FT_OK);
+        for (f = 0; f < 8; f++) {
+            int x0, y0, pw, ph;
+            seed = seed * 1103515245u + 12345u;
+            x0 = (int)((seed >> 8) % (unsigned)w);
+            seed = seed * 1103515245u + 12345u;
+            y0 = (int)((seed >> 8) % (unsigned)h);
+            pw = 1 + (int)((seed >> 20) % 23u);
+            ph = 1 + (int)((seed >> 4) % 17u);
+            for (y = y0; y < y0 + ph && y < h; y++)
+                for (x = x0; x < x0 + pw && x < w; x++)
+                    ft_image_px(src, x, y)[f % 3] ^= 0x3C;
+            assert_int_equal(ft_toon_render(t, src, cached), FT_OK);
+            assert_int_equal(ft_toon_apply(src, &o, full), FT_OK);
+            assert_int_equal(ft_test_diff_pixels(full, cached), 0);
+        }
+        ft_toon_destroy(t);
+    }
+    ft_image_destroy(src);
+    ft_image_destroy(full);
+    ft_image_destroy(cached);
+}
+
 static void test_flat_and_edges(void **state)
 {
     ft_image *src, *dst;
@@ -326,6 +363,7 @@ int main(void)
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_locality),
         cmocka_unit_test(test_cache_equals_full),
+        cmocka_unit_test(test_cache_many_regions),
         cmocka_unit_test(test_flat_and_edges),
         cmocka_unit_test(test_quantisation),
         cmocka_unit_test(test_channels),
