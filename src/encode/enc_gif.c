@@ -519,6 +519,11 @@ static double ft__gif_dither(ft__gif_pal *p, const ft__gif_frame *e,
         for (x = x0; x >= 0 && x < W; x += dir) {
             int v[3], k, q;
             const int *pc;
+            if (mrow && !mrow[x]) {
+                /* unchanged: stays transparent, carries no error on */
+                out[x] = 0;
+                continue;
+            }
             for (c = 0; c < 3; c++) {
                 /* errors are kept in 1/16 units */
                 int t = row[4 * x + c] + (cur[3 * (x + 1) + c] + 8) / 16;
@@ -537,13 +542,11 @@ static double ft__gif_dither(ft__gif_pal *p, const ft__gif_frame *e,
                 nxt[3 * (x + 1) + c] += d * 5;
                 nxt[3 * (x + 1 + dir) + c] += d;
             }
-            if (!mrow || mrow[x]) {
-                for (c = 0; c < 3; c++) {
-                    q = (int)row[4 * x + c] - pc[c];
-                    se += (double)(q * q);
-                }
-                cnt++;
+            for (c = 0; c < 3; c++) {
+                q = (int)row[4 * x + c] - pc[c];
+                se += (double)(q * q);
             }
+            cnt++;
         }
         {
             int *t = cur;
