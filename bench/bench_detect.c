@@ -2,13 +2,18 @@
  * face detector on ../shared/faces300w/val, for each cascade given.
  *
  *   bench_detect [--dir DIR] [--min-size N] [--neighbors N] [--scale S]
- *                [--reps R] [--eyes] [--limit N] [CASCADE.xml ...]
+ *                [--rel F] [--plain] [--no-fallback] [--reps R] [--eyes]
+ *                [--limit N] [--default] [CASCADE.xml ...]
+ *
+ * --plain: no fallback passes and no relative-support filter, i.e. exactly
+ * OpenCV's detectMultiScale; --default: the library's default cascade.
  *
  * A face counts as found when a box centre lies within 0.3 x face width of
  * the landmark-box centre and the box width is 0.5-2x the landmark-box width
  * (the issue's criterion); every other box (including a second match) is a
  * false positive. Time is ft_detect alone (image decoding excluded), single
- * thread, the minimum of R runs per image (the cores are shared). With
+ * thread CPU time (CLOCK_THREAD_CPUTIME_ID: the cores are shared, wall time
+ * is noisy), the minimum of R runs per image. With
  * --eyes, also the rate of faces with eyes and the mean eye error over the
  * inter-ocular distance (eye centres = mean of landmarks 36-41 / 42-47). */
 #define _POSIX_C_SOURCE 200809L
@@ -25,7 +30,7 @@
 static double now_ms(void)
 {
     struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
     return t.tv_sec * 1e3 + t.tv_nsec / 1e6;
 }
 
@@ -88,6 +93,12 @@ int main(int argc, char **argv)
             reps = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--limit") && i + 1 < argc)
             limit = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--rel") && i + 1 < argc)
+            o.rel_support = (float)atof(argv[++i]);
+        else if (!strcmp(argv[i], "--plain")) /* OpenCV's detectMultiScale */
+            o.fallback = 0, o.rel_support = 0;
+        else if (!strcmp(argv[i], "--no-fallback"))
+            o.fallback = 0;
         else if (!strcmp(argv[i], "--eyes"))
             eyes = 1;
         else if (!strcmp(argv[i], "--default"))
@@ -148,8 +159,9 @@ int main(int argc, char **argv)
         }
     }
     printf("faces300w/val: %zu images; scale %.2f, minNeighbors %d, min size %d, "
-           "min of %d runs, 1 thread\n", nn, (double)o.scale_factor,
-           o.min_neighbors, o.min_size, reps);
+           "rel_support %.2f, fallback %d, min of %d runs, 1 thread\n", nn,
+           (double)o.scale_factor, o.min_neighbors, o.min_size,
+           (double)o.rel_support, o.fallback, reps);
     printf("%-44s %7s %8s %9s%s\n", "cascade", "recall", "FP/img", "ms/img",
            eyes ? "   eyes  eye-err" : "");
     for (k = 0; k < ncasc; k++) {

@@ -27,11 +27,17 @@ typedef struct ft_detector ft_detector;
 #define FT_DETECT_OPENCV_DATA "/usr/share/opencv4"
 #define FT_DETECT_DEFAULT_CASCADE \
     FT_DETECT_OPENCV_DATA "/lbpcascades/lbpcascade_frontalface_improved.xml"
+#define FT_DETECT_SECOND_CASCADE \
+    FT_DETECT_OPENCV_DATA "/haarcascades/haarcascade_frontalface_default.xml"
 #define FT_DETECT_DEFAULT_EYE_CASCADE \
     FT_DETECT_OPENCV_DATA "/haarcascades/haarcascade_eye.xml"
 #define FT_DETECT_DEFAULT_SCALE 1.1f
-#define FT_DETECT_DEFAULT_NEIGHBORS 3
-#define FT_DETECT_DEFAULT_MIN_SIZE 30
+#define FT_DETECT_DEFAULT_NEIGHBORS 2
+#define FT_DETECT_DEFAULT_MIN_SIZE 0   /* 0 = automatic, see min_size */
+#define FT_DETECT_AUTO_MIN_FRAC 0.25f   /* automatic min_size / min(w, h) */
+#define FT_DETECT_DEFAULT_REL_SUPPORT 0.3f
+#define FT_DETECT_FALLBACK_ANGLE 20
+#define FT_DETECT_FALLBACK_PAD 0.2f  /* border added, x min(width, height) */
 
 typedef struct ft_face {
     ft_rect box;        /* face box in image coordinates */
@@ -39,21 +45,41 @@ typedef struct ft_face {
     int neighbors;      /* raw windows merged into this box */
     int has_eyes;       /* 1 when eye[] holds rough eye centres */
     ft_point eye[2];    /* eye[0] on the image's left, eye[1] on its right */
+    float angle;        /* in-plane rotation (degrees, counter-clockwise in
+                         * the image) of the scan that found the face: 0, or
+                         * +-FT_DETECT_FALLBACK_ANGLE from the fallback */
 } ft_face;
 
 typedef struct ft_detect_opts {
     float scale_factor; /* pyramid step, > 1 (default chosen by measurement) */
     int min_neighbors;  /* grouping threshold */
-    int min_size;       /* smallest face side in pixels */
+    int min_size;       /* smallest face side in pixels; 0 (default) =
+                         * FT_DETECT_AUTO_MIN_FRAC x the image's shorter
+                         * side (a portrait photo: its face is larger);
+                         * set it for group photos or small faces */
     int max_size;       /* largest face side; 0 = no limit */
     int find_eyes;      /* 1: fill ft_face.eye where found */
-    int reserved[6];
+    /* Recovery when the plain scan finds nothing (default 1): scan again on
+     * a copy with replicated borders (faces cut by the frame; boxes may then
+     * extend past the image) and on copies rotated by +-FT_DETECT_FALLBACK_ANGLE
+     * degrees (tilted heads; ft_face.angle says which). 0 = OpenCV's plain
+     * detectMultiScale. */
+    int fallback;
+    /* Drop faces supported by fewer than rel_support x the windows of the
+     * best-supported face (default FT_DETECT_DEFAULT_REL_SUPPORT; 0 keeps
+     * every group, as OpenCV does). */
+    float rel_support;
+    int reserved[4];
 } ft_detect_opts;
 
 void ft_detect_opts_init(ft_detect_opts *o);
 
 /* Load a cascade: path to an OpenCV cascade XML (Haar or LBP), or NULL for
- * the default cascade. Errors: FT_ERR_IO, FT_ERR_CORRUPT (malformed XML or
+ * the default cascade. The default detector also holds a second face
+ * cascade (FT_DETECT_SECOND_CASCADE, when installed) that opts.fallback
+ * tries when the first finds nothing; its boxes are converted to the first
+ * cascade's box geometry (measured on 300-W), so every box of one detector
+ * frames a face the same way. Errors: FT_ERR_IO, FT_ERR_CORRUPT (malformed XML or
  * cascade), FT_ERR_UNSUPPORTED; `detail` (may be NULL, cap bytes) receives a
  * one-line explanation. *out is owned by the caller. */
 FT_NODISCARD ft_status ft_detector_load(const char *path, ft_detector **out,

@@ -225,6 +225,7 @@ void ft__cascade_free(ft__cascade *c)
     ft__free(c->subsets);
     ft__free(c->haar);
     ft__free(c->lbp);
+    ft__free(c->rest_max);
     memset(c, 0, sizeof *c);
 }
 
@@ -352,6 +353,26 @@ static ft_status ft__parse_stages(const xmlNode *stages, ft__cascade *c,
         stg->nweak = c->nweaks - stg->weak0;
     }
     c->nstages = (int)nstages;
+    /* rest_max: a stage can be rejected as soon as the partial sum plus the
+     * best the remaining trees could add stays below its threshold; the
+     * decision is the same as after summing every tree. */
+    c->rest_max = ft__alloc_array((size_t)c->nweaks, sizeof *c->rest_max);
+    if (!c->rest_max)
+        FT__FAIL(FT_ERR_NOMEM, "out of memory reading the cascade");
+    for (si = 0; si < nstages; si++) {
+        const ft__stage *stg = &c->stages[si];
+        double acc = 0;
+        int wi, k;
+        for (wi = stg->nweak - 1; wi >= 0; wi--) {
+            const ft__weak *wk = &c->weaks[stg->weak0 + wi];
+            float mx = c->leaves[wk->leaf0];
+            c->rest_max[stg->weak0 + wi] = (float)acc;
+            for (k = 1; k <= wk->nnodes; k++)
+                if (c->leaves[wk->leaf0 + k] > mx)
+                    mx = c->leaves[wk->leaf0 + k];
+            acc += mx;
+        }
+    }
 done:
     ft__nums_close(&s);
     return st;

@@ -23,6 +23,8 @@ void ft_detect_opts_init(ft_detect_opts *o)
     o->min_size = FT_DETECT_DEFAULT_MIN_SIZE;
     o->max_size = 0;
     o->find_eyes = 0;
+    o->fallback = 1;
+    o->rel_support = FT_DETECT_DEFAULT_REL_SUPPORT;
 }
 
 const char *ft_detector_default_path(void)
@@ -96,6 +98,18 @@ ft_status ft_detector_load(const char *path, ft_detector **out, char *detail,
         ft__free(d);
         return st;
     }
+    if (!path && access(FT_DETECT_SECOND_CASCADE, R_OK) == 0) {
+        if (ft__load_file(FT_DETECT_SECOND_CASCADE, &d->second, NULL, 0) != FT_OK)
+            memset(&d->second, 0, sizeof d->second);
+        /* Box geometry relative to the 68-landmark box, measured on 300-W
+         * val (bench_detect): LBP-improved boxes are landmark box / 1.263
+         * with the landmark centre 0.131 box widths lower (0.014 right);
+         * Haar-default boxes are landmark box / 0.851, centre +0.160 (x
+         * +0.004). Composed: default box -> LBP-improved box. */
+        d->second_scale = 0.851f / 1.263f;
+        d->second_dx = 0.004f - 0.014f * d->second_scale;
+        d->second_dy = 0.160f - 0.131f * d->second_scale;
+    }
     /* the eye cascade is optional: without it find_eyes finds nothing */
     if (access(FT_DETECT_DEFAULT_EYE_CASCADE, R_OK) == 0 &&
         ft__load_file(FT_DETECT_DEFAULT_EYE_CASCADE, &d->eye, NULL, 0) != FT_OK)
@@ -135,6 +149,7 @@ void ft_detector_destroy(ft_detector *d)
         return;
     ft__cascade_free(&d->face);
     ft__cascade_free(&d->eye);
+    ft__cascade_free(&d->second);
     ft__free(d);
 }
 
@@ -241,17 +256,202 @@ static int ft__find_eye(const ft__cascade *eye, const uint8_t *g, int gw,
     return best >= 0;
 }
 
+/* Faces found by one pass, already mapped to source-image coordinates. */
+typedef struct ft__facevec {
+    ft_face *v;
+    size_t n, cap;
+} ft__facevec;
+
+static int ft__face_push(ft__facevec *fv, const ft_face *f)
+{
+    if (fv->n == fv->cap) {
+        size_t ncap = fv->cap ? fv->cap * 2 : 16, bytes;
+        ft_face *q;
+        if (!ft__mul_size(ncap, sizeof *q, &bytes))
+            return 0;
+        q = ft__realloc(fv->v, bytes);
+        if (!q)
+            return 0;
+        fv->v = q;
+        fv->cap = ncap;
+    }
+    fv->v[fv->n++] = *f;
+    return 1;
+}
+
+/* Geometry of a pass image P relative to the source S:
+ * s = c + M (p - c) - pad, with M the rotation by `angle` degrees. */
+typedef struct ft__xform {
+    double pad, angle, cx, cy, m00, m01, m10, m11;
+} ft__xform;
+
+static ft_point ft__xf_point(const ft__xform *t, double x, double y)
+{
+    ft_point r;
+    double dx = x - t->cx, dy = y - t->cy;
+    r.x = (float)(t->cx + t->m00 * dx + t->m01 * dy - t->pad);
+    r.y = (float)(t->cy + t->m10 * dx + t->m11 * dy - t->pad);
+    return r;
+}
+
+/* Eye pair of the face `r` in the gray pass image g (w x h). */
+static ft_status ft__face_eyes(const ft__cascade *eye, const uint8_t *g, int w,
+                               int h, const ft__irect *r, const ft__xform *t,
+                               ft_face *f)
+{
+    ft_status st = FT_OK;
+    int y0 = r->y + r->h / 8, y1 = r->y + r->h * 3 / 5;
+    int xm = r->x + r->w / 2, xa = r->x < 0 ? 0 : r->x;
+    int xe = r->x + r->w > w ? w : r->x + r->w;
+    ft_point e0, e1;
+    int ok0, ok1;
+    if (y0 < 0)
+        y0 = 0;
+    if (y1 > h)
+        y1 = h;
+    if (y1 <= y0 || xm <= xa || xe <= xm)
+        return FT_OK;
+    ok0 = ft__find_eye(eye, g, w, xa, y0, xm - xa, y1 - y0, (float)r->w,
+                       r->x + 0.3f * r->w, r->y + 0.38f * r->h, &e0, &st);
+    if (st != FT_OK)
+        return st;
+    ok1 = ft__find_eye(eye, g, w, xm, y0, xe - xm, y1 - y0, (float)r->w,
+                       r->x + 0.7f * r->w, r->y + 0.38f * r->h, &e1, &st);
+    if (st != FT_OK)
+        return st;
+    if (ok0 && ok1) {
+        ft_point a = ft__xf_point(t, e0.x, e0.y), b = ft__xf_point(t, e1.x, e1.y);
+        f->has_eyes = 1;
+        f->eye[0] = a.x <= b.x ? a : b;
+        f->eye[1] = a.x <= b.x ? b : a;
+    }
+    return FT_OK;
+}
+
+/* Scan + group + relative-support filter + eyes on one pass image. */
+static ft_status ft__pass(const ft_detector *d, const ft__cascade *fc,
+                          const uint8_t *g, int w, int h,
+                          const ft_detect_opts *o, const ft__xform *t,
+                          ft__facevec *out)
+{
+    ft__rectvec raw = {0};
+    int *wts = NULL, best = 0, minw, minh;
+    size_t i;
+    ft_status st;
+
+    minw = o->min_size > fc->win_w ? o->min_size : fc->win_w;
+    minh = (int)lrint((double)minw * fc->win_h / fc->win_w);
+    st = ft__cascade_scan(fc, g, w, h, w, o->scale_factor, minw, minh,
+                          o->max_size, o->max_size, &raw);
+    if (st == FT_OK)
+        st = ft__group_rects(&raw, o->min_neighbors, FT__GROUP_EPS, &wts);
+    if (st != FT_OK)
+        goto done;
+    for (i = 0; i < raw.n; i++)
+        if (wts[i] > best)
+            best = wts[i];
+    for (i = 0; i < raw.n && st == FT_OK; i++) {
+        const ft__irect *r = &raw.v[i];
+        ft_face f;
+        ft_point c;
+        if (o->rel_support > 0 && (float)wts[i] < o->rel_support * (float)best)
+            continue;
+        memset(&f, 0, sizeof f);
+        c = ft__xf_point(t, r->x + (r->w - 1) * 0.5, r->y + (r->h - 1) * 0.5);
+        f.box.w = (float)r->w;
+        f.box.h = (float)r->h;
+        f.box.x = c.x - (f.box.w - 1) * 0.5f;
+        f.box.y = c.y - (f.box.h - 1) * 0.5f;
+        if (fc == &d->second) {
+            c.x += d->second_dx * f.box.w;
+            c.y += d->second_dy * f.box.w;
+            f.box.w *= d->second_scale;
+            f.box.h *= d->second_scale;
+            f.box.x = c.x - (f.box.w - 1) * 0.5f;
+            f.box.y = c.y - (f.box.h - 1) * 0.5f;
+        }
+        if (t->angle == 0) { /* keep OpenCV's integer boxes exact */
+            f.box.x = (float)lrint(f.box.x);
+            f.box.y = (float)lrint(f.box.y);
+        }
+        f.neighbors = wts[i];
+        f.score = (float)wts[i];
+        f.angle = (float)t->angle;
+        if (o->find_eyes && d->eye.nstages > 0)
+            st = ft__face_eyes(&d->eye, g, w, h, r, t, &f);
+        if (st == FT_OK && !ft__face_push(out, &f))
+            st = FT_ERR_NOMEM;
+    }
+done:
+    ft__free(raw.v);
+    ft__free(wts);
+    return st;
+}
+
+/* Replicate-border padding by `pad` pixels on every side. */
+static uint8_t *ft__pad_gray(const uint8_t *g, int w, int h, int pad)
+{
+    int pw = w + 2 * pad, ph = h + 2 * pad, y;
+    uint8_t *p = ft__alloc_array((size_t)pw, (size_t)ph);
+    if (!p)
+        return NULL;
+    for (y = 0; y < ph; y++) {
+        int sy = ft__clampi(y - pad, 0, h - 1);
+        const uint8_t *s = g + (size_t)sy * (size_t)w;
+        uint8_t *o = p + (size_t)y * (size_t)pw;
+        memset(o, s[0], (size_t)pad);
+        memcpy(o + pad, s, (size_t)w);
+        memset(o + pad + w, s[w - 1], (size_t)pad);
+    }
+    return p;
+}
+
+/* dst(p) = src(c + M (p - c)), bilinear, replicated border. */
+static void ft__rotate_gray(const uint8_t *src, int w, int h,
+                            const ft__xform *t, uint8_t *dst)
+{
+    int x, y;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            double dx = x - t->cx, dy = y - t->cy;
+            double sx = t->cx + t->m00 * dx + t->m01 * dy;
+            double sy = t->cy + t->m10 * dx + t->m11 * dy;
+            int x0, y0, x1, y1;
+            double fx, fy, v;
+            sx = sx < 0 ? 0 : (sx > w - 1 ? w - 1 : sx);
+            sy = sy < 0 ? 0 : (sy > h - 1 ? h - 1 : sy);
+            x0 = (int)sx, y0 = (int)sy;
+            x1 = x0 + 1 < w ? x0 + 1 : x0;
+            y1 = y0 + 1 < h ? y0 + 1 : y0;
+            fx = sx - x0, fy = sy - y0;
+            v = (1 - fy) * ((1 - fx) * src[(size_t)y0 * w + x0] +
+                            fx * src[(size_t)y0 * w + x1]) +
+                fy * ((1 - fx) * src[(size_t)y1 * w + x0] +
+                      fx * src[(size_t)y1 * w + x1]);
+            dst[(size_t)y * w + x] = (uint8_t)(v + 0.5);
+        }
+}
+
+static double ft__iou(const ft_rect *a, const ft_rect *b)
+{
+    double x0 = a->x > b->x ? a->x : b->x, y0 = a->y > b->y ? a->y : b->y;
+    double x1 = a->x + a->w < b->x + b->w ? a->x + a->w : b->x + b->w;
+    double y1 = a->y + a->h < b->y + b->h ? a->y + a->h : b->y + b->h;
+    double in = (x1 > x0 ? x1 - x0 : 0) * (y1 > y0 ? y1 - y0 : 0);
+    double un = (double)a->w * a->h + (double)b->w * b->h - in;
+    return un > 0 ? in / un : 0;
+}
+
 ft_status ft_detect(const ft_detector *d, const ft_image *img,
                     const ft_detect_opts *opts, ft_face **faces, int *n)
 {
     ft_detect_opts o;
-    ft__rectvec raw = {0};
-    uint8_t *gray = NULL;
-    int *wts = NULL;
-    ft_face *res = NULL;
+    ft__facevec fv = {0};
+    ft__xform t;
+    uint8_t *gray = NULL, *padded = NULL, *rot = NULL;
     ft_status st = FT_OK;
-    size_t npix, i;
-    int minw, minh, maxs;
+    size_t npix, i, j, k;
+    int w, h;
 
     if (faces)
         *faces = NULL;
@@ -270,87 +470,77 @@ ft_status ft_detect(const ft_detector *d, const ft_image *img,
         ft_detect_opts_init(&o);
     if (!(o.scale_factor > 1.001f && o.scale_factor <= 4.f) ||
         o.min_neighbors < 0 || o.min_neighbors > 1000 || o.min_size < 0 ||
-        o.max_size < 0)
+        o.max_size < 0 || !(o.rel_support >= 0.f && o.rel_support <= 1.f))
         return FT_ERR_INVALID_ARG;
-    if (img->width < d->face.win_w || img->height < d->face.win_h)
+    w = img->width;
+    h = img->height;
+    if (w < d->face.win_w || h < d->face.win_h)
         return FT_OK;
-    if (!ft__mul_size((size_t)img->width, (size_t)img->height, &npix))
+    if (!ft__mul_size((size_t)w, (size_t)h, &npix))
         return FT_ERR_TOO_LARGE;
     gray = ft__alloc_array(npix, 1);
     if (!gray)
         return FT_ERR_NOMEM;
     ft__gray_equalize(img, gray);
 
-    minw = o.min_size > d->face.win_w ? o.min_size : d->face.win_w;
-    minh = (int)lrint((double)minw * d->face.win_h / d->face.win_w);
-    maxs = o.max_size;
-    st = ft__cascade_scan(&d->face, gray, img->width, img->height, img->width,
-                          o.scale_factor, minw, minh, maxs, maxs, &raw);
-    if (st == FT_OK)
-        st = ft__group_rects(&raw, o.min_neighbors, FT__GROUP_EPS, &wts);
-    if (st != FT_OK || raw.n == 0)
-        goto done;
-    res = ft__calloc(raw.n, sizeof *res);
-    if (!res) {
-        st = FT_ERR_NOMEM;
-        goto done;
-    }
-    for (i = 0; i < raw.n; i++) {
-        ft_face *f = &res[i];
-        f->box.x = (float)raw.v[i].x;
-        f->box.y = (float)raw.v[i].y;
-        f->box.w = (float)raw.v[i].w;
-        f->box.h = (float)raw.v[i].h;
-        f->neighbors = wts[i];
-        f->score = (float)wts[i];
-        if (o.find_eyes && d->eye.nstages > 0) {
-            /* search each upper quadrant band of the face box */
-            int bx = raw.v[i].x, by = raw.v[i].y, bw = raw.v[i].w, bh = raw.v[i].h;
-            int y0 = by + bh / 8, y1 = by + bh * 3 / 5;
-            int xm = bx + bw / 2;
-            ft_point e0, e1;
-            int ok0, ok1;
-            if (y0 < 0)
-                y0 = 0;
-            if (y1 > img->height)
-                y1 = img->height;
-            bx = bx < 0 ? 0 : bx;
-            ok0 = ft__find_eye(&d->eye, gray, img->width, bx, y0, xm - bx,
-                               y1 - y0, (float)raw.v[i].w,
-                               raw.v[i].x + 0.3f * raw.v[i].w, by + 0.38f * bh,
-                               &e0, &st);
-            if (st != FT_OK)
-                goto done;
-            {
-                int xe = raw.v[i].x + bw;
-                if (xe > img->width)
-                    xe = img->width;
-                ok1 = ft__find_eye(&d->eye, gray, img->width, xm, y0, xe - xm,
-                                   y1 - y0, (float)raw.v[i].w,
-                                   raw.v[i].x + 0.7f * raw.v[i].w,
-                                   by + 0.38f * bh, &e1, &st);
-            }
-            if (st != FT_OK)
-                goto done;
-            if (ok0 && ok1) {
-                f->has_eyes = 1;
-                f->eye[0] = e0;
-                f->eye[1] = e1;
-            }
+    if (o.min_size == 0)
+        o.min_size = (int)lrintf(FT_DETECT_AUTO_MIN_FRAC * (float)(w < h ? w : h));
+    memset(&t, 0, sizeof t);
+    t.m00 = t.m11 = 1;
+    st = ft__pass(d, &d->face, gray, w, h, &o, &t, &fv);
+    if (st == FT_OK && fv.n == 0 && o.fallback && d->second.nstages > 0)
+        st = ft__pass(d, &d->second, gray, w, h, &o, &t, &fv);
+    if (st == FT_OK && fv.n == 0 && o.fallback) {
+        /* 1: faces cut by the frame; 2: tilted heads (on the padded copy,
+         * whose replicated border also fills the rotated corners) */
+        int pad = (int)lrintf(FT_DETECT_FALLBACK_PAD * (float)(w < h ? w : h));
+        int pw = w + 2 * pad, ph = h + 2 * pad, sgn;
+        if (pw > FT_MAX_DIM || ph > FT_MAX_DIM) {
+            st = FT_ERR_TOO_LARGE;
+            goto done;
+        }
+        padded = ft__pad_gray(gray, w, h, pad);
+        rot = ft__alloc_array((size_t)pw, (size_t)ph);
+        if (!padded || !rot) {
+            st = FT_ERR_NOMEM;
+            goto done;
+        }
+        t.pad = pad;
+        st = ft__pass(d, &d->face, padded, pw, ph, &o, &t, &fv);
+        for (sgn = 1; st == FT_OK && fv.n == 0 && sgn >= -1; sgn -= 2) {
+            double a = sgn * (double)FT_DETECT_FALLBACK_ANGLE * 3.14159265358979 / 180;
+            t.angle = sgn * FT_DETECT_FALLBACK_ANGLE;
+            t.cx = (pw - 1) * 0.5;
+            t.cy = (ph - 1) * 0.5;
+            t.m00 = cos(a), t.m01 = -sin(a), t.m10 = sin(a), t.m11 = cos(a);
+            ft__rotate_gray(padded, pw, ph, &t, rot);
+            st = ft__pass(d, &d->face, rot, pw, ph, &o, &t, &fv);
         }
     }
-    qsort(res, raw.n, sizeof *res, ft__cmp_face);
-    if (raw.n > (size_t)INT32_MAX) {
+    if (st != FT_OK || fv.n == 0)
+        goto done;
+    qsort(fv.v, fv.n, sizeof *fv.v, ft__cmp_face);
+    /* the fallback passes may see one face twice: keep the larger box */
+    for (i = 0, k = 0; i < fv.n; i++) {
+        for (j = 0; j < k; j++)
+            if (fv.v[j].angle != fv.v[i].angle &&
+                ft__iou(&fv.v[j].box, &fv.v[i].box) > 0.3)
+                break;
+        if (j == k)
+            fv.v[k++] = fv.v[i];
+    }
+    fv.n = k;
+    if (fv.n > (size_t)INT32_MAX) {
         st = FT_ERR_TOO_LARGE;
         goto done;
     }
-    *faces = res;
-    *n = (int)raw.n;
-    res = NULL;
+    *faces = fv.v;
+    *n = (int)fv.n;
+    fv.v = NULL;
 done:
-    ft__free(res);
-    ft__free(raw.v);
-    ft__free(wts);
+    ft__free(fv.v);
     ft__free(gray);
+    ft__free(padded);
+    ft__free(rot);
     return st;
 }

@@ -67,11 +67,18 @@ typedef struct ft__cascade {
     int32_t *subsets;      /* LBP: FT__LBP_SUBSET_WORDS words per node */
     ft__haar_feat *haar;
     ft__lbp_feat *lbp;
+    float *rest_max;       /* per weak: sum of the largest leaf of every later
+                            * weak of its stage (exact early rejection) */
 } ft__cascade;
 
 struct ft_detector {
     ft__cascade face;
     ft__cascade eye;       /* eye.nstages == 0 when no eye cascade loaded */
+    ft__cascade second;    /* fallback face cascade (default detector only);
+                            * second.nstages == 0 when absent */
+    /* second's boxes -> the primary's box geometry: centre shift (x, y) and
+     * width factor, in units of the second's box width */
+    float second_dx, second_dy, second_scale;
 };
 
 /* Parse an OpenCV "new format" cascade XML document into *c (zeroed by the

@@ -221,6 +221,8 @@ static void ft__lbp_opts(const ft__cascade *c, int st, ft__lbp_opt *o)
     }
 }
 
+#define FT__EARLY_MARGIN 1e-4f
+
 #define FT__SUM4(p, a, b, c, d) ((int32_t)((p)[a] - (p)[b] - (p)[c] + (p)[d]))
 
 static inline float ft__haar_value(const ft__haar_opt *o, const uint32_t *ps,
@@ -263,7 +265,7 @@ static int ft__run_haar(const ft__cascade *c, const ft__haar_opt *of,
     float norm; /* area * stddev: value = weighted sum / norm */
     int si, wi;
     const ft__dnode *nodes = c->nodes;
-    const float *leaves = c->leaves;
+    const float *leaves = c->leaves, *rest = c->rest_max;
     if (nf <= 0.)
         return -1;
     nf = sqrt(nf);
@@ -272,13 +274,16 @@ static int ft__run_haar(const ft__cascade *c, const ft__haar_opt *of,
     norm = (float)(1. / nf);
     for (si = 0; si < c->nstages; si++) {
         const ft__stage *sg = &c->stages[si];
-        float s = 0.f;
+        /* margin: the early test must never reject what the full sum keeps */
+        float s = 0.f, thr = sg->threshold - FT__EARLY_MARGIN;
         if (c->stumps) {
             for (wi = 0; wi < sg->nweak; wi++) {
                 const ft__weak *wk = &c->weaks[sg->weak0 + wi];
                 const ft__dnode *nd = &nodes[wk->node0];
                 float v = ft__haar_value(&of[nd->feature], ps, pt) * norm;
                 s += leaves[wk->leaf0 + (v < nd->threshold ? 0 : 1)];
+                if (s + rest[sg->weak0 + wi] < thr)
+                    return -si;
             }
         } else {
             for (wi = 0; wi < sg->nweak; wi++) {
@@ -290,6 +295,8 @@ static int ft__run_haar(const ft__cascade *c, const ft__haar_opt *of,
                     idx = v < nd->threshold ? nd->left : nd->right;
                 } while (idx > 0);
                 s += leaves[wk->leaf0 - idx];
+                if (s + rest[sg->weak0 + wi] < thr)
+                    return -si;
             }
         }
         if (s < sg->threshold)
@@ -303,9 +310,10 @@ static int ft__run_lbp(const ft__cascade *c, const ft__lbp_opt *of,
 {
     int si, wi;
     const int32_t *subsets = c->subsets;
+    const float *rest = c->rest_max;
     for (si = 0; si < c->nstages; si++) {
         const ft__stage *sg = &c->stages[si];
-        float s = 0.f;
+        float s = 0.f, thr = sg->threshold - FT__EARLY_MARGIN;
         for (wi = 0; wi < sg->nweak; wi++) {
             const ft__weak *wk = &c->weaks[sg->weak0 + wi];
             int idx = 0;
@@ -318,6 +326,92 @@ static int ft__run_lbp(const ft__cascade *c, const ft__lbp_opt *of,
                                                                      : nd->right;
             } while (idx > 0);
             s += c->leaves[wk->leaf0 - idx];
+            if (s + rest[sg->weak0 + wi] < thr)
+                return -si;
+        }
+        if (s < sg->threshold)
+            return -si;
+    }
+    return 1;
+}
+
+/* Flat table of the weak classifiers of a stump cascade (every tree one
+ * node, leaves 0 / -1): one cache-friendly record per weak, evaluated
+ * without a tree walk. */
+typedef struct ft__stump {
+    const ft__haar_opt *haar;
+    const ft__lbp_opt *lbp;
+    const int32_t *subset; /* LBP: 8 words */
+    float thr;             /* Haar: leaf[0] when value < thr */
+    float leaf[2];
+    float rest;            /* rest_max of this weak */
+} ft__stump;
+
+static void ft__build_stumps(const ft__cascade *c, const ft__haar_opt *hopt,
+                             const ft__lbp_opt *lopt, ft__stump *t)
+{
+    int i;
+    for (i = 0; i < c->nweaks; i++) {
+        const ft__weak *wk = &c->weaks[i];
+        const ft__dnode *nd = &c->nodes[wk->node0];
+        t[i].haar = hopt ? &hopt[nd->feature] : NULL;
+        t[i].lbp = lopt ? &lopt[nd->feature] : NULL;
+        t[i].subset = c->subsets ? c->subsets + (size_t)wk->node0 *
+                                                    FT__LBP_SUBSET_WORDS
+                                 : NULL;
+        t[i].thr = nd->threshold;
+        t[i].leaf[0] = c->leaves[wk->leaf0];
+        t[i].leaf[1] = c->leaves[wk->leaf0 + 1];
+        t[i].rest = c->rest_max[i];
+    }
+}
+
+static int ft__run_lbp_stumps(const ft__cascade *c, const ft__stump *t,
+                              const uint32_t *ps)
+{
+    int si;
+    for (si = 0; si < c->nstages; si++) {
+        const ft__stage *sg = &c->stages[si];
+        const ft__stump *w = t + sg->weak0, *e = w + sg->nweak;
+        float s = 0.f, thr = sg->threshold - FT__EARLY_MARGIN;
+        for (; w < e; w++) {
+            int code = ft__lbp_code(w->lbp, ps);
+            uint32_t bit = ((uint32_t)w->subset[code >> 5] >> (code & 31)) & 1u;
+            s += w->leaf[1u - bit]; /* subset bit set: left = leaf 0 */
+            if (s + w->rest < thr)
+                return -si;
+        }
+        if (s < sg->threshold)
+            return -si;
+    }
+    return 1;
+}
+
+static int ft__run_haar_stumps(const ft__cascade *c, const ft__stump *t,
+                               const uint32_t *ps, const uint32_t *pq,
+                               const uint32_t *pt, const int nofs[4],
+                               float area)
+{
+    int32_t vs = FT__SUM4(ps, nofs[0], nofs[1], nofs[2], nofs[3]);
+    uint32_t vq = pq[nofs[0]] - pq[nofs[1]] - pq[nofs[2]] + pq[nofs[3]];
+    double nf = (double)area * vq - (double)vs * vs;
+    float norm;
+    int si;
+    if (nf <= 0.)
+        return -1;
+    nf = sqrt(nf);
+    if (area * (float)(1. / nf) >= 1e-1f)
+        return -1;
+    norm = (float)(1. / nf);
+    for (si = 0; si < c->nstages; si++) {
+        const ft__stage *sg = &c->stages[si];
+        const ft__stump *w = t + sg->weak0, *e = w + sg->nweak;
+        float s = 0.f, thr = sg->threshold - FT__EARLY_MARGIN;
+        for (; w < e; w++) {
+            float v = ft__haar_value(w->haar, ps, pt) * norm;
+            s += w->leaf[v < w->thr ? 0 : 1];
+            if (s + w->rest < thr)
+                return -si;
         }
         if (s < sg->threshold)
             return -si;
@@ -341,6 +435,7 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
     int32_t *rows = NULL;
     ft__haar_opt *hopt = NULL;
     ft__lbp_opt *lopt = NULL;
+    ft__stump *stumps = NULL;
     int W = c->win_w, H = c->win_h;
 
     if (max_w <= 0 || max_w > w)
@@ -393,6 +488,13 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
             }
             if (!img || !sum || !xofs || !alpha || !rows)
                 st = FT_ERR_NOMEM;
+            if (st == FT_OK && c->stumps) {
+                stumps = ft__alloc_array((size_t)c->nweaks, sizeof *stumps);
+                if (!stumps)
+                    st = FT_ERR_NOMEM;
+                else
+                    ft__build_stumps(c, hopt, lopt, stumps);
+            }
             if (st != FT_OK)
                 goto done;
             first = 0;
@@ -426,9 +528,15 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
             for (x = 0; x < x1; x += ystep) {
                 size_t o = (size_t)y * (size_t)sst + (size_t)x;
                 int res;
-                if (c->type == FT__FEAT_HAAR)
+                if (stumps && c->type == FT__FEAT_HAAR)
+                    res = ft__run_haar_stumps(c, stumps, sum + o, sq + o,
+                                              tilt ? tilt + o : NULL, nofs,
+                                              area);
+                else if (c->type == FT__FEAT_HAAR)
                     res = ft__run_haar(c, hopt, sum + o, sq + o,
                                        tilt ? tilt + o : NULL, nofs, area);
+                else if (stumps)
+                    res = ft__run_lbp_stumps(c, stumps, sum + o);
                 else
                     res = ft__run_lbp(c, lopt, sum + o);
                 if (res > 0) {
@@ -454,5 +562,6 @@ done:
     ft__free(rows);
     ft__free(hopt);
     ft__free(lopt);
+    ft__free(stumps);
     return st;
 }
