@@ -503,6 +503,36 @@ static void expr_mix_seeds(void)
     }
 }
 
+/* ---- timelines ------------------------------------------------------------ */
+
+static void timeline_seeds(void)
+{
+    put_str("timeline", "doc.json",
+            "{\"duration\": 4, \"fps\": 25, \"loop\": true, \"blink\": true, "
+            "\"seed\": 7, \"keyframes\": ["
+            "{\"t\": 0, \"expr\": {\"happiness\": 0}, \"ease\": \"smooth\"},"
+            "{\"t\": 1.2, \"expr\": {\"happiness\": 1, \"surprise\": 0.3}, "
+            "\"mouth\": 0.1},"
+            "{\"t\": 2.5, \"expr\": \"sad=0.8\", \"eyes\": 0.8, \"brows\": -0.2, "
+            "\"ease\": \"hold\"},"
+            "{\"t\": 4, \"expr\": {}}]}");
+    put_str("timeline", "minimal.json", "{\"keyframes\": [{\"t\": 0}]}");
+    put_str("timeline", "eases.json",
+            "{\"duration\": 1, \"fps\": 120, \"loop\": false, \"blink\": false, "
+            "\"keyframes\": [{\"t\": 0, \"ease\": \"linear\"}, "
+            "{\"t\": 0.25, \"ease\": \"in\", \"expr\": \"fear=2\"}, "
+            "{\"t\": 0.5, \"ease\": \"out\", \"expr\": {\"anger\": 0.5, "
+            "\"disgust\": 0.2}}, {\"t\": 1, \"eyes\": 0, \"mouth\": 0.8, "
+            "\"brows\": 1}]}");
+    put_str("timeline", "long.json",
+            "{\"duration\": 600, \"fps\": 1, \"seed\": 4294967295, "
+            "\"keyframes\": [{\"t\": 600, \"expr\": \"surprise\"}, {\"t\": 0}]}");
+    put_str("timeline", "bad_range.json",
+            "{\"duration\": 0, \"fps\": 1000, \"keyframes\": [{\"t\": -1}]}");
+    put_str("timeline", "bad_types.json",
+            "{\"duration\": \"4\", \"keyframes\": {\"t\": 0}}");
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2) {
@@ -521,5 +551,6 @@ int main(int argc, char **argv)
     shape_seeds();
     cli_args_seeds();
     expr_mix_seeds();
+    timeline_seeds();
     return g_fail;
 }

@@ -24,6 +24,7 @@
 #include <pthread.h>
 
 #include "ft_test.h"
+#include "facetoon/expr.h"
 
 /* ---- the interposer ------------------------------------------------------ */
 
@@ -421,6 +422,25 @@ static ft_status load_shape(const void *ctx, uint64_t *sig)
     return st;
 }
 
+static ft_status load_timeline(const void *ctx, uint64_t *sig)
+{
+    const blob *b = ctx;
+    ft_timeline *tl = NULL;
+    char detail[128];
+    ft_status st = ft_timeline_parse_json((const char *)b->buf, b->len, &tl,
+                                          detail, sizeof detail);
+    if (st == FT_OK) {
+        ft_rig_params p;
+        int frames = ft_timeline_frames(tl);
+        memset(&p, 0, sizeof p);
+        ft_timeline_eval(tl, ft_timeline_frame_time(tl, frames / 2), &p);
+        *sig = digest(&p, sizeof p, 14695981039346656037ull);
+        *sig = digest(&frames, sizeof frames, *sig);
+        ft_timeline_destroy(tl);
+    }
+    return st;
+}
+
 /* JPEG with an EXIF APP1 (orientation 6) spliced in after SOI. */
 static uint8_t *with_exif(const uint8_t *jpg, size_t len, size_t *outlen)
 {
@@ -567,6 +587,22 @@ static void test_landmarks(void **state)
     free(json);
 }
 
+static void test_timeline(void **state)
+{
+    static const char doc[] =
+        "{\"duration\": 4, \"fps\": 25, \"loop\": true, \"blink\": true, "
+        "\"seed\": 7, \"keyframes\": ["
+        "{\"t\": 0, \"expr\": {\"happiness\": 0}, \"ease\": \"smooth\"},"
+        "{\"t\": 1.2, \"expr\": {\"happiness\": 1, \"surprise\": 0.3}, \"mouth\": 0.1},"
+        "{\"t\": 2.5, \"expr\": \"sad=0.8\", \"eyes\": 0.8, \"ease\": \"hold\"},"
+        "{\"t\": 4, \"expr\": {}}]}";
+    blob b;
+    (void)state;
+    b.buf = (const uint8_t *)doc;
+    b.len = sizeof doc - 1;
+    run_all_failures("JSON timeline", load_timeline, &b, 0);
+}
+
 /* The detector and the shape model: the real files, when this machine has
  * them (opencv-data's cascade; the shipped model). */
 static void test_cascade(void **state)
@@ -641,6 +677,7 @@ int main(void)
         cmocka_unit_test(test_image_file),
         cmocka_unit_test(test_huge_header_no_big_alloc),
         cmocka_unit_test(test_landmarks),
+        cmocka_unit_test(test_timeline),
         cmocka_unit_test(test_cascade),
         cmocka_unit_test(test_shape_model),
     };
