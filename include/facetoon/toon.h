@@ -2,9 +2,12 @@
  * facetoon/toon.h - cartoon rendering of a frame.
  *
  * The toon pass = edge-preserving smoothing (iterated separable bilateral
- * filter on a half-resolution copy), soft luminance quantisation (Winnemoeller
- * et al. 2006, "Real-time video abstraction"), and dark line art by XDoG
- * (Winnemoeller 2011) on the full-resolution luma.
+ * filter on a half-resolution copy; range weight = Tukey biweight of the
+ * luma difference, zero beyond 2.5 smooth_sigma_color), soft luminance
+ * quantisation (Winnemoeller et al. 2006, "Real-time video abstraction"),
+ * and dark line art by XDoG (Winnemoeller 2011; G(sigma) - G(1.6 sigma) on
+ * the full-resolution luma, ink on the dark side of edges), bilinear x2
+ * upsampling of the colour, ink multiplied in.
  *
  * Usage (one frame):
  *     ft_toon_opts to;
@@ -17,11 +20,13 @@
  *     ft_toon_destroy(t);
  *
  * Locality and stability: every filter has a finite support, so an output
- * pixel depends only on the input within FT_TOON_SUPPORT pixels (reported by
- * ft_toon_support for given options). The result is deterministic (integer
- * arithmetic, no threads, no randomness): the same input gives the same
- * output bit for bit, and a change farther than the support does not alter
- * a pixel. ft_toon_render uses that: it keeps the previous input and output
+ * pixel depends only on the input within ft_toon_support(opts) pixels. The
+ * result is deterministic (fixed-point integers, and IEEE single floats in a
+ * fixed order in the bilateral, which needs the -ffp-contract=off that ISO C
+ * mode implies; the SSE2 paths and their scalar twins give the same bits; no
+ * threads, no randomness): the same input gives the same output bit for
+ * bit, and a change farther than the support does not alter a pixel.
+ * ft_toon_render uses that: it keeps the previous input and output
  * and re-renders only the tiles whose neighbourhood changed, with output
  * identical to a full render, so a still background never flickers.
  * Alpha (RGBA) is passed through unchanged; grey images are rendered as grey.
@@ -39,7 +44,7 @@ typedef struct ft_toon_opts {
     /* Edge-preserving smoothing (on the half-resolution copy). */
     int smooth_radius;        /* 1..4 half-res pixels per pass; default 2 */
     int smooth_iters;         /* 0..4 H+V bilateral iterations; default 2 */
-    float smooth_sigma_color; /* range sigma on 0..255; default 24 */
+    float smooth_sigma_color; /* range scale on 0..255 luma; default 24 */
     /* Colour quantisation of luminance. */
     int levels;               /* 0 (off) or 2..32 levels; default 6 */
     float quant_sharpness;    /* steepness of the soft steps, 0..10: 0 = a
