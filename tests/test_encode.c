@@ -697,6 +697,40 @@ static void test_formats(void **state)
     assert_false(ft_anim_format_supports_stdout(FT_ANIM_PNG_FRAMES));
 }
 
+static void test_single_frame_and_tiny(void **state)
+{
+    char path[512];
+    gif_info gi;
+    av_info ai;
+    (void)state;
+    path_in_tmp(path, sizeof path, "one.gif");
+    assert_int_equal(write_anim(FT_ANIM_GIF, path, 80, 0, 0, W, H, 3, 1, NULL,
+                                1000), FT_OK);
+    gif_decode(path, &gi);
+    assert_int_equal(gi.n, 1);
+    assert_int_equal(gi.delay[0], 100);
+    assert_false(gi.has_loop); /* a still: no loop block */
+    gif_free(&gi);
+    path_in_tmp(path, sizeof path, "one.mp4");
+    assert_int_equal(write_anim(FT_ANIM_MP4, path, 80, 0, 0, W, H, 3, 1, NULL,
+                                1000), FT_OK);
+    av_decode(path, W, H, &ai);
+    assert_int_equal(ai.n, 1);
+    assert_int_equal(ai.last_end_ms, 1000);
+    path_in_tmp(path, sizeof path, "tiny.webm");
+    assert_int_equal(write_anim(FT_ANIM_WEBM, path, 80, 0, 0, 3, 3, 3, 2, NULL,
+                                0), FT_OK);
+    path_in_tmp(path, sizeof path, "tiny.gif");
+    assert_int_equal(write_anim(FT_ANIM_GIF, path, 80, 0, 0, 1, 1, 3, 3, NULL,
+                                0), FT_OK);
+    gif_decode(path, &gi);
+    assert_true(gi.n >= 1);
+    gif_free(&gi);
+    path_in_tmp(path, sizeof path, "one.webp");
+    assert_int_equal(write_anim(FT_ANIM_WEBP, path, 80, 0, 0, W, H, 3, 1, NULL,
+                                500), FT_OK);
+}
+
 /* ---- stdout ------------------------------------------------------------ */
 
 static void to_stdout(ft_anim_format f, const char *name)
@@ -760,6 +794,7 @@ int main(void)
         cmocka_unit_test(test_webp),
         cmocka_unit_test(test_png_frames),
         cmocka_unit_test(test_failed_encode_leaves_nothing),
+        cmocka_unit_test(test_single_frame_and_tiny),
         cmocka_unit_test(test_stdout),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
