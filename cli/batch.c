@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "batch.h"
+#include "facetoon/encode.h"
 #include "progress.h"
 
 void ft_batch_opts_init(ft_batch_opts *o)
@@ -240,5 +241,43 @@ int ft_batch_output_paths(const char *const *inputs, int n, const char *outdir,
         }
     }
     *outsp = outs;
+    return 0;
+}
+
+int ft_batch_resolve_format(const char *path, const char *format_opt,
+                            int fallback, int *out, char *err, size_t cap)
+{
+    ft_anim_format f = FT_ANIM_UNKNOWN;
+    int to_stdout = path && strcmp(path, "-") == 0;
+    if (format_opt) {
+        f = ft_anim_format_from_name(format_opt);
+        if (f == FT_ANIM_UNKNOWN) {
+            snprintf(err, cap,
+                     "unknown format '%s' (gif, mp4, webm, webp or png)",
+                     format_opt);
+            return -1;
+        }
+    } else if (to_stdout) {
+        f = (ft_anim_format)fallback;
+        if (f == FT_ANIM_UNKNOWN) {
+            snprintf(err, cap, "writing to stdout needs --format");
+            return -1;
+        }
+    } else {
+        f = ft_anim_format_from_path(path);
+        if (f == FT_ANIM_UNKNOWN) {
+            snprintf(err, cap,
+                     "cannot tell the format of '%s' (use .gif, .mp4, .webm, "
+                     ".webp, a folder/ or --format)",
+                     path ? path : "");
+            return -1;
+        }
+    }
+    if (to_stdout && !ft_anim_format_supports_stdout(f)) {
+        snprintf(err, cap, "%s output cannot go to stdout",
+                 ft_anim_format_name(f));
+        return -1;
+    }
+    *out = (int)f;
     return 0;
 }

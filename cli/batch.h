@@ -60,4 +60,12 @@ int ft_batch_output_paths(const char *const *inputs, int n, const char *outdir,
                           const char *ext, char ***outs, char *err, size_t cap);
 void ft_batch_free_paths(char **outs, int n);
 
+/* The output format of a command: --format NAME when given (format_opt not
+ * NULL), else from the output path's extension ("x.gif", "dir/" = PNG
+ * frames); "-" (stdout) needs --format, or takes `fallback` when that is
+ * not FT_ANIM_UNKNOWN, and must be a format that can stream (not PNG
+ * frames). Returns 0 with *out set, or -1 with a usage message in err. */
+int ft_batch_resolve_format(const char *path, const char *format_opt,
+                            int fallback, int *out, char *err, size_t cap);
+
 #endif

@@ -247,6 +247,40 @@ static void test_batch_paths(void **state)
     assert_non_null(strstr(err, "not a folder"));
 }
 
+static void test_resolve_format(void **state)
+{
+    char err[256];
+    int f = -1;
+    (void)state;
+    assert_int_equal(ft_batch_resolve_format("a.gif", NULL, 0, &f, err,
+                                             sizeof err), 0);
+    assert_int_equal(f, FT_ANIM_GIF);
+    assert_int_equal(ft_batch_resolve_format("a.gif", "webp", 0, &f, err,
+                                             sizeof err), 0);
+    assert_int_equal(f, FT_ANIM_WEBP); /* --format wins */
+    assert_int_equal(ft_batch_resolve_format("frames/", NULL, 0, &f, err,
+                                             sizeof err), 0);
+    assert_int_equal(f, FT_ANIM_PNG_FRAMES);
+    assert_int_equal(ft_batch_resolve_format("-", "mp4", 0, &f, err,
+                                             sizeof err), 0);
+    assert_int_equal(f, FT_ANIM_MP4);
+    assert_int_equal(ft_batch_resolve_format("-", NULL, FT_ANIM_GIF, &f, err,
+                                             sizeof err), 0);
+    assert_int_equal(f, FT_ANIM_GIF);
+    assert_int_equal(ft_batch_resolve_format("-", NULL, FT_ANIM_UNKNOWN, &f,
+                                             err, sizeof err), -1);
+    assert_non_null(strstr(err, "--format"));
+    assert_int_equal(ft_batch_resolve_format("-", "png", 0, &f, err,
+                                             sizeof err), -1);
+    assert_non_null(strstr(err, "stdout"));
+    assert_int_equal(ft_batch_resolve_format("a.avi", NULL, 0, &f, err,
+                                             sizeof err), -1);
+    assert_non_null(strstr(err, "a.avi"));
+    assert_int_equal(ft_batch_resolve_format("a.gif", "bmp", 0, &f, err,
+                                             sizeof err), -1);
+    assert_non_null(strstr(err, "unknown format 'bmp'"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -255,6 +289,7 @@ int main(void)
         cmocka_unit_test(test_progress_bar),
         cmocka_unit_test(test_batch_failures),
         cmocka_unit_test(test_batch_paths),
+        cmocka_unit_test(test_resolve_format),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -41,6 +41,10 @@
  * first, so even MP4 with its index at the front can be streamed); not PNG
  * frames.
  *
+ * Memory: GIF keeps every frame's changed rectangle (RGBA) until finish
+ * (one global palette needs them all); MP4/WebM keep the compressed packets;
+ * WebP its encoder's state; PNG frames the encoded files.
+ *
  * Threading: a writer is used by one thread at a time; distinct writers are
  * independent. FFmpeg's log is process-global: if the application left it at
  * its default level (AV_LOG_INFO), the first video writer lowers it to
@@ -94,7 +98,8 @@ typedef struct ft_anim_opts {
     ft_anim_format format;
     int loop_count;      /* 0 = forever */
     int quality;         /* 0..100, format-specific meaning; default 80 */
-    int threads;         /* encoder threads; 0 = automatic */
+    int threads;         /* encoder threads (x264/VP9/WebP, GIF remap, PNG
+                            frames); 0 = one per online CPU */
     int gif_palette;     /* ft_gif_palette; default AUTO */
     int reserved[7];
 } ft_anim_opts;
