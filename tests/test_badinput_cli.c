@@ -13,6 +13,7 @@
  *   several faces               largest first; landmarks --face N picks one
  *   greyscale / alpha           found like the colour original
  *   EXIF-rotated JPEG           found where it is in the upright photo
+ *   the sample photo            found with default options (74 px face)
  *   tiny face (< 40 px)         clean: found, or exit 1 with one line
  *   40 MP photo                 works, peak memory bounded
  *   NaN / inf / out-of-image    exit 1, one line (landmarks --from)
@@ -146,7 +147,7 @@ static void write_bytes(const char *path, const void *buf, size_t len)
     assert_int_equal(fclose(f), 0);
 }
 
-static ft_image *astronaut(void)
+static ft_image *load_astronaut(void)
 {
     ft_image *im = NULL;
     if (ft_image_load(ASTRONAUT, NULL, &im) != FT_OK) {
@@ -154,6 +155,22 @@ static ft_image *astronaut(void)
         skip();
     }
     return im;
+}
+
+/* The portrait's head and shoulders: a 256 x 256 crop of the 512 x 512
+ * photo in which the ~74 px face fills more than a quarter of the side, so
+ * that the detector's automatic minimum size (a quarter of the shorter
+ * side) keeps it in every fixture made from it. */
+static ft_image *astronaut(void)
+{
+    ft_image *im = load_astronaut(), *crop = NULL;
+    ft_image v;
+    assert_true(im->width >= 353 && im->height >= 256);
+    v = ft_image_view(im, 97, 0, 256, 256);
+    assert_int_equal(ft_image_create(256, 256, im->channels, &crop), FT_OK);
+    assert_int_equal(ft_image_copy_pixels(&v, crop), FT_OK);
+    ft_image_destroy(im);
+    return crop;
 }
 
 /* Bilinear resize to w x h (same channels). */
@@ -415,12 +432,12 @@ static void test_several_faces(void **state)
     ft_point m;
     int n;
     (void)state;
-    /* the photo at full size on the right, at 60 % on the left */
-    small = resize(a, a->width * 6 / 10, a->height * 6 / 10);
+    /* the portrait at full size on the right, at 92 % on the left */
+    small = resize(a, a->width * 92 / 100, a->height * 92 / 100);
     assert_int_equal(ft_image_create(a->width + small->width + 40, a->height,
                                      3, &canvas), FT_OK);
     fill(canvas, 90);
-    paste(canvas, small, 10, 60);
+    paste(canvas, small, 10, a->height - small->height);
     paste(canvas, a, small->width + 40, 0);
     save_png(canvas, p);
     run_cli(&r, det);
@@ -522,6 +539,27 @@ static void test_exif_rotated(void **state)
     ft_image_destroy(a);
 }
 
+/* The whole sample photo with default options: its face is ~74 px, 14 % of
+ * the side (pins the automatic minimum size of commit 43a4461, which
+ * missed it). */
+static void test_sample_photo_defaults(void **state)
+{
+    run_result r;
+    ft_rect b[4];
+    const char *det[] = {"detect", ASTRONAUT, NULL};
+    const char *lm[] = {"landmarks", ASTRONAUT, NULL};
+    ft_point m;
+    (void)state;
+    ft_image_destroy(load_astronaut());
+    run_cli(&r, det);
+    if (r.code != 0 || parse_boxes(r.out, b, 4) < 1)
+        fail_msg("detect on the sample photo: exit %d: %s", r.code, r.err);
+    run_cli(&r, lm);
+    SKIP_IF_PLACEHOLDER(&r);
+    if (r.code != 0 || !pts_mean(r.out, &m) || !inside(m, b[0]))
+        fail_msg("landmarks on the sample photo: exit %d: %s", r.code, r.err);
+}
+
 static void test_tiny_face(void **state)
 {
     ft_image *a = astronaut(), *tiny, *canvas = NULL;
@@ -616,19 +654,33 @@ static void test_bad_landmark_files(void **state)
                                       "5000 200", "200 -3000", "1e30 1"};
     ft_image *a = ft_test_gradient(512, 512, 3, 16);
     const char *img = tmp_path("lm_base.png"), *pts = tmp_path("bad.pts");
+    const char *out = tmp_path("lm_out.png"), *gif = tmp_path("lm_out.gif");
+    const char *const *cmds[3];
     const char *lm[] = {"landmarks", "--from", pts, img, NULL};
+    const char *car[] = {"caricature", "--points", pts, "-o", out, img, NULL};
+    const char *ani[] = {"animate", "--points", pts, "--duration", "0.2",
+                         "--fps", "5", "-o", gif, img, NULL};
     run_result r;
-    size_t i;
+    size_t i, c;
     (void)state;
+    cmds[0] = lm;
+    cmds[1] = car;
+    cmds[2] = ani;
     save_png(a, img);
     for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         write_pts(pts, bad[i], 40);
-        run_cli(&r, lm);
-        SKIP_IF_PLACEHOLDER(&r);
-        if (r.code != 1 || count_lines(r.err) != 1)
-            fail_msg("landmarks --from with point '%s': exit %d, stderr: %s",
-                     bad[i], r.code, r.err);
+        for (c = 0; c < 3; c++) {
+            run_cli(&r, cmds[c]);
+            if (r.code == 1 && strstr(r.err, "not available in this build")) {
+                printf("  SKIP (placeholder): %s", r.err);
+                continue;
+            }
+            if (r.code != 1 || count_lines(r.err) != 1)
+                fail_msg("%s %s with point '%s': exit %d, stderr: %s",
+                         cmds[c][0], cmds[c][1], bad[i], r.code, r.err);
+        }
     }
+    assert_true(access(out, F_OK) != 0 && access(gif, F_OK) != 0);
     ft_image_destroy(a);
 }
 
@@ -652,6 +704,12 @@ static void test_options_out_of_range(void **state)
         {{"animate", "-o", "@OUT", "--duration", "-1", "@IMG", NULL}},
         {{"animate", "-o", "@OUT", "--expr", "happiness=1e9", "@IMG", NULL}},
         {{"animate", "-o", "@OUT", "--expr", "glee=1", "@IMG", NULL}},
+        {{"animate", "-o", "@OUT", "--size", "0", "@IMG", NULL}},
+        {{"animate", "-o", "@OUT", "--threads", "-1", "@IMG", NULL}},
+        {{"animate", "-o", "@OUT", "--eyes", "1e9", "@IMG", NULL}},
+        {{"animate", "-o", "@OUT", "--mouth", "nan", "@IMG", NULL}},
+        {{"animate", "-o", "@OUT", "--brows", "5", "@IMG", NULL}},
+        {{"animate", "-o", "@OUT", "--face", "-2", "@IMG", NULL}},
         {{"caricature", "-o", "@OUT", "--exaggerate", "1e9", "@IMG", NULL}},
         {{"caricature", "-o", "@OUT", "--exaggerate", "nan", "@IMG", NULL}},
         {{"render", "-o", "@OUT", "--expr", "surprise=-1", "@IMG", NULL}},
@@ -704,6 +762,7 @@ int main(void)
         cmocka_unit_test(test_several_faces),
         cmocka_unit_test(test_grey_and_alpha),
         cmocka_unit_test(test_exif_rotated),
+        cmocka_unit_test(test_sample_photo_defaults),
         cmocka_unit_test(test_tiny_face),
         cmocka_unit_test(test_40mp_photo),
         cmocka_unit_test(test_bad_landmark_files),
