@@ -10,7 +10,7 @@
 
 #include "facetoon/caricature.h"
 
-#define NFACES 12
+#define NFACES 24
 #define NK 5
 
 static const ft_shape_model *g_model;
@@ -38,8 +38,11 @@ static double r_squared(const double *x, const double *y, int n)
     return den > 0 ? num / den : 0.0;
 }
 
-/* Smallest Jacobian determinant of the map inside its ROI (forward
- * differences): > 0 means no fold. */
+/* Smallest signed area of the image of a pixel cell (the quad of its four
+ * corners' sources, by its diagonals) inside the map's ROI: > 0 means no
+ * fold. (A one-sided difference stencil can go negative across the kink
+ * between two strongly different triangles of a piecewise affine map that
+ * is nevertheless injective.) */
 static double min_jacobian(const ft_map *m)
 {
     double mn = 1e30;
@@ -47,8 +50,9 @@ static double min_jacobian(const ft_map *m)
     for (y = m->roi_y0; y + 1 < m->roi_y1; y++)
         for (x = m->roi_x0; x + 1 < m->roi_x1; x++) {
             const float *p = m->xy + ((size_t)y * m->width + x) * 2;
-            const float *px = p + 2, *py = p + 2 * (size_t)m->width;
-            double j = (px[0] - p[0]) * (py[1] - p[1]) - (py[0] - p[0]) * (px[1] - p[1]);
+            const float *px = p + 2, *py = p + 2 * (size_t)m->width, *pxy = py + 2;
+            double j = 0.5 * ((pxy[0] - p[0]) * (py[1] - px[1]) -
+                              (pxy[1] - p[1]) * (py[0] - px[0]));
             mn = j < mn ? j : mn;
         }
     return mn;

@@ -345,7 +345,9 @@ static int ft__mesh_build(const ft_landmarks *face, const ft_landmarks *mean,
     for (i = 0; i < m->nt; i++) {
         double od = ft__orient(m->dx, m->dy, m->t[i].v);
         double os = ft__orient(m->sx, m->sy, m->t[i].v);
-        if (od * os <= 0.0 || fabs(os) < 1e-6) {
+        /* a flip, or a triangle squeezed to under 15 % of its area (nearly
+         * a fold: the map would be singular there) */
+        if (od * os <= 0.0 || fabs(os) < 1e-6 || od / os < 0.15) {
             nflip++;
             if (flipped)
                 for (j = 0; j < 3; j++)
