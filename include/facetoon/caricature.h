@@ -26,8 +26,9 @@
  *    moved points plus a fixed ring of border points around the face and the
  *    frame corners (so B is the identity outside the ring). The inner-lip
  *    points 60-67 are not mesh vertices (a closed mouth has them nearly
- *    coincident); they follow the mesh. If a triangle would flip, the
- *    displacement of its vertices is reduced until none does.
+ *    coincident); they follow the mesh. If a triangle would flip (or shrink
+ *    under 15 % of its area), the displacement of its own vertices is
+ *    reduced step by step until none does.
  *
  *  T (trapezoid): in the face frame (u, v) of the face rectangle (landmark
  *    box extended up over the forehead; u along the line through the eye
