@@ -731,6 +731,60 @@ static void test_single_frame_and_tiny(void **state)
                                 500), FT_OK);
 }
 
+static void test_alpha(void **state)
+{
+    /* RGBA: WebP keeps alpha; GIF (no alpha here) flattens onto white. */
+    char path[512];
+    ft_image *f = scene(W, H, 4, 0);
+    ft_anim_opts o;
+    ft_anim_writer *wr;
+    gif_info gi;
+    uint8_t *buf, *px;
+    size_t len;
+    WebPData data;
+    WebPAnimDecoderOptions dopt;
+    WebPAnimDecoder *dec;
+    int x, y, ts;
+    (void)state;
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W / 2; x++)
+            ft_image_px(f, x, y)[3] = 0; /* left half fully transparent */
+    ft_anim_opts_init(&o);
+    o.format = FT_ANIM_GIF;
+    assert_int_equal(ft_anim_writer_create(W, H, &o, &wr), FT_OK);
+    assert_int_equal(ft_anim_writer_add(wr, f, 0), FT_OK);
+    path_in_tmp(path, sizeof path, "alpha.gif");
+    assert_int_equal(ft_anim_writer_finish(wr, path, 100), FT_OK);
+    ft_anim_writer_destroy(wr);
+    gif_decode(path, &gi);
+    for (y = 0; y < H; y += 7) {
+        const uint8_t *p = ft_image_px(gi.frame[0], 3, y);
+        assert_true(p[0] > 240 && p[1] > 240 && p[2] > 240);
+    }
+    gif_free(&gi);
+    o.format = FT_ANIM_WEBP;
+    o.quality = 100;
+    assert_int_equal(ft_anim_writer_create(W, H, &o, &wr), FT_OK);
+    assert_int_equal(ft_anim_writer_add(wr, f, 0), FT_OK);
+    path_in_tmp(path, sizeof path, "alpha.webp");
+    assert_int_equal(ft_anim_writer_finish(wr, path, 100), FT_OK);
+    ft_anim_writer_destroy(wr);
+    assert_int_equal(ft_read_file(path, 1 << 24, &buf, &len), FT_OK);
+    data.bytes = buf;
+    data.size = len;
+    assert_true(WebPAnimDecoderOptionsInit(&dopt));
+    dopt.color_mode = MODE_RGBA;
+    dec = WebPAnimDecoderNew(&data, &dopt);
+    assert_non_null(dec);
+    assert_true(WebPAnimDecoderGetNext(dec, &px, &ts));
+    assert_int_equal(px[3], 0);                       /* (0, 0) transparent */
+    assert_int_equal(px[4 * (W - 1) + 3], 255);       /* (W-1, 0) opaque */
+    assert_int_equal(px[4 * (W - 1)], ft_image_px(f, W - 1, 0)[0]);
+    WebPAnimDecoderDelete(dec);
+    free(buf);
+    ft_image_destroy(f);
+}
+
 /* ---- stdout ------------------------------------------------------------ */
 
 static void to_stdout(ft_anim_format f, const char *name)
@@ -795,6 +849,7 @@ int main(void)
         cmocka_unit_test(test_png_frames),
         cmocka_unit_test(test_failed_encode_leaves_nothing),
         cmocka_unit_test(test_single_frame_and_tiny),
+        cmocka_unit_test(test_alpha),
         cmocka_unit_test(test_stdout),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
