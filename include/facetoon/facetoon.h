@@ -14,6 +14,10 @@
 #include "facetoon/warp.h"
 #include "facetoon/detect.h"
 #include "facetoon/shape.h"
+#include "facetoon/rig.h"
+#include "facetoon/expr.h"
+#include "facetoon/caricature.h"
+#include "facetoon/toon.h"
 #include "facetoon/encode.h"
 
 #endif
