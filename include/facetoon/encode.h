@@ -69,8 +69,9 @@ typedef enum ft_anim_format {
     FT_ANIM_WEBP
 } ft_anim_format;
 
-/* From a path's extension (.gif .mp4 .webm .webp; a trailing '/' or an
- * existing folder = PNG frames); FT_ANIM_UNKNOWN otherwise. */
+/* From a path's extension (.gif .mp4 .m4v .webm .webp, any case; a
+ * trailing '/' or an existing folder = PNG frames); FT_ANIM_UNKNOWN
+ * otherwise, and for "-" (stdout has no extension: the caller picks). */
 ft_anim_format ft_anim_format_from_path(const char *path);
 /* From a name: "gif", "mp4", "webm", "webp", "png" (or "frames"),
  * case-insensitive. */
