@@ -34,7 +34,8 @@ typedef struct ft_detector ft_detector;
 #define FT_DETECT_DEFAULT_SCALE 1.1f
 #define FT_DETECT_DEFAULT_NEIGHBORS 2
 #define FT_DETECT_DEFAULT_MIN_SIZE 0   /* 0 = automatic, see min_size */
-#define FT_DETECT_AUTO_MIN_FRAC 0.25f   /* automatic min_size / min(w, h) */
+#define FT_DETECT_AUTO_MIN_FRAC 0.25f  /* automatic search: large faces... */
+#define FT_DETECT_AUTO_MIN_FRAC2 0.08f /* ...then, if none, down to this */
 #define FT_DETECT_DEFAULT_REL_SUPPORT 0.3f
 #define FT_DETECT_FALLBACK_ANGLE 20
 #define FT_DETECT_FALLBACK_PAD 0.2f  /* border added, x min(width, height) */
@@ -53,10 +54,14 @@ typedef struct ft_face {
 typedef struct ft_detect_opts {
     float scale_factor; /* pyramid step, > 1 (default chosen by measurement) */
     int min_neighbors;  /* grouping threshold */
-    int min_size;       /* smallest face side in pixels; 0 (default) =
+    int min_size;       /* smallest face side in pixels. 0 (default) =
+                         * automatic, for portraits: faces from
                          * FT_DETECT_AUTO_MIN_FRAC x the image's shorter
-                         * side (a portrait photo: its face is larger);
-                         * set it for group photos or small faces */
+                         * side up are searched first, and only if none
+                         * is found those down to FT_DETECT_AUTO_MIN_FRAC2
+                         * x side (so small background faces are not
+                         * reported next to a large one). Set it to scan
+                         * every size from min_size in one pass. */
     int max_size;       /* largest face side; 0 = no limit */
     int find_eyes;      /* 1: fill ft_face.eye where found */
     /* Recovery when the plain scan finds nothing (default 1): scan again on

@@ -329,20 +329,20 @@ static ft_status ft__face_eyes(const ft__cascade *eye, const uint8_t *g, int w,
 }
 
 /* Scan + group + relative-support filter + eyes on one pass image. */
-static ft_status ft__pass(const ft_detector *d, const ft__cascade *fc,
-                          const uint8_t *g, int w, int h,
-                          const ft_detect_opts *o, const ft__xform *t,
-                          ft__facevec *out)
+static ft_status ft__pass1(const ft_detector *d, const ft__cascade *fc,
+                           const uint8_t *g, int w, int h,
+                           const ft_detect_opts *o, int min_size, int max_size,
+                           const ft__xform *t, ft__facevec *out)
 {
     ft__rectvec raw = {0};
     int *wts = NULL, best = 0, minw, minh;
     size_t i;
     ft_status st;
 
-    minw = o->min_size > fc->win_w ? o->min_size : fc->win_w;
+    minw = min_size > fc->win_w ? min_size : fc->win_w;
     minh = (int)lrint((double)minw * fc->win_h / fc->win_w);
     st = ft__cascade_scan(fc, g, w, h, w, o->scale_factor, minw, minh,
-                          o->max_size, o->max_size, &raw);
+                          max_size, max_size, &raw);
     if (st == FT_OK)
         st = ft__group_rects(&raw, o->min_neighbors, FT__GROUP_EPS, &wts);
     if (st != FT_OK)
@@ -386,6 +386,30 @@ done:
     ft__free(raw.v);
     ft__free(wts);
     return st;
+}
+
+/* One search of cascade fc: with an explicit opts.min_size a single
+ * scan; with min_size 0 (automatic) the large faces first (from
+ * FT_DETECT_AUTO_MIN_FRAC x side) and, only when none is found, the smaller
+ * ones (from FT_DETECT_AUTO_MIN_FRAC2 x side). side = shorter side of the
+ * caller's image. */
+static ft_status ft__pass(const ft_detector *d, const ft__cascade *fc,
+                          const uint8_t *g, int w, int h,
+                          const ft_detect_opts *o, int side, const ft__xform *t,
+                          ft__facevec *out)
+{
+    size_t n0 = out->n;
+    int big, small, mx;
+    ft_status st;
+    if (o->min_size > 0)
+        return ft__pass1(d, fc, g, w, h, o, o->min_size, o->max_size, t, out);
+    big = (int)lrintf(FT_DETECT_AUTO_MIN_FRAC * (float)side);
+    small = (int)lrintf(FT_DETECT_AUTO_MIN_FRAC2 * (float)side);
+    st = ft__pass1(d, fc, g, w, h, o, big, o->max_size, t, out);
+    if (st != FT_OK || out->n > n0 || big <= fc->win_w)
+        return st;
+    mx = o->max_size > 0 && o->max_size < big ? o->max_size : big;
+    return ft__pass1(d, fc, g, w, h, o, small, mx, t, out);
 }
 
 /* Replicate-border padding by `pad` pixels on every side. */
@@ -451,7 +475,7 @@ ft_status ft_detect(const ft_detector *d, const ft_image *img,
     uint8_t *gray = NULL, *padded = NULL, *rot = NULL;
     ft_status st = FT_OK;
     size_t npix, i, j, k;
-    int w, h;
+    int w, h, side;
 
     if (faces)
         *faces = NULL;
@@ -483,13 +507,12 @@ ft_status ft_detect(const ft_detector *d, const ft_image *img,
         return FT_ERR_NOMEM;
     ft__gray_equalize(img, gray);
 
-    if (o.min_size == 0)
-        o.min_size = (int)lrintf(FT_DETECT_AUTO_MIN_FRAC * (float)(w < h ? w : h));
     memset(&t, 0, sizeof t);
     t.m00 = t.m11 = 1;
-    st = ft__pass(d, &d->face, gray, w, h, &o, &t, &fv);
+    side = w < h ? w : h;
+    st = ft__pass(d, &d->face, gray, w, h, &o, side, &t, &fv);
     if (st == FT_OK && fv.n == 0 && o.fallback && d->second.nstages > 0)
-        st = ft__pass(d, &d->second, gray, w, h, &o, &t, &fv);
+        st = ft__pass(d, &d->second, gray, w, h, &o, side, &t, &fv);
     if (st == FT_OK && fv.n == 0 && o.fallback) {
         /* 1: faces cut by the frame; 2: tilted heads (on the padded copy,
          * whose replicated border also fills the rotated corners) */
@@ -506,7 +529,7 @@ ft_status ft_detect(const ft_detector *d, const ft_image *img,
             goto done;
         }
         t.pad = pad;
-        st = ft__pass(d, &d->face, padded, pw, ph, &o, &t, &fv);
+        st = ft__pass(d, &d->face, padded, pw, ph, &o, side, &t, &fv);
         for (sgn = 1; st == FT_OK && fv.n == 0 && sgn >= -1; sgn -= 2) {
             double a = sgn * (double)FT_DETECT_FALLBACK_ANGLE * 3.14159265358979 / 180;
             t.angle = sgn * FT_DETECT_FALLBACK_ANGLE;
@@ -514,7 +537,7 @@ ft_status ft_detect(const ft_detector *d, const ft_image *img,
             t.cy = (ph - 1) * 0.5;
             t.m00 = cos(a), t.m01 = -sin(a), t.m10 = sin(a), t.m11 = cos(a);
             ft__rotate_gray(padded, pw, ph, &t, rot);
-            st = ft__pass(d, &d->face, rot, pw, ph, &o, &t, &fv);
+            st = ft__pass(d, &d->face, rot, pw, ph, &o, side, &t, &fv);
         }
     }
     if (st != FT_OK || fv.n == 0)

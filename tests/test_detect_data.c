@@ -1,0 +1,143 @@
+/* Detector on real data: the Debian opencv-data cascades and the sample
+ * portrait data/astronaut.png (skips visibly when either is absent). */
+#include "ft_test.h"
+
+#define ASTRONAUT FT_DATA_DIR "/astronaut.png"
+
+static void test_all_face_cascades_load(void **state)
+{
+    static const char *files[] = {
+        "/haarcascades/haarcascade_frontalface_default.xml",
+        "/haarcascades/haarcascade_frontalface_alt.xml",
+        "/haarcascades/haarcascade_frontalface_alt2.xml",
+        "/haarcascades/haarcascade_frontalface_alt_tree.xml",
+        "/haarcascades/haarcascade_eye_tree_eyeglasses.xml", /* tilted */
+        "/haarcascades/haarcascade_eye.xml",
+        "/lbpcascades/lbpcascade_frontalface.xml",
+        "/lbpcascades/lbpcascade_frontalface_improved.xml",
+        "/lbpcascades/lbpcascade_profileface.xml",
+    };
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof files / sizeof files[0]; i++) {
+        char path[512], detail[256] = "";
+        ft_detector *d = NULL;
+        ft_status st;
+        int w = 0, h = 0;
+        snprintf(path, sizeof path, "%s%s", FT_DETECT_OPENCV_DATA, files[i]);
+        if (access(path, R_OK) != 0)
+            continue;
+        st = ft_detector_load(path, &d, detail, sizeof detail);
+        if (st != FT_OK)
+            print_message("%s: %s\n", path, detail);
+        assert_int_equal(st, FT_OK);
+        ft_detector_window(d, &w, &h);
+        assert_true(w >= 12 && w <= 64 && h >= 12 && h <= 64);
+        ft_detector_destroy(d);
+    }
+    /* the one old-format file of the package is refused, cleanly */
+    {
+        const char *old = FT_DETECT_OPENCV_DATA
+            "/haarcascades/haarcascade_licence_plate_rus_16stages.xml";
+        ft_detector *d = NULL;
+        char detail[256] = "";
+        if (access(old, R_OK) == 0) {
+            assert_int_equal(ft_detector_load(old, &d, detail, sizeof detail),
+                             FT_ERR_UNSUPPORTED);
+            assert_null(d);
+            assert_true(detail[0] != '\0');
+        }
+    }
+}
+
+static void test_astronaut_default(void **state)
+{
+    ft_detector *d = NULL;
+    ft_image *img = NULL;
+    ft_detect_opts o;
+    ft_face *f = NULL;
+    int n = 0;
+    (void)state;
+    assert_int_equal(ft_detector_load(NULL, &d, NULL, 0), FT_OK);
+    assert_int_equal(ft_image_load(ASTRONAUT, NULL, &img), FT_OK);
+    ft_detect_opts_init(&o);
+    o.find_eyes = 1;
+    assert_int_equal(ft_detect(d, img, &o, &f, &n), FT_OK);
+    /* exactly one face, on the real one (roughly x 150-330, y 60-250;
+     * its 68 landmarks span x 179-269, y 89-178) */
+    assert_int_equal(n, 1);
+    assert_true(f[0].box.x >= 150 && f[0].box.x + f[0].box.w <= 330);
+    assert_true(f[0].box.y >= 60 && f[0].box.y + f[0].box.h <= 250);
+    assert_true(fabsf(f[0].box.x + f[0].box.w / 2 - 224) < 20);
+    assert_true(fabsf(f[0].box.y + f[0].box.h / 2 - 133) < 35);
+    assert_true(f[0].box.w > 60 && f[0].box.w < 130);
+    assert_true(f[0].score >= 3);
+    if (f[0].has_eyes) {
+        /* left eye on the image's left, both in the upper half of the box */
+        assert_true(f[0].eye[0].x < f[0].eye[1].x);
+        assert_true(f[0].eye[0].y > f[0].box.y &&
+                    f[0].eye[0].y < f[0].box.y + f[0].box.h * 0.6f);
+        assert_true(f[0].eye[1].y > f[0].box.y &&
+                    f[0].eye[1].y < f[0].box.y + f[0].box.h * 0.6f);
+        assert_true(fabsf(f[0].eye[0].x - 200) < 15 && fabsf(f[0].eye[1].x - 246) < 15);
+    }
+    ft_faces_free(f);
+    ft_image_destroy(img);
+    ft_detector_destroy(d);
+}
+
+/* Every shipped frontal cascade finds the astronaut's face with OpenCV's
+ * plain parameters (scale 1.1, minNeighbors 3, min 30 px). */
+static void test_astronaut_each_cascade(void **state)
+{
+    static const char *files[] = {
+        "/haarcascades/haarcascade_frontalface_default.xml",
+        "/haarcascades/haarcascade_frontalface_alt2.xml",
+        "/lbpcascades/lbpcascade_frontalface_improved.xml",
+    };
+    ft_image *img = NULL;
+    size_t i;
+    (void)state;
+    assert_int_equal(ft_image_load(ASTRONAUT, NULL, &img), FT_OK);
+    for (i = 0; i < sizeof files / sizeof files[0]; i++) {
+        char path[512];
+        ft_detector *d = NULL;
+        ft_detect_opts o;
+        ft_face *f = NULL;
+        int n = 0, k, hit = 0;
+        snprintf(path, sizeof path, "%s%s", FT_DETECT_OPENCV_DATA, files[i]);
+        if (access(path, R_OK) != 0)
+            continue;
+        assert_int_equal(ft_detector_load(path, &d, NULL, 0), FT_OK);
+        ft_detect_opts_init(&o);
+        o.fallback = 0;
+        o.rel_support = 0;
+        o.min_neighbors = 3;
+        o.min_size = 30;
+        assert_int_equal(ft_detect(d, img, &o, &f, &n), FT_OK);
+        for (k = 0; k < n; k++)
+            if (fabsf(f[k].box.x + f[k].box.w / 2 - 224) < 25 &&
+                fabsf(f[k].box.y + f[k].box.h / 2 - 125) < 40)
+                hit = 1;
+        if (!hit)
+            print_message("%s: no box on the face\n", path);
+        assert_true(hit);
+        for (k = 1; k < n; k++) /* largest first */
+            assert_true(f[k].box.w * f[k].box.h <= f[k - 1].box.w * f[k - 1].box.h);
+        ft_faces_free(f);
+        ft_detector_destroy(d);
+    }
+    ft_image_destroy(img);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_all_face_cascades_load),
+        cmocka_unit_test(test_astronaut_default),
+        cmocka_unit_test(test_astronaut_each_cascade),
+    };
+    FT_TEST_REQUIRE_PATH(FT_DETECT_DEFAULT_CASCADE);
+    FT_TEST_REQUIRE_PATH(ASTRONAUT);
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
