@@ -607,24 +607,44 @@ static void test_tiny_face(void **state)
     ft_image_destroy(a);
 }
 
+/* 40 MP (7300 x 5480): the head-and-shoulders crop scaled to 5480 x 5480
+ * on a wider canvas. Detection with default options must find the face where the
+ * 512 px photo has it (scaled), within bounded memory. */
 static void test_40mp_photo(void **state)
 {
-    ft_image *a = astronaut(), *big;
-    const char *p = tmp_path("40mp.jpg");
-    /* --min-size 300: a face in a 40 MP photo is large, and the scan of
-     * every small window of 40 MP costs ~13 s of CPU (reported); the row
-     * is about decoding and memory. */
-    const char *det[] = {"detect", "--min-size", "300", p, NULL};
+    ft_image *a = astronaut(), *face, *big = NULL;
+    const char *small = tmp_path("40mp_ref.png"), *p = tmp_path("40mp.jpg");
+    const char *ref_args[] = {"detect", small, NULL};
+    const char *det[] = {"detect", p, NULL};
+    const int S = 5480, X0 = 900;
     run_result r;
-    ft_rect b[4];
+    ft_rect ref[4], b[4];
+    float k;
     (void)state;
-    big = resize(a, 7300, 5480); /* 40.0 MP */
+    save_png(a, small);
+    run_cli(&r, ref_args);
+    if (r.code != 0 || parse_boxes(r.out, ref, 4) < 1)
+        fail_msg("detect on the portrait: exit %d: %s", r.code, r.err);
+    k = (float)S / (float)a->width;
+    ref[0].x = ref[0].x * k + X0;
+    ref[0].y *= k;
+    ref[0].w *= k;
+    ref[0].h *= k;
+    face = resize(a, S, S);
+    assert_int_equal(ft_image_create(7300, 5480, 3, &big), FT_OK);
+    fill(big, 100);
+    paste(big, face, X0, 0);
+    ft_image_destroy(face);
     save_jpeg(big, p);
     ft_image_destroy(big);
     run_cli(&r, det);
     printf("  40 MP detect: exit %d, peak RSS %ld MB\n", r.code, r.maxrss_kb / 1024);
     assert_int_equal(r.code, 0);
     assert_true(parse_boxes(r.out, b, 4) >= 1);
+    printf("  face %.0f,%.0f %.0fx%.0f, expected %.0f,%.0f %.0fx%.0f\n",
+           (double)b[0].x, (double)b[0].y, (double)b[0].w, (double)b[0].h,
+           (double)ref[0].x, (double)ref[0].y, (double)ref[0].w, (double)ref[0].h);
+    assert_true(iou(b[0], ref[0]) > 0.5f);
     /* the decoded photo alone is 120 MB; the whole run stays within 1.5 GB */
     assert_true(r.maxrss_kb < 1536 * 1024);
     ft_image_destroy(a);
