@@ -460,11 +460,81 @@ typedef struct {
     int n;
     int rgb[256][3];
     uint8_t *cache; /* FT__GIF_CACHE entries, 255 = not computed */
+    /* Optional (global palette): for each coarse cell (8x8x8), the
+     * entries that can be nearest to some colour in it (Heckbert's locally
+     * sorted search): cand[coff[c] .. coff[c + 1]). Read-only, shared by
+     * the workers. A memo miss then tries ~10 entries instead of 255: the
+     * misses were 60% of the GIF time on toon frames. */
+    const uint32_t *coff;
+    const uint8_t *cand;
 } ft__gif_pal;
+
+#ifndef FT__GIF_QBITS
+#define FT__GIF_QBITS 3 /* coarse cells: 2^(3 QBITS); 3 and 4 measured alike */
+#endif
+#define FT__GIF_NCELL (1 << (3 * FT__GIF_QBITS))
+
+/* Build p's candidate lists; 0 on allocation failure. */
+static int ft__gif_pal_cands(const ft__gif_pal *p, uint32_t **offp,
+                             uint8_t **candp)
+{
+    uint32_t *off = ft__alloc_array(FT__GIF_NCELL + 1, sizeof *off);
+    size_t cap = FT__GIF_NCELL * 16, len = 0;
+    uint8_t *cand = ft__malloc(cap);
+    int cell, i, c;
+    if (!off || !cand) {
+        ft__free(off);
+        ft__free(cand);
+        return 0;
+    }
+    for (cell = 0; cell < FT__GIF_NCELL; cell++) {
+        int lo[3], hi[3], dmin[256], best = 1 << 30;
+        const int m = (1 << FT__GIF_QBITS) - 1, sh = 8 - FT__GIF_QBITS;
+        lo[0] = (cell >> (2 * FT__GIF_QBITS)) << sh;
+        lo[1] = ((cell >> FT__GIF_QBITS) & m) << sh;
+        lo[2] = (cell & m) << sh;
+        for (c = 0; c < 3; c++)
+            hi[c] = lo[c] + (1 << sh) - 1;
+        for (i = 0; i < p->n; i++) {
+            int dn = 0, dx = 0;
+            for (c = 0; c < 3; c++) {
+                int v = p->rgb[i][c];
+                int a = v < lo[c] ? lo[c] - v : (v > hi[c] ? v - hi[c] : 0);
+                int b = v - lo[c] > hi[c] - v ? v - lo[c] : hi[c] - v;
+                dn += a * a;
+                dx += b * b;
+            }
+            dmin[i] = dn;
+            if (dx < best)
+                best = dx;
+        }
+        off[cell] = (uint32_t)len;
+        for (i = 0; i < p->n; i++)
+            if (dmin[i] <= best) {
+                if (len == cap) {
+                    uint8_t *nc = ft__realloc(cand, cap * 2);
+                    if (!nc) {
+                        ft__free(off);
+                        ft__free(cand);
+                        return 0;
+                    }
+                    cand = nc;
+                    cap *= 2;
+                }
+                cand[len++] = (uint8_t)i;
+            }
+    }
+    off[FT__GIF_NCELL] = (uint32_t)len;
+    *offp = off;
+    *candp = cand;
+    return 1;
+}
 
 static void ft__gif_pal_set(ft__gif_pal *p, const liq_palette *lp)
 {
     int i;
+    p->coff = NULL;
+    p->cand = NULL;
     p->n = (int)lp->count;
     for (i = 0; i < p->n; i++) {
         p->rgb[i][0] = lp->entries[i].r;
@@ -486,13 +556,30 @@ static inline int ft__gif_nearest(ft__gif_pal *p, int r, int g, int b)
     cr = (r & ~cm) | half;
     cg = (g & ~cm) | half;
     cb = (b & ~cm) | half;
-    for (i = 0; i < p->n; i++) {
-        int dr = p->rgb[i][0] - cr, dg = p->rgb[i][1] - cg,
-            db = p->rgb[i][2] - cb;
-        int d = dr * dr + dg * dg + db * db;
-        if (d < bd) {
-            bd = d;
-            best = i;
+    if (p->coff) {
+        const int sh = 8 - FT__GIF_QBITS;
+        int cell = ((cr >> sh) << (2 * FT__GIF_QBITS)) |
+                   ((cg >> sh) << FT__GIF_QBITS) | (cb >> sh);
+        uint32_t j, j1 = p->coff[cell + 1];
+        for (j = p->coff[cell]; j < j1; j++) {
+            int k = p->cand[j];
+            int dr = p->rgb[k][0] - cr, dg = p->rgb[k][1] - cg,
+                db = p->rgb[k][2] - cb;
+            int d = dr * dr + dg * dg + db * db;
+            if (d < bd) {
+                bd = d;
+                best = k;
+            }
+        }
+    } else {
+        for (i = 0; i < p->n; i++) {
+            int dr = p->rgb[i][0] - cr, dg = p->rgb[i][1] - cg,
+                db = p->rgb[i][2] - cb;
+            int d = dr * dr + dg * dg + db * db;
+            if (d < bd) {
+                bd = d;
+                best = i;
+            }
         }
     }
     p->cache[key] = (uint8_t)best;
@@ -732,6 +819,8 @@ static ft_status ft__gif_finish(ft_anim_writer *w, void *state,
     ColorMapObject *gmap = NULL;
     GifFileType *gif = NULL;
     ft__gif_pal *gpal = NULL;
+    uint32_t *coff = NULL;
+    uint8_t *cand = NULL;
     ft__gif_pool pool;
     ft__membuf mb = {NULL, 0, 0, 0};
     ft_status st;
@@ -781,6 +870,12 @@ static ft_status ft__gif_finish(ft_anim_writer *w, void *state,
             goto out;
         }
         ft__gif_pal_set(gpal, liq_get_palette(global)); /* colours only */
+        if (!ft__gif_pal_cands(gpal, &coff, &cand)) {
+            st = FT_ERR_NOMEM;
+            goto out;
+        }
+        gpal->coff = coff;
+        gpal->cand = cand;
         pool.gsrc = gpal;
         gmap = ft__gif_map(liq_get_palette(global), &tidx);
         if (!gmap) {
@@ -861,6 +956,8 @@ out:
     if (gpal)
         ft__free(gpal->cache);
     ft__free(gpal);
+    ft__free(coff);
+    ft__free(cand);
     return st;
 }
 
