@@ -4,6 +4,8 @@
  * Also writes the contact sheet of the six expressions.
  *
  *   bench_anim [--frames N] [--sheet OUT.png [--toon] [--scale S]] [IMAGE PTS]
+ *   bench_anim --real DIR [--max N]    checks on real faces (NAME.jpg + NAME.pts,
+ *                                      e.g. ../shared/faces300w/val)
  *
  * Default IMAGE: data/astronaut.png (public domain) with its 68 points
  * below (located by `facetoon landmarks`); without it, a synthetic image
@@ -245,12 +247,151 @@ static int ft__sheet(const ft_image *img, const ft_landmarks *lm, const char *ou
     return 0;
 }
 
+/* Real faces: for every NAME.pts with its NAME.jpg, the rig builds, the six
+ * units at weight 1 and 2 fold nowhere (finite-difference Jacobian > 0 away
+ * from the lid seams and the mouth cavity), --eyes 0 closes the moved lid
+ * landmarks (EAR <= 0.05), and the frame time. */
+#include <dirent.h>
+
+static float ft__ear(const ft_landmarks *lm, int o)
+{
+    const ft_point *p = lm->pt + o;
+    float v1 = hypotf(p[1].x - p[5].x, p[1].y - p[5].y);
+    float v2 = hypotf(p[2].x - p[4].x, p[2].y - p[4].y);
+    float h = hypotf(p[0].x - p[3].x, p[0].y - p[3].y);
+    return (v1 + v2) / (2.0f * h);
+}
+
+/* The same, with the lid distances measured across the eye's axis only
+ * (annotations often put an upper and a lower lid point at different x). */
+static float ft__vear(const ft_landmarks *lm, int o, const ft_eye_rig *e)
+{
+    const ft_point *p = lm->pt + o;
+    float nx = e->uy, ny = -e->ux;
+    float v1 = fabsf((p[1].x - p[5].x) * nx + (p[1].y - p[5].y) * ny);
+    float v2 = fabsf((p[2].x - p[4].x) * nx + (p[2].y - p[4].y) * ny);
+    float h = hypotf(p[0].x - p[3].x, p[0].y - p[3].y);
+    return (v1 + v2) / (2.0f * h);
+}
+
+static long ft__folds(const ft_animator *an)
+{
+    const ft_map *m = ft_animator_map(an);
+    long bad = 0;
+    int x, y;
+    for (y = m->roi_y0; y < m->roi_y1 - 1; y++)
+        for (x = m->roi_x0; x < m->roi_x1 - 1; x++) {
+            const float *a = m->xy + ((size_t)y * m->width + x) * 2;
+            const float *b = a + 2, *c = a + (size_t)m->width * 2;
+            float j00 = b[0] - a[0], j10 = b[1] - a[1], j01 = c[0] - a[0], j11 = c[1] - a[1];
+            if (fabsf(j10) + fabsf(j11) > 2.5f || fabsf(j00) + fabsf(j01) > 2.5f)
+                continue;
+            if (ft_animator_cavity(an, x, y) > 0.0f || ft_animator_cavity(an, x + 1, y) > 0.0f ||
+                ft_animator_cavity(an, x, y + 1) > 0.0f)
+                continue;
+            if (!(j00 * j11 - j01 * j10 > 0.0f))
+                bad++;
+        }
+    return bad;
+}
+
+static int ft__real(const char *dir, int max)
+{
+    DIR *d = opendir(dir);
+    struct dirent *de;
+    int faces = 0, rig_fail = 0, fold_faces = 0, open_fail = 0, e, vopen_fail = 0;
+    long folds = 0, folds1 = 0;
+    double vear_max = 0.0;
+    double ms = 0.0, ear_max = 0.0;
+    if (!d) {
+        printf("bench_anim: %s is absent, skipping the real-face checks\n", dir);
+        return 0;
+    }
+    while ((de = readdir(d)) && faces < max) {
+        char pts[1024], jpg[1024];
+        size_t n = strlen(de->d_name);
+        ft_landmarks lm, moved;
+        ft_image *img = NULL, *dst = NULL;
+        ft_rig rig;
+        ft_animator *an = NULL;
+        long f0 = 0;
+        if (n < 5 || strcmp(de->d_name + n - 4, ".pts") != 0)
+            continue;
+        snprintf(pts, sizeof pts, "%s/%s", dir, de->d_name);
+        snprintf(jpg, sizeof jpg, "%s/%.*s.jpg", dir, (int)(n - 4), de->d_name);
+        if (ft_landmarks_load(pts, 0, &lm, NULL) != FT_OK ||
+            ft_image_load(jpg, NULL, &img) != FT_OK)
+            continue;
+        faces++;
+        if (ft_rig_from_landmarks(&lm, img->width, img->height, &rig) != FT_OK ||
+            ft_animator_create(&rig, img->width, img->height, &an) != FT_OK ||
+            ft_image_create(img->width, img->height, img->channels, &dst) != FT_OK) {
+            rig_fail++;
+            ft_image_destroy(img);
+            ft_image_destroy(dst);
+            continue;
+        }
+        for (e = 0; e < 2 * FT_EXPR_COUNT; e++) {
+            ft_expr_mix mix;
+            ft_rig_params p;
+            double t0;
+            ft_expr_mix_zero(&mix);
+            mix.w[e % FT_EXPR_COUNT] = e < FT_EXPR_COUNT ? 1.0f : 2.0f;
+            ft_expr_to_params(&mix, &p);
+            t0 = ft_bench_now_ms();
+            if (ft_animator_render(an, img, &p, NULL, dst) != FT_OK)
+                return 1;
+            ms += ft_bench_now_ms() - t0;
+            {
+                long nf = ft__folds(an);
+                f0 += nf;
+                if (e < FT_EXPR_COUNT)
+                    folds1 += nf;
+            }
+        }
+        {
+            ft_rig_params p;
+            ft_rig_params_neutral(&p);
+            ft_rig_params_apply_controls(&p, 0.0f, 0.0f, 0.0f);
+            ft_animator_landmarks(an, &p, &moved);
+            if (ft__ear(&moved, 36) > ear_max) ear_max = ft__ear(&moved, 36);
+            if (ft__ear(&moved, 42) > ear_max) ear_max = ft__ear(&moved, 42);
+            if (ft__ear(&moved, 36) > 0.05f || ft__ear(&moved, 42) > 0.05f)
+                open_fail++;
+            {
+                float v0 = ft__vear(&moved, 36, &rig.eye[0]), v1 = ft__vear(&moved, 42, &rig.eye[1]);
+                if (v0 > vear_max) vear_max = v0;
+                if (v1 > vear_max) vear_max = v1;
+                if (v0 > 0.05f || v1 > 0.05f)
+                    vopen_fail++;
+            }
+        }
+        if (f0 > 0)
+            fold_faces++;
+        folds += f0;
+        ft_animator_destroy(an);
+        ft_image_destroy(img);
+        ft_image_destroy(dst);
+    }
+    closedir(d);
+    printf("real faces: %d (%s), rig refused %d\n", faces, dir, rig_fail);
+    printf("  six units at weight 1 and 2: %ld folded pixel pairs (%ld at weight 1) on %d faces;"
+           " ROI pixel pairs checked per frame ~1e4-1e5\n", folds, folds1, fold_faces);
+    printf("  --eyes 0: max EAR of the moved lid landmarks %.4f (faces above 0.05: %d);\n"
+           "           measured across the eye axis: max %.4f (faces above 0.05: %d)\n",
+           ear_max, open_fail, vear_max, vopen_fail);
+    printf("  mean render (map + remap + cavity) %.3f ms per frame, 1 thread, ~%dx%d crops\n",
+           faces > rig_fail ? ms / (2.0 * FT_EXPR_COUNT * (faces - rig_fail)) : 0.0, 350, 350);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     const char *img_path = FT_DATA_DIR "/astronaut.png", *pts_path = NULL, *sheet = NULL;
     ft_image *img = NULL, *big = NULL;
     ft_landmarks lm, lm_big;
-    int frames = 150, toon = 0, scale = 2, i, t, argi = 0;
+    int frames = 150, toon = 0, scale = 2, max = 1000000, i, t, argi = 0;
+    const char *real = NULL;
     ft__bench_res r;
 
     for (i = 1; i < argc; i++) {
@@ -260,6 +401,10 @@ int main(int argc, char **argv)
             sheet = argv[++i];
         else if (strcmp(argv[i], "--scale") == 0 && i + 1 < argc)
             scale = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--real") == 0 && i + 1 < argc)
+            real = argv[++i];
+        else if (strcmp(argv[i], "--max") == 0 && i + 1 < argc)
+            max = atoi(argv[++i]);
         else if (strcmp(argv[i], "--toon") == 0)
             toon = 1;
         else if (argi == 0) {
@@ -270,6 +415,8 @@ int main(int argc, char **argv)
     }
     if (frames < 1)
         frames = 1;
+    if (real)
+        return ft__real(real, max);
     for (i = 0; i < FT_NLANDMARKS; i++) {
         lm.pt[i].x = ft__astronaut_pts[i][0];
         lm.pt[i].y = ft__astronaut_pts[i][1];

@@ -49,6 +49,10 @@ typedef struct ft_eye_rig {
     ft_point center;      /* middle of the two corners */
     float ux, uy;         /* unit axis, image-left corner -> image-right corner */
     float a, b, c0, d0, e;
+    /* Skew of the margins: the opening at x is c (1 + ku x / a) above and
+     * d (1 + kd x / a) below, so each margin passes through both of its
+     * lid landmarks; |k| <= 0.9. */
+    float ku, kd;
 } ft_eye_rig;
 
 typedef struct ft_brow_rig {
@@ -61,6 +65,10 @@ typedef struct ft_brow_rig {
      * y = arc[0] + arc[1] x + arc[2] x^2 for 0 <= x <= len (least squares
      * through the five points). Distances to the brow are measured to it. */
     float ex, ey, len, arc[3];
+    /* The eye's extent along the brow (brow-frame x of its corners): the
+     * short falloff reach_down applies over it; beyond it (the temple and
+     * the nose root) the skin below follows over reach_far. */
+    float eye_x0, eye_x1, reach_far;
 } ft_brow_rig;
 
 typedef struct ft_mouth_rig {

@@ -63,6 +63,7 @@ struct ft_animator {
     float *alpha;           /* cavity coverage over the ROI */
     size_t cav_cap;
     float *nodes;           /* coarse grid of the map */
+    uint8_t *flags;         /* per cell: exact (two planes of gw x gh) */
     size_t nodes_cap;
     int cx0, cy0, cx1, cy1; /* box of cavity pixels (empty when none) */
     ft__frame fr;
@@ -141,7 +142,9 @@ static void ft__resolve_brow(const ft_brow_rig *b, const ft_eye_rig *e,
      * the response growing with the weight up to that bound. */
     {
         float ldown = 0.5f * (b->reach_down - b->thick);
-        float lup = 0.5f * (b->reach_up - b->thick);
+        /* raising stretches the short skin under the brow: keep the stretch
+         * bounded too (about 3x at most) */
+        float lup = fminf(0.5f * (b->reach_up - b->thick), 1.2f * (b->reach_down - b->thick));
         float r0 = ft__sat(raise, ldown, lup);
         float h0 = ft__sat(raise + head, ldown, lup) - r0;
         float t0 = ft__sat(raise + tail, ldown, lup) - r0;
@@ -163,8 +166,18 @@ static void ft__resolve_brow(const ft_brow_rig *b, const ft_eye_rig *e,
                              up.x, up.y) >= 0 ? 1.0f : -1.0f);
     r->sx = raise * up.x;
     r->sy = raise * up.y;
-    r->ix = in * r->dhx;
-    r->iy = in * r->dhy;
+    /* the pull towards the nose is across the face (perpendicular to its
+     * up), so it adds no vertical motion on top of the bounded raise */
+    {
+        float d = r->dhx * up.x + r->dhy * up.y, hx = r->dhx - d * up.x, hy = r->dhy - d * up.y;
+        float hn = hypotf(hx, hy);
+        if (hn > 1e-3f) {
+            hx /= hn;
+            hy /= hn;
+        }
+        r->ix = in * hx;
+        r->iy = in * hy;
+    }
     r->L = 0.5f * (lh + lt);
     r->lh = lh;
     r->lt = lt;
@@ -269,10 +282,14 @@ static void ft__resolve(const ft_rig *rig, const ft_rig_params *p, ft__frame *f)
 /* ------------------------------------------------------------------ */
 
 /* Paper's upper-lid field in units of a; (x, y) frame coordinates, y >= 0. */
-static void ft__lid_field(float a, float b, float c, float x, float y,
+static void ft__lid_field(float a, float b, float c, float k, float x, float y,
                           float *u, float *v)
 {
-    float X = x / a, Y = y / a, B = b / a, C = c / a, ex, ey;
+    float X = x / a, Y = y / a, B = b / a, C, ex, ey;
+    /* c is the opening at the eye's middle; the margin of a real eye is
+     * skewed (its highest point off-centre): the opening varies along x as
+     * c (1 + k x / a), measured from the two lid landmarks. */
+    C = c * (1.0f + k * ft__clampf(X, -1.0f, 1.0f)) / a;
     if (Y < 0.0f)
         Y = 0.0f;
     if (Y > B || X <= -1.0f || X >= 1.0f) {
@@ -364,7 +381,15 @@ static float ft__brow_field(const ft_brow_rig *b, const ft__brow_res *r,
     dist = sqrtf(best);
     side = dist > 1e-6f ? qy / dist : 1.0f;
     (void)qx;
-    reach = b->reach_down + (b->reach_up - b->reach_down) * 0.5f * (side + 1.0f);
+    {
+        /* below the eye the falloff is short (it ends above the lid margin);
+         * beyond the eye's ends it widens smoothly to reach_far */
+        float vx = px - b->p4.x, vy = py - b->p4.y, bx = vx * b->ex + vy * b->ey;
+        float out = fmaxf(0.0f, fmaxf(b->eye_x0 - bx, bx - b->eye_x1));
+        float rd = b->reach_down + (b->reach_far - b->reach_down) *
+                                       ft__smooth01(out / fmaxf(1.0f, 0.35f * b->len));
+        reach = rd + (b->reach_up - rd) * 0.5f * (side + 1.0f);
+    }
     if (dist <= b->thick)
         w = 1.0f;
     else
@@ -527,8 +552,8 @@ static int ft__eye_back(const ft_eye_rig *e, const ft__eye_res *r, float px,
     if (x <= -e->a || x >= e->a || y >= e->b || y <= -e->e)
         return 0;
     E = 1.0f - (x * x) / (e->a * e->a);
-    top1 = r->c1 * E;
-    bot1 = -r->d1 * E;
+    top1 = r->c1 * E * (1.0f + e->ku * x / e->a);
+    bot1 = -r->d1 * E * (1.0f + e->kd * x / e->a);
     if (y >= top1) {
         /* Upper lid skin: X = (Id + D_c1)^-1 (Y) in the closed state. */
         X = x;
@@ -536,7 +561,7 @@ static int ft__eye_back(const ft_eye_rig *e, const ft__eye_res *r, float px,
         if (r->c1 > 0.0f)
             for (it = 0; it < iters; it++) {
                 float nx, ny;
-                ft__lid_field(e->a, e->b, r->c1, X, Y, &u, &v);
+                ft__lid_field(e->a, e->b, r->c1, e->ku, X, Y, &u, &v);
                 nx = x - u;
                 ny = ft__clampf(y - v, 0.0f, e->b);
                 if (fabsf(nx - X) + fabsf(ny - Y) < 1e-3f) {
@@ -547,7 +572,7 @@ static int ft__eye_back(const ft_eye_rig *e, const ft__eye_res *r, float px,
                 X = nx;
                 Y = ny;
             }
-        ft__lid_field(e->a, e->b, e->c0, X, Y, &u, &v);
+        ft__lid_field(e->a, e->b, e->c0, e->ku, X, Y, &u, &v);
         X += u;
         Y += v;
     } else if (y <= bot1) {
@@ -558,7 +583,7 @@ static int ft__eye_back(const ft_eye_rig *e, const ft__eye_res *r, float px,
         if (r->d1 > 0.0f)
             for (it = 0; it < iters; it++) {
                 float nx, ny;
-                ft__lid_field(e->a, e->e, r->d1, X, Y, &u, &v);
+                ft__lid_field(e->a, e->e, r->d1, e->kd, X, Y, &u, &v);
                 nx = x - u;
                 ny = ft__clampf(my - v, 0.0f, e->e);
                 if (fabsf(nx - X) + fabsf(ny - Y) < 1e-3f) {
@@ -569,7 +594,7 @@ static int ft__eye_back(const ft_eye_rig *e, const ft__eye_res *r, float px,
                 X = nx;
                 Y = ny;
             }
-        ft__lid_field(e->a, e->e, e->d0, X, Y, &u, &v);
+        ft__lid_field(e->a, e->e, e->d0, e->kd, X, Y, &u, &v);
         X += u;
         Y = -(Y + v);
     } else {
@@ -624,6 +649,7 @@ void ft_animator_destroy(ft_animator *an)
     ft__free(an->cav);
     ft__free(an->alpha);
     ft__free(an->nodes);
+    ft__free(an->flags);
     ft__free(an);
 }
 
@@ -731,6 +757,7 @@ typedef struct ft__build_job {
     uint8_t *cav;       /* NULL when the mouth does not open */
     const ft__sharp *sharp;
     float *nodes;       /* (gw + 1) x (gh + 1) displacements */
+    const uint8_t *flags; /* gw x gh: 1 = evaluate the cell exactly */
     int iters;
     int x0, x1, y0, y1; /* ROI */
     int gy0, gy1;       /* grid rows [gy0, gy1) of this job */
@@ -781,16 +808,45 @@ static void ft__build_rows(ft__build_job *j)
         float top[2], bot[2];
         for (gx = 0; j->x0 + gx * G < j->x1; gx++) {
             int xa = j->x0 + gx * G, xb = xa + G < j->x1 ? xa + G : j->x1;
-            const float *n00 = j->nodes + ((size_t)gy * (gw + 1) + gx) * 2;
-            const float *n10 = n00 + 2, *n01 = n00 + (size_t)(gw + 1) * 2, *n11 = n01 + 2;
-            /* steep cells (displacement changing by more than a pixel
-             * across the cell) are evaluated exactly too */
-            float spread = fmaxf(fmaxf(fabsf(n00[0] - n11[0]), fabsf(n10[0] - n01[0])),
-                                 fmaxf(fabsf(n00[1] - n11[1]), fabsf(n10[1] - n01[1])));
-            spread = fmaxf(spread, fmaxf(fabsf(n00[0] - n10[0]) + fabsf(n00[1] - n01[1]),
-                                         fabsf(n11[0] - n01[0]) + fabsf(n11[1] - n10[1])));
-            if (spread > 2.5f || ft__cell_sharp(j->sharp, xa, ya, xb, yb) || xb - xa < 2 ||
-                yb - ya < 2) {
+            int fl = j->flags[(size_t)gy * gw + gx];
+            if (fl == 1 && xb - xa == G && yb - ya == G) {
+                /* steep: a 2-px sub-grid (3 x 3 nodes, the corners shared) */
+                const float *c00 = j->nodes + ((size_t)gy * (gw + 1) + gx) * 2;
+                const float *c10 = c00 + 2, *c01 = c00 + (size_t)(gw + 1) * 2, *c11 = c01 + 2;
+                float sub[3][3][2];
+                int a, b;
+                sub[0][0][0] = c00[0]; sub[0][0][1] = c00[1];
+                sub[0][2][0] = c10[0]; sub[0][2][1] = c10[1];
+                sub[2][0][0] = c01[0]; sub[2][0][1] = c01[1];
+                sub[2][2][0] = c11[0]; sub[2][2][1] = c11[1];
+                for (a = 0; a < 3; a++)
+                    for (b = 0; b < 3; b++) {
+                        float qx = (float)(xa + b * (G / 2)), qy = (float)(ya + a * (G / 2));
+                        if ((a == 0 || a == 2) && (b == 0 || b == 2))
+                            continue;
+                        ft__pixel(j->rig, j->f, j->iters, qx, qy, &sub[a][b][0], &sub[a][b][1]);
+                        sub[a][b][0] -= qx;
+                        sub[a][b][1] -= qy;
+                    }
+                for (y = ya; y < yb; y++) {
+                    float *row = m->xy + ((size_t)y * m->width) * 2;
+                    int sa = (y - ya) / (G / 2);
+                    float v = (float)(y - ya - sa * (G / 2)) / (float)(G / 2);
+                    for (x = xa; x < xb; x++) {
+                        int sb = (x - xa) / (G / 2);
+                        float u = (float)(x - xa - sb * (G / 2)) / (float)(G / 2);
+                        const float *p00 = sub[sa][sb], *p10 = sub[sa][sb + 1];
+                        const float *p01 = sub[sa + 1][sb], *p11 = sub[sa + 1][sb + 1];
+                        row[2 * x] = (float)x + (p00[0] * (1 - u) + p10[0] * u) * (1 - v) +
+                                     (p01[0] * (1 - u) + p11[0] * u) * v;
+                        row[2 * x + 1] = (float)y + (p00[1] * (1 - u) + p10[1] * u) * (1 - v) +
+                                         (p01[1] * (1 - u) + p11[1] * u) * v;
+                    }
+                    if (j->cav)
+                        memset(j->cav + (size_t)(y - j->y0) * rw + (xa - j->x0), 0,
+                               (size_t)(xb - xa));
+                }
+            } else if (fl || xb - xa < 2 || yb - ya < 2) {
                 for (y = ya; y < yb; y++) {
                     float *row = m->xy + ((size_t)y * m->width) * 2;
                     for (x = xa; x < xb; x++) {
@@ -828,6 +884,40 @@ static void ft__build_rows(ft__build_job *j)
         (void)top;
         (void)bot;
     }
+}
+
+/* Which cells are evaluated exactly: sharp ones (lid margins, lip slit)
+ * and steep ones (the displacement changes by more than 2.5 px across the
+ * cell), grown by one cell so that the seam between exact and interpolated
+ * cells lies where the map is gentle. */
+static void ft__build_flags(const ft__build_job *j, uint8_t *flags, uint8_t *tmp, int gw, int gh)
+{
+    const int G = FT__GRID;
+    int gx, gy, dx, dy;
+    for (gy = 0; gy < gh; gy++)
+        for (gx = 0; gx < gw; gx++) {
+            const float *n00 = j->nodes + ((size_t)gy * (gw + 1) + gx) * 2;
+            const float *n10 = n00 + 2, *n01 = n00 + (size_t)(gw + 1) * 2, *n11 = n01 + 2;
+            int xa = j->x0 + gx * G, ya = j->y0 + gy * G;
+            int xb = xa + G < j->x1 ? xa + G : j->x1, yb = ya + G < j->y1 ? ya + G : j->y1;
+            float spread = fmaxf(fmaxf(fabsf(n00[0] - n11[0]), fabsf(n10[0] - n01[0])),
+                                 fmaxf(fabsf(n00[1] - n11[1]), fabsf(n10[1] - n01[1])));
+            spread = fmaxf(spread, fmaxf(fabsf(n00[0] - n10[0]) + fabsf(n00[1] - n01[1]),
+                                         fabsf(n11[0] - n01[0]) + fabsf(n11[1] - n10[1])));
+            tmp[(size_t)gy * gw + gx] =
+                (uint8_t)(ft__cell_sharp(j->sharp, xa, ya, xb, yb) ? 2 : (spread > 2.5f ? 1 : 0));
+        }
+    for (gy = 0; gy < gh; gy++)
+        for (gx = 0; gx < gw; gx++) {
+            uint8_t f = tmp[(size_t)gy * gw + gx];
+            for (dy = -1; dy <= 1 && !f; dy++)
+                for (dx = -1; dx <= 1 && !f; dx++) {
+                    int xx = gx + dx, yy = gy + dy;
+                    if (xx >= 0 && yy >= 0 && xx < gw && yy < gh && tmp[(size_t)yy * gw + xx])
+                        f = 1;
+                }
+            flags[(size_t)gy * gw + gx] = f;
+        }
 }
 
 static void *ft__build_worker(void *arg)
@@ -946,10 +1036,16 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
             return FT_ERR_TOO_LARGE;
         if (nn > an->nodes_cap) {
             float *nd = ft__alloc_array(nn, sizeof(float));
-            if (!nd)
+            uint8_t *fl = ft__alloc_array(nn, 1);   /* 2 gw gh >= 2 cells */
+            if (!nd || !fl) {
+                ft__free(nd);
+                ft__free(fl);
                 return FT_ERR_NOMEM;
+            }
             ft__free(an->nodes);
+            ft__free(an->flags);
             an->nodes = nd;
+            an->flags = fl;
             an->nodes_cap = nn;
         }
     }
@@ -963,6 +1059,7 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
         job[i].cav = f->mouth.opening ? an->cav : NULL;
         job[i].sharp = &sharp;
         job[i].nodes = an->nodes;
+        job[i].flags = an->flags;
         job[i].iters = iters;
         job[i].x0 = x0;
         job[i].x1 = x1;
@@ -987,7 +1084,11 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
         else
             ft__build_nodes(&job[i]);
     }
-    /* phase 2: cells */
+    /* phase 2: which cells are exact; phase 3: cells */
+    {
+        int gw = (rw + FT__GRID - 1) / FT__GRID;
+        ft__build_flags(&job[0], an->flags, an->flags + (size_t)gw * gh, gw, gh);
+    }
     for (i = 1; i < nt; i++)
         started[i] = pthread_create(&tid[i], NULL, ft__build_worker, &job[i]) == 0;
     ft__build_rows(&job[0]);
@@ -1223,27 +1324,27 @@ static void ft__eye_fwd(const ft_eye_rig *e, const ft__eye_res *r, float px,
     if (x <= -e->a || x >= e->a || y >= e->b || y <= -e->e)
         return;
     E = 1.0f - (x * x) / (e->a * e->a);
-    if ((upper_hint == 1) || (upper_hint < 0 && y >= e->c0 * E)) {
+    if ((upper_hint == 1) || (upper_hint < 0 && y >= e->c0 * E * (1.0f + e->ku * x / e->a))) {
         X = x;
         Y = 0.0f;
         for (it = 0; it < 30; it++) {   /* X + D_c0(X) = P */
-            ft__lid_field(e->a, e->b, e->c0, X, Y, &u, &v);
+            ft__lid_field(e->a, e->b, e->c0, e->ku, X, Y, &u, &v);
             X = x - u;
             Y = ft__clampf(y - v, 0.0f, e->b);
         }
-        ft__lid_field(e->a, e->b, r->c1, X, Y, &u, &v);
+        ft__lid_field(e->a, e->b, r->c1, e->ku, X, Y, &u, &v);
         X += u;
         Y += v;
-    } else if ((upper_hint == 0) || (upper_hint < 0 && y <= -e->d0 * E)) {
+    } else if ((upper_hint == 0) || (upper_hint < 0 && y <= -e->d0 * E * (1.0f + e->kd * x / e->a))) {
         float my = -y;
         X = x;
         Y = 0.0f;
         for (it = 0; it < 30; it++) {
-            ft__lid_field(e->a, e->e, e->d0, X, Y, &u, &v);
+            ft__lid_field(e->a, e->e, e->d0, e->kd, X, Y, &u, &v);
             X = x - u;
             Y = ft__clampf(my - v, 0.0f, e->e);
         }
-        ft__lid_field(e->a, e->e, r->d1, X, Y, &u, &v);
+        ft__lid_field(e->a, e->e, r->d1, e->kd, X, Y, &u, &v);
         X += u;
         Y = -(Y + v);
     } else {

@@ -15,11 +15,13 @@ static ft_point ft__mid(ft_point a, ft_point b)
     return m;
 }
 
-/* Opening of a lid margin through two points: y = c (1 - x^2/a^2). */
-static float ft__opening(const ft_eye_rig *e, ft_point p, ft_point q, float sign)
+/* Opening of a lid margin through two points: y = c (1 - x^2/a^2)(1 + k x/a),
+ * solved exactly for (c, k) (k limited to |k| <= 0.9). */
+static float ft__opening(const ft_eye_rig *e, ft_point p, ft_point q, float sign,
+                         float *k)
 {
     ft_point pts[2] = {p, q};
-    float sum = 0.0f;
+    float t[2], r[2], c, m;
     int i;
     for (i = 0; i < 2; i++) {
         float x, y, f;
@@ -28,9 +30,20 @@ static float ft__opening(const ft_eye_rig *e, ft_point p, ft_point q, float sign
         f = 1.0f - (x * x) / (e->a * e->a);
         if (f < 0.3f)
             f = 0.3f;
-        sum += sign * y / f;
+        t[i] = x / e->a;
+        r[i] = sign * y / f;
     }
-    return sum * 0.5f;
+    *k = 0.0f;
+    c = 0.5f * (r[0] + r[1]);
+    if (fabsf(t[0] - t[1]) > 0.2f) {
+        m = (r[0] - r[1]) / (t[0] - t[1]);
+        c = r[0] - m * t[0];
+        if (c > 1e-3f)
+            *k = ft__clampf(m / c, -0.9f, 0.9f);
+        else
+            c = 0.5f * (r[0] + r[1]);
+    }
+    return c;
 }
 
 static void ft__eye(const ft_landmarks *lm, int left, int right, int up0,
@@ -45,8 +58,8 @@ static void ft__eye(const ft_landmarks *lm, int left, int right, int up0,
     /* a: half the corner distance, widened a little so that the lid fields
      * also cover the corners when the landmarks sit slightly inside them. */
     e->a = len * 0.5f * 1.12f;
-    e->c0 = ft__opening(e, lm->pt[up0], lm->pt[up1], 1.0f);
-    e->d0 = ft__opening(e, lm->pt[lo0], lm->pt[lo1], -1.0f);
+    e->c0 = ft__opening(e, lm->pt[up0], lm->pt[up1], 1.0f, &e->ku);
+    e->d0 = ft__opening(e, lm->pt[lo0], lm->pt[lo1], -1.0f, &e->kd);
     e->c0 = ft__clampf(e->c0, 0.05f * e->a, 0.9f * e->a);
     e->d0 = ft__clampf(e->d0, 0.03f * e->a, 0.6f * e->a);
     /* b: the upper-lid region reaches up to (just under) the brow. */
@@ -131,7 +144,7 @@ static void ft__brow(const ft_landmarks *lm, const int *idx, const ft_eye_rig *e
      * eyeball is never dragged by the brow: measure from the arch to points
      * of that margin. */
     for (i = -8; i <= 8; i++) {
-        float x = eye->a * (float)i / 8.0f, y = eye->c0 * (1.0f - x * x / (eye->a * eye->a));
+        float x = eye->a * (float)i / 8.0f, y = eye->c0 * (1.0f - x * x / (eye->a * eye->a)) * (1.0f + eye->ku * x / eye->a);
         float px, py, bx, by, d;
         ft__from_frame(eye->center.x, eye->center.y, eye->ux, eye->uy, x, y, &px, &py);
         bx = (px - b->p4.x) * b->ex + (py - b->p4.y) * b->ey;
@@ -140,8 +153,24 @@ static void ft__brow(const ft_landmarks *lm, const int *idx, const ft_eye_rig *e
         if (d < dmin)
             dmin = d;
     }
+    {
+        float cx0, cx1, hx;
+        ft_point cl, cr;
+        ft__from_frame(eye->center.x, eye->center.y, eye->ux, eye->uy, -eye->a, 0.0f, &cl.x, &cl.y);
+        ft__from_frame(eye->center.x, eye->center.y, eye->ux, eye->uy, eye->a, 0.0f, &cr.x, &cr.y);
+        cx0 = (cl.x - b->p4.x) * b->ex + (cl.y - b->p4.y) * b->ey;
+        cx1 = (cr.x - b->p4.x) * b->ex + (cr.y - b->p4.y) * b->ey;
+        if (cx0 > cx1) {
+            hx = cx0;
+            cx0 = cx1;
+            cx1 = hx;
+        }
+        b->eye_x0 = cx0;
+        b->eye_x1 = cx1;
+    }
     b->reach_down = ft__clampf(0.8f * dmin, fminf(2.0f * b->thick, 0.9f * dmin),
                                0.4f * scale);
+    b->reach_far = fmaxf(b->reach_down, 0.6f * b->reach_up);
 }
 
 static float ft__up_coord(const ft_mouth_rig *m, ft_point p)
