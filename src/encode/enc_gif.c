@@ -54,7 +54,7 @@ typedef struct {
 
 typedef struct {
     int W, H;
-    uint8_t *pend, *shown, *spare; /* full RGBA canvases */
+    uint8_t *pend, *shown, *spare; /* full packed RGB canvases */
     int have_pend, pend_start;
     ft__gif_frame *fr;
     int n, cap;
@@ -147,9 +147,11 @@ static ft_status ft__gif_create(ft_anim_writer *w, void **state)
     s->W = w->width;
     s->H = w->height;
     if (!ft__mul_size((size_t)w->width * 4, (size_t)w->height, &sz)) {
+        /* 4 bytes a pixel must be addressable for the RGBA copies */
         ft__free(s);
         return FT_ERR_TOO_LARGE;
     }
+    sz = sz / 4 * 3;
     s->pend = ft__malloc(sz);
     s->shown = ft__malloc(sz);
     s->spare = ft__malloc(sz);
@@ -165,25 +167,31 @@ static ft_status ft__gif_create(ft_anim_writer *w, void **state)
     return FT_OK;
 }
 
-/* Bounding box of the pixels that differ between a and b; 0 if none. */
+static inline int ft__px3_ne(const uint8_t *a, const uint8_t *b)
+{
+    return a[0] != b[0] || a[1] != b[1] || a[2] != b[2];
+}
+
+/* Bounding box of the pixels that differ between the RGB canvases a and b;
+ * 0 if none. */
 static int ft__gif_diff_rect(const uint8_t *a, const uint8_t *b, int w, int h,
                              ft__gif_frame *e)
 {
     int x, y, x0 = w, x1 = -1, y0 = h, y1 = -1;
     for (y = 0; y < h; y++) {
-        const uint8_t *ra = a + (size_t)y * w * 4, *rb = b + (size_t)y * w * 4;
-        if (memcmp(ra, rb, (size_t)w * 4) == 0)
+        const uint8_t *ra = a + (size_t)y * w * 3, *rb = b + (size_t)y * w * 3;
+        if (memcmp(ra, rb, (size_t)w * 3) == 0)
             continue;
         if (y0 == h)
             y0 = y;
         y1 = y;
         for (x = 0; x < x0; x++)
-            if (memcmp(ra + 4 * x, rb + 4 * x, 4) != 0) {
+            if (ft__px3_ne(ra + 3 * x, rb + 3 * x)) {
                 x0 = x;
                 break;
             }
         for (x = w - 1; x > x1; x--)
-            if (memcmp(ra + 4 * x, rb + 4 * x, 4) != 0) {
+            if (ft__px3_ne(ra + 3 * x, rb + 3 * x)) {
                 x1 = x;
                 break;
             }
@@ -325,13 +333,19 @@ static ft_status ft__gif_confirm(ft_anim_writer *w, ft__gif_state *s)
         return FT_ERR_NOMEM;
     }
     for (y = 0; y < e.h; y++) {
-        const uint8_t *p = s->pend + ((size_t)(e.y + y) * s->W + e.x) * 4;
-        memcpy(e.px + y * row, p, row);
+        const uint8_t *p = s->pend + ((size_t)(e.y + y) * s->W + e.x) * 3;
+        uint8_t *d = e.px + y * row;
+        for (x = 0; x < e.w; x++) {
+            d[4 * x] = p[3 * x];
+            d[4 * x + 1] = p[3 * x + 1];
+            d[4 * x + 2] = p[3 * x + 2];
+            d[4 * x + 3] = 255;
+        }
         if (e.mask) {
-            const uint8_t *q = s->shown + ((size_t)(e.y + y) * s->W + e.x) * 4;
+            const uint8_t *q = s->shown + ((size_t)(e.y + y) * s->W + e.x) * 3;
             uint8_t *m = e.mask + (size_t)y * e.w;
             for (x = 0; x < e.w; x++)
-                m[x] = memcmp(p + 4 * x, q + 4 * x, 4) != 0;
+                m[x] = (uint8_t)ft__px3_ne(p + 3 * x, q + 3 * x);
         }
     }
     if (s->hist && !ft__gif_hash_add(s, e.px, e.mask, (size_t)e.w * e.h,
@@ -354,17 +368,8 @@ static ft_status ft__gif_add(ft_anim_writer *w, void *state,
     int c = (ts + 5) / 10;
     uint8_t *t;
 
-    ft__enc_pack(frame, s->spare, 4, s->W, s->H);
-    if (frame->channels == 4) { /* no alpha here: flatten onto white */
-        uint8_t *p = s->spare;
-        size_t i, np = (size_t)s->W * s->H;
-        for (i = 0; i < np; i++, p += 4) {
-            unsigned a = p[3], k;
-            for (k = 0; k < 3; k++)
-                p[k] = (uint8_t)((p[k] * a + 255u * (255u - a) + 127u) / 255u);
-            p[3] = 255;
-        }
-    }
+    /* packed RGB; no alpha here: RGBA is flattened onto white */
+    ft__enc_pack(frame, s->spare, 3, s->W, s->H);
     if (s->have_pend && c > s->pend_start) {
         ft_status st = ft__gif_confirm(w, s);
         if (st != FT_OK)
