@@ -32,7 +32,7 @@ typedef struct ft_detector ft_detector;
 #define FT_DETECT_DEFAULT_EYE_CASCADE \
     FT_DETECT_OPENCV_DATA "/haarcascades/haarcascade_eye.xml"
 #define FT_DETECT_DEFAULT_SCALE 1.1f
-#define FT_DETECT_DEFAULT_NEIGHBORS 2
+#define FT_DETECT_DEFAULT_NEIGHBORS 1
 #define FT_DETECT_DEFAULT_MIN_SIZE 0   /* 0 = automatic, see min_size */
 #define FT_DETECT_AUTO_MIN_FRAC 0.25f  /* automatic search: large faces... */
 #define FT_DETECT_AUTO_MIN_FRAC2 0.08f /* ...then, if none, down to this */

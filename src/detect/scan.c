@@ -242,15 +242,21 @@ static inline float ft__haar_value(const ft__haar_opt *o, const uint32_t *ps,
 static inline int ft__lbp_code(const ft__lbp_opt *o, const uint32_t *p)
 {
     const int *f = o->ofs;
-    int32_t cv = FT__SUM4(p, f[5], f[6], f[9], f[10]);
-    return (FT__SUM4(p, f[0], f[1], f[4], f[5]) >= cv ? 128 : 0) |
-           (FT__SUM4(p, f[1], f[2], f[5], f[6]) >= cv ? 64 : 0) |
-           (FT__SUM4(p, f[2], f[3], f[6], f[7]) >= cv ? 32 : 0) |
-           (FT__SUM4(p, f[6], f[7], f[10], f[11]) >= cv ? 16 : 0) |
-           (FT__SUM4(p, f[10], f[11], f[14], f[15]) >= cv ? 8 : 0) |
-           (FT__SUM4(p, f[9], f[10], f[13], f[14]) >= cv ? 4 : 0) |
-           (FT__SUM4(p, f[8], f[9], f[12], f[13]) >= cv ? 2 : 0) |
-           (FT__SUM4(p, f[4], f[5], f[8], f[9]) >= cv ? 1 : 0);
+    /* block (r,c) = d[r][c] - d[r+1][c] with d[r][c] = p[r][c] - p[r][c+1]
+     * over the 4x4 grid corners */
+    uint32_t d00 = p[f[0]] - p[f[1]], d01 = p[f[1]] - p[f[2]], d02 = p[f[2]] - p[f[3]];
+    uint32_t d10 = p[f[4]] - p[f[5]], d11 = p[f[5]] - p[f[6]], d12 = p[f[6]] - p[f[7]];
+    uint32_t d20 = p[f[8]] - p[f[9]], d21 = p[f[9]] - p[f[10]], d22 = p[f[10]] - p[f[11]];
+    uint32_t d30 = p[f[12]] - p[f[13]], d31 = p[f[13]] - p[f[14]], d32 = p[f[14]] - p[f[15]];
+    int32_t cv = (int32_t)(d11 - d21);
+    return ((int32_t)(d00 - d10) >= cv ? 128 : 0) |
+           ((int32_t)(d01 - d11) >= cv ? 64 : 0) |
+           ((int32_t)(d02 - d12) >= cv ? 32 : 0) |
+           ((int32_t)(d12 - d22) >= cv ? 16 : 0) |
+           ((int32_t)(d22 - d32) >= cv ? 8 : 0) |
+           ((int32_t)(d21 - d31) >= cv ? 4 : 0) |
+           ((int32_t)(d20 - d30) >= cv ? 2 : 0) |
+           ((int32_t)(d10 - d20) >= cv ? 1 : 0);
 }
 
 /* Returns 1 when every stage passes, -si when stage si rejects, and -1 when
@@ -340,8 +346,8 @@ static int ft__run_lbp(const ft__cascade *c, const ft__lbp_opt *of,
  * without a tree walk. */
 typedef struct ft__stump {
     const ft__haar_opt *haar;
-    const ft__lbp_opt *lbp;
-    const int32_t *subset; /* LBP: 8 words */
+    ft__lbp_opt lbp;       /* LBP: the feature's offsets, copied per scale */
+    uint32_t subset[FT__LBP_SUBSET_WORDS];
     float thr;             /* Haar: leaf[0] when value < thr */
     float leaf[2];
     float rest;            /* rest_max of this weak */
@@ -355,10 +361,11 @@ static void ft__build_stumps(const ft__cascade *c, const ft__haar_opt *hopt,
         const ft__weak *wk = &c->weaks[i];
         const ft__dnode *nd = &c->nodes[wk->node0];
         t[i].haar = hopt ? &hopt[nd->feature] : NULL;
-        t[i].lbp = lopt ? &lopt[nd->feature] : NULL;
-        t[i].subset = c->subsets ? c->subsets + (size_t)wk->node0 *
-                                                    FT__LBP_SUBSET_WORDS
-                                 : NULL;
+        if (lopt)
+            t[i].lbp = lopt[nd->feature];
+        if (c->subsets)
+            memcpy(t[i].subset, c->subsets + (size_t)wk->node0 * FT__LBP_SUBSET_WORDS,
+                   sizeof t[i].subset);
         t[i].thr = nd->threshold;
         t[i].leaf[0] = c->leaves[wk->leaf0];
         t[i].leaf[1] = c->leaves[wk->leaf0 + 1];
@@ -375,8 +382,8 @@ static int ft__run_lbp_stumps(const ft__cascade *c, const ft__stump *t,
         const ft__stump *w = t + sg->weak0, *e = w + sg->nweak;
         float s = 0.f, thr = sg->threshold - FT__EARLY_MARGIN;
         for (; w < e; w++) {
-            int code = ft__lbp_code(w->lbp, ps);
-            uint32_t bit = ((uint32_t)w->subset[code >> 5] >> (code & 31)) & 1u;
+            int code = ft__lbp_code(&w->lbp, ps);
+            uint32_t bit = (w->subset[code >> 5] >> (code & 31)) & 1u;
             s += w->leaf[1u - bit]; /* subset bit set: left = leaf 0 */
             if (s + w->rest < thr)
                 return -si;
@@ -492,8 +499,6 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
                 stumps = ft__alloc_array((size_t)c->nweaks, sizeof *stumps);
                 if (!stumps)
                     st = FT_ERR_NOMEM;
-                else
-                    ft__build_stumps(c, hopt, lopt, stumps);
             }
             if (st != FT_OK)
                 goto done;
@@ -517,6 +522,8 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
             ft__haar_opts(c, sst, hopt);
         else
             ft__lbp_opts(c, sst, lopt);
+        if (stumps)
+            ft__build_stumps(c, hopt, lopt, stumps);
         nofs[0] = 1 + sst * 1;
         nofs[1] = (W - 1) + sst * 1;
         nofs[2] = 1 + sst * (H - 1);
