@@ -49,7 +49,7 @@ int ft_cmd_detect(int argc, char **argv)
     ft_detect_opts_init(&o);
     optind = 0;
     opterr = 0;
-    while ((opt = getopt_long(argc, argv, "+h", longopts, NULL)) != -1) {
+    while ((opt = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
         switch (opt) {
         case 'j':
             json = 1;
@@ -66,12 +66,11 @@ int ft_cmd_detect(int argc, char **argv)
         case 'h':
             ft__detect_help();
             return FT_EXIT_OK;
-        default:
-            if (optopt)
-                return ft_cli_usage(cmd, "option '-%c' is unknown or lacks "
-                                    "its value", optopt);
+        default: {
+            int at = optind - 1 < argc ? optind - 1 : argc - 1;
             return ft_cli_usage(cmd, "unknown option or missing value: '%s'",
-                                argv[optind - 1]);
+                                argv[at]);
+        }
         }
     }
     if (optind >= argc)
