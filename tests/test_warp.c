@@ -224,6 +224,45 @@ static void test_extend_and_nonfinite(void **state)
     ft_image_destroy(dst);
 }
 
+/* Forward fields inverted by fixed-point iteration. */
+static void test_invert_forward(void **state)
+{
+    const int w = 40, h = 30;
+    float *f = calloc((size_t)w * h * 2, sizeof *f);
+    ft_map *m = NULL;
+    long bad = -1;
+    int x, y;
+    (void)state;
+    assert_non_null(f);
+    assert_int_equal(ft_map_create(w, h, &m), FT_OK);
+    /* a uniform translation: the exact inverse */
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            f[((size_t)y * w + x) * 2] = 1.25f;
+            f[((size_t)y * w + x) * 2 + 1] = -0.5f;
+        }
+    assert_int_equal(ft_map_invert_forward(f, w, h, 5, 5, 35, 25, 20, m, &bad), FT_OK);
+    assert_int_equal(bad, 0);
+    assert_true(fabsf(m->xy[((size_t)10 * w + 10) * 2] - 8.75f) < 1e-4f);
+    assert_true(fabsf(m->xy[((size_t)10 * w + 10) * 2 + 1] - 10.5f) < 1e-4f);
+    assert_true(m->xy[0] == 0.0f && m->roi_x0 == 5 && m->roi_y1 == 25);
+    /* a smooth bump (max slope 0.5): y = X + f(X) holds at every pixel */
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            float dx = (float)x - 20.0f, dy = (float)y - 15.0f;
+            float g = 3.0f * expf(-(dx * dx + dy * dy) / 50.0f);
+            f[((size_t)y * w + x) * 2] = g;
+            f[((size_t)y * w + x) * 2 + 1] = 0.5f * g;
+        }
+    assert_int_equal(ft_map_invert_forward(f, w, h, 0, 0, w, h, 50, m, &bad), FT_OK);
+    assert_int_equal(bad, 0);
+    assert_int_equal(ft_map_invert_forward(NULL, w, h, 0, 0, w, h, 5, m, NULL), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_map_invert_forward(f, w + 1, h, 0, 0, w, h, 5, m, NULL), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_map_invert_forward(f, w, h, 0, 0, w, h, 0, m, NULL), FT_ERR_INVALID_ARG);
+    ft_map_destroy(m);
+    free(f);
+}
+
 static void test_errors(void **state)
 {
     ft_image *src = ft_test_gradient(8, 8, 3, 2), *dst = NULL, *g = NULL;
@@ -255,6 +294,7 @@ int main(void)
         cmocka_unit_test(test_roi),
         cmocka_unit_test(test_compose),
         cmocka_unit_test(test_extend_and_nonfinite),
+        cmocka_unit_test(test_invert_forward),
         cmocka_unit_test(test_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

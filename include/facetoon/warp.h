@@ -58,6 +58,23 @@ void ft_map_reset_roi(ft_map *m);
 FT_NODISCARD ft_status ft_map_compose(const ft_map *first, const ft_map *second,
                                       ft_map *out);
 
+/* Backward map from a FORWARD displacement field. fwd holds 2 * width *
+ * height floats (dx, dy) per source pixel: the photo point X moves to
+ * X + fwd(X). For every output pixel y of the half-open rectangle
+ * [x0, x1) x [y0, y1) the map gets the X with X + fwd(X) = y, found by the
+ * fixed-point iteration X <- y - fwd(X) (fwd sampled bilinearly, clamped at
+ * the edges) for at most `iters` steps (1..100); outside the rectangle the
+ * map is reset to the identity. The iteration converges where the field is
+ * a contraction (|grad fwd| < 1, i.e. the forward warp does not fold).
+ * *unconverged (may be NULL) receives the number of pixels whose residual
+ * stayed above 0.01 px. out must have the field's size. Errors:
+ * FT_ERR_INVALID_ARG. (The expression fields of rig.h use their own closed
+ * forms and this same iteration, with Newton steps where it stalls.) */
+FT_NODISCARD ft_status ft_map_invert_forward(const float *fwd, int width,
+                                             int height, int x0, int y0,
+                                             int x1, int y1, int iters,
+                                             ft_map *out, long *unconverged);
+
 typedef enum ft_interp {
     FT_INTERP_BILINEAR = 0,
     FT_INTERP_NEAREST

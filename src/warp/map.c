@@ -416,3 +416,70 @@ ft_status ft_remap(const ft_image *src, const ft_map *map,
     }
     return FT_OK;
 }
+
+static void ft__sample_field(const float *f, int w, int h, float x, float y,
+                             float *dx, float *dy)
+{
+    int ix, iy, jx, jy;
+    float tx, ty;
+    const float *a, *b, *c, *d;
+    x = ft__clampf(x, 0.0f, (float)(w - 1));
+    y = ft__clampf(y, 0.0f, (float)(h - 1));
+    ix = (int)x;
+    iy = (int)y;
+    jx = ix + 1 < w ? ix + 1 : ix;
+    jy = iy + 1 < h ? iy + 1 : iy;
+    tx = x - (float)ix;
+    ty = y - (float)iy;
+    a = f + ((size_t)iy * w + ix) * 2;
+    b = f + ((size_t)iy * w + jx) * 2;
+    c = f + ((size_t)jy * w + ix) * 2;
+    d = f + ((size_t)jy * w + jx) * 2;
+    *dx = (a[0] * (1 - tx) + b[0] * tx) * (1 - ty) + (c[0] * (1 - tx) + d[0] * tx) * ty;
+    *dy = (a[1] * (1 - tx) + b[1] * tx) * (1 - ty) + (c[1] * (1 - tx) + d[1] * tx) * ty;
+}
+
+ft_status ft_map_invert_forward(const float *fwd, int width, int height, int x0,
+                                int y0, int x1, int y1, int iters, ft_map *out,
+                                long *unconverged)
+{
+    long bad = 0;
+    int x, y, it;
+    if (unconverged)
+        *unconverged = 0;
+    if (!fwd || !out || !out->xy || out->width != width || out->height != height ||
+        iters < 1 || iters > 100)
+        return FT_ERR_INVALID_ARG;
+    ft_map_reset_roi(out);
+    x0 = ft__clampi(x0, 0, width);
+    x1 = ft__clampi(x1, 0, width);
+    y0 = ft__clampi(y0, 0, height);
+    y1 = ft__clampi(y1, 0, height);
+    if (x1 <= x0 || y1 <= y0)
+        return FT_OK;
+    for (y = y0; y < y1; y++)
+        for (x = x0; x < x1; x++) {
+            float X = (float)x, Y = (float)y, dx, dy, r = 0.0f;
+            for (it = 0; it < iters; it++) {
+                float nx, ny;
+                ft__sample_field(fwd, width, height, X, Y, &dx, &dy);
+                nx = (float)x - dx;
+                ny = (float)y - dy;
+                r = fabsf(nx - X) + fabsf(ny - Y);
+                X = nx;
+                Y = ny;
+                if (r < 1e-3f)
+                    break;
+            }
+            ft__sample_field(fwd, width, height, X, Y, &dx, &dy);
+            if (!isfinite(X) || !isfinite(Y) ||
+                fabsf(X + dx - (float)x) + fabsf(Y + dy - (float)y) > 0.01f)
+                bad++;
+            out->xy[((size_t)y * width + x) * 2] = X;
+            out->xy[((size_t)y * width + x) * 2 + 1] = Y;
+        }
+    ft_map_roi_add(out, x0, y0, x1, y1);
+    if (unconverged)
+        *unconverged = bad;
+    return FT_OK;
+}
