@@ -130,12 +130,63 @@ static void test_astronaut_each_cascade(void **state)
     ft_image_destroy(img);
 }
 
+/* Deterministic mutations of a real cascade (digit and byte changes):
+ * every load either fails cleanly with a one-line detail or gives a
+ * detector that runs. */
+static void test_mutated_cascades(void **state)
+{
+    const char *path = FT_DETECT_OPENCV_DATA "/lbpcascades/lbpcascade_frontalface.xml";
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    ft_image *im = ft_test_gradient(64, 48, 1, 5);
+    uint32_t seed = 12345;
+    int k, ok = 0;
+    (void)state;
+    if (ft_read_file(path, (size_t)64 << 20, &buf, &len) != FT_OK) {
+        ft_image_destroy(im);
+        skip();
+    }
+    for (k = 0; k < 150; k++) {
+        char *m = malloc(len);
+        ft_detector *d = NULL;
+        char detail[256];
+        int j;
+        memcpy(m, buf, len);
+        for (j = 0; j < 1 + k % 4; j++) {
+            size_t at;
+            seed = seed * 1103515245u + 12345u;
+            at = (seed >> 8) % len;
+            seed = seed * 1103515245u + 12345u;
+            if (m[at] >= '0' && m[at] <= '9')
+                m[at] = (char)("0123456789-.e9"[(seed >> 8) % 14]);
+            else
+                m[at] = (char)((seed >> 8) & 0xff);
+        }
+        if (ft_detector_load_mem(m, len, &d, detail, sizeof detail) == FT_OK) {
+            ft_face *f = NULL;
+            int n = 0;
+            ok++;
+            assert_int_equal(ft_detect(d, im, NULL, &f, &n), FT_OK);
+            ft_faces_free(f);
+            ft_detector_destroy(d);
+        } else {
+            assert_null(d);
+            assert_null(strchr(detail, '\n'));
+        }
+        free(m);
+    }
+    print_message("%d of 150 mutated cascades still load\n", ok);
+    free(buf);
+    ft_image_destroy(im);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_all_face_cascades_load),
         cmocka_unit_test(test_astronaut_default),
         cmocka_unit_test(test_astronaut_each_cascade),
+        cmocka_unit_test(test_mutated_cascades),
     };
     FT_TEST_REQUIRE_PATH(FT_DETECT_DEFAULT_CASCADE);
     FT_TEST_REQUIRE_PATH(ASTRONAUT);
