@@ -1,6 +1,6 @@
 #!/bin/sh
-# valgrind memcheck on the demo (and on detect/landmarks of the same sample
-# photo): no invalid access, no use of uninitialised values, no definite or
+# valgrind memcheck on the demo (and on detect, landmarks and a short
+# animate of the same sample photo): no invalid access, no use of uninitialised values, no definite or
 # indirect leak. Exit 0 when clean, 1 on any error.
 # Usage: scripts/valgrind-demo.sh [BUILD_DIR] [-- DEMO ARGS...]
 #   BUILD_DIR defaults to build/ (a normal, non-sanitizer build: valgrind and
@@ -67,6 +67,14 @@ if [ ! -s "$sample" ]; then
 fi
 run detect detect "$sample"
 run landmarks landmarks -o "$out/astronaut.pts" "$sample"
+# the animation pipeline on a few small frames (rig, fields, remap, toon,
+# GIF), from the landmarks file when the run above wrote it
+if [ -s "$out/astronaut.pts" ]; then
+  run animate animate --points "$out/astronaut.pts" --size 160 --duration 0.6 \
+    --fps 5 --expr happiness=0.8,surprise=0.3 --style toon -q -o "$out/anim.gif" "$sample"
+else
+  run animate animate --size 160 --duration 0.6 --fps 5 -q -o "$out/anim.gif" "$sample"
+fi
 if [ $# -gt 0 ]; then
   run demo demo -o "$out/demo.gif" "$@"
 else

@@ -416,6 +416,16 @@ static void test_no_face(void **state)
     run_cli(&r, lm);
     SKIP_IF_PLACEHOLDER(&r);
     expect_fail(&r, "no face");
+    {
+        const char *gif = tmp_path("noface.gif"), *png = tmp_path("noface_c.png");
+        const char *ani[] = {"animate", "-q", "-o", gif, p, NULL};
+        const char *car[] = {"caricature", "-o", png, p, NULL};
+        run_cli(&r, ani);
+        expect_fail(&r, "no face");
+        run_cli(&r, car);
+        expect_fail(&r, "no face");
+        assert_true(access(gif, F_OK) != 0 && access(png, F_OK) != 0);
+    }
     ft_image_destroy(a);
 }
 
