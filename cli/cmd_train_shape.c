@@ -23,6 +23,8 @@ static void ft__train_usage(FILE *f)
         "      --max-faces N     use at most N faces (default all)\n"
         "      --no-mirror       do not add mirrored faces\n"
         "      --no-detector     do not learn the facetoon detector box prior\n"
+        "      --contour-1d      1D normal profiles for the contour on every level\n"
+        "                        (default: 2D descriptors above the finest level)\n"
         "      --cascade FILE    detector cascade for that prior (default built-in)\n"
         "  -q, --quiet           no progress on stderr\n"
         "  -h, --help            this help\n");
@@ -49,6 +51,7 @@ int ft_cmd_train_shape(int argc, char **argv)
         {"no-mirror", no_argument, 0, 'M'},
         {"no-detector", no_argument, 0, 'D'},
         {"cascade", required_argument, 0, 'c'},
+        {"contour-1d", no_argument, 0, 'C'},
         {"quiet", no_argument, 0, 'q'},
         {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
@@ -87,6 +90,7 @@ int ft_cmd_train_shape(int argc, char **argv)
         case 'M': to.mirror = 0; break;
         case 'D': to.use_detector = 0; break;
         case 'c': to.detector_cascade = optarg; break;
+        case 'C': to.contour_2d = 0; break;
         case 'q': quiet = 1; break;
         case 'h': ft__train_usage(stdout); return FT_EXIT_OK;
         default: return ft_cli_usage(cmd, "unknown option");

@@ -117,10 +117,13 @@ typedef struct ft_shape_train_opts {
     const char *detector_cascade; /* NULL: default cascade; used to learn the
                                      FT_BOX_DETECTOR prior when it loads */
     int use_detector;   /* 1 (default): try the detector for that prior */
+    int contour_2d;     /* 1 (default): contour points use 2D descriptors on
+                           the coarse levels, 1D normal profiles on level 0;
+                           0: 1D profiles on every level */
     /* progress callback (may be NULL): done of total faces */
     void (*progress)(void *user, int done, int total);
     void *user;
-    int reserved[6];
+    int reserved[5];
 } ft_shape_train_opts;
 
 void ft_shape_train_opts_init(ft_shape_train_opts *o);

@@ -7,7 +7,7 @@
 #include "shape_internal.h"
 
 /* eyes W1 > brows W2 > contour W3 > mouth W4, nose W5 (DESIGN.md 1). */
-const float ft__default_weights[5] = {1.0f, 0.75f, 0.5f, 0.35f, 0.3f};
+const float ft__default_weights[5] = {1.0f, 0.6f, 0.3f, 0.25f, 0.2f};
 
 int ft_shape_component(int i)
 {
@@ -124,6 +124,25 @@ double ft__shape_normalise(double *s, double *cx, double *cy)
 
 /* ---- crop and pyramid -------------------------------------------------- */
 
+ft__sim ft__crop_for_shape(const ft_shape_model *m, const double *pts)
+{
+    double src[FT__SM_DIM], hx, hy;
+    ft__sim s, t;
+    int i;
+    for (i = 0; i < FT__SM_DIM; i++)
+        src[i] = m->mean[i];
+    s = ft__sim_fit(src, pts, NULL, FT__SM_NPTS);
+    /* the mean has unit RMS radius: scale |s| = shape radius in pixels */
+    t.a = s.a / m->crop_scale;
+    t.b = s.b / m->crop_scale;
+    t.tx = 0;
+    t.ty = 0;
+    ft__sim_apply(&t, (m->crop_size - 1) * 0.5, (m->crop_size - 1) * 0.5, &hx, &hy);
+    t.tx = s.tx - hx;
+    t.ty = s.ty - hy;
+    return t;
+}
+
 static float ft__grey_at(const ft_image *img, int x, int y)
 {
     const uint8_t *p;
@@ -154,8 +173,26 @@ static float ft__bilinear_img(const ft_image *img, double x, double y)
                    (c * (1 - fx) + d * fx) * fy);
 }
 
+/* atan2 in [-pi, pi], max error ~0.005 rad: plenty for 8 soft bins. */
+static inline float ft__atan2f(float y, float x)
+{
+    float ax = fabsf(x), ay = fabsf(y), a, s, r;
+    if (ax < 1e-20f && ay < 1e-20f)
+        return 0;
+    a = (ax < ay ? ax : ay) / (ax > ay ? ax : ay);
+    s = a * a;
+    r = ((-0.0464964749f * s + 0.15931422f) * s - 0.327622764f) * s * a + a;
+    if (ay > ax)
+        r = 1.57079637f - r;
+    if (x < 0)
+        r = 3.14159274f - r;
+    if (y < 0)
+        r = -r;
+    return r;
+}
+
 static void ft__level_derive(const ft_shape_model *m, ft__level *L,
-                             float *raw)
+                             float *raw, float *hist)
 {
     int w = L->w, h = L->h, x, y;
     float bins = (float)m->patch_bins;
@@ -178,7 +215,7 @@ static void ft__level_derive(const ft_shape_model *m, ft__level *L,
             int xl = x > 0 ? x - 1 : 0, xr = x < w - 1 ? x + 1 : w - 1;
             float gx = 0.5f * (L->img[y * w + xr] - L->img[y * w + xl]);
             float gy = 0.5f * (L->img[yd * w + x] - L->img[yu * w + x]);
-            float o = atan2f(gy, gx); /* -pi..pi */
+            float o = ft__atan2f(gy, gx); /* -pi..pi */
             float b = (o + 3.14159265f) * (bins / 6.2831853f);
             if (b >= bins) b -= bins;
             if (b < 0) b = 0;
@@ -186,20 +223,81 @@ static void ft__level_derive(const ft_shape_model *m, ft__level *L,
             L->ori[y * w + x] = b;
         }
     }
+    /* per-pixel soft histograms, then cp x cp box sums (edge clamped) */
+    {
+        int nb = m->patch_bins, cp = m->patch_cell_px, k, j;
+        size_t np = (size_t)w * (size_t)h;
+        memset(hist, 0, np * (size_t)nb * sizeof *hist);
+        for (k = 0; k < w * h; k++) {
+            float mg = L->mag[k], o = L->ori[k];
+            int b0 = (int)o, b1;
+            float fr;
+            if (b0 >= nb)
+                b0 = nb - 1;
+            fr = o - (float)b0;
+            b1 = b0 + 1 == nb ? 0 : b0 + 1;
+            hist[(size_t)k * nb + b0] += mg * (1 - fr);
+            hist[(size_t)k * nb + b1] += mg * fr;
+        }
+        /* horizontal sums into cells: running window of cp pixels,
+         * positions past the right edge repeat the last pixel */
+        for (y = 0; y < h; y++) {
+            float acc[FT__SM_MAX_DESC];
+            const float *row = hist + (size_t)y * w * nb;
+            float *out = L->cells + (size_t)y * w * nb;
+            for (j = 0; j < nb; j++)
+                acc[j] = 0;
+            for (k = 0; k < cp; k++) {
+                const float *src = row + (size_t)(k < w ? k : w - 1) * nb;
+                for (j = 0; j < nb; j++)
+                    acc[j] += src[j];
+            }
+            for (x = 0; x < w; x++) {
+                const float *add = row + (size_t)(x + cp < w ? x + cp : w - 1) * nb;
+                const float *sub = row + (size_t)x * nb;
+                for (j = 0; j < nb; j++) {
+                    out[(size_t)x * nb + j] = acc[j];
+                    acc[j] += add[j] - sub[j];
+                }
+            }
+        }
+        /* vertical sums back into hist, same scheme */
+        for (x = 0; x < w; x++) {
+            float acc[FT__SM_MAX_DESC];
+            for (j = 0; j < nb; j++)
+                acc[j] = 0;
+            for (k = 0; k < cp; k++) {
+                const float *src = L->cells + ((size_t)(k < h ? k : h - 1) * w + x) * nb;
+                for (j = 0; j < nb; j++)
+                    acc[j] += src[j];
+            }
+            for (y = 0; y < h; y++) {
+                const float *add = L->cells + ((size_t)(y + cp < h ? y + cp : h - 1) * w + x) * nb;
+                const float *sub = L->cells + ((size_t)y * w + x) * nb;
+                float *out = hist + ((size_t)y * w + x) * nb;
+                for (j = 0; j < nb; j++) {
+                    out[j] = acc[j];
+                    acc[j] += add[j] - sub[j];
+                }
+            }
+        }
+        memcpy(L->cells, hist, np * (size_t)nb * sizeof *hist);
+    }
 }
 
 ft_status ft__pyr_build(const ft_shape_model *m, const ft_image *img,
-                        const ft__sim *t, int flip, ft__pyr *p)
+                        const ft__sim *t, int flip, int lo, int hi, ft__pyr *p)
 {
     int n = m->n_levels, C = m->crop_size, l, x, y;
     size_t total = 0, off = 0;
-    float *raw;
+    float *raw, *hist;
     memset(p, 0, sizeof *p);
     for (l = 0; l < n; l++) {
         int s = C >> l;
-        total += (size_t)s * (size_t)s * 3;
+        total += (size_t)s * (size_t)s * (3 + (size_t)m->patch_bins);
     }
-    total += (size_t)C * (size_t)C; /* raw scratch */
+    /* raw scratch + one level of per-pixel histograms */
+    total += (size_t)C * (size_t)C * (1 + (size_t)m->patch_bins);
     p->block = ft__alloc_array(total, sizeof(float));
     if (!p->block)
         return FT_ERR_NOMEM;
@@ -212,8 +310,11 @@ ft_status ft__pyr_build(const ft_shape_model *m, const ft_image *img,
         p->lv[l].img = p->block + off; off += np;
         p->lv[l].mag = p->block + off; off += np;
         p->lv[l].ori = p->block + off; off += np;
+        p->lv[l].cells = p->block + off; off += np * (size_t)m->patch_bins;
     }
     raw = p->block + off;
+    off += (size_t)C * (size_t)C;
+    hist = p->block + off;
     for (y = 0; y < C; y++)
         for (x = 0; x < C; x++) {
             double sx, sy;
@@ -233,7 +334,8 @@ ft_status ft__pyr_build(const ft_shape_model *m, const ft_image *img,
                         0.25f * (r0[0] + r0[1] + r0[pw] + r0[pw + 1]);
                 }
         }
-        ft__level_derive(m, L, raw);
+        if (l >= lo && l <= hi)
+            ft__level_derive(m, L, raw, hist);
     }
     return FT_OK;
 }
@@ -263,9 +365,9 @@ void ft__contour_normal(const double *s, int i, double *nx, double *ny)
     *ny = tx / n;
 }
 
-int ft__desc_dim(const ft_shape_model *m, int i)
+int ft__desc_dim(const ft_shape_model *m, int l, int i)
 {
-    if (i <= 16)
+    if (ft__is_1d(m, l, i))
         return 2 * m->prof_half + 1;
     return m->patch_cells * m->patch_cells * m->patch_bins;
 }
@@ -313,54 +415,91 @@ void ft__prof1d_at(const float *strip, int half, int centre, float *out)
         out[j] *= s;
 }
 
+#if defined(__GNUC__) || defined(__clang__)
+typedef float ft__v4 __attribute__((vector_size(16)));
+static inline ft__v4 ft__ld4(const float *p)
+{
+    ft__v4 v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+/* dot product of n floats, n a multiple of 8 */
+static inline float ft__dot8(const float *a, const float *b, int n)
+{
+    ft__v4 s0 = {0, 0, 0, 0}, s1 = {0, 0, 0, 0};
+    int j;
+    for (j = 0; j < n; j += 8) {
+        s0 += ft__ld4(a + j) * ft__ld4(b + j);
+        s1 += ft__ld4(a + j + 4) * ft__ld4(b + j + 4);
+    }
+    s0 += s1;
+    return s0[0] + s0[1] + s0[2] + s0[3];
+}
+#else
+static inline float ft__dot8(const float *a, const float *b, int n)
+{
+    float s[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    int j, k;
+    for (j = 0; j < n; j += 8)
+        for (k = 0; k < 8; k++)
+            s[k] += a[j + k] * b[j + k];
+    return (s[0] + s[4]) + (s[1] + s[5]) + (s[2] + s[6]) + (s[3] + s[7]);
+}
+#endif
+
 void ft__desc2d(const ft_shape_model *m, const ft__level *L, int u, int v,
                 float *out)
 {
     int nc = m->patch_cells, cp = m->patch_cell_px, nb = m->patch_bins;
-    int d = nc * nc * nb, half = nc * cp / 2, cy, cx, yy, xx, j;
+    int d = nc * nc * nb, half = nc * cp / 2, cy, cx, j;
     float s = 0;
-    memset(out, 0, (size_t)d * sizeof *out);
-    for (cy = 0; cy < nc; cy++)
+    for (cy = 0; cy < nc; cy++) {
+        int y = ft__clampi(v - half + cy * cp, 0, L->h - 1);
         for (cx = 0; cx < nc; cx++) {
-            float *h = out + (cy * nc + cx) * nb;
-            for (yy = 0; yy < cp; yy++) {
-                int y = ft__clampi(v - half + cy * cp + yy, 0, L->h - 1);
-                for (xx = 0; xx < cp; xx++) {
-                    int x = ft__clampi(u - half + cx * cp + xx, 0, L->w - 1);
-                    float mg = L->mag[y * L->w + x], o = L->ori[y * L->w + x];
-                    int b0 = (int)o;
-                    float f = o - (float)b0;
-                    int b1 = b0 + 1 == nb ? 0 : b0 + 1;
-                    if (b0 >= nb) b0 = nb - 1;
-                    h[b0] += mg * (1 - f);
-                    h[b1] += mg * f;
-                }
-            }
+            int x = ft__clampi(u - half + cx * cp, 0, L->w - 1);
+            const float *src = L->cells + ((size_t)y * L->w + x) * nb;
+            float *dst = out + (cy * nc + cx) * nb;
+            if (nb == 8)
+                memcpy(dst, src, 8 * sizeof *dst); /* inlined: constant size */
+            else
+                for (j = 0; j < nb; j++)
+                    dst[j] = src[j];
         }
-    /* SIFT-style normalisation: L2, clip at 0.2, L2 again */
-    for (j = 0; j < d; j++)
-        s += out[j] * out[j];
-    s = 1.0f / (sqrtf(s) + 1e-3f * (float)d);
-    for (j = 0; j < d; j++) {
-        out[j] *= s;
-        if (out[j] > 0.2f)
-            out[j] = 0.2f;
     }
-    s = 0;
-    for (j = 0; j < d; j++)
-        s += out[j] * out[j];
-    s = 1.0f / (sqrtf(s) + 1e-6f);
+    /* SIFT-style normalisation: L2, clip at 0.2, L2 again */
+    if ((d & 7) == 0) {
+        s = 1.0f / (sqrtf(ft__dot8(out, out, d)) + 1e-3f * (float)d);
+        for (j = 0; j < d; j++) {
+            float t = out[j] * s;
+            out[j] = t > 0.2f ? 0.2f : t;
+        }
+        s = 1.0f / (sqrtf(ft__dot8(out, out, d)) + 1e-6f);
+    } else {
+        for (j = 0; j < d; j++)
+            s += out[j] * out[j];
+        s = 1.0f / (sqrtf(s) + 1e-3f * (float)d);
+        for (j = 0; j < d; j++) {
+            float t = out[j] * s;
+            out[j] = t > 0.2f ? 0.2f : t;
+        }
+        s = 0;
+        for (j = 0; j < d; j++)
+            s += out[j] * out[j];
+        s = 1.0f / (sqrtf(s) + 1e-6f);
+    }
     for (j = 0; j < d; j++)
         out[j] *= s;
 }
 
 float ft__prof_dist(const ft__profile *p, const float *g)
 {
-    float e[FT__SM_MAX_DESC];
-    int d = p->dim, i, j;
+    float e[FT__SM_MAX_DESC + 8];
+    int d = p->dim, i, j, d8 = (d + 7) & ~7;
     float r = 0;
     for (i = 0; i < d; i++)
         e[i] = g[i] - p->mean[i];
+    for (; i < d8; i++)
+        e[i] = 0;
     if (p->kind == FT__PROF_1D) {
         for (i = 0; i < d; i++) {
             const float *row = p->icov + (size_t)i * d;
@@ -371,16 +510,27 @@ float ft__prof_dist(const ft__profile *p, const float *g)
         }
         return r;
     } else {
-        float ee = 0, proj = 0;
-        for (i = 0; i < d; i++)
-            ee += e[i] * e[i];
-        for (i = 0; i < p->rank; i++) {
-            const float *v = p->evec + (size_t)i * d;
-            float c = 0;
-            for (j = 0; j < d; j++)
-                c += v[j] * e[j];
-            proj += c * c;
-            r += c * c * p->ieval[i];
+        float ee, proj = 0;
+        if (d8 != d) {
+            /* rows are not padded: scalar path */
+            ee = 0;
+            for (i = 0; i < d; i++)
+                ee += e[i] * e[i];
+            for (i = 0; i < p->rank; i++) {
+                const float *v = p->evec + (size_t)i * d;
+                float c = 0;
+                for (j = 0; j < d; j++)
+                    c += v[j] * e[j];
+                proj += c * c;
+                r += c * c * p->ieval[i];
+            }
+        } else {
+            ee = ft__dot8(e, e, d);
+            for (i = 0; i < p->rank; i++) {
+                float c = ft__dot8(p->evec + (size_t)i * d, e, d);
+                proj += c * c;
+                r += c * c * p->ieval[i];
+            }
         }
         ee -= proj;
         if (ee < 0)

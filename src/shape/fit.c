@@ -12,8 +12,12 @@
 #include "shape_internal.h"
 
 #define FT__FIT_SEARCH_1D 3      /* normal offsets searched, level pixels */
+#define FT__FIT_SEARCH_2D 3      /* 2D window radius above level 0 */
+#define FT__FIT_GLOBAL 5         /* global shift search radius, coarsest level */
 #define FT__FIT_BOUND 3.0        /* |b_k| <= 3 sqrt(lambda_k) */
-#define FT__FIT_RIDGE 2e-3       /* prior term of the LS fit of b */
+#define FT__FIT_RIDGE 5e-3       /* prior term of the LS fit of b, level 0 */
+#define FT__FIT_RIDGE_GROWTH 2.0 /* ... times this per coarser level */
+#define FT__FIT_QUALITY 2.0      /* weight / (1 + a * excess match cost) */
 #define FT__FIT_CONVERGED 0.2    /* mean move (level px) that ends a level */
 
 void ft_fit_opts_init(ft_fit_opts *o)
@@ -32,32 +36,18 @@ void ft_fit_opts_init(ft_fit_opts *o)
 typedef struct ft__fitter {
     const ft_shape_model *m;
     int k;                      /* modes */
-    double w[FT__SM_NPTS];      /* point weights */
+    double w0[FT__SM_NPTS];     /* component weights, mean 1 */
+    double w[FT__SM_NPTS];      /* point weights in use */
     double *chol;               /* k x k Cholesky factor of P^T W P + R */
     double *b;                  /* k */
     double *rhs;                /* k */
 } ft__fitter;
 
-static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
-                                 const ft_fit_opts *o)
+/* (Re)build the Cholesky factor of P^T W P + ridge * Lambda^-1. */
+static ft_status ft__fitter_ridge(ft__fitter *F, double ridge)
 {
-    int k = m->n_modes, i, j, p;
-    double wsum = 0;
-    memset(F, 0, sizeof *F);
-    F->m = m;
-    F->k = k;
-    for (p = 0; p < FT__SM_NPTS; p++) {
-        F->w[p] = o->use_weights ? o->weights[ft_shape_component(p)] : 1.0;
-        wsum += F->w[p];
-    }
-    /* mean weight 1 so the ridge means the same with and without weights */
-    for (p = 0; p < FT__SM_NPTS; p++)
-        F->w[p] *= FT__SM_NPTS / wsum;
-    F->chol = ft__calloc((size_t)k * k + 2 * (size_t)k, sizeof(double));
-    if (!F->chol)
-        return FT_ERR_NOMEM;
-    F->b = F->chol + (size_t)k * k;
-    F->rhs = F->b + k;
+    const ft_shape_model *m = F->m;
+    int k = F->k, i, j, p;
     for (i = 0; i < k; i++) {
         const float *pi = m->modes + (size_t)i * FT__SM_DIM;
         for (j = i; j < k; j++) {
@@ -68,14 +58,44 @@ static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
                                 (double)pi[2 * p + 1] * pj[2 * p + 1]);
             F->chol[i * k + j] = s;
         }
-        F->chol[i * k + i] += FT__FIT_RIDGE / m->evals[i];
+        for (j = 0; j < i; j++)
+            F->chol[i * k + j] = 0;
+        F->chol[i * k + i] += ridge / m->evals[i];
     }
-    if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'U', k, F->chol, k) != 0) {
+    if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'U', k, F->chol, k) != 0)
+        return FT_ERR_INTERNAL;
+    return FT_OK;
+}
+
+static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
+                                 const ft_fit_opts *o)
+{
+    int k = m->n_modes, p;
+    double wsum = 0;
+    ft_status st;
+    memset(F, 0, sizeof *F);
+    F->m = m;
+    F->k = k;
+    for (p = 0; p < FT__SM_NPTS; p++) {
+        F->w[p] = o->use_weights ? o->weights[ft_shape_component(p)] : 1.0;
+        wsum += F->w[p];
+    }
+    /* mean weight 1 so the ridge means the same with and without weights */
+    for (p = 0; p < FT__SM_NPTS; p++) {
+        F->w[p] *= FT__SM_NPTS / wsum;
+        F->w0[p] = F->w[p];
+    }
+    F->chol = ft__calloc((size_t)k * k + 2 * (size_t)k, sizeof(double));
+    if (!F->chol)
+        return FT_ERR_NOMEM;
+    F->b = F->chol + (size_t)k * k;
+    F->rhs = F->b + k;
+    st = ft__fitter_ridge(F, FT__FIT_RIDGE);
+    if (st != FT_OK) {
         ft__free(F->chol);
         F->chol = NULL;
-        return FT_ERR_INTERNAL;
     }
-    return FT_OK;
+    return st;
 }
 
 static void ft__fitter_free(ft__fitter *F)
@@ -147,16 +167,16 @@ static double ft__parabola(double dm, double d0, double dp)
 
 /* Suggest a position for every point at level l; X and Y crop coords. */
 static void ft__suggest(const ft_shape_model *m, const ft__level *L, int l,
-                        const double *X, double *Y)
+                        const double *X, double *Y, double *q)
 {
     double ls[FT__SM_DIM];
-    int i, R = l == 0 ? 1 : 2;
+    int i, R = FT__FIT_SEARCH_2D;
     for (i = 0; i < FT__SM_DIM; i++)
         ls[i] = ft__to_level(X[i], l);
     for (i = 0; i < FT__SM_NPTS; i++) {
         const ft__profile *p = &m->prof[l * FT__SM_NPTS + i];
         float g[FT__SM_MAX_DESC];
-        if (i <= 16) {
+        if (ft__is_1d(m, l, i)) {
             float strip[96], dist[2 * FT__FIT_SEARCH_1D + 1];
             double nx, ny, off;
             int len = 2 * (m->prof_half + FT__FIT_SEARCH_1D + 1) + 1, o, best = 0;
@@ -173,34 +193,131 @@ static void ft__suggest(const ft_shape_model *m, const ft__level *L, int l,
                 off += ft__parabola(dist[best + FT__FIT_SEARCH_1D - 1],
                                     dist[best + FT__FIT_SEARCH_1D],
                                     dist[best + FT__FIT_SEARCH_1D + 1]);
+            q[i] = dist[best + FT__FIT_SEARCH_1D] / p->dim;
             Y[2 * i] = ft__from_level(ls[2 * i] + off * nx, l);
             Y[2 * i + 1] = ft__from_level(ls[2 * i + 1] + off * ny, l);
         } else {
-            float dist[5][5];
+            /* coarse-to-fine window search: a step-2 grid over +-R, then the
+             * 8 neighbours of its best, then the best's 4 neighbours for the
+             * sub-pixel parabolas; every cost is computed at most once */
+            enum { S = 2 * FT__FIT_SEARCH_2D + 3 };
+            float dist[S][S];
             int u0 = (int)lround(ls[2 * i]), v0 = (int)lround(ls[2 * i + 1]);
-            int du, dv, bu = 0, bv = 0;
+            int du, dv, bu = 0, bv = 0, c = S / 2, pass;
             double fu, fv;
-            float bd = 0;
-            for (dv = -R; dv <= R; dv++)
-                for (du = -R; du <= R; du++) {
-                    float d;
-                    ft__desc2d(m, L, u0 + du, v0 + dv, g);
-                    d = ft__prof_dist(p, g);
-                    dist[dv + 2][du + 2] = d;
-                    if ((du == -R && dv == -R) || d < bd) {
-                        bd = d;
-                        bu = du;
-                        bv = dv;
+            float bd;
+            for (dv = 0; dv < S; dv++)
+                for (du = 0; du < S; du++)
+                    dist[dv][du] = -1;
+#define FT__COST(DU, DV)                                                      \
+    (dist[(DV) + c][(DU) + c] >= 0                                            \
+         ? dist[(DV) + c][(DU) + c]                                           \
+         : (ft__desc2d(m, L, u0 + (DU), v0 + (DV), g),                         \
+            dist[(DV) + c][(DU) + c] = ft__prof_dist(p, g)))
+            bd = FT__COST(0, 0);
+            for (pass = 0; pass < 2; pass++) {
+                int step = pass == 0 ? 2 : 1, cu = bu, cv = bv;
+                int lo = pass == 0 ? -(R / 2) * 2 : -1, hi = -lo;
+                if (pass == 0 && R == 1)
+                    continue;
+                for (dv = lo; dv <= hi; dv += step)
+                    for (du = lo; du <= hi; du += step) {
+                        int uu = cu + du, vv = cv + dv;
+                        float d;
+                        if (uu < -R || uu > R || vv < -R || vv > R)
+                            continue;
+                        d = FT__COST(uu, vv);
+                        if (d < bd) {
+                            bd = d;
+                            bu = uu;
+                            bv = vv;
+                        }
                     }
-                }
+            }
             fu = bu;
             fv = bv;
-            if (bu > -R && bu < R)
-                fu += ft__parabola(dist[bv + 2][bu + 1], bd, dist[bv + 2][bu + 3]);
-            if (bv > -R && bv < R)
-                fv += ft__parabola(dist[bv + 1][bu + 2], bd, dist[bv + 3][bu + 2]);
+            fu += ft__parabola(FT__COST(bu - 1, bv), bd, FT__COST(bu + 1, bv));
+            fv += ft__parabola(FT__COST(bu, bv - 1), bd, FT__COST(bu, bv + 1));
+#undef FT__COST
+            q[i] = bd / p->dim;
             Y[2 * i] = ft__from_level(u0 + fu, l);
             Y[2 * i + 1] = ft__from_level(v0 + fv, l);
+        }
+    }
+}
+
+/* Global search at the coarsest level for the scale and shift of the
+ * whole shape that best match the inner points' profile models: each
+ * point's cost map over a window, normalised by its own mean so no point
+ * dominates, summed (weighted) over the points for every candidate. */
+static void ft__global_search(const ft_shape_model *m, const ft__level *L,
+                              int l, const ft__fitter *F, double *X)
+{
+    enum { G = FT__FIT_GLOBAL, M = FT__FIT_GLOBAL + 3, W = 2 * M + 1 };
+    static const double scales[] = {0.88, 0.94, 1.0, 1.06, 1.12};
+    enum { NS = sizeof scales / sizeof scales[0] };
+    float g[FT__SM_MAX_DESC];
+    float *cost;
+    double total[NS][2 * G + 1][2 * G + 1], cx = 0, cy = 0, best;
+    int i, k, si, du, dv, bs = NS / 2, bu = 0, bv = 0, u0[FT__SM_NPTS],
+        v0[FT__SM_NPTS];
+    cost = ft__alloc_array((size_t)FT__SM_NPTS * W * W, sizeof *cost);
+    if (!cost)
+        return; /* keep the start; the local search still runs */
+    memset(total, 0, sizeof total);
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        cx += ft__to_level(X[2 * i], l) / FT__SM_NPTS;
+        cy += ft__to_level(X[2 * i + 1], l) / FT__SM_NPTS;
+    }
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        const ft__profile *p = &m->prof[l * FT__SM_NPTS + i];
+        float *c = cost + (size_t)i * W * W;
+        double mean = 0;
+        if (ft__is_1d(m, l, i))
+            continue;
+        u0[i] = (int)lround(ft__to_level(X[2 * i], l));
+        v0[i] = (int)lround(ft__to_level(X[2 * i + 1], l));
+        for (k = 0; k < W * W; k++) {
+            ft__desc2d(m, L, u0[i] + k % W - M, v0[i] + k / W - M, g);
+            c[k] = ft__prof_dist(p, g);
+            mean += c[k];
+        }
+        mean = (double)W * W / (mean + 1e-9);
+        for (k = 0; k < W * W; k++)
+            c[k] = (float)(c[k] * mean * F->w[i]);
+    }
+    for (si = 0; si < NS; si++)
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            const float *c = cost + (size_t)i * W * W;
+            double x = ft__to_level(X[2 * i], l), y = ft__to_level(X[2 * i + 1], l);
+            int su, sv;
+            if (ft__is_1d(m, l, i))
+                continue;
+            su = (int)lround(cx + scales[si] * (x - cx)) - u0[i];
+            sv = (int)lround(cy + scales[si] * (y - cy)) - v0[i];
+            su = ft__clampi(su, -(M - G), M - G);
+            sv = ft__clampi(sv, -(M - G), M - G);
+            for (dv = -G; dv <= G; dv++)
+                for (du = -G; du <= G; du++)
+                    total[si][dv + G][du + G] +=
+                        c[(sv + dv + M) * W + (su + du + M)];
+        }
+    best = total[bs][G][G];
+    for (si = 0; si < NS; si++)
+        for (dv = -G; dv <= G; dv++)
+            for (du = -G; du <= G; du++)
+                if (total[si][dv + G][du + G] < best) {
+                    best = total[si][dv + G][du + G];
+                    bs = si;
+                    bu = du;
+                    bv = dv;
+                }
+    ft__free(cost);
+    {
+        double cx0 = ft__from_level(cx, l), cy0 = ft__from_level(cy, l);
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            X[2 * i] = cx0 + scales[bs] * (X[2 * i] - cx0) + (double)bu * (1 << l);
+            X[2 * i + 1] = cy0 + scales[bs] * (X[2 * i + 1] - cy0) + (double)bv * (1 << l);
         }
     }
 }
@@ -209,8 +326,8 @@ static void ft__suggest(const ft_shape_model *m, const ft__level *L, int l,
  * `angle` radians in the image (the crop undoes it). */
 static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
                               const double *init, double angle,
-                              int first_level, const ft_fit_opts *o,
-                              ft_landmarks *out)
+                              int first_level, int global,
+                              const ft_fit_opts *o, ft_landmarks *out)
 {
     ft__fitter F;
     ft__pyr pyr;
@@ -237,7 +354,7 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
     st = ft__fitter_init(&F, m, o);
     if (st != FT_OK)
         return st;
-    st = ft__pyr_build(m, img, &t, 0, &pyr);
+    st = ft__pyr_build(m, img, &t, 0, 0, first_level, &pyr);
     if (st != FT_OK) {
         ft__fitter_free(&F);
         return st;
@@ -248,16 +365,48 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
     ft__fit_shape(&F, Y, X);
     if (first_level > m->n_levels - 1)
         first_level = m->n_levels - 1;
+    if (first_level == m->n_levels - 1 && global)
+        ft__global_search(m, &pyr.lv[first_level], first_level, &F, X);
     for (l = first_level; l >= 0; l--) {
+        double ridge = FT__FIT_RIDGE * pow(FT__FIT_RIDGE_GROWTH, l);
         for (it = 0; it < o->max_iters; it++) {
-            double move = 0, Xn[FT__SM_DIM];
-            ft__suggest(m, &pyr.lv[l], l, X, Y);
+            double move = 0, Xn[FT__SM_DIM], q[FT__SM_NPTS];
+            ft__suggest(m, &pyr.lv[l], l, X, Y, q);
+            {
+                /* scale each point's weight by its match quality: a cost
+                 * above the descriptor length (the expected Mahalanobis
+                 * distance of a true match) lowers the weight */
+                for (i = 0; i < FT__SM_NPTS; i++) {
+                    double e = q[i] - 1;
+                    F.w[i] = F.w0[i] / (1 + FT__FIT_QUALITY * (e > 0 ? e : 0));
+                }
+                st = ft__fitter_ridge(&F, ridge);
+                if (st != FT_OK)
+                    break;
+            }
             ft__fit_shape(&F, Y, Xn);
             for (i = 0; i < FT__SM_NPTS; i++)
                 move += hypot(Xn[2 * i] - X[2 * i], Xn[2 * i + 1] - X[2 * i + 1]);
             memcpy(X, Xn, sizeof X);
             if (move / FT__SM_NPTS < FT__FIT_CONVERGED * (1 << l))
                 break;
+        }
+        if (l > 0 && l == first_level) {
+            /* re-crop upright at the model's scale around the shape found:
+             * the finer levels were trained on such crops */
+            double Xi[FT__SM_DIM];
+            for (i = 0; i < FT__SM_NPTS; i++)
+                ft__sim_apply(&t, X[2 * i], X[2 * i + 1], &Xi[2 * i], &Xi[2 * i + 1]);
+            t = ft__crop_for_shape(m, Xi);
+            ti = ft__sim_inverse(&t);
+            ft__pyr_free(&pyr);
+            st = ft__pyr_build(m, img, &t, 0, 0, first_level - 1, &pyr);
+            if (st != FT_OK) {
+                ft__fitter_free(&F);
+                return st;
+            }
+            for (i = 0; i < FT__SM_NPTS; i++)
+                ft__sim_apply(&ti, Xi[2 * i], Xi[2 * i + 1], &X[2 * i], &X[2 * i + 1]);
         }
     }
     for (i = 0; i < FT__SM_NPTS; i++) {
@@ -268,7 +417,7 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
     }
     ft__pyr_free(&pyr);
     ft__fitter_free(&F);
-    return FT_OK;
+    return st;
 }
 
 static ft_status ft__check_common(const ft_shape_model *m, const ft_image *img,
@@ -362,7 +511,7 @@ ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
             }
         }
     }
-    return ft__fit_core(m, img, init, angle, m->n_levels - 1, &o, out);
+    return ft__fit_core(m, img, init, angle, m->n_levels - 1, 1, &o, out);
 }
 
 ft_status ft_shape_fit_from(const ft_shape_model *m, const ft_image *img,
@@ -393,5 +542,5 @@ ft_status ft_shape_fit_from(const ft_shape_model *m, const ft_image *img,
     t = ft__sim_fit(src, init, NULL, FT__SM_NPTS);
     /* a good start needs no coarse search: begin one level above the finest */
     return ft__fit_core(m, img, init, atan2(t.b, t.a),
-                        m->n_levels > 1 ? 1 : 0, &o, out);
+                        m->n_levels > 1 ? 1 : 0, 0, &o, out);
 }

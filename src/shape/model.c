@@ -45,11 +45,11 @@ ft_status ft__model_alloc(ft_shape_model *m)
     for (l = 0; l < m->n_levels; l++)
         for (i = 0; i < FT__SM_NPTS; i++) {
             ft__profile *p = &m->prof[l * FT__SM_NPTS + i];
-            p->dim = ft__desc_dim(m, i);
+            p->dim = ft__desc_dim(m, l, i);
             p->mean = ft__calloc((size_t)p->dim, sizeof(float));
             if (!p->mean)
                 goto fail;
-            if (i <= 16) {
+            if (ft__is_1d(m, l, i)) {
                 p->kind = FT__PROF_1D;
                 p->icov = ft__calloc((size_t)p->dim * (size_t)p->dim, sizeof(float));
                 if (!p->icov)
@@ -189,7 +189,7 @@ ft_status ft_shape_model_encode(const ft_shape_model *m, uint8_t **buf,
     ft__wr_u32(&w, (uint32_t)'F' | (uint32_t)'T' << 8 | (uint32_t)'S' << 16 |
                        (uint32_t)'M' << 24);
     ft__wr_u32(&w, FT__SM_VERSION);
-    ft__wr_u32(&w, 0); /* flags */
+    ft__wr_u32(&w, (uint32_t)m->flags);
     ft__wr_u32(&w, FT__SM_NPTS);
     ft__wr_u32(&w, (uint32_t)m->n_modes);
     ft__wr_u32(&w, (uint32_t)m->n_levels);
@@ -308,7 +308,13 @@ ft_status ft_shape_model_load_mem(const uint8_t *buf, size_t len,
     m = ft__calloc(1, sizeof *m);
     if (!m)
         return FT_ERR_NOMEM;
-    (void)ft__rd_u32(&r); /* flags: reserved, ignored */
+    v = ft__rd_u32(&r);
+    if (v & ~(uint32_t)FT__SM_FLAG_CONTOUR_2D) {
+        ft__set_detail(detail, cap, "unknown model flags 0x%x", (unsigned)v);
+        ft_shape_model_destroy(m);
+        return FT_ERR_UNSUPPORTED;
+    }
+    m->flags = (int)v;
     npts = ft__rd_u32(&r);
     m->n_modes = (int)(v = ft__rd_u32(&r));
     if (npts != FT__SM_NPTS)
@@ -354,11 +360,14 @@ ft_status ft_shape_model_load_mem(const uint8_t *buf, size_t len,
         size_t d1 = (size_t)(2 * m->prof_half + 1);
         size_t d2 = (size_t)(m->patch_cells * m->patch_cells * m->patch_bins);
         size_t rk = (size_t)m->patch_rank;
-        size_t per_level = 17 * (3 + d1 + d1 * d1) +
-                           51 * (3 + d2 + rk + rk * d2 + 1);
+        size_t n1 = (m->flags & FT__SM_FLAG_CONTOUR_2D) ? 0 : 17;
+        size_t per_level = n1 * (3 + d1 + d1 * d1) +
+                           (FT__SM_NPTS - n1) * (3 + d2 + rk + rk * d2 + 1);
+        size_t level0 = 17 * (3 + d1 + d1 * d1) + 51 * (3 + d2 + rk + rk * d2 + 1);
         need = FT__SM_DIM + (size_t)m->n_modes * (1 + FT__SM_DIM) +
                (size_t)m->n_priors * 4;
-        ok = ft__mul_size(per_level, (size_t)m->n_levels, &t) &&
+        ok = ft__mul_size(per_level, (size_t)(m->n_levels - 1), &t) &&
+             ft__add_size(t, level0, &t) &&
              ft__add_size(need, t, &need) && ft__add_size(need, 1, &need) &&
              ft__mul_size(need, 4, &need);
         if (!ok)

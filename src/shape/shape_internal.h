@@ -15,6 +15,9 @@
 #define FT__SM_MAX_PRIORS 4
 #define FT__SM_MAX_BYTES ((size_t)32 << 20)
 
+/* Header flags. */
+#define FT__SM_FLAG_CONTOUR_2D 1u /* contour: 2D descriptors above level 0 */
+
 /* Profile kinds. */
 #define FT__PROF_1D 0   /* gradient profile along the normal, full inverse cov */
 #define FT__PROF_2D 1   /* 2D gradient-orientation patch, low-rank inverse cov */
@@ -42,6 +45,7 @@ typedef struct ft__box_prior {
 } ft__box_prior;
 
 struct ft_shape_model {
+    int flags;         /* FT__SM_FLAG_* */
     int n_modes;
     int n_levels;
     int crop_size;     /* level-0 crop side in pixels */
@@ -90,6 +94,8 @@ typedef struct ft__level {
     float *img;        /* blurred intensity */
     float *mag;        /* gradient magnitude */
     float *ori;        /* gradient orientation bin position in [0, bins) */
+    float *cells;      /* w*h*bins: orientation histogram of the cell whose
+                          top-left pixel is (x, y), bins contiguous */
 } ft__level;
 
 typedef struct ft__pyr {
@@ -100,9 +106,10 @@ typedef struct ft__pyr {
 
 /* Sample img into a crop_size square grey crop through crop->image
  * transform t (bilinear, edge clamped), mirrored horizontally when flip,
- * and build the pyramid. Returns FT_ERR_NOMEM on failure. */
+ * and build the pyramid; only levels lo..hi get their derived images
+ * (blur, gradients, cell histograms). Returns FT_ERR_NOMEM on failure. */
 ft_status ft__pyr_build(const ft_shape_model *m, const ft_image *img,
-                        const ft__sim *t, int flip, ft__pyr *p);
+                        const ft__sim *t, int flip, int lo, int hi, ft__pyr *p);
 void ft__pyr_free(ft__pyr *p);
 
 /* Level-0 crop coordinate <-> level-l coordinate (pixel centres). */
@@ -115,11 +122,22 @@ static inline double ft__from_level(double xl, int l)
     return (xl + 0.5) * (double)(1 << l) - 0.5;
 }
 
+/* Crop -> image transform that shows `pts` (image coordinates) upright at
+ * the model's crop scale, centred (unweighted similarity of the mean). */
+ft__sim ft__crop_for_shape(const struct ft_shape_model *m, const double *pts);
+
 /* Unit normal of point i of a shape in level coordinates (contour only). */
 void ft__contour_normal(const double *s, int i, double *nx, double *ny);
 
+/* 1 when point i uses a 1D normal profile at level l: contour points,
+ * at every level, or only at level 0 with FT__SM_FLAG_CONTOUR_2D. */
+static inline int ft__is_1d(const struct ft_shape_model *m, int l, int i)
+{
+    return i <= 16 && (l == 0 || !(m->flags & FT__SM_FLAG_CONTOUR_2D));
+}
+
 /* Descriptor length of point i. */
-int ft__desc_dim(const ft_shape_model *m, int i);
+int ft__desc_dim(const ft_shape_model *m, int l, int i);
 
 /* 1D: sample the normal strip of 2*(half+search+1)+1 intensities centred on
  * (x, y) along (nx, ny); profile at offset o (-search..search) is then built

@@ -20,9 +20,9 @@
 #define FT__TR_CROP_SCALE 44.0f
 #define FT__TR_PROF_HALF 4
 #define FT__TR_CELLS 3
-#define FT__TR_CELL_PX 4
+#define FT__TR_CELL_PX 6
 #define FT__TR_BINS 8
-#define FT__TR_RANK 24
+#define FT__TR_RANK 12
 #define FT__TR_MAX_FACES 100000
 
 void ft_shape_train_opts_init(ft_shape_train_opts *o)
@@ -34,6 +34,7 @@ void ft_shape_train_opts_init(ft_shape_train_opts *o)
     o->n_levels = 3;
     o->mirror = 1;
     o->use_detector = 1;
+    o->contour_2d = 1;
 }
 
 typedef struct ft__face_rec {
@@ -436,20 +437,13 @@ done:
     return st;
 }
 
-/* Crop transform for a ground-truth shape: centroid to the crop centre,
- * RMS radius to crop_scale, no rotation (faces keep their natural roll, as
- * at fit time from a box). */
+/* Crop transform for a ground-truth shape: the similarity of the mean
+ * shape onto it, scaled so the shape's RMS radius is crop_scale and
+ * centred; the crop is upright (roll removed), as the fit's crops are
+ * after the coarsest level (ft__crop_for_shape). */
 static ft__sim ft__gt_crop(const ft_shape_model *m, const double *pts)
 {
-    double s[FT__SM_DIM], cx, cy, r;
-    ft__sim t;
-    memcpy(s, pts, sizeof s);
-    r = ft__shape_normalise(s, &cx, &cy);
-    t.a = r / m->crop_scale;
-    t.b = 0;
-    t.tx = cx - t.a * (m->crop_size - 1) * 0.5;
-    t.ty = cy - t.a * (m->crop_size - 1) * 0.5;
-    return t;
+    return ft__crop_for_shape(m, pts);
 }
 
 static void ft__prior_add(double *acc, const double *pts, const ft_rect *box)
@@ -518,6 +512,7 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
     m->patch_bins = FT__TR_BINS;
     m->patch_rank = FT__TR_RANK;
     m->n_train = nsh;
+    m->flags = o.contour_2d ? FT__SM_FLAG_CONTOUR_2D : 0;
 
     /* shapes */
     for (f = 0; f < n; f++) {
@@ -616,7 +611,7 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
                 cs[2 * i] = flip ? (m->crop_size - 1) - x : x;
                 cs[2 * i + 1] = y;
             }
-            if (ft__pyr_build(m, img, &t, flip, &pyr) != FT_OK) {
+            if (ft__pyr_build(m, img, &t, flip, 0, m->n_levels - 1, &pyr) != FT_OK) {
                 ft_image_destroy(img);
                 st = FT_ERR_NOMEM;
                 goto fail;
@@ -629,7 +624,7 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
                     ls[i] = ft__to_level(cs[i], l);
                 for (i = 0; i < FT__SM_NPTS; i++) {
                     ft__acc *a = &acc[l * FT__SM_NPTS + i];
-                    if (i <= 16) {
+                    if (ft__is_1d(m, l, i)) {
                         double nx, ny;
                         int len = 2 * (m->prof_half + 1) + 1;
                         ft__contour_normal(ls, i, &nx, &ny);

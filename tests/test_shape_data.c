@@ -1,0 +1,157 @@
+/* Shape module on real faces (../shared/faces300w/val, skipped when absent)
+ * and on the sample portrait data/astronaut.png: accuracy bounds that a
+ * working ASM meets with a wide margin, and the effect of refining. */
+#include "ft_test.h"
+
+#define VAL FT_SHARED_DIR "/faces300w/val"
+#define NFACES 24
+
+static ft_shape_model *g_m;
+
+static double nme(const ft_landmarks *p, const ft_landmarks *g)
+{
+    double s = 0, io = hypot(g->pt[36].x - g->pt[45].x, g->pt[36].y - g->pt[45].y);
+    int i;
+    for (i = 0; i < FT_NLANDMARKS; i++)
+        s += hypot(p->pt[i].x - g->pt[i].x, p->pt[i].y - g->pt[i].y);
+    return s / FT_NLANDMARKS / io;
+}
+
+/* Every 9th face of val/index.csv with its 300-W detector box. */
+static int next_face(FILE *idx, ft_image **img, ft_landmarks *gt, ft_rect *box)
+{
+    char line[1024], path[2048];
+    static int row = 0;
+    while (fgets(line, sizeof line, idx)) {
+        char *f[32], *p = line;
+        int nf = 0;
+        while (nf < 32) {
+            f[nf++] = p;
+            p = strchr(p, ',');
+            if (!p)
+                break;
+            *p++ = 0;
+        }
+        if (nf < 14 || !strcmp(f[0], "name") || row++ % 9 != 0)
+            continue;
+        snprintf(path, sizeof path, "%s/%s.pts", VAL, f[0]);
+        if (ft_landmarks_load(path, 0, gt, NULL) != FT_OK)
+            continue;
+        snprintf(path, sizeof path, "%s/%s.jpg", VAL, f[0]);
+        if (ft_image_load(path, NULL, img) != FT_OK)
+            continue;
+        box->x = (float)atof(f[nf - 4]);
+        box->y = (float)atof(f[nf - 3]);
+        box->w = (float)atof(f[nf - 2]) - box->x;
+        box->h = (float)atof(f[nf - 1]) - box->y;
+        return 1;
+    }
+    return 0;
+}
+
+static void test_val_faces(void **state)
+{
+    FILE *idx = fopen(VAL "/index.csv", "r");
+    double sum_w = 0, sum_1 = 0, sum_init = 0, sum_ref = 0;
+    int n = 0, fails = 0;
+    (void)state;
+    assert_non_null(idx);
+    while (n < NFACES) {
+        ft_image *img = NULL;
+        ft_landmarks gt, out, out1, ref, init;
+        ft_rect box;
+        ft_fit_opts o;
+        double e;
+        int i;
+        if (!next_face(idx, &img, &gt, &box))
+            break;
+        ft_fit_opts_init(&o);
+        o.box_kind = FT_BOX_300W;
+        assert_int_equal(ft_shape_fit(g_m, img, &box, NULL, &o, &out), FT_OK);
+        e = nme(&out, &gt);
+        sum_w += e;
+        fails += e > 0.10;
+        o.use_weights = 0;
+        assert_int_equal(ft_shape_fit(g_m, img, &box, NULL, &o, &out1), FT_OK);
+        sum_1 += nme(&out1, &gt);
+        /* the mean shape placed in the box: what the search starts from */
+        ft_shape_model_mean(g_m, &init);
+        for (i = 0; i < FT_NLANDMARKS; i++) {
+            init.pt[i].x = box.x + box.w * (0.5f + 0.38f * init.pt[i].x);
+            init.pt[i].y = box.y + box.h * 0.5f + box.w * 0.38f * init.pt[i].y;
+        }
+        sum_init += nme(&init, &gt);
+        /* refining the truth stays near the truth */
+        assert_int_equal(ft_shape_fit_from(g_m, img, &gt, NULL, &ref), FT_OK);
+        sum_ref += nme(&ref, &gt);
+        ft_image_destroy(img);
+        n++;
+    }
+    fclose(idx);
+    assert_true(n >= 20);
+    printf("val subset: %d faces, NME weights %.4f, all weights 1 %.4f, "
+           "start %.4f, refined truth %.4f, failures %d\n",
+           n, sum_w / n, sum_1 / n, sum_init / n, sum_ref / n, fails);
+    assert_true(sum_w / n < 0.065);          /* measured ~0.045 */
+    assert_true(sum_1 / n < 0.075);
+    assert_true(sum_w / n < 0.6 * sum_init / n); /* the search does the work */
+    assert_true(sum_ref / n < 0.05);
+    assert_true(fails <= n / 6);
+}
+
+static void test_astronaut(void **state)
+{
+    ft_image *img = NULL;
+    ft_detector *det = NULL;
+    ft_face *faces = NULL;
+    ft_detect_opts dop;
+    ft_landmarks lm;
+    int n = 0;
+    double io;
+    (void)state;
+    assert_int_equal(ft_image_load(FT_DATA_DIR "/astronaut.png", NULL, &img), FT_OK);
+    if (ft_detector_load(NULL, &det, NULL, 0) != FT_OK) {
+        ft_image_destroy(img);
+        skip();
+    }
+    ft_detect_opts_init(&dop);
+    dop.find_eyes = 1;
+    assert_int_equal(ft_detect(det, img, &dop, &faces, &n), FT_OK);
+    assert_true(n >= 1);
+    assert_int_equal(ft_shape_fit(g_m, img, &faces[0].box,
+                                  faces[0].has_eyes ? faces[0].eye : NULL, NULL, &lm),
+                     FT_OK);
+    /* the face of the NASA portrait: eyes near y 100, mouth near 145,
+     * between x 180 and 270 (measured by hand on the 512x512 photo) */
+    io = hypot(lm.pt[36].x - lm.pt[45].x, lm.pt[36].y - lm.pt[45].y);
+    assert_true(io > 40 && io < 75);
+    assert_true(lm.pt[36].y > 85 && lm.pt[36].y < 115);
+    assert_true(lm.pt[62].y > 130 && lm.pt[62].y < 160);
+    assert_true(lm.pt[30].x > 205 && lm.pt[30].x < 245);
+    ft_faces_free(faces);
+    ft_detector_destroy(det);
+    ft_image_destroy(img);
+}
+
+int main(void)
+{
+    const struct CMUnitTest val[] = {cmocka_unit_test(test_val_faces)};
+    const struct CMUnitTest astro[] = {cmocka_unit_test(test_astronaut)};
+    int rc = 0, ran = 0;
+    if (ft_shape_model_load(NULL, &g_m, NULL, 0) != FT_OK)
+        return 1;
+    if (access(VAL "/index.csv", R_OK) == 0) {
+        rc |= cmocka_run_group_tests_name("shape_val", val, NULL, NULL);
+        ran++;
+    } else {
+        printf("SKIP: %s is absent\n", VAL);
+    }
+    if (access(FT_DATA_DIR "/astronaut.png", R_OK) == 0) {
+        rc |= cmocka_run_group_tests_name("shape_astronaut", astro, NULL, NULL);
+        ran++;
+    } else {
+        printf("SKIP: %s is absent\n", FT_DATA_DIR "/astronaut.png");
+    }
+    ft_shape_model_destroy(g_m);
+    return ran ? rc : FT_TEST_SKIP;
+}
