@@ -15,6 +15,12 @@
 /* "facetoon: <what>: <reason>" on stderr, one line; returns FT_EXIT_FAIL. */
 int ft_cli_fail(const char *what, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
+/* While a capture is active on the calling thread, ft_cli_fail and
+ * ft_cli_usage write their first message into buf ("<reason>" when `what`
+ * equals `subject`, else "<what>: <reason>") instead of stderr. Batch
+ * workers use it so that each failed photo gives exactly one line. */
+void ft_cli_capture_begin(char *buf, size_t cap, const char *subject);
+void ft_cli_capture_end(void);
 /* Same for a status code. */
 int ft_cli_fail_status(const char *what, ft_status st);
 /* "facetoon: <cmd>: <reason> (see 'facetoon <cmd> --help')"; returns

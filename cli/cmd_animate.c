@@ -3,16 +3,24 @@
 #include <getopt.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 
+#include "batch.h"
 #include "face.h"
 
 static void ft__animate_help(void)
 {
     printf("Usage: facetoon animate IMAGE -o OUT [OPTIONS]\n"
+           "       facetoon animate IMAGE... -o OUTDIR/ [--format F] [OPTIONS]\n"
            "Animate the face in IMAGE: the expression eases in, holds and eases\n"
-           "out, with natural blinks.\n\n"
+           "out, with natural blinks. With several photos, all cores work on them\n"
+           "and OUTDIR/<name>.<format> is written for each; one bad photo does not\n"
+           "stop the others.\n\n"
            "  -o, --output OUT    .gif .mp4 .webm .webp, or a folder of PNG frames\n"
-           "                      (a path ending in '/' or an existing folder)\n"
+           "                      (a path ending in '/' or an existing folder);\n"
+           "                      '-' writes to stdout (GIF unless --format)\n"
+           "      --format F      gif, mp4, webm, webp or png (frames): overrides\n"
+           "                      the extension; the batch format (default gif)\n"
            "      --expr MIX      expression mix, e.g. happiness=0.8,surprise=0.2;\n"
            "                      names: happiness (happy), sadness (sad), fear,\n"
            "                      anger, disgust, surprise; weights 0..2\n"
@@ -41,8 +49,60 @@ static void ft__animate_help(void)
 enum {
     FT__A_EXPR = 0x1300, FT__A_DURATION, FT__A_FPS, FT__A_SIZE, FT__A_LOOP,
     FT__A_NOBLINK, FT__A_SEED, FT__A_TIMELINE, FT__A_EYES, FT__A_MOUTH,
-    FT__A_BROWS, FT__A_POINTS, FT__A_FACE, FT__A_MODEL, FT__A_THREADS
+    FT__A_BROWS, FT__A_POINTS, FT__A_FACE, FT__A_MODEL, FT__A_THREADS,
+    FT__A_FORMAT
 };
+
+/* One photo of a batch: messages are captured into err (one line). */
+static int ft__animate_job(void *ctx, int index, const char *input,
+                           const char *output, char *err, size_t cap)
+{
+    const ft_cli_anim_opts *o = ctx;
+    int rc;
+    (void)index;
+    ft_cli_capture_begin(err, cap, input);
+    rc = ft_cli_animate_one("animate", input, output, o);
+    ft_cli_capture_end();
+    return rc;
+}
+
+static int ft__animate_batch(const char *cmd, char **inputs, int n,
+                             const char *outdir, const char *format_opt,
+                             ft_cli_anim_opts *o)
+{
+    ft_anim_format f = FT_ANIM_GIF;
+    ft_batch_opts bo;
+    char err[256], **outs = NULL, ext[16];
+    int rc;
+    size_t len = strlen(outdir);
+    struct stat sb;
+
+    if (strcmp(outdir, "-") == 0)
+        return ft_cli_usage(cmd, "several photos cannot go to stdout; give -o OUTDIR/");
+    if (!(len > 0 && outdir[len - 1] == '/') &&
+        !(stat(outdir, &sb) == 0 && S_ISDIR(sb.st_mode)))
+        return ft_cli_usage(cmd, "with several photos -o must name a folder ('%s/')",
+                            outdir);
+    if (format_opt) {
+        f = ft_anim_format_from_name(format_opt);
+        if (f == FT_ANIM_UNKNOWN)
+            return ft_cli_usage(cmd, "unknown format '%s' (gif, mp4, webm, webp or png)",
+                                format_opt);
+    }
+    snprintf(ext, sizeof ext, "%s", ft_anim_format_extension(f));
+    ft_batch_opts_init(&bo);
+    bo.label = cmd;
+    bo.quiet = o->quiet;
+    o->format = (int)f;
+    o->threads = ft_batch_job_threads(&bo, n);
+    o->quiet = 1; /* the batch reports progress over the photos */
+    if (ft_batch_output_paths((const char *const *)inputs, n, outdir, ext, &outs, err,
+                              sizeof err) != 0)
+        return ft_cli_fail(outdir, "%s", err);
+    rc = ft_batch_run((const char *const *)inputs, outs, n, ft__animate_job, o, &bo);
+    ft_batch_free_paths(outs, n);
+    return rc;
+}
 
 int ft_cmd_animate(int argc, char **argv)
 {
@@ -63,12 +123,13 @@ int ft_cmd_animate(int argc, char **argv)
         {"face", required_argument, NULL, FT__A_FACE},
         {"model", required_argument, NULL, FT__A_MODEL},
         {"threads", required_argument, NULL, FT__A_THREADS},
+        {"format", required_argument, NULL, FT__A_FORMAT},
         {"quiet", no_argument, NULL, 'q'},
         {"help", no_argument, NULL, 'h'},
         FT_CLI_STYLE_LONGOPTS,
         {NULL, 0, NULL, 0},
     };
-    const char *cmd = argv[0], *out = NULL;
+    const char *cmd = argv[0], *out = NULL, *format_opt = NULL;
     ft_cli_anim_opts o;
     double v;
     long n;
@@ -157,6 +218,9 @@ int ft_cmd_animate(int argc, char **argv)
                 return ft_cli_usage(cmd, "--threads must be an integer in 1..64, not '%s'", optarg);
             o.threads = (int)n;
             break;
+        case FT__A_FORMAT:
+            format_opt = optarg;
+            break;
         case ':':
             return ft_cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
         default:
@@ -165,15 +229,16 @@ int ft_cmd_animate(int argc, char **argv)
     }
     if (optind >= argc)
         return ft_cli_usage(cmd, "missing IMAGE");
-    if (argc - optind > 1)
-        return ft_cli_usage(cmd, "one IMAGE expected, got %d arguments", argc - optind);
     if (!out)
         return ft_cli_usage(cmd, "missing -o OUT");
-    if (ft_anim_format_from_path(out) == FT_ANIM_UNKNOWN) {
-        size_t len = strlen(out);
-        if (len == 0 || out[len - 1] != '/')
-            return ft_cli_usage(cmd, "-o must end in .gif, .mp4, .webm or .webp, or "
-                                "name a folder ('%s/') for PNG frames", out);
+    if (argc - optind > 1)
+        return ft__animate_batch(cmd, argv + optind, argc - optind, out, format_opt, &o);
+    {
+        char err[256];
+        int f;
+        if (ft_batch_resolve_format(out, format_opt, FT_ANIM_GIF, &f, err, sizeof err) != 0)
+            return ft_cli_usage(cmd, "%s", err);
+        o.format = f;
     }
     return ft_cli_animate_one(cmd, argv[optind], out, &o);
 }

@@ -8,14 +8,53 @@
 
 #include "cli.h"
 
+/* Per-thread message capture (batch workers); inactive when buf is NULL. */
+static _Thread_local struct {
+    char *buf;
+    size_t cap;
+    const char *subject;
+} ft__capture;
+
+void ft_cli_capture_begin(char *buf, size_t cap, const char *subject)
+{
+    ft__capture.buf = cap ? buf : NULL;
+    ft__capture.cap = cap;
+    ft__capture.subject = subject;
+    if (ft__capture.buf)
+        ft__capture.buf[0] = '\0';
+}
+
+void ft_cli_capture_end(void)
+{
+    ft__capture.buf = NULL;
+}
+
+/* Print (or capture) "facetoon: <what>: <message><tail>". */
+static void ft__emit(const char *what, const char *tail, const char *fmt,
+                     va_list ap)
+{
+    if (ft__capture.buf) {
+        size_t n = 0;
+        if (ft__capture.buf[0])   /* keep the first message */
+            return;
+        if (!ft__capture.subject || !what || strcmp(what, ft__capture.subject) != 0)
+            n = (size_t)snprintf(ft__capture.buf, ft__capture.cap, "%s: ",
+                                 what ? what : "error");
+        if (n < ft__capture.cap)
+            vsnprintf(ft__capture.buf + n, ft__capture.cap - n, fmt, ap);
+        return;
+    }
+    fprintf(stderr, "facetoon: %s: ", what ? what : "error");
+    vfprintf(stderr, fmt, ap);
+    fputs(tail, stderr);
+}
+
 int ft_cli_fail(const char *what, const char *fmt, ...)
 {
     va_list ap;
-    fprintf(stderr, "facetoon: %s: ", what ? what : "error");
     va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
+    ft__emit(what, "\n", fmt, ap);
     va_end(ap);
-    fputc('\n', stderr);
     return FT_EXIT_FAIL;
 }
 
@@ -26,12 +65,12 @@ int ft_cli_fail_status(const char *what, ft_status st)
 
 int ft_cli_usage(const char *cmd, const char *fmt, ...)
 {
+    char tail[96];
     va_list ap;
-    fprintf(stderr, "facetoon: %s: ", cmd);
+    snprintf(tail, sizeof tail, " (see 'facetoon %s --help')\n", cmd);
     va_start(ap, fmt);
-    vfprintf(stderr, fmt, ap);
+    ft__emit(cmd, tail, fmt, ap);
     va_end(ap);
-    fprintf(stderr, " (see 'facetoon %s --help')\n", cmd);
     return FT_EXIT_USAGE;
 }
 

@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 
 #include "face.h"
+#include "progress.h"
 
 int ft_cli_get_landmarks(const char *image_path, const ft_image *img,
                          const char *points, int face_index,
@@ -336,21 +337,28 @@ int ft_cli_animate_one(const char *cmd, const char *in, const char *out,
     ft__cli_job j;
     ft_timeline *tl = NULL;
     ft_anim_writer *w = NULL;
+    ft_progress *prog = NULL;
     ft_anim_opts ao;
     ft_status st;
     char detail[256] = "";
     int rc, i, n, fps;
 
-    if (o->timeline) {
+    if (o->timeline || o->timeline_json) {
         uint8_t *buf = NULL;
         size_t len = 0;
-        st = ft_read_file(o->timeline, (size_t)1 << 20, &buf, &len);
-        if (st != FT_OK)
-            return ft_cli_fail_status(o->timeline, st);
-        st = ft_timeline_parse_json((const char *)buf, len, &tl, detail, sizeof detail);
+        const char *name = o->timeline ? o->timeline : "timeline";
+        if (o->timeline) {
+            st = ft_read_file(o->timeline, (size_t)1 << 20, &buf, &len);
+            if (st != FT_OK)
+                return ft_cli_fail_status(o->timeline, st);
+        }
+        st = o->timeline
+                 ? ft_timeline_parse_json((const char *)buf, len, &tl, detail, sizeof detail)
+                 : ft_timeline_parse_json(o->timeline_json, strlen(o->timeline_json), &tl,
+                                          detail, sizeof detail);
         free(buf);
         if (st != FT_OK)
-            return ft_cli_fail(o->timeline, "%s", detail[0] ? detail : ft_strerror(st));
+            return ft_cli_fail(name, "%s", detail[0] ? detail : ft_strerror(st));
         if (!o->blink)
             ft_timeline_set_blink(tl, 0);
     } else {
@@ -366,7 +374,7 @@ int ft_cli_animate_one(const char *cmd, const char *in, const char *out,
         return rc;
     }
     ft_anim_opts_init(&ao);
-    ao.format = ft_anim_format_from_path(out);
+    ao.format = o->format ? (ft_anim_format)o->format : ft_anim_format_from_path(out);
     if (ao.format == FT_ANIM_UNKNOWN)
         ao.format = FT_ANIM_PNG_FRAMES;
     ao.loop_count = 0;
@@ -377,11 +385,12 @@ int ft_cli_animate_one(const char *cmd, const char *in, const char *out,
     }
     n = ft_timeline_frames(tl);
     fps = ft_timeline_fps(tl);
+    prog = ft_progress_start(in, n, o->quiet);
     for (i = 0; i < n; i++) {
         ft_rig_params p;
         ft_image *styled = NULL;
         ft_timeline_eval(tl, ft_timeline_frame_time(tl, i), &p);
-        if (!o->timeline)
+        if (!o->timeline && !o->timeline_json)
             ft_rig_params_apply_controls(&p, o->eyes, o->mouth, o->brows);
         st = ft__job_frame(&j, o, &p, &styled);
         if (st == FT_OK)
@@ -393,17 +402,15 @@ int ft_cli_animate_one(const char *cmd, const char *in, const char *out,
                              msg && *msg ? msg : ft_strerror(st));
             goto done;
         }
-        if (!o->quiet)
-            fprintf(stderr, "\rfacetoon: %s: frame %d/%d", cmd, i + 1, n);
+        ft_progress_step(prog, 1);
     }
-    if (!o->quiet)
-        fputc('\n', stderr);
     st = ft_anim_writer_finish(w, out, (int)((long)n * 1000 / fps));
     if (st != FT_OK) {
         const char *msg = ft_anim_writer_last_error(w);
         rc = ft_cli_fail(out, "%s", msg && *msg ? msg : ft_strerror(st));
     }
 done:
+    ft_progress_end(prog, rc == FT_EXIT_OK);
     ft_anim_writer_destroy(w);
     ft_timeline_destroy(tl);
     ft__job_free(&j);

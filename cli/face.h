@@ -36,6 +36,8 @@ typedef struct ft_cli_anim_opts {
     int quiet;                /* no progress on stderr */
     ft_cli_style style;       /* --exaggerate / --trapezoid / --style */
     const char *points_out;   /* render: write the frame's landmarks (.pts) */
+    int format;               /* animate: ft_anim_format; 0 = from the path */
+    const char *timeline_json; /* a timeline as JSON text (demo), or NULL */
 } ft_cli_anim_opts;
 
 void ft_cli_anim_opts_init(ft_cli_anim_opts *o, const char *style);

@@ -1,0 +1,125 @@
+/* facetoon demo and batch animate, end to end on the sample portrait. */
+#define _POSIX_C_SOURCE 200809L
+#include <gif_lib.h>
+#include <sys/wait.h>
+
+#include "ft_test.h"
+
+static int run(const char *args, char *err, size_t cap)
+{
+    char cmd[2048], ef[600];
+    FILE *e;
+    size_t n;
+    int status;
+    snprintf(ef, sizeof ef, "%s/stderr.txt", ft_test_tmpdir());
+    snprintf(cmd, sizeof cmd, "%s %s 2>%s >/dev/null", FT_CLI, args, ef);
+    status = system(cmd);
+    e = fopen(ef, "r");
+    n = e ? fread(err, 1, cap - 1, e) : 0;
+    err[n] = '\0';
+    if (e)
+        fclose(e);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+static int lines(const char *s)
+{
+    int n = 0;
+    for (; *s; s++)
+        n += *s == '\n';
+    return n;
+}
+
+static void test_demo_gif(void **state)
+{
+    char out[600], args[800], err[4096];
+    GifFileType *g;
+    int e = 0, i, loop = -1, delay_total = 0;
+    (void)state;
+    snprintf(out, sizeof out, "%s/demo.gif", ft_test_tmpdir());
+    unlink(out);
+    snprintf(args, sizeof args, "demo -o %s --fps 8 --size 160 --hold 0.75 -q", out);
+    assert_int_equal(run(args, err, sizeof err), 0);
+    assert_int_equal(lines(err), 0);          /* --quiet */
+    g = DGifOpenFileName(out, &e);
+    assert_non_null(g);
+    assert_int_equal(DGifSlurp(g), GIF_OK);
+    assert_int_equal(g->SWidth, 160);
+    assert_int_equal(g->SHeight, 160);
+    /* 6 expressions x 0.75 s x 8 fps = 36 frames; identical neighbours may
+     * be merged into longer frames, so check the total time instead */
+    assert_true(g->ImageCount >= 12);
+    for (i = 0; i < g->ImageCount; i++) {
+        GraphicsControlBlock gcb;
+        if (DGifSavedExtensionToGCB(g, i, &gcb) == GIF_OK)
+            delay_total += gcb.DelayTime;
+    }
+    /* NETSCAPE2.0 loop block: giflib attaches it to the first image */
+    {
+        ExtensionBlock *b = g->SavedImages[0].ExtensionBlocks;
+        int nb = g->SavedImages[0].ExtensionBlockCount;
+        for (i = 0; i + 1 < nb; i++)
+            if (b[i].Function == APPLICATION_EXT_FUNC_CODE && b[i].ByteCount == 11 &&
+                memcmp(b[i].Bytes, "NETSCAPE2.0", 11) == 0 && b[i + 1].ByteCount >= 3)
+                loop = b[i + 1].Bytes[1] | (b[i + 1].Bytes[2] << 8);
+    }
+    assert_int_equal(delay_total, 450);       /* 4.5 s in centiseconds */
+    assert_int_equal(loop, 0);                /* forever */
+    DGifCloseFile(g, &e);
+}
+
+static void test_demo_usage(void **state)
+{
+    char err[4096];
+    (void)state;
+    assert_int_equal(run("demo --fps 0", err, sizeof err), 2);
+    assert_int_equal(lines(err), 1);
+    assert_int_equal(run("demo --hold -1", err, sizeof err), 2);
+    assert_int_equal(run("demo -o - --format png", err, sizeof err), 2);
+    assert_int_equal(run("demo extra", err, sizeof err), 2);
+    assert_int_equal(run("demo --help", err, sizeof err), 0);
+}
+
+static void test_batch(void **state)
+{
+    char dir[600], bad[700], args[2400], err[4096], path[800];
+    FILE *f;
+    (void)state;
+    snprintf(dir, sizeof dir, "%s/batch", ft_test_tmpdir());
+    snprintf(args, sizeof args, "rm -rf %s", dir);
+    assert_int_equal(system(args), 0);
+    snprintf(bad, sizeof bad, "%s/broken.png", ft_test_tmpdir());
+    f = fopen(bad, "w");
+    fputs("not a png", f);
+    fclose(f);
+    snprintf(args, sizeof args,
+             "animate %s/astronaut.png %s %s/astronaut.png -o %s/ --format webp "
+             "--duration 0.4 --fps 5 --size 96 --style photo",
+             FT_DATA_DIR, bad, FT_DATA_DIR, dir);
+    assert_int_equal(run(args, err, sizeof err), 1);
+    /* one line for the bad photo, one summary line */
+    assert_int_equal(lines(err), 2);
+    assert_non_null(strstr(err, "broken.png"));
+    assert_non_null(strstr(err, "2 of 3 photos done, 1 failed"));
+    snprintf(path, sizeof path, "%s/astronaut.webp", dir);
+    assert_int_equal(access(path, R_OK), 0);
+    snprintf(path, sizeof path, "%s/astronaut-2.webp", dir);
+    assert_int_equal(access(path, R_OK), 0);
+    snprintf(path, sizeof path, "%s/broken.webp", dir);
+    assert_int_equal(access(path, F_OK), -1);
+    /* several photos need a folder */
+    snprintf(args, sizeof args, "animate %s/astronaut.png %s/astronaut.png -o x.gif",
+             FT_DATA_DIR, FT_DATA_DIR);
+    assert_int_equal(run(args, err, sizeof err), 2);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_demo_gif),
+        cmocka_unit_test(test_demo_usage),
+        cmocka_unit_test(test_batch),
+    };
+    FT_TEST_REQUIRE_PATH(FT_DATA_DIR "/astronaut.png");
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
