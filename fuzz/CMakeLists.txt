@@ -37,7 +37,7 @@ target_link_libraries(ft_fuzz_seeds PRIVATE facetoon_static PkgConfig::PNG
                       PkgConfig::JPEG z m)
 set(FT_FUZZ_SEEDS ${CMAKE_CURRENT_BINARY_DIR}/seeds)
 add_custom_command(OUTPUT ${FT_FUZZ_SEEDS}/.stamp
-  COMMAND ft_fuzz_seeds ${FT_FUZZ_SEEDS}
+  COMMAND ft_fuzz_seeds ${FT_FUZZ_SEEDS} ${CMAKE_SOURCE_DIR}/data/astronaut.png
   COMMAND ${CMAKE_COMMAND} -E touch ${FT_FUZZ_SEEDS}/.stamp
   DEPENDS ft_fuzz_seeds
   COMMENT "Generating fuzz seed corpora")

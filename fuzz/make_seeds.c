@@ -533,10 +533,134 @@ static void timeline_seeds(void)
             "{\"duration\": \"4\", \"keyframes\": {\"t\": 0}}");
 }
 
+/* ---- pixels for the detector and the ASM fit ---------------------------- */
+
+/* Header + pixels of a detect_image / shape_fit seed. */
+static void pixel_seed(const char *target, const char *name, const uint8_t *hdr,
+                       size_t hlen, const ft_image *im)
+{
+    size_t n = (size_t)im->width * (size_t)im->height * (size_t)im->channels;
+    uint8_t *buf = malloc(hlen + n);
+    int y;
+    if (!buf) {
+        g_fail = 1;
+        return;
+    }
+    memcpy(buf, hdr, hlen);
+    for (y = 0; y < im->height; y++)
+        memcpy(buf + hlen + (size_t)y * im->width * im->channels,
+               ft_image_px(im, 0, y), (size_t)im->width * im->channels);
+    put(target, name, buf, hlen + n);
+    free(buf);
+}
+
+/* A synthetic face: light skin ellipse, dark eyes, brows, mouth. */
+static ft_image *synthetic_face(int s)
+{
+    ft_image *im = NULL;
+    int x, y;
+    if (ft_image_create(s, s, 1, &im) != FT_OK)
+        return NULL;
+    for (y = 0; y < s; y++)
+        for (x = 0; x < s; x++) {
+            double u = (x - s / 2.0) / (s * 0.32), v = (y - s / 2.0) / (s * 0.42);
+            double ex = fabs(fabs(x - s / 2.0) - s * 0.14) / (s * 0.06);
+            double ey = (y - s * 0.42) / (s * 0.035);
+            int val = u * u + v * v < 1 ? 180 : 60;
+            if (ex * ex + ey * ey < 1)
+                val = 30;
+            if (fabs(y - s * 0.34) < s * 0.02 && fabs(fabs(x - s / 2.0) - s * 0.14) < s * 0.08)
+                val = 50;
+            if (fabs(y - s * 0.7) < s * 0.025 && fabs(x - s / 2.0) < s * 0.12)
+                val = 70;
+            ft_image_px(im, x, y)[0] = (uint8_t)val;
+        }
+    return im;
+}
+
+static void put_s16(uint8_t *p, float v)
+{
+    int q = (int)lroundf(v * 4.0f);
+    p[0] = (uint8_t)(q & 0xff);
+    p[1] = (uint8_t)((q >> 8) & 0xff);
+}
+
+static void fit_seed(const char *name, const ft_image *grey, float bx, float by,
+                     float bw, float bh, uint8_t opts)
+{
+    uint8_t hdr[11];
+    hdr[0] = (uint8_t)(grey->width - 8);
+    hdr[1] = (uint8_t)(grey->height - 8);
+    put_s16(hdr + 2, bx);
+    put_s16(hdr + 4, by);
+    put_s16(hdr + 6, bw);
+    put_s16(hdr + 8, bh);
+    hdr[10] = opts;
+    pixel_seed("shape_fit", name, hdr, sizeof hdr, grey);
+}
+
+static void face_pixel_seeds(const char *astronaut)
+{
+    ft_image *syn = synthetic_face(96), *a = NULL;
+    uint8_t hdr[4];
+    if (syn) {
+        hdr[0] = 95;
+        hdr[1] = 95;
+        hdr[2] = 0;    /* grey, default options */
+        hdr[3] = 0;
+        pixel_seed("detect_image", "synthetic.bin", hdr, 4, syn);
+        hdr[2] = 0x30; /* eyes, min_size */
+        hdr[3] = 20;
+        pixel_seed("detect_image", "synthetic_eyes.bin", hdr, 4, syn);
+        fit_seed("synthetic.bin", syn, 18, 14, 60, 70, 0);
+        fit_seed("synthetic_eyes_300w.bin", syn, 14, 10, 66, 76, 0x60);
+        fit_seed("outside.bin", syn, -500, 90, 40, 40, 0);
+        ft_image_destroy(syn);
+    }
+    /* The public-domain sample photo, when scripts/setup.sh has put it in
+     * data/: its head, 128 x 128 (generated at build time, never
+     * committed). */
+    if (astronaut && ft_image_load(astronaut, NULL, &a) == FT_OK &&
+        a->width >= 353 && a->height >= 256) {
+        ft_image *g = NULL, *rgb = NULL;
+        int x, y, c;
+        if (ft_image_create(128, 128, 1, &g) == FT_OK &&
+            ft_image_create(128, 128, 3, &rgb) == FT_OK) {
+            for (y = 0; y < 128; y++)
+                for (x = 0; x < 128; x++)
+                    for (c = 0; c < 3; c++) {
+                        int sx = 97 + 2 * x, sy = 2 * y;
+                        int v = (ft_image_px(a, sx, sy)[c % a->channels] +
+                                 ft_image_px(a, sx + 1, sy)[c % a->channels] +
+                                 ft_image_px(a, sx, sy + 1)[c % a->channels] +
+                                 ft_image_px(a, sx + 1, sy + 1)[c % a->channels] + 2) / 4;
+                        ft_image_px(rgb, x, y)[c] = (uint8_t)v;
+                    }
+            for (y = 0; y < 128; y++)
+                for (x = 0; x < 128; x++) {
+                    const uint8_t *p = ft_image_px(rgb, x, y);
+                    ft_image_px(g, x, y)[0] = (uint8_t)((p[0] * 77 + p[1] * 150 + p[2] * 29) >> 8);
+                }
+            hdr[0] = 127;
+            hdr[1] = 127;
+            hdr[2] = 1; /* RGB */
+            hdr[3] = 0;
+            pixel_seed("detect_image", "astronaut_rgb.bin", hdr, 4, rgb);
+            hdr[2] = 0x20; /* grey, eyes */
+            pixel_seed("detect_image", "astronaut_grey.bin", hdr, 4, g);
+            fit_seed("astronaut.bin", g, 45.5f, 42.5f, 37, 37, 0);
+            fit_seed("astronaut_300w.bin", g, 43, 45, 42, 42, 0x21);
+        }
+        ft_image_destroy(g);
+        ft_image_destroy(rgb);
+    }
+    ft_image_destroy(a);
+}
+
 int main(int argc, char **argv)
 {
-    if (argc != 2) {
-        fprintf(stderr, "usage: %s OUTDIR\n", argv[0]);
+    if (argc != 2 && argc != 3) {
+        fprintf(stderr, "usage: %s OUTDIR [SAMPLE_PHOTO]\n", argv[0]);
         return 2;
     }
     g_out = argv[1];
@@ -552,5 +676,6 @@ int main(int argc, char **argv)
     cli_args_seeds();
     expr_mix_seeds();
     timeline_seeds();
+    face_pixel_seeds(argc == 3 ? argv[2] : NULL);
     return g_fail;
 }
