@@ -19,6 +19,7 @@ static void ft__demo_help(void)
            "                      .webp, or a folder/ of PNG frames; '-' = stdout\n"
            "      --format F      gif, mp4, webm, webp or png: overrides the extension\n"
            "      --hold S        seconds per expression (0.6..10, default 1.5)\n"
+           "      --duration S    length of the loop (3.6..60 s; sets --hold to S/6)\n"
            "      --fps N         frames per second (1..60, default 25)\n"
            "      --size N        longer side of the frames (64..2048, default 512)\n"
            "      --no-blink      no automatic blinks\n"
@@ -32,7 +33,7 @@ static void ft__demo_help(void)
 }
 
 enum { FT__D_FORMAT = 0x1500, FT__D_HOLD, FT__D_FPS, FT__D_SIZE, FT__D_NOBLINK,
-       FT__D_THREADS, FT__D_IMAGE };
+       FT__D_THREADS, FT__D_IMAGE, FT__D_DURATION };
 
 /* The demo's timeline: per expression, ease in from neutral, hold, ease out. */
 static int ft__demo_timeline(char *buf, size_t cap, double hold, int fps, int blink)
@@ -65,6 +66,7 @@ int ft_cmd_demo(int argc, char **argv)
         {"output", required_argument, NULL, 'o'},
         {"format", required_argument, NULL, FT__D_FORMAT},
         {"hold", required_argument, NULL, FT__D_HOLD},
+        {"duration", required_argument, NULL, FT__D_DURATION},
         {"fps", required_argument, NULL, FT__D_FPS},
         {"size", required_argument, NULL, FT__D_SIZE},
         {"no-blink", no_argument, NULL, FT__D_NOBLINK},
@@ -111,6 +113,11 @@ int ft_cmd_demo(int argc, char **argv)
             if (!ft_cli_parse_float(optarg, 0.6, 10.0, &v))
                 return ft_cli_usage(cmd, "--hold must be a number of seconds in 0.6..10, not '%s'", optarg);
             hold = v;
+            break;
+        case FT__D_DURATION:
+            if (!ft_cli_parse_float(optarg, 3.6, 60.0, &v))
+                return ft_cli_usage(cmd, "--duration must be a number of seconds in 3.6..60, not '%s'", optarg);
+            hold = v / 6.0;
             break;
         case FT__D_FPS:
             if (!ft_cli_parse_int(optarg, 1, 60, &n))
