@@ -3,14 +3,32 @@
  *
  * Usage:
  *     ft_detector *d;
- *     if (ft_detector_load(NULL, &d) != FT_OK) ...        // default cascade
+ *     char why[256];
+ *     if (ft_detector_load(NULL, &d, why, sizeof why) != FT_OK) ... // default
  *     ft_detect_opts o;  ft_detect_opts_init(&o);
  *     ft_face *faces;  int n;
  *     if (ft_detect(d, img, &o, &faces, &n) == FT_OK) { ...; ft_faces_free(faces); }
  *     ft_detector_destroy(d);
  *
- * A loaded detector is immutable: one may be used from several threads at
- * once (each call allocates its own scratch memory).
+ * What ft_detect does: gray (BT.601) + histogram equalisation, then OpenCV
+ * 4's CascadeClassifier::detectMultiScale on the cascade: a multi-scale scan
+ * of the rescaled image (integral, squared and, if needed, tilted integral
+ * images; variance normalisation over the window's inner rect; stage
+ * thresholds; step 2 below scale 2, 1 above, one extra step after a
+ * first-stage reject), then groupRectangles(minNeighbors, eps 0.2). With
+ * opts.fallback = 0, opts.rel_support = 0 and an explicit min_size the boxes
+ * agree with OpenCV's on >= 99% of faces (doc/bench-detect.md). The
+ * defaults add a large-faces-first search, a relative-support filter and
+ * fallback passes, measured to reach recall 0.99 on 300-W.
+ *
+ * Cascades: OpenCV's "new" XML format (opencv_traincascade, opencv-data):
+ * BOOST stages of stumps or small trees over Haar (<= 3 rects, optionally
+ * tilted) or LBP (maxCatCount 256) features. The pre-2.4 format is refused
+ * with FT_ERR_UNSUPPORTED. Loader limits: 64 MB of XML, windows <= 512 px,
+ * 4096 stages, 10^6 weak classifiers and features, 1024 nodes per tree.
+ *
+ * Threads: a loaded detector is immutable; one may be used from several
+ * threads at once (each call allocates its own scratch memory).
  */
 #ifndef FACETOON_DETECT_H
 #define FACETOON_DETECT_H
@@ -41,19 +59,25 @@ typedef struct ft_detector ft_detector;
 #define FT_DETECT_FALLBACK_PAD 0.2f  /* border added, x min(width, height) */
 
 typedef struct ft_face {
-    ft_rect box;        /* face box in image coordinates */
-    float score;        /* confidence; higher is better */
+    ft_rect box;        /* face box in image coordinates (whole pixels for
+                         * upright scans; may reach past the image border
+                         * when found by the padded fallback) */
+    float score;        /* confidence, higher is better: the number of raw
+                         * windows merged into the box (= neighbors) */
     int neighbors;      /* raw windows merged into this box */
     int has_eyes;       /* 1 when eye[] holds rough eye centres */
     ft_point eye[2];    /* eye[0] on the image's left, eye[1] on its right */
-    float angle;        /* in-plane rotation (degrees, counter-clockwise in
-                         * the image) of the scan that found the face: 0, or
-                         * +-FT_DETECT_FALLBACK_ANGLE from the fallback */
+    float angle;        /* in-plane rotation of the face in degrees, as
+                         * found: 0, or +-FT_DETECT_FALLBACK_ANGLE from the
+                         * rotated fallback; positive = the head's top
+                         * leans to the image's right (clockwise on
+                         * screen). box is axis-aligned around the centre */
 } ft_face;
 
 typedef struct ft_detect_opts {
-    float scale_factor; /* pyramid step, > 1 (default chosen by measurement) */
-    int min_neighbors;  /* grouping threshold */
+    float scale_factor; /* pyramid step, in (1, 4] (default 1.1) */
+    int min_neighbors;  /* groupRectangles threshold: keep groups of more
+                         * than this many windows; 0 = raw windows */
     int min_size;       /* smallest face side in pixels. 0 (default) =
                          * automatic, for portraits: faces from
                          * FT_DETECT_AUTO_MIN_FRAC x the image's shorter
@@ -63,7 +87,9 @@ typedef struct ft_detect_opts {
                          * reported next to a large one). Set it to scan
                          * every size from min_size in one pass. */
     int max_size;       /* largest face side; 0 = no limit */
-    int find_eyes;      /* 1: fill ft_face.eye where found */
+    int find_eyes;      /* 1: fill ft_face.eye where found (eye cascade in
+                         * each upper half of the box; ~80% of frontal
+                         * faces get both eyes, error ~0.06 x eye distance) */
     /* Recovery when the plain scan finds nothing (default 1): scan again on
      * a copy with replicated borders (faces cut by the frame; boxes may then
      * extend past the image) and on copies rotated by +-FT_DETECT_FALLBACK_ANGLE
@@ -108,9 +134,12 @@ FT_NODISCARD ft_status ft_detector_load_eyes(ft_detector *d, const char *path,
 /* Size of the face cascade's detection window (0 x 0 for NULL). */
 void ft_detector_window(const ft_detector *d, int *w, int *h);
 
-/* Detect faces. *faces (malloc'ed, free with ft_faces_free) holds *n faces,
- * largest first; *n may be 0 (then *faces is NULL). An image smaller than
- * the detection window gives 0 faces, not an error. */
+/* Detect faces in img (1, 3 = RGB or 4 = RGBA channels; alpha ignored).
+ * opts may be NULL (defaults). *faces (free with ft_faces_free) holds *n
+ * faces, largest first; *n may be 0 (then *faces is NULL). An image smaller
+ * than the detection window gives 0 faces, not an error. Errors:
+ * FT_ERR_INVALID_ARG (NULL pointers, bad image, options out of range),
+ * FT_ERR_NOMEM, FT_ERR_TOO_LARGE. */
 FT_NODISCARD ft_status ft_detect(const ft_detector *d, const ft_image *img,
                                  const ft_detect_opts *opts, ft_face **faces,
                                  int *n);
