@@ -5,7 +5,8 @@
 # Usage: scripts/valgrind-demo.sh [BUILD_DIR] [-- DEMO ARGS...]
 #   BUILD_DIR defaults to build/ (a normal, non-sanitizer build: valgrind and
 #   ASan do not mix). Without DEMO ARGS the demo runs with
-#   $FT_VALGRIND_DEMO_ARGS (default: none, i.e. the demo's defaults).
+#   $FT_VALGRIND_DEMO_ARGS (default: a short, small clip, since memcheck is
+#   ~30x slower: --size 128 --fps 4 --hold 0.6 --threads 1 -q).
 # Suppressions: fuzz/valgrind.supp (reviewed, normally empty).
 set -eu
 top=$(cd "$(dirname "$0")/.." && pwd)
@@ -79,6 +80,6 @@ if [ $# -gt 0 ]; then
   run demo demo -o "$out/demo.gif" "$@"
 else
   # shellcheck disable=SC2086
-  run demo demo -o "$out/demo.gif" ${FT_VALGRIND_DEMO_ARGS:-}
+  run demo demo -o "$out/demo.gif" ${FT_VALGRIND_DEMO_ARGS:---size 128 --fps 4 --hold 0.6 --threads 1 -q}
 fi
 exit $fail

@@ -309,6 +309,14 @@ static void test_empty_file(void **state)
     run_cli(&r, lm);
     SKIP_IF_PLACEHOLDER(&r);
     expect_fail(&r, "empty file");
+    {
+        const char *gif = tmp_path("empty_demo.gif");
+        const char *demo[] = {"demo", "-q", "--image", p, "-o", gif, NULL};
+        run_cli(&r, demo);
+        SKIP_IF_PLACEHOLDER(&r);
+        expect_fail(&r, "empty file");
+        assert_true(access(gif, F_OK) != 0);
+    }
 }
 
 static void test_truncated_jpeg_png(void **state)
@@ -744,7 +752,10 @@ static void test_options_out_of_range(void **state)
         {{"caricature", "-o", "@OUT", "--exaggerate", "nan", "@IMG", NULL}},
         {{"render", "-o", "@OUT", "--expr", "surprise=-1", "@IMG", NULL}},
         {{"demo", "--fps", "-5", NULL}},
-        {{"demo", "--duration", "0", NULL}},
+        {{"demo", "--hold", "0", NULL}},
+        {{"demo", "--size", "10", NULL}},
+        {{"demo", "--exaggerate", "1e9", NULL}},
+        {{"demo", "--style", "glitter", NULL}},
     };
     ft_image *a = ft_test_gradient(64, 64, 3, 8);
     const char *img = tmp_path("opt.png"), *out = tmp_path("opt_out.gif");
