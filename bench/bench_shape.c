@@ -7,7 +7,8 @@
  * of facetoon's own detector (ft_detect; a missed face is a failure), each
  * with the component weights and with all weights 1, and prints mean and
  * median NME (mean point error / |g36 - g45|), the failure rate (NME > 0.10)
- * and the mean time per fit (ft_shape_fit only, best of R repeats). */
+ * and the mean CPU time per fit (ft_shape_fit only, thread CPU clock,
+ * best of R repeats). */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
@@ -26,10 +27,12 @@ typedef struct {
     long fits;
 } run_t;
 
+/* CPU time of this thread: the machine's cores are shared, so wall time
+ * mostly measures the neighbours; the wall time is printed as well. */
 static double now_ms(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
 }
 
@@ -57,7 +60,7 @@ static void report(const char *name, run_t *r)
     mean = r->n ? mean / r->n : 0;
     qsort(r->nme, (size_t)r->n, sizeof(double), cmpd);
     med = r->n ? r->nme[r->n / 2] : 0;
-    printf("%-34s faces %3d  NME mean %.4f  median %.4f  failures %d (%.1f%%, %d missed)  %.2f ms/fit\n",
+    printf("%-34s faces %3d  NME mean %.4f  median %.4f  failures %d (%.1f%%, %d missed)  %.2f ms CPU/fit\n",
            name, r->n + r->missed, mean, med, r->fail + r->missed,
            100.0 * (r->fail + r->missed) / (r->n + r->missed > 0 ? r->n + r->missed : 1),
            r->missed, r->fits ? r->ms / r->fits : 0);

@@ -435,7 +435,28 @@ static inline float ft__dot8(const float *a, const float *b, int n)
     s0 += s1;
     return s0[0] + s0[1] + s0[2] + s0[3];
 }
+typedef int ft__v4i __attribute__((vector_size(16)));
+/* x[j] = min(x[j] * s, clip), n a multiple of 4 */
+static inline void ft__scale_clip(float *x, int n, float s, float clip)
+{
+    const ft__v4 sv = {s, s, s, s}, cv = {clip, clip, clip, clip};
+    int j;
+    for (j = 0; j < n; j += 4) {
+        ft__v4 t = ft__ld4(x + j) * sv;
+        ft__v4i mk = t > cv;
+        t = (ft__v4)(((ft__v4i)t & ~mk) | ((ft__v4i)cv & mk));
+        memcpy(x + j, &t, sizeof t);
+    }
+}
 #else
+static inline void ft__scale_clip(float *x, int n, float s, float clip)
+{
+    int j;
+    for (j = 0; j < n; j++) {
+        float t = x[j] * s;
+        x[j] = t > clip ? clip : t;
+    }
+}
 static inline float ft__dot8(const float *a, const float *b, int n)
 {
     float s[8] = {0, 0, 0, 0, 0, 0, 0, 0};
@@ -469,10 +490,7 @@ void ft__desc2d(const ft_shape_model *m, const ft__level *L, int u, int v,
     /* SIFT-style normalisation: L2, clip at 0.2, L2 again */
     if ((d & 7) == 0) {
         s = 1.0f / (sqrtf(ft__dot8(out, out, d)) + 1e-3f * (float)d);
-        for (j = 0; j < d; j++) {
-            float t = out[j] * s;
-            out[j] = t > 0.2f ? 0.2f : t;
-        }
+        ft__scale_clip(out, d, s, 0.2f);
         s = 1.0f / (sqrtf(ft__dot8(out, out, d)) + 1e-6f);
     } else {
         for (j = 0; j < d; j++)

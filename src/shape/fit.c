@@ -14,6 +14,7 @@
 #define FT__FIT_SEARCH_1D 3      /* normal offsets searched, level pixels */
 #define FT__FIT_SEARCH_2D 3      /* 2D window radius above level 0 */
 #define FT__FIT_GLOBAL 5         /* global shift search radius, coarsest level */
+#define FT__FIT_GLOBAL_STEP 1    /* ... on a grid of this step (level px) */
 #define FT__FIT_BOUND 3.0        /* |b_k| <= 3 sqrt(lambda_k) */
 #define FT__FIT_RIDGE 5e-3       /* prior term of the LS fit of b, level 0 */
 #define FT__FIT_RIDGE_GROWTH 2.0 /* ... times this per coarser level */
@@ -246,6 +247,10 @@ static void ft__suggest(const ft_shape_model *m, const ft__level *L, int l,
     }
 }
 
+/* The global search uses every 2D-profiled point (every other one costs
+ * 20% less time but 0.0017 more NME on 300-W val). */
+#define FT__GLOBAL_POINT(m, l, i) (!ft__is_1d(m, l, i))
+
 /* Global search at the coarsest level for the scale and shift of the
  * whole shape that best match the inner points' profile models: each
  * point's cost map over a window, normalised by its own mean so no point
@@ -253,15 +258,18 @@ static void ft__suggest(const ft_shape_model *m, const ft__level *L, int l,
 static void ft__global_search(const ft_shape_model *m, const ft__level *L,
                               int l, const ft__fitter *F, double *X)
 {
-    enum { G = FT__FIT_GLOBAL, M = FT__FIT_GLOBAL + 3, W = 2 * M + 1 };
+    /* shifts -G..G and cost maps -M..M, both on a grid of step S (level
+     * pixels); the local search that follows refines to the pixel */
+    enum { S = FT__FIT_GLOBAL_STEP, G = FT__FIT_GLOBAL, M = FT__FIT_GLOBAL + 4,
+           N = 2 * (M / S) + 1, NG = 2 * (G / S) + 1 };
     static const double scales[] = {0.88, 0.94, 1.0, 1.06, 1.12};
     enum { NS = sizeof scales / sizeof scales[0] };
     float g[FT__SM_MAX_DESC];
     float *cost;
-    double total[NS][2 * G + 1][2 * G + 1], cx = 0, cy = 0, best;
-    int i, k, si, du, dv, bs = NS / 2, bu = 0, bv = 0, u0[FT__SM_NPTS],
-        v0[FT__SM_NPTS];
-    cost = ft__alloc_array((size_t)FT__SM_NPTS * W * W, sizeof *cost);
+    double total[NS][NG][NG], cx = 0, cy = 0, best;
+    int i, k, si, a, b, bs = NS / 2, ba = NG / 2, bb = NG / 2,
+        u0[FT__SM_NPTS], v0[FT__SM_NPTS];
+    cost = ft__alloc_array((size_t)FT__SM_NPTS * N * N, sizeof *cost);
     if (!cost)
         return; /* keep the start; the local search still runs */
     memset(total, 0, sizeof total);
@@ -271,53 +279,57 @@ static void ft__global_search(const ft_shape_model *m, const ft__level *L,
     }
     for (i = 0; i < FT__SM_NPTS; i++) {
         const ft__profile *p = &m->prof[l * FT__SM_NPTS + i];
-        float *c = cost + (size_t)i * W * W;
+        float *c = cost + (size_t)i * N * N;
         double mean = 0;
-        if (ft__is_1d(m, l, i))
+        if (!FT__GLOBAL_POINT(m, l, i))
             continue;
         u0[i] = (int)lround(ft__to_level(X[2 * i], l));
         v0[i] = (int)lround(ft__to_level(X[2 * i + 1], l));
-        for (k = 0; k < W * W; k++) {
-            ft__desc2d(m, L, u0[i] + k % W - M, v0[i] + k / W - M, g);
+        for (k = 0; k < N * N; k++) {
+            ft__desc2d(m, L, u0[i] + (k % N) * S - (M / S) * S,
+                       v0[i] + (k / N) * S - (M / S) * S, g);
             c[k] = ft__prof_dist(p, g);
             mean += c[k];
         }
-        mean = (double)W * W / (mean + 1e-9);
-        for (k = 0; k < W * W; k++)
+        mean = (double)N * N / (mean + 1e-9);
+        for (k = 0; k < N * N; k++)
             c[k] = (float)(c[k] * mean * F->w[i]);
     }
     for (si = 0; si < NS; si++)
         for (i = 0; i < FT__SM_NPTS; i++) {
-            const float *c = cost + (size_t)i * W * W;
+            const float *c = cost + (size_t)i * N * N;
             double x = ft__to_level(X[2 * i], l), y = ft__to_level(X[2 * i + 1], l);
-            int su, sv;
-            if (ft__is_1d(m, l, i))
+            int su, sv, lim = M / S - G / S;
+            if (!FT__GLOBAL_POINT(m, l, i))
                 continue;
-            su = (int)lround(cx + scales[si] * (x - cx)) - u0[i];
-            sv = (int)lround(cy + scales[si] * (y - cy)) - v0[i];
-            su = ft__clampi(su, -(M - G), M - G);
-            sv = ft__clampi(sv, -(M - G), M - G);
-            for (dv = -G; dv <= G; dv++)
-                for (du = -G; du <= G; du++)
-                    total[si][dv + G][du + G] +=
-                        c[(sv + dv + M) * W + (su + du + M)];
+            /* where scaling moves the point, in grid steps */
+            su = (int)lround((cx + scales[si] * (x - cx) - u0[i]) / S);
+            sv = (int)lround((cy + scales[si] * (y - cy) - v0[i]) / S);
+            su = ft__clampi(su, -lim, lim);
+            sv = ft__clampi(sv, -lim, lim);
+            for (b = 0; b < NG; b++)
+                for (a = 0; a < NG; a++)
+                    total[si][b][a] += c[(sv + b - NG / 2 + N / 2) * N +
+                                         (su + a - NG / 2 + N / 2)];
         }
-    best = total[bs][G][G];
+    best = total[bs][bb][ba];
     for (si = 0; si < NS; si++)
-        for (dv = -G; dv <= G; dv++)
-            for (du = -G; du <= G; du++)
-                if (total[si][dv + G][du + G] < best) {
-                    best = total[si][dv + G][du + G];
+        for (b = 0; b < NG; b++)
+            for (a = 0; a < NG; a++)
+                if (total[si][b][a] < best) {
+                    best = total[si][b][a];
                     bs = si;
-                    bu = du;
-                    bv = dv;
+                    ba = a;
+                    bb = b;
                 }
     ft__free(cost);
     {
         double cx0 = ft__from_level(cx, l), cy0 = ft__from_level(cy, l);
+        double du = (double)((ba - NG / 2) * S) * (1 << l);
+        double dv = (double)((bb - NG / 2) * S) * (1 << l);
         for (i = 0; i < FT__SM_NPTS; i++) {
-            X[2 * i] = cx0 + scales[bs] * (X[2 * i] - cx0) + (double)bu * (1 << l);
-            X[2 * i + 1] = cy0 + scales[bs] * (X[2 * i + 1] - cy0) + (double)bv * (1 << l);
+            X[2 * i] = cx0 + scales[bs] * (X[2 * i] - cx0) + du;
+            X[2 * i + 1] = cy0 + scales[bs] * (X[2 * i + 1] - cy0) + dv;
         }
     }
 }

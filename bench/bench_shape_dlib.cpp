@@ -1,0 +1,251 @@
+// bench_shape_dlib: dlib 19.24's 68-point shape predictor (ERT, Kazemi &
+// Sullivan 2014) and facetoon's ASM on the same 300-W val faces, one run.
+//
+//   bench_shape_dlib [--data DIR] [--predictor FILE] [--limit N]
+//
+// Each face is decoded once by facetoon; dlib gets the same RGB pixels.
+// Both are started (a) from the 300-W detector box of index.csv and (b) from
+// their own detector (dlib's HOG frontal detector, facetoon's Viola-Jones);
+// a face the detector misses counts as a failure. NME = mean point error /
+// |g36 - g45|, failure = NME > 0.10; times are thread CPU ms per fit
+// (predictor/ASM only, detection excluded).
+#include <dlib/image_processing.h>
+#include <dlib/image_processing/frontal_face_detector.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <string>
+#include <vector>
+#include <sys/stat.h>
+
+extern "C" {
+#include "facetoon/facetoon.h"
+}
+
+namespace {
+
+double cpu_ms()
+{
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
+}
+
+double nme(const ft_landmarks &p, const ft_landmarks &g)
+{
+    double io = std::hypot(g.pt[36].x - g.pt[45].x, g.pt[36].y - g.pt[45].y), s = 0;
+    for (int i = 0; i < FT_NLANDMARKS; i++)
+        s += std::hypot(p.pt[i].x - g.pt[i].x, p.pt[i].y - g.pt[i].y);
+    return s / FT_NLANDMARKS / io;
+}
+
+struct Run {
+    const char *name;
+    std::vector<double> e;
+    int missed = 0;
+    double ms = 0;
+    long fits = 0;
+    explicit Run(const char *n) : name(n) {}
+    void add(double v, double t) { e.push_back(v); ms += t; fits++; }
+    void print() const
+    {
+        std::vector<double> s = e;
+        std::sort(s.begin(), s.end());
+        double mean = 0;
+        int fail = missed;
+        for (double v : s) {
+            mean += v;
+            fail += v > 0.10;
+        }
+        int n = (int)s.size() + missed;
+        std::printf("%-36s faces %3d  NME mean %.4f  median %.4f  failures %d (%.1f%%, %d missed)  %.2f ms CPU/fit\n",
+                    name, n, s.empty() ? 0 : mean / s.size(), s.empty() ? 0 : s[s.size() / 2],
+                    fail, 100.0 * fail / (n ? n : 1), missed, fits ? ms / fits : 0);
+    }
+};
+
+// The detection whose centre is nearest the annotated face, inside its box.
+template <class R>
+int pick(const std::vector<R> &boxes, const ft_rect &gb)
+{
+    int best = -1;
+    double bd = 1e30;
+    for (size_t k = 0; k < boxes.size(); k++) {
+        double cx = boxes[k].x + boxes[k].w / 2, cy = boxes[k].y + boxes[k].h / 2;
+        double d = std::hypot(cx - (gb.x + gb.w / 2), cy - (gb.y + gb.h / 2));
+        if (cx > gb.x && cx < gb.x + gb.w && cy > gb.y && cy < gb.y + gb.h && d < bd) {
+            bd = d;
+            best = (int)k;
+        }
+    }
+    return best;
+}
+
+} // namespace
+
+int main(int argc, char **argv)
+{
+    std::string dir = FT_SHARED_DIR "/faces300w/val";
+    std::string pred_path = "/usr/share/dlib/shape_predictor_68_face_landmarks.dat";
+    int limit = 0;
+    for (int i = 1; i < argc; i++) {
+        if (!std::strcmp(argv[i], "--data") && i + 1 < argc) dir = argv[++i];
+        else if (!std::strcmp(argv[i], "--predictor") && i + 1 < argc) pred_path = argv[++i];
+        else if (!std::strcmp(argv[i], "--limit") && i + 1 < argc) limit = std::atoi(argv[++i]);
+        else {
+            std::fprintf(stderr, "usage: bench_shape_dlib [--data DIR] [--predictor FILE] [--limit N]\n");
+            return 2;
+        }
+    }
+    std::FILE *idx = std::fopen((dir + "/index.csv").c_str(), "r");
+    if (!idx) {
+        std::printf("SKIP: %s/index.csv is absent\n", dir.c_str());
+        return 0;
+    }
+    dlib::shape_predictor sp;
+    double t0 = cpu_ms();
+    try {
+        dlib::deserialize(pred_path) >> sp;
+    } catch (std::exception &e) {
+        std::printf("SKIP: cannot load %s: %s\n", pred_path.c_str(), e.what());
+        std::fclose(idx);
+        return 0;
+    }
+    double dlib_load = cpu_ms() - t0;
+    dlib::frontal_face_detector hog = dlib::get_frontal_face_detector();
+    ft_shape_model *m = nullptr;
+    char detail[256];
+    t0 = cpu_ms();
+    if (ft_shape_model_load(nullptr, &m, detail, sizeof detail) != FT_OK) {
+        std::fprintf(stderr, "bench_shape_dlib: model: %s\n", detail);
+        return 1;
+    }
+    double ft_load = cpu_ms() - t0;
+    ft_detector *det = nullptr;
+    if (ft_detector_load(nullptr, &det, detail, sizeof detail) != FT_OK)
+        det = nullptr;
+
+    Run r_dlib_box("dlib ERT, 300-W box"), r_dlib_hog("dlib ERT, dlib HOG detector");
+    Run r_ft_box("facetoon ASM, 300-W box"), r_ft_det("facetoon ASM, facetoon detector");
+    char line[1024];
+    int nfaces = 0;
+    while (std::fgets(line, sizeof line, idx)) {
+        char *f[32], *p = line;
+        int nf = 0;
+        while (nf < 32) {
+            f[nf++] = p;
+            p = std::strchr(p, ',');
+            if (!p)
+                break;
+            *p++ = 0;
+        }
+        if (nf < 14 || !std::strcmp(f[0], "name"))
+            continue;
+        if (limit && nfaces >= limit)
+            break;
+        ft_landmarks gt, out;
+        ft_image *img = nullptr, *rgb = nullptr;
+        if (ft_landmarks_load((dir + "/" + f[0] + ".pts").c_str(), 0, &gt, nullptr) != FT_OK ||
+            ft_image_load((dir + "/" + f[0] + ".jpg").c_str(), nullptr, &img) != FT_OK)
+            continue;
+        if (ft_image_convert(img, 3, &rgb) != FT_OK) {
+            ft_image_destroy(img);
+            continue;
+        }
+        nfaces++;
+        dlib::array2d<dlib::rgb_pixel> dimg(rgb->height, rgb->width);
+        for (int y = 0; y < rgb->height; y++)
+            for (int x = 0; x < rgb->width; x++) {
+                const uint8_t *px = ft_image_px(rgb, x, y);
+                dimg[y][x] = dlib::rgb_pixel(px[0], px[1], px[2]);
+            }
+        ft_rect box;
+        box.x = (float)std::atof(f[nf - 4]);
+        box.y = (float)std::atof(f[nf - 3]);
+        box.w = (float)std::atof(f[nf - 2]) - box.x;
+        box.h = (float)std::atof(f[nf - 1]) - box.y;
+        ft_rect gb = ft_landmarks_bbox(&gt);
+
+        auto run_dlib = [&](const dlib::rectangle &r, Run &run) {
+            double t = cpu_ms();
+            dlib::full_object_detection s = sp(dimg, r);
+            t = cpu_ms() - t;
+            for (int i = 0; i < FT_NLANDMARKS; i++) {
+                out.pt[i].x = (float)s.part(i).x();
+                out.pt[i].y = (float)s.part(i).y();
+            }
+            run.add(nme(out, gt), t);
+        };
+        run_dlib(dlib::rectangle(std::lround(box.x), std::lround(box.y),
+                                 std::lround(box.x + box.w), std::lround(box.y + box.h)),
+                 r_dlib_box);
+        {
+            std::vector<dlib::rectangle> dets = hog(dimg);
+            std::vector<ft_rect> rs;
+            for (auto &d : dets)
+                rs.push_back(ft_rect{(float)d.left(), (float)d.top(), (float)d.width(),
+                                     (float)d.height()});
+            int k = pick(rs, gb);
+            if (k < 0)
+                r_dlib_hog.missed++;
+            else
+                run_dlib(dets[k], r_dlib_hog);
+        }
+        {
+            ft_fit_opts fo;
+            ft_fit_opts_init(&fo);
+            fo.box_kind = FT_BOX_300W;
+            double t = cpu_ms();
+            if (ft_shape_fit(m, img, &box, nullptr, &fo, &out) == FT_OK)
+                r_ft_box.add(nme(out, gt), cpu_ms() - t);
+            else
+                r_ft_box.missed++;
+        }
+        if (det) {
+            ft_detect_opts dop;
+            ft_detect_opts_init(&dop);
+            dop.find_eyes = 1;
+            ft_face *faces = nullptr;
+            int n = 0;
+            if (ft_detect(det, img, &dop, &faces, &n) != FT_OK)
+                n = 0;
+            std::vector<ft_rect> rs;
+            for (int k = 0; k < n; k++)
+                rs.push_back(faces[k].box);
+            int k = pick(rs, gb);
+            ft_fit_opts fo;
+            ft_fit_opts_init(&fo);
+            double t = cpu_ms();
+            if (k >= 0 && ft_shape_fit(m, img, &faces[k].box,
+                                       faces[k].has_eyes ? faces[k].eye : nullptr, &fo,
+                                       &out) == FT_OK)
+                r_ft_det.add(nme(out, gt), cpu_ms() - t);
+            else
+                r_ft_det.missed++;
+            ft_faces_free(faces);
+        }
+        ft_image_destroy(rgb);
+        ft_image_destroy(img);
+    }
+    std::fclose(idx);
+    struct stat st1 {}, st2 {};
+    stat(pred_path.c_str(), &st1);
+    const char *mp = ft_shape_default_model_path();
+    if (mp)
+        stat(mp, &st2);
+    std::printf("%d faces from %s\n", nfaces, dir.c_str());
+    std::printf("dlib predictor %.1f MB, load %.0f ms CPU; facetoon model %.2f MB, load %.1f ms CPU\n",
+                st1.st_size / 1e6, dlib_load, st2.st_size / 1e6, ft_load);
+    r_dlib_box.print();
+    r_dlib_hog.print();
+    r_ft_box.print();
+    if (det)
+        r_ft_det.print();
+    ft_detector_destroy(det);
+    ft_shape_model_destroy(m);
+    return 0;
+}
