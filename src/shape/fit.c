@@ -403,7 +403,7 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
             if (move / FT__SM_NPTS < FT__FIT_CONVERGED * (1 << l))
                 break;
         }
-        if (l > 0 && l == first_level) {
+        if (l > 0) {
             /* re-crop upright at the model's scale around the shape found:
              * the finer levels were trained on such crops */
             double Xi[FT__SM_DIM];
@@ -412,7 +412,7 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
             t = ft__crop_for_shape(m, Xi);
             ti = ft__sim_inverse(&t);
             ft__pyr_free(&pyr);
-            st = ft__pyr_build(m, img, &t, 0, 0, first_level - 1, &pyr);
+            st = ft__pyr_build(m, img, &t, 0, 0, l - 1, &pyr);
             if (st != FT_OK) {
                 ft__fitter_free(&F);
                 return st;
