@@ -657,6 +657,38 @@ static void face_pixel_seeds(const char *astronaut)
     ft_image_destroy(a);
 }
 
+/* ---- animation writers ----------------------------------------------------- */
+
+static void encode_seeds(void)
+{
+    static const struct {
+        const char *name;
+        uint8_t w, h, n, mode, q;
+    } v[] = {
+        {"gif_rgb3.bin", 31, 23, 2, 1, 80},          /* RGB, auto palette */
+        {"gif_grey_global.bin", 15, 15, 1, 0 | 8, 50},
+        {"gif_rgba_perframe.bin", 47, 9, 5, 2 | 16, 100},
+        {"gif_loop1.bin", 7, 40, 3, 1 | 128, 0},
+        {"webp_rgba.bin", 20, 20, 2, 2 | 64, 70},
+        {"webp_lossless.bin", 9, 12, 3, 1 | 64, 100},
+    };
+    size_t i, j;
+    for (i = 0; i < sizeof v / sizeof v[0]; i++) {
+        uint8_t buf[5 + 6 + 600];
+        size_t n = 0;
+        buf[n++] = (uint8_t)(v[i].w - 1);
+        buf[n++] = (uint8_t)(v[i].h - 1);
+        buf[n++] = (uint8_t)(v[i].n - 1);
+        buf[n++] = v[i].mode;
+        buf[n++] = v[i].q;
+        for (j = 0; j < v[i].n; j++)
+            buf[n++] = (uint8_t)(3 + j * 7);
+        for (j = 0; j < 600; j++)
+            buf[n++] = (uint8_t)((j * 37) ^ (j >> 3) ^ (i * 11));
+        put("encode_gif", v[i].name, buf, n);
+    }
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2 && argc != 3) {
@@ -677,5 +709,6 @@ int main(int argc, char **argv)
     expr_mix_seeds();
     timeline_seeds();
     face_pixel_seeds(argc == 3 ? argv[2] : NULL);
+    encode_seeds();
     return g_fail;
 }
