@@ -1,0 +1,119 @@
+/* `facetoon landmarks` end to end on data/astronaut.png (skipped when the
+ * photo or the built tool is absent): .pts on stdout, JSON file, --box,
+ * --from, --draw, and the errors for a box outside the image and for a
+ * corrupt or truncated model. */
+#define _POSIX_C_SOURCE 200809L
+#include <stdio.h>
+#include <sys/wait.h>
+
+#include "ft_test.h"
+
+#define PHOTO FT_DATA_DIR "/astronaut.png"
+
+static char g_out[1 << 16];
+
+/* Run a shell command, capture stdout+stderr into g_out; exit status. */
+static int run(const char *fmt, ...)
+{
+    char cmd[4096];
+    va_list ap;
+    FILE *p;
+    size_t n;
+    int st;
+    va_start(ap, fmt);
+    vsnprintf(cmd, sizeof cmd, fmt, ap);
+    va_end(ap);
+    strncat(cmd, " 2>&1", sizeof cmd - strlen(cmd) - 1);
+    p = popen(cmd, "r");
+    assert_non_null(p);
+    n = fread(g_out, 1, sizeof g_out - 1, p);
+    g_out[n] = '\0';
+    st = pclose(p);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static void test_stdout_pts(void **state)
+{
+    ft_landmarks lm;
+    (void)state;
+    assert_int_equal(run("'%s' landmarks '%s'", FT_CLI, PHOTO), 0);
+    assert_int_equal(ft_landmarks_parse(g_out, strlen(g_out), 0, &lm, NULL), FT_OK);
+    /* the astronaut's face: inside x 170..280, y 80..190 */
+    assert_int_equal(ft_landmarks_check(&lm, 512, 512, 0), FT_OK);
+    assert_true(lm.pt[30].x > 200 && lm.pt[30].x < 250);
+    assert_true(lm.pt[8].y > 160 && lm.pt[8].y < 200);
+}
+
+static void test_json_box_from_draw(void **state)
+{
+    char json[512], pts[512], png[512];
+    ft_landmarks lm, lm2;
+    ft_rect box;
+    ft_image *im = NULL;
+    (void)state;
+    snprintf(json, sizeof json, "%s/a.json", ft_test_tmpdir());
+    snprintf(pts, sizeof pts, "%s/a.pts", ft_test_tmpdir());
+    snprintf(png, sizeof png, "%s/a.png", ft_test_tmpdir());
+    assert_int_equal(run("'%s' landmarks '%s' -o '%s' --draw '%s'", FT_CLI, PHOTO,
+                         json, png), 0);
+    assert_int_equal(ft_landmarks_load(json, 0, &lm, &box), FT_OK);
+    assert_true(box.w > 40 && box.w < 140);
+    assert_int_equal(ft_image_load(png, NULL, &im), FT_OK);
+    assert_int_equal(im->width, 512);
+    ft_image_destroy(im);
+    /* from an explicit 300-W style box around the same face */
+    assert_int_equal(run("'%s' landmarks '%s' --box 180,80,90,95 -o '%s'", FT_CLI,
+                         PHOTO, pts), 0);
+    assert_int_equal(ft_landmarks_load(pts, 0, &lm2, NULL), FT_OK);
+    assert_true(fabsf(lm2.pt[30].x - lm.pt[30].x) < 10);
+    /* refining the result again changes little */
+    assert_int_equal(run("'%s' landmarks '%s' --from '%s'", FT_CLI, PHOTO, pts), 0);
+    assert_int_equal(ft_landmarks_parse(g_out, strlen(g_out), 0, &lm, NULL), FT_OK);
+    assert_true(fabsf(lm2.pt[36].x - lm.pt[36].x) < 6);
+}
+
+static void test_errors(void **state)
+{
+    char bad[512];
+    uint8_t *m = NULL;
+    size_t len = 0;
+    FILE *f;
+    (void)state;
+    assert_int_equal(run("'%s' landmarks --help", FT_CLI), 0);
+    assert_non_null(strstr(g_out, "Usage: facetoon landmarks"));
+    assert_int_equal(run("'%s' landmarks '%s' --box 600,600,50,50", FT_CLI, PHOTO), 1);
+    assert_non_null(strstr(g_out, "outside"));
+    assert_int_equal(run("'%s' landmarks '%s' --box 1,2", FT_CLI, PHOTO), 2);
+    assert_int_equal(run("'%s' landmarks '%s' -o x.txt", FT_CLI, PHOTO), 2);
+    /* truncated model */
+    assert_int_equal(ft_read_file(FT_SOURCE_DIR "/models/shape68.ftsm", 64 << 20, &m, &len),
+                     FT_OK);
+    snprintf(bad, sizeof bad, "%s/trunc.ftsm", ft_test_tmpdir());
+    f = fopen(bad, "wb");
+    assert_non_null(f);
+    fwrite(m, 1, len / 3, f);
+    fclose(f);
+    assert_int_equal(run("'%s' landmarks '%s' -m '%s'", FT_CLI, PHOTO, bad), 1);
+    assert_non_null(strstr(g_out, "truncated"));
+    /* another version */
+    m[4] = 7;
+    f = fopen(bad, "wb");
+    assert_non_null(f);
+    fwrite(m, 1, len, f);
+    fclose(f);
+    assert_int_equal(run("'%s' landmarks '%s' -m '%s'", FT_CLI, PHOTO, bad), 1);
+    assert_non_null(strstr(g_out, "version 7"));
+    free(m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_stdout_pts),
+        cmocka_unit_test(test_json_box_from_draw),
+        cmocka_unit_test(test_errors),
+    };
+    FT_TEST_REQUIRE_PATH(PHOTO);
+    FT_TEST_REQUIRE_PATH(FT_CLI);
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
