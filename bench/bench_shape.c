@@ -85,10 +85,11 @@ int main(int argc, char **argv)
     ft_shape_model *m;
     ft_detector *det = NULL;
     char detail[256];
-    static run_t runs[4];
-    const char *names[4] = {"300-W box, weights", "300-W box, all weights 1",
+    static run_t runs[5];
+    const char *names[5] = {"300-W box, weights", "300-W box, all weights 1",
                             "facetoon detector, weights",
-                            "facetoon detector, all weights 1"};
+                            "facetoon detector, all weights 1",
+                            "facetoon detector, no eyes"};
     for (i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--data") && i + 1 < argc) dir = argv[++i];
         else if (!strcmp(argv[i], "--model") && i + 1 < argc) model = argv[++i];
@@ -186,7 +187,7 @@ int main(int argc, char **argv)
                     pick = k;
                 }
             }
-            for (wi = 0; wi < 2; wi++) {
+            for (wi = 0; wi < 3; wi++) {
                 ft_fit_opts fo;
                 double best = 1e30;
                 int r;
@@ -195,12 +196,12 @@ int main(int argc, char **argv)
                     continue;
                 }
                 ft_fit_opts_init(&fo);
-                fo.use_weights = wi == 0;
+                fo.use_weights = wi != 1;
                 fo.box_kind = FT_BOX_DETECTOR;
                 for (r = 0; r < repeat; r++) {
                     double t0 = now_ms(), dt;
                     if (ft_shape_fit(m, img, &faces[pick].box,
-                                     faces[pick].has_eyes ? faces[pick].eye : NULL,
+                                     faces[pick].has_eyes && wi != 2 ? faces[pick].eye : NULL,
                                      &fo, &out) != FT_OK)
                         break;
                     dt = now_ms() - t0;
@@ -224,7 +225,7 @@ int main(int argc, char **argv)
                "%d faces from %s\n", info.n_modes, 100 * info.variance_kept,
                info.n_levels, info.n_train, nfaces, dir);
     }
-    for (i = 0; i < (det ? 4 : 2); i++)
+    for (i = 0; i < (det ? 5 : 2); i++)
         report(names[i], &runs[i]);
     ft_detector_destroy(det);
     ft_shape_model_destroy(m);

@@ -15,6 +15,8 @@
 #define FT__FIT_SEARCH_2D 3      /* 2D window radius above level 0 */
 #define FT__FIT_GLOBAL 5         /* global shift search radius, coarsest level */
 #define FT__FIT_GLOBAL_STEP 1    /* ... on a grid of this step (level px) */
+#define FT__FIT_ROLL 0.35        /* roll hypotheses +-20 degrees from a box */
+#define FT__FIT_ROLL_MARGIN 0.05  /* ... kept when this much better */
 #define FT__FIT_BOUND 3.0        /* |b_k| <= 3 sqrt(lambda_k) */
 #define FT__FIT_RIDGE 5e-3       /* prior term of the LS fit of b, level 0 */
 #define FT__FIT_RIDGE_GROWTH 2.0 /* ... times this per coarser level */
@@ -255,23 +257,26 @@ static void ft__suggest(const ft_shape_model *m, const ft__level *L, int l,
  * whole shape that best match the inner points' profile models: each
  * point's cost map over a window, normalised by its own mean so no point
  * dominates, summed (weighted) over the points for every candidate. */
-static void ft__global_search(const ft_shape_model *m, const ft__level *L,
-                              int l, const ft__fitter *F, double *X)
+static double ft__global_search(const ft_shape_model *m, const ft__level *L,
+                                int l, const ft__fitter *F, double *X, int S,
+                                int apply)
 {
     /* shifts -G..G and cost maps -M..M, both on a grid of step S (level
-     * pixels); the local search that follows refines to the pixel */
-    enum { S = FT__FIT_GLOBAL_STEP, G = FT__FIT_GLOBAL, M = FT__FIT_GLOBAL + 4,
-           N = 2 * (M / S) + 1, NG = 2 * (G / S) + 1 };
+     * pixels); the local search that follows refines to the pixel. Returns
+     * the best total (mean normalised cost); moves X when apply. */
+    enum { G = FT__FIT_GLOBAL, M = FT__FIT_GLOBAL + 4, NGMAX = 2 * G + 1 };
+    const int N = 2 * (M / S) + 1, NG = 2 * (G / S) + 1;
     static const double scales[] = {0.88, 0.94, 1.0, 1.06, 1.12};
     enum { NS = sizeof scales / sizeof scales[0] };
     float g[FT__SM_MAX_DESC];
     float *cost;
-    double total[NS][NG][NG], cx = 0, cy = 0, best;
+    double total[NS][NGMAX][NGMAX], cx = 0, cy = 0, best;
+    int npts = 0;
     int i, k, si, a, b, bs = NS / 2, ba = NG / 2, bb = NG / 2,
         u0[FT__SM_NPTS], v0[FT__SM_NPTS];
     cost = ft__alloc_array((size_t)FT__SM_NPTS * N * N, sizeof *cost);
     if (!cost)
-        return; /* keep the start; the local search still runs */
+        return 1e30; /* keep the start; the local search still runs */
     memset(total, 0, sizeof total);
     for (i = 0; i < FT__SM_NPTS; i++) {
         cx += ft__to_level(X[2 * i], l) / FT__SM_NPTS;
@@ -283,6 +288,7 @@ static void ft__global_search(const ft_shape_model *m, const ft__level *L,
         double mean = 0;
         if (!FT__GLOBAL_POINT(m, l, i))
             continue;
+        npts++;
         u0[i] = (int)lround(ft__to_level(X[2 * i], l));
         v0[i] = (int)lround(ft__to_level(X[2 * i + 1], l));
         for (k = 0; k < N * N; k++) {
@@ -323,7 +329,7 @@ static void ft__global_search(const ft_shape_model *m, const ft__level *L,
                     bb = b;
                 }
     ft__free(cost);
-    {
+    if (apply) {
         double cx0 = ft__from_level(cx, l), cy0 = ft__from_level(cy, l);
         double du = (double)((ba - NG / 2) * S) * (1 << l);
         double dv = (double)((bb - NG / 2) * S) * (1 << l);
@@ -332,6 +338,7 @@ static void ft__global_search(const ft_shape_model *m, const ft__level *L,
             X[2 * i + 1] = cy0 + scales[bs] * (X[2 * i + 1] - cy0) + dv;
         }
     }
+    return npts ? best / npts : 1e30;
 }
 
 /* Fit from an initial shape (image coordinates) with the face rotated by
@@ -377,8 +384,37 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
     ft__fit_shape(&F, Y, X);
     if (first_level > m->n_levels - 1)
         first_level = m->n_levels - 1;
-    if (first_level == m->n_levels - 1 && global)
-        ft__global_search(m, &pyr.lv[first_level], first_level, &F, X);
+    if (first_level == m->n_levels - 1 && global) {
+        /* roll hypotheses: the box says nothing about in-plane rotation and
+         * the coarse profiles are upright; keep the crop rotation whose
+         * (cheap, step-2) global search matches best */
+        static const double rolls[] = {-FT__FIT_ROLL, FT__FIT_ROLL};
+        double best = ft__global_search(m, &pyr.lv[first_level], first_level, &F,
+                                        X, 2, 0);
+        size_t k;
+        for (k = 0; k < sizeof rolls / sizeof rolls[0] && FT__FIT_ROLL > 0; k++) {
+            double c = (m->crop_size - 1) * 0.5, v;
+            ft__sim rot = {cos(rolls[k]), sin(rolls[k]), 0, 0}, ta;
+            ft__pyr pa;
+            rot.tx = c - (rot.a * c - rot.b * c);
+            rot.ty = c - (rot.b * c + rot.a * c);
+            ta = ft__sim_compose(&t, &rot);
+            if (ft__pyr_build(m, img, &ta, 0, first_level, first_level, &pa) != FT_OK)
+                continue;
+            v = ft__global_search(m, &pa.lv[first_level], first_level, &F, X, 2, 0);
+            if (v < best * (1 - FT__FIT_ROLL_MARGIN)) {
+                best = v;
+                ft__pyr_free(&pyr);
+                pyr = pa;
+                t = ta;
+                ti = ft__sim_inverse(&t);
+            } else {
+                ft__pyr_free(&pa);
+            }
+        }
+        ft__global_search(m, &pyr.lv[first_level], first_level, &F, X,
+                          FT__FIT_GLOBAL_STEP, 1);
+    }
     for (l = first_level; l >= 0; l--) {
         double ridge = FT__FIT_RIDGE * pow(FT__FIT_RIDGE_GROWTH, l);
         for (it = 0; it < o->max_iters; it++) {
