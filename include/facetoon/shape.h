@@ -9,7 +9,20 @@
  *     ft_shape_fit(m, img, &face_box, NULL, &fo, &lm);
  *     ft_shape_model_destroy(m);
  *
- * A loaded model is immutable and may be shared between threads.
+ * A loaded model is immutable and may be shared between threads: every fit
+ * allocates its own scratch memory (about 2 MB) and keeps no state.
+ *
+ * The fit (DESIGN.md section 1): the face is resampled into an upright,
+ * normalised crop and a 3-level pyramid; from a box, a global search of
+ * scale, shift and roll (+-20 degrees) places the mean shape; then on each
+ * level, coarse to fine, every landmark searches its profile model (1D
+ * gradient profile along the contour normal, 2D orientation-histogram patch
+ * inside the face; Mahalanobis distance), and the model is fitted to the
+ * suggestions by a weighted similarity alignment and a weighted, regularised
+ * least-squares projection onto the PCA shape space with |b_k| <= 3
+ * sqrt(lambda_k). The component weights (eyes > brows > contour > mouth >
+ * nose), scaled by each point's match quality, act in both steps.
+ * Model file format: doc/model-format.md.
  */
 #ifndef FACETOON_SHAPE_H
 #define FACETOON_SHAPE_H
@@ -61,13 +74,18 @@ typedef struct ft_fit_opts {
 void ft_fit_opts_init(ft_fit_opts *o);
 
 /* Fit the model in img starting from a face box (eyes optional, may be
- * NULL: eye[0] image-left, eye[1] image-right). Errors: FT_ERR_RANGE when
- * the box lies outside the image. */
+ * NULL: eye[0] image-left, eye[1] image-right; used for the start when they
+ * agree with the box). opts may be NULL (defaults). The box follows the
+ * convention opts->box_kind says. Errors: FT_ERR_RANGE when the box is
+ * smaller than 4 px, not finite, or less than half inside the image;
+ * FT_ERR_INVALID_ARG for NULL arguments or bad options; FT_ERR_NOMEM. */
 FT_NODISCARD ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
                                     const ft_rect *box, const ft_point *eyes,
                                     const ft_fit_opts *opts, ft_landmarks *out);
 
-/* Refine from given points (for user-corrected landmarks). */
+/* Refine from given points (for user-corrected landmarks): starts one
+ * level above the finest, without the global search. FT_ERR_RANGE when a
+ * point is not finite or lies far outside the image. */
 FT_NODISCARD ft_status ft_shape_fit_from(const ft_shape_model *m,
                                          const ft_image *img,
                                          const ft_landmarks *start,
