@@ -86,6 +86,55 @@ static void test_astronaut_default(void **state)
     ft_detector_destroy(d);
 }
 
+/* The astronaut turned by 25 degrees (clockwise on screen): the plain scan
+ * misses the tilted head, the rotated fallback finds it, at the rotated
+ * face centre, with angle +20; without fallback nothing is reported on it. */
+static void test_astronaut_tilted(void **state)
+{
+    ft_detector *d = NULL;
+    ft_image *img = NULL, *rot = NULL;
+    ft_detect_opts o;
+    ft_face *f = NULL;
+    int n = 0, x, y, k, hit = 0;
+    const double th = 25 * 3.14159265358979 / 180, c = 255.5;
+    const double fx = c + cos(th) * (224 - c) - sin(th) * (122 - c);
+    const double fy = c + sin(th) * (224 - c) + cos(th) * (122 - c);
+    (void)state;
+    assert_int_equal(ft_detector_load(NULL, &d, NULL, 0), FT_OK);
+    assert_int_equal(ft_image_load(ASTRONAUT, NULL, &img), FT_OK);
+    assert_int_equal(ft_image_create(img->width, img->height, 3, &rot), FT_OK);
+    for (y = 0; y < rot->height; y++)
+        for (x = 0; x < rot->width; x++) {
+            double dx = x - c, dy = y - c;
+            int sx = (int)lrint(c + cos(th) * dx + sin(th) * dy);
+            int sy = (int)lrint(c - sin(th) * dx + cos(th) * dy);
+            sx = sx < 0 ? 0 : (sx >= img->width ? img->width - 1 : sx);
+            sy = sy < 0 ? 0 : (sy >= img->height ? img->height - 1 : sy);
+            memcpy(ft_image_px(rot, x, y), ft_image_px(img, sx, sy), 3);
+        }
+    ft_detect_opts_init(&o);
+    assert_int_equal(ft_detect(d, rot, &o, &f, &n), FT_OK);
+    for (k = 0; k < n; k++)
+        if (fabs(f[k].box.x + f[k].box.w / 2 - fx) < 25 &&
+            fabs(f[k].box.y + f[k].box.h / 2 - fy) < 30 && f[k].angle == 20)
+            hit = 1;
+    if (!hit)
+        for (k = 0; k < n; k++)
+            print_message("face %g %g %g %g angle %g (want centre %g %g)\n",
+                          f[k].box.x, f[k].box.y, f[k].box.w, f[k].box.h,
+                          f[k].angle, fx, fy);
+    assert_true(hit);
+    ft_faces_free(f);
+    o.fallback = 0;
+    assert_int_equal(ft_detect(d, rot, &o, &f, &n), FT_OK);
+    for (k = 0; k < n; k++)
+        assert_true(f[k].angle == 0);
+    ft_faces_free(f);
+    ft_image_destroy(rot);
+    ft_image_destroy(img);
+    ft_detector_destroy(d);
+}
+
 /* Every shipped frontal cascade finds the astronaut's face with OpenCV's
  * plain parameters (scale 1.1, minNeighbors 3, min 30 px). */
 static void test_astronaut_each_cascade(void **state)
@@ -186,6 +235,7 @@ int main(void)
         cmocka_unit_test(test_all_face_cascades_load),
         cmocka_unit_test(test_astronaut_default),
         cmocka_unit_test(test_astronaut_each_cascade),
+        cmocka_unit_test(test_astronaut_tilted),
         cmocka_unit_test(test_mutated_cascades),
     };
     FT_TEST_REQUIRE_PATH(FT_DETECT_DEFAULT_CASCADE);

@@ -52,7 +52,7 @@ typedef struct ft_detector ft_detector;
 #define FT_DETECT_DEFAULT_SCALE 1.1f
 #define FT_DETECT_DEFAULT_NEIGHBORS 1
 #define FT_DETECT_DEFAULT_MIN_SIZE 0   /* 0 = automatic, see min_size */
-#define FT_DETECT_AUTO_MIN_FRAC 0.25f  /* automatic search: large faces... */
+#define FT_DETECT_AUTO_MIN_FRAC 0.3f   /* automatic search: large faces... */
 #define FT_DETECT_AUTO_MIN_FRAC2 0.08f /* ...then, if none, down to this */
 #define FT_DETECT_DEFAULT_REL_SUPPORT 0.3f
 #define FT_DETECT_FALLBACK_ANGLE 20
@@ -90,11 +90,12 @@ typedef struct ft_detect_opts {
     int find_eyes;      /* 1: fill ft_face.eye where found (eye cascade in
                          * each upper half of the box; ~80% of frontal
                          * faces get both eyes, error ~0.06 x eye distance) */
-    /* Recovery when the plain scan finds nothing (default 1): scan again on
-     * a copy with replicated borders (faces cut by the frame; boxes may then
-     * extend past the image) and on copies rotated by +-FT_DETECT_FALLBACK_ANGLE
-     * degrees (tilted heads; ft_face.angle says which). 0 = OpenCV's plain
-     * detectMultiScale. */
+    /* Recovery when the plain scan finds nothing (default 1), in this
+     * order until a face is found: copies rotated by +FT_DETECT_FALLBACK_ANGLE
+     * and -FT_DETECT_FALLBACK_ANGLE degrees (tilted heads; ft_face.angle
+     * says which), a copy with replicated borders (faces cut by the frame;
+     * boxes may then extend past the image), then the default detector's
+     * second cascade. 0 = OpenCV's plain detectMultiScale. */
     int fallback;
     /* Drop faces supported by fewer than rel_support x the windows of the
      * best-supported face (default FT_DETECT_DEFAULT_REL_SUPPORT; 0 keeps

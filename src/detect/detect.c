@@ -405,8 +405,8 @@ done:
  * caller's image. */
 static ft_status ft__pass(const ft_detector *d, const ft__cascade *fc,
                           const uint8_t *g, int w, int h,
-                          const ft_detect_opts *o, int side, const ft__xform *t,
-                          ft__facevec *out)
+                          const ft_detect_opts *o, int side,
+                          const ft__xform *t, ft__facevec *out)
 {
     size_t n0 = out->n;
     int big, small, mx;
@@ -416,7 +416,7 @@ static ft_status ft__pass(const ft_detector *d, const ft__cascade *fc,
     big = (int)lrintf(FT_DETECT_AUTO_MIN_FRAC * (float)side);
     small = (int)lrintf(FT_DETECT_AUTO_MIN_FRAC2 * (float)side);
     st = ft__pass1(d, fc, g, w, h, o, big, o->max_size, t, out);
-    if (st != FT_OK || out->n > n0 || big <= fc->win_w)
+    if (st != FT_OK || out->n > n0 || big <= fc->win_w || small >= big)
         return st;
     mx = o->max_size > 0 && o->max_size < big ? o->max_size : big;
     return ft__pass1(d, fc, g, w, h, o, small, mx, t, out);
@@ -466,16 +466,6 @@ static void ft__rotate_gray(const uint8_t *src, int w, int h,
         }
 }
 
-static double ft__iou(const ft_rect *a, const ft_rect *b)
-{
-    double x0 = a->x > b->x ? a->x : b->x, y0 = a->y > b->y ? a->y : b->y;
-    double x1 = a->x + a->w < b->x + b->w ? a->x + a->w : b->x + b->w;
-    double y1 = a->y + a->h < b->y + b->h ? a->y + a->h : b->y + b->h;
-    double in = (x1 > x0 ? x1 - x0 : 0) * (y1 > y0 ? y1 - y0 : 0);
-    double un = (double)a->w * a->h + (double)b->w * b->h - in;
-    return un > 0 ? in / un : 0;
-}
-
 ft_status ft_detect(const ft_detector *d, const ft_image *img,
                     const ft_detect_opts *opts, ft_face **faces, int *n)
 {
@@ -484,7 +474,7 @@ ft_status ft_detect(const ft_detector *d, const ft_image *img,
     ft__xform t;
     uint8_t *gray = NULL, *padded = NULL, *rot = NULL;
     ft_status st = FT_OK;
-    size_t npix, i, j, k;
+    size_t npix;
     int w, h, side;
 
     if (faces)
@@ -521,48 +511,49 @@ ft_status ft_detect(const ft_detector *d, const ft_image *img,
     t.m00 = t.m11 = 1;
     side = w < h ? w : h;
     st = ft__pass(d, &d->face, gray, w, h, &o, side, &t, &fv);
-    if (st == FT_OK && fv.n == 0 && o.fallback && d->second.nstages > 0)
-        st = ft__pass(d, &d->second, gray, w, h, &o, side, &t, &fv);
     if (st == FT_OK && fv.n == 0 && o.fallback) {
-        /* 1: faces cut by the frame; 2: tilted heads (on the padded copy,
-         * whose replicated border also fills the rotated corners) */
+        /* 1: tilted heads (rotated copies, replicated border in the
+         * corners); 2: faces cut by the frame (padded copy) */
         int pad = (int)lrintf(FT_DETECT_FALLBACK_PAD * (float)(w < h ? w : h));
         int pw = w + 2 * pad, ph = h + 2 * pad, sgn;
         if (pw > FT_MAX_DIM || ph > FT_MAX_DIM) {
             st = FT_ERR_TOO_LARGE;
             goto done;
         }
-        padded = ft__pad_gray(gray, w, h, pad);
-        rot = ft__alloc_array((size_t)pw, (size_t)ph);
-        if (!padded || !rot) {
+        rot = ft__alloc_array((size_t)w, (size_t)h);
+        if (!rot) {
             st = FT_ERR_NOMEM;
             goto done;
         }
-        t.pad = pad;
-        st = ft__pass(d, &d->face, padded, pw, ph, &o, side, &t, &fv);
         for (sgn = 1; st == FT_OK && fv.n == 0 && sgn >= -1; sgn -= 2) {
             double a = sgn * (double)FT_DETECT_FALLBACK_ANGLE * 3.14159265358979 / 180;
             t.angle = sgn * FT_DETECT_FALLBACK_ANGLE;
-            t.cx = (pw - 1) * 0.5;
-            t.cy = (ph - 1) * 0.5;
+            t.cx = (w - 1) * 0.5;
+            t.cy = (h - 1) * 0.5;
             t.m00 = cos(a), t.m01 = -sin(a), t.m10 = sin(a), t.m11 = cos(a);
-            ft__rotate_gray(padded, pw, ph, &t, rot);
-            st = ft__pass(d, &d->face, rot, pw, ph, &o, side, &t, &fv);
+            ft__rotate_gray(gray, w, h, &t, rot);
+            st = ft__pass(d, &d->face, rot, w, h, &o, side, &t, &fv);
         }
+        if (st == FT_OK && fv.n == 0) {
+            memset(&t, 0, sizeof t);
+            t.m00 = t.m11 = 1;
+            t.pad = pad;
+            padded = ft__pad_gray(gray, w, h, pad);
+            if (!padded) {
+                st = FT_ERR_NOMEM;
+                goto done;
+            }
+            st = ft__pass(d, &d->face, padded, pw, ph, &o, side, &t, &fv);
+        }
+    }
+    if (st == FT_OK && fv.n == 0 && o.fallback && d->second.nstages > 0) {
+        memset(&t, 0, sizeof t);
+        t.m00 = t.m11 = 1;
+        st = ft__pass(d, &d->second, gray, w, h, &o, side, &t, &fv);
     }
     if (st != FT_OK || fv.n == 0)
         goto done;
     qsort(fv.v, fv.n, sizeof *fv.v, ft__cmp_face);
-    /* the fallback passes may see one face twice: keep the larger box */
-    for (i = 0, k = 0; i < fv.n; i++) {
-        for (j = 0; j < k; j++)
-            if (fv.v[j].angle != fv.v[i].angle &&
-                ft__iou(&fv.v[j].box, &fv.v[i].box) > 0.3)
-                break;
-        if (j == k)
-            fv.v[k++] = fv.v[i];
-    }
-    fv.n = k;
     if (fv.n > (size_t)INT32_MAX) {
         st = FT_ERR_TOO_LARGE;
         goto done;
