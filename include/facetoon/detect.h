@@ -24,7 +24,7 @@
  * Cascades: OpenCV's "new" XML format (opencv_traincascade, opencv-data):
  * BOOST stages of stumps or small trees over Haar (<= 3 rects, optionally
  * tilted) or LBP (maxCatCount 256) features. The pre-2.4 format is refused
- * with FT_ERR_UNSUPPORTED. Loader limits: 64 MB of XML, windows <= 512 px,
+ * with FT_ERR_UNSUPPORTED. Loader limits: 64 MB of XML, windows <= 256 px,
  * 4096 stages, 10^6 weak classifiers and features, 1024 nodes per tree.
  *
  * Threads: a loaded detector is immutable; one may be used from several

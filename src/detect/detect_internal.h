@@ -16,7 +16,7 @@ enum { FT__FEAT_HAAR = 1, FT__FEAT_LBP = 2 };
 
 /* Loader limits (a real cascade is far below all of them). */
 #define FT__CASCADE_MAX_BYTES ((size_t)64 << 20)
-#define FT__CASCADE_MAX_WIN 512
+#define FT__CASCADE_MAX_WIN 256 /* window sq-sums then fit uint32 exactly */
 #define FT__CASCADE_MAX_STAGES 4096
 #define FT__CASCADE_MAX_WEAKS 1000000
 #define FT__CASCADE_MAX_TREE_NODES 1024

@@ -8,7 +8,8 @@
  * deviation times the area of its inner rect (1,1,W-2,H-2); windows whose
  * standard deviation is below 10 grey levels are rejected outright, as in
  * OpenCV's HaarEvaluator::setWindow. All sums are uint32 modular arithmetic:
- * the difference of four entries is exact for any window of <= 2^24 pixels.
+ * the difference of four entries is exact for a window of <= 256 x 256
+ * pixels (squared sums < 2^32), the loader's limit.
  */
 #include <math.h>
 #include <string.h>
