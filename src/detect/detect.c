@@ -516,10 +516,6 @@ ft_status ft_detect(const ft_detector *d, const ft_image *img,
          * corners); 2: faces cut by the frame (padded copy) */
         int pad = (int)lrintf(FT_DETECT_FALLBACK_PAD * (float)(w < h ? w : h));
         int pw = w + 2 * pad, ph = h + 2 * pad, sgn;
-        if (pw > FT_MAX_DIM || ph > FT_MAX_DIM) {
-            st = FT_ERR_TOO_LARGE;
-            goto done;
-        }
         rot = ft__alloc_array((size_t)w, (size_t)h);
         if (!rot) {
             st = FT_ERR_NOMEM;
@@ -534,7 +530,7 @@ ft_status ft_detect(const ft_detector *d, const ft_image *img,
             ft__rotate_gray(gray, w, h, &t, rot);
             st = ft__pass(d, &d->face, rot, w, h, &o, side, &t, &fv);
         }
-        if (st == FT_OK && fv.n == 0) {
+        if (st == FT_OK && fv.n == 0 && pw <= FT_MAX_DIM && ph <= FT_MAX_DIM) {
             memset(&t, 0, sizeof t);
             t.m00 = t.m11 = 1;
             t.pad = pad;
