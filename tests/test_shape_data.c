@@ -128,6 +128,33 @@ static void test_astronaut(void **state)
     assert_true(lm.pt[36].y > 85 && lm.pt[36].y < 115);
     assert_true(lm.pt[62].y > 130 && lm.pt[62].y < 160);
     assert_true(lm.pt[30].x > 205 && lm.pt[30].x < 245);
+    /* the same photo 5x larger (pixel replication): the crop is then a 5x
+     * reduction, box-averaged first; the points scale with the photo */
+    {
+        ft_image *big = NULL;
+        ft_rect bb = faces[0].box;
+        ft_landmarks lb;
+        double d = 0;
+        int x, y, i;
+        assert_int_equal(ft_image_create(img->width * 5, img->height * 5, img->channels,
+                                         &big), FT_OK);
+        for (y = 0; y < big->height; y++)
+            for (x = 0; x < big->width; x++)
+                memcpy(ft_image_px(big, x, y), ft_image_px(img, x / 5, y / 5),
+                       (size_t)img->channels);
+        /* same box, scaled (pixel centres: x' = 5 x + 2) */
+        bb.x = bb.x * 5 + 2;
+        bb.y = bb.y * 5 + 2;
+        bb.w *= 5;
+        bb.h *= 5;
+        assert_int_equal(ft_shape_fit(g_m, big, &bb, NULL, NULL, &lb), FT_OK);
+        assert_int_equal(ft_shape_fit(g_m, img, &faces[0].box, NULL, NULL, &lm), FT_OK);
+        for (i = 0; i < FT_NLANDMARKS; i++)
+            d += hypot((lb.pt[i].x - 2) / 5 - lm.pt[i].x, (lb.pt[i].y - 2) / 5 - lm.pt[i].y);
+        printf("astronaut x5: mean distance to the 1x fit %.2f px (1x scale)\n", d / 68);
+        assert_true(d / 68 < 0.05 * io);
+        ft_image_destroy(big);
+    }
     ft_faces_free(faces);
     ft_detector_destroy(det);
     ft_image_destroy(img);

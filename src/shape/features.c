@@ -154,23 +154,94 @@ static float ft__grey_at(const ft_image *img, int x, int y)
     return 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
 }
 
-static float ft__bilinear_img(const ft_image *img, double x, double y)
+ft_status ft__src_build(const ft_image *img, const ft__sim *t, int crop_size,
+                        ft__src *s)
 {
-    int x0, y0;
+    double sc = hypot(t->a, t->b), xs[4], ys[4], x0, y0, x1, y1, mx, my;
+    int k, u, v, f;
+    memset(s, 0, sizeof *s);
+    f = sc >= 2 ? (int)floor(sc) : 1;
+    if (f > 64)
+        f = 64;
+    for (k = 0; k < 4; k++)
+        ft__sim_apply(t, (k & 1) ? crop_size - 1 : 0, (k & 2) ? crop_size - 1 : 0,
+                      &xs[k], &ys[k]);
+    x0 = x1 = xs[0];
+    y0 = y1 = ys[0];
+    for (k = 1; k < 4; k++) {
+        x0 = xs[k] < x0 ? xs[k] : x0;
+        x1 = xs[k] > x1 ? xs[k] : x1;
+        y0 = ys[k] < y0 ? ys[k] : y0;
+        y1 = ys[k] > y1 ? ys[k] : y1;
+    }
+    mx = 0.5 * (x1 - x0) + 2 * f;
+    my = 0.5 * (y1 - y0) + 2 * f;
+    x0 = floor(x0 - mx);
+    y0 = floor(y0 - my);
+    x1 = ceil(x1 + mx);
+    y1 = ceil(y1 + my);
+    if (x0 < 0) x0 = 0;
+    if (y0 < 0) y0 = 0;
+    if (x1 > img->width - 1) x1 = img->width - 1;
+    if (y1 > img->height - 1) y1 = img->height - 1;
+    if (x1 < x0) { x0 = x1 = (x0 < img->width - 1 ? x0 : img->width - 1); }
+    if (y1 < y0) { y0 = y1 = (y0 < img->height - 1 ? y0 : img->height - 1); }
+    s->f = f;
+    s->x0 = x0;
+    s->y0 = y0;
+    s->w = (int)((x1 - x0 + 1) / f);
+    s->h = (int)((y1 - y0 + 1) / f);
+    if (s->w < 1) s->w = 1;
+    if (s->h < 1) s->h = 1;
+    s->px = ft__alloc_array((size_t)s->w * (size_t)s->h, sizeof(float));
+    if (!s->px)
+        return FT_ERR_NOMEM;
+    for (v = 0; v < s->h; v++)
+        for (u = 0; u < s->w; u++) {
+            int bx = (int)x0 + u * f, by = (int)y0 + v * f, i, j;
+            float acc = 0;
+            if (f == 1) {
+                s->px[v * s->w + u] = ft__grey_at(img, bx, by);
+                continue;
+            }
+            for (j = 0; j < f; j++)
+                for (i = 0; i < f; i++)
+                    acc += ft__grey_at(img, bx + i, by + j);
+            s->px[v * s->w + u] = acc / (float)(f * f);
+        }
+    return FT_OK;
+}
+
+void ft__src_free(ft__src *s)
+{
+    if (s) {
+        ft__free(s->px);
+        s->px = NULL;
+    }
+}
+
+static float ft__bilinear_src(const ft__src *s, double x, double y)
+{
+    int x0, y0, x1, y1;
     double fx, fy;
-    float a, b, c, d;
+    const float *im = s->px;
+    /* image -> source coordinates */
+    x = (x - s->x0 - 0.5 * (s->f - 1)) / s->f;
+    y = (y - s->y0 - 0.5 * (s->f - 1)) / s->f;
     if (!(x > -1e6 && x < 1e6 && y > -1e6 && y < 1e6))
         return 0;
     x0 = (int)floor(x);
     y0 = (int)floor(y);
     fx = x - x0;
     fy = y - y0;
-    a = ft__grey_at(img, x0, y0);
-    b = ft__grey_at(img, x0 + 1, y0);
-    c = ft__grey_at(img, x0, y0 + 1);
-    d = ft__grey_at(img, x0 + 1, y0 + 1);
-    return (float)((a * (1 - fx) + b * fx) * (1 - fy) +
-                   (c * (1 - fx) + d * fx) * fy);
+    if (x0 < 0) { x0 = 0; fx = 0; }
+    if (y0 < 0) { y0 = 0; fy = 0; }
+    if (x0 >= s->w - 1) { x0 = s->w - 1; fx = 0; }
+    if (y0 >= s->h - 1) { y0 = s->h - 1; fy = 0; }
+    x1 = x0 + 1 < s->w ? x0 + 1 : x0;
+    y1 = y0 + 1 < s->h ? y0 + 1 : y0;
+    return (float)((im[y0 * s->w + x0] * (1 - fx) + im[y0 * s->w + x1] * fx) * (1 - fy) +
+                   (im[y1 * s->w + x0] * (1 - fx) + im[y1 * s->w + x1] * fx) * fy);
 }
 
 /* atan2 in [-pi, pi], max error ~0.005 rad: plenty for 8 soft bins. */
@@ -285,7 +356,7 @@ static void ft__level_derive(const ft_shape_model *m, ft__level *L,
     }
 }
 
-ft_status ft__pyr_build(const ft_shape_model *m, const ft_image *img,
+ft_status ft__pyr_build(const ft_shape_model *m, const ft__src *src,
                         const ft__sim *t, int flip, int lo, int hi, ft__pyr *p)
 {
     int n = m->n_levels, C = m->crop_size, l, x, y;
@@ -320,7 +391,7 @@ ft_status ft__pyr_build(const ft_shape_model *m, const ft_image *img,
             double sx, sy;
             int cx = flip ? C - 1 - x : x;
             ft__sim_apply(t, (double)cx, (double)y, &sx, &sy);
-            raw[y * C + x] = ft__bilinear_img(img, sx, sy);
+            raw[y * C + x] = ft__bilinear_src(src, sx, sy);
         }
     for (l = 0; l < n; l++) {
         ft__level *L = &p->lv[l];

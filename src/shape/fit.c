@@ -16,6 +16,7 @@
 #define FT__FIT_GLOBAL 5         /* global shift search radius, coarsest level */
 #define FT__FIT_GLOBAL_STEP 1    /* ... on a grid of this step (level px) */
 #define FT__FIT_ROLL 0.35        /* roll hypotheses +-20 degrees from a box */
+#define FT__FIT_ROLL_EVERY 2      /* ... judged on every 2nd point */
 #define FT__FIT_ROLL_MARGIN 0.05  /* ... kept when this much better */
 #define FT__FIT_BOUND 3.0        /* |b_k| <= 3 sqrt(lambda_k) */
 #define FT__FIT_RIDGE 5e-3       /* prior term of the LS fit of b, level 0 */
@@ -249,9 +250,10 @@ static void ft__suggest(const ft_shape_model *m, const ft__level *L, int l,
     }
 }
 
-/* The global search uses every 2D-profiled point (every other one costs
- * 20% less time but 0.0017 more NME on 300-W val). */
-#define FT__GLOBAL_POINT(m, l, i) (!ft__is_1d(m, l, i))
+/* The final global search uses every 2D-profiled point (every other one
+ * costs 20% less time but 0.0017 more NME on 300-W val); comparing roll
+ * hypotheses, every other point is enough (same NME, measured). */
+#define FT__GLOBAL_POINT(m, l, i) (!ft__is_1d(m, l, i) && (i) % every == 0)
 
 /* Global search at the coarsest level for the scale and shift of the
  * whole shape that best match the inner points' profile models: each
@@ -259,7 +261,7 @@ static void ft__suggest(const ft_shape_model *m, const ft__level *L, int l,
  * dominates, summed (weighted) over the points for every candidate. */
 static double ft__global_search(const ft_shape_model *m, const ft__level *L,
                                 int l, const ft__fitter *F, double *X, int S,
-                                int apply)
+                                int every, int apply)
 {
     /* shifts -G..G and cost maps -M..M, both on a grid of step S (level
      * pixels); the local search that follows refines to the pixel. Returns
@@ -350,6 +352,7 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
 {
     ft__fitter F;
     ft__pyr pyr;
+    ft__src src;
     ft__sim t, ti;
     double s[FT__SM_DIM], X[FT__SM_DIM], Y[FT__SM_DIM], cx, cy, r;
     int i, l, it;
@@ -373,8 +376,12 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
     st = ft__fitter_init(&F, m, o);
     if (st != FT_OK)
         return st;
-    st = ft__pyr_build(m, img, &t, 0, 0, first_level, &pyr);
+    /* one grey source for every crop of this fit */
+    st = ft__src_build(img, &t, m->crop_size, &src);
+    if (st == FT_OK)
+        st = ft__pyr_build(m, &src, &t, 0, 0, first_level, &pyr);
     if (st != FT_OK) {
+        ft__src_free(&src);
         ft__fitter_free(&F);
         return st;
     }
@@ -390,7 +397,7 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
          * (cheap, step-2) global search matches best */
         static const double rolls[] = {-FT__FIT_ROLL, FT__FIT_ROLL};
         double best = ft__global_search(m, &pyr.lv[first_level], first_level, &F,
-                                        X, 2, 0);
+                                        X, 2, FT__FIT_ROLL_EVERY, 0);
         size_t k;
         for (k = 0; k < sizeof rolls / sizeof rolls[0] && FT__FIT_ROLL > 0; k++) {
             double c = (m->crop_size - 1) * 0.5, v;
@@ -399,9 +406,10 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
             rot.tx = c - (rot.a * c - rot.b * c);
             rot.ty = c - (rot.b * c + rot.a * c);
             ta = ft__sim_compose(&t, &rot);
-            if (ft__pyr_build(m, img, &ta, 0, first_level, first_level, &pa) != FT_OK)
+            if (ft__pyr_build(m, &src, &ta, 0, first_level, first_level, &pa) != FT_OK)
                 continue;
-            v = ft__global_search(m, &pa.lv[first_level], first_level, &F, X, 2, 0);
+            v = ft__global_search(m, &pa.lv[first_level], first_level, &F, X, 2,
+                                  FT__FIT_ROLL_EVERY, 0);
             if (v < best * (1 - FT__FIT_ROLL_MARGIN)) {
                 best = v;
                 ft__pyr_free(&pyr);
@@ -413,7 +421,7 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
             }
         }
         ft__global_search(m, &pyr.lv[first_level], first_level, &F, X,
-                          FT__FIT_GLOBAL_STEP, 1);
+                          FT__FIT_GLOBAL_STEP, 1, 1);
     }
     for (l = first_level; l >= 0; l--) {
         double ridge = FT__FIT_RIDGE * pow(FT__FIT_RIDGE_GROWTH, l);
@@ -448,8 +456,9 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
             t = ft__crop_for_shape(m, Xi);
             ti = ft__sim_inverse(&t);
             ft__pyr_free(&pyr);
-            st = ft__pyr_build(m, img, &t, 0, 0, l - 1, &pyr);
+            st = ft__pyr_build(m, &src, &t, 0, 0, l - 1, &pyr);
             if (st != FT_OK) {
+                ft__src_free(&src);
                 ft__fitter_free(&F);
                 return st;
             }
@@ -464,6 +473,7 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
         out->pt[i].y = (float)y;
     }
     ft__pyr_free(&pyr);
+    ft__src_free(&src);
     ft__fitter_free(&F);
     return st;
 }

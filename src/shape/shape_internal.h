@@ -104,11 +104,28 @@ typedef struct ft__pyr {
     float *block;
 } ft__pyr;
 
-/* Sample img into a crop_size square grey crop through crop->image
+/* Grey source for the crops: the region of an image around a crop,
+ * converted to float luma and, when the crop shrinks the image by 2x or
+ * more, box-averaged by an integer factor first (no aliasing from photos
+ * far larger than the crop). Source pixel (u, v) is centred on image point
+ * (x0 + u f + (f - 1) / 2, y0 + v f + (f - 1) / 2). */
+typedef struct ft__src {
+    int w, h, f;
+    double x0, y0;
+    float *px;
+} ft__src;
+
+/* Build the source for crops near crop->image transform t (the region
+ * holds the crop with a margin of half its size each side). */
+ft_status ft__src_build(const ft_image *img, const ft__sim *t, int crop_size,
+                        ft__src *s);
+void ft__src_free(ft__src *s);
+
+/* Sample src into a crop_size square grey crop through crop->image
  * transform t (bilinear, edge clamped), mirrored horizontally when flip,
  * and build the pyramid; only levels lo..hi get their derived images
  * (blur, gradients, cell histograms). Returns FT_ERR_NOMEM on failure. */
-ft_status ft__pyr_build(const ft_shape_model *m, const ft_image *img,
+ft_status ft__pyr_build(const ft_shape_model *m, const ft__src *src,
                         const ft__sim *t, int flip, int lo, int hi, ft__pyr *p);
 void ft__pyr_free(ft__pyr *p);
 

@@ -603,6 +603,7 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
             ft__sim ti = ft__sim_inverse(&t);
             double cs[FT__SM_DIM];
             ft__pyr pyr;
+            ft__src src;
             for (i = 0; i < FT__SM_NPTS; i++) {
                 int j = flip ? ft_shape_mirror_index(i) : i;
                 double x, y;
@@ -611,7 +612,9 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
                 cs[2 * i] = flip ? (m->crop_size - 1) - x : x;
                 cs[2 * i + 1] = y;
             }
-            if (ft__pyr_build(m, img, &t, flip, 0, m->n_levels - 1, &pyr) != FT_OK) {
+            if (ft__src_build(img, &t, m->crop_size, &src) != FT_OK ||
+                ft__pyr_build(m, &src, &t, flip, 0, m->n_levels - 1, &pyr) != FT_OK) {
+                ft__src_free(&src);
                 ft_image_destroy(img);
                 st = FT_ERR_NOMEM;
                 goto fail;
@@ -639,6 +642,7 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
                 }
             }
             ft__pyr_free(&pyr);
+            ft__src_free(&src);
         }
         ft_image_destroy(img);
     }
