@@ -20,7 +20,8 @@ include(GNUInstallDirs)
 find_package(PkgConfig)
 find_package(Threads REQUIRED)
 
-add_compile_options(-Wall -Wextra -Wshadow -Wstrict-prototypes -Wno-unused-parameter)
+add_compile_options(-Wall -Wextra -Wshadow -Wno-unused-parameter
+                    $<$<COMPILE_LANGUAGE:C>:-Wstrict-prototypes>)
 if(FT_WERROR)
   add_compile_options(-Werror)
 endif()
