@@ -266,8 +266,9 @@ static double ft__global_search(const ft_shape_model *m, const ft__level *L,
     /* shifts -G..G and cost maps -M..M, both on a grid of step S (level
      * pixels); the local search that follows refines to the pixel. Returns
      * the best total (mean normalised cost); moves X when apply. */
-    enum { G = FT__FIT_GLOBAL, M = FT__FIT_GLOBAL + 4, NGMAX = 2 * G + 1 };
-    const int N = 2 * (M / S) + 1, NG = 2 * (G / S) + 1;
+    enum { G = FT__FIT_GLOBAL, NGMAX = 2 * G + 1 };
+    /* margin 3 (level px) for the scale hypotheses' displacement */
+    const int M = G + 2 + S, N = 2 * (M / S) + 1, NG = 2 * (G / S) + 1;
     static const double scales[] = {0.88, 0.94, 1.0, 1.06, 1.12};
     enum { NS = sizeof scales / sizeof scales[0] };
     float g[FT__SM_MAX_DESC];
