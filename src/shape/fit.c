@@ -22,7 +22,7 @@
 #define FT__FIT_RIDGE 5e-3       /* prior term of the LS fit of b, level 0 */
 #define FT__FIT_RIDGE_GROWTH 2.0 /* ... times this per coarser level */
 #define FT__FIT_QUALITY 2.0      /* weight / (1 + a * excess match cost) */
-#define FT__FIT_CONVERGED 0.2    /* mean move (level px) that ends a level */
+#define FT__FIT_CONVERGED 0.1    /* mean move (level px) that ends a level */
 
 void ft_fit_opts_init(ft_fit_opts *o)
 {
@@ -33,7 +33,7 @@ void ft_fit_opts_init(ft_fit_opts *o)
     o->use_weights = 1;
     for (i = 0; i < 5; i++)
         o->weights[i] = ft__default_weights[i];
-    o->max_iters = 4;
+    o->max_iters = 6;
     o->box_kind = FT_BOX_DETECTOR;
 }
 
