@@ -28,35 +28,24 @@
 
 /* ---- the interposer ------------------------------------------------------ */
 
-/* The allocator underneath: the sanitizer runtime's when there is one,
- * glibc's otherwise (both export these names, so no dlsym is needed, which
- * would itself allocate during the sanitizer's start-up). */
-#if defined(__SANITIZE_ADDRESS__)
-#define FT_UNDER_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define FT_UNDER_ASAN 1
-#endif
-#endif
-#ifdef FT_UNDER_ASAN
-void *__interceptor_malloc(size_t);
-void *__interceptor_calloc(size_t, size_t);
-void *__interceptor_realloc(void *, size_t);
-void __interceptor_free(void *);
-#define real_malloc __interceptor_malloc
-#define real_calloc __interceptor_calloc
-#define real_realloc __interceptor_realloc
-#define real_free __interceptor_free
-#else
+/* The allocator underneath: the sanitizer runtime's when the program has
+ * one, glibc's otherwise. Both export these names, so no dlsym is needed
+ * (it would allocate during the sanitizer's start-up). The choice is made
+ * at run time: with -DFT_FUZZ=ON only the library is compiled with
+ * -fsanitize, this file is not, yet the runtime is linked in. */
+void *__interceptor_malloc(size_t) __attribute__((weak));
+void *__interceptor_calloc(size_t, size_t) __attribute__((weak));
+void *__interceptor_realloc(void *, size_t) __attribute__((weak));
+void __interceptor_free(void *) __attribute__((weak));
 void *__libc_malloc(size_t);
 void *__libc_calloc(size_t, size_t);
 void *__libc_realloc(void *, size_t);
 void __libc_free(void *);
-#define real_malloc __libc_malloc
-#define real_calloc __libc_calloc
-#define real_realloc __libc_realloc
-#define real_free __libc_free
-#endif
+
+#define real_malloc (__interceptor_malloc ? __interceptor_malloc : __libc_malloc)
+#define real_calloc (__interceptor_calloc ? __interceptor_calloc : __libc_calloc)
+#define real_realloc (__interceptor_realloc ? __interceptor_realloc : __libc_realloc)
+#define real_free (__interceptor_free ? __interceptor_free : __libc_free)
 
 /* The interposer runs before the sanitizer has mapped its shadow memory
  * (its start-up frees memory), so it must not be instrumented. */
@@ -263,17 +252,20 @@ static uint64_t digest(const void *p, size_t n, uint64_t h)
 /* libxml2 2.9.14 (Debian 12) itself leaks buffers on some of its own
  * allocation failures (xmlBufCreateSize inside xmlCtxtReadMemory). Leaks
  * whose every block comes from inside libxml2 are counted and shown, not
- * failed; a block allocated by facetoon still fails the test, and so does
- * any leak of a successful load. */
+ * failed (and freed here, so LeakSanitizer's exit report stays clean); a
+ * block allocated by facetoon still fails the test, and so does any leak
+ * of a successful load. */
 #define KNOWN_LIBXML2_OOM_LEAK 2
 
-/* The same libxml2 leaks, for LeakSanitizer at exit (-DFT_SANITIZE=ON):
- * only this test binary carries this suppression, and only for that
- * allocation site. */
-const char *__lsan_default_suppressions(void);
-const char *__lsan_default_suppressions(void)
+/* Free the blocks of a known library leak (unreachable: LeakSanitizer
+ * agrees) so that the sanitizer's exit report stays about facetoon. */
+static void release_live(void)
 {
-    return "leak:xmlBufCreateSize\n";
+    size_t i;
+    for (i = 0; i < LIVE_CAP; i++)
+        if (live[i] && live[i] != TOMB)
+            real_free(live[i]);
+    live_reset();
 }
 
 static long run_all_failures(const char *what, loader_fn fn, const void *ctx,
@@ -296,6 +288,11 @@ static long run_all_failures(const char *what, loader_fn fn, const void *ctx,
         arm(k);
         st = fn(ctx, &sig);
         disarm();
+        if (live_count != 0 && (flags & KNOWN_LIBXML2_OOM_LEAK) &&
+            live_all_from("libxml2")) {
+            release_live();
+            libleaks++;
+        }
         if (live_count != 0) {
             /* One-time caches (gettext's catalogue state, which libexif's
              * error messages initialise) look like leaks on first use:
@@ -307,8 +304,8 @@ static long run_all_failures(const char *what, loader_fn fn, const void *ctx,
         }
         if (live_count != 0 && (flags & KNOWN_LIBXML2_OOM_LEAK) &&
             live_all_from("libxml2")) {
+            release_live();
             libleaks++;
-            live_reset();
         }
         if (live_count != 0)
             live_print();
