@@ -11,7 +11,7 @@
 #include "facetoon/landmarks.h"
 #include "shape_internal.h"
 
-#define FT__FIT_SEARCH_1D 3      /* normal offsets searched, level pixels */
+#define FT__FIT_SEARCH_1D 1      /* normal offsets searched, level pixels */
 #define FT__FIT_SEARCH_2D 3      /* 2D window radius above level 0 */
 #define FT__FIT_GLOBAL 5         /* global shift search radius, coarsest level */
 #define FT__FIT_GLOBAL_STEP 1    /* ... on a grid of this step (level px) */
@@ -20,7 +20,7 @@
 #define FT__FIT_ROLL_MARGIN 0.05  /* ... kept when this much better */
 #define FT__FIT_BOUND 3.0        /* |b_k| <= 3 sqrt(lambda_k) */
 #define FT__FIT_RIDGE 5e-3       /* prior term of the LS fit of b, level 0 */
-#define FT__FIT_RIDGE_GROWTH 2.0 /* ... times this per coarser level */
+#define FT__FIT_RIDGE_GROWTH 3.0 /* ... times this per coarser level */
 #define FT__FIT_QUALITY 2.0      /* weight / (1 + a * excess match cost) */
 #define FT__FIT_CONVERGED 0.1    /* mean move (level px) that ends a level */
 
