@@ -1,6 +1,7 @@
 /* Fuzz target: face detection on arbitrary pixels (ft_detect with the
  * default cascade, loaded once). Input: byte 0-1 width and height (1..128),
- * byte 2 channels (1, 3, 4) and option bits, byte 3 min_size, then the
+ * byte 2 channels (1, 3, 4) and option bits (0x80: no fallback passes,
+ * which are ~10x the cost of the main scan), byte 3 min_size, then the
  * pixels (repeated to fill the image). Boxes must be finite, positive, sorted
  * largest first, and lie around the image; eye points finite. Skipped
  * (returns at once) when the default cascade is not installed. */
@@ -46,6 +47,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (data[2] & 0x10)
         o.min_size = 1 + data[3] % 64;
     o.find_eyes = (data[2] & 0x20) != 0;
+    if (data[2] & 0x80)
+        o.fallback = 0;
     if (data[2] & 0x40)
         o.scale_factor = 1.01f + (float)(data[3] % 100) / 100.0f;
     st = ft_detect(det, im, &o, &faces, &n);
