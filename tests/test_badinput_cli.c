@@ -450,8 +450,18 @@ static void test_several_faces(void **state)
     ft_point m;
     int n;
     (void)state;
-    /* the portrait at full size on the right, at 92 % on the left */
-    small = resize(a, a->width * 92 / 100, a->height * 92 / 100);
+    /* Two heads, the one on the right 1/0.85 times larger. Both faces fill
+     * over 30 % of the canvas height: the detector's default search does
+     * not report faces under that next to a larger one (by design, so that
+     * small background faces stay out; FUZZING.md finding 10). */
+    {
+        ft_image v = ft_image_view(a, 38, 32, 180, 180), *head = NULL;
+        assert_int_equal(ft_image_create(180, 180, 3, &head), FT_OK);
+        assert_int_equal(ft_image_copy_pixels(&v, head), FT_OK);
+        ft_image_destroy(a);
+        a = head;
+    }
+    small = resize(a, a->width * 85 / 100, a->height * 85 / 100);
     assert_int_equal(ft_image_create(a->width + small->width + 40, a->height,
                                      3, &canvas), FT_OK);
     fill(canvas, 90);
