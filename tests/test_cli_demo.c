@@ -94,10 +94,11 @@ static void test_batch(void **state)
     fclose(f);
     snprintf(args, sizeof args,
              "animate %s/astronaut.png %s %s/astronaut.png -o %s/ --format webp "
-             "--duration 0.4 --fps 5 --size 96 --style photo",
+             "--duration 0.4 --fps 5 --size 96 --style photo -q",
              FT_DATA_DIR, bad, FT_DATA_DIR, dir);
     assert_int_equal(run(args, err, sizeof err), 1);
-    /* one line for the bad photo, one summary line */
+    /* one line for the bad photo, one summary line (-q silences the
+     * progress lines, never the summary of a failure) */
     assert_int_equal(lines(err), 2);
     assert_non_null(strstr(err, "broken.png"));
     assert_non_null(strstr(err, "2 of 3 photos done, 1 failed"));
