@@ -183,7 +183,8 @@ static void ft__suggest(const ft_shape_model *m, const ft__level *L, int l,
         if (ft__is_1d(m, l, i)) {
             float strip[96], dist[2 * FT__FIT_SEARCH_1D + 1];
             double nx, ny, off;
-            int len = 2 * (m->prof_half + FT__FIT_SEARCH_1D + 1) + 1, o, best = 0;
+            int len = 2 * (m->prof_half + FT__FIT_SEARCH_1D + 1) + 1, o,
+                best = -FT__FIT_SEARCH_1D;
             ft__contour_normal(ls, i, &nx, &ny);
             ft__strip_sample(L, ls[2 * i], ls[2 * i + 1], nx, ny, len, strip);
             for (o = -FT__FIT_SEARCH_1D; o <= FT__FIT_SEARCH_1D; o++) {
