@@ -48,6 +48,22 @@ static void test_json_roundtrip(void **state)
     free(txt);
 }
 
+static void test_extreme_box_roundtrip(void **state)
+{
+    /* Points at the accepted extremes: the bounding box written for them
+     * (2e6 wide) must be read back (FUZZING.md finding 1). */
+    ft_landmarks a = sample_points(), b;
+    ft_rect box;
+    char *txt = NULL;
+    (void)state;
+    a.pt[0].x = -1e6f;
+    a.pt[1].x = 1e6f;
+    assert_int_equal(ft_landmarks_format_json(&a, NULL, 1, &txt), FT_OK);
+    assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 0, &b, &box), FT_OK);
+    assert_float_equal(box.w, 2e6f, 1.0f);
+    free(txt);
+}
+
 static void test_bad_landmarks(void **state)
 {
     ft_landmarks a = sample_points(), b;
@@ -82,6 +98,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_pts_roundtrip),
         cmocka_unit_test(test_json_roundtrip),
+        cmocka_unit_test(test_extreme_box_roundtrip),
         cmocka_unit_test(test_bad_landmarks),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

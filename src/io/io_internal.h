@@ -10,7 +10,7 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
                           int apply_orientation, ft_image **out);
 
 /* EXIF orientation (1..8) from the payload of an APP1 "Exif" marker; 1 when
- * absent or unreadable. */
+ * absent or unreadable, -1 when an allocation failed. */
 int ft__exif_orientation(const uint8_t *app1, size_t len);
 
 /* New image: src transformed by EXIF orientation 1..8. */

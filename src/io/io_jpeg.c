@@ -8,6 +8,7 @@
 #include <jpeglib.h>
 #include <jerror.h>
 #include <libexif/exif-data.h>
+#include <libexif/exif-mem.h>
 
 #include "../core/ft_internal.h"
 #include "io_internal.h"
@@ -45,17 +46,50 @@ static void ft__jpeg_output_message(j_common_ptr cinfo)
     (void)cinfo;
 }
 
+/* libexif drops entries silently when an allocation fails; its allocator
+ * hooks take no context, so a failure is noted in a per-thread flag that
+ * ft__exif_orientation resets and reads around each parse. */
+static _Thread_local int ft__exif_oom;
+
+static void *ft__exif_alloc(ExifLong n)
+{
+    void *p = calloc(n ? n : 1, 1);
+    if (!p)
+        ft__exif_oom = 1;
+    return p;
+}
+
+static void *ft__exif_realloc(void *p, ExifLong n)
+{
+    void *q = realloc(p, n ? n : 1);
+    if (!q)
+        ft__exif_oom = 1;
+    return q;
+}
+
+static void ft__exif_free(void *p)
+{
+    free(p);
+}
+
 int ft__exif_orientation(const uint8_t *app1, size_t len)
 {
+    ExifMem *mem;
     ExifData *ed;
     ExifEntry *e;
     int o = 1;
 
     if (!app1 || len < 6 || len > 0xFFFF || memcmp(app1, "Exif\0\0", 6) != 0)
         return 1;
-    ed = exif_data_new_from_data(app1, (unsigned int)len);
+    ft__exif_oom = 0;
+    mem = exif_mem_new(ft__exif_alloc, ft__exif_realloc, ft__exif_free);
+    if (!mem)
+        return -1;
+    ed = exif_data_new_mem(mem);
+    exif_mem_unref(mem);
     if (!ed)
-        return 1;
+        return -1;
+    exif_data_load_data(ed, app1, (unsigned int)len);
     e = exif_data_get_entry(ed, EXIF_TAG_ORIENTATION);
     if (e && e->format == EXIF_FORMAT_SHORT && e->components >= 1 && e->data &&
         e->size >= 2) {
@@ -64,7 +98,7 @@ int ft__exif_orientation(const uint8_t *app1, size_t len)
             o = 1;
     }
     exif_data_unref(ed);
-    return o;
+    return ft__exif_oom ? -1 : o;
 }
 
 ft_status ft__apply_orientation(const ft_image *src, int o, ft_image **out)
@@ -156,6 +190,10 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
             if (m->marker == JPEG_APP0 + 1 && m->data_length >= 6 &&
                 memcmp(m->data, "Exif\0\0", 6) == 0) {
                 orientation = ft__exif_orientation(m->data, m->data_length);
+                if (orientation < 0) {
+                    st = FT_ERR_NOMEM;
+                    longjmp(jerr.jb, 1);
+                }
                 break;
             }
     }

@@ -18,6 +18,12 @@ static int ft__coord_ok(double v)
     return isfinite(v) && fabs(v) <= FT__COORD_MAX;
 }
 
+/* A box may span two extreme points: width and height up to 2e6. */
+static int ft__box_ok(double v)
+{
+    return isfinite(v) && fabs(v) <= 2.0 * FT__COORD_MAX;
+}
+
 ft_rect ft_landmarks_bbox(const ft_landmarks *lm)
 {
     ft_rect r = {0, 0, 0, 0};
@@ -126,7 +132,7 @@ static ft_status ft__parse_json(const char *text, int face_index,
         double v[4];
         for (i = 0; i < 4; i++) {
             cJSON *e = cJSON_GetArrayItem(b, i);
-            if (!cJSON_IsNumber(e) || !ft__coord_ok(e->valuedouble)) {
+            if (!cJSON_IsNumber(e) || !ft__box_ok(e->valuedouble)) {
                 st = FT_ERR_RANGE;
                 goto done;
             }
