@@ -472,8 +472,8 @@ done:
 
 /* ---- document ------------------------------------------------------------ */
 
-ft_status ft__cascade_parse(const char *xml, size_t len, ft__cascade *c,
-                            char *detail, size_t cap)
+static ft_status ft__cascade_parse_doc(const char *xml, size_t len,
+                                       ft__cascade *c, char *detail, size_t cap)
 {
     ft_status st = FT_OK;
     xmlParserCtxtPtr ctx = NULL;
@@ -500,6 +500,8 @@ ft_status ft__cascade_parse(const char *xml, size_t len, ft__cascade *c,
                                 XML_PARSE_NOWARNING);
     if (!doc) {
         xmlErrorPtr e = xmlCtxtGetLastError(ctx);
+        if (e && e->code == XML_ERR_NO_MEMORY)
+            FT__FAIL(FT_ERR_NOMEM, "out of memory while parsing the XML");
         if (e && e->message) {
             char msg[160];
             size_t k;
@@ -591,5 +593,28 @@ done:
         xmlFreeParserCtxt(ctx);
     if (st != FT_OK)
         ft__cascade_free(c);
+    return st;
+}
+
+/* libxml2 reports some failures (allocation failures above all) through its
+ * generic error handler even with XML_PARSE_NOERROR, and that handler prints
+ * to stderr. The library never prints: silence it for this thread while the
+ * cascade is read, then give the caller's handler back (libxml2 keeps it per
+ * thread). */
+static void ft__xml_silent(void *ctx, const char *msg, ...)
+{
+    (void)ctx;
+    (void)msg;
+}
+
+ft_status ft__cascade_parse(const char *xml, size_t len, ft__cascade *c,
+                            char *detail, size_t cap)
+{
+    xmlGenericErrorFunc old_fn = xmlGenericError;
+    void *old_ctx = xmlGenericErrorContext;
+    ft_status st;
+    xmlSetGenericErrorFunc(NULL, ft__xml_silent);
+    st = ft__cascade_parse_doc(xml, len, c, detail, cap);
+    xmlSetGenericErrorFunc(old_ctx, old_fn);
     return st;
 }
