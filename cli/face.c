@@ -99,7 +99,8 @@ int ft_cli_parse_expr(const char *cmd, const char *arg, ft_expr_mix *mix)
         ft_cli_usage(cmd, "--expr '%s': %s", arg, detail);
         return 0;
     }
-    /* Several --expr options add up. */
+    /* Several --expr options combine: a later one overrides the weights it
+     * names and keeps the others. */
     {
         int i;
         for (i = 0; i < FT_EXPR_COUNT; i++)
