@@ -47,10 +47,8 @@ static void ft__animate_help(void)
 }
 
 enum {
-    FT__A_EXPR = 0x1300, FT__A_DURATION, FT__A_FPS, FT__A_SIZE, FT__A_LOOP,
-    FT__A_NOBLINK, FT__A_SEED, FT__A_TIMELINE, FT__A_EYES, FT__A_MOUTH,
-    FT__A_BROWS, FT__A_POINTS, FT__A_FACE, FT__A_MODEL, FT__A_THREADS,
-    FT__A_FORMAT
+    FT__A_DURATION = 0x1300, FT__A_FPS, FT__A_LOOP, FT__A_NOBLINK, FT__A_SEED,
+    FT__A_TIMELINE, FT__A_FORMAT
 };
 
 /* One photo of a batch: messages are captured into err (one line). */
@@ -108,24 +106,16 @@ int ft_cmd_animate(int argc, char **argv)
 {
     static const struct option longopts[] = {
         {"output", required_argument, NULL, 'o'},
-        {"expr", required_argument, NULL, FT__A_EXPR},
         {"duration", required_argument, NULL, FT__A_DURATION},
         {"fps", required_argument, NULL, FT__A_FPS},
-        {"size", required_argument, NULL, FT__A_SIZE},
         {"loop", no_argument, NULL, FT__A_LOOP},
         {"no-blink", no_argument, NULL, FT__A_NOBLINK},
         {"seed", required_argument, NULL, FT__A_SEED},
         {"timeline", required_argument, NULL, FT__A_TIMELINE},
-        {"eyes", required_argument, NULL, FT__A_EYES},
-        {"mouth", required_argument, NULL, FT__A_MOUTH},
-        {"brows", required_argument, NULL, FT__A_BROWS},
-        {"points", required_argument, NULL, FT__A_POINTS},
-        {"face", required_argument, NULL, FT__A_FACE},
-        {"model", required_argument, NULL, FT__A_MODEL},
-        {"threads", required_argument, NULL, FT__A_THREADS},
         {"format", required_argument, NULL, FT__A_FORMAT},
         {"quiet", no_argument, NULL, 'q'},
         {"help", no_argument, NULL, 'h'},
+        FT_CLI_FACE_LONGOPTS,
         FT_CLI_STYLE_LONGOPTS,
         {NULL, 0, NULL, 0},
     };
@@ -144,6 +134,11 @@ int ft_cmd_animate(int argc, char **argv)
             return FT_EXIT_USAGE;
         if (r > 0)
             continue;
+        r = ft_cli_face_option(&o, cmd, opt, optarg);
+        if (r < 0)
+            return FT_EXIT_USAGE;
+        if (r > 0)
+            continue;
         switch (opt) {
         case 'h':
             ft__animate_help();
@@ -154,10 +149,6 @@ int ft_cmd_animate(int argc, char **argv)
         case 'q':
             o.quiet = 1;
             break;
-        case FT__A_EXPR:
-            if (!ft_cli_parse_expr(cmd, optarg, &o.mix))
-                return FT_EXIT_USAGE;
-            break;
         case FT__A_DURATION:
             if (!ft_cli_parse_float(optarg, 0.0, 600.0, &v) || v <= 0.0)
                 return ft_cli_usage(cmd, "--duration must be a number of seconds in (0, 600], not '%s'", optarg);
@@ -167,11 +158,6 @@ int ft_cmd_animate(int argc, char **argv)
             if (!ft_cli_parse_int(optarg, 1, 120, &n))
                 return ft_cli_usage(cmd, "--fps must be an integer in 1..120, not '%s'", optarg);
             o.fps = (int)n;
-            break;
-        case FT__A_SIZE:
-            if (!ft_cli_parse_int(optarg, 16, 8192, &n))
-                return ft_cli_usage(cmd, "--size must be an integer in 16..8192, not '%s'", optarg);
-            o.size = (int)n;
             break;
         case FT__A_LOOP:
             o.loop = 1;
@@ -186,37 +172,6 @@ int ft_cmd_animate(int argc, char **argv)
             break;
         case FT__A_TIMELINE:
             o.timeline = optarg;
-            break;
-        case FT__A_EYES:
-            if (!ft_cli_parse_float(optarg, 0.0, 2.0, &v))
-                return ft_cli_usage(cmd, "--eyes must be a number in 0..2, not '%s'", optarg);
-            o.eyes = (float)v;
-            break;
-        case FT__A_MOUTH:
-            if (!ft_cli_parse_float(optarg, -0.5, 0.8, &v))
-                return ft_cli_usage(cmd, "--mouth must be a number in -0.5..0.8, not '%s'", optarg);
-            o.mouth = (float)v;
-            break;
-        case FT__A_BROWS:
-            if (!ft_cli_parse_float(optarg, -1.0, 1.0, &v))
-                return ft_cli_usage(cmd, "--brows must be a number in -1..1, not '%s'", optarg);
-            o.brows = (float)v;
-            break;
-        case FT__A_POINTS:
-            o.points = optarg;
-            break;
-        case FT__A_FACE:
-            if (!ft_cli_parse_int(optarg, 0, 1000, &n))
-                return ft_cli_usage(cmd, "--face must be an integer in 0..1000, not '%s'", optarg);
-            o.face_index = (int)n;
-            break;
-        case FT__A_MODEL:
-            o.model = optarg;
-            break;
-        case FT__A_THREADS:
-            if (!ft_cli_parse_int(optarg, 1, 64, &n))
-                return ft_cli_usage(cmd, "--threads must be an integer in 1..64, not '%s'", optarg);
-            o.threads = (int)n;
             break;
         case FT__A_FORMAT:
             format_opt = optarg;

@@ -32,33 +32,20 @@ static void ft__render_help(void)
            FT_CLI_STYLE_HELP);
 }
 
-enum {
-    FT__R_EXPR = 0x1200, FT__R_EYES, FT__R_MOUTH, FT__R_BROWS, FT__R_POINTS,
-    FT__R_FACE, FT__R_MODEL, FT__R_SIZE, FT__R_POINTS_OUT, FT__R_THREADS
-};
+enum { FT__R_POINTS_OUT = 0x1300 };
 
 int ft_cmd_render(int argc, char **argv)
 {
     static const struct option longopts[] = {
         {"output", required_argument, NULL, 'o'},
-        {"expr", required_argument, NULL, FT__R_EXPR},
-        {"eyes", required_argument, NULL, FT__R_EYES},
-        {"mouth", required_argument, NULL, FT__R_MOUTH},
-        {"brows", required_argument, NULL, FT__R_BROWS},
-        {"points", required_argument, NULL, FT__R_POINTS},
-        {"face", required_argument, NULL, FT__R_FACE},
-        {"model", required_argument, NULL, FT__R_MODEL},
-        {"size", required_argument, NULL, FT__R_SIZE},
         {"points-out", required_argument, NULL, FT__R_POINTS_OUT},
-        {"threads", required_argument, NULL, FT__R_THREADS},
         {"help", no_argument, NULL, 'h'},
+        FT_CLI_FACE_LONGOPTS,
         FT_CLI_STYLE_LONGOPTS,
         {NULL, 0, NULL, 0},
     };
     const char *cmd = argv[0], *out = NULL;
     ft_cli_anim_opts o;
-    double v;
-    long n;
     int opt;
     size_t len;
 
@@ -71,6 +58,11 @@ int ft_cmd_render(int argc, char **argv)
             return FT_EXIT_USAGE;
         if (r > 0)
             continue;
+        r = ft_cli_face_option(&o, cmd, opt, optarg);
+        if (r < 0)
+            return FT_EXIT_USAGE;
+        if (r > 0)
+            continue;
         switch (opt) {
         case 'h':
             ft__render_help();
@@ -78,48 +70,8 @@ int ft_cmd_render(int argc, char **argv)
         case 'o':
             out = optarg;
             break;
-        case FT__R_EXPR:
-            if (!ft_cli_parse_expr(cmd, optarg, &o.mix))
-                return FT_EXIT_USAGE;
-            break;
-        case FT__R_EYES:
-            if (!ft_cli_parse_float(optarg, 0.0, 2.0, &v))
-                return ft_cli_usage(cmd, "--eyes must be a number in 0..2, not '%s'", optarg);
-            o.eyes = (float)v;
-            break;
-        case FT__R_MOUTH:
-            if (!ft_cli_parse_float(optarg, -0.5, 0.8, &v))
-                return ft_cli_usage(cmd, "--mouth must be a number in -0.5..0.8, not '%s'", optarg);
-            o.mouth = (float)v;
-            break;
-        case FT__R_BROWS:
-            if (!ft_cli_parse_float(optarg, -1.0, 1.0, &v))
-                return ft_cli_usage(cmd, "--brows must be a number in -1..1, not '%s'", optarg);
-            o.brows = (float)v;
-            break;
-        case FT__R_POINTS:
-            o.points = optarg;
-            break;
-        case FT__R_FACE:
-            if (!ft_cli_parse_int(optarg, 0, 1000, &n))
-                return ft_cli_usage(cmd, "--face must be an integer in 0..1000, not '%s'", optarg);
-            o.face_index = (int)n;
-            break;
-        case FT__R_MODEL:
-            o.model = optarg;
-            break;
-        case FT__R_SIZE:
-            if (!ft_cli_parse_int(optarg, 16, 8192, &n))
-                return ft_cli_usage(cmd, "--size must be an integer in 16..8192, not '%s'", optarg);
-            o.size = (int)n;
-            break;
         case FT__R_POINTS_OUT:
             o.points_out = optarg;
-            break;
-        case FT__R_THREADS:
-            if (!ft_cli_parse_int(optarg, 1, 64, &n))
-                return ft_cli_usage(cmd, "--threads must be an integer in 1..64, not '%s'", optarg);
-            o.threads = (int)n;
             break;
         case ':':
             return ft_cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);

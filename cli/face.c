@@ -91,6 +91,63 @@ void ft_cli_anim_opts_init(ft_cli_anim_opts *o, const char *style)
     ft_cli_style_init(&o->style, style);
 }
 
+int ft_cli_face_option(ft_cli_anim_opts *o, const char *cmd, int opt,
+                       const char *arg)
+{
+    double v;
+    long n;
+    switch (opt) {
+    case FT_CLI_OPT_EXPR:
+        return ft_cli_parse_expr(cmd, arg, &o->mix) ? 1 : -1;
+    case FT_CLI_OPT_EYES:
+        if (!ft_cli_parse_float(arg, 0.0, 2.0, &v))
+            break;
+        o->eyes = (float)v;
+        return 1;
+    case FT_CLI_OPT_MOUTH:
+        if (!ft_cli_parse_float(arg, -0.5, 0.8, &v))
+            break;
+        o->mouth = (float)v;
+        return 1;
+    case FT_CLI_OPT_BROWS:
+        if (!ft_cli_parse_float(arg, -1.0, 1.0, &v))
+            break;
+        o->brows = (float)v;
+        return 1;
+    case FT_CLI_OPT_POINTS:
+        o->points = arg;
+        return 1;
+    case FT_CLI_OPT_FACE:
+        if (!ft_cli_parse_int(arg, 0, 1000, &n))
+            break;
+        o->face_index = (int)n;
+        return 1;
+    case FT_CLI_OPT_MODEL:
+        o->model = arg;
+        return 1;
+    case FT_CLI_OPT_SIZE:
+        if (!ft_cli_parse_int(arg, 16, 8192, &n))
+            break;
+        o->size = (int)n;
+        return 1;
+    case FT_CLI_OPT_THREADS:
+        if (!ft_cli_parse_int(arg, 1, 64, &n))
+            break;
+        o->threads = (int)n;
+        return 1;
+    default:
+        return 0;
+    }
+    {
+        static const char *const what[] = {
+            "--eyes must be a number in 0..2", "--mouth must be a number in -0.5..0.8",
+            "--brows must be a number in -1..1", "", "--face must be an integer in 0..1000",
+            "", "--size must be an integer in 16..8192", "--threads must be an integer in 1..64"};
+        ft_cli_usage(cmd, "%s, not '%s'", what[opt - FT_CLI_OPT_EYES], arg);
+        return -1;
+    }
+}
+
 int ft_cli_parse_expr(const char *cmd, const char *arg, ft_expr_mix *mix)
 {
     char detail[160] = "";

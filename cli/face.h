@@ -42,6 +42,35 @@ typedef struct ft_cli_anim_opts {
 
 void ft_cli_anim_opts_init(ft_cli_anim_opts *o, const char *style);
 
+/* getopt_long codes of the options render and animate share. */
+enum {
+    FT_CLI_OPT_EXPR = 0x1200,
+    FT_CLI_OPT_EYES,
+    FT_CLI_OPT_MOUTH,
+    FT_CLI_OPT_BROWS,
+    FT_CLI_OPT_POINTS,
+    FT_CLI_OPT_FACE,
+    FT_CLI_OPT_MODEL,
+    FT_CLI_OPT_SIZE,
+    FT_CLI_OPT_THREADS
+};
+
+#define FT_CLI_FACE_LONGOPTS                                                  \
+    {"expr", required_argument, NULL, FT_CLI_OPT_EXPR},                       \
+    {"eyes", required_argument, NULL, FT_CLI_OPT_EYES},                       \
+    {"mouth", required_argument, NULL, FT_CLI_OPT_MOUTH},                     \
+    {"brows", required_argument, NULL, FT_CLI_OPT_BROWS},                     \
+    {"points", required_argument, NULL, FT_CLI_OPT_POINTS},                   \
+    {"face", required_argument, NULL, FT_CLI_OPT_FACE},                       \
+    {"model", required_argument, NULL, FT_CLI_OPT_MODEL},                     \
+    {"size", required_argument, NULL, FT_CLI_OPT_SIZE},                       \
+    {"threads", required_argument, NULL, FT_CLI_OPT_THREADS}
+
+/* Handle one of FT_CLI_FACE_LONGOPTS for cmd: 1 when it was one (stored in
+ * o), 0 when opt is not one of them, -1 after printing a usage error. */
+int ft_cli_face_option(ft_cli_anim_opts *o, const char *cmd, int opt,
+                       const char *arg);
+
 /* One still of `in` with the options' expression, eyes, mouth and brows
  * written to `out` (.png or .jpg). Returns an exit code (messages printed). */
 int ft_cli_render_one(const char *cmd, const char *in, const char *out,
