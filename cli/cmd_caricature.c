@@ -13,6 +13,7 @@
 
 #include "cli.h"
 #include "style_opts.h"
+#include "face.h"
 
 static void ft__car_help(void)
 {
@@ -66,7 +67,6 @@ int ft_cmd_caricature(int argc, char **argv)
     ft_shape_model *m = NULL;
     ft_map *map = NULL;
     ft_landmarks face, out_pts;
-    ft_face *faces = NULL;
     ft_status st;
     char detail[256] = "";
     char *text = NULL;
@@ -126,55 +126,10 @@ int ft_cmd_caricature(int argc, char **argv)
             goto done;
         }
     }
-    if (points) {
-        st = ft_landmarks_load(points, face_index, &face, NULL);
-        if (st != FT_OK) {
-            rc = ft_cli_fail_status(points, st);
-            goto done;
-        }
-        if (ft_landmarks_check(&face, img->width, img->height,
-                               0.25f * (float)(img->width + img->height)) != FT_OK) {
-            rc = ft_cli_fail(points, "the points lie outside the %dx%d image",
-                             img->width, img->height);
-            goto done;
-        }
-    } else {
-        ft_detector *det = NULL;
-        ft_detect_opts dop;
-        ft_fit_opts fo;
-        int nf = 0;
-        st = ft_detector_load(NULL, &det, detail, sizeof detail);
-        if (st != FT_OK) {
-            rc = ft_cli_fail("detector", "%s", detail[0] ? detail : ft_strerror(st));
-            goto done;
-        }
-        ft_detect_opts_init(&dop);
-        dop.find_eyes = 1;
-        st = ft_detect(det, img, &dop, &faces, &nf);
-        ft_detector_destroy(det);
-        if (st != FT_OK) {
-            rc = ft_cli_fail_status(path, st);
-            goto done;
-        }
-        if (nf == 0) {
-            rc = ft_cli_fail(path, "no face found (give the landmarks with --points)");
-            goto done;
-        }
-        if (face_index >= nf) {
-            rc = ft_cli_fail(path, "--face %d: only %d face%s found", face_index, nf,
-                             nf == 1 ? "" : "s");
-            goto done;
-        }
-        ft_fit_opts_init(&fo);
-        fo.box_kind = FT_BOX_DETECTOR;
-        st = ft_shape_fit(m, img, &faces[face_index].box,
-                          faces[face_index].has_eyes ? faces[face_index].eye : NULL,
-                          &fo, &face);
-        if (st != FT_OK) {
-            rc = ft_cli_fail_status(path, st);
-            goto done;
-        }
-    }
+    /* landmarks: from --points, else the detector + shape model */
+    rc = ft_cli_get_landmarks(path, img, points, face_index, m, model, &face);
+    if (rc != FT_EXIT_OK)
+        goto done;
 
     st = ft_cli_style_caricature(&sty, m, &face, img->width, img->height, &map,
                                  &out_pts);
@@ -208,7 +163,6 @@ int ft_cmd_caricature(int argc, char **argv)
     rc = FT_EXIT_OK;
 done:
     free(text);
-    ft_faces_free(faces);
     ft_map_destroy(map);
     ft_image_destroy(img);
     ft_image_destroy(warped);
