@@ -116,11 +116,43 @@ static void ft__fetch(const ft_image *src, int x, int y, const ft_remap_opts *o,
             px[c] *= px[3] / 255.0f;
 }
 
+/* One pixel through the float formula (edges, RGBA, non-finite). */
+static void ft__remap_px_slow(const ft_image *src, const ft_remap_opts *opts,
+                              float sx, float sy, uint8_t *d)
+{
+    int c, ch = src->channels;
+    float acc[4] = {0, 0, 0, 0};
+    if (!isfinite(sx) || !isfinite(sy)) {
+        sx = -1e6f;
+        sy = -1e6f;
+    }
+    sx = ft__clampf(sx, -2.0f, (float)src->width + 1.0f);
+    sy = ft__clampf(sy, -2.0f, (float)src->height + 1.0f);
+    if (opts->interp == FT_INTERP_NEAREST) {
+        ft__fetch(src, (int)floorf(sx + 0.5f), (int)floorf(sy + 0.5f), opts, acc);
+    } else {
+        int x0 = (int)floorf(sx), y0 = (int)floorf(sy);
+        float fx = sx - x0, fy = sy - y0, q[4][4];
+        ft__fetch(src, x0, y0, opts, q[0]);
+        ft__fetch(src, x0 + 1, y0, opts, q[1]);
+        ft__fetch(src, x0, y0 + 1, opts, q[2]);
+        ft__fetch(src, x0 + 1, y0 + 1, opts, q[3]);
+        for (c = 0; c < ch; c++)
+            acc[c] = (q[0][c] * (1 - fx) + q[1][c] * fx) * (1 - fy) +
+                     (q[2][c] * (1 - fx) + q[3][c] * fx) * fy;
+    }
+    if (ch == 4 && acc[3] > 0.0f)
+        for (c = 0; c < 3; c++)
+            acc[c] = acc[c] * 255.0f / acc[3];
+    for (c = 0; c < ch; c++)
+        d[c] = (uint8_t)ft__clampf(acc[c] + 0.5f, 0.0f, 255.0f);
+}
+
 ft_status ft_remap_reference(const ft_image *src, const ft_map *map,
                              const ft_remap_opts *opts, ft_image *dst)
 {
     ft_remap_opts def;
-    int x, y, c, ch;
+    int x, y, ch;
     size_t row;
 
     if (!src || !map || !dst || !src->data || !dst->data || !map->xy ||
@@ -142,32 +174,7 @@ ft_status ft_remap_reference(const ft_image *src, const ft_map *map,
         }
         for (x = 0; x < dst->width; x++, d += ch) {
             const float *p = map->xy + ((size_t)y * map->width + x) * 2;
-            float sx = p[0], sy = p[1], acc[4] = {0, 0, 0, 0};
-            if (!isfinite(sx) || !isfinite(sy)) {
-                sx = -1e6f;
-                sy = -1e6f;
-            }
-            sx = ft__clampf(sx, -2.0f, (float)src->width + 1.0f);
-            sy = ft__clampf(sy, -2.0f, (float)src->height + 1.0f);
-            if (opts->interp == FT_INTERP_NEAREST) {
-                ft__fetch(src, (int)floorf(sx + 0.5f), (int)floorf(sy + 0.5f),
-                          opts, acc);
-            } else {
-                int x0 = (int)floorf(sx), y0 = (int)floorf(sy);
-                float fx = sx - x0, fy = sy - y0, q[4][4];
-                ft__fetch(src, x0, y0, opts, q[0]);
-                ft__fetch(src, x0 + 1, y0, opts, q[1]);
-                ft__fetch(src, x0, y0 + 1, opts, q[2]);
-                ft__fetch(src, x0 + 1, y0 + 1, opts, q[3]);
-                for (c = 0; c < ch; c++)
-                    acc[c] = (q[0][c] * (1 - fx) + q[1][c] * fx) * (1 - fy) +
-                             (q[2][c] * (1 - fx) + q[3][c] * fx) * fy;
-            }
-            if (ch == 4 && acc[3] > 0.0f)
-                for (c = 0; c < 3; c++)
-                    acc[c] = acc[c] * 255.0f / acc[3];
-            for (c = 0; c < ch; c++)
-                d[c] = (uint8_t)ft__clampf(acc[c] + 0.5f, 0.0f, 255.0f);
+            ft__remap_px_slow(src, opts, p[0], p[1], d);
         }
     }
     return FT_OK;
@@ -256,38 +263,6 @@ typedef struct ft__remap_job {
     ft_image *dst;
     int y0, y1;          /* rows of the ROI this job resamples */
 } ft__remap_job;
-
-/* One pixel through the float formula (edges, RGBA, non-finite). */
-static void ft__remap_px_slow(const ft_image *src, const ft_remap_opts *opts,
-                              float sx, float sy, uint8_t *d)
-{
-    int c, ch = src->channels;
-    float acc[4] = {0, 0, 0, 0};
-    if (!isfinite(sx) || !isfinite(sy)) {
-        sx = -1e6f;
-        sy = -1e6f;
-    }
-    sx = ft__clampf(sx, -2.0f, (float)src->width + 1.0f);
-    sy = ft__clampf(sy, -2.0f, (float)src->height + 1.0f);
-    if (opts->interp == FT_INTERP_NEAREST) {
-        ft__fetch(src, (int)floorf(sx + 0.5f), (int)floorf(sy + 0.5f), opts, acc);
-    } else {
-        int x0 = (int)floorf(sx), y0 = (int)floorf(sy);
-        float fx = sx - x0, fy = sy - y0, q[4][4];
-        ft__fetch(src, x0, y0, opts, q[0]);
-        ft__fetch(src, x0 + 1, y0, opts, q[1]);
-        ft__fetch(src, x0, y0 + 1, opts, q[2]);
-        ft__fetch(src, x0 + 1, y0 + 1, opts, q[3]);
-        for (c = 0; c < ch; c++)
-            acc[c] = (q[0][c] * (1 - fx) + q[1][c] * fx) * (1 - fy) +
-                     (q[2][c] * (1 - fx) + q[3][c] * fx) * fy;
-    }
-    if (ch == 4 && acc[3] > 0.0f)
-        for (c = 0; c < 3; c++)
-            acc[c] = acc[c] * 255.0f / acc[3];
-    for (c = 0; c < ch; c++)
-        d[c] = (uint8_t)ft__clampf(acc[c] + 0.5f, 0.0f, 255.0f);
-}
 
 static void ft__remap_row(const ft_image *src, const ft_map *map,
                           const ft_remap_opts *opts, ft_image *dst, int y,
