@@ -85,6 +85,58 @@ static inline long ft_test_diff_pixels(const ft_image *a, const ft_image *b)
     return n;
 }
 
+/* Size of the PNG made by ft_test_png_header. */
+#define FT_TEST_PNG_HEADER_LEN (8 + 25 + 14 + 12)
+
+static inline uint32_t ft_test_png_crc(const uint8_t *p, size_t n)
+{
+    uint32_t c = 0xFFFFFFFFu;
+    size_t i;
+    int k;
+    for (i = 0; i < n; i++) {
+        c ^= p[i];
+        for (k = 0; k < 8; k++)
+            c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+    }
+    return c ^ 0xFFFFFFFFu;
+}
+
+static inline void ft_test_put_be32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)(v >> 24);
+    p[1] = (uint8_t)(v >> 16);
+    p[2] = (uint8_t)(v >> 8);
+    p[3] = (uint8_t)v;
+}
+
+/* A complete small PNG whose IHDR claims w x h 8-bit RGB, followed by a
+ * 2-byte IDAT and IEND, all CRCs valid: FT_TEST_PNG_HEADER_LEN bytes. */
+static inline size_t ft_test_png_header(uint8_t *out, uint32_t w, uint32_t h)
+{
+    static const uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    uint8_t *c = out + 8;
+    memcpy(out, sig, 8);
+    ft_test_put_be32(c, 13);
+    memcpy(c + 4, "IHDR", 4);
+    ft_test_put_be32(c + 8, w);
+    ft_test_put_be32(c + 12, h);
+    c[16] = 8; /* depth */
+    c[17] = 2; /* RGB */
+    c[18] = c[19] = c[20] = 0;
+    ft_test_put_be32(c + 21, ft_test_png_crc(c + 4, 17));
+    c += 25;
+    ft_test_put_be32(c, 2);
+    memcpy(c + 4, "IDAT", 4);
+    c[8] = 0x78;
+    c[9] = 0x01;
+    ft_test_put_be32(c + 10, ft_test_png_crc(c + 4, 6));
+    c += 14;
+    ft_test_put_be32(c, 0);
+    memcpy(c + 4, "IEND", 4);
+    ft_test_put_be32(c + 8, ft_test_png_crc(c + 4, 4));
+    return FT_TEST_PNG_HEADER_LEN;
+}
+
 /* Make (and return) the per-test temporary folder. */
 static inline const char *ft_test_tmpdir(void)
 {

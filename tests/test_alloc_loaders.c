@@ -500,54 +500,16 @@ static void test_image_file(void **state)
     ft_image_destroy(a);
 }
 
-static uint32_t png_crc(const uint8_t *p, size_t n)
-{
-    uint32_t c = 0xFFFFFFFFu;
-    size_t i;
-    int k;
-    for (i = 0; i < n; i++) {
-        c ^= p[i];
-        for (k = 0; k < 8; k++)
-            c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
-    }
-    return c ^ 0xFFFFFFFFu;
-}
-
-static void put_be32(uint8_t *p, uint32_t v)
-{
-    p[0] = (uint8_t)(v >> 24);
-    p[1] = (uint8_t)(v >> 16);
-    p[2] = (uint8_t)(v >> 8);
-    p[3] = (uint8_t)v;
-}
-
 /* A complete small PNG whose IHDR claims 100000 x 100000 RGB: IHDR, a
  * 2-byte IDAT, IEND, all CRCs valid. It is refused before any big
  * allocation. */
 static void test_huge_header_no_big_alloc(void **state)
 {
-    uint8_t png[8 + 25 + 14 + 12] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-    uint8_t *c = png + 8;
+    uint8_t png[FT_TEST_PNG_HEADER_LEN];
     ft_image *im = NULL;
     ft_status st;
     (void)state;
-    put_be32(c, 13);
-    memcpy(c + 4, "IHDR", 4);
-    put_be32(c + 8, 100000);
-    put_be32(c + 12, 100000);
-    c[16] = 8; /* depth */
-    c[17] = 2; /* RGB */
-    put_be32(c + 21, png_crc(c + 4, 17));
-    c += 25;
-    put_be32(c, 2);
-    memcpy(c + 4, "IDAT", 4);
-    c[8] = 0x78;
-    c[9] = 0x01;
-    put_be32(c + 10, png_crc(c + 4, 6));
-    c += 14;
-    put_be32(c, 0);
-    memcpy(c + 4, "IEND", 4);
-    put_be32(c + 8, png_crc(c + 4, 4));
+    ft_test_png_header(png, 100000, 100000);
     arm(0);
     st = ft_image_load_mem(png, sizeof png, NULL, &im);
     disarm();

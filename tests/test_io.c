@@ -74,50 +74,6 @@ static membuf make_png(int w, int h, int ctype, int depth, int interlace)
     return m;
 }
 
-static uint32_t crc32_png(const uint8_t *p, size_t n)
-{
-    uint32_t c = 0xFFFFFFFFu;
-    size_t i;
-    int k;
-    for (i = 0; i < n; i++) {
-        c ^= p[i];
-        for (k = 0; k < 8; k++)
-            c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
-    }
-    return c ^ 0xFFFFFFFFu;
-}
-
-static void put32(uint8_t *p, uint32_t v)
-{
-    p[0] = (uint8_t)(v >> 24); p[1] = (uint8_t)(v >> 16);
-    p[2] = (uint8_t)(v >> 8); p[3] = (uint8_t)v;
-}
-
-/* A PNG whose IHDR claims w x h RGB, followed by a tiny IDAT and IEND. */
-static size_t make_huge_png_header(uint8_t *out, uint32_t w, uint32_t h)
-{
-    static const uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-    size_t n = 0;
-    memcpy(out, sig, 8);
-    n = 8;
-    put32(out + n, 13);
-    memcpy(out + n + 4, "IHDR", 4);
-    put32(out + n + 8, w);
-    put32(out + n + 12, h);
-    out[n + 16] = 8; out[n + 17] = 2; out[n + 18] = 0; out[n + 19] = 0; out[n + 20] = 0;
-    put32(out + n + 21, crc32_png(out + n + 4, 17));
-    n += 25;
-    put32(out + n, 2);
-    memcpy(out + n + 4, "IDAT", 4);
-    out[n + 8] = 0x78; out[n + 9] = 0x01;
-    put32(out + n + 10, crc32_png(out + n + 4, 6));
-    n += 14;
-    put32(out + n, 0);
-    memcpy(out + n + 4, "IEND", 4);
-    put32(out + n + 8, crc32_png(out + n + 4, 4));
-    return n + 12;
-}
-
 /* ---- tests -------------------------------------------------------------- */
 
 static void test_png_roundtrip_exact(void **state)
@@ -352,11 +308,11 @@ static void test_bad_files(void **state)
     png[plen - 20] ^= 0x55;
     assert_int_equal(ft_image_load_mem(png, plen, NULL, &im), FT_ERR_CORRUPT);
     /* 100000 x 100000 PNG: refused by the header check (max dimension) */
-    hlen = make_huge_png_header(hdr, 100000, 100000);
+    hlen = ft_test_png_header(hdr, 100000, 100000);
     assert_int_equal(ft_image_load_mem(hdr, hlen, NULL, &im), FT_ERR_TOO_LARGE);
     assert_null(im);
     /* 20000 x 20000 = 400 MP: within the dimension cap, over the pixel cap */
-    hlen = make_huge_png_header(hdr, 20000, 20000);
+    hlen = ft_test_png_header(hdr, 20000, 20000);
     assert_int_equal(ft_image_load_mem(hdr, hlen, NULL, &im), FT_ERR_TOO_LARGE);
     /* a settable limit */
     ft_load_opts_init(&lo);
