@@ -27,7 +27,7 @@
 #include <sys/types.h>
 #include <sys/wait.h>
 
-#include "ft_test.h"
+#include "ft_test_cli.h"
 #include "io/io_internal.h"
 
 #define ASTRONAUT FT_DATA_DIR "/astronaut.png"
@@ -87,14 +87,6 @@ static void run_cli(run_result *r, const char *const *args)
     slurp(ef, r->err, sizeof r->err);
 }
 
-static int count_lines(const char *s)
-{
-    int n = 0;
-    for (; *s; s++)
-        n += *s == '\n';
-    return n;
-}
-
 /* Skip (visibly) when the subcommand is still a placeholder. */
 #define SKIP_IF_PLACEHOLDER(r)                                                \
     do {                                                                      \
@@ -107,7 +99,7 @@ static int count_lines(const char *s)
 /* Runtime failure: exit 1, exactly one "facetoon: ..." line with `needle`. */
 static void expect_fail(const run_result *r, const char *needle)
 {
-    if (r->code != 1 || count_lines(r->err) != 1 ||
+    if (r->code != 1 || ft_test_count_lines(r->err) != 1 ||
         strncmp(r->err, "facetoon: ", 10) != 0 ||
         (needle && !strstr(r->err, needle)))
         fail_msg("expected exit 1 with one line containing '%s'; got exit %d, "
@@ -119,7 +111,7 @@ static void expect_fail(const run_result *r, const char *needle)
  * the option or the value and not call the option unknown. */
 static void expect_usage(const run_result *r, const char *opt, const char *val)
 {
-    if (r->code != 2 || count_lines(r->err) != 1 ||
+    if (r->code != 2 || ft_test_count_lines(r->err) != 1 ||
         strncmp(r->err, "facetoon: ", 10) != 0 ||
         strstr(r->err, "unknown option") || strstr(r->err, "is unknown") ||
         strstr(r->err, "unrecognized") || strstr(r->err, "expected, got") ||
@@ -452,7 +444,7 @@ static void test_several_faces(void **state)
     run_cli(&r, lm9);
     if (r.code != 1 && r.code != 2)
         fail_msg("--face 9 of %d faces: exit %d", n, r.code);
-    assert_int_equal(count_lines(r.err), 1);
+    assert_int_equal(ft_test_count_lines(r.err), 1);
     ft_image_destroy(canvas);
     ft_image_destroy(small);
     ft_image_destroy(a);
@@ -685,7 +677,7 @@ static void test_bad_landmark_files(void **state)
                 printf("  SKIP (placeholder): %s", r.err);
                 continue;
             }
-            if (r.code != 1 || count_lines(r.err) != 1)
+            if (r.code != 1 || ft_test_count_lines(r.err) != 1)
                 fail_msg("%s %s with point '%s': exit %d, stderr: %s",
                          cmds[c][0], cmds[c][1], bad[i], r.code, r.err);
         }

@@ -1,33 +1,14 @@
 /* facetoon demo and batch animate, end to end on the sample portrait. */
 #define _POSIX_C_SOURCE 200809L
 #include <gif_lib.h>
-#include <sys/wait.h>
 
-#include "ft_test.h"
+#include "ft_test_cli.h"
 
+/* The tool with only its stderr kept. */
 static int run(const char *args, char *err, size_t cap)
 {
-    char cmd[2048], ef[600];
-    FILE *e;
-    size_t n;
-    int status;
-    snprintf(ef, sizeof ef, "%s/stderr.txt", ft_test_tmpdir());
-    snprintf(cmd, sizeof cmd, "%s %s 2>%s >/dev/null", FT_CLI, args, ef);
-    status = system(cmd);
-    e = fopen(ef, "r");
-    n = e ? fread(err, 1, cap - 1, e) : 0;
-    err[n] = '\0';
-    if (e)
-        fclose(e);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-static int lines(const char *s)
-{
-    int n = 0;
-    for (; *s; s++)
-        n += *s == '\n';
-    return n;
+    char out[8192];
+    return ft_test_run_cli(args, out, sizeof out, err, cap);
 }
 
 static void test_demo_gif(void **state)
@@ -40,7 +21,7 @@ static void test_demo_gif(void **state)
     unlink(out);
     snprintf(args, sizeof args, "demo -o %s --fps 8 --size 160 --hold 0.75 -q", out);
     assert_int_equal(run(args, err, sizeof err), 0);
-    assert_int_equal(lines(err), 0);          /* --quiet */
+    assert_int_equal(ft_test_count_lines(err), 0);          /* --quiet */
     g = DGifOpenFileName(out, &e);
     assert_non_null(g);
     assert_int_equal(DGifSlurp(g), GIF_OK);
@@ -73,7 +54,7 @@ static void test_demo_usage(void **state)
     char err[4096];
     (void)state;
     assert_int_equal(run("demo --fps 0", err, sizeof err), 2);
-    assert_int_equal(lines(err), 1);
+    assert_int_equal(ft_test_count_lines(err), 1);
     assert_int_equal(run("demo --hold -1", err, sizeof err), 2);
     assert_int_equal(run("demo -o - --format png", err, sizeof err), 2);
     assert_int_equal(run("demo extra", err, sizeof err), 2);
@@ -99,7 +80,7 @@ static void test_batch(void **state)
     assert_int_equal(run(args, err, sizeof err), 1);
     /* one line for the bad photo, one summary line (-q silences the
      * progress lines, never the summary of a failure) */
-    assert_int_equal(lines(err), 2);
+    assert_int_equal(ft_test_count_lines(err), 2);
     assert_non_null(strstr(err, "broken.png"));
     assert_non_null(strstr(err, "2 of 3 photos done, 1 failed"));
     snprintf(path, sizeof path, "%s/astronaut.webp", dir);

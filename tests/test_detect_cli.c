@@ -1,9 +1,7 @@
 #define _POSIX_C_SOURCE 200809L
 /* `facetoon detect` end to end: output format, exit codes, messages.
  * Skips when the built tool, the default cascade or the sample is absent. */
-#include <sys/wait.h>
-
-#include "ft_test.h"
+#include "ft_test_cli.h"
 
 #define ASTRONAUT FT_DATA_DIR "/astronaut.png"
 
@@ -11,31 +9,9 @@
 static int run(const char *args, char *out, size_t outcap, char *err,
                size_t errcap)
 {
-    char cmd[4096], errpath[512];
-    FILE *p, *e;
-    size_t n;
-    int rc;
-    snprintf(errpath, sizeof errpath, "%s/stderr.txt", ft_test_tmpdir());
-    snprintf(cmd, sizeof cmd, "'%s' detect %s 2>'%s'", FT_CLI, args, errpath);
-    p = popen(cmd, "r");
-    assert_non_null(p);
-    n = fread(out, 1, outcap - 1, p);
-    out[n] = '\0';
-    rc = pclose(p);
-    e = fopen(errpath, "r");
-    assert_non_null(e);
-    n = fread(err, 1, errcap - 1, e);
-    err[n] = '\0';
-    fclose(e);
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-static int count_lines(const char *s)
-{
-    int n = 0;
-    for (; *s; s++)
-        n += *s == '\n';
-    return n;
+    char a[3072];
+    snprintf(a, sizeof a, "detect %s", args);
+    return ft_test_run_cli(a, out, outcap, err, errcap);
 }
 
 static void test_text_and_json(void **state)
@@ -45,7 +21,7 @@ static void test_text_and_json(void **state)
     (void)state;
     snprintf(args, sizeof args, "'%s'", ASTRONAUT);
     assert_int_equal(run(args, out, sizeof out, err, sizeof err), 0);
-    assert_int_equal(count_lines(out), 1);
+    assert_int_equal(ft_test_count_lines(out), 1);
     assert_int_equal(sscanf(out, "%lf %lf %lf %lf %lf", &x, &y, &w, &h, &sc), 5);
     assert_true(x >= 150 && x + w <= 330 && y >= 60 && y + h <= 250);
     assert_true(sc >= 1);
@@ -61,7 +37,7 @@ static void test_text_and_json(void **state)
     snprintf(args, sizeof args, "'%s' --min-size 40 --cascade '%s'", ASTRONAUT,
              FT_DETECT_DEFAULT_CASCADE);
     assert_int_equal(run(args, out, sizeof out, err, sizeof err), 0);
-    assert_true(count_lines(out) >= 1);
+    assert_true(ft_test_count_lines(out) >= 1);
 }
 
 static void test_failures(void **state)
@@ -78,7 +54,7 @@ static void test_failures(void **state)
     fclose(f);
     snprintf(args, sizeof args, "'%s' --cascade '%s'", ASTRONAUT, path);
     assert_int_equal(run(args, out, sizeof out, err, sizeof err), 1);
-    assert_int_equal(count_lines(err), 1);
+    assert_int_equal(ft_test_count_lines(err), 1);
     assert_int_equal(strncmp(err, "facetoon: detect: ", 18), 0);
 
     /* no face: exit 1, "IMAGE: no face found" */
