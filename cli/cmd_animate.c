@@ -71,6 +71,9 @@ static int ft__animate_batch(const char *cmd, char **inputs, int n,
     ft_anim_format f = FT_ANIM_GIF;
     ft_batch_opts bo;
     char err[256], **outs = NULL, ext[16];
+    ft_shape_model *model = NULL;
+    ft_detector *det = NULL;
+    ft_status st;
     int rc;
     size_t len = strlen(outdir);
     struct stat sb;
@@ -97,7 +100,28 @@ static int ft__animate_batch(const char *cmd, char **inputs, int n,
     if (ft_batch_output_paths((const char *const *)inputs, n, outdir, ext, &outs, err,
                               sizeof err) != 0)
         return ft_cli_fail(outdir, "%s", err);
-    rc = ft_batch_run((const char *const *)inputs, outs, n, ft__animate_job, o, &bo);
+    /* The cascade and the shape model are loaded once for all the photos. */
+    rc = FT_EXIT_OK;
+    if (!o->points || ft_cli_style_needs_mean(&o->style)) {
+        st = ft_shape_model_load(o->model, &model, err, sizeof err);
+        if (st != FT_OK)
+            rc = ft_cli_fail(o->model ? o->model : "model", "%s",
+                             err[0] ? err : ft_strerror(st));
+    }
+    if (rc == FT_EXIT_OK && !o->points) {
+        err[0] = '\0';
+        st = ft_detector_load(NULL, &det, err, sizeof err);
+        if (st != FT_OK)
+            rc = ft_cli_fail("detector", "%s (give the landmarks with --points)",
+                             err[0] ? err : ft_strerror(st));
+    }
+    if (rc == FT_EXIT_OK) {
+        o->shared_model = model;
+        o->shared_detector = det;
+        rc = ft_batch_run((const char *const *)inputs, outs, n, ft__animate_job, o, &bo);
+    }
+    ft_detector_destroy(det);
+    ft_shape_model_destroy(model);
     ft_batch_free_paths(outs, n);
     return rc;
 }

@@ -127,7 +127,7 @@ int ft_cmd_caricature(int argc, char **argv)
         }
     }
     /* landmarks: from --points, else the detector + shape model */
-    rc = ft_cli_get_landmarks(path, img, points, face_index, m, model, &face);
+    rc = ft_cli_get_landmarks(path, img, points, face_index, m, NULL, model, &face);
     if (rc != FT_EXIT_OK)
         goto done;
 

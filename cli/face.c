@@ -13,8 +13,8 @@
 
 int ft_cli_get_landmarks(const char *image_path, const ft_image *img,
                          const char *points, int face_index,
-                         const ft_shape_model *model, const char *model_path,
-                         ft_landmarks *out)
+                         const ft_shape_model *model, const ft_detector *detector,
+                         const char *model_path, ft_landmarks *out)
 {
     char detail[256] = "";
     ft_status st;
@@ -42,15 +42,18 @@ int ft_cli_get_landmarks(const char *image_path, const ft_image *img,
                                detail[0] ? detail : ft_strerror(st));
         model = own;
     }
-    st = ft_detector_load(NULL, &det, detail, sizeof detail);
-    if (st != FT_OK) {
-        rc = ft_cli_fail("detector", "%s (give the landmarks with --points)",
-                         detail[0] ? detail : ft_strerror(st));
-        goto done;
+    if (!detector) {
+        st = ft_detector_load(NULL, &det, detail, sizeof detail);
+        if (st != FT_OK) {
+            rc = ft_cli_fail("detector", "%s (give the landmarks with --points)",
+                             detail[0] ? detail : ft_strerror(st));
+            goto done;
+        }
+        detector = det;
     }
     ft_detect_opts_init(&dop);
     dop.find_eyes = 1;
-    st = ft_detect(det, img, &dop, &faces, &nf);
+    st = ft_detect(detector, img, &dop, &faces, &nf);
     if (st != FT_OK) {
         rc = ft_cli_fail_status(image_path, st);
         goto done;
@@ -260,6 +263,7 @@ static int ft__job_setup(const char *cmd, const char *in, const ft_cli_anim_opts
 {
     char detail[256] = "";
     ft_shape_model *model = NULL;
+    const ft_shape_model *use;
     ft_image *img = NULL;
     ft_status st;
     ft_rig rig;
@@ -278,16 +282,17 @@ static int ft__job_setup(const char *cmd, const char *in, const ft_cli_anim_opts
         img = rgb;
     }
     j->img = img;
-    if (!o->points || ft_cli_style_needs_mean(&o->style)) {
+    if (!o->shared_model && (!o->points || ft_cli_style_needs_mean(&o->style))) {
         st = ft_shape_model_load(o->model, &model, detail, sizeof detail);
-        if (st != FT_OK && (!o->points || ft_cli_style_needs_mean(&o->style))) {
+        if (st != FT_OK) {
             rc = ft_cli_fail(o->model ? o->model : "model", "%s",
                              detail[0] ? detail : ft_strerror(st));
             goto fail;
         }
     }
-    rc = ft_cli_get_landmarks(in, j->img, o->points, o->face_index, model, o->model,
-                              &j->lm);
+    use = o->shared_model ? o->shared_model : model;
+    rc = ft_cli_get_landmarks(in, j->img, o->points, o->face_index, use,
+                              o->shared_detector, o->model, &j->lm);
     if (rc != FT_EXIT_OK)
         goto fail;
     st = ft__resize(&j->img, &j->lm, o->size);
@@ -297,7 +302,7 @@ static int ft__job_setup(const char *cmd, const char *in, const ft_cli_anim_opts
     }
     j->face = j->lm;
     if (ft_cli_style_has_caricature(&o->style)) {
-        st = ft_cli_style_caricature(&o->style, model, &j->lm, j->img->width,
+        st = ft_cli_style_caricature(&o->style, use, &j->lm, j->img->width,
                                      j->img->height, &j->car, &j->face);
         if (st != FT_OK) {
             rc = ft_cli_fail(in, "cannot build the caricature: %s", ft_strerror(st));

@@ -11,13 +11,14 @@
 #include "style_opts.h"
 
 /* Landmarks of face `face_index` of img: from the .pts/JSON file `points`
- * when not NULL, else detector + shape model (model: a loaded model, or NULL
- * to load model_path / the shipped one). Prints "facetoon: <what>: ..." and
- * returns FT_EXIT_FAIL on failure, FT_EXIT_OK on success. */
+ * when not NULL, else detector + shape model (model / detector: loaded ones,
+ * or NULL to load model_path or the shipped model / the default cascade).
+ * Prints "facetoon: <what>: ..." and returns FT_EXIT_FAIL on failure,
+ * FT_EXIT_OK on success. */
 int ft_cli_get_landmarks(const char *image_path, const ft_image *img,
                          const char *points, int face_index,
-                         const ft_shape_model *model, const char *model_path,
-                         ft_landmarks *out);
+                         const ft_shape_model *model, const ft_detector *detector,
+                         const char *model_path, ft_landmarks *out);
 
 typedef struct ft_cli_anim_opts {
     const char *points;       /* --points FILE, or NULL: detect */
@@ -38,6 +39,10 @@ typedef struct ft_cli_anim_opts {
     const char *points_out;   /* render: write the frame's landmarks (.pts) */
     int format;               /* animate: ft_anim_format; 0 = from the path */
     const char *timeline_json; /* a timeline as JSON text (demo), or NULL */
+    /* Loaded once for a batch and shared by its workers (both are immutable
+     * and thread-safe), or NULL: each photo loads its own. */
+    const ft_shape_model *shared_model;
+    const ft_detector *shared_detector;
 } ft_cli_anim_opts;
 
 void ft_cli_anim_opts_init(ft_cli_anim_opts *o, const char *style);
