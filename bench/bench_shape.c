@@ -1,6 +1,7 @@
 /* bench_shape: accuracy and speed of the ASM on ../shared/faces300w/val.
  *
- *   bench_shape [--data DIR] [--model FILE] [--limit N] [--repeat R]
+ *   bench_shape [--data DIR] [--model FILE] [--limit N] [--repeat R] [--quick]
+ *               [--worst]
  *
  * For every face (NAME.jpg + NAME.pts, index.csv for the 300-W detector
  * box) it fits the model (a) from the 300-W detector box, (b) from the box
@@ -8,7 +9,8 @@
  * with the component weights and with all weights 1, and prints mean and
  * median NME (mean point error / |g36 - g45|), the failure rate (NME > 0.10)
  * and the mean CPU time per fit (ft_shape_fit only, thread CPU clock,
- * best of R repeats). */
+ * best of R repeats). --quick runs only the first row (300-W box, weights),
+ * for tuning; --worst lists the faces of that row with NME > 0.10. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
@@ -79,7 +81,7 @@ static void add(run_t *r, double nme, double ms)
 int main(int argc, char **argv)
 {
     const char *dir = FT_SHARED_DIR "/faces300w/val", *model = NULL;
-    int limit = 0, repeat = 1, i, nfaces = 0, wi;
+    int limit = 0, repeat = 1, quick = 0, worst = 0, i, nfaces = 0, wi;
     char path[4096], line[1024];
     FILE *idx;
     ft_shape_model *m;
@@ -95,8 +97,10 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--model") && i + 1 < argc) model = argv[++i];
         else if (!strcmp(argv[i], "--limit") && i + 1 < argc) limit = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--quick")) quick = 1;
+        else if (!strcmp(argv[i], "--worst")) worst = 1;
         else {
-            fprintf(stderr, "usage: bench_shape [--data DIR] [--model FILE] [--limit N] [--repeat R]\n");
+            fprintf(stderr, "usage: bench_shape [--data DIR] [--model FILE] [--limit N] [--repeat R] [--quick] [--worst]\n");
             return 2;
         }
     }
@@ -106,7 +110,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "bench_shape: model: %s\n", detail);
         return 1;
     }
-    if (ft_detector_load(NULL, &det, detail, sizeof detail) != FT_OK) {
+    if (!quick && ft_detector_load(NULL, &det, detail, sizeof detail) != FT_OK) {
         printf("facetoon detector unavailable (%s): detector rows skipped\n", detail);
         det = NULL;
     }
@@ -145,7 +149,7 @@ int main(int argc, char **argv)
         box.y = (float)atof(f[nf - 3]);
         box.w = (float)atof(f[nf - 2]) - box.x;
         box.h = (float)atof(f[nf - 1]) - box.y;
-        for (wi = 0; wi < 2; wi++) {
+        for (wi = 0; wi < (quick ? 1 : 2); wi++) {
             ft_fit_opts fo;
             double best = 1e30;
             int r;
@@ -160,8 +164,12 @@ int main(int argc, char **argv)
                 if (dt < best)
                     best = dt;
             }
-            if (best < 1e30)
-                add(&runs[wi], nme_of(&out, &gt), best);
+            if (best < 1e30) {
+                double e = nme_of(&out, &gt);
+                if (worst && wi == 0 && e > 0.10)
+                    printf("worst: %s NME %.3f\n", f[0], e);
+                add(&runs[wi], e, best);
+            }
             else
                 runs[wi].missed++;
         }
@@ -225,7 +233,7 @@ int main(int argc, char **argv)
                "%d faces from %s\n", info.n_modes, 100 * info.variance_kept,
                info.n_levels, info.n_train, nfaces, dir);
     }
-    for (i = 0; i < (det ? 5 : 2); i++)
+    for (i = 0; i < (det ? 5 : quick ? 1 : 2); i++)
         report(names[i], &runs[i]);
     ft_detector_destroy(det);
     ft_shape_model_destroy(m);

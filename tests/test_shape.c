@@ -136,7 +136,7 @@ static void test_round_trip(void **state)
     assert_memory_equal(buf, g_buf, len);
     free(buf);
     ft_shape_model_get_info(g_m, &info);
-    assert_int_equal(info.version, 1);
+    assert_int_equal(info.version, 2);
     assert_int_equal(info.n_points, 68);
     assert_true(info.n_levels >= 3);
     assert_true(info.n_modes >= 5 && info.n_modes <= 136);
@@ -160,12 +160,12 @@ static void test_bad_files(void **state)
     assert_int_equal(ft_shape_model_load_mem(copy, g_len, &m, detail, sizeof detail),
                      FT_ERR_FORMAT);
     assert_null(m);
-    /* another version */
+    /* another version: the previous one */
     memcpy(copy, g_buf, g_len);
-    copy[4] = 2;
+    copy[4] = 1;
     assert_int_equal(ft_shape_model_load_mem(copy, g_len, &m, detail, sizeof detail),
                      FT_ERR_VERSION);
-    assert_non_null(strstr(detail, "version 2"));
+    assert_non_null(strstr(detail, "version 1"));
     /* one flipped bit in the data: checksum */
     memcpy(copy, g_buf, g_len);
     copy[g_len / 2] ^= 0x10;

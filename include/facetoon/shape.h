@@ -66,7 +66,7 @@ enum { FT_COMP_EYES = 0, FT_COMP_BROWS, FT_COMP_CONTOUR, FT_COMP_MOUTH,
 typedef struct ft_fit_opts {
     int use_weights;      /* 1 (default): component weights W1..W5 */
     float weights[5];     /* eyes, brows, contour, mouth, nose (> 0) */
-    int max_iters;        /* per pyramid level (default 6, 1..50) */
+    int max_iters;        /* per pyramid level (default 8, 1..50) */
     int box_kind;         /* FT_BOX_DETECTOR (default) or FT_BOX_300W */
     int reserved[5];
 } ft_fit_opts;

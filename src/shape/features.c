@@ -6,6 +6,31 @@
 
 #include "shape_internal.h"
 
+/* x86-64: AVX2 + FMA versions of the hot kernels (a level's gradient
+ * histograms, the normalisation of a descriptor and the Mahalanobis
+ * distance), picked at run time from the CPU's features; other machines,
+ * and sizes that are not a multiple of 8, use the portable code. The two
+ * paths differ only in float rounding. */
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && \
+    !defined(FT_NO_SIMD_DISPATCH)
+#include <immintrin.h>
+#define FT__AVX2 1
+static int ft__have_avx2(void)
+{
+    /* reads a table libgcc fills before main; no state of our own */
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+}
+
+__attribute__((target("avx2,fma"))) static inline float ft__hsum8(__m256 v)
+{
+    __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+    s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+    s = _mm_add_ss(s, _mm_shuffle_ps(s, s, 1));
+    return _mm_cvtss_f32(s);
+}
+
+#endif
+
 /* eyes W1 > brows W2 > contour W3 > mouth W4, nose W5 (DESIGN.md 1). */
 const float ft__default_weights[5] = {1.0f, 0.6f, 0.3f, 0.25f, 0.2f};
 
@@ -143,23 +168,30 @@ ft__sim ft__crop_for_shape(const ft_shape_model *m, const double *pts)
     return t;
 }
 
-static float ft__grey_at(const ft_image *img, int x, int y)
+/* Luma of one image row's pixels x0 .. x0 + n - 1 (inside the image). */
+static void ft__grey_row(const ft_image *img, int x0, int y, int n, float *out)
 {
-    const uint8_t *p;
-    x = ft__clampi(x, 0, img->width - 1);
-    y = ft__clampi(y, 0, img->height - 1);
-    p = ft_image_px(img, x, y);
-    if (img->channels < 3)
-        return p[0];
-    return 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
+    const uint8_t *p = ft_image_px(img, x0, y);
+    int k, c = img->channels;
+    if (c < 3) {
+        for (k = 0; k < n; k++)
+            out[k] = p[(size_t)k * c];
+        return;
+    }
+    for (k = 0; k < n; k++, p += c)
+        out[k] = 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
 }
 
 ft_status ft__src_build(const ft_image *img, const ft__sim *t, int crop_size,
-                        ft__src *s)
+                        int levels, ft__src *s)
 {
     double sc = hypot(t->a, t->b), xs[4], ys[4], x0, y0, x1, y1, mx, my;
-    int k, u, v, f;
+    size_t total = 0, off = 0;
+    int k, u, v, f, l;
+    float *row;
     memset(s, 0, sizeof *s);
+    if (levels < 1 || levels > FT__SM_MAX_LEVELS)
+        return FT_ERR_INVALID_ARG;
     f = sc >= 2 ? (int)floor(sc) : 1;
     if (f > 64)
         f = 64;
@@ -174,8 +206,8 @@ ft_status ft__src_build(const ft_image *img, const ft__sim *t, int crop_size,
         y0 = ys[k] < y0 ? ys[k] : y0;
         y1 = ys[k] > y1 ? ys[k] : y1;
     }
-    mx = 0.5 * (x1 - x0) + 2 * f;
-    my = 0.5 * (y1 - y0) + 2 * f;
+    mx = 0.25 * (x1 - x0) + 2 * f;
+    my = 0.25 * (y1 - y0) + 2 * f;
     x0 = floor(x0 - mx);
     y0 = floor(y0 - my);
     x1 = ceil(x1 + mx);
@@ -186,62 +218,73 @@ ft_status ft__src_build(const ft_image *img, const ft__sim *t, int crop_size,
     if (y1 > img->height - 1) y1 = img->height - 1;
     if (x1 < x0) { x0 = x1 = (x0 < img->width - 1 ? x0 : img->width - 1); }
     if (y1 < y0) { y0 = y1 = (y0 < img->height - 1 ? y0 : img->height - 1); }
+    s->n = levels;
     s->f = f;
     s->x0 = x0;
     s->y0 = y0;
-    s->w = (int)((x1 - x0 + 1) / f);
-    s->h = (int)((y1 - y0 + 1) / f);
-    if (s->w < 1) s->w = 1;
-    if (s->h < 1) s->h = 1;
-    s->px = ft__alloc_array((size_t)s->w * (size_t)s->h, sizeof(float));
-    if (!s->px)
+    for (l = 0; l < levels; l++) {
+        int pw = l ? s->w[l - 1] : (int)((x1 - x0 + 1) / f);
+        int ph = l ? s->h[l - 1] : (int)((y1 - y0 + 1) / f);
+        s->w[l] = l ? pw / 2 : pw;
+        s->h[l] = l ? ph / 2 : ph;
+        if (s->w[l] < 1) s->w[l] = 1;
+        if (s->h[l] < 1) s->h[l] = 1;
+        total += (size_t)s->w[l] * (size_t)s->h[l];
+    }
+    /* + one image row of luma */
+    total += (size_t)f * (size_t)s->w[0];
+    s->block = ft__alloc_array(total, sizeof(float));
+    if (!s->block)
         return FT_ERR_NOMEM;
-    for (v = 0; v < s->h; v++)
-        for (u = 0; u < s->w; u++) {
-            int bx = (int)x0 + u * f, by = (int)y0 + v * f, i, j;
-            float acc = 0;
-            if (f == 1) {
-                s->px[v * s->w + u] = ft__grey_at(img, bx, by);
-                continue;
-            }
-            for (j = 0; j < f; j++)
+    for (l = 0; l < levels; l++) {
+        s->px[l] = s->block + off;
+        off += (size_t)s->w[l] * (size_t)s->h[l];
+    }
+    row = s->block + off;
+    /* level 0: f x f box means of the image (the region lies inside it,
+     * and w f, h f never run past x1, y1) */
+    for (v = 0; v < s->h[0]; v++) {
+        float *o = s->px[0] + (size_t)v * s->w[0];
+        int j;
+        for (u = 0; u < s->w[0]; u++)
+            o[u] = 0;
+        for (j = 0; j < f; j++) {
+            ft__grey_row(img, (int)x0, (int)y0 + v * f + j, f * s->w[0], row);
+            for (u = 0; u < s->w[0]; u++) {
+                const float *r = row + (size_t)u * f;
+                float acc = 0;
+                int i;
                 for (i = 0; i < f; i++)
-                    acc += ft__grey_at(img, bx + i, by + j);
-            s->px[v * s->w + u] = acc / (float)(f * f);
+                    acc += r[i];
+                o[u] += acc;
+            }
         }
+        if (f > 1)
+            for (u = 0; u < s->w[0]; u++)
+                o[u] *= 1.0f / (float)(f * f);
+    }
+    /* level l: 2 x 2 means of level l - 1 (edge clamped) */
+    for (l = 1; l < levels; l++) {
+        int pw = s->w[l - 1], ph = s->h[l - 1];
+        for (v = 0; v < s->h[l]; v++) {
+            const float *r0 = s->px[l - 1] + (size_t)(2 * v < ph ? 2 * v : ph - 1) * pw;
+            const float *r1 = s->px[l - 1] + (size_t)(2 * v + 1 < ph ? 2 * v + 1 : ph - 1) * pw;
+            float *o = s->px[l] + (size_t)v * s->w[l];
+            for (u = 0; u < s->w[l]; u++) {
+                int a = 2 * u < pw ? 2 * u : pw - 1, b = 2 * u + 1 < pw ? 2 * u + 1 : pw - 1;
+                o[u] = 0.25f * (r0[a] + r0[b] + r1[a] + r1[b]);
+            }
+        }
+    }
     return FT_OK;
 }
 
 void ft__src_free(ft__src *s)
 {
     if (s) {
-        ft__free(s->px);
-        s->px = NULL;
+        ft__free(s->block);
+        s->block = NULL;
     }
-}
-
-static float ft__bilinear_src(const ft__src *s, double x, double y)
-{
-    int x0, y0, x1, y1;
-    double fx, fy;
-    const float *im = s->px;
-    /* image -> source coordinates */
-    x = (x - s->x0 - 0.5 * (s->f - 1)) / s->f;
-    y = (y - s->y0 - 0.5 * (s->f - 1)) / s->f;
-    if (!(x > -1e6 && x < 1e6 && y > -1e6 && y < 1e6))
-        return 0;
-    x0 = (int)floor(x);
-    y0 = (int)floor(y);
-    fx = x - x0;
-    fy = y - y0;
-    if (x0 < 0) { x0 = 0; fx = 0; }
-    if (y0 < 0) { y0 = 0; fy = 0; }
-    if (x0 >= s->w - 1) { x0 = s->w - 1; fx = 0; }
-    if (y0 >= s->h - 1) { y0 = s->h - 1; fy = 0; }
-    x1 = x0 + 1 < s->w ? x0 + 1 : x0;
-    y1 = y0 + 1 < s->h ? y0 + 1 : y0;
-    return (float)((im[y0 * s->w + x0] * (1 - fx) + im[y0 * s->w + x1] * fx) * (1 - fy) +
-                   (im[y1 * s->w + x0] * (1 - fx) + im[y1 * s->w + x1] * fx) * fy);
 }
 
 /* atan2 in [-pi, pi], max error ~0.005 rad: plenty for 8 soft bins. */
@@ -262,114 +305,393 @@ static inline float ft__atan2f(float y, float x)
     return r;
 }
 
-static void ft__level_derive(const ft_shape_model *m, ft__level *L,
-                             float *raw, float *hist)
+#ifdef FT__AVX2
+/* atan2 of 8 lanes, the same approximation as ft__atan2f */
+__attribute__((target("avx2,fma"))) static inline __m256 ft__atan2_8(__m256 y,
+                                                                   __m256 x)
 {
-    int w = L->w, h = L->h, x, y;
-    float bins = (float)m->patch_bins;
-    /* separable [1 2 1]/4 blur, edge clamped: raw -> img (tmp in mag) */
-    for (y = 0; y < h; y++)
-        for (x = 0; x < w; x++) {
-            int xl = x > 0 ? x - 1 : 0, xr = x < w - 1 ? x + 1 : w - 1;
-            L->mag[y * w + x] = 0.25f * (raw[y * w + xl] + raw[y * w + xr]) +
-                                0.5f * raw[y * w + x];
-        }
+    const __m256 sign = _mm256_set1_ps(-0.0f), zero = _mm256_setzero_ps();
+    __m256 ax = _mm256_andnot_ps(sign, x), ay = _mm256_andnot_ps(sign, y);
+    __m256 mn = _mm256_min_ps(ax, ay), mx = _mm256_max_ps(ax, ay);
+    __m256 tiny = _mm256_and_ps(_mm256_cmp_ps(ax, _mm256_set1_ps(1e-20f), _CMP_LT_OQ),
+                                _mm256_cmp_ps(ay, _mm256_set1_ps(1e-20f), _CMP_LT_OQ));
+    __m256 a = _mm256_div_ps(mn, _mm256_blendv_ps(mx, _mm256_set1_ps(1), tiny));
+    __m256 q = _mm256_mul_ps(a, a), r;
+    r = _mm256_fmadd_ps(_mm256_set1_ps(-0.0464964749f), q, _mm256_set1_ps(0.15931422f));
+    r = _mm256_fmsub_ps(r, q, _mm256_set1_ps(0.327622764f));
+    r = _mm256_fmadd_ps(_mm256_mul_ps(r, q), a, a);
+    r = _mm256_blendv_ps(r, _mm256_sub_ps(_mm256_set1_ps(1.57079637f), r),
+                         _mm256_cmp_ps(ay, ax, _CMP_GT_OQ));
+    r = _mm256_blendv_ps(r, _mm256_sub_ps(_mm256_set1_ps(3.14159274f), r),
+                         _mm256_cmp_ps(x, zero, _CMP_LT_OQ));
+    r = _mm256_blendv_ps(r, _mm256_sub_ps(zero, r), _mm256_cmp_ps(y, zero, _CMP_LT_OQ));
+    return _mm256_blendv_ps(r, zero, tiny);
+}
+
+/* ft__level_derive for 8 orientation bins: one pixel's soft histogram is
+ * one 8-lane vector, max(0, 1 - |circular distance to the bin|) times the
+ * magnitude, which is the two-bin linear split of the portable code. */
+__attribute__((target("avx2,fma"))) static void
+ft__level_derive8_avx2(const ft_shape_model *m, ft__level *L, const float *raw,
+                       float *hsum)
+{
+    const int w = L->w, h = L->h, cp = m->patch_cell_px;
+    float *rowh = hsum + (size_t)w * h * 8, *acc = rowh + (size_t)w * 8;
+    const __m256 iota = _mm256_setr_ps(0, 1, 2, 3, 4, 5, 6, 7);
+    const __m256 one = _mm256_set1_ps(1), eight = _mm256_set1_ps(8);
+    const __m256 four = _mm256_set1_ps(4), mfour = _mm256_set1_ps(-4);
+    const __m256 sign = _mm256_set1_ps(-0.0f);
+    const int x0 = L->rx0, x1 = L->rx1, y0 = L->ry0, y1 = L->ry1;
+    const int xb = x1 + cp - 1 < w ? x1 + cp - 1 : w - 1;
+    const int yb = y1 + cp - 1 < h ? y1 + cp - 1 : h - 1;
+    int x, y, k;
+    /* blur exactly as the portable code (same operations per pixel) */
     for (y = 0; y < h; y++) {
-        int yu = y > 0 ? y - 1 : 0, yd = y < h - 1 ? y + 1 : h - 1;
-        for (x = 0; x < w; x++)
-            L->img[y * w + x] = 0.25f * (L->mag[yu * w + x] + L->mag[yd * w + x]) +
-                                0.5f * L->mag[y * w + x];
+        const float *r = raw + (size_t)y * w;
+        float *o = L->mag + (size_t)y * w;
+        if (w == 1) {
+            o[0] = r[0];
+            continue;
+        }
+        o[0] = 0.75f * r[0] + 0.25f * r[1];
+        for (x = 1; x + 8 < w; x += 8) {
+            __m256 s = _mm256_add_ps(_mm256_loadu_ps(r + x - 1), _mm256_loadu_ps(r + x + 1));
+            _mm256_storeu_ps(o + x, _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(0.25f), s),
+                                                  _mm256_mul_ps(_mm256_set1_ps(0.5f),
+                                                                _mm256_loadu_ps(r + x))));
+        }
+        for (; x < w - 1; x++)
+            o[x] = 0.25f * (r[x - 1] + r[x + 1]) + 0.5f * r[x];
+        o[w - 1] = 0.25f * r[w - 2] + 0.75f * r[w - 1];
     }
     for (y = 0; y < h; y++) {
-        int yu = y > 0 ? y - 1 : 0, yd = y < h - 1 ? y + 1 : h - 1;
-        for (x = 0; x < w; x++) {
-            int xl = x > 0 ? x - 1 : 0, xr = x < w - 1 ? x + 1 : w - 1;
-            float gx = 0.5f * (L->img[y * w + xr] - L->img[y * w + xl]);
-            float gy = 0.5f * (L->img[yd * w + x] - L->img[yu * w + x]);
-            float o = ft__atan2f(gy, gx); /* -pi..pi */
-            float b = (o + 3.14159265f) * (bins / 6.2831853f);
-            if (b >= bins) b -= bins;
-            if (b < 0) b = 0;
-            L->mag[y * w + x] = sqrtf(gx * gx + gy * gy);
-            L->ori[y * w + x] = b;
+        const float *u = L->mag + (size_t)(y > 0 ? y - 1 : 0) * w;
+        const float *c = L->mag + (size_t)y * w;
+        const float *d = L->mag + (size_t)(y < h - 1 ? y + 1 : h - 1) * w;
+        float *o = L->img + (size_t)y * w;
+        for (x = 0; x + 8 <= w; x += 8) {
+            __m256 s = _mm256_add_ps(_mm256_loadu_ps(u + x), _mm256_loadu_ps(d + x));
+            _mm256_storeu_ps(o + x, _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(0.25f), s),
+                                                  _mm256_mul_ps(_mm256_set1_ps(0.5f),
+                                                                _mm256_loadu_ps(c + x))));
+        }
+        for (; x < w; x++)
+            o[x] = 0.25f * (u[x] + d[x]) + 0.5f * c[x];
+    }
+    for (y = y0; y <= yb; y++) {
+        const float *u = L->img + (size_t)(y > 0 ? y - 1 : 0) * w;
+        const float *c = L->img + (size_t)y * w;
+        const float *d = L->img + (size_t)(y < h - 1 ? y + 1 : h - 1) * w;
+        float *mg = L->mag + (size_t)y * w, *ori = L->ori + (size_t)y * w;
+        float *out = hsum + (size_t)y * w * 8;
+        __m256 run = _mm256_setzero_ps();
+        /* magnitude and bin position: 8 pixels at a time inside, with the
+         * clamped neighbours at both ends done one by one */
+        x = x0;
+        while (x <= xb) {
+            if (x >= 1 && x + 9 <= w && x + 8 <= xb + 1) {
+                __m256 gx = _mm256_mul_ps(_mm256_set1_ps(0.5f),
+                                          _mm256_sub_ps(_mm256_loadu_ps(c + x + 1),
+                                                        _mm256_loadu_ps(c + x - 1)));
+                __m256 gy = _mm256_mul_ps(_mm256_set1_ps(0.5f),
+                                          _mm256_sub_ps(_mm256_loadu_ps(d + x),
+                                                        _mm256_loadu_ps(u + x)));
+                __m256 o = ft__atan2_8(gy, gx), b;
+                b = _mm256_mul_ps(_mm256_add_ps(o, _mm256_set1_ps(3.14159265f)),
+                                  _mm256_set1_ps(8.0f / 6.2831853f));
+                b = _mm256_blendv_ps(b, _mm256_sub_ps(b, eight),
+                                     _mm256_cmp_ps(b, eight, _CMP_GE_OQ));
+                b = _mm256_max_ps(b, _mm256_setzero_ps());
+                _mm256_storeu_ps(ori + x, b);
+                _mm256_storeu_ps(mg + x, _mm256_sqrt_ps(_mm256_fmadd_ps(
+                                             gx, gx, _mm256_mul_ps(gy, gy))));
+                x += 8;
+            } else {
+                int xl = x > 0 ? x - 1 : 0, xr = x < w - 1 ? x + 1 : w - 1;
+                float gx = 0.5f * (c[xr] - c[xl]), gy = 0.5f * (d[x] - u[x]);
+                float b = (ft__atan2f(gy, gx) + 3.14159265f) * (8.0f / 6.2831853f);
+                if (b >= 8) b -= 8;
+                if (b < 0) b = 0;
+                ori[x] = b;
+                mg[x] = sqrtf(gx * gx + gy * gy);
+                x++;
+            }
+        }
+        for (x = x0; x <= xb; x++) {
+            __m256 dd = _mm256_sub_ps(_mm256_set1_ps(ori[x]), iota), wt;
+            dd = _mm256_blendv_ps(dd, _mm256_sub_ps(dd, eight), _mm256_cmp_ps(dd, four, _CMP_GT_OQ));
+            dd = _mm256_blendv_ps(dd, _mm256_add_ps(dd, eight), _mm256_cmp_ps(dd, mfour, _CMP_LT_OQ));
+            wt = _mm256_max_ps(_mm256_setzero_ps(), _mm256_sub_ps(one, _mm256_andnot_ps(sign, dd)));
+            _mm256_storeu_ps(rowh + (size_t)x * 8, _mm256_mul_ps(wt, _mm256_set1_ps(mg[x])));
+        }
+        /* cells: sums of cp pixels to the right, the last pixel repeated */
+        for (k = 0; k < cp; k++)
+            run = _mm256_add_ps(run, _mm256_loadu_ps(rowh + (size_t)(x0 + k < xb ? x0 + k : xb) * 8));
+        for (x = x0; x <= x1; x++) {
+            __m256 add = _mm256_loadu_ps(rowh + (size_t)(x + cp < xb ? x + cp : xb) * 8);
+            _mm256_storeu_ps(out + (size_t)x * 8, run);
+            run = _mm256_add_ps(run, _mm256_sub_ps(add, _mm256_loadu_ps(rowh + (size_t)x * 8)));
         }
     }
-    /* per-pixel soft histograms, then cp x cp box sums (edge clamped) */
+    /* vertical sums over cp rows downwards */
     {
-        int nb = m->patch_bins, cp = m->patch_cell_px, k, j;
-        size_t np = (size_t)w * (size_t)h;
-        memset(hist, 0, np * (size_t)nb * sizeof *hist);
-        for (k = 0; k < w * h; k++) {
-            float mg = L->mag[k], o = L->ori[k];
-            int b0 = (int)o, b1;
-            float fr;
+        size_t rw = (size_t)w * 8, i, i0 = (size_t)x0 * 8, i1 = (size_t)(x1 + 1) * 8;
+        for (i = i0; i < i1; i += 8)
+            _mm256_storeu_ps(acc + i, _mm256_setzero_ps());
+        for (k = 0; k < cp; k++) {
+            const float *src = hsum + (size_t)(y0 + k < yb ? y0 + k : yb) * rw;
+            for (i = i0; i < i1; i += 8)
+                _mm256_storeu_ps(acc + i, _mm256_add_ps(_mm256_loadu_ps(acc + i),
+                                                        _mm256_loadu_ps(src + i)));
+        }
+        for (y = y0; y <= y1; y++) {
+            const float *add = hsum + (size_t)(y + cp < yb ? y + cp : yb) * rw;
+            const float *sub = hsum + (size_t)y * rw;
+            float *out = L->cells + (size_t)y * rw;
+            for (i = i0; i < i1; i += 8) {
+                __m256 a = _mm256_loadu_ps(acc + i);
+                _mm256_storeu_ps(out + i, a);
+                _mm256_storeu_ps(acc + i, _mm256_add_ps(a, _mm256_sub_ps(_mm256_loadu_ps(add + i),
+                                                                         _mm256_loadu_ps(sub + i))));
+            }
+        }
+    }
+}
+#endif
+
+/* Blur, gradients and cell histograms of one level from its raw image;
+ * hsum is scratch for (w h + 2 w) bins floats (horizontal cell sums, one
+ * row of pixel histograms, one row of running vertical sums). */
+static void ft__level_derive(const ft_shape_model *m, ft__level *L,
+                             const float *raw, float *hsum)
+{
+    int w = L->w, h = L->h, x, y, j, k;
+    /* cells for [x0, x1] x [y0, y1]; pixels up to xb, yb feed them */
+    const int x0 = L->rx0, x1 = L->rx1, y0 = L->ry0, y1 = L->ry1;
+    const int xb = x1 + m->patch_cell_px - 1 < w ? x1 + m->patch_cell_px - 1 : w - 1;
+    const int yb = y1 + m->patch_cell_px - 1 < h ? y1 + m->patch_cell_px - 1 : h - 1;
+    int nb = m->patch_bins, cp = m->patch_cell_px;
+    float bins = (float)nb;
+    float *rowh = hsum + (size_t)w * h * nb; /* one row of pixel histograms */
+    float *acc = rowh + (size_t)w * nb;       /* w * nb running sums */
+#ifdef FT__AVX2
+    if (nb == 8 && ft__have_avx2()) {
+        ft__level_derive8_avx2(m, L, raw, hsum);
+        return;
+    }
+#endif
+    /* separable [1 2 1]/4 blur, edge clamped: raw -> img (tmp in mag) */
+    for (y = 0; y < h; y++) {
+        const float *r = raw + (size_t)y * w;
+        float *o = L->mag + (size_t)y * w;
+        if (w == 1) {
+            o[0] = r[0];
+            continue;
+        }
+        o[0] = 0.75f * r[0] + 0.25f * r[1];
+        for (x = 1; x < w - 1; x++)
+            o[x] = 0.25f * (r[x - 1] + r[x + 1]) + 0.5f * r[x];
+        o[w - 1] = 0.25f * r[w - 2] + 0.75f * r[w - 1];
+    }
+    for (y = 0; y < h; y++) {
+        const float *u = L->mag + (size_t)(y > 0 ? y - 1 : 0) * w;
+        const float *c = L->mag + (size_t)y * w;
+        const float *d = L->mag + (size_t)(y < h - 1 ? y + 1 : h - 1) * w;
+        float *o = L->img + (size_t)y * w;
+        for (x = 0; x < w; x++)
+            o[x] = 0.25f * (u[x] + d[x]) + 0.5f * c[x];
+    }
+    /* gradients, orientation bins, and per row the soft pixel histograms
+     * summed over cp pixels to the right (positions past the right edge
+     * repeat the last pixel) */
+    for (y = y0; y <= yb; y++) {
+        const float *u = L->img + (size_t)(y > 0 ? y - 1 : 0) * w;
+        const float *c = L->img + (size_t)y * w;
+        const float *d = L->img + (size_t)(y < h - 1 ? y + 1 : h - 1) * w;
+        float *out = hsum + (size_t)y * w * nb;
+        float run[FT__SM_MAX_DESC];
+        memset(rowh + (size_t)x0 * nb, 0, (size_t)(xb - x0 + 1) * nb * sizeof *rowh);
+        for (x = x0; x <= xb; x++) {
+            int xl = x > 0 ? x - 1 : 0, xr = x < w - 1 ? x + 1 : w - 1;
+            float gx = 0.5f * (c[xr] - c[xl]);
+            float gy = 0.5f * (d[x] - u[x]);
+            float o = ft__atan2f(gy, gx); /* -pi..pi */
+            float bpos = (o + 3.14159265f) * (bins / 6.2831853f), mg, fr;
+            int b0, b1;
+            if (bpos >= bins) bpos -= bins;
+            if (bpos < 0) bpos = 0;
+            mg = sqrtf(gx * gx + gy * gy);
+            L->mag[(size_t)y * w + x] = mg;
+            L->ori[(size_t)y * w + x] = bpos;
+            b0 = (int)bpos;
             if (b0 >= nb)
                 b0 = nb - 1;
-            fr = o - (float)b0;
+            fr = bpos - (float)b0;
             b1 = b0 + 1 == nb ? 0 : b0 + 1;
-            hist[(size_t)k * nb + b0] += mg * (1 - fr);
-            hist[(size_t)k * nb + b1] += mg * fr;
+            rowh[(size_t)x * nb + b0] += mg * (1 - fr);
+            rowh[(size_t)x * nb + b1] += mg * fr;
         }
-        /* horizontal sums into cells: running window of cp pixels,
-         * positions past the right edge repeat the last pixel */
-        for (y = 0; y < h; y++) {
-            float acc[FT__SM_MAX_DESC];
-            const float *row = hist + (size_t)y * w * nb;
-            float *out = L->cells + (size_t)y * w * nb;
+        for (j = 0; j < nb; j++)
+            run[j] = 0;
+        for (k = 0; k < cp; k++) {
+            const float *src = rowh + (size_t)(x0 + k < xb ? x0 + k : xb) * nb;
             for (j = 0; j < nb; j++)
-                acc[j] = 0;
-            for (k = 0; k < cp; k++) {
-                const float *src = row + (size_t)(k < w ? k : w - 1) * nb;
-                for (j = 0; j < nb; j++)
-                    acc[j] += src[j];
-            }
-            for (x = 0; x < w; x++) {
-                const float *add = row + (size_t)(x + cp < w ? x + cp : w - 1) * nb;
-                const float *sub = row + (size_t)x * nb;
-                for (j = 0; j < nb; j++) {
-                    out[(size_t)x * nb + j] = acc[j];
-                    acc[j] += add[j] - sub[j];
-                }
+                run[j] += src[j];
+        }
+        for (x = x0; x <= x1; x++) {
+            const float *add = rowh + (size_t)(x + cp < xb ? x + cp : xb) * nb;
+            const float *sub = rowh + (size_t)x * nb;
+            for (j = 0; j < nb; j++) {
+                out[(size_t)x * nb + j] = run[j];
+                run[j] += add[j] - sub[j];
             }
         }
-        /* vertical sums back into hist, same scheme */
-        for (x = 0; x < w; x++) {
-            float acc[FT__SM_MAX_DESC];
-            for (j = 0; j < nb; j++)
-                acc[j] = 0;
-            for (k = 0; k < cp; k++) {
-                const float *src = L->cells + ((size_t)(k < h ? k : h - 1) * w + x) * nb;
-                for (j = 0; j < nb; j++)
-                    acc[j] += src[j];
-            }
-            for (y = 0; y < h; y++) {
-                const float *add = L->cells + ((size_t)(y + cp < h ? y + cp : h - 1) * w + x) * nb;
-                const float *sub = L->cells + ((size_t)y * w + x) * nb;
-                float *out = hist + ((size_t)y * w + x) * nb;
-                for (j = 0; j < nb; j++) {
-                    out[j] = acc[j];
-                    acc[j] += add[j] - sub[j];
-                }
+    }
+    /* vertical sums over cp rows downwards, row by row */
+    {
+        size_t rw = (size_t)w * nb, i, i0 = (size_t)x0 * nb, i1 = (size_t)(x1 + 1) * nb;
+        memset(acc + i0, 0, (i1 - i0) * sizeof *acc);
+        for (k = 0; k < cp; k++) {
+            const float *src = hsum + (size_t)(y0 + k < yb ? y0 + k : yb) * rw;
+            for (i = i0; i < i1; i++)
+                acc[i] += src[i];
+        }
+        for (y = y0; y <= y1; y++) {
+            const float *add = hsum + (size_t)(y + cp < yb ? y + cp : yb) * rw;
+            const float *sub = hsum + (size_t)y * rw;
+            float *out = L->cells + (size_t)y * rw;
+            for (i = i0; i < i1; i++) {
+                out[i] = acc[i];
+                acc[i] += add[i] - sub[i];
             }
         }
-        memcpy(L->cells, hist, np * (size_t)nb * sizeof *hist);
+    }
+}
+
+/* Bilinear samples of source level l along one crop row: source
+ * coordinates (x, y) + k (dx, dy), k = 0..n-1, edge clamped. */
+#ifdef FT__AVX2
+/* 8 inside samples at a time with gathers; returns how many were done
+ * (a multiple of 8: it stops at the first block that leaves the inside) */
+__attribute__((target("avx2,fma"))) static int
+ft__sample_row_avx2(const float *im, int sw, int sh, double x, double y,
+                    double dx, double dy, int n, float *out)
+{
+    const __m256d k4 = _mm256_setr_pd(0, 1, 2, 3);
+    const __m256 zero = _mm256_setzero_ps();
+    const __m256 xmax = _mm256_set1_ps((float)(sw - 1)), ymax = _mm256_set1_ps((float)(sh - 1));
+    const __m256i wv = _mm256_set1_epi32(sw);
+    int k;
+    for (k = 0; k + 8 <= n; k += 8) {
+        /* coordinates in double, as the scalar path, then float */
+        __m256d xa = _mm256_fmadd_pd(_mm256_add_pd(k4, _mm256_set1_pd(k)), _mm256_set1_pd(dx), _mm256_set1_pd(x));
+        __m256d xb = _mm256_fmadd_pd(_mm256_add_pd(k4, _mm256_set1_pd(k + 4)), _mm256_set1_pd(dx), _mm256_set1_pd(x));
+        __m256d ya = _mm256_fmadd_pd(_mm256_add_pd(k4, _mm256_set1_pd(k)), _mm256_set1_pd(dy), _mm256_set1_pd(y));
+        __m256d yb = _mm256_fmadd_pd(_mm256_add_pd(k4, _mm256_set1_pd(k + 4)), _mm256_set1_pd(dy), _mm256_set1_pd(y));
+        __m256d fxa = _mm256_floor_pd(xa), fxb = _mm256_floor_pd(xb);
+        __m256d fya = _mm256_floor_pd(ya), fyb = _mm256_floor_pd(yb);
+        __m256 xf = _mm256_set_m128(_mm256_cvtpd_ps(fxb), _mm256_cvtpd_ps(fxa));
+        __m256 yf = _mm256_set_m128(_mm256_cvtpd_ps(fyb), _mm256_cvtpd_ps(fya));
+        __m256 fx = _mm256_set_m128(_mm256_cvtpd_ps(_mm256_sub_pd(xb, fxb)),
+                                    _mm256_cvtpd_ps(_mm256_sub_pd(xa, fxa)));
+        __m256 fy = _mm256_set_m128(_mm256_cvtpd_ps(_mm256_sub_pd(yb, fyb)),
+                                    _mm256_cvtpd_ps(_mm256_sub_pd(ya, fya)));
+        __m256 ok = _mm256_and_ps(_mm256_and_ps(_mm256_cmp_ps(xf, zero, _CMP_GE_OQ),
+                                                _mm256_cmp_ps(yf, zero, _CMP_GE_OQ)),
+                                  _mm256_and_ps(_mm256_cmp_ps(xf, xmax, _CMP_LT_OQ),
+                                                _mm256_cmp_ps(yf, ymax, _CMP_LT_OQ)));
+        __m256i idx;
+        __m256 p00, p01, p10, p11, top, bot;
+        if (_mm256_movemask_ps(ok) != 0xff)
+            break;
+        idx = _mm256_add_epi32(_mm256_mullo_epi32(_mm256_cvtps_epi32(yf), wv),
+                               _mm256_cvtps_epi32(xf));
+        p00 = _mm256_i32gather_ps(im, idx, 4);
+        p01 = _mm256_i32gather_ps(im + 1, idx, 4);
+        p10 = _mm256_i32gather_ps(im + sw, idx, 4);
+        p11 = _mm256_i32gather_ps(im + sw + 1, idx, 4);
+        top = _mm256_fmadd_ps(_mm256_sub_ps(p01, p00), fx, p00);
+        bot = _mm256_fmadd_ps(_mm256_sub_ps(p11, p10), fx, p10);
+        _mm256_storeu_ps(out + k, _mm256_fmadd_ps(_mm256_sub_ps(bot, top), fy, top));
+    }
+    return k;
+}
+#endif
+
+static void ft__sample_row(const ft__src *src, int l, double x, double y,
+                           double dx, double dy, int n, float *out)
+{
+    const float *im = src->px[l];
+    const int sw = src->w[l], sh = src->h[l];
+    int k = 0;
+#ifdef FT__AVX2
+    if ((size_t)sw * (size_t)sh < ((size_t)1 << 30) && ft__have_avx2()) {
+        /* the inside usually starts at the first pixel: the source holds
+         * the crop with margins */
+        k = ft__sample_row_avx2(im, sw, sh, x, y, dx, dy, n, out);
+        x += k * dx;
+        y += k * dy;
+    }
+#endif
+    for (; k < n; k++, x += dx, y += dy) {
+        int x0, y0, x1, y1;
+        float fx, fy, top, bot;
+        if (x >= 0 && y >= 0 && x < sw - 1 && y < sh - 1) {
+            /* inside: truncation is floor, no clamping */
+            const float *r;
+            x0 = (int)x;
+            y0 = (int)y;
+            fx = (float)(x - x0);
+            fy = (float)(y - y0);
+            r = im + (size_t)y0 * sw + x0;
+            top = r[0] + (r[1] - r[0]) * fx;
+            bot = r[sw] + (r[sw + 1] - r[sw]) * fx;
+            out[k] = top + (bot - top) * fy;
+            continue;
+        }
+        if (!(x > -1e6 && x < 1e6 && y > -1e6 && y < 1e6)) {
+            out[k] = 0;
+            continue;
+        }
+        x0 = (int)floor(x);
+        y0 = (int)floor(y);
+        fx = (float)(x - x0);
+        fy = (float)(y - y0);
+        if (x0 < 0) { x0 = 0; fx = 0; }
+        if (y0 < 0) { y0 = 0; fy = 0; }
+        if (x0 >= sw - 1) { x0 = sw - 1; fx = 0; }
+        if (y0 >= sh - 1) { y0 = sh - 1; fy = 0; }
+        x1 = x0 + 1 < sw ? x0 + 1 : x0;
+        y1 = y0 + 1 < sh ? y0 + 1 : y0;
+        top = im[y0 * sw + x0] + (im[y0 * sw + x1] - im[y0 * sw + x0]) * fx;
+        bot = im[y1 * sw + x0] + (im[y1 * sw + x1] - im[y1 * sw + x0]) * fx;
+        out[k] = top + (bot - top) * fy;
     }
 }
 
 ft_status ft__pyr_build(const ft_shape_model *m, const ft__src *src,
-                        const ft__sim *t, int flip, int lo, int hi, ft__pyr *p)
+                        const ft__sim *t, int flip, int lo, int hi,
+                        const int *roi, ft__pyr *p)
 {
-    int n = m->n_levels, C = m->crop_size, l, x, y;
-    size_t total = 0, off = 0;
-    float *raw, *hist;
+    int n = m->n_levels, C = m->crop_size, nb = m->patch_bins, l, y;
+    size_t total = 0, off = 0, need;
+    float *raw, *scratch;
     memset(p, 0, sizeof *p);
-    for (l = 0; l < n; l++) {
+    if (hi > n - 1)
+        hi = n - 1;
+    if (lo < 0)
+        lo = 0;
+    if (hi >= src->n)
+        return FT_ERR_INVALID_ARG;
+    for (l = lo; l <= hi; l++) {
         int s = C >> l;
-        total += (size_t)s * (size_t)s * (3 + (size_t)m->patch_bins);
+        total += (size_t)s * (size_t)s * (3 + (size_t)nb);
     }
-    /* raw scratch + one level of per-pixel histograms */
-    total += (size_t)C * (size_t)C * (1 + (size_t)m->patch_bins);
-    p->block = ft__alloc_array(total, sizeof(float));
+    /* raw level + horizontal cell sums of the largest derived level + one
+     * row of pixel histograms + one row of vertical sums */
+    need = (size_t)(C >> lo) * (size_t)(C >> lo) * (1 + (size_t)nb) +
+           2 * (size_t)(C >> lo) * nb;
+    p->block = ft__alloc_array(total + need, sizeof(float));
     if (!p->block)
         return FT_ERR_NOMEM;
     p->n = n;
@@ -378,35 +700,52 @@ ft_status ft__pyr_build(const ft_shape_model *m, const ft__src *src,
         size_t np = (size_t)s * (size_t)s;
         p->lv[l].w = s;
         p->lv[l].h = s;
+        p->lv[l].rx0 = p->lv[l].ry0 = 0;
+        p->lv[l].rx1 = p->lv[l].ry1 = s - 1;
+        if (roi && l == lo) {
+            p->lv[l].rx0 = ft__clampi(roi[0], 0, s - 1);
+            p->lv[l].ry0 = ft__clampi(roi[1], 0, s - 1);
+            p->lv[l].rx1 = ft__clampi(roi[2], p->lv[l].rx0, s - 1);
+            p->lv[l].ry1 = ft__clampi(roi[3], p->lv[l].ry0, s - 1);
+        }
+        if (l < lo || l > hi)
+            continue;
         p->lv[l].img = p->block + off; off += np;
         p->lv[l].mag = p->block + off; off += np;
         p->lv[l].ori = p->block + off; off += np;
-        p->lv[l].cells = p->block + off; off += np * (size_t)m->patch_bins;
+        p->lv[l].cells = p->block + off; off += np * (size_t)nb;
     }
     raw = p->block + off;
-    off += (size_t)C * (size_t)C;
-    hist = p->block + off;
-    for (y = 0; y < C; y++)
-        for (x = 0; x < C; x++) {
-            double sx, sy;
-            int cx = flip ? C - 1 - x : x;
-            ft__sim_apply(t, (double)cx, (double)y, &sx, &sy);
-            raw[y * C + x] = ft__bilinear_src(src, sx, sy);
+    off += (size_t)(C >> lo) * (size_t)(C >> lo);
+    scratch = p->block + off;
+    for (l = lo; l <= hi; l++) {
+        /* level l >= 1 is the 2 x 2 mean of a level l - 1 crop sampled from
+         * source level l - 1; level 0 samples source level 0. Level-j pixel
+         * (x, y) is level-0 crop point ((x + .5) 2^j - .5, ..) (mirrored:
+         * x -> C - 1 - x), image point t(.), and source level-j point
+         * (. - x0 - (F - 1) / 2) / F with F = f 2^j. */
+        int w = C >> l, j = l > 0 ? l - 1 : 0, ws = C >> j, sl = 1 << j, x;
+        double F = (double)src->f * sl, inv = 1.0 / F;
+        double ox = src->x0 + 0.5 * (F - 1), oy = src->y0 + 0.5 * (F - 1);
+        double a = t->a * sl * inv, b = t->b * sl * inv;
+        float *fine = l > 0 ? scratch : raw; /* ws x 2 rows when l > 0 */
+        for (y = 0; y < (l > 0 ? w : ws); y++) {
+            int r, nr = l > 0 ? 2 : 1;
+            for (r = 0; r < nr; r++) {
+                int yy = l > 0 ? 2 * y + r : y;
+                double sx, sy, X0 = flip ? C - 1 - (0.5 * sl - 0.5) : 0.5 * sl - 0.5;
+                ft__sim_apply(t, X0, (yy + 0.5) * sl - 0.5, &sx, &sy);
+                ft__sample_row(src, j, (sx - ox) * inv, (sy - oy) * inv,
+                               flip ? -a : a, flip ? -b : b, ws,
+                               l > 0 ? fine + (size_t)r * ws : raw + (size_t)y * ws);
+            }
+            if (l > 0)
+                for (x = 0; x < w; x++)
+                    raw[(size_t)y * w + x] =
+                        0.25f * (fine[2 * x] + fine[2 * x + 1] +
+                                 fine[ws + 2 * x] + fine[ws + 2 * x + 1]);
         }
-    for (l = 0; l < n; l++) {
-        ft__level *L = &p->lv[l];
-        if (l > 0) {
-            /* 2x2 mean of the previous level's raw image, in place */
-            int pw = p->lv[l - 1].w;
-            for (y = 0; y < L->h; y++)
-                for (x = 0; x < L->w; x++) {
-                    const float *r0 = raw + (2 * y) * pw + 2 * x;
-                    raw[y * L->w + x] =
-                        0.25f * (r0[0] + r0[1] + r0[pw] + r0[pw + 1]);
-                }
-        }
-        if (l >= lo && l <= hi)
-            ft__level_derive(m, L, raw, hist);
+        ft__level_derive(m, &p->lv[l], raw, scratch);
     }
     return FT_OK;
 }
@@ -539,16 +878,135 @@ static inline float ft__dot8(const float *a, const float *b, int n)
 }
 #endif
 
+#ifdef FT__AVX2
+/* SIFT-style normalisation of out[0..d), d a multiple of 8 */
+__attribute__((target("avx2,fma"))) static void ft__normalise_avx2(float *out,
+                                                                  int d)
+{
+    __m256 acc = _mm256_setzero_ps(), sv, cv = _mm256_set1_ps(0.2f);
+    float s;
+    int j;
+    for (j = 0; j < d; j += 8) {
+        __m256 x = _mm256_loadu_ps(out + j);
+        acc = _mm256_fmadd_ps(x, x, acc);
+    }
+    s = 1.0f / (sqrtf(ft__hsum8(acc)) + 1e-3f * (float)d);
+    sv = _mm256_set1_ps(s);
+    acc = _mm256_setzero_ps();
+    for (j = 0; j < d; j += 8) {
+        __m256 x = _mm256_min_ps(_mm256_mul_ps(_mm256_loadu_ps(out + j), sv), cv);
+        _mm256_storeu_ps(out + j, x);
+        acc = _mm256_fmadd_ps(x, x, acc);
+    }
+    sv = _mm256_set1_ps(1.0f / (sqrtf(ft__hsum8(acc)) + 1e-6f));
+    for (j = 0; j < d; j += 8)
+        _mm256_storeu_ps(out + j, _mm256_mul_ps(_mm256_loadu_ps(out + j), sv));
+}
+
+/* 2D profile distance, d a multiple of 8 and at most FT__SM_MAX_DESC:
+ * the projections on the eigenvectors four at a time, reduced together */
+__attribute__((target("avx2,fma"))) static float
+ft__dist2d_avx2(const ft__profile *p, const float *g)
+{
+    __m256 e[FT__SM_MAX_DESC / 8], acc = _mm256_setzero_ps();
+    __m128 rr = _mm_setzero_ps(), pp = _mm_setzero_ps();
+    int n8 = p->dim / 8, i, j;
+    size_t d = (size_t)p->dim;
+    float r = 0, proj = 0, ee;
+    for (j = 0; j < n8; j++) {
+        e[j] = _mm256_sub_ps(_mm256_loadu_ps(g + 8 * j),
+                             _mm256_loadu_ps(p->mean + 8 * j));
+        acc = _mm256_fmadd_ps(e[j], e[j], acc);
+    }
+    ee = ft__hsum8(acc);
+    for (i = 0; i + 4 <= p->rank; i += 4) {
+        const float *v = p->evec + (size_t)i * d;
+        __m256 a0 = _mm256_setzero_ps(), a1 = a0, a2 = a0, a3 = a0, s01, s23;
+        __m128 c;
+        for (j = 0; j < n8; j++) {
+            a0 = _mm256_fmadd_ps(_mm256_loadu_ps(v + 8 * j), e[j], a0);
+            a1 = _mm256_fmadd_ps(_mm256_loadu_ps(v + d + 8 * j), e[j], a1);
+            a2 = _mm256_fmadd_ps(_mm256_loadu_ps(v + 2 * d + 8 * j), e[j], a2);
+            a3 = _mm256_fmadd_ps(_mm256_loadu_ps(v + 3 * d + 8 * j), e[j], a3);
+        }
+        /* lanes of hadd(hadd(a0, a1), hadd(a2, a3)): each 128-bit half
+         * holds partial sums of c0..c3; add the halves */
+        s01 = _mm256_hadd_ps(a0, a1);
+        s23 = _mm256_hadd_ps(a2, a3);
+        s01 = _mm256_hadd_ps(s01, s23);
+        c = _mm_add_ps(_mm256_castps256_ps128(s01), _mm256_extractf128_ps(s01, 1));
+        c = _mm_mul_ps(c, c);
+        pp = _mm_add_ps(pp, c);
+        rr = _mm_fmadd_ps(c, _mm_loadu_ps(p->ieval + i), rr);
+    }
+    for (; i < p->rank; i++) {
+        const float *v = p->evec + (size_t)i * d;
+        float c;
+        acc = _mm256_setzero_ps();
+        for (j = 0; j < n8; j++)
+            acc = _mm256_fmadd_ps(_mm256_loadu_ps(v + 8 * j), e[j], acc);
+        c = ft__hsum8(acc);
+        proj += c * c;
+        r += c * c * p->ieval[i];
+    }
+    rr = _mm_hadd_ps(rr, pp);
+    rr = _mm_hadd_ps(rr, rr); /* r, proj */
+    r += _mm_cvtss_f32(rr);
+    proj += _mm_cvtss_f32(_mm_shuffle_ps(rr, rr, 1));
+    ee -= proj;
+    if (ee < 0)
+        ee = 0;
+    return r + ee * p->iresid;
+}
+#endif
+
+#ifdef FT__AVX2
+/* ft__desc2d for 8 bins and at most 16 cells: the cells' histograms are
+ * gathered into registers and normalised there */
+__attribute__((target("avx2,fma"))) static void
+ft__desc2d8_avx2(const ft__level *L, int nc, int cp, int u, int v, float *out)
+{
+    __m256 c[16], acc = _mm256_setzero_ps(), sv, cv = _mm256_set1_ps(0.2f);
+    int half = nc * cp / 2, n = nc * nc, cy, cx, j;
+    float s;
+    for (cy = 0; cy < nc; cy++) {
+        int y = ft__clampi(v - half + cy * cp, L->ry0, L->ry1);
+        for (cx = 0; cx < nc; cx++) {
+            int x = ft__clampi(u - half + cx * cp, L->rx0, L->rx1);
+            __m256 h = _mm256_loadu_ps(L->cells + ((size_t)y * L->w + x) * 8);
+            c[cy * nc + cx] = h;
+            acc = _mm256_fmadd_ps(h, h, acc);
+        }
+    }
+    s = 1.0f / (sqrtf(ft__hsum8(acc)) + 1e-3f * (float)(n * 8));
+    sv = _mm256_set1_ps(s);
+    acc = _mm256_setzero_ps();
+    for (j = 0; j < n; j++) {
+        c[j] = _mm256_min_ps(_mm256_mul_ps(c[j], sv), cv);
+        acc = _mm256_fmadd_ps(c[j], c[j], acc);
+    }
+    sv = _mm256_set1_ps(1.0f / (sqrtf(ft__hsum8(acc)) + 1e-6f));
+    for (j = 0; j < n; j++)
+        _mm256_storeu_ps(out + 8 * j, _mm256_mul_ps(c[j], sv));
+}
+#endif
+
 void ft__desc2d(const ft_shape_model *m, const ft__level *L, int u, int v,
                 float *out)
 {
     int nc = m->patch_cells, cp = m->patch_cell_px, nb = m->patch_bins;
     int d = nc * nc * nb, half = nc * cp / 2, cy, cx, j;
     float s = 0;
+#ifdef FT__AVX2
+    if (nb == 8 && nc * nc <= 16 && ft__have_avx2()) {
+        ft__desc2d8_avx2(L, nc, cp, u, v, out);
+        return;
+    }
+#endif
     for (cy = 0; cy < nc; cy++) {
-        int y = ft__clampi(v - half + cy * cp, 0, L->h - 1);
+        int y = ft__clampi(v - half + cy * cp, L->ry0, L->ry1);
         for (cx = 0; cx < nc; cx++) {
-            int x = ft__clampi(u - half + cx * cp, 0, L->w - 1);
+            int x = ft__clampi(u - half + cx * cp, L->rx0, L->rx1);
             const float *src = L->cells + ((size_t)y * L->w + x) * nb;
             float *dst = out + (cy * nc + cx) * nb;
             if (nb == 8)
@@ -559,6 +1017,12 @@ void ft__desc2d(const ft_shape_model *m, const ft__level *L, int u, int v,
         }
     }
     /* SIFT-style normalisation: L2, clip at 0.2, L2 again */
+#ifdef FT__AVX2
+    if ((d & 7) == 0 && ft__have_avx2()) {
+        ft__normalise_avx2(out, d);
+        return;
+    }
+#endif
     if ((d & 7) == 0) {
         s = 1.0f / (sqrtf(ft__dot8(out, out, d)) + 1e-3f * (float)d);
         ft__scale_clip(out, d, s, 0.2f);
@@ -585,6 +1049,11 @@ float ft__prof_dist(const ft__profile *p, const float *g)
     float e[FT__SM_MAX_DESC + 8];
     int d = p->dim, i, j, d8 = (d + 7) & ~7;
     float r = 0;
+#ifdef FT__AVX2
+    if (p->kind != FT__PROF_1D && d8 == d && d <= FT__SM_MAX_DESC &&
+        ft__have_avx2())
+        return ft__dist2d_avx2(p, g);
+#endif
     for (i = 0; i < d; i++)
         e[i] = g[i] - p->mean[i];
     for (; i < d8; i++)

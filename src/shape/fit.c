@@ -3,7 +3,9 @@
  * alignment and the weighted least-squares projection onto the shape
  * space with bounded parameters (DESIGN.md section 1). All state lives on
  * the stack or in per-call allocations: a model may be shared by threads. */
+#include <limits.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <lapacke.h>
@@ -12,17 +14,27 @@
 #include "shape_internal.h"
 
 #define FT__FIT_SEARCH_1D 1      /* normal offsets searched, level pixels */
-#define FT__FIT_SEARCH_2D 3      /* 2D window radius above level 0 */
-#define FT__FIT_GLOBAL 5         /* global shift search radius, coarsest level */
-#define FT__FIT_GLOBAL_STEP 1    /* ... on a grid of this step (level px) */
+#define FT__FIT_SEARCH_2D 3      /* 2D window radius */
+#define FT__FIT_GLOBAL 7         /* global shift search radius, coarsest level */
+#define FT__FIT_FINE 2           /* ... refined this far round the coarse best */
 #define FT__FIT_ROLL 0.35        /* roll hypotheses +-20 degrees from a box */
-#define FT__FIT_ROLL_EVERY 2      /* ... judged on every 2nd point */
-#define FT__FIT_ROLL_MARGIN 0.05  /* ... kept when this much better */
+#define FT__FIT_ROLL_EVERY 2     /* ... judged on every 2nd point */
+#define FT__FIT_ROLL_MARGIN 0.05 /* ... kept when this much better */
+#define FT__FIT_ALT_SHIFT 4.0    /* a second start this far from the best */
+#define FT__FIT_ALT_WITHIN 1.1   /* ... when its total is within 10% */
+#define FT__FIT_SHAPE_ITERS 2    /* alignment / projection rounds per fit of b */
 #define FT__FIT_BOUND 3.0        /* |b_k| <= 3 sqrt(lambda_k) */
 #define FT__FIT_RIDGE 5e-3       /* prior term of the LS fit of b, level 0 */
 #define FT__FIT_RIDGE_GROWTH 3.0 /* ... times this per coarser level */
 #define FT__FIT_QUALITY 2.0      /* weight / (1 + a * excess match cost) */
+#define FT__FIT_CACHE_R_COARSE 12 /* cost window radius, coarsest level */
+#define FT__FIT_CACHE_R 6        /* ... finer levels */
+#define FT__FIT_ROI_DRIFT 12     /* level-0 cells this far past the points */
 #define FT__FIT_CONVERGED 0.1    /* mean move (level px) that ends a level */
+
+#if defined(__GNUC__) || defined(__clang__)
+typedef double ft__v2d __attribute__((vector_size(16)));
+#endif
 
 void ft_fit_opts_init(ft_fit_opts *o)
 {
@@ -33,7 +45,7 @@ void ft_fit_opts_init(ft_fit_opts *o)
     o->use_weights = 1;
     for (i = 0; i < 5; i++)
         o->weights[i] = ft__default_weights[i];
-    o->max_iters = 6;
+    o->max_iters = 8;
     o->box_kind = FT_BOX_DETECTOR;
 }
 
@@ -43,30 +55,95 @@ typedef struct ft__fitter {
     double w0[FT__SM_NPTS];     /* component weights, mean 1 */
     double w[FT__SM_NPTS];      /* point weights in use */
     double *chol;               /* k x k Cholesky factor of P^T W P + R */
+    double *pt;                 /* FT__SM_DIM x k: the modes, point-major */
+    double *pd;                 /* k x FT__SM_DIM: the modes in double */
     double *b;                  /* k */
     double *rhs;                /* k */
 } ft__fitter;
 
-/* (Re)build the Cholesky factor of P^T W P + ridge * Lambda^-1. */
+/* A += sum over the rows r of P (point-major copy pt) of w_{r/2} times the
+ * row's outer product, upper triangle (row-major); rows of k doubles. */
+static void ft__gram_portable(const double *pt, const double *w, int k,
+                              double *A)
+{
+    int r, i, j;
+    for (r = 0; r < FT__SM_DIM; r++) {
+        const double *row = pt + (size_t)r * k;
+        double wr = w[r / 2];
+        for (i = 0; i < k; i++) {
+            double a = wr * row[i];
+            double *Ai = A + (size_t)i * k;
+            j = i;
+#if defined(__GNUC__) || defined(__clang__)
+            {
+                /* two at a time (SSE2 on x86-64), unaligned */
+                ft__v2d av = {a, a};
+                for (; j + 2 <= k; j += 2) {
+                    ft__v2d x, y;
+                    memcpy(&x, Ai + j, sizeof x);
+                    memcpy(&y, row + j, sizeof y);
+                    x += av * y;
+                    memcpy(Ai + j, &x, sizeof x);
+                }
+            }
+#endif
+            for (; j < k; j++)
+                Ai[j] += a * row[j];
+        }
+    }
+}
+
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && \
+    !defined(FT_NO_SIMD_DISPATCH)
+#include <immintrin.h>
+#define FT__GRAM_AVX2 1
+/* the same with AVX2 + FMA for k a multiple of 4 (at most 256): 4 x 4
+ * blocks of the upper triangle held in registers over all the rows */
+__attribute__((target("avx2,fma"))) static void
+ft__gram_avx2(const double *pt, const double *w, int k, double *A)
+{
+    int r, i, j;
+    for (i = 0; i < k; i += 4)
+        for (j = i; j < k; j += 4) {
+            __m256d a0 = _mm256_setzero_pd(), a1 = a0, a2 = a0, a3 = a0;
+            for (r = 0; r < FT__SM_DIM; r++) {
+                const double *row = pt + (size_t)r * k;
+                __m256d vj = _mm256_mul_pd(_mm256_set1_pd(w[r / 2]),
+                                           _mm256_loadu_pd(row + j));
+                a0 = _mm256_fmadd_pd(_mm256_broadcast_sd(row + i), vj, a0);
+                a1 = _mm256_fmadd_pd(_mm256_broadcast_sd(row + i + 1), vj, a1);
+                a2 = _mm256_fmadd_pd(_mm256_broadcast_sd(row + i + 2), vj, a2);
+                a3 = _mm256_fmadd_pd(_mm256_broadcast_sd(row + i + 3), vj, a3);
+            }
+            _mm256_storeu_pd(A + (size_t)i * k + j, a0);
+            _mm256_storeu_pd(A + (size_t)(i + 1) * k + j, a1);
+            _mm256_storeu_pd(A + (size_t)(i + 2) * k + j, a2);
+            _mm256_storeu_pd(A + (size_t)(i + 3) * k + j, a3);
+        }
+}
+#endif
+
+/* (Re)build the Cholesky factor of P^T W P + ridge * Lambda^-1. The sum
+ * runs over the rows of P, each adding w_p times its outer product:
+ * independent accumulators, which vectorise. Row-major upper is
+ * column-major lower for LAPACK. */
 static ft_status ft__fitter_ridge(ft__fitter *F, double ridge)
 {
     const ft_shape_model *m = F->m;
-    int k = F->k, i, j, p;
-    for (i = 0; i < k; i++) {
-        const float *pi = m->modes + (size_t)i * FT__SM_DIM;
-        for (j = i; j < k; j++) {
-            const float *pj = m->modes + (size_t)j * FT__SM_DIM;
-            double s = 0;
-            for (p = 0; p < FT__SM_NPTS; p++)
-                s += F->w[p] * ((double)pi[2 * p] * pj[2 * p] +
-                                (double)pi[2 * p + 1] * pj[2 * p + 1]);
-            F->chol[i * k + j] = s;
-        }
-        for (j = 0; j < i; j++)
-            F->chol[i * k + j] = 0;
-        F->chol[i * k + i] += ridge / m->evals[i];
-    }
-    if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'U', k, F->chol, k) != 0)
+    int k = F->k, i;
+    double *A = F->chol;
+    for (i = 0; i < k * k; i++)
+        A[i] = 0;
+#ifdef FT__GRAM_AVX2
+    if (k % 4 == 0 && __builtin_cpu_supports("avx2") &&
+        __builtin_cpu_supports("fma"))
+        ft__gram_avx2(F->pt, F->w, k, A);
+    else
+#endif
+        ft__gram_portable(F->pt, F->w, k, A);
+    for (i = 0; i < k; i++)
+        A[i * k + i] += ridge / m->evals[i];
+    if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', k, A, k) != 0)
         return FT_ERR_INTERNAL;
     return FT_OK;
 }
@@ -89,11 +166,21 @@ static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
         F->w[p] *= FT__SM_NPTS / wsum;
         F->w0[p] = F->w[p];
     }
-    F->chol = ft__calloc((size_t)k * k + 2 * (size_t)k, sizeof(double));
+    F->chol = ft__calloc((size_t)k * k + 2 * (size_t)k + 2 * (size_t)FT__SM_DIM * k,
+                         sizeof(double));
     if (!F->chol)
         return FT_ERR_NOMEM;
     F->b = F->chol + (size_t)k * k;
     F->rhs = F->b + k;
+    F->pt = F->rhs + k;
+    F->pd = F->pt + (size_t)FT__SM_DIM * k;
+    for (p = 0; p < FT__SM_DIM; p++) {
+        int q;
+        for (q = 0; q < k; q++) {
+            F->pt[(size_t)p * k + q] = m->modes[(size_t)q * FT__SM_DIM + p];
+            F->pd[(size_t)q * FT__SM_DIM + p] = m->modes[(size_t)q * FT__SM_DIM + p];
+        }
+    }
     st = ft__fitter_ridge(F, FT__FIT_RIDGE);
     if (st != FT_OK) {
         ft__free(F->chol);
@@ -108,55 +195,198 @@ static void ft__fitter_free(ft__fitter *F)
     F->chol = NULL;
 }
 
-static void ft__model_shape(const ft_shape_model *m, const double *b,
-                            double *x)
+/* x += a p and the dot product a . b over the FT__SM_DIM (even) shape
+ * coordinates, two doubles at a time where the compiler allows it */
+#if defined(__GNUC__) || defined(__clang__)
+static void ft__axpy_dim(double *x, double a, const double *p)
+{
+    ft__v2d av = {a, a};
+    int j;
+    for (j = 0; j < FT__SM_DIM; j += 2) {
+        ft__v2d u, v;
+        memcpy(&u, x + j, sizeof u);
+        memcpy(&v, p + j, sizeof v);
+        u += av * v;
+        memcpy(x + j, &u, sizeof u);
+    }
+}
+static double ft__dot_dim(const double *a, const double *b)
+{
+    ft__v2d s0 = {0, 0}, s1 = {0, 0};
+    int j;
+    for (j = 0; j + 4 <= FT__SM_DIM; j += 4) {
+        ft__v2d u0, v0, u1, v1;
+        memcpy(&u0, a + j, sizeof u0);
+        memcpy(&v0, b + j, sizeof v0);
+        memcpy(&u1, a + j + 2, sizeof u1);
+        memcpy(&v1, b + j + 2, sizeof v1);
+        s0 += u0 * v0;
+        s1 += u1 * v1;
+    }
+    s0 += s1;
+    return s0[0] + s0[1] + (j < FT__SM_DIM ? a[j] * b[j] + a[j + 1] * b[j + 1] : 0);
+}
+#else
+static void ft__axpy_dim(double *x, double a, const double *p)
+{
+    int j;
+    for (j = 0; j < FT__SM_DIM; j++)
+        x[j] += a * p[j];
+}
+static double ft__dot_dim(const double *a, const double *b)
+{
+    double s = 0;
+    int j;
+    for (j = 0; j < FT__SM_DIM; j++)
+        s += a[j] * b[j];
+    return s;
+}
+#endif
+
+/* x = mean + P b */
+static void ft__model_shape(const ft__fitter *F, const double *b, double *x)
 {
     int j, q;
     for (j = 0; j < FT__SM_DIM; j++)
-        x[j] = m->mean[j];
-    for (q = 0; q < m->n_modes; q++) {
-        const float *pq = m->modes + (size_t)q * FT__SM_DIM;
-        double bq = b[q];
-        if (bq == 0)
-            continue;
-        for (j = 0; j < FT__SM_DIM; j++)
-            x[j] += bq * pq[j];
-    }
+        x[j] = F->m->mean[j];
+    for (q = 0; q < F->k; q++)
+        if (b[q] != 0)
+            ft__axpy_dim(x, b[q], F->pd + (size_t)q * FT__SM_DIM);
 }
 
-/* Fit the model to suggested points Y (crop coordinates); result in X. */
+/* Fit the model to suggested points Y (crop coordinates); result in X:
+ * rounds of the weighted similarity alignment of the model shape onto Y
+ * and the weighted least-squares fit of b to Y brought into the model
+ * frame, b bounded. */
 static void ft__fit_shape(ft__fitter *F, const double *Y, double *X)
 {
     const ft_shape_model *m = F->m;
-    double x[FT__SM_DIM], y[FT__SM_DIM];
+    double x[FT__SM_DIM], z[FT__SM_DIM];
     ft__sim t = {1, 0, 0, 0}, ti;
     int it, j, q, p, k = F->k;
-    for (it = 0; it < 3; it++) {
-        ft__model_shape(m, F->b, x);
+    for (it = 0; it < FT__FIT_SHAPE_ITERS; it++) {
+        ft__model_shape(F, F->b, x);
         t = ft__sim_fit(x, Y, F->w, FT__SM_NPTS);
         ti = ft__sim_inverse(&t);
-        for (p = 0; p < FT__SM_NPTS; p++)
-            ft__sim_apply(&ti, Y[2 * p], Y[2 * p + 1], &y[2 * p], &y[2 * p + 1]);
-        for (q = 0; q < k; q++) {
-            const float *pq = m->modes + (size_t)q * FT__SM_DIM;
-            double s = 0;
-            for (p = 0; p < FT__SM_NPTS; p++)
-                s += F->w[p] * (pq[2 * p] * (y[2 * p] - m->mean[2 * p]) +
-                                pq[2 * p + 1] * (y[2 * p + 1] - m->mean[2 * p + 1]));
-            F->rhs[q] = s;
+        for (p = 0; p < FT__SM_NPTS; p++) {
+            double yx, yy;
+            ft__sim_apply(&ti, Y[2 * p], Y[2 * p + 1], &yx, &yy);
+            z[2 * p] = F->w[p] * (yx - m->mean[2 * p]);
+            z[2 * p + 1] = F->w[p] * (yy - m->mean[2 * p + 1]);
         }
-        if (LAPACKE_dpotrs(LAPACK_ROW_MAJOR, 'U', k, 1, F->chol, k, F->rhs, 1) != 0)
+        for (q = 0; q < k; q++)
+            F->rhs[q] = ft__dot_dim(F->pd + (size_t)q * FT__SM_DIM, z);
+        if (LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'L', k, 1, F->chol, k, F->rhs, k) != 0)
             break;
         for (q = 0; q < k; q++) {
             double lim = FT__FIT_BOUND * sqrt(m->evals[q]);
             F->b[q] = F->rhs[q] > lim ? lim : (F->rhs[q] < -lim ? -lim : F->rhs[q]);
         }
     }
-    ft__model_shape(m, F->b, x);
+    ft__model_shape(F, F->b, x);
     t = ft__sim_fit(x, Y, F->w, FT__SM_NPTS);
     for (j = 0; j < FT__SM_NPTS; j++)
         ft__sim_apply(&t, x[2 * j], x[2 * j + 1], &X[2 * j], &X[2 * j + 1]);
 }
+
+/* Profile costs of the 2D-profiled points at one level of one crop, with
+ * two caches: a lazily filled descriptor map of the level (coarse levels,
+ * where the global search puts many points' windows over the same pixels)
+ * and each point's costs on a window around where the level started (the
+ * iterations of a level revisit the same pixels as the shape settles). */
+#define FT__EVAL_DESC_MAX 64 /* descriptor map for levels up to this side */
+typedef struct ft__eval {
+    const ft_shape_model *m;
+    const ft__level *L;
+    int l, d;
+    float *desc;              /* w * h * d, or NULL */
+    unsigned char *have;      /* w * h */
+    int r, side;              /* cost window radius and side */
+    int cu[FT__SM_NPTS], cv[FT__SM_NPTS];
+    float *cost;              /* FT__SM_NPTS * side^2, < 0 unknown, or NULL */
+} ft__eval;
+
+static void ft__eval_free(ft__eval *E)
+{
+    ft__free(E->desc);
+    ft__free(E->have);
+    ft__free(E->cost);
+    E->desc = NULL;
+    E->have = NULL;
+    E->cost = NULL;
+}
+
+/* Start evaluating on level l of a pyramid, cost windows of radius r
+ * (0: none) centred on shape X (crop coordinates). On allocation failure
+ * the caches are simply absent: the costs are the same, only slower. */
+static void ft__eval_begin(ft__eval *E, const ft_shape_model *m,
+                           const ft__level *L, int l, const double *X, int r)
+{
+    size_t np = (size_t)L->w * (size_t)L->h;
+    int i, d = m->patch_cells * m->patch_cells * m->patch_bins;
+    ft__eval_free(E);
+    E->m = m;
+    E->L = L;
+    E->l = l;
+    E->d = d;
+    if (L->w <= FT__EVAL_DESC_MAX && L->h <= FT__EVAL_DESC_MAX) {
+        E->desc = ft__alloc_array(np * (size_t)d, sizeof(float));
+        E->have = ft__calloc(np, 1);
+        if (!E->desc || !E->have) {
+            ft__free(E->desc);
+            ft__free(E->have);
+            E->desc = NULL;
+            E->have = NULL;
+        }
+    }
+    E->r = r;
+    E->side = 2 * r + 1;
+    if (r > 0) {
+        size_t n = (size_t)FT__SM_NPTS * (size_t)E->side * (size_t)E->side, k;
+        E->cost = ft__alloc_array(n, sizeof(float));
+        for (k = 0; E->cost && k < n; k++)
+            E->cost[k] = -1;
+    }
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        E->cu[i] = (int)lround(ft__to_level(X[2 * i], l));
+        E->cv[i] = (int)lround(ft__to_level(X[2 * i + 1], l));
+    }
+}
+
+static float ft__eval_cost(ft__eval *E, int i, int u, int v);
+/* Cost of 2D-profiled point i at integer pixel (u, v) of the level. */
+static const float *ft__eval_desc(ft__eval *E, int u, int v, float *buf)
+{
+    if (E->desc && u >= 0 && v >= 0 && u < E->L->w && v < E->L->h) {
+        size_t k = (size_t)v * E->L->w + u;
+        float *dst = E->desc + k * (size_t)E->d;
+        if (!E->have[k]) {
+            ft__desc2d(E->m, E->L, u, v, dst);
+            E->have[k] = 1;
+        }
+        return dst;
+    }
+    ft__desc2d(E->m, E->L, u, v, buf);
+    return buf;
+}
+
+static float ft__eval_cost(ft__eval *E, int i, int u, int v)
+{
+    const ft__profile *p = &E->m->prof[E->l * FT__SM_NPTS + i];
+    int du = u - E->cu[i], dv = v - E->cv[i];
+    float *slot = NULL, buf[FT__SM_MAX_DESC], c;
+    if (E->cost && du >= -E->r && du <= E->r && dv >= -E->r && dv <= E->r) {
+        slot = E->cost + ((size_t)i * E->side + (size_t)(dv + E->r)) * E->side +
+               (du + E->r);
+        if (*slot >= 0)
+            return *slot;
+    }
+    c = ft__prof_dist(p, ft__eval_desc(E, u, v, buf));
+    if (slot)
+        *slot = c;
+    return c;
+}
+
 
 /* Parabolic sub-sample offset of a minimum from its neighbours. */
 static double ft__parabola(double dm, double d0, double dp)
@@ -170,9 +400,11 @@ static double ft__parabola(double dm, double d0, double dp)
 }
 
 /* Suggest a position for every point at level l; X and Y crop coords. */
-static void ft__suggest(const ft_shape_model *m, const ft__level *L, int l,
-                        const double *X, double *Y, double *q)
+static void ft__suggest(ft__eval *E, const double *X, double *Y, double *q)
 {
+    const ft_shape_model *m = E->m;
+    const ft__level *L = E->L;
+    int l = E->l;
     double ls[FT__SM_DIM];
     int i, R = FT__FIT_SEARCH_2D;
     for (i = 0; i < FT__SM_DIM; i++)
@@ -217,8 +449,8 @@ static void ft__suggest(const ft_shape_model *m, const ft__level *L, int l,
 #define FT__COST(DU, DV)                                                      \
     (dist[(DV) + c][(DU) + c] >= 0                                            \
          ? dist[(DV) + c][(DU) + c]                                           \
-         : (ft__desc2d(m, L, u0 + (DU), v0 + (DV), g),                         \
-            dist[(DV) + c][(DU) + c] = ft__prof_dist(p, g)))
+         : (dist[(DV) + c][(DU) + c] =                                       \
+                ft__eval_cost(E, i, u0 + (DU), v0 + (DV))))
             bd = FT__COST(0, 0);
             for (pass = 0; pass < 2; pass++) {
                 int step = pass == 0 ? 2 : 1, cu = bu, cv = bv;
@@ -251,98 +483,241 @@ static void ft__suggest(const ft_shape_model *m, const ft__level *L, int l,
     }
 }
 
-/* The final global search uses every 2D-profiled point (every other one
- * costs 20% less time but 0.0017 more NME on 300-W val); comparing roll
- * hypotheses, every other point is enough (same NME, measured). */
+/* The global search uses every 2D-profiled point; comparing roll
+ * hypotheses, every other point (measured: the same NME on 300-W val and
+ * on 300 held-out training faces). */
 #define FT__GLOBAL_POINT(m, l, i) (!ft__is_1d(m, l, i) && (i) % every == 0)
 
 /* Global search at the coarsest level for the scale and shift of the
  * whole shape that best match the inner points' profile models: each
  * point's cost map over a window, normalised by its own mean so no point
- * dominates, summed (weighted) over the points for every candidate. */
-static double ft__global_search(const ft_shape_model *m, const ft__level *L,
-                                int l, const ft__fitter *F, double *X, int S,
-                                int every, int apply)
+ * dominates, summed (weighted) over the points for every candidate.
+ * Coarse to fine: every scale with shifts and scale displacements on a
+ * 2-pixel grid, then the best scale and its two neighbours with the
+ * shifts next to the best, to the pixel (when refine). A point's costs
+ * are computed when a candidate needs them. Returns the best coarse total
+ * (mean normalised cost); moves X when apply. */
+static double ft__global_search(ft__eval *E, const ft__fitter *F, double *X,
+                                int every, int refine, int apply, double *alt,
+                                int *alt_ok)
 {
-    /* shifts -G..G and cost maps -M..M, both on a grid of step S (level
-     * pixels); the local search that follows refines to the pixel. Returns
-     * the best total (mean normalised cost); moves X when apply. */
-    enum { G = FT__FIT_GLOBAL, NGMAX = 2 * G + 1 };
-    /* margin 3 (level px) for the scale hypotheses' displacement */
-    const int M = G + 2 + S, N = 2 * (M / S) + 1, NG = 2 * (G / S) + 1;
+    const ft_shape_model *m = E->m;
+    const int l = E->l;
+    /* shifts -G..G, scale displacements -D..D, maps -M..M (level px) */
+    enum { G = FT__FIT_GLOBAL, D = 4, M = G + D, N = 2 * M + 1, GC = G / 2 };
     static const double scales[] = {0.88, 0.94, 1.0, 1.06, 1.12};
     enum { NS = sizeof scales / sizeof scales[0] };
-    float g[FT__SM_MAX_DESC];
     float *cost;
-    double total[NS][NGMAX][NGMAX], cx = 0, cy = 0, best;
-    int npts = 0;
-    int i, k, si, a, b, bs = NS / 2, ba = NG / 2, bb = NG / 2,
-        u0[FT__SM_NPTS], v0[FT__SM_NPTS];
+    double total[NS][2 * GC + 1][2 * GC + 1], norm[FT__SM_NPTS], cx = 0, cy = 0,
+        best, fbest;
+    int npts = 0, i, k, si, a, b, bs = NS / 2, ba = 0, bb = 0;
+    /* the roll check (refine 0) compares crops at the start's scale */
+    const int s_lo = refine ? 0 : NS / 2, s_hi = refine ? NS - 1 : NS / 2;
+    int u0[FT__SM_NPTS], v0[FT__SM_NPTS], du[NS][FT__SM_NPTS], dv[NS][FT__SM_NPTS];
     cost = ft__alloc_array((size_t)FT__SM_NPTS * N * N, sizeof *cost);
     if (!cost)
         return 1e30; /* keep the start; the local search still runs */
-    memset(total, 0, sizeof total);
+#define FT__MAP(i, x, y) cost[((size_t)(i) * N + (size_t)((y) + M)) * N + (size_t)((x) + M)]
+#define FT__MAP_COST(i, x, y)                                                 \
+    (FT__MAP(i, x, y) >= 0                                                    \
+         ? FT__MAP(i, x, y)                                                   \
+         : (FT__MAP(i, x, y) = ft__eval_cost(E, (i), u0[i] + (x), v0[i] + (y))))
     for (i = 0; i < FT__SM_NPTS; i++) {
         cx += ft__to_level(X[2 * i], l) / FT__SM_NPTS;
         cy += ft__to_level(X[2 * i + 1], l) / FT__SM_NPTS;
     }
     for (i = 0; i < FT__SM_NPTS; i++) {
-        const ft__profile *p = &m->prof[l * FT__SM_NPTS + i];
-        float *c = cost + (size_t)i * N * N;
-        double mean = 0;
+        double mean = 0, nmean = 0, x, y;
+        int y0;
         if (!FT__GLOBAL_POINT(m, l, i))
             continue;
         npts++;
-        u0[i] = (int)lround(ft__to_level(X[2 * i], l));
-        v0[i] = (int)lround(ft__to_level(X[2 * i + 1], l));
-        for (k = 0; k < N * N; k++) {
-            ft__desc2d(m, L, u0[i] + (k % N) * S - (M / S) * S,
-                       v0[i] + (k / N) * S - (M / S) * S, g);
-            c[k] = ft__prof_dist(p, g);
-            mean += c[k];
-        }
-        mean = (double)N * N / (mean + 1e-9);
+        x = ft__to_level(X[2 * i], l);
+        y = ft__to_level(X[2 * i + 1], l);
+        u0[i] = (int)lround(x);
+        v0[i] = (int)lround(y);
         for (k = 0; k < N * N; k++)
-            c[k] = (float)(c[k] * mean * F->w[i]);
+            cost[(size_t)i * N * N + k] = -1;
+        /* where scaling moves the point */
+        for (si = 0; si < NS; si++) {
+            du[si][i] = ft__clampi((int)lround(cx + scales[si] * (x - cx) - u0[i]), -D, D);
+            dv[si][i] = ft__clampi((int)lround(cy + scales[si] * (y - cy) - v0[i]), -D, D);
+        }
+        /* the costs of the coarse candidates; their mean normalises */
+        for (si = s_lo; si <= s_hi; si++) {
+            int eu = 2 * (int)lround(du[si][i] * 0.5), ev = 2 * (int)lround(dv[si][i] * 0.5);
+            for (y0 = -GC; y0 <= GC; y0++)
+                for (k = -GC; k <= GC; k++) {
+                    mean += FT__MAP_COST(i, eu + 2 * k, ev + 2 * y0);
+                    nmean++;
+                }
+        }
+        norm[i] = nmean * F->w[i] / (mean + 1e-9);
     }
+    /* coarse: displacements and shifts even */
     for (si = 0; si < NS; si++)
+        for (b = 0; b <= 2 * GC; b++)
+            for (a = 0; a <= 2 * GC; a++)
+                total[si][b][a] = si >= s_lo && si <= s_hi ? 0 : 1e300;
+    for (si = s_lo; si <= s_hi; si++)
         for (i = 0; i < FT__SM_NPTS; i++) {
-            const float *c = cost + (size_t)i * N * N;
-            double x = ft__to_level(X[2 * i], l), y = ft__to_level(X[2 * i + 1], l);
-            int su, sv, lim = M / S - G / S;
+            int eu, ev;
             if (!FT__GLOBAL_POINT(m, l, i))
                 continue;
-            /* where scaling moves the point, in grid steps */
-            su = (int)lround((cx + scales[si] * (x - cx) - u0[i]) / S);
-            sv = (int)lround((cy + scales[si] * (y - cy) - v0[i]) / S);
-            su = ft__clampi(su, -lim, lim);
-            sv = ft__clampi(sv, -lim, lim);
-            for (b = 0; b < NG; b++)
-                for (a = 0; a < NG; a++)
-                    total[si][b][a] += c[(sv + b - NG / 2 + N / 2) * N +
-                                         (su + a - NG / 2 + N / 2)];
+            eu = 2 * (int)lround(du[si][i] * 0.5);
+            ev = 2 * (int)lround(dv[si][i] * 0.5);
+            for (b = -GC; b <= GC; b++)
+                for (a = -GC; a <= GC; a++)
+                    total[si][b + GC][a + GC] +=
+                        norm[i] * FT__MAP_COST(i, eu + 2 * a, ev + 2 * b);
         }
-    best = total[bs][bb][ba];
+    best = total[bs][GC][GC];
     for (si = 0; si < NS; si++)
-        for (b = 0; b < NG; b++)
-            for (a = 0; a < NG; a++)
-                if (total[si][b][a] < best) {
-                    best = total[si][b][a];
+        for (b = -GC; b <= GC; b++)
+            for (a = -GC; a <= GC; a++)
+                if (total[si][b + GC][a + GC] < best) {
+                    best = total[si][b + GC][a + GC];
                     bs = si;
-                    ba = a;
-                    bb = b;
+                    ba = 2 * a;
+                    bb = 2 * b;
                 }
+    if (alt && alt_ok) {
+        /* the best coarse candidate in another basin: a scale two steps
+         * away or a shift at least FT__FIT_ALT_SHIFT pixels away */
+        double ab = 1e300;
+        int as = -1, aa = 0, abb = 0;
+        for (si = s_lo; si <= s_hi; si++)
+            for (b = -GC; b <= GC; b++)
+                for (a = -GC; a <= GC; a++) {
+                    double t = total[si][b + GC][a + GC];
+                    int far = abs(si - bs) >= 2 ||
+                              hypot(2 * a - ba, 2 * b - bb) >= FT__FIT_ALT_SHIFT;
+                    if (far && t < ab) {
+                        ab = t;
+                        as = si;
+                        aa = 2 * a;
+                        abb = 2 * b;
+                    }
+                }
+        *alt_ok = as >= 0 && ab < best * FT__FIT_ALT_WITHIN;
+        if (*alt_ok) {
+            double cx0 = ft__from_level(cx, l), cy0 = ft__from_level(cy, l);
+            for (i = 0; i < FT__SM_NPTS; i++) {
+                alt[2 * i] = cx0 + scales[as] * (X[2 * i] - cx0) + (double)aa * (1 << l);
+                alt[2 * i + 1] = cy0 + scales[as] * (X[2 * i + 1] - cy0) + (double)abb * (1 << l);
+            }
+        }
+    }
+    fbest = 1e300;
+    if (refine) {
+        /* fine: exact displacements, neighbouring scales and shifts */
+        int s0 = bs, a0 = ba, b0 = bb, sj;
+        for (sj = s0 - 1; sj <= s0 + 1; sj++) {
+            if (sj < 0 || sj >= NS)
+                continue;
+            for (b = b0 - FT__FIT_FINE; b <= b0 + FT__FIT_FINE; b++)
+                for (a = a0 - FT__FIT_FINE; a <= a0 + FT__FIT_FINE; a++) {
+                    double t = 0;
+                    if (a < -G || a > G || b < -G || b > G)
+                        continue;
+                    for (i = 0; i < FT__SM_NPTS; i++)
+                        if (FT__GLOBAL_POINT(m, l, i))
+                            t += norm[i] * FT__MAP_COST(i, du[sj][i] + a, dv[sj][i] + b);
+                    if (t < fbest) {
+                        fbest = t;
+                        bs = sj;
+                        ba = a;
+                        bb = b;
+                    }
+                }
+        }
+    }
+#undef FT__MAP_COST
+#undef FT__MAP
     ft__free(cost);
     if (apply) {
         double cx0 = ft__from_level(cx, l), cy0 = ft__from_level(cy, l);
-        double du = (double)((ba - NG / 2) * S) * (1 << l);
-        double dv = (double)((bb - NG / 2) * S) * (1 << l);
+        double sdu = (double)ba * (1 << l), sdv = (double)bb * (1 << l);
         for (i = 0; i < FT__SM_NPTS; i++) {
-            X[2 * i] = cx0 + scales[bs] * (X[2 * i] - cx0) + du;
-            X[2 * i + 1] = cy0 + scales[bs] * (X[2 * i + 1] - cy0) + dv;
+            X[2 * i] = cx0 + scales[bs] * (X[2 * i] - cx0) + sdu;
+            X[2 * i + 1] = cy0 + scales[bs] * (X[2 * i + 1] - cy0) + sdv;
         }
     }
     return npts ? best / npts : 1e30;
+}
+
+/* The iterations of one level from shape X (crop coordinates, updated):
+ * profile search, match-quality weights, weighted shape fit, until the
+ * mean move is below FT__FIT_CONVERGED level pixels. cost (may be NULL)
+ * gets the last search's mean match cost weighted by the component
+ * weights. */
+static ft_status ft__level_iterate(ft__fitter *F, ft__eval *E, double ridge,
+                                   int max_iters, double *X, double *Y,
+                                   double *cost)
+{
+    int it, i, l = E->l;
+    ft_status st = FT_OK;
+    double c = 0;
+    for (it = 0; it < max_iters; it++) {
+        double move = 0, wsum = 0, Xn[FT__SM_DIM], q[FT__SM_NPTS];
+        ft__suggest(E, X, Y, q);
+        /* scale each point's weight by its match quality: a cost above
+         * the descriptor length (the expected Mahalanobis distance of a
+         * true match) lowers the weight */
+        c = 0;
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            double e = q[i] - 1;
+            F->w[i] = F->w0[i] / (1 + FT__FIT_QUALITY * (e > 0 ? e : 0));
+            c += F->w0[i] * q[i];
+            wsum += F->w0[i];
+        }
+        c /= wsum;
+        st = ft__fitter_ridge(F, ridge);
+        if (st != FT_OK)
+            break;
+        ft__fit_shape(F, Y, Xn);
+        for (i = 0; i < FT__SM_NPTS; i++)
+            move += hypot(Xn[2 * i] - X[2 * i], Xn[2 * i + 1] - X[2 * i + 1]);
+        memcpy(X, Xn, sizeof Xn);
+        if (move / FT__SM_NPTS < FT__FIT_CONVERGED * (1 << l))
+            break;
+    }
+    if (cost)
+        *cost = c;
+    return st;
+}
+
+/* The cells level l needs around shape X (level-0 crop coordinates): the
+ * box of its 2D-profiled points, widened by the descriptor's extent, the
+ * search window and FT__FIT_ROI_DRIFT for the moves of the level's
+ * iterations. */
+static void ft__cell_roi(const ft_shape_model *m, int l, const double *X,
+                         int *roi)
+{
+    double x0 = 1e30, y0 = 1e30, x1 = -1e30, y1 = -1e30;
+    int i, half = m->patch_cells * m->patch_cell_px / 2, n = 0;
+    int before = half + FT__FIT_SEARCH_2D + 1 + FT__FIT_ROI_DRIFT;
+    int after = (m->patch_cells - 1) * m->patch_cell_px - half +
+                FT__FIT_SEARCH_2D + 1 + FT__FIT_ROI_DRIFT;
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        double x = ft__to_level(X[2 * i], l), y = ft__to_level(X[2 * i + 1], l);
+        if (ft__is_1d(m, l, i))
+            continue;
+        n++;
+        x0 = x < x0 ? x : x0;
+        x1 = x > x1 ? x : x1;
+        y0 = y < y0 ? y : y0;
+        y1 = y > y1 ? y : y1;
+    }
+    if (!n || !(x1 - x0 < 1e6 && y1 - y0 < 1e6)) {
+        roi[0] = roi[1] = 0;
+        roi[2] = roi[3] = INT_MAX / 2; /* all of it */
+        return;
+    }
+    roi[0] = (int)floor(x0) - before;
+    roi[1] = (int)floor(y0) - before;
+    roi[2] = (int)ceil(x1) + after;
+    roi[3] = (int)ceil(y1) + after;
 }
 
 /* Fit from an initial shape (image coordinates) with the face rotated by
@@ -353,12 +728,15 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
                               const ft_fit_opts *o, ft_landmarks *out)
 {
     ft__fitter F;
+    ft__eval E;
     ft__pyr pyr;
     ft__src src;
     ft__sim t, ti;
     double s[FT__SM_DIM], X[FT__SM_DIM], Y[FT__SM_DIM], cx, cy, r;
-    int i, l, it;
+    double Xalt[FT__SM_DIM], b0[FT__SM_DIM], b1[FT__SM_DIM]; /* k <= 136 */
+    int i, l, alt_ok = 0;
     ft_status st;
+    memset(&E, 0, sizeof E);
     memcpy(s, init, sizeof s);
     r = ft__shape_normalise(s, &cx, &cy);
     if (!(r > 0.5))
@@ -379,9 +757,9 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
     if (st != FT_OK)
         return st;
     /* one grey source for every crop of this fit */
-    st = ft__src_build(img, &t, m->crop_size, &src);
+    st = ft__src_build(img, &t, m->crop_size, m->n_levels, &src);
     if (st == FT_OK)
-        st = ft__pyr_build(m, &src, &t, 0, 0, first_level, &pyr);
+        st = ft__pyr_build(m, &src, &t, 0, first_level, first_level, NULL, &pyr);
     if (st != FT_OK) {
         ft__src_free(&src);
         ft__fitter_free(&F);
@@ -393,79 +771,86 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
     ft__fit_shape(&F, Y, X);
     if (first_level > m->n_levels - 1)
         first_level = m->n_levels - 1;
+    ft__eval_begin(&E, m, &pyr.lv[first_level], first_level, X,
+                   FT__FIT_CACHE_R_COARSE);
     if (first_level == m->n_levels - 1 && global) {
         /* roll hypotheses: the box says nothing about in-plane rotation and
          * the coarse profiles are upright; keep the crop rotation whose
-         * (cheap, step-2) global search matches best */
+         * coarse global search at the start's scale matches best */
         static const double rolls[] = {-FT__FIT_ROLL, FT__FIT_ROLL};
-        double best = ft__global_search(m, &pyr.lv[first_level], first_level, &F,
-                                        X, 2, FT__FIT_ROLL_EVERY, 0);
+        double best = ft__global_search(&E, &F, X, FT__FIT_ROLL_EVERY, 0, 0, NULL, NULL);
         size_t k;
         for (k = 0; k < sizeof rolls / sizeof rolls[0] && FT__FIT_ROLL > 0; k++) {
             double c = (m->crop_size - 1) * 0.5, v;
             ft__sim rot = {cos(rolls[k]), sin(rolls[k]), 0, 0}, ta;
             ft__pyr pa;
+            ft__eval Ea;
             rot.tx = c - (rot.a * c - rot.b * c);
             rot.ty = c - (rot.b * c + rot.a * c);
             ta = ft__sim_compose(&t, &rot);
-            if (ft__pyr_build(m, &src, &ta, 0, first_level, first_level, &pa) != FT_OK)
+            if (ft__pyr_build(m, &src, &ta, 0, first_level, first_level, NULL, &pa) != FT_OK)
                 continue;
-            v = ft__global_search(m, &pa.lv[first_level], first_level, &F, X, 2,
-                                  FT__FIT_ROLL_EVERY, 0);
+            memset(&Ea, 0, sizeof Ea);
+            ft__eval_begin(&Ea, m, &pa.lv[first_level], first_level, X, 0);
+            v = ft__global_search(&Ea, &F, X, FT__FIT_ROLL_EVERY, 0, 0, NULL, NULL);
+            ft__eval_free(&Ea);
             if (v < best * (1 - FT__FIT_ROLL_MARGIN)) {
                 best = v;
                 ft__pyr_free(&pyr);
                 pyr = pa;
                 t = ta;
                 ti = ft__sim_inverse(&t);
+                ft__eval_begin(&E, m, &pyr.lv[first_level], first_level, X,
+                               FT__FIT_CACHE_R_COARSE);
             } else {
                 ft__pyr_free(&pa);
             }
         }
-        ft__global_search(m, &pyr.lv[first_level], first_level, &F, X,
-                          FT__FIT_GLOBAL_STEP, 1, 1);
+        ft__global_search(&E, &F, X, 1, 1, 1, Xalt, &alt_ok);
     }
     for (l = first_level; l >= 0; l--) {
         double ridge = FT__FIT_RIDGE * pow(FT__FIT_RIDGE_GROWTH, l);
-        for (it = 0; it < o->max_iters; it++) {
-            double move = 0, Xn[FT__SM_DIM], q[FT__SM_NPTS];
-            ft__suggest(m, &pyr.lv[l], l, X, Y, q);
-            {
-                /* scale each point's weight by its match quality: a cost
-                 * above the descriptor length (the expected Mahalanobis
-                 * distance of a true match) lowers the weight */
-                for (i = 0; i < FT__SM_NPTS; i++) {
-                    double e = q[i] - 1;
-                    F.w[i] = F.w0[i] / (1 + FT__FIT_QUALITY * (e > 0 ? e : 0));
-                }
-                st = ft__fitter_ridge(&F, ridge);
-                if (st != FT_OK)
-                    break;
+        if (l == first_level && alt_ok) {
+            /* two starts from the global search: keep the one whose
+             * iterations end with the better weighted match cost */
+            double ca, cb;
+            memcpy(b0, F.b, (size_t)F.k * sizeof *b0);
+            st = ft__level_iterate(&F, &E, ridge, o->max_iters, X, Y, &ca);
+            if (st == FT_OK) {
+                memcpy(b1, F.b, (size_t)F.k * sizeof *b1);
+                memcpy(F.b, b0, (size_t)F.k * sizeof *b0);
+                st = ft__level_iterate(&F, &E, ridge, o->max_iters, Xalt, Y, &cb);
+                if (st == FT_OK && cb < ca)
+                    memcpy(X, Xalt, sizeof Xalt);
+                else
+                    memcpy(F.b, b1, (size_t)F.k * sizeof *b1);
             }
-            ft__fit_shape(&F, Y, Xn);
-            for (i = 0; i < FT__SM_NPTS; i++)
-                move += hypot(Xn[2 * i] - X[2 * i], Xn[2 * i + 1] - X[2 * i + 1]);
-            memcpy(X, Xn, sizeof X);
-            if (move / FT__SM_NPTS < FT__FIT_CONVERGED * (1 << l))
-                break;
+        } else {
+            st = ft__level_iterate(&F, &E, ridge, o->max_iters, X, Y, NULL);
         }
+        if (st != FT_OK)
+            break;
         if (l > 0) {
             /* re-crop upright at the model's scale around the shape found:
              * the finer levels were trained on such crops */
             double Xi[FT__SM_DIM];
+            int roi[4];
             for (i = 0; i < FT__SM_NPTS; i++)
                 ft__sim_apply(&t, X[2 * i], X[2 * i + 1], &Xi[2 * i], &Xi[2 * i + 1]);
             t = ft__crop_for_shape(m, Xi);
             ti = ft__sim_inverse(&t);
+            for (i = 0; i < FT__SM_NPTS; i++)
+                ft__sim_apply(&ti, Xi[2 * i], Xi[2 * i + 1], &X[2 * i], &X[2 * i + 1]);
             ft__pyr_free(&pyr);
-            st = ft__pyr_build(m, &src, &t, 0, 0, l - 1, &pyr);
+            ft__cell_roi(m, l - 1, X, roi);
+            st = ft__pyr_build(m, &src, &t, 0, l - 1, l - 1, roi, &pyr);
             if (st != FT_OK) {
+                ft__eval_free(&E);
                 ft__src_free(&src);
                 ft__fitter_free(&F);
                 return st;
             }
-            for (i = 0; i < FT__SM_NPTS; i++)
-                ft__sim_apply(&ti, Xi[2 * i], Xi[2 * i + 1], &X[2 * i], &X[2 * i + 1]);
+            ft__eval_begin(&E, m, &pyr.lv[l - 1], l - 1, X, FT__FIT_CACHE_R);
         }
     }
     for (i = 0; i < FT__SM_NPTS; i++) {
@@ -474,6 +859,7 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
         out->pt[i].x = (float)x;
         out->pt[i].y = (float)y;
     }
+    ft__eval_free(&E);
     ft__pyr_free(&pyr);
     ft__src_free(&src);
     ft__fitter_free(&F);

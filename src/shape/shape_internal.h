@@ -7,7 +7,9 @@
 #include "facetoon/shape.h"
 #include "../core/ft_internal.h"
 
-#define FT__SM_VERSION 1
+/* 2: the pyramid levels sample a box-filtered source pyramid (version 1
+ * profiles were measured on other images and are refused) */
+#define FT__SM_VERSION 2
 #define FT__SM_NPTS FT_NLANDMARKS
 #define FT__SM_DIM (2 * FT__SM_NPTS)
 #define FT__SM_MAX_LEVELS 4
@@ -95,7 +97,9 @@ typedef struct ft__level {
     float *mag;        /* gradient magnitude */
     float *ori;        /* gradient orientation bin position in [0, bins) */
     float *cells;      /* w*h*bins: orientation histogram of the cell whose
-                          top-left pixel is (x, y), bins contiguous */
+                          top-left pixel is (x, y), bins contiguous; only
+                          for (x, y) in [rx0, rx1] x [ry0, ry1] */
+    int rx0, ry0, rx1, ry1;
 } ft__level;
 
 typedef struct ft__pyr {
@@ -106,27 +110,37 @@ typedef struct ft__pyr {
 
 /* Grey source for the crops: the region of an image around a crop,
  * converted to float luma and, when the crop shrinks the image by 2x or
- * more, box-averaged by an integer factor first (no aliasing from photos
- * far larger than the crop). Source pixel (u, v) is centred on image point
- * (x0 + u f + (f - 1) / 2, y0 + v f + (f - 1) / 2). */
+ * more, box-averaged by an integer factor f first (no aliasing from photos
+ * far larger than the crop); then 2x2 means for each further level, so
+ * that pyramid level l samples source level l. Pixel (u, v) of source
+ * level l is centred on image point (x0 + u F + (F - 1) / 2, y0 + v F +
+ * (F - 1) / 2), F = f 2^l. */
 typedef struct ft__src {
-    int w, h, f;
+    int n, f;
+    int w[FT__SM_MAX_LEVELS], h[FT__SM_MAX_LEVELS];
     double x0, y0;
-    float *px;
+    float *px[FT__SM_MAX_LEVELS];
+    float *block;
 } ft__src;
 
-/* Build the source for crops near crop->image transform t (the region
- * holds the crop with a margin of half its size each side). */
+/* Build `levels` source levels for crops near crop->image transform t (the
+ * region holds the crop with a margin of a quarter of its size each side:
+ * enough for the roll hypotheses and the re-crops of a fit). */
 ft_status ft__src_build(const ft_image *img, const ft__sim *t, int crop_size,
-                        ft__src *s);
+                        int levels, ft__src *s);
 void ft__src_free(ft__src *s);
 
-/* Sample src into a crop_size square grey crop through crop->image
- * transform t (bilinear, edge clamped), mirrored horizontally when flip,
- * and build the pyramid; only levels lo..hi get their derived images
- * (blur, gradients, cell histograms). Returns FT_ERR_NOMEM on failure. */
+/* Build levels lo..hi of the pyramid of the crop_size square grey crop
+ * seen through crop->image transform t, mirrored horizontally when flip:
+ * level l (side crop_size >> l) samples source level l bilinearly (edge
+ * clamped), then gets its derived images (blur, gradients, cell
+ * histograms); the other levels have only their sizes. roi (x0, y0, x1,
+ * y1 in level lo, or NULL for all of it) limits level lo's cell
+ * histograms to that rectangle, and the descriptors clamp their cells to
+ * it. Returns FT_ERR_NOMEM on failure. */
 ft_status ft__pyr_build(const ft_shape_model *m, const ft__src *src,
-                        const ft__sim *t, int flip, int lo, int hi, ft__pyr *p);
+                        const ft__sim *t, int flip, int lo, int hi,
+                        const int *roi, ft__pyr *p);
 void ft__pyr_free(ft__pyr *p);
 
 /* Level-0 crop coordinate <-> level-l coordinate (pixel centres). */

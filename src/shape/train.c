@@ -612,8 +612,8 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
                 cs[2 * i] = flip ? (m->crop_size - 1) - x : x;
                 cs[2 * i + 1] = y;
             }
-            if (ft__src_build(img, &t, m->crop_size, &src) != FT_OK ||
-                ft__pyr_build(m, &src, &t, flip, 0, m->n_levels - 1, &pyr) != FT_OK) {
+            if (ft__src_build(img, &t, m->crop_size, m->n_levels, &src) != FT_OK ||
+                ft__pyr_build(m, &src, &t, flip, 0, m->n_levels - 1, NULL, &pyr) != FT_OK) {
                 ft__src_free(&src);
                 ft_image_destroy(img);
                 st = FT_ERR_NOMEM;
