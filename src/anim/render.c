@@ -43,7 +43,12 @@ typedef struct ft__mouth_res {
     float du, dl;              /* upper lip up, lower lip down (pixels) */
     float cu[2], cv[2];        /* corner displacement (frame: x out, y up) */
     float rc;                  /* corner bump radius */
+    /* the field's constants, reciprocals taken once per frame: [0] upper,
+     * [1] lower side */
+    float rho0[2], irho[2], iN[2], in[2], ireach[2], ireach_x, irc2, im;
     float x0, y0, x1, y1;      /* box of the influence region */
+    float gx0, gy0, gx1, gy1;  /* ... grown by every field's largest move:
+                                  outside it no pre-image lies in the box */
     int active, opening;
 } ft__mouth_res;
 
@@ -234,6 +239,19 @@ static void ft__resolve_mouth(const ft_mouth_rig *m, const ft_rig_params *p,
         r->cu[k] = cu;
         r->cv[k] = cv;
     }
+    r->rho0[0] = ft__clampf(m->N_up / m->reach_up, 0.2f, 0.7f);
+    r->rho0[1] = ft__clampf(m->N_low / m->reach_down, 0.15f, 0.6f);
+    for (k = 0; k < 2; k++)
+        r->irho[k] = 1.0f / (1.0f - r->rho0[k]);
+    r->iN[0] = 1.0f / m->N_up;
+    r->iN[1] = 1.0f / m->N_low;
+    r->in[0] = 1.0f / fmaxf(m->n_up, 0.5f);
+    r->in[1] = 1.0f / fmaxf(m->n_low, 0.5f);
+    r->ireach[0] = 1.0f / m->reach_up;
+    r->ireach[1] = 1.0f / m->reach_down;
+    r->ireach_x = 1.0f / m->reach_x;
+    r->irc2 = 1.0f / (r->rc * r->rc);
+    r->im = 1.0f / m->m;
     r->opening = r->du > 1e-4f || r->dl > 1e-4f;
     r->active = fabsf(r->du) + fabsf(r->dl) + fabsf(r->cu[0]) + fabsf(r->cv[0]) +
                 fabsf(r->cu[1]) + fabsf(r->cv[1]) > 1e-4f;
@@ -271,6 +289,23 @@ static void ft__resolve(const ft_rig *rig, const ft_rig_params *p, ft__frame *f)
         }
     }
     ft__resolve_mouth(&rig->mouth, p, &f->mouth);
+    {
+        /* bounds of the moves: the mouth's (lip, corners), the brows'
+         * (rotation over the longer arm, raise, pull) */
+        ft__mouth_res *r = &f->mouth;
+        float g = fmaxf(fabsf(r->du), fabsf(r->dl)) + fabsf(r->cu[0]) + fabsf(r->cv[0]) +
+                  fabsf(r->cu[1]) + fabsf(r->cv[1]) + 1.0f;
+        for (i = 0; i < 2; i++) {
+            const ft__brow_res *b = &f->brow[i];
+            if (b->active)
+                g += fmaxf(fabsf(b->phi_head), fabsf(b->phi_tail)) * fmaxf(b->lh, b->lt) +
+                     hypotf(b->sx, b->sy) + hypotf(b->ix, b->iy);
+        }
+        r->gx0 = r->x0 - g;
+        r->gy0 = r->y0 - g;
+        r->gx1 = r->x1 + g;
+        r->gy1 = r->y1 + g;
+    }
     /* A photo that already shows teeth keeps its own: no synthetic band. */
     o0 = (rig->mouth.n_up + rig->mouth.n_low) / rig->mouth.M;
     f->teeth = ft__clampf(isfinite(p->teeth) ? p->teeth : 0.0f, 0.0f, 1.0f) *
@@ -316,37 +351,26 @@ static float ft__lip_line(const ft_mouth_rig *m, float x, float *E)
 static void ft__mouth_field(const ft_mouth_rig *m, const ft__mouth_res *r,
                             float x, float y, int side, float *u, float *v)
 {
-    float E, yl = ft__lip_line(m, x, &E), s, F, rho, rho0, G, reach, nrm;
+    float t = x * r->im, E = fmaxf(0.0f, 1.0f - t * t);
+    float yl = m->mid_corner + (m->mid_center - m->mid_corner) * E;
+    float s, F, nrm, d = side == 0 ? r->du : r->dl;
     int k;
     *u = 0.0f;
     *v = 0.0f;
-    if (side == 0) {
-        s = fmaxf(0.0f, y - yl);
-        reach = m->reach_up;
-        if (r->du >= 0.0f)
-            F = E + (1.0f - E) * ft__smooth01(s / m->N_up);
-        else
-            F = E * fminf(1.0f, s / fmaxf(m->n_up, 0.5f));
-        rho0 = ft__clampf(m->N_up / reach, 0.2f, 0.7f);
-        nrm = r->du;
-    } else {
-        s = fmaxf(0.0f, yl - y);
-        reach = m->reach_down;
-        if (r->dl >= 0.0f)
-            F = E + (1.0f - E) * ft__smooth01(s / m->N_low);
-        else
-            F = E * fminf(1.0f, s / fmaxf(m->n_low, 0.5f));
-        rho0 = ft__clampf(m->N_low / reach, 0.15f, 0.6f);
-        nrm = -r->dl;
-    }
+    s = fmaxf(0.0f, side == 0 ? y - yl : yl - y);
+    if (d >= 0.0f)
+        F = E + (1.0f - E) * ft__smooth01(s * r->iN[side]);
+    else
+        F = E * fminf(1.0f, s * r->in[side]);
+    nrm = side == 0 ? r->du : -r->dl;
     if (nrm != 0.0f) {
-        rho = sqrtf((x / m->reach_x) * (x / m->reach_x) + (s / reach) * (s / reach));
-        G = 1.0f - ft__smooth01((rho - rho0) / (1.0f - rho0));
-        *v = nrm * F * G;
+        float a = x * r->ireach_x, b = s * r->ireach[side];
+        float rho = sqrtf(a * a + b * b);
+        *v = nrm * F * (1.0f - ft__smooth01((rho - r->rho0[side]) * r->irho[side]));
     }
     for (k = 0; k < 2; k++) {
         float cx = k == 0 ? -m->M : m->M, dx = x - cx, dy = y - m->mid_corner;
-        float q = (dx * dx + dy * dy) / (r->rc * r->rc), bmp;
+        float q = (dx * dx + dy * dy) * r->irc2, bmp;
         if (q >= 1.0f)
             continue;
         bmp = (1.0f - q) * (1.0f - q);
@@ -467,12 +491,17 @@ static int ft__mouth_side(const ft_mouth_rig *m, float px, float py)
  * Z <- Y - D(Z) converges only where |grad D| < 1; where a field stretches
  * the skin more than that (a raised brow, a dropped jaw) the iteration is
  * the Newton one, Z <- Z - (I + grad D)^-1 (Z + D(Z) - Y), with the
- * Jacobian by central differences. Returns the final residual. */
+ * Jacobian by central differences. The iteration starts from Y + guess
+ * (a displacement interpolated from the grid nodes, so a couple of steps
+ * suffice) or from Y when guess is NULL. Returns the final residual. */
+#define FT__INV_TOL 1e-2f /* residual (pixels, L1) that ends an inversion */
 static float ft__invert(const ft_rig *rig, const ft__frame *f, float yx,
-                        float yy, int side, int iters, float *zx, float *zy)
+                        float yy, int side, int iters, const float *guess,
+                        float *zx, float *zy)
 {
     const float h = 0.25f;
-    float x = yx, y = yy, dx, dy, rx, ry, res = 0.0f, prev = -1.0f;
+    float x = guess ? yx + guess[0] : yx, y = guess ? yy + guess[1] : yy;
+    float dx, dy, rx, ry, res = 0.0f, prev = -1.0f;
     int it, newton = 0;
     for (it = 0; it < iters; it++) {
         float ax, ay, bx, by, j00, j01, j10, j11, det, sx, sy, n;
@@ -480,9 +509,9 @@ static float ft__invert(const ft_rig *rig, const ft__frame *f, float yx,
         rx = x + dx - yx;
         ry = y + dy - yy;
         res = fabsf(rx) + fabsf(ry);
-        if (res < 2e-3f)
+        if (res < FT__INV_TOL)
             break;
-        if (it == 0 && dx == 0.0f && dy == 0.0f)
+        if (it == 0 && dx == 0.0f && dy == 0.0f && x == yx && y == yy)
             break;   /* outside every field */
         /* Plain fixed-point steps while they contract fast enough (one
          * field evaluation each); Newton from the first slow one on. */
@@ -683,39 +712,54 @@ static void ft__box_add(int *x0, int *y0, int *x1, int *y1, float fx0, float fy0
 static void ft__cavity_alpha(ft_animator *an);
 
 /* The frame map at one pixel: source position, and whether the pixel lies
- * in the opened mouth gap. */
+ * in the opened mouth gap. gu, gl (may be NULL) start the inversions of the
+ * upper and the lower mouth side (gu the only one away from an opening
+ * mouth) from displacements interpolated from the grid nodes; zu, zl (may
+ * be NULL, both or neither) receive the two inversions' displacements, for
+ * the nodes (both are then computed where the mouth opens). */
 static int ft__pixel(const ft_rig *rig, const ft__frame *f, int iters, float fx,
-                     float fy, float *sx, float *sy)
+                     float fy, const float *gu, const float *gl, float *sx,
+                     float *sy, float *zu, float *zl)
 {
     float zx = fx, zy = fy;
     int i, cavity = 0;
-    if (!f->mouth.opening) {
+    /* far enough from the mouth, its side does not matter */
+    if (!f->mouth.opening || fx < f->mouth.gx0 || fx > f->mouth.gx1 ||
+        fy < f->mouth.gy0 || fy > f->mouth.gy1) {
         if (f->mouth.active || f->brow[0].active || f->brow[1].active)
-            ft__invert(rig, f, fx, fy, -1, iters, &zx, &zy);
+            ft__invert(rig, f, fx, fy, -1, iters, gu, &zx, &zy);
+        if (zu) {
+            zu[0] = zl[0] = zx - fx;
+            zu[1] = zl[1] = zy - fy;
+        }
     } else {
         /* Solve assuming the upper side, then the lower side; a pixel whose
          * two one-sided pre-images both fall on the wrong side lies in the
          * opened gap. */
-        float ux, uy, lx, ly, ru, rl;
-        int su, sl;
-        if (ft__mouth_side(&rig->mouth, fx, fy) == 1) {
+        const ft_mouth_rig *m = &rig->mouth;
+        float ux = fx, uy = fy, lx = fx, ly = fy, ru = -1.0f, rl = -1.0f;
+        int su = -1, sl = -1, both = zu != NULL;
+        if (ft__mouth_side(m, fx, fy) == 1) {
             /* below the lip line: most likely the lower side's pre-image */
-            rl = ft__invert(rig, f, fx, fy, 1, iters, &lx, &ly);
-            if (ft__mouth_side(&rig->mouth, lx, ly) == 1 && rl < 0.05f) {
-                *sx = lx;
-                *sy = ly;
-                goto eyes;
-            }
+            rl = ft__invert(rig, f, fx, fy, 1, iters, gl, &lx, &ly);
+            sl = ft__mouth_side(m, lx, ly);
         }
-        ru = ft__invert(rig, f, fx, fy, 0, iters, &ux, &uy);
-        su = ft__mouth_side(&rig->mouth, ux, uy);
-        if (su == 0 && ru < 0.05f) {
-            zx = ux;
-            zy = uy;
+        if (sl == 1 && rl < 0.05f) {
+            zx = lx;
+            zy = ly;
+            if (both)
+                ru = ft__invert(rig, f, fx, fy, 0, iters, gu, &ux, &uy);
         } else {
-            rl = ft__invert(rig, f, fx, fy, 1, iters, &lx, &ly);
-            sl = ft__mouth_side(&rig->mouth, lx, ly);
-            if (sl == 1 && rl < 0.05f) {
+            ru = ft__invert(rig, f, fx, fy, 0, iters, gu, &ux, &uy);
+            su = ft__mouth_side(m, ux, uy);
+            if ((su != 0 || ru >= 0.05f || both) && rl < 0.0f) {
+                rl = ft__invert(rig, f, fx, fy, 1, iters, gl, &lx, &ly);
+                sl = ft__mouth_side(m, lx, ly);
+            }
+            if (su == 0 && ru < 0.05f) {
+                zx = ux;
+                zy = uy;
+            } else if (sl == 1 && rl < 0.05f) {
                 zx = lx;
                 zy = ly;
             } else if (su == 1 && sl == 0) {
@@ -727,15 +771,18 @@ static int ft__pixel(const ft_rig *rig, const ft__frame *f, int iters, float fx,
                 zy = ru <= rl ? uy : ly;
             }
         }
+        if (both) {
+            zu[0] = ux - fx;
+            zu[1] = uy - fy;
+            zl[0] = lx - fx;
+            zl[1] = ly - fy;
+        }
     }
-    *sx = zx;
-    *sy = zy;
-eyes:
-    zx = *sx;
-    zy = *sy;
     for (i = 0; i < 2; i++)
         if (f->eye[i].active && ft__eye_back(&rig->eye[i], &f->eye[i], zx, zy, iters, sx, sy))
-            break;
+            return cavity;
+    *sx = zx;
+    *sy = zy;
     return cavity;
 }
 
@@ -746,9 +793,11 @@ eyes:
 typedef struct ft__sharp {
     int n;
     int box[3][4];
+    int mouth[3];       /* 1: the lip slit's box, 0: an eye's */
 } ft__sharp;
 
 #define FT__GRID 4
+#define FT__STAGE1_SPREAD 1.0f /* px across a cell: interpolate the first stage */
 
 typedef struct ft__build_job {
     const ft_rig *rig;
@@ -757,6 +806,8 @@ typedef struct ft__build_job {
     uint8_t *cav;       /* NULL when the mouth does not open */
     const ft__sharp *sharp;
     float *nodes;       /* (gw + 1) x (gh + 1) displacements */
+    float *nodesu;      /* ... of the brow and mouth stage (before the eyes), */
+    float *nodesl;      /* the upper and the lower mouth side's */
     const uint8_t *flags; /* gw x gh: 1 = evaluate the cell exactly */
     int iters;
     int x0, x1, y0, y1; /* ROI */
@@ -764,14 +815,15 @@ typedef struct ft__build_job {
     int ny0, ny1;       /* node rows [ny0, ny1] of this job */
 } ft__build_job;
 
+/* Which sharp boxes a cell meets: 1 an eye's, 2 the mouth's (bits). */
 static int ft__cell_sharp(const ft__sharp *sh, int x0, int y0, int x1, int y1)
 {
-    int k;
+    int k, r = 0;
     for (k = 0; k < sh->n; k++)
         if (x0 < sh->box[k][2] && x1 > sh->box[k][0] && y0 < sh->box[k][3] &&
             y1 > sh->box[k][1])
-            return 1;
-    return 0;
+            r |= sh->mouth[k] ? 2 : 1;
+    return r;
 }
 
 /* Grid nodes (x0 + i G, y0 + j G), clamped to the ROI's last pixel, for
@@ -789,11 +841,49 @@ static void ft__build_nodes(ft__build_job *j)
             float *nd = j->nodes + ((size_t)gy * (gw + 1) + gx) * 2;
             if (x > j->x1)
                 x = j->x1;
-            ft__pixel(j->rig, j->f, j->iters, (float)x, (float)y, &nd[0], &nd[1]);
+            size_t k = ((size_t)gy * (gw + 1) + gx) * 2;
+            /* start from the left neighbour's displacements (the upper
+             * one's at the start of a row): they are a few pixels away */
+            size_t kg = gx > 0 ? k - 2 : (gy > j->ny0 ? k - (size_t)(gw + 1) * 2 : k);
+            int g = kg != k;
+            ft__pixel(j->rig, j->f, j->iters, (float)x, (float)y,
+                      g ? j->nodesu + kg : NULL, g ? j->nodesl + kg : NULL, &nd[0],
+                      &nd[1], j->nodesu + k, j->nodesl + k);
             nd[0] -= (float)x;
             nd[1] -= (float)y;
         }
     }
+}
+
+/* Bilinear interpolation of four node displacements at (u, v) in [0, 1]. */
+static void ft__lerp_node(const float *n00, const float *n10, const float *n01,
+                          const float *n11, float u, float v, float *out)
+{
+    int k;
+    for (k = 0; k < 2; k++) {
+        float t = n00[k] + (n10[k] - n00[k]) * u, b = n01[k] + (n11[k] - n01[k]) * u;
+        out[k] = t + (b - t) * v;
+    }
+}
+
+/* The brow and mouth stage over a cell is smooth (interpolated to within
+ * a fraction of a pixel) when its corner displacements differ little and
+ * the two mouth sides agree. */
+static int ft__stage1_smooth(const float *u00, const float *u10, const float *u01,
+                             const float *u11, const float *l00, const float *l10,
+                             const float *l01, const float *l11)
+{
+    const float *c[4] = {u00, u10, u01, u11}, *d[4] = {l00, l10, l01, l11};
+    float lo[2] = {1e30f, 1e30f}, hi[2] = {-1e30f, -1e30f};
+    int i, k;
+    for (i = 0; i < 4; i++)
+        for (k = 0; k < 2; k++) {
+            if (c[i][k] != d[i][k])
+                return 0;
+            lo[k] = fminf(lo[k], c[i][k]);
+            hi[k] = fmaxf(hi[k], c[i][k]);
+        }
+    return hi[0] - lo[0] < FT__STAGE1_SPREAD && hi[1] - lo[1] < FT__STAGE1_SPREAD;
 }
 
 static void ft__build_rows(ft__build_job *j)
@@ -809,6 +899,11 @@ static void ft__build_rows(ft__build_job *j)
         for (gx = 0; j->x0 + gx * G < j->x1; gx++) {
             int xa = j->x0 + gx * G, xb = xa + G < j->x1 ? xa + G : j->x1;
             int fl = j->flags[(size_t)gy * gw + gx];
+            /* first-stage displacements at the cell's corners, one set per
+             * mouth side: the starts of the inversions inside it */
+            const size_t k00 = ((size_t)gy * (gw + 1) + gx) * 2, k01 = k00 + (size_t)(gw + 1) * 2;
+            const float *u00 = j->nodesu + k00, *u10 = u00 + 2, *u01 = j->nodesu + k01, *u11 = u01 + 2;
+            const float *l00 = j->nodesl + k00, *l10 = l00 + 2, *l01 = j->nodesl + k01, *l11 = l01 + 2;
             if (fl == 1 && xb - xa == G && yb - ya == G) {
                 /* steep: a 2-px sub-grid (3 x 3 nodes, the corners shared) */
                 const float *c00 = j->nodes + ((size_t)gy * (gw + 1) + gx) * 2;
@@ -822,9 +917,13 @@ static void ft__build_rows(ft__build_job *j)
                 for (a = 0; a < 3; a++)
                     for (b = 0; b < 3; b++) {
                         float qx = (float)(xa + b * (G / 2)), qy = (float)(ya + a * (G / 2));
+                        float gu[2], gl[2];
                         if ((a == 0 || a == 2) && (b == 0 || b == 2))
                             continue;
-                        ft__pixel(j->rig, j->f, j->iters, qx, qy, &sub[a][b][0], &sub[a][b][1]);
+                        ft__lerp_node(u00, u10, u01, u11, 0.5f * b, 0.5f * a, gu);
+                        ft__lerp_node(l00, l10, l01, l11, 0.5f * b, 0.5f * a, gl);
+                        ft__pixel(j->rig, j->f, j->iters, qx, qy, gu, gl, &sub[a][b][0],
+                                  &sub[a][b][1], NULL, NULL);
                         sub[a][b][0] -= qx;
                         sub[a][b][1] -= qy;
                     }
@@ -846,12 +945,45 @@ static void ft__build_rows(ft__build_job *j)
                         memset(j->cav + (size_t)(y - j->y0) * rw + (xa - j->x0), 0,
                                (size_t)(xb - xa));
                 }
+            } else if (fl == 3 && xb - xa == G && yb - ya == G &&
+                       ft__stage1_smooth(u00, u10, u01, u11, l00, l10, l01, l11)) {
+                /* An eye's band: the brow and mouth stage is smooth there,
+                 * interpolated from the nodes; the lids per pixel. */
+                for (y = ya; y < yb; y++) {
+                    float *row = m->xy + ((size_t)y * m->width) * 2;
+                    float v = (float)(y - ya) / G;
+                    for (x = xa; x < xb; x++) {
+                        float z[2];
+                        int e;
+                        ft__lerp_node(u00, u10, u01, u11, (float)(x - xa) / G, v, z);
+                        z[0] += (float)x;
+                        z[1] += (float)y;
+                        row[2 * x] = z[0];
+                        row[2 * x + 1] = z[1];
+                        for (e = 0; e < 2; e++)
+                            if (j->f->eye[e].active &&
+                                ft__eye_back(&j->rig->eye[e], &j->f->eye[e], z[0], z[1],
+                                             j->iters, &row[2 * x], &row[2 * x + 1]))
+                                break;
+                    }
+                    if (j->cav)
+                        memset(j->cav + (size_t)(y - j->y0) * rw + (xa - j->x0), 0,
+                               (size_t)(xb - xa));
+                }
             } else if (fl || xb - xa < 2 || yb - ya < 2) {
+                int full = xb - xa == G && yb - ya == G;
                 for (y = ya; y < yb; y++) {
                     float *row = m->xy + ((size_t)y * m->width) * 2;
                     for (x = xa; x < xb; x++) {
-                        int c = ft__pixel(j->rig, j->f, j->iters, (float)x, (float)y,
-                                          &row[2 * x], &row[2 * x + 1]);
+                        float gu[2], gl[2], u = (float)(x - xa) / G, v = (float)(y - ya) / G;
+                        int c;
+                        if (full) {
+                            ft__lerp_node(u00, u10, u01, u11, u, v, gu);
+                            ft__lerp_node(l00, l10, l01, l11, u, v, gl);
+                        }
+                        c = ft__pixel(j->rig, j->f, j->iters, (float)x, (float)y,
+                                      full ? gu : NULL, full ? gl : NULL, &row[2 * x],
+                                      &row[2 * x + 1], NULL, NULL);
                         if (j->cav)
                             j->cav[(size_t)(y - j->y0) * rw + (x - j->x0)] = (uint8_t)c;
                     }
@@ -904,8 +1036,9 @@ static void ft__build_flags(const ft__build_job *j, uint8_t *flags, uint8_t *tmp
                                  fmaxf(fabsf(n00[1] - n11[1]), fabsf(n10[1] - n01[1])));
             spread = fmaxf(spread, fmaxf(fabsf(n00[0] - n10[0]) + fabsf(n00[1] - n01[1]),
                                          fabsf(n11[0] - n01[0]) + fabsf(n11[1] - n10[1])));
+            int sh = ft__cell_sharp(j->sharp, xa, ya, xb, yb);
             tmp[(size_t)gy * gw + gx] =
-                (uint8_t)(ft__cell_sharp(j->sharp, xa, ya, xb, yb) ? 2 : (spread > 2.5f ? 1 : 0));
+                (uint8_t)((sh & 2) ? 2 : (sh ? 3 : (spread > 2.5f ? 1 : 0)));
         }
     for (gy = 0; gy < gh; gy++)
         for (gx = 0; gx < gw; gx++) {
@@ -932,9 +1065,11 @@ static void *ft__nodes_worker(void *arg)
     return NULL;
 }
 
-static void ft__sharp_add(ft__sharp *sh, float cx, float cy, float rx, float ry, int w, int h)
+static void ft__sharp_add(ft__sharp *sh, float cx, float cy, float rx, float ry, int w, int h,
+                          int mouth)
 {
     int *b = sh->box[sh->n];
+    sh->mouth[sh->n] = mouth;
     b[0] = ft__clampi((int)floorf(cx - rx) - 1, 0, w);
     b[1] = ft__clampi((int)floorf(cy - ry) - 1, 0, h);
     b[2] = ft__clampi((int)ceilf(cx + rx) + 2, 0, w);
@@ -989,7 +1124,7 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
             float hy = fmaxf(fmaxf(e->c0, f->eye[i].c1), fmaxf(e->d0, f->eye[i].d1)) + 2.0f;
             ft__sharp_add(&sharp, e->center.x, e->center.y,
                           e->a + 1.0f + hy * fabsf(e->uy), hy + (e->a + 1.0f) * fabsf(e->uy),
-                          an->width, an->height);
+                          an->width, an->height, 0);
         }
         if (f->brow[i].active)
             ft__box_add(&x0, &y0, &x1, &y1, f->brow[i].x0, f->brow[i].y0,
@@ -1006,7 +1141,7 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
         float hy = fmaxf(mr->n_up + f->mouth.du, mr->n_low + f->mouth.dl) +
                    fabsf(mr->mid_center - mr->mid_corner) + lift + 3.0f;
         ft__sharp_add(&sharp, mr->center.x, mr->center.y, hx + hy * fabsf(mr->uy),
-                      hy + hx * fabsf(mr->uy), an->width, an->height);
+                      hy + hx * fabsf(mr->uy), an->width, an->height, 1);
     }
     if (x1 <= x0 || y1 <= y0)
         return FT_OK;   /* neutral: the identity map */
@@ -1035,7 +1170,7 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
         if (!ft__mul_size(gw * 2, (size_t)gh + 1, &nn))
             return FT_ERR_TOO_LARGE;
         if (nn > an->nodes_cap) {
-            float *nd = ft__alloc_array(nn, sizeof(float));
+            float *nd = ft__alloc_array(3 * nn, sizeof(float)); /* + nodesu, nodesl */
             uint8_t *fl = ft__alloc_array(nn, 1);   /* 2 gw gh >= 2 cells */
             if (!nd || !fl) {
                 ft__free(nd);
@@ -1059,6 +1194,8 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
         job[i].cav = f->mouth.opening ? an->cav : NULL;
         job[i].sharp = &sharp;
         job[i].nodes = an->nodes;
+        job[i].nodesu = an->nodes + an->nodes_cap;
+        job[i].nodesl = an->nodes + 2 * an->nodes_cap;
         job[i].flags = an->flags;
         job[i].iters = iters;
         job[i].x0 = x0;
