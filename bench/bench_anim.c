@@ -45,7 +45,8 @@ static const float ft__astronaut_pts[68][2] = {
 };
 
 typedef struct {
-    double map_ms, remap_ms, total_ms, min_ms, med_ms;
+    double map_ms, remap_ms, total_ms, min_ms, med_ms;       /* wall */
+    double cpu_map_ms, cpu_remap_ms, cpu_med_ms;             /* this thread */
 } ft__bench_res;
 
 static int ft__cmp(const void *a, const void *b)
@@ -96,9 +97,9 @@ static void ft__bench(const ft_image *img, const ft_landmarks *lm, int threads,
     ft_render_opts ro;
     ft_remap_opts rm;
     ft_keyframe k;
-    double *t = calloc((size_t)frames, sizeof *t);
+    double *t = calloc((size_t)frames, sizeof *t), *ct = calloc((size_t)frames, sizeof *ct);
     int i, e;
-    if (!t || ft_rig_from_landmarks(lm, img->width, img->height, &rig) != FT_OK ||
+    if (!t || !ct || ft_rig_from_landmarks(lm, img->width, img->height, &rig) != FT_OK ||
         ft_animator_create(&rig, img->width, img->height, &an) != FT_OK ||
         ft_image_create(img->width, img->height, img->channels, &dst) != FT_OK ||
         ft_timeline_create(12.0f, 25, 1, 1, &tl) != FT_OK)
@@ -121,25 +122,37 @@ static void ft__bench(const ft_image *img, const ft_landmarks *lm, int threads,
     for (i = 0; i < frames; i++) {
         ft_rig_params p;
         double t0, t1, t2;
+        double c0, c1, c2;
         ft_timeline_eval(tl, 12.0f * (float)i / (float)frames, &p);
         t0 = ft_bench_now_ms();
+        c0 = ft_bench_cpu_ms();
         if (ft_animator_build_map(an, &p, &ro) != FT_OK)
             exit(1);
         t1 = ft_bench_now_ms();
+        c1 = ft_bench_cpu_ms();
         if (ft_remap(img, ft_animator_map(an), &rm, dst) != FT_OK)
             exit(1);
         t2 = ft_bench_now_ms();
+        c2 = ft_bench_cpu_ms();
         r->map_ms += t1 - t0;
         r->remap_ms += t2 - t1;
+        r->cpu_map_ms += c1 - c0;
+        r->cpu_remap_ms += c2 - c1;
         t[i] = t2 - t0;
+        ct[i] = c2 - c0;
     }
     r->map_ms /= frames;
     r->remap_ms /= frames;
     r->total_ms = r->map_ms + r->remap_ms;
+    r->cpu_map_ms /= frames;
+    r->cpu_remap_ms /= frames;
     qsort(t, (size_t)frames, sizeof *t, ft__cmp);
+    qsort(ct, (size_t)frames, sizeof *ct, ft__cmp);
     r->min_ms = t[0];
     r->med_ms = t[frames / 2];
+    r->cpu_med_ms = ct[frames / 2];
     free(t);
+    free(ct);
     ft_timeline_destroy(tl);
     ft_image_destroy(dst);
     ft_animator_destroy(an);
@@ -162,11 +175,11 @@ static double ft__bench_full_remap(const ft_image *img, int reference, int reps)
     ft_map_roi_add(m, 0, 0, img->width, img->height);
     for (i = 0; i < reps; i++) {
         ft_status st;
-        t0 = ft_bench_now_ms();
+        t0 = ft_bench_cpu_ms();
         st = reference ? ft_remap_reference(img, m, NULL, dst) : ft_remap(img, m, NULL, dst);
         if (st != FT_OK)
             exit(1);
-        t0 = ft_bench_now_ms() - t0;
+        t0 = ft_bench_cpu_ms() - t0;
         if (t0 < best)
             best = t0;
     }
@@ -450,9 +463,9 @@ int main(int argc, char **argv)
     if (sheet)
         return ft__sheet(img, &lm, sheet, toon, scale < 1 ? 1 : (scale > 4 ? 4 : scale));
 
-    printf("naive float bilinear remap, full %dx%dx3 frame: %.2f ms (best of 20)\n",
+    printf("naive float bilinear remap, full %dx%dx3 frame: %.2f ms CPU (best of 20)\n",
            img->width, img->height, ft__bench_full_remap(img, 1, 20));
-    printf("fixed-point remap, full %dx%dx3 frame, 1 thread: %.2f ms (best of 20)\n",
+    printf("fixed-point remap, full %dx%dx3 frame, 1 thread: %.2f ms CPU (best of 20)\n",
            img->width, img->height, ft__bench_full_remap(img, 0, 20));
     big = ft__canvas(img, &lm, 1920, 1080, &lm_big);
     for (t = 1; t <= 2; t++) {
@@ -460,12 +473,19 @@ int main(int argc, char **argv)
         printf("%dx%d, %d thread%s: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f, min %.3f over %d frames\n",
                img->width, img->height, t, t > 1 ? "s" : "", r.total_ms, r.map_ms,
                r.remap_ms, r.med_ms, r.min_ms, frames);
+        if (t == 1)
+            printf("%dx%d, 1 thread, CPU time: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f\n",
+                   img->width, img->height, r.cpu_map_ms + r.cpu_remap_ms, r.cpu_map_ms,
+                   r.cpu_remap_ms, r.cpu_med_ms);
     }
     for (t = 1; t <= 2; t++) {
         ft__bench(big, &lm_big, t, frames, &r);
         printf("1920x1080, %d thread%s: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f, min %.3f over %d frames\n",
                t, t > 1 ? "s" : "", r.total_ms, r.map_ms, r.remap_ms, r.med_ms, r.min_ms,
                frames);
+        if (t == 1)
+            printf("1920x1080, 1 thread, CPU time: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f\n",
+                   r.cpu_map_ms + r.cpu_remap_ms, r.cpu_map_ms, r.cpu_remap_ms, r.cpu_med_ms);
     }
     ft_image_destroy(big);
     ft_image_destroy(img);

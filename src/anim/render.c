@@ -33,7 +33,8 @@ typedef struct ft__brow_res {
     float ix, iy;              /* pull towards the nose (pixels) */
     float mx, my, ox, oy, hd;  /* midline point, outward unit, head distance */
     float dhx, dhy;            /* unit p1 -> p2 */
-    float L;                   /* mean arm length */
+    float L, iL;               /* mean arm length, its reciprocal */
+    float ihd, iout;           /* 1 / hd, 1 / the widening length */
     float lh, lt;              /* head and tail arm lengths */
     float x0, y0, x1, y1;      /* box of the influence region */
     int active;
@@ -184,6 +185,8 @@ static void ft__resolve_brow(const ft_brow_rig *b, const ft_eye_rig *e,
         r->iy = in * hy;
     }
     r->L = 0.5f * (lh + lt);
+    r->iL = 1.0f / r->L;
+    r->iout = 1.0f / fmaxf(1.0f, 0.35f * b->len);
     r->lh = lh;
     r->lt = lt;
     r->active = fabsf(raise) + fabsf(head) + fabsf(tail) + fabsf(in) > 1e-4f;
@@ -287,6 +290,7 @@ static void ft__resolve(const ft_rig *rig, const ft_rig_params *p, ft__frame *f)
             b->ix = b->iy = 0.0f;
             b->hd = 1.0f;
         }
+        b->ihd = 1.0f / b->hd;
     }
     ft__resolve_mouth(&rig->mouth, p, &f->mouth);
     {
@@ -379,6 +383,20 @@ static void ft__mouth_field(const ft_mouth_rig *m, const ft__mouth_res *r,
     }
 }
 
+/* sin and cos; Taylor polynomials for the brows' small angles (error
+ * below 3e-7 for |a| <= 0.5 rad), the library beyond. */
+static inline void ft__sincos(float a, float *sn, float *cs)
+{
+    if (fabsf(a) <= 0.5f) {
+        float q = a * a;
+        *sn = a * (1.0f - q * (1.0f / 6.0f) * (1.0f - q * (1.0f / 20.0f) * (1.0f - q * (1.0f / 42.0f))));
+        *cs = 1.0f - q * 0.5f * (1.0f - q * (1.0f / 12.0f) * (1.0f - q * (1.0f / 30.0f) * (1.0f - q * (1.0f / 56.0f))));
+    } else {
+        *sn = sinf(a);
+        *cs = cosf(a);
+    }
+}
+
 /* Brow forward field at image point (px, py). */
 static float ft__brow_field(const ft_brow_rig *b, const ft__brow_res *r,
                             ft_point up, float px, float py, float *dx, float *dy)
@@ -411,7 +429,7 @@ static float ft__brow_field(const ft_brow_rig *b, const ft__brow_res *r,
         float vx = px - b->p4.x, vy = py - b->p4.y, bx = vx * b->ex + vy * b->ey;
         float out = fmaxf(0.0f, fmaxf(b->eye_x0 - bx, bx - b->eye_x1));
         float rd = b->reach_down + (b->reach_far - b->reach_down) *
-                                       ft__smooth01(out / fmaxf(1.0f, 0.35f * b->len));
+                                       ft__smooth01(out * r->iout);
         reach = rd + (b->reach_up - rd) * 0.5f * (side + 1.0f);
     }
     if (dist <= b->thick)
@@ -425,12 +443,11 @@ static float ft__brow_field(const ft_brow_rig *b, const ft__brow_res *r,
     rx = px - b->p1.x;
     ry = py - b->p1.y;
     s = rx * r->dhx + ry * r->dhy;
-    blend = ft__smooth01((s / r->L + 0.35f) / 0.7f);
+    blend = ft__smooth01((s * r->iL + 0.35f) * (1.0f / 0.7f));
     phi = r->phi_tail + (r->phi_head - r->phi_tail) * blend;
-    cs = cosf(phi);
-    sn = sinf(phi);
+    ft__sincos(phi, &sn, &cs);
     {
-        float g = ft__smooth01(((px - r->mx) * r->ox + (py - r->my) * r->oy) / r->hd);
+        float g = ft__smooth01(((px - r->mx) * r->ox + (py - r->my) * r->oy) * r->ihd);
         float arm = r->lt + (r->lh - r->lt) * blend, rr = hypotf(rx, ry);
         float k = rr > arm ? arm / rr : 1.0f;   /* beyond the arm: the end's motion */
         *dx = w * (k * (cs * rx - sn * ry - rx) + r->sx + g * r->ix);
