@@ -10,7 +10,7 @@
  * median NME (mean point error / |g36 - g45|), the failure rate (NME > 0.10)
  * and the mean CPU time per fit (ft_shape_fit only, thread CPU clock,
  * best of R repeats). --quick runs only the first row (300-W box, weights),
- * for tuning; --worst lists the faces of that row with NME > 0.10. */
+ * for tuning; --worst lists the faces with NME > 0.10 of the weighted rows. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
@@ -216,10 +216,14 @@ int main(int argc, char **argv)
                     if (dt < best)
                         best = dt;
                 }
-                if (best < 1e30)
-                    add(&runs[2 + wi], nme_of(&out, &gt), best);
-                else
+                if (best < 1e30) {
+                    double e = nme_of(&out, &gt);
+                    if (worst && wi == 0 && e > 0.10)
+                        printf("worst (detector): %s NME %.3f\n", f[0], e);
+                    add(&runs[2 + wi], e, best);
+                } else {
                     runs[2 + wi].missed++;
+                }
             }
             ft_faces_free(faces);
         }

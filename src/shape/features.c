@@ -246,6 +246,10 @@ ft_status ft__src_build(const ft_image *img, const ft__sim *t, int crop_size,
     for (v = 0; v < s->h[0]; v++) {
         float *o = s->px[0] + (size_t)v * s->w[0];
         int j;
+        if (f == 1) {
+            ft__grey_row(img, (int)x0, (int)y0 + v, s->w[0], o);
+            continue;
+        }
         for (u = 0; u < s->w[0]; u++)
             o[u] = 0;
         for (j = 0; j < f; j++) {
