@@ -69,7 +69,8 @@ struct ft_animator {
     float *alpha;           /* cavity coverage over the ROI */
     size_t cav_cap;
     float *nodes;           /* coarse grid of the map */
-    uint8_t *flags;         /* per cell: exact (two planes of gw x gh) */
+    uint8_t *flags;         /* per cell: exact (two planes of gw x gh), then
+                               per node: how it was resolved (FT__PX_*) */
     size_t nodes_cap;
     int cx0, cy0, cx1, cy1; /* box of cavity pixels (empty when none) */
     ft__frame fr;
@@ -728,18 +729,24 @@ static void ft__box_add(int *x0, int *y0, int *x1, int *y1, float fx0, float fy0
 
 static void ft__cavity_alpha(ft_animator *an);
 
+/* How ft__pixel resolved a point: one inversion (away from an opening
+ * mouth), the upper or the lower mouth side accepted, or neither (the
+ * gap, or the best of two failed inversions). */
+enum { FT__PX_ONE, FT__PX_UPPER, FT__PX_LOWER, FT__PX_OTHER };
+
 /* The frame map at one pixel: source position, and whether the pixel lies
  * in the opened mouth gap. gu, gl (may be NULL) start the inversions of the
  * upper and the lower mouth side (gu the only one away from an opening
  * mouth) from displacements interpolated from the grid nodes; zu, zl (may
  * be NULL, both or neither) receive the two inversions' displacements, for
- * the nodes (both are then computed where the mouth opens). */
+ * the nodes (both are then computed where the mouth opens), and code (may
+ * be NULL) how the point was resolved (FT__PX_*). */
 static int ft__pixel(const ft_rig *rig, const ft__frame *f, int iters, float fx,
                      float fy, const float *gu, const float *gl, float *sx,
-                     float *sy, float *zu, float *zl)
+                     float *sy, float *zu, float *zl, uint8_t *code)
 {
     float zx = fx, zy = fy;
-    int i, cavity = 0;
+    int i, cavity = 0, how = FT__PX_ONE;
     /* far enough from the mouth, its side does not matter */
     if (!f->mouth.opening || fx < f->mouth.gx0 || fx > f->mouth.gx1 ||
         fy < f->mouth.gy0 || fy > f->mouth.gy1) {
@@ -764,6 +771,7 @@ static int ft__pixel(const ft_rig *rig, const ft__frame *f, int iters, float fx,
         if (sl == 1 && rl < 0.05f) {
             zx = lx;
             zy = ly;
+            how = FT__PX_LOWER;
             if (both)
                 ru = ft__invert(rig, f, fx, fy, 0, iters, gu, &ux, &uy);
         } else {
@@ -773,12 +781,15 @@ static int ft__pixel(const ft_rig *rig, const ft__frame *f, int iters, float fx,
                 rl = ft__invert(rig, f, fx, fy, 1, iters, gl, &lx, &ly);
                 sl = ft__mouth_side(m, lx, ly);
             }
+            how = FT__PX_OTHER;
             if (su == 0 && ru < 0.05f) {
                 zx = ux;
                 zy = uy;
+                how = FT__PX_UPPER;
             } else if (sl == 1 && rl < 0.05f) {
                 zx = lx;
                 zy = ly;
+                how = FT__PX_LOWER;
             } else if (su == 1 && sl == 0) {
                 cavity = 1;
                 zx = 0.5f * (ux + lx);
@@ -795,6 +806,8 @@ static int ft__pixel(const ft_rig *rig, const ft__frame *f, int iters, float fx,
             zl[1] = ly - fy;
         }
     }
+    if (code)
+        *code = (uint8_t)how;
     for (i = 0; i < 2; i++)
         if (f->eye[i].active && ft__eye_back(&rig->eye[i], &f->eye[i], zx, zy, iters, sx, sy))
             return cavity;
@@ -825,6 +838,7 @@ typedef struct ft__build_job {
     float *nodes;       /* (gw + 1) x (gh + 1) displacements */
     float *nodesu;      /* ... of the brow and mouth stage (before the eyes), */
     float *nodesl;      /* the upper and the lower mouth side's */
+    uint8_t *codes;     /* per node: how it was resolved (FT__PX_*) */
     const uint8_t *flags; /* gw x gh: 1 = evaluate the cell exactly */
     int iters;
     int x0, x1, y0, y1; /* ROI */
@@ -865,7 +879,7 @@ static void ft__build_nodes(ft__build_job *j)
             int g = kg != k;
             ft__pixel(j->rig, j->f, j->iters, (float)x, (float)y,
                       g ? j->nodesu + kg : NULL, g ? j->nodesl + kg : NULL, &nd[0],
-                      &nd[1], j->nodesu + k, j->nodesl + k);
+                      &nd[1], j->nodesu + k, j->nodesl + k, j->codes + k / 2);
             nd[0] -= (float)x;
             nd[1] -= (float)y;
         }
@@ -903,6 +917,25 @@ static int ft__stage1_smooth(const float *u00, const float *u10, const float *u0
     return hi[0] - lo[0] < FT__STAGE1_SPREAD && hi[1] - lo[1] < FT__STAGE1_SPREAD;
 }
 
+/* The mouth side all four corners of a cell were resolved to (0 upper or
+ * one inversion, 1 lower), or -1. k00, k01: node indices of the top-left
+ * and bottom-left corners. */
+static int ft__cell_one_side(const uint8_t *codes, size_t k00, size_t k01)
+{
+    int c[4], i, side;
+    c[0] = codes[k00];
+    c[1] = codes[k00 + 1];
+    c[2] = codes[k01];
+    c[3] = codes[k01 + 1];
+    side = c[0] == FT__PX_LOWER ? 1 : (c[0] == FT__PX_UPPER || c[0] == FT__PX_ONE ? 0 : -1);
+    for (i = 1; i < 4 && side >= 0; i++) {
+        int si = c[i] == FT__PX_LOWER ? 1 : (c[i] == FT__PX_UPPER || c[i] == FT__PX_ONE ? 0 : -1);
+        if (si != side)
+            side = -1;
+    }
+    return side;
+}
+
 static void ft__build_rows(ft__build_job *j)
 {
     ft_map *m = j->m;
@@ -915,7 +948,7 @@ static void ft__build_rows(ft__build_job *j)
         float top[2], bot[2];
         for (gx = 0; j->x0 + gx * G < j->x1; gx++) {
             int xa = j->x0 + gx * G, xb = xa + G < j->x1 ? xa + G : j->x1;
-            int fl = j->flags[(size_t)gy * gw + gx];
+            int fl = j->flags[(size_t)gy * gw + gx], side;
             /* first-stage displacements at the cell's corners, one set per
              * mouth side: the starts of the inversions inside it */
             const size_t k00 = ((size_t)gy * (gw + 1) + gx) * 2, k01 = k00 + (size_t)(gw + 1) * 2;
@@ -940,7 +973,7 @@ static void ft__build_rows(ft__build_job *j)
                         ft__lerp_node(u00, u10, u01, u11, 0.5f * b, 0.5f * a, gu);
                         ft__lerp_node(l00, l10, l01, l11, 0.5f * b, 0.5f * a, gl);
                         ft__pixel(j->rig, j->f, j->iters, qx, qy, gu, gl, &sub[a][b][0],
-                                  &sub[a][b][1], NULL, NULL);
+                                  &sub[a][b][1], NULL, NULL, NULL);
                         sub[a][b][0] -= qx;
                         sub[a][b][1] -= qy;
                     }
@@ -987,6 +1020,37 @@ static void ft__build_rows(ft__build_job *j)
                         memset(j->cav + (size_t)(y - j->y0) * rw + (xa - j->x0), 0,
                                (size_t)(xb - xa));
                 }
+            } else if (fl == 2 && xb - xa == G && yb - ya == G &&
+                       (side = ft__cell_one_side(j->codes, k00 / 2, k01 / 2)) >= 0 &&
+                       ft__stage1_smooth(side ? l00 : u00, side ? l10 : u10, side ? l01 : u01,
+                                         side ? l11 : u11, side ? l00 : u00, side ? l10 : u10,
+                                         side ? l01 : u01, side ? l11 : u11)) {
+                /* By the lips, but the four corners resolved to the same
+                 * mouth side: the gap does not reach into the cell (it
+                 * narrows to the mouth corners between nodes of different
+                 * sides), so that side's displacement is interpolated. */
+                const float *p00 = side ? l00 : u00, *p10 = side ? l10 : u10;
+                const float *p01 = side ? l01 : u01, *p11 = side ? l11 : u11;
+                for (y = ya; y < yb; y++) {
+                    float *row = m->xy + ((size_t)y * m->width) * 2;
+                    float v = (float)(y - ya) / G;
+                    for (x = xa; x < xb; x++) {
+                        float z[2];
+                        int e;
+                        ft__lerp_node(p00, p10, p01, p11, (float)(x - xa) / G, v, z);
+                        row[2 * x] = z[0] + (float)x;
+                        row[2 * x + 1] = z[1] + (float)y;
+                        for (e = 0; e < 2; e++)
+                            if (j->f->eye[e].active &&
+                                ft__eye_back(&j->rig->eye[e], &j->f->eye[e], row[2 * x],
+                                             row[2 * x + 1], j->iters, &row[2 * x],
+                                             &row[2 * x + 1]))
+                                break;
+                    }
+                    if (j->cav)
+                        memset(j->cav + (size_t)(y - j->y0) * rw + (xa - j->x0), 0,
+                               (size_t)(xb - xa));
+                }
             } else if (fl || xb - xa < 2 || yb - ya < 2) {
                 int full = xb - xa == G && yb - ya == G;
                 for (y = ya; y < yb; y++) {
@@ -1000,7 +1064,7 @@ static void ft__build_rows(ft__build_job *j)
                         }
                         c = ft__pixel(j->rig, j->f, j->iters, (float)x, (float)y,
                                       full ? gu : NULL, full ? gl : NULL, &row[2 * x],
-                                      &row[2 * x + 1], NULL, NULL);
+                                      &row[2 * x + 1], NULL, NULL, NULL);
                         if (j->cav)
                             j->cav[(size_t)(y - j->y0) * rw + (x - j->x0)] = (uint8_t)c;
                     }
@@ -1188,7 +1252,8 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
             return FT_ERR_TOO_LARGE;
         if (nn > an->nodes_cap) {
             float *nd = ft__alloc_array(3 * nn, sizeof(float)); /* + nodesu, nodesl */
-            uint8_t *fl = ft__alloc_array(nn, 1);   /* 2 gw gh >= 2 cells */
+            /* 2 cell planes (nn >= 2 cells), then nn / 2 node codes */
+            uint8_t *fl = ft__alloc_array(nn + nn / 2, 1);
             if (!nd || !fl) {
                 ft__free(nd);
                 ft__free(fl);
@@ -1213,6 +1278,7 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
         job[i].nodes = an->nodes;
         job[i].nodesu = an->nodes + an->nodes_cap;
         job[i].nodesl = an->nodes + 2 * an->nodes_cap;
+        job[i].codes = an->flags + an->nodes_cap;
         job[i].flags = an->flags;
         job[i].iters = iters;
         job[i].x0 = x0;
