@@ -25,6 +25,18 @@ static inline void ft__from_frame(float ox, float oy, float ux, float uy,
     *py = oy + x * uy - y * ux;
 }
 
+/* max and min without fmaxf's NaN rules, which keep it a library call;
+ * the fields never see a NaN (every input is checked finite) */
+static inline float ft__maxf(float a, float b)
+{
+    return a > b ? a : b;
+}
+
+static inline float ft__minf(float a, float b)
+{
+    return a < b ? a : b;
+}
+
 static inline float ft__smooth01(float t)
 {
     if (t <= 0.0f)

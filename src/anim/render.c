@@ -106,13 +106,13 @@ static void ft__resolve_eye(const ft_eye_rig *e, float open, float lower,
     r->d1 = ft__clampf(lower, 0.0f, 4.0f) * e->d0;
     /* Eyeball bound: the lid slides on a sphere of radius about a; it never
      * opens wider than the eyeball shows, and never past the lid region. */
-    cmax = fmaxf(e->c0, fminf(0.8f * e->a, 0.55f * e->b));
-    dmax = fmaxf(e->d0, fminf(0.45f * e->a, 0.55f * e->e));
-    r->c1 = fminf(r->c1, cmax);
-    r->d1 = fminf(r->d1, dmax);
-    tot = fmaxf(e->c0 + e->d0, 1.05f * e->a);
+    cmax = ft__maxf(e->c0, ft__minf(0.8f * e->a, 0.55f * e->b));
+    dmax = ft__maxf(e->d0, ft__minf(0.45f * e->a, 0.55f * e->e));
+    r->c1 = ft__minf(r->c1, cmax);
+    r->d1 = ft__minf(r->d1, dmax);
+    tot = ft__maxf(e->c0 + e->d0, 1.05f * e->a);
     if (r->c1 + r->d1 > tot)
-        r->c1 = fmaxf(0.0f, tot - r->d1);
+        r->c1 = ft__maxf(0.0f, tot - r->d1);
     r->active = fabsf(r->c1 - e->c0) > 1e-4f || fabsf(r->d1 - e->d0) > 1e-4f;
 }
 
@@ -151,7 +151,7 @@ static void ft__resolve_brow(const ft_brow_rig *b, const ft_eye_rig *e,
         float ldown = 0.5f * (b->reach_down - b->thick);
         /* raising stretches the short skin under the brow: keep the stretch
          * bounded too (about 3x at most) */
-        float lup = fminf(0.5f * (b->reach_up - b->thick), 1.2f * (b->reach_down - b->thick));
+        float lup = ft__minf(0.5f * (b->reach_up - b->thick), 1.2f * (b->reach_down - b->thick));
         float r0 = ft__sat(raise, ldown, lup);
         float h0 = ft__sat(raise + head, ldown, lup) - r0;
         float t0 = ft__sat(raise + tail, ldown, lup) - r0;
@@ -161,8 +161,8 @@ static void ft__resolve_brow(const ft_brow_rig *b, const ft_eye_rig *e,
     }
     /* The pull towards the nose shears the short skin under the brow:
      * bound it by that falloff length as well. */
-    in = ft__sat(in, fminf(0.5f * b->thick + 0.15f * lh, 0.5f * (b->reach_down - b->thick)),
-                 fminf(0.5f * b->thick + 0.15f * lh, 0.5f * (b->reach_down - b->thick)));
+    in = ft__sat(in, ft__minf(0.5f * b->thick + 0.15f * lh, 0.5f * (b->reach_down - b->thick)),
+                 ft__minf(0.5f * b->thick + 0.15f * lh, 0.5f * (b->reach_down - b->thick)));
     /* Small rotations only: a steep arm would shear the skin under it. */
     head = ft__sat(head, 0.45f * lh, 0.45f * lh);
     tail = ft__sat(tail, 0.45f * lt, 0.45f * lt);
@@ -187,18 +187,18 @@ static void ft__resolve_brow(const ft_brow_rig *b, const ft_eye_rig *e,
     }
     r->L = 0.5f * (lh + lt);
     r->iL = 1.0f / r->L;
-    r->iout = 1.0f / fmaxf(1.0f, 0.35f * b->len);
+    r->iout = 1.0f / ft__maxf(1.0f, 0.35f * b->len);
     r->lh = lh;
     r->lt = lt;
     r->active = fabsf(raise) + fabsf(head) + fabsf(tail) + fabsf(in) > 1e-4f;
-    reach = fmaxf(b->reach_up, b->reach_down);
+    reach = ft__maxf(b->reach_up, b->reach_down);
     r->x0 = r->x1 = b->line[0].x;
     r->y0 = r->y1 = b->line[0].y;
     for (j = 1; j < 5; j++) {
-        r->x0 = fminf(r->x0, b->line[j].x);
-        r->x1 = fmaxf(r->x1, b->line[j].x);
-        r->y0 = fminf(r->y0, b->line[j].y);
-        r->y1 = fmaxf(r->y1, b->line[j].y);
+        r->x0 = ft__minf(r->x0, b->line[j].x);
+        r->x1 = ft__maxf(r->x1, b->line[j].x);
+        r->y0 = ft__minf(r->y0, b->line[j].y);
+        r->y1 = ft__maxf(r->y1, b->line[j].y);
     }
     r->x0 -= reach;
     r->y0 -= reach;
@@ -219,17 +219,17 @@ static void ft__resolve_mouth(const ft_mouth_rig *m, const ft_rig_params *p,
     r->dl = 0.75f * open * 2.0f * m->M + ll * m->M;
     /* Closing can at most shut the photo's opening. */
     if (r->du < 0.0f)
-        r->du = fmaxf(r->du, -0.9f * m->n_up);
+        r->du = ft__maxf(r->du, -0.9f * m->n_up);
     if (r->dl < 0.0f)
-        r->dl = fmaxf(r->dl, -0.9f * m->n_low);
+        r->dl = ft__maxf(r->dl, -0.9f * m->n_low);
     /* Opening compresses the skin between lip and nose / chin: keep it
      * invertible (smoothstep slope 1.5 over the falloff). */
     rho0 = ft__clampf(m->N_up / m->reach_up, 0.2f, 0.7f);
     lim = 0.6f * (1.0f - rho0) * m->reach_up;
-    r->du = fminf(r->du, lim);
+    r->du = ft__minf(r->du, lim);
     rho0 = ft__clampf(m->N_low / m->reach_down, 0.15f, 0.6f);
     lim = 0.6f * (1.0f - rho0) * m->reach_down;
-    r->dl = fminf(r->dl, lim);
+    r->dl = ft__minf(r->dl, lim);
     r->rc = 1.1f * m->M;
     for (k = 0; k < 2; k++) {
         float su = k == 0 ? -1.0f : 1.0f, cu, cv, n;
@@ -249,8 +249,8 @@ static void ft__resolve_mouth(const ft_mouth_rig *m, const ft_rig_params *p,
         r->irho[k] = 1.0f / (1.0f - r->rho0[k]);
     r->iN[0] = 1.0f / m->N_up;
     r->iN[1] = 1.0f / m->N_low;
-    r->in[0] = 1.0f / fmaxf(m->n_up, 0.5f);
-    r->in[1] = 1.0f / fmaxf(m->n_low, 0.5f);
+    r->in[0] = 1.0f / ft__maxf(m->n_up, 0.5f);
+    r->in[1] = 1.0f / ft__maxf(m->n_low, 0.5f);
     r->ireach[0] = 1.0f / m->reach_up;
     r->ireach[1] = 1.0f / m->reach_down;
     r->ireach_x = 1.0f / m->reach_x;
@@ -259,7 +259,7 @@ static void ft__resolve_mouth(const ft_mouth_rig *m, const ft_rig_params *p,
     r->opening = r->du > 1e-4f || r->dl > 1e-4f;
     r->active = fabsf(r->du) + fabsf(r->dl) + fabsf(r->cu[0]) + fabsf(r->cv[0]) +
                 fabsf(r->cu[1]) + fabsf(r->cv[1]) > 1e-4f;
-    R = fmaxf(fmaxf(m->reach_x, m->M + r->rc), fmaxf(m->reach_up, m->reach_down));
+    R = ft__maxf(ft__maxf(m->reach_x, m->M + r->rc), ft__maxf(m->reach_up, m->reach_down));
     r->x0 = m->center.x - R;
     r->x1 = m->center.x + R;
     r->y0 = m->center.y - R;
@@ -298,12 +298,12 @@ static void ft__resolve(const ft_rig *rig, const ft_rig_params *p, ft__frame *f)
         /* bounds of the moves: the mouth's (lip, corners), the brows'
          * (rotation over the longer arm, raise, pull) */
         ft__mouth_res *r = &f->mouth;
-        float g = fmaxf(fabsf(r->du), fabsf(r->dl)) + fabsf(r->cu[0]) + fabsf(r->cv[0]) +
+        float g = ft__maxf(fabsf(r->du), fabsf(r->dl)) + fabsf(r->cu[0]) + fabsf(r->cv[0]) +
                   fabsf(r->cu[1]) + fabsf(r->cv[1]) + 1.0f;
         for (i = 0; i < 2; i++) {
             const ft__brow_res *b = &f->brow[i];
             if (b->active)
-                g += fmaxf(fabsf(b->phi_head), fabsf(b->phi_tail)) * fmaxf(b->lh, b->lt) +
+                g += ft__maxf(fabsf(b->phi_head), fabsf(b->phi_tail)) * ft__maxf(b->lh, b->lt) +
                      hypotf(b->sx, b->sy) + hypotf(b->ix, b->iy);
         }
         r->gx0 = r->x0 - g;
@@ -356,17 +356,17 @@ static float ft__lip_line(const ft_mouth_rig *m, float x, float *E)
 static void ft__mouth_field(const ft_mouth_rig *m, const ft__mouth_res *r,
                             float x, float y, int side, float *u, float *v)
 {
-    float t = x * r->im, E = fmaxf(0.0f, 1.0f - t * t);
+    float t = x * r->im, E = ft__maxf(0.0f, 1.0f - t * t);
     float yl = m->mid_corner + (m->mid_center - m->mid_corner) * E;
     float s, F, nrm, d = side == 0 ? r->du : r->dl;
     int k;
     *u = 0.0f;
     *v = 0.0f;
-    s = fmaxf(0.0f, side == 0 ? y - yl : yl - y);
+    s = ft__maxf(0.0f, side == 0 ? y - yl : yl - y);
     if (d >= 0.0f)
         F = E + (1.0f - E) * ft__smooth01(s * r->iN[side]);
     else
-        F = E * fminf(1.0f, s * r->in[side]);
+        F = E * ft__minf(1.0f, s * r->in[side]);
     nrm = side == 0 ? r->du : -r->dl;
     if (nrm != 0.0f) {
         float a = x * r->ireach_x, b = s * r->ireach[side];
@@ -428,7 +428,7 @@ static float ft__brow_field(const ft_brow_rig *b, const ft__brow_res *r,
         /* below the eye the falloff is short (it ends above the lid margin);
          * beyond the eye's ends it widens smoothly to reach_far */
         float vx = px - b->p4.x, vy = py - b->p4.y, bx = vx * b->ex + vy * b->ey;
-        float out = fmaxf(0.0f, fmaxf(b->eye_x0 - bx, bx - b->eye_x1));
+        float out = ft__maxf(0.0f, ft__maxf(b->eye_x0 - bx, bx - b->eye_x1));
         float rd = b->reach_down + (b->reach_far - b->reach_down) *
                                        ft__smooth01(out * r->iout);
         reach = rd + (b->reach_up - rd) * 0.5f * (side + 1.0f);
@@ -449,7 +449,7 @@ static float ft__brow_field(const ft_brow_rig *b, const ft__brow_res *r,
     ft__sincos(phi, &sn, &cs);
     {
         float g = ft__smooth01(((px - r->mx) * r->ox + (py - r->my) * r->oy) * r->ihd);
-        float arm = r->lt + (r->lh - r->lt) * blend, rr = hypotf(rx, ry);
+        float arm = r->lt + (r->lh - r->lt) * blend, rr = sqrtf(rx * rx + ry * ry);
         float k = rr > arm ? arm / rr : 1.0f;   /* beyond the arm: the end's motion */
         *dx = w * (k * (cs * rx - sn * ry - rx) + r->sx + g * r->ix);
         *dy = w * (k * (sn * rx + cs * ry - ry) + r->sy + g * r->iy);
@@ -911,8 +911,8 @@ static int ft__stage1_smooth(const float *u00, const float *u10, const float *u0
         for (k = 0; k < 2; k++) {
             if (c[i][k] != d[i][k])
                 return 0;
-            lo[k] = fminf(lo[k], c[i][k]);
-            hi[k] = fmaxf(hi[k], c[i][k]);
+            lo[k] = ft__minf(lo[k], c[i][k]);
+            hi[k] = ft__maxf(hi[k], c[i][k]);
         }
     return hi[0] - lo[0] < FT__STAGE1_SPREAD && hi[1] - lo[1] < FT__STAGE1_SPREAD;
 }
@@ -1113,9 +1113,9 @@ static void ft__build_flags(const ft__build_job *j, uint8_t *flags, uint8_t *tmp
             const float *n10 = n00 + 2, *n01 = n00 + (size_t)(gw + 1) * 2, *n11 = n01 + 2;
             int xa = j->x0 + gx * G, ya = j->y0 + gy * G;
             int xb = xa + G < j->x1 ? xa + G : j->x1, yb = ya + G < j->y1 ? ya + G : j->y1;
-            float spread = fmaxf(fmaxf(fabsf(n00[0] - n11[0]), fabsf(n10[0] - n01[0])),
-                                 fmaxf(fabsf(n00[1] - n11[1]), fabsf(n10[1] - n01[1])));
-            spread = fmaxf(spread, fmaxf(fabsf(n00[0] - n10[0]) + fabsf(n00[1] - n01[1]),
+            float spread = ft__maxf(ft__maxf(fabsf(n00[0] - n11[0]), fabsf(n10[0] - n01[0])),
+                                 ft__maxf(fabsf(n00[1] - n11[1]), fabsf(n10[1] - n01[1])));
+            spread = ft__maxf(spread, ft__maxf(fabsf(n00[0] - n10[0]) + fabsf(n00[1] - n01[1]),
                                          fabsf(n11[0] - n01[0]) + fabsf(n11[1] - n10[1])));
             int sh = ft__cell_sharp(j->sharp, xa, ya, xb, yb);
             tmp[(size_t)gy * gw + gx] =
@@ -1197,12 +1197,12 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
 
     for (i = 0; i < 2; i++) {
         const ft_eye_rig *e = &rig->eye[i];
-        float R = fmaxf(e->a, fmaxf(e->b, e->e)) + 1.0f;
+        float R = ft__maxf(e->a, ft__maxf(e->b, e->e)) + 1.0f;
         if (f->eye[i].active) {
             ft__box_add(&x0, &y0, &x1, &y1, e->center.x - R, e->center.y - R,
                         e->center.x + R, e->center.y + R, an->width, an->height);
             /* only the band of the lid margins is sharp (the eyeball seam) */
-            float hy = fmaxf(fmaxf(e->c0, f->eye[i].c1), fmaxf(e->d0, f->eye[i].d1)) + 2.0f;
+            float hy = ft__maxf(ft__maxf(e->c0, f->eye[i].c1), ft__maxf(e->d0, f->eye[i].d1)) + 2.0f;
             ft__sharp_add(&sharp, e->center.x, e->center.y,
                           e->a + 1.0f + hy * fabsf(e->uy), hy + (e->a + 1.0f) * fabsf(e->uy),
                           an->width, an->height, 0);
@@ -1217,9 +1217,9 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
     if (f->mouth.opening) {
         const ft_mouth_rig *mr = &rig->mouth;
         /* the slit between the inner lips opens: sharp there only */
-        float lift = fmaxf(fabsf(f->mouth.cv[0]), fabsf(f->mouth.cv[1]));
-        float hx = mr->m + 3.0f + fmaxf(fabsf(f->mouth.cu[0]), fabsf(f->mouth.cu[1]));
-        float hy = fmaxf(mr->n_up + f->mouth.du, mr->n_low + f->mouth.dl) +
+        float lift = ft__maxf(fabsf(f->mouth.cv[0]), fabsf(f->mouth.cv[1]));
+        float hx = mr->m + 3.0f + ft__maxf(fabsf(f->mouth.cu[0]), fabsf(f->mouth.cu[1]));
+        float hy = ft__maxf(mr->n_up + f->mouth.du, mr->n_low + f->mouth.dl) +
                    fabsf(mr->mid_center - mr->mid_corner) + lift + 3.0f;
         ft__sharp_add(&sharp, mr->center.x, mr->center.y, hx + hy * fabsf(mr->uy),
                       hy + hx * fabsf(mr->uy), an->width, an->height, 1);
@@ -1388,7 +1388,7 @@ static void ft__paint_cavity(ft_animator *an, ft_image *dst)
     by0 = ft__clampi(an->cy0 - 1, m->roi_y0, m->roi_y1);
     bx1 = ft__clampi(an->cx1 + 1, m->roi_x0, m->roi_x1);
     by1 = ft__clampi(an->cy1 + 1, m->roi_y0, m->roi_y1);
-    half = fmaxf(1.0f, mr->m);
+    half = ft__maxf(1.0f, mr->m);
     for (x = bx0; x < bx1; x++) {
         int top = -1, bot = -1;
         float xn, fy, fx, hgt;
@@ -1415,7 +1415,7 @@ static void ft__paint_cavity(ft_animator *an, ft_image *dst)
             float lx, ly;
             ft__to_frame(mr->center.x, mr->center.y, mr->ux, mr->uy, fx,
                          0.5f * (float)(top + bot), &lx, &ly);
-            xn = lx / (half * (1.0f + 0.5f * fmaxf(0.0f, 0.0f)));
+            xn = lx / (half * (1.0f + 0.5f * ft__maxf(0.0f, 0.0f)));
         }
         hgt = (float)(bot - top + 1);
         for (y = by0; y < by1; y++) {
@@ -1440,7 +1440,7 @@ static void ft__paint_cavity(ft_animator *an, ft_image *dst)
             /* Teeth band under the upper lip, with faint gaps. */
             if (teeth > 0.0f && hgt >= 3.0f) {
                 float band = 0.32f, edge = 1.0f / hgt;
-                tw = teeth * (1.0f - ft__smooth01((fy - band) / fmaxf(edge, 0.06f))) *
+                tw = teeth * (1.0f - ft__smooth01((fy - band) / ft__maxf(edge, 0.06f))) *
                      ft__clampf((0.85f - fabsf(xn)) / 0.12f, 0.0f, 1.0f);
                 if (tw > 0.0f) {
                     float gap = fabsf(fmodf(fabsf(xn) * 3.2f + 0.5f, 1.0f) - 0.5f);
