@@ -169,16 +169,47 @@ ft__sim ft__crop_for_shape(const ft_shape_model *m, const double *pts)
 }
 
 /* Luma of one image row's pixels x0 .. x0 + n - 1 (inside the image). */
+#ifdef FT__AVX2
+/* 8 pixels at a time: one 32-bit gather per pixel (its R, G, B and the next
+ * byte, which the block's last pixel takes from the following pixel: the
+ * loop stops a pixel early), the same float operations as the scalar code.
+ * Returns how many pixels were done. */
+__attribute__((target("avx2,fma"))) static int
+ft__grey_row_avx2(const uint8_t *p, int c, int n, float *out)
+{
+    const __m256i idx = _mm256_mullo_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+                                           _mm256_set1_epi32(c));
+    const __m256i m8 = _mm256_set1_epi32(255);
+    const __m256 wr = _mm256_set1_ps(0.299f), wg = _mm256_set1_ps(0.587f),
+                 wb = _mm256_set1_ps(0.114f);
+    int k;
+    for (k = 0; k + 8 < n; k += 8) {
+        __m256i v = _mm256_i32gather_epi32((const int *)(const void *)(p + (size_t)k * c), idx, 1);
+        __m256 r = _mm256_cvtepi32_ps(_mm256_and_si256(v, m8));
+        __m256 g = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(v, 8), m8));
+        __m256 b = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(v, 16), m8));
+        _mm256_storeu_ps(out + k, _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(wr, r),
+                                                              _mm256_mul_ps(wg, g)),
+                                                _mm256_mul_ps(wb, b)));
+    }
+    return k;
+}
+#endif
+
 static void ft__grey_row(const ft_image *img, int x0, int y, int n, float *out)
 {
     const uint8_t *p = ft_image_px(img, x0, y);
-    int k, c = img->channels;
+    int k = 0, c = img->channels;
     if (c < 3) {
         for (k = 0; k < n; k++)
             out[k] = p[(size_t)k * c];
         return;
     }
-    for (k = 0; k < n; k++, p += c)
+#ifdef FT__AVX2
+    if (ft__have_avx2())
+        k = ft__grey_row_avx2(p, c, n, out);
+#endif
+    for (p += (size_t)k * c; k < n; k++, p += c)
         out[k] = 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
 }
 
@@ -1099,4 +1130,29 @@ float ft__prof_dist(const ft__profile *p, const float *g)
             ee = 0;
         return r + ee * p->iresid;
     }
+}
+
+/* The kernels for a model's 2D profiles, chosen once (see ft__eval). */
+static void ft__desc2d_pick_avx2(const ft_shape_model *m, const ft__level *L,
+                                 int u, int v, float *out)
+{
+#ifdef FT__AVX2
+    ft__desc2d8_avx2(L, m->patch_cells, m->patch_cell_px, u, v, out);
+#else
+    ft__desc2d(m, L, u, v, out);
+#endif
+}
+
+void ft__pick_kernels2d(const ft_shape_model *m, ft__dist_fn *dist,
+                        ft__desc_fn *desc)
+{
+    *dist = ft__prof_dist;
+    *desc = ft__desc2d;
+#ifdef FT__AVX2
+    if (ft__have_avx2() && m->patch_bins == 8 &&
+        m->patch_cells * m->patch_cells <= 16) {
+        *desc = ft__desc2d_pick_avx2;
+        *dist = ft__dist2d_avx2;   /* 2D profiles: dim = cells^2 * 8 */
+    }
+#endif
 }

@@ -16,11 +16,12 @@
 #define FT__FIT_SEARCH_1D 1      /* normal offsets searched, level pixels */
 #define FT__FIT_SEARCH_2D 3      /* 2D window radius */
 #define FT__FIT_GLOBAL 7         /* global shift search radius, coarsest level */
-#define FT__FIT_FINE 2           /* ... refined this far round the coarse best */
+#define FT__FIT_FINE 1           /* ... refined this far round the coarse best */
 #define FT__FIT_ROLL 0.35        /* roll hypotheses +-20 degrees from a box */
 #define FT__FIT_ROLL_EVERY 2     /* ... judged on every 2nd point */
 #define FT__FIT_ROLL_MARGIN 0.05 /* ... kept when this much better */
 #define FT__FIT_ALT_SHIFT 4.0    /* a second start this far from the best */
+#define FT__FIT_ALT_TRIAL 3      /* ... compared after this many iterations */
 #define FT__FIT_ALT_WITHIN 1.1   /* ... when its total is within 10% */
 #define FT__FIT_SHAPE_ITERS 2    /* alignment / projection rounds per fit of b */
 #define FT__FIT_BOUND 3.0        /* |b_k| <= 3 sqrt(lambda_k) */
@@ -57,6 +58,9 @@ typedef struct ft__fitter {
     double *chol;               /* k x k Cholesky factor of P^T W P + R */
     double *pt;                 /* FT__SM_DIM x k: the modes, point-major */
     double *pd;                 /* k x FT__SM_DIM: the modes in double */
+    void (*axpy)(double *x, double a, const double *p); /* kernels for this CPU */
+    double (*dot)(const double *a, const double *b);
+    int avx2;
     double *b;                  /* k */
     double *rhs;                /* k */
 } ft__fitter;
@@ -135,8 +139,7 @@ static ft_status ft__fitter_ridge(ft__fitter *F, double ridge)
     for (i = 0; i < k * k; i++)
         A[i] = 0;
 #ifdef FT__GRAM_AVX2
-    if (k % 4 == 0 && __builtin_cpu_supports("avx2") &&
-        __builtin_cpu_supports("fma"))
+    if (k % 4 == 0 && F->avx2)
         ft__gram_avx2(F->pt, F->w, k, A);
     else
 #endif
@@ -146,53 +149,6 @@ static ft_status ft__fitter_ridge(ft__fitter *F, double ridge)
     if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', k, A, k) != 0)
         return FT_ERR_INTERNAL;
     return FT_OK;
-}
-
-static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
-                                 const ft_fit_opts *o)
-{
-    int k = m->n_modes, p;
-    double wsum = 0;
-    ft_status st;
-    memset(F, 0, sizeof *F);
-    F->m = m;
-    F->k = k;
-    for (p = 0; p < FT__SM_NPTS; p++) {
-        F->w[p] = o->use_weights ? o->weights[ft_shape_component(p)] : 1.0;
-        wsum += F->w[p];
-    }
-    /* mean weight 1 so the ridge means the same with and without weights */
-    for (p = 0; p < FT__SM_NPTS; p++) {
-        F->w[p] *= FT__SM_NPTS / wsum;
-        F->w0[p] = F->w[p];
-    }
-    F->chol = ft__calloc((size_t)k * k + 2 * (size_t)k + 2 * (size_t)FT__SM_DIM * k,
-                         sizeof(double));
-    if (!F->chol)
-        return FT_ERR_NOMEM;
-    F->b = F->chol + (size_t)k * k;
-    F->rhs = F->b + k;
-    F->pt = F->rhs + k;
-    F->pd = F->pt + (size_t)FT__SM_DIM * k;
-    for (p = 0; p < FT__SM_DIM; p++) {
-        int q;
-        for (q = 0; q < k; q++) {
-            F->pt[(size_t)p * k + q] = m->modes[(size_t)q * FT__SM_DIM + p];
-            F->pd[(size_t)q * FT__SM_DIM + p] = m->modes[(size_t)q * FT__SM_DIM + p];
-        }
-    }
-    st = ft__fitter_ridge(F, FT__FIT_RIDGE);
-    if (st != FT_OK) {
-        ft__free(F->chol);
-        F->chol = NULL;
-    }
-    return st;
-}
-
-static void ft__fitter_free(ft__fitter *F)
-{
-    ft__free(F->chol);
-    F->chol = NULL;
 }
 
 /* x += a p and the dot product a . b over the FT__SM_DIM (even) shape
@@ -243,6 +199,96 @@ static double ft__dot_dim(const double *a, const double *b)
 }
 #endif
 
+#ifdef FT__GRAM_AVX2
+/* the same with AVX2 + FMA (FT__SM_DIM is a multiple of 4) */
+__attribute__((target("avx2,fma"))) static void ft__axpy_dim_avx2(double *x, double a,
+                                                                const double *p)
+{
+    __m256d av = _mm256_set1_pd(a);
+    int j;
+    for (j = 0; j + 4 <= FT__SM_DIM; j += 4)
+        _mm256_storeu_pd(x + j, _mm256_fmadd_pd(av, _mm256_loadu_pd(p + j),
+                                                _mm256_loadu_pd(x + j)));
+    for (; j < FT__SM_DIM; j++)
+        x[j] += a * p[j];
+}
+__attribute__((target("avx2,fma"))) static double ft__dot_dim_avx2(const double *a,
+                                                                 const double *b)
+{
+    __m256d s0 = _mm256_setzero_pd(), s1 = s0;
+    __m128d h;
+    double r;
+    int j;
+    for (j = 0; j + 8 <= FT__SM_DIM; j += 8) {
+        s0 = _mm256_fmadd_pd(_mm256_loadu_pd(a + j), _mm256_loadu_pd(b + j), s0);
+        s1 = _mm256_fmadd_pd(_mm256_loadu_pd(a + j + 4), _mm256_loadu_pd(b + j + 4), s1);
+    }
+    s0 = _mm256_add_pd(s0, s1);
+    h = _mm_add_pd(_mm256_castpd256_pd128(s0), _mm256_extractf128_pd(s0, 1));
+    r = _mm_cvtsd_f64(_mm_add_sd(h, _mm_unpackhi_pd(h, h)));
+    for (; j < FT__SM_DIM; j++)
+        r += a[j] * b[j];
+    return r;
+}
+#endif
+
+static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
+                                 const ft_fit_opts *o)
+{
+    int k = m->n_modes, p;
+    double wsum = 0;
+    ft_status st;
+    memset(F, 0, sizeof *F);
+    F->m = m;
+    F->k = k;
+    for (p = 0; p < FT__SM_NPTS; p++) {
+        F->w[p] = o->use_weights ? o->weights[ft_shape_component(p)] : 1.0;
+        wsum += F->w[p];
+    }
+    /* mean weight 1 so the ridge means the same with and without weights */
+    for (p = 0; p < FT__SM_NPTS; p++) {
+        F->w[p] *= FT__SM_NPTS / wsum;
+        F->w0[p] = F->w[p];
+    }
+    F->chol = ft__calloc((size_t)k * k + 2 * (size_t)k + 2 * (size_t)FT__SM_DIM * k,
+                         sizeof(double));
+    if (!F->chol)
+        return FT_ERR_NOMEM;
+    F->b = F->chol + (size_t)k * k;
+    F->rhs = F->b + k;
+    F->pt = F->rhs + k;
+    F->pd = F->pt + (size_t)FT__SM_DIM * k;
+    F->axpy = ft__axpy_dim;
+    F->dot = ft__dot_dim;
+    F->avx2 = 0;
+#ifdef FT__GRAM_AVX2
+    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+        F->axpy = ft__axpy_dim_avx2;
+        F->dot = ft__dot_dim_avx2;
+        F->avx2 = 1;
+    }
+#endif
+    for (p = 0; p < FT__SM_DIM; p++) {
+        int q;
+        for (q = 0; q < k; q++) {
+            F->pt[(size_t)p * k + q] = m->modes[(size_t)q * FT__SM_DIM + p];
+            F->pd[(size_t)q * FT__SM_DIM + p] = m->modes[(size_t)q * FT__SM_DIM + p];
+        }
+    }
+    st = ft__fitter_ridge(F, FT__FIT_RIDGE);
+    if (st != FT_OK) {
+        ft__free(F->chol);
+        F->chol = NULL;
+    }
+    return st;
+}
+
+static void ft__fitter_free(ft__fitter *F)
+{
+    ft__free(F->chol);
+    F->chol = NULL;
+}
+
 /* x = mean + P b */
 static void ft__model_shape(const ft__fitter *F, const double *b, double *x)
 {
@@ -251,7 +297,7 @@ static void ft__model_shape(const ft__fitter *F, const double *b, double *x)
         x[j] = F->m->mean[j];
     for (q = 0; q < F->k; q++)
         if (b[q] != 0)
-            ft__axpy_dim(x, b[q], F->pd + (size_t)q * FT__SM_DIM);
+            F->axpy(x, b[q], F->pd + (size_t)q * FT__SM_DIM);
 }
 
 /* Fit the model to suggested points Y (crop coordinates); result in X:
@@ -275,7 +321,7 @@ static void ft__fit_shape(ft__fitter *F, const double *Y, double *X)
             z[2 * p + 1] = F->w[p] * (yy - m->mean[2 * p + 1]);
         }
         for (q = 0; q < k; q++)
-            F->rhs[q] = ft__dot_dim(F->pd + (size_t)q * FT__SM_DIM, z);
+            F->rhs[q] = F->dot(F->pd + (size_t)q * FT__SM_DIM, z);
         if (LAPACKE_dpotrs_work(LAPACK_COL_MAJOR, 'L', k, 1, F->chol, k, F->rhs, k) != 0)
             break;
         for (q = 0; q < k; q++) {
@@ -304,6 +350,8 @@ typedef struct ft__eval {
     int r, side;              /* cost window radius and side */
     int cu[FT__SM_NPTS], cv[FT__SM_NPTS];
     float *cost;              /* FT__SM_NPTS * side^2, < 0 unknown, or NULL */
+    ft__dist_fn dist;         /* kernels for this CPU */
+    ft__desc_fn desc2d;
 } ft__eval;
 
 static void ft__eval_free(ft__eval *E)
@@ -325,6 +373,7 @@ static void ft__eval_begin(ft__eval *E, const ft_shape_model *m,
     size_t np = (size_t)L->w * (size_t)L->h;
     int i, d = m->patch_cells * m->patch_cells * m->patch_bins;
     ft__eval_free(E);
+    ft__pick_kernels2d(m, &E->dist, &E->desc2d);
     E->m = m;
     E->L = L;
     E->l = l;
@@ -361,12 +410,12 @@ static const float *ft__eval_desc(ft__eval *E, int u, int v, float *buf)
         size_t k = (size_t)v * E->L->w + u;
         float *dst = E->desc + k * (size_t)E->d;
         if (!E->have[k]) {
-            ft__desc2d(E->m, E->L, u, v, dst);
+            E->desc2d(E->m, E->L, u, v, dst);
             E->have[k] = 1;
         }
         return dst;
     }
-    ft__desc2d(E->m, E->L, u, v, buf);
+    E->desc2d(E->m, E->L, u, v, buf);
     return buf;
 }
 
@@ -381,7 +430,7 @@ static float ft__eval_cost(ft__eval *E, int i, int u, int v)
         if (*slot >= 0)
             return *slot;
     }
-    c = ft__prof_dist(p, ft__eval_desc(E, u, v, buf));
+    c = E->dist(p, ft__eval_desc(E, u, v, buf));
     if (slot)
         *slot = c;
     return c;
@@ -811,20 +860,24 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
     for (l = first_level; l >= 0; l--) {
         double ridge = FT__FIT_RIDGE * pow(FT__FIT_RIDGE_GROWTH, l);
         if (l == first_level && alt_ok) {
-            /* two starts from the global search: keep the one whose
-             * iterations end with the better weighted match cost */
+            /* two starts from the global search: a few iterations of
+             * each, then the one with the better weighted match cost goes
+             * on to convergence */
             double ca, cb;
+            int trial = o->max_iters < FT__FIT_ALT_TRIAL ? o->max_iters : FT__FIT_ALT_TRIAL;
             memcpy(b0, F.b, (size_t)F.k * sizeof *b0);
-            st = ft__level_iterate(&F, &E, ridge, o->max_iters, X, Y, &ca);
+            st = ft__level_iterate(&F, &E, ridge, trial, X, Y, &ca);
             if (st == FT_OK) {
                 memcpy(b1, F.b, (size_t)F.k * sizeof *b1);
                 memcpy(F.b, b0, (size_t)F.k * sizeof *b0);
-                st = ft__level_iterate(&F, &E, ridge, o->max_iters, Xalt, Y, &cb);
+                st = ft__level_iterate(&F, &E, ridge, trial, Xalt, Y, &cb);
                 if (st == FT_OK && cb < ca)
                     memcpy(X, Xalt, sizeof Xalt);
                 else
                     memcpy(F.b, b1, (size_t)F.k * sizeof *b1);
             }
+            if (st == FT_OK && o->max_iters > trial)
+                st = ft__level_iterate(&F, &E, ridge, o->max_iters - trial, X, Y, NULL);
         } else {
             st = ft__level_iterate(&F, &E, ridge, o->max_iters, X, Y, NULL);
         }

@@ -184,6 +184,15 @@ void ft__desc2d(const ft_shape_model *m, const ft__level *L, int u, int v,
 /* Mahalanobis distance of descriptor g under profile p. */
 float ft__prof_dist(const ft__profile *p, const float *g);
 
+/* The fastest kernels this CPU runs for the model's 2D profiles: the
+ * Mahalanobis distance (ft__prof_dist or an AVX2 one, for 2D profiles only)
+ * and the descriptor (ft__desc2d or an AVX2 one); picked once per fit. */
+typedef float (*ft__dist_fn)(const ft__profile *p, const float *g);
+typedef void (*ft__desc_fn)(const ft_shape_model *m, const ft__level *L, int u,
+                            int v, float *out);
+void ft__pick_kernels2d(const ft_shape_model *m, ft__dist_fn *dist,
+                        ft__desc_fn *desc);
+
 /* Allocate an empty model's arrays for the sizes set in *m (n_modes,
  * n_levels, dims); used by the loader and by training. */
 ft_status ft__model_alloc(ft_shape_model *m);
