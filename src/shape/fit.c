@@ -58,6 +58,7 @@ typedef struct ft__fitter {
     double *chol;               /* k x k Cholesky factor of P^T W P + R */
     double *pt;                 /* FT__SM_DIM x k: the modes, point-major */
     double *pd;                 /* k x FT__SM_DIM: the modes in double */
+    double *ws;                 /* FT__SM_DIM x k scratch */
     void (*axpy)(double *x, double a, const double *p); /* kernels for this CPU */
     double (*dot)(const double *a, const double *b);
     int avx2;
@@ -101,19 +102,25 @@ static void ft__gram_portable(const double *pt, const double *w, int k,
     !defined(FT_NO_SIMD_DISPATCH)
 #include <immintrin.h>
 #define FT__GRAM_AVX2 1
-/* the same with AVX2 + FMA for k a multiple of 4 (at most 256): 4 x 4
+/* the same with AVX2 + FMA for k a multiple of 4 (at most 256): the rows
+ * scaled by their weights once (ws, FT__SM_DIM x k scratch), then 4 x 4
  * blocks of the upper triangle held in registers over all the rows */
 __attribute__((target("avx2,fma"))) static void
-ft__gram_avx2(const double *pt, const double *w, int k, double *A)
+ft__gram_avx2(const double *pt, const double *w, int k, double *A, double *ws)
 {
     int r, i, j;
+    for (r = 0; r < FT__SM_DIM; r++) {
+        __m256d wr = _mm256_set1_pd(w[r / 2]);
+        for (j = 0; j < k; j += 4)
+            _mm256_storeu_pd(ws + (size_t)r * k + j,
+                             _mm256_mul_pd(wr, _mm256_loadu_pd(pt + (size_t)r * k + j)));
+    }
     for (i = 0; i < k; i += 4)
         for (j = i; j < k; j += 4) {
             __m256d a0 = _mm256_setzero_pd(), a1 = a0, a2 = a0, a3 = a0;
             for (r = 0; r < FT__SM_DIM; r++) {
                 const double *row = pt + (size_t)r * k;
-                __m256d vj = _mm256_mul_pd(_mm256_set1_pd(w[r / 2]),
-                                           _mm256_loadu_pd(row + j));
+                __m256d vj = _mm256_loadu_pd(ws + (size_t)r * k + j);
                 a0 = _mm256_fmadd_pd(_mm256_broadcast_sd(row + i), vj, a0);
                 a1 = _mm256_fmadd_pd(_mm256_broadcast_sd(row + i + 1), vj, a1);
                 a2 = _mm256_fmadd_pd(_mm256_broadcast_sd(row + i + 2), vj, a2);
@@ -140,7 +147,7 @@ static ft_status ft__fitter_ridge(ft__fitter *F, double ridge)
         A[i] = 0;
 #ifdef FT__GRAM_AVX2
     if (k % 4 == 0 && F->avx2)
-        ft__gram_avx2(F->pt, F->w, k, A);
+        ft__gram_avx2(F->pt, F->w, k, A, F->ws);
     else
 #endif
         ft__gram_portable(F->pt, F->w, k, A);
@@ -250,7 +257,7 @@ static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
         F->w[p] *= FT__SM_NPTS / wsum;
         F->w0[p] = F->w[p];
     }
-    F->chol = ft__calloc((size_t)k * k + 2 * (size_t)k + 2 * (size_t)FT__SM_DIM * k,
+    F->chol = ft__calloc((size_t)k * k + 2 * (size_t)k + 3 * (size_t)FT__SM_DIM * k,
                          sizeof(double));
     if (!F->chol)
         return FT_ERR_NOMEM;
@@ -258,6 +265,7 @@ static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
     F->rhs = F->b + k;
     F->pt = F->rhs + k;
     F->pd = F->pt + (size_t)FT__SM_DIM * k;
+    F->ws = F->pd + (size_t)FT__SM_DIM * k;
     F->axpy = ft__axpy_dim;
     F->dot = ft__dot_dim;
     F->avx2 = 0;
