@@ -31,6 +31,7 @@
 #define FT__FIT_CACHE_R_COARSE 12 /* cost window radius, coarsest level */
 #define FT__FIT_CACHE_R 6        /* ... finer levels */
 #define FT__FIT_ROI_DRIFT 12     /* level-0 cells this far past the points */
+#define FT__FIT_REFACTOR 0.1    /* weight change that refactors P^T W P */
 #define FT__FIT_CONVERGED 0.1    /* mean move (level px) that ends a level */
 
 #if defined(__GNUC__) || defined(__clang__)
@@ -55,6 +56,8 @@ typedef struct ft__fitter {
     int k;                      /* modes */
     double w0[FT__SM_NPTS];     /* component weights, mean 1 */
     double w[FT__SM_NPTS];      /* point weights in use */
+    double wf[FT__SM_NPTS];     /* ... when chol was factored, with ridge: */
+    double wf_ridge;
     double *chol;               /* k x k Cholesky factor of P^T W P + R */
     double *pt;                 /* FT__SM_DIM x k: the modes, point-major */
     double *pd;                 /* k x FT__SM_DIM: the modes in double */
@@ -284,6 +287,8 @@ static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
         }
     }
     st = ft__fitter_ridge(F, FT__FIT_RIDGE);
+    memcpy(F->wf, F->w, sizeof F->wf);
+    F->wf_ridge = FT__FIT_RIDGE;
     if (st != FT_OK) {
         ft__free(F->chol);
         F->chol = NULL;
@@ -729,9 +734,23 @@ static ft_status ft__level_iterate(ft__fitter *F, ft__eval *E, double ridge,
             wsum += F->w0[i];
         }
         c /= wsum;
-        st = ft__fitter_ridge(F, ridge);
-        if (st != FT_OK)
-            break;
+        {
+            /* refactor only when some weight moved by more than
+             * FT__FIT_REFACTOR of itself since the last factorisation;
+             * otherwise keep that factorisation's weights */
+            int again = F->wf_ridge != ridge;
+            for (i = 0; i < FT__SM_NPTS && !again; i++)
+                again = fabs(F->w[i] - F->wf[i]) > FT__FIT_REFACTOR * F->wf[i];
+            if (again) {
+                st = ft__fitter_ridge(F, ridge);
+                if (st != FT_OK)
+                    break;
+                memcpy(F->wf, F->w, sizeof F->wf);
+                F->wf_ridge = ridge;
+            } else {
+                memcpy(F->w, F->wf, sizeof F->wf);
+            }
+        }
         ft__fit_shape(F, Y, Xn);
         for (i = 0; i < FT__SM_NPTS; i++)
             move += hypot(Xn[2 * i] - X[2 * i], Xn[2 * i + 1] - X[2 * i + 1]);
