@@ -20,6 +20,7 @@
 #define FT__FIT_ROLL 0.35        /* roll hypotheses +-20 degrees from a box */
 #define FT__FIT_ROLL_EVERY 2     /* ... judged on every 2nd point */
 #define FT__FIT_ROLL_MARGIN 0.05 /* ... kept when this much better */
+#define FT__FIT_ROLL_SKIP 0.55   /* ... not tried below this upright cost */
 #define FT__FIT_ALT_SHIFT 4.0    /* a second start this far from the best */
 #define FT__FIT_ALT_TRIAL 3      /* ... compared after this many iterations */
 #define FT__FIT_ALT_WITHIN 1.1   /* ... when its total is within 10% */
@@ -856,7 +857,11 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
         static const double rolls[] = {-FT__FIT_ROLL, FT__FIT_ROLL};
         double best = ft__global_search(&E, &F, X, FT__FIT_ROLL_EVERY, 0, 0, NULL, NULL);
         size_t k;
-        for (k = 0; k < sizeof rolls / sizeof rolls[0] && FT__FIT_ROLL > 0; k++) {
+        /* an upright match this clear never lost to a roll on 524 faces
+         * (300-W val and 300 held-out training faces): skip them */
+        for (k = 0; k < sizeof rolls / sizeof rolls[0] && FT__FIT_ROLL > 0 &&
+                    best >= FT__FIT_ROLL_SKIP;
+             k++) {
             double c = (m->crop_size - 1) * 0.5, v;
             ft__sim rot = {cos(rolls[k]), sin(rolls[k]), 0, 0}, ta;
             ft__pyr pa;
