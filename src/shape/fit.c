@@ -416,8 +416,8 @@ static void ft__eval_begin(ft__eval *E, const ft_shape_model *m,
     }
 }
 
-static float ft__eval_cost(ft__eval *E, int i, int u, int v);
-/* Cost of 2D-profiled point i at integer pixel (u, v) of the level. */
+/* The descriptor at integer pixel (u, v) of the level: from the map when
+ * there is one (computed on first use), else computed into buf. */
 static const float *ft__eval_desc(ft__eval *E, int u, int v, float *buf)
 {
     if (E->desc && u >= 0 && v >= 0 && u < E->L->w && v < E->L->h) {
@@ -433,23 +433,30 @@ static const float *ft__eval_desc(ft__eval *E, int u, int v, float *buf)
     return buf;
 }
 
-static float ft__eval_cost(ft__eval *E, int i, int u, int v)
+/* The cost when it is not in the window: descriptor, then distance. */
+static float ft__eval_miss(ft__eval *E, int i, int u, int v, float *slot)
 {
     const ft__profile *p = &E->m->prof[E->l * FT__SM_NPTS + i];
+    float buf[FT__SM_MAX_DESC], c = E->dist(p, ft__eval_desc(E, u, v, buf));
+    if (slot)
+        *slot = c;
+    return c;
+}
+
+/* Cost of 2D-profiled point i at integer pixel (u, v) of the level: the
+ * window lookup inline, the rest out of line. */
+static inline float ft__eval_cost(ft__eval *E, int i, int u, int v)
+{
     int du = u - E->cu[i], dv = v - E->cv[i];
-    float *slot = NULL, buf[FT__SM_MAX_DESC], c;
+    float *slot = NULL;
     if (E->cost && du >= -E->r && du <= E->r && dv >= -E->r && dv <= E->r) {
         slot = E->cost + ((size_t)i * E->side + (size_t)(dv + E->r)) * E->side +
                (du + E->r);
         if (*slot >= 0)
             return *slot;
     }
-    c = E->dist(p, ft__eval_desc(E, u, v, buf));
-    if (slot)
-        *slot = c;
-    return c;
+    return ft__eval_miss(E, i, u, v, slot);
 }
-
 
 /* Parabolic sub-sample offset of a minimum from its neighbours. */
 static double ft__parabola(double dm, double d0, double dp)
