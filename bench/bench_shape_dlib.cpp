@@ -1,7 +1,11 @@
 // bench_shape_dlib: dlib 19.24's 68-point shape predictor (ERT, Kazemi &
 // Sullivan 2014) and facetoon's ASM on the same 300-W val faces, one run.
 //
-//   bench_shape_dlib [--data DIR] [--predictor FILE] [--limit N]
+//   bench_shape_dlib [--data DIR] [--predictor FILE] [--limit N] [--repeat R]
+//
+// --repeat R fits every face R times with each method and keeps the least
+// CPU time (as bench_shape does), so that neither method is timed with the
+// caches the other, or the detector, has just emptied.
 //
 // Each face is decoded once by facetoon; dlib gets the same RGB pixels.
 // Both are started (a) from the 300-W detector box of index.csv and (b) from
@@ -91,13 +95,14 @@ int main(int argc, char **argv)
 {
     std::string dir = FT_SHARED_DIR "/faces300w/val";
     std::string pred_path = "/usr/share/dlib/shape_predictor_68_face_landmarks.dat";
-    int limit = 0;
+    int limit = 0, repeat = 1;
     for (int i = 1; i < argc; i++) {
         if (!std::strcmp(argv[i], "--data") && i + 1 < argc) dir = argv[++i];
         else if (!std::strcmp(argv[i], "--predictor") && i + 1 < argc) pred_path = argv[++i];
         else if (!std::strcmp(argv[i], "--limit") && i + 1 < argc) limit = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
         else {
-            std::fprintf(stderr, "usage: bench_shape_dlib [--data DIR] [--predictor FILE] [--limit N]\n");
+            std::fprintf(stderr, "usage: bench_shape_dlib [--data DIR] [--predictor FILE] [--limit N] [--repeat R]\n");
             return 2;
         }
     }
@@ -171,9 +176,13 @@ int main(int argc, char **argv)
         ft_rect gb = ft_landmarks_bbox(&gt);
 
         auto run_dlib = [&](const dlib::rectangle &r, Run &run) {
-            double t = cpu_ms();
-            dlib::full_object_detection s = sp(dimg, r);
-            t = cpu_ms() - t;
+            dlib::full_object_detection s;
+            double t = 1e30;
+            for (int rep = 0; rep < repeat; rep++) {
+                double trep = cpu_ms();
+                s = sp(dimg, r);
+                t = std::min(t, cpu_ms() - trep);
+            }
             for (int i = 0; i < FT_NLANDMARKS; i++) {
                 out.pt[i].x = (float)s.part(i).x();
                 out.pt[i].y = (float)s.part(i).y();
@@ -199,9 +208,15 @@ int main(int argc, char **argv)
             ft_fit_opts fo;
             ft_fit_opts_init(&fo);
             fo.box_kind = FT_BOX_300W;
-            double t = cpu_ms();
-            if (ft_shape_fit(m, img, &box, nullptr, &fo, &out) == FT_OK)
-                r_ft_box.add(nme(out, gt), cpu_ms() - t);
+            double t = 1e30;
+            bool ok = true;
+            for (int rep = 0; rep < repeat && ok; rep++) {
+                double trep = cpu_ms();
+                ok = ft_shape_fit(m, img, &box, nullptr, &fo, &out) == FT_OK;
+                t = std::min(t, cpu_ms() - trep);
+            }
+            if (ok)
+                r_ft_box.add(nme(out, gt), t);
             else
                 r_ft_box.missed++;
         }
@@ -219,11 +234,17 @@ int main(int argc, char **argv)
             int k = pick(rs, gb);
             ft_fit_opts fo;
             ft_fit_opts_init(&fo);
-            double t = cpu_ms();
-            if (k >= 0 && ft_shape_fit(m, img, &faces[k].box,
-                                       faces[k].has_eyes ? faces[k].eye : nullptr, &fo,
-                                       &out) == FT_OK)
-                r_ft_det.add(nme(out, gt), cpu_ms() - t);
+            double t = 1e30;
+            bool ok = k >= 0;
+            for (int rep = 0; rep < repeat && ok; rep++) {
+                double trep = cpu_ms();
+                ok = ft_shape_fit(m, img, &faces[k].box,
+                                  faces[k].has_eyes ? faces[k].eye : nullptr, &fo,
+                                  &out) == FT_OK;
+                t = std::min(t, cpu_ms() - trep);
+            }
+            if (ok)
+                r_ft_det.add(nme(out, gt), t);
             else
                 r_ft_det.missed++;
             ft_faces_free(faces);
