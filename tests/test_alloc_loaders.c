@@ -256,6 +256,8 @@ static uint64_t digest(const void *p, size_t n, uint64_t h)
  * block allocated by facetoon still fails the test, and so does any leak
  * of a successful load. */
 #define KNOWN_LIBXML2_OOM_LEAK 2
+/* Every failure must come back as FT_ERR_NOMEM (not as corrupt data). */
+#define EXPECT_NOMEM 4
 
 /* Free the blocks of a known library leak (unreachable: LeakSanitizer
  * agrees) so that the sanitizer's exit report stays about facetoon. */
@@ -321,6 +323,9 @@ static long run_all_failures(const char *what, loader_fn fn, const void *ctx,
         } else {
             errors++;
             nomem += st == FT_ERR_NOMEM;
+            if ((flags & EXPECT_NOMEM) && st != FT_ERR_NOMEM)
+                fail_msg("%s: allocation %ld/%ld failing gave \"%s\", not "
+                         "out of memory", what, k, n, ft_strerror(st));
         }
     }
     printf("  %-28s %4ld allocations; %4ld failures -> error (%ld as "
@@ -473,7 +478,7 @@ static void test_images(void **state)
         b.buf = png;
         b.len = plen;
         snprintf(what, sizeof what, "PNG %d channel(s)", chans[i]);
-        run_all_failures(what, load_image, &b, 0);
+        run_all_failures(what, load_image, &b, EXPECT_NOMEM);
         b.buf = jpg;
         b.len = jlen;
         snprintf(what, sizeof what, "JPEG from %d channel(s)", chans[i]);

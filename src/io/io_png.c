@@ -11,6 +11,7 @@ typedef struct {
     const uint8_t *buf;
     size_t len, pos;
     int truncated;
+    int oom;            /* an allocation of libpng's failed */
 } ft__png_src;
 
 static void ft__png_read(png_structp png, png_bytep out, png_size_t n)
@@ -36,12 +37,31 @@ static void ft__png_warning(png_structp png, png_const_charp msg)
     (void)msg;
 }
 
+/* libpng's allocations: a failure is noted in the decoder's state (libpng
+ * then raises an error, which would otherwise read as corrupt data). */
+static png_voidp ft__png_malloc(png_structp png, png_alloc_size_t n)
+{
+    void *p = malloc(n ? n : 1);
+    if (!p) {
+        int *oom = png_get_mem_ptr(png);
+        if (oom)
+            *oom = 1;
+    }
+    return p;
+}
+
+static void ft__png_free(png_structp png, png_voidp p)
+{
+    (void)png;
+    free(p);
+}
+
 ft_status ft__png_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
                          ft_image **out)
 {
     png_structp png;
     png_infop info;
-    ft__png_src src = {buf, len, 0, 0};
+    ft__png_src src = {buf, len, 0, 0, 0};
     ft_image *volatile img = NULL;
     png_bytep *volatile rows = NULL;
     volatile ft_status st = FT_ERR_CORRUPT;
@@ -49,8 +69,9 @@ ft_status ft__png_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     int depth, ctype, channels, y;
 
     *out = NULL;
-    png = png_create_read_struct(PNG_LIBPNG_VER_STRING, NULL, ft__png_error,
-                                 ft__png_warning);
+    png = png_create_read_struct_2(PNG_LIBPNG_VER_STRING, NULL, ft__png_error,
+                                   ft__png_warning, &src.oom, ft__png_malloc,
+                                   ft__png_free);
     if (!png)
         return FT_ERR_NOMEM;
     info = png_create_info_struct(png);
@@ -61,6 +82,8 @@ ft_status ft__png_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     if (setjmp(png_jmpbuf(png))) {
         if (src.truncated)
             st = FT_ERR_TRUNCATED;
+        else if (src.oom && st == FT_ERR_CORRUPT)
+            st = FT_ERR_NOMEM;
         png_destroy_read_struct(&png, &info, NULL);
         ft_image_destroy(img);
         ft__free(rows);
