@@ -346,19 +346,6 @@ static ft_status ft__scratch_reserve(ft__toon_scratch *s, int ww, int wh, int r)
 /* Stages                                                                    */
 /* ------------------------------------------------------------------------ */
 
-static inline void ft__rgb_at(const ft_image *im, int x, int y, int *r, int *g,
-                              int *b)
-{
-    const uint8_t *p = ft_image_px(im, x, y);
-    if (im->channels >= 3) {
-        *r = p[0];
-        *g = p[1];
-        *b = p[2];
-    } else {
-        *r = *g = *b = p[0];
-    }
-}
-
 static inline int ft__luma(int r, int g, int b)
 {
     return (77 * r + 150 * g + 29 * b + 128) >> 8;
