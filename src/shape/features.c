@@ -1133,15 +1133,13 @@ float ft__prof_dist(const ft__profile *p, const float *g)
 }
 
 /* The kernels for a model's 2D profiles, chosen once (see ft__eval). */
+#ifdef FT__AVX2
 static void ft__desc2d_pick_avx2(const ft_shape_model *m, const ft__level *L,
                                  int u, int v, float *out)
 {
-#ifdef FT__AVX2
     ft__desc2d8_avx2(L, m->patch_cells, m->patch_cell_px, u, v, out);
-#else
-    ft__desc2d(m, L, u, v, out);
-#endif
 }
+#endif
 
 void ft__pick_kernels2d(const ft_shape_model *m, ft__dist_fn *dist,
                         ft__desc_fn *desc)
