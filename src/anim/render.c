@@ -936,6 +936,36 @@ static int ft__cell_one_side(const uint8_t *codes, size_t k00, size_t k01)
     return side;
 }
 
+/* A full cell whose brow and mouth stage is interpolated from the corner
+ * displacements p00..p11; the eyes' lid fields per pixel; no cavity. */
+static void ft__cell_stage1(ft__build_job *j, int xa, int ya, const float *p00,
+                            const float *p10, const float *p01, const float *p11)
+{
+    const int G = FT__GRID, rw = j->x1 - j->x0;
+    ft_map *m = j->m;
+    int x, y;
+    for (y = ya; y < ya + G; y++) {
+        float *row = m->xy + ((size_t)y * m->width) * 2;
+        float v = (float)(y - ya) / G;
+        for (x = xa; x < xa + G; x++) {
+            float z[2];
+            int e;
+            ft__lerp_node(p00, p10, p01, p11, (float)(x - xa) / G, v, z);
+            z[0] += (float)x;
+            z[1] += (float)y;
+            row[2 * x] = z[0];
+            row[2 * x + 1] = z[1];
+            for (e = 0; e < 2; e++)
+                if (j->f->eye[e].active &&
+                    ft__eye_back(&j->rig->eye[e], &j->f->eye[e], z[0], z[1], j->iters,
+                                 &row[2 * x], &row[2 * x + 1]))
+                    break;
+        }
+        if (j->cav)
+            memset(j->cav + (size_t)(y - j->y0) * rw + (xa - j->x0), 0, (size_t)G);
+    }
+}
+
 static void ft__build_rows(ft__build_job *j)
 {
     ft_map *m = j->m;
@@ -999,27 +1029,7 @@ static void ft__build_rows(ft__build_job *j)
                        ft__stage1_smooth(u00, u10, u01, u11, l00, l10, l01, l11)) {
                 /* An eye's band: the brow and mouth stage is smooth there,
                  * interpolated from the nodes; the lids per pixel. */
-                for (y = ya; y < yb; y++) {
-                    float *row = m->xy + ((size_t)y * m->width) * 2;
-                    float v = (float)(y - ya) / G;
-                    for (x = xa; x < xb; x++) {
-                        float z[2];
-                        int e;
-                        ft__lerp_node(u00, u10, u01, u11, (float)(x - xa) / G, v, z);
-                        z[0] += (float)x;
-                        z[1] += (float)y;
-                        row[2 * x] = z[0];
-                        row[2 * x + 1] = z[1];
-                        for (e = 0; e < 2; e++)
-                            if (j->f->eye[e].active &&
-                                ft__eye_back(&j->rig->eye[e], &j->f->eye[e], z[0], z[1],
-                                             j->iters, &row[2 * x], &row[2 * x + 1]))
-                                break;
-                    }
-                    if (j->cav)
-                        memset(j->cav + (size_t)(y - j->y0) * rw + (xa - j->x0), 0,
-                               (size_t)(xb - xa));
-                }
+                ft__cell_stage1(j, xa, ya, u00, u10, u01, u11);
             } else if (fl == 2 && xb - xa == G && yb - ya == G &&
                        (side = ft__cell_one_side(j->codes, k00 / 2, k01 / 2)) >= 0 &&
                        ft__stage1_smooth(side ? l00 : u00, side ? l10 : u10, side ? l01 : u01,
@@ -1029,28 +1039,8 @@ static void ft__build_rows(ft__build_job *j)
                  * mouth side: the gap does not reach into the cell (it
                  * narrows to the mouth corners between nodes of different
                  * sides), so that side's displacement is interpolated. */
-                const float *p00 = side ? l00 : u00, *p10 = side ? l10 : u10;
-                const float *p01 = side ? l01 : u01, *p11 = side ? l11 : u11;
-                for (y = ya; y < yb; y++) {
-                    float *row = m->xy + ((size_t)y * m->width) * 2;
-                    float v = (float)(y - ya) / G;
-                    for (x = xa; x < xb; x++) {
-                        float z[2];
-                        int e;
-                        ft__lerp_node(p00, p10, p01, p11, (float)(x - xa) / G, v, z);
-                        row[2 * x] = z[0] + (float)x;
-                        row[2 * x + 1] = z[1] + (float)y;
-                        for (e = 0; e < 2; e++)
-                            if (j->f->eye[e].active &&
-                                ft__eye_back(&j->rig->eye[e], &j->f->eye[e], row[2 * x],
-                                             row[2 * x + 1], j->iters, &row[2 * x],
-                                             &row[2 * x + 1]))
-                                break;
-                    }
-                    if (j->cav)
-                        memset(j->cav + (size_t)(y - j->y0) * rw + (xa - j->x0), 0,
-                               (size_t)(xb - xa));
-                }
+                ft__cell_stage1(j, xa, ya, side ? l00 : u00, side ? l10 : u10,
+                                side ? l01 : u01, side ? l11 : u11);
             } else if (fl || xb - xa < 2 || yb - ya < 2) {
                 int full = xb - xa == G && yb - ya == G;
                 for (y = ya; y < yb; y++) {

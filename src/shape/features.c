@@ -340,6 +340,63 @@ static inline float ft__atan2f(float y, float x)
     return r;
 }
 
+/* Separable [1 2 1]/4 blur, edge clamped: raw -> L->img (L->mag as
+ * scratch). Four pixels at a time where the compiler has vector types;
+ * the same operations per pixel either way. */
+#if defined(__GNUC__) || defined(__clang__)
+typedef float ft__bv4 __attribute__((vector_size(16)));
+#define FT__BLUR_V 4
+#else
+#define FT__BLUR_V 1
+#endif
+static void ft__blur121(ft__level *L, const float *raw)
+{
+    const int w = L->w, h = L->h;
+    int x, y;
+    for (y = 0; y < h; y++) {
+        const float *r = raw + (size_t)y * w;
+        float *o = L->mag + (size_t)y * w;
+        if (w == 1) {
+            o[0] = r[0];
+            continue;
+        }
+        o[0] = 0.75f * r[0] + 0.25f * r[1];
+        x = 1;
+#if FT__BLUR_V > 1
+        for (; x + 4 < w; x += 4) {
+            ft__bv4 a, b, c;
+            memcpy(&a, r + x - 1, sizeof a);
+            memcpy(&b, r + x + 1, sizeof b);
+            memcpy(&c, r + x, sizeof c);
+            a = 0.25f * (a + b) + 0.5f * c;
+            memcpy(o + x, &a, sizeof a);
+        }
+#endif
+        for (; x < w - 1; x++)
+            o[x] = 0.25f * (r[x - 1] + r[x + 1]) + 0.5f * r[x];
+        o[w - 1] = 0.25f * r[w - 2] + 0.75f * r[w - 1];
+    }
+    for (y = 0; y < h; y++) {
+        const float *u = L->mag + (size_t)(y > 0 ? y - 1 : 0) * w;
+        const float *c = L->mag + (size_t)y * w;
+        const float *d = L->mag + (size_t)(y < h - 1 ? y + 1 : h - 1) * w;
+        float *o = L->img + (size_t)y * w;
+        x = 0;
+#if FT__BLUR_V > 1
+        for (; x + 4 <= w; x += 4) {
+            ft__bv4 a, b, m;
+            memcpy(&a, u + x, sizeof a);
+            memcpy(&b, d + x, sizeof b);
+            memcpy(&m, c + x, sizeof m);
+            a = 0.25f * (a + b) + 0.5f * m;
+            memcpy(o + x, &a, sizeof a);
+        }
+#endif
+        for (; x < w; x++)
+            o[x] = 0.25f * (u[x] + d[x]) + 0.5f * c[x];
+    }
+}
+
 #ifdef FT__AVX2
 /* atan2 of 8 lanes, the same approximation as ft__atan2f */
 __attribute__((target("avx2,fma"))) static inline __m256 ft__atan2_8(__m256 y,
@@ -380,39 +437,7 @@ ft__level_derive8_avx2(const ft_shape_model *m, ft__level *L, const float *raw,
     const int xb = x1 + cp - 1 < w ? x1 + cp - 1 : w - 1;
     const int yb = y1 + cp - 1 < h ? y1 + cp - 1 : h - 1;
     int x, y, k;
-    /* blur exactly as the portable code (same operations per pixel) */
-    for (y = 0; y < h; y++) {
-        const float *r = raw + (size_t)y * w;
-        float *o = L->mag + (size_t)y * w;
-        if (w == 1) {
-            o[0] = r[0];
-            continue;
-        }
-        o[0] = 0.75f * r[0] + 0.25f * r[1];
-        for (x = 1; x + 8 < w; x += 8) {
-            __m256 s = _mm256_add_ps(_mm256_loadu_ps(r + x - 1), _mm256_loadu_ps(r + x + 1));
-            _mm256_storeu_ps(o + x, _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(0.25f), s),
-                                                  _mm256_mul_ps(_mm256_set1_ps(0.5f),
-                                                                _mm256_loadu_ps(r + x))));
-        }
-        for (; x < w - 1; x++)
-            o[x] = 0.25f * (r[x - 1] + r[x + 1]) + 0.5f * r[x];
-        o[w - 1] = 0.25f * r[w - 2] + 0.75f * r[w - 1];
-    }
-    for (y = 0; y < h; y++) {
-        const float *u = L->mag + (size_t)(y > 0 ? y - 1 : 0) * w;
-        const float *c = L->mag + (size_t)y * w;
-        const float *d = L->mag + (size_t)(y < h - 1 ? y + 1 : h - 1) * w;
-        float *o = L->img + (size_t)y * w;
-        for (x = 0; x + 8 <= w; x += 8) {
-            __m256 s = _mm256_add_ps(_mm256_loadu_ps(u + x), _mm256_loadu_ps(d + x));
-            _mm256_storeu_ps(o + x, _mm256_add_ps(_mm256_mul_ps(_mm256_set1_ps(0.25f), s),
-                                                  _mm256_mul_ps(_mm256_set1_ps(0.5f),
-                                                                _mm256_loadu_ps(c + x))));
-        }
-        for (; x < w; x++)
-            o[x] = 0.25f * (u[x] + d[x]) + 0.5f * c[x];
-    }
+    ft__blur121(L, raw);
     for (y = y0; y <= yb; y++) {
         const float *u = L->img + (size_t)(y > 0 ? y - 1 : 0) * w;
         const float *c = L->img + (size_t)y * w;
@@ -515,27 +540,7 @@ static void ft__level_derive(const ft_shape_model *m, ft__level *L,
         return;
     }
 #endif
-    /* separable [1 2 1]/4 blur, edge clamped: raw -> img (tmp in mag) */
-    for (y = 0; y < h; y++) {
-        const float *r = raw + (size_t)y * w;
-        float *o = L->mag + (size_t)y * w;
-        if (w == 1) {
-            o[0] = r[0];
-            continue;
-        }
-        o[0] = 0.75f * r[0] + 0.25f * r[1];
-        for (x = 1; x < w - 1; x++)
-            o[x] = 0.25f * (r[x - 1] + r[x + 1]) + 0.5f * r[x];
-        o[w - 1] = 0.25f * r[w - 2] + 0.75f * r[w - 1];
-    }
-    for (y = 0; y < h; y++) {
-        const float *u = L->mag + (size_t)(y > 0 ? y - 1 : 0) * w;
-        const float *c = L->mag + (size_t)y * w;
-        const float *d = L->mag + (size_t)(y < h - 1 ? y + 1 : h - 1) * w;
-        float *o = L->img + (size_t)y * w;
-        for (x = 0; x < w; x++)
-            o[x] = 0.25f * (u[x] + d[x]) + 0.5f * c[x];
-    }
+    ft__blur121(L, raw);
     /* gradients, orientation bins, and per row the soft pixel histograms
      * summed over cp pixels to the right (positions past the right edge
      * repeat the last pixel) */
