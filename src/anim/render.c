@@ -588,13 +588,40 @@ static float ft__invert(const ft_rig *rig, const ft__frame *f, float yx,
     return res;
 }
 
+/* One lid, in its half frame (y >= 0 towards the lid, extent ext): the
+ * skin at (x, y) of the frame with opening c1 comes from (X, Y) = D_c0 of
+ * the closed state's pre-image (Id + D_c1)^-1 (x, y), by fixed-point
+ * iteration. */
+static void ft__lid_back(float a, float ext, float c1, float k, float c0, float x,
+                         float y, int iters, float *oX, float *oY)
+{
+    float X = x, Y = y, u, v;
+    int it;
+    if (c1 > 0.0f)
+        for (it = 0; it < iters; it++) {
+            float nx, ny;
+            ft__lid_field(a, ext, c1, k, X, Y, &u, &v);
+            nx = x - u;
+            ny = ft__clampf(y - v, 0.0f, ext);
+            if (fabsf(nx - X) + fabsf(ny - Y) < 1e-3f) {
+                X = nx;
+                Y = ny;
+                break;
+            }
+            X = nx;
+            Y = ny;
+        }
+    ft__lid_field(a, ext, c0, k, X, Y, &u, &v);
+    *oX = X + u;
+    *oY = Y + v;
+}
+
 /* Eye stage: the lid fields with the eyeball split. (px, py) in, source
  * position out. Returns 1 if the point lies in this eye's region. */
 static int ft__eye_back(const ft_eye_rig *e, const ft__eye_res *r, float px,
                         float py, int iters, float *sx, float *sy)
 {
-    float x, y, E, top1, bot1, u, v, X, Y;
-    int it;
+    float x, y, E, top1, bot1, X, Y;
     ft__to_frame(e->center.x, e->center.y, e->ux, e->uy, px, py, &x, &y);
     if (x <= -e->a || x >= e->a || y >= e->b || y <= -e->e)
         return 0;
@@ -602,48 +629,12 @@ static int ft__eye_back(const ft_eye_rig *e, const ft__eye_res *r, float px,
     top1 = r->c1 * E * (1.0f + e->ku * x / e->a);
     bot1 = -r->d1 * E * (1.0f + e->kd * x / e->a);
     if (y >= top1) {
-        /* Upper lid skin: X = (Id + D_c1)^-1 (Y) in the closed state. */
-        X = x;
-        Y = y;
-        if (r->c1 > 0.0f)
-            for (it = 0; it < iters; it++) {
-                float nx, ny;
-                ft__lid_field(e->a, e->b, r->c1, e->ku, X, Y, &u, &v);
-                nx = x - u;
-                ny = ft__clampf(y - v, 0.0f, e->b);
-                if (fabsf(nx - X) + fabsf(ny - Y) < 1e-3f) {
-                    X = nx;
-                    Y = ny;
-                    break;
-                }
-                X = nx;
-                Y = ny;
-            }
-        ft__lid_field(e->a, e->b, e->c0, e->ku, X, Y, &u, &v);
-        X += u;
-        Y += v;
+        /* Upper lid skin */
+        ft__lid_back(e->a, e->b, r->c1, e->ku, e->c0, x, y, iters, &X, &Y);
     } else if (y <= bot1) {
         /* Lower lid: the mirrored field (b->e, c->d, y->-y). */
-        float my = -y;
-        X = x;
-        Y = my;
-        if (r->d1 > 0.0f)
-            for (it = 0; it < iters; it++) {
-                float nx, ny;
-                ft__lid_field(e->a, e->e, r->d1, e->kd, X, Y, &u, &v);
-                nx = x - u;
-                ny = ft__clampf(my - v, 0.0f, e->e);
-                if (fabsf(nx - X) + fabsf(ny - Y) < 1e-3f) {
-                    X = nx;
-                    Y = ny;
-                    break;
-                }
-                X = nx;
-                Y = ny;
-            }
-        ft__lid_field(e->a, e->e, e->d0, e->kd, X, Y, &u, &v);
-        X += u;
-        Y = -(Y + v);
+        ft__lid_back(e->a, e->e, r->d1, e->kd, e->d0, x, -y, iters, &X, &Y);
+        Y = -Y;
     } else {
         /* Eyeball, unmoved; where the lids open past the photo's margins,
          * the photo's visible eyeball is stretched over the uncovered part. */
