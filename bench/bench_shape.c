@@ -78,6 +78,34 @@ static void add(run_t *r, double nme, double ms)
     r->fits++;
 }
 
+/* Fit `repeat` times, keep the least CPU time; add the NME to the run (or
+ * count a miss), and name the face when label is set and it fails. */
+static void timed_fit(const ft_shape_model *m, const ft_image *img, const ft_rect *box,
+                      const ft_point *eyes, const ft_fit_opts *fo, int repeat,
+                      const ft_landmarks *gt, run_t *run, const char *label,
+                      const char *name)
+{
+    ft_landmarks out;
+    double best = 1e30;
+    int r;
+    for (r = 0; r < repeat; r++) {
+        double t0 = now_ms(), dt;
+        if (ft_shape_fit(m, img, box, eyes, fo, &out) != FT_OK)
+            break;
+        dt = now_ms() - t0;
+        if (dt < best)
+            best = dt;
+    }
+    if (best < 1e30) {
+        double e = nme_of(&out, gt);
+        if (label && e > 0.10)
+            printf("%s: %s NME %.3f\n", label, name, e);
+        add(run, e, best);
+    } else {
+        run->missed++;
+    }
+}
+
 int main(int argc, char **argv)
 {
     const char *dir = FT_SHARED_DIR "/faces300w/val", *model = NULL;
@@ -125,7 +153,7 @@ int main(int argc, char **argv)
         char *f[32], *p = line;
         int nf = 0;
         ft_image *img = NULL;
-        ft_landmarks gt, out;
+        ft_landmarks gt;
         ft_rect box;
         while (nf < 32) {
             f[nf++] = p;
@@ -151,27 +179,11 @@ int main(int argc, char **argv)
         box.h = (float)atof(f[nf - 1]) - box.y;
         for (wi = 0; wi < (quick ? 1 : 2); wi++) {
             ft_fit_opts fo;
-            double best = 1e30;
-            int r;
             ft_fit_opts_init(&fo);
             fo.use_weights = wi == 0;
             fo.box_kind = FT_BOX_300W;
-            for (r = 0; r < repeat; r++) {
-                double t0 = now_ms(), dt;
-                if (ft_shape_fit(m, img, &box, NULL, &fo, &out) != FT_OK)
-                    break;
-                dt = now_ms() - t0;
-                if (dt < best)
-                    best = dt;
-            }
-            if (best < 1e30) {
-                double e = nme_of(&out, &gt);
-                if (worst && wi == 0 && e > 0.10)
-                    printf("worst: %s NME %.3f\n", f[0], e);
-                add(&runs[wi], e, best);
-            }
-            else
-                runs[wi].missed++;
+            timed_fit(m, img, &box, NULL, &fo, repeat, &gt, &runs[wi],
+                      worst && wi == 0 ? "worst" : NULL, f[0]);
         }
         if (det) {
             ft_detect_opts dop;
@@ -197,8 +209,6 @@ int main(int argc, char **argv)
             }
             for (wi = 0; wi < 3; wi++) {
                 ft_fit_opts fo;
-                double best = 1e30;
-                int r;
                 if (pick < 0) {
                     runs[2 + wi].missed++;
                     continue;
@@ -206,24 +216,10 @@ int main(int argc, char **argv)
                 ft_fit_opts_init(&fo);
                 fo.use_weights = wi != 1;
                 fo.box_kind = FT_BOX_DETECTOR;
-                for (r = 0; r < repeat; r++) {
-                    double t0 = now_ms(), dt;
-                    if (ft_shape_fit(m, img, &faces[pick].box,
-                                     faces[pick].has_eyes && wi != 2 ? faces[pick].eye : NULL,
-                                     &fo, &out) != FT_OK)
-                        break;
-                    dt = now_ms() - t0;
-                    if (dt < best)
-                        best = dt;
-                }
-                if (best < 1e30) {
-                    double e = nme_of(&out, &gt);
-                    if (worst && wi == 0 && e > 0.10)
-                        printf("worst (detector): %s NME %.3f\n", f[0], e);
-                    add(&runs[2 + wi], e, best);
-                } else {
-                    runs[2 + wi].missed++;
-                }
+                timed_fit(m, img, &faces[pick].box,
+                          faces[pick].has_eyes && wi != 2 ? faces[pick].eye : NULL, &fo,
+                          repeat, &gt, &runs[2 + wi],
+                          worst && wi == 0 ? "worst (detector)" : NULL, f[0]);
             }
             ft_faces_free(faces);
         }
