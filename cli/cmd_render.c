@@ -53,12 +53,7 @@ int ft_cmd_render(int argc, char **argv)
     optind = 0;
     opterr = 0;
     while ((opt = getopt_long(argc, argv, ":o:h", longopts, NULL)) != -1) {
-        int r = ft_cli_style_option(&o.style, cmd, opt, optarg);
-        if (r < 0)
-            return FT_EXIT_USAGE;
-        if (r > 0)
-            continue;
-        r = ft_cli_face_option(&o, cmd, opt, optarg);
+        int r = ft_cli_face_style_option(&o, cmd, opt, optarg);
         if (r < 0)
             return FT_EXIT_USAGE;
         if (r > 0)

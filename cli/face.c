@@ -151,6 +151,13 @@ int ft_cli_face_option(ft_cli_anim_opts *o, const char *cmd, int opt,
     }
 }
 
+int ft_cli_face_style_option(ft_cli_anim_opts *o, const char *cmd, int opt,
+                             const char *arg)
+{
+    int r = ft_cli_style_option(&o->style, cmd, opt, arg);
+    return r ? r : ft_cli_face_option(o, cmd, opt, arg);
+}
+
 int ft_cli_parse_expr(const char *cmd, const char *arg, ft_expr_mix *mix)
 {
     char detail[160] = "";

@@ -76,6 +76,11 @@ enum {
 int ft_cli_face_option(ft_cli_anim_opts *o, const char *cmd, int opt,
                        const char *arg);
 
+/* The same for FT_CLI_FACE_LONGOPTS and FT_CLI_STYLE_LONGOPTS together
+ * (render and animate take both). */
+int ft_cli_face_style_option(ft_cli_anim_opts *o, const char *cmd, int opt,
+                             const char *arg);
+
 /* One still of `in` with the options' expression, eyes, mouth and brows
  * written to `out` (.png or .jpg). Returns an exit code (messages printed). */
 int ft_cli_render_one(const char *cmd, const char *in, const char *out,
