@@ -32,7 +32,7 @@
 #define FT__FIT_CACHE_R_COARSE 12 /* cost window radius, coarsest level */
 #define FT__FIT_CACHE_R 6        /* ... finer levels */
 #define FT__FIT_ROI_DRIFT 12     /* level-0 cells this far past the points */
-#define FT__FIT_REFACTOR 0.1    /* weight change that refactors P^T W P */
+#define FT__FIT_REFACTOR 0.1     /* weight change that refactors P^T W P */
 #define FT__FIT_CONVERGED 0.1    /* mean move (level px) that ends a level */
 
 #if defined(__GNUC__) || defined(__clang__)
