@@ -525,6 +525,12 @@ ft__level_derive8_avx2(const ft_shape_model *m, ft__level *L, const float *raw,
 static void ft__level_derive(const ft_shape_model *m, ft__level *L,
                              const float *raw, float *hsum)
 {
+    ft__level_derive_ex(m, L, raw, hsum, 0);
+}
+
+void ft__level_derive_ex(const ft_shape_model *m, ft__level *L, const float *raw,
+                         float *hsum, int portable)
+{
     int w = L->w, h = L->h, x, y, j, k;
     /* cells for [x0, x1] x [y0, y1]; pixels up to xb, yb feed them */
     const int x0 = L->rx0, x1 = L->rx1, y0 = L->ry0, y1 = L->ry1;
@@ -535,10 +541,12 @@ static void ft__level_derive(const ft_shape_model *m, ft__level *L,
     float *rowh = hsum + (size_t)w * h * nb; /* one row of pixel histograms */
     float *acc = rowh + (size_t)w * nb;       /* w * nb running sums */
 #ifdef FT__AVX2
-    if (nb == 8 && ft__have_avx2()) {
+    if (nb == 8 && !portable && ft__have_avx2()) {
         ft__level_derive8_avx2(m, L, raw, hsum);
         return;
     }
+#else
+    (void)portable;
 #endif
     ft__blur121(L, raw);
     /* gradients, orientation bins, and per row the soft pixel histograms
@@ -919,30 +927,6 @@ static inline float ft__dot8(const float *a, const float *b, int n)
 #endif
 
 #ifdef FT__AVX2
-/* SIFT-style normalisation of out[0..d), d a multiple of 8 */
-__attribute__((target("avx2,fma"))) static void ft__normalise_avx2(float *out,
-                                                                  int d)
-{
-    __m256 acc = _mm256_setzero_ps(), sv, cv = _mm256_set1_ps(0.2f);
-    float s;
-    int j;
-    for (j = 0; j < d; j += 8) {
-        __m256 x = _mm256_loadu_ps(out + j);
-        acc = _mm256_fmadd_ps(x, x, acc);
-    }
-    s = 1.0f / (sqrtf(ft__hsum8(acc)) + 1e-3f * (float)d);
-    sv = _mm256_set1_ps(s);
-    acc = _mm256_setzero_ps();
-    for (j = 0; j < d; j += 8) {
-        __m256 x = _mm256_min_ps(_mm256_mul_ps(_mm256_loadu_ps(out + j), sv), cv);
-        _mm256_storeu_ps(out + j, x);
-        acc = _mm256_fmadd_ps(x, x, acc);
-    }
-    sv = _mm256_set1_ps(1.0f / (sqrtf(ft__hsum8(acc)) + 1e-6f));
-    for (j = 0; j < d; j += 8)
-        _mm256_storeu_ps(out + j, _mm256_mul_ps(_mm256_loadu_ps(out + j), sv));
-}
-
 /* 2D profile distance, d a multiple of 8 and at most FT__SM_MAX_DESC:
  * the projections on the eigenvectors four at a time, reduced together */
 __attribute__((target("avx2,fma"))) static float
@@ -1034,15 +1018,21 @@ ft__desc2d8_avx2(const ft__level *L, int nc, int cp, int u, int v, float *out)
 void ft__desc2d(const ft_shape_model *m, const ft__level *L, int u, int v,
                 float *out)
 {
-    int nc = m->patch_cells, cp = m->patch_cell_px, nb = m->patch_bins;
-    int d = nc * nc * nb, half = nc * cp / 2, cy, cx, j;
-    float s = 0;
 #ifdef FT__AVX2
-    if (nb == 8 && nc * nc <= 16 && ft__have_avx2()) {
-        ft__desc2d8_avx2(L, nc, cp, u, v, out);
+    if (m->patch_bins == 8 && m->patch_cells * m->patch_cells <= 16 && ft__have_avx2()) {
+        ft__desc2d8_avx2(L, m->patch_cells, m->patch_cell_px, u, v, out);
         return;
     }
 #endif
+    ft__desc2d_portable(m, L, u, v, out);
+}
+
+void ft__desc2d_portable(const ft_shape_model *m, const ft__level *L, int u,
+                         int v, float *out)
+{
+    int nc = m->patch_cells, cp = m->patch_cell_px, nb = m->patch_bins;
+    int d = nc * nc * nb, half = nc * cp / 2, cy, cx, j;
+    float s = 0;
     for (cy = 0; cy < nc; cy++) {
         int y = ft__clampi(v - half + cy * cp, L->ry0, L->ry1);
         for (cx = 0; cx < nc; cx++) {
@@ -1057,12 +1047,6 @@ void ft__desc2d(const ft_shape_model *m, const ft__level *L, int u, int v,
         }
     }
     /* SIFT-style normalisation: L2, clip at 0.2, L2 again */
-#ifdef FT__AVX2
-    if ((d & 7) == 0 && ft__have_avx2()) {
-        ft__normalise_avx2(out, d);
-        return;
-    }
-#endif
     if ((d & 7) == 0) {
         s = 1.0f / (sqrtf(ft__dot8(out, out, d)) + 1e-3f * (float)d);
         ft__scale_clip(out, d, s, 0.2f);
@@ -1086,14 +1070,19 @@ void ft__desc2d(const ft_shape_model *m, const ft__level *L, int u, int v,
 
 float ft__prof_dist(const ft__profile *p, const float *g)
 {
-    float e[FT__SM_MAX_DESC + 8];
-    int d = p->dim, i, j, d8 = (d + 7) & ~7;
-    float r = 0;
 #ifdef FT__AVX2
-    if (p->kind != FT__PROF_1D && d8 == d && d <= FT__SM_MAX_DESC &&
+    if (p->kind != FT__PROF_1D && (p->dim & 7) == 0 && p->dim <= FT__SM_MAX_DESC &&
         ft__have_avx2())
         return ft__dist2d_avx2(p, g);
 #endif
+    return ft__prof_dist_portable(p, g);
+}
+
+float ft__prof_dist_portable(const ft__profile *p, const float *g)
+{
+    float e[FT__SM_MAX_DESC + 8];
+    int d = p->dim, i, j, d8 = (d + 7) & ~7;
+    float r = 0;
     for (i = 0; i < d; i++)
         e[i] = g[i] - p->mean[i];
     for (; i < d8; i++)

@@ -184,6 +184,17 @@ void ft__desc2d(const ft_shape_model *m, const ft__level *L, int u, int v,
 /* Mahalanobis distance of descriptor g under profile p. */
 float ft__prof_dist(const ft__profile *p, const float *g);
 
+/* The portable code of ft__prof_dist, ft__desc2d and a level's derived
+ * images (blur, gradients, cell histograms of L->w x L->h raw pixels; hsum
+ * is scratch for (w h + 2 w) bins floats), which the SIMD kernels must
+ * match up to float rounding (tests/test_shape_kernels.c). portable 0
+ * lets ft__level_derive_ex pick the SIMD kernel. */
+float ft__prof_dist_portable(const ft__profile *p, const float *g);
+void ft__desc2d_portable(const ft_shape_model *m, const ft__level *L, int u,
+                         int v, float *out);
+void ft__level_derive_ex(const ft_shape_model *m, ft__level *L, const float *raw,
+                         float *hsum, int portable);
+
 /* The fastest kernels this CPU runs for the model's 2D profiles: the
  * Mahalanobis distance (ft__prof_dist or an AVX2 one, for 2D profiles only)
  * and the descriptor (ft__desc2d or an AVX2 one); picked once per fit. */

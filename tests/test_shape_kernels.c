@@ -1,0 +1,176 @@
+/* Shape module: the SIMD kernels (picked at run time on x86-64 CPUs with
+ * AVX2 + FMA) against the portable code they replace, on the committed
+ * model's real profiles and on levels derived from synthetic images: the
+ * Mahalanobis distance, a level's blur / gradients / cell histograms, and
+ * the 2D descriptor. Where the CPU or the build has no SIMD kernels both
+ * sides run the portable code and the comparison says so. */
+#include <math.h>
+
+#include "ft_test.h"
+#include "shape/shape_internal.h"
+
+#define MODEL FT_SOURCE_DIR "/models/shape68.ftsm"
+
+static ft_shape_model *g_m;
+
+static int setup(void **state)
+{
+    (void)state;
+#if defined(__x86_64__) && !defined(FT_NO_SIMD_DISPATCH)
+    if (!(__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")))
+        printf("  note: no AVX2 + FMA on this CPU: both sides run the portable code\n");
+#else
+    printf("  note: no SIMD kernels in this build: both sides run the portable code\n");
+#endif
+    return ft_shape_model_load(MODEL, &g_m, NULL, 0) == FT_OK ? 0 : -1;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    ft_shape_model_destroy(g_m);
+    return 0;
+}
+
+/* deterministic uniform numbers in [0, 1) */
+static float next01(uint32_t *s)
+{
+    *s = *s * 1664525u + 1013904223u;
+    return (float)(*s >> 8) / 16777216.0f;
+}
+
+static void assert_close(float a, float b, float rel, const char *what, int k)
+{
+    float tol = rel * (fabsf(b) > 1.0f ? fabsf(b) : 1.0f);
+    if (!(fabsf(a - b) <= tol))
+        fail_msg("%s %d: %.7g (dispatched) vs %.7g (portable)", what, k, a, b);
+}
+
+static void test_prof_dist(void **state)
+{
+    uint32_t seed = 12345;
+    float g[FT__SM_MAX_DESC];
+    int l, i, j, t, checked = 0;
+    (void)state;
+    for (l = 0; l < g_m->n_levels; l++)
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            const ft__profile *p = &g_m->prof[l * FT__SM_NPTS + i];
+            for (t = 0; t < 4; t++) {
+                /* t 0: the mean itself; 1: the mean along an eigenvector;
+                 * 2, 3: random descriptors of unit length */
+                float n = 0;
+                for (j = 0; j < p->dim; j++)
+                    g[j] = t == 0 ? p->mean[j]
+                         : t == 1 && p->kind != FT__PROF_1D
+                             ? p->mean[j] + 0.3f * p->evec[j]
+                             : next01(&seed) - (p->kind == FT__PROF_1D ? 0.5f : 0.0f);
+                for (j = 0; j < p->dim && t >= 2; j++)
+                    n += g[j] * g[j];
+                for (j = 0; j < p->dim && t >= 2; j++)
+                    g[j] /= sqrtf(n);
+                assert_close(ft__prof_dist(p, g), ft__prof_dist_portable(p, g), 1e-4f,
+                             "profile distance", l * FT__SM_NPTS + i);
+                checked++;
+            }
+        }
+    assert_int_equal(checked, 4 * g_m->n_levels * FT__SM_NPTS);
+}
+
+/* A level of w x h with its buffers, the derived images from a smooth
+ * random image plus edges, cells limited to roi (or all of it). */
+typedef struct {
+    ft__level L;
+    float *block, *hsum, *raw;
+} level_t;
+
+static void level_make(level_t *lv, int w, int h, const int *roi, uint32_t seed)
+{
+    size_t np = (size_t)w * h, nb = (size_t)g_m->patch_bins;
+    int x, y;
+    memset(lv, 0, sizeof *lv);
+    lv->block = calloc(np * (4 + nb) + np * nb + 2 * (size_t)w * nb, sizeof(float));
+    assert_non_null(lv->block);
+    lv->L.w = w;
+    lv->L.h = h;
+    lv->L.img = lv->block;
+    lv->L.mag = lv->L.img + np;
+    lv->L.ori = lv->L.mag + np;
+    lv->L.cells = lv->L.ori + np;
+    lv->raw = lv->L.cells + np * nb;
+    lv->hsum = lv->raw + np;
+    lv->L.rx0 = roi ? roi[0] : 0;
+    lv->L.ry0 = roi ? roi[1] : 0;
+    lv->L.rx1 = roi ? roi[2] : w - 1;
+    lv->L.ry1 = roi ? roi[3] : h - 1;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            float v = 100.0f + 60.0f * sinf(0.21f * x + 0.13f * y) +
+                      40.0f * (((x / 7) + (y / 5)) & 1) + 10.0f * next01(&seed);
+            lv->raw[(size_t)y * w + x] = v;
+        }
+}
+
+static void test_derive_and_descriptor(void **state)
+{
+    static const int sizes[][2] = {{48, 48}, {96, 96}, {37, 50}, {9, 13}};
+    size_t si;
+    (void)state;
+    for (si = 0; si < sizeof sizes / sizeof sizes[0]; si++) {
+        int w = sizes[si][0], h = sizes[si][1], r, k;
+        for (r = 0; r < 2; r++) {
+            /* r 1: cells only inside a rectangle, as level 0 of a fit */
+            int roi[4] = {w / 5, h / 4, w - 1 - w / 6, h - 1 - h / 5};
+            level_t a, b;
+            size_t np = (size_t)w * h, nb = (size_t)g_m->patch_bins, i;
+            int x, y;
+            level_make(&a, w, h, r ? roi : NULL, 7u + (uint32_t)si);
+            level_make(&b, w, h, r ? roi : NULL, 7u + (uint32_t)si);
+            ft__level_derive_ex(g_m, &a.L, a.raw, a.hsum, 0);
+            ft__level_derive_ex(g_m, &b.L, b.raw, b.hsum, 1);
+            for (i = 0; i < np; i++) {
+                assert_close(a.L.img[i], b.L.img[i], 1e-6f, "blurred pixel", (int)i);
+                assert_close(a.L.mag[i], b.L.mag[i], 1e-5f, "gradient magnitude", (int)i);
+            }
+            /* orientation bins agree but for pixels whose bin position sits
+             * at the wrap-around, where 7.9999 and 0 are the same bin */
+            for (i = 0; i < np; i++) {
+                float d = fabsf(a.L.ori[i] - b.L.ori[i]);
+                if (d > 4.0f)
+                    d = 8.0f - d;
+                assert_close(d, 0.0f, 1e-3f, "orientation bin", (int)i);
+            }
+            for (y = a.L.ry0; y <= a.L.ry1; y++)
+                for (x = a.L.rx0; x <= a.L.rx1; x++)
+                    for (i = 0; i < nb; i++) {
+                        size_t q = ((size_t)y * w + x) * nb + i;
+                        /* running sums in another order: relative to the
+                         * cell's total magnitude */
+                        assert_close(a.L.cells[q], b.L.cells[q], 1e-3f, "cell histogram",
+                                     (int)q);
+                    }
+            /* descriptors on the same (portable) level, inside and at the
+             * borders, where the cells clamp */
+            for (k = 0; k < 40; k++) {
+                float da[FT__SM_MAX_DESC], db[FT__SM_MAX_DESC];
+                int u = k < 4 ? (k & 1 ? w - 1 : 0) : (k * 7919) % w;
+                int v = k < 4 ? (k & 2 ? h - 1 : 0) : (k * 104729) % h;
+                int d = g_m->patch_cells * g_m->patch_cells * g_m->patch_bins, j;
+                ft__desc2d(g_m, &b.L, u, v, da);
+                ft__desc2d_portable(g_m, &b.L, u, v, db);
+                for (j = 0; j < d; j++)
+                    assert_close(da[j], db[j], 1e-5f, "descriptor value", k * d + j);
+            }
+            free(a.block);
+            free(b.block);
+        }
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_prof_dist),
+        cmocka_unit_test(test_derive_and_descriptor),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
