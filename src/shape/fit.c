@@ -807,8 +807,8 @@ static void ft__cell_roi(const ft_shape_model *m, int l, const double *X,
 /* Fit from an initial shape (image coordinates) with the face rotated by
  * `angle` radians in the image (the crop undoes it). */
 static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
-                              const double *init, double angle,
-                              int first_level, int global,
+                              const double *init, const double *init2,
+                              double angle, int first_level, int global,
                               const ft_fit_opts *o, ft_landmarks *out)
 {
     ft__fitter F;
@@ -817,8 +817,8 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
     ft__src src;
     ft__sim t, ti;
     double s[FT__SM_DIM], X[FT__SM_DIM], Y[FT__SM_DIM], cx, cy, r;
-    double Xalt[FT__SM_DIM], b0[FT__SM_DIM], b1[FT__SM_DIM]; /* k <= 136 */
-    int i, l, alt_ok = 0;
+    double Xalt[FT__SM_DIM], X2[FT__SM_DIM], b0[FT__SM_DIM], b1[FT__SM_DIM]; /* k <= 136 */
+    int i, l, alt_ok = 0, has2 = 0;
     ft_status st;
     memset(&E, 0, sizeof E);
     memcpy(s, init, sizeof s);
@@ -895,28 +895,50 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
             }
         }
         ft__global_search(&E, &F, X, 1, 1, 1, Xalt, &alt_ok);
+        if (init2) {
+            /* the other prior's placement, as the closest valid shape in
+             * this crop (b restored: the starts begin alike) */
+            double Y2[FT__SM_DIM];
+            memcpy(b0, F.b, (size_t)F.k * sizeof *b0);
+            for (i = 0; i < FT__SM_NPTS; i++)
+                ft__sim_apply(&ti, init2[2 * i], init2[2 * i + 1], &Y2[2 * i], &Y2[2 * i + 1]);
+            ft__fit_shape(&F, Y2, X2);
+            memcpy(F.b, b0, (size_t)F.k * sizeof *b0);
+            has2 = 1;
+        }
     }
     for (l = first_level; l >= 0; l--) {
         double ridge = FT__FIT_RIDGE * pow(FT__FIT_RIDGE_GROWTH, l);
-        if (l == first_level && alt_ok) {
-            /* two starts from the global search: a few iterations of
+        if (l == first_level && (alt_ok || has2)) {
+            /* several starts (the global search's best, its best in another
+             * basin, the other box prior's placement): a few iterations of
              * each, then the one with the better weighted match cost goes
              * on to convergence */
-            double ca, cb;
+            double *cand[3], best_c = 1e300, c;
+            int nc = 0, q, bq = 0;
             int trial = o->max_iters < FT__FIT_ALT_TRIAL ? o->max_iters : FT__FIT_ALT_TRIAL;
+            cand[nc++] = X;
+            if (alt_ok)
+                cand[nc++] = Xalt;
+            if (has2)
+                cand[nc++] = X2;
             memcpy(b0, F.b, (size_t)F.k * sizeof *b0);
-            st = ft__level_iterate(&F, &E, ridge, trial, X, Y, &ca);
-            if (st == FT_OK) {
-                memcpy(b1, F.b, (size_t)F.k * sizeof *b1);
+            for (q = 0; q < nc && st == FT_OK; q++) {
                 memcpy(F.b, b0, (size_t)F.k * sizeof *b0);
-                st = ft__level_iterate(&F, &E, ridge, trial, Xalt, Y, &cb);
-                if (st == FT_OK && cb < ca)
-                    memcpy(X, Xalt, sizeof Xalt);
-                else
-                    memcpy(F.b, b1, (size_t)F.k * sizeof *b1);
+                st = ft__level_iterate(&F, &E, ridge, trial, cand[q], Y, &c);
+                if (st == FT_OK && c < best_c) {
+                    best_c = c;
+                    bq = q;
+                    memcpy(b1, F.b, (size_t)F.k * sizeof *b1);
+                }
             }
-            if (st == FT_OK && o->max_iters > trial)
-                st = ft__level_iterate(&F, &E, ridge, o->max_iters - trial, X, Y, NULL);
+            if (st == FT_OK) {
+                if (bq > 0)
+                    memcpy(X, cand[bq], sizeof X);
+                memcpy(F.b, b1, (size_t)F.k * sizeof *b1);
+                if (o->max_iters > trial)
+                    st = ft__level_iterate(&F, &E, ridge, o->max_iters - trial, X, Y, NULL);
+            }
         } else {
             st = ft__level_iterate(&F, &E, ridge, o->max_iters, X, Y, NULL);
         }
@@ -984,8 +1006,8 @@ ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
 {
     ft_fit_opts o;
     const ft__box_prior *pr = NULL;
-    double init[FT__SM_DIM], cx, cy, r, angle = 0;
-    int i;
+    double init[FT__SM_DIM], init2[FT__SM_DIM], cx, cy, r, angle = 0;
+    int i, alt_ok = 0;
     ft_status st = ft__check_common(m, img, opts, &o, out);
     if (st != FT_OK)
         return st;
@@ -1022,6 +1044,23 @@ ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
         init[2 * i] = cx + r * m->mean[2 * i];
         init[2 * i + 1] = cy + r * m->mean[2 * i + 1];
     }
+    if (pr && o.box_kind == FT_BOX_DETECTOR) {
+        /* the detector's boxes vary more with the face than the 300-W
+         * ones: the 300-W prior's placement is a second start */
+        for (i = 0; i < m->n_priors; i++)
+            if (m->priors[i].kind != o.box_kind) {
+                const ft__box_prior *p2 = &m->priors[i];
+                double c2x = box->x + box->w * 0.5 + p2->dx * box->w;
+                double c2y = box->y + box->h * 0.5 + p2->dy * box->h, r2 = p2->scale * box->w;
+                int k;
+                for (k = 0; k < FT__SM_NPTS; k++) {
+                    init2[2 * k] = c2x + r2 * m->mean[2 * k];
+                    init2[2 * k + 1] = c2y + r2 * m->mean[2 * k + 1];
+                }
+                alt_ok = 1;
+                break;
+            }
+    }
     if (eyes && isfinite(eyes[0].x) && isfinite(eyes[0].y) &&
         isfinite(eyes[1].x) && isfinite(eyes[1].y)) {
         /* mean eye centres aligned to the given eyes, when consistent */
@@ -1046,10 +1085,12 @@ ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
                     ft__sim_apply(&te, m->mean[2 * i], m->mean[2 * i + 1],
                                   &init[2 * i], &init[2 * i + 1]);
                 angle = ang;
+                alt_ok = 0; /* the eyes place the face well enough */
             }
         }
     }
-    return ft__fit_core(m, img, init, angle, m->n_levels - 1, 1, &o, out);
+    return ft__fit_core(m, img, init, alt_ok ? init2 : NULL, angle, m->n_levels - 1, 1,
+                        &o, out);
 }
 
 ft_status ft_shape_fit_from(const ft_shape_model *m, const ft_image *img,
@@ -1079,6 +1120,6 @@ ft_status ft_shape_fit_from(const ft_shape_model *m, const ft_image *img,
         return FT_ERR_RANGE;
     t = ft__sim_fit(src, init, NULL, FT__SM_NPTS);
     /* a good start needs no coarse search: begin one level above the finest */
-    return ft__fit_core(m, img, init, atan2(t.b, t.a),
+    return ft__fit_core(m, img, init, NULL, atan2(t.b, t.a),
                         m->n_levels > 1 ? 1 : 0, 0, &o, out);
 }
