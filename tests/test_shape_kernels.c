@@ -16,8 +16,8 @@ static ft_shape_model *g_m;
 static int setup(void **state)
 {
     (void)state;
-#if defined(__x86_64__) && !defined(FT_NO_SIMD_DISPATCH)
-    if (!(__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")))
+#ifdef FT__AVX2
+    if (!ft__have_avx2())
         printf("  note: no AVX2 + FMA on this CPU: both sides run the portable code\n");
 #else
     printf("  note: no SIMD kernels in this build: both sides run the portable code\n");

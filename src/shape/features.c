@@ -6,21 +6,12 @@
 
 #include "shape_internal.h"
 
-/* x86-64: AVX2 + FMA versions of the hot kernels (a level's gradient
- * histograms, the normalisation of a descriptor and the Mahalanobis
- * distance), picked at run time from the CPU's features; other machines,
- * and sizes that are not a multiple of 8, use the portable code. The two
- * paths differ only in float rounding. */
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && \
-    !defined(FT_NO_SIMD_DISPATCH)
-#include <immintrin.h>
-#define FT__AVX2 1
-static int ft__have_avx2(void)
-{
-    /* reads a table libgcc fills before main; no state of our own */
-    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-}
-
+/* The AVX2 kernels here (grey conversion, crop sampling, a level's
+ * gradient histograms, the descriptor and the Mahalanobis distance) run
+ * where ft__have_avx2() and the sizes allow (8 bins, lengths a multiple of
+ * 8), the portable code elsewhere; the two differ only in float rounding
+ * (tests/test_shape_kernels.c). */
+#ifdef FT__AVX2
 __attribute__((target("avx2,fma"))) static inline float ft__hsum8(__m256 v)
 {
     __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));

@@ -102,10 +102,7 @@ static void ft__gram_portable(const double *pt, const double *w, int k,
     }
 }
 
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && \
-    !defined(FT_NO_SIMD_DISPATCH)
-#include <immintrin.h>
-#define FT__GRAM_AVX2 1
+#ifdef FT__AVX2
 /* the same with AVX2 + FMA for k a multiple of 4 (at most 256): the rows
  * scaled by their weights once (ws, FT__SM_DIM x k scratch), then 4 x 4
  * blocks of the upper triangle held in registers over all the rows */
@@ -149,7 +146,7 @@ static ft_status ft__fitter_ridge(ft__fitter *F, double ridge)
     double *A = F->chol;
     for (i = 0; i < k * k; i++)
         A[i] = 0;
-#ifdef FT__GRAM_AVX2
+#ifdef FT__AVX2
     if (k % 4 == 0 && F->avx2)
         ft__gram_avx2(F->pt, F->w, k, A, F->ws);
     else
@@ -210,7 +207,7 @@ static double ft__dot_dim(const double *a, const double *b)
 }
 #endif
 
-#ifdef FT__GRAM_AVX2
+#ifdef FT__AVX2
 /* the same with AVX2 + FMA (FT__SM_DIM is a multiple of 4) */
 __attribute__((target("avx2,fma"))) static void ft__axpy_dim_avx2(double *x, double a,
                                                                 const double *p)
@@ -273,8 +270,8 @@ static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
     F->axpy = ft__axpy_dim;
     F->dot = ft__dot_dim;
     F->avx2 = 0;
-#ifdef FT__GRAM_AVX2
-    if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+#ifdef FT__AVX2
+    if (ft__have_avx2()) {
         F->axpy = ft__axpy_dim_avx2;
         F->dot = ft__dot_dim_avx2;
         F->avx2 = 1;
