@@ -555,6 +555,20 @@ static void ft__suggest(ft__eval *E, const double *X, double *Y, double *q)
  * on 300 held-out training faces). */
 #define FT__GLOBAL_POINT(m, l, i) (!ft__is_1d(m, l, i) && (i) % every == 0)
 
+/* out = X (level-0 crop coordinates) scaled by s about the level-l point
+ * (cx, cy) and shifted by (du, dv) level-l pixels; out may be X. */
+static void ft__scale_shift(const double *X, double cx, double cy, int l, double s,
+                            int du, int dv, double *out)
+{
+    double cx0 = ft__from_level(cx, l), cy0 = ft__from_level(cy, l);
+    double sdu = (double)du * (1 << l), sdv = (double)dv * (1 << l);
+    int i;
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        out[2 * i] = cx0 + s * (X[2 * i] - cx0) + sdu;
+        out[2 * i + 1] = cy0 + s * (X[2 * i + 1] - cy0) + sdv;
+    }
+}
+
 /* Global search at the coarsest level for the scale and shift of the
  * whole shape that best match the inner points' profile models: each
  * point's cost map over a window, normalised by its own mean so no point
@@ -581,6 +595,7 @@ static double ft__global_search(ft__eval *E, const ft__fitter *F, double *X,
     /* the roll check (refine 0) compares crops at the start's scale */
     const int s_lo = refine ? 0 : NS / 2, s_hi = refine ? NS - 1 : NS / 2;
     int u0[FT__SM_NPTS], v0[FT__SM_NPTS], du[NS][FT__SM_NPTS], dv[NS][FT__SM_NPTS];
+    int eu[NS][FT__SM_NPTS], ev[NS][FT__SM_NPTS];
     cost = ft__alloc_array((size_t)FT__SM_NPTS * N * N, sizeof *cost);
     if (!cost)
         return 1e30; /* keep the start; the local search still runs */
@@ -605,20 +620,21 @@ static double ft__global_search(ft__eval *E, const ft__fitter *F, double *X,
         v0[i] = (int)lround(y);
         for (k = 0; k < N * N; k++)
             cost[(size_t)i * N * N + k] = -1;
-        /* where scaling moves the point */
+        /* where scaling moves the point, to the pixel and to the coarse
+         * grid */
         for (si = 0; si < NS; si++) {
             du[si][i] = ft__clampi((int)lround(cx + scales[si] * (x - cx) - u0[i]), -D, D);
             dv[si][i] = ft__clampi((int)lround(cy + scales[si] * (y - cy) - v0[i]), -D, D);
+            eu[si][i] = 2 * (int)lround(du[si][i] * 0.5);
+            ev[si][i] = 2 * (int)lround(dv[si][i] * 0.5);
         }
         /* the costs of the coarse candidates; their mean normalises */
-        for (si = s_lo; si <= s_hi; si++) {
-            int eu = 2 * (int)lround(du[si][i] * 0.5), ev = 2 * (int)lround(dv[si][i] * 0.5);
+        for (si = s_lo; si <= s_hi; si++)
             for (y0 = -GC; y0 <= GC; y0++)
                 for (k = -GC; k <= GC; k++) {
-                    mean += FT__MAP_COST(i, eu + 2 * k, ev + 2 * y0);
+                    mean += FT__MAP_COST(i, eu[si][i] + 2 * k, ev[si][i] + 2 * y0);
                     nmean++;
                 }
-        }
         norm[i] = nmean * F->w[i] / (mean + 1e-9);
     }
     /* coarse: displacements and shifts even */
@@ -628,15 +644,12 @@ static double ft__global_search(ft__eval *E, const ft__fitter *F, double *X,
                 total[si][b][a] = si >= s_lo && si <= s_hi ? 0 : 1e300;
     for (si = s_lo; si <= s_hi; si++)
         for (i = 0; i < FT__SM_NPTS; i++) {
-            int eu, ev;
             if (!FT__GLOBAL_POINT(m, l, i))
                 continue;
-            eu = 2 * (int)lround(du[si][i] * 0.5);
-            ev = 2 * (int)lround(dv[si][i] * 0.5);
             for (b = -GC; b <= GC; b++)
                 for (a = -GC; a <= GC; a++)
                     total[si][b + GC][a + GC] +=
-                        norm[i] * FT__MAP_COST(i, eu + 2 * a, ev + 2 * b);
+                        norm[i] * FT__MAP_COST(i, eu[si][i] + 2 * a, ev[si][i] + 2 * b);
         }
     best = total[bs][GC][GC];
     for (si = 0; si < NS; si++)
@@ -667,13 +680,8 @@ static double ft__global_search(ft__eval *E, const ft__fitter *F, double *X,
                     }
                 }
         *alt_ok = as >= 0 && ab < best * FT__FIT_ALT_WITHIN;
-        if (*alt_ok) {
-            double cx0 = ft__from_level(cx, l), cy0 = ft__from_level(cy, l);
-            for (i = 0; i < FT__SM_NPTS; i++) {
-                alt[2 * i] = cx0 + scales[as] * (X[2 * i] - cx0) + (double)aa * (1 << l);
-                alt[2 * i + 1] = cy0 + scales[as] * (X[2 * i + 1] - cy0) + (double)abb * (1 << l);
-            }
-        }
+        if (*alt_ok)
+            ft__scale_shift(X, cx, cy, l, scales[as], aa, abb, alt);
     }
     fbest = 1e300;
     if (refine) {
@@ -702,14 +710,8 @@ static double ft__global_search(ft__eval *E, const ft__fitter *F, double *X,
 #undef FT__MAP_COST
 #undef FT__MAP
     ft__free(cost);
-    if (apply) {
-        double cx0 = ft__from_level(cx, l), cy0 = ft__from_level(cy, l);
-        double sdu = (double)ba * (1 << l), sdv = (double)bb * (1 << l);
-        for (i = 0; i < FT__SM_NPTS; i++) {
-            X[2 * i] = cx0 + scales[bs] * (X[2 * i] - cx0) + sdu;
-            X[2 * i + 1] = cy0 + scales[bs] * (X[2 * i + 1] - cy0) + sdv;
-        }
-    }
+    if (apply)
+        ft__scale_shift(X, cx, cy, l, scales[bs], ba, bb, X);
     return npts ? best / npts : 1e30;
 }
 
@@ -997,6 +999,34 @@ static ft_status ft__check_common(const ft_shape_model *m, const ft_image *img,
     return FT_OK;
 }
 
+/* The mean shape placed in a face box by a box prior (pr NULL: a generic
+ * placement); centre and radius out when asked. */
+static void ft__prior_place(const ft_shape_model *m, const ft__box_prior *pr,
+                            const ft_rect *box, double *shape, double *ocx,
+                            double *ocy, double *or_)
+{
+    double cx, cy, r;
+    int i;
+    if (pr) {
+        cx = box->x + box->w * 0.5 + pr->dx * box->w;
+        cy = box->y + box->h * 0.5 + pr->dy * box->h;
+        r = pr->scale * box->w;
+    } else {
+        cx = box->x + box->w * 0.5;
+        cy = box->y + box->h * 0.55;
+        r = 0.35 * box->w;
+    }
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        shape[2 * i] = cx + r * m->mean[2 * i];
+        shape[2 * i + 1] = cy + r * m->mean[2 * i + 1];
+    }
+    if (ocx) {
+        *ocx = cx;
+        *ocy = cy;
+        *or_ = r;
+    }
+}
+
 ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
                        const ft_rect *box, const ft_point *eyes,
                        const ft_fit_opts *opts, ft_landmarks *out)
@@ -1004,7 +1034,7 @@ ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
     ft_fit_opts o;
     const ft__box_prior *pr = NULL;
     double init[FT__SM_DIM], init2[FT__SM_DIM], cx, cy, r, angle = 0;
-    int i, alt_ok = 0;
+    int i, has2 = 0;
     ft_status st = ft__check_common(m, img, opts, &o, out);
     if (st != FT_OK)
         return st;
@@ -1028,34 +1058,14 @@ ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
             pr = &m->priors[i];
     if (!pr && m->n_priors > 0)
         pr = &m->priors[0];
-    if (pr) {
-        cx = box->x + box->w * 0.5 + pr->dx * box->w;
-        cy = box->y + box->h * 0.5 + pr->dy * box->h;
-        r = pr->scale * box->w;
-    } else {
-        cx = box->x + box->w * 0.5;
-        cy = box->y + box->h * 0.55;
-        r = 0.35 * box->w;
-    }
-    for (i = 0; i < FT__SM_NPTS; i++) {
-        init[2 * i] = cx + r * m->mean[2 * i];
-        init[2 * i + 1] = cy + r * m->mean[2 * i + 1];
-    }
+    ft__prior_place(m, pr, box, init, &cx, &cy, &r);
     if (pr && o.box_kind == FT_BOX_DETECTOR) {
         /* the detector's boxes vary more with the face than the 300-W
-         * ones: the 300-W prior's placement is a second start */
-        for (i = 0; i < m->n_priors; i++)
+         * ones: the 300-W prior's placement is another start */
+        for (i = 0; i < m->n_priors && !has2; i++)
             if (m->priors[i].kind != o.box_kind) {
-                const ft__box_prior *p2 = &m->priors[i];
-                double c2x = box->x + box->w * 0.5 + p2->dx * box->w;
-                double c2y = box->y + box->h * 0.5 + p2->dy * box->h, r2 = p2->scale * box->w;
-                int k;
-                for (k = 0; k < FT__SM_NPTS; k++) {
-                    init2[2 * k] = c2x + r2 * m->mean[2 * k];
-                    init2[2 * k + 1] = c2y + r2 * m->mean[2 * k + 1];
-                }
-                alt_ok = 1;
-                break;
+                ft__prior_place(m, &m->priors[i], box, init2, NULL, NULL, NULL);
+                has2 = 1;
             }
     }
     if (eyes && isfinite(eyes[0].x) && isfinite(eyes[0].y) &&
@@ -1082,11 +1092,11 @@ ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
                     ft__sim_apply(&te, m->mean[2 * i], m->mean[2 * i + 1],
                                   &init[2 * i], &init[2 * i + 1]);
                 angle = ang;
-                alt_ok = 0; /* the eyes place the face well enough */
+                has2 = 0; /* the eyes place the face well enough */
             }
         }
     }
-    return ft__fit_core(m, img, init, alt_ok ? init2 : NULL, angle, m->n_levels - 1, 1,
+    return ft__fit_core(m, img, init, has2 ? init2 : NULL, angle, m->n_levels - 1, 1,
                         &o, out);
 }
 
