@@ -331,6 +331,21 @@ static inline float ft__atan2f(float y, float x)
     return r;
 }
 
+/* Gradient of the blurred rows u, c, d (above, at, below) at x of w
+ * (neighbours clamped): its magnitude, and its orientation as a bin
+ * position in [0, bins). */
+static inline float ft__grad_bin(const float *u, const float *c, const float *d,
+                                 int x, int w, float bins, float *mag)
+{
+    int xl = x > 0 ? x - 1 : 0, xr = x < w - 1 ? x + 1 : w - 1;
+    float gx = 0.5f * (c[xr] - c[xl]), gy = 0.5f * (d[x] - u[x]);
+    float b = (ft__atan2f(gy, gx) + 3.14159265f) * (bins / 6.2831853f);
+    if (b >= bins) b -= bins;
+    if (b < 0) b = 0;
+    *mag = sqrtf(gx * gx + gy * gy);
+    return b;
+}
+
 /* Separable [1 2 1]/4 blur, edge clamped: raw -> L->img (L->mag as
  * scratch). Four pixels at a time where the compiler has vector types;
  * the same operations per pixel either way. */
@@ -458,13 +473,7 @@ ft__level_derive8_avx2(const ft_shape_model *m, ft__level *L, const float *raw,
                                              gx, gx, _mm256_mul_ps(gy, gy))));
                 x += 8;
             } else {
-                int xl = x > 0 ? x - 1 : 0, xr = x < w - 1 ? x + 1 : w - 1;
-                float gx = 0.5f * (c[xr] - c[xl]), gy = 0.5f * (d[x] - u[x]);
-                float b = (ft__atan2f(gy, gx) + 3.14159265f) * (8.0f / 6.2831853f);
-                if (b >= 8) b -= 8;
-                if (b < 0) b = 0;
-                ori[x] = b;
-                mg[x] = sqrtf(gx * gx + gy * gy);
+                ori[x] = ft__grad_bin(u, c, d, x, w, 8.0f, &mg[x]);
                 x++;
             }
         }
@@ -551,15 +560,8 @@ void ft__level_derive_ex(const ft_shape_model *m, ft__level *L, const float *raw
         float run[FT__SM_MAX_DESC];
         memset(rowh + (size_t)x0 * nb, 0, (size_t)(xb - x0 + 1) * nb * sizeof *rowh);
         for (x = x0; x <= xb; x++) {
-            int xl = x > 0 ? x - 1 : 0, xr = x < w - 1 ? x + 1 : w - 1;
-            float gx = 0.5f * (c[xr] - c[xl]);
-            float gy = 0.5f * (d[x] - u[x]);
-            float o = ft__atan2f(gy, gx); /* -pi..pi */
-            float bpos = (o + 3.14159265f) * (bins / 6.2831853f), mg, fr;
+            float mg, fr, bpos = ft__grad_bin(u, c, d, x, w, bins, &mg);
             int b0, b1;
-            if (bpos >= bins) bpos -= bins;
-            if (bpos < 0) bpos = 0;
-            mg = sqrtf(gx * gx + gy * gy);
             L->mag[(size_t)y * w + x] = mg;
             L->ori[(size_t)y * w + x] = bpos;
             b0 = (int)bpos;
@@ -677,33 +679,29 @@ static void ft__sample_row(const ft__src *src, int l, double x, double y,
         float fx, fy, top, bot;
         if (x >= 0 && y >= 0 && x < sw - 1 && y < sh - 1) {
             /* inside: truncation is floor, no clamping */
-            const float *r;
             x0 = (int)x;
             y0 = (int)y;
             fx = (float)(x - x0);
             fy = (float)(y - y0);
-            r = im + (size_t)y0 * sw + x0;
-            top = r[0] + (r[1] - r[0]) * fx;
-            bot = r[sw] + (r[sw + 1] - r[sw]) * fx;
-            out[k] = top + (bot - top) * fy;
-            continue;
-        }
-        if (!(x > -1e6 && x < 1e6 && y > -1e6 && y < 1e6)) {
+            x1 = x0 + 1;
+            y1 = y0 + 1;
+        } else if (!(x > -1e6 && x < 1e6 && y > -1e6 && y < 1e6)) {
             out[k] = 0;
             continue;
+        } else {
+            x0 = (int)floor(x);
+            y0 = (int)floor(y);
+            fx = (float)(x - x0);
+            fy = (float)(y - y0);
+            if (x0 < 0) { x0 = 0; fx = 0; }
+            if (y0 < 0) { y0 = 0; fy = 0; }
+            if (x0 >= sw - 1) { x0 = sw - 1; fx = 0; }
+            if (y0 >= sh - 1) { y0 = sh - 1; fy = 0; }
+            x1 = x0 + 1 < sw ? x0 + 1 : x0;
+            y1 = y0 + 1 < sh ? y0 + 1 : y0;
         }
-        x0 = (int)floor(x);
-        y0 = (int)floor(y);
-        fx = (float)(x - x0);
-        fy = (float)(y - y0);
-        if (x0 < 0) { x0 = 0; fx = 0; }
-        if (y0 < 0) { y0 = 0; fy = 0; }
-        if (x0 >= sw - 1) { x0 = sw - 1; fx = 0; }
-        if (y0 >= sh - 1) { y0 = sh - 1; fy = 0; }
-        x1 = x0 + 1 < sw ? x0 + 1 : x0;
-        y1 = y0 + 1 < sh ? y0 + 1 : y0;
-        top = im[y0 * sw + x0] + (im[y0 * sw + x1] - im[y0 * sw + x0]) * fx;
-        bot = im[y1 * sw + x0] + (im[y1 * sw + x1] - im[y1 * sw + x0]) * fx;
+        top = im[(size_t)y0 * sw + x0] + (im[(size_t)y0 * sw + x1] - im[(size_t)y0 * sw + x0]) * fx;
+        bot = im[(size_t)y1 * sw + x0] + (im[(size_t)y1 * sw + x1] - im[(size_t)y1 * sw + x0]) * fx;
         out[k] = top + (bot - top) * fy;
     }
 }
@@ -763,26 +761,29 @@ ft_status ft__pyr_build(const ft_shape_model *m, const ft__src *src,
          * (x, y) is level-0 crop point ((x + .5) 2^j - .5, ..) (mirrored:
          * x -> C - 1 - x), image point t(.), and source level-j point
          * (. - x0 - (F - 1) / 2) / F with F = f 2^j. */
-        int w = C >> l, j = l > 0 ? l - 1 : 0, ws = C >> j, sl = 1 << j, x;
+        const int mean2 = l > 0; /* a 2 x 2 mean of a finer crop */
+        int w = C >> l, j = mean2 ? l - 1 : 0, ws = C >> j, sl = 1 << j, x;
         double F = (double)src->f * sl, inv = 1.0 / F;
         double ox = src->x0 + 0.5 * (F - 1), oy = src->y0 + 0.5 * (F - 1);
         double a = t->a * sl * inv, b = t->b * sl * inv;
-        float *fine = l > 0 ? scratch : raw; /* ws x 2 rows when l > 0 */
-        for (y = 0; y < (l > 0 ? w : ws); y++) {
-            int r, nr = l > 0 ? 2 : 1;
+        for (y = 0; y < w; y++) {
+            int r, nr = mean2 ? 2 : 1;
             for (r = 0; r < nr; r++) {
-                int yy = l > 0 ? 2 * y + r : y;
+                /* mean2: two rows of the finer crop into scratch */
+                int yy = mean2 ? 2 * y + r : y;
                 double sx, sy, X0 = flip ? C - 1 - (0.5 * sl - 0.5) : 0.5 * sl - 0.5;
                 ft__sim_apply(t, X0, (yy + 0.5) * sl - 0.5, &sx, &sy);
                 ft__sample_row(src, j, (sx - ox) * inv, (sy - oy) * inv,
                                flip ? -a : a, flip ? -b : b, ws,
-                               l > 0 ? fine + (size_t)r * ws : raw + (size_t)y * ws);
+                               mean2 ? scratch + (size_t)r * ws : raw + (size_t)y * ws);
             }
-            if (l > 0)
+            if (mean2) {
+                const float *fine = scratch;
                 for (x = 0; x < w; x++)
                     raw[(size_t)y * w + x] =
                         0.25f * (fine[2 * x] + fine[2 * x + 1] +
                                  fine[ws + 2 * x] + fine[ws + 2 * x + 1]);
+            }
         }
         ft__level_derive(m, &p->lv[l], raw, scratch);
     }
@@ -1006,12 +1007,26 @@ ft__desc2d8_avx2(const ft__level *L, int nc, int cp, int u, int v, float *out)
 }
 #endif
 
+#ifdef FT__AVX2
+/* the AVX2 descriptor fits this model and runs here */
+static int ft__desc2d_avx2_ok(const ft_shape_model *m)
+{
+    return m->patch_bins == 8 && m->patch_cells * m->patch_cells <= 16 && ft__have_avx2();
+}
+
+static void ft__desc2d_pick_avx2(const ft_shape_model *m, const ft__level *L,
+                                 int u, int v, float *out)
+{
+    ft__desc2d8_avx2(L, m->patch_cells, m->patch_cell_px, u, v, out);
+}
+#endif
+
 void ft__desc2d(const ft_shape_model *m, const ft__level *L, int u, int v,
                 float *out)
 {
 #ifdef FT__AVX2
-    if (m->patch_bins == 8 && m->patch_cells * m->patch_cells <= 16 && ft__have_avx2()) {
-        ft__desc2d8_avx2(L, m->patch_cells, m->patch_cell_px, u, v, out);
+    if (ft__desc2d_avx2_ok(m)) {
+        ft__desc2d_pick_avx2(m, L, u, v, out);
         return;
     }
 #endif
@@ -1118,22 +1133,13 @@ float ft__prof_dist_portable(const ft__profile *p, const float *g)
 }
 
 /* The kernels for a model's 2D profiles, chosen once (see ft__eval). */
-#ifdef FT__AVX2
-static void ft__desc2d_pick_avx2(const ft_shape_model *m, const ft__level *L,
-                                 int u, int v, float *out)
-{
-    ft__desc2d8_avx2(L, m->patch_cells, m->patch_cell_px, u, v, out);
-}
-#endif
-
 void ft__pick_kernels2d(const ft_shape_model *m, ft__dist_fn *dist,
                         ft__desc_fn *desc)
 {
     *dist = ft__prof_dist;
     *desc = ft__desc2d;
 #ifdef FT__AVX2
-    if (ft__have_avx2() && m->patch_bins == 8 &&
-        m->patch_cells * m->patch_cells <= 16) {
+    if (ft__desc2d_avx2_ok(m)) {
         *desc = ft__desc2d_pick_avx2;
         *dist = ft__dist2d_avx2;   /* 2D profiles: dim = cells^2 * 8 */
     }
