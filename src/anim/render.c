@@ -210,7 +210,7 @@ static void ft__resolve_mouth(const ft_mouth_rig *m, const ft_rig_params *p,
                               ft__mouth_res *r)
 {
     float open = p->mouth_open, w = p->mouth_width, lift = p->corner_lift;
-    float ul = p->upper_lip, ll = p->lower_lip, lim, rho0, R;
+    float ul = p->upper_lip, ll = p->lower_lip, R;
     int k;
     memset(r, 0, sizeof *r);
     if (!isfinite(open + w + lift + ul + ll))
@@ -223,13 +223,12 @@ static void ft__resolve_mouth(const ft_mouth_rig *m, const ft_rig_params *p,
     if (r->dl < 0.0f)
         r->dl = ft__maxf(r->dl, -0.9f * m->n_low);
     /* Opening compresses the skin between lip and nose / chin: keep it
-     * invertible (smoothstep slope 1.5 over the falloff). */
-    rho0 = ft__clampf(m->N_up / m->reach_up, 0.2f, 0.7f);
-    lim = 0.6f * (1.0f - rho0) * m->reach_up;
-    r->du = ft__minf(r->du, lim);
-    rho0 = ft__clampf(m->N_low / m->reach_down, 0.15f, 0.6f);
-    lim = 0.6f * (1.0f - rho0) * m->reach_down;
-    r->dl = ft__minf(r->dl, lim);
+     * invertible (smoothstep slope 1.5 over the falloff, which starts at
+     * rho0 of the reach). */
+    r->rho0[0] = ft__clampf(m->N_up / m->reach_up, 0.2f, 0.7f);
+    r->rho0[1] = ft__clampf(m->N_low / m->reach_down, 0.15f, 0.6f);
+    r->du = ft__minf(r->du, 0.6f * (1.0f - r->rho0[0]) * m->reach_up);
+    r->dl = ft__minf(r->dl, 0.6f * (1.0f - r->rho0[1]) * m->reach_down);
     r->rc = 1.1f * m->M;
     for (k = 0; k < 2; k++) {
         float su = k == 0 ? -1.0f : 1.0f, cu, cv, n;
@@ -243,8 +242,6 @@ static void ft__resolve_mouth(const ft_mouth_rig *m, const ft_rig_params *p,
         r->cu[k] = cu;
         r->cv[k] = cv;
     }
-    r->rho0[0] = ft__clampf(m->N_up / m->reach_up, 0.2f, 0.7f);
-    r->rho0[1] = ft__clampf(m->N_low / m->reach_down, 0.15f, 0.6f);
     for (k = 0; k < 2; k++)
         r->irho[k] = 1.0f / (1.0f - r->rho0[k]);
     r->iN[0] = 1.0f / m->N_up;
@@ -877,60 +874,64 @@ static void ft__build_nodes(ft__build_job *j)
     }
 }
 
-/* Bilinear interpolation of four node displacements at (u, v) in [0, 1]. */
-static void ft__lerp_node(const float *n00, const float *n10, const float *n01,
-                          const float *n11, float u, float v, float *out)
+/* A cell's four corner displacements (2 floats each): top-left,
+ * top-right, bottom-left, bottom-right. */
+typedef const float *ft__corners[4];
+
+/* Bilinear interpolation of the corner displacements at (u, v) in [0, 1]. */
+static void ft__lerp_node(const ft__corners c, float u, float v, float *out)
 {
     int k;
     for (k = 0; k < 2; k++) {
-        float t = n00[k] + (n10[k] - n00[k]) * u, b = n01[k] + (n11[k] - n01[k]) * u;
+        float t = c[0][k] + (c[1][k] - c[0][k]) * u, b = c[2][k] + (c[3][k] - c[2][k]) * u;
         out[k] = t + (b - t) * v;
     }
 }
 
 /* The brow and mouth stage over a cell is smooth (interpolated to within
- * a fraction of a pixel) when its corner displacements differ little and
- * the two mouth sides agree. */
-static int ft__stage1_smooth(const float *u00, const float *u10, const float *u01,
-                             const float *u11, const float *l00, const float *l10,
-                             const float *l01, const float *l11)
+ * a fraction of a pixel) when its corner displacements differ little. */
+static int ft__stage1_smooth(const ft__corners c)
 {
-    const float *c[4] = {u00, u10, u01, u11}, *d[4] = {l00, l10, l01, l11};
     float lo[2] = {1e30f, 1e30f}, hi[2] = {-1e30f, -1e30f};
     int i, k;
     for (i = 0; i < 4; i++)
         for (k = 0; k < 2; k++) {
-            if (c[i][k] != d[i][k])
-                return 0;
             lo[k] = ft__minf(lo[k], c[i][k]);
             hi[k] = ft__maxf(hi[k], c[i][k]);
         }
     return hi[0] - lo[0] < FT__STAGE1_SPREAD && hi[1] - lo[1] < FT__STAGE1_SPREAD;
 }
 
+/* The two mouth sides' displacements agree at every corner. */
+static int ft__sides_agree(const ft__corners u, const ft__corners l)
+{
+    int i;
+    for (i = 0; i < 4; i++)
+        if (u[i][0] != l[i][0] || u[i][1] != l[i][1])
+            return 0;
+    return 1;
+}
+
 /* The mouth side all four corners of a cell were resolved to (0 upper or
  * one inversion, 1 lower), or -1. k00, k01: node indices of the top-left
  * and bottom-left corners. */
+static int ft__code_side(int c)
+{
+    return c == FT__PX_LOWER ? 1 : (c == FT__PX_UPPER || c == FT__PX_ONE ? 0 : -1);
+}
+
 static int ft__cell_one_side(const uint8_t *codes, size_t k00, size_t k01)
 {
-    int c[4], i, side;
-    c[0] = codes[k00];
-    c[1] = codes[k00 + 1];
-    c[2] = codes[k01];
-    c[3] = codes[k01 + 1];
-    side = c[0] == FT__PX_LOWER ? 1 : (c[0] == FT__PX_UPPER || c[0] == FT__PX_ONE ? 0 : -1);
-    for (i = 1; i < 4 && side >= 0; i++) {
-        int si = c[i] == FT__PX_LOWER ? 1 : (c[i] == FT__PX_UPPER || c[i] == FT__PX_ONE ? 0 : -1);
-        if (si != side)
-            side = -1;
-    }
+    int side = ft__code_side(codes[k00]);
+    if (ft__code_side(codes[k00 + 1]) != side || ft__code_side(codes[k01]) != side ||
+        ft__code_side(codes[k01 + 1]) != side)
+        return -1;
     return side;
 }
 
 /* A full cell whose brow and mouth stage is interpolated from the corner
- * displacements p00..p11; the eyes' lid fields per pixel; no cavity. */
-static void ft__cell_stage1(ft__build_job *j, int xa, int ya, const float *p00,
-                            const float *p10, const float *p01, const float *p11)
+ * displacements p; the eyes' lid fields per pixel; no cavity. */
+static void ft__cell_stage1(ft__build_job *j, int xa, int ya, const ft__corners p)
 {
     const int G = FT__GRID, rw = j->x1 - j->x0;
     ft_map *m = j->m;
@@ -941,7 +942,7 @@ static void ft__cell_stage1(ft__build_job *j, int xa, int ya, const float *p00,
         for (x = xa; x < xa + G; x++) {
             float z[2];
             int e;
-            ft__lerp_node(p00, p10, p01, p11, (float)(x - xa) / G, v, z);
+            ft__lerp_node(p, (float)(x - xa) / G, v, z);
             z[0] += (float)x;
             z[1] += (float)y;
             row[2 * x] = z[0];
@@ -970,12 +971,27 @@ static void ft__build_rows(ft__build_job *j)
         for (gx = 0; j->x0 + gx * G < j->x1; gx++) {
             int xa = j->x0 + gx * G, xb = xa + G < j->x1 ? xa + G : j->x1;
             int fl = j->flags[(size_t)gy * gw + gx], side;
+            const float *const *pc; /* corners to interpolate the first stage from */
             /* first-stage displacements at the cell's corners, one set per
              * mouth side: the starts of the inversions inside it */
             const size_t k00 = ((size_t)gy * (gw + 1) + gx) * 2, k01 = k00 + (size_t)(gw + 1) * 2;
-            const float *u00 = j->nodesu + k00, *u10 = u00 + 2, *u01 = j->nodesu + k01, *u11 = u01 + 2;
-            const float *l00 = j->nodesl + k00, *l10 = l00 + 2, *l01 = j->nodesl + k01, *l11 = l01 + 2;
-            if (fl == 1 && xb - xa == G && yb - ya == G) {
+            const ft__corners uc = {j->nodesu + k00, j->nodesu + k00 + 2, j->nodesu + k01,
+                                    j->nodesu + k01 + 2};
+            const ft__corners lc = {j->nodesl + k00, j->nodesl + k00 + 2, j->nodesl + k01,
+                                    j->nodesl + k01 + 2};
+            const int full = xb - xa == G && yb - ya == G;
+            /* an eye's band: the brow and mouth stage is smooth there, the
+             * lids per pixel; by the lips, cells whose four corners resolved
+             * to one mouth side: the gap does not reach into them (it
+             * narrows to the mouth corners between nodes of different
+             * sides), so that side is interpolated */
+            pc = NULL;
+            if (full && fl == 3 && ft__sides_agree(uc, lc) && ft__stage1_smooth(uc))
+                pc = uc;
+            else if (full && fl == 2 && (side = ft__cell_one_side(j->codes, k00 / 2, k01 / 2)) >= 0 &&
+                     ft__stage1_smooth(side ? lc : uc))
+                pc = side ? lc : uc;
+            if (fl == 1 && full) {
                 /* steep: a 2-px sub-grid (3 x 3 nodes, the corners shared) */
                 const float *c00 = j->nodes + ((size_t)gy * (gw + 1) + gx) * 2;
                 const float *c10 = c00 + 2, *c01 = c00 + (size_t)(gw + 1) * 2, *c11 = c01 + 2;
@@ -991,8 +1007,8 @@ static void ft__build_rows(ft__build_job *j)
                         float gu[2], gl[2];
                         if ((a == 0 || a == 2) && (b == 0 || b == 2))
                             continue;
-                        ft__lerp_node(u00, u10, u01, u11, 0.5f * b, 0.5f * a, gu);
-                        ft__lerp_node(l00, l10, l01, l11, 0.5f * b, 0.5f * a, gl);
+                        ft__lerp_node(uc, 0.5f * b, 0.5f * a, gu);
+                        ft__lerp_node(lc, 0.5f * b, 0.5f * a, gl);
                         ft__pixel(j->rig, j->f, j->iters, qx, qy, gu, gl, &sub[a][b][0],
                                   &sub[a][b][1], NULL, NULL, NULL);
                         sub[a][b][0] -= qx;
@@ -1016,32 +1032,17 @@ static void ft__build_rows(ft__build_job *j)
                         memset(j->cav + (size_t)(y - j->y0) * rw + (xa - j->x0), 0,
                                (size_t)(xb - xa));
                 }
-            } else if (fl == 3 && xb - xa == G && yb - ya == G &&
-                       ft__stage1_smooth(u00, u10, u01, u11, l00, l10, l01, l11)) {
-                /* An eye's band: the brow and mouth stage is smooth there,
-                 * interpolated from the nodes; the lids per pixel. */
-                ft__cell_stage1(j, xa, ya, u00, u10, u01, u11);
-            } else if (fl == 2 && xb - xa == G && yb - ya == G &&
-                       (side = ft__cell_one_side(j->codes, k00 / 2, k01 / 2)) >= 0 &&
-                       ft__stage1_smooth(side ? l00 : u00, side ? l10 : u10, side ? l01 : u01,
-                                         side ? l11 : u11, side ? l00 : u00, side ? l10 : u10,
-                                         side ? l01 : u01, side ? l11 : u11)) {
-                /* By the lips, but the four corners resolved to the same
-                 * mouth side: the gap does not reach into the cell (it
-                 * narrows to the mouth corners between nodes of different
-                 * sides), so that side's displacement is interpolated. */
-                ft__cell_stage1(j, xa, ya, side ? l00 : u00, side ? l10 : u10,
-                                side ? l01 : u01, side ? l11 : u11);
+            } else if (pc) {
+                ft__cell_stage1(j, xa, ya, pc);
             } else if (fl || xb - xa < 2 || yb - ya < 2) {
-                int full = xb - xa == G && yb - ya == G;
                 for (y = ya; y < yb; y++) {
                     float *row = m->xy + ((size_t)y * m->width) * 2;
                     for (x = xa; x < xb; x++) {
                         float gu[2], gl[2], u = (float)(x - xa) / G, v = (float)(y - ya) / G;
                         int c;
                         if (full) {
-                            ft__lerp_node(u00, u10, u01, u11, u, v, gu);
-                            ft__lerp_node(l00, l10, l01, l11, u, v, gl);
+                            ft__lerp_node(uc, u, v, gu);
+                            ft__lerp_node(lc, u, v, gl);
                         }
                         c = ft__pixel(j->rig, j->f, j->iters, (float)x, (float)y,
                                       full ? gu : NULL, full ? gl : NULL, &row[2 * x],
@@ -1140,6 +1141,21 @@ static void ft__sharp_add(ft__sharp *sh, float cx, float cy, float rx, float ry,
         sh->n++;
 }
 
+/* Two arrays of na x sa and nb x sb bytes (sizes checked), both or
+ * neither: 0 when either allocation fails. */
+static int ft__alloc_pair(size_t na, size_t sa, void **pa, size_t nb, size_t sb,
+                          void **pb)
+{
+    *pa = ft__alloc_array(na, sa);
+    *pb = ft__alloc_array(nb, sb);
+    if (*pa && *pb)
+        return 1;
+    ft__free(*pa);
+    ft__free(*pb);
+    *pa = *pb = NULL;
+    return 0;
+}
+
 #define FT__MAX_BUILD_THREADS 16
 
 ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
@@ -1212,13 +1228,9 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
     if (!ft__mul_size((size_t)rw, (size_t)(y1 - y0), &n))
         return FT_ERR_TOO_LARGE;
     if (f->mouth.opening && n > an->cav_cap) {
-        uint8_t *c = ft__alloc_array(n, 1);
-        float *al = ft__alloc_array(n, sizeof(float));
-        if (!c || !al) {
-            ft__free(c);
-            ft__free(al);
+        void *c, *al;
+        if (!ft__alloc_pair(n, 1, &c, n, sizeof(float), &al))
             return FT_ERR_NOMEM;
-        }
         ft__free(an->cav);
         ft__free(an->alpha);
         an->cav = c;
@@ -1231,15 +1243,12 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
         size_t nn, gw = (size_t)((rw + FT__GRID - 1) / FT__GRID) + 1;
         if (!ft__mul_size(gw * 2, (size_t)gh + 1, &nn))
             return FT_ERR_TOO_LARGE;
+        /* nodes, nodesu, nodesl; flags: 2 cell planes (nn >= 2 cells), then
+         * nn / 2 node codes */
         if (nn > an->nodes_cap) {
-            float *nd = ft__alloc_array(3 * nn, sizeof(float)); /* + nodesu, nodesl */
-            /* 2 cell planes (nn >= 2 cells), then nn / 2 node codes */
-            uint8_t *fl = ft__alloc_array(nn + nn / 2, 1);
-            if (!nd || !fl) {
-                ft__free(nd);
-                ft__free(fl);
+            void *nd, *fl;
+            if (!ft__alloc_pair(3 * nn, sizeof(float), &nd, nn + nn / 2, 1, &fl))
                 return FT_ERR_NOMEM;
-            }
             ft__free(an->nodes);
             ft__free(an->flags);
             an->nodes = nd;
