@@ -53,7 +53,7 @@ static _Thread_local int ft__exif_oom;
 
 static void *ft__exif_alloc(ExifLong n)
 {
-    void *p = calloc(n ? n : 1, 1);
+    void *p = ft__calloc(n, 1);
     if (!p)
         ft__exif_oom = 1;
     return p;
@@ -61,7 +61,7 @@ static void *ft__exif_alloc(ExifLong n)
 
 static void *ft__exif_realloc(void *p, ExifLong n)
 {
-    void *q = realloc(p, n ? n : 1);
+    void *q = ft__realloc(p, n);
     if (!q)
         ft__exif_oom = 1;
     return q;
@@ -69,7 +69,7 @@ static void *ft__exif_realloc(void *p, ExifLong n)
 
 static void ft__exif_free(void *p)
 {
-    free(p);
+    ft__free(p);
 }
 
 int ft__exif_orientation(const uint8_t *app1, size_t len)

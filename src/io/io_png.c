@@ -41,7 +41,7 @@ static void ft__png_warning(png_structp png, png_const_charp msg)
  * then raises an error, which would otherwise read as corrupt data). */
 static png_voidp ft__png_malloc(png_structp png, png_alloc_size_t n)
 {
-    void *p = malloc(n ? n : 1);
+    void *p = ft__malloc(n);
     if (!p) {
         int *oom = png_get_mem_ptr(png);
         if (oom)
@@ -53,7 +53,7 @@ static png_voidp ft__png_malloc(png_structp png, png_alloc_size_t n)
 static void ft__png_free(png_structp png, png_voidp p)
 {
     (void)png;
-    free(p);
+    ft__free(p);
 }
 
 ft_status ft__png_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
