@@ -204,22 +204,24 @@ int main(int argc, char **argv)
             else
                 run_dlib(dets[k], r_dlib_hog);
         }
-        {
+        /* the ASM from a box (and eyes), least CPU time of `repeat` fits */
+        auto run_ft = [&](const ft_rect &b, const ft_point *eyes, int kind, Run &run) {
             ft_fit_opts fo;
             ft_fit_opts_init(&fo);
-            fo.box_kind = FT_BOX_300W;
+            fo.box_kind = kind;
             double t = 1e30;
             bool ok = true;
             for (int rep = 0; rep < repeat && ok; rep++) {
                 double trep = cpu_ms();
-                ok = ft_shape_fit(m, img, &box, nullptr, &fo, &out) == FT_OK;
+                ok = ft_shape_fit(m, img, &b, eyes, &fo, &out) == FT_OK;
                 t = std::min(t, cpu_ms() - trep);
             }
             if (ok)
-                r_ft_box.add(nme(out, gt), t);
+                run.add(nme(out, gt), t);
             else
-                r_ft_box.missed++;
-        }
+                run.missed++;
+        };
+        run_ft(box, nullptr, FT_BOX_300W, r_ft_box);
         if (det) {
             ft_detect_opts dop;
             ft_detect_opts_init(&dop);
@@ -232,21 +234,11 @@ int main(int argc, char **argv)
             for (int k = 0; k < n; k++)
                 rs.push_back(faces[k].box);
             int k = pick(rs, gb);
-            ft_fit_opts fo;
-            ft_fit_opts_init(&fo);
-            double t = 1e30;
-            bool ok = k >= 0;
-            for (int rep = 0; rep < repeat && ok; rep++) {
-                double trep = cpu_ms();
-                ok = ft_shape_fit(m, img, &faces[k].box,
-                                  faces[k].has_eyes ? faces[k].eye : nullptr, &fo,
-                                  &out) == FT_OK;
-                t = std::min(t, cpu_ms() - trep);
-            }
-            if (ok)
-                r_ft_det.add(nme(out, gt), t);
-            else
+            if (k < 0)
                 r_ft_det.missed++;
+            else
+                run_ft(faces[k].box, faces[k].has_eyes ? faces[k].eye : nullptr,
+                       FT_BOX_DETECTOR, r_ft_det);
             ft_faces_free(faces);
         }
         ft_image_destroy(rgb);
