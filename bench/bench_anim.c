@@ -468,24 +468,22 @@ int main(int argc, char **argv)
     printf("fixed-point remap, full %dx%dx3 frame, 1 thread: %.2f ms CPU (best of 20)\n",
            img->width, img->height, ft__bench_full_remap(img, 0, 20));
     big = ft__canvas(img, &lm, 1920, 1080, &lm_big);
-    for (t = 1; t <= 2; t++) {
-        ft__bench(img, &lm, t, frames, &r);
-        printf("%dx%d, %d thread%s: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f, min %.3f over %d frames\n",
-               img->width, img->height, t, t > 1 ? "s" : "", r.total_ms, r.map_ms,
-               r.remap_ms, r.med_ms, r.min_ms, frames);
-        if (t == 1)
-            printf("%dx%d, 1 thread, CPU time: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f\n",
-                   img->width, img->height, r.cpu_map_ms + r.cpu_remap_ms, r.cpu_map_ms,
-                   r.cpu_remap_ms, r.cpu_med_ms);
-    }
-    for (t = 1; t <= 2; t++) {
-        ft__bench(big, &lm_big, t, frames, &r);
-        printf("1920x1080, %d thread%s: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f, min %.3f over %d frames\n",
-               t, t > 1 ? "s" : "", r.total_ms, r.map_ms, r.remap_ms, r.med_ms, r.min_ms,
-               frames);
-        if (t == 1)
-            printf("1920x1080, 1 thread, CPU time: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f\n",
-                   r.cpu_map_ms + r.cpu_remap_ms, r.cpu_map_ms, r.cpu_remap_ms, r.cpu_med_ms);
+    {
+        /* the photo, then the 1920x1080 canvas; 1 and 2 threads each */
+        const ft_image *ims[2] = {img, big};
+        const ft_landmarks *lms[2] = {&lm, &lm_big};
+        int c;
+        for (c = 0; c < 2; c++)
+            for (t = 1; t <= 2; t++) {
+                ft__bench(ims[c], lms[c], t, frames, &r);
+                printf("%dx%d, %d thread%s: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f, min %.3f over %d frames\n",
+                       ims[c]->width, ims[c]->height, t, t > 1 ? "s" : "", r.total_ms,
+                       r.map_ms, r.remap_ms, r.med_ms, r.min_ms, frames);
+                if (t == 1)
+                    printf("%dx%d, 1 thread, CPU time: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f\n",
+                           ims[c]->width, ims[c]->height, r.cpu_map_ms + r.cpu_remap_ms,
+                           r.cpu_map_ms, r.cpu_remap_ms, r.cpu_med_ms);
+            }
     }
     ft_image_destroy(big);
     ft_image_destroy(img);
