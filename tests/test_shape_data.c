@@ -99,6 +99,41 @@ static void test_val_faces(void **state)
     assert_true(fails <= n / 6);
 }
 
+/* A face turned far to the side (val lfpw_testset_image_0149): from the
+ * facetoon detector's box the first fit settles on the head outline, 25%
+ * too large (NME 0.58); its final match cost is far above that of any good
+ * fit, so the fit re-runs from other placements and keeps the one that
+ * matches best (NME 0.06). */
+static void test_wrong_basin(void **state)
+{
+    ft_image *img = NULL;
+    ft_detector *det = NULL;
+    ft_face *faces = NULL;
+    ft_detect_opts dop;
+    ft_landmarks gt, out;
+    int n = 0;
+    double e;
+    (void)state;
+    if (ft_detector_load(NULL, &det, NULL, 0) != FT_OK)
+        skip();
+    assert_int_equal(ft_landmarks_load(VAL "/lfpw_testset_image_0149.pts", 0, &gt, NULL),
+                     FT_OK);
+    assert_int_equal(ft_image_load(VAL "/lfpw_testset_image_0149.jpg", NULL, &img), FT_OK);
+    ft_detect_opts_init(&dop);
+    dop.find_eyes = 1;
+    assert_int_equal(ft_detect(det, img, &dop, &faces, &n), FT_OK);
+    assert_true(n >= 1);
+    assert_int_equal(ft_shape_fit(g_m, img, &faces[0].box,
+                                  faces[0].has_eyes ? faces[0].eye : NULL, NULL, &out),
+                     FT_OK);
+    e = nme(&out, &gt);
+    printf("lfpw_testset_image_0149 from the detector box: NME %.3f\n", e);
+    assert_true(e < 0.10);
+    ft_faces_free(faces);
+    ft_detector_destroy(det);
+    ft_image_destroy(img);
+}
+
 static void test_astronaut(void **state)
 {
     ft_image *img = NULL;
@@ -162,7 +197,8 @@ static void test_astronaut(void **state)
 
 int main(void)
 {
-    const struct CMUnitTest val[] = {cmocka_unit_test(test_val_faces)};
+    const struct CMUnitTest val[] = {cmocka_unit_test(test_val_faces),
+                                     cmocka_unit_test(test_wrong_basin)};
     const struct CMUnitTest astro[] = {cmocka_unit_test(test_astronaut)};
     int rc = 0, ran = 0;
     if (ft_shape_model_load(NULL, &g_m, NULL, 0) != FT_OK)

@@ -33,6 +33,7 @@
 #define FT__FIT_CACHE_R 6        /* ... finer levels */
 #define FT__FIT_ROI_DRIFT 12     /* level-0 cells this far past the points */
 #define FT__FIT_REFACTOR 0.1     /* weight change that refactors P^T W P */
+#define FT__FIT_RETRY 1.1        /* final match cost that tries other starts */
 #define FT__FIT_CONVERGED 0.1    /* mean move (level px) that ends a level */
 
 #if defined(__GNUC__) || defined(__clang__)
@@ -808,7 +809,8 @@ static void ft__cell_roi(const ft_shape_model *m, int l, const double *X,
 static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
                               const double *init, const double *init2,
                               double angle, int first_level, int global,
-                              const ft_fit_opts *o, ft_landmarks *out)
+                              const ft_fit_opts *o, ft_landmarks *out,
+                              double *cost)
 {
     ft__fitter F;
     ft__eval E;
@@ -818,6 +820,7 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
     double s[FT__SM_DIM], X[FT__SM_DIM], Y[FT__SM_DIM], cx, cy, r;
     double Xalt[FT__SM_DIM], X2[FT__SM_DIM], b0[FT__SM_DIM], b1[FT__SM_DIM]; /* k <= 136 */
     int i, l, alt_ok = 0, has2 = 0;
+    double cfin = 0;
     ft_status st;
     memset(&E, 0, sizeof E);
     memcpy(s, init, sizeof s);
@@ -939,7 +942,8 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
                     st = ft__level_iterate(&F, &E, ridge, o->max_iters - trial, X, Y, NULL);
             }
         } else {
-            st = ft__level_iterate(&F, &E, ridge, o->max_iters, X, Y, NULL);
+            st = ft__level_iterate(&F, &E, ridge, o->max_iters, X, Y,
+                                   l == 0 && cost ? &cfin : NULL);
         }
         if (st != FT_OK)
             break;
@@ -972,6 +976,8 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
         out->pt[i].x = (float)x;
         out->pt[i].y = (float)y;
     }
+    if (cost)
+        *cost = cfin;
     ft__eval_free(&E);
     ft__pyr_free(&pyr);
     ft__src_free(&src);
@@ -1025,6 +1031,57 @@ static void ft__prior_place(const ft_shape_model *m, const ft__box_prior *pr,
         *ocy = cy;
         *or_ = r;
     }
+}
+
+/* out = shape s (68 points) scaled by f about its mean point */
+static void ft__scale_about_mean(const double *s, double f, double *out)
+{
+    double mx = 0, my = 0;
+    int i;
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        mx += s[2 * i] / FT__SM_NPTS;
+        my += s[2 * i + 1] / FT__SM_NPTS;
+    }
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        out[2 * i] = mx + f * (s[2 * i] - mx);
+        out[2 * i + 1] = my + f * (s[2 * i + 1] - my);
+    }
+}
+
+/* Fit from a box's placements (init, and init2 or NULL), then check the
+ * result: a final match cost above FT__FIT_RETRY (2% of the good fits on
+ * 300-W val and on 300 held-out training faces end there, a third of the
+ * failures do) re-runs the whole fit from init2 alone and from init
+ * scaled by 0.8 and 1.25 (beyond the global search's scales), and keeps
+ * the fit that matches best. */
+static ft_status ft__fit_checked(const ft_shape_model *m, const ft_image *img,
+                                 const double *init, const double *init2,
+                                 double angle, const ft_fit_opts *o,
+                                 ft_landmarks *out)
+{
+    static const double rescale[] = {0.8, 1.25};
+    double c, cr, re[FT__SM_DIM];
+    ft_landmarks alt;
+    size_t k;
+    ft_status st = ft__fit_core(m, img, init, init2, angle, m->n_levels - 1, 1, o,
+                                out, &c);
+    if (st == FT_OK && c > FT__FIT_RETRY && init2) {
+        st = ft__fit_core(m, img, init2, NULL, angle, m->n_levels - 1, 1, o, &alt, &cr);
+        if (st == FT_OK && cr < c) {
+            c = cr;
+            *out = alt;
+        }
+    }
+    for (k = 0; k < sizeof rescale / sizeof rescale[0] && st == FT_OK &&
+                c > FT__FIT_RETRY; k++) {
+        ft__scale_about_mean(init, rescale[k], re);
+        st = ft__fit_core(m, img, re, NULL, angle, m->n_levels - 1, 1, o, &alt, &cr);
+        if (st == FT_OK && cr < c) {
+            c = cr;
+            *out = alt;
+        }
+    }
+    return st;
 }
 
 ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
@@ -1096,8 +1153,7 @@ ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
             }
         }
     }
-    return ft__fit_core(m, img, init, has2 ? init2 : NULL, angle, m->n_levels - 1, 1,
-                        &o, out);
+    return ft__fit_checked(m, img, init, has2 ? init2 : NULL, angle, &o, out);
 }
 
 ft_status ft_shape_fit_from(const ft_shape_model *m, const ft_image *img,
@@ -1128,5 +1184,5 @@ ft_status ft_shape_fit_from(const ft_shape_model *m, const ft_image *img,
     t = ft__sim_fit(src, init, NULL, FT__SM_NPTS);
     /* a good start needs no coarse search: begin one level above the finest */
     return ft__fit_core(m, img, init, NULL, atan2(t.b, t.a),
-                        m->n_levels > 1 ? 1 : 0, 0, &o, out);
+                        m->n_levels > 1 ? 1 : 0, 0, &o, out, NULL);
 }
