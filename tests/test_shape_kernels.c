@@ -149,14 +149,20 @@ static void test_derive_and_descriptor(void **state)
                                      (int)q);
                     }
             /* descriptors on the same (portable) level, inside and at the
-             * borders, where the cells clamp */
-            for (k = 0; k < 40; k++) {
+             * borders, where the cells clamp; with the model's 3 x 3 cells
+             * and with the 1, 2 and 4 the SIMD kernel also unrolls for (the
+             * level's cell histograms do not depend on the cell count) */
+            for (k = 0; k < 4 * 40; k++) {
                 float da[FT__SM_MAX_DESC], db[FT__SM_MAX_DESC];
-                int u = k < 4 ? (k & 1 ? w - 1 : 0) : (k * 7919) % w;
-                int v = k < 4 ? (k & 2 ? h - 1 : 0) : (k * 104729) % h;
-                int d = g_m->patch_cells * g_m->patch_cells * g_m->patch_bins, j;
-                ft__desc2d(g_m, &b.L, u, v, da);
-                ft__desc2d_portable(g_m, &b.L, u, v, db);
+                ft_shape_model mc = *g_m;
+                int u = k % 40 < 4 ? (k & 1 ? w - 1 : 0) : (k * 7919) % w;
+                int v = k % 40 < 4 ? (k & 2 ? h - 1 : 0) : (k * 104729) % h;
+                int d, j;
+                static const int cells[4] = {0, 1, 2, 4};
+                mc.patch_cells = k < 40 ? g_m->patch_cells : cells[k / 40];
+                d = mc.patch_cells * mc.patch_cells * mc.patch_bins;
+                ft__desc2d(&mc, &b.L, u, v, da);
+                ft__desc2d_portable(&mc, &b.L, u, v, db);
                 for (j = 0; j < d; j++)
                     assert_close(da[j], db[j], 1e-5f, "descriptor value", k * d + j);
             }

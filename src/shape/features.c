@@ -919,26 +919,31 @@ static inline float ft__dot8(const float *a, const float *b, int n)
 #endif
 
 #ifdef FT__AVX2
-/* 2D profile distance, d a multiple of 8 and at most FT__SM_MAX_DESC:
- * the projections on the eigenvectors four at a time, reduced together */
-__attribute__((target("avx2,fma"))) static float
-ft__dist2d_avx2(const ft__profile *p, const float *g)
+/* 2D profile distance, d = 8 n8 at most FT__SM_MAX_DESC and rank
+ * eigenvectors: the projections on the eigenvectors four at a time,
+ * reduced together. Inlined with constant n8 and rank: the loops unroll
+ * and e stays in registers (2.6x fewer instructions than the loops). */
+__attribute__((target("avx2,fma"), always_inline)) static inline float
+ft__dist2d_avx2_body(const ft__profile *p, const float *g, int n8, int rank)
 {
     __m256 e[FT__SM_MAX_DESC / 8], acc = _mm256_setzero_ps();
     __m128 rr = _mm_setzero_ps(), pp = _mm_setzero_ps();
-    int n8 = p->dim / 8, i, j;
-    size_t d = (size_t)p->dim;
+    int i, j;
+    size_t d = (size_t)n8 * 8;
     float r = 0, proj = 0, ee;
+#pragma GCC unroll 32
     for (j = 0; j < n8; j++) {
         e[j] = _mm256_sub_ps(_mm256_loadu_ps(g + 8 * j),
                              _mm256_loadu_ps(p->mean + 8 * j));
         acc = _mm256_fmadd_ps(e[j], e[j], acc);
     }
     ee = ft__hsum8(acc);
-    for (i = 0; i + 4 <= p->rank; i += 4) {
+#pragma GCC unroll 8
+    for (i = 0; i + 4 <= rank; i += 4) {
         const float *v = p->evec + (size_t)i * d;
         __m256 a0 = _mm256_setzero_ps(), a1 = a0, a2 = a0, a3 = a0, s01, s23;
         __m128 c;
+#pragma GCC unroll 32
         for (j = 0; j < n8; j++) {
             a0 = _mm256_fmadd_ps(_mm256_loadu_ps(v + 8 * j), e[j], a0);
             a1 = _mm256_fmadd_ps(_mm256_loadu_ps(v + d + 8 * j), e[j], a1);
@@ -955,7 +960,7 @@ ft__dist2d_avx2(const ft__profile *p, const float *g)
         pp = _mm_add_ps(pp, c);
         rr = _mm_fmadd_ps(c, _mm_loadu_ps(p->ieval + i), rr);
     }
-    for (; i < p->rank; i++) {
+    for (; i < rank; i++) {
         const float *v = p->evec + (size_t)i * d;
         float c;
         acc = _mm256_setzero_ps();
@@ -974,19 +979,35 @@ ft__dist2d_avx2(const ft__profile *p, const float *g)
         ee = 0;
     return r + ee * p->iresid;
 }
+
+/* the shipped model's profiles: 3 x 3 cells of 8 bins, 12 eigenvectors
+ * (other geometries run the portable code) */
+__attribute__((target("avx2,fma"))) static float
+ft__dist2d72r12_avx2(const ft__profile *p, const float *g)
+{
+    return ft__dist2d_avx2_body(p, g, 9, 12);
+}
+
+static int ft__dist2d72r12_ok(const ft__profile *p)
+{
+    return p->kind != FT__PROF_1D && p->dim == 72 && p->rank == 12;
+}
 #endif
 
 #ifdef FT__AVX2
-/* ft__desc2d for 8 bins and at most 16 cells: the cells' histograms are
- * gathered into registers and normalised there */
-__attribute__((target("avx2,fma"))) static void
-ft__desc2d8_avx2(const ft__level *L, int nc, int cp, int u, int v, float *out)
+/* ft__desc2d for 8 bins and nc x nc cells, nc at most 4: the cells'
+ * histograms are gathered into registers and normalised there. Inlined
+ * with constant nc (below): the loops unroll. */
+__attribute__((target("avx2,fma"), always_inline)) static inline void
+ft__desc2d8_avx2_body(const ft__level *L, int nc, int cp, int u, int v, float *out)
 {
     __m256 c[16], acc = _mm256_setzero_ps(), sv, cv = _mm256_set1_ps(0.2f);
     int half = nc * cp / 2, n = nc * nc, cy, cx, j;
     float s;
+#pragma GCC unroll 4
     for (cy = 0; cy < nc; cy++) {
         int y = ft__clampi(v - half + cy * cp, L->ry0, L->ry1);
+#pragma GCC unroll 4
         for (cx = 0; cx < nc; cx++) {
             int x = ft__clampi(u - half + cx * cp, L->rx0, L->rx1);
             __m256 h = _mm256_loadu_ps(L->cells + ((size_t)y * L->w + x) * 8);
@@ -997,13 +1018,26 @@ ft__desc2d8_avx2(const ft__level *L, int nc, int cp, int u, int v, float *out)
     s = 1.0f / (sqrtf(ft__hsum8(acc)) + 1e-3f * (float)(n * 8));
     sv = _mm256_set1_ps(s);
     acc = _mm256_setzero_ps();
+#pragma GCC unroll 16
     for (j = 0; j < n; j++) {
         c[j] = _mm256_min_ps(_mm256_mul_ps(c[j], sv), cv);
         acc = _mm256_fmadd_ps(c[j], c[j], acc);
     }
     sv = _mm256_set1_ps(1.0f / (sqrtf(ft__hsum8(acc)) + 1e-6f));
+#pragma GCC unroll 16
     for (j = 0; j < n; j++)
         _mm256_storeu_ps(out + 8 * j, _mm256_mul_ps(c[j], sv));
+}
+
+__attribute__((target("avx2,fma"))) static void
+ft__desc2d8_avx2(const ft__level *L, int nc, int cp, int u, int v, float *out)
+{
+    switch (nc) {
+    case 1: ft__desc2d8_avx2_body(L, 1, cp, u, v, out); break;
+    case 2: ft__desc2d8_avx2_body(L, 2, cp, u, v, out); break;
+    case 3: ft__desc2d8_avx2_body(L, 3, cp, u, v, out); break;
+    default: ft__desc2d8_avx2_body(L, 4, cp, u, v, out); break;
+    }
 }
 #endif
 
@@ -1011,7 +1045,8 @@ ft__desc2d8_avx2(const ft__level *L, int nc, int cp, int u, int v, float *out)
 /* the AVX2 descriptor fits this model and runs here */
 static int ft__desc2d_avx2_ok(const ft_shape_model *m)
 {
-    return m->patch_bins == 8 && m->patch_cells * m->patch_cells <= 16 && ft__have_avx2();
+    return m->patch_bins == 8 && m->patch_cells >= 1 && m->patch_cells <= 4 &&
+           ft__have_avx2();
 }
 
 static void ft__desc2d_pick_avx2(const ft_shape_model *m, const ft__level *L,
@@ -1077,9 +1112,8 @@ void ft__desc2d_portable(const ft_shape_model *m, const ft__level *L, int u,
 float ft__prof_dist(const ft__profile *p, const float *g)
 {
 #ifdef FT__AVX2
-    if (p->kind != FT__PROF_1D && (p->dim & 7) == 0 && p->dim <= FT__SM_MAX_DESC &&
-        ft__have_avx2())
-        return ft__dist2d_avx2(p, g);
+    if (ft__dist2d72r12_ok(p) && ft__have_avx2())
+        return ft__dist2d72r12_avx2(p, g);
 #endif
     return ft__prof_dist_portable(p, g);
 }
@@ -1141,7 +1175,9 @@ void ft__pick_kernels2d(const ft_shape_model *m, ft__dist_fn *dist,
 #ifdef FT__AVX2
     if (ft__desc2d_avx2_ok(m)) {
         *desc = ft__desc2d_pick_avx2;
-        *dist = ft__dist2d_avx2;   /* 2D profiles: dim = cells^2 * 8 */
+        /* every 2D profile: dim = cells^2 * 8, rank patch_rank */
+        if (m->patch_cells == 3 && m->patch_rank == 12)
+            *dist = ft__dist2d72r12_avx2;
     }
 #endif
 }
