@@ -36,6 +36,17 @@
 #define FT__FIT_RETRY 1.1        /* final match cost that tries other starts */
 #define FT__FIT_CONVERGED 0.1    /* mean move (level px) that ends a level */
 
+/* memset byte for "cost not computed yet": every float of 0x80808080 is
+ * -1.2e-38, below any cost (costs are >= 0) */
+#define FT__UNKNOWN 0x80
+
+/* lround without the libm call: nearest, halves away from zero (|x| is
+ * far below INT_MAX here) */
+static inline int ft__iround(double x)
+{
+    return x >= 0 ? (int)(x + 0.5) : -(int)(0.5 - x);
+}
+
 #if defined(__GNUC__) || defined(__clang__)
 typedef double ft__v2d __attribute__((vector_size(16)));
 #endif
@@ -403,14 +414,14 @@ static void ft__eval_begin(ft__eval *E, const ft_shape_model *m,
     E->r = r;
     E->side = 2 * r + 1;
     if (r > 0) {
-        size_t n = (size_t)FT__SM_NPTS * (size_t)E->side * (size_t)E->side, k;
+        size_t n = (size_t)FT__SM_NPTS * (size_t)E->side * (size_t)E->side;
         E->cost = ft__alloc_array(n, sizeof(float));
-        for (k = 0; E->cost && k < n; k++)
-            E->cost[k] = -1;
+        if (E->cost)
+            memset(E->cost, FT__UNKNOWN, n * sizeof *E->cost);
     }
     for (i = 0; i < FT__SM_NPTS; i++) {
-        E->cu[i] = (int)lround(ft__to_level(X[2 * i], l));
-        E->cv[i] = (int)lround(ft__to_level(X[2 * i + 1], l));
+        E->cu[i] = ft__iround(ft__to_level(X[2 * i], l));
+        E->cv[i] = ft__iround(ft__to_level(X[2 * i + 1], l));
     }
 }
 
@@ -507,13 +518,11 @@ static void ft__suggest(ft__eval *E, const double *X, double *Y, double *q)
              * sub-pixel parabolas; every cost is computed at most once */
             enum { S = 2 * FT__FIT_SEARCH_2D + 3 };
             float dist[S][S];
-            int u0 = (int)lround(ls[2 * i]), v0 = (int)lround(ls[2 * i + 1]);
+            int u0 = ft__iround(ls[2 * i]), v0 = ft__iround(ls[2 * i + 1]);
             int du, dv, bu = 0, bv = 0, c = S / 2, pass;
             double fu, fv;
             float bd;
-            for (dv = 0; dv < S; dv++)
-                for (du = 0; du < S; du++)
-                    dist[dv][du] = -1;
+            memset(dist, FT__UNKNOWN, sizeof dist);
 #define FT__COST(DU, DV)                                                      \
     (dist[(DV) + c][(DU) + c] >= 0                                            \
          ? dist[(DV) + c][(DU) + c]                                           \
@@ -617,17 +626,16 @@ static double ft__global_search(ft__eval *E, const ft__fitter *F, double *X,
         npts++;
         x = ft__to_level(X[2 * i], l);
         y = ft__to_level(X[2 * i + 1], l);
-        u0[i] = (int)lround(x);
-        v0[i] = (int)lround(y);
-        for (k = 0; k < N * N; k++)
-            cost[(size_t)i * N * N + k] = -1;
+        u0[i] = ft__iround(x);
+        v0[i] = ft__iround(y);
+        memset(cost + (size_t)i * N * N, FT__UNKNOWN, (size_t)N * N * sizeof *cost);
         /* where scaling moves the point, to the pixel and to the coarse
          * grid */
         for (si = 0; si < NS; si++) {
-            du[si][i] = ft__clampi((int)lround(cx + scales[si] * (x - cx) - u0[i]), -D, D);
-            dv[si][i] = ft__clampi((int)lround(cy + scales[si] * (y - cy) - v0[i]), -D, D);
-            eu[si][i] = 2 * (int)lround(du[si][i] * 0.5);
-            ev[si][i] = 2 * (int)lround(dv[si][i] * 0.5);
+            du[si][i] = ft__clampi(ft__iround(cx + scales[si] * (x - cx) - u0[i]), -D, D);
+            dv[si][i] = ft__clampi(ft__iround(cy + scales[si] * (y - cy) - v0[i]), -D, D);
+            eu[si][i] = 2 * ft__iround(du[si][i] * 0.5);
+            ev[si][i] = 2 * ft__iround(dv[si][i] * 0.5);
         }
         /* the costs of the coarse candidates; their mean normalises */
         for (si = s_lo; si <= s_hi; si++)
@@ -761,7 +769,10 @@ static ft_status ft__level_iterate(ft__fitter *F, ft__eval *E, double ridge,
         }
         ft__fit_shape(F, Y, Xn);
         for (i = 0; i < FT__SM_NPTS; i++)
-            move += hypot(Xn[2 * i] - X[2 * i], Xn[2 * i + 1] - X[2 * i + 1]);
+        {
+            double dx = Xn[2 * i] - X[2 * i], dy = Xn[2 * i + 1] - X[2 * i + 1];
+            move += sqrt(dx * dx + dy * dy);
+        }
         memcpy(X, Xn, sizeof Xn);
         if (move / FT__SM_NPTS < FT__FIT_CONVERGED * (1 << l))
             break;
