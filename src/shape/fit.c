@@ -32,7 +32,7 @@
 #define FT__FIT_CACHE_R_COARSE 12 /* cost window radius, coarsest level */
 #define FT__FIT_CACHE_R 6        /* ... finer levels */
 #define FT__FIT_ROI_DRIFT 12     /* level-0 cells this far past the points */
-#define FT__FIT_REFACTOR 0.1     /* weight change that refactors P^T W P */
+#define FT__FIT_REFACTOR 0.05    /* a weight change that updates P^T W P */
 #define FT__FIT_RETRY 1.1        /* final match cost that tries other starts */
 #define FT__FIT_CONVERGED 0.1    /* mean move (level px) that ends a level */
 
@@ -69,9 +69,10 @@ typedef struct ft__fitter {
     int k;                      /* modes */
     double w0[FT__SM_NPTS];     /* component weights, mean 1 */
     double w[FT__SM_NPTS];      /* point weights in use */
-    double wf[FT__SM_NPTS];     /* ... when chol was factored, with ridge: */
+    double wf[FT__SM_NPTS];     /* ... in gram, and factored with ridge: */
     double wf_ridge;
-    double *chol;               /* k x k Cholesky factor of P^T W P + R */
+    double *gram;               /* k x k P^T W P for wf, upper, row-major */
+    double *chol;               /* k x k Cholesky factor of gram + R */
     double *pt;                 /* FT__SM_DIM x k: the modes, point-major */
     double *pd;                 /* k x FT__SM_DIM: the modes in double */
     double *ws;                 /* FT__SM_DIM x k scratch */
@@ -83,7 +84,8 @@ typedef struct ft__fitter {
 } ft__fitter;
 
 /* A += sum over the rows r of P (point-major copy pt) of w_{r/2} times the
- * row's outer product, upper triangle (row-major); rows of k doubles. */
+ * row's outer product, upper triangle (row-major); rows of k doubles.
+ * Points of weight 0 are skipped. */
 static void ft__gram_portable(const double *pt, const double *w, int k,
                               double *A)
 {
@@ -91,6 +93,8 @@ static void ft__gram_portable(const double *pt, const double *w, int k,
     for (r = 0; r < FT__SM_DIM; r++) {
         const double *row = pt + (size_t)r * k;
         double wr = w[r / 2];
+        if (wr == 0)
+            continue; /* the updates leave most points out */
         for (i = 0; i < k; i++) {
             double a = wr * row[i];
             double *Ai = A + (size_t)i * k;
@@ -147,28 +151,57 @@ ft__gram_avx2(const double *pt, const double *w, int k, double *A, double *ws)
 }
 #endif
 
-/* (Re)build the Cholesky factor of P^T W P + ridge * Lambda^-1. The sum
- * runs over the rows of P, each adding w_p times its outer product:
- * independent accumulators, which vectorise. Row-major upper is
- * column-major lower for LAPACK. */
-static ft_status ft__fitter_ridge(ft__fitter *F, double ridge)
+/* The Cholesky factor of P^T W P + ridge * Lambda^-1 from gram.
+ * Row-major upper is column-major lower for LAPACK. */
+static ft_status ft__fitter_factor(ft__fitter *F, double ridge)
 {
     const ft_shape_model *m = F->m;
     int k = F->k, i;
-    double *A = F->chol;
+    memcpy(F->chol, F->gram, (size_t)k * k * sizeof *F->chol);
+    for (i = 0; i < k; i++)
+        F->chol[i * k + i] += ridge / m->evals[i];
+    if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', k, F->chol, k) != 0)
+        return FT_ERR_INTERNAL;
+    F->wf_ridge = ridge;
+    return FT_OK;
+}
+
+/* P^T W P for the weights w (then in wf) from scratch: the sum over the
+ * rows of P, each adding w_p times its outer product. */
+static void ft__fitter_gram(ft__fitter *F)
+{
+    int k = F->k, i;
     for (i = 0; i < k * k; i++)
-        A[i] = 0;
+        F->gram[i] = 0;
 #ifdef FT__AVX2
     if (k % 4 == 0 && F->avx2)
-        ft__gram_avx2(F->pt, F->w, k, A, F->ws);
+        ft__gram_avx2(F->pt, F->w, k, F->gram, F->ws);
     else
 #endif
-        ft__gram_portable(F->pt, F->w, k, A);
-    for (i = 0; i < k; i++)
-        A[i * k + i] += ridge / m->evals[i];
-    if (LAPACKE_dpotrf_work(LAPACK_COL_MAJOR, 'L', k, A, k) != 0)
-        return FT_ERR_INTERNAL;
-    return FT_OK;
+        ft__gram_portable(F->pt, F->w, k, F->gram);
+    memcpy(F->wf, F->w, sizeof F->wf);
+}
+
+/* New weights w: the points whose weight moved by more than
+ * FT__FIT_REFACTOR of itself since gram took them update gram by the
+ * change (two rank-1 terms each) and refactor; the others keep their
+ * weight in gram. On return w = wf, the weights the factor holds. */
+static ft_status ft__fitter_reweight(ft__fitter *F, double ridge)
+{
+    double d[FT__SM_NPTS];
+    int i, n = 0;
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        d[i] = 0;
+        if (fabs(F->w[i] - F->wf[i]) > FT__FIT_REFACTOR * F->wf[i]) {
+            d[i] = F->w[i] - F->wf[i];
+            F->wf[i] = F->w[i];
+            n++;
+        }
+    }
+    memcpy(F->w, F->wf, sizeof F->w);
+    if (n > 0)
+        ft__gram_portable(F->pt, d, F->k, F->gram);
+    return n > 0 || F->wf_ridge != ridge ? ft__fitter_factor(F, ridge) : FT_OK;
 }
 
 /* x += a p and the dot product a . b over the FT__SM_DIM (even) shape
@@ -270,11 +303,12 @@ static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
         F->w[p] *= FT__SM_NPTS / wsum;
         F->w0[p] = F->w[p];
     }
-    F->chol = ft__calloc((size_t)k * k + 2 * (size_t)k + 3 * (size_t)FT__SM_DIM * k,
+    F->chol = ft__calloc(2 * (size_t)k * k + 2 * (size_t)k + 3 * (size_t)FT__SM_DIM * k,
                          sizeof(double));
     if (!F->chol)
         return FT_ERR_NOMEM;
-    F->b = F->chol + (size_t)k * k;
+    F->gram = F->chol + (size_t)k * k;
+    F->b = F->gram + (size_t)k * k;
     F->rhs = F->b + k;
     F->pt = F->rhs + k;
     F->pd = F->pt + (size_t)FT__SM_DIM * k;
@@ -296,9 +330,8 @@ static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
             F->pd[(size_t)q * FT__SM_DIM + p] = m->modes[(size_t)q * FT__SM_DIM + p];
         }
     }
-    st = ft__fitter_ridge(F, FT__FIT_RIDGE);
-    memcpy(F->wf, F->w, sizeof F->wf);
-    F->wf_ridge = FT__FIT_RIDGE;
+    ft__fitter_gram(F);
+    st = ft__fitter_factor(F, FT__FIT_RIDGE);
     if (st != FT_OK) {
         ft__free(F->chol);
         F->chol = NULL;
@@ -750,23 +783,9 @@ static ft_status ft__level_iterate(ft__fitter *F, ft__eval *E, double ridge,
             wsum += F->w0[i];
         }
         c /= wsum;
-        {
-            /* refactor only when some weight moved by more than
-             * FT__FIT_REFACTOR of itself since the last factorisation;
-             * otherwise keep that factorisation's weights */
-            int again = F->wf_ridge != ridge;
-            for (i = 0; i < FT__SM_NPTS && !again; i++)
-                again = fabs(F->w[i] - F->wf[i]) > FT__FIT_REFACTOR * F->wf[i];
-            if (again) {
-                st = ft__fitter_ridge(F, ridge);
-                if (st != FT_OK)
-                    break;
-                memcpy(F->wf, F->w, sizeof F->wf);
-                F->wf_ridge = ridge;
-            } else {
-                memcpy(F->w, F->wf, sizeof F->wf);
-            }
-        }
+        st = ft__fitter_reweight(F, ridge);
+        if (st != FT_OK)
+            break;
         ft__fit_shape(F, Y, Xn);
         for (i = 0; i < FT__SM_NPTS; i++)
         {
