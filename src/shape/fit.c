@@ -303,8 +303,9 @@ static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
         F->w[p] *= FT__SM_NPTS / wsum;
         F->w0[p] = F->w[p];
     }
-    F->chol = ft__calloc(2 * (size_t)k * k + 2 * (size_t)k + 3 * (size_t)FT__SM_DIM * k,
-                         sizeof(double));
+    /* every array is written before it is read, but b (zero: the mean) */
+    F->chol = ft__alloc_array(2 * (size_t)k * k + 2 * (size_t)k + 3 * (size_t)FT__SM_DIM * k,
+                              sizeof(double));
     if (!F->chol)
         return FT_ERR_NOMEM;
     F->gram = F->chol + (size_t)k * k;
@@ -313,6 +314,7 @@ static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
     F->pt = F->rhs + k;
     F->pd = F->pt + (size_t)FT__SM_DIM * k;
     F->ws = F->pd + (size_t)FT__SM_DIM * k;
+    memset(F->b, 0, (size_t)k * sizeof *F->b);
     F->axpy = ft__axpy_dim;
     F->dot = ft__dot_dim;
     F->avx2 = 0;
