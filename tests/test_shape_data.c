@@ -99,6 +99,24 @@ static void test_val_faces(void **state)
     assert_true(fails <= n / 6);
 }
 
+/* Detect (with eyes) and fit the first, largest face; its box out. */
+static void fit_detected(const ft_detector *det, const ft_image *img, ft_landmarks *lm,
+                         ft_rect *box)
+{
+    ft_face *faces = NULL;
+    ft_detect_opts dop;
+    int n = 0;
+    ft_detect_opts_init(&dop);
+    dop.find_eyes = 1;
+    assert_int_equal(ft_detect(det, img, &dop, &faces, &n), FT_OK);
+    assert_true(n >= 1);
+    assert_int_equal(ft_shape_fit(g_m, img, &faces[0].box,
+                                  faces[0].has_eyes ? faces[0].eye : NULL, NULL, lm),
+                     FT_OK);
+    *box = faces[0].box;
+    ft_faces_free(faces);
+}
+
 /* A face turned far to the side (val lfpw_testset_image_0149): from the
  * facetoon detector's box the first fit settles on the head outline, 25%
  * too large (NME 0.58); its final match cost is far above that of any good
@@ -108,10 +126,8 @@ static void test_wrong_basin(void **state)
 {
     ft_image *img = NULL;
     ft_detector *det = NULL;
-    ft_face *faces = NULL;
-    ft_detect_opts dop;
     ft_landmarks gt, out;
-    int n = 0;
+    ft_rect box;
     double e;
     (void)state;
     if (ft_detector_load(NULL, &det, NULL, 0) != FT_OK)
@@ -119,17 +135,10 @@ static void test_wrong_basin(void **state)
     assert_int_equal(ft_landmarks_load(VAL "/lfpw_testset_image_0149.pts", 0, &gt, NULL),
                      FT_OK);
     assert_int_equal(ft_image_load(VAL "/lfpw_testset_image_0149.jpg", NULL, &img), FT_OK);
-    ft_detect_opts_init(&dop);
-    dop.find_eyes = 1;
-    assert_int_equal(ft_detect(det, img, &dop, &faces, &n), FT_OK);
-    assert_true(n >= 1);
-    assert_int_equal(ft_shape_fit(g_m, img, &faces[0].box,
-                                  faces[0].has_eyes ? faces[0].eye : NULL, NULL, &out),
-                     FT_OK);
+    fit_detected(det, img, &out, &box);
     e = nme(&out, &gt);
     printf("lfpw_testset_image_0149 from the detector box: NME %.3f\n", e);
     assert_true(e < 0.10);
-    ft_faces_free(faces);
     ft_detector_destroy(det);
     ft_image_destroy(img);
 }
@@ -138,10 +147,8 @@ static void test_astronaut(void **state)
 {
     ft_image *img = NULL;
     ft_detector *det = NULL;
-    ft_face *faces = NULL;
-    ft_detect_opts dop;
     ft_landmarks lm;
-    int n = 0;
+    ft_rect box;
     double io;
     (void)state;
     assert_int_equal(ft_image_load(FT_DATA_DIR "/astronaut.png", NULL, &img), FT_OK);
@@ -149,13 +156,7 @@ static void test_astronaut(void **state)
         ft_image_destroy(img);
         skip();
     }
-    ft_detect_opts_init(&dop);
-    dop.find_eyes = 1;
-    assert_int_equal(ft_detect(det, img, &dop, &faces, &n), FT_OK);
-    assert_true(n >= 1);
-    assert_int_equal(ft_shape_fit(g_m, img, &faces[0].box,
-                                  faces[0].has_eyes ? faces[0].eye : NULL, NULL, &lm),
-                     FT_OK);
+    fit_detected(det, img, &lm, &box);
     /* the face of the NASA portrait: eyes near y 100, mouth near 145,
      * between x 180 and 270 (measured by hand on the 512x512 photo) */
     io = hypot(lm.pt[36].x - lm.pt[45].x, lm.pt[36].y - lm.pt[45].y);
@@ -167,7 +168,7 @@ static void test_astronaut(void **state)
      * reduction, box-averaged first; the points scale with the photo */
     {
         ft_image *big = NULL;
-        ft_rect bb = faces[0].box;
+        ft_rect bb = box;
         ft_landmarks lb;
         double d = 0;
         int x, y, i;
@@ -183,14 +184,13 @@ static void test_astronaut(void **state)
         bb.w *= 5;
         bb.h *= 5;
         assert_int_equal(ft_shape_fit(g_m, big, &bb, NULL, NULL, &lb), FT_OK);
-        assert_int_equal(ft_shape_fit(g_m, img, &faces[0].box, NULL, NULL, &lm), FT_OK);
+        assert_int_equal(ft_shape_fit(g_m, img, &box, NULL, NULL, &lm), FT_OK);
         for (i = 0; i < FT_NLANDMARKS; i++)
             d += hypot((lb.pt[i].x - 2) / 5 - lm.pt[i].x, (lb.pt[i].y - 2) / 5 - lm.pt[i].y);
         printf("astronaut x5: mean distance to the 1x fit %.2f px (1x scale)\n", d / 68);
         assert_true(d / 68 < 0.05 * io);
         ft_image_destroy(big);
     }
-    ft_faces_free(faces);
     ft_detector_destroy(det);
     ft_image_destroy(img);
 }
