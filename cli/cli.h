@@ -33,6 +33,13 @@ int ft_cli_usage(const char *cmd, const char *fmt, ...)
 int ft_cli_parse_int(const char *s, long lo, long hi, long *out);
 int ft_cli_parse_float(const char *s, double lo, double hi, double *out);
 
+/* Make opts find faces of every size, for commands that list faces or
+ * pick one by index: unless the user gave a minimum size, an explicit one
+ * at the automatic search's lower bound (FT_DETECT_AUTO_MIN_FRAC2 x the
+ * shorter side); the automatic search would leave small faces out next to
+ * a large one. */
+void ft_cli_detect_every_size(ft_detect_opts *o, const ft_image *img);
+
 /* Quiet flag shared by the progress reporting of long commands. */
 typedef struct ft_cli_common {
     int quiet;

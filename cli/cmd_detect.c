@@ -88,6 +88,7 @@ int ft_cmd_detect(int argc, char **argv)
         ft_image_destroy(img);
         return ft_cli_fail(cmd, "%s", detail[0] ? detail : ft_strerror(st));
     }
+    ft_cli_detect_every_size(&o, img); /* list every face */
     st = ft_detect(det, img, &o, &faces, &nfaces);
     ft_detector_destroy(det);
     ft_image_destroy(img);

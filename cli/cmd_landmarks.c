@@ -266,6 +266,8 @@ int ft_cmd_landmarks(int argc, char **argv)
         }
         ft_detect_opts_init(&dop);
         dop.find_eyes = 1;
+        if (face_index > 0 || (face_index < 0 && outp && ft__ends_with(outp, ".json")))
+            ft_cli_detect_every_size(&dop, img); /* another face than the largest, or all */
         st = ft_detect(det, img, &dop, &faces, &nf);
         ft_detector_destroy(det);
         if (st != FT_OK) {

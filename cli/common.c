@@ -114,3 +114,13 @@ const char *ft_cli_sample_path(void)
             return candidates[i];
     return NULL;
 }
+
+void ft_cli_detect_every_size(ft_detect_opts *o, const ft_image *img)
+{
+    int side = img->width < img->height ? img->width : img->height;
+    if (o->min_size == 0) {
+        o->min_size = (int)lrintf(FT_DETECT_AUTO_MIN_FRAC2 * (float)side);
+        if (o->min_size < 1)
+            o->min_size = 1;
+    }
+}

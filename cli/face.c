@@ -53,6 +53,8 @@ int ft_cli_get_landmarks(const char *image_path, const ft_image *img,
     }
     ft_detect_opts_init(&dop);
     dop.find_eyes = 1;
+    if (face_index > 0)
+        ft_cli_detect_every_size(&dop, img); /* not the largest face */
     st = ft_detect(detector, img, &dop, &faces, &nf);
     if (st != FT_OK) {
         rc = ft_cli_fail_status(image_path, st);

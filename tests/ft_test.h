@@ -137,6 +137,31 @@ static inline size_t ft_test_png_header(uint8_t *out, uint32_t w, uint32_t h)
     return FT_TEST_PNG_HEADER_LEN;
 }
 
+/* A large face and a small one, 2.2x and 0.9x the sample portrait's head
+ * (its 200 x 200 region at x 130, y 40; nearest pixel), at (10, 40) and
+ * (650, 200) of a grey 900 x 520 RGB canvas; the small face's box centre
+ * is near (735, 284). astronaut must be RGB. */
+static inline ft_status ft_test_two_faces(const ft_image *astronaut, ft_image **out)
+{
+    static const double scale[2] = {2.2, 0.9};
+    static const int at[2][2] = {{10, 40}, {650, 200}};
+    ft_status st = ft_image_create(900, 520, 3, out);
+    int k, x, y;
+    if (st != FT_OK)
+        return st;
+    memset((*out)->data, 128, (size_t)(*out)->stride * (size_t)(*out)->height);
+    for (k = 0; k < 2; k++) {
+        int side = (int)(200 * scale[k]);
+        for (y = 0; y < side; y++)
+            for (x = 0; x < side; x++)
+                memcpy(ft_image_px(*out, at[k][0] + x, at[k][1] + y),
+                       ft_image_px((ft_image *)astronaut, 130 + (int)(x / scale[k]),
+                                   40 + (int)(y / scale[k])),
+                       3);
+    }
+    return FT_OK;
+}
+
 /* Make (and return) the per-test temporary folder. */
 static inline const char *ft_test_tmpdir(void)
 {

@@ -40,6 +40,30 @@ static void test_text_and_json(void **state)
     assert_true(ft_test_count_lines(out) >= 1);
 }
 
+/* A large and a small face: detect lists both, largest first (the
+ * library's automatic search alone would leave the small one out). */
+static void test_every_face(void **state)
+{
+    char out[4096], err[4096], args[1024], path[512];
+    ft_image *img = NULL, *two = NULL;
+    double x, y, w, h, sc;
+    (void)state;
+    assert_int_equal(ft_image_load(ASTRONAUT, NULL, &img), FT_OK);
+    assert_int_equal(ft_test_two_faces(img, &two), FT_OK);
+    snprintf(path, sizeof path, "%s/two_faces.png", ft_test_tmpdir());
+    assert_int_equal(ft_image_save_png(two, path), FT_OK);
+    ft_image_destroy(two);
+    ft_image_destroy(img);
+    snprintf(args, sizeof args, "'%s'", path);
+    assert_int_equal(run(args, out, sizeof out, err, sizeof err), 0);
+    assert_int_equal(ft_test_count_lines(out), 2);
+    assert_int_equal(sscanf(out, "%lf %lf %lf %lf %lf", &x, &y, &w, &h, &sc), 5);
+    assert_true(x + w / 2 < 450 && w > 120);
+    assert_int_equal(sscanf(strchr(out, '\n') + 1, "%lf %lf %lf %lf %lf", &x, &y, &w, &h, &sc),
+                     5);
+    assert_true(fabs(x + w / 2 - 735) < 20 && fabs(y + h / 2 - 284) < 25);
+}
+
 static void test_failures(void **state)
 {
     char out[4096], err[4096], args[1024], path[512];
@@ -82,6 +106,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_text_and_json),
+        cmocka_unit_test(test_every_face),
         cmocka_unit_test(test_failures),
     };
     FT_TEST_REQUIRE_PATH(FT_CLI);

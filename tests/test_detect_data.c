@@ -86,6 +86,51 @@ static void test_astronaut_default(void **state)
     ft_detector_destroy(d);
 }
 
+/* A large face and a small one (ft_test_two_faces). The automatic search reports the large one only
+ * (a portrait's background faces are left out); from an explicit min_size
+ * both come back, the small one although far fewer windows support it
+ * than rel_support x the large one's (it has FT_DETECT_KEEP_SUPPORT or
+ * more). */
+static void test_large_and_small_face(void **state)
+{
+    ft_detector *d = NULL;
+    ft_image *img = NULL, *canvas = NULL;
+    ft_detect_opts o;
+    ft_face *f = NULL;
+    int n = 0, big = -1, small = -1, i;
+    (void)state;
+    assert_int_equal(ft_detector_load(NULL, &d, NULL, 0), FT_OK);
+    assert_int_equal(ft_image_load(ASTRONAUT, NULL, &img), FT_OK);
+    assert_int_equal(img->channels, 3);
+    assert_int_equal(ft_test_two_faces(img, &canvas), FT_OK);
+    ft_detect_opts_init(&o);
+    assert_int_equal(ft_detect(d, canvas, &o, &f, &n), FT_OK);
+    assert_int_equal(n, 1);
+    assert_true(f[0].box.x < 450 && f[0].box.w > 120);
+    ft_faces_free(f);
+    f = NULL;
+    o.min_size = 24;
+    assert_int_equal(ft_detect(d, canvas, &o, &f, &n), FT_OK);
+    assert_int_equal(n, 2);
+    for (i = 0; i < n; i++) {
+        float cx = f[i].box.x + f[i].box.w / 2, cy = f[i].box.y + f[i].box.h / 2;
+        if (cx < 450)
+            big = i;
+        else if (fabsf(cx - 735) < 20 && fabsf(cy - 284) < 25 &&
+                 f[i].box.w > 45 && f[i].box.w < 90)
+            small = i;
+    }
+    assert_true(big >= 0 && small >= 0);
+    print_message("windows: large face %d, small face %d\n", f[big].neighbors,
+                  f[small].neighbors);
+    assert_true(f[small].neighbors < o.rel_support * f[big].neighbors);
+    assert_true(f[small].neighbors >= FT_DETECT_KEEP_SUPPORT);
+    ft_faces_free(f);
+    ft_image_destroy(canvas);
+    ft_image_destroy(img);
+    ft_detector_destroy(d);
+}
+
 /* The astronaut turned by 25 degrees (clockwise on screen): the plain scan
  * misses the tilted head, the rotated fallback finds it, at the rotated
  * face centre, with angle +20; without fallback nothing is reported on it. */
@@ -236,6 +281,7 @@ int main(void)
         cmocka_unit_test(test_astronaut_default),
         cmocka_unit_test(test_astronaut_each_cascade),
         cmocka_unit_test(test_astronaut_tilted),
+        cmocka_unit_test(test_large_and_small_face),
         cmocka_unit_test(test_mutated_cascades),
     };
     FT_TEST_REQUIRE_PATH(FT_DETECT_DEFAULT_CASCADE);

@@ -72,6 +72,34 @@ static void test_json_box_from_draw(void **state)
     assert_true(fabsf(lm2.pt[36].x - lm.pt[36].x) < 6);
 }
 
+/* The small face next to a large one (ft_test_two_faces): --face 1 fits
+ * it, and the JSON of all faces has both. */
+static void test_second_face(void **state)
+{
+    char path[512], json[512];
+    ft_image *img = NULL, *two = NULL;
+    ft_landmarks lm;
+    ft_rect box;
+    (void)state;
+    assert_int_equal(ft_image_load(PHOTO, NULL, &img), FT_OK);
+    assert_int_equal(ft_test_two_faces(img, &two), FT_OK);
+    snprintf(path, sizeof path, "%s/two_faces.png", ft_test_tmpdir());
+    snprintf(json, sizeof json, "%s/two_faces.json", ft_test_tmpdir());
+    assert_int_equal(ft_image_save_png(two, path), FT_OK);
+    ft_image_destroy(two);
+    ft_image_destroy(img);
+    assert_int_equal(run("'%s' landmarks '%s' --face 1", FT_CLI, path), 0);
+    assert_int_equal(ft_landmarks_parse(g_out, strlen(g_out), 0, &lm, NULL), FT_OK);
+    /* the small head: nose tip near (735, 279), outer eye corners 25+ px apart */
+    assert_true(fabsf(lm.pt[30].x - 735) < 12 && fabsf(lm.pt[30].y - 279) < 12);
+    assert_true(hypotf(lm.pt[45].x - lm.pt[36].x, lm.pt[45].y - lm.pt[36].y) > 25);
+    assert_int_equal(run("'%s' landmarks '%s' -o '%s'", FT_CLI, path, json), 0);
+    assert_int_equal(ft_landmarks_load(json, 1, &lm, &box), FT_OK);
+    assert_true(box.x > 600);
+    assert_int_equal(run("'%s' landmarks '%s' --face 2", FT_CLI, path), 1);
+    assert_non_null(strstr(g_out, "only 2 faces found"));
+}
+
 static void test_errors(void **state)
 {
     char bad[512];
@@ -111,6 +139,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_stdout_pts),
         cmocka_unit_test(test_json_box_from_draw),
+        cmocka_unit_test(test_second_face),
         cmocka_unit_test(test_errors),
     };
     FT_TEST_REQUIRE_PATH(PHOTO);

@@ -55,6 +55,7 @@ typedef struct ft_detector ft_detector;
 #define FT_DETECT_AUTO_MIN_FRAC 0.3f   /* automatic search: large faces... */
 #define FT_DETECT_AUTO_MIN_FRAC2 0.08f /* ...then, if none, down to this */
 #define FT_DETECT_DEFAULT_REL_SUPPORT 0.3f
+#define FT_DETECT_KEEP_SUPPORT 12 /* groups this large pass rel_support */
 #define FT_DETECT_FALLBACK_ANGLE 20
 #define FT_DETECT_FALLBACK_PAD 0.2f  /* border added, x min(width, height) */
 
@@ -99,7 +100,11 @@ typedef struct ft_detect_opts {
     int fallback;
     /* Drop faces supported by fewer than rel_support x the windows of the
      * best-supported face (default FT_DETECT_DEFAULT_REL_SUPPORT; 0 keeps
-     * every group, as OpenCV does). */
+     * every group, as OpenCV does), unless at least
+     * FT_DETECT_KEEP_SUPPORT windows support them: a small face next to a
+     * large one has far fewer windows than it (26 against 103 in
+     * tests/test_detect_data.c), while the groups the filter removed on
+     * 824 faces300w photos had 2 or 3. */
     float rel_support;
     int reserved[4];
 } ft_detect_opts;

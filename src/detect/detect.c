@@ -364,7 +364,8 @@ static ft_status ft__pass1(const ft_detector *d, const ft__cascade *fc,
         const ft__irect *r = &raw.v[i];
         ft_face f;
         ft_point c;
-        if (o->rel_support > 0 && (float)wts[i] < o->rel_support * (float)best)
+        if (o->rel_support > 0 && (float)wts[i] < o->rel_support * (float)best &&
+            wts[i] < FT_DETECT_KEEP_SUPPORT)
             continue;
         memset(&f, 0, sizeof f);
         c = ft__xf_point(t, r->x + (r->w - 1) * 0.5, r->y + (r->h - 1) * 0.5);
