@@ -33,6 +33,16 @@ int ft_cli_usage(const char *cmd, const char *fmt, ...)
 int ft_cli_parse_int(const char *s, long lo, long hi, long *out);
 int ft_cli_parse_float(const char *s, double lo, double hi, double *out);
 
+/* The one IMAGE operand after the options (argv[optind]): FT_EXIT_OK and
+ * *path, or the usage error for none or several. */
+int ft_cli_one_image(const char *cmd, int argc, char **argv, int optind_,
+                     const char **path);
+/* --face N: FT_EXIT_OK and *index, or the usage error. */
+int ft_cli_parse_face(const char *cmd, const char *arg, int *index);
+/* The usage error for getopt's '?' or ':' (an unknown short option, or
+ * one without its value, in optopt; else the argument at optind - 1). */
+int ft_cli_bad_option(const char *cmd, char **argv, int optind_, int optopt_);
+
 /* Make opts find faces of every size, for commands that list faces or
  * pick one by index: unless the user gave a minimum size, an explicit one
  * at the automatic search's lower bound (FT_DETECT_AUTO_MIN_FRAC2 x the

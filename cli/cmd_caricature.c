@@ -61,7 +61,6 @@ int ft_cmd_caricature(int argc, char **argv)
     const char *cmd = argv[0], *outp = NULL, *points = NULL, *model = NULL,
                *points_out = NULL, *path;
     int opt, face_index = 0, rc = FT_EXIT_FAIL, jpeg;
-    long v;
     ft_cli_style sty;
     ft_image *img = NULL, *warped = NULL, *styled = NULL;
     ft_shape_model *m = NULL;
@@ -84,25 +83,18 @@ int ft_cmd_caricature(int argc, char **argv)
         case 'o': outp = optarg; break;
         case 'p': points = optarg; break;
         case 'f':
-            if (!ft_cli_parse_int(optarg, 0, 100000, &v))
-                return ft_cli_usage(cmd, "--face must be an index >= 0, not '%s'", optarg);
-            face_index = (int)v;
+            if (ft_cli_parse_face(cmd, optarg, &face_index) != FT_EXIT_OK)
+                return FT_EXIT_USAGE;
             break;
         case 'm': model = optarg; break;
         case 'P': points_out = optarg; break;
         case 'h': ft__car_help(); return FT_EXIT_OK;
         default:
-            if (optopt)
-                return ft_cli_usage(cmd, "option '-%c' is unknown or lacks its value",
-                                    optopt);
-            return ft_cli_usage(cmd, "unknown option or missing value: '%s'",
-                                argv[optind - 1]);
+            return ft_cli_bad_option(cmd, argv, optind, optopt);
         }
     }
-    if (optind >= argc)
-        return ft_cli_usage(cmd, "missing IMAGE");
-    if (argc - optind > 1)
-        return ft_cli_usage(cmd, "one IMAGE expected, got %d arguments", argc - optind);
+    if (ft_cli_one_image(cmd, argc, argv, optind, &path) != FT_EXIT_OK)
+        return FT_EXIT_USAGE;
     if (!outp)
         return ft_cli_usage(cmd, "missing -o OUT.png");
     jpeg = ft__ends_with(outp, ".jpg") || ft__ends_with(outp, ".jpeg");
@@ -111,7 +103,6 @@ int ft_cmd_caricature(int argc, char **argv)
     if (points_out && !ft__ends_with(points_out, ".pts"))
         return ft_cli_usage(cmd, "--points-out must name a .pts file, not '%s'",
                             points_out);
-    path = argv[optind];
 
     st = ft_image_load(path, NULL, &img);
     if (st != FT_OK)

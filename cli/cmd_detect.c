@@ -73,12 +73,8 @@ int ft_cmd_detect(int argc, char **argv)
         }
         }
     }
-    if (optind >= argc)
-        return ft_cli_usage(cmd, "missing IMAGE");
-    if (argc - optind > 1)
-        return ft_cli_usage(cmd, "one IMAGE expected, got %d arguments",
-                            argc - optind);
-    path = argv[optind];
+    if (ft_cli_one_image(cmd, argc, argv, optind, &path) != FT_EXIT_OK)
+        return FT_EXIT_USAGE;
 
     st = ft_image_load(path, NULL, &img);
     if (st != FT_OK)

@@ -151,7 +151,6 @@ int ft_cmd_landmarks(int argc, char **argv)
     const char *cmd = argv[0], *outp = NULL, *draw = NULL, *model = NULL,
                *from = NULL, *path;
     int opt, have_box = 0, face_index = -1, nout = 0, i, rc = FT_EXIT_FAIL;
-    long v;
     ft_rect box = {0, 0, 0, 0};
     ft_fit_opts fo;
     ft_image *img = NULL;
@@ -177,31 +176,23 @@ int ft_cmd_landmarks(int argc, char **argv)
             break;
         case 'F': from = optarg; break;
         case 'f':
-            if (!ft_cli_parse_int(optarg, 0, 100000, &v))
-                return ft_cli_usage(cmd, "--face must be an index >= 0, not '%s'", optarg);
-            face_index = (int)v;
+            if (ft_cli_parse_face(cmd, optarg, &face_index) != FT_EXIT_OK)
+                return FT_EXIT_USAGE;
             break;
         case 'd': draw = optarg; break;
         case 'm': model = optarg; break;
         case 'W': fo.use_weights = 0; break;
         case 'h': ft__lm_help(); return FT_EXIT_OK;
         default:
-            if (optopt)
-                return ft_cli_usage(cmd, "option '-%c' is unknown or lacks its value",
-                                    optopt);
-            return ft_cli_usage(cmd, "unknown option or missing value: '%s'",
-                                argv[optind - 1]);
+            return ft_cli_bad_option(cmd, argv, optind, optopt);
         }
     }
-    if (optind >= argc)
-        return ft_cli_usage(cmd, "missing IMAGE");
-    if (argc - optind > 1)
-        return ft_cli_usage(cmd, "one IMAGE expected, got %d arguments", argc - optind);
+    if (ft_cli_one_image(cmd, argc, argv, optind, &path) != FT_EXIT_OK)
+        return FT_EXIT_USAGE;
     if (have_box && from)
         return ft_cli_usage(cmd, "--box and --from exclude each other");
     if (outp && !ft__ends_with(outp, ".pts") && !ft__ends_with(outp, ".json"))
         return ft_cli_usage(cmd, "-o must name a .pts or .json file, not '%s'", outp);
-    path = argv[optind];
 
     st = ft_image_load(path, NULL, &img);
     if (st != FT_OK)

@@ -44,7 +44,7 @@ int ft_cmd_render(int argc, char **argv)
         FT_CLI_STYLE_LONGOPTS,
         {NULL, 0, NULL, 0},
     };
-    const char *cmd = argv[0], *out = NULL;
+    const char *cmd = argv[0], *out = NULL, *image = NULL;
     ft_cli_anim_opts o;
     int opt;
     size_t len;
@@ -74,10 +74,8 @@ int ft_cmd_render(int argc, char **argv)
             return ft_cli_usage(cmd, "unknown option '%s'", argv[optind - 1]);
         }
     }
-    if (optind >= argc)
-        return ft_cli_usage(cmd, "missing IMAGE");
-    if (argc - optind > 1)
-        return ft_cli_usage(cmd, "one IMAGE expected, got %d arguments", argc - optind);
+    if (ft_cli_one_image(cmd, argc, argv, optind, &image) != FT_EXIT_OK)
+        return FT_EXIT_USAGE;
     if (!out)
         return ft_cli_usage(cmd, "missing -o OUT.png");
     len = strlen(out);
@@ -85,5 +83,5 @@ int ft_cmd_render(int argc, char **argv)
                        strcasecmp(out + len - 4, ".jpg") == 0)) ||
           (len > 5 && strcasecmp(out + len - 5, ".jpeg") == 0)))
         return ft_cli_usage(cmd, "-o must name a .png or .jpg file, not '%s'", out);
-    return ft_cli_render_one(cmd, argv[optind], out, &o);
+    return ft_cli_render_one(cmd, image, out, &o);
 }

@@ -124,3 +124,30 @@ void ft_cli_detect_every_size(ft_detect_opts *o, const ft_image *img)
             o->min_size = 1;
     }
 }
+
+int ft_cli_one_image(const char *cmd, int argc, char **argv, int optind_,
+                     const char **path)
+{
+    if (optind_ >= argc)
+        return ft_cli_usage(cmd, "missing IMAGE");
+    if (argc - optind_ > 1)
+        return ft_cli_usage(cmd, "one IMAGE expected, got %d arguments", argc - optind_);
+    *path = argv[optind_];
+    return FT_EXIT_OK;
+}
+
+int ft_cli_parse_face(const char *cmd, const char *arg, int *index)
+{
+    long v;
+    if (!ft_cli_parse_int(arg, 0, 100000, &v))
+        return ft_cli_usage(cmd, "--face must be an index >= 0, not '%s'", arg);
+    *index = (int)v;
+    return FT_EXIT_OK;
+}
+
+int ft_cli_bad_option(const char *cmd, char **argv, int optind_, int optopt_)
+{
+    if (optopt_)
+        return ft_cli_usage(cmd, "option '-%c' is unknown or lacks its value", optopt_);
+    return ft_cli_usage(cmd, "unknown option or missing value: '%s'", argv[optind_ - 1]);
+}
