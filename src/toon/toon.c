@@ -72,90 +72,64 @@ struct ft_toon {
 /* Options and presets                                                       */
 /* ------------------------------------------------------------------------ */
 
-void ft_toon_opts_init(ft_toon_opts *o)
+/* The presets, "toon" (the defaults) first: smoothing radius, iterations
+ * and range sigma; quantisation levels and sharpness; saturation; line
+ * sigma, strength, threshold and sharpness. */
+typedef struct ft__toon_preset {
+    const char *name;
+    int radius, iters;
+    float sigma_color;
+    int levels;
+    float quant_sharpness, saturation;
+    float line_sigma, line_strength, line_threshold, line_sharpness;
+} ft__toon_preset;
+
+static const ft__toon_preset ft__toon_presets[] = {
+    {"toon", 2, 2, 24.0f, 6, 3.0f, 1.15f, 1.0f, 0.9f, 6.0f, 0.6f},
+    {"comic", 3, 3, 28.0f, 5, 4.0f, 1.35f, 1.2f, 1.0f, 7.0f, 0.9f},
+    {"soft", 2, 2, 18.0f, 10, 1.5f, 1.05f, 0.8f, 0.55f, 8.0f, 0.4f},
+    {"poster", 3, 3, 32.0f, 4, 10.0f, 1.5f, 1.0f, 0.6f, 10.0f, 0.5f},
+    {"sketch", 2, 1, 20.0f, 3, 2.0f, 0.35f, 1.1f, 1.0f, 2.5f, 0.5f},
+};
+#define FT__TOON_NPRESETS ((int)(sizeof ft__toon_presets / sizeof *ft__toon_presets))
+
+static void ft__toon_apply(const ft__toon_preset *p, ft_toon_opts *o)
 {
-    if (!o)
-        return;
     memset(o, 0, sizeof *o);
-    o->smooth_radius = 2;
-    o->smooth_iters = 2;
-    o->smooth_sigma_color = 24.0f;
-    o->levels = 6;
-    o->quant_sharpness = 3.0f;
-    o->saturation = 1.15f;
-    o->line_sigma = 1.0f;
-    o->line_strength = 0.9f;
-    o->line_threshold = 6.0f;
-    o->line_sharpness = 0.6f;
+    o->smooth_radius = p->radius;
+    o->smooth_iters = p->iters;
+    o->smooth_sigma_color = p->sigma_color;
+    o->levels = p->levels;
+    o->quant_sharpness = p->quant_sharpness;
+    o->saturation = p->saturation;
+    o->line_sigma = p->line_sigma;
+    o->line_strength = p->line_strength;
+    o->line_threshold = p->line_threshold;
+    o->line_sharpness = p->line_sharpness;
 }
 
-static const char *const ft__toon_presets[] = {"toon", "comic", "soft",
-                                               "poster", "sketch", NULL};
+void ft_toon_opts_init(ft_toon_opts *o)
+{
+    if (o)
+        ft__toon_apply(&ft__toon_presets[0], o);
+}
 
 const char *ft_toon_preset_name(int i)
 {
-    if (i < 0 || i >= (int)(sizeof ft__toon_presets / sizeof *ft__toon_presets))
-        return NULL;
-    return ft__toon_presets[i];
+    return i >= 0 && i < FT__TOON_NPRESETS ? ft__toon_presets[i].name : NULL;
 }
 
 ft_status ft_toon_preset(const char *name, ft_toon_opts *o)
 {
-    ft_toon_opts t;
+    int i;
     if (!name || !o)
         return FT_ERR_INVALID_ARG;
-    ft_toon_opts_init(&t);
-    if (strcmp(name, "toon") == 0) {
-        /* defaults */
-    } else if (strcmp(name, "comic") == 0) {
-        t.smooth_radius = 3;
-        t.smooth_iters = 3;
-        t.smooth_sigma_color = 28.0f;
-        t.levels = 5;
-        t.quant_sharpness = 4.0f;
-        t.saturation = 1.35f;
-        t.line_sigma = 1.2f;
-        t.line_strength = 1.0f;
-        t.line_threshold = 7.0f;
-        t.line_sharpness = 0.9f;
-    } else if (strcmp(name, "soft") == 0) {
-        t.smooth_radius = 2;
-        t.smooth_iters = 2;
-        t.smooth_sigma_color = 18.0f;
-        t.levels = 10;
-        t.quant_sharpness = 1.5f;
-        t.saturation = 1.05f;
-        t.line_sigma = 0.8f;
-        t.line_strength = 0.55f;
-        t.line_threshold = 8.0f;
-        t.line_sharpness = 0.4f;
-    } else if (strcmp(name, "poster") == 0) {
-        t.smooth_radius = 3;
-        t.smooth_iters = 3;
-        t.smooth_sigma_color = 32.0f;
-        t.levels = 4;
-        t.quant_sharpness = 10.0f;
-        t.saturation = 1.5f;
-        t.line_sigma = 1.0f;
-        t.line_strength = 0.6f;
-        t.line_threshold = 10.0f;
-        t.line_sharpness = 0.5f;
-    } else if (strcmp(name, "sketch") == 0) {
-        t.smooth_radius = 2;
-        t.smooth_iters = 1;
-        t.smooth_sigma_color = 20.0f;
-        t.levels = 3;
-        t.quant_sharpness = 2.0f;
-        t.saturation = 0.35f;
-        t.line_sigma = 1.1f;
-        t.line_strength = 1.0f;
-        t.line_threshold = 2.5f;
-        t.line_sharpness = 0.5f;
-    } else {
-        return FT_ERR_INVALID_ARG;
-    }
-    *o = t;
-    return FT_OK;
+    for (i = 0; i < FT__TOON_NPRESETS; i++)
+        if (strcmp(name, ft__toon_presets[i].name) == 0) {
+            ft__toon_apply(&ft__toon_presets[i], o);
+            return FT_OK;
+        }
+    return FT_ERR_INVALID_ARG;
 }
 
 static int ft__in(float v, float lo, float hi)
