@@ -59,8 +59,10 @@ static ft_status ft__load_file(const char *path, ft__cascade *c, char *detail,
     return st;
 }
 
-ft_status ft_detector_load_mem(const char *xml, size_t len, ft_detector **out,
-                               char *detail, size_t cap)
+/* The face cascade from xml (len bytes) when given, else from the file
+ * path (NULL: the default detector, with its second and eye cascades). */
+static ft_status ft__detector_new(const char *xml, size_t len, const char *path,
+                                  ft_detector **out, char *detail, size_t cap)
 {
     ft_detector *d;
     ft_status st;
@@ -72,52 +74,46 @@ ft_status ft_detector_load_mem(const char *xml, size_t len, ft_detector **out,
     d = ft__calloc(1, sizeof *d);
     if (!d)
         return FT_ERR_NOMEM;
-    st = ft__cascade_parse(xml, len, &d->face, detail, cap);
+    st = xml ? ft__cascade_parse(xml, len, &d->face, detail, cap)
+             : ft__load_file(path ? path : FT_DETECT_DEFAULT_CASCADE, &d->face, detail,
+                             cap);
     if (st != FT_OK) {
         ft__free(d);
         return st;
+    }
+    if (!xml && !path) {
+        if (access(FT_DETECT_SECOND_CASCADE, R_OK) == 0) {
+            if (ft__load_file(FT_DETECT_SECOND_CASCADE, &d->second, NULL, 0) != FT_OK)
+                memset(&d->second, 0, sizeof d->second);
+            /* Box geometry relative to the 68-landmark box, measured on
+             * 300-W val (bench_detect): LBP-improved boxes are landmark box
+             * / 1.263 with the landmark centre 0.131 box widths lower (0.014
+             * right); Haar-default boxes are landmark box / 0.851, centre
+             * +0.160 (x +0.004). Composed: default box -> LBP-improved box. */
+            d->second_scale = 0.851f / 1.263f;
+            d->second_dx = 0.004f - 0.014f * d->second_scale;
+            d->second_dy = 0.160f - 0.131f * d->second_scale;
+        }
+        /* the eye cascade is optional: without it find_eyes finds nothing */
+        if (access(FT_DETECT_DEFAULT_EYE_CASCADE, R_OK) == 0 &&
+            ft__load_file(FT_DETECT_DEFAULT_EYE_CASCADE, &d->eye, NULL, 0) != FT_OK)
+            memset(&d->eye, 0, sizeof d->eye);
     }
     *out = d;
     return FT_OK;
 }
 
+ft_status ft_detector_load_mem(const char *xml, size_t len, ft_detector **out,
+                               char *detail, size_t cap)
+{
+    /* no document reads as an empty one */
+    return ft__detector_new(xml ? xml : "", xml ? len : 0, NULL, out, detail, cap);
+}
+
 ft_status ft_detector_load(const char *path, ft_detector **out, char *detail,
                            size_t cap)
 {
-    ft_detector *d;
-    ft_status st;
-    if (detail && cap)
-        detail[0] = '\0';
-    if (!out)
-        return FT_ERR_INVALID_ARG;
-    *out = NULL;
-    d = ft__calloc(1, sizeof *d);
-    if (!d)
-        return FT_ERR_NOMEM;
-    st = ft__load_file(path ? path : FT_DETECT_DEFAULT_CASCADE, &d->face,
-                       detail, cap);
-    if (st != FT_OK) {
-        ft__free(d);
-        return st;
-    }
-    if (!path && access(FT_DETECT_SECOND_CASCADE, R_OK) == 0) {
-        if (ft__load_file(FT_DETECT_SECOND_CASCADE, &d->second, NULL, 0) != FT_OK)
-            memset(&d->second, 0, sizeof d->second);
-        /* Box geometry relative to the 68-landmark box, measured on 300-W
-         * val (bench_detect): LBP-improved boxes are landmark box / 1.263
-         * with the landmark centre 0.131 box widths lower (0.014 right);
-         * Haar-default boxes are landmark box / 0.851, centre +0.160 (x
-         * +0.004). Composed: default box -> LBP-improved box. */
-        d->second_scale = 0.851f / 1.263f;
-        d->second_dx = 0.004f - 0.014f * d->second_scale;
-        d->second_dy = 0.160f - 0.131f * d->second_scale;
-    }
-    /* the eye cascade is optional: without it find_eyes finds nothing */
-    if (access(FT_DETECT_DEFAULT_EYE_CASCADE, R_OK) == 0 &&
-        ft__load_file(FT_DETECT_DEFAULT_EYE_CASCADE, &d->eye, NULL, 0) != FT_OK)
-        memset(&d->eye, 0, sizeof d->eye);
-    *out = d;
-    return FT_OK;
+    return ft__detector_new(NULL, 0, path, out, detail, cap);
 }
 
 ft_status ft_detector_load_eyes(ft_detector *d, const char *path, char *detail,
