@@ -76,7 +76,10 @@ void ft_fit_opts_init(ft_fit_opts *o);
 /* Fit the model in img starting from a face box (eyes optional, may be
  * NULL: eye[0] image-left, eye[1] image-right; used for the start when they
  * agree with the box). opts may be NULL (defaults). The box follows the
- * convention opts->box_kind says. Errors: FT_ERR_RANGE when the box is
+ * convention opts->box_kind says. A fit that ends with a poor match (far
+ * above a good fit's) is run again from other placements in the box, and
+ * the best-matching result is kept: rare, but such a call takes up to
+ * four times as long. Errors: FT_ERR_RANGE when the box is
  * smaller than 4 px, not finite, or less than half inside the image;
  * FT_ERR_INVALID_ARG for NULL arguments or bad options; FT_ERR_NOMEM. */
 FT_NODISCARD ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,

@@ -1,8 +1,10 @@
 /* ASM fitting: coarse-to-fine profile search along the normals (contour)
  * and over a small 2D window (inner points), then the weighted similarity
  * alignment and the weighted least-squares projection onto the shape
- * space with bounded parameters (DESIGN.md section 1). All state lives on
- * the stack or in per-call allocations: a model may be shared by threads. */
+ * space with bounded parameters (DESIGN.md section 1); a fit that ends
+ * with a poor match is re-run from other placements (ft__fit_checked). All
+ * state lives on the stack or in per-call allocations: a model may be
+ * shared by threads. */
 #include <limits.h>
 #include <math.h>
 #include <stdlib.h>
@@ -789,8 +791,7 @@ static ft_status ft__level_iterate(ft__fitter *F, ft__eval *E, double ridge,
         if (st != FT_OK)
             break;
         ft__fit_shape(F, Y, Xn);
-        for (i = 0; i < FT__SM_NPTS; i++)
-        {
+        for (i = 0; i < FT__SM_NPTS; i++) {
             double dx = Xn[2 * i] - X[2 * i], dy = Xn[2 * i + 1] - X[2 * i + 1];
             move += sqrt(dx * dx + dy * dy);
         }
@@ -852,7 +853,7 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
     double s[FT__SM_DIM], X[FT__SM_DIM], Y[FT__SM_DIM], cx, cy, r;
     double Xalt[FT__SM_DIM], X2[FT__SM_DIM], b0[FT__SM_DIM], b1[FT__SM_DIM]; /* k <= 136 */
     int i, l, alt_ok = 0, has2 = 0;
-    double cfin = 0;
+    double cfin = 0; /* the last level's final match cost */
     ft_status st;
     memset(&E, 0, sizeof E);
     memcpy(s, init, sizeof s);
@@ -970,12 +971,12 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
                 if (bq > 0)
                     memcpy(X, cand[bq], sizeof X);
                 memcpy(F.b, b1, (size_t)F.k * sizeof *b1);
+                cfin = best_c;
                 if (o->max_iters > trial)
-                    st = ft__level_iterate(&F, &E, ridge, o->max_iters - trial, X, Y, NULL);
+                    st = ft__level_iterate(&F, &E, ridge, o->max_iters - trial, X, Y, &cfin);
             }
         } else {
-            st = ft__level_iterate(&F, &E, ridge, o->max_iters, X, Y,
-                                   l == 0 && cost ? &cfin : NULL);
+            st = ft__level_iterate(&F, &E, ridge, o->max_iters, X, Y, &cfin);
         }
         if (st != FT_OK)
             break;
