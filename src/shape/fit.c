@@ -618,13 +618,15 @@ static void ft__scale_shift(const double *X, double cx, double cy, int l, double
 
 /* Global search at the coarsest level for the scale and shift of the
  * whole shape that best match the inner points' profile models: each
- * point's cost map over a window, normalised by its own mean so no point
- * dominates, summed (weighted) over the points for every candidate.
- * Coarse to fine: every scale with shifts and scale displacements on a
- * 2-pixel grid, then the best scale and its two neighbours with the
- * shifts next to the best, to the pixel (when refine). A point's costs
- * are computed when a candidate needs them. Returns the best coarse total
- * (mean normalised cost); moves X when apply. */
+ * point's costs, normalised by their mean over shifts round the start so
+ * no point dominates, summed (weighted) over the points for every
+ * candidate. Coarse to fine: every scale with shifts and scale
+ * displacements on a 2-pixel grid, then the best scale and its two
+ * neighbours with the shifts next to the best, to the pixel (when
+ * refine). A point's costs are computed when a candidate needs them, and
+ * a candidate's sum (heaviest points first) stops once it can no longer
+ * be the best or, with alt, near it. Returns
+ * the best coarse total (mean normalised cost); moves X when apply. */
 static double ft__global_search(ft__eval *E, const ft__fitter *F, double *X,
                                 int every, int refine, int apply, double *alt,
                                 int *alt_ok)
@@ -642,7 +644,8 @@ static double ft__global_search(ft__eval *E, const ft__fitter *F, double *X,
     /* the roll check (refine 0) compares crops at the start's scale */
     const int s_lo = refine ? 0 : NS / 2, s_hi = refine ? NS - 1 : NS / 2;
     int u0[FT__SM_NPTS], v0[FT__SM_NPTS], du[NS][FT__SM_NPTS], dv[NS][FT__SM_NPTS];
-    int eu[NS][FT__SM_NPTS], ev[NS][FT__SM_NPTS];
+    int eu[NS][FT__SM_NPTS], ev[NS][FT__SM_NPTS], ord[FT__SM_NPTS], nord = 0;
+    const double bound = alt && alt_ok ? FT__FIT_ALT_WITHIN : 1.0;
     cost = ft__alloc_array((size_t)FT__SM_NPTS * N * N, sizeof *cost);
     if (!cost)
         return 1e30; /* keep the start; the local search still runs */
@@ -674,29 +677,53 @@ static double ft__global_search(ft__eval *E, const ft__fitter *F, double *X,
             eu[si][i] = 2 * ft__iround(du[si][i] * 0.5);
             ev[si][i] = 2 * ft__iround(dv[si][i] * 0.5);
         }
-        /* the costs of the coarse candidates; their mean normalises */
-        for (si = s_lo; si <= s_hi; si++)
-            for (y0 = -GC; y0 <= GC; y0++)
-                for (k = -GC; k <= GC; k++) {
-                    mean += FT__MAP_COST(i, eu[si][i] + 2 * k, ev[si][i] + 2 * y0);
-                    nmean++;
-                }
+        /* the mean cost over every other coarse shift (a checkerboard of
+         * 25 of the 49) at the start's scale normalises */
+        for (y0 = -GC; y0 <= GC; y0++)
+            for (k = -GC + ((y0 + GC) & 1); k <= GC; k += 2) {
+                mean += FT__MAP_COST(i, eu[NS / 2][i] + 2 * k, ev[NS / 2][i] + 2 * y0);
+                nmean++;
+            }
         norm[i] = nmean * F->w[i] / (mean + 1e-9);
+        /* points in order of weight, for the bound below */
+        for (k = nord; k > 0 && F->w[ord[k - 1]] < F->w[i]; k--)
+            ord[k] = ord[k - 1];
+        ord[k] = i;
+        nord++;
     }
-    /* coarse: displacements and shifts even */
+    /* coarse: displacements and shifts even. A candidate's sum stops once
+     * it passes bound x the best so far (costs are >= 0): it can then be
+     * neither the best nor, with alt, within FT__FIT_ALT_WITHIN of it, and
+     * keeps 1e300; the start's candidate goes first */
     for (si = 0; si < NS; si++)
         for (b = 0; b <= 2 * GC; b++)
             for (a = 0; a <= 2 * GC; a++)
-                total[si][b][a] = si >= s_lo && si <= s_hi ? 0 : 1e300;
-    for (si = s_lo; si <= s_hi; si++)
-        for (i = 0; i < FT__SM_NPTS; i++) {
-            if (!FT__GLOBAL_POINT(m, l, i))
+                total[si][b][a] = 1e300;
+    best = 1e300;
+    for (k = -1; k < (s_hi - s_lo + 1) * (2 * GC + 1) * (2 * GC + 1); k++) {
+        double t = 0, lim;
+        int j;
+        if (k < 0) {
+            si = NS / 2;
+            a = b = 0;
+        } else {
+            si = s_lo + k / ((2 * GC + 1) * (2 * GC + 1));
+            b = k / (2 * GC + 1) % (2 * GC + 1) - GC;
+            a = k % (2 * GC + 1) - GC;
+            if (si == NS / 2 && a == 0 && b == 0)
                 continue;
-            for (b = -GC; b <= GC; b++)
-                for (a = -GC; a <= GC; a++)
-                    total[si][b + GC][a + GC] +=
-                        norm[i] * FT__MAP_COST(i, eu[si][i] + 2 * a, ev[si][i] + 2 * b);
         }
+        lim = best * bound;
+        for (j = 0; j < nord && t < lim; j++) {
+            i = ord[j];
+            t += norm[i] * FT__MAP_COST(i, eu[si][i] + 2 * a, ev[si][i] + 2 * b);
+        }
+        if (j == nord && t < lim) {
+            total[si][b + GC][a + GC] = t;
+            if (t < best)
+                best = t;
+        }
+    }
     best = total[bs][GC][GC];
     for (si = 0; si < NS; si++)
         for (b = -GC; b <= GC; b++)
@@ -739,11 +766,13 @@ static double ft__global_search(ft__eval *E, const ft__fitter *F, double *X,
             for (b = b0 - FT__FIT_FINE; b <= b0 + FT__FIT_FINE; b++)
                 for (a = a0 - FT__FIT_FINE; a <= a0 + FT__FIT_FINE; a++) {
                     double t = 0;
+                    int j;
                     if (a < -G || a > G || b < -G || b > G)
                         continue;
-                    for (i = 0; i < FT__SM_NPTS; i++)
-                        if (FT__GLOBAL_POINT(m, l, i))
-                            t += norm[i] * FT__MAP_COST(i, du[sj][i] + a, dv[sj][i] + b);
+                    for (j = 0; j < nord && t < fbest; j++) {
+                        i = ord[j];
+                        t += norm[i] * FT__MAP_COST(i, du[sj][i] + a, dv[sj][i] + b);
+                    }
                     if (t < fbest) {
                         fbest = t;
                         bs = sj;
