@@ -288,6 +288,40 @@ static void test_fit_args(void **state)
     ft_image_destroy(im);
 }
 
+/* No face at all (a flat and a noisy photo), and boxes of 4-6 px: the
+ * match stays poor, so the fit re-runs from its other starts; the call
+ * still returns the best of them, finite and near the box. */
+static void test_fit_poor_match(void **state)
+{
+    static const ft_rect boxes[] = {{40, 40, 80, 80}, {10, 10, 4, 4}, {150, 150, 6, 5}};
+    ft_image *im = NULL;
+    int kind;
+    size_t b;
+    (void)state;
+    for (kind = 0; kind < 2; kind++) {
+        uint32_t seed = 99;
+        size_t i, n;
+        assert_int_equal(ft_image_create(160, 160, 3, &im), FT_OK);
+        n = (size_t)im->stride * (size_t)im->height;
+        for (i = 0; i < n; i++) {
+            seed = seed * 1664525u + 1013904223u;
+            im->data[i] = (uint8_t)(kind ? seed >> 24 : 128);
+        }
+        for (b = 0; b < sizeof boxes / sizeof boxes[0]; b++) {
+            ft_landmarks lm;
+            ft_rect r;
+            assert_int_equal(ft_shape_fit(g_m, im, &boxes[b], NULL, NULL, &lm), FT_OK);
+            assert_int_equal(ft_landmarks_check(&lm, im->width, im->height,
+                                                4 * boxes[b].w + 20), FT_OK);
+            r = ft_landmarks_bbox(&lm);
+            assert_true(fabsf(r.x + r.w / 2 - (boxes[b].x + boxes[b].w / 2)) <
+                        2 * boxes[b].w + 10);
+        }
+        ft_image_destroy(im);
+        im = NULL;
+    }
+}
+
 typedef struct {
     const ft_image *im;
     ft_rect box;
@@ -342,6 +376,7 @@ int main(void)
         cmocka_unit_test(test_bad_files),
         cmocka_unit_test(test_default_model),
         cmocka_unit_test(test_fit_args),
+        cmocka_unit_test(test_fit_poor_match),
         cmocka_unit_test(test_threads),
     };
     FT_TEST_REQUIRE_PATH(MODEL);

@@ -1127,23 +1127,27 @@ static ft_status ft__fit_checked(const ft_shape_model *m, const ft_image *img,
     size_t k;
     ft_status st = ft__fit_core(m, img, init, init2, angle, m->n_levels - 1, 1, o,
                                 out, &c);
-    if (st == FT_OK && c > FT__FIT_RETRY && init2) {
-        st = ft__fit_core(m, img, init2, NULL, angle, m->n_levels - 1, 1, o, &alt, &cr);
-        if (st == FT_OK && cr < c) {
+    if (st != FT_OK)
+        return st;
+    /* a retry that cannot run (a start too small, no memory) leaves the
+     * first fit standing */
+    for (k = 0; k <= sizeof rescale / sizeof rescale[0] && c > FT__FIT_RETRY; k++) {
+        const double *from = re;
+        if (k == 0) {
+            if (!init2)
+                continue;
+            from = init2;
+        } else {
+            ft__scale_about_mean(init, rescale[k - 1], re);
+        }
+        if (ft__fit_core(m, img, from, NULL, angle, m->n_levels - 1, 1, o, &alt, &cr) ==
+                FT_OK &&
+            cr < c) {
             c = cr;
             *out = alt;
         }
     }
-    for (k = 0; k < sizeof rescale / sizeof rescale[0] && st == FT_OK &&
-                c > FT__FIT_RETRY; k++) {
-        ft__scale_about_mean(init, rescale[k], re);
-        st = ft__fit_core(m, img, re, NULL, angle, m->n_levels - 1, 1, o, &alt, &cr);
-        if (st == FT_OK && cr < c) {
-            c = cr;
-            *out = alt;
-        }
-    }
-    return st;
+    return FT_OK;
 }
 
 ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
