@@ -250,6 +250,8 @@ int ft_cmd_landmarks(int argc, char **argv)
         ft_detector *det = NULL;
         ft_detect_opts dop;
         int nf = 0, first, last;
+        /* JSON output without --face: every face; otherwise one */
+        const int every = face_index < 0 && outp && ft__ends_with(outp, ".json");
         st = ft_detector_load(NULL, &det, detail, sizeof detail);
         if (st != FT_OK) {
             rc = ft_cli_fail("detector", "%s", detail[0] ? detail : ft_strerror(st));
@@ -257,7 +259,7 @@ int ft_cmd_landmarks(int argc, char **argv)
         }
         ft_detect_opts_init(&dop);
         dop.find_eyes = 1;
-        if (face_index > 0 || (face_index < 0 && outp && ft__ends_with(outp, ".json")))
+        if (face_index > 0 || every)
             ft_cli_detect_every_size(&dop, img); /* another face than the largest, or all */
         st = ft_detect(det, img, &dop, &faces, &nf);
         ft_detector_destroy(det);
@@ -274,8 +276,7 @@ int ft_cmd_landmarks(int argc, char **argv)
                              nf == 1 ? "" : "s");
             goto done;
         }
-        /* JSON output without --face: every face; otherwise one */
-        if (face_index < 0 && outp && ft__ends_with(outp, ".json")) {
+        if (every) {
             first = 0;
             last = nf - 1;
         } else {
