@@ -1095,21 +1095,6 @@ static void ft__prior_place(const ft_shape_model *m, const ft__box_prior *pr,
     }
 }
 
-/* out = shape s (68 points) scaled by f about its mean point */
-static void ft__scale_about_mean(const double *s, double f, double *out)
-{
-    double mx = 0, my = 0;
-    int i;
-    for (i = 0; i < FT__SM_NPTS; i++) {
-        mx += s[2 * i] / FT__SM_NPTS;
-        my += s[2 * i + 1] / FT__SM_NPTS;
-    }
-    for (i = 0; i < FT__SM_NPTS; i++) {
-        out[2 * i] = mx + f * (s[2 * i] - mx);
-        out[2 * i + 1] = my + f * (s[2 * i + 1] - my);
-    }
-}
-
 /* Fit from a box's placements (init, and init2 or NULL), then check the
  * result: a final match cost above FT__FIT_RETRY (2% of the good fits on
  * 300-W val and on 300 held-out training faces end there, a third of the
@@ -1138,7 +1123,14 @@ static ft_status ft__fit_checked(const ft_shape_model *m, const ft_image *img,
                 continue;
             from = init2;
         } else {
-            ft__scale_about_mean(init, rescale[k - 1], re);
+            /* about the start's mean point (level 0: image coordinates) */
+            double mx = 0, my = 0;
+            int i;
+            for (i = 0; i < FT__SM_NPTS; i++) {
+                mx += init[2 * i] / FT__SM_NPTS;
+                my += init[2 * i + 1] / FT__SM_NPTS;
+            }
+            ft__scale_shift(init, mx, my, 0, rescale[k - 1], 0, 0, re);
         }
         if (ft__fit_core(m, img, from, NULL, angle, m->n_levels - 1, 1, o, &alt, &cr) ==
                 FT_OK &&
