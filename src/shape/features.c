@@ -919,10 +919,11 @@ static inline float ft__dot8(const float *a, const float *b, int n)
 #endif
 
 #ifdef FT__AVX2
-/* 2D profile distance, d = 8 n8 at most FT__SM_MAX_DESC and rank
- * eigenvectors: the projections on the eigenvectors four at a time,
- * reduced together. Inlined with constant n8 and rank: the loops unroll
- * and e stays in registers (2.6x fewer instructions than the loops). */
+/* 2D profile distance, d = 8 n8 at most FT__SM_MAX_DESC and rank (a
+ * multiple of 4) eigenvectors: the projections on the eigenvectors four at
+ * a time, reduced together. Inlined with constant n8 and rank: the loops
+ * unroll and e stays in registers (2.6x fewer instructions than the
+ * loops). */
 __attribute__((target("avx2,fma"), always_inline)) static inline float
 ft__dist2d_avx2_body(const ft__profile *p, const float *g, int n8, int rank)
 {
@@ -930,7 +931,7 @@ ft__dist2d_avx2_body(const ft__profile *p, const float *g, int n8, int rank)
     __m128 rr = _mm_setzero_ps(), pp = _mm_setzero_ps();
     int i, j;
     size_t d = (size_t)n8 * 8;
-    float r = 0, proj = 0, ee;
+    float r, proj, ee;
 #pragma GCC unroll 32
     for (j = 0; j < n8; j++) {
         e[j] = _mm256_sub_ps(_mm256_loadu_ps(g + 8 * j),
@@ -960,20 +961,10 @@ ft__dist2d_avx2_body(const ft__profile *p, const float *g, int n8, int rank)
         pp = _mm_add_ps(pp, c);
         rr = _mm_fmadd_ps(c, _mm_loadu_ps(p->ieval + i), rr);
     }
-    for (; i < rank; i++) {
-        const float *v = p->evec + (size_t)i * d;
-        float c;
-        acc = _mm256_setzero_ps();
-        for (j = 0; j < n8; j++)
-            acc = _mm256_fmadd_ps(_mm256_loadu_ps(v + 8 * j), e[j], acc);
-        c = ft__hsum8(acc);
-        proj += c * c;
-        r += c * c * p->ieval[i];
-    }
     rr = _mm_hadd_ps(rr, pp);
     rr = _mm_hadd_ps(rr, rr); /* r, proj */
-    r += _mm_cvtss_f32(rr);
-    proj += _mm_cvtss_f32(_mm_shuffle_ps(rr, rr, 1));
+    r = _mm_cvtss_f32(rr);
+    proj = _mm_cvtss_f32(_mm_shuffle_ps(rr, rr, 1));
     ee -= proj;
     if (ee < 0)
         ee = 0;
@@ -988,9 +979,9 @@ ft__dist2d72r12_avx2(const ft__profile *p, const float *g)
     return ft__dist2d_avx2_body(p, g, 9, 12);
 }
 
-static int ft__dist2d72r12_ok(const ft__profile *p)
+static int ft__dist2d72r12_ok(int dim, int rank)
 {
-    return p->kind != FT__PROF_1D && p->dim == 72 && p->rank == 12;
+    return dim == 72 && rank == 12;
 }
 #endif
 
@@ -1112,7 +1103,7 @@ void ft__desc2d_portable(const ft_shape_model *m, const ft__level *L, int u,
 float ft__prof_dist(const ft__profile *p, const float *g)
 {
 #ifdef FT__AVX2
-    if (ft__dist2d72r12_ok(p) && ft__have_avx2())
+    if (p->kind != FT__PROF_1D && ft__dist2d72r12_ok(p->dim, p->rank) && ft__have_avx2())
         return ft__dist2d72r12_avx2(p, g);
 #endif
     return ft__prof_dist_portable(p, g);
@@ -1176,7 +1167,7 @@ void ft__pick_kernels2d(const ft_shape_model *m, ft__dist_fn *dist,
     if (ft__desc2d_avx2_ok(m)) {
         *desc = ft__desc2d_pick_avx2;
         /* every 2D profile: dim = cells^2 * 8, rank patch_rank */
-        if (m->patch_cells == 3 && m->patch_rank == 12)
+        if (ft__dist2d72r12_ok(m->patch_cells * m->patch_cells * 8, m->patch_rank))
             *dist = ft__dist2d72r12_avx2;
     }
 #endif
