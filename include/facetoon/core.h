@@ -47,7 +47,8 @@ extern "C" {
     X(FT_ERR_RANGE, "value out of range")                                     \
     X(FT_ERR_NO_FACE, "no face found")                                        \
     X(FT_ERR_ENCODE, "encoding failed")                                       \
-    X(FT_ERR_INTERNAL, "internal error")
+    X(FT_ERR_INTERNAL, "internal error")                                      \
+    X(FT_ERR_CANCELLED, "cancelled")
 
 typedef enum ft_status {
 #define FT__STATUS_ENUM(name, msg) name,

@@ -19,5 +19,6 @@
 #include "facetoon/caricature.h"
 #include "facetoon/toon.h"
 #include "facetoon/encode.h"
+#include "facetoon/pipeline.h"
 
 #endif
