@@ -124,6 +124,7 @@ ft_module(anim DEPS core io warp LIBS PkgConfig::CJSON m)
 ft_module(caricature DEPS core warp shape LIBS m)
 ft_module(toon DEPS core LIBS Threads::Threads m)
 ft_module(encode DEPS core io LIBS ft_gif PkgConfig::IMAGEQUANT PkgConfig::WEBP PkgConfig::AV m)
+ft_module(pipeline DEPS core io warp detect shape anim caricature toon encode LIBS m)
 
 set(FT_OBJECTS "")
 foreach(m ${FT_MODULES})

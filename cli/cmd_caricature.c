@@ -3,7 +3,8 @@
  *     [--style photo|toon|PRESET] [--points FILE] [--face N] [--model FILE]
  *     [--points-out FILE.pts]
  * One caricatured portrait: Brennan exaggeration from the model's mean face
- * and/or a trapezoid mapping, then optionally the cartoon style. */
+ * and/or a trapezoid mapping, then optionally the cartoon style: the
+ * pipeline's neutral frame. */
 #define _GNU_SOURCE
 #include <getopt.h>
 #include <stdio.h>
@@ -12,7 +13,6 @@
 #include <strings.h>
 
 #include "cli.h"
-#include "style_opts.h"
 #include "face.h"
 
 static void ft__car_help(void)
@@ -62,12 +62,11 @@ int ft_cmd_caricature(int argc, char **argv)
                *points_out = NULL, *path;
     int opt, face_index = 0, rc = FT_EXIT_FAIL, jpeg;
     ft_cli_style sty;
-    ft_image *img = NULL, *warped = NULL, *styled = NULL;
-    ft_shape_model *m = NULL;
-    ft_map *map = NULL;
-    ft_landmarks face, out_pts;
+    ft_cli_anim_opts o;
+    ft_cli_face f;
+    ft_image *styled = NULL;
+    ft_landmarks out_pts;
     ft_status st;
-    char detail[256] = "";
     char *text = NULL;
 
     ft_cli_style_init(&sty, "photo");
@@ -104,35 +103,17 @@ int ft_cmd_caricature(int argc, char **argv)
         return ft_cli_usage(cmd, "--points-out must name a .pts file, not '%s'",
                             points_out);
 
-    st = ft_image_load(path, NULL, &img);
-    if (st != FT_OK)
-        return ft_cli_fail_status(path, st);
-
-    /* the model: for the detector route and for the mean face */
-    if (!points || ft_cli_style_needs_mean(&sty)) {
-        st = ft_shape_model_load(model, &m, detail, sizeof detail);
-        if (st != FT_OK) {
-            rc = ft_cli_fail(model ? model : "model", "%s",
-                             detail[0] ? detail : ft_strerror(st));
-            goto done;
-        }
-    }
-    /* landmarks: from --points, else the detector + shape model */
-    rc = ft_cli_get_landmarks(path, img, points, face_index, m, NULL, model, &face);
+    ft_cli_anim_opts_init(&o, "photo");
+    o.style = sty;
+    o.points = points;
+    o.face_index = face_index;
+    o.model = model;
+    rc = ft_cli_face_create(path, &o, &f);
     if (rc != FT_EXIT_OK)
-        goto done;
-
-    st = ft_cli_style_caricature(&sty, m, &face, img->width, img->height, &map,
-                                 &out_pts);
-    if (st != FT_OK) {
-        rc = ft_cli_fail(path, "cannot build the caricature: %s", ft_strerror(st));
-        goto done;
-    }
-    st = ft_image_create(img->width, img->height, img->channels, &warped);
-    if (st == FT_OK)
-        st = ft_remap(img, map, NULL, warped);
-    if (st == FT_OK)
-        st = ft_cli_style_toon(&sty, NULL, warped, &styled);
+        return rc;
+    /* the caricature alone: the neutral frame (its landmarks are the
+     * caricatured ones) */
+    st = ft_pipeline_render(f.pl, NULL, &styled, &out_pts);
     if (st != FT_OK) {
         rc = ft_cli_fail_status(cmd, st);
         goto done;
@@ -154,10 +135,7 @@ int ft_cmd_caricature(int argc, char **argv)
     rc = FT_EXIT_OK;
 done:
     free(text);
-    ft_map_destroy(map);
-    ft_image_destroy(img);
-    ft_image_destroy(warped);
     ft_image_destroy(styled);
-    ft_shape_model_destroy(m);
+    ft_cli_face_free(&f);
     return rc;
 }

@@ -4,6 +4,7 @@
 #define _GNU_SOURCE
 #include <getopt.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "batch.h"
@@ -35,29 +36,52 @@ static void ft__demo_help(void)
 enum { FT__D_FORMAT = 0x1500, FT__D_HOLD, FT__D_FPS, FT__D_SIZE, FT__D_NOBLINK,
        FT__D_THREADS, FT__D_IMAGE, FT__D_DURATION };
 
-/* The demo's timeline: per expression, ease in from neutral, hold, ease out. */
-static int ft__demo_timeline(char *buf, size_t cap, double hold, int fps, int blink)
+/* Seconds rounded to the millisecond, as the demo's timeline has always
+ * had them (it was JSON text with "%.3f" times). */
+static float ft__ms(double t)
 {
-    static const char *const names[6] = {"happiness", "sadness", "fear",
-                                         "anger", "disgust", "surprise"};
-    double seg = hold, t = 0.0;
-    size_t n = 0;
+    char buf[64];
+    snprintf(buf, sizeof buf, "%.3f", t);
+    return (float)strtod(buf, NULL);
+}
+
+/* The demo's timeline: per expression, ease in from neutral, hold, ease
+ * out; a seamless loop of 6 x hold seconds. */
+static ft_status ft__demo_timeline(double hold, int fps, int blink, ft_timeline **out)
+{
+    static const ft_expr order[6] = {FT_EXPR_HAPPINESS, FT_EXPR_SADNESS, FT_EXPR_FEAR,
+                                     FT_EXPR_ANGER, FT_EXPR_DISGUST, FT_EXPR_SURPRISE};
+    double t = 0.0;
+    ft_timeline *tl = NULL;
+    ft_status st;
     int i;
-    n += (size_t)snprintf(buf + n, cap - n,
-                          "{\"duration\":%.3f,\"fps\":%d,\"loop\":true,\"blink\":%s,"
-                          "\"seed\":3,\"keyframes\":[",
-                          6 * seg, fps, blink ? "true" : "false");
-    for (i = 0; i < 6 && n < cap; i++, t += seg) {
-        n += (size_t)snprintf(buf + n, cap - n,
-                              "%s{\"t\":%.3f,\"expr\":{}},"
-                              "{\"t\":%.3f,\"expr\":{\"%s\":1},\"ease\":\"hold\"},"
-                              "{\"t\":%.3f,\"expr\":{\"%s\":1}}",
-                              i ? "," : "", t, t + 0.3 * seg, names[i],
-                              t + 0.75 * seg, names[i]);
+    st = ft_timeline_create(ft__ms(6 * hold), fps, 1, blink, &tl);
+    if (st != FT_OK)
+        return st;
+    ft_timeline_set_seed(tl, 3);
+    for (i = 0; i < 6 && st == FT_OK; i++, t += hold) {
+        ft_keyframe k;
+        memset(&k, 0, sizeof k);
+        k.eyes = 1.0f;
+        k.t = ft__ms(t);
+        k.ease = FT_EASE_SMOOTH;
+        st = ft_timeline_add_key(tl, &k);           /* neutral */
+        k.mix.w[order[i]] = 1.0f;
+        k.t = ft__ms(t + 0.3 * hold);
+        k.ease = FT_EASE_HOLD;
+        if (st == FT_OK)
+            st = ft_timeline_add_key(tl, &k);       /* the expression, held */
+        k.t = ft__ms(t + 0.75 * hold);
+        k.ease = FT_EASE_SMOOTH;
+        if (st == FT_OK)
+            st = ft_timeline_add_key(tl, &k);       /* easing out */
     }
-    if (n < cap)
-        n += (size_t)snprintf(buf + n, cap - n, "]}");
-    return n < cap;
+    if (st != FT_OK) {
+        ft_timeline_destroy(tl);
+        tl = NULL;
+    }
+    *out = tl;
+    return st;
 }
 
 int ft_cmd_demo(int argc, char **argv)
@@ -79,11 +103,13 @@ int ft_cmd_demo(int argc, char **argv)
     };
     const char *cmd = argv[0], *out = "facetoon-demo.gif", *format_opt = NULL;
     const char *image = NULL;
-    char json[4096], err[256];
+    char err[256];
     ft_cli_anim_opts o;
+    ft_timeline *tl = NULL;
+    ft_status st;
     double hold = 1.5, v;
     long n;
-    int opt, fps = 25, blink = 1, f;
+    int opt, fps = 25, blink = 1, f, rc;
 
     ft_cli_anim_opts_init(&o, "toon");
     o.size = 512;
@@ -157,11 +183,14 @@ int ft_cmd_demo(int argc, char **argv)
             return ft_cli_fail(cmd, "the sample photo data/astronaut.png is missing "
                                "(run scripts/setup.sh)");
     }
-    if (!ft__demo_timeline(json, sizeof json, hold, fps, blink))
-        return ft_cli_fail(cmd, "internal error: timeline too long");
-    o.timeline_json = json;
+    st = ft__demo_timeline(hold, fps, blink, &tl);
+    if (st != FT_OK)
+        return ft_cli_fail(cmd, "cannot make the timeline: %s", ft_strerror(st));
+    o.timeline_obj = tl;
     o.blink = blink;
-    if (ft_cli_animate_one(cmd, image, out, &o) != FT_EXIT_OK)
+    rc = ft_cli_animate_one(cmd, image, out, &o);
+    ft_timeline_destroy(tl);
+    if (rc != FT_EXIT_OK)
         return FT_EXIT_FAIL;
     if (!o.quiet && strcmp(out, "-") != 0)
         fprintf(stderr, "facetoon: demo: wrote %s\n", out);

@@ -11,78 +11,6 @@
 #include "face.h"
 #include "progress.h"
 
-int ft_cli_get_landmarks(const char *image_path, const ft_image *img,
-                         const char *points, int face_index,
-                         const ft_shape_model *model, const ft_detector *detector,
-                         const char *model_path, ft_landmarks *out)
-{
-    char detail[256] = "";
-    ft_status st;
-    ft_shape_model *own = NULL;
-    ft_detector *det = NULL;
-    ft_detect_opts dop;
-    ft_fit_opts fo;
-    ft_face *faces = NULL;
-    int nf = 0, rc = FT_EXIT_OK;
-
-    if (points) {
-        st = ft_landmarks_load(points, face_index, out, NULL);
-        if (st != FT_OK)
-            return ft_cli_fail_status(points, st);
-        if (ft_landmarks_check(out, img->width, img->height,
-                               0.25f * (float)(img->width + img->height)) != FT_OK)
-            return ft_cli_fail(points, "the points lie outside the %dx%d image",
-                               img->width, img->height);
-        return FT_EXIT_OK;
-    }
-    if (!model) {
-        st = ft_shape_model_load(model_path, &own, detail, sizeof detail);
-        if (st != FT_OK)
-            return ft_cli_fail(model_path ? model_path : "model", "%s",
-                               detail[0] ? detail : ft_strerror(st));
-        model = own;
-    }
-    if (!detector) {
-        st = ft_detector_load(NULL, &det, detail, sizeof detail);
-        if (st != FT_OK) {
-            rc = ft_cli_fail("detector", "%s (give the landmarks with --points)",
-                             detail[0] ? detail : ft_strerror(st));
-            goto done;
-        }
-        detector = det;
-    }
-    ft_detect_opts_init(&dop);
-    dop.find_eyes = 1;
-    if (face_index > 0)
-        ft_cli_detect_every_size(&dop, img); /* not the largest face */
-    st = ft_detect(detector, img, &dop, &faces, &nf);
-    if (st != FT_OK) {
-        rc = ft_cli_fail_status(image_path, st);
-        goto done;
-    }
-    if (nf == 0) {
-        rc = ft_cli_fail(image_path, "no face found (give the landmarks with --points)");
-        goto done;
-    }
-    if (face_index >= nf) {
-        rc = ft_cli_fail(image_path, "--face %d: only %d face%s found", face_index,
-                         nf, nf == 1 ? "" : "s");
-        goto done;
-    }
-    ft_fit_opts_init(&fo);
-    fo.box_kind = FT_BOX_DETECTOR;
-    st = ft_shape_fit(model, img, &faces[face_index].box,
-                      faces[face_index].has_eyes ? faces[face_index].eye : NULL, &fo,
-                      out);
-    if (st != FT_OK)
-        rc = ft_cli_fail(image_path, "cannot locate the landmarks: %s", ft_strerror(st));
-done:
-    ft_faces_free(faces);
-    ft_detector_destroy(det);
-    ft_shape_model_destroy(own);
-    return rc;
-}
-
 void ft_cli_anim_opts_init(ft_cli_anim_opts *o, const char *style)
 {
     memset(o, 0, sizeof *o);
@@ -179,181 +107,106 @@ int ft_cli_parse_expr(const char *cmd, const char *arg, ft_expr_mix *mix)
     return 1;
 }
 
-/* Area-average downscale / bilinear upscale so the longer side is `size`;
- * the landmarks follow (pixel centres: p' = (p + 0.5) s - 0.5). */
-static ft_status ft__resize(ft_image **img, ft_landmarks *lm, int size)
+/* The landmarks of --points FILE (face face_index of a JSON file), checked
+ * against img. */
+static int ft__cli_points(const char *points, int face_index, const ft_image *img,
+                          ft_landmarks *out)
 {
-    ft_image *src = *img, *dst = NULL;
-    int w = src->width, h = src->height, nw, nh, x, y, c, ch = src->channels, i;
-    double s;
-    ft_status st;
-    if (size <= 0 || (w >= h ? w : h) == size)
-        return FT_OK;
-    s = (double)size / (double)(w >= h ? w : h);
-    nw = (int)lround(w * s);
-    nh = (int)lround(h * s);
-    if (nw < 1) nw = 1;
-    if (nh < 1) nh = 1;
-    st = ft_image_create(nw, nh, ch, &dst);
+    ft_status st = ft_landmarks_load(points, face_index, out, NULL);
     if (st != FT_OK)
-        return st;
-    if (s < 1.0) {
-        for (y = 0; y < nh; y++) {
-            int y0 = (int)floor(y / s), y1 = (int)floor((y + 1) / s);
-            if (y1 <= y0) y1 = y0 + 1;
-            if (y1 > h) y1 = h;
-            for (x = 0; x < nw; x++) {
-                int x0 = (int)floor(x / s), x1 = (int)floor((x + 1) / s), xx, yy;
-                unsigned long acc[4] = {0, 0, 0, 0}, n;
-                if (x1 <= x0) x1 = x0 + 1;
-                if (x1 > w) x1 = w;
-                for (yy = y0; yy < y1; yy++)
-                    for (xx = x0; xx < x1; xx++) {
-                        const uint8_t *p = ft_image_px(src, xx, yy);
-                        for (c = 0; c < ch; c++)
-                            acc[c] += p[c];
-                    }
-                n = (unsigned long)(x1 - x0) * (unsigned long)(y1 - y0);
-                for (c = 0; c < ch; c++)
-                    ft_image_px(dst, x, y)[c] = (uint8_t)((acc[c] + n / 2) / n);
-            }
-        }
-    } else {
-        ft_map *m = NULL;
-        st = ft_map_create(nw, nh, &m);
-        if (st != FT_OK) {
-            ft_image_destroy(dst);
-            return st;
-        }
-        for (y = 0; y < nh; y++)
-            for (x = 0; x < nw; x++) {
-                m->xy[((size_t)y * nw + x) * 2] = (float)((x + 0.5) / s - 0.5);
-                m->xy[((size_t)y * nw + x) * 2 + 1] = (float)((y + 0.5) / s - 0.5);
-            }
-        ft_map_roi_add(m, 0, 0, nw, nh);
-        st = ft_remap(src, m, NULL, dst);
-        ft_map_destroy(m);
-        if (st != FT_OK) {
-            ft_image_destroy(dst);
-            return st;
-        }
-    }
-    for (i = 0; i < FT_NLANDMARKS; i++) {
-        lm->pt[i].x = (float)((lm->pt[i].x + 0.5) * s - 0.5);
-        lm->pt[i].y = (float)((lm->pt[i].y + 0.5) * s - 0.5);
-    }
-    ft_image_destroy(src);
-    *img = dst;
-    return FT_OK;
+        return ft_cli_fail_status(points, st);
+    if (ft_landmarks_check(out, img->width, img->height,
+                           0.25f * (float)(img->width + img->height)) != FT_OK)
+        return ft_cli_fail(points, "the points lie outside the %dx%d image",
+                           img->width, img->height);
+    return FT_EXIT_OK;
 }
 
-/* Everything a photo needs before its frames. */
-typedef struct ft__cli_job {
-    ft_image *img;          /* RGB, resized */
-    ft_landmarks lm;        /* on img */
-    ft_landmarks face;      /* the rig's landmarks (caricatured when styled) */
-    ft_map *car;            /* caricature map, NULL when none */
-    ft_animator *an;
-    ft_image *frame;
-    ft_toon *toon;
-} ft__cli_job;
-
-static void ft__job_free(ft__cli_job *j)
+void ft_cli_face_free(ft_cli_face *f)
 {
-    ft_image_destroy(j->img);
-    ft_image_destroy(j->frame);
-    ft_map_destroy(j->car);
-    ft_animator_destroy(j->an);
-    ft_toon_destroy(j->toon);
+    ft_pipeline_destroy(f->pl);
+    ft_shape_model_destroy(f->model);
+    f->pl = NULL;
+    f->model = NULL;
 }
 
-static int ft__job_setup(const char *cmd, const char *in, const ft_cli_anim_opts *o,
-                         ft__cli_job *j)
+int ft_cli_face_create(const char *in, const ft_cli_anim_opts *o, ft_cli_face *f)
 {
     char detail[256] = "";
-    ft_shape_model *model = NULL;
-    const ft_shape_model *use;
     ft_image *img = NULL;
+    ft_shape_model *model = NULL;
+    ft_detector *det = NULL;
+    ft_pipeline_opts po;
+    ft_landmarks lm;
     ft_status st;
-    ft_rig rig;
-    int rc;
+    int rc = FT_EXIT_OK;
 
-    memset(j, 0, sizeof *j);
+    f->pl = NULL;
+    f->model = NULL;
     st = ft_image_load(in, NULL, &img);
     if (st != FT_OK)
         return ft_cli_fail_status(in, st);
-    if (img->channels != 3) {
-        ft_image *rgb = NULL;
-        st = ft_image_convert(img, 3, &rgb);
-        ft_image_destroy(img);
-        if (st != FT_OK)
-            return ft_cli_fail_status(in, st);
-        img = rgb;
-    }
-    j->img = img;
-    if (!o->shared_model && (!o->points || ft_cli_style_needs_mean(&o->style))) {
+    ft_pipeline_opts_init(&po);
+    /* The model and the cascades are loaded here (rather than by the
+     * pipeline) so that their errors name the file and the way around. */
+    po.model = o->shared_model;
+    if (!po.model && (!o->points || ft_cli_style_needs_mean(&o->style))) {
         st = ft_shape_model_load(o->model, &model, detail, sizeof detail);
         if (st != FT_OK) {
             rc = ft_cli_fail(o->model ? o->model : "model", "%s",
                              detail[0] ? detail : ft_strerror(st));
-            goto fail;
+            goto done;
+        }
+        po.model = model;
+    }
+    if (o->points) {
+        rc = ft__cli_points(o->points, o->face_index, img, &lm);
+        if (rc != FT_EXIT_OK)
+            goto done;
+        po.landmarks = &lm;
+    } else {
+        po.detector = o->shared_detector;
+        if (!po.detector) {
+            detail[0] = '\0';
+            st = ft_detector_load(NULL, &det, detail, sizeof detail);
+            if (st != FT_OK) {
+                rc = ft_cli_fail("detector", "%s (give the landmarks with --points)",
+                                 detail[0] ? detail : ft_strerror(st));
+                goto done;
+            }
+            po.detector = det;
         }
     }
-    use = o->shared_model ? o->shared_model : model;
-    rc = ft_cli_get_landmarks(in, j->img, o->points, o->face_index, use,
-                              o->shared_detector, o->model, &j->lm);
-    if (rc != FT_EXIT_OK)
-        goto fail;
-    st = ft__resize(&j->img, &j->lm, o->size);
+    po.face_index = o->face_index;
+    po.model_path = o->model;
+    po.size = o->size;
+    po.caricature = o->style.caricature;
+    po.style = o->style.name;
+    po.threads = o->threads;
+    if (!o->timeline && !o->timeline_obj) {
+        po.eyes = o->eyes;
+        po.mouth = o->mouth;
+        po.brows = o->brows;
+    }
+    st = ft_pipeline_create(img, &po, &f->pl);
     if (st != FT_OK) {
-        rc = ft_cli_fail(in, "cannot resize: %s", ft_strerror(st));
-        goto fail;
+        const char *d = ft_pipeline_last_error(NULL);
+        if (st == FT_ERR_NO_FACE && strncmp(d, "no face", 7) == 0)
+            rc = ft_cli_fail(in, "%s (give the landmarks with --points)", d);
+        else if (st == FT_ERR_NO_FACE)
+            rc = ft_cli_fail(in, "--face %d: %s", o->face_index, d);
+        else
+            rc = ft_cli_fail(in, "%s", *d ? d : ft_strerror(st));
     }
-    j->face = j->lm;
-    if (ft_cli_style_has_caricature(&o->style)) {
-        st = ft_cli_style_caricature(&o->style, use, &j->lm, j->img->width,
-                                     j->img->height, &j->car, &j->face);
-        if (st != FT_OK) {
-            rc = ft_cli_fail(in, "cannot build the caricature: %s", ft_strerror(st));
-            goto fail;
-        }
-    }
-    st = ft_rig_from_landmarks(&j->face, j->img->width, j->img->height, &rig);
-    if (st != FT_OK) {
-        rc = ft_cli_fail(in, "cannot rig the face: %s", ft_strerror(st));
-        goto fail;
-    }
-    st = ft_animator_create(&rig, j->img->width, j->img->height, &j->an);
-    if (st == FT_OK)
-        st = ft_image_create(j->img->width, j->img->height, 3, &j->frame);
-    if (st == FT_OK && o->style.toon)
-        st = ft_toon_create(&o->style.toon_opts, &j->toon);
-    if (st != FT_OK) {
-        rc = ft_cli_fail_status(cmd, st);
-        goto fail;
-    }
-    ft_shape_model_destroy(model);
-    return FT_EXIT_OK;
-fail:
-    ft_shape_model_destroy(model);
-    ft__job_free(j);
-    memset(j, 0, sizeof *j);
+done:
+    /* The pipeline reads the model it was given until it is destroyed. */
+    if (f->pl)
+        f->model = model;
+    else
+        ft_shape_model_destroy(model);
+    ft_detector_destroy(det);
+    ft_image_destroy(img);
     return rc;
-}
-
-/* One frame for parameters p: expression map o caricature map, one remap,
- * then the style. *out is new (caller destroys). */
-static ft_status ft__job_frame(ft__cli_job *j, const ft_cli_anim_opts *o,
-                               const ft_rig_params *p, ft_image **out)
-{
-    ft_render_opts ro;
-    ft_status st;
-    ft_render_opts_init(&ro);
-    ro.threads = o->threads;
-    st = ft_animator_render_with(j->an, j->img, p, j->car, &ro, j->frame);
-    if (st != FT_OK)
-        return st;
-    return ft_cli_style_toon(&o->style, j->toon, j->frame, out);
 }
 
 static int ft__ends_with(const char *s, const char *suffix)
@@ -365,16 +218,18 @@ static int ft__ends_with(const char *s, const char *suffix)
 int ft_cli_render_one(const char *cmd, const char *in, const char *out,
                       const ft_cli_anim_opts *o)
 {
-    ft__cli_job j;
+    ft_cli_face f;
     ft_rig_params p;
+    ft_landmarks moved;
     ft_image *styled = NULL;
     ft_status st;
-    int rc = ft__job_setup(cmd, in, o, &j);
+    int rc = ft_cli_face_create(in, o, &f);
+    (void)cmd;
     if (rc != FT_EXIT_OK)
         return rc;
     ft_expr_to_params(&o->mix, &p);
     ft_rig_params_apply_controls(&p, o->eyes, o->mouth, o->brows);
-    st = ft__job_frame(&j, o, &p, &styled);
+    st = ft_pipeline_render(f.pl, &p, &styled, &moved);
     if (st != FT_OK) {
         rc = ft_cli_fail_status(in, st);
         goto done;
@@ -387,9 +242,7 @@ int ft_cli_render_one(const char *cmd, const char *in, const char *out,
         goto done;
     }
     if (o->points_out) {
-        ft_landmarks moved;
         char *text = NULL;
-        ft_animator_landmarks(j.an, &p, &moved);
         st = ft_landmarks_format_pts(&moved, &text);
         if (st == FT_OK)
             st = ft_write_file_atomic(o->points_out, text, strlen(text));
@@ -399,50 +252,70 @@ int ft_cli_render_one(const char *cmd, const char *in, const char *out,
     }
 done:
     ft_image_destroy(styled);
-    ft__job_free(&j);
+    ft_cli_face_free(&f);
     return rc;
+}
+
+/* The timeline of an animate / demo run: o->timeline_obj, the JSON file
+ * o->timeline, or the default one from --expr / --duration / --fps. *own
+ * is set when the caller must destroy it. */
+static int ft__cli_timeline(const char *cmd, const ft_cli_anim_opts *o,
+                            const ft_timeline **tl, ft_timeline **own)
+{
+    char detail[256] = "";
+    ft_status st;
+    *own = NULL;
+    *tl = o->timeline_obj;
+    if (o->timeline_obj)
+        return FT_EXIT_OK;
+    if (o->timeline) {
+        uint8_t *buf = NULL;
+        size_t len = 0;
+        st = ft_read_file(o->timeline, (size_t)1 << 20, &buf, &len);
+        if (st != FT_OK)
+            return ft_cli_fail_status(o->timeline, st);
+        st = ft_timeline_parse_json((const char *)buf, len, own, detail, sizeof detail);
+        free(buf);
+        if (st != FT_OK)
+            return ft_cli_fail(o->timeline, "%s", detail[0] ? detail : ft_strerror(st));
+        if (!o->blink)
+            ft_timeline_set_blink(*own, 0);
+    } else {
+        st = ft_timeline_create_default(&o->mix, o->duration, o->fps, o->loop,
+                                        o->blink, own);
+        if (st != FT_OK)
+            return ft_cli_fail(cmd, "cannot make the timeline: %s", ft_strerror(st));
+        ft_timeline_set_seed(*own, o->seed);
+    }
+    *tl = *own;
+    return FT_EXIT_OK;
+}
+
+static int ft__cli_progress(void *user, int done, int total)
+{
+    (void)done;
+    (void)total;
+    ft_progress_step(user, 1);
+    return 0;
 }
 
 int ft_cli_animate_one(const char *cmd, const char *in, const char *out,
                        const ft_cli_anim_opts *o)
 {
-    ft__cli_job j;
-    ft_timeline *tl = NULL;
-    ft_anim_writer *w = NULL;
+    const ft_timeline *tl = NULL;
+    ft_timeline *own = NULL;
     ft_progress *prog = NULL;
+    ft_cli_face f;
     ft_anim_opts ao;
     ft_status st;
-    char detail[256] = "";
-    int rc, i, n, fps;
+    int rc;
 
-    if (o->timeline || o->timeline_json) {
-        uint8_t *buf = NULL;
-        size_t len = 0;
-        const char *name = o->timeline ? o->timeline : "timeline";
-        if (o->timeline) {
-            st = ft_read_file(o->timeline, (size_t)1 << 20, &buf, &len);
-            if (st != FT_OK)
-                return ft_cli_fail_status(o->timeline, st);
-        }
-        st = o->timeline
-                 ? ft_timeline_parse_json((const char *)buf, len, &tl, detail, sizeof detail)
-                 : ft_timeline_parse_json(o->timeline_json, strlen(o->timeline_json), &tl,
-                                          detail, sizeof detail);
-        free(buf);
-        if (st != FT_OK)
-            return ft_cli_fail(name, "%s", detail[0] ? detail : ft_strerror(st));
-        if (!o->blink)
-            ft_timeline_set_blink(tl, 0);
-    } else {
-        st = ft_timeline_create_default(&o->mix, o->duration, o->fps, o->loop,
-                                        o->blink, &tl);
-        if (st != FT_OK)
-            return ft_cli_fail(cmd, "cannot make the timeline: %s", ft_strerror(st));
-        ft_timeline_set_seed(tl, o->seed);
-    }
-    rc = ft__job_setup(cmd, in, o, &j);
+    rc = ft__cli_timeline(cmd, o, &tl, &own);
+    if (rc != FT_EXIT_OK)
+        return rc;
+    rc = ft_cli_face_create(in, o, &f);
     if (rc != FT_EXIT_OK) {
-        ft_timeline_destroy(tl);
+        ft_timeline_destroy(own);
         return rc;
     }
     ft_anim_opts_init(&ao);
@@ -450,41 +323,12 @@ int ft_cli_animate_one(const char *cmd, const char *in, const char *out,
     if (ao.format == FT_ANIM_UNKNOWN)
         ao.format = FT_ANIM_PNG_FRAMES;
     ao.loop_count = 0;
-    st = ft_anim_writer_create(j.img->width, j.img->height, &ao, &w);
-    if (st != FT_OK) {
-        rc = ft_cli_fail(out, "cannot start the animation: %s", ft_strerror(st));
-        goto done;
-    }
-    n = ft_timeline_frames(tl);
-    fps = ft_timeline_fps(tl);
-    prog = ft_progress_start(in, n, o->quiet);
-    for (i = 0; i < n; i++) {
-        ft_rig_params p;
-        ft_image *styled = NULL;
-        ft_timeline_eval(tl, ft_timeline_frame_time(tl, i), &p);
-        if (!o->timeline && !o->timeline_json)
-            ft_rig_params_apply_controls(&p, o->eyes, o->mouth, o->brows);
-        st = ft__job_frame(&j, o, &p, &styled);
-        if (st == FT_OK)
-            st = ft_anim_writer_add(w, styled, (int)((long)i * 1000 / fps));
-        ft_image_destroy(styled);
-        if (st != FT_OK) {
-            const char *msg = ft_anim_writer_last_error(w);
-            rc = ft_cli_fail(out, "frame %d: %s", i,
-                             msg && *msg ? msg : ft_strerror(st));
-            goto done;
-        }
-        ft_progress_step(prog, 1);
-    }
-    st = ft_anim_writer_finish(w, out, (int)((long)n * 1000 / fps));
-    if (st != FT_OK) {
-        const char *msg = ft_anim_writer_last_error(w);
-        rc = ft_cli_fail(out, "%s", msg && *msg ? msg : ft_strerror(st));
-    }
-done:
+    prog = ft_progress_start(in, ft_timeline_frames(tl), o->quiet);
+    st = ft_pipeline_run(f.pl, tl, &ao, out, ft__cli_progress, prog);
+    if (st != FT_OK)
+        rc = ft_cli_fail(out, "%s", ft_pipeline_last_error(f.pl));
     ft_progress_end(prog, rc == FT_EXIT_OK);
-    ft_anim_writer_destroy(w);
-    ft_timeline_destroy(tl);
-    ft__job_free(&j);
+    ft_timeline_destroy(own);
+    ft_cli_face_free(&f);
     return rc;
 }

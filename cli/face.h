@@ -1,24 +1,17 @@
-/* Per-photo pipeline shared by render, animate and demo: landmarks from
- * --points or the detector + ASM, caricature, expression frames, toon
- * style, output. The lead's batch mode and demo call ft_cli_animate_one. */
+/* The options render, animate, demo and caricature share, and the per-photo
+ * job on top of the library's pipeline (facetoon/pipeline.h): the CLI loads
+ * the photo, the model, the cascades and --points itself (so that their
+ * errors name the file), the pipeline does the rest. Batch mode and demo
+ * call ft_cli_animate_one. */
 #ifndef FT_CLI_FACE_H
 #define FT_CLI_FACE_H
 
 #include "facetoon/facetoon.h"
 #include "facetoon/rig.h"
 #include "facetoon/expr.h"
+#include "facetoon/pipeline.h"
 #include "cli.h"
 #include "style_opts.h"
-
-/* Landmarks of face `face_index` of img: from the .pts/JSON file `points`
- * when not NULL, else detector + shape model (model / detector: loaded ones,
- * or NULL to load model_path or the shipped model / the default cascade).
- * Prints "facetoon: <what>: ..." and returns FT_EXIT_FAIL on failure,
- * FT_EXIT_OK on success. */
-int ft_cli_get_landmarks(const char *image_path, const ft_image *img,
-                         const char *points, int face_index,
-                         const ft_shape_model *model, const ft_detector *detector,
-                         const char *model_path, ft_landmarks *out);
 
 typedef struct ft_cli_anim_opts {
     const char *points;       /* --points FILE, or NULL: detect */
@@ -38,7 +31,7 @@ typedef struct ft_cli_anim_opts {
     ft_cli_style style;       /* --exaggerate / --trapezoid / --style */
     const char *points_out;   /* render: write the frame's landmarks (.pts) */
     int format;               /* animate: ft_anim_format; 0 = from the path */
-    const char *timeline_json; /* a timeline as JSON text (demo), or NULL */
+    const ft_timeline *timeline_obj; /* a timeline made by the caller (demo), or NULL */
     /* Loaded once for a batch and shared by its workers (both are immutable
      * and thread-safe), or NULL: each photo loads its own. */
     const ft_shape_model *shared_model;
@@ -80,6 +73,19 @@ int ft_cli_face_option(ft_cli_anim_opts *o, const char *cmd, int opt,
  * (render and animate take both). */
 int ft_cli_face_style_option(ft_cli_anim_opts *o, const char *cmd, int opt,
                              const char *arg);
+
+/* A photo's pipeline and the model it reads (when the CLI loaded one). */
+typedef struct ft_cli_face {
+    ft_pipeline *pl;
+    ft_shape_model *model;
+} ft_cli_face;
+
+/* Load `in` and make its pipeline from the options (landmarks from
+ * o->points or the detector, o->size, o->style, o->shared_model /
+ * o->shared_detector when set). Returns an exit code (messages printed);
+ * on success free f with ft_cli_face_free. */
+int ft_cli_face_create(const char *in, const ft_cli_anim_opts *o, ft_cli_face *f);
+void ft_cli_face_free(ft_cli_face *f);
 
 /* One still of `in` with the options' expression, eyes, mouth and brows
  * written to `out` (.png or .jpg). Returns an exit code (messages printed). */

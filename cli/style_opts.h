@@ -1,6 +1,6 @@
 /* The --exaggerate / --trapezoid / --style options shared by the caricature,
- * render, animate and demo subcommands, and the one function that applies
- * them to a photo.
+ * render, animate and demo subcommands (the pipeline applies them:
+ * ft_pipeline_opts.caricature and .style).
  *
  * In a subcommand (which defines _GNU_SOURCE and includes <getopt.h>):
  *
@@ -18,9 +18,6 @@
  *         switch (opt) { ... }
  *     }
  *     printf(FT_CLI_STYLE_HELP);                    // in --help
- *
- * Per frame: caricature map from ft_cli_style_caricature (compose the
- * expression map after it), then ft_cli_style_toon on the warped frame.
  */
 #ifndef FT_CLI_STYLE_OPTS_H
 #define FT_CLI_STYLE_OPTS_H
@@ -55,9 +52,7 @@ enum {
 
 typedef struct ft_cli_style {
     ft_caricature_opts caricature;
-    int toon;                  /* 0: "photo", no cartoon pass */
-    ft_toon_opts toon_opts;    /* the preset, when toon */
-    char name[16];             /* the style's name */
+    char name[16];             /* the style's name: "photo" or a toon preset */
 } ft_cli_style;
 
 /* Defaults: no exaggeration, no trapezoid, style `style` ("photo" or a
@@ -72,23 +67,5 @@ int ft_cli_style_option(ft_cli_style *s, const char *cmd, int opt,
 
 /* 1 when the caricature needs the model's aligned mean (exaggerate != 1). */
 int ft_cli_style_needs_mean(const ft_cli_style *s);
-/* 1 when the caricature map is not the identity. */
-int ft_cli_style_has_caricature(const ft_cli_style *s);
-
-/* Caricature map for a photo of width x height whose face is `face`:
- * *map (caller destroys) and the landmarks' output positions. model may be
- * NULL when !ft_cli_style_needs_mean. */
-FT_NODISCARD ft_status ft_cli_style_caricature(const ft_cli_style *s,
-                                               const ft_shape_model *model,
-                                               const ft_landmarks *face,
-                                               int width, int height,
-                                               ft_map **map,
-                                               ft_landmarks *out_points);
-
-/* The style's cartoon pass from src into a new image *out (a copy when the
- * style is "photo"). toon may be NULL (one-shot) or a renderer created with
- * s->toon_opts (frame cache for animations). */
-FT_NODISCARD ft_status ft_cli_style_toon(const ft_cli_style *s, ft_toon *toon,
-                                         const ft_image *src, ft_image **out);
 
 #endif

@@ -58,7 +58,8 @@ typedef struct ft_pipeline_opts {
     int face_index;                /* which detected face, 0 = largest; a
                                       non-zero index searches every size */
     const ft_shape_model *model;   /* NULL: load model_path or the shipped
-                                      model (when needed) */
+                                      model (when needed); when given, it
+                                      must outlive the pipeline */
     const char *model_path;        /* NULL: the shipped / installed model */
     const ft_detector *detector;   /* NULL: the default cascades */
     /* Working size: the longer side of the frames, 0 = the photo's own. */
@@ -70,6 +71,11 @@ typedef struct ft_pipeline_opts {
     const char *style;
     /* Remap threads per frame, 0/1 = the calling thread. */
     int threads;
+    /* Controls over every frame of ft_pipeline_run, on top of the
+     * timeline's (ft_rig_params_apply_controls): eye opening multiplier
+     * (default 1), extra mouth opening (0), brow raise (0). Frames of
+     * ft_pipeline_render take their parameters as given. */
+    float eyes, mouth, brows;
     int reserved[8];
 } ft_pipeline_opts;
 

@@ -1,0 +1,60 @@
+/* Stage 2: the landmarks of one face from the detector and the shape model. */
+#include <math.h>
+
+#include "pipeline_internal.h"
+
+ft_status ft__pipeline_find(ft_pipeline *pl, const ft_image *img,
+                            const ft_detector *det, int face_index,
+                            ft_landmarks *lm, ft_rect *box)
+{
+    char detail[256] = "";
+    ft_detector *own = NULL;
+    ft_detect_opts dop;
+    ft_fit_opts fo;
+    ft_face *faces = NULL;
+    ft_status st;
+    int nf = 0;
+
+    st = ft__pipeline_model(pl);
+    if (st != FT_OK)
+        return st;
+    if (!det) {
+        st = ft_detector_load(NULL, &own, detail, sizeof detail);
+        if (st != FT_OK)
+            return ft__pipeline_fail(pl, st, "detector: %s",
+                                     detail[0] ? detail : ft_strerror(st));
+        det = own;
+    }
+    ft_detect_opts_init(&dop);
+    dop.find_eyes = 1;
+    if (face_index > 0) {
+        /* Not the largest face: search every size (the automatic minimum
+         * would leave small faces out next to a large one). */
+        int side = img->width < img->height ? img->width : img->height;
+        dop.min_size = (int)lrintf(FT_DETECT_AUTO_MIN_FRAC2 * (float)side);
+        if (dop.min_size < 1)
+            dop.min_size = 1;
+    }
+    st = ft_detect(det, img, &dop, &faces, &nf);
+    if (st != FT_OK) {
+        ft__pipeline_fail(pl, st, "%s", ft_strerror(st));
+    } else if (nf == 0) {
+        st = ft__pipeline_fail(pl, FT_ERR_NO_FACE, "no face found");
+    } else if (face_index >= nf) {
+        st = ft__pipeline_fail(pl, FT_ERR_NO_FACE, "only %d face%s found", nf,
+                               nf == 1 ? "" : "s");
+    } else {
+        ft_fit_opts_init(&fo);
+        fo.box_kind = FT_BOX_DETECTOR;
+        st = ft_shape_fit(pl->model, img, &faces[face_index].box,
+                          faces[face_index].has_eyes ? faces[face_index].eye : NULL,
+                          &fo, lm);
+        if (st != FT_OK)
+            ft__pipeline_fail(pl, st, "cannot locate the landmarks: %s", ft_strerror(st));
+        else
+            *box = faces[face_index].box;
+    }
+    ft_faces_free(faces);
+    ft_detector_destroy(own);
+    return st;
+}

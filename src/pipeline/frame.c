@@ -1,0 +1,34 @@
+/* ft_pipeline_render: one frame (expression map o caricature map, one
+ * remap, then the style). */
+#include "pipeline_internal.h"
+
+ft_status ft_pipeline_render(ft_pipeline *pl, const ft_rig_params *p,
+                             ft_image **out, ft_landmarks *moved)
+{
+    ft_render_opts ro;
+    ft_rig_params neutral;
+    ft_landmarks mv;
+    ft_status st;
+
+    if (out)
+        *out = NULL;
+    if (!pl || !out)
+        return pl ? ft__pipeline_fail(pl, FT_ERR_INVALID_ARG, "no output image")
+                  : FT_ERR_INVALID_ARG;
+    if (!p) {
+        ft_rig_params_neutral(&neutral);
+        p = &neutral;
+    }
+    ft_render_opts_init(&ro);
+    ro.threads = pl->threads;
+    st = ft_animator_render_with(pl->an, pl->img, p, pl->car, &ro, pl->frame);
+    if (st != FT_OK)
+        return ft__pipeline_fail(pl, st, "%s", ft_strerror(st));
+    ft_animator_landmarks(pl->an, p, &mv);
+    st = ft__pipeline_style(pl, pl->frame, &mv, p, out);
+    if (st != FT_OK)
+        return ft__pipeline_fail(pl, st, "%s", ft_strerror(st));
+    if (moved)
+        *moved = mv;
+    return FT_OK;
+}
