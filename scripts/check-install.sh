@@ -1,6 +1,8 @@
 #!/bin/sh
 # Installs a build into a temporary prefix and builds examples/load_and_save.c
-# against it through pkg-config, linked to the shared library (SONAME check).
+# and examples/photo_to_gif.c against it through pkg-config, linked to the
+# shared library (SONAME check); photo_to_gif's GIF of the sample is decoded
+# with giflib.
 # Usage: scripts/check-install.sh BUILD_DIR
 set -eu
 top=$(cd "$(dirname "$0")/.." && pwd)
@@ -21,6 +23,25 @@ libdir=$(dirname "$lib")
 cc -std=c11 -Wall -Werror -o "$prefix/example" "$top/examples/load_and_save.c" \
   $(pkgc --cflags) $(pkgc --libs)
 LD_LIBRARY_PATH="$libdir" "$prefix/example" "$top/data/astronaut.png" "$prefix/out.png"
+# the pipeline example: a looping GIF of the sample's face, decoded with giflib
+cc -std=c11 -Wall -Werror -o "$prefix/photo_to_gif" "$top/examples/photo_to_gif.c" \
+  $(pkgc --cflags) $(pkgc --libs)
+LD_LIBRARY_PATH="$libdir" "$prefix/photo_to_gif" "$top/data/astronaut.png" "$prefix/out.gif"
+cat >"$prefix/gifcheck.c" <<'EOC'
+#include <gif_lib.h>
+#include <stdio.h>
+int main(int argc, char **argv)
+{
+    int err = 0;
+    GifFileType *g = DGifOpenFileName(argv[1], &err);
+    if (!g || DGifSlurp(g) != GIF_OK) { fprintf(stderr, "not a GIF: %s\n", argv[1]); return 1; }
+    printf("%dx%d %d frames\n", g->SWidth, g->SHeight, g->ImageCount);
+    return g->ImageCount >= 2 && g->SWidth > 0 && g->SWidth <= 256 && g->SHeight <= 256 ? 0 : 1;
+}
+EOC
+cc -o "$prefix/gifcheck" "$prefix/gifcheck.c" -lgif
+gifinfo=$("$prefix/gifcheck" "$prefix/out.gif") ||
+  { echo "check-install: photo_to_gif wrote no animated GIF ($gifinfo)" >&2; exit 1; }
 [ -x "$prefix/bin/facetoon" ] || { echo "check-install: facetoon not installed" >&2; exit 1; }
 "$prefix/bin/facetoon" --version >/dev/null
-echo "check-install: ok ($soname, facetoon.pc, headers, facetoon)"
+echo "check-install: ok ($soname, facetoon.pc, headers, facetoon, photo_to_gif: $gifinfo)"
