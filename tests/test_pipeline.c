@@ -1,6 +1,8 @@
 /* The pipeline API (facetoon/pipeline.h): create from the sample (detect +
  * fit), from given landmarks, face indices, the photo style's exactness,
  * the set_* calls, a cancelled run, ft_image_resize, error details. */
+#include <pthread.h>
+
 #include "ft_test.h"
 #include "ft_test_face.h"
 
@@ -510,6 +512,41 @@ static void test_last_error(void **state)
     ft_image_destroy(im);
 }
 
+static void *fail_in_thread(void *arg)
+{
+    ft_pipeline_opts po;
+    ft_pipeline *pl = NULL;
+    ft_pipeline_opts_init(&po);
+    po.style = "no-style-here";
+    if (ft_pipeline_create((const ft_image *)arg, &po, &pl) != FT_ERR_INVALID_ARG)
+        return NULL;
+    {
+        static char copy[256];
+        snprintf(copy, sizeof copy, "%s", ft_pipeline_last_error(NULL));
+        return copy;
+    }
+}
+
+/* A failed create's detail belongs to its thread. */
+static void test_last_error_per_thread(void **state)
+{
+    ft_image *im = ft_test_gradient(32, 32, 3, 4);
+    ft_pipeline_opts po;
+    ft_pipeline *pl = NULL;
+    pthread_t th;
+    void *res = NULL;
+    (void)state;
+    ft_pipeline_opts_init(&po);
+    po.face_index = -3;
+    assert_int_equal(ft_pipeline_create(im, &po, &pl), FT_ERR_INVALID_ARG);
+    assert_int_equal(pthread_create(&th, NULL, fail_in_thread, im), 0);
+    assert_int_equal(pthread_join(th, &res), 0);
+    assert_non_null(res);
+    assert_non_null(strstr(res, "no-style-here"));
+    assert_non_null(strstr(ft_pipeline_last_error(NULL), "-3"));
+    ft_image_destroy(im);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -521,6 +558,7 @@ int main(void)
         cmocka_unit_test(test_run_progress_cancel),
         cmocka_unit_test(test_resize),
         cmocka_unit_test(test_last_error),
+        cmocka_unit_test(test_last_error_per_thread),
     };
     return cmocka_run_group_tests(tests, load_sample, free_sample);
 }
