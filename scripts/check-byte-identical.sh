@@ -79,6 +79,18 @@ for p in $photos; do
   run "pa-$(basename "$p")" animate -q "$p" --points "$pts" --duration 0.5 --fps 10 --size 256 -o @/a.gif
   break
 done
+# failures: their messages and exit codes
+printf 'not an image\n' >"$work/bad.png"
+printf '{"duration": 2, "keyframes": [{"t": 9}]}\n' >"$work/bad.json"
+printf 'version: 1\nn_points: 68\n{\n' >"$work/bad.pts"
+run e-missing render "$work/none.png" -o @/a.png
+run e-notimage animate -q "$work/bad.png" -o @/a.gif
+run e-model render "$sample" --model "$work/none.ftsm" -o @/a.png
+run e-model-car caricature "$sample" --exaggerate 2 --points "$work/bad.pts" -o @/a.png
+run e-points render "$sample" --points "$work/bad.pts" -o @/a.png
+run e-timeline animate -q "$sample" --timeline "$work/bad.json" -o @/a.gif
+run e-outdir animate -q "$sample" --duration 0.2 --fps 10 --size 64 -o "$work/none/x.gif"
+run e-face caricature "$sample" --face 3 -o @/a.png
 # a batch over several photos
 set -- $photos
 if [ $# -ge 3 ]; then
