@@ -99,7 +99,9 @@ function(ft_module name)
                              PRIVATE ${CMAKE_SOURCE_DIR}/src)
   target_compile_definitions(ft_obj_${name} PRIVATE
     FT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    FT_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/facetoon")
+    FT_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/facetoon"
+    FT_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}" FT_LIBDIR_REL="${CMAKE_INSTALL_LIBDIR}"
+    FT_BUILD_DIR="${CMAKE_BINARY_DIR}")
   target_link_libraries(ft_obj_${name} PUBLIC ${M_LIBS})
   add_library(ft_mod_${name} STATIC $<TARGET_OBJECTS:ft_obj_${name}>)
   target_include_directories(ft_mod_${name} PUBLIC ${CMAKE_SOURCE_DIR}/include)
@@ -123,7 +125,22 @@ ft_module(shape DEPS core io warp detect LIBS PkgConfig::LAPACKE Threads::Thread
 ft_module(anim DEPS core io warp LIBS PkgConfig::CJSON m)
 ft_module(caricature DEPS core warp shape LIBS m)
 ft_module(toon DEPS core LIBS Threads::Threads m)
-ft_module(encode DEPS core io LIBS ft_gif PkgConfig::IMAGEQUANT PkgConfig::WEBP PkgConfig::AV m)
+ft_module(encode DEPS core io LIBS ft_gif PkgConfig::IMAGEQUANT PkgConfig::WEBP ${CMAKE_DL_LIBS} Threads::Threads m)
+
+# The video support module (src/av/, see src/av/av_module.h): everything
+# that links FFmpeg's libav*, loaded by libfacetoon on first use of a video
+# format, so that nothing else maps libavcodec's world of codec libraries.
+file(GLOB FT_AV_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/av/*.c)
+add_library(facetoon_av MODULE ${FT_AV_SRC} ${CMAKE_SOURCE_DIR}/src/core/alloc.c)
+set_target_properties(facetoon_av PROPERTIES OUTPUT_NAME facetoon-av PREFIX ""
+  C_VISIBILITY_PRESET hidden)
+target_include_directories(facetoon_av PRIVATE ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(facetoon_av PRIVATE PkgConfig::AV Threads::Threads)
+if(NOT FT_SANITIZE)
+  target_link_options(facetoon_av PRIVATE -Wl,-z,defs)
+endif()
+add_dependencies(ft_mod_encode facetoon_av)
+install(TARGETS facetoon_av LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/facetoon)
 ft_module(pipeline DEPS core io warp detect shape anim caricature toon encode LIBS m)
 
 set(FT_OBJECTS "")

@@ -16,3 +16,6 @@ file(GLOB FT_BENCH_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 foreach(f ${FT_BENCH_CMAKE})
   include(${f})
 endforeach()
+# bench_encode measures libav* directly too (libfacetoon loads its video
+# module at run time)
+target_link_libraries(bench_encode PRIVATE PkgConfig::AV)

@@ -25,3 +25,6 @@ foreach(src ${FT_TEST_SRCS})
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()
+# test_encode decodes the videos it writes with libav* itself (libfacetoon
+# links none: its video module is loaded at run time)
+target_link_libraries(test_encode PRIVATE PkgConfig::AV)

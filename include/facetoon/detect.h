@@ -116,7 +116,9 @@ void ft_detect_opts_init(ft_detect_opts *o);
  * cascade (FT_DETECT_SECOND_CASCADE, when installed) that opts.fallback
  * tries when the first finds nothing; its boxes are converted to the first
  * cascade's box geometry (measured on 300-W), so every box of one detector
- * frames a face the same way. Errors: FT_ERR_IO, FT_ERR_CORRUPT (malformed XML or
+ * frames a face the same way. The second and the eye cascade are parsed on
+ * first use (the first detection that falls back or asks for eyes; safe
+ * from several threads), so loading costs only the first cascade. Errors: FT_ERR_IO, FT_ERR_CORRUPT (malformed XML or
  * cascade), FT_ERR_UNSUPPORTED; `detail` (may be NULL, cap bytes) receives a
  * one-line explanation. *out is owned by the caller. */
 FT_NODISCARD ft_status ft_detector_load(const char *path, ft_detector **out,
@@ -130,9 +132,9 @@ void ft_detector_destroy(ft_detector *d);   /* NULL is a no-op */
 const char *ft_detector_default_path(void);
 const char *ft_detector_default_eye_path(void);
 
-/* Replace the eye cascade used by opts.find_eyes (ft_detector_load loads
- * FT_DETECT_DEFAULT_EYE_CASCADE when present; ft_detector_load_mem loads
- * none). Not thread-safe against concurrent ft_detect on the same detector:
+/* Replace the eye cascade used by opts.find_eyes (ft_detector_load's
+ * detector loads FT_DETECT_DEFAULT_EYE_CASCADE, when present, on first use;
+ * ft_detector_load_mem's has none). Not thread-safe against concurrent ft_detect on the same detector:
  * call it before sharing d. Errors as ft_detector_load. */
 FT_NODISCARD ft_status ft_detector_load_eyes(ft_detector *d, const char *path,
                                              char *detail, size_t cap);

@@ -109,6 +109,17 @@ void ft_anim_opts_init(ft_anim_opts *o);
 
 typedef struct ft_anim_writer ft_anim_writer;
 
+/* Whether this installation can write format f: FT_OK, or
+ * FT_ERR_UNSUPPORTED with a one-line reason in detail (cap bytes; may be
+ * NULL), e.g. "video support module not found: ..." for MP4 / WebM, whose
+ * encoders live in a module loaded on first use (facetoon-av.so: the path in
+ * the FT_AV_MODULE environment variable, else next to libfacetoon or the
+ * program linked with it, else LIBDIR/facetoon). FT_ERR_INVALID_ARG for an
+ * unknown format. ft_anim_writer_create fails with FT_ERR_UNSUPPORTED in
+ * the same cases. */
+FT_NODISCARD ft_status ft_anim_format_check(ft_anim_format f, char *detail,
+                                            size_t cap);
+
 /* Create a writer for width x height frames (1..FT_MAX_DIM; video formats
  * need at least 2x2). opts->format must be known (not FT_ANIM_UNKNOWN).
  * Errors: FT_ERR_INVALID_ARG (size, format, quality outside 0..100, NULL),

@@ -82,6 +82,23 @@ static ft_status ft__detector_new(const char *xml, size_t len, const char *path,
         return st;
     }
     if (!xml && !path) {
+        d->lazy_default = 1;
+        pthread_mutex_init(&d->lazy_mu, NULL);
+    }
+    *out = d;
+    return FT_OK;
+}
+
+/* The default detector's fallback cascade, loaded on first use (NULL when
+ * it is absent or unreadable, as before when it was loaded up front). */
+static const ft__cascade *ft__detector_second(const ft_detector *cd)
+{
+    ft_detector *d = (ft_detector *)cd; /* allocated non-const by us */
+    if (!d->lazy_default)
+        return d->second.nstages > 0 ? &d->second : NULL;
+    pthread_mutex_lock(&d->lazy_mu);
+    if (!d->second_tried) {
+        d->second_tried = 1;
         if (access(FT_DETECT_SECOND_CASCADE, R_OK) == 0) {
             if (ft__load_file(FT_DETECT_SECOND_CASCADE, &d->second, NULL, 0) != FT_OK)
                 memset(&d->second, 0, sizeof d->second);
@@ -94,13 +111,28 @@ static ft_status ft__detector_new(const char *xml, size_t len, const char *path,
             d->second_dx = 0.004f - 0.014f * d->second_scale;
             d->second_dy = 0.160f - 0.131f * d->second_scale;
         }
-        /* the eye cascade is optional: without it find_eyes finds nothing */
+    }
+    pthread_mutex_unlock(&d->lazy_mu);
+    return d->second.nstages > 0 ? &d->second : NULL;
+}
+
+/* The eye cascade: the one given to ft_detector_load_eyes, else for the
+ * default detector the default eye cascade, loaded on first use (optional:
+ * without it find_eyes finds nothing). NULL when there is none. */
+static const ft__cascade *ft__detector_eye(const ft_detector *cd)
+{
+    ft_detector *d = (ft_detector *)cd; /* allocated non-const by us */
+    if (!d->lazy_default)
+        return d->eye.nstages > 0 ? &d->eye : NULL;
+    pthread_mutex_lock(&d->lazy_mu);
+    if (!d->eye_tried) {
+        d->eye_tried = 1;
         if (access(FT_DETECT_DEFAULT_EYE_CASCADE, R_OK) == 0 &&
             ft__load_file(FT_DETECT_DEFAULT_EYE_CASCADE, &d->eye, NULL, 0) != FT_OK)
             memset(&d->eye, 0, sizeof d->eye);
     }
-    *out = d;
-    return FT_OK;
+    pthread_mutex_unlock(&d->lazy_mu);
+    return d->eye.nstages > 0 ? &d->eye : NULL;
 }
 
 ft_status ft_detector_load_mem(const char *xml, size_t len, ft_detector **out,
@@ -128,8 +160,13 @@ ft_status ft_detector_load_eyes(ft_detector *d, const char *path, char *detail,
     st = ft__load_file(path, &c, detail, cap);
     if (st != FT_OK)
         return st;
+    if (d->lazy_default)
+        pthread_mutex_lock(&d->lazy_mu);
     ft__cascade_free(&d->eye);
     d->eye = c;
+    d->eye_tried = 1; /* the default eye cascade is no longer wanted */
+    if (d->lazy_default)
+        pthread_mutex_unlock(&d->lazy_mu);
     return FT_OK;
 }
 
@@ -148,6 +185,8 @@ void ft_detector_destroy(ft_detector *d)
     ft__cascade_free(&d->face);
     ft__cascade_free(&d->eye);
     ft__cascade_free(&d->second);
+    if (d->lazy_default)
+        pthread_mutex_destroy(&d->lazy_mu);
     ft__free(d);
 }
 
@@ -384,8 +423,11 @@ static ft_status ft__pass1(const ft_detector *d, const ft__cascade *fc,
         f.neighbors = wts[i];
         f.score = (float)wts[i];
         f.angle = (float)t->angle;
-        if (o->find_eyes && d->eye.nstages > 0)
-            st = ft__face_eyes(&d->eye, g, w, h, r, t, &f);
+        if (o->find_eyes) {
+            const ft__cascade *eye = ft__detector_eye(d);
+            if (eye)
+                st = ft__face_eyes(eye, g, w, h, r, t, &f);
+        }
         if (st == FT_OK && !ft__face_push(out, &f))
             st = FT_ERR_NOMEM;
     }
@@ -539,7 +581,7 @@ ft_status ft_detect(const ft_detector *d, const ft_image *img,
             st = ft__pass(d, &d->face, padded, pw, ph, &o, side, &t, &fv);
         }
     }
-    if (st == FT_OK && fv.n == 0 && o.fallback && d->second.nstages > 0) {
+    if (st == FT_OK && fv.n == 0 && o.fallback && ft__detector_second(d)) {
         memset(&t, 0, sizeof t);
         t.m00 = t.m11 = 1;
         st = ft__pass(d, &d->second, gray, w, h, &o, side, &t, &fv);

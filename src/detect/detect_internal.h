@@ -8,6 +8,7 @@
 #ifndef FT_DETECT_INTERNAL_H
 #define FT_DETECT_INTERNAL_H
 
+#include <pthread.h>
 #include <stdint.h>
 
 #include "facetoon/detect.h"
@@ -79,6 +80,13 @@ struct ft_detector {
     /* second's boxes -> the primary's box geometry: centre shift (x, y) and
      * width factor, in units of the second's box width */
     float second_dx, second_dy, second_scale;
+    /* The default detector loads its second and eye cascades on first use
+     * (ft__detector_second / ft__detector_eye), under lazy_mu: a detection
+     * that finds a face with the primary cascade and asks for no eyes never
+     * parses them. */
+    int lazy_default;      /* created by ft_detector_load(NULL) */
+    int second_tried, eye_tried;
+    pthread_mutex_t lazy_mu;
 };
 
 /* Parse an OpenCV "new format" cascade XML document into *c (zeroed by the

@@ -8,6 +8,7 @@
 
 #include "../core/ft_internal.h"
 #include "encode_internal.h"
+#include "av/av_module.h"
 
 /* Timestamps up to ~11.6 days: keeps every centisecond/pts sum in int. */
 #define FT__ENC_MAX_MS 1000000000
@@ -164,6 +165,17 @@ static const ft__enc_backend *ft__backend(ft_anim_format f)
     default:
         return NULL;
     }
+}
+
+ft_status ft_anim_format_check(ft_anim_format f, char *detail, size_t cap)
+{
+    if (detail && cap)
+        detail[0] = '\0';
+    if (!ft__backend(f))
+        return FT_ERR_INVALID_ARG;
+    if ((f == FT_ANIM_MP4 || f == FT_ANIM_WEBM) && !ft__av_module_get(detail, cap))
+        return FT_ERR_UNSUPPORTED;
+    return FT_OK;
 }
 
 ft_status ft_anim_writer_create(int width, int height, const ft_anim_opts *opts,

@@ -24,9 +24,17 @@ ft_status ft_pipeline_run(ft_pipeline *pl, const ft_timeline *tl,
         return ft__pipeline_fail(pl, FT_ERR_INVALID_ARG,
                                  "no timeline, writer options or path");
     st = ft_anim_writer_create(pl->img->width, pl->img->height, ao, &w);
-    if (st != FT_OK)
+    if (st != FT_OK) {
+        /* a format this installation cannot write says why (e.g. "video
+         * support module not found: ...") */
+        char why[512] = "";
+        if (st == FT_ERR_UNSUPPORTED &&
+            ft_anim_format_check(ao->format, why, sizeof why) == FT_ERR_UNSUPPORTED &&
+            why[0])
+            return ft__pipeline_fail(pl, st, "cannot start the animation: %s", why);
         return ft__pipeline_fail(pl, st, "cannot start the animation: %s",
                                  ft_strerror(st));
+    }
     n = ft_timeline_frames(tl);
     fps = ft_timeline_fps(tl);
     for (i = 0; i < n; i++) {

@@ -1,4 +1,5 @@
-/* MP4 (H.264, libx264) and WebM (VP9, libvpx-vp9) through libavcodec /
+/* Part of the video support module (see av_module.h).
+ * MP4 (H.264, libx264) and WebM (VP9, libvpx-vp9) through libavcodec /
  * libavformat / libswscale (FFmpeg 5.1).
  *
  * Frames are converted to yuv420p (BT.709, limited range) and encoded as
@@ -25,8 +26,8 @@
 #include <libavutil/opt.h>
 #include <libswscale/swscale.h>
 
-#include "../core/ft_internal.h"
-#include "encode_internal.h"
+#include "av/av_module.h"
+#include "core/ft_internal.h"
 
 typedef struct {
     int webm;
@@ -119,7 +120,7 @@ static ft_status ft__av_create(ft_anim_writer *w, void **state, int webm)
     s->cc->color_primaries = AVCOL_PRI_BT709;
     s->cc->color_trc = AVCOL_TRC_IEC61966_2_1;
     s->cc->gop_size = 250;
-    threads = ft__enc_threads(w->opts.threads);
+    threads = ft__av_host->enc_threads(w->opts.threads);
     s->cc->thread_count = threads;
     if (of->flags & AVFMT_GLOBALHEADER)
         s->cc->flags |= AV_CODEC_FLAG_GLOBAL_HEADER;
@@ -230,7 +231,7 @@ static ft_status ft__av_add(ft_anim_writer *w, void *state,
     int srcstride[4] = {s->ew * 3, 0, 0, 0};
     int err;
 
-    ft__enc_pack(frame, s->rgb, 3, s->ew, s->eh);
+    ft__av_host->enc_pack(frame, s->rgb, 3, s->ew, s->eh);
     if (av_frame_make_writable(s->yuv) < 0)
         return FT_ERR_NOMEM;
     sws_scale(s->sws, src, srcstride, 0, s->eh, s->yuv->data,
@@ -264,10 +265,10 @@ static ft_status ft__copy_to_stdout(const char *tmp)
 {
     uint8_t *buf;
     size_t len;
-    ft_status st = ft_read_file(tmp, (size_t)1 << 34, &buf, &len);
+    ft_status st = ft__av_host->read_file(tmp, (size_t)1 << 34, &buf, &len);
     if (st != FT_OK)
         return st;
-    st = ft_write_file_atomic("-", buf, len);
+    st = ft__av_host->write_file_atomic("-", buf, len);
     ft__free(buf);
     return st;
 }
@@ -442,7 +443,7 @@ out:
     return st;
 }
 
-const ft__enc_backend ft__enc_mp4 = {ft__mp4_create, ft__av_add, ft__av_finish,
-                                     ft__av_destroy};
-const ft__enc_backend ft__enc_webm = {ft__webm_create, ft__av_add,
-                                      ft__av_finish, ft__av_destroy};
+const ft__enc_backend ft__av_enc_mp4 = {ft__mp4_create, ft__av_add,
+                                        ft__av_finish, ft__av_destroy};
+const ft__enc_backend ft__av_enc_webm = {ft__webm_create, ft__av_add,
+                                         ft__av_finish, ft__av_destroy};

@@ -1,0 +1,75 @@
+/* The video support module (facetoon-av.so): everything that needs FFmpeg's
+ * libav* lives in src/av/ and is built as a loadable module, so that a
+ * program using libfacetoon maps libavcodec and its codec libraries only
+ * when it asks for a video format. libfacetoon dlopen()s the module on first
+ * use (src/encode/av_load.c) and talks to it through the two structures
+ * below: the host services it hands to the module and the module's table of
+ * operations. Not installed: the module and the library come from the same
+ * build, which the ABI number and the structure sizes check.
+ *
+ * Extending it (video decoding, audio muxing, ...): append members at the
+ * END of ft_av_module (never reorder or remove), fill them in the module,
+ * and on the host side test `m->size > offsetof(ft_av_module, member)`
+ * before using a new member; bump FT_AV_MODULE_ABI only for an incompatible
+ * change (the loader then refuses an old module with a clear message). */
+#ifndef FT_AV_MODULE_H
+#define FT_AV_MODULE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "encode/encode_internal.h"
+
+#define FT_AV_MODULE_ABI 1u
+
+/* Name of the module's only exported function. */
+#define FT_AV_MODULE_ENTRY "ft_av_module_entry"
+/* File name of the module (in FT_AV_MODULE's folder / next to the library /
+ * in the installed LIBDIR/facetoon). */
+#define FT_AV_MODULE_FILE "facetoon-av.so"
+
+/* Services of libfacetoon the module uses (the module links no part of
+ * libfacetoon but the allocation helpers of src/core/alloc.c). */
+typedef struct ft_av_host {
+    uint32_t abi;          /* FT_AV_MODULE_ABI of the host */
+    uint32_t size;         /* sizeof(ft_av_host) */
+    uint32_t writer_size;  /* sizeof(ft_anim_writer): same build */
+    void (*enc_pack)(const ft_image *src, uint8_t *dst, int dst_channels,
+                     int dst_w, int dst_h);
+    int (*enc_threads)(int requested);
+    ft_status (*read_file)(const char *path, size_t max_bytes, uint8_t **bufp,
+                           size_t *lenp);
+    ft_status (*write_file_atomic)(const char *path, const void *buf,
+                                   size_t len);
+} ft_av_host;
+
+/* The module's operations. */
+typedef struct ft_av_module {
+    uint32_t abi;          /* FT_AV_MODULE_ABI of the module */
+    uint32_t size;         /* sizeof(ft_av_module) of the module */
+    const char *libav_version; /* e.g. "libavcodec 59.37.100" */
+    /* encoders (src/av/av_encode.c), the writer backends of FT_ANIM_MP4
+     * and FT_ANIM_WEBM */
+    ft__enc_backend mp4;
+    ft__enc_backend webm;
+    /* new members go here */
+} ft_av_module;
+
+/* The entry point: checks the host (NULL when it does not match this
+ * module's ABI) and returns the module's table, valid until unload (never:
+ * the module stays loaded). host must outlive the module. */
+typedef const ft_av_module *(*ft_av_module_entry_fn)(const ft_av_host *host);
+
+/* Inside the module: the host given to the entry point, and the encoders
+ * of av_encode.c. */
+extern const ft_av_host *ft__av_host;
+extern const ft__enc_backend ft__av_enc_mp4;
+extern const ft__enc_backend ft__av_enc_webm;
+
+/* Host side (src/encode/av_load.c): the module, loaded on first call
+ * (thread-safe). On failure returns NULL with a one-line reason in detail,
+ * e.g. "video support module not found: tried ..."; the status to report is
+ * then FT_ERR_UNSUPPORTED. */
+const ft_av_module *ft__av_module_get(char *detail, size_t cap);
+
+#endif

@@ -1,0 +1,163 @@
+#define _GNU_SOURCE /* dladdr */
+/* Loading the video support module (src/av/, see av/av_module.h) on first
+ * use, and the MP4 / WebM writer backends that forward to it. libfacetoon
+ * itself links no libav* library: a program that never asks for a video
+ * format never maps FFmpeg. */
+#include <dlfcn.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "av/av_module.h"
+#include "core/ft_internal.h"
+#include "encode_internal.h"
+
+static const ft_av_host ft__av_host_table = {
+    FT_AV_MODULE_ABI, sizeof(ft_av_host), sizeof(ft_anim_writer),
+    ft__enc_pack,     ft__enc_threads,    ft_read_file,
+    ft_write_file_atomic,
+};
+
+/* Loaded once and kept; a failed search is retried on the next call (the
+ * environment or the files may have changed), all under ft__av_mu. */
+static pthread_mutex_t ft__av_mu = PTHREAD_MUTEX_INITIALIZER;
+static const ft_av_module *_Atomic ft__av_mod;
+static char ft__av_why[1024]; /* why it could not be loaded */
+
+/* Tries path; 1 when the module is loaded (or the search must stop because
+ * a module was found but is unusable: ft__av_why says why). */
+static int ft__av_try(const char *path, int *found)
+{
+    void *h;
+    ft_av_module_entry_fn entry;
+    const ft_av_module *m;
+    if (access(path, F_OK) != 0)
+        return 0;
+    *found = 1;
+    h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (!h) {
+        const char *e = dlerror();
+        ft__set_detail(ft__av_why, sizeof ft__av_why,
+                       "cannot load the video support module: %s",
+                       e ? e : path);
+        return 1;
+    }
+    *(void **)&entry = dlsym(h, FT_AV_MODULE_ENTRY);
+    m = entry ? entry(&ft__av_host_table) : NULL;
+    if (!m || m->abi != FT_AV_MODULE_ABI ||
+        m->size < offsetof(ft_av_module, webm) + sizeof m->webm) {
+        ft__set_detail(ft__av_why, sizeof ft__av_why,
+                       "video support module %s is from another build of "
+                       "facetoon", path);
+        dlclose(h);
+        return 1;
+    }
+    ft__av_mod = m; /* stays loaded */
+    return 1;
+}
+
+static void ft__av_load(void)
+{
+    char dir[4096], cand[4][4200], tried[3000];
+    const char *env = getenv("FT_AV_MODULE");
+    int n = 0, i, found = 0;
+    size_t len = 0;
+    Dl_info info;
+
+    if (env && *env) {
+        snprintf(cand[n++], sizeof cand[0], "%s", env);
+    } else {
+        /* next to the object holding libfacetoon (the shared library, or a
+         * program linked with the static one), then the install tree
+         * relative to it (BINDIR/../LIBDIR/facetoon or LIBDIR/facetoon), the
+         * configured LIBDIR/facetoon, and the build tree */
+        if (dladdr((void *)&ft__av_load, &info) && info.dli_fname &&
+            strchr(info.dli_fname, '/')) {
+            char *slash, *real = realpath(info.dli_fname, NULL);
+            snprintf(dir, sizeof dir, "%s", real ? real : info.dli_fname);
+            free(real);
+            slash = strrchr(dir, '/');
+            *slash = '\0';
+            snprintf(cand[n++], sizeof cand[0], "%s/" FT_AV_MODULE_FILE, dir);
+            snprintf(cand[n++], sizeof cand[0],
+                     "%s/../" FT_LIBDIR_REL "/facetoon/" FT_AV_MODULE_FILE, dir);
+        }
+        snprintf(cand[n++], sizeof cand[0], "%s",
+                 FT_LIBDIR "/facetoon/" FT_AV_MODULE_FILE);
+        snprintf(cand[n++], sizeof cand[0], "%s",
+                 FT_BUILD_DIR "/" FT_AV_MODULE_FILE);
+    }
+    for (i = 0; i < n; i++)
+        if (ft__av_try(cand[i], &found))
+            return;
+    tried[0] = '\0';
+    for (i = 0; i < n && len + 3 < sizeof tried; i++) {
+        int k = snprintf(tried + len, sizeof tried - len, "%s%s",
+                         i ? ", " : "", cand[i]);
+        if (k < 0)
+            break;
+        len += (size_t)k;
+        if (len >= sizeof tried)
+            len = sizeof tried - 1;
+    }
+    ft__set_detail(ft__av_why, sizeof ft__av_why,
+                   "video support module not found: %s%s", tried,
+                   env && *env ? " (FT_AV_MODULE)" : "");
+}
+
+const ft_av_module *ft__av_module_get(char *detail, size_t cap)
+{
+    const ft_av_module *m = ft__av_mod;
+    if (m)
+        return m;
+    pthread_mutex_lock(&ft__av_mu);
+    if (!ft__av_mod)
+        ft__av_load();
+    m = ft__av_mod;
+    if (!m)
+        ft__set_detail(detail, cap, "%s", ft__av_why);
+    pthread_mutex_unlock(&ft__av_mu);
+    return m;
+}
+
+/* ---- the MP4 / WebM backends: forwarded to the module ----------------- */
+
+static ft_status ft__mp4_create(ft_anim_writer *w, void **state)
+{
+    const ft_av_module *m = ft__av_module_get(w->detail, sizeof w->detail);
+    return m ? m->mp4.create(w, state) : FT_ERR_UNSUPPORTED;
+}
+
+static ft_status ft__webm_create(ft_anim_writer *w, void **state)
+{
+    const ft_av_module *m = ft__av_module_get(w->detail, sizeof w->detail);
+    return m ? m->webm.create(w, state) : FT_ERR_UNSUPPORTED;
+}
+
+/* add / finish / destroy run only after a successful create */
+#define FT__AV_FORWARD(fmt)                                                   \
+    static ft_status ft__##fmt##_add(ft_anim_writer *w, void *state,          \
+                                     const ft_image *frame, int ts)           \
+    {                                                                         \
+        return ft__av_mod->fmt.add(w, state, frame, ts);                      \
+    }                                                                         \
+    static ft_status ft__##fmt##_finish(ft_anim_writer *w, void *state,       \
+                                        const char *path, const int *ts,      \
+                                        int n, int end)                       \
+    {                                                                         \
+        return ft__av_mod->fmt.finish(w, state, path, ts, n, end);            \
+    }                                                                         \
+    static void ft__##fmt##_destroy(void *state)                              \
+    {                                                                         \
+        if (state && ft__av_mod)                                              \
+            ft__av_mod->fmt.destroy(state);                                   \
+    }                                                                         \
+    const ft__enc_backend ft__enc_##fmt = {ft__##fmt##_create,                \
+                                           ft__##fmt##_add,                   \
+                                           ft__##fmt##_finish,                \
+                                           ft__##fmt##_destroy};
+
+FT__AV_FORWARD(mp4)
+FT__AV_FORWARD(webm)
