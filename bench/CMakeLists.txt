@@ -10,7 +10,7 @@ foreach(src ${FT_BENCH_SRCS})
   target_link_libraries(${name} PRIVATE facetoon_static Threads::Threads)
   target_compile_definitions(${name} PRIVATE
     FT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" FT_SHARED_DIR="${FT_SHARED_DIR}"
-    FT_DATA_DIR="${CMAKE_SOURCE_DIR}/data")
+    FT_DATA_DIR="${CMAKE_SOURCE_DIR}/data" FT_BUILD_DIR="${CMAKE_BINARY_DIR}")
 endforeach()
 file(GLOB FT_BENCH_CMAKE CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
 foreach(f ${FT_BENCH_CMAKE})

@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <lapacke.h>
+#include "shape/lapack.h"
 
 #include "facetoon/landmarks.h"
 #include "shape_internal.h"
@@ -294,6 +294,8 @@ static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
     double wsum = 0;
     ft_status st;
     memset(F, 0, sizeof *F);
+    if (ft__lapack_load(NULL, 0) != FT_OK)
+        return FT_ERR_UNSUPPORTED;
     F->m = m;
     F->k = k;
     for (p = 0; p < FT__SM_NPTS; p++) {

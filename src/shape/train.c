@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <lapacke.h>
+#include "shape/lapack.h"
 
 #include "facetoon/detect.h"
 #include "facetoon/image.h"
@@ -483,6 +483,9 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
     if (!dir || !out)
         return FT_ERR_INVALID_ARG;
     *out = NULL;
+    st = ft__lapack_load(detail, cap);
+    if (st != FT_OK)
+        return st;
     if (opts)
         o = *opts;
     else
