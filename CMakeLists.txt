@@ -95,6 +95,8 @@ function(ft_module name)
     set(srcs ${stub})
   endif()
   add_library(ft_obj_${name} OBJECT ${srcs})
+  # only FT_API functions (include/facetoon/core.h) are exported
+  set_target_properties(ft_obj_${name} PROPERTIES C_VISIBILITY_PRESET hidden)
   target_include_directories(ft_obj_${name} PUBLIC ${CMAKE_SOURCE_DIR}/include
                              PRIVATE ${CMAKE_SOURCE_DIR}/src)
   target_compile_definitions(ft_obj_${name} PRIVATE
@@ -154,7 +156,7 @@ list(REMOVE_DUPLICATES FT_ALL_LIBS)
 add_library(facetoon_shared SHARED ${FT_OBJECTS})
 set_target_properties(facetoon_shared PROPERTIES OUTPUT_NAME facetoon
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
-  C_VISIBILITY_PRESET default)
+  C_VISIBILITY_PRESET hidden)
 target_link_libraries(facetoon_shared PRIVATE ${FT_ALL_LIBS})
 target_include_directories(facetoon_shared PUBLIC
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)

@@ -15,6 +15,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/time.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -27,10 +29,14 @@ extern char **environ;
 #define MAXT 4
 #define MAXRUNS 1000
 
+/* CPU time (user + system) of the last child run, ms */
+static double last_cpu_ms;
+
 static int run(const char *const *argv, char **env)
 {
     pid_t pid;
     int status, fd;
+    struct rusage ru;
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", 0x1 /* O_WRONLY */, 0);
@@ -41,8 +47,10 @@ static int run(const char *const *argv, char **env)
         return -1;
     }
     posix_spawn_file_actions_destroy(&fa);
-    if (waitpid(pid, &status, 0) < 0)
+    if (wait4(pid, &status, 0, &ru) < 0)
         return -1;
+    last_cpu_ms = (double)(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) * 1e3 +
+                  (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) / 1e3;
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
@@ -129,7 +137,7 @@ int main(int argc, char **argv)
         {"landmarks 0.1MP val", "landmarks", crop},
     };
     int ncmds = (int)(sizeof cmds / sizeof cmds[0]);
-    static double ms[MAXT][5][MAXRUNS];
+    static double ms[MAXT][5][MAXRUNS], cpu[MAXT][5][MAXRUNS];
 
     for (i = 1; i < argc; i++) {
         if (strcmp(argv[i], "-n") == 0 && i + 1 < argc)
@@ -160,16 +168,21 @@ int main(int argc, char **argv)
                 double t0 = ft_bench_now_ms();
                 run(av, environ);
                 ms[t][c][r] = ft_bench_now_ms() - t0;
+                cpu[t][c][r] = last_cpu_ms;
             }
-    printf("%d runs each, wall ms of spawn + exit (median / min), shared "
-           "objects mapped\n", runs);
+    printf("%d runs each: wall ms of spawn + exit (median / min), the "
+           "child's CPU ms (user + system, median / min), shared objects "
+           "mapped\n", runs);
     for (c = 0; c < ncmds; c++)
         for (t = 0; t < ntools; t++) {
             const char *av[] = {tools[t], cmds[c].a1, cmds[c].a2, NULL};
             qsort(ms[t][c], (size_t)runs, sizeof(double), cmp_d);
-            printf("%-20s %-40s %7.2f / %7.2f ms  %3d objects\n", cmds[c].name,
-                   tools[t], ms[t][c][runs / 2], ms[t][c][0], count_objects(av));
+            qsort(cpu[t][c], (size_t)runs, sizeof(double), cmp_d);
+            printf("%-20s %-32s wall %7.2f / %7.2f  cpu %7.2f / %7.2f  %3d objects\n",
+                   cmds[c].name, tools[t], ms[t][c][runs / 2], ms[t][c][0],
+                   cpu[t][c][runs / 2], cpu[t][c][0], count_objects(av));
         }
-    unlink(crop);
+    if (!getenv("FT_BENCH_KEEP"))
+        unlink(crop);
     return 0;
 }

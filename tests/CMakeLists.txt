@@ -28,3 +28,6 @@ endforeach()
 # test_encode decodes the videos it writes with libav* itself (libfacetoon
 # links none: its video module is loaded at run time)
 target_link_libraries(test_encode PRIVATE PkgConfig::AV)
+# the shared library exports its FT_API functions and nothing else
+add_test(NAME check_exports COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_exports.sh
+  $<TARGET_FILE:facetoon_shared> ${CMAKE_SOURCE_DIR}/include)

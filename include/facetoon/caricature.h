@@ -83,7 +83,7 @@ typedef struct ft_caricature_opts {
     int reserved[6];
 } ft_caricature_opts;
 
-void ft_caricature_opts_init(ft_caricature_opts *o);
+FT_API void ft_caricature_opts_init(ft_caricature_opts *o);
 
 /* Build the caricature's backward map into `map` (created by the caller with
  * the output = input image size; it is reset to the identity first and its
@@ -94,7 +94,7 @@ void ft_caricature_opts_init(ft_caricature_opts *o);
  * exaggerate == 1. Errors: FT_ERR_INVALID_ARG (NULL map/face, non-finite
  * points, degenerate face), FT_ERR_RANGE (an option out of range),
  * FT_ERR_NOMEM. On error the map is left the identity. */
-FT_NODISCARD ft_status ft_caricature_build(const ft_landmarks *face,
+FT_API FT_NODISCARD ft_status ft_caricature_build(const ft_landmarks *face,
                                            const ft_landmarks *mean_aligned,
                                            const ft_caricature_opts *opts,
                                            ft_map *map,
@@ -102,7 +102,7 @@ FT_NODISCARD ft_status ft_caricature_build(const ft_landmarks *face,
 
 /* Just the landmark motion of Brennan exaggeration (no map):
  * out = mean + k (face - mean) for every point. */
-void ft_caricature_points(const ft_landmarks *face,
+FT_API void ft_caricature_points(const ft_landmarks *face,
                           const ft_landmarks *mean_aligned, float k,
                           ft_landmarks *out);
 
@@ -110,7 +110,7 @@ void ft_caricature_points(const ft_landmarks *face,
  * "-shrink" or "-stretch", optionally followed by ":AMOUNT" (0..1), e.g.
  * "inverted-shrink:0.4". Fields not named keep their value in *o.
  * Errors: FT_ERR_INVALID_ARG (syntax), FT_ERR_RANGE (amount). */
-FT_NODISCARD ft_status ft_trapezoid_parse(const char *spec,
+FT_API FT_NODISCARD ft_status ft_trapezoid_parse(const char *spec,
                                           ft_caricature_opts *o);
 
 #ifdef __cplusplus

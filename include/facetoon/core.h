@@ -30,6 +30,15 @@ extern "C" {
 #define FT_NODISCARD
 #endif
 
+/* Marks the library's public functions: libfacetoon is built with
+ * -fvisibility=hidden, so only what carries FT_API is exported from the
+ * shared library (internal ft__ helpers are not). */
+#if defined(__GNUC__) || defined(__clang__)
+#define FT_API __attribute__((visibility("default")))
+#else
+#define FT_API
+#endif
+
 /* X-macro list of every status code: (name, message). The enum and the
  * string table of ft_strerror() are both generated from it. */
 #define FT_STATUS_LIST(X)                                                     \
@@ -59,10 +68,10 @@ typedef enum ft_status {
 
 /* Static English message for a status; never NULL (unknown codes give
  * "unknown error"). */
-const char *ft_strerror(ft_status st);
+FT_API const char *ft_strerror(ft_status st);
 
 /* Runtime version, "MAJOR.MINOR.PATCH". */
-const char *ft_version(void);
+FT_API const char *ft_version(void);
 
 /* A point in image coordinates. Convention throughout facetoon: 0-based,
  * the centre of the top-left pixel is (0, 0), x to the right, y down. */

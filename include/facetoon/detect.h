@@ -109,7 +109,7 @@ typedef struct ft_detect_opts {
     int reserved[4];
 } ft_detect_opts;
 
-void ft_detect_opts_init(ft_detect_opts *o);
+FT_API void ft_detect_opts_init(ft_detect_opts *o);
 
 /* Load a cascade: path to an OpenCV cascade XML (Haar or LBP), or NULL for
  * the default cascade. The default detector also holds a second face
@@ -121,26 +121,26 @@ void ft_detect_opts_init(ft_detect_opts *o);
  * from several threads), so loading costs only the first cascade. Errors: FT_ERR_IO, FT_ERR_CORRUPT (malformed XML or
  * cascade), FT_ERR_UNSUPPORTED; `detail` (may be NULL, cap bytes) receives a
  * one-line explanation. *out is owned by the caller. */
-FT_NODISCARD ft_status ft_detector_load(const char *path, ft_detector **out,
+FT_API FT_NODISCARD ft_status ft_detector_load(const char *path, ft_detector **out,
                                         char *detail, size_t cap);
-FT_NODISCARD ft_status ft_detector_load_mem(const char *xml, size_t len,
+FT_API FT_NODISCARD ft_status ft_detector_load_mem(const char *xml, size_t len,
                                             ft_detector **out, char *detail,
                                             size_t cap);
-void ft_detector_destroy(ft_detector *d);   /* NULL is a no-op */
+FT_API void ft_detector_destroy(ft_detector *d);   /* NULL is a no-op */
 
 /* Paths of the default face and eye cascades (static strings). */
-const char *ft_detector_default_path(void);
-const char *ft_detector_default_eye_path(void);
+FT_API const char *ft_detector_default_path(void);
+FT_API const char *ft_detector_default_eye_path(void);
 
 /* Replace the eye cascade used by opts.find_eyes (ft_detector_load's
  * detector loads FT_DETECT_DEFAULT_EYE_CASCADE, when present, on first use;
  * ft_detector_load_mem's has none). Not thread-safe against concurrent ft_detect on the same detector:
  * call it before sharing d. Errors as ft_detector_load. */
-FT_NODISCARD ft_status ft_detector_load_eyes(ft_detector *d, const char *path,
+FT_API FT_NODISCARD ft_status ft_detector_load_eyes(ft_detector *d, const char *path,
                                              char *detail, size_t cap);
 
 /* Size of the face cascade's detection window (0 x 0 for NULL). */
-void ft_detector_window(const ft_detector *d, int *w, int *h);
+FT_API void ft_detector_window(const ft_detector *d, int *w, int *h);
 
 /* Detect faces in img (1, 3 = RGB or 4 = RGBA channels; alpha ignored).
  * opts may be NULL (defaults). *faces (free with ft_faces_free) holds *n
@@ -148,10 +148,10 @@ void ft_detector_window(const ft_detector *d, int *w, int *h);
  * than the detection window gives 0 faces, not an error. Errors:
  * FT_ERR_INVALID_ARG (NULL pointers, bad image, options out of range),
  * FT_ERR_NOMEM, FT_ERR_TOO_LARGE. */
-FT_NODISCARD ft_status ft_detect(const ft_detector *d, const ft_image *img,
+FT_API FT_NODISCARD ft_status ft_detect(const ft_detector *d, const ft_image *img,
                                  const ft_detect_opts *opts, ft_face **faces,
                                  int *n);
-void ft_faces_free(ft_face *faces);
+FT_API void ft_faces_free(ft_face *faces);
 
 #ifdef __cplusplus
 }

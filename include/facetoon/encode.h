@@ -72,16 +72,16 @@ typedef enum ft_anim_format {
 /* From a path's extension (.gif .mp4 .m4v .webm .webp, any case; a
  * trailing '/' or an existing folder = PNG frames); FT_ANIM_UNKNOWN
  * otherwise, and for "-" (stdout has no extension: the caller picks). */
-ft_anim_format ft_anim_format_from_path(const char *path);
+FT_API ft_anim_format ft_anim_format_from_path(const char *path);
 /* From a name: "gif", "mp4", "webm", "webp", "png" (or "frames"),
  * case-insensitive. */
-ft_anim_format ft_anim_format_from_name(const char *name);
+FT_API ft_anim_format ft_anim_format_from_name(const char *name);
 /* Short name ("gif", "mp4", "webm", "webp", "png"); "unknown" otherwise. */
-const char *ft_anim_format_name(ft_anim_format f);
+FT_API const char *ft_anim_format_name(ft_anim_format f);
 /* File extension with its dot (".gif" ...); "" for PNG frames/unknown. */
-const char *ft_anim_format_extension(ft_anim_format f);
+FT_API const char *ft_anim_format_extension(ft_anim_format f);
 /* 1 when finish accepts "-" (stdout) for this format. */
-int ft_anim_format_supports_stdout(ft_anim_format f);
+FT_API int ft_anim_format_supports_stdout(ft_anim_format f);
 
 /* GIF palette choice. GLOBAL: one palette for the animation (from the
  * time-weighted colours of all frames). PER_FRAME: each frame's changed
@@ -105,7 +105,7 @@ typedef struct ft_anim_opts {
     int reserved[7];
 } ft_anim_opts;
 
-void ft_anim_opts_init(ft_anim_opts *o);
+FT_API void ft_anim_opts_init(ft_anim_opts *o);
 
 typedef struct ft_anim_writer ft_anim_writer;
 
@@ -117,7 +117,7 @@ typedef struct ft_anim_writer ft_anim_writer;
  * program linked with it, else LIBDIR/facetoon). FT_ERR_INVALID_ARG for an
  * unknown format. ft_anim_writer_create fails with FT_ERR_UNSUPPORTED in
  * the same cases. */
-FT_NODISCARD ft_status ft_anim_format_check(ft_anim_format f, char *detail,
+FT_API FT_NODISCARD ft_status ft_anim_format_check(ft_anim_format f, char *detail,
                                             size_t cap);
 
 /* Create a writer for width x height frames (1..FT_MAX_DIM; video formats
@@ -126,7 +126,7 @@ FT_NODISCARD ft_status ft_anim_format_check(ft_anim_format f, char *detail,
  * FT_ERR_UNSUPPORTED (encoder missing from this FFmpeg build),
  * FT_ERR_NOMEM. *out is owned by the caller (ft_anim_writer_destroy); on
  * failure *out is NULL. */
-FT_NODISCARD ft_status ft_anim_writer_create(int width, int height,
+FT_API FT_NODISCARD ft_status ft_anim_writer_create(int width, int height,
                                              const ft_anim_opts *opts,
                                              ft_anim_writer **out);
 /* Add a frame (grey, RGB or RGBA, the writer's size; any stride) shown
@@ -135,7 +135,7 @@ FT_NODISCARD ft_status ft_anim_writer_create(int width, int height,
  * Errors: FT_ERR_INVALID_ARG (size, channels, timestamp order),
  * FT_ERR_ENCODE, FT_ERR_NOMEM; after a failure the writer refuses further
  * frames and finish. */
-FT_NODISCARD ft_status ft_anim_writer_add(ft_anim_writer *w,
+FT_API FT_NODISCARD ft_status ft_anim_writer_add(ft_anim_writer *w,
                                           const ft_image *frame,
                                           int timestamp_ms);
 /* Write everything to path ("-" = stdout where the format allows);
@@ -145,11 +145,11 @@ FT_NODISCARD ft_status ft_anim_writer_add(ft_anim_writer *w,
  * Errors: FT_ERR_INVALID_ARG (no frames, end_ms, stdout not allowed),
  * FT_ERR_IO (cannot write; no partial file is left), FT_ERR_ENCODE,
  * FT_ERR_RANGE (a GIF delay over 655.35 s), FT_ERR_NOMEM. */
-FT_NODISCARD ft_status ft_anim_writer_finish(ft_anim_writer *w,
+FT_API FT_NODISCARD ft_status ft_anim_writer_finish(ft_anim_writer *w,
                                              const char *path, int end_ms);
 /* Detail of the last failure; valid until the next call on w. */
-const char *ft_anim_writer_last_error(const ft_anim_writer *w);
-void ft_anim_writer_destroy(ft_anim_writer *w);   /* NULL is a no-op */
+FT_API const char *ft_anim_writer_last_error(const ft_anim_writer *w);
+FT_API void ft_anim_writer_destroy(ft_anim_writer *w);   /* NULL is a no-op */
 
 #ifdef __cplusplus
 }

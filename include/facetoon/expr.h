@@ -64,25 +64,25 @@ typedef struct ft_expr_mix {
 } ft_expr_mix;
 
 /* "happiness", ...; NULL for an invalid value. */
-const char *ft_expr_name(ft_expr e);
+FT_API const char *ft_expr_name(ft_expr e);
 /* Full or short name ("happy", "sad", "fear"/"afraid", "anger"/"angry",
  * "disgust"/"disgusted", "surprise"/"surprised"), case-insensitive;
  * -1 when unknown. */
-int ft_expr_from_name(const char *name);
+FT_API int ft_expr_from_name(const char *name);
 
-void ft_expr_mix_zero(ft_expr_mix *m);
+FT_API void ft_expr_mix_zero(ft_expr_mix *m);
 /* Parse "name=w,name=w" (a bare name means weight 1). Weights must be
  * finite and in [0, FT_EXPR_MAX_WEIGHT]. Errors: FT_ERR_INVALID_ARG
  * (syntax, unknown name), FT_ERR_RANGE (weight); detail gets a message. */
-FT_NODISCARD ft_status ft_expr_mix_parse(const char *s, ft_expr_mix *out,
+FT_API FT_NODISCARD ft_status ft_expr_mix_parse(const char *s, ft_expr_mix *out,
                                          char *detail, size_t cap);
 
 /* The parameters of one unit at weight 1 (neutral + the unit's offsets). */
-void ft_expr_unit(ft_expr e, ft_rig_params *delta);
+FT_API void ft_expr_unit(ft_expr e, ft_rig_params *delta);
 /* Neutral + sum_i w_i * unit_i, clamped to the rig's ranges. */
-void ft_expr_to_params(const ft_expr_mix *mix, ft_rig_params *out);
+FT_API void ft_expr_to_params(const ft_expr_mix *mix, ft_rig_params *out);
 /* Clamp parameters to the ranges the rig accepts. */
-void ft_rig_params_clamp(ft_rig_params *p);
+FT_API void ft_rig_params_clamp(ft_rig_params *p);
 
 /* ------------------------------------------------------------------ */
 /* Timeline                                                            */
@@ -117,15 +117,15 @@ typedef struct ft_timeline ft_timeline;
  * fps 1..120. loop: the last key eases back to the first at the end.
  * blink: natural automatic blinks (deterministic for a given seed).
  * Errors: FT_ERR_RANGE, FT_ERR_NOMEM. */
-FT_NODISCARD ft_status ft_timeline_create(float duration, int fps, int loop,
+FT_API FT_NODISCARD ft_status ft_timeline_create(float duration, int fps, int loop,
                                           int blink, ft_timeline **out);
 /* Keys may come in any order; they are kept sorted by time. Errors:
  * FT_ERR_RANGE (t outside [0, duration], too many keys). */
-FT_NODISCARD ft_status ft_timeline_add_key(ft_timeline *tl,
+FT_API FT_NODISCARD ft_status ft_timeline_add_key(ft_timeline *tl,
                                            const ft_keyframe *k);
 /* Neutral -> mix -> hold -> neutral over `duration` (the default of
  * `facetoon animate --expr`). */
-FT_NODISCARD ft_status ft_timeline_create_default(const ft_expr_mix *mix,
+FT_API FT_NODISCARD ft_status ft_timeline_create_default(const ft_expr_mix *mix,
                                                   float duration, int fps,
                                                   int loop, int blink,
                                                   ft_timeline **out);
@@ -136,30 +136,30 @@ FT_NODISCARD ft_status ft_timeline_create_default(const ft_expr_mix *mix,
  * Every field but "keyframes" is optional. Errors: FT_ERR_CORRUPT (not
  * JSON / wrong types), FT_ERR_RANGE, FT_ERR_INVALID_ARG (unknown
  * expression or ease); detail (may be NULL) says where. */
-FT_NODISCARD ft_status ft_timeline_parse_json(const char *json, size_t len,
+FT_API FT_NODISCARD ft_status ft_timeline_parse_json(const char *json, size_t len,
                                               ft_timeline **out, char *detail,
                                               size_t cap);
-void ft_timeline_destroy(ft_timeline *tl);   /* NULL is a no-op */
+FT_API void ft_timeline_destroy(ft_timeline *tl);   /* NULL is a no-op */
 
 /* Seed of the blink schedule (default 1). */
-void ft_timeline_set_seed(ft_timeline *tl, unsigned seed);
-void ft_timeline_set_blink(ft_timeline *tl, int blink);
-int ft_timeline_frames(const ft_timeline *tl);          /* round(duration * fps) */
-int ft_timeline_fps(const ft_timeline *tl);
-float ft_timeline_duration(const ft_timeline *tl);
-int ft_timeline_loop(const ft_timeline *tl);
-float ft_timeline_frame_time(const ft_timeline *tl, int frame);
+FT_API void ft_timeline_set_seed(ft_timeline *tl, unsigned seed);
+FT_API void ft_timeline_set_blink(ft_timeline *tl, int blink);
+FT_API int ft_timeline_frames(const ft_timeline *tl);          /* round(duration * fps) */
+FT_API int ft_timeline_fps(const ft_timeline *tl);
+FT_API float ft_timeline_duration(const ft_timeline *tl);
+FT_API int ft_timeline_loop(const ft_timeline *tl);
+FT_API float ft_timeline_frame_time(const ft_timeline *tl, int frame);
 /* Blink factor at time t: 1 open .. 0 closed (1 when blinks are off). */
-float ft_timeline_blink(const ft_timeline *tl, float t);
+FT_API float ft_timeline_blink(const ft_timeline *tl, float t);
 /* Parameters at time t (seconds): keys interpolated with their easing, the
  * mix turned into parameters, eyes/mouth/brows applied, blinks multiplied
  * into the eye openings. */
-void ft_timeline_eval(const ft_timeline *tl, float t, ft_rig_params *out);
+FT_API void ft_timeline_eval(const ft_timeline *tl, float t, ft_rig_params *out);
 
 /* Apply the render-option style controls on top of parameters:
  * eyes (opening multiplier, both eyes), mouth (extra opening), brows
  * (-1..1). */
-void ft_rig_params_apply_controls(ft_rig_params *p, float eyes, float mouth,
+FT_API void ft_rig_params_apply_controls(ft_rig_params *p, float eyes, float mouth,
                                   float brows);
 
 #ifdef __cplusplus

@@ -42,23 +42,23 @@ static inline uint8_t *ft_image_px(const ft_image *im, int x, int y)
 /* Allocate a zeroed image (stride = width * channels). Fails with
  * FT_ERR_INVALID_ARG for width/height < 1, > FT_MAX_DIM or channels not in
  * {1,3,4}, FT_ERR_NOMEM when allocation fails. *out is owned by the caller. */
-FT_NODISCARD ft_status ft_image_create(int width, int height, int channels,
+FT_API FT_NODISCARD ft_status ft_image_create(int width, int height, int channels,
                                        ft_image **out);
 
 /* Frees an image made by ft_image_create/ft_image_load/ft_image_convert.
  * NULL is a no-op. A view (owns == 0) is never freed. */
-void ft_image_destroy(ft_image *img);
+FT_API void ft_image_destroy(ft_image *img);
 
 /* A non-owning view of a rectangle of img, clipped to img. */
-ft_image ft_image_view(const ft_image *img, int x, int y, int w, int h);
+FT_API ft_image ft_image_view(const ft_image *img, int x, int y, int w, int h);
 
 /* New image with the same pixels converted to `channels` (1, 3 or 4): grey
  * uses BT.601 luma, alpha is dropped or set opaque. */
-FT_NODISCARD ft_status ft_image_convert(const ft_image *src, int channels,
+FT_API FT_NODISCARD ft_status ft_image_convert(const ft_image *src, int channels,
                                         ft_image **out);
 
 /* Copy pixels between images of equal size and channels. */
-ft_status ft_image_copy_pixels(const ft_image *src, ft_image *dst);
+FT_API ft_status ft_image_copy_pixels(const ft_image *src, ft_image *dst);
 
 typedef struct ft_load_opts {
     uint64_t max_pixels;  /* refuse images with more pixels; 0 = default */
@@ -66,7 +66,7 @@ typedef struct ft_load_opts {
     int reserved[6];
 } ft_load_opts;
 
-void ft_load_opts_init(ft_load_opts *o);
+FT_API void ft_load_opts_init(ft_load_opts *o);
 
 typedef enum ft_file_format {
     FT_FORMAT_UNKNOWN = 0,
@@ -75,7 +75,7 @@ typedef enum ft_file_format {
 } ft_file_format;
 
 /* Format from the leading bytes (magic numbers), never from a file name. */
-ft_file_format ft_detect_format(const uint8_t *buf, size_t len);
+FT_API ft_file_format ft_detect_format(const uint8_t *buf, size_t len);
 
 /* Decode a PNG or JPEG from memory or from a file. The output has 1, 3 or 4
  * channels of 8 bits: 16-bit PNG is reduced, palette expanded, grey+alpha
@@ -84,34 +84,34 @@ ft_file_format ft_detect_format(const uint8_t *buf, size_t len);
  * Errors: FT_ERR_IO (cannot open/read), FT_ERR_EMPTY, FT_ERR_FORMAT,
  * FT_ERR_TRUNCATED, FT_ERR_CORRUPT, FT_ERR_TOO_LARGE, FT_ERR_NOMEM.
  * opts may be NULL. *out is owned by the caller. */
-FT_NODISCARD ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
+FT_API FT_NODISCARD ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
                                          const ft_load_opts *opts,
                                          ft_image **out);
-FT_NODISCARD ft_status ft_image_load(const char *path,
+FT_API FT_NODISCARD ft_status ft_image_load(const char *path,
                                      const ft_load_opts *opts,
                                      ft_image **out);
 
 /* Encode to memory; *buf is malloc'ed, free() it. quality 1..100 (JPEG). */
-FT_NODISCARD ft_status ft_image_encode_png(const ft_image *img,
+FT_API FT_NODISCARD ft_status ft_image_encode_png(const ft_image *img,
                                            uint8_t **buf, size_t *len);
-FT_NODISCARD ft_status ft_image_encode_jpeg(const ft_image *img, int quality,
+FT_API FT_NODISCARD ft_status ft_image_encode_jpeg(const ft_image *img, int quality,
                                             uint8_t **buf, size_t *len);
 
 /* Save atomically: the data goes to a temporary file next to `path` that is
  * renamed over it only when complete, so a failed write leaves no partial
  * file (and an existing file untouched). JPEG drops alpha. */
-FT_NODISCARD ft_status ft_image_save_png(const ft_image *img, const char *path);
-FT_NODISCARD ft_status ft_image_save_jpeg(const ft_image *img, int quality,
+FT_API FT_NODISCARD ft_status ft_image_save_png(const ft_image *img, const char *path);
+FT_API FT_NODISCARD ft_status ft_image_save_jpeg(const ft_image *img, int quality,
                                           const char *path);
 
 /* Write a buffer to `path` atomically (temp file + fsync + rename); "-"
  * writes to stdout. Used by every writer of the project. */
-FT_NODISCARD ft_status ft_write_file_atomic(const char *path,
+FT_API FT_NODISCARD ft_status ft_write_file_atomic(const char *path,
                                             const void *buf, size_t len);
 
 /* Read a whole file into a malloc'ed buffer, refusing files over max_bytes
  * (FT_ERR_TOO_LARGE). Empty files give FT_ERR_EMPTY. */
-FT_NODISCARD ft_status ft_read_file(const char *path, size_t max_bytes,
+FT_API FT_NODISCARD ft_status ft_read_file(const char *path, size_t max_bytes,
                                     uint8_t **buf, size_t *len);
 
 #ifdef __cplusplus

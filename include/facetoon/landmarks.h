@@ -25,25 +25,25 @@ extern "C" {
  * box (may be NULL) gets the JSON box, or the points' bounding box.
  * Errors: FT_ERR_EMPTY, FT_ERR_CORRUPT (syntax, wrong count), FT_ERR_RANGE
  * (NaN, inf or |coordinate| > 1e6; face_index past the last face). */
-FT_NODISCARD ft_status ft_landmarks_parse(const char *buf, size_t len,
+FT_API FT_NODISCARD ft_status ft_landmarks_parse(const char *buf, size_t len,
                                           int face_index, ft_landmarks *out,
                                           ft_rect *box);
-FT_NODISCARD ft_status ft_landmarks_load(const char *path, int face_index,
+FT_API FT_NODISCARD ft_status ft_landmarks_load(const char *path, int face_index,
                                          ft_landmarks *out, ft_rect *box);
 
 /* FT_OK when every point lies inside the image (with a margin of `margin`
  * pixels outside it tolerated), FT_ERR_RANGE otherwise. */
-ft_status ft_landmarks_check(const ft_landmarks *lm, int width, int height,
+FT_API ft_status ft_landmarks_check(const ft_landmarks *lm, int width, int height,
                              float margin);
 
 /* Bounding box of the points. */
-ft_rect ft_landmarks_bbox(const ft_landmarks *lm);
+FT_API ft_rect ft_landmarks_bbox(const ft_landmarks *lm);
 
 /* Format as .pts text or as the JSON document for n faces (boxes may be
  * NULL). *out is malloc'ed, NUL-terminated; free() it. */
-FT_NODISCARD ft_status ft_landmarks_format_pts(const ft_landmarks *lm,
+FT_API FT_NODISCARD ft_status ft_landmarks_format_pts(const ft_landmarks *lm,
                                                char **out);
-FT_NODISCARD ft_status ft_landmarks_format_json(const ft_landmarks *lms,
+FT_API FT_NODISCARD ft_status ft_landmarks_format_json(const ft_landmarks *lms,
                                                 const ft_rect *boxes, int n,
                                                 char **out);
 

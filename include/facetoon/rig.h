@@ -97,7 +97,7 @@ typedef struct ft_rig {
  * Errors: FT_ERR_INVALID_ARG (NULL, non-finite points, size < 1),
  * FT_ERR_RANGE (degenerate face: eyes closer than 4 px, corners coincide,
  * points far outside the image). */
-FT_NODISCARD ft_status ft_rig_from_landmarks(const ft_landmarks *lm, int width,
+FT_API FT_NODISCARD ft_status ft_rig_from_landmarks(const ft_landmarks *lm, int width,
                                              int height, ft_rig *out);
 
 /* Rig parameters of one frame. ft_rig_params_neutral() gives the photo as
@@ -119,9 +119,9 @@ typedef struct ft_rig_params {
     float reserved[8];
 } ft_rig_params;
 
-void ft_rig_params_neutral(ft_rig_params *p);
+FT_API void ft_rig_params_neutral(ft_rig_params *p);
 /* out = a + w * (b - neutral): used to add an expression on top of a pose. */
-void ft_rig_params_add(ft_rig_params *acc, const ft_rig_params *delta, float w);
+FT_API void ft_rig_params_add(ft_rig_params *acc, const ft_rig_params *delta, float w);
 
 /* ------------------------------------------------------------------ */
 /* Rendering: one backward map per frame.                              */
@@ -136,28 +136,28 @@ typedef struct ft_render_opts {
     int reserved[6];
 } ft_render_opts;
 
-void ft_render_opts_init(ft_render_opts *o);
+FT_API void ft_render_opts_init(ft_render_opts *o);
 
 /* An animator for frames of width x height (the rig's image size).
  * Errors: FT_ERR_INVALID_ARG, FT_ERR_NOMEM. */
-FT_NODISCARD ft_status ft_animator_create(const ft_rig *rig, int width,
+FT_API FT_NODISCARD ft_status ft_animator_create(const ft_rig *rig, int width,
                                           int height, ft_animator **out);
-void ft_animator_destroy(ft_animator *an);   /* NULL is a no-op */
+FT_API void ft_animator_destroy(ft_animator *an);   /* NULL is a no-op */
 
 /* The backward map of the last ft_animator_build_map/render call (owned by
  * the animator, valid until its next call). Compose caricature maps with
  * it through ft_map_compose. */
-const ft_map *ft_animator_map(const ft_animator *an);
+FT_API const ft_map *ft_animator_map(const ft_animator *an);
 
 /* Build the frame's backward map for parameters p (NULL = neutral). */
-FT_NODISCARD ft_status ft_animator_build_map(ft_animator *an,
+FT_API FT_NODISCARD ft_status ft_animator_build_map(ft_animator *an,
                                              const ft_rig_params *p,
                                              const ft_render_opts *opts);
 
 /* Build the map, remap src (RGB or RGBA, the animator's size) into dst
  * (same size and channels, not aliasing src), and paint the mouth cavity.
  * Equivalent to ft_animator_render_with(an, src, p, NULL, opts, dst). */
-FT_NODISCARD ft_status ft_animator_render(ft_animator *an, const ft_image *src,
+FT_API FT_NODISCARD ft_status ft_animator_render(ft_animator *an, const ft_image *src,
                                           const ft_rig_params *p,
                                           const ft_render_opts *opts,
                                           ft_image *dst);
@@ -167,7 +167,7 @@ FT_NODISCARD ft_status ft_animator_render(ft_animator *an, const ft_image *src,
  * build the rig from the caricatured landmarks, pass the caricature's
  * backward map as post; the two are composed (ft_map_compose) into one map
  * and src is resampled once. post must have the animator's size. */
-FT_NODISCARD ft_status ft_animator_render_with(ft_animator *an,
+FT_API FT_NODISCARD ft_status ft_animator_render_with(ft_animator *an,
                                                const ft_image *src,
                                                const ft_rig_params *p,
                                                const ft_map *post,
@@ -176,16 +176,16 @@ FT_NODISCARD ft_status ft_animator_render_with(ft_animator *an,
 
 /* The landmarks of the rig moved the way the frame of parameters p moves
  * them (forward fields; for tests, toon overlays and caricature chains). */
-void ft_animator_landmarks(const ft_animator *an, const ft_rig_params *p,
+FT_API void ft_animator_landmarks(const ft_animator *an, const ft_rig_params *p,
                            ft_landmarks *out);
 
 /* Coverage (0..1) of the synthesised mouth cavity at frame pixel (x, y)
  * after the last render (0 where the frame shows the photo's pixels). */
-float ft_animator_cavity(const ft_animator *an, int x, int y);
+FT_API float ft_animator_cavity(const ft_animator *an, int x, int y);
 
 /* Resolved lid openings of eye i for parameters p (after the eyeball
  * bound): upper c1 and lower d1 in pixels. */
-void ft_animator_eye_openings(const ft_animator *an, const ft_rig_params *p,
+FT_API void ft_animator_eye_openings(const ft_animator *an, const ft_rig_params *p,
                               int eye, float *c1, float *d1);
 
 #ifdef __cplusplus

@@ -38,20 +38,20 @@ typedef struct ft_shape_model ft_shape_model;
 /* Load a model file, or the shipped default when path is NULL.
  * Errors: FT_ERR_IO, FT_ERR_FORMAT (not a model), FT_ERR_VERSION,
  * FT_ERR_TRUNCATED, FT_ERR_CORRUPT; detail (may be NULL) says more. */
-FT_NODISCARD ft_status ft_shape_model_load(const char *path,
+FT_API FT_NODISCARD ft_status ft_shape_model_load(const char *path,
                                            ft_shape_model **out, char *detail,
                                            size_t cap);
-FT_NODISCARD ft_status ft_shape_model_load_mem(const uint8_t *buf, size_t len,
+FT_API FT_NODISCARD ft_status ft_shape_model_load_mem(const uint8_t *buf, size_t len,
                                                ft_shape_model **out,
                                                char *detail, size_t cap);
-void ft_shape_model_destroy(ft_shape_model *m);   /* NULL is a no-op */
+FT_API void ft_shape_model_destroy(ft_shape_model *m);   /* NULL is a no-op */
 
 /* The model's mean shape, in the model's normalised frame (centred on the
  * origin, unit scale). Align it to a face with ft_shape_align_mean. */
-void ft_shape_model_mean(const ft_shape_model *m, ft_landmarks *mean);
+FT_API void ft_shape_model_mean(const ft_shape_model *m, ft_landmarks *mean);
 
 /* The mean shape aligned (weighted similarity transform) to `face`. */
-void ft_shape_align_mean(const ft_shape_model *m, const ft_landmarks *face,
+FT_API void ft_shape_align_mean(const ft_shape_model *m, const ft_landmarks *face,
                          ft_landmarks *aligned);
 
 /* Which face-box convention ft_shape_fit's box follows: the model holds
@@ -71,7 +71,7 @@ typedef struct ft_fit_opts {
     int reserved[5];
 } ft_fit_opts;
 
-void ft_fit_opts_init(ft_fit_opts *o);
+FT_API void ft_fit_opts_init(ft_fit_opts *o);
 
 /* Fit the model in img starting from a face box (eyes optional, may be
  * NULL: eye[0] image-left, eye[1] image-right; used for the start when they
@@ -82,14 +82,14 @@ void ft_fit_opts_init(ft_fit_opts *o);
  * four times as long. Errors: FT_ERR_RANGE when the box is
  * smaller than 4 px, not finite, or less than half inside the image;
  * FT_ERR_INVALID_ARG for NULL arguments or bad options; FT_ERR_NOMEM. */
-FT_NODISCARD ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
+FT_API FT_NODISCARD ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
                                     const ft_rect *box, const ft_point *eyes,
                                     const ft_fit_opts *opts, ft_landmarks *out);
 
 /* Refine from given points (for user-corrected landmarks): starts one
  * level above the finest, without the global search. FT_ERR_RANGE when a
  * point is not finite or lies far outside the image. */
-FT_NODISCARD ft_status ft_shape_fit_from(const ft_shape_model *m,
+FT_API FT_NODISCARD ft_status ft_shape_fit_from(const ft_shape_model *m,
                                          const ft_image *img,
                                          const ft_landmarks *start,
                                          const ft_fit_opts *opts,
@@ -97,11 +97,11 @@ FT_NODISCARD ft_status ft_shape_fit_from(const ft_shape_model *m,
 
 /* Component (FT_COMP_*) of landmark i (0..67) in the iBUG scheme; -1 when
  * i is out of range. */
-int ft_shape_component(int i);
+FT_API int ft_shape_component(int i);
 
 /* Index of the mirror partner of landmark i (left/right swap); -1 when out
  * of range. */
-int ft_shape_mirror_index(int i);
+FT_API int ft_shape_mirror_index(int i);
 
 /* Facts about a loaded model. */
 typedef struct ft_shape_model_info {
@@ -114,19 +114,19 @@ typedef struct ft_shape_model_info {
     int n_train;        /* training shapes (mirrors included) */
 } ft_shape_model_info;
 
-void ft_shape_model_get_info(const ft_shape_model *m, ft_shape_model_info *info);
+FT_API void ft_shape_model_get_info(const ft_shape_model *m, ft_shape_model_info *info);
 
 /* Serialise a model to the versioned little-endian file format
  * (doc/model-format.md); *buf is malloc'ed, free() it. */
-FT_NODISCARD ft_status ft_shape_model_encode(const ft_shape_model *m,
+FT_API FT_NODISCARD ft_status ft_shape_model_encode(const ft_shape_model *m,
                                              uint8_t **buf, size_t *len);
 /* Encode and write atomically. */
-FT_NODISCARD ft_status ft_shape_model_save(const ft_shape_model *m,
+FT_API FT_NODISCARD ft_status ft_shape_model_save(const ft_shape_model *m,
                                            const char *path);
 
 /* Path of the default model that ft_shape_model_load(NULL, ...) would read
  * (source tree first, then the installed data folder); NULL when absent. */
-const char *ft_shape_default_model_path(void);
+FT_API const char *ft_shape_default_model_path(void);
 
 /* Training from a folder of NAME.jpg/.png + NAME.pts (iBUG, 0-based) with an
  * optional index.csv holding 300-W detector boxes (det_x0..det_y1). */
@@ -147,12 +147,12 @@ typedef struct ft_shape_train_opts {
     int reserved[5];
 } ft_shape_train_opts;
 
-void ft_shape_train_opts_init(ft_shape_train_opts *o);
+FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);
 
 /* Train a model. Errors: FT_ERR_IO (folder unreadable), FT_ERR_EMPTY (no
  * usable faces), FT_ERR_NOMEM, FT_ERR_INTERNAL (LAPACK failure); detail
  * (may be NULL) says more. *out is owned by the caller. */
-FT_NODISCARD ft_status ft_shape_train(const char *dir,
+FT_API FT_NODISCARD ft_status ft_shape_train(const char *dir,
                                       const ft_shape_train_opts *opts,
                                       ft_shape_model **out, char *detail,
                                       size_t cap);

@@ -59,45 +59,45 @@ typedef struct ft_toon_opts {
 } ft_toon_opts;
 
 /* Defaults = preset "toon". */
-void ft_toon_opts_init(ft_toon_opts *o);
+FT_API void ft_toon_opts_init(ft_toon_opts *o);
 
 /* Named presets: "toon" (default), "comic" (flat colours, bold lines),
  * "soft" (gentle shading, thin lines), "poster" (few flat levels, faint lines),
  * "sketch" (pale colours, strong pencil lines). Case-sensitive.
  * Errors: FT_ERR_INVALID_ARG for an unknown name (o unchanged). */
-FT_NODISCARD ft_status ft_toon_preset(const char *name, ft_toon_opts *o);
+FT_API FT_NODISCARD ft_status ft_toon_preset(const char *name, ft_toon_opts *o);
 /* Name of preset i (0-based), NULL past the last: for help texts. */
-const char *ft_toon_preset_name(int i);
+FT_API const char *ft_toon_preset_name(int i);
 
 /* Check an options struct: FT_OK or FT_ERR_RANGE. */
-ft_status ft_toon_opts_check(const ft_toon_opts *o);
+FT_API ft_status ft_toon_opts_check(const ft_toon_opts *o);
 
 /* Radius in full-resolution pixels beyond which input changes cannot reach
  * an output pixel. */
-int ft_toon_support(const ft_toon_opts *o);
+FT_API int ft_toon_support(const ft_toon_opts *o);
 
 /* One-shot render of src into dst (same width, height, channels; dst may
  * not alias src). Errors: FT_ERR_INVALID_ARG, FT_ERR_RANGE, FT_ERR_NOMEM. */
-FT_NODISCARD ft_status ft_toon_apply(const ft_image *src,
+FT_API FT_NODISCARD ft_status ft_toon_apply(const ft_image *src,
                                      const ft_toon_opts *opts, ft_image *dst);
 
 /* A renderer with a frame cache. One object must not be used by two threads
  * at once; use one per thread (they share nothing). */
 typedef struct ft_toon ft_toon;
 
-FT_NODISCARD ft_status ft_toon_create(const ft_toon_opts *opts, ft_toon **out);
-void ft_toon_destroy(ft_toon *t);        /* NULL is a no-op */
+FT_API FT_NODISCARD ft_status ft_toon_create(const ft_toon_opts *opts, ft_toon **out);
+FT_API void ft_toon_destroy(ft_toon *t);        /* NULL is a no-op */
 /* Forget the cached frame (the next render is a full one). */
-void ft_toon_reset(ft_toon *t);
+FT_API void ft_toon_reset(ft_toon *t);
 
 /* Render src into dst like ft_toon_apply, reusing the previous frame's
  * output where the input did not change (frames of a different size or
  * channel count just render in full). */
-FT_NODISCARD ft_status ft_toon_render(ft_toon *t, const ft_image *src,
+FT_API FT_NODISCARD ft_status ft_toon_render(ft_toon *t, const ft_image *src,
                                       ft_image *dst);
 
 /* Pixels re-rendered by the last ft_toon_render (for benchmarks/tests). */
-long ft_toon_last_rendered_pixels(const ft_toon *t);
+FT_API long ft_toon_last_rendered_pixels(const ft_toon *t);
 
 #ifdef __cplusplus
 }

@@ -39,14 +39,14 @@ typedef struct ft_map {
 } ft_map;
 
 /* New identity map (xy = pixel position everywhere, empty ROI). */
-FT_NODISCARD ft_status ft_map_create(int width, int height, ft_map **out);
-void ft_map_destroy(ft_map *m);           /* NULL is a no-op */
-void ft_map_set_identity(ft_map *m);      /* resets xy and empties the ROI */
+FT_API FT_NODISCARD ft_status ft_map_create(int width, int height, ft_map **out);
+FT_API void ft_map_destroy(ft_map *m);           /* NULL is a no-op */
+FT_API void ft_map_set_identity(ft_map *m);      /* resets xy and empties the ROI */
 /* Grow the ROI to include the half-open rectangle (clipped to the map). */
-void ft_map_roi_add(ft_map *m, int x0, int y0, int x1, int y1);
+FT_API void ft_map_roi_add(ft_map *m, int x0, int y0, int x1, int y1);
 /* Reset only the ROI to the identity and empty it: O(ROI), so one map can
  * be reused frame after frame when only a face region changes. */
-void ft_map_reset_roi(ft_map *m);
+FT_API void ft_map_reset_roi(ft_map *m);
 
 /* Composition of two backward maps of the same size:
  *     out.xy[y] = second.xy( first.xy[y] )     (second sampled bilinearly)
@@ -55,7 +55,7 @@ void ft_map_reset_roi(ft_map *m);
  * expression map (in the caricature's domain), second = the caricature map.
  * out must not be first or second. out's ROI = union of the inputs' ROIs.
  * Errors: FT_ERR_INVALID_ARG (NULL, size mismatch, aliasing). */
-FT_NODISCARD ft_status ft_map_compose(const ft_map *first, const ft_map *second,
+FT_API FT_NODISCARD ft_status ft_map_compose(const ft_map *first, const ft_map *second,
                                       ft_map *out);
 
 /* Backward map from a FORWARD displacement field. fwd holds 2 * width *
@@ -70,7 +70,7 @@ FT_NODISCARD ft_status ft_map_compose(const ft_map *first, const ft_map *second,
  * stayed above 0.01 px. out must have the field's size. Errors:
  * FT_ERR_INVALID_ARG. (The expression fields of rig.h use their own closed
  * forms and this same iteration, with Newton steps where it stalls.) */
-FT_NODISCARD ft_status ft_map_invert_forward(const float *fwd, int width,
+FT_API FT_NODISCARD ft_status ft_map_invert_forward(const float *fwd, int width,
                                              int height, int x0, int y0,
                                              int x1, int y1, int iters,
                                              ft_map *out, long *unconverged);
@@ -93,7 +93,7 @@ typedef struct ft_remap_opts {
     int reserved[6];
 } ft_remap_opts;
 
-void ft_remap_opts_init(ft_remap_opts *o);
+FT_API void ft_remap_opts_init(ft_remap_opts *o);
 
 /* Resample src through map into dst. dst must have the map's size and the
  * source's channel count, and must not alias src. RGBA is interpolated
@@ -106,12 +106,12 @@ void ft_remap_opts_init(ft_remap_opts *o);
  * exactly); only the ROI is resampled, the rest is copied; opts->threads
  * workers share the ROI rows. Non-finite map entries take the extend rule
  * of a far-away sample. */
-FT_NODISCARD ft_status ft_remap(const ft_image *src, const ft_map *map,
+FT_API FT_NODISCARD ft_status ft_remap(const ft_image *src, const ft_map *map,
                                 const ft_remap_opts *opts, ft_image *dst);
 
 /* The plain float reference of ft_remap (one thread, every pixel of the
  * ROI through the float formula). Same contract; for tests and benches. */
-FT_NODISCARD ft_status ft_remap_reference(const ft_image *src, const ft_map *map,
+FT_API FT_NODISCARD ft_status ft_remap_reference(const ft_image *src, const ft_map *map,
                                           const ft_remap_opts *opts,
                                           ft_image *dst);
 
