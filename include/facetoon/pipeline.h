@@ -79,7 +79,7 @@ typedef struct ft_pipeline_opts {
     int reserved[8];
 } ft_pipeline_opts;
 
-void ft_pipeline_opts_init(ft_pipeline_opts *o);
+FT_API void ft_pipeline_opts_init(ft_pipeline_opts *o);
 
 /* Run stages 1-4 on img (grey, RGB or RGBA; not kept). *out is owned by
  * the caller (ft_pipeline_destroy); NULL on failure.
@@ -88,42 +88,42 @@ void ft_pipeline_opts_init(ft_pipeline_opts *o);
  * FT_ERR_RANGE (given landmarks outside the image or degenerate),
  * FT_ERR_IO / FT_ERR_FORMAT / FT_ERR_VERSION (model or cascade files),
  * FT_ERR_NOMEM. */
-FT_NODISCARD ft_status ft_pipeline_create(const ft_image *img,
+FT_API FT_NODISCARD ft_status ft_pipeline_create(const ft_image *img,
                                           const ft_pipeline_opts *opts,
                                           ft_pipeline **out);
-void ft_pipeline_destroy(ft_pipeline *pl);   /* NULL is a no-op */
+FT_API void ft_pipeline_destroy(ft_pipeline *pl);   /* NULL is a no-op */
 
 /* Detail of the last failure on pl ("" when none); with pl NULL, of the
  * calling thread's last failed ft_pipeline_create. Never NULL. */
-const char *ft_pipeline_last_error(const ft_pipeline *pl);
+FT_API const char *ft_pipeline_last_error(const ft_pipeline *pl);
 
 /* Frame size (after the resize). */
-int ft_pipeline_width(const ft_pipeline *pl);
-int ft_pipeline_height(const ft_pipeline *pl);
+FT_API int ft_pipeline_width(const ft_pipeline *pl);
+FT_API int ft_pipeline_height(const ft_pipeline *pl);
 /* The landmarks and face box on the working-size photo (box: the
  * detector's, or the landmarks' bounding box when they were given). */
-void ft_pipeline_landmarks(const ft_pipeline *pl, ft_landmarks *out);
-void ft_pipeline_box(const ft_pipeline *pl, ft_rect *out);
+FT_API void ft_pipeline_landmarks(const ft_pipeline *pl, ft_landmarks *out);
+FT_API void ft_pipeline_box(const ft_pipeline *pl, ft_rect *out);
 /* The working-size RGB photo (owned by pl). */
-const ft_image *ft_pipeline_image(const ft_pipeline *pl);
+FT_API const ft_image *ft_pipeline_image(const ft_pipeline *pl);
 
 /* Replace the landmarks (working-size coordinates): the caricature and the
  * rig are rebuilt; the style's frame cache is reset.
  * Errors: FT_ERR_RANGE (outside the image or degenerate), FT_ERR_NOMEM;
  * on failure the pipeline keeps its previous landmarks. */
-FT_NODISCARD ft_status ft_pipeline_set_landmarks(ft_pipeline *pl,
+FT_API FT_NODISCARD ft_status ft_pipeline_set_landmarks(ft_pipeline *pl,
                                                  const ft_landmarks *lm);
 /* Change the caricature or the style (style NULL = keep). Errors:
  * FT_ERR_INVALID_ARG (unknown style), FT_ERR_RANGE, FT_ERR_NOMEM. */
-FT_NODISCARD ft_status ft_pipeline_set_caricature(ft_pipeline *pl,
+FT_API FT_NODISCARD ft_status ft_pipeline_set_caricature(ft_pipeline *pl,
                                                   const ft_caricature_opts *c);
-FT_NODISCARD ft_status ft_pipeline_set_style(ft_pipeline *pl,
+FT_API FT_NODISCARD ft_status ft_pipeline_set_style(ft_pipeline *pl,
                                              const char *style);
 
 /* Render one frame for rig parameters p (NULL = neutral) into a new RGB
  * image *out (caller destroys). moved (may be NULL) receives the landmarks
  * as the frame shows them. */
-FT_NODISCARD ft_status ft_pipeline_render(ft_pipeline *pl,
+FT_API FT_NODISCARD ft_status ft_pipeline_render(ft_pipeline *pl,
                                           const ft_rig_params *p,
                                           ft_image **out,
                                           ft_landmarks *moved);
@@ -138,7 +138,7 @@ typedef int (*ft_progress_fn)(void *user, int done, int total);
  * nothing appears at path unless the whole run succeeds). progress may be
  * NULL. Errors: those of ft_pipeline_render and of the writer,
  * FT_ERR_CANCELLED. */
-FT_NODISCARD ft_status ft_pipeline_run(ft_pipeline *pl, const ft_timeline *tl,
+FT_API FT_NODISCARD ft_status ft_pipeline_run(ft_pipeline *pl, const ft_timeline *tl,
                                        const ft_anim_opts *ao, const char *path,
                                        ft_progress_fn progress, void *user);
 
@@ -147,7 +147,7 @@ FT_NODISCARD ft_status ft_pipeline_run(ft_pipeline *pl, const ft_timeline *tl,
  * a new image *out; lm (may be NULL) is moved the same way in place.
  * size equal to the longer side gives a copy. Errors: FT_ERR_INVALID_ARG
  * (size < 1 or > FT_MAX_DIM), FT_ERR_NOMEM. */
-FT_NODISCARD ft_status ft_image_resize(const ft_image *img, int size,
+FT_API FT_NODISCARD ft_status ft_image_resize(const ft_image *img, int size,
                                        ft_image **out, ft_landmarks *lm);
 
 #ifdef __cplusplus
