@@ -178,7 +178,7 @@ static double webp_psnr(const char *path, ft_image **frames, int nf, int *nimg)
         n++;
     }
     WebPAnimDecoderDelete(dec);
-    free(buf);
+    ft_free(buf);
     *nimg = n;
     return shown ? sum / shown : -1;
 }

@@ -30,7 +30,7 @@ int main(int argc, char **argv)
         if (ft_image_load_mem(file, flen, NULL, &tmp) != FT_OK) return 1;
         t = ft_bench_now_ms() - t0; if (t < t_load) t_load = t;
         ft_image_destroy(tmp);
-        free(png);
+        ft_free(png);
         t0 = ft_bench_now_ms();
         if (ft_image_encode_png(img, &png, &plen) != FT_OK) return 1;
         t = ft_bench_now_ms() - t0; if (t < t_png_enc) t_png_enc = t;
@@ -38,7 +38,7 @@ int main(int argc, char **argv)
         if (ft_image_load_mem(png, plen, NULL, &tmp) != FT_OK) return 1;
         t = ft_bench_now_ms() - t0; if (t < t_png_dec) t_png_dec = t;
         ft_image_destroy(tmp);
-        free(jpg);
+        ft_free(jpg);
         t0 = ft_bench_now_ms();
         if (ft_image_encode_jpeg(img, 90, &jpg, &jlen) != FT_OK) return 1;
         t = ft_bench_now_ms() - t0; if (t < t_jpg_enc) t_jpg_enc = t;
@@ -54,9 +54,9 @@ int main(int argc, char **argv)
     printf("%-28s %8.2f ms\n", "PNG decode", t_png_dec);
     printf("%-28s %8.2f ms  (%zu bytes)\n", "JPEG encode (q90)", t_jpg_enc, jlen);
     printf("%-28s %8.2f ms\n", "JPEG decode", t_jpg_dec);
-    free(file);
-    free(png);
-    free(jpg);
+    ft_free(file);
+    ft_free(png);
+    ft_free(jpg);
     ft_image_destroy(img);
     return 0;
 }

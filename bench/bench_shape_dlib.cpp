@@ -208,7 +208,7 @@ int main(int argc, char **argv)
         auto run_ft = [&](const ft_rect &b, const ft_point *eyes, int kind, Run &run) {
             ft_fit_opts fo;
             ft_fit_opts_init(&fo);
-            fo.box_kind = kind;
+            fo.box_kind = static_cast<ft_box_kind>(kind);
             double t = 1e30;
             bool ok = true;
             for (int rep = 0; rep < repeat && ok; rep++) {

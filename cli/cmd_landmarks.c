@@ -330,7 +330,7 @@ int ft_cmd_landmarks(int argc, char **argv)
     }
     rc = FT_EXIT_OK;
 done:
-    free(text);
+    ft_free(text);
     free(lms);
     free(boxes);
     ft_faces_free(faces);

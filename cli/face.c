@@ -246,7 +246,7 @@ int ft_cli_render_one(const char *cmd, const char *in, const char *out,
         st = ft_landmarks_format_pts(&moved, &text);
         if (st == FT_OK)
             st = ft_write_file_atomic(o->points_out, text, strlen(text));
-        free(text);
+        ft_free(text);
         if (st != FT_OK)
             rc = ft_cli_fail_status(o->points_out, st);
     }

@@ -36,7 +36,7 @@ static void roundtrip_png(const ft_image *img)
         FT_FUZZ_CHECK(memcmp(ft_image_px(img, 0, y), ft_image_px(back, 0, y),
                              (size_t)img->width * (size_t)img->channels) == 0);
     ft_image_destroy(back);
-    free(buf);
+    ft_free(buf);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)

@@ -28,7 +28,7 @@ static void roundtrip(const ft_landmarks *lm, const ft_rect *box)
     st = ft_landmarks_parse(text, strlen(text), 0, &back, &bbox);
     FT_FUZZ_CHECK(st == FT_OK);
     check_same(lm, &back);
-    free(text);
+    ft_free(text);
 
     /* Known limitation (FUZZING.md, finding 1): the box of points spread
      * over more than 1e6 px is itself wider than the parser's 1e6 limit, so
@@ -40,7 +40,7 @@ static void roundtrip(const ft_landmarks *lm, const ft_rect *box)
     st = ft_landmarks_parse(text, strlen(text), 0, &back, &bbox);
     FT_FUZZ_CHECK(st == FT_OK);
     check_same(lm, &back);
-    free(text);
+    ft_free(text);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)

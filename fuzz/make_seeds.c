@@ -269,15 +269,15 @@ static void landmark_seeds(void)
     }
     if (ft_landmarks_format_pts(&lm[0], &s) == FT_OK)
         put_str("landmarks", "face.pts", s);
-    free(s);
+    ft_free(s);
     s = NULL;
     if (ft_landmarks_format_json(lm, NULL, 2, &s) == FT_OK)
         put_str("landmarks", "two_faces.json", s);
-    free(s);
+    ft_free(s);
     s = NULL;
     if (ft_landmarks_format_json(lm, &box, 1, &s) == FT_OK)
         put_str("landmarks", "box.json", s);
-    free(s);
+    ft_free(s);
     put_str("landmarks", "nan.pts",
             "version: 1\nn_points: 68\n{\nnan 1\ninf -inf\n1e7 2\n}\n");
     put_str("landmarks", "short.pts", "version: 1\nn_points: 3\n{\n1 2\n3 4\n5 6\n}\n");
@@ -424,7 +424,7 @@ static void shape_seed(const char *name, int n_modes, int n_levels,
         put("shape_model", name, buf, len);
     else
         g_fail = 1;
-    free(buf);
+    ft_free(buf);
     ft_shape_model_destroy(m);
 }
 

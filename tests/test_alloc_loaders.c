@@ -487,8 +487,8 @@ static void test_images(void **state)
         b.len = elen;
         snprintf(what, sizeof what, "JPEG+EXIF from %d ch", chans[i]);
         run_all_failures(what, load_image, &b, KNOWN_EXIF_OOM);
-        free(png);
-        free(jpg);
+        ft_free(png);
+        ft_free(jpg);
         free(ex);
         ft_image_destroy(a);
     }
@@ -547,8 +547,8 @@ static void test_landmarks(void **state)
     b.buf = (const uint8_t *)json;
     b.len = strlen(json);
     run_all_failures("JSON landmarks", load_landmarks, &b, 0);
-    free(pts);
-    free(json);
+    ft_free(pts);
+    ft_free(json);
 }
 
 static void test_timeline(void **state)
@@ -587,7 +587,7 @@ static void test_cascade(void **state)
     st = ft_detector_load_mem((const char *)buf, len, &d, NULL, 0);
     ft_detector_destroy(d);
     if (st == FT_ERR_UNSUPPORTED) { /* the detector is not built yet */
-        free(buf);
+        ft_free(buf);
         skip();
         return;
     }
@@ -595,7 +595,7 @@ static void test_cascade(void **state)
     b.len = len;
     run_all_failures("LBP cascade XML", load_detector, &b,
                      KNOWN_LIBXML2_OOM_LEAK);
-    free(buf);
+    ft_free(buf);
 }
 
 static void test_shape_model(void **state)
@@ -615,14 +615,14 @@ static void test_shape_model(void **state)
     st = ft_shape_model_load_mem(buf, len, &m, NULL, 0);
     ft_shape_model_destroy(m);
     if (st == FT_ERR_UNSUPPORTED) {
-        free(buf);
+        ft_free(buf);
         skip();
         return;
     }
     b.buf = buf;
     b.len = len;
     run_all_failures("shape model", load_shape, &b, 0);
-    free(buf);
+    ft_free(buf);
 }
 
 /* libxml2 prints allocation failures through its generic error handler

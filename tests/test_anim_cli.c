@@ -31,7 +31,7 @@ static int setup(void **state)
         ft_landmarks_format_pts(&lm, &text) != FT_OK ||
         ft_write_file_atomic(pts_path, text, strlen(text)) != FT_OK)
         return -1;
-    free(text);
+    ft_free(text);
     ft_image_destroy(im);
     return 0;
 }

@@ -328,8 +328,8 @@ static void test_truncated_jpeg_png(void **state)
     expect_fail(&r, "truncated");
     run_cli(&r, det_j);
     expect_fail(&r, "truncated");
-    free(png);
-    free(jpg);
+    ft_free(png);
+    ft_free(jpg);
     ft_image_destroy(a);
 }
 
@@ -516,7 +516,7 @@ static void test_exif_rotated(void **state)
            (double)br.y, (double)br.w, (double)br.h);
     assert_true(iou(bu, br) > 0.6f);
     free(withexif);
-    free(jpg);
+    ft_free(jpg);
     ft_image_destroy(stored);
     ft_image_destroy(a);
 }

@@ -48,13 +48,13 @@ static int setup(void **state)
     if (ft_landmarks_format_pts(&lm, &text) != FT_OK ||
         ft_write_file_atomic(g_pts, text, strlen(text)) != FT_OK)
         return -1;
-    free(text);
+    ft_free(text);
     for (x = 0; x < FT_NLANDMARKS; x++)
         lm.pt[x].x += 5000.0f;
     if (ft_landmarks_format_pts(&lm, &text) != FT_OK ||
         ft_write_file_atomic(g_far, text, strlen(text)) != FT_OK)
         return -1;
-    free(text);
+    ft_free(text);
     ft_image_destroy(im);
     return 0;
 }

@@ -270,7 +270,7 @@ static void test_mutated_cascades(void **state)
         free(m);
     }
     print_message("%d of 150 mutated cascades still load\n", ok);
-    free(buf);
+    ft_free(buf);
     ft_image_destroy(im);
 }
 

@@ -523,7 +523,7 @@ static void test_webp(void **state)
         }
         assert_int_equal(n, NF);
         WebPAnimDecoderDelete(dec);
-        free(buf);
+        ft_free(buf);
     }
 }
 
@@ -781,7 +781,7 @@ static void test_alpha(void **state)
     assert_int_equal(px[4 * (W - 1) + 3], 255);       /* (W-1, 0) opaque */
     assert_int_equal(px[4 * (W - 1)], ft_image_px(f, W - 1, 0)[0]);
     WebPAnimDecoderDelete(dec);
-    free(buf);
+    ft_free(buf);
     ft_image_destroy(f);
 }
 

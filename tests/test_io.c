@@ -91,7 +91,7 @@ static void test_png_roundtrip_exact(void **state)
         assert_int_equal(b->width, 37);
         assert_int_equal(b->height, 23);
         assert_int_equal(ft_test_diff_pixels(a, b), 0);
-        free(buf);
+        ft_free(buf);
         ft_image_destroy(a);
         ft_image_destroy(b);
     }
@@ -109,7 +109,7 @@ static void test_png_view_stride(void **state)
     assert_int_equal(ft_image_load_mem(buf, len, NULL, &b), FT_OK);
     assert_int_equal(b->width, 20);
     assert_int_equal(ft_test_diff_pixels(&v, b), 0);
-    free(buf);
+    ft_free(buf);
     ft_image_destroy(a);
     ft_image_destroy(b);
 }
@@ -175,14 +175,14 @@ static void test_jpeg_roundtrip_psnr(void **state)
     psnr = ft_test_psnr(a, b);
     printf("JPEG q95 PSNR %.2f dB\n", psnr);
     assert_true(psnr >= 35.0);
-    free(buf);
+    ft_free(buf);
     /* grey stays one channel */
     assert_int_equal(ft_image_convert(a, 1, &g), FT_OK);
     assert_int_equal(ft_image_encode_jpeg(g, 95, &buf, &len), FT_OK);
     assert_int_equal(ft_image_load_mem(buf, len, NULL, &gb), FT_OK);
     assert_int_equal(gb->channels, 1);
     assert_true(ft_test_psnr(g, gb) >= 35.0);
-    free(buf);
+    ft_free(buf);
     assert_int_equal(ft_image_encode_jpeg(a, 0, &buf, &len), FT_ERR_RANGE);
     ft_image_destroy(a);
     ft_image_destroy(b);
@@ -248,7 +248,7 @@ static void test_jpeg_exif_orientation(void **state)
     lo.no_orientation = 1;
     assert_int_equal(ft_image_load_mem(rot, rlen, &lo, &c), FT_OK);
     assert_int_equal(c->width, 48);
-    free(buf);
+    ft_free(buf);
     free(rot);
     ft_image_destroy(a);
     ft_image_destroy(b);
@@ -331,8 +331,8 @@ static void test_bad_files(void **state)
         }
     assert_int_equal(ft_image_load_mem(jpg, jlen, NULL, &im), FT_ERR_TOO_LARGE);
     assert_null(im);
-    free(png);
-    free(jpg);
+    ft_free(png);
+    ft_free(jpg);
     ft_image_destroy(a);
 }
 

@@ -29,7 +29,7 @@ static void test_pts_roundtrip(void **state)
     assert_float_equal(box.x, 10.0f, 1e-3);
     assert_float_equal(box.w, 67 * 1.25f, 1e-3);
     assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 1, &b, NULL), FT_ERR_RANGE);
-    free(txt);
+    ft_free(txt);
 }
 
 static void test_json_roundtrip(void **state)
@@ -45,7 +45,7 @@ static void test_json_roundtrip(void **state)
     assert_float_equal(box.x, 5.0f, 1e-3);
     assert_float_equal(box.h, 8.0f, 1e-3);
     assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 2, &b, &box), FT_ERR_RANGE);
-    free(txt);
+    ft_free(txt);
 }
 
 static void test_extreme_box_roundtrip(void **state)
@@ -61,7 +61,7 @@ static void test_extreme_box_roundtrip(void **state)
     assert_int_equal(ft_landmarks_format_json(&a, NULL, 1, &txt), FT_OK);
     assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 0, &b, &box), FT_OK);
     assert_float_equal(box.w, 2e6f, 1.0f);
-    free(txt);
+    ft_free(txt);
 }
 
 static void test_bad_landmarks(void **state)
@@ -84,7 +84,7 @@ static void test_bad_landmarks(void **state)
     assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 0, &b, NULL), FT_ERR_RANGE);
     memcpy(p, "inf   ", 6);
     assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 0, &b, NULL), FT_ERR_RANGE);
-    free(txt);
+    ft_free(txt);
     /* outside the image */
     assert_int_equal(ft_landmarks_check(&a, 500, 500, 0), FT_OK);
     assert_int_equal(ft_landmarks_check(&a, 50, 500, 0), FT_ERR_RANGE);

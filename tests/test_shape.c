@@ -134,7 +134,7 @@ static void test_round_trip(void **state)
     assert_int_equal(ft_shape_model_encode(g_m, &buf, &len), FT_OK);
     assert_int_equal(len, g_len);
     assert_memory_equal(buf, g_buf, len);
-    free(buf);
+    ft_free(buf);
     ft_shape_model_get_info(g_m, &info);
     assert_int_equal(info.version, 2);
     assert_int_equal(info.n_points, 68);

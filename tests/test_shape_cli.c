@@ -131,7 +131,7 @@ static void test_errors(void **state)
     fclose(f);
     assert_int_equal(run("'%s' landmarks '%s' -m '%s'", FT_CLI, PHOTO, bad), 1);
     assert_non_null(strstr(g_out, "version 7"));
-    free(m);
+    ft_free(m);
 }
 
 int main(void)

@@ -70,6 +70,12 @@ typedef enum ft_status {
  * "unknown error"). */
 FT_API const char *ft_strerror(ft_status st);
 
+/* Release a buffer the library returned to the caller (ft_read_file,
+ * ft_image_encode_png / _jpeg, ft_landmarks_format_pts / _json,
+ * ft_shape_model_encode, ...). NULL is a no-op. Objects have their own
+ * destroy functions (ft_image_destroy, ft_faces_free, ...). */
+FT_API void ft_free(void *p);
+
 /* Runtime version, "MAJOR.MINOR.PATCH". */
 FT_API const char *ft_version(void);
 

@@ -101,7 +101,7 @@ typedef struct ft_anim_opts {
     int quality;         /* 0..100, format-specific meaning; default 80 */
     int threads;         /* encoder threads (x264/VP9/WebP, GIF remap, PNG
                             frames); 0 = one per online CPU */
-    int gif_palette;     /* ft_gif_palette; default AUTO */
+    ft_gif_palette gif_palette; /* default FT_GIF_PALETTE_AUTO */
     int reserved[7];
 } ft_anim_opts;
 

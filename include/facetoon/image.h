@@ -91,7 +91,7 @@ FT_API FT_NODISCARD ft_status ft_image_load(const char *path,
                                      const ft_load_opts *opts,
                                      ft_image **out);
 
-/* Encode to memory; *buf is malloc'ed, free() it. quality 1..100 (JPEG). */
+/* Encode to memory; release *buf with ft_free. quality 1..100 (JPEG). */
 FT_API FT_NODISCARD ft_status ft_image_encode_png(const ft_image *img,
                                            uint8_t **buf, size_t *len);
 FT_API FT_NODISCARD ft_status ft_image_encode_jpeg(const ft_image *img, int quality,
@@ -109,7 +109,7 @@ FT_API FT_NODISCARD ft_status ft_image_save_jpeg(const ft_image *img, int qualit
 FT_API FT_NODISCARD ft_status ft_write_file_atomic(const char *path,
                                             const void *buf, size_t len);
 
-/* Read a whole file into a malloc'ed buffer, refusing files over max_bytes
+/* Read a whole file into a buffer (release it with ft_free), refusing files over max_bytes
  * (FT_ERR_TOO_LARGE). Empty files give FT_ERR_EMPTY. */
 FT_API FT_NODISCARD ft_status ft_read_file(const char *path, size_t max_bytes,
                                     uint8_t **buf, size_t *len);

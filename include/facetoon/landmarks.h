@@ -40,7 +40,7 @@ FT_API ft_status ft_landmarks_check(const ft_landmarks *lm, int width, int heigh
 FT_API ft_rect ft_landmarks_bbox(const ft_landmarks *lm);
 
 /* Format as .pts text or as the JSON document for n faces (boxes may be
- * NULL). *out is malloc'ed, NUL-terminated; free() it. */
+ * NULL). *out is NUL-terminated; release it with ft_free. */
 FT_API FT_NODISCARD ft_status ft_landmarks_format_pts(const ft_landmarks *lm,
                                                char **out);
 FT_API FT_NODISCARD ft_status ft_landmarks_format_json(const ft_landmarks *lms,

@@ -56,8 +56,10 @@ FT_API void ft_shape_align_mean(const ft_shape_model *m, const ft_landmarks *fac
 
 /* Which face-box convention ft_shape_fit's box follows: the model holds
  * one learned box-to-shape prior per convention. */
-#define FT_BOX_DETECTOR 0 /* boxes from ft_detect (facetoon's detector) */
-#define FT_BOX_300W 1     /* the official 300-W detector boxes */
+typedef enum ft_box_kind {
+    FT_BOX_DETECTOR = 0, /* boxes from ft_detect (facetoon's detector) */
+    FT_BOX_300W = 1      /* the official 300-W detector boxes */
+} ft_box_kind;
 
 /* Component indices of ft_fit_opts.weights. */
 enum { FT_COMP_EYES = 0, FT_COMP_BROWS, FT_COMP_CONTOUR, FT_COMP_MOUTH,
@@ -67,7 +69,7 @@ typedef struct ft_fit_opts {
     int use_weights;      /* 1 (default): component weights W1..W5 */
     float weights[5];     /* eyes, brows, contour, mouth, nose (> 0) */
     int max_iters;        /* per pyramid level (default 8, 1..50) */
-    int box_kind;         /* FT_BOX_DETECTOR (default) or FT_BOX_300W */
+    ft_box_kind box_kind; /* FT_BOX_DETECTOR (default) or FT_BOX_300W */
     int reserved[5];
 } ft_fit_opts;
 
@@ -117,7 +119,7 @@ typedef struct ft_shape_model_info {
 FT_API void ft_shape_model_get_info(const ft_shape_model *m, ft_shape_model_info *info);
 
 /* Serialise a model to the versioned little-endian file format
- * (doc/model-format.md); *buf is malloc'ed, free() it. */
+ * (doc/model-format.md); release *buf with ft_free. */
 FT_API FT_NODISCARD ft_status ft_shape_model_encode(const ft_shape_model *m,
                                              uint8_t **buf, size_t *len);
 /* Encode and write atomically. */

@@ -35,6 +35,11 @@ void ft__free(void *p)
     free(p);
 }
 
+void ft_free(void *p)
+{
+    ft__free(p);
+}
+
 char *ft__strdup(const char *s)
 {
     size_t n = strlen(s) + 1;

@@ -190,8 +190,8 @@ ft_status ft_anim_writer_create(int width, int height, const ft_anim_opts *opts,
     if (!opts || width < 1 || height < 1 || width > FT_MAX_DIM ||
         height > FT_MAX_DIM || opts->quality < 0 || opts->quality > 100 ||
         opts->loop_count < 0 || opts->threads < 0 ||
-        opts->gif_palette < FT_GIF_PALETTE_AUTO ||
-        opts->gif_palette > FT_GIF_PALETTE_PER_FRAME)
+        (int)opts->gif_palette < (int)FT_GIF_PALETTE_AUTO ||
+        (int)opts->gif_palette > (int)FT_GIF_PALETTE_PER_FRAME)
         return FT_ERR_INVALID_ARG;
     if (!ft__backend(opts->format))
         return FT_ERR_INVALID_ARG;

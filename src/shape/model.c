@@ -399,11 +399,12 @@ ft_status ft_shape_model_load_mem(const uint8_t *buf, size_t len,
             FT__FAIL(FT_ERR_CORRUPT, "shape eigenvalue %d is not positive", i);
     for (i = 0; i < m->n_priors; i++) {
         ft__box_prior *p = &m->priors[i];
-        p->kind = (int)ft__rd_u32(&r);
+        uint32_t kind = ft__rd_u32(&r);
+        p->kind = kind == FT_BOX_300W ? FT_BOX_300W : FT_BOX_DETECTOR;
         p->dx = ft__rd_f32(&r);
         p->dy = ft__rd_f32(&r);
         p->scale = ft__rd_f32(&r);
-        if ((p->kind != FT_BOX_DETECTOR && p->kind != FT_BOX_300W) ||
+        if ((kind != FT_BOX_DETECTOR && kind != FT_BOX_300W) ||
             !(fabsf(p->dx) < 1 && fabsf(p->dy) < 1 && p->scale > 0.01f &&
               p->scale < 10))
             FT__FAIL(FT_ERR_CORRUPT, "bad box prior %d", i);

@@ -55,7 +55,7 @@ typedef struct ft__profile {
 } ft__profile;
 
 typedef struct ft__box_prior {
-    int kind;          /* FT_BOX_* */
+    ft_box_kind kind;  /* FT_BOX_* */
     float dx, dy;      /* shape centroid - box centre, in box widths/heights */
     float scale;       /* shape RMS radius / box width */
 } ft__box_prior;
