@@ -85,6 +85,9 @@ target_include_directories(ft_gif INTERFACE ${GIF_INC})
 # ---------------------------------------------------------------------------
 set(FT_MODULES "")
 set(FT_ALL_LIBS "")
+# data (models) found relative to libfacetoon's folder: BINDIR or LIBDIR
+file(RELATIVE_PATH FT_BIN_TO_DATA ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR})
+file(RELATIVE_PATH FT_LIB_TO_DATA ${CMAKE_INSTALL_FULL_LIBDIR} ${CMAKE_INSTALL_FULL_DATADIR})
 function(ft_module name)
   cmake_parse_arguments(M "" "" "DEPS;LIBS" ${ARGN})
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${name}/*.c
@@ -99,11 +102,12 @@ function(ft_module name)
   set_target_properties(ft_obj_${name} PROPERTIES C_VISIBILITY_PRESET hidden)
   target_include_directories(ft_obj_${name} PUBLIC ${CMAKE_SOURCE_DIR}/include
                              PRIVATE ${CMAKE_SOURCE_DIR}/src)
+  # (no FT_SOURCE_DIR: the library never reads the source tree)
   target_compile_definitions(ft_obj_${name} PRIVATE
-    FT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     FT_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/facetoon"
     FT_LIBDIR="${CMAKE_INSTALL_FULL_LIBDIR}" FT_LIBDIR_REL="${CMAKE_INSTALL_LIBDIR}"
-    FT_BUILD_DIR="${CMAKE_BINARY_DIR}")
+    FT_BUILD_DIR="${CMAKE_BINARY_DIR}"
+    FT_BIN_TO_DATA="${FT_BIN_TO_DATA}" FT_LIB_TO_DATA="${FT_LIB_TO_DATA}")
   target_link_libraries(ft_obj_${name} PUBLIC ${M_LIBS})
   add_library(ft_mod_${name} STATIC $<TARGET_OBJECTS:ft_obj_${name}>)
   target_include_directories(ft_mod_${name} PUBLIC ${CMAKE_SOURCE_DIR}/include)
@@ -119,7 +123,7 @@ function(ft_module name)
   set(FT_ALL_LIBS ${FT_ALL_LIBS} ${M_LIBS} PARENT_SCOPE)
 endfunction()
 
-ft_module(core LIBS m)
+ft_module(core LIBS ${CMAKE_DL_LIBS} m)
 ft_module(io DEPS core LIBS PkgConfig::PNG PkgConfig::JPEG PkgConfig::EXIF PkgConfig::CJSON)
 ft_module(warp DEPS core LIBS Threads::Threads m)
 ft_module(detect DEPS core io LIBS PkgConfig::XML2 Threads::Threads m)
@@ -189,6 +193,12 @@ install(DIRECTORY ${CMAKE_SOURCE_DIR}/include/facetoon DESTINATION ${CMAKE_INSTA
 install(FILES ${CMAKE_BINARY_DIR}/facetoon.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/facetoon/models
   FILES_MATCHING PATTERN "*.ftsm")
+# the build tree's data folder (the library never reads the source tree)
+file(GLOB FT_MODEL_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/models/*.ftsm)
+foreach(f ${FT_MODEL_FILES})
+  get_filename_component(fn ${f} NAME)
+  configure_file(${f} ${CMAKE_BINARY_DIR}/share/facetoon/models/${fn} COPYONLY)
+endforeach()
 
 if(FT_BUILD_TESTS)
   enable_testing()

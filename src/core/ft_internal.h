@@ -43,6 +43,11 @@ void ft__set_detail(char *buf, size_t cap, const char *fmt, ...)
 #endif
     ;
 
+/* The folder of the object holding libfacetoon's code (the shared library,
+ * or the program linked with the static one), without a trailing '/';
+ * returns 0 (buf = "") when it cannot be told. */
+int ft__self_dir(char *buf, size_t cap);
+
 static inline float ft__clampf(float v, float lo, float hi)
 {
     return v < lo ? lo : (v > hi ? hi : v);

@@ -1,4 +1,3 @@
-#define _GNU_SOURCE /* dladdr */
 /* Loading the video support module (src/av/, see av/av_module.h) on first
  * use, and the MP4 / WebM writer backends that forward to it. libfacetoon
  * itself links no libav* library: a program that never asks for a video
@@ -60,27 +59,23 @@ static int ft__av_try(const char *path, int *found)
 
 static void ft__av_load(void)
 {
-    char dir[4096], cand[4][4200], tried[3000];
+    char dir[4096], cand[5][4200], tried[3000];
     const char *env = getenv("FT_AV_MODULE");
     int n = 0, i, found = 0;
     size_t len = 0;
-    Dl_info info;
 
     if (env && *env) {
         snprintf(cand[n++], sizeof cand[0], "%s", env);
     } else {
         /* next to the object holding libfacetoon (the shared library, or a
-         * program linked with the static one), then the install tree
-         * relative to it (BINDIR/../LIBDIR/facetoon or LIBDIR/facetoon), the
-         * configured LIBDIR/facetoon, and the build tree */
-        if (dladdr((void *)&ft__av_load, &info) && info.dli_fname &&
-            strchr(info.dli_fname, '/')) {
-            char *slash, *real = realpath(info.dli_fname, NULL);
-            snprintf(dir, sizeof dir, "%s", real ? real : info.dli_fname);
-            free(real);
-            slash = strrchr(dir, '/');
-            *slash = '\0';
+         * program linked with the static one; the build tree), in its
+         * facetoon/ subfolder (an installed LIBDIR), the install tree
+         * relative to a program (BINDIR/../LIBDIR/facetoon), the configured
+         * LIBDIR/facetoon, and last the build tree (tests, benchmarks) */
+        if (ft__self_dir(dir, sizeof dir)) {
             snprintf(cand[n++], sizeof cand[0], "%s/" FT_AV_MODULE_FILE, dir);
+            snprintf(cand[n++], sizeof cand[0], "%s/facetoon/" FT_AV_MODULE_FILE,
+                     dir);
             snprintf(cand[n++], sizeof cand[0],
                      "%s/../" FT_LIBDIR_REL "/facetoon/" FT_AV_MODULE_FILE, dir);
         }

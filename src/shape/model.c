@@ -1,7 +1,10 @@
+#define _DEFAULT_SOURCE /* realpath */
 /* The shape model file: versioned, explicit little-endian, validated on
  * load (doc/model-format.md), and the model's mean-shape services. */
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
@@ -443,17 +446,52 @@ fail:
     return st;
 }
 
+/* The shipped model: $FACETOON_DATA_DIR/models/, else the data folder
+ * found relative to libfacetoon's folder: share/facetoon (the build tree's
+ * copy, next to its programs), BINDIR/../share/facetoon (an installed
+ * program; also tests/ and bench/ of the build tree) or
+ * LIBDIR/../share/facetoon (the installed library), else the configured
+ * DATADIR/facetoon. Never the
+ * source tree. Computed once (the environment is read once). */
+#define FT__MODEL_REL "/models/shape68.ftsm"
+
+static char ft__model_path[4200];
+static pthread_once_t ft__model_once = PTHREAD_ONCE_INIT;
+
+static void ft__find_model(void)
+{
+    char dir[4096], cand[4200];
+    const char *env = getenv("FACETOON_DATA_DIR");
+    const char *rel[] = {"/share/facetoon", "/" FT_BIN_TO_DATA "/facetoon",
+                         "/" FT_LIB_TO_DATA "/facetoon"};
+    size_t i;
+    if (env && *env) {
+        /* an explicit folder is the only candidate */
+        snprintf(cand, sizeof cand, "%s" FT__MODEL_REL, env);
+        if (access(cand, R_OK) == 0)
+            snprintf(ft__model_path, sizeof ft__model_path, "%s", cand);
+        return;
+    }
+    if (ft__self_dir(dir, sizeof dir))
+        for (i = 0; i < sizeof rel / sizeof rel[0]; i++) {
+            snprintf(cand, sizeof cand, "%s%s" FT__MODEL_REL, dir, rel[i]);
+            if (access(cand, R_OK) == 0) {
+                char *real = realpath(cand, NULL); /* without the ".." */
+                snprintf(ft__model_path, sizeof ft__model_path, "%s",
+                         real ? real : cand);
+                free(real);
+                return;
+            }
+        }
+    if (access(FT_DATADIR FT__MODEL_REL, R_OK) == 0)
+        snprintf(ft__model_path, sizeof ft__model_path, "%s",
+                 FT_DATADIR FT__MODEL_REL);
+}
+
 const char *ft_shape_default_model_path(void)
 {
-    static const char *const candidates[] = {
-        FT_SOURCE_DIR "/models/shape68.ftsm",
-        FT_DATADIR "/models/shape68.ftsm",
-    };
-    size_t i;
-    for (i = 0; i < sizeof candidates / sizeof candidates[0]; i++)
-        if (access(candidates[i], R_OK) == 0)
-            return candidates[i];
-    return NULL;
+    pthread_once(&ft__model_once, ft__find_model);
+    return ft__model_path[0] ? ft__model_path : NULL;
 }
 
 ft_status ft_shape_model_load(const char *path, ft_shape_model **out,
@@ -470,9 +508,16 @@ ft_status ft_shape_model_load(const char *path, ft_shape_model **out,
     if (!path) {
         path = ft_shape_default_model_path();
         if (!path) {
-            ft__set_detail(detail, cap,
-                           "default model models/shape68.ftsm not found in "
-                           FT_SOURCE_DIR " nor " FT_DATADIR);
+            const char *env = getenv("FACETOON_DATA_DIR");
+            if (env && *env)
+                ft__set_detail(detail, cap, "default model %s" FT__MODEL_REL
+                               " not found (FACETOON_DATA_DIR)", env);
+            else
+                ft__set_detail(detail, cap,
+                               "default model models/shape68.ftsm not found in "
+                               "the installed data folder (" FT_DATADIR
+                               " or ../share/facetoon from libfacetoon); set "
+                               "FACETOON_DATA_DIR");
             return FT_ERR_IO;
         }
     }
