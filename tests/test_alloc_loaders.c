@@ -581,16 +581,15 @@ static void test_cascade(void **state)
     blob b;
     (void)state;
     if (ft_read_file(paths[0], (size_t)64 << 20, &buf, &len) != FT_OK) {
+        printf("  SKIP: %s is absent (Debian's opencv-data)\n", paths[0]);
         skip();
         return;
     }
+    /* the cascade loads without injected failures, so every failure
+     * run_all_failures injects is the one it checks */
     st = ft_detector_load_mem((const char *)buf, len, &d, NULL, 0);
     ft_detector_destroy(d);
-    if (st == FT_ERR_UNSUPPORTED) { /* the detector is not built yet */
-        ft_free(buf);
-        skip();
-        return;
-    }
+    assert_int_equal(st, FT_OK);
     b.buf = buf;
     b.len = len;
     run_all_failures("LBP cascade XML", load_detector, &b,
@@ -614,11 +613,7 @@ static void test_shape_model(void **state)
     }
     st = ft_shape_model_load_mem(buf, len, &m, NULL, 0);
     ft_shape_model_destroy(m);
-    if (st == FT_ERR_UNSUPPORTED) {
-        ft_free(buf);
-        skip();
-        return;
-    }
+    assert_int_equal(st, FT_OK);
     b.buf = buf;
     b.len = len;
     run_all_failures("shape model", load_shape, &b, 0);

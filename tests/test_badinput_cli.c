@@ -2,8 +2,8 @@
  * The bad-input table, run through the built `facetoon` tool (FT_CLI): each
  * row is one test. Fixtures are made here, in code; the rows that need a
  * face paste data/astronaut.png (scaled, rotated, greyscaled, ...) and are
- * skipped visibly when it is absent. A row whose subcommand is still a
- * placeholder ("not available in this build yet") is skipped visibly too.
+ * skipped visibly when it is absent. Every subcommand is built: no row
+ * is skipped for a missing command.
  *
  *   row                         expectation
  *   empty file                  exit 1, one line, "empty file"
@@ -86,15 +86,6 @@ static void run_cli(run_result *r, const char *const *args)
     slurp(of, r->out, sizeof r->out);
     slurp(ef, r->err, sizeof r->err);
 }
-
-/* Skip (visibly) when the subcommand is still a placeholder. */
-#define SKIP_IF_PLACEHOLDER(r)                                                \
-    do {                                                                      \
-        if ((r)->code == 1 && strstr((r)->err, "not available in this build")) { \
-            printf("  SKIP: %s", (r)->err);                                   \
-            skip();                                                           \
-        }                                                                     \
-    } while (0)
 
 /* Runtime failure: exit 1, exactly one "facetoon: ..." line with `needle`. */
 static void expect_fail(const run_result *r, const char *needle)
@@ -260,7 +251,6 @@ static ft_rect detect_one(const char *path)
     ft_rect b[4];
     const char *args[] = {"detect", path, NULL};
     run_cli(&r, args);
-    SKIP_IF_PLACEHOLDER(&r);
     if (r.code != 0 || parse_boxes(r.out, b, 4) < 1)
         fail_msg("detect %s: exit %d, %s", path, r.code, r.err);
     return b[0];
@@ -299,13 +289,11 @@ static void test_empty_file(void **state)
     run_cli(&r, det);
     expect_fail(&r, "empty file");
     run_cli(&r, lm);
-    SKIP_IF_PLACEHOLDER(&r);
     expect_fail(&r, "empty file");
     {
         const char *gif = tmp_path("empty_demo.gif");
         const char *demo[] = {"demo", "-q", "--image", p, "-o", gif, NULL};
         run_cli(&r, demo);
-        SKIP_IF_PLACEHOLDER(&r);
         expect_fail(&r, "empty file");
         assert_true(access(gif, F_OK) != 0);
     }
@@ -376,7 +364,6 @@ static void test_no_face(void **state)
     run_cli(&r, det);
     expect_fail(&r, "no face found");
     run_cli(&r, lm);
-    SKIP_IF_PLACEHOLDER(&r);
     expect_fail(&r, "no face");
     {
         const char *gif = tmp_path("noface.gif"), *png = tmp_path("noface_c.png");
@@ -432,7 +419,6 @@ static void test_several_faces(void **state)
     assert_true(b[0].w >= b[1].w);
     assert_true(b[0].x > (float)small->width);
     run_cli(&r, lm0);
-    SKIP_IF_PLACEHOLDER(&r);
     assert_int_equal(r.code, 0);
     assert_true(pts_mean(r.out, &m));
     assert_true(inside(m, b[0]));
@@ -477,7 +463,6 @@ static void test_grey_and_alpha(void **state)
     assert_true(iou(bc, bg) > 0.6f);
     assert_true(iou(bc, ba) > 0.6f);
     run_cli(&r, lm);
-    SKIP_IF_PLACEHOLDER(&r);
     assert_int_equal(r.code, 0);
     ft_image_destroy(g);
     ft_image_destroy(rgba);
@@ -537,7 +522,6 @@ static void test_sample_photo_defaults(void **state)
     if (r.code != 0 || parse_boxes(r.out, b, 4) < 1)
         fail_msg("detect on the sample photo: exit %d: %s", r.code, r.err);
     run_cli(&r, lm);
-    SKIP_IF_PLACEHOLDER(&r);
     if (r.code != 0 || !pts_mean(r.out, &m) || !inside(m, b[0]))
         fail_msg("landmarks on the sample photo: exit %d: %s", r.code, r.err);
 }
@@ -575,7 +559,6 @@ static void test_tiny_face(void **state)
     }
     printf("  ~30 px face: detect exit %d %s", r.code, r.code ? r.err : "\n");
     run_cli(&r, lm);
-    SKIP_IF_PLACEHOLDER(&r);
     if (r.code == 0) {
         ft_landmarks l;
         assert_int_equal(ft_landmarks_parse(r.out, strlen(r.out), 0, &l, NULL), FT_OK);
@@ -673,10 +656,6 @@ static void test_bad_landmark_files(void **state)
         write_pts(pts, bad[i], 40);
         for (c = 0; c < 3; c++) {
             run_cli(&r, cmds[c]);
-            if (r.code == 1 && strstr(r.err, "not available in this build")) {
-                printf("  SKIP (placeholder): %s", r.err);
-                continue;
-            }
             if (r.code != 1 || ft_test_count_lines(r.err) != 1)
                 fail_msg("%s %s with point '%s': exit %d, stderr: %s",
                          cmds[c][0], cmds[c][1], bad[i], r.code, r.err);
@@ -724,7 +703,7 @@ static void test_options_out_of_range(void **state)
     ft_image *a = ft_test_gradient(64, 64, 3, 8);
     const char *img = tmp_path("opt.png"), *out = tmp_path("opt_out.gif");
     size_t i;
-    int checked = 0, skipped = 0;
+    int checked = 0;
     (void)state;
     save_png(a, img);
     for (i = 0; i < sizeof rows / sizeof rows[0]; i++) {
@@ -737,11 +716,6 @@ static void test_options_out_of_range(void **state)
                                                              : rows[i].args[k];
         args[k] = NULL;
         run_cli(&r, args);
-        if (r.code == 1 && strstr(r.err, "not available in this build")) {
-            printf("  SKIP (placeholder): %s", r.err);
-            skipped++;
-            continue;
-        }
         {
             /* the option under test is the last one before IMAGE */
             int o = rows[i].args[k - 1][0] == '@' ? k - 3 : k - 2;
@@ -751,8 +725,8 @@ static void test_options_out_of_range(void **state)
         }
         checked++;
     }
-    printf("  %d option rows checked, %d skipped (placeholder subcommand)\n",
-           checked, skipped);
+    printf("  %d option rows checked\n", checked);
+    assert_int_equal(checked, (int)(sizeof rows / sizeof rows[0]));
     assert_true(access(out, F_OK) != 0); /* no output from a usage error */
     ft_image_destroy(a);
 }

@@ -39,18 +39,6 @@ static const char haar_tree_xml[] =
     "<_><rects><_>1 1 4 4 0.</_><_>1 1 1 1 0.</_></rects></_>"
     "</features></cascade></opencv_storage>\n";
 
-/* Tilted Haar: a diamond of "radius" 2 at the top corner (3,0) of an 8x8
- * window; loads, needs the tilted integral, runs. */
-static const char haar_tilted_xml[] =
-    HEAD("HAAR", 8, 8, 0)
-    "<stageNum>1</stageNum><stages><_><maxWeakCount>1</maxWeakCount>"
-    "<stageThreshold>0.</stageThreshold><weakClassifiers>"
-    "<_><internalNodes>0 -1 0 0.</internalNodes>"
-    "<leafValues>-1. 1.</leafValues></_>"
-    "</weakClassifiers></_></stages>"
-    "<features><_><rects><_>4 1 3 3 -1.</_><_>4 2 1 1 9.</_></rects>"
-    "<tilted>1</tilted></_></features></cascade></opencv_storage>\n";
-
 /* LBP on a 3x3 window of 1x1 cells: accept code 0 (all eight neighbours
  * darker than the centre), i.e. an isolated bright pixel. */
 static const char lbp_xml[] =
@@ -220,20 +208,72 @@ static void test_tilted_integral(void **state)
         }
 }
 
-static void test_tilted_cascade_runs(void **state)
+/* One tilted Haar rectangle (3,1) 2x2 (a diamond below the window's top
+ * corner (3,1)), weight 1, node threshold 0.1: on a black image with one
+ * white pixel a window passes exactly when its diamond holds the pixel
+ * (value 255 against 0.1 x the variance norm, at most 0.1 x 255 sqrt(35);
+ * value 0 otherwise). */
+static const char haar_tilted_dot_xml[] =
+    HEAD("HAAR", 8, 8, 0)
+    "<stageNum>1</stageNum><stages><_><maxWeakCount>1</maxWeakCount>"
+    "<stageThreshold>0.</stageThreshold><weakClassifiers>"
+    "<_><internalNodes>0 -1 0 0.1</internalNodes>"
+    "<leafValues>-1. 1.</leafValues></_>"
+    "</weakClassifiers></_></stages>"
+    "<features><_><rects><_>3 1 2 2 1.</_></rects>"
+    "<tilted>1</tilted></_></features></cascade></opencv_storage>\n";
+
+/* Brute-force tilted integral of img at (X, Y), as in test_tilted_integral */
+static uint32_t tilted_at(const uint8_t *img, int w, int X, int Y)
 {
-    ft_detector *d = load_str(haar_tilted_xml);
-    ft_image *im = ft_test_gradient(50, 40, 3, 3);
+    uint32_t s = 0;
+    int x, y;
+    for (y = 0; y < Y; y++)
+        for (x = 0; x < w; x++)
+            if (abs(x - X + 1) <= Y - y - 1)
+                s += img[y * w + x];
+    return s;
+}
+
+static void test_tilted_cascade_finds_the_dot(void **state)
+{
+    enum { W = 40, H = 32, DX = 19, DY = 14 };
+    ft_detector *d = load_str(haar_tilted_dot_xml);
+    ft_image *im = gray_image(W, H, 0);
     ft_detect_opts o = plain_opts();
     ft_face *f1 = NULL, *f2 = NULL;
-    int n1 = 0, n2 = 0;
+    int n1 = 0, n2 = 0, i;
     (void)state;
-    assert_non_null(im);
+    ft_image_px(im, DX, DY)[0] = 255;
+    o.min_size = 8;
+    o.max_size = 8; /* the 8x8 window at scale 1 only */
     assert_int_equal(ft_detect(d, im, &o, &f1, &n1), FT_OK);
+    assert_true(n1 >= 1);
+    for (i = 0; i < n1; i++) {
+        /* the diamond of this window, summed from the brute-force tilted
+         * integral: the window holds the dot */
+        int x = (int)f1[i].box.x + 3, y = (int)f1[i].box.y + 1, rw = 2, rh = 2;
+        int64_t sum = (int64_t)tilted_at(im->data, W, x, y) -
+                      tilted_at(im->data, W, x - rh, y + rh) -
+                      tilted_at(im->data, W, x + rw, y + rw) +
+                      tilted_at(im->data, W, x + rw - rh, y + rw + rh);
+        assert_int_equal((int)f1[i].box.w, 8);
+        assert_int_equal((int)f1[i].box.h, 8);
+        assert_int_equal(sum, 255);
+        /* so the window lies around the dot */
+        assert_true(f1[i].box.x <= DX && DX < f1[i].box.x + 8);
+        assert_true(f1[i].box.y <= DY && DY < f1[i].box.y + 8);
+    }
     assert_int_equal(ft_detect(d, im, &o, &f2, &n2), FT_OK);
     same_faces(f1, n1, f2, n2); /* deterministic */
     ft_faces_free(f1);
     ft_faces_free(f2);
+    ft_faces_free(NULL);
+
+    /* no dot, no window */
+    ft_image_px(im, DX, DY)[0] = 0;
+    assert_int_equal(ft_detect(d, im, &o, &f1, &n1), FT_OK);
+    assert_int_equal(n1, 0);
     ft_image_destroy(im);
     ft_detector_destroy(d);
 }
@@ -523,7 +563,7 @@ int main(void)
         cmocka_unit_test(test_haar_stump_finds_square),
         cmocka_unit_test(test_haar_tree_equals_stump),
         cmocka_unit_test(test_tilted_integral),
-        cmocka_unit_test(test_tilted_cascade_runs),
+        cmocka_unit_test(test_tilted_cascade_finds_the_dot),
         cmocka_unit_test(test_group_rects),
         cmocka_unit_test(test_small_image_zero_faces),
         cmocka_unit_test(test_bad_arguments),

@@ -3,7 +3,7 @@
  * model's real profiles and on levels derived from synthetic images: the
  * Mahalanobis distance, a level's blur / gradients / cell histograms, and
  * the 2D descriptor. Where the CPU or the build has no SIMD kernels both
- * sides run the portable code and the comparison says so. */
+ * sides would run the portable code: the test skips (exit 77) there. */
 #include <math.h>
 
 #include "ft_test.h"
@@ -16,12 +16,6 @@ static ft_shape_model *g_m;
 static int setup(void **state)
 {
     (void)state;
-#ifdef FT__AVX2
-    if (!ft__have_avx2())
-        printf("  note: no AVX2 + FMA on this CPU: both sides run the portable code\n");
-#else
-    printf("  note: no SIMD kernels in this build: both sides run the portable code\n");
-#endif
     return ft_shape_model_load(MODEL, &g_m, NULL, 0) == FT_OK ? 0 : -1;
 }
 
@@ -178,5 +172,16 @@ int main(void)
         cmocka_unit_test(test_prof_dist),
         cmocka_unit_test(test_derive_and_descriptor),
     };
+    /* comparing the portable code with itself would prove nothing */
+#ifdef FT__AVX2
+    if (!ft__have_avx2()) {
+        printf("SKIP: no AVX2 + FMA on this CPU: no SIMD kernel to check\n");
+        return FT_TEST_SKIP;
+    }
+#else
+    printf("SKIP: no SIMD kernels in this build (FT_NO_SIMD_DISPATCH or not "
+           "x86-64): nothing to compare the portable code with\n");
+    return FT_TEST_SKIP;
+#endif
     return cmocka_run_group_tests(tests, setup, teardown);
 }
