@@ -17,10 +17,10 @@
  *   3. One ft_remap pass, then the cavity is painted.
  */
 #include <math.h>
-#include <pthread.h>
 #include <string.h>
 
 #include "anim_internal.h"
+#include "core/parallel.h"
 
 typedef struct ft__eye_res {
     float c1, d1;
@@ -1116,16 +1116,15 @@ static void ft__build_flags(const ft__build_job *j, uint8_t *flags, uint8_t *tmp
         }
 }
 
-static void *ft__build_worker(void *arg)
+/* parallel-for tasks: job i of the array ctx */
+static void ft__build_task(void *ctx, int i)
 {
-    ft__build_rows(arg);
-    return NULL;
+    ft__build_rows((ft__build_job *)ctx + i);
 }
 
-static void *ft__nodes_worker(void *arg)
+static void ft__nodes_task(void *ctx, int i)
 {
-    ft__build_nodes(arg);
-    return NULL;
+    ft__build_nodes((ft__build_job *)ctx + i);
 }
 
 static void ft__sharp_add(ft__sharp *sh, float cx, float cy, float rx, float ry, int w, int h,
@@ -1167,8 +1166,6 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
     ft__frame *f;
     ft__sharp sharp;
     ft__build_job job[FT__MAX_BUILD_THREADS];
-    pthread_t tid[FT__MAX_BUILD_THREADS];
-    int started[FT__MAX_BUILD_THREADS];
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0, i, x, y, iters, rw, nt, gh;
     size_t n;
     ft_map *m;
@@ -1277,7 +1274,6 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
         job[i].y1 = y1;
         job[i].gy0 = gh * i / nt;
         job[i].gy1 = gh * (i + 1) / nt;
-        started[i] = 0;
     }
     /* phase 1: grid nodes (job i: node rows [gy0, gy1), the last job also
      * the closing row gh) */
@@ -1285,29 +1281,13 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
         job[i].ny0 = job[i].gy0;
         job[i].ny1 = i == nt - 1 ? job[i].gy1 : job[i].gy1 - 1;
     }
-    for (i = 1; i < nt; i++)
-        started[i] = pthread_create(&tid[i], NULL, ft__nodes_worker, &job[i]) == 0;
-    ft__build_nodes(&job[0]);
-    for (i = 1; i < nt; i++) {
-        if (started[i])
-            pthread_join(tid[i], NULL);
-        else
-            ft__build_nodes(&job[i]);
-    }
+    ft__parallel_for(nt, nt, ft__nodes_task, job);
     /* phase 2: which cells are exact; phase 3: cells */
     {
         int gw = (rw + FT__GRID - 1) / FT__GRID;
         ft__build_flags(&job[0], an->flags, an->flags + (size_t)gw * gh, gw, gh);
     }
-    for (i = 1; i < nt; i++)
-        started[i] = pthread_create(&tid[i], NULL, ft__build_worker, &job[i]) == 0;
-    ft__build_rows(&job[0]);
-    for (i = 1; i < nt; i++) {
-        if (started[i])
-            pthread_join(tid[i], NULL);
-        else
-            ft__build_rows(&job[i]);
-    }
+    ft__parallel_for(nt, nt, ft__build_task, job);
 
     if (f->mouth.opening)
         for (y = y0; y < y1; y++)

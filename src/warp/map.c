@@ -1,10 +1,10 @@
 /* Backward maps and the reference remap. */
 #include <math.h>
-#include <pthread.h>
 #include <string.h>
 
 #include "facetoon/warp.h"
 #include "../core/ft_internal.h"
+#include "core/parallel.h"
 
 ft_status ft_map_create(int width, int height, ft_map **out)
 {
@@ -256,13 +256,6 @@ ft_status ft_map_compose(const ft_map *first, const ft_map *second, ft_map *out)
 /* Fast remap: ROI only, 8-bit fixed-point bilinear, optional threads.  */
 /* ------------------------------------------------------------------ */
 
-typedef struct ft__remap_job {
-    const ft_image *src;
-    const ft_map *map;
-    const ft_remap_opts *opts;
-    ft_image *dst;
-    int y0, y1;          /* rows of the ROI this job resamples */
-} ft__remap_job;
 
 static void ft__remap_row(const ft_image *src, const ft_map *map,
                           const ft_remap_opts *opts, ft_image *dst, int y,
@@ -334,11 +327,22 @@ static void ft__remap_rows(const ft_image *src, const ft_map *map,
     }
 }
 
-static void *ft__remap_worker(void *arg)
+typedef struct {
+    const ft_image *src;
+    const ft_map *map;
+    const ft_remap_opts *opts;
+    ft_image *dst;
+    int h, ntasks;
+} ft__remap_ctx;
+
+/* Task k: rows [h k / n, h (k + 1) / n) (ROI columns resampled, the rest
+ * copied); every row's pixels are the same whichever task writes them. */
+static void ft__remap_task(void *arg, int k)
 {
-    ft__remap_job *j = arg;
-    ft__remap_rows(j->src, j->map, j->opts, j->dst, j->y0, j->y1, 1);
-    return NULL;
+    const ft__remap_ctx *c = arg;
+    int y0 = (int)((long)c->h * k / c->ntasks);
+    int y1 = (int)((long)c->h * (k + 1) / c->ntasks);
+    ft__remap_rows(c->src, c->map, c->opts, c->dst, y0, y1, 1);
 }
 
 #define FT__REMAP_MAX_THREADS 64
@@ -347,10 +351,8 @@ ft_status ft_remap(const ft_image *src, const ft_map *map,
                    const ft_remap_opts *opts, ft_image *dst)
 {
     ft_remap_opts def;
-    int nt, k, ry0, ry1, h;
-    pthread_t tid[FT__REMAP_MAX_THREADS];
-    ft__remap_job job[FT__REMAP_MAX_THREADS];
-    int started[FT__REMAP_MAX_THREADS];
+    ft__remap_ctx c;
+    int nt;
 
     if (!src || !map || !dst || !src->data || !dst->data || !map->xy ||
         dst->width != map->width || dst->height != map->height ||
@@ -360,35 +362,16 @@ ft_status ft_remap(const ft_image *src, const ft_map *map,
         ft_remap_opts_init(&def);
         opts = &def;
     }
-    h = dst->height;
-    ry0 = ft__clampi(map->roi_y0, 0, h);
-    ry1 = ft__clampi(map->roi_y1, 0, h);
-    if (map->roi_x1 <= map->roi_x0)
-        ry1 = ry0;
-    /* Rows outside the ROI (copies) on the calling thread. */
-    ft__remap_rows(src, map, opts, dst, 0, ry0, 0);
-    ft__remap_rows(src, map, opts, dst, ry1, h, 0);
+    /* all rows, the copied ones too, in bands of >= 8 rows: 4 bands per
+     * thread, taken as threads free up (the face's rows cost more) */
     nt = ft__clampi(opts->threads, 1, FT__REMAP_MAX_THREADS);
-    if (ry1 - ry0 < 16 * nt)
-        nt = ft__clampi((ry1 - ry0) / 16, 1, nt);
-    for (k = 0; k < nt; k++) {
-        job[k].src = src;
-        job[k].map = map;
-        job[k].opts = opts;
-        job[k].dst = dst;
-        job[k].y0 = ry0 + (int)((long)(ry1 - ry0) * k / nt);
-        job[k].y1 = ry0 + (int)((long)(ry1 - ry0) * (k + 1) / nt);
-        started[k] = 0;
-    }
-    for (k = 1; k < nt; k++)
-        started[k] = pthread_create(&tid[k], NULL, ft__remap_worker, &job[k]) == 0;
-    ft__remap_worker(&job[0]);
-    for (k = 1; k < nt; k++) {
-        if (started[k])
-            pthread_join(tid[k], NULL);
-        else
-            ft__remap_worker(&job[k]);   /* could not start: do it here */
-    }
+    c.src = src;
+    c.map = map;
+    c.opts = opts;
+    c.dst = dst;
+    c.h = dst->height;
+    c.ntasks = nt == 1 ? 1 : ft__clampi(c.h / 8, 1, 4 * nt);
+    ft__parallel_for(c.ntasks, nt, ft__remap_task, &c);
     return FT_OK;
 }
 
