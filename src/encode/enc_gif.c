@@ -29,6 +29,7 @@
 
 #include "../core/ft_internal.h"
 #include "encode_internal.h"
+#include "core/parallel.h"
 
 /* AUTO: a frame whose changed pixels come out of the global palette (after
  * dithering) with a mean squared error per channel over this (33 dB PSNR)
@@ -793,22 +794,23 @@ out:
     return NULL;
 }
 
+static void ft__gif_pool_task(void *ctx, int i)
+{
+    (void)i;
+    ft__gif_pool_worker(ctx);
+}
+
 /* Remap every frame on `threads` workers (the calling thread included). */
 static ft_status ft__gif_remap_all(ft_anim_writer *w, ft__gif_pool *p,
                                    int threads)
 {
-    pthread_t tid[16];
-    int started = 0, i;
     if (threads > p->s->n)
         threads = p->s->n;
     if (threads > 16)
         threads = 16;
-    for (i = 1; i < threads; i++)
-        if (pthread_create(&tid[started], NULL, ft__gif_pool_worker, p) == 0)
-            started++;
-    ft__gif_pool_worker(p);
-    for (i = 0; i < started; i++)
-        pthread_join(tid[i], NULL);
+    /* one task per worker: each takes frames from the pool until none is
+     * left (a task that starts late finds none) */
+    ft__parallel_for(threads, threads, ft__gif_pool_task, p);
     if (p->st != FT_OK)
         ft__set_detail(w->detail, sizeof w->detail, "%s", p->detail);
     return p->st;

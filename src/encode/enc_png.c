@@ -4,7 +4,6 @@
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,6 +12,7 @@
 
 #include "../core/ft_internal.h"
 #include "encode_internal.h"
+#include "core/parallel.h"
 
 /* Frames are PNG-encoded as they come, `threads` at a time: copies wait
  * in pend[] until there is one per thread, then all are encoded at once
@@ -40,6 +40,11 @@ static void *ft__png_job_run(void *arg)
     return NULL;
 }
 
+static void ft__png_task(void *ctx, int i)
+{
+    ft__png_job_run((ft__png_job *)ctx + i);
+}
+
 static ft_status ft__png_create(ft_anim_writer *w, void **state)
 {
     ft__png_state *s = ft__calloc(1, sizeof *s);
@@ -59,8 +64,6 @@ static ft_status ft__png_create(ft_anim_writer *w, void **state)
 static ft_status ft__png_flush(ft_anim_writer *w, ft__png_state *s)
 {
     ft__png_job job[16];
-    pthread_t tid[16];
-    int started[16] = {0};
     int i;
     ft_status st = FT_OK;
 
@@ -88,15 +91,7 @@ static ft_status ft__png_flush(ft_anim_writer *w, ft__png_state *s)
         job[i].len = 0;
         job[i].st = FT_ERR_INTERNAL;
     }
-    for (i = 1; i < s->npend; i++)
-        started[i] = pthread_create(&tid[i], NULL, ft__png_job_run, &job[i]) == 0;
-    ft__png_job_run(&job[0]);
-    for (i = 1; i < s->npend; i++) {
-        if (started[i])
-            pthread_join(tid[i], NULL);
-        else
-            ft__png_job_run(&job[i]); /* no thread: do it here */
-    }
+    ft__parallel_for(s->npend, s->npend, ft__png_task, job);
     for (i = 0; i < s->npend; i++) {
         if (job[i].st != FT_OK && st == FT_OK) {
             st = job[i].st;
