@@ -479,10 +479,12 @@ int main(int argc, char **argv)
                 printf("%dx%d, %d thread%s: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f, min %.3f over %d frames\n",
                        ims[c]->width, ims[c]->height, t, t > 1 ? "s" : "", r.total_ms,
                        r.map_ms, r.remap_ms, r.med_ms, r.min_ms, frames);
-                if (t == 1)
-                    printf("%dx%d, 1 thread, CPU time: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f\n",
-                           ims[c]->width, ims[c]->height, r.cpu_map_ms + r.cpu_remap_ms,
-                           r.cpu_map_ms, r.cpu_remap_ms, r.cpu_med_ms);
+                /* the calling thread's CPU time: with 2 threads, the part
+                 * of the work the helper did not take off it */
+                printf("%dx%d, %d thread%s, calling thread's CPU time: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f\n",
+                       ims[c]->width, ims[c]->height, t, t > 1 ? "s" : "",
+                       r.cpu_map_ms + r.cpu_remap_ms, r.cpu_map_ms, r.cpu_remap_ms,
+                       r.cpu_med_ms);
             }
     }
     ft_image_destroy(big);

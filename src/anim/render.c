@@ -1155,7 +1155,7 @@ static int ft__alloc_pair(size_t na, size_t sa, void **pa, size_t nb, size_t sb,
     return 0;
 }
 
-#define FT__MAX_BUILD_THREADS 16
+#define FT__MAX_BUILD_JOBS 64
 
 ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
                                 const ft_render_opts *opts)
@@ -1165,8 +1165,8 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
     const ft_rig *rig;
     ft__frame *f;
     ft__sharp sharp;
-    ft__build_job job[FT__MAX_BUILD_THREADS];
-    int x0 = 0, y0 = 0, x1 = 0, y1 = 0, i, x, y, iters, rw, nt, gh;
+    ft__build_job job[FT__MAX_BUILD_JOBS];
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0, i, x, y, iters, rw, nt, gh, threads;
     size_t n;
     ft_map *m;
 
@@ -1253,7 +1253,11 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
             an->nodes_cap = nn;
         }
     }
-    nt = ft__clampi(opts->threads, 1, FT__MAX_BUILD_THREADS);
+    /* threads, and bands of grid rows: 4 per thread (taken as threads free
+     * up; the face's rows cost more than the rest), at most
+     * FT__MAX_BUILD_JOBS; the map is the same for any banding */
+    threads = ft__clampi(opts->threads, 1, FT__MAX_BUILD_JOBS);
+    nt = threads == 1 ? 1 : ft__clampi(4 * threads, 1, FT__MAX_BUILD_JOBS);
     if (nt > gh)
         nt = gh;
     for (i = 0; i < nt; i++) {
@@ -1281,13 +1285,13 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
         job[i].ny0 = job[i].gy0;
         job[i].ny1 = i == nt - 1 ? job[i].gy1 : job[i].gy1 - 1;
     }
-    ft__parallel_for(nt, nt, ft__nodes_task, job);
+    ft__parallel_for(nt, threads, ft__nodes_task, job);
     /* phase 2: which cells are exact; phase 3: cells */
     {
         int gw = (rw + FT__GRID - 1) / FT__GRID;
         ft__build_flags(&job[0], an->flags, an->flags + (size_t)gw * gh, gw, gh);
     }
-    ft__parallel_for(nt, nt, ft__build_task, job);
+    ft__parallel_for(nt, threads, ft__build_task, job);
 
     if (f->mouth.opening)
         for (y = y0; y < y1; y++)
