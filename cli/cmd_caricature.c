@@ -134,7 +134,7 @@ int ft_cmd_caricature(int argc, char **argv)
     }
     rc = FT_EXIT_OK;
 done:
-    free(text);
+    ft_free(text);
     ft_image_destroy(styled);
     ft_cli_face_free(&f);
     return rc;

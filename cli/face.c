@@ -275,7 +275,7 @@ static int ft__cli_timeline(const char *cmd, const ft_cli_anim_opts *o,
         if (st != FT_OK)
             return ft_cli_fail_status(o->timeline, st);
         st = ft_timeline_parse_json((const char *)buf, len, own, detail, sizeof detail);
-        free(buf);
+        ft_free(buf);
         if (st != FT_OK)
             return ft_cli_fail(o->timeline, "%s", detail[0] ? detail : ft_strerror(st));
         if (!o->blink)

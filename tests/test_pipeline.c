@@ -395,7 +395,7 @@ static void test_run_progress_cancel(void **state)
     assert_string_equal(ft_pipeline_last_error(pl), "");
     assert_int_equal(ft_read_file(path, (size_t)1 << 24, &buf, &len), FT_OK);
     assert_true(len > 6 && memcmp(buf, "GIF89a", 6) == 0);
-    free(buf);
+    ft_free(buf);
     unlink(path);
 
     /* NULL progress; a bad path fails with the writer's detail, no file */
