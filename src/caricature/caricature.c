@@ -7,6 +7,7 @@
 
 #include "facetoon/caricature.h"
 #include "../core/ft_internal.h"
+#include "warp/mesh.h"
 
 #define FT__RING 20                 /* fixed points on the border ellipse */
 #define FT__NFACE 60                /* mesh vertices from the landmarks (0-59) */
@@ -89,119 +90,6 @@ ft_status ft_trapezoid_parse(const char *spec, ft_caricature_opts *o)
     }
     *o = t;
     return FT_OK;
-}
-
-/* ------------------------------------------------------------------------ */
-/* Delaunay triangulation (Bowyer-Watson; fewer than 100 points)            */
-/* ------------------------------------------------------------------------ */
-
-typedef struct ft__tri {
-    int v[3];
-    double cx, cy, r2;
-} ft__tri;
-
-static int ft__circum(const double *px, const double *py, ft__tri *t)
-{
-    double ax = px[t->v[0]], ay = py[t->v[0]];
-    double bx = px[t->v[1]], by = py[t->v[1]];
-    double cx = px[t->v[2]], cy = py[t->v[2]];
-    double d = 2.0 * (ax * (by - cy) + bx * (cy - ay) + cx * (ay - by));
-    double a2 = ax * ax + ay * ay, b2 = bx * bx + by * by, c2 = cx * cx + cy * cy;
-    if (fabs(d) < 1e-12)
-        return 0;
-    t->cx = (a2 * (by - cy) + b2 * (cy - ay) + c2 * (ay - by)) / d;
-    t->cy = (a2 * (cx - bx) + b2 * (ax - cx) + c2 * (bx - ax)) / d;
-    t->r2 = (ax - t->cx) * (ax - t->cx) + (ay - t->cy) * (ay - t->cy);
-    return 1;
-}
-
-/* Triangulate points 0..n-1 (px/py have room for n + 3). Returns the
- * triangle count (counter-clockwise in image coordinates is not assumed), or
- * -1 on a degenerate configuration. */
-static int ft__delaunay(double *px, double *py, int n, ft__tri *tris)
-{
-    double minx = px[0], maxx = px[0], miny = py[0], maxy = py[0], d, mx, my;
-    int i, j, k, nt, s0 = n, s1 = n + 1, s2 = n + 2;
-    static const int eidx[3][2] = {{0, 1}, {1, 2}, {2, 0}};
-
-    for (i = 1; i < n; i++) {
-        minx = px[i] < minx ? px[i] : minx;
-        maxx = px[i] > maxx ? px[i] : maxx;
-        miny = py[i] < miny ? py[i] : miny;
-        maxy = py[i] > maxy ? py[i] : maxy;
-    }
-    d = (maxx - minx > maxy - miny ? maxx - minx : maxy - miny) + 1.0;
-    mx = 0.5 * (minx + maxx);
-    my = 0.5 * (miny + maxy);
-    px[s0] = mx - 20 * d;
-    py[s0] = my - d;
-    px[s1] = mx + 20 * d;
-    py[s1] = my - d;
-    px[s2] = mx;
-    py[s2] = my + 20 * d;
-    tris[0].v[0] = s0;
-    tris[0].v[1] = s1;
-    tris[0].v[2] = s2;
-    if (!ft__circum(px, py, &tris[0]))
-        return -1;
-    nt = 1;
-
-    for (i = 0; i < n; i++) {
-        int edges[FT__MAXT * 3][2], ne = 0, bad[FT__MAXT], nb = 0;
-        for (j = 0; j < nt; j++) {
-            double dx = px[i] - tris[j].cx, dy = py[i] - tris[j].cy;
-            if (dx * dx + dy * dy < tris[j].r2 * (1.0 + 1e-12))
-                bad[nb++] = j;
-        }
-        /* boundary of the cavity: edges of bad triangles not shared */
-        for (j = 0; j < nb; j++) {
-            for (k = 0; k < 3; k++) {
-                int a = tris[bad[j]].v[eidx[k][0]], b = tris[bad[j]].v[eidx[k][1]];
-                int m, shared = 0;
-                for (m = 0; m < nb && !shared; m++) {
-                    int q;
-                    if (m == j)
-                        continue;
-                    for (q = 0; q < 3; q++) {
-                        int c = tris[bad[m]].v[eidx[q][0]], e = tris[bad[m]].v[eidx[q][1]];
-                        if ((c == a && e == b) || (c == b && e == a)) {
-                            shared = 1;
-                            break;
-                        }
-                    }
-                }
-                if (!shared) {
-                    edges[ne][0] = a;
-                    edges[ne][1] = b;
-                    ne++;
-                }
-            }
-        }
-        /* remove bad triangles (descending order keeps indices valid) */
-        for (j = nb - 1; j >= 0; j--)
-            tris[bad[j]] = tris[--nt];
-        for (j = 0; j < ne; j++) {
-            if (nt >= FT__MAXT)
-                return -1;
-            tris[nt].v[0] = edges[j][0];
-            tris[nt].v[1] = edges[j][1];
-            tris[nt].v[2] = i;
-            if (!ft__circum(px, py, &tris[nt]))
-                continue; /* collinear sliver: the point lay on the edge */
-            nt++;
-        }
-    }
-    /* drop triangles touching the super triangle */
-    for (j = nt - 1; j >= 0; j--)
-        if (tris[j].v[0] >= n || tris[j].v[1] >= n || tris[j].v[2] >= n)
-            tris[j] = tris[--nt];
-    return nt;
-}
-
-static double ft__orient(const double *px, const double *py, const int *v)
-{
-    return (px[v[1]] - px[v[0]]) * (py[v[2]] - py[v[0]]) -
-           (py[v[1]] - py[v[0]]) * (px[v[2]] - px[v[0]]);
 }
 
 /* ------------------------------------------------------------------------ */
@@ -336,15 +224,15 @@ static int ft__mesh_build(const ft_landmarks *face, const ft_landmarks *mean,
         tx[i] = m->dx[i];
         ty[i] = m->dy[i];
     }
-    m->nt = ft__delaunay(tx, ty, nv, m->t);
+    m->nt = ft__delaunay(tx, ty, nv, m->t, FT__MAXT);
     if (m->nt <= 0)
         return -1;
     /* orientation in the destination and in the source must agree */
     if (flipped)
         memset(flipped, 0, FT_NLANDMARKS * sizeof *flipped);
     for (i = 0; i < m->nt; i++) {
-        double od = ft__orient(m->dx, m->dy, m->t[i].v);
-        double os = ft__orient(m->sx, m->sy, m->t[i].v);
+        double od = ft__tri_orient(m->dx, m->dy, m->t[i].v);
+        double os = ft__tri_orient(m->sx, m->sy, m->t[i].v);
         /* a flip, or a triangle squeezed to under 15 % of its area (nearly
          * a fold: the map would be singular there) */
         if (od * os <= 0.0 || fabs(os) < 1e-6 || od / os < 0.15) {
@@ -356,76 +244,6 @@ static int ft__mesh_build(const ft_landmarks *face, const ft_landmarks *mean,
         }
     }
     return nflip == 0;
-}
-
-/* Barycentric coordinates of (x, y) in triangle v of (px, py). */
-static void ft__bary(const double *px, const double *py, const int *v, double x,
-                     double y, double *l)
-{
-    double x0 = px[v[0]], y0 = py[v[0]];
-    double d = (px[v[1]] - x0) * (py[v[2]] - y0) - (py[v[1]] - y0) * (px[v[2]] - x0);
-    l[1] = ((x - x0) * (py[v[2]] - y0) - (y - y0) * (px[v[2]] - x0)) / d;
-    l[2] = ((px[v[1]] - x0) * (y - y0) - (py[v[1]] - y0) * (x - x0)) / d;
-    l[0] = 1.0 - l[1] - l[2];
-}
-
-/* Forward position of a source point through the mesh. */
-static void ft__mesh_forward(const ft__mesh *m, double x, double y, double *ox,
-                             double *oy)
-{
-    int i, best = -1;
-    double bestmin = -1e30, l[3];
-    for (i = 0; i < m->nt; i++) {
-        double mn;
-        ft__bary(m->sx, m->sy, m->t[i].v, x, y, l);
-        mn = l[0] < l[1] ? l[0] : l[1];
-        mn = mn < l[2] ? mn : l[2];
-        if (mn > bestmin) {
-            bestmin = mn;
-            best = i;
-        }
-        if (mn >= 0.0)
-            break;
-    }
-    ft__bary(m->sx, m->sy, m->t[best].v, x, y, l);
-    *ox = l[0] * m->dx[m->t[best].v[0]] + l[1] * m->dx[m->t[best].v[1]] +
-          l[2] * m->dx[m->t[best].v[2]];
-    *oy = l[0] * m->dy[m->t[best].v[0]] + l[1] * m->dy[m->t[best].v[1]] +
-          l[2] * m->dy[m->t[best].v[2]];
-}
-
-/* Rasterise the backward map of the moving triangles into map. */
-static void ft__mesh_raster(const ft__mesh *m, ft_map *map)
-{
-    int i, x, y, W = map->width, H = map->height;
-    for (i = 0; i < m->nt; i++) {
-        const int *v = m->t[i].v;
-        double minx, maxx, miny, maxy, l[3];
-        int x0, x1, y0, y1;
-        if (!m->moving[v[0]] && !m->moving[v[1]] && !m->moving[v[2]])
-            continue;
-        minx = fmin(m->dx[v[0]], fmin(m->dx[v[1]], m->dx[v[2]]));
-        maxx = fmax(m->dx[v[0]], fmax(m->dx[v[1]], m->dx[v[2]]));
-        miny = fmin(m->dy[v[0]], fmin(m->dy[v[1]], m->dy[v[2]]));
-        maxy = fmax(m->dy[v[0]], fmax(m->dy[v[1]], m->dy[v[2]]));
-        x0 = (int)fmax(0.0, ceil(minx - 1e-6));
-        x1 = (int)fmin((double)W - 1, floor(maxx + 1e-6));
-        y0 = (int)fmax(0.0, ceil(miny - 1e-6));
-        y1 = (int)fmin((double)H - 1, floor(maxy + 1e-6));
-        if (x1 < x0 || y1 < y0)
-            continue;
-        for (y = y0; y <= y1; y++)
-            for (x = x0; x <= x1; x++) {
-                float *p;
-                ft__bary(m->dx, m->dy, v, x, y, l);
-                if (l[0] < -1e-7 || l[1] < -1e-7 || l[2] < -1e-7)
-                    continue;
-                p = map->xy + ((size_t)y * W + x) * 2;
-                p[0] = (float)(l[0] * m->sx[v[0]] + l[1] * m->sx[v[1]] + l[2] * m->sx[v[2]]);
-                p[1] = (float)(l[0] * m->sy[v[0]] + l[1] * m->sy[v[1]] + l[2] * m->sy[v[2]]);
-            }
-        ft_map_roi_add(map, x0, y0, x1 + 1, y1 + 1);
-    }
 }
 
 /* ------------------------------------------------------------------------ */
@@ -757,7 +575,8 @@ ft_status ft_caricature_build(const ft_landmarks *face,
         }
         for (i = 0; i < FT_NLANDMARKS; i++) {
             double ox, oy;
-            ft__mesh_forward(mesh, face->pt[i].x, face->pt[i].y, &ox, &oy);
+            ft__mesh_forward(mesh->sx, mesh->sy, mesh->dx, mesh->dy, mesh->t, mesh->nt,
+                             face->pt[i].x, face->pt[i].y, &ox, &oy);
             pts.pt[i].x = (float)ox;
             pts.pt[i].y = (float)oy;
         }
@@ -772,9 +591,11 @@ ft_status ft_caricature_build(const ft_landmarks *face,
                 ft__free(mesh);
                 return st;
             }
-            ft__mesh_raster(mesh, bmap);
+            ft__mesh_raster(mesh->sx, mesh->sy, mesh->dx, mesh->dy, mesh->moving, mesh->t,
+                            mesh->nt, bmap);
         } else {
-            ft__mesh_raster(mesh, map);
+            ft__mesh_raster(mesh->sx, mesh->sy, mesh->dx, mesh->dy, mesh->moving, mesh->t,
+                            mesh->nt, map);
         }
         ft__free(mesh);
     }
