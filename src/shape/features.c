@@ -2,15 +2,35 @@
  * descriptors. Training and fitting both go through these functions, so
  * what is measured at fit time is exactly what was modelled. */
 #include <math.h>
+#include <pthread.h>
 #include <string.h>
 
 #include "shape_internal.h"
 
 /* The AVX2 kernels here (grey conversion, crop sampling, a level's
  * gradient histograms, the descriptor and the Mahalanobis distance) run
- * where ft__have_avx2() and the sizes allow (8 bins, lengths a multiple of
- * 8), the portable code elsewhere; the two differ only in float rounding
- * (tests/test_shape_kernels.c). */
+ * where the CPU has AVX2 + FMA and the sizes allow (8 bins, lengths a
+ * multiple of 8), the portable code elsewhere; the two differ only in float
+ * rounding (tests/test_shape_kernels.c). The CPU is asked once: ft__kern()
+ * is the table of the kernels it runs, filled on first use (NULL entries:
+ * the portable code). */
+typedef struct ft__shape_kernels {
+    /* first k of n grey values of a row of 3/4-channel pixels; returns k */
+    int (*grey_row)(const uint8_t *p, int c, int n, float *out);
+    /* a level's blur, gradients and cell histograms, 8 bins */
+    void (*level_derive8)(const ft_shape_model *m, ft__level *L,
+                          const float *raw, float *hsum);
+    /* first k of n bilinear samples along a line; returns k */
+    int (*sample_row)(const float *im, int sw, int sh, double x, double y,
+                      double dx, double dy, int n, float *out);
+    /* the 2D descriptor, 8 bins, nc x nc cells (nc <= 4) */
+    void (*desc2d8)(const ft__level *L, int nc, int cp, int u, int v,
+                    float *out);
+    /* the Mahalanobis distance of a 72-value, rank-12 2D profile */
+    float (*dist2d72r12)(const ft__profile *p, const float *g);
+} ft__shape_kernels;
+
+static const ft__shape_kernels *ft__kern(void);
 #ifdef FT__AVX2
 __attribute__((target("avx2,fma"))) static inline float ft__hsum8(__m256 v)
 {
@@ -196,10 +216,8 @@ static void ft__grey_row(const ft_image *img, int x0, int y, int n, float *out)
             out[k] = p[(size_t)k * c];
         return;
     }
-#ifdef FT__AVX2
-    if (ft__have_avx2())
-        k = ft__grey_row_avx2(p, c, n, out);
-#endif
+    if (ft__kern()->grey_row)
+        k = ft__kern()->grey_row(p, c, n, out);
     for (p += (size_t)k * c; k < n; k++, p += c)
         out[k] = 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
 }
@@ -540,14 +558,10 @@ void ft__level_derive_ex(const ft_shape_model *m, ft__level *L, const float *raw
     float bins = (float)nb;
     float *rowh = hsum + (size_t)w * h * nb; /* one row of pixel histograms */
     float *acc = rowh + (size_t)w * nb;       /* w * nb running sums */
-#ifdef FT__AVX2
-    if (nb == 8 && !portable && ft__have_avx2()) {
-        ft__level_derive8_avx2(m, L, raw, hsum);
+    if (nb == 8 && !portable && ft__kern()->level_derive8) {
+        ft__kern()->level_derive8(m, L, raw, hsum);
         return;
     }
-#else
-    (void)portable;
-#endif
     ft__blur121(L, raw);
     /* gradients, orientation bins, and per row the soft pixel histograms
      * summed over cp pixels to the right (positions past the right edge
@@ -665,15 +679,13 @@ static void ft__sample_row(const ft__src *src, int l, double x, double y,
     const float *im = src->px[l];
     const int sw = src->w[l], sh = src->h[l];
     int k = 0;
-#ifdef FT__AVX2
-    if ((size_t)sw * (size_t)sh < ((size_t)1 << 30) && ft__have_avx2()) {
+    if ((size_t)sw * (size_t)sh < ((size_t)1 << 30) && ft__kern()->sample_row) {
         /* the inside usually starts at the first pixel: the source holds
          * the crop with margins */
-        k = ft__sample_row_avx2(im, sw, sh, x, y, dx, dy, n, out);
+        k = ft__kern()->sample_row(im, sw, sh, x, y, dx, dy, n, out);
         x += k * dx;
         y += k * dy;
     }
-#endif
     for (; k < n; k++, x += dx, y += dy) {
         int x0, y0, x1, y1;
         float fx, fy, top, bot;
@@ -979,11 +991,13 @@ ft__dist2d72r12_avx2(const ft__profile *p, const float *g)
     return ft__dist2d_avx2_body(p, g, 9, 12);
 }
 
+#endif
+
+/* the profiles the SIMD distance kernel is instantiated for */
 static int ft__dist2d72r12_ok(int dim, int rank)
 {
     return dim == 72 && rank == 12;
 }
-#endif
 
 #ifdef FT__AVX2
 /* ft__desc2d for 8 bins and nc x nc cells, nc at most 4: the cells'
@@ -1032,30 +1046,26 @@ ft__desc2d8_avx2(const ft__level *L, int nc, int cp, int u, int v, float *out)
 }
 #endif
 
-#ifdef FT__AVX2
-/* the AVX2 descriptor fits this model and runs here */
-static int ft__desc2d_avx2_ok(const ft_shape_model *m)
+/* the SIMD descriptor fits this model and runs here */
+static int ft__desc2d_simd_ok(const ft_shape_model *m)
 {
     return m->patch_bins == 8 && m->patch_cells >= 1 && m->patch_cells <= 4 &&
-           ft__have_avx2();
+           ft__kern()->desc2d8;
 }
 
-static void ft__desc2d_pick_avx2(const ft_shape_model *m, const ft__level *L,
+static void ft__desc2d_pick_simd(const ft_shape_model *m, const ft__level *L,
                                  int u, int v, float *out)
 {
-    ft__desc2d8_avx2(L, m->patch_cells, m->patch_cell_px, u, v, out);
+    ft__kern()->desc2d8(L, m->patch_cells, m->patch_cell_px, u, v, out);
 }
-#endif
 
 void ft__desc2d(const ft_shape_model *m, const ft__level *L, int u, int v,
                 float *out)
 {
-#ifdef FT__AVX2
-    if (ft__desc2d_avx2_ok(m)) {
-        ft__desc2d_pick_avx2(m, L, u, v, out);
+    if (ft__desc2d_simd_ok(m)) {
+        ft__desc2d_pick_simd(m, L, u, v, out);
         return;
     }
-#endif
     ft__desc2d_portable(m, L, u, v, out);
 }
 
@@ -1102,10 +1112,9 @@ void ft__desc2d_portable(const ft_shape_model *m, const ft__level *L, int u,
 
 float ft__prof_dist(const ft__profile *p, const float *g)
 {
-#ifdef FT__AVX2
-    if (p->kind != FT__PROF_1D && ft__dist2d72r12_ok(p->dim, p->rank) && ft__have_avx2())
-        return ft__dist2d72r12_avx2(p, g);
-#endif
+    if (p->kind != FT__PROF_1D && ft__dist2d72r12_ok(p->dim, p->rank) &&
+        ft__kern()->dist2d72r12)
+        return ft__kern()->dist2d72r12(p, g);
     return ft__prof_dist_portable(p, g);
 }
 
@@ -1163,12 +1172,35 @@ void ft__pick_kernels2d(const ft_shape_model *m, ft__dist_fn *dist,
 {
     *dist = ft__prof_dist;
     *desc = ft__desc2d;
-#ifdef FT__AVX2
-    if (ft__desc2d_avx2_ok(m)) {
-        *desc = ft__desc2d_pick_avx2;
+    if (ft__desc2d_simd_ok(m)) {
+        *desc = ft__desc2d_pick_simd;
         /* every 2D profile: dim = cells^2 * 8, rank patch_rank */
-        if (ft__dist2d72r12_ok(m->patch_cells * m->patch_cells * 8, m->patch_rank))
-            *dist = ft__dist2d72r12_avx2;
+        if (ft__dist2d72r12_ok(m->patch_cells * m->patch_cells * 8, m->patch_rank) &&
+            ft__kern()->dist2d72r12)
+            *dist = ft__kern()->dist2d72r12;
+    }
+}
+
+/* ---- the kernel table --------------------------------------------------- */
+
+static ft__shape_kernels ft__kern_table;
+static pthread_once_t ft__kern_once = PTHREAD_ONCE_INIT;
+
+static void ft__kern_fill(void)
+{
+#ifdef FT__AVX2
+    if (ft__have_avx2()) {
+        ft__kern_table.grey_row = ft__grey_row_avx2;
+        ft__kern_table.level_derive8 = ft__level_derive8_avx2;
+        ft__kern_table.sample_row = ft__sample_row_avx2;
+        ft__kern_table.desc2d8 = ft__desc2d8_avx2;
+        ft__kern_table.dist2d72r12 = ft__dist2d72r12_avx2;
     }
 #endif
+}
+
+static const ft__shape_kernels *ft__kern(void)
+{
+    pthread_once(&ft__kern_once, ft__kern_fill);
+    return &ft__kern_table;
 }
