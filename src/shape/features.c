@@ -3,6 +3,7 @@
  * what is measured at fit time is exactly what was modelled. */
 #include <math.h>
 #include <pthread.h>
+#include <stdatomic.h>
 #include <string.h>
 
 #include "shape_internal.h"
@@ -1185,6 +1186,7 @@ void ft__pick_kernels2d(const ft_shape_model *m, ft__dist_fn *dist,
 
 static ft__shape_kernels ft__kern_table;
 static pthread_once_t ft__kern_once = PTHREAD_ONCE_INIT;
+static const ft__shape_kernels *_Atomic ft__kern_ready; /* set once filled */
 
 static void ft__kern_fill(void)
 {
@@ -1201,6 +1203,12 @@ static void ft__kern_fill(void)
 
 static const ft__shape_kernels *ft__kern(void)
 {
+    /* after the first call a load, not a call into libc */
+    const ft__shape_kernels *k =
+        atomic_load_explicit(&ft__kern_ready, memory_order_acquire);
+    if (k)
+        return k;
     pthread_once(&ft__kern_once, ft__kern_fill);
+    atomic_store_explicit(&ft__kern_ready, &ft__kern_table, memory_order_release);
     return &ft__kern_table;
 }
