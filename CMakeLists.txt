@@ -58,6 +58,7 @@ ft_pkg(LAPACKE lapacke liblapacke-dev)
 ft_pkg(WEBP "libwebp;libwebpmux;libwebpdemux" libwebp-dev)
 ft_pkg(IMAGEQUANT imagequant libimagequant-dev)
 ft_pkg(AV "libavformat;libavcodec;libavutil;libswscale" "libavformat-dev libavcodec-dev libswscale-dev")
+ft_pkg(MHD libmicrohttpd libmicrohttpd-dev)
 find_library(GIF_LIB gif)
 find_path(GIF_INC gif_lib.h)
 if(NOT GIF_LIB OR NOT GIF_INC)
@@ -155,6 +156,9 @@ target_include_directories(facetoon PRIVATE ${CMAKE_SOURCE_DIR}/cli ${CMAKE_SOUR
 target_compile_definitions(facetoon PRIVATE FT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   FT_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/facetoon")
 target_link_libraries(facetoon PRIVATE facetoon_static PkgConfig::CJSON Threads::Threads)
+# `facetoon serve`: the web studio (cli/serve/), its page (web/) compiled in.
+include(${CMAKE_SOURCE_DIR}/cli/serve/serve.cmake)
+target_link_libraries(facetoon PRIVATE facetoon_serve)
 
 # ---------------------------------------------------------------------------
 # Install + pkg-config.

@@ -18,6 +18,7 @@ static const ft_cli_cmd ft_cli_cmds[] = {
     {"animate", ft_cmd_animate, "render a looping animation"},
     {"caricature", ft_cmd_caricature, "exaggerate a face like a caricature"},
     {"train-shape", ft_cmd_train_shape, "train the active shape model"},
+    {"serve", ft_cmd_serve, "a local web studio with live sliders and export"},
 };
 #define FT_NCMDS (sizeof ft_cli_cmds / sizeof ft_cli_cmds[0])
 

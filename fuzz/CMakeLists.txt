@@ -69,6 +69,9 @@ foreach(src ${FT_FUZZ_SRCS})
   target_compile_definitions(${name}_replay PRIVATE FT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     FT_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/facetoon")
   target_link_libraries(${name}_replay PRIVATE facetoon_static m)
+  if(t MATCHES "^cli")
+    target_link_libraries(${name}_replay PRIVATE facetoon_serve) # cmd_serve.c
+  endif()
   if(FT_BUILD_TESTS)
     add_test(NAME fuzz_replay_${t}
       COMMAND ${name}_replay ${FT_FUZZ_SEEDS}/${t}
@@ -86,5 +89,8 @@ foreach(src ${FT_FUZZ_SRCS})
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer ${FT_FUZZ_SAN})
     target_link_options(${name} PRIVATE -fsanitize=fuzzer)
     target_link_libraries(${name} PRIVATE facetoon_static m)
+    if(t MATCHES "^cli")
+      target_link_libraries(${name} PRIVATE facetoon_serve)
+    endif()
   endif()
 endforeach()

@@ -1,0 +1,184 @@
+/* facetoon serve: the local web studio (cli/serve/ holds the server). */
+#define _GNU_SOURCE
+#include <getopt.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "serve/api.h"
+#include "serve/http.h"
+#include "serve/sessions.h"
+
+static void ft__serve_help(void)
+{
+    printf("Usage: facetoon serve [OPTIONS]\n"
+           "A local web studio: open the printed URL, drop a photo, correct its\n"
+           "landmarks, move the expression and caricature sliders with a live\n"
+           "preview, play the animation and export it. The JSON API the page uses\n"
+           "is documented in doc/api.md.\n\n"
+           "      --port N            TCP port (0..65535, 0 = any free one; default 8080)\n"
+           "      --host ADDR         address to listen on (default 127.0.0.1; any\n"
+           "                          other than loopback lets other machines in)\n"
+           "      --max-upload MB     largest photo upload in MB (1..1024, default 20)\n"
+           "      --max-sessions N    faces kept in memory (1..10000, default 16); the\n"
+           "                          least recently used idle one makes room\n"
+           "      --max-exports N     exports running at once (1..64, default 2)\n"
+           "      --export-timeout S  export time limit in seconds (0.1..3600, default 120)\n"
+           "  -h, --help              show this help\n\n"
+           "Stops on Ctrl-C (SIGINT) or SIGTERM. Exit status: 0 ok, 1 failure,\n"
+           "2 usage error.\n");
+}
+
+enum {
+    FT__S_PORT = 0x1500, FT__S_HOST, FT__S_UPLOAD, FT__S_SESSIONS, FT__S_EXPORTS,
+    FT__S_EXPORT_TIMEOUT
+};
+
+int ft_cmd_serve(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        {"port", required_argument, NULL, FT__S_PORT},
+        {"host", required_argument, NULL, FT__S_HOST},
+        {"max-upload", required_argument, NULL, FT__S_UPLOAD},
+        {"max-sessions", required_argument, NULL, FT__S_SESSIONS},
+        {"max-exports", required_argument, NULL, FT__S_EXPORTS},
+        {"export-timeout", required_argument, NULL, FT__S_EXPORT_TIMEOUT},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    const char *cmd = argv[0], *host = "127.0.0.1", *tmp;
+    long port = 8080, upload_mb = 20, sessions = 16, exports = 2;
+    double export_s = 120.0;
+    char err[256] = "", tmpdir[4096];
+    ft_shape_model *model = NULL;
+    ft_detector *det = NULL;
+    ft_srv_app app;
+    ft_srv_http_opts ho;
+    ft_srv_http *http = NULL;
+    ft_status st;
+    sigset_t set;
+    int opt, sig, rc = FT_EXIT_FAIL;
+
+    optind = 0;
+    opterr = 0;
+    while ((opt = getopt_long(argc, argv, ":h", longopts, NULL)) != -1) {
+        switch (opt) {
+        case 'h':
+            ft__serve_help();
+            return FT_EXIT_OK;
+        case FT__S_PORT:
+            if (!ft_cli_parse_int(optarg, 0, 65535, &port))
+                return ft_cli_usage(cmd, "--port must be an integer in 0..65535, not '%s'",
+                                    optarg);
+            break;
+        case FT__S_HOST:
+            if (!optarg[0])
+                return ft_cli_usage(cmd, "--host must not be empty");
+            host = optarg;
+            break;
+        case FT__S_UPLOAD:
+            if (!ft_cli_parse_int(optarg, 1, 1024, &upload_mb))
+                return ft_cli_usage(cmd, "--max-upload must be an integer in 1..1024 (MB), "
+                                    "not '%s'", optarg);
+            break;
+        case FT__S_SESSIONS:
+            if (!ft_cli_parse_int(optarg, 1, 10000, &sessions))
+                return ft_cli_usage(cmd, "--max-sessions must be an integer in 1..10000, "
+                                    "not '%s'", optarg);
+            break;
+        case FT__S_EXPORTS:
+            if (!ft_cli_parse_int(optarg, 1, 64, &exports))
+                return ft_cli_usage(cmd, "--max-exports must be an integer in 1..64, not '%s'",
+                                    optarg);
+            break;
+        case FT__S_EXPORT_TIMEOUT:
+            if (!ft_cli_parse_float(optarg, 0.1, 3600.0, &export_s))
+                return ft_cli_usage(cmd, "--export-timeout must be a number in 0.1..3600, "
+                                    "not '%s'", optarg);
+            break;
+        default:
+            return ft_cli_bad_option(cmd, argv, optind, optopt);
+        }
+    }
+    if (optind < argc)
+        return ft_cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
+
+    st = ft_shape_model_load(NULL, &model, err, sizeof err);
+    if (st != FT_OK)
+        return ft_cli_fail("model", "%s", err[0] ? err : ft_strerror(st));
+    err[0] = '\0';
+    st = ft_detector_load(NULL, &det, err, sizeof err);
+    if (st != FT_OK) {
+        ft_cli_fail("detector", "%s", err[0] ? err : ft_strerror(st));
+        ft_shape_model_destroy(model);
+        return FT_EXIT_FAIL;
+    }
+    /* Exports are encoded into this private folder and read back; its file
+     * names are the server's own. */
+    tmp = getenv("TMPDIR");
+    snprintf(tmpdir, sizeof tmpdir, "%s/facetoon-serve-XXXXXX", tmp && *tmp ? tmp : "/tmp");
+    if (!mkdtemp(tmpdir)) {
+        ft_cli_fail(tmpdir, "cannot create the temporary folder");
+        goto done_nodir;
+    }
+
+    memset(&app, 0, sizeof app);
+    app.store = ft_srv_store_create((int)sessions, ft_srv_face_destroy);
+    if (!app.store) {
+        ft_cli_fail(cmd, "out of memory");
+        goto done;
+    }
+    app.env.model = model;
+    app.env.detector = det;
+    app.env.max_pixels = 40000000u;
+    app.env.max_side = 1024;
+    app.env.tmpdir = tmpdir;
+    app.env.export_seconds = export_s;
+    app.max_exports = (int)exports;
+    app.lock_wait_ms = 10000;
+
+    /* Signals are taken by sigwait below; the server's threads inherit
+     * the mask. */
+    signal(SIGPIPE, SIG_IGN);
+    sigemptyset(&set);
+    sigaddset(&set, SIGINT);
+    sigaddset(&set, SIGTERM);
+    pthread_sigmask(SIG_BLOCK, &set, NULL);
+
+    memset(&ho, 0, sizeof ho);
+    ho.host = host;
+    ho.port = (int)port;
+    ho.max_upload = (size_t)upload_mb << 20;
+    ho.timeout_s = 30;
+    ho.max_connections = 64;
+    http = ft_srv_http_start(&app, &ho, err, sizeof err);
+    if (!http) {
+        ft_cli_fail(cmd, "%s", err);
+        goto done;
+    }
+    if (!ft_srv_http_is_loopback(http))
+        fprintf(stderr,
+                "facetoon: serve: warning: listening on %s, which is not a loopback "
+                "address: anyone who can reach this machine can use the studio\n",
+                host);
+    printf("facetoon serve: studio at http://%s:%d/ (Ctrl-C to stop)\n",
+           ft_srv_http_host(http), ft_srv_http_port(http));
+    fflush(stdout);
+    do
+        sig = 0;
+    while (sigwait(&set, &sig) != 0);
+    fprintf(stderr, "facetoon: serve: stopping (%s)\n", sig == SIGINT ? "SIGINT" : "SIGTERM");
+    rc = FT_EXIT_OK;
+done:
+    ft_srv_http_stop(http);
+    ft_srv_store_destroy(app.store);
+    rmdir(tmpdir);
+done_nodir:
+    ft_detector_destroy(det);
+    ft_shape_model_destroy(model);
+    return rc;
+}

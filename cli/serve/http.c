@@ -1,0 +1,265 @@
+/* facetoon serve: HTTP on libmicrohttpd. */
+#define _GNU_SOURCE
+#include <arpa/inet.h>
+#include <microhttpd.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+
+#include "http.h"
+
+struct ft_srv_http {
+    struct MHD_Daemon *d;
+    ft_srv_app *app;
+    size_t max_upload;
+    int port;
+    int loopback;
+    char host[INET6_ADDRSTRLEN + 2];
+};
+
+/* One request being read. */
+typedef struct ft__conn {
+    uint8_t *body;
+    size_t len, cap, limit;
+    int too_large;
+} ft__conn;
+
+static enum MHD_Result ft__collect(void *cls, enum MHD_ValueKind kind,
+                                   const char *key, const char *value)
+{
+    (void)kind;
+    ft_srv_query_add(cls, key, value);
+    return MHD_YES;
+}
+
+static enum MHD_Result ft__send(struct MHD_Connection *c, ft_srv_response *res)
+{
+    struct MHD_Response *r;
+    enum MHD_Result ok;
+    if (res->body_static || !res->body)
+        r = MHD_create_response_from_buffer(res->len, res->body, MHD_RESPMEM_PERSISTENT);
+    else {
+        r = MHD_create_response_from_buffer(res->len, res->body, MHD_RESPMEM_MUST_FREE);
+        if (r)
+            res->body = NULL; /* MHD frees it */
+    }
+    if (!r) {
+        ft_srv_response_free(res);
+        return MHD_NO;
+    }
+    if (res->content_type)
+        MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, res->content_type);
+    MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
+    MHD_add_response_header(r, "X-Content-Type-Options", "nosniff");
+    MHD_add_response_header(r, "Content-Security-Policy",
+                            "default-src 'self'; img-src 'self' blob: data:; "
+                            "media-src 'self' blob:; connect-src 'self'; "
+                            "frame-ancestors 'none'");
+    if (res->allow)
+        MHD_add_response_header(r, MHD_HTTP_HEADER_ALLOW, res->allow);
+    if (res->disposition[0])
+        MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_DISPOSITION, res->disposition);
+    ok = MHD_queue_response(c, (unsigned)res->status, r);
+    MHD_destroy_response(r);
+    ft_srv_response_free(res);
+    return ok;
+}
+
+static enum MHD_Result ft__error(struct MHD_Connection *c, int status, const char *msg)
+{
+    ft_srv_response res;
+    memset(&res, 0, sizeof res);
+    ft_srv_error(&res, status, msg);
+    return ft__send(c, &res);
+}
+
+static enum MHD_Result ft__access(void *cls, struct MHD_Connection *c, const char *url,
+                                  const char *method, const char *version,
+                                  const char *upload_data, size_t *upload_size,
+                                  void **con_cls)
+{
+    ft_srv_http *h = cls;
+    ft__conn *cc = *con_cls;
+    ft_srv_request req;
+    ft_srv_response res;
+    ft_srv_query q;
+    (void)version;
+
+    if (!cc) {
+        const char *cl;
+        cc = calloc(1, sizeof *cc);
+        if (!cc)
+            return MHD_NO;
+        *con_cls = cc;
+        cc->limit = ft_srv_body_limit(method, url, h->max_upload);
+        cl = MHD_lookup_connection_value(c, MHD_HEADER_KIND,
+                                         MHD_HTTP_HEADER_CONTENT_LENGTH);
+        if (cl && cc->limit > 0 && strtoull(cl, NULL, 10) > cc->limit) {
+            char msg[128];
+            snprintf(msg, sizeof msg, "the body is over the %zu byte limit", cc->limit);
+            cc->too_large = 1;
+            return ft__error(c, 413, msg); /* before reading it */
+        }
+        return MHD_YES;
+    }
+    if (*upload_size) {
+        size_t n = *upload_size;
+        *upload_size = 0;
+        if (cc->too_large)
+            return MHD_YES;
+        if (n > cc->limit - cc->len || cc->len + n > cc->limit) {
+            cc->too_large = 1;
+            free(cc->body);
+            cc->body = NULL;
+            cc->len = cc->cap = 0;
+            return MHD_YES;
+        }
+        if (cc->len + n > cc->cap) {
+            size_t cap = cc->cap ? cc->cap : 65536;
+            uint8_t *nb;
+            while (cap < cc->len + n)
+                cap *= 2;
+            if (cap > cc->limit)
+                cap = cc->limit;
+            nb = realloc(cc->body, cap);
+            if (!nb) {
+                cc->too_large = 1;
+                free(cc->body);
+                cc->body = NULL;
+                cc->len = cc->cap = 0;
+                return MHD_YES;
+            }
+            cc->body = nb;
+            cc->cap = cap;
+        }
+        memcpy(cc->body + cc->len, upload_data, n);
+        cc->len += n;
+        return MHD_YES;
+    }
+    if (cc->too_large) {
+        char msg[128];
+        if (cc->limit == 0)
+            return ft__error(c, 413, "this route takes no body");
+        snprintf(msg, sizeof msg, "the body is over the %zu byte limit", cc->limit);
+        return ft__error(c, 413, msg);
+    }
+    ft_srv_query_init(&q);
+    MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, ft__collect, &q);
+    req.method = method;
+    req.path = url;
+    req.query = &q;
+    req.body = cc->body;
+    req.body_len = cc->len;
+    ft_srv_handle(h->app, &req, &res);
+    return ft__send(c, &res);
+}
+
+static void ft__completed(void *cls, struct MHD_Connection *c, void **con_cls,
+                          enum MHD_RequestTerminationCode toe)
+{
+    ft__conn *cc = *con_cls;
+    (void)cls;
+    (void)c;
+    (void)toe;
+    if (cc) {
+        free(cc->body);
+        free(cc);
+        *con_cls = NULL;
+    }
+}
+
+static int ft__sa_loopback(const struct sockaddr *sa)
+{
+    if (sa->sa_family == AF_INET)
+        return (ntohl(((const struct sockaddr_in *)sa)->sin_addr.s_addr) >> 24) == 127;
+    if (sa->sa_family == AF_INET6) {
+        const struct in6_addr *a = &((const struct sockaddr_in6 *)sa)->sin6_addr;
+        if (IN6_IS_ADDR_LOOPBACK(a))
+            return 1;
+        if (IN6_IS_ADDR_V4MAPPED(a))
+            return a->s6_addr[12] == 127;
+    }
+    return 0;
+}
+
+ft_srv_http *ft_srv_http_start(ft_srv_app *app, const ft_srv_http_opts *o, char *err,
+                               size_t cap)
+{
+    struct addrinfo hints, *ai = NULL;
+    ft_srv_http *h;
+    const union MHD_DaemonInfo *info;
+    char port[16];
+    unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_THREAD_PER_CONNECTION;
+    int rc;
+
+    memset(&hints, 0, sizeof hints);
+    hints.ai_family = AF_UNSPEC;
+    hints.ai_socktype = SOCK_STREAM;
+    hints.ai_flags = AI_PASSIVE;
+    snprintf(port, sizeof port, "%d", o->port);
+    rc = getaddrinfo(o->host, port, &hints, &ai);
+    if (rc != 0 || !ai) {
+        snprintf(err, cap, "cannot resolve host '%s': %s", o->host, gai_strerror(rc));
+        return NULL;
+    }
+    h = calloc(1, sizeof *h);
+    if (!h) {
+        freeaddrinfo(ai);
+        snprintf(err, cap, "out of memory");
+        return NULL;
+    }
+    h->app = app;
+    h->max_upload = o->max_upload;
+    h->loopback = ft__sa_loopback(ai->ai_addr);
+    if (ai->ai_family == AF_INET6) {
+        char a[INET6_ADDRSTRLEN];
+        flags |= MHD_USE_IPv6;
+        inet_ntop(AF_INET6, &((struct sockaddr_in6 *)ai->ai_addr)->sin6_addr, a, sizeof a);
+        snprintf(h->host, sizeof h->host, "[%s]", a);
+    } else {
+        inet_ntop(AF_INET, &((struct sockaddr_in *)ai->ai_addr)->sin_addr, h->host,
+                  sizeof h->host);
+    }
+    h->d = MHD_start_daemon(flags, (uint16_t)o->port, NULL, NULL, ft__access, h,
+                            MHD_OPTION_SOCK_ADDR, ai->ai_addr,
+                            MHD_OPTION_NOTIFY_COMPLETED, ft__completed, h,
+                            MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)o->timeout_s,
+                            MHD_OPTION_CONNECTION_LIMIT, (unsigned)o->max_connections,
+                            MHD_OPTION_END);
+    freeaddrinfo(ai);
+    if (!h->d) {
+        snprintf(err, cap, "cannot listen on %s port %d (in use, or not this machine's "
+                 "address?)", o->host, o->port);
+        free(h);
+        return NULL;
+    }
+    info = MHD_get_daemon_info(h->d, MHD_DAEMON_INFO_BIND_PORT);
+    h->port = info ? info->port : o->port;
+    return h;
+}
+
+int ft_srv_http_port(const ft_srv_http *h)
+{
+    return h->port;
+}
+
+int ft_srv_http_is_loopback(const ft_srv_http *h)
+{
+    return h->loopback;
+}
+
+const char *ft_srv_http_host(const ft_srv_http *h)
+{
+    return h->host;
+}
+
+void ft_srv_http_stop(ft_srv_http *h)
+{
+    if (!h)
+        return;
+    MHD_stop_daemon(h->d);
+    free(h);
+}

@@ -1,0 +1,346 @@
+// facetoon studio: the page's logic. Talks only to this server's JSON API
+// (doc/api.md); no external resources.
+'use strict';
+(function () {
+  const $ = (id) => document.getElementById(id);
+  const SVGNS = 'http://www.w3.org/2000/svg';
+  const EXPR = ['happiness', 'sadness', 'fear', 'anger', 'disgust', 'surprise'];
+  // name, min, max, step, default (the CLI's ranges)
+  const SLIDERS = {
+    'expr-sliders': EXPR.map((n) => [n, 0, 2, 0.05, 0]),
+    'face-sliders': [['eyes', 0, 2, 0.05, 1], ['mouth', -0.5, 0.8, 0.02, 0], ['brows', -1, 1, 0.05, 0]],
+    'style-sliders': [['exaggerate', 0, 3, 0.05, 1], ['amount', 0, 1, 0.05, 0.3, 'trapezoid amount']],
+  };
+  const state = { face: null, sel: 30, playing: false, t0: 0, busy: false, dirty: false,
+                  previewUrl: null, photoUrl: null, frames: 0, lastMs: 0 };
+
+  function makeSliders() {
+    for (const [box, list] of Object.entries(SLIDERS)) {
+      for (const [name, min, max, step, def, label] of list) {
+        const div = document.createElement('div');
+        div.className = 'slider';
+        const id = 's-' + name;
+        div.innerHTML = `<label for="${id}">${label || name}</label>` +
+          `<input type="range" id="${id}" name="${name}" min="${min}" max="${max}" step="${step}" value="${def}" data-default="${def}">` +
+          `<output for="${id}" id="${id}-out">${def}</output>`;
+        $(box).appendChild(div);
+        const input = div.querySelector('input');
+        input.addEventListener('input', () => {
+          $(id + '-out').textContent = Number(input.value).toFixed(2);
+          requestPreview();
+        });
+      }
+    }
+    $('style').addEventListener('change', requestPreview);
+    $('trapezoid').addEventListener('change', requestPreview);
+    $('reset').addEventListener('click', () => {
+      document.querySelectorAll('input[type=range]').forEach((i) => {
+        i.value = i.dataset.default;
+        $(i.id + '-out').textContent = Number(i.value).toFixed(2);
+      });
+      $('trapezoid').value = 'none';
+      requestPreview();
+    });
+  }
+
+  function val(name) { return $('s-' + name).value; }
+
+  // The look parameters every frame and export request carries.
+  function lookParams() {
+    const p = new URLSearchParams();
+    for (const n of EXPR) p.set(n, val(n));
+    p.set('eyes', val('eyes'));
+    p.set('mouth', val('mouth'));
+    p.set('brows', val('brows'));
+    p.set('exaggerate', val('exaggerate'));
+    const tz = $('trapezoid').value;
+    p.set('trapezoid', tz === 'none' ? 'none' : tz + ':' + val('amount'));
+    p.set('style', $('style').value);
+    return p;
+  }
+
+  function say(msg) { $('status').textContent = msg; }
+  function alertMsg(msg) {
+    const a = $('alert');
+    a.textContent = msg || '';
+    a.hidden = !msg;
+  }
+
+  async function apiError(res) {
+    try { return (await res.json()).error || res.statusText; } catch (e) { return res.statusText; }
+  }
+
+  // ---- upload ---------------------------------------------------------
+  async function upload(file) {
+    if (!file) return;
+    alertMsg('');
+    say('Finding the face in ' + file.name + ' ...');
+    if (state.face) {
+      fetch('/api/faces/' + state.face.id, { method: 'DELETE' }).catch(() => {});
+      state.face = null;
+    }
+    stop();
+    let res;
+    try {
+      res = await fetch('/api/faces', { method: 'POST', body: file,
+                                        headers: { 'Content-Type': 'application/octet-stream' } });
+    } catch (e) {
+      say('');
+      alertMsg('The server cannot be reached: ' + e.message);
+      return;
+    }
+    if (!res.ok) {
+      const msg = await apiError(res);
+      say('');
+      $('editor').hidden = true;
+      $('preview').hidden = true;
+      $('preview-empty').hidden = false;
+      enable(false);
+      alertMsg(res.status === 422
+        ? 'No face found in this photo. Try a photo with one face seen from the front, well lit and not too small.'
+        : 'This photo cannot be used: ' + msg);
+      return;
+    }
+    state.face = await res.json();
+    say('Face found: ' + state.face.width + ' x ' + state.face.height + ' px, 68 landmarks. Drag a point to correct it.');
+    enable(true);
+    await loadPhoto();
+    drawPoints();
+    requestPreview();
+  }
+
+  function enable(on) {
+    $('play').disabled = !on;
+    $('export').disabled = !on;
+  }
+
+  async function loadPhoto() {
+    // The backdrop is the server's neutral frame in the "photo" style: the
+    // working-size photo, so the landmarks' coordinates match it exactly.
+    const res = await fetch('/api/faces/' + state.face.id + '/frame.jpg?style=photo');
+    if (!res.ok) return;
+    if (state.photoUrl) URL.revokeObjectURL(state.photoUrl);
+    state.photoUrl = URL.createObjectURL(await res.blob());
+    $('photo').src = state.photoUrl;
+    $('editor').hidden = false;
+  }
+
+  // ---- landmarks ------------------------------------------------------
+  function drawPoints() {
+    const svg = $('points'), f = state.face;
+    svg.setAttribute('viewBox', `0 0 ${f.width} ${f.height}`);
+    svg.innerHTML = '';
+    const box = document.createElementNS(SVGNS, 'rect');
+    box.setAttribute('class', 'box');
+    box.setAttribute('x', f.box[0]); box.setAttribute('y', f.box[1]);
+    box.setAttribute('width', f.box[2]); box.setAttribute('height', f.box[3]);
+    svg.appendChild(box);
+    const r = Math.max(2, Math.min(f.width, f.height) / 140);
+    f.landmarks.forEach((p, i) => {
+      const c = document.createElementNS(SVGNS, 'circle');
+      c.setAttribute('class', 'pt' + (i === state.sel ? ' sel' : ''));
+      c.setAttribute('cx', p[0]); c.setAttribute('cy', p[1]); c.setAttribute('r', r);
+      c.dataset.index = i;
+      const t = document.createElementNS(SVGNS, 'title');
+      t.textContent = 'landmark ' + i;
+      c.appendChild(t);
+      svg.appendChild(c);
+    });
+    pointInfo();
+  }
+
+  function pointInfo() {
+    const p = state.face.landmarks[state.sel];
+    $('point-info').textContent = `Selected landmark ${state.sel}: (${p[0].toFixed(1)}, ${p[1].toFixed(1)})`;
+  }
+
+  function svgPoint(ev) {
+    const svg = $('points'), pt = svg.createSVGPoint();
+    pt.x = ev.clientX; pt.y = ev.clientY;
+    const q = pt.matrixTransform(svg.getScreenCTM().inverse());
+    const f = state.face;
+    return [Math.min(Math.max(q.x, 0), f.width - 1), Math.min(Math.max(q.y, 0), f.height - 1)];
+  }
+
+  function movePoint(i, xy) {
+    state.face.landmarks[i] = xy;
+    const c = $('points').querySelector(`circle[data-index="${i}"]`);
+    if (c) { c.setAttribute('cx', xy[0]); c.setAttribute('cy', xy[1]); }
+    pointInfo();
+  }
+
+  function select(i) {
+    state.sel = (i + 68) % 68;
+    $('points').querySelectorAll('circle').forEach((c) =>
+      c.classList.toggle('sel', Number(c.dataset.index) === state.sel));
+    pointInfo();
+  }
+
+  let putTimer = null;
+  async function putLandmarks() {
+    const res = await fetch('/api/faces/' + state.face.id + '/landmarks', {
+      method: 'PUT', headers: { 'Content-Type': 'application/json' },
+      body: JSON.stringify({ landmarks: state.face.landmarks }) });
+    if (!res.ok) {
+      alertMsg('The landmarks were not accepted: ' + (await apiError(res)));
+      return;
+    }
+    alertMsg('');
+    state.face = await res.json();
+    drawPoints();
+    say('Landmarks updated: the rig follows.');
+    requestPreview();
+  }
+  function putSoon() { clearTimeout(putTimer); putTimer = setTimeout(putLandmarks, 150); }
+
+  function setupPoints() {
+    const svg = $('points');
+    let drag = -1;
+    svg.addEventListener('pointerdown', (ev) => {
+      const i = ev.target.dataset ? ev.target.dataset.index : undefined;
+      if (i === undefined) return;
+      drag = Number(i);
+      select(drag);
+      svg.setPointerCapture(ev.pointerId);
+      ev.preventDefault();
+    });
+    svg.addEventListener('pointermove', (ev) => { if (drag >= 0) movePoint(drag, svgPoint(ev)); });
+    const end = (ev) => {
+      if (drag < 0) return;
+      movePoint(drag, svgPoint(ev));
+      drag = -1;
+      putLandmarks();
+    };
+    svg.addEventListener('pointerup', end);
+    svg.addEventListener('pointercancel', end);
+    svg.addEventListener('keydown', (ev) => {
+      if (!state.face) return;
+      const step = ev.shiftKey ? 10 : 1, p = state.face.landmarks[state.sel].slice();
+      const f = state.face;
+      switch (ev.key) {
+        case 'n': case 'N': select(state.sel + 1); break;
+        case 'p': case 'P': select(state.sel - 1); break;
+        case 'ArrowLeft': p[0] = Math.max(0, p[0] - step); movePoint(state.sel, p); putSoon(); break;
+        case 'ArrowRight': p[0] = Math.min(f.width - 1, p[0] + step); movePoint(state.sel, p); putSoon(); break;
+        case 'ArrowUp': p[1] = Math.max(0, p[1] - step); movePoint(state.sel, p); putSoon(); break;
+        case 'ArrowDown': p[1] = Math.min(f.height - 1, p[1] + step); movePoint(state.sel, p); putSoon(); break;
+        default: return;
+      }
+      ev.preventDefault();
+    });
+  }
+
+  // ---- preview --------------------------------------------------------
+  // One frame request in flight; a change meanwhile asks for one more when
+  // it returns, so the preview follows a moving slider without a queue.
+  function requestPreview() {
+    if (!state.face) return;
+    state.dirty = true;
+    if (!state.busy) fetchFrame();
+  }
+
+  async function fetchFrame() {
+    if (!state.face) return;
+    state.busy = true;
+    state.dirty = false;
+    const p = lookParams();
+    if (state.playing) {
+      const dur = Number($('duration').value) || 3;
+      p.set('t', (((performance.now() - state.t0) / 1000) % dur).toFixed(3));
+      p.set('duration', dur);
+    }
+    const t = performance.now();
+    try {
+      const res = await fetch('/api/faces/' + state.face.id + '/frame.jpg?' + p.toString());
+      if (res.ok) {
+        const url = URL.createObjectURL(await res.blob());
+        const img = $('preview');
+        await new Promise((ok) => { img.onload = ok; img.onerror = ok; img.src = url; });
+        if (state.previewUrl) URL.revokeObjectURL(state.previewUrl);
+        state.previewUrl = url;
+        img.hidden = false;
+        $('preview-empty').hidden = true;
+        state.frames++;
+        state.lastMs = performance.now() - t;
+        $('timing').textContent = `frame ${state.frames}: ${state.lastMs.toFixed(0)} ms`;
+        img.dataset.frames = String(state.frames);
+      } else {
+        alertMsg(await apiError(res));
+      }
+    } catch (e) {
+      alertMsg('The server cannot be reached: ' + e.message);
+    }
+    state.busy = false;
+    if (state.playing) requestAnimationFrame(fetchFrame);
+    else if (state.dirty) fetchFrame();
+  }
+
+  function play() {
+    state.playing = true;
+    state.t0 = performance.now();
+    $('play').textContent = 'Pause';
+    $('play').setAttribute('aria-pressed', 'true');
+    if (!state.busy) fetchFrame();
+  }
+  function stop() {
+    state.playing = false;
+    $('play').textContent = 'Play';
+    $('play').setAttribute('aria-pressed', 'false');
+  }
+
+  // ---- export ---------------------------------------------------------
+  async function exportAnim() {
+    const fmt = $('format').value;
+    const p = lookParams();
+    p.set('duration', $('duration').value || '3');
+    p.set('fps', '25');
+    p.set('loop', '1');
+    $('export').disabled = true;
+    say('Exporting ' + fmt.toUpperCase() + ' ...');
+    try {
+      const res = await fetch('/api/faces/' + state.face.id + '/export.' + fmt + '?' + p.toString());
+      if (!res.ok) {
+        say('');
+        alertMsg('Export failed: ' + (await apiError(res)));
+        return;
+      }
+      const blob = await res.blob();
+      const a = document.createElement('a');
+      a.href = URL.createObjectURL(blob);
+      a.download = 'facetoon.' + fmt;
+      document.body.appendChild(a);
+      a.click();
+      a.remove();
+      setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+      say(`Exported facetoon.${fmt} (${(blob.size / 1024).toFixed(0)} KB).`);
+    } finally {
+      $('export').disabled = false;
+    }
+  }
+
+  // ---- wiring ---------------------------------------------------------
+  function setupDrop() {
+    const drop = $('drop');
+    drop.addEventListener('dragover', (ev) => { ev.preventDefault(); drop.classList.add('over'); });
+    drop.addEventListener('dragleave', () => drop.classList.remove('over'));
+    drop.addEventListener('drop', (ev) => {
+      ev.preventDefault();
+      drop.classList.remove('over');
+      upload(ev.dataTransfer.files[0]);
+    });
+    drop.addEventListener('keydown', (ev) => {
+      if (ev.key === 'Enter' || ev.key === ' ') { ev.preventDefault(); $('file').click(); }
+    });
+    drop.addEventListener('click', (ev) => { if (ev.target === drop) $('file').click(); });
+    $('file').addEventListener('change', () => upload($('file').files[0]));
+  }
+
+  makeSliders();
+  setupDrop();
+  setupPoints();
+  $('play').addEventListener('click', () => (state.playing ? stop() : play()));
+  $('export').addEventListener('click', exportAnim);
+  window.addEventListener('beforeunload', () => {
+    if (state.face) navigator.sendBeacon && fetch('/api/faces/' + state.face.id, { method: 'DELETE', keepalive: true });
+  });
+})();
