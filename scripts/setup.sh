@@ -14,7 +14,8 @@ pkgs="build-essential cmake ninja-build pkg-config
  libjpeg62-turbo-dev libpng-dev libexif-dev libgif-dev libimagequant-dev
  libwebp-dev libavformat-dev libavcodec-dev libavutil-dev libswscale-dev
  liblapacke-dev libopenblas-dev libcjson-dev libxml2-dev libcmocka-dev
- opencv-data clang"
+ opencv-data clang
+ libmicrohttpd-dev libcurl4-openssl-dev chromium"
 if [ "${1:-}" = "--dev" ]; then
   pkgs="$pkgs libopencv-dev libdlib-dev libdlib-data g++ valgrind"
 fi
@@ -33,6 +34,23 @@ if [ -n "$missing" ]; then
   $SUDO apt-get update -qq >/dev/null
   # shellcheck disable=SC2086
   $SUDO apt-get install -y -qq --no-install-recommends $missing >/dev/null
+fi
+
+# The browser test of `facetoon serve` (tests/browser/): node + npm (any
+# existing install is kept: Debian's npm conflicts with nodesource's
+# nodejs) and playwright-core from tests/browser/package-lock.json, driving
+# Debian's chromium (no browser download). Failures only skip that test.
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO=sudo
+  $SUDO apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null 2>&1 ||
+    echo "facetoon setup: nodejs/npm not installed: the browser test will skip" >&2
+fi
+if command -v npm >/dev/null 2>&1 &&
+   [ ! -f "$top/tests/browser/node_modules/playwright-core/package.json" ]; then
+  (cd "$top/tests/browser" && PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 \
+     npm ci --no-audit --no-fund --loglevel=error >/dev/null 2>&1) ||
+    echo "facetoon setup: npm ci in tests/browser failed: the browser test will skip" >&2
 fi
 
 sample="$top/data/astronaut.png"

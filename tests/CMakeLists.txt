@@ -25,3 +25,23 @@ foreach(src ${FT_TEST_SRCS})
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()
+
+# `facetoon serve`: the C API tests (test_serve_*.c) link the server's
+# library; the browser test drives chromium through playwright-core.
+foreach(src ${FT_TEST_SRCS})
+  get_filename_component(name ${src} NAME_WE)
+  if(name MATCHES "^test_serve")
+    target_link_libraries(${name} PRIVATE facetoon_serve)
+    add_dependencies(${name} facetoon)
+  endif()
+endforeach()
+find_program(FT_NODE node)
+if(FT_NODE)
+  add_test(NAME test_serve_browser
+    COMMAND ${FT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/studio.test.js
+            $<TARGET_FILE:facetoon> ${CMAKE_SOURCE_DIR}/data/astronaut.png)
+else()
+  add_test(NAME test_serve_browser
+    COMMAND sh -c "echo 'SKIP: node is not installed (scripts/setup.sh)'; exit 77")
+endif()
+set_tests_properties(test_serve_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)

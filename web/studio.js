@@ -22,7 +22,7 @@
         const id = 's-' + name;
         div.innerHTML = `<label for="${id}">${label || name}</label>` +
           `<input type="range" id="${id}" name="${name}" min="${min}" max="${max}" step="${step}" value="${def}" data-default="${def}">` +
-          `<output for="${id}" id="${id}-out">${def}</output>`;
+          `<output for="${id}" id="${id}-out">${Number(def).toFixed(2)}</output>`;
         $(box).appendChild(div);
         const input = div.querySelector('input');
         input.addEventListener('input', () => {
@@ -102,6 +102,7 @@
       return;
     }
     state.face = await res.json();
+    layoutPreview();
     say('Face found: ' + state.face.width + ' x ' + state.face.height + ' px, 68 landmarks. Drag a point to correct it.');
     enable(true);
     await loadPhoto();
@@ -121,21 +122,25 @@
     if (!res.ok) return;
     if (state.photoUrl) URL.revokeObjectURL(state.photoUrl);
     state.photoUrl = URL.createObjectURL(await res.blob());
-    $('photo').src = state.photoUrl;
     $('editor').hidden = false;
   }
 
   // ---- landmarks ------------------------------------------------------
   function drawPoints() {
     const svg = $('points'), f = state.face;
-    svg.setAttribute('viewBox', `0 0 ${f.width} ${f.height}`);
+    const v = view();
+    svg.setAttribute('viewBox', `${v[0]} ${v[1]} ${v[2]} ${v[3]}`);
     svg.innerHTML = '';
+    const photo = document.createElementNS(SVGNS, 'image');
+    photo.setAttribute('href', state.photoUrl);
+    photo.setAttribute('width', f.width); photo.setAttribute('height', f.height);
+    svg.appendChild(photo);
     const box = document.createElementNS(SVGNS, 'rect');
     box.setAttribute('class', 'box');
     box.setAttribute('x', f.box[0]); box.setAttribute('y', f.box[1]);
     box.setAttribute('width', f.box[2]); box.setAttribute('height', f.box[3]);
     svg.appendChild(box);
-    const r = Math.max(2, Math.min(f.width, f.height) / 140);
+    const r = Math.max(1.2, v[2] / 150);
     f.landmarks.forEach((p, i) => {
       const c = document.createElementNS(SVGNS, 'circle');
       c.setAttribute('class', 'pt' + (i === state.sel ? ' sel' : ''));
@@ -147,6 +152,30 @@
       svg.appendChild(c);
     });
     pointInfo();
+  }
+
+  // The part of the photo both views show: the face box grown 2.2 times
+  // (square, clipped to the photo), or the whole photo.
+  function view() {
+    const f = state.face;
+    if (!$('zoom').checked) return [0, 0, f.width, f.height];
+    const cx = f.box[0] + f.box[2] / 2, cy = f.box[1] + f.box[3] / 2;
+    let s = Math.min(Math.max(f.box[2], f.box[3]) * 2.2, f.width, f.height);
+    const x = Math.min(Math.max(cx - s / 2, 0), f.width - s);
+    const y = Math.min(Math.max(cy - s / 2, 0), f.height - s);
+    return [x, y, s, s];
+  }
+
+  function layoutPreview() {
+    const box = $('preview-box'), img = $('preview'), f = state.face;
+    if (!f) return;
+    const v = view(), zoomed = $('zoom').checked;
+    box.classList.toggle('zoomed', zoomed);
+    if (!zoomed) { img.style.transform = ''; img.style.width = ''; box.style.aspectRatio = ''; return; }
+    box.style.aspectRatio = '1 / 1';
+    const k = f.width / v[2];
+    img.style.width = (100 * k) + '%';
+    img.style.transform = `translate(${-100 * v[0] / f.width}%, ${-100 * v[1] / f.height}%)`;
   }
 
   function pointInfo() {
@@ -243,6 +272,7 @@
     if (!state.face) return;
     state.busy = true;
     state.dirty = false;
+    $('timing').dataset.busy = '1';
     const p = lookParams();
     if (state.playing) {
       const dur = Number($('duration').value) || 3;
@@ -263,6 +293,7 @@
         state.frames++;
         state.lastMs = performance.now() - t;
         $('timing').textContent = `frame ${state.frames}: ${state.lastMs.toFixed(0)} ms`;
+        img.dataset.params = p.toString() + '&';
         img.dataset.frames = String(state.frames);
       } else {
         alertMsg(await apiError(res));
@@ -271,6 +302,7 @@
       alertMsg('The server cannot be reached: ' + e.message);
     }
     state.busy = false;
+    if (!state.playing && !state.dirty) delete $('timing').dataset.busy;
     if (state.playing) requestAnimationFrame(fetchFrame);
     else if (state.dirty) fetchFrame();
   }
@@ -335,9 +367,14 @@
     $('file').addEventListener('change', () => upload($('file').files[0]));
   }
 
+  // For scripts and the browser test: the current face (id, size, box,
+  // landmarks) as the server last described it.
+  window.ftStudio = { face: () => state.face };
+
   makeSliders();
   setupDrop();
   setupPoints();
+  $('zoom').addEventListener('change', () => { if (state.face) { drawPoints(); layoutPreview(); } });
   $('play').addEventListener('click', () => (state.playing ? stop() : play()));
   $('export').addEventListener('click', exportAnim);
   window.addEventListener('beforeunload', () => {
