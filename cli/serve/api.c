@@ -62,9 +62,9 @@ size_t ft_srv_body_limit(const char *method, const char *path, size_t max_upload
     ft_srv_route_match(method, path, &r);
     if (r.kind == FT_ROUTE_FACES && r.method_ok)
         return max_upload;
-    if (r.kind == FT_ROUTE_LANDMARKS && r.method_ok)
-        return 64 * 1024;
-    return 0;
+    /* The landmarks' JSON; other routes ignore a small body (their answer,
+     * 404 or 405, does not depend on it). */
+    return 64 * 1024;
 }
 
 static void ft__upload(ft_srv_app *app, const ft_srv_request *req, ft_srv_response *res)

@@ -141,8 +141,6 @@ static enum MHD_Result ft__access(void *cls, struct MHD_Connection *c, const cha
     }
     if (cc->too_large) {
         char msg[128];
-        if (cc->limit == 0)
-            return ft__error(c, 413, "this route takes no body");
         snprintf(msg, sizeof msg, "the body is over the %zu byte limit", cc->limit);
         return ft__error(c, 413, msg);
     }

@@ -1,0 +1,604 @@
+/* facetoon serve, end to end over HTTP (libcurl): every route of the JSON
+ * API (doc/api.md) and every error status, against the real server on a
+ * free loopback port. Uses the sample photo (skips without it). */
+#define _GNU_SOURCE
+#include <cjson/cJSON.h>
+#include <gif_lib.h>
+#include <pthread.h>
+
+#include "ft_test_serve.h"
+
+static ft_test_server g_srv;       /* default options */
+static uint8_t *g_png;             /* the sample photo's bytes */
+static size_t g_png_len;
+
+static int ft__setup(void **state)
+{
+    (void)state;
+    if (ft_read_file(FT_DATA_DIR "/astronaut.png", 64u << 20, &g_png, &g_png_len) != FT_OK)
+        return -1;
+    return ft_test_server_start(&g_srv, NULL);
+}
+
+static int ft__teardown(void **state)
+{
+    (void)state;
+    free(g_png);
+    return ft_test_server_stop(&g_srv) == 0 ? 0 : -1;
+}
+
+/* {"error": "..."} with a message containing `needle` (may be NULL). */
+static void ft__assert_error(const ft_test_http *h, long status, const char *needle)
+{
+    cJSON *o, *e;
+    if (h->status != status)
+        fail_msg("status %ld, wanted %ld (%s)", h->status, status,
+                 h->body ? (const char *)h->body : "");
+    assert_string_equal(h->type, "application/json");
+    o = cJSON_ParseWithLength((const char *)h->body, h->len);
+    assert_non_null(o);
+    e = cJSON_GetObjectItemCaseSensitive(o, "error");
+    assert_true(cJSON_IsString(e));
+    if (needle && !strstr(e->valuestring, needle))
+        fail_msg("error '%s' does not mention '%s'", e->valuestring, needle);
+    cJSON_Delete(o);
+}
+
+/* Upload the sample: its id (caller frees) and the parsed answer. */
+static char *ft__upload(const ft_test_server *s, cJSON **json)
+{
+    ft_test_http h;
+    cJSON *o, *id;
+    char *out;
+    assert_int_equal(ft_test_http_do(s, "POST", "api/faces", g_png, g_png_len, &h), 0);
+    if (h.status != 201)
+        fail_msg("upload: %ld %s", h.status, h.body ? (const char *)h.body : "");
+    assert_string_equal(h.type, "application/json");
+    o = cJSON_ParseWithLength((const char *)h.body, h.len);
+    assert_non_null(o);
+    id = cJSON_GetObjectItemCaseSensitive(o, "id");
+    assert_true(cJSON_IsString(id));
+    out = strdup(id->valuestring);
+    ft_test_http_free(&h);
+    if (json)
+        *json = o;
+    else
+        cJSON_Delete(o);
+    return out;
+}
+
+static ft_image *ft__get_frame(const ft_test_server *s, const char *id, const char *query)
+{
+    ft_test_http h;
+    ft_image *img = NULL;
+    char path[512];
+    snprintf(path, sizeof path, "api/faces/%s/frame.jpg%s%s", id, query ? "?" : "",
+             query ? query : "");
+    assert_int_equal(ft_test_http_do(s, "GET", path, NULL, 0, &h), 0);
+    if (h.status != 200)
+        fail_msg("%s: %ld %s", path, h.status, h.body ? (const char *)h.body : "");
+    assert_string_equal(h.type, "image/jpeg");
+    assert_true(h.len > 2 && h.body[0] == 0xFF && h.body[1] == 0xD8);
+    assert_int_equal(ft_image_load_mem(h.body, h.len, NULL, &img), FT_OK);
+    ft_test_http_free(&h);
+    return img;
+}
+
+static void test_page(void **state)
+{
+    ft_test_http h;
+    (void)state;
+    assert_int_equal(ft_test_http_do(&g_srv, "GET", "", NULL, 0, &h), 0);
+    assert_int_equal(h.status, 200);
+    assert_string_equal(h.type, "text/html; charset=utf-8");
+    assert_non_null(strstr((const char *)h.body, "<title>facetoon studio</title>"));
+    /* The page pulls nothing from outside. */
+    assert_null(strstr((const char *)h.body, "http://"));
+    assert_null(strstr((const char *)h.body, "https://"));
+    ft_test_http_free(&h);
+    assert_int_equal(ft_test_http_do(&g_srv, "GET", "studio.js", NULL, 0, &h), 0);
+    assert_int_equal(h.status, 200);
+    assert_string_equal(h.type, "text/javascript; charset=utf-8");
+    assert_non_null(strstr((const char *)h.body, "/api/faces"));
+    ft_test_http_free(&h);
+    assert_int_equal(ft_test_http_do(&g_srv, "GET", "studio.css", NULL, 0, &h), 0);
+    assert_int_equal(h.status, 200);
+    ft_test_http_free(&h);
+    /* No path reaches the file system. */
+    assert_int_equal(ft_test_http_do(&g_srv, "GET", "../../../../etc/passwd", NULL, 0, &h), 0);
+    ft__assert_error(&h, 404, "not found");
+    ft_test_http_free(&h);
+    assert_int_equal(ft_test_http_do(&g_srv, "GET", "CMakeLists.txt", NULL, 0, &h), 0);
+    ft__assert_error(&h, 404, "not found");
+    ft_test_http_free(&h);
+    assert_int_equal(ft_test_http_do(&g_srv, "POST", "", "x", 1, &h), 0);
+    ft__assert_error(&h, 405, "not allowed");
+    ft_test_http_free(&h);
+}
+
+static void test_upload(void **state)
+{
+    cJSON *o, *box, *lm, *p;
+    char *id;
+    int i, w, hgt;
+    (void)state;
+    id = ft__upload(&g_srv, &o);
+    assert_int_equal(strlen(id), 32);
+    for (i = 0; i < 32; i++)
+        assert_non_null(strchr("0123456789abcdef", id[i]));
+    w = cJSON_GetObjectItemCaseSensitive(o, "width")->valueint;
+    hgt = cJSON_GetObjectItemCaseSensitive(o, "height")->valueint;
+    assert_int_equal(w, 512);
+    assert_int_equal(hgt, 512);
+    box = cJSON_GetObjectItemCaseSensitive(o, "box");
+    assert_int_equal(cJSON_GetArraySize(box), 4);
+    assert_true(cJSON_GetArrayItem(box, 2)->valuedouble > 20);
+    assert_true(cJSON_GetArrayItem(box, 3)->valuedouble > 20);
+    lm = cJSON_GetObjectItemCaseSensitive(o, "landmarks");
+    assert_int_equal(cJSON_GetArraySize(lm), 68);
+    for (i = 0; i < 68; i++) {
+        p = cJSON_GetArrayItem(lm, i);
+        assert_int_equal(cJSON_GetArraySize(p), 2);
+        assert_true(cJSON_GetArrayItem(p, 0)->valuedouble >= 0 &&
+                    cJSON_GetArrayItem(p, 0)->valuedouble < w);
+        assert_true(cJSON_GetArrayItem(p, 1)->valuedouble >= 0 &&
+                    cJSON_GetArrayItem(p, 1)->valuedouble < hgt);
+    }
+    /* The face is in the photo's upper middle (the sample's face). */
+    p = cJSON_GetArrayItem(lm, 30); /* nose tip */
+    assert_true(cJSON_GetArrayItem(p, 0)->valuedouble > 150 &&
+                cJSON_GetArrayItem(p, 0)->valuedouble < 300);
+    assert_true(cJSON_GetArrayItem(p, 1)->valuedouble > 60 &&
+                cJSON_GetArrayItem(p, 1)->valuedouble < 200);
+    cJSON_Delete(o);
+    free(id);
+}
+
+static void test_upload_errors(void **state)
+{
+    ft_test_http h;
+    ft_image *grey = NULL;
+    uint8_t *png = NULL;
+    size_t len = 0;
+    int x, y;
+    (void)state;
+    /* 415: not an image, empty, truncated. */
+    assert_int_equal(ft_test_http_do(&g_srv, "POST", "api/faces", "hello, world", 12, &h), 0);
+    ft__assert_error(&h, 415, "not an image");
+    ft_test_http_free(&h);
+    assert_int_equal(ft_test_http_do(&g_srv, "POST", "api/faces", "", 0, &h), 0);
+    ft__assert_error(&h, 415, "empty");
+    ft_test_http_free(&h);
+    assert_int_equal(ft_test_http_do(&g_srv, "POST", "api/faces", g_png, 2000, &h), 0);
+    ft__assert_error(&h, 415, "decode");
+    ft_test_http_free(&h);
+    /* 422: an image without a face (a smooth grey ramp made here). */
+    assert_int_equal(ft_image_create(200, 160, 3, &grey), FT_OK);
+    for (y = 0; y < 160; y++)
+        for (x = 0; x < 200; x++)
+            memset(ft_image_px(grey, x, y), 60 + x / 2, 3);
+    assert_int_equal(ft_image_encode_png(grey, &png, &len), FT_OK);
+    ft_image_destroy(grey);
+    assert_int_equal(ft_test_http_do(&g_srv, "POST", "api/faces", png, len, &h), 0);
+    ft__assert_error(&h, 422, "no face");
+    ft_test_http_free(&h);
+    free(png);
+    /* Upload route's methods. */
+    assert_int_equal(ft_test_http_do(&g_srv, "GET", "api/faces", NULL, 0, &h), 0);
+    ft__assert_error(&h, 405, "not allowed");
+    assert_string_equal(h.allow, "POST");
+    ft_test_http_free(&h);
+    assert_int_equal(ft_test_http_do(&g_srv, "POST", "api/faces?x=1", g_png, g_png_len, &h), 0);
+    ft__assert_error(&h, 400, "'x'");
+    ft_test_http_free(&h);
+}
+
+static void test_upload_too_large(void **state)
+{
+    static const char *const opts[] = {"--max-upload", "1", NULL};
+    ft_test_server s;
+    ft_test_http h;
+    uint8_t *big;
+    (void)state;
+    assert_int_equal(ft_test_server_start(&s, opts), 0);
+    big = calloc(1, (1u << 20) + 4096);
+    assert_non_null(big);
+    memcpy(big, g_png, 64); /* a PNG header, then too many bytes */
+    assert_int_equal(ft_test_http_do(&s, "POST", "api/faces", big, (1u << 20) + 4096, &h), 0);
+    ft__assert_error(&h, 413, "limit");
+    ft_test_http_free(&h);
+    free(big);
+    /* Under the limit the same server takes the sample. */
+    free(ft__upload(&s, NULL));
+    assert_int_equal(ft_test_server_stop(&s), 0);
+}
+
+static void test_frames(void **state)
+{
+    char *id;
+    ft_image *neutral, *happy, *again, *styled, *anim;
+    (void)state;
+    id = ft__upload(&g_srv, NULL);
+    neutral = ft__get_frame(&g_srv, id, NULL);
+    assert_int_equal(neutral->width, 512);
+    assert_int_equal(neutral->height, 512);
+    happy = ft__get_frame(&g_srv, id, "happiness=1");
+    again = ft__get_frame(&g_srv, id, NULL);
+    /* A smile changes a region of pixels; asking again for neutral gives
+     * neutral back (requests carry no state). */
+    assert_true(ft_test_diff_pixels(neutral, happy) > 500);
+    assert_true(ft_test_psnr(neutral, again) > 45.0);
+    styled = ft__get_frame(&g_srv, id,
+                           "happiness=0.8&surprise=0.2&eyes=1.2&mouth=0.1&brows=0.3&"
+                           "exaggerate=1.8&trapezoid=inverted-shrink:0.4&style=comic");
+    assert_true(ft_test_psnr(neutral, styled) < 30.0);
+    anim = ft__get_frame(&g_srv, id, "t=1.5&duration=3&happiness=1");
+    assert_true(ft_test_psnr(happy, anim) > 30.0); /* mid-hold = the full mix */
+    ft_image_destroy(neutral);
+    ft_image_destroy(happy);
+    ft_image_destroy(again);
+    ft_image_destroy(styled);
+    ft_image_destroy(anim);
+    free(id);
+}
+
+static void test_frame_errors(void **state)
+{
+    static const struct {
+        const char *query, *needle;
+    } bad[] = {
+        {"happiness=3", "'happiness'"}, {"sadness=-1", "'sadness'"}, {"fear=x", "'fear'"},
+        {"anger=9", "'anger'"},        {"disgust=-0.5", "'disgust'"}, {"surprise=2.5", "'surprise'"},
+        {"eyes=3", "'eyes'"},          {"mouth=1", "'mouth'"},     {"brows=-2", "'brows'"},
+        {"exaggerate=4", "'exaggerate'"}, {"trapezoid=round", "'trapezoid'"},
+        {"style=oil", "'style'"},      {"t=-1", "'t'"},           {"nope=1", "'nope'"},
+        {"eyes=1&eyes=1", "'eyes'"},
+    };
+    ft_test_http h;
+    char path[256];
+    char *id;
+    size_t i;
+    (void)state;
+    id = ft__upload(&g_srv, NULL);
+    for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        snprintf(path, sizeof path, "api/faces/%s/frame.jpg?%s", id, bad[i].query);
+        assert_int_equal(ft_test_http_do(&g_srv, "GET", path, NULL, 0, &h), 0);
+        ft__assert_error(&h, 400, bad[i].needle);
+        ft_test_http_free(&h);
+    }
+    snprintf(path, sizeof path, "api/faces/%s/frame.jpg", id);
+    assert_int_equal(ft_test_http_do(&g_srv, "PUT", path, "{}", 2, &h), 0);
+    assert_int_equal(h.status, 405);
+    ft_test_http_free(&h);
+    assert_int_equal(ft_test_http_do(&g_srv, "GET",
+                                     "api/faces/00000000000000000000000000000000/frame.jpg",
+                                     NULL, 0, &h), 0);
+    ft__assert_error(&h, 404, "no such face");
+    ft_test_http_free(&h);
+    assert_int_equal(ft_test_http_do(&g_srv, "GET", "api/faces/xyz/frame.jpg", NULL, 0, &h), 0);
+    ft__assert_error(&h, 404, NULL);
+    ft_test_http_free(&h);
+    free(id);
+}
+
+/* The body {"landmarks": ...} of the face's points with point k moved. */
+static char *ft__landmarks_body(cJSON *face, int k, double dx, double dy)
+{
+    cJSON *o = cJSON_CreateObject(), *lm = cJSON_Duplicate(
+        cJSON_GetObjectItemCaseSensitive(face, "landmarks"), 1), *p;
+    char *text;
+    p = cJSON_GetArrayItem(lm, k);
+    cJSON_SetNumberValue(cJSON_GetArrayItem(p, 0), cJSON_GetArrayItem(p, 0)->valuedouble + dx);
+    cJSON_SetNumberValue(cJSON_GetArrayItem(p, 1), cJSON_GetArrayItem(p, 1)->valuedouble + dy);
+    cJSON_AddItemToObject(o, "landmarks", lm);
+    text = cJSON_PrintUnformatted(o);
+    cJSON_Delete(o);
+    return text;
+}
+
+static void test_landmarks(void **state)
+{
+    ft_test_http h;
+    cJSON *face, *o, *p;
+    ft_image *before, *after;
+    char path[256], *id, *body;
+    (void)state;
+    id = ft__upload(&g_srv, &face);
+    before = ft__get_frame(&g_srv, id, "happiness=1");
+    /* Move the chin (point 8) 15 px down: the answer has it, the rig follows. */
+    body = ft__landmarks_body(face, 8, 0.0, 15.0);
+    snprintf(path, sizeof path, "api/faces/%s/landmarks", id);
+    assert_int_equal(ft_test_http_do(&g_srv, "PUT", path, body, strlen(body), &h), 0);
+    if (h.status != 200)
+        fail_msg("PUT: %ld %s", h.status, (const char *)h.body);
+    o = cJSON_ParseWithLength((const char *)h.body, h.len);
+    p = cJSON_GetArrayItem(cJSON_GetObjectItemCaseSensitive(o, "landmarks"), 8);
+    assert_float_equal(cJSON_GetArrayItem(p, 1)->valuedouble,
+                       cJSON_GetArrayItem(cJSON_GetArrayItem(
+                           cJSON_GetObjectItemCaseSensitive(face, "landmarks"), 8), 1)
+                               ->valuedouble + 15.0, 0.02);
+    cJSON_Delete(o);
+    ft_test_http_free(&h);
+    free(body);
+    after = ft__get_frame(&g_srv, id, "happiness=1");
+    assert_true(ft_test_diff_pixels(before, after) > 100);
+    /* GET /api/faces/{id} describes the face with its new points. */
+    snprintf(path, sizeof path, "api/faces/%s", id);
+    assert_int_equal(ft_test_http_do(&g_srv, "GET", path, NULL, 0, &h), 0);
+    assert_int_equal(h.status, 200);
+    assert_non_null(strstr((const char *)h.body, id));
+    ft_test_http_free(&h);
+
+    /* Errors, all 400 naming 'landmarks'; the face keeps its points. */
+    snprintf(path, sizeof path, "api/faces/%s/landmarks", id);
+    {
+        static const char *const bad[] = {
+            "not json", "{}", "{\"landmarks\": 5}", "{\"landmarks\": [[1, 2]]}",
+            "{\"landmarks\": [[1, 2, 3]]}", "[]"};
+        size_t i;
+        for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+            assert_int_equal(ft_test_http_do(&g_srv, "PUT", path, bad[i], strlen(bad[i]), &h), 0);
+            ft__assert_error(&h, 400, "'landmarks'");
+            ft_test_http_free(&h);
+        }
+    }
+    body = ft__landmarks_body(face, 3, -5000.0, 0.0);
+    assert_int_equal(ft_test_http_do(&g_srv, "PUT", path, body, strlen(body), &h), 0);
+    ft__assert_error(&h, 400, "outside");
+    ft_test_http_free(&h);
+    free(body);
+    {   /* a body over the route's limit */
+        size_t n = 200 * 1024;
+        char *big = malloc(n);
+        memset(big, ' ', n);
+        assert_int_equal(ft_test_http_do(&g_srv, "PUT", path, big, n, &h), 0);
+        ft__assert_error(&h, 413, "limit");
+        ft_test_http_free(&h);
+        free(big);
+    }
+    after = (ft_image_destroy(after), ft__get_frame(&g_srv, id, "happiness=1"));
+    assert_true(ft_test_psnr(after, before) < 200); /* still renders */
+    assert_int_equal(ft_test_http_do(&g_srv, "POST", path, "{}", 2, &h), 0);
+    ft__assert_error(&h, 405, NULL);
+    ft_test_http_free(&h);
+    ft_image_destroy(before);
+    ft_image_destroy(after);
+    cJSON_Delete(face);
+    free(id);
+}
+
+typedef struct ft__memsrc {
+    const uint8_t *p;
+    size_t len, pos;
+} ft__memsrc;
+
+static int ft__gif_mem(GifFileType *g, GifByteType *buf, int n)
+{
+    ft__memsrc *m = g->UserData;
+    size_t k = (size_t)n;
+    if (k > m->len - m->pos)
+        k = m->len - m->pos;
+    memcpy(buf, m->p + m->pos, k);
+    m->pos += k;
+    return (int)k;
+}
+
+static void test_exports(void **state)
+{
+    static const struct {
+        const char *ext, *type;
+    } fmts[] = {{"gif", "image/gif"}, {"mp4", "video/mp4"}, {"webm", "video/webm"},
+                {"webp", "image/webp"}};
+    ft_test_http h;
+    char path[512], *id;
+    size_t i;
+    (void)state;
+    id = ft__upload(&g_srv, NULL);
+    for (i = 0; i < 4; i++) {
+        snprintf(path, sizeof path,
+                 "api/faces/%s/export.%s?duration=0.6&fps=10&expr=happiness%%3D1&loop=1&style=soft",
+                 id, fmts[i].ext);
+        assert_int_equal(ft_test_http_do(&g_srv, "GET", path, NULL, 0, &h), 0);
+        if (h.status != 200)
+            fail_msg("%s: %ld %s", fmts[i].ext, h.status, (const char *)h.body);
+        assert_string_equal(h.type, fmts[i].type);
+        assert_non_null(strstr(h.disposition, "attachment"));
+        assert_non_null(strstr(h.disposition, fmts[i].ext));
+        assert_true(h.len > 100);
+        if (i == 0) {   /* decode the GIF: 512x512, several frames */
+            ft__memsrc m = {h.body, h.len, 0};
+            int err = 0;
+            GifFileType *g = DGifOpen(&m, ft__gif_mem, &err);
+            assert_non_null(g);
+            assert_int_equal(DGifSlurp(g), GIF_OK);
+            assert_int_equal(g->SWidth, 512);
+            assert_int_equal(g->SHeight, 512);
+            assert_true(g->ImageCount >= 2);
+            DGifCloseFile(g, &err);
+        } else if (i == 1) {
+            assert_memory_equal(h.body + 4, "ftyp", 4);
+        } else if (i == 2) {
+            static const uint8_t ebml[4] = {0x1A, 0x45, 0xDF, 0xA3};
+            assert_memory_equal(h.body, ebml, 4);
+        } else {
+            assert_memory_equal(h.body, "RIFF", 4);
+            assert_memory_equal(h.body + 8, "WEBP", 4);
+        }
+        ft_test_http_free(&h);
+    }
+    {
+        static const char *const bad[] = {"duration=0", "duration=601", "fps=0", "fps=500",
+                                          "loop=maybe", "expr=glee%3D1", "t=1", "style=x"};
+        for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+            snprintf(path, sizeof path, "api/faces/%s/export.gif?%s", id, bad[i]);
+            assert_int_equal(ft_test_http_do(&g_srv, "GET", path, NULL, 0, &h), 0);
+            ft__assert_error(&h, 400, "bad parameter");
+            ft_test_http_free(&h);
+        }
+    }
+    snprintf(path, sizeof path, "api/faces/%s/export.bmp", id);
+    assert_int_equal(ft_test_http_do(&g_srv, "GET", path, NULL, 0, &h), 0);
+    ft__assert_error(&h, 404, NULL);
+    ft_test_http_free(&h);
+    free(id);
+}
+
+static void test_delete(void **state)
+{
+    ft_test_http h;
+    char path[256], *id;
+    (void)state;
+    id = ft__upload(&g_srv, NULL);
+    snprintf(path, sizeof path, "api/faces/%s", id);
+    assert_int_equal(ft_test_http_do(&g_srv, "DELETE", path, NULL, 0, &h), 0);
+    assert_int_equal(h.status, 204);
+    assert_int_equal(h.len, 0);
+    ft_test_http_free(&h);
+    assert_int_equal(ft_test_http_do(&g_srv, "DELETE", path, NULL, 0, &h), 0);
+    ft__assert_error(&h, 404, "no such face");
+    ft_test_http_free(&h);
+    snprintf(path, sizeof path, "api/faces/%s/frame.jpg", id);
+    assert_int_equal(ft_test_http_do(&g_srv, "GET", path, NULL, 0, &h), 0);
+    ft__assert_error(&h, 404, "no such face");
+    ft_test_http_free(&h);
+    free(id);
+}
+
+static void test_lru_eviction(void **state)
+{
+    static const char *const opts[] = {"--max-sessions", "2", NULL};
+    ft_test_server s;
+    ft_test_http h;
+    char path[256], *a, *b, *c;
+    ft_image *f;
+    (void)state;
+    assert_int_equal(ft_test_server_start(&s, opts), 0);
+    a = ft__upload(&s, NULL);
+    b = ft__upload(&s, NULL);
+    f = ft__get_frame(&s, a, NULL); /* a used after b */
+    ft_image_destroy(f);
+    c = ft__upload(&s, NULL);       /* evicts b */
+    snprintf(path, sizeof path, "api/faces/%s/frame.jpg", b);
+    assert_int_equal(ft_test_http_do(&s, "GET", path, NULL, 0, &h), 0);
+    ft__assert_error(&h, 404, "no such face");
+    ft_test_http_free(&h);
+    ft_image_destroy(ft__get_frame(&s, a, NULL));
+    ft_image_destroy(ft__get_frame(&s, c, NULL));
+    free(a);
+    free(b);
+    free(c);
+    assert_int_equal(ft_test_server_stop(&s), 0);
+}
+
+typedef struct ft__bg {
+    const ft_test_server *s;
+    char path[256];
+    ft_test_http h;
+    int rc;
+} ft__bg;
+
+static void *ft__bg_get(void *arg)
+{
+    ft__bg *b = arg;
+    b->rc = ft_test_http_do(b->s, "GET", b->path, NULL, 0, &b->h);
+    return NULL;
+}
+
+/* 503 when the export slots are taken; deleting the face cancels its
+ * running export (404); the export time limit (503). */
+static void test_busy_and_limits(void **state)
+{
+    static const char *const opts[] = {"--max-exports", "1", NULL};
+    static const char *const opts2[] = {"--export-timeout", "0.2", NULL};
+    ft_test_server s;
+    ft_test_http h;
+    ft__bg bg;
+    pthread_t th;
+    char path[256], *id;
+    int i, got503 = 0;
+    (void)state;
+    assert_int_equal(ft_test_server_start(&s, opts), 0);
+    id = ft__upload(&s, NULL);
+    memset(&bg, 0, sizeof bg);
+    bg.s = &s;
+    snprintf(bg.path, sizeof bg.path, "api/faces/%s/export.gif?duration=600&fps=25", id);
+    assert_int_equal(pthread_create(&th, NULL, ft__bg_get, &bg), 0);
+    snprintf(path, sizeof path, "api/faces/%s/export.gif?duration=0.2&fps=5", id);
+    for (i = 0; i < 100 && !got503; i++) {   /* at most ~5 s */
+        usleep(50 * 1000);
+        assert_int_equal(ft_test_http_do(&s, "GET", path, NULL, 0, &h), 0);
+        if (h.status == 503) {
+            ft__assert_error(&h, 503, "busy");
+            got503 = 1;
+        }
+        ft_test_http_free(&h);
+    }
+    assert_true(got503);
+    /* Frames go on while the export runs. */
+    ft_image_destroy(ft__get_frame(&s, id, "happiness=0.5"));
+    snprintf(path, sizeof path, "api/faces/%s", id);
+    assert_int_equal(ft_test_http_do(&s, "DELETE", path, NULL, 0, &h), 0);
+    assert_int_equal(h.status, 204);
+    ft_test_http_free(&h);
+    pthread_join(th, NULL);
+    assert_int_equal(bg.rc, 0);
+    ft__assert_error(&bg.h, 404, "deleted");
+    ft_test_http_free(&bg.h);
+    free(id);
+    assert_int_equal(ft_test_server_stop(&s), 0);
+
+    assert_int_equal(ft_test_server_start(&s, opts2), 0);
+    id = ft__upload(&s, NULL);
+    snprintf(path, sizeof path, "api/faces/%s/export.webp?duration=60&fps=25", id);
+    assert_int_equal(ft_test_http_do(&s, "GET", path, NULL, 0, &h), 0);
+    ft__assert_error(&h, 503, "limit");
+    ft_test_http_free(&h);
+    free(id);
+    assert_int_equal(ft_test_server_stop(&s), 0);
+}
+
+static void test_command_line(void **state)
+{
+    static const char *const bad[] = {
+        FT_CLI " serve --port 70000", FT_CLI " serve --max-sessions 0",
+        FT_CLI " serve --max-upload 0", FT_CLI " serve --host ''", FT_CLI " serve extra",
+        FT_CLI " serve --bogus"};
+    char cmd[512];
+    size_t i;
+    int rc;
+    (void)state;
+    for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        snprintf(cmd, sizeof cmd, "%s >/dev/null 2>&1", bad[i]);
+        rc = system(cmd);
+        assert_true(WIFEXITED(rc));
+        if (WEXITSTATUS(rc) != 2)
+            fail_msg("'%s' exited %d, wanted 2", bad[i], WEXITSTATUS(rc));
+    }
+    /* The default server is on loopback: no warning on its stderr. */
+    assert_null(strstr(ft_test_server_log(&g_srv), "warning"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_page),
+        cmocka_unit_test(test_upload),
+        cmocka_unit_test(test_upload_errors),
+        cmocka_unit_test(test_upload_too_large),
+        cmocka_unit_test(test_frames),
+        cmocka_unit_test(test_frame_errors),
+        cmocka_unit_test(test_landmarks),
+        cmocka_unit_test(test_exports),
+        cmocka_unit_test(test_delete),
+        cmocka_unit_test(test_lru_eviction),
+        cmocka_unit_test(test_busy_and_limits),
+        cmocka_unit_test(test_command_line),
+    };
+    FT_TEST_REQUIRE_PATH(FT_DATA_DIR "/astronaut.png");
+    curl_global_init(CURL_GLOBAL_DEFAULT);
+    {
+        int rc = cmocka_run_group_tests(tests, ft__setup, ft__teardown);
+        curl_global_cleanup();
+        return rc;
+    }
+}
