@@ -164,13 +164,14 @@ static inline size_t ft__http_header(char *p, size_t sz, size_t n, void *user)
     return len;
 }
 
-/* method on server + path (path starts without '/'), optional body.
+/* method on server + path (path starts without '/'), optional body, on
+ * the easy handle `reuse` (keep-alive, like a browser) or a new one (NULL).
  * Returns 0 when an HTTP answer came (status in h->status). */
-static inline int ft_test_http_do(const ft_test_server *s, const char *method,
-                                  const char *path, const void *body, size_t len,
-                                  ft_test_http *h)
+static inline int ft_test_http_do_on(CURL *reuse, const ft_test_server *s,
+                                     const char *method, const char *path,
+                                     const void *body, size_t len, ft_test_http *h)
 {
-    CURL *c = curl_easy_init();
+    CURL *c = reuse ? reuse : curl_easy_init();
     char url[1024];
     char *ct = NULL;
     CURLcode rc;
@@ -203,8 +204,19 @@ static inline int ft_test_http_do(const ft_test_server *s, const char *method,
             snprintf(h->type, sizeof h->type, "%s", ct);
     }
     curl_slist_free_all(hdr);
-    curl_easy_cleanup(c);
+    if (reuse)
+        curl_easy_reset(c);  /* keeps the connection for the next request */
+    else
+        curl_easy_cleanup(c);
     return rc == CURLE_OK ? 0 : -1;
+}
+
+/* One request on a new connection. */
+static inline int ft_test_http_do(const ft_test_server *s, const char *method,
+                                  const char *path, const void *body, size_t len,
+                                  ft_test_http *h)
+{
+    return ft_test_http_do_on(NULL, s, method, path, body, len, h);
 }
 
 static inline void ft_test_http_free(ft_test_http *h)

@@ -1,0 +1,401 @@
+/* bench_serve: `facetoon serve` driven over HTTP on loopback.
+ *
+ *   bench_serve [--requests N]   slider latency: a 512 px photo, each
+ *       request a new happiness value (a slider being dragged), by 1
+ *       client and then 8 concurrent clients (one face each); p50 / p95 /
+ *       max of the client-side time from request to the whole JPEG, and
+ *       the same frame rendered + JPEG-encoded in-process through the
+ *       pipeline API in the same run (the reference: what HTTP adds).
+ *   bench_serve --load           the load test: 8 clients x 200 frame
+ *       requests + 4 uploads + 2 exports at the same time; counts errors,
+ *       the server's RSS after a warm-up, at the peak and after every
+ *       session is deleted. Bounded: fixed counts and a 300 s alarm.
+ * Loopback only (the server is started on 127.0.0.1, port 0).
+ * Exit 1 on any failed request or (--load) RSS over 110% of the warm-up. */
+#define _GNU_SOURCE
+#include <cjson/cJSON.h>
+#include <pthread.h>
+#include <stdatomic.h>
+
+#include "bench_common.h"
+#include "ft_test_serve.h"
+#include "facetoon/pipeline.h"
+
+static ft_test_server g_srv;
+static uint8_t *g_png;
+static size_t g_png_len;
+static atomic_int g_errors;
+
+static long ft__rss_kb(pid_t pid)
+{
+    char path[64], line[256];
+    long kb = -1;
+    FILE *f;
+    snprintf(path, sizeof path, "/proc/%d/status", (int)pid);
+    f = fopen(path, "r");
+    if (!f)
+        return -1;
+    while (fgets(line, sizeof line, f))
+        if (strncmp(line, "VmRSS:", 6) == 0)
+            kb = strtol(line + 6, NULL, 10);
+    fclose(f);
+    return kb;
+}
+
+static char *ft__upload(void)
+{
+    ft_test_http h;
+    cJSON *o;
+    char *id = NULL;
+    if (ft_test_http_do(&g_srv, "POST", "api/faces", g_png, g_png_len, &h) == 0 &&
+        h.status == 201) {
+        o = cJSON_ParseWithLength((const char *)h.body, h.len);
+        if (o && cJSON_IsString(cJSON_GetObjectItemCaseSensitive(o, "id")))
+            id = strdup(cJSON_GetObjectItemCaseSensitive(o, "id")->valuestring);
+        cJSON_Delete(o);
+    }
+    if (!id) {
+        fprintf(stderr, "upload failed: %ld %s\n", h.status, h.body ? (char *)h.body : "");
+        atomic_fetch_add(&g_errors, 1);
+    }
+    ft_test_http_free(&h);
+    return id;
+}
+
+static void ft__delete(const char *id)
+{
+    ft_test_http h;
+    char path[128];
+    snprintf(path, sizeof path, "api/faces/%s", id);
+    if (ft_test_http_do(&g_srv, "DELETE", path, NULL, 0, &h) != 0 || h.status != 204)
+        atomic_fetch_add(&g_errors, 1);
+    ft_test_http_free(&h);
+}
+
+typedef struct ft__client {
+    char *id;
+    int n;
+    double *ms;        /* per request */
+} ft__client;
+
+static void *ft__frames(void *arg)
+{
+    ft__client *c = arg;
+    CURL *conn = curl_easy_init();   /* one keep-alive connection, as a browser */
+    char path[256];
+    int i;
+    for (i = 0; i < c->n; i++) {
+        ft_test_http h;
+        double t0 = ft_bench_now_ms();
+        snprintf(path, sizeof path, "api/faces/%s/frame.jpg?happiness=%.2f&eyes=1&style=toon",
+                 c->id, (double)(i % 41) * 0.05);
+        if (ft_test_http_do_on(conn, &g_srv, "GET", path, NULL, 0, &h) != 0 || h.status != 200 ||
+            h.len < 1000) {
+            fprintf(stderr, "frame failed: %ld\n", h.status);
+            atomic_fetch_add(&g_errors, 1);
+        }
+        c->ms[i] = ft_bench_now_ms() - t0;
+        ft_test_http_free(&h);
+    }
+    curl_easy_cleanup(conn);
+    return NULL;
+}
+
+static int ft__cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static double ft__pct(double *v, int n, double p)
+{
+    int k = (int)(p * (n - 1) + 0.5);
+    return v[k < 0 ? 0 : k >= n ? n - 1 : k];
+}
+
+/* Run `clients` concurrent clients of n frames each; fills all (n*clients). */
+static void ft__run_clients(int clients, int n, double *all, double *wall)
+{
+    ft__client c[8];
+    pthread_t th[8];
+    double t0;
+    int i;
+    for (i = 0; i < clients; i++) {
+        c[i].id = ft__upload();
+        c[i].n = n;
+        c[i].ms = all + (size_t)i * n;
+    }
+    t0 = ft_bench_now_ms();
+    for (i = 0; i < clients; i++)
+        pthread_create(&th[i], NULL, ft__frames, &c[i]);
+    for (i = 0; i < clients; i++)
+        pthread_join(th[i], NULL);
+    *wall = ft_bench_now_ms() - t0;
+    for (i = 0; i < clients; i++) {
+        if (c[i].id)
+            ft__delete(c[i].id);
+        free(c[i].id);
+    }
+}
+
+/* The reference: the same frames rendered in-process through the
+ * pipeline API (render + JPEG encode, no HTTP) by `threads` threads, one
+ * pipeline each, n frames each; fills ms (threads * n). */
+typedef struct ft__ref {
+    ft_pipeline *pl;
+    int n;
+    double *ms;
+} ft__ref;
+
+static void *ft__ref_thread(void *arg)
+{
+    ft__ref *r = arg;
+    int i;
+    for (i = 0; i < r->n; i++) {
+        ft_expr_mix mix;
+        ft_rig_params p;
+        ft_image *frame = NULL;
+        uint8_t *jpg = NULL;
+        size_t len = 0;
+        double t0 = ft_bench_now_ms();
+        ft_expr_mix_zero(&mix);
+        mix.w[FT_EXPR_HAPPINESS] = (float)(i % 41) * 0.05f;
+        ft_expr_to_params(&mix, &p);
+        ft_rig_params_apply_controls(&p, 1.0f, 0.0f, 0.0f);
+        if (ft_pipeline_render(r->pl, &p, &frame, NULL) != FT_OK ||
+            ft_image_encode_jpeg(frame, 85, &jpg, &len) != FT_OK)
+            atomic_fetch_add(&g_errors, 1);
+        r->ms[i] = ft_bench_now_ms() - t0;
+        free(jpg);
+        ft_image_destroy(frame);
+    }
+    return NULL;
+}
+
+static int ft__reference(int threads, int n, double *ms, double *wall)
+{
+    ft_image *img = NULL;
+    ft_pipeline_opts po;
+    ft_shape_model *model = NULL;
+    ft_detector *det = NULL;
+    ft__ref r[8];
+    pthread_t th[8];
+    double t0;
+    int i, ok = 1;
+    if (ft_image_load_mem(g_png, g_png_len, NULL, &img) != FT_OK ||
+        ft_shape_model_load(NULL, &model, NULL, 0) != FT_OK ||
+        ft_detector_load(NULL, &det, NULL, 0) != FT_OK)
+        ok = 0;
+    ft_pipeline_opts_init(&po);
+    po.style = "toon";
+    po.model = model;
+    po.detector = det;
+    for (i = 0; i < threads; i++) {
+        r[i].pl = NULL;
+        r[i].n = n;
+        r[i].ms = ms + (size_t)i * n;
+        if (ok && ft_pipeline_create(img, &po, &r[i].pl) != FT_OK)
+            ok = 0;
+    }
+    t0 = ft_bench_now_ms();
+    for (i = 0; ok && i < threads; i++)
+        pthread_create(&th[i], NULL, ft__ref_thread, &r[i]);
+    for (i = 0; ok && i < threads; i++)
+        pthread_join(th[i], NULL);
+    *wall = ft_bench_now_ms() - t0;
+    for (i = 0; i < threads; i++)
+        ft_pipeline_destroy(r[i].pl);
+    ft_detector_destroy(det);
+    ft_shape_model_destroy(model);
+    ft_image_destroy(img);
+    return ok ? 0 : -1;
+}
+
+/* Sorts v; prints and returns its p95. ref > 0: the p95 of the reference
+ * run it is compared with. */
+static double ft__report(const char *what, double *v, int n, double wall, double ref)
+{
+    double p95;
+    qsort(v, (size_t)n, sizeof *v, ft__cmp);
+    p95 = ft__pct(v, n, 0.95);
+    printf("%-34s %5d frames  p50 %6.2f ms  p95 %6.2f ms  max %6.1f ms  %6.1f frames/s",
+           what, n, ft__pct(v, n, 0.5), p95, v[n - 1], n * 1000.0 / wall);
+    if (ref > 0)
+        printf("  p95 %.2fx the reference", p95 / ref);
+    printf("\n");
+    return p95;
+}
+
+typedef struct ft__job {
+    int kind;              /* 0 upload+frame+delete, 1 export */
+    char *id;
+    const char *fmt;
+} ft__job;
+
+static void *ft__side_job(void *arg)
+{
+    ft__job *j = arg;
+    ft_test_http h;
+    char path[256];
+    if (j->kind == 0) {
+        char *id = ft__upload();
+        if (id) {
+            snprintf(path, sizeof path, "api/faces/%s/frame.jpg?surprise=1", id);
+            if (ft_test_http_do(&g_srv, "GET", path, NULL, 0, &h) != 0 || h.status != 200)
+                atomic_fetch_add(&g_errors, 1);
+            ft_test_http_free(&h);
+            ft__delete(id);
+            free(id);
+        }
+    } else {
+        snprintf(path, sizeof path, "api/faces/%s/export.%s?duration=2&fps=25&expr=happiness%%3D1&loop=1",
+                 j->id, j->fmt);
+        if (ft_test_http_do(&g_srv, "GET", path, NULL, 0, &h) != 0 || h.status != 200 ||
+            h.len < 1000) {
+            fprintf(stderr, "export %s failed: %ld\n", j->fmt, h.status);
+            atomic_fetch_add(&g_errors, 1);
+        }
+        ft_test_http_free(&h);
+    }
+    return NULL;
+}
+
+static int ft__load(void)
+{
+    enum { CLIENTS = 8, FRAMES = 200 };
+    ft__client c[CLIENTS];
+    ft__job side[6];
+    pthread_t th[CLIENTS], sth[6];
+    double *all = calloc(CLIENTS * FRAMES, sizeof *all), t0, wall;
+    long rss0, rss_peak = 0, rss1;
+    char *warm;
+    int i;
+
+    /* Warm-up: one of each request, so that the server's libraries and
+     * allocator pools are in place before the baseline. */
+    warm = ft__upload();
+    if (!warm)
+        return 1;
+    {
+        ft__job j = {1, warm, "gif"};
+        ft__client wc = {warm, 20, all};
+        ft__frames(&wc);
+        ft__side_job(&j);
+        j.fmt = "mp4";
+        ft__side_job(&j);
+    }
+    ft__delete(warm);
+    free(warm);
+    usleep(300 * 1000);
+    rss0 = ft__rss_kb(g_srv.pid);
+
+    for (i = 0; i < CLIENTS; i++) {
+        c[i].id = ft__upload();
+        c[i].n = FRAMES;
+        c[i].ms = all + (size_t)i * FRAMES;
+    }
+    for (i = 0; i < 2; i++) {
+        side[4 + i].kind = 1;
+        side[4 + i].id = ft__upload();
+        side[4 + i].fmt = i ? "mp4" : "gif";
+    }
+    for (i = 0; i < 4; i++)
+        side[i].kind = 0;
+    t0 = ft_bench_now_ms();
+    for (i = 0; i < CLIENTS; i++)
+        pthread_create(&th[i], NULL, ft__frames, &c[i]);
+    for (i = 0; i < 6; i++)
+        pthread_create(&sth[i], NULL, ft__side_job, &side[i]);
+    {   /* sample the RSS while it runs */
+        int done = 0;
+        while (!done) {
+            long r = ft__rss_kb(g_srv.pid);
+            if (r > rss_peak)
+                rss_peak = r;
+            usleep(100 * 1000);
+            done = pthread_tryjoin_np(th[0], NULL) == 0;
+        }
+    }
+    for (i = 1; i < CLIENTS; i++)
+        pthread_join(th[i], NULL);
+    for (i = 0; i < 6; i++)
+        pthread_join(sth[i], NULL);
+    wall = ft_bench_now_ms() - t0;
+    for (i = 0; i < CLIENTS; i++) {
+        if (c[i].id)
+            ft__delete(c[i].id);
+        free(c[i].id);
+    }
+    for (i = 4; i < 6; i++) {
+        if (side[i].id)
+            ft__delete(side[i].id);
+        free(side[i].id);
+    }
+    usleep(500 * 1000);
+    rss1 = ft__rss_kb(g_srv.pid);
+    ft__report("load: frames, 8 clients", all, CLIENTS * FRAMES, wall, 0);
+    printf("load: %d errors; server RSS %ld KB after warm-up, peak %ld KB, %ld KB after "
+           "deleting every session (%.1f%% of the warm-up)\n",
+           atomic_load(&g_errors), rss0, rss_peak, rss1, 100.0 * rss1 / rss0);
+    free(all);
+    return atomic_load(&g_errors) == 0 && rss1 <= rss0 * 11 / 10 ? 0 : 1;
+}
+
+int main(int argc, char **argv)
+{
+    int n = 200, load = 0, i, rc = 0;
+    for (i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--requests") == 0 && i + 1 < argc)
+            n = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--load") == 0)
+            load = 1;
+        else {
+            fprintf(stderr, "usage: bench_serve [--requests N] [--load]\n");
+            return 2;
+        }
+    }
+    if (n < 8 || n > 100000)
+        n = 200;
+    if (ft_read_file(FT_DATA_DIR "/astronaut.png", 64u << 20, &g_png, &g_png_len) != FT_OK) {
+        printf("SKIP: %s/astronaut.png is absent (scripts/setup.sh)\n", FT_DATA_DIR);
+        return 77;
+    }
+    alarm(300); /* bounded in time, whatever happens */
+    curl_global_init(CURL_GLOBAL_DEFAULT);
+    if (ft_test_server_start(&g_srv, NULL) != 0) {
+        fprintf(stderr, "cannot start %s serve\n", FT_CLI);
+        return 1;
+    }
+    printf("server %s (pid %d), photo 512x512, style toon\n", g_srv.url, (int)g_srv.pid);
+    if (load) {
+        rc = ft__load();
+    } else {
+        double *all = calloc((size_t)n * 8, sizeof *all), wall, ref1 = 0, ref8 = 0;
+        int k;
+        for (k = 1; k <= 8; k += 7) {
+            char what[64];
+            if (ft__reference(k, n, all, &wall) != 0) {
+                fprintf(stderr, "the in-process reference failed\n");
+                return 1;
+            }
+            snprintf(what, sizeof what, "reference, in-process, %d thread%s", k, k > 1 ? "s" : "");
+            if (k == 1)
+                ref1 = ft__report(what, all, n, wall, 0);
+            else
+                ref8 = ft__report(what, all, 8 * n, wall, 0);
+        }
+        ft__run_clients(1, n, all, &wall);
+        ft__report("HTTP, 1 client", all, n, wall, ref1);
+        ft__run_clients(8, n, all, &wall);
+        ft__report("HTTP, 8 concurrent clients", all, 8 * n, wall, ref8);
+        rc = atomic_load(&g_errors) ? 1 : 0;
+        if (rc)
+            printf("%d failed requests\n", atomic_load(&g_errors));
+        free(all);
+    }
+    if (ft_test_server_stop(&g_srv) != 0)
+        rc = 1;
+    curl_global_cleanup();
+    free(g_png);
+    return rc;
+}
