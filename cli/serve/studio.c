@@ -1,6 +1,7 @@
 /* facetoon serve: a face session's work, over the pipeline API. */
 #define _GNU_SOURCE
 #include <cjson/cJSON.h>
+#include <malloc.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdatomic.h>
@@ -97,6 +98,10 @@ void ft_srv_face_destroy(void *face)
         return;
     ft_pipeline_destroy(f->pl);
     free(f);
+    /* A face holds megabytes spread over the connection threads' malloc
+     * arenas; give the freed pages back so a deleted session's memory
+     * leaves the process (glibc keeps it otherwise). */
+    malloc_trim(0);
 }
 
 /* Round to 1/100 px for the JSON. */
