@@ -142,6 +142,18 @@ async function main() {
     check(Math.abs(dx + 12) < 2.5 && Math.abs(dy - 6) < 2.5,
           `landmark 8 (chin) moved by (${dx.toFixed(1)}, ${dy.toFixed(1)}) px on the server`);
 
+    // Play: frames of the looping animation (t advancing) until paused.
+    const nPlay = await frames();
+    await page.click('#play');
+    await page.waitForFunction((n) => Number(document.getElementById('preview').dataset.frames) >= n + 5 &&
+                                      /(^|&)t=/.test(document.getElementById('preview').dataset.params),
+                               nPlay, { timeout: 20000 });
+    check(await page.getAttribute('#play', 'aria-pressed') === 'true', 'play runs the animation (t frames)');
+    await page.keyboard.press('Space');   /* the focused button pauses it */
+    check(await page.getAttribute('#play', 'aria-pressed') === 'false' &&
+          await page.textContent('#play') === 'Play', 'the keyboard pauses it');
+    await idle();
+
     if (shot) {
       await idle();
       await page.screenshot({ path: shot, fullPage: true });
@@ -168,6 +180,21 @@ async function main() {
     const face = await page.evaluate(() => window.ftStudio.face());
     check(dec.w === face.width && dec.h === face.height && dec.frames > 1,
           `the GIF decodes: ${dec.w}x${dec.h}, ${dec.frames} frames`);
+    // A photo without a face: the page says so clearly.
+    const grey = await page.evaluate(() => {
+      const c = document.createElement('canvas');
+      c.width = 160; c.height = 120;
+      const g = c.getContext('2d');
+      const grad = g.createLinearGradient(0, 0, 160, 0);
+      grad.addColorStop(0, '#444'); grad.addColorStop(1, '#bbb');
+      g.fillStyle = grad; g.fillRect(0, 0, 160, 120);
+      return c.toDataURL('image/png').split(',')[1];
+    });
+    await page.setInputFiles('#file', { name: 'wall.png', mimeType: 'image/png', buffer: Buffer.from(grey, 'base64') });
+    await page.waitForSelector('#alert:not([hidden])', { timeout: 20000 });
+    const alertText = await page.textContent('#alert');
+    check(/No face found/.test(alertText) && await page.locator('#export').isDisabled(),
+          'a photo without a face: "' + alertText.slice(0, 40) + '...", export disabled');
     check(external.length === 0, 'no request left the server (' + external.join(', ') + ')');
     check(pageErrors.length === 0, 'no script errors (' + pageErrors.join('; ') + ')');
     console.log('PASS');
