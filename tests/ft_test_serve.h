@@ -35,7 +35,11 @@ static inline int ft_test_server_start(ft_test_server *s, const char *const *ext
     struct timespec t0, t;
     memset(s, 0, sizeof *s);
     mkdir(FT_TMP_DIR, 0755);
-    snprintf(s->errlog, sizeof s->errlog, "%s/server-%d.err", FT_TMP_DIR, (int)getpid());
+    {
+        static int count;
+        snprintf(s->errlog, sizeof s->errlog, "%s/server-%d-%d.err", FT_TMP_DIR,
+                 (int)getpid(), count++);
+    }
     argv[n++] = FT_CLI;
     argv[n++] = "serve";
     argv[n++] = "--port";

@@ -182,15 +182,17 @@ int ft_srv_face_put_landmarks(ft_srv_face *f, const char *json, size_t len,
             cJSON_Delete(o);
             return ft__fail(r, 400, "bad parameter 'landmarks': point %d is not [x, y]", i);
         }
-        if (x->valuedouble < 0 || y->valuedouble < 0 || x->valuedouble > w - 1 ||
-            y->valuedouble > h - 1) {
-            cJSON_Delete(o);
-            return ft__fail(r, 400,
-                            "bad parameter 'landmarks': point %d (%g, %g) is outside the "
-                            "%dx%d image", i, x->valuedouble, y->valuedouble, w, h);
+        {
+            double px = x->valuedouble, py = y->valuedouble;
+            if (px < 0 || py < 0 || px > w - 1 || py > h - 1) {
+                cJSON_Delete(o);
+                return ft__fail(r, 400,
+                                "bad parameter 'landmarks': point %d (%g, %g) is outside "
+                                "the %dx%d image", i, px, py, w, h);
+            }
+            lm.pt[i].x = (float)px;
+            lm.pt[i].y = (float)py;
         }
-        lm.pt[i].x = (float)x->valuedouble;
-        lm.pt[i].y = (float)y->valuedouble;
     }
     cJSON_Delete(o);
     st = ft_pipeline_set_landmarks(f->pl, &lm);
