@@ -27,17 +27,17 @@ static void test_sessions_lru(void **state)
     (void)state;
     ft__destroyed = 0;
     assert_non_null(st);
-    assert_int_equal(ft_srv_store_add(st, &ft__data[0], a, &ev), FT_SRV_ADD_OK);
+    assert_int_equal(ft_srv_store_add(st, &ft__data[0], a, &ev, NULL), FT_SRV_ADD_OK);
     assert_int_equal(ev, 0);
     assert_int_equal(strlen(a), FT_SRV_ID_LEN);
-    assert_int_equal(ft_srv_store_add(st, &ft__data[1], b, &ev), FT_SRV_ADD_OK);
+    assert_int_equal(ft_srv_store_add(st, &ft__data[1], b, &ev, NULL), FT_SRV_ADD_OK);
     assert_string_not_equal(a, b);
     /* a is used after b: b is the least recently used. */
     s = ft_srv_store_acquire(st, a);
     assert_non_null(s);
     assert_ptr_equal(ft_srv_session_data(s), &ft__data[0]);
     ft_srv_store_release(st, s);
-    assert_int_equal(ft_srv_store_add(st, &ft__data[2], c, &ev), FT_SRV_ADD_OK);
+    assert_int_equal(ft_srv_store_add(st, &ft__data[2], c, &ev, NULL), FT_SRV_ADD_OK);
     assert_int_equal(ev, 1);
     assert_int_equal(ft__destroyed, 1);
     assert_null(ft_srv_store_acquire(st, b));
@@ -58,11 +58,11 @@ static void test_sessions_busy_and_remove(void **state)
     ft_srv_session *s;
     (void)state;
     ft__destroyed = 0;
-    assert_int_equal(ft_srv_store_add(st, &ft__data[0], a, NULL), FT_SRV_ADD_OK);
+    assert_int_equal(ft_srv_store_add(st, &ft__data[0], a, NULL, NULL), FT_SRV_ADD_OK);
     s = ft_srv_store_acquire(st, a);
     assert_non_null(s);
     /* The only session is in use: nothing can be evicted. */
-    assert_int_equal(ft_srv_store_add(st, &ft__data[1], b, NULL), FT_SRV_ADD_BUSY);
+    assert_int_equal(ft_srv_store_add(st, &ft__data[1], b, NULL, NULL), FT_SRV_ADD_BUSY);
     assert_int_equal(ft__destroyed, 0);
     /* Removed while held: unreachable and cancelled at once, destroyed on
      * the last release. */
@@ -76,6 +76,26 @@ static void test_sessions_busy_and_remove(void **state)
     assert_int_equal(ft__destroyed, 1);
     assert_int_equal(ft_srv_store_count(st), 0);
     ft_srv_store_destroy(st);
+}
+
+static void test_sessions_add_held(void **state)
+{
+    ft_srv_store *st = ft_srv_store_create(1, ft__count_destroy);
+    char a[FT_SRV_ID_LEN + 1], b[FT_SRV_ID_LEN + 1];
+    ft_srv_session *held = NULL;
+    int ev = 0;
+    (void)state;
+    ft__destroyed = 0;
+    assert_int_equal(ft_srv_store_add(st, &ft__data[0], a, NULL, &held), FT_SRV_ADD_OK);
+    assert_non_null(held);
+    /* Held by its uploader: a second upload cannot evict it yet. */
+    assert_int_equal(ft_srv_store_add(st, &ft__data[1], b, &ev, NULL), FT_SRV_ADD_BUSY);
+    ft_srv_store_release(st, held);
+    assert_int_equal(ft_srv_store_add(st, &ft__data[1], b, &ev, NULL), FT_SRV_ADD_OK);
+    assert_int_equal(ev, 1);
+    assert_int_equal(ft__destroyed, 1);
+    ft_srv_store_destroy(st);
+    assert_int_equal(ft__destroyed, 2);
 }
 
 static void *ft__hold(void *arg)
@@ -95,7 +115,7 @@ static void test_sessions_lock_timeout(void **state)
     ft_srv_session *s;
     pthread_t th;
     (void)state;
-    assert_int_equal(ft_srv_store_add(st, &ft__data[0], a, NULL), FT_SRV_ADD_OK);
+    assert_int_equal(ft_srv_store_add(st, &ft__data[0], a, NULL, NULL), FT_SRV_ADD_OK);
     s = ft_srv_store_acquire(st, a);
     assert_int_equal(pthread_create(&th, NULL, ft__hold, s), 0);
     usleep(50 * 1000);
@@ -317,6 +337,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_sessions_lru),
         cmocka_unit_test(test_sessions_busy_and_remove),
+        cmocka_unit_test(test_sessions_add_held),
         cmocka_unit_test(test_sessions_lock_timeout),
         cmocka_unit_test(test_params_frame),
         cmocka_unit_test(test_params_frame_errors),

@@ -70,6 +70,7 @@ size_t ft_srv_body_limit(const char *method, const char *path, size_t max_upload
 static void ft__upload(ft_srv_app *app, const ft_srv_request *req, ft_srv_response *res)
 {
     ft_srv_face *f = NULL;
+    ft_srv_session *held = NULL;
     ft_srv_result r;
     char id[FT_SRV_ID_LEN + 1];
     int rc;
@@ -77,7 +78,7 @@ static void ft__upload(ft_srv_app *app, const ft_srv_request *req, ft_srv_respon
         ft_srv_error(res, r.status, r.err);
         return;
     }
-    rc = ft_srv_store_add(app->store, f, id, NULL);
+    rc = ft_srv_store_add(app->store, f, id, NULL, &held);
     if (rc == FT_SRV_ADD_BUSY) {
         ft_srv_face_destroy(f);
         ft_srv_error(res, 503, "too many sessions, all in use: try again later");
@@ -88,8 +89,10 @@ static void ft__upload(ft_srv_app *app, const ft_srv_request *req, ft_srv_respon
         ft_srv_error(res, 503, "out of memory");
         return;
     }
-    /* No other request knows the id yet: reading f here is safe. */
+    /* Held, so no upload evicts it meanwhile; no other request knows the
+     * id yet, so nobody else uses f. */
     ft__json(res, 201, ft_srv_face_json(f, id));
+    ft_srv_store_release(app->store, held);
 }
 
 static int ft__cancelled(void *user)

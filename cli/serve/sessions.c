@@ -106,11 +106,14 @@ static void ft__unlink(ft_srv_store *st, ft_srv_session *s)
         ft__session_free(st, s);
 }
 
-int ft_srv_store_add(ft_srv_store *st, void *data, char *id, int *evicted)
+int ft_srv_store_add(ft_srv_store *st, void *data, char *id, int *evicted,
+                     ft_srv_session **held)
 {
     ft_srv_session *s, *lru = NULL, *p;
     if (evicted)
         *evicted = 0;
+    if (held)
+        *held = NULL;
     s = calloc(1, sizeof *s);
     if (!s)
         return FT_SRV_ADD_NOMEM;
@@ -137,6 +140,10 @@ int ft_srv_store_add(ft_srv_store *st, void *data, char *id, int *evicted)
             *evicted = 1;
     }
     s->last_used = ++st->tick;
+    if (held) {
+        s->refs = 1;
+        *held = s;
+    }
     s->next = st->head;
     st->head = s;
     st->count++;

@@ -26,8 +26,11 @@ void ft_srv_store_destroy(ft_srv_store *st);
 enum { FT_SRV_ADD_OK = 0, FT_SRV_ADD_BUSY = -1, FT_SRV_ADD_NOMEM = -2 };
 /* Store data under a new id (id: FT_SRV_ID_LEN + 1 bytes). On a full store
  * the least recently used idle session is evicted (*evicted = 1); when
- * every session is in use, FT_SRV_ADD_BUSY and data stays the caller's. */
-int ft_srv_store_add(ft_srv_store *st, void *data, char *id, int *evicted);
+ * every session is in use, FT_SRV_ADD_BUSY and data stays the caller's.
+ * held (may be NULL) receives the new session already acquired (release
+ * it), so that nothing evicts it before the caller is done with it. */
+int ft_srv_store_add(ft_srv_store *st, void *data, char *id, int *evicted,
+                     ft_srv_session **held);
 /* The session for id, held (and marked used now); NULL when unknown. */
 ft_srv_session *ft_srv_store_acquire(ft_srv_store *st, const char *id);
 void ft_srv_store_release(ft_srv_store *st, ft_srv_session *s);
