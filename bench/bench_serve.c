@@ -8,8 +8,9 @@
  *       pipeline API in the same run (the reference: what HTTP adds).
  *   bench_serve --load           the load test: 8 clients x 200 frame
  *       requests + 4 uploads + 2 exports at the same time; counts errors,
- *       the server's RSS after a warm-up, at the peak and after every
- *       session is deleted. Bounded: fixed counts and a 300 s alarm.
+ *       the server's RSS after a warm-up round (the same with 10 frames per
+ *       client), at the peak and after every session is deleted. Bounded:
+ *       fixed counts and a 300 s alarm.
  * Loopback only (the server is started on 127.0.0.1, port 0).
  * Exit 1 on any failed request or (--load) RSS over 110% of the warm-up. */
 #define _GNU_SOURCE
@@ -260,67 +261,52 @@ static void *ft__side_job(void *arg)
     return NULL;
 }
 
-static int ft__load(void)
+/* One round of the load: 8 clients x `frames` frame requests, 4 uploads
+ * (each: upload, one frame, delete) and 2 exports (GIF, MP4), at once;
+ * every session deleted at the end. Fills all (8 x frames latencies),
+ * *wall and the server's peak RSS seen while it ran. */
+static void ft__load_round(int frames, double *all, double *wall, long *peak)
 {
-    enum { CLIENTS = 8, FRAMES = 200 };
+    enum { CLIENTS = 8 };
     ft__client c[CLIENTS];
     ft__job side[6];
     pthread_t th[CLIENTS], sth[6];
-    double *all = calloc(CLIENTS * FRAMES, sizeof *all), t0, wall;
-    long rss0, rss_peak = 0, rss1;
-    char *warm;
-    int i;
-
-    /* Warm-up: one of each request, so that the server's libraries and
-     * allocator pools are in place before the baseline. */
-    warm = ft__upload();
-    if (!warm)
-        return 1;
-    {
-        ft__job j = {1, warm, "gif"};
-        ft__client wc = {warm, 20, all};
-        ft__frames(&wc);
-        ft__side_job(&j);
-        j.fmt = "mp4";
-        ft__side_job(&j);
-    }
-    ft__delete(warm);
-    free(warm);
-    usleep(300 * 1000);
-    rss0 = ft__rss_kb(g_srv.pid);
+    double t0;
+    int i, done = 0;
 
     for (i = 0; i < CLIENTS; i++) {
         c[i].id = ft__upload();
-        c[i].n = FRAMES;
-        c[i].ms = all + (size_t)i * FRAMES;
-    }
-    for (i = 0; i < 2; i++) {
-        side[4 + i].kind = 1;
-        side[4 + i].id = ft__upload();
-        side[4 + i].fmt = i ? "mp4" : "gif";
+        c[i].n = frames;
+        c[i].ms = all + (size_t)i * frames;
     }
     for (i = 0; i < 4; i++)
         side[i].kind = 0;
+    for (i = 4; i < 6; i++) {
+        side[i].kind = 1;
+        side[i].id = ft__upload();
+        side[i].fmt = i == 4 ? "gif" : "mp4";
+    }
     t0 = ft_bench_now_ms();
     for (i = 0; i < CLIENTS; i++)
-        pthread_create(&th[i], NULL, ft__frames, &c[i]);
+        if (c[i].id)
+            pthread_create(&th[i], NULL, ft__frames, &c[i]);
     for (i = 0; i < 6; i++)
-        pthread_create(&sth[i], NULL, ft__side_job, &side[i]);
-    {   /* sample the RSS while it runs */
-        int done = 0;
-        while (!done) {
-            long r = ft__rss_kb(g_srv.pid);
-            if (r > rss_peak)
-                rss_peak = r;
-            usleep(100 * 1000);
-            done = pthread_tryjoin_np(th[0], NULL) == 0;
-        }
+        if (i < 4 || side[i].id)
+            pthread_create(&sth[i], NULL, ft__side_job, &side[i]);
+    while (!done) {   /* sample the server's RSS while it runs */
+        long r = ft__rss_kb(g_srv.pid);
+        if (r > *peak)
+            *peak = r;
+        usleep(100 * 1000);
+        done = !c[0].id || pthread_tryjoin_np(th[0], NULL) == 0;
     }
     for (i = 1; i < CLIENTS; i++)
-        pthread_join(th[i], NULL);
+        if (c[i].id)
+            pthread_join(th[i], NULL);
     for (i = 0; i < 6; i++)
-        pthread_join(sth[i], NULL);
-    wall = ft_bench_now_ms() - t0;
+        if (i < 4 || side[i].id)
+            pthread_join(sth[i], NULL);
+    *wall = ft_bench_now_ms() - t0;
     for (i = 0; i < CLIENTS; i++) {
         if (c[i].id)
             ft__delete(c[i].id);
@@ -331,12 +317,39 @@ static int ft__load(void)
             ft__delete(side[i].id);
         free(side[i].id);
     }
+}
+
+static int ft__load(void)
+{
+    enum { FRAMES = 200 };
+    double *all = calloc(8 * FRAMES, sizeof *all), wall;
+    long rss0, rss_peak = 0, rss1, warm_peak = 0;
+
+    /* Warm-up: the same round with 10 frames per client, so the server's
+     * threads, libraries, codecs and allocator arenas exist before the
+     * baseline is read. */
+    ft__load_round(10, all, &wall, &warm_peak);
+    usleep(500 * 1000);
+    rss0 = ft__rss_kb(g_srv.pid);
+    ft__load_round(FRAMES, all, &wall, &rss_peak);
     usleep(500 * 1000);
     rss1 = ft__rss_kb(g_srv.pid);
-    ft__report("load: frames, 8 clients", all, CLIENTS * FRAMES, wall, 0);
-    printf("load: %d errors; server RSS %ld KB after warm-up, peak %ld KB, %ld KB after "
-           "deleting every session (%.1f%% of the warm-up)\n",
+    ft__report("load: frames, 8 clients", all, 8 * FRAMES, wall, 0);
+    printf("load: %d errors; server RSS %ld KB after the warm-up round, peak %ld KB, %ld KB "
+           "after deleting every session (%.1f%% of the warm-up)\n",
            atomic_load(&g_errors), rss0, rss_peak, rss1, 100.0 * rss1 / rss0);
+    if (getenv("FT_BENCH_ROUNDS")) {   /* FT_BENCH_ROUNDS=N: N more rounds of 50 frames per client, to see
+                                          whether the RSS keeps growing */
+        int k, rounds = atoi(getenv("FT_BENCH_ROUNDS"));
+        double *tmp = calloc(8 * FRAMES, sizeof *tmp), w2;
+        long pk = 0;
+        for (k = 0; k < rounds; k++) {
+            ft__load_round(FRAMES / 4, tmp, &w2, &pk);
+            usleep(500 * 1000);
+            printf("load: after extra round %d: RSS %ld KB\n", k + 1, ft__rss_kb(g_srv.pid));
+        }
+        free(tmp);
+    }
     free(all);
     return atomic_load(&g_errors) == 0 && rss1 <= rss0 * 11 / 10 ? 0 : 1;
 }

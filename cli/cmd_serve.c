@@ -1,6 +1,7 @@
 /* facetoon serve: the local web studio (cli/serve/ holds the server). */
 #define _GNU_SOURCE
 #include <getopt.h>
+#include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
 #include <stdio.h>
@@ -107,6 +108,12 @@ int ft_cmd_serve(int argc, char **argv)
     if (optind < argc)
         return ft_cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
 
+    /* A fixed mmap threshold: frame and photo buffers (hundreds of KB and
+     * more) are mapped and unmapped whole instead of landing in the
+     * connection threads' malloc arenas, where glibc's sliding threshold
+     * would leave them fragmenting; with it the server's RSS returns to
+     * its baseline once sessions are deleted (bench_serve --load). */
+    mallopt(M_MMAP_THRESHOLD, 256 * 1024);
     st = ft_shape_model_load(NULL, &model, err, sizeof err);
     if (st != FT_OK)
         return ft_cli_fail("model", "%s", err[0] ? err : ft_strerror(st));
