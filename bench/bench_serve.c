@@ -43,6 +43,34 @@ static long ft__rss_kb(pid_t pid)
     return kb;
 }
 
+/* CPU time (user + system) the server has used, ms. */
+static double ft__cpu_ms(pid_t pid)
+{
+    char path[64], buf[1024], *p;
+    unsigned long ut = 0, st = 0;
+    FILE *f;
+    size_t n;
+    int i;
+    snprintf(path, sizeof path, "/proc/%d/stat", (int)pid);
+    f = fopen(path, "r");
+    if (!f)
+        return -1;
+    n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = '\0';
+    p = strrchr(buf, ')');   /* after the command name: field 3 on */
+    if (!p)
+        return -1;
+    for (i = 3, p += 2; i < 14 && p; i++) {
+        p = strchr(p, ' ');
+        if (p)
+            p++;
+    }
+    if (!p || sscanf(p, "%lu %lu", &ut, &st) != 2)
+        return -1;
+    return (double)(ut + st) * 1000.0 / (double)sysconf(_SC_CLK_TCK);
+}
+
 static char *ft__upload(void)
 {
     ft_test_http h;
@@ -115,11 +143,13 @@ static double ft__pct(double *v, int n, double p)
 }
 
 /* Run `clients` concurrent clients of n frames each; fills all (n*clients). */
+static double g_cpu_per_frame;   /* server CPU ms per frame, last run */
+
 static void ft__run_clients(int clients, int n, double *all, double *wall)
 {
     ft__client c[8];
     pthread_t th[8];
-    double t0;
+    double t0, cpu0;
     int i;
     for (i = 0; i < clients; i++) {
         c[i].id = ft__upload();
@@ -127,11 +157,13 @@ static void ft__run_clients(int clients, int n, double *all, double *wall)
         c[i].ms = all + (size_t)i * n;
     }
     t0 = ft_bench_now_ms();
+    cpu0 = ft__cpu_ms(g_srv.pid);
     for (i = 0; i < clients; i++)
         pthread_create(&th[i], NULL, ft__frames, &c[i]);
     for (i = 0; i < clients; i++)
         pthread_join(th[i], NULL);
     *wall = ft_bench_now_ms() - t0;
+    g_cpu_per_frame = (ft__cpu_ms(g_srv.pid) - cpu0) / (clients * n);
     for (i = 0; i < clients; i++) {
         if (c[i].id)
             ft__delete(c[i].id);
@@ -399,8 +431,14 @@ int main(int argc, char **argv)
         }
         ft__run_clients(1, n, all, &wall);
         ft__report("HTTP, 1 client", all, n, wall, ref1);
+        printf("  server CPU per frame: %.2f ms\n", g_cpu_per_frame);
         ft__run_clients(8, n, all, &wall);
         ft__report("HTTP, 8 concurrent clients", all, 8 * n, wall, ref8);
+        printf("  server CPU per frame: %.2f ms; 8 clients sharing %ld idle cores would wait "
+               "about 8 x %.2f / %ld = %.1f ms per frame\n",
+               g_cpu_per_frame, sysconf(_SC_NPROCESSORS_ONLN), g_cpu_per_frame,
+               sysconf(_SC_NPROCESSORS_ONLN),
+               8.0 * g_cpu_per_frame / (double)sysconf(_SC_NPROCESSORS_ONLN));
         rc = atomic_load(&g_errors) ? 1 : 0;
         if (rc)
             printf("%d failed requests\n", atomic_load(&g_errors));
