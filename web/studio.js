@@ -377,7 +377,8 @@
   $('zoom').addEventListener('change', () => { if (state.face) { drawPoints(); layoutPreview(); } });
   $('play').addEventListener('click', () => (state.playing ? stop() : play()));
   $('export').addEventListener('click', exportAnim);
-  window.addEventListener('beforeunload', () => {
-    if (state.face) navigator.sendBeacon && fetch('/api/faces/' + state.face.id, { method: 'DELETE', keepalive: true });
+  // Leaving the page frees the face on the server.
+  window.addEventListener('pagehide', () => {
+    if (state.face) fetch('/api/faces/' + state.face.id, { method: 'DELETE', keepalive: true }).catch(() => {});
   });
 })();
