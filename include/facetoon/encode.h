@@ -136,6 +136,16 @@ FT_NODISCARD ft_status ft_anim_writer_add(ft_anim_writer *w,
  * FT_ERR_RANGE (a GIF delay over 655.35 s), FT_ERR_NOMEM. */
 FT_NODISCARD ft_status ft_anim_writer_finish(ft_anim_writer *w,
                                              const char *path, int end_ms);
+/* Give an MP4 or WebM file an audio track (AAC / Opus): interleaved float
+ * samples in [-1, 1], channels 1 or 2, starting with the first frame; the
+ * track is cut (or padded with silence) to the video's end. Copied; call
+ * before finish. Errors: FT_ERR_UNSUPPORTED (other formats),
+ * FT_ERR_INVALID_ARG (no samples, channels, rate outside 8000..192000),
+ * FT_ERR_NOMEM. */
+FT_NODISCARD ft_status ft_anim_writer_set_audio(ft_anim_writer *w,
+                                                const float *samples,
+                                                size_t frames, int channels,
+                                                int sample_rate);
 /* Detail of the last failure; valid until the next call on w. */
 const char *ft_anim_writer_last_error(const ft_anim_writer *w);
 void ft_anim_writer_destroy(ft_anim_writer *w);   /* NULL is a no-op */

@@ -20,5 +20,6 @@
 #include "facetoon/toon.h"
 #include "facetoon/encode.h"
 #include "facetoon/pipeline.h"
+#include "facetoon/driver.h"
 
 #endif

@@ -280,6 +280,7 @@ static ft_status ft__av_finish(ft_anim_writer *w, void *state,
     AVFormatContext *oc = NULL;
     AVStream *st_;
     AVDictionary *mopts = NULL;
+    ft__av_audio *aud = NULL;
     char *tmp = NULL, *url = NULL;
     const char *ext = s->webm ? ".webm" : ".mp4";
     int to_stdout = strcmp(path, "-") == 0, fd = -1, err, i, made = 0;
@@ -366,6 +367,13 @@ static ft_status ft__av_finish(ft_anim_writer *w, void *state,
     st_->time_base = s->cc->time_base;
     st_->avg_frame_rate = av_d2q(n > 1 ? 1000.0 * (n - 1) / ts[n - 1] : 25.0,
                                  100000);
+    if (w->audio.frames) {
+        st = ft__av_audio_open(oc, s->webm, &w->audio, end, &aud, w->detail,
+                               sizeof w->detail);
+        if (st != FT_OK)
+            goto out;
+        oc->max_interleave_delta = 0; /* interleave every packet by time */
+    }
     err = avio_open(&oc->pb, url, AVIO_FLAG_WRITE);
     if (err < 0) {
         ft__av_err(w, "cannot write the temporary file", err);
@@ -391,6 +399,11 @@ static ft_status ft__av_finish(ft_anim_writer *w, void *state,
             st = FT_ERR_IO;
             goto out;
         }
+    }
+    if (aud) {
+        st = ft__av_audio_write(aud, oc, w->detail, sizeof w->detail);
+        if (st != FT_OK)
+            goto out;
     }
     err = av_write_trailer(oc);
     if (err < 0) {
@@ -430,6 +443,7 @@ static ft_status ft__av_finish(ft_anim_writer *w, void *state,
     made = 0;
     st = FT_OK;
 out:
+    ft__av_audio_free(aud);
     if (oc) {
         if (oc->pb)
             avio_closep(&oc->pb);

@@ -324,6 +324,31 @@ ft_status ft_anim_writer_finish(ft_anim_writer *w, const char *path, int end_ms)
     return st;
 }
 
+ft_status ft_anim_writer_set_audio(ft_anim_writer *w, const float *samples,
+                                   size_t frames, int channels, int sample_rate)
+{
+    size_t n;
+    float *copy;
+    if (!w || !samples || frames == 0 || channels < 1 || channels > 2 ||
+        sample_rate < 8000 || sample_rate > 192000)
+        return FT_ERR_INVALID_ARG;
+    if (w->opts.format != FT_ANIM_MP4 && w->opts.format != FT_ANIM_WEBM) {
+        ft__set_detail(w->detail, sizeof w->detail, "%s files have no audio track",
+                       ft_anim_format_name(w->opts.format));
+        return FT_ERR_UNSUPPORTED;
+    }
+    if (!ft__mul_size(frames, (size_t)channels, &n) ||
+        !(copy = ft__alloc_array(n, sizeof *copy)))
+        return FT_ERR_NOMEM;
+    memcpy(copy, samples, n * sizeof *copy);
+    ft__free(w->audio.samples);
+    w->audio.samples = copy;
+    w->audio.frames = frames;
+    w->audio.channels = channels;
+    w->audio.rate = sample_rate;
+    return FT_OK;
+}
+
 const char *ft_anim_writer_last_error(const ft_anim_writer *w)
 {
     if (!w)
@@ -338,5 +363,6 @@ void ft_anim_writer_destroy(ft_anim_writer *w)
     if (w->be && w->state)
         w->be->destroy(w->state);
     ft__free(w->ts);
+    ft__free(w->audio.samples);
     ft__free(w);
 }

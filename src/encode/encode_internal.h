@@ -3,6 +3,7 @@
 #define FT_ENCODE_INTERNAL_H
 
 #include "facetoon/encode.h"
+#include "../av/av_audio.h"
 
 #define FT__ENC_DETAIL 256
 
@@ -17,6 +18,7 @@ struct ft_anim_writer {
     int nframes, cap;
     int failed;           /* sticky: an add or finish failed */
     int finished;
+    ft__pcm audio;        /* ft_anim_writer_set_audio (MP4/WebM) */
     char detail[FT__ENC_DETAIL];
 };
 

@@ -1,0 +1,235 @@
+/*
+ * facetoon/driver.h - drive the portrait's rig from a performer (frames of
+ * a video or a webcam) or from a voice (audio samples).
+ *
+ * Usage (video; render each result with ft_pipeline_render):
+ *     ft_driver_opts o;  ft_driver_opts_init(&o);
+ *     ft_driver *d;
+ *     if (ft_driver_create(&o, &d) != FT_OK) ...
+ *     for (each frame, at t seconds) {
+ *         ft_drive_result r;
+ *         ft_driver_feed(d, frame, t, &r);     // r.params: the rig's pose
+ *         ft_pipeline_render(pl, &r.params, &out, NULL);
+ *     }
+ *     ft_driver_destroy(d);
+ *
+ * Usage (voice):
+ *     ft_lipsync *ls;  ft_lipsync_create(16000, 25.0f, NULL, &ls);
+ *     ft_lipsync_feed(ls, samples, n);          // mono float, any block size
+ *     while (ft_lipsync_next(ls, &mouth) == 1) ...  // one result per frame
+ *
+ * What the driver does per frame: it finds the face (ft_detect on the first
+ * frame and whenever the track is lost; otherwise the shape fit starts from
+ * a box derived from the previous frame's shape, and a detection every few
+ * frames confirms the track), measures the face (ft_face_measure), compares
+ * it with the performer's rest values (the median of the first
+ * calib_frames frames with a face, or one frame given by
+ * ft_driver_set_rest), filters every channel in time with a One-Euro filter
+ * (Casiez, Roussel & Vogel, CHI 2012: a low-pass whose cutoff rises with the
+ * speed of the signal, so a face at rest does not jitter and a blink does
+ * not lag) and maps the result to rig parameters (units of rig.h, relative
+ * to the performer's own face, so they fit any portrait). A frame where the
+ * face is lost holds the last good pose, which then eases back to neutral.
+ *
+ * The lip-sync: the jaw opening follows the loudness envelope of the speech
+ * band (300-3400 Hz, band-pass biquads, 10 ms attack and 60 ms release) in
+ * dB relative to a slowly decaying peak; the mouth shape follows the
+ * spectral balance: energy of the first-formant band of open vowels
+ * (500-1200 Hz) widens and opens, energy concentrated low (rounded vowels:
+ * low F1 and F2) narrows, a high second-formant band (1500-3000 Hz, spread
+ * vowels) widens; silence and plosive closures shut the mouth.
+ *
+ * Threading: a driver or a lip-sync object is used by one thread at a time.
+ * The model and detector given in the options are only read.
+ */
+#ifndef FACETOON_DRIVER_H
+#define FACETOON_DRIVER_H
+
+#include "facetoon/image.h"
+#include "facetoon/detect.h"
+#include "facetoon/shape.h"
+#include "facetoon/rig.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ------------------------------------------------------------------ */
+/* Measurements of one face (68 landmarks)                              */
+/* ------------------------------------------------------------------ */
+
+/* Lengths are in units of the inter-ocular distance (between the eye
+ * centres), so they do not change with the face's size in the frame. */
+typedef struct ft_face_measure {
+    float eye_upper[2];   /* upper-lid opening above the corner line [0]
+                             image-left eye (36-41), [1] (42-47) */
+    float eye_lower[2];   /* lower-lid opening below it */
+    float eye_width[2];   /* corner to corner */
+    float brow[2];        /* brow height: mean of the brow points' height
+                             above the eye's corner line */
+    float mouth_open;     /* inner-lip gap (61-67, 62-66, 63-65) */
+    float mouth_width;    /* outer corners 48-54 */
+    float roll;           /* head roll, degrees; + = the head's top leans to
+                             the image's right (clockwise on screen) */
+    float iod;            /* inter-ocular distance in pixels */
+} ft_face_measure;
+
+/* Measure lm. Errors: FT_ERR_INVALID_ARG (NULL, non-finite points),
+ * FT_ERR_RANGE (the eyes closer than 2 px). */
+FT_NODISCARD ft_status ft_face_measure_landmarks(const ft_landmarks *lm,
+                                                 ft_face_measure *out);
+
+/* ------------------------------------------------------------------ */
+/* One-Euro filter                                                      */
+/* ------------------------------------------------------------------ */
+
+typedef struct ft_one_euro {
+    float min_cutoff;     /* Hz at rest (lower = smoother) */
+    float beta;           /* cutoff increase per unit/s of speed */
+    float d_cutoff;       /* Hz of the speed estimate's low-pass */
+    float x, dx;          /* state */
+    int started;
+} ft_one_euro;
+
+void ft_one_euro_init(ft_one_euro *f, float min_cutoff, float beta,
+                      float d_cutoff);
+/* Filter x observed dt seconds after the previous value (dt <= 0: the
+ * previous dt is not known; the value passes unchanged). */
+float ft_one_euro_filter(ft_one_euro *f, float x, float dt);
+void ft_one_euro_reset(ft_one_euro *f);
+
+/* ------------------------------------------------------------------ */
+/* Face tracker                                                         */
+/* ------------------------------------------------------------------ */
+
+typedef struct ft_tracker ft_tracker;
+
+/* model and detector are borrowed (must outlive the tracker).
+ * Errors: FT_ERR_INVALID_ARG, FT_ERR_NOMEM. */
+FT_NODISCARD ft_status ft_tracker_create(const ft_shape_model *model,
+                                         const ft_detector *detector,
+                                         ft_tracker **out);
+void ft_tracker_destroy(ft_tracker *t);   /* NULL is a no-op */
+/* Track the face in one frame: *found = 1 and out set, or *found = 0 (no
+ * face; the track is dropped and the next frame detects again).
+ * Errors: those of ft_detect / ft_shape_fit other than a missing face. */
+FT_NODISCARD ft_status ft_tracker_next(ft_tracker *t, const ft_image *frame,
+                                       ft_landmarks *out, int *found);
+/* Forget the track (the next frame detects). */
+void ft_tracker_reset(ft_tracker *t);
+
+/* ------------------------------------------------------------------ */
+/* Driver: frames -> rig parameters                                     */
+/* ------------------------------------------------------------------ */
+
+typedef struct ft_driver_opts {
+    const ft_shape_model *model;   /* NULL: the shipped model is loaded */
+    const ft_detector *detector;   /* NULL: the default cascades */
+    float gain;           /* motion scale (default 1; 0..4) */
+    float smooth;         /* filter strength (default 1; 0 = no filter, 0..10) */
+    int blink;            /* 1 (default): eye closing is followed; 0: the
+                             eyes keep their rest opening */
+    int calib_frames;     /* rest = median of the first N frames with a face
+                             (default 10; 1..1000) */
+    float hold_s;         /* a lost face holds the last pose for this long
+                             (default 0.2 s) ... */
+    float ease_s;         /* ... then eases back to neutral over this long
+                             (default 0.5 s) */
+    int reserved[8];
+} ft_driver_opts;
+
+void ft_driver_opts_init(ft_driver_opts *o);
+
+typedef struct ft_drive_result {
+    ft_rig_params params; /* the pose for the portrait */
+    float roll;           /* head roll relative to rest, degrees (filtered,
+                             x gain); the rig has no roll: rotate the frame
+                             if wanted */
+    int found;            /* 1: the face was found in this frame */
+    int calibrated;       /* 1: the rest values are final */
+    ft_landmarks lm;      /* the performer's landmarks (when found) */
+    ft_face_measure m;    /* their measurements (when found) */
+} ft_drive_result;
+
+typedef struct ft_driver ft_driver;
+
+/* Errors: FT_ERR_INVALID_ARG (options out of range), model or cascade
+ * errors (FT_ERR_IO, FT_ERR_FORMAT, ...), FT_ERR_NOMEM. */
+FT_NODISCARD ft_status ft_driver_create(const ft_driver_opts *opts,
+                                        ft_driver **out);
+void ft_driver_destroy(ft_driver *d);   /* NULL is a no-op */
+/* One driver frame (grey, RGB or RGBA) at t seconds (increasing).
+ * Errors: FT_ERR_INVALID_ARG (NULL, t not increasing), FT_ERR_NOMEM,
+ * errors of the detector or fit. */
+FT_NODISCARD ft_status ft_driver_feed(ft_driver *d, const ft_image *frame,
+                                      double t, ft_drive_result *out);
+/* Use this frame's face as the rest pose (the calibration is final).
+ * Errors: FT_ERR_NO_FACE, those of ft_driver_feed. */
+FT_NODISCARD ft_status ft_driver_set_rest(ft_driver *d, const ft_image *frame);
+/* The same from measurements. */
+void ft_driver_set_rest_measure(ft_driver *d, const ft_face_measure *m);
+/* Frames fed so far, and those of them where the face was lost. */
+int ft_driver_frames(const ft_driver *d);
+int ft_driver_lost_frames(const ft_driver *d);
+/* Pure mapping: measurements m against rest values, with gain; no
+ * filtering (blink: follow the eye closing). */
+void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
+                   float gain, int blink, ft_rig_params *out, float *roll);
+
+/* ------------------------------------------------------------------ */
+/* Lip-sync: audio samples -> mouth parameters                          */
+/* ------------------------------------------------------------------ */
+
+typedef struct ft_lipsync_opts {
+    float gain;           /* opening scale (default 1; 0..4) */
+    float max_open;       /* mouth_open at full loudness (default 0.22) */
+    float floor_db;       /* silence below peak - floor_db (default 32) */
+    int reserved[6];
+} ft_lipsync_opts;
+
+void ft_lipsync_opts_init(ft_lipsync_opts *o);
+
+typedef struct ft_lipsync ft_lipsync;
+
+/* sample_rate 4000..192000; fps 1..120; opts may be NULL.
+ * Errors: FT_ERR_INVALID_ARG, FT_ERR_NOMEM. */
+FT_NODISCARD ft_status ft_lipsync_create(int sample_rate, float fps,
+                                         const ft_lipsync_opts *opts,
+                                         ft_lipsync **out);
+void ft_lipsync_destroy(ft_lipsync *ls);   /* NULL is a no-op */
+/* Mono samples in [-1, 1] (any count). Errors: FT_ERR_NOMEM. */
+FT_NODISCARD ft_status ft_lipsync_feed(ft_lipsync *ls, const float *samples,
+                                       size_t n);
+/* The end of the audio: the last partial frame becomes available. */
+void ft_lipsync_flush(ft_lipsync *ls);
+/* Next frame's mouth: 1 and *out (neutral + mouth_open, mouth_width,
+ * upper_lip, teeth), or 0 when not enough audio has been fed yet. Frame i
+ * covers [i / fps, (i + 1) / fps). envelope (may be NULL) receives the
+ * frame's speech-band level in 0..1. */
+int ft_lipsync_next(ft_lipsync *ls, ft_rig_params *out, float *envelope);
+
+/* ------------------------------------------------------------------ */
+/* Audio files                                                          */
+/* ------------------------------------------------------------------ */
+
+typedef struct ft_audio {
+    float *samples;       /* interleaved, channels per frame */
+    size_t frames;        /* sample frames */
+    int channels;
+    int sample_rate;
+} ft_audio;
+
+/* Read a sound file with libsndfile (WAV, FLAC, Ogg, ...) into *out (free
+ * with ft_audio_free). Errors: FT_ERR_IO (cannot open), FT_ERR_FORMAT (not
+ * a sound file), FT_ERR_EMPTY (no samples), FT_ERR_TOO_LARGE (over 600 s),
+ * FT_ERR_NOMEM; detail (may be NULL) says more. */
+FT_NODISCARD ft_status ft_audio_load(const char *path, ft_audio *out,
+                                     char *detail, size_t cap);
+void ft_audio_free(ft_audio *a);
+/* Mix down to mono into a new buffer (*mono, malloc'ed: free()). */
+FT_NODISCARD ft_status ft_audio_mono(const ft_audio *a, float **mono);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,529 @@
+/* Driver video, folder-of-frames and V4L2 camera input; audio tracks. */
+#define _DEFAULT_SOURCE
+#include <dirent.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
+
+#include <libavcodec/avcodec.h>
+#include <libavdevice/avdevice.h>
+#include <libavformat/avformat.h>
+#include <libavutil/channel_layout.h>
+#include <libavutil/log.h>
+#include <libswresample/swresample.h>
+#include <libswscale/swscale.h>
+
+#include "../core/ft_internal.h"
+#include "av_decode.h"
+
+struct ft_video_reader {
+    /* media */
+    AVFormatContext *fc;
+    AVCodecContext *cc;
+    AVPacket *pkt;
+    AVFrame *fr;
+    struct SwsContext *sws;
+    int vs;                   /* stream index */
+    int64_t pts0;             /* first frame's timestamp */
+    int have_pts0;
+    int eof_sent;
+    double t_last;
+    long nread;
+    /* folder */
+    char **files;
+    int nfiles, next;
+    double fps;
+    ft_image *img;            /* the current RGB frame */
+    ft_image *loaded;
+};
+
+static pthread_once_t ft__dec_once = PTHREAD_ONCE_INIT;
+
+static void ft__dec_init(void)
+{
+    if (av_log_get_level() == AV_LOG_INFO)
+        av_log_set_level(AV_LOG_QUIET);
+    avdevice_register_all();
+}
+
+static void ft__av_detail(char *detail, size_t cap, const char *what, int err)
+{
+    char msg[AV_ERROR_MAX_STRING_SIZE] = {0};
+    av_strerror(err, msg, sizeof msg);
+    ft__set_detail(detail, cap, "%s: %s", what, msg);
+}
+
+static int ft__is_frame_name(const char *n)
+{
+    const char *dot = strrchr(n, '.');
+    return n[0] != '.' && dot &&
+           (!strcasecmp(dot, ".png") || !strcasecmp(dot, ".jpg") || !strcasecmp(dot, ".jpeg"));
+}
+
+static int ft__strcmp_p(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+static ft_status ft__open_folder(ft_video_reader *r, const char *path, char *detail,
+                                 size_t cap)
+{
+    DIR *dir = opendir(path);
+    struct dirent *de;
+    int capn = 0;
+    if (!dir) {
+        ft__set_detail(detail, cap, "cannot open the folder");
+        return FT_ERR_IO;
+    }
+    while ((de = readdir(dir)) != NULL) {
+        size_t len;
+        char *p;
+        if (!ft__is_frame_name(de->d_name))
+            continue;
+        if (r->nfiles == capn) {
+            int nc = capn ? capn * 2 : 64;
+            char **nf = ft__realloc(r->files, (size_t)nc * sizeof *nf);
+            if (!nf) {
+                closedir(dir);
+                return FT_ERR_NOMEM;
+            }
+            r->files = nf;
+            capn = nc;
+        }
+        len = strlen(path) + strlen(de->d_name) + 2;
+        p = ft__malloc(len);
+        if (!p) {
+            closedir(dir);
+            return FT_ERR_NOMEM;
+        }
+        snprintf(p, len, "%s/%s", path, de->d_name);
+        r->files[r->nfiles++] = p;
+    }
+    closedir(dir);
+    if (r->nfiles == 0) {
+        ft__set_detail(detail, cap, "no .png or .jpg frames in the folder");
+        return FT_ERR_EMPTY;
+    }
+    qsort(r->files, (size_t)r->nfiles, sizeof *r->files, ft__strcmp_p);
+    return FT_OK;
+}
+
+ft_status ft_video_open(const char *path, ft_video_source src, double fps,
+                        ft_video_reader **out, char *detail, size_t cap)
+{
+    ft_video_reader *r;
+    const AVInputFormat *ifmt = NULL;
+    const AVCodec *codec = NULL;
+    struct stat sb;
+    int err;
+    ft_status st;
+
+    if (detail && cap)
+        detail[0] = '\0';
+    if (!path || !out || !(fps > 0.0))
+        return FT_ERR_INVALID_ARG;
+    *out = NULL;
+    pthread_once(&ft__dec_once, ft__dec_init);
+    r = ft__calloc(1, sizeof *r);
+    if (!r)
+        return FT_ERR_NOMEM;
+    r->fps = fps;
+    r->vs = -1;
+    if (src == FT_VIDEO_FILE && stat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        st = ft__open_folder(r, path, detail, cap);
+        if (st != FT_OK)
+            goto fail;
+        *out = r;
+        return FT_OK;
+    }
+    if (src == FT_VIDEO_CAMERA) {
+        ifmt = av_find_input_format("v4l2");
+        if (!ifmt) {
+            ft__set_detail(detail, cap, "this FFmpeg has no v4l2 input");
+            st = FT_ERR_UNSUPPORTED;
+            goto fail;
+        }
+        if (stat(path, &sb) != 0) {
+            ft__set_detail(detail, cap, "no such camera device");
+            st = FT_ERR_IO;
+            goto fail;
+        }
+    } else {
+        if (stat(path, &sb) != 0) {
+            ft__set_detail(detail, cap, "cannot open the file");
+            st = FT_ERR_IO;
+            goto fail;
+        }
+        if (S_ISREG(sb.st_mode) && sb.st_size == 0) {
+            ft__set_detail(detail, cap, "empty file");
+            st = FT_ERR_EMPTY;
+            goto fail;
+        }
+    }
+    err = avformat_open_input(&r->fc, path, ifmt, NULL);
+    if (err < 0) {
+        ft__av_detail(detail, cap, src == FT_VIDEO_CAMERA ? "cannot open the camera"
+                                                          : "not a video libavformat reads",
+                      err);
+        st = src == FT_VIDEO_CAMERA ? FT_ERR_IO : FT_ERR_FORMAT;
+        goto fail;
+    }
+    err = avformat_find_stream_info(r->fc, NULL);
+    if (err < 0) {
+        ft__av_detail(detail, cap, "cannot read the stream information", err);
+        st = FT_ERR_FORMAT;
+        goto fail;
+    }
+    r->vs = av_find_best_stream(r->fc, AVMEDIA_TYPE_VIDEO, -1, -1, &codec, 0);
+    if (r->vs < 0 || !codec) {
+        ft__set_detail(detail, cap, r->vs == AVERROR_DECODER_NOT_FOUND
+                                        ? "no decoder for its video stream"
+                                        : "no video stream");
+        st = r->vs == AVERROR_DECODER_NOT_FOUND ? FT_ERR_UNSUPPORTED : FT_ERR_FORMAT;
+        goto fail;
+    }
+    r->cc = avcodec_alloc_context3(codec);
+    r->pkt = av_packet_alloc();
+    r->fr = av_frame_alloc();
+    if (!r->cc || !r->pkt || !r->fr) {
+        st = FT_ERR_NOMEM;
+        goto fail;
+    }
+    avcodec_parameters_to_context(r->cc, r->fc->streams[r->vs]->codecpar);
+    r->cc->thread_count = 1;
+    err = avcodec_open2(r->cc, codec, NULL);
+    if (err < 0) {
+        ft__av_detail(detail, cap, "cannot open the video decoder", err);
+        st = FT_ERR_UNSUPPORTED;
+        goto fail;
+    }
+    {
+        AVRational fr = av_guess_frame_rate(r->fc, r->fc->streams[r->vs], NULL);
+        if (fr.num > 0 && fr.den > 0)
+            r->fps = av_q2d(fr);
+    }
+    *out = r;
+    return FT_OK;
+fail:
+    ft_video_close(r);
+    return st;
+}
+
+double ft_video_fps(const ft_video_reader *r)
+{
+    return r ? r->fps : 0.0;
+}
+
+long ft_video_frame_count(const ft_video_reader *r)
+{
+    if (!r)
+        return 0;
+    if (r->files)
+        return r->nfiles;
+    if (r->fc && r->vs >= 0) {
+        AVStream *s = r->fc->streams[r->vs];
+        if (s->nb_frames > 0)
+            return (long)s->nb_frames;
+        if (r->fc->duration > 0)
+            return (long)llround(r->fc->duration / (double)AV_TIME_BASE * r->fps);
+    }
+    return 0;
+}
+
+double ft_video_duration(const ft_video_reader *r)
+{
+    if (!r)
+        return 0.0;
+    if (r->files)
+        return r->nfiles / r->fps;
+    if (r->fc && r->fc->duration > 0)
+        return r->fc->duration / (double)AV_TIME_BASE;
+    return 0.0;
+}
+
+void ft_video_close(ft_video_reader *r)
+{
+    int i;
+    if (!r)
+        return;
+    for (i = 0; i < r->nfiles; i++)
+        ft__free(r->files[i]);
+    ft__free(r->files);
+    sws_freeContext(r->sws);
+    av_frame_free(&r->fr);
+    av_packet_free(&r->pkt);
+    avcodec_free_context(&r->cc);
+    if (r->fc)
+        avformat_close_input(&r->fc);
+    ft_image_destroy(r->img);
+    ft_image_destroy(r->loaded);
+    ft__free(r);
+}
+
+/* Convert the decoded frame to r->img (RGB). */
+static ft_status ft__to_rgb(ft_video_reader *r)
+{
+    AVFrame *f = r->fr;
+    uint8_t *dst[4];
+    int ds[4] = {0};
+    ft_status st;
+    if (f->width < 1 || f->height < 1 || f->width > FT_MAX_DIM || f->height > FT_MAX_DIM)
+        return FT_ERR_CORRUPT;
+    if (!r->img || r->img->width != f->width || r->img->height != f->height) {
+        ft_image_destroy(r->img);
+        r->img = NULL;
+        st = ft_image_create(f->width, f->height, 3, &r->img);
+        if (st != FT_OK)
+            return st;
+    }
+    r->sws = sws_getCachedContext(r->sws, f->width, f->height, (enum AVPixelFormat)f->format,
+                                  f->width, f->height, AV_PIX_FMT_RGB24, SWS_BILINEAR, NULL,
+                                  NULL, NULL);
+    if (!r->sws)
+        return FT_ERR_UNSUPPORTED;
+    dst[0] = r->img->data;
+    dst[1] = dst[2] = dst[3] = NULL;
+    ds[0] = (int)r->img->stride;
+    sws_scale(r->sws, (const uint8_t *const *)f->data, f->linesize, 0, f->height, dst, ds);
+    return FT_OK;
+}
+
+ft_status ft_video_read(ft_video_reader *r, const ft_image **frame, double *t,
+                        char *detail, size_t cap)
+{
+    int err;
+    if (!r || !frame || !t)
+        return FT_ERR_INVALID_ARG;
+    *frame = NULL;
+    if (r->files) {
+        ft_status st;
+        ft_image *rgb = NULL;
+        if (r->next >= r->nfiles)
+            return FT_OK;
+        ft_image_destroy(r->loaded);
+        r->loaded = NULL;
+        st = ft_image_load(r->files[r->next], NULL, &r->loaded);
+        if (st == FT_OK && r->loaded->channels != 3)
+            st = ft_image_convert(r->loaded, 3, &rgb);
+        if (st != FT_OK) {
+            const char *slash = strrchr(r->files[r->next], '/');
+            ft__set_detail(detail, cap, "%s: %s", slash ? slash + 1 : r->files[r->next],
+                           ft_strerror(st));
+            return st;
+        }
+        if (rgb) {
+            ft_image_destroy(r->loaded);
+            r->loaded = rgb;
+        }
+        *frame = r->loaded;
+        *t = r->next / r->fps;
+        r->next++;
+        return FT_OK;
+    }
+    for (;;) {
+        err = avcodec_receive_frame(r->cc, r->fr);
+        if (err == 0) {
+            int64_t pts = r->fr->best_effort_timestamp;
+            AVRational tb = r->fc->streams[r->vs]->time_base;
+            double tt;
+            ft_status st;
+            if (pts == AV_NOPTS_VALUE) {
+                tt = r->nread / r->fps;
+            } else {
+                if (!r->have_pts0) {
+                    r->pts0 = pts;
+                    r->have_pts0 = 1;
+                }
+                tt = (double)(pts - r->pts0) * av_q2d(tb);
+            }
+            if (r->nread > 0 && !(tt > r->t_last))
+                tt = r->t_last + 0.5 / r->fps;  /* keep the order */
+            st = ft__to_rgb(r);
+            av_frame_unref(r->fr);
+            if (st != FT_OK) {
+                ft__set_detail(detail, cap, "cannot convert a frame");
+                return st;
+            }
+            r->t_last = tt;
+            r->nread++;
+            *frame = r->img;
+            *t = tt;
+            return FT_OK;
+        }
+        if (err == AVERROR_EOF)
+            return FT_OK;
+        if (err != AVERROR(EAGAIN)) {
+            ft__av_detail(detail, cap, "cannot decode the video", err);
+            return FT_ERR_CORRUPT;
+        }
+        if (r->eof_sent)
+            return FT_OK;
+        err = av_read_frame(r->fc, r->pkt);
+        if (err == AVERROR_EOF || (err < 0 && r->nread > 0 && err != AVERROR(EAGAIN))) {
+            r->eof_sent = 1;
+            avcodec_send_packet(r->cc, NULL);
+            continue;
+        }
+        if (err == AVERROR(EAGAIN))
+            continue;
+        if (err < 0) {
+            ft__av_detail(detail, cap, "cannot read the video", err);
+            return FT_ERR_IO;
+        }
+        if (r->pkt->stream_index == r->vs) {
+            err = avcodec_send_packet(r->cc, r->pkt);
+            av_packet_unref(r->pkt);
+            if (err < 0 && err != AVERROR(EAGAIN)) {
+                ft__av_detail(detail, cap, "cannot decode the video", err);
+                return FT_ERR_CORRUPT;
+            }
+        } else {
+            av_packet_unref(r->pkt);
+        }
+    }
+}
+
+/* ------------------------------------------------------------------ */
+/* Audio track                                                          */
+/* ------------------------------------------------------------------ */
+
+static ft_status ft__append(ft_audio *a, size_t *capf, const float *src, int n)
+{
+    size_t need = a->frames + (size_t)n;
+    if (need > (size_t)600 * (size_t)a->sample_rate)
+        return FT_ERR_TOO_LARGE;
+    if (need > *capf) {
+        size_t nc = *capf ? *capf * 2 : 65536;
+        float *p;
+        while (nc < need)
+            nc *= 2;
+        p = ft__realloc(a->samples, nc * (size_t)a->channels * sizeof *p);
+        if (!p)
+            return FT_ERR_NOMEM;
+        a->samples = p;
+        *capf = nc;
+    }
+    memcpy(a->samples + a->frames * (size_t)a->channels, src,
+           (size_t)n * (size_t)a->channels * sizeof *src);
+    a->frames = need;
+    return FT_OK;
+}
+
+ft_status ft_av_read_audio(const char *path, ft_audio *out, char *detail, size_t cap)
+{
+    AVFormatContext *fc = NULL;
+    AVCodecContext *cc = NULL;
+    const AVCodec *codec = NULL;
+    SwrContext *swr = NULL;
+    AVPacket *pkt = NULL;
+    AVFrame *fr = NULL;
+    AVChannelLayout outl;
+    float *tmp = NULL;
+    int tmpcap = 0, as, err, eof = 0, och;
+    size_t capf = 0;
+    ft_status st = FT_OK;
+
+    if (detail && cap)
+        detail[0] = '\0';
+    if (!path || !out)
+        return FT_ERR_INVALID_ARG;
+    memset(out, 0, sizeof *out);
+    pthread_once(&ft__dec_once, ft__dec_init);
+    err = avformat_open_input(&fc, path, NULL, NULL);
+    if (err < 0) {
+        ft__av_detail(detail, cap, "not a media file libavformat reads", err);
+        return FT_ERR_FORMAT;
+    }
+    if (avformat_find_stream_info(fc, NULL) < 0) {
+        ft__set_detail(detail, cap, "cannot read the stream information");
+        st = FT_ERR_FORMAT;
+        goto done;
+    }
+    as = av_find_best_stream(fc, AVMEDIA_TYPE_AUDIO, -1, -1, &codec, 0);
+    if (as < 0 || !codec)
+        goto done; /* no audio: out->frames 0 */
+    cc = avcodec_alloc_context3(codec);
+    pkt = av_packet_alloc();
+    fr = av_frame_alloc();
+    if (!cc || !pkt || !fr) {
+        st = FT_ERR_NOMEM;
+        goto done;
+    }
+    avcodec_parameters_to_context(cc, fc->streams[as]->codecpar);
+    if (avcodec_open2(cc, codec, NULL) < 0) {
+        ft__set_detail(detail, cap, "cannot open the audio decoder");
+        st = FT_ERR_UNSUPPORTED;
+        goto done;
+    }
+    och = cc->ch_layout.nb_channels >= 2 ? 2 : 1;
+    av_channel_layout_default(&outl, och);
+    if (cc->ch_layout.order == AV_CHANNEL_ORDER_UNSPEC)
+        av_channel_layout_default(&cc->ch_layout, cc->ch_layout.nb_channels);
+    if (swr_alloc_set_opts2(&swr, &outl, AV_SAMPLE_FMT_FLT, cc->sample_rate, &cc->ch_layout,
+                            cc->sample_fmt, cc->sample_rate, 0, NULL) < 0 ||
+        swr_init(swr) < 0) {
+        ft__set_detail(detail, cap, "cannot convert the audio samples");
+        st = FT_ERR_UNSUPPORTED;
+        goto done;
+    }
+    out->channels = och;
+    out->sample_rate = cc->sample_rate;
+    while (st == FT_OK) {
+        err = avcodec_receive_frame(cc, fr);
+        if (err == 0) {
+            int n = swr_get_out_samples(swr, fr->nb_samples);
+            if (n > tmpcap) {
+                float *p = ft__realloc(tmp, (size_t)n * (size_t)och * sizeof *p);
+                if (!p) {
+                    st = FT_ERR_NOMEM;
+                    break;
+                }
+                tmp = p;
+                tmpcap = n;
+            }
+            {
+                uint8_t *o[1] = {(uint8_t *)tmp};
+                n = swr_convert(swr, o, tmpcap, (const uint8_t **)fr->extended_data,
+                                fr->nb_samples);
+            }
+            av_frame_unref(fr);
+            if (n > 0)
+                st = ft__append(out, &capf, tmp, n);
+            continue;
+        }
+        if (err == AVERROR_EOF)
+            break;
+        if (err != AVERROR(EAGAIN)) {
+            ft__set_detail(detail, cap, "cannot decode the audio");
+            st = FT_ERR_CORRUPT;
+            break;
+        }
+        if (eof)
+            break;
+        err = av_read_frame(fc, pkt);
+        if (err < 0) {
+            eof = 1;
+            avcodec_send_packet(cc, NULL);
+            continue;
+        }
+        if (pkt->stream_index == as)
+            avcodec_send_packet(cc, pkt);
+        av_packet_unref(pkt);
+    }
+    if (st == FT_ERR_TOO_LARGE)
+        ft__set_detail(detail, cap, "audio longer than 600 s");
+done:
+    ft__free(tmp);
+    swr_free(&swr);
+    av_frame_free(&fr);
+    av_packet_free(&pkt);
+    avcodec_free_context(&cc);
+    if (fc)
+        avformat_close_input(&fc);
+    if (st != FT_OK)
+        ft_audio_free(out);
+    return st;
+}

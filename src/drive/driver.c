@@ -1,0 +1,324 @@
+/* The driver: per frame track, measure, calibrate, map, filter; lost faces
+ * hold and ease back to neutral. */
+#include <math.h>
+#include <string.h>
+
+#include "../core/ft_internal.h"
+#include "facetoon/driver.h"
+#include "facetoon/expr.h"
+
+/* Filtered channels. */
+enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
+       FT__C_MOPEN, FT__C_MWIDTH, FT__C_ROLL, FT__NCH };
+
+#define FT__NFIELDS ((int)(sizeof(ft_face_measure) / sizeof(float)))
+
+struct ft_driver {
+    ft_driver_opts o;
+    ft_shape_model *own_model;
+    ft_detector *own_det;
+    ft_tracker *trk;
+    ft_one_euro f[FT__NCH];
+    ft_face_measure rest;
+    float *calib;              /* calib_frames x FT__NFIELDS */
+    int ncalib;
+    int calibrated;            /* rest final */
+    int have_rest;
+    int frames, lost;
+    double t_prev;
+    int started;
+    float last[FT__NCH];       /* last output channels */
+    double lost_since;         /* time the face was lost, < 0: not lost */
+    float lost_from[FT__NCH];  /* the pose held when it was lost */
+};
+
+void ft_driver_opts_init(ft_driver_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->gain = 1.0f;
+    o->smooth = 1.0f;
+    o->blink = 1;
+    o->calib_frames = 10;
+    o->hold_s = 0.2f;
+    o->ease_s = 0.5f;
+}
+
+static void ft__neutral_ch(float *c)
+{
+    int i;
+    for (i = 0; i < FT__NCH; i++)
+        c[i] = 0.0f;
+    c[FT__C_EYE0] = c[FT__C_EYE1] = c[FT__C_LID0] = c[FT__C_LID1] = 1.0f;
+}
+
+static void ft__init_filters(ft_driver *d)
+{
+    int i;
+    float s = d->o.smooth;
+    for (i = 0; i < FT__NCH; i++) {
+        /* Rest cutoff 1.5 Hz and a speed term that lets a blink (about
+         * 10 units/s) through at ~8 Hz, at smooth 1. */
+        float mc = s > 0.0f ? 1.5f / s : 0.0f, beta = s > 0.0f ? 0.7f / s : 0.0f;
+        if (i == FT__C_ROLL)
+            beta *= 0.02f; /* degrees */
+        ft_one_euro_init(&d->f[i], mc, beta, 1.0f);
+    }
+}
+
+ft_status ft_driver_create(const ft_driver_opts *opts, ft_driver **out)
+{
+    ft_driver_opts def;
+    ft_driver *d;
+    ft_status st;
+    if (!out)
+        return FT_ERR_INVALID_ARG;
+    *out = NULL;
+    if (!opts) {
+        ft_driver_opts_init(&def);
+        opts = &def;
+    }
+    if (!(opts->gain >= 0.0f && opts->gain <= 4.0f) ||
+        !(opts->smooth >= 0.0f && opts->smooth <= 10.0f) ||
+        opts->calib_frames < 1 || opts->calib_frames > 1000 ||
+        !(opts->hold_s >= 0.0f && opts->hold_s <= 60.0f) ||
+        !(opts->ease_s >= 0.0f && opts->ease_s <= 60.0f))
+        return FT_ERR_INVALID_ARG;
+    d = ft__calloc(1, sizeof *d);
+    if (!d)
+        return FT_ERR_NOMEM;
+    d->o = *opts;
+    d->calib = ft__alloc_array((size_t)opts->calib_frames * FT__NFIELDS, sizeof(float));
+    if (!d->calib) {
+        ft__free(d);
+        return FT_ERR_NOMEM;
+    }
+    if (!opts->model) {
+        st = ft_shape_model_load(NULL, &d->own_model, NULL, 0);
+        if (st != FT_OK)
+            goto fail;
+        d->o.model = d->own_model;
+    }
+    if (!opts->detector) {
+        st = ft_detector_load(NULL, &d->own_det, NULL, 0);
+        if (st != FT_OK)
+            goto fail;
+        d->o.detector = d->own_det;
+    }
+    st = ft_tracker_create(d->o.model, d->o.detector, &d->trk);
+    if (st != FT_OK)
+        goto fail;
+    ft__init_filters(d);
+    ft__neutral_ch(d->last);
+    d->lost_since = -1.0;
+    *out = d;
+    return FT_OK;
+fail:
+    ft_driver_destroy(d);
+    return st;
+}
+
+void ft_driver_destroy(ft_driver *d)
+{
+    if (!d)
+        return;
+    ft_tracker_destroy(d->trk);
+    ft_detector_destroy(d->own_det);
+    ft_shape_model_destroy(d->own_model);
+    ft__free(d->calib);
+    ft__free(d);
+}
+
+int ft_driver_frames(const ft_driver *d)
+{
+    return d ? d->frames : 0;
+}
+
+int ft_driver_lost_frames(const ft_driver *d)
+{
+    return d ? d->lost : 0;
+}
+
+void ft_driver_set_rest_measure(ft_driver *d, const ft_face_measure *m)
+{
+    if (!d || !m)
+        return;
+    d->rest = *m;
+    d->have_rest = 1;
+    d->calibrated = 1;
+}
+
+ft_status ft_driver_set_rest(ft_driver *d, const ft_image *frame)
+{
+    ft_tracker *t = NULL;
+    ft_landmarks lm;
+    ft_face_measure m;
+    ft_status st;
+    int found = 0;
+    if (!d || !frame)
+        return FT_ERR_INVALID_ARG;
+    st = ft_tracker_create(d->o.model, d->o.detector, &t);
+    if (st != FT_OK)
+        return st;
+    st = ft_tracker_next(t, frame, &lm, &found);
+    ft_tracker_destroy(t);
+    if (st != FT_OK)
+        return st;
+    if (!found)
+        return FT_ERR_NO_FACE;
+    st = ft_face_measure_landmarks(&lm, &m);
+    if (st != FT_OK)
+        return st;
+    ft_driver_set_rest_measure(d, &m);
+    return FT_OK;
+}
+
+static int ft__cmpf(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return (x > y) - (x < y);
+}
+
+/* rest = field-wise median of the calibration frames so far. */
+static void ft__calib_add(ft_driver *d, const ft_face_measure *m)
+{
+    float col[1000], *r = (float *)&d->rest;
+    const float *v = (const float *)m;
+    int i, k;
+    if (d->ncalib < d->o.calib_frames) {
+        memcpy(d->calib + (size_t)d->ncalib * FT__NFIELDS, v, sizeof *m);
+        d->ncalib++;
+    }
+    for (k = 0; k < FT__NFIELDS; k++) {
+        for (i = 0; i < d->ncalib; i++)
+            col[i] = d->calib[(size_t)i * FT__NFIELDS + k];
+        qsort(col, (size_t)d->ncalib, sizeof(float), ft__cmpf);
+        r[k] = (d->ncalib & 1) ? col[d->ncalib / 2]
+                               : 0.5f * (col[d->ncalib / 2 - 1] + col[d->ncalib / 2]);
+    }
+    d->have_rest = 1;
+    if (d->ncalib >= d->o.calib_frames)
+        d->calibrated = 1;
+}
+
+static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
+                       float gain, int blink, float *c)
+{
+    int k;
+    ft__neutral_ch(c);
+    for (k = 0; k < 2; k++) {
+        float tot = m->eye_upper[k] + m->eye_lower[k];
+        float tot0 = rest->eye_upper[k] + rest->eye_lower[k];
+        float u0 = fmaxf(rest->eye_upper[k], 1e-3f), a0 = 0.5f * rest->eye_width[k];
+        float r = tot0 > 1e-4f ? tot / tot0 : 1.0f;
+        r = 1.0f + gain * (r - 1.0f);
+        if (!blink && r < 1.0f)
+            r = 1.0f;
+        if (r < 1.0f) {
+            /* closing: both lids go to the corner line (as the rig does) */
+            c[FT__C_EYE0 + k] = fmaxf(r, 0.0f);
+            c[FT__C_LID0 + k] = fmaxf(r, 0.0f);
+        } else {
+            /* widening: the upper lid rises by the extra opening */
+            c[FT__C_EYE0 + k] = 1.0f + (r - 1.0f) * tot0 / u0;
+            c[FT__C_LID0 + k] = 1.0f;
+        }
+        c[FT__C_BROW0 + k] = a0 > 1e-3f ? gain * (m->brow[k] - rest->brow[k]) / a0 : 0.0f;
+    }
+    if (rest->mouth_width > 1e-3f) {
+        c[FT__C_MOPEN] = gain * (m->mouth_open - rest->mouth_open) / rest->mouth_width;
+        c[FT__C_MWIDTH] = gain * 2.0f * (m->mouth_width / rest->mouth_width - 1.0f);
+    }
+    c[FT__C_ROLL] = gain * (m->roll - rest->roll);
+}
+
+static void ft__ch_to_params(const float *c, ft_rig_params *p, float *roll)
+{
+    int k;
+    ft_rig_params_neutral(p);
+    for (k = 0; k < 2; k++) {
+        p->eye_open[k] = c[FT__C_EYE0 + k];
+        p->lower_lid[k] = c[FT__C_LID0 + k];
+        p->brow_raise[k] = c[FT__C_BROW0 + k];
+        p->brow_head[k] = c[FT__C_BROW0 + k] / 6.0f;
+    }
+    p->mouth_open = c[FT__C_MOPEN];
+    p->mouth_width = c[FT__C_MWIDTH];
+    if (p->mouth_open > 0.03f)
+        p->teeth = 0.6f;
+    ft_rig_params_clamp(p);
+    if (roll)
+        *roll = c[FT__C_ROLL];
+}
+
+void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
+                   float gain, int blink, ft_rig_params *out, float *roll)
+{
+    float c[FT__NCH];
+    if (!m || !rest || !out)
+        return;
+    ft__map_ch(m, rest, gain, blink, c);
+    ft__ch_to_params(c, out, roll);
+}
+
+static float ft__smoothstep(float x)
+{
+    x = ft__clampf(x, 0.0f, 1.0f);
+    return x * x * (3.0f - 2.0f * x);
+}
+
+ft_status ft_driver_feed(ft_driver *d, const ft_image *frame, double t,
+                         ft_drive_result *out)
+{
+    ft_landmarks lm;
+    ft_status st;
+    float c[FT__NCH], dt;
+    int found = 0, i;
+    if (!d || !frame || !out || !isfinite(t))
+        return FT_ERR_INVALID_ARG;
+    if (d->started && !(t > d->t_prev))
+        return FT_ERR_INVALID_ARG;
+    dt = d->started ? (float)(t - d->t_prev) : 0.0f;
+    memset(out, 0, sizeof *out);
+    st = ft_tracker_next(d->trk, frame, &lm, &found);
+    if (st != FT_OK)
+        return st;
+    if (found && ft_face_measure_landmarks(&lm, &out->m) != FT_OK)
+        found = 0;
+    d->started = 1;
+    d->t_prev = t;
+    d->frames++;
+    if (found) {
+        if (!d->calibrated)
+            ft__calib_add(d, &out->m);
+        ft__map_ch(&out->m, &d->rest, d->o.gain, d->o.blink, c);
+        if (d->lost_since >= 0.0) {
+            /* back from a loss: continue from the eased pose */
+            for (i = 0; i < FT__NCH; i++) {
+                d->f[i].x = d->last[i];
+                d->f[i].dx = 0.0f;
+            }
+            d->lost_since = -1.0;
+        }
+        for (i = 0; i < FT__NCH; i++)
+            d->last[i] = ft_one_euro_filter(&d->f[i], c[i], dt);
+        out->lm = lm;
+    } else {
+        float w, n[FT__NCH];
+        d->lost++;
+        if (d->lost_since < 0.0) {
+            d->lost_since = t;
+            memcpy(d->lost_from, d->last, sizeof d->last);
+        }
+        w = d->o.ease_s > 0.0f
+                ? ft__smoothstep(((float)(t - d->lost_since) - d->o.hold_s) / d->o.ease_s)
+                : ((float)(t - d->lost_since) >= d->o.hold_s ? 1.0f : 0.0f);
+        ft__neutral_ch(n);
+        for (i = 0; i < FT__NCH; i++)
+            d->last[i] = d->lost_from[i] + w * (n[i] - d->lost_from[i]);
+        memcpy(c, d->last, sizeof c);
+    }
+    ft__ch_to_params(d->last, &out->params, &out->roll);
+    out->found = found;
+    out->calibrated = d->calibrated;
+    return FT_OK;
+}

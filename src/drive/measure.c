@@ -1,0 +1,86 @@
+/* Measurements of a face from its 68 landmarks (eye, brow and mouth
+ * openings, head roll) in units of the inter-ocular distance. */
+#include <math.h>
+
+#include "facetoon/driver.h"
+
+/* Signed height of p above the line through a with unit axis (ux, uy):
+ * "up" is the axis turned by -90 degrees (towards the brows). */
+static float ft__height(ft_point p, ft_point a, float ux, float uy)
+{
+    return (p.x - a.x) * uy - (p.y - a.y) * ux;
+}
+
+static ft_point ft__mid(ft_point a, ft_point b)
+{
+    ft_point m = {(a.x + b.x) * 0.5f, (a.y + b.y) * 0.5f};
+    return m;
+}
+
+ft_status ft_face_measure_landmarks(const ft_landmarks *lm, ft_face_measure *out)
+{
+    /* eye corners (image-left, image-right), upper and lower lid points */
+    static const int corner[2][2] = {{36, 39}, {42, 45}};
+    static const int upper[2][2] = {{37, 38}, {43, 44}};
+    static const int lower[2][2] = {{41, 40}, {47, 46}};
+    static const int brow0[2] = {17, 22};
+    ft_point ec[2];
+    float fx, fy, iod, inv;
+    int i, k;
+
+    if (!lm || !out)
+        return FT_ERR_INVALID_ARG;
+    for (i = 0; i < FT_NLANDMARKS; i++)
+        if (!isfinite(lm->pt[i].x) || !isfinite(lm->pt[i].y))
+            return FT_ERR_INVALID_ARG;
+    for (k = 0; k < 2; k++) {
+        float sx = 0.0f, sy = 0.0f;
+        for (i = 0; i < 6; i++) {
+            sx += lm->pt[36 + 6 * k + i].x;
+            sy += lm->pt[36 + 6 * k + i].y;
+        }
+        ec[k].x = sx / 6.0f;
+        ec[k].y = sy / 6.0f;
+    }
+    fx = ec[1].x - ec[0].x;
+    fy = ec[1].y - ec[0].y;
+    iod = hypotf(fx, fy);
+    if (!(iod >= 2.0f))
+        return FT_ERR_RANGE;
+    fx /= iod;
+    fy /= iod;
+    inv = 1.0f / iod;
+    out->iod = iod;
+    out->roll = atan2f(fy, fx) * (180.0f / 3.14159265f);
+
+    for (k = 0; k < 2; k++) {
+        ft_point a = lm->pt[corner[k][0]], b = lm->pt[corner[k][1]];
+        float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy), s = 0.0f;
+        if (len < 1e-3f) {
+            ux = fx;
+            uy = fy;
+        } else {
+            ux /= len;
+            uy /= len;
+        }
+        out->eye_width[k] = len * inv;
+        out->eye_upper[k] = 0.5f * (ft__height(lm->pt[upper[k][0]], a, ux, uy) +
+                                    ft__height(lm->pt[upper[k][1]], a, ux, uy)) * inv;
+        out->eye_lower[k] = -0.5f * (ft__height(lm->pt[lower[k][0]], a, ux, uy) +
+                                     ft__height(lm->pt[lower[k][1]], a, ux, uy)) * inv;
+        /* Brow height above the eye's corner line, along the face's up. */
+        for (i = 0; i < 5; i++)
+            s += ft__height(lm->pt[brow0[k] + i], ft__mid(a, b), fx, fy);
+        out->brow[k] = s / 5.0f * inv;
+    }
+    {
+        /* inner lip pairs: upper 61 62 63 over lower 67 66 65 */
+        float s = 0.0f;
+        for (i = 0; i < 3; i++)
+            s += ft__height(lm->pt[61 + i], lm->pt[67 - i], fx, fy);
+        out->mouth_open = s / 3.0f * inv;
+        out->mouth_width = hypotf(lm->pt[54].x - lm->pt[48].x,
+                                  lm->pt[54].y - lm->pt[48].y) * inv;
+    }
+    return FT_OK;
+}

@@ -1,0 +1,235 @@
+/* Face tracking over video frames: detect, then start each fit from a box
+ * derived from the previous frame's shape; a detection every few frames
+ * (and any implausible fit) checks that the face is still there. */
+#include <math.h>
+#include <string.h>
+
+#include "../core/ft_internal.h"
+#include "facetoon/driver.h"
+
+#define FT__VERIFY_EVERY 8   /* frames between confirming detections */
+
+struct ft_tracker {
+    const ft_shape_model *model;
+    const ft_detector *det;
+    int have;                 /* a track is running */
+    ft_landmarks prev;
+    /* The detector's box in the eye frame of the shape fitted in it
+     * (centre offset and size in inter-ocular distances), learned on each
+     * detection so derived boxes follow the detector's convention. */
+    float kx, ky, kw, kh;
+    int since_detect;
+};
+
+ft_status ft_tracker_create(const ft_shape_model *model,
+                            const ft_detector *detector, ft_tracker **out)
+{
+    ft_tracker *t;
+    if (!out)
+        return FT_ERR_INVALID_ARG;
+    *out = NULL;
+    if (!model || !detector)
+        return FT_ERR_INVALID_ARG;
+    t = ft__calloc(1, sizeof *t);
+    if (!t)
+        return FT_ERR_NOMEM;
+    t->model = model;
+    t->det = detector;
+    t->kx = 0.0f;
+    t->ky = 0.45f;
+    t->kw = t->kh = 2.2f;
+    *out = t;
+    return FT_OK;
+}
+
+void ft_tracker_destroy(ft_tracker *t)
+{
+    ft__free(t);
+}
+
+void ft_tracker_reset(ft_tracker *t)
+{
+    if (t)
+        t->have = 0;
+}
+
+static void ft__eyes(const ft_landmarks *lm, ft_point eye[2])
+{
+    int k, i;
+    for (k = 0; k < 2; k++) {
+        float sx = 0.0f, sy = 0.0f;
+        for (i = 0; i < 6; i++) {
+            sx += lm->pt[36 + 6 * k + i].x;
+            sy += lm->pt[36 + 6 * k + i].y;
+        }
+        eye[k].x = sx / 6.0f;
+        eye[k].y = sy / 6.0f;
+    }
+}
+
+static float ft__iod(const ft_point eye[2])
+{
+    return hypotf(eye[1].x - eye[0].x, eye[1].y - eye[0].y);
+}
+
+static void ft__learn_box(ft_tracker *t, const ft_rect *box, const ft_landmarks *lm)
+{
+    ft_point e[2];
+    float d, cx, cy;
+    ft__eyes(lm, e);
+    d = ft__iod(e);
+    if (!(d > 2.0f))
+        return;
+    cx = 0.5f * (e[0].x + e[1].x);
+    cy = 0.5f * (e[0].y + e[1].y);
+    t->kx = (box->x + 0.5f * box->w - cx) / d;
+    t->ky = (box->y + 0.5f * box->h - cy) / d;
+    t->kw = box->w / d;
+    t->kh = box->h / d;
+}
+
+static ft_rect ft__derive_box(const ft_tracker *t, const ft_landmarks *lm)
+{
+    ft_point e[2];
+    ft_rect r;
+    float d, cx, cy;
+    ft__eyes(lm, e);
+    d = ft__iod(e);
+    cx = 0.5f * (e[0].x + e[1].x) + t->kx * d;
+    cy = 0.5f * (e[0].y + e[1].y) + t->ky * d;
+    r.w = t->kw * d;
+    r.h = t->kh * d;
+    r.x = cx - 0.5f * r.w;
+    r.y = cy - 0.5f * r.h;
+    return r;
+}
+
+static float ft__iou(const ft_rect *a, const ft_rect *b)
+{
+    float x0 = fmaxf(a->x, b->x), y0 = fmaxf(a->y, b->y);
+    float x1 = fminf(a->x + a->w, b->x + b->w), y1 = fminf(a->y + a->h, b->y + b->h);
+    float in = (x1 > x0 && y1 > y0) ? (x1 - x0) * (y1 - y0) : 0.0f;
+    float un = a->w * a->h + b->w * b->h - in;
+    return un > 0.0f ? in / un : 0.0f;
+}
+
+/* Detect; the face overlapping `near` best (or the largest when near is
+ * NULL). *n = 0 when none qualifies. */
+static ft_status ft__detect(ft_tracker *t, const ft_image *frame, const ft_rect *near,
+                            ft_face *face, int *n)
+{
+    ft_detect_opts o;
+    ft_face *faces = NULL;
+    int nf = 0, i, best = -1;
+    float bi = 0.2f;
+    ft_status st;
+    ft_detect_opts_init(&o);
+    o.find_eyes = 0;
+    st = ft_detect(t->det, frame, &o, &faces, &nf);
+    if (st != FT_OK)
+        return st;
+    *n = 0;
+    if (nf > 0) {
+        if (!near) {
+            best = 0;
+        } else {
+            for (i = 0; i < nf; i++) {
+                float v = ft__iou(&faces[i].box, near);
+                if (v > bi) {
+                    bi = v;
+                    best = i;
+                }
+            }
+        }
+    }
+    if (best >= 0) {
+        *face = faces[best];
+        *n = 1;
+    }
+    ft_faces_free(faces);
+    return FT_OK;
+}
+
+/* The one place the fit is started from the previous shape: switching to a
+ * tracking fit with its own confidence is a change here. */
+static ft_status ft__track_fit(ft_tracker *t, const ft_image *frame,
+                               const ft_landmarks *prev, ft_landmarks *out,
+                               float *confidence)
+{
+    ft_rect box = ft__derive_box(t, prev);
+    ft_point e[2];
+    ft_fit_opts fo;
+    ft_status st;
+    ft_point ne[2];
+    float d0, d1, moved;
+    ft__eyes(prev, e);
+    ft_fit_opts_init(&fo);
+    st = ft_shape_fit(t->model, frame, &box, e, &fo, out);
+    if (st != FT_OK)
+        return st;
+    /* Plausibility of the track: the face keeps its size and does not jump
+     * by more than an eye distance between frames. */
+    ft__eyes(out, ne);
+    d0 = ft__iod(e);
+    d1 = ft__iod(ne);
+    moved = hypotf(ne[0].x + ne[1].x - e[0].x - e[1].x,
+                   ne[0].y + ne[1].y - e[0].y - e[1].y) * 0.5f;
+    *confidence = (d1 > 0.7f * d0 && d1 < 1.4f * d0 && moved < d0) ? 1.0f : 0.0f;
+    return FT_OK;
+}
+
+ft_status ft_tracker_next(ft_tracker *t, const ft_image *frame,
+                          ft_landmarks *out, int *found)
+{
+    ft_status st;
+    ft_face f;
+    int n = 0;
+    if (!t || !frame || !out || !found)
+        return FT_ERR_INVALID_ARG;
+    *found = 0;
+    if (t->have) {
+        float conf = 0.0f;
+        st = ft__track_fit(t, frame, &t->prev, out, &conf);
+        if (st == FT_ERR_RANGE)
+            conf = 0.0f;
+        else if (st != FT_OK)
+            return st;
+        if (conf > 0.5f && ++t->since_detect >= FT__VERIFY_EVERY) {
+            ft_rect near = ft__derive_box(t, out);
+            st = ft__detect(t, frame, &near, &f, &n);
+            if (st != FT_OK)
+                return st;
+            t->since_detect = 0;
+            if (n == 0)
+                conf = 0.0f;
+            else
+                ft__learn_box(t, &f.box, out);
+        }
+        if (conf > 0.5f) {
+            t->prev = *out;
+            *found = 1;
+            return FT_OK;
+        }
+        t->have = 0;
+    }
+    st = ft__detect(t, frame, NULL, &f, &n);
+    if (st != FT_OK)
+        return st;
+    if (n == 0)
+        return FT_OK;
+    {
+        ft_fit_opts fo;
+        ft_fit_opts_init(&fo);
+        st = ft_shape_fit(t->model, frame, &f.box, f.has_eyes ? f.eye : NULL, &fo, out);
+        if (st == FT_ERR_RANGE)
+            return FT_OK;
+        if (st != FT_OK)
+            return st;
+    }
+    ft__learn_box(t, &f.box, out);
+    t->prev = *out;
+    t->have = 1;
+    t->since_detect = 0;
+    *found = 1;
+    return FT_OK;
+}
