@@ -63,6 +63,7 @@ int ft_cmd_animate(int argc, char **argv);
 int ft_cmd_caricature(int argc, char **argv);
 int ft_cmd_demo(int argc, char **argv);
 int ft_cmd_train_shape(int argc, char **argv);
+int ft_cmd_drive(int argc, char **argv);
 
 /* Path of the built-in sample photo (data/astronaut.png in the source tree,
  * or the installed copy); NULL when absent. */

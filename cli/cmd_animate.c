@@ -7,6 +7,7 @@
 
 #include "batch.h"
 #include "face.h"
+#include "animate_audio.h"
 
 static void ft__animate_help(void)
 {
@@ -30,6 +31,8 @@ static void ft__animate_help(void)
            "      --loop          end where it starts (seamless loop)\n"
            "      --no-blink      no automatic blinks\n"
            "      --seed N        blink schedule (default 1)\n"
+           "      --audio WAV     lip-sync to a voice (WAV, or any sound FFmpeg\n"
+           "                      reads): the duration follows it, .mp4/.webm carry it\n"
            "      --timeline F    keyframes from a JSON file (overrides --expr,\n"
            "                      --duration, --fps, --loop); see doc/timeline.md\n"
            "      --eyes X        eye opening multiplier over the whole clip (0..2)\n"
@@ -48,7 +51,7 @@ static void ft__animate_help(void)
 
 enum {
     FT__A_DURATION = 0x1300, FT__A_FPS, FT__A_LOOP, FT__A_NOBLINK, FT__A_SEED,
-    FT__A_TIMELINE, FT__A_FORMAT
+    FT__A_TIMELINE, FT__A_FORMAT, FT__A_AUDIO
 };
 
 /* One photo of a batch: messages are captured into err (one line). */
@@ -137,6 +140,7 @@ int ft_cmd_animate(int argc, char **argv)
         {"seed", required_argument, NULL, FT__A_SEED},
         {"timeline", required_argument, NULL, FT__A_TIMELINE},
         {"format", required_argument, NULL, FT__A_FORMAT},
+        {"audio", required_argument, NULL, FT__A_AUDIO},
         {"quiet", no_argument, NULL, 'q'},
         {"help", no_argument, NULL, 'h'},
         FT_CLI_FACE_LONGOPTS,
@@ -195,6 +199,9 @@ int ft_cmd_animate(int argc, char **argv)
         case FT__A_FORMAT:
             format_opt = optarg;
             break;
+        case FT__A_AUDIO:
+            o.audio = optarg;
+            break;
         case ':':
             return ft_cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
         default:
@@ -205,6 +212,8 @@ int ft_cmd_animate(int argc, char **argv)
         return ft_cli_usage(cmd, "missing IMAGE");
     if (!out)
         return ft_cli_usage(cmd, "missing -o OUT");
+    if (o.audio && (argc - optind > 1 || o.timeline))
+        return ft_cli_usage(cmd, "--audio takes one photo and no --timeline");
     if (argc - optind > 1)
         return ft__animate_batch(cmd, argv + optind, argc - optind, out, format_opt, &o);
     {
@@ -214,5 +223,7 @@ int ft_cmd_animate(int argc, char **argv)
             return ft_cli_usage(cmd, "%s", err);
         o.format = f;
     }
+    if (o.audio)
+        return ft_cli_animate_audio(cmd, argv[optind], out, &o);
     return ft_cli_animate_one(cmd, argv[optind], out, &o);
 }

@@ -36,6 +36,7 @@ typedef struct ft_cli_anim_opts {
      * and thread-safe), or NULL: each photo loads its own. */
     const ft_shape_model *shared_model;
     const ft_detector *shared_detector;
+    const char *audio;        /* animate --audio SPEECH, or NULL */
 } ft_cli_anim_opts;
 
 void ft_cli_anim_opts_init(ft_cli_anim_opts *o, const char *style);

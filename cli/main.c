@@ -16,6 +16,7 @@ static const ft_cli_cmd ft_cli_cmds[] = {
     {"landmarks", ft_cmd_landmarks, "locate the 68 landmarks of a face"},
     {"render", ft_cmd_render, "render one still with an expression"},
     {"animate", ft_cmd_animate, "render a looping animation"},
+    {"drive", ft_cmd_drive, "animate a portrait from a performer's video or webcam"},
     {"caricature", ft_cmd_caricature, "exaggerate a face like a caricature"},
     {"train-shape", ft_cmd_train_shape, "train the active shape model"},
 };
