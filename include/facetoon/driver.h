@@ -32,8 +32,8 @@
  * face is lost holds the last good pose, which then eases back to neutral.
  *
  * The lip-sync: the jaw opening follows the loudness envelope of the speech
- * band (300-3400 Hz, band-pass biquads, 10 ms attack and 60 ms release) in
- * dB relative to a slowly decaying peak; the mouth shape follows the
+ * band (300-3400 Hz, band-pass biquads; the RMS of each frame's samples) as
+ * an amplitude relative to a slowly decaying peak; the mouth shape follows the
  * spectral balance: energy of the first-formant band of open vowels
  * (500-1200 Hz) widens and opens, energy concentrated low (rounded vowels:
  * low F1 and F2) narrows, a high second-formant band (1500-3000 Hz, spread
@@ -72,12 +72,29 @@ typedef struct ft_face_measure {
     float roll;           /* head roll, degrees; + = the head's top leans to
                              the image's right (clockwise on screen) */
     float iod;            /* inter-ocular distance in pixels */
+    /* From the pixels (ft_face_measure_eyes; 0 when not measured): the
+     * luminance contrast (standard deviation / the cheek's median) of a box
+     * on the eye (centred between the corners, 0.6 x the corner distance
+     * wide, 0.4 x high): iris and sclera against the lids, which go
+     * uniform as they close. The 68-point shape follows lids poorly; the
+     * pixels do not. */
+    float eye_texture[2];
+    /* Also from the pixels: the mean height (inter-ocular units) of the
+     * mouth box's columns darker than 0.45 x the cheek - the open mouth's
+     * cavity, which the shape's inner lips follow poorly. */
+    float mouth_dark;
 } ft_face_measure;
 
 /* Measure lm. Errors: FT_ERR_INVALID_ARG (NULL, non-finite points),
  * FT_ERR_RANGE (the eyes closer than 2 px). */
 FT_NODISCARD ft_status ft_face_measure_landmarks(const ft_landmarks *lm,
                                                  ft_face_measure *out);
+
+/* Fill m->eye_dark from img (grey, RGB or RGBA) around lm's eyes.
+ * Errors: FT_ERR_INVALID_ARG. */
+FT_NODISCARD ft_status ft_face_measure_eyes(const ft_image *img,
+                                            const ft_landmarks *lm,
+                                            ft_face_measure *m);
 
 /* ------------------------------------------------------------------ */
 /* One-Euro filter                                                      */

@@ -275,9 +275,12 @@ static ft_status ft__to_rgb(ft_video_reader *r)
     if (!r->img || r->img->width != f->width || r->img->height != f->height) {
         ft_image_destroy(r->img);
         r->img = NULL;
-        st = ft_image_create(f->width, f->height, 3, &r->img);
+        /* swscale's SIMD stores run up to 32 bytes past the last pixel:
+         * two spare rows (not part of the image) take them. */
+        st = ft_image_create(f->width, f->height + 2, 3, &r->img);
         if (st != FT_OK)
             return st;
+        r->img->height = f->height;
     }
     r->sws = sws_getCachedContext(r->sws, f->width, f->height, (enum AVPixelFormat)f->format,
                                   f->width, f->height, AV_PIX_FMT_RGB24, SWS_BILINEAR, NULL,

@@ -11,6 +11,16 @@
 enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
        FT__C_MOPEN, FT__C_MWIDTH, FT__C_ROLL, FT__NCH };
 
+/* Eye contrast of closed lids relative to the open eye's (measured on
+ * rendered closings of val faces: 0.55-0.7; lashes and the lid line keep
+ * some contrast). */
+#define FT__TEX_CLOSED 0.6f
+
+/* The dark part of an open mouth is about two thirds of its inner opening
+ * (teeth and the lips' inner edges are not dark; measured on the sample
+ * portrait rendered with mouth_open 0.25 in tests/test_drive.c). */
+#define FT__CAVITY_SCALE 1.5f
+
 #define FT__NFIELDS ((int)(sizeof(ft_face_measure) / sizeof(float)))
 
 struct ft_driver {
@@ -53,16 +63,16 @@ static void ft__neutral_ch(float *c)
 
 static void ft__init_filters(ft_driver *d)
 {
+    /* Speed terms by the channels' ranges (eyes 0..1, brows +-0.5 a,
+     * mouth 0..0.3, roll degrees): a blink or a jaw drop passes within a
+     * frame at 25 fps while the rest cutoff (1.5 Hz at smooth 1) removes
+     * the fit's jitter. */
+    static const float beta[FT__NCH] = {2.0f, 2.0f, 2.0f, 2.0f, 3.0f, 3.0f, 8.0f, 5.0f, 0.1f};
     int i;
     float s = d->o.smooth;
-    for (i = 0; i < FT__NCH; i++) {
-        /* Rest cutoff 1.5 Hz and a speed term that lets a blink (about
-         * 10 units/s) through at ~8 Hz, at smooth 1. */
-        float mc = s > 0.0f ? 1.5f / s : 0.0f, beta = s > 0.0f ? 0.7f / s : 0.0f;
-        if (i == FT__C_ROLL)
-            beta *= 0.02f; /* degrees */
-        ft_one_euro_init(&d->f[i], mc, beta, 1.0f);
-    }
+    for (i = 0; i < FT__NCH; i++)
+        ft_one_euro_init(&d->f[i], s > 0.0f ? 1.5f / s : 0.0f, s > 0.0f ? beta[i] / s : 0.0f,
+                         4.0f);
 }
 
 ft_status ft_driver_create(const ft_driver_opts *opts, ft_driver **out)
@@ -166,6 +176,8 @@ ft_status ft_driver_set_rest(ft_driver *d, const ft_image *frame)
     if (!found)
         return FT_ERR_NO_FACE;
     st = ft_face_measure_landmarks(&lm, &m);
+    if (st == FT_OK)
+        st = ft_face_measure_eyes(frame, &lm, &m);
     if (st != FT_OK)
         return st;
     ft_driver_set_rest_measure(d, &m);
@@ -210,6 +222,11 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
         float tot0 = rest->eye_upper[k] + rest->eye_lower[k];
         float u0 = fmaxf(rest->eye_upper[k], 1e-3f), a0 = 0.5f * rest->eye_width[k];
         float r = tot0 > 1e-4f ? tot / tot0 : 1.0f;
+        /* The pixels' dark fraction when both frames have one: it follows
+         * the lids (closing) where the shape model barely moves. */
+        if (rest->eye_texture[k] > 0.02f && m->eye_texture[k] >= 0.0f)
+            r = (m->eye_texture[k] / rest->eye_texture[k] - FT__TEX_CLOSED) /
+                (1.0f - FT__TEX_CLOSED);
         r = 1.0f + gain * (r - 1.0f);
         if (!blink && r < 1.0f)
             r = 1.0f;
@@ -225,7 +242,12 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
         c[FT__C_BROW0 + k] = a0 > 1e-3f ? gain * (m->brow[k] - rest->brow[k]) / a0 : 0.0f;
     }
     if (rest->mouth_width > 1e-3f) {
-        c[FT__C_MOPEN] = gain * (m->mouth_open - rest->mouth_open) / rest->mouth_width;
+        float dm = m->mouth_open - rest->mouth_open;
+        /* the cavity seen in the pixels when the lips' points miss it */
+        float dd = FT__CAVITY_SCALE * (m->mouth_dark - rest->mouth_dark);
+        if (dd > dm)
+            dm = dd;
+        c[FT__C_MOPEN] = gain * dm / rest->mouth_width;
         c[FT__C_MWIDTH] = gain * 2.0f * (m->mouth_width / rest->mouth_width - 1.0f);
     }
     c[FT__C_ROLL] = gain * (m->roll - rest->roll);
@@ -282,7 +304,8 @@ ft_status ft_driver_feed(ft_driver *d, const ft_image *frame, double t,
     st = ft_tracker_next(d->trk, frame, &lm, &found);
     if (st != FT_OK)
         return st;
-    if (found && ft_face_measure_landmarks(&lm, &out->m) != FT_OK)
+    if (found && (ft_face_measure_landmarks(&lm, &out->m) != FT_OK ||
+                  ft_face_measure_eyes(frame, &lm, &out->m) != FT_OK))
         found = 0;
     d->started = 1;
     d->t_prev = t;

@@ -53,8 +53,7 @@ struct ft_lipsync {
     double fps;
     ft__biquad speech[4];       /* HP 300 x2, LP 3400 x2 */
     ft__biquad band[FT__NB][2]; /* two cascaded band-passes per band */
-    float env;                  /* speech-band envelope (power) */
-    float att, rel;             /* one-pole coefficients */
+    float env;                  /* speech-band power of the last sample */
     double acc_env, acc_b[FT__NB], acc_s;
     long in_frame;              /* samples in the current frame */
     long long done;             /* samples consumed */
@@ -113,8 +112,6 @@ ft_status ft_lipsync_create(int sample_rate, float fps, const ft_lipsync_opts *o
         ft__bq_design(&ls->band[i][0], 0, 1, f, Q[i], fs);
         ft__bq_design(&ls->band[i][1], 0, 1, f, Q[i], fs);
     }
-    ls->att = 1.0f - expf(-1.0f / (0.010f * fs));
-    ls->rel = 1.0f - expf(-1.0f / (0.060f * fs));
     ls->peak_db = -30.0f;
     ls->frame_end = (long long)llround((double)sample_rate / ls->fps);
     *out = ls;
@@ -139,11 +136,14 @@ static ft_status ft__emit(ft_lipsync *ls)
     float db = 10.0f * log10f(e + 1e-12f), lvl, open, spread, f1share, bsum;
     float dt = (float)(1.0 / ls->fps);
 
-    /* Level against a peak that decays by 2 dB a second (never below
-     * -40 dBFS: a quiet room is not speech). */
+    /* Amplitude against a peak that decays by 2 dB a second (never below
+     * -40 dBFS: a quiet room is not speech); silence below peak - floor. */
     ls->peak_db = fmaxf(fmaxf(db, ls->peak_db - 2.0f * dt), -40.0f);
-    lvl = ft__clampf((db - (ls->peak_db - ls->o.floor_db)) / ls->o.floor_db, 0.0f, 1.0f);
-    lvl = lvl * lvl * (3.0f - 2.0f * lvl) * 0.5f + 0.5f * lvl;
+    {
+        float a = powf(10.0f, (db - ls->peak_db) / 20.0f);
+        float a0 = powf(10.0f, -ls->o.floor_db / 20.0f);
+        lvl = ft__clampf((a - a0) / (1.0f - a0), 0.0f, 1.0f);
+    }
     bsum = bl + b1 + b2 + 1e-12f;
     f1share = b1 / bsum;
     spread = (b2 + 0.3f * b1 - bl) / bsum;      /* -1 rounded .. +1 spread */
@@ -191,8 +191,10 @@ ft_status ft_lipsync_feed(ft_lipsync *ls, const float *samples, size_t n)
         for (k = 0; k < 4; k++)
             s = ft__bq(&ls->speech[k], s);
         p = s * s;
-        ls->env += (p > ls->env ? ls->att : ls->rel) * (p - ls->env);
-        ls->acc_env += ls->env;
+        /* the frame's mean power is the envelope at the frame rate (a
+         * sample-rate follower would smear closures over several frames) */
+        ls->env = p;
+        ls->acc_env += p;
         for (k = 0; k < FT__NB; k++) {
             float b = ft__bq(&ls->band[k][1], ft__bq(&ls->band[k][0], x));
             ls->acc_b[k] += b * b;

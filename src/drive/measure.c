@@ -1,6 +1,7 @@
 /* Measurements of a face from its 68 landmarks (eye, brow and mouth
  * openings, head roll) in units of the inter-ocular distance. */
 #include <math.h>
+#include <stdlib.h>
 
 #include "facetoon/driver.h"
 
@@ -51,6 +52,7 @@ ft_status ft_face_measure_landmarks(const ft_landmarks *lm, ft_face_measure *out
     fy /= iod;
     inv = 1.0f / iod;
     out->iod = iod;
+    out->eye_texture[0] = out->eye_texture[1] = 0.0f;
     out->roll = atan2f(fy, fx) * (180.0f / 3.14159265f);
 
     for (k = 0; k < 2; k++) {
@@ -81,6 +83,102 @@ ft_status ft_face_measure_landmarks(const ft_landmarks *lm, ft_face_measure *out
         out->mouth_open = s / 3.0f * inv;
         out->mouth_width = hypotf(lm->pt[54].x - lm->pt[48].x,
                                   lm->pt[54].y - lm->pt[48].y) * inv;
+    }
+    return FT_OK;
+}
+
+/* Luminance at (x, y), nearest pixel, clamped to the image. */
+static float ft__lum(const ft_image *img, float x, float y)
+{
+    int ix = (int)lrintf(x), iy = (int)lrintf(y);
+    const uint8_t *p;
+    if (ix < 0)
+        ix = 0;
+    if (iy < 0)
+        iy = 0;
+    if (ix >= img->width)
+        ix = img->width - 1;
+    if (iy >= img->height)
+        iy = img->height - 1;
+    p = ft_image_px(img, ix, iy);
+    if (img->channels < 3)
+        return p[0];
+    return 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
+}
+
+static int ft__cmp_f(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return (x > y) - (x < y);
+}
+
+#define FT__EG 16   /* samples per side of the eye box */
+
+ft_status ft_face_measure_eyes(const ft_image *img, const ft_landmarks *lm,
+                               ft_face_measure *m)
+{
+    static const int corner[2][2] = {{36, 39}, {42, 45}};
+    float cheeks[2] = {0.0f, 0.0f};
+    int k, i, j;
+    if (!img || !lm || !m || !img->data || img->width < 1 || img->height < 1)
+        return FT_ERR_INVALID_ARG;
+    m->mouth_dark = 0.0f;
+    for (k = 0; k < 2; k++) {
+        ft_point a = lm->pt[corner[k][0]], b = lm->pt[corner[k][1]];
+        float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
+        float cx = 0.5f * (a.x + b.x), cy = 0.5f * (a.y + b.y);
+        float cheek[FT__EG * 4], ref;
+        int nc = 0;
+        m->eye_texture[k] = 0.0f;
+        if (!(len >= 2.0f) || !isfinite(cx + cy))
+            continue;
+        ux /= len;
+        uy /= len;
+        /* "down" = (-uy, ux): the cheek patch 0.55..0.95 x len below */
+        for (j = 0; j < 4; j++)
+            for (i = 0; i < FT__EG; i++) {
+                float s = ((float)i / (FT__EG - 1) - 0.5f) * 0.7f * len;
+                float d = (0.55f + 0.13f * (float)j) * len;
+                cheek[nc++] = ft__lum(img, cx + s * ux - d * uy, cy + s * uy + d * ux);
+            }
+        qsort(cheek, (size_t)nc, sizeof *cheek, ft__cmp_f);
+        ref = cheek[nc / 2];
+        cheeks[k] = ref;
+        {
+            double sum = 0.0, sum2 = 0.0, var;
+            for (j = 0; j < FT__EG; j++)
+                for (i = 0; i < FT__EG; i++) {
+                    float s = ((float)i / (FT__EG - 1) - 0.5f) * 0.6f * len;
+                    float d = ((float)j / (FT__EG - 1) - 0.5f) * 0.4f * len;
+                    double v = ft__lum(img, cx + s * ux - d * uy, cy + s * uy + d * ux);
+                    sum += v;
+                    sum2 += v * v;
+                }
+            sum /= FT__EG * FT__EG;
+            var = sum2 / (FT__EG * FT__EG) - sum * sum;
+            m->eye_texture[k] = (float)(sqrt(var > 0.0 ? var : 0.0) / fmax(ref, 8.0));
+        }
+    }
+    {
+        /* the mouth box: centred between the corners 48-54, 0.7 x their
+         * distance wide, 1.0 x high */
+        ft_point a = lm->pt[48], b = lm->pt[54];
+        float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
+        float cx = 0.5f * (a.x + b.x), cy = 0.5f * (a.y + b.y);
+        float thr = 0.45f * 0.5f * (cheeks[0] + cheeks[1]);
+        int dark = 0;
+        if (len >= 2.0f && m->iod > 0.0f && thr > 0.0f) {
+            ux /= len;
+            uy /= len;
+            for (j = 0; j < FT__EG; j++)
+                for (i = 0; i < FT__EG; i++) {
+                    float s = ((float)i / (FT__EG - 1) - 0.5f) * 0.7f * len;
+                    float d = ((float)j / (FT__EG - 1) - 0.5f) * 1.0f * len;
+                    if (ft__lum(img, cx + s * ux - d * uy, cy + s * uy + d * ux) < thr)
+                        dark++;
+                }
+            m->mouth_dark = (float)dark / (FT__EG * FT__EG) * len / m->iod;
+        }
     }
     return FT_OK;
 }

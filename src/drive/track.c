@@ -6,8 +6,9 @@
 
 #include "../core/ft_internal.h"
 #include "facetoon/driver.h"
+#include "facetoon/landmarks.h"
 
-#define FT__VERIFY_EVERY 8   /* frames between confirming detections */
+#define FT__VERIFY_EVERY 5   /* frames between confirming detections */
 
 struct ft_tracker {
     const ft_shape_model *model;
@@ -19,7 +20,33 @@ struct ft_tracker {
      * detection so derived boxes follow the detector's convention. */
     float kx, ky, kw, kh;
     int since_detect;
+    float contrast;           /* the face's luminance contrast when detected */
 };
+
+/* Luminance spread (standard deviation) over a 12 x 12 grid of the
+ * landmarks' bounding box: a track that slid off the face onto a flat or
+ * very different region changes it by large factors. */
+static float ft__face_contrast(const ft_image *img, const ft_landmarks *lm)
+{
+    ft_rect b = ft_landmarks_bbox(lm);
+    double s = 0.0, s2 = 0.0;
+    int i, j;
+    for (j = 0; j < 12; j++)
+        for (i = 0; i < 12; i++) {
+            int x = (int)(b.x + (i + 0.5f) * b.w / 12.0f), y = (int)(b.y + (j + 0.5f) * b.h / 12.0f);
+            const uint8_t *p;
+            double v;
+            x = x < 0 ? 0 : (x >= img->width ? img->width - 1 : x);
+            y = y < 0 ? 0 : (y >= img->height ? img->height - 1 : y);
+            p = ft_image_px(img, x, y);
+            v = img->channels < 3 ? p[0] : 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2];
+            s += v;
+            s2 += v * v;
+        }
+    s /= 144.0;
+    s2 = s2 / 144.0 - s * s;
+    return (float)sqrt(s2 > 0.0 ? s2 : 0.0);
+}
 
 ft_status ft_tracker_create(const ft_shape_model *model,
                             const ft_detector *detector, ft_tracker **out)
@@ -175,6 +202,11 @@ static ft_status ft__track_fit(ft_tracker *t, const ft_image *frame,
     moved = hypotf(ne[0].x + ne[1].x - e[0].x - e[1].x,
                    ne[0].y + ne[1].y - e[0].y - e[1].y) * 0.5f;
     *confidence = (d1 > 0.7f * d0 && d1 < 1.4f * d0 && moved < d0) ? 1.0f : 0.0f;
+    if (t->contrast > 0.0f) {
+        float c = ft__face_contrast(frame, out) / t->contrast;
+        if (c < 0.4f || c > 2.5f)
+            *confidence = 0.0f;
+    }
     return FT_OK;
 }
 
@@ -227,6 +259,7 @@ ft_status ft_tracker_next(ft_tracker *t, const ft_image *frame,
             return st;
     }
     ft__learn_box(t, &f.box, out);
+    t->contrast = ft__face_contrast(frame, out);
     t->prev = *out;
     t->have = 1;
     t->since_detect = 0;

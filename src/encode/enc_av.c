@@ -161,7 +161,7 @@ static ft_status ft__av_create(ft_anim_writer *w, void **state, int webm)
     s->yuv->colorspace = AVCOL_SPC_BT709;
     if (av_frame_get_buffer(s->yuv, 0) < 0 ||
         !ft__mul_size((size_t)s->ew * 3, (size_t)s->eh, &rgbsz) ||
-        !(s->rgb = ft__malloc(rgbsz))) {
+        !(s->rgb = ft__malloc(rgbsz + 64))) { /* swscale reads past the end */
         ft__av_destroy(s);
         return FT_ERR_NOMEM;
     }

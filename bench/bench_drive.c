@@ -1,0 +1,447 @@
+#define _POSIX_C_SOURCE 200809L
+/* Measures of `facetoon drive` and `animate --audio` (issue 16).
+ *
+ *   bench_drive corr REF DRIVEN [--sheet OUT.png]
+ *       Re-detects the landmarks (ft_detect + ft_shape_fit, every frame on
+ *       its own) on two videos of the same face and prints the Pearson r
+ *       of their eye opening, mouth opening and brow height at lags -3..3.
+ *   bench_drive speed PHOTO DRIVER [--size N] [--style S]
+ *       Per-frame thread CPU time of ft_driver_feed + ft_pipeline_render
+ *       (the driver's frames decoded beforehand; no encoding), and of one
+ *       plain shape fit per frame as the same run's reference.
+ *   bench_drive audio SPEECH.wav OUT.mp4|webm
+ *       Pearson r of the output's re-detected mouth opening against the
+ *       speech envelope (RMS per frame window), and the start / end of the
+ *       output's audio and video streams.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <libavformat/avformat.h>
+
+#include "bench_common.h"
+#include "av/av_decode.h"
+#include "facetoon/facetoon.h"
+
+typedef struct {
+    double *eye, *mouth, *brow;
+    int n, cap, missed;
+} series;
+
+static void push(series *s, double e, double m, double b)
+{
+    if (s->n == s->cap) {
+        s->cap = s->cap ? s->cap * 2 : 256;
+        s->eye = realloc(s->eye, (size_t)s->cap * sizeof(double));
+        s->mouth = realloc(s->mouth, (size_t)s->cap * sizeof(double));
+        s->brow = realloc(s->brow, (size_t)s->cap * sizeof(double));
+    }
+    s->eye[s->n] = e;
+    s->mouth[s->n] = m;
+    s->brow[s->n] = b;
+    s->n++;
+}
+
+static ft_detector *g_det;
+static ft_shape_model *g_model;
+
+/* Landmarks of one frame, found from scratch. */
+static int fit_frame(const ft_image *f, ft_landmarks *lm)
+{
+    ft_face *faces = NULL;
+    int n = 0;
+    ft_fit_opts fo;
+    if (ft_detect(g_det, f, NULL, &faces, &n) != FT_OK || n == 0) {
+        ft_faces_free(faces);
+        return 0;
+    }
+    ft_fit_opts_init(&fo);
+    if (ft_shape_fit(g_model, f, &faces[0].box, faces[0].has_eyes ? faces[0].eye : NULL,
+                     &fo, lm) != FT_OK) {
+        ft_faces_free(faces);
+        return 0;
+    }
+    ft_faces_free(faces);
+    return 1;
+}
+
+static int measure_video(const char *path, series *s, ft_image **keep, int nkeep,
+                         const int *which)
+{
+    ft_video_reader *r;
+    char detail[256];
+    const ft_image *f;
+    double t;
+    int i = 0, k;
+    if (ft_video_open(path, FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail) != FT_OK) {
+        fprintf(stderr, "%s: %s\n", path, detail);
+        return -1;
+    }
+    while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f) {
+        ft_landmarks lm;
+        ft_face_measure m;
+        if (fit_frame(f, &lm) && ft_face_measure_landmarks(&lm, &m) == FT_OK) {
+            push(s, 0.5 * (m.eye_upper[0] + m.eye_lower[0] + m.eye_upper[1] + m.eye_lower[1]),
+                 m.mouth_open, 0.5 * (m.brow[0] + m.brow[1]));
+        } else {
+            /* keep the frame count: repeat the previous value */
+            s->missed++;
+            if (s->n)
+                push(s, s->eye[s->n - 1], s->mouth[s->n - 1], s->brow[s->n - 1]);
+            else
+                push(s, NAN, NAN, NAN);
+        }
+        for (k = 0; k < nkeep; k++)
+            if (which[k] == i && !keep[k])
+                if (ft_image_convert(f, 3, &keep[k]) != FT_OK)
+                    keep[k] = NULL;
+        i++;
+    }
+    ft_video_close(r);
+    return i;
+}
+
+static double pearson(const double *a, const double *b, int n)
+{
+    double ma = 0, mb = 0, sab = 0, saa = 0, sbb = 0;
+    int i, m = 0;
+    for (i = 0; i < n; i++)
+        if (isfinite(a[i]) && isfinite(b[i])) {
+            ma += a[i];
+            mb += b[i];
+            m++;
+        }
+    if (m < 3)
+        return NAN;
+    ma /= m;
+    mb /= m;
+    for (i = 0; i < n; i++)
+        if (isfinite(a[i]) && isfinite(b[i])) {
+            sab += (a[i] - ma) * (b[i] - mb);
+            saa += (a[i] - ma) * (a[i] - ma);
+            sbb += (b[i] - mb) * (b[i] - mb);
+        }
+    return sab / sqrt(saa * sbb + 1e-30);
+}
+
+/* r of a[i] against b[i + lag]. */
+static double pearson_lag(const double *a, const double *b, int n, int lag)
+{
+    if (lag >= 0)
+        return pearson(a, b + lag, n - lag);
+    return pearson(a - lag, b, n + lag);
+}
+
+static void report(const char *name, const double *a, const double *b, int n)
+{
+    int lag, best = 0;
+    double rb = -2;
+    printf("  %-6s r(lag 0) = %.3f", name, pearson(a, b, n));
+    for (lag = -3; lag <= 3; lag++) {
+        double r = pearson_lag(a, b, n, lag);
+        if (r > rb) {
+            rb = r;
+            best = lag;
+        }
+    }
+    printf("   best lag %+d (r %.3f)\n", best, rb);
+}
+
+static int load_models(void)
+{
+    if (ft_detector_load(NULL, &g_det, NULL, 0) != FT_OK ||
+        ft_shape_model_load(NULL, &g_model, NULL, 0) != FT_OK) {
+        fprintf(stderr, "cannot load the detector or the model\n");
+        return -1;
+    }
+    return 0;
+}
+
+static int cmd_corr(int argc, char **argv)
+{
+    series a = {0}, b = {0};
+    const char *sheet = NULL;
+    int which[5], nkeep = 0, na, nb, i;
+    ft_image *ka[5] = {0}, *kb[5] = {0};
+    if (argc < 4)
+        return 2;
+    if (argc >= 6 && strcmp(argv[4], "--sheet") == 0) {
+        sheet = argv[5];
+        nkeep = 5;
+    }
+    if (load_models())
+        return 1;
+    for (i = 0; i < 5; i++)
+        which[i] = 10 + i * 27;
+    na = measure_video(argv[2], &a, ka, nkeep, which);
+    nb = measure_video(argv[3], &b, kb, nkeep, which);
+    if (na < 0 || nb < 0)
+        return 1;
+    printf("%s: %d frames (%d without a face)\n%s: %d frames (%d without a face)\n", argv[2],
+           na, a.missed, argv[3], nb, b.missed);
+    report("eyes", a.eye, b.eye, na < nb ? na : nb);
+    report("mouth", a.mouth, b.mouth, na < nb ? na : nb);
+    report("brows", a.brow, b.brow, na < nb ? na : nb);
+    if (sheet && ka[0] && kb[0]) {
+        int w = ka[0]->width, h = ka[0]->height, x, y, k;
+        ft_image *s = NULL;
+        if (ft_image_create(w * 5, h * 2, 3, &s) == FT_OK) {
+            for (k = 0; k < 5; k++)
+                for (y = 0; y < h; y++)
+                    for (x = 0; x < w; x++) {
+                        if (ka[k] && ka[k]->width == w && ka[k]->height == h)
+                            memcpy(ft_image_px(s, k * w + x, y), ft_image_px(ka[k], x, y), 3);
+                        if (kb[k] && kb[k]->width == w && kb[k]->height == h)
+                            memcpy(ft_image_px(s, k * w + x, y + h), ft_image_px(kb[k], x, y), 3);
+                    }
+            if (ft_image_save_png(s, sheet) != FT_OK)
+                fprintf(stderr, "cannot write %s\n", sheet);
+            ft_image_destroy(s);
+        }
+    }
+    return 0;
+}
+
+static int cmd_speed(int argc, char **argv)
+{
+    const char *photo, *driver, *style = "toon";
+    int size = 512, i, n = 0, cap = 0, reps = 1;
+    ft_image **frames = NULL, *img = NULL;
+    double *ts = NULL;
+    ft_video_reader *r;
+    const ft_image *f;
+    char detail[256];
+    double t;
+    ft_pipeline *pl;
+    ft_pipeline_opts po;
+    ft_driver *d;
+    ft_driver_opts dopt;
+    double feed = 0, render = 0, fit = 0, dec0, dec = 0;
+    if (argc < 4)
+        return 2;
+    photo = argv[2];
+    driver = argv[3];
+    for (i = 4; i + 1 < argc; i += 2) {
+        if (!strcmp(argv[i], "--size"))
+            size = atoi(argv[i + 1]);
+        else if (!strcmp(argv[i], "--style"))
+            style = argv[i + 1];
+        else if (!strcmp(argv[i], "--reps"))
+            reps = atoi(argv[i + 1]);
+    }
+    if (load_models())
+        return 1;
+    if (ft_video_open(driver, FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail) != FT_OK) {
+        fprintf(stderr, "%s: %s\n", driver, detail);
+        return 1;
+    }
+    dec0 = ft_bench_cpu_ms();
+    while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f) {
+        if (n == cap) {
+            cap = cap ? cap * 2 : 256;
+            frames = realloc(frames, (size_t)cap * sizeof *frames);
+            ts = realloc(ts, (size_t)cap * sizeof *ts);
+        }
+        if (ft_image_convert(f, 3, &frames[n]) != FT_OK)
+            return 1;
+        ts[n++] = t;
+    }
+    dec = ft_bench_cpu_ms() - dec0;
+    ft_video_close(r);
+    if (n == 0 || ft_image_load(photo, NULL, &img) != FT_OK)
+        return 1;
+    ft_pipeline_opts_init(&po);
+    po.size = size;
+    po.style = style;
+    po.model = g_model;
+    po.detector = g_det;
+    if (ft_pipeline_create(img, &po, &pl) != FT_OK) {
+        fprintf(stderr, "%s: %s\n", photo, ft_pipeline_last_error(NULL));
+        return 1;
+    }
+    for (int rep = 0; rep < reps; rep++) {
+        double fe = 0, re = 0, fi = 0;
+        ft_driver_opts_init(&dopt);
+        dopt.model = g_model;
+        dopt.detector = g_det;
+        if (ft_driver_create(&dopt, &d) != FT_OK)
+            return 1;
+        for (i = 0; i < n; i++) {
+            ft_drive_result res;
+            ft_image *out = NULL;
+            double c0 = ft_bench_cpu_ms(), c1, c2;
+            if (ft_driver_feed(d, frames[i], ts[i], &res) != FT_OK)
+                return 1;
+            c1 = ft_bench_cpu_ms();
+            if (ft_pipeline_render(pl, &res.params, &out, NULL) != FT_OK)
+                return 1;
+            c2 = ft_bench_cpu_ms();
+            ft_image_destroy(out);
+            fe += c1 - c0;
+            re += c2 - c1;
+            /* reference: one shape fit from the tracked shape's box */
+            if (res.found) {
+                ft_landmarks lm;
+                ft_rect box = ft_landmarks_bbox(&res.lm);
+                ft_fit_opts fo;
+                ft_fit_opts_init(&fo);
+                c0 = ft_bench_cpu_ms();
+                if (ft_shape_fit(g_model, frames[i], &box, NULL, &fo, &lm) != FT_OK)
+                    fi += 0.0;
+                fi += ft_bench_cpu_ms() - c0;
+            }
+        }
+        if (rep == 0 || fe + re < feed + render) {
+            feed = fe;
+            render = re;
+            fit = fi;
+        }
+        if (rep == reps - 1)
+            printf("lost frames: %d of %d\n", ft_driver_lost_frames(d), n);
+        ft_driver_destroy(d);
+    }
+    printf("driver %s: %d frames %dx%d; output %dx%d style %s (thread CPU, best of %d)\n",
+           driver, n, frames[0]->width, frames[0]->height, ft_pipeline_width(pl),
+           ft_pipeline_height(pl), style, reps);
+    printf("  decode        %.2f ms/frame\n", dec / n);
+    printf("  track+measure %.2f ms/frame\n", feed / n);
+    printf("  render        %.2f ms/frame\n", render / n);
+    printf("  total         %.2f ms/frame = %.1f frames/s (decode excluded; %.1f with it)\n",
+           (feed + render) / n, 1000.0 * n / (feed + render), 1000.0 * n / (feed + render + dec));
+    printf("  reference: one ASM fit per frame %.2f ms (same run)\n", fit / n);
+    ft_pipeline_destroy(pl);
+    for (i = 0; i < n; i++)
+        ft_image_destroy(frames[i]);
+    free(frames);
+    free(ts);
+    ft_image_destroy(img);
+    return 0;
+}
+
+static void stream_times(const char *path)
+{
+    AVFormatContext *fc = NULL;
+    unsigned i;
+    if (avformat_open_input(&fc, path, NULL, NULL) < 0 || avformat_find_stream_info(fc, NULL) < 0)
+        return;
+    for (i = 0; i < fc->nb_streams; i++) {
+        AVStream *s = fc->streams[i];
+        AVPacket *p = av_packet_alloc();
+        double first = 1e30, end = -1e30;
+        av_seek_frame(fc, -1, 0, AVSEEK_FLAG_BACKWARD);
+        while (av_read_frame(fc, p) >= 0) {
+            if ((unsigned)p->stream_index == i && p->pts != AV_NOPTS_VALUE) {
+                double a = p->pts * av_q2d(s->time_base);
+                double b = (p->pts + p->duration) * av_q2d(s->time_base);
+                first = fmin(first, a);
+                end = fmax(end, b);
+            }
+            av_packet_unref(p);
+        }
+        av_packet_free(&p);
+        printf("  stream %u (%s): starts %.3f s, ends %.3f s\n", i,
+               av_get_media_type_string(s->codecpar->codec_type), first, end);
+    }
+    avformat_close_input(&fc);
+}
+
+static int cmd_audio(int argc, char **argv)
+{
+    ft_audio a;
+    float *mono = NULL;
+    series s = {0};
+    char detail[256];
+    double *env;
+    int nf, i;
+    double fps = 25.0;
+    ft_video_reader *r;
+    if (argc < 4)
+        return 2;
+    if (load_models())
+        return 1;
+    if (ft_audio_load(argv[2], &a, detail, sizeof detail) != FT_OK ||
+        ft_audio_mono(&a, &mono) != FT_OK) {
+        fprintf(stderr, "%s: %s\n", argv[2], detail);
+        return 1;
+    }
+    if (ft_video_open(argv[3], FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail) == FT_OK) {
+        fps = ft_video_fps(r);
+        ft_video_close(r);
+    }
+    nf = measure_video(argv[3], &s, NULL, 0, NULL);
+    if (nf <= 0)
+        return 1;
+    env = calloc((size_t)nf, sizeof *env);
+    for (i = 0; i < nf; i++) {
+        size_t j0 = (size_t)(i * a.sample_rate / fps), j1 = (size_t)((i + 1) * a.sample_rate / fps), j;
+        double e = 0;
+        if (j1 > a.frames)
+            j1 = a.frames;
+        for (j = j0; j < j1; j++)
+            e += (double)mono[j] * mono[j];
+        env[i] = j1 > j0 ? sqrt(e / (double)(j1 - j0)) : 0.0;
+    }
+    printf("%s: %.3f s of audio at %d Hz; %s: %d frames at %.2f fps (%d without a face)\n",
+           argv[2], (double)a.frames / a.sample_rate, a.sample_rate, argv[3], nf, fps, s.missed);
+    report("mouth", env, s.mouth, nf);
+    stream_times(argv[3]);
+    free(env);
+    free(mono);
+    ft_audio_free(&a);
+    return 0;
+}
+
+/* Per frame: the driver's tracked measurements and its parameters. */
+static int cmd_trace(int argc, char **argv)
+{
+    ft_video_reader *r;
+    ft_driver *d;
+    ft_driver_opts o;
+    const ft_image *f;
+    char detail[256];
+    double t;
+    int i = 0;
+    if (argc < 3 || load_models())
+        return 2;
+    ft_driver_opts_init(&o);
+    o.model = g_model;
+    o.detector = g_det;
+    if (ft_driver_create(&o, &d) != FT_OK ||
+        ft_video_open(argv[2], FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail) != FT_OK)
+        return 1;
+    while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f) {
+        ft_drive_result res;
+        if (ft_driver_feed(d, f, t, &res) != FT_OK)
+            return 1;
+        printf("%3d %d dark %.3f %.3f eye %.3f %.3f mouth %.3f w %.3f brow %.3f | eye_open %.2f lid %.2f mouth %.3f "
+               "mw %.3f brow %.2f roll %.1f\n", i++, res.found, res.m.eye_texture[0], res.m.eye_texture[1],
+               res.m.eye_upper[0] + res.m.eye_lower[0], res.m.eye_upper[1] + res.m.eye_lower[1],
+               res.m.mouth_open, res.m.mouth_width, res.m.brow[0], res.params.eye_open[0],
+               res.params.lower_lid[0], res.params.mouth_open, res.params.mouth_width,
+               res.params.brow_raise[0], res.roll);
+    }
+    ft_video_close(r);
+    ft_driver_destroy(d);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    int rc = 2;
+    if (argc >= 2 && !strcmp(argv[1], "corr"))
+        rc = cmd_corr(argc, argv);
+    else if (argc >= 2 && !strcmp(argv[1], "speed"))
+        rc = cmd_speed(argc, argv);
+    else if (argc >= 2 && !strcmp(argv[1], "trace"))
+        rc = cmd_trace(argc, argv);
+    else if (argc >= 2 && !strcmp(argv[1], "audio"))
+        rc = cmd_audio(argc, argv);
+    if (rc == 2)
+        fprintf(stderr, "usage: bench_drive corr REF DRIVEN [--sheet OUT.png] | speed PHOTO "
+                        "DRIVER [--size N] [--style S] [--reps N] | audio SPEECH.wav OUT\n");
+    ft_detector_destroy(g_det);
+    ft_shape_model_destroy(g_model);
+    return rc;
+}

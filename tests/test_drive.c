@@ -1,0 +1,359 @@
+/* The drive module: face measurements, the One-Euro filter, the mapping,
+ * the driver on frames rendered from the sample portrait, the lip-sync and
+ * sound files. */
+#define _DEFAULT_SOURCE
+#include <sndfile.h>
+
+#include "ft_test.h"
+#include "facetoon/driver.h"
+
+#define SAMPLE FT_DATA_DIR "/astronaut.png"
+
+/* A face-like set of 68 points: the model's mean shape scaled to iod ~ 60 px
+ * and centred at (cx, cy). */
+static void mean_face(ft_landmarks *lm, float cx, float cy, float scale)
+{
+    ft_shape_model *m = NULL;
+    int i;
+    assert_int_equal(ft_shape_model_load(NULL, &m, NULL, 0), FT_OK);
+    ft_shape_model_mean(m, lm);
+    ft_shape_model_destroy(m);
+    for (i = 0; i < FT_NLANDMARKS; i++) {
+        lm->pt[i].x = cx + scale * lm->pt[i].x;
+        lm->pt[i].y = cy + scale * lm->pt[i].y;
+    }
+}
+
+static void test_measure(void **state)
+{
+    ft_landmarks lm, rot;
+    ft_face_measure a, b, c;
+    float ang = 10.0f * 3.14159265f / 180.0f;
+    int i;
+    (void)state;
+    mean_face(&lm, 200, 200, 150);
+    assert_int_equal(ft_face_measure_landmarks(&lm, &a), FT_OK);
+    assert_true(a.iod > 20.0f);
+    assert_true(fabsf(a.roll) < 2.0f);
+    assert_true(a.eye_upper[0] > 0.0f && a.eye_lower[0] > 0.0f);
+    assert_true(a.brow[0] > a.eye_upper[0]);
+    assert_true(a.mouth_width > 0.5f && a.mouth_width < 1.5f);
+    /* the same face turned by 10 degrees clockwise on screen, twice the size */
+    for (i = 0; i < FT_NLANDMARKS; i++) {
+        float x = lm.pt[i].x - 200, y = lm.pt[i].y - 200;
+        rot.pt[i].x = 300 + 2.0f * (x * cosf(ang) - y * sinf(ang));
+        rot.pt[i].y = 300 + 2.0f * (x * sinf(ang) + y * cosf(ang));
+    }
+    assert_int_equal(ft_face_measure_landmarks(&rot, &b), FT_OK);
+    assert_float_equal(b.roll - a.roll, 10.0f, 0.2f);
+    assert_float_equal(b.iod, 2.0f * a.iod, 0.01f * a.iod);
+    assert_float_equal(b.eye_upper[0], a.eye_upper[0], 1e-3f);
+    assert_float_equal(b.brow[1], a.brow[1], 1e-3f);
+    assert_float_equal(b.mouth_open, a.mouth_open, 1e-3f);
+    /* lids shut: upper lid points onto the corner line; mouth opened */
+    c.iod = 0;
+    rot = lm;
+    rot.pt[37].y = rot.pt[41].y;
+    rot.pt[38].y = rot.pt[40].y;
+    for (i = 0; i < 3; i++)
+        rot.pt[65 + i].y += 0.2f * a.iod;
+    assert_int_equal(ft_face_measure_landmarks(&rot, &c), FT_OK);
+    assert_true(c.eye_upper[0] + c.eye_lower[0] < 0.05f * (a.eye_upper[0] + a.eye_lower[0]) + 1e-3f);
+    assert_float_equal(c.mouth_open - a.mouth_open, 0.2f, 0.01f);
+    /* degenerate and bad input */
+    for (i = 0; i < FT_NLANDMARKS; i++)
+        rot.pt[i] = lm.pt[0];
+    assert_int_equal(ft_face_measure_landmarks(&rot, &c), FT_ERR_RANGE);
+    rot.pt[3].x = NAN;
+    assert_int_equal(ft_face_measure_landmarks(&rot, &c), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_face_measure_landmarks(NULL, &c), FT_ERR_INVALID_ARG);
+}
+
+static void test_one_euro(void **state)
+{
+    ft_one_euro f;
+    double in_var = 0, out_var = 0;
+    float y = 0;
+    int i, reach = -1;
+    unsigned seed = 12345;
+    (void)state;
+    /* at rest: noise of +-0.02 is cut to a fraction */
+    ft_one_euro_init(&f, 1.5f, 0.7f, 1.0f);
+    for (i = 0; i < 500; i++) {
+        float n;
+        seed = seed * 1103515245u + 12345u;
+        n = ((float)((seed >> 8) & 0xffff) / 65535.0f - 0.5f) * 0.04f;
+        y = ft_one_euro_filter(&f, 1.0f + n, 0.04f);
+        if (i >= 100) {
+            in_var += (double)n * n;
+            out_var += (double)(y - 1.0f) * (y - 1.0f);
+        }
+    }
+    assert_true(out_var < 0.25 * in_var);
+    /* a blink (1 -> 0 step) is followed within two frames at 25 fps */
+    ft_one_euro_reset(&f);
+    for (i = 0; i < 20; i++)
+        y = ft_one_euro_filter(&f, 1.0f, 0.04f);
+    for (i = 0; i < 10; i++) {
+        y = ft_one_euro_filter(&f, 0.0f, 0.04f);
+        if (reach < 0 && y < 0.5f)
+            reach = i;
+    }
+    assert_true(reach >= 0 && reach <= 1);
+    /* min_cutoff 0 = no filtering */
+    ft_one_euro_init(&f, 0.0f, 0.0f, 1.0f);
+    (void)ft_one_euro_filter(&f, 3.0f, 0.04f);
+    assert_float_equal(ft_one_euro_filter(&f, 7.0f, 0.04f), 7.0f, 1e-6f);
+}
+
+static void test_map(void **state)
+{
+    ft_face_measure rest, m;
+    ft_rig_params p;
+    float roll;
+    (void)state;
+    memset(&rest, 0, sizeof rest);
+    rest.eye_upper[0] = rest.eye_upper[1] = 0.1f;
+    rest.eye_lower[0] = rest.eye_lower[1] = 0.05f;
+    rest.eye_width[0] = rest.eye_width[1] = 0.6f;
+    rest.brow[0] = rest.brow[1] = 0.35f;
+    rest.mouth_open = 0.02f;
+    rest.mouth_width = 0.8f;
+    m = rest;
+    ft_driver_map(&m, &rest, 1.0f, 1, &p, &roll);
+    assert_float_equal(p.eye_open[0], 1.0f, 1e-5f);
+    assert_float_equal(p.mouth_open, 0.0f, 1e-5f);
+    assert_float_equal(p.brow_raise[1], 0.0f, 1e-5f);
+    /* left eye half shut, brows up by 0.3 a, mouth open 0.1 x width, roll 5 */
+    m.eye_upper[0] = 0.025f;
+    m.eye_lower[0] = 0.05f;
+    m.brow[0] = m.brow[1] = 0.35f + 0.3f * 0.3f;
+    m.mouth_open = 0.02f + 0.08f;
+    m.roll = 5.0f;
+    ft_driver_map(&m, &rest, 1.0f, 1, &p, &roll);
+    assert_float_equal(p.eye_open[0], 0.5f, 1e-3f);
+    assert_float_equal(p.lower_lid[0], 0.5f, 1e-3f);
+    assert_float_equal(p.eye_open[1], 1.0f, 1e-5f);
+    assert_float_equal(p.brow_raise[0], 0.3f, 1e-3f);
+    assert_float_equal(p.mouth_open, 0.1f, 1e-3f);
+    assert_float_equal(roll, 5.0f, 1e-4f);
+    /* gain 2 doubles the motion; no blink keeps the eyes open */
+    ft_driver_map(&m, &rest, 2.0f, 0, &p, &roll);
+    assert_float_equal(p.mouth_open, 0.2f, 1e-3f);
+    assert_float_equal(p.eye_open[0], 1.0f, 1e-5f);
+    assert_float_equal(roll, 10.0f, 1e-4f);
+}
+
+/* Frames of the sample portrait rendered with the rig: the driver must
+ * read back the eye closing and the mouth opening they show. */
+static void test_driver_frames(void **state)
+{
+    ft_image *img = NULL, *small = NULL, *frame = NULL;
+    ft_detector *det = NULL;
+    ft_shape_model *model = NULL;
+    ft_face *faces = NULL;
+    ft_landmarks lm;
+    ft_rig rig;
+    ft_animator *an = NULL;
+    ft_driver *d = NULL;
+    ft_driver_opts o;
+    ft_drive_result r;
+    int nf = 0, i;
+    float eye_min = 9, mouth_max = -9, eye_rest = 0, mouth_rest = 1;
+    (void)state;
+    assert_int_equal(ft_image_load(SAMPLE, NULL, &img), FT_OK);
+    assert_int_equal(ft_image_convert(img, 3, &small), FT_OK);
+    assert_int_equal(ft_detector_load(NULL, &det, NULL, 0), FT_OK);
+    assert_int_equal(ft_shape_model_load(NULL, &model, NULL, 0), FT_OK);
+    assert_int_equal(ft_detect(det, small, NULL, &faces, &nf), FT_OK);
+    assert_true(nf >= 1);
+    assert_int_equal(ft_shape_fit(model, small, &faces[0].box, NULL, NULL, &lm), FT_OK);
+    ft_faces_free(faces);
+    assert_int_equal(ft_rig_from_landmarks(&lm, small->width, small->height, &rig), FT_OK);
+    assert_int_equal(ft_animator_create(&rig, small->width, small->height, &an), FT_OK);
+    assert_int_equal(ft_image_create(small->width, small->height, 3, &frame), FT_OK);
+    ft_driver_opts_init(&o);
+    o.model = model;
+    o.detector = det;
+    o.calib_frames = 5;
+    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    /* 5 rest frames, then the eyes close and the mouth opens, then rest */
+    for (i = 0; i < 16; i++) {
+        ft_rig_params p;
+        ft_rig_params_neutral(&p);
+        if (i >= 7 && i < 11) {
+            p.eye_open[0] = p.eye_open[1] = 0.05f;
+            p.lower_lid[0] = p.lower_lid[1] = 0.05f;
+            p.mouth_open = 0.25f;
+            p.teeth = 0.6f;
+        }
+        assert_int_equal(ft_animator_render(an, small, &p, NULL, frame), FT_OK);
+        assert_int_equal(ft_driver_feed(d, frame, i * 0.04, &r), FT_OK);
+        assert_true(r.found);
+        if (i == 4) {
+            assert_true(r.calibrated);
+            eye_rest = r.params.eye_open[0];
+            mouth_rest = r.params.mouth_open;
+        }
+        if (i >= 8 && i < 11) {
+            eye_min = fminf(eye_min, 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
+            mouth_max = fmaxf(mouth_max, r.params.mouth_open);
+        }
+    }
+    assert_float_equal(eye_rest, 1.0f, 0.1f);
+    assert_true(fabsf(mouth_rest) < 0.03f);
+    assert_true(eye_min < 0.6f);
+    assert_true(mouth_max > 0.08f);
+    /* back at rest at the end */
+    assert_true(r.params.eye_open[0] > 0.8f);
+    assert_true(r.params.mouth_open < 0.05f);
+    assert_int_equal(ft_driver_frames(d), 16);
+    assert_int_equal(ft_driver_lost_frames(d), 0);
+    /* time must increase */
+    assert_int_equal(ft_driver_feed(d, frame, 0.1, &r), FT_ERR_INVALID_ARG);
+    /* a frame without a face: lost, the pose is held then eases back */
+    {
+        ft_image *flat = NULL;
+        ft_rig_params p;
+        ft_driver_destroy(d);
+        assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+        ft_rig_params_neutral(&p);
+        p.mouth_open = 0.25f;
+        for (i = 0; i < 5; i++) {
+            assert_int_equal(ft_animator_render(an, small, i < 3 ? NULL : &p, NULL, frame),
+                             FT_OK);
+            assert_int_equal(ft_driver_feed(d, frame, i * 0.04, &r), FT_OK);
+        }
+        mouth_max = r.params.mouth_open;
+        assert_true(mouth_max > 0.05f);
+        assert_int_equal(ft_image_create(small->width, small->height, 3, &flat), FT_OK);
+        memset(flat->data, 128, (size_t)flat->stride * flat->height);
+        assert_int_equal(ft_driver_feed(d, flat, 0.24, &r), FT_OK);
+        assert_false(r.found);
+        assert_float_equal(r.params.mouth_open, mouth_max, 1e-4f);  /* held */
+        assert_int_equal(ft_driver_feed(d, flat, 2.0, &r), FT_OK);
+        assert_float_equal(r.params.mouth_open, 0.0f, 1e-4f);       /* eased back */
+        assert_int_equal(ft_driver_lost_frames(d), 2);
+        ft_image_destroy(flat);
+    }
+    ft_driver_destroy(d);
+    ft_animator_destroy(an);
+    ft_image_destroy(frame);
+    ft_image_destroy(small);
+    ft_image_destroy(img);
+    ft_detector_destroy(det);
+    ft_shape_model_destroy(model);
+}
+
+/* Voiced bursts (120 Hz pulse train through two formant-like resonances)
+ * between silences. */
+static float *make_speech(int rate, double secs, size_t *n)
+{
+    size_t i, len = (size_t)(rate * secs);
+    float *s = calloc(len, sizeof *s);
+    double ph = 0;
+    for (i = 0; i < len; i++) {
+        double t = (double)i / rate;
+        int voiced = (t > 0.4 && t < 0.8) || (t > 1.2 && t < 1.5);
+        ph += 120.0 / rate;
+        if (voiced)
+            s[i] = (float)(0.3 * sin(2 * M_PI * 700 * t) * (0.6 + 0.4 * sin(2 * M_PI * ph)) +
+                           0.15 * sin(2 * M_PI * 1200 * t));
+    }
+    *n = len;
+    return s;
+}
+
+static void test_lipsync(void **state)
+{
+    ft_lipsync *ls = NULL;
+    ft_rig_params p;
+    float env, *s;
+    size_t n, k;
+    int frames = 0, quiet_ok = 1;
+    float voiced_min = 1, silent_max = 0;
+    (void)state;
+    s = make_speech(16000, 2.0, &n);
+    assert_int_equal(ft_lipsync_create(16000, 25.0f, NULL, &ls), FT_OK);
+    /* fed in odd-sized blocks */
+    for (k = 0; k < n; k += 777)
+        assert_int_equal(ft_lipsync_feed(ls, s + k, k + 777 < n ? 777 : n - k), FT_OK);
+    ft_lipsync_flush(ls);
+    while (ft_lipsync_next(ls, &p, &env) == 1) {
+        double t = (frames + 0.5) / 25.0;
+        if ((t > 0.5 && t < 0.75) || (t > 1.3 && t < 1.45))
+            voiced_min = fminf(voiced_min, p.mouth_open);
+        if (t < 0.35 || (t > 0.95 && t < 1.15) || t > 1.7) {
+            silent_max = fmaxf(silent_max, p.mouth_open);
+            quiet_ok &= env < 0.2f;
+        }
+        frames++;
+    }
+    assert_int_equal(frames, 50);
+    assert_true(voiced_min > 0.08f);
+    assert_true(silent_max < 0.02f);
+    assert_true(quiet_ok);
+    assert_int_equal(ft_lipsync_next(ls, &p, &env), 0);
+    ft_lipsync_destroy(ls);
+    assert_int_equal(ft_lipsync_create(100, 25.0f, NULL, &ls), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_lipsync_create(16000, 0.0f, NULL, &ls), FT_ERR_INVALID_ARG);
+    free(s);
+}
+
+static void test_audio_file(void **state)
+{
+    char wav[600], bad[600], empty[600], detail[256];
+    SF_INFO info;
+    SNDFILE *sf;
+    ft_audio a;
+    float *s, *mono = NULL;
+    size_t n, i;
+    FILE *f;
+    (void)state;
+    snprintf(wav, sizeof wav, "%s/speech.wav", ft_test_tmpdir());
+    snprintf(bad, sizeof bad, "%s/bad.wav", ft_test_tmpdir());
+    snprintf(empty, sizeof empty, "%s/empty.wav", ft_test_tmpdir());
+    s = make_speech(22050, 1.0, &n);
+    memset(&info, 0, sizeof info);
+    info.samplerate = 22050;
+    info.channels = 2;
+    info.format = SF_FORMAT_WAV | SF_FORMAT_PCM_16;
+    sf = sf_open(wav, SFM_WRITE, &info);
+    assert_non_null(sf);
+    {
+        float *st = calloc(2 * n, sizeof *st);
+        for (i = 0; i < n; i++)
+            st[2 * i] = st[2 * i + 1] = s[i];
+        assert_int_equal(sf_writef_float(sf, st, (sf_count_t)n), (sf_count_t)n);
+        free(st);
+    }
+    sf_close(sf);
+    assert_int_equal(ft_audio_load(wav, &a, detail, sizeof detail), FT_OK);
+    assert_int_equal(a.channels, 2);
+    assert_int_equal(a.sample_rate, 22050);
+    assert_int_equal(a.frames, n);
+    assert_int_equal(ft_audio_mono(&a, &mono), FT_OK);
+    assert_float_equal(mono[(size_t)(0.6 * 22050)], s[(size_t)(0.6 * 22050)], 1e-3f);
+    free(mono);
+    ft_audio_free(&a);
+    f = fopen(bad, "wb");
+    fputs("this is not a sound file at all, just some text\n", f);
+    fclose(f);
+    f = fopen(empty, "wb");
+    fclose(f);
+    assert_int_equal(ft_audio_load(bad, &a, detail, sizeof detail), FT_ERR_FORMAT);
+    assert_int_equal(ft_audio_load(empty, &a, detail, sizeof detail), FT_ERR_EMPTY);
+    assert_int_equal(ft_audio_load("/nonexistent/x.wav", &a, detail, sizeof detail), FT_ERR_IO);
+    free(s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_measure),    cmocka_unit_test(test_one_euro),
+        cmocka_unit_test(test_map),        cmocka_unit_test(test_driver_frames),
+        cmocka_unit_test(test_lipsync),    cmocka_unit_test(test_audio_file),
+    };
+    FT_TEST_REQUIRE_PATH(SAMPLE);
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
