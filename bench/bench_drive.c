@@ -418,7 +418,7 @@ static int cmd_trace(int argc, char **argv)
         printf("%3d %d dark %.3f %.3f eye %.3f %.3f mouth %.3f w %.3f brow %.3f | eye_open %.2f lid %.2f mouth %.3f "
                "mw %.3f brow %.2f roll %.1f\n", i++, res.found, res.m.eye_texture[0], res.m.eye_texture[1],
                res.m.eye_upper[0] + res.m.eye_lower[0], res.m.eye_upper[1] + res.m.eye_lower[1],
-               res.m.mouth_open, res.m.mouth_width, res.m.brow[0], res.params.eye_open[0],
+               res.m.mouth_open, res.m.mouth_width, res.m.brow_dark[0], res.params.eye_open[0],
                res.params.lower_lid[0], res.params.mouth_open, res.params.mouth_width,
                res.params.brow_raise[0], res.roll);
     }

@@ -83,6 +83,11 @@ typedef struct ft_face_measure {
      * mouth box's columns darker than 0.45 x the cheek - the open mouth's
      * cavity, which the shape's inner lips follow poorly. */
     float mouth_dark;
+    /* And the brows' height from the pixels: the darkness-weighted mean
+     * height (inter-ocular units, above the eye's corner line) of a strip
+     * 0.3..1.3 x the eye's width above it: the shape model drags its brow
+     * points along with the lids. */
+    float brow_dark[2];
 } ft_face_measure;
 
 /* Measure lm. Errors: FT_ERR_INVALID_ARG (NULL, non-finite points),

@@ -239,7 +239,12 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
             c[FT__C_EYE0 + k] = 1.0f + (r - 1.0f) * tot0 / u0;
             c[FT__C_LID0 + k] = 1.0f;
         }
-        c[FT__C_BROW0 + k] = a0 > 1e-3f ? gain * (m->brow[k] - rest->brow[k]) / a0 : 0.0f;
+        {
+            float db = m->brow[k] - rest->brow[k];
+            if (rest->brow_dark[k] > 0.0f && m->brow_dark[k] > 0.0f)
+                db = m->brow_dark[k] - rest->brow_dark[k];
+            c[FT__C_BROW0 + k] = a0 > 1e-3f ? gain * db / a0 : 0.0f;
+        }
     }
     if (rest->mouth_width > 1e-3f) {
         float dm = m->mouth_open - rest->mouth_open;

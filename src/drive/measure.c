@@ -53,6 +53,7 @@ ft_status ft_face_measure_landmarks(const ft_landmarks *lm, ft_face_measure *out
     inv = 1.0f / iod;
     out->iod = iod;
     out->eye_texture[0] = out->eye_texture[1] = 0.0f;
+    out->mouth_dark = out->brow_dark[0] = out->brow_dark[1] = 0.0f;
     out->roll = atan2f(fy, fx) * (180.0f / 3.14159265f);
 
     for (k = 0; k < 2; k++) {
@@ -123,6 +124,7 @@ ft_status ft_face_measure_eyes(const ft_image *img, const ft_landmarks *lm,
     if (!img || !lm || !m || !img->data || img->width < 1 || img->height < 1)
         return FT_ERR_INVALID_ARG;
     m->mouth_dark = 0.0f;
+    m->brow_dark[0] = m->brow_dark[1] = 0.0f;
     for (k = 0; k < 2; k++) {
         ft_point a = lm->pt[corner[k][0]], b = lm->pt[corner[k][1]];
         float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
@@ -144,6 +146,21 @@ ft_status ft_face_measure_eyes(const ft_image *img, const ft_landmarks *lm,
         qsort(cheek, (size_t)nc, sizeof *cheek, ft__cmp_f);
         ref = cheek[nc / 2];
         cheeks[k] = ref;
+        {
+            /* brow: darkness-weighted height over a strip above the eye */
+            double wsum = 0.0, hsum = 0.0;
+            for (j = 0; j < 24; j++)
+                for (i = 0; i < FT__EG; i++) {
+                    float s = ((float)i / (FT__EG - 1) - 0.5f) * 0.8f * len;
+                    float h = (0.3f + (float)j / 23.0f) * len;
+                    float dk = ref - ft__lum(img, cx + s * ux + h * uy, cy + s * uy - h * ux);
+                    if (dk > 0.0f) {
+                        wsum += dk;
+                        hsum += dk * h;
+                    }
+                }
+            m->brow_dark[k] = wsum > 0.0 && m->iod > 0.0f ? (float)(hsum / wsum) / m->iod : 0.0f;
+        }
         {
             double sum = 0.0, sum2 = 0.0, var;
             for (j = 0; j < FT__EG; j++)
