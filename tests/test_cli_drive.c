@@ -1,0 +1,274 @@
+/* facetoon drive and animate --audio through the built binary: a driver
+ * clip made with facetoon itself, frame counts and timing, the audio track,
+ * and the bad inputs (one line, exit 1, no output). */
+#define _DEFAULT_SOURCE
+#include <sndfile.h>
+#include <libavformat/avformat.h>
+
+#include "ft_test_cli.h"
+#include "av/av_decode.h"
+
+#define SAMPLE FT_DATA_DIR "/astronaut.png"
+
+static char tmp[512], drv[600], tl[600];
+
+static int run(const char *fmt, ...)
+{
+    char args[3000], out[256], err[2048];
+    va_list ap;
+    int rc;
+    va_start(ap, fmt);
+    vsnprintf(args, sizeof args, fmt, ap);
+    va_end(ap);
+    rc = ft_test_run_cli(args, out, sizeof out, err, sizeof err);
+    if (rc != 0)
+        printf("facetoon %s\n  -> %d: %s", args, rc, err);
+    return rc;
+}
+
+static int run_err(char *err, size_t cap, const char *fmt, ...)
+{
+    char args[3000], out[256];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(args, sizeof args, fmt, ap);
+    va_end(ap);
+    return ft_test_run_cli(args, out, sizeof out, err, cap);
+}
+
+static long count_frames(const char *path, double *first, double *last)
+{
+    ft_video_reader *r = NULL;
+    char detail[256];
+    const ft_image *f;
+    double t;
+    long n = 0;
+    assert_int_equal(ft_video_open(path, FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail), FT_OK);
+    while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f) {
+        if (n == 0 && first)
+            *first = t;
+        if (last)
+            *last = t;
+        n++;
+    }
+    ft_video_close(r);
+    return n;
+}
+
+/* Start and end (seconds) of each stream: [0] video, [1] audio; returns
+ * the number of streams. */
+static int stream_span(const char *path, double span[2][2])
+{
+    AVFormatContext *fc = NULL;
+    AVPacket *p = av_packet_alloc();
+    unsigned i;
+    int n;
+    for (i = 0; i < 2; i++) {
+        span[i][0] = 1e30;
+        span[i][1] = -1e30;
+    }
+    assert_true(avformat_open_input(&fc, path, NULL, NULL) >= 0);
+    assert_true(avformat_find_stream_info(fc, NULL) >= 0);
+    while (av_read_frame(fc, p) >= 0) {
+        AVStream *s = fc->streams[p->stream_index];
+        int k = s->codecpar->codec_type == AVMEDIA_TYPE_AUDIO;
+        double tb = av_q2d(s->time_base);
+        if (p->pts != AV_NOPTS_VALUE) {
+            span[k][0] = fmin(span[k][0], p->pts * tb);
+            span[k][1] = fmax(span[k][1], (p->pts + p->duration) * tb);
+        }
+        av_packet_unref(p);
+    }
+    n = (int)fc->nb_streams;
+    av_packet_free(&p);
+    avformat_close_input(&fc);
+    return n;
+}
+
+static int setup(void **state)
+{
+    FILE *f;
+    (void)state;
+    snprintf(tmp, sizeof tmp, "%s", ft_test_tmpdir());
+    snprintf(drv, sizeof drv, "%s/driver.mp4", tmp);
+    snprintf(tl, sizeof tl, "%s/tl.json", tmp);
+    f = fopen(tl, "w");
+    if (!f)
+        return -1;
+    /* eyes shut at 0.4 s, mouth open at 0.8 s, 1.2 s at 10 fps */
+    fputs("{\"duration\":1.2,\"fps\":10,\"blink\":false,\"keyframes\":["
+          "{\"t\":0,\"eyes\":1},{\"t\":0.3,\"eyes\":1},{\"t\":0.4,\"eyes\":0.1},"
+          "{\"t\":0.5,\"eyes\":1},{\"t\":0.7,\"mouth\":0},{\"t\":0.8,\"mouth\":0.3},"
+          "{\"t\":0.9,\"mouth\":0},{\"t\":1.2,\"eyes\":1}]}\n", f);
+    fclose(f);
+    remove(drv);
+    return run("animate %s --timeline %s --style photo --size 200 -o %s -q", SAMPLE, tl, drv);
+}
+
+static void test_drive_video(void **state)
+{
+    char out[600], dir[600], err[2048];
+    double first = -1, last = -1;
+    (void)state;
+    snprintf(out, sizeof out, "%s/driven.webm", tmp);
+    remove(out);
+    assert_int_equal(count_frames(drv, NULL, NULL), 12);
+    assert_int_equal(run_err(err, sizeof err, "drive %s --video %s --size 128 -o %s", SAMPLE,
+                             drv, out), 0);
+    /* the summary line counts the lost frames */
+    assert_non_null(strstr(err, "12 frames, face lost in 0"));
+    assert_int_equal(count_frames(out, &first, &last), 12);
+    assert_float_equal(first, 0.0, 1e-3);
+    assert_float_equal(last, 1.1, 0.002);
+    /* a folder of frames in, a folder of frames out */
+    snprintf(dir, sizeof dir, "%s/frames/", tmp);
+    assert_int_equal(run("drive %s --video %s --size 200 --style photo -q -o %s", SAMPLE, drv,
+                         dir), 0);
+    snprintf(out, sizeof out, "%s/again.gif", tmp);
+    remove(out);
+    assert_int_equal(run("drive %s --video %s --fps 10 --neutral 2 --gain 1.5 --smooth 0.5 "
+                         "--no-blink -q --size 96 -o %s", SAMPLE, dir, out), 0);
+    assert_int_equal(count_frames(out, NULL, NULL), 12);
+}
+
+static void write_wav(const char *path, double secs, int rate)
+{
+    SF_INFO info;
+    SNDFILE *sf;
+    size_t n = (size_t)(secs * rate), i;
+    float *s = calloc(n, sizeof *s);
+    for (i = 0; i < n; i++) {
+        double t = (double)i / rate;
+        if ((t > 0.2 && t < 0.5) || (t > 0.8 && t < 1.1))
+            s[i] = (float)(0.3 * sin(2 * M_PI * 700 * t) * (0.6 + 0.4 * sin(2 * M_PI * 120 * t)));
+    }
+    memset(&info, 0, sizeof info);
+    info.samplerate = rate;
+    info.channels = 1;
+    info.format = SF_FORMAT_WAV | SF_FORMAT_PCM_16;
+    sf = sf_open(path, SFM_WRITE, &info);
+    assert_non_null(sf);
+    sf_writef_float(sf, s, (sf_count_t)n);
+    sf_close(sf);
+    free(s);
+}
+
+static void test_animate_audio(void **state)
+{
+    char wav[600], out[600], out2[600], withaudio[600];
+    double span[2][2];
+    (void)state;
+    snprintf(wav, sizeof wav, "%s/voice.wav", tmp);
+    snprintf(out, sizeof out, "%s/talk.mp4", tmp);
+    snprintf(out2, sizeof out2, "%s/talk.webm", tmp);
+    write_wav(wav, 1.3, 16000);
+    remove(out);
+    assert_int_equal(run("animate %s --audio %s --size 128 --fps 20 -q -o %s", SAMPLE, wav, out),
+                     0);
+    /* 1.3 s at 20 fps = 26 frames; audio and video start together and end
+     * within a frame */
+    assert_int_equal(count_frames(out, NULL, NULL), 26);
+    assert_int_equal(stream_span(out, span), 2);
+    assert_float_equal(span[0][0], 0.0, 0.001);
+    /* the AAC encoder's 1024 priming samples sit before 0 (the edit list
+     * hides them) */
+    assert_true(span[1][0] > -1100.0 / 16000 && span[1][0] <= 0.001);
+    assert_true(fabs(span[0][1] - span[1][1]) <= 0.0501);
+    assert_float_equal(span[0][1], 1.3, 0.05);
+    remove(out2);
+    assert_int_equal(run("animate %s --audio %s --size 128 -q -o %s", SAMPLE, wav, out2), 0);
+    assert_int_equal(stream_span(out2, span), 2);
+    assert_true(fabs(span[0][1] - span[1][1]) <= 0.0401);
+    /* drive keeps the driver's audio track */
+    snprintf(withaudio, sizeof withaudio, "%s/driven_talk.mp4", tmp);
+    remove(withaudio);
+    assert_int_equal(run("drive %s --video %s --size 96 -q -o %s", SAMPLE, out, withaudio), 0);
+    assert_int_equal(stream_span(withaudio, span), 2);
+    assert_int_equal(count_frames(withaudio, NULL, NULL), 26);
+}
+
+static void expect_fail(const char *what, const char *args, const char *out)
+{
+    char err[2048];
+    int rc;
+    struct stat sb;
+    rc = run_err(err, sizeof err, "%s", args);
+    if (rc != 1 || ft_test_count_lines(err) != 1)
+        printf("%s: rc %d, stderr: %s", what, rc, err);
+    assert_int_equal(rc, 1);
+    assert_int_equal(ft_test_count_lines(err), 1);
+    assert_int_not_equal(stat(out, &sb), 0);
+}
+
+static void test_bad_input(void **state)
+{
+    char out[600], args[3000], empty[600], garbage[600], flat[600], flatimg[600];
+    FILE *f;
+    ft_image *im = NULL;
+    (void)state;
+    snprintf(out, sizeof out, "%s/never.mp4", tmp);
+    snprintf(empty, sizeof empty, "%s/empty.mp4", tmp);
+    snprintf(garbage, sizeof garbage, "%s/garbage.wav", tmp);
+    snprintf(flat, sizeof flat, "%s/flat.mp4", tmp);
+    snprintf(flatimg, sizeof flatimg, "%s/flat.png", tmp);
+    remove(out);
+    f = fopen(empty, "w");
+    fclose(f);
+    f = fopen(garbage, "w");
+    fputs("RIFF but not really a wave file, just text to fool nobody\n", f);
+    fclose(f);
+    /* a driver without a face: a flat grey clip */
+    assert_int_equal(ft_image_create(160, 120, 3, &im), FT_OK);
+    memset(im->data, 120, (size_t)im->stride * im->height);
+    assert_int_equal(ft_image_save_png(im, flatimg), FT_OK);
+    ft_image_destroy(im);
+    assert_int_equal(run("animate %s --points /dev/null -o %s -q 2>/dev/null; true", flatimg,
+                         flat), 0);
+    {
+        ft_anim_writer *w = NULL;
+        ft_anim_opts ao;
+        int i;
+        ft_anim_opts_init(&ao);
+        ao.format = FT_ANIM_MP4;
+        assert_int_equal(ft_image_create(160, 120, 3, &im), FT_OK);
+        memset(im->data, 120, (size_t)im->stride * im->height);
+        assert_int_equal(ft_anim_writer_create(160, 120, &ao, &w), FT_OK);
+        for (i = 0; i < 5; i++)
+            assert_int_equal(ft_anim_writer_add(w, im, i * 40), FT_OK);
+        assert_int_equal(ft_anim_writer_finish(w, flat, 200), FT_OK);
+        ft_anim_writer_destroy(w);
+        ft_image_destroy(im);
+    }
+    snprintf(args, sizeof args, "drive %s --video %s -q -o %s", SAMPLE, flat, out);
+    expect_fail("no face", args, out);
+    snprintf(args, sizeof args, "drive %s --video %s -q -o %s", SAMPLE, empty, out);
+    expect_fail("empty video", args, out);
+    snprintf(args, sizeof args, "drive %s --video %s -q -o %s", SAMPLE, garbage, out);
+    expect_fail("unreadable video", args, out);
+    snprintf(args, sizeof args, "drive %s --video %s/none.mp4 -q -o %s", SAMPLE, tmp, out);
+    expect_fail("missing video", args, out);
+    snprintf(args, sizeof args, "drive %s --camera /dev/video99 -q -o %s", SAMPLE, out);
+    expect_fail("missing camera", args, out);
+    snprintf(args, sizeof args, "animate %s --audio %s -q -o %s", SAMPLE, empty, out);
+    expect_fail("empty wav", args, out);
+    snprintf(args, sizeof args, "animate %s --audio %s -q -o %s", SAMPLE, garbage, out);
+    expect_fail("unreadable wav", args, out);
+    /* usage errors */
+    assert_int_equal(run_err(args, sizeof args, "drive %s -o %s", SAMPLE, out), 2);
+    assert_int_equal(run_err(args, sizeof args, "drive %s --video a --camera b -o %s", SAMPLE,
+                             out), 2);
+    assert_int_equal(run_err(args, sizeof args, "drive %s --video %s --gain 9 -o %s", SAMPLE,
+                             drv, out), 2);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_drive_video),
+        cmocka_unit_test(test_animate_audio),
+        cmocka_unit_test(test_bad_input),
+    };
+    FT_TEST_REQUIRE_PATH(SAMPLE);
+    FT_TEST_REQUIRE_PATH(FT_CLI);
+    return cmocka_run_group_tests(tests, setup, NULL);
+}
