@@ -7,7 +7,8 @@
  *       of their eye opening, mouth opening and brow height at lags -3..3.
  *   bench_drive speed PHOTO DRIVER [--size N] [--style S]
  *       Per-frame thread CPU time of ft_driver_feed + ft_pipeline_render
- *       (the driver's frames decoded beforehand; no encoding), and of one
+ *       (the driver's frames decoded beforehand, their middle 4:3 scaled to
+ *       320 x 240; no encoding), and of one
  *       plain shape fit per frame as the same run's reference.
  *   bench_drive audio SPEECH.wav OUT.mp4|webm
  *       Pearson r of the output's re-detected mouth opening against the
@@ -25,22 +26,28 @@
 #include "av/av_decode.h"
 #include "facetoon/facetoon.h"
 
+/* Per frame, from the re-detected landmarks: eye opening, mouth opening
+ * (inner lips), brow height; and from the pixels around them
+ * (ft_face_measure_eyes): eye contrast, mouth cavity height, brow height. */
+#define NCH 6
+static const char *ch_name[NCH] = {"eyes (landmarks)", "mouth (landmarks)",
+                                   "brows (landmarks)", "eyes (pixels)",
+                                   "mouth (pixels)", "brows (pixels)"};
 typedef struct {
-    double *eye, *mouth, *brow;
+    double *v[NCH];
     int n, cap, missed;
 } series;
 
-static void push(series *s, double e, double m, double b)
+static void push(series *s, const double *x)
 {
+    int k;
     if (s->n == s->cap) {
         s->cap = s->cap ? s->cap * 2 : 256;
-        s->eye = realloc(s->eye, (size_t)s->cap * sizeof(double));
-        s->mouth = realloc(s->mouth, (size_t)s->cap * sizeof(double));
-        s->brow = realloc(s->brow, (size_t)s->cap * sizeof(double));
+        for (k = 0; k < NCH; k++)
+            s->v[k] = realloc(s->v[k], (size_t)s->cap * sizeof(double));
     }
-    s->eye[s->n] = e;
-    s->mouth[s->n] = m;
-    s->brow[s->n] = b;
+    for (k = 0; k < NCH; k++)
+        s->v[k][s->n] = x[k];
     s->n++;
 }
 
@@ -82,16 +89,23 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
     while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f) {
         ft_landmarks lm;
         ft_face_measure m;
-        if (fit_frame(f, &lm) && ft_face_measure_landmarks(&lm, &m) == FT_OK) {
-            push(s, 0.5 * (m.eye_upper[0] + m.eye_lower[0] + m.eye_upper[1] + m.eye_lower[1]),
-                 m.mouth_open, 0.5 * (m.brow[0] + m.brow[1]));
+        double x[NCH];
+        if (fit_frame(f, &lm) && ft_face_measure_landmarks(&lm, &m) == FT_OK &&
+            ft_face_measure_eyes(f, &lm, &m) == FT_OK) {
+            x[0] = 0.5 * (m.eye_upper[0] + m.eye_lower[0] + m.eye_upper[1] + m.eye_lower[1]);
+            x[1] = m.mouth_open;
+            x[2] = 0.5 * (m.brow[0] + m.brow[1]);
+            x[3] = 0.5 * (m.eye_texture[0] + m.eye_texture[1]);
+            x[4] = m.mouth_dark;
+            x[5] = 0.5 * (m.brow_dark[0] + m.brow_dark[1]);
+            push(s, x);
         } else {
             /* keep the frame count: repeat the previous value */
+            int c;
             s->missed++;
-            if (s->n)
-                push(s, s->eye[s->n - 1], s->mouth[s->n - 1], s->brow[s->n - 1]);
-            else
-                push(s, NAN, NAN, NAN);
+            for (c = 0; c < NCH; c++)
+                x[c] = s->n ? s->v[c][s->n - 1] : NAN;
+            push(s, x);
         }
         for (k = 0; k < nkeep; k++)
             if (which[k] == i && !keep[k])
@@ -138,7 +152,7 @@ static void report(const char *name, const double *a, const double *b, int n)
 {
     int lag, best = 0;
     double rb = -2;
-    printf("  %-6s r(lag 0) = %.3f", name, pearson(a, b, n));
+    printf("  %-18s r(lag 0) = %.3f", name, pearson(a, b, n));
     for (lag = -3; lag <= 3; lag++) {
         double r = pearson_lag(a, b, n, lag);
         if (r > rb) {
@@ -181,9 +195,8 @@ static int cmd_corr(int argc, char **argv)
         return 1;
     printf("%s: %d frames (%d without a face)\n%s: %d frames (%d without a face)\n", argv[2],
            na, a.missed, argv[3], nb, b.missed);
-    report("eyes", a.eye, b.eye, na < nb ? na : nb);
-    report("mouth", a.mouth, b.mouth, na < nb ? na : nb);
-    report("brows", a.brow, b.brow, na < nb ? na : nb);
+    for (i = 0; i < NCH; i++)
+        report(ch_name[i], a.v[i], b.v[i], na < nb ? na : nb);
     if (sheet && ka[0] && kb[0]) {
         int w = ka[0]->width, h = ka[0]->height, x, y, k;
         ft_image *s = NULL;
@@ -244,8 +257,18 @@ static int cmd_speed(int argc, char **argv)
             frames = realloc(frames, (size_t)cap * sizeof *frames);
             ts = realloc(ts, (size_t)cap * sizeof *ts);
         }
-        if (ft_image_convert(f, 3, &frames[n]) != FT_OK)
-            return 1;
+        {
+            /* the middle 4:3 of the frame at 320 x 240 (the driver) */
+            int cw = f->width, ch = f->width * 3 / 4;
+            ft_image v;
+            if (ch > f->height) {
+                ch = f->height;
+                cw = f->height * 4 / 3;
+            }
+            v = ft_image_view(f, (f->width - cw) / 2, (f->height - ch) / 2, cw, ch);
+            if (ft_image_resize(&v, 320, &frames[n], NULL) != FT_OK)
+                return 1;
+        }
         ts[n++] = t;
     }
     dec = ft_bench_cpu_ms() - dec0;
@@ -385,7 +408,8 @@ static int cmd_audio(int argc, char **argv)
     }
     printf("%s: %.3f s of audio at %d Hz; %s: %d frames at %.2f fps (%d without a face)\n",
            argv[2], (double)a.frames / a.sample_rate, a.sample_rate, argv[3], nf, fps, s.missed);
-    report("mouth", env, s.mouth, nf);
+    report(ch_name[1], env, s.v[1], nf);
+    report(ch_name[4], env, s.v[4], nf);
     stream_times(argv[3]);
     free(env);
     free(mono);
