@@ -417,35 +417,73 @@ static int cmd_audio(int argc, char **argv)
     return 0;
 }
 
-/* Per frame: the driver's tracked measurements and its parameters. */
+/* Per frame: the driver's tracked measurements and its parameters; with a
+ * timeline (the one that animated the driver), only the Pearson r of the
+ * driver's parameters against the timeline's. */
 static int cmd_trace(int argc, char **argv)
 {
     ft_video_reader *r;
     ft_driver *d;
     ft_driver_opts o;
+    ft_timeline *tl = NULL;
     const ft_image *f;
     char detail[256];
-    double t;
-    int i = 0;
+    double t, *v[6];
+    int i = 0, k, cap = 4096;
     if (argc < 3 || load_models())
         return 2;
+    if (argc >= 4) {
+        uint8_t *buf = NULL;
+        size_t len = 0;
+        if (ft_read_file(argv[3], 1 << 20, &buf, &len) != FT_OK ||
+            ft_timeline_parse_json((const char *)buf, len, &tl, detail, sizeof detail) != FT_OK) {
+            fprintf(stderr, "%s: cannot read the timeline\n", argv[3]);
+            return 1;
+        }
+        free(buf);
+    }
+    for (k = 0; k < 6; k++)
+        v[k] = calloc((size_t)cap, sizeof(double));
     ft_driver_opts_init(&o);
     o.model = g_model;
     o.detector = g_det;
     if (ft_driver_create(&o, &d) != FT_OK ||
         ft_video_open(argv[2], FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail) != FT_OK)
         return 1;
-    while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f) {
+    while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f && i < cap) {
         ft_drive_result res;
         if (ft_driver_feed(d, f, t, &res) != FT_OK)
             return 1;
-        printf("%3d %d dark %.3f %.3f eye %.3f %.3f mouth %.3f w %.3f brow %.3f | eye_open %.2f lid %.2f mouth %.3f "
-               "mw %.3f brow %.2f roll %.1f\n", i++, res.found, res.m.eye_texture[0], res.m.eye_texture[1],
-               res.m.eye_upper[0] + res.m.eye_lower[0], res.m.eye_upper[1] + res.m.eye_lower[1],
-               res.m.mouth_open, res.m.mouth_width, res.m.brow_dark[0], res.params.eye_open[0],
-               res.params.lower_lid[0], res.params.mouth_open, res.params.mouth_width,
-               res.params.brow_raise[0], res.roll);
+        if (tl) {
+            ft_rig_params p;
+            ft_timeline_eval(tl, (float)t, &p);
+            v[0][i] = 0.5 * (res.params.eye_open[0] + res.params.eye_open[1]);
+            v[1][i] = res.params.mouth_open;
+            v[2][i] = 0.5 * (res.params.brow_raise[0] + res.params.brow_raise[1]);
+            v[3][i] = 0.5 * (p.eye_open[0] + p.eye_open[1]);
+            v[4][i] = p.mouth_open;
+            v[5][i] = 0.5 * (p.brow_raise[0] + p.brow_raise[1]);
+        } else {
+            printf("%3d %d tex %.3f %.3f eye %.3f %.3f mouth %.3f dark %.3f brow %.3f | eye_open "
+                   "%.2f lid %.2f mouth %.3f mw %.3f brow %.2f roll %.1f\n",
+                   i, res.found, res.m.eye_texture[0], res.m.eye_texture[1],
+                   res.m.eye_upper[0] + res.m.eye_lower[0], res.m.eye_upper[1] + res.m.eye_lower[1],
+                   res.m.mouth_open, res.m.mouth_dark, res.m.brow_dark[0], res.params.eye_open[0],
+                   res.params.lower_lid[0], res.params.mouth_open, res.params.mouth_width,
+                   res.params.brow_raise[0], res.roll);
+        }
+        i++;
     }
+    if (tl) {
+        printf("%s against %s, %d frames, %d lost:\n", argv[2], argv[3], i,
+               ft_driver_lost_frames(d));
+        report("eyes", v[3], v[0], i);
+        report("mouth", v[4], v[1], i);
+        report("brows", v[5], v[2], i);
+    }
+    for (k = 0; k < 6; k++)
+        free(v[k]);
+    ft_timeline_destroy(tl);
     ft_video_close(r);
     ft_driver_destroy(d);
     return 0;
@@ -464,7 +502,8 @@ int main(int argc, char **argv)
         rc = cmd_audio(argc, argv);
     if (rc == 2)
         fprintf(stderr, "usage: bench_drive corr REF DRIVEN [--sheet OUT.png] | speed PHOTO "
-                        "DRIVER [--size N] [--style S] [--reps N] | audio SPEECH.wav OUT\n");
+                        "DRIVER [--size N] [--style S] [--reps N] | audio SPEECH.wav OUT | trace "
+                        "DRIVER [TIMELINE.json]\n");
     ft_detector_destroy(g_det);
     ft_shape_model_destroy(g_model);
     return rc;
