@@ -58,6 +58,9 @@ ft_pkg(LAPACKE lapacke liblapacke-dev)
 ft_pkg(WEBP "libwebp;libwebpmux;libwebpdemux" libwebp-dev)
 ft_pkg(IMAGEQUANT imagequant libimagequant-dev)
 ft_pkg(AV "libavformat;libavcodec;libavutil;libswscale" "libavformat-dev libavcodec-dev libswscale-dev")
+ft_pkg(MHD libmicrohttpd libmicrohttpd-dev)
+ft_pkg(AVIN "libavdevice;libswresample" "libavdevice-dev libswresample-dev")
+ft_pkg(SNDFILE sndfile libsndfile1-dev)
 find_library(GIF_LIB gif)
 find_path(GIF_INC gif_lib.h)
 if(NOT GIF_LIB OR NOT GIF_INC)
@@ -65,6 +68,7 @@ if(NOT GIF_LIB OR NOT GIF_INC)
 endif()
 if(FT_BUILD_TESTS)
   ft_pkg(CMOCKA cmocka libcmocka-dev)
+  ft_pkg(CURL libcurl libcurl4-openssl-dev)
 endif()
 if(FT_MISSING)
   list(REMOVE_DUPLICATES FT_MISSING)
@@ -133,7 +137,8 @@ target_include_directories(ft_obj_shape SYSTEM PRIVATE ${LAPACKE_INCLUDE_DIRS})
 ft_module(anim DEPS core io warp LIBS PkgConfig::CJSON m)
 ft_module(caricature DEPS core warp shape LIBS m)
 ft_module(toon DEPS core LIBS Threads::Threads m)
-ft_module(encode DEPS core io LIBS ft_gif PkgConfig::IMAGEQUANT PkgConfig::WEBP ${CMAKE_DL_LIBS} Threads::Threads m)
+ft_module(drive DEPS core io detect shape anim LIBS PkgConfig::SNDFILE m)
+ft_module(encode DEPS core io drive LIBS ft_gif PkgConfig::IMAGEQUANT PkgConfig::WEBP ${CMAKE_DL_LIBS} Threads::Threads m)
 
 # The video support module (src/av/, see src/av/av_module.h): everything
 # that links FFmpeg's libav*, loaded by libfacetoon on first use of a video
@@ -143,7 +148,18 @@ add_library(facetoon_av MODULE ${FT_AV_SRC} ${CMAKE_SOURCE_DIR}/src/core/alloc.c
 set_target_properties(facetoon_av PROPERTIES OUTPUT_NAME facetoon-av PREFIX ""
   C_VISIBILITY_PRESET hidden)
 target_include_directories(facetoon_av PRIVATE ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src)
-target_link_libraries(facetoon_av PRIVATE PkgConfig::AV Threads::Threads)
+target_link_libraries(facetoon_av PRIVATE PkgConfig::AV PkgConfig::AVIN Threads::Threads m)
+# inside the module, the decoder's functions take module-private names (the
+# library's forwarders of src/encode/av_video.c keep the public ones) and
+# the library functions it calls go through the host table (av_host_calls.c)
+target_compile_definitions(facetoon_av PRIVATE
+  ft_video_open=ft__avm_video_open ft_video_read=ft__avm_video_read
+  ft_video_fps=ft__avm_video_fps ft_video_frame_count=ft__avm_video_frame_count
+  ft_video_duration=ft__avm_video_duration ft_video_close=ft__avm_video_close
+  ft_av_read_audio=ft__avm_read_audio
+  ft_image_create=ft__avh_image_create ft_image_destroy=ft__avh_image_destroy
+  ft_image_convert=ft__avh_image_convert ft_image_load=ft__avh_image_load
+  ft_audio_free=ft__avh_audio_free ft_strerror=ft__avh_strerror)
 if(NOT FT_SANITIZE)
   target_link_options(facetoon_av PRIVATE -Wl,-z,defs)
 endif()
@@ -180,6 +196,9 @@ target_include_directories(facetoon PRIVATE ${CMAKE_SOURCE_DIR}/cli ${CMAKE_SOUR
 target_compile_definitions(facetoon PRIVATE FT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   FT_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/facetoon")
 target_link_libraries(facetoon PRIVATE facetoon_static PkgConfig::CJSON Threads::Threads)
+# `facetoon serve`: the web studio (cli/serve/), its page (web/) compiled in.
+include(${CMAKE_SOURCE_DIR}/cli/serve/serve.cmake)
+target_link_libraries(facetoon PRIVATE facetoon_serve)
 
 # ---------------------------------------------------------------------------
 # Install + pkg-config.

@@ -19,3 +19,7 @@ endforeach()
 # bench_encode measures libav* directly too (libfacetoon loads its video
 # module at run time)
 target_link_libraries(bench_encode PRIVATE PkgConfig::AV)
+# bench_drive reads clips with libav* itself
+if(TARGET bench_drive)
+  target_link_libraries(bench_drive PRIVATE PkgConfig::AV)
+endif()

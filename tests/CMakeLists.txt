@@ -31,3 +31,26 @@ target_link_libraries(test_encode PRIVATE PkgConfig::AV)
 # the shared library exports its FT_API functions and nothing else
 add_test(NAME check_exports COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_exports.sh
   $<TARGET_FILE:facetoon_shared> ${CMAKE_SOURCE_DIR}/include)
+
+
+# `facetoon serve`: the C API tests (test_serve_*.c) link the server's
+# library; the browser test drives chromium through playwright-core.
+foreach(src ${FT_TEST_SRCS})
+  get_filename_component(name ${src} NAME_WE)
+  if(name MATCHES "^test_serve")
+    target_link_libraries(${name} PRIVATE facetoon_serve PkgConfig::CURL)
+    add_dependencies(${name} facetoon)
+  endif()
+endforeach()
+find_program(FT_NODE node)
+if(FT_NODE)
+  add_test(NAME test_serve_browser
+    COMMAND ${FT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/studio.test.js
+            $<TARGET_FILE:facetoon> ${CMAKE_SOURCE_DIR}/data/astronaut.png)
+else()
+  add_test(NAME test_serve_browser
+    COMMAND sh -c "echo 'SKIP: node is not installed (scripts/setup.sh)'; exit 77")
+endif()
+set_tests_properties(test_serve_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
+# test_cli_drive reads the clips the tool writes with libav* itself
+target_link_libraries(test_cli_drive PRIVATE PkgConfig::AV)

@@ -19,8 +19,10 @@
 #include <stdint.h>
 
 #include "encode/encode_internal.h"
+#include "facetoon/driver.h"
+#include "av/av_decode.h"
 
-#define FT_AV_MODULE_ABI 1u
+#define FT_AV_MODULE_ABI 2u
 
 /* Name of the module's only exported function. */
 #define FT_AV_MODULE_ENTRY "ft_av_module_entry"
@@ -41,6 +43,14 @@ typedef struct ft_av_host {
                            size_t *lenp);
     ft_status (*write_file_atomic)(const char *path, const void *buf,
                                    size_t len);
+    /* for the decoder (av_decode.c, through av_host_calls.c) */
+    ft_status (*image_create)(int w, int h, int channels, ft_image **out);
+    void (*image_destroy)(ft_image *img);
+    ft_status (*image_convert)(const ft_image *src, int channels, ft_image **out);
+    ft_status (*image_load)(const char *path, const ft_load_opts *opts,
+                            ft_image **out);
+    void (*audio_free)(ft_audio *a);
+    const char *(*strerror)(ft_status st);
 } ft_av_host;
 
 /* The module's operations. */
@@ -52,6 +62,18 @@ typedef struct ft_av_module {
      * and FT_ANIM_WEBM */
     ft__enc_backend mp4;
     ft__enc_backend webm;
+    /* decoding (src/av/av_decode.c): the functions of av/av_decode.h,
+     * which libfacetoon forwards here (src/encode/av_video.c) */
+    ft_status (*video_open)(const char *path, ft_video_source src, double fps,
+                            ft_video_reader **out, char *detail, size_t cap);
+    ft_status (*video_read)(ft_video_reader *r, const ft_image **frame,
+                            double *t, char *detail, size_t cap);
+    double (*video_fps)(const ft_video_reader *r);
+    long (*video_frame_count)(const ft_video_reader *r);
+    double (*video_duration)(const ft_video_reader *r);
+    void (*video_close)(ft_video_reader *r);
+    ft_status (*read_audio)(const char *path, ft_audio *out, char *detail,
+                            size_t cap);
     /* new members go here */
 } ft_av_module;
 

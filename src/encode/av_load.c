@@ -16,7 +16,8 @@
 static const ft_av_host ft__av_host_table = {
     FT_AV_MODULE_ABI, sizeof(ft_av_host), sizeof(ft_anim_writer),
     ft__enc_pack,     ft__enc_threads,    ft_read_file,
-    ft_write_file_atomic,
+    ft_write_file_atomic, ft_image_create, ft_image_destroy, ft_image_convert,
+    ft_image_load,    ft_audio_free,      ft_strerror,
 };
 
 /* Loaded once and kept; a failed search is retried on the next call (the
@@ -46,7 +47,7 @@ static int ft__av_try(const char *path, int *found)
     *(void **)&entry = dlsym(h, FT_AV_MODULE_ENTRY);
     m = entry ? entry(&ft__av_host_table) : NULL;
     if (!m || m->abi != FT_AV_MODULE_ABI ||
-        m->size < offsetof(ft_av_module, webm) + sizeof m->webm) {
+        m->size < offsetof(ft_av_module, read_audio) + sizeof m->read_audio) {
         ft__set_detail(ft__av_why, sizeof ft__av_why,
                        "video support module %s is from another build of "
                        "facetoon", path);

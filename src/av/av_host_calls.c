@@ -1,0 +1,36 @@
+/* Inside the video module: the libfacetoon functions the decoder calls,
+ * through the host table (the module links no part of libfacetoon). The
+ * names below are renamed ft__avh_* in the module by CMake, so the
+ * decoder's calls land here. */
+#include "av/av_module.h"
+
+ft_status ft_image_create(int w, int h, int channels, ft_image **out)
+{
+    return ft__av_host->image_create(w, h, channels, out);
+}
+
+void ft_image_destroy(ft_image *img)
+{
+    ft__av_host->image_destroy(img);
+}
+
+ft_status ft_image_convert(const ft_image *src, int channels, ft_image **out)
+{
+    return ft__av_host->image_convert(src, channels, out);
+}
+
+ft_status ft_image_load(const char *path, const ft_load_opts *opts,
+                        ft_image **out)
+{
+    return ft__av_host->image_load(path, opts, out);
+}
+
+void ft_audio_free(ft_audio *a)
+{
+    ft__av_host->audio_free(a);
+}
+
+const char *ft_strerror(ft_status st)
+{
+    return ft__av_host->strerror(st);
+}

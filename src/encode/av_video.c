@@ -1,0 +1,55 @@
+/* Reading videos, frame folders, cameras and media audio (av/av_decode.h):
+ * forwarded to the video module (src/av/av_decode.c), loaded on first use
+ * like the video writers (av_load.c). Without the module every opener
+ * fails with FT_ERR_UNSUPPORTED and the reason in detail. */
+#include "av/av_module.h"
+#include "core/ft_internal.h"
+
+ft_status ft_video_open(const char *path, ft_video_source src, double fps,
+                        ft_video_reader **out, char *detail, size_t cap)
+{
+    const ft_av_module *m = ft__av_module_get(detail, cap);
+    if (out)
+        *out = NULL;
+    return m ? m->video_open(path, src, fps, out, detail, cap) : FT_ERR_UNSUPPORTED;
+}
+
+/* a reader exists only once the module is loaded */
+ft_status ft_video_read(ft_video_reader *r, const ft_image **frame, double *t,
+                        char *detail, size_t cap)
+{
+    const ft_av_module *m = r ? ft__av_module_get(NULL, 0) : NULL;
+    return m ? m->video_read(r, frame, t, detail, cap) : FT_ERR_INVALID_ARG;
+}
+
+double ft_video_fps(const ft_video_reader *r)
+{
+    const ft_av_module *m = r ? ft__av_module_get(NULL, 0) : NULL;
+    return m ? m->video_fps(r) : 0.0;
+}
+
+long ft_video_frame_count(const ft_video_reader *r)
+{
+    const ft_av_module *m = r ? ft__av_module_get(NULL, 0) : NULL;
+    return m ? m->video_frame_count(r) : 0;
+}
+
+double ft_video_duration(const ft_video_reader *r)
+{
+    const ft_av_module *m = r ? ft__av_module_get(NULL, 0) : NULL;
+    return m ? m->video_duration(r) : 0.0;
+}
+
+void ft_video_close(ft_video_reader *r)
+{
+    const ft_av_module *m = r ? ft__av_module_get(NULL, 0) : NULL;
+    if (m)
+        m->video_close(r);
+}
+
+ft_status ft_av_read_audio(const char *path, ft_audio *out, char *detail,
+                           size_t cap)
+{
+    const ft_av_module *m = ft__av_module_get(detail, cap);
+    return m ? m->read_audio(path, out, detail, cap) : FT_ERR_UNSUPPORTED;
+}
