@@ -3,6 +3,7 @@
 #include "ft_test.h"
 
 #include "facetoon/toon.h"
+#include "ft_test_face.h"
 
 /* A "portrait" fixture: gradient background, an ellipse face with two dark
  * eyes and a mouth, some texture. */
@@ -77,12 +78,12 @@ static void test_locality(void **state)
     (void)state;
     assert_int_equal(ft_toon_preset("comic", &o), FT_OK);
     s = ft_toon_support(&o);
-    assert_true(s > 0 && s < 40);
+    assert_true(s > 0 && s < 64);
     assert_int_equal(ft_toon_apply(src, &o, a), FT_OK);
-    /* change a 3x3 patch at (150, 110) */
+    /* change a 3x3 patch at (150, 110) to black */
     for (y = 108; y < 111; y++)
         for (x = 148; x < 151; x++)
-            ft_image_px(src, x, y)[0] ^= 0x55;
+            memset(ft_image_px(src, x, y), 0, 3);
     assert_int_equal(ft_toon_apply(src, &o, b), FT_OK);
     for (y = 0; y < 120; y++)
         for (x = 0; x < 160; x++) {
@@ -357,6 +358,218 @@ static void test_errors(void **state)
     ft_image_destroy(grey);
 }
 
+/* The synthetic face of ft_test_face.h on a flat skin-coloured image. */
+static ft_image *skin(int w, int h)
+{
+    ft_image *im = NULL;
+    int x, y;
+    if (ft_image_create(w, h, 3, &im) != FT_OK)
+        return NULL;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            uint8_t *p = ft_image_px(im, x, y);
+            p[0] = 210;
+            p[1] = 170;
+            p[2] = 140;
+        }
+    return im;
+}
+
+static void face_lm(ft_landmarks *lm, float cx, float cy, float s)
+{
+    ft_test_face_params fp;
+    ft_test_face_default(&fp, cx, cy, s);
+    ft_test_face(&fp, lm);
+}
+
+static int is_ink(const uint8_t *p)
+{
+    return p[0] + p[1] + p[2] < 3 * 50;
+}
+
+/* Count pixels in [x0,x1) x [y0,y1) that satisfy f. */
+static int count_px(const ft_image *im, int x0, int y0, int x1, int y1,
+                    int (*f)(const uint8_t *))
+{
+    int x, y, n = 0;
+    for (y = y0; y < y1; y++)
+        for (x = x0; x < x1; x++)
+            n += f(ft_image_px(im, x, y));
+    return n;
+}
+
+static int is_white(const uint8_t *p)
+{
+    return p[0] > 235 && p[1] > 235 && p[2] > 225;
+}
+
+static void test_face_strokes(void **state)
+{
+    ft_image *a = skin(240, 240), *b = skin(240, 240), *orig = skin(240, 240);
+    ft_landmarks lm;
+    ft_toon_opts o;
+    float open[2] = {1.0f, 1.0f};
+    int x, y, changed_far = 0, up, lo, ex, ey, ew;
+    (void)state;
+    face_lm(&lm, 120, 120, 160);
+    ft_toon_opts_init(&o);
+    assert_int_equal(ft_toon_draw_face(&o, &lm, open, a), FT_OK);
+    assert_int_equal(ft_toon_draw_face(&o, &lm, open, b), FT_OK);
+    assert_int_equal(ft_test_diff_pixels(a, b), 0); /* deterministic */
+    /* it drew something, and only near the face */
+    assert_true(ft_test_diff_pixels(a, orig) > 500);
+    for (y = 0; y < 240; y++)
+        for (x = 0; x < 240; x++)
+            if ((x < 5 || x > 234 || y < 5) &&
+                memcmp(ft_image_px(a, x, y), ft_image_px(orig, x, y), 3) != 0)
+                changed_far++;
+    assert_int_equal(changed_far, 0);
+    /* image-left eye: white of the eye inside, and the upper lid heavier
+     * (more ink) than the lower */
+    ex = (int)((lm.pt[36].x + lm.pt[39].x) / 2);
+    ey = (int)((lm.pt[37].y + lm.pt[41].y) / 2);
+    ew = (int)(lm.pt[39].x - lm.pt[36].x);
+    assert_true(count_px(a, ex - ew / 2, ey - ew / 2, ex + ew / 2, ey + ew / 2, is_white) > 3);
+    up = count_px(a, ex - ew / 2, ey - ew / 2, ex + ew / 2, ey - ew / 8, is_ink);
+    lo = count_px(a, ex - ew / 2, ey + ew / 8, ex + ew / 2, ey + ew / 2, is_ink);
+    assert_true(up > lo);
+    /* ink on the mouth line */
+    assert_true(count_px(a, (int)lm.pt[48].x, (int)lm.pt[51].y, (int)lm.pt[54].x,
+                         (int)lm.pt[57].y + 1, is_ink) > 10);
+    /* stroke_width 0: nothing drawn */
+    o.stroke_width = 0.0f;
+    assert_int_equal(ft_toon_draw_face(&o, &lm, open, b), FT_OK);
+    assert_int_equal(ft_test_diff_pixels(a, b), 0);
+    ft_image_destroy(a);
+    ft_image_destroy(b);
+    ft_image_destroy(orig);
+}
+
+static void test_face_closed_eye_and_smile(void **state)
+{
+    ft_image *open_im = skin(240, 240), *shut = skin(240, 240), *smile = skin(240, 240);
+    ft_landmarks lm, sm;
+    ft_toon_opts o;
+    float open[2] = {1.0f, 1.0f}, closed[2] = {0.0f, 1.0f};
+    int ex0, ey0, ex1, ey1, x, y, far = 0, i;
+    (void)state;
+    face_lm(&lm, 120, 120, 160);
+    ft_toon_opts_init(&o);
+    assert_int_equal(ft_toon_draw_face(&o, &lm, open, open_im), FT_OK);
+    assert_int_equal(ft_toon_draw_face(&o, &lm, closed, shut), FT_OK);
+    ex0 = (int)lm.pt[36].x - 2;
+    ex1 = (int)lm.pt[39].x + 3;
+    ey0 = (int)lm.pt[37].y - 8;
+    ey1 = (int)lm.pt[41].y + 8;
+    /* closed: no white of the eye, but a lash curve (ink) */
+    assert_true(count_px(open_im, ex0, ey0, ex1, ey1, is_white) > 3);
+    assert_int_equal(count_px(shut, ex0, ey0, ex1, ey1, is_white), 0);
+    assert_true(count_px(shut, ex0, ey0, ex1, ey1, is_ink) > 10);
+    /* the other eye is untouched by the first eye's state */
+    for (y = ey0; y < ey1; y++)
+        for (x = (int)lm.pt[42].x - 2; x < (int)lm.pt[45].x + 3; x++)
+            assert_memory_equal(ft_image_px(open_im, x, y), ft_image_px(shut, x, y), 3);
+    /* a smile: lift the mouth corners; the mouth line bends, and only the
+     * pixels near the mouth change */
+    sm = lm;
+    for (i = 0; i < 2; i++) {
+        int c = i ? 54 : 48, ci = i ? 64 : 60;
+        sm.pt[c].y -= 8.0f;
+        sm.pt[ci].y -= 7.0f;
+    }
+    assert_int_equal(ft_toon_draw_face(&o, &sm, open, smile), FT_OK);
+    assert_true(ft_test_diff_pixels(open_im, smile) > 20);
+    for (y = 0; y < 240; y++)
+        for (x = 0; x < 240; x++)
+            if (y < (int)lm.pt[33].y &&
+                memcmp(ft_image_px(open_im, x, y), ft_image_px(smile, x, y), 3) != 0)
+                far++;
+    assert_int_equal(far, 0);
+    ft_image_destroy(open_im);
+    ft_image_destroy(shut);
+    ft_image_destroy(smile);
+}
+
+/* ft_toon_render_face through the frame cache: the same frame twice is
+ * identical; a change far from the face changes pixels only near it; the
+ * flat layer inside the face carries no lines of its own. */
+static void test_render_face_stable(void **state)
+{
+    ft_image *src = portrait(200, 160, 3), *a = blank(src), *b = blank(src), *c = blank(src);
+    ft_landmarks lm;
+    ft_toon *t;
+    int x, y, far = 0;
+    (void)state;
+    face_lm(&lm, 100, 72, 100);
+    assert_int_equal(ft_toon_create(NULL, &t), FT_OK);
+    assert_int_equal(ft_toon_render_face(t, src, &lm, NULL, a), FT_OK);
+    assert_int_equal(ft_toon_render_face(t, src, &lm, NULL, b), FT_OK);
+    assert_int_equal(ft_test_diff_pixels(a, b), 0);
+    for (y = 140; y < 150; y++)
+        for (x = 5; x < 15; x++)
+            memset(ft_image_px(src, x, y), 255, 3);
+    assert_int_equal(ft_toon_render_face(t, src, &lm, NULL, c), FT_OK);
+    assert_true(ft_test_diff_pixels(b, c) > 0);
+    for (y = 0; y < 160; y++)
+        for (x = 0; x < 200; x++)
+            if ((x > 80 || y < 80) && memcmp(ft_image_px(b, x, y), ft_image_px(c, x, y), 3) != 0)
+                far++;
+    assert_int_equal(far, 0);
+    /* grey and bad input */
+    {
+        ft_image *g = portrait(20, 20, 1), *gd = blank(g);
+        assert_int_equal(ft_toon_render_face(t, g, &lm, NULL, gd), FT_ERR_INVALID_ARG);
+        assert_int_equal(ft_toon_draw_face(NULL, &lm, NULL, a), FT_ERR_INVALID_ARG);
+        ft_toon_opts o;
+        ft_toon_opts_init(&o);
+        lm.pt[3].x = NAN;
+        assert_int_equal(ft_toon_draw_face(&o, &lm, NULL, a), FT_ERR_INVALID_ARG);
+        o.stroke_width = -1.0f;
+        lm.pt[3].x = 1.0f;
+        assert_int_equal(ft_toon_draw_face(&o, &lm, NULL, a), FT_ERR_RANGE);
+        ft_image_destroy(g);
+        ft_image_destroy(gd);
+    }
+    ft_toon_destroy(t);
+    ft_image_destroy(src);
+    ft_image_destroy(a);
+    ft_image_destroy(b);
+    ft_image_destroy(c);
+}
+
+/* Flat regions: a smooth two-tone "face" renders as a handful of palette
+ * colours with exactly flat interiors. */
+static void test_flat_palette(void **state)
+{
+    ft_image *src = ft_test_gradient(128, 96, 3, 1000), *dst;
+    ft_toon_opts o;
+    int x, y, flat = 0, total = 0;
+    static uint32_t seen[4096];
+    int nseen = 0, i;
+    (void)state;
+    assert_non_null(src);
+    dst = blank(src);
+    ft_toon_opts_init(&o);
+    assert_int_equal(ft_toon_apply(src, &o, dst), FT_OK);
+    for (y = 1; y < 95; y++)
+        for (x = 1; x < 127; x++) {
+            const uint8_t *p = ft_image_px(dst, x, y);
+            uint32_t v = (uint32_t)p[0] << 16 | p[1] << 8 | p[2];
+            total++;
+            flat += memcmp(p, ft_image_px(dst, x + 1, y), 3) == 0 &&
+                    memcmp(p, ft_image_px(dst, x, y + 1), 3) == 0;
+            for (i = 0; i < nseen && seen[i] != v; i++)
+                ;
+            if (i == nseen && nseen < 4096)
+                seen[nseen++] = v;
+        }
+    /* the source has ~12000 distinct colours */
+    assert_true(nseen < 150);
+    assert_true(flat > total * 7 / 10);
+    ft_image_destroy(src);
+    ft_image_destroy(dst);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -369,6 +582,10 @@ int main(void)
         cmocka_unit_test(test_channels),
         cmocka_unit_test(test_presets_and_options),
         cmocka_unit_test(test_errors),
+        cmocka_unit_test(test_face_strokes),
+        cmocka_unit_test(test_face_closed_eye_and_smile),
+        cmocka_unit_test(test_render_face_stable),
+        cmocka_unit_test(test_flat_palette),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,13 +1,28 @@
 /*
  * facetoon/toon.h - cartoon rendering of a frame.
  *
- * The toon pass = edge-preserving smoothing (iterated separable bilateral
- * filter on a half-resolution copy; range weight = Tukey biweight of the
- * luma difference, zero beyond 2.5 smooth_sigma_color), soft luminance
- * quantisation (Winnemoeller et al. 2006, "Real-time video abstraction"),
- * and dark line art by XDoG (Winnemoeller 2011; G(sigma) - G(1.6 sigma) on
- * the full-resolution luma, ink on the dark side of edges), bilinear x2
- * upsampling of the colour, ink multiplied in.
+ * The toon pass has two layers.
+ *  - The flat layer (ft_toon_apply / ft_toon_render): edge-preserving
+ *    smoothing (iterated separable bilateral filter on a half-resolution
+ *    copy; range weight = Tukey biweight of the luma difference), then
+ *    colour quantisation in CIELAB through a 32x32x32 table: lightness in
+ *    `levels` hard bands (skin falls in two or three; the top band keeps the
+ *    highlights; fills never get as dark as the ink), chroma rounded to
+ *    chroma_step, so each cel region is one flat palette colour. Line art:
+ *    Canny on the smoothed luma (Sobel, non-maximum suppression, hysteresis
+ *    between line_sharpness * line_threshold and line_threshold) where an
+ *    edge is kept only when its chain is long (a bounded walk finds a strong
+ *    pixel and >= 8 half-res pixels within 8 of it): textured areas such as
+ *    hair become tone blocks with a few strands, not speckle. Ink coverage
+ *    is quantised to eighths.
+ *  - The face strokes (ft_toon_draw_face, ft_toon_render_face): drawn with
+ *    Cairo from the landmarks AFTER the rig moved them, antialiased and of
+ *    varying width: upper lids heavier than lower, iris + pupil + catchlight
+ *    clipped by the lids, brows as filled tapered shapes, lip outline and
+ *    mouth line, a nose hint and the jaw line. A closed eye is drawn as a
+ *    lash curve, an open mouth as its inner outline, and the mouth line
+ *    bends with the moved corners (a smile), whatever the warp did to the
+ *    texture underneath.
  *
  * Usage (one frame):
  *     ft_toon_opts to;
@@ -17,9 +32,11 @@
  * Usage (animation, with the frame cache):
  *     ft_toon *t;  ft_toon_create(&to, &t);
  *     for each frame: ft_toon_render(t, frame, out);
+ *     // or, with the face strokes from the rig's moved landmarks:
+ *     for each frame: ft_toon_render_face(t, frame, &moved, p.eye_open, out);
  *     ft_toon_destroy(t);
  *
- * Locality and stability: every filter has a finite support, so an output
+ * Locality and stability: every flat-layer filter has a finite support, so an output
  * pixel depends only on the input within ft_toon_support(opts) pixels. The
  * result is deterministic (fixed-point integers, and IEEE single floats in a
  * fixed order in the bilateral, which needs the -ffp-contract=off that ISO C
@@ -35,6 +52,7 @@
 #define FACETOON_TOON_H
 
 #include "facetoon/image.h"
+#include "facetoon/core.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -45,17 +63,23 @@ typedef struct ft_toon_opts {
     int smooth_radius;        /* 1..4 half-res pixels per pass; default 2 */
     int smooth_iters;         /* 0..4 H+V bilateral iterations; default 2 */
     float smooth_sigma_color; /* range scale on 0..255 luma; default 24 */
-    /* Colour quantisation of luminance. */
-    int levels;               /* 0 (off) or 2..32 levels; default 6 */
-    float quant_sharpness;    /* steepness of the soft steps, 0..10: 0 = a
-                                 smooth ramp, 10 = hard steps; default 3 */
+    /* Colour quantisation in CIELAB. */
+    int levels;               /* 0 (off) or 2..32 lightness bands; default 6 */
+    float quant_sharpness;    /* steepness of the band steps, 0..10: 0 = a
+                                 smooth ramp, 10 = hard steps; default 10 */
     float saturation;         /* chroma gain 0..3; default 1.15 */
-    /* Line art (XDoG on full-resolution luma). */
-    float line_sigma;         /* inner Gaussian sigma 0.5..3 px; default 1.0 */
-    float line_strength;      /* 0 (no lines) .. 1 (black); default 0.9 */
-    float line_threshold;     /* XDoG epsilon on 0..255; default 6 */
-    float line_sharpness;     /* XDoG phi, 0.01..10; default 0.6 */
-    int reserved[6];
+    /* Line art (Canny with bounded hysteresis on the smoothed luma). */
+    float line_sigma;         /* line width factor 0.5..3; default 1 (~2 px) */
+    float line_strength;      /* ink opacity 0 (no lines) .. 1; default 0.95 */
+    float line_threshold;     /* strong-edge gradient, luma levels per
+                                 half-res pixel, 1..255; default 9 */
+    float line_sharpness;     /* weak/strong threshold ratio 0.1..1; default 0.5 */
+    float chroma_step;        /* CIELAB a/b step, 0 (continuous) or 2..64;
+                                 default 14 */
+    float stroke_width;       /* face strokes' width factor 0 (none) .. 3;
+                                 default 1 */
+    int ink_color;            /* 0xRRGGBB of lines and strokes */
+    int reserved[3];
 } ft_toon_opts;
 
 /* Defaults = preset "toon". */
@@ -95,6 +119,28 @@ void ft_toon_reset(ft_toon *t);
  * channel count just render in full). */
 FT_NODISCARD ft_status ft_toon_render(ft_toon *t, const ft_image *src,
                                       ft_image *dst);
+
+/* The face strokes of the 68 landmarks `moved` (frame coordinates, as the
+ * rig moved them: ft_animator_landmarks) drawn over img (RGB or RGBA, in
+ * place; alpha kept) with the options' ink colour and stroke width.
+ * eye_open (may be NULL): the rig's eye_open[2] (1 = as photographed, 0 =
+ * closed); an eye is drawn closed (a lash curve) when its value is below
+ * 0.2 or, with NULL, when its lid landmarks nearly meet. Deterministic;
+ * touches only pixels near the strokes (stroke coverage in eighths).
+ * Errors: FT_ERR_INVALID_ARG (NULL, grey image, non-finite points),
+ * FT_ERR_RANGE (options), FT_ERR_NOMEM. */
+FT_NODISCARD ft_status ft_toon_draw_face(const ft_toon_opts *opts,
+                                         const ft_landmarks *moved,
+                                         const float *eye_open, ft_image *img);
+
+/* One animation frame with strokes: the flat layer through the frame cache
+ * (ft_toon_render), then ft_toon_draw_face on top (dst must be RGB or
+ * RGBA). The strokes move only with their landmarks; pixels away from them
+ * and from changed input are identical from frame to frame. */
+FT_NODISCARD ft_status ft_toon_render_face(ft_toon *t, const ft_image *src,
+                                           const ft_landmarks *moved,
+                                           const float *eye_open,
+                                           ft_image *dst);
 
 /* Pixels re-rendered by the last ft_toon_render (for benchmarks/tests). */
 long ft_toon_last_rendered_pixels(const ft_toon *t);

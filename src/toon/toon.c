@@ -1,5 +1,12 @@
-/* Cartoon rendering: half-resolution iterated separable bilateral smoothing,
- * soft luminance quantisation, XDoG line art on full-resolution luma.
+/* Cartoon rendering, the flat layer: half-resolution iterated separable
+ * bilateral smoothing (an edge-preserving filter that leaves piecewise
+ * smooth colour), colour quantisation in CIELAB through a 32x32x32 table
+ * (lightness in hard bands, chroma in coarse steps, so a region is one
+ * palette colour), and line art from the smoothed luma: Canny (Sobel,
+ * non-maximum suppression, two thresholds) with a bounded hysteresis and
+ * fragment test (an edge pixel is kept when, within a box of radius R
+ * around it, its 8-connected chain of candidates holds a strong pixel and at
+ * least min_frag pixels), so only long significant edges are inked.
  *
  * Every stage has a finite support and integer (or fixed, deterministic
  * float) arithmetic, so a region of the output can be rendered from a window
@@ -7,9 +14,9 @@
  * a full render. The frame cache of ft_toon_render relies on that.
  *
  * Fixed-point conventions:
- *   bilateral weights  Q12 (spatial * range, 4096 = 1)
- *   Gaussian kernels   Q14, luma after the horizontal pass in 8.8 (uint16)
- *   ink multiplier     Q8 (256 = no ink)
+ *   colour table       5 bits per channel in, 8-bit palette colour out
+ *   ink coverage       0..8 (eighths), so a line over a fill adds at most
+ *                      8 colours per fill colour
  */
 #include <math.h>
 #include <string.h>
@@ -19,44 +26,43 @@
 
 #include "facetoon/toon.h"
 #include "../core/ft_internal.h"
+#include "toon_internal.h"
 
 #define FT__TOON_MAX_R 4            /* bilateral radius, half-res pixels */
-#define FT__TOON_MAX_G 16           /* Gaussian radius, full-res pixels */
-#define FT__TOON_INK_HALF 4096      /* ink LUT: D/16 in [-4096, 4095] */
 #define FT__TOON_TILE 16            /* frame-cache tile side */
+#define FT__TOON_FILL_R 8           /* hysteresis / fragment box radius, half-res */
+#define FT__TOON_MIN_FRAG 8         /* half-res edge pixels a kept line reaches */
+#define FT__TOON_LUT (32 * 32 * 32) /* colour table cells */
 
 /* Derived tables for one set of options. */
 typedef struct ft__toon_params {
     int r, iters;
     float sk[2 * FT__TOON_MAX_R + 1];   /* spatial weights */
     float range_a;                      /* biweight: 1 / T^2 */
-    uint8_t yq[256];                /* quantised luma */
-    int sat_q8;                     /* saturation, Q8 */
-    int g1r, g2r;                   /* Gaussian radii */
-    /* Gaussians: Q8 for the horizontal pass on 8-bit luma (8.8 result),
-     * Q16 for the vertical pass (high half of 16 x 16 products) */
-    uint16_t g1h[2 * FT__TOON_MAX_G + 1], g2h[2 * FT__TOON_MAX_G + 1];
-    uint16_t g1v[2 * FT__TOON_MAX_G + 1], g2v[2 * FT__TOON_MAX_G + 1];
-    int lines;                      /* 0: no line pass */
-    uint16_t ink16[2 * FT__TOON_INK_HALF]; /* Q8 multiplier, 256 = none */
+    uint8_t lut[FT__TOON_LUT * 3];      /* 5-bit RGB cell -> palette colour */
+    int lines;                          /* 0: no line pass */
+    float hi2, lo2;                     /* squared gradient thresholds */
+    uint8_t ink_a[256];                 /* upsampled edge mask -> 0..8 */
+    uint8_t ink_rgb[3];
     int support;
 } ft__toon_params;
 
 /* Scratch buffers, grown on demand. */
 typedef struct ft__toon_scratch {
-    uint8_t *half_a, *half_b;       /* hw * hh * 3 */
+    uint8_t *half_a, *half_b;       /* hw * hh * 3, hw * hh * 4 */
+    float *gmag;                    /* hw * hh squared gradient */
+    uint8_t *dir, *cand, *edge;     /* hw * hh */
+    int *stamp, *queue, stamp_id;   /* (2 FILL_R + 1)^2 */
     float *fpl;                     /* 8 planes of hw * hh: R G B Y twice */
     float *fpad;                    /* 4 padded rows */
     uint8_t *pad;                   /* (hw + 2r) * 3 */
     int32_t *acc;                   /* hw * 3 */
     int32_t *wsum;                  /* hw */
-    uint8_t *luma;                  /* ww * wh */
-    uint16_t *h1, *h2;              /* ww * wh */
-    uint16_t *ink;                  /* one output row, Q8 */
+    uint16_t *ink;                  /* one output row of 256 (no ink) */
     uint16_t *vt;                   /* 3 planes of a vertically blended row */
     uint16_t *hrow;                 /* horizontally upsampled row */
     uint8_t *orow;                  /* 3 planes of one output row */
-    size_t cap_half, cap_row, cap_full;
+    size_t cap_half, cap_row;
 } ft__toon_scratch;
 
 struct ft_toon {
@@ -64,6 +70,8 @@ struct ft_toon {
     ft__toon_params *params;
     ft__toon_scratch scratch;
     uint8_t *prev_in, *prev_out;    /* packed, width * channels per row */
+    uint8_t *fill, *inkm;           /* the last frame's palette colours (3 per
+                                       pixel) and ink coverage (0..8) */
     int pw, ph, pch, has_prev;
     long last_pixels;
 };
@@ -73,8 +81,9 @@ struct ft_toon {
 /* ------------------------------------------------------------------------ */
 
 /* The presets, "toon" (the defaults) first: smoothing radius, iterations
- * and range sigma; quantisation levels and sharpness; saturation; line
- * sigma, strength, threshold and sharpness. */
+ * and range sigma; lightness bands and their sharpness; saturation; line
+ * width, strength, high threshold and low/high ratio; chroma step; face
+ * stroke width; ink colour. */
 typedef struct ft__toon_preset {
     const char *name;
     int radius, iters;
@@ -82,14 +91,16 @@ typedef struct ft__toon_preset {
     int levels;
     float quant_sharpness, saturation;
     float line_sigma, line_strength, line_threshold, line_sharpness;
+    float chroma_step, stroke_width;
+    int ink;
 } ft__toon_preset;
 
 static const ft__toon_preset ft__toon_presets[] = {
-    {"toon", 2, 2, 24.0f, 6, 3.0f, 1.15f, 1.0f, 0.9f, 6.0f, 0.6f},
-    {"comic", 3, 3, 28.0f, 5, 4.0f, 1.35f, 1.2f, 1.0f, 7.0f, 0.9f},
-    {"soft", 2, 2, 18.0f, 10, 1.5f, 1.05f, 0.8f, 0.55f, 8.0f, 0.4f},
-    {"poster", 3, 3, 32.0f, 4, 10.0f, 1.5f, 1.0f, 0.6f, 10.0f, 0.5f},
-    {"sketch", 2, 1, 20.0f, 3, 2.0f, 0.35f, 1.1f, 1.0f, 2.5f, 0.5f},
+    {"toon", 3, 3, 22.0f, 5, 10.0f, 1.15f, 1.0f, 1.0f, 12.0f, 0.5f, 16.0f, 1.0f, 0x0E0A09},
+    {"comic", 3, 3, 26.0f, 5, 10.0f, 1.35f, 1.5f, 1.0f, 8.0f, 0.45f, 18.0f, 1.35f, 0x0C0A0A},
+    {"soft", 2, 2, 18.0f, 8, 2.5f, 1.05f, 0.8f, 0.5f, 11.0f, 0.5f, 0.0f, 0.75f, 0x3C2A24},
+    {"poster", 3, 4, 30.0f, 4, 10.0f, 1.5f, 1.2f, 0.8f, 12.0f, 0.5f, 24.0f, 1.1f, 0x101018},
+    {"sketch", 2, 2, 20.0f, 3, 3.0f, 0.3f, 1.0f, 1.0f, 6.0f, 0.4f, 0.0f, 0.9f, 0x2A2826},
 };
 #define FT__TOON_NPRESETS ((int)(sizeof ft__toon_presets / sizeof *ft__toon_presets))
 
@@ -106,6 +117,9 @@ static void ft__toon_apply(const ft__toon_preset *p, ft_toon_opts *o)
     o->line_strength = p->line_strength;
     o->line_threshold = p->line_threshold;
     o->line_sharpness = p->line_sharpness;
+    o->chroma_step = p->chroma_step;
+    o->stroke_width = p->stroke_width;
+    o->ink_color = p->ink;
 }
 
 void ft_toon_opts_init(ft_toon_opts *o)
@@ -149,55 +163,87 @@ ft_status ft_toon_opts_check(const ft_toon_opts *o)
         !ft__in(o->saturation, 0.0f, 3.0f) ||
         !ft__in(o->line_sigma, 0.5f, 3.0f) ||
         !ft__in(o->line_strength, 0.0f, 1.0f) ||
-        !ft__in(o->line_threshold, 0.0f, 255.0f) ||
-        !ft__in(o->line_sharpness, 0.01f, 10.0f))
+        !ft__in(o->line_threshold, 1.0f, 255.0f) ||
+        !ft__in(o->line_sharpness, 0.1f, 1.0f) ||
+        !(o->chroma_step == 0.0f || ft__in(o->chroma_step, 2.0f, 64.0f)) ||
+        !ft__in(o->stroke_width, 0.0f, 3.0f) ||
+        o->ink_color < 0 || o->ink_color > 0xFFFFFF)
         return FT_ERR_RANGE;
     return FT_OK;
 }
 
-static int ft__gauss_radius(float sigma)
-{
-    int r = (int)ceilf(3.0f * sigma);
-    return r > FT__TOON_MAX_G ? FT__TOON_MAX_G : r;
-}
-
 int ft_toon_support(const ft_toon_opts *o)
 {
-    int s_smooth, s_line = 0;
+    int half;
     if (!o || ft_toon_opts_check(o) != FT_OK)
         return 0;
-    /* half-res chain: iters * r bilateral, 1 for the bilinear upsampling,
-     * and the 2x2 block of the downsampling */
-    s_smooth = 2 * (o->smooth_iters * o->smooth_radius + 1) + 1;
+    /* half-res chain: iters * r bilateral; for the lines the Sobel and the
+     * non-maximum suppression (2) and the hysteresis / fragment box; 1 for
+     * the bilinear upsampling; x2 and the 2x2 block of the downsampling */
+    half = o->smooth_iters * o->smooth_radius + 1;
     if (o->line_strength > 0.0f)
-        s_line = ft__gauss_radius(1.6f * o->line_sigma);
-    return s_smooth > s_line ? s_smooth : s_line;
+        half += 2 + FT__TOON_FILL_R;
+    return 2 * half + 1;
 }
 
-/* Sampled Gaussian in fixed point with `one` = unit gain; the rounding
- * remainder goes to the centre so the weights sum to exactly `one` (Q8) or
- * to at most `one` - 1 (Q16, which must fit 16 bits). */
-static void ft__gauss_kernel(float sigma, int r, int one, uint16_t *k)
+/* sRGB <-> linear, CIELAB (D65). */
+static double ft__srgb_lin(double c)
 {
-    double w[2 * FT__TOON_MAX_G + 1], sum = 0;
-    int i, total = 0;
-    for (i = -r; i <= r; i++) {
-        w[i + r] = exp(-0.5 * (double)(i * i) / ((double)sigma * sigma));
-        sum += w[i + r];
+    c /= 255.0;
+    return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
+}
+
+static double ft__lin_srgb(double v)
+{
+    v = v <= 0.0031308 ? 12.92 * v : 1.055 * pow(v, 1.0 / 2.4) - 0.055;
+    return v * 255.0;
+}
+
+static double ft__lab_f(double t)
+{
+    const double e = 6.0 / 29.0;
+    return t > e * e * e ? cbrt(t) : t / (3.0 * e * e) + 4.0 / 29.0;
+}
+
+static double ft__lab_finv(double t)
+{
+    const double e = 6.0 / 29.0;
+    return t > e ? t * t * t : 3.0 * e * e * (t - 4.0 / 29.0);
+}
+
+/* Quantised lightness: band centres of `levels` bands over 0..100, with
+ * steps of tanh sharpness (hard at 10), clamped to [34, 97]: fills stay
+ * well lighter than the ink (the darkest fill has luma ~80) and highlights stay
+ * near white. levels 0: unchanged. */
+static double ft__quant_l(const ft_toon_opts *o, double L)
+{
+    double d, u, lo, f, s, beta;
+    if (o->levels < 2)
+        return L;
+    d = 100.0 / o->levels;
+    u = L / d - 0.5;
+    if (u <= 0.0)
+        L = 0.5 * d;
+    else if (u >= o->levels - 1)
+        L = (o->levels - 0.5) * d;
+    else {
+        lo = floor(u);
+        f = u - lo;
+        beta = 0.5 * o->quant_sharpness * o->quant_sharpness;
+        if (beta < 1e-3)
+            s = f;
+        else
+            s = 0.5 + 0.5 * tanh(beta * (f - 0.5)) / tanh(beta * 0.5);
+        L = (lo + 0.5 + s) * d;
     }
-    for (i = 0; i <= 2 * r; i++) {
-        k[i] = (uint16_t)floor(w[i] / sum * one + 0.5);
-        total += k[i];
-    }
-    if (one > 65535)
-        one = 65535;
-    k[r] = (uint16_t)(k[r] + one - total);
+    return L < 34.0 ? 34.0 : (L > 97.0 ? 97.0 : L);
 }
 
 static void ft__toon_params_make(const ft_toon_opts *o, ft__toon_params *p)
 {
-    int k, d, y;
-    double sc = o->smooth_sigma_color;
+    int k, ri, gi, bi, m;
+    double sc = o->smooth_sigma_color, lin[32];
+    float w;
 
     p->r = o->smooth_radius;
     p->iters = o->smooth_iters;
@@ -208,41 +254,60 @@ static void ft__toon_params_make(const ft_toon_opts *o, ft__toon_params *p)
     }
     /* range kernel on luma: Tukey biweight (1 - d^2/T^2)^2, T = 2.5 sigma */
     p->range_a = (float)(1.0 / (2.5 * sc * 2.5 * sc));
-    for (y = 0; y < 256; y++) {
-        double v = y;
-        if (o->levels >= 2) {
-            double delta = 255.0 / (o->levels - 1), t = y / delta;
-            double lo = floor(t), f = t - lo, s;
-            double beta = 0.5 * o->quant_sharpness * o->quant_sharpness;
-            if (lo >= o->levels - 1) {
-                lo = o->levels - 1;
-                f = 0;
-            }
-            if (beta < 1e-3)
-                s = f;
-            else
-                s = 0.5 + 0.5 * tanh(beta * (f - 0.5)) / tanh(beta * 0.5);
-            v = (lo + s) * delta;
-        }
-        p->yq[y] = (uint8_t)ft__clampf((float)floor(v + 0.5), 0.0f, 255.0f);
-    }
-    p->sat_q8 = (int)floorf(o->saturation * 256.0f + 0.5f);
 
+    /* colour table: the centre of each 5-bit cell to CIELAB, lightness in
+     * bands, chroma rounded to chroma_step and scaled by the saturation,
+     * back to sRGB */
+    for (k = 0; k < 32; k++)
+        lin[k] = ft__srgb_lin(k * 8 + 4);
+    for (ri = 0; ri < 32; ri++)
+        for (gi = 0; gi < 32; gi++)
+            for (bi = 0; bi < 32; bi++) {
+                double R = lin[ri], G = lin[gi], B = lin[bi];
+                double X = (0.4124 * R + 0.3576 * G + 0.1805 * B) / 0.95047;
+                double Y = 0.2126 * R + 0.7152 * G + 0.0722 * B;
+                double Z = (0.0193 * R + 0.1192 * G + 0.9505 * B) / 1.08883;
+                double fx = ft__lab_f(X), fy = ft__lab_f(Y), fz = ft__lab_f(Z);
+                double L = 116.0 * fy - 16.0, a = 500.0 * (fx - fy), b = 200.0 * (fy - fz);
+                double rgb[3];
+                uint8_t *q = p->lut + 3 * ((ri << 10) | (gi << 5) | bi);
+                int c;
+                if (o->chroma_step > 0.0f) {
+                    a = o->chroma_step * floor(a / o->chroma_step + 0.5);
+                    b = o->chroma_step * floor(b / o->chroma_step + 0.5);
+                }
+                a *= o->saturation;
+                b *= o->saturation;
+                L = ft__quant_l(o, L);
+                fy = (L + 16.0) / 116.0;
+                fx = fy + a / 500.0;
+                fz = fy - b / 200.0;
+                X = 0.95047 * ft__lab_finv(fx);
+                Y = ft__lab_finv(fy);
+                Z = 1.08883 * ft__lab_finv(fz);
+                rgb[0] = 3.2406 * X - 1.5372 * Y - 0.4986 * Z;
+                rgb[1] = -0.9689 * X + 1.8758 * Y + 0.0415 * Z;
+                rgb[2] = 0.0557 * X - 0.2040 * Y + 1.0570 * Z;
+                for (c = 0; c < 3; c++) {
+                    double v = ft__lin_srgb(rgb[c] < 0.0 ? 0.0 : (rgb[c] > 1.0 ? 1.0 : rgb[c]));
+                    q[c] = (uint8_t)floor(v + 0.5);
+                }
+            }
+
+    /* lines: thresholds on (Sobel / 8)^2; the upsampled 0/255 edge mask m
+     * becomes ink coverage in eighths: full from m * width >= 160, none
+     * below 48 (a 1-px half-res chain gives a ~2 px line, antialiased) */
     p->lines = o->line_strength > 0.0f;
-    p->g1r = ft__gauss_radius(o->line_sigma);
-    p->g2r = ft__gauss_radius(1.6f * o->line_sigma);
-    ft__gauss_kernel(o->line_sigma, p->g1r, 256, p->g1h);
-    ft__gauss_kernel(1.6f * o->line_sigma, p->g2r, 256, p->g2h);
-    ft__gauss_kernel(o->line_sigma, p->g1r, 65536, p->g1v);
-    ft__gauss_kernel(1.6f * o->line_sigma, p->g2r, 65536, p->g2v);
-    for (d = 0; d < 2 * FT__TOON_INK_HALF; d++) {
-        /* D = G1 - G2 in luma units; ink on the dark side of edges */
-        double dv = (d - FT__TOON_INK_HALF) / 16.0, m = 1.0;
-        if (dv < -o->line_threshold)
-            m = 1.0 + o->line_strength *
-                          tanh(o->line_sharpness * (dv + o->line_threshold));
-        p->ink16[d] = (uint16_t)floor(m * 256.0 + 0.5);
+    p->hi2 = o->line_threshold * o->line_threshold;
+    p->lo2 = p->hi2 * o->line_sharpness * o->line_sharpness;
+    for (m = 0; m < 256; m++) {
+        w = ((float)m * o->line_sigma - 48.0f) / 112.0f;
+        w = w < 0.0f ? 0.0f : (w > 1.0f ? 1.0f : w);
+        p->ink_a[m] = (uint8_t)floorf(w * o->line_strength * 8.0f + 0.5f);
     }
+    p->ink_rgb[0] = (uint8_t)(o->ink_color >> 16);
+    p->ink_rgb[1] = (uint8_t)(o->ink_color >> 8);
+    p->ink_rgb[2] = (uint8_t)o->ink_color;
     p->support = ft_toon_support(o);
 }
 
@@ -256,12 +321,15 @@ static void ft__scratch_free(ft__toon_scratch *s)
     ft__free(s->fpl);
     ft__free(s->fpad);
     ft__free(s->half_b);
+    ft__free(s->gmag);
+    ft__free(s->dir);
+    ft__free(s->cand);
+    ft__free(s->edge);
+    ft__free(s->stamp);
+    ft__free(s->queue);
     ft__free(s->pad);
     ft__free(s->acc);
     ft__free(s->wsum);
-    ft__free(s->luma);
-    ft__free(s->h1);
-    ft__free(s->h2);
     ft__free(s->ink);
     ft__free(s->vt);
     ft__free(s->hrow);
@@ -280,39 +348,46 @@ static int ft__grow(void **p, size_t n, size_t size)
 }
 
 /* Make room for a window of ww x wh full-res pixels. */
-static ft_status ft__scratch_reserve(ft__toon_scratch *s, int ww, int wh, int r)
+static ft_status ft__scratch_reserve(ft__toon_scratch *s, int ww, int wh)
 {
-    size_t hw = (size_t)(ww + 1) / 2, hh = (size_t)(wh + 1) / 2, nh, nf;
-    if (!ft__mul_size(hw, hh * 3, &nh) || !ft__mul_size((size_t)ww, (size_t)wh, &nf))
+    size_t hw = (size_t)(ww + 1) / 2, hh = (size_t)(wh + 1) / 2, nh, np;
+    const size_t box = (2 * FT__TOON_FILL_R + 1) * (2 * FT__TOON_FILL_R + 1);
+    if (!ft__mul_size(hw, hh * 3, &nh))
         return FT_ERR_TOO_LARGE;
+    np = nh / 3;
     if (nh > s->cap_half) {
         if (!ft__grow((void **)&s->half_a, nh, 1) ||
-            !ft__grow((void **)&s->half_b, nh, 1) ||
-            !ft__grow((void **)&s->fpl, nh / 3 * 8, sizeof(float)))
+            !ft__grow((void **)&s->half_b, np, 4) ||
+            !ft__grow((void **)&s->fpl, np, 8 * sizeof(float)) ||
+            !ft__grow((void **)&s->gmag, np, sizeof(float)) ||
+            !ft__grow((void **)&s->dir, np, 1) ||
+            !ft__grow((void **)&s->cand, np, 1) ||
+            !ft__grow((void **)&s->edge, np, 1))
             return FT_ERR_NOMEM;
         s->cap_half = nh;
     }
-    if ((size_t)ww + 2 * FT__TOON_MAX_G + 2 > s->cap_row) {
-        size_t n = (size_t)ww + 2 * FT__TOON_MAX_G + 2;
+    if (!s->stamp) {
+        if (!ft__grow((void **)&s->stamp, box, sizeof(int)) ||
+            !ft__grow((void **)&s->queue, box, sizeof(int)))
+            return FT_ERR_NOMEM;
+        memset(s->stamp, 0, box * sizeof(int));
+        s->stamp_id = 0;
+    }
+    if ((size_t)ww + 2 * FT__TOON_MAX_R + 4 > s->cap_row) {
+        size_t n = (size_t)ww + 2 * FT__TOON_MAX_R + 4, i;
         if (!ft__grow((void **)&s->pad, n, 3) ||
             !ft__grow((void **)&s->fpad, n, 4 * sizeof(float)) ||
             !ft__grow((void **)&s->acc, n, 3 * sizeof(int32_t)) ||
             !ft__grow((void **)&s->wsum, n, sizeof(int32_t)) ||
             !ft__grow((void **)&s->ink, n, sizeof(uint16_t)) ||
-            !ft__grow((void **)&s->vt, n, 3 * sizeof(uint16_t)) ||
+            !ft__grow((void **)&s->vt, n, 4 * sizeof(uint16_t)) ||
             !ft__grow((void **)&s->hrow, n, sizeof(uint16_t)) ||
-            !ft__grow((void **)&s->orow, n, 3))
+            !ft__grow((void **)&s->orow, n, 4))
             return FT_ERR_NOMEM;
+        for (i = 0; i < n; i++)
+            s->ink[i] = 256;
         s->cap_row = n;
     }
-    if (nf > s->cap_full) {
-        if (!ft__grow((void **)&s->luma, nf, 1) ||
-            !ft__grow((void **)&s->h1, nf, sizeof(uint16_t)) ||
-            !ft__grow((void **)&s->h2, nf, sizeof(uint16_t)))
-            return FT_ERR_NOMEM;
-        s->cap_full = nf;
-    }
-    (void)r;
     return FT_OK;
 }
 
@@ -485,20 +560,15 @@ static void ft__from_planes(float *const *pl, size_t n, uint8_t *half)
         }
 }
 
-/* Quantise luma and apply saturation, in place on the half-res image. */
-/* Quantise luma and apply saturation: interleaved half -> three planes. */
-static void ft__quantise(const ft__toon_params *p, const uint8_t *half, size_t n,
-                         uint8_t *planes)
+/* Interleaved half -> three planes (the 4th plane, the edge mask, is
+ * written by ft__edges). */
+static void ft__split(const uint8_t *half, size_t n, uint8_t *planes)
 {
     size_t i;
-    int sat = p->sat_q8, c;
     for (i = 0; i < n; i++) {
-        const uint8_t *q = half + 3 * i;
-        int y = ft__luma(q[0], q[1], q[2]), yq = p->yq[y];
-        for (c = 0; c < 3; c++) {
-            int v = yq + ((sat * (q[c] - y)) >> 8);
-            planes[n * c + i] = (uint8_t)(v < 0 ? 0 : (v > 255 ? 255 : v));
-        }
+        planes[i] = half[3 * i];
+        planes[n + i] = half[3 * i + 1];
+        planes[2 * n + i] = half[3 * i + 2];
     }
 }
 
@@ -545,125 +615,106 @@ static void ft__upsample_row(const uint16_t *vt, int K, int odd, const uint16_t 
         out[x] = (uint8_t)((t[x] * ink[x] + 128) >> 8); /* ink 256: unchanged */
 }
 
-/* Luma of the window rows [ly0, ly1) (window-relative), all window columns. */
-static void ft__window_luma(const ft_image *src, int wx0, int wy0, int ww,
-                            int ly0, int ly1, uint8_t *luma)
+/* Line art on the smoothed half-res luma Y (hw x hh, clamped at the window
+ * edge): Sobel gradient (/8: luma levels per half-res pixel), non-maximum
+ * suppression across the edge, candidates at >= lo (weak) and >= hi
+ * (strong); then an edge pixel is kept (255 in the 4th plane of `out`)
+ * when a breadth-first walk over 8-connected candidates inside the box of
+ * radius FILL_R around it finds a strong pixel and at least MIN_FRAG
+ * pixels: a bounded hysteresis that also drops short fragments and keeps
+ * every output pixel a function of a finite neighbourhood. */
+static void ft__edges(const ft__toon_params *p, ft__toon_scratch *s,
+                      const float *Y, int hw, int hh, uint8_t *out)
 {
-    int x, y, ch = src->channels;
-    for (y = ly0; y < ly1; y++) {
-        const uint8_t *s = src->data + (ptrdiff_t)(wy0 + y) * src->stride +
-                           (ptrdiff_t)wx0 * ch;
-        uint8_t *o = luma + (size_t)y * ww;
-        if (ch == 1) {
-            memcpy(o, s, (size_t)ww);
-            continue;
+    const int R = FT__TOON_FILL_R, side = 2 * R + 1;
+    int x, y, i;
+    for (y = 0; y < hh; y++) {
+        const float *u = Y + (size_t)ft__clampi(y - 1, 0, hh - 1) * hw;
+        const float *c = Y + (size_t)y * hw;
+        const float *d = Y + (size_t)ft__clampi(y + 1, 0, hh - 1) * hw;
+        for (x = 0; x < hw; x++) {
+            int xl = x > 0 ? x - 1 : 0, xr = x + 1 < hw ? x + 1 : hw - 1;
+            float gx = ((u[xr] + 2.0f * c[xr]) + d[xr]) - ((u[xl] + 2.0f * c[xl]) + d[xl]);
+            float gy = ((d[xl] + 2.0f * d[x]) + d[xr]) - ((u[xl] + 2.0f * u[x]) + u[xr]);
+            float ax, ay;
+            size_t o = (size_t)y * hw + x;
+            gx *= 0.125f;
+            gy *= 0.125f;
+            s->gmag[o] = gx * gx + gy * gy;
+            ax = fabsf(gx);
+            ay = fabsf(gy);
+            s->dir[o] = (uint8_t)(ay <= 0.41421356f * ax   ? 0
+                                  : ax <= 0.41421356f * ay ? 2
+                                  : (gx > 0.0f) == (gy > 0.0f) ? 1
+                                                               : 3);
         }
-        for (x = 0; x < ww; x++, s += ch)
-            o[x] = (uint8_t)ft__luma(s[0], s[1], s[2]);
     }
-}
-
-/* Horizontal Gaussians (both kernels) of luma rows [ly0, ly1), columns
- * [lx0, lx1) (window-relative), clamped at the window edge, into h1/h2 in
- * 8.8 fixed point: h = sum k_i * Y (Q8 kernel, exact in 16 bits). */
-static void ft__gauss_h2(const ft__toon_params *p, ft__toon_scratch *s, int ww,
-                         int ly0, int ly1, int lx0, int lx1)
-{
-    int x, y, i, R = p->g2r, n = lx1 - lx0;
-    for (y = ly0; y < ly1; y++) {
-        const uint8_t *row = s->luma + (size_t)y * ww;
-        uint8_t *pad = s->pad; /* pad[R + j] = row[lx0 + j], clamped */
-        uint16_t *o1 = s->h1 + (size_t)y * ww + lx0, *o2 = s->h2 + (size_t)y * ww + lx0;
-        const uint8_t *c;
-        for (x = -R; x < n + R; x++)
-            pad[x + R] = row[ft__clampi(lx0 + x, 0, ww - 1)];
-        x = 0;
-#ifdef __SSE2__
-        {
-            const __m128i z = _mm_setzero_si128();
-            for (; x + 8 <= n; x += 8) {
-                __m128i a1 = z, a2 = z;
-                c = pad + R + x;
-                for (i = -p->g1r; i <= p->g1r; i++) {
-                    __m128i v = _mm_unpacklo_epi8(_mm_loadl_epi64((const __m128i *)(c + i)), z);
-                    a1 = _mm_add_epi16(a1, _mm_mullo_epi16(v, _mm_set1_epi16((short)p->g1h[i + p->g1r])));
-                }
-                for (i = -R; i <= R; i++) {
-                    __m128i v = _mm_unpacklo_epi8(_mm_loadl_epi64((const __m128i *)(c + i)), z);
-                    a2 = _mm_add_epi16(a2, _mm_mullo_epi16(v, _mm_set1_epi16((short)p->g2h[i + R])));
-                }
-                _mm_storeu_si128((__m128i *)(o1 + x), a1);
-                _mm_storeu_si128((__m128i *)(o2 + x), a2);
+    for (y = 0; y < hh; y++)
+        for (x = 0; x < hw; x++) {
+            size_t o = (size_t)y * hw + x;
+            float m = s->gmag[o], m1, m2;
+            int dx = 1, dy = 0;
+            if (m < p->lo2) {
+                s->cand[o] = 0;
+                continue;
             }
+            switch (s->dir[o]) {
+            case 0: dx = 1; dy = 0; break;
+            case 1: dx = 1; dy = 1; break;
+            case 2: dx = 0; dy = 1; break;
+            default: dx = 1; dy = -1; break;
+            }
+            m1 = s->gmag[(size_t)ft__clampi(y + dy, 0, hh - 1) * hw + ft__clampi(x + dx, 0, hw - 1)];
+            m2 = s->gmag[(size_t)ft__clampi(y - dy, 0, hh - 1) * hw + ft__clampi(x - dx, 0, hw - 1)];
+            s->cand[o] = (uint8_t)(m > m1 && m >= m2 ? (m >= p->hi2 ? 2 : 1) : 0);
         }
-#endif
-        for (; x < n; x++) {
-            unsigned a1 = 0, a2 = 0;
-            c = pad + R + x;
-            for (i = -p->g1r; i <= p->g1r; i++)
-                a1 += (unsigned)p->g1h[i + p->g1r] * c[i];
-            for (i = -R; i <= R; i++)
-                a2 += (unsigned)p->g2h[i + R] * c[i];
-            o1[x] = (uint16_t)a1;
-            o2[x] = (uint16_t)a2;
+    for (y = 0; y < hh; y++)
+        for (x = 0; x < hw; x++) {
+            size_t o = (size_t)y * hw + x;
+            int head = 0, tail = 0, count = 0, strong = 0, id;
+            if (!s->cand[o]) {
+                out[o] = 0;
+                continue;
+            }
+            if (++s->stamp_id == 0x7FFFFFFF) {
+                memset(s->stamp, 0, (size_t)side * side * sizeof(int));
+                s->stamp_id = 1;
+            }
+            id = s->stamp_id;
+            s->stamp[R * side + R] = id;
+            s->queue[tail++] = R * side + R;
+            while (head < tail && !(count >= FT__TOON_MIN_FRAG && strong)) {
+                int q = s->queue[head++], qx = q % side, qy = q / side, k;
+                count++;
+                strong |= s->cand[(size_t)(y + qy - R) * hw + (x + qx - R)] == 2;
+                for (k = 0; k < 8; k++) {
+                    static const int8_t ox[8] = {-1, 0, 1, -1, 1, -1, 0, 1};
+                    static const int8_t oy[8] = {-1, -1, -1, 0, 0, 1, 1, 1};
+                    int nx = qx + ox[k], ny = qy + oy[k], ix = x + nx - R, iy = y + ny - R;
+                    if (nx < 0 || ny < 0 || nx >= side || ny >= side || ix < 0 ||
+                        iy < 0 || ix >= hw || iy >= hh || s->stamp[ny * side + nx] == id ||
+                        !s->cand[(size_t)iy * hw + ix])
+                        continue;
+                    s->stamp[ny * side + nx] = id;
+                    s->queue[tail++] = ny * side + nx;
+                }
+            }
+            out[o] = count >= FT__TOON_MIN_FRAG && strong ? 255 : 0;
         }
-    }
-}
-
-/* Vertical Gaussians of h1/h2 at window row ly, columns [lx0, lx0 + n),
- * then the XDoG ink of G1 - G2 into ink[0..n). Each tap adds the high half
- * of h * k (Q16), identically in the SIMD and the scalar path. */
-static void ft__gauss_v_ink(const ft__toon_params *p, ft__toon_scratch *s, int ww,
-                            int wh, int ly, int lx0, int n)
-{
-    const uint16_t *r1[2 * FT__TOON_MAX_G + 1], *r2[2 * FT__TOON_MAX_G + 1];
-    int i, x;
-    for (i = -p->g1r; i <= p->g1r; i++)
-        r1[i + p->g1r] = s->h1 + (size_t)ft__clampi(ly + i, 0, wh - 1) * ww + lx0;
-    for (i = -p->g2r; i <= p->g2r; i++)
-        r2[i + p->g2r] = s->h2 + (size_t)ft__clampi(ly + i, 0, wh - 1) * ww + lx0;
-    x = 0;
-#ifdef __SSE2__
-    {
-        int16_t d[8];
-        int j;
-        for (; x + 8 <= n; x += 8) {
-            __m128i a1 = _mm_setzero_si128(), a2 = _mm_setzero_si128();
-            for (i = 0; i <= 2 * p->g1r; i++)
-                a1 = _mm_add_epi16(a1, _mm_mulhi_epu16(_mm_loadu_si128((const __m128i *)(r1[i] + x)),
-                                                       _mm_set1_epi16((short)p->g1v[i])));
-            for (i = 0; i <= 2 * p->g2r; i++)
-                a2 = _mm_add_epi16(a2, _mm_mulhi_epu16(_mm_loadu_si128((const __m128i *)(r2[i] + x)),
-                                                       _mm_set1_epi16((short)p->g2v[i])));
-            /* G1 - G2 in 8.8, then luma/16 units */
-            _mm_storeu_si128((__m128i *)d, _mm_srai_epi16(_mm_sub_epi16(_mm_srli_epi16(a1, 1),
-                                                                        _mm_srli_epi16(a2, 1)), 3));
-            for (j = 0; j < 8; j++)
-                s->ink[x + j] = p->ink16[d[j] + FT__TOON_INK_HALF];
-        }
-    }
-#endif
-    for (; x < n; x++) {
-        unsigned a1 = 0, a2 = 0;
-        int dd;
-        for (i = 0; i <= 2 * p->g1r; i++)
-            a1 = (a1 + (((unsigned)r1[i][x] * p->g1v[i]) >> 16)) & 0xFFFF;
-        for (i = 0; i <= 2 * p->g2r; i++)
-            a2 = (a2 + (((unsigned)r2[i][x] * p->g2v[i]) >> 16)) & 0xFFFF;
-        dd = ((int)(a1 >> 1) - (int)(a2 >> 1)) >> 3;
-        s->ink[x] = p->ink16[dd + FT__TOON_INK_HALF];
-    }
+    (void)i;
 }
 
 /* Render dst over the region [rx0, rx1) x [ry0, ry1). */
 static ft_status ft__render_region(const ft_image *src, ft_image *dst,
                                    const ft__toon_params *p,
                                    ft__toon_scratch *s, int rx0, int ry0,
-                                   int rx1, int ry1)
+                                   int rx1, int ry1, uint8_t *fill, uint8_t *inkm)
 {
     int W = src->width, H = src->height, A = p->support + 1;
-    int wx0, wy0, wx1, wy1, ww, wh, hw, hh, it, x, y;
-    int ch = src->channels;
+    int wx0, wy0, wx1, wy1, ww, wh, hw, hh, it, x, y, c;
+    int ch = src->channels, nplanes = p->lines ? 4 : 3;
+    size_t np;
+    float *pa[4], *pb[4];
     ft_status st;
 
     wx0 = (rx0 - A > 0 ? rx0 - A : 0) & ~1;
@@ -678,37 +729,26 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
     wh = wy1 - wy0;
     hw = (ww + 1) / 2;
     hh = (wh + 1) / 2;
-    st = ft__scratch_reserve(s, ww, wh, p->r);
+    st = ft__scratch_reserve(s, ww, wh);
     if (st != FT_OK)
         return st;
+    np = (size_t)hw * hh;
 
-    /* colour: downsample, smooth, quantise */
+    /* colour: downsample, smooth; lines from the smoothed luma */
     ft__downsample(src, wx0, wy0, ww, wh, s->half_a, hw, hh);
-    if (p->iters > 0) {
-        size_t np = (size_t)hw * hh;
-        float *pa[4], *pb[4];
-        int c;
-        for (c = 0; c < 4; c++) {
-            pa[c] = s->fpl + np * c;
-            pb[c] = s->fpl + np * (4 + c);
-        }
-        ft__to_planes(s->half_a, np, pa);
-        for (it = 0; it < p->iters; it++) {
-            ft__bilateral_h(p, s, pa, pb, hw, hh);
-            ft__bilateral_v(p, pb, pa, hw, hh);
-        }
-        ft__from_planes(pa, np, s->half_a);
+    for (c = 0; c < 4; c++) {
+        pa[c] = s->fpl + np * c;
+        pb[c] = s->fpl + np * (4 + c);
     }
-    ft__quantise(p, s->half_a, (size_t)hw * hh, s->half_b);
-
-    /* lines: horizontal Gaussians over the rows the vertical pass needs */
-    if (p->lines) {
-        int ly0 = ry0 - wy0 - p->g2r, ly1 = ry1 - wy0 + p->g2r;
-        ly0 = ly0 < 0 ? 0 : ly0;
-        ly1 = ly1 > wh ? wh : ly1;
-        ft__window_luma(src, wx0, wy0, ww, ly0, ly1, s->luma);
-        ft__gauss_h2(p, s, ww, ly0, ly1, rx0 - wx0, rx1 - wx0);
+    ft__to_planes(s->half_a, np, pa);
+    for (it = 0; it < p->iters; it++) {
+        ft__bilateral_h(p, s, pa, pb, hw, hh);
+        ft__bilateral_v(p, pb, pa, hw, hh);
     }
+    ft__from_planes(pa, np, s->half_a);
+    ft__split(s->half_a, np, s->half_b);
+    if (p->lines)
+        ft__edges(p, s, pa[3], hw, hh, s->half_b + 3 * np);
 
     for (y = ry0; y < ry1; y++) {
         int ly = y - wy0, j = ly >> 1, ja, jb, wa, wb;
@@ -726,48 +766,49 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
             wa = 1;
             wb = 3;
         }
-        if (p->lines)
-            ft__gauss_v_ink(p, s, ww, wh, ly, rx0 - wx0, rx1 - rx0);
-        else
-            for (x = 0; x < rx1 - rx0; x++)
-                s->ink[x] = 256;
-
         {
             int lxs = rx0 - wx0, n = rx1 - rx0, ia = lxs >> 1;
-            int K = ((lxs + n - 1) >> 1) - ia + 1, k, c;
-            size_t np = (size_t)hw * hh, cap = s->cap_row;
-            uint8_t *o[3];
-            for (c = 0; c < 3; c++) {
-                const uint8_t *pa = s->half_b + np * c + (size_t)ja * hw;
-                const uint8_t *pb = s->half_b + np * c + (size_t)jb * hw;
+            int K = ((lxs + n - 1) >> 1) - ia + 1, k;
+            size_t cap = s->cap_row;
+            uint8_t *o[4];
+            for (c = 0; c < nplanes; c++) {
+                const uint8_t *qa = s->half_b + np * c + (size_t)ja * hw;
+                const uint8_t *qb = s->half_b + np * c + (size_t)jb * hw;
                 uint16_t *vt = s->vt + cap * c;
                 /* vertical taps (3/4 + 1/4, x4) of columns ia-1 .. ia+K,
                  * clamped to the window */
                 for (k = 0; k < K + 2; k++) {
                     int i = ft__clampi(ia - 1 + k, 0, hw - 1);
-                    vt[k] = (uint16_t)(wa * pa[i] + wb * pb[i]);
+                    vt[k] = (uint16_t)(wa * qa[i] + wb * qb[i]);
                 }
                 o[c] = s->orow + cap * c;
                 ft__upsample_row(vt, K, lxs & 1, s->ink, n, s->hrow, o[c]);
             }
-            if (ch == 3) {
-                uint8_t *q = d + (ptrdiff_t)rx0 * 3;
-                for (x = 0; x < n; x++, q += 3) {
-                    q[0] = o[0][x];
-                    q[1] = o[1][x];
-                    q[2] = o[2][x];
+            /* palette colour of the smooth colour, then the ink */
+            for (x = 0; x < n; x++) {
+                const uint8_t *q = p->lut + 3 * (((o[0][x] >> 3) << 10) |
+                                                 ((o[1][x] >> 3) << 5) | (o[2][x] >> 3));
+                int a = p->lines ? p->ink_a[o[3][x]] : 0, v[3];
+                for (c = 0; c < 3; c++)
+                    v[c] = (q[c] * (8 - a) + p->ink_rgb[c] * a + 4) >> 3;
+                if (fill) {
+                    size_t fo = (size_t)y * W + rx0 + x;
+                    memcpy(fill + 3 * fo, q, 3);
+                    inkm[fo] = (uint8_t)a;
                 }
-            } else if (ch == 1) {
-                for (x = 0; x < n; x++)
-                    d[rx0 + x] = (uint8_t)ft__luma(o[0][x], o[1][x], o[2][x]);
-            } else {
-                uint8_t *q = d + (ptrdiff_t)rx0 * 4;
-                const uint8_t *al = srow + (ptrdiff_t)rx0 * 4 + 3;
-                for (x = 0; x < n; x++, q += 4) {
-                    q[0] = o[0][x];
-                    q[1] = o[1][x];
-                    q[2] = o[2][x];
-                    q[3] = al[4 * x];
+                if (ch == 3) {
+                    uint8_t *t = d + (ptrdiff_t)(rx0 + x) * 3;
+                    t[0] = (uint8_t)v[0];
+                    t[1] = (uint8_t)v[1];
+                    t[2] = (uint8_t)v[2];
+                } else if (ch == 1) {
+                    d[rx0 + x] = (uint8_t)ft__luma(v[0], v[1], v[2]);
+                } else {
+                    uint8_t *t = d + (ptrdiff_t)(rx0 + x) * 4;
+                    t[0] = (uint8_t)v[0];
+                    t[1] = (uint8_t)v[1];
+                    t[2] = (uint8_t)v[2];
+                    t[3] = srow[(ptrdiff_t)(rx0 + x) * 4 + 3];
                 }
             }
         }
@@ -797,7 +838,7 @@ ft_status ft_toon_apply(const ft_image *src, const ft_toon_opts *opts,
     if (st != FT_OK)
         return st;
     st = ft__render_region(src, dst, t->params, &t->scratch, 0, 0, src->width,
-                           src->height);
+                           src->height, NULL, NULL);
     ft_toon_destroy(t);
     return st;
 }
@@ -848,6 +889,8 @@ void ft_toon_destroy(ft_toon *t)
     ft__scratch_free(&t->scratch);
     ft__free(t->prev_in);
     ft__free(t->prev_out);
+    ft__free(t->fill);
+    ft__free(t->inkm);
     ft__free(t->params);
     ft__free(t);
 }
@@ -886,21 +929,30 @@ ft_status ft_toon_render(ft_toon *t, const ft_image *src, ft_image *dst)
 
     if (!t->has_prev || t->pw != W || t->ph != H || t->pch != ch) {
         uint8_t *a = ft__alloc_array(n, 1), *b = ft__alloc_array(n, 1);
-        if (!a || !b) {
+        uint8_t *f = ft__alloc_array((size_t)W * H, 3), *k = ft__alloc_array((size_t)W * H, 1);
+        if (!a || !b || !f || !k) {
             ft__free(a);
             ft__free(b);
+            ft__free(f);
+            ft__free(k);
             return FT_ERR_NOMEM;
         }
-        st = ft__render_region(src, dst, t->params, &t->scratch, 0, 0, W, H);
+        st = ft__render_region(src, dst, t->params, &t->scratch, 0, 0, W, H, f, k);
         if (st != FT_OK) {
             ft__free(a);
             ft__free(b);
+            ft__free(f);
+            ft__free(k);
             return st;
         }
         ft__free(t->prev_in);
         ft__free(t->prev_out);
+        ft__free(t->fill);
+        ft__free(t->inkm);
         t->prev_in = a;
         t->prev_out = b;
+        t->fill = f;
+        t->inkm = k;
         ft__store(src, a);
         ft__store(dst, b);
         t->pw = W;
@@ -951,7 +1003,8 @@ ft_status ft_toon_render(ft_toon *t, const ft_image *src, ft_image *dst)
     by0 = by0 - dil < 0 ? 0 : by0 - dil;
     bx1 = bx1 + dil > W ? W : bx1 + dil;
     by1 = by1 + dil > H ? H : by1 + dil;
-    st = ft__render_region(src, dst, t->params, &t->scratch, bx0, by0, bx1, by1);
+    st = ft__render_region(src, dst, t->params, &t->scratch, bx0, by0, bx1, by1, t->fill,
+                           t->inkm);
     if (st != FT_OK) {
         t->has_prev = 0;
         return st;
@@ -966,4 +1019,18 @@ ft_status ft_toon_render(ft_toon *t, const ft_image *src, ft_image *dst)
                (size_t)(bx1 - bx0) * ch);
     }
     return FT_OK;
+}
+
+
+ft_status ft_toon_render_face(ft_toon *t, const ft_image *src,
+                              const ft_landmarks *moved, const float *eye_open,
+                              ft_image *dst)
+{
+    ft_status st;
+    if (!t || !moved || !dst || (dst->channels != 3 && dst->channels != 4))
+        return FT_ERR_INVALID_ARG;
+    st = ft_toon_render(t, src, dst);
+    if (st != FT_OK)
+        return st;
+    return ft__toon_draw_face(&t->opts, moved, eye_open, dst, t->fill, t->inkm);
 }
