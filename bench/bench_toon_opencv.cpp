@@ -10,6 +10,113 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/photo.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "facetoon/facetoon.h"
+#include "facetoon/toon.h"
+
+// cv::stylization against facetoon's toon (flat layer + face strokes, a
+// full frame without the cache) on the first faces of ../shared/faces300w/val
+// at their own size, in the same run, one thread; with STYLES_PNG the faces
+// in every style side by side with cv::stylization.
+static double clock_ms(clockid_t id);
+
+static int ft_stylization(const char *styles_png, int nfaces, int reps)
+{
+    std::string dir = std::string(FT_SHARED_DIR) + "/faces300w/val/";
+    FILE *f = std::fopen((dir + "index.csv").c_str(), "r");
+    char line[512];
+    std::vector<std::string> names;
+    if (!f) {
+        std::printf("no %sindex.csv: cv::stylization comparison skipped\n", dir.c_str());
+        return 0;
+    }
+    if (std::fgets(line, sizeof line, f))
+        while ((int)names.size() < nfaces && std::fgets(line, sizeof line, f)) {
+            char *c = std::strchr(line, ',');
+            if (c)
+                names.push_back(std::string(line, c));
+        }
+    std::fclose(f);
+    const char *styles[] = {"toon", "comic", "soft", "poster", "sketch"};
+    std::vector<double> cv_ms, ft_ms;
+    std::vector<cv::Mat> rows;
+    for (size_t i = 0; i < names.size(); i++) {
+        cv::Mat img = cv::imread(dir + names[i] + ".jpg", cv::IMREAD_COLOR), sty;
+        ft_image *src = nullptr, *dst = nullptr;
+        ft_landmarks lm;
+        if (img.empty() || ft_landmarks_load((dir + names[i] + ".pts").c_str(), 0, &lm, nullptr) != FT_OK)
+            return 1;
+        cv::Mat rgb;
+        cv::cvtColor(img, rgb, cv::COLOR_BGR2RGB);
+        if (ft_image_create(rgb.cols, rgb.rows, 3, &src) != FT_OK ||
+            ft_image_create(rgb.cols, rgb.rows, 3, &dst) != FT_OK)
+            return 1;
+        for (int y = 0; y < rgb.rows; y++)
+            std::memcpy(src->data + (ptrdiff_t)y * src->stride, rgb.ptr(y), (size_t)rgb.cols * 3);
+        std::vector<double> c1, c2;
+        for (int r = 0; r < reps; r++) {
+            double t0 = clock_ms(CLOCK_THREAD_CPUTIME_ID);
+            cv::stylization(img, sty, 60, 0.45f);
+            c1.push_back(clock_ms(CLOCK_THREAD_CPUTIME_ID) - t0);
+            ft_toon *t = nullptr;
+            if (ft_toon_create(nullptr, &t) != FT_OK)
+                return 1;
+            t0 = clock_ms(CLOCK_THREAD_CPUTIME_ID);
+            if (ft_toon_render_face(t, src, &lm, nullptr, dst) != FT_OK)
+                return 1;
+            c2.push_back(clock_ms(CLOCK_THREAD_CPUTIME_ID) - t0);
+            ft_toon_destroy(t);
+        }
+        std::sort(c1.begin(), c1.end());
+        std::sort(c2.begin(), c2.end());
+        double px = (double)rgb.cols * rgb.rows / (512.0 * 512.0);
+        cv_ms.push_back(c1[c1.size() / 2] / px);
+        ft_ms.push_back(c2[c2.size() / 2] / px);
+        if (styles_png && i < 4) {
+            std::vector<cv::Mat> cells;
+            cells.push_back(img);
+            for (const char *st : styles) {
+                ft_toon_opts o;
+                ft_toon *t = nullptr;
+                if (ft_toon_preset(st, &o) != FT_OK || ft_toon_create(&o, &t) != FT_OK ||
+                    ft_toon_render_face(t, src, &lm, nullptr, dst) != FT_OK)
+                    return 1;
+                ft_toon_destroy(t);
+                cv::Mat m(rgb.rows, rgb.cols, CV_8UC3, dst->data, (size_t)dst->stride), bgr;
+                cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
+                cells.push_back(bgr);
+            }
+            cells.push_back(sty);
+            for (auto &c : cells)
+                cv::resize(c, c, cv::Size(300, 300), 0, 0, cv::INTER_AREA);
+            cv::Mat row;
+            cv::hconcat(cells, row);
+            rows.push_back(row);
+        }
+        ft_image_destroy(src);
+        ft_image_destroy(dst);
+    }
+    std::sort(cv_ms.begin(), cv_ms.end());
+    std::sort(ft_ms.begin(), ft_ms.end());
+    double a = cv_ms[cv_ms.size() / 2], b = ft_ms[ft_ms.size() / 2];
+    std::printf("%zu val faces at their own size, thread CPU ms per 512x512 of image (median of faces, each median of %d):\n"
+                "  cv::stylization(60, 0.45)                         %8.2f\n"
+                "  facetoon toon, full frame (no cache) + strokes    %8.2f   (%.1fx faster; renderer created once, outside the timing)\n",
+                names.size(), reps, a, b, a / b);
+    if (styles_png && !rows.empty()) {
+        cv::Mat all;
+        cv::vconcat(rows, all);
+        cv::imwrite(styles_png, all);
+        std::printf("wrote %s: photo | toon | comic | soft | poster | sketch | cv::stylization\n", styles_png);
+    }
+    return 0;
+}
 
 static double clock_ms(clockid_t id)
 {
@@ -22,7 +129,10 @@ int main(int argc, char **argv)
 {
     const char *path = argc > 1 ? argv[1] : FT_DATA_DIR "/astronaut.png";
     int reps = argc > 2 ? std::atoi(argv[2]) : 50;
+    const char *styles_png = argc > 3 ? argv[3] : nullptr;
     cv::setNumThreads(1);
+    if (ft_stylization(styles_png, 12, 3) != 0)
+        return 1;
     cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
     if (img.empty()) {
         std::fprintf(stderr, "bench_toon_opencv: cannot read %s\n", path);
