@@ -129,6 +129,9 @@ static void ft__ribbon(cairo_t *cr, const ft_point *pts, int n, double w0, doubl
         nx[i] = -ty / l;
         ny[i] = tx / l;
         hw[i] = 0.5 * ft__profile((double)i / (m - 1), w0, w1, wp, t_peak);
+        /* tips no thinner than 2 px: a hairline tip would fade into a
+         * separate faint speck */
+        hw[i] = hw[i] < 1.0 ? 1.0 : hw[i];
     }
     cairo_new_path(cr);
     for (i = 0; i < m; i++)
@@ -262,12 +265,19 @@ static void ft__eye(cairo_t *cr, const ft__face *f, int i0, int closed)
     cairo_fill_preserve(cr);
     cairo_clip(cr);
     {
-        double cx = 0, cy = 0, ri = 0.24 * W;
+        /* the iris tucked under the upper lid: its centre below the lid's
+         * middle by 45% of the opening, at most so far that the pupil still
+         * meets the lid line (the pupil hangs from the lid, never floats as
+         * a dot of its own) */
+        double ri = 0.24 * W, pr = 0.48 * ri;
+        ft_point um = ft__mid(p[1], p[2]), lm = ft__mid(p[4], p[5]);
+        double open = hypot((double)lm.x - um.x, (double)lm.y - um.y);
+        double dd = 0.45 * open < pr + 0.03 * W ? 0.45 * open : pr + 0.03 * W;
+        double cx = 0.5 * (p[0].x + p[3].x), cy;
         ft__rgb iris = {0.35, 0.24, 0.16};
-        for (i = 0; i < 6; i++) {
-            cx += p[i].x / 6.0;
-            cy += p[i].y / 6.0;
-        }
+        cx = 0.5 * cx + 0.5 * um.x;
+        cy = um.y + f->dy * dd;
+        cx += f->dx * dd;
         /* the photo's iris colour, darkened and pulled towards brown */
         iris = ft__fill_colour(ft__mix(ft__sample(f, cx, cy, 0.08 * W, iris), iris, 0.35), 0.8);
         cairo_new_path(cr);

@@ -97,10 +97,10 @@ typedef struct ft__toon_preset {
 
 static const ft__toon_preset ft__toon_presets[] = {
     {"toon", 3, 3, 22.0f, 5, 10.0f, 1.15f, 1.0f, 1.0f, 12.0f, 0.5f, 16.0f, 1.0f, 0x0E0A09},
-    {"comic", 3, 3, 26.0f, 5, 10.0f, 1.35f, 1.5f, 1.0f, 8.0f, 0.45f, 18.0f, 1.35f, 0x0C0A0A},
+    {"comic", 3, 3, 26.0f, 5, 10.0f, 1.3f, 1.1f, 1.0f, 10.0f, 0.45f, 18.0f, 1.35f, 0x0C0A0A},
     {"soft", 2, 2, 18.0f, 8, 2.5f, 1.05f, 0.8f, 0.5f, 11.0f, 0.5f, 0.0f, 0.75f, 0x3C2A24},
-    {"poster", 3, 4, 30.0f, 4, 10.0f, 1.5f, 1.2f, 0.8f, 12.0f, 0.5f, 24.0f, 1.1f, 0x101018},
-    {"sketch", 2, 2, 20.0f, 3, 3.0f, 0.3f, 1.0f, 1.0f, 6.0f, 0.4f, 0.0f, 0.9f, 0x2A2826},
+    {"poster", 3, 4, 30.0f, 4, 10.0f, 1.25f, 1.0f, 1.0f, 14.0f, 0.5f, 20.0f, 1.1f, 0x101018},
+    {"sketch", 2, 2, 20.0f, 3, 3.0f, 0.3f, 1.0f, 1.0f, 8.0f, 0.4f, 0.0f, 0.9f, 0x2A2826},
 };
 #define FT__TOON_NPRESETS ((int)(sizeof ft__toon_presets / sizeof *ft__toon_presets))
 
@@ -296,12 +296,14 @@ static void ft__toon_params_make(const ft_toon_opts *o, ft__toon_params *p)
 
     /* lines: thresholds on (Sobel / 8)^2; the upsampled 0/255 edge mask m
      * becomes ink coverage in eighths: full from m * width >= 160, none
-     * below 48 (a 1-px half-res chain gives a ~2 px line, antialiased) */
+     * below 100 (a 1-px half-res chain gives a 2 px line without a soft
+     * halo, and diagonal chains stay connected but no thicker: a thick or
+     * haloed line reads as a blot, and breaks into specks along dark fills) */
     p->lines = o->line_strength > 0.0f;
     p->hi2 = o->line_threshold * o->line_threshold;
     p->lo2 = p->hi2 * o->line_sharpness * o->line_sharpness;
     for (m = 0; m < 256; m++) {
-        w = ((float)m * o->line_sigma - 48.0f) / 112.0f;
+        w = ((float)m * o->line_sigma - 100.0f) / 60.0f;
         w = w < 0.0f ? 0.0f : (w > 1.0f ? 1.0f : w);
         p->ink_a[m] = (uint8_t)floorf(w * o->line_strength * 8.0f + 0.5f);
     }
