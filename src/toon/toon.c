@@ -787,30 +787,39 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
                 ft__upsample_row(vt, K, lxs & 1, s->ink, n, s->hrow, o[c]);
             }
             /* palette colour of the smooth colour, then the ink */
-            for (x = 0; x < n; x++) {
-                const uint8_t *q = p->lut + 3 * (((o[0][x] >> 3) << 10) |
-                                                 ((o[1][x] >> 3) << 5) | (o[2][x] >> 3));
-                int a = p->lines ? p->ink_a[o[3][x]] : 0, v[3];
-                for (c = 0; c < 3; c++)
-                    v[c] = (q[c] * (8 - a) + p->ink_rgb[c] * a + 4) >> 3;
-                if (fill) {
-                    size_t fo = (size_t)y * W + rx0 + x;
-                    memcpy(fill + 3 * fo, q, 3);
-                    inkm[fo] = (uint8_t)a;
-                }
-                if (ch == 3) {
-                    uint8_t *t = d + (ptrdiff_t)(rx0 + x) * 3;
-                    t[0] = (uint8_t)v[0];
-                    t[1] = (uint8_t)v[1];
-                    t[2] = (uint8_t)v[2];
-                } else if (ch == 1) {
-                    d[rx0 + x] = (uint8_t)ft__luma(v[0], v[1], v[2]);
-                } else {
-                    uint8_t *t = d + (ptrdiff_t)(rx0 + x) * 4;
-                    t[0] = (uint8_t)v[0];
-                    t[1] = (uint8_t)v[1];
-                    t[2] = (uint8_t)v[2];
-                    t[3] = srow[(ptrdiff_t)(rx0 + x) * 4 + 3];
+            {
+                uint8_t *frow = fill ? fill + ((size_t)y * W + rx0) * 3 : NULL;
+                uint8_t *krow = fill ? inkm + (size_t)y * W + rx0 : NULL;
+                const uint8_t *o0 = o[0], *o1 = o[1], *o2 = o[2], *o3 = o[3];
+                uint8_t *t = d + (ptrdiff_t)rx0 * ch;
+                for (x = 0; x < n; x++, t += ch) {
+                    const uint8_t *q = p->lut + 3 * (((o0[x] >> 3) << 10) |
+                                                     ((o1[x] >> 3) << 5) | (o2[x] >> 3));
+                    int a = p->lines ? p->ink_a[o3[x]] : 0;
+                    uint8_t v[3];
+                    if (!a) {
+                        v[0] = q[0];
+                        v[1] = q[1];
+                        v[2] = q[2];
+                    } else {
+                        for (c = 0; c < 3; c++)
+                            v[c] = (uint8_t)((q[c] * (8 - a) + p->ink_rgb[c] * a + 4) >> 3);
+                    }
+                    if (frow) {
+                        frow[3 * x] = q[0];
+                        frow[3 * x + 1] = q[1];
+                        frow[3 * x + 2] = q[2];
+                        krow[x] = (uint8_t)a;
+                    }
+                    if (ch == 1) {
+                        t[0] = (uint8_t)ft__luma(v[0], v[1], v[2]);
+                    } else {
+                        t[0] = v[0];
+                        t[1] = v[1];
+                        t[2] = v[2];
+                        if (ch == 4)
+                            t[3] = srow[(ptrdiff_t)(rx0 + x) * 4 + 3];
+                    }
                 }
             }
         }
