@@ -1,6 +1,7 @@
 /* The cartoon-look figures of ../shared/tools/toon_stats.py, in C (and
  * C++-compatible, for bench_toon_opencv): inside the face hull of the 68
- * points (0-16, then 26 back to 17, filled like Pillow's ImageDraw.polygon),
+ * points (0-16, then 26 back to 17, filled as Pillow's ImageDraw.polygon
+ * fills it: checked pixel for pixel on 40 val faces),
  *   speckle = 8-connected groups of line pixels under 20 px, per 512x512
  *             (line pixel: Y < 60 and Y < 7x7 median of Y - 40, the median
  *             with scipy's "reflect" border),
@@ -45,14 +46,8 @@ static int ft_look_round_down(float f)
 
 static void ft_look_hline(uint8_t *m, int w, int h, int x0, int y, int x1)
 {
-    int t;
-    if (y < 0 || y >= h)
+    if (y < 0 || y >= h || x0 > x1)
         return;
-    if (x0 > x1) {
-        t = x0;
-        x0 = x1;
-        x1 = t;
-    }
     if (x0 < 0)
         x0 = 0;
     if (x1 >= w)
@@ -61,22 +56,45 @@ static void ft_look_hline(uint8_t *m, int w, int h, int x0, int y, int x1)
         m[(size_t)y * w + x0] = 1;
 }
 
-/* Pillow 9's polygon fill (Draw.c polygon_generic) of the integer-rounded
- * vertices. */
+/* Pillow's polygon fill (ImageDraw.polygon -> Draw.c polygon_generic, as
+ * in Pillow 9.4): vertices cast to int (truncated), consecutive horizontal
+ * edges merged, scan lines in single precision with the "consistent
+ * polygons" and "discontiguous corners" rules (the latter writes xx[k]
+ * with k an edge index, as Pillow does). */
 static void ft_look_polygon(const float *px, const float *py, int n, uint8_t *m, int w, int h)
 {
-    int ix[32], iy[32], e_x0[32], e_y0[32], e_ymin[32], e_ymax[32], e_xmin[32], e_xmax[32];
-    float e_dx[32], xx[64];
+    int ix[32], iy[32], e_x0[33], e_y0[33], e_ymin[33], e_ymax[33], e_xmin[33], e_xmax[33];
+    float e_dx[33], xx[66];
     int i, ne = 0, ymin = h - 1, ymax = 0, y;
-    int tab[32], nt = 0;
+    int tab[33], nt = 0;
     for (i = 0; i < n; i++) {
-        ix[i] = ft_look_round_up(px[i]);
-        iy[i] = ft_look_round_up(py[i]);
+        ix[i] = (int)px[i];
+        iy[i] = (int)py[i];
     }
-    for (i = 0; i < n; i++) {
-        int j = i + 1 < n ? i + 1 : 0, x0 = ix[i], y0 = iy[i], x1 = ix[j], y1 = iy[j];
-        if (j == 0 && x0 == ix[0] && y0 == iy[0])
-            break;
+    for (i = 0; i <= n - 1; i++) {
+        int x0, y0, x1, y1;
+        if (i < n - 1) {
+            x0 = ix[i];
+            y0 = iy[i];
+            x1 = ix[i + 1];
+            y1 = iy[i + 1];
+            if (y0 == y1 && i != 0 && y0 == iy[i - 1] && ne > 0) {
+                if (x1 > x0 && x0 > ix[i - 1]) {
+                    e_xmax[ne - 1] = x1;
+                    continue;
+                } else if (x1 < x0 && x0 < ix[i - 1]) {
+                    e_xmin[ne - 1] = x1;
+                    continue;
+                }
+            }
+        } else {
+            if (ix[n - 1] == ix[0] && iy[n - 1] == iy[0])
+                break;
+            x0 = ix[n - 1];
+            y0 = iy[n - 1];
+            x1 = ix[0];
+            y1 = iy[0];
+        }
         e_xmin[ne] = x0 <= x1 ? x0 : x1;
         e_xmax[ne] = x0 <= x1 ? x1 : x0;
         e_ymin[ne] = y0 <= y1 ? y0 : y1;
@@ -101,15 +119,34 @@ static void ft_look_polygon(const float *px, const float *py, int n, uint8_t *m,
         ymin = 0;
     if (ymax > h)
         ymax = h;
+    memset(xx, 0, sizeof xx);
     for (y = ymin; y <= ymax; y++) {
-        int j = 0, k;
+        int j = 0, k, q;
         for (k = 0; k < nt; k++) {
             int e = tab[k];
-            if (y >= e_ymin[e] && y <= e_ymax[e])
-                xx[j++] = (float)(y - e_y0[e]) * e_dx[e] + (float)e_x0[e];
+            if (!(y >= e_ymin[e] && y <= e_ymax[e]))
+                continue;
+            xx[j++] = (float)(y - e_y0[e]) * e_dx[e] + (float)e_x0[e];
             if (y == e_ymax[e] && y < ymax) {
                 xx[j] = xx[j - 1];
                 j++;
+            } else if (e_dx[e] != 0.0f && roundf(xx[j - 1]) == xx[j - 1]) {
+                for (q = 0; q < k; q++) {
+                    int o = tab[q];
+                    if ((e_dx[e] > 0.0f && e_dx[o] <= 0.0f) || (e_dx[e] < 0.0f && e_dx[o] >= 0.0f))
+                        continue;
+                    if (((y == e_ymin[e] && y == e_ymin[o]) || (y == e_ymax[e] && y == e_ymax[o])) &&
+                        xx[j - 1] == (float)(y - e_y0[o]) * e_dx[o] + (float)e_x0[o]) {
+                        int off = y == ymax ? -1 : 1;
+                        double a = (float)(y + off - e_y0[e]) * e_dx[e] + (float)e_x0[e];
+                        double b = (float)(y + off - e_y0[o]) * e_dx[o] + (float)e_x0[o];
+                        if (y == e_ymax[e])
+                            xx[q] = (float)(e_dx[e] > 0.0f ? (a > b ? a : b) + 1.0 : (a < b ? a : b) - 1.0);
+                        else
+                            xx[q] = (float)(e_dx[e] > 0.0f ? (a < b ? a : b) : (a > b ? a : b) + 1.0);
+                        break;
+                    }
+                }
             }
         }
         qsort(xx, (size_t)j, sizeof(float), ft_look_cmp_f);

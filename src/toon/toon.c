@@ -97,7 +97,7 @@ typedef struct ft__toon_preset {
 
 static const ft__toon_preset ft__toon_presets[] = {
     {"toon", 3, 3, 22.0f, 5, 10.0f, 1.15f, 1.0f, 1.0f, 12.0f, 0.5f, 16.0f, 1.0f, 0x0E0A09},
-    {"comic", 3, 3, 26.0f, 5, 10.0f, 1.3f, 1.1f, 1.0f, 10.0f, 0.45f, 18.0f, 1.35f, 0x0C0A0A},
+    {"comic", 3, 3, 26.0f, 4, 10.0f, 1.4f, 1.25f, 1.0f, 10.0f, 0.45f, 18.0f, 1.4f, 0x0C0A0A},
     {"soft", 2, 2, 18.0f, 8, 2.5f, 1.05f, 0.8f, 0.5f, 11.0f, 0.5f, 0.0f, 0.75f, 0x3C2A24},
     {"poster", 3, 4, 30.0f, 4, 10.0f, 1.25f, 1.0f, 1.0f, 14.0f, 0.5f, 20.0f, 1.1f, 0x101018},
     {"sketch", 2, 2, 20.0f, 3, 3.0f, 0.3f, 1.0f, 1.0f, 8.0f, 0.4f, 0.0f, 0.9f, 0x2A2826},
