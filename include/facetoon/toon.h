@@ -36,8 +36,9 @@
  *     for each frame: ft_toon_render_face(t, frame, &moved, p.eye_open, out);
  *     ft_toon_destroy(t);
  *
- * Locality and stability: every flat-layer filter has a finite support, so an output
- * pixel depends only on the input within ft_toon_support(opts) pixels. The
+ * Locality and stability: every flat-layer filter has a finite support, so
+ * an output pixel depends only on the input within ft_toon_support(opts)
+ * pixels (41 for the default). The
  * result is deterministic (fixed-point integers, and IEEE single floats in a
  * fixed order in the bilateral, which needs the -ffp-contract=off that ISO C
  * mode implies; the SSE2 paths and their scalar twins give the same bits; no
@@ -46,6 +47,9 @@
  * ft_toon_render uses that: it keeps the previous input and output
  * and re-renders only the tiles whose neighbourhood changed, with output
  * identical to a full render, so a still background never flickers.
+ * ft_toon_render_face adds the strokes over that (they depend only on the
+ * landmarks and the flat layer under them), so pixels away from moving
+ * landmarks and changed input stay identical from frame to frame.
  * Alpha (RGBA) is passed through unchanged; grey images are rendered as grey.
  */
 #ifndef FACETOON_TOON_H
@@ -60,22 +64,22 @@ extern "C" {
 
 typedef struct ft_toon_opts {
     /* Edge-preserving smoothing (on the half-resolution copy). */
-    int smooth_radius;        /* 1..4 half-res pixels per pass; default 2 */
-    int smooth_iters;         /* 0..4 H+V bilateral iterations; default 2 */
-    float smooth_sigma_color; /* range scale on 0..255 luma; default 24 */
+    int smooth_radius;        /* 1..4 half-res pixels per pass; default 3 */
+    int smooth_iters;         /* 0..4 H+V bilateral iterations; default 3 */
+    float smooth_sigma_color; /* range scale on 0..255 luma; default 22 */
     /* Colour quantisation in CIELAB. */
-    int levels;               /* 0 (off) or 2..32 lightness bands; default 6 */
+    int levels;               /* 0 (off) or 2..32 lightness bands; default 5 */
     float quant_sharpness;    /* steepness of the band steps, 0..10: 0 = a
                                  smooth ramp, 10 = hard steps; default 10 */
     float saturation;         /* chroma gain 0..3; default 1.15 */
     /* Line art (Canny with bounded hysteresis on the smoothed luma). */
     float line_sigma;         /* line width factor 0.5..3; default 1 (~2 px) */
-    float line_strength;      /* ink opacity 0 (no lines) .. 1; default 0.95 */
+    float line_strength;      /* ink opacity 0 (no lines) .. 1; default 1 */
     float line_threshold;     /* strong-edge gradient, luma levels per
-                                 half-res pixel, 1..255; default 9 */
+                                 half-res pixel, 1..255; default 12 */
     float line_sharpness;     /* weak/strong threshold ratio 0.1..1; default 0.5 */
     float chroma_step;        /* CIELAB a/b step, 0 (continuous) or 2..64;
-                                 default 14 */
+                                 default 16 */
     float stroke_width;       /* face strokes' width factor 0 (none) .. 3;
                                  default 1 */
     int ink_color;            /* 0xRRGGBB of lines and strokes */
