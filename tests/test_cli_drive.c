@@ -163,7 +163,11 @@ static void test_animate_audio(void **state)
     snprintf(out2, sizeof out2, "%s/talk.webm", tmp);
     write_wav(wav, 1.3, 16000);
     remove(out);
-    assert_int_equal(run("animate %s --audio %s --size 128 --fps 20 -q -o %s", SAMPLE, wav, out),
+    /* the photo style: this clip is the driver video below, and the face
+     * detector looks for photographed faces (it misses the drawn toon face
+     * at 128 px) */
+    assert_int_equal(run("animate %s --audio %s --size 128 --fps 20 --style photo -q -o %s", SAMPLE,
+                         wav, out),
                      0);
     /* 1.3 s at 20 fps = 26 frames; audio and video start together and end
      * within a frame */
