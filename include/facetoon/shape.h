@@ -63,12 +63,26 @@ void ft_shape_align_mean(const ft_shape_model *m, const ft_landmarks *face,
 enum { FT_COMP_EYES = 0, FT_COMP_BROWS, FT_COMP_CONTOUR, FT_COMP_MOUTH,
        FT_COMP_NOSE };
 
+/* Fitting methods (ft_fit_opts.method). */
+typedef enum ft_fit_method {
+    FT_FIT_AUTO = 0, /* default: the best method the model holds (FT_FIT_ERT
+                        when it carries a regression cascade, else the ASM) */
+    FT_FIT_ERT = 1,  /* cascade of regression-tree ensembles (Kazemi &
+                        Sullivan 2014); FT_ERR_UNSUPPORTED for a model
+                        without a cascade */
+    FT_FIT_ASM = 2   /* the Active Shape Model search described above */
+} ft_fit_method;
+
 typedef struct ft_fit_opts {
-    int use_weights;      /* 1 (default): component weights W1..W5 */
-    float weights[5];     /* eyes, brows, contour, mouth, nose (> 0) */
-    int max_iters;        /* per pyramid level (default 8, 1..50) */
+    int use_weights;      /* 1 (default): component weights W1..W5 (ASM) */
+    float weights[5];     /* eyes, brows, contour, mouth, nose (> 0) (ASM) */
+    int max_iters;        /* per pyramid level (default 8, 1..50) (ASM) */
     int box_kind;         /* FT_BOX_DETECTOR (default) or FT_BOX_300W */
-    int reserved[5];
+    int method;           /* ft_fit_method, default FT_FIT_AUTO */
+    float angle;          /* in-plane roll of the face in degrees as the
+                             detector found it (ft_face.angle; 0 default):
+                             the fit starts rotated by it */
+    int reserved[3];
 } ft_fit_opts;
 
 void ft_fit_opts_init(ft_fit_opts *o);
@@ -95,6 +109,21 @@ FT_NODISCARD ft_status ft_shape_fit_from(const ft_shape_model *m,
                                          const ft_fit_opts *opts,
                                          ft_landmarks *out);
 
+/* Track a face in a video frame from the previous frame's landmarks
+ * (prev, image coordinates): the fit starts from prev (no detector box).
+ * *confidence (may be NULL) receives 0..1: how well the frame's points
+ * agree with a face where prev was; below FT_TRACK_REDETECT the caller
+ * should run the detector again and restart with ft_shape_fit. With
+ * FT_FIT_ERT / FT_FIT_AUTO and a cascade the regression runs from prev's
+ * pose; with FT_FIT_ASM it is ft_shape_fit_from. Errors as
+ * ft_shape_fit_from. */
+#define FT_TRACK_REDETECT 0.5f
+FT_NODISCARD ft_status ft_shape_track(const ft_shape_model *m,
+                                      const ft_image *img,
+                                      const ft_landmarks *prev,
+                                      const ft_fit_opts *opts,
+                                      ft_landmarks *out, float *confidence);
+
 /* Component (FT_COMP_*) of landmark i (0..67) in the iBUG scheme; -1 when
  * i is out of range. */
 int ft_shape_component(int i);
@@ -112,6 +141,9 @@ typedef struct ft_shape_model_info {
     int crop_size;      /* side of the normalised face crop, pixels */
     float variance_kept;/* fraction of shape variance the modes explain */
     int n_train;        /* training shapes (mirrors included) */
+    int ert_stages;     /* regression cascade: stages (0: none), */
+    int ert_trees;      /* ... trees per stage, */
+    int ert_depth;      /* ... tree depth */
 } ft_shape_model_info;
 
 void ft_shape_model_get_info(const ft_shape_model *m, ft_shape_model_info *info);

@@ -13,7 +13,7 @@
 #include <lapacke.h>
 
 #include "facetoon/landmarks.h"
-#include "shape_internal.h"
+#include "ert_internal.h"
 
 #define FT__FIT_SEARCH_1D 1      /* normal offsets searched, level pixels */
 #define FT__FIT_SEARCH_2D 3      /* 2D window radius */
@@ -1059,7 +1059,8 @@ static ft_status ft__check_common(const ft_shape_model *m, const ft_image *img,
         *o = *opts;
     else
         ft_fit_opts_init(o);
-    if (o->max_iters < 1 || o->max_iters > 50)
+    if (o->max_iters < 1 || o->max_iters > 50 || o->method < FT_FIT_AUTO ||
+        o->method > FT_FIT_ASM || !(fabsf(o->angle) <= 180))
         return FT_ERR_INVALID_ARG;
     for (i = 0; i < 5 && o->use_weights; i++)
         if (!(o->weights[i] > 0 && o->weights[i] < 1e3f))
@@ -1168,6 +1169,10 @@ ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
             (x1 - x0) * (y1 - y0) < 0.5 * (double)box->w * box->h)
             return FT_ERR_RANGE;
     }
+    if (ft__ert_wanted(m, &o, &st))
+        return ft__ert_fit_box(m, img, box, &o, out);
+    if (st != FT_OK)
+        return st;
     for (i = 0; i < m->n_priors; i++)
         if (m->priors[i].kind == o.box_kind)
             pr = &m->priors[i];

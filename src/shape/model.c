@@ -6,7 +6,7 @@
 #include <unistd.h>
 
 #include "facetoon/image.h"
-#include "shape_internal.h"
+#include "ert_internal.h"
 
 #define FT__SM_MAGIC "FTSM"
 #define FT__SM_HEADER_BYTES (4 + 15 * 4)
@@ -75,6 +75,7 @@ void ft_shape_model_destroy(ft_shape_model *m)
     if (!m)
         return;
     ft__model_free_arrays(m);
+    ft__ert_free(m->ert);
     ft__free(m);
 }
 
@@ -227,6 +228,20 @@ ft_status ft_shape_model_encode(const ft_shape_model *m, uint8_t **buf,
                 ft__wr_f32(&w, p->iresid);
             }
         }
+    if (m->ert && !w.oom) {
+        /* the cascade section: a multiple of 4 bytes */
+        uint8_t *eb;
+        size_t el, k;
+        if (ft__ert_encode(m->ert, &eb, &el) != FT_OK) {
+            w.oom = 1;
+        } else {
+            for (k = 0; k + 4 <= el; k += 4)
+                ft__wr_u32(&w, (uint32_t)eb[k] | (uint32_t)eb[k + 1] << 8 |
+                                   (uint32_t)eb[k + 2] << 16 |
+                                   (uint32_t)eb[k + 3] << 24);
+            free(eb);
+        }
+    }
     if (!w.oom)
         ft__wr_u32(&w, ft__fnv1a(w.p, w.len));
     if (w.oom) {
@@ -267,6 +282,7 @@ ft_status ft_shape_model_load_mem(const uint8_t *buf, size_t len,
     ft__rd r;
     ft_shape_model *m = NULL;
     ft_status st = FT_OK;
+    size_t extra = 0;
     uint32_t version, npts, v;
     int nonfinite = 0, l, i;
     if (detail && cap)
@@ -295,10 +311,10 @@ ft_status ft_shape_model_load_mem(const uint8_t *buf, size_t len,
         ft__set_detail(detail, cap, "truncated model header");
         return FT_ERR_TRUNCATED;
     }
-    if (version != FT__SM_VERSION) {
+    if (version != FT__SM_VERSION && version != FT__SM_VERSION_ASM_ONLY) {
         ft__set_detail(detail, cap,
-                       "model format version %u, this build reads version %d",
-                       (unsigned)version, FT__SM_VERSION);
+                       "model format version %u, this build reads versions %d and %d",
+                       (unsigned)version, FT__SM_VERSION_ASM_ONLY, FT__SM_VERSION);
         return FT_ERR_VERSION;
     }
     if (len < FT__SM_HEADER_BYTES + 4) {
@@ -376,10 +392,12 @@ ft_status ft_shape_model_load_mem(const uint8_t *buf, size_t len,
             FT__FAIL(FT_ERR_TRUNCATED,
                      "truncated model: %zu bytes left, sizes need %zu",
                      r.left, need);
-        if (r.left > need)
+        /* version 3: what follows the ASM data is the cascade section */
+        if (r.left > need && version == FT__SM_VERSION_ASM_ONLY)
             FT__FAIL(FT_ERR_CORRUPT,
                      "%zu unexpected bytes after the model data",
                      r.left - need);
+        extra = r.left - need;
     }
     {
         uint32_t want = ft__fnv1a(buf, len - 4), have;
@@ -435,6 +453,11 @@ ft_status ft_shape_model_load_mem(const uint8_t *buf, size_t len,
         FT__FAIL(FT_ERR_TRUNCATED, "truncated model data");
     if (nonfinite)
         FT__FAIL(FT_ERR_CORRUPT, "model holds non-finite or invalid numbers");
+    if (extra > 0) {
+        st = ft__ert_decode(r.p, extra, &m->ert, detail, cap);
+        if (st != FT_OK)
+            goto fail;
+    }
     *out = m;
     return FT_OK;
 fail:
@@ -537,6 +560,11 @@ void ft_shape_model_get_info(const ft_shape_model *m, ft_shape_model_info *info)
     if (!m)
         return;
     info->version = FT__SM_VERSION;
+    if (m->ert) {
+        info->ert_stages = m->ert->n_stages;
+        info->ert_trees = m->ert->st[0].n_trees;
+        info->ert_depth = m->ert->depth;
+    }
     info->n_points = FT__SM_NPTS;
     info->n_modes = m->n_modes;
     info->n_levels = m->n_levels;

@@ -22,8 +22,11 @@ static inline int ft__have_avx2(void)
 #endif
 
 /* 2: the pyramid levels sample a box-filtered source pyramid (version 1
- * profiles were measured on other images and are refused) */
-#define FT__SM_VERSION 2
+ * profiles were measured on other images and are refused); 3: an optional
+ * regression-cascade section follows the profiles (version 2 files are
+ * read as ASM-only models) */
+#define FT__SM_VERSION 3
+#define FT__SM_VERSION_ASM_ONLY 2
 #define FT__SM_NPTS FT_NLANDMARKS
 #define FT__SM_DIM (2 * FT__SM_NPTS)
 #define FT__SM_MAX_LEVELS 4
@@ -79,6 +82,7 @@ struct ft_shape_model {
     int n_priors;
     ft__box_prior priors[FT__SM_MAX_PRIORS];
     ft__profile *prof;          /* n_levels * FT__SM_NPTS, [level][point] */
+    struct ft__ert *ert;        /* regression cascade (ert_internal.h) or NULL */
 };
 
 /* Similarity transform: x' = a x - b y + tx, y' = b x + a y + ty. */

@@ -1,0 +1,318 @@
+/* The regression cascade at fit time: the box start, the cascade run from
+ * one or several starts, and tracking from the previous frame's shape
+ * (ft_shape_track). No state outside the call: a model may be shared by
+ * threads. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "facetoon/landmarks.h"
+#include "ert_internal.h"
+
+/* ---- grey samples ------------------------------------------------------- */
+
+static inline float ft__ert_luma(const ft_image *img, int x, int y)
+{
+    const uint8_t *p = ft_image_px(img, x, y);
+    if (img->channels < 3)
+        return p[0];
+    return 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
+}
+
+static inline float ft__ert_bilinear(const ft_image *img, double x, double y)
+{
+    int x0, y0, x1, y1;
+    float fx, fy, a, b, c, d;
+    double mx = img->width - 1, my = img->height - 1;
+    if (!(x > 0)) x = 0;   /* NaN too */
+    if (!(y > 0)) y = 0;
+    if (x > mx) x = mx;
+    if (y > my) y = my;
+    x0 = (int)x;
+    y0 = (int)y;
+    fx = (float)(x - x0);
+    fy = (float)(y - y0);
+    x1 = x0 + 1 < img->width ? x0 + 1 : x0;
+    y1 = y0 + 1 < img->height ? y0 + 1 : y0;
+    a = ft__ert_luma(img, x0, y0);
+    b = ft__ert_luma(img, x1, y0);
+    c = ft__ert_luma(img, x0, y1);
+    d = ft__ert_luma(img, x1, y1);
+    return (a + (b - a) * fx) * (1 - fy) + (c + (d - c) * fx) * fy;
+}
+
+float ft__ert_sample(const ft_image *img, double x, double y, int f, int flip)
+{
+    int n, i, j;
+    double step, o;
+    float s = 0;
+    if (flip)
+        x = (img->width - 1) - x;
+    if (f <= 1)
+        return ft__ert_bilinear(img, x, y);
+    n = f < 4 ? f : 4;
+    step = (double)f / n;
+    o = -0.5 * (n - 1) * step;
+    for (j = 0; j < n; j++)
+        for (i = 0; i < n; i++)
+            s += ft__ert_bilinear(img, x + o + i * step, y + o + j * step);
+    return s / (float)(n * n);
+}
+
+/* ---- the cascade ------------------------------------------------------- */
+
+void ft__ert_run(const ft_shape_model *m, const ft__ert *e, const ft_image *img,
+                 int flip, int n_stages, double *shape)
+{
+    double mean[FT__SM_DIM], delta[FT__SM_DIM];
+    float vals[FT__ERT_MAX_FEAT];
+    int32_t acc[FT__SM_DIM];
+    const int ns = (1 << e->depth) - 1, nl = 1 << e->depth, P = e->n_basis;
+    int s, i, k, f;
+    for (i = 0; i < FT__SM_DIM; i++)
+        mean[i] = m->mean[i];
+    if (n_stages > e->n_stages)
+        n_stages = e->n_stages;
+    {
+        ft__sim t0 = ft__sim_fit(mean, shape, NULL, FT__SM_NPTS);
+        double r = hypot(t0.a, t0.b) / e->radius_px;
+        f = r >= 2 ? (r < 64 ? (int)r : 64) : 1;
+    }
+    for (s = 0; s < n_stages; s++) {
+        const ft__ert_stage *t = &e->st[s];
+        ft__sim T = ft__sim_fit(mean, shape, NULL, FT__SM_NPTS);
+        for (i = 0; i < e->n_feat; i++) {
+            int a = t->anchor[i];
+            double ox = t->off[2 * i], oy = t->off[2 * i + 1];
+            vals[i] = ft__ert_sample(img, shape[2 * a] + T.a * ox - T.b * oy,
+                                     shape[2 * a + 1] + T.b * ox + T.a * oy, f,
+                                     flip);
+        }
+        memset(acc, 0, sizeof(int32_t) * (size_t)P);
+        for (k = 0; k < t->n_trees; k++) {
+            const uint16_t *fa = t->fa + (size_t)k * ns, *fb = t->fb + (size_t)k * ns;
+            const float *thr = t->thr + (size_t)k * ns;
+            const int16_t *lf;
+            int node = 0, d;
+            for (d = 0; d < e->depth; d++)
+                node = 2 * node + 1 + (vals[fa[node]] - vals[fb[node]] > thr[node]);
+            lf = t->leaf + ((size_t)k * nl + (size_t)(node - ns)) * (size_t)P;
+            for (i = 0; i < P; i++)
+                acc[i] += lf[i];
+        }
+        memset(delta, 0, sizeof delta);
+        for (k = 0; k < P; k++) {
+            const float *b = t->basis + (size_t)k * FT__SM_DIM;
+            double c = (double)acc[k] * t->leaf_scale;
+            if (acc[k] == 0)
+                continue;
+            for (i = 0; i < FT__SM_DIM; i++)
+                delta[i] += c * b[i];
+        }
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            double dx = delta[2 * i], dy = delta[2 * i + 1];
+            shape[2 * i] += T.a * dx - T.b * dy;
+            shape[2 * i + 1] += T.b * dx + T.a * dy;
+        }
+    }
+}
+
+/* ---- starts ------------------------------------------------------------- */
+
+void ft__ert_box_start(const ft_shape_model *m, const ft_rect *box, int kind,
+                       double angle_deg, double *shape)
+{
+    const ft__box_prior *pr = NULL;
+    double cx, cy, r, bx, by, ca, sa;
+    int i;
+    for (i = 0; i < m->n_priors; i++)
+        if (m->priors[i].kind == kind)
+            pr = &m->priors[i];
+    if (!pr && m->n_priors > 0)
+        pr = &m->priors[0];
+    bx = box->x + box->w * 0.5;
+    by = box->y + box->h * 0.5;
+    if (pr) {
+        cx = bx + pr->dx * box->w;
+        cy = by + pr->dy * box->h;
+        r = pr->scale * box->w;
+    } else {
+        cx = bx;
+        cy = box->y + box->h * 0.55;
+        r = 0.35 * box->w;
+    }
+    ca = cos(angle_deg * 0.017453292519943295);
+    sa = sin(angle_deg * 0.017453292519943295);
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        double x = cx + r * m->mean[2 * i] - bx, y = cy + r * m->mean[2 * i + 1] - by;
+        shape[2 * i] = bx + ca * x - sa * y;
+        shape[2 * i + 1] = by + sa * x + ca * y;
+    }
+}
+
+static int ft__cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Run from `start` and from n - 1 copies shifted by shift x its RMS radius
+ * (right, left, down, up, ...); out = coordinate-wise median of the runs
+ * (the mean of the middle two for an even count); runs (n x FT__SM_DIM)
+ * keeps every run's result. */
+static void ft__ert_multi(const ft_shape_model *m, const ft__ert *e,
+                          const ft_image *img, const double *start, int n,
+                          double shift, double *runs, double *out)
+{
+    static const int dir[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1},
+                                  {1, 1}, {-1, -1}, {1, -1}, {-1, 1}};
+    double cx = 0, cy = 0, r = 0, col[FT__ERT_MAX_STARTS];
+    int i, k;
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        cx += start[2 * i] / FT__SM_NPTS;
+        cy += start[2 * i + 1] / FT__SM_NPTS;
+    }
+    for (i = 0; i < FT__SM_NPTS; i++)
+        r += ((start[2 * i] - cx) * (start[2 * i] - cx) +
+              (start[2 * i + 1] - cy) * (start[2 * i + 1] - cy)) / FT__SM_NPTS;
+    r = sqrt(r);
+    for (k = 0; k < n; k++) {
+        double *s = runs + (size_t)k * FT__SM_DIM;
+        double dx = k ? dir[(k - 1) & 7][0] * shift * r : 0;
+        double dy = k ? dir[(k - 1) & 7][1] * shift * r : 0;
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            s[2 * i] = start[2 * i] + dx;
+            s[2 * i + 1] = start[2 * i + 1] + dy;
+        }
+        ft__ert_run(m, e, img, 0, e->n_stages, s);
+    }
+    for (i = 0; i < FT__SM_DIM; i++) {
+        for (k = 0; k < n; k++)
+            col[k] = runs[(size_t)k * FT__SM_DIM + i];
+        if (n > 2)
+            qsort(col, (size_t)n, sizeof col[0], ft__cmp_double);
+        out[i] = (n & 1) ? col[n / 2] : 0.5 * (col[n / 2 - 1] + col[n / 2]);
+    }
+}
+
+int ft__ert_wanted(const ft_shape_model *m, const ft_fit_opts *o, ft_status *st)
+{
+    *st = FT_OK;
+    if (o->method == FT_FIT_ASM)
+        return 0;
+    if (!m->ert) {
+        if (o->method == FT_FIT_ERT)
+            *st = FT_ERR_UNSUPPORTED;
+        return 0;
+    }
+    return 1;
+}
+
+static void ft__ert_to_lm(const double *s, ft_landmarks *out)
+{
+    int i;
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        out->pt[i].x = (float)s[2 * i];
+        out->pt[i].y = (float)s[2 * i + 1];
+    }
+}
+
+ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
+                          const ft_rect *box, const ft_fit_opts *o,
+                          ft_landmarks *out)
+{
+    const ft__ert *e = m->ert;
+    double start[FT__SM_DIM], res[FT__SM_DIM];
+    double runs[FT__ERT_MAX_STARTS * FT__SM_DIM];
+    ft__ert_box_start(m, box, o->box_kind, o->angle, start);
+    ft__ert_multi(m, e, img, start, e->n_starts, e->start_shift, runs, res);
+    ft__ert_to_lm(res, out);
+    return FT_OK;
+}
+
+/* ---- tracking ----------------------------------------------------------- */
+
+#define FT__TRACK_STARTS 3     /* runs per frame */
+#define FT__TRACK_SHIFT 0.08   /* the extra runs' start shift, x RMS radius */
+#define FT__TRACK_SPREAD 0.03  /* run spread (x eye-corner distance) at
+                                  which the confidence is 0.5 */
+
+/* Mean distance of the runs' points to the result, over the outer eye
+ * corner distance of the result. */
+static double ft__ert_spread(const double *runs, int n, const double *res)
+{
+    double s = 0, io = hypot(res[72] - res[90], res[73] - res[91]);
+    int k, i;
+    for (k = 0; k < n; k++)
+        for (i = 0; i < FT__SM_NPTS; i++)
+            s += hypot(runs[(size_t)k * FT__SM_DIM + 2 * i] - res[2 * i],
+                       runs[(size_t)k * FT__SM_DIM + 2 * i + 1] - res[2 * i + 1]);
+    s /= (double)n * FT__SM_NPTS;
+    return io > 1e-9 ? s / io : 1e9;
+}
+
+ft_status ft_shape_track(const ft_shape_model *m, const ft_image *img,
+                         const ft_landmarks *prev, const ft_fit_opts *opts,
+                         ft_landmarks *out, float *confidence)
+{
+    ft_fit_opts o;
+    double p[FT__SM_DIM], mean[FT__SM_DIM], start[FT__SM_DIM], res[FT__SM_DIM];
+    double runs[FT__TRACK_STARTS * FT__SM_DIM], spread;
+    ft__sim t;
+    ft_status st;
+    int i;
+    if (confidence)
+        *confidence = 0;
+    if (!m || !img || !prev || !out || !img->data || img->width < 1 ||
+        img->height < 1 ||
+        (img->channels != 1 && img->channels != 3 && img->channels != 4))
+        return FT_ERR_INVALID_ARG;
+    if (opts)
+        o = *opts;
+    else
+        ft_fit_opts_init(&o);
+    if (o.method < FT_FIT_AUTO || o.method > FT_FIT_ASM)
+        return FT_ERR_INVALID_ARG;
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        if (!isfinite(prev->pt[i].x) || !isfinite(prev->pt[i].y) ||
+            fabsf(prev->pt[i].x) > 1e6f || fabsf(prev->pt[i].y) > 1e6f)
+            return FT_ERR_RANGE;
+        p[2 * i] = prev->pt[i].x;
+        p[2 * i + 1] = prev->pt[i].y;
+        mean[2 * i] = m->mean[2 * i];
+        mean[2 * i + 1] = m->mean[2 * i + 1];
+    }
+    if (ft_landmarks_check(prev, img->width, img->height,
+                           0.5f * (float)(img->width + img->height)) != FT_OK)
+        return FT_ERR_RANGE;
+    if (!ft__ert_wanted(m, &o, &st)) {
+        if (st != FT_OK)
+            return st;
+        st = ft_shape_fit_from(m, img, prev, &o, out);
+        if (st == FT_OK && confidence) {
+            /* no cascade to cross-check: how far the face moved, over its
+             * eye-corner distance (a lost face jumps) */
+            double mv = 0, io = hypot(p[72] - p[90], p[73] - p[91]);
+            for (i = 0; i < FT__SM_NPTS; i++)
+                mv += hypot(out->pt[i].x - p[2 * i], out->pt[i].y - p[2 * i + 1]) /
+                      FT__SM_NPTS;
+            mv = io > 1e-9 ? mv / io : 1e9;
+            *confidence = (float)(1.0 / (1.0 + (mv / 0.25) * (mv / 0.25)));
+        }
+        return st;
+    }
+    /* the mean in prev's pose: the start distribution the cascade learned */
+    t = ft__sim_fit(mean, p, NULL, FT__SM_NPTS);
+    for (i = 0; i < FT__SM_NPTS; i++)
+        ft__sim_apply(&t, mean[2 * i], mean[2 * i + 1], &start[2 * i],
+                      &start[2 * i + 1]);
+    ft__ert_multi(m, m->ert, img, start, FT__TRACK_STARTS, FT__TRACK_SHIFT, runs,
+                  res);
+    spread = ft__ert_spread(runs, FT__TRACK_STARTS, res);
+    ft__ert_to_lm(res, out);
+    if (confidence) {
+        double q = spread / FT__TRACK_SPREAD;
+        *confidence = (float)(1.0 / (1.0 + q * q));
+    }
+    return FT_OK;
+}

@@ -1,0 +1,119 @@
+/* Private parts of the regression-cascade landmark stage (Kazemi & Sullivan
+ * 2014, "One millisecond face alignment with an ensemble of regression
+ * trees"): the cascade held by a shape model, its file section, the fit and
+ * the training. Not installed.
+ *
+ * Frame: the shape model's mean (unit RMS radius, centred) is the reference.
+ * At each stage the similarity T that maps the mean onto the current shape
+ * places the stage's feature points (anchor landmark + offset in mean
+ * units, turned and scaled by T) in the image; their grey values, box
+ * filtered to the shape's scale, feed the trees. Every tree splits on the
+ * difference of two feature values against a threshold; its leaves hold a
+ * correction in the stage's basis (n_basis coefficients, int16 times the
+ * stage's leaf_scale). The sum over the stage's trees, mapped through the
+ * basis (136 x n_basis, the component weights folded in) and through T's
+ * rotation and scale, moves the shape. */
+#ifndef FT_ERT_INTERNAL_H
+#define FT_ERT_INTERNAL_H
+
+#include "shape_internal.h"
+
+#define FT__ERT_TAG 0x31545245u /* "ERT1" little-endian */
+#define FT__ERT_MAX_STAGES 32
+#define FT__ERT_MAX_DEPTH 8
+#define FT__ERT_MAX_FEAT 2048
+#define FT__ERT_MAX_TREES 4096
+#define FT__ERT_MAX_STARTS 9
+
+typedef struct ft__ert_stage {
+    int n_trees;
+    float leaf_scale;   /* leaf coefficient = int16 value * leaf_scale */
+    uint8_t *anchor;    /* n_feat landmark indices */
+    float *off;         /* 2 n_feat offsets from the anchor, mean units */
+    float *basis;       /* n_basis x FT__SM_DIM, row k = basis vector k */
+    uint16_t *fa, *fb;  /* n_trees x n_split feature pairs */
+    float *thr;         /* n_trees x n_split thresholds on value(fa) - value(fb) */
+    int16_t *leaf;      /* n_trees x n_leaf x n_basis */
+} ft__ert_stage;
+
+typedef struct ft__ert {
+    int n_stages;
+    int depth;          /* n_split = 2^depth - 1, n_leaf = 2^depth */
+    int n_feat;         /* feature points per stage */
+    int n_basis;
+    float radius_px;    /* box filter: f = shape RMS radius / radius_px px */
+    int n_starts;       /* starts per fit (results: coordinate-wise median) */
+    float start_shift;  /* extra starts shifted by this x RMS radius */
+    ft__ert_stage *st;
+} ft__ert;
+
+/* The cascade of a model (NULL when it has none). */
+const ft__ert *ft__model_ert(const ft_shape_model *m);
+
+/* Allocate the stage arrays for the sizes in *e (n_stages, depth, n_feat,
+ * n_basis and every st[i].n_trees; e->st must be allocated); free all. */
+ft_status ft__ert_alloc_stages(ft__ert *e);
+void ft__ert_free(ft__ert *e);
+
+/* File section (doc/model-format.md): encode into a malloc'ed buffer whose
+ * length is a multiple of 4; decode and validate the bytes
+ * [buf, buf + len) (FT_ERR_TRUNCATED, FT_ERR_CORRUPT, FT_ERR_NOMEM). */
+ft_status ft__ert_encode(const ft__ert *e, uint8_t **buf, size_t *len);
+ft_status ft__ert_decode(const uint8_t *buf, size_t len, ft__ert **out,
+                         char *detail, size_t cap);
+
+/* Grey value (BT.601 luma, 0..255) at image point (x, y) of img, bilinear,
+ * averaged over f x f taps one image pixel apart (at most 4 x 4, spread
+ * over the f x f area); clamped at the border. flip: the image is read
+ * mirrored (x -> width - 1 - x). */
+float ft__ert_sample(const ft_image *img, double x, double y, int f, int flip);
+
+/* Run the cascade from one start shape (image coordinates, xy interleaved)
+ * in place. flip as ft__ert_sample (the shape is then in mirrored image
+ * coordinates). Used by the fit and by training's evaluation. */
+void ft__ert_run(const ft_shape_model *m, const ft__ert *e, const ft_image *img,
+                 int flip, int n_stages, double *shape);
+
+/* The start of a fit from a box: the mean placed by the model's box prior
+ * for `kind` (as the ASM's start), turned by angle_deg about the box
+ * centre. */
+void ft__ert_box_start(const ft_shape_model *m, const ft_rect *box, int kind,
+                       double angle_deg, double *shape);
+
+/* ft_shape_fit's regression path (arguments already checked). */
+ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
+                          const ft_rect *box, const ft_fit_opts *o,
+                          ft_landmarks *out);
+
+/* 1 when the fit should use the cascade for these options; sets *st to
+ * FT_ERR_UNSUPPORTED when FT_FIT_ERT is asked of a model without one. */
+int ft__ert_wanted(const ft_shape_model *m, const ft_fit_opts *o, ft_status *st);
+
+/* Training. One face: a grey image (owned by the caller until
+ * ft__ert_train returns), its points and, when the detector found it, the
+ * start it gives (has_start). */
+typedef struct ft__ert_face {
+    ft_image *grey;
+    double gt[FT__SM_DIM];
+    int has_start;
+    double start[FT__SM_DIM];
+} ft__ert_face;
+
+typedef struct ft__ert_train_opts {
+    int n_stages, n_trees, depth, n_feat, n_basis, n_cand, oversample;
+    float shrink, lambda;   /* learning rate; split pair prior exp(-d / lambda) */
+    int mirror;
+    int use_weights;        /* component weights on the residuals */
+    unsigned seed;
+    int threads;
+    void (*progress)(void *user, int done, int total);
+    void *user;
+} ft__ert_train_opts;
+
+void ft__ert_train_opts_init(ft__ert_train_opts *o);
+
+ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
+                        int n, const ft__ert_train_opts *o, ft__ert **out,
+                        char *detail, size_t cap);
+
+#endif

@@ -1,0 +1,322 @@
+/* The regression cascade's arrays and its section of the model file
+ * (doc/model-format.md): explicit little-endian, every size, count, index
+ * and number validated on decode. */
+#include <math.h>
+#include <string.h>
+
+#include "ert_internal.h"
+
+static size_t ft__ert_nsplit(const ft__ert *e) { return ((size_t)1 << e->depth) - 1; }
+static size_t ft__ert_nleaf(const ft__ert *e) { return (size_t)1 << e->depth; }
+
+const ft__ert *ft__model_ert(const ft_shape_model *m)
+{
+    return m ? m->ert : NULL;
+}
+
+void ft__ert_free(ft__ert *e)
+{
+    int s;
+    if (!e)
+        return;
+    if (e->st)
+        for (s = 0; s < e->n_stages; s++) {
+            ft__ert_stage *t = &e->st[s];
+            ft__free(t->anchor);
+            ft__free(t->off);
+            ft__free(t->basis);
+            ft__free(t->fa);
+            ft__free(t->fb);
+            ft__free(t->thr);
+            ft__free(t->leaf);
+        }
+    ft__free(e->st);
+    ft__free(e);
+}
+
+ft_status ft__ert_alloc_stages(ft__ert *e)
+{
+    int s;
+    for (s = 0; s < e->n_stages; s++) {
+        ft__ert_stage *t = &e->st[s];
+        size_t ns, nl;
+        if (!ft__mul_size((size_t)t->n_trees, ft__ert_nsplit(e), &ns) ||
+            !ft__mul_size((size_t)t->n_trees, ft__ert_nleaf(e), &nl) ||
+            !ft__mul_size(nl, (size_t)e->n_basis, &nl))
+            return FT_ERR_NOMEM;
+        t->anchor = ft__calloc((size_t)e->n_feat, 1);
+        t->off = ft__calloc((size_t)e->n_feat * 2, sizeof(float));
+        t->basis = ft__calloc((size_t)e->n_basis * FT__SM_DIM, sizeof(float));
+        t->fa = ft__calloc(ns, sizeof(uint16_t));
+        t->fb = ft__calloc(ns, sizeof(uint16_t));
+        t->thr = ft__calloc(ns, sizeof(float));
+        t->leaf = ft__calloc(nl, sizeof(int16_t));
+        if (!t->anchor || !t->off || !t->basis || !t->fa || !t->fb || !t->thr ||
+            !t->leaf)
+            return FT_ERR_NOMEM;
+    }
+    return FT_OK;
+}
+
+/* ---- writer ------------------------------------------------------------- */
+
+typedef struct ft__ew {
+    uint8_t *p;
+    size_t len, cap;
+    int oom;
+} ft__ew;
+
+static void ft__ew_bytes(ft__ew *w, const uint8_t *b, size_t n)
+{
+    if (w->oom)
+        return;
+    if (w->len + n > w->cap) {
+        size_t nc = w->cap ? w->cap : 65536;
+        uint8_t *np;
+        while (nc < w->len + n)
+            nc *= 2;
+        np = realloc(w->p, nc);
+        if (!np) {
+            w->oom = 1;
+            return;
+        }
+        w->p = np;
+        w->cap = nc;
+    }
+    memcpy(w->p + w->len, b, n);
+    w->len += n;
+}
+
+static void ft__ew_u32(ft__ew *w, uint32_t v)
+{
+    uint8_t b[4] = {(uint8_t)v, (uint8_t)(v >> 8), (uint8_t)(v >> 16),
+                    (uint8_t)(v >> 24)};
+    ft__ew_bytes(w, b, 4);
+}
+
+static void ft__ew_f32(ft__ew *w, float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, 4);
+    ft__ew_u32(w, u);
+}
+
+static void ft__ew_u16(ft__ew *w, uint16_t v)
+{
+    uint8_t b[2] = {(uint8_t)v, (uint8_t)(v >> 8)};
+    ft__ew_bytes(w, b, 2);
+}
+
+ft_status ft__ert_encode(const ft__ert *e, uint8_t **buf, size_t *len)
+{
+    ft__ew w = {NULL, 0, 0, 0};
+    size_t ns = ft__ert_nsplit(e), nl = ft__ert_nleaf(e), k;
+    int s, i;
+    *buf = NULL;
+    *len = 0;
+    ft__ew_u32(&w, FT__ERT_TAG);
+    ft__ew_u32(&w, (uint32_t)e->n_stages);
+    ft__ew_u32(&w, (uint32_t)e->depth);
+    ft__ew_u32(&w, (uint32_t)e->n_feat);
+    ft__ew_u32(&w, (uint32_t)e->n_basis);
+    ft__ew_f32(&w, e->radius_px);
+    ft__ew_u32(&w, (uint32_t)e->n_starts);
+    ft__ew_f32(&w, e->start_shift);
+    for (s = 0; s < e->n_stages; s++) {
+        const ft__ert_stage *t = &e->st[s];
+        size_t nsplit = (size_t)t->n_trees * ns;
+        size_t nleafv = (size_t)t->n_trees * nl * (size_t)e->n_basis;
+        ft__ew_u32(&w, (uint32_t)t->n_trees);
+        ft__ew_f32(&w, t->leaf_scale);
+        for (i = 0; i < e->n_feat; i++) {
+            ft__ew_u32(&w, t->anchor[i]);
+            ft__ew_f32(&w, t->off[2 * i]);
+            ft__ew_f32(&w, t->off[2 * i + 1]);
+        }
+        for (k = 0; k < (size_t)e->n_basis * FT__SM_DIM; k++)
+            ft__ew_f32(&w, t->basis[k]);
+        for (k = 0; k < nsplit; k++) {
+            ft__ew_u16(&w, t->fa[k]);
+            ft__ew_u16(&w, t->fb[k]);
+            ft__ew_f32(&w, t->thr[k]);
+        }
+        for (k = 0; k < nleafv; k++)
+            ft__ew_u16(&w, (uint16_t)t->leaf[k]);
+        if (nleafv & 1)
+            ft__ew_u16(&w, 0); /* pad to 4 bytes */
+    }
+    if (w.oom) {
+        free(w.p);
+        return FT_ERR_NOMEM;
+    }
+    *buf = w.p;
+    *len = w.len;
+    return FT_OK;
+}
+
+/* ---- reader ------------------------------------------------------------- */
+
+typedef struct ft__er {
+    const uint8_t *p;
+    size_t left;
+} ft__er;
+
+static uint32_t ft__er_u32(ft__er *r)
+{
+    uint32_t v = (uint32_t)r->p[0] | (uint32_t)r->p[1] << 8 |
+                 (uint32_t)r->p[2] << 16 | (uint32_t)r->p[3] << 24;
+    r->p += 4;
+    r->left -= 4;
+    return v;
+}
+
+static float ft__er_f32(ft__er *r)
+{
+    uint32_t u = ft__er_u32(r);
+    float f;
+    memcpy(&f, &u, 4);
+    return f;
+}
+
+static uint16_t ft__er_u16(ft__er *r)
+{
+    uint16_t v = (uint16_t)(r->p[0] | r->p[1] << 8);
+    r->p += 2;
+    r->left -= 2;
+    return v;
+}
+
+#define FT__EFAIL(code, ...)                                                  \
+    do {                                                                      \
+        ft__set_detail(detail, cap, __VA_ARGS__);                             \
+        st = (code);                                                          \
+        goto fail;                                                            \
+    } while (0)
+
+ft_status ft__ert_decode(const uint8_t *buf, size_t len, ft__ert **out,
+                         char *detail, size_t cap)
+{
+    ft__er r = {buf, len};
+    ft__ert *e = NULL;
+    ft_status st = FT_OK;
+    size_t ns, nl, k;
+    uint32_t v;
+    int s, i;
+    *out = NULL;
+    if (len < 32)
+        return ft__set_detail(detail, cap, "truncated regression cascade header"),
+               FT_ERR_TRUNCATED;
+    if (ft__er_u32(&r) != FT__ERT_TAG)
+        return ft__set_detail(detail, cap, "unknown section after the shape model"),
+               FT_ERR_CORRUPT;
+    e = ft__calloc(1, sizeof *e);
+    if (!e)
+        return FT_ERR_NOMEM;
+    e->n_stages = (int)(v = ft__er_u32(&r));
+    if (v < 1 || v > FT__ERT_MAX_STAGES) {
+        e->n_stages = 0;
+        FT__EFAIL(FT_ERR_CORRUPT, "bad cascade stage count %u", (unsigned)v);
+    }
+    v = ft__er_u32(&r);
+    if (v < 1 || v > FT__ERT_MAX_DEPTH)
+        FT__EFAIL(FT_ERR_CORRUPT, "bad tree depth %u", (unsigned)v);
+    e->depth = (int)v;
+    v = ft__er_u32(&r);
+    if (v < 2 || v > FT__ERT_MAX_FEAT)
+        FT__EFAIL(FT_ERR_CORRUPT, "bad feature count %u", (unsigned)v);
+    e->n_feat = (int)v;
+    v = ft__er_u32(&r);
+    if (v < 1 || v > FT__SM_DIM)
+        FT__EFAIL(FT_ERR_CORRUPT, "bad basis size %u", (unsigned)v);
+    e->n_basis = (int)v;
+    e->radius_px = ft__er_f32(&r);
+    if (!(e->radius_px >= 1 && e->radius_px <= 1000))
+        FT__EFAIL(FT_ERR_CORRUPT, "bad filter radius");
+    v = ft__er_u32(&r);
+    if (v < 1 || v > FT__ERT_MAX_STARTS)
+        FT__EFAIL(FT_ERR_CORRUPT, "bad start count %u", (unsigned)v);
+    e->n_starts = (int)v;
+    e->start_shift = ft__er_f32(&r);
+    if (!(e->start_shift >= 0 && e->start_shift <= 1))
+        FT__EFAIL(FT_ERR_CORRUPT, "bad start shift");
+    e->st = ft__calloc((size_t)e->n_stages, sizeof *e->st);
+    if (!e->st) {
+        e->n_stages = 0;
+        FT__EFAIL(FT_ERR_NOMEM, "out of memory");
+    }
+    ns = ft__ert_nsplit(e);
+    nl = ft__ert_nleaf(e);
+    /* sizes first: the whole section must be there before anything is
+     * allocated for it */
+    {
+        ft__er q = r;
+        for (s = 0; s < e->n_stages; s++) {
+            size_t fixed, nleafv;
+            if (q.left < 8)
+                FT__EFAIL(FT_ERR_TRUNCATED, "truncated cascade stage %d", s);
+            v = ft__er_u32(&q);
+            if (v < 1 || v > FT__ERT_MAX_TREES)
+                FT__EFAIL(FT_ERR_CORRUPT, "stage %d: bad tree count %u", s,
+                          (unsigned)v);
+            e->st[s].n_trees = (int)v;
+            (void)ft__er_u32(&q);
+            nleafv = (size_t)v * nl * (size_t)e->n_basis;
+            fixed = (size_t)e->n_feat * 12 + (size_t)e->n_basis * FT__SM_DIM * 4 +
+                    (size_t)v * ns * 8 + (nleafv + (nleafv & 1)) * 2;
+            if (q.left < fixed)
+                FT__EFAIL(FT_ERR_TRUNCATED, "truncated cascade stage %d", s);
+            q.p += fixed;
+            q.left -= fixed;
+        }
+        if (q.left)
+            FT__EFAIL(FT_ERR_CORRUPT, "%zu unexpected bytes after the cascade",
+                      q.left);
+    }
+    st = ft__ert_alloc_stages(e);
+    if (st != FT_OK)
+        FT__EFAIL(st, "out of memory");
+    for (s = 0; s < e->n_stages; s++) {
+        ft__ert_stage *t = &e->st[s];
+        size_t nsplit, nleafv;
+        (void)ft__er_u32(&r);
+        t->leaf_scale = ft__er_f32(&r);
+        if (!(t->leaf_scale > 0 && t->leaf_scale < 1))
+            FT__EFAIL(FT_ERR_CORRUPT, "stage %d: bad leaf scale", s);
+        for (i = 0; i < e->n_feat; i++) {
+            v = ft__er_u32(&r);
+            if (v >= FT__SM_NPTS)
+                FT__EFAIL(FT_ERR_CORRUPT, "stage %d: feature %d anchor %u", s, i,
+                          (unsigned)v);
+            t->anchor[i] = (uint8_t)v;
+            t->off[2 * i] = ft__er_f32(&r);
+            t->off[2 * i + 1] = ft__er_f32(&r);
+            if (!(fabsf(t->off[2 * i]) <= 10 && fabsf(t->off[2 * i + 1]) <= 10))
+                FT__EFAIL(FT_ERR_CORRUPT, "stage %d: feature %d offset", s, i);
+        }
+        for (k = 0; k < (size_t)e->n_basis * FT__SM_DIM; k++) {
+            t->basis[k] = ft__er_f32(&r);
+            if (!(fabsf(t->basis[k]) <= 1e3f))
+                FT__EFAIL(FT_ERR_CORRUPT, "stage %d: basis value", s);
+        }
+        nsplit = (size_t)t->n_trees * ns;
+        for (k = 0; k < nsplit; k++) {
+            t->fa[k] = ft__er_u16(&r);
+            t->fb[k] = ft__er_u16(&r);
+            t->thr[k] = ft__er_f32(&r);
+            if (t->fa[k] >= e->n_feat || t->fb[k] >= e->n_feat)
+                FT__EFAIL(FT_ERR_CORRUPT, "stage %d: split %zu feature index", s, k);
+            if (!(fabsf(t->thr[k]) <= 1024))
+                FT__EFAIL(FT_ERR_CORRUPT, "stage %d: split %zu threshold", s, k);
+        }
+        nleafv = (size_t)t->n_trees * ft__ert_nleaf(e) * (size_t)e->n_basis;
+        for (k = 0; k < nleafv; k++)
+            t->leaf[k] = (int16_t)ft__er_u16(&r);
+        if (nleafv & 1)
+            (void)ft__er_u16(&r);
+    }
+    *out = e;
+    return FT_OK;
+fail:
+    ft__ert_free(e);
+    return st;
+}
