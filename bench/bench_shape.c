@@ -24,6 +24,7 @@
 
 typedef struct {
     double nme[MAXF];
+    double comp[5];     /* sums of the per-component NME */
     int n, fail, missed;
     double ms;
     long fits;
@@ -66,10 +67,31 @@ static void report(const char *name, run_t *r)
            name, r->n + r->missed, mean, med, r->fail + r->missed,
            100.0 * (r->fail + r->missed) / (r->n + r->missed > 0 ? r->n + r->missed : 1),
            r->missed, r->fits ? r->ms / r->fits : 0);
+    if (r->n)
+        printf("%-34s   eyes %.4f  mouth %.4f  brows %.4f  nose %.4f  jaw %.4f\n", "",
+               r->comp[0] / r->n, r->comp[1] / r->n, r->comp[2] / r->n,
+               r->comp[3] / r->n, r->comp[4] / r->n);
 }
 
-static void add(run_t *r, double nme, double ms)
+/* NME of the points of each component: eyes, mouth, brows, nose, jaw */
+static void comp_nme(const ft_landmarks *p, const ft_landmarks *g, double *c)
 {
+    static const int lo[5] = {36, 48, 17, 27, 0}, hi[5] = {47, 67, 26, 35, 16};
+    double io = hypot(g->pt[36].x - g->pt[45].x, g->pt[36].y - g->pt[45].y);
+    int k, i;
+    for (k = 0; k < 5; k++) {
+        double s = 0;
+        for (i = lo[k]; i <= hi[k]; i++)
+            s += hypot(p->pt[i].x - g->pt[i].x, p->pt[i].y - g->pt[i].y);
+        c[k] = s / (hi[k] - lo[k] + 1) / io;
+    }
+}
+
+static void add(run_t *r, double nme, double ms, const double *comp)
+{
+    int k;
+    for (k = 0; k < 5; k++)
+        r->comp[k] += comp[k];
     if (r->n < MAXF)
         r->nme[r->n++] = nme;
     if (nme > 0.10)
@@ -97,10 +119,11 @@ static void timed_fit(const ft_shape_model *m, const ft_image *img, const ft_rec
             best = dt;
     }
     if (best < 1e30) {
-        double e = nme_of(&out, gt);
+        double e = nme_of(&out, gt), c[5];
+        comp_nme(&out, gt, c);
         if (label && e > 0.10)
             printf("%s: %s NME %.3f\n", label, name, e);
-        add(run, e, best);
+        add(run, e, best, c);
     } else {
         run->missed++;
     }
@@ -110,6 +133,7 @@ int main(int argc, char **argv)
 {
     const char *dir = FT_SHARED_DIR "/faces300w/val", *model = NULL;
     int limit = 0, repeat = 1, quick = 0, worst = 0, i, nfaces = 0, wi;
+    int method = FT_FIT_AUTO;
     char path[4096], line[1024];
     FILE *idx;
     ft_shape_model *m;
@@ -127,8 +151,12 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--quick")) quick = 1;
         else if (!strcmp(argv[i], "--worst")) worst = 1;
-        else {
-            fprintf(stderr, "usage: bench_shape [--data DIR] [--model FILE] [--limit N] [--repeat R] [--quick] [--worst]\n");
+        else if (!strcmp(argv[i], "--method") && i + 1 < argc) {
+            i++;
+            method = !strcmp(argv[i], "asm") ? FT_FIT_ASM
+                     : !strcmp(argv[i], "ert") ? FT_FIT_ERT : FT_FIT_AUTO;
+        } else {
+            fprintf(stderr, "usage: bench_shape [--data DIR] [--model FILE] [--limit N] [--repeat R] [--quick] [--worst] [--method asm|ert|auto]\n");
             return 2;
         }
     }
@@ -182,6 +210,7 @@ int main(int argc, char **argv)
             ft_fit_opts_init(&fo);
             fo.use_weights = wi == 0;
             fo.box_kind = FT_BOX_300W;
+            fo.method = method;
             timed_fit(m, img, &box, NULL, &fo, repeat, &gt, &runs[wi],
                       worst && wi == 0 ? "worst" : NULL, f[0]);
         }
@@ -216,6 +245,8 @@ int main(int argc, char **argv)
                 ft_fit_opts_init(&fo);
                 fo.use_weights = wi != 1;
                 fo.box_kind = FT_BOX_DETECTOR;
+                fo.method = method;
+                fo.angle = faces[pick].angle;
                 timed_fit(m, img, &faces[pick].box,
                           faces[pick].has_eyes && wi != 2 ? faces[pick].eye : NULL, &fo,
                           repeat, &gt, &runs[2 + wi],

@@ -31,6 +31,8 @@ int ft_cli_usage(const char *cmd, const char *fmt, ...)
 /* Strict number parsing: the whole string must be a finite number in
  * [lo, hi]. Return 1 on success. */
 int ft_cli_parse_int(const char *s, long lo, long hi, long *out);
+/* "ert" / "asm" -> FT_FIT_ERT / FT_FIT_ASM in *method; 0 ok, -1 otherwise. */
+int ft_cli_parse_method(const char *s, int *method);
 int ft_cli_parse_float(const char *s, double lo, double hi, double *out);
 
 /* The one IMAGE operand after the options (argv[optind]): FT_EXIT_OK and

@@ -17,7 +17,8 @@ static void ft__lm_help(void)
            "\n"
            "Locate 68 facial landmarks (iBUG layout: jaw 0-16, brows 17-26, nose\n"
            "27-35, eyes 36-47, mouth 48-67; 0-based pixel coordinates) with the\n"
-           "Active Shape Model, starting from the face detector's box.\n"
+           "regression cascade (or the Active Shape Model), starting from the face\n"
+           "detector's box (--from: the ASM refines the given points).\n"
            "\n"
            "  -o, --output FILE   write FILE.pts (one face) or FILE.json (every\n"
            "                      face: {\"faces\":[{\"box\":[x,y,w,h],\"points\":...}]});\n"
@@ -27,7 +28,8 @@ static void ft__lm_help(void)
            "  -f, --face N        which detected face, 0 = largest (default 0)\n"
            "  -d, --draw FILE     also save a PNG of the points over the photo\n"
            "  -m, --model FILE    shape model (default: %s)\n"
-           "      --no-weights    all component weights 1\n"
+           "      --no-weights    all component weights 1 (ASM)\n"
+           "      --method M      ert (default when the model has a cascade) or asm\n"
            "  -h, --help          show this help\n"
            "\n"
            "Exit status: 0 ok, 1 runtime error (no face, bad box, bad model), 2 usage.\n",
@@ -145,6 +147,7 @@ int ft_cmd_landmarks(int argc, char **argv)
         {"draw", required_argument, NULL, 'd'},
         {"model", required_argument, NULL, 'm'},
         {"no-weights", no_argument, NULL, 'W'},
+        {"method", required_argument, NULL, 'M'},
         {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
@@ -182,6 +185,10 @@ int ft_cmd_landmarks(int argc, char **argv)
         case 'd': draw = optarg; break;
         case 'm': model = optarg; break;
         case 'W': fo.use_weights = 0; break;
+        case 'M':
+            if (ft_cli_parse_method(optarg, &fo.method) != 0)
+                return ft_cli_usage(cmd, "--method must be ert or asm, not '%s'", optarg);
+            break;
         case 'h': ft__lm_help(); return FT_EXIT_OK;
         default:
             return ft_cli_bad_option(cmd, argv, optind, optopt);
@@ -290,6 +297,7 @@ int ft_cmd_landmarks(int argc, char **argv)
         }
         for (i = first; i <= last; i++) {
             fo.box_kind = FT_BOX_DETECTOR;
+            fo.angle = faces[i].angle;
             st = ft_shape_fit(m, img, &faces[i].box, faces[i].has_eyes ? faces[i].eye : NULL,
                               &fo, &lms[nout]);
             if (st != FT_OK) {

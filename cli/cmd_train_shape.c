@@ -13,7 +13,8 @@ static void ft__train_usage(FILE *f)
     fprintf(f,
         "Usage: facetoon train-shape --data DIR -o MODEL.ftsm [options]\n"
         "Train the 68-point Active Shape Model (Procrustes + PCA shape model,\n"
-        "per-landmark profile models on an image pyramid) from DIR/NAME.jpg|png\n"
+        "per-landmark profile models on an image pyramid) and the regression\n"
+        "cascade (ensembles of regression trees) from DIR/NAME.jpg|png\n"
         "+ DIR/NAME.pts; DIR/index.csv (300-W det_x0,det_y0,det_x1,det_y1) adds\n"
         "the 300-W detector box prior. The faces are mirrored too.\n"
         "  -d, --data DIR        training folder (required)\n"
@@ -26,6 +27,14 @@ static void ft__train_usage(FILE *f)
         "      --contour-1d      1D normal profiles for the contour on every level\n"
         "                        (default: 2D descriptors above the finest level)\n"
         "      --cascade FILE    detector cascade for that prior (default built-in)\n"
+        "      --seed N          random seed of the regression cascade (default 1)\n"
+        "      --stages N        cascade stages, 1..32 (default 10)\n"
+        "      --trees N         trees per stage, 1..4096 (default 500)\n"
+        "      --depth N         tree depth, 1..7 (default 4)\n"
+        "      --oversample N    starts per face and orientation, 1..100 (default 10)\n"
+        "      --no-weights      no component weights on the cascade's residuals\n"
+        "      --no-ert          train the ASM only (no regression cascade)\n"
+        "      --threads N       worker threads, 1..8 (default 2)\n"
         "  -q, --quiet           no progress on stderr\n"
         "  -h, --help            this help\n");
 }
@@ -35,7 +44,7 @@ static void ft__train_progress(void *user, int done, int total)
     int *last = user;
     int pct = total > 0 ? done * 100 / total : 100;
     if (pct / 10 != *last / 10 || done == total) {
-        fprintf(stderr, "train-shape: %d/%d faces\n", done, total);
+        fprintf(stderr, "train-shape: %d/%d\n", done, total);
         *last = pct;
     }
 }
@@ -52,6 +61,14 @@ int ft_cmd_train_shape(int argc, char **argv)
         {"no-detector", no_argument, 0, 'D'},
         {"cascade", required_argument, 0, 'c'},
         {"contour-1d", no_argument, 0, 'C'},
+        {"seed", required_argument, 0, 'S'},
+        {"stages", required_argument, 0, 'T'},
+        {"trees", required_argument, 0, 'R'},
+        {"depth", required_argument, 0, 'E'},
+        {"oversample", required_argument, 0, 'O'},
+        {"no-weights", no_argument, 0, 'W'},
+        {"no-ert", no_argument, 0, 'N'},
+        {"threads", required_argument, 0, 'j'},
         {"quiet", no_argument, 0, 'q'},
         {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
@@ -65,6 +82,7 @@ int ft_cmd_train_shape(int argc, char **argv)
     double dv;
     ft_status st;
     clock_t t0;
+    struct timespec w0, w1;
 
     ft_shape_train_opts_init(&to);
     optind = 0;
@@ -91,6 +109,38 @@ int ft_cmd_train_shape(int argc, char **argv)
         case 'D': to.use_detector = 0; break;
         case 'c': to.detector_cascade = optarg; break;
         case 'C': to.contour_2d = 0; break;
+        case 'S':
+            if (!ft_cli_parse_int(optarg, 0, 2147483647L, &lv))
+                return ft_cli_usage(cmd, "--seed must be a non-negative integer");
+            to.seed = (unsigned)lv;
+            break;
+        case 'T':
+            if (!ft_cli_parse_int(optarg, 1, 32, &lv))
+                return ft_cli_usage(cmd, "--stages must be 1..32");
+            to.ert_stages = (int)lv;
+            break;
+        case 'R':
+            if (!ft_cli_parse_int(optarg, 1, 4096, &lv))
+                return ft_cli_usage(cmd, "--trees must be 1..4096");
+            to.ert_trees = (int)lv;
+            break;
+        case 'E':
+            if (!ft_cli_parse_int(optarg, 1, 7, &lv))
+                return ft_cli_usage(cmd, "--depth must be 1..7");
+            to.ert_depth = (int)lv;
+            break;
+        case 'O':
+            if (!ft_cli_parse_int(optarg, 1, 100, &lv))
+                return ft_cli_usage(cmd, "--oversample must be 1..100");
+            to.ert_oversample = (int)lv;
+            break;
+        case 'W': to.ert_weights = 0; break;
+        case 'N': to.cascade = 0; break;
+        case 'j':
+            if (!ft_cli_parse_int(optarg, 1, 8, &lv))
+                return ft_cli_usage(cmd, "--threads must be 1..8");
+            to.threads = (int)lv;
+            break;
         case 'q': quiet = 1; break;
         case 'h': ft__train_usage(stdout); return FT_EXIT_OK;
         default: return ft_cli_usage(cmd, "unknown option");
@@ -105,6 +155,7 @@ int ft_cmd_train_shape(int argc, char **argv)
         to.user = &last;
     }
     t0 = clock();
+    clock_gettime(CLOCK_MONOTONIC, &w0);
     st = ft_shape_train(data, &to, &m, detail, sizeof detail);
     if (st != FT_OK)
         return ft_cli_fail(cmd, "%s%s%s", ft_strerror(st), detail[0] ? ": " : "",
@@ -114,13 +165,18 @@ int ft_cmd_train_shape(int argc, char **argv)
         ft_shape_model_destroy(m);
         return ft_cli_fail(outp, "%s", ft_strerror(st));
     }
+    clock_gettime(CLOCK_MONOTONIC, &w1);
     ft_shape_model_get_info(m, &info);
     if (!quiet)
         fprintf(stderr,
                 "train-shape: %d shapes, %d modes (%.1f%% of the variance), "
-                "%d levels, %.1f s CPU -> %s\n",
+                "%d levels, cascade %d x %d trees of depth %d, %.1f s CPU, "
+                "%.1f s wall -> %s\n",
                 info.n_train, info.n_modes, 100.0 * info.variance_kept,
-                info.n_levels, (double)(clock() - t0) / CLOCKS_PER_SEC, outp);
+                info.n_levels, info.ert_stages, info.ert_trees, info.ert_depth,
+                (double)(clock() - t0) / CLOCKS_PER_SEC,
+                (double)(w1.tv_sec - w0.tv_sec) + 1e-9 * (double)(w1.tv_nsec - w0.tv_nsec),
+                outp);
     ft_shape_model_destroy(m);
     return FT_EXIT_OK;
 }

@@ -74,6 +74,17 @@ int ft_cli_usage(const char *cmd, const char *fmt, ...)
     return FT_EXIT_USAGE;
 }
 
+int ft_cli_parse_method(const char *s, int *method)
+{
+    if (!strcmp(s, "ert"))
+        *method = FT_FIT_ERT;
+    else if (!strcmp(s, "asm"))
+        *method = FT_FIT_ASM;
+    else
+        return -1;
+    return 0;
+}
+
 int ft_cli_parse_int(const char *s, long lo, long hi, long *out)
 {
     char *end;

@@ -68,6 +68,10 @@ int ft_cli_face_option(ft_cli_anim_opts *o, const char *cmd, int opt,
             break;
         o->threads = (int)n;
         return 1;
+    case FT_CLI_OPT_METHOD:
+        if (ft_cli_parse_method(arg, &o->method) != 0)
+            break;
+        return 1;
     default:
         return 0;
     }
@@ -75,7 +79,8 @@ int ft_cli_face_option(ft_cli_anim_opts *o, const char *cmd, int opt,
         static const char *const what[] = {
             "--eyes must be a number in 0..2", "--mouth must be a number in -0.5..0.8",
             "--brows must be a number in -1..1", "", "--face must be an integer in 0..1000",
-            "", "--size must be an integer in 16..8192", "--threads must be an integer in 1..64"};
+            "", "--size must be an integer in 16..8192", "--threads must be an integer in 1..64",
+            "--method must be ert or asm"};
         ft_cli_usage(cmd, "%s, not '%s'", what[opt - FT_CLI_OPT_EYES], arg);
         return -1;
     }
@@ -183,6 +188,7 @@ int ft_cli_face_create(const char *in, const ft_cli_anim_opts *o, ft_cli_face *f
     po.caricature = o->style.caricature;
     po.style = o->style.name;
     po.threads = o->threads;
+    po.fit_method = o->method;
     if (!o->timeline && !o->timeline_obj) {
         po.eyes = o->eyes;
         po.mouth = o->mouth;

@@ -17,6 +17,7 @@ typedef struct ft_cli_anim_opts {
     const char *points;       /* --points FILE, or NULL: detect */
     int face_index;           /* which detected face (0 = largest) */
     const char *model;        /* shape model path, NULL = shipped */
+    int method;               /* --method: ft_fit_method (FT_FIT_AUTO) */
     ft_expr_mix mix;          /* --expr */
     float eyes, mouth, brows; /* --eyes (1), --mouth (0), --brows (0) */
     float duration;           /* --duration seconds (3) */
@@ -50,7 +51,8 @@ enum {
     FT_CLI_OPT_FACE,
     FT_CLI_OPT_MODEL,
     FT_CLI_OPT_SIZE,
-    FT_CLI_OPT_THREADS
+    FT_CLI_OPT_THREADS,
+    FT_CLI_OPT_METHOD
 };
 
 #define FT_CLI_FACE_LONGOPTS                                                  \
@@ -62,7 +64,8 @@ enum {
     {"face", required_argument, NULL, FT_CLI_OPT_FACE},                       \
     {"model", required_argument, NULL, FT_CLI_OPT_MODEL},                     \
     {"size", required_argument, NULL, FT_CLI_OPT_SIZE},                       \
-    {"threads", required_argument, NULL, FT_CLI_OPT_THREADS}
+    {"threads", required_argument, NULL, FT_CLI_OPT_THREADS},                 \
+    {"method", required_argument, NULL, FT_CLI_OPT_METHOD}
 
 /* Handle one of FT_CLI_FACE_LONGOPTS for cmd: 1 when it was one (stored in
  * o), 0 when opt is not one of them, -1 after printing a usage error. */

@@ -76,7 +76,10 @@ typedef struct ft_pipeline_opts {
      * (default 1), extra mouth opening (0), brow raise (0). Frames of
      * ft_pipeline_render take their parameters as given. */
     float eyes, mouth, brows;
-    int reserved[8];
+    /* Landmark fit method (ft_fit_method, shape.h): FT_FIT_AUTO (0, the
+     * model's best), FT_FIT_ERT or FT_FIT_ASM. */
+    int fit_method;
+    int reserved[7];
 } ft_pipeline_opts;
 
 void ft_pipeline_opts_init(ft_pipeline_opts *o);

@@ -173,10 +173,21 @@ typedef struct ft_shape_train_opts {
     int contour_2d;     /* 1 (default): contour points use 2D descriptors on
                            the coarse levels, 1D normal profiles on level 0;
                            0: 1D profiles on every level */
-    /* progress callback (may be NULL): done of total faces */
+    /* progress callback (may be NULL): done of total faces, then done of
+     * total trees of the cascade */
     void (*progress)(void *user, int done, int total);
     void *user;
-    int reserved[5];
+    /* regression cascade (FT_FIT_ERT), trained after the ASM from the
+     * starts facetoon's detector gives on the training photos */
+    int cascade;        /* 1 (default): train it; 0: ASM only */
+    unsigned seed;      /* random stream of the cascade (default 1) */
+    int ert_stages;     /* cascade stages (default 10, 1..32) */
+    int ert_trees;      /* trees per stage (default 500) */
+    int ert_depth;      /* tree depth (default 4, 1..7) */
+    int ert_oversample; /* starts per face and orientation (default 10) */
+    int ert_weights;    /* 1 (default): component weights on the residuals */
+    int threads;        /* worker threads (default 2, 1..8) */
+    int reserved[4];
 } ft_shape_train_opts;
 
 void ft_shape_train_opts_init(ft_shape_train_opts *o);

@@ -46,6 +46,8 @@ ft_status ft__pipeline_find(ft_pipeline *pl, const ft_image *img,
     } else {
         ft_fit_opts_init(&fo);
         fo.box_kind = FT_BOX_DETECTOR;
+        fo.method = pl->fit_method;
+        fo.angle = faces[face_index].angle; /* a face the rotated pass found */
         st = ft_shape_fit(pl->model, img, &faces[face_index].box,
                           faces[face_index].has_eyes ? faces[face_index].eye : NULL,
                           &fo, lm);

@@ -156,6 +156,7 @@ ft_status ft_pipeline_create(const ft_image *img, const ft_pipeline_opts *opts,
         return ft__pipeline_fail(NULL, FT_ERR_NOMEM, "out of memory");
     pl->model = opts->model;
     pl->threads = opts->threads;
+    pl->fit_method = opts->fit_method;
     pl->eyes = opts->eyes;
     pl->mouth = opts->mouth;
     pl->brows = opts->brows;

@@ -90,13 +90,15 @@ ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
 int ft__ert_wanted(const ft_shape_model *m, const ft_fit_opts *o, ft_status *st);
 
 /* Training. One face: a grey image (owned by the caller until
- * ft__ert_train returns), its points and, when the detector found it, the
- * start it gives (has_start). */
+ * ft__ert_train returns), its points and, when the detector found it, its
+ * box and angle (the start is then ft__ert_box_start's, with the model's
+ * FT_BOX_DETECTOR prior). */
 typedef struct ft__ert_face {
     ft_image *grey;
     double gt[FT__SM_DIM];
-    int has_start;
-    double start[FT__SM_DIM];
+    int has_box;        /* the detector found it: box, angle */
+    ft_rect box;
+    float angle;
 } ft__ert_face;
 
 typedef struct ft__ert_train_opts {

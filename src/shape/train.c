@@ -13,7 +13,7 @@
 #include "facetoon/detect.h"
 #include "facetoon/image.h"
 #include "facetoon/landmarks.h"
-#include "shape_internal.h"
+#include "ert_internal.h"
 
 /* Geometry of the profiles (model parameters written into the file). */
 #define FT__TR_CROP 192
@@ -35,6 +35,14 @@ void ft_shape_train_opts_init(ft_shape_train_opts *o)
     o->mirror = 1;
     o->use_detector = 1;
     o->contour_2d = 1;
+    o->cascade = 1;
+    o->seed = 1;
+    o->ert_stages = 10;
+    o->ert_trees = 500;
+    o->ert_depth = 4;
+    o->ert_oversample = 10;
+    o->ert_weights = 1;
+    o->threads = 2;
 }
 
 typedef struct ft__face_rec {
@@ -476,6 +484,7 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
     ft_detector *det = NULL;
     double *shapes = NULL, prior_acc[2][4];
     ft__acc *acc = NULL;
+    ft__ert_face *ef = NULL;
     int n = 0, nsh, f, l, i;
     ft_status st;
     if (detail && cap)
@@ -543,7 +552,9 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
     }
 
     acc = ft__calloc((size_t)m->n_levels * FT__SM_NPTS, sizeof *acc);
-    if (!acc) {
+    if (o.cascade)
+        ef = ft__calloc((size_t)n, sizeof *ef);
+    if (!acc || (o.cascade && !ef)) {
         st = FT_ERR_NOMEM;
         goto fail;
     }
@@ -595,6 +606,11 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
                 }
                 if (best >= 0)
                     ft__prior_add(prior_acc[0], faces[f].pts, &fc[best].box);
+                if (best >= 0 && ef) {
+                    ef[f].has_box = 1;
+                    ef[f].box = fc[best].box;
+                    ef[f].angle = fc[best].angle;
+                }
                 ft_faces_free(fc);
             }
         }
@@ -643,6 +659,14 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
             }
             ft__pyr_free(&pyr);
             ft__src_free(&src);
+        }
+        if (ef) {
+            if (ft_image_convert(img, 1, &ef[f].grey) != FT_OK) {
+                ft_image_destroy(img);
+                st = FT_ERR_NOMEM;
+                goto fail;
+            }
+            memcpy(ef[f].gt, faces[f].pts, sizeof ef[f].gt);
         }
         ft_image_destroy(img);
     }
@@ -701,11 +725,43 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
         ft__free(acc[i].s2);
     }
     ft__free(acc);
+    acc = NULL;
+    if (ef) {
+        /* the cascade, from the faces that loaded */
+        ft__ert_train_opts eo;
+        int k = 0;
+        for (f = 0; f < n; f++)
+            if (ef[f].grey)
+                ef[k++] = ef[f];
+        ft__ert_train_opts_init(&eo);
+        eo.n_stages = o.ert_stages;
+        eo.n_trees = o.ert_trees;
+        eo.depth = o.ert_depth;
+        eo.oversample = o.ert_oversample;
+        eo.use_weights = o.ert_weights;
+        eo.mirror = o.mirror;
+        eo.seed = o.seed;
+        eo.threads = o.threads;
+        eo.progress = o.progress;
+        eo.user = o.user;
+        st = ft__ert_train(m, ef, k, &eo, &m->ert, detail, cap);
+        for (f = 0; f < k; f++)
+            ft_image_destroy(ef[f].grey);
+        ft__free(ef);
+        ef = NULL;
+        if (st != FT_OK)
+            goto fail;
+    }
     ft__free_faces(faces, n);
     ft_detector_destroy(det);
     *out = m;
     return FT_OK;
 fail:
+    if (ef) {
+        for (f = 0; f < n; f++)
+            ft_image_destroy(ef[f].grey);
+        ft__free(ef);
+    }
     if (acc) {
         for (i = 0; i < m->n_levels * FT__SM_NPTS; i++) {
             ft__free(acc[i].s1);

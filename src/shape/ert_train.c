@@ -1,0 +1,747 @@
+/* Training of the regression cascade (Kazemi & Sullivan 2014): gradient
+ * boosting of depth-d regression trees on shape-indexed pixel differences,
+ * one ensemble per cascade stage. Each training face gives `oversample`
+ * starts per orientation (itself and its mirror): the start facetoon's
+ * detector gave (when it found the face), and the face's own pose composed
+ * with the pose error of another face's detector start (the empirical start
+ * distribution), jittered. The residuals are weighted by the component
+ * weights (eyes > brows > contour > mouth, nose) and expressed in the
+ * stage's principal basis of the weighted residuals (n_basis of the 136
+ * coordinates): the trees regress those coefficients, so the weights act
+ * on the split choice and on the basis. Deterministic for a seed: one
+ * random stream, and the threads only split sums over samples, which are
+ * added in a fixed order. */
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <lapacke.h>
+
+#include "ert_internal.h"
+
+void ft__ert_train_opts_init(ft__ert_train_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->n_stages = 10;
+    o->n_trees = 500;
+    o->depth = 4;
+    o->n_feat = 400;
+    o->n_basis = 40;
+    o->n_cand = 20;
+    o->oversample = 10;
+    o->shrink = 0.1f;
+    o->lambda = 0.3f;
+    o->mirror = 1;
+    o->use_weights = 1;
+    o->seed = 1;
+    o->threads = 2;
+}
+
+/* ---- random numbers (splitmix64: the same stream on every machine) ---- */
+
+typedef struct ft__rng {
+    uint64_t s;
+} ft__rng;
+
+static uint64_t ft__rng_next(ft__rng *r)
+{
+    uint64_t z = (r->s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+static double ft__rng_uniform(ft__rng *r) /* [0, 1) */
+{
+    return (double)(ft__rng_next(r) >> 11) * (1.0 / 9007199254740992.0);
+}
+
+static int ft__rng_int(ft__rng *r, int n)
+{
+    return (int)(ft__rng_uniform(r) * n);
+}
+
+static double ft__rng_gauss(ft__rng *r)
+{
+    double u = ft__rng_uniform(r), v = ft__rng_uniform(r);
+    if (u < 1e-300)
+        u = 1e-300;
+    return sqrt(-2 * log(u)) * cos(6.283185307179586 * v);
+}
+
+/* ---- samples ------------------------------------------------------------ */
+
+typedef struct ft__sample {
+    int face, flip, f;
+    double cur[FT__SM_DIM];
+    double gt[FT__SM_DIM];
+} ft__sample;
+
+static void ft__flip_shape(const double *s, int w, double *o)
+{
+    int i;
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        int j = ft_shape_mirror_index(i);
+        o[2 * i] = (w - 1) - s[2 * j];
+        o[2 * i + 1] = s[2 * j + 1];
+    }
+}
+
+static void ft__mean_d(const ft_shape_model *m, double *mean)
+{
+    int i;
+    for (i = 0; i < FT__SM_DIM; i++)
+        mean[i] = m->mean[i];
+}
+
+static void ft__apply_shape(const ft__sim *t, const double *src, double *dst)
+{
+    int i;
+    for (i = 0; i < FT__SM_NPTS; i++)
+        ft__sim_apply(t, src[2 * i], src[2 * i + 1], &dst[2 * i], &dst[2 * i + 1]);
+}
+
+/* ---- threads ------------------------------------------------------------ */
+
+typedef struct ft__job ft__job;
+typedef void (*ft__job_fn)(ft__job *j);
+
+typedef struct ft__tctx ft__tctx;
+
+struct ft__job {
+    ft__tctx *c;
+    int lo, hi;        /* range of the work items */
+    double *acc;       /* per-thread sums */
+    int *cnt;
+    ft__job_fn fn;
+};
+
+struct ft__tctx {
+    const ft_shape_model *m;
+    const ft__ert_face *faces;
+    ft__sample *smp;
+    int n, F, P, nc;
+    const ft__ert_stage *stage;
+    float *vals;       /* n x F */
+    float *targ;       /* n x P */
+    int *idx;          /* samples ordered by node */
+    int *node;         /* node of each sample (within the level) */
+    /* the level's candidates: n_nodes x nc */
+    int n_nodes;
+    uint16_t *cu, *cv;
+    float *ct;
+};
+
+static void *ft__job_main(void *arg)
+{
+    ft__job *j = arg;
+    j->fn(j);
+    return NULL;
+}
+
+/* Run fn over [0, n) in `threads` contiguous parts (the calling thread does
+ * the first). */
+static void ft__parallel(ft__tctx *c, ft__job_fn fn, int n, int threads,
+                         ft__job *jobs)
+{
+    pthread_t th[8];
+    int started[8] = {0}, t;
+    if (threads < 1)
+        threads = 1;
+    if (threads > 8)
+        threads = 8;
+    for (t = 0; t < threads; t++) {
+        jobs[t].c = c;
+        jobs[t].fn = fn;
+        jobs[t].lo = (int)((long long)n * t / threads);
+        jobs[t].hi = (int)((long long)n * (t + 1) / threads);
+    }
+    for (t = 1; t < threads; t++)
+        started[t] = pthread_create(&th[t], NULL, ft__job_main, &jobs[t]) == 0;
+    fn(&jobs[0]);
+    for (t = 1; t < threads; t++) {
+        if (started[t])
+            pthread_join(th[t], NULL);
+        else
+            fn(&jobs[t]); /* could not start a thread: do it here */
+    }
+}
+
+/* feature values of samples lo..hi */
+static void ft__job_values(ft__job *j)
+{
+    ft__tctx *c = j->c;
+    double mean[FT__SM_DIM];
+    int s, i;
+    ft__mean_d(c->m, mean);
+    for (s = j->lo; s < j->hi; s++) {
+        const ft__sample *S = &c->smp[s];
+        const ft_image *img = c->faces[S->face].grey;
+        ft__sim T = ft__sim_fit(mean, S->cur, NULL, FT__SM_NPTS);
+        float *v = c->vals + (size_t)s * c->F;
+        for (i = 0; i < c->F; i++) {
+            int a = c->stage->anchor[i];
+            double ox = c->stage->off[2 * i], oy = c->stage->off[2 * i + 1];
+            v[i] = ft__ert_sample(img, S->cur[2 * a] + T.a * ox - T.b * oy,
+                                  S->cur[2 * a + 1] + T.b * ox + T.a * oy, S->f,
+                                  S->flip);
+        }
+    }
+}
+
+/* right-side sums of every candidate of every node, over idx[lo..hi) */
+static void ft__job_split_sums(ft__job *j)
+{
+    ft__tctx *c = j->c;
+    const int P = c->P, nc = c->nc, F = c->F;
+    int q, k, p;
+    memset(j->acc, 0, sizeof(double) * (size_t)c->n_nodes * nc * P);
+    memset(j->cnt, 0, sizeof(int) * (size_t)c->n_nodes * nc);
+    for (q = j->lo; q < j->hi; q++) {
+        int s = c->idx[q], nd = c->node[s];
+        const float *v = c->vals + (size_t)s * F;
+        const float *t = c->targ + (size_t)s * P;
+        const uint16_t *cu = c->cu + (size_t)nd * nc, *cv = c->cv + (size_t)nd * nc;
+        const float *ct = c->ct + (size_t)nd * nc;
+        for (k = 0; k < nc; k++)
+            if (v[cu[k]] - v[cv[k]] > ct[k]) {
+                double *a = j->acc + ((size_t)nd * nc + k) * P;
+                for (p = 0; p < P; p++)
+                    a[p] += t[p];
+                j->cnt[nd * nc + k]++;
+            }
+    }
+}
+
+/* ---- one stage ---------------------------------------------------------- */
+
+/* Principal basis of the weighted residuals: the n_basis leading
+ * eigenvectors of their second-moment matrix (over at most 20000
+ * samples), as columns of U (FT__SM_DIM x P, column-major by k). */
+static ft_status ft__stage_basis(const double *rw, int n, int P, double *U)
+{
+    double *C = ft__calloc((size_t)FT__SM_DIM * FT__SM_DIM, sizeof(double));
+    double ev[FT__SM_DIM];
+    int step = n > 20000 ? (n + 19999) / 20000 : 1, s, i, j, k;
+    lapack_int info;
+    if (!C)
+        return FT_ERR_NOMEM;
+    for (s = 0; s < n; s += step) {
+        const double *r = rw + (size_t)s * FT__SM_DIM;
+        for (i = 0; i < FT__SM_DIM; i++) {
+            double ri = r[i];
+            double *row = C + (size_t)i * FT__SM_DIM;
+            for (j = i; j < FT__SM_DIM; j++)
+                row[j] += ri * r[j];
+        }
+    }
+    for (i = 0; i < FT__SM_DIM; i++)
+        for (j = 0; j < i; j++)
+            C[(size_t)i * FT__SM_DIM + j] = C[(size_t)j * FT__SM_DIM + i];
+    info = LAPACKE_dsyev(LAPACK_ROW_MAJOR, 'V', 'U', FT__SM_DIM, C, FT__SM_DIM, ev);
+    if (info != 0) {
+        ft__free(C);
+        return FT_ERR_INTERNAL;
+    }
+    /* ascending eigenvalues: the leading ones are the last columns; a
+     * fixed sign (largest |component| positive) for reproducibility */
+    for (k = 0; k < P; k++) {
+        int col = FT__SM_DIM - 1 - k, big = 0;
+        double sg;
+        for (i = 1; i < FT__SM_DIM; i++)
+            if (fabs(C[(size_t)i * FT__SM_DIM + col]) >
+                fabs(C[(size_t)big * FT__SM_DIM + col]))
+                big = i;
+        sg = C[(size_t)big * FT__SM_DIM + col] < 0 ? -1 : 1;
+        for (i = 0; i < FT__SM_DIM; i++)
+            U[(size_t)k * FT__SM_DIM + i] = sg * C[(size_t)i * FT__SM_DIM + col];
+    }
+    ft__free(C);
+    return FT_OK;
+}
+
+typedef struct ft__trainer {
+    const ft_shape_model *m;
+    const ft__ert_train_opts *o;
+    ft__ert *e;
+    ft__tctx c;
+    ft__job jobs[8];
+    double *acc_all;   /* threads x nodes x nc x P */
+    int *cnt_all;
+    double sw[FT__SM_NPTS]; /* sqrt of the point weights */
+    double mean[FT__SM_DIM];
+    float mbox[4];     /* mean shape's bounding box, padded */
+    ft__rng rng;
+} ft__trainer;
+
+static void ft__stage_features(ft__trainer *T, ft__ert_stage *st)
+{
+    const ft_shape_model *m = T->m;
+    int i, k;
+    for (i = 0; i < T->e->n_feat; i++) {
+        double x = T->mbox[0] + ft__rng_uniform(&T->rng) * (T->mbox[2] - T->mbox[0]);
+        double y = T->mbox[1] + ft__rng_uniform(&T->rng) * (T->mbox[3] - T->mbox[1]);
+        int best = 0;
+        double bd = 1e30;
+        for (k = 0; k < FT__SM_NPTS; k++) {
+            double d = (x - m->mean[2 * k]) * (x - m->mean[2 * k]) +
+                       (y - m->mean[2 * k + 1]) * (y - m->mean[2 * k + 1]);
+            if (d < bd) {
+                bd = d;
+                best = k;
+            }
+        }
+        st->anchor[i] = (uint8_t)best;
+        st->off[2 * i] = (float)(x - m->mean[2 * best]);
+        st->off[2 * i + 1] = (float)(y - m->mean[2 * best + 1]);
+    }
+}
+
+/* mean-frame position of feature i of a stage */
+static void ft__feat_pos(const ft_shape_model *m, const ft__ert_stage *st, int i,
+                         double *x, double *y)
+{
+    *x = m->mean[2 * st->anchor[i]] + st->off[2 * i];
+    *y = m->mean[2 * st->anchor[i] + 1] + st->off[2 * i + 1];
+}
+
+/* One tree of stage st (tree index k) on the current targets. */
+static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
+{
+    ft__tctx *c = &T->c;
+    const ft__ert *e = T->e;
+    const int P = c->P, nc = c->nc, n = c->n, depth = e->depth;
+    const int ns = (1 << depth) - 1, nl = 1 << depth;
+    int lo[256], hi[256]; /* node ranges in idx at the current level */
+    int d, nd, q, p, t, cand, s;
+    lo[0] = 0;
+    hi[0] = n;
+    for (s = 0; s < n; s++)
+        c->node[c->idx[s]] = 0;
+    for (d = 0; d < depth; d++) {
+        int nn = 1 << d, first = nn - 1;
+        c->n_nodes = nn;
+        /* candidates */
+        for (nd = 0; nd < nn; nd++)
+            for (cand = 0; cand < nc; cand++) {
+                int u = 0, v = 0, tries;
+                size_t ci = (size_t)nd * nc + cand;
+                for (tries = 0; tries < 1000; tries++) {
+                    double ux, uy, vx, vy, dist;
+                    u = ft__rng_int(&T->rng, e->n_feat);
+                    v = ft__rng_int(&T->rng, e->n_feat);
+                    if (u == v)
+                        continue;
+                    ft__feat_pos(T->m, st, u, &ux, &uy);
+                    ft__feat_pos(T->m, st, v, &vx, &vy);
+                    dist = hypot(ux - vx, uy - vy);
+                    if (ft__rng_uniform(&T->rng) < exp(-dist / T->o->lambda))
+                        break;
+                }
+                c->cu[ci] = (uint16_t)u;
+                c->cv[ci] = (uint16_t)v;
+                if (hi[nd] > lo[nd]) {
+                    int smp = c->idx[lo[nd] + ft__rng_int(&T->rng, hi[nd] - lo[nd])];
+                    const float *vv = c->vals + (size_t)smp * c->F;
+                    c->ct[ci] = vv[u] - vv[v];
+                } else {
+                    c->ct[ci] = 0;
+                }
+            }
+        /* sums */
+        for (t = 0; t < T->o->threads; t++) {
+            T->jobs[t].acc = T->acc_all + (size_t)t * 256 * nc * P;
+            T->jobs[t].cnt = T->cnt_all + (size_t)t * 256 * nc;
+        }
+        ft__parallel(c, ft__job_split_sums, n, T->o->threads, T->jobs);
+        for (t = 1; t < T->o->threads; t++) {
+            for (q = 0; q < nn * nc * P; q++)
+                T->jobs[0].acc[q] += T->jobs[t].acc[q];
+            for (q = 0; q < nn * nc; q++)
+                T->jobs[0].cnt[q] += T->jobs[t].cnt[q];
+        }
+        /* pick the best split of each node; then partition */
+        for (nd = 0; nd < nn; nd++) {
+            double tot[FT__SM_DIM], bestv = -1;
+            int bc = -1, ntot = hi[nd] - lo[nd], a, b, w;
+            size_t si = (size_t)k * ns + first + nd;
+            memset(tot, 0, sizeof(double) * (size_t)P);
+            for (q = lo[nd]; q < hi[nd]; q++) {
+                const float *tg = c->targ + (size_t)c->idx[q] * P;
+                for (p = 0; p < P; p++)
+                    tot[p] += tg[p];
+            }
+            for (cand = 0; cand < nc && ntot > 0; cand++) {
+                const double *R = T->jobs[0].acc + ((size_t)nd * nc + cand) * P;
+                int nr = T->jobs[0].cnt[nd * nc + cand], nlft = ntot - nr;
+                double sr = 0, sl = 0, score;
+                for (p = 0; p < P; p++) {
+                    sr += R[p] * R[p];
+                    sl += (tot[p] - R[p]) * (tot[p] - R[p]);
+                }
+                score = (nr ? sr / nr : 0) + (nlft ? sl / nlft : 0);
+                if (score > bestv) {
+                    bestv = score;
+                    bc = cand;
+                }
+            }
+            if (bc < 0) {
+                st->fa[si] = 0;
+                st->fb[si] = 0;
+                st->thr[si] = 0;
+            } else {
+                size_t ci = (size_t)nd * nc + bc;
+                st->fa[si] = c->cu[ci];
+                st->fb[si] = c->cv[ci];
+                st->thr[si] = c->ct[ci];
+            }
+            /* stable partition of [lo, hi): left then right */
+            a = lo[nd];
+            b = 0;
+            w = lo[nd];
+            {
+                int *right = c->node + n; /* scratch after node[] */
+                for (q = lo[nd]; q < hi[nd]; q++) {
+                    int sm = c->idx[q];
+                    const float *vv = c->vals + (size_t)sm * c->F;
+                    if (vv[st->fa[si]] - vv[st->fb[si]] > st->thr[si])
+                        right[b++] = sm;
+                    else
+                        c->idx[w++] = sm;
+                }
+                memcpy(c->idx + w, right, sizeof(int) * (size_t)b);
+            }
+            (void)a;
+            /* children ranges, stored after this level's (processed in
+             * order, so write into a second array) */
+            lo[nn + 2 * nd] = lo[nd];
+            hi[nn + 2 * nd] = w;
+            lo[nn + 2 * nd + 1] = w;
+            hi[nn + 2 * nd + 1] = hi[nd];
+        }
+        for (nd = 0; nd < 2 * nn; nd++) {
+            lo[nd] = lo[nn + nd];
+            hi[nd] = hi[nn + nd];
+            for (q = lo[nd]; q < hi[nd]; q++)
+                c->node[c->idx[q]] = nd;
+        }
+    }
+    /* leaves: shrunk means, quantised; the targets lose what the tree says */
+    for (nd = 0; nd < nl; nd++) {
+        double sum[FT__SM_DIM];
+        int16_t *lf = st->leaf + ((size_t)k * nl + nd) * P;
+        int cntl = hi[nd] - lo[nd];
+        memset(sum, 0, sizeof(double) * (size_t)P);
+        for (q = lo[nd]; q < hi[nd]; q++) {
+            const float *tg = c->targ + (size_t)c->idx[q] * P;
+            for (p = 0; p < P; p++)
+                sum[p] += tg[p];
+        }
+        for (p = 0; p < P; p++) {
+            double v = cntl ? T->o->shrink * sum[p] / cntl / st->leaf_scale : 0;
+            long iv = lround(v);
+            if (iv > 32767) iv = 32767;
+            if (iv < -32767) iv = -32767;
+            lf[p] = (int16_t)iv;
+        }
+        for (q = lo[nd]; q < hi[nd]; q++) {
+            float *tg = c->targ + (size_t)c->idx[q] * P;
+            for (p = 0; p < P; p++)
+                tg[p] -= (float)(lf[p] * (double)st->leaf_scale);
+        }
+    }
+}
+
+/* ---- the whole cascade -------------------------------------------------- */
+
+ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
+                        int n, const ft__ert_train_opts *o, ft__ert **out,
+                        char *detail, size_t cap)
+{
+    ft__trainer T;
+    ft__ert *e = NULL;
+    ft__sample *smp = NULL;
+    double *rw = NULL, *U = NULL, *coef0 = NULL;
+    double (*err)[4] = NULL;
+    int n_err = 0, ns, f, flip, j, s, i, k, p, stg, n_orient;
+    ft_status st = FT_OK;
+    *out = NULL;
+    memset(&T, 0, sizeof T);
+    if (n < 1 || o->n_stages < 1 || o->n_stages > FT__ERT_MAX_STAGES ||
+        o->n_trees < 1 || o->n_trees > FT__ERT_MAX_TREES || o->depth < 1 ||
+        o->depth > 7 || o->n_feat < 2 || o->n_feat > FT__ERT_MAX_FEAT ||
+        o->n_basis < 1 || o->n_basis > FT__SM_DIM || o->n_cand < 1 ||
+        o->n_cand > 256 || o->oversample < 1 || o->oversample > 100 ||
+        !(o->shrink > 0 && o->shrink <= 1) || !(o->lambda > 0) || o->threads < 1 ||
+        o->threads > 8) {
+        ft__set_detail(detail, cap, "bad cascade training options");
+        return FT_ERR_INVALID_ARG;
+    }
+    T.m = m;
+    T.o = o;
+    T.rng.s = 0x5EEDull * 1000003ull + o->seed;
+    ft__mean_d(m, T.mean);
+    {
+        double wsum = 0, wp[FT__SM_NPTS];
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            wp[i] = o->use_weights ? ft__default_weights[ft_shape_component(i)] : 1;
+            wsum += wp[i];
+        }
+        for (i = 0; i < FT__SM_NPTS; i++)
+            T.sw[i] = sqrt(wp[i] * FT__SM_NPTS / wsum);
+    }
+    {
+        float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f, px, py;
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            x0 = fminf(x0, m->mean[2 * i]);
+            x1 = fmaxf(x1, m->mean[2 * i]);
+            y0 = fminf(y0, m->mean[2 * i + 1]);
+            y1 = fmaxf(y1, m->mean[2 * i + 1]);
+        }
+        px = 0.1f * (x1 - x0);
+        py = 0.1f * (y1 - y0);
+        T.mbox[0] = x0 - px;
+        T.mbox[1] = y0 - py;
+        T.mbox[2] = x1 + px;
+        T.mbox[3] = y1 + py;
+    }
+
+    /* the empirical start errors: gt pose^-1 o detector start pose */
+    err = ft__calloc((size_t)n, sizeof *err);
+    n_orient = o->mirror ? 2 : 1;
+    ns = n * n_orient * o->oversample;
+    smp = ft__alloc_array((size_t)ns, sizeof *smp);
+    e = ft__calloc(1, sizeof *e);
+    if (!err || !smp || !e) {
+        st = FT_ERR_NOMEM;
+        goto fail;
+    }
+    for (f = 0; f < n; f++) {
+        ft__sim G, S, E, Gi;
+        double start[FT__SM_DIM];
+        if (!faces[f].has_box)
+            continue;
+        ft__ert_box_start(m, &faces[f].box, FT_BOX_DETECTOR, faces[f].angle, start);
+        G = ft__sim_fit(T.mean, faces[f].gt, NULL, FT__SM_NPTS);
+        S = ft__sim_fit(T.mean, start, NULL, FT__SM_NPTS);
+        Gi = ft__sim_inverse(&G);
+        E = ft__sim_compose(&Gi, &S);
+        err[n_err][0] = E.a;
+        err[n_err][1] = E.b;
+        err[n_err][2] = E.tx;
+        err[n_err][3] = E.ty;
+        n_err++;
+    }
+    /* starts */
+    s = 0;
+    for (f = 0; f < n; f++) {
+        int w = faces[f].grey->width;
+        for (flip = 0; flip < n_orient; flip++) {
+            double gt[FT__SM_DIM];
+            ft__sim G;
+            if (flip)
+                ft__flip_shape(faces[f].gt, w, gt);
+            else
+                memcpy(gt, faces[f].gt, sizeof gt);
+            G = ft__sim_fit(T.mean, gt, NULL, FT__SM_NPTS);
+            for (j = 0; j < o->oversample; j++, s++) {
+                ft__sample *S = &smp[s];
+                S->face = f;
+                S->flip = flip;
+                memcpy(S->gt, gt, sizeof gt);
+                if (j == 0 && faces[f].has_box) {
+                    double start[FT__SM_DIM];
+                    ft__ert_box_start(m, &faces[f].box, FT_BOX_DETECTOR,
+                                      faces[f].angle, start);
+                    if (flip)
+                        ft__flip_shape(start, w, S->cur);
+                    else
+                        memcpy(S->cur, start, sizeof S->cur);
+                } else {
+                    ft__sim E, P2;
+                    double sc, an, ca, sa;
+                    if (n_err > 0) {
+                        int q = ft__rng_int(&T.rng, n_err);
+                        E.a = err[q][0];
+                        E.b = err[q][1];
+                        E.tx = err[q][2];
+                        E.ty = err[q][3];
+                        if (flip) { /* the mirrored error */
+                            E.b = -E.b;
+                            E.tx = -E.tx;
+                        }
+                    } else {
+                        E.a = 1;
+                        E.b = 0;
+                        E.tx = E.ty = 0;
+                    }
+                    /* jitter: 3% scale and shift, 2 degrees; more without
+                     * measured errors */
+                    {
+                        double js = n_err > 0 ? 0.03 : 0.08;
+                        sc = hypot(E.a, E.b) * exp(js * ft__rng_gauss(&T.rng));
+                        an = atan2(E.b, E.a) + (n_err > 0 ? 0.035 : 0.1) *
+                                                   ft__rng_gauss(&T.rng);
+                        ca = cos(an);
+                        sa = sin(an);
+                        E.a = sc * ca;
+                        E.b = sc * sa;
+                        E.tx += js * ft__rng_gauss(&T.rng);
+                        E.ty += js * ft__rng_gauss(&T.rng);
+                    }
+                    P2 = ft__sim_compose(&G, &E);
+                    ft__apply_shape(&P2, T.mean, S->cur);
+                }
+                {
+                    ft__sim t0 = ft__sim_fit(T.mean, S->cur, NULL, FT__SM_NPTS);
+                    double r = hypot(t0.a, t0.b) / 40.0;
+                    S->f = r >= 2 ? (r < 64 ? (int)r : 64) : 1;
+                }
+            }
+        }
+    }
+    ft__free(err);
+    err = NULL;
+
+    e->n_stages = o->n_stages;
+    e->depth = o->depth;
+    e->n_feat = o->n_feat;
+    e->n_basis = o->n_basis;
+    e->radius_px = 40.0f;
+    e->n_starts = 1;
+    e->start_shift = 0.05f;
+    e->st = ft__calloc((size_t)e->n_stages, sizeof *e->st);
+    if (!e->st) {
+        e->n_stages = 0;
+        st = FT_ERR_NOMEM;
+        goto fail;
+    }
+    for (stg = 0; stg < e->n_stages; stg++)
+        e->st[stg].n_trees = o->n_trees;
+    st = ft__ert_alloc_stages(e);
+    if (st != FT_OK)
+        goto fail;
+    T.e = e;
+    T.c.m = m;
+    T.c.faces = faces;
+    T.c.smp = smp;
+    T.c.n = ns;
+    T.c.F = e->n_feat;
+    T.c.P = e->n_basis;
+    T.c.nc = o->n_cand;
+    T.c.vals = ft__alloc_array((size_t)ns * e->n_feat, sizeof(float));
+    T.c.targ = ft__alloc_array((size_t)ns * e->n_basis, sizeof(float));
+    T.c.idx = ft__alloc_array((size_t)ns, sizeof(int));
+    T.c.node = ft__alloc_array((size_t)ns * 2, sizeof(int));
+    T.c.cu = ft__alloc_array((size_t)256 * o->n_cand, sizeof(uint16_t));
+    T.c.cv = ft__alloc_array((size_t)256 * o->n_cand, sizeof(uint16_t));
+    T.c.ct = ft__alloc_array((size_t)256 * o->n_cand, sizeof(float));
+    T.acc_all = ft__alloc_array((size_t)o->threads * 256 * o->n_cand * e->n_basis,
+                                sizeof(double));
+    T.cnt_all = ft__alloc_array((size_t)o->threads * 256 * o->n_cand, sizeof(int));
+    rw = ft__alloc_array((size_t)ns, FT__SM_DIM * sizeof(double));
+    coef0 = ft__alloc_array((size_t)ns * e->n_basis, sizeof(double));
+    U = ft__alloc_array((size_t)e->n_basis, FT__SM_DIM * sizeof(double));
+    if (!T.c.vals || !T.c.targ || !T.c.idx || !T.c.node || !T.c.cu || !T.c.cv ||
+        !T.c.ct || !T.acc_all || !T.cnt_all || !rw || !coef0 || !U) {
+        st = FT_ERR_NOMEM;
+        goto fail;
+    }
+    for (stg = 0; stg < e->n_stages; stg++) {
+        ft__ert_stage *sg = &e->st[stg];
+        double cmax = 0;
+        /* weighted residuals in the mean frame */
+        for (s = 0; s < ns; s++) {
+            ft__sample *S = &smp[s];
+            ft__sim Tm = ft__sim_fit(T.mean, S->cur, NULL, FT__SM_NPTS);
+            double q = Tm.a * Tm.a + Tm.b * Tm.b;
+            double *r = rw + (size_t)s * FT__SM_DIM;
+            for (i = 0; i < FT__SM_NPTS; i++) {
+                double dx = S->gt[2 * i] - S->cur[2 * i];
+                double dy = S->gt[2 * i + 1] - S->cur[2 * i + 1];
+                r[2 * i] = T.sw[i] * (Tm.a * dx + Tm.b * dy) / q;
+                r[2 * i + 1] = T.sw[i] * (-Tm.b * dx + Tm.a * dy) / q;
+            }
+        }
+        st = ft__stage_basis(rw, ns, e->n_basis, U);
+        if (st != FT_OK) {
+            ft__set_detail(detail, cap, "cascade stage %d: LAPACK failure", stg);
+            goto fail;
+        }
+        for (k = 0; k < e->n_basis; k++)
+            for (i = 0; i < FT__SM_DIM; i++)
+                sg->basis[(size_t)k * FT__SM_DIM + i] =
+                    (float)(U[(size_t)k * FT__SM_DIM + i] / T.sw[i / 2]);
+        for (s = 0; s < ns; s++) {
+            const double *r = rw + (size_t)s * FT__SM_DIM;
+            for (k = 0; k < e->n_basis; k++) {
+                const double *u = U + (size_t)k * FT__SM_DIM;
+                double c = 0;
+                for (i = 0; i < FT__SM_DIM; i++)
+                    c += u[i] * r[i];
+                coef0[(size_t)s * e->n_basis + k] = c;
+                T.c.targ[(size_t)s * e->n_basis + k] = (float)c;
+                if (fabs(c) > cmax)
+                    cmax = fabs(c);
+            }
+        }
+        sg->leaf_scale = (float)(2.0 * o->shrink * (cmax > 1e-6 ? cmax : 1e-6) / 32767);
+        if (!(sg->leaf_scale < 1))
+            sg->leaf_scale = 0.5f;
+        ft__stage_features(&T, sg);
+        T.c.stage = sg;
+        ft__parallel(&T.c, ft__job_values, ns, o->threads, T.jobs);
+        for (s = 0; s < ns; s++)
+            T.c.idx[s] = s;
+        for (k = 0; k < sg->n_trees; k++) {
+            ft__grow_tree(&T, sg, k);
+            if (o->progress)
+                o->progress(o->user, stg * o->n_trees + k + 1,
+                            e->n_stages * o->n_trees);
+        }
+        /* move every start by what the stage predicts (the same sums the
+         * fit makes, up to float rounding) */
+        for (s = 0; s < ns; s++) {
+            ft__sample *S = &smp[s];
+            ft__sim Tm = ft__sim_fit(T.mean, S->cur, NULL, FT__SM_NPTS);
+            double delta[FT__SM_DIM];
+            memset(delta, 0, sizeof delta);
+            for (k = 0; k < e->n_basis; k++) {
+                double c = coef0[(size_t)s * e->n_basis + k] -
+                           T.c.targ[(size_t)s * e->n_basis + k];
+                const float *b = sg->basis + (size_t)k * FT__SM_DIM;
+                for (i = 0; i < FT__SM_DIM; i++)
+                    delta[i] += c * b[i];
+            }
+            for (i = 0; i < FT__SM_NPTS; i++) {
+                double dx = delta[2 * i], dy = delta[2 * i + 1];
+                S->cur[2 * i] += Tm.a * dx - Tm.b * dy;
+                S->cur[2 * i + 1] += Tm.b * dx + Tm.a * dy;
+            }
+        }
+        (void)p;
+    }
+    *out = e;
+    e = NULL;
+fail:
+    if (st != FT_OK && detail && cap && !detail[0])
+        ft__set_detail(detail, cap, "%s", st == FT_ERR_NOMEM ? "out of memory"
+                                                             : ft_strerror(st));
+    ft__free(T.c.vals);
+    ft__free(T.c.targ);
+    ft__free(T.c.idx);
+    ft__free(T.c.node);
+    ft__free(T.c.cu);
+    ft__free(T.c.cv);
+    ft__free(T.c.ct);
+    ft__free(T.acc_all);
+    ft__free(T.cnt_all);
+    ft__free(rw);
+    ft__free(coef0);
+    ft__free(U);
+    ft__free(err);
+    ft__free(smp);
+    ft__ert_free(e);
+    return st;
+}
