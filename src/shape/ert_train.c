@@ -38,6 +38,9 @@ void ft__ert_train_opts_init(ft__ert_train_opts *o)
     o->threads = 2;
 }
 
+/* the split of a node is chosen on at most this many of its samples */
+#define FT__ERT_SPLIT_SAMPLES 6000
+
 /* ---- random numbers (splitmix64: the same stream on every machine) ---- */
 
 typedef struct ft__rng {
@@ -126,6 +129,7 @@ struct ft__tctx {
     float *vals;       /* n x F */
     float *targ;       /* n x P */
     int *idx;          /* samples ordered by node */
+    int *eval;         /* the samples that choose the level's splits */
     int *node;         /* node of each sample (within the level) */
     /* the level's candidates: n_nodes x nc */
     int n_nodes;
@@ -199,7 +203,7 @@ static void ft__job_split_sums(ft__job *j)
     memset(j->acc, 0, sizeof(double) * (size_t)c->n_nodes * nc * P);
     memset(j->cnt, 0, sizeof(int) * (size_t)c->n_nodes * nc);
     for (q = j->lo; q < j->hi; q++) {
-        int s = c->idx[q], nd = c->node[s];
+        int s = c->eval[q], nd = c->node[s];
         const float *v = c->vals + (size_t)s * F;
         const float *t = c->targ + (size_t)s * P;
         const uint16_t *cu = c->cu + (size_t)nd * nc, *cv = c->cv + (size_t)nd * nc;
@@ -314,6 +318,7 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
     const int P = c->P, nc = c->nc, n = c->n, depth = e->depth;
     const int ns = (1 << depth) - 1, nl = 1 << depth;
     int lo[256], hi[256]; /* node ranges in idx at the current level */
+    int elo[128], ehi[128]; /* ... in eval */
     int d, nd, q, p, t, cand, s;
     lo[0] = 0;
     hi[0] = n;
@@ -349,12 +354,26 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
                     c->ct[ci] = 0;
                 }
             }
-        /* sums */
-        for (t = 0; t < T->o->threads; t++) {
-            T->jobs[t].acc = T->acc_all + (size_t)t * 256 * nc * P;
-            T->jobs[t].cnt = T->cnt_all + (size_t)t * 256 * nc;
+        /* sums, over at most FT__ERT_SPLIT_SAMPLES evenly spread samples of
+         * each node */
+        {
+            int ne = 0;
+            for (nd = 0; nd < nn; nd++) {
+                int cntn = hi[nd] - lo[nd];
+                int stride = cntn > FT__ERT_SPLIT_SAMPLES
+                                 ? (cntn + FT__ERT_SPLIT_SAMPLES - 1) / FT__ERT_SPLIT_SAMPLES
+                                 : 1;
+                elo[nd] = ne;
+                for (q = lo[nd]; q < hi[nd]; q += stride)
+                    c->eval[ne++] = c->idx[q];
+                ehi[nd] = ne;
+            }
+            for (t = 0; t < T->o->threads; t++) {
+                T->jobs[t].acc = T->acc_all + (size_t)t * 256 * nc * P;
+                T->jobs[t].cnt = T->cnt_all + (size_t)t * 256 * nc;
+            }
+            ft__parallel(c, ft__job_split_sums, ne, T->o->threads, T->jobs);
         }
-        ft__parallel(c, ft__job_split_sums, n, T->o->threads, T->jobs);
         for (t = 1; t < T->o->threads; t++) {
             for (q = 0; q < nn * nc * P; q++)
                 T->jobs[0].acc[q] += T->jobs[t].acc[q];
@@ -364,11 +383,11 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
         /* pick the best split of each node; then partition */
         for (nd = 0; nd < nn; nd++) {
             double tot[FT__SM_DIM], bestv = -1;
-            int bc = -1, ntot = hi[nd] - lo[nd], a, b, w;
+            int bc = -1, ntot = ehi[nd] - elo[nd], a, b, w;
             size_t si = (size_t)k * ns + first + nd;
             memset(tot, 0, sizeof(double) * (size_t)P);
-            for (q = lo[nd]; q < hi[nd]; q++) {
-                const float *tg = c->targ + (size_t)c->idx[q] * P;
+            for (q = elo[nd]; q < ehi[nd]; q++) {
+                const float *tg = c->targ + (size_t)c->eval[q] * P;
                 for (p = 0; p < P; p++)
                     tot[p] += tg[p];
             }
@@ -634,6 +653,7 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
     T.c.targ = ft__alloc_array((size_t)ns * e->n_basis, sizeof(float));
     T.c.idx = ft__alloc_array((size_t)ns, sizeof(int));
     T.c.node = ft__alloc_array((size_t)ns * 2, sizeof(int));
+    T.c.eval = ft__alloc_array((size_t)ns, sizeof(int));
     T.c.cu = ft__alloc_array((size_t)256 * o->n_cand, sizeof(uint16_t));
     T.c.cv = ft__alloc_array((size_t)256 * o->n_cand, sizeof(uint16_t));
     T.c.ct = ft__alloc_array((size_t)256 * o->n_cand, sizeof(float));
@@ -643,7 +663,7 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
     rw = ft__alloc_array((size_t)ns, FT__SM_DIM * sizeof(double));
     coef0 = ft__alloc_array((size_t)ns * e->n_basis, sizeof(double));
     U = ft__alloc_array((size_t)e->n_basis, FT__SM_DIM * sizeof(double));
-    if (!T.c.vals || !T.c.targ || !T.c.idx || !T.c.node || !T.c.cu || !T.c.cv ||
+    if (!T.c.vals || !T.c.targ || !T.c.idx || !T.c.node || !T.c.eval || !T.c.cu || !T.c.cv ||
         !T.c.ct || !T.acc_all || !T.cnt_all || !rw || !coef0 || !U) {
         st = FT_ERR_NOMEM;
         goto fail;
@@ -732,6 +752,7 @@ fail:
     ft__free(T.c.targ);
     ft__free(T.c.idx);
     ft__free(T.c.node);
+    ft__free(T.c.eval);
     ft__free(T.c.cu);
     ft__free(T.c.cv);
     ft__free(T.c.ct);

@@ -1,0 +1,393 @@
+/* The regression cascade: training on a small synthetic face set made in
+ * code (deterministic for a seed, better than its start), the model file's
+ * cascade section (round trip, corrupt and truncated sections), the method
+ * option and ft_shape_track. No ../shared data. */
+#include <sys/stat.h>
+
+#include "ft_test.h"
+#include "ft_test_face.h"
+#include "shape/ert_internal.h"
+
+#define NFACES 16
+#define SIDE 160
+
+static char g_dir[512];
+static ft_landmarks g_gt[NFACES];
+static ft_shape_model *g_m;   /* ASM + cascade, seed 7 */
+static uint8_t *g_buf;        /* its encoding */
+static size_t g_len;
+
+static uint32_t fnv(const uint8_t *p, size_t n)
+{
+    uint32_t h = 2166136261u;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        h ^= p[i];
+        h *= 16777619u;
+    }
+    return h;
+}
+
+static void put_u32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+    p[2] = (uint8_t)(v >> 16);
+    p[3] = (uint8_t)(v >> 24);
+}
+
+static void reseal(uint8_t *b, size_t len)
+{
+    put_u32(b + len - 4, fnv(b, len - 4));
+}
+
+/* A grey face: light face disc on a mid background, dark blobs on the
+ * landmarks (bigger on eyes and mouth), a dark jaw line. */
+static ft_image *draw_face(const ft_landmarks *lm)
+{
+    ft_image *im = NULL;
+    int x, y, i;
+    float cx = 0, cy = 0;
+    if (ft_image_create(SIDE, SIDE, 1, &im) != FT_OK)
+        return NULL;
+    for (i = 0; i < 68; i++) {
+        cx += lm->pt[i].x / 68;
+        cy += lm->pt[i].y / 68;
+    }
+    for (y = 0; y < SIDE; y++)
+        for (x = 0; x < SIDE; x++) {
+            float dx = (x - cx) / (lm->pt[16].x - lm->pt[0].x) * 2;
+            float dy = (y - cy) / (lm->pt[8].y - lm->pt[19].y) * 2;
+            float v = dx * dx + dy * dy < 1.1f ? 180 : 80, best = 1e9f;
+            int bi = 0;
+            for (i = 0; i < 68; i++) {
+                float ex = x - lm->pt[i].x, ey = y - lm->pt[i].y;
+                float d = ex * ex + ey * ey;
+                if (d < best) {
+                    best = d;
+                    bi = i;
+                }
+            }
+            if (best < ((bi >= 36 && bi < 48) || bi >= 48 ? 9.0f : 4.0f))
+                v = 30 + 3 * (float)(bi % 7);
+            ft_image_px(im, x, y)[0] = (uint8_t)v;
+        }
+    return im;
+}
+
+static float rnd(uint32_t *rs)
+{
+    *rs = *rs * 1103515245u + 12345u;
+    return (float)((*rs >> 8) & 0xffff) / 65536.0f;
+}
+
+static ft_status train(unsigned seed, int cascade, ft_shape_model **m)
+{
+    ft_shape_train_opts o;
+    ft_shape_train_opts_init(&o);
+    o.use_detector = 0;
+    o.n_levels = 2;
+    o.cascade = cascade;
+    o.seed = seed;
+    o.ert_stages = 4;
+    o.ert_trees = 25;
+    o.ert_depth = 3;
+    o.ert_oversample = 4;
+    o.threads = 2;
+    return ft_shape_train(g_dir, &o, m, NULL, 0);
+}
+
+static int setup(void **state)
+{
+    uint32_t rs = 12345;
+    int f, i;
+    (void)state;
+    snprintf(g_dir, sizeof g_dir, "%s/faces", FT_TMP_DIR);
+    mkdir(FT_TMP_DIR, 0777);
+    mkdir(g_dir, 0777);
+    for (f = 0; f < NFACES; f++) {
+        ft_test_face_params p;
+        ft_image *im;
+        char path[600], *text = NULL;
+        FILE *fp;
+        float c1 = rnd(&rs), c2 = rnd(&rs), c3 = rnd(&rs);
+        ft_test_face_default(&p, 80 + 8 * (c1 - 0.5f), 78 + 8 * (c2 - 0.5f), 90 + 20 * c3);
+        p.eye_h *= 0.6f + 0.8f * rnd(&rs);
+        p.mouth_h *= 0.5f + 1.5f * rnd(&rs);
+        p.mouth_w *= 0.8f + 0.4f * rnd(&rs);
+        p.brow_y *= 0.9f + 0.2f * rnd(&rs);
+        ft_test_face(&p, &g_gt[f]);
+        for (i = 0; i < 68; i++) { /* a little roll */
+            float a = 0.1f * (rnd(&rs) - 0.5f), x = g_gt[f].pt[i].x - 80,
+                  y = g_gt[f].pt[i].y - 80;
+            g_gt[f].pt[i].x = 80 + cosf(a) * x - sinf(a) * y;
+            g_gt[f].pt[i].y = 80 + sinf(a) * x + cosf(a) * y;
+        }
+        im = draw_face(&g_gt[f]);
+        if (!im)
+            return -1;
+        snprintf(path, sizeof path, "%s/f%02d.png", g_dir, f);
+        if (ft_image_save_png(im, path) != FT_OK)
+            return -1;
+        ft_image_destroy(im);
+        if (ft_landmarks_format_pts(&g_gt[f], &text) != FT_OK)
+            return -1;
+        snprintf(path, sizeof path, "%s/f%02d.pts", g_dir, f);
+        fp = fopen(path, "w");
+        if (!fp)
+            return -1;
+        fputs(text, fp);
+        fclose(fp);
+        free(text);
+    }
+    if (train(7, 1, &g_m) != FT_OK || !ft__model_ert(g_m))
+        return -1;
+    if (ft_shape_model_encode(g_m, &g_buf, &g_len) != FT_OK)
+        return -1;
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    ft_shape_model_destroy(g_m);
+    free(g_buf);
+    return 0;
+}
+
+static void test_deterministic(void **state)
+{
+    ft_shape_model *a = NULL, *b = NULL;
+    uint8_t *ba, *bb;
+    size_t la, lb;
+    (void)state;
+    assert_int_equal(train(7, 1, &a), FT_OK);
+    assert_int_equal(ft_shape_model_encode(a, &ba, &la), FT_OK);
+    assert_int_equal(la, g_len);
+    assert_memory_equal(ba, g_buf, la);    /* same seed: same bytes */
+    assert_int_equal(train(8, 1, &b), FT_OK);
+    assert_int_equal(ft_shape_model_encode(b, &bb, &lb), FT_OK);
+    assert_true(lb != g_len || memcmp(bb, g_buf, lb) != 0); /* other seed */
+    free(ba);
+    free(bb);
+    ft_shape_model_destroy(a);
+    ft_shape_model_destroy(b);
+}
+
+static double mean_err(const ft_landmarks *a, const ft_landmarks *g)
+{
+    double s = 0;
+    int i;
+    for (i = 0; i < 68; i++)
+        s += hypot(a->pt[i].x - g->pt[i].x, a->pt[i].y - g->pt[i].y) / 68;
+    return s;
+}
+
+static void test_fit_improves(void **state)
+{
+    double e_start = 0, e_fit = 0;
+    int f, i;
+    (void)state;
+    for (f = 0; f < NFACES; f++) {
+        char path[600];
+        ft_image *im = NULL;
+        ft_rect box = ft_landmarks_bbox(&g_gt[f]);
+        ft_landmarks lm, st;
+        /* a box off by a few pixels: the start is off too */
+        box.x += (f & 1) ? 4 : -4;
+        box.y += (f & 2) ? 3 : -3;
+        double s[FT__SM_DIM];
+        ft_fit_opts o;
+        snprintf(path, sizeof path, "%s/f%02d.png", g_dir, f);
+        assert_int_equal(ft_image_load(path, NULL, &im), FT_OK);
+        ft_fit_opts_init(&o);
+        o.box_kind = FT_BOX_300W;
+        assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &lm), FT_OK);
+        ft__ert_box_start(g_m, &box, FT_BOX_300W, 0, s);
+        for (i = 0; i < 68; i++) {
+            st.pt[i].x = (float)s[2 * i];
+            st.pt[i].y = (float)s[2 * i + 1];
+        }
+        e_start += mean_err(&st, &g_gt[f]) / NFACES;
+        e_fit += mean_err(&lm, &g_gt[f]) / NFACES;
+        ft_image_destroy(im);
+    }
+    print_message("start error %.2f px, cascade %.2f px\n", e_start, e_fit);
+    assert_true(e_fit < 0.6 * e_start);
+}
+
+static void test_round_trip(void **state)
+{
+    ft_shape_model *m = NULL;
+    ft_shape_model_info info;
+    uint8_t *b2;
+    size_t l2;
+    (void)state;
+    assert_int_equal(ft_shape_model_load_mem(g_buf, g_len, &m, NULL, 0), FT_OK);
+    assert_int_equal(ft_shape_model_encode(m, &b2, &l2), FT_OK);
+    assert_int_equal(l2, g_len);
+    assert_memory_equal(b2, g_buf, l2);
+    ft_shape_model_get_info(m, &info);
+    assert_int_equal(info.version, 3);
+    assert_int_equal(info.ert_stages, 4);
+    assert_int_equal(info.ert_trees, 25);
+    assert_int_equal(info.ert_depth, 3);
+    free(b2);
+    ft_shape_model_destroy(m);
+}
+
+/* Offset of the cascade section in g_buf. */
+static size_t section_offset(void)
+{
+    ft__ert *e = g_m->ert;
+    uint8_t *b;
+    size_t l;
+    g_m->ert = NULL;
+    assert_int_equal(ft_shape_model_encode(g_m, &b, &l), FT_OK);
+    g_m->ert = e;
+    free(b);
+    return l - 4;
+}
+
+static ft_status load_mutated(size_t off, uint32_t v, size_t cut, char *why,
+                              size_t cap)
+{
+    uint8_t *b = malloc(g_len);
+    ft_shape_model *m = NULL;
+    size_t len = g_len - cut;
+    ft_status st;
+    assert_non_null(b);
+    memcpy(b, g_buf, g_len);
+    if (cut)
+        memmove(b + off, b + off + cut, g_len - off - cut);
+    else
+        put_u32(b + off, v);
+    reseal(b, len);
+    st = ft_shape_model_load_mem(b, len, &m, why, cap);
+    ft_shape_model_destroy(m);
+    free(b);
+    return st;
+}
+
+static void test_bad_sections(void **state)
+{
+    const ft__ert *e = ft__model_ert(g_m);
+    size_t s0 = section_offset(), st0 = s0 + 32;
+    size_t feat = st0 + 8, basis = feat + (size_t)e->n_feat * 12;
+    size_t split = basis + (size_t)e->n_basis * FT__SM_DIM * 4;
+    char why[256];
+    float nan = NAN;
+    uint32_t nanbits;
+    (void)state;
+    memcpy(&nanbits, &nan, 4);
+    assert_int_equal(load_mutated(s0, 0x12345678u, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_int_equal(load_mutated(s0 + 4, 0, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_int_equal(load_mutated(s0 + 4, 1000, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_int_equal(load_mutated(s0 + 8, 9, 0, why, sizeof why), FT_ERR_CORRUPT);
+    /* tree count larger than the bytes */
+    assert_int_equal(load_mutated(st0, 4000, 0, why, sizeof why), FT_ERR_TRUNCATED);
+    /* anchor out of range, offset not finite */
+    assert_int_equal(load_mutated(feat, 68, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_int_equal(load_mutated(feat + 4, nanbits, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_non_null(strstr(why, "offset"));
+    /* split feature index out of range, threshold NaN */
+    assert_int_equal(load_mutated(split, 0xffff0000u, 0, why, sizeof why),
+                     FT_ERR_CORRUPT);
+    assert_non_null(strstr(why, "feature index"));
+    assert_int_equal(load_mutated(split + 4, nanbits, 0, why, sizeof why),
+                     FT_ERR_CORRUPT);
+    assert_int_equal(load_mutated(basis, nanbits, 0, why, sizeof why), FT_ERR_CORRUPT);
+    /* a section cut short, or with bytes left over */
+    {   /* 8 bytes gone in the middle: the later stages misalign */
+        ft_status st = load_mutated(split, 0, 8, why, sizeof why);
+        assert_true(st == FT_ERR_TRUNCATED || st == FT_ERR_CORRUPT);
+    }
+    assert_int_equal(load_mutated(g_len - 8, 0, 4, why, sizeof why), FT_ERR_TRUNCATED);
+    assert_int_equal(load_mutated(s0, 0, 8, why, sizeof why), FT_ERR_CORRUPT);
+}
+
+static void test_methods(void **state)
+{
+    ft_shape_model *asm_only = NULL;
+    ft_image *im = NULL;
+    char path[600];
+    ft_rect box = ft_landmarks_bbox(&g_gt[0]);
+    ft_landmarks a, b;
+    ft_fit_opts o;
+    (void)state;
+    snprintf(path, sizeof path, "%s/f00.png", g_dir);
+    assert_int_equal(ft_image_load(path, NULL, &im), FT_OK);
+    assert_int_equal(train(7, 0, &asm_only), FT_OK);
+    assert_null(ft__model_ert(asm_only));
+    ft_fit_opts_init(&o);
+    assert_int_equal(o.method, FT_FIT_AUTO);
+    o.box_kind = FT_BOX_300W;
+    o.method = FT_FIT_ERT;
+    assert_int_equal(ft_shape_fit(asm_only, im, &box, NULL, &o, &a), FT_ERR_UNSUPPORTED);
+    o.method = FT_FIT_AUTO; /* no cascade: the ASM */
+    assert_int_equal(ft_shape_fit(asm_only, im, &box, NULL, &o, &a), FT_OK);
+    o.method = FT_FIT_ASM;
+    assert_int_equal(ft_shape_fit(asm_only, im, &box, NULL, &o, &b), FT_OK);
+    assert_memory_equal(&a, &b, sizeof a);
+    /* with the cascade the two methods differ */
+    o.method = FT_FIT_ERT;
+    assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &a), FT_OK);
+    o.method = FT_FIT_ASM;
+    assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &b), FT_OK);
+    assert_true(memcmp(&a, &b, sizeof a) != 0);
+    o.method = 7;
+    assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &a), FT_ERR_INVALID_ARG);
+    o.method = FT_FIT_ERT;
+    o.angle = NAN;
+    assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &a), FT_ERR_INVALID_ARG);
+    ft_shape_model_destroy(asm_only);
+    ft_image_destroy(im);
+}
+
+static void test_track(void **state)
+{
+    ft_image *im = NULL, *blank = NULL;
+    char path[600];
+    ft_landmarks out, far;
+    float conf = -1, conf_blank = -1;
+    int i;
+    (void)state;
+    snprintf(path, sizeof path, "%s/f03.png", g_dir);
+    assert_int_equal(ft_image_load(path, NULL, &im), FT_OK);
+    assert_int_equal(ft_shape_track(g_m, im, &g_gt[3], NULL, &out, &conf), FT_OK);
+    assert_true(conf > FT_TRACK_REDETECT && conf <= 1);
+    assert_true(mean_err(&out, &g_gt[3]) < 3.0);
+    /* a frame without the face: the runs disagree */
+    assert_int_equal(ft_image_create(SIDE, SIDE, 1, &blank), FT_OK);
+    for (i = 0; i < SIDE * SIDE; i++)
+        blank->data[i] = (uint8_t)((i * 7919u) >> 3);
+    assert_int_equal(ft_shape_track(g_m, blank, &g_gt[3], NULL, &out, &conf_blank),
+                     FT_OK);
+    print_message("track confidence %.3f on the face, %.3f on noise\n", conf,
+                  conf_blank);
+    assert_true(conf_blank < conf);
+    /* arguments */
+    assert_int_equal(ft_shape_track(NULL, im, &g_gt[3], NULL, &out, &conf),
+                     FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_shape_track(g_m, im, NULL, NULL, &out, &conf),
+                     FT_ERR_INVALID_ARG);
+    far = g_gt[3];
+    far.pt[5].x = NAN;
+    assert_int_equal(ft_shape_track(g_m, im, &far, NULL, &out, &conf), FT_ERR_RANGE);
+    assert_true(conf == 0);
+    ft_image_destroy(im);
+    ft_image_destroy(blank);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_fit_improves),
+        cmocka_unit_test(test_round_trip),
+        cmocka_unit_test(test_bad_sections),
+        cmocka_unit_test(test_methods),
+        cmocka_unit_test(test_track),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
