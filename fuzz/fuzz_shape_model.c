@@ -1,6 +1,7 @@
 /* Fuzz target: active-shape-model file loading (ft_shape_model_load_mem).
  * Input: a model file. A model that loads must give a finite mean shape
- * and align it to a face. The file ends with an FNV-1a checksum of the
+ * and align it to a face; one with a regression cascade also runs it from
+ * a box on a small synthetic image (every index it follows was validated). The file ends with an FNV-1a checksum of the
  * bytes before it; an input refused for its checksum alone is loaded again
  * with the checksum fixed, so mutations reach the fields behind it. */
 #include <math.h>
@@ -47,6 +48,26 @@ static void load_one(const uint8_t *data, size_t size, int *bad_checksum)
         }
         ft_shape_align_mean(m, &face, &aligned);
         ft_fuzz_touch(&aligned, sizeof aligned);
+    }
+    {
+        ft_shape_model_info info;
+        ft_shape_model_get_info(m, &info);
+        if (info.ert_stages > 0 && info.ert_trees * info.ert_stages <= 4096) {
+            ft_image *im = NULL;
+            if (ft_image_create(48, 40, 3, &im) == FT_OK) {
+                ft_rect box = {8, 6, 30, 28};
+                ft_fit_opts fo;
+                ft_landmarks out;
+                int i;
+                for (i = 0; i < 48 * 40 * 3; i++)
+                    im->data[i] = (uint8_t)(i * 13);
+                ft_fit_opts_init(&fo);
+                fo.method = FT_FIT_ERT;
+                if (ft_shape_fit(m, im, &box, NULL, &fo, &out) == FT_OK)
+                    ft_fuzz_touch(&out, sizeof out);
+                ft_image_destroy(im);
+            }
+        }
     }
     ft_shape_model_destroy(m);
 }

@@ -22,7 +22,7 @@
 #include <zlib.h>
 
 #include "facetoon/facetoon.h"
-#include "shape/shape_internal.h"
+#include "shape/ert_internal.h"
 
 static const char *g_out;
 static int g_fail;
@@ -359,9 +359,56 @@ static void cascade_seeds(void)
 }
 
 
+/* A small regression cascade: n_stages stages of 3 trees of depth 2 over 4
+ * feature points and a basis of 2 vectors. */
+static ft__ert *ert_seed(int n_stages)
+{
+    ft__ert *e = calloc(1, sizeof *e);
+    int s, k;
+    if (!e)
+        return NULL;
+    e->n_stages = n_stages;
+    e->depth = 2;
+    e->n_feat = 4;
+    e->n_basis = 2;
+    e->radius_px = 40;
+    e->n_starts = 3;
+    e->start_shift = 0.05f;
+    e->st = calloc((size_t)n_stages, sizeof *e->st);
+    if (!e->st) {
+        free(e);
+        return NULL;
+    }
+    for (s = 0; s < n_stages; s++)
+        e->st[s].n_trees = 3;
+    if (ft__ert_alloc_stages(e) != FT_OK) {
+        ft__ert_free(e);
+        return NULL;
+    }
+    for (s = 0; s < n_stages; s++) {
+        ft__ert_stage *t = &e->st[s];
+        t->leaf_scale = 1e-4f;
+        for (k = 0; k < 4; k++) {
+            t->anchor[k] = (uint8_t)(k * 17 % 68);
+            t->off[2 * k] = 0.05f * (float)k;
+            t->off[2 * k + 1] = -0.03f * (float)k;
+        }
+        for (k = 0; k < 2 * FT__SM_DIM; k++)
+            t->basis[k] = (float)((k % 5) - 2) / 10.0f;
+        for (k = 0; k < 3 * 3; k++) {
+            t->fa[k] = (uint16_t)(k % 4);
+            t->fb[k] = (uint16_t)((k + 1) % 4);
+            t->thr[k] = (float)(k % 3) * 4.0f - 4.0f;
+        }
+        for (k = 0; k < 3 * 4 * 2; k++)
+            t->leaf[k] = (int16_t)((k * 37) % 200 - 100);
+    }
+    return e;
+}
+
 static void shape_seed(const char *name, int n_modes, int n_levels,
                        int prof_half, int cells, int bins, int rank,
-                       int n_priors)
+                       int n_priors, int ert_stages)
 {
     ft_shape_model *m = calloc(1, sizeof *m);
     uint8_t *buf = NULL;
@@ -420,6 +467,11 @@ static void shape_seed(const char *name, int n_modes, int n_levels,
                 p->iresid = 1.0f;
             }
         }
+    if (ert_stages > 0) {
+        m->ert = ert_seed(ert_stages);
+        if (!m->ert)
+            g_fail = 1;
+    }
     if (ft_shape_model_encode(m, &buf, &len) == FT_OK)
         put("shape_model", name, buf, len);
     else
@@ -430,9 +482,10 @@ static void shape_seed(const char *name, int n_modes, int n_levels,
 
 static void shape_seeds(void)
 {
-    shape_seed("tiny.ftsm", 1, 1, 1, 1, 2, 0, 0);
-    shape_seed("small.ftsm", 3, 2, 2, 2, 4, 2, 1);
-    shape_seed("priors.ftsm", 2, 1, 3, 2, 2, 1, 2);
+    shape_seed("tiny.ftsm", 1, 1, 1, 1, 2, 0, 0, 0);
+    shape_seed("small.ftsm", 3, 2, 2, 2, 4, 2, 1, 0);
+    shape_seed("priors.ftsm", 2, 1, 3, 2, 2, 1, 2, 0);
+    shape_seed("cascade.ftsm", 2, 1, 1, 1, 2, 0, 2, 2);
 }
 
 /* ---- CLI argument lists and expression mixes ----------------------------- */
