@@ -1,5 +1,6 @@
 // bench_shape_dlib: dlib 19.24's 68-point shape predictor (ERT, Kazemi &
-// Sullivan 2014) and facetoon's ASM on the same 300-W val faces, one run.
+// Sullivan 2014) and facetoon's regression cascade (FT_FIT_ERT) and ASM on the
+// same 300-W val faces, one run.
 //
 //   bench_shape_dlib [--data DIR] [--predictor FILE] [--limit N] [--repeat R]
 //
@@ -130,12 +131,16 @@ int main(int argc, char **argv)
         return 1;
     }
     double ft_load = cpu_ms() - t0;
+    ft_shape_model_info minfo;
+    ft_shape_model_get_info(m, &minfo);
+    const bool has_ert = minfo.ert_stages > 0;
     ft_detector *det = nullptr;
     if (ft_detector_load(nullptr, &det, detail, sizeof detail) != FT_OK)
         det = nullptr;
 
     Run r_dlib_box("dlib ERT, 300-W box"), r_dlib_hog("dlib ERT, dlib HOG detector");
     Run r_ft_box("facetoon ASM, 300-W box"), r_ft_det("facetoon ASM, facetoon detector");
+    Run r_ert_box("facetoon ERT, 300-W box"), r_ert_det("facetoon ERT, facetoon detector");
     char line[1024];
     int nfaces = 0;
     while (std::fgets(line, sizeof line, idx)) {
@@ -205,10 +210,13 @@ int main(int argc, char **argv)
                 run_dlib(dets[k], r_dlib_hog);
         }
         /* the ASM from a box (and eyes), least CPU time of `repeat` fits */
-        auto run_ft = [&](const ft_rect &b, const ft_point *eyes, int kind, Run &run) {
+        auto run_ft = [&](const ft_rect &b, const ft_point *eyes, int kind, int method,
+                          float angle, Run &run) {
             ft_fit_opts fo;
             ft_fit_opts_init(&fo);
             fo.box_kind = kind;
+            fo.method = method;
+            fo.angle = angle;
             double t = 1e30;
             bool ok = true;
             for (int rep = 0; rep < repeat && ok; rep++) {
@@ -221,7 +229,9 @@ int main(int argc, char **argv)
             else
                 run.missed++;
         };
-        run_ft(box, nullptr, FT_BOX_300W, r_ft_box);
+        run_ft(box, nullptr, FT_BOX_300W, FT_FIT_ASM, 0, r_ft_box);
+        if (has_ert)
+            run_ft(box, nullptr, FT_BOX_300W, FT_FIT_ERT, 0, r_ert_box);
         if (det) {
             ft_detect_opts dop;
             ft_detect_opts_init(&dop);
@@ -238,7 +248,12 @@ int main(int argc, char **argv)
                 r_ft_det.missed++;
             else
                 run_ft(faces[k].box, faces[k].has_eyes ? faces[k].eye : nullptr,
-                       FT_BOX_DETECTOR, r_ft_det);
+                       FT_BOX_DETECTOR, FT_FIT_ASM, faces[k].angle, r_ft_det);
+            if (k < 0)
+                r_ert_det.missed++;
+            else if (has_ert)
+                run_ft(faces[k].box, nullptr, FT_BOX_DETECTOR, FT_FIT_ERT, faces[k].angle,
+                       r_ert_det);
             ft_faces_free(faces);
         }
         ft_image_destroy(rgb);
@@ -258,6 +273,11 @@ int main(int argc, char **argv)
     r_ft_box.print();
     if (det)
         r_ft_det.print();
+    if (has_ert) {
+        r_ert_box.print();
+        if (det)
+            r_ert_det.print();
+    }
     ft_detector_destroy(det);
     ft_shape_model_destroy(m);
     return 0;

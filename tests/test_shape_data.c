@@ -1,6 +1,7 @@
 /* Shape module on real faces (../shared/faces300w/val, skipped when absent)
  * and on the sample portrait data/astronaut.png: accuracy bounds that a
- * working ASM meets with a wide margin, and the effect of refining. */
+ * working ASM and regression cascade meet with a wide margin, and the
+ * effect of refining. */
 #include "ft_test.h"
 
 #define VAL FT_SHARED_DIR "/faces300w/val"
@@ -67,6 +68,7 @@ static void test_val_faces(void **state)
             break;
         ft_fit_opts_init(&o);
         o.box_kind = FT_BOX_300W;
+        o.method = FT_FIT_ASM;
         assert_int_equal(ft_shape_fit(g_m, img, &box, NULL, &o, &out), FT_OK);
         e = nme(&out, &gt);
         sum_w += e;
@@ -99,19 +101,24 @@ static void test_val_faces(void **state)
     assert_true(fails <= n / 6);
 }
 
-/* Detect (with eyes) and fit the first, largest face; its box out. */
-static void fit_detected(const ft_detector *det, const ft_image *img, ft_landmarks *lm,
-                         ft_rect *box)
+/* Detect (with eyes) and fit the first, largest face with `method`; its
+ * box out. */
+static void fit_detected(const ft_detector *det, const ft_image *img, int method,
+                         ft_landmarks *lm, ft_rect *box)
 {
     ft_face *faces = NULL;
     ft_detect_opts dop;
+    ft_fit_opts fo;
     int n = 0;
     ft_detect_opts_init(&dop);
     dop.find_eyes = 1;
     assert_int_equal(ft_detect(det, img, &dop, &faces, &n), FT_OK);
     assert_true(n >= 1);
+    ft_fit_opts_init(&fo);
+    fo.method = method;
+    fo.angle = faces[0].angle;
     assert_int_equal(ft_shape_fit(g_m, img, &faces[0].box,
-                                  faces[0].has_eyes ? faces[0].eye : NULL, NULL, lm),
+                                  faces[0].has_eyes ? faces[0].eye : NULL, &fo, lm),
                      FT_OK);
     *box = faces[0].box;
     ft_faces_free(faces);
@@ -135,12 +142,56 @@ static void test_wrong_basin(void **state)
     assert_int_equal(ft_landmarks_load(VAL "/lfpw_testset_image_0149.pts", 0, &gt, NULL),
                      FT_OK);
     assert_int_equal(ft_image_load(VAL "/lfpw_testset_image_0149.jpg", NULL, &img), FT_OK);
-    fit_detected(det, img, &out, &box);
+    fit_detected(det, img, FT_FIT_ASM, &out, &box);
     e = nme(&out, &gt);
     printf("lfpw_testset_image_0149 from the detector box: NME %.3f\n", e);
     assert_true(e < 0.10);
     ft_detector_destroy(det);
     ft_image_destroy(img);
+}
+
+/* The regression cascade from facetoon's detector on every 9th val face:
+ * better than its start and than the ASM from the same boxes. */
+static void test_val_cascade(void **state)
+{
+    FILE *idx = fopen(VAL "/index.csv", "r");
+    ft_detector *det = NULL;
+    double sum_ert = 0, sum_asm = 0;
+    int n = 0, fails = 0;
+    (void)state;
+    assert_non_null(idx);
+    if (ft_detector_load(NULL, &det, NULL, 0) != FT_OK) {
+        fclose(idx);
+        skip();
+    }
+    {
+        ft_shape_model_info info;
+        ft_shape_model_get_info(g_m, &info);
+        assert_true(info.ert_stages > 0); /* the shipped model has a cascade */
+    }
+    while (n < NFACES) {
+        ft_image *img = NULL;
+        ft_landmarks gt, a, b;
+        ft_rect box;
+        double e;
+        if (!next_face(idx, &img, &gt, &box))
+            break;
+        fit_detected(det, img, FT_FIT_ERT, &a, &box);
+        fit_detected(det, img, FT_FIT_ASM, &b, &box);
+        e = nme(&a, &gt);
+        sum_ert += e;
+        fails += e > 0.10;
+        sum_asm += nme(&b, &gt);
+        ft_image_destroy(img);
+        n++;
+    }
+    fclose(idx);
+    ft_detector_destroy(det);
+    assert_true(n >= 20);
+    printf("val subset from the detector: %d faces, cascade NME %.4f (%d failures), "
+           "ASM %.4f\n", n, sum_ert / n, fails, sum_asm / n);
+    assert_true(sum_ert / n < 0.06);
+    assert_true(fails <= n / 8);
 }
 
 static void test_astronaut(void **state)
@@ -156,7 +207,7 @@ static void test_astronaut(void **state)
         ft_image_destroy(img);
         skip();
     }
-    fit_detected(det, img, &lm, &box);
+    fit_detected(det, img, FT_FIT_AUTO, &lm, &box);
     /* the face of the NASA portrait: eyes near y 100, mouth near 145,
      * between x 180 and 270 (measured by hand on the 512x512 photo) */
     io = hypot(lm.pt[36].x - lm.pt[45].x, lm.pt[36].y - lm.pt[45].y);
@@ -198,7 +249,8 @@ static void test_astronaut(void **state)
 int main(void)
 {
     const struct CMUnitTest val[] = {cmocka_unit_test(test_val_faces),
-                                     cmocka_unit_test(test_wrong_basin)};
+                                     cmocka_unit_test(test_wrong_basin),
+                                     cmocka_unit_test(test_val_cascade)};
     const struct CMUnitTest astro[] = {cmocka_unit_test(test_astronaut)};
     int rc = 0, ran = 0;
     if (ft_shape_model_load(NULL, &g_m, NULL, 0) != FT_OK)
