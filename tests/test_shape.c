@@ -307,15 +307,20 @@ static void test_fit_poor_match(void **state)
             seed = seed * 1664525u + 1013904223u;
             im->data[i] = (uint8_t)(kind ? seed >> 24 : 128);
         }
-        for (b = 0; b < sizeof boxes / sizeof boxes[0]; b++) {
+        for (b = 0; b < 2 * sizeof boxes / sizeof boxes[0]; b++) {
             ft_landmarks lm;
             ft_rect r;
-            assert_int_equal(ft_shape_fit(g_m, im, &boxes[b], NULL, NULL, &lm), FT_OK);
+            ft_fit_opts fo;
+            /* the ASM (its retries), then the default (the cascade when
+             * the model has one) */
+            ft_fit_opts_init(&fo);
+            fo.method = b % 2 ? FT_FIT_AUTO : FT_FIT_ASM;
+            assert_int_equal(ft_shape_fit(g_m, im, &boxes[b / 2], NULL, &fo, &lm), FT_OK);
             assert_int_equal(ft_landmarks_check(&lm, im->width, im->height,
-                                                4 * boxes[b].w + 20), FT_OK);
+                                                4 * boxes[b / 2].w + 20), FT_OK);
             r = ft_landmarks_bbox(&lm);
-            assert_true(fabsf(r.x + r.w / 2 - (boxes[b].x + boxes[b].w / 2)) <
-                        2 * boxes[b].w + 10);
+            assert_true(fabsf(r.x + r.w / 2 - (boxes[b / 2].x + boxes[b / 2].w / 2)) <
+                        2 * boxes[b / 2].w + 10);
         }
         ft_image_destroy(im);
         im = NULL;
