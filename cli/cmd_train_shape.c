@@ -29,7 +29,7 @@ static void ft__train_usage(FILE *f)
         "      --cascade FILE    detector cascade for that prior (default built-in)\n"
         "      --seed N          random seed of the regression cascade (default 1)\n"
         "      --stages N        cascade stages, 1..32 (default 10)\n"
-        "      --trees N         trees per stage, 1..4096 (default 500)\n"
+        "      --trees N         trees per stage, 1..4096 (default 120)\n"
         "      --depth N         tree depth, 1..7 (default 4)\n"
         "      --oversample N    starts per face and orientation, 1..100 (default 10)\n"
         "      --no-weights      no component weights on the cascade's residuals\n"

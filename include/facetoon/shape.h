@@ -182,9 +182,10 @@ typedef struct ft_shape_train_opts {
     /* regression cascade (FT_FIT_ERT), trained after the ASM from the
      * starts facetoon's detector gives on the training photos */
     int cascade;        /* 1 (default): train it; 0: ASM only */
-    unsigned seed;      /* random stream of the cascade (default 1) */
+    unsigned seed;      /* random stream of the cascade (default 1): the same
+                           seed and thread count give the same bytes */
     int ert_stages;     /* cascade stages (default 10, 1..32) */
-    int ert_trees;      /* trees per stage (default 500) */
+    int ert_trees;      /* trees per stage (default 120) */
     int ert_depth;      /* tree depth (default 4, 1..7) */
     int ert_oversample; /* starts per face and orientation (default 10) */
     int ert_weights;    /* 1 (default): component weights on the residuals */

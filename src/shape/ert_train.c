@@ -24,7 +24,7 @@ void ft__ert_train_opts_init(ft__ert_train_opts *o)
 {
     memset(o, 0, sizeof *o);
     o->n_stages = 10;
-    o->n_trees = 500;
+    o->n_trees = 120;
     o->depth = 4;
     o->n_feat = 400;
     o->n_basis = 40;
