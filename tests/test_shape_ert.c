@@ -202,6 +202,7 @@ static void test_fit_improves(void **state)
         assert_int_equal(ft_image_load(path, NULL, &im), FT_OK);
         ft_fit_opts_init(&o);
         o.box_kind = FT_BOX_300W;
+        o.method = FT_FIT_ERT;
         assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &lm), FT_OK);
         ft__ert_box_start(g_m, &box, FT_BOX_300W, 0, s);
         for (i = 0; i < 68; i++) {

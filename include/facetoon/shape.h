@@ -65,10 +65,10 @@ enum { FT_COMP_EYES = 0, FT_COMP_BROWS, FT_COMP_CONTOUR, FT_COMP_MOUTH,
 
 /* Fitting methods (ft_fit_opts.method). */
 typedef enum ft_fit_method {
-    FT_FIT_AUTO = 0, /* default: the best method the model holds for the box:
-                        FT_FIT_ERT for FT_BOX_DETECTOR boxes when the model
-                        carries a regression cascade (it learned the starts
-                        facetoon's detector gives), else the ASM */
+    FT_FIT_AUTO = 0, /* default: the best measured method: the ASM for
+                        ft_shape_fit (the shipped cascade is a little worse
+                        from a box: doc/bench-shape.md), the cascade for
+                        ft_shape_track when the model carries one */
     FT_FIT_ERT = 1,  /* cascade of regression-tree ensembles (Kazemi &
                         Sullivan 2014); FT_ERR_UNSUPPORTED for a model
                         without a cascade */

@@ -195,21 +195,24 @@ static void ft__ert_multi(const ft_shape_model *m, const ft__ert *e,
     }
 }
 
-int ft__ert_wanted(const ft_shape_model *m, const ft_fit_opts *o, ft_status *st)
+int ft__ert_wanted(const ft_shape_model *m, const ft_fit_opts *o, int tracking,
+                   ft_status *st)
 {
     *st = FT_OK;
     if (o->method == FT_FIT_ASM)
-        return 0;
-    /* the cascade learned the starts facetoon's detector gives; from the
-     * 300-W boxes the ASM's global search does better (held-out training
-     * faces: NME 0.11 against the ASM's 0.06), so FT_FIT_AUTO keeps it */
-    if (o->method == FT_FIT_AUTO && o->box_kind != FT_BOX_DETECTOR)
         return 0;
     if (!m->ert) {
         if (o->method == FT_FIT_ERT)
             *st = FT_ERR_UNSUPPORTED;
         return 0;
     }
+    /* FT_FIT_AUTO: from a box the ASM (its global search) measured better
+     * than the shipped cascade (held-out training faces from the detector:
+     * NME 0.0632 / 9.6% failures against 0.0653 / 10.9%; val 0.0446 / 1.3%
+     * against 0.0455 / 3.1%); from the previous frame's shape the cascade
+     * (0.4 ms, and its runs' agreement gives the confidence) */
+    if (o->method == FT_FIT_AUTO && !tracking)
+        return 0;
     return 1;
 }
 
@@ -290,7 +293,7 @@ ft_status ft_shape_track(const ft_shape_model *m, const ft_image *img,
     if (ft_landmarks_check(prev, img->width, img->height,
                            0.5f * (float)(img->width + img->height)) != FT_OK)
         return FT_ERR_RANGE;
-    if (!ft__ert_wanted(m, &o, &st)) {
+    if (!ft__ert_wanted(m, &o, 1, &st)) {
         if (st != FT_OK)
             return st;
         st = ft_shape_fit_from(m, img, prev, &o, out);

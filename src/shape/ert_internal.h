@@ -61,6 +61,10 @@ void ft__ert_free(ft__ert *e);
 ft_status ft__ert_encode(const ft__ert *e, uint8_t **buf, size_t *len);
 ft_status ft__ert_decode(const uint8_t *buf, size_t len, ft__ert **out,
                          char *detail, size_t cap);
+/* The section's sizes against its length only (nothing allocated): run
+ * before the checksum so that a cut file reads as truncated. */
+ft_status ft__ert_check_size(const uint8_t *buf, size_t len, char *detail,
+                             size_t cap);
 
 /* Grey value (BT.601 luma, 0..255) at image point (x, y) of img, bilinear,
  * averaged over f x f taps one image pixel apart (at most 4 x 4, spread
@@ -85,9 +89,11 @@ ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
                           const ft_rect *box, const ft_fit_opts *o,
                           ft_landmarks *out);
 
-/* 1 when the fit should use the cascade for these options; sets *st to
- * FT_ERR_UNSUPPORTED when FT_FIT_ERT is asked of a model without one. */
-int ft__ert_wanted(const ft_shape_model *m, const ft_fit_opts *o, ft_status *st);
+/* 1 when the fit (tracking 0) or ft_shape_track (1) should use the cascade
+ * for these options; sets *st to FT_ERR_UNSUPPORTED when FT_FIT_ERT is
+ * asked of a model without one. */
+int ft__ert_wanted(const ft_shape_model *m, const ft_fit_opts *o, int tracking,
+                   ft_status *st);
 
 /* Training. One face: a grey image (owned by the caller until
  * ft__ert_train returns), its points and, when the detector found it, its

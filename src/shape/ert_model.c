@@ -193,6 +193,64 @@ static uint16_t ft__er_u16(ft__er *r)
         goto fail;                                                            \
     } while (0)
 
+ft_status ft__ert_check_size(const uint8_t *buf, size_t len, char *detail,
+                             size_t cap)
+{
+    ft__er q = {buf, len};
+    uint32_t ns_, depth, nfeat, nbasis, v;
+    size_t ns, nl;
+    uint32_t s;
+    if (len < 32) {
+        ft__set_detail(detail, cap, "truncated regression cascade header");
+        return FT_ERR_TRUNCATED;
+    }
+    if (ft__er_u32(&q) != FT__ERT_TAG) {
+        ft__set_detail(detail, cap, "unknown section after the shape model");
+        return FT_ERR_CORRUPT;
+    }
+    ns_ = ft__er_u32(&q);
+    depth = ft__er_u32(&q);
+    nfeat = ft__er_u32(&q);
+    nbasis = ft__er_u32(&q);
+    if (ns_ < 1 || ns_ > FT__ERT_MAX_STAGES || depth < 1 || depth > FT__ERT_MAX_DEPTH ||
+        nfeat < 2 || nfeat > FT__ERT_MAX_FEAT || nbasis < 1 || nbasis > FT__SM_DIM) {
+        ft__set_detail(detail, cap, "bad regression cascade sizes");
+        return FT_ERR_CORRUPT;
+    }
+    q.p += 12;
+    q.left -= 12;
+    ns = ((size_t)1 << depth) - 1;
+    nl = (size_t)1 << depth;
+    for (s = 0; s < ns_; s++) {
+        size_t fixed, nleafv;
+        if (q.left < 8) {
+            ft__set_detail(detail, cap, "truncated cascade stage %u", (unsigned)s);
+            return FT_ERR_TRUNCATED;
+        }
+        v = ft__er_u32(&q);
+        if (v < 1 || v > FT__ERT_MAX_TREES) {
+            ft__set_detail(detail, cap, "stage %u: bad tree count %u", (unsigned)s,
+                           (unsigned)v);
+            return FT_ERR_CORRUPT;
+        }
+        (void)ft__er_u32(&q);
+        nleafv = (size_t)v * nl * nbasis;
+        fixed = (size_t)nfeat * 12 + (size_t)nbasis * FT__SM_DIM * 4 +
+                (size_t)v * ns * 8 + (nleafv + (nleafv & 1)) * 2;
+        if (q.left < fixed) {
+            ft__set_detail(detail, cap, "truncated cascade stage %u", (unsigned)s);
+            return FT_ERR_TRUNCATED;
+        }
+        q.p += fixed;
+        q.left -= fixed;
+    }
+    if (q.left) {
+        ft__set_detail(detail, cap, "%zu unexpected bytes after the cascade", q.left);
+        return FT_ERR_CORRUPT;
+    }
+    return FT_OK;
+}
+
 ft_status ft__ert_decode(const uint8_t *buf, size_t len, ft__ert **out,
                          char *detail, size_t cap)
 {

@@ -1169,7 +1169,7 @@ ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
             (x1 - x0) * (y1 - y0) < 0.5 * (double)box->w * box->h)
             return FT_ERR_RANGE;
     }
-    if (ft__ert_wanted(m, &o, &st))
+    if (ft__ert_wanted(m, &o, 0, &st))
         return ft__ert_fit_box(m, img, box, &o, out);
     if (st != FT_OK)
         return st;

@@ -398,6 +398,11 @@ ft_status ft_shape_model_load_mem(const uint8_t *buf, size_t len,
                      "%zu unexpected bytes after the model data",
                      r.left - need);
         extra = r.left - need;
+        if (extra > 0) {
+            st = ft__ert_check_size(r.p + (need - 4), extra, detail, cap);
+            if (st != FT_OK)
+                goto fail;
+        }
     }
     {
         uint32_t want = ft__fnv1a(buf, len - 4), have;
