@@ -1,5 +1,6 @@
 /*
- * facetoon/shape.h - Active Shape Model: 68 landmarks with component weights.
+ * facetoon/shape.h - 68 landmarks with component weights: the Active Shape
+ * Model and a cascade of regression-tree ensembles (ft_fit_opts.method).
  *
  * Usage:
  *     ft_shape_model *m;
@@ -22,6 +23,11 @@
  * least-squares projection onto the PCA shape space with |b_k| <= 3
  * sqrt(lambda_k). The component weights (eyes > brows > contour > mouth >
  * nose), scaled by each point's match quality, act in both steps.
+ * The regression cascade (FT_FIT_ERT; Kazemi & Sullivan 2014): from the
+ * mean placed by the box prior (turned by opts->angle), 10 stages each
+ * read 400 grey values at points anchored to the current shape and move
+ * it by the sum of 120 depth-4 trees' leaves (component-weighted
+ * residuals in training); about 0.4 ms. Figures: BENCHMARKS.md.
  * Model file format: doc/model-format.md.
  */
 #ifndef FACETOON_SHAPE_H
