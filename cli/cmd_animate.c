@@ -38,7 +38,7 @@ static void ft__animate_help(void)
            "      --points FILE   landmarks (.pts or JSON) instead of detecting them\n"
            "      --face N        which detected face (0 = the largest)\n"
            "      --model FILE    shape model (default: the shipped one)\n"
-           "      --method M      landmark fit: ert (default with a cascade) or asm\n"
+           "      --method M      landmark fit: asm (default) or ert (regression cascade)\n"
            "      --threads N     resampling threads (1..64, default 1)\n"
            "  -q, --quiet         no progress on stderr\n"
            "%s"

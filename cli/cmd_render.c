@@ -23,7 +23,7 @@ static void ft__render_help(void)
            "      --points FILE   landmarks (.pts or JSON) instead of detecting them\n"
            "      --face N        which detected face (0 = the largest)\n"
            "      --model FILE    shape model (default: the shipped one)\n"
-           "      --method M      landmark fit: ert (default with a cascade) or asm\n"
+           "      --method M      landmark fit: asm (default) or ert (regression cascade)\n"
            "      --size N        scale the photo so its longer side is N pixels\n"
            "      --points-out F  write the frame's moved landmarks (.pts)\n"
            "      --threads N     resampling threads (1..64, default 1)\n"
