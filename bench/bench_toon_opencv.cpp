@@ -26,6 +26,80 @@
 // in every style side by side with cv::stylization.
 static double clock_ms(clockid_t id);
 
+/* One row of a style sheet: [photo |] the five styles | cv::stylization,
+ * each cell 300x300. */
+static int ft_sheet_row(const cv::Mat &img, const ft_image *src, const ft_landmarks *lm,
+                        const cv::Mat &sty, bool with_photo, std::vector<cv::Mat> &rows)
+{
+    const char *styles[] = {"toon", "comic", "soft", "poster", "sketch"};
+    std::vector<cv::Mat> cells;
+    ft_image *dst = nullptr;
+    if (ft_image_create(src->width, src->height, 3, &dst) != FT_OK)
+        return 1;
+    if (with_photo)
+        cells.push_back(img.clone());
+    for (const char *st : styles) {
+        ft_toon_opts o;
+        ft_toon *t = nullptr;
+        if (ft_toon_preset(st, &o) != FT_OK || ft_toon_create(&o, &t) != FT_OK ||
+            ft_toon_render_face(t, src, lm, nullptr, dst) != FT_OK) {
+            ft_toon_destroy(t);
+            ft_image_destroy(dst);
+            return 1;
+        }
+        ft_toon_destroy(t);
+        cv::Mat m(src->height, src->width, CV_8UC3, dst->data, (size_t)dst->stride), bgr;
+        cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
+        cells.push_back(bgr);
+    }
+    cells.push_back(sty.clone());
+    ft_image_destroy(dst);
+    for (auto &c : cells)
+        cv::resize(c, c, cv::Size(300, 300), 0, 0, cv::INTER_AREA);
+    cv::Mat row;
+    cv::hconcat(cells, row);
+    rows.push_back(row);
+    return 0;
+}
+
+/* The committed sheet doc/styles.png: the public-domain sample only (the
+ * 300-W photos are research-only and never go into the repository, not even
+ * as a column of a sheet). */
+static int ft_sample_sheet(const char *path, const char *out_png)
+{
+    ft_image *img = nullptr, *rgb = nullptr;
+    ft_pipeline_opts po;
+    ft_pipeline *pl = nullptr;
+    ft_landmarks lm;
+    std::vector<cv::Mat> rows;
+    cv::Mat bgr, sty;
+    if (ft_image_load(path, nullptr, &img) != FT_OK || ft_image_convert(img, 3, &rgb) != FT_OK) {
+        ft_image_destroy(img);
+        return 1;
+    }
+    ft_image_destroy(img);
+    ft_pipeline_opts_init(&po);
+    po.style = "photo";
+    if (ft_pipeline_create(rgb, &po, &pl) != FT_OK) {
+        ft_image_destroy(rgb);
+        return 1;
+    }
+    ft_pipeline_landmarks(pl, &lm);
+    ft_pipeline_destroy(pl);
+    cv::Mat m(rgb->height, rgb->width, CV_8UC3, rgb->data, (size_t)rgb->stride);
+    cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
+    cv::stylization(bgr, sty, 60, 0.45f);
+    int rc = ft_sheet_row(bgr, rgb, &lm, sty, true, rows);
+    ft_image_destroy(rgb);
+    if (rc == 0) {
+        cv::imwrite(out_png, rows[0]);
+        std::printf("wrote %s: photo | toon | comic | soft | poster | sketch | cv::stylization\n", out_png);
+    }
+    return rc;
+}
+
+/* styles_png (may be NULL): the val faces' sheet, for looking at only: it
+ * shows research-only faces, so write it outside the repository. */
 static int ft_stylization(const char *styles_png, int nfaces, int reps)
 {
     std::string dir = std::string(FT_SHARED_DIR) + "/faces300w/val/";
@@ -43,7 +117,6 @@ static int ft_stylization(const char *styles_png, int nfaces, int reps)
                 names.push_back(std::string(line, c));
         }
     std::fclose(f);
-    const char *styles[] = {"toon", "comic", "soft", "poster", "sketch"};
     std::vector<double> cv_ms, ft_ms;
     std::vector<cv::Mat> rows;
     for (size_t i = 0; i < names.size(); i++) {
@@ -78,27 +151,8 @@ static int ft_stylization(const char *styles_png, int nfaces, int reps)
         double px = (double)rgb.cols * rgb.rows / (512.0 * 512.0);
         cv_ms.push_back(c1[c1.size() / 2] / px);
         ft_ms.push_back(c2[c2.size() / 2] / px);
-        if (styles_png && i < 4) {
-            std::vector<cv::Mat> cells;
-            cells.push_back(img);
-            for (const char *st : styles) {
-                ft_toon_opts o;
-                ft_toon *t = nullptr;
-                if (ft_toon_preset(st, &o) != FT_OK || ft_toon_create(&o, &t) != FT_OK ||
-                    ft_toon_render_face(t, src, &lm, nullptr, dst) != FT_OK)
-                    return 1;
-                ft_toon_destroy(t);
-                cv::Mat m(rgb.rows, rgb.cols, CV_8UC3, dst->data, (size_t)dst->stride), bgr;
-                cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
-                cells.push_back(bgr);
-            }
-            cells.push_back(sty);
-            for (auto &c : cells)
-                cv::resize(c, c, cv::Size(300, 300), 0, 0, cv::INTER_AREA);
-            cv::Mat row;
-            cv::hconcat(cells, row);
-            rows.push_back(row);
-        }
+        if (styles_png && i < 4 && ft_sheet_row(img, src, &lm, sty, false, rows) != 0)
+            return 1;
         ft_image_destroy(src);
         ft_image_destroy(dst);
     }
@@ -113,7 +167,7 @@ static int ft_stylization(const char *styles_png, int nfaces, int reps)
         cv::Mat all;
         cv::vconcat(rows, all);
         cv::imwrite(styles_png, all);
-        std::printf("wrote %s: photo | toon | comic | soft | poster | sketch | cv::stylization\n", styles_png);
+        std::printf("wrote %s (research-only faces: keep it out of the repository): toon | comic | soft | poster | sketch | cv::stylization\n", styles_png);
     }
     return 0;
 }
@@ -129,10 +183,15 @@ int main(int argc, char **argv)
 {
     const char *path = argc > 1 ? argv[1] : FT_DATA_DIR "/astronaut.png";
     int reps = argc > 2 ? std::atoi(argv[2]) : 50;
-    const char *styles_png = argc > 3 ? argv[3] : nullptr;
+    const char *sample_png = argc > 3 ? argv[3] : nullptr;  /* doc/styles.png */
+    const char *val_png = argc > 4 ? argv[4] : nullptr;     /* e.g. out/styles-val.png */
     cv::setNumThreads(1);
-    if (ft_stylization(styles_png, 12, 3) != 0)
+    if (ft_stylization(val_png, 12, 3) != 0)
         return 1;
+    if (sample_png && ft_sample_sheet(path, sample_png) != 0) {
+        std::fprintf(stderr, "bench_toon_opencv: cannot make the sheet of %s\n", path);
+        return 1;
+    }
     cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
     if (img.empty()) {
         std::fprintf(stderr, "bench_toon_opencv: cannot read %s\n", path);
