@@ -1,0 +1,358 @@
+"""The facetoon binding: what each call returns, on the sample photo and on
+images made here; every bad argument raises."""
+import json
+import os
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pytest
+
+import facetoon
+from facetoon import _ffi
+
+
+# --------------------------------------------------------------------------
+# Loading and the declarations
+
+
+def test_struct_layouts_match_the_c_compiler():
+    exe = os.environ.get("FT_ABI_LAYOUT")
+    if not exe:
+        pytest.skip("FT_ABI_LAYOUT is not set (ctest's python_pytest sets it)")
+    ref = json.loads(subprocess.run([exe], check=True, capture_output=True,
+                                    text=True).stdout)
+    ffi = _ffi.ffi
+    for name in _ffi.CHECKED_STRUCTS:
+        t = ffi.typeof(name)
+        assert ffi.sizeof(t) == ref[name]["size"], name
+        for field, off in ref[name]["fields"].items():
+            assert ffi.offsetof(t, field) == off, (name, field)
+        # every C field is declared, none invented
+        assert sorted(f for f, _ in t.fields) == sorted(ref[name]["fields"]), name
+    assert list(_ffi.STATUS_NAMES) == ref["statuses"]
+    assert list(facetoon.EXPRESSIONS) == ref["expressions"]
+    c = ref["constants"]
+    assert c["FT_MAX_DIM"] == facetoon._core._MAX_DIM
+    assert c["FT_NLANDMARKS"] == 68 and c["FT_EXPR_COUNT"] == 6
+    assert c["FT_EASE_SMOOTH"] == 1 and c["FT_BOX_DETECTOR"] == 0
+    assert c["FT_ANIM_UNKNOWN"] == 0 and c["FT_DETECT_AUTO_MIN_FRAC2"] == pytest.approx(0.08)
+
+
+def test_library_is_the_one_asked_for():
+    want = os.environ.get("FACETOON_LIBRARY")
+    if want:
+        assert facetoon.library_path() == want
+    assert facetoon.version() == "0.1.0"
+    assert facetoon.styles()[0] == "photo" and "toon" in facetoon.styles()
+
+
+def test_missing_library_is_a_clear_oserror(tmp_path):
+    code = ("import facetoon, sys\n"
+            "try:\n    facetoon.version()\n"
+            "except OSError as e:\n    print(e); sys.exit(3)\n")
+    env = dict(os.environ, FACETOON_LIBRARY=str(tmp_path / "nope.so"))
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert r.returncode == 3, r.stderr
+    assert "FACETOON_LIBRARY" in r.stdout and "nope.so (absent)" in r.stdout
+
+
+# --------------------------------------------------------------------------
+# Input checks
+
+
+@pytest.mark.parametrize("bad, exc, words", [
+    ([[[0, 0, 0]]], TypeError, "numpy.ndarray"),
+    (np.zeros((64, 64, 3), np.float32), TypeError, "dtype uint8"),
+    (np.zeros((64, 64, 3), np.uint16), TypeError, "dtype uint8"),
+    (np.zeros((64, 64), np.uint8), ValueError, "shape (H, W, 3)"),
+    (np.zeros((64, 64, 4), np.uint8), ValueError, "shape (H, W, 3)"),
+    (np.zeros((0, 64, 3), np.uint8), ValueError, "width and height"),
+    (np.zeros((64, 64, 3), np.uint8)[:, ::2], ValueError, "C-contiguous"),
+    (np.zeros((64, 64, 3), np.uint8)[::-1], ValueError, "C-contiguous"),
+    (np.asfortranarray(np.zeros((64, 64, 3), np.uint8)), ValueError, "C-contiguous"),
+    (np.zeros((64, 64, 6), np.uint8)[:, :, ::2], ValueError, "shape"),
+])
+def test_bad_images_raise(bad, exc, words):
+    for call in (facetoon.landmarks, facetoon.render, facetoon.save_image):
+        with pytest.raises(exc) as e:
+            if call is facetoon.save_image:
+                call(bad, "/nonexistent/x.png")
+            else:
+                call(bad)
+        assert words in str(e.value)
+
+
+def test_bad_arguments_raise(sample, tmp_path):
+    with pytest.raises(TypeError):
+        facetoon.landmarks(sample, face="0")
+    with pytest.raises(ValueError):
+        facetoon.landmarks(sample, face=-1)
+    face = facetoon.Face(sample, style="photo")
+    for kw, exc in [({"expr": {"joy": 1}}, ValueError), ({"expr": {"happiness": 2.5}}, ValueError),
+                    ({"expr": {"happiness": float("nan")}}, ValueError),
+                    ({"expr": "happiness"}, TypeError), ({"expr": {1: 1}}, TypeError),
+                    ({"eyes": 3}, ValueError), ({"mouth": 1}, ValueError),
+                    ({"brows": -2}, ValueError), ({"eyes": "1"}, TypeError),
+                    ({"style": "cubist"}, ValueError), ({"style": None, "exaggerate": 4},
+                                                        ValueError)]:
+        with pytest.raises(exc):
+            face.render(**kw)
+    with pytest.raises(ValueError, match="style must be one of"):
+        facetoon.Face(sample, style="oil")
+    with pytest.raises(ValueError, match=r"\(68, 2\)"):
+        facetoon.Face(sample, landmarks=np.zeros((5, 2)))
+    out = tmp_path / "a.gif"
+    for kw, exc in [({"fps": 0}, ValueError), ({"fps": 2.5}, TypeError),
+                    ({"duration": 0}, ValueError), ({"duration": 601}, ValueError),
+                    ({"format": "avi"}, ValueError), ({"timeline": "{"}, facetoon.FileError)]:
+        with pytest.raises(exc):
+            face.animate(out, **kw)
+    with pytest.raises(ValueError, match="format"):
+        face.animate(tmp_path / "a.avi")
+    assert not os.listdir(tmp_path)
+
+
+def test_library_errors_carry_status_and_detail(tmp_path):
+    with pytest.raises(facetoon.FileError) as e:
+        facetoon.load_image(tmp_path / "missing.png")
+    assert e.value.status == "FT_ERR_IO" and isinstance(e.value, OSError)
+    assert "missing.png" in str(e.value) and "[FT_ERR_IO]" in str(e.value)
+    junk = tmp_path / "junk.png"
+    junk.write_bytes(b"\x89PNG\r\n\x1a\n" + b"\0" * 40)
+    with pytest.raises(facetoon.FileError) as e:
+        facetoon.load_image(junk)
+    assert e.value.status in ("FT_ERR_CORRUPT", "FT_ERR_TRUNCATED", "FT_ERR_FORMAT")
+
+
+# --------------------------------------------------------------------------
+# Image files
+
+
+def test_save_and_load_round_trip(tmp_path):
+    rng = np.random.default_rng(5)
+    img = rng.integers(0, 256, size=(37, 53, 3), dtype=np.uint8)
+    facetoon.save_image(img, tmp_path / "x.png")
+    back = facetoon.load_image(tmp_path / "x.png")
+    assert back.dtype == np.uint8 and back.flags.c_contiguous
+    assert np.array_equal(back, img)
+    # a row-strided view (a crop) is read in place, without a copy
+    big = rng.integers(0, 256, size=(80, 90, 3), dtype=np.uint8)
+    crop = big[10:47, 20:73]
+    facetoon.save_image(crop, str(tmp_path / "crop.png"))
+    assert np.array_equal(facetoon.load_image(str(tmp_path / "crop.png")), crop)
+
+
+# --------------------------------------------------------------------------
+# Landmarks
+
+
+def _cli_points(cli, path):
+    out = subprocess.run([cli, "landmarks", path], check=True, capture_output=True,
+                         text=True).stdout.split("{")[1].split("}")[0]
+    return np.array([[float(v) for v in line.split()] for line in out.strip().splitlines()])
+
+
+def test_landmarks_match_the_cli(sample, sample_path, sample_landmarks, cli):
+    pts = sample_landmarks
+    assert pts.shape == (68, 2) and pts.dtype == np.float64
+    ref = _cli_points(cli, sample_path)
+    assert ref.shape == (68, 2)
+    # the same detector and fit: equal to the CLI's 3 printed decimals
+    assert np.max(np.abs(pts - ref)) <= 0.0006
+    # and a face: eyes above the nose tip above the mouth, inside the photo
+    h, w = sample.shape[:2]
+    assert np.all((pts >= 0) & (pts < [w, h]))
+    assert pts[36:48, 1].mean() < pts[30, 1] < pts[48:68, 1].mean()
+
+
+def test_landmarks_of_a_crop_and_its_copy_are_equal(sample):
+    crop = sample[20:420, 60:460]          # a view: rows 1536 bytes apart
+    assert not crop.flags.c_contiguous
+    a = facetoon.landmarks(crop)
+    b = facetoon.landmarks(np.ascontiguousarray(crop))
+    assert np.array_equal(a, b)
+
+
+def test_no_face_is_a_valueerror():
+    blank = np.full((240, 320, 3), 128, np.uint8)
+    with pytest.raises(ValueError) as e:
+        facetoon.landmarks(blank)
+    assert isinstance(e.value, facetoon.NoFaceError)
+    assert e.value.status == "FT_ERR_NO_FACE" and "no face" in str(e.value)
+    with pytest.raises(facetoon.NoFaceError):
+        facetoon.render(blank)
+
+
+def test_second_face_that_is_not_there(sample):
+    with pytest.raises(facetoon.NoFaceError, match="only 1 found"):
+        facetoon.landmarks(sample, face=1)
+
+
+def test_threads_share_the_detector(sample, sample_landmarks):
+    res = [None] * 3
+
+    def work(i):
+        res[i] = facetoon.landmarks(sample)
+
+    ts = [threading.Thread(target=work, args=(i,)) for i in range(3)]
+    for t in ts:
+        t.start()
+    for t in ts:
+        t.join()
+    for r in res:
+        assert np.array_equal(r, sample_landmarks)
+
+
+# --------------------------------------------------------------------------
+# Render
+
+
+def _mouth_box(pts, shape, pad=0.35):
+    m = pts[48:68]
+    x0, y0 = m.min(axis=0)
+    x1, y1 = m.max(axis=0)
+    px, py = pad * (x1 - x0), pad * (y1 - y0) + 4
+    h, w = shape[:2]
+    return (slice(max(0, int(y0 - py)), min(h, int(y1 + py) + 1)),
+            slice(max(0, int(x0 - px)), min(w, int(x1 + px) + 1)))
+
+
+def test_photo_style_neutral_is_the_input(sample):
+    out = facetoon.render(sample, style="photo")
+    assert out.shape == sample.shape and out.dtype == np.uint8
+    assert np.array_equal(out, sample)
+    assert not np.shares_memory(out, sample)
+
+
+def test_happiness_moves_the_mouth_only(sample, sample_landmarks):
+    face = facetoon.Face(sample, style="photo")
+    neutral, lm0 = face.render(return_landmarks=True)
+    happy, lm1 = face.render({"happiness": 0.8}, return_landmarks=True)
+    assert happy.shape == sample.shape and happy.dtype == np.uint8
+    diff = np.abs(happy.astype(np.int16) - neutral.astype(np.int16)).max(axis=2)
+    box = _mouth_box(sample_landmarks, sample.shape)
+    assert diff[box].mean() > 3.0                      # the mouth changed
+    # the lip corners (48, 54) rise, the mouth widens
+    assert lm1[48, 1] < lm0[48, 1] - 1 and lm1[54, 1] < lm0[54, 1] - 1
+    assert lm1[54, 0] - lm1[48, 0] > lm0[54, 0] - lm0[48, 0]
+    # far from the face nothing moves: the top rows and the bottom corners
+    assert np.array_equal(happy[:40], sample[:40])
+    assert np.array_equal(happy[-60:, :60], sample[-60:, :60])
+
+
+def test_toon_style_and_controls(sample):
+    face = facetoon.Face(sample)                       # style "toon"
+    toon = face.render()
+    assert toon.shape == sample.shape and toon.dtype == np.uint8
+    assert np.abs(toon.astype(int) - sample.astype(int)).mean() > 2  # a cartoon pass ran
+    shut = face.render(eyes=0.0)
+    lm = face.landmarks
+    eyes = (slice(int(lm[36:48, 1].min()) - 6, int(lm[36:48, 1].max()) + 7),
+            slice(int(lm[36:48, 0].min()) - 6, int(lm[36:48, 0].max()) + 7))
+    d_eyes = np.abs(shut.astype(int) - toon.astype(int))[eyes].mean()
+    assert d_eyes > 3.0
+    # style / exaggerate switched on the same Face
+    photo = face.render(style="photo")
+    assert np.array_equal(photo, sample)
+    car = face.render(exaggerate=2.0)
+    assert not np.array_equal(car, photo)
+    assert np.array_equal(face.render(exaggerate=1.0), sample)
+
+
+def test_given_landmarks_skip_detection(sample, sample_landmarks):
+    a = facetoon.render(sample, {"surprise": 1.0}, style="photo")
+    b = facetoon.render(sample, {"surprise": 1.0}, style="photo",
+                        landmarks=sample_landmarks)
+    assert np.array_equal(a, b)
+    # on a blank image given points still render (no detector involved)
+    blank = np.full(sample.shape, 200, np.uint8)
+    out = facetoon.render(blank, {"happiness": 1.0}, style="photo",
+                          landmarks=sample_landmarks)
+    assert np.array_equal(out, blank)                  # nothing to move in a flat image
+    with pytest.raises(ValueError):
+        facetoon.render(sample, landmarks=sample_landmarks + 5000.0)
+
+
+def test_face_matches_module_landmarks(sample, sample_landmarks):
+    with facetoon.Face(sample) as face:
+        assert (face.width, face.height) == (sample.shape[1], sample.shape[0])
+        assert np.allclose(face.landmarks, sample_landmarks, atol=1e-4)
+        x, y, w, h = face.box
+        assert w > 50 and h > 50
+    with pytest.raises(ValueError, match="close"):
+        face.render()
+
+
+# --------------------------------------------------------------------------
+# Animate
+
+
+def _gif(path):
+    Image = pytest.importorskip("PIL.Image", reason="Debian's python3-pil decodes the GIF")
+    im = Image.open(path)
+    frames, total = [], 0
+    for i in range(im.n_frames):
+        im.seek(i)
+        frames.append(np.asarray(im.convert("RGB")))
+        total += im.info.get("duration", 0)
+    return im, frames, total
+
+
+def test_animate_writes_a_looping_gif(sample, tmp_path):
+    out = tmp_path / "smile.gif"
+    n = facetoon.animate(sample, out, expr={"happiness": 0.8}, duration=2, fps=25,
+                         size=160)
+    assert n == 50
+    im, frames, total = _gif(out)
+    assert im.format == "GIF" and im.info.get("loop") == 0      # loops forever
+    assert frames[0].shape == (160, 160, 3)
+    assert total == 2000                                          # 50 frames of 40 ms
+    # identical neighbours are merged by the writer: fewer stored frames, but
+    # the expression moves (neutral -> smile -> neutral)
+    assert 5 <= len(frames) <= 50
+    mid = max(range(len(frames)), key=lambda i: np.abs(frames[i].astype(int) -
+                                                        frames[0].astype(int)).mean())
+    assert np.abs(frames[mid].astype(int) - frames[0].astype(int)).mean() > 1.0
+
+
+def test_animate_frame_count_of_a_ramp(sample, tmp_path):
+    # a linear ramp: every frame differs from the last, so all are stored
+    tl = json.dumps({"duration": 1, "fps": 12, "loop": False, "blink": False,
+                     "keyframes": [{"t": 0, "expr": {}, "ease": "linear"},
+                                   {"t": 1, "expr": {"surprise": 1.0}}]})
+    face = facetoon.Face(sample, size=128, style="photo")
+    out = tmp_path / "ramp.gif"
+    assert face.animate(out, timeline=tl) == 12
+    im, frames, total = _gif(out)
+    assert len(frames) == 12 and total == 1000
+    assert frames[0].shape == (128, 128, 3)
+
+
+def test_animate_progress_and_cancel(sample, tmp_path):
+    face = facetoon.Face(sample, size=96)
+    seen = []
+    assert face.animate(tmp_path / "p.webp", {"anger": 1}, duration=0.4, fps=10,
+                        progress=lambda d, t: seen.append((d, t))) == 4
+    assert seen == [(1, 4), (2, 4), (3, 4), (4, 4)]
+    assert (tmp_path / "p.webp").stat().st_size > 0
+    with pytest.raises(facetoon.CancelledError):
+        face.animate(tmp_path / "c.gif", duration=1, fps=10, progress=lambda d, t: d >= 3)
+
+    class Stop(Exception):
+        pass
+
+    def boom(d, t):
+        raise Stop()
+
+    with pytest.raises(Stop):
+        face.animate(tmp_path / "e.gif", duration=1, fps=10, progress=boom)
+    assert sorted(os.listdir(tmp_path)) == ["p.webp"]           # nothing half-written
+
+
+def test_animate_into_a_missing_folder(sample, tmp_path):
+    face = facetoon.Face(sample, size=64)
+    with pytest.raises(facetoon.FileError) as e:
+        face.animate(tmp_path / "no" / "such" / "dir.gif", duration=0.2, fps=10)
+    assert isinstance(e.value, OSError) and "dir.gif" in str(e.value)
