@@ -172,6 +172,7 @@ install(DIRECTORY ${CMAKE_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADI
 if(FT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  add_subdirectory(python)   # the Python binding's pytest suite
 endif()
 if(FT_BUILD_BENCH)
   add_subdirectory(bench)

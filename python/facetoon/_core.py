@@ -453,6 +453,7 @@ class Face:
         if st != 0:
             raise _error(st, _c_detail(lib.ft_pipeline_last_error(ffi.NULL)), "facetoon")
         self._pl = ffi.gc(out[0], lib.ft_pipeline_destroy)
+        self._keep = (_model(), po.detector and _detector())   # must outlive the pipeline
         self._lock = threading.Lock()
         self._exaggerate = po.caricature.exaggerate
         self._style = style

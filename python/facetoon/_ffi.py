@@ -180,6 +180,7 @@ typedef struct ft_pipeline_opts {
     ft_caricature_opts caricature;
     const char *style;
     int threads;
+    float eyes, mouth, brows;
     int reserved[8];
 } ft_pipeline_opts;
 void ft_pipeline_opts_init(ft_pipeline_opts *o);

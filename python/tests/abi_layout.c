@@ -65,7 +65,8 @@ int main(void)
     S(ft_pipeline_opts); F(ft_pipeline_opts, landmarks); F(ft_pipeline_opts, face_index);
     F(ft_pipeline_opts, model); F(ft_pipeline_opts, model_path); F(ft_pipeline_opts, detector);
     F(ft_pipeline_opts, size); F(ft_pipeline_opts, caricature); F(ft_pipeline_opts, style);
-    F(ft_pipeline_opts, threads); F(ft_pipeline_opts, reserved); end();
+    F(ft_pipeline_opts, threads); F(ft_pipeline_opts, eyes); F(ft_pipeline_opts, mouth);
+    F(ft_pipeline_opts, brows); F(ft_pipeline_opts, reserved); end();
     printf(",\n  \"constants\": {\"FT_MAX_DIM\": %d, \"FT_NLANDMARKS\": %d, "
            "\"FT_EXPR_COUNT\": %d, \"FT_EASE_SMOOTH\": %d, \"FT_BOX_DETECTOR\": %d, "
            "\"FT_ANIM_UNKNOWN\": %d, \"FT_DETECT_AUTO_MIN_FRAC2\": %g},\n",

@@ -4,16 +4,19 @@
 # in the source tree), run pytest. Exit 77 = skipped, with the reason.
 set -eu
 py=${FT_PYTHON:-/usr/bin/python3}
-if ! "$py" -c 'import cffi, numpy, pytest, venv' 2>/dev/null; then
-  echo "SKIP: $py lacks cffi / numpy / pytest / venv (scripts/setup.sh installs" \
-       "python3-cffi python3-numpy python3-pytest python3-venv)"
+if ! "$py" -c 'import importlib.util as u, sys; sys.exit(not all(u.find_spec(m) for m in ("cffi", "numpy", "pytest", "venv", "pip", "setuptools", "wheel")))' 2>/dev/null; then
+  echo "SKIP: $py lacks cffi / numpy / pytest / venv / pip / setuptools / wheel" \
+       "(scripts/setup.sh installs python3-cffi python3-numpy python3-pytest" \
+       "python3-venv python3-pip python3-setuptools python3-wheel)"
   exit 77
 fi
 work=$FT_PY_WORK
 venv=$work/venv
 if [ ! -x "$venv/bin/python" ]; then
   rm -rf "$venv"
-  "$py" -m venv --system-site-packages "$venv"
+  # Without its own pip (ensurepip takes ~13 s): Debian's python3-pip, seen
+  # through --system-site-packages, installs into the venv all the same.
+  "$py" -m venv --system-site-packages --without-pip "$venv"
 fi
 rm -rf "$work/src"
 mkdir -p "$work/src"

@@ -72,7 +72,7 @@ def test_missing_library_is_a_clear_oserror(tmp_path):
     (np.zeros((64, 64, 3), np.uint8)[:, ::2], ValueError, "C-contiguous"),
     (np.zeros((64, 64, 3), np.uint8)[::-1], ValueError, "C-contiguous"),
     (np.asfortranarray(np.zeros((64, 64, 3), np.uint8)), ValueError, "C-contiguous"),
-    (np.zeros((64, 64, 6), np.uint8)[:, :, ::2], ValueError, "shape"),
+    (np.zeros((64, 64, 6), np.uint8)[:, :, ::2], ValueError, "C-contiguous"),
 ])
 def test_bad_images_raise(bad, exc, words):
     for call in (facetoon.landmarks, facetoon.render, facetoon.save_image):
@@ -90,7 +90,7 @@ def test_bad_arguments_raise(sample, tmp_path):
     with pytest.raises(ValueError):
         facetoon.landmarks(sample, face=-1)
     face = facetoon.Face(sample, style="photo")
-    for kw, exc in [({"expr": {"joy": 1}}, ValueError), ({"expr": {"happiness": 2.5}}, ValueError),
+    for kw, exc in [({"expr": {"boredom": 1}}, ValueError), ({"expr": {"happiness": 2.5}}, ValueError),
                     ({"expr": {"happiness": float("nan")}}, ValueError),
                     ({"expr": "happiness"}, TypeError), ({"expr": {1: 1}}, TypeError),
                     ({"eyes": 3}, ValueError), ({"mouth": 1}, ValueError),
@@ -309,12 +309,13 @@ def test_animate_writes_a_looping_gif(sample, tmp_path):
     assert im.format == "GIF" and im.info.get("loop") == 0      # loops forever
     assert frames[0].shape == (160, 160, 3)
     assert total == 2000                                          # 50 frames of 40 ms
-    # identical neighbours are merged by the writer: fewer stored frames, but
-    # the expression moves (neutral -> smile -> neutral)
-    assert 5 <= len(frames) <= 50
-    mid = max(range(len(frames)), key=lambda i: np.abs(frames[i].astype(int) -
-                                                        frames[0].astype(int)).mean())
-    assert np.abs(frames[mid].astype(int) - frames[0].astype(int)).mean() > 1.0
+    # identical neighbours are merged by the writer (the hold between 0.6 s
+    # and 1.4 s): fewer stored frames than 50, but the mouth moves
+    assert 5 <= len(frames) < 50
+    lm = facetoon.Face(sample, size=160).landmarks
+    box = _mouth_box(lm, (160, 160))
+    d = [np.abs(f.astype(int) - frames[0].astype(int))[box].mean() for f in frames]
+    assert max(d) > 4.0 and d[-1] < max(d) / 4   # a smile, nearly neutral again at the end
 
 
 def test_animate_frame_count_of_a_ramp(sample, tmp_path):
