@@ -58,6 +58,37 @@ def test_missing_library_is_a_clear_oserror(tmp_path):
     assert "FACETOON_LIBRARY" in r.stdout and "nope.so (absent)" in r.stdout
 
 
+def _which_library(env, cwd):
+    code = "import facetoon; print(facetoon.library_path())"
+    env = {k: v for k, v in env.items() if v is not None}
+    r = subprocess.run([sys.executable, "-c", code], env=env, cwd=cwd,
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return r.stdout.strip()
+
+
+def test_lookup_through_pkg_config_then_the_system_loader(tmp_path):
+    lib = os.environ.get("FACETOON_LIBRARY")
+    if not lib:
+        pytest.skip("FACETOON_LIBRARY is not set (ctest's python_pytest sets it)")
+    import facetoon as pkg
+    if os.path.isfile(os.path.join(os.path.dirname(os.path.dirname(
+            os.path.dirname(os.path.abspath(pkg.__file__)))), "include", "facetoon", "core.h")):
+        pytest.skip("imported from the source checkout: the build tree comes first")
+    libdir = os.path.dirname(os.path.abspath(lib))
+    if not os.path.exists(os.path.join(libdir, "libfacetoon.so.0")):
+        pytest.skip("no libfacetoon.so.0 next to %s" % lib)
+    (tmp_path / "facetoon.pc").write_text(
+        "libdir=%s\nName: facetoon\nDescription: test\nVersion: 0.1.0\n"
+        "Libs: -L${libdir} -lfacetoon\n" % libdir)
+    env = dict(os.environ, FACETOON_LIBRARY=None, PKG_CONFIG_PATH=str(tmp_path))
+    assert _which_library(env, tmp_path) == os.path.join(libdir, "libfacetoon.so.0")
+    # no pkg-config answer: the loader's search path (LD_LIBRARY_PATH here)
+    env.update(PKG_CONFIG_PATH=None, PKG_CONFIG_LIBDIR=str(tmp_path / "none"),
+               LD_LIBRARY_PATH=libdir)
+    assert _which_library(env, tmp_path) == "libfacetoon.so.0"
+
+
 # --------------------------------------------------------------------------
 # Input checks
 
