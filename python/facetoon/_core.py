@@ -197,8 +197,9 @@ def _image(rgb, name="rgb"):
 def _to_array(cimg):
     """Copy an ft_image (RGB) into a new (H, W, 3) uint8 array."""
     h, w, c, stride = cimg.height, cimg.width, cimg.channels, cimg.stride
-    buf = np.frombuffer(ffi.buffer(cimg.data, stride * h), dtype=np.uint8)
-    return buf.reshape(h, stride)[:, : w * c].reshape(h, w, c).copy()
+    buf = np.frombuffer(ffi.buffer(cimg.data, (h - 1) * stride + w * c), dtype=np.uint8)
+    return np.lib.stride_tricks.as_strided(buf, shape=(h, w, c),
+                                           strides=(stride, c, 1)).copy()
 
 
 def _number(name, v, lo, hi):
@@ -658,10 +659,11 @@ def render(rgb, expr=None, eyes=1.0, mouth=0.0, brows=0.0, exaggerate=1.0,
 
 def animate(rgb, path, expr=None, duration=2.0, fps=25, eyes=1.0, mouth=0.0,
             brows=0.0, exaggerate=1.0, style="toon", size=0, landmarks=None,
-            face=0, **kwargs):
+            face=0, blink=True, seed=1, format=None, timeline=None, progress=None):
     """Write a looping animation of the face in rgb to path (GIF, WebP, MP4,
     WebM by extension); returns the frame count. size: longer side of the
-    frames (0 = the photo's). Other keywords: see Face.animate."""
+    frames (0 = the photo's). See Face and Face.animate for the rest."""
     return Face(rgb, landmarks=landmarks, face=face, size=size, exaggerate=exaggerate,
                 style=style).animate(path, expr, duration, fps, eyes, mouth, brows,
-                                     **kwargs)
+                                     blink=blink, seed=seed, format=format,
+                                     timeline=timeline, progress=progress)
