@@ -430,35 +430,42 @@ class Face:
     def __init__(self, rgb, landmarks=None, face=0, size=0, exaggerate=1.0,
                  style="toon"):
         img, keep = _image(rgb)
+        face = _integer("face", face, 0, 1000)
+        size = _integer("size", size, 0, _MAX_DIM)
+        if size and size < 16:
+            raise ValueError("size must be 0 (the photo's) or at least 16, not %d" % size)
+        lm = _points(landmarks) if landmarks is not None else None
+        self._exaggerate = _number("exaggerate", exaggerate, 0.0, 3.0)
+        self._style = style
+        _style(style)
+        self._keep = (_model(), None if lm is not None else _detector())
+        self._pl = self._create(img, lm, face, size)
+        self._lock = threading.Lock()
+        del keep
+
+    def _create(self, img, lm, face=0, size=0, controls=(1.0, 0.0, 0.0)):
+        """A pipeline for img (landmarks lm, or detected), the Face's
+        caricature and style, and run controls (eyes, mouth, brows)."""
         lib = _lib()
         create = _fn("ft_pipeline_create")
         po = ffi.new("ft_pipeline_opts *")
         lib.ft_pipeline_opts_init(po)
-        po.face_index = _integer("face", face, 0, 1000)
-        size = _integer("size", size, 0, _MAX_DIM)
-        if size and size < 16:
-            raise ValueError("size must be 0 (the photo's) or at least 16, not %d" % size)
+        po.face_index = face
         po.size = size
-        keep_lm = None
-        if landmarks is not None:
-            keep_lm = _points(landmarks)
-            po.landmarks = keep_lm
+        if lm is not None:
+            po.landmarks = lm
         else:
-            po.detector = _detector()
-        po.model = _model()
-        po.caricature.exaggerate = _number("exaggerate", exaggerate, 0.0, 3.0)
-        style_b = ffi.new("char[]", _style(style))
+            po.detector = self._keep[1]
+        po.model = self._keep[0]
+        po.caricature.exaggerate = self._exaggerate
+        style_b = ffi.new("char[]", _style(self._style))
         po.style = style_b
+        po.eyes, po.mouth, po.brows = controls
         out = ffi.new("ft_pipeline **")
         st = create(img, po, out)
         if st != 0:
             raise _error(st, _c_detail(lib.ft_pipeline_last_error(ffi.NULL)), "facetoon")
-        self._pl = ffi.gc(out[0], lib.ft_pipeline_destroy)
-        self._keep = (_model(), po.detector and _detector())   # must outlive the pipeline
-        self._lock = threading.Lock()
-        self._exaggerate = po.caricature.exaggerate
-        self._style = style
-        del keep, keep_lm
+        return ffi.gc(out[0], lib.ft_pipeline_destroy)
 
     def _check(self, st, what):
         if st != 0:
@@ -561,7 +568,12 @@ class Face:
                 raise ValueError("format must be one of %s, not %r"
                                  % (", ".join(_FORMATS), format))
         ao.loop_count = 0
-        tl = _timeline(expr, duration, fps, eyes, mouth, brows, blink, seed, timeline)
+        controls = (_number("eyes", eyes, 0.0, 2.0), _number("mouth", mouth, -0.5, 0.8),
+                    _number("brows", brows, -1.0, 1.0))
+        if timeline is not None and controls != (1.0, 0.0, 0.0):
+            raise ValueError("eyes / mouth / brows go into the timeline's keyframes "
+                             "when a timeline is given")
+        tl = _timeline(expr, duration, fps, blink, seed, timeline)
         frames = lib.ft_timeline_frames(tl)
         state = {"exc": None}
 
@@ -577,8 +589,16 @@ class Face:
         # Always a callback: it is where a pending KeyboardInterrupt surfaces.
         ccb = ffi.callback("int(void *, int, int)", cb, onerror=onerror)
         with self._lock:
-            st = run(self._live(), tl, ao, cpath, ccb, ffi.NULL)
-            detail = _c_detail(lib.ft_pipeline_last_error(self._pl)) if st else ""
+            pl = self._live()
+            if controls != (1.0, 0.0, 0.0):
+                # The controls are the pipeline's (as `facetoon animate
+                # --eyes ...`): a pipeline on this Face's working photo and
+                # landmarks with them (no detection).
+                lm = ffi.new("ft_landmarks *")
+                lib.ft_pipeline_landmarks(pl, lm)
+                pl = self._create(lib.ft_pipeline_image(pl), lm, controls=controls)
+            st = run(pl, tl, ao, cpath, ccb, ffi.NULL)
+            detail = _c_detail(lib.ft_pipeline_last_error(pl)) if st else ""
         if state["exc"] is not None:
             raise state["exc"]
         if st != 0:
@@ -599,12 +619,14 @@ class Face:
         self.close()
 
 
-def _timeline(expr, duration, fps, eyes, mouth, brows, blink, seed, timeline):
+def _timeline(expr, duration, fps, blink, seed, timeline):
     lib = _lib()
     out = ffi.new("ft_timeline **")
     if timeline is not None:
         if not isinstance(timeline, str):
             raise TypeError("timeline must be a JSON string, not %s" % type(timeline).__name__)
+        if expr is not None:
+            raise ValueError("give expr or timeline, not both")
         data = timeline.encode()
         detail = ffi.new("char[256]")
         st = lib.ft_timeline_parse_json(data, len(data), out, detail, 256)
@@ -617,25 +639,12 @@ def _timeline(expr, duration, fps, eyes, mouth, brows, blink, seed, timeline):
     duration = _number("duration", duration, 1e-3, 600.0)
     fps = _integer("fps", fps, 1, 120)
     seed = _integer("seed", seed, 0, 2**32 - 1)
-    mix = _mix(expr)
-    e, m, b = (_number("eyes", eyes, 0.0, 2.0), _number("mouth", mouth, -0.5, 0.8),
-               _number("brows", brows, -1.0, 1.0))
-    st = lib.ft_timeline_create(duration, fps, 0, 1 if blink else 0, out)
+    # Neutral -> expr -> hold -> neutral: the timeline of `facetoon animate`.
+    st = lib.ft_timeline_create_default(_mix(expr), duration, fps, 0, 1 if blink else 0, out)
     if st != 0:
         raise _error(st, "", "facetoon.animate: timeline")
     tl = ffi.gc(out[0], lib.ft_timeline_destroy)
     lib.ft_timeline_set_seed(tl, seed)
-    # The keys of ft_timeline_create_default, with the controls on each.
-    for t, weighted in ((0.0, False), (0.3, True), (0.7, True), (1.0, False)):
-        k = ffi.new("ft_keyframe *")
-        k.t = t * duration
-        if weighted:
-            k.mix = mix[0]
-        k.eyes, k.mouth, k.brows = e, m, b
-        k.ease = 1                                       # FT_EASE_SMOOTH
-        st = lib.ft_timeline_add_key(tl, k)
-        if st != 0:
-            raise _error(st, "", "facetoon.animate: timeline")
     return tl
 
 

@@ -132,6 +132,9 @@ typedef struct ft_timeline ft_timeline;
 ft_status ft_timeline_create(float duration, int fps, int loop, int blink,
                              ft_timeline **out);
 ft_status ft_timeline_add_key(ft_timeline *tl, const ft_keyframe *k);
+ft_status ft_timeline_create_default(const ft_expr_mix *mix, float duration,
+                                     int fps, int loop, int blink,
+                                     ft_timeline **out);
 ft_status ft_timeline_parse_json(const char *json, size_t len,
                                  ft_timeline **out, char *detail, size_t cap);
 void ft_timeline_destroy(ft_timeline *tl);
@@ -192,6 +195,7 @@ int ft_pipeline_width(const ft_pipeline *pl);
 int ft_pipeline_height(const ft_pipeline *pl);
 void ft_pipeline_landmarks(const ft_pipeline *pl, ft_landmarks *out);
 void ft_pipeline_box(const ft_pipeline *pl, ft_rect *out);
+const ft_image *ft_pipeline_image(const ft_pipeline *pl);
 ft_status ft_pipeline_set_caricature(ft_pipeline *pl,
                                      const ft_caricature_opts *c);
 ft_status ft_pipeline_set_style(ft_pipeline *pl, const char *style);

@@ -292,6 +292,30 @@ def test_toon_style_and_controls(sample):
     assert np.array_equal(face.render(exaggerate=1.0), sample)
 
 
+def test_render_is_the_clis(sample, sample_path, cli, tmp_path):
+    out = tmp_path / "cli.png"
+    subprocess.run([cli, "render", sample_path, "-o", str(out), "--expr",
+                    "happiness=0.8,sadness=0.2", "--eyes", "0.7", "--brows", "0.4",
+                    "--style", "comic", "--exaggerate", "1.5"], check=True)
+    ours = facetoon.render(sample, {"happiness": 0.8, "sadness": 0.2}, eyes=0.7,
+                           brows=0.4, style="comic", exaggerate=1.5)
+    assert np.array_equal(ours, facetoon.load_image(out))
+
+
+def test_animate_is_the_clis(sample, sample_path, cli, tmp_path):
+    # same timeline, controls, blinks, writer: the same bytes
+    for args, kw in [(["--expr", "anger=0.7"], {"expr": {"anger": 0.7}}),
+                     (["--expr", "fear", "--eyes", "1.4", "--mouth", "0.2", "--brows",
+                       "0.5", "--seed", "3"],
+                      {"expr": {"fear": 1}, "eyes": 1.4, "mouth": 0.2, "brows": 0.5,
+                       "seed": 3})]:
+        a, b = tmp_path / "cli.gif", tmp_path / "py.gif"
+        subprocess.run([cli, "animate", sample_path, "-o", str(a), "--duration", "3",
+                        "--fps", "8", "--size", "120", "--quiet"] + args, check=True)
+        assert facetoon.animate(sample, b, duration=3, fps=8, size=120, **kw) == 24
+        assert a.read_bytes() == b.read_bytes(), args
+
+
 def test_given_landmarks_skip_detection(sample, sample_landmarks):
     a = facetoon.render(sample, {"surprise": 1.0}, style="photo")
     b = facetoon.render(sample, {"surprise": 1.0}, style="photo",
