@@ -96,7 +96,7 @@ def _c_detail(buf):
 # --------------------------------------------------------------------------
 
 _state = {"lib": None, "path": None, "detector": None, "model": None}
-_lock = threading.Lock()
+_lock = threading.RLock()
 
 
 def _lib():

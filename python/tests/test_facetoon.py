@@ -2,6 +2,8 @@
 images made here; every bad argument raises."""
 import json
 import os
+import shutil
+import signal
 import subprocess
 import sys
 import threading
@@ -75,6 +77,8 @@ def test_lookup_through_pkg_config_then_the_system_loader(tmp_path):
     if os.path.isfile(os.path.join(os.path.dirname(os.path.dirname(
             os.path.dirname(os.path.abspath(pkg.__file__)))), "include", "facetoon", "core.h")):
         pytest.skip("imported from the source checkout: the build tree comes first")
+    if shutil.which("pkg-config") is None:
+        pytest.skip("no pkg-config command (scripts/setup.sh installs pkg-config)")
     libdir = os.path.dirname(os.path.abspath(lib))
     if not os.path.exists(os.path.join(libdir, "libfacetoon.so.0")):
         pytest.skip("no libfacetoon.so.0 next to %s" % lib)
@@ -404,6 +408,14 @@ def test_animate_progress_and_cancel(sample, tmp_path):
 
     with pytest.raises(Stop):
         face.animate(tmp_path / "e.gif", duration=1, fps=10, progress=boom)
+
+    def ctrl_c(d, t):                     # what SIGINT raises in the callback
+        if d == 2:
+            os.kill(os.getpid(), signal.SIGINT)
+        return False
+
+    with pytest.raises(KeyboardInterrupt):
+        face.animate(tmp_path / "k.gif", duration=1, fps=10, progress=ctrl_c)
     assert sorted(os.listdir(tmp_path)) == ["p.webp"]           # nothing half-written
 
 
