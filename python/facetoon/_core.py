@@ -364,45 +364,9 @@ def landmarks(rgb, face=0):
 
     face: which detected face, 0 = the largest (as ``facetoon landmarks``
     and ``--face N``). Raises NoFaceError (a ValueError) when there is none.
-    """
-    img, keep = _image(rgb)
-    face = _integer("face", face, 0, 1000)
-    lib = _lib()
-    det, model = _detector(), _model()
-    dop = ffi.new("ft_detect_opts *")
-    lib.ft_detect_opts_init(dop)
-    dop.find_eyes = 1
-    if face > 0 and dop.min_size == 0:
-        # Another face than the largest: search every size (as the CLI).
-        side = min(img.width, img.height)
-        dop.min_size = max(1, int(round(0.08 * side)))   # FT_DETECT_AUTO_MIN_FRAC2
-    faces = ffi.new("ft_face **")
-    n = ffi.new("int *")
-    st = lib.ft_detect(det, img, dop, faces, n)
-    if st != 0:
-        raise _error(st, "", "facetoon.landmarks")
-    try:
-        if n[0] == 0:
-            raise _error(STATUS_NAMES.index("FT_ERR_NO_FACE"), "no face found",
-                         "facetoon.landmarks")
-        if face >= n[0]:
-            raise _error(STATUS_NAMES.index("FT_ERR_NO_FACE"),
-                         "face %d asked for, only %d found" % (face, n[0]),
-                         "facetoon.landmarks")
-        f = faces[0][face]
-        fo = ffi.new("ft_fit_opts *")
-        lib.ft_fit_opts_init(fo)
-        fo.box_kind = 0                                   # FT_BOX_DETECTOR
-        box = ffi.new("ft_rect *", (f.box.x, f.box.y, f.box.w, f.box.h))
-        eyes = ffi.new("ft_point[2]", [(f.eye[0].x, f.eye[0].y), (f.eye[1].x, f.eye[1].y)])
-        out = ffi.new("ft_landmarks *")
-        st = lib.ft_shape_fit(model, img, box, eyes if f.has_eyes else ffi.NULL, fo, out)
-        if st != 0:
-            raise _error(st, "cannot locate the landmarks", "facetoon.landmarks")
-    finally:
-        lib.ft_faces_free(faces[0])
-    del keep
-    return _from_points(out)
+    The pipeline's detector + shape fit (those of render and animate)."""
+    with Face(rgb, face=face, style="photo") as f:
+        return f.landmarks
 
 
 # --------------------------------------------------------------------------

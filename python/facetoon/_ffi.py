@@ -54,48 +54,15 @@ ft_status ft_image_save_jpeg(const ft_image *img, int quality, const char *path)
 
 /* detect.h */
 typedef struct ft_detector ft_detector;
-typedef struct ft_face {
-    ft_rect box;
-    float score;
-    int neighbors;
-    int has_eyes;
-    ft_point eye[2];
-    float angle;
-} ft_face;
-typedef struct ft_detect_opts {
-    float scale_factor;
-    int min_neighbors;
-    int min_size;
-    int max_size;
-    int find_eyes;
-    int fallback;
-    float rel_support;
-    int reserved[4];
-} ft_detect_opts;
-void ft_detect_opts_init(ft_detect_opts *o);
 ft_status ft_detector_load(const char *path, ft_detector **out, char *detail,
                            size_t cap);
 void ft_detector_destroy(ft_detector *d);
-ft_status ft_detect(const ft_detector *d, const ft_image *img,
-                    const ft_detect_opts *opts, ft_face **faces, int *n);
-void ft_faces_free(ft_face *faces);
 
 /* shape.h */
 typedef struct ft_shape_model ft_shape_model;
-typedef struct ft_fit_opts {
-    int use_weights;
-    float weights[5];
-    int max_iters;
-    int box_kind;
-    int reserved[5];
-} ft_fit_opts;
 ft_status ft_shape_model_load(const char *path, ft_shape_model **out,
                               char *detail, size_t cap);
 void ft_shape_model_destroy(ft_shape_model *m);
-void ft_fit_opts_init(ft_fit_opts *o);
-ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
-                       const ft_rect *box, const ft_point *eyes,
-                       const ft_fit_opts *opts, ft_landmarks *out);
 
 /* rig.h / expr.h */
 typedef struct ft_rig_params {
@@ -217,8 +184,8 @@ STATUS_NAMES = (
 
 # The structs the layout test checks against the C compiler.
 CHECKED_STRUCTS = (
-    "ft_point", "ft_rect", "ft_landmarks", "ft_image", "ft_load_opts", "ft_face",
-    "ft_detect_opts", "ft_fit_opts", "ft_rig_params", "ft_expr_mix",
+    "ft_point", "ft_rect", "ft_landmarks", "ft_image", "ft_load_opts",
+    "ft_rig_params", "ft_expr_mix",
     "ft_keyframe", "ft_caricature_opts", "ft_anim_opts", "ft_pipeline_opts",
 )
 

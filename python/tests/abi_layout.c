@@ -40,14 +40,6 @@ int main(void)
     F(ft_image, stride); F(ft_image, data); F(ft_image, owns); end();
     S(ft_load_opts); F(ft_load_opts, max_pixels); F(ft_load_opts, no_orientation);
     F(ft_load_opts, reserved); end();
-    S(ft_face); F(ft_face, box); F(ft_face, score); F(ft_face, neighbors);
-    F(ft_face, has_eyes); F(ft_face, eye); F(ft_face, angle); end();
-    S(ft_detect_opts); F(ft_detect_opts, scale_factor); F(ft_detect_opts, min_neighbors);
-    F(ft_detect_opts, min_size); F(ft_detect_opts, max_size); F(ft_detect_opts, find_eyes);
-    F(ft_detect_opts, fallback); F(ft_detect_opts, rel_support); F(ft_detect_opts, reserved);
-    end();
-    S(ft_fit_opts); F(ft_fit_opts, use_weights); F(ft_fit_opts, weights);
-    F(ft_fit_opts, max_iters); F(ft_fit_opts, box_kind); F(ft_fit_opts, reserved); end();
     S(ft_rig_params); F(ft_rig_params, eye_open); F(ft_rig_params, lower_lid);
     F(ft_rig_params, brow_raise); F(ft_rig_params, brow_head); F(ft_rig_params, brow_tail);
     F(ft_rig_params, brow_in); F(ft_rig_params, mouth_open); F(ft_rig_params, mouth_width);
@@ -68,10 +60,8 @@ int main(void)
     F(ft_pipeline_opts, threads); F(ft_pipeline_opts, eyes); F(ft_pipeline_opts, mouth);
     F(ft_pipeline_opts, brows); F(ft_pipeline_opts, reserved); end();
     printf(",\n  \"constants\": {\"FT_MAX_DIM\": %d, \"FT_NLANDMARKS\": %d, "
-           "\"FT_EXPR_COUNT\": %d, \"FT_EASE_SMOOTH\": %d, \"FT_BOX_DETECTOR\": %d, "
-           "\"FT_ANIM_UNKNOWN\": %d, \"FT_DETECT_AUTO_MIN_FRAC2\": %g},\n",
-           FT_MAX_DIM, FT_NLANDMARKS, (int)FT_EXPR_COUNT, (int)FT_EASE_SMOOTH,
-           FT_BOX_DETECTOR, (int)FT_ANIM_UNKNOWN, (double)FT_DETECT_AUTO_MIN_FRAC2);
+           "\"FT_EXPR_COUNT\": %d, \"FT_ANIM_UNKNOWN\": %d},\n",
+           FT_MAX_DIM, FT_NLANDMARKS, (int)FT_EXPR_COUNT, (int)FT_ANIM_UNKNOWN);
     printf("  \"statuses\": [");
 #define FT__NAME(name, msg) printf("%s\"%s\"", name == 0 ? "" : ", ", #name);
     FT_STATUS_LIST(FT__NAME)

@@ -38,8 +38,7 @@ def test_struct_layouts_match_the_c_compiler():
     c = ref["constants"]
     assert c["FT_MAX_DIM"] == facetoon._core._MAX_DIM
     assert c["FT_NLANDMARKS"] == 68 and c["FT_EXPR_COUNT"] == 6
-    assert c["FT_EASE_SMOOTH"] == 1 and c["FT_BOX_DETECTOR"] == 0
-    assert c["FT_ANIM_UNKNOWN"] == 0 and c["FT_DETECT_AUTO_MIN_FRAC2"] == pytest.approx(0.08)
+    assert c["FT_ANIM_UNKNOWN"] == 0
 
 
 def test_library_is_the_one_asked_for():
@@ -221,7 +220,7 @@ def test_no_face_is_a_valueerror():
 
 
 def test_second_face_that_is_not_there(sample):
-    with pytest.raises(facetoon.NoFaceError, match="only 1 found"):
+    with pytest.raises(facetoon.NoFaceError, match="only 1 face found"):
         facetoon.landmarks(sample, face=1)
 
 
