@@ -15,6 +15,9 @@ set(FT_PY_PRELOAD "")
 if(FT_SANITIZE)
   execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libasan.so
                   OUTPUT_VARIABLE FT_PY_PRELOAD OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(NOT IS_ABSOLUTE "${FT_PY_PRELOAD}" OR NOT EXISTS "${FT_PY_PRELOAD}")
+    set(FT_PY_PRELOAD none)   # e.g. clang's static runtime: the test skips, saying so
+  endif()
 endif()
 
 add_test(NAME python_pytest

@@ -10,6 +10,11 @@ if ! "$py" -c 'import importlib.util as u, sys; sys.exit(not all(u.find_spec(m) 
        "python3-venv python3-pip python3-setuptools python3-wheel)"
   exit 77
 fi
+if [ "${FT_PY_PRELOAD:-}" = none ]; then
+  echo "SKIP: sanitizer build, but the compiler has no shared libasan.so to preload" \
+       "into the (uninstrumented) interpreter"
+  exit 77
+fi
 work=$FT_PY_WORK
 venv=$work/venv
 if [ ! -x "$venv/bin/python" ]; then
@@ -21,8 +26,9 @@ fi
 rm -rf "$work/src"
 mkdir -p "$work/src"
 cp -R "$FT_PY_SRC/pyproject.toml" "$FT_PY_SRC/README.md" "$FT_PY_SRC/facetoon" "$work/src/"
-"$venv/bin/python" -m pip install -q --no-build-isolation --no-index --no-deps \
-  --force-reinstall --disable-pip-version-check --no-cache-dir "$work/src"
+# The README's install command (dependencies from Debian's packages).
+"$venv/bin/python" -m pip install -q --no-build-isolation --no-index \
+  --disable-pip-version-check --no-cache-dir "$work/src"
 cd "$work"     # not the source folder: the installed package is what is tested
 if [ -n "${FT_PY_PRELOAD:-}" ]; then
   export LD_PRELOAD="$FT_PY_PRELOAD"
