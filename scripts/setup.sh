@@ -14,9 +14,10 @@ pkgs="build-essential cmake ninja-build pkg-config
  libjpeg62-turbo-dev libpng-dev libexif-dev libgif-dev libimagequant-dev
  libwebp-dev libavformat-dev libavcodec-dev libavutil-dev libswscale-dev
  liblapacke-dev libopenblas-dev libcjson-dev libxml2-dev libcmocka-dev
- opencv-data clang
- python3-venv python3-pip python3-setuptools python3-wheel python3-cffi python3-numpy
- python3-pytest python3-pil"
+ opencv-data clang"
+# the Python package (python/) and its tests
+pkgs="$pkgs python3-venv python3-pip python3-setuptools python3-wheel python3-cffi
+ python3-numpy python3-pytest python3-pil"
 if [ "${1:-}" = "--dev" ]; then
   pkgs="$pkgs libopencv-dev libdlib-dev libdlib-data g++ valgrind"
 fi
