@@ -15,12 +15,12 @@ pkgs="build-essential cmake ninja-build pkg-config
  libwebp-dev libavformat-dev libavcodec-dev libavutil-dev libswscale-dev
  liblapacke-dev libopenblas-dev libcjson-dev libxml2-dev libcmocka-dev
  opencv-data clang"
-# the Python package (python/) and its tests
-pkgs="$pkgs python3-venv python3-pip python3-setuptools python3-wheel python3-cffi
- python3-numpy python3-pytest python3-pil"
 if [ "${1:-}" = "--dev" ]; then
   pkgs="$pkgs libopencv-dev libdlib-dev libdlib-data g++ valgrind"
 fi
+# the Python package (python/) and its tests
+pkgs="$pkgs python3-venv python3-pip python3-setuptools python3-wheel python3-cffi
+ python3-numpy python3-pytest python3-pil"
 
 missing=""
 for p in $pkgs; do
