@@ -58,6 +58,9 @@ ft_pkg(LAPACKE lapacke liblapacke-dev)
 ft_pkg(WEBP "libwebp;libwebpmux;libwebpdemux" libwebp-dev)
 ft_pkg(IMAGEQUANT imagequant libimagequant-dev)
 ft_pkg(AV "libavformat;libavcodec;libavutil;libswscale" "libavformat-dev libavcodec-dev libswscale-dev")
+ft_pkg(MHD libmicrohttpd libmicrohttpd-dev)
+ft_pkg(AVIN "libavdevice;libswresample" "libavdevice-dev libswresample-dev")
+ft_pkg(SNDFILE sndfile libsndfile1-dev)
 find_library(GIF_LIB gif)
 find_path(GIF_INC gif_lib.h)
 if(NOT GIF_LIB OR NOT GIF_INC)
@@ -65,6 +68,7 @@ if(NOT GIF_LIB OR NOT GIF_INC)
 endif()
 if(FT_BUILD_TESTS)
   ft_pkg(CMOCKA cmocka libcmocka-dev)
+  ft_pkg(CURL libcurl libcurl4-openssl-dev)
 endif()
 if(FT_MISSING)
   list(REMOVE_DUPLICATES FT_MISSING)
@@ -123,7 +127,9 @@ ft_module(shape DEPS core io warp detect LIBS PkgConfig::LAPACKE Threads::Thread
 ft_module(anim DEPS core io warp LIBS PkgConfig::CJSON m)
 ft_module(caricature DEPS core warp shape LIBS m)
 ft_module(toon DEPS core LIBS Threads::Threads m)
-ft_module(encode DEPS core io LIBS ft_gif PkgConfig::IMAGEQUANT PkgConfig::WEBP PkgConfig::AV m)
+ft_module(drive DEPS core io detect shape anim LIBS PkgConfig::SNDFILE m)
+ft_module(av DEPS core io drive LIBS PkgConfig::AV PkgConfig::AVIN m)
+ft_module(encode DEPS core io av LIBS ft_gif PkgConfig::IMAGEQUANT PkgConfig::WEBP PkgConfig::AV m)
 ft_module(pipeline DEPS core io warp detect shape anim caricature toon encode LIBS m)
 
 set(FT_OBJECTS "")
@@ -155,6 +161,9 @@ target_include_directories(facetoon PRIVATE ${CMAKE_SOURCE_DIR}/cli ${CMAKE_SOUR
 target_compile_definitions(facetoon PRIVATE FT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   FT_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/facetoon")
 target_link_libraries(facetoon PRIVATE facetoon_static PkgConfig::CJSON Threads::Threads)
+# `facetoon serve`: the web studio (cli/serve/), its page (web/) compiled in.
+include(${CMAKE_SOURCE_DIR}/cli/serve/serve.cmake)
+target_link_libraries(facetoon PRIVATE facetoon_serve)
 
 # ---------------------------------------------------------------------------
 # Install + pkg-config.
