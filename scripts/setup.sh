@@ -19,6 +19,9 @@ pkgs="build-essential cmake ninja-build pkg-config
 if [ "${1:-}" = "--dev" ]; then
   pkgs="$pkgs libopencv-dev libdlib-dev libdlib-data g++ valgrind"
 fi
+# the Python package (python/) and its tests
+pkgs="$pkgs python3-venv python3-pip python3-setuptools python3-wheel python3-cffi
+ python3-numpy python3-pytest python3-pil"
 
 missing=""
 for p in $pkgs; do
