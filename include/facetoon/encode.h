@@ -13,11 +13,20 @@
  *         puts(ft_anim_writer_last_error(w));
  *     ft_anim_writer_destroy(w);
  *
- * Output is atomic: nothing appears at the path unless finish succeeds.
- * Every format is assembled first (in memory, or in a temporary file next
- * to the destination for MP4/WebM) and renamed over `path` only when
- * complete; a PNG frame folder is written as a temporary folder renamed at
- * the end.
+ * Streaming (long clips): give the destination first and frames are
+ * written as they come, in a temporary file next to it:
+ *     ft_anim_writer_create(512, 512, &o, &w);
+ *     ft_anim_writer_start(w, "out.gif");           // output opened now
+ *     for (...) ft_anim_writer_add(w, frame[i], i * 40);
+ *     ft_anim_writer_close(w, n * 40);               // renamed into place
+ *
+ * Output is atomic: nothing appears at the path unless finish / close
+ * succeeds. Files are written through facetoon/output.h: a temporary file
+ * or folder next to the destination (".facetoon-<pid>-XXXXXX"), renamed
+ * over `path` only when complete; a new file gets 0666 minus the umask, a
+ * replaced one keeps its mode; an existing character device or FIFO is
+ * written directly, never replaced; a destroyed writer that was not closed
+ * leaves nothing.
  *
  * Formats and what they keep:
  *   GIF   giflib; libimagequant palettes (speed by quality); serpentine
@@ -41,9 +50,16 @@
  * first, so even MP4 with its index at the front can be streamed); not PNG
  * frames.
  *
- * Memory: GIF keeps every frame's changed rectangle (RGBA) until finish
- * (one global palette needs them all); MP4/WebM keep the compressed packets;
- * WebP its encoder's state; PNG frames the encoded files.
+ * Memory with finish(path): GIF keeps every frame's changed rectangle
+ * (RGBA) until finish (one global palette needs them all); MP4/WebM keep
+ * the compressed packets; WebP its encoder's state; PNG frames the encoded
+ * files. Streaming (start + close): PNG frames, MP4 and WebM hold only the
+ * frames in flight; GIF holds the first frames up to 48 MB of changed
+ * rectangles (a short clip is written exactly as by finish), then fixes
+ * its global palette from them and from the samples given with
+ * ft_anim_writer_add_sample (AUTO still gives a frame the palette fits
+ * badly its own), and writes every later frame as it comes; WebP keeps
+ * its encoder's state (compressed frames).
  *
  * Threading: a writer is used by one thread at a time; distinct writers are
  * independent. FFmpeg's log is process-global: if the application left it at
@@ -146,6 +162,21 @@ FT_NODISCARD ft_status ft_anim_writer_set_audio(ft_anim_writer *w,
                                                 const float *samples,
                                                 size_t frames, int channels,
                                                 int sample_rate);
+/* Streaming: open path ("-" = stdout where the format allows; PNG frames:
+ * as finish) now, before the first frame; frames are then written as they
+ * come and ft_anim_writer_close ends the file. Errors: FT_ERR_INVALID_ARG
+ * (after a frame, twice, stdout not allowed), FT_ERR_IO (cannot create the
+ * file: the reason in last_error), FT_ERR_NOMEM. */
+FT_NODISCARD ft_status ft_anim_writer_start(ft_anim_writer *w,
+                                            const char *path);
+/* Streaming GIF: a frame that is not shown whose colours count for the
+ * global palette (e.g. 16-64 frames spread over the clip, rendered before
+ * the run); other formats ignore it. Before the first frame only. */
+FT_NODISCARD ft_status ft_anim_writer_add_sample(ft_anim_writer *w,
+                                                 const ft_image *frame);
+/* End a started writer: end_ms as for finish; the file is renamed into
+ * place. Errors: as finish. On failure nothing is left at path. */
+FT_NODISCARD ft_status ft_anim_writer_close(ft_anim_writer *w, int end_ms);
 /* Detail of the last failure; valid until the next call on w. */
 const char *ft_anim_writer_last_error(const ft_anim_writer *w);
 void ft_anim_writer_destroy(ft_anim_writer *w);   /* NULL is a no-op */

@@ -10,6 +10,7 @@
 
 #include "facetoon/core.h"
 #include "facetoon/image.h"
+#include "facetoon/output.h"
 #include "facetoon/landmarks.h"
 #include "facetoon/warp.h"
 #include "facetoon/detect.h"

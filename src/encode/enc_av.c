@@ -6,8 +6,11 @@
  * them into a temporary file next to the destination (so the MP4 muxer can
  * seek back and move its index to the front) with every packet's duration
  * set from the timestamps (without it the MP4 muxer gives the last frame no
- * time and players drop it), then renames it into place; for "-" the
- * temporary file lives in $TMPDIR and is copied to stdout. */
+ * time and players drop it), then renames it into place; for "-", a device
+ * or a FIFO the file is a scratch file in $TMPDIR copied out at the end.
+ * Streaming (ft_anim_writer_start): the muxer is opened at once and every
+ * packet is muxed as soon as the next frame's time gives its duration, so
+ * only the encoder's delay is held in memory. */
 #define _DEFAULT_SOURCE
 #include <errno.h>
 #include <fcntl.h>
@@ -36,9 +39,16 @@ typedef struct {
     AVFrame *yuv;
     uint8_t *rgb;          /* padded packed RGB scratch */
     int ew, eh;            /* even encoded size */
-    AVPacket **pkt;
+    AVPacket **pkt;        /* packets not yet muxed, in decode order */
     int npkt, cap;
+    AVFormatContext *oc;   /* the muxer, once open */
+    AVStream *vst;
+    ft_output *scratch;    /* seekable file when the output is a pipe */
+    ft__av_audio *aud;     /* the audio track (ft_anim_writer_set_audio) */
 } ft__av_state;
+
+static ft_status ft__av_stream_ready(ft_anim_writer *w, ft__av_state *s,
+                                     int cur);
 
 static pthread_once_t ft__av_log_once = PTHREAD_ONCE_INIT;
 
@@ -63,6 +73,13 @@ static void ft__av_destroy(void *state)
     int i;
     if (!s)
         return;
+    if (s->oc) {
+        if (s->oc->pb)
+            avio_closep(&s->oc->pb);
+        avformat_free_context(s->oc);
+    }
+    ft_output_abort(s->scratch);
+    ft__av_audio_free(s->aud);
     for (i = 0; i < s->npkt; i++)
         av_packet_free(&s->pkt[i]);
     ft__free(s->pkt);
@@ -241,7 +258,157 @@ static ft_status ft__av_add(ft_anim_writer *w, void *state,
         ft__av_err(w, "video encoding", err);
         return FT_ERR_ENCODE;
     }
-    return ft__av_drain(w, s);
+    {
+        ft_status st = ft__av_drain(w, s);
+        if (st != FT_OK || !w->streaming || w->audio.frames)
+            return st; /* with audio the packets wait for finish */
+        return ft__av_stream_ready(w, s, ts);
+    }
+}
+
+/* Open the muxer on the output's temporary file (or on a scratch file in
+ * $TMPDIR when the output is stdout, a device or a FIFO: the MP4 muxer
+ * seeks) and write the header. avg_rate: the nominal frame rate. */
+static ft_status ft__av_mux_open(ft_anim_writer *w, ft__av_state *s,
+                                 AVRational avg_rate, int end)
+{
+    AVDictionary *mopts = NULL;
+    const char *file;
+    char *url;
+    char d[FT__ENC_DETAIL];
+    int err;
+    ft_status st;
+
+    if (ft_output_is_direct(w->out)) {
+        st = ft_output_open_scratch(&s->scratch, d, sizeof d);
+        if (st != FT_OK) {
+            ft__set_detail(w->detail, sizeof w->detail, "%s",
+                           d[0] ? d : ft_strerror(st));
+            return st;
+        }
+        file = ft_output_temp_path(s->scratch);
+    } else {
+        file = ft_output_temp_path(w->out);
+    }
+    url = ft__malloc(strlen(file) + 6);
+    if (!url)
+        return FT_ERR_NOMEM;
+    sprintf(url, "file:%s", file);
+    err = avformat_alloc_output_context2(&s->oc, NULL, s->webm ? "webm" : "mp4",
+                                         url);
+    if (err < 0 || !s->oc) {
+        ft__free(url);
+        ft__av_err(w, "cannot create the muxer", err);
+        return FT_ERR_ENCODE;
+    }
+    s->vst = avformat_new_stream(s->oc, NULL);
+    if (!s->vst) {
+        ft__free(url);
+        return FT_ERR_NOMEM;
+    }
+    err = avcodec_parameters_from_context(s->vst->codecpar, s->cc);
+    if (err < 0) {
+        ft__free(url);
+        ft__av_err(w, "muxer parameters", err);
+        return FT_ERR_ENCODE;
+    }
+    s->vst->time_base = s->cc->time_base;
+    s->vst->avg_frame_rate = avg_rate;
+    if (w->audio.frames && end >= 0) {
+        st = ft__av_audio_open(s->oc, s->webm, &w->audio, end, &s->aud,
+                               w->detail, sizeof w->detail);
+        if (st != FT_OK) {
+            ft__free(url);
+            return st;
+        }
+        s->oc->max_interleave_delta = 0; /* interleave every packet by time */
+    }
+    err = avio_open(&s->oc->pb, url, AVIO_FLAG_WRITE);
+    ft__free(url);
+    if (err < 0) {
+        ft__av_err(w, "cannot write the temporary file", err);
+        return FT_ERR_IO;
+    }
+    if (!s->webm)
+        av_dict_set(&mopts, "movflags", "+faststart", 0);
+    err = avformat_write_header(s->oc, &mopts);
+    av_dict_free(&mopts);
+    if (err < 0) {
+        ft__av_err(w, "cannot write the header", err);
+        return FT_ERR_ENCODE;
+    }
+    return FT_OK;
+}
+
+static ft_status ft__av_start(ft_anim_writer *w, void *state)
+{
+    /* The muxer opens with the first packet ready (an audio track given
+     * before the first frame keeps the packets until finish instead: its
+     * length is cut to the video's end, known only then). */
+    (void)w;
+    (void)state;
+    return FT_OK;
+}
+
+/* Mux the first k queued packets (durations set). */
+static ft_status ft__av_mux(ft_anim_writer *w, ft__av_state *s, int k)
+{
+    int i, err;
+    for (i = 0; i < k; i++) {
+        AVPacket *p = s->pkt[i];
+        p->stream_index = s->vst->index;
+        av_packet_rescale_ts(p, s->cc->time_base, s->vst->time_base);
+        err = av_interleaved_write_frame(s->oc, p); /* takes the reference */
+        av_packet_free(&s->pkt[i]);
+        if (err < 0) {
+            for (i++; i < k; i++)
+                av_packet_free(&s->pkt[i]);
+            memmove(s->pkt, s->pkt + k, (size_t)(s->npkt - k) * sizeof *s->pkt);
+            s->npkt -= k;
+            ft__av_err(w, "cannot write a packet", err);
+            return FT_ERR_IO;
+        }
+    }
+    memmove(s->pkt, s->pkt + k, (size_t)(s->npkt - k) * sizeof *s->pkt);
+    s->npkt -= k;
+    return FT_OK;
+}
+
+/* Streaming: a packet's duration is known once the frame after its own
+ * has arrived; mux the queue's head as far as that goes. The queue holds
+ * at most the encoder's delay. cur = the relative time of the frame being
+ * added (the newest). */
+static ft_status ft__av_stream_ready(ft_anim_writer *w, ft__av_state *s,
+                                     int cur)
+{
+    int k = 0, base = w->nframes ? w->ts[0] : 0;
+    while (k < s->npkt) {
+        int64_t t = s->pkt[k]->pts;
+        int lo = 0, hi = w->nframes - 1, f = -1, next;
+        while (lo <= hi) {
+            int mid = lo + (hi - lo) / 2, v = w->ts[mid] - base;
+            if (v == t) {
+                f = mid;
+                break;
+            }
+            if (v < t)
+                lo = mid + 1;
+            else
+                hi = mid - 1;
+        }
+        if (f < 0)
+            break; /* the newest frame's packet: its end is not known */
+        next = f + 1 < w->nframes ? w->ts[f + 1] - base : cur;
+        s->pkt[k]->duration = next - t;
+        k++;
+    }
+    if (k && !s->oc) {
+        /* the frame rate is not known yet: 25 nominal (pts carry the truth) */
+        ft_status st = ft__av_mux_open(w, s, (AVRational){25, 1}, -1);
+        if (st != FT_OK)
+            return st;
+    }
+    return k ? ft__av_mux(w, s, k) : FT_OK;
 }
 
 /* Index of the frame whose (relative) timestamp is t, -1 if none. */
@@ -260,32 +427,50 @@ static int ft__find_ts(const int *ts, int n, int64_t t)
     return -1;
 }
 
-static ft_status ft__copy_to_stdout(const char *tmp)
+/* Copy the scratch file into the (direct) output, in chunks. */
+static ft_status ft__av_copy_out(ft_anim_writer *w, ft__av_state *s)
 {
-    uint8_t *buf;
-    size_t len;
-    ft_status st = ft_read_file(tmp, (size_t)1 << 34, &buf, &len);
-    if (st != FT_OK)
-        return st;
-    st = ft_write_file_atomic("-", buf, len);
+    uint8_t *buf = ft__malloc(1 << 16);
+    int fd = open(ft_output_temp_path(s->scratch), O_RDONLY | O_CLOEXEC);
+    ft_status st = FT_OK;
+    if (!buf || fd < 0) {
+        ft__free(buf);
+        if (fd >= 0)
+            close(fd);
+        if (!buf)
+            return FT_ERR_NOMEM;
+        ft__set_detail(w->detail, sizeof w->detail,
+                       "cannot read the temporary file: %s", strerror(errno));
+        return FT_ERR_IO;
+    }
+    for (;;) {
+        ssize_t n = read(fd, buf, 1 << 16);
+        if (n < 0 && errno == EINTR)
+            continue;
+        if (n < 0) {
+            ft__set_detail(w->detail, sizeof w->detail,
+                           "cannot read the temporary file: %s",
+                           strerror(errno));
+            st = FT_ERR_IO;
+            break;
+        }
+        if (n == 0)
+            break;
+        st = ft__enc_write(w, buf, (size_t)n);
+        if (st != FT_OK)
+            break;
+    }
+    close(fd);
     ft__free(buf);
     return st;
 }
 
-static ft_status ft__av_finish(ft_anim_writer *w, void *state,
-                               const char *path, const int *ts, int n,
-                               int end)
+static ft_status ft__av_finish(ft_anim_writer *w, void *state, const int *ts,
+                               int n, int end)
 {
     ft__av_state *s = state;
-    AVFormatContext *oc = NULL;
-    AVStream *st_;
-    AVDictionary *mopts = NULL;
-    ft__av_audio *aud = NULL;
-    char *tmp = NULL, *url = NULL;
-    const char *ext = s->webm ? ".webm" : ".mp4";
-    int to_stdout = strcmp(path, "-") == 0, fd = -1, err, i, made = 0;
+    int err, i;
     ft_status st;
-    size_t pl;
 
     /* Flush the encoder. */
     err = avcodec_send_frame(s->cc, NULL);
@@ -296,7 +481,7 @@ static ft_status ft__av_finish(ft_anim_writer *w, void *state,
     st = ft__av_drain(w, s);
     if (st != FT_OK)
         return st;
-    if (s->npkt == 0) {
+    if (!s->oc && s->npkt == 0) {
         ft__set_detail(w->detail, sizeof w->detail, "the encoder gave no data");
         return FT_ERR_ENCODE;
     }
@@ -311,152 +496,42 @@ static ft_status ft__av_finish(ft_anim_writer *w, void *state,
         }
         s->pkt[i]->duration = (k + 1 < n ? ts[k + 1] : end) - ts[k];
     }
-
-    if (to_stdout) {
-        const char *td = getenv("TMPDIR");
-        if (!td || !*td)
-            td = "/tmp";
-        pl = strlen(td) + 32;
-        tmp = ft__malloc(pl);
-        if (!tmp)
-            return FT_ERR_NOMEM;
-        snprintf(tmp, pl, "%s/facetoon-XXXXXX%s", td, ext);
-    } else {
-        pl = strlen(path) + 32;
-        tmp = ft__malloc(pl);
-        if (!tmp)
-            return FT_ERR_NOMEM;
-        snprintf(tmp, pl, "%s.facetoon-XXXXXX%s", path, ext);
+    if (!s->oc) {
+        st = ft__av_mux_open(
+            w, s, av_d2q(n > 1 ? 1000.0 * (n - 1) / ts[n - 1] : 25.0, 100000),
+            end);
+        if (st != FT_OK)
+            return st;
     }
-    fd = mkstemps(tmp, (int)strlen(ext));
-    if (fd < 0) {
-        ft__set_detail(w->detail, sizeof w->detail,
-                       "cannot create a file next to %s: %s",
-                       to_stdout ? "the temporary folder" : path,
-                       strerror(errno));
-        ft__free(tmp);
+    st = ft__av_mux(w, s, s->npkt);
+    if (st != FT_OK)
+        return st;
+    if (s->aud) {
+        st = ft__av_audio_write(s->aud, s->oc, w->detail, sizeof w->detail);
+        if (st != FT_OK)
+            return st;
+    }
+    err = av_write_trailer(s->oc);
+    if (err < 0) {
+        ft__av_err(w, "cannot finish the file", err);
         return FT_ERR_IO;
     }
-    close(fd);
-    made = 1;
-    url = ft__malloc(strlen(tmp) + 6);
-    if (!url) {
-        st = FT_ERR_NOMEM;
-        goto out;
-    }
-    sprintf(url, "file:%s", tmp);
-
-    err = avformat_alloc_output_context2(&oc, NULL, s->webm ? "webm" : "mp4",
-                                         url);
-    if (err < 0 || !oc) {
-        ft__av_err(w, "cannot create the muxer", err);
-        st = FT_ERR_ENCODE;
-        goto out;
-    }
-    st_ = avformat_new_stream(oc, NULL);
-    if (!st_) {
-        st = FT_ERR_NOMEM;
-        goto out;
-    }
-    err = avcodec_parameters_from_context(st_->codecpar, s->cc);
-    if (err < 0) {
-        ft__av_err(w, "muxer parameters", err);
-        st = FT_ERR_ENCODE;
-        goto out;
-    }
-    st_->time_base = s->cc->time_base;
-    st_->avg_frame_rate = av_d2q(n > 1 ? 1000.0 * (n - 1) / ts[n - 1] : 25.0,
-                                 100000);
-    if (w->audio.frames) {
-        st = ft__av_audio_open(oc, s->webm, &w->audio, end, &aud, w->detail,
-                               sizeof w->detail);
-        if (st != FT_OK)
-            goto out;
-        oc->max_interleave_delta = 0; /* interleave every packet by time */
-    }
-    err = avio_open(&oc->pb, url, AVIO_FLAG_WRITE);
-    if (err < 0) {
-        ft__av_err(w, "cannot write the temporary file", err);
-        st = FT_ERR_IO;
-        goto out;
-    }
-    if (!s->webm)
-        av_dict_set(&mopts, "movflags", "+faststart", 0);
-    err = avformat_write_header(oc, &mopts);
-    av_dict_free(&mopts);
-    if (err < 0) {
-        ft__av_err(w, "cannot write the header", err);
-        st = FT_ERR_ENCODE;
-        goto out;
-    }
-    for (i = 0; i < s->npkt; i++) {
-        AVPacket *p = s->pkt[i];
-        p->stream_index = st_->index;
-        av_packet_rescale_ts(p, s->cc->time_base, st_->time_base);
-        err = av_interleaved_write_frame(oc, p); /* takes the reference */
-        if (err < 0) {
-            ft__av_err(w, "cannot write a packet", err);
-            st = FT_ERR_IO;
-            goto out;
-        }
-    }
-    if (aud) {
-        st = ft__av_audio_write(aud, oc, w->detail, sizeof w->detail);
-        if (st != FT_OK)
-            goto out;
-    }
-    err = av_write_trailer(oc);
+    err = avio_closep(&s->oc->pb);
     if (err < 0) {
         ft__av_err(w, "cannot finish the file", err);
-        st = FT_ERR_IO;
-        goto out;
+        return FT_ERR_IO;
     }
-    err = avio_closep(&oc->pb);
-    if (err < 0) {
-        ft__av_err(w, "cannot finish the file", err);
-        st = FT_ERR_IO;
-        goto out;
+    if (s->scratch) {
+        st = ft__av_copy_out(w, s);
+        ft_output_abort(s->scratch); /* removes the scratch file */
+        s->scratch = NULL;
+        return st;
     }
-    if (to_stdout) {
-        st = ft__copy_to_stdout(tmp);
-        if (st != FT_OK)
-            ft__set_detail(w->detail, sizeof w->detail,
-                           "cannot write to stdout");
-        goto out;
-    }
-    fd = open(tmp, O_RDONLY);
-    if (fd < 0 || fsync(fd) != 0 || fchmod(fd, 0644) != 0) {
-        ft__set_detail(w->detail, sizeof w->detail, "cannot sync %s: %s", tmp,
-                       strerror(errno));
-        if (fd >= 0)
-            close(fd);
-        st = FT_ERR_IO;
-        goto out;
-    }
-    close(fd);
-    if (rename(tmp, path) != 0) {
-        ft__set_detail(w->detail, sizeof w->detail, "cannot rename to %s: %s",
-                       path, strerror(errno));
-        st = FT_ERR_IO;
-        goto out;
-    }
-    made = 0;
-    st = FT_OK;
-out:
-    ft__av_audio_free(aud);
-    if (oc) {
-        if (oc->pb)
-            avio_closep(&oc->pb);
-        avformat_free_context(oc);
-    }
-    if (made)
-        unlink(tmp);
-    ft__free(tmp);
-    ft__free(url);
-    return st;
+    return FT_OK;
 }
 
-const ft__enc_backend ft__enc_mp4 = {ft__mp4_create, ft__av_add, ft__av_finish,
-                                     ft__av_destroy};
-const ft__enc_backend ft__enc_webm = {ft__webm_create, ft__av_add,
-                                      ft__av_finish, ft__av_destroy};
+const ft__enc_backend ft__enc_mp4 = {ft__mp4_create, ft__av_start, ft__av_add,
+                                     NULL, ft__av_finish, ft__av_destroy};
+const ft__enc_backend ft__enc_webm = {ft__webm_create, ft__av_start,
+                                      ft__av_add, NULL, ft__av_finish,
+                                      ft__av_destroy};

@@ -68,9 +68,23 @@ typedef struct {
     uint32_t *hkey;                /* 0 = empty, else 0x1000000 | rgb */
     uint32_t *hc0, *hc1;
     size_t hcap, hn;
+    /* Streaming: fr[] holds the frames not written yet (the newest always
+     * stays: its delay needs the next one). */
+    int total;                     /* frames stored in all */
+    int written;                   /* frames in the file */
+    size_t held;                   /* bytes of px + mask in fr[] */
+    int started;                   /* palette fixed, header written */
+    GifFileType *gif;
+    struct ft__gif_pal_s *gpal;    /* global palette once started */
+    ColorMapObject *gmap;
+    liq_result *global;
+    uint32_t *coff;
+    uint8_t *cand;
+    int tidx;
+    struct ft__membuf_s *mb;
 } ft__gif_state;
 
-typedef struct {
+typedef struct ft__membuf_s {
     uint8_t *p;
     size_t len, cap;
     int failed;
@@ -114,6 +128,9 @@ static liq_attr *ft__gif_attr(const ft_anim_writer *w)
     return a;
 }
 
+static void ft__gif_pal_free(struct ft__gif_pal_s *p);
+static ft_status ft__gif_stream(ft_anim_writer *w, ft__gif_state *s);
+
 static void ft__gif_destroy(void *state)
 {
     ft__gif_state *s = state;
@@ -125,6 +142,19 @@ static void ft__gif_destroy(void *state)
         ft__free(s->fr[i].mask);
     }
     ft__free(s->fr);
+    if (s->gif) {
+        int e;
+        EGifCloseFile(s->gif, &e);
+    }
+    GifFreeMapObject(s->gmap);
+    if (s->global)
+        liq_result_destroy(s->global);
+    ft__gif_pal_free(s->gpal);
+    ft__free(s->coff);
+    ft__free(s->cand);
+    if (s->mb)
+        ft__free(s->mb->p);
+    ft__free(s->mb);
     ft__free(s->pend);
     ft__free(s->shown);
     ft__free(s->spare);
@@ -281,7 +311,7 @@ static ft_status ft__gif_hash_to_liq(ft_anim_writer *w, ft__gif_state *s)
         return FT_ERR_NOMEM;
     for (i = 0; i < s->hcap; i++)
         if (s->hkey[i]) {
-            uint64_t c = (uint64_t)s->hc0[i] * (uint64_t)s->n + s->hc1[i];
+            uint64_t c = (uint64_t)s->hc0[i] * (uint64_t)s->total + s->hc1[i];
             e[k].color.r = (unsigned char)(s->hkey[i] >> 16);
             e[k].color.g = (unsigned char)(s->hkey[i] >> 8);
             e[k].color.b = (unsigned char)s->hkey[i];
@@ -309,7 +339,7 @@ static ft_status ft__gif_confirm(ft_anim_writer *w, ft__gif_state *s)
 
     memset(&e, 0, sizeof e);
     e.start = s->pend_start;
-    if (s->n == 0) {
+    if (s->total == 0) {
         e.w = s->W;
         e.h = s->H;
     } else if (!ft__gif_diff_rect(s->shown, s->pend, s->W, s->H, &e)) {
@@ -325,9 +355,9 @@ static ft_status ft__gif_confirm(ft_anim_writer *w, ft__gif_state *s)
     }
     row = (size_t)e.w * 4;
     e.px = ft__alloc_array((size_t)e.h, row);
-    if (s->n > 0)
+    if (s->total > 0)
         e.mask = ft__alloc_array((size_t)e.h, (size_t)e.w);
-    if (!e.px || (s->n > 0 && !e.mask)) {
+    if (!e.px || (s->total > 0 && !e.mask)) {
         ft__free(e.px);
         ft__free(e.mask);
         return FT_ERR_NOMEM;
@@ -348,13 +378,15 @@ static ft_status ft__gif_confirm(ft_anim_writer *w, ft__gif_state *s)
                 m[x] = (uint8_t)ft__px3_ne(p + 3 * x, q + 3 * x);
         }
     }
-    if (s->hist && !ft__gif_hash_add(s, e.px, e.mask, (size_t)e.w * e.h,
-                                     s->n == 0)) {
+    if (s->hist && !s->started &&
+        !ft__gif_hash_add(s, e.px, e.mask, (size_t)e.w * e.h, s->total == 0)) {
         ft__free(e.px);
         ft__free(e.mask);
         return FT_ERR_NOMEM;
     }
     s->fr[s->n++] = e;
+    s->total++;
+    s->held += (size_t)e.w * e.h * (e.mask ? 5 : 4);
     t = s->shown;
     s->shown = s->pend;
     s->pend = t;
@@ -372,6 +404,8 @@ static ft_status ft__gif_add(ft_anim_writer *w, void *state,
     ft__enc_pack(frame, s->spare, 3, s->W, s->H);
     if (s->have_pend && c > s->pend_start) {
         ft_status st = ft__gif_confirm(w, s);
+        if (st == FT_OK && w->streaming)
+            st = ft__gif_stream(w, s);
         if (st != FT_OK)
             return st;
     }
@@ -461,7 +495,7 @@ static ft_status ft__gif_put_frame(ft_anim_writer *w, GifFileType *gif,
 #define FT__GIF_DITHER_NUM 12
 #define FT__GIF_DITHER_MAX 32
 #endif
-typedef struct {
+typedef struct ft__gif_pal_s {
     int n;
     int rgb[256][3];
     uint8_t *cache; /* FT__GIF_CACHE entries, 255 = not computed */
@@ -533,6 +567,13 @@ static int ft__gif_pal_cands(const ft__gif_pal *p, uint32_t **offp,
     *offp = off;
     *candp = cand;
     return 1;
+}
+
+static void ft__gif_pal_free(struct ft__gif_pal_s *p)
+{
+    if (p)
+        ft__free(p->cache);
+    ft__free(p);
 }
 
 static void ft__gif_pal_set(ft__gif_pal *p, const liq_palette *lp)
@@ -703,6 +744,7 @@ static ft_status ft__gif_remap(liq_attr *attr, char *detail, size_t cap,
 typedef struct {
     ft__gif_state *s;
     int mode, tidx;
+    int lim;                   /* frames fr[0 .. lim) */
     const ft__gif_pal *gsrc;   /* global palette, NULL in PER_FRAME mode */
     uint8_t **idx;             /* per frame: e->w * e->h indices */
     ColorMapObject **lmap;     /* per frame: local colour table or NULL */
@@ -754,7 +796,7 @@ static void *ft__gif_pool_worker(void *arg)
         const ft__gif_frame *e;
         ft_status st;
         pthread_mutex_lock(&p->lock);
-        i = p->st == FT_OK && p->next < s->n ? p->next++ : -1;
+        i = p->st == FT_OK && p->next < p->lim ? p->next++ : -1;
         pthread_mutex_unlock(&p->lock);
         if (i < 0)
             break;
@@ -799,8 +841,8 @@ static ft_status ft__gif_remap_all(ft_anim_writer *w, ft__gif_pool *p,
 {
     pthread_t tid[16];
     int started = 0, i;
-    if (threads > p->s->n)
-        threads = p->s->n;
+    if (threads > p->lim)
+        threads = p->lim;
     if (threads > 16)
         threads = 16;
     for (i = 1; i < threads; i++)
@@ -814,34 +856,92 @@ static ft_status ft__gif_remap_all(ft_anim_writer *w, ft__gif_pool *p,
     return p->st;
 }
 
-static ft_status ft__gif_finish(ft_anim_writer *w, void *state,
-                                const char *path, const int *ts, int n,
-                                int end)
+/* Move the bytes giflib produced to the output. */
+static ft_status ft__gif_flush_out(ft_anim_writer *w, ft__gif_state *s)
 {
-    ft__gif_state *s = state;
-    int i, mode = w->opts.gif_palette, gerr = 0, tidx = 0, cend, k;
-    liq_result *global = NULL;
-    ColorMapObject *gmap = NULL;
-    GifFileType *gif = NULL;
-    ft__gif_pal *gpal = NULL;
-    uint32_t *coff = NULL;
-    uint8_t *cand = NULL;
-    ft__gif_pool pool;
-    ft__membuf mb = {NULL, 0, 0, 0};
     ft_status st;
-    (void)ts;
-    (void)n;
+    if (s->mb->failed)
+        return FT_ERR_NOMEM;
+    if (s->mb->len == 0)
+        return FT_OK;
+    st = ft__enc_write(w, s->mb->p, s->mb->len);
+    s->mb->len = 0;
+    return st;
+}
 
-    /* 1. The last frame; delays. */
-    cend = (end + 5) / 10;
-    if (cend > s->pend_start || s->n == 0) {
-        st = ft__gif_confirm(w, s);
+/* Fix the palette (from the colours counted so far: every frame when
+ * called from finish, the held frames and samples when streaming) and
+ * write the header. */
+static ft_status ft__gif_begin(ft_anim_writer *w, ft__gif_state *s, int loops)
+{
+    int gerr = 0;
+    ft_status st;
+
+    s->mb = ft__calloc(1, sizeof *s->mb);
+    if (!s->mb)
+        return FT_ERR_NOMEM;
+    if (s->hist) {
+        s->gpal = ft__calloc(1, sizeof *s->gpal);
+        if (!s->gpal)
+            return FT_ERR_NOMEM;
+        st = ft__gif_hash_to_liq(w, s);
         if (st != FT_OK)
             return st;
-        if (cend <= s->pend_start) /* everything shorter than 5 ms */
-            cend = s->pend_start + 1;
+        if (liq_histogram_quantize(s->hist, s->attr, &s->global) != LIQ_OK) {
+            ft__set_detail(w->detail, sizeof w->detail,
+                           "libimagequant could not build a palette");
+            return FT_ERR_ENCODE;
+        }
+        ft__gif_pal_set(s->gpal, liq_get_palette(s->global)); /* colours */
+        if (!ft__gif_pal_cands(s->gpal, &s->coff, &s->cand))
+            return FT_ERR_NOMEM;
+        s->gpal->coff = s->coff;
+        s->gpal->cand = s->cand;
+        s->gmap = ft__gif_map(liq_get_palette(s->global), &s->tidx);
+        if (!s->gmap)
+            return FT_ERR_NOMEM;
     }
-    for (i = 0; i < s->n; i++) {
+    /* the colour counts are no longer needed */
+    ft__free(s->hkey);
+    ft__free(s->hc0);
+    ft__free(s->hc1);
+    s->hkey = s->hc0 = s->hc1 = NULL;
+    s->hcap = s->hn = 0;
+    s->started = 1;
+    s->gif = EGifOpen(s->mb, ft__gif_write, &gerr);
+    if (!s->gif)
+        return ft__gif_giferr(w, gerr);
+    EGifSetGifVersion(s->gif, true);
+    if (EGifPutScreenDesc(s->gif, s->W, s->H, 8, 0, s->gmap) != GIF_OK)
+        return ft__gif_giferr(w, s->gif->Error);
+    if (w->opts.loop_count != 1 && loops) {
+        /* NETSCAPE2.0 counts repeats after the first play; 0 = forever. */
+        int rep = w->opts.loop_count == 0 ? 0 : w->opts.loop_count - 1;
+        GifByteType sub[3];
+        if (rep > 65535)
+            rep = 65535;
+        sub[0] = 1;
+        sub[1] = (GifByteType)(rep & 0xff);
+        sub[2] = (GifByteType)((rep >> 8) & 0xff);
+        if (EGifPutExtensionLeader(s->gif, APPLICATION_EXT_FUNC_CODE) != GIF_OK ||
+            EGifPutExtensionBlock(s->gif, 11, "NETSCAPE2.0") != GIF_OK ||
+            EGifPutExtensionBlock(s->gif, 3, sub) != GIF_OK ||
+            EGifPutExtensionTrailer(s->gif) != GIF_OK)
+            return ft__gif_giferr(w, s->gif->Error);
+    }
+    return ft__gif_flush_out(w, s);
+}
+
+/* Remap (in parallel) and write the held frames fr[0 .. lim), then drop
+ * them; cend ends the last of them when lim == s->n. */
+static ft_status ft__gif_write_frames(ft_anim_writer *w, ft__gif_state *s,
+                                      int lim, int cend)
+{
+    ft__gif_pool pool;
+    ft_status st;
+    int i;
+
+    for (i = 0; i < lim; i++) {
         int d = (i + 1 < s->n ? s->fr[i + 1].start : cend) - s->fr[i].start;
         if (d > 65535) {
             ft__set_detail(w->detail, sizeof w->detail,
@@ -852,103 +952,35 @@ static ft_status ft__gif_finish(ft_anim_writer *w, void *state,
     memset(&pool, 0, sizeof pool);
     pthread_mutex_init(&pool.lock, NULL);
     pool.s = s;
-    pool.mode = mode;
-    pool.idx = ft__calloc((size_t)s->n, sizeof *pool.idx);
-    pool.lmap = ft__calloc((size_t)s->n, sizeof *pool.lmap);
-    pool.ti = ft__calloc((size_t)s->n, sizeof *pool.ti);
-    gpal = ft__calloc(1, sizeof *gpal);
-    if (!pool.idx || !pool.lmap || !pool.ti || !gpal) {
+    pool.mode = w->opts.gif_palette;
+    pool.lim = lim;
+    pool.gsrc = s->gpal;
+    pool.tidx = s->tidx;
+    pool.idx = ft__calloc((size_t)lim, sizeof *pool.idx);
+    pool.lmap = ft__calloc((size_t)lim, sizeof *pool.lmap);
+    pool.ti = ft__calloc((size_t)lim, sizeof *pool.ti);
+    if (!pool.idx || !pool.lmap || !pool.ti) {
         st = FT_ERR_NOMEM;
         goto out;
     }
-
-    /* 2. The global palette. */
-    st = FT_ERR_ENCODE;
-    if (s->hist) {
-        st = ft__gif_hash_to_liq(w, s);
-        if (st != FT_OK)
-            goto out;
-        st = FT_ERR_ENCODE;
-        if (liq_histogram_quantize(s->hist, s->attr, &global) != LIQ_OK) {
-            ft__set_detail(w->detail, sizeof w->detail,
-                           "libimagequant could not build a palette");
-            goto out;
-        }
-        ft__gif_pal_set(gpal, liq_get_palette(global)); /* colours only */
-        if (!ft__gif_pal_cands(gpal, &coff, &cand)) {
-            st = FT_ERR_NOMEM;
-            goto out;
-        }
-        gpal->coff = coff;
-        gpal->cand = cand;
-        pool.gsrc = gpal;
-        gmap = ft__gif_map(liq_get_palette(global), &tidx);
-        if (!gmap) {
-            st = FT_ERR_NOMEM;
-            goto out;
-        }
-    }
-
-    /* 3. Remap, in parallel. */
-    pool.tidx = tidx;
     st = ft__gif_remap_all(w, &pool, ft__enc_threads(w->opts.threads));
     if (st != FT_OK)
         goto out;
-    st = FT_ERR_ENCODE;
-
-    /* 4. The file. */
-    gif = EGifOpen(&mb, ft__gif_write, &gerr);
-    if (!gif) {
-        st = ft__gif_giferr(w, gerr);
-        goto out;
-    }
-    EGifSetGifVersion(gif, true);
-    if (EGifPutScreenDesc(gif, s->W, s->H, 8, 0, gmap) != GIF_OK) {
-        st = ft__gif_giferr(w, gif->Error);
-        goto out;
-    }
-    if (w->opts.loop_count != 1 && s->n > 1) {
-        /* NETSCAPE2.0 counts repeats after the first play; 0 = forever. */
-        int rep = w->opts.loop_count == 0 ? 0 : w->opts.loop_count - 1;
-        GifByteType sub[3];
-        if (rep > 65535)
-            rep = 65535;
-        sub[0] = 1;
-        sub[1] = (GifByteType)(rep & 0xff);
-        sub[2] = (GifByteType)((rep >> 8) & 0xff);
-        if (EGifPutExtensionLeader(gif, APPLICATION_EXT_FUNC_CODE) != GIF_OK ||
-            EGifPutExtensionBlock(gif, 11, "NETSCAPE2.0") != GIF_OK ||
-            EGifPutExtensionBlock(gif, 3, sub) != GIF_OK ||
-            EGifPutExtensionTrailer(gif) != GIF_OK) {
-            st = ft__gif_giferr(w, gif->Error);
-            goto out;
-        }
-    }
-    for (i = 0; i < s->n; i++) {
+    for (i = 0; i < lim; i++) {
         const ft__gif_frame *e = &s->fr[i];
         int d = (i + 1 < s->n ? s->fr[i + 1].start : cend) - e->start;
-        st = ft__gif_put_frame(w, gif, e, d, pool.idx[i], pool.lmap[i],
-                               pool.ti[i], i == 0);
+        st = ft__gif_put_frame(w, s->gif, e, d, pool.idx[i], pool.lmap[i],
+                               pool.ti[i], s->written == 0);
         if (st != FT_OK)
             goto out;
+        s->written++;
+        if (s->mb->len >= ((size_t)1 << 20) &&
+            (st = ft__gif_flush_out(w, s)) != FT_OK)
+            goto out;
     }
-    k = EGifCloseFile(gif, &gerr);
-    gif = NULL;
-    if (k != GIF_OK || mb.failed) {
-        st = mb.failed ? FT_ERR_NOMEM : ft__gif_giferr(w, gerr);
-        goto out;
-    }
-    st = ft_write_file_atomic(path, mb.p, mb.len);
-    if (st != FT_OK)
-        ft__set_detail(w->detail, sizeof w->detail, "cannot write %s", path);
+    st = ft__gif_flush_out(w, s);
 out:
-    if (gif)
-        EGifCloseFile(gif, &gerr);
-    GifFreeMapObject(gmap);
-    if (global)
-        liq_result_destroy(global);
-    ft__free(mb.p);
-    for (i = 0; i < s->n; i++) {
+    for (i = 0; i < lim; i++) {
         if (pool.idx)
             ft__free(pool.idx[i]);
         if (pool.lmap)
@@ -958,13 +990,102 @@ out:
     ft__free(pool.lmap);
     ft__free(pool.ti);
     pthread_mutex_destroy(&pool.lock);
-    if (gpal)
-        ft__free(gpal->cache);
-    ft__free(gpal);
-    ft__free(coff);
-    ft__free(cand);
+    if (st == FT_OK) {
+        for (i = 0; i < lim; i++) {
+            s->held -= (size_t)s->fr[i].w * s->fr[i].h * (s->fr[i].mask ? 5 : 4);
+            ft__free(s->fr[i].px);
+            ft__free(s->fr[i].mask);
+        }
+        memmove(s->fr, s->fr + lim, (size_t)(s->n - lim) * sizeof *s->fr);
+        s->n -= lim;
+    }
     return st;
 }
 
-const ft__enc_backend ft__enc_gif = {ft__gif_create, ft__gif_add,
-                                     ft__gif_finish, ft__gif_destroy};
+/* Streaming: what the encoder may hold before the palette is fixed (the
+ * first frames, then the palette comes from them and the samples) and
+ * afterwards (a batch for the remap workers). */
+#define FT__GIF_HOLD_BYTES ((size_t)48 << 20)
+#define FT__GIF_BATCH 16
+
+static ft_status ft__gif_stream(ft_anim_writer *w, ft__gif_state *s)
+{
+    ft_status st;
+    if (!s->started) {
+        if (s->held < FT__GIF_HOLD_BYTES || s->n < 2)
+            return FT_OK;
+        st = ft__gif_begin(w, s, 1);
+        if (st != FT_OK)
+            return st;
+    } else if (s->n <= FT__GIF_BATCH && s->held < FT__GIF_HOLD_BYTES) {
+        return FT_OK;
+    }
+    return ft__gif_write_frames(w, s, s->n - 1, 0);
+}
+
+/* A frame that is not shown: its colours count for the global palette as
+ * much as one frame's changes (render a few over the clip before
+ * streaming a long one). */
+static ft_status ft__gif_sample(ft_anim_writer *w, void *state,
+                                const ft_image *frame)
+{
+    ft__gif_state *s = state;
+    uint8_t *px;
+    size_t npx = (size_t)s->W * s->H;
+    int ok;
+    (void)w;
+    if (!s->hist || s->started)
+        return FT_OK;
+    px = ft__alloc_array(npx, 4);
+    if (!px)
+        return FT_ERR_NOMEM;
+    ft__enc_pack(frame, px, 4, s->W, s->H);
+    ok = ft__gif_hash_add(s, px, NULL, npx, 0);
+    ft__free(px);
+    return ok ? FT_OK : FT_ERR_NOMEM;
+}
+
+static ft_status ft__gif_finish(ft_anim_writer *w, void *state, const int *ts,
+                                int n, int end)
+{
+    ft__gif_state *s = state;
+    int cend, k, gerr = 0;
+    ft_status st;
+    (void)ts;
+    (void)n;
+
+    /* The last frame; delays. */
+    cend = (end + 5) / 10;
+    if (cend > s->pend_start || s->total == 0) {
+        st = ft__gif_confirm(w, s);
+        if (st != FT_OK)
+            return st;
+        if (cend <= s->pend_start) /* everything shorter than 5 ms */
+            cend = s->pend_start + 1;
+    }
+    if (!s->started) {
+        for (k = 0; k < s->n; k++) {
+            int d = (k + 1 < s->n ? s->fr[k + 1].start : cend) - s->fr[k].start;
+            if (d > 65535) {
+                ft__set_detail(w->detail, sizeof w->detail,
+                               "a GIF frame cannot last over 655.35 s");
+                return FT_ERR_RANGE;
+            }
+        }
+        st = ft__gif_begin(w, s, s->n > 1);
+        if (st != FT_OK)
+            return st;
+    }
+    st = ft__gif_write_frames(w, s, s->n, cend);
+    if (st != FT_OK)
+        return st;
+    k = EGifCloseFile(s->gif, &gerr);
+    s->gif = NULL;
+    if (k != GIF_OK)
+        return s->mb->failed ? FT_ERR_NOMEM : ft__gif_giferr(w, gerr);
+    return ft__gif_flush_out(w, s);
+}
+
+const ft__enc_backend ft__enc_gif = {ft__gif_create, NULL, ft__gif_add,
+                                     ft__gif_sample, ft__gif_finish,
+                                     ft__gif_destroy};

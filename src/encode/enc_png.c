@@ -24,6 +24,8 @@ typedef struct {
     int threads;
     ft_image **pend;      /* copies waiting to be encoded */
     int npend;
+    int written;          /* streaming: frames already in the folder (no
+                             encoded frame is kept) */
 } ft__png_state;
 
 typedef struct {
@@ -32,6 +34,9 @@ typedef struct {
     size_t len;
     ft_status st;
 } ft__png_job;
+
+static ft_status ft__png_write_frame(ft_anim_writer *w, int i, const uint8_t *p,
+                                     size_t len);
 
 static void *ft__png_job_run(void *arg)
 {
@@ -66,7 +71,7 @@ static ft_status ft__png_flush(ft_anim_writer *w, ft__png_state *s)
 
     if (s->npend == 0)
         return FT_OK;
-    if (s->n + s->npend > s->cap) {
+    if (!w->streaming && s->n + s->npend > s->cap) {
         int ncap = s->cap ? s->cap * 2 : 64;
         uint8_t **nb;
         size_t *nl;
@@ -103,7 +108,11 @@ static ft_status ft__png_flush(ft_anim_writer *w, ft__png_state *s)
             ft__set_detail(w->detail, sizeof w->detail, "PNG encoding: %s",
                            ft_strerror(st));
         }
-        if (st == FT_OK) {
+        if (st == FT_OK && w->streaming) {
+            /* written now; nothing kept */
+            st = ft__png_write_frame(w, s->written++, job[i].buf, job[i].len);
+            free(job[i].buf);
+        } else if (st == FT_OK) {
             s->buf[s->n] = job[i].buf;
             s->len[s->n] = job[i].len;
             s->n++;
@@ -147,155 +156,95 @@ static int ft__is_frame_name(const char *n)
     return strcmp(n + 11, ".png") == 0;
 }
 
-/* Remove a folder holding only frame files (and nothing else). With
- * check_only, only say whether it holds nothing but frame files (1). */
-static int ft__frames_dir(const char *dir, int check_only)
+int ft__enc_png_folder_ok(ft_anim_writer *w, const char *path)
 {
-    DIR *d = opendir(dir);
+    struct stat sb;
+    DIR *d;
     struct dirent *e;
     int ok = 1;
-    size_t dl = strlen(dir);
-    if (!d)
+    if (stat(path, &sb) != 0)
+        return 1; /* absent: made */
+    if (!S_ISDIR(sb.st_mode)) {
+        ft__set_detail(w->detail, sizeof w->detail,
+                       "%s exists and is not a folder", path);
         return 0;
-    while ((e = readdir(d)) != NULL) {
-        char *p;
-        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
-            continue;
-        if (!ft__is_frame_name(e->d_name)) {
-            ok = 0;
-            continue;
-        }
-        if (check_only)
-            continue;
-        p = ft__malloc(dl + strlen(e->d_name) + 2);
-        if (!p) {
-            ok = 0;
-            continue;
-        }
-        sprintf(p, "%s/%s", dir, e->d_name);
-        unlink(p);
-        ft__free(p);
     }
+    d = opendir(path);
+    if (!d) {
+        ft__set_detail(w->detail, sizeof w->detail, "cannot read folder %s: %s",
+                       path, strerror(errno));
+        return 0;
+    }
+    while ((e = readdir(d)) != NULL)
+        if (strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0 &&
+            !ft__is_frame_name(e->d_name))
+            ok = 0;
     closedir(d);
-    if (!check_only && ok)
-        ok = rmdir(dir) == 0;
+    if (!ok)
+        ft__set_detail(w->detail, sizeof w->detail,
+                       "folder %s holds files other than frame_NNNNN.png", path);
     return ok;
 }
 
-static int ft__write_file(const char *path, const uint8_t *p, size_t len)
+/* Write one encoded frame file into the temporary folder (0666 & ~umask). */
+static ft_status ft__png_write_frame(ft_anim_writer *w, int i, const uint8_t *p,
+                                     size_t len)
 {
-    int fd = open(path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd < 0)
-        return 0;
-    while (len) {
-        ssize_t k = write(fd, p, len);
-        if (k < 0) {
-            if (errno == EINTR)
-                continue;
-            close(fd);
-            return 0;
+    const char *dir = ft_output_temp_path(w->out);
+    char *file = ft__malloc(strlen(dir) + 32);
+    int fd;
+    ft_status st = FT_ERR_IO;
+    if (!file)
+        return FT_ERR_NOMEM;
+    sprintf(file, "%s/frame_%05d.png", dir, i);
+    /* recorded before the file exists: a signal then removes it too */
+    ft_output_set_frames(w->out, i + 1);
+    fd = open(file, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (fd >= 0) {
+        size_t left = len;
+        st = FT_OK;
+        while (left) {
+            ssize_t k = write(fd, p, left);
+            if (k < 0) {
+                if (errno == EINTR)
+                    continue;
+                st = FT_ERR_IO;
+                break;
+            }
+            p += k;
+            left -= (size_t)k;
         }
-        p += k;
-        len -= (size_t)k;
+        if (st == FT_OK && fsync(fd) != 0)
+            st = FT_ERR_IO;
+        if (close(fd) != 0)
+            st = FT_ERR_IO;
     }
-    if (fsync(fd) != 0) {
-        close(fd);
-        return 0;
-    }
-    return close(fd) == 0;
+    if (st != FT_OK)
+        ft__set_detail(w->detail, sizeof w->detail, "cannot write %s: %s",
+                       file, strerror(errno));
+    ft__free(file);
+    return st;
 }
 
-static ft_status ft__png_finish(ft_anim_writer *w, void *state,
-                                const char *path, const int *ts, int n,
-                                int end)
+static ft_status ft__png_finish(ft_anim_writer *w, void *state, const int *ts,
+                                int n, int end)
 {
     ft__png_state *s = state;
-    char *dir = NULL, *tmp = NULL, *old = NULL, *file = NULL;
-    size_t dl;
-    struct stat sb;
-    ft_status st = FT_ERR_IO;
-    int i, have_old = 0;
+    ft_status st;
+    int i;
     (void)ts;
+    (void)n;
     (void)end;
 
     st = ft__png_flush(w, s);
     if (st != FT_OK)
         return st;
-    st = FT_ERR_IO;
-    dl = strlen(path);
-    while (dl > 1 && path[dl - 1] == '/')
-        dl--;
-    dir = ft__malloc(dl + 1);
-    tmp = ft__malloc(dl + 32);
-    old = ft__malloc(dl + 32);
-    file = ft__malloc(dl + 64);
-    if (!dir || !tmp || !old || !file) {
-        st = FT_ERR_NOMEM;
-        goto out;
-    }
-    memcpy(dir, path, dl);
-    dir[dl] = 0;
-    tmp[0] = 0; /* no temporary folder yet */
-    if (stat(dir, &sb) == 0) {
-        if (!S_ISDIR(sb.st_mode)) {
-            ft__set_detail(w->detail, sizeof w->detail,
-                           "%s exists and is not a folder", dir);
-            goto out;
-        }
-        if (!ft__frames_dir(dir, 1)) {
-            ft__set_detail(w->detail, sizeof w->detail,
-                           "folder %s holds files other than frame_NNNNN.png",
-                           dir);
-            goto out;
-        }
-        have_old = 1;
-    }
-    sprintf(tmp, "%s.facetoon-XXXXXX", dir);
-    if (!mkdtemp(tmp)) {
-        ft__set_detail(w->detail, sizeof w->detail,
-                       "cannot create a folder next to %s: %s", dir,
-                       strerror(errno));
-        tmp[0] = 0;
-        goto out;
-    }
     for (i = 0; i < s->n; i++) {
-        sprintf(file, "%s/frame_%05d.png", tmp, i);
-        if (!ft__write_file(file, s->buf[i], s->len[i])) {
-            ft__set_detail(w->detail, sizeof w->detail, "cannot write %s: %s",
-                           file, strerror(errno));
-            goto out;
-        }
+        st = ft__png_write_frame(w, i, s->buf[i], s->len[i]);
+        if (st != FT_OK)
+            return st;
     }
-    chmod(tmp, 0755);
-    if (have_old) {
-        /* Move the earlier frame set aside, put the new one in, drop it. */
-        sprintf(old, "%s.facetoon-XXXXXX", dir);
-        if (!mkdtemp(old) || rmdir(old) != 0 || rename(dir, old) != 0) {
-            ft__set_detail(w->detail, sizeof w->detail,
-                           "cannot replace folder %s: %s", dir,
-                           strerror(errno));
-            goto out;
-        }
-    }
-    if (rename(tmp, dir) != 0) {
-        ft__set_detail(w->detail, sizeof w->detail, "cannot rename to %s: %s",
-                       dir, strerror(errno));
-        if (have_old)
-            rename(old, dir);
-        goto out;
-    }
-    tmp[0] = 0;
-    if (have_old)
-        ft__frames_dir(old, 0);
-    st = FT_OK;
-out:
-    if (tmp && tmp[0])
-        ft__frames_dir(tmp, 0);
-    ft__free(dir);
-    ft__free(tmp);
-    ft__free(old);
-    ft__free(file);
-    return st;
+    return FT_OK;
 }
 
 static void ft__png_destroy(void *state)
@@ -312,5 +261,5 @@ static void ft__png_destroy(void *state)
     ft__free(s);
 }
 
-const ft__enc_backend ft__enc_png = {ft__png_create, ft__png_add,
+const ft__enc_backend ft__enc_png = {ft__png_create, NULL, ft__png_add, NULL,
                                      ft__png_finish, ft__png_destroy};

@@ -84,8 +84,7 @@ static ft_status ft__webp_add(ft_anim_writer *w, void *state,
 }
 
 static ft_status ft__webp_finish(ft_anim_writer *w, void *state,
-                                 const char *path, const int *ts, int n,
-                                 int end)
+                                 const int *ts, int n, int end)
 {
     ft__webp_state *s = state;
     WebPData data;
@@ -101,9 +100,7 @@ static ft_status ft__webp_finish(ft_anim_writer *w, void *state,
         WebPDataClear(&data);
         return FT_ERR_ENCODE;
     }
-    st = ft_write_file_atomic(path, data.bytes, data.size);
-    if (st != FT_OK)
-        ft__set_detail(w->detail, sizeof w->detail, "cannot write %s", path);
+    st = ft__enc_write(w, data.bytes, data.size);
     WebPDataClear(&data);
     return st;
 }
@@ -115,5 +112,5 @@ static void ft__webp_destroy(void *state)
     ft__free(s);
 }
 
-const ft__enc_backend ft__enc_webp = {ft__webp_create, ft__webp_add,
-                                      ft__webp_finish, ft__webp_destroy};
+const ft__enc_backend ft__enc_webp = {ft__webp_create, NULL, ft__webp_add,
+                                      NULL, ft__webp_finish, ft__webp_destroy};

@@ -1,6 +1,7 @@
 /* Animation writers: format choice, frame/timestamp validation, dispatch
  * to one backend per format (enc_gif.c, enc_av.c, enc_webp.c, enc_png.c). */
 #define _POSIX_C_SOURCE 200809L
+#include <errno.h>
 #include <string.h>
 #include <strings.h>
 #include <sys/stat.h>
@@ -272,22 +273,150 @@ ft_status ft_anim_writer_add(ft_anim_writer *w, const ft_image *frame,
     return FT_OK;
 }
 
-ft_status ft_anim_writer_finish(ft_anim_writer *w, const char *path, int end_ms)
+ft_status ft__enc_write(ft_anim_writer *w, const void *buf, size_t len)
+{
+    ft_status st = ft_output_write(w->out, buf, len);
+    if (st != FT_OK)
+        ft__set_detail(w->detail, sizeof w->detail, "cannot write %s: %s",
+                       w->path ? w->path : "the output", strerror(errno));
+    return st;
+}
+
+/* Open the destination (both modes). */
+static ft_status ft__enc_open_out(ft_anim_writer *w, const char *path)
+{
+    ft_status st;
+    char d[FT__ENC_DETAIL];
+    if (!path || !*path) {
+        ft__set_detail(w->detail, sizeof w->detail, "no output path");
+        return FT_ERR_INVALID_ARG;
+    }
+    if (strcmp(path, "-") == 0 &&
+        !ft_anim_format_supports_stdout(w->opts.format)) {
+        ft__set_detail(w->detail, sizeof w->detail,
+                       "%s output cannot go to stdout",
+                       ft_anim_format_name(w->opts.format));
+        return FT_ERR_INVALID_ARG;
+    }
+    if (w->opts.format == FT_ANIM_PNG_FRAMES &&
+        !ft__enc_png_folder_ok(w, path))
+        return FT_ERR_IO;
+    ft__free(w->path);
+    w->path = ft__strdup(path);
+    if (!w->path)
+        return FT_ERR_NOMEM;
+    st = ft_output_open(path,
+                        w->opts.format == FT_ANIM_PNG_FRAMES ? FT_OUTPUT_FOLDER
+                                                             : FT_OUTPUT_FILE,
+                        &w->out, d, sizeof d);
+    if (st != FT_OK)
+        ft__set_detail(w->detail, sizeof w->detail, "%s",
+                       d[0] ? d : ft_strerror(st));
+    return st;
+}
+
+ft_status ft_anim_writer_start(ft_anim_writer *w, const char *path)
+{
+    ft_status st;
+    if (!w)
+        return FT_ERR_INVALID_ARG;
+    if (w->failed || w->finished || w->out || w->nframes > 0) {
+        ft__set_detail(w->detail, sizeof w->detail,
+                       "start must come before the first frame, once");
+        return FT_ERR_INVALID_ARG;
+    }
+    st = ft__enc_open_out(w, path);
+    if (st == FT_OK) {
+        w->streaming = 1;
+        if (w->be->start)
+            st = w->be->start(w, w->state);
+    }
+    if (st != FT_OK) {
+        w->failed = 1;
+        ft_output_abort(w->out);
+        w->out = NULL;
+    }
+    return st;
+}
+
+ft_status ft_anim_writer_add_sample(ft_anim_writer *w, const ft_image *frame)
+{
+    ft_image *conv = NULL;
+    ft_status st;
+    if (!w)
+        return FT_ERR_INVALID_ARG;
+    if (w->failed || w->finished || w->nframes > 0) {
+        ft__set_detail(w->detail, sizeof w->detail,
+                       "samples must come before the first frame");
+        return FT_ERR_INVALID_ARG;
+    }
+    if (!frame || !frame->data || frame->width != w->width ||
+        frame->height != w->height ||
+        (frame->channels != 1 && frame->channels != 3 &&
+         frame->channels != 4) ||
+        frame->stride < (ptrdiff_t)frame->width * frame->channels) {
+        ft__set_detail(w->detail, sizeof w->detail,
+                       "frame must be %dx%d grey, RGB or RGBA", w->width,
+                       w->height);
+        return FT_ERR_INVALID_ARG;
+    }
+    if (!w->be->sample)
+        return FT_OK;
+    if (frame->channels == 1) {
+        st = ft_image_convert(frame, 3, &conv);
+        if (st != FT_OK)
+            return st;
+        frame = conv;
+    }
+    st = w->be->sample(w, w->state, frame);
+    ft_image_destroy(conv);
+    return st;
+}
+
+/* The end of both modes: the backend writes what it holds, then the output
+ * is committed (or dropped on failure). */
+static ft_status ft__enc_end(ft_anim_writer *w, int end_ms)
 {
     int *rel;
     int i;
     ft_status st;
+    char d[FT__ENC_DETAIL];
 
-    if (!w)
-        return FT_ERR_INVALID_ARG;
+    rel = ft__alloc_array((size_t)w->nframes, sizeof *rel);
+    if (!rel)
+        st = FT_ERR_NOMEM;
+    else {
+        for (i = 0; i < w->nframes; i++)
+            rel[i] = w->ts[i] - w->ts[0];
+        w->detail[0] = 0;
+        st = w->be->finish(w, w->state, rel, w->nframes, end_ms - w->ts[0]);
+        ft__free(rel);
+    }
+    w->finished = 1;
+    if (st == FT_OK) {
+        st = ft_output_commit(w->out, d, sizeof d);
+        w->out = NULL;
+        if (st != FT_OK)
+            ft__set_detail(w->detail, sizeof w->detail, "%s",
+                           d[0] ? d : ft_strerror(st));
+    } else {
+        ft_output_abort(w->out);
+        w->out = NULL;
+    }
+    if (st != FT_OK) {
+        w->failed = 1;
+        if (!w->detail[0])
+            ft__set_detail(w->detail, sizeof w->detail, "%s", ft_strerror(st));
+    }
+    return st;
+}
+
+static ft_status ft__enc_check_end(ft_anim_writer *w, int end_ms)
+{
     if (w->failed || w->finished) {
         ft__set_detail(w->detail, sizeof w->detail, "%s",
                        w->finished ? "writer already finished"
                                    : "writer failed earlier");
-        return FT_ERR_INVALID_ARG;
-    }
-    if (!path || !*path) {
-        ft__set_detail(w->detail, sizeof w->detail, "no output path");
         return FT_ERR_INVALID_ARG;
     }
     if (w->nframes == 0) {
@@ -300,28 +429,43 @@ ft_status ft_anim_writer_finish(ft_anim_writer *w, const char *path, int end_ms)
                        w->ts[w->nframes - 1]);
         return FT_ERR_INVALID_ARG;
     }
-    if (strcmp(path, "-") == 0 &&
-        !ft_anim_format_supports_stdout(w->opts.format)) {
+    return FT_OK;
+}
+
+ft_status ft_anim_writer_close(ft_anim_writer *w, int end_ms)
+{
+    ft_status st;
+    if (!w)
+        return FT_ERR_INVALID_ARG;
+    if (!w->streaming && !w->failed && !w->finished) {
         ft__set_detail(w->detail, sizeof w->detail,
-                       "%s output cannot go to stdout",
-                       ft_anim_format_name(w->opts.format));
+                       "close needs ft_anim_writer_start (else finish)");
         return FT_ERR_INVALID_ARG;
     }
-    rel = ft__alloc_array((size_t)w->nframes, sizeof *rel);
-    if (!rel)
-        return FT_ERR_NOMEM;
-    for (i = 0; i < w->nframes; i++)
-        rel[i] = w->ts[i] - w->ts[0];
-    w->detail[0] = 0;
-    st = w->be->finish(w, w->state, path, rel, w->nframes, end_ms - w->ts[0]);
-    ft__free(rel);
-    w->finished = 1;
-    if (st != FT_OK) {
-        w->failed = 1;
-        if (!w->detail[0])
-            ft__set_detail(w->detail, sizeof w->detail, "%s", ft_strerror(st));
+    st = ft__enc_check_end(w, end_ms);
+    if (st != FT_OK)
+        return st;
+    return ft__enc_end(w, end_ms);
+}
+
+ft_status ft_anim_writer_finish(ft_anim_writer *w, const char *path, int end_ms)
+{
+    ft_status st;
+
+    if (!w)
+        return FT_ERR_INVALID_ARG;
+    if (w->streaming && !w->failed && !w->finished) {
+        ft__set_detail(w->detail, sizeof w->detail,
+                       "the writer was started: use ft_anim_writer_close");
+        return FT_ERR_INVALID_ARG;
     }
-    return st;
+    st = ft__enc_check_end(w, end_ms);
+    if (st != FT_OK)
+        return st;
+    st = ft__enc_open_out(w, path);
+    if (st != FT_OK)
+        return st;
+    return ft__enc_end(w, end_ms);
 }
 
 ft_status ft_anim_writer_set_audio(ft_anim_writer *w, const float *samples,
@@ -336,6 +480,12 @@ ft_status ft_anim_writer_set_audio(ft_anim_writer *w, const float *samples,
         ft__set_detail(w->detail, sizeof w->detail, "%s files have no audio track",
                        ft_anim_format_name(w->opts.format));
         return FT_ERR_UNSUPPORTED;
+    }
+    if (w->streaming && w->nframes > 0 && !w->audio.frames) {
+        /* packets may be in the file already, with no audio stream */
+        ft__set_detail(w->detail, sizeof w->detail,
+                       "a streamed writer takes its audio before the first frame");
+        return FT_ERR_INVALID_ARG;
     }
     if (!ft__mul_size(frames, (size_t)channels, &n) ||
         !(copy = ft__alloc_array(n, sizeof *copy)))
@@ -362,6 +512,8 @@ void ft_anim_writer_destroy(ft_anim_writer *w)
         return;
     if (w->be && w->state)
         w->be->destroy(w->state);
+    ft_output_abort(w->out); /* a writer never closed leaves nothing */
+    ft__free(w->path);
     ft__free(w->ts);
     ft__free(w->audio.samples);
     ft__free(w);

@@ -4,6 +4,7 @@
 
 #include "facetoon/encode.h"
 #include "../av/av_audio.h"
+#include "facetoon/output.h"
 
 #define FT__ENC_DETAIL 256
 
@@ -19,21 +20,37 @@ struct ft_anim_writer {
     int failed;           /* sticky: an add or finish failed */
     int finished;
     ft__pcm audio;        /* ft_anim_writer_set_audio (MP4/WebM) */
+    ft_output *out;       /* the destination: set by start (streaming) or
+                             by finish; NULL before */
+    char *path;           /* the destination's name (for messages) */
+    int streaming;        /* start() was called: write frames as they come */
     char detail[FT__ENC_DETAIL];
 };
 
 /* One output format. Frames reach add() validated: the writer's size,
- * 3 or 4 channels (grey is converted before). ts[] of finish() holds the
- * n timestamps relative to the first (ts[0] == 0) and end the end of the
- * last frame on the same scale. Backends report detail in w->detail. */
+ * 3 or 4 channels (grey is converted before); w->ts[0..w->nframes-1] are
+ * the earlier frames' absolute timestamps (ts of add is relative to
+ * w->ts[0]). start() (may be NULL) runs once w->out is open in streaming
+ * mode, before any frame; add() may then write to w->out. finish() writes
+ * everything still held to w->out (open by then): ts[] holds the n
+ * timestamps relative to the first (ts[0] == 0) and end the end of the
+ * last frame on the same scale. sample() (may be NULL) sees a frame that
+ * is not shown (GIF palette hint). Backends report detail in w->detail;
+ * encode.c commits or aborts w->out. */
 struct ft__enc_backend {
     ft_status (*create)(ft_anim_writer *w, void **state);
+    ft_status (*start)(ft_anim_writer *w, void *state);
     ft_status (*add)(ft_anim_writer *w, void *state, const ft_image *frame,
                      int ts);
-    ft_status (*finish)(ft_anim_writer *w, void *state, const char *path,
-                        const int *ts, int n, int end);
+    ft_status (*sample)(ft_anim_writer *w, void *state, const ft_image *frame);
+    ft_status (*finish)(ft_anim_writer *w, void *state, const int *ts, int n,
+                        int end);
     void (*destroy)(void *state);
 };
+
+/* Write to w->out, with "cannot write <path>: <reason>" in w->detail on
+ * failure. */
+ft_status ft__enc_write(ft_anim_writer *w, const void *buf, size_t len);
 
 extern const ft__enc_backend ft__enc_gif;
 extern const ft__enc_backend ft__enc_webp;
@@ -46,6 +63,10 @@ extern const ft__enc_backend ft__enc_webm;
  * pixels (>= the frame's), the extra columns/rows repeat the last ones. */
 void ft__enc_pack(const ft_image *src, uint8_t *dst, int dst_channels,
                   int dst_w, int dst_h);
+
+/* PNG frames: 1 when path is absent, or a folder holding nothing but
+ * frame_NNNNN.png files (else detail in w->detail). */
+int ft__enc_png_folder_ok(ft_anim_writer *w, const char *path);
 
 /* Number of worker threads for opts->threads (0 = online CPUs, max 16). */
 int ft__enc_threads(int requested);

@@ -9,6 +9,7 @@
 
 #include "../core/ft_internal.h"
 #include "io_internal.h"
+#include "facetoon/output.h"
 
 /* Largest encoded file we read: generous for a 100 MP PNG. */
 #define FT__MAX_FILE_BYTES ((size_t)1 << 31)
@@ -142,58 +143,22 @@ ft_status ft_image_load(const char *path, const ft_load_opts *opts,
     return st;
 }
 
-static int ft__write_all(int fd, const uint8_t *p, size_t len)
-{
-    while (len) {
-        ssize_t n = write(fd, p, len);
-        if (n < 0) {
-            if (errno == EINTR)
-                continue;
-            return 0;
-        }
-        p += n;
-        len -= (size_t)n;
-    }
-    return 1;
-}
-
 ft_status ft_write_file_atomic(const char *path, const void *buf, size_t len)
 {
-    char *tmp;
-    size_t plen;
-    int fd;
+    ft_output *o;
+    ft_status st;
 
     if (!path || (!buf && len))
         return FT_ERR_INVALID_ARG;
-    if (strcmp(path, "-") == 0) {
-        fflush(stdout);
-        return ft__write_all(STDOUT_FILENO, buf, len) ? FT_OK : FT_ERR_IO;
+    st = ft_output_open(path, FT_OUTPUT_FILE, &o, NULL, 0);
+    if (st != FT_OK)
+        return st;
+    st = ft_output_write(o, buf, len);
+    if (st != FT_OK) {
+        ft_output_abort(o);
+        return st;
     }
-    plen = strlen(path);
-    tmp = ft__malloc(plen + 32);
-    if (!tmp)
-        return FT_ERR_NOMEM;
-    memcpy(tmp, path, plen);
-    memcpy(tmp + plen, ".facetoon-XXXXXX", 17);
-    fd = mkstemp(tmp);
-    if (fd < 0) {
-        ft__free(tmp);
-        return FT_ERR_IO;
-    }
-    if (!ft__write_all(fd, buf, len) || fchmod(fd, 0644) != 0 ||
-        fsync(fd) != 0) {
-        close(fd);
-        unlink(tmp);
-        ft__free(tmp);
-        return FT_ERR_IO;
-    }
-    if (close(fd) != 0 || rename(tmp, path) != 0) {
-        unlink(tmp);
-        ft__free(tmp);
-        return FT_ERR_IO;
-    }
-    ft__free(tmp);
-    return FT_OK;
+    return ft_output_commit(o, NULL, 0);
 }
 
 static ft_status ft__save_encoded(ft_status st, uint8_t *buf, size_t len,

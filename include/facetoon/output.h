@@ -1,0 +1,87 @@
+/*
+ * facetoon/output.h - safe output files: what every writer of the project
+ * (ft_write_file_atomic, the animation writers) writes through.
+ *
+ *  - A regular file (or an absent path) is written to a temporary file in
+ *    the same folder, named ".facetoon-<pid>-XXXXXX" (short: a 255-byte
+ *    output name works), which is fsync'ed and renamed over the path only
+ *    on ft_output_commit: the path never holds a partial file.
+ *  - A new file gets 0666 minus the umask; a replaced file keeps its mode
+ *    (and, when the process may, its owner).
+ *  - "-" is stdout; an existing character device or FIFO (/dev/null, a
+ *    named pipe) is opened and written directly, never renamed over; any
+ *    other non-regular path (block device, socket, a folder for a file) is
+ *    refused with FT_ERR_IO and a one-line detail.
+ *  - A FOLDER output (PNG frame sets) is a temporary folder renamed into
+ *    place; an existing folder at the path (already checked by the caller)
+ *    is moved aside and its frame_NNNNN.png files removed afterwards.
+ *
+ * Every temporary file and folder is recorded in a fixed table until it is
+ * committed or aborted: ft_output_remove_temps() removes them and is
+ * async-signal-safe (call it from a SIGINT/SIGTERM/SIGHUP handler before
+ * _exit). ft_output_remove_stale() removes temporary files of this naming
+ * left by processes that no longer exist (a SIGKILL leaves at most one).
+ */
+#ifndef FACETOON_OUTPUT_H
+#define FACETOON_OUTPUT_H
+
+#include "facetoon/core.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct ft_output ft_output;
+
+typedef enum ft_output_kind {
+    FT_OUTPUT_FILE = 0,
+    FT_OUTPUT_FOLDER = 1 /* a folder of frame_NNNNN.png */
+} ft_output_kind;
+
+/* Open path for writing. detail (may be NULL) receives a one-line reason
+ * on failure ("cannot create a file next to x: Permission denied",
+ * "/dev/sda is not a regular file, a character device or a FIFO", ...).
+ * Errors: FT_ERR_INVALID_ARG (NULL, empty path, "-" for a folder),
+ * FT_ERR_IO, FT_ERR_NOMEM. */
+FT_NODISCARD ft_status ft_output_open(const char *path, ft_output_kind kind,
+                                      ft_output **out, char *detail,
+                                      size_t cap);
+/* A seekable, registered scratch file in $TMPDIR (or /tmp), removed by
+ * ft_output_abort (or by ft_output_remove_temps); for writers that must
+ * seek but write to a pipe. */
+FT_NODISCARD ft_status ft_output_open_scratch(ft_output **out, char *detail,
+                                              size_t cap);
+/* The file descriptor being written (FILE outputs). */
+int ft_output_fd(const ft_output *o);
+/* The file-system path being written: the temporary file or folder, or for
+ * a direct output (stdout, device, FIFO) NULL. */
+const char *ft_output_temp_path(const ft_output *o);
+/* 1 when the output is written directly (stdout, device, FIFO). */
+int ft_output_is_direct(const ft_output *o);
+/* Write all of buf (retries short writes). FT_ERR_IO with errno kept. */
+FT_NODISCARD ft_status ft_output_write(ft_output *o, const void *buf,
+                                       size_t len);
+/* FOLDER outputs: frames frame_00000.png .. frame_<n-1> now exist in the
+ * temporary folder (so that ft_output_remove_temps can remove them). */
+void ft_output_set_frames(ft_output *o, int n);
+/* Make the output final (fsync, mode, rename) and free o (also on
+ * failure, when nothing is left at the path that was not there before).
+ * detail as for open. */
+FT_NODISCARD ft_status ft_output_commit(ft_output *o, char *detail,
+                                        size_t cap);
+/* Drop the output: the temporary file or folder is removed; free o.
+ * NULL is a no-op. */
+void ft_output_abort(ft_output *o);
+
+/* Remove every registered temporary file and folder now. Async-signal-
+ * safe (only unlink and rmdir); the writes they belonged to then fail. */
+void ft_output_remove_temps(void);
+/* Remove ".facetoon-<pid>-*" files and folders next to path ("-": in
+ * $TMPDIR) whose process is gone and whose owner is this user. Returns how
+ * many were removed. */
+int ft_output_remove_stale(const char *path);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,600 @@
+/* Safe output files: temporary file or folder + rename, direct writes to
+ * stdout / devices / FIFOs, a signal-safe table of the temporaries. */
+#define _DEFAULT_SOURCE
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "facetoon/output.h"
+#include "../core/ft_internal.h"
+
+#define FT__TMP_PREFIX ".facetoon-"
+#define FT__SLOTS 64
+#define FT__SLOT_PATH 4096
+
+/* The registry: state 0 = free, 1 = being filled, 2 = live (the signal
+ * handler only reads live slots). */
+typedef struct {
+    atomic_int state;
+    atomic_int nframes;   /* FOLDER: frame files that may exist */
+    int folder;
+    char path[FT__SLOT_PATH];
+} ft__slot;
+
+static ft__slot ft__slots[FT__SLOTS];
+
+struct ft_output {
+    ft_output_kind kind;
+    int fd;               /* FILE: the descriptor; -1 for a folder */
+    int direct;           /* stdout, device or FIFO */
+    int is_stdout;
+    int replace;          /* the path exists (regular file / folder) */
+    mode_t mode;          /* of the replaced file */
+    uid_t uid;
+    gid_t gid;
+    int slot;             /* registry slot, -1 when none */
+    int nframes;
+    char *path;           /* the destination */
+    char *tmp;            /* temporary file / folder, NULL when direct */
+};
+
+static void ft__detail(char *d, size_t cap, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+
+static void ft__detail(char *d, size_t cap, const char *fmt, ...)
+{
+    va_list ap;
+    if (!d || !cap)
+        return;
+    va_start(ap, fmt);
+    vsnprintf(d, cap, fmt, ap);
+    va_end(ap);
+}
+
+static int ft__register(const char *path, int folder)
+{
+    int i;
+    if (strlen(path) >= FT__SLOT_PATH)
+        return -1;
+    for (i = 0; i < FT__SLOTS; i++) {
+        int expect = 0;
+        if (atomic_compare_exchange_strong(&ft__slots[i].state, &expect, 1)) {
+            strcpy(ft__slots[i].path, path);
+            ft__slots[i].folder = folder;
+            atomic_store(&ft__slots[i].nframes, 0);
+            atomic_store(&ft__slots[i].state, 2);
+            return i;
+        }
+    }
+    return -1; /* table full: still written safely, only not signal-cleaned */
+}
+
+static void ft__unregister(int slot)
+{
+    if (slot >= 0)
+        atomic_store(&ft__slots[slot].state, 0);
+}
+
+/* "frame_%05d.png" appended to dir without stdio (signal-safe). */
+static void ft__frame_name(char *buf, size_t cap, const char *dir, int i)
+{
+    size_t n = strlen(dir), k;
+    static const char tail[] = ".png";
+    if (n + 1 + 6 + 10 + sizeof tail > cap) {
+        buf[0] = 0;
+        return;
+    }
+    memcpy(buf, dir, n);
+    memcpy(buf + n, "/frame_", 7);
+    n += 7;
+    {
+        char dig[12];
+        int d = 0, v = i;
+        do {
+            dig[d++] = (char)('0' + v % 10);
+            v /= 10;
+        } while (v > 0);
+        while (d < 5)
+            dig[d++] = '0';
+        for (k = 0; k < (size_t)d; k++)
+            buf[n + k] = dig[d - 1 - (int)k];
+        n += (size_t)d;
+    }
+    memcpy(buf + n, tail, sizeof tail);
+}
+
+/* Remove a folder of frame files 0..n-1 (signal-safe). */
+static void ft__remove_frames_n(const char *dir, int n)
+{
+    char name[FT__SLOT_PATH + 32];
+    int i;
+    for (i = 0; i < n; i++) {
+        ft__frame_name(name, sizeof name, dir, i);
+        if (name[0])
+            unlink(name);
+    }
+    rmdir(dir);
+}
+
+void ft_output_remove_temps(void)
+{
+    int i;
+    for (i = 0; i < FT__SLOTS; i++) {
+        ft__slot *s = &ft__slots[i];
+        if (atomic_load(&s->state) != 2)
+            continue;
+        if (s->folder)
+            ft__remove_frames_n(s->path, atomic_load(&s->nframes) + 1);
+        else
+            unlink(s->path);
+    }
+}
+
+static int ft__is_frame_name(const char *n)
+{
+    int i;
+    if (strncmp(n, "frame_", 6) != 0)
+        return 0;
+    for (i = 6; i < 11; i++)
+        if (n[i] < '0' || n[i] > '9')
+            return 0;
+    return strcmp(n + 11, ".png") == 0;
+}
+
+/* Remove the frame_NNNNN.png files of dir and dir itself (not signal-safe:
+ * any count of frames). */
+static void ft__remove_frames_dir(const char *dir)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    size_t dl = strlen(dir);
+    if (!d) {
+        rmdir(dir);
+        return;
+    }
+    while ((e = readdir(d)) != NULL) {
+        char *p;
+        if (!ft__is_frame_name(e->d_name))
+            continue;
+        p = ft__malloc(dl + strlen(e->d_name) + 2);
+        if (!p)
+            continue;
+        sprintf(p, "%s/%s", dir, e->d_name);
+        unlink(p);
+        ft__free(p);
+    }
+    closedir(d);
+    rmdir(dir);
+}
+
+/* The folder part of path ("." when none), newly allocated. */
+static char *ft__dirname(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    char *d;
+    size_t n;
+    if (!slash)
+        return ft__strdup(".");
+    n = slash == path ? 1 : (size_t)(slash - path);
+    d = ft__malloc(n + 1);
+    if (!d)
+        return NULL;
+    memcpy(d, path, n);
+    d[n] = 0;
+    return d;
+}
+
+static unsigned long ft__rand_state;
+
+static unsigned long ft__next_rand(void)
+{
+    struct timespec ts;
+    unsigned long x;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    x = ft__rand_state ^ (unsigned long)ts.tv_nsec ^
+        ((unsigned long)ts.tv_sec << 20) ^ (unsigned long)(uintptr_t)&ts;
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    ft__rand_state = x + 0x9E3779B97F4A7C15ul;
+    return x;
+}
+
+/* Create a temporary file (O_EXCL, 0666 & ~umask) or folder in dir. */
+static int ft__make_temp(const char *dir, int folder, char **tmpp, int *fdp)
+{
+    static const char al[] = "abcdefghijklmnopqrstuvwxyz0123456789";
+    size_t dl = strlen(dir), cap = dl + 48;
+    char *t = ft__malloc(cap);
+    int tries;
+    if (!t) {
+        errno = ENOMEM;
+        return 0;
+    }
+    for (tries = 0; tries < 100; tries++) {
+        unsigned long r = ft__next_rand();
+        char suf[7];
+        int k;
+        for (k = 0; k < 6; k++, r /= 36)
+            suf[k] = al[r % 36];
+        suf[6] = 0;
+        snprintf(t, cap, "%s/" FT__TMP_PREFIX "%ld-%s", dir, (long)getpid(),
+                 suf);
+        if (folder) {
+            if (mkdir(t, 0777) == 0) {
+                *tmpp = t;
+                return 1;
+            }
+        } else {
+            int fd = open(t, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+            if (fd >= 0) {
+                *fdp = fd;
+                *tmpp = t;
+                return 1;
+            }
+        }
+        if (errno != EEXIST)
+            break;
+    }
+    ft__free(t);
+    return 0;
+}
+
+static void ft__free_output(ft_output *o)
+{
+    ft__free(o->path);
+    ft__free(o->tmp);
+    ft__free(o);
+}
+
+ft_status ft_output_open(const char *path, ft_output_kind kind,
+                         ft_output **out, char *detail, size_t cap)
+{
+    ft_output *o;
+    struct stat sb;
+    char *dir;
+    int folder = kind == FT_OUTPUT_FOLDER;
+
+    if (detail && cap)
+        detail[0] = 0;
+    if (!out)
+        return FT_ERR_INVALID_ARG;
+    *out = NULL;
+    if (!path || !*path || (kind != FT_OUTPUT_FILE && kind != FT_OUTPUT_FOLDER))
+        return FT_ERR_INVALID_ARG;
+    if (folder && strcmp(path, "-") == 0) {
+        ft__detail(detail, cap, "a frame folder cannot go to stdout");
+        return FT_ERR_INVALID_ARG;
+    }
+    o = ft__calloc(1, sizeof *o);
+    if (!o)
+        return FT_ERR_NOMEM;
+    o->kind = kind;
+    o->fd = -1;
+    o->slot = -1;
+    o->path = ft__strdup(path);
+    if (!o->path) {
+        ft__free(o);
+        return FT_ERR_NOMEM;
+    }
+    if (folder) { /* no trailing slashes */
+        size_t n = strlen(o->path);
+        while (n > 1 && o->path[n - 1] == '/')
+            o->path[--n] = 0;
+    }
+    if (strcmp(path, "-") == 0) {
+        o->direct = o->is_stdout = 1;
+        o->fd = STDOUT_FILENO;
+        fflush(stdout);
+        *out = o;
+        return FT_OK;
+    }
+    if (stat(o->path, &sb) == 0) {
+        if (folder) {
+            if (!S_ISDIR(sb.st_mode)) {
+                ft__detail(detail, cap, "%s exists and is not a folder", o->path);
+                ft__free_output(o);
+                return FT_ERR_IO;
+            }
+            o->replace = 1;
+        } else if (S_ISREG(sb.st_mode)) {
+            o->replace = 1;
+        } else if (S_ISCHR(sb.st_mode) || S_ISFIFO(sb.st_mode)) {
+            int fd = open(o->path, O_WRONLY | O_CLOEXEC | O_NOCTTY);
+            if (fd < 0) {
+                ft__detail(detail, cap, "cannot open %s: %s", o->path,
+                           strerror(errno));
+                ft__free_output(o);
+                return FT_ERR_IO;
+            }
+            o->direct = 1;
+            o->fd = fd;
+            *out = o;
+            return FT_OK;
+        } else {
+            ft__detail(detail, cap, "%s %s", o->path,
+                       S_ISDIR(sb.st_mode)
+                           ? "is a folder (give a file name)"
+                           : "is not a regular file, a character device or a FIFO");
+            ft__free_output(o);
+            return FT_ERR_IO;
+        }
+        o->mode = sb.st_mode & 07777;
+        o->uid = sb.st_uid;
+        o->gid = sb.st_gid;
+    }
+    dir = ft__dirname(o->path);
+    if (!dir) {
+        ft__free_output(o);
+        return FT_ERR_NOMEM;
+    }
+    if (!ft__make_temp(dir, folder, &o->tmp, &o->fd)) {
+        int e = errno;
+        if (e == ENOMEM) {
+            ft__free(dir);
+            ft__free_output(o);
+            return FT_ERR_NOMEM;
+        }
+        ft__detail(detail, cap, "cannot create a %s in %s: %s",
+                   folder ? "folder" : "file", dir, strerror(e));
+        ft__free(dir);
+        ft__free_output(o);
+        return FT_ERR_IO;
+    }
+    ft__free(dir);
+    o->slot = ft__register(o->tmp, folder);
+    *out = o;
+    return FT_OK;
+}
+
+ft_status ft_output_open_scratch(ft_output **out, char *detail, size_t cap)
+{
+    ft_output *o;
+    const char *td = getenv("TMPDIR");
+    if (detail && cap)
+        detail[0] = 0;
+    if (!out)
+        return FT_ERR_INVALID_ARG;
+    *out = NULL;
+    if (!td || !*td)
+        td = "/tmp";
+    o = ft__calloc(1, sizeof *o);
+    if (!o)
+        return FT_ERR_NOMEM;
+    o->fd = -1;
+    o->slot = -1;
+    o->path = ft__strdup(td);
+    if (!o->path) {
+        ft__free(o);
+        return FT_ERR_NOMEM;
+    }
+    if (!ft__make_temp(td, 0, &o->tmp, &o->fd)) {
+        ft__detail(detail, cap, "cannot create a file in %s: %s", td,
+                   strerror(errno));
+        ft__free_output(o);
+        return FT_ERR_IO;
+    }
+    o->slot = ft__register(o->tmp, 0);
+    *out = o;
+    return FT_OK;
+}
+
+int ft_output_fd(const ft_output *o)
+{
+    return o ? o->fd : -1;
+}
+
+const char *ft_output_temp_path(const ft_output *o)
+{
+    return o ? o->tmp : NULL;
+}
+
+int ft_output_is_direct(const ft_output *o)
+{
+    return o ? o->direct : 0;
+}
+
+ft_status ft_output_write(ft_output *o, const void *buf, size_t len)
+{
+    const uint8_t *p = buf;
+    if (!o || o->fd < 0 || (!buf && len))
+        return FT_ERR_INVALID_ARG;
+    while (len) {
+        ssize_t n = write(o->fd, p, len);
+        if (n < 0) {
+            if (errno == EINTR)
+                continue;
+            return FT_ERR_IO;
+        }
+        p += n;
+        len -= (size_t)n;
+    }
+    return FT_OK;
+}
+
+void ft_output_set_frames(ft_output *o, int n)
+{
+    if (!o)
+        return;
+    o->nframes = n;
+    if (o->slot >= 0)
+        atomic_store(&ft__slots[o->slot].nframes, n);
+}
+
+void ft_output_abort(ft_output *o)
+{
+    if (!o)
+        return;
+    if (o->fd >= 0 && !o->is_stdout)
+        close(o->fd);
+    if (o->tmp) {
+        if (o->kind == FT_OUTPUT_FOLDER)
+            ft__remove_frames_dir(o->tmp);
+        else
+            unlink(o->tmp);
+    }
+    ft__unregister(o->slot);
+    ft__free_output(o);
+}
+
+ft_status ft_output_commit(ft_output *o, char *detail, size_t cap)
+{
+    char *aside = NULL;
+    int e;
+    if (detail && cap)
+        detail[0] = 0;
+    if (!o)
+        return FT_ERR_INVALID_ARG;
+    if (o->direct) {
+        int bad = 0;
+        if (!o->is_stdout)
+            bad = close(o->fd) != 0;
+        o->fd = -1;
+        if (bad)
+            ft__detail(detail, cap, "cannot write %s: %s", o->path,
+                       strerror(errno));
+        ft__free_output(o);
+        return bad ? FT_ERR_IO : FT_OK;
+    }
+    if (o->kind == FT_OUTPUT_FILE) {
+        if (o->replace) {
+            /* keep the replaced file's mode (and owner when we may) */
+            if (fchown(o->fd, o->uid, o->gid) != 0) {
+                /* not permitted: the file becomes ours, mode kept */
+            }
+            fchmod(o->fd, o->mode);
+        }
+        if (fsync(o->fd) != 0 || close(o->fd) != 0) {
+            e = errno;
+            o->fd = -1;
+            ft__detail(detail, cap, "cannot write %s: %s", o->path,
+                       strerror(e));
+            ft_output_abort(o);
+            return FT_ERR_IO;
+        }
+        o->fd = -1;
+    } else if (o->replace) {
+        struct stat sb;
+        if (stat(o->path, &sb) == 0)
+            chmod(o->tmp, sb.st_mode & 07777);
+        /* move the earlier frame set aside */
+        char *dir = ft__dirname(o->path);
+        int fd = -1;
+        if (!dir || !ft__make_temp(dir, 1, &aside, &fd) || rmdir(aside) != 0 ||
+            rename(o->path, aside) != 0) {
+            e = errno;
+            ft__detail(detail, cap, "cannot replace folder %s: %s", o->path,
+                       strerror(e));
+            ft__free(dir);
+            ft__free(aside);
+            ft_output_abort(o);
+            return FT_ERR_IO;
+        }
+        ft__free(dir);
+    }
+    /* Out of the table before the rename: a signal from here on can only
+     * leave the temporary behind, never remove the final file. */
+    ft__unregister(o->slot);
+    o->slot = -1;
+    if (rename(o->tmp, o->path) != 0) {
+        e = errno;
+        ft__detail(detail, cap, "cannot rename to %s: %s", o->path,
+                   strerror(e));
+        if (aside)
+            rename(aside, o->path);
+        ft__free(aside);
+        ft_output_abort(o);
+        return FT_ERR_IO;
+    }
+    if (aside)
+        ft__remove_frames_dir(aside);
+    ft__free(aside);
+    ft__free_output(o);
+    return FT_OK;
+}
+
+/* ".facetoon-<pid>-xxxxxx": the pid, or -1 when the name is not ours. */
+static long ft__temp_pid(const char *name)
+{
+    const char *p;
+    char *end;
+    long pid;
+    size_t n = sizeof FT__TMP_PREFIX - 1;
+    if (strncmp(name, FT__TMP_PREFIX, n) != 0)
+        return -1;
+    p = name + n;
+    if (*p < '0' || *p > '9')
+        return -1;
+    pid = strtol(p, &end, 10);
+    if (*end != '-' || strlen(end + 1) != 6 || pid <= 0)
+        return -1;
+    return pid;
+}
+
+int ft_output_remove_stale(const char *path)
+{
+    char *dir;
+    DIR *d;
+    struct dirent *e;
+    int removed = 0;
+    if (!path || !*path)
+        return 0;
+    if (strcmp(path, "-") == 0) {
+        const char *td = getenv("TMPDIR");
+        dir = ft__strdup(td && *td ? td : "/tmp");
+    } else {
+        char *p = ft__strdup(path);
+        size_t n;
+        if (!p)
+            return 0;
+        n = strlen(p);
+        while (n > 1 && p[n - 1] == '/')
+            p[--n] = 0;
+        dir = ft__dirname(p);
+        ft__free(p);
+    }
+    if (!dir)
+        return 0;
+    d = opendir(dir);
+    if (!d) {
+        ft__free(dir);
+        return 0;
+    }
+    while ((e = readdir(d)) != NULL) {
+        long pid = ft__temp_pid(e->d_name);
+        struct stat sb;
+        char *full;
+        if (pid < 0 || pid == (long)getpid())
+            continue;
+        if (kill((pid_t)pid, 0) == 0 || errno != ESRCH)
+            continue; /* alive (or not ours to ask) */
+        full = ft__malloc(strlen(dir) + strlen(e->d_name) + 2);
+        if (!full)
+            break;
+        sprintf(full, "%s/%s", dir, e->d_name);
+        if (lstat(full, &sb) == 0 && sb.st_uid == geteuid()) {
+            if (S_ISREG(sb.st_mode) && unlink(full) == 0)
+                removed++;
+            else if (S_ISDIR(sb.st_mode)) {
+                ft__remove_frames_dir(full);
+                removed += access(full, F_OK) != 0;
+            }
+        }
+        ft__free(full);
+    }
+    closedir(d);
+    ft__free(dir);
+    return removed;
+}
