@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "safety.h"
 
 typedef struct {
     const char *name;
@@ -43,6 +44,7 @@ static void ft_cli_help(FILE *f)
 int main(int argc, char **argv)
 {
     size_t i;
+    ft_cli_install_signal_cleanup();
     if (argc < 2) {
         ft_cli_help(stderr);
         return FT_EXIT_USAGE;

@@ -1,0 +1,17 @@
+/* Output safety of the tool: same-file refusal, signal clean-up. */
+#ifndef FT_CLI_SAFETY_H
+#define FT_CLI_SAFETY_H
+
+/* Install SIGINT / SIGTERM / SIGHUP handlers that remove the library's
+ * temporary files and folders (ft_output_remove_temps, async-signal-safe)
+ * and then die of the same signal. */
+void ft_cli_install_signal_cleanup(void);
+
+/* When out is an existing file that is the same file (device + inode) as
+ * one of the n inputs (NULL entries skipped), print a usage error for cmd
+ * and return FT_EXIT_USAGE; else remove stale temporaries of earlier,
+ * killed runs next to out and return FT_EXIT_OK. */
+int ft_cli_check_output(const char *cmd, const char *out,
+                        const char *const *inputs, int n);
+
+#endif
