@@ -1,0 +1,301 @@
+/* Streaming animation writers (ft_anim_writer_start / _close): frames reach
+ * the temporary file while the clip is still being added, the result
+ * decodes to the frames given, a short GIF is byte-identical to finish(),
+ * and a writer destroyed before close leaves nothing. */
+#define _GNU_SOURCE
+#include "ft_test.h"
+
+#include <dirent.h>
+#include <gif_lib.h>
+
+#define SW 512
+#define SH 512
+
+/* The whole canvas changes every frame (a gradient that slides), so a
+ * GIF stores full-canvas rectangles: 48 MB are reached after ~37 frames. */
+static ft_image *slide(int w, int h, int i)
+{
+    ft_image *im = NULL;
+    int x, y;
+    assert_int_equal(ft_image_create(w, h, 3, &im), FT_OK);
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            uint8_t *p = ft_image_px(im, x, y);
+            p[0] = (uint8_t)((x + 3 * i) * 255 / (w + 300));
+            p[1] = (uint8_t)((y + 2 * i) * 255 / (h + 200));
+            p[2] = (uint8_t)(((x / 32 + y / 32 + i / 8) & 1) ? 200 : 60);
+        }
+    return im;
+}
+
+/* slide() with noise: video encoders cannot squeeze it below their
+ * buffers, so bytes reach the file while frames come. */
+static ft_image *noisy(int w, int h, int i)
+{
+    ft_image *im = slide(w, h, i);
+    uint32_t r = 2463534242u + (uint32_t)i * 7919u;
+    size_t k, n = (size_t)w * h * 3;
+    for (k = 0; k < n; k++) {
+        r ^= r << 13;
+        r ^= r >> 17;
+        r ^= r << 5;
+        im->data[k] = (uint8_t)(im->data[k] / 2 + (r & 127));
+    }
+    return im;
+}
+
+/* Size of the newest ".facetoon-" entry's data in the test folder (a file,
+ * or the count of files in a folder), -1 when none. */
+static long temp_bytes(void)
+{
+    DIR *d = opendir(ft_test_tmpdir());
+    struct dirent *e;
+    long best = -1;
+    assert_non_null(d);
+    while ((e = readdir(d)) != NULL) {
+        char p[1024];
+        struct stat sb;
+        if (!strstr(e->d_name, ".facetoon-"))
+            continue;
+        snprintf(p, sizeof p, "%s/%s", ft_test_tmpdir(), e->d_name);
+        if (stat(p, &sb) != 0)
+            continue;
+        if (S_ISDIR(sb.st_mode)) {
+            DIR *sd = opendir(p);
+            struct dirent *f;
+            long n = 0;
+            while (sd && (f = readdir(sd)) != NULL)
+                n += f->d_name[0] != '.';
+            if (sd)
+                closedir(sd);
+            best = n;
+        } else {
+            best = (long)sb.st_size;
+        }
+    }
+    closedir(d);
+    return best;
+}
+
+static ft_anim_writer *start(ft_anim_format f, const char *path, int w, int h)
+{
+    ft_anim_opts o;
+    ft_anim_writer *wr = NULL;
+    ft_anim_opts_init(&o);
+    o.format = f;
+    o.threads = 2;
+    assert_int_equal(ft_anim_writer_create(w, h, &o, &wr), FT_OK);
+    assert_int_equal(ft_anim_writer_start(wr, path), FT_OK);
+    return wr;
+}
+
+/* Frames are in the file before close (the old writers held everything in
+ * memory until finish, so this fails for them). */
+static void streams(ft_anim_format f, const char *name, int nf, int w, int h,
+                    int step)
+{
+    char path[600];
+    ft_anim_writer *wr;
+    int i;
+    long mid;
+    struct stat sb;
+    snprintf(path, sizeof path, "%s/%s", ft_test_tmpdir(), name);
+    wr = start(f, path, w, h);
+    for (i = 0; i < nf; i++) {
+        ft_image *fr = noisy(w, h, i);
+        assert_int_equal(ft_anim_writer_add(wr, fr, i * step), FT_OK);
+        ft_image_destroy(fr);
+    }
+    mid = temp_bytes();
+    printf("# %s: %ld %s in the temporary before close\n", name, mid,
+           f == FT_ANIM_PNG_FRAMES ? "frames" : "bytes");
+    assert_true(mid > (f == FT_ANIM_PNG_FRAMES ? nf / 2 : 40000));
+    assert_int_not_equal(stat(path, &sb), 0); /* nothing at the name yet */
+    assert_int_equal(ft_anim_writer_close(wr, nf * step), FT_OK);
+    ft_anim_writer_destroy(wr);
+    assert_int_equal(stat(path, &sb), 0);
+    assert_int_equal(temp_bytes(), -1);
+}
+
+static void test_streaming_formats(void **state)
+{
+    (void)state;
+    streams(FT_ANIM_PNG_FRAMES, "frames", 20, 64, 48, 40);
+    streams(FT_ANIM_MP4, "s.mp4", 60, 320, 240, 40);
+    /* the WebM muxer writes a cluster every 5 s: 60 frames over 12 s */
+    streams(FT_ANIM_WEBM, "s.webm", 60, 320, 240, 200);
+}
+
+/* Past 48 MB of held frames the GIF fixes its palette and writes on. */
+static void test_streaming_gif_long(void **state)
+{
+    char path[600];
+    ft_anim_writer *wr;
+    int i, err = 0, nf = 56;
+    long mid = 0;
+    GifFileType *g;
+    (void)state;
+    snprintf(path, sizeof path, "%s/long.gif", ft_test_tmpdir());
+    wr = start(FT_ANIM_GIF, path, SW, SH);
+    for (i = 0; i < 4; i++) { /* palette samples over the clip */
+        ft_image *fr = slide(SW, SH, i * nf / 4);
+        assert_int_equal(ft_anim_writer_add_sample(wr, fr), FT_OK);
+        ft_image_destroy(fr);
+    }
+    for (i = 0; i < nf; i++) {
+        ft_image *fr = slide(SW, SH, i);
+        assert_int_equal(ft_anim_writer_add(wr, fr, i * 40), FT_OK);
+        ft_image_destroy(fr);
+        if (i == nf - 2)
+            mid = temp_bytes();
+    }
+    printf("# long.gif: %ld bytes written before close\n", mid);
+    assert_true(mid > 100000);
+    assert_int_equal(ft_anim_writer_close(wr, nf * 40), FT_OK);
+    ft_anim_writer_destroy(wr);
+    /* decodes to the frames given */
+    g = DGifOpenFileName(path, &err);
+    assert_non_null(g);
+    assert_int_equal(DGifSlurp(g), GIF_OK);
+    assert_int_equal(g->ImageCount, nf);
+    {
+        ft_image *canvas = NULL;
+        int k, x, y;
+        double worst = 1e9;
+        assert_int_equal(ft_image_create(SW, SH, 3, &canvas), FT_OK);
+        for (k = 0; k < g->ImageCount; k++) {
+            SavedImage *si = &g->SavedImages[k];
+            GraphicsControlBlock gcb;
+            ColorMapObject *cm = si->ImageDesc.ColorMap ? si->ImageDesc.ColorMap
+                                                        : g->SColorMap;
+            ft_image *ref;
+            double p;
+            assert_int_equal(DGifSavedExtensionToGCB(g, k, &gcb), GIF_OK);
+            assert_int_equal(gcb.DelayTime, 4);
+            for (y = 0; y < si->ImageDesc.Height; y++)
+                for (x = 0; x < si->ImageDesc.Width; x++) {
+                    int c = si->RasterBits[y * si->ImageDesc.Width + x];
+                    uint8_t *q;
+                    if (c == gcb.TransparentColor)
+                        continue;
+                    q = ft_image_px(canvas, si->ImageDesc.Left + x,
+                                    si->ImageDesc.Top + y);
+                    q[0] = cm->Colors[c].Red;
+                    q[1] = cm->Colors[c].Green;
+                    q[2] = cm->Colors[c].Blue;
+                }
+            ref = slide(SW, SH, k);
+            p = ft_test_psnr(ref, canvas);
+            ft_image_destroy(ref);
+            if (p < worst)
+                worst = p;
+        }
+        printf("# long.gif: worst frame PSNR %.1f dB\n", worst);
+        assert_true(worst > 30.0);
+        ft_image_destroy(canvas);
+    }
+    DGifCloseFile(g, &err);
+    assert_int_equal(temp_bytes(), -1);
+}
+
+static long file_size(const char *p)
+{
+    struct stat sb;
+    return stat(p, &sb) == 0 ? (long)sb.st_size : -1;
+}
+
+/* A short GIF streams to the same bytes finish() writes. */
+static void test_short_gif_same_as_finish(void **state)
+{
+    char a[600], b[600];
+    ft_anim_opts o;
+    ft_anim_writer *wr = NULL;
+    uint8_t *ba, *bb;
+    size_t la, lb;
+    int i;
+    (void)state;
+    snprintf(a, sizeof a, "%s/fin.gif", ft_test_tmpdir());
+    snprintf(b, sizeof b, "%s/str.gif", ft_test_tmpdir());
+    ft_anim_opts_init(&o);
+    o.format = FT_ANIM_GIF;
+    o.threads = 2;
+    assert_int_equal(ft_anim_writer_create(96, 64, &o, &wr), FT_OK);
+    for (i = 0; i < 10; i++) {
+        ft_image *fr = slide(96, 64, i);
+        assert_int_equal(ft_anim_writer_add(wr, fr, i * 40), FT_OK);
+        ft_image_destroy(fr);
+    }
+    assert_int_equal(ft_anim_writer_finish(wr, a, 400), FT_OK);
+    ft_anim_writer_destroy(wr);
+    wr = start(FT_ANIM_GIF, b, 96, 64);
+    for (i = 0; i < 10; i++) {
+        ft_image *fr = slide(96, 64, i);
+        assert_int_equal(ft_anim_writer_add(wr, fr, i * 40), FT_OK);
+        ft_image_destroy(fr);
+    }
+    assert_int_equal(ft_anim_writer_close(wr, 400), FT_OK);
+    ft_anim_writer_destroy(wr);
+    assert_int_equal(ft_read_file(a, 1 << 24, &ba, &la), FT_OK);
+    assert_int_equal(ft_read_file(b, 1 << 24, &bb, &lb), FT_OK);
+    assert_int_equal(la, lb);
+    assert_memory_equal(ba, bb, la);
+    free(ba);
+    free(bb);
+    assert_true(file_size(a) > 0);
+}
+
+static void test_destroy_without_close(void **state)
+{
+    char p[600];
+    ft_anim_writer *wr;
+    ft_image *fr;
+    (void)state;
+    snprintf(p, sizeof p, "%s/dropped.mp4", ft_test_tmpdir());
+    wr = start(FT_ANIM_MP4, p, 64, 64);
+    fr = slide(64, 64, 0);
+    assert_int_equal(ft_anim_writer_add(wr, fr, 0), FT_OK);
+    ft_image_destroy(fr);
+    assert_true(temp_bytes() >= 0);
+    ft_anim_writer_destroy(wr);
+    assert_int_equal(temp_bytes(), -1);
+    assert_int_equal(file_size(p), -1);
+}
+
+static void test_start_misuse(void **state)
+{
+    char p[600];
+    ft_anim_opts o;
+    ft_anim_writer *wr = NULL;
+    ft_image *fr = slide(32, 32, 0);
+    (void)state;
+    snprintf(p, sizeof p, "%s/m.gif", ft_test_tmpdir());
+    ft_anim_opts_init(&o);
+    o.format = FT_ANIM_PNG_FRAMES;
+    assert_int_equal(ft_anim_writer_create(32, 32, &o, &wr), FT_OK);
+    assert_int_equal(ft_anim_writer_start(wr, "-"), FT_ERR_INVALID_ARG);
+    assert_non_null(strstr(ft_anim_writer_last_error(wr), "stdout"));
+    ft_anim_writer_destroy(wr);
+    o.format = FT_ANIM_GIF;
+    assert_int_equal(ft_anim_writer_create(32, 32, &o, &wr), FT_OK);
+    assert_int_equal(ft_anim_writer_add(wr, fr, 0), FT_OK);
+    assert_int_equal(ft_anim_writer_start(wr, p), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_anim_writer_close(wr, 40), FT_ERR_INVALID_ARG);
+    ft_anim_writer_destroy(wr);
+    assert_int_equal(ft_anim_writer_create(32, 32, &o, &wr), FT_OK);
+    assert_int_equal(ft_anim_writer_start(wr, "/nonexistent-dir/x.gif"), FT_ERR_IO);
+    assert_non_null(strstr(ft_anim_writer_last_error(wr), "No such file"));
+    ft_anim_writer_destroy(wr);
+    ft_image_destroy(fr);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_streaming_formats),
+        cmocka_unit_test(test_streaming_gif_long),
+        cmocka_unit_test(test_short_gif_same_as_finish),
+        cmocka_unit_test(test_destroy_without_close),
+        cmocka_unit_test(test_start_misuse),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,280 @@
+/* Safe output files (facetoon/output.h, ft_write_file_atomic): devices and
+ * FIFOs are written, never renamed over; umask and kept modes; 255-byte
+ * names; the signal-safe removal of temporaries; stale temporaries. */
+#define _GNU_SOURCE
+#include "ft_test.h"
+
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <pthread.h>
+#include <signal.h>
+#include <sys/sysmacros.h>
+#include <sys/wait.h>
+
+static void tmp_path(char *buf, size_t cap, const char *name)
+{
+    snprintf(buf, cap, "%s/%s", ft_test_tmpdir(), name);
+}
+
+/* Entries of the test folder whose name holds ".facetoon-". */
+static int temps_left(void)
+{
+    DIR *d = opendir(ft_test_tmpdir());
+    struct dirent *e;
+    int n = 0;
+    assert_non_null(d);
+    while ((e = readdir(d)) != NULL)
+        if (strstr(e->d_name, ".facetoon-"))
+            n++;
+    closedir(d);
+    return n;
+}
+
+static void test_new_file_honours_umask(void **state)
+{
+    char p[512];
+    struct stat sb;
+    mode_t old;
+    (void)state;
+    tmp_path(p, sizeof p, "umask077.bin");
+    unlink(p);
+    old = umask(077);
+    assert_int_equal(ft_write_file_atomic(p, "abc", 3), FT_OK);
+    umask(old);
+    assert_int_equal(stat(p, &sb), 0);
+    assert_int_equal(sb.st_mode & 0777, 0600);
+    unlink(p);
+    old = umask(022);
+    assert_int_equal(ft_write_file_atomic(p, "abc", 3), FT_OK);
+    umask(old);
+    assert_int_equal(stat(p, &sb), 0);
+    assert_int_equal(sb.st_mode & 0777, 0644);
+    assert_int_equal(temps_left(), 0);
+}
+
+static void test_replaced_file_keeps_mode(void **state)
+{
+    char p[512];
+    struct stat sb;
+    int fd;
+    (void)state;
+    tmp_path(p, sizeof p, "private.bin");
+    unlink(p);
+    fd = open(p, O_WRONLY | O_CREAT, 0600);
+    assert_true(fd >= 0);
+    close(fd);
+    assert_int_equal(chmod(p, 0600), 0);
+    assert_int_equal(ft_write_file_atomic(p, "secret", 6), FT_OK);
+    assert_int_equal(stat(p, &sb), 0);
+    assert_int_equal(sb.st_mode & 0777, 0600);
+    assert_int_equal(sb.st_size, 6);
+    assert_int_equal(chmod(p, 0640), 0);
+    assert_int_equal(ft_write_file_atomic(p, "x", 1), FT_OK);
+    assert_int_equal(stat(p, &sb), 0);
+    assert_int_equal(sb.st_mode & 0777, 0640);
+}
+
+static void test_long_name(void **state)
+{
+    char name[256], p[1024];
+    struct stat sb;
+    (void)state;
+    /* 255 bytes: the longest name; the temporary must not add to it */
+    memset(name, 'n', 251);
+    memcpy(name + 251, ".gif", 5);
+    assert_int_equal(strlen(name), 255);
+    tmp_path(p, sizeof p, name);
+    assert_int_equal(ft_write_file_atomic(p, "GIF89a", 6), FT_OK);
+    assert_int_equal(stat(p, &sb), 0);
+    assert_int_equal(sb.st_size, 6);
+    unlink(p);
+    assert_int_equal(temps_left(), 0);
+}
+
+static void *fifo_reader(void *arg)
+{
+    const char *p = arg;
+    static char got[64];
+    int fd = open(p, O_RDONLY);
+    ssize_t n = fd >= 0 ? read(fd, got, sizeof got - 1) : -1;
+    got[n > 0 ? n : 0] = 0;
+    if (fd >= 0)
+        close(fd);
+    return got;
+}
+
+static void test_fifo_written_not_replaced(void **state)
+{
+    char p[512];
+    struct stat sb;
+    pthread_t t;
+    void *got;
+    (void)state;
+    tmp_path(p, sizeof p, "pipe.gif");
+    unlink(p);
+    assert_int_equal(mkfifo(p, 0644), 0);
+    assert_int_equal(pthread_create(&t, NULL, fifo_reader, p), 0);
+    assert_int_equal(ft_write_file_atomic(p, "through the pipe", 16), FT_OK);
+    pthread_join(t, &got);
+    assert_string_equal((const char *)got, "through the pipe");
+    assert_int_equal(lstat(p, &sb), 0);
+    assert_true(S_ISFIFO(sb.st_mode)); /* still the FIFO */
+    unlink(p);
+    assert_int_equal(temps_left(), 0);
+}
+
+static void test_device_written_not_replaced(void **state)
+{
+    char p[512], detail[256];
+    struct stat sb;
+    ft_output *o = NULL;
+    (void)state;
+    tmp_path(p, sizeof p, "null.gif");
+    unlink(p);
+    /* a character device of our own: the null device (needs CAP_MKNOD) */
+    if (mknod(p, S_IFCHR | 0666, makedev(1, 3)) != 0) {
+        printf("# no mknod (%s): device case checked on /dev/null only\n",
+               strerror(errno));
+        assert_int_equal(ft_output_open("/dev/null", FT_OUTPUT_FILE, &o, NULL, 0),
+                         FT_OK);
+        assert_true(ft_output_is_direct(o));
+        ft_output_abort(o);
+        return;
+    }
+    assert_int_equal(ft_write_file_atomic(p, "GIF89a", 6), FT_OK);
+    assert_int_equal(lstat(p, &sb), 0);
+    assert_true(S_ISCHR(sb.st_mode));
+    assert_int_equal(major(sb.st_rdev), 1);
+    assert_int_equal(minor(sb.st_rdev), 3);
+    unlink(p);
+    /* a block device is refused, with the reason */
+    if (mknod(p, S_IFBLK | 0600, makedev(7, 200)) == 0) {
+        assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o, detail,
+                                        sizeof detail), FT_ERR_IO);
+        assert_null(o);
+        assert_non_null(strstr(detail, "not a regular file"));
+        assert_int_equal(lstat(p, &sb), 0);
+        assert_true(S_ISBLK(sb.st_mode));
+        unlink(p);
+    }
+    assert_int_equal(temps_left(), 0);
+}
+
+static void test_folder_refused_for_file(void **state)
+{
+    char p[512], detail[256];
+    ft_output *o = NULL;
+    (void)state;
+    tmp_path(p, sizeof p, "adir");
+    mkdir(p, 0755);
+    assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o, detail, sizeof detail),
+                     FT_ERR_IO);
+    assert_non_null(strstr(detail, "is a folder"));
+    rmdir(p);
+}
+
+/* What a signal handler does: the registered temporaries disappear. */
+static void test_remove_temps(void **state)
+{
+    char p[512], q[512];
+    ft_output *o = NULL, *f = NULL;
+    const char *tmp, *dtmp;
+    char frame[600];
+    int fd;
+    (void)state;
+    tmp_path(p, sizeof p, "inflight.gif");
+    tmp_path(q, sizeof q, "inflight_frames");
+    unlink(p);
+    assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o, NULL, 0), FT_OK);
+    assert_int_equal(ft_output_write(o, "partial", 7), FT_OK);
+    tmp = ft_output_temp_path(o);
+    assert_non_null(tmp);
+    assert_int_equal(access(tmp, F_OK), 0);
+    /* short name: ".facetoon-<pid>-xxxxxx", not the output's name + 16 */
+    assert_true(strlen(strrchr(tmp, '/') + 1) <= 30);
+    assert_int_equal(ft_output_open(q, FT_OUTPUT_FOLDER, &f, NULL, 0), FT_OK);
+    dtmp = ft_output_temp_path(f);
+    snprintf(frame, sizeof frame, "%s/frame_00000.png", dtmp);
+    ft_output_set_frames(f, 1);
+    fd = open(frame, O_WRONLY | O_CREAT, 0644);
+    assert_true(fd >= 0);
+    close(fd);
+    assert_int_equal(temps_left(), 2);
+    ft_output_remove_temps();
+    assert_int_equal(temps_left(), 0);
+    assert_int_not_equal(access(p, F_OK), 0); /* nothing under the name */
+    ft_output_abort(o);
+    ft_output_abort(f);
+    assert_int_equal(temps_left(), 0);
+}
+
+static void test_commit_unregisters(void **state)
+{
+    char p[512];
+    ft_output *o = NULL;
+    (void)state;
+    tmp_path(p, sizeof p, "committed.bin");
+    assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o, NULL, 0), FT_OK);
+    assert_int_equal(ft_output_write(o, "done", 4), FT_OK);
+    assert_int_equal(ft_output_commit(o, NULL, 0), FT_OK);
+    ft_output_remove_temps(); /* must not touch the committed file */
+    assert_int_equal(access(p, F_OK), 0);
+    unlink(p);
+}
+
+static void test_stale_temps(void **state)
+{
+    char dead[512], live[512], other[512], out[512], frames[600];
+    pid_t child;
+    int fd, status;
+    (void)state;
+    /* a pid that certainly is gone: a child that exited and was reaped */
+    child = fork();
+    if (child == 0)
+        _exit(0);
+    assert_true(child > 0);
+    waitpid(child, &status, 0);
+    snprintf(dead, sizeof dead, "%s/.facetoon-%ld-abc123", ft_test_tmpdir(),
+             (long)child);
+    snprintf(live, sizeof live, "%s/.facetoon-%ld-abc123", ft_test_tmpdir(),
+             (long)getppid());
+    snprintf(other, sizeof other, "%s/.facetoon-%ld-abc123x", ft_test_tmpdir(),
+             (long)child);
+    fd = open(dead, O_WRONLY | O_CREAT, 0644);
+    close(fd);
+    fd = open(live, O_WRONLY | O_CREAT, 0644);
+    close(fd);
+    fd = open(other, O_WRONLY | O_CREAT, 0644);
+    close(fd);
+    snprintf(frames, sizeof frames, "%s/.facetoon-%ld-dir456", ft_test_tmpdir(),
+             (long)child);
+    assert_int_equal(mkdir(frames, 0755), 0);
+    strcat(frames, "/frame_00003.png");
+    fd = open(frames, O_WRONLY | O_CREAT, 0644);
+    close(fd);
+    tmp_path(out, sizeof out, "next.gif");
+    assert_int_equal(ft_output_remove_stale(out), 2);
+    assert_int_not_equal(access(dead, F_OK), 0);
+    assert_int_equal(access(live, F_OK), 0);  /* its process runs */
+    assert_int_equal(access(other, F_OK), 0); /* not our naming */
+    unlink(live);
+    unlink(other);
+    assert_int_equal(temps_left(), 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_new_file_honours_umask),
+        cmocka_unit_test(test_replaced_file_keeps_mode),
+        cmocka_unit_test(test_long_name),
+        cmocka_unit_test(test_fifo_written_not_replaced),
+        cmocka_unit_test(test_device_written_not_replaced),
+        cmocka_unit_test(test_folder_refused_for_file),
+        cmocka_unit_test(test_remove_temps),
+        cmocka_unit_test(test_commit_unregisters),
+        cmocka_unit_test(test_stale_temps),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
