@@ -1,0 +1,277 @@
+/* Output safety through the tool: an output that is an input is refused
+ * (device + inode, exit 2); a device node and a FIFO are written, not
+ * replaced; SIGINT / SIGTERM / SIGHUP mid-write leave no temporary and
+ * nothing under the final name; the umask is honoured; a 255-byte name
+ * works. */
+#define _GNU_SOURCE
+#include <dirent.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <pthread.h>
+#include <signal.h>
+#include <sys/sysmacros.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <time.h>
+
+#include "ft_test_cli.h"
+
+#define ASTRONAUT FT_DATA_DIR "/astronaut.png"
+
+static char g_photo[600];
+
+static void tmp_path(char *buf, size_t cap, const char *name)
+{
+    snprintf(buf, cap, "%s/%s", ft_test_tmpdir(), name);
+}
+
+static int temps_left(void)
+{
+    DIR *d = opendir(ft_test_tmpdir());
+    struct dirent *e;
+    int n = 0;
+    assert_non_null(d);
+    while ((e = readdir(d)) != NULL)
+        if (strstr(e->d_name, ".facetoon-"))
+            n++;
+    closedir(d);
+    return n;
+}
+
+/* Run the tool (no shell); returns the wait status. umask_ >= 0 sets the
+ * child's umask; stderr goes to errbuf. */
+static int run(const char *const *args, int umask_, char *errbuf, size_t cap)
+{
+    char ef[600];
+    const char *argv[40];
+    int n = 0, status = 0;
+    pid_t pid;
+    tmp_path(ef, sizeof ef, "stderr.txt");
+    argv[n++] = FT_CLI;
+    while (*args)
+        argv[n++] = *args++;
+    argv[n] = NULL;
+    pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        int fd = open(ef, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(fd, 2);
+        if (umask_ >= 0)
+            umask((mode_t)umask_);
+        execv(FT_CLI, (char *const *)argv);
+        _exit(127);
+    }
+    waitpid(pid, &status, 0);
+    if (errbuf) {
+        FILE *f = fopen(ef, "rb");
+        size_t k = f ? fread(errbuf, 1, cap - 1, f) : 0;
+        errbuf[k] = 0;
+        if (f)
+            fclose(f);
+    }
+    return status;
+}
+
+static long fsize(const char *p)
+{
+    struct stat sb;
+    return stat(p, &sb) == 0 ? (long)sb.st_size : -1;
+}
+
+static void test_output_is_input(void **state)
+{
+    char in[600], lnk[600], pts[600], err[4096];
+    struct stat before, after;
+    int st;
+    (void)state;
+    tmp_path(in, sizeof in, "same.png");
+    {
+        ft_image *im = NULL;
+        assert_int_equal(ft_image_load(g_photo, NULL, &im), FT_OK);
+        assert_int_equal(ft_image_save_png(im, in), FT_OK);
+        ft_image_destroy(im);
+    }
+    assert_int_equal(stat(in, &before), 0);
+    {
+        const char *a[] = {"render", in, "-o", in, NULL};
+        st = run(a, -1, err, sizeof err);
+    }
+    assert_true(WIFEXITED(st));
+    assert_int_equal(WEXITSTATUS(st), 2);
+    assert_int_equal(ft_test_count_lines(err), 1);
+    assert_non_null(strstr(err, "is the input"));
+    /* another name for the same inode */
+    tmp_path(lnk, sizeof lnk, "same-link.png");
+    unlink(lnk);
+    assert_int_equal(link(in, lnk), 0);
+    {
+        const char *a[] = {"animate", in, "-o", lnk, "--format", "gif", "-q", NULL};
+        st = run(a, -1, err, sizeof err);
+    }
+    assert_int_equal(WEXITSTATUS(st), 2);
+    assert_int_equal(stat(in, &after), 0);
+    assert_int_equal(after.st_size, before.st_size);
+    assert_int_equal(after.st_mtime, before.st_mtime);
+    /* the landmarks file as the output */
+    tmp_path(pts, sizeof pts, "p.pts");
+    {
+        FILE *f = fopen(pts, "w");
+        int i;
+        fprintf(f, "version: 1\nn_points: 68\n{\n");
+        for (i = 0; i < 68; i++)
+            fprintf(f, "%d %d\n", 200 + (i % 17) * 6, 150 + (i / 17) * 25);
+        fprintf(f, "}\n");
+        fclose(f);
+    }
+    {
+        long sz = fsize(pts);
+        const char *a[] = {"animate", in, "--points", pts, "-o", pts, "--format",
+                           "gif", "-q", NULL};
+        st = run(a, -1, err, sizeof err);
+        assert_int_equal(WEXITSTATUS(st), 2);
+        assert_int_equal(fsize(pts), sz);
+    }
+    unlink(lnk);
+}
+
+static void *drain(void *arg)
+{
+    static long total;
+    char buf[65536];
+    int fd = open((const char *)arg, O_RDONLY);
+    ssize_t n;
+    total = 0;
+    if (fd < 0)
+        return NULL;
+    while ((n = read(fd, buf, sizeof buf)) > 0) {
+        if (total == 0 && n >= 6 && memcmp(buf, "GIF89a", 6) != 0)
+            total = -1000000000L;
+        total += n;
+    }
+    close(fd);
+    return &total;
+}
+
+static void test_device_and_fifo(void **state)
+{
+    char node[600], fifo[600], err[4096];
+    struct stat sb;
+    pthread_t t;
+    void *got;
+    int st;
+    (void)state;
+    tmp_path(node, sizeof node, "nulldev");
+    unlink(node);
+    if (mknod(node, S_IFCHR | 0666, makedev(1, 3)) == 0) {
+        const char *a[] = {"animate", g_photo, "-o", node, "--format", "gif",
+                           "--duration", "0.5", "--size", "128", "-q", NULL};
+        st = run(a, -1, err, sizeof err);
+        assert_int_equal(WEXITSTATUS(st), 0);
+        assert_int_equal(lstat(node, &sb), 0);
+        assert_true(S_ISCHR(sb.st_mode)); /* still the device */
+        unlink(node);
+    } else {
+        printf("# no mknod here (%s): the device row is skipped\n",
+               strerror(errno));
+    }
+    tmp_path(fifo, sizeof fifo, "pipe.gif");
+    unlink(fifo);
+    assert_int_equal(mkfifo(fifo, 0644), 0);
+    assert_int_equal(pthread_create(&t, NULL, drain, fifo), 0);
+    {
+        const char *a[] = {"animate", g_photo, "-o", fifo, "--duration", "0.5",
+                           "--size", "128", "-q", NULL};
+        st = run(a, -1, err, sizeof err);
+    }
+    pthread_join(t, &got);
+    assert_int_equal(WEXITSTATUS(st), 0);
+    assert_non_null(got);
+    assert_true(*(long *)got > 1000); /* a GIF came through the pipe */
+    assert_int_equal(lstat(fifo, &sb), 0);
+    assert_true(S_ISFIFO(sb.st_mode));
+    unlink(fifo);
+    assert_int_equal(temps_left(), 0);
+}
+
+/* Start a long animation, wait until its temporary exists, send sig. */
+static void interrupted(const char *fmt, const char *name, int sig)
+{
+    char out[600], ef[600];
+    const char *argv[] = {FT_CLI, "animate", g_photo, "-o", out, "--format", fmt,
+                          "--duration", "600", "--size", "96", "-q", NULL};
+    struct timespec ts = {0, 20 * 1000 * 1000};
+    pid_t pid;
+    int status = 0, i;
+    tmp_path(out, sizeof out, name);
+    tmp_path(ef, sizeof ef, "sig-stderr.txt");
+    pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        int fd = open(ef, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(fd, 2);
+        execv(FT_CLI, (char *const *)argv);
+        _exit(127);
+    }
+    for (i = 0; i < 1500 && temps_left() == 0; i++)
+        nanosleep(&ts, NULL);
+    assert_true(temps_left() > 0);
+    nanosleep(&ts, NULL); /* mid-write */
+    kill(pid, sig);
+    waitpid(pid, &status, 0);
+    assert_true(WIFSIGNALED(status));
+    assert_int_equal(WTERMSIG(status), sig);
+    assert_int_equal(temps_left(), 0);
+    assert_int_equal(fsize(out), -1);
+}
+
+static void test_signal_removes_temporaries(void **state)
+{
+    (void)state;
+    interrupted("gif", "int.gif", SIGINT);
+    interrupted("png", "term_frames", SIGTERM);
+    interrupted("mp4", "hup.mp4", SIGHUP);
+}
+
+static void test_umask_and_long_name(void **state)
+{
+    char out[600], name[256], err[4096];
+    struct stat sb;
+    int st;
+    (void)state;
+    tmp_path(out, sizeof out, "private.png");
+    unlink(out);
+    {
+        const char *a[] = {"render", g_photo, "-o", out, "--size", "128", NULL};
+        st = run(a, 077, err, sizeof err);
+    }
+    assert_int_equal(WEXITSTATUS(st), 0);
+    assert_int_equal(stat(out, &sb), 0);
+    assert_int_equal(sb.st_mode & 0777, 0600);
+    memset(name, 'a', 251);
+    memcpy(name + 251, ".gif", 5);
+    tmp_path(out, sizeof out, name);
+    {
+        const char *a[] = {"animate", g_photo, "-o", out, "--duration", "0.3",
+                           "--size", "96", "-q", NULL};
+        st = run(a, -1, err, sizeof err);
+    }
+    if (WEXITSTATUS(st) != 0)
+        printf("# %s", err);
+    assert_int_equal(WEXITSTATUS(st), 0);
+    assert_true(fsize(out) > 100);
+    unlink(out);
+    assert_int_equal(temps_left(), 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_output_is_input),
+        cmocka_unit_test(test_device_and_fifo),
+        cmocka_unit_test(test_signal_removes_temporaries),
+        cmocka_unit_test(test_umask_and_long_name),
+    };
+    FT_TEST_REQUIRE_PATH(ASTRONAUT);
+    snprintf(g_photo, sizeof g_photo, "%s", ASTRONAUT);
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
