@@ -61,6 +61,14 @@ static const char *ft_batch_base(const char *p)
     return s ? s + 1 : p;
 }
 
+/* How the summary names a failed input: its base name, or the whole
+ * argument when that is empty ("a/", "/"). */
+static const char *ft_batch_label(const char *p)
+{
+    const char *b = ft_batch_base(p);
+    return *b ? b : (*p ? p : "''");
+}
+
 static void *ft_batch_worker(void *arg)
 {
     ft_batch_state *s = arg;
@@ -79,7 +87,7 @@ static void *ft_batch_worker(void *arg)
             pthread_mutex_lock(&s->lock);
             s->failed++;
             if (!s->first_failed)
-                s->first_failed = strdup(ft_batch_base(s->inputs[i]));
+                s->first_failed = strdup(ft_batch_label(s->inputs[i]));
             pthread_mutex_unlock(&s->lock);
             {
                 char line[700];

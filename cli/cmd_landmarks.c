@@ -244,8 +244,12 @@ int ft_cmd_landmarks(int argc, char **argv)
         fo.box_kind = FT_BOX_300W;
         st = ft_shape_fit(m, img, &box, NULL, &fo, &lms[0]);
         if (st == FT_ERR_RANGE) {
-            rc = ft_cli_fail(cmd, "box %g,%g,%g,%g lies outside the %dx%d image",
-                             box.x, box.y, box.w, box.h, img->width, img->height);
+            if (!(box.w >= 4 && box.h >= 4))
+                rc = ft_cli_fail(cmd, "box %g,%g,%g,%g is too small (at least 4x4 pixels)",
+                                 box.x, box.y, box.w, box.h);
+            else
+                rc = ft_cli_fail(cmd, "box %g,%g,%g,%g lies outside the %dx%d image",
+                                 box.x, box.y, box.w, box.h, img->width, img->height);
             goto done;
         }
         if (st != FT_OK) {

@@ -4,6 +4,8 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "cli.h"
@@ -29,10 +31,18 @@ void ft_cli_capture_end(void)
     ft__capture.buf = NULL;
 }
 
-/* Print (or capture) "facetoon: <what>: <message><tail>". */
+/* Print (or capture) "facetoon: <what>: <message><tail>". A message that
+ * already starts with "<what>: " (a library detail naming its path) does
+ * not repeat it. */
 static void ft__emit(const char *what, const char *tail, const char *fmt,
                      va_list ap)
 {
+    char msg[1024];
+    const char *m = msg;
+    size_t wl = what ? strlen(what) : 0;
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    if (wl && strncmp(msg, what, wl) == 0 && msg[wl] == ':' && msg[wl + 1] == ' ')
+        m = msg + wl + 2;
     if (ft__capture.buf) {
         size_t n = 0;
         if (ft__capture.buf[0])   /* keep the first message */
@@ -41,12 +51,10 @@ static void ft__emit(const char *what, const char *tail, const char *fmt,
             n = (size_t)snprintf(ft__capture.buf, ft__capture.cap, "%s: ",
                                  what ? what : "error");
         if (n < ft__capture.cap)
-            vsnprintf(ft__capture.buf + n, ft__capture.cap - n, fmt, ap);
+            snprintf(ft__capture.buf + n, ft__capture.cap - n, "%s", m);
         return;
     }
-    fprintf(stderr, "facetoon: %s: ", what ? what : "error");
-    vfprintf(stderr, fmt, ap);
-    fputs(tail, stderr);
+    fprintf(stderr, "facetoon: %s: %s%s", what ? what : "error", m, tail);
 }
 
 int ft_cli_fail(const char *what, const char *fmt, ...)
@@ -60,6 +68,25 @@ int ft_cli_fail(const char *what, const char *fmt, ...)
 
 int ft_cli_fail_status(const char *what, ft_status st)
 {
+    /* "cannot read or write file" says nothing: name the reason the path
+     * has (missing, a folder, not readable) when it has one */
+    if (st == FT_ERR_IO && what && strcmp(what, "-") != 0) {
+        struct stat sb;
+        if (stat(what, &sb) != 0)
+            return ft_cli_fail(what, "%s", strerror(errno));
+        if (S_ISDIR(sb.st_mode))
+            return ft_cli_fail(what, "%s", strerror(EISDIR));
+        if (access(what, R_OK) != 0)
+            return ft_cli_fail(what, "%s", strerror(errno));
+    }
+    if (st == FT_ERR_TOO_LARGE && what && access(what, F_OK) == 0) {
+        /* not every file is an image: a size limit for the others */
+        const char *dot = strrchr(what, '.');
+        if (dot && (strcasecmp(dot, ".pts") == 0 || strcasecmp(dot, ".json") == 0 ||
+                    strcasecmp(dot, ".txt") == 0))
+            return ft_cli_fail(what, "file too large (over the size limit for "
+                                     "a %s file)", dot + 1);
+    }
     return ft_cli_fail(what, "%s", ft_strerror(st));
 }
 

@@ -6,6 +6,7 @@
 #include "ft_test.h"
 
 #include <dirent.h>
+#include <ftw.h>
 #include <gif_lib.h>
 
 #define SW 512
@@ -75,6 +76,16 @@ static long temp_bytes(void)
     }
     closedir(d);
     return best;
+}
+
+static int rm_entry(const char *p, const struct stat *sb, int flag,
+                    struct FTW *ftw)
+{
+    (void)sb;
+    (void)flag;
+    if (ftw->level > 0)
+        remove(p);
+    return 0;
 }
 
 static ft_anim_writer *start(ft_anim_format f, const char *path, int w, int h)
@@ -290,6 +301,7 @@ static void test_start_misuse(void **state)
 
 int main(void)
 {
+    nftw(ft_test_tmpdir(), rm_entry, 16, FTW_DEPTH | FTW_PHYS); /* fresh */
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_streaming_formats),
         cmocka_unit_test(test_streaming_gif_long),

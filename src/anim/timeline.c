@@ -333,6 +333,7 @@ ft_status ft_timeline_parse_json(const char *json, size_t len, ft_timeline **out
     ft_status st = FT_OK;
     double duration = 3.0, fps = 25.0, seed = 1.0, v;
     int loop = 1, blink = 1, idx = 0;
+    double prev_t = 0;
     ft_timeline *tl = NULL;
 
     if (!out || !json)
@@ -342,11 +343,27 @@ ft_status ft_timeline_parse_json(const char *json, size_t len, ft_timeline **out
         ft__set_detail(detail, cap, "empty timeline");
         return FT_ERR_EMPTY;
     }
-    root = cJSON_ParseWithLength(json, len);
-    if (!root || !cJSON_IsObject(root)) {
-        ft__set_detail(detail, cap, "not a JSON object");
-        cJSON_Delete(root);
-        return FT_ERR_CORRUPT;
+    {
+        const char *end = NULL;
+        size_t at;
+        root = cJSON_ParseWithLengthOpts(json, len, &end, 0);
+        if (!root || !cJSON_IsObject(root)) {
+            ft__set_detail(detail, cap, "not a JSON object");
+            cJSON_Delete(root);
+            return FT_ERR_CORRUPT;
+        }
+        /* only white space (or a C string's NUL) may follow the object */
+        for (at = (size_t)(end - json); at < len; at++)
+            if (json[at] != ' ' && json[at] != '\t' && json[at] != '\n' &&
+                json[at] != '\r' && json[at] != '\0')
+                break;
+        if (at < len) {
+            ft__set_detail(detail, cap,
+                           "unexpected text after the timeline's JSON object "
+                           "(at byte %zu)", at);
+            cJSON_Delete(root);
+            return FT_ERR_CORRUPT;
+        }
     }
     if (ft__json_num(root, "duration", 1e-3, FT_TIMELINE_MAX_SECONDS, &duration,
                      detail, cap, &st) < 0 ||
@@ -391,6 +408,17 @@ ft_status ft_timeline_parse_json(const char *json, size_t len, ft_timeline **out
             }
             goto done;
         }
+        if (idx > 0 && v <= prev_t) {
+            ft__set_detail(detail, cap,
+                           v == prev_t
+                               ? "keyframe %d: \"t\" %g repeats keyframe %d's time"
+                               : "keyframe %d: \"t\" %g comes before keyframe %d's "
+                                 "(keyframes must be in time order)",
+                           idx, v, idx - 1);
+            st = FT_ERR_INVALID_ARG;
+            goto done;
+        }
+        prev_t = v;
         kf.t = (float)v;
         if (ft__json_num(k, "eyes", 0, 2, &v, detail, cap, &st) < 0)
             goto done;

@@ -2,6 +2,7 @@
  * load (doc/model-format.md), and the model's mean-shape services. */
 #include <math.h>
 #include <stdio.h>
+#include <errno.h>
 #include <string.h>
 #include <unistd.h>
 
@@ -505,7 +506,9 @@ ft_status ft_shape_model_load(const char *path, ft_shape_model **out,
     }
     st = ft_read_file(path, FT__SM_MAX_BYTES, &buf, &len);
     if (st != FT_OK) {
-        ft__set_detail(detail, cap, "%s: %s", path, ft_strerror(st));
+        ft__set_detail(detail, cap, "%s: %s", path,
+                       st == FT_ERR_IO && errno ? strerror(errno)
+                                                : ft_strerror(st));
         return st;
     }
     st = ft_shape_model_load_mem(buf, len, out, detail, cap);
