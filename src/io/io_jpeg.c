@@ -148,6 +148,8 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     volatile ft_status st = FT_ERR_CORRUPT;
     volatile int orientation = 1;
     int channels;
+    int volatile cmyk = 0;
+    uint8_t *volatile cmyk_row = NULL;
 
     *out = NULL;
     memset(&cinfo, 0, sizeof cinfo);
@@ -166,6 +168,7 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
             st = FT_ERR_TOO_LARGE;
         jpeg_destroy_decompress(&cinfo);
         ft_image_destroy(img);
+        ft__free(cmyk_row);
         return st;
     }
     jpeg_create_decompress(&cinfo);
@@ -200,12 +203,28 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     if (cinfo.jpeg_color_space == JCS_GRAYSCALE) {
         cinfo.out_color_space = JCS_GRAYSCALE;
         channels = 1;
+    } else if (cinfo.jpeg_color_space == JCS_CMYK ||
+               cinfo.jpeg_color_space == JCS_YCCK) {
+        /* libjpeg-turbo decodes CMYK (and YCCK to CMYK); RGB is ours */
+        cinfo.out_color_space = JCS_CMYK;
+        cmyk = 1;
+        channels = 3;
     } else {
         cinfo.out_color_space = JCS_RGB;
         channels = 3;
     }
     jpeg_start_decompress(&cinfo);
-    if (cinfo.output_components != channels) {
+    if (cmyk) {
+        if (cinfo.output_components != 4) {
+            st = FT_ERR_UNSUPPORTED;
+            longjmp(jerr.jb, 1);
+        }
+        cmyk_row = ft__alloc_array((size_t)cinfo.output_width, 4);
+        if (!cmyk_row) {
+            st = FT_ERR_NOMEM;
+            longjmp(jerr.jb, 1);
+        }
+    } else if (cinfo.output_components != channels) {
         st = FT_ERR_UNSUPPORTED;
         longjmp(jerr.jb, 1);
     }
@@ -220,8 +239,20 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
         img = tmp;
     }
     while (cinfo.output_scanline < cinfo.output_height) {
-        JSAMPROW row = img->data + (ptrdiff_t)cinfo.output_scanline * img->stride;
+        uint8_t *dst = img->data + (ptrdiff_t)cinfo.output_scanline * img->stride;
+        JSAMPROW row = cmyk ? cmyk_row : dst;
         jpeg_read_scanlines(&cinfo, &row, 1);
+        if (cmyk) {
+            /* Adobe writes CMYK inverted (0 = full ink): R = C K / 255;
+             * without its marker, R = (255 - C)(255 - K) / 255 */
+            unsigned x, inv = cinfo.saw_Adobe_marker ? 0u : 255u;
+            for (x = 0; x < cinfo.output_width; x++) {
+                const uint8_t *q = cmyk_row + 4 * x;
+                unsigned k = q[3] ^ inv, c;
+                for (c = 0; c < 3; c++)
+                    dst[3 * x + c] = (uint8_t)(((q[c] ^ inv) * k + 127) / 255);
+            }
+        }
         if (jerr.truncated) {
             st = FT_ERR_TRUNCATED;
             longjmp(jerr.jb, 1);
@@ -233,6 +264,8 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
         longjmp(jerr.jb, 1);
     }
     jpeg_destroy_decompress(&cinfo);
+    ft__free(cmyk_row);
+    cmyk_row = NULL;
     if (orientation != 1) {
         ft_image *rot;
         ft_status rs = ft__apply_orientation(img, orientation, &rot);
