@@ -47,7 +47,7 @@ static void ft__animate_help(void)
            "%s"
            "  -h, --help          show this help\n\n"
            "Default style: toon. Exit status: 0 ok, 1 failure, 2 usage error.\n",
-           FT_CLI_STYLE_HELP);
+           FT_CLI_STYLE_HELP FT_CLI_WORK_SIZE_HELP);
 }
 
 enum {

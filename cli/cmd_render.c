@@ -30,7 +30,7 @@ static void ft__render_help(void)
            "%s"
            "  -h, --help          show this help\n\n"
            "Default style: toon. Exit status: 0 ok, 1 failure, 2 usage error.\n",
-           FT_CLI_STYLE_HELP);
+           FT_CLI_STYLE_HELP FT_CLI_WORK_SIZE_HELP);
 }
 
 enum { FT__R_POINTS_OUT = 0x1300 };

@@ -23,6 +23,7 @@ typedef struct ft_cli_anim_opts {
     float duration;           /* --duration seconds (3) */
     int fps;                  /* --fps (25) */
     int size;                 /* --size: longer side of the output, 0 = as the photo */
+    int full_size;            /* --full-size: no FT_CLI_WORK_SIZE cap */
     int loop;                 /* --loop: the animation returns to its start */
     int blink;                /* automatic blinks (1; --no-blink = 0) */
     unsigned seed;            /* blink schedule seed */
@@ -53,8 +54,26 @@ enum {
     FT_CLI_OPT_MODEL,
     FT_CLI_OPT_SIZE,
     FT_CLI_OPT_THREADS,
-    FT_CLI_OPT_METHOD
+    FT_CLI_OPT_METHOD,
+    FT_CLI_OPT_FULL_SIZE
 };
+
+/* The working size's cap (longer side) unless --full-size: faces do not
+ * need 40 MP, and memory stays bounded (README, --help). */
+#define FT_CLI_WORK_SIZE 2048
+#define FT_CLI_WORK_SIZE_HELP                                                 \
+    "      --full-size     work on the photo's full size (default: a photo\n"  \
+    "                      larger than 2048 px is scaled to 2048 px first)\n"
+
+/* Memory a job needs per pixel of its working size (the photo, its frames,
+ * the warp maps and the style's buffers; measured in doc/bench-memory.md). */
+#define FT_CLI_BYTES_PER_PIXEL 64
+/* The memory check before anything is allocated: when the working size is
+ * the photo's own (--full-size), lower lo->max_pixels to what the memory
+ * there is (MemAvailable, RLIMIT_AS / RLIMIT_DATA) can hold, so that the
+ * decoder refuses a photo too large from its header. Returns the limit in
+ * MB that was applied, 0 when none. */
+long ft_cli_memory_limit(ft_load_opts *lo);
 
 #define FT_CLI_FACE_LONGOPTS                                                  \
     {"expr", required_argument, NULL, FT_CLI_OPT_EXPR},                       \
@@ -66,7 +85,8 @@ enum {
     {"model", required_argument, NULL, FT_CLI_OPT_MODEL},                     \
     {"size", required_argument, NULL, FT_CLI_OPT_SIZE},                       \
     {"threads", required_argument, NULL, FT_CLI_OPT_THREADS},                 \
-    {"method", required_argument, NULL, FT_CLI_OPT_METHOD}
+    {"method", required_argument, NULL, FT_CLI_OPT_METHOD},                   \
+    {"full-size", no_argument, NULL, FT_CLI_OPT_FULL_SIZE}
 
 /* Handle one of FT_CLI_FACE_LONGOPTS for cmd: 1 when it was one (stored in
  * o), 0 when opt is not one of them, -1 after printing a usage error. */

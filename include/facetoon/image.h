@@ -63,7 +63,11 @@ ft_status ft_image_copy_pixels(const ft_image *src, ft_image *dst);
 typedef struct ft_load_opts {
     uint64_t max_pixels;  /* refuse images with more pixels; 0 = default */
     int no_orientation;   /* 1: ignore the EXIF orientation of JPEGs */
-    int reserved[6];
+    int max_side;         /* > 0: decode shrunk (area average) so the longer
+                             side is at most max_side; rows are averaged as
+                             they are decoded (JPEG: DCT scaling first), so
+                             the full-size image never exists. 0 = full */
+    int reserved[5];
 } ft_load_opts;
 
 void ft_load_opts_init(ft_load_opts *o);
@@ -87,6 +91,13 @@ ft_file_format ft_detect_format(const uint8_t *buf, size_t len);
 FT_NODISCARD ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
                                          const ft_load_opts *opts,
                                          ft_image **out);
+/* ft_image_load that also gives the photo's full (upright) size, which
+ * differs from the image's when opts->max_side shrank it (full_w / full_h
+ * may be NULL). */
+FT_NODISCARD ft_status ft_image_load_sized(const char *path,
+                                           const ft_load_opts *opts,
+                                           ft_image **out, int *full_w,
+                                           int *full_h);
 FT_NODISCARD ft_status ft_image_load(const char *path,
                                      const ft_load_opts *opts,
                                      ft_image **out);

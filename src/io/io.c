@@ -34,8 +34,9 @@ ft_file_format ft_detect_format(const uint8_t *buf, size_t len)
     return FT_FORMAT_UNKNOWN;
 }
 
-ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
-                            const ft_load_opts *opts, ft_image **out)
+static ft_status ft__load_mem(const uint8_t *buf, size_t len,
+                              const ft_load_opts *opts, ft_image **out,
+                              int *fw, int *fh)
 {
     ft_load_opts def;
     uint64_t maxpx;
@@ -54,9 +55,10 @@ ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
         return FT_ERR_EMPTY;
     switch (ft_detect_format(buf, len)) {
     case FT_FORMAT_PNG:
-        return ft__png_decode(buf, len, maxpx, out);
+        return ft__png_decode(buf, len, maxpx, opts->max_side, out, fw, fh);
     case FT_FORMAT_JPEG:
-        return ft__jpeg_decode(buf, len, maxpx, !opts->no_orientation, out);
+        return ft__jpeg_decode(buf, len, maxpx, !opts->no_orientation,
+                               opts->max_side, out, fw, fh);
     default:
         /* A prefix of a signature is a truncated file, not another format. */
         if (len < 8 && (memcmp(buf, "\x89PNG\r\n\x1a\n", len) == 0 ||
@@ -64,6 +66,12 @@ ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
             return FT_ERR_TRUNCATED;
         return FT_ERR_FORMAT;
     }
+}
+
+ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
+                            const ft_load_opts *opts, ft_image **out)
+{
+    return ft__load_mem(buf, len, opts, out, NULL, NULL);
 }
 
 ft_status ft_read_file(const char *path, size_t max_bytes, uint8_t **bufp,
@@ -128,6 +136,13 @@ ft_status ft_read_file(const char *path, size_t max_bytes, uint8_t **bufp,
 ft_status ft_image_load(const char *path, const ft_load_opts *opts,
                         ft_image **out)
 {
+    return ft_image_load_sized(path, opts, out, NULL, NULL);
+}
+
+ft_status ft_image_load_sized(const char *path, const ft_load_opts *opts,
+                              ft_image **out, int *full_w, int *full_h)
+{
+    int fw = 0, fh = 0;
     uint8_t *buf;
     size_t len;
     ft_status st;
@@ -138,8 +153,14 @@ ft_status ft_image_load(const char *path, const ft_load_opts *opts,
     st = ft_read_file(path, FT__MAX_FILE_BYTES, &buf, &len);
     if (st != FT_OK)
         return st;
-    st = ft_image_load_mem(buf, len, opts, out);
+    st = ft__load_mem(buf, len, opts, out, &fw, &fh);
     ft__free(buf);
+    if (st == FT_OK) {
+        if (full_w)
+            *full_w = fw ? fw : (*out)->width;
+        if (full_h)
+            *full_h = fh ? fh : (*out)->height;
+    }
     return st;
 }
 

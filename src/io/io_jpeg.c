@@ -140,8 +140,11 @@ ft_status ft__apply_orientation(const ft_image *src, int o, ft_image **out)
 }
 
 ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
-                          int apply_orientation, ft_image **out)
+                          int apply_orientation, int max_side, ft_image **out,
+                          int *ow, int *oh)
 {
+    ft__shrink shrink;
+    int volatile shrinking = 0;
     struct jpeg_decompress_struct cinfo;
     ft__jpeg_err jerr;
     ft_image *volatile img = NULL;
@@ -150,8 +153,10 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     int channels;
     int volatile cmyk = 0;
     uint8_t *volatile cmyk_row = NULL;
+    uint8_t *volatile rowbuf = NULL;
 
     *out = NULL;
+    memset(&shrink, 0, sizeof shrink);
     memset(&cinfo, 0, sizeof cinfo);
     cinfo.err = jpeg_std_error(&jerr.pub);
     jerr.pub.error_exit = ft__jpeg_error_exit;
@@ -169,6 +174,8 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
         jpeg_destroy_decompress(&cinfo);
         ft_image_destroy(img);
         ft__free(cmyk_row);
+        ft__free(rowbuf);
+        ft__shrink_free(&shrink);
         return st;
     }
     jpeg_create_decompress(&cinfo);
@@ -213,6 +220,19 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
         cinfo.out_color_space = JCS_RGB;
         channels = 3;
     }
+    if (max_side > 0 &&
+        (cinfo.image_width > (JDIMENSION)max_side ||
+         cinfo.image_height > (JDIMENSION)max_side)) {
+        /* the DCT scales by 1/2, 1/4 or 1/8 for free; the rest is an area
+         * average of the rows as they come */
+        unsigned longer = cinfo.image_width > cinfo.image_height
+                              ? cinfo.image_width : cinfo.image_height, d = 8;
+        while (d > 1 && (longer + d - 1) / d < (unsigned)max_side)
+            d /= 2;
+        cinfo.scale_num = 1;
+        cinfo.scale_denom = d;
+        shrinking = 1;
+    }
     jpeg_start_decompress(&cinfo);
     if (cmyk) {
         if (cinfo.output_components != 4) {
@@ -228,7 +248,17 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
         st = FT_ERR_UNSUPPORTED;
         longjmp(jerr.jb, 1);
     }
-    {
+    if (shrinking) {
+        ft_status cs = ft__shrink_init(&shrink, (int)cinfo.output_width,
+                                       (int)cinfo.output_height, channels,
+                                       max_side);
+        if (cs == FT_OK && !(rowbuf = ft__alloc_array(cinfo.output_width, 4)))
+            cs = FT_ERR_NOMEM;
+        if (cs != FT_OK) {
+            st = cs;
+            longjmp(jerr.jb, 1);
+        }
+    } else {
         ft_image *tmp;
         ft_status cs = ft_image_create((int)cinfo.output_width,
                                        (int)cinfo.output_height, channels, &tmp);
@@ -239,7 +269,9 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
         img = tmp;
     }
     while (cinfo.output_scanline < cinfo.output_height) {
-        uint8_t *dst = img->data + (ptrdiff_t)cinfo.output_scanline * img->stride;
+        int yrow = (int)cinfo.output_scanline;
+        uint8_t *dst = shrinking ? rowbuf
+                                 : img->data + (ptrdiff_t)cinfo.output_scanline * img->stride;
         JSAMPROW row = cmyk ? cmyk_row : dst;
         jpeg_read_scanlines(&cinfo, &row, 1);
         if (cmyk) {
@@ -257,15 +289,25 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
             st = FT_ERR_TRUNCATED;
             longjmp(jerr.jb, 1);
         }
+        if (shrinking)
+            ft__shrink_row(&shrink, yrow, rowbuf);
     }
     jpeg_finish_decompress(&cinfo);
     if (jerr.truncated) {
         st = FT_ERR_TRUNCATED;
         longjmp(jerr.jb, 1);
     }
+    if (ow)
+        *ow = (int)(orientation >= 5 ? cinfo.image_height : cinfo.image_width);
+    if (oh)
+        *oh = (int)(orientation >= 5 ? cinfo.image_width : cinfo.image_height);
     jpeg_destroy_decompress(&cinfo);
     ft__free(cmyk_row);
     cmyk_row = NULL;
+    ft__free(rowbuf);
+    rowbuf = NULL;
+    if (shrinking)
+        img = ft__shrink_take(&shrink);
     if (orientation != 1) {
         ft_image *rot;
         ft_status rs = ft__apply_orientation(img, orientation, &rot);

@@ -57,8 +57,10 @@ static void ft__png_free(png_structp png, png_voidp p)
 }
 
 ft_status ft__png_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
-                         ft_image **out)
+                         int max_side, ft_image **out, int *ow, int *oh)
 {
+    ft__shrink shrink;
+    uint8_t *volatile rowbuf = NULL;
     png_structp png;
     png_infop info;
     ft__png_src src = {buf, len, 0, 0, 0};
@@ -69,6 +71,7 @@ ft_status ft__png_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     int depth, ctype, channels, y;
 
     *out = NULL;
+    memset(&shrink, 0, sizeof shrink);
     png = png_create_read_struct_2(PNG_LIBPNG_VER_STRING, NULL, ft__png_error,
                                    ft__png_warning, &src.oom, ft__png_malloc,
                                    ft__png_free);
@@ -87,6 +90,8 @@ ft_status ft__png_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
         png_destroy_read_struct(&png, &info, NULL);
         ft_image_destroy(img);
         ft__free(rows);
+        ft__free(rowbuf);
+        ft__shrink_free(&shrink);
         return st;
     }
     png_set_read_fn(png, &src, ft__png_read);
@@ -114,6 +119,10 @@ ft_status ft__png_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     if (ctype == PNG_COLOR_TYPE_GRAY_ALPHA ||
         (ctype == PNG_COLOR_TYPE_GRAY && png_get_valid(png, info, PNG_INFO_tRNS)))
         png_set_gray_to_rgb(png);
+    if (ow)
+        *ow = (int)w;
+    if (oh)
+        *oh = (int)h;
     png_set_interlace_handling(png);
     png_read_update_info(png, info);
     channels = png_get_channels(png, info);
@@ -122,6 +131,29 @@ ft_status ft__png_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
         png_get_rowbytes(png, info) != (png_size_t)w * (png_size_t)channels) {
         st = FT_ERR_UNSUPPORTED;
         png_longjmp(png, 1);
+    }
+    if (max_side > 0 && (w > (png_uint_32)max_side || h > (png_uint_32)max_side) &&
+        png_get_interlace_type(png, info) == PNG_INTERLACE_NONE) {
+        /* decoded row by row into the smaller image */
+        ft_status cs = ft__shrink_init(&shrink, (int)w, (int)h, channels, max_side);
+        if (cs != FT_OK) {
+            st = cs;
+            png_longjmp(png, 1);
+        }
+        rowbuf = ft__alloc_array(w, (size_t)channels);
+        if (!rowbuf) {
+            st = FT_ERR_NOMEM;
+            png_longjmp(png, 1);
+        }
+        for (y = 0; y < (int)h; y++) {
+            png_read_row(png, rowbuf, NULL);
+            ft__shrink_row(&shrink, y, rowbuf);
+        }
+        png_read_end(png, NULL);
+        png_destroy_read_struct(&png, &info, NULL);
+        ft__free(rowbuf);
+        *out = ft__shrink_take(&shrink);
+        return FT_OK;
     }
     {
         ft_image *tmp;
@@ -143,6 +175,18 @@ ft_status ft__png_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     png_read_end(png, NULL);
     png_destroy_read_struct(&png, &info, NULL);
     ft__free(rows);
+    if (max_side > 0 && (w > (png_uint_32)max_side || h > (png_uint_32)max_side)) {
+        /* interlaced: whole, then shrunk */
+        ft_status cs = ft__shrink_init(&shrink, (int)w, (int)h, channels, max_side);
+        if (cs != FT_OK) {
+            ft_image_destroy(img);
+            return cs;
+        }
+        for (y = 0; y < (int)h; y++)
+            ft__shrink_row(&shrink, y, img->data + (ptrdiff_t)y * img->stride);
+        ft_image_destroy(img);
+        img = ft__shrink_take(&shrink);
+    }
     *out = img;
     return FT_OK;
 }
