@@ -6,10 +6,12 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 
 #include "face.h"
 #include "progress.h"
+#include "safety.h"
 
 void ft_cli_anim_opts_init(ft_cli_anim_opts *o, const char *style)
 {
@@ -72,6 +74,9 @@ int ft_cli_face_option(ft_cli_anim_opts *o, const char *cmd, int opt,
         if (ft_cli_parse_method(arg, &o->method) != 0)
             break;
         return 1;
+    case FT_CLI_OPT_FULL_SIZE:
+        o->full_size = 1;
+        return 1;
     default:
         return 0;
     }
@@ -113,18 +118,64 @@ int ft_cli_parse_expr(const char *cmd, const char *arg, ft_expr_mix *mix)
 }
 
 /* The landmarks of --points FILE (face face_index of a JSON file), checked
- * against img. */
-static int ft__cli_points(const char *points, int face_index, const ft_image *img,
+ * against a w x h photo: a point may lie a little outside (a chin cut by
+ * the frame: 10% of the shorter side); all of them in one spot are
+ * degenerate. */
+static int ft__cli_points(const char *points, int face_index, int w, int h,
                           ft_landmarks *out)
 {
+    float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f, margin;
+    int i;
     ft_status st = ft_landmarks_load(points, face_index, out, NULL);
+    if (st == FT_ERR_TOO_LARGE)
+        return ft_cli_fail(points, "landmarks file over the %zu MB limit",
+                           FT_LANDMARKS_MAX_BYTES >> 20);
     if (st != FT_OK)
         return ft_cli_fail_status(points, st);
-    if (ft_landmarks_check(out, img->width, img->height,
-                           0.25f * (float)(img->width + img->height)) != FT_OK)
-        return ft_cli_fail(points, "the points lie outside the %dx%d image",
-                           img->width, img->height);
+    margin = 0.1f * (float)(w < h ? w : h) + 2.0f;
+    for (i = 0; i < FT_NLANDMARKS; i++) {
+        float x = out->pt[i].x, y = out->pt[i].y;
+        if (!isfinite(x) || !isfinite(y) || x < -margin || y < -margin ||
+            x > (float)w - 1 + margin || y > (float)h - 1 + margin)
+            return ft_cli_fail(points, "point %d (%g, %g) lies outside the %dx%d image",
+                               i + 1, (double)x, (double)y, w, h);
+        if (x < x0) x0 = x;
+        if (x > x1) x1 = x;
+        if (y < y0) y0 = y;
+        if (y > y1) y1 = y;
+    }
+    if (x1 - x0 < 4.0f || y1 - y0 < 4.0f)
+        return ft_cli_fail(points, "the points are degenerate (they span %gx%g "
+                           "pixels; a face needs at least 4x4)",
+                           (double)(x1 - x0), (double)(y1 - y0));
     return FT_EXIT_OK;
+}
+
+long ft_cli_memory_limit(ft_load_opts *lo)
+{
+    unsigned long long avail = 0, px;
+    struct rlimit rl;
+    FILE *fp = fopen("/proc/meminfo", "r");
+    char line[256];
+    while (fp && fgets(line, sizeof line, fp))
+        if (sscanf(line, "MemAvailable: %llu kB", &avail) == 1) {
+            avail *= 1024ull;
+            break;
+        }
+    if (fp)
+        fclose(fp);
+    if (getrlimit(RLIMIT_AS, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY &&
+        (avail == 0 || rl.rlim_cur < avail))
+        avail = rl.rlim_cur;
+    if (getrlimit(RLIMIT_DATA, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY &&
+        (avail == 0 || rl.rlim_cur < avail))
+        avail = rl.rlim_cur;
+    if (avail == 0)
+        return 0;
+    px = avail / FT_CLI_BYTES_PER_PIXEL;
+    if (px < lo->max_pixels || lo->max_pixels == 0)
+        lo->max_pixels = px ? px : 1;
+    return (long)(avail >> 20);
 }
 
 void ft_cli_face_free(ft_cli_face *f)
@@ -146,9 +197,25 @@ int ft_cli_face_create(const char *in, const ft_cli_anim_opts *o, ft_cli_face *f
     ft_status st;
     int rc = FT_EXIT_OK;
 
+    int full_w = 0, full_h = 0;
+    long mem_mb = 0;
+    ft_load_opts lo;
+
     f->pl = NULL;
     f->model = NULL;
-    st = ft_image_load(in, NULL, &img);
+    /* A capped working size unless --full-size: a 40 MP photo is decoded
+     * straight to FT_CLI_WORK_SIZE (rows averaged as they are decoded), and
+     * at full size the memory is checked from the header first. */
+    ft_load_opts_init(&lo);
+    if (!o->full_size)
+        lo.max_side = o->size > FT_CLI_WORK_SIZE ? o->size : FT_CLI_WORK_SIZE;
+    if (o->full_size || o->size > FT_CLI_WORK_SIZE)
+        mem_mb = ft_cli_memory_limit(&lo);
+    st = ft_image_load_sized(in, &lo, &img, &full_w, &full_h);
+    if (st == FT_ERR_TOO_LARGE && mem_mb > 0 && lo.max_pixels < FT_DEFAULT_MAX_PIXELS)
+        return ft_cli_fail(in, "too large to work on at full size with the %ld MB of "
+                           "memory available (%d bytes a pixel are needed): drop "
+                           "--full-size or give --size", mem_mb, FT_CLI_BYTES_PER_PIXEL);
     if (st != FT_OK)
         return ft_cli_fail_status(in, st);
     ft_pipeline_opts_init(&po);
@@ -165,9 +232,20 @@ int ft_cli_face_create(const char *in, const ft_cli_anim_opts *o, ft_cli_face *f
         po.model = model;
     }
     if (o->points) {
-        rc = ft__cli_points(o->points, o->face_index, img, &lm);
+        /* the points are on the full-size photo: checked there, then moved
+         * onto the working image (pixel centres, as ft_image_resize) */
+        rc = ft__cli_points(o->points, o->face_index, full_w, full_h, &lm);
         if (rc != FT_EXIT_OK)
             goto done;
+        if (full_w != img->width || full_h != img->height) {
+            double s = (double)(img->width >= img->height ? img->width : img->height) /
+                       (double)(full_w >= full_h ? full_w : full_h);
+            int i;
+            for (i = 0; i < FT_NLANDMARKS; i++) {
+                lm.pt[i].x = (float)((lm.pt[i].x + 0.5) * s - 0.5);
+                lm.pt[i].y = (float)((lm.pt[i].y + 0.5) * s - 0.5);
+            }
+        }
         po.landmarks = &lm;
     } else {
         po.detector = o->shared_detector;
@@ -229,8 +307,16 @@ int ft_cli_render_one(const char *cmd, const char *in, const char *out,
     ft_landmarks moved;
     ft_image *styled = NULL;
     ft_status st;
-    int rc = ft_cli_face_create(in, o, &f);
-    (void)cmd;
+    int rc;
+    {
+        const char *ins[] = {in, o->points, o->model, o->timeline};
+        rc = ft_cli_check_output(cmd, out, ins, 4);
+        if (rc == FT_EXIT_OK && o->points_out)
+            rc = ft_cli_check_output(cmd, o->points_out, ins, 4);
+        if (rc != FT_EXIT_OK)
+            return rc;
+    }
+    rc = ft_cli_face_create(in, o, &f);
     if (rc != FT_EXIT_OK)
         return rc;
     ft_expr_to_params(&o->mix, &p);
@@ -278,6 +364,8 @@ static int ft__cli_timeline(const char *cmd, const ft_cli_anim_opts *o,
         uint8_t *buf = NULL;
         size_t len = 0;
         st = ft_read_file(o->timeline, (size_t)1 << 20, &buf, &len);
+        if (st == FT_ERR_TOO_LARGE)
+            return ft_cli_fail(o->timeline, "timeline file over the 1 MB limit");
         if (st != FT_OK)
             return ft_cli_fail_status(o->timeline, st);
         st = ft_timeline_parse_json((const char *)buf, len, own, detail, sizeof detail);
@@ -316,6 +404,12 @@ int ft_cli_animate_one(const char *cmd, const char *in, const char *out,
     ft_status st;
     int rc;
 
+    {
+        const char *ins[] = {in, o->points, o->model, o->timeline};
+        rc = ft_cli_check_output(cmd, out, ins, 4);
+        if (rc != FT_EXIT_OK)
+            return rc;
+    }
     rc = ft__cli_timeline(cmd, o, &tl, &own);
     if (rc != FT_EXIT_OK)
         return rc;

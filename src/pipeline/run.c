@@ -1,13 +1,17 @@
 /* ft_pipeline_run: every frame of a timeline into an animation writer. */
 #include <stdint.h>
+#include <string.h>
 
 #include "pipeline_internal.h"
+
+/* Palette samples rendered ahead of a long GIF. */
+#define FT__RUN_SAMPLES 32
 
 /* The writer's message, or the status's. */
 static const char *ft__writer_msg(const ft_anim_writer *w, ft_status st)
 {
     const char *m = w ? ft_anim_writer_last_error(w) : NULL;
-    return m && *m ? m : ft_strerror(st);
+    return m && *m && strcmp(m, "no error") != 0 ? m : ft_strerror(st);
 }
 
 ft_status ft_pipeline_run(ft_pipeline *pl, const ft_timeline *tl,
@@ -29,6 +33,33 @@ ft_status ft_pipeline_run(ft_pipeline *pl, const ft_timeline *tl,
                                  ft_strerror(st));
     n = ft_timeline_frames(tl);
     fps = ft_timeline_fps(tl);
+    /* Streaming: the destination is opened now and frames are written as
+     * they come, so memory does not grow with the clip. A long GIF first
+     * sees frames spread over the clip for its global palette (rendering
+     * twice costs a few ms a frame; only 32 are rendered ahead). */
+    st = ft_anim_writer_start(w, path);
+    if (st != FT_OK) {
+        ft__pipeline_fail(pl, st, "%s", ft__writer_msg(w, st));
+        goto done;
+    }
+    if (ao->format == FT_ANIM_GIF && n > 250) {
+        int k;
+        for (k = 0; k < FT__RUN_SAMPLES; k++) {
+            ft_rig_params p;
+            ft_image *styled = NULL;
+            ft_timeline_eval(tl, ft_timeline_frame_time(tl, (int)((int64_t)k * n / FT__RUN_SAMPLES)), &p);
+            if (pl->eyes != 1.0f || pl->mouth != 0.0f || pl->brows != 0.0f)
+                ft_rig_params_apply_controls(&p, pl->eyes, pl->mouth, pl->brows);
+            st = ft_pipeline_render(pl, &p, &styled, NULL);
+            if (st == FT_OK)
+                st = ft_anim_writer_add_sample(w, styled);
+            ft_image_destroy(styled);
+            if (st != FT_OK) {
+                ft__pipeline_fail(pl, st, "palette sample: %s", ft_strerror(st));
+                goto done;
+            }
+        }
+    }
     for (i = 0; i < n; i++) {
         ft_rig_params p;
         ft_image *styled = NULL;
@@ -36,8 +67,11 @@ ft_status ft_pipeline_run(ft_pipeline *pl, const ft_timeline *tl,
         if (pl->eyes != 1.0f || pl->mouth != 0.0f || pl->brows != 0.0f)
             ft_rig_params_apply_controls(&p, pl->eyes, pl->mouth, pl->brows);
         st = ft_pipeline_render(pl, &p, &styled, NULL);
-        if (st == FT_OK)
-            st = ft_anim_writer_add(w, styled, (int)((int64_t)i * 1000 / fps));
+        if (st != FT_OK) { /* the render failed, not the writer */
+            ft__pipeline_fail(pl, st, "cannot render frame %d: %s", i, ft_strerror(st));
+            goto done;
+        }
+        st = ft_anim_writer_add(w, styled, (int)((int64_t)i * 1000 / fps));
         ft_image_destroy(styled);
         if (st != FT_OK) {
             ft__pipeline_fail(pl, st, "frame %d: %s", i, ft__writer_msg(w, st));
@@ -49,7 +83,7 @@ ft_status ft_pipeline_run(ft_pipeline *pl, const ft_timeline *tl,
             goto done;
         }
     }
-    st = ft_anim_writer_finish(w, path, (int)((int64_t)n * 1000 / fps));
+    st = ft_anim_writer_close(w, (int)((int64_t)n * 1000 / fps));
     if (st != FT_OK)
         ft__pipeline_fail(pl, st, "%s", ft__writer_msg(w, st));
     else
