@@ -8,6 +8,7 @@
 #include <dirent.h>
 #include <ftw.h>
 #include <gif_lib.h>
+#include <libavformat/avformat.h>
 
 #define SW 512
 #define SH 512
@@ -272,6 +273,43 @@ static void test_destroy_without_close(void **state)
     assert_int_equal(file_size(p), -1);
 }
 
+/* A streamed MP4 with audio given before the first frame keeps its track;
+ * audio after frames were streamed is refused. */
+static void test_streaming_with_audio(void **state)
+{
+    char p[600];
+    ft_anim_writer *wr;
+    float pcm[16000];
+    AVFormatContext *fc = NULL;
+    int i;
+    (void)state;
+    for (i = 0; i < 16000; i++)
+        pcm[i] = 0.2f * (float)sin(i * 0.05);
+    snprintf(p, sizeof p, "%s/audio.mp4", ft_test_tmpdir());
+    wr = start(FT_ANIM_MP4, p, 64, 64);
+    assert_int_equal(ft_anim_writer_set_audio(wr, pcm, 16000, 1, 16000), FT_OK);
+    for (i = 0; i < 25; i++) {
+        ft_image *fr = slide(64, 64, i);
+        assert_int_equal(ft_anim_writer_add(wr, fr, i * 40), FT_OK);
+        ft_image_destroy(fr);
+    }
+    assert_int_equal(ft_anim_writer_close(wr, 1000), FT_OK);
+    ft_anim_writer_destroy(wr);
+    assert_int_equal(avformat_open_input(&fc, p, NULL, NULL), 0);
+    assert_true(avformat_find_stream_info(fc, NULL) >= 0);
+    assert_int_equal(fc->nb_streams, 2);
+    avformat_close_input(&fc);
+    wr = start(FT_ANIM_MP4, p, 64, 64);
+    for (i = 0; i < 40; i++) {
+        ft_image *fr = noisy(64, 64, i);
+        assert_int_equal(ft_anim_writer_add(wr, fr, i * 40), FT_OK);
+        ft_image_destroy(fr);
+    }
+    assert_int_equal(ft_anim_writer_set_audio(wr, pcm, 16000, 1, 16000),
+                     FT_ERR_INVALID_ARG);
+    ft_anim_writer_destroy(wr);
+}
+
 static void test_start_misuse(void **state)
 {
     char p[600];
@@ -307,6 +345,7 @@ int main(void)
         cmocka_unit_test(test_streaming_gif_long),
         cmocka_unit_test(test_short_gif_same_as_finish),
         cmocka_unit_test(test_destroy_without_close),
+        cmocka_unit_test(test_streaming_with_audio),
         cmocka_unit_test(test_start_misuse),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
