@@ -61,6 +61,7 @@ ft_pkg(AV "libavformat;libavcodec;libavutil;libswscale" "libavformat-dev libavco
 ft_pkg(MHD libmicrohttpd libmicrohttpd-dev)
 ft_pkg(AVIN "libavdevice;libswresample" "libavdevice-dev libswresample-dev")
 ft_pkg(SNDFILE sndfile libsndfile1-dev)
+ft_pkg(CAIRO cairo libcairo2-dev)
 find_library(GIF_LIB gif)
 find_path(GIF_INC gif_lib.h)
 if(NOT GIF_LIB OR NOT GIF_INC)
@@ -136,7 +137,7 @@ ft_module(shape DEPS core io warp detect LIBS ${CMAKE_DL_LIBS} Threads::Threads 
 target_include_directories(ft_obj_shape SYSTEM PRIVATE ${LAPACKE_INCLUDE_DIRS})
 ft_module(anim DEPS core io warp LIBS PkgConfig::CJSON m)
 ft_module(caricature DEPS core warp shape LIBS m)
-ft_module(toon DEPS core LIBS Threads::Threads m)
+ft_module(toon DEPS core LIBS PkgConfig::CAIRO Threads::Threads m)
 ft_module(drive DEPS core io detect shape anim LIBS PkgConfig::SNDFILE m)
 ft_module(encode DEPS core io drive LIBS ft_gif PkgConfig::IMAGEQUANT PkgConfig::WEBP ${CMAKE_DL_LIBS} Threads::Threads m)
 
@@ -159,7 +160,10 @@ target_compile_definitions(facetoon_av PRIVATE
   ft_av_read_audio=ft__avm_read_audio
   ft_image_create=ft__avh_image_create ft_image_destroy=ft__avh_image_destroy
   ft_image_convert=ft__avh_image_convert ft_image_load=ft__avh_image_load
-  ft_audio_free=ft__avh_audio_free ft_strerror=ft__avh_strerror)
+  ft_audio_free=ft__avh_audio_free ft_strerror=ft__avh_strerror
+  ft__enc_write=ft__avh_enc_write ft_output_open_scratch=ft__avh_output_open_scratch
+  ft_output_temp_path=ft__avh_output_temp_path ft_output_is_direct=ft__avh_output_is_direct
+  ft_output_abort=ft__avh_output_abort)
 if(NOT FT_SANITIZE)
   target_link_options(facetoon_av PRIVATE -Wl,-z,defs)
 endif()
@@ -222,6 +226,7 @@ endforeach()
 if(FT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  add_subdirectory(python)   # the Python binding's pytest suite
 endif()
 if(FT_BUILD_BENCH)
   add_subdirectory(bench)

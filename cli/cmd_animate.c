@@ -41,12 +41,13 @@ static void ft__animate_help(void)
            "      --points FILE   landmarks (.pts or JSON) instead of detecting them\n"
            "      --face N        which detected face (0 = the largest)\n"
            "      --model FILE    shape model (default: the shipped one)\n"
+           "      --method M      landmark fit: asm (default) or ert (regression cascade)\n"
            "      --threads N     resampling threads (1..64, default 1)\n"
            "  -q, --quiet         no progress on stderr\n"
            "%s"
            "  -h, --help          show this help\n\n"
            "Default style: toon. Exit status: 0 ok, 1 failure, 2 usage error.\n",
-           FT_CLI_STYLE_HELP);
+           FT_CLI_STYLE_HELP FT_CLI_WORK_SIZE_HELP);
 }
 
 enum {

@@ -23,13 +23,14 @@ static void ft__render_help(void)
            "      --points FILE   landmarks (.pts or JSON) instead of detecting them\n"
            "      --face N        which detected face (0 = the largest)\n"
            "      --model FILE    shape model (default: the shipped one)\n"
+           "      --method M      landmark fit: asm (default) or ert (regression cascade)\n"
            "      --size N        scale the photo so its longer side is N pixels\n"
            "      --points-out F  write the frame's moved landmarks (.pts)\n"
            "      --threads N     resampling threads (1..64, default 1)\n"
            "%s"
            "  -h, --help          show this help\n\n"
            "Default style: toon. Exit status: 0 ok, 1 failure, 2 usage error.\n",
-           FT_CLI_STYLE_HELP);
+           FT_CLI_STYLE_HELP FT_CLI_WORK_SIZE_HELP);
 }
 
 enum { FT__R_POINTS_OUT = 0x1300 };

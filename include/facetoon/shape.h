@@ -1,5 +1,6 @@
 /*
- * facetoon/shape.h - Active Shape Model: 68 landmarks with component weights.
+ * facetoon/shape.h - 68 landmarks with component weights: the Active Shape
+ * Model and a cascade of regression-tree ensembles (ft_fit_opts.method).
  *
  * Usage:
  *     ft_shape_model *m;
@@ -22,6 +23,11 @@
  * least-squares projection onto the PCA shape space with |b_k| <= 3
  * sqrt(lambda_k). The component weights (eyes > brows > contour > mouth >
  * nose), scaled by each point's match quality, act in both steps.
+ * The regression cascade (FT_FIT_ERT; Kazemi & Sullivan 2014): from the
+ * mean placed by the box prior (turned by opts->angle), 10 stages each
+ * read 400 grey values at points anchored to the current shape and move
+ * it by the sum of 120 depth-4 trees' leaves (component-weighted
+ * residuals in training); about 0.4 ms. Figures: BENCHMARKS.md.
  * Model file format: doc/model-format.md.
  */
 #ifndef FACETOON_SHAPE_H
@@ -65,12 +71,28 @@ typedef enum ft_box_kind {
 enum { FT_COMP_EYES = 0, FT_COMP_BROWS, FT_COMP_CONTOUR, FT_COMP_MOUTH,
        FT_COMP_NOSE };
 
+/* Fitting methods (ft_fit_opts.method). */
+typedef enum ft_fit_method {
+    FT_FIT_AUTO = 0, /* default: the best measured method: the ASM for
+                        ft_shape_fit (the shipped cascade is a little worse
+                        from a box: doc/bench-shape.md), the cascade for
+                        ft_shape_track when the model carries one */
+    FT_FIT_ERT = 1,  /* cascade of regression-tree ensembles (Kazemi &
+                        Sullivan 2014); FT_ERR_UNSUPPORTED for a model
+                        without a cascade */
+    FT_FIT_ASM = 2   /* the Active Shape Model search described above */
+} ft_fit_method;
+
 typedef struct ft_fit_opts {
-    int use_weights;      /* 1 (default): component weights W1..W5 */
-    float weights[5];     /* eyes, brows, contour, mouth, nose (> 0) */
-    int max_iters;        /* per pyramid level (default 8, 1..50) */
+    int use_weights;      /* 1 (default): component weights W1..W5 (ASM) */
+    float weights[5];     /* eyes, brows, contour, mouth, nose (> 0) (ASM) */
+    int max_iters;        /* per pyramid level (default 8, 1..50) (ASM) */
     ft_box_kind box_kind; /* FT_BOX_DETECTOR (default) or FT_BOX_300W */
-    int reserved[5];
+    ft_fit_method method; /* default FT_FIT_AUTO */
+    float angle;          /* in-plane roll of the face in degrees as the
+                             detector found it (ft_face.angle; 0 default):
+                             the fit starts rotated by it */
+    int reserved[3];
 } ft_fit_opts;
 
 FT_API void ft_fit_opts_init(ft_fit_opts *o);
@@ -97,6 +119,21 @@ FT_API FT_NODISCARD ft_status ft_shape_fit_from(const ft_shape_model *m,
                                          const ft_fit_opts *opts,
                                          ft_landmarks *out);
 
+/* Track a face in a video frame from the previous frame's landmarks
+ * (prev, image coordinates): the fit starts from prev (no detector box).
+ * *confidence (may be NULL) receives 0..1: how well the frame's points
+ * agree with a face where prev was; below FT_TRACK_REDETECT the caller
+ * should run the detector again and restart with ft_shape_fit. With
+ * FT_FIT_ERT / FT_FIT_AUTO and a cascade the regression runs from prev's
+ * pose; with FT_FIT_ASM it is ft_shape_fit_from. Errors as
+ * ft_shape_fit_from. */
+#define FT_TRACK_REDETECT 0.5f
+FT_API FT_NODISCARD ft_status ft_shape_track(const ft_shape_model *m,
+                                             const ft_image *img,
+                                             const ft_landmarks *prev,
+                                             const ft_fit_opts *opts,
+                                             ft_landmarks *out, float *confidence);
+
 /* Component (FT_COMP_*) of landmark i (0..67) in the iBUG scheme; -1 when
  * i is out of range. */
 FT_API int ft_shape_component(int i);
@@ -114,6 +151,9 @@ typedef struct ft_shape_model_info {
     int crop_size;      /* side of the normalised face crop, pixels */
     float variance_kept;/* fraction of shape variance the modes explain */
     int n_train;        /* training shapes (mirrors included) */
+    int ert_stages;     /* regression cascade: stages (0: none), */
+    int ert_trees;      /* ... trees per stage, */
+    int ert_depth;      /* ... tree depth */
 } ft_shape_model_info;
 
 FT_API void ft_shape_model_get_info(const ft_shape_model *m, ft_shape_model_info *info);
@@ -143,10 +183,22 @@ typedef struct ft_shape_train_opts {
     int contour_2d;     /* 1 (default): contour points use 2D descriptors on
                            the coarse levels, 1D normal profiles on level 0;
                            0: 1D profiles on every level */
-    /* progress callback (may be NULL): done of total faces */
+    /* progress callback (may be NULL): done of total faces, then done of
+     * total trees of the cascade */
     void (*progress)(void *user, int done, int total);
     void *user;
-    int reserved[5];
+    /* regression cascade (FT_FIT_ERT), trained after the ASM from the
+     * starts facetoon's detector gives on the training photos */
+    int cascade;        /* 1 (default): train it; 0: ASM only */
+    unsigned seed;      /* random stream of the cascade (default 1): the same
+                           seed and thread count give the same bytes */
+    int ert_stages;     /* cascade stages (default 10, 1..32) */
+    int ert_trees;      /* trees per stage (default 120) */
+    int ert_depth;      /* tree depth (default 4, 1..7) */
+    int ert_oversample; /* starts per face and orientation (default 10) */
+    int ert_weights;    /* 1 (default): component weights on the residuals */
+    int threads;        /* worker threads (default 2, 1..8) */
+    int reserved[4];
 } ft_shape_train_opts;
 
 FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);

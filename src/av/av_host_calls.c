@@ -34,3 +34,28 @@ const char *ft_strerror(ft_status st)
 {
     return ft__av_host->strerror(st);
 }
+
+ft_status ft__enc_write(ft_anim_writer *w, const void *buf, size_t len)
+{
+    return ft__av_host->enc_write(w, buf, len);
+}
+
+ft_status ft_output_open_scratch(ft_output **out, char *detail, size_t cap)
+{
+    return ft__av_host->output_open_scratch(out, detail, cap);
+}
+
+const char *ft_output_temp_path(const ft_output *o)
+{
+    return ft__av_host->output_temp_path(o);
+}
+
+int ft_output_is_direct(const ft_output *o)
+{
+    return ft__av_host->output_is_direct(o);
+}
+
+void ft_output_abort(ft_output *o)
+{
+    ft__av_host->output_abort(o);
+}

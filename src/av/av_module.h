@@ -20,9 +20,10 @@
 
 #include "encode/encode_internal.h"
 #include "facetoon/driver.h"
+#include "facetoon/output.h"
 #include "av/av_decode.h"
 
-#define FT_AV_MODULE_ABI 2u
+#define FT_AV_MODULE_ABI 3u
 
 /* Name of the module's only exported function. */
 #define FT_AV_MODULE_ENTRY "ft_av_module_entry"
@@ -51,6 +52,14 @@ typedef struct ft_av_host {
                             ft_image **out);
     void (*audio_free)(ft_audio *a);
     const char *(*strerror)(ft_status st);
+    /* for the streaming encoders (av_encode.c, through av_host_calls.c):
+     * writing to the writer's output and the scratch file of a pipe */
+    ft_status (*enc_write)(ft_anim_writer *w, const void *buf, size_t len);
+    ft_status (*output_open_scratch)(ft_output **out, char *detail,
+                                     size_t cap);
+    const char *(*output_temp_path)(const ft_output *o);
+    int (*output_is_direct)(const ft_output *o);
+    void (*output_abort)(ft_output *o);
 } ft_av_host;
 
 /* The module's operations. */

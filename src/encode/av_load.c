@@ -12,12 +12,15 @@
 #include "av/av_module.h"
 #include "core/ft_internal.h"
 #include "encode_internal.h"
+#include "facetoon/output.h"
 
 static const ft_av_host ft__av_host_table = {
     FT_AV_MODULE_ABI, sizeof(ft_av_host), sizeof(ft_anim_writer),
     ft__enc_pack,     ft__enc_threads,    ft_read_file,
     ft_write_file_atomic, ft_image_create, ft_image_destroy, ft_image_convert,
     ft_image_load,    ft_audio_free,      ft_strerror,
+    ft__enc_write,    ft_output_open_scratch, ft_output_temp_path,
+    ft_output_is_direct, ft_output_abort,
 };
 
 /* Loaded once and kept; a failed search is retried on the next call (the
@@ -132,28 +135,31 @@ static ft_status ft__webm_create(ft_anim_writer *w, void **state)
     return m ? m->webm.create(w, state) : FT_ERR_UNSUPPORTED;
 }
 
-/* add / finish / destroy run only after a successful create */
+/* start / add / finish / destroy run only after a successful create */
 #define FT__AV_FORWARD(fmt)                                                   \
+    static ft_status ft__##fmt##_start(ft_anim_writer *w, void *state)        \
+    {                                                                         \
+        return ft__av_mod->fmt.start ? ft__av_mod->fmt.start(w, state)        \
+                                     : FT_OK;                                 \
+    }                                                                         \
     static ft_status ft__##fmt##_add(ft_anim_writer *w, void *state,          \
                                      const ft_image *frame, int ts)           \
     {                                                                         \
         return ft__av_mod->fmt.add(w, state, frame, ts);                      \
     }                                                                         \
     static ft_status ft__##fmt##_finish(ft_anim_writer *w, void *state,       \
-                                        const char *path, const int *ts,      \
-                                        int n, int end)                       \
+                                        const int *ts, int n, int end)        \
     {                                                                         \
-        return ft__av_mod->fmt.finish(w, state, path, ts, n, end);            \
+        return ft__av_mod->fmt.finish(w, state, ts, n, end);                  \
     }                                                                         \
     static void ft__##fmt##_destroy(void *state)                              \
     {                                                                         \
         if (state && ft__av_mod)                                              \
             ft__av_mod->fmt.destroy(state);                                   \
     }                                                                         \
-    const ft__enc_backend ft__enc_##fmt = {ft__##fmt##_create,                \
-                                           ft__##fmt##_add,                   \
-                                           ft__##fmt##_finish,                \
-                                           ft__##fmt##_destroy};
+    const ft__enc_backend ft__enc_##fmt = {                                   \
+        ft__##fmt##_create, ft__##fmt##_start,  ft__##fmt##_add, NULL,        \
+        ft__##fmt##_finish, ft__##fmt##_destroy};
 
 FT__AV_FORWARD(mp4)
 FT__AV_FORWARD(webm)

@@ -9,6 +9,7 @@
 
 #include "../core/ft_internal.h"
 #include "io_internal.h"
+#include "facetoon/output.h"
 
 /* Largest encoded file we read: generous for a 100 MP PNG. */
 #define FT__MAX_FILE_BYTES ((size_t)1 << 31)
@@ -33,8 +34,9 @@ ft_file_format ft_detect_format(const uint8_t *buf, size_t len)
     return FT_FORMAT_UNKNOWN;
 }
 
-ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
-                            const ft_load_opts *opts, ft_image **out)
+static ft_status ft__load_mem(const uint8_t *buf, size_t len,
+                              const ft_load_opts *opts, ft_image **out,
+                              int *fw, int *fh)
 {
     ft_load_opts def;
     uint64_t maxpx;
@@ -53,9 +55,10 @@ ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
         return FT_ERR_EMPTY;
     switch (ft_detect_format(buf, len)) {
     case FT_FORMAT_PNG:
-        return ft__png_decode(buf, len, maxpx, out);
+        return ft__png_decode(buf, len, maxpx, opts->max_side, out, fw, fh);
     case FT_FORMAT_JPEG:
-        return ft__jpeg_decode(buf, len, maxpx, !opts->no_orientation, out);
+        return ft__jpeg_decode(buf, len, maxpx, !opts->no_orientation,
+                               opts->max_side, out, fw, fh);
     default:
         /* A prefix of a signature is a truncated file, not another format. */
         if (len < 8 && (memcmp(buf, "\x89PNG\r\n\x1a\n", len) == 0 ||
@@ -63,6 +66,12 @@ ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
             return FT_ERR_TRUNCATED;
         return FT_ERR_FORMAT;
     }
+}
+
+ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
+                            const ft_load_opts *opts, ft_image **out)
+{
+    return ft__load_mem(buf, len, opts, out, NULL, NULL);
 }
 
 ft_status ft_read_file(const char *path, size_t max_bytes, uint8_t **bufp,
@@ -127,6 +136,13 @@ ft_status ft_read_file(const char *path, size_t max_bytes, uint8_t **bufp,
 ft_status ft_image_load(const char *path, const ft_load_opts *opts,
                         ft_image **out)
 {
+    return ft_image_load_sized(path, opts, out, NULL, NULL);
+}
+
+ft_status ft_image_load_sized(const char *path, const ft_load_opts *opts,
+                              ft_image **out, int *full_w, int *full_h)
+{
+    int fw = 0, fh = 0;
     uint8_t *buf;
     size_t len;
     ft_status st;
@@ -137,63 +153,33 @@ ft_status ft_image_load(const char *path, const ft_load_opts *opts,
     st = ft_read_file(path, FT__MAX_FILE_BYTES, &buf, &len);
     if (st != FT_OK)
         return st;
-    st = ft_image_load_mem(buf, len, opts, out);
+    st = ft__load_mem(buf, len, opts, out, &fw, &fh);
     ft__free(buf);
-    return st;
-}
-
-static int ft__write_all(int fd, const uint8_t *p, size_t len)
-{
-    while (len) {
-        ssize_t n = write(fd, p, len);
-        if (n < 0) {
-            if (errno == EINTR)
-                continue;
-            return 0;
-        }
-        p += n;
-        len -= (size_t)n;
+    if (st == FT_OK) {
+        if (full_w)
+            *full_w = fw ? fw : (*out)->width;
+        if (full_h)
+            *full_h = fh ? fh : (*out)->height;
     }
-    return 1;
+    return st;
 }
 
 ft_status ft_write_file_atomic(const char *path, const void *buf, size_t len)
 {
-    char *tmp;
-    size_t plen;
-    int fd;
+    ft_output *o;
+    ft_status st;
 
     if (!path || (!buf && len))
         return FT_ERR_INVALID_ARG;
-    if (strcmp(path, "-") == 0) {
-        fflush(stdout);
-        return ft__write_all(STDOUT_FILENO, buf, len) ? FT_OK : FT_ERR_IO;
+    st = ft_output_open(path, FT_OUTPUT_FILE, &o, NULL, 0);
+    if (st != FT_OK)
+        return st;
+    st = ft_output_write(o, buf, len);
+    if (st != FT_OK) {
+        ft_output_abort(o);
+        return st;
     }
-    plen = strlen(path);
-    tmp = ft__malloc(plen + 32);
-    if (!tmp)
-        return FT_ERR_NOMEM;
-    memcpy(tmp, path, plen);
-    memcpy(tmp + plen, ".facetoon-XXXXXX", 17);
-    fd = mkstemp(tmp);
-    if (fd < 0) {
-        ft__free(tmp);
-        return FT_ERR_IO;
-    }
-    if (!ft__write_all(fd, buf, len) || fchmod(fd, 0644) != 0 ||
-        fsync(fd) != 0) {
-        close(fd);
-        unlink(tmp);
-        ft__free(tmp);
-        return FT_ERR_IO;
-    }
-    if (close(fd) != 0 || rename(tmp, path) != 0) {
-        unlink(tmp);
-        ft__free(tmp);
-        return FT_ERR_IO;
-    }
-    ft__free(tmp);
-    return FT_OK;
+    return ft_output_commit(o, NULL, 0);
 }
 
 static ft_status ft__save_encoded(ft_status st, uint8_t *buf, size_t len,
