@@ -12,10 +12,10 @@
  * random stream, and the threads only split sums over samples, which are
  * added in a fixed order. */
 #include <math.h>
-#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/parallel.h"
 #include "shape/lapack.h"
 
 #include "ert_internal.h"
@@ -137,20 +137,18 @@ struct ft__tctx {
     float *ct;
 };
 
-static void *ft__job_main(void *arg)
+static void ft__job_task(void *ctx, int t)
 {
-    ft__job *j = arg;
-    j->fn(j);
-    return NULL;
+    ft__job *jobs = ctx;
+    jobs[t].fn(&jobs[t]);
 }
 
-/* Run fn over [0, n) in `threads` contiguous parts (the calling thread does
- * the first). */
+/* Run fn over [0, n) in `threads` contiguous parts on the library's
+ * parallel-for (the parts, hence the results, depend only on `threads`). */
 static void ft__parallel(ft__tctx *c, ft__job_fn fn, int n, int threads,
                          ft__job *jobs)
 {
-    pthread_t th[8];
-    int started[8] = {0}, t;
+    int t;
     if (threads < 1)
         threads = 1;
     if (threads > 8)
@@ -161,15 +159,7 @@ static void ft__parallel(ft__tctx *c, ft__job_fn fn, int n, int threads,
         jobs[t].lo = (int)((long long)n * t / threads);
         jobs[t].hi = (int)((long long)n * (t + 1) / threads);
     }
-    for (t = 1; t < threads; t++)
-        started[t] = pthread_create(&th[t], NULL, ft__job_main, &jobs[t]) == 0;
-    fn(&jobs[0]);
-    for (t = 1; t < threads; t++) {
-        if (started[t])
-            pthread_join(th[t], NULL);
-        else
-            fn(&jobs[t]); /* could not start a thread: do it here */
-    }
+    ft__parallel_for(threads, threads, ft__job_task, jobs);
 }
 
 /* feature values of samples lo..hi */
