@@ -673,7 +673,8 @@ static void ft__edges(const ft__toon_params *p, ft__toon_scratch *s,
     for (y = 0; y < hh; y++)
         for (x = 0; x < hw; x++) {
             size_t o = (size_t)y * hw + x;
-            int head = 0, tail = 0, count = 0, strong = 0, id;
+            int head = 0, tail = 0, count = 0, strong = 0, id, lx0, lx1, ly0, ly1;
+            ptrdiff_t cbo;
             if (!s->cand[o]) {
                 out[o] = 0;
                 continue;
@@ -685,17 +686,23 @@ static void ft__edges(const ft__toon_params *p, ft__toon_scratch *s,
             id = s->stamp_id;
             s->stamp[R * side + R] = id;
             s->queue[tail++] = R * side + R;
+            /* the walk's box: inside the radius and inside the window */
+            lx0 = x < R ? R - x : 0;
+            lx1 = hw - x + R < side ? hw - x + R : side;
+            ly0 = y < R ? R - y : 0;
+            ly1 = hh - y + R < side ? hh - y + R : side;
+            cbo = (ptrdiff_t)(y - R) * hw + (x - R);
             while (head < tail && !(count >= FT__TOON_MIN_FRAG && strong)) {
                 int q = s->queue[head++], qx = q % side, qy = q / side, k;
                 count++;
-                strong |= s->cand[(size_t)(y + qy - R) * hw + (x + qx - R)] == 2;
+                strong |= s->cand[cbo + (ptrdiff_t)qy * hw + qx] == 2;
                 for (k = 0; k < 8; k++) {
                     static const int8_t ox[8] = {-1, 0, 1, -1, 1, -1, 0, 1};
                     static const int8_t oy[8] = {-1, -1, -1, 0, 0, 1, 1, 1};
-                    int nx = qx + ox[k], ny = qy + oy[k], ix = x + nx - R, iy = y + ny - R;
-                    if (nx < 0 || ny < 0 || nx >= side || ny >= side || ix < 0 ||
-                        iy < 0 || ix >= hw || iy >= hh || s->stamp[ny * side + nx] == id ||
-                        !s->cand[(size_t)iy * hw + ix])
+                    int nx = qx + ox[k], ny = qy + oy[k];
+                    if (nx < lx0 || nx >= lx1 || ny < ly0 || ny >= ly1 ||
+                        s->stamp[ny * side + nx] == id ||
+                        !s->cand[cbo + (ptrdiff_t)ny * hw + nx])
                         continue;
                     s->stamp[ny * side + nx] = id;
                     s->queue[tail++] = ny * side + nx;
@@ -779,10 +786,29 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
                 uint16_t *vt = s->vt + cap * c;
                 /* vertical taps (3/4 + 1/4, x4) of columns ia-1 .. ia+K,
                  * clamped to the window */
-                for (k = 0; k < K + 2; k++) {
-                    int i = ft__clampi(ia - 1 + k, 0, hw - 1);
-                    vt[k] = (uint16_t)(wa * qa[i] + wb * qb[i]);
+                int kin = hw - (ia - 1) < K + 2 ? hw - (ia - 1) : K + 2;
+                k = 0;
+                if (ia - 1 < 0) {   /* column -1: clamped to 0 */
+                    vt[0] = (uint16_t)(wa * qa[0] + wb * qb[0]);
+                    k = 1;
                 }
+#ifdef __SSE2__
+                {
+                    const __m128i z = _mm_setzero_si128();
+                    const __m128i va = _mm_set1_epi16((short)wa), vb = _mm_set1_epi16((short)wb);
+                    for (; k + 8 <= kin; k += 8) {
+                        __m128i a = _mm_loadl_epi64((const __m128i *)(qa + ia - 1 + k));
+                        __m128i b = _mm_loadl_epi64((const __m128i *)(qb + ia - 1 + k));
+                        a = _mm_mullo_epi16(_mm_unpacklo_epi8(a, z), va);
+                        b = _mm_mullo_epi16(_mm_unpacklo_epi8(b, z), vb);
+                        _mm_storeu_si128((__m128i *)(vt + k), _mm_add_epi16(a, b));
+                    }
+                }
+#endif
+                for (; k < kin; k++)
+                    vt[k] = (uint16_t)(wa * qa[ia - 1 + k] + wb * qb[ia - 1 + k]);
+                for (; k < K + 2; k++)   /* past the window's last column */
+                    vt[k] = (uint16_t)(wa * qa[hw - 1] + wb * qb[hw - 1]);
                 o[c] = s->orow + cap * c;
                 ft__upsample_row(vt, K, lxs & 1, s->ink, n, s->hrow, o[c]);
             }
