@@ -9,6 +9,9 @@
 #include <ftw.h>
 #include <gif_lib.h>
 #include <libavformat/avformat.h>
+#include <webp/demux.h>
+
+#include "encode/encode_internal.h" /* ft__webp_chunk_frames */
 
 #define SW 512
 #define SH 512
@@ -337,6 +340,289 @@ static void test_start_misuse(void **state)
     ft_image_destroy(fr);
 }
 
+/* Frame timestamps with uneven steps, so a wrong duration at a chunk
+ * boundary shows. */
+static int wts(int i)
+{
+    return i * 40 + (i % 3) * 7;
+}
+
+/* A moving opaque disc on a transparent canvas (alpha case: a chunk's
+ * first frame is encoded as a rectangle over a transparent canvas). */
+static ft_image *disc(int w, int h, int i)
+{
+    ft_image *im = NULL;
+    int x, y, cx = 12 + 2 * i, cy = h / 2;
+    assert_int_equal(ft_image_create(w, h, 4, &im), FT_OK);
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            uint8_t *p = ft_image_px(im, x, y);
+            int in = (x - cx) * (x - cx) + (y - cy) * (y - cy) < 100;
+            p[0] = (uint8_t)(40 + x * 3);
+            p[1] = (uint8_t)(200 - y * 2);
+            p[2] = 90;
+            p[3] = in ? 255 : 0;
+        }
+    return im;
+}
+
+/* Soft diagonal bands moving 5 px a frame: every frame differs clearly (a
+ * lossy encoder would merge frames of slide() at this size). */
+static ft_image *bands(int w, int h, int i)
+{
+    ft_image *im = NULL;
+    int x, y;
+    assert_int_equal(ft_image_create(w, h, 3, &im), FT_OK);
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++) {
+            uint8_t *p = ft_image_px(im, x, y);
+            double v = sin((x + y + 5 * i) * (2 * M_PI / 48));
+            p[0] = (uint8_t)(128 + 90 * v);
+            p[1] = (uint8_t)(60 + y * 2);
+            p[2] = (uint8_t)(128 - 60 * v);
+        }
+    return im;
+}
+
+static ft_image *make_frame(int alpha, int w, int h, int i)
+{
+    return alpha ? disc(w, h, i) : bands(w, h, i);
+}
+
+/* Decode path with WebPAnimDecoder: nf frames ending at wts(k + 1) (the
+ * last at end), each close to the frame given (alpha exact-ish). */
+static void check_webp(const char *path, int alpha, int w, int h, int nf,
+                       int end)
+{
+    uint8_t *bytes;
+    size_t len;
+    WebPData data;
+    WebPAnimDecoderOptions dopt;
+    WebPAnimDecoder *dec;
+    WebPAnimInfo info;
+    int k = 0;
+    double worst = 1e9;
+    assert_int_equal(ft_read_file(path, 1 << 26, &bytes, &len), FT_OK);
+    data.bytes = bytes;
+    data.size = len;
+    assert_int_equal(memcmp(bytes, "RIFF", 4), 0);
+    assert_int_equal((size_t)(bytes[4] | bytes[5] << 8 | bytes[6] << 16 |
+                              (size_t)bytes[7] << 24) + 8, len);
+    assert_true(WebPAnimDecoderOptionsInit(&dopt));
+    dopt.color_mode = MODE_RGBA;
+    dec = WebPAnimDecoderNew(&data, &dopt);
+    assert_non_null(dec);
+    assert_true(WebPAnimDecoderGetInfo(dec, &info));
+    assert_int_equal(info.frame_count, nf);
+    assert_int_equal(info.canvas_width, w);
+    assert_int_equal(info.canvas_height, h);
+    while (WebPAnimDecoderHasMoreFrames(dec)) {
+        uint8_t *px;
+        int t, x, y, c, amax = 0;
+        ft_image *ref = make_frame(alpha, w, h, k), *got = NULL;
+        double p;
+        assert_true(WebPAnimDecoderGetNext(dec, &px, &t));
+        assert_int_equal(t, k + 1 < nf ? wts(k + 1) : end);
+        assert_int_equal(ft_image_create(w, h, 3, &got), FT_OK);
+        for (y = 0; y < h; y++)
+            for (x = 0; x < w; x++) {
+                const uint8_t *q = px + ((size_t)y * w + x) * 4;
+                uint8_t *r = ft_image_px(ref, x, y), *g = ft_image_px(got, x, y);
+                int a = alpha ? r[3] : 255;
+                int da = abs((int)q[3] - a);
+                if (da > amax)
+                    amax = da;
+                for (c = 0; c < 3; c++)
+                    g[c] = a ? q[c] : r[c]; /* colour counts where opaque */
+            }
+        assert_true(amax <= 8);
+        if (alpha) { /* compare colours as RGB */
+            ft_image *rgb = NULL;
+            assert_int_equal(ft_image_create(w, h, 3, &rgb), FT_OK);
+            for (y = 0; y < h; y++)
+                for (x = 0; x < w; x++)
+                    memcpy(ft_image_px(rgb, x, y), ft_image_px(ref, x, y), 3);
+            p = ft_test_psnr(rgb, got);
+            ft_image_destroy(rgb);
+        } else {
+            p = ft_test_psnr(ref, got);
+        }
+        if (p < worst)
+            worst = p;
+        ft_image_destroy(ref);
+        ft_image_destroy(got);
+        k++;
+    }
+    assert_int_equal(k, nf);
+    printf("# %s: %d frames, worst PSNR %.1f dB\n", path, k, worst);
+    assert_true(worst > 30.0);
+    WebPAnimDecoderDelete(dec);
+    free(bytes);
+}
+
+/* Count the ANMF chunks of a WebP file. */
+static int anmf_count(const char *path)
+{
+    uint8_t *b;
+    size_t len, off = 12;
+    int n = 0;
+    assert_int_equal(ft_read_file(path, 1 << 26, &b, &len), FT_OK);
+    while (off + 8 <= len) {
+        size_t sz = b[off + 4] | b[off + 5] << 8 | b[off + 6] << 16 |
+                    (size_t)b[off + 7] << 24;
+        n += memcmp(b + off, "ANMF", 4) == 0;
+        off += 8 + sz + (sz & 1);
+    }
+    free(b);
+    return n;
+}
+
+/* A WebP of several chunks (8 frames each) streams: bytes are in the
+ * temporary before close, and it decodes to the frames and timestamps
+ * given; finish() (through a scratch file) gives the same bytes. */
+static void webp_chunks(int alpha)
+{
+    char a[600], b[600];
+    ft_anim_writer *wr;
+    ft_anim_opts o;
+    int i, nf = 30, w = 96, h = 64, end = wts(30) + 13;
+    long mid = -1;
+    uint8_t *ba, *bb;
+    size_t la, lb;
+    struct stat sb;
+    snprintf(a, sizeof a, "%s/chunks%d.webp", ft_test_tmpdir(), alpha);
+    snprintf(b, sizeof b, "%s/chunks%d-fin.webp", ft_test_tmpdir(), alpha);
+    ft__webp_chunk_frames = 8;
+    wr = start(FT_ANIM_WEBP, a, w, h);
+    for (i = 0; i < nf; i++) {
+        ft_image *fr = make_frame(alpha, w, h, i);
+        assert_int_equal(ft_anim_writer_add(wr, fr, wts(i)), FT_OK);
+        ft_image_destroy(fr);
+        if (i == 20)
+            mid = temp_bytes();
+    }
+    /* two chunks (16 frames) are in the file after frame 20 */
+    printf("# chunks%d.webp: %ld bytes in the temporary at frame 20\n", alpha,
+           mid);
+    assert_true(mid > 44 + 16 * 24);
+    assert_int_not_equal(stat(a, &sb), 0);
+    assert_int_equal(ft_anim_writer_close(wr, end), FT_OK);
+    ft_anim_writer_destroy(wr);
+    assert_int_equal(temp_bytes(), -1);
+    check_webp(a, alpha, w, h, nf, end);
+    assert_int_equal(anmf_count(a), nf);
+
+    ft_anim_opts_init(&o);
+    o.format = FT_ANIM_WEBP;
+    o.threads = 2;
+    assert_int_equal(ft_anim_writer_create(w, h, &o, &wr), FT_OK);
+    for (i = 0; i < nf; i++) {
+        ft_image *fr = make_frame(alpha, w, h, i);
+        assert_int_equal(ft_anim_writer_add(wr, fr, wts(i)), FT_OK);
+        ft_image_destroy(fr);
+    }
+    assert_int_equal(ft_anim_writer_finish(wr, b, end), FT_OK);
+    ft_anim_writer_destroy(wr);
+    ft__webp_chunk_frames = 0;
+    assert_int_equal(ft_read_file(a, 1 << 26, &ba, &la), FT_OK);
+    assert_int_equal(ft_read_file(b, 1 << 26, &bb, &lb), FT_OK);
+    assert_int_equal(la, lb);
+    assert_memory_equal(ba, bb, la);
+    free(ba);
+    free(bb);
+}
+
+static void test_streaming_webp_chunks(void **state)
+{
+    (void)state;
+    webp_chunks(0);
+}
+
+static void test_streaming_webp_chunks_alpha(void **state)
+{
+    (void)state;
+    webp_chunks(1);
+}
+
+/* One chunk (the default budget) streams to the bytes finish() writes,
+ * which are WebPAnimEncoder's file as is. */
+static void test_short_webp_same_as_finish(void **state)
+{
+    char a[600], b[600];
+    ft_anim_opts o;
+    ft_anim_writer *wr = NULL;
+    uint8_t *ba, *bb;
+    size_t la, lb;
+    int i;
+    (void)state;
+    snprintf(a, sizeof a, "%s/fin.webp", ft_test_tmpdir());
+    snprintf(b, sizeof b, "%s/str.webp", ft_test_tmpdir());
+    ft_anim_opts_init(&o);
+    o.format = FT_ANIM_WEBP;
+    o.threads = 2;
+    assert_int_equal(ft_anim_writer_create(96, 64, &o, &wr), FT_OK);
+    for (i = 0; i < 10; i++) {
+        ft_image *fr = bands(96, 64, i);
+        assert_int_equal(ft_anim_writer_add(wr, fr, wts(i)), FT_OK);
+        ft_image_destroy(fr);
+    }
+    assert_int_equal(ft_anim_writer_finish(wr, a, wts(10)), FT_OK);
+    ft_anim_writer_destroy(wr);
+    wr = start(FT_ANIM_WEBP, b, 96, 64);
+    for (i = 0; i < 10; i++) {
+        ft_image *fr = bands(96, 64, i);
+        assert_int_equal(ft_anim_writer_add(wr, fr, wts(i)), FT_OK);
+        ft_image_destroy(fr);
+    }
+    assert_int_equal(ft_anim_writer_close(wr, wts(10)), FT_OK);
+    ft_anim_writer_destroy(wr);
+    assert_int_equal(ft_read_file(a, 1 << 24, &ba, &la), FT_OK);
+    assert_int_equal(ft_read_file(b, 1 << 24, &bb, &lb), FT_OK);
+    assert_int_equal(la, lb);
+    assert_memory_equal(ba, bb, la);
+    free(ba);
+    free(bb);
+    check_webp(a, 0, 96, 64, 10, wts(10));
+}
+
+/* A WebP writer destroyed after chunks were written (streamed, or to
+ * finish()'s scratch file) leaves nothing. */
+static void test_webp_destroy_without_close(void **state)
+{
+    char p[600];
+    ft_anim_writer *wr;
+    ft_anim_opts o;
+    int i;
+    (void)state;
+    ft__webp_chunk_frames = 4;
+    snprintf(p, sizeof p, "%s/dropped.webp", ft_test_tmpdir());
+    wr = start(FT_ANIM_WEBP, p, 64, 64);
+    for (i = 0; i < 10; i++) {
+        ft_image *fr = slide(64, 64, i);
+        assert_int_equal(ft_anim_writer_add(wr, fr, i * 40), FT_OK);
+        ft_image_destroy(fr);
+    }
+    assert_true(temp_bytes() > 44);
+    ft_anim_writer_destroy(wr);
+    assert_int_equal(temp_bytes(), -1);
+    assert_int_equal(file_size(p), -1);
+    /* finish() mode spools to $TMPDIR (the test folder here) */
+    setenv("TMPDIR", ft_test_tmpdir(), 1);
+    ft_anim_opts_init(&o);
+    o.format = FT_ANIM_WEBP;
+    assert_int_equal(ft_anim_writer_create(64, 64, &o, &wr), FT_OK);
+    for (i = 0; i < 10; i++) {
+        ft_image *fr = slide(64, 64, i);
+        assert_int_equal(ft_anim_writer_add(wr, fr, i * 40), FT_OK);
+        ft_image_destroy(fr);
+    }
+    assert_true(temp_bytes() > 44);
+    ft_anim_writer_destroy(wr);
+    assert_int_equal(temp_bytes(), -1);
+    unsetenv("TMPDIR");
+    ft__webp_chunk_frames = 0;
+}
+
 int main(void)
 {
     nftw(ft_test_tmpdir(), rm_entry, 16, FTW_DEPTH | FTW_PHYS); /* fresh */
@@ -347,6 +633,10 @@ int main(void)
         cmocka_unit_test(test_destroy_without_close),
         cmocka_unit_test(test_streaming_with_audio),
         cmocka_unit_test(test_start_misuse),
+        cmocka_unit_test(test_streaming_webp_chunks),
+        cmocka_unit_test(test_streaming_webp_chunks_alpha),
+        cmocka_unit_test(test_short_webp_same_as_finish),
+        cmocka_unit_test(test_webp_destroy_without_close),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -58,8 +58,11 @@
  * rectangles (a short clip is written exactly as by finish), then fixes
  * its global palette from them and from the samples given with
  * ft_anim_writer_add_sample (AUTO still gives a frame the palette fits
- * badly its own), and writes every later frame as it comes; WebP keeps
- * its encoder's state (compressed frames).
+ * badly its own), and writes every later frame as it comes; WebP encodes
+ * in chunks of ~4 MB of compressed frames (each a WebPAnimEncoder whose
+ * first frame is a key frame), appended to the file as each is full (a
+ * clip that fits in one chunk is the encoder's file as is). finish() and
+ * stdout WebP chunk the same way through a scratch file in $TMPDIR.
  *
  * Threading: a writer is used by one thread at a time; distinct writers are
  * independent. FFmpeg's log is process-global: if the application left it at

@@ -68,6 +68,10 @@ void ft__enc_pack(const ft_image *src, uint8_t *dst, int dst_channels,
  * frame_NNNNN.png files (else detail in w->detail). */
 int ft__enc_png_folder_ok(ft_anim_writer *w, const char *path);
 
+/* Animated WebP: frames per chunk (0 = from a 4 MB compressed budget;
+ * tests set a small count to get several chunks fast). */
+extern int ft__webp_chunk_frames;
+
 /* Number of worker threads for opts->threads (0 = online CPUs, max 16). */
 int ft__enc_threads(int requested);
 
