@@ -6,6 +6,7 @@
 #include "ft_test.h"
 
 #include <dirent.h>
+#include <fcntl.h>
 #include <ftw.h>
 #include <gif_lib.h>
 #include <libavformat/avformat.h>
@@ -532,6 +533,41 @@ static void webp_chunks(int alpha)
     free(bb);
 }
 
+/* Several chunks to stdout (a scratch file in $TMPDIR, copied at close):
+ * fd 1 is a file here. */
+static void test_streaming_webp_stdout(void **state)
+{
+    char p[600];
+    ft_anim_writer *wr;
+    int i, fd, saved, nf = 20;
+    (void)state;
+    snprintf(p, sizeof p, "%s/stdout.webp", ft_test_tmpdir());
+    setenv("TMPDIR", ft_test_tmpdir(), 1);
+    ft__webp_chunk_frames = 6;
+    fflush(stdout);
+    saved = dup(1);
+    fd = open(p, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    assert_true(saved >= 0 && fd >= 0);
+    dup2(fd, 1);
+    close(fd);
+    wr = start(FT_ANIM_WEBP, "-", 96, 64);
+    for (i = 0; i < nf; i++) {
+        ft_image *fr = bands(96, 64, i);
+        assert_int_equal(ft_anim_writer_add(wr, fr, wts(i)), FT_OK);
+        ft_image_destroy(fr);
+    }
+    assert_true(temp_bytes() > 44); /* the scratch file */
+    assert_int_equal(ft_anim_writer_close(wr, wts(nf)), FT_OK);
+    ft_anim_writer_destroy(wr);
+    fflush(stdout);
+    dup2(saved, 1);
+    close(saved);
+    ft__webp_chunk_frames = 0;
+    unsetenv("TMPDIR");
+    assert_int_equal(temp_bytes(), -1);
+    check_webp(p, 0, 96, 64, nf, wts(nf));
+}
+
 static void test_streaming_webp_chunks(void **state)
 {
     (void)state;
@@ -635,6 +671,7 @@ int main(void)
         cmocka_unit_test(test_start_misuse),
         cmocka_unit_test(test_streaming_webp_chunks),
         cmocka_unit_test(test_streaming_webp_chunks_alpha),
+        cmocka_unit_test(test_streaming_webp_stdout),
         cmocka_unit_test(test_short_webp_same_as_finish),
         cmocka_unit_test(test_webp_destroy_without_close),
     };

@@ -182,7 +182,7 @@ static ft_status ft__webp_open_sink(ft_anim_writer *w, ft__webp_state *s)
 static ft_status ft__webp_put_frame(ft_anim_writer *w, ft__webp_state *s,
                                     const WebPIterator *it,
                                     const WebPData *payload, int x, int y,
-                                    int fw, int fh, int duration)
+                                    int fw, int fh, int duration, int blend)
 {
     uint8_t h[24];
     static const uint8_t pad = 0;
@@ -206,7 +206,7 @@ static ft_status ft__webp_put_frame(ft_anim_writer *w, ft__webp_state *s,
     ft__le(h + 14, (uint32_t)(fw - 1), 3);
     ft__le(h + 17, (uint32_t)(fh - 1), 3);
     ft__le(h + 20, (uint32_t)duration, 3);
-    h[23] = (uint8_t)((it->blend_method == WEBP_MUX_NO_BLEND ? 2 : 0) |
+    h[23] = (uint8_t)((blend ? 0 : 2) |
                       (it->dispose_method == WEBP_MUX_DISPOSE_BACKGROUND ? 1
                                                                          : 0));
     st = ft__webp_put(w, s, h, sizeof h);
@@ -278,8 +278,12 @@ static ft_status ft__webp_flush(ft_anim_writer *w, ft__webp_state *s, int end)
                 fw = w->width;
                 fh = w->height;
             }
+            /* ... and replace the canvas (it was encoded over a
+             * transparent one), whatever blending the encoder chose */
+            st = ft__webp_put_frame(w, s, &it, &pl, x, y, fw, fh, dur,
+                                    it.blend_method == WEBP_MUX_BLEND &&
+                                        !(first && s->nchunks > 0));
             first = 0;
-            st = ft__webp_put_frame(w, s, &it, &pl, x, y, fw, fh, dur);
         } while (st == FT_OK && WebPDemuxNextFrame(&it));
     }
     if (st == FT_OK) {
