@@ -47,16 +47,18 @@
  *         loop count and alpha kept.
  *   PNG frames: a folder of frame_00000.png ... (timestamps not kept).
  * path "-" (stdout): GIF, WebP, MP4 and WebM (the whole file is assembled
- * first, so even MP4 with its index at the front can be streamed); not PNG
+ * first, so even MP4 with its index at the front can be streamed; a WebP
+ * longer than one chunk is spooled to a scratch file in $TMPDIR); not PNG
  * frames.
  *
  * Memory with finish(path): GIF keeps every frame's changed rectangle
  * (RGBA) until finish (one global palette needs them all); MP4/WebM keep
- * the compressed packets; WebP its encoder's state; PNG frames the encoded
- * files. Streaming (start + close): PNG frames, MP4 and WebM hold only the
- * frames in flight; GIF holds the first frames up to 48 MB of changed
- * rectangles (a short clip is written exactly as by finish), then fixes
- * its global palette from them and from the samples given with
+ * the compressed packets; WebP one chunk of compressed frames (see
+ * below); PNG frames the encoded files. Streaming (start + close): PNG
+ * frames, MP4 and WebM hold only the frames in flight; GIF holds the first
+ * frames up to 48 MB of changed rectangles (a short clip is written
+ * exactly as by finish), then fixes its global palette from them and from
+ * the samples given with
  * ft_anim_writer_add_sample (AUTO still gives a frame the palette fits
  * badly its own), and writes every later frame as it comes; WebP encodes
  * in chunks of ~4 MB of compressed frames (each a WebPAnimEncoder whose
