@@ -1,5 +1,7 @@
 /* facetoon: command-line entry point and subcommand dispatch. */
+#define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
@@ -44,6 +46,13 @@ static void ft_cli_help(FILE *f)
 int main(int argc, char **argv)
 {
     size_t i;
+    /* OpenBLAS (loaded with LAPACKE on the first shape fit, and by some of
+     * FFmpeg's dependencies) starts worker threads that, once the address
+     * space is exhausted (ulimit -v), retry their 128 MB buffer mmap forever
+     * and hang the process at exit. The fit's matrices are small (OpenBLAS
+     * runs them on one thread anyway): no workers. A value the user set is
+     * kept. */
+    setenv("OPENBLAS_NUM_THREADS", "1", 0);
     ft_cli_install_signal_cleanup();
     if (argc < 2) {
         ft_cli_help(stderr);
