@@ -218,6 +218,23 @@ ft_status ft_anim_writer_create(int width, int height, const ft_anim_opts *opts,
     return FT_OK;
 }
 
+/* 1 when frame is a grey, RGB or RGBA image of the writer's size; else 0
+ * with the writer's detail set (frames and palette samples alike). */
+static int ft__frame_fits(ft_anim_writer *w, const ft_image *frame)
+{
+    if (!frame || !frame->data || frame->width != w->width ||
+        frame->height != w->height ||
+        (frame->channels != 1 && frame->channels != 3 &&
+         frame->channels != 4) ||
+        frame->stride < (ptrdiff_t)frame->width * frame->channels) {
+        ft__set_detail(w->detail, sizeof w->detail,
+                       "frame must be %dx%d grey, RGB or RGBA", w->width,
+                       w->height);
+        return 0;
+    }
+    return 1;
+}
+
 ft_status ft_anim_writer_add(ft_anim_writer *w, const ft_image *frame,
                              int timestamp_ms)
 {
@@ -232,16 +249,8 @@ ft_status ft_anim_writer_add(ft_anim_writer *w, const ft_image *frame,
                                    : "writer failed earlier");
         return FT_ERR_INVALID_ARG;
     }
-    if (!frame || !frame->data || frame->width != w->width ||
-        frame->height != w->height ||
-        (frame->channels != 1 && frame->channels != 3 &&
-         frame->channels != 4) ||
-        frame->stride < (ptrdiff_t)frame->width * frame->channels) {
-        ft__set_detail(w->detail, sizeof w->detail,
-                       "frame must be %dx%d grey, RGB or RGBA", w->width,
-                       w->height);
+    if (!ft__frame_fits(w, frame))
         return FT_ERR_INVALID_ARG;
-    }
     if (timestamp_ms > FT__ENC_MAX_MS) {
         ft__set_detail(w->detail, sizeof w->detail,
                        "timestamp %d ms is over the %d ms limit", timestamp_ms,
@@ -362,16 +371,8 @@ ft_status ft_anim_writer_add_sample(ft_anim_writer *w, const ft_image *frame)
                        "samples must come before the first frame");
         return FT_ERR_INVALID_ARG;
     }
-    if (!frame || !frame->data || frame->width != w->width ||
-        frame->height != w->height ||
-        (frame->channels != 1 && frame->channels != 3 &&
-         frame->channels != 4) ||
-        frame->stride < (ptrdiff_t)frame->width * frame->channels) {
-        ft__set_detail(w->detail, sizeof w->detail,
-                       "frame must be %dx%d grey, RGB or RGBA", w->width,
-                       w->height);
+    if (!ft__frame_fits(w, frame))
         return FT_ERR_INVALID_ARG;
-    }
     if (!w->be->sample)
         return FT_OK;
     if (frame->channels == 1) {
