@@ -388,7 +388,7 @@ static void test_several_faces(void **state)
     const char *lm9[] = {"landmarks", "--face", "9", p, NULL};
     run_result r;
     ft_rect b[8];
-    ft_point m;
+    ft_point m = {0.0f, 0.0f};
     int n;
     (void)state;
     /* Two heads, the one on the right 1/0.85 times larger. Both faces fill
