@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "batch.h"
+#include "cli.h"
 #include "facetoon/encode.h"
 #include "progress.h"
 
@@ -123,7 +124,7 @@ int ft_batch_run(const char *const *inputs, char *const *outputs, int n,
     s.job = job;
     s.ctx = ctx;
     s.o = o;
-    s.err = o->err ? o->err : stderr;
+    s.err = o->err ? o->err : ft_cli_stderr();
     if (n <= 0 || !job)
         return n == 0 ? 0 : 1;
     pthread_mutex_init(&s.lock, NULL);

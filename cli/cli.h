@@ -12,6 +12,16 @@
 #define FT_EXIT_FAIL 1   /* runtime failure: unreadable image, no face, ... */
 #define FT_EXIT_USAGE 2  /* bad command line */
 
+/* The process's real stderr, for every message of the CLI's own. main()
+ * first calls ft_cli_stderr_redirect(), after which the stdio variable
+ * `stderr` keeps third-party libraries' lines (libx264 prints its own
+ * "x264 [error]: ..." there) instead of printing them; the last such line
+ * is taken by ft_cli_library_message (copied into buf, "" when none; then
+ * cleared) and folded into the next failure line. See lib_stderr.c. */
+FILE *ft_cli_stderr(void);
+void ft_cli_stderr_redirect(void);
+size_t ft_cli_library_message(char *buf, size_t cap);
+
 /* "facetoon: <what>: <reason>" on stderr, one line; returns FT_EXIT_FAIL. */
 int ft_cli_fail(const char *what, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));

@@ -193,6 +193,6 @@ int ft_cmd_demo(int argc, char **argv)
     if (rc != FT_EXIT_OK)
         return FT_EXIT_FAIL;
     if (!o.quiet && strcmp(out, "-") != 0)
-        fprintf(stderr, "facetoon: demo: wrote %s\n", out);
+        fprintf(ft_cli_stderr(), "facetoon: demo: wrote %s\n", out);
     return FT_EXIT_OK;
 }

@@ -254,7 +254,7 @@ done_sig:
     prog = NULL;
     if (rc == FT_EXIT_OK && !o->quiet) {
         int lost = ft_driver_lost_frames(d);
-        fprintf(stderr, "facetoon: drive: %s: %d frames, face lost in %d (%.1f%%)\n", o->out,
+        fprintf(ft_cli_stderr(), "facetoon: drive: %s: %d frames, face lost in %d (%.1f%%)\n", o->out,
                 n, lost, n ? 100.0 * lost / n : 0.0);
     }
 done:

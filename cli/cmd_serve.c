@@ -168,7 +168,7 @@ int ft_cmd_serve(int argc, char **argv)
         goto done;
     }
     if (!ft_srv_http_is_loopback(http))
-        fprintf(stderr,
+        fprintf(ft_cli_stderr(),
                 "facetoon: serve: warning: listening on %s, which is not a loopback "
                 "address: anyone who can reach this machine can use the studio\n",
                 host);
@@ -178,7 +178,7 @@ int ft_cmd_serve(int argc, char **argv)
     do
         sig = 0;
     while (sigwait(&set, &sig) != 0);
-    fprintf(stderr, "facetoon: serve: stopping (%s)\n", sig == SIGINT ? "SIGINT" : "SIGTERM");
+    fprintf(ft_cli_stderr(), "facetoon: serve: stopping (%s)\n", sig == SIGINT ? "SIGINT" : "SIGTERM");
     rc = FT_EXIT_OK;
 done:
     ft_srv_http_stop(http);

@@ -44,7 +44,7 @@ static void ft__train_progress(void *user, int done, int total)
     int *last = user;
     int pct = total > 0 ? done * 100 / total : 100;
     if (pct / 10 != *last / 10 || done == total) {
-        fprintf(stderr, "train-shape: %d/%d\n", done, total);
+        fprintf(ft_cli_stderr(), "train-shape: %d/%d\n", done, total);
         *last = pct;
     }
 }
@@ -168,7 +168,7 @@ int ft_cmd_train_shape(int argc, char **argv)
     clock_gettime(CLOCK_MONOTONIC, &w1);
     ft_shape_model_get_info(m, &info);
     if (!quiet)
-        fprintf(stderr,
+        fprintf(ft_cli_stderr(),
                 "train-shape: %d shapes, %d modes (%.1f%% of the variance), "
                 "%d levels, cascade %d x %d trees of depth %d, %.1f s CPU, "
                 "%.1f s wall -> %s\n",

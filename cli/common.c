@@ -54,7 +54,16 @@ static void ft__emit(const char *what, const char *tail, const char *fmt,
             snprintf(ft__capture.buf + n, ft__capture.cap - n, "%s", m);
         return;
     }
-    fprintf(stderr, "facetoon: %s: %s%s", what ? what : "error", m, tail);
+    {
+        char lib[256];
+        FILE *err = ft_cli_stderr();
+        /* a line a library printed itself on the way to this failure
+         * names its cause: keep it, on the same line */
+        if (strcmp(tail, "\n") == 0 && ft_cli_library_message(lib, sizeof lib))
+            fprintf(err, "facetoon: %s: %s (%s)\n", what ? what : "error", m, lib);
+        else
+            fprintf(err, "facetoon: %s: %s%s", what ? what : "error", m, tail);
+    }
 }
 
 int ft_cli_fail(const char *what, const char *fmt, ...)

@@ -53,9 +53,12 @@ int main(int argc, char **argv)
      * runs them on one thread anyway): no workers. A value the user set is
      * kept. */
     setenv("OPENBLAS_NUM_THREADS", "1", 0);
+    /* one line per failure: libraries' own stderr lines are kept, not
+     * printed, and folded into the failure line they explain */
+    ft_cli_stderr_redirect();
     ft_cli_install_signal_cleanup();
     if (argc < 2) {
-        ft_cli_help(stderr);
+        ft_cli_help(ft_cli_stderr());
         return FT_EXIT_USAGE;
     }
     if (strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "--help") == 0 ||
@@ -71,10 +74,10 @@ int main(int argc, char **argv)
         if (strcmp(argv[1], ft_cli_cmds[i].name) == 0)
             return ft_cli_cmds[i].run(argc - 1, argv + 1);
     if (argv[1][0] == '-')
-        fprintf(stderr, "facetoon: unknown option '%s' (see 'facetoon --help')\n",
+        fprintf(ft_cli_stderr(), "facetoon: unknown option '%s' (see 'facetoon --help')\n",
                 argv[1]);
     else
-        fprintf(stderr, "facetoon: unknown command '%s' (see 'facetoon --help')\n",
+        fprintf(ft_cli_stderr(), "facetoon: unknown command '%s' (see 'facetoon --help')\n",
                 argv[1]);
     return FT_EXIT_USAGE;
 }

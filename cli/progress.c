@@ -8,6 +8,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "cli.h"
 #include "progress.h"
 
 struct ft_progress {
@@ -58,7 +59,7 @@ ft_progress *ft_progress_start_opts(const char *label, int total,
         return NULL;
     p->o = *o;
     if (!p->o.out)
-        p->o.out = stderr;
+        p->o.out = ft_cli_stderr();
     if (p->o.tty < 0)
         p->o.tty = isatty(fileno(p->o.out));
     if (p->o.interval_ms < 0)

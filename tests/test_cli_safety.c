@@ -9,6 +9,7 @@
 #include <fcntl.h>
 #include <pthread.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/sysmacros.h>
 #include <sys/types.h>
 #include <sys/wait.h>
@@ -19,6 +20,7 @@
 #define ASTRONAUT FT_DATA_DIR "/astronaut.png"
 
 static char g_photo[600];
+static rlim_t g_as_limit; /* the child's RLIMIT_AS when non-zero */
 
 static void tmp_path(char *buf, size_t cap, const char *name)
 {
@@ -58,6 +60,11 @@ static int run(const char *const *args, int umask_, char *errbuf, size_t cap)
         dup2(fd, 2);
         if (umask_ >= 0)
             umask((mode_t)umask_);
+        if (g_as_limit) {
+            struct rlimit rl = {g_as_limit, g_as_limit};
+            setrlimit(RLIMIT_AS, &rl);
+            alarm(60); /* a hang is a failure (SIGALRM), not a stuck suite */
+        }
         execv(FT_CLI, (char *const *)argv);
         _exit(127);
     }
@@ -263,6 +270,65 @@ static void test_umask_and_long_name(void **state)
     assert_int_equal(temps_left(), 0);
 }
 
+/* Under an address-space limit anywhere from too small to load the tool's
+ * libraries to enough, every run either succeeds silently or fails with
+ * exactly one "facetoon: ..." line and no output file: libx264's own
+ * "x264 [error]: malloc ... failed" (just under the limit a clip needs) is
+ * folded into that line, and OpenBLAS, whose allocator spins when its
+ * 128 MB buffer does not fit, is never reached then (out of memory
+ * instead). Returns 1 when the run at `mb` succeeded. */
+static int limited_run(int mb, const char *out)
+{
+    char err[4096];
+    const char *a[] = {"animate", g_photo, "-o", out, "--duration", "0.5",
+                       "--size", "256", "-q", NULL};
+    int st;
+    unlink(out);
+    g_as_limit = (rlim_t)mb << 20;
+    st = run(a, -1, err, sizeof err);
+    g_as_limit = 0;
+    if (!WIFEXITED(st))
+        fail_msg("%d MB: killed by signal %d (a hang?)", mb, WTERMSIG(st));
+    if (WEXITSTATUS(st) == 0) {
+        assert_string_equal(err, "");
+        assert_true(fsize(out) > 100);
+        return 1;
+    }
+    if (WEXITSTATUS(st) != 1 || ft_test_count_lines(err) != 1 ||
+        strncmp(err, "facetoon: ", 10) != 0)
+        fail_msg("%d MB: exit %d, stderr:\n%s", mb, WEXITSTATUS(st), err);
+    assert_int_equal(fsize(out), -1);
+    return 0;
+}
+
+static void test_memory_limits_one_line(void **state)
+{
+    char out[600];
+    int lo = 64, hi = 2048, mb;
+    (void)state;
+#if defined(__SANITIZE_ADDRESS__)
+    skip(); /* ASan reserves terabytes of address space up front */
+#endif
+    tmp_path(out, sizeof out, "limited.mp4");
+    assert_int_equal(limited_run(lo, out), 0);
+    assert_int_equal(limited_run(hi, out), 1);
+    while (hi - lo > 4) { /* the smallest limit that works, within 4 MB */
+        int mid = (lo + hi) / 2;
+        if (limited_run(mid, out))
+            hi = mid;
+        else
+            lo = mid;
+    }
+    /* every stage's failure on the way up: loading, the fit, the encoder
+     * opening, the encoder's buffers just below the limit */
+    for (mb = hi - 60; mb < hi; mb += 3)
+        limited_run(mb, out);
+    for (mb = 100; mb < hi - 60; mb += 50)
+        limited_run(mb, out);
+    unlink(out);
+    assert_int_equal(temps_left(), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -270,6 +336,7 @@ int main(void)
         cmocka_unit_test(test_device_and_fifo),
         cmocka_unit_test(test_signal_removes_temporaries),
         cmocka_unit_test(test_umask_and_long_name),
+        cmocka_unit_test(test_memory_limits_one_line),
     };
     FT_TEST_REQUIRE_PATH(ASTRONAUT);
     snprintf(g_photo, sizeof g_photo, "%s", ASTRONAUT);

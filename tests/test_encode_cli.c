@@ -4,6 +4,7 @@
 #define _GNU_SOURCE
 #include "../cli/progress.c"
 #include "../cli/batch.c"
+#include "../cli/lib_stderr.c"
 
 #include "ft_test.h"
 

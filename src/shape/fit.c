@@ -294,8 +294,9 @@ static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
     double wsum = 0;
     ft_status st;
     memset(F, 0, sizeof *F);
-    if (ft__lapack_load(NULL, 0) != FT_OK)
-        return FT_ERR_UNSUPPORTED;
+    st = ft__lapack_load(NULL, 0);
+    if (st != FT_OK)
+        return st;
     F->m = m;
     F->k = k;
     for (p = 0; p < FT__SM_NPTS; p++) {

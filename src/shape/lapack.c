@@ -1,12 +1,23 @@
 /* LAPACKE loaded on first use: see lapack.h. */
+#define _DEFAULT_SOURCE /* MAP_ANONYMOUS, MAP_NORESERVE */
 #include <dlfcn.h>
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
+#include <sys/mman.h>
 
 #include "core/ft_internal.h"
 #include "shape/lapack.h"
 
 #define FT__LAPACKE_SONAME "liblapacke.so.3"
+
+/* OpenBLAS (Debian's LAPACK backend) takes a 128 MB work buffer on its first
+ * call (BUFFER_SIZE = 32 << 22, plus alignment), and when the address space
+ * cannot hold it blas_memory_alloc retries forever: the process spins
+ * instead of failing. So, until one call has gone through, the space is
+ * probed first (mapped without being touched, then unmapped) and a job that
+ * cannot hold it fails with FT_ERR_NOMEM. */
+#define FT__BLAS_BUFFER_BYTES ((size_t)136 << 20)
 
 static lapack_int ft__no_potrf(int l, char u, lapack_int n, double *a,
                                lapack_int lda)
@@ -36,6 +47,7 @@ static ft__lapack_table ft__lapack_fns = {ft__no_potrf, ft__no_potrs,
 static pthread_once_t ft__lapack_once = PTHREAD_ONCE_INIT;
 static int ft__lapack_ok;
 static char ft__lapack_why[512];
+static atomic_int ft__lapack_warm;
 
 #define FT__SYM(field, name)                                                  \
     do {                                                                      \
@@ -73,11 +85,31 @@ const ft__lapack_table *ft__lapack(void)
     return &ft__lapack_fns;
 }
 
+static int ft__blas_buffer_fits(void)
+{
+    void *p = mmap(NULL, FT__BLAS_BUFFER_BYTES, PROT_READ | PROT_WRITE,
+                   MAP_PRIVATE | MAP_ANONYMOUS | MAP_NORESERVE, -1, 0);
+    if (p == MAP_FAILED)
+        return 0;
+    munmap(p, FT__BLAS_BUFFER_BYTES);
+    return 1;
+}
+
 ft_status ft__lapack_load(char *detail, size_t cap)
 {
     pthread_once(&ft__lapack_once, ft__lapack_open);
-    if (ft__lapack_ok)
-        return FT_OK;
-    ft__set_detail(detail, cap, "%s", ft__lapack_why);
-    return FT_ERR_UNSUPPORTED;
+    if (!ft__lapack_ok) {
+        ft__set_detail(detail, cap, "%s", ft__lapack_why);
+        return FT_ERR_UNSUPPORTED;
+    }
+    if (!atomic_load(&ft__lapack_warm)) {
+        if (!ft__blas_buffer_fits()) {
+            ft__set_detail(detail, cap, "out of memory: the linear-algebra library "
+                           "needs %zu MB of address space for its work buffer",
+                           FT__BLAS_BUFFER_BYTES >> 20);
+            return FT_ERR_NOMEM;
+        }
+        atomic_store(&ft__lapack_warm, 1);
+    }
+    return FT_OK;
 }
