@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(facetoon VERSION 0.1.0 LANGUAGES C)
+project(facetoon VERSION 0.2.0 LANGUAGES C)
 
 set(CMAKE_C_STANDARD 11)
 set(CMAKE_C_STANDARD_REQUIRED ON)
@@ -161,7 +161,7 @@ target_compile_definitions(facetoon_av PRIVATE
   ft_image_create=ft__avh_image_create ft_image_destroy=ft__avh_image_destroy
   ft_image_convert=ft__avh_image_convert ft_image_load=ft__avh_image_load
   ft_audio_free=ft__avh_audio_free ft_strerror=ft__avh_strerror
-  ft__enc_write=ft__avh_enc_write ft_output_open_scratch=ft__avh_output_open_scratch
+  ft__enc_write=ft__avh_enc_write
   ft_output_temp_path=ft__avh_output_temp_path ft_output_is_direct=ft__avh_output_is_direct
   ft_output_abort=ft__avh_output_abort)
 if(NOT FT_SANITIZE)
@@ -177,9 +177,14 @@ foreach(m ${FT_MODULES})
 endforeach()
 list(REMOVE_DUPLICATES FT_ALL_LIBS)
 
+# The shared library's ABI number (its SONAME, libfacetoon.so.N): bumped at
+# every incompatible change of the public API, independently of the release
+# version. 1: ft_last_error() replaced the detail/cap parameters and the
+# per-object error getters; ft_pipeline_opts.fit_method is an ft_fit_method.
+set(FT_SOVERSION 1)
 add_library(facetoon_shared SHARED ${FT_OBJECTS})
 set_target_properties(facetoon_shared PROPERTIES OUTPUT_NAME facetoon
-  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  VERSION ${PROJECT_VERSION} SOVERSION ${FT_SOVERSION}
   C_VISIBILITY_PRESET hidden)
 target_link_libraries(facetoon_shared PRIVATE ${FT_ALL_LIBS})
 target_include_directories(facetoon_shared PUBLIC

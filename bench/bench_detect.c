@@ -166,12 +166,11 @@ int main(int argc, char **argv)
            eyes ? "   eyes  eye-err" : "");
     for (k = 0; k < ncasc; k++) {
         ft_detector *d;
-        char detail[256];
         int found = 0, fp = 0, with_eyes = 0;
         double total_ms = 0, eye_err = 0;
         const char *name;
-        if (ft_detector_load(cascades[k], &d, detail, sizeof detail) != FT_OK) {
-            printf("%s: %s\n", cascades[k] ? cascades[k] : "(default)", detail);
+        if (ft_detector_load(cascades[k], &d) != FT_OK) {
+            printf("%s: %s\n", cascades[k] ? cascades[k] : "(default)", ft_last_error());
             continue;
         }
         for (i = 0; i < (int)nn; i++) {

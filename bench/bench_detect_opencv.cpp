@@ -143,9 +143,8 @@ int main(int argc, char **argv)
         cv::CascadeClassifier cc;
         if (!cc.load(c)) { printf("%s: OpenCV cannot load it\n", c.c_str()); continue; }
         ft_detector *d = nullptr;
-        char detail[256];
-        if (ft_detector_load(c.c_str(), &d, detail, sizeof detail) != FT_OK) {
-            printf("%s: %s\n", c.c_str(), detail);
+        if (ft_detector_load(c.c_str(), &d) != FT_OK) {
+            printf("%s: %s\n", c.c_str(), ft_last_error());
             continue;
         }
         ft_detect_opts o;

@@ -165,8 +165,8 @@ static void report(const char *name, const double *a, const double *b, int n)
 
 static int load_models(void)
 {
-    if (ft_detector_load(NULL, &g_det, NULL, 0) != FT_OK ||
-        ft_shape_model_load(NULL, &g_model, NULL, 0) != FT_OK) {
+    if (ft_detector_load(NULL, &g_det) != FT_OK ||
+        ft_shape_model_load(NULL, &g_model) != FT_OK) {
         fprintf(stderr, "cannot load the detector or the model\n");
         return -1;
     }
@@ -281,7 +281,7 @@ static int cmd_speed(int argc, char **argv)
     po.model = g_model;
     po.detector = g_det;
     if (ft_pipeline_create(img, &po, &pl) != FT_OK) {
-        fprintf(stderr, "%s: %s\n", photo, ft_pipeline_last_error(NULL));
+        fprintf(stderr, "%s: %s\n", photo, ft_last_error());
         return 1;
     }
     for (int rep = 0; rep < reps; rep++) {
@@ -384,9 +384,9 @@ static int cmd_audio(int argc, char **argv)
         return 2;
     if (load_models())
         return 1;
-    if (ft_audio_load(argv[2], &a, detail, sizeof detail) != FT_OK ||
+    if (ft_audio_load(argv[2], &a) != FT_OK ||
         ft_audio_mono(&a, &mono) != FT_OK) {
-        fprintf(stderr, "%s: %s\n", argv[2], detail);
+        fprintf(stderr, "%s: %s\n", argv[2], ft_last_error());
         return 1;
     }
     if (ft_video_open(argv[3], FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail) == FT_OK) {
@@ -436,7 +436,7 @@ static int cmd_trace(int argc, char **argv)
         uint8_t *buf = NULL;
         size_t len = 0;
         if (ft_read_file(argv[3], 1 << 20, &buf, &len) != FT_OK ||
-            ft_timeline_parse_json((const char *)buf, len, &tl, detail, sizeof detail) != FT_OK) {
+            ft_timeline_parse_json((const char *)buf, len, &tl) != FT_OK) {
             fprintf(stderr, "%s: cannot read the timeline\n", argv[3]);
             return 1;
         }

@@ -122,14 +122,14 @@ static int run_once(const char *path, int threads, const char *out,
             return fail("toon", st);
         c = ft_bench_now_ms();
         if ((st = ft_anim_writer_add(wr, toon, i * 1000 / FPS)) != FT_OK)
-            return fail(ft_anim_writer_last_error(wr), st);
+            return fail(ft_last_error(), st);
         sp->frames += b - a;
         sp->toon += c - b;
         sp->encode += ft_bench_now_ms() - c;
     }
     t = ft_bench_now_ms();
     if ((st = ft_anim_writer_finish(wr, out, n * 1000 / FPS)) != FT_OK)
-        return fail(ft_anim_writer_last_error(wr), st);
+        return fail(ft_last_error(), st);
     sp->encode += ft_bench_now_ms() - t;
     sp->total = ft_bench_now_ms() - t0;
     *nframes = n;
@@ -151,7 +151,6 @@ int main(int argc, char **argv)
     const char *out = argc > 4 ? argv[4] : "/tmp/ft_bench_e2e.gif";
     ft_detector *det = NULL;
     ft_shape_model *model = NULL;
-    char detail[256] = "";
     split best, sp;
     double tinit;
     int r, n = 0;
@@ -160,12 +159,12 @@ int main(int argc, char **argv)
     if (reps < 1)
         reps = 1;
     tinit = ft_bench_now_ms();
-    if ((st = ft_detector_load(NULL, &det, detail, sizeof detail)) != FT_OK) {
-        fprintf(stderr, "bench_e2e: detector: %s %s\n", ft_strerror(st), detail);
+    if ((st = ft_detector_load(NULL, &det)) != FT_OK) {
+        fprintf(stderr, "bench_e2e: detector: %s %s\n", ft_strerror(st), ft_last_error());
         return 1;
     }
-    if ((st = ft_shape_model_load(NULL, &model, detail, sizeof detail)) != FT_OK) {
-        fprintf(stderr, "bench_e2e: shape model: %s %s\n", ft_strerror(st), detail);
+    if ((st = ft_shape_model_load(NULL, &model)) != FT_OK) {
+        fprintf(stderr, "bench_e2e: shape model: %s %s\n", ft_strerror(st), ft_last_error());
         return 1;
     }
     tinit = ft_bench_now_ms() - tinit;

@@ -218,7 +218,7 @@ static double run(ft_anim_format f, int palette, int quality, int threads,
             if (ft_anim_writer_add(w, frames[i], i * 40) != FT_OK)
                 return -1;
         if (ft_anim_writer_finish(w, path, NF * 40) != FT_OK) {
-            fprintf(stderr, "%s: %s\n", path, ft_anim_writer_last_error(w));
+            fprintf(stderr, "%s: %s\n", path, ft_last_error());
             ft_anim_writer_destroy(w);
             return -1;
         }

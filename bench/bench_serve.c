@@ -216,8 +216,8 @@ static int ft__reference(int threads, int n, double *ms, double *wall)
     double t0;
     int i, ok = 1;
     if (ft_image_load_mem(g_png, g_png_len, NULL, &img) != FT_OK ||
-        ft_shape_model_load(NULL, &model, NULL, 0) != FT_OK ||
-        ft_detector_load(NULL, &det, NULL, 0) != FT_OK)
+        ft_shape_model_load(NULL, &model) != FT_OK ||
+        ft_detector_load(NULL, &det) != FT_OK)
         ok = 0;
     ft_pipeline_opts_init(&po);
     po.style = "toon";

@@ -138,7 +138,6 @@ int main(int argc, char **argv)
     FILE *idx;
     ft_shape_model *m;
     ft_detector *det = NULL;
-    char detail[256];
     static run_t runs[5];
     const char *names[5] = {"300-W box, weights", "300-W box, all weights 1",
                             "facetoon detector, weights",
@@ -162,12 +161,12 @@ int main(int argc, char **argv)
     }
     if (repeat < 1)
         repeat = 1;
-    if (ft_shape_model_load(model, &m, detail, sizeof detail) != FT_OK) {
-        fprintf(stderr, "bench_shape: model: %s\n", detail);
+    if (ft_shape_model_load(model, &m) != FT_OK) {
+        fprintf(stderr, "bench_shape: model: %s\n", ft_last_error());
         return 1;
     }
-    if (!quick && ft_detector_load(NULL, &det, detail, sizeof detail) != FT_OK) {
-        printf("facetoon detector unavailable (%s): detector rows skipped\n", detail);
+    if (!quick && ft_detector_load(NULL, &det) != FT_OK) {
+        printf("facetoon detector unavailable (%s): detector rows skipped\n", ft_last_error());
         det = NULL;
     }
     snprintf(path, sizeof path, "%s/index.csv", dir);

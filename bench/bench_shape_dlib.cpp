@@ -124,10 +124,9 @@ int main(int argc, char **argv)
     double dlib_load = cpu_ms() - t0;
     dlib::frontal_face_detector hog = dlib::get_frontal_face_detector();
     ft_shape_model *m = nullptr;
-    char detail[256];
     t0 = cpu_ms();
-    if (ft_shape_model_load(nullptr, &m, detail, sizeof detail) != FT_OK) {
-        std::fprintf(stderr, "bench_shape_dlib: model: %s\n", detail);
+    if (ft_shape_model_load(nullptr, &m) != FT_OK) {
+        std::fprintf(stderr, "bench_shape_dlib: model: %s\n", ft_last_error());
         return 1;
     }
     double ft_load = cpu_ms() - t0;
@@ -135,7 +134,7 @@ int main(int argc, char **argv)
     ft_shape_model_get_info(m, &minfo);
     const bool has_ert = minfo.ert_stages > 0;
     ft_detector *det = nullptr;
-    if (ft_detector_load(nullptr, &det, detail, sizeof detail) != FT_OK)
+    if (ft_detector_load(nullptr, &det) != FT_OK)
         det = nullptr;
 
     Run r_dlib_box("dlib ERT, 300-W box"), r_dlib_hog("dlib ERT, dlib HOG detector");

@@ -102,7 +102,6 @@ int main(int argc, char **argv)
     ft_detector *det = NULL;
     ft_landmarks *trk, *fit, prev, ref;
     double *sx, *sy, ms = 0, conf_sum = 0, conf_min = 1, rms, worst;
-    char detail[256];
     for (i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--image") && i + 1 < argc) path = argv[++i];
         else if (!strcmp(argv[i], "--model") && i + 1 < argc) model = argv[++i];
@@ -124,9 +123,9 @@ int main(int argc, char **argv)
         printf("SKIP: cannot load %s\n", path);
         return 0;
     }
-    if (ft_shape_model_load(model, &m, detail, sizeof detail) != FT_OK ||
-        ft_detector_load(NULL, &det, detail, sizeof detail) != FT_OK) {
-        fprintf(stderr, "bench_track: %s\n", detail);
+    if (ft_shape_model_load(model, &m) != FT_OK ||
+        ft_detector_load(NULL, &det) != FT_OK) {
+        fprintf(stderr, "bench_track: %s\n", ft_last_error());
         return 1;
     }
     trk = calloc((size_t)frames, sizeof *trk);

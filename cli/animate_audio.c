@@ -14,7 +14,9 @@
 static int ft__load_audio(const char *path, ft_audio *a)
 {
     char detail[256] = "";
-    ft_status st = ft_audio_load(path, a, detail, sizeof detail);
+    ft_status st = ft_audio_load(path, a);
+    if (st != FT_OK)
+        snprintf(detail, sizeof detail, "%s", ft_last_error());
     if (st == FT_ERR_FORMAT) {
         char d2[256] = "";
         st = ft_av_read_audio(path, a, d2, sizeof d2);
@@ -106,7 +108,7 @@ int ft_cli_animate_audio(const char *cmd, const char *in, const char *out,
     po.threads = o->threads;
     st = ft_pipeline_create(photo, &po, &pl);
     if (st != FT_OK) {
-        const char *msg = ft_pipeline_last_error(NULL);
+        const char *msg = ft_last_error();
         rc = ft_cli_fail(in, "%s", msg && *msg ? msg : ft_strerror(st));
         goto done;
     }
@@ -122,7 +124,7 @@ int ft_cli_animate_audio(const char *cmd, const char *in, const char *out,
     if (ao.format == FT_ANIM_MP4 || ao.format == FT_ANIM_WEBM) {
         st = ft_anim_writer_set_audio(w, a.samples, a.frames, a.channels, a.sample_rate);
         if (st != FT_OK) {
-            rc = ft_cli_fail(out, "audio: %s", ft_anim_writer_last_error(w));
+            rc = ft_cli_fail(out, "audio: %s", ft_last_error());
             goto done;
         }
     }
@@ -141,14 +143,14 @@ int ft_cli_animate_audio(const char *cmd, const char *in, const char *out,
         }
         st = ft_pipeline_render(pl, &p, &frame, NULL);
         if (st != FT_OK) {
-            rc = ft_cli_fail(in, "frame %d: %s", i, ft_pipeline_last_error(pl));
+            rc = ft_cli_fail(in, "frame %d: %s", i, ft_last_error());
             goto done;
         }
         st = ft_anim_writer_add(w, frame, (int)((long)i * 1000 / fps));
         ft_image_destroy(frame);
         frame = NULL;
         if (st != FT_OK) {
-            rc = ft_cli_fail(out, "frame %d: %s", i, ft_anim_writer_last_error(w));
+            rc = ft_cli_fail(out, "frame %d: %s", i, ft_last_error());
             goto done;
         }
         ft_progress_step(prog, 1);
@@ -163,7 +165,7 @@ int ft_cli_animate_audio(const char *cmd, const char *in, const char *out,
         st = ft_anim_writer_finish(w, out, end);
     }
     if (st != FT_OK) {
-        rc = ft_cli_fail(out, "%s", ft_anim_writer_last_error(w));
+        rc = ft_cli_fail(out, "%s", ft_last_error());
         goto done;
     }
     rc = FT_EXIT_OK;

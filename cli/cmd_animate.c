@@ -107,17 +107,15 @@ static int ft__animate_batch(const char *cmd, char **inputs, int n,
     /* The cascade and the shape model are loaded once for all the photos. */
     rc = FT_EXIT_OK;
     if (!o->points || ft_cli_style_needs_mean(&o->style)) {
-        st = ft_shape_model_load(o->model, &model, err, sizeof err);
+        st = ft_shape_model_load(o->model, &model);
         if (st != FT_OK)
-            rc = ft_cli_fail(o->model ? o->model : "model", "%s",
-                             err[0] ? err : ft_strerror(st));
+            rc = ft_cli_fail(o->model ? o->model : "model", "%s", ft_last_error());
     }
     if (rc == FT_EXIT_OK && !o->points) {
-        err[0] = '\0';
-        st = ft_detector_load(NULL, &det, err, sizeof err);
+        st = ft_detector_load(NULL, &det);
         if (st != FT_OK)
             rc = ft_cli_fail("detector", "%s (give the landmarks with --points)",
-                             err[0] ? err : ft_strerror(st));
+                             ft_last_error());
     }
     if (rc == FT_EXIT_OK) {
         o->shared_model = model;

@@ -44,7 +44,6 @@ int ft_cmd_detect(int argc, char **argv)
     ft_image *img = NULL;
     ft_face *faces = NULL;
     ft_status st;
-    char detail[256];
 
     ft_detect_opts_init(&o);
     optind = 0;
@@ -79,10 +78,10 @@ int ft_cmd_detect(int argc, char **argv)
     st = ft_image_load(path, NULL, &img);
     if (st != FT_OK)
         return ft_cli_fail_status(path, st);
-    st = ft_detector_load(cascade, &det, detail, sizeof detail);
+    st = ft_detector_load(cascade, &det);
     if (st != FT_OK) {
         ft_image_destroy(img);
-        return ft_cli_fail(cmd, "%s", detail[0] ? detail : ft_strerror(st));
+        return ft_cli_fail(cmd, "%s", ft_last_error());
     }
     ft_cli_detect_every_size(&o, img); /* list every face */
     st = ft_detect(det, img, &o, &faces, &nfaces);

@@ -117,9 +117,9 @@ static int ft__drive_run(const ft__drive_opts *o)
     st = ft_image_load(o->photo, NULL, &photo);
     if (st != FT_OK)
         return ft_cli_fail_status(o->photo, st);
-    st = ft_shape_model_load(o->model, &model, detail, sizeof detail);
+    st = ft_shape_model_load(o->model, &model);
     if (st != FT_OK) {
-        rc = ft_cli_fail(o->model ? o->model : "model", "%s", detail[0] ? detail : ft_strerror(st));
+        rc = ft_cli_fail(o->model ? o->model : "model", "%s", ft_last_error());
         goto done;
     }
     ft_pipeline_opts_init(&po);
@@ -128,7 +128,7 @@ static int ft__drive_run(const ft__drive_opts *o)
     po.model = model;
     st = ft_pipeline_create(photo, &po, &pl);
     if (st != FT_OK) {
-        const char *msg = ft_pipeline_last_error(NULL);
+        const char *msg = ft_last_error();
         rc = ft_cli_fail(o->photo, "%s", msg && *msg ? msg : ft_strerror(st));
         goto done;
     }
@@ -208,7 +208,7 @@ static int ft__drive_run(const ft__drive_opts *o)
         found_any |= res.found;
         st = ft_pipeline_render(pl, &res.params, &frame, NULL);
         if (st != FT_OK) {
-            rc = ft_cli_fail(o->photo, "frame %d: %s", n, ft_pipeline_last_error(pl));
+            rc = ft_cli_fail(o->photo, "frame %d: %s", n, ft_last_error());
             goto done_sig;
         }
         ms = (int)lround(t * 1000.0);
@@ -218,7 +218,7 @@ static int ft__drive_run(const ft__drive_opts *o)
         ft_image_destroy(frame);
         frame = NULL;
         if (st != FT_OK) {
-            rc = ft_cli_fail(o->out, "frame %d: %s", n, ft_anim_writer_last_error(w));
+            rc = ft_cli_fail(o->out, "frame %d: %s", n, ft_last_error());
             goto done_sig;
         }
         last_ms = ms;
@@ -244,7 +244,7 @@ static int ft__drive_run(const ft__drive_opts *o)
         st = ft_anim_writer_finish(w, o->out, end);
     }
     if (st != FT_OK) {
-        rc = ft_cli_fail(o->out, "%s", ft_anim_writer_last_error(w));
+        rc = ft_cli_fail(o->out, "%s", ft_last_error());
         goto done_sig;
     }
     rc = FT_EXIT_OK;

@@ -163,7 +163,6 @@ int ft_cmd_landmarks(int argc, char **argv)
     ft_rect *boxes = NULL;
     ft_face *faces = NULL;
     ft_status st;
-    char detail[256];
     char *text = NULL;
 
     ft_fit_opts_init(&fo);
@@ -208,9 +207,9 @@ int ft_cmd_landmarks(int argc, char **argv)
     st = ft_image_load(path, NULL, &img);
     if (st != FT_OK)
         return ft_cli_fail_status(path, st);
-    st = ft_shape_model_load(model, &m, detail, sizeof detail);
+    st = ft_shape_model_load(model, &m);
     if (st != FT_OK) {
-        rc = ft_cli_fail(model ? model : "model", "%s", detail[0] ? detail : ft_strerror(st));
+        rc = ft_cli_fail(model ? model : "model", "%s", ft_last_error());
         goto done;
     }
     if (from) {
@@ -267,9 +266,9 @@ int ft_cmd_landmarks(int argc, char **argv)
         int nf = 0, first, last;
         /* JSON output without --face: every face; otherwise one */
         const int every = face_index < 0 && outp && ft__ends_with(outp, ".json");
-        st = ft_detector_load(NULL, &det, detail, sizeof detail);
+        st = ft_detector_load(NULL, &det);
         if (st != FT_OK) {
-            rc = ft_cli_fail("detector", "%s", detail[0] ? detail : ft_strerror(st));
+            rc = ft_cli_fail("detector", "%s", ft_last_error());
             goto done;
         }
         ft_detect_opts_init(&dop);

@@ -114,13 +114,12 @@ int ft_cmd_serve(int argc, char **argv)
      * would leave them fragmenting; with it the server's RSS returns to
      * its baseline once sessions are deleted (bench_serve --load). */
     mallopt(M_MMAP_THRESHOLD, 256 * 1024);
-    st = ft_shape_model_load(NULL, &model, err, sizeof err);
+    st = ft_shape_model_load(NULL, &model);
     if (st != FT_OK)
-        return ft_cli_fail("model", "%s", err[0] ? err : ft_strerror(st));
-    err[0] = '\0';
-    st = ft_detector_load(NULL, &det, err, sizeof err);
+        return ft_cli_fail("model", "%s", ft_last_error());
+    st = ft_detector_load(NULL, &det);
     if (st != FT_OK) {
-        ft_cli_fail("detector", "%s", err[0] ? err : ft_strerror(st));
+        ft_cli_fail("detector", "%s", ft_last_error());
         ft_shape_model_destroy(model);
         return FT_EXIT_FAIL;
     }

@@ -76,7 +76,6 @@ int ft_cmd_train_shape(int argc, char **argv)
     ft_shape_train_opts to;
     ft_shape_model *m = NULL;
     ft_shape_model_info info;
-    char detail[256];
     int c, quiet = 0, last = -100;
     long lv;
     double dv;
@@ -156,10 +155,11 @@ int ft_cmd_train_shape(int argc, char **argv)
     }
     t0 = clock();
     clock_gettime(CLOCK_MONOTONIC, &w0);
-    st = ft_shape_train(data, &to, &m, detail, sizeof detail);
+    st = ft_shape_train(data, &to, &m);
     if (st != FT_OK)
-        return ft_cli_fail(cmd, "%s%s%s", ft_strerror(st), detail[0] ? ": " : "",
-                           detail);
+        return ft_cli_fail(cmd, "%s%s%s", ft_strerror(st),
+                           strcmp(ft_last_error(), ft_strerror(st)) ? ": " : "",
+                           strcmp(ft_last_error(), ft_strerror(st)) ? ft_last_error() : "");
     st = ft_shape_model_save(m, outp);
     if (st != FT_OK) {
         ft_shape_model_destroy(m);

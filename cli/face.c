@@ -100,10 +100,9 @@ int ft_cli_face_style_option(ft_cli_anim_opts *o, const char *cmd, int opt,
 
 int ft_cli_parse_expr(const char *cmd, const char *arg, ft_expr_mix *mix)
 {
-    char detail[160] = "";
     ft_expr_mix m;
-    if (ft_expr_mix_parse(arg, &m, detail, sizeof detail) != FT_OK) {
-        ft_cli_usage(cmd, "--expr '%s': %s", arg, detail);
+    if (ft_expr_mix_parse(arg, &m) != FT_OK) {
+        ft_cli_usage(cmd, "--expr '%s': %s", arg, ft_last_error());
         return 0;
     }
     /* Several --expr options combine: a later one overrides the weights it
@@ -188,7 +187,6 @@ void ft_cli_face_free(ft_cli_face *f)
 
 int ft_cli_face_create(const char *in, const ft_cli_anim_opts *o, ft_cli_face *f)
 {
-    char detail[256] = "";
     ft_image *img = NULL;
     ft_shape_model *model = NULL;
     ft_detector *det = NULL;
@@ -223,10 +221,9 @@ int ft_cli_face_create(const char *in, const ft_cli_anim_opts *o, ft_cli_face *f
      * pipeline) so that their errors name the file and the way around. */
     po.model = o->shared_model;
     if (!po.model && (!o->points || ft_cli_style_needs_mean(&o->style))) {
-        st = ft_shape_model_load(o->model, &model, detail, sizeof detail);
+        st = ft_shape_model_load(o->model, &model);
         if (st != FT_OK) {
-            rc = ft_cli_fail(o->model ? o->model : "model", "%s",
-                             detail[0] ? detail : ft_strerror(st));
+            rc = ft_cli_fail(o->model ? o->model : "model", "%s", ft_last_error());
             goto done;
         }
         po.model = model;
@@ -250,11 +247,10 @@ int ft_cli_face_create(const char *in, const ft_cli_anim_opts *o, ft_cli_face *f
     } else {
         po.detector = o->shared_detector;
         if (!po.detector) {
-            detail[0] = '\0';
-            st = ft_detector_load(NULL, &det, detail, sizeof detail);
+            st = ft_detector_load(NULL, &det);
             if (st != FT_OK) {
                 rc = ft_cli_fail("detector", "%s (give the landmarks with --points)",
-                                 detail[0] ? detail : ft_strerror(st));
+                                 ft_last_error());
                 goto done;
             }
             po.detector = det;
@@ -274,7 +270,7 @@ int ft_cli_face_create(const char *in, const ft_cli_anim_opts *o, ft_cli_face *f
     }
     st = ft_pipeline_create(img, &po, &f->pl);
     if (st != FT_OK) {
-        const char *d = ft_pipeline_last_error(NULL);
+        const char *d = ft_last_error();
         if (st == FT_ERR_NO_FACE && strncmp(d, "no face", 7) == 0)
             rc = ft_cli_fail(in, "%s (give the landmarks with --points)", d);
         else if (st == FT_ERR_NO_FACE)
@@ -354,7 +350,6 @@ done:
 static int ft__cli_timeline(const char *cmd, const ft_cli_anim_opts *o,
                             const ft_timeline **tl, ft_timeline **own)
 {
-    char detail[256] = "";
     ft_status st;
     *own = NULL;
     *tl = o->timeline_obj;
@@ -368,10 +363,10 @@ static int ft__cli_timeline(const char *cmd, const ft_cli_anim_opts *o,
             return ft_cli_fail(o->timeline, "timeline file over the 1 MB limit");
         if (st != FT_OK)
             return ft_cli_fail_status(o->timeline, st);
-        st = ft_timeline_parse_json((const char *)buf, len, own, detail, sizeof detail);
+        st = ft_timeline_parse_json((const char *)buf, len, own);
         ft_free(buf);
         if (st != FT_OK)
-            return ft_cli_fail(o->timeline, "%s", detail[0] ? detail : ft_strerror(st));
+            return ft_cli_fail(o->timeline, "%s", ft_last_error());
         if (!o->blink)
             ft_timeline_set_blink(*own, 0);
     } else {
@@ -426,7 +421,7 @@ int ft_cli_animate_one(const char *cmd, const char *in, const char *out,
     prog = ft_progress_start(in, ft_timeline_frames(tl), o->quiet);
     st = ft_pipeline_run(f.pl, tl, &ao, out, ft__cli_progress, prog);
     if (st != FT_OK)
-        rc = ft_cli_fail(out, "%s", ft_pipeline_last_error(f.pl));
+        rc = ft_cli_fail(out, "%s", ft_last_error());
     ft_progress_end(prog, rc == FT_EXIT_OK);
     ft_timeline_destroy(own);
     ft_cli_face_free(&f);

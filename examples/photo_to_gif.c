@@ -27,7 +27,7 @@ int main(int argc, char **argv)
     st = ft_pipeline_create(img, &po, &pl);
     ft_image_destroy(img);
     if (st != FT_OK) {
-        fprintf(stderr, "%s: %s\n", argv[1], ft_pipeline_last_error(NULL));
+        fprintf(stderr, "%s: %s\n", argv[1], ft_last_error());
         return 1;
     }
     ft_expr_mix_zero(&mix);
@@ -39,8 +39,7 @@ int main(int argc, char **argv)
     if (st == FT_OK)
         st = ft_pipeline_run(pl, tl, &ao, argv[2], NULL, NULL);
     if (st != FT_OK)
-        fprintf(stderr, "%s: %s\n", argv[2],
-                *ft_pipeline_last_error(pl) ? ft_pipeline_last_error(pl) : ft_strerror(st));
+        fprintf(stderr, "%s: %s\n", argv[2], ft_last_error());
     ft_timeline_destroy(tl);
     ft_pipeline_destroy(pl);
     return st == FT_OK ? 0 : 1;

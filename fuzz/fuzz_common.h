@@ -43,9 +43,14 @@ static inline void ft_fuzz_check_status(ft_status st)
 }
 
 /* A detail buffer must come back NUL-terminated. */
-static inline void ft_fuzz_check_detail(const char *detail, size_t cap)
+/* After a failed call: the thread's detail is a non-empty, terminated
+ * one-line message. */
+static inline void ft_fuzz_check_error(void)
 {
-    FT_FUZZ_CHECK(memchr(detail, '\0', cap) != NULL);
+    const char *e = ft_last_error();
+    FT_FUZZ_CHECK(e != NULL && e[0] != '\0');
+    FT_FUZZ_CHECK(memchr(e, '\0', 512) != NULL);
+    FT_FUZZ_CHECK(strchr(e, '\n') == NULL);
 }
 
 #endif

@@ -15,7 +15,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
 {
     (void)argc;
     (void)argv;
-    if (ft_detector_load(NULL, &det, NULL, 0) != FT_OK) {
+    if (ft_detector_load(NULL, &det) != FT_OK) {
         det = NULL;
         fprintf(stderr, "fuzz_detect_image: WARNING: no default cascade (%s): "
                 "every input is skipped\n", ft_detector_default_path());

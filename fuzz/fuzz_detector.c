@@ -32,12 +32,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 
     memset(detail, 'x', sizeof detail);
     detail[0] = '\0';
-    st = ft_detector_load_mem((const char *)data, size, &d, detail,
-                              sizeof detail);
+    st = ft_detector_load_mem((const char *)data, size, &d);
     ft_fuzz_check_status(st);
     if (st != FT_OK) {
         FT_FUZZ_CHECK(d == NULL);
-        ft_fuzz_check_detail(detail, sizeof detail);
+        ft_fuzz_check_error();
         return 0;
     }
     FT_FUZZ_CHECK(d != NULL);

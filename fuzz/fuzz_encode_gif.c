@@ -66,14 +66,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         st = ft_anim_writer_add(w, fr, t);
         if (st != FT_OK)
             fprintf(stderr, "add: %s: %s\n", ft_strerror(st),
-                    ft_anim_writer_last_error(w));
+                    ft_last_error());
         FT_FUZZ_CHECK(st == FT_OK);
         t += 10 * (1 + data[5 + i] % 50);
     }
     st = ft_anim_writer_finish(w, webp ? out_webp : out_gif, t);
     if (st != FT_OK)
         fprintf(stderr, "finish: %s: %s\n", ft_strerror(st),
-                ft_anim_writer_last_error(w));
+                ft_last_error());
     FT_FUZZ_CHECK(st == FT_OK);
     ft_anim_writer_destroy(w);
     ft_image_destroy(fr);

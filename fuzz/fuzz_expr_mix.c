@@ -9,7 +9,7 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    char detail[256], *s;
+    char *s;
     ft_expr_mix mix;
     ft_rig_params p;
     ft_status st;
@@ -22,11 +22,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0;
     memcpy(s, data, size);
     s[size] = '\0';
-    memset(detail, 'x', sizeof detail);
-    detail[0] = '\0';
-    st = ft_expr_mix_parse(s, &mix, detail, sizeof detail);
+    st = ft_expr_mix_parse(s, &mix);
     ft_fuzz_check_status(st);
-    ft_fuzz_check_detail(detail, sizeof detail);
+    if (st != FT_OK)
+        ft_fuzz_check_error();
     if (st == FT_OK) {
         const float *f = (const float *)&p;
         size_t k;

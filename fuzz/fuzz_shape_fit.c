@@ -14,7 +14,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
 {
     (void)argc;
     (void)argv;
-    if (ft_shape_model_load(NULL, &model, NULL, 0) != FT_OK) {
+    if (ft_shape_model_load(NULL, &model) != FT_OK) {
         model = NULL;
         fprintf(stderr, "fuzz_shape_fit: WARNING: no shape model (%s): every "
                 "input is skipped\n", ft_shape_default_model_path()

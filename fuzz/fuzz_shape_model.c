@@ -27,12 +27,12 @@ static void load_one(const uint8_t *data, size_t size, int *bad_checksum)
 
     memset(detail, 'x', sizeof detail);
     detail[0] = '\0';
-    st = ft_shape_model_load_mem(data, size, &m, detail, sizeof detail);
+    st = ft_shape_model_load_mem(data, size, &m);
     ft_fuzz_check_status(st);
     if (st != FT_OK) {
         FT_FUZZ_CHECK(m == NULL);
-        ft_fuzz_check_detail(detail, sizeof detail);
-        *bad_checksum = strstr(detail, "checksum") != NULL;
+        ft_fuzz_check_error();
+        *bad_checksum = strstr(ft_last_error(), "checksum") != NULL;
         return;
     }
     FT_FUZZ_CHECK(m != NULL);

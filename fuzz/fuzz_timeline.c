@@ -29,12 +29,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     memset(&p, 0, sizeof p);
     memset(detail, 'x', sizeof detail);
     detail[0] = '\0';
-    st = ft_timeline_parse_json((const char *)data, size, &tl, detail,
-                                sizeof detail);
+    st = ft_timeline_parse_json((const char *)data, size, &tl);
     ft_fuzz_check_status(st);
     if (st != FT_OK) {
         FT_FUZZ_CHECK(tl == NULL);
-        ft_fuzz_check_detail(detail, sizeof detail);
+        ft_fuzz_check_error();
         return 0;
     }
     FT_FUZZ_CHECK(tl != NULL);

@@ -395,9 +395,7 @@ static ft_status load_detector(const void *ctx, uint64_t *sig)
 {
     const blob *b = ctx;
     ft_detector *d = NULL;
-    char detail[128];
-    ft_status st = ft_detector_load_mem((const char *)b->buf, b->len, &d,
-                                        detail, sizeof detail);
+    ft_status st = ft_detector_load_mem((const char *)b->buf, b->len, &d);
     if (st == FT_OK) {
         *sig = 1;
         ft_detector_destroy(d);
@@ -412,9 +410,7 @@ static ft_status load_shape(const void *ctx, uint64_t *sig)
 {
     const blob *b = ctx;
     ft_shape_model *m = NULL;
-    char detail[128];
-    ft_status st = ft_shape_model_load_mem(b->buf, b->len, &m, detail,
-                                           sizeof detail);
+    ft_status st = ft_shape_model_load_mem(b->buf, b->len, &m);
     if (st == FT_OK) {
         ft_landmarks mean;
         ft_shape_model_mean(m, &mean);
@@ -428,9 +424,7 @@ static ft_status load_timeline(const void *ctx, uint64_t *sig)
 {
     const blob *b = ctx;
     ft_timeline *tl = NULL;
-    char detail[128];
-    ft_status st = ft_timeline_parse_json((const char *)b->buf, b->len, &tl,
-                                          detail, sizeof detail);
+    ft_status st = ft_timeline_parse_json((const char *)b->buf, b->len, &tl);
     if (st == FT_OK) {
         ft_rig_params p;
         int frames = ft_timeline_frames(tl);
@@ -587,7 +581,7 @@ static void test_cascade(void **state)
     }
     /* the cascade loads without injected failures, so every failure
      * run_all_failures injects is the one it checks */
-    st = ft_detector_load_mem((const char *)buf, len, &d, NULL, 0);
+    st = ft_detector_load_mem((const char *)buf, len, &d);
     ft_detector_destroy(d);
     assert_int_equal(st, FT_OK);
     b.buf = buf;
@@ -611,7 +605,7 @@ static void test_shape_model(void **state)
         skip();
         return;
     }
-    st = ft_shape_model_load_mem(buf, len, &m, NULL, 0);
+    st = ft_shape_model_load_mem(buf, len, &m);
     ft_shape_model_destroy(m);
     assert_int_equal(st, FT_OK);
     b.buf = buf;

@@ -445,7 +445,6 @@ static void test_render_with_post(void **state)
 static void test_expr_names_and_parse(void **state)
 {
     ft_expr_mix m;
-    char detail[128];
     (void)state;
     assert_string_equal(ft_expr_name(FT_EXPR_HAPPINESS), "happiness");
     assert_null(ft_expr_name(FT_EXPR_COUNT));
@@ -456,21 +455,21 @@ static void test_expr_names_and_parse(void **state)
     assert_int_equal(ft_expr_from_name("disgust"), FT_EXPR_DISGUST);
     assert_int_equal(ft_expr_from_name("surprise"), FT_EXPR_SURPRISE);
     assert_int_equal(ft_expr_from_name("bored"), -1);
-    assert_int_equal(ft_expr_mix_parse("happiness=0.8,surprise=0.2", &m, NULL, 0), FT_OK);
+    assert_int_equal(ft_expr_mix_parse("happiness=0.8,surprise=0.2", &m), FT_OK);
     assert_true(fabsf(m.w[FT_EXPR_HAPPINESS] - 0.8f) < 1e-6f);
     assert_true(fabsf(m.w[FT_EXPR_SURPRISE] - 0.2f) < 1e-6f);
     assert_true(m.w[FT_EXPR_FEAR] == 0.0f);
-    assert_int_equal(ft_expr_mix_parse("sad", &m, NULL, 0), FT_OK);
+    assert_int_equal(ft_expr_mix_parse("sad", &m), FT_OK);
     assert_true(m.w[FT_EXPR_SADNESS] == 1.0f);
-    assert_int_equal(ft_expr_mix_parse("happy=x", &m, detail, sizeof detail),
+    assert_int_equal(ft_expr_mix_parse("happy=x", &m),
                      FT_ERR_INVALID_ARG);
-    assert_int_equal(ft_expr_mix_parse("joyful=1", &m, detail, sizeof detail),
+    assert_int_equal(ft_expr_mix_parse("joyful=1", &m),
                      FT_ERR_INVALID_ARG);
-    assert_non_null(strstr(detail, "joyful"));
-    assert_int_equal(ft_expr_mix_parse("happy=-0.1", &m, NULL, 0), FT_ERR_RANGE);
-    assert_int_equal(ft_expr_mix_parse("happy=2.5", &m, NULL, 0), FT_ERR_RANGE);
-    assert_int_equal(ft_expr_mix_parse("happy=nan", &m, NULL, 0), FT_ERR_RANGE);
-    assert_int_equal(ft_expr_mix_parse(NULL, &m, NULL, 0), FT_ERR_INVALID_ARG);
+    assert_non_null(strstr(ft_last_error(), "joyful"));
+    assert_int_equal(ft_expr_mix_parse("happy=-0.1", &m), FT_ERR_RANGE);
+    assert_int_equal(ft_expr_mix_parse("happy=2.5", &m), FT_ERR_RANGE);
+    assert_int_equal(ft_expr_mix_parse("happy=nan", &m), FT_ERR_RANGE);
+    assert_int_equal(ft_expr_mix_parse(NULL, &m), FT_ERR_INVALID_ARG);
 }
 
 /* Mixes are weighted sums of the units' offsets; the result is clamped. */
@@ -565,10 +564,9 @@ static void test_timeline_json(void **state)
     };
     ft_timeline *tl = NULL;
     ft_rig_params p;
-    char detail[160];
     size_t i;
     (void)state;
-    assert_int_equal(ft_timeline_parse_json(good, strlen(good), &tl, detail, sizeof detail),
+    assert_int_equal(ft_timeline_parse_json(good, strlen(good), &tl),
                      FT_OK);
     assert_int_equal(ft_timeline_frames(tl), 20);
     assert_int_equal(ft_timeline_loop(tl), 0);
@@ -582,10 +580,9 @@ static void test_timeline_json(void **state)
     ft_timeline_destroy(tl);
     for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         tl = NULL;
-        detail[0] = 0;
-        assert_int_not_equal(ft_timeline_parse_json(bad[i], strlen(bad[i]), &tl, detail,
-                                                    sizeof detail), FT_OK);
+        assert_int_not_equal(ft_timeline_parse_json(bad[i], strlen(bad[i]), &tl), FT_OK);
         assert_null(tl);
+        assert_true(ft_last_error()[0] != '\0');
     }
 }
 

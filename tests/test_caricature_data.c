@@ -151,7 +151,7 @@ int main(void)
         printf("SKIP: no shape model\n");
         return FT_TEST_SKIP;
     }
-    if (ft_shape_model_load(NULL, &m, NULL, 0) != FT_OK) {
+    if (ft_shape_model_load(NULL, &m) != FT_OK) {
         printf("FAIL: the shape model does not load\n");
         return 1;
     }

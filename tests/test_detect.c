@@ -54,10 +54,9 @@ static const char lbp_xml[] =
 static ft_detector *load_str(const char *xml)
 {
     ft_detector *d = NULL;
-    char detail[256] = "";
-    ft_status st = ft_detector_load_mem(xml, strlen(xml), &d, detail, sizeof detail);
+    ft_status st = ft_detector_load_mem(xml, strlen(xml), &d);
     if (st != FT_OK)
-        print_message("load failed: %s (%s)\n", ft_strerror(st), detail);
+        print_message("load failed: %s (%s)\n", ft_strerror(st), ft_last_error());
     assert_int_equal(st, FT_OK);
     assert_non_null(d);
     return d;
@@ -336,7 +335,7 @@ static void test_bad_arguments(void **state)
     ft_detect_opts_init(&o);
     o.rel_support = 2.f;
     assert_int_equal(ft_detect(d, im, &o, &f, &n), FT_ERR_INVALID_ARG);
-    assert_int_equal(ft_detector_load_mem(lbp_xml, strlen(lbp_xml), NULL, NULL, 0),
+    assert_int_equal(ft_detector_load_mem(lbp_xml, strlen(lbp_xml), NULL),
                      FT_ERR_INVALID_ARG);
     ft_detector_destroy(NULL);
     ft_faces_free(NULL);
@@ -450,16 +449,14 @@ static void test_malformed(void **state)
     (void)state;
     for (i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         ft_detector *d = (ft_detector *)1;
-        char detail[256] = "";
-        ft_status st = ft_detector_load_mem(cases[i].xml, strlen(cases[i].xml), &d,
-                                            detail, sizeof detail);
+        ft_status st = ft_detector_load_mem(cases[i].xml, strlen(cases[i].xml), &d);
         if (st != cases[i].want)
             print_message("case '%s': got %s (%s)\n", cases[i].name,
-                          ft_strerror(st), detail);
+                          ft_strerror(st), ft_last_error());
         assert_int_equal(st, cases[i].want);
         assert_null(d);
-        assert_true(detail[0] != '\0');
-        assert_null(strchr(detail, '\n'));
+        assert_true(ft_last_error()[0] != '\0');
+        assert_null(strchr(ft_last_error(), '\n'));
     }
 }
 
@@ -471,8 +468,7 @@ static void test_truncated_prefixes(void **state)
     (void)state;
     for (k = 0; k < len; k += 3) {
         ft_detector *d = NULL;
-        char detail[128];
-        ft_status st = ft_detector_load_mem(lbp_xml, k, &d, detail, sizeof detail);
+        ft_status st = ft_detector_load_mem(lbp_xml, k, &d);
         if (st == FT_OK)
             ft_detector_destroy(d);
         else
@@ -483,12 +479,10 @@ static void test_truncated_prefixes(void **state)
 static void test_missing_file(void **state)
 {
     ft_detector *d = NULL;
-    char detail[256] = "";
     (void)state;
-    assert_int_equal(ft_detector_load("/nonexistent/cascade.xml", &d, detail,
-                                      sizeof detail), FT_ERR_IO);
+    assert_int_equal(ft_detector_load("/nonexistent/cascade.xml", &d), FT_ERR_IO);
     assert_null(d);
-    assert_non_null(strstr(detail, "/nonexistent/cascade.xml"));
+    assert_non_null(strstr(ft_last_error(), "/nonexistent/cascade.xml"));
 }
 
 typedef struct job {

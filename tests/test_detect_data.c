@@ -20,16 +20,16 @@ static void test_all_face_cascades_load(void **state)
     size_t i;
     (void)state;
     for (i = 0; i < sizeof files / sizeof files[0]; i++) {
-        char path[512], detail[256] = "";
+        char path[512];
         ft_detector *d = NULL;
         ft_status st;
         int w = 0, h = 0;
         snprintf(path, sizeof path, "%s%s", FT_DETECT_OPENCV_DATA, files[i]);
         if (access(path, R_OK) != 0)
             continue;
-        st = ft_detector_load(path, &d, detail, sizeof detail);
+        st = ft_detector_load(path, &d);
         if (st != FT_OK)
-            print_message("%s: %s\n", path, detail);
+            print_message("%s: %s\n", path, ft_last_error());
         assert_int_equal(st, FT_OK);
         ft_detector_window(d, &w, &h);
         assert_true(w >= 12 && w <= 64 && h >= 12 && h <= 64);
@@ -40,12 +40,11 @@ static void test_all_face_cascades_load(void **state)
         const char *old = FT_DETECT_OPENCV_DATA
             "/haarcascades/haarcascade_licence_plate_rus_16stages.xml";
         ft_detector *d = NULL;
-        char detail[256] = "";
         if (access(old, R_OK) == 0) {
-            assert_int_equal(ft_detector_load(old, &d, detail, sizeof detail),
+            assert_int_equal(ft_detector_load(old, &d),
                              FT_ERR_UNSUPPORTED);
             assert_null(d);
-            assert_true(detail[0] != '\0');
+            assert_true(ft_last_error()[0] != '\0');
         }
     }
 }
@@ -58,7 +57,7 @@ static void test_astronaut_default(void **state)
     ft_face *f = NULL;
     int n = 0;
     (void)state;
-    assert_int_equal(ft_detector_load(NULL, &d, NULL, 0), FT_OK);
+    assert_int_equal(ft_detector_load(NULL, &d), FT_OK);
     assert_int_equal(ft_image_load(ASTRONAUT, NULL, &img), FT_OK);
     ft_detect_opts_init(&o);
     o.find_eyes = 1;
@@ -99,7 +98,7 @@ static void test_large_and_small_face(void **state)
     ft_face *f = NULL;
     int n = 0, big = -1, small = -1, i;
     (void)state;
-    assert_int_equal(ft_detector_load(NULL, &d, NULL, 0), FT_OK);
+    assert_int_equal(ft_detector_load(NULL, &d), FT_OK);
     assert_int_equal(ft_image_load(ASTRONAUT, NULL, &img), FT_OK);
     assert_int_equal(img->channels, 3);
     assert_int_equal(ft_test_two_faces(img, &canvas), FT_OK);
@@ -145,7 +144,7 @@ static void test_astronaut_tilted(void **state)
     const double fx = c + cos(th) * (224 - c) - sin(th) * (122 - c);
     const double fy = c + sin(th) * (224 - c) + cos(th) * (122 - c);
     (void)state;
-    assert_int_equal(ft_detector_load(NULL, &d, NULL, 0), FT_OK);
+    assert_int_equal(ft_detector_load(NULL, &d), FT_OK);
     assert_int_equal(ft_image_load(ASTRONAUT, NULL, &img), FT_OK);
     assert_int_equal(ft_image_create(img->width, img->height, 3, &rot), FT_OK);
     for (y = 0; y < rot->height; y++)
@@ -202,7 +201,7 @@ static void test_astronaut_each_cascade(void **state)
         snprintf(path, sizeof path, "%s%s", FT_DETECT_OPENCV_DATA, files[i]);
         if (access(path, R_OK) != 0)
             continue;
-        assert_int_equal(ft_detector_load(path, &d, NULL, 0), FT_OK);
+        assert_int_equal(ft_detector_load(path, &d), FT_OK);
         ft_detect_opts_init(&o);
         o.fallback = 0;
         o.rel_support = 0;
@@ -243,7 +242,6 @@ static void test_mutated_cascades(void **state)
     for (k = 0; k < 150; k++) {
         char *m = malloc(len);
         ft_detector *d = NULL;
-        char detail[256];
         int j;
         memcpy(m, buf, len);
         for (j = 0; j < 1 + k % 4; j++) {
@@ -256,7 +254,7 @@ static void test_mutated_cascades(void **state)
             else
                 m[at] = (char)((seed >> 8) & 0xff);
         }
-        if (ft_detector_load_mem(m, len, &d, detail, sizeof detail) == FT_OK) {
+        if (ft_detector_load_mem(m, len, &d) == FT_OK) {
             ft_face *f = NULL;
             int n = 0;
             ok++;
@@ -265,7 +263,8 @@ static void test_mutated_cascades(void **state)
             ft_detector_destroy(d);
         } else {
             assert_null(d);
-            assert_null(strchr(detail, '\n'));
+            assert_true(ft_last_error()[0] != '\0');
+            assert_null(strchr(ft_last_error(), '\n'));
         }
         free(m);
     }

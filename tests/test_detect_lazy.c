@@ -17,7 +17,7 @@ static void test_cascades_loaded_on_first_use(void **state)
     int n = 0;
     (void)state;
     assert_int_equal(ft_image_load(SAMPLE, NULL, &img), FT_OK);
-    assert_int_equal(ft_detector_load(NULL, &d, NULL, 0), FT_OK);
+    assert_int_equal(ft_detector_load(NULL, &d), FT_OK);
     assert_int_equal(d->second.nstages, 0);
     assert_int_equal(d->eye.nstages, 0);
 

@@ -15,7 +15,7 @@ static void mean_face(ft_landmarks *lm, float cx, float cy, float scale)
 {
     ft_shape_model *m = NULL;
     int i;
-    assert_int_equal(ft_shape_model_load(NULL, &m, NULL, 0), FT_OK);
+    assert_int_equal(ft_shape_model_load(NULL, &m), FT_OK);
     ft_shape_model_mean(m, lm);
     ft_shape_model_destroy(m);
     for (i = 0; i < FT_NLANDMARKS; i++) {
@@ -163,8 +163,8 @@ static void test_driver_frames(void **state)
     (void)state;
     assert_int_equal(ft_image_load(SAMPLE, NULL, &img), FT_OK);
     assert_int_equal(ft_image_convert(img, 3, &small), FT_OK);
-    assert_int_equal(ft_detector_load(NULL, &det, NULL, 0), FT_OK);
-    assert_int_equal(ft_shape_model_load(NULL, &model, NULL, 0), FT_OK);
+    assert_int_equal(ft_detector_load(NULL, &det), FT_OK);
+    assert_int_equal(ft_shape_model_load(NULL, &model), FT_OK);
     assert_int_equal(ft_detect(det, small, NULL, &faces, &nf), FT_OK);
     assert_true(nf >= 1);
     assert_int_equal(ft_shape_fit(model, small, &faces[0].box, NULL, NULL, &lm), FT_OK);
@@ -302,7 +302,7 @@ static void test_lipsync(void **state)
 
 static void test_audio_file(void **state)
 {
-    char wav[600], bad[600], empty[600], detail[256];
+    char wav[600], bad[600], empty[600];
     SF_INFO info;
     SNDFILE *sf;
     ft_audio a;
@@ -328,7 +328,7 @@ static void test_audio_file(void **state)
         free(st);
     }
     sf_close(sf);
-    assert_int_equal(ft_audio_load(wav, &a, detail, sizeof detail), FT_OK);
+    assert_int_equal(ft_audio_load(wav, &a), FT_OK);
     assert_int_equal(a.channels, 2);
     assert_int_equal(a.sample_rate, 22050);
     assert_int_equal(a.frames, n);
@@ -341,9 +341,9 @@ static void test_audio_file(void **state)
     fclose(f);
     f = fopen(empty, "wb");
     fclose(f);
-    assert_int_equal(ft_audio_load(bad, &a, detail, sizeof detail), FT_ERR_FORMAT);
-    assert_int_equal(ft_audio_load(empty, &a, detail, sizeof detail), FT_ERR_EMPTY);
-    assert_int_equal(ft_audio_load("/nonexistent/x.wav", &a, detail, sizeof detail), FT_ERR_IO);
+    assert_int_equal(ft_audio_load(bad, &a), FT_ERR_FORMAT);
+    assert_int_equal(ft_audio_load(empty, &a), FT_ERR_EMPTY);
+    assert_int_equal(ft_audio_load("/nonexistent/x.wav", &a), FT_ERR_IO);
     free(s);
 }
 

@@ -94,7 +94,7 @@ static ft_status write_anim(ft_anim_format f, const char *path, int quality,
     }
     st = ft_anim_writer_finish(wr, path, end ? end : nf * 40);
     if (st != FT_OK)
-        printf("# finish: %s\n", ft_anim_writer_last_error(wr));
+        printf("# finish: %s\n", ft_last_error());
     ft_anim_writer_destroy(wr);
     return st;
 }
@@ -643,7 +643,7 @@ static void test_invalid(void **state)
     /* finish without frames */
     assert_int_equal(ft_anim_writer_finish(wr, FT_TMP_DIR "/none/", 10),
                      FT_ERR_INVALID_ARG);
-    assert_non_null(strstr(ft_anim_writer_last_error(wr), "no frames"));
+    assert_non_null(strstr(ft_last_error(), "no frames"));
     assert_int_equal(ft_anim_writer_add(wr, small, 0), FT_ERR_INVALID_ARG);
     assert_int_equal(ft_anim_writer_add(wr, NULL, 0), FT_ERR_INVALID_ARG);
     assert_int_equal(ft_anim_writer_add(wr, fr, -1), FT_ERR_INVALID_ARG);
@@ -654,7 +654,7 @@ static void test_invalid(void **state)
     assert_int_equal(ft_anim_writer_add(wr, fr, 100), FT_OK);
     assert_int_equal(ft_anim_writer_add(wr, fr, 100), FT_ERR_INVALID_ARG);
     assert_int_equal(ft_anim_writer_add(wr, fr, 50), FT_ERR_INVALID_ARG);
-    assert_non_null(strstr(ft_anim_writer_last_error(wr), "timestamp"));
+    assert_non_null(strstr(ft_last_error(), "timestamp"));
     /* PNG frames cannot go to stdout */
     assert_int_equal(ft_anim_writer_finish(wr, "-", 200), FT_ERR_INVALID_ARG);
     assert_int_equal(ft_anim_writer_finish(wr, NULL, 200), FT_ERR_INVALID_ARG);
@@ -662,7 +662,7 @@ static void test_invalid(void **state)
     ft_anim_writer_destroy(NULL);
     assert_int_equal(ft_anim_writer_add(NULL, fr, 0), FT_ERR_INVALID_ARG);
     assert_int_equal(ft_anim_writer_finish(NULL, "x.gif", 0), FT_ERR_INVALID_ARG);
-    assert_non_null(ft_anim_writer_last_error(NULL));
+    assert_non_null(ft_last_error());
     ft_image_destroy(fr);
     ft_image_destroy(small);
 }

@@ -46,26 +46,25 @@ static ft_status write_one(ft_anim_format fmt, const char *name)
 
 static void test_video_module_loaded_on_demand(void **state)
 {
-    char detail[1024];
     (void)state;
     assert_false(mapped("libavcodec"));
     assert_int_equal(write_one(FT_ANIM_GIF, "a.gif"), FT_OK);
-    assert_int_equal(ft_anim_format_check(FT_ANIM_GIF, detail, sizeof detail), FT_OK);
+    assert_int_equal(ft_anim_format_check(FT_ANIM_GIF), FT_OK);
     assert_false(mapped("libavcodec"));
     assert_false(mapped("facetoon-av"));
 
     /* a module path that does not exist: refused with the reason */
     setenv("FT_AV_MODULE", FT_TMP_DIR "/no-such-module.so", 1);
-    assert_int_equal(ft_anim_format_check(FT_ANIM_MP4, detail, sizeof detail),
+    assert_int_equal(ft_anim_format_check(FT_ANIM_MP4),
                      FT_ERR_UNSUPPORTED);
-    assert_non_null(strstr(detail, "video support module not found"));
-    assert_non_null(strstr(detail, "no-such-module.so"));
+    assert_non_null(strstr(ft_last_error(), "video support module not found"));
+    assert_non_null(strstr(ft_last_error(), "no-such-module.so"));
     assert_int_equal(write_one(FT_ANIM_WEBM, "a.webm"), FT_ERR_UNSUPPORTED);
     assert_false(mapped("libavcodec"));
 
     /* the default search (next to the program, the build tree) finds it */
     unsetenv("FT_AV_MODULE");
-    assert_int_equal(ft_anim_format_check(FT_ANIM_MP4, detail, sizeof detail), FT_OK);
+    assert_int_equal(ft_anim_format_check(FT_ANIM_MP4), FT_OK);
     assert_true(mapped("facetoon-av.so"));
     assert_true(mapped("libavcodec"));
     assert_int_equal(write_one(FT_ANIM_MP4, "a.mp4"), FT_OK);

@@ -326,7 +326,7 @@ static void test_start_misuse(void **state)
     o.format = FT_ANIM_PNG_FRAMES;
     assert_int_equal(ft_anim_writer_create(32, 32, &o, &wr), FT_OK);
     assert_int_equal(ft_anim_writer_start(wr, "-"), FT_ERR_INVALID_ARG);
-    assert_non_null(strstr(ft_anim_writer_last_error(wr), "stdout"));
+    assert_non_null(strstr(ft_last_error(), "stdout"));
     ft_anim_writer_destroy(wr);
     o.format = FT_ANIM_GIF;
     assert_int_equal(ft_anim_writer_create(32, 32, &o, &wr), FT_OK);
@@ -336,7 +336,7 @@ static void test_start_misuse(void **state)
     ft_anim_writer_destroy(wr);
     assert_int_equal(ft_anim_writer_create(32, 32, &o, &wr), FT_OK);
     assert_int_equal(ft_anim_writer_start(wr, "/nonexistent-dir/x.gif"), FT_ERR_IO);
-    assert_non_null(strstr(ft_anim_writer_last_error(wr), "No such file"));
+    assert_non_null(strstr(ft_last_error(), "No such file"));
     ft_anim_writer_destroy(wr);
     ft_image_destroy(fr);
 }

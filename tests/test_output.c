@@ -126,7 +126,7 @@ static void test_fifo_written_not_replaced(void **state)
 
 static void test_device_written_not_replaced(void **state)
 {
-    char p[512], detail[256];
+    char p[512];
     struct stat sb;
     ft_output *o = NULL;
     (void)state;
@@ -136,7 +136,7 @@ static void test_device_written_not_replaced(void **state)
     if (mknod(p, S_IFCHR | 0666, makedev(1, 3)) != 0) {
         printf("# no mknod (%s): device case checked on /dev/null only\n",
                strerror(errno));
-        assert_int_equal(ft_output_open("/dev/null", FT_OUTPUT_FILE, &o, NULL, 0),
+        assert_int_equal(ft_output_open("/dev/null", FT_OUTPUT_FILE, &o),
                          FT_OK);
         assert_true(ft_output_is_direct(o));
         ft_output_abort(o);
@@ -150,10 +150,9 @@ static void test_device_written_not_replaced(void **state)
     unlink(p);
     /* a block device is refused, with the reason */
     if (mknod(p, S_IFBLK | 0600, makedev(7, 200)) == 0) {
-        assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o, detail,
-                                        sizeof detail), FT_ERR_IO);
+        assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o), FT_ERR_IO);
         assert_null(o);
-        assert_non_null(strstr(detail, "not a regular file"));
+        assert_non_null(strstr(ft_last_error(), "not a regular file"));
         assert_int_equal(lstat(p, &sb), 0);
         assert_true(S_ISBLK(sb.st_mode));
         unlink(p);
@@ -163,14 +162,14 @@ static void test_device_written_not_replaced(void **state)
 
 static void test_folder_refused_for_file(void **state)
 {
-    char p[512], detail[256];
+    char p[512];
     ft_output *o = NULL;
     (void)state;
     tmp_path(p, sizeof p, "adir");
     mkdir(p, 0755);
-    assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o, detail, sizeof detail),
+    assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o),
                      FT_ERR_IO);
-    assert_non_null(strstr(detail, "is a folder"));
+    assert_non_null(strstr(ft_last_error(), "is a folder"));
     rmdir(p);
 }
 
@@ -186,14 +185,14 @@ static void test_remove_temps(void **state)
     tmp_path(p, sizeof p, "inflight.gif");
     tmp_path(q, sizeof q, "inflight_frames");
     unlink(p);
-    assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o, NULL, 0), FT_OK);
+    assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o), FT_OK);
     assert_int_equal(ft_output_write(o, "partial", 7), FT_OK);
     tmp = ft_output_temp_path(o);
     assert_non_null(tmp);
     assert_int_equal(access(tmp, F_OK), 0);
     /* short name: ".facetoon-<pid>-xxxxxx", not the output's name + 16 */
     assert_true(strlen(strrchr(tmp, '/') + 1) <= 30);
-    assert_int_equal(ft_output_open(q, FT_OUTPUT_FOLDER, &f, NULL, 0), FT_OK);
+    assert_int_equal(ft_output_open(q, FT_OUTPUT_FOLDER, &f), FT_OK);
     dtmp = ft_output_temp_path(f);
     snprintf(frame, sizeof frame, "%s/frame_00000.png", dtmp);
     ft_output_set_frames(f, 1);
@@ -215,9 +214,9 @@ static void test_commit_unregisters(void **state)
     ft_output *o = NULL;
     (void)state;
     tmp_path(p, sizeof p, "committed.bin");
-    assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o, NULL, 0), FT_OK);
+    assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o), FT_OK);
     assert_int_equal(ft_output_write(o, "done", 4), FT_OK);
-    assert_int_equal(ft_output_commit(o, NULL, 0), FT_OK);
+    assert_int_equal(ft_output_commit(o), FT_OK);
     ft_output_remove_temps(); /* must not touch the committed file */
     assert_int_equal(access(p, F_OK), 0);
     unlink(p);

@@ -83,8 +83,8 @@ static void test_create_detects(void **state)
     int nf = 0, i;
     (void)state;
     NEED_SAMPLE();
-    assert_int_equal(ft_shape_model_load(NULL, &m, NULL, 0), FT_OK);
-    assert_int_equal(ft_detector_load(NULL, &d, NULL, 0), FT_OK);
+    assert_int_equal(ft_shape_model_load(NULL, &m), FT_OK);
+    assert_int_equal(ft_detector_load(NULL, &d), FT_OK);
     ft_detect_opts_init(&dop);
     dop.find_eyes = 1;
     assert_int_equal(ft_detect(d, g_sample, &dop, &faces, &nf), FT_OK);
@@ -98,7 +98,6 @@ static void test_create_detects(void **state)
     ft_pipeline_opts_init(&po);
     po.style = "photo";
     assert_int_equal(ft_pipeline_create(g_sample, &po, &pl), FT_OK);
-    assert_string_equal(ft_pipeline_last_error(pl), "");
     assert_int_equal(ft_pipeline_width(pl), g_sample->width);
     assert_int_equal(ft_pipeline_height(pl), g_sample->height);
     ft_pipeline_landmarks(pl, &got);
@@ -148,13 +147,13 @@ static void test_face_index(void **state)
     pl = (ft_pipeline *)&po; /* must be reset to NULL */
     assert_int_equal(ft_pipeline_create(two, &po, &pl), FT_ERR_NO_FACE);
     assert_null(pl);
-    assert_string_equal(ft_pipeline_last_error(NULL), "only 2 faces found");
+    assert_string_equal(ft_last_error(), "only 2 faces found");
     ft_image_destroy(two);
 
     po.face_index = 0;
     two = ft_test_gradient(160, 120, 3, 40); /* nothing face-like */
     assert_int_equal(ft_pipeline_create(two, &po, &pl), FT_ERR_NO_FACE);
-    assert_string_equal(ft_pipeline_last_error(NULL), "no face found");
+    assert_string_equal(ft_last_error(), "no face found");
     ft_image_destroy(two);
 }
 
@@ -198,7 +197,7 @@ static void test_given_landmarks(void **state)
     po.size = 0;
     assert_int_equal(ft_pipeline_create(im, &po, &pl), FT_ERR_RANGE);
     assert_null(pl);
-    assert_non_null(strstr(ft_pipeline_last_error(NULL), "outside the 240x200 image"));
+    assert_non_null(strstr(ft_last_error(), "outside the 240x200 image"));
     ft_image_destroy(im);
 }
 
@@ -280,14 +279,13 @@ static void test_setters(void **state)
     b = render(pl, &p);
     assert_false(same_pixels(a, b));
     assert_int_equal(ft_pipeline_set_style(pl, "no-such-style"), FT_ERR_INVALID_ARG);
-    assert_non_null(strstr(ft_pipeline_last_error(pl), "no-such-style"));
+    assert_non_null(strstr(ft_last_error(), "no-such-style"));
     assert_int_equal(ft_pipeline_set_style(pl, NULL), FT_OK); /* keep */
     c = render(pl, &p);
     assert_true(same_pixels(b, c)); /* still comic */
     ft_image_destroy(b);
     ft_image_destroy(c);
     assert_int_equal(ft_pipeline_set_style(pl, "photo"), FT_OK);
-    assert_string_equal(ft_pipeline_last_error(pl), "");
     c = render(pl, &p);
     assert_true(same_pixels(a, c));
     ft_image_destroy(c);
@@ -301,7 +299,7 @@ static void test_setters(void **state)
     assert_false(same_pixels(a, b));
     co.falloff = 50.0f; /* out of range: refused, previous caricature kept */
     assert_int_equal(ft_pipeline_set_caricature(pl, &co), FT_ERR_RANGE);
-    assert_non_null(strstr(ft_pipeline_last_error(pl), "caricature"));
+    assert_non_null(strstr(ft_last_error(), "caricature"));
     c = render(pl, &p);
     assert_true(same_pixels(b, c));
     ft_image_destroy(b);
@@ -325,7 +323,7 @@ static void test_setters(void **state)
     for (i = 0; i < FT_NLANDMARKS; i++)
         lm2.pt[i].y = 5000.0f;
     assert_int_equal(ft_pipeline_set_landmarks(pl, &lm2), FT_ERR_RANGE);
-    assert_non_null(strstr(ft_pipeline_last_error(pl), "outside"));
+    assert_non_null(strstr(ft_last_error(), "outside"));
     ft_pipeline_landmarks(pl, &got);
     assert_true(got.pt[0].x == lm.pt[0].x + 12.0f);
     assert_int_equal(ft_pipeline_set_landmarks(pl, &lm), FT_OK);
@@ -385,14 +383,13 @@ static void test_run_progress_cancel(void **state)
                      FT_ERR_CANCELLED);
     assert_int_equal(log.calls, 3);
     assert_int_equal(log.last_total, 8);
-    assert_non_null(strstr(ft_pipeline_last_error(pl), "cancelled"));
+    assert_non_null(strstr(ft_last_error(), "cancelled"));
     assert_int_not_equal(stat(path, &sb), 0);
 
     log.calls = 0;
     log.cancel_at = 0;
     assert_int_equal(ft_pipeline_run(pl, tl, &ao, path, on_progress, &log), FT_OK);
     assert_int_equal(log.calls, 8);
-    assert_string_equal(ft_pipeline_last_error(pl), "");
     assert_int_equal(ft_read_file(path, (size_t)1 << 24, &buf, &len), FT_OK);
     assert_true(len > 6 && memcmp(buf, "GIF89a", 6) == 0);
     ft_free(buf);
@@ -403,7 +400,7 @@ static void test_run_progress_cancel(void **state)
     unlink(path);
     assert_int_not_equal(ft_pipeline_run(pl, tl, &ao, "/nonexistent/dir/x.gif", NULL, NULL),
                          FT_OK);
-    assert_true(ft_pipeline_last_error(pl)[0] != '\0');
+    assert_true(ft_last_error()[0] != '\0');
     assert_int_equal(ft_pipeline_run(pl, NULL, &ao, path, NULL, NULL), FT_ERR_INVALID_ARG);
 
     ft_timeline_destroy(tl);
@@ -485,27 +482,27 @@ static void test_last_error(void **state)
     assert_string_equal(po.style, "toon");
     assert_true(po.eyes == 1.0f && po.mouth == 0.0f && po.brows == 0.0f);
     assert_int_equal(ft_pipeline_create(NULL, &po, &pl), FT_ERR_INVALID_ARG);
-    assert_true(ft_pipeline_last_error(NULL)[0] != '\0');
+    assert_true(ft_last_error()[0] != '\0');
     po.landmarks = &lm;
     po.style = "watercolour";
     assert_int_equal(ft_pipeline_create(im, &po, &pl), FT_ERR_INVALID_ARG);
-    assert_string_equal(ft_pipeline_last_error(NULL), "unknown style 'watercolour'");
+    assert_string_equal(ft_last_error(), "unknown style 'watercolour'");
     po.style = "sketch";
     po.face_index = -1;
     assert_int_equal(ft_pipeline_create(im, &po, &pl), FT_ERR_INVALID_ARG);
-    assert_non_null(strstr(ft_pipeline_last_error(NULL), "negative"));
+    assert_non_null(strstr(ft_last_error(), "negative"));
     po.face_index = 0;
     /* exaggeration needs the model: a missing one is named */
     po.caricature.exaggerate = 1.8f;
     po.model_path = "/nonexistent/model.ftsm";
     assert_int_not_equal(ft_pipeline_create(im, &po, &pl), FT_OK);
-    assert_non_null(strstr(ft_pipeline_last_error(NULL), "/nonexistent/model.ftsm: "));
+    assert_non_null(strstr(ft_last_error(), "/nonexistent/model.ftsm: "));
     po.caricature.exaggerate = 1.0f;
     assert_int_equal(ft_pipeline_create(im, &po, &pl), FT_OK);
-    assert_string_equal(ft_pipeline_last_error(NULL), ""); /* reset by a success */
-    assert_string_equal(ft_pipeline_last_error(pl), "");
+    /* a success leaves the last failure's detail */
+    assert_non_null(strstr(ft_last_error(), "/nonexistent/model.ftsm: "));
     assert_int_equal(ft_pipeline_render(pl, NULL, NULL, NULL), FT_ERR_INVALID_ARG);
-    assert_true(ft_pipeline_last_error(pl)[0] != '\0');
+    assert_true(ft_last_error()[0] != '\0');
     ft_pipeline_destroy(pl);
     ft_pipeline_destroy(NULL);
     assert_int_equal(ft_pipeline_width(NULL), 0);
@@ -522,7 +519,7 @@ static void *fail_in_thread(void *arg)
         return NULL;
     {
         static char copy[256];
-        snprintf(copy, sizeof copy, "%s", ft_pipeline_last_error(NULL));
+        snprintf(copy, sizeof copy, "%s", ft_last_error());
         return copy;
     }
 }
@@ -543,7 +540,7 @@ static void test_last_error_per_thread(void **state)
     assert_int_equal(pthread_join(th, &res), 0);
     assert_non_null(res);
     assert_non_null(strstr(res, "no-style-here"));
-    assert_non_null(strstr(ft_pipeline_last_error(NULL), "-3"));
+    assert_non_null(strstr(ft_last_error(), "-3"));
     ft_image_destroy(im);
 }
 

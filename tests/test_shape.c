@@ -18,7 +18,7 @@ static int setup(void **state)
     (void)state;
     if (ft_read_file(MODEL, (size_t)64 << 20, &g_buf, &g_len) != FT_OK)
         return -1;
-    if (ft_shape_model_load_mem(g_buf, g_len, &g_m, NULL, 0) != FT_OK)
+    if (ft_shape_model_load_mem(g_buf, g_len, &g_m) != FT_OK)
         return -1;
     return 0;
 }
@@ -148,42 +148,41 @@ static void test_bad_files(void **state)
 {
     ft_shape_model *m = NULL;
     uint8_t *copy = malloc(g_len);
-    char detail[256];
     size_t cut;
     (void)state;
     assert_non_null(copy);
     /* empty, wrong magic */
-    assert_int_equal(ft_shape_model_load_mem(g_buf, 0, &m, detail, sizeof detail),
+    assert_int_equal(ft_shape_model_load_mem(g_buf, 0, &m),
                      FT_ERR_EMPTY);
     memcpy(copy, g_buf, g_len);
     copy[0] = 'X';
-    assert_int_equal(ft_shape_model_load_mem(copy, g_len, &m, detail, sizeof detail),
+    assert_int_equal(ft_shape_model_load_mem(copy, g_len, &m),
                      FT_ERR_FORMAT);
     assert_null(m);
     /* another version: the previous one */
     memcpy(copy, g_buf, g_len);
     copy[4] = 1;
-    assert_int_equal(ft_shape_model_load_mem(copy, g_len, &m, detail, sizeof detail),
+    assert_int_equal(ft_shape_model_load_mem(copy, g_len, &m),
                      FT_ERR_VERSION);
-    assert_non_null(strstr(detail, "version 1"));
+    assert_non_null(strstr(ft_last_error(), "version 1"));
     /* one flipped bit in the data: checksum */
     memcpy(copy, g_buf, g_len);
     copy[g_len / 2] ^= 0x10;
-    assert_int_equal(ft_shape_model_load_mem(copy, g_len, &m, detail, sizeof detail),
+    assert_int_equal(ft_shape_model_load_mem(copy, g_len, &m),
                      FT_ERR_CORRUPT);
     /* an absurd count in the header */
     memcpy(copy, g_buf, g_len);
     copy[16] = 0xff;
     copy[17] = 0xff;
-    assert_int_equal(ft_shape_model_load_mem(copy, g_len, &m, detail, sizeof detail),
+    assert_int_equal(ft_shape_model_load_mem(copy, g_len, &m),
                      FT_ERR_CORRUPT);
     /* every truncation fails cleanly */
     for (cut = 1; cut < g_len; cut += (cut < 200 ? 1 : 4099)) {
-        ft_status st = ft_shape_model_load_mem(g_buf, cut, &m, NULL, 0);
+        ft_status st = ft_shape_model_load_mem(g_buf, cut, &m);
         assert_true(st == FT_ERR_TRUNCATED || st == FT_ERR_FORMAT);
         assert_null(m);
     }
-    assert_int_equal(ft_shape_model_load_mem(g_buf, g_len - 1, &m, NULL, 0),
+    assert_int_equal(ft_shape_model_load_mem(g_buf, g_len - 1, &m),
                      FT_ERR_TRUNCATED);
     /* trailing garbage */
     {
@@ -191,13 +190,12 @@ static void test_bad_files(void **state)
         assert_non_null(big);
         memcpy(big, g_buf, g_len);
         memset(big + g_len, 0, 8);
-        assert_int_equal(ft_shape_model_load_mem(big, g_len + 8, &m, NULL, 0),
+        assert_int_equal(ft_shape_model_load_mem(big, g_len + 8, &m),
                          FT_ERR_CORRUPT);
         free(big);
     }
-    assert_int_equal(ft_shape_model_load(FT_SOURCE_DIR "/no/such.ftsm", &m, detail,
-                                         sizeof detail), FT_ERR_IO);
-    assert_non_null(strstr(detail, "no/such.ftsm"));
+    assert_int_equal(ft_shape_model_load(FT_SOURCE_DIR "/no/such.ftsm", &m), FT_ERR_IO);
+    assert_non_null(strstr(ft_last_error(), "no/such.ftsm"));
     free(copy);
 }
 
@@ -206,7 +204,7 @@ static void test_default_model(void **state)
     ft_shape_model *m = NULL;
     (void)state;
     assert_non_null(ft_shape_default_model_path());
-    assert_int_equal(ft_shape_model_load(NULL, &m, NULL, 0), FT_OK);
+    assert_int_equal(ft_shape_model_load(NULL, &m), FT_OK);
     assert_non_null(m);
     ft_shape_model_destroy(m);
     ft_shape_model_destroy(NULL);

@@ -137,7 +137,7 @@ static void test_wrong_basin(void **state)
     ft_rect box;
     double e;
     (void)state;
-    if (ft_detector_load(NULL, &det, NULL, 0) != FT_OK)
+    if (ft_detector_load(NULL, &det) != FT_OK)
         skip();
     assert_int_equal(ft_landmarks_load(VAL "/lfpw_testset_image_0149.pts", 0, &gt, NULL),
                      FT_OK);
@@ -160,7 +160,7 @@ static void test_val_cascade(void **state)
     int n = 0, fails = 0;
     (void)state;
     assert_non_null(idx);
-    if (ft_detector_load(NULL, &det, NULL, 0) != FT_OK) {
+    if (ft_detector_load(NULL, &det) != FT_OK) {
         fclose(idx);
         skip();
     }
@@ -203,7 +203,7 @@ static void test_astronaut(void **state)
     double io;
     (void)state;
     assert_int_equal(ft_image_load(FT_DATA_DIR "/astronaut.png", NULL, &img), FT_OK);
-    if (ft_detector_load(NULL, &det, NULL, 0) != FT_OK) {
+    if (ft_detector_load(NULL, &det) != FT_OK) {
         ft_image_destroy(img);
         skip();
     }
@@ -253,7 +253,7 @@ int main(void)
                                      cmocka_unit_test(test_val_cascade)};
     const struct CMUnitTest astro[] = {cmocka_unit_test(test_astronaut)};
     int rc = 0, ran = 0;
-    if (ft_shape_model_load(NULL, &g_m, NULL, 0) != FT_OK)
+    if (ft_shape_model_load(NULL, &g_m) != FT_OK)
         return 1;
     if (access(VAL "/index.csv", R_OK) == 0) {
         rc |= cmocka_run_group_tests_name("shape_val", val, NULL, NULL);

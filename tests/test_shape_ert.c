@@ -94,7 +94,7 @@ static ft_status train(unsigned seed, int cascade, ft_shape_model **m)
     o.ert_depth = 3;
     o.ert_oversample = 4;
     o.threads = 2;
-    return ft_shape_train(g_dir, &o, m, NULL, 0);
+    return ft_shape_train(g_dir, &o, m);
 }
 
 static int setup(void **state)
@@ -224,7 +224,7 @@ static void test_round_trip(void **state)
     uint8_t *b2;
     size_t l2;
     (void)state;
-    assert_int_equal(ft_shape_model_load_mem(g_buf, g_len, &m, NULL, 0), FT_OK);
+    assert_int_equal(ft_shape_model_load_mem(g_buf, g_len, &m), FT_OK);
     assert_int_equal(ft_shape_model_encode(m, &b2, &l2), FT_OK);
     assert_int_equal(l2, g_len);
     assert_memory_equal(b2, g_buf, l2);
@@ -264,7 +264,8 @@ static ft_status load_mutated(size_t off, uint32_t v, size_t cut, char *why,
     else
         put_u32(b + off, v);
     reseal(b, len);
-    st = ft_shape_model_load_mem(b, len, &m, why, cap);
+    st = ft_shape_model_load_mem(b, len, &m);
+    snprintf(why, cap, "%s", st != FT_OK ? ft_last_error() : "");
     ft_shape_model_destroy(m);
     free(b);
     return st;

@@ -16,7 +16,7 @@ static ft_shape_model *g_m;
 static int setup(void **state)
 {
     (void)state;
-    return ft_shape_model_load(MODEL, &g_m, NULL, 0) == FT_OK ? 0 : -1;
+    return ft_shape_model_load(MODEL, &g_m) == FT_OK ? 0 : -1;
 }
 
 static int teardown(void **state)

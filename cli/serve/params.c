@@ -114,10 +114,9 @@ static int ft__look_param(ft_srv_look *l, const char *key, const char *v,
             return 1;
         }
     if (strcmp(key, "expr") == 0) {
-        char detail[160] = "";
         ft_expr_mix m;
-        if (!v || ft_expr_mix_parse(v, &m, detail, sizeof detail) != FT_OK)
-            return ft__bad(err, cap, key, "%s", detail[0] ? detail : "empty mix");
+        if (!v || ft_expr_mix_parse(v, &m) != FT_OK)
+            return ft__bad(err, cap, key, "%s", v ? ft_last_error() : "empty mix");
         for (i = 0; i < FT_EXPR_COUNT; i++)
             if (m.w[i] > 0.0f)
                 l->mix.w[i] = m.w[i];

@@ -33,7 +33,7 @@ static int ft__fail(ft_srv_result *r, int status, const char *fmt, ...)
 
 static const char *ft__detail(const ft_pipeline *pl, ft_status st)
 {
-    const char *d = ft_pipeline_last_error(pl);
+    const char *d = ft_last_error();
     return d && d[0] ? d : ft_strerror(st);
 }
 

@@ -3,11 +3,20 @@
  *
  * Usage:
  *     ft_status st = ft_image_load("in.jpg", NULL, &img);
- *     if (st != FT_OK) fprintf(stderr, "%s\n", ft_strerror(st));
+ *     if (st != FT_OK) fprintf(stderr, "%s\n", ft_last_error());
  *
- * Every public function that can fail returns an ft_status; FT_OK (0) is
- * success. The library never prints, never exits and keeps no global mutable
- * state: objects that fail in complex ways carry their own detail string.
+ * Errors: every public function that can fail returns an ft_status; FT_OK
+ * (0) is success. On failure it also sets a one-line English detail for
+ * the calling thread ("cannot open x.jpg: No such file or directory",
+ * "unknown expression 'hapy'", ...), read with ft_last_error(), like
+ * dlerror() or libvips' error buffer: it is the only way the library
+ * reports detail (no function takes a detail buffer, no object has its own
+ * error getter). Where a failure has nothing to add, the detail is the
+ * status's ft_strerror() text. The detail is per thread: a failure on one
+ * thread never changes another's, and work the library does on its own
+ * threads (remap workers, encoder helpers, the video module) is reported
+ * on the thread that made the call. The library never prints, never exits
+ * and keeps no other global mutable state.
  */
 #ifndef FACETOON_CORE_H
 #define FACETOON_CORE_H
@@ -20,9 +29,9 @@ extern "C" {
 #endif
 
 #define FT_VERSION_MAJOR 0
-#define FT_VERSION_MINOR 1
+#define FT_VERSION_MINOR 2
 #define FT_VERSION_PATCH 0
-#define FT_VERSION_STRING "0.1.0"
+#define FT_VERSION_STRING "0.2.0"
 
 #if defined(__GNUC__) || defined(__clang__)
 #define FT_NODISCARD __attribute__((warn_unused_result))
@@ -69,6 +78,13 @@ typedef enum ft_status {
 /* Static English message for a status; never NULL (unknown codes give
  * "unknown error"). */
 FT_API const char *ft_strerror(ft_status st);
+
+/* The calling thread's detail of its last failed call into the library:
+ * a one-line message, never NULL, "" when no call has failed on this
+ * thread yet. Valid until the next failing call on the same thread (a
+ * successful call does not change it: test the status, then read this).
+ * Thread-safe. */
+FT_API const char *ft_last_error(void);
 
 /* Release a buffer the library returned to the caller (ft_read_file,
  * ft_image_encode_png / _jpeg, ft_landmarks_format_pts / _json,

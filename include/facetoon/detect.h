@@ -119,13 +119,11 @@ FT_API void ft_detect_opts_init(ft_detect_opts *o);
  * frames a face the same way. The second and the eye cascade are parsed on
  * first use (the first detection that falls back or asks for eyes; safe
  * from several threads), so loading costs only the first cascade. Errors: FT_ERR_IO, FT_ERR_CORRUPT (malformed XML or
- * cascade), FT_ERR_UNSUPPORTED; `detail` (may be NULL, cap bytes) receives a
- * one-line explanation. *out is owned by the caller. */
-FT_API FT_NODISCARD ft_status ft_detector_load(const char *path, ft_detector **out,
-                                        char *detail, size_t cap);
+ * cascade), FT_ERR_UNSUPPORTED; ft_last_error() gives a one-line explanation.
+ * *out is owned by the caller. */
+FT_API FT_NODISCARD ft_status ft_detector_load(const char *path, ft_detector **out);
 FT_API FT_NODISCARD ft_status ft_detector_load_mem(const char *xml, size_t len,
-                                            ft_detector **out, char *detail,
-                                            size_t cap);
+                                                   ft_detector **out);
 FT_API void ft_detector_destroy(ft_detector *d);   /* NULL is a no-op */
 
 /* Paths of the default face and eye cascades (static strings). */
@@ -136,8 +134,7 @@ FT_API const char *ft_detector_default_eye_path(void);
  * detector loads FT_DETECT_DEFAULT_EYE_CASCADE, when present, on first use;
  * ft_detector_load_mem's has none). Not thread-safe against concurrent ft_detect on the same detector:
  * call it before sharing d. Errors as ft_detector_load. */
-FT_API FT_NODISCARD ft_status ft_detector_load_eyes(ft_detector *d, const char *path,
-                                             char *detail, size_t cap);
+FT_API FT_NODISCARD ft_status ft_detector_load_eyes(ft_detector *d, const char *path);
 
 /* Size of the face cascade's detection window (0 x 0 for NULL). */
 FT_API void ft_detector_window(const ft_detector *d, int *w, int *h);

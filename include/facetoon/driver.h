@@ -244,9 +244,8 @@ typedef struct ft_audio {
 /* Read a sound file with libsndfile (WAV, FLAC, Ogg, ...) into *out (free
  * with ft_audio_free). Errors: FT_ERR_IO (cannot open), FT_ERR_FORMAT (not
  * a sound file), FT_ERR_EMPTY (no samples), FT_ERR_TOO_LARGE (over 600 s),
- * FT_ERR_NOMEM; detail (may be NULL) says more. */
-FT_API FT_NODISCARD ft_status ft_audio_load(const char *path, ft_audio *out,
-                                     char *detail, size_t cap);
+ * FT_ERR_NOMEM; ft_last_error() says more. */
+FT_API FT_NODISCARD ft_status ft_audio_load(const char *path, ft_audio *out);
 FT_API void ft_audio_free(ft_audio *a);
 /* Mix down to mono into a new buffer (*mono, malloc'ed: free()). */
 FT_API FT_NODISCARD ft_status ft_audio_mono(const ft_audio *a, float **mono);

@@ -10,7 +10,7 @@
  *     ft_anim_writer_create(512, 512, &o, &w);
  *     for (i = 0; i < n; i++) ft_anim_writer_add(w, frame[i], i * 40);
  *     if (ft_anim_writer_finish(w, "out.gif", n * 40) != FT_OK)
- *         puts(ft_anim_writer_last_error(w));
+ *         puts(ft_last_error());
  *     ft_anim_writer_destroy(w);
  *
  * Streaming (long clips): give the destination first and frames are
@@ -131,15 +131,13 @@ FT_API void ft_anim_opts_init(ft_anim_opts *o);
 typedef struct ft_anim_writer ft_anim_writer;
 
 /* Whether this installation can write format f: FT_OK, or
- * FT_ERR_UNSUPPORTED with a one-line reason in detail (cap bytes; may be
- * NULL), e.g. "video support module not found: ..." for MP4 / WebM, whose
+ * FT_ERR_UNSUPPORTED with a one-line reason in ft_last_error(), e.g. "video support module not found: ..." for MP4 / WebM, whose
  * encoders live in a module loaded on first use (facetoon-av.so: the path in
  * the FT_AV_MODULE environment variable, else next to libfacetoon or the
  * program linked with it, else LIBDIR/facetoon). FT_ERR_INVALID_ARG for an
  * unknown format. ft_anim_writer_create fails with FT_ERR_UNSUPPORTED in
  * the same cases. */
-FT_API FT_NODISCARD ft_status ft_anim_format_check(ft_anim_format f, char *detail,
-                                            size_t cap);
+FT_API FT_NODISCARD ft_status ft_anim_format_check(ft_anim_format f);
 
 /* Create a writer for width x height frames (1..FT_MAX_DIM; video formats
  * need at least 2x2). opts->format must be known (not FT_ANIM_UNKNOWN).
@@ -182,7 +180,7 @@ FT_API FT_NODISCARD ft_status ft_anim_writer_set_audio(ft_anim_writer *w,
  * as finish) now, before the first frame; frames are then written as they
  * come and ft_anim_writer_close ends the file. Errors: FT_ERR_INVALID_ARG
  * (after a frame, twice, stdout not allowed), FT_ERR_IO (cannot create the
- * file: the reason in last_error), FT_ERR_NOMEM. */
+ * file: the reason in ft_last_error()), FT_ERR_NOMEM. */
 FT_API FT_NODISCARD ft_status ft_anim_writer_start(ft_anim_writer *w,
                                                    const char *path);
 /* Streaming GIF: a frame that is not shown whose colours count for the
@@ -193,8 +191,6 @@ FT_API FT_NODISCARD ft_status ft_anim_writer_add_sample(ft_anim_writer *w,
 /* End a started writer: end_ms as for finish; the file is renamed into
  * place. Errors: as finish. On failure nothing is left at path. */
 FT_API FT_NODISCARD ft_status ft_anim_writer_close(ft_anim_writer *w, int end_ms);
-/* Detail of the last failure; valid until the next call on w. */
-FT_API const char *ft_anim_writer_last_error(const ft_anim_writer *w);
 FT_API void ft_anim_writer_destroy(ft_anim_writer *w);   /* NULL is a no-op */
 
 #ifdef __cplusplus

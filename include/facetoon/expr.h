@@ -73,9 +73,8 @@ FT_API int ft_expr_from_name(const char *name);
 FT_API void ft_expr_mix_zero(ft_expr_mix *m);
 /* Parse "name=w,name=w" (a bare name means weight 1). Weights must be
  * finite and in [0, FT_EXPR_MAX_WEIGHT]. Errors: FT_ERR_INVALID_ARG
- * (syntax, unknown name), FT_ERR_RANGE (weight); detail gets a message. */
-FT_API FT_NODISCARD ft_status ft_expr_mix_parse(const char *s, ft_expr_mix *out,
-                                         char *detail, size_t cap);
+ * (syntax, unknown name), FT_ERR_RANGE (weight); ft_last_error() says why. */
+FT_API FT_NODISCARD ft_status ft_expr_mix_parse(const char *s, ft_expr_mix *out);
 
 /* The parameters of one unit at weight 1 (neutral + the unit's offsets). */
 FT_API void ft_expr_unit(ft_expr e, ft_rig_params *delta);
@@ -135,10 +134,9 @@ FT_API FT_NODISCARD ft_status ft_timeline_create_default(const ft_expr_mix *mix,
  *                    "mouth": 0, "brows": 0, "ease": "smooth"}, ... ]}
  * Every field but "keyframes" is optional. Errors: FT_ERR_CORRUPT (not
  * JSON / wrong types), FT_ERR_RANGE, FT_ERR_INVALID_ARG (unknown
- * expression or ease); detail (may be NULL) says where. */
+ * expression or ease); ft_last_error() says where. */
 FT_API FT_NODISCARD ft_status ft_timeline_parse_json(const char *json, size_t len,
-                                              ft_timeline **out, char *detail,
-                                              size_t cap);
+                                              ft_timeline **out);
 FT_API void ft_timeline_destroy(ft_timeline *tl);   /* NULL is a no-op */
 
 /* Seed of the blink schedule (default 1). */

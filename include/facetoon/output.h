@@ -38,19 +38,16 @@ typedef enum ft_output_kind {
     FT_OUTPUT_FOLDER = 1 /* a folder of frame_NNNNN.png */
 } ft_output_kind;
 
-/* Open path for writing. detail (may be NULL) receives a one-line reason
- * on failure ("cannot create a file next to x: Permission denied",
+/* Open path for writing. On failure ft_last_error() gives a one-line reason ("cannot create a file next to x: Permission denied",
  * "/dev/sda is not a regular file, a character device or a FIFO", ...).
  * Errors: FT_ERR_INVALID_ARG (NULL, empty path, "-" for a folder),
  * FT_ERR_IO, FT_ERR_NOMEM. */
 FT_API FT_NODISCARD ft_status ft_output_open(const char *path, ft_output_kind kind,
-                                             ft_output **out, char *detail,
-                                             size_t cap);
+                                             ft_output **out);
 /* A seekable, registered scratch file in $TMPDIR (or /tmp), removed by
  * ft_output_abort (or by ft_output_remove_temps); for writers that must
  * seek but write to a pipe. */
-FT_API FT_NODISCARD ft_status ft_output_open_scratch(ft_output **out, char *detail,
-                                                     size_t cap);
+FT_API FT_NODISCARD ft_status ft_output_open_scratch(ft_output **out);
 /* The file descriptor being written (FILE outputs). */
 FT_API int ft_output_fd(const ft_output *o);
 /* The file-system path being written: the temporary file or folder, or for
@@ -66,9 +63,8 @@ FT_API FT_NODISCARD ft_status ft_output_write(ft_output *o, const void *buf,
 FT_API void ft_output_set_frames(ft_output *o, int n);
 /* Make the output final (fsync, mode, rename) and free o (also on
  * failure, when nothing is left at the path that was not there before).
- * detail as for open. */
-FT_API FT_NODISCARD ft_status ft_output_commit(ft_output *o, char *detail,
-                                               size_t cap);
+ * Detail (ft_last_error) as for open. */
+FT_API FT_NODISCARD ft_status ft_output_commit(ft_output *o);
 /* Drop the output: the temporary file or folder is removed; free o.
  * NULL is a no-op. */
 FT_API void ft_output_abort(ft_output *o);

@@ -7,7 +7,7 @@
  *     ft_pipeline_opts po;  ft_pipeline_opts_init(&po);
  *     ft_pipeline *pl;
  *     if (ft_pipeline_create(img, &po, &pl) != FT_OK)
- *         puts(ft_pipeline_last_error(NULL));        // "no face found", ...
+ *         puts(ft_last_error());        // "no face found", ...
  *     ft_timeline *tl;
  *     ft_timeline_create_default(&mix, 3.0f, 25, 1, 1, &tl);
  *     ft_anim_opts ao;  ft_anim_opts_init(&ao);  ao.format = FT_ANIM_GIF;
@@ -24,9 +24,8 @@
  * caricature map, one remap, then the style (opts->style), whose frame
  * cache keeps still regions identical from frame to frame.
  *
- * Errors: every function returns an ft_status; a one-line English detail
- * of the last failure of a pipeline is ft_pipeline_last_error(pl), and of
- * a failed ft_pipeline_create ft_pipeline_last_error(NULL) (per thread).
+ * Errors: every function returns an ft_status and on failure sets the
+ * calling thread's one-line English detail, ft_last_error() (core.h).
  *
  * Threading: one pipeline is used by one thread at a time; distinct
  * pipelines are independent. The model and detector given in the options
@@ -76,9 +75,9 @@ typedef struct ft_pipeline_opts {
      * (default 1), extra mouth opening (0), brow raise (0). Frames of
      * ft_pipeline_render take their parameters as given. */
     float eyes, mouth, brows;
-    /* Landmark fit method (ft_fit_method, shape.h): FT_FIT_AUTO (0, the
-     * model's best), FT_FIT_ERT or FT_FIT_ASM. */
-    int fit_method;
+    /* Landmark fit method (shape.h): FT_FIT_AUTO (0, the model's best),
+     * FT_FIT_ERT or FT_FIT_ASM. */
+    ft_fit_method fit_method;
     int reserved[7];
 } ft_pipeline_opts;
 
@@ -95,10 +94,6 @@ FT_API FT_NODISCARD ft_status ft_pipeline_create(const ft_image *img,
                                           const ft_pipeline_opts *opts,
                                           ft_pipeline **out);
 FT_API void ft_pipeline_destroy(ft_pipeline *pl);   /* NULL is a no-op */
-
-/* Detail of the last failure on pl ("" when none); with pl NULL, of the
- * calling thread's last failed ft_pipeline_create. Never NULL. */
-FT_API const char *ft_pipeline_last_error(const ft_pipeline *pl);
 
 /* Frame size (after the resize). */
 FT_API int ft_pipeline_width(const ft_pipeline *pl);

@@ -43,13 +43,11 @@ typedef struct ft_shape_model ft_shape_model;
 
 /* Load a model file, or the shipped default when path is NULL.
  * Errors: FT_ERR_IO, FT_ERR_FORMAT (not a model), FT_ERR_VERSION,
- * FT_ERR_TRUNCATED, FT_ERR_CORRUPT; detail (may be NULL) says more. */
+ * FT_ERR_TRUNCATED, FT_ERR_CORRUPT; ft_last_error() says more. */
 FT_API FT_NODISCARD ft_status ft_shape_model_load(const char *path,
-                                           ft_shape_model **out, char *detail,
-                                           size_t cap);
+                                           ft_shape_model **out);
 FT_API FT_NODISCARD ft_status ft_shape_model_load_mem(const uint8_t *buf, size_t len,
-                                               ft_shape_model **out,
-                                               char *detail, size_t cap);
+                                               ft_shape_model **out);
 FT_API void ft_shape_model_destroy(ft_shape_model *m);   /* NULL is a no-op */
 
 /* The model's mean shape, in the model's normalised frame (centred on the
@@ -204,12 +202,11 @@ typedef struct ft_shape_train_opts {
 FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);
 
 /* Train a model. Errors: FT_ERR_IO (folder unreadable), FT_ERR_EMPTY (no
- * usable faces), FT_ERR_NOMEM, FT_ERR_INTERNAL (LAPACK failure); detail
- * (may be NULL) says more. *out is owned by the caller. */
+ * usable faces), FT_ERR_NOMEM, FT_ERR_INTERNAL (LAPACK failure);
+ * ft_last_error() says more. *out is owned by the caller. */
 FT_API FT_NODISCARD ft_status ft_shape_train(const char *dir,
                                       const ft_shape_train_opts *opts,
-                                      ft_shape_model **out, char *detail,
-                                      size_t cap);
+                                      ft_shape_model **out);
 
 #ifdef __cplusplus
 }

@@ -139,10 +139,9 @@ def _detector():
         with _lock:
             if _state["detector"] is None:
                 out = ffi.new("ft_detector **")
-                detail = ffi.new("char[256]")
-                st = lib.ft_detector_load(ffi.NULL, out, detail, 256)
+                st = lib.ft_detector_load(ffi.NULL, out)
                 if st != 0:
-                    raise _error(st, _c_detail(detail), "facetoon: detector")
+                    raise _error(st, _c_detail(lib.ft_last_error()), "facetoon: detector")
                 _state["detector"] = ffi.gc(out[0], lib.ft_detector_destroy)
     return _state["detector"]
 
@@ -154,10 +153,9 @@ def _model():
         with _lock:
             if _state["model"] is None:
                 out = ffi.new("ft_shape_model **")
-                detail = ffi.new("char[256]")
-                st = lib.ft_shape_model_load(ffi.NULL, out, detail, 256)
+                st = lib.ft_shape_model_load(ffi.NULL, out)
                 if st != 0:
-                    raise _error(st, _c_detail(detail), "facetoon: shape model")
+                    raise _error(st, _c_detail(lib.ft_last_error()), "facetoon: shape model")
                 _state["model"] = ffi.gc(out[0], lib.ft_shape_model_destroy)
     return _state["model"]
 
@@ -428,12 +426,12 @@ class Face:
         out = ffi.new("ft_pipeline **")
         st = create(img, po, out)
         if st != 0:
-            raise _error(st, _c_detail(lib.ft_pipeline_last_error(ffi.NULL)), "facetoon")
+            raise _error(st, _c_detail(lib.ft_last_error()), "facetoon")
         return ffi.gc(out[0], lib.ft_pipeline_destroy)
 
     def _check(self, st, what):
         if st != 0:
-            raise _error(st, _c_detail(_lib().ft_pipeline_last_error(self._pl)), what)
+            raise _error(st, _c_detail(_lib().ft_last_error()), what)
 
     def _live(self):
         if self._pl is None:
@@ -562,7 +560,7 @@ class Face:
                 lib.ft_pipeline_landmarks(pl, lm)
                 pl = self._create(lib.ft_pipeline_image(pl), lm, controls=controls)
             st = run(pl, tl, ao, cpath, ccb, ffi.NULL)
-            detail = _c_detail(lib.ft_pipeline_last_error(pl)) if st else ""
+            detail = _c_detail(lib.ft_last_error()) if st else ""
         if state["exc"] is not None:
             raise state["exc"]
         if st != 0:
@@ -592,10 +590,9 @@ def _timeline(expr, duration, fps, blink, seed, timeline):
         if expr is not None:
             raise ValueError("give expr or timeline, not both")
         data = timeline.encode()
-        detail = ffi.new("char[256]")
-        st = lib.ft_timeline_parse_json(data, len(data), out, detail, 256)
+        st = lib.ft_timeline_parse_json(data, len(data), out)
         if st != 0:
-            raise _error(st, _c_detail(detail), "facetoon.animate: timeline")
+            raise _error(st, _c_detail(lib.ft_last_error()), "facetoon.animate: timeline")
         tl = ffi.gc(out[0], lib.ft_timeline_destroy)
         if not blink:
             lib.ft_timeline_set_blink(tl, 0)

@@ -12,8 +12,8 @@ Finding the shared library, first match wins:
   2. the build tree, when the package is imported from a source checkout
      (``<checkout>/build/libfacetoon.so`` next to ``<checkout>/python/``);
   3. pkg-config: ``pkg-config --variable=libdir facetoon`` (honours
-     PKG_CONFIG_PATH), then libfacetoon.so.0 / libfacetoon.so in that folder;
-  4. the system loader: ``libfacetoon.so.0`` by name (LD_LIBRARY_PATH,
+     PKG_CONFIG_PATH), then libfacetoon.so.1 / libfacetoon.so in that folder;
+  4. the system loader: ``libfacetoon.so.1`` by name (LD_LIBRARY_PATH,
      ld.so.cache), then ctypes.util.find_library("facetoon").
 """
 import ctypes.util
@@ -26,6 +26,7 @@ CDEF = r"""
 typedef int ft_status;       /* enum ft_status */
 
 const char *ft_strerror(ft_status st);
+const char *ft_last_error(void);
 const char *ft_version(void);
 
 typedef struct ft_point { float x, y; } ft_point;
@@ -54,14 +55,12 @@ ft_status ft_image_save_jpeg(const ft_image *img, int quality, const char *path)
 
 /* detect.h */
 typedef struct ft_detector ft_detector;
-ft_status ft_detector_load(const char *path, ft_detector **out, char *detail,
-                           size_t cap);
+ft_status ft_detector_load(const char *path, ft_detector **out);
 void ft_detector_destroy(ft_detector *d);
 
 /* shape.h */
 typedef struct ft_shape_model ft_shape_model;
-ft_status ft_shape_model_load(const char *path, ft_shape_model **out,
-                              char *detail, size_t cap);
+ft_status ft_shape_model_load(const char *path, ft_shape_model **out);
 void ft_shape_model_destroy(ft_shape_model *m);
 
 /* rig.h / expr.h */
@@ -103,7 +102,7 @@ ft_status ft_timeline_create_default(const ft_expr_mix *mix, float duration,
                                      int fps, int loop, int blink,
                                      ft_timeline **out);
 ft_status ft_timeline_parse_json(const char *json, size_t len,
-                                 ft_timeline **out, char *detail, size_t cap);
+                                 ft_timeline **out);
 void ft_timeline_destroy(ft_timeline *tl);
 void ft_timeline_set_seed(ft_timeline *tl, unsigned seed);
 void ft_timeline_set_blink(ft_timeline *tl, int blink);
@@ -140,6 +139,9 @@ ft_anim_format ft_anim_format_from_name(const char *name);
 
 /* pipeline.h */
 typedef struct ft_pipeline ft_pipeline;
+typedef enum ft_fit_method {
+    FT_FIT_AUTO = 0, FT_FIT_ERT = 1, FT_FIT_ASM = 2
+} ft_fit_method;
 typedef struct ft_pipeline_opts {
     const ft_landmarks *landmarks;
     int face_index;
@@ -151,13 +153,14 @@ typedef struct ft_pipeline_opts {
     const char *style;
     int threads;
     float eyes, mouth, brows;
-    int reserved[8];
+    ft_fit_method fit_method;
+    int reserved[7];
 } ft_pipeline_opts;
 void ft_pipeline_opts_init(ft_pipeline_opts *o);
 ft_status ft_pipeline_create(const ft_image *img, const ft_pipeline_opts *opts,
                              ft_pipeline **out);
 void ft_pipeline_destroy(ft_pipeline *pl);
-const char *ft_pipeline_last_error(const ft_pipeline *pl);
+
 int ft_pipeline_width(const ft_pipeline *pl);
 int ft_pipeline_height(const ft_pipeline *pl);
 void ft_pipeline_landmarks(const ft_pipeline *pl, ft_landmarks *out);
@@ -216,9 +219,9 @@ def candidates():
                       os.path.join(checkout, "build", "libfacetoon.so")))
     libdir = _pkg_config_libdir()
     if libdir:
-        for name in ("libfacetoon.so.0", "libfacetoon.so"):
+        for name in ("libfacetoon.so.1", "libfacetoon.so"):
             found.append(("pkg-config", os.path.join(libdir, name)))
-    found.append(("system loader", "libfacetoon.so.0"))
+    found.append(("system loader", "libfacetoon.so.1"))
     name = ctypes.util.find_library("facetoon")
     if name:
         found.append(("system loader", name))

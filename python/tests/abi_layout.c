@@ -58,7 +58,8 @@ int main(void)
     F(ft_pipeline_opts, model); F(ft_pipeline_opts, model_path); F(ft_pipeline_opts, detector);
     F(ft_pipeline_opts, size); F(ft_pipeline_opts, caricature); F(ft_pipeline_opts, style);
     F(ft_pipeline_opts, threads); F(ft_pipeline_opts, eyes); F(ft_pipeline_opts, mouth);
-    F(ft_pipeline_opts, brows); F(ft_pipeline_opts, reserved); end();
+    F(ft_pipeline_opts, brows); F(ft_pipeline_opts, fit_method);
+    F(ft_pipeline_opts, reserved); end();
     printf(",\n  \"constants\": {\"FT_MAX_DIM\": %d, \"FT_NLANDMARKS\": %d, "
            "\"FT_EXPR_COUNT\": %d, \"FT_ANIM_UNKNOWN\": %d},\n",
            FT_MAX_DIM, FT_NLANDMARKS, (int)FT_EXPR_COUNT, (int)FT_ANIM_UNKNOWN);

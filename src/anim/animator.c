@@ -20,7 +20,7 @@ void ft_render_opts_init(ft_render_opts *o)
 /* Animator                                                            */
 /* ------------------------------------------------------------------ */
 
-ft_status ft_animator_create(const ft_rig *rig, int width, int height,
+static ft_status ft__animator_create_impl(const ft_rig *rig, int width, int height,
                              ft_animator **out)
 {
     ft_animator *an;
@@ -45,6 +45,13 @@ ft_status ft_animator_create(const ft_rig *rig, int width, int height,
     return FT_OK;
 }
 
+ft_status ft_animator_create(const ft_rig *rig, int width, int height,
+                             ft_animator **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__animator_create_impl(rig, width, height, out), seq);
+}
+
 void ft_animator_destroy(ft_animator *an)
 {
     if (!an)
@@ -65,14 +72,22 @@ const ft_map *ft_animator_map(const ft_animator *an)
 
 
 
-ft_status ft_animator_render(ft_animator *an, const ft_image *src,
+static ft_status ft__animator_render_impl(ft_animator *an, const ft_image *src,
                              const ft_rig_params *p, const ft_render_opts *opts,
                              ft_image *dst)
 {
     return ft_animator_render_with(an, src, p, NULL, opts, dst);
 }
 
-ft_status ft_animator_render_with(ft_animator *an, const ft_image *src,
+ft_status ft_animator_render(ft_animator *an, const ft_image *src,
+                             const ft_rig_params *p, const ft_render_opts *opts,
+                             ft_image *dst)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__animator_render_impl(an, src, p, opts, dst), seq);
+}
+
+static ft_status ft__animator_render_with_impl(ft_animator *an, const ft_image *src,
                                   const ft_rig_params *p, const ft_map *post,
                                   const ft_render_opts *opts, ft_image *dst)
 {
@@ -113,6 +128,14 @@ ft_status ft_animator_render_with(ft_animator *an, const ft_image *src,
     if (!opts->no_cavity)
         ft__paint_cavity(an, dst);
     return FT_OK;
+}
+
+ft_status ft_animator_render_with(ft_animator *an, const ft_image *src,
+                                  const ft_rig_params *p, const ft_map *post,
+                                  const ft_render_opts *opts, ft_image *dst)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__animator_render_with_impl(an, src, p, post, opts, dst), seq);
 }
 
 void ft_animator_eye_openings(const ft_animator *an, const ft_rig_params *p,

@@ -46,7 +46,7 @@ void ft_expr_mix_zero(ft_expr_mix *m)
         memset(m, 0, sizeof *m);
 }
 
-ft_status ft_expr_mix_parse(const char *s, ft_expr_mix *out, char *detail,
+static ft_status ft__expr_mix_parse_d(const char *s, ft_expr_mix *out, char *detail,
                             size_t cap)
 {
     ft_expr_mix mix;
@@ -99,6 +99,13 @@ ft_status ft_expr_mix_parse(const char *s, ft_expr_mix *out, char *detail,
     }
     *out = mix;
     return FT_OK;
+}
+
+ft_status ft_expr_mix_parse(const char *s, ft_expr_mix *out)
+{
+    char detail[FT__ERR_CAP] = "";
+    ft_status st = ft__expr_mix_parse_d(s, out, detail, sizeof detail);
+    return ft__fail_detail(st, detail);
 }
 
 /*

@@ -486,7 +486,7 @@ static int ft__alloc_pair(size_t na, size_t sa, void **pa, size_t nb, size_t sb,
 
 #define FT__MAX_BUILD_JOBS 64
 
-ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
+static ft_status ft__animator_build_map_impl(ft_animator *an, const ft_rig_params *p,
                                 const ft_render_opts *opts)
 {
     ft_rig_params neutral;
@@ -643,5 +643,12 @@ ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
     m->roi_y1 = y1;
     ft__cavity_alpha(an);
     return FT_OK;
+}
+
+ft_status ft_animator_build_map(ft_animator *an, const ft_rig_params *p,
+                                const ft_render_opts *opts)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__animator_build_map_impl(an, p, opts), seq);
 }
 

@@ -203,7 +203,7 @@ static void ft__mouth(const ft_landmarks *lm, ft_mouth_rig *m)
     m->reach_down = ft__clampf(1.35f * chin, m->N_low * 2.0f, 4.0f * m->M);
 }
 
-ft_status ft_rig_from_landmarks(const ft_landmarks *lm, int width, int height,
+static ft_status ft__rig_from_landmarks_impl(const ft_landmarks *lm, int width, int height,
                                 ft_rig *out)
 {
     static const int brow0[5] = {17, 18, 19, 20, 21};
@@ -247,6 +247,13 @@ ft_status ft_rig_from_landmarks(const ft_landmarks *lm, int width, int height,
          (out->mouth.center.y - c0.y) * out->up.y) > -0.2f * s)
         return FT_ERR_RANGE;
     return FT_OK;
+}
+
+ft_status ft_rig_from_landmarks(const ft_landmarks *lm, int width, int height,
+                                ft_rig *out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__rig_from_landmarks_impl(lm, width, height, out), seq);
 }
 
 void ft_rig_params_neutral(ft_rig_params *p)

@@ -49,7 +49,7 @@ static void ft__schedule_blinks(ft_timeline *tl)
         tl->blinks[tl->nblinks++] = 0.5f * (tl->duration - FT__BLINK_LEN);
 }
 
-ft_status ft_timeline_create(float duration, int fps, int loop, int blink,
+static ft_status ft__timeline_create_impl(float duration, int fps, int loop, int blink,
                              ft_timeline **out)
 {
     ft_timeline *tl;
@@ -70,6 +70,13 @@ ft_status ft_timeline_create(float duration, int fps, int loop, int blink,
     ft__schedule_blinks(tl);
     *out = tl;
     return FT_OK;
+}
+
+ft_status ft_timeline_create(float duration, int fps, int loop, int blink,
+                             ft_timeline **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__timeline_create_impl(duration, fps, loop, blink, out), seq);
 }
 
 void ft_timeline_destroy(ft_timeline *tl)
@@ -109,7 +116,7 @@ static int ft__key_ok(const ft_keyframe *k)
     return 1;
 }
 
-ft_status ft_timeline_add_key(ft_timeline *tl, const ft_keyframe *k)
+static ft_status ft__timeline_add_key_impl(ft_timeline *tl, const ft_keyframe *k)
 {
     int i;
     if (!tl || !k)
@@ -127,6 +134,12 @@ ft_status ft_timeline_add_key(ft_timeline *tl, const ft_keyframe *k)
     return FT_OK;
 }
 
+ft_status ft_timeline_add_key(ft_timeline *tl, const ft_keyframe *k)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__timeline_add_key_impl(tl, k), seq);
+}
+
 static void ft__key_neutral(ft_keyframe *k, float t)
 {
     memset(k, 0, sizeof *k);
@@ -135,7 +148,7 @@ static void ft__key_neutral(ft_keyframe *k, float t)
     k->ease = FT_EASE_SMOOTH;
 }
 
-ft_status ft_timeline_create_default(const ft_expr_mix *mix, float duration,
+static ft_status ft__timeline_create_default_impl(const ft_expr_mix *mix, float duration,
                                      int fps, int loop, int blink,
                                      ft_timeline **out)
 {
@@ -162,6 +175,14 @@ ft_status ft_timeline_create_default(const ft_expr_mix *mix, float duration,
         *out = NULL;
     }
     return st;
+}
+
+ft_status ft_timeline_create_default(const ft_expr_mix *mix, float duration,
+                                     int fps, int loop, int blink,
+                                     ft_timeline **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__timeline_create_default_impl(mix, duration, fps, loop, blink, out), seq);
 }
 
 int ft_timeline_frames(const ft_timeline *tl)
@@ -325,7 +346,7 @@ static int ft__json_bool(const cJSON *o, const char *name, int *v, char *detail,
     return 1;
 }
 
-ft_status ft_timeline_parse_json(const char *json, size_t len, ft_timeline **out,
+static ft_status ft__timeline_parse_json_d(const char *json, size_t len, ft_timeline **out,
                                  char *detail, size_t cap)
 {
     cJSON *root = NULL;
@@ -434,9 +455,11 @@ ft_status ft_timeline_parse_json(const char *json, size_t len, ft_timeline **out
             kf.brows = (float)v;
         ex = cJSON_GetObjectItemCaseSensitive(k, "expr");
         if (ex && cJSON_IsString(ex)) {
-            st = ft_expr_mix_parse(ex->valuestring, &kf.mix, detail, cap);
-            if (st != FT_OK)
+            st = ft_expr_mix_parse(ex->valuestring, &kf.mix);
+            if (st != FT_OK) {
+                ft__set_detail(detail, cap, "%s", ft_last_error());
                 goto done;
+            }
         } else if (ex && cJSON_IsObject(ex)) {
             const cJSON *w;
             cJSON_ArrayForEach(w, ex) {
@@ -493,4 +516,11 @@ done:
     }
     *out = tl;
     return FT_OK;
+}
+
+ft_status ft_timeline_parse_json(const char *json, size_t len, ft_timeline **out)
+{
+    char detail[FT__ERR_CAP] = "";
+    ft_status st = ft__timeline_parse_json_d(json, len, out, detail, sizeof detail);
+    return ft__fail_detail(st, detail);
 }

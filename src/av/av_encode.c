@@ -281,7 +281,7 @@ static ft_status ft__av_mux_open(ft_anim_writer *w, ft__av_state *s,
     ft_status st;
 
     if (ft_output_is_direct(w->out)) {
-        st = ft_output_open_scratch(&s->scratch, d, sizeof d);
+        st = ft__avh_output_open_scratch(&s->scratch, d, sizeof d);
         if (st != FT_OK) {
             ft__set_detail(w->detail, sizeof w->detail, "%s",
                            d[0] ? d : ft_strerror(st));

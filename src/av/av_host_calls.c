@@ -40,7 +40,7 @@ ft_status ft__enc_write(ft_anim_writer *w, const void *buf, size_t len)
     return ft__av_host->enc_write(w, buf, len);
 }
 
-ft_status ft_output_open_scratch(ft_output **out, char *detail, size_t cap)
+ft_status ft__avh_output_open_scratch(ft_output **out, char *detail, size_t cap)
 {
     return ft__av_host->output_open_scratch(out, detail, cap);
 }

@@ -94,6 +94,11 @@ typedef const ft_av_module *(*ft_av_module_entry_fn)(const ft_av_host *host);
 /* Inside the module: the host given to the entry point, and the encoders
  * of av_encode.c. */
 extern const ft_av_host *ft__av_host;
+/* Inside the module: the host's output_open_scratch (av_host_calls.c). The
+ * module reports through detail buffers (the writer's, or the caller's);
+ * the library's public functions, on the calling thread, hand them to
+ * ft_last_error(). */
+ft_status ft__avh_output_open_scratch(ft_output **out, char *detail, size_t cap);
 extern const ft__enc_backend ft__av_enc_mp4;
 extern const ft__enc_backend ft__av_enc_webm;
 

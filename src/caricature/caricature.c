@@ -44,7 +44,7 @@ void ft_caricature_points(const ft_landmarks *face,
     }
 }
 
-ft_status ft_trapezoid_parse(const char *spec, ft_caricature_opts *o)
+static ft_status ft__trapezoid_parse_impl(const char *spec, ft_caricature_opts *o)
 {
     char name[32];
     const char *colon;
@@ -90,6 +90,12 @@ ft_status ft_trapezoid_parse(const char *spec, ft_caricature_opts *o)
     }
     *o = t;
     return FT_OK;
+}
+
+ft_status ft_trapezoid_parse(const char *spec, ft_caricature_opts *o)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__trapezoid_parse_impl(spec, o), seq);
 }
 
 /* ------------------------------------------------------------------------ */
@@ -490,7 +496,7 @@ static void ft__disp_at(const ft_map *b, double x, double y, double *ddx,
 /* Public entry                                                             */
 /* ------------------------------------------------------------------------ */
 
-ft_status ft_caricature_build(const ft_landmarks *face,
+static ft_status ft__caricature_build_impl(const ft_landmarks *face,
                               const ft_landmarks *mean_aligned,
                               const ft_caricature_opts *opts, ft_map *map,
                               ft_landmarks *out_points)
@@ -650,4 +656,13 @@ ft_status ft_caricature_build(const ft_landmarks *face,
     if (out_points)
         *out_points = pts;
     return FT_OK;
+}
+
+ft_status ft_caricature_build(const ft_landmarks *face,
+                              const ft_landmarks *mean_aligned,
+                              const ft_caricature_opts *opts, ft_map *map,
+                              ft_landmarks *out_points)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__caricature_build_impl(face, mean_aligned, opts, map, out_points), seq);
 }

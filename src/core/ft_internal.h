@@ -36,6 +36,29 @@ void *ft__realloc(void *p, size_t size);
 void ft__free(void *p);
 char *ft__strdup(const char *s);
 
+/* The thread-local error detail read by ft_last_error() (src/core/error.c).
+ * Every failing public function sets it on the calling thread before it
+ * returns: ft__fail formats a message, ft__fail_detail copies detail (or,
+ * when detail is NULL or "", the status's ft_strerror text); both return st
+ * and do nothing for FT_OK. Work done on other threads (workers, encoder
+ * helpers, the av module's callbacks) keeps its message in its object and
+ * the public function hands it over on the calling thread. */
+#define FT__ERR_CAP 512
+ft_status ft__fail(ft_status st, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+ft_status ft__fail_detail(ft_status st, const char *detail);
+ft_status ft__fail_status(ft_status st);
+/* For a public function that may fail without a message of its own:
+ * seq = ft__error_seq() on entry, then return ft__fail_new(st, seq), which
+ * sets the status's text only when nothing set a detail during the call
+ * (a deeper failing call's detail is kept). */
+unsigned ft__error_seq(void);
+ft_status ft__fail_new(ft_status st, unsigned seq);
+void ft__error_clear(void);
+
 /* Copy a formatted message into a fixed per-object detail buffer. */
 void ft__set_detail(char *buf, size_t cap, const char *fmt, ...)
 #if defined(__GNUC__)

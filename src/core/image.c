@@ -3,7 +3,7 @@
 #include "facetoon/image.h"
 #include "ft_internal.h"
 
-ft_status ft_image_create(int width, int height, int channels, ft_image **out)
+static ft_status ft__image_create_impl(int width, int height, int channels, ft_image **out)
 {
     size_t row, total;
     ft_image *im;
@@ -32,6 +32,12 @@ ft_status ft_image_create(int width, int height, int channels, ft_image **out)
     im->owns = 1;
     *out = im;
     return FT_OK;
+}
+
+ft_status ft_image_create(int width, int height, int channels, ft_image **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__image_create_impl(width, height, channels, out), seq);
 }
 
 void ft_image_destroy(ft_image *img)
@@ -72,7 +78,7 @@ static uint8_t ft__luma(const uint8_t *p)
     return (uint8_t)((77 * p[0] + 150 * p[1] + 29 * p[2] + 128) >> 8);
 }
 
-ft_status ft_image_convert(const ft_image *src, int channels, ft_image **out)
+static ft_status ft__image_convert_impl(const ft_image *src, int channels, ft_image **out)
 {
     ft_image *dst;
     ft_status st;
@@ -113,7 +119,13 @@ ft_status ft_image_convert(const ft_image *src, int channels, ft_image **out)
     return FT_OK;
 }
 
-ft_status ft_image_copy_pixels(const ft_image *src, ft_image *dst)
+ft_status ft_image_convert(const ft_image *src, int channels, ft_image **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__image_convert_impl(src, channels, out), seq);
+}
+
+static ft_status ft__image_copy_pixels_impl(const ft_image *src, ft_image *dst)
 {
     int y;
     size_t row;
@@ -125,4 +137,10 @@ ft_status ft_image_copy_pixels(const ft_image *src, ft_image *dst)
         memcpy(dst->data + (ptrdiff_t)y * dst->stride,
                src->data + (ptrdiff_t)y * src->stride, row);
     return FT_OK;
+}
+
+ft_status ft_image_copy_pixels(const ft_image *src, ft_image *dst)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__image_copy_pixels_impl(src, dst), seq);
 }

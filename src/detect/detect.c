@@ -135,31 +135,32 @@ static const ft__cascade *ft__detector_eye(const ft_detector *cd)
     return d->eye.nstages > 0 ? &d->eye : NULL;
 }
 
-ft_status ft_detector_load_mem(const char *xml, size_t len, ft_detector **out,
-                               char *detail, size_t cap)
+ft_status ft_detector_load_mem(const char *xml, size_t len, ft_detector **out)
 {
+    char detail[FT__ERR_CAP] = "";
     /* no document reads as an empty one */
-    return ft__detector_new(xml ? xml : "", xml ? len : 0, NULL, out, detail, cap);
+    ft_status st = ft__detector_new(xml ? xml : "", xml ? len : 0, NULL, out,
+                                    detail, sizeof detail);
+    return ft__fail_detail(st, detail);
 }
 
-ft_status ft_detector_load(const char *path, ft_detector **out, char *detail,
-                           size_t cap)
+ft_status ft_detector_load(const char *path, ft_detector **out)
 {
-    return ft__detector_new(NULL, 0, path, out, detail, cap);
+    char detail[FT__ERR_CAP] = "";
+    ft_status st = ft__detector_new(NULL, 0, path, out, detail, sizeof detail);
+    return ft__fail_detail(st, detail);
 }
 
-ft_status ft_detector_load_eyes(ft_detector *d, const char *path, char *detail,
-                                size_t cap)
+ft_status ft_detector_load_eyes(ft_detector *d, const char *path)
 {
+    char detail[FT__ERR_CAP] = "";
     ft__cascade c;
     ft_status st;
-    if (detail && cap)
-        detail[0] = '\0';
     if (!d || !path)
-        return FT_ERR_INVALID_ARG;
-    st = ft__load_file(path, &c, detail, cap);
+        return ft__fail_status(FT_ERR_INVALID_ARG);
+    st = ft__load_file(path, &c, detail, sizeof detail);
     if (st != FT_OK)
-        return st;
+        return ft__fail_detail(st, detail);
     if (d->lazy_default)
         pthread_mutex_lock(&d->lazy_mu);
     ft__cascade_free(&d->eye);
@@ -505,7 +506,7 @@ static void ft__rotate_gray(const uint8_t *src, int w, int h,
         }
 }
 
-ft_status ft_detect(const ft_detector *d, const ft_image *img,
+static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
                     const ft_detect_opts *opts, ft_face **faces, int *n)
 {
     ft_detect_opts o;
@@ -602,4 +603,11 @@ done:
     ft__free(padded);
     ft__free(rot);
     return st;
+}
+
+ft_status ft_detect(const ft_detector *d, const ft_image *img,
+                    const ft_detect_opts *opts, ft_face **faces, int *n)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__detect_impl(d, img, opts, faces, n), seq);
 }

@@ -8,7 +8,7 @@
 
 #define FT__AUDIO_MAX_S 600
 
-ft_status ft_audio_load(const char *path, ft_audio *out, char *detail, size_t cap)
+static ft_status ft__audio_load_d(const char *path, ft_audio *out, char *detail, size_t cap)
 {
     SF_INFO info;
     SNDFILE *sf;
@@ -66,6 +66,13 @@ ft_status ft_audio_load(const char *path, ft_audio *out, char *detail, size_t ca
     return FT_OK;
 }
 
+ft_status ft_audio_load(const char *path, ft_audio *out)
+{
+    char detail[FT__ERR_CAP] = "";
+    ft_status st = ft__audio_load_d(path, out, detail, sizeof detail);
+    return ft__fail_detail(st, detail);
+}
+
 void ft_audio_free(ft_audio *a)
 {
     if (!a)
@@ -74,7 +81,7 @@ void ft_audio_free(ft_audio *a)
     memset(a, 0, sizeof *a);
 }
 
-ft_status ft_audio_mono(const ft_audio *a, float **mono)
+static ft_status ft__audio_mono_impl(const ft_audio *a, float **mono)
 {
     float *m;
     size_t i;
@@ -92,4 +99,10 @@ ft_status ft_audio_mono(const ft_audio *a, float **mono)
     }
     *mono = m;
     return FT_OK;
+}
+
+ft_status ft_audio_mono(const ft_audio *a, float **mono)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__audio_mono_impl(a, mono), seq);
 }

@@ -75,7 +75,7 @@ static void ft__init_filters(ft_driver *d)
                          4.0f);
 }
 
-ft_status ft_driver_create(const ft_driver_opts *opts, ft_driver **out)
+static ft_status ft__driver_create_impl(const ft_driver_opts *opts, ft_driver **out)
 {
     ft_driver_opts def;
     ft_driver *d;
@@ -103,13 +103,13 @@ ft_status ft_driver_create(const ft_driver_opts *opts, ft_driver **out)
         return FT_ERR_NOMEM;
     }
     if (!opts->model) {
-        st = ft_shape_model_load(NULL, &d->own_model, NULL, 0);
+        st = ft_shape_model_load(NULL, &d->own_model);
         if (st != FT_OK)
             goto fail;
         d->o.model = d->own_model;
     }
     if (!opts->detector) {
-        st = ft_detector_load(NULL, &d->own_det, NULL, 0);
+        st = ft_detector_load(NULL, &d->own_det);
         if (st != FT_OK)
             goto fail;
         d->o.detector = d->own_det;
@@ -125,6 +125,12 @@ ft_status ft_driver_create(const ft_driver_opts *opts, ft_driver **out)
 fail:
     ft_driver_destroy(d);
     return st;
+}
+
+ft_status ft_driver_create(const ft_driver_opts *opts, ft_driver **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__driver_create_impl(opts, out), seq);
 }
 
 void ft_driver_destroy(ft_driver *d)
@@ -157,7 +163,7 @@ void ft_driver_set_rest_measure(ft_driver *d, const ft_face_measure *m)
     d->calibrated = 1;
 }
 
-ft_status ft_driver_set_rest(ft_driver *d, const ft_image *frame)
+static ft_status ft__driver_set_rest_impl(ft_driver *d, const ft_image *frame)
 {
     ft_tracker *t = NULL;
     ft_landmarks lm;
@@ -182,6 +188,12 @@ ft_status ft_driver_set_rest(ft_driver *d, const ft_image *frame)
         return st;
     ft_driver_set_rest_measure(d, &m);
     return FT_OK;
+}
+
+ft_status ft_driver_set_rest(ft_driver *d, const ft_image *frame)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__driver_set_rest_impl(d, frame), seq);
 }
 
 static int ft__cmpf(const void *a, const void *b)
@@ -293,7 +305,7 @@ static float ft__smoothstep(float x)
     return x * x * (3.0f - 2.0f * x);
 }
 
-ft_status ft_driver_feed(ft_driver *d, const ft_image *frame, double t,
+static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, double t,
                          ft_drive_result *out)
 {
     ft_landmarks lm;
@@ -349,4 +361,11 @@ ft_status ft_driver_feed(ft_driver *d, const ft_image *frame, double t,
     out->found = found;
     out->calibrated = d->calibrated;
     return FT_OK;
+}
+
+ft_status ft_driver_feed(ft_driver *d, const ft_image *frame, double t,
+                         ft_drive_result *out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__driver_feed_impl(d, frame, t, out), seq);
 }

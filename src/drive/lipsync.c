@@ -75,7 +75,7 @@ void ft_lipsync_opts_init(ft_lipsync_opts *o)
     o->floor_db = 32.0f;
 }
 
-ft_status ft_lipsync_create(int sample_rate, float fps, const ft_lipsync_opts *opts,
+static ft_status ft__lipsync_create_impl(int sample_rate, float fps, const ft_lipsync_opts *opts,
                             ft_lipsync **out)
 {
     ft_lipsync_opts def;
@@ -116,6 +116,13 @@ ft_status ft_lipsync_create(int sample_rate, float fps, const ft_lipsync_opts *o
     ls->frame_end = (long long)llround((double)sample_rate / ls->fps);
     *out = ls;
     return FT_OK;
+}
+
+ft_status ft_lipsync_create(int sample_rate, float fps, const ft_lipsync_opts *opts,
+                            ft_lipsync **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__lipsync_create_impl(sample_rate, fps, opts, out), seq);
 }
 
 void ft_lipsync_destroy(ft_lipsync *ls)
@@ -178,7 +185,7 @@ static ft_status ft__emit(ft_lipsync *ls)
     return FT_OK;
 }
 
-ft_status ft_lipsync_feed(ft_lipsync *ls, const float *samples, size_t n)
+static ft_status ft__lipsync_feed_impl(ft_lipsync *ls, const float *samples, size_t n)
 {
     size_t i;
     int k;
@@ -208,6 +215,12 @@ ft_status ft_lipsync_feed(ft_lipsync *ls, const float *samples, size_t n)
         }
     }
     return FT_OK;
+}
+
+ft_status ft_lipsync_feed(ft_lipsync *ls, const float *samples, size_t n)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__lipsync_feed_impl(ls, samples, n), seq);
 }
 
 void ft_lipsync_flush(ft_lipsync *ls)

@@ -3,6 +3,7 @@
 #include <math.h>
 #include <stdlib.h>
 
+#include "core/ft_internal.h"
 #include "facetoon/driver.h"
 
 /* Signed height of p above the line through a with unit axis (ux, uy):
@@ -18,7 +19,7 @@ static ft_point ft__mid(ft_point a, ft_point b)
     return m;
 }
 
-ft_status ft_face_measure_landmarks(const ft_landmarks *lm, ft_face_measure *out)
+static ft_status ft__face_measure_landmarks_impl(const ft_landmarks *lm, ft_face_measure *out)
 {
     /* eye corners (image-left, image-right), upper and lower lid points */
     static const int corner[2][2] = {{36, 39}, {42, 45}};
@@ -88,6 +89,12 @@ ft_status ft_face_measure_landmarks(const ft_landmarks *lm, ft_face_measure *out
     return FT_OK;
 }
 
+ft_status ft_face_measure_landmarks(const ft_landmarks *lm, ft_face_measure *out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__face_measure_landmarks_impl(lm, out), seq);
+}
+
 /* Luminance at (x, y), nearest pixel, clamped to the image. */
 static float ft__lum(const ft_image *img, float x, float y)
 {
@@ -115,7 +122,7 @@ static int ft__cmp_f(const void *a, const void *b)
 
 #define FT__EG 16   /* samples per side of the eye box */
 
-ft_status ft_face_measure_eyes(const ft_image *img, const ft_landmarks *lm,
+static ft_status ft__face_measure_eyes_impl(const ft_image *img, const ft_landmarks *lm,
                                ft_face_measure *m)
 {
     static const int corner[2][2] = {{36, 39}, {42, 45}};
@@ -198,4 +205,11 @@ ft_status ft_face_measure_eyes(const ft_image *img, const ft_landmarks *lm,
         }
     }
     return FT_OK;
+}
+
+ft_status ft_face_measure_eyes(const ft_image *img, const ft_landmarks *lm,
+                               ft_face_measure *m)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__face_measure_eyes_impl(img, lm, m), seq);
 }

@@ -48,7 +48,7 @@ static float ft__face_contrast(const ft_image *img, const ft_landmarks *lm)
     return (float)sqrt(s2 > 0.0 ? s2 : 0.0);
 }
 
-ft_status ft_tracker_create(const ft_shape_model *model,
+static ft_status ft__tracker_create_impl(const ft_shape_model *model,
                             const ft_detector *detector, ft_tracker **out)
 {
     ft_tracker *t;
@@ -67,6 +67,13 @@ ft_status ft_tracker_create(const ft_shape_model *model,
     t->kw = t->kh = 2.2f;
     *out = t;
     return FT_OK;
+}
+
+ft_status ft_tracker_create(const ft_shape_model *model,
+                            const ft_detector *detector, ft_tracker **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__tracker_create_impl(model, detector, out), seq);
 }
 
 void ft_tracker_destroy(ft_tracker *t)
@@ -210,7 +217,7 @@ static ft_status ft__track_fit(ft_tracker *t, const ft_image *frame,
     return FT_OK;
 }
 
-ft_status ft_tracker_next(ft_tracker *t, const ft_image *frame,
+static ft_status ft__tracker_next_impl(ft_tracker *t, const ft_image *frame,
                           ft_landmarks *out, int *found)
 {
     ft_status st;
@@ -265,4 +272,11 @@ ft_status ft_tracker_next(ft_tracker *t, const ft_image *frame,
     t->since_detect = 0;
     *found = 1;
     return FT_OK;
+}
+
+ft_status ft_tracker_next(ft_tracker *t, const ft_image *frame,
+                          ft_landmarks *out, int *found)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__tracker_next_impl(t, frame, out, found), seq);
 }

@@ -14,12 +14,22 @@
 #include "encode_internal.h"
 #include "facetoon/output.h"
 
+/* The host table's scratch opener: the module gets the detail in its
+ * buffer (the call runs on the caller's thread, like every module call). */
+static ft_status ft__host_open_scratch(ft_output **out, char *detail, size_t cap)
+{
+    ft_status st = ft_output_open_scratch(out);
+    if (st != FT_OK)
+        ft__set_detail(detail, cap, "%s", ft_last_error());
+    return st;
+}
+
 static const ft_av_host ft__av_host_table = {
     FT_AV_MODULE_ABI, sizeof(ft_av_host), sizeof(ft_anim_writer),
     ft__enc_pack,     ft__enc_threads,    ft_read_file,
     ft_write_file_atomic, ft_image_create, ft_image_destroy, ft_image_convert,
     ft_image_load,    ft_audio_free,      ft_strerror,
-    ft__enc_write,    ft_output_open_scratch, ft_output_temp_path,
+    ft__enc_write,    ft__host_open_scratch, ft_output_temp_path,
     ft_output_is_direct, ft_output_abort,
 };
 

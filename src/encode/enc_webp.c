@@ -150,16 +150,13 @@ static ft_status ft__webp_open_sink(ft_anim_writer *w, ft__webp_state *s)
 {
     uint8_t h[FT__WEBP_HEADER];
     ft_status st;
-    char d[FT__ENC_DETAIL];
 
     if (w->out && !ft_output_is_direct(w->out)) {
         s->sink = w->out;
     } else {
-        d[0] = 0;
-        st = ft_output_open_scratch(&s->spool, d, sizeof d);
+        st = ft_output_open_scratch(&s->spool);
         if (st != FT_OK) {
-            ft__set_detail(w->detail, sizeof w->detail, "%s",
-                           d[0] ? d : ft_strerror(st));
+            ft__set_detail(w->detail, sizeof w->detail, "%s", ft_last_error());
             return st;
         }
         s->sink = s->spool;

@@ -168,14 +168,14 @@ static const ft__enc_backend *ft__backend(ft_anim_format f)
     }
 }
 
-ft_status ft_anim_format_check(ft_anim_format f, char *detail, size_t cap)
+ft_status ft_anim_format_check(ft_anim_format f)
 {
-    if (detail && cap)
-        detail[0] = '\0';
+    char detail[FT__ERR_CAP] = "";
     if (!ft__backend(f))
-        return FT_ERR_INVALID_ARG;
-    if ((f == FT_ANIM_MP4 || f == FT_ANIM_WEBM) && !ft__av_module_get(detail, cap))
-        return FT_ERR_UNSUPPORTED;
+        return ft__fail_status(FT_ERR_INVALID_ARG);
+    if ((f == FT_ANIM_MP4 || f == FT_ANIM_WEBM) &&
+        !ft__av_module_get(detail, sizeof detail))
+        return ft__fail_detail(FT_ERR_UNSUPPORTED, detail);
     return FT_OK;
 }
 
@@ -186,31 +186,32 @@ ft_status ft_anim_writer_create(int width, int height, const ft_anim_opts *opts,
     ft_status st;
 
     if (!out)
-        return FT_ERR_INVALID_ARG;
+        return ft__fail_status(FT_ERR_INVALID_ARG);
     *out = NULL;
     if (!opts || width < 1 || height < 1 || width > FT_MAX_DIM ||
         height > FT_MAX_DIM || opts->quality < 0 || opts->quality > 100 ||
         opts->loop_count < 0 || opts->threads < 0 ||
         (int)opts->gif_palette < (int)FT_GIF_PALETTE_AUTO ||
         (int)opts->gif_palette > (int)FT_GIF_PALETTE_PER_FRAME)
-        return FT_ERR_INVALID_ARG;
+        return ft__fail_status(FT_ERR_INVALID_ARG);
     if (!ft__backend(opts->format))
-        return FT_ERR_INVALID_ARG;
+        return ft__fail_status(FT_ERR_INVALID_ARG);
     if ((opts->format == FT_ANIM_MP4 || opts->format == FT_ANIM_WEBM) &&
         (width < 2 || height < 2))
-        return FT_ERR_INVALID_ARG;
+        return ft__fail_status(FT_ERR_INVALID_ARG);
     if ((opts->format == FT_ANIM_WEBP && (width > 16383 || height > 16383)) ||
         (opts->format == FT_ANIM_MP4 && (width > 8192 || height > 8192)))
-        return FT_ERR_INVALID_ARG;
+        return ft__fail_status(FT_ERR_INVALID_ARG);
     w = ft__calloc(1, sizeof *w);
     if (!w)
-        return FT_ERR_NOMEM;
+        return ft__fail_status(FT_ERR_NOMEM);
     w->width = width;
     w->height = height;
     w->opts = *opts;
     w->be = ft__backend(opts->format);
     st = w->be->create(w, &w->state);
     if (st != FT_OK) {
+        ft__fail_detail(st, w->detail);
         ft__free(w);
         return st;
     }
@@ -235,7 +236,7 @@ static int ft__frame_fits(ft_anim_writer *w, const ft_image *frame)
     return 1;
 }
 
-ft_status ft_anim_writer_add(ft_anim_writer *w, const ft_image *frame,
+static ft_status ft__anim_writer_add_impl(ft_anim_writer *w, const ft_image *frame,
                              int timestamp_ms)
 {
     ft_image *conv = NULL;
@@ -294,6 +295,15 @@ ft_status ft_anim_writer_add(ft_anim_writer *w, const ft_image *frame,
     return FT_OK;
 }
 
+ft_status ft_anim_writer_add(ft_anim_writer *w, const ft_image *frame,
+                             int timestamp_ms)
+{
+    if (w)
+        w->detail[0] = '\0';
+    ft_status st = ft__anim_writer_add_impl(w, frame, timestamp_ms);
+    return ft__fail_detail(st, w ? w->detail : NULL);
+}
+
 ft_status ft__enc_write(ft_anim_writer *w, const void *buf, size_t len)
 {
     ft_status st = ft_output_write(w->out, buf, len);
@@ -307,7 +317,6 @@ ft_status ft__enc_write(ft_anim_writer *w, const void *buf, size_t len)
 static ft_status ft__enc_open_out(ft_anim_writer *w, const char *path)
 {
     ft_status st;
-    char d[FT__ENC_DETAIL];
     if (!path || !*path) {
         ft__set_detail(w->detail, sizeof w->detail, "no output path");
         return FT_ERR_INVALID_ARG;
@@ -329,14 +338,13 @@ static ft_status ft__enc_open_out(ft_anim_writer *w, const char *path)
     st = ft_output_open(path,
                         w->opts.format == FT_ANIM_PNG_FRAMES ? FT_OUTPUT_FOLDER
                                                              : FT_OUTPUT_FILE,
-                        &w->out, d, sizeof d);
+                        &w->out);
     if (st != FT_OK)
-        ft__set_detail(w->detail, sizeof w->detail, "%s",
-                       d[0] ? d : ft_strerror(st));
+        ft__set_detail(w->detail, sizeof w->detail, "%s", ft_last_error());
     return st;
 }
 
-ft_status ft_anim_writer_start(ft_anim_writer *w, const char *path)
+static ft_status ft__anim_writer_start_impl(ft_anim_writer *w, const char *path)
 {
     ft_status st;
     if (!w)
@@ -360,7 +368,15 @@ ft_status ft_anim_writer_start(ft_anim_writer *w, const char *path)
     return st;
 }
 
-ft_status ft_anim_writer_add_sample(ft_anim_writer *w, const ft_image *frame)
+ft_status ft_anim_writer_start(ft_anim_writer *w, const char *path)
+{
+    if (w)
+        w->detail[0] = '\0';
+    ft_status st = ft__anim_writer_start_impl(w, path);
+    return ft__fail_detail(st, w ? w->detail : NULL);
+}
+
+static ft_status ft__anim_writer_add_sample_impl(ft_anim_writer *w, const ft_image *frame)
 {
     ft_image *conv = NULL;
     ft_status st;
@@ -386,6 +402,14 @@ ft_status ft_anim_writer_add_sample(ft_anim_writer *w, const ft_image *frame)
     return st;
 }
 
+ft_status ft_anim_writer_add_sample(ft_anim_writer *w, const ft_image *frame)
+{
+    if (w)
+        w->detail[0] = '\0';
+    ft_status st = ft__anim_writer_add_sample_impl(w, frame);
+    return ft__fail_detail(st, w ? w->detail : NULL);
+}
+
 /* The end of both modes: the backend writes what it holds, then the output
  * is committed (or dropped on failure). */
 static ft_status ft__enc_end(ft_anim_writer *w, int end_ms)
@@ -393,7 +417,6 @@ static ft_status ft__enc_end(ft_anim_writer *w, int end_ms)
     int *rel;
     int i;
     ft_status st;
-    char d[FT__ENC_DETAIL];
 
     rel = ft__alloc_array((size_t)w->nframes, sizeof *rel);
     if (!rel)
@@ -407,11 +430,10 @@ static ft_status ft__enc_end(ft_anim_writer *w, int end_ms)
     }
     w->finished = 1;
     if (st == FT_OK) {
-        st = ft_output_commit(w->out, d, sizeof d);
+        st = ft_output_commit(w->out);
         w->out = NULL;
         if (st != FT_OK)
-            ft__set_detail(w->detail, sizeof w->detail, "%s",
-                           d[0] ? d : ft_strerror(st));
+            ft__set_detail(w->detail, sizeof w->detail, "%s", ft_last_error());
     } else {
         ft_output_abort(w->out);
         w->out = NULL;
@@ -445,7 +467,7 @@ static ft_status ft__enc_check_end(ft_anim_writer *w, int end_ms)
     return FT_OK;
 }
 
-ft_status ft_anim_writer_close(ft_anim_writer *w, int end_ms)
+static ft_status ft__anim_writer_close_impl(ft_anim_writer *w, int end_ms)
 {
     ft_status st;
     if (!w)
@@ -461,7 +483,15 @@ ft_status ft_anim_writer_close(ft_anim_writer *w, int end_ms)
     return ft__enc_end(w, end_ms);
 }
 
-ft_status ft_anim_writer_finish(ft_anim_writer *w, const char *path, int end_ms)
+ft_status ft_anim_writer_close(ft_anim_writer *w, int end_ms)
+{
+    if (w)
+        w->detail[0] = '\0';
+    ft_status st = ft__anim_writer_close_impl(w, end_ms);
+    return ft__fail_detail(st, w ? w->detail : NULL);
+}
+
+static ft_status ft__anim_writer_finish_impl(ft_anim_writer *w, const char *path, int end_ms)
 {
     ft_status st;
 
@@ -481,7 +511,15 @@ ft_status ft_anim_writer_finish(ft_anim_writer *w, const char *path, int end_ms)
     return ft__enc_end(w, end_ms);
 }
 
-ft_status ft_anim_writer_set_audio(ft_anim_writer *w, const float *samples,
+ft_status ft_anim_writer_finish(ft_anim_writer *w, const char *path, int end_ms)
+{
+    if (w)
+        w->detail[0] = '\0';
+    ft_status st = ft__anim_writer_finish_impl(w, path, end_ms);
+    return ft__fail_detail(st, w ? w->detail : NULL);
+}
+
+static ft_status ft__anim_writer_set_audio_impl(ft_anim_writer *w, const float *samples,
                                    size_t frames, int channels, int sample_rate)
 {
     size_t n;
@@ -512,11 +550,13 @@ ft_status ft_anim_writer_set_audio(ft_anim_writer *w, const float *samples,
     return FT_OK;
 }
 
-const char *ft_anim_writer_last_error(const ft_anim_writer *w)
+ft_status ft_anim_writer_set_audio(ft_anim_writer *w, const float *samples,
+                                   size_t frames, int channels, int sample_rate)
 {
-    if (!w)
-        return "no writer";
-    return w->detail[0] ? w->detail : "no error";
+    if (w)
+        w->detail[0] = '\0';
+    ft_status st = ft__anim_writer_set_audio_impl(w, samples, frames, channels, sample_rate);
+    return ft__fail_detail(st, w ? w->detail : NULL);
 }
 
 void ft_anim_writer_destroy(ft_anim_writer *w)

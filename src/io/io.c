@@ -68,13 +68,20 @@ static ft_status ft__load_mem(const uint8_t *buf, size_t len,
     }
 }
 
-ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
+static ft_status ft__image_load_mem_impl(const uint8_t *buf, size_t len,
                             const ft_load_opts *opts, ft_image **out)
 {
     return ft__load_mem(buf, len, opts, out, NULL, NULL);
 }
 
-ft_status ft_read_file(const char *path, size_t max_bytes, uint8_t **bufp,
+ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
+                            const ft_load_opts *opts, ft_image **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__image_load_mem_impl(buf, len, opts, out), seq);
+}
+
+static ft_status ft__read_file_impl(const char *path, size_t max_bytes, uint8_t **bufp,
                        size_t *lenp)
 {
     FILE *f;
@@ -133,13 +140,27 @@ ft_status ft_read_file(const char *path, size_t max_bytes, uint8_t **bufp,
     return FT_OK;
 }
 
-ft_status ft_image_load(const char *path, const ft_load_opts *opts,
+ft_status ft_read_file(const char *path, size_t max_bytes, uint8_t **bufp,
+                       size_t *lenp)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__read_file_impl(path, max_bytes, bufp, lenp), seq);
+}
+
+static ft_status ft__image_load_impl(const char *path, const ft_load_opts *opts,
                         ft_image **out)
 {
     return ft_image_load_sized(path, opts, out, NULL, NULL);
 }
 
-ft_status ft_image_load_sized(const char *path, const ft_load_opts *opts,
+ft_status ft_image_load(const char *path, const ft_load_opts *opts,
+                        ft_image **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__image_load_impl(path, opts, out), seq);
+}
+
+static ft_status ft__image_load_sized_impl(const char *path, const ft_load_opts *opts,
                               ft_image **out, int *full_w, int *full_h)
 {
     int fw = 0, fh = 0;
@@ -164,14 +185,21 @@ ft_status ft_image_load_sized(const char *path, const ft_load_opts *opts,
     return st;
 }
 
-ft_status ft_write_file_atomic(const char *path, const void *buf, size_t len)
+ft_status ft_image_load_sized(const char *path, const ft_load_opts *opts,
+                              ft_image **out, int *full_w, int *full_h)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__image_load_sized_impl(path, opts, out, full_w, full_h), seq);
+}
+
+static ft_status ft__write_file_atomic_impl(const char *path, const void *buf, size_t len)
 {
     ft_output *o;
     ft_status st;
 
     if (!path || (!buf && len))
         return FT_ERR_INVALID_ARG;
-    st = ft_output_open(path, FT_OUTPUT_FILE, &o, NULL, 0);
+    st = ft_output_open(path, FT_OUTPUT_FILE, &o);
     if (st != FT_OK)
         return st;
     st = ft_output_write(o, buf, len);
@@ -179,7 +207,13 @@ ft_status ft_write_file_atomic(const char *path, const void *buf, size_t len)
         ft_output_abort(o);
         return st;
     }
-    return ft_output_commit(o, NULL, 0);
+    return ft_output_commit(o);
+}
+
+ft_status ft_write_file_atomic(const char *path, const void *buf, size_t len)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__write_file_atomic_impl(path, buf, len), seq);
 }
 
 static ft_status ft__save_encoded(ft_status st, uint8_t *buf, size_t len,
@@ -191,7 +225,7 @@ static ft_status ft__save_encoded(ft_status st, uint8_t *buf, size_t len,
     return st;
 }
 
-ft_status ft_image_save_png(const ft_image *img, const char *path)
+static ft_status ft__image_save_png_impl(const ft_image *img, const char *path)
 {
     uint8_t *buf = NULL;
     size_t len = 0;
@@ -199,10 +233,22 @@ ft_status ft_image_save_png(const ft_image *img, const char *path)
     return ft__save_encoded(st, buf, len, path);
 }
 
-ft_status ft_image_save_jpeg(const ft_image *img, int quality, const char *path)
+ft_status ft_image_save_png(const ft_image *img, const char *path)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__image_save_png_impl(img, path), seq);
+}
+
+static ft_status ft__image_save_jpeg_impl(const ft_image *img, int quality, const char *path)
 {
     uint8_t *buf = NULL;
     size_t len = 0;
     ft_status st = ft_image_encode_jpeg(img, quality, &buf, &len);
     return ft__save_encoded(st, buf, len, path);
+}
+
+ft_status ft_image_save_jpeg(const ft_image *img, int quality, const char *path)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__image_save_jpeg_impl(img, quality, path), seq);
 }

@@ -321,7 +321,7 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     return FT_OK;
 }
 
-ft_status ft_image_encode_jpeg(const ft_image *img, int quality, uint8_t **bufp,
+static ft_status ft__image_encode_jpeg_impl(const ft_image *img, int quality, uint8_t **bufp,
                                size_t *lenp)
 {
     struct jpeg_compress_struct cinfo;
@@ -395,4 +395,11 @@ ft_status ft_image_encode_jpeg(const ft_image *img, int quality, uint8_t **bufp,
     *bufp = jerr.outbuf;
     *lenp = jerr.outlen;
     return FT_OK;
+}
+
+ft_status ft_image_encode_jpeg(const ft_image *img, int quality, uint8_t **bufp,
+                               size_t *lenp)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__image_encode_jpeg_impl(img, quality, bufp, lenp), seq);
 }

@@ -227,7 +227,7 @@ static void ft__png_flush(png_structp png)
     (void)png;
 }
 
-ft_status ft_image_encode_png(const ft_image *img, uint8_t **bufp, size_t *lenp)
+static ft_status ft__image_encode_png_impl(const ft_image *img, uint8_t **bufp, size_t *lenp)
 {
     png_structp png;
     png_infop info;
@@ -277,4 +277,10 @@ ft_status ft_image_encode_png(const ft_image *img, uint8_t **bufp, size_t *lenp)
     *bufp = sink.buf;
     *lenp = sink.len;
     return FT_OK;
+}
+
+ft_status ft_image_encode_png(const ft_image *img, uint8_t **bufp, size_t *lenp)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__image_encode_png_impl(img, bufp, lenp), seq);
 }

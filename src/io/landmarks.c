@@ -151,7 +151,7 @@ done:
     return st;
 }
 
-ft_status ft_landmarks_parse(const char *buf, size_t len, int face_index,
+static ft_status ft__landmarks_parse_impl(const char *buf, size_t len, int face_index,
                              ft_landmarks *out, ft_rect *box)
 {
     char *text;
@@ -187,7 +187,14 @@ ft_status ft_landmarks_parse(const char *buf, size_t len, int face_index,
     return st;
 }
 
-ft_status ft_landmarks_load(const char *path, int face_index,
+ft_status ft_landmarks_parse(const char *buf, size_t len, int face_index,
+                             ft_landmarks *out, ft_rect *box)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__landmarks_parse_impl(buf, len, face_index, out, box), seq);
+}
+
+static ft_status ft__landmarks_load_impl(const char *path, int face_index,
                             ft_landmarks *out, ft_rect *box)
 {
     uint8_t *buf;
@@ -200,7 +207,14 @@ ft_status ft_landmarks_load(const char *path, int face_index,
     return st;
 }
 
-ft_status ft_landmarks_check(const ft_landmarks *lm, int width, int height,
+ft_status ft_landmarks_load(const char *path, int face_index,
+                            ft_landmarks *out, ft_rect *box)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__landmarks_load_impl(path, face_index, out, box), seq);
+}
+
+static ft_status ft__landmarks_check_impl(const ft_landmarks *lm, int width, int height,
                              float margin)
 {
     int i;
@@ -215,7 +229,14 @@ ft_status ft_landmarks_check(const ft_landmarks *lm, int width, int height,
     return FT_OK;
 }
 
-ft_status ft_landmarks_format_pts(const ft_landmarks *lm, char **out)
+ft_status ft_landmarks_check(const ft_landmarks *lm, int width, int height,
+                             float margin)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__landmarks_check_impl(lm, width, height, margin), seq);
+}
+
+static ft_status ft__landmarks_format_pts_impl(const ft_landmarks *lm, char **out)
 {
     size_t cap = 64 + (size_t)FT_NLANDMARKS * 40, len = 0;
     char *s;
@@ -235,7 +256,13 @@ ft_status ft_landmarks_format_pts(const ft_landmarks *lm, char **out)
     return FT_OK;
 }
 
-ft_status ft_landmarks_format_json(const ft_landmarks *lms, const ft_rect *boxes,
+ft_status ft_landmarks_format_pts(const ft_landmarks *lm, char **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__landmarks_format_pts_impl(lm, out), seq);
+}
+
+static ft_status ft__landmarks_format_json_impl(const ft_landmarks *lms, const ft_rect *boxes,
                                    int n, char **out)
 {
     size_t cap, len = 0;
@@ -263,4 +290,11 @@ ft_status ft_landmarks_format_json(const ft_landmarks *lms, const ft_rect *boxes
     snprintf(s + len, cap - len, "]}\n");
     *out = s;
     return FT_OK;
+}
+
+ft_status ft_landmarks_format_json(const ft_landmarks *lms, const ft_rect *boxes,
+                                   int n, char **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__landmarks_format_json_impl(lms, boxes, n, out), seq);
 }

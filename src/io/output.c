@@ -259,7 +259,7 @@ static void ft__free_output(ft_output *o)
     ft__free(o);
 }
 
-ft_status ft_output_open(const char *path, ft_output_kind kind,
+static ft_status ft__output_open_d(const char *path, ft_output_kind kind,
                          ft_output **out, char *detail, size_t cap)
 {
     ft_output *o;
@@ -359,7 +359,15 @@ ft_status ft_output_open(const char *path, ft_output_kind kind,
     return FT_OK;
 }
 
-ft_status ft_output_open_scratch(ft_output **out, char *detail, size_t cap)
+ft_status ft_output_open(const char *path, ft_output_kind kind,
+                         ft_output **out)
+{
+    char detail[FT__ERR_CAP] = "";
+    ft_status st = ft__output_open_d(path, kind, out, detail, sizeof detail);
+    return ft__fail_detail(st, detail);
+}
+
+static ft_status ft__output_open_scratch_d(ft_output **out, char *detail, size_t cap)
 {
     ft_output *o;
     const char *td = getenv("TMPDIR");
@@ -391,6 +399,13 @@ ft_status ft_output_open_scratch(ft_output **out, char *detail, size_t cap)
     return FT_OK;
 }
 
+ft_status ft_output_open_scratch(ft_output **out)
+{
+    char detail[FT__ERR_CAP] = "";
+    ft_status st = ft__output_open_scratch_d(out, detail, sizeof detail);
+    return ft__fail_detail(st, detail);
+}
+
 int ft_output_fd(const ft_output *o)
 {
     return o ? o->fd : -1;
@@ -406,7 +421,7 @@ int ft_output_is_direct(const ft_output *o)
     return o ? o->direct : 0;
 }
 
-ft_status ft_output_write(ft_output *o, const void *buf, size_t len)
+static ft_status ft__output_write_impl(ft_output *o, const void *buf, size_t len)
 {
     const uint8_t *p = buf;
     if (!o || o->fd < 0 || (!buf && len))
@@ -422,6 +437,12 @@ ft_status ft_output_write(ft_output *o, const void *buf, size_t len)
         len -= (size_t)n;
     }
     return FT_OK;
+}
+
+ft_status ft_output_write(ft_output *o, const void *buf, size_t len)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__output_write_impl(o, buf, len), seq);
 }
 
 void ft_output_set_frames(ft_output *o, int n)
@@ -449,7 +470,7 @@ void ft_output_abort(ft_output *o)
     ft__free_output(o);
 }
 
-ft_status ft_output_commit(ft_output *o, char *detail, size_t cap)
+static ft_status ft__output_commit_d(ft_output *o, char *detail, size_t cap)
 {
     char *aside = NULL;
     int e;
@@ -523,6 +544,13 @@ ft_status ft_output_commit(ft_output *o, char *detail, size_t cap)
     ft__free(aside);
     ft__free_output(o);
     return FT_OK;
+}
+
+ft_status ft_output_commit(ft_output *o)
+{
+    char detail[FT__ERR_CAP] = "";
+    ft_status st = ft__output_commit_d(o, detail, sizeof detail);
+    return ft__fail_detail(st, detail);
 }
 
 /* ".facetoon-<pid>-xxxxxx": the pid, or -1 when the name is not ours. */

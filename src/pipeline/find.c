@@ -7,7 +7,6 @@ ft_status ft__pipeline_find(ft_pipeline *pl, const ft_image *img,
                             const ft_detector *det, int face_index,
                             ft_landmarks *lm, ft_rect *box)
 {
-    char detail[256] = "";
     ft_detector *own = NULL;
     ft_detect_opts dop;
     ft_fit_opts fo;
@@ -19,10 +18,10 @@ ft_status ft__pipeline_find(ft_pipeline *pl, const ft_image *img,
     if (st != FT_OK)
         return st;
     if (!det) {
-        st = ft_detector_load(NULL, &own, detail, sizeof detail);
+        st = ft_detector_load(NULL, &own);
         if (st != FT_OK)
             return ft__pipeline_fail(pl, st, "detector: %s",
-                                     detail[0] ? detail : ft_strerror(st));
+                                     ft_last_error());
         det = own;
     }
     ft_detect_opts_init(&dop);

@@ -1,8 +1,9 @@
 /* ft_pipeline_render: one frame (expression map o caricature map, one
  * remap, then the style). */
+#include "core/ft_internal.h"
 #include "pipeline_internal.h"
 
-ft_status ft_pipeline_render(ft_pipeline *pl, const ft_rig_params *p,
+static ft_status ft__pipeline_render_impl(ft_pipeline *pl, const ft_rig_params *p,
                              ft_image **out, ft_landmarks *moved)
 {
     ft_render_opts ro;
@@ -31,4 +32,11 @@ ft_status ft_pipeline_render(ft_pipeline *pl, const ft_rig_params *p,
     if (moved)
         *moved = mv;
     return FT_OK;
+}
+
+ft_status ft_pipeline_render(ft_pipeline *pl, const ft_rig_params *p,
+                             ft_image **out, ft_landmarks *moved)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__pipeline_render_impl(pl, p, out, moved), seq);
 }

@@ -6,21 +6,16 @@
 #include "core/ft_internal.h"
 #include "pipeline_internal.h"
 
-static _Thread_local char ft__create_err[FT__PIPELINE_ERR];
-
 ft_status ft__pipeline_fail(ft_pipeline *pl, ft_status st, const char *fmt, ...)
 {
-    char *buf = pl ? pl->err : ft__create_err;
+    char buf[FT__PIPELINE_ERR];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(buf, FT__PIPELINE_ERR, fmt, ap);
+    vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
-    return st;
-}
-
-const char *ft_pipeline_last_error(const ft_pipeline *pl)
-{
-    return pl ? pl->err : ft__create_err;
+    if (pl)
+        memcpy(pl->err, buf, sizeof buf);
+    return ft__fail_detail(st, buf);
 }
 
 float ft__pipeline_margin(int width, int height)
@@ -66,15 +61,14 @@ static ft_status ft__pipeline_style_name(ft_pipeline *pl, const char *style)
 
 ft_status ft__pipeline_model(ft_pipeline *pl)
 {
-    char detail[256] = "";
     ft_status st;
     if (pl->model)
         return FT_OK;
-    st = ft_shape_model_load(pl->model_path, &pl->own_model, detail, sizeof detail);
+    st = ft_shape_model_load(pl->model_path, &pl->own_model);
     if (st != FT_OK)
         return ft__pipeline_fail(pl, st, "%s: %s",
                                  pl->model_path ? pl->model_path : "model",
-                                 detail[0] ? detail : ft_strerror(st));
+                                 ft_last_error());
     pl->model = pl->own_model;
     return FT_OK;
 }
@@ -129,14 +123,13 @@ static ft_status ft__pipeline_photo(ft_pipeline *pl, const ft_image *img,
     return FT_OK;
 }
 
-ft_status ft_pipeline_create(const ft_image *img, const ft_pipeline_opts *opts,
+static ft_status ft__pipeline_create_impl(const ft_image *img, const ft_pipeline_opts *opts,
                              ft_pipeline **out)
 {
     ft_pipeline_opts def;
     ft_pipeline *pl;
     ft_status st;
 
-    ft__create_err[0] = '\0';
     if (out)
         *out = NULL;
     if (!opts) {
@@ -188,6 +181,13 @@ fail:
     return st;
 }
 
+ft_status ft_pipeline_create(const ft_image *img, const ft_pipeline_opts *opts,
+                             ft_pipeline **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__pipeline_create_impl(img, opts, out), seq);
+}
+
 void ft_pipeline_destroy(ft_pipeline *pl)
 {
     if (!pl)
@@ -229,12 +229,12 @@ const ft_image *ft_pipeline_image(const ft_pipeline *pl)
     return pl ? pl->img : NULL;
 }
 
-ft_status ft_pipeline_set_landmarks(ft_pipeline *pl, const ft_landmarks *lm)
+static ft_status ft__pipeline_set_landmarks_impl(ft_pipeline *pl, const ft_landmarks *lm)
 {
     ft_status st;
     if (!pl || !lm)
         return pl ? ft__pipeline_fail(pl, FT_ERR_INVALID_ARG, "no landmarks")
-                  : FT_ERR_INVALID_ARG;
+                  : ft__fail_status(FT_ERR_INVALID_ARG);
     if (ft_landmarks_check(lm, pl->img->width, pl->img->height,
                            ft__pipeline_margin(pl->img->width, pl->img->height)) != FT_OK)
         return ft__pipeline_fail(pl, FT_ERR_RANGE,
@@ -250,12 +250,18 @@ ft_status ft_pipeline_set_landmarks(ft_pipeline *pl, const ft_landmarks *lm)
     return FT_OK;
 }
 
-ft_status ft_pipeline_set_caricature(ft_pipeline *pl, const ft_caricature_opts *c)
+ft_status ft_pipeline_set_landmarks(ft_pipeline *pl, const ft_landmarks *lm)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__pipeline_set_landmarks_impl(pl, lm), seq);
+}
+
+static ft_status ft__pipeline_set_caricature_impl(ft_pipeline *pl, const ft_caricature_opts *c)
 {
     ft_status st;
     if (!pl || !c)
         return pl ? ft__pipeline_fail(pl, FT_ERR_INVALID_ARG, "no caricature options")
-                  : FT_ERR_INVALID_ARG;
+                  : ft__fail_status(FT_ERR_INVALID_ARG);
     st = ft__pipeline_build(pl, &pl->lm, c);
     if (st != FT_OK)
         return st;
@@ -264,15 +270,27 @@ ft_status ft_pipeline_set_caricature(ft_pipeline *pl, const ft_caricature_opts *
     return FT_OK;
 }
 
-ft_status ft_pipeline_set_style(ft_pipeline *pl, const char *style)
+ft_status ft_pipeline_set_caricature(ft_pipeline *pl, const ft_caricature_opts *c)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__pipeline_set_caricature_impl(pl, c), seq);
+}
+
+static ft_status ft__pipeline_set_style_impl(ft_pipeline *pl, const char *style)
 {
     ft_status st;
     if (!pl)
-        return FT_ERR_INVALID_ARG;
+        return ft__fail_status(FT_ERR_INVALID_ARG);
     if (!style)
         return FT_OK;
     st = ft__pipeline_style_name(pl, style);
     if (st == FT_OK)
         pl->err[0] = '\0';
     return st;
+}
+
+ft_status ft_pipeline_set_style(ft_pipeline *pl, const char *style)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__pipeline_set_style_impl(pl, style), seq);
 }

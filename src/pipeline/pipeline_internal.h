@@ -25,7 +25,7 @@ struct ft_pipeline {
     const ft_shape_model *model;
     ft_shape_model *own_model;
     char *model_path;              /* copy of opts->model_path, or NULL */
-    int fit_method;                /* opts->fit_method */
+    ft_fit_method fit_method;      /* opts->fit_method */
     /* Stage 4: the caricature and the rig built on its landmarks. */
     ft_caricature_opts caricature;
     ft_map *car;                   /* backward caricature map, NULL = none */

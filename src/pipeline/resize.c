@@ -1,6 +1,7 @@
 /* ft_image_resize: area average when shrinking, bilinear when growing. */
 #include <math.h>
 
+#include "core/ft_internal.h"
 #include "pipeline_internal.h"
 
 /* Area average: output pixel (x, y) is the mean of the input pixels whose
@@ -50,7 +51,7 @@ static ft_status ft__grow(const ft_image *src, double s, ft_image *dst)
     return st;
 }
 
-ft_status ft_image_resize(const ft_image *img, int size, ft_image **out,
+static ft_status ft__image_resize_impl(const ft_image *img, int size, ft_image **out,
                           ft_landmarks *lm)
 {
     ft_image *dst = NULL;
@@ -91,4 +92,11 @@ ft_status ft_image_resize(const ft_image *img, int size, ft_image **out,
         }
     *out = dst;
     return FT_OK;
+}
+
+ft_status ft_image_resize(const ft_image *img, int size, ft_image **out,
+                          ft_landmarks *lm)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__image_resize_impl(img, size, out, lm), seq);
 }

@@ -2,19 +2,21 @@
 #include <stdint.h>
 #include <string.h>
 
+#include "core/ft_internal.h"
 #include "pipeline_internal.h"
 
 /* Palette samples rendered ahead of a long GIF. */
 #define FT__RUN_SAMPLES 32
 
-/* The writer's message, or the status's. */
+/* The message of the writer call that just failed with st (every failing
+ * writer call sets ft_last_error(), on this thread). */
 static const char *ft__writer_msg(const ft_anim_writer *w, ft_status st)
 {
-    const char *m = w ? ft_anim_writer_last_error(w) : NULL;
-    return m && *m && strcmp(m, "no error") != 0 ? m : ft_strerror(st);
+    const char *m = w ? ft_last_error() : NULL;
+    return m && *m ? m : ft_strerror(st);
 }
 
-ft_status ft_pipeline_run(ft_pipeline *pl, const ft_timeline *tl,
+static ft_status ft__pipeline_run_impl(ft_pipeline *pl, const ft_timeline *tl,
                           const ft_anim_opts *ao, const char *path,
                           ft_progress_fn progress, void *user)
 {
@@ -23,7 +25,7 @@ ft_status ft_pipeline_run(ft_pipeline *pl, const ft_timeline *tl,
     int i, n, fps;
 
     if (!pl)
-        return FT_ERR_INVALID_ARG;
+        return ft__fail_status(FT_ERR_INVALID_ARG);
     if (!tl || !ao || !path)
         return ft__pipeline_fail(pl, FT_ERR_INVALID_ARG,
                                  "no timeline, writer options or path");
@@ -31,11 +33,10 @@ ft_status ft_pipeline_run(ft_pipeline *pl, const ft_timeline *tl,
     if (st != FT_OK) {
         /* a format this installation cannot write says why (e.g. "video
          * support module not found: ...") */
-        char why[512] = "";
         if (st == FT_ERR_UNSUPPORTED &&
-            ft_anim_format_check(ao->format, why, sizeof why) == FT_ERR_UNSUPPORTED &&
-            why[0])
-            return ft__pipeline_fail(pl, st, "cannot start the animation: %s", why);
+            ft_anim_format_check(ao->format) == FT_ERR_UNSUPPORTED)
+            return ft__pipeline_fail(pl, st, "cannot start the animation: %s",
+                                     ft_last_error());
         return ft__pipeline_fail(pl, st, "cannot start the animation: %s",
                                  ft_strerror(st));
     }
@@ -99,4 +100,12 @@ ft_status ft_pipeline_run(ft_pipeline *pl, const ft_timeline *tl,
 done:
     ft_anim_writer_destroy(w);
     return st;
+}
+
+ft_status ft_pipeline_run(ft_pipeline *pl, const ft_timeline *tl,
+                          const ft_anim_opts *ao, const char *path,
+                          ft_progress_fn progress, void *user)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__pipeline_run_impl(pl, tl, ao, path, progress, user), seq);
 }

@@ -259,7 +259,7 @@ static double ft__ert_spread(const double *runs, int n, const double *res)
     return io > 1e-9 ? s / io : 1e9;
 }
 
-ft_status ft_shape_track(const ft_shape_model *m, const ft_image *img,
+static ft_status ft__shape_track_impl(const ft_shape_model *m, const ft_image *img,
                          const ft_landmarks *prev, const ft_fit_opts *opts,
                          ft_landmarks *out, float *confidence)
 {
@@ -323,4 +323,12 @@ ft_status ft_shape_track(const ft_shape_model *m, const ft_image *img,
         *confidence = (float)(1.0 / (1.0 + q * q));
     }
     return FT_OK;
+}
+
+ft_status ft_shape_track(const ft_shape_model *m, const ft_image *img,
+                         const ft_landmarks *prev, const ft_fit_opts *opts,
+                         ft_landmarks *out, float *confidence)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__shape_track_impl(m, img, prev, opts, out, confidence), seq);
 }

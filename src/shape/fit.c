@@ -1146,7 +1146,7 @@ static ft_status ft__fit_checked(const ft_shape_model *m, const ft_image *img,
     return FT_OK;
 }
 
-ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
+static ft_status ft__shape_fit_impl(const ft_shape_model *m, const ft_image *img,
                        const ft_rect *box, const ft_point *eyes,
                        const ft_fit_opts *opts, ft_landmarks *out)
 {
@@ -1222,7 +1222,15 @@ ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
     return ft__fit_checked(m, img, init, has2 ? init2 : NULL, angle, &o, out);
 }
 
-ft_status ft_shape_fit_from(const ft_shape_model *m, const ft_image *img,
+ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
+                       const ft_rect *box, const ft_point *eyes,
+                       const ft_fit_opts *opts, ft_landmarks *out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__shape_fit_impl(m, img, box, eyes, opts, out), seq);
+}
+
+static ft_status ft__shape_fit_from_impl(const ft_shape_model *m, const ft_image *img,
                             const ft_landmarks *start, const ft_fit_opts *opts,
                             ft_landmarks *out)
 {
@@ -1251,4 +1259,12 @@ ft_status ft_shape_fit_from(const ft_shape_model *m, const ft_image *img,
     /* a good start needs no coarse search: begin one level above the finest */
     return ft__fit_core(m, img, init, NULL, atan2(t.b, t.a),
                         m->n_levels > 1 ? 1 : 0, 0, &o, out, NULL);
+}
+
+ft_status ft_shape_fit_from(const ft_shape_model *m, const ft_image *img,
+                            const ft_landmarks *start, const ft_fit_opts *opts,
+                            ft_landmarks *out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__shape_fit_from_impl(m, img, start, opts, out), seq);
 }

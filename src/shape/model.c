@@ -181,7 +181,7 @@ static void ft__wr_f32s(ft__wr *w, const float *f, size_t n)
         ft__wr_f32(w, f[i]);
 }
 
-ft_status ft_shape_model_encode(const ft_shape_model *m, uint8_t **buf,
+static ft_status ft__shape_model_encode_impl(const ft_shape_model *m, uint8_t **buf,
                                 size_t *len)
 {
     ft__wr w = {NULL, 0, 0, 0};
@@ -257,7 +257,14 @@ ft_status ft_shape_model_encode(const ft_shape_model *m, uint8_t **buf,
     return FT_OK;
 }
 
-ft_status ft_shape_model_save(const ft_shape_model *m, const char *path)
+ft_status ft_shape_model_encode(const ft_shape_model *m, uint8_t **buf,
+                                size_t *len)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__shape_model_encode_impl(m, buf, len), seq);
+}
+
+static ft_status ft__shape_model_save_impl(const ft_shape_model *m, const char *path)
 {
     uint8_t *buf;
     size_t len;
@@ -272,6 +279,12 @@ ft_status ft_shape_model_save(const ft_shape_model *m, const char *path)
     return st;
 }
 
+ft_status ft_shape_model_save(const ft_shape_model *m, const char *path)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__shape_model_save_impl(m, path), seq);
+}
+
 #define FT__FAIL(code, ...)                                                   \
     do {                                                                      \
         ft__set_detail(detail, cap, __VA_ARGS__);                             \
@@ -279,7 +292,7 @@ ft_status ft_shape_model_save(const ft_shape_model *m, const char *path)
         goto fail;                                                            \
     } while (0)
 
-ft_status ft_shape_model_load_mem(const uint8_t *buf, size_t len,
+static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
                                   ft_shape_model **out, char *detail,
                                   size_t cap)
 {
@@ -475,6 +488,14 @@ fail:
     return st;
 }
 
+ft_status ft_shape_model_load_mem(const uint8_t *buf, size_t len,
+                                  ft_shape_model **out)
+{
+    char detail[FT__ERR_CAP] = "";
+    ft_status st = ft__shape_model_load_mem_d(buf, len, out, detail, sizeof detail);
+    return ft__fail_detail(st, detail);
+}
+
 /* The shipped model: $FACETOON_DATA_DIR/models/, else the data folder
  * found relative to libfacetoon's folder: share/facetoon (the build tree's
  * copy, next to its programs), BINDIR/../share/facetoon (an installed
@@ -523,7 +544,7 @@ const char *ft_shape_default_model_path(void)
     return ft__model_path[0] ? ft__model_path : NULL;
 }
 
-ft_status ft_shape_model_load(const char *path, ft_shape_model **out,
+static ft_status ft__shape_model_load_d(const char *path, ft_shape_model **out,
                               char *detail, size_t cap)
 {
     uint8_t *buf = NULL;
@@ -557,9 +578,16 @@ ft_status ft_shape_model_load(const char *path, ft_shape_model **out,
                                                 : ft_strerror(st));
         return st;
     }
-    st = ft_shape_model_load_mem(buf, len, out, detail, cap);
+    st = ft__shape_model_load_mem_d(buf, len, out, detail, cap);
     free(buf);
     return st;
+}
+
+ft_status ft_shape_model_load(const char *path, ft_shape_model **out)
+{
+    char detail[FT__ERR_CAP] = "";
+    ft_status st = ft__shape_model_load_d(path, out, detail, sizeof detail);
+    return ft__fail_detail(st, detail);
 }
 
 /* ---- mean shape --------------------------------------------------------- */

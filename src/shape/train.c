@@ -475,7 +475,7 @@ static double ft__iou(const ft_rect *a, const ft_rect *b)
     return un > 0 ? in / un : 0;
 }
 
-ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
+static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *opts,
                          ft_shape_model **out, char *detail, size_t cap)
 {
     ft_shape_train_opts o;
@@ -573,7 +573,7 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
     }
     memset(prior_acc, 0, sizeof prior_acc);
     if (o.use_detector &&
-        ft_detector_load(o.detector_cascade, &det, NULL, 0) != FT_OK)
+        ft_detector_load(o.detector_cascade, &det) != FT_OK)
         det = NULL;
 
     for (f = 0; f < n; f++) {
@@ -779,4 +779,12 @@ fail:
     if (st == FT_ERR_NOMEM && detail && cap && !detail[0])
         ft__set_detail(detail, cap, "out of memory");
     return st;
+}
+
+ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
+                         ft_shape_model **out)
+{
+    char detail[FT__ERR_CAP] = "";
+    ft_status st = ft__shape_train_d(dir, opts, out, detail, sizeof detail);
+    return ft__fail_detail(st, detail);
 }

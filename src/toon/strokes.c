@@ -461,10 +461,17 @@ static ft_status ft__clear_inner(const ft__face *f, ft_image *img, const uint8_t
     return st;
 }
 
-ft_status ft_toon_draw_face(const ft_toon_opts *opts, const ft_landmarks *moved,
+static ft_status ft__toon_draw_face_impl(const ft_toon_opts *opts, const ft_landmarks *moved,
                             const float *eye_open, ft_image *img)
 {
     return ft__toon_draw_face(opts, moved, eye_open, img, NULL, NULL);
+}
+
+ft_status ft_toon_draw_face(const ft_toon_opts *opts, const ft_landmarks *moved,
+                            const float *eye_open, ft_image *img)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__toon_draw_face_impl(opts, moved, eye_open, img), seq);
 }
 
 ft_status ft__toon_draw_face(const ft_toon_opts *opts, const ft_landmarks *moved,

@@ -133,7 +133,7 @@ const char *ft_toon_preset_name(int i)
     return i >= 0 && i < FT__TOON_NPRESETS ? ft__toon_presets[i].name : NULL;
 }
 
-ft_status ft_toon_preset(const char *name, ft_toon_opts *o)
+static ft_status ft__toon_preset_impl(const char *name, ft_toon_opts *o)
 {
     int i;
     if (!name || !o)
@@ -146,12 +146,18 @@ ft_status ft_toon_preset(const char *name, ft_toon_opts *o)
     return FT_ERR_INVALID_ARG;
 }
 
+ft_status ft_toon_preset(const char *name, ft_toon_opts *o)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__toon_preset_impl(name, o), seq);
+}
+
 static int ft__in(float v, float lo, float hi)
 {
     return isfinite(v) && v >= lo && v <= hi;
 }
 
-ft_status ft_toon_opts_check(const ft_toon_opts *o)
+static ft_status ft__toon_opts_check_impl(const ft_toon_opts *o)
 {
     if (!o)
         return FT_ERR_INVALID_ARG;
@@ -170,6 +176,12 @@ ft_status ft_toon_opts_check(const ft_toon_opts *o)
         o->ink_color < 0 || o->ink_color > 0xFFFFFF)
         return FT_ERR_RANGE;
     return FT_OK;
+}
+
+ft_status ft_toon_opts_check(const ft_toon_opts *o)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__toon_opts_check_impl(o), seq);
 }
 
 int ft_toon_support(const ft_toon_opts *o)
@@ -864,7 +876,7 @@ static ft_status ft__check_images(const ft_image *src, const ft_image *dst)
     return FT_OK;
 }
 
-ft_status ft_toon_apply(const ft_image *src, const ft_toon_opts *opts,
+static ft_status ft__toon_apply_impl(const ft_image *src, const ft_toon_opts *opts,
                         ft_image *dst)
 {
     ft_toon *t;
@@ -880,11 +892,18 @@ ft_status ft_toon_apply(const ft_image *src, const ft_toon_opts *opts,
     return st;
 }
 
+ft_status ft_toon_apply(const ft_image *src, const ft_toon_opts *opts,
+                        ft_image *dst)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__toon_apply_impl(src, opts, dst), seq);
+}
+
 /* ------------------------------------------------------------------------ */
 /* Renderer with a frame cache                                               */
 /* ------------------------------------------------------------------------ */
 
-ft_status ft_toon_create(const ft_toon_opts *opts, ft_toon **out)
+static ft_status ft__toon_create_impl(const ft_toon_opts *opts, ft_toon **out)
 {
     ft_toon *t;
     ft_toon_opts def;
@@ -911,6 +930,12 @@ ft_status ft_toon_create(const ft_toon_opts *opts, ft_toon **out)
     ft__toon_params_make(opts, t->params);
     *out = t;
     return FT_OK;
+}
+
+ft_status ft_toon_create(const ft_toon_opts *opts, ft_toon **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__toon_create_impl(opts, out), seq);
 }
 
 void ft_toon_reset(ft_toon *t)
@@ -945,7 +970,7 @@ static void ft__store(const ft_image *im, uint8_t *buf)
         memcpy(buf + row * y, im->data + (ptrdiff_t)y * im->stride, row);
 }
 
-ft_status ft_toon_render(ft_toon *t, const ft_image *src, ft_image *dst)
+static ft_status ft__toon_render_impl(ft_toon *t, const ft_image *src, ft_image *dst)
 {
     int W, H, ch, tw, th, tx, ty, y, any = 0;
     int bx0 = 0, by0 = 0, bx1 = 0, by1 = 0, dil;
@@ -1058,8 +1083,14 @@ ft_status ft_toon_render(ft_toon *t, const ft_image *src, ft_image *dst)
     return FT_OK;
 }
 
+ft_status ft_toon_render(ft_toon *t, const ft_image *src, ft_image *dst)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__toon_render_impl(t, src, dst), seq);
+}
 
-ft_status ft_toon_render_face(ft_toon *t, const ft_image *src,
+
+static ft_status ft__toon_render_face_impl(ft_toon *t, const ft_image *src,
                               const ft_landmarks *moved, const float *eye_open,
                               ft_image *dst)
 {
@@ -1070,4 +1101,12 @@ ft_status ft_toon_render_face(ft_toon *t, const ft_image *src,
     if (st != FT_OK)
         return st;
     return ft__toon_draw_face(&t->opts, moved, eye_open, dst, t->fill, t->inkm);
+}
+
+ft_status ft_toon_render_face(ft_toon *t, const ft_image *src,
+                              const ft_landmarks *moved, const float *eye_open,
+                              ft_image *dst)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__toon_render_face_impl(t, src, moved, eye_open, dst), seq);
 }

@@ -6,7 +6,7 @@
 #include "../core/ft_internal.h"
 #include "core/parallel.h"
 
-ft_status ft_map_create(int width, int height, ft_map **out)
+static ft_status ft__map_create_impl(int width, int height, ft_map **out)
 {
     ft_map *m;
     size_t n;
@@ -31,6 +31,12 @@ ft_status ft_map_create(int width, int height, ft_map **out)
     ft_map_set_identity(m);
     *out = m;
     return FT_OK;
+}
+
+ft_status ft_map_create(int width, int height, ft_map **out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__map_create_impl(width, height, out), seq);
 }
 
 void ft_map_destroy(ft_map *m)
@@ -148,7 +154,7 @@ static void ft__remap_px_slow(const ft_image *src, const ft_remap_opts *opts,
         d[c] = (uint8_t)ft__clampf(acc[c] + 0.5f, 0.0f, 255.0f);
 }
 
-ft_status ft_remap_reference(const ft_image *src, const ft_map *map,
+static ft_status ft__remap_reference_impl(const ft_image *src, const ft_map *map,
                              const ft_remap_opts *opts, ft_image *dst)
 {
     ft_remap_opts def;
@@ -180,6 +186,13 @@ ft_status ft_remap_reference(const ft_image *src, const ft_map *map,
     return FT_OK;
 }
 
+ft_status ft_remap_reference(const ft_image *src, const ft_map *map,
+                             const ft_remap_opts *opts, ft_image *dst)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__remap_reference_impl(src, map, opts, dst), seq);
+}
+
 void ft_map_reset_roi(ft_map *m)
 {
     int x, y;
@@ -195,7 +208,7 @@ void ft_map_reset_roi(ft_map *m)
     m->roi_x0 = m->roi_y0 = m->roi_x1 = m->roi_y1 = 0;
 }
 
-ft_status ft_map_compose(const ft_map *first, const ft_map *second, ft_map *out)
+static ft_status ft__map_compose_impl(const ft_map *first, const ft_map *second, ft_map *out)
 {
     int x, y, x0, y0, x1, y1, w, h;
     if (!first || !second || !out || !first->xy || !second->xy || !out->xy ||
@@ -250,6 +263,12 @@ ft_status ft_map_compose(const ft_map *first, const ft_map *second, ft_map *out)
         }
     }
     return FT_OK;
+}
+
+ft_status ft_map_compose(const ft_map *first, const ft_map *second, ft_map *out)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__map_compose_impl(first, second, out), seq);
 }
 
 /* ------------------------------------------------------------------ */
@@ -347,7 +366,7 @@ static void ft__remap_task(void *arg, int k)
 
 #define FT__REMAP_MAX_THREADS 64
 
-ft_status ft_remap(const ft_image *src, const ft_map *map,
+static ft_status ft__remap_impl(const ft_image *src, const ft_map *map,
                    const ft_remap_opts *opts, ft_image *dst)
 {
     ft_remap_opts def;
@@ -375,6 +394,13 @@ ft_status ft_remap(const ft_image *src, const ft_map *map,
     return FT_OK;
 }
 
+ft_status ft_remap(const ft_image *src, const ft_map *map,
+                   const ft_remap_opts *opts, ft_image *dst)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__remap_impl(src, map, opts, dst), seq);
+}
+
 static void ft__sample_field(const float *f, int w, int h, float x, float y,
                              float *dx, float *dy)
 {
@@ -397,7 +423,7 @@ static void ft__sample_field(const float *f, int w, int h, float x, float y,
     *dy = (a[1] * (1 - tx) + b[1] * tx) * (1 - ty) + (c[1] * (1 - tx) + d[1] * tx) * ty;
 }
 
-ft_status ft_map_invert_forward(const float *fwd, int width, int height, int x0,
+static ft_status ft__map_invert_forward_impl(const float *fwd, int width, int height, int x0,
                                 int y0, int x1, int y1, int iters, ft_map *out,
                                 long *unconverged)
 {
@@ -440,4 +466,12 @@ ft_status ft_map_invert_forward(const float *fwd, int width, int height, int x0,
     if (unconverged)
         *unconverged = bad;
     return FT_OK;
+}
+
+ft_status ft_map_invert_forward(const float *fwd, int width, int height, int x0,
+                                int y0, int x1, int y1, int iters, ft_map *out,
+                                long *unconverged)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__map_invert_forward_impl(fwd, width, height, x0, y0, x1, y1, iters, out, unconverged), seq);
 }
