@@ -22,7 +22,7 @@ from ._core import (EXPRESSIONS, ArgumentError, CancelledError, Error, Face,
                     FileError, NoFaceError, OutOfMemoryError, animate, landmarks,
                     library_path, load_image, render, save_image, styles, version)
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 __all__ = [
     "EXPRESSIONS", "ArgumentError", "CancelledError", "Error", "Face", "FileError",
     "NoFaceError", "OutOfMemoryError", "animate", "landmarks", "library_path",
