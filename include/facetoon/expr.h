@@ -4,7 +4,7 @@
  *
  * Usage:
  *     ft_expr_mix mix;
- *     if (ft_expr_mix_parse("happiness=0.8,surprise=0.2", &mix, NULL, 0)) ...
+ *     if (ft_expr_mix_parse("happiness=0.8,surprise=0.2", &mix)) ...
  *     ft_rig_params p;
  *     ft_expr_to_params(&mix, &p);              // weighted sum of the units
  *

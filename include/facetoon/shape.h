@@ -4,7 +4,7 @@
  *
  * Usage:
  *     ft_shape_model *m;
- *     if (ft_shape_model_load(NULL, &m, NULL, 0) != FT_OK) ...   // shipped model
+ *     if (ft_shape_model_load(NULL, &m) != FT_OK) puts(ft_last_error());  // shipped model
  *     ft_fit_opts fo;  ft_fit_opts_init(&fo);
  *     ft_landmarks lm;
  *     ft_shape_fit(m, img, &face_box, NULL, &fo, &lm);
