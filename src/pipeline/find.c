@@ -36,7 +36,7 @@ ft_status ft__pipeline_find(ft_pipeline *pl, const ft_image *img,
     }
     st = ft_detect(det, img, &dop, &faces, &nf);
     if (st != FT_OK) {
-        ft__pipeline_fail(pl, st, "%s", ft_strerror(st));
+        ft__pipeline_fail(pl, st, "%s", ft_last_error());
     } else if (nf == 0) {
         st = ft__pipeline_fail(pl, FT_ERR_NO_FACE, "no face found");
     } else if (face_index >= nf) {
@@ -51,7 +51,7 @@ ft_status ft__pipeline_find(ft_pipeline *pl, const ft_image *img,
                           faces[face_index].has_eyes ? faces[face_index].eye : NULL,
                           &fo, lm);
         if (st != FT_OK)
-            ft__pipeline_fail(pl, st, "cannot locate the landmarks: %s", ft_strerror(st));
+            ft__pipeline_fail(pl, st, "cannot locate the landmarks: %s", ft_last_error());
         else
             *box = faces[face_index].box;
     }

@@ -24,7 +24,7 @@ static ft_status ft__pipeline_render_impl(ft_pipeline *pl, const ft_rig_params *
     ro.threads = pl->threads;
     st = ft_animator_render_with(pl->an, pl->img, p, pl->car, &ro, pl->frame);
     if (st != FT_OK)
-        return ft__pipeline_fail(pl, st, "%s", ft_strerror(st));
+        return ft__pipeline_fail(pl, st, "%s", ft_last_error());
     ft_animator_landmarks(pl->an, p, &mv);
     st = ft__pipeline_style(pl, pl->frame, &mv, p, out);
     if (st != FT_OK)

@@ -49,7 +49,7 @@ static ft_status ft__pipeline_style_name(ft_pipeline *pl, const char *style)
         st = ft_toon_create(&to, &r);
         if (st != FT_OK)
             return ft__pipeline_fail(pl, st, "cannot set up the style: %s",
-                                     ft_strerror(st));
+                                     ft_last_error());
     }
     ft_toon_destroy(pl->toon_r);
     pl->toon_r = r;
@@ -94,7 +94,7 @@ static ft_status ft__pipeline_photo(ft_pipeline *pl, const ft_image *img,
     }
     st = ft_image_convert(img, 3, &rgb);
     if (st != FT_OK)
-        return ft__pipeline_fail(pl, st, "%s", ft_strerror(st));
+        return ft__pipeline_fail(pl, st, "%s", ft_last_error());
     if (!o->landmarks) {
         st = ft__pipeline_find(pl, rgb, o->detector, o->face_index, &lm, &box);
         if (st != FT_OK) {
@@ -107,7 +107,7 @@ static ft_status ft__pipeline_photo(ft_pipeline *pl, const ft_image *img,
         st = ft_image_resize(rgb, o->size, &sized, &lm);
         if (st != FT_OK) {
             ft_image_destroy(rgb);
-            return ft__pipeline_fail(pl, st, "cannot resize: %s", ft_strerror(st));
+            return ft__pipeline_fail(pl, st, "cannot resize: %s", ft_last_error());
         }
         s = (double)o->size / (double)longer;
         box.x = (float)(box.x * s);
@@ -168,7 +168,7 @@ static ft_status ft__pipeline_create_impl(const ft_image *img, const ft_pipeline
     if (st == FT_OK) {
         st = ft_image_create(pl->img->width, pl->img->height, 3, &pl->frame);
         if (st != FT_OK)
-            ft__pipeline_fail(pl, st, "%s", ft_strerror(st));
+            ft__pipeline_fail(pl, st, "%s", ft_last_error());
     }
     if (st != FT_OK)
         goto fail;

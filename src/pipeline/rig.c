@@ -34,7 +34,7 @@ static ft_status ft__caricature_map(ft_pipeline *pl, const ft_landmarks *lm,
         ft_map_destroy(*map);
         *map = NULL;
         return ft__pipeline_fail(pl, st, "cannot build the caricature: %s",
-                                 ft_strerror(st));
+                                 ft_last_error());
     }
     return FT_OK;
 }
@@ -56,7 +56,7 @@ ft_status ft__pipeline_build(ft_pipeline *pl, const ft_landmarks *lm,
     st = ft_rig_from_landmarks(&face, pl->img->width, pl->img->height, &rig);
     if (st != FT_OK) {
         ft_map_destroy(car);
-        return ft__pipeline_fail(pl, st, "cannot rig the face: %s", ft_strerror(st));
+        return ft__pipeline_fail(pl, st, "cannot rig the face: %s", ft_last_error());
     }
     st = ft_animator_create(&rig, pl->img->width, pl->img->height, &an);
     if (st != FT_OK) {

@@ -31,14 +31,10 @@ static ft_status ft__pipeline_run_impl(ft_pipeline *pl, const ft_timeline *tl,
                                  "no timeline, writer options or path");
     st = ft_anim_writer_create(pl->img->width, pl->img->height, ao, &w);
     if (st != FT_OK) {
-        /* a format this installation cannot write says why (e.g. "video
-         * support module not found: ...") */
-        if (st == FT_ERR_UNSUPPORTED &&
-            ft_anim_format_check(ao->format) == FT_ERR_UNSUPPORTED)
-            return ft__pipeline_fail(pl, st, "cannot start the animation: %s",
-                                     ft_last_error());
+        /* the writer says why (e.g. "video support module not found: ...",
+         * "cannot open the video encoder: ...") */
         return ft__pipeline_fail(pl, st, "cannot start the animation: %s",
-                                 ft_strerror(st));
+                                 ft_last_error());
     }
     n = ft_timeline_frames(tl);
     fps = ft_timeline_fps(tl);

@@ -100,14 +100,16 @@ ft_status ft__lapack_load(char *detail, size_t cap)
     pthread_once(&ft__lapack_once, ft__lapack_open);
     if (!ft__lapack_ok) {
         ft__set_detail(detail, cap, "%s", ft__lapack_why);
-        return FT_ERR_UNSUPPORTED;
+        return ft__fail(FT_ERR_UNSUPPORTED, "%s", ft__lapack_why);
     }
     if (!atomic_load(&ft__lapack_warm)) {
         if (!ft__blas_buffer_fits()) {
             ft__set_detail(detail, cap, "out of memory: the linear-algebra library "
                            "needs %zu MB of address space for its work buffer",
                            FT__BLAS_BUFFER_BYTES >> 20);
-            return FT_ERR_NOMEM;
+            return ft__fail(FT_ERR_NOMEM, "out of memory: the linear-algebra library "
+                            "needs %zu MB of address space for its work buffer",
+                            FT__BLAS_BUFFER_BYTES >> 20);
         }
         atomic_store(&ft__lapack_warm, 1);
     }

@@ -34,7 +34,7 @@ const ft__lapack_table *ft__lapack(void);
 
 /* FT_OK once LAPACKE is loaded (and, before its first call, once the
  * address space can hold OpenBLAS's work buffer: else FT_ERR_NOMEM);
- * FT_ERR_UNSUPPORTED with a reason in detail
+ * FT_ERR_UNSUPPORTED with a reason in detail (and in ft_last_error)
  * (may be NULL) when it cannot be. */
 ft_status ft__lapack_load(char *detail, size_t cap);
 
