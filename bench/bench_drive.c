@@ -54,23 +54,44 @@ static void push(series *s, const double *x)
 static ft_detector *g_det;
 static ft_shape_model *g_model;
 
-/* Landmarks of one frame, found from scratch. */
+/* The landmark method of the re-detection (corr, audio): "track" (default:
+ * the regression cascade from the previous frame's shape, ft_shape_track,
+ * re-detecting when its confidence drops), "ert" or "asm" (every frame
+ * from a fresh detection). */
+static const char *g_method = "track";
+static int g_have;
+static ft_landmarks g_prev;
+
+/* Landmarks of one frame. */
 static int fit_frame(const ft_image *f, ft_landmarks *lm)
 {
     ft_face *faces = NULL;
     int n = 0;
     ft_fit_opts fo;
+    ft_fit_opts_init(&fo);
+    if (strcmp(g_method, "asm") != 0)
+        fo.method = FT_FIT_ERT;
+    if (!strcmp(g_method, "track") && g_have) {
+        float conf = 0;
+        if (ft_shape_track(g_model, f, &g_prev, &fo, lm, &conf) == FT_OK &&
+            conf >= FT_TRACK_REDETECT) {
+            g_prev = *lm;
+            return 1;
+        }
+    }
+    g_have = 0;
     if (ft_detect(g_det, f, NULL, &faces, &n) != FT_OK || n == 0) {
         ft_faces_free(faces);
         return 0;
     }
-    ft_fit_opts_init(&fo);
     if (ft_shape_fit(g_model, f, &faces[0].box, faces[0].has_eyes ? faces[0].eye : NULL,
                      &fo, lm) != FT_OK) {
         ft_faces_free(faces);
         return 0;
     }
     ft_faces_free(faces);
+    g_prev = *lm;
+    g_have = 1;
     return 1;
 }
 
@@ -86,13 +107,16 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
         fprintf(stderr, "%s: %s\n", path, detail);
         return -1;
     }
+    g_have = 0;
     while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f) {
         ft_landmarks lm;
         ft_face_measure m;
         double x[NCH];
         if (fit_frame(f, &lm) && ft_face_measure_landmarks(&lm, &m) == FT_OK &&
             ft_face_measure_eyes(f, &lm, &m) == FT_OK) {
-            x[0] = 0.5 * (m.eye_upper[0] + m.eye_lower[0] + m.eye_upper[1] + m.eye_lower[1]);
+            /* lid to lid over the eye's width, both eyes */
+            x[0] = 0.5 * ((m.eye_upper[0] + m.eye_lower[0]) / m.eye_width[0] +
+                          (m.eye_upper[1] + m.eye_lower[1]) / m.eye_width[1]);
             x[1] = m.mouth_open;
             x[2] = 0.5 * (m.brow[0] + m.brow[1]);
             x[3] = 0.5 * (m.eye_texture[0] + m.eye_texture[1]);
@@ -140,6 +164,24 @@ static double pearson(const double *a, const double *b, int n)
     return sab / sqrt(saa * sbb + 1e-30);
 }
 
+/* Least-squares slope of b on a. */
+static double slope(const double *a, const double *b, int n)
+{
+    double ma = 0, mb = 0, sab = 0, saa = 0;
+    int i;
+    for (i = 0; i < n; i++) {
+        ma += a[i];
+        mb += b[i];
+    }
+    ma /= n;
+    mb /= n;
+    for (i = 0; i < n; i++) {
+        sab += (a[i] - ma) * (b[i] - mb);
+        saa += (a[i] - ma) * (a[i] - ma);
+    }
+    return saa > 0 ? sab / saa : 0;
+}
+
 /* r of a[i] against b[i + lag]. */
 static double pearson_lag(const double *a, const double *b, int n, int lag)
 {
@@ -181,9 +223,13 @@ static int cmd_corr(int argc, char **argv)
     ft_image *ka[5] = {0}, *kb[5] = {0};
     if (argc < 4)
         return 2;
-    if (argc >= 6 && strcmp(argv[4], "--sheet") == 0) {
-        sheet = argv[5];
-        nkeep = 5;
+    for (i = 4; i + 1 < argc; i += 2) {
+        if (!strcmp(argv[i], "--sheet")) {
+            sheet = argv[i + 1];
+            nkeep = 5;
+        } else if (!strcmp(argv[i], "--method")) {
+            g_method = argv[i + 1];
+        }
     }
     if (load_models())
         return 1;
@@ -480,12 +526,147 @@ static int cmd_trace(int argc, char **argv)
         report("eyes", v[3], v[0], i);
         report("mouth", v[4], v[1], i);
         report("brows", v[5], v[2], i);
+        printf("  slope driver/timeline: eyes %.2f mouth %.2f brows %.2f\n", slope(v[3], v[0], i),
+               slope(v[4], v[1], i), slope(v[5], v[2], i));
     }
     for (k = 0; k < 6; k++)
         free(v[k]);
     ft_timeline_destroy(tl);
     ft_video_close(r);
     ft_driver_destroy(d);
+    return 0;
+}
+
+/* How well one landmark method follows a clip animated by a known timeline:
+ * per frame, the landmarks (asm / ert from a fresh detection, or track:
+ * ft_shape_track from the previous frame's shape, re-detecting below
+ * FT_TRACK_REDETECT), their eye opening over the eye's width, inner-lip gap
+ * and brow height (inter-ocular units), and the Pearson r of each against
+ * the timeline's eyes / mouth / brows. --dump prints every frame. */
+static int cmd_follow(int argc, char **argv)
+{
+    ft_video_reader *r;
+    ft_timeline *tl = NULL;
+    const ft_image *f;
+    char detail[256];
+    const char *method = "asm", *sheet = NULL;
+    static const int pick[5] = {0, 20, 42, 60, 85};
+    ft_image *keep[5] = {0};
+    double t, *v[9];
+    int i = 0, k, cap = 4096, dump = 0, have = 0, missed = 0;
+    ft_landmarks prev;
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    if (argc < 4 || load_models())
+        return 2;
+    for (k = 4; k < argc; k++) {
+        if (!strcmp(argv[k], "--method") && k + 1 < argc)
+            method = argv[++k];
+        else if (!strcmp(argv[k], "--dump"))
+            dump = 1;
+        else if (!strcmp(argv[k], "--sheet") && k + 1 < argc)
+            sheet = argv[++k];
+    }
+    if (ft_read_file(argv[3], 1 << 20, &buf, &len) != FT_OK ||
+        ft_timeline_parse_json((const char *)buf, len, &tl, detail, sizeof detail) != FT_OK) {
+        fprintf(stderr, "%s: cannot read the timeline\n", argv[3]);
+        return 1;
+    }
+    free(buf);
+    for (k = 0; k < 9; k++)
+        v[k] = calloc((size_t)cap, sizeof(double));
+    if (ft_video_open(argv[2], FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail) != FT_OK)
+        return 1;
+    while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f && i < cap) {
+        ft_landmarks lm;
+        ft_face_measure m;
+        ft_rig_params p;
+        ft_fit_opts fo;
+        int ok = 0;
+        ft_fit_opts_init(&fo);
+        if (!strcmp(method, "ert") || !strcmp(method, "track"))
+            fo.method = FT_FIT_ERT;
+        if (!strcmp(method, "track") && have) {
+            float conf = 0;
+            ok = ft_shape_track(g_model, f, &prev, &fo, &lm, &conf) == FT_OK &&
+                 conf >= FT_TRACK_REDETECT;
+        }
+        if (!ok) {
+            ft_face *faces = NULL;
+            int n = 0;
+            if (ft_detect(g_det, f, NULL, &faces, &n) == FT_OK && n > 0)
+                ok = ft_shape_fit(g_model, f, &faces[0].box,
+                                  faces[0].has_eyes ? faces[0].eye : NULL, &fo, &lm) == FT_OK;
+            ft_faces_free(faces);
+        }
+        have = ok;
+        if (ok)
+            prev = lm;
+        ft_timeline_eval(tl, (float)t, &p);
+        v[3][i] = 0.5 * (p.eye_open[0] + p.eye_open[1]);
+        v[4][i] = p.mouth_open;
+        v[5][i] = 0.5 * (p.brow_raise[0] + p.brow_raise[1]);
+        if (ok && ft_face_measure_landmarks(&lm, &m) == FT_OK &&
+            ft_face_measure_eyes(f, &lm, &m) == FT_OK) {
+            v[6][i] = 0.5 * (m.eye_texture[0] + m.eye_texture[1]);
+            v[7][i] = m.mouth_dark;
+            v[8][i] = 0.5 * (m.brow_dark[0] + m.brow_dark[1]);
+            v[0][i] = 0.5 * ((m.eye_upper[0] + m.eye_lower[0]) / m.eye_width[0] +
+                             (m.eye_upper[1] + m.eye_lower[1]) / m.eye_width[1]);
+            v[1][i] = m.mouth_open;
+            v[2][i] = 0.5 * (m.brow[0] + m.brow[1]);
+        } else {
+            missed++;
+            for (k = 0; k < 9; k = k == 2 ? 6 : k + 1)
+                v[k][i] = i ? v[k][i - 1] : NAN;
+        }
+        for (k = 0; sheet && k < 5; k++)
+            if (pick[k] == i && ft_image_convert(f, 3, &keep[k]) == FT_OK && ok) {
+                int j;
+                for (j = 0; j < FT_NLANDMARKS; j++) {
+                    int x0 = (int)lrintf(lm.pt[j].x), y0 = (int)lrintf(lm.pt[j].y), x, y;
+                    for (y = y0 - 1; y <= y0 + 1; y++)
+                        for (x = x0 - 1; x <= x0 + 1; x++)
+                            if (x >= 0 && y >= 0 && x < keep[k]->width && y < keep[k]->height) {
+                                uint8_t *q = ft_image_px(keep[k], x, y);
+                                q[0] = 0;
+                                q[1] = 255;
+                                q[2] = 0;
+                            }
+                }
+            }
+        if (dump)
+            printf("%3d true %.3f %.3f %+.3f  lm %.3f %.3f %.3f\n", i, v[3][i], v[4][i], v[5][i],
+                   v[0][i], v[1][i], v[2][i]);
+        i++;
+    }
+    printf("%s (%s) against %s, %d frames, %d without a face:\n", argv[2], method, argv[3], i,
+           missed);
+    report("eyes", v[3], v[0], i);
+    report("mouth", v[4], v[1], i);
+    report("brows", v[5], v[2], i);
+    report("eyes (pixels)", v[3], v[6], i);
+    report("mouth (pixels)", v[4], v[7], i);
+    report("brows (pixels)", v[5], v[8], i);
+    if (sheet && keep[0]) {
+        int w = keep[0]->width, h = keep[0]->height, x, y;
+        ft_image *s = NULL;
+        if (ft_image_create(w * 5, h, 3, &s) == FT_OK) {
+            for (k = 0; k < 5; k++)
+                for (y = 0; y < h && keep[k]; y++)
+                    for (x = 0; x < w; x++)
+                        memcpy(ft_image_px(s, k * w + x, y), ft_image_px(keep[k], x, y), 3);
+            if (ft_image_save_png(s, sheet) != FT_OK)
+                fprintf(stderr, "cannot write %s\n", sheet);
+            ft_image_destroy(s);
+        }
+    }
+    for (k = 0; k < 5; k++)
+        ft_image_destroy(keep[k]);
+    for (k = 0; k < 9; k++)
+        free(v[k]);
+    ft_timeline_destroy(tl);
+    ft_video_close(r);
     return 0;
 }
 
@@ -496,6 +677,8 @@ int main(int argc, char **argv)
         rc = cmd_corr(argc, argv);
     else if (argc >= 2 && !strcmp(argv[1], "speed"))
         rc = cmd_speed(argc, argv);
+    else if (argc >= 2 && !strcmp(argv[1], "follow"))
+        rc = cmd_follow(argc, argv);
     else if (argc >= 2 && !strcmp(argv[1], "trace"))
         rc = cmd_trace(argc, argv);
     else if (argc >= 2 && !strcmp(argv[1], "audio"))

@@ -194,7 +194,10 @@ FT_API void ft_driver_set_rest_measure(ft_driver *d, const ft_face_measure *m);
 FT_API int ft_driver_frames(const ft_driver *d);
 FT_API int ft_driver_lost_frames(const ft_driver *d);
 /* Pure mapping: measurements m against rest values, with gain; no
- * filtering (blink: follow the eye closing). */
+ * filtering (blink: follow the eye closing). The measured changes are
+ * scaled by fixed calibration gains before `gain` (x3 the mouth opening,
+ * x4 the brow height): the fits read a rendered motion at about a third
+ * (mouth) and a quarter (brows) of its size (doc/bench-drive.md). */
 FT_API void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
                    float gain, int blink, ft_rig_params *out, float *roll);
 

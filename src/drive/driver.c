@@ -16,6 +16,17 @@ enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
  * some contrast). */
 #define FT__TEX_CLOSED 0.6f
 
+/* The landmark fits and the pixel measures read a rendered motion smaller
+ * than it is (a shape fit pulls towards its mean shape; a brow's darkness
+ * centroid moves with only part of the strip): driving with the measured
+ * openings as they are moved the portrait by 0.18-0.44 of the performer's
+ * mouth and 0.18-0.25 of the brows. These gains are those slopes' inverses,
+ * measured with `bench_drive trace A.mp4 tl.json` (slope of the driver's
+ * parameters on the timeline that animated A) on four val faces
+ * (doc/bench-drive.md); the eyes' scale is FT__TEX_CLOSED's. */
+#define FT__MOUTH_GAIN 3.0f
+#define FT__BROW_GAIN 4.0f
+
 /* The dark part of an open mouth is about two thirds of its inner opening
  * (teeth and the lips' inner edges are not dark; measured on the sample
  * portrait rendered with mouth_open 0.25 in tests/test_drive.c). */
@@ -255,7 +266,7 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
             float db = m->brow[k] - rest->brow[k];
             if (rest->brow_dark[k] > 0.0f && m->brow_dark[k] > 0.0f)
                 db = m->brow_dark[k] - rest->brow_dark[k];
-            c[FT__C_BROW0 + k] = a0 > 1e-3f ? gain * db / a0 : 0.0f;
+            c[FT__C_BROW0 + k] = a0 > 1e-3f ? FT__BROW_GAIN * gain * db / a0 : 0.0f;
         }
     }
     if (rest->mouth_width > 1e-3f) {
@@ -264,7 +275,7 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
         float dd = FT__CAVITY_SCALE * (m->mouth_dark - rest->mouth_dark);
         if (dd > dm)
             dm = dd;
-        c[FT__C_MOPEN] = gain * dm / rest->mouth_width;
+        c[FT__C_MOPEN] = FT__MOUTH_GAIN * gain * dm / rest->mouth_width;
         c[FT__C_MWIDTH] = gain * 2.0f * (m->mouth_width / rest->mouth_width - 1.0f);
     }
     c[FT__C_ROLL] = gain * (m->roll - rest->roll);

@@ -21,6 +21,7 @@ struct ft_tracker {
     float kx, ky, kw, kh;
     int since_detect;
     float contrast;           /* the face's luminance contrast when detected */
+    ft_fit_method method;     /* the cascade when the model has one, else the ASM */
 };
 
 /* Luminance spread (standard deviation) over a 12 x 12 grid of the
@@ -65,6 +66,15 @@ static ft_status ft__tracker_create_impl(const ft_shape_model *model,
     t->kx = 0.0f;
     t->ky = 0.45f;
     t->kw = t->kh = 2.2f;
+    {
+        /* The regression cascade follows lids and lips from frame to frame
+         * where the ASM barely moves (doc/bench-drive.md); detections are
+         * fitted with the same method so every frame's points share one
+         * convention (the rest calibration mixes them). */
+        ft_shape_model_info info;
+        ft_shape_model_get_info(model, &info);
+        t->method = info.ert_stages > 0 ? FT_FIT_ERT : FT_FIT_ASM;
+    }
     *out = t;
     return FT_OK;
 }
@@ -184,21 +194,22 @@ static ft_status ft__detect(ft_tracker *t, const ft_image *frame, const ft_rect 
     return FT_OK;
 }
 
-/* The one place the fit is started from the previous shape: switching to a
- * tracking fit with its own confidence is a change here. */
+/* The one place the fit is started from the previous shape: ft_shape_track
+ * (the cascade from prev's pose), its confidence combined with the track's
+ * plausibility. */
 static ft_status ft__track_fit(ft_tracker *t, const ft_image *frame,
                                const ft_landmarks *prev, ft_landmarks *out,
                                float *confidence)
 {
-    ft_rect box = ft__derive_box(t, prev);
     ft_point e[2];
     ft_fit_opts fo;
     ft_status st;
     ft_point ne[2];
-    float d0, d1, moved;
+    float d0, d1, moved, conf = 0.0f;
     ft__eyes(prev, e);
     ft_fit_opts_init(&fo);
-    st = ft_shape_fit(t->model, frame, &box, e, &fo, out);
+    fo.method = t->method;
+    st = ft_shape_track(t->model, frame, prev, &fo, out, &conf);
     if (st != FT_OK)
         return st;
     /* Plausibility of the track: the face keeps its size and does not jump
@@ -208,7 +219,9 @@ static ft_status ft__track_fit(ft_tracker *t, const ft_image *frame,
     d1 = ft__iod(ne);
     moved = hypotf(ne[0].x + ne[1].x - e[0].x - e[1].x,
                    ne[0].y + ne[1].y - e[0].y - e[1].y) * 0.5f;
-    *confidence = (d1 > 0.7f * d0 && d1 < 1.4f * d0 && moved < d0) ? 1.0f : 0.0f;
+    *confidence = (conf >= FT_TRACK_REDETECT && d1 > 0.7f * d0 && d1 < 1.4f * d0 && moved < d0)
+                      ? 1.0f
+                      : 0.0f;
     if (t->contrast > 0.0f) {
         float c = ft__face_contrast(frame, out) / t->contrast;
         if (c < 0.4f || c > 2.5f)
@@ -259,6 +272,7 @@ static ft_status ft__tracker_next_impl(ft_tracker *t, const ft_image *frame,
     {
         ft_fit_opts fo;
         ft_fit_opts_init(&fo);
+        fo.method = t->method;
         st = ft_shape_fit(t->model, frame, &f.box, f.has_eyes ? f.eye : NULL, &fo, out);
         if (st == FT_ERR_RANGE)
             return FT_OK;
