@@ -23,14 +23,11 @@ enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
  * mouth and 0.18-0.25 of the brows. These gains are those slopes' inverses,
  * measured with `bench_drive trace A.mp4 tl.json` (slope of the driver's
  * parameters on the timeline that animated A) on four val faces
- * (doc/bench-drive.md); the eyes' scale is FT__TEX_CLOSED's. */
+ * (doc/bench-drive.md); the eyes' scale is FT__TEX_CLOSED's. The mouth
+ * is the cascade's inner lips alone: the dark-cavity reading it was once
+ * maxed with inflated it on beards and shadows (slopes up to 2.9). */
 #define FT__MOUTH_GAIN 3.0f
 #define FT__BROW_GAIN 4.0f
-
-/* The dark part of an open mouth is about two thirds of its inner opening
- * (teeth and the lips' inner edges are not dark; measured on the sample
- * portrait rendered with mouth_open 0.25 in tests/test_drive.c). */
-#define FT__CAVITY_SCALE 1.5f
 
 #define FT__NFIELDS ((int)(sizeof(ft_face_measure) / sizeof(float)))
 
@@ -271,10 +268,6 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
     }
     if (rest->mouth_width > 1e-3f) {
         float dm = m->mouth_open - rest->mouth_open;
-        /* the cavity seen in the pixels when the lips' points miss it */
-        float dd = FT__CAVITY_SCALE * (m->mouth_dark - rest->mouth_dark);
-        if (dd > dm)
-            dm = dd;
         c[FT__C_MOPEN] = FT__MOUTH_GAIN * gain * dm / rest->mouth_width;
         c[FT__C_MWIDTH] = gain * 2.0f * (m->mouth_width / rest->mouth_width - 1.0f);
     }
