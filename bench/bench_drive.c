@@ -568,7 +568,7 @@ static int cmd_follow(int argc, char **argv)
             sheet = argv[++k];
     }
     if (ft_read_file(argv[3], 1 << 20, &buf, &len) != FT_OK ||
-        ft_timeline_parse_json((const char *)buf, len, &tl, detail, sizeof detail) != FT_OK) {
+        ft_timeline_parse_json((const char *)buf, len, &tl) != FT_OK) {
         fprintf(stderr, "%s: cannot read the timeline\n", argv[3]);
         return 1;
     }
