@@ -11,6 +11,12 @@
  *       the server's RSS after a warm-up round (the same with 10 frames per
  *       client), at the peak and after every session is deleted. Bounded:
  *       fixed counts and a 300 s alarm.
+ *   bench_serve --inproc N       only the in-process reference, 1 thread,
+ *       N frames, no server: the driver for instruction counts, e.g.
+ *       valgrind --tool=callgrind --toggle-collect=ft_pipeline_render
+ *       --toggle-collect=ft_image_encode_jpeg bench_serve --inproc 41
+ *       (minus the same with 11, / 30 = one slider frame, the first full
+ *       toon render excluded).
  * Loopback only (the server is started on 127.0.0.1, port 0).
  * Exit 1 on any failed request or (--load) RSS over 110% of the warm-up. */
 #define _GNU_SOURCE
@@ -171,6 +177,21 @@ static void ft__run_clients(int clients, int n, double *all, double *wall)
     }
 }
 
+/* FNV-1a of every pixel of the frames ft__ref_thread made (--inproc, 1
+ * thread): equal hashes = the same frames, bit for bit. */
+static uint64_t g_hash = 1469598103934665603ull;
+static int g_hash_on;
+
+static void ft__hash_frame(const ft_image *im)
+{
+    int x, y;
+    for (y = 0; y < im->height; y++) {
+        const uint8_t *r = im->data + (ptrdiff_t)y * im->stride;
+        for (x = 0; x < im->width * im->channels; x++)
+            g_hash = (g_hash ^ r[x]) * 1099511628211ull;
+    }
+}
+
 /* The reference: the same frames rendered in-process through the
  * pipeline API (render + JPEG encode, no HTTP) by `threads` threads, one
  * pipeline each, n frames each; fills ms (threads * n). */
@@ -199,6 +220,8 @@ static void *ft__ref_thread(void *arg)
             ft_image_encode_jpeg(frame, 85, &jpg, &len) != FT_OK)
             atomic_fetch_add(&g_errors, 1);
         r->ms[i] = ft_bench_now_ms() - t0;
+        if (g_hash_on && frame)
+            ft__hash_frame(frame);
         free(jpg);
         ft_image_destroy(frame);
     }
@@ -388,14 +411,16 @@ static int ft__load(void)
 
 int main(int argc, char **argv)
 {
-    int n = 200, load = 0, i, rc = 0;
+    int n = 200, load = 0, inproc = 0, i, rc = 0;
     for (i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--requests") == 0 && i + 1 < argc)
             n = atoi(argv[++i]);
         else if (strcmp(argv[i], "--load") == 0)
             load = 1;
+        else if (strcmp(argv[i], "--inproc") == 0 && i + 1 < argc)
+            inproc = atoi(argv[++i]);
         else {
-            fprintf(stderr, "usage: bench_serve [--requests N] [--load]\n");
+            fprintf(stderr, "usage: bench_serve [--requests N] [--load] [--inproc N]\n");
             return 2;
         }
     }
@@ -404,6 +429,19 @@ int main(int argc, char **argv)
     if (ft_read_file(FT_DATA_DIR "/astronaut.png", 64u << 20, &g_png, &g_png_len) != FT_OK) {
         printf("SKIP: %s/astronaut.png is absent (scripts/setup.sh)\n", FT_DATA_DIR);
         return 77;
+    }
+    if (inproc > 0) {
+        double *ms = calloc((size_t)inproc, sizeof *ms), wall;
+        g_hash_on = 1;
+        rc = ft__reference(1, inproc, ms, &wall);
+        if (rc == 0) {
+            ft__report("reference, in-process, 1 thread", ms, inproc, wall, 0);
+            printf("FNV-1a of the %d frames' pixels: %016llx\n", inproc,
+                   (unsigned long long)g_hash);
+        }
+        free(ms);
+        free(g_png);
+        return rc || atomic_load(&g_errors) ? 1 : 0;
     }
     alarm(300); /* bounded in time, whatever happens */
     curl_global_init(CURL_GLOBAL_DEFAULT);
