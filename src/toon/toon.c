@@ -65,10 +65,34 @@ typedef struct ft__toon_scratch {
     size_t cap_half, cap_row;
 } ft__toon_scratch;
 
+/* The line pass's intermediate half-res planes: squared gradient, its
+ * direction (0..3), non-maximum-suppressed candidates (0, 1 weak, 2 strong). */
+typedef struct ft__edge_bufs {
+    float *gmag;
+    uint8_t *dir, *cand;
+} ft__edge_bufs;
+
+/* The stage cache of ft_toon_render: every stage's half-res output over
+ * the whole last frame, so a new frame recomputes each stage only over the
+ * box its changed input can reach (a stage's output outside it is the
+ * cached one, and equal to what a full render gives). Kept for frames of
+ * at most FT__TOON_STAGE_MAX pixels (about 28 bytes per pixel). */
+#define FT__TOON_STAGE_MAX (1500L * 1500L)
+
+typedef struct ft__toon_stages {
+    int hw, hh;                     /* half-res frame size */
+    uint8_t *half;                  /* the 2x2 downsampling, 3 per pixel */
+    float *pl;                      /* 1 + 2 iters sets of 4 float planes: the
+                                       downsampling's, then each pass's */
+    uint8_t *planes;                /* smoothed colour (3 planes) + edge mask */
+    ft__edge_bufs eb;
+} ft__toon_stages;
+
 struct ft_toon {
     ft_toon_opts opts;
     ft__toon_params *params;
     ft__toon_scratch scratch;
+    ft__toon_stages *stages;        /* NULL: each frame from a window */
     uint8_t *prev_in, *prev_out;    /* packed, width * channels per row */
     uint8_t *fill, *inkm;           /* the last frame's palette colours (3 per
                                        pixel) and ink coverage (0..8) */
@@ -361,15 +385,16 @@ static int ft__grow(void **p, size_t n, size_t size)
     return 1;
 }
 
-/* Make room for a window of ww x wh full-res pixels. */
-static ft_status ft__scratch_reserve(ft__toon_scratch *s, int ww, int wh)
+/* Make room for a window of ww x wh full-res pixels (with_half 0: only the
+ * row buffers and the walk's box, for the stage cache's renders). */
+static ft_status ft__scratch_reserve(ft__toon_scratch *s, int ww, int wh, int with_half)
 {
     size_t hw = (size_t)(ww + 1) / 2, hh = (size_t)(wh + 1) / 2, nh, np;
     const size_t box = (2 * FT__TOON_FILL_R + 1) * (2 * FT__TOON_FILL_R + 1);
     if (!ft__mul_size(hw, hh * 3, &nh))
         return FT_ERR_TOO_LARGE;
     np = nh / 3;
-    if (nh > s->cap_half) {
+    if (with_half && nh > s->cap_half) {
         if (!ft__grow((void **)&s->half_a, nh, 1) ||
             !ft__grow((void **)&s->half_b, np, 4) ||
             !ft__grow((void **)&s->fpl, np, 8 * sizeof(float)) ||
@@ -414,19 +439,37 @@ static inline int ft__luma(int r, int g, int b)
     return (77 * r + 150 * g + 29 * b + 128) >> 8;
 }
 
-/* 2x2 box downsampling of the window into half (hw x hh x 3). */
+/* A box of half-res pixels, [x0, x1) x [y0, y1): where a stage is
+ * computed. Every stage below computes its output over a box b of the
+ * hw x hh half-res window (clamping its taps at the window's edges, never at
+ * b's), so a box gives the same values there as the whole window does. */
+typedef struct ft__box {
+    int x0, y0, x1, y1;
+} ft__box;
+
+/* b grown by gx columns and gy rows on each side, inside hw x hh. */
+static ft__box ft__box_grow(ft__box b, int gx, int gy, int hw, int hh)
+{
+    b.x0 = b.x0 - gx < 0 ? 0 : b.x0 - gx;
+    b.y0 = b.y0 - gy < 0 ? 0 : b.y0 - gy;
+    b.x1 = b.x1 + gx > hw ? hw : b.x1 + gx;
+    b.y1 = b.y1 + gy > hh ? hh : b.y1 + gy;
+    return b;
+}
+
+/* 2x2 box downsampling of the window into half (hw x hh x 3), over b. */
 static void ft__downsample(const ft_image *src, int wx0, int wy0, int ww, int wh,
-                           uint8_t *half, int hw, int hh)
+                           uint8_t *half, int hw, const ft__box *bx)
 {
     int i, j;
     int xl = wx0 + ww - 1, yl = wy0 + wh - 1;
-    for (j = 0; j < hh; j++) {
+    for (j = bx->y0; j < bx->y1; j++) {
         int y0 = wy0 + 2 * j, y1 = y0 + 1 > yl ? yl : y0 + 1;
         uint8_t *o = half + (size_t)j * hw * 3;
         const uint8_t *r0 = src->data + (ptrdiff_t)y0 * src->stride;
         const uint8_t *r1 = src->data + (ptrdiff_t)y1 * src->stride;
         int ch = src->channels;
-        for (i = 0; i < hw; i++) {
+        for (i = bx->x0; i < bx->x1; i++) {
             int x0 = wx0 + 2 * i, x1 = x0 + 1 > xl ? xl : x0 + 1;
             const uint8_t *a = r0 + x0 * ch, *b = r0 + x1 * ch;
             const uint8_t *c = r1 + x0 * ch, *d = r1 + x1 * ch;
@@ -507,83 +550,89 @@ static void ft__bil_row(const ft__toon_params *p, const float *const *tr,
     }
 }
 
-/* Horizontal pass, planes in[0..3] -> out[0..3] (hw x hh). */
+/* Horizontal pass, planes in[0..3] -> out[0..3] (hw x hh), over b. */
 static void ft__bilateral_h(const ft__toon_params *p, ft__toon_scratch *s,
-                            float *const *in, float *const *out, int hw, int hh)
+                            float *const *in, float *const *out, int hw,
+                            const ft__box *b)
 {
-    int r = p->r, x, y, k, c, stride = hw + 2 * r;
+    int r = p->r, y, k, c, n = b->x1 - b->x0, stride = n + 2 * r;
+    int xs = b->x0 - r, xe = b->x1 + r, m0, m1;
     const float *tp[4][2 * FT__TOON_MAX_R + 1];
+    if (n <= 0)
+        return;
     for (c = 0; c < 4; c++)
         for (k = 0; k <= 2 * r; k++)
             tp[c][k] = s->fpad + (size_t)c * stride + k;
-    for (y = 0; y < hh; y++) {
+    /* the padded row: columns xs .. xe-1, clamped to the window */
+    m0 = xs < 0 ? 0 : xs;
+    m1 = xe > hw ? hw : xe;
+    for (y = b->y0; y < b->y1; y++) {
         size_t o = (size_t)y * hw;
         for (c = 0; c < 4; c++) {
             const float *row = in[c] + o;
             float *pad = s->fpad + (size_t)c * stride;
-            for (x = 0; x < r; x++) {
-                pad[x] = row[0];
-                pad[r + hw + x] = row[hw - 1];
-            }
-            memcpy(pad + r, row, (size_t)hw * sizeof(float));
+            for (k = 0; k < m0 - xs; k++)
+                pad[k] = row[0];
+            memcpy(pad + k, row + m0, (size_t)(m1 - m0) * sizeof(float));
+            for (k += m1 - m0; k < stride; k++)
+                pad[k] = row[hw - 1];
         }
-        ft__bil_row(p, tp[0], tp[1], tp[2], tp[3], in[3] + o, hw, out[0] + o,
+        o += (size_t)b->x0;
+        ft__bil_row(p, tp[0], tp[1], tp[2], tp[3], in[3] + o, n, out[0] + o,
                     out[1] + o, out[2] + o, out[3] + o);
     }
 }
 
-/* Vertical pass, planes in -> out. */
+/* Vertical pass, planes in -> out, over b. */
 static void ft__bilateral_v(const ft__toon_params *p, float *const *in,
-                            float *const *out, int hw, int hh)
+                            float *const *out, int hw, int hh, const ft__box *b)
 {
-    int r = p->r, y, k, c;
+    int r = p->r, y, k, c, n = b->x1 - b->x0;
     const float *tp[4][2 * FT__TOON_MAX_R + 1];
-    for (y = 0; y < hh; y++) {
-        size_t o = (size_t)y * hw;
+    if (n <= 0)
+        return;
+    for (y = b->y0; y < b->y1; y++) {
+        size_t o = (size_t)y * hw + (size_t)b->x0;
         for (k = -r; k <= r; k++) {
-            size_t ro = (size_t)ft__clampi(y + k, 0, hh - 1) * hw;
+            size_t ro = (size_t)ft__clampi(y + k, 0, hh - 1) * hw + (size_t)b->x0;
             for (c = 0; c < 4; c++)
                 tp[c][k + r] = in[c] + ro;
         }
-        ft__bil_row(p, tp[0], tp[1], tp[2], tp[3], in[3] + o, hw, out[0] + o,
+        ft__bil_row(p, tp[0], tp[1], tp[2], tp[3], in[3] + o, n, out[0] + o,
                     out[1] + o, out[2] + o, out[3] + o);
     }
 }
 
-/* Interleaved 8-bit half-res image <-> float planes R, G, B, Y. */
-static void ft__to_planes(const uint8_t *half, size_t n, float *const *pl)
+/* Interleaved 8-bit half-res image (hw per row) <-> float planes R, G, B,
+ * Y, over b. */
+static void ft__to_planes(const uint8_t *half, int hw, const ft__box *b, float *const *pl)
 {
-    size_t i;
-    for (i = 0; i < n; i++) {
-        float r = half[3 * i], g = half[3 * i + 1], b = half[3 * i + 2];
-        pl[0][i] = r;
-        pl[1][i] = g;
-        pl[2][i] = b;
-        pl[3][i] = (0.299f * r + 0.587f * g) + 0.114f * b;
-    }
-}
-
-static void ft__from_planes(float *const *pl, size_t n, uint8_t *half)
-{
-    size_t i;
-    int c;
-    for (i = 0; i < n; i++)
-        for (c = 0; c < 3; c++) {
-            float v = pl[c][i] + 0.5f;
-            half[3 * i + c] = (uint8_t)(v < 0.0f ? 0.0f : (v > 255.0f ? 255.0f : v));
+    int x, y;
+    for (y = b->y0; y < b->y1; y++)
+        for (x = b->x0; x < b->x1; x++) {
+            size_t i = (size_t)y * hw + x;
+            float r = half[3 * i], g = half[3 * i + 1], bl = half[3 * i + 2];
+            pl[0][i] = r;
+            pl[1][i] = g;
+            pl[2][i] = bl;
+            pl[3][i] = (0.299f * r + 0.587f * g) + 0.114f * bl;
         }
 }
 
-/* Interleaved half -> three planes (the 4th plane, the edge mask, is
- * written by ft__edges). */
-static void ft__split(const uint8_t *half, size_t n, uint8_t *planes)
+/* The smoothed planes -> the first three 8-bit planes of `planes` (np
+ * pixels each; the 4th, the edge mask, is written by ft__edges), over b. */
+static void ft__from_planes(float *const *pl, int hw, size_t np, const ft__box *b,
+                            uint8_t *planes)
 {
-    size_t i;
-    for (i = 0; i < n; i++) {
-        planes[i] = half[3 * i];
-        planes[n + i] = half[3 * i + 1];
-        planes[2 * n + i] = half[3 * i + 2];
-    }
+    int x, y, c;
+    for (c = 0; c < 3; c++)
+        for (y = b->y0; y < b->y1; y++)
+            for (x = b->x0; x < b->x1; x++) {
+                size_t i = (size_t)y * hw + x;
+                float v = pl[c][i] + 0.5f;
+                planes[np * c + i] =
+                    (uint8_t)(v < 0.0f ? 0.0f : (v > 255.0f ? 255.0f : v));
+            }
 }
 
 /* One output row of one plane: x2 bilinear upsampling along the row of the
@@ -638,15 +687,19 @@ static void ft__upsample_row(const uint16_t *vt, int K, int odd, const uint16_t 
  * pixels: a bounded hysteresis that also drops short fragments and keeps
  * every output pixel a function of a finite neighbourhood. */
 static void ft__edges(const ft__toon_params *p, ft__toon_scratch *s,
-                      const float *Y, int hw, int hh, uint8_t *out)
+                      const float *Y, int hw, int hh, const ft__edge_bufs *eb,
+                      const ft__box *bg, const ft__box *bc, const ft__box *be,
+                      uint8_t *out)
 {
     const int R = FT__TOON_FILL_R, side = 2 * R + 1;
-    int x, y, i;
-    for (y = 0; y < hh; y++) {
+    float *gmag = eb->gmag;
+    uint8_t *dir = eb->dir, *cand = eb->cand;
+    int x, y;
+    for (y = bg->y0; y < bg->y1; y++) {
         const float *u = Y + (size_t)ft__clampi(y - 1, 0, hh - 1) * hw;
         const float *c = Y + (size_t)y * hw;
         const float *d = Y + (size_t)ft__clampi(y + 1, 0, hh - 1) * hw;
-        for (x = 0; x < hw; x++) {
+        for (x = bg->x0; x < bg->x1; x++) {
             int xl = x > 0 ? x - 1 : 0, xr = x + 1 < hw ? x + 1 : hw - 1;
             float gx = ((u[xr] + 2.0f * c[xr]) + d[xr]) - ((u[xl] + 2.0f * c[xl]) + d[xl]);
             float gy = ((d[xl] + 2.0f * d[x]) + d[xr]) - ((u[xl] + 2.0f * u[x]) + u[xr]);
@@ -654,40 +707,40 @@ static void ft__edges(const ft__toon_params *p, ft__toon_scratch *s,
             size_t o = (size_t)y * hw + x;
             gx *= 0.125f;
             gy *= 0.125f;
-            s->gmag[o] = gx * gx + gy * gy;
+            gmag[o] = gx * gx + gy * gy;
             ax = fabsf(gx);
             ay = fabsf(gy);
-            s->dir[o] = (uint8_t)(ay <= 0.41421356f * ax   ? 0
+            dir[o] = (uint8_t)(ay <= 0.41421356f * ax   ? 0
                                   : ax <= 0.41421356f * ay ? 2
                                   : (gx > 0.0f) == (gy > 0.0f) ? 1
                                                                : 3);
         }
     }
-    for (y = 0; y < hh; y++)
-        for (x = 0; x < hw; x++) {
+    for (y = bc->y0; y < bc->y1; y++)
+        for (x = bc->x0; x < bc->x1; x++) {
             size_t o = (size_t)y * hw + x;
-            float m = s->gmag[o], m1, m2;
+            float m = gmag[o], m1, m2;
             int dx = 1, dy = 0;
             if (m < p->lo2) {
-                s->cand[o] = 0;
+                cand[o] = 0;
                 continue;
             }
-            switch (s->dir[o]) {
+            switch (dir[o]) {
             case 0: dx = 1; dy = 0; break;
             case 1: dx = 1; dy = 1; break;
             case 2: dx = 0; dy = 1; break;
             default: dx = 1; dy = -1; break;
             }
-            m1 = s->gmag[(size_t)ft__clampi(y + dy, 0, hh - 1) * hw + ft__clampi(x + dx, 0, hw - 1)];
-            m2 = s->gmag[(size_t)ft__clampi(y - dy, 0, hh - 1) * hw + ft__clampi(x - dx, 0, hw - 1)];
-            s->cand[o] = (uint8_t)(m > m1 && m >= m2 ? (m >= p->hi2 ? 2 : 1) : 0);
+            m1 = gmag[(size_t)ft__clampi(y + dy, 0, hh - 1) * hw + ft__clampi(x + dx, 0, hw - 1)];
+            m2 = gmag[(size_t)ft__clampi(y - dy, 0, hh - 1) * hw + ft__clampi(x - dx, 0, hw - 1)];
+            cand[o] = (uint8_t)(m > m1 && m >= m2 ? (m >= p->hi2 ? 2 : 1) : 0);
         }
-    for (y = 0; y < hh; y++)
-        for (x = 0; x < hw; x++) {
+    for (y = be->y0; y < be->y1; y++)
+        for (x = be->x0; x < be->x1; x++) {
             size_t o = (size_t)y * hw + x;
             int head = 0, tail = 0, count = 0, strong = 0, id, lx0, lx1, ly0, ly1;
             ptrdiff_t cbo;
-            if (!s->cand[o]) {
+            if (!cand[o]) {
                 out[o] = 0;
                 continue;
             }
@@ -707,14 +760,14 @@ static void ft__edges(const ft__toon_params *p, ft__toon_scratch *s,
             while (head < tail && !(count >= FT__TOON_MIN_FRAG && strong)) {
                 int q = s->queue[head++], qx = q % side, qy = q / side, k;
                 count++;
-                strong |= s->cand[cbo + (ptrdiff_t)qy * hw + qx] == 2;
+                strong |= cand[cbo + (ptrdiff_t)qy * hw + qx] == 2;
                 for (k = 0; k < 8; k++) {
                     static const int8_t ox[8] = {-1, 0, 1, -1, 1, -1, 0, 1};
                     static const int8_t oy[8] = {-1, -1, -1, 0, 0, 1, 1, 1};
                     int nx = qx + ox[k], ny = qy + oy[k];
                     if (nx < lx0 || nx >= lx1 || ny < ly0 || ny >= ly1 ||
                         s->stamp[ny * side + nx] == id ||
-                        !s->cand[cbo + (ptrdiff_t)ny * hw + nx])
+                        !cand[cbo + (ptrdiff_t)ny * hw + nx])
                         continue;
                     s->stamp[ny * side + nx] = id;
                     s->queue[tail++] = ny * side + nx;
@@ -722,55 +775,20 @@ static void ft__edges(const ft__toon_params *p, ft__toon_scratch *s,
             }
             out[o] = count >= FT__TOON_MIN_FRAG && strong ? 255 : 0;
         }
-    (void)i;
 }
 
-/* Render dst over the region [rx0, rx1) x [ry0, ry1). */
-static ft_status ft__render_region(const ft_image *src, ft_image *dst,
-                                   const ft__toon_params *p,
-                                   ft__toon_scratch *s, int rx0, int ry0,
-                                   int rx1, int ry1, uint8_t *fill, uint8_t *inkm)
+/* The flat layer's output over the region [rx0, rx1) x [ry0, ry1) of dst
+ * from the half-res planes of the window at (wx0, wy0) (hw x hh; planes: 3
+ * smoothed colour planes and the edge mask, np = hw * hh each): bilinear x2
+ * upsampling, the palette colour and the ink; fill / inkm (or NULL) get the
+ * palette colours and ink coverage. */
+static void ft__compose(const ft_image *src, ft_image *dst, const ft__toon_params *p,
+                        ft__toon_scratch *s, const uint8_t *planes, int hw, int hh,
+                        int wx0, int wy0, int rx0, int ry0, int rx1, int ry1,
+                        uint8_t *fill, uint8_t *inkm)
 {
-    int W = src->width, H = src->height, A = p->support + 1;
-    int wx0, wy0, wx1, wy1, ww, wh, hw, hh, it, x, y, c;
-    int ch = src->channels, nplanes = p->lines ? 4 : 3;
-    size_t np;
-    float *pa[4], *pb[4];
-    ft_status st;
-
-    wx0 = (rx0 - A > 0 ? rx0 - A : 0) & ~1;
-    wy0 = (ry0 - A > 0 ? ry0 - A : 0) & ~1;
-    wx1 = rx1 + A < W ? rx1 + A : W;
-    wy1 = ry1 + A < H ? ry1 + A : H;
-    if (((wx1 - wx0) & 1) && wx1 < W)
-        wx1++;
-    if (((wy1 - wy0) & 1) && wy1 < H)
-        wy1++;
-    ww = wx1 - wx0;
-    wh = wy1 - wy0;
-    hw = (ww + 1) / 2;
-    hh = (wh + 1) / 2;
-    st = ft__scratch_reserve(s, ww, wh);
-    if (st != FT_OK)
-        return st;
-    np = (size_t)hw * hh;
-
-    /* colour: downsample, smooth; lines from the smoothed luma */
-    ft__downsample(src, wx0, wy0, ww, wh, s->half_a, hw, hh);
-    for (c = 0; c < 4; c++) {
-        pa[c] = s->fpl + np * c;
-        pb[c] = s->fpl + np * (4 + c);
-    }
-    ft__to_planes(s->half_a, np, pa);
-    for (it = 0; it < p->iters; it++) {
-        ft__bilateral_h(p, s, pa, pb, hw, hh);
-        ft__bilateral_v(p, pb, pa, hw, hh);
-    }
-    ft__from_planes(pa, np, s->half_a);
-    ft__split(s->half_a, np, s->half_b);
-    if (p->lines)
-        ft__edges(p, s, pa[3], hw, hh, s->half_b + 3 * np);
-
+    int W = src->width, x, y, c, ch = src->channels, nplanes = p->lines ? 4 : 3;
+    size_t np = (size_t)hw * hh;
     for (y = ry0; y < ry1; y++) {
         int ly = y - wy0, j = ly >> 1, ja, jb, wa, wb;
         uint8_t *d = dst->data + (ptrdiff_t)y * dst->stride;
@@ -793,8 +811,8 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
             size_t cap = s->cap_row;
             uint8_t *o[4];
             for (c = 0; c < nplanes; c++) {
-                const uint8_t *qa = s->half_b + np * c + (size_t)ja * hw;
-                const uint8_t *qb = s->half_b + np * c + (size_t)jb * hw;
+                const uint8_t *qa = planes + np * c + (size_t)ja * hw;
+                const uint8_t *qb = planes + np * c + (size_t)jb * hw;
                 uint16_t *vt = s->vt + cap * c;
                 /* vertical taps (3/4 + 1/4, x4) of columns ia-1 .. ia+K,
                  * clamped to the window */
@@ -862,7 +880,140 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
             }
         }
     }
+}
+
+/* Render dst over the region [rx0, rx1) x [ry0, ry1) from a window around
+ * it (the region grown by the support): every stage over the whole window. */
+static ft_status ft__render_region(const ft_image *src, ft_image *dst,
+                                   const ft__toon_params *p,
+                                   ft__toon_scratch *s, int rx0, int ry0,
+                                   int rx1, int ry1, uint8_t *fill, uint8_t *inkm)
+{
+    int W = src->width, H = src->height, A = p->support + 1;
+    int wx0, wy0, wx1, wy1, ww, wh, hw, hh, it, c;
+    size_t np;
+    float *pa[4], *pb[4];
+    ft__box all;
+    ft_status st;
+
+    wx0 = (rx0 - A > 0 ? rx0 - A : 0) & ~1;
+    wy0 = (ry0 - A > 0 ? ry0 - A : 0) & ~1;
+    wx1 = rx1 + A < W ? rx1 + A : W;
+    wy1 = ry1 + A < H ? ry1 + A : H;
+    if (((wx1 - wx0) & 1) && wx1 < W)
+        wx1++;
+    if (((wy1 - wy0) & 1) && wy1 < H)
+        wy1++;
+    ww = wx1 - wx0;
+    wh = wy1 - wy0;
+    hw = (ww + 1) / 2;
+    hh = (wh + 1) / 2;
+    st = ft__scratch_reserve(s, ww, wh, 1);
+    if (st != FT_OK)
+        return st;
+    np = (size_t)hw * hh;
+    all.x0 = all.y0 = 0;
+    all.x1 = hw;
+    all.y1 = hh;
+
+    /* colour: downsample, smooth; lines from the smoothed luma */
+    ft__downsample(src, wx0, wy0, ww, wh, s->half_a, hw, &all);
+    for (c = 0; c < 4; c++) {
+        pa[c] = s->fpl + np * c;
+        pb[c] = s->fpl + np * (4 + c);
+    }
+    ft__to_planes(s->half_a, hw, &all, pa);
+    for (it = 0; it < p->iters; it++) {
+        ft__bilateral_h(p, s, pa, pb, hw, &all);
+        ft__bilateral_v(p, pb, pa, hw, hh, &all);
+    }
+    ft__from_planes(pa, hw, np, &all, s->half_b);
+    if (p->lines) {
+        ft__edge_bufs eb = {s->gmag, s->dir, s->cand};
+        ft__edges(p, s, pa[3], hw, hh, &eb, &all, &all, &all, s->half_b + 3 * np);
+    }
+    ft__compose(src, dst, p, s, s->half_b, hw, hh, wx0, wy0, rx0, ry0, rx1, ry1, fill,
+                inkm);
     return FT_OK;
+}
+
+static void ft__stages_free(ft__toon_stages *g)
+{
+    if (!g)
+        return;
+    ft__free(g->half);
+    ft__free(g->pl);
+    ft__free(g->planes);
+    ft__free(g->eb.gmag);
+    ft__free(g->eb.dir);
+    ft__free(g->eb.cand);
+    ft__free(g);
+}
+
+/* A stage cache for W x H frames; NULL when the frames are larger than
+ * FT__TOON_STAGE_MAX or out of memory (the renders then use windows). */
+static ft__toon_stages *ft__stages_new(const ft__toon_params *p, int W, int H)
+{
+    ft__toon_stages *g;
+    size_t np, sets = 1 + 2 * (size_t)p->iters;
+    if ((long)W * H > FT__TOON_STAGE_MAX)
+        return NULL;
+    g = ft__calloc(1, sizeof *g);
+    if (!g)
+        return NULL;
+    g->hw = (W + 1) / 2;
+    g->hh = (H + 1) / 2;
+    np = (size_t)g->hw * g->hh;
+    g->half = ft__alloc_array(np, 3);
+    g->pl = ft__alloc_array(np * sets, 4 * sizeof(float));
+    g->planes = ft__alloc_array(np, 4);
+    g->eb.gmag = ft__alloc_array(np, sizeof(float));
+    g->eb.dir = ft__alloc_array(np, 1);
+    g->eb.cand = ft__alloc_array(np, 1);
+    if (!g->half || !g->pl || !g->planes || !g->eb.gmag || !g->eb.dir || !g->eb.cand) {
+        ft__stages_free(g);
+        return NULL;
+    }
+    return g;
+}
+
+/* Recompute the cached stages of frame src over what a change of the
+ * downsampling inside the half-res box d can reach: each stage over its
+ * input's box grown by its own support (the bilateral passes by r along
+ * their axis, the Sobel and the non-maximum suppression by 1, the walks by
+ * FILL_R). *changed: the box of the planes that may differ. */
+static void ft__stages_update(const ft__toon_params *p, ft__toon_scratch *s,
+                              ft__toon_stages *g, const ft_image *src, ft__box d,
+                              ft__box *changed)
+{
+    int hw = g->hw, hh = g->hh, it, c;
+    size_t np = (size_t)hw * hh;
+    float *in[4], *o[4];
+    ft__downsample(src, 0, 0, src->width, src->height, g->half, hw, &d);
+    for (c = 0; c < 4; c++)
+        in[c] = g->pl + np * c;
+    ft__to_planes(g->half, hw, &d, in);
+    for (it = 0; it < 2 * p->iters; it++) {
+        for (c = 0; c < 4; c++)
+            o[c] = g->pl + np * (4 * (size_t)(it + 1) + c);
+        if (it & 1) {
+            d = ft__box_grow(d, 0, p->r, hw, hh);
+            ft__bilateral_v(p, in, o, hw, hh, &d);
+        } else {
+            d = ft__box_grow(d, p->r, 0, hw, hh);
+            ft__bilateral_h(p, s, in, o, hw, &d);
+        }
+        for (c = 0; c < 4; c++)
+            in[c] = o[c];
+    }
+    ft__from_planes(in, hw, np, &d, g->planes);
+    if (p->lines) {
+        ft__box bg = ft__box_grow(d, 1, 1, hw, hh), bc = ft__box_grow(bg, 1, 1, hw, hh);
+        ft__box be = ft__box_grow(bc, FT__TOON_FILL_R, FT__TOON_FILL_R, hw, hh);
+        ft__edges(p, s, in[3], hw, hh, &g->eb, &bg, &bc, &be, g->planes + 3 * np);
+        d = be;
+    }
+    *changed = d;
 }
 
 static ft_status ft__check_images(const ft_image *src, const ft_image *dst)
@@ -949,6 +1100,7 @@ void ft_toon_destroy(ft_toon *t)
     if (!t)
         return;
     ft__scratch_free(&t->scratch);
+    ft__stages_free(t->stages);
     ft__free(t->prev_in);
     ft__free(t->prev_out);
     ft__free(t->fill);
@@ -975,6 +1127,7 @@ static ft_status ft__toon_render_impl(ft_toon *t, const ft_image *src, ft_image 
     int W, H, ch, tw, th, tx, ty, y, any = 0;
     int bx0 = 0, by0 = 0, bx1 = 0, by1 = 0, dil;
     size_t row, n;
+    ft__toon_stages *g;
     ft_status st;
 
     if (!t)
@@ -999,7 +1152,25 @@ static ft_status ft__toon_render_impl(ft_toon *t, const ft_image *src, ft_image 
             ft__free(k);
             return FT_ERR_NOMEM;
         }
-        st = ft__render_region(src, dst, t->params, &t->scratch, 0, 0, W, H, f, k);
+        /* the stage cache: the last one when it fits, else a new one */
+        g = t->stages && t->stages->hw == (W + 1) / 2 && t->stages->hh == (H + 1) / 2
+                ? t->stages
+                : ft__stages_new(t->params, W, H);
+        if (g != t->stages) {
+            ft__stages_free(t->stages);
+            t->stages = g;
+        }
+        if (g) {
+            ft__box all = {0, 0, g->hw, g->hh}, changed;
+            st = ft__scratch_reserve(&t->scratch, W, H, 0);
+            if (st == FT_OK) {
+                ft__stages_update(t->params, &t->scratch, g, src, all, &changed);
+                ft__compose(src, dst, t->params, &t->scratch, g->planes, g->hw, g->hh, 0, 0,
+                            0, 0, W, H, f, k);
+            }
+        } else {
+            st = ft__render_region(src, dst, t->params, &t->scratch, 0, 0, W, H, f, k);
+        }
         if (st != FT_OK) {
             ft__free(a);
             ft__free(b);
@@ -1060,6 +1231,36 @@ static ft_status ft__toon_render_impl(ft_toon *t, const ft_image *src, ft_image 
     t->last_pixels = 0;
     if (!any)
         return FT_OK;
+    if (t->stages) {
+        /* the changed tiles' half-res pixels through the cached stages;
+         * the output over what the changed planes reach through the x2
+         * upsampling (a full-res pixel reads half-res pixels x/2 - 1 ..
+         * x/2 + 1) */
+        ft__box d, ch_box;
+        int ox0, oy0, ox1, oy1;
+        g = t->stages;
+        d.x0 = bx0 >> 1;
+        d.y0 = by0 >> 1;
+        d.x1 = ((bx1 - 1) >> 1) + 1;
+        d.y1 = ((by1 - 1) >> 1) + 1;
+        ft__stages_update(t->params, &t->scratch, g, src, d, &ch_box);
+        ox0 = 2 * ch_box.x0 - 2 < 0 ? 0 : 2 * ch_box.x0 - 2;
+        oy0 = 2 * ch_box.y0 - 2 < 0 ? 0 : 2 * ch_box.y0 - 2;
+        ox1 = 2 * ch_box.x1 + 2 > W ? W : 2 * ch_box.x1 + 2;
+        oy1 = 2 * ch_box.y1 + 2 > H ? H : 2 * ch_box.y1 + 2;
+        ft__compose(src, dst, t->params, &t->scratch, g->planes, g->hw, g->hh, 0, 0, ox0,
+                    oy0, ox1, oy1, t->fill, t->inkm);
+        t->last_pixels = (long)(ox1 - ox0) * (oy1 - oy0);
+        for (y = by0; y < by1; y++)
+            memcpy(t->prev_in + row * y + (size_t)bx0 * ch,
+                   src->data + (ptrdiff_t)y * src->stride + (ptrdiff_t)bx0 * ch,
+                   (size_t)(bx1 - bx0) * ch);
+        for (y = oy0; y < oy1; y++)
+            memcpy(t->prev_out + row * y + (size_t)ox0 * ch,
+                   dst->data + (ptrdiff_t)y * dst->stride + (ptrdiff_t)ox0 * ch,
+                   (size_t)(ox1 - ox0) * ch);
+        return FT_OK;
+    }
     dil = t->params->support;
     bx0 = bx0 - dil < 0 ? 0 : bx0 - dil;
     by0 = by0 - dil < 0 ? 0 : by0 - dil;
