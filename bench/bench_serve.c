@@ -193,7 +193,8 @@ static void ft__hash_frame(const ft_image *im)
 }
 
 /* The reference: the same frames rendered in-process through the
- * pipeline API (render + JPEG encode, no HTTP) by `threads` threads, one
+ * pipeline API (ft_pipeline_render_into one image + JPEG encode, no HTTP,
+ * as the server's frame route does) by `threads` threads, one
  * pipeline each, n frames each; fills ms (threads * n). */
 typedef struct ft__ref {
     ft_pipeline *pl;
@@ -204,11 +205,16 @@ typedef struct ft__ref {
 static void *ft__ref_thread(void *arg)
 {
     ft__ref *r = arg;
+    ft_image *frame = NULL;   /* kept over the frames, as the server does */
     int i;
+    if (ft_image_create(ft_pipeline_width(r->pl), ft_pipeline_height(r->pl), 3, &frame) !=
+        FT_OK) {
+        atomic_fetch_add(&g_errors, 1);
+        return NULL;
+    }
     for (i = 0; i < r->n; i++) {
         ft_expr_mix mix;
         ft_rig_params p;
-        ft_image *frame = NULL;
         uint8_t *jpg = NULL;
         size_t len = 0;
         double t0 = ft_bench_now_ms();
@@ -216,15 +222,15 @@ static void *ft__ref_thread(void *arg)
         mix.w[FT_EXPR_HAPPINESS] = (float)(i % 41) * 0.05f;
         ft_expr_to_params(&mix, &p);
         ft_rig_params_apply_controls(&p, 1.0f, 0.0f, 0.0f);
-        if (ft_pipeline_render(r->pl, &p, &frame, NULL) != FT_OK ||
+        if (ft_pipeline_render_into(r->pl, &p, frame, NULL) != FT_OK ||
             ft_image_encode_jpeg(frame, 85, &jpg, &len) != FT_OK)
             atomic_fetch_add(&g_errors, 1);
         r->ms[i] = ft_bench_now_ms() - t0;
-        if (g_hash_on && frame)
+        if (g_hash_on)
             ft__hash_frame(frame);
         free(jpg);
-        ft_image_destroy(frame);
     }
+    ft_image_destroy(frame);
     return NULL;
 }
 

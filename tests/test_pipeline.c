@@ -255,6 +255,54 @@ static ft_image *render(ft_pipeline *pl, const ft_rig_params *p)
     return out;
 }
 
+/* ft_pipeline_render_into, into one image kept over frames, gives what
+ * ft_pipeline_render gives (toon style, through the frame cache, with
+ * frames in between); a wrong output image is refused with a detail. */
+static void test_render_into(void **state)
+{
+    ft_landmarks lm, m1, m2;
+    ft_image *im = fixture(&lm), *dst = NULL, *small = NULL, *grey = NULL, *out;
+    ft_pipeline *a = NULL, *b = NULL;
+    ft_pipeline_opts po;
+    ft_rig_params p;
+    int k;
+    (void)state;
+    ft_pipeline_opts_init(&po);
+    po.landmarks = &lm;
+    assert_int_equal(ft_pipeline_create(im, &po, &a), FT_OK);
+    assert_int_equal(ft_pipeline_create(im, &po, &b), FT_OK);
+    assert_int_equal(ft_image_create(ft_pipeline_width(a), ft_pipeline_height(a), 3, &dst),
+                     FT_OK);
+    for (k = 0; k < 4; k++) {
+        ft_rig_params_neutral(&p);
+        if (k & 1)
+            happy(&p);
+        p.eye_open[0] = p.eye_open[1] = k == 2 ? 0.2f : 1.0f;
+        memset(dst->data, 0xA5, (size_t)dst->height * dst->stride);
+        assert_int_equal(ft_pipeline_render_into(a, &p, dst, &m1), FT_OK);
+        out = NULL;
+        assert_int_equal(ft_pipeline_render(b, &p, &out, &m2), FT_OK);
+        assert_true(same_pixels(out, dst));
+        assert_memory_equal(&m1, &m2, sizeof m1);
+        ft_image_destroy(out);
+    }
+    assert_int_equal(ft_image_create(ft_pipeline_width(a) - 1, ft_pipeline_height(a), 3,
+                                     &small), FT_OK);
+    assert_int_equal(ft_image_create(ft_pipeline_width(a), ft_pipeline_height(a), 1, &grey),
+                     FT_OK);
+    assert_int_equal(ft_pipeline_render_into(a, &p, small, NULL), FT_ERR_INVALID_ARG);
+    assert_non_null(strstr(ft_last_error(), "RGB image"));
+    assert_int_equal(ft_pipeline_render_into(a, &p, grey, NULL), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_pipeline_render_into(a, &p, NULL, NULL), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft_pipeline_render_into(NULL, &p, dst, NULL), FT_ERR_INVALID_ARG);
+    ft_image_destroy(small);
+    ft_image_destroy(grey);
+    ft_image_destroy(dst);
+    ft_pipeline_destroy(a);
+    ft_pipeline_destroy(b);
+    ft_image_destroy(im);
+}
+
 /* set_landmarks / set_style / set_caricature change the output; a failed
  * one keeps the previous state. */
 static void test_setters(void **state)
@@ -551,6 +599,7 @@ int main(void)
         cmocka_unit_test(test_face_index),
         cmocka_unit_test(test_given_landmarks),
         cmocka_unit_test(test_photo_neutral_exact),
+        cmocka_unit_test(test_render_into),
         cmocka_unit_test(test_setters),
         cmocka_unit_test(test_run_progress_cancel),
         cmocka_unit_test(test_resize),

@@ -17,6 +17,7 @@ struct ft_srv_face {
     ft_pipeline *pl;
     char style[16];              /* the pipeline's current style */
     ft_caricature_opts car;      /* and caricature */
+    ft_image *frame;             /* the last frame, reused (NULL until one) */
 };
 
 static int ft__fail(ft_srv_result *r, int status, const char *fmt, ...)
@@ -97,6 +98,7 @@ void ft_srv_face_destroy(void *face)
     if (!f)
         return;
     ft_pipeline_destroy(f->pl);
+    ft_image_destroy(f->frame);
     free(f);
     /* A face holds megabytes spread over the connection threads' malloc
      * arenas; give the freed pages back so a deleted session's memory
@@ -239,7 +241,6 @@ int ft_srv_face_frame(ft_srv_face *f, const ft_srv_look *look, uint8_t **jpeg,
                       size_t *len, ft_srv_result *r)
 {
     ft_rig_params p;
-    ft_image *frame = NULL;
     ft_status st;
 
     *jpeg = NULL;
@@ -258,12 +259,14 @@ int ft_srv_face_frame(ft_srv_face *f, const ft_srv_look *look, uint8_t **jpeg,
         ft_expr_to_params(&look->mix, &p);
         ft_rig_params_apply_controls(&p, look->eyes, look->mouth, look->brows);
     }
-    st = ft_pipeline_render(f->pl, &p, &frame, NULL);
+    if (!f->frame && ft_image_create(ft_pipeline_width(f->pl), ft_pipeline_height(f->pl), 3,
+                                     &f->frame) != FT_OK)
+        return ft__fail(r, 503, "cannot render: out of memory");
+    st = ft_pipeline_render_into(f->pl, &p, f->frame, NULL);
     if (st != FT_OK)
         return ft__fail(r, st == FT_ERR_NOMEM ? 503 : 500, "cannot render: %s",
                         ft__detail(f->pl, st));
-    st = ft_image_encode_jpeg(frame, 85, jpeg, len);
-    ft_image_destroy(frame);
+    st = ft_image_encode_jpeg(f->frame, 85, jpeg, len);
     if (st != FT_OK)
         return ft__fail(r, 500, "cannot encode the frame: %s", ft_strerror(st));
     return 0;

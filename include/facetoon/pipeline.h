@@ -125,6 +125,13 @@ FT_API FT_NODISCARD ft_status ft_pipeline_render(ft_pipeline *pl,
                                           const ft_rig_params *p,
                                           ft_image **out,
                                           ft_landmarks *moved);
+/* The same into dst, an RGB image of the pipeline's size the caller keeps
+ * across frames (no allocation per frame). Errors: FT_ERR_INVALID_ARG (no
+ * dst, or not ft_pipeline_width x ft_pipeline_height x 3). */
+FT_API FT_NODISCARD ft_status ft_pipeline_render_into(ft_pipeline *pl,
+                                               const ft_rig_params *p,
+                                               ft_image *dst,
+                                               ft_landmarks *moved);
 
 /* Progress: called after each frame with (frames done, frames in all);
  * return non-zero to cancel (ft_pipeline_run then returns FT_ERR_CANCELLED

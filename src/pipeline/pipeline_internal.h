@@ -79,9 +79,10 @@ ft_status ft__pipeline_build(ft_pipeline *pl, const ft_landmarks *lm,
 
 /* Stage 5b, the style step: the warped frame `frame` (pl's size, RGB),
  * whose landmarks are `moved` (the rig's landmarks as parameters p move
- * them), into a new image *out. The only place the style is applied. */
+ * them), into out (the same size, RGB; every pixel written). The only
+ * place the style is applied. */
 ft_status ft__pipeline_style(ft_pipeline *pl, const ft_image *frame,
                              const ft_landmarks *moved, const ft_rig_params *p,
-                             ft_image **out);
+                             ft_image *out);
 
 #endif
