@@ -181,6 +181,7 @@ static void ft__run_clients(int clients, int n, double *all, double *wall)
  * thread): equal hashes = the same frames, bit for bit. */
 static uint64_t g_hash = 1469598103934665603ull;
 static int g_hash_on;
+static int g_jpeg_diff;   /* frames whose stream JPEG differs from a full encode */
 
 static void ft__hash_frame(const ft_image *im)
 {
@@ -193,8 +194,8 @@ static void ft__hash_frame(const ft_image *im)
 }
 
 /* The reference: the same frames rendered in-process through the
- * pipeline API (ft_pipeline_render_into one image + JPEG encode, no HTTP,
- * as the server's frame route does) by `threads` threads, one
+ * pipeline API (ft_pipeline_render_into one image + ft_jpeg_stream_encode,
+ * no HTTP, as the server's frame route does) by `threads` threads, one
  * pipeline each, n frames each; fills ms (threads * n). */
 typedef struct ft__ref {
     ft_pipeline *pl;
@@ -206,9 +207,12 @@ static void *ft__ref_thread(void *arg)
 {
     ft__ref *r = arg;
     ft_image *frame = NULL;   /* kept over the frames, as the server does */
+    ft_jpeg_stream *js = NULL;
     int i;
     if (ft_image_create(ft_pipeline_width(r->pl), ft_pipeline_height(r->pl), 3, &frame) !=
-        FT_OK) {
+            FT_OK ||
+        ft_jpeg_stream_create(85, &js) != FT_OK) {
+        ft_image_destroy(frame);
         atomic_fetch_add(&g_errors, 1);
         return NULL;
     }
@@ -223,14 +227,22 @@ static void *ft__ref_thread(void *arg)
         ft_expr_to_params(&mix, &p);
         ft_rig_params_apply_controls(&p, 1.0f, 0.0f, 0.0f);
         if (ft_pipeline_render_into(r->pl, &p, frame, NULL) != FT_OK ||
-            ft_image_encode_jpeg(frame, 85, &jpg, &len) != FT_OK)
+            ft_jpeg_stream_encode(js, frame, &jpg, &len) != FT_OK)
             atomic_fetch_add(&g_errors, 1);
         r->ms[i] = ft_bench_now_ms() - t0;
-        if (g_hash_on)
+        if (g_hash_on) {   /* --inproc: the stream's bytes are a full encode's */
+            uint8_t *full = NULL;
+            size_t flen = 0;
             ft__hash_frame(frame);
+            if (ft_image_encode_jpeg(frame, 85, &full, &flen) != FT_OK || flen != len ||
+                memcmp(full, jpg, len) != 0)
+                g_jpeg_diff++;
+            free(full);
+        }
         free(jpg);
     }
     ft_image_destroy(frame);
+    ft_jpeg_stream_destroy(js);
     return NULL;
 }
 
@@ -442,8 +454,11 @@ int main(int argc, char **argv)
         rc = ft__reference(1, inproc, ms, &wall);
         if (rc == 0) {
             ft__report("reference, in-process, 1 thread", ms, inproc, wall, 0);
-            printf("FNV-1a of the %d frames' pixels: %016llx\n", inproc,
-                   (unsigned long long)g_hash);
+            printf("FNV-1a of the %d frames' pixels: %016llx; JPEG bytes differing from "
+                   "ft_image_encode_jpeg's: %d frames\n",
+                   inproc, (unsigned long long)g_hash, g_jpeg_diff);
+            if (g_jpeg_diff)
+                rc = 1;
         }
         free(ms);
         free(g_png);

@@ -190,6 +190,83 @@ static void test_jpeg_roundtrip_psnr(void **state)
     ft_image_destroy(gb);
 }
 
+/* ft_jpeg_stream: every frame's bytes equal ft_image_encode_jpeg's, for
+ * changes of every size and place (odd sizes: partial edge MCUs; 4:2:0,
+ * 4:4:4, grey, RGBA), unchanged frames, a new size; and the changed region
+ * is all it re-transforms (a frame with one changed pixel costs less than
+ * a full encode: not timed, the libjpeg work is counted by callgrind in
+ * BENCHMARKS.md; here the bytes are what is checked). */
+static void test_jpeg_stream_same_bytes(void **state)
+{
+    static const struct {
+        int w, h, ch, q;
+    } cases[] = {{131, 77, 3, 85}, {64, 48, 3, 85}, {97, 61, 4, 92}, {45, 39, 1, 75},
+                 {16, 16, 3, 50}};
+    unsigned seed = 777;
+    size_t k;
+    (void)state;
+    for (k = 0; k < sizeof cases / sizeof *cases; k++) {
+        ft_image *a = ft_test_gradient(cases[k].w, cases[k].h, cases[k].ch, 8);
+        ft_jpeg_stream *s = NULL;
+        int f, x, y, m = cases[k].q >= 90 || cases[k].ch == 1 ? 8 : 16;
+        long mcus = (long)((cases[k].w + m - 1) / m) * ((cases[k].h + m - 1) / m);
+        assert_int_equal(ft_jpeg_stream_create(cases[k].q, &s), FT_OK);
+        for (f = 0; f < 12; f++) {
+            uint8_t *b1 = NULL, *b2 = NULL;
+            size_t l1 = 0, l2 = 0;
+            if (f > 0 && f != 4) {   /* frame 4: unchanged */
+                int x0, y0, pw, ph;
+                seed = seed * 1103515245u + 12345u;
+                x0 = (int)((seed >> 8) % (unsigned)a->width);
+                seed = seed * 1103515245u + 12345u;
+                y0 = (int)((seed >> 8) % (unsigned)a->height);
+                pw = f == 7 ? a->width : 1 + (int)((seed >> 20) % 29u);
+                ph = 1 + (int)((seed >> 4) % 21u);
+                for (y = y0; y < y0 + ph && y < a->height; y++)
+                    for (x = f == 7 ? 0 : x0; x < x0 + pw && x < a->width; x++)
+                        ft_image_px(a, x, y)[f % a->channels] ^= 0x5A;
+            }
+            assert_int_equal(ft_jpeg_stream_encode(s, a, &b1, &l1), FT_OK);
+            if (f == 4)
+                assert_int_equal(ft_jpeg_stream_last_mcus(s), 0);
+            else if (f > 0 && f != 7 && a->width > 16)
+                assert_true(ft_jpeg_stream_last_mcus(s) > 0 &&
+                            ft_jpeg_stream_last_mcus(s) < mcus);
+            assert_int_equal(ft_image_encode_jpeg(a, cases[k].q, &b2, &l2), FT_OK);
+            assert_int_equal(l1, l2);
+            assert_memory_equal(b1, b2, l1);
+            ft_free(b1);
+            ft_free(b2);
+        }
+        /* another size starts over */
+        {
+            ft_image *c = ft_test_gradient(cases[k].w + 3, cases[k].h, cases[k].ch, 5);
+            uint8_t *b1 = NULL, *b2 = NULL;
+            size_t l1 = 0, l2 = 0;
+            assert_int_equal(ft_jpeg_stream_encode(s, c, &b1, &l1), FT_OK);
+            assert_int_equal(ft_image_encode_jpeg(c, cases[k].q, &b2, &l2), FT_OK);
+            assert_int_equal(l1, l2);
+            assert_memory_equal(b1, b2, l1);
+            ft_free(b1);
+            ft_free(b2);
+            ft_image_destroy(c);
+        }
+        ft_jpeg_stream_destroy(s);
+        ft_image_destroy(a);
+    }
+    {
+        ft_jpeg_stream *s = NULL;
+        uint8_t *b = NULL;
+        size_t l = 0;
+        assert_int_equal(ft_jpeg_stream_create(0, &s), FT_ERR_RANGE);
+        assert_null(s);
+        assert_int_equal(ft_jpeg_stream_create(85, &s), FT_OK);
+        assert_int_equal(ft_jpeg_stream_encode(s, NULL, &b, &l), FT_ERR_INVALID_ARG);
+        ft_jpeg_stream_destroy(s);
+        ft_jpeg_stream_destroy(NULL);
+    }
+}
+
 /* Insert an APP1 Exif segment with the given orientation after SOI. */
 static uint8_t *jpeg_with_orientation(const uint8_t *jpg, size_t len, int o,
                                       size_t *outlen)
@@ -422,6 +499,7 @@ int main(void)
         cmocka_unit_test(test_jpeg_exif_orientation),
         cmocka_unit_test(test_orientation_all),
         cmocka_unit_test(test_bad_files),
+        cmocka_unit_test(test_jpeg_stream_same_bytes),
         cmocka_unit_test(test_files_atomic),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

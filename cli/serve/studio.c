@@ -18,6 +18,7 @@ struct ft_srv_face {
     char style[16];              /* the pipeline's current style */
     ft_caricature_opts car;      /* and caricature */
     ft_image *frame;             /* the last frame, reused (NULL until one) */
+    ft_jpeg_stream *jpeg;        /* its JPEG, re-transformed where it changed */
 };
 
 static int ft__fail(ft_srv_result *r, int status, const char *fmt, ...)
@@ -99,6 +100,7 @@ void ft_srv_face_destroy(void *face)
         return;
     ft_pipeline_destroy(f->pl);
     ft_image_destroy(f->frame);
+    ft_jpeg_stream_destroy(f->jpeg);
     free(f);
     /* A face holds megabytes spread over the connection threads' malloc
      * arenas; give the freed pages back so a deleted session's memory
@@ -259,14 +261,15 @@ int ft_srv_face_frame(ft_srv_face *f, const ft_srv_look *look, uint8_t **jpeg,
         ft_expr_to_params(&look->mix, &p);
         ft_rig_params_apply_controls(&p, look->eyes, look->mouth, look->brows);
     }
-    if (!f->frame && ft_image_create(ft_pipeline_width(f->pl), ft_pipeline_height(f->pl), 3,
-                                     &f->frame) != FT_OK)
+    if ((!f->frame && ft_image_create(ft_pipeline_width(f->pl), ft_pipeline_height(f->pl), 3,
+                                      &f->frame) != FT_OK) ||
+        (!f->jpeg && ft_jpeg_stream_create(85, &f->jpeg) != FT_OK))
         return ft__fail(r, 503, "cannot render: out of memory");
     st = ft_pipeline_render_into(f->pl, &p, f->frame, NULL);
     if (st != FT_OK)
         return ft__fail(r, st == FT_ERR_NOMEM ? 503 : 500, "cannot render: %s",
                         ft__detail(f->pl, st));
-    st = ft_image_encode_jpeg(f->frame, 85, jpeg, len);
+    st = ft_jpeg_stream_encode(f->jpeg, f->frame, jpeg, len);
     if (st != FT_OK)
         return ft__fail(r, 500, "cannot encode the frame: %s", ft_strerror(st));
     return 0;

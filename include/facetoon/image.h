@@ -108,6 +108,22 @@ FT_API FT_NODISCARD ft_status ft_image_encode_png(const ft_image *img,
 FT_API FT_NODISCARD ft_status ft_image_encode_jpeg(const ft_image *img, int quality,
                                             uint8_t **buf, size_t *len);
 
+/* JPEG frames of a sequence (a live preview): ft_jpeg_stream_encode gives
+ * the same bytes as ft_image_encode_jpeg(img, quality), but reuses the DCT
+ * coefficients of the MCUs (16x16 px below quality 90, 8x8 from 90 and for
+ * grey) that are unchanged since the stream's last frame, so a frame that
+ * changes in a small region costs little more than the entropy coding. A
+ * frame of another size starts over. Release *buf with ft_free. Errors as
+ * ft_image_encode_jpeg; create: FT_ERR_RANGE (quality), FT_ERR_NOMEM. */
+typedef struct ft_jpeg_stream ft_jpeg_stream;
+FT_API FT_NODISCARD ft_status ft_jpeg_stream_create(int quality, ft_jpeg_stream **out);
+FT_API FT_NODISCARD ft_status ft_jpeg_stream_encode(ft_jpeg_stream *s, const ft_image *img,
+                                             uint8_t **buf, size_t *len);
+FT_API void ft_jpeg_stream_destroy(ft_jpeg_stream *s);
+/* The MCUs the last ft_jpeg_stream_encode transformed (all of them for a
+ * first frame, 0 for an unchanged one). */
+FT_API long ft_jpeg_stream_last_mcus(const ft_jpeg_stream *s);
+
 /* Save atomically: the data goes to a temporary file next to `path` that is
  * renamed over it only when complete, so a failed write leaves no partial
  * file (and an existing file untouched). JPEG drops alpha. */

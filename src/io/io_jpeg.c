@@ -12,24 +12,15 @@
 
 #include "../core/ft_internal.h"
 #include "io_internal.h"
+#include "io_jpeg_internal.h"
 
-typedef struct {
-    struct jpeg_error_mgr pub;
-    jmp_buf jb;
-    int truncated;
-    /* jpeg_mem_dest's output lives here: memory whose address escapes,
-     * so it stays valid across the longjmp. */
-    unsigned char *outbuf;
-    unsigned long outlen;
-} ft__jpeg_err;
-
-static void ft__jpeg_error_exit(j_common_ptr cinfo)
+void ft__jpeg_error_exit(j_common_ptr cinfo)
 {
     ft__jpeg_err *e = (ft__jpeg_err *)cinfo->err;
     longjmp(e->jb, 1);
 }
 
-static void ft__jpeg_emit(j_common_ptr cinfo, int level)
+void ft__jpeg_emit(j_common_ptr cinfo, int level)
 {
     ft__jpeg_err *e = (ft__jpeg_err *)cinfo->err;
     /* level -1 is a warning; premature end of data is a truncated file,
@@ -41,7 +32,7 @@ static void ft__jpeg_emit(j_common_ptr cinfo, int level)
     }
 }
 
-static void ft__jpeg_output_message(j_common_ptr cinfo)
+void ft__jpeg_output_message(j_common_ptr cinfo)
 {
     (void)cinfo;
 }
@@ -321,20 +312,34 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     return FT_OK;
 }
 
-static ft_status ft__image_encode_jpeg_impl(const ft_image *img, int quality, uint8_t **bufp,
-                               size_t *lenp)
+void ft__jpeg_encode_setup(struct jpeg_compress_struct *cinfo, int width, int height,
+                           int grey, int quality)
+{
+    cinfo->image_width = (JDIMENSION)width;
+    cinfo->image_height = (JDIMENSION)height;
+    cinfo->input_components = grey ? 1 : 3;
+    cinfo->in_color_space = grey ? JCS_GRAYSCALE : JCS_RGB;
+    jpeg_set_defaults(cinfo);
+    jpeg_set_quality(cinfo, quality, TRUE);
+    if (quality >= 90 && cinfo->num_components == 3) {
+        /* High quality: keep full-resolution chroma (4:4:4), as most tools
+         * do; 4:2:0 visibly smears coloured edges. */
+        int ci;
+        for (ci = 0; ci < 3; ci++) {
+            cinfo->comp_info[ci].h_samp_factor = 1;
+            cinfo->comp_info[ci].v_samp_factor = 1;
+        }
+    }
+}
+
+ft_status ft__jpeg_encode_rect(const ft_image *img, int x0, int y0, int w, int h,
+                               int quality, uint8_t **bufp, size_t *lenp)
 {
     struct jpeg_compress_struct cinfo;
     ft__jpeg_err jerr;
     uint8_t *volatile row = NULL;
     int x;
 
-    if (!img || !img->data || !bufp || !lenp || img->width < 1 ||
-        img->height < 1 || (img->channels != 1 && img->channels != 3 &&
-                            img->channels != 4))
-        return FT_ERR_INVALID_ARG;
-    if (quality < 1 || quality > 100)
-        return FT_ERR_RANGE;
     *bufp = NULL;
     *lenp = 0;
     memset(&cinfo, 0, sizeof cinfo);
@@ -353,32 +358,19 @@ static ft_status ft__image_encode_jpeg_impl(const ft_image *img, int quality, ui
     }
     jpeg_create_compress(&cinfo);
     jpeg_mem_dest(&cinfo, &jerr.outbuf, &jerr.outlen);
-    cinfo.image_width = (JDIMENSION)img->width;
-    cinfo.image_height = (JDIMENSION)img->height;
-    cinfo.input_components = img->channels == 1 ? 1 : 3;
-    cinfo.in_color_space = img->channels == 1 ? JCS_GRAYSCALE : JCS_RGB;
-    jpeg_set_defaults(&cinfo);
-    jpeg_set_quality(&cinfo, quality, TRUE);
-    if (quality >= 90 && cinfo.num_components == 3) {
-        /* High quality: keep full-resolution chroma (4:4:4), as most tools
-         * do; 4:2:0 visibly smears coloured edges. */
-        int ci;
-        for (ci = 0; ci < 3; ci++) {
-            cinfo.comp_info[ci].h_samp_factor = 1;
-            cinfo.comp_info[ci].v_samp_factor = 1;
-        }
-    }
+    ft__jpeg_encode_setup(&cinfo, w, h, img->channels == 1, quality);
     if (img->channels == 4) {
-        row = ft__alloc_array((size_t)img->width, 3);
+        row = ft__alloc_array((size_t)w, 3);
         if (!row)
             longjmp(jerr.jb, 1);
     }
     jpeg_start_compress(&cinfo, TRUE);
     while (cinfo.next_scanline < cinfo.image_height) {
-        const uint8_t *s = img->data + (ptrdiff_t)cinfo.next_scanline * img->stride;
+        const uint8_t *s = img->data + (ptrdiff_t)(y0 + (int)cinfo.next_scanline) * img->stride +
+                           (ptrdiff_t)x0 * img->channels;
         JSAMPROW r;
         if (img->channels == 4) {
-            for (x = 0; x < img->width; x++) {
+            for (x = 0; x < w; x++) {
                 row[3 * x] = s[4 * x];
                 row[3 * x + 1] = s[4 * x + 1];
                 row[3 * x + 2] = s[4 * x + 2];
@@ -395,6 +387,18 @@ static ft_status ft__image_encode_jpeg_impl(const ft_image *img, int quality, ui
     *bufp = jerr.outbuf;
     *lenp = jerr.outlen;
     return FT_OK;
+}
+
+static ft_status ft__image_encode_jpeg_impl(const ft_image *img, int quality, uint8_t **bufp,
+                                            size_t *lenp)
+{
+    if (!img || !img->data || !bufp || !lenp || img->width < 1 ||
+        img->height < 1 || (img->channels != 1 && img->channels != 3 &&
+                            img->channels != 4))
+        return FT_ERR_INVALID_ARG;
+    if (quality < 1 || quality > 100)
+        return FT_ERR_RANGE;
+    return ft__jpeg_encode_rect(img, 0, 0, img->width, img->height, quality, bufp, lenp);
 }
 
 ft_status ft_image_encode_jpeg(const ft_image *img, int quality, uint8_t **bufp,
