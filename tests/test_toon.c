@@ -132,6 +132,15 @@ static void test_cache_equals_full(void **state)
         else
             assert_true(ft_toon_last_rendered_pixels(t) < (long)w * h);
     }
+    /* only the alpha changes: the colour planes stay, the output's alpha
+     * follows */
+    for (y = 70; y < 75; y++)
+        for (x = 20; x < 90; x++)
+            ft_image_px(src, x, y)[3] ^= 0x81;
+    assert_int_equal(ft_toon_render(t, src, cached), FT_OK);
+    assert_int_equal(ft_toon_apply(src, &o, full), FT_OK);
+    assert_int_equal(ft_test_diff_pixels(full, cached), 0);
+    assert_true(ft_toon_last_rendered_pixels(t) > 0);
     /* a new size renders in full */
     {
         ft_image *s2 = portrait(64, 64, 4), *d2 = blank(s2), *f2 = blank(s2);

@@ -457,6 +457,22 @@ static ft__box ft__box_grow(ft__box b, int gx, int gy, int hw, int hh)
     return b;
 }
 
+/* Grow the box *acc (empty when x0 >= x1) to hold pixel (x, y). */
+static inline void ft__box_add(ft__box *acc, int x, int y)
+{
+    if (acc->x0 >= acc->x1) {
+        acc->x0 = x;
+        acc->y0 = y;
+        acc->x1 = x + 1;
+        acc->y1 = y + 1;
+        return;
+    }
+    acc->x0 = x < acc->x0 ? x : acc->x0;
+    acc->y0 = y < acc->y0 ? y : acc->y0;
+    acc->x1 = x + 1 > acc->x1 ? x + 1 : acc->x1;
+    acc->y1 = y + 1 > acc->y1 ? y + 1 : acc->y1;
+}
+
 /* 2x2 box downsampling of the window into half (hw x hh x 3), over b. */
 static void ft__downsample(const ft_image *src, int wx0, int wy0, int ww, int wh,
                            uint8_t *half, int hw, const ft__box *bx)
@@ -620,9 +636,10 @@ static void ft__to_planes(const uint8_t *half, int hw, const ft__box *b, float *
 }
 
 /* The smoothed planes -> the first three 8-bit planes of `planes` (np
- * pixels each; the 4th, the edge mask, is written by ft__edges), over b. */
+ * pixels each; the 4th, the edge mask, is written by ft__edges), over b;
+ * chg (or NULL) grows to hold every pixel whose value changed. */
 static void ft__from_planes(float *const *pl, int hw, size_t np, const ft__box *b,
-                            uint8_t *planes)
+                            uint8_t *planes, ft__box *chg)
 {
     int x, y, c;
     for (c = 0; c < 3; c++)
@@ -630,8 +647,10 @@ static void ft__from_planes(float *const *pl, int hw, size_t np, const ft__box *
             for (x = b->x0; x < b->x1; x++) {
                 size_t i = (size_t)y * hw + x;
                 float v = pl[c][i] + 0.5f;
-                planes[np * c + i] =
-                    (uint8_t)(v < 0.0f ? 0.0f : (v > 255.0f ? 255.0f : v));
+                uint8_t q = (uint8_t)(v < 0.0f ? 0.0f : (v > 255.0f ? 255.0f : v));
+                if (chg && planes[np * c + i] != q)
+                    ft__box_add(chg, x, y);
+                planes[np * c + i] = q;
             }
 }
 
@@ -689,11 +708,12 @@ static void ft__upsample_row(const uint16_t *vt, int K, int odd, const uint16_t 
 static void ft__edges(const ft__toon_params *p, ft__toon_scratch *s,
                       const float *Y, int hw, int hh, const ft__edge_bufs *eb,
                       const ft__box *bg, const ft__box *bc, const ft__box *be,
-                      uint8_t *out)
+                      uint8_t *out, ft__box *chg)
 {
     const int R = FT__TOON_FILL_R, side = 2 * R + 1;
     float *gmag = eb->gmag;
     uint8_t *dir = eb->dir, *cand = eb->cand;
+    ft__box cc = {0, 0, 0, 0}, walk;
     int x, y;
     for (y = bg->y0; y < bg->y1; y++) {
         const float *u = Y + (size_t)ft__clampi(y - 1, 0, hh - 1) * hw;
@@ -721,7 +741,10 @@ static void ft__edges(const ft__toon_params *p, ft__toon_scratch *s,
             size_t o = (size_t)y * hw + x;
             float m = gmag[o], m1, m2;
             int dx = 1, dy = 0;
+            uint8_t nc;
             if (m < p->lo2) {
+                if (!be && cand[o])
+                    ft__box_add(&cc, x, y);
                 cand[o] = 0;
                 continue;
             }
@@ -733,14 +756,26 @@ static void ft__edges(const ft__toon_params *p, ft__toon_scratch *s,
             }
             m1 = gmag[(size_t)ft__clampi(y + dy, 0, hh - 1) * hw + ft__clampi(x + dx, 0, hw - 1)];
             m2 = gmag[(size_t)ft__clampi(y - dy, 0, hh - 1) * hw + ft__clampi(x - dx, 0, hw - 1)];
-            cand[o] = (uint8_t)(m > m1 && m >= m2 ? (m >= p->hi2 ? 2 : 1) : 0);
+            nc = (uint8_t)(m > m1 && m >= m2 ? (m >= p->hi2 ? 2 : 1) : 0);
+            if (!be && cand[o] != nc)
+                ft__box_add(&cc, x, y);
+            cand[o] = nc;
         }
+    /* be NULL: the walks only where a changed candidate is in reach */
+    if (!be) {
+        if (cc.x0 >= cc.x1)
+            return;
+        walk = ft__box_grow(cc, R, R, hw, hh);
+        be = &walk;
+    }
     for (y = be->y0; y < be->y1; y++)
         for (x = be->x0; x < be->x1; x++) {
             size_t o = (size_t)y * hw + x;
             int head = 0, tail = 0, count = 0, strong = 0, id, lx0, lx1, ly0, ly1;
             ptrdiff_t cbo;
             if (!cand[o]) {
+                if (chg && out[o])
+                    ft__box_add(chg, x, y);
                 out[o] = 0;
                 continue;
             }
@@ -773,7 +808,10 @@ static void ft__edges(const ft__toon_params *p, ft__toon_scratch *s,
                     s->queue[tail++] = ny * side + nx;
                 }
             }
-            out[o] = count >= FT__TOON_MIN_FRAG && strong ? 255 : 0;
+            head = count >= FT__TOON_MIN_FRAG && strong ? 255 : 0;
+            if (chg && out[o] != head)
+                ft__box_add(chg, x, y);
+            out[o] = (uint8_t)head;
         }
 }
 
@@ -927,10 +965,10 @@ static ft_status ft__render_region(const ft_image *src, ft_image *dst,
         ft__bilateral_h(p, s, pa, pb, hw, &all);
         ft__bilateral_v(p, pb, pa, hw, hh, &all);
     }
-    ft__from_planes(pa, hw, np, &all, s->half_b);
+    ft__from_planes(pa, hw, np, &all, s->half_b, NULL);
     if (p->lines) {
         ft__edge_bufs eb = {s->gmag, s->dir, s->cand};
-        ft__edges(p, s, pa[3], hw, hh, &eb, &all, &all, &all, s->half_b + 3 * np);
+        ft__edges(p, s, pa[3], hw, hh, &eb, &all, &all, &all, s->half_b + 3 * np, NULL);
     }
     ft__compose(src, dst, p, s, s->half_b, hw, hh, wx0, wy0, rx0, ry0, rx1, ry1, fill,
                 inkm);
@@ -980,12 +1018,15 @@ static ft__toon_stages *ft__stages_new(const ft__toon_params *p, int W, int H)
 /* Recompute the cached stages of frame src over what a change of the
  * downsampling inside the half-res box d can reach: each stage over its
  * input's box grown by its own support (the bilateral passes by r along
- * their axis, the Sobel and the non-maximum suppression by 1, the walks by
- * FILL_R). *changed: the box of the planes that may differ. */
+ * their axis, the Sobel and the non-maximum suppression by 1), the walks
+ * around the candidates that changed (by FILL_R). full: every stage over
+ * everything (a first frame). *changed: the box of the 8-bit planes that
+ * changed (empty, x0 >= x1, when none did). */
 static void ft__stages_update(const ft__toon_params *p, ft__toon_scratch *s,
-                              ft__toon_stages *g, const ft_image *src, ft__box d,
+                              ft__toon_stages *g, const ft_image *src, ft__box d, int full,
                               ft__box *changed)
 {
+    ft__box chg = {0, 0, 0, 0};
     int hw = g->hw, hh = g->hh, it, c;
     size_t np = (size_t)hw * hh;
     float *in[4], *o[4];
@@ -1006,14 +1047,14 @@ static void ft__stages_update(const ft__toon_params *p, ft__toon_scratch *s,
         for (c = 0; c < 4; c++)
             in[c] = o[c];
     }
-    ft__from_planes(in, hw, np, &d, g->planes);
+    ft__from_planes(in, hw, np, &d, g->planes, full ? NULL : &chg);
     if (p->lines) {
         ft__box bg = ft__box_grow(d, 1, 1, hw, hh), bc = ft__box_grow(bg, 1, 1, hw, hh);
         ft__box be = ft__box_grow(bc, FT__TOON_FILL_R, FT__TOON_FILL_R, hw, hh);
-        ft__edges(p, s, in[3], hw, hh, &g->eb, &bg, &bc, &be, g->planes + 3 * np);
-        d = be;
+        ft__edges(p, s, in[3], hw, hh, &g->eb, &bg, &bc, full ? &be : NULL,
+                  g->planes + 3 * np, full ? NULL : &chg);
     }
-    *changed = d;
+    *changed = full ? d : chg;
 }
 
 static ft_status ft__check_images(const ft_image *src, const ft_image *dst)
@@ -1164,7 +1205,7 @@ static ft_status ft__toon_render_impl(ft_toon *t, const ft_image *src, ft_image 
             ft__box all = {0, 0, g->hw, g->hh}, changed;
             st = ft__scratch_reserve(&t->scratch, W, H, 0);
             if (st == FT_OK) {
-                ft__stages_update(t->params, &t->scratch, g, src, all, &changed);
+                ft__stages_update(t->params, &t->scratch, g, src, all, 1, &changed);
                 ft__compose(src, dst, t->params, &t->scratch, g->planes, g->hw, g->hh, 0, 0,
                             0, 0, W, H, f, k);
             }
@@ -1243,13 +1284,30 @@ static ft_status ft__toon_render_impl(ft_toon *t, const ft_image *src, ft_image 
         d.y0 = by0 >> 1;
         d.x1 = ((bx1 - 1) >> 1) + 1;
         d.y1 = ((by1 - 1) >> 1) + 1;
-        ft__stages_update(t->params, &t->scratch, g, src, d, &ch_box);
-        ox0 = 2 * ch_box.x0 - 2 < 0 ? 0 : 2 * ch_box.x0 - 2;
-        oy0 = 2 * ch_box.y0 - 2 < 0 ? 0 : 2 * ch_box.y0 - 2;
-        ox1 = 2 * ch_box.x1 + 2 > W ? W : 2 * ch_box.x1 + 2;
-        oy1 = 2 * ch_box.y1 + 2 > H ? H : 2 * ch_box.y1 + 2;
-        ft__compose(src, dst, t->params, &t->scratch, g->planes, g->hw, g->hh, 0, 0, ox0,
-                    oy0, ox1, oy1, t->fill, t->inkm);
+        ft__stages_update(t->params, &t->scratch, g, src, d, 0, &ch_box);
+        ox0 = oy0 = ox1 = oy1 = 0;   /* empty: the planes came out as they were */
+        if (ch_box.x0 < ch_box.x1) {
+            ox0 = 2 * ch_box.x0 - 2 < 0 ? 0 : 2 * ch_box.x0 - 2;
+            oy0 = 2 * ch_box.y0 - 2 < 0 ? 0 : 2 * ch_box.y0 - 2;
+            ox1 = 2 * ch_box.x1 + 2 > W ? W : 2 * ch_box.x1 + 2;
+            oy1 = 2 * ch_box.y1 + 2 > H ? H : 2 * ch_box.y1 + 2;
+        }
+        if (ch == 4) {   /* the output's alpha is the input's: the changed tiles too */
+            if (ox1 <= ox0) {
+                ox0 = bx0;
+                oy0 = by0;
+                ox1 = bx1;
+                oy1 = by1;
+            } else {
+                ox0 = ox0 < bx0 ? ox0 : bx0;
+                oy0 = oy0 < by0 ? oy0 : by0;
+                ox1 = ox1 > bx1 ? ox1 : bx1;
+                oy1 = oy1 > by1 ? oy1 : by1;
+            }
+        }
+        if (ox1 > ox0)
+            ft__compose(src, dst, t->params, &t->scratch, g->planes, g->hw, g->hh, 0, 0, ox0,
+                        oy0, ox1, oy1, t->fill, t->inkm);
         t->last_pixels = (long)(ox1 - ox0) * (oy1 - oy0);
         for (y = by0; y < by1; y++)
             memcpy(t->prev_in + row * y + (size_t)bx0 * ch,
