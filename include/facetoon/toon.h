@@ -44,9 +44,12 @@
  * mode implies; the SSE2 paths and their scalar twins give the same bits; no
  * threads, no randomness): the same input gives the same output bit for
  * bit, and a change farther than the support does not alter a pixel.
- * ft_toon_render uses that: it keeps the previous input and output
- * and re-renders only the tiles whose neighbourhood changed, with output
- * identical to a full render, so a still background never flickers.
+ * ft_toon_render uses that: it keeps the previous input and output and
+ * every stage's half-resolution result, and recomputes each stage only
+ * where its own input changed, with output identical to a full render, so
+ * a still background never flickers (frames up to 1500x1500 pixels; the
+ * cache costs about 28 bytes per pixel; larger frames re-render the
+ * changed tiles' neighbourhood instead).
  * ft_toon_render_face adds the strokes over that (they depend only on the
  * landmarks and the flat layer under them), so pixels away from moving
  * landmarks and changed input stay identical from frame to frame.
