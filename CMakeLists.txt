@@ -137,8 +137,12 @@ ft_module(shape DEPS core io warp detect LIBS ${CMAKE_DL_LIBS} Threads::Threads 
 target_include_directories(ft_obj_shape SYSTEM PRIVATE ${LAPACKE_INCLUDE_DIRS})
 ft_module(anim DEPS core io warp LIBS PkgConfig::CJSON m)
 ft_module(caricature DEPS core warp shape LIBS m)
-ft_module(toon DEPS core LIBS PkgConfig::CAIRO Threads::Threads m)
-ft_module(drive DEPS core io detect shape anim LIBS PkgConfig::SNDFILE m)
+ft_module(toon DEPS core LIBS Threads::Threads m)
+# Cairo is in the module facetoon-cairo.so (src/toon/cairo_api.h): only its header
+target_include_directories(ft_obj_toon SYSTEM PRIVATE ${CAIRO_INCLUDE_DIRS})
+ft_module(drive DEPS core io detect shape anim LIBS m)
+# libsndfile is in the module facetoon-sndfile.so (src/drive/sndfile_api.h)
+target_include_directories(ft_obj_drive SYSTEM PRIVATE ${SNDFILE_INCLUDE_DIRS})
 ft_module(encode DEPS core io drive LIBS ft_gif PkgConfig::IMAGEQUANT PkgConfig::WEBP ${CMAKE_DL_LIBS} Threads::Threads m)
 
 # The video support module (src/av/, see src/av/av_module.h): everything
@@ -169,7 +173,30 @@ if(NOT FT_SANITIZE)
 endif()
 add_dependencies(ft_mod_encode facetoon_av)
 install(TARGETS facetoon_av LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/facetoon)
+# Thin modules over the optional libraries of the toon strokes (Cairo), sound
+# files (libsndfile) and `facetoon serve` (libmicrohttpd): src/ext/<name>.c
+# exports its library's function table (core/module.h), dlopen'ed on first
+# use, so that no other run maps those libraries and what they pull in.
+function(ft_ext_module name header_dir lib)
+  add_library(facetoon_${name} MODULE ${CMAKE_SOURCE_DIR}/src/ext/${name}.c)
+  set_target_properties(facetoon_${name} PROPERTIES OUTPUT_NAME facetoon-${name}
+    PREFIX "" C_VISIBILITY_PRESET hidden)
+  target_include_directories(facetoon_${name} PRIVATE ${CMAKE_SOURCE_DIR}/include
+    ${CMAKE_SOURCE_DIR}/src ${header_dir})
+  target_link_libraries(facetoon_${name} PRIVATE ${lib})
+  if(NOT FT_SANITIZE)
+    target_link_options(facetoon_${name} PRIVATE -Wl,-z,defs)
+  endif()
+  install(TARGETS facetoon_${name} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/facetoon)
+endfunction()
+ft_ext_module(cairo ${CMAKE_SOURCE_DIR}/src/toon PkgConfig::CAIRO)
+ft_ext_module(sndfile ${CMAKE_SOURCE_DIR}/src/drive PkgConfig::SNDFILE)
+ft_ext_module(http ${CMAKE_SOURCE_DIR}/cli/serve PkgConfig::MHD)
+add_dependencies(ft_mod_toon facetoon_cairo)
+add_dependencies(ft_mod_drive facetoon_sndfile)
 ft_module(pipeline DEPS core io warp detect shape anim caricature toon encode LIBS m)
+# (the toon style asks for the Cairo module up front: toon/cairo_api.h)
+target_include_directories(ft_obj_pipeline SYSTEM PRIVATE ${CAIRO_INCLUDE_DIRS})
 
 set(FT_OBJECTS "")
 foreach(m ${FT_MODULES})

@@ -71,18 +71,20 @@ if command -v strace >/dev/null 2>&1; then
   (cd "$prefix" && env -u FACETOON_DATA_DIR -u FT_AV_MODULE \
     strace -f -qq -e trace=open,openat,access,stat,newfstatat,execve -o "$prefix/trace" \
     "$prefix/bin/facetoon" landmarks face.png >/dev/null)
-  (cd "$prefix" && env -u FACETOON_DATA_DIR -u FT_AV_MODULE \
+  (cd "$prefix" && env -u FACETOON_DATA_DIR -u FT_AV_MODULE -u FT_CAIRO_MODULE \
     strace -f -qq -e trace=open,openat,access,stat,newfstatat,execve -o "$prefix/trace2" \
     "$prefix/bin/facetoon" animate face.png -o out.mp4 --duration 0.2 --size 64 -q)
   grep -q "open.*$(realpath "$model")\".*= [0-9]" "$prefix/trace" ||
     { echo "check-install: the installed facetoon did not open $model" >&2; exit 1; }
   grep -q "open.*$prefix/.*facetoon-av.so\".*= [0-9]" "$prefix/trace2" ||
     { echo "check-install: the installed facetoon did not load its video module" >&2; exit 1; }
+  grep -q "open.*$prefix/.*facetoon-cairo.so\".*= [0-9]" "$prefix/trace2" ||
+    { echo "check-install: the installed facetoon did not load its Cairo module" >&2; exit 1; }
   if grep -F "$top/" "$prefix/trace" "$prefix/trace2"; then
     echo "check-install: the installed facetoon looked into the source or build tree (above)" >&2
     exit 1
   fi
-  where="model, video module and no source-tree access (strace)"
+  where="model, video and Cairo modules and no source-tree access (strace)"
 else
   "$prefix/bin/facetoon" landmarks "$prefix/face.png" >/dev/null
   where="model (no strace: source-tree access not checked)"

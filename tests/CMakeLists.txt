@@ -55,3 +55,9 @@ endif()
 set_tests_properties(test_serve_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180)
 # test_cli_drive reads the clips the tool writes with libav* itself
 target_link_libraries(test_cli_drive PRIVATE PkgConfig::AV)
+# ... and, as test_drive, writes its WAV fixtures with libsndfile itself (the
+# library reads them through its module, facetoon-sndfile.so)
+target_link_libraries(test_cli_drive PRIVATE PkgConfig::SNDFILE)
+target_link_libraries(test_drive PRIVATE PkgConfig::SNDFILE)
+# test_lazy_modules runs `facetoon serve` without its web server module
+add_dependencies(test_lazy_modules facetoon)

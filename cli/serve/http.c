@@ -1,7 +1,6 @@
 /* facetoon serve: HTTP on libmicrohttpd. */
 #define _GNU_SOURCE
 #include <arpa/inet.h>
-#include <microhttpd.h>
 #include <netdb.h>
 #include <netinet/in.h>
 #include <stdio.h>
@@ -10,6 +9,7 @@
 #include <sys/socket.h>
 
 #include "http.h"
+#include "mhd_api.h"
 
 struct ft_srv_http {
     struct MHD_Daemon *d;
@@ -193,6 +193,8 @@ ft_srv_http *ft_srv_http_start(ft_srv_app *app, const ft_srv_http_opts *o, char 
     unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_THREAD_PER_CONNECTION;
     int rc;
 
+    if (ft__mhd_load(err, cap) != FT_OK)
+        return NULL;
     memset(&hints, 0, sizeof hints);
     hints.ai_family = AF_UNSPEC;
     hints.ai_socktype = SOCK_STREAM;

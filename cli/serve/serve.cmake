@@ -15,5 +15,8 @@ file(GLOB FT_SERVE_SRC CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cli/serve/*.c)
 add_library(facetoon_serve STATIC ${FT_SERVE_SRC} ${FT_WEB_C})
 target_include_directories(facetoon_serve PUBLIC ${CMAKE_SOURCE_DIR}/cli/serve
                            PRIVATE ${CMAKE_SOURCE_DIR}/src)
-target_link_libraries(facetoon_serve PUBLIC facetoon_static PkgConfig::MHD
-                      PkgConfig::CJSON Threads::Threads)
+# libmicrohttpd is in the module facetoon-http.so (mhd_api.h): only its header
+target_include_directories(facetoon_serve SYSTEM PRIVATE ${MHD_INCLUDE_DIRS})
+target_link_libraries(facetoon_serve PUBLIC facetoon_static PkgConfig::CJSON
+                      Threads::Threads)
+add_dependencies(facetoon_serve facetoon_http)

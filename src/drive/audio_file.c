@@ -1,10 +1,10 @@
 /* Sound files through libsndfile. */
 #include <string.h>
-#include <sndfile.h>
 #include <sys/stat.h>
 
 #include "../core/ft_internal.h"
 #include "facetoon/driver.h"
+#include "drive/sndfile_api.h"
 
 #define FT__AUDIO_MAX_S 600
 
@@ -29,6 +29,8 @@ static ft_status ft__audio_load_d(const char *path, ft_audio *out, char *detail,
         ft__set_detail(detail, cap, "empty file");
         return FT_ERR_EMPTY;
     }
+    if (ft__sndfile_load(detail, cap) != FT_OK)
+        return FT_ERR_UNSUPPORTED;
     memset(&info, 0, sizeof info);
     sf = sf_open(path, SFM_READ, &info);
     if (!sf) {

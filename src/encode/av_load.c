@@ -4,13 +4,11 @@
  * format never maps FFmpeg. */
 #include <dlfcn.h>
 #include <pthread.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <unistd.h>
+#include <stddef.h>
 
 #include "av/av_module.h"
 #include "core/ft_internal.h"
+#include "core/module.h"
 #include "encode_internal.h"
 #include "facetoon/output.h"
 
@@ -39,81 +37,26 @@ static pthread_mutex_t ft__av_mu = PTHREAD_MUTEX_INITIALIZER;
 static const ft_av_module *_Atomic ft__av_mod;
 static char ft__av_why[1024]; /* why it could not be loaded */
 
-/* Tries path; 1 when the module is loaded (or the search must stop because
- * a module was found but is unusable: ft__av_why says why). */
-static int ft__av_try(const char *path, int *found)
+static void ft__av_load(void)
 {
-    void *h;
     ft_av_module_entry_fn entry;
     const ft_av_module *m;
-    if (access(path, F_OK) != 0)
-        return 0;
-    *found = 1;
-    h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!h) {
-        const char *e = dlerror();
-        ft__set_detail(ft__av_why, sizeof ft__av_why,
-                       "cannot load the video support module: %s",
-                       e ? e : path);
-        return 1;
-    }
+    void *h = ft__module_open(FT_AV_MODULE_FILE, "FT_AV_MODULE",
+                              "video support module", ft__av_why,
+                              sizeof ft__av_why);
+    if (!h)
+        return;
     *(void **)&entry = dlsym(h, FT_AV_MODULE_ENTRY);
     m = entry ? entry(&ft__av_host_table) : NULL;
     if (!m || m->abi != FT_AV_MODULE_ABI ||
         m->size < offsetof(ft_av_module, read_audio) + sizeof m->read_audio) {
         ft__set_detail(ft__av_why, sizeof ft__av_why,
-                       "video support module %s is from another build of "
-                       "facetoon", path);
+                       "video support module is from another build of "
+                       "facetoon");
         dlclose(h);
-        return 1;
+        return;
     }
     ft__av_mod = m; /* stays loaded */
-    return 1;
-}
-
-static void ft__av_load(void)
-{
-    char dir[4096], cand[5][4200], tried[3000];
-    const char *env = getenv("FT_AV_MODULE");
-    int n = 0, i, found = 0;
-    size_t len = 0;
-
-    if (env && *env) {
-        snprintf(cand[n++], sizeof cand[0], "%s", env);
-    } else {
-        /* next to the object holding libfacetoon (the shared library, or a
-         * program linked with the static one; the build tree), in its
-         * facetoon/ subfolder (an installed LIBDIR), the install tree
-         * relative to a program (BINDIR/../LIBDIR/facetoon), the configured
-         * LIBDIR/facetoon, and last the build tree (tests, benchmarks) */
-        if (ft__self_dir(dir, sizeof dir)) {
-            snprintf(cand[n++], sizeof cand[0], "%s/" FT_AV_MODULE_FILE, dir);
-            snprintf(cand[n++], sizeof cand[0], "%s/facetoon/" FT_AV_MODULE_FILE,
-                     dir);
-            snprintf(cand[n++], sizeof cand[0],
-                     "%s/../" FT_LIBDIR_REL "/facetoon/" FT_AV_MODULE_FILE, dir);
-        }
-        snprintf(cand[n++], sizeof cand[0], "%s",
-                 FT_LIBDIR "/facetoon/" FT_AV_MODULE_FILE);
-        snprintf(cand[n++], sizeof cand[0], "%s",
-                 FT_BUILD_DIR "/" FT_AV_MODULE_FILE);
-    }
-    for (i = 0; i < n; i++)
-        if (ft__av_try(cand[i], &found))
-            return;
-    tried[0] = '\0';
-    for (i = 0; i < n && len + 3 < sizeof tried; i++) {
-        int k = snprintf(tried + len, sizeof tried - len, "%s%s",
-                         i ? ", " : "", cand[i]);
-        if (k < 0)
-            break;
-        len += (size_t)k;
-        if (len >= sizeof tried)
-            len = sizeof tried - 1;
-    }
-    ft__set_detail(ft__av_why, sizeof ft__av_why,
-                   "video support module not found: %s%s", tried,
-                   env && *env ? " (FT_AV_MODULE)" : "");
 }
 
 const ft_av_module *ft__av_module_get(char *detail, size_t cap)

@@ -5,6 +5,7 @@
 
 #include "core/ft_internal.h"
 #include "pipeline_internal.h"
+#include "toon/cairo_api.h"
 
 ft_status ft__pipeline_fail(ft_pipeline *pl, ft_status st, const char *fmt, ...)
 {
@@ -50,6 +51,15 @@ static ft_status ft__pipeline_style_name(ft_pipeline *pl, const char *style)
         if (st != FT_OK)
             return ft__pipeline_fail(pl, st, "cannot set up the style: %s",
                                      ft_last_error());
+        /* its face strokes are drawn by Cairo, in a module loaded on first
+         * use: a missing module is reported here, before any frame */
+        if (to.stroke_width > 0.0f) {
+            char why[1024];
+            if (ft__cairo_load(why, sizeof why) != FT_OK) {
+                ft_toon_destroy(r);
+                return ft__pipeline_fail(pl, FT_ERR_UNSUPPORTED, "%s", why);
+            }
+        }
     }
     ft_toon_destroy(pl->toon_r);
     pl->toon_r = r;

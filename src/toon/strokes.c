@@ -12,13 +12,13 @@
  * the face's box (integer origin, so a stroke whose landmarks did not move
  * rasterises identically), then laid over the image with the coverage
  * rounded to eighths (a stroke adds few distinct colours). */
-#include <cairo.h>
 #include <math.h>
 #include <string.h>
 
 #include "facetoon/toon.h"
 #include "../core/ft_internal.h"
 #include "toon_internal.h"
+#include "toon/cairo_api.h"
 
 #define FT__PI 3.14159265358979323846
 #define FT__CR_SEG 8           /* curve samples per landmark segment */
@@ -545,6 +545,9 @@ ft_status ft__toon_draw_face(const ft_toon_opts *opts, const ft_landmarks *moved
         closed[i] = eye_open ? eye_open[i] < 0.2f : l < 0.08 * W;
     }
 
+    st = ft__cairo_load(NULL, 0); /* Cairo: on the first stroke drawn */
+    if (st != FT_OK)
+        return st;
     if (fill && inkm) {
         st = ft__clear_inner(&f, img, fill, inkm, x1 - x0, y1 - y0);
         if (st != FT_OK)
