@@ -248,6 +248,32 @@ install(DIRECTORY ${CMAKE_SOURCE_DIR}/include/facetoon DESTINATION ${CMAKE_INSTA
 install(FILES ${CMAKE_BINARY_DIR}/facetoon.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/facetoon/models
   FILES_MATCHING PATTERN "*.ftsm")
+# The default cascades of include/facetoon/detect.h (opencv-data), compiled
+# at build time into the data folder's cascades/ (src/detect/cascade_bin.c):
+# the library reads those instead of parsing the XML while the XML is the
+# file they were made from (path, size, mtime), else it parses the XML.
+add_executable(ft_cascade_compile ${CMAKE_SOURCE_DIR}/tools/cascade_compile.c)
+target_include_directories(ft_cascade_compile PRIVATE ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(ft_cascade_compile PRIVATE ft_mod_detect)
+set(FT_CASCADE_FILES "")
+set(FT_CASCADE_ARGS "")
+foreach(xml /usr/share/opencv4/lbpcascades/lbpcascade_frontalface_improved.xml
+            /usr/share/opencv4/haarcascades/haarcascade_frontalface_default.xml
+            /usr/share/opencv4/haarcascades/haarcascade_eye.xml)
+  if(EXISTS ${xml})
+    get_filename_component(base ${xml} NAME_WE)
+    set(ftc ${CMAKE_BINARY_DIR}/share/facetoon/cascades/${base}.ftc)
+    add_custom_command(OUTPUT ${ftc}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/share/facetoon/cascades
+      COMMAND ft_cascade_compile ${xml} ${ftc}
+      DEPENDS ${xml} ft_cascade_compile
+      COMMENT "Compiling the cascade ${base}" VERBATIM)
+    list(APPEND FT_CASCADE_FILES ${ftc})
+  endif()
+endforeach()
+add_custom_target(ft_cascades ALL DEPENDS ${FT_CASCADE_FILES})
+install(FILES ${FT_CASCADE_FILES} DESTINATION ${CMAKE_INSTALL_DATADIR}/facetoon/cascades)
+
 # the build tree's data folder (the library never reads the source tree)
 file(GLOB FT_MODEL_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/models/*.ftsm)
 foreach(f ${FT_MODEL_FILES})

@@ -71,6 +71,12 @@ void ft__set_detail(char *buf, size_t cap, const char *fmt, ...)
  * returns 0 (buf = "") when it cannot be told. */
 int ft__self_dir(char *buf, size_t cap);
 
+/* The path of rel (e.g. "/cascades/x.ftc") in the data folder, searched as
+ * for the shape model ($FACETOON_DATA_DIR only, when set; else share/facetoon
+ * next to, BINDIR/../ or LIBDIR/../ relative to libfacetoon's folder; else
+ * the configured DATADIR/facetoon) into out; 1 when it exists there. */
+int ft__data_file(const char *rel, char *out, size_t cap);
+
 static inline float ft__clampf(float v, float lo, float hi)
 {
     return v < lo ? lo : (v > hi ? hi : v);

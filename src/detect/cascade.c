@@ -229,6 +229,25 @@ void ft__cascade_free(ft__cascade *c)
     memset(c, 0, sizeof *c);
 }
 
+void ft__cascade_rest_max(ft__cascade *c)
+{
+    int si;
+    for (si = 0; si < c->nstages; si++) {
+        const ft__stage *stg = &c->stages[si];
+        double acc = 0;
+        int wi, k;
+        for (wi = stg->nweak - 1; wi >= 0; wi--) {
+            const ft__weak *wk = &c->weaks[stg->weak0 + wi];
+            float mx = c->leaves[wk->leaf0];
+            c->rest_max[stg->weak0 + wi] = (float)acc;
+            for (k = 1; k <= wk->nnodes; k++)
+                if (c->leaves[wk->leaf0 + k] > mx)
+                    mx = c->leaves[wk->leaf0 + k];
+            acc += mx;
+        }
+    }
+}
+
 #define FT__FAIL(code, ...)                                                   \
     do {                                                                      \
         ft__set_detail(detail, cap, __VA_ARGS__);                             \
@@ -359,20 +378,7 @@ static ft_status ft__parse_stages(const xmlNode *stages, ft__cascade *c,
     c->rest_max = ft__alloc_array((size_t)c->nweaks, sizeof *c->rest_max);
     if (!c->rest_max)
         FT__FAIL(FT_ERR_NOMEM, "out of memory reading the cascade");
-    for (si = 0; si < nstages; si++) {
-        const ft__stage *stg = &c->stages[si];
-        double acc = 0;
-        int wi, k;
-        for (wi = stg->nweak - 1; wi >= 0; wi--) {
-            const ft__weak *wk = &c->weaks[stg->weak0 + wi];
-            float mx = c->leaves[wk->leaf0];
-            c->rest_max[stg->weak0 + wi] = (float)acc;
-            for (k = 1; k <= wk->nnodes; k++)
-                if (c->leaves[wk->leaf0 + k] > mx)
-                    mx = c->leaves[wk->leaf0 + k];
-            acc += mx;
-        }
-    }
+    ft__cascade_rest_max(c);
 done:
     ft__nums_close(&s);
     return st;

@@ -44,7 +44,11 @@ static ft_status ft__load_file(const char *path, ft__cascade *c, char *detail,
 {
     uint8_t *buf = NULL;
     size_t len = 0;
-    ft_status st = ft_read_file(path, FT__CASCADE_MAX_BYTES, &buf, &len);
+    ft_status st;
+    /* the compiled form made at build time from this very file, if any */
+    if (ft__cascade_load_compiled(path, c) == FT_OK)
+        return FT_OK;
+    st = ft_read_file(path, FT__CASCADE_MAX_BYTES, &buf, &len);
     if (st != FT_OK) {
         ft__set_detail(detail, cap, "%s: %s", path, ft_strerror(st));
         return st == FT_ERR_EMPTY ? FT_ERR_CORRUPT : st;

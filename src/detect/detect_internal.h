@@ -95,6 +95,27 @@ struct ft_detector {
 ft_status ft__cascade_parse(const char *xml, size_t len, ft__cascade *c,
                             char *detail, size_t cap);
 void ft__cascade_free(ft__cascade *c);
+/* Fills c->rest_max (allocated, nweaks floats) from the stages' leaves. */
+void ft__cascade_rest_max(ft__cascade *c);
+
+/* The compiled form of a cascade XML (cascade_bin.c): the arrays of
+ * ft__cascade as they are in memory after ft__cascade_parse, written at
+ * build time into the data folder's cascades/ by ft_cascade_compile, with
+ * the XML's path, size and modification time. ft__cascade_load_compiled
+ * fills *c (zeroed by the caller) from it when it exists and was made from
+ * the file at xml_path as it is now, checking every count and index as the
+ * XML parser does; else it returns non-FT_OK and the caller parses the XML. */
+ft_status ft__cascade_load_compiled(const char *xml_path, ft__cascade *c);
+/* Serialises c (parsed from xml_path) into a malloc()ed buffer. */
+ft_status ft__cascade_encode(const ft__cascade *c, const char *xml_path,
+                             uint8_t **buf, size_t *len);
+/* Decodes buf as ft__cascade_load_compiled does (xml_path NULL: no check
+ * of the source file). */
+ft_status ft__cascade_decode(const uint8_t *buf, size_t len,
+                             const char *xml_path, ft__cascade *c);
+/* The compiled file's name for xml_path: <data folder>/cascades/<base>.ftc
+ * (0 when there is no data folder). */
+int ft__cascade_compiled_path(const char *xml_path, char *out, size_t cap);
 
 /* Raw (ungrouped) detection of one cascade on an 8-bit gray image (already
  * equalised). Appends windows to *rects (x, y, w, h as ints), growing it. */

@@ -1,5 +1,5 @@
 /* LAPACKE loaded on first use: see lapack.h. */
-#define _DEFAULT_SOURCE /* MAP_ANONYMOUS, MAP_NORESERVE */
+#define _GNU_SOURCE /* RTLD_DEEPBIND; MAP_ANONYMOUS, MAP_NORESERVE */
 #include <dlfcn.h>
 #include <pthread.h>
 #include <stdatomic.h>
@@ -18,6 +18,22 @@
  * probed first (mapped without being touched, then unmapped) and a job that
  * cannot hold it fails with FT_ERR_NOMEM. */
 #define FT__BLAS_BUFFER_BYTES ((size_t)136 << 20)
+
+/* OpenBLAS (under liblapacke) has ~16 000 symbolic relocations, nearly all
+ * to its own symbols: with RTLD_DEEPBIND they are looked up in its own
+ * objects first instead of after every object of the program (2x fewer
+ * instructions for the dlopen in the tool). Not under AddressSanitizer,
+ * whose interceptors a deep-bound library would bypass (it refuses it). */
+#if defined(__SANITIZE_ADDRESS__)
+#define FT__LAPACK_DL_FLAGS (RTLD_NOW | RTLD_LOCAL)
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define FT__LAPACK_DL_FLAGS (RTLD_NOW | RTLD_LOCAL)
+#endif
+#endif
+#ifndef FT__LAPACK_DL_FLAGS
+#define FT__LAPACK_DL_FLAGS (RTLD_NOW | RTLD_LOCAL | RTLD_DEEPBIND)
+#endif
 
 static lapack_int ft__no_potrf(int l, char u, lapack_int n, double *a,
                                lapack_int lda)
@@ -63,7 +79,7 @@ static atomic_int ft__lapack_warm;
 static void ft__lapack_open(void)
 {
     ft__lapack_table t;
-    void *h = dlopen(FT__LAPACKE_SONAME, RTLD_NOW | RTLD_LOCAL);
+    void *h = dlopen(FT__LAPACKE_SONAME, FT__LAPACK_DL_FLAGS);
     if (!h) {
         const char *e = dlerror();
         ft__set_detail(ft__lapack_why, sizeof ft__lapack_why,
