@@ -395,6 +395,112 @@ static int ft__run_lbp_stumps(const ft__cascade *c, const ft__stump *t,
     return 1;
 }
 
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && \
+    !defined(FT_NO_SIMD_DISPATCH)
+#include <immintrin.h>
+#define FT__SCAN_AVX2 1
+#define FT__LANES 8
+
+/* The 8 integral-image entries p[off + j * step], j = 0..7 (step 1 or 2;
+ * for step 2 the 16 entries from p + off are read). */
+__attribute__((target("avx2"), always_inline)) static inline __m256i
+ft__ld8(const uint32_t *p, int off, int step)
+{
+    const __m256i *q = (const __m256i *)(p + off);
+    __m256i a = _mm256_loadu_si256(q), b;
+    if (step == 1)
+        return a;
+    b = _mm256_loadu_si256(q + 1);
+    a = _mm256_permutevar8x32_epi32(a, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6));
+    b = _mm256_permutevar8x32_epi32(b, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6));
+    return _mm256_blend_epi32(a, b, 0xF0);
+}
+
+/* ft__lbp_code for 8 windows: the same wrapping uint32 differences, the
+ * same signed comparisons */
+__attribute__((target("avx2"), always_inline)) static inline __m256i
+ft__lbp_code8(const int *f, const uint32_t *p, int step)
+{
+#define FT__L(i) ft__ld8(p, f[i], step)
+#define FT__GE(x, bitv) \
+    _mm256_andnot_si256(_mm256_cmpgt_epi32(cv, (x)), _mm256_set1_epi32(bitv))
+    __m256i a0 = FT__L(0), a1 = FT__L(1), a2 = FT__L(2), a3 = FT__L(3);
+    __m256i b0 = FT__L(4), b1 = FT__L(5), b2 = FT__L(6), b3 = FT__L(7);
+    __m256i d00 = _mm256_sub_epi32(a0, a1), d01 = _mm256_sub_epi32(a1, a2);
+    __m256i d02 = _mm256_sub_epi32(a2, a3);
+    __m256i d10 = _mm256_sub_epi32(b0, b1), d11 = _mm256_sub_epi32(b1, b2);
+    __m256i d12 = _mm256_sub_epi32(b2, b3);
+    __m256i c0 = FT__L(8), c1 = FT__L(9), c2 = FT__L(10), c3 = FT__L(11);
+    __m256i d20 = _mm256_sub_epi32(c0, c1), d21 = _mm256_sub_epi32(c1, c2);
+    __m256i d22 = _mm256_sub_epi32(c2, c3);
+    __m256i e0 = FT__L(12), e1 = FT__L(13), e2 = FT__L(14), e3 = FT__L(15);
+    __m256i d30 = _mm256_sub_epi32(e0, e1), d31 = _mm256_sub_epi32(e1, e2);
+    __m256i d32 = _mm256_sub_epi32(e2, e3);
+    /* x >= cv  <=>  !(cv > x) */
+    __m256i cv = _mm256_sub_epi32(d11, d21);
+    __m256i code = _mm256_or_si256(FT__GE(_mm256_sub_epi32(d00, d10), 128),
+                                   FT__GE(_mm256_sub_epi32(d01, d11), 64));
+    code = _mm256_or_si256(code, FT__GE(_mm256_sub_epi32(d02, d12), 32));
+    code = _mm256_or_si256(code, FT__GE(_mm256_sub_epi32(d12, d22), 16));
+    code = _mm256_or_si256(code, FT__GE(_mm256_sub_epi32(d22, d32), 8));
+    code = _mm256_or_si256(code, FT__GE(_mm256_sub_epi32(d21, d31), 4));
+    code = _mm256_or_si256(code, FT__GE(_mm256_sub_epi32(d20, d30), 2));
+    code = _mm256_or_si256(code, FT__GE(_mm256_sub_epi32(d10, d20), 1));
+    return code;
+#undef FT__L
+#undef FT__GE
+}
+
+/* ft__run_lbp_stumps for the 8 windows at p + j * step: res[j] is what it
+ * returns for window j (the same float sums in the same order, the same
+ * early rejections). */
+__attribute__((target("avx2"))) static void
+ft__run_lbp_stumps8(const ft__cascade *c, const ft__stump *t, const uint32_t *p,
+                    int step, int res[FT__LANES])
+{
+    int si, j, alive = 0xFF;
+    for (j = 0; j < FT__LANES; j++)
+        res[j] = 1;
+    for (si = 0; si < c->nstages && alive; si++) {
+        const ft__stage *sg = &c->stages[si];
+        const ft__stump *w = t + sg->weak0, *e = w + sg->nweak;
+        __m256 s = _mm256_setzero_ps();
+        __m256 thr = _mm256_set1_ps(sg->threshold - FT__EARLY_MARGIN);
+        int m;
+        for (; w < e && alive; w++) {
+            __m256i code = ft__lbp_code8(w->lbp.ofs, p, step);
+            __m256i words = _mm256_permutevar8x32_epi32(
+                _mm256_loadu_si256((const __m256i *)w->subset), _mm256_srli_epi32(code, 5));
+            __m256i bit = _mm256_and_si256(
+                _mm256_srlv_epi32(words, _mm256_and_si256(code, _mm256_set1_epi32(31))),
+                _mm256_set1_epi32(1));
+            /* subset bit set: leaf 0 */
+            __m256 leaf = _mm256_blendv_ps(_mm256_set1_ps(w->leaf[1]), _mm256_set1_ps(w->leaf[0]),
+                                           _mm256_castsi256_ps(_mm256_cmpeq_epi32(
+                                               bit, _mm256_set1_epi32(1))));
+            s = _mm256_add_ps(s, leaf);
+            m = _mm256_movemask_ps(_mm256_cmp_ps(_mm256_add_ps(s, _mm256_set1_ps(w->rest)),
+                                                 thr, _CMP_LT_OQ)) & alive;
+            for (j = 0; j < FT__LANES; j++)
+                if (m & (1 << j))
+                    res[j] = -si;
+            alive &= ~m;
+        }
+        m = _mm256_movemask_ps(_mm256_cmp_ps(s, _mm256_set1_ps(sg->threshold), _CMP_LT_OQ)) &
+            alive;
+        for (j = 0; j < FT__LANES; j++)
+            if (m & (1 << j))
+                res[j] = -si;
+        alive &= ~m;
+    }
+}
+
+static int ft__scan_avx2(void)
+{
+    return __builtin_cpu_supports("avx2");
+}
+#endif
+
 static int ft__run_haar_stumps(const ft__cascade *c, const ft__stump *t,
                                const uint32_t *ps, const uint32_t *pq,
                                const uint32_t *pt, const int nofs[4],
@@ -445,6 +551,9 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
     ft__lbp_opt *lopt = NULL;
     ft__stump *stumps = NULL;
     int W = c->win_w, H = c->win_h;
+#ifdef FT__SCAN_AVX2
+    const int avx2 = c->type == FT__FEAT_LBP && c->stumps && ft__scan_avx2();
+#endif
 
     if (max_w <= 0 || max_w > w)
         max_w = w;
@@ -533,9 +642,38 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
         y1 = sh - H + 1;
         x1 = sw - W + 1;
         for (y = 0; y < y1; y += ystep) {
+            int skip = 0; /* the window after a first-stage rejection */
             for (x = 0; x < x1; x += ystep) {
                 size_t o = (size_t)y * (size_t)sst + (size_t)x;
                 int res;
+#ifdef FT__SCAN_AVX2
+                /* LBP stumps: 8 windows at once when all 8 (and the entry
+                 * after the last one's loads) lie on the row; then the
+                 * windows the scalar scan skips are dropped in order */
+                if (avx2 && x + FT__LANES * ystep < x1) {
+                    int r8[FT__LANES], j;
+                    ft__run_lbp_stumps8(c, stumps, sum + o, ystep, r8);
+                    for (j = 0; j < FT__LANES; j++) {
+                        if (skip) {
+                            skip = 0;
+                            continue;
+                        }
+                        if (r8[j] > 0 &&
+                            !ft__push_rect(out, (int)lrintf((x + j * ystep) * sc),
+                                           (int)lrintf(y * sc), ww, wh)) {
+                            st = FT_ERR_NOMEM;
+                            goto done;
+                        }
+                        skip = r8[j] == 0;
+                    }
+                    x += (FT__LANES - 1) * ystep;
+                    continue;
+                }
+#endif
+                if (skip) {
+                    skip = 0;
+                    continue;
+                }
                 if (stumps && c->type == FT__FEAT_HAAR)
                     res = ft__run_haar_stumps(c, stumps, sum + o, sq + o,
                                               tilt ? tilt + o : NULL, nofs,
@@ -554,8 +692,7 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
                         goto done;
                     }
                 }
-                if (res == 0)
-                    x += ystep;
+                skip = res == 0;
             }
         }
     }
