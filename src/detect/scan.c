@@ -348,6 +348,7 @@ static int ft__run_lbp(const ft__cascade *c, const ft__lbp_opt *of,
 typedef struct ft__stump {
     const ft__haar_opt *haar;
     ft__lbp_opt lbp;       /* LBP: the feature's offsets, copied per scale */
+    int pofs[16];          /* ... in the column-parity planes (AVX2, step 2) */
     uint32_t subset[FT__LBP_SUBSET_WORDS];
     float thr;             /* Haar: leaf[0] when value < thr */
     float leaf[2];
@@ -401,27 +402,47 @@ static int ft__run_lbp_stumps(const ft__cascade *c, const ft__stump *t,
 #define FT__SCAN_AVX2 1
 #define FT__LANES 8
 
-/* The 8 integral-image entries p[off + j * step], j = 0..7 (step 1 or 2;
- * for step 2 the 16 entries from p + off are read). */
-__attribute__((target("avx2"), always_inline)) static inline __m256i
-ft__ld8(const uint32_t *p, int off, int step)
+/* Step 2 (scales below 2): the integral image is split into its even and
+ * odd columns (ft__parity_planes), where the entries of 8 windows 2 apart
+ * are 8 consecutive ones: every load below is one plain vector load. */
+static void ft__parity_planes(const uint32_t *sum, int sw, int sh, uint32_t *pl,
+                              size_t plane, int hs)
 {
-    const __m256i *q = (const __m256i *)(p + off);
-    __m256i a = _mm256_loadu_si256(q), b;
-    if (step == 1)
-        return a;
-    b = _mm256_loadu_si256(q + 1);
-    a = _mm256_permutevar8x32_epi32(a, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6));
-    b = _mm256_permutevar8x32_epi32(b, _mm256_setr_epi32(0, 2, 4, 6, 0, 2, 4, 6));
-    return _mm256_blend_epi32(a, b, 0xF0);
+    int x, y, st = sw + 1;
+    for (y = 0; y <= sh; y++) {
+        const uint32_t *s = sum + (size_t)y * (size_t)st;
+        uint32_t *e = pl + (size_t)y * (size_t)hs, *o = e + plane;
+        for (x = 0; x + 1 < st; x += 2) {
+            e[x >> 1] = s[x];
+            o[x >> 1] = s[x + 1];
+        }
+        if (x < st)
+            e[x >> 1] = s[x];
+    }
+}
+
+/* the offsets of each stump's 16 grid corners in those planes */
+static void ft__parity_offsets(const ft__cascade *c, ft__stump *t, size_t plane,
+                               int hs)
+{
+    int i, r, k;
+    for (i = 0; i < c->nweaks; i++) {
+        const ft__lbp_feat *f = &c->lbp[c->nodes[c->weaks[i].node0].feature];
+        for (r = 0; r < 4; r++)
+            for (k = 0; k < 4; k++) {
+                int col = f->x + k * f->w, row = f->y + r * f->h;
+                t[i].pofs[r * 4 + k] =
+                    (int)((size_t)(col & 1) * plane) + row * hs + (col >> 1);
+            }
+    }
 }
 
 /* ft__lbp_code for 8 windows: the same wrapping uint32 differences, the
  * same signed comparisons */
 __attribute__((target("avx2"), always_inline)) static inline __m256i
-ft__lbp_code8(const int *f, const uint32_t *p, int step)
+ft__lbp_code8(const int *f, const uint32_t *p)
 {
-#define FT__L(i) ft__ld8(p, f[i], step)
+#define FT__L(i) _mm256_loadu_si256((const __m256i *)(p + f[i]))
 #define FT__GE(x, bitv) \
     _mm256_andnot_si256(_mm256_cmpgt_epi32(cv, (x)), _mm256_set1_epi32(bitv))
     __m256i a0 = FT__L(0), a1 = FT__L(1), a2 = FT__L(2), a3 = FT__L(3);
@@ -451,24 +472,26 @@ ft__lbp_code8(const int *f, const uint32_t *p, int step)
 #undef FT__GE
 }
 
-/* ft__run_lbp_stumps for the 8 windows at p + j * step: res[j] is what it
- * returns for window j (the same float sums in the same order, the same
- * early rejections). */
+/* ft__run_lbp_stumps for 8 windows: res[j] is what it returns for window j
+ * (the same float sums in the same order, the same early rejections). The
+ * windows are p + j in the integral image (planar 0: step 1) or in the
+ * parity planes (planar 1: step 2). */
 __attribute__((target("avx2"))) static void
 ft__run_lbp_stumps8(const ft__cascade *c, const ft__stump *t, const uint32_t *p,
-                    int step, int res[FT__LANES])
+                    int planar, int res[FT__LANES])
 {
-    int si, j, alive = 0xFF;
-    for (j = 0; j < FT__LANES; j++)
-        res[j] = 1;
-    for (si = 0; si < c->nstages && alive; si++) {
+    /* resv: each lane's result so far (1: not rejected); alivev: lanes not
+     * rejected yet (all bits set) */
+    __m256i resv = _mm256_set1_epi32(1), alivev = _mm256_set1_epi32(-1);
+    int si;
+    for (si = 0; si < c->nstages; si++) {
         const ft__stage *sg = &c->stages[si];
         const ft__stump *w = t + sg->weak0, *e = w + sg->nweak;
         __m256 s = _mm256_setzero_ps();
         __m256 thr = _mm256_set1_ps(sg->threshold - FT__EARLY_MARGIN);
-        int m;
-        for (; w < e && alive; w++) {
-            __m256i code = ft__lbp_code8(w->lbp.ofs, p, step);
+        __m256i stage = _mm256_set1_epi32(-si), rej;
+        for (; w < e; w++) {
+            __m256i code = ft__lbp_code8(planar ? w->pofs : w->lbp.ofs, p);
             __m256i words = _mm256_permutevar8x32_epi32(
                 _mm256_loadu_si256((const __m256i *)w->subset), _mm256_srli_epi32(code, 5));
             __m256i bit = _mm256_and_si256(
@@ -479,20 +502,23 @@ ft__run_lbp_stumps8(const ft__cascade *c, const ft__stump *t, const uint32_t *p,
                                            _mm256_castsi256_ps(_mm256_cmpeq_epi32(
                                                bit, _mm256_set1_epi32(1))));
             s = _mm256_add_ps(s, leaf);
-            m = _mm256_movemask_ps(_mm256_cmp_ps(_mm256_add_ps(s, _mm256_set1_ps(w->rest)),
-                                                 thr, _CMP_LT_OQ)) & alive;
-            for (j = 0; j < FT__LANES; j++)
-                if (m & (1 << j))
-                    res[j] = -si;
-            alive &= ~m;
+            rej = _mm256_and_si256(alivev, _mm256_castps_si256(_mm256_cmp_ps(
+                                               _mm256_add_ps(s, _mm256_set1_ps(w->rest)), thr,
+                                               _CMP_LT_OQ)));
+            resv = _mm256_blendv_epi8(resv, stage, rej);
+            alivev = _mm256_andnot_si256(rej, alivev);
+            if (_mm256_testz_si256(alivev, alivev))
+                goto out;
         }
-        m = _mm256_movemask_ps(_mm256_cmp_ps(s, _mm256_set1_ps(sg->threshold), _CMP_LT_OQ)) &
-            alive;
-        for (j = 0; j < FT__LANES; j++)
-            if (m & (1 << j))
-                res[j] = -si;
-        alive &= ~m;
+        rej = _mm256_and_si256(alivev, _mm256_castps_si256(_mm256_cmp_ps(
+                                           s, _mm256_set1_ps(sg->threshold), _CMP_LT_OQ)));
+        resv = _mm256_blendv_epi8(resv, stage, rej);
+        alivev = _mm256_andnot_si256(rej, alivev);
+        if (_mm256_testz_si256(alivev, alivev))
+            break;
     }
+out:
+    _mm256_storeu_si256((__m256i *)res, resv);
 }
 
 static int ft__scan_avx2(void)
@@ -553,6 +579,9 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
     int W = c->win_w, H = c->win_h;
 #ifdef FT__SCAN_AVX2
     const int avx2 = c->type == FT__FEAT_LBP && c->stumps && ft__scan_avx2();
+    uint32_t *planes = NULL; /* the parity planes, 2 x plane entries */
+    size_t plane = 0;
+    int hs = 0;
 #endif
 
     if (max_w <= 0 || max_w > w)
@@ -610,6 +639,14 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
                 if (!stumps)
                     st = FT_ERR_NOMEM;
             }
+#ifdef FT__SCAN_AVX2
+            if (st == FT_OK && avx2) {
+                plane = ((size_t)sw / 2 + 1) * ((size_t)sh + 1);
+                planes = ft__alloc_array(plane, 2 * sizeof *planes);
+                if (!planes)
+                    st = FT_ERR_NOMEM;
+            }
+#endif
             if (st != FT_OK)
                 goto done;
             first = 0;
@@ -634,6 +671,13 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
             ft__lbp_opts(c, sst, lopt);
         if (stumps)
             ft__build_stumps(c, hopt, lopt, stumps);
+#ifdef FT__SCAN_AVX2
+        if (avx2 && sc < 2.f) { /* step 2 below */
+            hs = (sst + 1) / 2;
+            ft__parity_planes(sum, sw, sh, planes, plane, hs);
+            ft__parity_offsets(c, stumps, plane, hs);
+        }
+#endif
         nofs[0] = 1 + sst * 1;
         nofs[1] = (W - 1) + sst * 1;
         nofs[2] = 1 + sst * (H - 1);
@@ -652,7 +696,11 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
                  * windows the scalar scan skips are dropped in order */
                 if (avx2 && x + FT__LANES * ystep < x1) {
                     int r8[FT__LANES], j;
-                    ft__run_lbp_stumps8(c, stumps, sum + o, ystep, r8);
+                    if (ystep == 2)
+                        ft__run_lbp_stumps8(c, stumps, planes + (size_t)y * (size_t)hs + (size_t)(x >> 1),
+                                            1, r8);
+                    else
+                        ft__run_lbp_stumps8(c, stumps, sum + o, 0, r8);
                     for (j = 0; j < FT__LANES; j++) {
                         if (skip) {
                             skip = 0;
@@ -708,5 +756,8 @@ done:
     ft__free(hopt);
     ft__free(lopt);
     ft__free(stumps);
+#ifdef FT__SCAN_AVX2
+    ft__free(planes);
+#endif
     return st;
 }
