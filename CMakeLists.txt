@@ -131,7 +131,20 @@ endfunction()
 ft_module(core LIBS ${CMAKE_DL_LIBS} m)
 ft_module(io DEPS core LIBS PkgConfig::PNG PkgConfig::JPEG PkgConfig::EXIF PkgConfig::CJSON)
 ft_module(warp DEPS core LIBS Threads::Threads m)
-ft_module(detect DEPS core io LIBS PkgConfig::XML2 Threads::Threads m)
+ft_module(detect DEPS core io LIBS Threads::Threads m)
+# The cascade XML reader (with libxml2) is the module facetoon-xml.so
+# (detect/cascade_xml_api.h), loaded for a cascade without a compiled form.
+add_library(facetoon_xml MODULE ${CMAKE_SOURCE_DIR}/src/ext/cascade_xml.c
+  ${CMAKE_SOURCE_DIR}/src/detect/cascade_mem.c ${CMAKE_SOURCE_DIR}/src/core/alloc.c)
+set_target_properties(facetoon_xml PROPERTIES OUTPUT_NAME facetoon-xml PREFIX ""
+  C_VISIBILITY_PRESET hidden)
+target_include_directories(facetoon_xml PRIVATE ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(facetoon_xml PRIVATE PkgConfig::XML2 Threads::Threads m)
+if(NOT FT_SANITIZE)
+  target_link_options(facetoon_xml PRIVATE -Wl,-z,defs)
+endif()
+install(TARGETS facetoon_xml LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/facetoon)
+add_dependencies(ft_mod_detect facetoon_xml)
 ft_module(shape DEPS core io warp detect LIBS ${CMAKE_DL_LIBS} Threads::Threads m)
 # LAPACKE is dlopen()ed on first use (src/shape/lapack.h): only its header
 target_include_directories(ft_obj_shape SYSTEM PRIVATE ${LAPACKE_INCLUDE_DIRS})
@@ -255,6 +268,7 @@ install(DIRECTORY ${CMAKE_SOURCE_DIR}/models/ DESTINATION ${CMAKE_INSTALL_DATADI
 add_executable(ft_cascade_compile ${CMAKE_SOURCE_DIR}/tools/cascade_compile.c)
 target_include_directories(ft_cascade_compile PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(ft_cascade_compile PRIVATE ft_mod_detect)
+add_dependencies(ft_cascade_compile facetoon_xml)
 set(FT_CASCADE_FILES "")
 set(FT_CASCADE_ARGS "")
 foreach(xml /usr/share/opencv4/lbpcascades/lbpcascade_frontalface_improved.xml

@@ -61,3 +61,6 @@ target_link_libraries(test_cli_drive PRIVATE PkgConfig::SNDFILE)
 target_link_libraries(test_drive PRIVATE PkgConfig::SNDFILE)
 # test_lazy_modules runs `facetoon serve` without its web server module
 add_dependencies(test_lazy_modules facetoon)
+# test_alloc_loaders counts libxml2's allocations too (the library reads XML
+# cascades through its module, facetoon-xml.so)
+target_link_libraries(test_alloc_loaders PRIVATE PkgConfig::XML2)

@@ -1,7 +1,7 @@
 /* The optional libraries live in modules loaded on first use
- * (core/module.h): a program using libfacetoon maps no Cairo, libsndfile or
- * libmicrohttpd until it draws a face stroke, reads a sound file or serves
- * the studio; a missing module is FT_ERR_UNSUPPORTED with a one-line reason
+ * (core/module.h): a program using libfacetoon maps no Cairo, libsndfile,
+ * libmicrohttpd or libxml2 until it draws a face stroke, reads a sound
+ * file, serves the studio or reads a cascade's XML; a missing module is FT_ERR_UNSUPPORTED with a one-line reason
  * naming it, not a crash, and the next call finds the module once it is
  * there (a failed search is not remembered). Each step depends on the one
  * before (a loaded module stays loaded), so this is one test. */
@@ -86,6 +86,7 @@ static void test_optional_libraries_load_on_first_use(void **state)
     assert_false(mapped("libcairo"));
     assert_false(mapped("libsndfile"));
     assert_false(mapped("libmicrohttpd"));
+    assert_false(mapped("libxml2"));
 
     /* the face strokes: module missing, then found */
     ft_toon_opts_init(&to);
@@ -134,6 +135,29 @@ static void test_optional_libraries_load_on_first_use(void **state)
     assert_int_equal(lines, 1);
     assert_non_null(strstr(line, "web server module"));
     assert_non_null(strstr(line, "not found"));
+
+    /* a cascade given as XML text */
+    if (access(FT_DETECT_DEFAULT_CASCADE, R_OK) == 0) {
+        uint8_t *xml = NULL;
+        size_t len = 0;
+        ft_detector *d = NULL;
+        assert_int_equal(ft_read_file(FT_DETECT_DEFAULT_CASCADE, 1 << 24, &xml, &len), FT_OK);
+        setenv("FT_XML_MODULE", FT_TMP_DIR "/no-such-module.so", 1);
+        assert_int_equal(ft_detector_load_mem((const char *)xml, len, &d, detail, sizeof detail),
+                         FT_ERR_UNSUPPORTED);
+        assert_null(d);
+        assert_non_null(strstr(detail, "cascade XML module"));
+        assert_false(mapped("libxml2"));
+        unsetenv("FT_XML_MODULE");
+        assert_int_equal(ft_detector_load_mem((const char *)xml, len, &d, detail, sizeof detail),
+                         FT_OK);
+        assert_non_null(d);
+        assert_true(mapped("libxml2"));
+        ft_detector_destroy(d);
+        ft_free(xml);
+    } else {
+        printf("(opencv-data absent: the XML module part is left out)\n");
+    }
 
     ft_image_destroy(img);
     ft_image_destroy(ref);

@@ -14,7 +14,12 @@
  *                   LBP:  <rect>x y w h</rect>
  * internalNodes holds per node: left right featureIdx threshold (HAAR) or
  * left right featureIdx subset[8] (LBP). Every count and index is checked; a
- * malformed file yields FT_ERR_CORRUPT and a one-line detail. */
+ * malformed file yields FT_ERR_CORRUPT and a one-line detail.
+ *
+ * This is the module facetoon-xml.so (with cascade_mem.c and core/alloc.c):
+ * libfacetoon loads it, and libxml2 with it, only when a cascade has no
+ * compiled form (detect/cascade_bin.c) or comes from memory
+ * (detect/cascade_load.c); its one export returns the parser. */
 #include <errno.h>
 #include <math.h>
 #include <pthread.h>
@@ -25,6 +30,7 @@
 #include <libxml/tree.h>
 
 #include "core/ft_internal.h"
+#include "detect/cascade_xml_api.h"
 #include "detect/detect_internal.h"
 
 #define FT__THRESHOLD_EPS 1e-5f /* OpenCV lowers every stage threshold by it */
@@ -212,40 +218,6 @@ static int ft__grow(void **p, size_t *cap, size_t need, size_t elem)
     *p = q;
     *cap = ncap;
     return 1;
-}
-
-void ft__cascade_free(ft__cascade *c)
-{
-    if (!c)
-        return;
-    ft__free(c->stages);
-    ft__free(c->weaks);
-    ft__free(c->nodes);
-    ft__free(c->leaves);
-    ft__free(c->subsets);
-    ft__free(c->haar);
-    ft__free(c->lbp);
-    ft__free(c->rest_max);
-    memset(c, 0, sizeof *c);
-}
-
-void ft__cascade_rest_max(ft__cascade *c)
-{
-    int si;
-    for (si = 0; si < c->nstages; si++) {
-        const ft__stage *stg = &c->stages[si];
-        double acc = 0;
-        int wi, k;
-        for (wi = stg->nweak - 1; wi >= 0; wi--) {
-            const ft__weak *wk = &c->weaks[stg->weak0 + wi];
-            float mx = c->leaves[wk->leaf0];
-            c->rest_max[stg->weak0 + wi] = (float)acc;
-            for (k = 1; k <= wk->nnodes; k++)
-                if (c->leaves[wk->leaf0 + k] > mx)
-                    mx = c->leaves[wk->leaf0 + k];
-            acc += mx;
-        }
-    }
 }
 
 #define FT__FAIL(code, ...)                                                   \
@@ -623,4 +595,13 @@ ft_status ft__cascade_parse(const char *xml, size_t len, ft__cascade *c,
     st = ft__cascade_parse_doc(xml, len, c, detail, cap);
     xmlSetGenericErrorFunc(old_ctx, old_fn);
     return st;
+}
+
+static const ft__xml_api ft__xml_table = {{FT__XML_ABI, sizeof(ft__xml_api)},
+                                          ft__cascade_parse};
+
+__attribute__((visibility("default"))) const void *ft_xml_module_entry(uint32_t abi);
+const void *ft_xml_module_entry(uint32_t abi)
+{
+    return abi == FT__XML_ABI ? &ft__xml_table : NULL;
 }
