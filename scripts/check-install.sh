@@ -80,11 +80,16 @@ if command -v strace >/dev/null 2>&1; then
     { echo "check-install: the installed facetoon did not load its video module" >&2; exit 1; }
   grep -q "open.*$prefix/.*facetoon-cairo.so\".*= [0-9]" "$prefix/trace2" ||
     { echo "check-install: the installed facetoon did not load its Cairo module" >&2; exit 1; }
+  ftc=$(find "$prefix" -name lbpcascade_frontalface_improved.ftc | head -n 1)
+  if [ -n "$ftc" ]; then
+    grep -q "open.*$prefix/.*cascades/lbpcascade_frontalface_improved.ftc\".*= [0-9]" "$prefix/trace" ||
+      { echo "check-install: the installed facetoon did not read its compiled cascade" >&2; exit 1; }
+  fi
   if grep -F "$top/" "$prefix/trace" "$prefix/trace2"; then
     echo "check-install: the installed facetoon looked into the source or build tree (above)" >&2
     exit 1
   fi
-  where="model, video and Cairo modules and no source-tree access (strace)"
+  where="model, compiled cascades, video and Cairo modules and no source-tree access (strace)"
 else
   "$prefix/bin/facetoon" landmarks "$prefix/face.png" >/dev/null
   where="model (no strace: source-tree access not checked)"
