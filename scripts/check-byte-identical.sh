@@ -70,6 +70,8 @@ for p in $photos; do
   run "a$i-car" animate -q "$p" --exaggerate 1.8 --trapezoid inverted:0.3 --style poster --duration 0.5 --fps 10 --size 256 -o @/a.gif
   run "c$i" caricature "$p" --exaggerate 1.8 --trapezoid inverted:0.3 -o @/c.png --points-out @/c.pts
   run "l$i" landmarks "$p" -o @/l.pts
+  run "d$i" detect "$p"
+  run "dj$i" detect "$p" --json --cascade /usr/share/opencv4/haarcascades/haarcascade_frontalface_default.xml
 done
 # given landmarks (--points) from the val set's own .pts files
 for p in $photos; do
