@@ -10,6 +10,12 @@
  * OpenCV's HaarEvaluator::setWindow. All sums are uint32 modular arithmetic:
  * the difference of four entries is exact for a window of <= 256 x 256
  * pixels (squared sums < 2^32), the loader's limit.
+ *
+ * On x86-64 with AVX2 an LBP cascade of stumps (the default one) runs 8
+ * windows of a row at once (ft__run_lbp_stumps8): the same integer codes,
+ * float sums in the same order and the same early rejections as the scalar
+ * code, so the same windows pass; the windows the scalar scan skips after a
+ * first-stage rejection are then dropped in the same order.
  */
 #include <math.h>
 #include <string.h>
