@@ -72,7 +72,7 @@ static void write_wav(const char *path, int frames)
 
 static void test_optional_libraries_load_on_first_use(void **state)
 {
-    char detail[1024], wav[1024], cmd[2048], line[2048];
+    char wav[1024], cmd[2048], line[2048];
     ft_toon_opts to;
     ft_landmarks lm;
     ft_audio a;
@@ -94,6 +94,8 @@ static void test_optional_libraries_load_on_first_use(void **state)
     oval_face(&lm);
     setenv("FT_CAIRO_MODULE", FT_TMP_DIR "/no-such-module.so", 1);
     assert_int_equal(ft_toon_draw_face(&to, &lm, NULL, img), FT_ERR_UNSUPPORTED);
+    assert_non_null(strstr(ft_last_error(), "face strokes module"));
+    assert_non_null(strstr(ft_last_error(), "FT_CAIRO_MODULE"));
     assert_int_equal(ft_test_diff_pixels(img, ref), 0); /* untouched */
     assert_false(mapped("libcairo"));
     unsetenv("FT_CAIRO_MODULE");
@@ -107,13 +109,13 @@ static void test_optional_libraries_load_on_first_use(void **state)
     snprintf(wav, sizeof wav, "%s/tone.wav", FT_TMP_DIR);
     write_wav(wav, 2000);
     setenv("FT_SNDFILE_MODULE", FT_TMP_DIR "/no-such-module.so", 1);
-    assert_int_equal(ft_audio_load(wav, &a, detail, sizeof detail), FT_ERR_UNSUPPORTED);
-    assert_non_null(strstr(detail, "sound file module"));
-    assert_non_null(strstr(detail, "FT_SNDFILE_MODULE"));
-    assert_null(strchr(detail, '\n'));
+    assert_int_equal(ft_audio_load(wav, &a), FT_ERR_UNSUPPORTED);
+    assert_non_null(strstr(ft_last_error(), "sound file module"));
+    assert_non_null(strstr(ft_last_error(), "FT_SNDFILE_MODULE"));
+    assert_null(strchr(ft_last_error(), '\n'));
     assert_false(mapped("libsndfile"));
     unsetenv("FT_SNDFILE_MODULE");
-    assert_int_equal(ft_audio_load(wav, &a, detail, sizeof detail), FT_OK);
+    assert_int_equal(ft_audio_load(wav, &a), FT_OK);
     assert_int_equal(a.frames, 2000);
     assert_int_equal(a.sample_rate, 8000);
     assert_int_equal(a.channels, 1);
@@ -143,14 +145,12 @@ static void test_optional_libraries_load_on_first_use(void **state)
         ft_detector *d = NULL;
         assert_int_equal(ft_read_file(FT_DETECT_DEFAULT_CASCADE, 1 << 24, &xml, &len), FT_OK);
         setenv("FT_XML_MODULE", FT_TMP_DIR "/no-such-module.so", 1);
-        assert_int_equal(ft_detector_load_mem((const char *)xml, len, &d, detail, sizeof detail),
-                         FT_ERR_UNSUPPORTED);
+        assert_int_equal(ft_detector_load_mem((const char *)xml, len, &d), FT_ERR_UNSUPPORTED);
         assert_null(d);
-        assert_non_null(strstr(detail, "cascade XML module"));
+        assert_non_null(strstr(ft_last_error(), "cascade XML module"));
         assert_false(mapped("libxml2"));
         unsetenv("FT_XML_MODULE");
-        assert_int_equal(ft_detector_load_mem((const char *)xml, len, &d, detail, sizeof detail),
-                         FT_OK);
+        assert_int_equal(ft_detector_load_mem((const char *)xml, len, &d), FT_OK);
         assert_non_null(d);
         assert_true(mapped("libxml2"));
         ft_detector_destroy(d);

@@ -545,9 +545,12 @@ ft_status ft__toon_draw_face(const ft_toon_opts *opts, const ft_landmarks *moved
         closed[i] = eye_open ? eye_open[i] < 0.2f : l < 0.08 * W;
     }
 
-    st = ft__cairo_load(NULL, 0); /* Cairo: on the first stroke drawn */
-    if (st != FT_OK)
-        return st;
+    { /* Cairo: its module is loaded on the first stroke drawn */
+        char why[1024];
+        st = ft__cairo_load(why, sizeof why);
+        if (st != FT_OK)
+            return ft__fail_detail(st, why);
+    }
     if (fill && inkm) {
         st = ft__clear_inner(&f, img, fill, inkm, x1 - x0, y1 - y0);
         if (st != FT_OK)
