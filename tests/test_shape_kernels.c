@@ -2,12 +2,13 @@
  * AVX2 + FMA) against the portable code they replace, on the committed
  * model's real profiles and on levels derived from synthetic images: the
  * Mahalanobis distance, a level's blur / gradients / cell histograms, and
- * the 2D descriptor. Where the CPU or the build has no SIMD kernels both
+ * the 2D descriptor; the fit's P^T W P, axpy and dot against their
+ * formulas. All come from the one kernel table (kernels.c). Where the CPU or the build has no SIMD kernels both
  * sides would run the portable code: the test skips (exit 77) there. */
 #include <math.h>
 
 #include "ft_test.h"
-#include "shape/shape_internal.h"
+#include "shape/kernels.h"
 
 #define MODEL FT_SOURCE_DIR "/models/shape68.ftsm"
 
@@ -166,15 +167,73 @@ static void test_derive_and_descriptor(void **state)
     }
 }
 
+/* The fit's kernels from the same table (P^T W P, axpy, dot over the shape
+ * coordinates) against the plain double formulas, on the model's modes. */
+static void test_fit_kernels(void **state)
+{
+    const ft__shape_kernels *K = ft__kern();
+    uint32_t seed = 99;
+    int k = g_m->n_modes - g_m->n_modes % 4, r, i, j, t;
+    double *pt, *ws, *A, w[FT__SM_NPTS], x[FT__SM_DIM], y[FT__SM_DIM], p[FT__SM_DIM];
+    (void)state;
+    assert_non_null(K->gram4);
+    assert_non_null(K->axpy_dim);
+    assert_non_null(K->dot_dim);
+    assert_true(k >= 4);
+    pt = calloc((size_t)FT__SM_DIM * k, sizeof *pt);
+    ws = calloc((size_t)FT__SM_DIM * k, sizeof *ws);
+    A = calloc((size_t)k * k, sizeof *A);
+    assert_true(pt && ws && A);
+    for (r = 0; r < FT__SM_DIM; r++)
+        for (i = 0; i < k; i++)
+            pt[(size_t)r * k + i] = g_m->modes[(size_t)i * FT__SM_DIM + r];
+    for (i = 0; i < FT__SM_NPTS; i++)
+        w[i] = 0.25 + next01(&seed);
+    K->gram4(pt, w, k, A, ws);
+    for (i = 0; i < k; i++)
+        for (j = i; j < k; j++) {
+            double s = 0;
+            for (r = 0; r < FT__SM_DIM; r++)
+                s += w[r / 2] * pt[(size_t)r * k + i] * pt[(size_t)r * k + j];
+            if (!(fabs(A[(size_t)i * k + j] - s) <= 1e-12 * (fabs(s) > 1 ? fabs(s) : 1)))
+                fail_msg("P^T W P [%d][%d]: %.17g (table) vs %.17g (formula)", i, j,
+                         A[(size_t)i * k + j], s);
+        }
+    for (t = 0; t < 4; t++) {
+        double a = 2.0 * next01(&seed) - 1.0, dot = 0, got;
+        for (j = 0; j < FT__SM_DIM; j++) {
+            x[j] = y[j] = 10.0 * next01(&seed) - 5.0;
+            p[j] = g_m->modes[(size_t)t * FT__SM_DIM + j];
+        }
+        K->axpy_dim(x, a, p);
+        for (j = 0; j < FT__SM_DIM; j++) {
+            y[j] += a * p[j];
+            if (!(fabs(x[j] - y[j]) <= 1e-12))
+                fail_msg("axpy %d: %.17g (table) vs %.17g (formula)", j, x[j], y[j]);
+        }
+        for (j = 0; j < FT__SM_DIM; j++)
+            dot += x[j] * p[j];
+        got = K->dot_dim(x, p);
+        if (!(fabs(got - dot) <= 1e-12 * (fabs(dot) > 1 ? fabs(dot) : 1)))
+            fail_msg("dot: %.17g (table) vs %.17g (formula)", got, dot);
+    }
+    free(pt);
+    free(ws);
+    free(A);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_prof_dist),
         cmocka_unit_test(test_derive_and_descriptor),
+        cmocka_unit_test(test_fit_kernels),
     };
     /* comparing the portable code with itself would prove nothing */
 #ifdef FT__AVX2
-    if (!ft__have_avx2()) {
+    /* the kernel table holds what this CPU runs (kernels.c) */
+    if (!ft__kern()->dist2d72r12 || !ft__kern()->level_derive8 || !ft__kern()->desc2d8 ||
+        !ft__kern()->gram4) {
         printf("SKIP: no AVX2 + FMA on this CPU: no SIMD kernel to check\n");
         return FT_TEST_SKIP;
     }

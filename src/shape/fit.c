@@ -14,6 +14,7 @@
 
 #include "facetoon/landmarks.h"
 #include "ert_internal.h"
+#include "kernels.h"
 
 #define FT__FIT_SEARCH_1D 1      /* normal offsets searched, level pixels */
 #define FT__FIT_SEARCH_2D 3      /* 2D window radius */
@@ -78,9 +79,10 @@ typedef struct ft__fitter {
     double *pt;                 /* FT__SM_DIM x k: the modes, point-major */
     double *pd;                 /* k x FT__SM_DIM: the modes in double */
     double *ws;                 /* FT__SM_DIM x k scratch */
-    void (*axpy)(double *x, double a, const double *p); /* kernels for this CPU */
+    /* kernels for this CPU (kernels.h) */
+    void (*axpy)(double *x, double a, const double *p);
     double (*dot)(const double *a, const double *b);
-    int avx2;
+    void (*gram4)(const double *pt, const double *w, int k, double *A, double *ws);
     double *b;                  /* k */
     double *rhs;                /* k */
 } ft__fitter;
@@ -120,39 +122,6 @@ static void ft__gram_portable(const double *pt, const double *w, int k,
     }
 }
 
-#ifdef FT__AVX2
-/* the same with AVX2 + FMA for k a multiple of 4 (at most 256): the rows
- * scaled by their weights once (ws, FT__SM_DIM x k scratch), then 4 x 4
- * blocks of the upper triangle held in registers over all the rows */
-__attribute__((target("avx2,fma"))) static void
-ft__gram_avx2(const double *pt, const double *w, int k, double *A, double *ws)
-{
-    int r, i, j;
-    for (r = 0; r < FT__SM_DIM; r++) {
-        __m256d wr = _mm256_set1_pd(w[r / 2]);
-        for (j = 0; j < k; j += 4)
-            _mm256_storeu_pd(ws + (size_t)r * k + j,
-                             _mm256_mul_pd(wr, _mm256_loadu_pd(pt + (size_t)r * k + j)));
-    }
-    for (i = 0; i < k; i += 4)
-        for (j = i; j < k; j += 4) {
-            __m256d a0 = _mm256_setzero_pd(), a1 = a0, a2 = a0, a3 = a0;
-            for (r = 0; r < FT__SM_DIM; r++) {
-                const double *row = pt + (size_t)r * k;
-                __m256d vj = _mm256_loadu_pd(ws + (size_t)r * k + j);
-                a0 = _mm256_fmadd_pd(_mm256_broadcast_sd(row + i), vj, a0);
-                a1 = _mm256_fmadd_pd(_mm256_broadcast_sd(row + i + 1), vj, a1);
-                a2 = _mm256_fmadd_pd(_mm256_broadcast_sd(row + i + 2), vj, a2);
-                a3 = _mm256_fmadd_pd(_mm256_broadcast_sd(row + i + 3), vj, a3);
-            }
-            _mm256_storeu_pd(A + (size_t)i * k + j, a0);
-            _mm256_storeu_pd(A + (size_t)(i + 1) * k + j, a1);
-            _mm256_storeu_pd(A + (size_t)(i + 2) * k + j, a2);
-            _mm256_storeu_pd(A + (size_t)(i + 3) * k + j, a3);
-        }
-}
-#endif
-
 /* The Cholesky factor of P^T W P + ridge * Lambda^-1 from gram.
  * Row-major upper is column-major lower for LAPACK. */
 static ft_status ft__fitter_factor(ft__fitter *F, double ridge)
@@ -175,11 +144,9 @@ static void ft__fitter_gram(ft__fitter *F)
     int k = F->k, i;
     for (i = 0; i < k * k; i++)
         F->gram[i] = 0;
-#ifdef FT__AVX2
-    if (k % 4 == 0 && F->avx2)
-        ft__gram_avx2(F->pt, F->w, k, F->gram, F->ws);
+    if (k % 4 == 0 && F->gram4)
+        F->gram4(F->pt, F->w, k, F->gram, F->ws);
     else
-#endif
         ft__gram_portable(F->pt, F->w, k, F->gram);
     memcpy(F->wf, F->w, sizeof F->wf);
 }
@@ -254,42 +221,10 @@ static double ft__dot_dim(const double *a, const double *b)
 }
 #endif
 
-#ifdef FT__AVX2
-/* the same with AVX2 + FMA (FT__SM_DIM is a multiple of 4) */
-__attribute__((target("avx2,fma"))) static void ft__axpy_dim_avx2(double *x, double a,
-                                                                const double *p)
-{
-    __m256d av = _mm256_set1_pd(a);
-    int j;
-    for (j = 0; j + 4 <= FT__SM_DIM; j += 4)
-        _mm256_storeu_pd(x + j, _mm256_fmadd_pd(av, _mm256_loadu_pd(p + j),
-                                                _mm256_loadu_pd(x + j)));
-    for (; j < FT__SM_DIM; j++)
-        x[j] += a * p[j];
-}
-__attribute__((target("avx2,fma"))) static double ft__dot_dim_avx2(const double *a,
-                                                                 const double *b)
-{
-    __m256d s0 = _mm256_setzero_pd(), s1 = s0;
-    __m128d h;
-    double r;
-    int j;
-    for (j = 0; j + 8 <= FT__SM_DIM; j += 8) {
-        s0 = _mm256_fmadd_pd(_mm256_loadu_pd(a + j), _mm256_loadu_pd(b + j), s0);
-        s1 = _mm256_fmadd_pd(_mm256_loadu_pd(a + j + 4), _mm256_loadu_pd(b + j + 4), s1);
-    }
-    s0 = _mm256_add_pd(s0, s1);
-    h = _mm_add_pd(_mm256_castpd256_pd128(s0), _mm256_extractf128_pd(s0, 1));
-    r = _mm_cvtsd_f64(_mm_add_sd(h, _mm_unpackhi_pd(h, h)));
-    for (; j < FT__SM_DIM; j++)
-        r += a[j] * b[j];
-    return r;
-}
-#endif
-
 static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
                                  const ft_fit_opts *o)
 {
+    const ft__shape_kernels *K = ft__kern();
     int k = m->n_modes, p;
     double wsum = 0;
     ft_status st;
@@ -320,16 +255,9 @@ static ft_status ft__fitter_init(ft__fitter *F, const ft_shape_model *m,
     F->pd = F->pt + (size_t)FT__SM_DIM * k;
     F->ws = F->pd + (size_t)FT__SM_DIM * k;
     memset(F->b, 0, (size_t)k * sizeof *F->b);
-    F->axpy = ft__axpy_dim;
-    F->dot = ft__dot_dim;
-    F->avx2 = 0;
-#ifdef FT__AVX2
-    if (ft__have_avx2()) {
-        F->axpy = ft__axpy_dim_avx2;
-        F->dot = ft__dot_dim_avx2;
-        F->avx2 = 1;
-    }
-#endif
+    F->axpy = K->axpy_dim ? K->axpy_dim : ft__axpy_dim;
+    F->dot = K->dot_dim ? K->dot_dim : ft__dot_dim;
+    F->gram4 = K->gram4;
     for (p = 0; p < FT__SM_DIM; p++) {
         int q;
         for (q = 0; q < k; q++) {

@@ -7,20 +7,6 @@
 #include "facetoon/shape.h"
 #include "../core/ft_internal.h"
 
-/* x86-64 builds carry AVX2 + FMA versions of the hot kernels (features.c,
- * fit.c), picked at run time when the CPU has them; other machines, and
- * builds with FT_NO_SIMD_DISPATCH, run the portable code. */
-#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && \
-    !defined(FT_NO_SIMD_DISPATCH)
-#include <immintrin.h>
-#define FT__AVX2 1
-static inline int ft__have_avx2(void)
-{
-    /* reads a table libgcc fills before main; no state of our own */
-    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-}
-#endif
-
 /* 2: the pyramid levels sample a box-filtered source pyramid (version 1
  * profiles were measured on other images and are refused); 3: an optional
  * regression-cascade section follows the profiles (version 2 files are

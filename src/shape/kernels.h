@@ -1,0 +1,94 @@
+/* The shape module's kernel table (kernels.c), libwebp dsp/ style: the
+ * CPU is asked once, on first use (ft__kern_init), and the table holds the
+ * SIMD kernels it runs; NULL entries mean the portable code of the caller
+ * (pyramid.c, descriptor.c, fit.c), which every SIMD kernel matches up to
+ * float rounding (tests/test_shape_kernels.c). Also the scalar pieces the
+ * SIMD and portable pyramid code share. Private to src/shape/. */
+#ifndef FT_SHAPE_KERNELS_H
+#define FT_SHAPE_KERNELS_H
+
+#include <math.h>
+#include <stdatomic.h>
+
+#include "shape_internal.h"
+
+/* x86-64 builds carry AVX2 + FMA versions of the hot kernels, put in the
+ * table when the CPU has them; other machines, and builds with
+ * FT_NO_SIMD_DISPATCH, have an empty table: the portable code runs. */
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && \
+    !defined(FT_NO_SIMD_DISPATCH)
+#define FT__AVX2 1
+#endif
+
+typedef struct ft__shape_kernels {
+    /* first k of n grey values of a row of 3/4-channel pixels; returns k */
+    int (*grey_row)(const uint8_t *p, int c, int n, float *out);
+    /* a level's blur, gradients and cell histograms, 8 bins */
+    void (*level_derive8)(const ft_shape_model *m, ft__level *L,
+                          const float *raw, float *hsum);
+    /* first k of n bilinear samples along a line; returns k */
+    int (*sample_row)(const float *im, int sw, int sh, double x, double y,
+                      double dx, double dy, int n, float *out);
+    /* the 2D descriptor, 8 bins, nc x nc cells (nc <= 4) */
+    void (*desc2d8)(const ft__level *L, int nc, int cp, int u, int v,
+                    float *out);
+    /* the Mahalanobis distance of a 72-value, rank-12 2D profile */
+    float (*dist2d72r12)(const ft__profile *p, const float *g);
+    /* the fit's P^T W P from scratch, k a multiple of 4 (A zeroed, upper
+     * triangle; ws: FT__SM_DIM x k scratch) */
+    void (*gram4)(const double *pt, const double *w, int k, double *A,
+                  double *ws);
+    /* x += a p and a . b over the FT__SM_DIM shape coordinates */
+    void (*axpy_dim)(double *x, double a, const double *p);
+    double (*dot_dim)(const double *a, const double *b);
+} ft__shape_kernels;
+
+extern const ft__shape_kernels *_Atomic ft__kern_ready;
+const ft__shape_kernels *ft__kern_init(void);
+
+/* The table; after the first call one load, not a call. */
+static inline const ft__shape_kernels *ft__kern(void)
+{
+    const ft__shape_kernels *k =
+        atomic_load_explicit(&ft__kern_ready, memory_order_acquire);
+    return k ? k : ft__kern_init();
+}
+
+/* atan2 in [-pi, pi], max error ~0.005 rad: plenty for 8 soft bins. */
+static inline float ft__atan2f(float y, float x)
+{
+    float ax = fabsf(x), ay = fabsf(y), a, s, r;
+    if (ax < 1e-20f && ay < 1e-20f)
+        return 0;
+    a = (ax < ay ? ax : ay) / (ax > ay ? ax : ay);
+    s = a * a;
+    r = ((-0.0464964749f * s + 0.15931422f) * s - 0.327622764f) * s * a + a;
+    if (ay > ax)
+        r = 1.57079637f - r;
+    if (x < 0)
+        r = 3.14159274f - r;
+    if (y < 0)
+        r = -r;
+    return r;
+}
+
+/* Gradient of the blurred rows u, c, d (above, at, below) at x of w
+ * (neighbours clamped): its magnitude, and its orientation as a bin
+ * position in [0, bins). */
+static inline float ft__grad_bin(const float *u, const float *c, const float *d,
+                                 int x, int w, float bins, float *mag)
+{
+    int xl = x > 0 ? x - 1 : 0, xr = x < w - 1 ? x + 1 : w - 1;
+    float gx = 0.5f * (c[xr] - c[xl]), gy = 0.5f * (d[x] - u[x]);
+    float b = (ft__atan2f(gy, gx) + 3.14159265f) * (bins / 6.2831853f);
+    if (b >= bins) b -= bins;
+    if (b < 0) b = 0;
+    *mag = sqrtf(gx * gx + gy * gy);
+    return b;
+}
+
+/* Separable [1 2 1]/4 blur of a level's raw image into L->img (L->mag as
+ * scratch); pyramid.c. */
+void ft__blur121(ft__level *L, const float *raw);
+
+#endif
