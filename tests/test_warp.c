@@ -1,6 +1,7 @@
 /* warp: identity, fast remap against the float reference, threads, ROI,
- * composition, reset, extend rules, errors. */
+ * composition (also of a formula with a map), reset, extend rules, errors. */
 #include "ft_test.h"
+#include "warp/compose.h"
 
 static ft_map *random_map(int w, int h, unsigned seed, float amp)
 {
@@ -189,6 +190,67 @@ static void test_compose(void **state)
     ft_map_destroy(id);
 }
 
+/* warp/compose.h: a formula's backward mapping composed with a map agrees
+ * with ft_map_compose of the formula's stored map, keeps the map outside
+ * the box, and is the formula itself without a map. */
+static void shift_back(const void *ctx, double x, double y, double *sx, double *sy)
+{
+    const double *d = ctx;
+    *sx = x + d[0];
+    *sy = y + d[1];
+}
+
+static void test_compose_back(void **state)
+{
+    const double shift[2] = {1.25, -0.5};
+    ft_map *a = NULL, *b = random_map(40, 30, 7u, 1.6f), *out = NULL, *ref = NULL;
+    int x, y;
+    (void)state;
+    assert_non_null(b);
+    assert_int_equal(ft_map_create(40, 30, &a), FT_OK);
+    assert_int_equal(ft_map_create(40, 30, &out), FT_OK);
+    assert_int_equal(ft_map_create(40, 30, &ref), FT_OK);
+    b->roi_x0 = 0; b->roi_y0 = 0; b->roi_x1 = 40; b->roi_y1 = 30;
+    for (y = 5; y < 25; y++)
+        for (x = 4; x < 30; x++) {
+            a->xy[((size_t)y * 40 + x) * 2] = (float)(x + shift[0]);
+            a->xy[((size_t)y * 40 + x) * 2 + 1] = (float)(y + shift[1]);
+        }
+    ft_map_roi_add(a, 4, 5, 30, 25);
+    assert_int_equal(ft__map_compose_back(shift_back, shift, b, 4, 5, 30, 25, out), FT_OK);
+    assert_int_equal(ft_map_compose(a, b, ref), FT_OK);
+    assert_int_equal(out->roi_x0, 0);
+    assert_int_equal(out->roi_x1, 40);
+    for (y = 0; y < 30; y++)
+        for (x = 0; x < 40; x++) {
+            size_t i = ((size_t)y * 40 + x) * 2;
+            int in = x >= 4 && x < 30 && y >= 5 && y < 25;
+            if (!in) {
+                /* outside the box: the map's own values */
+                assert_true(out->xy[i] == b->xy[i] && out->xy[i + 1] == b->xy[i + 1]);
+                continue;
+            }
+            if (!(fabsf(out->xy[i] - ref->xy[i]) < 1e-3f &&
+                  fabsf(out->xy[i + 1] - ref->xy[i + 1]) < 1e-3f))
+                fail_msg("(%d, %d): %g %g vs ft_map_compose %g %g", x, y, out->xy[i],
+                         out->xy[i + 1], ref->xy[i], ref->xy[i + 1]);
+        }
+    /* no map: the formula, rounded once; the ROI is the box */
+    ft_map_set_identity(out);
+    assert_int_equal(ft__map_compose_back(shift_back, shift, NULL, 4, 5, 30, 25, out), FT_OK);
+    assert_memory_equal(out->xy, a->xy, sizeof(float) * 2 * 40 * 30);
+    assert_int_equal(out->roi_x0, 4);
+    assert_int_equal(out->roi_y1, 25);
+    assert_int_equal(ft__map_compose_back(shift_back, shift, b, 0, 0, 40, 30, b),
+                     FT_ERR_INVALID_ARG);
+    assert_int_equal(ft__map_compose_back(NULL, shift, b, 0, 0, 40, 30, out),
+                     FT_ERR_INVALID_ARG);
+    ft_map_destroy(a);
+    ft_map_destroy(b);
+    ft_map_destroy(out);
+    ft_map_destroy(ref);
+}
+
 static void test_extend_and_nonfinite(void **state)
 {
     ft_image *src = ft_test_gradient(16, 16, 3, 2), *dst = NULL;
@@ -293,6 +355,7 @@ int main(void)
         cmocka_unit_test(test_threads_identical),
         cmocka_unit_test(test_roi),
         cmocka_unit_test(test_compose),
+        cmocka_unit_test(test_compose_back),
         cmocka_unit_test(test_extend_and_nonfinite),
         cmocka_unit_test(test_invert_forward),
         cmocka_unit_test(test_errors),

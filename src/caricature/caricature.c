@@ -7,6 +7,7 @@
 
 #include "facetoon/caricature.h"
 #include "../core/ft_internal.h"
+#include "warp/compose.h"
 #include "warp/mesh.h"
 
 #define FT__RING 20                 /* fixed points on the border ellipse */
@@ -460,36 +461,11 @@ static void ft__trap_fwd(const ft__trap *T, double x, double y, double *ox,
     ft__trap_xy(T, 0.5 * (lo + hi), v, ox, oy);
 }
 
-/* Bilinear sample of the displacement of map b at (x, y) (clamped). */
-static void ft__disp_at(const ft_map *b, double x, double y, double *ddx,
-                        double *ddy)
+/* ft__trap_back as a backward mapping for ft__map_compose_back */
+static void ft__trap_back_cb(const void *ctx, double x, double y, double *sx,
+                             double *sy)
 {
-    int W = b->width, H = b->height, x0, y0, x1, y1;
-    double fx, fy, d[4][2];
-    const float *p;
-    int i;
-    int xs[4], ys[4];
-    x = ft__clampd(x, 0.0, W - 1.0);
-    y = ft__clampd(y, 0.0, H - 1.0);
-    x0 = (int)floor(x);
-    y0 = (int)floor(y);
-    x1 = x0 + 1 < W ? x0 + 1 : W - 1;
-    y1 = y0 + 1 < H ? y0 + 1 : H - 1;
-    fx = x - x0;
-    fy = y - y0;
-    xs[0] = x0; ys[0] = y0;
-    xs[1] = x1; ys[1] = y0;
-    xs[2] = x0; ys[2] = y1;
-    xs[3] = x1; ys[3] = y1;
-    for (i = 0; i < 4; i++) {
-        p = b->xy + ((size_t)ys[i] * W + xs[i]) * 2;
-        d[i][0] = p[0] - xs[i];
-        d[i][1] = p[1] - ys[i];
-    }
-    *ddx = (d[0][0] * (1 - fx) + d[1][0] * fx) * (1 - fy) +
-           (d[2][0] * (1 - fx) + d[3][0] * fx) * fy;
-    *ddy = (d[0][1] * (1 - fx) + d[1][1] * fx) * (1 - fy) +
-           (d[2][1] * (1 - fx) + d[3][1] * fx) * fy;
+    ft__trap_back((const ft__trap *)ctx, x, y, sx, sy);
 }
 
 /* ------------------------------------------------------------------------ */
@@ -506,7 +482,7 @@ static ft_status ft__caricature_build_impl(const ft_landmarks *face,
     ft__mesh *mesh = NULL;
     ft_map *bmap = NULL;
     ft_landmarks pts;
-    int W, H, i, use_b, use_t, x, y;
+    int W, H, i, use_b, use_t;
     ft_status st;
 
     if (!face || !map || !map->xy || map->width < 1 || map->height < 1)
@@ -625,26 +601,13 @@ static ft_status ft__caricature_build_impl(const ft_landmarks *face,
             y0 = ft__clampi((int)fmax(-1.0, floor(by0) - 1), 0, H);
             y1 = ft__clampi((int)fmin(H + 1.0, ceil(by1) + 2), 0, H);
         }
-        if (bmap) {
-            /* the Brennan map's ROI joins T's */
-            ft_map_roi_add(map, bmap->roi_x0, bmap->roi_y0, bmap->roi_x1,
-                           bmap->roi_y1);
-            for (y = bmap->roi_y0; y < bmap->roi_y1; y++)
-                memcpy(map->xy + ((size_t)y * W + bmap->roi_x0) * 2,
-                       bmap->xy + ((size_t)y * W + bmap->roi_x0) * 2,
-                       (size_t)(bmap->roi_x1 - bmap->roi_x0) * 2 * sizeof(float));
+        /* frame = src o Brennan o T: the Brennan map's displacement
+         * sampled at T's source points (warp/compose.h) */
+        st = ft__map_compose_back(ft__trap_back_cb, &T, bmap, x0, y0, x1, y1, map);
+        if (st != FT_OK) {
+            ft_map_destroy(bmap);
+            return st;
         }
-        for (y = y0; y < y1; y++)
-            for (x = x0; x < x1; x++) {
-                double zx, zy, ddx = 0, ddy = 0;
-                float *p = map->xy + ((size_t)y * W + x) * 2;
-                ft__trap_back(&T, x, y, &zx, &zy);
-                if (bmap)
-                    ft__disp_at(bmap, zx, zy, &ddx, &ddy);
-                p[0] = (float)(zx + ddx);
-                p[1] = (float)(zy + ddy);
-            }
-        ft_map_roi_add(map, x0, y0, x1, y1);
         for (i = 0; i < FT_NLANDMARKS; i++) {
             double ox, oy;
             ft__trap_fwd(&T, pts.pt[i].x, pts.pt[i].y, &ox, &oy);

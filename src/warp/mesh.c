@@ -2,7 +2,9 @@
  * (Bowyer-Watson, for up to a few hundred points) and the rasteriser that
  * writes a mesh's backward map (destination -> source) into an ft_map, with
  * the forward mapping of single points. Used by the caricature's Brennan
- * mesh (src/caricature), composed with its other maps by ft_map_compose. */
+ * mesh (src/caricature), composed with the trapezoid by
+ * ft__map_compose_back (compose.h) and with the expression maps by
+ * ft_map_compose. */
 #include <math.h>
 
 #include "warp/mesh.h"
