@@ -161,6 +161,7 @@ typedef struct ft__build_job {
     int x0, x1, y0, y1; /* ROI */
     int gy0, gy1;       /* grid rows [gy0, gy1) of this job */
     int ny0, ny1;       /* node rows [ny0, ny1] of this job */
+    int cx0, cy0, cx1, cy1; /* out: the cavity's box in these rows (cx1 <= cx0: none) */
 } ft__build_job;
 
 /* Which sharp boxes a cell meets: 1 an eye's, 2 the mouth's (bits). */
@@ -445,10 +446,50 @@ static void ft__build_flags(const ft__build_job *j, uint8_t *flags, uint8_t *tmp
         }
 }
 
+/* The box of the cavity pixels in the job's rows (found by the task that
+ * wrote them: the scan of the ROI is not left to the calling thread). */
+static void ft__cavity_box(ft__build_job *j)
+{
+    const int x0 = j->x0, x1 = j->x1, rw = x1 - x0;
+    int ya = j->y0 + j->gy0 * FT__GRID, yb = j->y0 + j->gy1 * FT__GRID, x, y;
+    int cx0 = 0, cy0 = 0, cx1 = 0, cy1 = 0;
+    if (yb > j->y1)
+        yb = j->y1;
+    if (j->cav)
+        for (y = ya; y < yb; y++) {
+            const uint8_t *c = j->cav + (size_t)(y - j->y0) * rw - x0;
+            for (x = x0; x < x1; x++) {
+                /* most of the ROI is not cavity: 8 flags at a time */
+                uint64_t w8;
+                if (x + 8 <= x1 && (memcpy(&w8, c + x, 8), w8 == 0)) {
+                    x += 7;
+                    continue;
+                }
+                if (c[x]) {
+                    if (cx1 <= cx0) {
+                        cx0 = x;
+                        cx1 = x + 1;
+                        cy0 = y;
+                        cy1 = y + 1;
+                    } else {
+                        if (x < cx0) cx0 = x;
+                        if (x + 1 > cx1) cx1 = x + 1;
+                        if (y + 1 > cy1) cy1 = y + 1;
+                    }
+                }
+            }
+        }
+    j->cx0 = cx0;
+    j->cy0 = cy0;
+    j->cx1 = cx1;
+    j->cy1 = cy1;
+}
+
 /* parallel-for tasks: job i of the array ctx */
 static void ft__build_task(void *ctx, int i)
 {
     ft__build_rows((ft__build_job *)ctx + i);
+    ft__cavity_box((ft__build_job *)ctx + i);
 }
 
 static void ft__nodes_task(void *ctx, int i)
@@ -495,7 +536,7 @@ static ft_status ft__animator_build_map_impl(ft_animator *an, const ft_rig_param
     ft__frame *f;
     ft__sharp sharp;
     ft__build_job job[FT__MAX_BUILD_JOBS];
-    int x0 = 0, y0 = 0, x1 = 0, y1 = 0, i, x, y, iters, rw, nt, gh, threads;
+    int x0 = 0, y0 = 0, x1 = 0, y1 = 0, i, iters, rw, nt, gh, threads;
     size_t n;
     ft_map *m;
 
@@ -622,21 +663,22 @@ static ft_status ft__animator_build_map_impl(ft_animator *an, const ft_rig_param
     }
     ft__parallel_for(nt, threads, ft__build_task, job);
 
-    if (f->mouth.opening)
-        for (y = y0; y < y1; y++)
-            for (x = x0; x < x1; x++)
-                if (an->cav[(size_t)(y - y0) * rw + (x - x0)]) {
-                    if (an->cx1 <= an->cx0) {
-                        an->cx0 = x;
-                        an->cx1 = x + 1;
-                        an->cy0 = y;
-                        an->cy1 = y + 1;
-                    } else {
-                        if (x < an->cx0) an->cx0 = x;
-                        if (x + 1 > an->cx1) an->cx1 = x + 1;
-                        if (y + 1 > an->cy1) an->cy1 = y + 1;
-                    }
-                }
+    /* the cavity's box: the bands' boxes (top to bottom) joined */
+    for (i = 0; i < nt; i++) {
+        const ft__build_job *b = &job[i];
+        if (b->cx1 <= b->cx0)
+            continue;
+        if (an->cx1 <= an->cx0) {
+            an->cx0 = b->cx0;
+            an->cx1 = b->cx1;
+            an->cy0 = b->cy0;
+            an->cy1 = b->cy1;
+        } else {
+            if (b->cx0 < an->cx0) an->cx0 = b->cx0;
+            if (b->cx1 > an->cx1) an->cx1 = b->cx1;
+            if (b->cy1 > an->cy1) an->cy1 = b->cy1;
+        }
+    }
     m->roi_x0 = x0;
     m->roi_y0 = y0;
     m->roi_x1 = x1;
