@@ -4,11 +4,12 @@
  * Also writes the contact sheet of the six expressions.
  *
  *   bench_anim [--frames N] [--sheet OUT.png [--toon] [--scale S]] [IMAGE PTS]
- *   bench_anim --hd [--threads T] [--rounds R] [--frames N] [IMAGE PTS]
- *                                      the 1920x1080 canvas only: T threads
- *                                      (callgrind), or R rounds of 1 and 2
- *                                      threads in turn with the per-round
- *                                      ratio (a noisy machine slows both)
+ *   bench_anim --hd|--photo [--threads T] [--rounds R] [--frames N] [IMAGE PTS]
+ *                                      the 1920x1080 canvas (or the photo)
+ *                                      only: T threads (callgrind), or R
+ *                                      rounds of 1 and 2 threads in turn
+ *                                      with the per-round ratio (a noisy
+ *                                      machine slows both sides alike)
  *   bench_anim --real DIR [--max N]    checks on real faces (NAME.jpg + NAME.pts,
  *                                      e.g. ../shared/faces300w/val)
  *
@@ -403,21 +404,26 @@ static int ft__real(const char *dir, int max)
     return 0;
 }
 
-/* The 1920x1080 canvas only: one thread count, or rounds of 1 and 2
- * threads in turn (frames frames each) with each round's 1 / 2 ratio of
- * the mean frame time: both sides of a ratio see the same machine load. */
+/* The 1920x1080 canvas (photo 0) or the photo alone (1): one thread
+ * count, or rounds of 1 and 2 threads in turn (frames frames each) with
+ * each round's 1 / 2 ratio of the mean frame time: both sides of a ratio
+ * see the same machine load. */
 static int ft__bench_hd(const ft_image *img, const ft_landmarks *lm, int frames,
-                        int only_threads, int rounds)
+                        int only_threads, int rounds, int photo)
 {
-    ft_landmarks lm_big;
-    ft_image *big = ft__canvas(img, lm, 1920, 1080, &lm_big);
+    ft_landmarks lm_big = *lm;
+    ft_image *big = NULL;
+    if (photo && ft_image_convert(img, img->channels, &big) != FT_OK)
+        return 1;
+    if (!photo)
+        big = ft__canvas(img, lm, 1920, 1080, &lm_big);
     ft__bench_res r1, r2;
     double ratio[64], cpu[64], best1 = 1e30, best2 = 1e30;
     int k, n;
     if (only_threads > 0) {
         ft__bench(big, &lm_big, only_threads, frames, &r1);
-        printf("1920x1080, %d thread%s: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f, min %.3f over %d frames\n",
-               only_threads, only_threads > 1 ? "s" : "", r1.total_ms, r1.map_ms, r1.remap_ms,
+        printf("%dx%d, %d thread%s: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f, min %.3f over %d frames\n",
+               big->width, big->height, only_threads, only_threads > 1 ? "s" : "", r1.total_ms, r1.map_ms, r1.remap_ms,
                r1.med_ms, r1.min_ms, frames);
         ft_image_destroy(big);
         return 0;
@@ -437,9 +443,9 @@ static int ft__bench_hd(const ft_image *img, const ft_landmarks *lm, int frames,
     }
     qsort(ratio, (size_t)n, sizeof *ratio, ft__cmp);
     qsort(cpu, (size_t)n, sizeof *cpu, ft__cmp);
-    printf("1920x1080 map + remap, 2 threads vs 1: median ratio %.2fx over %d rounds "
+    printf("%dx%d map + remap, 2 threads vs 1: median ratio %.2fx over %d rounds "
            "(best round medians: %.3f vs %.3f ms, %.2fx); calling thread's CPU: median %.2fx\n",
-           ratio[n / 2], n, best1, best2, best1 / best2, cpu[n / 2]);
+           big->width, big->height, ratio[n / 2], n, best1, best2, best1 / best2, cpu[n / 2]);
     ft_image_destroy(big);
     return 0;
 }
@@ -450,7 +456,7 @@ int main(int argc, char **argv)
     ft_image *img = NULL, *big = NULL;
     ft_landmarks lm, lm_big;
     int frames = 150, toon = 0, scale = 2, max = 1000000, i, t, argi = 0;
-    int hd = 0, only_threads = 0, rounds = 0;
+    int hd = 0, photo = 0, only_threads = 0, rounds = 0;
     const char *real = NULL;
     ft__bench_res r;
 
@@ -469,6 +475,8 @@ int main(int argc, char **argv)
             toon = 1;
         else if (strcmp(argv[i], "--hd") == 0)
             hd = 1;
+        else if (strcmp(argv[i], "--photo") == 0)
+            hd = photo = 1;
         else if (strcmp(argv[i], "--threads") == 0 && i + 1 < argc)
             only_threads = atoi(argv[++i]);
         else if (strcmp(argv[i], "--rounds") == 0 && i + 1 < argc)
@@ -517,7 +525,7 @@ int main(int argc, char **argv)
         return ft__sheet(img, &lm, sheet, toon, scale < 1 ? 1 : (scale > 4 ? 4 : scale));
 
     if (hd)
-        return ft__bench_hd(img, &lm, frames, only_threads, rounds);
+        return ft__bench_hd(img, &lm, frames, only_threads, rounds, photo);
     printf("naive float bilinear remap, full %dx%dx3 frame: %.2f ms CPU (best of 20)\n",
            img->width, img->height, ft__bench_full_remap(img, 1, 20));
     printf("fixed-point remap, full %dx%dx3 frame, 1 thread: %.2f ms CPU (best of 20)\n",
