@@ -162,6 +162,7 @@ typedef struct ft__build_job {
     int gy0, gy1;       /* grid rows [gy0, gy1) of this job */
     int ny0, ny1;       /* node rows [ny0, ny1] of this job */
     int cx0, cy0, cx1, cy1; /* out: the cavity's box in these rows (cx1 <= cx0: none) */
+    int ox0, ox1, oy0, oy1; /* the previous frame's ROI rows this job resets */
 } ft__build_job;
 
 /* Which sharp boxes a cell meets: 1 an eye's, 2 the mouth's (bits). */
@@ -492,9 +493,21 @@ static void ft__build_task(void *ctx, int i)
     ft__cavity_box((ft__build_job *)ctx + i);
 }
 
+/* The nodes phase also resets its share of the previous frame's ROI to
+ * the identity (the nodes do not read the map; the cells phase, after it,
+ * writes the new ROI). */
 static void ft__nodes_task(void *ctx, int i)
 {
-    ft__build_nodes((ft__build_job *)ctx + i);
+    ft__build_job *j = (ft__build_job *)ctx + i;
+    int x, y;
+    for (y = j->oy0; y < j->oy1; y++) {
+        float *p = j->m->xy + ((size_t)y * j->m->width) * 2;
+        for (x = j->ox0; x < j->ox1; x++) {
+            p[2 * x] = (float)x;
+            p[2 * x + 1] = (float)y;
+        }
+    }
+    ft__build_nodes(j);
 }
 
 static void ft__sharp_add(ft__sharp *sh, float cx, float cy, float rx, float ry, int w, int h,
@@ -555,7 +568,8 @@ static ft_status ft__animator_build_map_impl(ft_animator *an, const ft_rig_param
     f = &an->fr;
     m = an->map;
     ft__resolve(rig, p, f);
-    ft_map_reset_roi(m);
+    /* the previous ROI is reset by the nodes phase (below), or here when
+     * this frame returns before it */
     an->cx0 = an->cy0 = an->cx1 = an->cy1 = 0;
     memset(&sharp, 0, sizeof sharp);
 
@@ -588,16 +602,22 @@ static ft_status ft__animator_build_map_impl(ft_animator *an, const ft_rig_param
         ft__sharp_add(&sharp, mr->center.x, mr->center.y, hx + hy * fabsf(mr->uy),
                       hy + hx * fabsf(mr->uy), an->width, an->height, 1);
     }
-    if (x1 <= x0 || y1 <= y0)
+    if (x1 <= x0 || y1 <= y0) {
+        ft_map_reset_roi(m);
         return FT_OK;   /* neutral: the identity map */
+    }
 
     rw = x1 - x0;
-    if (!ft__mul_size((size_t)rw, (size_t)(y1 - y0), &n))
+    if (!ft__mul_size((size_t)rw, (size_t)(y1 - y0), &n)) {
+        ft_map_reset_roi(m);
         return FT_ERR_TOO_LARGE;
+    }
     if (f->mouth.opening && n > an->cav_cap) {
         void *c, *al;
-        if (!ft__alloc_pair(n, 1, &c, n, sizeof(float), &al))
+        if (!ft__alloc_pair(n, 1, &c, n, sizeof(float), &al)) {
+            ft_map_reset_roi(m);
             return FT_ERR_NOMEM;
+        }
         ft__free(an->cav);
         ft__free(an->alpha);
         an->cav = c;
@@ -608,14 +628,18 @@ static ft_status ft__animator_build_map_impl(ft_animator *an, const ft_rig_param
     gh = (y1 - y0 + FT__GRID - 1) / FT__GRID;
     {
         size_t nn, gw = (size_t)((rw + FT__GRID - 1) / FT__GRID) + 1;
-        if (!ft__mul_size(gw * 2, (size_t)gh + 1, &nn))
+        if (!ft__mul_size(gw * 2, (size_t)gh + 1, &nn)) {
+            ft_map_reset_roi(m);
             return FT_ERR_TOO_LARGE;
+        }
         /* nodes, nodesu, nodesl; flags: 2 cell planes (nn >= 2 cells), then
          * nn / 2 node codes */
         if (nn > an->nodes_cap) {
             void *nd, *fl;
-            if (!ft__alloc_pair(3 * nn, sizeof(float), &nd, nn + nn / 2, 1, &fl))
+            if (!ft__alloc_pair(3 * nn, sizeof(float), &nd, nn + nn / 2, 1, &fl)) {
+                ft_map_reset_roi(m);
                 return FT_ERR_NOMEM;
+            }
             ft__free(an->nodes);
             ft__free(an->flags);
             an->nodes = nd;
@@ -648,6 +672,10 @@ static ft_status ft__animator_build_map_impl(ft_animator *an, const ft_rig_param
         job[i].y1 = y1;
         job[i].gy0 = gh * i / nt;
         job[i].gy1 = gh * (i + 1) / nt;
+        job[i].ox0 = m->roi_x0;
+        job[i].ox1 = m->roi_x1;
+        job[i].oy0 = m->roi_y0 + (int)((long)(m->roi_y1 - m->roi_y0) * i / nt);
+        job[i].oy1 = m->roi_y0 + (int)((long)(m->roi_y1 - m->roi_y0) * (i + 1) / nt);
     }
     /* phase 1: grid nodes (job i: node rows [gy0, gy1), the last job also
      * the closing row gh) */
