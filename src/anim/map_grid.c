@@ -458,15 +458,15 @@ static void ft__cavity_box(ft__build_job *j)
         yb = j->y1;
     if (j->cav)
         for (y = ya; y < yb; y++) {
-            const uint8_t *c = j->cav + (size_t)(y - j->y0) * rw - x0;
+            const uint8_t *c = j->cav + (size_t)(y - j->y0) * rw;
             for (x = x0; x < x1; x++) {
                 /* most of the ROI is not cavity: 8 flags at a time */
                 uint64_t w8;
-                if (x + 8 <= x1 && (memcpy(&w8, c + x, 8), w8 == 0)) {
+                if (x + 8 <= x1 && (memcpy(&w8, c + (x - x0), 8), w8 == 0)) {
                     x += 7;
                     continue;
                 }
-                if (c[x]) {
+                if (c[x - x0]) {
                     if (cx1 <= cx0) {
                         cx0 = x;
                         cx1 = x + 1;
