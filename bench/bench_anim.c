@@ -413,13 +413,13 @@ static int ft__bench_hd(const ft_image *img, const ft_landmarks *lm, int frames,
 {
     ft_landmarks lm_big = *lm;
     ft_image *big = NULL;
+    ft__bench_res r1, r2;
+    double ratio[64], cpu[64], best1 = 1e30, best2 = 1e30;
+    int k, n;
     if (photo && ft_image_convert(img, img->channels, &big) != FT_OK)
         return 1;
     if (!photo)
         big = ft__canvas(img, lm, 1920, 1080, &lm_big);
-    ft__bench_res r1, r2;
-    double ratio[64], cpu[64], best1 = 1e30, best2 = 1e30;
-    int k, n;
     if (only_threads > 0) {
         ft__bench(big, &lm_big, only_threads, frames, &r1);
         printf("%dx%d, %d thread%s: %.3f ms/frame mean (map %.3f + remap %.3f), median %.3f, min %.3f over %d frames\n",
