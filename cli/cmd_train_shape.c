@@ -33,6 +33,9 @@ static void ft__train_usage(FILE *f)
         "      --depth N         tree depth, 1..7 (default 4)\n"
         "      --oversample N    starts per face and orientation, 1..100 (default 10)\n"
         "      --no-weights      no component weights on the cascade's residuals\n"
+        "      --restart LIST    stages (comma list, 1..31) before which the cascade\n"
+        "                        restarts from the mean in the pose found so far\n"
+        "                        (default 0: none)\n"
         "      --no-ert          train the ASM only (no regression cascade)\n"
         "      --threads N       worker threads, 1..8 (default 2)\n"
         "  -q, --quiet           no progress on stderr\n"
@@ -67,6 +70,7 @@ int ft_cmd_train_shape(int argc, char **argv)
         {"depth", required_argument, 0, 'E'},
         {"oversample", required_argument, 0, 'O'},
         {"no-weights", no_argument, 0, 'W'},
+        {"restart", required_argument, 0, 'P'},
         {"no-ert", no_argument, 0, 'N'},
         {"threads", required_argument, 0, 'j'},
         {"quiet", no_argument, 0, 'q'},
@@ -134,6 +138,21 @@ int ft_cmd_train_shape(int argc, char **argv)
             to.ert_oversample = (int)lv;
             break;
         case 'W': to.ert_weights = 0; break;
+        case 'P': {
+            char *tok, *save = NULL, buf[128];
+            unsigned mask = 0;
+            if (strlen(optarg) >= sizeof buf)
+                return ft_cli_usage(cmd, "--restart: a comma list of stages 1..31, or 0");
+            memcpy(buf, optarg, strlen(optarg) + 1);
+            for (tok = strtok_r(buf, ",", &save); tok; tok = strtok_r(NULL, ",", &save)) {
+                if (!ft_cli_parse_int(tok, 0, 31, &lv))
+                    return ft_cli_usage(cmd, "--restart: a comma list of stages 1..31, or 0");
+                if (lv > 0)
+                    mask |= 1u << lv;
+            }
+            to.ert_restart = mask;
+            break;
+        }
         case 'N': to.cascade = 0; break;
         case 'j':
             if (!ft_cli_parse_int(optarg, 1, 8, &lv))

@@ -379,8 +379,10 @@ static ft__ert *ert_seed(int n_stages)
         free(e);
         return NULL;
     }
-    for (s = 0; s < n_stages; s++)
+    for (s = 0; s < n_stages; s++) {
         e->st[s].n_trees = 3;
+        e->st[s].flags = s == 1 ? FT__ERT_RESTART : 0; /* a restart stage */
+    }
     if (ft__ert_alloc_stages(e) != FT_OK) {
         ft__ert_free(e);
         return NULL;

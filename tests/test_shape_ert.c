@@ -93,6 +93,7 @@ static ft_status train(unsigned seed, int cascade, ft_shape_model **m)
     o.ert_trees = 25;
     o.ert_depth = 3;
     o.ert_oversample = 4;
+    o.ert_restart = 1u << 2; /* the mean again in the found pose at stage 2 */
     o.threads = 2;
     return ft_shape_train(g_dir, &o, m);
 }
@@ -229,10 +230,12 @@ static void test_round_trip(void **state)
     assert_int_equal(l2, g_len);
     assert_memory_equal(b2, g_buf, l2);
     ft_shape_model_get_info(m, &info);
-    assert_int_equal(info.version, 3);
+    assert_int_equal(info.version, 4);
     assert_int_equal(info.ert_stages, 4);
     assert_int_equal(info.ert_trees, 25);
     assert_int_equal(info.ert_depth, 3);
+    assert_int_equal(ft__model_ert(m)->st[1].flags, 0);
+    assert_int_equal(ft__model_ert(m)->st[2].flags, FT__ERT_RESTART);
     free(b2);
     ft_shape_model_destroy(m);
 }
@@ -275,7 +278,7 @@ static void test_bad_sections(void **state)
 {
     const ft__ert *e = ft__model_ert(g_m);
     size_t s0 = section_offset(), st0 = s0 + 32;
-    size_t feat = st0 + 8, basis = feat + (size_t)e->n_feat * 12;
+    size_t feat = st0 + 12, basis = feat + (size_t)e->n_feat * 12;
     size_t split = basis + (size_t)e->n_basis * FT__SM_DIM * 4;
     char why[256];
     float nan = NAN;
@@ -286,6 +289,25 @@ static void test_bad_sections(void **state)
     assert_int_equal(load_mutated(s0 + 4, 0, 0, why, sizeof why), FT_ERR_CORRUPT);
     assert_int_equal(load_mutated(s0 + 4, 1000, 0, why, sizeof why), FT_ERR_CORRUPT);
     assert_int_equal(load_mutated(s0 + 8, 9, 0, why, sizeof why), FT_ERR_CORRUPT);
+    /* stage flags: an unknown bit, a restart on the first stage */
+    assert_int_equal(load_mutated(st0 + 8, 2, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_non_null(strstr(why, "flags"));
+    assert_int_equal(load_mutated(st0 + 8, FT__ERT_RESTART, 0, why, sizeof why),
+                     FT_ERR_CORRUPT);
+    /* version 3 files hold the "ERT1" section (no flags): an "ERT2" section
+     * under version 3 is refused */
+    {
+        uint8_t *b = malloc(g_len);
+        ft_shape_model *m = NULL;
+        assert_non_null(b);
+        memcpy(b, g_buf, g_len);
+        put_u32(b + 4, 3);
+        reseal(b, g_len);
+        assert_int_equal(ft_shape_model_load_mem(b, g_len, &m, why, sizeof why),
+                         FT_ERR_CORRUPT);
+        assert_null(m);
+        free(b);
+    }
     /* tree count larger than the bytes */
     assert_int_equal(load_mutated(st0, 4000, 0, why, sizeof why), FT_ERR_TRUNCATED);
     /* anchor out of range, offset not finite */

@@ -26,8 +26,10 @@
  * The regression cascade (FT_FIT_ERT; Kazemi & Sullivan 2014): from the
  * mean placed by the box prior (turned by opts->angle), 10 stages each
  * read 400 grey values at points anchored to the current shape and move
- * it by the sum of 120 depth-4 trees' leaves (component-weighted
- * residuals in training); about 0.4 ms. Figures: BENCHMARKS.md.
+ * it by the sum of its depth-4 trees' leaves (component-weighted
+ * residuals in training); the result restarts as the mean in the pose
+ * found and the cascade runs again (the detector's start is poor in roll
+ * and scale). Eyes are not used. Figures: BENCHMARKS.md.
  * Model file format: doc/model-format.md.
  */
 #ifndef FACETOON_SHAPE_H
@@ -71,10 +73,11 @@ enum { FT_COMP_EYES = 0, FT_COMP_BROWS, FT_COMP_CONTOUR, FT_COMP_MOUTH,
 
 /* Fitting methods (ft_fit_opts.method). */
 typedef enum ft_fit_method {
-    FT_FIT_AUTO = 0, /* default: the best measured method: the ASM for
-                        ft_shape_fit (the shipped cascade is a little worse
-                        from a box: doc/bench-shape.md), the cascade for
-                        ft_shape_track when the model carries one */
+    FT_FIT_AUTO = 0, /* default: the best measured method when the model
+                        carries a cascade: the cascade for ft_shape_fit
+                        from FT_BOX_DETECTOR boxes and for ft_shape_track,
+                        the ASM from FT_BOX_300W boxes (the cascade learned
+                        the detector's start): doc/bench-shape.md */
     FT_FIT_ERT = 1,  /* cascade of regression-tree ensembles (Kazemi &
                         Sullivan 2014); FT_ERR_UNSUPPORTED for a model
                         without a cascade */
@@ -196,7 +199,12 @@ typedef struct ft_shape_train_opts {
     int ert_oversample; /* starts per face and orientation (default 10) */
     int ert_weights;    /* 1 (default): component weights on the residuals */
     int threads;        /* worker threads (default 2, 1..8) */
-    int reserved[4];
+    unsigned ert_restart; /* bit s (1..31): before cascade stage s the shape
+                             restarts as the mean in its current pose, and
+                             the stages from s on train on such starts
+                             (default 0: none; measured worse than restarts
+                             at fit time only, doc/bench-shape.md) */
+    int reserved[3];
 } ft_shape_train_opts;
 
 FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);

@@ -61,26 +61,51 @@ float ft__ert_sample(const ft_image *img, double x, double y, int f, int flip)
 
 /* ---- the cascade ------------------------------------------------------- */
 
-void ft__ert_run(const ft_shape_model *m, const ft__ert *e, const ft_image *img,
-                 int flip, int n_stages, double *shape)
+void ft__ert_realign(const ft_shape_model *m, double *shape)
+{
+    double mean[FT__SM_DIM];
+    ft__sim t;
+    int i;
+    for (i = 0; i < FT__SM_DIM; i++)
+        mean[i] = m->mean[i];
+    t = ft__sim_fit(mean, shape, NULL, FT__SM_NPTS);
+    for (i = 0; i < FT__SM_NPTS; i++)
+        ft__sim_apply(&t, mean[2 * i], mean[2 * i + 1], &shape[2 * i],
+                      &shape[2 * i + 1]);
+}
+
+/* box filter size for a start shape */
+static int ft__ert_filter(const ft_shape_model *m, const ft__ert *e,
+                          const double *shape)
+{
+    double mean[FT__SM_DIM], r;
+    ft__sim t0;
+    int i;
+    for (i = 0; i < FT__SM_DIM; i++)
+        mean[i] = m->mean[i];
+    t0 = ft__sim_fit(mean, shape, NULL, FT__SM_NPTS);
+    r = hypot(t0.a, t0.b) / e->radius_px;
+    return r >= 2 ? (r < 64 ? (int)r : 64) : 1;
+}
+
+/* stages [s0, s1) with box filter f */
+static void ft__ert_stages(const ft_shape_model *m, const ft__ert *e,
+                           const ft_image *img, int flip, int s0, int s1, int f,
+                           double *shape)
 {
     double mean[FT__SM_DIM], delta[FT__SM_DIM];
     float vals[FT__ERT_MAX_FEAT];
     int32_t acc[FT__SM_DIM];
     const int ns = (1 << e->depth) - 1, nl = 1 << e->depth, P = e->n_basis;
-    int s, i, k, f;
+    int s, i, k;
     for (i = 0; i < FT__SM_DIM; i++)
         mean[i] = m->mean[i];
-    if (n_stages > e->n_stages)
-        n_stages = e->n_stages;
-    {
-        ft__sim t0 = ft__sim_fit(mean, shape, NULL, FT__SM_NPTS);
-        double r = hypot(t0.a, t0.b) / e->radius_px;
-        f = r >= 2 ? (r < 64 ? (int)r : 64) : 1;
-    }
-    for (s = 0; s < n_stages; s++) {
+    for (s = s0; s < s1; s++) {
         const ft__ert_stage *t = &e->st[s];
-        ft__sim T = ft__sim_fit(mean, shape, NULL, FT__SM_NPTS);
+        ft__sim T;
+        if (t->flags & FT__ERT_RESTART)
+            ft__ert_realign(m, shape);
+        T = ft__sim_fit(mean, shape, NULL, FT__SM_NPTS);
         for (i = 0; i < e->n_feat; i++) {
             int a = t->anchor[i];
             double ox = t->off[2 * i], oy = t->off[2 * i + 1];
@@ -115,6 +140,15 @@ void ft__ert_run(const ft_shape_model *m, const ft__ert *e, const ft_image *img,
             shape[2 * i + 1] += T.b * dx + T.a * dy;
         }
     }
+}
+
+void ft__ert_run(const ft_shape_model *m, const ft__ert *e, const ft_image *img,
+                 int flip, int n_stages, double *shape)
+{
+    if (n_stages > e->n_stages)
+        n_stages = e->n_stages;
+    ft__ert_stages(m, e, img, flip, 0, n_stages, ft__ert_filter(m, e, shape),
+                   shape);
 }
 
 /* ---- starts ------------------------------------------------------------- */
@@ -156,35 +190,46 @@ static int ft__cmp_double(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-/* Run from `start` and from n - 1 copies shifted by shift x its RMS radius
- * (right, left, down, up, ...); out = coordinate-wise median of the runs
- * (the mean of the middle two for an even count); runs (n x FT__SM_DIM)
- * keeps every run's result. */
+/* Run from `start`: the stages before the cascade's last restart once,
+ * then the rest from that shape (restarted as the mean in its pose) and
+ * from n - 1 copies shifted by shift x its RMS radius (right, left, down,
+ * up, ...); with `whole` set, or without a restart, every run is the whole
+ * cascade from a shifted start. out = coordinate-wise median of the runs (the mean of
+ * the middle two for an even count); runs (n x FT__SM_DIM) keeps every
+ * run's result. */
 static void ft__ert_multi(const ft_shape_model *m, const ft__ert *e,
                           const ft_image *img, const double *start, int n,
-                          double shift, double *runs, double *out)
+                          double shift, int whole, double *runs, double *out)
 {
     static const int dir[8][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1},
                                   {1, 1}, {-1, -1}, {1, -1}, {-1, 1}};
-    double cx = 0, cy = 0, r = 0, col[FT__ERT_MAX_STARTS];
-    int i, k;
+    double cx = 0, cy = 0, r = 0, col[FT__ERT_MAX_STARTS], base[FT__SM_DIM];
+    int i, k, split = 0, f = ft__ert_filter(m, e, start);
+    for (k = 1; k < e->n_stages && !whole; k++)
+        if (e->st[k].flags & FT__ERT_RESTART)
+            split = k;
+    memcpy(base, start, sizeof base);
+    if (split > 0) {
+        ft__ert_stages(m, e, img, 0, 0, split, f, base);
+        ft__ert_realign(m, base);
+    }
     for (i = 0; i < FT__SM_NPTS; i++) {
-        cx += start[2 * i] / FT__SM_NPTS;
-        cy += start[2 * i + 1] / FT__SM_NPTS;
+        cx += base[2 * i] / FT__SM_NPTS;
+        cy += base[2 * i + 1] / FT__SM_NPTS;
     }
     for (i = 0; i < FT__SM_NPTS; i++)
-        r += ((start[2 * i] - cx) * (start[2 * i] - cx) +
-              (start[2 * i + 1] - cy) * (start[2 * i + 1] - cy)) / FT__SM_NPTS;
+        r += ((base[2 * i] - cx) * (base[2 * i] - cx) +
+              (base[2 * i + 1] - cy) * (base[2 * i + 1] - cy)) / FT__SM_NPTS;
     r = sqrt(r);
     for (k = 0; k < n; k++) {
         double *s = runs + (size_t)k * FT__SM_DIM;
         double dx = k ? dir[(k - 1) & 7][0] * shift * r : 0;
         double dy = k ? dir[(k - 1) & 7][1] * shift * r : 0;
         for (i = 0; i < FT__SM_NPTS; i++) {
-            s[2 * i] = start[2 * i] + dx;
-            s[2 * i + 1] = start[2 * i + 1] + dy;
+            s[2 * i] = base[2 * i] + dx;
+            s[2 * i + 1] = base[2 * i + 1] + dy;
         }
-        ft__ert_run(m, e, img, 0, e->n_stages, s);
+        ft__ert_stages(m, e, img, 0, split, e->n_stages, f, s);
     }
     for (i = 0; i < FT__SM_DIM; i++) {
         for (k = 0; k < n; k++)
@@ -206,12 +251,12 @@ int ft__ert_wanted(const ft_shape_model *m, const ft_fit_opts *o, int tracking,
             *st = FT_ERR_UNSUPPORTED;
         return 0;
     }
-    /* FT_FIT_AUTO: from a box the ASM (its global search) measured better
-     * than the shipped cascade (held-out training faces from the detector:
-     * NME 0.0632 / 9.6% failures against 0.0653 / 10.9%; val 0.0446 / 1.3%
-     * against 0.0455 / 3.1%); from the previous frame's shape the cascade
-     * (0.4 ms, and its runs' agreement gives the confidence) */
-    if (o->method == FT_FIT_AUTO && !tracking)
+    /* FT_FIT_AUTO: from facetoon's detector boxes the cascade in
+     * FT__ERT_PASSES passes (held-out training faces: doc/bench-shape.md;
+     * it beats the ASM there in NME, failures and time); from 300-W boxes
+     * the ASM (the cascade was trained on the detector's start
+     * distribution only); from the previous frame's shape the cascade */
+    if (o->method == FT_FIT_AUTO && !tracking && o->box_kind != FT_BOX_DETECTOR)
         return 0;
     return 1;
 }
@@ -225,15 +270,33 @@ static void ft__ert_to_lm(const double *s, ft_landmarks *out)
     }
 }
 
+void ft__ert_fit_shape(const ft_shape_model *m, const ft__ert *e,
+                       const ft_image *img, const double *start, int passes,
+                       int n_starts, double shift, double *out)
+{
+    double cur[FT__SM_DIM], runs[FT__ERT_MAX_STARTS * FT__SM_DIM];
+    int p;
+    memcpy(cur, start, sizeof cur);
+    if (n_starts < 1)
+        n_starts = 1;
+    if (n_starts > FT__ERT_MAX_STARTS)
+        n_starts = FT__ERT_MAX_STARTS;
+    for (p = 1; p < passes; p++) {
+        ft__ert_run(m, e, img, 0, e->n_stages, cur);
+        ft__ert_realign(m, cur);
+    }
+    ft__ert_multi(m, e, img, cur, n_starts, shift, 0, runs, out);
+}
+
 ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
                           const ft_rect *box, const ft_fit_opts *o,
                           ft_landmarks *out)
 {
     const ft__ert *e = m->ert;
     double start[FT__SM_DIM], res[FT__SM_DIM];
-    double runs[FT__ERT_MAX_STARTS * FT__SM_DIM];
     ft__ert_box_start(m, box, o->box_kind, o->angle, start);
-    ft__ert_multi(m, e, img, start, e->n_starts, e->start_shift, runs, res);
+    ft__ert_fit_shape(m, e, img, start, FT__ERT_PASSES, e->n_starts,
+                      e->start_shift, res);
     ft__ert_to_lm(res, out);
     return FT_OK;
 }
@@ -314,8 +377,8 @@ static ft_status ft__shape_track_impl(const ft_shape_model *m, const ft_image *i
     for (i = 0; i < FT__SM_NPTS; i++)
         ft__sim_apply(&t, mean[2 * i], mean[2 * i + 1], &start[2 * i],
                       &start[2 * i + 1]);
-    ft__ert_multi(m, m->ert, img, start, FT__TRACK_STARTS, FT__TRACK_SHIFT, runs,
-                  res);
+    ft__ert_multi(m, m->ert, img, start, FT__TRACK_STARTS, FT__TRACK_SHIFT, 1,
+                  runs, res);
     spread = ft__ert_spread(runs, FT__TRACK_STARTS, res);
     ft__ert_to_lm(res, out);
     if (confidence) {

@@ -18,7 +18,9 @@
 
 #include "shape_internal.h"
 
-#define FT__ERT_TAG 0x31545245u /* "ERT1" little-endian */
+#define FT__ERT_TAG 0x31545245u /* "ERT1" little-endian: format version 3 */
+#define FT__ERT_TAG2 0x32545245u /* "ERT2": version 4, per-stage flags */
+#define FT__ERT_RESTART 1u       /* stage flag: restart from the mean */
 #define FT__ERT_MAX_STAGES 32
 #define FT__ERT_MAX_DEPTH 8
 #define FT__ERT_MAX_FEAT 2048
@@ -28,6 +30,11 @@
 typedef struct ft__ert_stage {
     int n_trees;
     float leaf_scale;   /* leaf coefficient = int16 value * leaf_scale */
+    unsigned flags;     /* FT__ERT_RESTART: before this stage the shape is
+                           replaced by the mean in its pose (the similarity
+                           of the mean onto it): the stages before found the
+                           pose, the stages from here on were trained on
+                           starts in that pose */
     uint8_t *anchor;    /* n_feat landmark indices */
     float *off;         /* 2 n_feat offsets from the anchor, mean units */
     float *basis;       /* n_basis x FT__SM_DIM, row k = basis vector k */
@@ -55,22 +62,27 @@ const ft__ert *ft__model_ert(const ft_shape_model *m);
 ft_status ft__ert_alloc_stages(ft__ert *e);
 void ft__ert_free(ft__ert *e);
 
-/* File section (doc/model-format.md): encode into a malloc'ed buffer whose
- * length is a multiple of 4; decode and validate the bytes
- * [buf, buf + len) (FT_ERR_TRUNCATED, FT_ERR_CORRUPT, FT_ERR_NOMEM). */
+/* File section (doc/model-format.md): encode (the current format, model
+ * version 4) into a malloc'ed buffer whose length is a multiple of 4;
+ * decode and validate the bytes [buf, buf + len) of a model file of
+ * `version` (3: "ERT1" without stage flags, 4: "ERT2") (FT_ERR_TRUNCATED,
+ * FT_ERR_CORRUPT, FT_ERR_NOMEM). */
 ft_status ft__ert_encode(const ft__ert *e, uint8_t **buf, size_t *len);
-ft_status ft__ert_decode(const uint8_t *buf, size_t len, ft__ert **out,
-                         char *detail, size_t cap);
+ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
+                         ft__ert **out, char *detail, size_t cap);
 /* The section's sizes against its length only (nothing allocated): run
  * before the checksum so that a cut file reads as truncated. */
-ft_status ft__ert_check_size(const uint8_t *buf, size_t len, char *detail,
-                             size_t cap);
+ft_status ft__ert_check_size(const uint8_t *buf, size_t len, int version,
+                             char *detail, size_t cap);
 
 /* Grey value (BT.601 luma, 0..255) at image point (x, y) of img, bilinear,
  * averaged over f x f taps one image pixel apart (at most 4 x 4, spread
  * over the f x f area); clamped at the border. flip: the image is read
  * mirrored (x -> width - 1 - x). */
 float ft__ert_sample(const ft_image *img, double x, double y, int f, int flip);
+
+/* shape := the mean mapped onto shape by their similarity (in place) */
+void ft__ert_realign(const ft_shape_model *m, double *shape);
 
 /* Run the cascade from one start shape (image coordinates, xy interleaved)
  * in place. flip as ft__ert_sample (the shape is then in mirrored image
@@ -83,6 +95,19 @@ void ft__ert_run(const ft_shape_model *m, const ft__ert *e, const ft_image *img,
  * centre. */
 void ft__ert_box_start(const ft_shape_model *m, const ft_rect *box, int kind,
                        double angle_deg, double *shape);
+
+/* Passes of a fit from a box: the cascade runs from the box start, its
+ * result restarts as the mean in the pose found, and the cascade runs
+ * again (the detector's start is poor in roll and scale; the second pass
+ * starts close to the face's pose). doc/bench-shape.md measures 1-3. */
+#define FT__ERT_PASSES 2
+
+/* A fit from `start`: passes - 1 whole runs each followed by a restart from
+ * the mean in the pose found, then ft__ert_multi's n_starts runs and their
+ * median into out. */
+void ft__ert_fit_shape(const ft_shape_model *m, const ft__ert *e,
+                       const ft_image *img, const double *start, int passes,
+                       int n_starts, double shift, double *out);
 
 /* ft_shape_fit's regression path (arguments already checked). */
 ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
@@ -112,6 +137,7 @@ typedef struct ft__ert_train_opts {
     float shrink, lambda;   /* learning rate; split pair prior exp(-d / lambda) */
     int mirror;
     int use_weights;        /* component weights on the residuals */
+    unsigned restart_mask;  /* bit s: FT__ERT_RESTART on stage s (s >= 1) */
     unsigned seed;
     int threads;
     void (*progress)(void *user, int done, int total);

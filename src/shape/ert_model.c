@@ -114,7 +114,7 @@ ft_status ft__ert_encode(const ft__ert *e, uint8_t **buf, size_t *len)
     int s, i;
     *buf = NULL;
     *len = 0;
-    ft__ew_u32(&w, FT__ERT_TAG);
+    ft__ew_u32(&w, FT__ERT_TAG2);
     ft__ew_u32(&w, (uint32_t)e->n_stages);
     ft__ew_u32(&w, (uint32_t)e->depth);
     ft__ew_u32(&w, (uint32_t)e->n_feat);
@@ -128,6 +128,7 @@ ft_status ft__ert_encode(const ft__ert *e, uint8_t **buf, size_t *len)
         size_t nleafv = (size_t)t->n_trees * nl * (size_t)e->n_basis;
         ft__ew_u32(&w, (uint32_t)t->n_trees);
         ft__ew_f32(&w, t->leaf_scale);
+        ft__ew_u32(&w, (uint32_t)t->flags);
         for (i = 0; i < e->n_feat; i++) {
             ft__ew_u32(&w, t->anchor[i]);
             ft__ew_f32(&w, t->off[2 * i]);
@@ -193,21 +194,23 @@ static uint16_t ft__er_u16(ft__er *r)
         goto fail;                                                            \
     } while (0)
 
-ft_status ft__ert_check_size(const uint8_t *buf, size_t len, char *detail,
-                             size_t cap)
+ft_status ft__ert_check_size(const uint8_t *buf, size_t len, int version,
+                             char *detail, size_t cap)
 {
     ft__er q = {buf, len};
-    uint32_t ns_, depth, nfeat, nbasis, v;
-    size_t ns, nl;
+    uint32_t ns_, depth, nfeat, nbasis, v, tag;
+    size_t ns, nl, hdr;
     uint32_t s;
     if (len < 32) {
         ft__set_detail(detail, cap, "truncated regression cascade header");
         return FT_ERR_TRUNCATED;
     }
-    if (ft__er_u32(&q) != FT__ERT_TAG) {
+    tag = ft__er_u32(&q);
+    if (tag != (version >= 4 ? FT__ERT_TAG2 : FT__ERT_TAG)) {
         ft__set_detail(detail, cap, "unknown section after the shape model");
         return FT_ERR_CORRUPT;
     }
+    hdr = tag == FT__ERT_TAG2 ? 12 : 8;
     ns_ = ft__er_u32(&q);
     depth = ft__er_u32(&q);
     nfeat = ft__er_u32(&q);
@@ -223,7 +226,7 @@ ft_status ft__ert_check_size(const uint8_t *buf, size_t len, char *detail,
     nl = (size_t)1 << depth;
     for (s = 0; s < ns_; s++) {
         size_t fixed, nleafv;
-        if (q.left < 8) {
+        if (q.left < hdr) {
             ft__set_detail(detail, cap, "truncated cascade stage %u", (unsigned)s);
             return FT_ERR_TRUNCATED;
         }
@@ -234,6 +237,8 @@ ft_status ft__ert_check_size(const uint8_t *buf, size_t len, char *detail,
             return FT_ERR_CORRUPT;
         }
         (void)ft__er_u32(&q);
+        if (hdr == 12)
+            (void)ft__er_u32(&q);
         nleafv = (size_t)v * nl * nbasis;
         fixed = (size_t)nfeat * 12 + (size_t)nbasis * FT__SM_DIM * 4 +
                 (size_t)v * ns * 8 + (nleafv + (nleafv & 1)) * 2;
@@ -251,22 +256,24 @@ ft_status ft__ert_check_size(const uint8_t *buf, size_t len, char *detail,
     return FT_OK;
 }
 
-ft_status ft__ert_decode(const uint8_t *buf, size_t len, ft__ert **out,
-                         char *detail, size_t cap)
+ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
+                         ft__ert **out, char *detail, size_t cap)
 {
     ft__er r = {buf, len};
     ft__ert *e = NULL;
     ft_status st = FT_OK;
-    size_t ns, nl, k;
-    uint32_t v;
+    size_t ns, nl, k, hdr;
+    uint32_t v, tag;
     int s, i;
     *out = NULL;
     if (len < 32)
         return ft__set_detail(detail, cap, "truncated regression cascade header"),
                FT_ERR_TRUNCATED;
-    if (ft__er_u32(&r) != FT__ERT_TAG)
+    tag = ft__er_u32(&r);
+    if (tag != (version >= 4 ? FT__ERT_TAG2 : FT__ERT_TAG))
         return ft__set_detail(detail, cap, "unknown section after the shape model"),
                FT_ERR_CORRUPT;
+    hdr = tag == FT__ERT_TAG2 ? 12 : 8;
     e = ft__calloc(1, sizeof *e);
     if (!e)
         return FT_ERR_NOMEM;
@@ -310,7 +317,7 @@ ft_status ft__ert_decode(const uint8_t *buf, size_t len, ft__ert **out,
         ft__er q = r;
         for (s = 0; s < e->n_stages; s++) {
             size_t fixed, nleafv;
-            if (q.left < 8)
+            if (q.left < hdr)
                 FT__EFAIL(FT_ERR_TRUNCATED, "truncated cascade stage %d", s);
             v = ft__er_u32(&q);
             if (v < 1 || v > FT__ERT_MAX_TREES)
@@ -318,6 +325,8 @@ ft_status ft__ert_decode(const uint8_t *buf, size_t len, ft__ert **out,
                           (unsigned)v);
             e->st[s].n_trees = (int)v;
             (void)ft__er_u32(&q);
+            if (hdr == 12)
+                (void)ft__er_u32(&q);
             nleafv = (size_t)v * nl * (size_t)e->n_basis;
             fixed = (size_t)e->n_feat * 12 + (size_t)e->n_basis * FT__SM_DIM * 4 +
                     (size_t)v * ns * 8 + (nleafv + (nleafv & 1)) * 2;
@@ -340,6 +349,12 @@ ft_status ft__ert_decode(const uint8_t *buf, size_t len, ft__ert **out,
         t->leaf_scale = ft__er_f32(&r);
         if (!(t->leaf_scale > 0 && t->leaf_scale < 1))
             FT__EFAIL(FT_ERR_CORRUPT, "stage %d: bad leaf scale", s);
+        if (hdr == 12) {
+            v = ft__er_u32(&r);
+            if (v & ~FT__ERT_RESTART || (s == 0 && v))
+                FT__EFAIL(FT_ERR_CORRUPT, "stage %d: bad flags 0x%x", s, (unsigned)v);
+            t->flags = v;
+        }
         for (i = 0; i < e->n_feat; i++) {
             v = ft__er_u32(&r);
             if (v >= FT__SM_NPTS)

@@ -626,8 +626,10 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
         st = FT_ERR_NOMEM;
         goto fail;
     }
-    for (stg = 0; stg < e->n_stages; stg++)
+    for (stg = 0; stg < e->n_stages; stg++) {
         e->st[stg].n_trees = o->n_trees;
+        e->st[stg].flags = stg > 0 && (o->restart_mask >> stg & 1u) ? FT__ERT_RESTART : 0;
+    }
     st = ft__ert_alloc_stages(e);
     if (st != FT_OK)
         goto fail;
@@ -661,6 +663,9 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
     for (stg = 0; stg < e->n_stages; stg++) {
         ft__ert_stage *sg = &e->st[stg];
         double cmax = 0;
+        if (sg->flags & FT__ERT_RESTART)
+            for (s = 0; s < ns; s++)
+                ft__ert_realign(m, smp[s].cur);
         /* weighted residuals in the mean frame */
         for (s = 0; s < ns; s++) {
             ft__sample *S = &smp[s];

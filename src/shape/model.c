@@ -328,9 +328,10 @@ static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
         ft__set_detail(detail, cap, "truncated model header");
         return FT_ERR_TRUNCATED;
     }
-    if (version != FT__SM_VERSION && version != FT__SM_VERSION_ASM_ONLY) {
+    if (version != FT__SM_VERSION && version != FT__SM_VERSION_ERT1 &&
+        version != FT__SM_VERSION_ASM_ONLY) {
         ft__set_detail(detail, cap,
-                       "model format version %u, this build reads versions %d and %d",
+                       "model format version %u, this build reads versions %d to %d",
                        (unsigned)version, FT__SM_VERSION_ASM_ONLY, FT__SM_VERSION);
         return FT_ERR_VERSION;
     }
@@ -416,7 +417,8 @@ static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
                      r.left - need);
         extra = r.left - need;
         if (extra > 0) {
-            st = ft__ert_check_size(r.p + (need - 4), extra, detail, cap);
+            st = ft__ert_check_size(r.p + (need - 4), extra, (int)version,
+                                    detail, cap);
             if (st != FT_OK)
                 goto fail;
         }
@@ -477,7 +479,7 @@ static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
     if (nonfinite)
         FT__FAIL(FT_ERR_CORRUPT, "model holds non-finite or invalid numbers");
     if (extra > 0) {
-        st = ft__ert_decode(r.p, extra, &m->ert, detail, cap);
+        st = ft__ert_decode(r.p, extra, (int)version, &m->ert, detail, cap);
         if (st != FT_OK)
             goto fail;
     }

@@ -25,7 +25,8 @@ static inline int ft__have_avx2(void)
  * profiles were measured on other images and are refused); 3: an optional
  * regression-cascade section follows the profiles (version 2 files are
  * read as ASM-only models) */
-#define FT__SM_VERSION 3
+#define FT__SM_VERSION 4
+#define FT__SM_VERSION_ERT1 3 /* the cascade without stage flags: read */
 #define FT__SM_VERSION_ASM_ONLY 2
 #define FT__SM_NPTS FT_NLANDMARKS
 #define FT__SM_DIM (2 * FT__SM_NPTS)

@@ -42,6 +42,7 @@ void ft_shape_train_opts_init(ft_shape_train_opts *o)
     o->ert_depth = 4;
     o->ert_oversample = 10;
     o->ert_weights = 1;
+    o->ert_restart = 0;
     o->threads = 2;
 }
 
@@ -742,6 +743,7 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
         eo.depth = o.ert_depth;
         eo.oversample = o.ert_oversample;
         eo.use_weights = o.ert_weights;
+        eo.restart_mask = o.ert_restart;
         eo.mirror = o.mirror;
         eo.seed = o.seed;
         eo.threads = o.threads;
