@@ -272,7 +272,10 @@ static void test_fit_args(void **state)
     /* a plausible face: eyes above nose tip above mouth, left eye left */
     assert_true(lm.pt[36].x < lm.pt[45].x);
     assert_true(lm.pt[37].y < lm.pt[33].y && lm.pt[33].y < lm.pt[57].y);
-    /* refine from the result: stays close */
+    /* refine (the ASM) from the ASM's result: stays close */
+    ft_fit_opts_init(&o);
+    o.method = FT_FIT_ASM;
+    assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &lm), FT_OK);
     assert_int_equal(ft_shape_fit_from(g_m, im, &lm, NULL, &lm2), FT_OK);
     {
         double d = 0;

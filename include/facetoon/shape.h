@@ -194,9 +194,9 @@ typedef struct ft_shape_train_opts {
     unsigned seed;      /* random stream of the cascade (default 1): the same
                            seed and thread count give the same bytes */
     int ert_stages;     /* cascade stages (default 10, 1..32) */
-    int ert_trees;      /* trees per stage (default 120) */
+    int ert_trees;      /* trees per stage (default 300) */
     int ert_depth;      /* tree depth (default 4, 1..7) */
-    int ert_oversample; /* starts per face and orientation (default 10) */
+    int ert_oversample; /* starts per face and orientation (default 15) */
     int ert_weights;    /* 1 (default): component weights on the residuals */
     int threads;        /* worker threads (default 2, 1..8) */
     unsigned ert_restart; /* bit s (1..31): before cascade stage s the shape

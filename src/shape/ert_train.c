@@ -24,12 +24,12 @@ void ft__ert_train_opts_init(ft__ert_train_opts *o)
 {
     memset(o, 0, sizeof *o);
     o->n_stages = 10;
-    o->n_trees = 120;
+    o->n_trees = 300;
     o->depth = 4;
     o->n_feat = 400;
     o->n_basis = 40;
     o->n_cand = 20;
-    o->oversample = 10;
+    o->oversample = 15;
     o->shrink = 0.1f;
     o->lambda = 0.3f;
     o->mirror = 1;

@@ -38,9 +38,9 @@ void ft_shape_train_opts_init(ft_shape_train_opts *o)
     o->cascade = 1;
     o->seed = 1;
     o->ert_stages = 10;
-    o->ert_trees = 120;
+    o->ert_trees = 300;
     o->ert_depth = 4;
-    o->ert_oversample = 10;
+    o->ert_oversample = 15;
     o->ert_weights = 1;
     o->ert_restart = 0;
     o->threads = 2;
