@@ -303,8 +303,7 @@ static void test_bad_sections(void **state)
         memcpy(b, g_buf, g_len);
         put_u32(b + 4, 3);
         reseal(b, g_len);
-        assert_int_equal(ft_shape_model_load_mem(b, g_len, &m, why, sizeof why),
-                         FT_ERR_CORRUPT);
+        assert_int_equal(ft_shape_model_load_mem(b, g_len, &m), FT_ERR_CORRUPT);
         assert_null(m);
         free(b);
     }
