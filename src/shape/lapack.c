@@ -113,21 +113,23 @@ static int ft__blas_buffer_fits(void)
 
 ft_status ft__lapack_load(char *detail, size_t cap)
 {
+    char why[sizeof ft__lapack_why];
+    ft_status st;
     pthread_once(&ft__lapack_once, ft__lapack_open);
     if (!ft__lapack_ok) {
-        ft__set_detail(detail, cap, "%s", ft__lapack_why);
-        return ft__fail(FT_ERR_UNSUPPORTED, "%s", ft__lapack_why);
-    }
-    if (!atomic_load(&ft__lapack_warm)) {
-        if (!ft__blas_buffer_fits()) {
-            ft__set_detail(detail, cap, "out of memory: the linear-algebra library "
-                           "needs %zu MB of address space for its work buffer",
-                           FT__BLAS_BUFFER_BYTES >> 20);
-            return ft__fail(FT_ERR_NOMEM, "out of memory: the linear-algebra library "
-                            "needs %zu MB of address space for its work buffer",
-                            FT__BLAS_BUFFER_BYTES >> 20);
-        }
+        st = FT_ERR_UNSUPPORTED;
+        snprintf(why, sizeof why, "%s", ft__lapack_why);
+    } else if (atomic_load(&ft__lapack_warm)) {
+        return FT_OK;
+    } else if (ft__blas_buffer_fits()) {
         atomic_store(&ft__lapack_warm, 1);
+        return FT_OK;
+    } else {
+        st = FT_ERR_NOMEM;
+        snprintf(why, sizeof why, "out of memory: the linear-algebra library needs "
+                 "%zu MB of address space for its work buffer",
+                 FT__BLAS_BUFFER_BYTES >> 20);
     }
-    return FT_OK;
+    ft__set_detail(detail, cap, "%s", why);
+    return ft__fail_detail(st, why);
 }
