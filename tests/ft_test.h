@@ -14,6 +14,7 @@
 #include <math.h>
 
 #include <cmocka.h>
+#include <dirent.h>
 
 #include "facetoon/facetoon.h"
 
@@ -167,6 +168,42 @@ static inline const char *ft_test_tmpdir(void)
 {
     mkdir(FT_TMP_DIR, 0755);
     return FT_TMP_DIR;
+}
+
+/* "<tmpdir>/<name>" into buf. */
+static inline void ft_test_tmp_path(char *buf, size_t cap, const char *name)
+{
+    snprintf(buf, cap, "%s/%s", ft_test_tmpdir(), name);
+}
+
+/* Entries of the test folder whose name holds ".facetoon-" (the
+ * temporaries of an output being written). */
+static inline int ft_test_temps_left(void)
+{
+    DIR *d = opendir(ft_test_tmpdir());
+    struct dirent *e;
+    int n = 0;
+    assert_non_null(d);
+    while ((e = readdir(d)) != NULL)
+        if (strstr(e->d_name, ".facetoon-"))
+            n++;
+    closedir(d);
+    return n;
+}
+
+/* 1 when a mapping of this process has `name` in its path (a library or
+ * module that was loaded). */
+static inline int ft_test_mapped(const char *name)
+{
+    char line[4096];
+    int found = 0;
+    FILE *f = fopen("/proc/self/maps", "r");
+    assert_non_null(f);
+    while (fgets(line, sizeof line, f))
+        if (strstr(line, name))
+            found = 1;
+    fclose(f);
+    return found;
 }
 
 #endif

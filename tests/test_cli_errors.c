@@ -10,11 +10,6 @@
 
 static char out[65536], err[8192];
 
-static void tmp_path(char *buf, size_t cap, const char *name)
-{
-    snprintf(buf, cap, "%s/%s", ft_test_tmpdir(), name);
-}
-
 static int cli(const char *fmt, ...)
 {
     char args[3000];
@@ -40,7 +35,7 @@ static void test_inputs(void **state)
 {
     char gif[600];
     (void)state;
-    tmp_path(gif, sizeof gif, "x.gif");
+    ft_test_tmp_path(gif, sizeof gif, "x.gif");
     assert_int_equal(cli("animate /nonexistent/photo.png -o '%s'", gif), 1);
     assert_int_equal(ft_test_count_lines(err), 1);
     assert_non_null(strstr(err, "No such file or directory"));
@@ -60,8 +55,8 @@ static void test_timelines(void **state)
     FILE *f;
     int i;
     (void)state;
-    tmp_path(tl, sizeof tl, "t.json");
-    tmp_path(gif, sizeof gif, "t.gif");
+    ft_test_tmp_path(tl, sizeof tl, "t.json");
+    ft_test_tmp_path(gif, sizeof gif, "t.gif");
     write_text(tl, "{\"duration\": 2, \"keyframes\": [{\"t\": 1}, {\"t\": 0.5}]}");
     assert_int_equal(cli("animate %s --timeline '%s' -o '%s' -q", ASTRONAUT, tl, gif), 1);
     assert_non_null(strstr(err, "keyframe 1"));
@@ -104,8 +99,8 @@ static void test_points(void **state)
 {
     char pts[600], gif[600];
     (void)state;
-    tmp_path(pts, sizeof pts, "p.pts");
-    tmp_path(gif, sizeof gif, "p.gif");
+    ft_test_tmp_path(pts, sizeof pts, "p.pts");
+    ft_test_tmp_path(gif, sizeof gif, "p.gif");
     write_pts(pts, 100, 100, 0, -1, 0, 0); /* all at one spot */
     assert_int_equal(cli("animate %s --points '%s' -o '%s' -q", ASTRONAUT, pts, gif), 1);
     assert_non_null(strstr(err, "degenerate"));
@@ -140,9 +135,9 @@ static void test_batch_summary(void **state)
 {
     char dir[600], od[600];
     (void)state;
-    tmp_path(dir, sizeof dir, "adir");
+    ft_test_tmp_path(dir, sizeof dir, "adir");
     mkdir(dir, 0755);
-    tmp_path(od, sizeof od, "batch/");
+    ft_test_tmp_path(od, sizeof od, "batch/");
     assert_int_equal(cli("animate '%s/' %s -o '%s' --duration 0.2 --size 64", dir,
                          ASTRONAUT, od), 1);
     assert_null(strstr(err, "(first: )"));
@@ -158,9 +153,9 @@ static void test_working_size_cap(void **state)
     char *text = NULL;
     int i;
     (void)state;
-    tmp_path(big, sizeof big, "big.png");
-    tmp_path(pts, sizeof pts, "big.pts");
-    tmp_path(png, sizeof png, "big-out.png");
+    ft_test_tmp_path(big, sizeof big, "big.png");
+    ft_test_tmp_path(pts, sizeof pts, "big.pts");
+    ft_test_tmp_path(png, sizeof png, "big-out.png");
     assert_int_equal(ft_image_load(ASTRONAUT, NULL, &a), FT_OK);
     assert_int_equal(ft_image_resize(a, 2560, &b, NULL), FT_OK);
     assert_int_equal(ft_image_save_png(b, big), FT_OK);

@@ -22,24 +22,6 @@
 static char g_photo[600];
 static rlim_t g_as_limit; /* the child's RLIMIT_AS when non-zero */
 
-static void tmp_path(char *buf, size_t cap, const char *name)
-{
-    snprintf(buf, cap, "%s/%s", ft_test_tmpdir(), name);
-}
-
-static int temps_left(void)
-{
-    DIR *d = opendir(ft_test_tmpdir());
-    struct dirent *e;
-    int n = 0;
-    assert_non_null(d);
-    while ((e = readdir(d)) != NULL)
-        if (strstr(e->d_name, ".facetoon-"))
-            n++;
-    closedir(d);
-    return n;
-}
-
 /* Run the tool (no shell); returns the wait status. umask_ >= 0 sets the
  * child's umask; stderr goes to errbuf. */
 static int run(const char *const *args, int umask_, char *errbuf, size_t cap)
@@ -48,7 +30,7 @@ static int run(const char *const *args, int umask_, char *errbuf, size_t cap)
     const char *argv[40];
     int n = 0, status = 0;
     pid_t pid;
-    tmp_path(ef, sizeof ef, "stderr.txt");
+    ft_test_tmp_path(ef, sizeof ef, "stderr.txt");
     argv[n++] = FT_CLI;
     while (*args)
         argv[n++] = *args++;
@@ -91,7 +73,7 @@ static void test_output_is_input(void **state)
     struct stat before, after;
     int st;
     (void)state;
-    tmp_path(in, sizeof in, "same.png");
+    ft_test_tmp_path(in, sizeof in, "same.png");
     {
         ft_image *im = NULL;
         assert_int_equal(ft_image_load(g_photo, NULL, &im), FT_OK);
@@ -108,7 +90,7 @@ static void test_output_is_input(void **state)
     assert_int_equal(ft_test_count_lines(err), 1);
     assert_non_null(strstr(err, "is the input"));
     /* another name for the same inode */
-    tmp_path(lnk, sizeof lnk, "same-link.png");
+    ft_test_tmp_path(lnk, sizeof lnk, "same-link.png");
     unlink(lnk);
     assert_int_equal(link(in, lnk), 0);
     {
@@ -120,7 +102,7 @@ static void test_output_is_input(void **state)
     assert_int_equal(after.st_size, before.st_size);
     assert_int_equal(after.st_mtime, before.st_mtime);
     /* the landmarks file as the output */
-    tmp_path(pts, sizeof pts, "p.pts");
+    ft_test_tmp_path(pts, sizeof pts, "p.pts");
     {
         FILE *f = fopen(pts, "w");
         int i;
@@ -167,7 +149,7 @@ static void test_device_and_fifo(void **state)
     void *got;
     int st;
     (void)state;
-    tmp_path(node, sizeof node, "nulldev");
+    ft_test_tmp_path(node, sizeof node, "nulldev");
     unlink(node);
     if (mknod(node, S_IFCHR | 0666, makedev(1, 3)) == 0) {
         const char *a[] = {"animate", g_photo, "-o", node, "--format", "gif",
@@ -181,7 +163,7 @@ static void test_device_and_fifo(void **state)
         printf("# no mknod here (%s): the device row is skipped\n",
                strerror(errno));
     }
-    tmp_path(fifo, sizeof fifo, "pipe.gif");
+    ft_test_tmp_path(fifo, sizeof fifo, "pipe.gif");
     unlink(fifo);
     assert_int_equal(mkfifo(fifo, 0644), 0);
     assert_int_equal(pthread_create(&t, NULL, drain, fifo), 0);
@@ -197,7 +179,7 @@ static void test_device_and_fifo(void **state)
     assert_int_equal(lstat(fifo, &sb), 0);
     assert_true(S_ISFIFO(sb.st_mode));
     unlink(fifo);
-    assert_int_equal(temps_left(), 0);
+    assert_int_equal(ft_test_temps_left(), 0);
 }
 
 /* Start a long animation, wait until its temporary exists, send sig. */
@@ -209,8 +191,8 @@ static void interrupted(const char *fmt, const char *name, int sig)
     struct timespec ts = {0, 20 * 1000 * 1000};
     pid_t pid;
     int status = 0, i;
-    tmp_path(out, sizeof out, name);
-    tmp_path(ef, sizeof ef, "sig-stderr.txt");
+    ft_test_tmp_path(out, sizeof out, name);
+    ft_test_tmp_path(ef, sizeof ef, "sig-stderr.txt");
     pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
@@ -219,15 +201,15 @@ static void interrupted(const char *fmt, const char *name, int sig)
         execv(FT_CLI, (char *const *)argv);
         _exit(127);
     }
-    for (i = 0; i < 1500 && temps_left() == 0; i++)
+    for (i = 0; i < 1500 && ft_test_temps_left() == 0; i++)
         nanosleep(&ts, NULL);
-    assert_true(temps_left() > 0);
+    assert_true(ft_test_temps_left() > 0);
     nanosleep(&ts, NULL); /* mid-write */
     kill(pid, sig);
     waitpid(pid, &status, 0);
     assert_true(WIFSIGNALED(status));
     assert_int_equal(WTERMSIG(status), sig);
-    assert_int_equal(temps_left(), 0);
+    assert_int_equal(ft_test_temps_left(), 0);
     assert_int_equal(fsize(out), -1);
 }
 
@@ -245,7 +227,7 @@ static void test_umask_and_long_name(void **state)
     struct stat sb;
     int st;
     (void)state;
-    tmp_path(out, sizeof out, "private.png");
+    ft_test_tmp_path(out, sizeof out, "private.png");
     unlink(out);
     {
         const char *a[] = {"render", g_photo, "-o", out, "--size", "128", NULL};
@@ -256,7 +238,7 @@ static void test_umask_and_long_name(void **state)
     assert_int_equal(sb.st_mode & 0777, 0600);
     memset(name, 'a', 251);
     memcpy(name + 251, ".gif", 5);
-    tmp_path(out, sizeof out, name);
+    ft_test_tmp_path(out, sizeof out, name);
     {
         const char *a[] = {"animate", g_photo, "-o", out, "--duration", "0.3",
                            "--size", "96", "-q", NULL};
@@ -267,7 +249,7 @@ static void test_umask_and_long_name(void **state)
     assert_int_equal(WEXITSTATUS(st), 0);
     assert_true(fsize(out) > 100);
     unlink(out);
-    assert_int_equal(temps_left(), 0);
+    assert_int_equal(ft_test_temps_left(), 0);
 }
 
 /* Under an address-space limit anywhere from too small to load the tool's
@@ -309,7 +291,7 @@ static void test_memory_limits_one_line(void **state)
 #if defined(__SANITIZE_ADDRESS__)
     skip(); /* ASan reserves terabytes of address space up front */
 #endif
-    tmp_path(out, sizeof out, "limited.mp4");
+    ft_test_tmp_path(out, sizeof out, "limited.mp4");
     assert_int_equal(limited_run(lo, out), 0);
     assert_int_equal(limited_run(hi, out), 1);
     while (hi - lo > 4) { /* the smallest limit that works, within 4 MB */
@@ -326,7 +308,7 @@ static void test_memory_limits_one_line(void **state)
     for (mb = 100; mb < hi - 60; mb += 50)
         limited_run(mb, out);
     unlink(out);
-    assert_int_equal(temps_left(), 0);
+    assert_int_equal(ft_test_temps_left(), 0);
 }
 
 int main(void)

@@ -49,11 +49,6 @@ static ft_image *scene(int w, int h, int channels, int i)
     return im;
 }
 
-static void path_in_tmp(char *buf, size_t cap, const char *name)
-{
-    snprintf(buf, cap, "%s/%s", ft_test_tmpdir(), name);
-}
-
 static int leftovers(void)
 {
     DIR *d = opendir(ft_test_tmpdir());
@@ -180,7 +175,7 @@ static void test_gif_roundtrip(void **state)
     gif_info gi;
     int i, sum = 0;
     (void)state;
-    path_in_tmp(path, sizeof path, "a.gif");
+    ft_test_tmp_path(path, sizeof path, "a.gif");
     assert_int_equal(write_anim(FT_ANIM_GIF, path, 80, 0, FT_GIF_PALETTE_GLOBAL,
                                 W, H, 3, NF, NULL, 0), FT_OK);
     gif_decode(path, &gi);
@@ -214,7 +209,7 @@ static void test_gif_delays_exact(void **state)
     (void)state;
     for (i = 0; i < NF; i++)
         ts[i] = (int)(i * 1000.0 / 30.0 + 0.5);
-    path_in_tmp(path, sizeof path, "b.gif");
+    ft_test_tmp_path(path, sizeof path, "b.gif");
     assert_int_equal(write_anim(FT_ANIM_GIF, path, 80, 3, FT_GIF_PALETTE_AUTO,
                                 W, H, 4, NF, ts, 333), FT_OK);
     gif_decode(path, &gi);
@@ -251,7 +246,7 @@ static void test_gif_merge_and_once(void **state)
     assert_int_equal(ft_anim_writer_add(wr, b, 300), FT_OK);
     assert_int_equal(ft_anim_writer_add(wr, a, 302), FT_OK); /* 0 cs */
     assert_int_equal(ft_anim_writer_add(wr, b, 304), FT_OK);
-    path_in_tmp(path, sizeof path, "c.gif");
+    ft_test_tmp_path(path, sizeof path, "c.gif");
     assert_int_equal(ft_anim_writer_finish(wr, path, 500), FT_OK);
     ft_anim_writer_destroy(wr);
     gif_decode(path, &gi);
@@ -302,7 +297,7 @@ static double gif_hue_psnr(int palette, int *local_maps)
         assert_int_equal(ft_anim_writer_add(wr, f, i * 100), FT_OK);
         ft_image_destroy(f);
     }
-    path_in_tmp(path, sizeof path, "hue.gif");
+    ft_test_tmp_path(path, sizeof path, "hue.gif");
     assert_int_equal(ft_anim_writer_finish(wr, path, 600), FT_OK);
     ft_anim_writer_destroy(wr);
     gif_decode(path, &gi);
@@ -443,7 +438,7 @@ static void check_video(ft_anim_format f, const char *name, int w, int h,
 {
     char path[512];
     av_info ai;
-    path_in_tmp(path, sizeof path, name);
+    ft_test_tmp_path(path, sizeof path, name);
     assert_int_equal(write_anim(f, path, 80, 0, 0, w, h, 3, NF, NULL, 0), FT_OK);
     av_decode(path, w, h, &ai);
     printf("# %s %dx%d: %d frames, %s, ends at %lld ms, worst PSNR %.1f dB\n",
@@ -486,7 +481,7 @@ static void test_webp(void **state)
     int n = 0, q;
     (void)state;
     for (q = 80; q <= 100; q += 20) {
-        path_in_tmp(path, sizeof path, "a.webp");
+        ft_test_tmp_path(path, sizeof path, "a.webp");
         assert_int_equal(write_anim(FT_ANIM_WEBP, path, q, 2, 0, W, H, 4, NF,
                                     NULL, 0), FT_OK);
         assert_int_equal(ft_read_file(path, 1 << 24, &buf, &len), FT_OK);
@@ -535,7 +530,7 @@ static void test_png_frames(void **state)
     int i;
     FILE *fp;
     (void)state;
-    path_in_tmp(dir, sizeof dir, "frames/");
+    ft_test_tmp_path(dir, sizeof dir, "frames/");
     for (i = 0; i < 2; i++) { /* the second run replaces the first set */
         g_threads = i ? 3 : 1;  /* 3: frames encoded 3 at a time, 3+3+3+1 */
         assert_int_equal(write_anim(FT_ANIM_PNG_FRAMES, dir, 80, 0, 0, W, H, 3,
@@ -580,7 +575,7 @@ static void test_failed_encode_leaves_nothing(void **state)
     size_t i;
     (void)state;
     /* The parent "folder" is a regular file: nothing can be created. */
-    path_in_tmp(blocker, sizeof blocker, "blocker");
+    ft_test_tmp_path(blocker, sizeof blocker, "blocker");
     fp = fopen(blocker, "w");
     assert_non_null(fp);
     fclose(fp);
@@ -591,7 +586,7 @@ static void test_failed_encode_leaves_nothing(void **state)
     }
     assert_int_equal(leftovers(), 0);
     /* An existing output survives a failed rewrite untouched. */
-    path_in_tmp(path, sizeof path, "keep.gif");
+    ft_test_tmp_path(path, sizeof path, "keep.gif");
     assert_int_equal(write_anim(FT_ANIM_GIF, path, 80, 0, 0, W, H, 3, 3, NULL, 0),
                      FT_OK);
     {
@@ -703,7 +698,7 @@ static void test_single_frame_and_tiny(void **state)
     gif_info gi;
     av_info ai;
     (void)state;
-    path_in_tmp(path, sizeof path, "one.gif");
+    ft_test_tmp_path(path, sizeof path, "one.gif");
     assert_int_equal(write_anim(FT_ANIM_GIF, path, 80, 0, 0, W, H, 3, 1, NULL,
                                 1000), FT_OK);
     gif_decode(path, &gi);
@@ -711,22 +706,22 @@ static void test_single_frame_and_tiny(void **state)
     assert_int_equal(gi.delay[0], 100);
     assert_false(gi.has_loop); /* a still: no loop block */
     gif_free(&gi);
-    path_in_tmp(path, sizeof path, "one.mp4");
+    ft_test_tmp_path(path, sizeof path, "one.mp4");
     assert_int_equal(write_anim(FT_ANIM_MP4, path, 80, 0, 0, W, H, 3, 1, NULL,
                                 1000), FT_OK);
     av_decode(path, W, H, &ai);
     assert_int_equal(ai.n, 1);
     assert_int_equal(ai.last_end_ms, 1000);
-    path_in_tmp(path, sizeof path, "tiny.webm");
+    ft_test_tmp_path(path, sizeof path, "tiny.webm");
     assert_int_equal(write_anim(FT_ANIM_WEBM, path, 80, 0, 0, 3, 3, 3, 2, NULL,
                                 0), FT_OK);
-    path_in_tmp(path, sizeof path, "tiny.gif");
+    ft_test_tmp_path(path, sizeof path, "tiny.gif");
     assert_int_equal(write_anim(FT_ANIM_GIF, path, 80, 0, 0, 1, 1, 3, 3, NULL,
                                 0), FT_OK);
     gif_decode(path, &gi);
     assert_true(gi.n >= 1);
     gif_free(&gi);
-    path_in_tmp(path, sizeof path, "one.webp");
+    ft_test_tmp_path(path, sizeof path, "one.webp");
     assert_int_equal(write_anim(FT_ANIM_WEBP, path, 80, 0, 0, W, H, 3, 1, NULL,
                                 500), FT_OK);
 }
@@ -753,7 +748,7 @@ static void test_alpha(void **state)
     o.format = FT_ANIM_GIF;
     assert_int_equal(ft_anim_writer_create(W, H, &o, &wr), FT_OK);
     assert_int_equal(ft_anim_writer_add(wr, f, 0), FT_OK);
-    path_in_tmp(path, sizeof path, "alpha.gif");
+    ft_test_tmp_path(path, sizeof path, "alpha.gif");
     assert_int_equal(ft_anim_writer_finish(wr, path, 100), FT_OK);
     ft_anim_writer_destroy(wr);
     gif_decode(path, &gi);
@@ -766,7 +761,7 @@ static void test_alpha(void **state)
     o.quality = 100;
     assert_int_equal(ft_anim_writer_create(W, H, &o, &wr), FT_OK);
     assert_int_equal(ft_anim_writer_add(wr, f, 0), FT_OK);
-    path_in_tmp(path, sizeof path, "alpha.webp");
+    ft_test_tmp_path(path, sizeof path, "alpha.webp");
     assert_int_equal(ft_anim_writer_finish(wr, path, 100), FT_OK);
     ft_anim_writer_destroy(wr);
     assert_int_equal(ft_read_file(path, 1 << 24, &buf, &len), FT_OK);
@@ -792,7 +787,7 @@ static void to_stdout(ft_anim_format f, const char *name)
     char path[512];
     int fd, saved;
     fflush(stdout);
-    path_in_tmp(path, sizeof path, name);
+    ft_test_tmp_path(path, sizeof path, name);
     fd = open(path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
     assert_true(fd >= 0);
     saved = dup(STDOUT_FILENO);
@@ -811,12 +806,12 @@ static void test_stdout(void **state)
     av_info ai;
     (void)state;
     to_stdout(FT_ANIM_GIF, "out_gif");
-    path_in_tmp(path, sizeof path, "out_gif");
+    ft_test_tmp_path(path, sizeof path, "out_gif");
     gif_decode(path, &gi);
     assert_int_equal(gi.n, NF);
     gif_free(&gi);
     to_stdout(FT_ANIM_MP4, "out_mp4");
-    path_in_tmp(path, sizeof path, "out_mp4");
+    ft_test_tmp_path(path, sizeof path, "out_mp4");
     av_decode(path, W, H, &ai);
     assert_int_equal(ai.n, NF);
     assert_int_equal(ai.last_end_ms, NF * 40);

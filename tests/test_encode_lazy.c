@@ -7,20 +7,6 @@
 #define _POSIX_C_SOURCE 200809L
 #include "ft_test.h"
 
-/* 1 when a mapping of this process has `name` in its path. */
-static int mapped(const char *name)
-{
-    char line[4096];
-    int found = 0;
-    FILE *f = fopen("/proc/self/maps", "r");
-    assert_non_null(f);
-    while (fgets(line, sizeof line, f))
-        if (strstr(line, name))
-            found = 1;
-    fclose(f);
-    return found;
-}
-
 static ft_status write_one(ft_anim_format fmt, const char *name)
 {
     char path[1024];
@@ -47,11 +33,11 @@ static ft_status write_one(ft_anim_format fmt, const char *name)
 static void test_video_module_loaded_on_demand(void **state)
 {
     (void)state;
-    assert_false(mapped("libavcodec"));
+    assert_false(ft_test_mapped("libavcodec"));
     assert_int_equal(write_one(FT_ANIM_GIF, "a.gif"), FT_OK);
     assert_int_equal(ft_anim_format_check(FT_ANIM_GIF), FT_OK);
-    assert_false(mapped("libavcodec"));
-    assert_false(mapped("facetoon-av"));
+    assert_false(ft_test_mapped("libavcodec"));
+    assert_false(ft_test_mapped("facetoon-av"));
 
     /* a module path that does not exist: refused with the reason */
     setenv("FT_AV_MODULE", FT_TMP_DIR "/no-such-module.so", 1);
@@ -60,13 +46,13 @@ static void test_video_module_loaded_on_demand(void **state)
     assert_non_null(strstr(ft_last_error(), "video support module not found"));
     assert_non_null(strstr(ft_last_error(), "no-such-module.so"));
     assert_int_equal(write_one(FT_ANIM_WEBM, "a.webm"), FT_ERR_UNSUPPORTED);
-    assert_false(mapped("libavcodec"));
+    assert_false(ft_test_mapped("libavcodec"));
 
     /* the default search (next to the program, the build tree) finds it */
     unsetenv("FT_AV_MODULE");
     assert_int_equal(ft_anim_format_check(FT_ANIM_MP4), FT_OK);
-    assert_true(mapped("facetoon-av.so"));
-    assert_true(mapped("libavcodec"));
+    assert_true(ft_test_mapped("facetoon-av.so"));
+    assert_true(ft_test_mapped("libavcodec"));
     assert_int_equal(write_one(FT_ANIM_MP4, "a.mp4"), FT_OK);
 }
 

@@ -10,19 +10,6 @@
 
 #include "ft_test.h"
 
-static int mapped(const char *name)
-{
-    char line[4096];
-    int found = 0;
-    FILE *f = fopen("/proc/self/maps", "r");
-    assert_non_null(f);
-    while (fgets(line, sizeof line, f))
-        if (strstr(line, name))
-            found = 1;
-    fclose(f);
-    return found;
-}
-
 /* 68 points on an oval, 160 px across: eyes (36-47) 70 px apart */
 static void oval_face(ft_landmarks *lm)
 {
@@ -83,10 +70,10 @@ static void test_optional_libraries_load_on_first_use(void **state)
     assert_non_null(img);
     ref = ft_test_gradient(256, 256, 3, 16);
     assert_non_null(ref);
-    assert_false(mapped("libcairo"));
-    assert_false(mapped("libsndfile"));
-    assert_false(mapped("libmicrohttpd"));
-    assert_false(mapped("libxml2"));
+    assert_false(ft_test_mapped("libcairo"));
+    assert_false(ft_test_mapped("libsndfile"));
+    assert_false(ft_test_mapped("libmicrohttpd"));
+    assert_false(ft_test_mapped("libxml2"));
 
     /* the face strokes: module missing, then found */
     ft_toon_opts_init(&to);
@@ -97,12 +84,12 @@ static void test_optional_libraries_load_on_first_use(void **state)
     assert_non_null(strstr(ft_last_error(), "face strokes module"));
     assert_non_null(strstr(ft_last_error(), "FT_CAIRO_MODULE"));
     assert_int_equal(ft_test_diff_pixels(img, ref), 0); /* untouched */
-    assert_false(mapped("libcairo"));
+    assert_false(ft_test_mapped("libcairo"));
     unsetenv("FT_CAIRO_MODULE");
     assert_int_equal(ft_toon_draw_face(&to, &lm, NULL, img), FT_OK);
     assert_true(ft_test_diff_pixels(img, ref) > 500); /* strokes drawn */
-    assert_true(mapped("facetoon-cairo.so"));
-    assert_true(mapped("libcairo"));
+    assert_true(ft_test_mapped("facetoon-cairo.so"));
+    assert_true(ft_test_mapped("libcairo"));
 
     /* sound files */
     mkdir(FT_TMP_DIR, 0755);
@@ -113,7 +100,7 @@ static void test_optional_libraries_load_on_first_use(void **state)
     assert_non_null(strstr(ft_last_error(), "sound file module"));
     assert_non_null(strstr(ft_last_error(), "FT_SNDFILE_MODULE"));
     assert_null(strchr(ft_last_error(), '\n'));
-    assert_false(mapped("libsndfile"));
+    assert_false(ft_test_mapped("libsndfile"));
     unsetenv("FT_SNDFILE_MODULE");
     assert_int_equal(ft_audio_load(wav, &a), FT_OK);
     assert_int_equal(a.frames, 2000);
@@ -121,7 +108,7 @@ static void test_optional_libraries_load_on_first_use(void **state)
     assert_int_equal(a.channels, 1);
     assert_true(a.samples[20] > 0.1f || a.samples[20] < -0.1f);
     ft_audio_free(&a);
-    assert_true(mapped("libsndfile"));
+    assert_true(ft_test_mapped("libsndfile"));
 
     /* the web server of `facetoon serve`: one line, non-zero exit */
     snprintf(cmd, sizeof cmd, "FT_HTTP_MODULE=%s/none.so %s serve --port 0 2>&1",
@@ -148,11 +135,11 @@ static void test_optional_libraries_load_on_first_use(void **state)
         assert_int_equal(ft_detector_load_mem((const char *)xml, len, &d), FT_ERR_UNSUPPORTED);
         assert_null(d);
         assert_non_null(strstr(ft_last_error(), "cascade XML module"));
-        assert_false(mapped("libxml2"));
+        assert_false(ft_test_mapped("libxml2"));
         unsetenv("FT_XML_MODULE");
         assert_int_equal(ft_detector_load_mem((const char *)xml, len, &d), FT_OK);
         assert_non_null(d);
-        assert_true(mapped("libxml2"));
+        assert_true(ft_test_mapped("libxml2"));
         ft_detector_destroy(d);
         ft_free(xml);
     } else {

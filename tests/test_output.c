@@ -12,32 +12,13 @@
 #include <sys/sysmacros.h>
 #include <sys/wait.h>
 
-static void tmp_path(char *buf, size_t cap, const char *name)
-{
-    snprintf(buf, cap, "%s/%s", ft_test_tmpdir(), name);
-}
-
-/* Entries of the test folder whose name holds ".facetoon-". */
-static int temps_left(void)
-{
-    DIR *d = opendir(ft_test_tmpdir());
-    struct dirent *e;
-    int n = 0;
-    assert_non_null(d);
-    while ((e = readdir(d)) != NULL)
-        if (strstr(e->d_name, ".facetoon-"))
-            n++;
-    closedir(d);
-    return n;
-}
-
 static void test_new_file_honours_umask(void **state)
 {
     char p[512];
     struct stat sb;
     mode_t old;
     (void)state;
-    tmp_path(p, sizeof p, "umask077.bin");
+    ft_test_tmp_path(p, sizeof p, "umask077.bin");
     unlink(p);
     old = umask(077);
     assert_int_equal(ft_write_file_atomic(p, "abc", 3), FT_OK);
@@ -50,7 +31,7 @@ static void test_new_file_honours_umask(void **state)
     umask(old);
     assert_int_equal(stat(p, &sb), 0);
     assert_int_equal(sb.st_mode & 0777, 0644);
-    assert_int_equal(temps_left(), 0);
+    assert_int_equal(ft_test_temps_left(), 0);
 }
 
 static void test_replaced_file_keeps_mode(void **state)
@@ -59,7 +40,7 @@ static void test_replaced_file_keeps_mode(void **state)
     struct stat sb;
     int fd;
     (void)state;
-    tmp_path(p, sizeof p, "private.bin");
+    ft_test_tmp_path(p, sizeof p, "private.bin");
     unlink(p);
     fd = open(p, O_WRONLY | O_CREAT, 0600);
     assert_true(fd >= 0);
@@ -84,12 +65,12 @@ static void test_long_name(void **state)
     memset(name, 'n', 251);
     memcpy(name + 251, ".gif", 5);
     assert_int_equal(strlen(name), 255);
-    tmp_path(p, sizeof p, name);
+    ft_test_tmp_path(p, sizeof p, name);
     assert_int_equal(ft_write_file_atomic(p, "GIF89a", 6), FT_OK);
     assert_int_equal(stat(p, &sb), 0);
     assert_int_equal(sb.st_size, 6);
     unlink(p);
-    assert_int_equal(temps_left(), 0);
+    assert_int_equal(ft_test_temps_left(), 0);
 }
 
 static void *fifo_reader(void *arg)
@@ -111,7 +92,7 @@ static void test_fifo_written_not_replaced(void **state)
     pthread_t t;
     void *got;
     (void)state;
-    tmp_path(p, sizeof p, "pipe.gif");
+    ft_test_tmp_path(p, sizeof p, "pipe.gif");
     unlink(p);
     assert_int_equal(mkfifo(p, 0644), 0);
     assert_int_equal(pthread_create(&t, NULL, fifo_reader, p), 0);
@@ -121,7 +102,7 @@ static void test_fifo_written_not_replaced(void **state)
     assert_int_equal(lstat(p, &sb), 0);
     assert_true(S_ISFIFO(sb.st_mode)); /* still the FIFO */
     unlink(p);
-    assert_int_equal(temps_left(), 0);
+    assert_int_equal(ft_test_temps_left(), 0);
 }
 
 static void test_device_written_not_replaced(void **state)
@@ -130,7 +111,7 @@ static void test_device_written_not_replaced(void **state)
     struct stat sb;
     ft_output *o = NULL;
     (void)state;
-    tmp_path(p, sizeof p, "null.gif");
+    ft_test_tmp_path(p, sizeof p, "null.gif");
     unlink(p);
     /* a character device of our own: the null device (needs CAP_MKNOD) */
     if (mknod(p, S_IFCHR | 0666, makedev(1, 3)) != 0) {
@@ -157,7 +138,7 @@ static void test_device_written_not_replaced(void **state)
         assert_true(S_ISBLK(sb.st_mode));
         unlink(p);
     }
-    assert_int_equal(temps_left(), 0);
+    assert_int_equal(ft_test_temps_left(), 0);
 }
 
 static void test_folder_refused_for_file(void **state)
@@ -165,7 +146,7 @@ static void test_folder_refused_for_file(void **state)
     char p[512];
     ft_output *o = NULL;
     (void)state;
-    tmp_path(p, sizeof p, "adir");
+    ft_test_tmp_path(p, sizeof p, "adir");
     mkdir(p, 0755);
     assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o),
                      FT_ERR_IO);
@@ -182,8 +163,8 @@ static void test_remove_temps(void **state)
     char frame[600];
     int fd;
     (void)state;
-    tmp_path(p, sizeof p, "inflight.gif");
-    tmp_path(q, sizeof q, "inflight_frames");
+    ft_test_tmp_path(p, sizeof p, "inflight.gif");
+    ft_test_tmp_path(q, sizeof q, "inflight_frames");
     unlink(p);
     assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o), FT_OK);
     assert_int_equal(ft_output_write(o, "partial", 7), FT_OK);
@@ -199,13 +180,13 @@ static void test_remove_temps(void **state)
     fd = open(frame, O_WRONLY | O_CREAT, 0644);
     assert_true(fd >= 0);
     close(fd);
-    assert_int_equal(temps_left(), 2);
+    assert_int_equal(ft_test_temps_left(), 2);
     ft_output_remove_temps();
-    assert_int_equal(temps_left(), 0);
+    assert_int_equal(ft_test_temps_left(), 0);
     assert_int_not_equal(access(p, F_OK), 0); /* nothing under the name */
     ft_output_abort(o);
     ft_output_abort(f);
-    assert_int_equal(temps_left(), 0);
+    assert_int_equal(ft_test_temps_left(), 0);
 }
 
 static void test_commit_unregisters(void **state)
@@ -213,7 +194,7 @@ static void test_commit_unregisters(void **state)
     char p[512];
     ft_output *o = NULL;
     (void)state;
-    tmp_path(p, sizeof p, "committed.bin");
+    ft_test_tmp_path(p, sizeof p, "committed.bin");
     assert_int_equal(ft_output_open(p, FT_OUTPUT_FILE, &o), FT_OK);
     assert_int_equal(ft_output_write(o, "done", 4), FT_OK);
     assert_int_equal(ft_output_commit(o), FT_OK);
@@ -252,14 +233,14 @@ static void test_stale_temps(void **state)
     strcat(frames, "/frame_00003.png");
     fd = open(frames, O_WRONLY | O_CREAT, 0644);
     close(fd);
-    tmp_path(out, sizeof out, "next.gif");
+    ft_test_tmp_path(out, sizeof out, "next.gif");
     assert_int_equal(ft_output_remove_stale(out), 2);
     assert_int_not_equal(access(dead, F_OK), 0);
     assert_int_equal(access(live, F_OK), 0);  /* its process runs */
     assert_int_equal(access(other, F_OK), 0); /* not our naming */
     unlink(live);
     unlink(other);
-    assert_int_equal(temps_left(), 0);
+    assert_int_equal(ft_test_temps_left(), 0);
 }
 
 int main(void)
