@@ -10,6 +10,10 @@
  *       (the driver's frames decoded beforehand, their middle 4:3 scaled to
  *       320 x 240; no encoding), and of one
  *       plain shape fit per frame as the same run's reference.
+ *   bench_drive frames CLIP SHEET.png [INDEX...]
+ *       Per frame the re-detected eye line's angle (head roll), eye and
+ *       mouth openings; the frames INDEX... side by side with their
+ *       landmarks in SHEET.png.
  *   bench_drive audio SPEECH.wav OUT.mp4|webm
  *       Pearson r of the output's re-detected mouth opening against the
  *       speech envelope (RMS per frame window), and the start / end of the
@@ -670,6 +674,72 @@ static int cmd_follow(int argc, char **argv)
     return 0;
 }
 
+/* Frames of a clip side by side with their re-detected landmarks drawn
+ * (green), and per frame the re-detected eye line's angle (the head roll of
+ * ft_face_measure_landmarks, degrees, + clockwise): the check of a rolled
+ * render. Frames: the indices given, or every one (no sheet then). */
+static int cmd_frames(int argc, char **argv)
+{
+    ft_video_reader *r;
+    const ft_image *f;
+    char detail[256];
+    double t;
+    int want[16], nw = 0, i = 0, k;
+    ft_image *keep[16] = {0};
+    if (argc < 4 || load_models())
+        return 2;
+    for (k = 4; k < argc && nw < 16; k++)
+        want[nw++] = atoi(argv[k]);
+    if (ft_video_open(argv[2], FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail) != FT_OK) {
+        fprintf(stderr, "%s: %s\n", argv[2], detail);
+        return 1;
+    }
+    g_have = 0;
+    while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f) {
+        ft_landmarks lm;
+        ft_face_measure m;
+        int ok = fit_frame(f, &lm) && ft_face_measure_landmarks(&lm, &m) == FT_OK;
+        if (ok)
+            printf("%3d roll %+.2f eyes %.3f %.3f mouth %.3f\n", i, m.roll,
+                   (m.eye_upper[0] + m.eye_lower[0]) / m.eye_width[0],
+                   (m.eye_upper[1] + m.eye_lower[1]) / m.eye_width[1], m.mouth_open);
+        else
+            printf("%3d no face\n", i);
+        for (k = 0; k < nw; k++)
+            if (want[k] == i && !keep[k] && ft_image_convert(f, 3, &keep[k]) == FT_OK && ok) {
+                int j, x, y;
+                for (j = 0; j < FT_NLANDMARKS; j++)
+                    for (y = (int)lrintf(lm.pt[j].y) - 1; y <= (int)lrintf(lm.pt[j].y) + 1; y++)
+                        for (x = (int)lrintf(lm.pt[j].x) - 1; x <= (int)lrintf(lm.pt[j].x) + 1;
+                             x++)
+                            if (x >= 0 && y >= 0 && x < keep[k]->width && y < keep[k]->height) {
+                                uint8_t *q = ft_image_px(keep[k], x, y);
+                                q[0] = 0;
+                                q[1] = 255;
+                                q[2] = 0;
+                            }
+            }
+        i++;
+    }
+    ft_video_close(r);
+    if (nw && keep[0]) {
+        int w = keep[0]->width, h = keep[0]->height, x, y;
+        ft_image *s = NULL;
+        if (ft_image_create(w * nw, h, 3, &s) == FT_OK) {
+            for (k = 0; k < nw; k++)
+                for (y = 0; y < h && keep[k]; y++)
+                    for (x = 0; x < w; x++)
+                        memcpy(ft_image_px(s, k * w + x, y), ft_image_px(keep[k], x, y), 3);
+            if (ft_image_save_png(s, argv[3]) != FT_OK)
+                fprintf(stderr, "cannot write %s\n", argv[3]);
+            ft_image_destroy(s);
+        }
+    }
+    for (k = 0; k < nw; k++)
+        ft_image_destroy(keep[k]);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     int rc = 2;
@@ -683,10 +753,13 @@ int main(int argc, char **argv)
         rc = cmd_trace(argc, argv);
     else if (argc >= 2 && !strcmp(argv[1], "audio"))
         rc = cmd_audio(argc, argv);
+    else if (argc >= 2 && !strcmp(argv[1], "frames"))
+        rc = cmd_frames(argc, argv);
     if (rc == 2)
         fprintf(stderr, "usage: bench_drive corr REF DRIVEN [--sheet OUT.png] | speed PHOTO "
                         "DRIVER [--size N] [--style S] [--reps N] | audio SPEECH.wav OUT | trace "
-                        "DRIVER [TIMELINE.json]\n");
+                        "DRIVER [TIMELINE.json] | follow CLIP TIMELINE.json [--method M] | frames CLIP "
+                        "SHEET.png [INDEX...]\n");
     ft_detector_destroy(g_det);
     ft_shape_model_destroy(g_model);
     return rc;

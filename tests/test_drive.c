@@ -138,6 +138,12 @@ static void test_map(void **state)
     assert_float_equal(p.brow_raise[0], 0.3f, 1e-3f);
     assert_float_equal(p.mouth_open, 0.1f, 1e-3f);
     assert_float_equal(roll, 5.0f, 1e-4f);
+    assert_float_equal(p.roll, 5.0f, 1e-4f);   /* the rig renders it */
+    m.roll = 0.4f;                             /* a still head's wander: none */
+    ft_driver_map(&m, &rest, 1.0f, 1, &p, &roll);
+    assert_float_equal(p.roll, 0.0f, 1e-6f);
+    assert_float_equal(roll, 0.4f, 1e-4f);
+    m.roll = 5.0f;
     /* gain 2 doubles the motion; no blink keeps the eyes open */
     ft_driver_map(&m, &rest, 2.0f, 0, &p, &roll);
     assert_float_equal(p.mouth_open, 0.2f, 1e-3f);
@@ -240,6 +246,125 @@ static void test_driver_frames(void **state)
     ft_driver_destroy(d);
     ft_animator_destroy(an);
     ft_image_destroy(frame);
+    ft_image_destroy(small);
+    ft_image_destroy(img);
+    ft_detector_destroy(det);
+    ft_shape_model_destroy(model);
+}
+
+/* Angle of the eye line (eye centres, 36-41 to 42-47), degrees. */
+static float eye_line_deg(const ft_landmarks *lm)
+{
+    float x[2] = {0, 0}, y[2] = {0, 0};
+    int k, i;
+    for (k = 0; k < 2; k++)
+        for (i = 0; i < 6; i++) {
+            x[k] += lm->pt[36 + 6 * k + i].x / 6.0f;
+            y[k] += lm->pt[36 + 6 * k + i].y / 6.0f;
+        }
+    return atan2f(y[1] - y[0], x[1] - x[0]) * (180.0f / (float)M_PI);
+}
+
+/* The head roll of the rig: a rolled render turns the re-detected eye line
+ * by about the asked angle, the moved landmarks by it exactly (up to the
+ * fade's bending), the frame's edges and far background do not move, and a
+ * timeline carries "roll". */
+static void test_roll(void **state)
+{
+    static const float ask[3] = {12.0f, -12.0f, 25.0f};
+    ft_image *img = NULL, *small = NULL, *frame = NULL, *flat = NULL;
+    ft_detector *det = NULL;
+    ft_shape_model *model = NULL;
+    ft_face *faces = NULL;
+    ft_landmarks lm, mv, fit;
+    ft_rig rig;
+    ft_animator *an = NULL;
+    ft_fit_opts fo;
+    ft_timeline *tl = NULL;
+    ft_rig_params p;
+    float base_fit = 0.0f, base = 0.0f;
+    int nf = 0, i, k, x;
+    const char *json = "{\"duration\": 2, \"fps\": 25, \"blink\": false, \"keyframes\": "
+                       "[{\"t\": 0, \"roll\": -10, \"ease\": \"linear\"}, {\"t\": 2, "
+                       "\"roll\": 20}]}";
+    const char *bad = "{\"keyframes\": [{\"t\": 0, \"roll\": 31}]}";
+    (void)state;
+    assert_int_equal(ft_image_load(SAMPLE, NULL, &img), FT_OK);
+    assert_int_equal(ft_image_convert(img, 3, &small), FT_OK);
+    assert_int_equal(ft_detector_load(NULL, &det), FT_OK);
+    assert_int_equal(ft_shape_model_load(NULL, &model), FT_OK);
+    assert_int_equal(ft_detect(det, small, NULL, &faces, &nf), FT_OK);
+    assert_true(nf >= 1);
+    ft_fit_opts_init(&fo);
+    fo.method = FT_FIT_ERT;
+    assert_int_equal(ft_shape_fit(model, small, &faces[0].box, NULL, &fo, &lm), FT_OK);
+    assert_int_equal(ft_rig_from_landmarks(&lm, small->width, small->height, &rig), FT_OK);
+    assert_int_equal(ft_animator_create(&rig, small->width, small->height, &an), FT_OK);
+    assert_int_equal(ft_image_create(small->width, small->height, 3, &frame), FT_OK);
+    assert_int_equal(ft_image_create(small->width, small->height, 3, &flat), FT_OK);
+    base = eye_line_deg(&lm);
+    assert_int_equal(ft_shape_fit(model, small, &faces[0].box, NULL, &fo, &fit), FT_OK);
+    base_fit = eye_line_deg(&fit);
+    ft_rig_params_neutral(&p);
+    assert_int_equal(ft_animator_render(an, small, &p, NULL, flat), FT_OK);
+    for (k = 0; k < 3; k++) {
+        ft_face *f2 = NULL;
+        int n2 = 0;
+        ft_rig_params_neutral(&p);
+        p.roll = ask[k];
+        p.mouth_open = 0.2f;   /* the cavity turns with the head */
+        p.teeth = 0.6f;
+        assert_int_equal(ft_animator_render(an, small, &p, NULL, frame), FT_OK);
+        ft_animator_landmarks(an, &p, &mv);
+        assert_float_equal(eye_line_deg(&mv) - base, ask[k], 0.5f);
+        /* the chin (near the pivot) moves little, the brows much */
+        assert_true(hypotf(mv.pt[8].x - lm.pt[8].x, mv.pt[8].y - lm.pt[8].y) <
+                    hypotf(mv.pt[19].x - lm.pt[19].x, mv.pt[19].y - lm.pt[19].y));
+        assert_int_equal(ft_detect(det, frame, NULL, &f2, &n2), FT_OK);
+        assert_true(n2 >= 1);
+        assert_int_equal(ft_shape_fit(model, frame, &f2[0].box, NULL, &fo, &fit), FT_OK);
+        ft_faces_free(f2);
+        assert_float_equal(eye_line_deg(&fit) - base_fit, ask[k], 0.2f * fabsf(ask[k]));
+        /* the frame's edges stay put */
+        for (x = 0; x < small->width; x++)
+            for (i = 0; i < 3; i++) {
+                assert_int_equal(ft_image_px(frame, x, 0)[i], ft_image_px(small, x, 0)[i]);
+                assert_int_equal(ft_image_px(frame, x, small->height - 1)[i],
+                                 ft_image_px(small, x, small->height - 1)[i]);
+            }
+        /* and so does the mouth cavity: dark pixels about the moved mouth centre */
+        {
+            float cx = 0.0f, cy = 0.0f;
+            const uint8_t *q;
+            for (i = 61; i < 68; i++) {
+                cx += mv.pt[i].x / 7.0f;
+                cy += mv.pt[i].y / 7.0f;
+            }
+            if (p.mouth_open > 0.0f) {
+                q = ft_image_px(frame, (int)lrintf(cx), (int)lrintf(cy));
+                assert_true(q[0] + q[1] + q[2] < 3 * 150);
+            }
+        }
+    }
+    /* out of range clamps */
+    ft_rig_params_neutral(&p);
+    p.roll = 90.0f;
+    ft_rig_params_clamp(&p);
+    assert_float_equal(p.roll, FT_ROLL_MAX_DEG, 1e-6f);
+    /* the timeline */
+    assert_int_equal(ft_timeline_parse_json(json, strlen(json), &tl), FT_OK);
+    ft_timeline_eval(tl, 0.0f, &p);
+    assert_float_equal(p.roll, -10.0f, 1e-4f);
+    ft_timeline_eval(tl, 1.0f, &p);
+    assert_float_equal(p.roll, 5.0f, 1e-4f);
+    ft_timeline_destroy(tl);
+    tl = NULL;
+    assert_int_equal(ft_timeline_parse_json(bad, strlen(bad), &tl), FT_ERR_RANGE);
+    assert_null(tl);
+    ft_faces_free(faces);
+    ft_animator_destroy(an);
+    ft_image_destroy(frame);
+    ft_image_destroy(flat);
     ft_image_destroy(small);
     ft_image_destroy(img);
     ft_detector_destroy(det);
@@ -354,6 +479,7 @@ int main(void)
         cmocka_unit_test(test_measure),    cmocka_unit_test(test_one_euro),
         cmocka_unit_test(test_map),        cmocka_unit_test(test_driver_frames),
         cmocka_unit_test(test_lipsync),    cmocka_unit_test(test_audio_file),
+        cmocka_unit_test(test_roll),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);
     return cmocka_run_group_tests(tests, NULL, NULL);

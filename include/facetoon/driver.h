@@ -165,8 +165,10 @@ FT_API void ft_driver_opts_init(ft_driver_opts *o);
 typedef struct ft_drive_result {
     ft_rig_params params; /* the pose for the portrait */
     float roll;           /* head roll relative to rest, degrees (filtered,
-                             x gain); the rig has no roll: rotate the frame
-                             if wanted */
+                             x gain); params.roll is the same through a soft
+                             dead zone (0 below 0.5 degrees, as measured
+                             from 2 degrees on: a still head's fit wanders
+                             by about 1), clamped to +-FT_ROLL_MAX_DEG */
     int found;            /* 1: the face was found in this frame */
     int calibrated;       /* 1: the rest values are final */
     ft_landmarks lm;      /* the performer's landmarks (when found) */

@@ -97,13 +97,16 @@ typedef enum ft_ease {
 
 /* One keyframe: the state at time t. eyes/mouth/brows follow the meaning of
  * the render options: eyes = eye opening (1 photo), mouth = extra opening as
- * a fraction of the mouth width, brows = -1 lowered .. +1 raised. The ease
- * shapes the segment from this key to the next. */
+ * a fraction of the mouth width, brows = -1 lowered .. +1 raised, roll =
+ * the head's in-plane rotation in degrees (ft_rig_params.roll; + clockwise
+ * on screen, |roll| <= FT_ROLL_MAX_DEG, default 0). The ease shapes the
+ * segment from this key to the next. */
 typedef struct ft_keyframe {
     float t;              /* seconds from the start */
     ft_expr_mix mix;
     float eyes, mouth, brows;
     ft_ease ease;
+    float roll;
 } ft_keyframe;
 
 #define FT_TIMELINE_MAX_KEYS 256
@@ -131,7 +134,8 @@ FT_API FT_NODISCARD ft_status ft_timeline_create_default(const ft_expr_mix *mix,
 /* Parse a JSON timeline:
  *   {"duration": 4, "fps": 25, "loop": true, "blink": true, "seed": 7,
  *    "keyframes": [ {"t": 0, "expr": {"happiness": 0.5}, "eyes": 1,
- *                    "mouth": 0, "brows": 0, "ease": "smooth"}, ... ]}
+ *                    "mouth": 0, "brows": 0, "roll": 0, "ease": "smooth"},
+ *                  ... ]}
  * Every field but "keyframes" is optional. Errors: FT_ERR_CORRUPT (not
  * JSON / wrong types), FT_ERR_RANGE, FT_ERR_INVALID_ARG (unknown
  * expression or ease); ft_last_error() says where. */

@@ -116,8 +116,17 @@ typedef struct ft_rig_params {
     float upper_lip;      /* upper-lip raise, units of M (AU9/AU10) */
     float lower_lip;      /* lower-lip depression, units of M (AU16) */
     float teeth;          /* 0..1: teeth band in a synthesised mouth cavity */
-    float reserved[8];
+    /* In-plane head rotation, degrees, + clockwise on screen (the top of
+     * the head to the image's right), |roll| <= FT_ROLL_MAX_DEG: the head
+     * turns about the neck (0.3 x the eyes' distance below the chin), the
+     * rotation fading out into the background and the shoulders over an
+     * ellipse about the head (src/anim/roll.c). 0 = no rotation (the
+     * frame is exactly that of the other parameters). */
+    float roll;
+    float reserved[7];
 } ft_rig_params;
+
+#define FT_ROLL_MAX_DEG 30.0f
 
 FT_API void ft_rig_params_neutral(ft_rig_params *p);
 /* out = a + w * (b - neutral): used to add an expression on top of a pose. */

@@ -5,6 +5,7 @@
 
 #include "anim_internal.h"
 #include "render_internal.h"
+#include "warp/compose.h"
 
 void ft_render_opts_init(ft_render_opts *o)
 {
@@ -58,6 +59,8 @@ void ft_animator_destroy(ft_animator *an)
         return;
     ft_map_destroy(an->map);
     ft_map_destroy(an->tmp);
+    ft_map_destroy(an->rmap);
+    ft_image_destroy(an->unrot);
     ft__free(an->cav);
     ft__free(an->alpha);
     ft__free(an->nodes);
@@ -85,6 +88,82 @@ ft_status ft_animator_render(ft_animator *an, const ft_image *src,
 {
     unsigned seq = ft__error_seq();
     return ft__fail_new(ft__animator_render_impl(an, src, p, opts, dst), seq);
+}
+
+/* Bilinear sample of img at (x, y) (clamped) into px (channels bytes). */
+static void ft__sample(const ft_image *img, float x, float y, uint8_t *px)
+{
+    int x0, y0, x1, y1, c;
+    float fx, fy;
+    const uint8_t *a, *b, *cc, *d;
+    x = ft__clampf(x, 0.0f, (float)(img->width - 1));
+    y = ft__clampf(y, 0.0f, (float)(img->height - 1));
+    x0 = (int)x;
+    y0 = (int)y;
+    x1 = x0 + 1 < img->width ? x0 + 1 : x0;
+    y1 = y0 + 1 < img->height ? y0 + 1 : y0;
+    fx = x - (float)x0;
+    fy = y - (float)y0;
+    a = ft_image_px(img, x0, y0);
+    b = ft_image_px(img, x1, y0);
+    cc = ft_image_px(img, x0, y1);
+    d = ft_image_px(img, x1, y1);
+    for (c = 0; c < img->channels; c++) {
+        float t = a[c] + (b[c] - a[c]) * fx, u = cc[c] + (d[c] - cc[c]) * fx;
+        px[c] = (uint8_t)ft__clampf(t + (u - t) * fy + 0.5f, 0.0f, 255.0f);
+    }
+}
+
+/* A frame with a head roll: the expression map `use` composed after the
+ * rotation (one map, src resampled once). The mouth cavity is synthesised
+ * in the unrotated frame: it is painted into a copy rendered without the
+ * rotation, whose pixels under the cavity are carried to where the
+ * rotation puts them. */
+static ft_status ft__render_rolled(ft_animator *an, const ft_image *src, const ft_map *use,
+                                   const ft_remap_opts *ro, const ft_render_opts *opts,
+                                   ft_image *dst)
+{
+    const ft__roll_res *r = &an->roll;
+    ft_status st;
+    int x, y;
+    if (!an->rmap) {
+        st = ft_map_create(an->width, an->height, &an->rmap);
+        if (st != FT_OK)
+            return st;
+    }
+    ft_map_reset_roi(an->rmap);
+    st = ft__map_compose_back(ft__roll_back, r, use, r->x0, r->y0, r->x1, r->y1, an->rmap);
+    if (st != FT_OK)
+        return st;
+    st = ft_remap(src, an->rmap, ro, dst);
+    if (st != FT_OK || opts->no_cavity || an->cx1 <= an->cx0 || !an->cav)
+        return st;
+    if (!an->unrot || an->unrot->channels != src->channels) {
+        ft_image_destroy(an->unrot);
+        an->unrot = NULL;
+        st = ft_image_create(an->width, an->height, src->channels, &an->unrot);
+        if (st != FT_OK)
+            return st;
+    }
+    st = ft_remap(src, use, ro, an->unrot);
+    if (st != FT_OK)
+        return st;
+    ft__paint_cavity(an, an->unrot);
+    for (y = r->y0; y < r->y1; y++)
+        for (x = r->x0; x < r->x1; x++) {
+            double qx, qy;
+            int ix, iy;
+            ft__roll_back(r, x, y, &qx, &qy);
+            ix = (int)floor(qx);
+            iy = (int)floor(qy);
+            if (ix < an->cx0 - 2 || iy < an->cy0 - 2 || ix > an->cx1 + 1 || iy > an->cy1 + 1)
+                continue;
+            if (ft_animator_cavity(an, ix, iy) > 0.0f || ft_animator_cavity(an, ix + 1, iy) > 0.0f ||
+                ft_animator_cavity(an, ix, iy + 1) > 0.0f ||
+                ft_animator_cavity(an, ix + 1, iy + 1) > 0.0f)
+                ft__sample(an->unrot, (float)qx, (float)qy, ft_image_px(dst, x, y));
+        }
+    return FT_OK;
 }
 
 static ft_status ft__animator_render_with_impl(ft_animator *an, const ft_image *src,
@@ -122,6 +201,9 @@ static ft_status ft__animator_render_with_impl(ft_animator *an, const ft_image *
     }
     ft_remap_opts_init(&ro);
     ro.threads = opts->threads;
+    ft__roll_resolve(&an->rig, p ? p->roll : 0.0f, &an->roll);
+    if (an->roll.active)
+        return ft__render_rolled(an, src, use, &ro, opts, dst);
     st = ft_remap(src, use, &ro, dst);
     if (st != FT_OK)
         return st;
@@ -239,6 +321,14 @@ void ft_animator_landmarks(const ft_animator *an, const ft_rig_params *p,
         ft__fwd(&an->rig, &f, ex, ey, side, &dx, &dy);
         out->pt[i].x = ex + dx;
         out->pt[i].y = ey + dy;
+    }
+    {
+        /* the head's roll last (the first backward stage) */
+        ft__roll_res r;
+        ft__roll_resolve(&an->rig, p->roll, &r);
+        if (r.active)
+            for (i = 0; i < FT_NLANDMARKS; i++)
+                ft__roll_fwd(&r, out->pt[i].x, out->pt[i].y, &out->pt[i].x, &out->pt[i].y);
     }
 }
 

@@ -203,6 +203,7 @@ void ft_rig_params_clamp(ft_rig_params *p)
     FT__CL(upper_lip, -0.5f, 0.8f);
     FT__CL(lower_lip, -0.5f, 0.8f);
     FT__CL(teeth, 0.0f, 1.0f);
+    FT__CL(roll, -FT_ROLL_MAX_DEG, FT_ROLL_MAX_DEG);
 #undef FT__CL
 }
 

@@ -44,6 +44,19 @@ typedef struct ft__frame {
     float teeth;
 } ft__frame;
 
+/* The head's roll resolved (roll.c): the head's in-plane rotation (ft_rig_params.roll) */
+typedef struct ft__roll_res {
+    float theta;               /* radians, + clockwise on screen */
+    float px, py;              /* pivot (on the neck) */
+    float cx, cy;              /* centre of the head's ellipse */
+    float dx, dy;              /* the face's down (unit) */
+    float iax, iay;            /* 1 / the inner ellipse's half-axes */
+    float iedge;               /* 1 / the fade's width at the frame's edges */
+    int w, h;                  /* frame size */
+    int x0, y0, x1, y1;        /* box where the field is not the identity */
+    int active;
+} ft__roll_res;
+
 struct ft_animator {
     ft_rig rig;
     int width, height;
@@ -58,6 +71,11 @@ struct ft_animator {
     size_t nodes_cap;
     int cx0, cy0, cx1, cy1; /* box of cavity pixels (empty when none) */
     ft__frame fr;
+    /* head roll (only when a frame has one): the composed map, the frame
+     * unrotated (for the cavity, painted there and carried over) */
+    ft_map *rmap;
+    ft_image *unrot;
+    ft__roll_res roll;
 };
 
 /* fields.c: parameters -> amplitudes, the forward fields, the inversion */
@@ -80,6 +98,14 @@ float ft__invert(const ft_rig *rig, const ft__frame *f, float yx, float yy,
  * this eye's region */
 int ft__eye_back(const ft_eye_rig *e, const ft__eye_res *r, float px, float py,
                  int iters, float *sx, float *sy);
+
+/* roll.c */
+
+void ft__roll_resolve(const ft_rig *rig, float deg, ft__roll_res *r);
+/* backward: frame pixel -> point of the unrotated frame (an ft__back_fn) */
+void ft__roll_back(const void *ctx, double x, double y, double *sx, double *sy);
+/* forward: point of the unrotated frame -> frame point */
+void ft__roll_fwd(const ft__roll_res *r, float x, float y, float *ox, float *oy);
 
 /* cavity.c */
 void ft__cavity_alpha(ft_animator *an);

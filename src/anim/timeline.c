@@ -104,7 +104,7 @@ static int ft__key_ok(const ft_keyframe *k)
 {
     int i;
     if (!isfinite(k->t) || !isfinite(k->eyes) || !isfinite(k->mouth) ||
-        !isfinite(k->brows))
+        !isfinite(k->brows) || !(fabsf(k->roll) <= FT_ROLL_MAX_DEG))
         return 0;
     if (k->eyes < 0.0f || k->eyes > 2.0f || k->mouth < -0.5f || k->mouth > 0.8f ||
         k->brows < -1.0f || k->brows > 1.0f || (int)k->ease < 0 ||
@@ -257,6 +257,7 @@ static void ft__lerp_key(const ft_keyframe *a, const ft_keyframe *b, float u,
     o->eyes = a->eyes + (b->eyes - a->eyes) * u;
     o->mouth = a->mouth + (b->mouth - a->mouth) * u;
     o->brows = a->brows + (b->brows - a->brows) * u;
+    o->roll = a->roll + (b->roll - a->roll) * u;
 }
 
 void ft_timeline_eval(const ft_timeline *tl, float t, ft_rig_params *out)
@@ -305,6 +306,7 @@ void ft_timeline_eval(const ft_timeline *tl, float t, ft_rig_params *out)
     ft_expr_to_params(&cur.mix, out);
     ft_rig_params_apply_controls(out, cur.eyes * ft_timeline_blink(tl, t), cur.mouth,
                                  cur.brows);
+    out->roll = ft__clampf(cur.roll, -FT_ROLL_MAX_DEG, FT_ROLL_MAX_DEG);
 }
 
 /* ------------------------------------------------------------------ */
@@ -453,6 +455,10 @@ static ft_status ft__timeline_parse_json_d(const char *json, size_t len, ft_time
             goto done;
         else if (cJSON_GetObjectItemCaseSensitive(k, "brows"))
             kf.brows = (float)v;
+        if (ft__json_num(k, "roll", -FT_ROLL_MAX_DEG, FT_ROLL_MAX_DEG, &v, detail, cap, &st) < 0)
+            goto done;
+        else if (cJSON_GetObjectItemCaseSensitive(k, "roll"))
+            kf.roll = (float)v;
         ex = cJSON_GetObjectItemCaseSensitive(k, "expr");
         if (ex && cJSON_IsString(ex)) {
             st = ft_expr_mix_parse(ex->valuestring, &kf.mix);

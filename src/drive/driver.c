@@ -29,6 +29,9 @@ enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
 #define FT__MOUTH_GAIN 3.0f
 #define FT__BROW_GAIN 4.0f
 
+/* the head roll's dead zone, degrees (ft__ch_to_params) */
+#define FT__ROLL_DEAD 0.5f
+
 #define FT__NFIELDS ((int)(sizeof(ft_face_measure) / sizeof(float)))
 
 struct ft_driver {
@@ -274,6 +277,12 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
     c[FT__C_ROLL] = gain * (m->roll - rest->roll);
 }
 
+static float ft__smoothstep(float x)
+{
+    x = ft__clampf(x, 0.0f, 1.0f);
+    return x * x * (3.0f - 2.0f * x);
+}
+
 static void ft__ch_to_params(const float *c, ft_rig_params *p, float *roll)
 {
     int k;
@@ -288,6 +297,14 @@ static void ft__ch_to_params(const float *c, ft_rig_params *p, float *roll)
     p->mouth_width = c[FT__C_MWIDTH];
     if (p->mouth_open > 0.03f)
         p->teeth = 0.6f;
+    {
+        /* A soft dead zone: the fit's roll wanders by up to 1 degree on a
+         * still head (bench_drive trace on val drivers), which would turn
+         * the portrait's head (and re-render it) on every frame; below
+         * 0.5 degrees nothing, from 2 degrees on the roll as measured. */
+        float a = fabsf(c[FT__C_ROLL]);
+        p->roll = c[FT__C_ROLL] * ft__smoothstep((a - FT__ROLL_DEAD) / (3.0f * FT__ROLL_DEAD));
+    }
     ft_rig_params_clamp(p);
     if (roll)
         *roll = c[FT__C_ROLL];
@@ -301,12 +318,6 @@ void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
         return;
     ft__map_ch(m, rest, gain, blink, c);
     ft__ch_to_params(c, out, roll);
-}
-
-static float ft__smoothstep(float x)
-{
-    x = ft__clampf(x, 0.0f, 1.0f);
-    return x * x * (3.0f - 2.0f * x);
 }
 
 static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, double t,
