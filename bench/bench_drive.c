@@ -70,21 +70,38 @@ static ft_landmarks g_prev;
 static int fit_frame(const ft_image *f, ft_landmarks *lm)
 {
     ft_face *faces = NULL;
-    int n = 0;
+    ft_landmarks tr;
+    int n = 0, tracked = 0;
     ft_fit_opts fo;
     ft_fit_opts_init(&fo);
     if (strcmp(g_method, "asm") != 0)
         fo.method = FT_FIT_ERT;
     if (!strcmp(g_method, "track") && g_have) {
         float conf = 0;
-        if (ft_shape_track(g_model, f, &g_prev, &fo, lm, &conf) == FT_OK &&
-            conf >= FT_TRACK_REDETECT) {
-            g_prev = *lm;
+        if (ft_shape_track(g_model, f, &g_prev, &fo, &tr, &conf) == FT_OK) {
+            if (conf >= FT_TRACK_REDETECT) {
+                g_prev = *lm = tr;
+                return 1;
+            }
+            tracked = 1;
+        }
+    }
+    if (ft_detect(g_det, f, NULL, &faces, &n) != FT_OK)
+        n = 0;
+    if (tracked) {
+        /* The track's confidence fell: a detection restarts it unless
+         * there is none or it is under half the face's size (a toon's eye
+         * or a beard read as a small face); then the track goes on from
+         * the previous shape. Both clips of a pair are read by this rule. */
+        ft_rect pb = ft_landmarks_bbox(&g_prev);
+        if (n == 0 || faces[0].box.w < 0.5f * pb.w) {
+            ft_faces_free(faces);
+            g_prev = *lm = tr;
             return 1;
         }
     }
     g_have = 0;
-    if (ft_detect(g_det, f, NULL, &faces, &n) != FT_OK || n == 0) {
+    if (n == 0) {
         ft_faces_free(faces);
         return 0;
     }
@@ -99,9 +116,83 @@ static int fit_frame(const ft_image *f, ft_landmarks *lm)
     return 1;
 }
 
+/* The eyes' openness from the pixels, as the driver reads it: the clip's
+ * own rest (the field-wise median of its first EYE_CAL frames with a face,
+ * the driver's calibration rule; nothing of the timeline or of the other
+ * clip) and ft_face_eye_openness against it, both eyes averaged. ms[i] /
+ * found[i] per frame; out[i] left alone where found[i] is 0. */
+#define EYE_CAL 10
+static int cmp_f(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return (x > y) - (x < y);
+}
+
+static void eyes_open(const ft_face_measure *ms, const int *found, int n, double *out)
+{
+    ft_face_measure rest;
+    float col[EYE_CAL], *r = (float *)&rest;
+    int idx[EYE_CAL], nc = 0, i, k, nf = (int)(sizeof rest / sizeof(float));
+    for (i = 0; i < n && nc < EYE_CAL; i++)
+        if (found[i])
+            idx[nc++] = i;
+    if (nc == 0)
+        return;
+    for (k = 0; k < nf; k++) {
+        for (i = 0; i < nc; i++)
+            col[i] = ((const float *)&ms[idx[i]])[k];
+        qsort(col, (size_t)nc, sizeof *col, cmp_f);
+        r[k] = nc & 1 ? col[nc / 2] : 0.5f * (col[nc / 2 - 1] + col[nc / 2]);
+    }
+    for (i = 0; i < n; i++)
+        if (found[i]) {
+            float a = ft_face_eye_openness(&ms[i], &rest, 0);
+            float b = ft_face_eye_openness(&ms[i], &rest, 1);
+            out[i] = isfinite(a) && isfinite(b) ? 0.5 * (a + b) : (isfinite(a) ? a : b);
+        }
+}
+
+/* Per-frame measures kept for eyes_open. */
+typedef struct {
+    ft_face_measure *m;
+    int *found;
+    int n, cap;
+} measures;
+
+static void keep_measure(measures *k, const ft_face_measure *m, int found)
+{
+    if (k->n == k->cap) {
+        k->cap = k->cap ? 2 * k->cap : 256;
+        k->m = realloc(k->m, (size_t)k->cap * sizeof *k->m);
+        k->found = realloc(k->found, (size_t)k->cap * sizeof *k->found);
+        if (!k->m || !k->found) {
+            fprintf(stderr, "out of memory\n");
+            exit(1);
+        }
+    }
+    if (found)
+        k->m[k->n] = *m;
+    k->found[k->n++] = found;
+}
+
+/* The pixel eye channel v (one per frame) from the kept measures: frames
+ * without a face repeat the previous value. */
+static void fill_eyes(measures *k, double *v)
+{
+    int i;
+    eyes_open(k->m, k->found, k->n, v);
+    for (i = 0; i < k->n; i++)
+        if (!k->found[i] || !isfinite(v[i]))
+            v[i] = i ? v[i - 1] : NAN;
+    free(k->m);
+    free(k->found);
+    memset(k, 0, sizeof *k);
+}
+
 static int measure_video(const char *path, series *s, ft_image **keep, int nkeep,
                          const int *which)
 {
+    measures ms = {0};
     ft_video_reader *r;
     char detail[256];
     const ft_image *f;
@@ -123,10 +214,11 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
                           (m.eye_upper[1] + m.eye_lower[1]) / m.eye_width[1]);
             x[1] = m.mouth_open;
             x[2] = 0.5 * (m.brow[0] + m.brow[1]);
-            x[3] = 0.5 * (m.eye_texture[0] + m.eye_texture[1]);
+            x[3] = NAN;   /* eyes_open, below */
             x[4] = m.mouth_dark;
             x[5] = 0.5 * (m.brow_dark[0] + m.brow_dark[1]);
             push(s, x);
+            keep_measure(&ms, &m, 1);
         } else {
             /* keep the frame count: repeat the previous value */
             int c;
@@ -134,6 +226,7 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
             for (c = 0; c < NCH; c++)
                 x[c] = s->n ? s->v[c][s->n - 1] : NAN;
             push(s, x);
+            keep_measure(&ms, NULL, 0);
         }
         for (k = 0; k < nkeep; k++)
             if (which[k] == i && !keep[k])
@@ -142,6 +235,7 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
         i++;
     }
     ft_video_close(r);
+    fill_eyes(&ms, s->v[3]);
     return i;
 }
 
@@ -541,6 +635,50 @@ static int cmd_trace(int argc, char **argv)
     return 0;
 }
 
+/* follow --patches FILE: per frame, float32: the timeline's eyes, mouth,
+ * brows; the 68 landmarks (x, y); each eye's RGB on a 21 x 25 grid of
+ * its corner frame (1.4 x the corner distance along, 1.2 x across,
+ * centred between the corners; row-major, across outer); NaN without a
+ * face. For offline study of eye-openness measures. */
+#define PW 21
+#define PH 25
+static void write_patches(FILE *fp, const ft_image *f, const ft_landmarks *lm, double e,
+                          double m, double b)
+{
+    float rec[3 + 2 * FT_NLANDMARKS + 2 * PW * PH * 3];
+    int k, i, j, c, n = 0;
+    rec[n++] = (float)e;
+    rec[n++] = (float)m;
+    rec[n++] = (float)b;
+    for (k = 0; k < FT_NLANDMARKS; k++) {
+        rec[n++] = lm ? lm->pt[k].x : NAN;
+        rec[n++] = lm ? lm->pt[k].y : NAN;
+    }
+    for (k = 0; k < 2; k++) {
+        ft_point a = lm ? lm->pt[36 + 6 * k] : (ft_point){0, 0};
+        ft_point q = lm ? lm->pt[39 + 6 * k] : (ft_point){0, 0};
+        float ux = q.x - a.x, uy = q.y - a.y, len = hypotf(ux, uy);
+        float cx = 0.5f * (a.x + q.x), cy = 0.5f * (a.y + q.y);
+        if (len > 0) {
+            ux /= len;
+            uy /= len;
+        }
+        for (j = 0; j < PH; j++)
+            for (i = 0; i < PW; i++) {
+                float sa = ((float)i / (PW - 1) - 0.5f) * 1.4f * len;
+                float sd = ((float)j / (PH - 1) - 0.5f) * 1.2f * len;
+                int x = (int)lrintf(cx + sa * ux - sd * uy), y = (int)lrintf(cy + sa * uy + sd * ux);
+                const uint8_t *p;
+                x = x < 0 ? 0 : (x >= f->width ? f->width - 1 : x);
+                y = y < 0 ? 0 : (y >= f->height ? f->height - 1 : y);
+                p = ft_image_px(f, x, y);
+                for (c = 0; c < 3; c++)
+                    rec[n++] = lm && len > 0 ? (float)p[f->channels >= 3 ? c : 0] : NAN;
+            }
+    }
+    fwrite(rec, sizeof(float), (size_t)n, fp);
+}
+
 /* How well one landmark method follows a clip animated by a known timeline:
  * per frame, the landmarks (asm / ert from a fresh detection, or track:
  * ft_shape_track from the previous frame's shape, re-detecting below
@@ -554,8 +692,10 @@ static int cmd_follow(int argc, char **argv)
     const ft_image *f;
     char detail[256];
     const char *method = "asm", *sheet = NULL;
+    FILE *patches = NULL;
     static const int pick[5] = {0, 20, 42, 60, 85};
     ft_image *keep[5] = {0};
+    measures ms = {0};
     double t, *v[9];
     int i = 0, k, cap = 4096, dump = 0, have = 0, missed = 0;
     ft_landmarks prev;
@@ -570,6 +710,8 @@ static int cmd_follow(int argc, char **argv)
             dump = 1;
         else if (!strcmp(argv[k], "--sheet") && k + 1 < argc)
             sheet = argv[++k];
+        else if (!strcmp(argv[k], "--patches") && k + 1 < argc)
+            patches = fopen(argv[++k], "wb");
     }
     if (ft_read_file(argv[3], 1 << 20, &buf, &len) != FT_OK ||
         ft_timeline_parse_json((const char *)buf, len, &tl) != FT_OK) {
@@ -612,7 +754,8 @@ static int cmd_follow(int argc, char **argv)
         v[5][i] = 0.5 * (p.brow_raise[0] + p.brow_raise[1]);
         if (ok && ft_face_measure_landmarks(&lm, &m) == FT_OK &&
             ft_face_measure_eyes(f, &lm, &m) == FT_OK) {
-            v[6][i] = 0.5 * (m.eye_texture[0] + m.eye_texture[1]);
+            keep_measure(&ms, &m, 1);
+            v[6][i] = NAN;   /* fill_eyes, below */
             v[7][i] = m.mouth_dark;
             v[8][i] = 0.5 * (m.brow_dark[0] + m.brow_dark[1]);
             v[0][i] = 0.5 * ((m.eye_upper[0] + m.eye_lower[0]) / m.eye_width[0] +
@@ -621,6 +764,7 @@ static int cmd_follow(int argc, char **argv)
             v[2][i] = 0.5 * (m.brow[0] + m.brow[1]);
         } else {
             missed++;
+            keep_measure(&ms, NULL, 0);
             for (k = 0; k < 9; k = k == 2 ? 6 : k + 1)
                 v[k][i] = i ? v[k][i - 1] : NAN;
         }
@@ -639,11 +783,14 @@ static int cmd_follow(int argc, char **argv)
                             }
                 }
             }
+        if (patches)
+            write_patches(patches, f, ok ? &lm : NULL, v[3][i], v[4][i], v[5][i]);
         if (dump)
             printf("%3d true %.3f %.3f %+.3f  lm %.3f %.3f %.3f\n", i, v[3][i], v[4][i], v[5][i],
                    v[0][i], v[1][i], v[2][i]);
         i++;
     }
+    fill_eyes(&ms, v[6]);
     printf("%s (%s) against %s, %d frames, %d without a face:\n", argv[2], method, argv[3], i,
            missed);
     report("eyes", v[3], v[0], i);
@@ -667,6 +814,8 @@ static int cmd_follow(int argc, char **argv)
     }
     for (k = 0; k < 5; k++)
         ft_image_destroy(keep[k]);
+    if (patches)
+        fclose(patches);
     for (k = 0; k < 9; k++)
         free(v[k]);
     ft_timeline_destroy(tl);

@@ -125,11 +125,11 @@ static void test_map(void **state)
     assert_float_equal(p.mouth_open, 0.0f, 1e-5f);
     assert_float_equal(p.brow_raise[1], 0.0f, 1e-5f);
     /* left eye half shut, brows up by 0.3 a, mouth open 0.1 x width, roll 5
-     * (the brows and the mouth measured at the calibration's x4 and x3 under-read) */
+     * (the brows and the mouth measured at the calibration's x4 and x1.7 under-read) */
     m.eye_upper[0] = 0.025f;
     m.eye_lower[0] = 0.05f;
     m.brow[0] = m.brow[1] = 0.35f + 0.3f * 0.3f / 4.0f;
-    m.mouth_open = 0.02f + 0.08f / 3.0f;
+    m.mouth_open = 0.02f + 0.08f / 1.7f;
     m.roll = 5.0f;
     ft_driver_map(&m, &rest, 1.0f, 1, &p, &roll);
     assert_float_equal(p.eye_open[0], 0.5f, 1e-3f);
@@ -250,6 +250,44 @@ static void test_driver_frames(void **state)
     ft_image_destroy(img);
     ft_detector_destroy(det);
     ft_shape_model_destroy(model);
+}
+
+/* The eye's openness against a rest template: 1 for the rest patch, 0 for
+ * its aperture covered by the lid skin above it, linear between, NAN for a
+ * flat rest. */
+static void test_eye_openness(void **state)
+{
+    ft_face_measure rest, m;
+    const int W = FT_EYE_PATCH_W, H = FT_EYE_PATCH_H;
+    int i, j, k;
+    (void)state;
+    memset(&rest, 0, sizeof rest);
+    /* an eye 0.6 iod wide, lids 0.12 above and 0.06 below the corner line:
+     * patch rows 12 - 0.12 / 0.72 * 24 = 8 and 12 + 2 = 14 */
+    for (k = 0; k < 2; k++) {
+        rest.eye_width[k] = 0.6f;
+        rest.eye_upper[k] = 0.12f;
+        rest.eye_lower[k] = 0.06f;
+        for (j = 0; j < H; j++)
+            for (i = 0; i < W; i++)
+                rest.eye_patch[k][j * W + i] =
+                    (j >= 8 && j <= 14) ? ((i - 10) * (i - 10) < 9 ? -60.0f : 40.0f) : 10.0f;
+    }
+    assert_float_equal(ft_face_eye_openness(&rest, &rest, 0), 1.0f, 1e-5f);
+    m = rest;
+    for (j = 7; j <= 15; j++)
+        for (i = 0; i < W; i++)
+            m.eye_patch[0][j * W + i] = 10.0f;   /* the lid skin over the aperture */
+    assert_float_equal(ft_face_eye_openness(&m, &rest, 0), 0.0f, 1e-5f);
+    assert_float_equal(ft_face_eye_openness(&m, &rest, 1), 1.0f, 1e-5f);
+    for (j = 0; j < H * W; j++)
+        m.eye_patch[0][j] = 0.5f * (m.eye_patch[0][j] + rest.eye_patch[0][j]);
+    assert_float_equal(ft_face_eye_openness(&m, &rest, 0), 0.5f, 1e-5f);
+    /* a flat rest (not measured) says nothing */
+    for (j = 0; j < H * W; j++)
+        rest.eye_patch[1][j] = 0.0f;
+    assert_true(isnan(ft_face_eye_openness(&m, &rest, 1)));
+    assert_true(isnan(ft_face_eye_openness(&m, &rest, 2)));
 }
 
 /* Angle of the eye line (eye centres, 36-41 to 42-47), degrees. */
@@ -479,7 +517,7 @@ int main(void)
         cmocka_unit_test(test_measure),    cmocka_unit_test(test_one_euro),
         cmocka_unit_test(test_map),        cmocka_unit_test(test_driver_frames),
         cmocka_unit_test(test_lipsync),    cmocka_unit_test(test_audio_file),
-        cmocka_unit_test(test_roll),
+        cmocka_unit_test(test_roll),       cmocka_unit_test(test_eye_openness),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);
     return cmocka_run_group_tests(tests, NULL, NULL);

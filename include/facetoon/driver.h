@@ -58,6 +58,10 @@ extern "C" {
 /* Measurements of one face (68 landmarks)                              */
 /* ------------------------------------------------------------------ */
 
+/* The eye patch's grid (ft_face_measure.eye_patch). */
+#define FT_EYE_PATCH_W 21
+#define FT_EYE_PATCH_H 25
+
 /* Lengths are in units of the inter-ocular distance (between the eye
  * centres), so they do not change with the face's size in the frame. */
 typedef struct ft_face_measure {
@@ -88,6 +92,15 @@ typedef struct ft_face_measure {
      * 0.3..1.3 x the eye's width above it: the shape model drags its brow
      * points along with the lids. */
     float brow_dark[2];
+    /* Each eye's appearance for its openness (ft_face_eye_openness): the
+     * luminance on a grid of FT_EYE_PATCH_W x FT_EYE_PATCH_H points of the
+     * eye's corner frame (1.4 x the corner distance along the corner line,
+     * 1.2 x across it, centred between the corners; rows from the brow
+     * side down, row-major), bilinear, minus the patch's mean (a global
+     * exposure change cancels). All zero when not measured. The field-wise
+     * median of rest frames (the driver's calibration) is the performer's
+     * open-eye template. */
+    float eye_patch[2][FT_EYE_PATCH_H * FT_EYE_PATCH_W];
 } ft_face_measure;
 
 /* Measure lm. Errors: FT_ERR_INVALID_ARG (NULL, non-finite points),
@@ -95,11 +108,28 @@ typedef struct ft_face_measure {
 FT_API FT_NODISCARD ft_status ft_face_measure_landmarks(const ft_landmarks *lm,
                                                  ft_face_measure *out);
 
-/* Fill m->eye_dark from img (grey, RGB or RGBA) around lm's eyes.
+/* Fill m's pixel measures (eye_texture, mouth_dark, brow_dark, eye_patch)
+ * from img (grey, RGB or RGBA) around lm's eyes, mouth and brows; m's
+ * landmark measures must be filled first (ft_face_measure_landmarks).
  * Errors: FT_ERR_INVALID_ARG. */
 FT_API FT_NODISCARD ft_status ft_face_measure_eyes(const ft_image *img,
                                             const ft_landmarks *lm,
                                             ft_face_measure *m);
+
+/* Openness of eye `eye` (0 image-left, 1) in m against the performer's
+ * rest (open-eye) measurements: the least-squares coefficient a of
+ * m's patch in the model  patch = closed + a (rest - closed), where rest is
+ * rest->eye_patch and closed is the same template with the lid aperture
+ * (the rows between rest's lid landmarks, one more on each side) filled
+ * with the lid skin just above it (per column, the median of the three
+ * rows 2..4 above the upper lid): 1 = as open as at rest, 0 = the lid
+ * skin covers the aperture, > 1 wider; the sum runs over the aperture's
+ * rows and the middle columns between the corners. Follows closing on
+ * faces whose lid landmarks barely move, and does not invert with skin
+ * tone (it is relative to the performer's own open and lid-covered
+ * appearance). NAN when rest has no patch or a flat one. */
+FT_API float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measure *rest,
+                                  int eye);
 
 /* ------------------------------------------------------------------ */
 /* One-Euro filter                                                      */
@@ -196,10 +226,12 @@ FT_API void ft_driver_set_rest_measure(ft_driver *d, const ft_face_measure *m);
 FT_API int ft_driver_frames(const ft_driver *d);
 FT_API int ft_driver_lost_frames(const ft_driver *d);
 /* Pure mapping: measurements m against rest values, with gain; no
- * filtering (blink: follow the eye closing). The measured changes are
- * scaled by fixed calibration gains before `gain` (x3 the mouth opening,
- * x4 the brow height): the fits read a rendered motion at about a third
- * (mouth) and a quarter (brows) of its size (doc/bench-drive.md). */
+ * filtering (blink: follow the eye closing). The eyes' opening is
+ * ft_face_eye_openness when rest has an eye patch, else the lid landmarks'
+ * opening over rest's. The measured changes are scaled by fixed
+ * calibration gains before `gain` (x2 the eye openness, x1.7 the mouth
+ * opening, x4 the brow height): the measures read a rendered motion at
+ * about those scales' inverses (doc/bench-drive.md). */
 FT_API void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
                    float gain, int blink, ft_rig_params *out, float *roll);
 

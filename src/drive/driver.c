@@ -11,22 +11,21 @@
 enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
        FT__C_MOPEN, FT__C_MWIDTH, FT__C_ROLL, FT__NCH };
 
-/* Eye contrast of closed lids relative to the open eye's (measured on
- * rendered closings of val faces: 0.55-0.7; lashes and the lid line keep
- * some contrast). */
-#define FT__TEX_CLOSED 0.6f
-
-/* The landmark fits and the pixel measures read a rendered motion smaller
- * than it is (a shape fit pulls towards its mean shape; a brow's darkness
- * centroid moves with only part of the strip): driving with the measured
- * openings as they are moved the portrait by 0.18-0.44 of the performer's
- * mouth and 0.18-0.25 of the brows. These gains are those slopes' inverses,
- * measured with `bench_drive trace A.mp4 tl.json` (slope of the driver's
- * parameters on the timeline that animated A) on four val faces
- * (doc/bench-drive.md); the eyes' scale is FT__TEX_CLOSED's. The mouth
- * is the cascade's inner lips alone: the dark-cavity reading it was once
- * maxed with inflated it on beards and shadows (slopes up to 2.9). */
-#define FT__MOUTH_GAIN 3.0f
+/* The landmark fits and the pixel measures read a rendered motion at a
+ * scale of their own (a shape fit pulls towards its mean shape; a brow's
+ * darkness centroid moves with only part of the strip; the eye's template
+ * model reads the rig's closing at about half): driving with the measured
+ * changes as they are moved the portrait by another amount than the
+ * performer. These gains are the inverses of the median slopes of the
+ * driver's parameters on the timeline that animated the driver (`bench_drive
+ * trace A.mp4 tl.json`), re-measured 2026-12-24 with the shipped cascade on
+ * drivers made from six held-out TRAINING faces (doc/bench-drive.md): eyes
+ * 0.45-0.65 (median 0.51), mouth 1.60-1.96 at the former gain 3 (median
+ * 1.76), brows 0.58-1.81 at gain 4 (median 0.9, kept). The mouth is the
+ * cascade's inner lips alone: the dark-cavity reading it was once maxed
+ * with inflated it on beards and shadows. */
+#define FT__EYE_GAIN 2.0f
+#define FT__MOUTH_GAIN 1.7f
 #define FT__BROW_GAIN 4.0f
 
 /* the head roll's dead zone, degrees (ft__ch_to_params) */
@@ -245,11 +244,15 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
         float tot0 = rest->eye_upper[k] + rest->eye_lower[k];
         float u0 = fmaxf(rest->eye_upper[k], 1e-3f), a0 = 0.5f * rest->eye_width[k];
         float r = tot0 > 1e-4f ? tot / tot0 : 1.0f;
-        /* The pixels' dark fraction when both frames have one: it follows
-         * the lids (closing) where the shape model barely moves. */
-        if (rest->eye_texture[k] > 0.02f && m->eye_texture[k] >= 0.0f)
-            r = (m->eye_texture[k] / rest->eye_texture[k] - FT__TEX_CLOSED) /
-                (1.0f - FT__TEX_CLOSED);
+        /* The pixels when both frames have them: the eye's appearance
+         * between the performer's open eye and its lid-covered template
+         * (ft_face_eye_openness). It follows the lids where the shape's
+         * lid points barely move. */
+        {
+            float a = ft_face_eye_openness(m, rest, k);
+            if (isfinite(a))
+                r = 1.0f + FT__EYE_GAIN * (a - 1.0f);
+        }
         r = 1.0f + gain * (r - 1.0f);
         if (!blink && r < 1.0f)
             r = 1.0f;

@@ -2,6 +2,7 @@
  * openings, head roll) in units of the inter-ocular distance. */
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "core/ft_internal.h"
 #include "facetoon/driver.h"
@@ -55,6 +56,7 @@ static ft_status ft__face_measure_landmarks_impl(const ft_landmarks *lm, ft_face
     out->iod = iod;
     out->eye_texture[0] = out->eye_texture[1] = 0.0f;
     out->mouth_dark = out->brow_dark[0] = out->brow_dark[1] = 0.0f;
+    memset(out->eye_patch, 0, sizeof out->eye_patch);
     out->roll = atan2f(fy, fx) * (180.0f / 3.14159265f);
 
     for (k = 0; k < 2; k++) {
@@ -114,6 +116,103 @@ static float ft__lum(const ft_image *img, float x, float y)
     return 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
 }
 
+/* Bilinear luminance at (x, y), clamped to the image. */
+static float ft__lum_bl(const ft_image *img, float x, float y)
+{
+    int x0, y0, x1, y1;
+    float fx, fy, a, b, c, d;
+    x = x < 0.0f ? 0.0f : (x > (float)(img->width - 1) ? (float)(img->width - 1) : x);
+    y = y < 0.0f ? 0.0f : (y > (float)(img->height - 1) ? (float)(img->height - 1) : y);
+    x0 = (int)x;
+    y0 = (int)y;
+    x1 = x0 + 1 < img->width ? x0 + 1 : x0;
+    y1 = y0 + 1 < img->height ? y0 + 1 : y0;
+    fx = x - (float)x0;
+    fy = y - (float)y0;
+    a = ft__lum(img, (float)x0, (float)y0);
+    b = ft__lum(img, (float)x1, (float)y0);
+    c = ft__lum(img, (float)x0, (float)y1);
+    d = ft__lum(img, (float)x1, (float)y1);
+    return (a + (b - a) * fx) * (1.0f - fy) + (c + (d - c) * fx) * fy;
+}
+
+/* The eye's patch (ft_face_measure.eye_patch) from corners a -> b. */
+static void ft__eye_patch(const ft_image *img, ft_point a, ft_point b, float *patch)
+{
+    float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
+    float cx = 0.5f * (a.x + b.x), cy = 0.5f * (a.y + b.y), mean = 0.0f;
+    int i, j, n = FT_EYE_PATCH_W * FT_EYE_PATCH_H;
+    if (!(len >= 2.0f) || !isfinite(cx + cy)) {
+        memset(patch, 0, (size_t)n * sizeof *patch);
+        return;
+    }
+    ux /= len;
+    uy /= len;
+    for (j = 0; j < FT_EYE_PATCH_H; j++)
+        for (i = 0; i < FT_EYE_PATCH_W; i++) {
+            float s = ((float)i / (FT_EYE_PATCH_W - 1) - 0.5f) * 1.4f * len;
+            float d = ((float)j / (FT_EYE_PATCH_H - 1) - 0.5f) * 1.2f * len;
+            float v = ft__lum_bl(img, cx + s * ux - d * uy, cy + s * uy + d * ux);
+            patch[j * FT_EYE_PATCH_W + i] = v;
+            mean += v;
+        }
+    mean /= (float)n;
+    for (i = 0; i < n; i++)
+        patch[i] -= mean;
+}
+
+/* Patch row of a height h (inter-ocular units, + up) above the corner line
+ * of an eye of width w (inter-ocular units). */
+static float ft__patch_row(float h, float w)
+{
+    return 0.5f * (FT_EYE_PATCH_H - 1) - h / (1.2f * w) * (FT_EYE_PATCH_H - 1);
+}
+
+float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measure *rest, int eye)
+{
+    const int W = FT_EYE_PATCH_W;
+    const float *r, *p;
+    float skin[FT_EYE_PATCH_W], col[3];
+    double num = 0.0, den = 0.0;
+    int ru, rl, j, i, i0, i1;
+    if (!m || !rest || eye < 0 || eye > 1 || !(rest->eye_width[eye] > 1e-3f))
+        return NAN;
+    r = rest->eye_patch[eye];
+    p = m->eye_patch[eye];
+    /* the aperture: rest's lid rows, one more on each side */
+    ru = (int)floorf(ft__patch_row(rest->eye_upper[eye], rest->eye_width[eye])) - 1;
+    rl = (int)ceilf(ft__patch_row(-rest->eye_lower[eye], rest->eye_width[eye])) + 1;
+    if (ru < 4)
+        ru = 4;
+    if (rl > FT_EYE_PATCH_H - 1)
+        rl = FT_EYE_PATCH_H - 1;
+    if (rl < ru)
+        return NAN;
+    /* the middle columns between the corners (at +-0.357 of the width) */
+    i0 = 5;
+    i1 = W - 5;
+    for (i = i0; i < i1; i++) {
+        /* median of the rows 2..4 above the aperture's top (ru + 1 is the
+         * upper lid's row) */
+        float t;
+        for (j = 0; j < 3; j++)
+            col[j] = r[(ru - 1 - j) * W + i];
+        if (col[0] > col[1]) { t = col[0]; col[0] = col[1]; col[1] = t; }
+        if (col[1] > col[2]) { t = col[1]; col[1] = col[2]; col[2] = t; }
+        if (col[0] > col[1]) { t = col[0]; col[0] = col[1]; col[1] = t; }
+        skin[i] = col[1];
+    }
+    for (j = ru; j <= rl; j++)
+        for (i = i0; i < i1; i++) {
+            double d = (double)r[j * W + i] - skin[i];
+            num += ((double)p[j * W + i] - skin[i]) * d;
+            den += d * d;
+        }
+    if (!(den > 1.0 * (rl - ru + 1) * (i1 - i0)))   /* rest vs lid: under 1 grey level rms */
+        return NAN;
+    return (float)(num / den);
+}
+
 static int ft__cmp_f(const void *a, const void *b)
 {
     float x = *(const float *)a, y = *(const float *)b;
@@ -132,6 +231,8 @@ static ft_status ft__face_measure_eyes_impl(const ft_image *img, const ft_landma
         return FT_ERR_INVALID_ARG;
     m->mouth_dark = 0.0f;
     m->brow_dark[0] = m->brow_dark[1] = 0.0f;
+    for (k = 0; k < 2; k++)
+        ft__eye_patch(img, lm->pt[corner[k][0]], lm->pt[corner[k][1]], m->eye_patch[k]);
     for (k = 0; k < 2; k++) {
         ft_point a = lm->pt[corner[k][0]], b = lm->pt[corner[k][1]];
         float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
