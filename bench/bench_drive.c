@@ -88,6 +88,11 @@ static int fit_frame(const ft_image *f, ft_landmarks *lm)
     }
     if (ft_detect(g_det, f, NULL, &faces, &n) != FT_OK)
         n = 0;
+    /* The clips are portraits (the face spans a third of the frame or
+     * more): a detection under a fifth of the frame's width is a false one
+     * in the background (seen on val 0050's toon). */
+    if (n > 0 && faces[0].box.w < 0.2f * (float)f->width)
+        n = 0;
     if (tracked) {
         /* The track's confidence fell: a detection restarts it unless
          * there is none or it is under half the face's size (a toon's eye
@@ -871,10 +876,13 @@ static int cmd_frames(int argc, char **argv)
         i++;
     }
     ft_video_close(r);
-    if (nw && keep[0]) {
-        int w = keep[0]->width, h = keep[0]->height, x, y;
+    for (k = 0; k < nw && !keep[k]; k++)
+        ;
+    if (nw && k < nw) {
+        int w = keep[k]->width, h = keep[k]->height, x, y;
         ft_image *s = NULL;
         if (ft_image_create(w * nw, h, 3, &s) == FT_OK) {
+            memset(s->data, 0, (size_t)s->stride * s->height);
             for (k = 0; k < nw; k++)
                 for (y = 0; y < h && keep[k]; y++)
                     for (x = 0; x < w; x++)

@@ -258,12 +258,13 @@ static void test_driver_frames(void **state)
 static void test_eye_openness(void **state)
 {
     ft_face_measure rest, m;
-    const int W = FT_EYE_PATCH_W, H = FT_EYE_PATCH_H;
+    const int W = FT_EYE_PATCH_W, H = FT_EYE_PATCH_H;   /* the window from (1, 1) */
     int i, j, k;
     (void)state;
     memset(&rest, 0, sizeof rest);
     /* an eye 0.6 iod wide, lids 0.12 above and 0.06 below the corner line:
-     * patch rows 12 - 0.12 / 0.72 * 24 = 8 and 12 + 2 = 14 */
+     * window rows 12 - 0.12 / 0.72 * 24 = 8 and 12 + 2 = 14, patch rows 9
+     * and 15; the aperture's middle columns (window 5..15) dark */
     for (k = 0; k < 2; k++) {
         rest.eye_width[k] = 0.6f;
         rest.eye_upper[k] = 0.12f;
@@ -271,11 +272,11 @@ static void test_eye_openness(void **state)
         for (j = 0; j < H; j++)
             for (i = 0; i < W; i++)
                 rest.eye_patch[k][j * W + i] =
-                    (j >= 8 && j <= 14) ? ((i - 10) * (i - 10) < 9 ? -60.0f : 40.0f) : 10.0f;
+                    (j >= 9 && j <= 15) ? ((i - 11) * (i - 11) < 9 ? -60.0f : 40.0f) : 10.0f;
     }
     assert_float_equal(ft_face_eye_openness(&rest, &rest, 0), 1.0f, 1e-5f);
     m = rest;
-    for (j = 7; j <= 15; j++)
+    for (j = 8; j <= 16; j++)
         for (i = 0; i < W; i++)
             m.eye_patch[0][j * W + i] = 10.0f;   /* the lid skin over the aperture */
     assert_float_equal(ft_face_eye_openness(&m, &rest, 0), 0.0f, 1e-5f);
@@ -283,6 +284,13 @@ static void test_eye_openness(void **state)
     for (j = 0; j < H * W; j++)
         m.eye_patch[0][j] = 0.5f * (m.eye_patch[0][j] + rest.eye_patch[0][j]);
     assert_float_equal(ft_face_eye_openness(&m, &rest, 0), 0.5f, 1e-5f);
+    /* the frame's patch one point off (the corners jittered): found */
+    m = rest;
+    for (j = 0; j < H; j++)
+        for (i = 0; i < W; i++)
+            m.eye_patch[0][j * W + i] =
+                rest.eye_patch[0][(j > 0 ? j - 1 : 0) * W + (i + 1 < W ? i + 1 : i)];
+    assert_float_equal(ft_face_eye_openness(&m, &rest, 0), 1.0f, 1e-5f);
     /* a flat rest (not measured) says nothing */
     for (j = 0; j < H * W; j++)
         rest.eye_patch[1][j] = 0.0f;

@@ -59,8 +59,8 @@ extern "C" {
 /* ------------------------------------------------------------------ */
 
 /* The eye patch's grid (ft_face_measure.eye_patch). */
-#define FT_EYE_PATCH_W 21
-#define FT_EYE_PATCH_H 25
+#define FT_EYE_PATCH_W 23
+#define FT_EYE_PATCH_H 27
 
 /* Lengths are in units of the inter-ocular distance (between the eye
  * centres), so they do not change with the face's size in the frame. */
@@ -94,12 +94,13 @@ typedef struct ft_face_measure {
     float brow_dark[2];
     /* Each eye's appearance for its openness (ft_face_eye_openness): the
      * luminance on a grid of FT_EYE_PATCH_W x FT_EYE_PATCH_H points of the
-     * eye's corner frame (1.4 x the corner distance along the corner line,
-     * 1.2 x across it, centred between the corners; rows from the brow
-     * side down, row-major), bilinear, minus the patch's mean (a global
-     * exposure change cancels). All zero when not measured. The field-wise
-     * median of rest frames (the driver's calibration) is the performer's
-     * open-eye template. */
+     * eye's corner frame: the window of 21 x 25 points spans 1.4 x the
+     * corner distance along the corner line and 1.2 x across it, centred
+     * between the corners, and the grid has one more point on every side
+     * (rows from the brow side down, row-major); bilinear, minus the
+     * patch's mean (a global exposure change cancels). All zero when not
+     * measured. The field-wise median of rest frames (the driver's
+     * calibration) is the performer's open-eye template. */
     float eye_patch[2][FT_EYE_PATCH_H * FT_EYE_PATCH_W];
 } ft_face_measure;
 
@@ -127,7 +128,10 @@ FT_API FT_NODISCARD ft_status ft_face_measure_eyes(const ft_image *img,
  * rows and the middle columns between the corners. Follows closing on
  * faces whose lid landmarks barely move, and does not invert with skin
  * tone (it is relative to the performer's own open and lid-covered
- * appearance). NAN when rest has no patch or a flat one. */
+ * appearance). m's patch is read at the shift of up to one grid point
+ * either way whose model fits it best (over the aperture and below it):
+ * the landmarks' corners jitter and drift with the brows by about a point.
+ * NAN when rest has no patch or a flat one. */
 FT_API float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measure *rest,
                                   int eye);
 

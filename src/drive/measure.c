@@ -136,6 +136,12 @@ static float ft__lum_bl(const ft_image *img, float x, float y)
     return (a + (b - a) * fx) * (1.0f - fy) + (c + (d - c) * fx) * fy;
 }
 
+/* The eye's window: FT__EW x FT__EH cells of the patch, the patch having
+ * FT__EM more on every side (the openness searches that misalignment). */
+#define FT__EM 1
+#define FT__EW (FT_EYE_PATCH_W - 2 * FT__EM)
+#define FT__EH (FT_EYE_PATCH_H - 2 * FT__EM)
+
 /* The eye's patch (ft_face_measure.eye_patch) from corners a -> b. */
 static void ft__eye_patch(const ft_image *img, ft_point a, ft_point b, float *patch)
 {
@@ -150,8 +156,8 @@ static void ft__eye_patch(const ft_image *img, ft_point a, ft_point b, float *pa
     uy /= len;
     for (j = 0; j < FT_EYE_PATCH_H; j++)
         for (i = 0; i < FT_EYE_PATCH_W; i++) {
-            float s = ((float)i / (FT_EYE_PATCH_W - 1) - 0.5f) * 1.4f * len;
-            float d = ((float)j / (FT_EYE_PATCH_H - 1) - 0.5f) * 1.2f * len;
+            float s = ((float)(i - FT__EM) / (FT__EW - 1) - 0.5f) * 1.4f * len;
+            float d = ((float)(j - FT__EM) / (FT__EH - 1) - 0.5f) * 1.2f * len;
             float v = ft__lum_bl(img, cx + s * ux - d * uy, cy + s * uy + d * ux);
             patch[j * FT_EYE_PATCH_W + i] = v;
             mean += v;
@@ -161,39 +167,35 @@ static void ft__eye_patch(const ft_image *img, ft_point a, ft_point b, float *pa
         patch[i] -= mean;
 }
 
-/* Patch row of a height h (inter-ocular units, + up) above the corner line
- * of an eye of width w (inter-ocular units). */
+/* Window row of a height h (inter-ocular units, + up) above the corner
+ * line of an eye of width w (inter-ocular units). */
 static float ft__patch_row(float h, float w)
 {
-    return 0.5f * (FT_EYE_PATCH_H - 1) - h / (1.2f * w) * (FT_EYE_PATCH_H - 1);
+    return 0.5f * (FT__EH - 1) - h / (1.2f * w) * (FT__EH - 1);
 }
 
 float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measure *rest, int eye)
 {
     const int W = FT_EYE_PATCH_W;
     const float *r, *p;
-    float skin[FT_EYE_PATCH_W], col[3];
-    double num = 0.0, den = 0.0;
-    int ru, rl, j, i, i0, i1;
+    float skin[FT__EW], col[3];
+    double den = 0.0, best_e = -1.0, best_a = NAN;
+    int ru, rl, j, i, dx, dy, f0;
     if (!m || !rest || eye < 0 || eye > 1 || !(rest->eye_width[eye] > 1e-3f))
         return NAN;
-    r = rest->eye_patch[eye];
-    p = m->eye_patch[eye];
+    r = rest->eye_patch[eye] + FT__EM * W + FT__EM;   /* the window's (0, 0) */
     /* the aperture: rest's lid rows, one more on each side */
     ru = (int)floorf(ft__patch_row(rest->eye_upper[eye], rest->eye_width[eye])) - 1;
     rl = (int)ceilf(ft__patch_row(-rest->eye_lower[eye], rest->eye_width[eye])) + 1;
     if (ru < 4)
         ru = 4;
-    if (rl > FT_EYE_PATCH_H - 1)
-        rl = FT_EYE_PATCH_H - 1;
+    if (rl > FT__EH - 1)
+        rl = FT__EH - 1;
     if (rl < ru)
         return NAN;
-    /* the middle columns between the corners (at +-0.357 of the width) */
-    i0 = 5;
-    i1 = W - 5;
-    for (i = i0; i < i1; i++) {
-        /* median of the rows 2..4 above the aperture's top (ru + 1 is the
-         * upper lid's row) */
+    /* the lid skin: per column, the median of the three rows above the
+     * aperture (2..4 above the upper lid's row) */
+    for (i = 0; i < FT__EW; i++) {
         float t;
         for (j = 0; j < 3; j++)
             col[j] = r[(ru - 1 - j) * W + i];
@@ -202,15 +204,43 @@ float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measure *rest
         if (col[0] > col[1]) { t = col[0]; col[0] = col[1]; col[1] = t; }
         skin[i] = col[1];
     }
+    /* a over the aperture's middle columns (between the corners, which lie
+     * at +-0.357 of the window's width) */
     for (j = ru; j <= rl; j++)
-        for (i = i0; i < i1; i++) {
+        for (i = 5; i < FT__EW - 5; i++) {
             double d = (double)r[j * W + i] - skin[i];
-            num += ((double)p[j * W + i] - skin[i]) * d;
             den += d * d;
         }
-    if (!(den > 1.0 * (rl - ru + 1) * (i1 - i0)))   /* rest vs lid: under 1 grey level rms */
+    if (!(den > 1.0 * (rl - ru + 1) * (FT__EW - 10)))   /* rest vs lid: under 1 grey level rms */
         return NAN;
-    return (float)(num / den);
+    /* The frame's patch shifted by up to FT__EM cells either way (the
+     * landmarks' corners jitter, and the fits drag them along with the
+     * brows): the shift whose model closed + a (rest - closed) fits best
+     * over the aperture and below it (rows from 3 above the aperture,
+     * columns 2..W-3; the brows above move on their own). */
+    f0 = ru - 3 > 0 ? ru - 3 : 0;
+    for (dy = -FT__EM; dy <= FT__EM; dy++)
+        for (dx = -FT__EM; dx <= FT__EM; dx++) {
+            double num = 0.0, e = 0.0, a;
+            p = m->eye_patch[eye] + (FT__EM + dy) * W + FT__EM + dx;
+            for (j = ru; j <= rl; j++)
+                for (i = 5; i < FT__EW - 5; i++)
+                    num += ((double)p[j * W + i] - skin[i]) * ((double)r[j * W + i] - skin[i]);
+            a = num / den;
+            for (j = f0; j < FT__EH; j++)
+                for (i = 2; i < FT__EW - 2; i++) {
+                    int ap = j >= ru && j <= rl;
+                    double c = ap ? skin[i] : r[j * W + i];
+                    double d = ap ? (double)r[j * W + i] - skin[i] : 0.0;
+                    double q = (double)p[j * W + i] - c - a * d;
+                    e += q * q;
+                }
+            if (best_e < 0.0 || e < best_e) {
+                best_e = e;
+                best_a = a;
+            }
+        }
+    return (float)best_a;
 }
 
 static int ft__cmp_f(const void *a, const void *b)
