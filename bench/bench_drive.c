@@ -33,10 +33,11 @@
 /* Per frame, from the re-detected landmarks: eye opening, mouth opening
  * (inner lips), brow height; and from the pixels around them
  * (ft_face_measure_eyes): eye contrast, mouth cavity height, brow height. */
-#define NCH 6
+#define NCH 7
 static const char *ch_name[NCH] = {"eyes (landmarks)", "mouth (landmarks)",
                                    "brows (landmarks)", "eyes (pixels)",
-                                   "mouth (pixels)", "brows (pixels)"};
+                                   "mouth (pixels)", "brows (pixels)",
+                                   "roll (landmarks)"};
 typedef struct {
     double *v[NCH];
     int n, cap, missed;
@@ -222,6 +223,7 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
             x[3] = NAN;   /* eyes_open, below */
             x[4] = m.mouth_dark;
             x[5] = 0.5 * (m.brow_dark[0] + m.brow_dark[1]);
+            x[6] = m.roll;
             push(s, x);
             keep_measure(&ms, &m, 1);
         } else {
@@ -344,8 +346,19 @@ static int cmd_corr(int argc, char **argv)
         return 1;
     printf("%s: %d frames (%d without a face)\n%s: %d frames (%d without a face)\n", argv[2],
            na, a.missed, argv[3], nb, b.missed);
-    for (i = 0; i < NCH; i++)
-        report(ch_name[i], a.v[i], b.v[i], na < nb ? na : nb);
+    for (i = 0; i < NCH; i++) {
+        /* the roll only when the reference's head turns (else it is the
+         * fits' wander alone) */
+        int j;
+        double lo = 1e30, hi = -1e30;
+        for (j = 0; i == NCH - 1 && j < na; j++)
+            if (isfinite(a.v[i][j])) {
+                lo = fmin(lo, a.v[i][j]);
+                hi = fmax(hi, a.v[i][j]);
+            }
+        if (i < NCH - 1 || hi - lo > 4.0)
+            report(ch_name[i], a.v[i], b.v[i], na < nb ? na : nb);
+    }
     if (sheet && ka[0] && kb[0]) {
         int w = ka[0]->width, h = ka[0]->height, x, y, k;
         ft_image *s = NULL;
@@ -577,7 +590,7 @@ static int cmd_trace(int argc, char **argv)
     ft_timeline *tl = NULL;
     const ft_image *f;
     char detail[256];
-    double t, *v[6];
+    double t, *v[8];
     int i = 0, k, cap = 4096;
     if (argc < 3 || load_models())
         return 2;
@@ -591,7 +604,7 @@ static int cmd_trace(int argc, char **argv)
         }
         free(buf);
     }
-    for (k = 0; k < 6; k++)
+    for (k = 0; k < 8; k++)
         v[k] = calloc((size_t)cap, sizeof(double));
     ft_driver_opts_init(&o);
     o.model = g_model;
@@ -612,6 +625,8 @@ static int cmd_trace(int argc, char **argv)
             v[3][i] = 0.5 * (p.eye_open[0] + p.eye_open[1]);
             v[4][i] = p.mouth_open;
             v[5][i] = 0.5 * (p.brow_raise[0] + p.brow_raise[1]);
+            v[6][i] = res.params.roll;
+            v[7][i] = p.roll;
         } else {
             printf("%3d %d tex %.3f %.3f eye %.3f %.3f mouth %.3f dark %.3f brow %.3f | eye_open "
                    "%.2f lid %.2f mouth %.3f mw %.3f brow %.2f roll %.1f\n",
@@ -629,10 +644,18 @@ static int cmd_trace(int argc, char **argv)
         report("eyes", v[3], v[0], i);
         report("mouth", v[4], v[1], i);
         report("brows", v[5], v[2], i);
-        printf("  slope driver/timeline: eyes %.2f mouth %.2f brows %.2f\n", slope(v[3], v[0], i),
-               slope(v[4], v[1], i), slope(v[5], v[2], i));
+        {
+            double sr = 0;
+            for (k = 0; k < i; k++)
+                sr += fabs(v[7][k]);
+            if (sr > 0)
+                report("roll", v[7], v[6], i);
+        }
+        printf("  slope driver/timeline: eyes %.2f mouth %.2f brows %.2f roll %.2f\n",
+               slope(v[3], v[0], i), slope(v[4], v[1], i), slope(v[5], v[2], i),
+               slope(v[7], v[6], i));
     }
-    for (k = 0; k < 6; k++)
+    for (k = 0; k < 8; k++)
         free(v[k]);
     ft_timeline_destroy(tl);
     ft_video_close(r);
