@@ -77,7 +77,8 @@ typedef struct ft_rig_params {
     float upper_lip;
     float lower_lip;
     float teeth;
-    float reserved[8];
+    float roll;
+    float reserved[7];
 } ft_rig_params;
 typedef struct ft_expr_mix { float w[6]; } ft_expr_mix;
 const char *ft_expr_name(int e);
@@ -93,6 +94,7 @@ typedef struct ft_keyframe {
     ft_expr_mix mix;
     float eyes, mouth, brows;
     ft_ease ease;
+    float roll;
 } ft_keyframe;
 typedef struct ft_timeline ft_timeline;
 ft_status ft_timeline_create(float duration, int fps, int loop, int blink,

@@ -44,10 +44,11 @@ int main(void)
     F(ft_rig_params, brow_raise); F(ft_rig_params, brow_head); F(ft_rig_params, brow_tail);
     F(ft_rig_params, brow_in); F(ft_rig_params, mouth_open); F(ft_rig_params, mouth_width);
     F(ft_rig_params, corner_lift); F(ft_rig_params, upper_lip); F(ft_rig_params, lower_lip);
-    F(ft_rig_params, teeth); F(ft_rig_params, reserved); end();
+    F(ft_rig_params, teeth); F(ft_rig_params, roll); F(ft_rig_params, reserved); end();
     S(ft_expr_mix); F(ft_expr_mix, w); end();
     S(ft_keyframe); F(ft_keyframe, t); F(ft_keyframe, mix); F(ft_keyframe, eyes);
-    F(ft_keyframe, mouth); F(ft_keyframe, brows); F(ft_keyframe, ease); end();
+    F(ft_keyframe, mouth); F(ft_keyframe, brows); F(ft_keyframe, ease); F(ft_keyframe, roll);
+    end();
     S(ft_caricature_opts); F(ft_caricature_opts, exaggerate); F(ft_caricature_opts, trapezoid);
     F(ft_caricature_opts, trapezoid_amount); F(ft_caricature_opts, trapezoid_shrink);
     F(ft_caricature_opts, falloff); F(ft_caricature_opts, reserved); end();

@@ -306,7 +306,8 @@ void ft_timeline_eval(const ft_timeline *tl, float t, ft_rig_params *out)
     ft_expr_to_params(&cur.mix, out);
     ft_rig_params_apply_controls(out, cur.eyes * ft_timeline_blink(tl, t), cur.mouth,
                                  cur.brows);
-    out->roll = ft__clampf(cur.roll, -FT_ROLL_MAX_DEG, FT_ROLL_MAX_DEG);
+    out->roll = isfinite(cur.roll) ? ft__clampf(cur.roll, -FT_ROLL_MAX_DEG, FT_ROLL_MAX_DEG)
+                                   : 0.0f;
 }
 
 /* ------------------------------------------------------------------ */
