@@ -125,10 +125,10 @@ static void test_map(void **state)
     assert_float_equal(p.mouth_open, 0.0f, 1e-5f);
     assert_float_equal(p.brow_raise[1], 0.0f, 1e-5f);
     /* left eye half shut, brows up by 0.3 a, mouth open 0.1 x width, roll 5
-     * (the brows and the mouth measured at the calibration's x4 and x1.7 under-read) */
+     * (the brows and the mouth measured at the calibration's x2 and x1.7 under-read) */
     m.eye_upper[0] = 0.025f;
     m.eye_lower[0] = 0.05f;
-    m.brow[0] = m.brow[1] = 0.35f + 0.3f * 0.3f / 4.0f;
+    m.brow[0] = m.brow[1] = 0.35f + 0.3f * 0.3f / 2.0f;
     m.mouth_open = 0.02f + 0.08f / 1.7f;
     m.roll = 5.0f;
     ft_driver_map(&m, &rest, 1.0f, 1, &p, &roll);

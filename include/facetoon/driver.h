@@ -89,8 +89,8 @@ typedef struct ft_face_measure {
     float mouth_dark;
     /* And the brows' height from the pixels: the darkness-weighted mean
      * height (inter-ocular units, above the eye's corner line) of a strip
-     * 0.3..1.3 x the eye's width above it: the shape model drags its brow
-     * points along with the lids. */
+     * 0.3..1.3 x the eye's width above it (the ASM drags its brow points
+     * along with the lids; the driver reads the cascade's points). */
     float brow_dark[2];
     /* Each eye's appearance for its openness (ft_face_eye_openness): the
      * luminance on a grid of FT_EYE_PATCH_W x FT_EYE_PATCH_H points of the
@@ -234,8 +234,9 @@ FT_API int ft_driver_lost_frames(const ft_driver *d);
  * ft_face_eye_openness when rest has an eye patch, else the lid landmarks'
  * opening over rest's. The measured changes are scaled by fixed
  * calibration gains before `gain` (x2 the eye openness, x1.7 the mouth
- * opening, x4 the brow height): the measures read a rendered motion at
- * about those scales' inverses (doc/bench-drive.md). */
+ * opening, x2 the brow points' height; brow_dark is not used: it inverts
+ * where a deep-set eye's shadow lies in its strip): the measures read a
+ * rendered motion at about those scales' inverses (doc/bench-drive.md). */
 FT_API void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
                    float gain, int blink, ft_rig_params *out, float *roll);
 

@@ -21,12 +21,12 @@ enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
  * trace A.mp4 tl.json`), re-measured 2026-12-24 with the shipped cascade on
  * drivers made from six held-out TRAINING faces (doc/bench-drive.md): eyes
  * 0.45-0.65 (median 0.51), mouth 1.60-1.96 at the former gain 3 (median
- * 1.76), brows 0.58-1.81 at gain 4 (median 0.9, kept). The mouth is the
- * cascade's inner lips alone: the dark-cavity reading it was once maxed
- * with inflated it on beards and shadows. */
+ * 1.76), brows (the cascade's points) 1.56-2.31 at gain 4 (median 2.0).
+ * The mouth is the cascade's inner lips alone: the dark-cavity reading it
+ * was once maxed with inflated it on beards and shadows. */
 #define FT__EYE_GAIN 2.0f
 #define FT__MOUTH_GAIN 1.7f
-#define FT__BROW_GAIN 4.0f
+#define FT__BROW_GAIN 2.0f
 
 /* the head roll's dead zone, degrees (ft__ch_to_params) */
 #define FT__ROLL_DEAD 0.5f
@@ -266,9 +266,10 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
             c[FT__C_LID0 + k] = 1.0f;
         }
         {
+            /* the cascade's brow points (the pixel strip's darkness
+             * centroid, used before, inverts where a deep-set eye's
+             * shadow lies in the strip: doc/bench-drive.md) */
             float db = m->brow[k] - rest->brow[k];
-            if (rest->brow_dark[k] > 0.0f && m->brow_dark[k] > 0.0f)
-                db = m->brow_dark[k] - rest->brow_dark[k];
             c[FT__C_BROW0 + k] = a0 > 1e-3f ? FT__BROW_GAIN * gain * db / a0 : 0.0f;
         }
     }
