@@ -5,7 +5,6 @@
 
 #include "anim_internal.h"
 #include "render_internal.h"
-#include "warp/compose.h"
 
 void ft_render_opts_init(ft_render_opts *o)
 {
@@ -132,7 +131,7 @@ static ft_status ft__render_rolled(ft_animator *an, const ft_image *src, const f
             return st;
     }
     ft_map_reset_roi(an->rmap);
-    st = ft__map_compose_back(ft__roll_back, r, use, r->x0, r->y0, r->x1, r->y1, an->rmap);
+    st = ft__roll_compose(r, use, an->rmap);
     if (st != FT_OK)
         return st;
     st = ft_remap(src, an->rmap, ro, dst);

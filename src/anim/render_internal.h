@@ -106,6 +106,10 @@ void ft__roll_resolve(const ft_rig *rig, float deg, ft__roll_res *r);
 void ft__roll_back(const void *ctx, double x, double y, double *sx, double *sy);
 /* forward: point of the unrotated frame -> frame point */
 void ft__roll_fwd(const ft__roll_res *r, float x, float y, float *ox, float *oy);
+/* out = second o the rotation (one map; out must be the identity outside
+ * second's ROI and the rotation's box): the rotation on a 4-px grid,
+ * bilinear between its nodes. Errors: FT_ERR_INVALID_ARG, FT_ERR_NOMEM. */
+ft_status ft__roll_compose(const ft__roll_res *r, const ft_map *second, ft_map *out);
 
 /* cavity.c */
 void ft__cavity_alpha(ft_animator *an);

@@ -62,6 +62,15 @@ void ft__roll_resolve(const ft_rig *rig, float deg, ft__roll_res *r)
     r->active = r->x1 > r->x0 && r->y1 > r->y0;
 }
 
+static double ft__edge_fade(double e)
+{
+    if (e <= 0.0)
+        return 0.0;
+    if (e >= 1.0)
+        return 1.0;
+    return e * e * (3.0 - 2.0 * e);
+}
+
 /* The rotation's weight at frame point (x, y). */
 static double ft__roll_w(const ft__roll_res *r, double x, double y)
 {
@@ -72,17 +81,12 @@ static double ft__roll_w(const ft__roll_res *r, double x, double y)
     if (d >= FT__ROLL_OUT)
         return 0.0;
     t = d <= 1.0 ? 1.0 : (FT__ROLL_OUT - d) / (FT__ROLL_OUT - 1.0);
-    /* the frame's edges stay put */
-    e = x < y ? x : y;
-    if (r->w - 1 - x < e)
-        e = r->w - 1 - x;
-    if (r->h - 1 - y < e)
-        e = r->h - 1 - y;
-    e *= r->iedge;
-    if (e <= 0.0)
-        return 0.0;
-    if (e < 1.0)
-        t *= e * e * (3.0 - 2.0 * e);
+    /* the frame's edges stay put: a smooth fade from each of the four
+     * (their product: no crease along the diagonals, as a minimum of the
+     * distances would make) */
+    e = ft__edge_fade(x * r->iedge) * ft__edge_fade(y * r->iedge) *
+        ft__edge_fade((r->w - 1 - x) * r->iedge) * ft__edge_fade((r->h - 1 - y) * r->iedge);
+    t *= e;
     return t * t * (3.0 - 2.0 * t);
 }
 
@@ -116,4 +120,87 @@ void ft__roll_fwd(const ft__roll_res *r, float x, float y, float *ox, float *oy)
     }
     *ox = (float)yx;
     *oy = (float)yy;
+}
+
+/* Bilinear displacement (xy minus the pixel) of map m at (x, y), clamped
+ * to the map. */
+static void ft__disp(const ft_map *m, float x, float y, float *dx, float *dy)
+{
+    int W = m->width, H = m->height, x0, y0, x1, y1;
+    float fx, fy;
+    const float *a, *b, *c, *d;
+    x = ft__clampf(x, 0.0f, (float)(W - 1));
+    y = ft__clampf(y, 0.0f, (float)(H - 1));
+    x0 = (int)x;
+    y0 = (int)y;
+    x1 = x0 + 1 < W ? x0 + 1 : x0;
+    y1 = y0 + 1 < H ? y0 + 1 : y0;
+    fx = x - (float)x0;
+    fy = y - (float)y0;
+    a = m->xy + ((size_t)y0 * W + x0) * 2;
+    b = m->xy + ((size_t)y0 * W + x1) * 2;
+    c = m->xy + ((size_t)y1 * W + x0) * 2;
+    d = m->xy + ((size_t)y1 * W + x1) * 2;
+    *dx = ((a[0] - (float)x0) * (1.0f - fx) + (b[0] - (float)x1) * fx) * (1.0f - fy) +
+          ((c[0] - (float)x0) * (1.0f - fx) + (d[0] - (float)x1) * fx) * fy;
+    *dy = ((a[1] - (float)y0) * (1.0f - fx) + (b[1] - (float)y0) * fx) * (1.0f - fy) +
+          ((c[1] - (float)y1) * (1.0f - fx) + (d[1] - (float)y1) * fx) * fy;
+}
+
+#define FT__RG 4   /* px between the rotation's grid nodes */
+
+ft_status ft__roll_compose(const ft__roll_res *r, const ft_map *second, ft_map *out)
+{
+    const int G = FT__RG, W = out->width;
+    int gw = (r->x1 - r->x0 + G - 1) / G + 1, gh = (r->y1 - r->y0 + G - 1) / G + 1;
+    int x, y, gx, gy, sx0, sy0, sx1, sy1;
+    float *nd;
+    if (second->width != out->width || second->height != out->height || second == out)
+        return FT_ERR_INVALID_ARG;
+    nd = ft__alloc_array((size_t)gw * (size_t)gh * 2, sizeof *nd);
+    if (!nd)
+        return FT_ERR_NOMEM;
+    /* the rotation at the nodes; it is smooth (its weight changes over a
+     * third of the face or more), bilinear between them */
+    for (gy = 0; gy < gh; gy++)
+        for (gx = 0; gx < gw; gx++) {
+            double zx, zy;
+            ft__roll_back(r, (double)(r->x0 + gx * G), (double)(r->y0 + gy * G), &zx, &zy);
+            nd[(gy * gw + gx) * 2] = (float)zx;
+            nd[(gy * gw + gx) * 2 + 1] = (float)zy;
+        }
+    /* out = second o rotation: second's ROI first (its values outside the
+     * rotation's box), then the box */
+    ft_map_roi_add(out, second->roi_x0, second->roi_y0, second->roi_x1, second->roi_y1);
+    for (y = second->roi_y0; y < second->roi_y1; y++)
+        memcpy(out->xy + ((size_t)y * W + second->roi_x0) * 2,
+               second->xy + ((size_t)y * W + second->roi_x0) * 2,
+               (size_t)(second->roi_x1 - second->roi_x0) * 2 * sizeof(float));
+    /* where second is the identity its displacement is 0 */
+    sx0 = second->roi_x0 - 1;
+    sy0 = second->roi_y0 - 1;
+    sx1 = second->roi_x1;
+    sy1 = second->roi_y1;
+    for (y = r->y0; y < r->y1; y++) {
+        float *row = out->xy + ((size_t)y * W) * 2;
+        float v = (float)((y - r->y0) % G) / G;
+        const float *n0 = nd + (size_t)((y - r->y0) / G) * gw * 2, *n1 = n0 + (size_t)gw * 2;
+        for (x = r->x0; x < r->x1; x++) {
+            int k = ((x - r->x0) / G) * 2;
+            float u = (float)((x - r->x0) % G) / G;
+            float zx = (n0[k] * (1.0f - u) + n0[k + 2] * u) * (1.0f - v) +
+                       (n1[k] * (1.0f - u) + n1[k + 2] * u) * v;
+            float zy = (n0[k + 1] * (1.0f - u) + n0[k + 3] * u) * (1.0f - v) +
+                       (n1[k + 1] * (1.0f - u) + n1[k + 3] * u) * v;
+            float dx = 0.0f, dy = 0.0f;
+            if (second->roi_x1 > second->roi_x0 && zx >= (float)sx0 && zx <= (float)sx1 &&
+                zy >= (float)sy0 && zy <= (float)sy1)
+                ft__disp(second, zx, zy, &dx, &dy);
+            row[2 * x] = zx + dx;
+            row[2 * x + 1] = zy + dy;
+        }
+    }
+    ft_map_roi_add(out, r->x0, r->y0, r->x1, r->y1);
+    ft__free(nd);
+    return FT_OK;
 }
