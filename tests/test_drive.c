@@ -392,6 +392,30 @@ static void test_roll(void **state)
             }
         }
     }
+    /* the driver reads a performer's roll back and hands it to the rig:
+     * 5 calibration frames upright, then the head turned by 10 degrees */
+    {
+        ft_driver *d = NULL;
+        ft_driver_opts o;
+        ft_drive_result res;
+        ft_driver_opts_init(&o);
+        o.model = model;
+        o.detector = det;
+        o.calib_frames = 5;
+        o.smooth = 0.0f;
+        assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+        for (i = 0; i < 9; i++) {
+            ft_rig_params_neutral(&p);
+            p.roll = i < 5 ? 0.0f : 10.0f;
+            assert_int_equal(ft_animator_render(an, small, &p, NULL, frame), FT_OK);
+            assert_int_equal(ft_driver_feed(d, frame, i * 0.04, &res), FT_OK);
+            assert_true(res.found);
+            if (i < 5)
+                assert_float_equal(res.params.roll, 0.0f, 1e-6f);  /* the dead zone */
+        }
+        assert_float_equal(res.params.roll, 10.0f, 2.0f);
+        ft_driver_destroy(d);
+    }
     /* out of range clamps */
     ft_rig_params_neutral(&p);
     p.roll = 90.0f;
