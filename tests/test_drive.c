@@ -298,6 +298,33 @@ static void test_eye_openness(void **state)
     assert_true(isnan(ft_face_eye_openness(&m, &rest, 2)));
 }
 
+/* The mouth's opening against a rest template: the lower face's texture
+ * moved down by k rows and the upper lip's up by u rows read (k + u) rows
+ * of 2.1 / (H - 1) corner distances; rest itself reads 0; a flat rest NAN. */
+static void test_mouth_opening(void **state)
+{
+    ft_face_measure rest, m;
+    const int W = FT_MOUTH_PATCH_W, H = FT_MOUTH_PATCH_H;
+    const float step = 2.1f / (float)(H - 1);
+    int i, j;
+    (void)state;
+    memset(&rest, 0, sizeof rest);
+    for (j = 0; j < H; j++)
+        for (i = 0; i < W; i++)   /* a texture that no shift maps onto itself */
+            rest.mouth_patch[j * W + i] = 100.0f + 40.0f * sinf(0.7f * (float)j + 0.3f * (float)i) +
+                                          25.0f * cosf(0.23f * (float)(j * j) / 7.0f);
+    assert_float_equal(ft_face_mouth_opening(&rest, &rest), 0.0f, 1e-4f);
+    /* rows below the lip line (row 0.6 / step = 19.4) moved down by 6 rows,
+     * rows above it up by 2 */
+    m = rest;
+    for (j = 0; j < H; j++)
+        for (i = 0; i < W; i++)
+            m.mouth_patch[j * W + i] = rest.mouth_patch[(j >= 20 ? j - 6 : j + 2) * W + i];
+    assert_float_equal(ft_face_mouth_opening(&m, &rest), 8.0f * step, 0.5f * step);
+    memset(rest.mouth_patch, 0, sizeof rest.mouth_patch);
+    assert_true(isnan(ft_face_mouth_opening(&m, &rest)));
+}
+
 /* Angle of the eye line (eye centres, 36-41 to 42-47), degrees. */
 static float eye_line_deg(const ft_landmarks *lm)
 {
@@ -550,6 +577,7 @@ int main(void)
         cmocka_unit_test(test_map),        cmocka_unit_test(test_driver_frames),
         cmocka_unit_test(test_lipsync),    cmocka_unit_test(test_audio_file),
         cmocka_unit_test(test_roll),       cmocka_unit_test(test_eye_openness),
+        cmocka_unit_test(test_mouth_opening),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);
     return cmocka_run_group_tests(tests, NULL, NULL);

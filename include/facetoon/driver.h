@@ -61,6 +61,9 @@ extern "C" {
 /* The eye patch's grid (ft_face_measure.eye_patch). */
 #define FT_EYE_PATCH_W 23
 #define FT_EYE_PATCH_H 27
+/* The mouth patch's grid (ft_face_measure.mouth_patch). */
+#define FT_MOUTH_PATCH_W 17
+#define FT_MOUTH_PATCH_H 69
 
 /* Lengths are in units of the inter-ocular distance (between the eye
  * centres), so they do not change with the face's size in the frame. */
@@ -102,6 +105,13 @@ typedef struct ft_face_measure {
      * measured. The field-wise median of rest frames (the driver's
      * calibration) is the performer's open-eye template. */
     float eye_patch[2][FT_EYE_PATCH_H * FT_EYE_PATCH_W];
+    /* The mouth's appearance for its opening (ft_face_mouth_opening): the
+     * luminance on FT_MOUTH_PATCH_W x FT_MOUTH_PATCH_H points of the mouth
+     * corners' frame (48 -> 54): the middle half of the corner distance
+     * across, from 0.6 x the corner distance above the corner line to 1.5
+     * x below it (rows from the nose down); bilinear. All zero when not
+     * measured; the calibration's median is the rest template. */
+    float mouth_patch[FT_MOUTH_PATCH_H * FT_MOUTH_PATCH_W];
 } ft_face_measure;
 
 /* Measure lm. Errors: FT_ERR_INVALID_ARG (NULL, non-finite points),
@@ -109,7 +119,8 @@ typedef struct ft_face_measure {
 FT_API FT_NODISCARD ft_status ft_face_measure_landmarks(const ft_landmarks *lm,
                                                  ft_face_measure *out);
 
-/* Fill m's pixel measures (eye_texture, mouth_dark, brow_dark, eye_patch)
+/* Fill m's pixel measures (eye_texture, mouth_dark, brow_dark, eye_patch,
+ * mouth_patch)
  * from img (grey, RGB or RGBA) around lm's eyes, mouth and brows; m's
  * landmark measures must be filled first (ft_face_measure_landmarks).
  * Errors: FT_ERR_INVALID_ARG. */
@@ -134,6 +145,19 @@ FT_API FT_NODISCARD ft_status ft_face_measure_eyes(const ft_image *img,
  * NAN when rest has no patch or a flat one. */
 FT_API float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measure *rest,
                                   int eye);
+
+/* Mouth opening in m against the performer's rest (closed-mouth)
+ * measurements, in units of rest's corner distance (48-54): how far the
+ * lower lip and chin moved down minus how far the upper lip moved up,
+ * each found by matching m's mouth patch to rest's (mean-removed sum of
+ * squared differences over the lower lip's band, 0.08..0.5 x the corner
+ * distance below the corner line, moved 0.12 up to 0.74 down; the upper
+ * lip's band, 0.08..0.45 above it, moved 0.25 up to 0.12 down; a parabola
+ * through the best shift's neighbours refines it). The texture of the lips, beard and chin
+ * moves with the jaw where the shape's inner-lip points may not: 0 at
+ * rest, positive open, negative pressed. NAN when rest has no patch or a
+ * flat one. */
+FT_API float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *rest);
 
 /* ------------------------------------------------------------------ */
 /* One-Euro filter                                                      */

@@ -26,6 +26,7 @@ enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
  * was once maxed with inflated it on beards and shadows. */
 #define FT__EYE_GAIN 2.0f
 #define FT__MOUTH_GAIN 1.7f
+#define FT__MOUTH_PX_GAIN 1.5f
 #define FT__BROW_GAIN 2.0f
 
 /* the head roll's dead zone, degrees (ft__ch_to_params) */
@@ -274,8 +275,15 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
         }
     }
     if (rest->mouth_width > 1e-3f) {
-        float dm = m->mouth_open - rest->mouth_open;
-        c[FT__C_MOPEN] = FT__MOUTH_GAIN * gain * dm / rest->mouth_width;
+        /* the lips' and chin's texture matched against rest's
+         * (ft_face_mouth_opening) when both frames have it, else the
+         * cascade's inner lips */
+        float dm = ft_face_mouth_opening(m, rest);
+        if (isfinite(dm))
+            c[FT__C_MOPEN] = FT__MOUTH_PX_GAIN * gain * dm;
+        else
+            c[FT__C_MOPEN] = FT__MOUTH_GAIN * gain * (m->mouth_open - rest->mouth_open) /
+                             rest->mouth_width;
         c[FT__C_MWIDTH] = gain * 2.0f * (m->mouth_width / rest->mouth_width - 1.0f);
     }
     c[FT__C_ROLL] = gain * (m->roll - rest->roll);

@@ -57,6 +57,7 @@ static ft_status ft__face_measure_landmarks_impl(const ft_landmarks *lm, ft_face
     out->eye_texture[0] = out->eye_texture[1] = 0.0f;
     out->mouth_dark = out->brow_dark[0] = out->brow_dark[1] = 0.0f;
     memset(out->eye_patch, 0, sizeof out->eye_patch);
+    memset(out->mouth_patch, 0, sizeof out->mouth_patch);
     out->roll = atan2f(fy, fx) * (180.0f / 3.14159265f);
 
     for (k = 0; k < 2; k++) {
@@ -243,6 +244,100 @@ float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measure *rest
     return (float)best_a;
 }
 
+/* The mouth's patch (ft_face_measure.mouth_patch) from corners a -> b. */
+#define FT__MW FT_MOUTH_PATCH_W
+#define FT__MH FT_MOUTH_PATCH_H
+#define FT__MSTEP (2.1f / (FT__MH - 1))   /* corner distances per row */
+
+static void ft__mouth_patch(const ft_image *img, ft_point a, ft_point b, float *patch)
+{
+    float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
+    float cx = 0.5f * (a.x + b.x), cy = 0.5f * (a.y + b.y);
+    int i, j;
+    if (!(len >= 2.0f) || !isfinite(cx + cy)) {
+        memset(patch, 0, (size_t)FT__MW * FT__MH * sizeof *patch);
+        return;
+    }
+    ux /= len;
+    uy /= len;
+    for (j = 0; j < FT__MH; j++)
+        for (i = 0; i < FT__MW; i++) {
+            float s = ((float)i / (FT__MW - 1) - 0.5f) * len;
+            float d = (-0.6f + FT__MSTEP * (float)j) * len;
+            patch[j * FT__MW + i] = ft__lum_bl(img, cx + s * ux - d * uy, cy + s * uy + d * ux);
+        }
+}
+
+/* The shift (rows, refined) in [s0, s1] that best matches rows [j0, j1]
+ * of rest with the rows shifted by it of cur (means removed). */
+static float ft__best_shift(const float *cur, const float *rest, int j0, int j1, int s0, int s1)
+{
+    double e[64], best = -1.0;
+    int s, j, i, n = 0, bs = s0, k;
+    for (s = s0; s <= s1 && n < 64; s++) {
+        double m1 = 0.0, m2 = 0.0, sse = 0.0;
+        int cnt = 0;
+        for (j = j0; j <= j1; j++) {
+            if (j + s < 0 || j + s >= FT__MH)
+                continue;
+            for (i = 0; i < FT__MW; i++) {
+                m1 += cur[(j + s) * FT__MW + i];
+                m2 += rest[j * FT__MW + i];
+                cnt++;
+            }
+        }
+        if (cnt == 0) {
+            e[n++] = 1e30;
+            continue;
+        }
+        m1 /= cnt;
+        m2 /= cnt;
+        for (j = j0; j <= j1; j++) {
+            if (j + s < 0 || j + s >= FT__MH)
+                continue;
+            for (i = 0; i < FT__MW; i++) {
+                double d = (cur[(j + s) * FT__MW + i] - m1) - (rest[j * FT__MW + i] - m2);
+                sse += d * d;
+            }
+        }
+        e[n] = sse / cnt;
+        if (best < 0.0 || e[n] < best) {
+            best = e[n];
+            bs = s;
+        }
+        n++;
+    }
+    k = bs - s0;
+    if (k > 0 && k < n - 1) {
+        double a = e[k - 1], b = e[k], c = e[k + 1], den = a - 2.0 * b + c;
+        if (den > 0.0)
+            return (float)bs + (float)(0.5 * (a - c) / den);
+    }
+    return (float)bs;
+}
+
+float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *rest)
+{
+    /* bands in rows (row j lies at (-0.6 + j FT__MSTEP) corner distances
+     * below the corner line) */
+    const int jl0 = (int)(0.68f / FT__MSTEP), jl1 = (int)(1.1f / FT__MSTEP);
+    const int ju0 = (int)(0.15f / FT__MSTEP), ju1 = (int)(0.52f / FT__MSTEP);
+    double mean = 0.0, var = 0.0;
+    int k, n = FT__MW * FT__MH;
+    if (!m || !rest)
+        return NAN;
+    for (k = 0; k < n; k++)
+        mean += rest->mouth_patch[k];
+    mean /= n;
+    for (k = 0; k < n; k++)
+        var += (rest->mouth_patch[k] - mean) * (rest->mouth_patch[k] - mean);
+    if (!(var / n > 1.0))   /* flat or not measured: under 1 grey level rms */
+        return NAN;
+    return (ft__best_shift(m->mouth_patch, rest->mouth_patch, jl0, jl1, -4, 24) -
+            ft__best_shift(m->mouth_patch, rest->mouth_patch, ju0, ju1, -8, 4)) *
+           FT__MSTEP;
+}
+
 static int ft__cmp_f(const void *a, const void *b)
 {
     float x = *(const float *)a, y = *(const float *)b;
@@ -263,6 +358,7 @@ static ft_status ft__face_measure_eyes_impl(const ft_image *img, const ft_landma
     m->brow_dark[0] = m->brow_dark[1] = 0.0f;
     for (k = 0; k < 2; k++)
         ft__eye_patch(img, lm->pt[corner[k][0]], lm->pt[corner[k][1]], m->eye_patch[k]);
+    ft__mouth_patch(img, lm->pt[48], lm->pt[54], m->mouth_patch);
     for (k = 0; k < 2; k++) {
         ft_point a = lm->pt[corner[k][0]], b = lm->pt[corner[k][1]];
         float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
