@@ -156,7 +156,8 @@ FT_API float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measur
  * through the best shift's neighbours refines it). The texture of the lips, beard and chin
  * moves with the jaw where the shape's inner-lip points may not: 0 at
  * rest, positive open, negative pressed. NAN when rest has no patch or a
- * flat one. */
+ * flat one, or when a band's best shift is at an end of its range (no
+ * located match). */
 FT_API float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *rest);
 
 /* ------------------------------------------------------------------ */

@@ -313,7 +313,9 @@ static float ft__best_shift(const float *cur, const float *rest, int j0, int j1,
         if (den > 0.0)
             return (float)bs + (float)(0.5 * (a - c) / den);
     }
-    return (float)bs;
+    /* the best at an end of the range is no located match (a track that
+     * jumped, a mouth not where the corners say) */
+    return NAN;
 }
 
 float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *rest)
