@@ -33,8 +33,8 @@
 /* Per frame, from the re-detected landmarks: eye opening, mouth opening
  * (inner lips), brow height, head roll; and from the pixels around them
  * against the clip's own first frames: the eyes' openness
- * (ft_face_eye_openness), the mouth's opening (ft_face_mouth_opening), and
- * the brow strip's height (ft_face_measure_eyes). */
+ * (ft_face_eye_openness), the mouth's opening (ft_face_mouth_opening) and
+ * the brows' raise (ft_face_brow_raise). */
 #define NCH 7
 static const char *ch_name[NCH] = {"eyes (landmarks)", "mouth (landmarks)",
                                    "brows (landmarks)", "eyes (pixels)",
@@ -124,13 +124,13 @@ static int fit_frame(const ft_image *f, ft_landmarks *lm)
     return 1;
 }
 
-/* The eyes' openness and the mouth's opening from the pixels, as the
- * driver reads them: the clip's own rest (the field-wise median of its
+/* The eyes' openness, the mouth's opening and the brows' raise from the
+ * pixels, as the driver reads them: the clip's own rest (the field-wise median of its
  * first EYE_CAL frames with a face, the driver's calibration rule; nothing
  * of the timeline or of the other clip) and ft_face_eye_openness (both
- * eyes averaged) / ft_face_mouth_opening against it. ms[i] / found[i] per
- * frame; out[i], mouth[i] (mouth may be NULL) left alone where found[i]
- * is 0. */
+ * eyes averaged) / ft_face_mouth_opening / ft_face_brow_raise (both brows
+ * averaged) against it. ms[i] / found[i] per frame; out[i], mouth[i],
+ * brows[i] (the last two may be NULL) left alone where found[i] is 0. */
 #define EYE_CAL 10
 static int cmp_f(const void *a, const void *b)
 {
@@ -139,7 +139,7 @@ static int cmp_f(const void *a, const void *b)
 }
 
 static void eyes_open(const ft_face_measure *ms, const int *found, int n, double *out,
-                      double *mouth)
+                      double *mouth, double *brows)
 {
     ft_face_measure rest;
     float col[EYE_CAL], *r = (float *)&rest;
@@ -162,6 +162,11 @@ static void eyes_open(const ft_face_measure *ms, const int *found, int n, double
             out[i] = isfinite(a) && isfinite(b) ? 0.5 * (a + b) : (isfinite(a) ? a : b);
             if (mouth)
                 mouth[i] = ft_face_mouth_opening(&ms[i], &rest);
+            if (brows) {
+                float c = ft_face_brow_raise(&ms[i], &rest, 0);
+                float d = ft_face_brow_raise(&ms[i], &rest, 1);
+                brows[i] = isfinite(c) && isfinite(d) ? 0.5 * (c + d) : (isfinite(c) ? c : d);
+            }
         }
 }
 
@@ -190,15 +195,17 @@ static void keep_measure(measures *k, const ft_face_measure *m, int found)
 
 /* The pixel eye and mouth channels v, mv (one per frame) from the kept
  * measures: frames without a face repeat the previous value. */
-static void fill_eyes(measures *k, double *v, double *mv)
+static void fill_eyes(measures *k, double *v, double *mv, double *bv)
 {
     int i;
-    eyes_open(k->m, k->found, k->n, v, mv);
+    eyes_open(k->m, k->found, k->n, v, mv, bv);
     for (i = 0; i < k->n; i++) {
         if (!k->found[i] || !isfinite(v[i]))
             v[i] = i ? v[i - 1] : NAN;
         if (!k->found[i] || !isfinite(mv[i]))
             mv[i] = i ? mv[i - 1] : NAN;
+        if (!k->found[i] || !isfinite(bv[i]))
+            bv[i] = i ? bv[i - 1] : NAN;
     }
     free(k->m);
     free(k->found);
@@ -232,7 +239,7 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
             x[2] = 0.5 * (m.brow[0] + m.brow[1]);
             x[3] = NAN;   /* eyes_open, below */
             x[4] = NAN;   /* eyes_open, below */
-            x[5] = 0.5 * (m.brow_dark[0] + m.brow_dark[1]);
+            x[5] = NAN;   /* eyes_open, below */
             x[6] = m.roll;
             push(s, x);
             keep_measure(&ms, &m, 1);
@@ -252,7 +259,7 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
         i++;
     }
     ft_video_close(r);
-    fill_eyes(&ms, s->v[3], s->v[4]);
+    fill_eyes(&ms, s->v[3], s->v[4], s->v[5]);
     return i;
 }
 
@@ -795,7 +802,7 @@ static int cmd_follow(int argc, char **argv)
             keep_measure(&ms, &m, 1);
             v[6][i] = NAN;   /* fill_eyes, below */
             v[7][i] = NAN;   /* fill_eyes, below */
-            v[8][i] = 0.5 * (m.brow_dark[0] + m.brow_dark[1]);
+            v[8][i] = NAN;   /* fill_eyes, below */
             v[0][i] = 0.5 * ((m.eye_upper[0] + m.eye_lower[0]) / m.eye_width[0] +
                              (m.eye_upper[1] + m.eye_lower[1]) / m.eye_width[1]);
             v[1][i] = m.mouth_open;
@@ -828,7 +835,7 @@ static int cmd_follow(int argc, char **argv)
                    v[0][i], v[1][i], v[2][i]);
         i++;
     }
-    fill_eyes(&ms, v[6], v[7]);
+    fill_eyes(&ms, v[6], v[7], v[8]);
     printf("%s (%s) against %s, %d frames, %d without a face:\n", argv[2], method, argv[3], i,
            missed);
     report("eyes", v[3], v[0], i);

@@ -125,10 +125,10 @@ static void test_map(void **state)
     assert_float_equal(p.mouth_open, 0.0f, 1e-5f);
     assert_float_equal(p.brow_raise[1], 0.0f, 1e-5f);
     /* left eye half shut, brows up by 0.3 a, mouth open 0.1 x width, roll 5
-     * (the brows and the mouth measured at the calibration's x2 and x1.7 under-read) */
+     * (the brows and the mouth measured at the calibration's x1.6 and x1.7 under-read) */
     m.eye_upper[0] = 0.025f;
     m.eye_lower[0] = 0.05f;
-    m.brow[0] = m.brow[1] = 0.35f + 0.3f * 0.3f / 2.0f;
+    m.brow[0] = m.brow[1] = 0.35f + 0.3f * 0.3f / 1.6f;
     m.mouth_open = 0.02f + 0.08f / 1.7f;
     m.roll = 5.0f;
     ft_driver_map(&m, &rest, 1.0f, 1, &p, &roll);
@@ -323,6 +323,32 @@ static void test_mouth_opening(void **state)
     assert_float_equal(ft_face_mouth_opening(&m, &rest), 8.0f * step, 0.5f * step);
     memset(rest.mouth_patch, 0, sizeof rest.mouth_patch);
     assert_true(isnan(ft_face_mouth_opening(&m, &rest)));
+}
+
+/* The brow's raise against a rest template: the patch's rows moved up by
+ * k read k rows of 1.8 / (H - 1) corner distances; rest reads 0; a flat
+ * rest NAN. */
+static void test_brow_raise(void **state)
+{
+    ft_face_measure rest, m;
+    const int W = FT_BROW_PATCH_W, H = FT_BROW_PATCH_H;
+    const float step = 1.8f / (float)(H - 1);
+    int i, j;
+    (void)state;
+    memset(&rest, 0, sizeof rest);
+    rest.eye_width[0] = rest.eye_width[1] = 0.5f;
+    rest.brow[0] = rest.brow[1] = 0.45f;   /* 0.9 corner distances up: row 30 */
+    for (j = 0; j < H; j++)
+        for (i = 0; i < W; i++)
+            rest.brow_patch[0][j * W + i] = 100.0f + 50.0f * sinf(0.5f * (float)j + 0.2f * (float)i) +
+                                            30.0f * cosf(0.11f * (float)(j * j) / 5.0f);
+    assert_float_equal(ft_face_brow_raise(&rest, &rest, 0), 0.0f, 0.02f * step);
+    m = rest;
+    for (j = 0; j < H; j++)
+        for (i = 0; i < W; i++)   /* raised by 5 rows */
+            m.brow_patch[0][j * W + i] = rest.brow_patch[0][(j + 5 < H ? j + 5 : H - 1) * W + i];
+    assert_float_equal(ft_face_brow_raise(&m, &rest, 0), 5.0f * step, 0.3f * step);
+    assert_true(isnan(ft_face_brow_raise(&m, &rest, 1)));   /* eye 1: no patch */
 }
 
 /* Angle of the eye line (eye centres, 36-41 to 42-47), degrees. */
@@ -577,7 +603,7 @@ int main(void)
         cmocka_unit_test(test_map),        cmocka_unit_test(test_driver_frames),
         cmocka_unit_test(test_lipsync),    cmocka_unit_test(test_audio_file),
         cmocka_unit_test(test_roll),       cmocka_unit_test(test_eye_openness),
-        cmocka_unit_test(test_mouth_opening),
+        cmocka_unit_test(test_mouth_opening), cmocka_unit_test(test_brow_raise),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -64,6 +64,9 @@ extern "C" {
 /* The mouth patch's grid (ft_face_measure.mouth_patch). */
 #define FT_MOUTH_PATCH_W 17
 #define FT_MOUTH_PATCH_H 69
+/* The brow patch's grid (ft_face_measure.brow_patch). */
+#define FT_BROW_PATCH_W 15
+#define FT_BROW_PATCH_H 61
 
 /* Lengths are in units of the inter-ocular distance (between the eye
  * centres), so they do not change with the face's size in the frame. */
@@ -112,6 +115,12 @@ typedef struct ft_face_measure {
      * x below it (rows from the nose down); bilinear. All zero when not
      * measured; the calibration's median is the rest template. */
     float mouth_patch[FT_MOUTH_PATCH_H * FT_MOUTH_PATCH_W];
+    /* Each brow's appearance for its height (ft_face_brow_raise): the
+     * luminance on FT_BROW_PATCH_W x FT_BROW_PATCH_H points of the eye's
+     * corner frame: the corner distance across, from 1.8 x it above the
+     * corner line down to the line (rows from the top down); bilinear. All
+     * zero when not measured. */
+    float brow_patch[2][FT_BROW_PATCH_H * FT_BROW_PATCH_W];
 } ft_face_measure;
 
 /* Measure lm. Errors: FT_ERR_INVALID_ARG (NULL, non-finite points),
@@ -120,7 +129,7 @@ FT_API FT_NODISCARD ft_status ft_face_measure_landmarks(const ft_landmarks *lm,
                                                  ft_face_measure *out);
 
 /* Fill m's pixel measures (eye_texture, mouth_dark, brow_dark, eye_patch,
- * mouth_patch)
+ * mouth_patch, brow_patch)
  * from img (grey, RGB or RGBA) around lm's eyes, mouth and brows; m's
  * landmark measures must be filled first (ft_face_measure_landmarks).
  * Errors: FT_ERR_INVALID_ARG. */
@@ -159,6 +168,16 @@ FT_API float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measur
  * flat one, or when a band's best shift is at an end of its range (no
  * located match). */
 FT_API float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *rest);
+
+/* Raise of brow `eye` (0 image-left, 1) in m against the performer's rest,
+ * in units of rest's eye corner distance, + up: the vertical shift that
+ * best matches m's brow patch to rest's over a band of +-0.27 corner
+ * distances about rest's brow height (the brow points' mean height), moved
+ * up to 0.42 either way (mean-removed sum of squared differences, refined
+ * by a parabola). The brow's texture moves with it where the shape's brow
+ * points are dragged by the lids. NAN when rest has no patch or a flat one,
+ * or when the best shift is at an end of the range. */
+FT_API float ft_face_brow_raise(const ft_face_measure *m, const ft_face_measure *rest, int eye);
 
 /* ------------------------------------------------------------------ */
 /* One-Euro filter                                                      */
@@ -258,10 +277,13 @@ FT_API int ft_driver_lost_frames(const ft_driver *d);
  * filtering (blink: follow the eye closing). The eyes' opening is
  * ft_face_eye_openness when rest has an eye patch, else the lid landmarks'
  * opening over rest's. The measured changes are scaled by fixed
- * calibration gains before `gain` (x2 the eye openness, x1.7 the mouth
- * opening, x2 the brow points' height; brow_dark is not used: it inverts
- * where a deep-set eye's shadow lies in its strip): the measures read a
- * rendered motion at about those scales' inverses (doc/bench-drive.md). */
+ * calibration gains before `gain` (x2 the eye openness; x1.5 the mouth
+ * opening of ft_face_mouth_opening, x1.7 the inner lips' when it is NAN;
+ * the brows: the mean of the brow points' height change x1.6 and of
+ * ft_face_brow_raise x1.5 when it is finite; brow_dark is not used: it
+ * inverts where a deep-set eye's shadow lies in its strip): the measures
+ * read a rendered motion at about those scales' inverses
+ * (doc/bench-drive.md). */
 FT_API void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
                    float gain, int blink, ft_rig_params *out, float *roll);
 

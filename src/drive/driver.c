@@ -20,14 +20,17 @@ enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
  * driver's parameters on the timeline that animated the driver (`bench_drive
  * trace A.mp4 tl.json`), re-measured 2026-12-24 with the shipped cascade on
  * drivers made from six held-out TRAINING faces (doc/bench-drive.md): eyes
- * 0.45-0.65 (median 0.51), mouth 1.60-1.96 at the former gain 3 (median
- * 1.76), brows (the cascade's points) 1.56-2.31 at gain 4 (median 2.0).
+ * 0.45-0.65 (median 0.51), mouth opening 0.40-0.89 (median 0.65), inner
+ * lips 1.60-1.96 at the former gain 3 (median 1.76), brow points
+ * 0.88-1.33 at gain 2 (median 1.24), brow texture 0.46-0.86 (median 0.65).
+ * The brows are the mean of the points' and the texture's readings.
  * The mouth is the cascade's inner lips alone: the dark-cavity reading it
  * was once maxed with inflated it on beards and shadows. */
 #define FT__EYE_GAIN 2.0f
 #define FT__MOUTH_GAIN 1.7f
 #define FT__MOUTH_PX_GAIN 1.5f
-#define FT__BROW_GAIN 2.0f
+#define FT__BROW_GAIN 1.6f
+#define FT__BROW_PX_GAIN 1.5f
 
 /* the head roll's dead zone, degrees (ft__ch_to_params) */
 #define FT__ROLL_DEAD 0.5f
@@ -267,11 +270,14 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
             c[FT__C_LID0 + k] = 1.0f;
         }
         {
-            /* the cascade's brow points (the pixel strip's darkness
-             * centroid, used before, inverts where a deep-set eye's
-             * shadow lies in the strip: doc/bench-drive.md) */
-            float db = m->brow[k] - rest->brow[k];
+            /* the mean of the cascade's brow points and the brow's
+             * texture matched against rest (ft_face_brow_raise); the pixel
+             * strip's darkness centroid, used before, inverts where a
+             * deep-set eye's shadow lies in the strip (doc/bench-drive.md) */
+            float db = m->brow[k] - rest->brow[k], bp = ft_face_brow_raise(m, rest, k);
             c[FT__C_BROW0 + k] = a0 > 1e-3f ? FT__BROW_GAIN * gain * db / a0 : 0.0f;
+            if (isfinite(bp))
+                c[FT__C_BROW0 + k] = 0.5f * (c[FT__C_BROW0 + k] + FT__BROW_PX_GAIN * gain * 2.0f * bp);
         }
     }
     if (rest->mouth_width > 1e-3f) {

@@ -58,6 +58,7 @@ static ft_status ft__face_measure_landmarks_impl(const ft_landmarks *lm, ft_face
     out->mouth_dark = out->brow_dark[0] = out->brow_dark[1] = 0.0f;
     memset(out->eye_patch, 0, sizeof out->eye_patch);
     memset(out->mouth_patch, 0, sizeof out->mouth_patch);
+    memset(out->brow_patch, 0, sizeof out->brow_patch);
     out->roll = atan2f(fy, fx) * (180.0f / 3.14159265f);
 
     for (k = 0; k < 2; k++) {
@@ -269,8 +270,12 @@ static void ft__mouth_patch(const ft_image *img, ft_point a, ft_point b, float *
 }
 
 /* The shift (rows, refined) in [s0, s1] that best matches rows [j0, j1]
- * of rest with the rows shifted by it of cur (means removed). */
-static float ft__best_shift(const float *cur, const float *rest, int j0, int j1, int s0, int s1)
+ * of rest with the rows shifted by it of cur (means removed); patches of
+ * FT__MW columns and FT__MH rows. */
+#define ft__best_shift(cur, rest, j0, j1, s0, s1) \
+    ft__best_shift_wh(cur, rest, FT__MW, FT__MH, j0, j1, s0, s1)
+static float ft__best_shift_wh(const float *cur, const float *rest, int pw, int ph, int j0,
+                               int j1, int s0, int s1)
 {
     double e[64], best = -1.0;
     int s, j, i, n = 0, bs = s0, k;
@@ -278,11 +283,11 @@ static float ft__best_shift(const float *cur, const float *rest, int j0, int j1,
         double m1 = 0.0, m2 = 0.0, sse = 0.0;
         int cnt = 0;
         for (j = j0; j <= j1; j++) {
-            if (j + s < 0 || j + s >= FT__MH)
+            if (j + s < 0 || j + s >= ph)
                 continue;
-            for (i = 0; i < FT__MW; i++) {
-                m1 += cur[(j + s) * FT__MW + i];
-                m2 += rest[j * FT__MW + i];
+            for (i = 0; i < pw; i++) {
+                m1 += cur[(j + s) * pw + i];
+                m2 += rest[j * pw + i];
                 cnt++;
             }
         }
@@ -293,10 +298,10 @@ static float ft__best_shift(const float *cur, const float *rest, int j0, int j1,
         m1 /= cnt;
         m2 /= cnt;
         for (j = j0; j <= j1; j++) {
-            if (j + s < 0 || j + s >= FT__MH)
+            if (j + s < 0 || j + s >= ph)
                 continue;
-            for (i = 0; i < FT__MW; i++) {
-                double d = (cur[(j + s) * FT__MW + i] - m1) - (rest[j * FT__MW + i] - m2);
+            for (i = 0; i < pw; i++) {
+                double d = (cur[(j + s) * pw + i] - m1) - (rest[j * pw + i] - m2);
                 sse += d * d;
             }
         }
@@ -340,6 +345,59 @@ float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *res
            FT__MSTEP;
 }
 
+/* The brow's patch (ft_face_measure.brow_patch) from eye corners a -> b. */
+#define FT__BW FT_BROW_PATCH_W
+#define FT__BH FT_BROW_PATCH_H
+#define FT__BSTEP (1.8f / (FT__BH - 1))   /* corner distances per row */
+
+static void ft__brow_patch(const ft_image *img, ft_point a, ft_point b, float *patch)
+{
+    float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
+    float cx = 0.5f * (a.x + b.x), cy = 0.5f * (a.y + b.y);
+    int i, j;
+    if (!(len >= 2.0f) || !isfinite(cx + cy)) {
+        memset(patch, 0, (size_t)FT__BW * FT__BH * sizeof *patch);
+        return;
+    }
+    ux /= len;
+    uy /= len;
+    for (j = 0; j < FT__BH; j++)
+        for (i = 0; i < FT__BW; i++) {
+            float s = ((float)i / (FT__BW - 1) - 0.5f) * len;
+            float d = (-1.8f + FT__BSTEP * (float)j) * len;
+            patch[j * FT__BW + i] = ft__lum_bl(img, cx + s * ux - d * uy, cy + s * uy + d * ux);
+        }
+}
+
+float ft_face_brow_raise(const ft_face_measure *m, const ft_face_measure *rest, int eye)
+{
+    const float *r;
+    double mean = 0.0, var = 0.0;
+    float hb, sh;
+    int k, n = FT__BW * FT__BH, jc, j0, j1;
+    if (!m || !rest || eye < 0 || eye > 1 || !(rest->eye_width[eye] > 1e-3f))
+        return NAN;
+    r = rest->brow_patch[eye];
+    for (k = 0; k < n; k++)
+        mean += r[k];
+    mean /= n;
+    for (k = 0; k < n; k++)
+        var += (r[k] - mean) * (r[k] - mean);
+    if (!(var / n > 1.0))   /* flat or not measured */
+        return NAN;
+    /* the band about rest's brow height (corner distances above the line) */
+    hb = rest->brow[eye] / rest->eye_width[eye];
+    if (!isfinite(hb))
+        return NAN;
+    jc = (int)lrintf((1.8f - hb) / FT__BSTEP);
+    j0 = jc - 9 < 0 ? 0 : jc - 9;
+    j1 = jc + 9 > FT__BH - 1 ? FT__BH - 1 : jc + 9;
+    if (j1 - j0 < 6)
+        return NAN;
+    sh = ft__best_shift_wh(m->brow_patch[eye], r, FT__BW, FT__BH, j0, j1, -14, 14);
+    return -sh * FT__BSTEP;
+}
+
 static int ft__cmp_f(const void *a, const void *b)
 {
     float x = *(const float *)a, y = *(const float *)b;
@@ -361,6 +419,8 @@ static ft_status ft__face_measure_eyes_impl(const ft_image *img, const ft_landma
     for (k = 0; k < 2; k++)
         ft__eye_patch(img, lm->pt[corner[k][0]], lm->pt[corner[k][1]], m->eye_patch[k]);
     ft__mouth_patch(img, lm->pt[48], lm->pt[54], m->mouth_patch);
+    for (k = 0; k < 2; k++)
+        ft__brow_patch(img, lm->pt[corner[k][0]], lm->pt[corner[k][1]], m->brow_patch[k]);
     for (k = 0; k < 2; k++) {
         ft_point a = lm->pt[corner[k][0]], b = lm->pt[corner[k][1]];
         float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
