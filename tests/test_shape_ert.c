@@ -402,6 +402,143 @@ static void test_track(void **state)
     ft_image_destroy(blank);
 }
 
+/* The mirrored image, x -> width - 1 - x. */
+static ft_image *mirror_image(const ft_image *im)
+{
+    ft_image *o = NULL;
+    int x, y, c;
+    if (ft_image_create(im->width, im->height, im->channels, &o) != FT_OK)
+        return NULL;
+    for (y = 0; y < im->height; y++)
+        for (x = 0; x < im->width; x++)
+            for (c = 0; c < im->channels; c++)
+                ft_image_px(o, im->width - 1 - x, y)[c] = ft_image_px(im, x, y)[c];
+    return o;
+}
+
+static void flip_pts(const double *s, int w, double *o)
+{
+    int i;
+    for (i = 0; i < 68; i++) {
+        int j = ft_shape_mirror_index(i);
+        o[2 * i] = (w - 1) - s[2 * j];
+        o[2 * i + 1] = s[2 * j + 1];
+    }
+}
+
+/* Every pass on the image and on its mirror, averaged: the fit of the
+ * mirrored photo is the mirrored fit (a wrong point permutation or a wrong
+ * reflection of the start breaks it); the last pass alone mirrored beats
+ * or matches the unmirrored fit on the synthetic faces. */
+static void test_mirror(void **state)
+{
+    double e_plain = 0, e_mir = 0, worst = 0;
+    int f, i;
+    (void)state;
+    for (f = 0; f < NFACES; f++) {
+        char path[600];
+        ft_image *im = NULL, *mi;
+        ft_rect box = ft_landmarks_bbox(&g_gt[f]);
+        double s[FT__SM_DIM], sm[FT__SM_DIM], a[FT__SM_DIM], b[FT__SM_DIM],
+            bb[FT__SM_DIM], p[FT__SM_DIM], sp;
+        ft__ert_cfg c;
+        ft_landmarks la, lb;
+        box.x += (f & 1) ? 4 : -4;
+        box.y += (f & 2) ? 3 : -3;
+        snprintf(path, sizeof path, "%s/f%02d.png", g_dir, f);
+        assert_int_equal(ft_image_load(path, NULL, &im), FT_OK);
+        mi = mirror_image(im);
+        assert_non_null(mi);
+        ft__ert_box_start(g_m, &box, FT_BOX_300W, 0, s);
+        flip_pts(s, im->width, sm);
+        ft__ert_cfg_init(&c);
+        c.mirror = 2;
+        ft__ert_fit_cfg(g_m, ft__model_ert(g_m), im, s, &c, a, &sp);
+        assert_true(sp > 0 && sp < 1);
+        ft__ert_fit_cfg(g_m, ft__model_ert(g_m), mi, sm, &c, b, NULL);
+        flip_pts(b, im->width, bb);
+        for (i = 0; i < FT__SM_DIM; i++)
+            if (fabs(a[i] - bb[i]) > worst)
+                worst = fabs(a[i] - bb[i]);
+        /* the defaults (last pass mirrored) against no mirror */
+        ft__ert_cfg_init(&c);
+        ft__ert_fit_cfg(g_m, ft__model_ert(g_m), im, s, &c, a, NULL);
+        c.mirror = 0;
+        ft__ert_fit_cfg(g_m, ft__model_ert(g_m), im, s, &c, p, &sp);
+        assert_true(sp == 0);
+        for (i = 0; i < 68; i++) {
+            la.pt[i].x = (float)a[2 * i];
+            la.pt[i].y = (float)a[2 * i + 1];
+            lb.pt[i].x = (float)p[2 * i];
+            lb.pt[i].y = (float)p[2 * i + 1];
+        }
+        e_mir += mean_err(&la, &g_gt[f]) / NFACES;
+        e_plain += mean_err(&lb, &g_gt[f]) / NFACES;
+        ft_image_destroy(mi);
+        ft_image_destroy(im);
+    }
+    print_message("mirrored fit of the mirrored image: at most %.2g px off; "
+                  "error %.3f px mirrored, %.3f px not\n", worst, e_mir, e_plain);
+    assert_true(worst < 1e-3);
+    assert_true(e_mir <= e_plain * 1.02);
+}
+
+/* FT_FIT_AUTO's re-try: below the disagreement threshold the cascade's
+ * fit stands; above it the fit is the cascade from the ASM's result with
+ * the eyes half way to the ASM's; FT_FIT_ERT never re-tries. */
+static void test_asm_retry(void **state)
+{
+    char path[600];
+    ft_image *im = NULL;
+    ft_rect box = ft_landmarks_bbox(&g_gt[5]);
+    ft_fit_opts o;
+    ft_landmarks al, lm;
+    ft__ert_cfg c;
+    double s[FT__SM_DIM], plain[FT__SM_DIM], r[FT__SM_DIM], want[FT__SM_DIM], sp, sp2;
+    int i;
+    (void)state;
+    snprintf(path, sizeof path, "%s/f05.png", g_dir);
+    assert_int_equal(ft_image_load(path, NULL, &im), FT_OK);
+    ft_fit_opts_init(&o);
+    o.box_kind = FT_BOX_300W;
+    ft__ert_cfg_init(&c);
+    ft__ert_box_start(g_m, &box, FT_BOX_300W, 0, s);
+    ft__ert_fit_cfg(g_m, ft__model_ert(g_m), im, s, &c, plain, &sp);
+    c.asm_retry = (float)(sp * 1.01);   /* not above: no re-try */
+    assert_int_equal(ft__ert_fit_box_cfg(g_m, im, &box, NULL, &o, &c, r, &sp2), FT_OK);
+    assert_memory_equal(r, plain, sizeof r);
+    c.asm_retry = (float)(sp * 0.99);   /* above: the ASM's start */
+    assert_int_equal(ft__ert_fit_box_cfg(g_m, im, &box, NULL, &o, &c, r, &sp2), FT_OK);
+    o.method = FT_FIT_ASM;
+    assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &al), FT_OK);
+    for (i = 0; i < 68; i++) {
+        s[2 * i] = al.pt[i].x;
+        s[2 * i + 1] = al.pt[i].y;
+    }
+    ft__ert_realign(g_m, s);
+    {
+        ft__ert_cfg c1 = c;
+        c1.passes = 1;
+        c1.asm_retry = 0;
+        ft__ert_fit_cfg(g_m, ft__model_ert(g_m), im, s, &c1, want, NULL);
+    }
+    for (i = 36; i < 48; i++) {
+        want[2 * i] += 0.5 * (al.pt[i].x - want[2 * i]);
+        want[2 * i + 1] += 0.5 * (al.pt[i].y - want[2 * i + 1]);
+    }
+    for (i = 0; i < FT__SM_DIM; i++)
+        assert_true(fabs(r[i] - want[i]) < 1e-9);
+    assert_true(memcmp(r, plain, sizeof r) != 0);
+    /* the public entry: FT_FIT_ERT is the cascade alone, mirrored */
+    o.method = FT_FIT_ERT;
+    assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &lm), FT_OK);
+    for (i = 0; i < 68; i++) {
+        assert_true(lm.pt[i].x == (float)plain[2 * i]);
+        assert_true(lm.pt[i].y == (float)plain[2 * i + 1]);
+    }
+    ft_image_destroy(im);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -411,6 +548,8 @@ int main(void)
         cmocka_unit_test(test_bad_sections),
         cmocka_unit_test(test_methods),
         cmocka_unit_test(test_track),
+        cmocka_unit_test(test_mirror),
+        cmocka_unit_test(test_asm_retry),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

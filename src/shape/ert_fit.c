@@ -270,35 +270,264 @@ static void ft__ert_to_lm(const double *s, ft_landmarks *out)
     }
 }
 
-void ft__ert_fit_shape(const ft_shape_model *m, const ft__ert *e,
-                       const ft_image *img, const double *start, int passes,
-                       int n_starts, double shift, double *out)
+/* ---- mirrored fits ------------------------------------------------------ */
+
+/* o := s seen in the image mirrored about its vertical axis (x -> w - 1 - x,
+ * every point swapped with its mirror partner); an involution, o != s */
+static void ft__ert_flip(const double *s, int w, double *o)
 {
-    double cur[FT__SM_DIM], runs[FT__ERT_MAX_STARTS * FT__SM_DIM];
-    int p;
-    memcpy(cur, start, sizeof cur);
-    if (n_starts < 1)
-        n_starts = 1;
-    if (n_starts > FT__ERT_MAX_STARTS)
-        n_starts = FT__ERT_MAX_STARTS;
-    for (p = 1; p < passes; p++) {
-        ft__ert_run(m, e, img, 0, e->n_stages, cur);
-        ft__ert_realign(m, cur);
+    int i;
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        int j = ft_shape_mirror_index(i);
+        o[2 * i] = (w - 1) - s[2 * j];
+        o[2 * i + 1] = s[2 * j + 1];
     }
-    ft__ert_multi(m, e, img, cur, n_starts, shift, 0, runs, out);
+}
+
+/* One whole cascade run from shape (image coordinates, in place), on the
+ * image or (flip) on its mirror image. */
+static void ft__ert_run_or(const ft_shape_model *m, const ft__ert *e,
+                           const ft_image *img, int flip, double *shape)
+{
+    double t[FT__SM_DIM];
+    if (!flip) {
+        ft__ert_run(m, e, img, 0, e->n_stages, shape);
+        return;
+    }
+    ft__ert_flip(shape, img->width, t);
+    ft__ert_run(m, e, img, 1, e->n_stages, t);
+    ft__ert_flip(t, img->width, shape);
+}
+
+double ft__ert_disagree(const double *a, const double *b)
+{
+    double s = 0, io = hypot(0.5 * (a[72] + b[72]) - 0.5 * (a[90] + b[90]),
+                             0.5 * (a[73] + b[73]) - 0.5 * (a[91] + b[91]));
+    int i;
+    for (i = 0; i < FT__SM_NPTS; i++)
+        s += hypot(a[2 * i] - b[2 * i], a[2 * i + 1] - b[2 * i + 1]);
+    s /= FT__SM_NPTS;
+    return io > 1e-9 ? s / io : 1e9;
+}
+
+/* One pass from start into out: the cascade on the image (n_starts > 1:
+ * ft__ert_multi's median of that many runs) and, when mirror, on its
+ * mirror image too, averaged; *spread (when mirror) the two runs'
+ * ft__ert_disagree, else 0. */
+static void ft__ert_pass(const ft_shape_model *m, const ft__ert *e,
+                         const ft_image *img, const double *start, int mirror,
+                         int n_starts, double shift, double *out, double *spread)
+{
+    double b[FT__SM_DIM];
+    int i;
+    if (n_starts > 1) {
+        double runs[FT__ERT_MAX_STARTS * FT__SM_DIM];
+        ft__ert_multi(m, e, img, start,
+                      n_starts < FT__ERT_MAX_STARTS ? n_starts : FT__ERT_MAX_STARTS,
+                      shift, 0, runs, out);
+    } else {
+        memcpy(out, start, sizeof b);
+        ft__ert_run_or(m, e, img, 0, out);
+    }
+    *spread = 0;
+    if (!mirror)
+        return;
+    memcpy(b, start, sizeof b);
+    ft__ert_run_or(m, e, img, 1, b);
+    *spread = ft__ert_disagree(out, b);
+    for (i = 0; i < FT__SM_DIM; i++)
+        out[i] = 0.5 * (out[i] + b[i]);
+}
+
+void ft__ert_cfg_init(ft__ert_cfg *c)
+{
+    memset(c, 0, sizeof *c);
+    c->passes = FT__ERT_PASSES;
+    c->mirror = 1;
+    c->n_starts = 1;
+    c->asm_passes = 1;
+    c->asm_pick = 1;
+    c->asm_blend = FT__ERT_ASM_EYES;
+    c->asm_blend_mask = 1u << FT_COMP_EYES;
+}
+
+/* out := s turned by ang radians and scaled by sc about its mean point,
+ * shifted by (dx, dy) x its RMS radius */
+static void ft__ert_move(const double *s, double ang, double sc, double dx,
+                         double dy, double *out)
+{
+    double cx = 0, cy = 0, r = 0, ca = cos(ang) * sc, sa = sin(ang) * sc;
+    int i;
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        cx += s[2 * i] / FT__SM_NPTS;
+        cy += s[2 * i + 1] / FT__SM_NPTS;
+    }
+    for (i = 0; i < FT__SM_NPTS; i++)
+        r += ((s[2 * i] - cx) * (s[2 * i] - cx) +
+              (s[2 * i + 1] - cy) * (s[2 * i + 1] - cy)) / FT__SM_NPTS;
+    r = sqrt(r);
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        double x = s[2 * i] - cx, y = s[2 * i + 1] - cy;
+        out[2 * i] = cx + ca * x - sa * y + dx * r;
+        out[2 * i + 1] = cy + sa * x + ca * y + dy * r;
+    }
+}
+
+/* shape := the mean mapped onto shape by their similarity over the points
+ * [lo, hi] only (in place) */
+static void ft__ert_realign_part(const ft_shape_model *m, double *shape, int lo,
+                                 int hi)
+{
+    double mean[FT__SM_DIM], w[FT__SM_NPTS];
+    ft__sim t;
+    int i;
+    for (i = 0; i < FT__SM_DIM; i++)
+        mean[i] = m->mean[i];
+    for (i = 0; i < FT__SM_NPTS; i++)
+        w[i] = i >= lo && i <= hi;
+    t = ft__sim_fit(mean, shape, w, FT__SM_NPTS);
+    for (i = 0; i < FT__SM_NPTS; i++)
+        ft__sim_apply(&t, mean[2 * i], mean[2 * i + 1], &shape[2 * i],
+                      &shape[2 * i + 1]);
+}
+
+static double ft__ert_fit_one(const ft_shape_model *m, const ft__ert *e,
+                              const ft_image *img, const double *start,
+                              const ft__ert_cfg *c, double *out)
+{
+    static const int rlo[3] = {0, 17, 27}, rhi[3] = {67, 67, 47};
+    double cur[FT__SM_DIM], sp = 0;
+    int p, passes = c->passes < 1 ? 1 : c->passes;
+    int ra = c->realign >= 0 && c->realign < 3 ? c->realign : 0;
+    memcpy(cur, start, sizeof cur);
+    for (p = 0; p < passes; p++) {
+        int last = p == passes - 1;
+        int mir = c->mirror >= 2 || (c->mirror == 1 && last);
+        ft__ert_pass(m, e, img, cur, mir, last ? c->n_starts : 1, c->start_shift,
+                     out, &sp);
+        if (!last) {
+            memcpy(cur, out, sizeof cur);
+            ft__ert_realign_part(m, cur, rlo[ra], rhi[ra]);
+        }
+    }
+    return sp;
+}
+
+/* Each component of mask (bit 0 eyes, 1 mouth, 2 brows, 3 nose) again:
+ * one pass from the mean placed by the similarity of that component's
+ * points alone, its points kept. */
+static void ft__ert_refine(const ft_shape_model *m, const ft__ert *e,
+                           const ft_image *img, const ft__ert_cfg *c,
+                           double *res)
+{
+    static const int lo[4] = {36, 48, 17, 27}, hi[4] = {47, 67, 26, 35};
+    double base[FT__SM_DIM], s[FT__SM_DIM], r[FT__SM_DIM], sp;
+    int k, i;
+    memcpy(base, res, sizeof base);
+    for (k = 0; k < 4; k++) {
+        if (!(c->refine & (1 << k)))
+            continue;
+        memcpy(s, base, sizeof s);
+        ft__ert_realign_part(m, s, lo[k], hi[k]);
+        ft__ert_pass(m, e, img, s, c->mirror != 0, 1, 0, r, &sp);
+        for (i = lo[k]; i <= hi[k]; i++) {
+            res[2 * i] = r[2 * i];
+            res[2 * i + 1] = r[2 * i + 1];
+        }
+    }
+}
+
+void ft__ert_fit_cfg(const ft_shape_model *m, const ft__ert *e,
+                     const ft_image *img, const double *start,
+                     const ft__ert_cfg *c, double *out, double *spread)
+{
+    double sp = ft__ert_fit_one(m, e, img, start, c, out);
+    int k;
+    if (c->mirror && c->retry > 0 && sp > c->retry) {
+        for (k = 0; k < c->n_alt && k < FT__ERT_MAX_ALT; k++) {
+            double s2[FT__SM_DIM], r2[FT__SM_DIM], sp2;
+            const float *a = c->alt[k];
+            ft__ert_move(start, a[0] * 0.017453292519943295, a[1], a[2], a[3], s2);
+            sp2 = ft__ert_fit_one(m, e, img, s2, c, r2);
+            if (sp2 < sp) {
+                sp = sp2;
+                memcpy(out, r2, sizeof r2);
+            }
+        }
+    }
+    if (c->refine)
+        ft__ert_refine(m, e, img, c, out);
+    if (spread)
+        *spread = sp;
+}
+
+ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
+                              const ft_rect *box, const ft_point *eyes,
+                              const ft_fit_opts *o, const ft__ert_cfg *c,
+                              double *out, double *spread)
+{
+    const ft__ert *e = m->ert;
+    double start[FT__SM_DIM], sp;
+    ft__ert_box_start(m, box, o->box_kind, o->angle, start);
+    ft__ert_fit_cfg(m, e, img, start, c, out, &sp);
+    if (c->mirror && c->asm_retry > 0 && sp > c->asm_retry) {
+        ft_fit_opts ao = *o;
+        ft_landmarks lm;
+        ft__ert_cfg c2 = *c;
+        double r2[FT__SM_DIM], sp2;
+        ft_status st;
+        int i;
+        ao.method = FT_FIT_ASM;
+        st = ft__asm_fit_box(m, img, box, eyes, &ao, &lm);
+        if (st != FT_OK)
+            return st;
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            start[2 * i] = lm.pt[i].x;
+            start[2 * i + 1] = lm.pt[i].y;
+        }
+        ft__ert_realign(m, start);
+        c2.passes = c->asm_passes > 0 ? c->asm_passes : 1;
+        c2.retry = 0;
+        ft__ert_fit_cfg(m, e, img, start, &c2, r2, &sp2);
+        if (c->asm_pick == 2) {
+            for (i = 0; i < FT__SM_DIM; i++)
+                r2[i] = 0.5 * (r2[i] + out[i]);
+            sp2 = 0.5 * (sp + sp2);
+        }
+        if (c->asm_pick || sp2 < sp) {
+            memcpy(out, r2, sizeof r2);
+            sp = sp2;
+            if (c->asm_blend > 0)
+                for (i = 0; i < FT__SM_NPTS; i++)
+                    if (c->asm_blend_mask & (1u << ft_shape_component(i))) {
+                        out[2 * i] += c->asm_blend * (lm.pt[i].x - out[2 * i]);
+                        out[2 * i + 1] += c->asm_blend * (lm.pt[i].y - out[2 * i + 1]);
+                    }
+        }
+    }
+    if (spread)
+        *spread = sp;
+    return FT_OK;
 }
 
 ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
-                          const ft_rect *box, const ft_fit_opts *o,
-                          ft_landmarks *out)
+                          const ft_rect *box, const ft_point *eyes,
+                          const ft_fit_opts *o, ft_landmarks *out)
 {
-    const ft__ert *e = m->ert;
-    double start[FT__SM_DIM], res[FT__SM_DIM];
-    ft__ert_box_start(m, box, o->box_kind, o->angle, start);
-    ft__ert_fit_shape(m, e, img, start, FT__ERT_PASSES, e->n_starts,
-                      e->start_shift, res);
-    ft__ert_to_lm(res, out);
-    return FT_OK;
+    ft__ert_cfg c;
+    double res[FT__SM_DIM];
+    ft_status st;
+    ft__ert_cfg_init(&c);
+    c.n_starts = m->ert->n_starts;
+    c.start_shift = m->ert->start_shift;
+    /* FT_FIT_AUTO: the ASM where the cascade is unsure (FT_FIT_ERT is the
+     * cascade alone) */
+    if (o->method == FT_FIT_AUTO)
+        c.asm_retry = FT__ERT_ASM_RETRY;
+    st = ft__ert_fit_box_cfg(m, img, box, eyes, o, &c, res, NULL);
+    if (st == FT_OK)
+        ft__ert_to_lm(res, out);
+    return st;
 }
 
 /* ---- tracking ----------------------------------------------------------- */

@@ -102,17 +102,89 @@ void ft__ert_box_start(const ft_shape_model *m, const ft_rect *box, int kind,
  * starts close to the face's pose). doc/bench-shape.md measures 1-3. */
 #define FT__ERT_PASSES 2
 
-/* A fit from `start`: passes - 1 whole runs each followed by a restart from
- * the mean in the pose found, then ft__ert_multi's n_starts runs and their
- * median into out. */
-void ft__ert_fit_shape(const ft_shape_model *m, const ft__ert *e,
-                       const ft_image *img, const double *start, int passes,
-                       int n_starts, double shift, double *out);
+#define FT__ERT_MAX_ALT 8
+
+/* FT_FIT_AUTO from a detector box: where the last pass's mirrored and
+ * unmirrored runs disagree by more than this (mean point distance over
+ * the eye-corner distance; a fifth of the held-out training faces) the
+ * ASM fits too and one mirrored pass runs from its result; that fit is
+ * kept, its eye points moved FT__ERT_ASM_EYES of the way to the ASM's.
+ * doc/bench-shape-fit.md. */
+#define FT__ERT_ASM_RETRY 0.025f
+#define FT__ERT_ASM_EYES 0.5f
+
+/* A configured fit (the measured variants: doc/bench-shape-fit.md). */
+typedef struct ft__ert_cfg {
+    int passes;   /* whole cascade runs; each after the first starts as
+                     the mean in the pose the one before found */
+    int n_starts; /* the last pass's unmirrored run: the median of this
+                     many runs from shifted starts (ft__ert_multi) */
+    float start_shift;
+    int mirror;   /* 0: the image only; 1: the last pass also runs on the
+                     mirrored image (start and result mirrored with the
+                     point permutation), the two averaged; 2: every pass */
+    float retry;  /* with mirror: a disagreement above this re-fits from
+                     the alternative starts, the fit that disagrees least
+                     is kept (0: never) */
+    int realign;  /* the restart between passes: the mean aligned to the
+                     shape's points 0: all, 1: 17-67 (no jaw), 2: 27-47 */
+    unsigned refine; /* components fitted again from their own pose:
+                        bit 0 eyes, 1 mouth, 2 brows, 3 nose */
+    float asm_retry; /* see ft__ert_fit_box_cfg (0: never) */
+    int asm_passes, asm_pick;
+    float asm_blend;         /* ... the kept ASM-started fit's points of the
+                                components in asm_blend_mask (bits
+                                FT_COMP_*) moved this far to the ASM's */
+    unsigned asm_blend_mask;
+    int n_alt;
+    float alt[FT__ERT_MAX_ALT][4]; /* start moves: turn (degrees), scale,
+                                      shift x, y (x RMS radius) */
+} ft__ert_cfg;
+
+/* The defaults: FT__ERT_PASSES passes, the last one mirrored, one start,
+ * no re-tries (asm_retry 0; the ASM-retry settings ready for it). */
+void ft__ert_cfg_init(ft__ert_cfg *c);
+
+/* Fit from `start` (image coordinates) with *c into out; *spread (may be
+ * NULL) gets the last pass's mirrored/unmirrored disagreement
+ * (ft__ert_disagree), 0 without a mirrored run. */
+void ft__ert_fit_cfg(const ft_shape_model *m, const ft__ert *e,
+                     const ft_image *img, const double *start,
+                     const ft__ert_cfg *c, double *out, double *spread);
+
+/* Mean point distance of two shapes over their mean outer-eye-corner
+ * distance. */
+double ft__ert_disagree(const double *a, const double *b);
+
+/* The ASM (fit.c) from a box as ft_shape_fit starts it, run from its
+ * coarsest level down to last_level only (0: every level, without
+ * ft_shape_fit's re-tries); out in image coordinates. Errors as
+ * ft_shape_fit. */
+ft_status ft__asm_fit_levels(const ft_shape_model *m, const ft_image *img,
+                             const ft_rect *box, const ft_point *eyes,
+                             const ft_fit_opts *opts, int last_level,
+                             ft_landmarks *out);
+
+/* ft_shape_fit's ASM path (arguments already checked; opts complete). */
+ft_status ft__asm_fit_box(const ft_shape_model *m, const ft_image *img,
+                          const ft_rect *box, const ft_point *eyes,
+                          const ft_fit_opts *o, ft_landmarks *out);
+
+/* A fit from a box (eyes may be NULL) with *c: from the box start, then,
+ * when c->asm_retry > 0 and the mirrored runs disagree by more than it,
+ * the ASM (ft__asm_fit_box) and the cascade from its result
+ * (c->asm_passes passes); c->asm_pick 0 keeps the fit whose mirrored runs
+ * disagree less, 1 the ASM-started one. out: image coordinates; *spread
+ * (may be NULL) the kept fit's disagreement. */
+ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
+                              const ft_rect *box, const ft_point *eyes,
+                              const ft_fit_opts *o, const ft__ert_cfg *c,
+                              double *out, double *spread);
 
 /* ft_shape_fit's regression path (arguments already checked). */
 ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
-                          const ft_rect *box, const ft_fit_opts *o,
-                          ft_landmarks *out);
+                          const ft_rect *box, const ft_point *eyes,
+                          const ft_fit_opts *o, ft_landmarks *out);
 
 /* 1 when the fit (tracking 0) or ft_shape_track (1) should use the cascade
  * for these options; sets *st to FT_ERR_UNSUPPORTED when FT_FIT_ERT is

@@ -798,12 +798,13 @@ static void ft__cell_roi(const ft_shape_model *m, int l, const double *X,
 }
 
 /* Fit from an initial shape (image coordinates) with the face rotated by
- * `angle` radians in the image (the crop undoes it). */
+ * `angle` radians in the image (the crop undoes it), levels first_level
+ * down to last_level (0: the whole fit). */
 static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
                               const double *init, const double *init2,
-                              double angle, int first_level, int global,
-                              const ft_fit_opts *o, ft_landmarks *out,
-                              double *cost)
+                              double angle, int first_level, int last_level,
+                              int global, const ft_fit_opts *o,
+                              ft_landmarks *out, double *cost)
 {
     ft__fitter F;
     ft__eval E;
@@ -902,7 +903,7 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
             has2 = 1;
         }
     }
-    for (l = first_level; l >= 0; l--) {
+    for (l = first_level; l >= last_level; l--) {
         double ridge = FT__FIT_RIDGE * pow(FT__FIT_RIDGE_GROWTH, l);
         if (l == first_level && (alt_ok || has2)) {
             /* several starts (the global search's best, its best in another
@@ -940,7 +941,7 @@ static ft_status ft__fit_core(const ft_shape_model *m, const ft_image *img,
         }
         if (st != FT_OK)
             break;
-        if (l > 0) {
+        if (l > last_level) {
             /* re-crop upright at the model's scale around the shape found:
              * the finer levels were trained on such crops */
             double Xi[FT__SM_DIM];
@@ -1042,8 +1043,8 @@ static ft_status ft__fit_checked(const ft_shape_model *m, const ft_image *img,
     double c, cr, re[FT__SM_DIM];
     ft_landmarks alt;
     size_t k;
-    ft_status st = ft__fit_core(m, img, init, init2, angle, m->n_levels - 1, 1, o,
-                                out, &c);
+    ft_status st = ft__fit_core(m, img, init, init2, angle, m->n_levels - 1, 0, 1,
+                                o, out, &c);
     if (st != FT_OK)
         return st;
     /* a retry that cannot run (a start too small, no memory) leaves the
@@ -1064,8 +1065,8 @@ static ft_status ft__fit_checked(const ft_shape_model *m, const ft_image *img,
             }
             ft__scale_shift(init, mx, my, 0, rescale[k - 1], 0, 0, re);
         }
-        if (ft__fit_core(m, img, from, NULL, angle, m->n_levels - 1, 1, o, &alt, &cr) ==
-                FT_OK &&
+        if (ft__fit_core(m, img, from, NULL, angle, m->n_levels - 1, 0, 1, o, &alt,
+                         &cr) == FT_OK &&
             cr < c) {
             c = cr;
             *out = alt;
@@ -1074,47 +1075,27 @@ static ft_status ft__fit_checked(const ft_shape_model *m, const ft_image *img,
     return FT_OK;
 }
 
-static ft_status ft__shape_fit_impl(const ft_shape_model *m, const ft_image *img,
-                       const ft_rect *box, const ft_point *eyes,
-                       const ft_fit_opts *opts, ft_landmarks *out)
+/* The ASM's starts from a box (and eyes or NULL): init, init2 (the other
+ * box prior's placement, when *has2) and the roll angle in radians. */
+static void ft__asm_starts(const ft_shape_model *m, const ft_rect *box,
+                           const ft_point *eyes, const ft_fit_opts *o,
+                           double *init, double *init2, int *has2_out,
+                           double *angle_out)
 {
-    ft_fit_opts o;
     const ft__box_prior *pr = NULL;
-    double init[FT__SM_DIM], init2[FT__SM_DIM], cx, cy, r, angle = 0;
+    double cx, cy, r, angle = 0;
     int i, has2 = 0;
-    ft_status st = ft__check_common(m, img, opts, &o, out);
-    if (st != FT_OK)
-        return st;
-    if (!box)
-        return FT_ERR_INVALID_ARG;
-    if (!(isfinite(box->x) && isfinite(box->y) && isfinite(box->w) &&
-          isfinite(box->h)) || !(box->w >= 4 && box->h >= 4))
-        return FT_ERR_RANGE;
-    /* the box must overlap the image by at least half of its area */
-    {
-        double x0 = box->x > 0 ? box->x : 0, y0 = box->y > 0 ? box->y : 0;
-        double x1 = box->x + box->w, y1 = box->y + box->h;
-        if (x1 > img->width) x1 = img->width;
-        if (y1 > img->height) y1 = img->height;
-        if (x1 <= x0 || y1 <= y0 ||
-            (x1 - x0) * (y1 - y0) < 0.5 * (double)box->w * box->h)
-            return FT_ERR_RANGE;
-    }
-    if (ft__ert_wanted(m, &o, 0, &st))
-        return ft__ert_fit_box(m, img, box, &o, out);
-    if (st != FT_OK)
-        return st;
     for (i = 0; i < m->n_priors; i++)
-        if (m->priors[i].kind == o.box_kind)
+        if (m->priors[i].kind == o->box_kind)
             pr = &m->priors[i];
     if (!pr && m->n_priors > 0)
         pr = &m->priors[0];
     ft__prior_place(m, pr, box, init, &cx, &cy, &r);
-    if (pr && o.box_kind == FT_BOX_DETECTOR) {
+    if (pr && o->box_kind == FT_BOX_DETECTOR) {
         /* the detector's boxes vary more with the face than the 300-W
          * ones: the 300-W prior's placement is another start */
         for (i = 0; i < m->n_priors && !has2; i++)
-            if (m->priors[i].kind != o.box_kind) {
+            if (m->priors[i].kind != o->box_kind) {
                 ft__prior_place(m, &m->priors[i], box, init2, NULL, NULL, NULL);
                 has2 = 1;
             }
@@ -1147,7 +1128,79 @@ static ft_status ft__shape_fit_impl(const ft_shape_model *m, const ft_image *img
             }
         }
     }
-    return ft__fit_checked(m, img, init, has2 ? init2 : NULL, angle, &o, out);
+    *has2_out = has2;
+    *angle_out = angle;
+}
+
+/* The box checks of ft_shape_fit. */
+static ft_status ft__check_box(const ft_image *img, const ft_rect *box)
+{
+    if (!box)
+        return FT_ERR_INVALID_ARG;
+    if (!(isfinite(box->x) && isfinite(box->y) && isfinite(box->w) &&
+          isfinite(box->h)) || !(box->w >= 4 && box->h >= 4))
+        return FT_ERR_RANGE;
+    /* the box must overlap the image by at least half of its area */
+    {
+        double x0 = box->x > 0 ? box->x : 0, y0 = box->y > 0 ? box->y : 0;
+        double x1 = box->x + box->w, y1 = box->y + box->h;
+        if (x1 > img->width) x1 = img->width;
+        if (y1 > img->height) y1 = img->height;
+        if (x1 <= x0 || y1 <= y0 ||
+            (x1 - x0) * (y1 - y0) < 0.5 * (double)box->w * box->h)
+            return FT_ERR_RANGE;
+    }
+    return FT_OK;
+}
+
+ft_status ft__asm_fit_levels(const ft_shape_model *m, const ft_image *img,
+                             const ft_rect *box, const ft_point *eyes,
+                             const ft_fit_opts *opts, int last_level,
+                             ft_landmarks *out)
+{
+    ft_fit_opts o;
+    double init[FT__SM_DIM], init2[FT__SM_DIM], angle;
+    int has2;
+    ft_status st = ft__check_common(m, img, opts, &o, out);
+    if (st == FT_OK)
+        st = ft__check_box(img, box);
+    if (st != FT_OK)
+        return st;
+    if (last_level < 0)
+        last_level = 0;
+    if (last_level > m->n_levels - 1)
+        last_level = m->n_levels - 1;
+    ft__asm_starts(m, box, eyes, &o, init, init2, &has2, &angle);
+    return ft__fit_core(m, img, init, has2 ? init2 : NULL, angle, m->n_levels - 1,
+                        last_level, 1, &o, out, NULL);
+}
+
+ft_status ft__asm_fit_box(const ft_shape_model *m, const ft_image *img,
+                          const ft_rect *box, const ft_point *eyes,
+                          const ft_fit_opts *o, ft_landmarks *out)
+{
+    double init[FT__SM_DIM], init2[FT__SM_DIM], angle;
+    int has2;
+    ft__asm_starts(m, box, eyes, o, init, init2, &has2, &angle);
+    return ft__fit_checked(m, img, init, has2 ? init2 : NULL, angle, o, out);
+}
+
+static ft_status ft__shape_fit_impl(const ft_shape_model *m, const ft_image *img,
+                       const ft_rect *box, const ft_point *eyes,
+                       const ft_fit_opts *opts, ft_landmarks *out)
+{
+    ft_fit_opts o;
+    ft_status st = ft__check_common(m, img, opts, &o, out);
+    if (st != FT_OK)
+        return st;
+    st = ft__check_box(img, box);
+    if (st != FT_OK)
+        return st;
+    if (ft__ert_wanted(m, &o, 0, &st))
+        return ft__ert_fit_box(m, img, box, eyes, &o, out);
+    if (st != FT_OK)
+        return st;
+    return ft__asm_fit_box(m, img, box, eyes, &o, out);
 }
 
 ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
@@ -1186,7 +1239,7 @@ static ft_status ft__shape_fit_from_impl(const ft_shape_model *m, const ft_image
     t = ft__sim_fit(src, init, NULL, FT__SM_NPTS);
     /* a good start needs no coarse search: begin one level above the finest */
     return ft__fit_core(m, img, init, NULL, atan2(t.b, t.a),
-                        m->n_levels > 1 ? 1 : 0, 0, &o, out, NULL);
+                        m->n_levels > 1 ? 1 : 0, 0, 0, &o, out, NULL);
 }
 
 ft_status ft_shape_fit_from(const ft_shape_model *m, const ft_image *img,
