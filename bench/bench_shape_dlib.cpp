@@ -1,8 +1,10 @@
 // bench_shape_dlib: dlib 19.24's 68-point shape predictor (ERT, Kazemi &
-// Sullivan 2014) and facetoon's regression cascade (FT_FIT_ERT) and ASM on the
-// same 300-W val faces, one run.
+// Sullivan 2014) and facetoon's regression cascade (FT_FIT_ERT), ASM and
+// default fit (FT_FIT_AUTO from its detector, with the detector's eyes) on
+// the same 300-W val faces, one run.
 //
-//   bench_shape_dlib [--data DIR] [--predictor FILE] [--limit N] [--repeat R]
+//   bench_shape_dlib [--data DIR] [--predictor FILE] [--model FILE] [--limit N]
+//                    [--repeat R]
 //
 // --repeat R fits every face R times with each method and keeps the least
 // CPU time (as bench_shape does), so that neither method is timed with the
@@ -96,14 +98,16 @@ int main(int argc, char **argv)
 {
     std::string dir = FT_SHARED_DIR "/faces300w/val";
     std::string pred_path = "/usr/share/dlib/shape_predictor_68_face_landmarks.dat";
+    const char *model = nullptr;
     int limit = 0, repeat = 1;
     for (int i = 1; i < argc; i++) {
         if (!std::strcmp(argv[i], "--data") && i + 1 < argc) dir = argv[++i];
         else if (!std::strcmp(argv[i], "--predictor") && i + 1 < argc) pred_path = argv[++i];
         else if (!std::strcmp(argv[i], "--limit") && i + 1 < argc) limit = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
+        else if (!std::strcmp(argv[i], "--model") && i + 1 < argc) model = argv[++i];
         else {
-            std::fprintf(stderr, "usage: bench_shape_dlib [--data DIR] [--predictor FILE] [--limit N] [--repeat R]\n");
+            std::fprintf(stderr, "usage: bench_shape_dlib [--data DIR] [--predictor FILE] [--model FILE] [--limit N] [--repeat R]\n");
             return 2;
         }
     }
@@ -125,7 +129,7 @@ int main(int argc, char **argv)
     dlib::frontal_face_detector hog = dlib::get_frontal_face_detector();
     ft_shape_model *m = nullptr;
     t0 = cpu_ms();
-    if (ft_shape_model_load(nullptr, &m) != FT_OK) {
+    if (ft_shape_model_load(model, &m) != FT_OK) {
         std::fprintf(stderr, "bench_shape_dlib: model: %s\n", ft_last_error());
         return 1;
     }
@@ -140,6 +144,7 @@ int main(int argc, char **argv)
     Run r_dlib_box("dlib ERT, 300-W box"), r_dlib_hog("dlib ERT, dlib HOG detector");
     Run r_ft_box("facetoon ASM, 300-W box"), r_ft_det("facetoon ASM, facetoon detector");
     Run r_ert_box("facetoon ERT, 300-W box"), r_ert_det("facetoon ERT, facetoon detector");
+    Run r_auto_det("facetoon default, facetoon detector");
     char line[1024];
     int nfaces = 0;
     while (std::fgets(line, sizeof line, idx)) {
@@ -253,6 +258,13 @@ int main(int argc, char **argv)
             else if (has_ert)
                 run_ft(faces[k].box, nullptr, FT_BOX_DETECTOR, FT_FIT_ERT, faces[k].angle,
                        r_ert_det);
+            /* the default: FT_FIT_AUTO with the detector's eyes (the
+             * cascade, the ASM where it is unsure) */
+            if (k < 0)
+                r_auto_det.missed++;
+            else
+                run_ft(faces[k].box, faces[k].has_eyes ? faces[k].eye : nullptr,
+                       FT_BOX_DETECTOR, FT_FIT_AUTO, faces[k].angle, r_auto_det);
             ft_faces_free(faces);
         }
         ft_image_destroy(rgb);
@@ -261,7 +273,7 @@ int main(int argc, char **argv)
     std::fclose(idx);
     struct stat st1 {}, st2 {};
     stat(pred_path.c_str(), &st1);
-    const char *mp = ft_shape_default_model_path();
+    const char *mp = model ? model : ft_shape_default_model_path();
     if (mp)
         stat(mp, &st2);
     std::printf("%d faces from %s\n", nfaces, dir.c_str());
@@ -277,6 +289,8 @@ int main(int argc, char **argv)
         if (det)
             r_ert_det.print();
     }
+    if (det)
+        r_auto_det.print();
     ft_detector_destroy(det);
     ft_shape_model_destroy(m);
     return 0;

@@ -41,7 +41,7 @@
  * Per variant: NME mean and median (mean point error over the outer eye
  * corner distance), failures (NME > 0.10 or missed), per-component NME
  * (eyes, mouth, brows, nose, jaw; means over the found faces) and thread
- * CPU ms per fit, as a markdown table row. For mirrored variants the
+ * CPU ms per fit (mean and 95th percentile), as a markdown table row. For mirrored variants the
  * failures among the faces whose mirrored/unmirrored disagreement exceeds
  * a few thresholds (what a retry rule would catch). --worst names each
  * variant's failed faces; --dump FILE writes one line per face and variant
@@ -67,7 +67,7 @@ typedef struct {
     int shipped;        /* ft_shape_fit default / asm */
     int asm_only;
     ft__ert_cfg cfg;
-    double *nme, *spread;
+    double *nme, *spread, *t;
     double comp[5];
     int n, fail, missed;
     double ms;
@@ -261,6 +261,7 @@ int main(int argc, char **argv)
             }
             vs[nv].nme = calloc(MAXF, sizeof(double));
             vs[nv].spread = calloc(MAXF, sizeof(double));
+            vs[nv].t = calloc(MAXF, sizeof(double));
             nv++;
         }
         free(tmp);
@@ -429,7 +430,11 @@ int main(int argc, char **argv)
                     ft__ert_fit_cfg(m, ft__model_ert(m), img, start, &V->cfg, res, &sp);
                 }
             }
-            V->ms += now_ms() - t0 + (V->asm_only || V->asm_start ? asm_ms : 0);
+            {
+                double dt = now_ms() - t0 + (V->asm_only || V->asm_start ? asm_ms : 0);
+                V->ms += dt;
+                V->t[V->n] = dt;
+            }
             e = nme_of(res, &gt, comp);
             for (k = 0; k < 5; k++)
                 V->comp[k] += comp[k];
@@ -452,8 +457,8 @@ int main(int argc, char **argv)
     if (df)
         fclose(df);
     printf("%d faces from %s\n\n", nfaces, dir);
-    printf("| variant | NME mean | median | failures | eyes | mouth | brows | nose | jaw | ms CPU/fit |\n");
-    printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    printf("| variant | NME mean | median | failures | eyes | mouth | brows | nose | jaw | ms CPU/fit | p95 ms |\n");
+    printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for (i = 0; i < nv; i++) {
         variant_t *V = &vs[i];
         double mean = 0, med, *srt = malloc((size_t)(V->n ? V->n : 1) * sizeof *srt);
@@ -464,11 +469,14 @@ int main(int argc, char **argv)
         memcpy(srt, V->nme, (size_t)V->n * sizeof *srt);
         qsort(srt, (size_t)V->n, sizeof *srt, cmpd);
         med = V->n ? srt[V->n / 2] : 0;
-        printf("| %s | %.4f | %.4f | %d (%.1f%%) | %.4f | %.4f | %.4f | %.4f | %.4f | %.3f |\n",
+        memcpy(srt, V->t, (size_t)V->n * sizeof *srt);
+        qsort(srt, (size_t)V->n, sizeof *srt, cmpd);
+        printf("| %s | %.4f | %.4f | %d (%.1f%%) | %.4f | %.4f | %.4f | %.4f | %.4f | %.3f | %.3f |\n",
                V->name, mean, med, nfl, 100.0 * nfl / (tot ? tot : 1),
                V->comp[0] / (V->n ? V->n : 1), V->comp[1] / (V->n ? V->n : 1),
                V->comp[2] / (V->n ? V->n : 1), V->comp[3] / (V->n ? V->n : 1),
-               V->comp[4] / (V->n ? V->n : 1), V->n ? V->ms / V->n : 0);
+               V->comp[4] / (V->n ? V->n : 1), V->n ? V->ms / V->n : 0,
+               V->n ? srt[(V->n * 95) / 100] : 0);
         free(srt);
     }
     for (i = 0; i < nv; i++) {

@@ -29,7 +29,13 @@
  * it by the sum of its depth-4 trees' leaves (component-weighted
  * residuals in training); the result restarts as the mean in the pose
  * found and the cascade runs again (the detector's start is poor in roll
- * and scale). Eyes are not used. Figures: BENCHMARKS.md.
+ * and scale); the second pass runs on the mirrored image too (start and
+ * result mirrored with the point permutation) and the two are averaged.
+ * FT_FIT_AUTO from a detector box adds: where those two runs disagree
+ * (about a fifth of faces), the ASM fits as well (with the eyes when
+ * given), one mirrored pass runs from its result, and that fit is kept
+ * with its eye points half way to the ASM's. Figures: BENCHMARKS.md,
+ * doc/bench-shape-fit.md.
  * Model file format: doc/model-format.md.
  */
 #ifndef FACETOON_SHAPE_H
@@ -74,13 +80,16 @@ enum { FT_COMP_EYES = 0, FT_COMP_BROWS, FT_COMP_CONTOUR, FT_COMP_MOUTH,
 /* Fitting methods (ft_fit_opts.method). */
 typedef enum ft_fit_method {
     FT_FIT_AUTO = 0, /* default: the best measured method when the model
-                        carries a cascade: the cascade for ft_shape_fit
-                        from FT_BOX_DETECTOR boxes and for ft_shape_track,
-                        the ASM from FT_BOX_300W boxes (the cascade learned
-                        the detector's start): doc/bench-shape.md */
+                        carries a cascade: for ft_shape_fit from
+                        FT_BOX_DETECTOR boxes the cascade, re-fitted from
+                        the ASM's result where it is unsure (up to about
+                        4x the time of FT_FIT_ERT for that fit), and for
+                        ft_shape_track the cascade; the ASM from
+                        FT_BOX_300W boxes (the cascade learned the
+                        detector's start): doc/bench-shape-fit.md */
     FT_FIT_ERT = 1,  /* cascade of regression-tree ensembles (Kazemi &
-                        Sullivan 2014); FT_ERR_UNSUPPORTED for a model
-                        without a cascade */
+                        Sullivan 2014) alone; FT_ERR_UNSUPPORTED for a
+                        model without a cascade */
     FT_FIT_ASM = 2   /* the Active Shape Model search described above */
 } ft_fit_method;
 

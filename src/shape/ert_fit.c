@@ -1,7 +1,9 @@
 /* The regression cascade at fit time: the box start, the cascade run from
- * one or several starts, and tracking from the previous frame's shape
- * (ft_shape_track). No state outside the call: a model may be shared by
- * threads. */
+ * one or several starts, on the image and on its mirror image, the passes
+ * and re-tries of a fit (ft__ert_cfg; FT_FIT_AUTO's re-fit from the ASM's
+ * result where the mirrored runs disagree), and tracking from the previous
+ * frame's shape (ft_shape_track). No state outside the call: a model may
+ * be shared by threads. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -252,8 +254,9 @@ int ft__ert_wanted(const ft_shape_model *m, const ft_fit_opts *o, int tracking,
         return 0;
     }
     /* FT_FIT_AUTO: from facetoon's detector boxes the cascade in
-     * FT__ERT_PASSES passes (held-out training faces: doc/bench-shape.md;
-     * it beats the ASM there in NME, failures and time); from 300-W boxes
+     * FT__ERT_PASSES passes, re-fitted from the ASM where unsure
+     * (ft__ert_fit_box; held-out training faces: doc/bench-shape.md,
+     * doc/bench-shape-fit.md); from 300-W boxes
      * the ASM (the cascade was trained on the detector's start
      * distribution only); from the previous frame's shape the cascade */
     if (o->method == FT_FIT_AUTO && !tracking && o->box_kind != FT_BOX_DETECTOR)
@@ -479,8 +482,14 @@ ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
         int i;
         ao.method = FT_FIT_ASM;
         st = ft__asm_fit_box(m, img, box, eyes, &ao, &lm);
-        if (st != FT_OK)
+        if (st == FT_ERR_NOMEM)
             return st;
+        if (st != FT_OK) { /* no ASM fit here (a start too small): the
+                              cascade's stands */
+            if (spread)
+                *spread = sp;
+            return FT_OK;
+        }
         for (i = 0; i < FT__SM_NPTS; i++) {
             start[2 * i] = lm.pt[i].x;
             start[2 * i + 1] = lm.pt[i].y;

@@ -174,8 +174,9 @@ ft_status ft__asm_fit_box(const ft_shape_model *m, const ft_image *img,
  * when c->asm_retry > 0 and the mirrored runs disagree by more than it,
  * the ASM (ft__asm_fit_box) and the cascade from its result
  * (c->asm_passes passes); c->asm_pick 0 keeps the fit whose mirrored runs
- * disagree less, 1 the ASM-started one. out: image coordinates; *spread
- * (may be NULL) the kept fit's disagreement. */
+ * disagree less, 1 the ASM-started one, 2 their average. out: image
+ * coordinates; *spread (may be NULL) the kept fit's disagreement. An ASM
+ * that cannot fit leaves the cascade's fit (FT_ERR_NOMEM is returned). */
 ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
                               const ft_rect *box, const ft_point *eyes,
                               const ft_fit_opts *o, const ft__ert_cfg *c,
