@@ -30,7 +30,9 @@
  *             and one mirrored pass from it too, the fit that disagrees
  *             less kept;  V:BT  ... the ASM-started one kept;  V:CT  ...
  *             the two averaged;  V:PN  N
- *             passes after the ASM;  V:wF:kB  the kept ASM-started fit's
+ *             passes after the ASM;  V:FT  below the B/A/C threshold and
+ *             above T the ASM refines the cascade's points
+ *             (ft_shape_fit_from) instead of fitting from the box;  V:wF:kB  the kept ASM-started fit's
  *             points of the components B (bits FT_COMP_*; default 1, the
  *             eyes) moved F of the way to the ASM's
  *   asm+V     variant V started from the ASM's fit (the mean aligned to
@@ -174,6 +176,12 @@ static int parse_variant(const char *s, variant_t *v)
         }
         if (kind == 'k') {          /* ... of these components (bits FT_COMP_*) */
             v->cfg.asm_blend_mask = (unsigned)x;
+            continue;
+        }
+        if (kind == 'F') {          /* the ASM from the cascade's points */
+            v->cfg.asm_refine = (float)x;
+            if (!v->cfg.asm_passes)
+                v->cfg.asm_passes = 1;
             continue;
         }
         if (kind == 'P') {          /* passes after the ASM */
@@ -420,7 +428,7 @@ int main(int argc, char **argv)
                 } else {
                     ft__ert_box_start(m, &d.box, FT_BOX_DETECTOR, d.angle, start);
                 }
-                if (V->cfg.asm_retry > 0) {
+                if (V->cfg.asm_retry > 0 || V->cfg.asm_refine > 0) {
                     if (ft__ert_fit_box_cfg(m, img, &d.box, d.has_eyes ? d.eye : NULL, &fo,
                                             &V->cfg, res, &sp) != FT_OK) {
                         fprintf(stderr, "bench_shape_fit: fit: %s\n", ft_last_error());

@@ -471,9 +471,11 @@ ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
 {
     const ft__ert *e = m->ert;
     double start[FT__SM_DIM], sp;
+    int from_box;
     ft__ert_box_start(m, box, o->box_kind, o->angle, start);
     ft__ert_fit_cfg(m, e, img, start, c, out, &sp);
-    if (c->mirror && c->asm_retry > 0 && sp > c->asm_retry) {
+    from_box = c->asm_retry > 0 && sp > c->asm_retry;
+    if (c->mirror && (from_box || (c->asm_refine > 0 && sp > c->asm_refine))) {
         ft_fit_opts ao = *o;
         ft_landmarks lm;
         ft__ert_cfg c2 = *c;
@@ -481,7 +483,17 @@ ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
         ft_status st;
         int i;
         ao.method = FT_FIT_ASM;
-        st = ft__asm_fit_box(m, img, box, eyes, &ao, &lm);
+        if (!from_box) {
+            /* the ASM refining the cascade's points */
+            ft_landmarks cur;
+            for (i = 0; i < FT__SM_NPTS; i++) {
+                cur.pt[i].x = (float)out[2 * i];
+                cur.pt[i].y = (float)out[2 * i + 1];
+            }
+            st = ft__asm_fit_from(m, img, &cur, &ao, &lm);
+        } else {
+            st = ft__asm_fit_box(m, img, box, eyes, &ao, &lm);
+        }
         if (st == FT_ERR_NOMEM)
             return st;
         if (st != FT_OK) { /* no ASM fit here (a start too small): the
@@ -531,8 +543,10 @@ ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
     c.start_shift = m->ert->start_shift;
     /* FT_FIT_AUTO: the ASM where the cascade is unsure (FT_FIT_ERT is the
      * cascade alone) */
-    if (o->method == FT_FIT_AUTO)
+    if (o->method == FT_FIT_AUTO) {
+        c.asm_refine = FT__ERT_ASM_REFINE;
         c.asm_retry = FT__ERT_ASM_RETRY;
+    }
     st = ft__ert_fit_box_cfg(m, img, box, eyes, o, &c, res, NULL);
     if (st == FT_OK)
         ft__ert_to_lm(res, out);

@@ -105,12 +105,15 @@ void ft__ert_box_start(const ft_shape_model *m, const ft_rect *box, int kind,
 #define FT__ERT_MAX_ALT 8
 
 /* FT_FIT_AUTO from a detector box: where the last pass's mirrored and
- * unmirrored runs disagree by more than this (mean point distance over
- * the eye-corner distance; a fifth of the held-out training faces) the
- * ASM fits too and one mirrored pass runs from its result; that fit is
- * kept, its eye points moved FT__ERT_ASM_EYES of the way to the ASM's.
- * doc/bench-shape-fit.md. */
-#define FT__ERT_ASM_RETRY 0.025f
+ * unmirrored runs disagree (mean point distance over the eye-corner
+ * distance) by more than FT__ERT_ASM_REFINE (two fifths of the held-out
+ * training faces) the ASM refines the cascade's points, by more than
+ * FT__ERT_ASM_RETRY (one in twenty) it fits from the box instead (the
+ * cascade is likely lost); one mirrored pass runs from the ASM's result
+ * and that fit is kept, its eye points moved FT__ERT_ASM_EYES of the way
+ * to the ASM's. doc/bench-shape-fit.md. */
+#define FT__ERT_ASM_REFINE 0.02f
+#define FT__ERT_ASM_RETRY 0.05f
 #define FT__ERT_ASM_EYES 0.5f
 
 /* A configured fit (the measured variants: doc/bench-shape-fit.md). */
@@ -132,6 +135,10 @@ typedef struct ft__ert_cfg {
                         bit 0 eyes, 1 mouth, 2 brows, 3 nose */
     float asm_retry; /* see ft__ert_fit_box_cfg (0: never) */
     int asm_passes, asm_pick;
+    float asm_refine;        /* a disagreement above this (and not above
+                                asm_retry) re-fits the same way from the
+                                ASM refining the cascade's points
+                                (ft__asm_fit_from) instead (0: never) */
     float asm_blend;         /* ... the kept ASM-started fit's points of the
                                 components in asm_blend_mask (bits
                                 FT_COMP_*) moved this far to the ASM's */
@@ -165,16 +172,24 @@ ft_status ft__asm_fit_levels(const ft_shape_model *m, const ft_image *img,
                              const ft_fit_opts *opts, int last_level,
                              ft_landmarks *out);
 
+/* ft_shape_fit_from without the error bookkeeping (opts may be NULL). */
+ft_status ft__asm_fit_from(const ft_shape_model *m, const ft_image *img,
+                           const ft_landmarks *start, const ft_fit_opts *opts,
+                           ft_landmarks *out);
+
 /* ft_shape_fit's ASM path (arguments already checked; opts complete). */
 ft_status ft__asm_fit_box(const ft_shape_model *m, const ft_image *img,
                           const ft_rect *box, const ft_point *eyes,
                           const ft_fit_opts *o, ft_landmarks *out);
 
-/* A fit from a box (eyes may be NULL) with *c: from the box start, then,
- * when c->asm_retry > 0 and the mirrored runs disagree by more than it,
- * the ASM (ft__asm_fit_box) and the cascade from its result
- * (c->asm_passes passes); c->asm_pick 0 keeps the fit whose mirrored runs
- * disagree less, 1 the ASM-started one, 2 their average. out: image
+/* A fit from a box (eyes may be NULL) with *c: the cascade from the box
+ * start (ft__ert_fit_cfg); then, with c->mirror, when its mirrored runs
+ * disagree by more than c->asm_retry (> 0) the ASM from the box
+ * (ft__asm_fit_box), else when by more than c->asm_refine (> 0) the ASM
+ * refining the cascade's points (ft__asm_fit_from), and the cascade from
+ * the ASM's result (c->asm_passes passes); c->asm_pick 0 keeps the fit
+ * whose mirrored runs disagree less, 1 the ASM-started one, 2 their
+ * average, and a kept ASM-started fit gets c->asm_blend. out: image
  * coordinates; *spread (may be NULL) the kept fit's disagreement. An ASM
  * that cannot fit leaves the cascade's fit (FT_ERR_NOMEM is returned). */
 ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,

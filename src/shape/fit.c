@@ -1211,9 +1211,9 @@ ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
     return ft__fail_new(ft__shape_fit_impl(m, img, box, eyes, opts, out), seq);
 }
 
-static ft_status ft__shape_fit_from_impl(const ft_shape_model *m, const ft_image *img,
-                            const ft_landmarks *start, const ft_fit_opts *opts,
-                            ft_landmarks *out)
+ft_status ft__asm_fit_from(const ft_shape_model *m, const ft_image *img,
+                           const ft_landmarks *start, const ft_fit_opts *opts,
+                           ft_landmarks *out)
 {
     ft_fit_opts o;
     double init[FT__SM_DIM], src[FT__SM_DIM];
@@ -1247,5 +1247,5 @@ ft_status ft_shape_fit_from(const ft_shape_model *m, const ft_image *img,
                             ft_landmarks *out)
 {
     unsigned seq = ft__error_seq();
-    return ft__fail_new(ft__shape_fit_from_impl(m, img, start, opts, out), seq);
+    return ft__fail_new(ft__asm_fit_from(m, img, start, opts, out), seq);
 }
