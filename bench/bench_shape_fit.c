@@ -2,7 +2,7 @@
  * faces, from facetoon's own detector boxes, in one run.
  *
  *   bench_shape_fit [--data DIR] [--model FILE] [--cache FILE] [--limit N]
- *                   [--variants LIST] [--worst] [--dump FILE]
+ *                   [--variants LIST] [--worst] [--dump FILE] [--300w]
  *
  * For every face of DIR/index.csv (NAME.jpg + NAME.pts) the detector runs
  * once (with eyes; --cache FILE keeps its boxes between runs: written when
@@ -47,7 +47,9 @@
  * failures among the faces whose mirrored/unmirrored disagreement exceeds
  * a few thresholds (what a retry rule would catch). --worst names each
  * variant's failed faces; --dump FILE writes one line per face and variant
- * (name, variant, NME, disagreement, the five component NMEs). */
+ * (name, variant, NME, disagreement, the five component NMEs). --300w fits
+ * from the 300-W detector boxes of index.csv instead (FT_BOX_300W, no
+ * eyes; "default" is then the ASM). */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
@@ -238,7 +240,7 @@ int main(int argc, char **argv)
     const char *dir = FT_SHARED_DIR "/faces300w/val", *model = NULL, *cache = NULL;
     const char *list = "default,p2,p2m", *dump = NULL;
     FILE *df = NULL;
-    int limit = 0, worst = 0, i, nv = 0, nfaces = 0, k;
+    int limit = 0, worst = 0, box300 = 0, i, nv = 0, nfaces = 0, k;
     char path[4096], line[1024], buf[1024];
     FILE *idx, *cf = NULL;
     int cache_write = 0;
@@ -252,10 +254,11 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--limit") && i + 1 < argc) limit = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--variants") && i + 1 < argc) list = argv[++i];
         else if (!strcmp(argv[i], "--worst")) worst = 1;
+        else if (!strcmp(argv[i], "--300w")) box300 = 1;
         else if (!strcmp(argv[i], "--dump") && i + 1 < argc) dump = argv[++i];
         else {
             fprintf(stderr, "usage: bench_shape_fit [--data DIR] [--model FILE] [--cache FILE] "
-                            "[--limit N] [--variants LIST] [--worst] [--dump FILE]\n");
+                            "[--limit N] [--variants LIST] [--worst] [--dump FILE] [--300w]\n");
             return 2;
         }
     }
@@ -374,6 +377,16 @@ int main(int argc, char **argv)
                         d.found, d.box.x, d.box.y, d.box.w, d.box.h, d.angle, d.has_eyes,
                         d.eye[0].x, d.eye[0].y, d.eye[1].x, d.eye[1].y);
         }
+        if (box300) {
+            /* the 300-W detector box of index.csv instead, no eyes */
+            d.found = 1;
+            d.box.x = (float)atof(f[nf - 4]);
+            d.box.y = (float)atof(f[nf - 3]);
+            d.box.w = (float)atof(f[nf - 2]) - d.box.x;
+            d.box.h = (float)atof(f[nf - 1]) - d.box.y;
+            d.angle = 0;
+            d.has_eyes = 0;
+        }
         for (v = 0; v < nv; v++) {
             variant_t *V = &vs[v];
             double res[FT__SM_DIM], comp[5], e, t0, sp = 0;
@@ -384,7 +397,7 @@ int main(int argc, char **argv)
                 continue;
             }
             ft_fit_opts_init(&fo);
-            fo.box_kind = FT_BOX_DETECTOR;
+            fo.box_kind = box300 ? FT_BOX_300W : FT_BOX_DETECTOR;
             fo.angle = d.angle;
             if ((V->asm_only || V->asm_start) && !asm_done) {
                 fo.method = FT_FIT_ASM;
@@ -426,7 +439,7 @@ int main(int argc, char **argv)
                     to_d(&lm, start);
                     ft__ert_realign(m, start);
                 } else {
-                    ft__ert_box_start(m, &d.box, FT_BOX_DETECTOR, d.angle, start);
+                    ft__ert_box_start(m, &d.box, fo.box_kind, d.angle, start);
                 }
                 if (V->cfg.asm_retry > 0 || V->cfg.asm_refine > 0) {
                     if (ft__ert_fit_box_cfg(m, img, &d.box, d.has_eyes ? d.eye : NULL, &fo,

@@ -31,10 +31,11 @@
  * found and the cascade runs again (the detector's start is poor in roll
  * and scale); the second pass runs on the mirrored image too (start and
  * result mirrored with the point permutation) and the two are averaged.
- * FT_FIT_AUTO from a detector box adds: where those two runs disagree
- * (about a fifth of faces), the ASM fits as well (with the eyes when
- * given), one mirrored pass runs from its result, and that fit is kept
- * with its eye points half way to the ASM's. Figures: BENCHMARKS.md,
+ * FT_FIT_AUTO adds: where those two runs disagree (two faces in five),
+ * the ASM refines the cascade's points, or where they disagree much more
+ * (one in twenty) fits from the box (with the eyes when given); one
+ * mirrored pass runs from the ASM's result, and that fit is kept with its
+ * eye points half way to the ASM's. Figures: BENCHMARKS.md,
  * doc/bench-shape-fit.md.
  * Model file format: doc/model-format.md.
  */
@@ -80,13 +81,11 @@ enum { FT_COMP_EYES = 0, FT_COMP_BROWS, FT_COMP_CONTOUR, FT_COMP_MOUTH,
 /* Fitting methods (ft_fit_opts.method). */
 typedef enum ft_fit_method {
     FT_FIT_AUTO = 0, /* default: the best measured method when the model
-                        carries a cascade: for ft_shape_fit from
-                        FT_BOX_DETECTOR boxes the cascade, re-fitted from
-                        the ASM's result where it is unsure (up to about
-                        4x the time of FT_FIT_ERT for that fit), and for
-                        ft_shape_track the cascade; the ASM from
-                        FT_BOX_300W boxes (the cascade learned the
-                        detector's start): doc/bench-shape-fit.md */
+                        carries a cascade (else the ASM): for ft_shape_fit
+                        the cascade, re-fitted from the ASM's result where
+                        it is unsure (that fit takes up to about 6x the
+                        time of FT_FIT_ERT), from either box kind; for
+                        ft_shape_track the cascade: doc/bench-shape-fit.md */
     FT_FIT_ERT = 1,  /* cascade of regression-tree ensembles (Kazemi &
                         Sullivan 2014) alone; FT_ERR_UNSUPPORTED for a
                         model without a cascade */

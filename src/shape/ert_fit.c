@@ -253,14 +253,13 @@ int ft__ert_wanted(const ft_shape_model *m, const ft_fit_opts *o, int tracking,
             *st = FT_ERR_UNSUPPORTED;
         return 0;
     }
-    /* FT_FIT_AUTO: from facetoon's detector boxes the cascade in
-     * FT__ERT_PASSES passes, re-fitted from the ASM where unsure
-     * (ft__ert_fit_box; held-out training faces: doc/bench-shape.md,
-     * doc/bench-shape-fit.md); from 300-W boxes
-     * the ASM (the cascade was trained on the detector's start
-     * distribution only); from the previous frame's shape the cascade */
-    if (o->method == FT_FIT_AUTO && !tracking && o->box_kind != FT_BOX_DETECTOR)
-        return 0;
+    /* FT_FIT_AUTO: the cascade, re-fitted from the ASM where its mirrored
+     * runs disagree (ft__ert_fit_box; held-out training faces:
+     * doc/bench-shape-fit.md), from both box kinds (from 300-W boxes the
+     * cascade alone is poor, it learned the detector's start, but the
+     * re-fits catch that: held-out 0.044 against the ASM's 0.054), and
+     * from the previous frame's shape */
+    (void)tracking;
     return 1;
 }
 
