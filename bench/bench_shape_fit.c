@@ -32,7 +32,9 @@
  *             the two averaged;  V:PN  N
  *             passes after the ASM;  V:FT  below the B/A/C threshold and
  *             above T the ASM refines the cascade's points
- *             (ft_shape_fit_from) instead of fitting from the box;  V:wF:kB  the kept ASM-started fit's
+ *             (ft_shape_fit_from) instead of fitting from the box;  V:uB
+ *             that ASM without component weights (bits: 1 refining,
+ *             2 from the box);  V:wF:kB  the kept ASM-started fit's
  *             points of the components B (bits FT_COMP_*; default 1, the
  *             eyes) moved F of the way to the ASM's
  *   asm+V     variant V started from the ASM's fit (the mean aligned to
@@ -184,6 +186,10 @@ static int parse_variant(const char *s, variant_t *v)
             v->cfg.asm_refine = (float)x;
             if (!v->cfg.asm_passes)
                 v->cfg.asm_passes = 1;
+            continue;
+        }
+        if (kind == 'u') {          /* the re-fits' ASM unweighted (bits) */
+            v->cfg.asm_unweighted = (unsigned)x;
             continue;
         }
         if (kind == 'P') {          /* passes after the ASM */

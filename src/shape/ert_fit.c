@@ -482,6 +482,8 @@ ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
         ft_status st;
         int i;
         ao.method = FT_FIT_ASM;
+        if (c->asm_unweighted & (from_box ? 2u : 1u))
+            ao.use_weights = 0;
         if (!from_box) {
             /* the ASM refining the cascade's points */
             ft_landmarks cur;

@@ -143,6 +143,8 @@ typedef struct ft__ert_cfg {
                                 components in asm_blend_mask (bits
                                 FT_COMP_*) moved this far to the ASM's */
     unsigned asm_blend_mask;
+    unsigned asm_unweighted; /* the re-fit's ASM with all component weights
+                                1: bit 0 refining, bit 1 from the box */
     int n_alt;
     float alt[FT__ERT_MAX_ALT][4]; /* start moves: turn (degrees), scale,
                                       shift x, y (x RMS radius) */
