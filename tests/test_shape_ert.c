@@ -564,6 +564,25 @@ static void test_asm_retry(void **state)
         assert_true(lm.pt[i].x == (float)plain[2 * i]);
         assert_true(lm.pt[i].y == (float)plain[2 * i + 1]);
     }
+    /* FT_FIT_AUTO: the refinement from the ASM's coarsest level above
+     * FT__ERT_ASM_REFINE; on a face this shifted the runs disagree */
+    box.x += 6;
+    box.y -= 5;
+    ft__ert_cfg_init(&c);
+    c.asm_refine = FT__ERT_ASM_REFINE;
+    c.asm_refine_level = g_m->n_levels - 1;
+    assert_int_equal(ft__ert_fit_box_cfg(g_m, im, &box, NULL, &o, &c, r, &sp2), FT_OK);
+    o.method = FT_FIT_AUTO;
+    assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &lm), FT_OK);
+    for (i = 0; i < 68; i++) {
+        assert_true(lm.pt[i].x == (float)r[2 * i]);
+        assert_true(lm.pt[i].y == (float)r[2 * i + 1]);
+    }
+    c.asm_refine = 0;
+    assert_int_equal(ft__ert_fit_box_cfg(g_m, im, &box, NULL, &o, &c, plain, &sp), FT_OK);
+    print_message("shifted box: disagreement %.4f\n", sp);
+    assert_true(sp > FT__ERT_ASM_REFINE);      /* 0.031: the re-fit ran */
+    assert_true(memcmp(r, plain, sizeof r) != 0);
     ft_image_destroy(im);
 }
 

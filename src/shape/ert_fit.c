@@ -351,6 +351,7 @@ void ft__ert_cfg_init(ft__ert_cfg *c)
     c->asm_pick = 1;
     c->asm_blend = FT__ERT_ASM_EYES;
     c->asm_blend_mask = 1u << FT_COMP_EYES;
+    c->asm_refine_level = -1;
 }
 
 /* out := s turned by ang radians and scaled by sc about its mean point,
@@ -491,7 +492,7 @@ ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
                 cur.pt[i].x = (float)out[2 * i];
                 cur.pt[i].y = (float)out[2 * i + 1];
             }
-            st = ft__asm_fit_from(m, img, &cur, &ao, &lm);
+            st = ft__asm_fit_from(m, img, &cur, &ao, c->asm_refine_level, &lm);
         } else {
             st = ft__asm_fit_box(m, img, box, eyes, &ao, &lm);
         }
@@ -546,7 +547,7 @@ ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
      * cascade alone) */
     if (o->method == FT_FIT_AUTO) {
         c.asm_refine = FT__ERT_ASM_REFINE;
-        c.asm_retry = FT__ERT_ASM_RETRY;
+        c.asm_refine_level = m->n_levels - 1;
     }
     st = ft__ert_fit_box_cfg(m, img, box, eyes, o, &c, res, NULL);
     if (st == FT_OK)

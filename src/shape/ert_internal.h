@@ -104,16 +104,14 @@ void ft__ert_box_start(const ft_shape_model *m, const ft_rect *box, int kind,
 
 #define FT__ERT_MAX_ALT 8
 
-/* FT_FIT_AUTO from a detector box: where the last pass's mirrored and
- * unmirrored runs disagree (mean point distance over the eye-corner
- * distance) by more than FT__ERT_ASM_REFINE (two fifths of the held-out
- * training faces) the ASM refines the cascade's points, by more than
- * FT__ERT_ASM_RETRY (one in twenty) it fits from the box instead (the
- * cascade is likely lost); one mirrored pass runs from the ASM's result
- * and that fit is kept, its eye points moved FT__ERT_ASM_EYES of the way
- * to the ASM's. doc/bench-shape-fit.md. */
+/* FT_FIT_AUTO: where the last pass's mirrored and unmirrored runs
+ * disagree (mean point distance over the eye-corner distance) by more
+ * than FT__ERT_ASM_REFINE (two fifths of the held-out training faces from
+ * the detector) the ASM refines the cascade's points from its coarsest
+ * level (no global search), one mirrored pass runs from the ASM's result,
+ * and that fit is kept with its eye points moved FT__ERT_ASM_EYES of the
+ * way to the ASM's. doc/bench-shape-fit.md. */
 #define FT__ERT_ASM_REFINE 0.02f
-#define FT__ERT_ASM_RETRY 0.05f
 #define FT__ERT_ASM_EYES 0.5f
 
 /* A configured fit (the measured variants: doc/bench-shape-fit.md). */
@@ -143,7 +141,9 @@ typedef struct ft__ert_cfg {
                                 components in asm_blend_mask (bits
                                 FT_COMP_*) moved this far to the ASM's */
     unsigned asm_blend_mask;
-    unsigned asm_unweighted; /* the re-fit's ASM with all component weights
+    unsigned asm_unweighted;
+    int asm_refine_level;    /* the refinement's first pyramid level (< 0:
+                                ft_shape_fit_from's) */ /* the re-fit's ASM with all component weights
                                 1: bit 0 refining, bit 1 from the box */
     int n_alt;
     float alt[FT__ERT_MAX_ALT][4]; /* start moves: turn (degrees), scale,
@@ -174,10 +174,12 @@ ft_status ft__asm_fit_levels(const ft_shape_model *m, const ft_image *img,
                              const ft_fit_opts *opts, int last_level,
                              ft_landmarks *out);
 
-/* ft_shape_fit_from without the error bookkeeping (opts may be NULL). */
+/* ft_shape_fit_from without the error bookkeeping (opts may be NULL),
+ * from pyramid level first_level (< 0: ft_shape_fit_from's, one above the
+ * finest). */
 ft_status ft__asm_fit_from(const ft_shape_model *m, const ft_image *img,
                            const ft_landmarks *start, const ft_fit_opts *opts,
-                           ft_landmarks *out);
+                           int first_level, ft_landmarks *out);
 
 /* ft_shape_fit's ASM path (arguments already checked; opts complete). */
 ft_status ft__asm_fit_box(const ft_shape_model *m, const ft_image *img,
