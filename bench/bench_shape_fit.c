@@ -34,7 +34,8 @@
  *             above T the ASM refines the cascade's points
  *             (ft_shape_fit_from) instead of fitting from the box;  V:uB
  *             that ASM without component weights (bits: 1 refining,
- *             2 from the box);  V:LN  the refinement from pyramid level N;  V:wF:kB  the kept ASM-started fit's
+ *             2 from the box);  V:LN  the refinement from pyramid level N;
+ *             V:G1  ... with the ASM's global search there;  V:wF:kB  the kept ASM-started fit's
  *             points of the components B (bits FT_COMP_*; default 1, the
  *             eyes) moved F of the way to the ASM's
  *   asm+V     variant V started from the ASM's fit (the mean aligned to
@@ -190,6 +191,10 @@ static int parse_variant(const char *s, variant_t *v)
         }
         if (kind == 'L') {          /* the refinement's first level */
             v->cfg.asm_refine_level = (int)x;
+            continue;
+        }
+        if (kind == 'G') {          /* ... with the global search */
+            v->cfg.asm_refine_global = (int)x;
             continue;
         }
         if (kind == 'u') {          /* the re-fits' ASM unweighted (bits) */

@@ -32,10 +32,10 @@
  * and scale); the second pass runs on the mirrored image too (start and
  * result mirrored with the point permutation) and the two are averaged.
  * FT_FIT_AUTO adds: where those two runs disagree (two faces in five),
- * the ASM refines the cascade's points, or where they disagree much more
- * (one in twenty) fits from the box (with the eyes when given); one
- * mirrored pass runs from the ASM's result, and that fit is kept with its
- * eye points half way to the ASM's. Figures: BENCHMARKS.md,
+ * the ASM's search refines the cascade's points from its coarsest level
+ * (no global search), one mirrored pass runs from the ASM's result, and
+ * that fit is kept with its eye points half way to the ASM's. Eyes are
+ * not used. Figures: BENCHMARKS.md,
  * doc/bench-shape-fit.md.
  * Model file format: doc/model-format.md.
  */

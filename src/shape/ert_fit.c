@@ -492,7 +492,8 @@ ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
                 cur.pt[i].x = (float)out[2 * i];
                 cur.pt[i].y = (float)out[2 * i + 1];
             }
-            st = ft__asm_fit_from(m, img, &cur, &ao, c->asm_refine_level, &lm);
+            st = ft__asm_fit_from(m, img, &cur, &ao, c->asm_refine_level,
+                                  c->asm_refine_global, &lm);
         } else {
             st = ft__asm_fit_box(m, img, box, eyes, &ao, &lm);
         }

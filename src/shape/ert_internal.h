@@ -143,7 +143,8 @@ typedef struct ft__ert_cfg {
     unsigned asm_blend_mask;
     unsigned asm_unweighted;
     int asm_refine_level;    /* the refinement's first pyramid level (< 0:
-                                ft_shape_fit_from's) */ /* the re-fit's ASM with all component weights
+                                ft_shape_fit_from's) */
+    int asm_refine_global;   /* ... with the ASM's global search there */ /* the re-fit's ASM with all component weights
                                 1: bit 0 refining, bit 1 from the box */
     int n_alt;
     float alt[FT__ERT_MAX_ALT][4]; /* start moves: turn (degrees), scale,
@@ -176,10 +177,11 @@ ft_status ft__asm_fit_levels(const ft_shape_model *m, const ft_image *img,
 
 /* ft_shape_fit_from without the error bookkeeping (opts may be NULL),
  * from pyramid level first_level (< 0: ft_shape_fit_from's, one above the
- * finest). */
+ * finest); global (from the coarsest level only): with ft_shape_fit's
+ * global search of scale, shift and roll there. */
 ft_status ft__asm_fit_from(const ft_shape_model *m, const ft_image *img,
                            const ft_landmarks *start, const ft_fit_opts *opts,
-                           int first_level, ft_landmarks *out);
+                           int first_level, int global, ft_landmarks *out);
 
 /* ft_shape_fit's ASM path (arguments already checked; opts complete). */
 ft_status ft__asm_fit_box(const ft_shape_model *m, const ft_image *img,
