@@ -35,7 +35,11 @@
  *             (ft_shape_fit_from) instead of fitting from the box;  V:uB
  *             that ASM without component weights (bits: 1 refining,
  *             2 from the box);  V:LN  the refinement from pyramid level N;
- *             V:G1  ... with the ASM's global search there;  V:wF:kB  the kept ASM-started fit's
+ *             V:G1  ... with the ASM's global search there;  V:ZT:zS:zS
+ *             above T also from the box start scaled by each S, re-fitted,
+ *             the lowest ASM match cost kept;  V:q1  T judged on the
+ *             disagreement before the re-fit;  V:IN  the re-fit's ASM N
+ *             iterations per level at most;  V:wF:kB  the kept ASM-started fit's
  *             points of the components B (bits FT_COMP_*; default 1, the
  *             eyes) moved F of the way to the ASM's
  *   asm+V     variant V started from the ASM's fit (the mean aligned to
@@ -191,6 +195,23 @@ static int parse_variant(const char *s, variant_t *v)
         }
         if (kind == 'L') {          /* the refinement's first level */
             v->cfg.asm_refine_level = (int)x;
+            continue;
+        }
+        if (kind == 'Z') {          /* lost above x: other scales */
+            v->cfg.lost = (float)x;
+            continue;
+        }
+        if (kind == 'I') {          /* the re-fit's ASM iterations */
+            v->cfg.asm_iters = (int)x;
+            continue;
+        }
+        if (kind == 'q') {          /* lost judged before the re-fit */
+            v->cfg.lost_first = (int)x;
+            continue;
+        }
+        if (kind == 'z') {          /* ... this scale too */
+            if (v->cfg.n_lost < 4)
+                v->cfg.lost_scale[v->cfg.n_lost++] = (float)x;
             continue;
         }
         if (kind == 'G') {          /* ... with the global search */
@@ -456,7 +477,7 @@ int main(int argc, char **argv)
                 } else {
                     ft__ert_box_start(m, &d.box, fo.box_kind, d.angle, start);
                 }
-                if (V->cfg.asm_retry > 0 || V->cfg.asm_refine > 0) {
+                if (V->cfg.asm_retry > 0 || V->cfg.asm_refine > 0 || V->cfg.lost > 0) {
                     if (ft__ert_fit_box_cfg(m, img, &d.box, d.has_eyes ? d.eye : NULL, &fo,
                                             &V->cfg, res, &sp) != FT_OK) {
                         fprintf(stderr, "bench_shape_fit: fit: %s\n", ft_last_error());

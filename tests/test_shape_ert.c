@@ -586,6 +586,60 @@ static void test_asm_retry(void **state)
     ft_image_destroy(im);
 }
 
+/* FT_FIT_AUTO from a box on part of the face (a detector's false box):
+ * the runs disagree, the starts at other scales are tried, and the one
+ * the ASM matches best is kept: far better than the cascade alone. */
+static void test_lost_box(void **state)
+{
+    double e_ert = 0, e_auto = 0, e_one = 0;
+    int f, n = 0;
+    (void)state;
+    for (f = 0; f < NFACES; f += 3) {
+        char path[600];
+        ft_image *im = NULL;
+        ft_rect gb = ft_landmarks_bbox(&g_gt[f]), box;
+        ft_landmarks a, b;
+        ft_fit_opts o;
+        snprintf(path, sizeof path, "%s/f%02d.png", g_dir, f);
+        assert_int_equal(ft_image_load(path, NULL, &im), FT_OK);
+        /* a box 0.45 of the face's size, on its upper left */
+        box.w = 0.45f * gb.w;
+        box.h = 0.45f * gb.h;
+        box.x = gb.x + 0.2f * gb.w;
+        box.y = gb.y + 0.15f * gb.h;
+        ft_fit_opts_init(&o);
+        o.box_kind = FT_BOX_300W;
+        o.method = FT_FIT_ERT;
+        assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &a), FT_OK);
+        o.method = FT_FIT_AUTO;
+        assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &b), FT_OK);
+        e_ert += mean_err(&a, &g_gt[f]);
+        e_auto += mean_err(&b, &g_gt[f]);
+        {
+            /* the same without the other scales */
+            ft__ert_cfg c;
+            double r[FT__SM_DIM];
+            int i;
+            ft__ert_cfg_init(&c);
+            c.asm_refine = FT__ERT_ASM_REFINE;
+            c.asm_refine_level = g_m->n_levels - 1;
+            assert_int_equal(ft__ert_fit_box_cfg(g_m, im, &box, NULL, &o, &c, r, NULL),
+                             FT_OK);
+            for (i = 0; i < 68; i++) {
+                a.pt[i].x = (float)r[2 * i];
+                a.pt[i].y = (float)r[2 * i + 1];
+            }
+            e_one += mean_err(&a, &g_gt[f]);
+        }
+        n++;
+        ft_image_destroy(im);
+    }
+    print_message("box on part of the face: cascade %.2f px, re-fit at the box's "
+                  "scale %.2f px, default %.2f px\n", e_ert / n, e_one / n, e_auto / n);
+    assert_true(e_auto < 0.8 * e_ert);
+    assert_true(e_auto < 0.8 * e_one);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -597,6 +651,7 @@ int main(void)
         cmocka_unit_test(test_track),
         cmocka_unit_test(test_mirror),
         cmocka_unit_test(test_asm_retry),
+        cmocka_unit_test(test_lost_box),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -464,27 +464,34 @@ void ft__ert_fit_cfg(const ft_shape_model *m, const ft__ert *e,
         *spread = sp;
 }
 
-ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
-                              const ft_rect *box, const ft_point *eyes,
-                              const ft_fit_opts *o, const ft__ert_cfg *c,
-                              double *out, double *spread)
+/* ft__ert_fit_box_cfg from a given start; *spread0 the cascade's
+ * disagreement before any re-fit, *cost the ASM's final match cost when a
+ * re-fit ran (1e300 otherwise). */
+static ft_status ft__ert_fit_start(const ft_shape_model *m, const ft_image *img,
+                                   const ft_rect *box, const ft_point *eyes,
+                                   const ft_fit_opts *o, const ft__ert_cfg *c,
+                                   double *start, double *out, double *spread,
+                                   double *spread0, double *cost)
 {
     const ft__ert *e = m->ert;
-    double start[FT__SM_DIM], sp;
+    double sp;
     int from_box;
-    ft__ert_box_start(m, box, o->box_kind, o->angle, start);
+    *cost = 1e300;
     ft__ert_fit_cfg(m, e, img, start, c, out, &sp);
+    *spread = *spread0 = sp;
     from_box = c->asm_retry > 0 && sp > c->asm_retry;
     if (c->mirror && (from_box || (c->asm_refine > 0 && sp > c->asm_refine))) {
         ft_fit_opts ao = *o;
         ft_landmarks lm;
         ft__ert_cfg c2 = *c;
-        double r2[FT__SM_DIM], sp2;
+        double r2[FT__SM_DIM], sp2, cst = 1e300;
         ft_status st;
         int i;
         ao.method = FT_FIT_ASM;
         if (c->asm_unweighted & (from_box ? 2u : 1u))
             ao.use_weights = 0;
+        if (c->asm_iters > 0 && c->asm_iters < ao.max_iters)
+            ao.max_iters = c->asm_iters;
         if (!from_box) {
             /* the ASM refining the cascade's points */
             ft_landmarks cur;
@@ -493,18 +500,16 @@ ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
                 cur.pt[i].y = (float)out[2 * i + 1];
             }
             st = ft__asm_fit_from(m, img, &cur, &ao, c->asm_refine_level,
-                                  c->asm_refine_global, &lm);
+                                  c->asm_refine_global, &lm, &cst);
         } else {
             st = ft__asm_fit_box(m, img, box, eyes, &ao, &lm);
         }
         if (st == FT_ERR_NOMEM)
             return st;
-        if (st != FT_OK) { /* no ASM fit here (a start too small): the
-                              cascade's stands */
-            if (spread)
-                *spread = sp;
+        if (st != FT_OK) /* no ASM fit here (a start too small): the
+                            cascade's stands */
             return FT_OK;
-        }
+        *cost = cst;
         for (i = 0; i < FT__SM_NPTS; i++) {
             start[2 * i] = lm.pt[i].x;
             start[2 * i + 1] = lm.pt[i].y;
@@ -520,7 +525,7 @@ ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
         }
         if (c->asm_pick || sp2 < sp) {
             memcpy(out, r2, sizeof r2);
-            sp = sp2;
+            *spread = sp2;
             if (c->asm_blend > 0)
                 for (i = 0; i < FT__SM_NPTS; i++)
                     if (c->asm_blend_mask & (1u << ft_shape_component(i))) {
@@ -529,9 +534,42 @@ ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
                     }
         }
     }
+    return FT_OK;
+}
+
+ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
+                              const ft_rect *box, const ft_point *eyes,
+                              const ft_fit_opts *o, const ft__ert_cfg *c,
+                              double *out, double *spread)
+{
+    double start[FT__SM_DIM], box_start[FT__SM_DIM], sp, sp0, cost;
+    ft_status st;
+    int k;
+    ft__ert_box_start(m, box, o->box_kind, o->angle, box_start);
+    memcpy(start, box_start, sizeof start);
+    st = ft__ert_fit_start(m, img, box, eyes, o, c, start, out, &sp, &sp0, &cost);
+    if (st == FT_OK && c->mirror && c->lost > 0 &&
+        (c->lost_first ? sp0 : sp) > c->lost && cost < 1e300) {
+        /* lost: starts at other scales about the box start, each re-fitted
+         * by the ASM, the lowest ASM match cost kept */
+        ft__ert_cfg c2 = *c;
+        c2.asm_refine = 1e-9f;
+        c2.lost = 0;
+        for (k = 0; k < c->n_lost && k < 4 && st == FT_OK; k++) {
+            double r2[FT__SM_DIM], sp2, sp20, cost2;
+            ft__ert_move(box_start, 0, c->lost_scale[k], 0, 0, start);
+            st = ft__ert_fit_start(m, img, box, eyes, o, &c2, start, r2, &sp2, &sp20,
+                                   &cost2);
+            if (st == FT_OK && cost2 < cost) {
+                cost = cost2;
+                sp = sp2;
+                memcpy(out, r2, sizeof r2);
+            }
+        }
+    }
     if (spread)
         *spread = sp;
-    return FT_OK;
+    return st;
 }
 
 ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
@@ -547,8 +585,13 @@ ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
     /* FT_FIT_AUTO: the ASM where the cascade is unsure (FT_FIT_ERT is the
      * cascade alone) */
     if (o->method == FT_FIT_AUTO) {
+        static const float scales[] = FT__ERT_LOST_SCALES;
+        size_t k;
         c.asm_refine = FT__ERT_ASM_REFINE;
         c.asm_refine_level = m->n_levels - 1;
+        c.lost = FT__ERT_LOST;
+        for (k = 0; k < sizeof scales / sizeof scales[0] && k < 4; k++)
+            c.lost_scale[c.n_lost++] = scales[k];
     }
     st = ft__ert_fit_box_cfg(m, img, box, eyes, o, &c, res, NULL);
     if (st == FT_OK)

@@ -106,12 +106,19 @@ void ft__ert_box_start(const ft_shape_model *m, const ft_rect *box, int kind,
 
 /* FT_FIT_AUTO: where the last pass's mirrored and unmirrored runs
  * disagree (mean point distance over the eye-corner distance) by more
- * than FT__ERT_ASM_REFINE (two fifths of the held-out training faces from
+ * than FT__ERT_ASM_REFINE (a quarter of the held-out training faces from
  * the detector) the ASM refines the cascade's points from its coarsest
  * level (no global search), one mirrored pass runs from the ASM's result,
  * and that fit is kept with its eye points moved FT__ERT_ASM_EYES of the
  * way to the ASM's. doc/bench-shape-fit.md. */
-#define FT__ERT_ASM_REFINE 0.02f
+#define FT__ERT_ASM_REFINE 0.025f
+/* ... and where the re-fit still disagrees by more than FT__ERT_LOST (one
+ * face in twenty-five: mostly a detection of part of the face) the fit
+ * runs again from the box start scaled by FT__ERT_LOST_SCALES, each
+ * re-fitted by the ASM the same way, and the one whose ASM search ended
+ * with the lowest match cost is kept. */
+#define FT__ERT_LOST 0.04f
+#define FT__ERT_LOST_SCALES {1.5f, 2.2f, 3.0f}
 #define FT__ERT_ASM_EYES 0.5f
 
 /* A configured fit (the measured variants: doc/bench-shape-fit.md). */
@@ -144,7 +151,17 @@ typedef struct ft__ert_cfg {
     unsigned asm_unweighted;
     int asm_refine_level;    /* the refinement's first pyramid level (< 0:
                                 ft_shape_fit_from's) */
-    int asm_refine_global;   /* ... with the ASM's global search there */ /* the re-fit's ASM with all component weights
+    int asm_refine_global;   /* ... with the ASM's global search there */
+    int asm_iters;           /* the re-fit's ASM iterations per level at
+                                most (0: the options') */
+    float lost;              /* a disagreement above this (> asm_refine)
+                                also fits from the box start scaled by
+                                lost_scale[0..n_lost), each re-fitted, and
+                                keeps the lowest ASM match cost (0: never) */
+    int n_lost;
+    float lost_scale[4];
+    int lost_first;          /* 1: lost judged by the disagreement before
+                                the re-fit, 0: by the kept fit's */ /* the re-fit's ASM with all component weights
                                 1: bit 0 refining, bit 1 from the box */
     int n_alt;
     float alt[FT__ERT_MAX_ALT][4]; /* start moves: turn (degrees), scale,
@@ -178,10 +195,12 @@ ft_status ft__asm_fit_levels(const ft_shape_model *m, const ft_image *img,
 /* ft_shape_fit_from without the error bookkeeping (opts may be NULL),
  * from pyramid level first_level (< 0: ft_shape_fit_from's, one above the
  * finest); global (from the coarsest level only): with ft_shape_fit's
- * global search of scale, shift and roll there. */
+ * global search of scale, shift and roll there; *cost (may be NULL) the
+ * final match cost. */
 ft_status ft__asm_fit_from(const ft_shape_model *m, const ft_image *img,
                            const ft_landmarks *start, const ft_fit_opts *opts,
-                           int first_level, int global, ft_landmarks *out);
+                           int first_level, int global, ft_landmarks *out,
+                           double *cost);
 
 /* ft_shape_fit's ASM path (arguments already checked; opts complete). */
 ft_status ft__asm_fit_box(const ft_shape_model *m, const ft_image *img,

@@ -1213,7 +1213,8 @@ ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
 
 ft_status ft__asm_fit_from(const ft_shape_model *m, const ft_image *img,
                            const ft_landmarks *start, const ft_fit_opts *opts,
-                           int first_level, int global, ft_landmarks *out)
+                           int first_level, int global, ft_landmarks *out,
+                           double *cost)
 {
     ft_fit_opts o;
     double init[FT__SM_DIM], src[FT__SM_DIM];
@@ -1241,7 +1242,7 @@ ft_status ft__asm_fit_from(const ft_shape_model *m, const ft_image *img,
     if (first_level < 0 || first_level > m->n_levels - 1)
         first_level = m->n_levels > 1 ? 1 : 0;
     return ft__fit_core(m, img, init, NULL, atan2(t.b, t.a), first_level, 0,
-                        global && first_level == m->n_levels - 1, &o, out, NULL);
+                        global && first_level == m->n_levels - 1, &o, out, cost);
 }
 
 ft_status ft_shape_fit_from(const ft_shape_model *m, const ft_image *img,
@@ -1249,5 +1250,5 @@ ft_status ft_shape_fit_from(const ft_shape_model *m, const ft_image *img,
                             ft_landmarks *out)
 {
     unsigned seq = ft__error_seq();
-    return ft__fail_new(ft__asm_fit_from(m, img, start, opts, -1, 0, out), seq);
+    return ft__fail_new(ft__asm_fit_from(m, img, start, opts, -1, 0, out, NULL), seq);
 }
