@@ -31,11 +31,13 @@
  * found and the cascade runs again (the detector's start is poor in roll
  * and scale); the second pass runs on the mirrored image too (start and
  * result mirrored with the point permutation) and the two are averaged.
- * FT_FIT_AUTO adds: where those two runs disagree (two faces in five),
+ * FT_FIT_AUTO adds: where those two runs disagree (one face in four),
  * the ASM's search refines the cascade's points from its coarsest level
  * (no global search), one mirrored pass runs from the ASM's result, and
- * that fit is kept with its eye points half way to the ASM's. Eyes are
- * not used. Figures: BENCHMARKS.md,
+ * that fit is kept with its eye points half way to the ASM's; where it
+ * still disagrees (one in twenty-five, mostly a box on part of the face)
+ * the fit runs again from the box start at 1.5, 2.2 and 3 times the size
+ * and keeps the one the ASM matches best. Eyes are not used. Figures: BENCHMARKS.md,
  * doc/bench-shape-fit.md.
  * Model file format: doc/model-format.md.
  */
@@ -83,8 +85,8 @@ typedef enum ft_fit_method {
     FT_FIT_AUTO = 0, /* default: the best measured method when the model
                         carries a cascade (else the ASM): for ft_shape_fit
                         the cascade, re-fitted from the ASM's result where
-                        it is unsure (that fit takes up to about 6x the
-                        time of FT_FIT_ERT), from either box kind; for
+                        it is unsure (about 3x the time of FT_FIT_ERT on
+                        average, up to 20x), from either box kind; for
                         ft_shape_track the cascade: doc/bench-shape-fit.md */
     FT_FIT_ERT = 1,  /* cascade of regression-tree ensembles (Kazemi &
                         Sullivan 2014) alone; FT_ERR_UNSUPPORTED for a
