@@ -204,7 +204,7 @@ static void test_batch_paths(void **state)
 {
     const char *in[6] = {"a/x.jpg", "b/x.jpg", "y.png", "noext", "d.d/z",
                          "a/x.JPG"};
-    char dir[512], file[600], err[256];
+    char dir[512], file[600], err[1024];
     char **outs;
     FILE *fp;
     (void)state;
