@@ -273,7 +273,9 @@ int ft_cmd_landmarks(int argc, char **argv)
             goto done;
         }
         ft_detect_opts_init(&dop);
-        dop.find_eyes = 1;
+        /* the eyes are for the ASM's start; the cascade starts from the box */
+        fo.box_kind = FT_BOX_DETECTOR;
+        dop.find_eyes = ft_shape_fit_method(m, &fo) == FT_FIT_ASM;
         if (face_index > 0 || every)
             ft_cli_detect_every_size(&dop, img); /* another face than the largest, or all */
         st = ft_detect(det, img, &dop, &faces, &nf);

@@ -358,6 +358,43 @@ static void test_methods(void **state)
     o.method = FT_FIT_ASM;
     assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &b), FT_OK);
     assert_true(memcmp(&a, &b, sizeof a) != 0);
+    /* ft_shape_fit_method tells the choice ft_shape_fit makes */
+    assert_int_equal(ft_shape_fit_method(asm_only, NULL), FT_FIT_ASM);
+    assert_int_equal(ft_shape_fit_method(g_m, NULL), FT_FIT_ERT);
+    o.method = FT_FIT_AUTO;
+    o.box_kind = FT_BOX_300W; /* the cascade learned the detector's boxes */
+    assert_int_equal(ft_shape_fit_method(g_m, &o), FT_FIT_ASM);
+    o.box_kind = FT_BOX_DETECTOR;
+    assert_int_equal(ft_shape_fit_method(g_m, &o), FT_FIT_ERT);
+    assert_int_equal(ft_shape_fit_method(asm_only, &o), FT_FIT_ASM);
+    o.method = FT_FIT_ASM;
+    assert_int_equal(ft_shape_fit_method(g_m, &o), FT_FIT_ASM);
+    o.method = FT_FIT_ERT;
+    assert_int_equal(ft_shape_fit_method(asm_only, &o), FT_FIT_ERT);
+    assert_int_equal(ft_shape_fit_method(NULL, &o), FT_FIT_ERT);
+    assert_int_equal(ft_shape_fit_method(NULL, NULL), FT_FIT_ASM);
+    /* what the callers skip the eye scan on: with FT_FIT_ERT the eyes
+     * change nothing; the ASM's start uses them */
+    {
+        ft_point eyes[2];
+        int i;
+        eyes[0].x = eyes[0].y = eyes[1].x = eyes[1].y = 0;
+        for (i = 36; i < 42; i++) {
+            eyes[0].x += g_gt[0].pt[i].x / 6 + 1.5f;
+            eyes[0].y += g_gt[0].pt[i].y / 6 - 1.0f;
+            eyes[1].x += g_gt[0].pt[i + 6].x / 6 + 1.5f;
+            eyes[1].y += g_gt[0].pt[i + 6].y / 6 + 1.0f;
+        }
+        o.method = FT_FIT_AUTO;
+        o.box_kind = FT_BOX_DETECTOR;
+        assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &a), FT_OK);
+        assert_int_equal(ft_shape_fit(g_m, im, &box, eyes, &o, &b), FT_OK);
+        assert_memory_equal(&a, &b, sizeof a);
+        o.method = FT_FIT_ASM;
+        assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &a), FT_OK);
+        assert_int_equal(ft_shape_fit(g_m, im, &box, eyes, &o, &b), FT_OK);
+        assert_true(memcmp(&a, &b, sizeof a) != 0);
+    }
     o.method = 7;
     assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &a), FT_ERR_INVALID_ARG);
     o.method = FT_FIT_ERT;

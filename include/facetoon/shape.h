@@ -111,6 +111,15 @@ FT_API FT_NODISCARD ft_status ft_shape_fit(const ft_shape_model *m, const ft_ima
                                     const ft_rect *box, const ft_point *eyes,
                                     const ft_fit_opts *opts, ft_landmarks *out);
 
+/* The method ft_shape_fit runs from a box for this model and these options
+ * (NULL: the defaults): FT_FIT_ERT or FT_FIT_ASM, never FT_FIT_AUTO. Only
+ * the ASM uses ft_shape_fit's eyes, so a caller whose fit is FT_FIT_ERT
+ * can leave ft_detect_opts.find_eyes at 0 (the eye scan costs about as
+ * much as the face scan). FT_FIT_ERT asked of a model without a cascade
+ * gives FT_FIT_ERT (that fit fails with FT_ERR_UNSUPPORTED). */
+FT_API ft_fit_method ft_shape_fit_method(const ft_shape_model *m,
+                                         const ft_fit_opts *opts);
+
 /* Refine from given points (for user-corrected landmarks): starts one
  * level above the finest, without the global search. FT_ERR_RANGE when a
  * point is not finite or lies far outside the image. */

@@ -24,8 +24,12 @@ ft_status ft__pipeline_find(ft_pipeline *pl, const ft_image *img,
                                      ft_last_error());
         det = own;
     }
+    ft_fit_opts_init(&fo);
+    fo.box_kind = FT_BOX_DETECTOR;
+    fo.method = pl->fit_method;
     ft_detect_opts_init(&dop);
-    dop.find_eyes = 1;
+    /* the eyes are for the ASM's start; the cascade starts from the box */
+    dop.find_eyes = ft_shape_fit_method(pl->model, &fo) == FT_FIT_ASM;
     if (face_index > 0) {
         /* Not the largest face: search every size (the automatic minimum
          * would leave small faces out next to a large one). */
@@ -43,9 +47,6 @@ ft_status ft__pipeline_find(ft_pipeline *pl, const ft_image *img,
         st = ft__pipeline_fail(pl, FT_ERR_NO_FACE, "only %d face%s found", nf,
                                nf == 1 ? "" : "s");
     } else {
-        ft_fit_opts_init(&fo);
-        fo.box_kind = FT_BOX_DETECTOR;
-        fo.method = pl->fit_method;
         fo.angle = faces[face_index].angle; /* a face the rotated pass found */
         st = ft_shape_fit(pl->model, img, &faces[face_index].box,
                           faces[face_index].has_eyes ? faces[face_index].eye : NULL,
