@@ -1,12 +1,16 @@
 /* Fuzz target: active-shape-model file loading (ft_shape_model_load_mem).
  * Input: a model file. A model that loads must give a finite mean shape
  * and align it to a face; one with a regression cascade also runs it from
- * a box on a small synthetic image (every index it follows was validated). The file ends with an FNV-1a checksum of the
- * bytes before it; an input refused for its checksum alone is loaded again
- * with the checksum fixed, so mutations reach the fields behind it. */
+ * a box on a small synthetic image (every index it follows was validated).
+ * The file ends with a checksum of the bytes before it (version 5: XXH3-64,
+ * before: FNV-1a 32); an input refused for its checksum alone is loaded
+ * again with the checksum fixed, so mutations reach the fields behind it. */
 #include <math.h>
 
 #include "fuzz_common.h"
+
+#define XXH_INLINE_ALL
+#include <xxhash.h>
 
 static uint32_t fnv1a(const uint8_t *p, size_t n)
 {
@@ -17,6 +21,29 @@ static uint32_t fnv1a(const uint8_t *p, size_t n)
         h *= 16777619u;
     }
     return h;
+}
+
+static void put_le32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+    p[2] = (uint8_t)(v >> 16);
+    p[3] = (uint8_t)(v >> 24);
+}
+
+/* The checksum the version field asks for: from version 5 XXH3-64 in the
+ * last 8 bytes, before it FNV-1a in the last 4. */
+static void reseal(uint8_t *b, size_t size)
+{
+    uint32_t version = (uint32_t)b[4] | (uint32_t)b[5] << 8 |
+                       (uint32_t)b[6] << 16 | (uint32_t)b[7] << 24;
+    if (version >= 5 && size >= 16) {
+        uint64_t h = (uint64_t)XXH3_64bits(b, size - 8);
+        put_le32(b + size - 8, (uint32_t)h);
+        put_le32(b + size - 4, (uint32_t)(h >> 32));
+    } else {
+        put_le32(b + size - 4, fnv1a(b, size - 4));
+    }
 }
 
 static void load_one(const uint8_t *data, size_t size, int *bad_checksum)
@@ -78,15 +105,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     load_one(data, size, &bad_checksum);
     if (bad_checksum && size >= 8) {
         uint8_t *fixed = malloc(size);
-        uint32_t h;
         if (!fixed)
             return 0;
         memcpy(fixed, data, size);
-        h = fnv1a(fixed, size - 4);
-        fixed[size - 4] = (uint8_t)h;
-        fixed[size - 3] = (uint8_t)(h >> 8);
-        fixed[size - 2] = (uint8_t)(h >> 16);
-        fixed[size - 1] = (uint8_t)(h >> 24);
+        reseal(fixed, size);
         bad_checksum = 0;
         load_one(fixed, size, &bad_checksum);
         FT_FUZZ_CHECK(!bad_checksum);

@@ -14,7 +14,7 @@ pkgs="build-essential cmake ninja-build pkg-config
  libjpeg62-turbo-dev libpng-dev libexif-dev libgif-dev libimagequant-dev
  libwebp-dev libavformat-dev libavcodec-dev libavutil-dev libswscale-dev
  liblapacke-dev libopenblas-dev libcjson-dev libxml2-dev libcmocka-dev
- libcairo2-dev opencv-data clang libavdevice-dev libswresample-dev libsndfile1-dev espeak-ng
+ libcairo2-dev libxxhash-dev opencv-data clang libavdevice-dev libswresample-dev libsndfile1-dev espeak-ng
  libmicrohttpd-dev libcurl4-openssl-dev chromium strace"
 if [ "${1:-}" = "--dev" ]; then
   pkgs="$pkgs libopencv-dev libdlib-dev libdlib-data g++ valgrind"

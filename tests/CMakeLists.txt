@@ -64,3 +64,7 @@ add_dependencies(test_lazy_modules facetoon)
 # test_alloc_loaders counts libxml2's allocations too (the library reads XML
 # cascades through its module, facetoon-xml.so)
 target_link_libraries(test_alloc_loaders PRIVATE PkgConfig::XML2)
+# test_shape_versions runs the model upgrade tool (tools/model_upgrade.c)
+target_compile_definitions(test_shape_versions PRIVATE
+  FT_MODEL_UPGRADE="$<TARGET_FILE:ft_model_upgrade>")
+add_dependencies(test_shape_versions ft_model_upgrade)

@@ -6,6 +6,7 @@
 
 #include "ft_test.h"
 #include "ft_test_face.h"
+#include "ft_test_model.h"
 #include "shape/ert_internal.h"
 
 #define NFACES 16
@@ -17,28 +18,14 @@ static ft_shape_model *g_m;   /* ASM + cascade, seed 7 */
 static uint8_t *g_buf;        /* its encoding */
 static size_t g_len;
 
-static uint32_t fnv(const uint8_t *p, size_t n)
-{
-    uint32_t h = 2166136261u;
-    size_t i;
-    for (i = 0; i < n; i++) {
-        h ^= p[i];
-        h *= 16777619u;
-    }
-    return h;
-}
-
 static void put_u32(uint8_t *p, uint32_t v)
 {
-    p[0] = (uint8_t)v;
-    p[1] = (uint8_t)(v >> 8);
-    p[2] = (uint8_t)(v >> 16);
-    p[3] = (uint8_t)(v >> 24);
+    ft_test_le32(p, v);
 }
 
 static void reseal(uint8_t *b, size_t len)
 {
-    put_u32(b + len - 4, fnv(b, len - 4));
+    ft_test_model_reseal(b, len);
 }
 
 /* A grey face: light face disc on a mid background, dark blobs on the
@@ -230,7 +217,7 @@ static void test_round_trip(void **state)
     assert_int_equal(l2, g_len);
     assert_memory_equal(b2, g_buf, l2);
     ft_shape_model_get_info(m, &info);
-    assert_int_equal(info.version, 4);
+    assert_int_equal(info.version, 5);
     assert_int_equal(info.ert_stages, 4);
     assert_int_equal(info.ert_trees, 25);
     assert_int_equal(info.ert_depth, 3);
@@ -250,7 +237,7 @@ static size_t section_offset(void)
     assert_int_equal(ft_shape_model_encode(g_m, &b, &l), FT_OK);
     g_m->ert = e;
     free(b);
-    return l - 4;
+    return l - 8; /* the XXH3 checksum */
 }
 
 static ft_status load_mutated(size_t off, uint32_t v, size_t cut, char *why,
@@ -297,13 +284,16 @@ static void test_bad_sections(void **state)
     /* version 3 files hold the "ERT1" section (no flags): an "ERT2" section
      * under version 3 is refused */
     {
-        uint8_t *b = malloc(g_len);
+        size_t l4 = 0;
+        uint8_t *b = ft_test_model_v4(g_buf, g_len, &l4);
         ft_shape_model *m = NULL;
         assert_non_null(b);
-        memcpy(b, g_buf, g_len);
+        assert_int_equal(ft_shape_model_load_mem(b, l4, &m), FT_OK);
+        ft_shape_model_destroy(m);
+        m = NULL;
         put_u32(b + 4, 3);
-        reseal(b, g_len);
-        assert_int_equal(ft_shape_model_load_mem(b, g_len, &m), FT_ERR_CORRUPT);
+        reseal(b, l4);
+        assert_int_equal(ft_shape_model_load_mem(b, l4, &m), FT_ERR_CORRUPT);
         assert_null(m);
         free(b);
     }
@@ -325,7 +315,7 @@ static void test_bad_sections(void **state)
         ft_status st = load_mutated(split, 0, 8, why, sizeof why);
         assert_true(st == FT_ERR_TRUNCATED || st == FT_ERR_CORRUPT);
     }
-    assert_int_equal(load_mutated(g_len - 8, 0, 4, why, sizeof why), FT_ERR_TRUNCATED);
+    assert_int_equal(load_mutated(g_len - 12, 0, 4, why, sizeof why), FT_ERR_TRUNCATED);
     assert_int_equal(load_mutated(s0, 0, 8, why, sizeof why), FT_ERR_CORRUPT);
 }
 

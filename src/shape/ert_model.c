@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "ert_internal.h"
+#include "le.h"
 
 static size_t ft__ert_nsplit(const ft__ert *e) { return ((size_t)1 << e->depth) - 1; }
 static size_t ft__ert_nleaf(const ft__ert *e) { return (size_t)1 << e->depth; }
@@ -89,8 +90,8 @@ static void ft__ew_bytes(ft__ew *w, const uint8_t *b, size_t n)
 
 static void ft__ew_u32(ft__ew *w, uint32_t v)
 {
-    uint8_t b[4] = {(uint8_t)v, (uint8_t)(v >> 8), (uint8_t)(v >> 16),
-                    (uint8_t)(v >> 24)};
+    uint8_t b[4];
+    ft__le_put_u32(b, v);
     ft__ew_bytes(w, b, 4);
 }
 
@@ -103,7 +104,8 @@ static void ft__ew_f32(ft__ew *w, float f)
 
 static void ft__ew_u16(ft__ew *w, uint16_t v)
 {
-    uint8_t b[2] = {(uint8_t)v, (uint8_t)(v >> 8)};
+    uint8_t b[2];
+    ft__le_put_u16(b, v);
     ft__ew_bytes(w, b, 2);
 }
 
@@ -162,10 +164,10 @@ typedef struct ft__er {
     size_t left;
 } ft__er;
 
+/* (the sizes are checked against r->left before the fields are read) */
 static uint32_t ft__er_u32(ft__er *r)
 {
-    uint32_t v = (uint32_t)r->p[0] | (uint32_t)r->p[1] << 8 |
-                 (uint32_t)r->p[2] << 16 | (uint32_t)r->p[3] << 24;
+    uint32_t v = ft__le_u32(r->p);
     r->p += 4;
     r->left -= 4;
     return v;
@@ -173,15 +175,15 @@ static uint32_t ft__er_u32(ft__er *r)
 
 static float ft__er_f32(ft__er *r)
 {
-    uint32_t u = ft__er_u32(r);
-    float f;
-    memcpy(&f, &u, 4);
+    float f = ft__le_f32(r->p);
+    r->p += 4;
+    r->left -= 4;
     return f;
 }
 
 static uint16_t ft__er_u16(ft__er *r)
 {
-    uint16_t v = (uint16_t)(r->p[0] | r->p[1] << 8);
+    uint16_t v = ft__le_u16(r->p);
     r->p += 2;
     r->left -= 2;
     return v;

@@ -11,6 +11,7 @@
 
 #include "facetoon/image.h"
 #include "ert_internal.h"
+#include "le.h"
 
 #define FT__SM_MAGIC "FTSM"
 #define FT__SM_HEADER_BYTES (4 + 15 * 4)
@@ -85,17 +86,6 @@ void ft_shape_model_destroy(ft_shape_model *m)
 
 /* ---- little-endian reader/writer --------------------------------------- */
 
-static uint32_t ft__fnv1a(const uint8_t *p, size_t n)
-{
-    uint32_t h = 2166136261u;
-    size_t i;
-    for (i = 0; i < n; i++) {
-        h ^= p[i];
-        h *= 16777619u;
-    }
-    return h;
-}
-
 typedef struct ft__rd {
     const uint8_t *p;
     size_t left;
@@ -110,8 +100,7 @@ static uint32_t ft__rd_u32(ft__rd *r)
         r->left = 0;
         return 0;
     }
-    v = (uint32_t)r->p[0] | (uint32_t)r->p[1] << 8 | (uint32_t)r->p[2] << 16 |
-        (uint32_t)r->p[3] << 24;
+    v = ft__le_u32(r->p);
     r->p += 4;
     r->left -= 4;
     return v;
@@ -134,10 +123,12 @@ static int ft__rd_f32s(ft__rd *r, float *dst, size_t n, int *nonfinite)
         return 0;
     }
     for (i = 0; i < n; i++) {
-        dst[i] = ft__rd_f32(r);
+        dst[i] = ft__le_f32(r->p + 4 * i);
         if (!isfinite(dst[i]))
             *nonfinite = 1;
     }
+    r->p += bytes;
+    r->left -= bytes;
     return 1;
 }
 
@@ -147,24 +138,33 @@ typedef struct ft__wr {
     int oom;
 } ft__wr;
 
-static void ft__wr_u32(ft__wr *w, uint32_t v)
+/* Room for n more bytes at w->p + w->len (NULL after a failure). */
+static uint8_t *ft__wr_room(ft__wr *w, size_t n)
 {
     if (w->oom)
-        return;
-    if (w->len + 4 > w->cap) {
-        size_t nc = w->cap ? w->cap * 2 : 65536;
-        uint8_t *np = realloc(w->p, nc);
+        return NULL;
+    if (w->len + n > w->cap) {
+        size_t nc = w->cap ? w->cap : 65536;
+        uint8_t *np;
+        while (nc < w->len + n)
+            nc *= 2;
+        np = realloc(w->p, nc);
         if (!np) {
             w->oom = 1;
-            return;
+            return NULL;
         }
         w->p = np;
         w->cap = nc;
     }
-    w->p[w->len++] = (uint8_t)(v & 0xff);
-    w->p[w->len++] = (uint8_t)(v >> 8 & 0xff);
-    w->p[w->len++] = (uint8_t)(v >> 16 & 0xff);
-    w->p[w->len++] = (uint8_t)(v >> 24 & 0xff);
+    w->len += n;
+    return w->p + w->len - n;
+}
+
+static void ft__wr_u32(ft__wr *w, uint32_t v)
+{
+    uint8_t *q = ft__wr_room(w, 4);
+    if (q)
+        ft__le_put_u32(q, v);
 }
 
 static void ft__wr_f32(ft__wr *w, float f)
@@ -235,19 +235,22 @@ static ft_status ft__shape_model_encode_impl(const ft_shape_model *m, uint8_t **
     if (m->ert && !w.oom) {
         /* the cascade section: a multiple of 4 bytes */
         uint8_t *eb;
-        size_t el, k;
+        size_t el;
         if (ft__ert_encode(m->ert, &eb, &el) != FT_OK) {
             w.oom = 1;
         } else {
-            for (k = 0; k + 4 <= el; k += 4)
-                ft__wr_u32(&w, (uint32_t)eb[k] | (uint32_t)eb[k + 1] << 8 |
-                                   (uint32_t)eb[k + 2] << 16 |
-                                   (uint32_t)eb[k + 3] << 24);
+            uint8_t *q = ft__wr_room(&w, el);
+            if (q)
+                memcpy(q, eb, el);
             free(eb);
         }
     }
-    if (!w.oom)
-        ft__wr_u32(&w, ft__fnv1a(w.p, w.len));
+    if (!w.oom) { /* version 5: XXH3-64 of every byte before it */
+        uint64_t sum = ft__sm_xxh3(w.p, w.len);
+        uint8_t *q = ft__wr_room(&w, 8);
+        if (q)
+            ft__le_put_u64(q, sum);
+    }
     if (w.oom) {
         free(w.p);
         return FT_ERR_NOMEM;
@@ -301,6 +304,7 @@ static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
     ft_status st = FT_OK;
     size_t extra = 0;
     uint32_t version, npts, v;
+    size_t sum_bytes;
     int nonfinite = 0, l, i;
     if (detail && cap)
         detail[0] = '\0';
@@ -328,14 +332,14 @@ static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
         ft__set_detail(detail, cap, "truncated model header");
         return FT_ERR_TRUNCATED;
     }
-    if (version != FT__SM_VERSION && version != FT__SM_VERSION_ERT1 &&
-        version != FT__SM_VERSION_ASM_ONLY) {
+    if (version < FT__SM_VERSION_ASM_ONLY || version > FT__SM_VERSION) {
         ft__set_detail(detail, cap,
                        "model format version %u, this build reads versions %d to %d",
                        (unsigned)version, FT__SM_VERSION_ASM_ONLY, FT__SM_VERSION);
         return FT_ERR_VERSION;
     }
-    if (len < FT__SM_HEADER_BYTES + 4) {
+    sum_bytes = FT__SM_SUM_BYTES(version);
+    if (len < FT__SM_HEADER_BYTES + sum_bytes) {
         ft__set_detail(detail, cap, "truncated model header (%zu bytes)", len);
         return FT_ERR_TRUNCATED;
     }
@@ -402,8 +406,8 @@ static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
                (size_t)m->n_priors * 4;
         ok = ft__mul_size(per_level, (size_t)(m->n_levels - 1), &t) &&
              ft__add_size(t, level0, &t) &&
-             ft__add_size(need, t, &need) && ft__add_size(need, 1, &need) &&
-             ft__mul_size(need, 4, &need);
+             ft__add_size(need, t, &need) && ft__mul_size(need, 4, &need) &&
+             ft__add_size(need, sum_bytes, &need);
         if (!ok)
             FT__FAIL(FT_ERR_CORRUPT, "model sizes overflow");
         if (r.left < need)
@@ -417,19 +421,16 @@ static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
                      r.left - need);
         extra = r.left - need;
         if (extra > 0) {
-            st = ft__ert_check_size(r.p + (need - 4), extra, (int)version,
+            st = ft__ert_check_size(r.p + (need - sum_bytes), extra, (int)version,
                                     detail, cap);
             if (st != FT_OK)
                 goto fail;
         }
     }
-    {
-        uint32_t want = ft__fnv1a(buf, len - 4), have;
-        ft__rd tr = {buf + len - 4, 4, 0};
-        have = ft__rd_u32(&tr);
-        if (want != have)
-            FT__FAIL(FT_ERR_CORRUPT, "model checksum mismatch");
-    }
+    /* version 5: XXH3-64; before: FNV-1a 32 (the same bytes covered) */
+    if (sum_bytes == 8 ? ft__sm_xxh3(buf, len - 8) != ft__le_u64(buf + len - 8)
+                       : ft__sm_fnv1a(buf, len - 4) != ft__le_u32(buf + len - 4))
+        FT__FAIL(FT_ERR_CORRUPT, "model checksum mismatch");
     st = ft__model_alloc(m);
     if (st != FT_OK)
         FT__FAIL(st, "out of memory");
@@ -483,6 +484,7 @@ static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
         if (st != FT_OK)
             goto fail;
     }
+    m->file_version = (int)version;
     *out = m;
     return FT_OK;
 fail:
@@ -643,7 +645,7 @@ void ft_shape_model_get_info(const ft_shape_model *m, ft_shape_model_info *info)
     memset(info, 0, sizeof *info);
     if (!m)
         return;
-    info->version = FT__SM_VERSION;
+    info->version = m->file_version ? m->file_version : FT__SM_VERSION;
     if (m->ert) {
         info->ert_stages = m->ert->n_stages;
         info->ert_trees = m->ert->st[0].n_trees;

@@ -11,7 +11,8 @@
  * profiles were measured on other images and are refused); 3: an optional
  * regression-cascade section follows the profiles (version 2 files are
  * read as ASM-only models) */
-#define FT__SM_VERSION 4
+#define FT__SM_VERSION 5      /* 5: the checksum is XXH3-64 (8 bytes) */
+#define FT__SM_VERSION_FNV 4  /* the FNV-1a checksum (4 bytes): read */
 #define FT__SM_VERSION_ERT1 3 /* the cascade without stage flags: read */
 #define FT__SM_VERSION_ASM_ONLY 2
 #define FT__SM_NPTS FT_NLANDMARKS
@@ -70,6 +71,8 @@ struct ft_shape_model {
     ft__box_prior priors[FT__SM_MAX_PRIORS];
     ft__profile *prof;          /* n_levels * FT__SM_NPTS, [level][point] */
     struct ft__ert *ert;        /* regression cascade (ert_internal.h) or NULL */
+    int file_version;           /* format version of the file it was loaded
+                                   from; 0: made in memory */
 };
 
 /* Similarity transform: x' = a x - b y + tx, y' = b x + a y + ty. */
@@ -215,5 +218,12 @@ ft_status ft__model_alloc(ft_shape_model *m);
 
 /* Default component weights (eyes, brows, contour, mouth, nose). */
 extern const float ft__default_weights[5];
+
+/* The file checksums (src/shape/model_sum.c): FNV-1a 32 (versions 2-4),
+ * XXH3-64 (version 5). */
+uint32_t ft__sm_fnv1a(const uint8_t *p, size_t n);
+uint64_t ft__sm_xxh3(const uint8_t *p, size_t n);
+/* Bytes of the checksum that ends a file of this format version. */
+#define FT__SM_SUM_BYTES(version) ((version) >= 5 ? 8u : 4u)
 
 #endif

@@ -1,0 +1,54 @@
+/* Little-endian field access for the model file (src/shape/model.c and
+ * the cascade section, src/shape/ert_model.c): bytes to host values and
+ * back, whatever the host's byte order. Not installed. */
+#ifndef FT_SHAPE_LE_H
+#define FT_SHAPE_LE_H
+
+#include <stdint.h>
+#include <string.h>
+
+static inline uint16_t ft__le_u16(const uint8_t *p)
+{
+    return (uint16_t)(p[0] | p[1] << 8);
+}
+
+static inline uint32_t ft__le_u32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 |
+           (uint32_t)p[3] << 24;
+}
+
+static inline uint64_t ft__le_u64(const uint8_t *p)
+{
+    return (uint64_t)ft__le_u32(p) | (uint64_t)ft__le_u32(p + 4) << 32;
+}
+
+static inline float ft__le_f32(const uint8_t *p)
+{
+    uint32_t u = ft__le_u32(p);
+    float f;
+    memcpy(&f, &u, 4);
+    return f;
+}
+
+static inline void ft__le_put_u16(uint8_t *p, uint16_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+}
+
+static inline void ft__le_put_u32(uint8_t *p, uint32_t v)
+{
+    p[0] = (uint8_t)v;
+    p[1] = (uint8_t)(v >> 8);
+    p[2] = (uint8_t)(v >> 16);
+    p[3] = (uint8_t)(v >> 24);
+}
+
+static inline void ft__le_put_u64(uint8_t *p, uint64_t v)
+{
+    ft__le_put_u32(p, (uint32_t)v);
+    ft__le_put_u32(p + 4, (uint32_t)(v >> 32));
+}
+
+#endif
