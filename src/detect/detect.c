@@ -200,6 +200,46 @@ void ft_faces_free(ft_face *faces)
     ft__free(faces);
 }
 
+#if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__) && \
+    !defined(FT_NO_SIMD_DISPATCH)
+#include <immintrin.h>
+#define FT__GRAY_AVX2 1
+/* The gray values of a row of w pixels of c (3 or 4) channels, 8 at a
+ * time in the same integer arithmetic: one 32-bit gather of each pixel's
+ * bytes (the pixels whose 4 bytes lie in the row), (R, G) and (B, 1) as
+ * 16-bit pairs against (4899, 9617) and (1868, 1 << 13). Returns how many
+ * pixels it did (a multiple of 8). */
+__attribute__((target("avx2"))) static int ft__gray_row8(const uint8_t *p, int w, int c,
+                                                       uint8_t *o)
+{
+    const __m256i lo = _mm256_set1_epi32(0xff), mid = _mm256_set1_epi32(0xff00);
+    const __m256i one = _mm256_set1_epi32(1 << 16);
+    const __m256i wrg = _mm256_set1_epi32(4899 | 9617 << 16);
+    const __m256i wb1 = _mm256_set1_epi32(1868 | (1 << 13) << 16);
+    const __m256i pick = _mm256_setr_epi32(0, 4, 0, 4, 0, 4, 0, 4);
+    const __m256i step = _mm256_set1_epi32(8 * c);
+    __m256i idx = _mm256_mullo_epi32(_mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+                                     _mm256_set1_epi32(c));
+    int x;
+    /* pixel x + 7's 4 bytes end at c (x + 7) + 4 <= c w */
+    for (x = 0; c * (x + 7) + 4 <= c * w; x += 8) {
+        __m256i v = _mm256_i32gather_epi32((const int *)(const void *)p, idx, 1);
+        __m256i rg = _mm256_or_si256(_mm256_and_si256(v, lo),
+                                     _mm256_slli_epi32(_mm256_and_si256(v, mid), 8));
+        __m256i b1 = _mm256_or_si256(_mm256_and_si256(_mm256_srli_epi32(v, 16), lo), one);
+        __m256i y = _mm256_srai_epi32(_mm256_add_epi32(_mm256_madd_epi16(rg, wrg),
+                                                       _mm256_madd_epi16(b1, wb1)),
+                                      14);
+        y = _mm256_packus_epi32(y, y);
+        y = _mm256_packus_epi16(y, y);
+        y = _mm256_permutevar8x32_epi32(y, pick);
+        _mm_storel_epi64((__m128i *)(o + x), _mm256_castsi256_si128(y));
+        idx = _mm256_add_epi32(idx, step);
+    }
+    return x;
+}
+#endif
+
 /* RGB -> gray with OpenCV's fixed-point BT.601 weights, then
  * cv::equalizeHist. */
 static void ft__gray_equalize(const ft_image *img, uint8_t *g)
@@ -207,6 +247,9 @@ static void ft__gray_equalize(const ft_image *img, uint8_t *g)
     int w = img->width, h = img->height, x, y, i;
     size_t total = (size_t)w * (size_t)h, hist[256] = {0}, sum = 0;
     uint8_t lut[256];
+#ifdef FT__GRAY_AVX2
+    const int avx2 = __builtin_cpu_supports("avx2");
+#endif
     for (y = 0; y < h; y++) {
         const uint8_t *p = img->data + (ptrdiff_t)y * img->stride;
         uint8_t *o = g + (size_t)y * (size_t)w;
@@ -214,7 +257,14 @@ static void ft__gray_equalize(const ft_image *img, uint8_t *g)
             memcpy(o, p, (size_t)w);
         } else {
             int c = img->channels;
-            for (x = 0; x < w; x++, p += c)
+            x = 0;
+#ifdef FT__GRAY_AVX2
+            if (avx2) {
+                x = ft__gray_row8(p, w, c, o);
+                p += (size_t)x * (size_t)c;
+            }
+#endif
+            for (; x < w; x++, p += c)
                 o[x] = (uint8_t)((p[0] * 4899 + p[1] * 9617 + p[2] * 1868 +
                                   (1 << 13)) >> 14);
         }

@@ -14,8 +14,11 @@
  * On x86-64 with AVX2 an LBP cascade of stumps (the default one) runs 8
  * windows of a row at once (ft__run_lbp_stumps8): the same integer codes,
  * float sums in the same order and the same early rejections as the scalar
- * code, so the same windows pass; the windows the scalar scan skips after a
- * first-stage rejection are then dropped in the same order.
+ * code, so the same windows pass; the row's last group runs with its
+ * missing lanes dead, and once the first stage is done the windows the
+ * scalar scan skips after a first-stage rejection are dropped (they need
+ * no further stage). The resize and the integral image (LBP) also run 8
+ * pixels at a time there, in the same integer arithmetic: the same bytes.
  */
 #include <math.h>
 #include <string.h>
@@ -407,18 +410,32 @@ static int ft__run_lbp_stumps(const ft__cascade *c, const ft__stump *t,
 #include <immintrin.h>
 #define FT__SCAN_AVX2 1
 #define FT__LANES 8
+#define FT__PAD 16 /* entries after the integral image and the planes */
 
 /* Step 2 (scales below 2): the integral image is split into its even and
  * odd columns (ft__parity_planes), where the entries of 8 windows 2 apart
  * are 8 consecutive ones: every load below is one plain vector load. */
-static void ft__parity_planes(const uint32_t *sum, int sw, int sh, uint32_t *pl,
-                              size_t plane, int hs)
+__attribute__((target("avx2"))) static void
+ft__parity_planes(const uint32_t *sum, int sw, int sh, uint32_t *pl,
+                  size_t plane, int hs)
 {
     int x, y, st = sw + 1;
+    const __m256i deal = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
     for (y = 0; y <= sh; y++) {
         const uint32_t *s = sum + (size_t)y * (size_t)st;
         uint32_t *e = pl + (size_t)y * (size_t)hs, *o = e + plane;
-        for (x = 0; x + 1 < st; x += 2) {
+        /* 16 entries: their even ones to e, their odd ones to o */
+        for (x = 0; x + 16 <= st; x += 16) {
+            __m256i a = _mm256_permutevar8x32_epi32(
+                _mm256_loadu_si256((const __m256i *)(s + x)), deal);
+            __m256i b = _mm256_permutevar8x32_epi32(
+                _mm256_loadu_si256((const __m256i *)(s + x + 8)), deal);
+            _mm256_storeu_si256((__m256i *)(e + (x >> 1)),
+                                _mm256_permute2x128_si256(a, b, 0x20));
+            _mm256_storeu_si256((__m256i *)(o + (x >> 1)),
+                                _mm256_permute2x128_si256(a, b, 0x31));
+        }
+        for (; x + 1 < st; x += 2) {
             e[x >> 1] = s[x];
             o[x >> 1] = s[x + 1];
         }
@@ -478,18 +495,44 @@ ft__lbp_code8(const int *f, const uint32_t *p)
 #undef FT__GE
 }
 
-/* ft__run_lbp_stumps for 8 windows: res[j] is what it returns for window j
- * (the same float sums in the same order, the same early rejections). The
- * windows are p + j in the integral image (planar 0: step 1) or in the
- * parity planes (planar 1: step 2). */
-__attribute__((target("avx2"))) static void
-ft__run_lbp_stumps8(const ft__cascade *c, const ft__stump *t, const uint32_t *p,
-                    int planar, int res[FT__LANES])
+/* The scan's skip rule over a group of n windows: window j is skipped when
+ * window j - 1 was looked at and rejected by the first stage (bit j - 1 of
+ * z); *skip: in, whether window 0 is skipped; out, whether the window
+ * after the group is. Returns the skipped windows' bits. */
+static inline int ft__skip_chain(int z, int n, int *skip)
 {
-    /* resv: each lane's result so far (1: not rejected); alivev: lanes not
-     * rejected yet (all bits set) */
-    __m256i resv = _mm256_set1_epi32(1), alivev = _mm256_set1_epi32(-1);
-    int si;
+    int j, sk = 0, k = *skip;
+    for (j = 0; j < n; j++) {
+        if (k) {
+            sk |= 1 << j;
+            k = 0;
+        } else {
+            k = (z >> j) & 1;
+        }
+    }
+    *skip = k;
+    return sk;
+}
+
+/* ft__run_lbp_stumps for the n (1..8) windows p + j, j < n, of a row, in
+ * the integral image (planar 0: step 1) or the parity planes (planar 1:
+ * step 2): the same integer codes, float sums in the same order and early
+ * rejections as the scalar code for each window. Returns the bits of the
+ * windows that pass every stage and that the scan does not skip (the
+ * window after one the first stage rejects; *skip as ft__skip_chain).
+ * Lanes from n on are no window of the row (their loads read the next row
+ * or the buffers' zero padding): dead from the start. */
+__attribute__((target("avx2"))) static int
+ft__run_lbp_stumps8(const ft__cascade *c, const ft__stump *t, const uint32_t *p,
+                    int planar, int n, int *skip)
+{
+    /* resv: each lane's result so far (1: not rejected, -si: rejected by
+     * stage si); alivev: lanes not rejected yet (all bits set) */
+    const __m256i bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    __m256i resv = _mm256_set1_epi32(1);
+    __m256i alivev = _mm256_cmpgt_epi32(_mm256_set1_epi32(n),
+                                        _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+    int si, sk = -1, skip_out = *skip, pass;
     for (si = 0; si < c->nstages; si++) {
         const ft__stage *sg = &c->stages[si];
         const ft__stump *w = t + sg->weak0, *e = w + sg->nweak;
@@ -500,13 +543,13 @@ ft__run_lbp_stumps8(const ft__cascade *c, const ft__stump *t, const uint32_t *p,
             __m256i code = ft__lbp_code8(planar ? w->pofs : w->lbp.ofs, p);
             __m256i words = _mm256_permutevar8x32_epi32(
                 _mm256_loadu_si256((const __m256i *)w->subset), _mm256_srli_epi32(code, 5));
-            __m256i bit = _mm256_and_si256(
-                _mm256_srlv_epi32(words, _mm256_and_si256(code, _mm256_set1_epi32(31))),
-                _mm256_set1_epi32(1));
+            /* the subset bit (code & 31) of its word moved to the sign bit:
+             * shifted left by 31 - (code & 31) = ~code & 31 */
+            __m256i bit = _mm256_sllv_epi32(
+                words, _mm256_andnot_si256(code, _mm256_set1_epi32(31)));
             /* subset bit set: leaf 0 */
             __m256 leaf = _mm256_blendv_ps(_mm256_set1_ps(w->leaf[1]), _mm256_set1_ps(w->leaf[0]),
-                                           _mm256_castsi256_ps(_mm256_cmpeq_epi32(
-                                               bit, _mm256_set1_epi32(1))));
+                                           _mm256_castsi256_ps(bit));
             s = _mm256_add_ps(s, leaf);
             rej = _mm256_and_si256(alivev, _mm256_castps_si256(_mm256_cmp_ps(
                                                _mm256_add_ps(s, _mm256_set1_ps(w->rest)), thr,
@@ -520,11 +563,170 @@ ft__run_lbp_stumps8(const ft__cascade *c, const ft__stump *t, const uint32_t *p,
                                            s, _mm256_set1_ps(sg->threshold), _CMP_LT_OQ)));
         resv = _mm256_blendv_epi8(resv, stage, rej);
         alivev = _mm256_andnot_si256(rej, alivev);
+        if (si == 0) {
+            /* the first stage's rejections are known, so are the skipped
+             * windows: they need no further stage */
+            skip_out = *skip;
+            sk = ft__skip_chain(_mm256_movemask_ps(_mm256_castsi256_ps(
+                                    _mm256_cmpeq_epi32(resv, _mm256_setzero_si256()))),
+                                n, &skip_out);
+            alivev = _mm256_andnot_si256(
+                _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(sk), bits), bits),
+                alivev);
+        }
         if (_mm256_testz_si256(alivev, alivev))
             break;
     }
 out:
-    _mm256_storeu_si256((__m256i *)res, resv);
+    if (sk < 0) { /* every window ended in the first stage */
+        skip_out = *skip;
+        sk = ft__skip_chain(_mm256_movemask_ps(_mm256_castsi256_ps(
+                                _mm256_cmpeq_epi32(resv, _mm256_setzero_si256()))),
+                            n, &skip_out);
+    }
+    *skip = skip_out;
+    pass = _mm256_movemask_ps(_mm256_castsi256_ps(
+        _mm256_cmpgt_epi32(resv, _mm256_setzero_si256())));
+    return pass & ~sk & ((1 << n) - 1);
+}
+
+/* ft__resize_linear's two passes, 8 pixels at a time, in the same integer
+ * arithmetic (so the same bytes). Horizontal: s[a] * alpha0 + s[a + 1] *
+ * alpha1 with one 32-bit gather of s[a..a+3] per pixel, for the pixels
+ * whose 4 bytes lie in the row (a + 3 < sw; xofs is non-decreasing: the
+ * first nv pixels), the rest as the scalar code. */
+__attribute__((target("avx2"))) static void
+ft__hpass8(const uint8_t *s, int sw, int dw, int nv, const int *xofs,
+           const int16_t *alpha, int32_t *r)
+{
+    const __m256i lo = _mm256_set1_epi32(0xff), hi = _mm256_set1_epi32(0xff00);
+    int x;
+    for (x = 0; x < nv; x += 8) {
+        __m256i v = _mm256_i32gather_epi32((const int *)(const void *)s,
+                                           _mm256_loadu_si256((const __m256i *)(xofs + x)), 1);
+        /* 16-bit pairs (s[a], s[a + 1]) times (alpha0, alpha1), summed */
+        __m256i pr = _mm256_or_si256(_mm256_and_si256(v, lo),
+                                     _mm256_slli_epi32(_mm256_and_si256(v, hi), 8));
+        _mm256_storeu_si256((__m256i *)(r + x),
+                            _mm256_madd_epi16(pr, _mm256_loadu_si256(
+                                                      (const __m256i *)(alpha + 2 * x))));
+    }
+    for (; x < dw; x++) {
+        int a = xofs[x], a1 = a + 1 < sw ? a + 1 : a;
+        r[x] = s[a] * alpha[2 * x] + s[a1] * alpha[2 * x + 1];
+    }
+}
+
+__attribute__((target("avx2"))) static void
+ft__vpass8(const int32_t *r0, const int32_t *r1, int b0, int b1, int dw, uint8_t *d)
+{
+    const __m256i w0 = _mm256_set1_epi32(b0), w1 = _mm256_set1_epi32(b1);
+    const __m256i half = _mm256_set1_epi32(1 << 21);
+    const __m256i pick = _mm256_setr_epi32(0, 4, 0, 4, 0, 4, 0, 4);
+    int x;
+    for (x = 0; x + 8 <= dw; x += 8) {
+        __m256i v = _mm256_add_epi32(
+            _mm256_add_epi32(_mm256_mullo_epi32(w0, _mm256_loadu_si256((const __m256i *)(r0 + x))),
+                             _mm256_mullo_epi32(w1, _mm256_loadu_si256((const __m256i *)(r1 + x)))),
+            half);
+        v = _mm256_srai_epi32(v, 22); /* 0..255 */
+        v = _mm256_packus_epi32(v, v);
+        v = _mm256_packus_epi16(v, v);
+        v = _mm256_permutevar8x32_epi32(v, pick);
+        _mm_storel_epi64((__m128i *)(d + x), _mm256_castsi256_si128(v));
+    }
+    for (; x < dw; x++)
+        d[x] = (uint8_t)((b0 * r0[x] + b1 * r1[x] + (1 << 21)) >> 22);
+}
+
+/* ft__resize_linear with the passes above */
+__attribute__((target("avx2"))) static void
+ft__resize_linear8(const uint8_t *src, int sw, int sh, ptrdiff_t sstride,
+                   uint8_t *dst, int dw, int dh, int *xofs, int16_t *alpha,
+                   int32_t *rows)
+{
+    double sx_scale = (double)sw / dw, sy_scale = (double)sh / dh;
+    int32_t *r0 = rows, *r1 = rows + dw;
+    int prev0 = -1, prev1 = -1;
+    int x, y, nv;
+    for (x = 0; x < dw; x++) {
+        double fx = (x + 0.5) * sx_scale - 0.5;
+        int sx = (int)floor(fx);
+        fx -= sx;
+        if (sx < 0)
+            fx = 0, sx = 0;
+        if (sx >= sw - 1)
+            fx = 0, sx = sw - 1;
+        xofs[x] = sx;
+        alpha[2 * x] = (int16_t)lrint((1.0 - fx) * 2048);
+        alpha[2 * x + 1] = (int16_t)(2048 - alpha[2 * x]);
+    }
+    for (nv = 0; nv < dw && xofs[nv] + 3 < sw; nv++)
+        ;
+    nv &= ~7;
+    for (y = 0; y < dh; y++) {
+        double fy = (y + 0.5) * sy_scale - 0.5;
+        int sy = (int)floor(fy), sy1, b0, b1;
+        fy -= sy;
+        if (sy < 0)
+            fy = 0, sy = 0;
+        if (sy >= sh - 1)
+            fy = 0, sy = sh - 1;
+        sy1 = sy + 1 < sh ? sy + 1 : sy;
+        b0 = (int)lrint((1.0 - fy) * 2048);
+        b1 = 2048 - b0;
+        if (sy != prev0) {
+            if (sy == prev1) {
+                int32_t *t = r0;
+                r0 = r1;
+                r1 = t;
+                prev0 = prev1;
+                prev1 = -1;
+            } else {
+                ft__hpass8(src + (ptrdiff_t)sy * sstride, sw, dw, nv, xofs, alpha, r0);
+                prev0 = sy;
+            }
+        }
+        if (sy1 != prev1) {
+            ft__hpass8(src + (ptrdiff_t)sy1 * sstride, sw, dw, nv, xofs, alpha, r1);
+            prev1 = sy1;
+        }
+        ft__vpass8(r0, r1, b0, b1, dw, dst + (size_t)y * (size_t)dw);
+    }
+}
+
+/* ft__integrals without the squares, 8 pixels at a time: the row's prefix
+ * sums in the same uint32 arithmetic (exact: the same integers) */
+__attribute__((target("avx2"))) static void
+ft__integral8(const uint8_t *img, int w, int h, uint32_t *sum)
+{
+    int st = w + 1, x, y;
+    memset(sum, 0, (size_t)st * sizeof *sum);
+    for (y = 0; y < h; y++) {
+        const uint8_t *p = img + (size_t)y * (size_t)w;
+        uint32_t *s0 = sum + (size_t)y * st, *s1 = s0 + st;
+        __m256i rsv = _mm256_setzero_si256();
+        uint32_t rs;
+        s1[0] = 0;
+        for (x = 0; x + 8 <= w; x += 8) {
+            __m256i v = _mm256_cvtepu8_epi32(_mm_loadl_epi64((const __m128i *)(p + x)));
+            v = _mm256_add_epi32(v, _mm256_slli_si256(v, 4));
+            v = _mm256_add_epi32(v, _mm256_slli_si256(v, 8));
+            /* the low half's total onto the high half */
+            v = _mm256_add_epi32(v, _mm256_shuffle_epi32(
+                                        _mm256_permute2x128_si256(v, v, 0x08), 0xff));
+            v = _mm256_add_epi32(v, rsv);
+            rsv = _mm256_permutevar8x32_epi32(v, _mm256_set1_epi32(7));
+            _mm256_storeu_si256((__m256i *)(s1 + x + 1),
+                                _mm256_add_epi32(v, _mm256_loadu_si256(
+                                                        (const __m256i *)(s0 + x + 1))));
+        }
+        rs = (uint32_t)_mm256_cvtsi256_si32(rsv);
+        for (; x < w; x++) {
+            rs += p[x];
+            s1[x + 1] = s0[x + 1] + rs;
+        }
+    }
 }
 
 static int ft__scan_avx2(void)
@@ -584,7 +786,10 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
     ft__stump *stumps = NULL;
     int W = c->win_w, H = c->win_h;
 #ifdef FT__SCAN_AVX2
-    const int avx2 = c->type == FT__FEAT_LBP && c->stumps && ft__scan_avx2();
+    /* cpu8: the resize and (LBP) the integral 8 pixels at a time; avx2:
+     * the windows of an LBP cascade of stumps 8 at a time */
+    const int cpu8 = ft__scan_avx2();
+    const int avx2 = c->type == FT__FEAT_LBP && c->stumps && cpu8;
     uint32_t *planes = NULL; /* the parity planes, 2 x plane entries */
     size_t plane = 0;
     int hs = 0;
@@ -618,7 +823,14 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
                 !ft__mul_size((size_t)sw + 1, (size_t)sh + 1, &nint))
                 return FT_ERR_TOO_LARGE;
             img = ft__alloc_array(npix, 1);
-            sum = ft__alloc_array(nint, sizeof *sum);
+#ifdef FT__SCAN_AVX2
+            /* the lanes past a row's last window read up to FT__PAD entries
+             * past the last row: zeros, defined */
+            if (avx2)
+                sum = ft__calloc(nint + FT__PAD, sizeof *sum);
+            else
+#endif
+                sum = ft__alloc_array(nint, sizeof *sum);
             xofs = ft__alloc_array((size_t)sw, sizeof *xofs);
             alpha = ft__alloc_array((size_t)sw, 2 * sizeof *alpha);
             rows = ft__alloc_array((size_t)sw, 2 * sizeof *rows);
@@ -648,7 +860,7 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
 #ifdef FT__SCAN_AVX2
             if (st == FT_OK && avx2) {
                 plane = ((size_t)sw / 2 + 1) * ((size_t)sh + 1);
-                planes = ft__alloc_array(plane, 2 * sizeof *planes);
+                planes = ft__calloc(2 * plane + FT__PAD, sizeof *planes);
                 if (!planes)
                     st = FT_ERR_NOMEM;
             }
@@ -665,10 +877,20 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
                 memcpy(img + yy * (size_t)w, gray + (ptrdiff_t)yy * stride,
                        (size_t)w);
         } else {
-            ft__resize_linear(gray, w, h, stride, img, sw, sh, xofs, alpha, rows);
+#ifdef FT__SCAN_AVX2
+            if (cpu8)
+                ft__resize_linear8(gray, w, h, stride, img, sw, sh, xofs, alpha, rows);
+            else
+#endif
+                ft__resize_linear(gray, w, h, stride, img, sw, sh, xofs, alpha, rows);
         }
         sst = sw + 1;
-        ft__integrals(img, sw, sh, sum, c->type == FT__FEAT_HAAR ? sq : NULL);
+#ifdef FT__SCAN_AVX2
+        if (cpu8 && c->type != FT__FEAT_HAAR)
+            ft__integral8(img, sw, sh, sum);
+        else
+#endif
+            ft__integrals(img, sw, sh, sum, c->type == FT__FEAT_HAAR ? sq : NULL);
         if (tilt)
             ft__tilted_integral(img, sw, sh, sw, tilt, tscratch);
         if (c->type == FT__FEAT_HAAR)
@@ -697,28 +919,25 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
                 size_t o = (size_t)y * (size_t)sst + (size_t)x;
                 int res;
 #ifdef FT__SCAN_AVX2
-                /* LBP stumps: 8 windows at once when all 8 (and the entry
-                 * after the last one's loads) lie on the row; then the
-                 * windows the scalar scan skips are dropped in order */
-                if (avx2 && x + FT__LANES * ystep < x1) {
-                    int r8[FT__LANES], j;
+                /* LBP stumps: the row's windows 8 at a time (the last group
+                 * with fewer live lanes); then the windows the scalar scan
+                 * skips are dropped in order */
+                if (avx2) {
+                    int pass, nl = (x1 - x + ystep - 1) / ystep;
+                    if (nl > FT__LANES)
+                        nl = FT__LANES;
                     if (ystep == 2)
-                        ft__run_lbp_stumps8(c, stumps, planes + (size_t)y * (size_t)hs + (size_t)(x >> 1),
-                                            1, r8);
+                        pass = ft__run_lbp_stumps8(c, stumps, planes + (size_t)y * (size_t)hs + (size_t)(x >> 1),
+                                                   1, nl, &skip);
                     else
-                        ft__run_lbp_stumps8(c, stumps, sum + o, 0, r8);
-                    for (j = 0; j < FT__LANES; j++) {
-                        if (skip) {
-                            skip = 0;
-                            continue;
-                        }
-                        if (r8[j] > 0 &&
-                            !ft__push_rect(out, (int)lrintf((x + j * ystep) * sc),
+                        pass = ft__run_lbp_stumps8(c, stumps, sum + o, 0, nl, &skip);
+                    for (; pass; pass &= pass - 1) { /* in window order */
+                        int j = __builtin_ctz((unsigned)pass);
+                        if (!ft__push_rect(out, (int)lrintf((x + j * ystep) * sc),
                                            (int)lrintf(y * sc), ww, wh)) {
                             st = FT_ERR_NOMEM;
                             goto done;
                         }
-                        skip = r8[j] == 0;
                     }
                     x += (FT__LANES - 1) * ystep;
                     continue;
