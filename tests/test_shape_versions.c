@@ -4,6 +4,7 @@
  * version is refused in either; ft_model_upgrade (tools/model_upgrade.c)
  * turns the version 4 file into the version 5 one byte for byte. Uses only
  * the model committed in models/. */
+#define _DEFAULT_SOURCE /* truncate */
 #include <sys/wait.h>
 
 #include "ft_test.h"
@@ -70,6 +71,47 @@ static void test_both_versions_load(void **state)
     ft_free(e4);
     ft_shape_model_destroy(m5);
     ft_shape_model_destroy(m4);
+}
+
+/* From a path (a regular file is mapped, anything else read): the same
+ * model as from memory, for either version; errors as before */
+static void test_load_path(void **state)
+{
+    char v4[600];
+    ft_shape_model *m = NULL;
+    ft_shape_model_info info;
+    uint8_t *e = NULL;
+    size_t l = 0;
+    (void)state;
+    assert_int_equal(ft_shape_model_load(MODEL, &m), FT_OK);
+    assert_int_equal(ft_shape_model_encode(m, &e, &l), FT_OK);
+    assert_int_equal(l, g_len);
+    assert_memory_equal(e, g_buf, g_len);
+    ft_free(e);
+    ft_shape_model_destroy(m);
+    ft_test_tmp_path(v4, sizeof v4, "path_v4.ftsm");
+    assert_int_equal(ft_write_file_atomic(v4, g_v4, g_len4), FT_OK);
+    m = NULL;
+    assert_int_equal(ft_shape_model_load(v4, &m), FT_OK);
+    ft_shape_model_get_info(m, &info);
+    assert_int_equal(info.version, 4);
+    assert_int_equal(ft_shape_model_encode(m, &e, &l), FT_OK);
+    assert_memory_equal(e, g_buf, g_len);
+    ft_free(e);
+    ft_shape_model_destroy(m);
+    /* cut short on disk: truncated, as from memory */
+    assert_int_equal(truncate(v4, (off_t)(g_len4 - 100)), 0);
+    m = NULL;
+    assert_int_equal(ft_shape_model_load(v4, &m), FT_ERR_TRUNCATED);
+    assert_null(m);
+    /* an empty file, a folder: not mapped, read as before */
+    assert_int_equal(truncate(v4, 0), 0);
+    assert_int_equal(ft_shape_model_load(v4, &m), FT_ERR_EMPTY);
+    assert_null(m);
+    assert_int_not_equal(ft_shape_model_load(ft_test_tmpdir(), &m), FT_OK);
+    assert_null(m);
+    assert_non_null(strstr(ft_last_error(), ft_test_tmpdir()));
+    unlink(v4);
 }
 
 static ft_status load_copy(const uint8_t *b, size_t len, size_t flip, int bit)
@@ -189,6 +231,7 @@ int main(void)
         cmocka_unit_test(test_shipped_is_current),
         cmocka_unit_test(test_both_versions_load),
         cmocka_unit_test(test_checksums),
+        cmocka_unit_test(test_load_path),
         cmocka_unit_test(test_upgrade_tool),
     };
     FT_TEST_REQUIRE_PATH(MODEL);

@@ -7,6 +7,9 @@
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "facetoon/image.h"
@@ -573,6 +576,26 @@ static ft_status ft__shape_model_load_d(const char *path, ft_shape_model **out,
                                " or ../share/facetoon from libfacetoon); set "
                                "FACETOON_DATA_DIR");
             return FT_ERR_IO;
+        }
+    }
+    {
+        /* a regular file is mapped (the 5 MB model read into a buffer
+         * costs a copy and a page fault every 4 KB); anything else, and
+         * every error, goes through ft_read_file */
+        int fd = open(path, O_RDONLY | O_CLOEXEC);
+        struct stat sb;
+        void *map = MAP_FAILED;
+        if (fd >= 0) {
+            if (fstat(fd, &sb) == 0 && S_ISREG(sb.st_mode) && sb.st_size > 0 &&
+                (uint64_t)sb.st_size <= FT__SM_MAX_BYTES)
+                map = mmap(NULL, (size_t)sb.st_size, PROT_READ,
+                           MAP_PRIVATE | MAP_POPULATE, fd, 0);
+            close(fd);
+        }
+        if (map != MAP_FAILED) {
+            st = ft__shape_model_load_mem_d(map, (size_t)sb.st_size, out, detail, cap);
+            munmap(map, (size_t)sb.st_size);
+            return st;
         }
     }
     st = ft_read_file(path, FT__SM_MAX_BYTES, &buf, &len);
