@@ -170,6 +170,35 @@ static inline const char *ft_test_tmpdir(void)
     return FT_TMP_DIR;
 }
 
+/* Remove everything under dir (dir itself too unless keep): what remove()
+ * refuses (a folder with entries) is emptied first; a symbolic link is
+ * removed, never followed. */
+static inline void ft_test_rm_tree(const char *dir, int keep)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    char path[4096];
+    if (!d)
+        return;
+    while ((e = readdir(d)) != NULL) {
+        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
+            continue;
+        if (snprintf(path, sizeof path, "%s/%s", dir, e->d_name) >= (int)sizeof path)
+            continue;
+        if (remove(path) != 0)
+            ft_test_rm_tree(path, 0);
+    }
+    closedir(d);
+    if (!keep)
+        remove(dir);
+}
+
+/* Start from an empty per-test temporary folder. */
+static inline void ft_test_clear_tmpdir(void)
+{
+    ft_test_rm_tree(ft_test_tmpdir(), 1);
+}
+
 /* "<tmpdir>/<name>" into buf. */
 static inline void ft_test_tmp_path(char *buf, size_t cap, const char *name)
 {

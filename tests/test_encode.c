@@ -6,7 +6,6 @@
 
 #include <dirent.h>
 #include <fcntl.h>
-#include <ftw.h>
 
 #include <gif_lib.h>
 #include <libavcodec/avcodec.h>
@@ -817,20 +816,10 @@ static void test_stdout(void **state)
     assert_int_equal(ai.last_end_ms, NF * 40);
 }
 
-static int rm_entry(const char *p, const struct stat *sb, int flag,
-                    struct FTW *ftw)
-{
-    (void)sb;
-    (void)flag;
-    if (ftw->level > 0)
-        remove(p);
-    return 0;
-}
-
 int main(void)
 {
     /* Start from an empty temporary folder. */
-    nftw(ft_test_tmpdir(), rm_entry, 16, FTW_DEPTH | FTW_PHYS);
+    ft_test_clear_tmpdir();
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_formats),
         cmocka_unit_test(test_invalid),

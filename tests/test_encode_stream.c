@@ -7,7 +7,6 @@
 
 #include <dirent.h>
 #include <fcntl.h>
-#include <ftw.h>
 #include <gif_lib.h>
 #include <libavformat/avformat.h>
 #include <webp/demux.h>
@@ -81,16 +80,6 @@ static long temp_bytes(void)
     }
     closedir(d);
     return best;
-}
-
-static int rm_entry(const char *p, const struct stat *sb, int flag,
-                    struct FTW *ftw)
-{
-    (void)sb;
-    (void)flag;
-    if (ftw->level > 0)
-        remove(p);
-    return 0;
 }
 
 static ft_anim_writer *start(ft_anim_format f, const char *path, int w, int h)
@@ -661,7 +650,7 @@ static void test_webp_destroy_without_close(void **state)
 
 int main(void)
 {
-    nftw(ft_test_tmpdir(), rm_entry, 16, FTW_DEPTH | FTW_PHYS); /* fresh */
+    ft_test_clear_tmpdir();
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_streaming_formats),
         cmocka_unit_test(test_streaming_gif_long),
