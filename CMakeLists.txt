@@ -173,14 +173,9 @@ set_target_properties(facetoon_av PROPERTIES OUTPUT_NAME facetoon-av PREFIX ""
   C_VISIBILITY_PRESET hidden)
 target_include_directories(facetoon_av PRIVATE ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(facetoon_av PRIVATE PkgConfig::AV PkgConfig::AVIN Threads::Threads m)
-# inside the module, the decoder's functions take module-private names (the
-# library's forwarders of src/encode/av_video.c keep the public ones) and
-# the library functions it calls go through the host table (av_host_calls.c)
+# inside the module the library functions it calls go through the host
+# table (av_host_calls.c); its decoder is ft__avm_* (av/av_module.h)
 target_compile_definitions(facetoon_av PRIVATE
-  ft_video_open=ft__avm_video_open ft_video_read=ft__avm_video_read
-  ft_video_fps=ft__avm_video_fps ft_video_frame_count=ft__avm_video_frame_count
-  ft_video_duration=ft__avm_video_duration ft_video_close=ft__avm_video_close
-  ft_av_read_audio=ft__avm_read_audio
   ft_image_create=ft__avh_image_create ft_image_destroy=ft__avh_image_destroy
   ft_image_convert=ft__avh_image_convert ft_image_load=ft__avh_image_load
   ft_audio_free=ft__avh_audio_free ft_strerror=ft__avh_strerror

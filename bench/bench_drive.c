@@ -99,16 +99,15 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
                          const int *which)
 {
     ft_video_reader *r;
-    char detail[256];
     const ft_image *f;
     double t;
     int i = 0, k;
-    if (ft_video_open(path, FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail) != FT_OK) {
-        fprintf(stderr, "%s: %s\n", path, detail);
+    if (ft_video_open(path, FT_VIDEO_FILE, 25.0, &r) != FT_OK) {
+        fprintf(stderr, "%s: %s\n", path, ft_last_error());
         return -1;
     }
     g_have = 0;
-    while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f) {
+    while (ft_video_read(r, &f, &t) == FT_OK && f) {
         ft_landmarks lm;
         ft_face_measure m;
         double x[NCH];
@@ -271,7 +270,6 @@ static int cmd_speed(int argc, char **argv)
     double *ts = NULL;
     ft_video_reader *r;
     const ft_image *f;
-    char detail[256];
     double t;
     ft_pipeline *pl;
     ft_pipeline_opts po;
@@ -292,12 +290,12 @@ static int cmd_speed(int argc, char **argv)
     }
     if (load_models())
         return 1;
-    if (ft_video_open(driver, FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail) != FT_OK) {
-        fprintf(stderr, "%s: %s\n", driver, detail);
+    if (ft_video_open(driver, FT_VIDEO_FILE, 25.0, &r) != FT_OK) {
+        fprintf(stderr, "%s: %s\n", driver, ft_last_error());
         return 1;
     }
     dec0 = ft_bench_cpu_ms();
-    while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f) {
+    while (ft_video_read(r, &f, &t) == FT_OK && f) {
         if (n == cap) {
             cap = cap ? cap * 2 : 256;
             frames = realloc(frames, (size_t)cap * sizeof *frames);
@@ -421,7 +419,6 @@ static int cmd_audio(int argc, char **argv)
     ft_audio a;
     float *mono = NULL;
     series s = {0};
-    char detail[256];
     double *env;
     int nf, i;
     double fps = 25.0;
@@ -435,7 +432,7 @@ static int cmd_audio(int argc, char **argv)
         fprintf(stderr, "%s: %s\n", argv[2], ft_last_error());
         return 1;
     }
-    if (ft_video_open(argv[3], FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail) == FT_OK) {
+    if (ft_video_open(argv[3], FT_VIDEO_FILE, 25.0, &r) == FT_OK) {
         fps = ft_video_fps(r);
         ft_video_close(r);
     }
@@ -473,7 +470,6 @@ static int cmd_trace(int argc, char **argv)
     ft_driver_opts o;
     ft_timeline *tl = NULL;
     const ft_image *f;
-    char detail[256];
     double t, *v[6];
     int i = 0, k, cap = 4096;
     if (argc < 3 || load_models())
@@ -494,9 +490,9 @@ static int cmd_trace(int argc, char **argv)
     o.model = g_model;
     o.detector = g_det;
     if (ft_driver_create(&o, &d) != FT_OK ||
-        ft_video_open(argv[2], FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail) != FT_OK)
+        ft_video_open(argv[2], FT_VIDEO_FILE, 25.0, &r) != FT_OK)
         return 1;
-    while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f && i < cap) {
+    while (ft_video_read(r, &f, &t) == FT_OK && f && i < cap) {
         ft_drive_result res;
         if (ft_driver_feed(d, f, t, &res) != FT_OK)
             return 1;
@@ -548,7 +544,6 @@ static int cmd_follow(int argc, char **argv)
     ft_video_reader *r;
     ft_timeline *tl = NULL;
     const ft_image *f;
-    char detail[256];
     const char *method = "asm", *sheet = NULL;
     static const int pick[5] = {0, 20, 42, 60, 85};
     ft_image *keep[5] = {0};
@@ -575,9 +570,9 @@ static int cmd_follow(int argc, char **argv)
     free(buf);
     for (k = 0; k < 9; k++)
         v[k] = calloc((size_t)cap, sizeof(double));
-    if (ft_video_open(argv[2], FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail) != FT_OK)
+    if (ft_video_open(argv[2], FT_VIDEO_FILE, 25.0, &r) != FT_OK)
         return 1;
-    while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f && i < cap) {
+    while (ft_video_read(r, &f, &t) == FT_OK && f && i < cap) {
         ft_landmarks lm;
         ft_face_measure m;
         ft_rig_params p;

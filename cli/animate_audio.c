@@ -18,8 +18,7 @@ static int ft__load_audio(const char *path, ft_audio *a)
     if (st != FT_OK)
         snprintf(detail, sizeof detail, "%s", ft_last_error());
     if (st == FT_ERR_FORMAT) {
-        char d2[256] = "";
-        st = ft_av_read_audio(path, a, d2, sizeof d2);
+        st = ft_av_read_audio(path, a);
         if (st == FT_OK && a->frames == 0) {
             ft_audio_free(a);
             return ft_cli_fail(path, "not a sound file (%s)", detail);

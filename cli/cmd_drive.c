@@ -63,21 +63,20 @@ typedef struct {
 static int ft__drive_neutral(const ft__drive_opts *o, ft_driver *d, const char *src)
 {
     ft_video_reader *r = NULL;
-    char detail[256] = "";
     const ft_image *f = NULL;
     double t;
     long i;
-    ft_status st = ft_video_open(src, FT_VIDEO_FILE, o->fps, &r, detail, sizeof detail);
+    ft_status st = ft_video_open(src, FT_VIDEO_FILE, o->fps, &r);
     if (st != FT_OK)
-        return ft_cli_fail(src, "%s", detail[0] ? detail : ft_strerror(st));
+        return ft_cli_fail(src, "%s", ft_last_error());
     for (i = 0; i <= o->neutral; i++) {
-        st = ft_video_read(r, &f, &t, detail, sizeof detail);
+        st = ft_video_read(r, &f, &t);
         if (st != FT_OK || !f)
             break;
     }
     if (st != FT_OK) {
         ft_video_close(r);
-        return ft_cli_fail(src, "%s", detail[0] ? detail : ft_strerror(st));
+        return ft_cli_fail(src, "%s", ft_last_error());
     }
     if (!f) {
         ft_video_close(r);
@@ -106,7 +105,6 @@ static int ft__drive_run(const ft__drive_opts *o)
     ft_progress *prog = NULL;
     ft_shape_model *model = NULL;
     ft_audio aud;
-    char detail[256] = "";
     ft_status st;
     int rc = FT_EXIT_FAIL, found_any = 0, last_ms = -1, n = 0;
     double fps, t_last = 0.0;
@@ -144,10 +142,9 @@ static int ft__drive_run(const ft__drive_opts *o)
     }
     if (o->neutral >= 0 && ft__drive_neutral(o, d, src) != FT_EXIT_OK)
         goto done;
-    st = ft_video_open(src, o->camera ? FT_VIDEO_CAMERA : FT_VIDEO_FILE, o->fps, &r, detail,
-                       sizeof detail);
+    st = ft_video_open(src, o->camera ? FT_VIDEO_CAMERA : FT_VIDEO_FILE, o->fps, &r);
     if (st != FT_OK) {
-        rc = ft_cli_fail(src, "%s", detail[0] ? detail : ft_strerror(st));
+        rc = ft_cli_fail(src, "%s", ft_last_error());
         goto done;
     }
     fps = ft_video_fps(r);
@@ -161,14 +158,19 @@ static int ft__drive_run(const ft__drive_opts *o)
         goto done;
     }
     if (!o->camera && (ao.format == FT_ANIM_MP4 || ao.format == FT_ANIM_WEBM)) {
-        st = ft_av_read_audio(src, &aud, detail, sizeof detail);
-        if (st == FT_OK && aud.frames > 0)
+        st = ft_av_read_audio(src, &aud);
+        if (st == FT_OK && aud.frames > 0) {
             st = ft_anim_writer_set_audio(w, aud.samples, aud.frames, aud.channels,
                                           aud.sample_rate);
-        else if (st == FT_ERR_FORMAT)
+            if (st != FT_OK) {
+                rc = ft_cli_fail(src, "audio track: %s", ft_strerror(st));
+                goto done;
+            }
+        } else if (st == FT_ERR_FORMAT) {
             st = FT_OK; /* a folder of frames: no audio */
+        }
         if (st != FT_OK) {
-            rc = ft_cli_fail(src, "audio track: %s", detail[0] ? detail : ft_strerror(st));
+            rc = ft_cli_fail(src, "audio track: %s", ft_last_error());
             goto done;
         }
     }
@@ -191,11 +193,11 @@ static int ft__drive_run(const ft__drive_opts *o)
             }
             break;
         }
-        st = ft_video_read(r, &f, &t, detail, sizeof detail);
+        st = ft_video_read(r, &f, &t);
         if (st != FT_OK) {
             if (o->camera && n > 0 && ft__drive_stop)
                 break;
-            rc = ft_cli_fail(src, "%s", detail[0] ? detail : ft_strerror(st));
+            rc = ft_cli_fail(src, "%s", ft_last_error());
             goto done_sig;
         }
         if (!f)

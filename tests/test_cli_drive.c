@@ -39,12 +39,11 @@ static int run_err(char *err, size_t cap, const char *fmt, ...)
 static long count_frames(const char *path, double *first, double *last)
 {
     ft_video_reader *r = NULL;
-    char detail[256];
     const ft_image *f;
     double t;
     long n = 0;
-    assert_int_equal(ft_video_open(path, FT_VIDEO_FILE, 25.0, &r, detail, sizeof detail), FT_OK);
-    while (ft_video_read(r, &f, &t, detail, sizeof detail) == FT_OK && f) {
+    assert_int_equal(ft_video_open(path, FT_VIDEO_FILE, 25.0, &r), FT_OK);
+    while (ft_video_read(r, &f, &t) == FT_OK && f) {
         if (n == 0 && first)
             *first = t;
         if (last)

@@ -17,7 +17,7 @@
 #include <libswscale/swscale.h>
 
 #include "../core/ft_internal.h"
-#include "av_decode.h"
+#include "av_module.h"
 
 struct ft_video_reader {
     /* media */
@@ -111,7 +111,7 @@ static ft_status ft__open_folder(ft_video_reader *r, const char *path, char *det
     return FT_OK;
 }
 
-ft_status ft_video_open(const char *path, ft_video_source src, double fps,
+ft_status ft__avm_video_open(const char *path, ft_video_source src, double fps,
                         ft_video_reader **out, char *detail, size_t cap)
 {
     ft_video_reader *r;
@@ -208,16 +208,16 @@ ft_status ft_video_open(const char *path, ft_video_source src, double fps,
     *out = r;
     return FT_OK;
 fail:
-    ft_video_close(r);
+    ft__avm_video_close(r);
     return st;
 }
 
-double ft_video_fps(const ft_video_reader *r)
+double ft__avm_video_fps(const ft_video_reader *r)
 {
     return r ? r->fps : 0.0;
 }
 
-long ft_video_frame_count(const ft_video_reader *r)
+long ft__avm_video_frame_count(const ft_video_reader *r)
 {
     if (!r)
         return 0;
@@ -233,7 +233,7 @@ long ft_video_frame_count(const ft_video_reader *r)
     return 0;
 }
 
-double ft_video_duration(const ft_video_reader *r)
+double ft__avm_video_duration(const ft_video_reader *r)
 {
     if (!r)
         return 0.0;
@@ -244,7 +244,7 @@ double ft_video_duration(const ft_video_reader *r)
     return 0.0;
 }
 
-void ft_video_close(ft_video_reader *r)
+void ft__avm_video_close(ft_video_reader *r)
 {
     int i;
     if (!r)
@@ -294,7 +294,7 @@ static ft_status ft__to_rgb(ft_video_reader *r)
     return FT_OK;
 }
 
-ft_status ft_video_read(ft_video_reader *r, const ft_image **frame, double *t,
+ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double *t,
                         char *detail, size_t cap)
 {
     int err;
@@ -415,7 +415,7 @@ static ft_status ft__append(ft_audio *a, size_t *capf, const float *src, int n)
     return FT_OK;
 }
 
-ft_status ft_av_read_audio(const char *path, ft_audio *out, char *detail, size_t cap)
+ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size_t cap)
 {
     AVFormatContext *fc = NULL;
     AVCodecContext *cc = NULL;

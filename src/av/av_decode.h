@@ -1,8 +1,10 @@
 /* Private: reading driver videos, folders of frames and V4L2 cameras, and
  * the audio track of a media file, through libavformat / libavcodec /
  * libavdevice / libswscale / libswresample. Internal to facetoon (used by
- * the CLI's drive and animate commands); meant to join the dlopen'ed libav
- * module (src/av/). */
+ * the CLI's drive and animate commands): libfacetoon's forwarders
+ * (src/encode/av_video.c) to the video module (src/av/av_decode.c, whose
+ * ft__avm_* functions are declared in av/av_module.h). Errors set the
+ * calling thread's ft_last_error() as the public functions do. */
 #ifndef FT_AV_DECODE_H
 #define FT_AV_DECODE_H
 
@@ -18,16 +20,15 @@ typedef enum { FT_VIDEO_FILE = 0, FT_VIDEO_CAMERA } ft_video_source;
  * device. fps (> 0) is the folder's frame rate; for files and cameras it is
  * only a fallback when the stream has no timing. Errors: FT_ERR_IO (cannot
  * open), FT_ERR_FORMAT (no video stream / not media), FT_ERR_EMPTY (no
- * frames in a folder), FT_ERR_UNSUPPORTED (no decoder / no v4l2 support),
- * FT_ERR_NOMEM; detail says more. */
+ * frames in a folder), FT_ERR_UNSUPPORTED (no decoder / no v4l2 support,
+ * or no video module), FT_ERR_NOMEM; ft_last_error() says more. */
 ft_status ft_video_open(const char *path, ft_video_source src, double fps,
-                        ft_video_reader **out, char *detail, size_t cap);
+                        ft_video_reader **out);
 /* Next frame: FT_OK and *frame (RGB, owned by the reader, valid until the
  * next call) shown from *t seconds after the first frame; *frame NULL at
  * the end. Errors: FT_ERR_CORRUPT (undecodable data), FT_ERR_IO,
- * FT_ERR_NOMEM, FT_ERR_FORMAT (a folder frame). */
-ft_status ft_video_read(ft_video_reader *r, const ft_image **frame, double *t,
-                        char *detail, size_t cap);
+ * FT_ERR_NOMEM, FT_ERR_FORMAT (a folder frame); ft_last_error() says more. */
+ft_status ft_video_read(ft_video_reader *r, const ft_image **frame, double *t);
 /* The stream's nominal frame rate (> 0), and its frame count when known
  * (0 otherwise); duration in seconds (0 unknown). */
 double ft_video_fps(const ft_video_reader *r);
@@ -38,8 +39,8 @@ void ft_video_close(ft_video_reader *r);   /* NULL is a no-op */
 /* Decode the first audio stream of a media file into interleaved float
  * (1 or 2 channels, the stream's rate). FT_OK with out->frames 0 when the
  * file has no audio stream. Errors: FT_ERR_IO, FT_ERR_FORMAT, FT_ERR_CORRUPT,
- * FT_ERR_TOO_LARGE (over 600 s), FT_ERR_NOMEM. Free with ft_audio_free. */
-ft_status ft_av_read_audio(const char *path, ft_audio *out, char *detail,
-                           size_t cap);
+ * FT_ERR_TOO_LARGE (over 600 s), FT_ERR_NOMEM, FT_ERR_UNSUPPORTED (no video
+ * module); ft_last_error() says more. Free with ft_audio_free. */
+ft_status ft_av_read_audio(const char *path, ft_audio *out);
 
 #endif

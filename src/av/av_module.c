@@ -29,13 +29,13 @@ const ft_av_module *ft_av_module_entry(const ft_av_host *host)
             LIBAVCODEC_VERSION_MINOR) "." FT__AV_STR(LIBAVCODEC_VERSION_MICRO);
     ft__av_table.mp4 = ft__av_enc_mp4;
     ft__av_table.webm = ft__av_enc_webm;
-    /* av_decode.c's functions, renamed ft__avm_* in the module (CMake) */
-    ft__av_table.video_open = ft_video_open;
-    ft__av_table.video_read = ft_video_read;
-    ft__av_table.video_fps = ft_video_fps;
-    ft__av_table.video_frame_count = ft_video_frame_count;
-    ft__av_table.video_duration = ft_video_duration;
-    ft__av_table.video_close = ft_video_close;
-    ft__av_table.read_audio = ft_av_read_audio;
+    /* av_decode.c's functions */
+    ft__av_table.video_open = ft__avm_video_open;
+    ft__av_table.video_read = ft__avm_video_read;
+    ft__av_table.video_fps = ft__avm_video_fps;
+    ft__av_table.video_frame_count = ft__avm_video_frame_count;
+    ft__av_table.video_duration = ft__avm_video_duration;
+    ft__av_table.video_close = ft__avm_video_close;
+    ft__av_table.read_audio = ft__avm_read_audio;
     return &ft__av_table;
 }

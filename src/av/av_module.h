@@ -101,6 +101,19 @@ extern const ft_av_host *ft__av_host;
 ft_status ft__avh_output_open_scratch(ft_output **out, char *detail, size_t cap);
 extern const ft__enc_backend ft__av_enc_mp4;
 extern const ft__enc_backend ft__av_enc_webm;
+/* Inside the module: the decoder (av_decode.c), the table's decoding
+ * members: av/av_decode.h's functions with the reason of a failure in
+ * detail (cap bytes; "" when there is none to add to the status). */
+ft_status ft__avm_video_open(const char *path, ft_video_source src, double fps,
+                             ft_video_reader **out, char *detail, size_t cap);
+ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame,
+                             double *t, char *detail, size_t cap);
+double ft__avm_video_fps(const ft_video_reader *r);
+long ft__avm_video_frame_count(const ft_video_reader *r);
+double ft__avm_video_duration(const ft_video_reader *r);
+void ft__avm_video_close(ft_video_reader *r);
+ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail,
+                             size_t cap);
 
 /* Host side (src/encode/av_load.c): the module, loaded on first call
  * (thread-safe). On failure returns NULL with a one-line reason in detail,

@@ -1,25 +1,32 @@
 /* Reading videos, frame folders, cameras and media audio (av/av_decode.h):
  * forwarded to the video module (src/av/av_decode.c), loaded on first use
- * like the video writers (av_load.c). Without the module every opener
- * fails with FT_ERR_UNSUPPORTED and the reason in detail. */
+ * like the video writers (av_load.c); the module's reason for a failure
+ * becomes the calling thread's ft_last_error(). Without the module every
+ * opener fails with FT_ERR_UNSUPPORTED and the reason. */
 #include "av/av_module.h"
 #include "core/ft_internal.h"
 
 ft_status ft_video_open(const char *path, ft_video_source src, double fps,
-                        ft_video_reader **out, char *detail, size_t cap)
+                        ft_video_reader **out)
 {
-    const ft_av_module *m = ft__av_module_get(detail, cap);
+    char detail[FT__ERR_CAP] = "";
+    const ft_av_module *m = ft__av_module_get(detail, sizeof detail);
     if (out)
         *out = NULL;
-    return m ? m->video_open(path, src, fps, out, detail, cap) : FT_ERR_UNSUPPORTED;
+    if (!m)
+        return ft__fail_detail(FT_ERR_UNSUPPORTED, detail);
+    return ft__fail_detail(m->video_open(path, src, fps, out, detail, sizeof detail),
+                           detail);
 }
 
 /* a reader exists only once the module is loaded */
-ft_status ft_video_read(ft_video_reader *r, const ft_image **frame, double *t,
-                        char *detail, size_t cap)
+ft_status ft_video_read(ft_video_reader *r, const ft_image **frame, double *t)
 {
+    char detail[FT__ERR_CAP] = "";
     const ft_av_module *m = r ? ft__av_module_get(NULL, 0) : NULL;
-    return m ? m->video_read(r, frame, t, detail, cap) : FT_ERR_INVALID_ARG;
+    if (!m)
+        return ft__fail_status(FT_ERR_INVALID_ARG);
+    return ft__fail_detail(m->video_read(r, frame, t, detail, sizeof detail), detail);
 }
 
 double ft_video_fps(const ft_video_reader *r)
@@ -47,9 +54,11 @@ void ft_video_close(ft_video_reader *r)
         m->video_close(r);
 }
 
-ft_status ft_av_read_audio(const char *path, ft_audio *out, char *detail,
-                           size_t cap)
+ft_status ft_av_read_audio(const char *path, ft_audio *out)
 {
-    const ft_av_module *m = ft__av_module_get(detail, cap);
-    return m ? m->read_audio(path, out, detail, cap) : FT_ERR_UNSUPPORTED;
+    char detail[FT__ERR_CAP] = "";
+    const ft_av_module *m = ft__av_module_get(detail, sizeof detail);
+    if (!m)
+        return ft__fail_detail(FT_ERR_UNSUPPORTED, detail);
+    return ft__fail_detail(m->read_audio(path, out, detail, sizeof detail), detail);
 }
