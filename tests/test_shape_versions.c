@@ -38,6 +38,11 @@ static void test_shipped_is_current(void **state)
 {
     uint64_t h = (uint64_t)XXH3_64bits(g_buf, g_len - 8);
     (void)state;
+    if (ft_test_get_le32(g_buf + 4) != 5)
+        printf("models/shape68.ftsm is format version %u, not 5: convert it with\n"
+               "  build/ft_model_upgrade models/shape68.ftsm\n"
+               "(doc/model-format.md; the model itself is unchanged)\n",
+               (unsigned)ft_test_get_le32(g_buf + 4));
     assert_int_equal(ft_test_get_le32(g_buf + 4), 5);
     /* the trailer is XXH3-64 of every byte before it, little-endian */
     assert_int_equal(ft_test_get_le32(g_buf + g_len - 8), (uint32_t)h);
