@@ -67,6 +67,12 @@ find_path(GIF_INC gif_lib.h)
 if(NOT GIF_LIB OR NOT GIF_INC)
   list(APPEND FT_MISSING libgif-dev)
 endif()
+# XXH3, the model file's checksum (src/shape/model_sum.c): the header only,
+# inlined (nothing linked)
+find_path(XXHASH_INC xxhash.h)
+if(NOT XXHASH_INC)
+  list(APPEND FT_MISSING libxxhash-dev)
+endif()
 if(FT_BUILD_TESTS)
   ft_pkg(CMOCKA cmocka libcmocka-dev)
   ft_pkg(CURL libcurl libcurl4-openssl-dev)
@@ -147,7 +153,7 @@ install(TARGETS facetoon_xml LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/facetoo
 add_dependencies(ft_mod_detect facetoon_xml)
 ft_module(shape DEPS core io warp detect LIBS ${CMAKE_DL_LIBS} Threads::Threads m)
 # LAPACKE is dlopen()ed on first use (src/shape/lapack.h): only its header
-target_include_directories(ft_obj_shape SYSTEM PRIVATE ${LAPACKE_INCLUDE_DIRS})
+target_include_directories(ft_obj_shape SYSTEM PRIVATE ${LAPACKE_INCLUDE_DIRS} ${XXHASH_INC})
 ft_module(anim DEPS core io warp LIBS PkgConfig::CJSON m)
 ft_module(caricature DEPS core warp shape LIBS m)
 ft_module(toon DEPS core LIBS Threads::Threads m)
@@ -167,14 +173,9 @@ set_target_properties(facetoon_av PROPERTIES OUTPUT_NAME facetoon-av PREFIX ""
   C_VISIBILITY_PRESET hidden)
 target_include_directories(facetoon_av PRIVATE ${CMAKE_SOURCE_DIR}/include ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(facetoon_av PRIVATE PkgConfig::AV PkgConfig::AVIN Threads::Threads m)
-# inside the module, the decoder's functions take module-private names (the
-# library's forwarders of src/encode/av_video.c keep the public ones) and
-# the library functions it calls go through the host table (av_host_calls.c)
+# inside the module the library functions it calls go through the host
+# table (av_host_calls.c); its decoder is ft__avm_* (av/av_module.h)
 target_compile_definitions(facetoon_av PRIVATE
-  ft_video_open=ft__avm_video_open ft_video_read=ft__avm_video_read
-  ft_video_fps=ft__avm_video_fps ft_video_frame_count=ft__avm_video_frame_count
-  ft_video_duration=ft__avm_video_duration ft_video_close=ft__avm_video_close
-  ft_av_read_audio=ft__avm_read_audio
   ft_image_create=ft__avh_image_create ft_image_destroy=ft__avh_image_destroy
   ft_image_convert=ft__avh_image_convert ft_image_load=ft__avh_image_load
   ft_audio_free=ft__avh_audio_free ft_strerror=ft__avh_strerror
@@ -269,6 +270,11 @@ add_executable(ft_cascade_compile ${CMAKE_SOURCE_DIR}/tools/cascade_compile.c)
 target_include_directories(ft_cascade_compile PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(ft_cascade_compile PRIVATE ft_mod_detect)
 add_dependencies(ft_cascade_compile facetoon_xml)
+# ft_model_upgrade IN [OUT]: a shape model rewritten in the current format
+# version (tools/model_upgrade.c; doc/model-format.md)
+add_executable(ft_model_upgrade ${CMAKE_SOURCE_DIR}/tools/model_upgrade.c)
+target_include_directories(ft_model_upgrade PRIVATE ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(ft_model_upgrade PRIVATE facetoon_static)
 set(FT_CASCADE_FILES "")
 set(FT_CASCADE_ARGS "")
 foreach(xml /usr/share/opencv4/lbpcascades/lbpcascade_frontalface_improved.xml

@@ -6,6 +6,7 @@
 
 #include "ft_test.h"
 #include "ft_test_face.h"
+#include "ft_test_model.h"
 #include "shape/ert_internal.h"
 
 #define NFACES 16
@@ -17,28 +18,14 @@ static ft_shape_model *g_m;   /* ASM + cascade, seed 7 */
 static uint8_t *g_buf;        /* its encoding */
 static size_t g_len;
 
-static uint32_t fnv(const uint8_t *p, size_t n)
-{
-    uint32_t h = 2166136261u;
-    size_t i;
-    for (i = 0; i < n; i++) {
-        h ^= p[i];
-        h *= 16777619u;
-    }
-    return h;
-}
-
 static void put_u32(uint8_t *p, uint32_t v)
 {
-    p[0] = (uint8_t)v;
-    p[1] = (uint8_t)(v >> 8);
-    p[2] = (uint8_t)(v >> 16);
-    p[3] = (uint8_t)(v >> 24);
+    ft_test_le32(p, v);
 }
 
 static void reseal(uint8_t *b, size_t len)
 {
-    put_u32(b + len - 4, fnv(b, len - 4));
+    ft_test_model_reseal(b, len);
 }
 
 /* A grey face: light face disc on a mid background, dark blobs on the
@@ -230,7 +217,7 @@ static void test_round_trip(void **state)
     assert_int_equal(l2, g_len);
     assert_memory_equal(b2, g_buf, l2);
     ft_shape_model_get_info(m, &info);
-    assert_int_equal(info.version, 4);
+    assert_int_equal(info.version, 5);
     assert_int_equal(info.ert_stages, 4);
     assert_int_equal(info.ert_trees, 25);
     assert_int_equal(info.ert_depth, 3);
@@ -250,7 +237,7 @@ static size_t section_offset(void)
     assert_int_equal(ft_shape_model_encode(g_m, &b, &l), FT_OK);
     g_m->ert = e;
     free(b);
-    return l - 4;
+    return l - 8; /* the XXH3 checksum */
 }
 
 static ft_status load_mutated(size_t off, uint32_t v, size_t cut, char *why,
@@ -297,13 +284,16 @@ static void test_bad_sections(void **state)
     /* version 3 files hold the "ERT1" section (no flags): an "ERT2" section
      * under version 3 is refused */
     {
-        uint8_t *b = malloc(g_len);
+        size_t l4 = 0;
+        uint8_t *b = ft_test_model_v4(g_buf, g_len, &l4);
         ft_shape_model *m = NULL;
         assert_non_null(b);
-        memcpy(b, g_buf, g_len);
+        assert_int_equal(ft_shape_model_load_mem(b, l4, &m), FT_OK);
+        ft_shape_model_destroy(m);
+        m = NULL;
         put_u32(b + 4, 3);
-        reseal(b, g_len);
-        assert_int_equal(ft_shape_model_load_mem(b, g_len, &m), FT_ERR_CORRUPT);
+        reseal(b, l4);
+        assert_int_equal(ft_shape_model_load_mem(b, l4, &m), FT_ERR_CORRUPT);
         assert_null(m);
         free(b);
     }
@@ -325,7 +315,7 @@ static void test_bad_sections(void **state)
         ft_status st = load_mutated(split, 0, 8, why, sizeof why);
         assert_true(st == FT_ERR_TRUNCATED || st == FT_ERR_CORRUPT);
     }
-    assert_int_equal(load_mutated(g_len - 8, 0, 4, why, sizeof why), FT_ERR_TRUNCATED);
+    assert_int_equal(load_mutated(g_len - 12, 0, 4, why, sizeof why), FT_ERR_TRUNCATED);
     assert_int_equal(load_mutated(s0, 0, 8, why, sizeof why), FT_ERR_CORRUPT);
 }
 
@@ -358,6 +348,43 @@ static void test_methods(void **state)
     o.method = FT_FIT_ASM;
     assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &b), FT_OK);
     assert_true(memcmp(&a, &b, sizeof a) != 0);
+    /* ft_shape_fit_method tells the choice ft_shape_fit makes */
+    assert_int_equal(ft_shape_fit_method(asm_only, NULL), FT_FIT_ASM);
+    assert_int_equal(ft_shape_fit_method(g_m, NULL), FT_FIT_ERT);
+    o.method = FT_FIT_AUTO;
+    o.box_kind = FT_BOX_300W; /* the cascade learned the detector's boxes */
+    assert_int_equal(ft_shape_fit_method(g_m, &o), FT_FIT_ASM);
+    o.box_kind = FT_BOX_DETECTOR;
+    assert_int_equal(ft_shape_fit_method(g_m, &o), FT_FIT_ERT);
+    assert_int_equal(ft_shape_fit_method(asm_only, &o), FT_FIT_ASM);
+    o.method = FT_FIT_ASM;
+    assert_int_equal(ft_shape_fit_method(g_m, &o), FT_FIT_ASM);
+    o.method = FT_FIT_ERT;
+    assert_int_equal(ft_shape_fit_method(asm_only, &o), FT_FIT_ERT);
+    assert_int_equal(ft_shape_fit_method(NULL, &o), FT_FIT_ERT);
+    assert_int_equal(ft_shape_fit_method(NULL, NULL), FT_FIT_ASM);
+    /* what the callers skip the eye scan on: with FT_FIT_ERT the eyes
+     * change nothing; the ASM's start uses them */
+    {
+        ft_point eyes[2];
+        int i;
+        eyes[0].x = eyes[0].y = eyes[1].x = eyes[1].y = 0;
+        for (i = 36; i < 42; i++) {
+            eyes[0].x += g_gt[0].pt[i].x / 6 + 1.5f;
+            eyes[0].y += g_gt[0].pt[i].y / 6 - 1.0f;
+            eyes[1].x += g_gt[0].pt[i + 6].x / 6 + 1.5f;
+            eyes[1].y += g_gt[0].pt[i + 6].y / 6 + 1.0f;
+        }
+        o.method = FT_FIT_AUTO;
+        o.box_kind = FT_BOX_DETECTOR;
+        assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &a), FT_OK);
+        assert_int_equal(ft_shape_fit(g_m, im, &box, eyes, &o, &b), FT_OK);
+        assert_memory_equal(&a, &b, sizeof a);
+        o.method = FT_FIT_ASM;
+        assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &a), FT_OK);
+        assert_int_equal(ft_shape_fit(g_m, im, &box, eyes, &o, &b), FT_OK);
+        assert_true(memcmp(&a, &b, sizeof a) != 0);
+    }
     o.method = 7;
     assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &a), FT_ERR_INVALID_ARG);
     o.method = FT_FIT_ERT;
