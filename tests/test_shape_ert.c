@@ -352,8 +352,9 @@ static void test_methods(void **state)
     assert_int_equal(ft_shape_fit_method(asm_only, NULL), FT_FIT_ASM);
     assert_int_equal(ft_shape_fit_method(g_m, NULL), FT_FIT_ERT);
     o.method = FT_FIT_AUTO;
-    o.box_kind = FT_BOX_300W; /* the cascade learned the detector's boxes */
-    assert_int_equal(ft_shape_fit_method(g_m, &o), FT_FIT_ASM);
+    o.box_kind = FT_BOX_300W; /* the cascade with its ASM re-fits, from
+                                  either box kind; the eyes stay unused */
+    assert_int_equal(ft_shape_fit_method(g_m, &o), FT_FIT_ERT);
     o.box_kind = FT_BOX_DETECTOR;
     assert_int_equal(ft_shape_fit_method(g_m, &o), FT_FIT_ERT);
     assert_int_equal(ft_shape_fit_method(asm_only, &o), FT_FIT_ASM);
