@@ -17,8 +17,9 @@ static void ft__lm_help(void)
            "\n"
            "Locate 68 facial landmarks (iBUG layout: jaw 0-16, brows 17-26, nose\n"
            "27-35, eyes 36-47, mouth 48-67; 0-based pixel coordinates) with the\n"
-           "regression cascade from the face detector's box (with --box, or\n"
-           "--method asm: the Active Shape Model; --from: the ASM refines the\n"
+           "regression cascade from the face detector's box (or --box),\n"
+           "re-fitted from the Active Shape Model's result where the cascade is\n"
+           "unsure (--method asm: the ASM alone; --from: the ASM refines the\n"
            "given points).\n"
            "\n"
            "  -o, --output FILE   write FILE.pts (one face) or FILE.json (every\n"
@@ -30,8 +31,8 @@ static void ft__lm_help(void)
            "  -d, --draw FILE     also save a PNG of the points over the photo\n"
            "  -m, --model FILE    shape model (default: %s)\n"
            "      --no-weights    all component weights 1 (ASM)\n"
-           "      --method M      ert (the regression cascade; default from the detector)\n"
-           "                      or asm (the default with --box / --from)\n"
+           "      --method M      ert (the regression cascade alone) or asm (the\n"
+           "                      Active Shape Model alone; always with --from)\n"
            "  -h, --help          show this help\n"
            "\n"
            "Exit status: 0 ok, 1 runtime error (no face, bad box, bad model), 2 usage.\n",
@@ -273,7 +274,9 @@ int ft_cmd_landmarks(int argc, char **argv)
             goto done;
         }
         ft_detect_opts_init(&dop);
-        dop.find_eyes = 1;
+        /* the eyes are for the ASM's start; the cascade starts from the box */
+        fo.box_kind = FT_BOX_DETECTOR;
+        dop.find_eyes = ft_shape_fit_method(m, &fo) == FT_FIT_ASM;
         if (face_index > 0 || every)
             ft_cli_detect_every_size(&dop, img); /* another face than the largest, or all */
         st = ft_detect(det, img, &dop, &faces, &nf);

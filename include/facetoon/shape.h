@@ -29,7 +29,16 @@
  * it by the sum of its depth-4 trees' leaves (component-weighted
  * residuals in training); the result restarts as the mean in the pose
  * found and the cascade runs again (the detector's start is poor in roll
- * and scale). Eyes are not used. Figures: BENCHMARKS.md.
+ * and scale); the second pass runs on the mirrored image too (start and
+ * result mirrored with the point permutation) and the two are averaged.
+ * FT_FIT_AUTO adds: where those two runs disagree (one face in four),
+ * the ASM's search refines the cascade's points from its coarsest level
+ * (no global search), one mirrored pass runs from the ASM's result, and
+ * that fit is kept with its eye points half way to the ASM's; where it
+ * still disagrees (one in twenty-five, mostly a box on part of the face)
+ * the fit runs again from the box start at 1.5, 2.2 and 3 times the size
+ * and keeps the one the ASM matches best. Eyes are not used. Figures: BENCHMARKS.md,
+ * doc/bench-shape-fit.md.
  * Model file format: doc/model-format.md.
  */
 #ifndef FACETOON_SHAPE_H
@@ -74,13 +83,14 @@ enum { FT_COMP_EYES = 0, FT_COMP_BROWS, FT_COMP_CONTOUR, FT_COMP_MOUTH,
 /* Fitting methods (ft_fit_opts.method). */
 typedef enum ft_fit_method {
     FT_FIT_AUTO = 0, /* default: the best measured method when the model
-                        carries a cascade: the cascade for ft_shape_fit
-                        from FT_BOX_DETECTOR boxes and for ft_shape_track,
-                        the ASM from FT_BOX_300W boxes (the cascade learned
-                        the detector's start): doc/bench-shape.md */
+                        carries a cascade (else the ASM): for ft_shape_fit
+                        the cascade, re-fitted from the ASM's result where
+                        it is unsure (about 3x the time of FT_FIT_ERT on
+                        average, up to 20x), from either box kind; for
+                        ft_shape_track the cascade: doc/bench-shape-fit.md */
     FT_FIT_ERT = 1,  /* cascade of regression-tree ensembles (Kazemi &
-                        Sullivan 2014); FT_ERR_UNSUPPORTED for a model
-                        without a cascade */
+                        Sullivan 2014) alone; FT_ERR_UNSUPPORTED for a
+                        model without a cascade */
     FT_FIT_ASM = 2   /* the Active Shape Model search described above */
 } ft_fit_method;
 
@@ -110,6 +120,15 @@ FT_API void ft_fit_opts_init(ft_fit_opts *o);
 FT_API FT_NODISCARD ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
                                     const ft_rect *box, const ft_point *eyes,
                                     const ft_fit_opts *opts, ft_landmarks *out);
+
+/* The method ft_shape_fit runs from a box for this model and these options
+ * (NULL: the defaults): FT_FIT_ERT or FT_FIT_ASM, never FT_FIT_AUTO. Only
+ * the ASM uses ft_shape_fit's eyes, so a caller whose fit is FT_FIT_ERT
+ * can leave ft_detect_opts.find_eyes at 0 (the eye scan costs about as
+ * much as the face scan). FT_FIT_ERT asked of a model without a cascade
+ * gives FT_FIT_ERT (that fit fails with FT_ERR_UNSUPPORTED). */
+FT_API ft_fit_method ft_shape_fit_method(const ft_shape_model *m,
+                                         const ft_fit_opts *opts);
 
 /* Refine from given points (for user-corrected landmarks): starts one
  * level above the finest, without the global search. FT_ERR_RANGE when a
