@@ -29,10 +29,14 @@ static void ft__train_usage(FILE *f)
         "      --cascade FILE    detector cascade for that prior (default built-in)\n"
         "      --seed N          random seed of the regression cascade (default 1)\n"
         "      --stages N        cascade stages, 1..32 (default 10)\n"
-        "      --trees N         trees per stage, 1..4096 (default 300)\n"
+        "      --trees N         trees per stage, 1..4096 (default 500)\n"
         "      --depth N         tree depth, 1..7 (default 4)\n"
-        "      --oversample N    starts per face and orientation, 1..100 (default 15)\n"
+        "      --oversample N    starts per face and orientation, 1..100 (default 20)\n"
         "      --no-weights      no component weights on the cascade's residuals\n"
+        "      --local PCT       percent of each stage's feature points sampled\n"
+        "                        around the landmarks, 0..100 (default 50)\n"
+        "      --mean-starts     the sampled starts use the mean shape (default:\n"
+        "                        other faces' shapes)\n"
         "      --restart LIST    stages (comma list, 1..31) before which the cascade\n"
         "                        restarts from the mean in the pose found so far\n"
         "                        (default 0: none)\n"
@@ -70,6 +74,8 @@ int ft_cmd_train_shape(int argc, char **argv)
         {"depth", required_argument, 0, 'E'},
         {"oversample", required_argument, 0, 'O'},
         {"no-weights", no_argument, 0, 'W'},
+        {"local", required_argument, 0, 'L'},
+        {"mean-starts", no_argument, 0, 'A'},
         {"restart", required_argument, 0, 'P'},
         {"no-ert", no_argument, 0, 'N'},
         {"threads", required_argument, 0, 'j'},
@@ -138,6 +144,12 @@ int ft_cmd_train_shape(int argc, char **argv)
             to.ert_oversample = (int)lv;
             break;
         case 'W': to.ert_weights = 0; break;
+        case 'L':
+            if (!ft_cli_parse_int(optarg, 0, 100, &lv))
+                return ft_cli_usage(cmd, "--local must be 0..100");
+            to.ert_local = (int)lv;
+            break;
+        case 'A': to.ert_shape_starts = 0; break;
         case 'P': {
             char *tok, *save = NULL, buf[128];
             unsigned mask = 0;

@@ -141,7 +141,7 @@ static void test_round_trip(void **state)
     assert_true(info.n_levels >= 3);
     assert_true(info.n_modes >= 5 && info.n_modes <= 136);
     assert_true(info.variance_kept >= 0.97f && info.variance_kept <= 1.0f);
-    assert_true(g_len <= (size_t)5 << 20);
+    assert_true(g_len <= (size_t)10000000); /* issue 18: shipped model <= 10 MB */
 }
 
 static void test_bad_files(void **state)

@@ -175,6 +175,56 @@ static void test_deterministic(void **state)
     ft_shape_model_destroy(b);
 }
 
+/* The feature sampling and the start shapes are wired: half of each
+ * stage's points (the default ert_local) sit around landmark i mod 68
+ * within the stage's radius (0.6 mean units on the first stage, shrinking
+ * to 0.15 on the last); ert_local 0 and mean starts give other bytes; an
+ * out-of-range percentage is refused. */
+static void test_train_options(void **state)
+{
+    const ft__ert *e = ft__model_ert(g_m);
+    ft_shape_model *a = NULL;
+    ft_shape_train_opts o;
+    uint8_t *ba;
+    size_t la;
+    int s, i, n_local = e->n_feat / 2, far_first = 0;
+    (void)state;
+    for (s = 0; s < e->n_stages; s++) {
+        double lim = s == 0 ? 0.6 : s == e->n_stages - 1 ? 0.15 : 0.6;
+        for (i = 0; i < n_local; i++) {
+            double r = hypot(e->st[s].off[2 * i], e->st[s].off[2 * i + 1]);
+            assert_int_equal(e->st[s].anchor[i], i % 68);
+            assert_true(r <= lim + 1e-6);
+        }
+        /* the uniform rest reaches further than the last stage's disc */
+        for (i = n_local; i < e->n_feat && s == e->n_stages - 1; i++)
+            far_first += hypot(e->st[s].off[2 * i], e->st[s].off[2 * i + 1]) > 0.15;
+    }
+    assert_true(far_first > 0);
+    ft_shape_train_opts_init(&o);
+    assert_int_equal(o.ert_local, 50);
+    assert_int_equal(o.ert_shape_starts, 1);
+    o.use_detector = 0;
+    o.n_levels = 2;
+    o.seed = 7;
+    o.ert_stages = 4;
+    o.ert_trees = 25;
+    o.ert_depth = 3;
+    o.ert_oversample = 4;
+    o.ert_restart = 1u << 2;
+    o.ert_local = 0;
+    o.ert_shape_starts = 0;
+    assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_OK);
+    assert_int_equal(ft_shape_model_encode(a, &ba, &la), FT_OK);
+    assert_true(la != g_len || memcmp(ba, g_buf, la) != 0);
+    free(ba);
+    ft_shape_model_destroy(a);
+    a = NULL;
+    o.ert_local = 101;
+    assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_ERR_INVALID_ARG);
+    assert_null(a);
+}
+
 static double mean_err(const ft_landmarks *a, const ft_landmarks *g)
 {
     double s = 0;
@@ -406,6 +456,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_train_options),
         cmocka_unit_test(test_fit_improves),
         cmocka_unit_test(test_round_trip),
         cmocka_unit_test(test_bad_sections),

@@ -194,9 +194,9 @@ typedef struct ft_shape_train_opts {
     unsigned seed;      /* random stream of the cascade (default 1): the same
                            seed and thread count give the same bytes */
     int ert_stages;     /* cascade stages (default 10, 1..32) */
-    int ert_trees;      /* trees per stage (default 300) */
+    int ert_trees;      /* trees per stage (default 500) */
     int ert_depth;      /* tree depth (default 4, 1..7) */
-    int ert_oversample; /* starts per face and orientation (default 15) */
+    int ert_oversample; /* starts per face and orientation (default 20) */
     int ert_weights;    /* 1 (default): component weights on the residuals */
     int threads;        /* worker threads (default 2, 1..8) */
     unsigned ert_restart; /* bit s (1..31): before cascade stage s the shape
@@ -204,7 +204,12 @@ typedef struct ft_shape_train_opts {
                              the stages from s on train on such starts
                              (default 0: none; measured worse than restarts
                              at fit time only, doc/bench-shape.md) */
-    int reserved[3];
+    int ert_local;      /* percent (0..100, default 50) of each stage's
+                           feature points sampled around the landmarks,
+                           the rest uniform over the face */
+    int ert_shape_starts; /* 1 (default): the sampled training starts carry
+                             other faces' shapes; 0: the mean shape */
+    int reserved[1];
 } ft_shape_train_opts;
 
 FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);

@@ -137,6 +137,13 @@ typedef struct ft__ert_train_opts {
     float shrink, lambda;   /* learning rate; split pair prior exp(-d / lambda) */
     int mirror;
     int use_weights;        /* component weights on the residuals */
+    float local_frac;       /* share of each stage's feature points placed
+                               around the landmarks (the rest: uniform in
+                               the mean's box) */
+    double local_r0, local_r1; /* their disc radius on the first and the
+                               last stage (mean units; geometric between) */
+    float shape_starts;     /* sampled starts carry this much (0..1) of
+                               another face's shape instead of the mean */
     unsigned restart_mask;  /* bit s: FT__ERT_RESTART on stage s (s >= 1) */
     unsigned seed;
     int threads;

@@ -4,13 +4,17 @@
  * starts per orientation (itself and its mirror): the start facetoon's
  * detector gave (when it found the face), and the face's own pose composed
  * with the pose error of another face's detector start (the empirical start
- * distribution), jittered. The residuals are weighted by the component
- * weights (eyes > brows > contour > mouth, nose) and expressed in the
- * stage's principal basis of the weighted residuals (n_basis of the 136
+ * distribution), jittered, carrying another face's shape (shape_starts).
+ * Half of each stage's feature points lie around the landmarks in a disc
+ * that shrinks over the stages (local_frac, as in LBF), the rest anywhere
+ * on the face. The residuals are weighted by the component weights
+ * (eyes > brows > contour > mouth, nose) and expressed in the stage's
+ * principal basis of the weighted residuals (n_basis of the 136
  * coordinates): the trees regress those coefficients, so the weights act
- * on the split choice and on the basis. Deterministic for a seed: one
- * random stream, and the threads only split sums over samples, which are
- * added in a fixed order. */
+ * on the split choice and on the basis. Every split is chosen on all the
+ * samples of its node. Deterministic for a seed: one random stream, and
+ * the threads only split sums over samples, which are added in a fixed
+ * order. doc/bench-shape.md measures each choice on held-out faces. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,22 +28,31 @@ void ft__ert_train_opts_init(ft__ert_train_opts *o)
 {
     memset(o, 0, sizeof *o);
     o->n_stages = 10;
-    o->n_trees = 300;
+    o->n_trees = 500;
     o->depth = 4;
     o->n_feat = 400;
     o->n_basis = 40;
     o->n_cand = 20;
-    o->oversample = 15;
+    o->oversample = 20;
     o->shrink = 0.1f;
     o->lambda = 0.3f;
     o->mirror = 1;
     o->use_weights = 1;
+    o->local_frac = 0.5f;
+    o->local_r0 = 0.6;
+    o->local_r1 = 0.15;
+    o->shape_starts = 1;
     o->seed = 1;
     o->threads = 2;
 }
 
-/* the split of a node is chosen on at most this many of its samples */
-#define FT__ERT_SPLIT_SAMPLES 6000
+/* training's feature values: grey x FT__ERT_VQ in int16 */
+#define FT__ERT_VQ 64
+
+/* the split of a node is chosen on at most this many of its samples (all:
+ * a cap of 6000 was 0.0017 NME worse on the held-out split, at a third of
+ * the training time; doc/bench-shape.md) */
+#define FT__ERT_SPLIT_SAMPLES (1 << 30)
 
 /* ---- random numbers (splitmix64: the same stream on every machine) ---- */
 
@@ -126,7 +139,8 @@ struct ft__tctx {
     ft__sample *smp;
     int n, F, P, nc;
     const ft__ert_stage *stage;
-    float *vals;       /* n x F */
+    int16_t *vals;     /* n x F grey values x FT__ERT_VQ (fixed point: half
+                          the memory the split sums stream through) */
     float *targ;       /* n x P */
     int *idx;          /* samples ordered by node */
     int *eval;         /* the samples that choose the level's splits */
@@ -134,7 +148,7 @@ struct ft__tctx {
     /* the level's candidates: n_nodes x nc */
     int n_nodes;
     uint16_t *cu, *cv;
-    float *ct;
+    int *ct;           /* thresholds, FT__ERT_VQ units */
 };
 
 static void ft__job_task(void *ctx, int t)
@@ -173,13 +187,14 @@ static void ft__job_values(ft__job *j)
         const ft__sample *S = &c->smp[s];
         const ft_image *img = c->faces[S->face].grey;
         ft__sim T = ft__sim_fit(mean, S->cur, NULL, FT__SM_NPTS);
-        float *v = c->vals + (size_t)s * c->F;
+        int16_t *v = c->vals + (size_t)s * c->F;
         for (i = 0; i < c->F; i++) {
             int a = c->stage->anchor[i];
             double ox = c->stage->off[2 * i], oy = c->stage->off[2 * i + 1];
-            v[i] = ft__ert_sample(img, S->cur[2 * a] + T.a * ox - T.b * oy,
-                                  S->cur[2 * a + 1] + T.b * ox + T.a * oy, S->f,
-                                  S->flip);
+            float g = ft__ert_sample(img, S->cur[2 * a] + T.a * ox - T.b * oy,
+                                     S->cur[2 * a + 1] + T.b * ox + T.a * oy, S->f,
+                                     S->flip);
+            v[i] = (int16_t)lrintf(g * FT__ERT_VQ); /* 0..255 x 64 */
         }
     }
 }
@@ -194,17 +209,26 @@ static void ft__job_split_sums(ft__job *j)
     memset(j->cnt, 0, sizeof(int) * (size_t)c->n_nodes * nc);
     for (q = j->lo; q < j->hi; q++) {
         int s = c->eval[q], nd = c->node[s];
-        const float *v = c->vals + (size_t)s * F;
-        const float *t = c->targ + (size_t)s * P;
+        const int16_t *v = c->vals + (size_t)s * F;
+        const float *tf = c->targ + (size_t)s * P;
         const uint16_t *cu = c->cu + (size_t)nd * nc, *cv = c->cv + (size_t)nd * nc;
-        const float *ct = c->ct + (size_t)nd * nc;
-        for (k = 0; k < nc; k++)
-            if (v[cu[k]] - v[cv[k]] > ct[k]) {
-                double *a = j->acc + ((size_t)nd * nc + k) * P;
-                for (p = 0; p < P; p++)
-                    a[p] += t[p];
-                j->cnt[nd * nc + k]++;
-            }
+        const int *ct = c->ct + (size_t)nd * nc;
+        double t[FT__SM_DIM]; /* the targets in double once per sample */
+        int rk[256], nr = 0, r;
+        for (p = 0; p < P; p++)
+            t[p] = tf[p];
+        /* the candidates that send the sample right, listed without a
+         * branch per candidate (half of them would be mispredicted) */
+        for (k = 0; k < nc; k++) {
+            rk[nr] = k;
+            nr += v[cu[k]] - v[cv[k]] > ct[k];
+        }
+        for (r = 0; r < nr; r++) {
+            double *a = j->acc + ((size_t)nd * nc + rk[r]) * P;
+            for (p = 0; p < P; p++)
+                a[p] += t[p];
+            j->cnt[nd * nc + rk[r]]++;
+        }
     }
 }
 
@@ -269,11 +293,28 @@ typedef struct ft__trainer {
     ft__rng rng;
 } ft__trainer;
 
-static void ft__stage_features(ft__trainer *T, ft__ert_stage *st)
+/* Feature points of stage stg: the first local_frac of them around the
+ * landmarks (as in LBF: landmark i mod 68, uniform in a disc whose radius
+ * shrinks from local_r0 on stage 0 to local_r1 on the last stage, mean
+ * units), the rest uniform in the mean shape's padded bounding box,
+ * anchored to the nearest landmark (Kazemi & Sullivan). */
+static void ft__stage_features(ft__trainer *T, ft__ert_stage *st, int stg)
 {
     const ft_shape_model *m = T->m;
-    int i, k;
-    for (i = 0; i < T->e->n_feat; i++) {
+    const ft__ert_train_opts *o = T->o;
+    int i, k, n_local = (int)(o->local_frac * T->e->n_feat);
+    double rs = o->local_r0;
+    if (T->e->n_stages > 1)
+        rs = o->local_r0 * pow(o->local_r1 / o->local_r0,
+                               (double)stg / (T->e->n_stages - 1));
+    for (i = 0; i < n_local; i++) {
+        double rr = rs * sqrt(ft__rng_uniform(&T->rng));
+        double th = 6.283185307179586 * ft__rng_uniform(&T->rng);
+        st->anchor[i] = (uint8_t)(i % FT__SM_NPTS);
+        st->off[2 * i] = (float)(rr * cos(th));
+        st->off[2 * i + 1] = (float)(rr * sin(th));
+    }
+    for (i = n_local; i < T->e->n_feat; i++) {
         double x = T->mbox[0] + ft__rng_uniform(&T->rng) * (T->mbox[2] - T->mbox[0]);
         double y = T->mbox[1] + ft__rng_uniform(&T->rng) * (T->mbox[3] - T->mbox[1]);
         int best = 0;
@@ -309,7 +350,7 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
     const int ns = (1 << depth) - 1, nl = 1 << depth;
     int lo[256], hi[256]; /* node ranges in idx at the current level */
     int elo[128], ehi[128]; /* ... in eval */
-    int d, nd, q, p, t, cand, s;
+    int d, nd, q, p, t, cand, s, thr;
     lo[0] = 0;
     hi[0] = n;
     for (s = 0; s < n; s++)
@@ -338,7 +379,7 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
                 c->cv[ci] = (uint16_t)v;
                 if (hi[nd] > lo[nd]) {
                     int smp = c->idx[lo[nd] + ft__rng_int(&T->rng, hi[nd] - lo[nd])];
-                    const float *vv = c->vals + (size_t)smp * c->F;
+                    const int16_t *vv = c->vals + (size_t)smp * c->F;
                     c->ct[ci] = vv[u] - vv[v];
                 } else {
                     c->ct[ci] = 0;
@@ -398,13 +439,14 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
             if (bc < 0) {
                 st->fa[si] = 0;
                 st->fb[si] = 0;
-                st->thr[si] = 0;
+                thr = 0;
             } else {
                 size_t ci = (size_t)nd * nc + bc;
                 st->fa[si] = c->cu[ci];
                 st->fb[si] = c->cv[ci];
-                st->thr[si] = c->ct[ci];
+                thr = c->ct[ci];
             }
+            st->thr[si] = (float)thr / FT__ERT_VQ;
             /* stable partition of [lo, hi): left then right */
             a = lo[nd];
             b = 0;
@@ -413,8 +455,8 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
                 int *right = c->node + n; /* scratch after node[] */
                 for (q = lo[nd]; q < hi[nd]; q++) {
                     int sm = c->idx[q];
-                    const float *vv = c->vals + (size_t)sm * c->F;
-                    if (vv[st->fa[si]] - vv[st->fb[si]] > st->thr[si])
+                    const int16_t *vv = c->vals + (size_t)sm * c->F;
+                    if (vv[st->fa[si]] - vv[st->fb[si]] > thr)
                         right[b++] = sm;
                     else
                         c->idx[w++] = sm;
@@ -482,7 +524,10 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
         o->depth > 7 || o->n_feat < 2 || o->n_feat > FT__ERT_MAX_FEAT ||
         o->n_basis < 1 || o->n_basis > FT__SM_DIM || o->n_cand < 1 ||
         o->n_cand > 256 || o->oversample < 1 || o->oversample > 100 ||
-        !(o->shrink > 0 && o->shrink <= 1) || !(o->lambda > 0) || o->threads < 1 ||
+        !(o->shrink > 0 && o->shrink <= 1) || !(o->lambda > 0) ||
+        !(o->local_frac >= 0 && o->local_frac <= 1) || !(o->local_r0 > 0) ||
+        !(o->local_r1 > 0) || !(o->shape_starts >= 0 && o->shape_starts <= 1) ||
+        o->threads < 1 ||
         o->threads > 8) {
         ft__set_detail(detail, cap, "bad cascade training options");
         return FT_ERR_INVALID_ARG;
@@ -600,7 +645,30 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
                         E.ty += js * ft__rng_gauss(&T.rng);
                     }
                     P2 = ft__sim_compose(&G, &E);
-                    ft__apply_shape(&P2, T.mean, S->cur);
+                    if (o->shape_starts > 0 && n > 1) {
+                        /* the start's shape: the mean moved shape_starts of
+                         * the way to another face's shape (mirrored at
+                         * random) in the mean frame (Kazemi & Sullivan
+                         * start from other faces' shapes; the fit starts
+                         * from the mean) */
+                        int q = ft__rng_int(&T.rng, n), qf = ft__rng_int(&T.rng, 2), ii;
+                        double sh[FT__SM_DIM], al[FT__SM_DIM];
+                        ft__sim A, Ai;
+                        if (q == f)
+                            q = (q + 1) % n;
+                        if (qf)
+                            ft__flip_shape(faces[q].gt, faces[q].grey->width, sh);
+                        else
+                            memcpy(sh, faces[q].gt, sizeof sh);
+                        A = ft__sim_fit(T.mean, sh, NULL, FT__SM_NPTS);
+                        Ai = ft__sim_inverse(&A);
+                        ft__apply_shape(&Ai, sh, al);
+                        for (ii = 0; ii < FT__SM_DIM; ii++)
+                            al[ii] = T.mean[ii] + o->shape_starts * (al[ii] - T.mean[ii]);
+                        ft__apply_shape(&P2, al, S->cur);
+                    } else {
+                        ft__apply_shape(&P2, T.mean, S->cur);
+                    }
                 }
                 {
                     ft__sim t0 = ft__sim_fit(T.mean, S->cur, NULL, FT__SM_NPTS);
@@ -641,14 +709,14 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
     T.c.F = e->n_feat;
     T.c.P = e->n_basis;
     T.c.nc = o->n_cand;
-    T.c.vals = ft__alloc_array((size_t)ns * e->n_feat, sizeof(float));
+    T.c.vals = ft__alloc_array((size_t)ns * e->n_feat, sizeof(int16_t));
     T.c.targ = ft__alloc_array((size_t)ns * e->n_basis, sizeof(float));
     T.c.idx = ft__alloc_array((size_t)ns, sizeof(int));
     T.c.node = ft__alloc_array((size_t)ns * 2, sizeof(int));
     T.c.eval = ft__alloc_array((size_t)ns, sizeof(int));
     T.c.cu = ft__alloc_array((size_t)256 * o->n_cand, sizeof(uint16_t));
     T.c.cv = ft__alloc_array((size_t)256 * o->n_cand, sizeof(uint16_t));
-    T.c.ct = ft__alloc_array((size_t)256 * o->n_cand, sizeof(float));
+    T.c.ct = ft__alloc_array((size_t)256 * o->n_cand, sizeof(int));
     T.acc_all = ft__alloc_array((size_t)o->threads * 256 * o->n_cand * e->n_basis,
                                 sizeof(double));
     T.cnt_all = ft__alloc_array((size_t)o->threads * 256 * o->n_cand, sizeof(int));
@@ -704,7 +772,7 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
         sg->leaf_scale = (float)(2.0 * o->shrink * (cmax > 1e-6 ? cmax : 1e-6) / 32767);
         if (!(sg->leaf_scale < 1))
             sg->leaf_scale = 0.5f;
-        ft__stage_features(&T, sg);
+        ft__stage_features(&T, sg, stg);
         T.c.stage = sg;
         ft__parallel(&T.c, ft__job_values, ns, o->threads, T.jobs);
         for (s = 0; s < ns; s++)

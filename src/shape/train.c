@@ -38,9 +38,11 @@ void ft_shape_train_opts_init(ft_shape_train_opts *o)
     o->cascade = 1;
     o->seed = 1;
     o->ert_stages = 10;
-    o->ert_trees = 300;
+    o->ert_trees = 500;
     o->ert_depth = 4;
-    o->ert_oversample = 15;
+    o->ert_oversample = 20;
+    o->ert_local = 50;
+    o->ert_shape_starts = 1;
     o->ert_weights = 1;
     o->ert_restart = 0;
     o->threads = 2;
@@ -744,6 +746,8 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
         eo.oversample = o.ert_oversample;
         eo.use_weights = o.ert_weights;
         eo.restart_mask = o.ert_restart;
+        eo.local_frac = (float)o.ert_local / 100.0f;
+        eo.shape_starts = o.ert_shape_starts ? 1.0f : 0.0f;
         eo.mirror = o.mirror;
         eo.seed = o.seed;
         eo.threads = o.threads;
