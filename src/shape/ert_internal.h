@@ -113,11 +113,13 @@ void ft__ert_box_start(const ft_shape_model *m, const ft_rect *box, int kind,
  * way to the ASM's. doc/bench-shape-fit.md. */
 #define FT__ERT_ASM_REFINE 0.025f
 /* ... and where the re-fit still disagrees by more than FT__ERT_LOST (one
- * face in twenty-five: mostly a detection of part of the face) the fit
+ * face in fifteen with the 10 x 500 cascade: mostly a detection of part of
+ * the face; held-out 0.0465 at 0.04, 0.0425 at 0.03, 0.0425 at 0.02 for
+ * twice the time: doc/bench-shape-fit.md) the fit
  * runs again from the box start scaled by FT__ERT_LOST_SCALES, each
  * re-fitted by the ASM the same way, and the one whose ASM search ended
  * with the lowest match cost is kept. */
-#define FT__ERT_LOST 0.04f
+#define FT__ERT_LOST 0.03f
 #define FT__ERT_LOST_SCALES {1.5f, 2.2f, 3.0f}
 #define FT__ERT_ASM_EYES 0.5f
 
