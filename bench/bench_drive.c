@@ -10,6 +10,10 @@
  *       (the driver's frames decoded beforehand, their middle 4:3 scaled to
  *       320 x 240; no encoding), and of one
  *       plain shape fit per frame as the same run's reference.
+ *   bench_drive frames CLIP SHEET.png [INDEX...]
+ *       Per frame the re-detected eye line's angle (head roll), eye and
+ *       mouth openings; the frames INDEX... side by side with their
+ *       landmarks in SHEET.png.
  *   bench_drive audio SPEECH.wav OUT.mp4|webm
  *       Pearson r of the output's re-detected mouth opening against the
  *       speech envelope (RMS per frame window), and the start / end of the
@@ -27,12 +31,15 @@
 #include "facetoon/facetoon.h"
 
 /* Per frame, from the re-detected landmarks: eye opening, mouth opening
- * (inner lips), brow height; and from the pixels around them
- * (ft_face_measure_eyes): eye contrast, mouth cavity height, brow height. */
-#define NCH 6
+ * (inner lips), brow height, head roll; and from the pixels around them
+ * against the clip's own first frames: the eyes' openness
+ * (ft_face_eye_openness), the mouth's opening (ft_face_mouth_opening) and
+ * the brows' raise (ft_face_brow_raise). */
+#define NCH 7
 static const char *ch_name[NCH] = {"eyes (landmarks)", "mouth (landmarks)",
                                    "brows (landmarks)", "eyes (pixels)",
-                                   "mouth (pixels)", "brows (pixels)"};
+                                   "mouth (pixels)", "brows (pixels)",
+                                   "roll (landmarks)"};
 typedef struct {
     double *v[NCH];
     int n, cap, missed;
@@ -66,21 +73,43 @@ static ft_landmarks g_prev;
 static int fit_frame(const ft_image *f, ft_landmarks *lm)
 {
     ft_face *faces = NULL;
-    int n = 0;
+    ft_landmarks tr;
+    int n = 0, tracked = 0;
     ft_fit_opts fo;
     ft_fit_opts_init(&fo);
     if (strcmp(g_method, "asm") != 0)
         fo.method = FT_FIT_ERT;
     if (!strcmp(g_method, "track") && g_have) {
         float conf = 0;
-        if (ft_shape_track(g_model, f, &g_prev, &fo, lm, &conf) == FT_OK &&
-            conf >= FT_TRACK_REDETECT) {
-            g_prev = *lm;
+        if (ft_shape_track(g_model, f, &g_prev, &fo, &tr, &conf) == FT_OK) {
+            if (conf >= FT_TRACK_REDETECT) {
+                g_prev = *lm = tr;
+                return 1;
+            }
+            tracked = 1;
+        }
+    }
+    if (ft_detect(g_det, f, NULL, &faces, &n) != FT_OK)
+        n = 0;
+    /* The clips are portraits (the face spans a third of the frame or
+     * more): a detection under a fifth of the frame's width is a false one
+     * in the background (seen on val 0050's toon). */
+    if (n > 0 && faces[0].box.w < 0.2f * (float)f->width)
+        n = 0;
+    if (tracked) {
+        /* The track's confidence fell: a detection restarts it unless
+         * there is none or it is under half the face's size (a toon's eye
+         * or a beard read as a small face); then the track goes on from
+         * the previous shape. Both clips of a pair are read by this rule. */
+        ft_rect pb = ft_landmarks_bbox(&g_prev);
+        if (n == 0 || faces[0].box.w < 0.5f * pb.w) {
+            ft_faces_free(faces);
+            g_prev = *lm = tr;
             return 1;
         }
     }
     g_have = 0;
-    if (ft_detect(g_det, f, NULL, &faces, &n) != FT_OK || n == 0) {
+    if (n == 0) {
         ft_faces_free(faces);
         return 0;
     }
@@ -95,9 +124,98 @@ static int fit_frame(const ft_image *f, ft_landmarks *lm)
     return 1;
 }
 
+/* The eyes' openness, the mouth's opening and the brows' raise from the
+ * pixels, as the driver reads them: the clip's own rest (the field-wise median of its
+ * first EYE_CAL frames with a face, the driver's calibration rule; nothing
+ * of the timeline or of the other clip) and ft_face_eye_openness (both
+ * eyes averaged) / ft_face_mouth_opening / ft_face_brow_raise (both brows
+ * averaged) against it. ms[i] / found[i] per frame; out[i], mouth[i],
+ * brows[i] (the last two may be NULL) left alone where found[i] is 0. */
+#define EYE_CAL 10
+static int cmp_f(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return (x > y) - (x < y);
+}
+
+static void eyes_open(const ft_face_measure *ms, const int *found, int n, double *out,
+                      double *mouth, double *brows)
+{
+    ft_face_measure rest;
+    float col[EYE_CAL], *r = (float *)&rest;
+    int idx[EYE_CAL], nc = 0, i, k, nf = (int)(sizeof rest / sizeof(float));
+    for (i = 0; i < n && nc < EYE_CAL; i++)
+        if (found[i])
+            idx[nc++] = i;
+    if (nc == 0)
+        return;
+    for (k = 0; k < nf; k++) {
+        for (i = 0; i < nc; i++)
+            col[i] = ((const float *)&ms[idx[i]])[k];
+        qsort(col, (size_t)nc, sizeof *col, cmp_f);
+        r[k] = nc & 1 ? col[nc / 2] : 0.5f * (col[nc / 2 - 1] + col[nc / 2]);
+    }
+    for (i = 0; i < n; i++)
+        if (found[i]) {
+            float a = ft_face_eye_openness(&ms[i], &rest, 0);
+            float b = ft_face_eye_openness(&ms[i], &rest, 1);
+            out[i] = isfinite(a) && isfinite(b) ? 0.5 * (a + b) : (isfinite(a) ? a : b);
+            if (mouth)
+                mouth[i] = ft_face_mouth_opening(&ms[i], &rest);
+            if (brows) {
+                float c = ft_face_brow_raise(&ms[i], &rest, 0);
+                float d = ft_face_brow_raise(&ms[i], &rest, 1);
+                brows[i] = isfinite(c) && isfinite(d) ? 0.5 * (c + d) : (isfinite(c) ? c : d);
+            }
+        }
+}
+
+/* Per-frame measures kept for eyes_open. */
+typedef struct {
+    ft_face_measure *m;
+    int *found;
+    int n, cap;
+} measures;
+
+static void keep_measure(measures *k, const ft_face_measure *m, int found)
+{
+    if (k->n == k->cap) {
+        k->cap = k->cap ? 2 * k->cap : 256;
+        k->m = realloc(k->m, (size_t)k->cap * sizeof *k->m);
+        k->found = realloc(k->found, (size_t)k->cap * sizeof *k->found);
+        if (!k->m || !k->found) {
+            fprintf(stderr, "out of memory\n");
+            exit(1);
+        }
+    }
+    if (found)
+        k->m[k->n] = *m;
+    k->found[k->n++] = found;
+}
+
+/* The pixel eye and mouth channels v, mv (one per frame) from the kept
+ * measures: frames without a face repeat the previous value. */
+static void fill_eyes(measures *k, double *v, double *mv, double *bv)
+{
+    int i;
+    eyes_open(k->m, k->found, k->n, v, mv, bv);
+    for (i = 0; i < k->n; i++) {
+        if (!k->found[i] || !isfinite(v[i]))
+            v[i] = i ? v[i - 1] : NAN;
+        if (!k->found[i] || !isfinite(mv[i]))
+            mv[i] = i ? mv[i - 1] : NAN;
+        if (!k->found[i] || !isfinite(bv[i]))
+            bv[i] = i ? bv[i - 1] : NAN;
+    }
+    free(k->m);
+    free(k->found);
+    memset(k, 0, sizeof *k);
+}
+
 static int measure_video(const char *path, series *s, ft_image **keep, int nkeep,
                          const int *which)
 {
+    measures ms = {0};
     ft_video_reader *r;
     const ft_image *f;
     double t;
@@ -118,10 +236,12 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
                           (m.eye_upper[1] + m.eye_lower[1]) / m.eye_width[1]);
             x[1] = m.mouth_open;
             x[2] = 0.5 * (m.brow[0] + m.brow[1]);
-            x[3] = 0.5 * (m.eye_texture[0] + m.eye_texture[1]);
-            x[4] = m.mouth_dark;
-            x[5] = 0.5 * (m.brow_dark[0] + m.brow_dark[1]);
+            x[3] = NAN;   /* eyes_open, below */
+            x[4] = NAN;   /* eyes_open, below */
+            x[5] = NAN;   /* eyes_open, below */
+            x[6] = m.roll;
             push(s, x);
+            keep_measure(&ms, &m, 1);
         } else {
             /* keep the frame count: repeat the previous value */
             int c;
@@ -129,6 +249,7 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
             for (c = 0; c < NCH; c++)
                 x[c] = s->n ? s->v[c][s->n - 1] : NAN;
             push(s, x);
+            keep_measure(&ms, NULL, 0);
         }
         for (k = 0; k < nkeep; k++)
             if (which[k] == i && !keep[k])
@@ -137,6 +258,7 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
         i++;
     }
     ft_video_close(r);
+    fill_eyes(&ms, s->v[3], s->v[4], s->v[5]);
     return i;
 }
 
@@ -240,8 +362,19 @@ static int cmd_corr(int argc, char **argv)
         return 1;
     printf("%s: %d frames (%d without a face)\n%s: %d frames (%d without a face)\n", argv[2],
            na, a.missed, argv[3], nb, b.missed);
-    for (i = 0; i < NCH; i++)
-        report(ch_name[i], a.v[i], b.v[i], na < nb ? na : nb);
+    for (i = 0; i < NCH; i++) {
+        /* the roll only when the reference's head turns (else it is the
+         * fits' wander alone) */
+        int j;
+        double lo = 1e30, hi = -1e30;
+        for (j = 0; i == NCH - 1 && j < na; j++)
+            if (isfinite(a.v[i][j])) {
+                lo = fmin(lo, a.v[i][j]);
+                hi = fmax(hi, a.v[i][j]);
+            }
+        if (i < NCH - 1 || hi - lo > 4.0)
+            report(ch_name[i], a.v[i], b.v[i], na < nb ? na : nb);
+    }
     if (sheet && ka[0] && kb[0]) {
         int w = ka[0]->width, h = ka[0]->height, x, y, k;
         ft_image *s = NULL;
@@ -470,7 +603,7 @@ static int cmd_trace(int argc, char **argv)
     ft_driver_opts o;
     ft_timeline *tl = NULL;
     const ft_image *f;
-    double t, *v[6];
+    double t, *v[8];
     int i = 0, k, cap = 4096;
     if (argc < 3 || load_models())
         return 2;
@@ -484,7 +617,7 @@ static int cmd_trace(int argc, char **argv)
         }
         free(buf);
     }
-    for (k = 0; k < 6; k++)
+    for (k = 0; k < 8; k++)
         v[k] = calloc((size_t)cap, sizeof(double));
     ft_driver_opts_init(&o);
     o.model = g_model;
@@ -505,6 +638,8 @@ static int cmd_trace(int argc, char **argv)
             v[3][i] = 0.5 * (p.eye_open[0] + p.eye_open[1]);
             v[4][i] = p.mouth_open;
             v[5][i] = 0.5 * (p.brow_raise[0] + p.brow_raise[1]);
+            v[6][i] = res.params.roll;
+            v[7][i] = p.roll;
         } else {
             printf("%3d %d tex %.3f %.3f eye %.3f %.3f mouth %.3f dark %.3f brow %.3f | eye_open "
                    "%.2f lid %.2f mouth %.3f mw %.3f brow %.2f roll %.1f\n",
@@ -522,15 +657,67 @@ static int cmd_trace(int argc, char **argv)
         report("eyes", v[3], v[0], i);
         report("mouth", v[4], v[1], i);
         report("brows", v[5], v[2], i);
-        printf("  slope driver/timeline: eyes %.2f mouth %.2f brows %.2f\n", slope(v[3], v[0], i),
-               slope(v[4], v[1], i), slope(v[5], v[2], i));
+        {
+            double sr = 0;
+            for (k = 0; k < i; k++)
+                sr += fabs(v[7][k]);
+            if (sr > 0)
+                report("roll", v[7], v[6], i);
+        }
+        printf("  slope driver/timeline: eyes %.2f mouth %.2f brows %.2f roll %.2f\n",
+               slope(v[3], v[0], i), slope(v[4], v[1], i), slope(v[5], v[2], i),
+               slope(v[7], v[6], i));
     }
-    for (k = 0; k < 6; k++)
+    for (k = 0; k < 8; k++)
         free(v[k]);
     ft_timeline_destroy(tl);
     ft_video_close(r);
     ft_driver_destroy(d);
     return 0;
+}
+
+/* follow --patches FILE: per frame, float32: the timeline's eyes, mouth,
+ * brows; the 68 landmarks (x, y); each eye's RGB on a 21 x 25 grid of
+ * its corner frame (1.4 x the corner distance along, 1.2 x across,
+ * centred between the corners; row-major, across outer); NaN without a
+ * face. For offline study of eye-openness measures. */
+#define PW 21
+#define PH 25
+static void write_patches(FILE *fp, const ft_image *f, const ft_landmarks *lm, double e,
+                          double m, double b)
+{
+    float rec[3 + 2 * FT_NLANDMARKS + 2 * PW * PH * 3];
+    int k, i, j, c, n = 0;
+    rec[n++] = (float)e;
+    rec[n++] = (float)m;
+    rec[n++] = (float)b;
+    for (k = 0; k < FT_NLANDMARKS; k++) {
+        rec[n++] = lm ? lm->pt[k].x : NAN;
+        rec[n++] = lm ? lm->pt[k].y : NAN;
+    }
+    for (k = 0; k < 2; k++) {
+        ft_point a = lm ? lm->pt[36 + 6 * k] : (ft_point){0, 0};
+        ft_point q = lm ? lm->pt[39 + 6 * k] : (ft_point){0, 0};
+        float ux = q.x - a.x, uy = q.y - a.y, len = hypotf(ux, uy);
+        float cx = 0.5f * (a.x + q.x), cy = 0.5f * (a.y + q.y);
+        if (len > 0) {
+            ux /= len;
+            uy /= len;
+        }
+        for (j = 0; j < PH; j++)
+            for (i = 0; i < PW; i++) {
+                float sa = ((float)i / (PW - 1) - 0.5f) * 1.4f * len;
+                float sd = ((float)j / (PH - 1) - 0.5f) * 1.2f * len;
+                int x = (int)lrintf(cx + sa * ux - sd * uy), y = (int)lrintf(cy + sa * uy + sd * ux);
+                const uint8_t *p;
+                x = x < 0 ? 0 : (x >= f->width ? f->width - 1 : x);
+                y = y < 0 ? 0 : (y >= f->height ? f->height - 1 : y);
+                p = ft_image_px(f, x, y);
+                for (c = 0; c < 3; c++)
+                    rec[n++] = lm && len > 0 ? (float)p[f->channels >= 3 ? c : 0] : NAN;
+            }
+    }
+    fwrite(rec, sizeof(float), (size_t)n, fp);
 }
 
 /* How well one landmark method follows a clip animated by a known timeline:
@@ -545,8 +732,10 @@ static int cmd_follow(int argc, char **argv)
     ft_timeline *tl = NULL;
     const ft_image *f;
     const char *method = "asm", *sheet = NULL;
+    FILE *patches = NULL;
     static const int pick[5] = {0, 20, 42, 60, 85};
     ft_image *keep[5] = {0};
+    measures ms = {0};
     double t, *v[9];
     int i = 0, k, cap = 4096, dump = 0, have = 0, missed = 0;
     ft_landmarks prev;
@@ -561,6 +750,8 @@ static int cmd_follow(int argc, char **argv)
             dump = 1;
         else if (!strcmp(argv[k], "--sheet") && k + 1 < argc)
             sheet = argv[++k];
+        else if (!strcmp(argv[k], "--patches") && k + 1 < argc)
+            patches = fopen(argv[++k], "wb");
     }
     if (ft_read_file(argv[3], 1 << 20, &buf, &len) != FT_OK ||
         ft_timeline_parse_json((const char *)buf, len, &tl) != FT_OK) {
@@ -603,15 +794,17 @@ static int cmd_follow(int argc, char **argv)
         v[5][i] = 0.5 * (p.brow_raise[0] + p.brow_raise[1]);
         if (ok && ft_face_measure_landmarks(&lm, &m) == FT_OK &&
             ft_face_measure_eyes(f, &lm, &m) == FT_OK) {
-            v[6][i] = 0.5 * (m.eye_texture[0] + m.eye_texture[1]);
-            v[7][i] = m.mouth_dark;
-            v[8][i] = 0.5 * (m.brow_dark[0] + m.brow_dark[1]);
+            keep_measure(&ms, &m, 1);
+            v[6][i] = NAN;   /* fill_eyes, below */
+            v[7][i] = NAN;   /* fill_eyes, below */
+            v[8][i] = NAN;   /* fill_eyes, below */
             v[0][i] = 0.5 * ((m.eye_upper[0] + m.eye_lower[0]) / m.eye_width[0] +
                              (m.eye_upper[1] + m.eye_lower[1]) / m.eye_width[1]);
             v[1][i] = m.mouth_open;
             v[2][i] = 0.5 * (m.brow[0] + m.brow[1]);
         } else {
             missed++;
+            keep_measure(&ms, NULL, 0);
             for (k = 0; k < 9; k = k == 2 ? 6 : k + 1)
                 v[k][i] = i ? v[k][i - 1] : NAN;
         }
@@ -630,11 +823,14 @@ static int cmd_follow(int argc, char **argv)
                             }
                 }
             }
+        if (patches)
+            write_patches(patches, f, ok ? &lm : NULL, v[3][i], v[4][i], v[5][i]);
         if (dump)
             printf("%3d true %.3f %.3f %+.3f  lm %.3f %.3f %.3f\n", i, v[3][i], v[4][i], v[5][i],
                    v[0][i], v[1][i], v[2][i]);
         i++;
     }
+    fill_eyes(&ms, v[6], v[7], v[8]);
     printf("%s (%s) against %s, %d frames, %d without a face:\n", argv[2], method, argv[3], i,
            missed);
     report("eyes", v[3], v[0], i);
@@ -658,10 +854,80 @@ static int cmd_follow(int argc, char **argv)
     }
     for (k = 0; k < 5; k++)
         ft_image_destroy(keep[k]);
+    if (patches)
+        fclose(patches);
     for (k = 0; k < 9; k++)
         free(v[k]);
     ft_timeline_destroy(tl);
     ft_video_close(r);
+    return 0;
+}
+
+/* Frames of a clip side by side with their re-detected landmarks drawn
+ * (green), and per frame the re-detected eye line's angle (the head roll of
+ * ft_face_measure_landmarks, degrees, + clockwise): the check of a rolled
+ * render. Frames: the indices given, or every one (no sheet then). */
+static int cmd_frames(int argc, char **argv)
+{
+    ft_video_reader *r;
+    const ft_image *f;
+    double t;
+    int want[16], nw = 0, i = 0, k;
+    ft_image *keep[16] = {0};
+    if (argc < 4 || load_models())
+        return 2;
+    for (k = 4; k < argc && nw < 16; k++)
+        want[nw++] = atoi(argv[k]);
+    if (ft_video_open(argv[2], FT_VIDEO_FILE, 25.0, &r) != FT_OK) {
+        fprintf(stderr, "%s: %s\n", argv[2], ft_last_error());
+        return 1;
+    }
+    g_have = 0;
+    while (ft_video_read(r, &f, &t) == FT_OK && f) {
+        ft_landmarks lm;
+        ft_face_measure m;
+        int ok = fit_frame(f, &lm) && ft_face_measure_landmarks(&lm, &m) == FT_OK;
+        if (ok)
+            printf("%3d roll %+.2f eyes %.3f %.3f mouth %.3f\n", i, m.roll,
+                   (m.eye_upper[0] + m.eye_lower[0]) / m.eye_width[0],
+                   (m.eye_upper[1] + m.eye_lower[1]) / m.eye_width[1], m.mouth_open);
+        else
+            printf("%3d no face\n", i);
+        for (k = 0; k < nw; k++)
+            if (want[k] == i && !keep[k] && ft_image_convert(f, 3, &keep[k]) == FT_OK && ok) {
+                int j, x, y;
+                for (j = 0; j < FT_NLANDMARKS; j++)
+                    for (y = (int)lrintf(lm.pt[j].y) - 1; y <= (int)lrintf(lm.pt[j].y) + 1; y++)
+                        for (x = (int)lrintf(lm.pt[j].x) - 1; x <= (int)lrintf(lm.pt[j].x) + 1;
+                             x++)
+                            if (x >= 0 && y >= 0 && x < keep[k]->width && y < keep[k]->height) {
+                                uint8_t *q = ft_image_px(keep[k], x, y);
+                                q[0] = 0;
+                                q[1] = 255;
+                                q[2] = 0;
+                            }
+            }
+        i++;
+    }
+    ft_video_close(r);
+    for (k = 0; k < nw && !keep[k]; k++)
+        ;
+    if (nw && k < nw) {
+        int w = keep[k]->width, h = keep[k]->height, x, y;
+        ft_image *s = NULL;
+        if (ft_image_create(w * nw, h, 3, &s) == FT_OK) {
+            memset(s->data, 0, (size_t)s->stride * s->height);
+            for (k = 0; k < nw; k++)
+                for (y = 0; y < h && keep[k]; y++)
+                    for (x = 0; x < w; x++)
+                        memcpy(ft_image_px(s, k * w + x, y), ft_image_px(keep[k], x, y), 3);
+            if (ft_image_save_png(s, argv[3]) != FT_OK)
+                fprintf(stderr, "cannot write %s\n", argv[3]);
+            ft_image_destroy(s);
+        }
+    }
+    for (k = 0; k < nw; k++)
+        ft_image_destroy(keep[k]);
     return 0;
 }
 
@@ -678,10 +944,13 @@ int main(int argc, char **argv)
         rc = cmd_trace(argc, argv);
     else if (argc >= 2 && !strcmp(argv[1], "audio"))
         rc = cmd_audio(argc, argv);
+    else if (argc >= 2 && !strcmp(argv[1], "frames"))
+        rc = cmd_frames(argc, argv);
     if (rc == 2)
         fprintf(stderr, "usage: bench_drive corr REF DRIVEN [--sheet OUT.png] | speed PHOTO "
                         "DRIVER [--size N] [--style S] [--reps N] | audio SPEECH.wav OUT | trace "
-                        "DRIVER [TIMELINE.json]\n");
+                        "DRIVER [TIMELINE.json] | follow CLIP TIMELINE.json [--method M] | frames CLIP "
+                        "SHEET.png [INDEX...]\n");
     ft_detector_destroy(g_det);
     ft_shape_model_destroy(g_model);
     return rc;

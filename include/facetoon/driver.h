@@ -58,6 +58,16 @@ extern "C" {
 /* Measurements of one face (68 landmarks)                              */
 /* ------------------------------------------------------------------ */
 
+/* The eye patch's grid (ft_face_measure.eye_patch). */
+#define FT_EYE_PATCH_W 23
+#define FT_EYE_PATCH_H 27
+/* The mouth patch's grid (ft_face_measure.mouth_patch). */
+#define FT_MOUTH_PATCH_W 17
+#define FT_MOUTH_PATCH_H 69
+/* The brow patch's grid (ft_face_measure.brow_patch). */
+#define FT_BROW_PATCH_W 15
+#define FT_BROW_PATCH_H 61
+
 /* Lengths are in units of the inter-ocular distance (between the eye
  * centres), so they do not change with the face's size in the frame. */
 typedef struct ft_face_measure {
@@ -85,9 +95,32 @@ typedef struct ft_face_measure {
     float mouth_dark;
     /* And the brows' height from the pixels: the darkness-weighted mean
      * height (inter-ocular units, above the eye's corner line) of a strip
-     * 0.3..1.3 x the eye's width above it: the shape model drags its brow
-     * points along with the lids. */
+     * 0.3..1.3 x the eye's width above it (the ASM drags its brow points
+     * along with the lids; the driver reads the cascade's points). */
     float brow_dark[2];
+    /* Each eye's appearance for its openness (ft_face_eye_openness): the
+     * luminance on a grid of FT_EYE_PATCH_W x FT_EYE_PATCH_H points of the
+     * eye's corner frame: the window of 21 x 25 points spans 1.4 x the
+     * corner distance along the corner line and 1.2 x across it, centred
+     * between the corners, and the grid has one more point on every side
+     * (rows from the brow side down, row-major); bilinear, minus the
+     * patch's mean (a global exposure change cancels). All zero when not
+     * measured. The field-wise median of rest frames (the driver's
+     * calibration) is the performer's open-eye template. */
+    float eye_patch[2][FT_EYE_PATCH_H * FT_EYE_PATCH_W];
+    /* The mouth's appearance for its opening (ft_face_mouth_opening): the
+     * luminance on FT_MOUTH_PATCH_W x FT_MOUTH_PATCH_H points of the mouth
+     * corners' frame (48 -> 54): the middle half of the corner distance
+     * across, from 0.6 x the corner distance above the corner line to 1.5
+     * x below it (rows from the nose down); bilinear. All zero when not
+     * measured; the calibration's median is the rest template. */
+    float mouth_patch[FT_MOUTH_PATCH_H * FT_MOUTH_PATCH_W];
+    /* Each brow's appearance for its height (ft_face_brow_raise): the
+     * luminance on FT_BROW_PATCH_W x FT_BROW_PATCH_H points of the eye's
+     * corner frame: the corner distance across, from 1.8 x it above the
+     * corner line down to the line (rows from the top down); bilinear. All
+     * zero when not measured. */
+    float brow_patch[2][FT_BROW_PATCH_H * FT_BROW_PATCH_W];
 } ft_face_measure;
 
 /* Measure lm. Errors: FT_ERR_INVALID_ARG (NULL, non-finite points),
@@ -95,11 +128,56 @@ typedef struct ft_face_measure {
 FT_API FT_NODISCARD ft_status ft_face_measure_landmarks(const ft_landmarks *lm,
                                                  ft_face_measure *out);
 
-/* Fill m->eye_dark from img (grey, RGB or RGBA) around lm's eyes.
+/* Fill m's pixel measures (eye_texture, mouth_dark, brow_dark, eye_patch,
+ * mouth_patch, brow_patch)
+ * from img (grey, RGB or RGBA) around lm's eyes, mouth and brows; m's
+ * landmark measures must be filled first (ft_face_measure_landmarks).
  * Errors: FT_ERR_INVALID_ARG. */
 FT_API FT_NODISCARD ft_status ft_face_measure_eyes(const ft_image *img,
                                             const ft_landmarks *lm,
                                             ft_face_measure *m);
+
+/* Openness of eye `eye` (0 image-left, 1) in m against the performer's
+ * rest (open-eye) measurements: the least-squares coefficient a of
+ * m's patch in the model  patch = closed + a (rest - closed), where rest is
+ * rest->eye_patch and closed is the same template with the lid aperture
+ * (the rows between rest's lid landmarks, one more on each side) filled
+ * with the lid skin just above it (per column, the median of the three
+ * rows 2..4 above the upper lid): 1 = as open as at rest, 0 = the lid
+ * skin covers the aperture, > 1 wider; the sum runs over the aperture's
+ * rows and the middle columns between the corners. Follows closing on
+ * faces whose lid landmarks barely move, and does not invert with skin
+ * tone (it is relative to the performer's own open and lid-covered
+ * appearance). m's patch is read at the shift of up to one grid point
+ * either way whose model fits it best (over the aperture and below it):
+ * the landmarks' corners jitter and drift with the brows by about a point.
+ * NAN when rest has no patch or a flat one. */
+FT_API float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measure *rest,
+                                  int eye);
+
+/* Mouth opening in m against the performer's rest (closed-mouth)
+ * measurements, in units of rest's corner distance (48-54): how far the
+ * lower lip and chin moved down minus how far the upper lip moved up,
+ * each found by matching m's mouth patch to rest's (mean-removed sum of
+ * squared differences over the lower lip's band, 0.08..0.5 x the corner
+ * distance below the corner line, moved 0.12 up to 0.74 down; the upper
+ * lip's band, 0.08..0.45 above it, moved 0.25 up to 0.12 down; a parabola
+ * through the best shift's neighbours refines it). The texture of the lips, beard and chin
+ * moves with the jaw where the shape's inner-lip points may not: 0 at
+ * rest, positive open, negative pressed. NAN when rest has no patch or a
+ * flat one, or when a band's best shift is at an end of its range (no
+ * located match). */
+FT_API float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *rest);
+
+/* Raise of brow `eye` (0 image-left, 1) in m against the performer's rest,
+ * in units of rest's eye corner distance, + up: the vertical shift that
+ * best matches m's brow patch to rest's over a band of +-0.27 corner
+ * distances about rest's brow height (the brow points' mean height), moved
+ * up to 0.42 either way (mean-removed sum of squared differences, refined
+ * by a parabola). The brow's texture moves with it where the shape's brow
+ * points are dragged by the lids. NAN when rest has no patch or a flat one,
+ * or when the best shift is at an end of the range. */
+FT_API float ft_face_brow_raise(const ft_face_measure *m, const ft_face_measure *rest, int eye);
 
 /* ------------------------------------------------------------------ */
 /* One-Euro filter                                                      */
@@ -165,8 +243,10 @@ FT_API void ft_driver_opts_init(ft_driver_opts *o);
 typedef struct ft_drive_result {
     ft_rig_params params; /* the pose for the portrait */
     float roll;           /* head roll relative to rest, degrees (filtered,
-                             x gain); the rig has no roll: rotate the frame
-                             if wanted */
+                             x gain); params.roll is the same through a soft
+                             dead zone (0 below 0.5 degrees, as measured
+                             from 2 degrees on: a still head's fit wanders
+                             by about 1), clamped to +-FT_ROLL_MAX_DEG */
     int found;            /* 1: the face was found in this frame */
     int calibrated;       /* 1: the rest values are final */
     ft_landmarks lm;      /* the performer's landmarks (when found) */
@@ -194,10 +274,16 @@ FT_API void ft_driver_set_rest_measure(ft_driver *d, const ft_face_measure *m);
 FT_API int ft_driver_frames(const ft_driver *d);
 FT_API int ft_driver_lost_frames(const ft_driver *d);
 /* Pure mapping: measurements m against rest values, with gain; no
- * filtering (blink: follow the eye closing). The measured changes are
- * scaled by fixed calibration gains before `gain` (x3 the mouth opening,
- * x4 the brow height): the fits read a rendered motion at about a third
- * (mouth) and a quarter (brows) of its size (doc/bench-drive.md). */
+ * filtering (blink: follow the eye closing). The eyes' opening is
+ * ft_face_eye_openness when rest has an eye patch, else the lid landmarks'
+ * opening over rest's. The measured changes are scaled by fixed
+ * calibration gains before `gain` (x2 the eye openness; x1.5 the mouth
+ * opening of ft_face_mouth_opening, x1.7 the inner lips' when it is NAN;
+ * the brows: the mean of the brow points' height change x1.6 and of
+ * ft_face_brow_raise x1.5 when it is finite; brow_dark is not used: it
+ * inverts where a deep-set eye's shadow lies in its strip): the measures
+ * read a rendered motion at about those scales' inverses
+ * (doc/bench-drive.md). */
 FT_API void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
                    float gain, int blink, ft_rig_params *out, float *roll);
 

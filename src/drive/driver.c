@@ -11,23 +11,29 @@
 enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
        FT__C_MOPEN, FT__C_MWIDTH, FT__C_ROLL, FT__NCH };
 
-/* Eye contrast of closed lids relative to the open eye's (measured on
- * rendered closings of val faces: 0.55-0.7; lashes and the lid line keep
- * some contrast). */
-#define FT__TEX_CLOSED 0.6f
+/* The landmark fits and the pixel measures read a rendered motion at a
+ * scale of their own (a shape fit pulls towards its mean shape; a brow's
+ * darkness centroid moves with only part of the strip; the eye's template
+ * model reads the rig's closing at about half): driving with the measured
+ * changes as they are moved the portrait by another amount than the
+ * performer. These gains are the inverses of the median slopes of the
+ * driver's parameters on the timeline that animated the driver (`bench_drive
+ * trace A.mp4 tl.json`), re-measured 2026-12-24 with the shipped cascade on
+ * drivers made from six held-out TRAINING faces (doc/bench-drive.md): eyes
+ * 0.45-0.65 (median 0.51), mouth opening 0.40-0.89 (median 0.65), inner
+ * lips 1.60-1.96 at the former gain 3 (median 1.76), brow points
+ * 0.88-1.33 at gain 2 (median 1.24), brow texture 0.46-0.86 (median 0.65).
+ * The brows are the mean of the points' and the texture's readings.
+ * The mouth is the cascade's inner lips alone: the dark-cavity reading it
+ * was once maxed with inflated it on beards and shadows. */
+#define FT__EYE_GAIN 2.0f
+#define FT__MOUTH_GAIN 1.7f
+#define FT__MOUTH_PX_GAIN 1.5f
+#define FT__BROW_GAIN 1.6f
+#define FT__BROW_PX_GAIN 1.5f
 
-/* The landmark fits and the pixel measures read a rendered motion smaller
- * than it is (a shape fit pulls towards its mean shape; a brow's darkness
- * centroid moves with only part of the strip): driving with the measured
- * openings as they are moved the portrait by 0.18-0.44 of the performer's
- * mouth and 0.18-0.25 of the brows. These gains are those slopes' inverses,
- * measured with `bench_drive trace A.mp4 tl.json` (slope of the driver's
- * parameters on the timeline that animated A) on four val faces
- * (doc/bench-drive.md); the eyes' scale is FT__TEX_CLOSED's. The mouth
- * is the cascade's inner lips alone: the dark-cavity reading it was once
- * maxed with inflated it on beards and shadows (slopes up to 2.9). */
-#define FT__MOUTH_GAIN 3.0f
-#define FT__BROW_GAIN 4.0f
+/* the head roll's dead zone, degrees (ft__ch_to_params) */
+#define FT__ROLL_DEAD 0.5f
 
 #define FT__NFIELDS ((int)(sizeof(ft_face_measure) / sizeof(float)))
 
@@ -242,11 +248,15 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
         float tot0 = rest->eye_upper[k] + rest->eye_lower[k];
         float u0 = fmaxf(rest->eye_upper[k], 1e-3f), a0 = 0.5f * rest->eye_width[k];
         float r = tot0 > 1e-4f ? tot / tot0 : 1.0f;
-        /* The pixels' dark fraction when both frames have one: it follows
-         * the lids (closing) where the shape model barely moves. */
-        if (rest->eye_texture[k] > 0.02f && m->eye_texture[k] >= 0.0f)
-            r = (m->eye_texture[k] / rest->eye_texture[k] - FT__TEX_CLOSED) /
-                (1.0f - FT__TEX_CLOSED);
+        /* The pixels when both frames have them: the eye's appearance
+         * between the performer's open eye and its lid-covered template
+         * (ft_face_eye_openness). It follows the lids where the shape's
+         * lid points barely move. */
+        {
+            float a = ft_face_eye_openness(m, rest, k);
+            if (isfinite(a))
+                r = 1.0f + FT__EYE_GAIN * (a - 1.0f);
+        }
         r = 1.0f + gain * (r - 1.0f);
         if (!blink && r < 1.0f)
             r = 1.0f;
@@ -260,18 +270,35 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
             c[FT__C_LID0 + k] = 1.0f;
         }
         {
-            float db = m->brow[k] - rest->brow[k];
-            if (rest->brow_dark[k] > 0.0f && m->brow_dark[k] > 0.0f)
-                db = m->brow_dark[k] - rest->brow_dark[k];
+            /* the mean of the cascade's brow points and the brow's
+             * texture matched against rest (ft_face_brow_raise); the pixel
+             * strip's darkness centroid, used before, inverts where a
+             * deep-set eye's shadow lies in the strip (doc/bench-drive.md) */
+            float db = m->brow[k] - rest->brow[k], bp = ft_face_brow_raise(m, rest, k);
             c[FT__C_BROW0 + k] = a0 > 1e-3f ? FT__BROW_GAIN * gain * db / a0 : 0.0f;
+            if (isfinite(bp))
+                c[FT__C_BROW0 + k] = 0.5f * (c[FT__C_BROW0 + k] + FT__BROW_PX_GAIN * gain * 2.0f * bp);
         }
     }
     if (rest->mouth_width > 1e-3f) {
-        float dm = m->mouth_open - rest->mouth_open;
-        c[FT__C_MOPEN] = FT__MOUTH_GAIN * gain * dm / rest->mouth_width;
+        /* the lips' and chin's texture matched against rest's
+         * (ft_face_mouth_opening) when both frames have it, else the
+         * cascade's inner lips */
+        float dm = ft_face_mouth_opening(m, rest);
+        if (isfinite(dm))
+            c[FT__C_MOPEN] = FT__MOUTH_PX_GAIN * gain * dm;
+        else
+            c[FT__C_MOPEN] = FT__MOUTH_GAIN * gain * (m->mouth_open - rest->mouth_open) /
+                             rest->mouth_width;
         c[FT__C_MWIDTH] = gain * 2.0f * (m->mouth_width / rest->mouth_width - 1.0f);
     }
     c[FT__C_ROLL] = gain * (m->roll - rest->roll);
+}
+
+static float ft__smoothstep(float x)
+{
+    x = ft__clampf(x, 0.0f, 1.0f);
+    return x * x * (3.0f - 2.0f * x);
 }
 
 static void ft__ch_to_params(const float *c, ft_rig_params *p, float *roll)
@@ -288,6 +315,14 @@ static void ft__ch_to_params(const float *c, ft_rig_params *p, float *roll)
     p->mouth_width = c[FT__C_MWIDTH];
     if (p->mouth_open > 0.03f)
         p->teeth = 0.6f;
+    {
+        /* A soft dead zone: the fit's roll wanders by up to 1 degree on a
+         * still head (bench_drive trace on val drivers), which would turn
+         * the portrait's head (and re-render it) on every frame; below
+         * 0.5 degrees nothing, from 2 degrees on the roll as measured. */
+        float a = fabsf(c[FT__C_ROLL]);
+        p->roll = c[FT__C_ROLL] * ft__smoothstep((a - FT__ROLL_DEAD) / (3.0f * FT__ROLL_DEAD));
+    }
     ft_rig_params_clamp(p);
     if (roll)
         *roll = c[FT__C_ROLL];
@@ -301,12 +336,6 @@ void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
         return;
     ft__map_ch(m, rest, gain, blink, c);
     ft__ch_to_params(c, out, roll);
-}
-
-static float ft__smoothstep(float x)
-{
-    x = ft__clampf(x, 0.0f, 1.0f);
-    return x * x * (3.0f - 2.0f * x);
 }
 
 static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, double t,

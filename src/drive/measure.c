@@ -2,6 +2,7 @@
  * openings, head roll) in units of the inter-ocular distance. */
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "core/ft_internal.h"
 #include "facetoon/driver.h"
@@ -55,6 +56,9 @@ static ft_status ft__face_measure_landmarks_impl(const ft_landmarks *lm, ft_face
     out->iod = iod;
     out->eye_texture[0] = out->eye_texture[1] = 0.0f;
     out->mouth_dark = out->brow_dark[0] = out->brow_dark[1] = 0.0f;
+    memset(out->eye_patch, 0, sizeof out->eye_patch);
+    memset(out->mouth_patch, 0, sizeof out->mouth_patch);
+    memset(out->brow_patch, 0, sizeof out->brow_patch);
     out->roll = atan2f(fy, fx) * (180.0f / 3.14159265f);
 
     for (k = 0; k < 2; k++) {
@@ -114,6 +118,286 @@ static float ft__lum(const ft_image *img, float x, float y)
     return 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
 }
 
+/* Bilinear luminance at (x, y), clamped to the image. */
+static float ft__lum_bl(const ft_image *img, float x, float y)
+{
+    int x0, y0, x1, y1;
+    float fx, fy, a, b, c, d;
+    x = x < 0.0f ? 0.0f : (x > (float)(img->width - 1) ? (float)(img->width - 1) : x);
+    y = y < 0.0f ? 0.0f : (y > (float)(img->height - 1) ? (float)(img->height - 1) : y);
+    x0 = (int)x;
+    y0 = (int)y;
+    x1 = x0 + 1 < img->width ? x0 + 1 : x0;
+    y1 = y0 + 1 < img->height ? y0 + 1 : y0;
+    fx = x - (float)x0;
+    fy = y - (float)y0;
+    a = ft__lum(img, (float)x0, (float)y0);
+    b = ft__lum(img, (float)x1, (float)y0);
+    c = ft__lum(img, (float)x0, (float)y1);
+    d = ft__lum(img, (float)x1, (float)y1);
+    return (a + (b - a) * fx) * (1.0f - fy) + (c + (d - c) * fx) * fy;
+}
+
+/* The eye's window: FT__EW x FT__EH cells of the patch, the patch having
+ * FT__EM more on every side (the openness searches that misalignment). */
+#define FT__EM 1
+#define FT__EW (FT_EYE_PATCH_W - 2 * FT__EM)
+#define FT__EH (FT_EYE_PATCH_H - 2 * FT__EM)
+
+/* The eye's patch (ft_face_measure.eye_patch) from corners a -> b. */
+static void ft__eye_patch(const ft_image *img, ft_point a, ft_point b, float *patch)
+{
+    float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
+    float cx = 0.5f * (a.x + b.x), cy = 0.5f * (a.y + b.y), mean = 0.0f;
+    int i, j, n = FT_EYE_PATCH_W * FT_EYE_PATCH_H;
+    if (!(len >= 2.0f) || !isfinite(cx + cy)) {
+        memset(patch, 0, (size_t)n * sizeof *patch);
+        return;
+    }
+    ux /= len;
+    uy /= len;
+    for (j = 0; j < FT_EYE_PATCH_H; j++)
+        for (i = 0; i < FT_EYE_PATCH_W; i++) {
+            float s = ((float)(i - FT__EM) / (FT__EW - 1) - 0.5f) * 1.4f * len;
+            float d = ((float)(j - FT__EM) / (FT__EH - 1) - 0.5f) * 1.2f * len;
+            float v = ft__lum_bl(img, cx + s * ux - d * uy, cy + s * uy + d * ux);
+            patch[j * FT_EYE_PATCH_W + i] = v;
+            mean += v;
+        }
+    mean /= (float)n;
+    for (i = 0; i < n; i++)
+        patch[i] -= mean;
+}
+
+/* Window row of a height h (inter-ocular units, + up) above the corner
+ * line of an eye of width w (inter-ocular units). */
+static float ft__patch_row(float h, float w)
+{
+    return 0.5f * (FT__EH - 1) - h / (1.2f * w) * (FT__EH - 1);
+}
+
+float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measure *rest, int eye)
+{
+    const int W = FT_EYE_PATCH_W;
+    const float *r, *p;
+    float skin[FT__EW], col[3];
+    double den = 0.0, best_e = -1.0, best_a = NAN;
+    int ru, rl, j, i, dx, dy, f0;
+    if (!m || !rest || eye < 0 || eye > 1 || !(rest->eye_width[eye] > 1e-3f))
+        return NAN;
+    r = rest->eye_patch[eye] + FT__EM * W + FT__EM;   /* the window's (0, 0) */
+    /* the aperture: rest's lid rows, one more on each side */
+    ru = (int)floorf(ft__patch_row(rest->eye_upper[eye], rest->eye_width[eye])) - 1;
+    rl = (int)ceilf(ft__patch_row(-rest->eye_lower[eye], rest->eye_width[eye])) + 1;
+    if (ru < 4)
+        ru = 4;
+    if (rl > FT__EH - 1)
+        rl = FT__EH - 1;
+    if (rl < ru)
+        return NAN;
+    /* the lid skin: per column, the median of the three rows above the
+     * aperture (2..4 above the upper lid's row) */
+    for (i = 0; i < FT__EW; i++) {
+        float t;
+        for (j = 0; j < 3; j++)
+            col[j] = r[(ru - 1 - j) * W + i];
+        if (col[0] > col[1]) { t = col[0]; col[0] = col[1]; col[1] = t; }
+        if (col[1] > col[2]) { t = col[1]; col[1] = col[2]; col[2] = t; }
+        if (col[0] > col[1]) { t = col[0]; col[0] = col[1]; col[1] = t; }
+        skin[i] = col[1];
+    }
+    /* a over the aperture's middle columns (between the corners, which lie
+     * at +-0.357 of the window's width) */
+    for (j = ru; j <= rl; j++)
+        for (i = 5; i < FT__EW - 5; i++) {
+            double d = (double)r[j * W + i] - skin[i];
+            den += d * d;
+        }
+    if (!(den > 1.0 * (rl - ru + 1) * (FT__EW - 10)))   /* rest vs lid: under 1 grey level rms */
+        return NAN;
+    /* The frame's patch shifted by up to FT__EM cells either way (the
+     * landmarks' corners jitter, and the fits drag them along with the
+     * brows): the shift whose model closed + a (rest - closed) fits best
+     * over the aperture and below it (rows from 3 above the aperture,
+     * columns 2..W-3; the brows above move on their own). */
+    f0 = ru - 3 > 0 ? ru - 3 : 0;
+    for (dy = -FT__EM; dy <= FT__EM; dy++)
+        for (dx = -FT__EM; dx <= FT__EM; dx++) {
+            double num = 0.0, e = 0.0, a;
+            p = m->eye_patch[eye] + (FT__EM + dy) * W + FT__EM + dx;
+            for (j = ru; j <= rl; j++)
+                for (i = 5; i < FT__EW - 5; i++)
+                    num += ((double)p[j * W + i] - skin[i]) * ((double)r[j * W + i] - skin[i]);
+            a = num / den;
+            for (j = f0; j < FT__EH; j++)
+                for (i = 2; i < FT__EW - 2; i++) {
+                    int ap = j >= ru && j <= rl;
+                    double c = ap ? skin[i] : r[j * W + i];
+                    double d = ap ? (double)r[j * W + i] - skin[i] : 0.0;
+                    double q = (double)p[j * W + i] - c - a * d;
+                    e += q * q;
+                }
+            if (best_e < 0.0 || e < best_e) {
+                best_e = e;
+                best_a = a;
+            }
+        }
+    return (float)best_a;
+}
+
+/* The mouth's patch (ft_face_measure.mouth_patch) from corners a -> b. */
+#define FT__MW FT_MOUTH_PATCH_W
+#define FT__MH FT_MOUTH_PATCH_H
+#define FT__MSTEP (2.1f / (FT__MH - 1))   /* corner distances per row */
+
+static void ft__mouth_patch(const ft_image *img, ft_point a, ft_point b, float *patch)
+{
+    float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
+    float cx = 0.5f * (a.x + b.x), cy = 0.5f * (a.y + b.y);
+    int i, j;
+    if (!(len >= 2.0f) || !isfinite(cx + cy)) {
+        memset(patch, 0, (size_t)FT__MW * FT__MH * sizeof *patch);
+        return;
+    }
+    ux /= len;
+    uy /= len;
+    for (j = 0; j < FT__MH; j++)
+        for (i = 0; i < FT__MW; i++) {
+            float s = ((float)i / (FT__MW - 1) - 0.5f) * len;
+            float d = (-0.6f + FT__MSTEP * (float)j) * len;
+            patch[j * FT__MW + i] = ft__lum_bl(img, cx + s * ux - d * uy, cy + s * uy + d * ux);
+        }
+}
+
+/* The shift (rows, refined) in [s0, s1] that best matches rows [j0, j1]
+ * of rest with the rows shifted by it of cur (means removed); patches of
+ * FT__MW columns and FT__MH rows. */
+#define ft__best_shift(cur, rest, j0, j1, s0, s1) \
+    ft__best_shift_wh(cur, rest, FT__MW, FT__MH, j0, j1, s0, s1)
+static float ft__best_shift_wh(const float *cur, const float *rest, int pw, int ph, int j0,
+                               int j1, int s0, int s1)
+{
+    double e[64], best = -1.0;
+    int s, j, i, n = 0, bs = s0, k;
+    for (s = s0; s <= s1 && n < 64; s++) {
+        double m1 = 0.0, m2 = 0.0, sse = 0.0;
+        int cnt = 0;
+        for (j = j0; j <= j1; j++) {
+            if (j + s < 0 || j + s >= ph)
+                continue;
+            for (i = 0; i < pw; i++) {
+                m1 += cur[(j + s) * pw + i];
+                m2 += rest[j * pw + i];
+                cnt++;
+            }
+        }
+        if (cnt == 0) {
+            e[n++] = 1e30;
+            continue;
+        }
+        m1 /= cnt;
+        m2 /= cnt;
+        for (j = j0; j <= j1; j++) {
+            if (j + s < 0 || j + s >= ph)
+                continue;
+            for (i = 0; i < pw; i++) {
+                double d = (cur[(j + s) * pw + i] - m1) - (rest[j * pw + i] - m2);
+                sse += d * d;
+            }
+        }
+        e[n] = sse / cnt;
+        if (best < 0.0 || e[n] < best) {
+            best = e[n];
+            bs = s;
+        }
+        n++;
+    }
+    k = bs - s0;
+    if (k > 0 && k < n - 1) {
+        double a = e[k - 1], b = e[k], c = e[k + 1], den = a - 2.0 * b + c;
+        if (den > 0.0)
+            return (float)bs + (float)(0.5 * (a - c) / den);
+    }
+    /* the best at an end of the range is no located match (a track that
+     * jumped, a mouth not where the corners say) */
+    return NAN;
+}
+
+float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *rest)
+{
+    /* bands in rows (row j lies at (-0.6 + j FT__MSTEP) corner distances
+     * below the corner line) */
+    const int jl0 = (int)(0.68f / FT__MSTEP), jl1 = (int)(1.1f / FT__MSTEP);
+    const int ju0 = (int)(0.15f / FT__MSTEP), ju1 = (int)(0.52f / FT__MSTEP);
+    double mean = 0.0, var = 0.0;
+    int k, n = FT__MW * FT__MH;
+    if (!m || !rest)
+        return NAN;
+    for (k = 0; k < n; k++)
+        mean += rest->mouth_patch[k];
+    mean /= n;
+    for (k = 0; k < n; k++)
+        var += (rest->mouth_patch[k] - mean) * (rest->mouth_patch[k] - mean);
+    if (!(var / n > 1.0))   /* flat or not measured: under 1 grey level rms */
+        return NAN;
+    return (ft__best_shift(m->mouth_patch, rest->mouth_patch, jl0, jl1, -4, 24) -
+            ft__best_shift(m->mouth_patch, rest->mouth_patch, ju0, ju1, -8, 4)) *
+           FT__MSTEP;
+}
+
+/* The brow's patch (ft_face_measure.brow_patch) from eye corners a -> b. */
+#define FT__BW FT_BROW_PATCH_W
+#define FT__BH FT_BROW_PATCH_H
+#define FT__BSTEP (1.8f / (FT__BH - 1))   /* corner distances per row */
+
+static void ft__brow_patch(const ft_image *img, ft_point a, ft_point b, float *patch)
+{
+    float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
+    float cx = 0.5f * (a.x + b.x), cy = 0.5f * (a.y + b.y);
+    int i, j;
+    if (!(len >= 2.0f) || !isfinite(cx + cy)) {
+        memset(patch, 0, (size_t)FT__BW * FT__BH * sizeof *patch);
+        return;
+    }
+    ux /= len;
+    uy /= len;
+    for (j = 0; j < FT__BH; j++)
+        for (i = 0; i < FT__BW; i++) {
+            float s = ((float)i / (FT__BW - 1) - 0.5f) * len;
+            float d = (-1.8f + FT__BSTEP * (float)j) * len;
+            patch[j * FT__BW + i] = ft__lum_bl(img, cx + s * ux - d * uy, cy + s * uy + d * ux);
+        }
+}
+
+float ft_face_brow_raise(const ft_face_measure *m, const ft_face_measure *rest, int eye)
+{
+    const float *r;
+    double mean = 0.0, var = 0.0;
+    float hb, sh;
+    int k, n = FT__BW * FT__BH, jc, j0, j1;
+    if (!m || !rest || eye < 0 || eye > 1 || !(rest->eye_width[eye] > 1e-3f))
+        return NAN;
+    r = rest->brow_patch[eye];
+    for (k = 0; k < n; k++)
+        mean += r[k];
+    mean /= n;
+    for (k = 0; k < n; k++)
+        var += (r[k] - mean) * (r[k] - mean);
+    if (!(var / n > 1.0))   /* flat or not measured */
+        return NAN;
+    /* the band about rest's brow height (corner distances above the line) */
+    hb = rest->brow[eye] / rest->eye_width[eye];
+    if (!isfinite(hb))
+        return NAN;
+    jc = (int)lrintf((1.8f - hb) / FT__BSTEP);
+    j0 = jc - 9 < 0 ? 0 : jc - 9;
+    j1 = jc + 9 > FT__BH - 1 ? FT__BH - 1 : jc + 9;
+    if (j1 - j0 < 6)
+        return NAN;
+    sh = ft__best_shift_wh(m->brow_patch[eye], r, FT__BW, FT__BH, j0, j1, -14, 14);
+    return -sh * FT__BSTEP;
+}
+
 static int ft__cmp_f(const void *a, const void *b)
 {
     float x = *(const float *)a, y = *(const float *)b;
@@ -132,6 +416,11 @@ static ft_status ft__face_measure_eyes_impl(const ft_image *img, const ft_landma
         return FT_ERR_INVALID_ARG;
     m->mouth_dark = 0.0f;
     m->brow_dark[0] = m->brow_dark[1] = 0.0f;
+    for (k = 0; k < 2; k++)
+        ft__eye_patch(img, lm->pt[corner[k][0]], lm->pt[corner[k][1]], m->eye_patch[k]);
+    ft__mouth_patch(img, lm->pt[48], lm->pt[54], m->mouth_patch);
+    for (k = 0; k < 2; k++)
+        ft__brow_patch(img, lm->pt[corner[k][0]], lm->pt[corner[k][1]], m->brow_patch[k]);
     for (k = 0; k < 2; k++) {
         ft_point a = lm->pt[corner[k][0]], b = lm->pt[corner[k][1]];
         float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
