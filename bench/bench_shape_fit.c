@@ -54,7 +54,9 @@
  * failures among the faces whose mirrored/unmirrored disagreement exceeds
  * a few thresholds (what a retry rule would catch). --worst names each
  * variant's failed faces; --dump FILE writes one line per face and variant
- * (name, variant, NME, disagreement, the five component NMEs). --300w fits
+ * (name, variant, NME, disagreement, the five component NMEs, then the
+ * 136 point coordinates in C99 hex floats: an exact record for comparing
+ * two builds' fits). --300w fits
  * from the 300-W detector boxes of index.csv instead (FT_BOX_300W, no
  * eyes; "default" is then the ASM). */
 #define _POSIX_C_SOURCE 200809L
@@ -500,9 +502,13 @@ int main(int argc, char **argv)
                 if (worst)
                     printf("%s: %s NME %.3f spread %.4f\n", V->name, f[0], e, sp);
             }
-            if (df)
-                fprintf(df, "%s %s %.5f %.5f %.5f %.5f %.5f %.5f %.5f\n", f[0], V->name, e,
+            if (df) {
+                fprintf(df, "%s %s %.5f %.5f %.5f %.5f %.5f %.5f %.5f", f[0], V->name, e,
                         sp, comp[0], comp[1], comp[2], comp[3], comp[4]);
+                for (k = 0; k < FT__SM_DIM; k++) /* the points, exactly */
+                    fprintf(df, " %a", res[k]);
+                fputc('\n', df);
+            }
             V->spread[V->n] = sp;
             V->nme[V->n++] = e;
         }

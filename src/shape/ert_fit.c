@@ -10,6 +10,7 @@
 
 #include "facetoon/landmarks.h"
 #include "ert_internal.h"
+#include "kernels.h"
 
 /* ---- grey samples ------------------------------------------------------- */
 
@@ -99,6 +100,7 @@ static void ft__ert_stages(const ft_shape_model *m, const ft__ert *e,
     float vals[FT__ERT_MAX_FEAT];
     int32_t acc[FT__SM_DIM];
     const int ns = (1 << e->depth) - 1, nl = 1 << e->depth, P = e->n_basis;
+    const ft__shape_kernels *K = ft__kern();
     int s, i, k;
     for (i = 0; i < FT__SM_DIM; i++)
         mean[i] = m->mean[i];
@@ -116,25 +118,42 @@ static void ft__ert_stages(const ft_shape_model *m, const ft__ert *e,
                                      flip);
         }
         memset(acc, 0, sizeof(int32_t) * (size_t)P);
-        for (k = 0; k < t->n_trees; k++) {
-            const uint16_t *fa = t->fa + (size_t)k * ns, *fb = t->fb + (size_t)k * ns;
-            const float *thr = t->thr + (size_t)k * ns;
-            const int16_t *lf;
-            int node = 0, d;
-            for (d = 0; d < e->depth; d++)
-                node = 2 * node + 1 + (vals[fa[node]] - vals[fb[node]] > thr[node]);
-            lf = t->leaf + ((size_t)k * nl + (size_t)(node - ns)) * (size_t)P;
-            for (i = 0; i < P; i++)
-                acc[i] += lf[i];
+        if (K->ert_leaves) {
+            K->ert_leaves(vals, t->fa, t->fb, t->thr, t->leaf, t->n_trees,
+                          e->depth, P, acc);
+        } else {
+            for (k = 0; k < t->n_trees; k++) {
+                const uint16_t *fa = t->fa + (size_t)k * ns, *fb = t->fb + (size_t)k * ns;
+                const float *thr = t->thr + (size_t)k * ns;
+                const int16_t *lf;
+                int node = 0, d;
+                for (d = 0; d < e->depth; d++)
+                    node = 2 * node + 1 + (vals[fa[node]] - vals[fb[node]] > thr[node]);
+                lf = t->leaf + ((size_t)k * nl + (size_t)(node - ns)) * (size_t)P;
+                for (i = 0; i < P; i++)
+                    acc[i] += lf[i];
+            }
         }
         memset(delta, 0, sizeof delta);
-        for (k = 0; k < P; k++) {
-            const float *b = t->basis + (size_t)k * FT__SM_DIM;
-            double c = (double)acc[k] * t->leaf_scale;
-            if (acc[k] == 0)
-                continue;
-            for (i = 0; i < FT__SM_DIM; i++)
-                delta[i] += c * b[i];
+        if (K->ert_project) {
+            /* the rows with a non-zero sum, in order */
+            double c[FT__SM_DIM];
+            int ks[FT__SM_DIM], nk = 0;
+            for (k = 0; k < P; k++)
+                if (acc[k] != 0) {
+                    c[nk] = (double)acc[k] * t->leaf_scale;
+                    ks[nk++] = k;
+                }
+            K->ert_project(c, ks, nk, t->basis, delta);
+        } else {
+            for (k = 0; k < P; k++) {
+                const float *b = t->basis + (size_t)k * FT__SM_DIM;
+                double c = (double)acc[k] * t->leaf_scale;
+                if (acc[k] == 0)
+                    continue;
+                for (i = 0; i < FT__SM_DIM; i++)
+                    delta[i] += c * b[i];
+            }
         }
         for (i = 0; i < FT__SM_NPTS; i++) {
             double dx = delta[2 * i], dy = delta[2 * i + 1];

@@ -377,6 +377,85 @@ __attribute__((target("avx2,fma"))) static double ft__dot_dim_avx2(const double 
     return r;
 }
 
+/* ---- the regression cascade (ert_fit.c) -------------------------------- */
+
+/* One tree's walk, as the portable code's. */
+__attribute__((always_inline)) static inline int
+ft__ert_walk(const float *vals, const uint16_t *a, const uint16_t *b,
+             const float *t, int depth)
+{
+    int node = 0, d;
+    for (d = 0; d < depth; d++)
+        node = 2 * node + 1 + (vals[a[node]] - vals[b[node]] > t[node]);
+    return node;
+}
+
+#define FT__ERT_ACC(j)                                                          \
+    if (nb > j)                                                                 \
+        A##j = _mm256_add_epi32(A##j, _mm256_cvtepi16_epi32(_mm_loadu_si128(   \
+                                          (const __m128i *)(const void *)(lf + 8 * j))))
+#define FT__ERT_OUT(j)                                                          \
+    if (nb > j)                                                                 \
+        _mm256_storeu_si256((__m256i *)(void *)(acc + 8 * j),                   \
+                            _mm256_add_epi32(_mm256_loadu_si256(                \
+                                                 (const __m256i *)(const void *)(acc + 8 * j)), \
+                                             A##j))
+
+/* The walks as the portable code's (depth 4, the shipped cascade's,
+ * unrolled); the leaves' first 64 coefficients summed 8 at a time in
+ * registers (sign-extended to int32: exact), the rest in acc. */
+__attribute__((target("avx2,fma"))) static void
+ft__ert_leaves_avx2(const float *vals, const uint16_t *fa, const uint16_t *fb,
+                    const float *thr, const int16_t *leaf, int n_trees, int depth,
+                    int P, int32_t *acc)
+{
+    const int ns = (1 << depth) - 1, nl = 1 << depth, nr = P / 8 < 8 ? P / 8 : 8;
+    const int nb = nr;
+    __m256i A0 = _mm256_setzero_si256(), A1 = A0, A2 = A0, A3 = A0, A4 = A0,
+            A5 = A0, A6 = A0, A7 = A0;
+    int k, j;
+    for (k = 0; k < n_trees; k++) {
+        const uint16_t *a = fa + (size_t)k * ns, *b = fb + (size_t)k * ns;
+        const float *t = thr + (size_t)k * ns;
+        const int16_t *lf;
+        int node = depth == 4 ? ft__ert_walk(vals, a, b, t, 4)
+                              : ft__ert_walk(vals, a, b, t, depth);
+        lf = leaf + ((size_t)k * nl + (size_t)(node - ns)) * (size_t)P;
+        FT__ERT_ACC(0); FT__ERT_ACC(1); FT__ERT_ACC(2); FT__ERT_ACC(3);
+        FT__ERT_ACC(4); FT__ERT_ACC(5); FT__ERT_ACC(6); FT__ERT_ACC(7);
+        for (j = 8 * nr; j < P; j++)
+            acc[j] += lf[j];
+    }
+    FT__ERT_OUT(0); FT__ERT_OUT(1); FT__ERT_OUT(2); FT__ERT_OUT(3);
+    FT__ERT_OUT(4); FT__ERT_OUT(5); FT__ERT_OUT(6); FT__ERT_OUT(7);
+}
+#undef FT__ERT_ACC
+#undef FT__ERT_OUT
+
+/* 8 coordinates at a time in two registers over every row: per coordinate
+ * the portable code's operations in its order (mul_pd and add_pd, not
+ * fused). */
+__attribute__((target("avx2,fma"))) static void
+ft__ert_project_avx2(const double *c, const int *ks, int nk, const float *basis,
+                     double *delta)
+{
+    int i, j;
+    for (i = 0; i + 8 <= FT__SM_DIM; i += 8) {
+        __m256d s0 = _mm256_loadu_pd(delta + i), s1 = _mm256_loadu_pd(delta + i + 4);
+        for (j = 0; j < nk; j++) {
+            const float *b = basis + (size_t)ks[j] * FT__SM_DIM + i;
+            __m256d cj = _mm256_set1_pd(c[j]);
+            s0 = _mm256_add_pd(s0, _mm256_mul_pd(cj, _mm256_cvtps_pd(_mm_loadu_ps(b))));
+            s1 = _mm256_add_pd(s1, _mm256_mul_pd(cj, _mm256_cvtps_pd(_mm_loadu_ps(b + 4))));
+        }
+        _mm256_storeu_pd(delta + i, s0);
+        _mm256_storeu_pd(delta + i + 4, s1);
+    }
+    for (; i < FT__SM_DIM; i++)
+        for (j = 0; j < nk; j++)
+            delta[i] += c[j] * basis[(size_t)ks[j] * FT__SM_DIM + i];
+}
+
 /* ---- the kernel table --------------------------------------------------- */
 
 static int ft__have_avx2(void)
@@ -404,6 +483,8 @@ static void ft__kern_fill(void)
         ft__kern_table.gram4 = ft__gram_avx2;
         ft__kern_table.axpy_dim = ft__axpy_dim_avx2;
         ft__kern_table.dot_dim = ft__dot_dim_avx2;
+        ft__kern_table.ert_leaves = ft__ert_leaves_avx2;
+        ft__kern_table.ert_project = ft__ert_project_avx2;
     }
 #endif
 }

@@ -41,6 +41,19 @@ typedef struct ft__shape_kernels {
     /* x += a p and a . b over the FT__SM_DIM shape coordinates */
     void (*axpy_dim)(double *x, double a, const double *p);
     double (*dot_dim)(const double *a, const double *b);
+    /* a cascade stage's trees (ert_fit.c): walk each of n_trees trees of
+     * the given depth on vals and add its leaf's P int16 coefficients into
+     * acc (P int32, zeroed by the caller). Integer sums: the same result
+     * as the portable code, bit for bit. */
+    void (*ert_leaves)(const float *vals, const uint16_t *fa, const uint16_t *fb,
+                       const float *thr, const int16_t *leaf, int n_trees,
+                       int depth, int P, int32_t *acc);
+    /* delta (FT__SM_DIM, zeroed by the caller) += c[j] * basis row ks[j]
+     * for j = 0 .. nk - 1 in that order, a double multiply then a double
+     * add per coordinate (no fused multiply-add): bit for bit the portable
+     * code's sums. */
+    void (*ert_project)(const double *c, const int *ks, int nk,
+                        const float *basis, double *delta);
 } ft__shape_kernels;
 
 extern const ft__shape_kernels *_Atomic ft__kern_ready;
