@@ -14,15 +14,19 @@
 
 /* ---- grey samples ------------------------------------------------------- */
 
-static inline float ft__ert_luma(const ft_image *img, int x, int y)
+/* lut: ft__kern()->luma3 (the luma 0.299f * r + 0.587f * g + 0.114f * b
+ * with its products looked up: the same float) */
+static inline float ft__ert_luma(const ft_image *img, const float (*lut)[256],
+                                 int x, int y)
 {
     const uint8_t *p = ft_image_px(img, x, y);
     if (img->channels < 3)
         return p[0];
-    return 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
+    return lut[0][p[0]] + lut[1][p[1]] + lut[2][p[2]];
 }
 
-static inline float ft__ert_bilinear(const ft_image *img, double x, double y)
+static inline float ft__ert_bilinear(const ft_image *img, const float (*lut)[256],
+                                     double x, double y)
 {
     int x0, y0, x1, y1;
     float fx, fy, a, b, c, d;
@@ -37,14 +41,15 @@ static inline float ft__ert_bilinear(const ft_image *img, double x, double y)
     fy = (float)(y - y0);
     x1 = x0 + 1 < img->width ? x0 + 1 : x0;
     y1 = y0 + 1 < img->height ? y0 + 1 : y0;
-    a = ft__ert_luma(img, x0, y0);
-    b = ft__ert_luma(img, x1, y0);
-    c = ft__ert_luma(img, x0, y1);
-    d = ft__ert_luma(img, x1, y1);
+    a = ft__ert_luma(img, lut, x0, y0);
+    b = ft__ert_luma(img, lut, x1, y0);
+    c = ft__ert_luma(img, lut, x0, y1);
+    d = ft__ert_luma(img, lut, x1, y1);
     return (a + (b - a) * fx) * (1 - fy) + (c + (d - c) * fx) * fy;
 }
 
-float ft__ert_sample(const ft_image *img, double x, double y, int f, int flip)
+static inline float ft__ert_sample_l(const ft_image *img, const float (*lut)[256],
+                                     double x, double y, int f, int flip)
 {
     int n, i, j;
     double step, o;
@@ -52,14 +57,19 @@ float ft__ert_sample(const ft_image *img, double x, double y, int f, int flip)
     if (flip)
         x = (img->width - 1) - x;
     if (f <= 1)
-        return ft__ert_bilinear(img, x, y);
+        return ft__ert_bilinear(img, lut, x, y);
     n = f < 4 ? f : 4;
     step = (double)f / n;
     o = -0.5 * (n - 1) * step;
     for (j = 0; j < n; j++)
         for (i = 0; i < n; i++)
-            s += ft__ert_bilinear(img, x + o + i * step, y + o + j * step);
+            s += ft__ert_bilinear(img, lut, x + o + i * step, y + o + j * step);
     return s / (float)(n * n);
+}
+
+float ft__ert_sample(const ft_image *img, double x, double y, int f, int flip)
+{
+    return ft__ert_sample_l(img, ft__kern()->luma3, x, y, f, flip);
 }
 
 /* ---- the cascade ------------------------------------------------------- */
@@ -113,7 +123,7 @@ static void ft__ert_stages(const ft_shape_model *m, const ft__ert *e,
         for (i = 0; i < e->n_feat; i++) {
             int a = t->anchor[i];
             double ox = t->off[2 * i], oy = t->off[2 * i + 1];
-            vals[i] = ft__ert_sample(img, shape[2 * a] + T.a * ox - T.b * oy,
+            vals[i] = ft__ert_sample_l(img, K->luma3, shape[2 * a] + T.a * ox - T.b * oy,
                                      shape[2 * a + 1] + T.b * ox + T.a * oy, f,
                                      flip);
         }

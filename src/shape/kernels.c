@@ -472,7 +472,13 @@ const ft__shape_kernels *_Atomic ft__kern_ready; /* set once filled */
 /* The one place the CPU is asked. */
 static void ft__kern_fill(void)
 {
+    int v;
     memset(&ft__kern_table, 0, sizeof ft__kern_table);
+    for (v = 0; v < 256; v++) {
+        ft__kern_table.luma3[0][v] = 0.299f * v;
+        ft__kern_table.luma3[1][v] = 0.587f * v;
+        ft__kern_table.luma3[2][v] = 0.114f * v;
+    }
 #ifdef FT__AVX2
     if (ft__have_avx2()) {
         ft__kern_table.grey_row = ft__grey_row_avx2;

@@ -54,6 +54,11 @@ typedef struct ft__shape_kernels {
      * code's sums. */
     void (*ert_project)(const double *c, const int *ks, int nk,
                         const float *basis, double *delta);
+    /* every build: the BT.601 luma weights times 0..255, as floats
+     * (0.299f * v, 0.587f * v, 0.114f * v at [0][v], [1][v], [2][v]): the
+     * sum of three is the float luma 0.299f * r + 0.587f * g + 0.114f * b
+     * bit for bit, without the conversions and products (ert_fit.c) */
+    float luma3[3][256];
 } ft__shape_kernels;
 
 extern const ft__shape_kernels *_Atomic ft__kern_ready;
