@@ -402,7 +402,7 @@ ft__ert_walk(const float *vals, const uint16_t *a, const uint16_t *b,
                                              A##j))
 
 /* The walks as the portable code's (depth 4, the shipped cascade's,
- * unrolled); the leaves' first 64 coefficients summed 8 at a time in
+ * unrolled), 32 at a time with their leaves prefetched; the leaves' first 64 coefficients summed 8 at a time in
  * registers (sign-extended to int32: exact), the rest in acc. */
 __attribute__((target("avx2,fma"))) static void
 ft__ert_leaves_avx2(const float *vals, const uint16_t *fa, const uint16_t *fb,
@@ -413,18 +413,30 @@ ft__ert_leaves_avx2(const float *vals, const uint16_t *fa, const uint16_t *fb,
     const int nb = nr;
     __m256i A0 = _mm256_setzero_si256(), A1 = A0, A2 = A0, A3 = A0, A4 = A0,
             A5 = A0, A6 = A0, A7 = A0;
-    int k, j;
-    for (k = 0; k < n_trees; k++) {
-        const uint16_t *a = fa + (size_t)k * ns, *b = fb + (size_t)k * ns;
-        const float *t = thr + (size_t)k * ns;
-        const int16_t *lf;
-        int node = depth == 4 ? ft__ert_walk(vals, a, b, t, 4)
-                              : ft__ert_walk(vals, a, b, t, depth);
-        lf = leaf + ((size_t)k * nl + (size_t)(node - ns)) * (size_t)P;
-        FT__ERT_ACC(0); FT__ERT_ACC(1); FT__ERT_ACC(2); FT__ERT_ACC(3);
-        FT__ERT_ACC(4); FT__ERT_ACC(5); FT__ERT_ACC(6); FT__ERT_ACC(7);
-        for (j = 8 * nr; j < P; j++)
-            acc[j] += lf[j];
+    const int16_t *lfs[32];
+    int k0, k, j;
+    for (k0 = 0; k0 < n_trees; k0 += 32) {
+        const int nk = n_trees - k0 < 32 ? n_trees - k0 : 32;
+        /* the walks of 32 trees first, their leaves asked of memory (the
+         * leaf table is megabytes: mostly not in cache), then the sums */
+        for (k = 0; k < nk; k++) {
+            const size_t q = (size_t)(k0 + k);
+            const uint16_t *a = fa + q * ns, *b = fb + q * ns;
+            const float *t = thr + q * ns;
+            int node = depth == 4 ? ft__ert_walk(vals, a, b, t, 4)
+                                  : ft__ert_walk(vals, a, b, t, depth);
+            const int16_t *lf = leaf + (q * nl + (size_t)(node - ns)) * (size_t)P;
+            _mm_prefetch((const char *)lf, _MM_HINT_T0);
+            _mm_prefetch((const char *)(lf + P) - 1, _MM_HINT_T0);
+            lfs[k] = lf;
+        }
+        for (k = 0; k < nk; k++) {
+            const int16_t *lf = lfs[k];
+            FT__ERT_ACC(0); FT__ERT_ACC(1); FT__ERT_ACC(2); FT__ERT_ACC(3);
+            FT__ERT_ACC(4); FT__ERT_ACC(5); FT__ERT_ACC(6); FT__ERT_ACC(7);
+            for (j = 8 * nr; j < P; j++)
+                acc[j] += lf[j];
+        }
     }
     FT__ERT_OUT(0); FT__ERT_OUT(1); FT__ERT_OUT(2); FT__ERT_OUT(3);
     FT__ERT_OUT(4); FT__ERT_OUT(5); FT__ERT_OUT(6); FT__ERT_OUT(7);
