@@ -3,7 +3,8 @@
  * model's real profiles and on levels derived from synthetic images: the
  * Mahalanobis distance, a level's blur / gradients / cell histograms, and
  * the 2D descriptor; the fit's P^T W P, axpy and dot against their
- * formulas. All come from the one kernel table (kernels.c). Where the CPU or the build has no SIMD kernels both
+ * formulas; the regression cascade's tree sums and basis projection
+ * against its portable code, exactly. All come from the one kernel table (kernels.c). Where the CPU or the build has no SIMD kernels both
  * sides would run the portable code: the test skips (exit 77) there. */
 #include <math.h>
 
@@ -222,12 +223,96 @@ static void test_fit_kernels(void **state)
     free(A);
 }
 
+/* The cascade's kernels (ert_fit.c) against its portable code, which they
+ * must match bit for bit: the tree walks and leaf sums on random trees
+ * (basis sizes below, at and above 64, not multiples of 8 too; depths 3-5)
+ * and the basis projection on random rows with some sums zero. Also the
+ * luma product table (every build) against the float formula for every
+ * colour. */
+static void test_ert_kernels(void **state)
+{
+    const ft__shape_kernels *K = ft__kern();
+    static const int sizes[] = {40, 8, 13, 64, 77, 136};
+    uint32_t seed = 7;
+    size_t q;
+    int r, g, b;
+    (void)state;
+    assert_non_null(K->ert_leaves);
+    assert_non_null(K->ert_project);
+    for (q = 0; q < sizeof sizes / sizeof sizes[0]; q++) {
+        const int P = sizes[q], depth = 3 + (int)(q % 3), nt = 150, nf = 300;
+        const int ns = (1 << depth) - 1, nl = 1 << depth;
+        float vals[300], *thr = malloc(sizeof(float) * (size_t)nt * ns);
+        float *basis = malloc(sizeof(float) * (size_t)P * FT__SM_DIM);
+        uint16_t *fa = malloc(sizeof(uint16_t) * (size_t)nt * ns);
+        uint16_t *fb = malloc(sizeof(uint16_t) * (size_t)nt * ns);
+        int16_t *leaf = malloc(sizeof(int16_t) * (size_t)nt * nl * P);
+        int32_t acc[FT__SM_DIM], ref[FT__SM_DIM];
+        double c[FT__SM_DIM], d1[FT__SM_DIM], d2[FT__SM_DIM];
+        int ks[FT__SM_DIM], nk = 0, i, k;
+        assert_true(thr && basis && fa && fb && leaf);
+        for (i = 0; i < nf; i++)
+            vals[i] = 255 * next01(&seed);
+        for (i = 0; i < nt * ns; i++) {
+            fa[i] = (uint16_t)(next01(&seed) * nf);
+            fb[i] = (uint16_t)(next01(&seed) * nf);
+            thr[i] = 100 * next01(&seed) - 50;
+        }
+        for (i = 0; i < nt * nl * P; i++)
+            leaf[i] = (int16_t)(65535 * next01(&seed) - 32768);
+        for (i = 0; i < P * FT__SM_DIM; i++)
+            basis[i] = 2 * next01(&seed) - 1;
+        memset(acc, 0, sizeof acc);
+        memset(ref, 0, sizeof ref);
+        K->ert_leaves(vals, fa, fb, thr, leaf, nt, depth, P, acc);
+        for (k = 0; k < nt; k++) {
+            int node = 0, dd;
+            for (dd = 0; dd < depth; dd++)
+                node = 2 * node + 1 + (vals[fa[k * ns + node]] - vals[fb[k * ns + node]] >
+                                       thr[k * ns + node]);
+            for (i = 0; i < P; i++)
+                ref[i] += leaf[((size_t)k * nl + (size_t)(node - ns)) * P + i];
+        }
+        for (i = 0; i < P; i++)
+            if (acc[i] != ref[i])
+                fail_msg("leaf sum P %d [%d]: %d (table) vs %d", P, i, acc[i], ref[i]);
+        for (i = 0; i < FT__SM_DIM; i++)
+            d1[i] = d2[i] = 0;
+        for (k = 0; k < P; k++)
+            if (k % 5 != 2) { /* some rows left out, as zero sums are */
+                c[nk] = (double)ref[k] * 1.25e-5f;
+                ks[nk++] = k;
+            }
+        K->ert_project(c, ks, nk, basis, d1);
+        for (k = 0; k < nk; k++)
+            for (i = 0; i < FT__SM_DIM; i++)
+                d2[i] += c[k] * basis[(size_t)ks[k] * FT__SM_DIM + i];
+        for (i = 0; i < FT__SM_DIM; i++)
+            if (memcmp(&d1[i], &d2[i], sizeof d1[i]))
+                fail_msg("projection P %d [%d]: %a (table) vs %a", P, i, d1[i], d2[i]);
+        free(thr);
+        free(basis);
+        free(fa);
+        free(fb);
+        free(leaf);
+    }
+    for (r = 0; r < 256; r++)
+        for (g = 0; g < 256; g++)
+            for (b = 0; b < 256; b++) {
+                float want = 0.299f * r + 0.587f * g + 0.114f * b;
+                float got = K->luma3[0][r] + K->luma3[1][g] + K->luma3[2][b];
+                if (memcmp(&want, &got, sizeof want))
+                    fail_msg("luma %d %d %d: %a (table) vs %a", r, g, b, got, want);
+            }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_prof_dist),
         cmocka_unit_test(test_derive_and_descriptor),
         cmocka_unit_test(test_fit_kernels),
+        cmocka_unit_test(test_ert_kernels),
     };
     /* comparing the portable code with itself would prove nothing */
 #ifdef FT__AVX2

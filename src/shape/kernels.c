@@ -5,7 +5,9 @@
  * luma rows, crop sampling, a level's gradient histograms, the 2D
  * descriptor and its Mahalanobis distance (pyramid.c, descriptor.c), and
  * the fit's Gram matrix, axpy and dot product (fit.c). They differ from
- * the portable code only in float rounding (tests/test_shape_kernels.c). */
+ * the portable code only in float rounding (tests/test_shape_kernels.c),
+ * except the regression cascade's tree sums and basis projection
+ * (ert_fit.c), which give the portable code's numbers bit for bit. */
 #include <math.h>
 #include <pthread.h>
 #include <string.h>
@@ -402,8 +404,9 @@ ft__ert_walk(const float *vals, const uint16_t *a, const uint16_t *b,
                                              A##j))
 
 /* The walks as the portable code's (depth 4, the shipped cascade's,
- * unrolled), 32 at a time with their leaves prefetched; the leaves' first 64 coefficients summed 8 at a time in
- * registers (sign-extended to int32: exact), the rest in acc. */
+ * unrolled), 64 at a time with their leaves prefetched; the leaves' first
+ * 64 coefficients summed 8 at a time in registers (sign-extended to int32:
+ * exact), the rest in acc. */
 __attribute__((target("avx2,fma"))) static void
 ft__ert_leaves_avx2(const float *vals, const uint16_t *fa, const uint16_t *fb,
                     const float *thr, const int16_t *leaf, int n_trees, int depth,
@@ -413,11 +416,11 @@ ft__ert_leaves_avx2(const float *vals, const uint16_t *fa, const uint16_t *fb,
     const int nb = nr;
     __m256i A0 = _mm256_setzero_si256(), A1 = A0, A2 = A0, A3 = A0, A4 = A0,
             A5 = A0, A6 = A0, A7 = A0;
-    const int16_t *lfs[32];
+    const int16_t *lfs[64];
     int k0, k, j;
-    for (k0 = 0; k0 < n_trees; k0 += 32) {
-        const int nk = n_trees - k0 < 32 ? n_trees - k0 : 32;
-        /* the walks of 32 trees first, their leaves asked of memory (the
+    for (k0 = 0; k0 < n_trees; k0 += 64) {
+        const int nk = n_trees - k0 < 64 ? n_trees - k0 : 64;
+        /* the walks of 64 trees first, their leaves asked of memory (the
          * leaf table is megabytes: mostly not in cache), then the sums */
         for (k = 0; k < nk; k++) {
             const size_t q = (size_t)(k0 + k);
