@@ -10,18 +10,23 @@
 
 #include "facetoon/landmarks.h"
 #include "ert_internal.h"
+#include "kernels.h"
 
 /* ---- grey samples ------------------------------------------------------- */
 
-static inline float ft__ert_luma(const ft_image *img, int x, int y)
+/* lut: ft__kern()->luma3 (the luma 0.299f * r + 0.587f * g + 0.114f * b
+ * with its products looked up: the same float) */
+static inline float ft__ert_luma(const ft_image *img, const float (*lut)[256],
+                                 int x, int y)
 {
     const uint8_t *p = ft_image_px(img, x, y);
     if (img->channels < 3)
         return p[0];
-    return 0.299f * p[0] + 0.587f * p[1] + 0.114f * p[2];
+    return lut[0][p[0]] + lut[1][p[1]] + lut[2][p[2]];
 }
 
-static inline float ft__ert_bilinear(const ft_image *img, double x, double y)
+static inline float ft__ert_bilinear(const ft_image *img, const float (*lut)[256],
+                                     double x, double y)
 {
     int x0, y0, x1, y1;
     float fx, fy, a, b, c, d;
@@ -36,14 +41,15 @@ static inline float ft__ert_bilinear(const ft_image *img, double x, double y)
     fy = (float)(y - y0);
     x1 = x0 + 1 < img->width ? x0 + 1 : x0;
     y1 = y0 + 1 < img->height ? y0 + 1 : y0;
-    a = ft__ert_luma(img, x0, y0);
-    b = ft__ert_luma(img, x1, y0);
-    c = ft__ert_luma(img, x0, y1);
-    d = ft__ert_luma(img, x1, y1);
+    a = ft__ert_luma(img, lut, x0, y0);
+    b = ft__ert_luma(img, lut, x1, y0);
+    c = ft__ert_luma(img, lut, x0, y1);
+    d = ft__ert_luma(img, lut, x1, y1);
     return (a + (b - a) * fx) * (1 - fy) + (c + (d - c) * fx) * fy;
 }
 
-float ft__ert_sample(const ft_image *img, double x, double y, int f, int flip)
+static inline float ft__ert_sample_l(const ft_image *img, const float (*lut)[256],
+                                     double x, double y, int f, int flip)
 {
     int n, i, j;
     double step, o;
@@ -51,14 +57,19 @@ float ft__ert_sample(const ft_image *img, double x, double y, int f, int flip)
     if (flip)
         x = (img->width - 1) - x;
     if (f <= 1)
-        return ft__ert_bilinear(img, x, y);
+        return ft__ert_bilinear(img, lut, x, y);
     n = f < 4 ? f : 4;
     step = (double)f / n;
     o = -0.5 * (n - 1) * step;
     for (j = 0; j < n; j++)
         for (i = 0; i < n; i++)
-            s += ft__ert_bilinear(img, x + o + i * step, y + o + j * step);
+            s += ft__ert_bilinear(img, lut, x + o + i * step, y + o + j * step);
     return s / (float)(n * n);
+}
+
+float ft__ert_sample(const ft_image *img, double x, double y, int f, int flip)
+{
+    return ft__ert_sample_l(img, ft__kern()->luma3, x, y, f, flip);
 }
 
 /* ---- the cascade ------------------------------------------------------- */
@@ -99,6 +110,7 @@ static void ft__ert_stages(const ft_shape_model *m, const ft__ert *e,
     float vals[FT__ERT_MAX_FEAT];
     int32_t acc[FT__SM_DIM];
     const int ns = (1 << e->depth) - 1, nl = 1 << e->depth, P = e->n_basis;
+    const ft__shape_kernels *K = ft__kern();
     int s, i, k;
     for (i = 0; i < FT__SM_DIM; i++)
         mean[i] = m->mean[i];
@@ -111,30 +123,47 @@ static void ft__ert_stages(const ft_shape_model *m, const ft__ert *e,
         for (i = 0; i < e->n_feat; i++) {
             int a = t->anchor[i];
             double ox = t->off[2 * i], oy = t->off[2 * i + 1];
-            vals[i] = ft__ert_sample(img, shape[2 * a] + T.a * ox - T.b * oy,
+            vals[i] = ft__ert_sample_l(img, K->luma3, shape[2 * a] + T.a * ox - T.b * oy,
                                      shape[2 * a + 1] + T.b * ox + T.a * oy, f,
                                      flip);
         }
         memset(acc, 0, sizeof(int32_t) * (size_t)P);
-        for (k = 0; k < t->n_trees; k++) {
-            const uint16_t *fa = t->fa + (size_t)k * ns, *fb = t->fb + (size_t)k * ns;
-            const float *thr = t->thr + (size_t)k * ns;
-            const int16_t *lf;
-            int node = 0, d;
-            for (d = 0; d < e->depth; d++)
-                node = 2 * node + 1 + (vals[fa[node]] - vals[fb[node]] > thr[node]);
-            lf = t->leaf + ((size_t)k * nl + (size_t)(node - ns)) * (size_t)P;
-            for (i = 0; i < P; i++)
-                acc[i] += lf[i];
+        if (K->ert_leaves) {
+            K->ert_leaves(vals, t->fa, t->fb, t->thr, t->leaf, t->n_trees,
+                          e->depth, P, acc);
+        } else {
+            for (k = 0; k < t->n_trees; k++) {
+                const uint16_t *fa = t->fa + (size_t)k * ns, *fb = t->fb + (size_t)k * ns;
+                const float *thr = t->thr + (size_t)k * ns;
+                const int16_t *lf;
+                int node = 0, d;
+                for (d = 0; d < e->depth; d++)
+                    node = 2 * node + 1 + (vals[fa[node]] - vals[fb[node]] > thr[node]);
+                lf = t->leaf + ((size_t)k * nl + (size_t)(node - ns)) * (size_t)P;
+                for (i = 0; i < P; i++)
+                    acc[i] += lf[i];
+            }
         }
         memset(delta, 0, sizeof delta);
-        for (k = 0; k < P; k++) {
-            const float *b = t->basis + (size_t)k * FT__SM_DIM;
-            double c = (double)acc[k] * t->leaf_scale;
-            if (acc[k] == 0)
-                continue;
-            for (i = 0; i < FT__SM_DIM; i++)
-                delta[i] += c * b[i];
+        if (K->ert_project) {
+            /* the rows with a non-zero sum, in order */
+            double c[FT__SM_DIM];
+            int ks[FT__SM_DIM], nk = 0;
+            for (k = 0; k < P; k++)
+                if (acc[k] != 0) {
+                    c[nk] = (double)acc[k] * t->leaf_scale;
+                    ks[nk++] = k;
+                }
+            K->ert_project(c, ks, nk, t->basis, delta);
+        } else {
+            for (k = 0; k < P; k++) {
+                const float *b = t->basis + (size_t)k * FT__SM_DIM;
+                double c = (double)acc[k] * t->leaf_scale;
+                if (acc[k] == 0)
+                    continue;
+                for (i = 0; i < FT__SM_DIM; i++)
+                    delta[i] += c * b[i];
+            }
         }
         for (i = 0; i < FT__SM_NPTS; i++) {
             double dx = delta[2 * i], dy = delta[2 * i + 1];

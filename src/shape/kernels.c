@@ -5,7 +5,9 @@
  * luma rows, crop sampling, a level's gradient histograms, the 2D
  * descriptor and its Mahalanobis distance (pyramid.c, descriptor.c), and
  * the fit's Gram matrix, axpy and dot product (fit.c). They differ from
- * the portable code only in float rounding (tests/test_shape_kernels.c). */
+ * the portable code only in float rounding (tests/test_shape_kernels.c),
+ * except the regression cascade's tree sums and basis projection
+ * (ert_fit.c), which give the portable code's numbers bit for bit. */
 #include <math.h>
 #include <pthread.h>
 #include <string.h>
@@ -377,6 +379,98 @@ __attribute__((target("avx2,fma"))) static double ft__dot_dim_avx2(const double 
     return r;
 }
 
+/* ---- the regression cascade (ert_fit.c) -------------------------------- */
+
+/* One tree's walk, as the portable code's. */
+__attribute__((always_inline)) static inline int
+ft__ert_walk(const float *vals, const uint16_t *a, const uint16_t *b,
+             const float *t, int depth)
+{
+    int node = 0, d;
+    for (d = 0; d < depth; d++)
+        node = 2 * node + 1 + (vals[a[node]] - vals[b[node]] > t[node]);
+    return node;
+}
+
+#define FT__ERT_ACC(j)                                                          \
+    if (nb > j)                                                                 \
+        A##j = _mm256_add_epi32(A##j, _mm256_cvtepi16_epi32(_mm_loadu_si128(   \
+                                          (const __m128i *)(const void *)(lf + 8 * j))))
+#define FT__ERT_OUT(j)                                                          \
+    if (nb > j)                                                                 \
+        _mm256_storeu_si256((__m256i *)(void *)(acc + 8 * j),                   \
+                            _mm256_add_epi32(_mm256_loadu_si256(                \
+                                                 (const __m256i *)(const void *)(acc + 8 * j)), \
+                                             A##j))
+
+/* The walks as the portable code's (depth 4, the shipped cascade's,
+ * unrolled), 64 at a time with their leaves prefetched; the leaves' first
+ * 64 coefficients summed 8 at a time in registers (sign-extended to int32:
+ * exact), the rest in acc. */
+__attribute__((target("avx2,fma"))) static void
+ft__ert_leaves_avx2(const float *vals, const uint16_t *fa, const uint16_t *fb,
+                    const float *thr, const int16_t *leaf, int n_trees, int depth,
+                    int P, int32_t *acc)
+{
+    const int ns = (1 << depth) - 1, nl = 1 << depth, nr = P / 8 < 8 ? P / 8 : 8;
+    const int nb = nr;
+    __m256i A0 = _mm256_setzero_si256(), A1 = A0, A2 = A0, A3 = A0, A4 = A0,
+            A5 = A0, A6 = A0, A7 = A0;
+    const int16_t *lfs[64];
+    int k0, k, j;
+    for (k0 = 0; k0 < n_trees; k0 += 64) {
+        const int nk = n_trees - k0 < 64 ? n_trees - k0 : 64;
+        /* the walks of 64 trees first, their leaves asked of memory (the
+         * leaf table is megabytes: mostly not in cache), then the sums */
+        for (k = 0; k < nk; k++) {
+            const size_t q = (size_t)(k0 + k);
+            const uint16_t *a = fa + q * ns, *b = fb + q * ns;
+            const float *t = thr + q * ns;
+            int node = depth == 4 ? ft__ert_walk(vals, a, b, t, 4)
+                                  : ft__ert_walk(vals, a, b, t, depth);
+            const int16_t *lf = leaf + (q * nl + (size_t)(node - ns)) * (size_t)P;
+            _mm_prefetch((const char *)lf, _MM_HINT_T0);
+            _mm_prefetch((const char *)(lf + P) - 1, _MM_HINT_T0);
+            lfs[k] = lf;
+        }
+        for (k = 0; k < nk; k++) {
+            const int16_t *lf = lfs[k];
+            FT__ERT_ACC(0); FT__ERT_ACC(1); FT__ERT_ACC(2); FT__ERT_ACC(3);
+            FT__ERT_ACC(4); FT__ERT_ACC(5); FT__ERT_ACC(6); FT__ERT_ACC(7);
+            for (j = 8 * nr; j < P; j++)
+                acc[j] += lf[j];
+        }
+    }
+    FT__ERT_OUT(0); FT__ERT_OUT(1); FT__ERT_OUT(2); FT__ERT_OUT(3);
+    FT__ERT_OUT(4); FT__ERT_OUT(5); FT__ERT_OUT(6); FT__ERT_OUT(7);
+}
+#undef FT__ERT_ACC
+#undef FT__ERT_OUT
+
+/* 8 coordinates at a time in two registers over every row: per coordinate
+ * the portable code's operations in its order (mul_pd and add_pd, not
+ * fused). */
+__attribute__((target("avx2,fma"))) static void
+ft__ert_project_avx2(const double *c, const int *ks, int nk, const float *basis,
+                     double *delta)
+{
+    int i, j;
+    for (i = 0; i + 8 <= FT__SM_DIM; i += 8) {
+        __m256d s0 = _mm256_loadu_pd(delta + i), s1 = _mm256_loadu_pd(delta + i + 4);
+        for (j = 0; j < nk; j++) {
+            const float *b = basis + (size_t)ks[j] * FT__SM_DIM + i;
+            __m256d cj = _mm256_set1_pd(c[j]);
+            s0 = _mm256_add_pd(s0, _mm256_mul_pd(cj, _mm256_cvtps_pd(_mm_loadu_ps(b))));
+            s1 = _mm256_add_pd(s1, _mm256_mul_pd(cj, _mm256_cvtps_pd(_mm_loadu_ps(b + 4))));
+        }
+        _mm256_storeu_pd(delta + i, s0);
+        _mm256_storeu_pd(delta + i + 4, s1);
+    }
+    for (; i < FT__SM_DIM; i++)
+        for (j = 0; j < nk; j++)
+            delta[i] += c[j] * basis[(size_t)ks[j] * FT__SM_DIM + i];
+}
+
 /* ---- the kernel table --------------------------------------------------- */
 
 static int ft__have_avx2(void)
@@ -393,7 +487,13 @@ const ft__shape_kernels *_Atomic ft__kern_ready; /* set once filled */
 /* The one place the CPU is asked. */
 static void ft__kern_fill(void)
 {
+    int v;
     memset(&ft__kern_table, 0, sizeof ft__kern_table);
+    for (v = 0; v < 256; v++) {
+        ft__kern_table.luma3[0][v] = 0.299f * v;
+        ft__kern_table.luma3[1][v] = 0.587f * v;
+        ft__kern_table.luma3[2][v] = 0.114f * v;
+    }
 #ifdef FT__AVX2
     if (ft__have_avx2()) {
         ft__kern_table.grey_row = ft__grey_row_avx2;
@@ -404,6 +504,8 @@ static void ft__kern_fill(void)
         ft__kern_table.gram4 = ft__gram_avx2;
         ft__kern_table.axpy_dim = ft__axpy_dim_avx2;
         ft__kern_table.dot_dim = ft__dot_dim_avx2;
+        ft__kern_table.ert_leaves = ft__ert_leaves_avx2;
+        ft__kern_table.ert_project = ft__ert_project_avx2;
     }
 #endif
 }

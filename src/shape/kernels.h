@@ -41,6 +41,24 @@ typedef struct ft__shape_kernels {
     /* x += a p and a . b over the FT__SM_DIM shape coordinates */
     void (*axpy_dim)(double *x, double a, const double *p);
     double (*dot_dim)(const double *a, const double *b);
+    /* a cascade stage's trees (ert_fit.c): walk each of n_trees trees of
+     * the given depth on vals and add its leaf's P int16 coefficients into
+     * acc (P int32, zeroed by the caller). Integer sums: the same result
+     * as the portable code, bit for bit. */
+    void (*ert_leaves)(const float *vals, const uint16_t *fa, const uint16_t *fb,
+                       const float *thr, const int16_t *leaf, int n_trees,
+                       int depth, int P, int32_t *acc);
+    /* delta (FT__SM_DIM, zeroed by the caller) += c[j] * basis row ks[j]
+     * for j = 0 .. nk - 1 in that order, a double multiply then a double
+     * add per coordinate (no fused multiply-add): bit for bit the portable
+     * code's sums. */
+    void (*ert_project)(const double *c, const int *ks, int nk,
+                        const float *basis, double *delta);
+    /* every build: the BT.601 luma weights times 0..255, as floats
+     * (0.299f * v, 0.587f * v, 0.114f * v at [0][v], [1][v], [2][v]): the
+     * sum of three is the float luma 0.299f * r + 0.587f * g + 0.114f * b
+     * bit for bit, without the conversions and products (ert_fit.c) */
+    float luma3[3][256];
 } ft__shape_kernels;
 
 extern const ft__shape_kernels *_Atomic ft__kern_ready;
