@@ -5,7 +5,8 @@
 # Usage: scripts/check-byte-identical.sh OLD_FACETOON NEW_FACETOON [NFACES]
 #   NFACES: how many photos of ../shared/faces300w/val to add to the sample
 #   (default 10; skipped with a note when the folder is absent).
-# Exit status: 0 all identical, 1 a difference (listed), 2 usage.
+# Exit status: 0 all identical, 1 a difference (listed) or a command on the
+# sample that failed (with either binary), 2 usage.
 set -eu
 [ $# -ge 2 ] || { echo "usage: $0 OLD_FACETOON NEW_FACETOON [NFACES]" >&2; exit 2; }
 top=$(cd "$(dirname "$0")/.." && pwd)
@@ -122,5 +123,16 @@ if [ "$bad" -ne 0 ]; then
   echo "check-byte-identical: $bad difference(s) over $n commands" >&2
   exit 1
 fi
+# commands on the sample that must succeed: when they fail in both runs
+# alike (a binary copied away from its data folder: set FACETOON_DATA_DIR),
+# "identical" would prove nothing
+for r in demo-gif r1-toon r1-photo l1 d1; do
+  for which in old new; do
+    if [ "$(cat "$work/$which/$r/.rc")" != 0 ]; then
+      echo "check-byte-identical: '$r' failed with the $which binary: $(head -n 1 "$work/$which/$r/.stderr")" >&2
+      exit 1
+    fi
+  done
+done
 ok=$(cat "$work"/old/*/.rc | grep -c '^0$' || true)
 echo "check-byte-identical: ok ($n commands, $ok of them succeeded; $files files identical)"
