@@ -143,8 +143,11 @@ FT_API FT_NODISCARD ft_status ft_face_measure_eyes(const ft_image *img,
  * rest->eye_patch and closed is the same template with the lid aperture
  * (the rows between rest's lid landmarks, one more on each side) filled
  * with the lid skin just above it (per column, the median of the three
- * rows 2..4 above the upper lid): 1 = as open as at rest, 0 = the lid
- * skin covers the aperture, > 1 wider; the sum runs over the aperture's
+ * rows 2..4 above the upper lid) plus one level fitted with a (the
+ * closed lid's brightness relative to that sample: on a deep-set eye the
+ * sample lies in the crease's shadow and the closed lid is brighter):
+ * 1 = as open as at rest, 0 = the lid covers the aperture, > 1 wider;
+ * the sum runs over the aperture's
  * rows and the middle columns between the corners. Follows closing on
  * faces whose lid landmarks barely move, and does not invert with skin
  * tone (it is relative to the performer's own open and lid-covered

@@ -181,7 +181,7 @@ float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measure *rest
     const int W = FT_EYE_PATCH_W;
     const float *r, *p;
     float skin[FT__EW], col[3];
-    double den = 0.0, best_e = -1.0, best_a = NAN;
+    double den = 0.0, dmean = 0.0, best_e = -1.0, best_a = NAN;
     int ru, rl, j, i, dx, dy, f0;
     if (!m || !rest || eye < 0 || eye > 1 || !(rest->eye_width[eye] > 1e-3f))
         return NAN;
@@ -207,10 +207,18 @@ float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measure *rest
         skin[i] = col[1];
     }
     /* a over the aperture's middle columns (between the corners, which lie
-     * at +-0.357 of the window's width) */
+     * at +-0.357 of the window's width), fitted with one level c of the
+     * closed lid relative to the skin sample: p - skin = a (rest - skin) + c.
+     * Without c a deep-set eye read nothing: the sample rows lie in the
+     * crease's shadow and the rendered closed lid is brighter (val 0133:
+     * r 0.16 against the timeline; with c 0.94) */
+    for (j = ru; j <= rl; j++)
+        for (i = 5; i < FT__EW - 5; i++)
+            dmean += (double)r[j * W + i] - skin[i];
+    dmean /= (double)(rl - ru + 1) * (FT__EW - 10);
     for (j = ru; j <= rl; j++)
         for (i = 5; i < FT__EW - 5; i++) {
-            double d = (double)r[j * W + i] - skin[i];
+            double d = (double)r[j * W + i] - skin[i] - dmean;
             den += d * d;
         }
     if (!(den > 1.0 * (rl - ru + 1) * (FT__EW - 10)))   /* rest vs lid: under 1 grey level rms */
@@ -223,16 +231,23 @@ float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measure *rest
     f0 = ru - 3 > 0 ? ru - 3 : 0;
     for (dy = -FT__EM; dy <= FT__EM; dy++)
         for (dx = -FT__EM; dx <= FT__EM; dx++) {
-            double num = 0.0, e = 0.0, a;
+            double num = 0.0, e = 0.0, a, off = 0.0;
             p = m->eye_patch[eye] + (FT__EM + dy) * W + FT__EM + dx;
             for (j = ru; j <= rl; j++)
                 for (i = 5; i < FT__EW - 5; i++)
-                    num += ((double)p[j * W + i] - skin[i]) * ((double)r[j * W + i] - skin[i]);
+                    off += (double)p[j * W + i] - skin[i];
+            off /= (double)(rl - ru + 1) * (FT__EW - 10);
+            for (j = ru; j <= rl; j++)
+                for (i = 5; i < FT__EW - 5; i++)
+                    num += ((double)p[j * W + i] - skin[i] - off) *
+                           ((double)r[j * W + i] - skin[i] - dmean);
             a = num / den;
+            /* the lid's level relative to the skin sample: p - skin = a d + c */
+            off -= a * dmean;
             for (j = f0; j < FT__EH; j++)
                 for (i = 2; i < FT__EW - 2; i++) {
                     int ap = j >= ru && j <= rl;
-                    double c = ap ? skin[i] : r[j * W + i];
+                    double c = ap ? skin[i] + off : r[j * W + i];
                     double d = ap ? (double)r[j * W + i] - skin[i] : 0.0;
                     double q = (double)p[j * W + i] - c - a * d;
                     e += q * q;
