@@ -109,10 +109,11 @@ typedef struct ft_face_measure {
      * calibration) is the performer's open-eye template. */
     float eye_patch[2][FT_EYE_PATCH_H * FT_EYE_PATCH_W];
     /* The mouth's appearance for its opening (ft_face_mouth_opening): the
-     * luminance on FT_MOUTH_PATCH_W x FT_MOUTH_PATCH_H points of the mouth
-     * corners' frame (48 -> 54): the middle half of the corner distance
-     * across, from 0.6 x the corner distance above the corner line to 1.5
-     * x below it (rows from the nose down); bilinear. All zero when not
+     * luminance on FT_MOUTH_PATCH_W x FT_MOUTH_PATCH_H points of a frame
+     * centred on the mouth corners' midpoint (48, 54), turned with the eye
+     * line and scaled by the inter-ocular distance (unit U = 0.85 iod, a
+     * typical corner distance): U / 2 across, from 0.6 U above the centre
+     * to 1.5 U below it (rows from the nose down); bilinear. All zero when not
      * measured; the calibration's median is the rest template. */
     float mouth_patch[FT_MOUTH_PATCH_H * FT_MOUTH_PATCH_W];
     /* Each brow's appearance for its height (ft_face_brow_raise): the

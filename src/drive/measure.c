@@ -260,22 +260,31 @@ float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measure *rest
     return (float)best_a;
 }
 
-/* The mouth's patch (ft_face_measure.mouth_patch) from corners a -> b. */
+/* The mouth's patch (ft_face_measure.mouth_patch): centred on the corners'
+ * midpoint (a, b = 48, 54), but turned with the eye line (the eye centres
+ * el -> er) and scaled by the inter-ocular distance: FT__MUNIT iod stands
+ * for the corner distance. The cascade's corners wander on a beard (val
+ * 0050: their distance's sd over a clip 3x a clean face's, and their line
+ * tilts), which stretched and turned a patch framed by them; a vertical
+ * wander of the midpoint shifts both lip bands alike and cancels in the
+ * opening (lower shift - upper shift). */
 #define FT__MW FT_MOUTH_PATCH_W
 #define FT__MH FT_MOUTH_PATCH_H
-#define FT__MSTEP (2.1f / (FT__MH - 1))   /* corner distances per row */
+#define FT__MSTEP (2.1f / (FT__MH - 1))   /* patch units per row */
+#define FT__MUNIT 0.85f   /* the patch's unit, iod: a typical corner distance */
 
-static void ft__mouth_patch(const ft_image *img, ft_point a, ft_point b, float *patch)
+static void ft__mouth_patch(const ft_image *img, ft_point a, ft_point b, ft_point el, ft_point er,
+                            float *patch)
 {
-    float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
+    float ux = er.x - el.x, uy = er.y - el.y, len = hypotf(ux, uy) * FT__MUNIT;
     float cx = 0.5f * (a.x + b.x), cy = 0.5f * (a.y + b.y);
     int i, j;
     if (!(len >= 2.0f) || !isfinite(cx + cy)) {
         memset(patch, 0, (size_t)FT__MW * FT__MH * sizeof *patch);
         return;
     }
-    ux /= len;
-    uy /= len;
+    ux /= len / FT__MUNIT;
+    uy /= len / FT__MUNIT;
     for (j = 0; j < FT__MH; j++)
         for (i = 0; i < FT__MW; i++) {
             float s = ((float)i / (FT__MW - 1) - 0.5f) * len;
@@ -355,9 +364,12 @@ float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *res
         var += (rest->mouth_patch[k] - mean) * (rest->mouth_patch[k] - mean);
     if (!(var / n > 1.0))   /* flat or not measured: under 1 grey level rms */
         return NAN;
+    if (!(rest->mouth_width > 1e-3f))
+        return NAN;
+    /* patch units (FT__MUNIT iod) -> rest's corner distances */
     return (ft__best_shift(m->mouth_patch, rest->mouth_patch, jl0, jl1, -4, 24) -
             ft__best_shift(m->mouth_patch, rest->mouth_patch, ju0, ju1, -8, 4)) *
-           FT__MSTEP;
+           FT__MSTEP * FT__MUNIT / rest->mouth_width;
 }
 
 /* The brow's patch (ft_face_measure.brow_patch) from eye corners a -> b. */
@@ -433,7 +445,17 @@ static ft_status ft__face_measure_eyes_impl(const ft_image *img, const ft_landma
     m->brow_dark[0] = m->brow_dark[1] = 0.0f;
     for (k = 0; k < 2; k++)
         ft__eye_patch(img, lm->pt[corner[k][0]], lm->pt[corner[k][1]], m->eye_patch[k]);
-    ft__mouth_patch(img, lm->pt[48], lm->pt[54], m->mouth_patch);
+    {
+        ft_point ec[2];
+        for (k = 0; k < 2; k++) {
+            ec[k].x = ec[k].y = 0.0f;
+            for (i = 0; i < 6; i++) {
+                ec[k].x += lm->pt[36 + 6 * k + i].x / 6.0f;
+                ec[k].y += lm->pt[36 + 6 * k + i].y / 6.0f;
+            }
+        }
+        ft__mouth_patch(img, lm->pt[48], lm->pt[54], ec[0], ec[1], m->mouth_patch);
+    }
     for (k = 0; k < 2; k++)
         ft__brow_patch(img, lm->pt[corner[k][0]], lm->pt[corner[k][1]], m->brow_patch[k]);
     for (k = 0; k < 2; k++) {
