@@ -725,7 +725,8 @@ static void write_patches(FILE *fp, const ft_image *f, const ft_landmarks *lm, d
  * ft_shape_track from the previous frame's shape, re-detecting below
  * FT_TRACK_REDETECT), their eye opening over the eye's width, inner-lip gap
  * and brow height (inter-ocular units), and the Pearson r of each against
- * the timeline's eyes / mouth / brows. --dump prints every frame. */
+ * the timeline's eyes / mouth / brows. --dump prints every frame (the landmark
+ * readings, then the pixel readings). */
 static int cmd_follow(int argc, char **argv)
 {
     ft_video_reader *r;
@@ -831,6 +832,9 @@ static int cmd_follow(int argc, char **argv)
         i++;
     }
     fill_eyes(&ms, v[6], v[7], v[8]);
+    for (k = 0; dump && k < i; k++)
+        printf("%3d true %.3f %.3f %+.3f  px %.3f %.3f %.3f\n", k, v[3][k], v[4][k], v[5][k],
+               v[6][k], v[7][k], v[8][k]);
     printf("%s (%s) against %s, %d frames, %d without a face:\n", argv[2], method, argv[3], i,
            missed);
     report("eyes", v[3], v[0], i);

@@ -21,7 +21,7 @@ enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
  * trace A.mp4 tl.json`), re-measured 2026-12-24 with the shipped cascade on
  * drivers made from six held-out TRAINING faces (doc/bench-drive.md): eyes
  * 0.45-0.65 (median 0.51; with the openness's fitted lid level of the
- * same day 0.40-0.70 at gain 1, median 0.575, hence 1.75), mouth opening 0.40-0.89 (median 0.65), inner
+ * same day 0.79-1.40 at gain 2, median 1.15, hence 1.75), mouth opening 0.40-0.89 (median 0.65), inner
  * lips 1.60-1.96 at the former gain 3 (median 1.76), brow points
  * 0.88-1.33 at gain 2 (median 1.24), brow texture 0.46-0.86 (median 0.65).
  * The brows are the mean of the points' and the texture's readings.
