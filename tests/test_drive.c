@@ -253,8 +253,8 @@ static void test_driver_frames(void **state)
 }
 
 /* The eye's openness against a rest template: 1 for the rest patch, 0 for
- * its aperture covered by the lid skin above it, linear between, NAN for a
- * flat rest. */
+ * its aperture covered by the lid skin above it (or by a lid of another
+ * level than that skin), linear between, NAN for a flat rest. */
 static void test_eye_openness(void **state)
 {
     ft_face_measure rest, m;
@@ -281,6 +281,15 @@ static void test_eye_openness(void **state)
             m.eye_patch[0][j * W + i] = 10.0f;   /* the lid skin over the aperture */
     assert_float_equal(ft_face_eye_openness(&m, &rest, 0), 0.0f, 1e-5f);
     assert_float_equal(ft_face_eye_openness(&m, &rest, 1), 1.0f, 1e-5f);
+    /* a deep-set eye: the rows above the lid lie in the crease's shadow and
+     * the closed lid is brighter than them (val 0133): still closed */
+    for (j = 8; j <= 16; j++)
+        for (i = 0; i < W; i++)
+            m.eye_patch[0][j * W + i] = 35.0f;
+    assert_float_equal(ft_face_eye_openness(&m, &rest, 0), 0.0f, 1e-5f);
+    for (j = 8; j <= 16; j++)
+        for (i = 0; i < W; i++)
+            m.eye_patch[0][j * W + i] = 10.0f;
     for (j = 0; j < H * W; j++)
         m.eye_patch[0][j] = 0.5f * (m.eye_patch[0][j] + rest.eye_patch[0][j]);
     assert_float_equal(ft_face_eye_openness(&m, &rest, 0), 0.5f, 1e-5f);
