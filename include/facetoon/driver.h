@@ -109,10 +109,11 @@ typedef struct ft_face_measure {
      * calibration) is the performer's open-eye template. */
     float eye_patch[2][FT_EYE_PATCH_H * FT_EYE_PATCH_W];
     /* The mouth's appearance for its opening (ft_face_mouth_opening): the
-     * luminance on FT_MOUTH_PATCH_W x FT_MOUTH_PATCH_H points of the mouth
-     * corners' frame (48 -> 54): the middle half of the corner distance
-     * across, from 0.6 x the corner distance above the corner line to 1.5
-     * x below it (rows from the nose down); bilinear. All zero when not
+     * luminance on FT_MOUTH_PATCH_W x FT_MOUTH_PATCH_H points of a frame
+     * centred on the mouth corners' midpoint (48, 54), turned with the eye
+     * line and scaled by the inter-ocular distance (unit U = 0.85 iod, a
+     * typical corner distance): U / 2 across, from 0.6 U above the centre
+     * to 1.5 U below it (rows from the nose down); bilinear. All zero when not
      * measured; the calibration's median is the rest template. */
     float mouth_patch[FT_MOUTH_PATCH_H * FT_MOUTH_PATCH_W];
     /* Each brow's appearance for its height (ft_face_brow_raise): the
@@ -143,8 +144,11 @@ FT_API FT_NODISCARD ft_status ft_face_measure_eyes(const ft_image *img,
  * rest->eye_patch and closed is the same template with the lid aperture
  * (the rows between rest's lid landmarks, one more on each side) filled
  * with the lid skin just above it (per column, the median of the three
- * rows 2..4 above the upper lid): 1 = as open as at rest, 0 = the lid
- * skin covers the aperture, > 1 wider; the sum runs over the aperture's
+ * rows 2..4 above the upper lid) plus one level fitted with a (the
+ * closed lid's brightness relative to that sample: on a deep-set eye the
+ * sample lies in the crease's shadow and the closed lid is brighter):
+ * 1 = as open as at rest, 0 = the lid covers the aperture, > 1 wider;
+ * the sum runs over the aperture's
  * rows and the middle columns between the corners. Follows closing on
  * faces whose lid landmarks barely move, and does not invert with skin
  * tone (it is relative to the performer's own open and lid-covered
@@ -159,9 +163,10 @@ FT_API float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measur
  * measurements, in units of rest's corner distance (48-54): how far the
  * lower lip and chin moved down minus how far the upper lip moved up,
  * each found by matching m's mouth patch to rest's (mean-removed sum of
- * squared differences over the lower lip's band, 0.08..0.5 x the corner
- * distance below the corner line, moved 0.12 up to 0.74 down; the upper
- * lip's band, 0.08..0.45 above it, moved 0.25 up to 0.12 down; a parabola
+ * squared differences over the lower lip's band, 0.08..0.5 U below the
+ * corners' midpoint, moved 0.12 U up to 0.74 U down; the upper lip's band,
+ * 0.08..0.45 U above it, moved 0.25 U up to 0.12 U down, U = 0.85 iod (the
+ * patch's unit, ft_face_measure.mouth_patch); a parabola
  * through the best shift's neighbours refines it). The texture of the lips, beard and chin
  * moves with the jaw where the shape's inner-lip points may not: 0 at
  * rest, positive open, negative pressed. NAN when rest has no patch or a
