@@ -11,6 +11,10 @@
 #include "http.h"
 #include "mhd_api.h"
 
+/* Bodies declared over the upload limit, up to this many times it, are
+ * drained before the 413 (see ft__access). */
+#define FT__DRAIN_FACTOR 4ull
+
 struct ft_srv_http {
     struct MHD_Daemon *d;
     ft_srv_app *app;
@@ -99,9 +103,17 @@ static enum MHD_Result ft__access(void *cls, struct MHD_Connection *c, const cha
                                          MHD_HTTP_HEADER_CONTENT_LENGTH);
         if (cl && cc->limit > 0 && strtoull(cl, NULL, 10) > cc->limit) {
             char msg[128];
-            snprintf(msg, sizeof msg, "the body is over the %zu byte limit", cc->limit);
             cc->too_large = 1;
-            return ft__error(c, 413, msg); /* before reading it */
+            /* A body up to FT__DRAIN_FACTOR x the limit is read and dropped,
+             * and the 413 answered after it: an answer sent while the
+             * client is still sending makes the close reset the connection,
+             * and the client may never read the 413. Larger bodies are
+             * refused before they are read (and the client may see only
+             * the reset). */
+            if (strtoull(cl, NULL, 10) / FT__DRAIN_FACTOR <= cc->limit)
+                return MHD_YES;
+            snprintf(msg, sizeof msg, "the body is over the %zu byte limit", cc->limit);
+            return ft__error(c, 413, msg);
         }
         return MHD_YES;
     }
