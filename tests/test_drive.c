@@ -322,6 +322,11 @@ static void test_mouth_opening(void **state)
         for (i = 0; i < W; i++)   /* a texture that no shift maps onto itself */
             rest.mouth_patch[j * W + i] = 100.0f + 40.0f * sinf(0.7f * (float)j + 0.3f * (float)i) +
                                           25.0f * cosf(0.23f * (float)(j * j) / 7.0f);
+    /* the corner distance at rest = the patch's unit (0.85 iod): readings
+     * in patch units (with 0, every reading is NAN, which
+     * assert_float_equal does not catch) */
+    rest.mouth_width = 0.85f;
+    assert_false(isnan(ft_face_mouth_opening(&rest, &rest)));
     assert_float_equal(ft_face_mouth_opening(&rest, &rest), 0.0f, 1e-4f);
     /* rows below the lip line (row 0.6 / step = 19.4) moved down by 6 rows,
      * rows above it up by 2 */
@@ -329,9 +334,49 @@ static void test_mouth_opening(void **state)
     for (j = 0; j < H; j++)
         for (i = 0; i < W; i++)
             m.mouth_patch[j * W + i] = rest.mouth_patch[(j >= 20 ? j - 6 : j + 2) * W + i];
+    assert_false(isnan(ft_face_mouth_opening(&m, &rest)));
     assert_float_equal(ft_face_mouth_opening(&m, &rest), 8.0f * step, 0.5f * step);
     memset(rest.mouth_patch, 0, sizeof rest.mouth_patch);
     assert_true(isnan(ft_face_mouth_opening(&m, &rest)));
+}
+
+/* A mouth opened as a painted cavity (val 0050's bearded mouth: teeth and a
+ * dark throat painted between the lips, nothing below moved): the lower
+ * lip's band has no shift that matches, and the reading is the cavity's
+ * height, 12 rows (in rest's corner distances), also in a brighter
+ * frame. */
+static void test_mouth_cavity(void **state)
+{
+    ft_face_measure rest, m;
+    const int W = FT_MOUTH_PATCH_W, H = FT_MOUTH_PATCH_H;
+    const float step = 2.1f / (float)(H - 1);
+    float v;
+    int i, j;
+    (void)state;
+    memset(&rest, 0, sizeof rest);
+    for (j = 0; j < H; j++)
+        for (i = 0; i < W; i++)
+            rest.mouth_patch[j * W + i] = 100.0f + 40.0f * sinf(0.7f * (float)j + 0.3f * (float)i) +
+                                          25.0f * cosf(0.23f * (float)(j * j) / 7.0f);
+    rest.mouth_width = 0.85f;
+    m = rest;
+    /* rows 20..31 (0.02..0.36 corner distances below the corner line):
+     * teeth (255) on 20..23, a dark throat (10) on 24..31 */
+    for (j = 20; j < 32; j++)
+        for (i = 0; i < W; i++)
+            m.mouth_patch[j * W + i] = j < 24 ? 255.0f : 10.0f;
+    v = ft_face_mouth_opening(&m, &rest);
+    assert_false(isnan(v));
+    assert_float_equal(v, 12.0f * step, 1.01f * step);
+    /* half the corner distance at rest: twice the reading */
+    rest.mouth_width = 0.425f;
+    assert_float_equal(ft_face_mouth_opening(&m, &rest), 24.0f * step, 2.02f * step);
+    rest.mouth_width = 0.85f;
+    /* the same frame 30 grey levels brighter (light) reads the same: the
+     * patch's mean change is removed */
+    for (j = 0; j < H * W; j++)
+        m.mouth_patch[j] += 30.0f;
+    assert_float_equal(ft_face_mouth_opening(&m, &rest), 12.0f * step, 1.01f * step);
 }
 
 /* The brow's raise against a rest template: the patch's rows moved up by
@@ -612,7 +657,8 @@ int main(void)
         cmocka_unit_test(test_map),        cmocka_unit_test(test_driver_frames),
         cmocka_unit_test(test_lipsync),    cmocka_unit_test(test_audio_file),
         cmocka_unit_test(test_roll),       cmocka_unit_test(test_eye_openness),
-        cmocka_unit_test(test_mouth_opening), cmocka_unit_test(test_brow_raise),
+        cmocka_unit_test(test_mouth_opening), cmocka_unit_test(test_mouth_cavity),
+        cmocka_unit_test(test_brow_raise),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -169,9 +169,16 @@ FT_API float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measur
  * patch's unit, ft_face_measure.mouth_patch); a parabola
  * through the best shift's neighbours refines it). The texture of the lips, beard and chin
  * moves with the jaw where the shape's inner-lip points may not: 0 at
- * rest, positive open, negative pressed. NAN when rest has no patch or a
+ * rest, positive open, negative pressed. Where the lower band matches
+ * poorly (its best shift's mean squared residual over half the band's
+ * variance at rest: a mouth opened as a painted cavity under a beard, or
+ * a track that jumped), the reading is bounded by the cavity's height
+ * (the median over the patch's central columns of the rows between the
+ * lips that differ from rest by over 20 grey levels against each of
+ * rest's rows within 2, after the patch's mean change is removed), or is
+ * that height where the shift is NAN. NAN when rest has no patch or a
  * flat one, or when a band's best shift is at an end of its range (no
- * located match). */
+ * located match) and the lower band matches well. */
 FT_API float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *rest);
 
 /* Raise of brow `eye` (0 image-left, 1) in m against the performer's rest,

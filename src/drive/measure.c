@@ -297,9 +297,9 @@ static void ft__mouth_patch(const ft_image *img, ft_point a, ft_point b, ft_poin
  * of rest with the rows shifted by it of cur (means removed); patches of
  * FT__MW columns and FT__MH rows. */
 #define ft__best_shift(cur, rest, j0, j1, s0, s1) \
-    ft__best_shift_wh(cur, rest, FT__MW, FT__MH, j0, j1, s0, s1)
+    ft__best_shift_wh(cur, rest, FT__MW, FT__MH, j0, j1, s0, s1, NULL)
 static float ft__best_shift_wh(const float *cur, const float *rest, int pw, int ph, int j0,
-                               int j1, int s0, int s1)
+                               int j1, int s0, int s1, double *best_e)
 {
     double e[64], best = -1.0;
     int s, j, i, n = 0, bs = s0, k;
@@ -337,6 +337,8 @@ static float ft__best_shift_wh(const float *cur, const float *rest, int pw, int 
         n++;
     }
     k = bs - s0;
+    if (best_e)
+        *best_e = best;   /* the best shift's mean squared residual */
     if (k > 0 && k < n - 1) {
         double a = e[k - 1], b = e[k], c = e[k + 1], den = a - 2.0 * b + c;
         if (den > 0.0)
@@ -346,6 +348,51 @@ static float ft__best_shift_wh(const float *cur, const float *rest, int pw, int 
      * jumped, a mouth not where the corners say) */
     return NAN;
 }
+
+/* The mouth's cavity (val 0050: a bearded mouth the rig opens as a painted
+ * cavity, teeth and lips, under the moustache while the beard below barely
+ * moves, so the lower band has no texture left to match): on each of the
+ * patch's central columns, the number of rows between the lips (0.2 U
+ * above to 0.45 U below the corners' midpoint) whose luminance differs
+ * from rest's by more than FT__CAV_T grey levels on every one of rest's
+ * rows within FT__CAV_S (a lip edge that moved by a row or two is not a
+ * cavity), after the patch's mean change (light) is removed; the median
+ * over the columns, in rest's corner distances. */
+#define FT__CAV_T 20.0f
+#define FT__CAV_S 2
+static int ft__cmp_f(const void *a, const void *b);
+static float ft__mouth_cavity(const ft_face_measure *m, const ft_face_measure *rest)
+{
+    const int j0 = (int)(0.4f / FT__MSTEP), j1 = (int)(1.05f / FT__MSTEP);
+    const float *cur = m->mouth_patch, *r = rest->mouth_patch;
+    float h[FT__MW], off = 0.0f;
+    int i, j, s, nc = 0;
+    for (j = 0; j < FT__MH * FT__MW; j++)
+        off += cur[j] - r[j];
+    off /= FT__MH * FT__MW;
+    for (i = FT__MW / 4; i < FT__MW - FT__MW / 4; i++) {
+        int c = 0;
+        for (j = j0; j <= j1; j++) {
+            float best = 1e30f;
+            for (s = -FT__CAV_S; s <= FT__CAV_S; s++)
+                if (j + s >= 0 && j + s < FT__MH) {
+                    float d = fabsf(cur[j * FT__MW + i] - r[(j + s) * FT__MW + i] - off);
+                    if (d < best)
+                        best = d;
+                }
+            c += best > FT__CAV_T;
+        }
+        h[nc++] = (float)c;
+    }
+    qsort(h, (size_t)nc, sizeof *h, ft__cmp_f);
+    return h[nc / 2] * FT__MSTEP * FT__MUNIT / rest->mouth_width;
+}
+
+/* The lower band's match is poor when its best shift leaves a mean squared
+ * residual over FT__MQ x the band's variance at rest (held-out TRAINING
+ * drivers: <= 0.44 on five of six, open frames of
+ * helen_trainset_2165528796_1 0.9-1.5; val 0050's open frames 0.5-0.66) */
+#define FT__MQ 0.5
 
 float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *rest)
 {
@@ -366,10 +413,32 @@ float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *res
         return NAN;
     if (!(rest->mouth_width > 1e-3f))
         return NAN;
-    /* patch units (FT__MUNIT iod) -> rest's corner distances */
-    return (ft__best_shift(m->mouth_patch, rest->mouth_patch, jl0, jl1, -4, 24) -
-            ft__best_shift(m->mouth_patch, rest->mouth_patch, ju0, ju1, -8, 4)) *
-           FT__MSTEP * FT__MUNIT / rest->mouth_width;
+    {
+        double el = 0.0, ml = 0.0, vl = 0.0;
+        int j, i, cnt = 0;
+        float lo = ft__best_shift_wh(m->mouth_patch, rest->mouth_patch, FT__MW, FT__MH, jl0,
+                                     jl1, -4, 24, &el);
+        float up = ft__best_shift(m->mouth_patch, rest->mouth_patch, ju0, ju1, -8, 4);
+        /* patch units (FT__MUNIT iod) -> rest's corner distances */
+        float open = (lo - up) * FT__MSTEP * FT__MUNIT / rest->mouth_width;
+        for (j = jl0; j <= jl1; j++)
+            for (i = 0; i < FT__MW; i++) {
+                ml += rest->mouth_patch[j * FT__MW + i];
+                cnt++;
+            }
+        ml /= cnt;
+        for (j = jl0; j <= jl1; j++)
+            for (i = 0; i < FT__MW; i++)
+                vl += (rest->mouth_patch[j * FT__MW + i] - ml) *
+                      (rest->mouth_patch[j * FT__MW + i] - ml);
+        vl /= cnt;
+        /* a poor lower-band match: its shift may be a false match (val
+         * 0050: jumps to 0.45 with the truth at 0.1); the cavity bounds
+         * it (fminf: the cavity alone where the shift is NAN) */
+        if (!(vl > 0.0) || el > FT__MQ * vl)
+            return fminf(open, ft__mouth_cavity(m, rest));
+        return open;
+    }
 }
 
 /* The brow's patch (ft_face_measure.brow_patch) from eye corners a -> b. */
@@ -421,7 +490,7 @@ float ft_face_brow_raise(const ft_face_measure *m, const ft_face_measure *rest, 
     j1 = jc + 9 > FT__BH - 1 ? FT__BH - 1 : jc + 9;
     if (j1 - j0 < 6)
         return NAN;
-    sh = ft__best_shift_wh(m->brow_patch[eye], r, FT__BW, FT__BH, j0, j1, -14, 14);
+    sh = ft__best_shift_wh(m->brow_patch[eye], r, FT__BW, FT__BH, j0, j1, -14, 14, NULL);
     return -sh * FT__BSTEP;
 }
 
