@@ -9,42 +9,7 @@
 
 #include "fuzz_common.h"
 
-#define XXH_INLINE_ALL
-#include <xxhash.h>
-
-static uint32_t fnv1a(const uint8_t *p, size_t n)
-{
-    uint32_t h = 2166136261u;
-    size_t i;
-    for (i = 0; i < n; i++) {
-        h ^= p[i];
-        h *= 16777619u;
-    }
-    return h;
-}
-
-static void put_le32(uint8_t *p, uint32_t v)
-{
-    p[0] = (uint8_t)v;
-    p[1] = (uint8_t)(v >> 8);
-    p[2] = (uint8_t)(v >> 16);
-    p[3] = (uint8_t)(v >> 24);
-}
-
-/* The checksum the version field asks for: from version 5 XXH3-64 in the
- * last 8 bytes, before it FNV-1a in the last 4. */
-static void reseal(uint8_t *b, size_t size)
-{
-    uint32_t version = (uint32_t)b[4] | (uint32_t)b[5] << 8 |
-                       (uint32_t)b[6] << 16 | (uint32_t)b[7] << 24;
-    if (version >= 5 && size >= 16) {
-        uint64_t h = (uint64_t)XXH3_64bits(b, size - 8);
-        put_le32(b + size - 8, (uint32_t)h);
-        put_le32(b + size - 4, (uint32_t)(h >> 32));
-    } else {
-        put_le32(b + size - 4, fnv1a(b, size - 4));
-    }
-}
+#include "../tests/ft_test_model.h" /* the checksums, computed independently */
 
 static void load_one(const uint8_t *data, size_t size, int *bad_checksum)
 {
@@ -108,7 +73,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (!fixed)
             return 0;
         memcpy(fixed, data, size);
-        reseal(fixed, size);
+        ft_test_model_reseal(fixed, size);
         bad_checksum = 0;
         load_one(fixed, size, &bad_checksum);
         FT_FUZZ_CHECK(!bad_checksum);

@@ -18,16 +18,6 @@ static ft_shape_model *g_m;   /* ASM + cascade, seed 7 */
 static uint8_t *g_buf;        /* its encoding */
 static size_t g_len;
 
-static void put_u32(uint8_t *p, uint32_t v)
-{
-    ft_test_le32(p, v);
-}
-
-static void reseal(uint8_t *b, size_t len)
-{
-    ft_test_model_reseal(b, len);
-}
-
 /* A grey face: light face disc on a mid background, dark blobs on the
  * landmarks (bigger on eyes and mouth), a dark jaw line. */
 static ft_image *draw_face(const ft_landmarks *lm)
@@ -302,8 +292,8 @@ static ft_status load_mutated(size_t off, uint32_t v, size_t cut, char *why,
     if (cut)
         memmove(b + off, b + off + cut, g_len - off - cut);
     else
-        put_u32(b + off, v);
-    reseal(b, len);
+        ft_test_le32(b + off, v);
+    ft_test_model_reseal(b, len);
     st = ft_shape_model_load_mem(b, len, &m);
     snprintf(why, cap, "%s", st != FT_OK ? ft_last_error() : "");
     ft_shape_model_destroy(m);
@@ -341,8 +331,8 @@ static void test_bad_sections(void **state)
         assert_int_equal(ft_shape_model_load_mem(b, l4, &m), FT_OK);
         ft_shape_model_destroy(m);
         m = NULL;
-        put_u32(b + 4, 3);
-        reseal(b, l4);
+        ft_test_le32(b + 4, 3);
+        ft_test_model_reseal(b, l4);
         assert_int_equal(ft_shape_model_load_mem(b, l4, &m), FT_ERR_CORRUPT);
         assert_null(m);
         free(b);
