@@ -61,92 +61,44 @@ ft_status ft__ert_alloc_stages(ft__ert *e)
 
 /* ---- writer ------------------------------------------------------------- */
 
-typedef struct ft__ew {
-    uint8_t *p;
-    size_t len, cap;
-    int oom;
-} ft__ew;
-
-static void ft__ew_bytes(ft__ew *w, const uint8_t *b, size_t n)
-{
-    if (w->oom)
-        return;
-    if (w->len + n > w->cap) {
-        size_t nc = w->cap ? w->cap : 65536;
-        uint8_t *np;
-        while (nc < w->len + n)
-            nc *= 2;
-        np = realloc(w->p, nc);
-        if (!np) {
-            w->oom = 1;
-            return;
-        }
-        w->p = np;
-        w->cap = nc;
-    }
-    memcpy(w->p + w->len, b, n);
-    w->len += n;
-}
-
-static void ft__ew_u32(ft__ew *w, uint32_t v)
-{
-    uint8_t b[4];
-    ft__le_put_u32(b, v);
-    ft__ew_bytes(w, b, 4);
-}
-
-static void ft__ew_f32(ft__ew *w, float f)
-{
-    uint32_t u;
-    memcpy(&u, &f, 4);
-    ft__ew_u32(w, u);
-}
-
-static void ft__ew_u16(ft__ew *w, uint16_t v)
-{
-    uint8_t b[2];
-    ft__le_put_u16(b, v);
-    ft__ew_bytes(w, b, 2);
-}
-
 ft_status ft__ert_encode(const ft__ert *e, uint8_t **buf, size_t *len)
 {
-    ft__ew w = {NULL, 0, 0, 0};
+    ft__le_wr w = {NULL, 0, 0, 0};
     size_t ns = ft__ert_nsplit(e), nl = ft__ert_nleaf(e), k;
     int s, i;
     *buf = NULL;
     *len = 0;
-    ft__ew_u32(&w, FT__ERT_TAG2);
-    ft__ew_u32(&w, (uint32_t)e->n_stages);
-    ft__ew_u32(&w, (uint32_t)e->depth);
-    ft__ew_u32(&w, (uint32_t)e->n_feat);
-    ft__ew_u32(&w, (uint32_t)e->n_basis);
-    ft__ew_f32(&w, e->radius_px);
-    ft__ew_u32(&w, (uint32_t)e->n_starts);
-    ft__ew_f32(&w, e->start_shift);
+    ft__le_wr_u32(&w, FT__ERT_TAG2);
+    ft__le_wr_u32(&w, (uint32_t)e->n_stages);
+    ft__le_wr_u32(&w, (uint32_t)e->depth);
+    ft__le_wr_u32(&w, (uint32_t)e->n_feat);
+    ft__le_wr_u32(&w, (uint32_t)e->n_basis);
+    ft__le_wr_f32(&w, e->radius_px);
+    ft__le_wr_u32(&w, (uint32_t)e->n_starts);
+    ft__le_wr_f32(&w, e->start_shift);
     for (s = 0; s < e->n_stages; s++) {
         const ft__ert_stage *t = &e->st[s];
         size_t nsplit = (size_t)t->n_trees * ns;
         size_t nleafv = (size_t)t->n_trees * nl * (size_t)e->n_basis;
-        ft__ew_u32(&w, (uint32_t)t->n_trees);
-        ft__ew_f32(&w, t->leaf_scale);
-        ft__ew_u32(&w, (uint32_t)t->flags);
+        ft__le_wr_u32(&w, (uint32_t)t->n_trees);
+        ft__le_wr_f32(&w, t->leaf_scale);
+        ft__le_wr_u32(&w, (uint32_t)t->flags);
         for (i = 0; i < e->n_feat; i++) {
-            ft__ew_u32(&w, t->anchor[i]);
-            ft__ew_f32(&w, t->off[2 * i]);
-            ft__ew_f32(&w, t->off[2 * i + 1]);
+            ft__le_wr_u32(&w, t->anchor[i]);
+            ft__le_wr_f32(&w, t->off[2 * i]);
+            ft__le_wr_f32(&w, t->off[2 * i + 1]);
         }
         for (k = 0; k < (size_t)e->n_basis * FT__SM_DIM; k++)
-            ft__ew_f32(&w, t->basis[k]);
+            ft__le_wr_f32(&w, t->basis[k]);
         for (k = 0; k < nsplit; k++) {
-            ft__ew_u16(&w, t->fa[k]);
-            ft__ew_u16(&w, t->fb[k]);
-            ft__ew_f32(&w, t->thr[k]);
+            ft__le_wr_u16(&w, t->fa[k]);
+            ft__le_wr_u16(&w, t->fb[k]);
+            ft__le_wr_f32(&w, t->thr[k]);
         }
         for (k = 0; k < nleafv; k++)
-            ft__ew_u16(&w, (uint16_t)t->leaf[k]);
+            ft__le_wr_u16(&w, (uint16_t)t->leaf[k]);
         if (nleafv & 1)
-            ft__ew_u16(&w, 0); /* pad to 4 bytes */
+            ft__le_wr_u16(&w, 0); /* pad to 4 bytes */
     }
     if (w.oom) {
         free(w.p);

@@ -135,104 +135,62 @@ static int ft__rd_f32s(ft__rd *r, float *dst, size_t n, int *nonfinite)
     return 1;
 }
 
-typedef struct ft__wr {
-    uint8_t *p;
-    size_t len, cap;
-    int oom;
-} ft__wr;
-
-/* Room for n more bytes at w->p + w->len (NULL after a failure). */
-static uint8_t *ft__wr_room(ft__wr *w, size_t n)
-{
-    if (w->oom)
-        return NULL;
-    if (w->len + n > w->cap) {
-        size_t nc = w->cap ? w->cap : 65536;
-        uint8_t *np;
-        while (nc < w->len + n)
-            nc *= 2;
-        np = realloc(w->p, nc);
-        if (!np) {
-            w->oom = 1;
-            return NULL;
-        }
-        w->p = np;
-        w->cap = nc;
-    }
-    w->len += n;
-    return w->p + w->len - n;
-}
-
-static void ft__wr_u32(ft__wr *w, uint32_t v)
-{
-    uint8_t *q = ft__wr_room(w, 4);
-    if (q)
-        ft__le_put_u32(q, v);
-}
-
-static void ft__wr_f32(ft__wr *w, float f)
-{
-    uint32_t u;
-    memcpy(&u, &f, 4);
-    ft__wr_u32(w, u);
-}
-
-static void ft__wr_f32s(ft__wr *w, const float *f, size_t n)
+static void ft__wr_f32s(ft__le_wr *w, const float *f, size_t n)
 {
     size_t i;
     for (i = 0; i < n; i++)
-        ft__wr_f32(w, f[i]);
+        ft__le_wr_f32(w, f[i]);
 }
 
 static ft_status ft__shape_model_encode_impl(const ft_shape_model *m, uint8_t **buf,
                                 size_t *len)
 {
-    ft__wr w = {NULL, 0, 0, 0};
+    ft__le_wr w = {NULL, 0, 0, 0};
     int l, i;
     if (!m || !buf || !len)
         return FT_ERR_INVALID_ARG;
     *buf = NULL;
     *len = 0;
     /* magic as bytes, then little-endian fields */
-    ft__wr_u32(&w, (uint32_t)'F' | (uint32_t)'T' << 8 | (uint32_t)'S' << 16 |
+    ft__le_wr_u32(&w, (uint32_t)'F' | (uint32_t)'T' << 8 | (uint32_t)'S' << 16 |
                        (uint32_t)'M' << 24);
-    ft__wr_u32(&w, FT__SM_VERSION);
-    ft__wr_u32(&w, (uint32_t)m->flags);
-    ft__wr_u32(&w, FT__SM_NPTS);
-    ft__wr_u32(&w, (uint32_t)m->n_modes);
-    ft__wr_u32(&w, (uint32_t)m->n_levels);
-    ft__wr_u32(&w, (uint32_t)m->crop_size);
-    ft__wr_f32(&w, m->crop_scale);
-    ft__wr_u32(&w, (uint32_t)m->prof_half);
-    ft__wr_u32(&w, (uint32_t)m->patch_cells);
-    ft__wr_u32(&w, (uint32_t)m->patch_cell_px);
-    ft__wr_u32(&w, (uint32_t)m->patch_bins);
-    ft__wr_u32(&w, (uint32_t)m->patch_rank);
-    ft__wr_f32(&w, m->variance_kept);
-    ft__wr_u32(&w, (uint32_t)m->n_train);
-    ft__wr_u32(&w, (uint32_t)m->n_priors);
+    ft__le_wr_u32(&w, FT__SM_VERSION);
+    ft__le_wr_u32(&w, (uint32_t)m->flags);
+    ft__le_wr_u32(&w, FT__SM_NPTS);
+    ft__le_wr_u32(&w, (uint32_t)m->n_modes);
+    ft__le_wr_u32(&w, (uint32_t)m->n_levels);
+    ft__le_wr_u32(&w, (uint32_t)m->crop_size);
+    ft__le_wr_f32(&w, m->crop_scale);
+    ft__le_wr_u32(&w, (uint32_t)m->prof_half);
+    ft__le_wr_u32(&w, (uint32_t)m->patch_cells);
+    ft__le_wr_u32(&w, (uint32_t)m->patch_cell_px);
+    ft__le_wr_u32(&w, (uint32_t)m->patch_bins);
+    ft__le_wr_u32(&w, (uint32_t)m->patch_rank);
+    ft__le_wr_f32(&w, m->variance_kept);
+    ft__le_wr_u32(&w, (uint32_t)m->n_train);
+    ft__le_wr_u32(&w, (uint32_t)m->n_priors);
     ft__wr_f32s(&w, m->mean, FT__SM_DIM);
     ft__wr_f32s(&w, m->evals, (size_t)m->n_modes);
     ft__wr_f32s(&w, m->modes, (size_t)m->n_modes * FT__SM_DIM);
     for (i = 0; i < m->n_priors; i++) {
-        ft__wr_u32(&w, (uint32_t)m->priors[i].kind);
-        ft__wr_f32(&w, m->priors[i].dx);
-        ft__wr_f32(&w, m->priors[i].dy);
-        ft__wr_f32(&w, m->priors[i].scale);
+        ft__le_wr_u32(&w, (uint32_t)m->priors[i].kind);
+        ft__le_wr_f32(&w, m->priors[i].dx);
+        ft__le_wr_f32(&w, m->priors[i].dy);
+        ft__le_wr_f32(&w, m->priors[i].scale);
     }
     for (l = 0; l < m->n_levels; l++)
         for (i = 0; i < FT__SM_NPTS; i++) {
             const ft__profile *p = &m->prof[l * FT__SM_NPTS + i];
-            ft__wr_u32(&w, (uint32_t)p->kind);
-            ft__wr_u32(&w, (uint32_t)p->dim);
-            ft__wr_u32(&w, (uint32_t)p->rank);
+            ft__le_wr_u32(&w, (uint32_t)p->kind);
+            ft__le_wr_u32(&w, (uint32_t)p->dim);
+            ft__le_wr_u32(&w, (uint32_t)p->rank);
             ft__wr_f32s(&w, p->mean, (size_t)p->dim);
             if (p->kind == FT__PROF_1D) {
                 ft__wr_f32s(&w, p->icov, (size_t)p->dim * (size_t)p->dim);
             } else {
                 ft__wr_f32s(&w, p->ieval, (size_t)p->rank);
                 ft__wr_f32s(&w, p->evec, (size_t)p->rank * (size_t)p->dim);
-                ft__wr_f32(&w, p->iresid);
+                ft__le_wr_f32(&w, p->iresid);
             }
         }
     if (m->ert && !w.oom) {
@@ -242,7 +200,7 @@ static ft_status ft__shape_model_encode_impl(const ft_shape_model *m, uint8_t **
         if (ft__ert_encode(m->ert, &eb, &el) != FT_OK) {
             w.oom = 1;
         } else {
-            uint8_t *q = ft__wr_room(&w, el);
+            uint8_t *q = ft__le_wr_room(&w, el);
             if (q)
                 memcpy(q, eb, el);
             free(eb);
@@ -250,7 +208,7 @@ static ft_status ft__shape_model_encode_impl(const ft_shape_model *m, uint8_t **
     }
     if (!w.oom) { /* version 5: XXH3-64 of every byte before it */
         uint64_t sum = ft__sm_xxh3(w.p, w.len);
-        uint8_t *q = ft__wr_room(&w, 8);
+        uint8_t *q = ft__le_wr_room(&w, 8);
         if (q)
             ft__le_put_u64(q, sum);
     }
