@@ -59,16 +59,47 @@ static int ft__push_rect(ft__rectvec *v, int x, int y, int w, int h)
     return 1;
 }
 
+/* The two passes of ft__resize_linear. Horizontal: pixels x0.. of the
+ * row r from the source row s (11-bit weights, the edge clamped). */
+static void ft__hpass(const uint8_t *s, int sw, int dw, int x0, const int *xofs,
+                      const int16_t *alpha, int32_t *r)
+{
+    int x;
+    for (x = x0; x < dw; x++) {
+        int a = xofs[x], a1 = a + 1 < sw ? a + 1 : a;
+        r[x] = s[a] * alpha[2 * x] + s[a1] * alpha[2 * x + 1];
+    }
+}
+
+/* Vertical: pixels x0.. of the destination row from the two rows. */
+static void ft__vpass(const int32_t *r0, const int32_t *r1, int b0, int b1, int x0,
+                      int dw, uint8_t *d)
+{
+    int x;
+    for (x = x0; x < dw; x++)
+        d[x] = (uint8_t)((b0 * r0[x] + b1 * r1[x] + (1 << 21)) >> 22);
+}
+
+typedef void (*ft__hpass_fn)(const uint8_t *s, int sw, int dw, int x0,
+                             const int *xofs, const int16_t *alpha, int32_t *r);
+typedef void (*ft__vpass_fn)(const int32_t *r0, const int32_t *r1, int b0, int b1,
+                             int x0, int dw, uint8_t *d);
+
 /* Bilinear resize with OpenCV's INTER_LINEAR conventions (pixel centres at
- * +0.5, 11-bit fixed-point weights, edge clamping). */
+ * +0.5, 11-bit fixed-point weights, edge clamping), with the given passes
+ * (ft__hpass / ft__vpass, or their AVX2 forms, which give the same bytes).
+ * hp's x0 is the number of leading pixels whose 4 source bytes a + 0..3
+ * lie in the row, rounded down to 8 (what an 8-pixel gather may read);
+ * the scalar pass starts where its x0 says, so it is given 0. */
 static void ft__resize_linear(const uint8_t *src, int sw, int sh,
                               ptrdiff_t sstride, uint8_t *dst, int dw, int dh,
-                              int *xofs, int16_t *alpha, int32_t *rows)
+                              int *xofs, int16_t *alpha, int32_t *rows,
+                              ft__hpass_fn hp, ft__vpass_fn vp)
 {
     double sx_scale = (double)sw / dw, sy_scale = (double)sh / dh;
     int32_t *r0 = rows, *r1 = rows + dw;
     int prev0 = -1, prev1 = -1;
-    int x, y;
+    int x, y, nv = 0;
     for (x = 0; x < dw; x++) {
         double fx = (x + 0.5) * sx_scale - 0.5;
         int sx = (int)floor(fx);
@@ -81,10 +112,14 @@ static void ft__resize_linear(const uint8_t *src, int sw, int sh,
         alpha[2 * x] = (int16_t)lrint((1.0 - fx) * 2048);
         alpha[2 * x + 1] = (int16_t)(2048 - alpha[2 * x]);
     }
+    if (hp != ft__hpass) {
+        for (nv = 0; nv < dw && xofs[nv] + 3 < sw; nv++)
+            ;
+        nv &= ~7;
+    }
     for (y = 0; y < dh; y++) {
         double fy = (y + 0.5) * sy_scale - 0.5;
         int sy = (int)floor(fy), sy1, b0, b1;
-        uint8_t *d = dst + (size_t)y * (size_t)dw;
         fy -= sy;
         if (sy < 0)
             fy = 0, sy = 0;
@@ -102,24 +137,15 @@ static void ft__resize_linear(const uint8_t *src, int sw, int sh,
                 prev0 = prev1;
                 prev1 = -1;
             } else {
-                const uint8_t *s = src + (ptrdiff_t)sy * sstride;
-                for (x = 0; x < dw; x++) {
-                    int a = xofs[x], a1 = a + 1 < sw ? a + 1 : a;
-                    r0[x] = s[a] * alpha[2 * x] + s[a1] * alpha[2 * x + 1];
-                }
+                hp(src + (ptrdiff_t)sy * sstride, sw, dw, nv, xofs, alpha, r0);
                 prev0 = sy;
             }
         }
         if (sy1 != prev1) {
-            const uint8_t *s = src + (ptrdiff_t)sy1 * sstride;
-            for (x = 0; x < dw; x++) {
-                int a = xofs[x], a1 = a + 1 < sw ? a + 1 : a;
-                r1[x] = s[a] * alpha[2 * x] + s[a1] * alpha[2 * x + 1];
-            }
+            hp(src + (ptrdiff_t)sy1 * sstride, sw, dw, nv, xofs, alpha, r1);
             prev1 = sy1;
         }
-        for (x = 0; x < dw; x++)
-            d[x] = (uint8_t)((b0 * r0[x] + b1 * r1[x] + (1 << 21)) >> 22);
+        vp(r0, r1, b0, b1, 0, dw, dst + (size_t)y * (size_t)dw);
     }
 }
 
@@ -611,20 +637,18 @@ ft__hpass8(const uint8_t *s, int sw, int dw, int nv, const int *xofs,
                             _mm256_madd_epi16(pr, _mm256_loadu_si256(
                                                       (const __m256i *)(alpha + 2 * x))));
     }
-    for (; x < dw; x++) {
-        int a = xofs[x], a1 = a + 1 < sw ? a + 1 : a;
-        r[x] = s[a] * alpha[2 * x] + s[a1] * alpha[2 * x + 1];
-    }
+    ft__hpass(s, sw, dw, nv, xofs, alpha, r);
 }
 
 __attribute__((target("avx2"))) static void
-ft__vpass8(const int32_t *r0, const int32_t *r1, int b0, int b1, int dw, uint8_t *d)
+ft__vpass8(const int32_t *r0, const int32_t *r1, int b0, int b1, int x0, int dw,
+           uint8_t *d)
 {
     const __m256i w0 = _mm256_set1_epi32(b0), w1 = _mm256_set1_epi32(b1);
     const __m256i half = _mm256_set1_epi32(1 << 21);
     const __m256i pick = _mm256_setr_epi32(0, 4, 0, 4, 0, 4, 0, 4);
     int x;
-    for (x = 0; x + 8 <= dw; x += 8) {
+    for (x = x0; x + 8 <= dw; x += 8) {
         __m256i v = _mm256_add_epi32(
             _mm256_add_epi32(_mm256_mullo_epi32(w0, _mm256_loadu_si256((const __m256i *)(r0 + x))),
                              _mm256_mullo_epi32(w1, _mm256_loadu_si256((const __m256i *)(r1 + x)))),
@@ -635,64 +659,7 @@ ft__vpass8(const int32_t *r0, const int32_t *r1, int b0, int b1, int dw, uint8_t
         v = _mm256_permutevar8x32_epi32(v, pick);
         _mm_storel_epi64((__m128i *)(d + x), _mm256_castsi256_si128(v));
     }
-    for (; x < dw; x++)
-        d[x] = (uint8_t)((b0 * r0[x] + b1 * r1[x] + (1 << 21)) >> 22);
-}
-
-/* ft__resize_linear with the passes above */
-__attribute__((target("avx2"))) static void
-ft__resize_linear8(const uint8_t *src, int sw, int sh, ptrdiff_t sstride,
-                   uint8_t *dst, int dw, int dh, int *xofs, int16_t *alpha,
-                   int32_t *rows)
-{
-    double sx_scale = (double)sw / dw, sy_scale = (double)sh / dh;
-    int32_t *r0 = rows, *r1 = rows + dw;
-    int prev0 = -1, prev1 = -1;
-    int x, y, nv;
-    for (x = 0; x < dw; x++) {
-        double fx = (x + 0.5) * sx_scale - 0.5;
-        int sx = (int)floor(fx);
-        fx -= sx;
-        if (sx < 0)
-            fx = 0, sx = 0;
-        if (sx >= sw - 1)
-            fx = 0, sx = sw - 1;
-        xofs[x] = sx;
-        alpha[2 * x] = (int16_t)lrint((1.0 - fx) * 2048);
-        alpha[2 * x + 1] = (int16_t)(2048 - alpha[2 * x]);
-    }
-    for (nv = 0; nv < dw && xofs[nv] + 3 < sw; nv++)
-        ;
-    nv &= ~7;
-    for (y = 0; y < dh; y++) {
-        double fy = (y + 0.5) * sy_scale - 0.5;
-        int sy = (int)floor(fy), sy1, b0, b1;
-        fy -= sy;
-        if (sy < 0)
-            fy = 0, sy = 0;
-        if (sy >= sh - 1)
-            fy = 0, sy = sh - 1;
-        sy1 = sy + 1 < sh ? sy + 1 : sy;
-        b0 = (int)lrint((1.0 - fy) * 2048);
-        b1 = 2048 - b0;
-        if (sy != prev0) {
-            if (sy == prev1) {
-                int32_t *t = r0;
-                r0 = r1;
-                r1 = t;
-                prev0 = prev1;
-                prev1 = -1;
-            } else {
-                ft__hpass8(src + (ptrdiff_t)sy * sstride, sw, dw, nv, xofs, alpha, r0);
-                prev0 = sy;
-            }
-        }
-        if (sy1 != prev1) {
-            ft__hpass8(src + (ptrdiff_t)sy1 * sstride, sw, dw, nv, xofs, alpha, r1);
-            prev1 = sy1;
-        }
-        ft__vpass8(r0, r1, b0, b1, dw, dst + (size_t)y * (size_t)dw);
-    }
+    ft__vpass(r0, r1, b0, b1, x, dw, d);
 }
 
 /* ft__integrals without the squares, 8 pixels at a time: the row's prefix
@@ -879,10 +846,12 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
         } else {
 #ifdef FT__SCAN_AVX2
             if (cpu8)
-                ft__resize_linear8(gray, w, h, stride, img, sw, sh, xofs, alpha, rows);
+                ft__resize_linear(gray, w, h, stride, img, sw, sh, xofs, alpha, rows,
+                                  ft__hpass8, ft__vpass8);
             else
 #endif
-                ft__resize_linear(gray, w, h, stride, img, sw, sh, xofs, alpha, rows);
+                ft__resize_linear(gray, w, h, stride, img, sw, sh, xofs, alpha, rows,
+                                  ft__hpass, ft__vpass);
         }
         sst = sw + 1;
 #ifdef FT__SCAN_AVX2
