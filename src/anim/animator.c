@@ -92,24 +92,13 @@ ft_status ft_animator_render(ft_animator *an, const ft_image *src,
 /* Bilinear sample of img at (x, y) (clamped) into px (channels bytes). */
 static void ft__sample(const ft_image *img, float x, float y, uint8_t *px)
 {
-    int x0, y0, x1, y1, c;
-    float fx, fy;
-    const uint8_t *a, *b, *cc, *d;
-    x = ft__clampf(x, 0.0f, (float)(img->width - 1));
-    y = ft__clampf(y, 0.0f, (float)(img->height - 1));
-    x0 = (int)x;
-    y0 = (int)y;
-    x1 = x0 + 1 < img->width ? x0 + 1 : x0;
-    y1 = y0 + 1 < img->height ? y0 + 1 : y0;
-    fx = x - (float)x0;
-    fy = y - (float)y0;
-    a = ft_image_px(img, x0, y0);
-    b = ft_image_px(img, x1, y0);
-    cc = ft_image_px(img, x0, y1);
-    d = ft_image_px(img, x1, y1);
+    ft__bl_cell q = ft__bl_cell_at(x, y, img->width, img->height);
+    const uint8_t *a = ft_image_px(img, q.x0, q.y0), *b = ft_image_px(img, q.x1, q.y0);
+    const uint8_t *cc = ft_image_px(img, q.x0, q.y1), *d = ft_image_px(img, q.x1, q.y1);
+    int c;
     for (c = 0; c < img->channels; c++) {
-        float t = a[c] + (b[c] - a[c]) * fx, u = cc[c] + (d[c] - cc[c]) * fx;
-        px[c] = (uint8_t)ft__clampf(t + (u - t) * fy + 0.5f, 0.0f, 255.0f);
+        float t = a[c] + (b[c] - a[c]) * q.fx, u = cc[c] + (d[c] - cc[c]) * q.fx;
+        px[c] = (uint8_t)ft__clampf(t + (u - t) * q.fy + 0.5f, 0.0f, 255.0f);
     }
 }
 

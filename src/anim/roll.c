@@ -126,17 +126,11 @@ void ft__roll_fwd(const ft__roll_res *r, float x, float y, float *ox, float *oy)
  * to the map. */
 static void ft__disp(const ft_map *m, float x, float y, float *dx, float *dy)
 {
-    int W = m->width, H = m->height, x0, y0, x1, y1;
-    float fx, fy;
+    int W = m->width;
+    ft__bl_cell q = ft__bl_cell_at(x, y, W, m->height);
+    int x0 = q.x0, y0 = q.y0, x1 = q.x1, y1 = q.y1;
+    float fx = q.fx, fy = q.fy;
     const float *a, *b, *c, *d;
-    x = ft__clampf(x, 0.0f, (float)(W - 1));
-    y = ft__clampf(y, 0.0f, (float)(H - 1));
-    x0 = (int)x;
-    y0 = (int)y;
-    x1 = x0 + 1 < W ? x0 + 1 : x0;
-    y1 = y0 + 1 < H ? y0 + 1 : y0;
-    fx = x - (float)x0;
-    fy = y - (float)y0;
     a = m->xy + ((size_t)y0 * W + x0) * 2;
     b = m->xy + ((size_t)y0 * W + x1) * 2;
     c = m->xy + ((size_t)y1 * W + x0) * 2;

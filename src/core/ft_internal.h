@@ -82,6 +82,28 @@ static inline float ft__clampf(float v, float lo, float hi)
     return v < lo ? lo : (v > hi ? hi : v);
 }
 
+/* The 2x2 cell of a bilinear sample at (x, y) in a w x h grid, clamped
+ * to it: corners (x0, y0) and (x1, y1) (x1 = x0 in the last column, y1 =
+ * y0 in the last row) and the far corners' weights fx, fy. */
+typedef struct ft__bl_cell {
+    int x0, y0, x1, y1;
+    float fx, fy;
+} ft__bl_cell;
+
+static inline ft__bl_cell ft__bl_cell_at(float x, float y, int w, int h)
+{
+    ft__bl_cell c;
+    x = ft__clampf(x, 0.0f, (float)(w - 1));
+    y = ft__clampf(y, 0.0f, (float)(h - 1));
+    c.x0 = (int)x;
+    c.y0 = (int)y;
+    c.x1 = c.x0 + 1 < w ? c.x0 + 1 : c.x0;
+    c.y1 = c.y0 + 1 < h ? c.y0 + 1 : c.y0;
+    c.fx = x - (float)c.x0;
+    c.fy = y - (float)c.y0;
+    return c;
+}
+
 static inline int ft__clampi(int v, int lo, int hi)
 {
     return v < lo ? lo : (v > hi ? hi : v);

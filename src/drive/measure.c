@@ -121,21 +121,12 @@ static float ft__lum(const ft_image *img, float x, float y)
 /* Bilinear luminance at (x, y), clamped to the image. */
 static float ft__lum_bl(const ft_image *img, float x, float y)
 {
-    int x0, y0, x1, y1;
-    float fx, fy, a, b, c, d;
-    x = x < 0.0f ? 0.0f : (x > (float)(img->width - 1) ? (float)(img->width - 1) : x);
-    y = y < 0.0f ? 0.0f : (y > (float)(img->height - 1) ? (float)(img->height - 1) : y);
-    x0 = (int)x;
-    y0 = (int)y;
-    x1 = x0 + 1 < img->width ? x0 + 1 : x0;
-    y1 = y0 + 1 < img->height ? y0 + 1 : y0;
-    fx = x - (float)x0;
-    fy = y - (float)y0;
-    a = ft__lum(img, (float)x0, (float)y0);
-    b = ft__lum(img, (float)x1, (float)y0);
-    c = ft__lum(img, (float)x0, (float)y1);
-    d = ft__lum(img, (float)x1, (float)y1);
-    return (a + (b - a) * fx) * (1.0f - fy) + (c + (d - c) * fx) * fy;
+    ft__bl_cell q = ft__bl_cell_at(x, y, img->width, img->height);
+    float a = ft__lum(img, (float)q.x0, (float)q.y0);
+    float b = ft__lum(img, (float)q.x1, (float)q.y0);
+    float c = ft__lum(img, (float)q.x0, (float)q.y1);
+    float d = ft__lum(img, (float)q.x1, (float)q.y1);
+    return (a + (b - a) * q.fx) * (1.0f - q.fy) + (c + (d - c) * q.fx) * q.fy;
 }
 
 /* The eye's window: FT__EW x FT__EH cells of the patch, the patch having

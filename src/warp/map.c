@@ -404,17 +404,10 @@ ft_status ft_remap(const ft_image *src, const ft_map *map,
 static void ft__sample_field(const float *f, int w, int h, float x, float y,
                              float *dx, float *dy)
 {
-    int ix, iy, jx, jy;
-    float tx, ty;
+    ft__bl_cell q = ft__bl_cell_at(x, y, w, h);
+    int ix = q.x0, iy = q.y0, jx = q.x1, jy = q.y1;
+    float tx = q.fx, ty = q.fy;
     const float *a, *b, *c, *d;
-    x = ft__clampf(x, 0.0f, (float)(w - 1));
-    y = ft__clampf(y, 0.0f, (float)(h - 1));
-    ix = (int)x;
-    iy = (int)y;
-    jx = ix + 1 < w ? ix + 1 : ix;
-    jy = iy + 1 < h ? iy + 1 : iy;
-    tx = x - (float)ix;
-    ty = y - (float)iy;
     a = f + ((size_t)iy * w + ix) * 2;
     b = f + ((size_t)iy * w + jx) * 2;
     c = f + ((size_t)jy * w + ix) * 2;
