@@ -19,6 +19,7 @@
 #include <time.h>
 
 #include "facetoon/facetoon.h"
+#include "bench_faces.h"
 
 #define MAXF 4096
 
@@ -177,27 +178,17 @@ int main(int argc, char **argv)
         return 0;
     }
     while (fgets(line, sizeof line, idx)) {
-        char *f[32], *p = line;
+        char *f[32];
         int nf = 0;
         ft_image *img = NULL;
         ft_landmarks gt;
         ft_rect box;
-        while (nf < 32) {
-            f[nf++] = p;
-            p = strchr(p, ',');
-            if (!p)
-                break;
-            *p++ = 0;
-        }
+        nf = ft_bench_csv_fields(line, f, 32);
         if (nf < 14 || !strcmp(f[0], "name"))
             continue;
         if (limit && nfaces >= limit)
             break;
-        snprintf(path, sizeof path, "%s/%s.pts", dir, f[0]);
-        if (ft_landmarks_load(path, 0, &gt, NULL) != FT_OK)
-            continue;
-        snprintf(path, sizeof path, "%s/%s.jpg", dir, f[0]);
-        if (ft_image_load(path, NULL, &img) != FT_OK)
+        if (!ft_bench_load_face(dir, f[0], &gt, &img))
             continue;
         nfaces++;
         box.x = (float)atof(f[nf - 4]);

@@ -67,6 +67,7 @@
 #include <time.h>
 
 #include "facetoon/facetoon.h"
+#include "bench_faces.h"
 #include "shape/ert_internal.h"
 
 #define MAXF 4096
@@ -345,29 +346,19 @@ int main(int argc, char **argv)
         return 0;
     }
     while (fgets(line, sizeof line, idx)) {
-        char *f[32], *p = line;
+        char *f[32];
         int nf = 0, v;
         ft_image *img = NULL;
         ft_landmarks gt;
         det_t d;
         double asm_pts[FT__SM_DIM], asm_ms = 0;
         int asm_done = 0;
-        while (nf < 32) {
-            f[nf++] = p;
-            p = strchr(p, ',');
-            if (!p)
-                break;
-            *p++ = 0;
-        }
+        nf = ft_bench_csv_fields(line, f, 32);
         if (nf < 14 || !strcmp(f[0], "name"))
             continue;
         if (limit && nfaces >= limit)
             break;
-        snprintf(path, sizeof path, "%s/%s.pts", dir, f[0]);
-        if (ft_landmarks_load(path, 0, &gt, NULL) != FT_OK)
-            continue;
-        snprintf(path, sizeof path, "%s/%s.jpg", dir, f[0]);
-        if (ft_image_load(path, NULL, &img) != FT_OK)
+        if (!ft_bench_load_face(dir, f[0], &gt, &img))
             continue;
         nfaces++;
         memset(&d, 0, sizeof d);
