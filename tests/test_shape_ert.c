@@ -551,6 +551,30 @@ static void test_mirror(void **state)
     assert_true(e_mir <= e_plain * 1.02);
 }
 
+/* What a re-fit from the ASM's points al gives: one pass of the cascade
+ * from the mean aligned to them (c without its re-fits), the eye points
+ * then half way to the ASM's. */
+static void asm_started(const ft__ert_cfg *c, const ft_image *im, const ft_landmarks *al,
+                        double *want)
+{
+    ft__ert_cfg c1 = *c;
+    double s[FT__SM_DIM];
+    int i;
+    for (i = 0; i < 68; i++) {
+        s[2 * i] = al->pt[i].x;
+        s[2 * i + 1] = al->pt[i].y;
+    }
+    ft__ert_realign(g_m, s);
+    c1.passes = 1;
+    c1.asm_retry = 0;
+    c1.asm_refine = 0;
+    ft__ert_fit_cfg(g_m, ft__model_ert(g_m), im, s, &c1, want, NULL);
+    for (i = 36; i < 48; i++) {
+        want[2 * i] += 0.5 * (al->pt[i].x - want[2 * i]);
+        want[2 * i + 1] += 0.5 * (al->pt[i].y - want[2 * i + 1]);
+    }
+}
+
 /* FT_FIT_AUTO's re-tries: below the disagreement thresholds the cascade's
  * fit stands; above asm_retry the fit is the cascade from the ASM's fit
  * from the box, above asm_refine only from the ASM's refinement of the
@@ -581,21 +605,7 @@ static void test_asm_retry(void **state)
     assert_int_equal(ft__ert_fit_box_cfg(g_m, im, &box, NULL, &o, &c, r, &sp2), FT_OK);
     o.method = FT_FIT_ASM;
     assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &al), FT_OK);
-    for (i = 0; i < 68; i++) {
-        s[2 * i] = al.pt[i].x;
-        s[2 * i + 1] = al.pt[i].y;
-    }
-    ft__ert_realign(g_m, s);
-    {
-        ft__ert_cfg c1 = c;
-        c1.passes = 1;
-        c1.asm_retry = 0;
-        ft__ert_fit_cfg(g_m, ft__model_ert(g_m), im, s, &c1, want, NULL);
-    }
-    for (i = 36; i < 48; i++) {
-        want[2 * i] += 0.5 * (al.pt[i].x - want[2 * i]);
-        want[2 * i + 1] += 0.5 * (al.pt[i].y - want[2 * i + 1]);
-    }
+    asm_started(&c, im, &al, want);
     for (i = 0; i < FT__SM_DIM; i++)
         assert_true(fabs(r[i] - want[i]) < 1e-9);
     assert_true(memcmp(r, plain, sizeof r) != 0);
@@ -608,21 +618,7 @@ static void test_asm_retry(void **state)
         al.pt[i].y = (float)plain[2 * i + 1];
     }
     assert_int_equal(ft_shape_fit_from(g_m, im, &al, &o, &al), FT_OK);
-    for (i = 0; i < 68; i++) {
-        s[2 * i] = al.pt[i].x;
-        s[2 * i + 1] = al.pt[i].y;
-    }
-    ft__ert_realign(g_m, s);
-    {
-        ft__ert_cfg c1 = c;
-        c1.passes = 1;
-        c1.asm_refine = 0;
-        ft__ert_fit_cfg(g_m, ft__model_ert(g_m), im, s, &c1, want, NULL);
-    }
-    for (i = 36; i < 48; i++) {
-        want[2 * i] += 0.5 * (al.pt[i].x - want[2 * i]);
-        want[2 * i + 1] += 0.5 * (al.pt[i].y - want[2 * i + 1]);
-    }
+    asm_started(&c, im, &al, want);
     for (i = 0; i < FT__SM_DIM; i++)
         assert_true(fabs(r[i] - want[i]) < 1e-9);
     /* the public entry: FT_FIT_ERT is the cascade alone, mirrored */
