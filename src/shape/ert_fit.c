@@ -303,9 +303,7 @@ static void ft__ert_to_lm(const double *s, ft_landmarks *out)
 
 /* ---- mirrored fits ------------------------------------------------------ */
 
-/* o := s seen in the image mirrored about its vertical axis (x -> w - 1 - x,
- * every point swapped with its mirror partner); an involution, o != s */
-static void ft__ert_flip(const double *s, int w, double *o)
+void ft__ert_flip(const double *s, int w, double *o)
 {
     int i;
     for (i = 0; i < FT__SM_NPTS; i++) {

@@ -83,6 +83,11 @@ float ft__ert_sample(const ft_image *img, double x, double y, int f, int flip);
 
 /* shape := the mean mapped onto shape by their similarity (in place) */
 void ft__ert_realign(const ft_shape_model *m, double *shape);
+/* o := s seen in the image w pixels wide mirrored about its vertical axis
+ * (x -> w - 1 - x, every point swapped with its mirror partner); an
+ * involution, o != s. The fit's mirrored pass and training's mirrored
+ * faces (ert_fit.c). */
+void ft__ert_flip(const double *s, int w, double *o);
 
 /* Run the cascade from one start shape (image coordinates, xy interleaved)
  * in place. flip as ft__ert_sample (the shape is then in mirrored image

@@ -94,16 +94,6 @@ typedef struct ft__sample {
     double gt[FT__SM_DIM];
 } ft__sample;
 
-static void ft__flip_shape(const double *s, int w, double *o)
-{
-    int i;
-    for (i = 0; i < FT__SM_NPTS; i++) {
-        int j = ft_shape_mirror_index(i);
-        o[2 * i] = (w - 1) - s[2 * j];
-        o[2 * i + 1] = s[2 * j + 1];
-    }
-}
-
 static void ft__mean_d(const ft_shape_model *m, double *mean)
 {
     int i;
@@ -595,7 +585,7 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
             double gt[FT__SM_DIM];
             ft__sim G;
             if (flip)
-                ft__flip_shape(faces[f].gt, w, gt);
+                ft__ert_flip(faces[f].gt, w, gt);
             else
                 memcpy(gt, faces[f].gt, sizeof gt);
             G = ft__sim_fit(T.mean, gt, NULL, FT__SM_NPTS);
@@ -609,7 +599,7 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
                     ft__ert_box_start(m, &faces[f].box, FT_BOX_DETECTOR,
                                       faces[f].angle, start);
                     if (flip)
-                        ft__flip_shape(start, w, S->cur);
+                        ft__ert_flip(start, w, S->cur);
                     else
                         memcpy(S->cur, start, sizeof S->cur);
                 } else {
@@ -657,7 +647,7 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
                         if (q == f)
                             q = (q + 1) % n;
                         if (qf)
-                            ft__flip_shape(faces[q].gt, faces[q].grey->width, sh);
+                            ft__ert_flip(faces[q].gt, faces[q].grey->width, sh);
                         else
                             memcpy(sh, faces[q].gt, sizeof sh);
                         A = ft__sim_fit(T.mean, sh, NULL, FT__SM_NPTS);
