@@ -213,6 +213,69 @@ static void test_upload_too_large(void **state)
     assert_int_equal(ft_test_server_stop(&s), 0);
 }
 
+/* A body declared at more than FT__DRAIN_FACTOR (4) x the limit is refused
+ * before it is read. A client that announces it (Expect: 100-continue, as
+ * curl does for large bodies) gets the 413 instead of the go-ahead and never
+ * sends the body; one that sends at once may see only the connection's reset.
+ * Either way nothing is stored and the server goes on serving. */
+static void test_upload_far_too_large(void **state)
+{
+    static const char *const opts[] = {"--max-upload", "1", NULL};
+    const size_t n = (size_t)9 << 20; /* 9 MiB against a 1 MiB limit */
+    ft_test_server s;
+    ft_test_http h;
+    uint8_t *big;
+    (void)state;
+    assert_int_equal(ft_test_server_start(&s, opts), 0);
+    big = calloc(1, n);
+    assert_non_null(big);
+    memcpy(big, g_png, 64);
+    {   /* announced: the 413 comes before any of the body */
+        CURL *c = curl_easy_init();
+        struct curl_slist *hdr = curl_slist_append(NULL, "Expect: 100-continue");
+        char url[1024];
+        curl_off_t sent = -1;
+        assert_non_null(c);
+        memset(&h, 0, sizeof h);
+        snprintf(url, sizeof url, "%sapi/faces", s.url);
+        curl_easy_setopt(c, CURLOPT_URL, url);
+        curl_easy_setopt(c, CURLOPT_POSTFIELDS, big);
+        curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)n);
+        curl_easy_setopt(c, CURLOPT_HTTPHEADER, hdr);
+        curl_easy_setopt(c, CURLOPT_EXPECT_100_TIMEOUT_MS, 10000L);
+        curl_easy_setopt(c, CURLOPT_WRITEFUNCTION, ft__http_write);
+        curl_easy_setopt(c, CURLOPT_WRITEDATA, &h);
+        curl_easy_setopt(c, CURLOPT_HEADERFUNCTION, ft__http_header);
+        curl_easy_setopt(c, CURLOPT_HEADERDATA, &h);
+        curl_easy_setopt(c, CURLOPT_TIMEOUT, 60L);
+        curl_easy_setopt(c, CURLOPT_NOSIGNAL, 1L);
+        assert_int_equal(curl_easy_perform(c), CURLE_OK);
+        curl_easy_getinfo(c, CURLINFO_RESPONSE_CODE, &h.status);
+        {
+            char *ct = NULL;
+            curl_easy_getinfo(c, CURLINFO_CONTENT_TYPE, &ct);
+            if (ct)
+                snprintf(h.type, sizeof h.type, "%s", ct);
+        }
+        curl_easy_getinfo(c, CURLINFO_SIZE_UPLOAD_T, &sent);
+        ft__assert_error(&h, 413, "limit");
+        /* refused before the body: far less than the limit went out */
+        if (sent < 0 || sent > (curl_off_t)(1u << 20))
+            fail_msg("%lld body bytes sent before the 413", (long long)sent);
+        ft_test_http_free(&h);
+        curl_slist_free_all(hdr);
+        curl_easy_cleanup(c);
+    }
+    /* sent at once: a 413 or a reset, never an accepted upload */
+    if (ft_test_http_do(&s, "POST", "api/faces", big, n, &h) == 0)
+        ft__assert_error(&h, 413, "limit");
+    ft_test_http_free(&h);
+    free(big);
+    /* The same server still takes the sample. */
+    free(ft__upload(&s, NULL));
+    assert_int_equal(ft_test_server_stop(&s), 0);
+}
+
 static void test_frames(void **state)
 {
     char *id;
@@ -585,6 +648,7 @@ int main(void)
         cmocka_unit_test(test_upload),
         cmocka_unit_test(test_upload_errors),
         cmocka_unit_test(test_upload_too_large),
+        cmocka_unit_test(test_upload_far_too_large),
         cmocka_unit_test(test_frames),
         cmocka_unit_test(test_frame_errors),
         cmocka_unit_test(test_landmarks),
