@@ -1,10 +1,13 @@
 #define _POSIX_C_SOURCE 200809L
 /* Measures of `facetoon drive` and `animate --audio` (issue 16).
  *
- *   bench_drive corr REF DRIVEN [--sheet OUT.png]
- *       Re-detects the landmarks (ft_detect + ft_shape_fit, every frame on
- *       its own) on two videos of the same face and prints the Pearson r
- *       of their eye opening, mouth opening and brow height at lags -3..3.
+ *   bench_drive corr REF DRIVEN [--method M] [--sheet OUT.png [--frames a,b,c,d,e]]
+ *                    [--dump] [--truth TIMELINE.json]
+ *       Re-detects the landmarks (fit_frame: by default the cascade tracked
+ *       from the previous frame's shape) on two videos of the same face and
+ *       prints the Pearson r of their eye opening, mouth opening and brow
+ *       height at lags -3..3; --dump prints every frame's readings of both,
+ *       --truth each clip's r against the timeline that animated it.
  *   bench_drive speed PHOTO DRIVER [--size N] [--style S]
  *       Per-frame thread CPU time of ft_driver_feed + ft_pipeline_render
  *       (the driver's frames decoded beforehand, their middle 4:3 scaled to
@@ -35,6 +38,11 @@
  * against the clip's own first frames: the eyes' openness
  * (ft_face_eye_openness), the mouth's opening (ft_face_mouth_opening) and
  * the brows' raise (ft_face_brow_raise). */
+/* How fit_frame got the last frame's landmarks (corr --dump): 'T' tracked
+ * with confidence, 'k' a low-confidence track kept, 'D' a fresh detection,
+ * '-' no face. */
+static char g_how = '-';
+
 #define NCH 7
 static const char *ch_name[NCH] = {"eyes (landmarks)", "mouth (landmarks)",
                                    "brows (landmarks)", "eyes (pixels)",
@@ -42,6 +50,7 @@ static const char *ch_name[NCH] = {"eyes (landmarks)", "mouth (landmarks)",
                                    "roll (landmarks)"};
 typedef struct {
     double *v[NCH];
+    char *how;    /* per frame: how the re-detection got it (fit_frame's g_how) */
     int n, cap, missed;
 } series;
 
@@ -52,22 +61,78 @@ static void push(series *s, const double *x)
         s->cap = s->cap ? s->cap * 2 : 256;
         for (k = 0; k < NCH; k++)
             s->v[k] = realloc(s->v[k], (size_t)s->cap * sizeof(double));
+        s->how = realloc(s->how, (size_t)s->cap);
     }
     for (k = 0; k < NCH; k++)
         s->v[k][s->n] = x[k];
+    s->how[s->n] = g_how;
     s->n++;
 }
 
 static ft_detector *g_det;
 static ft_shape_model *g_model;
 
+
 /* The landmark method of the re-detection (corr, audio): "track" (default:
  * the regression cascade from the previous frame's shape, ft_shape_track,
  * re-detecting when its confidence drops), "ert" or "asm" (every frame
  * from a fresh detection). */
 static const char *g_method = "track";
-static int g_have;
+static int g_have, g_first;   /* g_first: the clip's first frame is next */
 static ft_landmarks g_prev;
+
+/* The start of the track (--start PHOTO): the face found on the clip's
+ * still photo (ft_detect + the cascade on the photo, as the pipeline finds
+ * it), its landmarks scaled to the clip's frame (the pipeline resizes the
+ * photo so its longer side is the clip's). Both clips of B begin at rest,
+ * so both start from these points; the cascade then reads each frame. */
+static ft_image *g_photo;
+static ft_landmarks g_photo_lm;
+/* When a track whose confidence fell is restarted from a detection
+ * (--redetect): "low" (default) whenever the detector finds a face not under
+ * half the track's size; "never": the track goes on from its own previous
+ * shape, a detection only when there is no track. */
+static int g_redetect_never;
+
+static int load_start(const char *path)
+{
+    ft_face *faces = NULL;
+    ft_fit_opts fo;
+    int n = 0, ok;
+    if (ft_image_load(path, NULL, &g_photo) != FT_OK ||
+        ft_detect(g_det, g_photo, NULL, &faces, &n) != FT_OK || n == 0) {
+        fprintf(stderr, "%s: no face\n", path);
+        ft_faces_free(faces);
+        return -1;
+    }
+    ft_fit_opts_init(&fo);
+    fo.method = FT_FIT_ERT;
+    ok = ft_shape_fit(g_model, g_photo, &faces[0].box, faces[0].has_eyes ? faces[0].eye : NULL,
+                      &fo, &g_photo_lm) == FT_OK;
+    ft_faces_free(faces);
+    return ok ? 0 : -1;
+}
+
+/* g_photo_lm in frame f's coordinates: 0 when the frame is not the photo
+ * at another size. */
+static int start_shape(const ft_image *f, ft_landmarks *lm)
+{
+    ft_image *tmp = NULL;
+    int side = f->width > f->height ? f->width : f->height;
+    if (!g_photo)
+        return 0;
+    *lm = g_photo_lm;
+    if (ft_image_resize(g_photo, side, &tmp, lm) != FT_OK)
+        return 0;
+    /* the encoder pads an odd side to an even one */
+    if (((tmp->width + 1) & ~1) != ((f->width + 1) & ~1) ||
+        ((tmp->height + 1) & ~1) != ((f->height + 1) & ~1)) {
+        ft_image_destroy(tmp);
+        return 0;
+    }
+    ft_image_destroy(tmp);
+    return 1;
+}
 
 /* Landmarks of one frame. */
 static int fit_frame(const ft_image *f, ft_landmarks *lm)
@@ -79,11 +144,15 @@ static int fit_frame(const ft_image *f, ft_landmarks *lm)
     ft_fit_opts_init(&fo);
     if (strcmp(g_method, "asm") != 0)
         fo.method = FT_FIT_ERT;
+    if (!strcmp(g_method, "track") && !g_have && g_first && start_shape(f, &g_prev))
+        g_have = 1;
+    g_first = 0;
     if (!strcmp(g_method, "track") && g_have) {
         float conf = 0;
         if (ft_shape_track(g_model, f, &g_prev, &fo, &tr, &conf) == FT_OK) {
-            if (conf >= FT_TRACK_REDETECT) {
+            if (conf >= FT_TRACK_REDETECT || g_redetect_never) {
                 g_prev = *lm = tr;
+                g_how = 'T';
                 return 1;
             }
             tracked = 1;
@@ -105,10 +174,12 @@ static int fit_frame(const ft_image *f, ft_landmarks *lm)
         if (n == 0 || faces[0].box.w < 0.5f * pb.w) {
             ft_faces_free(faces);
             g_prev = *lm = tr;
+            g_how = 'k';
             return 1;
         }
     }
     g_have = 0;
+    g_how = '-';
     if (n == 0) {
         ft_faces_free(faces);
         return 0;
@@ -121,6 +192,7 @@ static int fit_frame(const ft_image *f, ft_landmarks *lm)
     ft_faces_free(faces);
     g_prev = *lm;
     g_have = 1;
+    g_how = 'D';
     return 1;
 }
 
@@ -139,7 +211,7 @@ static int cmp_f(const void *a, const void *b)
 }
 
 static void eyes_open(const ft_face_measure *ms, const int *found, int n, double *out,
-                      double *mouth, double *brows)
+                      double *mouth, double *brows, ft_face_measure *rest_out)
 {
     ft_face_measure rest;
     float col[EYE_CAL], *r = (float *)&rest;
@@ -155,7 +227,9 @@ static void eyes_open(const ft_face_measure *ms, const int *found, int n, double
         qsort(col, (size_t)nc, sizeof *col, cmp_f);
         r[k] = nc & 1 ? col[nc / 2] : 0.5f * (col[nc / 2 - 1] + col[nc / 2]);
     }
-    for (i = 0; i < n; i++)
+    if (rest_out)
+        *rest_out = rest;
+    for (i = 0; out && i < n; i++)
         if (found[i]) {
             float a = ft_face_eye_openness(&ms[i], &rest, 0);
             float b = ft_face_eye_openness(&ms[i], &rest, 1);
@@ -198,7 +272,7 @@ static void keep_measure(measures *k, const ft_face_measure *m, int found)
 static void fill_eyes(measures *k, double *v, double *mv, double *bv)
 {
     int i;
-    eyes_open(k->m, k->found, k->n, v, mv, bv);
+    eyes_open(k->m, k->found, k->n, v, mv, bv, NULL);
     for (i = 0; i < k->n; i++) {
         if (!k->found[i] || !isfinite(v[i]))
             v[i] = i ? v[i - 1] : NAN;
@@ -210,6 +284,21 @@ static void fill_eyes(measures *k, double *v, double *mv, double *bv)
     free(k->m);
     free(k->found);
     memset(k, 0, sizeof *k);
+}
+
+/* The 68 landmarks as green 3 x 3 dots. */
+static void draw_landmarks(ft_image *im, const ft_landmarks *lm)
+{
+    int j, x, y;
+    for (j = 0; j < FT_NLANDMARKS; j++)
+        for (y = (int)lrintf(lm->pt[j].y) - 1; y <= (int)lrintf(lm->pt[j].y) + 1; y++)
+            for (x = (int)lrintf(lm->pt[j].x) - 1; x <= (int)lrintf(lm->pt[j].x) + 1; x++)
+                if (x >= 0 && y >= 0 && x < im->width && y < im->height) {
+                    uint8_t *q = ft_image_px(im, x, y);
+                    q[0] = 0;
+                    q[1] = 255;
+                    q[2] = 0;
+                }
 }
 
 static int measure_video(const char *path, series *s, ft_image **keep, int nkeep,
@@ -225,6 +314,7 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
         return -1;
     }
     g_have = 0;
+    g_first = 1;
     while (ft_video_read(r, &f, &t) == FT_OK && f) {
         ft_landmarks lm;
         ft_face_measure m;
@@ -245,6 +335,7 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
         } else {
             /* keep the frame count: repeat the previous value */
             int c;
+            g_how = '-';
             s->missed++;
             for (c = 0; c < NCH; c++)
                 x[c] = s->n ? s->v[c][s->n - 1] : NAN;
@@ -252,9 +343,12 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
             keep_measure(&ms, NULL, 0);
         }
         for (k = 0; k < nkeep; k++)
-            if (which[k] == i && !keep[k])
+            if (which[k] == i && !keep[k]) {
                 if (ft_image_convert(f, 3, &keep[k]) != FT_OK)
                     keep[k] = NULL;
+                else if (g_how != '-')
+                    draw_landmarks(keep[k], &lm);
+            }
         i++;
     }
     ft_video_close(r);
@@ -311,7 +405,9 @@ static double pearson_lag(const double *a, const double *b, int n, int lag)
     return pearson(a - lag, b, n + lag);
 }
 
-static void report(const char *name, const double *a, const double *b, int n)
+/* Prints r at lag 0 and the best lag in -3..3; returns 1 when the issue's
+ * goal holds: the best lag within +-1 and its r >= 0.85. */
+static int report(const char *name, const double *a, const double *b, int n)
 {
     int lag, best = 0;
     double rb = -2;
@@ -324,6 +420,7 @@ static void report(const char *name, const double *a, const double *b, int n)
         }
     }
     printf("   best lag %+d (r %.3f)\n", best, rb);
+    return best >= -1 && best <= 1 && rb >= 0.85;
 }
 
 static int load_models(void)
@@ -340,40 +437,122 @@ static int cmd_corr(int argc, char **argv)
 {
     series a = {0}, b = {0};
     const char *sheet = NULL;
-    int which[5], nkeep = 0, na, nb, i;
+    int which[5], nkeep = 0, na, nb, i, dump = 0;
+    const char *start = NULL;
     ft_image *ka[5] = {0}, *kb[5] = {0};
+    ft_timeline *tl = NULL;
     if (argc < 4)
         return 2;
-    for (i = 4; i + 1 < argc; i += 2) {
-        if (!strcmp(argv[i], "--sheet")) {
-            sheet = argv[i + 1];
-            nkeep = 5;
-        } else if (!strcmp(argv[i], "--method")) {
-            g_method = argv[i + 1];
-        }
-    }
-    if (load_models())
-        return 1;
     for (i = 0; i < 5; i++)
         which[i] = 10 + i * 27;
+    for (i = 4; i < argc; i++) {
+        if (!strcmp(argv[i], "--sheet") && i + 1 < argc) {
+            sheet = argv[++i];
+            nkeep = 5;
+        } else if (!strcmp(argv[i], "--method") && i + 1 < argc) {
+            g_method = argv[++i];
+        } else if (!strcmp(argv[i], "--frames") && i + 1 < argc) {
+            /* the sheet's five frames, "a,b,c,d,e" */
+            if (sscanf(argv[++i], "%d,%d,%d,%d,%d", &which[0], &which[1], &which[2], &which[3],
+                       &which[4]) != 5)
+                return 2;
+        } else if (!strcmp(argv[i], "--dump")) {
+            dump = 1;
+        } else if (!strcmp(argv[i], "--start") && i + 1 < argc) {
+            start = argv[++i];
+        } else if (!strcmp(argv[i], "--redetect") && i + 1 < argc) {
+            g_redetect_never = !strcmp(argv[++i], "never");
+        } else if (!strcmp(argv[i], "--truth") && i + 1 < argc) {
+            uint8_t *buf = NULL;
+            size_t len = 0;
+            if (ft_read_file(argv[++i], 1 << 20, &buf, &len) != FT_OK ||
+                ft_timeline_parse_json((const char *)buf, len, &tl) != FT_OK) {
+                fprintf(stderr, "%s: cannot read the timeline\n", argv[i]);
+                return 1;
+            }
+            free(buf);
+        }
+    }
+    if (load_models() || (start && load_start(start)))
+        return 1;
     na = measure_video(argv[2], &a, ka, nkeep, which);
     nb = measure_video(argv[3], &b, kb, nkeep, which);
     if (na < 0 || nb < 0)
         return 1;
+    if (dump) {
+        /* per frame: how each clip's landmarks were got (T tracked, k a
+         * low-confidence track kept, D detected, - none) and its six
+         * channels; with --truth, the timeline's eyes, mouth, brows first */
+        printf("frame%s | REF how eyes_lm mouth_lm brows_lm eyes_px mouth_px brows_px | DRIVEN "
+               "how ...\n",
+               tl ? " true_eyes true_mouth true_brows" : "");
+        for (i = 0; i < na && i < nb; i++) {
+            int c;
+            printf("%3d", i);
+            if (tl) {
+                ft_rig_params p;
+                ft_timeline_eval(tl, (float)(i / 25.0), &p);
+                printf(" %.3f %.3f %+.3f", 0.5 * (p.eye_open[0] + p.eye_open[1]), p.mouth_open,
+                       0.5 * (p.brow_raise[0] + p.brow_raise[1]));
+            }
+            printf(" | %c", a.how[i]);
+            for (c = 0; c < NCH - 1; c++)
+                printf(" %+.3f", a.v[c][i]);
+            printf(" | %c", b.how[i]);
+            for (c = 0; c < NCH - 1; c++)
+                printf(" %+.3f", b.v[c][i]);
+            printf("\n");
+        }
+    }
     printf("%s: %d frames (%d without a face)\n%s: %d frames (%d without a face)\n", argv[2],
            na, a.missed, argv[3], nb, b.missed);
-    for (i = 0; i < NCH; i++) {
-        /* the roll only when the reference's head turns (else it is the
-         * fits' wander alone) */
-        int j;
-        double lo = 1e30, hi = -1e30;
-        for (j = 0; i == NCH - 1 && j < na; j++)
-            if (isfinite(a.v[i][j])) {
-                lo = fmin(lo, a.v[i][j]);
-                hi = fmax(hi, a.v[i][j]);
-            }
-        if (i < NCH - 1 || hi - lo > 4.0)
-            report(ch_name[i], a.v[i], b.v[i], na < nb ? na : nb);
+    if (tl) {
+        /* each clip against the timeline's truth (25 fps), the judge's own
+         * accuracy on it */
+        int n = na > nb ? na : nb, c;
+        double *tv[3];
+        for (c = 0; c < 3; c++)
+            tv[c] = malloc((size_t)n * sizeof(double));
+        for (i = 0; i < n; i++) {
+            ft_rig_params p;
+            ft_timeline_eval(tl, (float)(i / 25.0), &p);
+            tv[0][i] = 0.5 * (p.eye_open[0] + p.eye_open[1]);
+            tv[1][i] = p.mouth_open;
+            tv[2][i] = 0.5 * (p.brow_raise[0] + p.brow_raise[1]);
+        }
+        printf(" against the timeline (lm / px, lag 0): REF eyes %.3f / %.3f mouth %.3f / %.3f "
+               "brows %.3f / %.3f; DRIVEN eyes %.3f / %.3f mouth %.3f / %.3f brows %.3f / %.3f\n",
+               pearson(tv[0], a.v[0], na), pearson(tv[0], a.v[3], na), pearson(tv[1], a.v[1], na),
+               pearson(tv[1], a.v[4], na), pearson(tv[2], a.v[2], na), pearson(tv[2], a.v[5], na),
+               pearson(tv[0], b.v[0], nb), pearson(tv[0], b.v[3], nb), pearson(tv[1], b.v[1], nb),
+               pearson(tv[1], b.v[4], nb), pearson(tv[2], b.v[2], nb), pearson(tv[2], b.v[5], nb));
+        for (c = 0; c < 3; c++)
+            free(tv[c]);
+        ft_timeline_destroy(tl);
+    }
+    {
+        int pass[NCH] = {0};
+        for (i = 0; i < NCH; i++) {
+            /* the roll only when the reference's head turns (else it is the
+             * fits' wander alone) */
+            int j;
+            double lo = 1e30, hi = -1e30;
+            for (j = 0; i == NCH - 1 && j < na; j++)
+                if (isfinite(a.v[i][j])) {
+                    lo = fmin(lo, a.v[i][j]);
+                    hi = fmax(hi, a.v[i][j]);
+                }
+            if (i < NCH - 1 || hi - lo > 4.0)
+                pass[i] = report(ch_name[i], a.v[i], b.v[i], na < nb ? na : nb);
+        }
+        /* a signal meets the goal when either reading does (landmarks or
+         * pixels); the frame counts must be equal */
+        printf("goal (r >= 0.85, best lag within +-1): eyes %s mouth %s brows %s frames %s -> %s\n",
+               pass[0] || pass[3] ? "yes" : "no", pass[1] || pass[4] ? "yes" : "no",
+               pass[2] || pass[5] ? "yes" : "no", na == nb ? "equal" : "DIFFER",
+               (pass[0] || pass[3]) && (pass[1] || pass[4]) && (pass[2] || pass[5]) && na == nb
+                   ? "PASS"
+                   : "fail");
     }
     if (sheet && ka[0] && kb[0]) {
         int w = ka[0]->width, h = ka[0]->height, x, y, k;
@@ -604,7 +783,8 @@ static int cmd_trace(int argc, char **argv)
     ft_timeline *tl = NULL;
     const ft_image *f;
     double t, *v[8];
-    int i = 0, k, cap = 4096;
+    int i = 0, k, cap = 4096, nrest = 0, rfound[EYE_CAL];
+    ft_face_measure restm[EYE_CAL], rest;
     if (argc < 3 || load_models())
         return 2;
     if (argc >= 4) {
@@ -619,6 +799,8 @@ static int cmd_trace(int argc, char **argv)
     }
     for (k = 0; k < 8; k++)
         v[k] = calloc((size_t)cap, sizeof(double));
+    for (k = 0; k < EYE_CAL; k++)
+        rfound[k] = 1;
     ft_driver_opts_init(&o);
     o.model = g_model;
     o.detector = g_det;
@@ -640,6 +822,38 @@ static int cmd_trace(int argc, char **argv)
             v[5][i] = 0.5 * (p.brow_raise[0] + p.brow_raise[1]);
             v[6][i] = res.params.roll;
             v[7][i] = p.roll;
+            if (argc >= 5 && !strcmp(argv[4], "--dump")) {
+                /* the driver's inputs: its landmark readings and the pixel
+                 * measures against a rest made by the driver's rule (the
+                 * field-wise median of the first 10 frames with a face) */
+                float mo = NAN, eo = NAN, bo = NAN;
+                if (res.found) {
+                    if (nrest < EYE_CAL)
+                        restm[nrest++] = res.m;
+                    eyes_open(restm, rfound, nrest, NULL, NULL, NULL, &rest);
+                    eo = 0.5f * (ft_face_eye_openness(&res.m, &rest, 0) +
+                                 ft_face_eye_openness(&res.m, &rest, 1));
+                    mo = ft_face_mouth_opening(&res.m, &rest);
+                    bo = 0.5f * (ft_face_brow_raise(&res.m, &rest, 0) +
+                                 ft_face_brow_raise(&res.m, &rest, 1));
+                }
+                /* the mouth corners' midpoint below the eyes' centre, iod */
+                double ex = 0, ey = 0, fx = 0, fy = 0, mid;
+                for (k = 0; k < 6; k++) {
+                    ex += res.lm.pt[36 + k].x / 6.0;
+                    ey += res.lm.pt[36 + k].y / 6.0;
+                    fx += res.lm.pt[42 + k].x / 6.0;
+                    fy += res.lm.pt[42 + k].y / 6.0;
+                }
+                mid = (0.5 * (res.lm.pt[48].y + res.lm.pt[54].y) - 0.5 * (ey + fy)) /
+                      hypot(fx - ex, fy - ey);
+                printf("%3d %d true %.3f %.3f %+.3f  rig %.3f %.3f %+.3f  lm eye %.3f %.3f "
+                       "mouth %.3f brow %.3f corners %.3f  px eye %.3f mouth %.3f brow %.3f\n",
+                       i, res.found, v[3][i], v[4][i], v[5][i], v[0][i], v[1][i], v[2][i],
+                       res.m.eye_upper[0] + res.m.eye_lower[0],
+                       res.m.eye_upper[1] + res.m.eye_lower[1], res.m.mouth_open,
+                       0.5 * (res.m.brow[0] + res.m.brow[1]), mid, eo, mo, bo);
+            }
         } else {
             printf("%3d %d tex %.3f %.3f eye %.3f %.3f mouth %.3f dark %.3f brow %.3f | eye_open "
                    "%.2f lid %.2f mouth %.3f mw %.3f brow %.2f roll %.1f\n",

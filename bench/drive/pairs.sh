@@ -1,0 +1,40 @@
+#!/bin/sh
+# pairs.sh [SET] : every pair of a set through pair.sh, then one summary table
+# (per pair and signal: r at lag 0, landmarks / pixels, and whether the
+# issue's goal holds: r >= 0.85 with the best lag within +-1 in either
+# reading; a pair passes when all three signals and the frame counts do).
+# SET: val (the six val pairs of doc/bench-drive.md), val2 (six more val
+# pairs of five other val faces, every 40th: never looked at before they were run), held (six pairs of held-out TRAINING faces, the
+# project's split: /tmp/ertrain_HOLD; the tuning set), or all (the three).
+# Same environment as pair.sh (S, M, J, T, B, V, TR); run from a scratch
+# folder holding tl.json. The full output of each pair goes to
+# pairs_<set>_<style>.log beside the table.
+set=${1:-all}; S=${S:-toon}; export S
+here=$(dirname "$0")
+val="0003:0050 0050:0133 0133:0123 0123:0003 0011:0021 0021:0011"
+val2="0040:0080 0080:0120 0120:0160 0160:0200 0200:0040 0040:0200"
+held="afw_1051618982_1:afw_9545523490_2 afw_9545523490_2:helen_trainset_1620560362_1 \
+helen_trainset_1620560362_1:helen_trainset_2165528796_1 helen_trainset_2165528796_1:lfpw_trainset_image_0140 \
+lfpw_trainset_image_0140:lfpw_trainset_image_0502 lfpw_trainset_image_0502:afw_1051618982_1"
+case $set in
+val) list=$val ;; val2) list=$val2 ;; held) list=$held ;; all) list="$held $val $val2" ;;
+*) list=$set ;;   # or an explicit list "A:B A:B ..."
+esac
+log=pairs_$(echo "$set" | tr -c 'a-z0-9\n' _ | cut -c1-20)_$S.log; : > "$log"
+printf '| A -> B (%s, judge %s) | eyes | mouth | brows | goal |\n|---|---:|---:|---:|---|\n' "$S" "${J:-start}"
+np=0; npass=0
+for p in $list; do
+  a=${p%%:*}; b=${p#*:}
+  out=$(sh "$here/pair.sh" "$a" "$b" 2>&1); echo "$out" >> "$log"
+  echo "$out" | awk -v a="$a" -v b="$b" '
+    /r\(lag 0\)/ { split($0, q, "="); v = q[2] + 0
+                   if ($1 == "eyes" && $2 == "(landmarks)") el = v; if ($1 == "eyes" && $2 == "(pixels)") ep = v
+                   if ($1 == "mouth" && $2 == "(landmarks)") ml = v; if ($1 == "mouth" && $2 == "(pixels)") mp = v
+                   if ($1 == "brows" && $2 == "(landmarks)") bl = v; if ($1 == "brows" && $2 == "(pixels)") bp = v }
+    /^goal/ { ge = $10; gm = $12; gb = $14; res = $NF }
+    END { printf "| %s -> %s | %.2f / %.2f %s | %.2f / %.2f %s | %.2f / %.2f %s | %s |\n", a, b,
+                 el, ep, ge == "yes" ? "ok" : "-", ml, mp, gm == "yes" ? "ok" : "-",
+                 bl, bp, gb == "yes" ? "ok" : "-", res == "" ? "ERROR" : res }'
+  np=$((np + 1)); echo "$out" | grep -q -- '-> PASS$' && npass=$((npass + 1))
+done
+echo "pairs meeting the goal in all three signals: $npass of $np ($S)"
