@@ -309,7 +309,8 @@ static void test_eye_openness(void **state)
 
 /* The mouth's opening against a rest template: the lower face's texture
  * moved down by k rows and the upper lip's up by u rows read (k + u) rows
- * of 2.1 / (H - 1) corner distances; rest itself reads 0; a flat rest NAN. */
+ * of 2.1 / (H - 1) corner distances; rest itself reads 0, and so does the
+ * whole patch moved down; a flat rest NAN. */
 static void test_mouth_opening(void **state)
 {
     ft_face_measure rest, m;
@@ -336,6 +337,16 @@ static void test_mouth_opening(void **state)
             m.mouth_patch[j * W + i] = rest.mouth_patch[(j >= 20 ? j - 6 : j + 2) * W + i];
     assert_false(isnan(ft_face_mouth_opening(&m, &rest)));
     assert_float_equal(ft_face_mouth_opening(&m, &rest), 8.0f * step, 0.5f * step);
+    /* a closed mouth whose patch was read 6 rows too high (the cascade's
+     * mouth points jumped up by 0.07 iod: val 0123's driver, brows
+     * lowered): every row's texture lies 6 rows down, both bands alike,
+     * and the opening is 0, not "no match" */
+    m = rest;
+    for (j = 0; j < H; j++)
+        for (i = 0; i < W; i++)
+            m.mouth_patch[j * W + i] = rest.mouth_patch[(j >= 6 ? j - 6 : 0) * W + i];
+    assert_false(isnan(ft_face_mouth_opening(&m, &rest)));
+    assert_float_equal(ft_face_mouth_opening(&m, &rest), 0.0f, 0.5f * step);
     memset(rest.mouth_patch, 0, sizeof rest.mouth_patch);
     assert_true(isnan(ft_face_mouth_opening(&m, &rest)));
 }

@@ -165,7 +165,7 @@ FT_API float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measur
  * each found by matching m's mouth patch to rest's (mean-removed sum of
  * squared differences over the lower lip's band, 0.08..0.5 U below the
  * corners' midpoint, moved 0.12 U up to 0.74 U down; the upper lip's band,
- * 0.08..0.45 U above it, moved 0.25 U up to 0.12 U down, U = 0.85 iod (the
+ * 0.08..0.45 U above it, moved up to 0.25 U up or down, U = 0.85 iod (the
  * patch's unit, ft_face_measure.mouth_patch); a parabola
  * through the best shift's neighbours refines it). The texture of the lips, beard and chin
  * moves with the jaw where the shape's inner-lip points may not: 0 at

@@ -409,7 +409,16 @@ float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *res
         int j, i, cnt = 0;
         float lo = ft__best_shift_wh(m->mouth_patch, rest->mouth_patch, FT__MW, FT__MH, jl0,
                                      jl1, -4, 24, &el);
-        float up = ft__best_shift(m->mouth_patch, rest->mouth_patch, ju0, ju1, -8, 4);
+        /* the upper band as far down as up (0.25 U): where the cascade's
+         * mouth points jump up by 0.07 iod on a closed mouth (val 0123's
+         * driver, lowered brows) the upper band's match lies 4.5 rows
+         * down, beyond the former limit of 4 rows; the reading was then
+         * NAN and the driver fell back to the jumped inner lips (0.2
+         * open on a closed mouth). Chosen on the held-out TRAINING
+         * drivers (doc/bench-drive.md, drive4): 5 of 6 equal, one 0.969
+         * -> 0.993 (bench_drive trace, mouth r); widening the lower
+         * band's upward range to 8 as well changed none. */
+        float up = ft__best_shift(m->mouth_patch, rest->mouth_patch, ju0, ju1, -8, 8);
         /* patch units (FT__MUNIT iod) -> rest's corner distances */
         float open = (lo - up) * FT__MSTEP * FT__MUNIT / rest->mouth_width;
         for (j = jl0; j <= jl1; j++)
