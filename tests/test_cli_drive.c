@@ -252,6 +252,26 @@ static void test_bad_input(void **state)
     expect_fail("missing video", args, out);
     snprintf(args, sizeof args, "drive %s --camera /dev/video99 -q -o %s", SAMPLE, out);
     expect_fail("missing camera", args, out);
+    /* cameras that do not exist as V4L2 devices: a device node that is not
+     * a camera, a regular file, a folder; and other outputs (a GIF, a
+     * folder of frames) are not left behind either */
+    snprintf(args, sizeof args, "drive %s --camera /dev/null -q -o %s", SAMPLE, out);
+    expect_fail("not a camera", args, out);
+    snprintf(args, sizeof args, "drive %s --camera %s -q -o %s", SAMPLE, garbage, out);
+    expect_fail("a file as the camera", args, out);
+    snprintf(args, sizeof args, "drive %s --camera %s -q -o %s", SAMPLE, tmp, out);
+    expect_fail("a folder as the camera", args, out);
+    {
+        char gif[600], dir[600];
+        snprintf(gif, sizeof gif, "%s/never.gif", tmp);
+        snprintf(dir, sizeof dir, "%s/never_frames", tmp);
+        remove(gif);
+        rmdir(dir);
+        snprintf(args, sizeof args, "drive %s --camera /dev/video99 -o %s", SAMPLE, gif);
+        expect_fail("missing camera, GIF", args, gif);
+        snprintf(args, sizeof args, "drive %s --camera /dev/null -o %s", SAMPLE, dir);
+        expect_fail("not a camera, folder of frames", args, dir);
+    }
     snprintf(args, sizeof args, "animate %s --audio %s -q -o %s", SAMPLE, empty, out);
     expect_fail("empty wav", args, out);
     snprintf(args, sizeof args, "animate %s --audio %s -q -o %s", SAMPLE, garbage, out);
