@@ -13,6 +13,8 @@
 # T=TIMELINE another timeline than tl.json (its clips are named after it), e.g.
 # one with a "roll" key (bench/drive/roll_timeline.json): corr then also
 # correlates the re-detected head roll.
+# FT=BINARY drives with another facetoon (e.g. a build of main, for a before
+# / after figure with the same judge); B's bench_drive judges.
 # A third argument writes a contact sheet (reference above, driven below).
 B=${B:-build}; V=${V:-../shared/faces300w/val}; TR=${TR:-../shared/faces300w/train}
 S=${S:-toon}; M=${M:-track}; T=${T:-tl.json}; J=${J:-start}
@@ -21,7 +23,7 @@ photo() { case $1 in [0-9][0-9][0-9][0-9]) echo "$V/lfpw_testset_image_$1.jpg" ;
 a=$1; b=$2; pa=$(photo "$a"); pb=$(photo "$b")
 [ -f A$a$t.mp4 ] || $B/facetoon animate "$pa" --timeline $T --no-blink --style photo --size 320 -o A$a$t.mp4 -q || exit 1
 [ -f R${b}_$S$t.mp4 ] || $B/facetoon animate "$pb" --timeline $T --no-blink --style $S --size 512 -o R${b}_$S$t.mp4 -q || exit 1
-$B/facetoon drive "$pb" --video A$a$t.mp4 --style $S --size 512 -o D${a}_${b}_$S$t.mp4 -q || exit 1
+${FT:-$B/facetoon} drive "$pb" --video A$a$t.mp4 --style $S --size 512 -o D${a}_${b}_$S$t.mp4 -q || exit 1
 echo "== A $a -> B $b ($S${t:+, $T}, re-detected by $M, judge $J)"
 [ "$J" = start ] && js="--start $pb" || js=
 $B/bench/bench_drive corr R${b}_$S$t.mp4 D${a}_${b}_$S$t.mp4 --method $M $js ${3:+--sheet $3}

@@ -4,8 +4,11 @@
 # issue's goal holds: r >= 0.85 with the best lag within +-1 in either
 # reading; a pair passes when all three signals and the frame counts do).
 # SET: val (the six val pairs of doc/bench-drive.md), val2 (six more val
-# pairs of five other val faces, every 40th: never looked at before they were run), held (six pairs of held-out TRAINING faces, the
-# project's split: /tmp/ertrain_HOLD; the tuning set), or all (the three).
+# pairs of five other val faces, every 40th: never looked at before they
+# were run), held (six pairs of held-out TRAINING faces of the project's
+# split /tmp/ertrain_HOLD, its faces 1, 51, ... 251: the drivers
+# the drive measures were chosen on), held2 (six pairs of the held-out faces
+# 25, 75, ... 275, used for nothing before), or all (the four).
 # Same environment as pair.sh (S, M, J, T, B, V, TR); run from a scratch
 # folder holding tl.json. The full output of each pair goes to
 # pairs_<set>_<style>.log beside the table.
@@ -16,8 +19,12 @@ val2="0040:0080 0080:0120 0120:0160 0160:0200 0200:0040 0040:0200"
 held="afw_1051618982_1:afw_9545523490_2 afw_9545523490_2:helen_trainset_1620560362_1 \
 helen_trainset_1620560362_1:helen_trainset_2165528796_1 helen_trainset_2165528796_1:lfpw_trainset_image_0140 \
 lfpw_trainset_image_0140:lfpw_trainset_image_0502 lfpw_trainset_image_0502:afw_1051618982_1"
+held2="afw_3729198156_2:helen_trainset_129408727_1 helen_trainset_129408727_1:helen_trainset_2066420581_1 \
+helen_trainset_2066420581_1:helen_trainset_2257804450_1 helen_trainset_2257804450_1:lfpw_trainset_image_0318 \
+lfpw_trainset_image_0318:lfpw_trainset_image_0674 lfpw_trainset_image_0674:afw_3729198156_2"
 case $set in
-val) list=$val ;; val2) list=$val2 ;; held) list=$held ;; all) list="$held $val $val2" ;;
+val) list=$val ;; val2) list=$val2 ;; held) list=$held ;; held2) list=$held2 ;;
+all) list="$held $held2 $val $val2" ;;
 *) list=$set ;;   # or an explicit list "A:B A:B ..."
 esac
 log=pairs_$(echo "$set" | tr -c 'a-z0-9\n' _ | cut -c1-20)_$S.log; : > "$log"
