@@ -411,9 +411,9 @@ float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *res
                                      jl1, -4, 24, &el);
         /* the upper band as far down as up (0.25 U): where the cascade's
          * mouth points jump up by 0.07 iod on a closed mouth (val 0123's
-         * driver, lowered brows) the upper band's match lies 4.5 rows
-         * down, beyond the former limit of 4 rows; the reading was then
-         * NAN and the driver fell back to the jumped inner lips (0.2
+         * driver, lowered brows) the upper band's match lies 3.9-5.0 rows
+         * down, at or past the former limit of 4 rows; the reading was
+         * then NAN and the driver fell back to the jumped inner lips (0.2
          * open on a closed mouth). Chosen on the held-out TRAINING
          * drivers (doc/bench-drive.md, drive4): 5 of 6 equal, one 0.969
          * -> 0.993 (bench_drive trace, mouth r); widening the lower
