@@ -179,6 +179,54 @@ static void test_astronaut_tilted(void **state)
     ft_detector_destroy(d);
 }
 
+/* opts.every_pass: the passes the default skips once one has found a face
+ * run too, each listing what it finds: on the astronaut the default
+ * search's box comes back (within 3 px: the scan starts at another size), with more
+ * boxes on the same face from the other passes (rotated, padded, the
+ * second cascade; ft_shape_fit_face tries them where its fit is unsure),
+ * and nothing smaller than min_size (here 0.7 x the face, as
+ * ft_shape_fit_face asks: the face is smaller than the automatic search's
+ * large-face bound). */
+static void test_every_pass(void **state)
+{
+    ft_detector *d = NULL;
+    ft_image *img = NULL;
+    ft_detect_opts o;
+    ft_face *f = NULL, *e = NULL;
+    int n = 0, ne = 0, j, same = 0, on_face = 0, turned = 0;
+    float fx, fy;
+    (void)state;
+    assert_int_equal(ft_detector_load(NULL, &d), FT_OK);
+    assert_int_equal(ft_image_load(ASTRONAUT, NULL, &img), FT_OK);
+    ft_detect_opts_init(&o);
+    assert_int_equal(ft_detect(d, img, &o, &f, &n), FT_OK);
+    assert_int_equal(n, 1);
+    fx = f[0].box.x + f[0].box.w / 2;
+    fy = f[0].box.y + f[0].box.h / 2;
+    o.every_pass = 1;
+    o.min_size = (int)(0.7f * f[0].box.w);
+    assert_int_equal(ft_detect(d, img, &o, &e, &ne), FT_OK);
+    for (j = 0; j < ne; j++) {
+        float cx = e[j].box.x + e[j].box.w / 2, cy = e[j].box.y + e[j].box.h / 2;
+        print_message("every pass: %g %g %g %g angle %g, %d windows\n", e[j].box.x,
+                      e[j].box.y, e[j].box.w, e[j].box.h, e[j].angle, e[j].neighbors);
+        assert_true(e[j].box.w >= o.min_size - 1);
+        same += e[j].angle == 0 && fabsf(e[j].box.x - f[0].box.x) <= 3 &&
+                fabsf(e[j].box.y - f[0].box.y) <= 3 && fabsf(e[j].box.w - f[0].box.w) <= 3;
+        if (fabsf(cx - fx) < 0.3f * f[0].box.w && fabsf(cy - fy) < 0.3f * f[0].box.w) {
+            on_face++;
+            turned += e[j].angle != 0;
+        }
+    }
+    assert_true(same >= 1);
+    assert_true(on_face >= 3);
+    assert_true(turned >= 1);
+    ft_faces_free(e);
+    ft_faces_free(f);
+    ft_image_destroy(img);
+    ft_detector_destroy(d);
+}
+
 /* Every shipped frontal cascade finds the astronaut's face with OpenCV's
  * plain parameters (scale 1.1, minNeighbors 3, min 30 px). */
 static void test_astronaut_each_cascade(void **state)
@@ -280,6 +328,7 @@ int main(void)
         cmocka_unit_test(test_astronaut_default),
         cmocka_unit_test(test_astronaut_each_cascade),
         cmocka_unit_test(test_astronaut_tilted),
+        cmocka_unit_test(test_every_pass),
         cmocka_unit_test(test_large_and_small_face),
         cmocka_unit_test(test_mutated_cascades),
     };

@@ -106,7 +106,14 @@ typedef struct ft_detect_opts {
      * tests/test_detect_data.c), while the groups the filter removed on
      * 824 faces300w photos had 2 or 3. */
     float rel_support;
-    int reserved[4];
+    /* 1: every pass runs whatever the earlier ones found (upright, rotated
+     * by +-FT_DETECT_FALLBACK_ANGLE, padded, then the second cascade), each
+     * from min_size (0: automatic, from FT_DETECT_AUTO_MIN_FRAC x the
+     * shorter side) only, and every face of every pass is listed (the same
+     * face may come back from several passes): candidates for a caller
+     * that checks each (ft_shape_fit_face), not a face list. Default 0. */
+    int every_pass;
+    int reserved[3];
 } ft_detect_opts;
 
 FT_API void ft_detect_opts_init(ft_detect_opts *o);

@@ -560,6 +560,62 @@ static void ft__rotate_gray(const uint8_t *src, int w, int h,
         }
 }
 
+/* The transform of the pass image turned by sgn x FT_DETECT_FALLBACK_ANGLE
+ * degrees about the centre of a w x h image. */
+static void ft__rot_xform(int sgn, int w, int h, ft__xform *t)
+{
+    double a = sgn * (double)FT_DETECT_FALLBACK_ANGLE * 3.14159265358979 / 180;
+    memset(t, 0, sizeof *t);
+    t->angle = sgn * FT_DETECT_FALLBACK_ANGLE;
+    t->cx = (w - 1) * 0.5;
+    t->cy = (h - 1) * 0.5;
+    t->m00 = cos(a), t->m01 = -sin(a), t->m10 = sin(a), t->m11 = cos(a);
+}
+
+/* opts.every_pass: each pass of the fallback chain, whatever the others
+ * found, from min_size (automatic: the large faces' bound) up. */
+static ft_status ft__every_pass(const ft_detector *d, const uint8_t *gray, int w,
+                                int h, const ft_detect_opts *o, int side,
+                                ft__facevec *fv)
+{
+    int lo = o->min_size > 0 ? o->min_size
+                             : (int)lrintf(FT_DETECT_AUTO_MIN_FRAC * (float)side);
+    int pad = (int)lrintf(FT_DETECT_FALLBACK_PAD * (float)side);
+    const ft__cascade *second = ft__detector_second(d);
+    uint8_t *buf = ft__alloc_array((size_t)(w + 2 * pad), (size_t)(h + 2 * pad));
+    ft__xform t;
+    ft_status st;
+    int sgn;
+    if (!buf)
+        return FT_ERR_NOMEM;
+    memset(&t, 0, sizeof t);
+    t.m00 = t.m11 = 1;
+    st = ft__pass1(d, &d->face, gray, w, h, o, lo, o->max_size, &t, fv);
+    for (sgn = 1; st == FT_OK && sgn >= -1; sgn -= 2) {
+        ft__rot_xform(sgn, w, h, &t);
+        ft__rotate_gray(gray, w, h, &t, buf);
+        st = ft__pass1(d, &d->face, buf, w, h, o, lo, o->max_size, &t, fv);
+    }
+    if (st == FT_OK && w + 2 * pad <= FT_MAX_DIM && h + 2 * pad <= FT_MAX_DIM) {
+        ft__free(buf);
+        buf = ft__pad_gray(gray, w, h, pad);
+        if (!buf)
+            return FT_ERR_NOMEM;
+        memset(&t, 0, sizeof t);
+        t.m00 = t.m11 = 1;
+        t.pad = pad;
+        st = ft__pass1(d, &d->face, buf, w + 2 * pad, h + 2 * pad, o, lo, o->max_size,
+                       &t, fv);
+    }
+    if (st == FT_OK && second) {
+        memset(&t, 0, sizeof t);
+        t.m00 = t.m11 = 1;
+        st = ft__pass1(d, second, gray, w, h, o, lo, o->max_size, &t, fv);
+    }
+    ft__free(buf);
+    return st;
+}
+
 static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
                     const ft_detect_opts *opts, ft_face **faces, int *n)
 {
@@ -604,6 +660,10 @@ static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
     memset(&t, 0, sizeof t);
     t.m00 = t.m11 = 1;
     side = w < h ? w : h;
+    if (o.every_pass) {
+        st = ft__every_pass(d, gray, w, h, &o, side, &fv);
+        goto found;
+    }
     st = ft__pass(d, &d->face, gray, w, h, &o, side, &t, &fv);
     if (st == FT_OK && fv.n == 0 && o.fallback) {
         /* 1: tilted heads (rotated copies, replicated border in the
@@ -616,11 +676,7 @@ static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
             goto done;
         }
         for (sgn = 1; st == FT_OK && fv.n == 0 && sgn >= -1; sgn -= 2) {
-            double a = sgn * (double)FT_DETECT_FALLBACK_ANGLE * 3.14159265358979 / 180;
-            t.angle = sgn * FT_DETECT_FALLBACK_ANGLE;
-            t.cx = (w - 1) * 0.5;
-            t.cy = (h - 1) * 0.5;
-            t.m00 = cos(a), t.m01 = -sin(a), t.m10 = sin(a), t.m11 = cos(a);
+            ft__rot_xform(sgn, w, h, &t);
             ft__rotate_gray(gray, w, h, &t, rot);
             st = ft__pass(d, &d->face, rot, w, h, &o, side, &t, &fv);
         }
@@ -641,6 +697,7 @@ static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
         t.m00 = t.m11 = 1;
         st = ft__pass(d, &d->second, gray, w, h, &o, side, &t, &fv);
     }
+found:
     if (st != FT_OK || fv.n == 0)
         goto done;
     qsort(fv.v, fv.n, sizeof *fv.v, ft__cmp_face);
