@@ -9,7 +9,11 @@
  * with the component weights and with all weights 1, and prints mean and
  * median NME (mean point error / |g36 - g45|), the failure rate (NME > 0.10)
  * and the mean CPU time per fit (ft_shape_fit only, thread CPU clock,
- * best of R repeats). --quick runs only the first row (300-W box, weights),
+ * best of R repeats). (b) takes the detection nearest the annotated face;
+ * the two "largest face" rows take what `landmarks` takes, the largest
+ * detection wherever it lies, fitted from its box (ft_shape_fit) and as
+ * `landmarks` fits it (ft_shape_fit_face: other boxes of the face tried
+ * where the fit is unsure; its time includes their detection). --quick runs only the first row (300-W box, weights),
  * for tuning; --worst lists the faces with NME > 0.10 of the weighted rows. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -130,6 +134,35 @@ static void timed_fit(const ft_shape_model *m, const ft_image *img, const ft_rec
     }
 }
 
+/* The same for ft_shape_fit_face from a detected face (det: the candidates'
+ * detector, NULL for ft_shape_fit's plain fit from the face's box). */
+static void timed_fit_face(const ft_shape_model *m, const ft_detector *det,
+                           const ft_image *img, const ft_face *face,
+                           const ft_fit_opts *fo, int repeat, const ft_landmarks *gt,
+                           run_t *run, const char *label, const char *name)
+{
+    ft_landmarks out;
+    double best = 1e30;
+    int r;
+    for (r = 0; r < repeat; r++) {
+        double t0 = now_ms(), dt;
+        if (ft_shape_fit_face(m, det, img, face, fo, &out, NULL) != FT_OK)
+            break;
+        dt = now_ms() - t0;
+        if (dt < best)
+            best = dt;
+    }
+    if (best < 1e30) {
+        double e = nme_of(&out, gt), c[5];
+        comp_nme(&out, gt, c);
+        if (label && e > 0.10)
+            printf("%s: %s NME %.3f\n", label, name, e);
+        add(run, e, best, c);
+    } else {
+        run->missed++;
+    }
+}
+
 int main(int argc, char **argv)
 {
     const char *dir = FT_SHARED_DIR "/faces300w/val", *model = NULL;
@@ -139,11 +172,13 @@ int main(int argc, char **argv)
     FILE *idx;
     ft_shape_model *m;
     ft_detector *det = NULL;
-    static run_t runs[5];
-    const char *names[5] = {"300-W box, weights", "300-W box, all weights 1",
+    static run_t runs[7];
+    const char *names[7] = {"300-W box, weights", "300-W box, all weights 1",
                             "facetoon detector, weights",
                             "facetoon detector, all weights 1",
-                            "facetoon detector, no eyes"};
+                            "facetoon detector, no eyes",
+                            "largest face, box fit",
+                            "largest face, ft_shape_fit_face"};
     for (i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--data") && i + 1 < argc) dir = argv[++i];
         else if (!strcmp(argv[i], "--model") && i + 1 < argc) model = argv[++i];
@@ -243,6 +278,26 @@ int main(int argc, char **argv)
                           worst && wi == 0 ? "worst (detector)" : NULL, f[0]);
             }
             ft_faces_free(faces);
+            /* what `landmarks` and the pipeline give: the largest face of
+             * the product's detection, wherever it is, fitted from its box
+             * alone and with ft_shape_fit_face's check of other boxes */
+            ft_detect_opts_init(&dop);
+            for (wi = 0; wi < 2; wi++) {
+                ft_fit_opts fo;
+                ft_fit_opts_init(&fo);
+                fo.method = method;
+                dop.find_eyes = ft_shape_fit_method(m, &fo) == FT_FIT_ASM;
+                if (wi == 0 && (ft_detect(det, img, &dop, &faces, &n) != FT_OK || n == 0)) {
+                    runs[5].missed++;
+                    runs[6].missed++;
+                    break;
+                }
+                timed_fit_face(m, wi ? det : NULL, img, &faces[0], &fo, repeat, &gt,
+                               &runs[5 + wi], worst ? names[5 + wi] : NULL, f[0]);
+            }
+            if (n > 0)
+                ft_faces_free(faces);
+            faces = NULL;
         }
         ft_image_destroy(img);
     }
@@ -254,7 +309,7 @@ int main(int argc, char **argv)
                "%d faces from %s\n", info.n_modes, 100 * info.variance_kept,
                info.n_levels, info.n_train, nfaces, dir);
     }
-    for (i = 0; i < (det ? 5 : quick ? 1 : 2); i++)
+    for (i = 0; i < (det ? 7 : quick ? 1 : 2); i++)
         report(names[i], &runs[i]);
     ft_detector_destroy(det);
     ft_shape_model_destroy(m);

@@ -280,16 +280,18 @@ int ft_cmd_landmarks(int argc, char **argv)
         if (face_index > 0 || every)
             ft_cli_detect_every_size(&dop, img); /* another face than the largest, or all */
         st = ft_detect(det, img, &dop, &faces, &nf);
-        ft_detector_destroy(det);
         if (st != FT_OK) {
+            ft_detector_destroy(det);
             rc = ft_cli_fail_status(path, st);
             goto done;
         }
         if (nf == 0) {
+            ft_detector_destroy(det);
             rc = ft_cli_fail(path, "no face found (give one with --box X,Y,W,H)");
             goto done;
         }
         if (face_index >= nf) {
+            ft_detector_destroy(det);
             rc = ft_cli_fail(path, "--face %d: only %d face%s found", face_index, nf,
                              nf == 1 ? "" : "s");
             goto done;
@@ -303,20 +305,22 @@ int ft_cmd_landmarks(int argc, char **argv)
         lms = calloc((size_t)(last - first + 1), sizeof *lms);
         boxes = calloc((size_t)(last - first + 1), sizeof *boxes);
         if (!lms || !boxes) {
+            ft_detector_destroy(det);
             rc = ft_cli_fail(cmd, "out of memory");
             goto done;
         }
         for (i = first; i <= last; i++) {
-            fo.box_kind = FT_BOX_DETECTOR;
-            fo.angle = faces[i].angle;
-            st = ft_shape_fit(m, img, &faces[i].box, faces[i].has_eyes ? faces[i].eye : NULL,
-                              &fo, &lms[nout]);
+            ft_face used;
+            /* the detector's other boxes of the face where the fit is unsure */
+            st = ft_shape_fit_face(m, det, img, &faces[i], &fo, &lms[nout], &used);
             if (st != FT_OK) {
+                ft_detector_destroy(det);
                 rc = ft_cli_fail_status(path, st);
                 goto done;
             }
-            boxes[nout++] = faces[i].box;
+            boxes[nout++] = used.box;
         }
+        ft_detector_destroy(det);
     }
 
     if (outp && ft__ends_with(outp, ".json"))

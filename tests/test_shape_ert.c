@@ -8,6 +8,7 @@
 #include "ft_test_face.h"
 #include "ft_test_model.h"
 #include "shape/ert_internal.h"
+#include "shape/fit_face.h"
 
 #define NFACES 16
 #define SIDE 160
@@ -704,6 +705,72 @@ static void test_lost_box(void **state)
     assert_true(e_auto < 0.8 * e_one);
 }
 
+/* ft_shape_fit_face's choice (ft__fit_face_pick): from a box beside the
+ * face (on its right half and past it) the default fit ends on the wrong
+ * spot; given the right box and a box elsewhere (another face, not
+ * overlapping) as the detector's other candidates, the pick keeps the
+ * right box's fit, never the far one, and the error drops. Without a
+ * detector ft_shape_fit_face is ft_shape_fit from the face's box, bit for
+ * bit. */
+static void test_fit_face_pick(void **state)
+{
+    double e_box = 0, e_pick = 0;
+    int f, n = 0, switched = 0;
+    (void)state;
+    for (f = 0; f < NFACES; f += 2) {
+        char path[600];
+        ft_image *im = NULL;
+        ft_rect gb = ft_landmarks_bbox(&g_gt[f]);
+        ft_face face, cand[2], used;
+        ft_landmarks a, b, c;
+        ft_fit_opts o;
+        double sp = -1;
+        snprintf(path, sizeof path, "%s/f%02d.png", g_dir, f);
+        assert_int_equal(ft_image_load(path, NULL, &im), FT_OK);
+        memset(&face, 0, sizeof face);
+        memset(cand, 0, sizeof cand);
+        face.box.w = 0.5f * gb.w;
+        face.box.h = 0.5f * gb.h;
+        face.box.x = gb.x + 0.7f * gb.w;
+        face.box.y = gb.y + 0.1f * gb.h;
+        cand[0].box.x = 0; /* the image's top left corner, off the face */
+        cand[0].box.y = 0;
+        cand[0].box.w = cand[0].box.h = 0.8f * gb.x;
+        cand[1].box = gb; /* the whole face */
+        ft_fit_opts_init(&o);
+        o.box_kind = FT_BOX_300W;
+        assert_int_equal(ft__shape_fit_spread(g_m, im, &face.box, NULL, &o, &a, &sp),
+                         FT_OK);
+        assert_true(sp >= 0);
+        assert_int_equal(ft_shape_fit(g_m, im, &face.box, NULL, &o, &c), FT_OK);
+        assert_memory_equal(&a, &c, sizeof a);
+        b = a;
+        assert_int_equal(ft__fit_face_pick(g_m, im, &face, sp, cand, 2, &o, &b, &used),
+                         FT_OK);
+        assert_true(used.box.x != cand[0].box.x || used.box.y != cand[0].box.y);
+        if (used.box.x == cand[1].box.x)
+            switched++;
+        else
+            assert_memory_equal(&a, &b, sizeof a);
+        e_box += mean_err(&a, &g_gt[f]);
+        e_pick += mean_err(&b, &g_gt[f]);
+        n++;
+        /* no detector: the fit from the face's box (as a detector box) */
+        o.box_kind = FT_BOX_DETECTOR;
+        assert_int_equal(ft_shape_fit(g_m, im, &face.box, NULL, &o, &c), FT_OK);
+        assert_int_equal(ft_shape_fit_face(g_m, NULL, im, &face, &o, &b, &used), FT_OK);
+        assert_memory_equal(&b, &c, sizeof b);
+        assert_memory_equal(&used, &face, sizeof used);
+        ft_image_destroy(im);
+    }
+    print_message("box beside the face: fit %.2f px, with the other boxes %.2f px "
+                  "(%d of %d switched)\n", e_box / n, e_pick / n, switched, n);
+    assert_true(switched > 0);
+    assert_true(e_pick < 0.8 * e_box);
+    assert_int_equal(ft_shape_fit_face(g_m, NULL, NULL, NULL, NULL, NULL, NULL),
+                     FT_ERR_INVALID_ARG);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -717,6 +784,7 @@ int main(void)
         cmocka_unit_test(test_mirror),
         cmocka_unit_test(test_asm_retry),
         cmocka_unit_test(test_lost_box),
+        cmocka_unit_test(test_fit_face_pick),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

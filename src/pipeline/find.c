@@ -47,14 +47,13 @@ ft_status ft__pipeline_find(ft_pipeline *pl, const ft_image *img,
         st = ft__pipeline_fail(pl, FT_ERR_NO_FACE, "only %d face%s found", nf,
                                nf == 1 ? "" : "s");
     } else {
-        fo.angle = faces[face_index].angle; /* a face the rotated pass found */
-        st = ft_shape_fit(pl->model, img, &faces[face_index].box,
-                          faces[face_index].has_eyes ? faces[face_index].eye : NULL,
-                          &fo, lm);
+        ft_face used;
+        /* the detector's other boxes of the face where the fit is unsure */
+        st = ft_shape_fit_face(pl->model, det, img, &faces[face_index], &fo, lm, &used);
         if (st != FT_OK)
             ft__pipeline_fail(pl, st, "cannot locate the landmarks: %s", ft_last_error());
         else
-            *box = faces[face_index].box;
+            *box = used.box;
     }
     ft_faces_free(faces);
     ft_detector_destroy(own);

@@ -603,6 +603,14 @@ ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
                           const ft_rect *box, const ft_point *eyes,
                           const ft_fit_opts *o, ft_landmarks *out)
 {
+    return ft__ert_fit_box_spread(m, img, box, eyes, o, out, NULL);
+}
+
+ft_status ft__ert_fit_box_spread(const ft_shape_model *m, const ft_image *img,
+                                 const ft_rect *box, const ft_point *eyes,
+                                 const ft_fit_opts *o, ft_landmarks *out,
+                                 double *spread)
+{
     ft__ert_cfg c;
     double res[FT__SM_DIM];
     ft_status st;
@@ -620,7 +628,7 @@ ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
         for (k = 0; k < sizeof scales / sizeof scales[0] && k < 4; k++)
             c.lost_scale[c.n_lost++] = scales[k];
     }
-    st = ft__ert_fit_box_cfg(m, img, box, eyes, o, &c, res, NULL);
+    st = ft__ert_fit_box_cfg(m, img, box, eyes, o, &c, res, spread);
     if (st == FT_OK)
         ft__ert_to_lm(res, out);
     return st;

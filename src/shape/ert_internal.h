@@ -233,6 +233,19 @@ ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
 ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
                           const ft_rect *box, const ft_point *eyes,
                           const ft_fit_opts *o, ft_landmarks *out);
+/* ... and *spread (may be NULL) the kept fit's mirrored disagreement, as
+ * ft__ert_fit_box_cfg's (the confidence ft_shape_fit_face ranks boxes by). */
+ft_status ft__ert_fit_box_spread(const ft_shape_model *m, const ft_image *img,
+                                 const ft_rect *box, const ft_point *eyes,
+                                 const ft_fit_opts *o, ft_landmarks *out,
+                                 double *spread);
+
+/* ft_shape_fit with *spread (may be NULL): the cascade's mirrored
+ * disagreement (ft__ert_fit_box_spread), -1 when the fit is the ASM. */
+ft_status ft__shape_fit_spread(const ft_shape_model *m, const ft_image *img,
+                               const ft_rect *box, const ft_point *eyes,
+                               const ft_fit_opts *opts, ft_landmarks *out,
+                               double *spread);
 
 /* 1 when the fit (tracking 0) or ft_shape_track (1) should use the cascade
  * for these options; sets *st to FT_ERR_UNSUPPORTED when FT_FIT_ERT is

@@ -1187,28 +1187,38 @@ ft_status ft__asm_fit_box(const ft_shape_model *m, const ft_image *img,
 
 static ft_status ft__shape_fit_impl(const ft_shape_model *m, const ft_image *img,
                        const ft_rect *box, const ft_point *eyes,
-                       const ft_fit_opts *opts, ft_landmarks *out)
+                       const ft_fit_opts *opts, ft_landmarks *out, double *spread)
 {
     ft_fit_opts o;
     ft_status st = ft__check_common(m, img, opts, &o, out);
+    if (spread)
+        *spread = -1;
     if (st != FT_OK)
         return st;
     st = ft__check_box(img, box);
     if (st != FT_OK)
         return st;
     if (ft__ert_wanted(m, &o, 0, &st))
-        return ft__ert_fit_box(m, img, box, eyes, &o, out);
+        return ft__ert_fit_box_spread(m, img, box, eyes, &o, out, spread);
     if (st != FT_OK)
         return st;
     return ft__asm_fit_box(m, img, box, eyes, &o, out);
+}
+
+ft_status ft__shape_fit_spread(const ft_shape_model *m, const ft_image *img,
+                               const ft_rect *box, const ft_point *eyes,
+                               const ft_fit_opts *opts, ft_landmarks *out,
+                               double *spread)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__shape_fit_impl(m, img, box, eyes, opts, out, spread), seq);
 }
 
 ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
                        const ft_rect *box, const ft_point *eyes,
                        const ft_fit_opts *opts, ft_landmarks *out)
 {
-    unsigned seq = ft__error_seq();
-    return ft__fail_new(ft__shape_fit_impl(m, img, box, eyes, opts, out), seq);
+    return ft__shape_fit_spread(m, img, box, eyes, opts, out, NULL);
 }
 
 ft_status ft__asm_fit_from(const ft_shape_model *m, const ft_image *img,

@@ -1,0 +1,119 @@
+/* The fit of a detected face, with the detector's other boxes of that face
+ * tried where the fit ends unsure of it (ft_shape_fit_face). */
+#include <math.h>
+
+#include "core/ft_internal.h"
+#include "ert_internal.h"
+#include "fit_face.h"
+
+/* The first fit's disagreement above which the other boxes are tried: the
+ * fit's own "lost" bound (FT__ERT_LOST, after its re-fits and other
+ * scales). Held-out training faces: one fit in twenty. */
+#define FT__FACE_DOUBT FT__ERT_LOST
+/* A candidate box is kept when its fit's disagreement is below this x the
+ * first's (0.8: 24 of the 1710 training faces fail against 25 at 1.0 and
+ * 33 without the check; held-out 9 against 10). */
+#define FT__FACE_GAIN 0.8
+/* Boxes overlapping a box already fitted (same angle) by more than this
+ * intersection over union are not fitted again. */
+#define FT__FACE_DUP_IOU 0.5
+/* The candidates' scan reaches down to this x the face's size. */
+#define FT__FACE_MIN_FRAC 0.7f
+
+static double ft__iou(const ft_rect *a, const ft_rect *b)
+{
+    double x0 = fmax(a->x, b->x), y0 = fmax(a->y, b->y);
+    double x1 = fmin(a->x + a->w, b->x + b->w), y1 = fmin(a->y + a->h, b->y + b->h);
+    double i = x1 > x0 && y1 > y0 ? (x1 - x0) * (y1 - y0) : 0;
+    double u = (double)a->w * a->h + (double)b->w * b->h - i;
+    return u > 0 ? i / u : 0;
+}
+
+ft_status ft__fit_face_pick(const ft_shape_model *m, const ft_image *img,
+                            const ft_face *face, double spread,
+                            const ft_face *cand, int n, const ft_fit_opts *opts,
+                            ft_landmarks *out, ft_face *used)
+{
+    const ft_face *tried[FT__FACE_MAX_TRIES];
+    double best = spread;
+    int ntried = 0, k, j;
+    ft_face kept = *face;
+    tried[ntried++] = face;
+    for (k = 0; k < n && ntried < FT__FACE_MAX_TRIES; k++) {
+        const ft_face *c = &cand[k];
+        ft_fit_opts o = *opts;
+        ft_landmarks lm;
+        double sp;
+        ft_status st;
+        if (ft__iou(&c->box, &face->box) <= 0)
+            continue; /* another face */
+        for (j = 0; j < ntried; j++)
+            if (tried[j]->angle == c->angle &&
+                ft__iou(&tried[j]->box, &c->box) > FT__FACE_DUP_IOU)
+                break;
+        if (j < ntried)
+            continue;
+        tried[ntried++] = c;
+        o.angle = c->angle;
+        st = ft__shape_fit_spread(m, img, &c->box, NULL, &o, &lm, &sp);
+        if (st == FT_ERR_NOMEM)
+            return st;
+        if (st != FT_OK) /* a box mostly outside the image */
+            continue;
+        if (sp >= 0 && sp < FT__FACE_GAIN * spread && sp < best) {
+            best = sp;
+            *out = lm;
+            kept = *c;
+        }
+    }
+    if (used)
+        *used = kept;
+    return FT_OK;
+}
+
+static ft_status ft__fit_face_impl(const ft_shape_model *m, const ft_detector *det,
+                                   const ft_image *img, const ft_face *face,
+                                   const ft_fit_opts *opts, ft_landmarks *out,
+                                   ft_face *used)
+{
+    ft_fit_opts o;
+    ft_detect_opts dop;
+    ft_face *cand = NULL;
+    double sp = -1;
+    ft_status st;
+    int n = 0, side, lo;
+    if (!face || !out)
+        return FT_ERR_INVALID_ARG;
+    if (opts)
+        o = *opts;
+    else
+        ft_fit_opts_init(&o);
+    o.box_kind = FT_BOX_DETECTOR;
+    o.angle = face->angle;
+    st = ft__shape_fit_spread(m, img, &face->box, face->has_eyes ? face->eye : NULL,
+                              &o, out, &sp);
+    if (used)
+        *used = *face;
+    if (st != FT_OK || !det || o.method != FT_FIT_AUTO || sp <= FT__FACE_DOUBT)
+        return st;
+    ft_detect_opts_init(&dop);
+    dop.every_pass = 1;
+    side = img->width < img->height ? img->width : img->height;
+    lo = (int)lrintf(FT_DETECT_AUTO_MIN_FRAC * (float)side);
+    if (FT__FACE_MIN_FRAC * face->box.w < (float)lo)
+        lo = (int)lrintf(FT__FACE_MIN_FRAC * face->box.w);
+    dop.min_size = lo > 1 ? lo : 1;
+    st = ft_detect(det, img, &dop, &cand, &n);
+    if (st == FT_OK)
+        st = ft__fit_face_pick(m, img, face, sp, cand, n, &o, out, used);
+    ft_faces_free(cand);
+    return st;
+}
+
+ft_status ft_shape_fit_face(const ft_shape_model *m, const ft_detector *det,
+                            const ft_image *img, const ft_face *face,
+                            const ft_fit_opts *opts, ft_landmarks *out, ft_face *used)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__fit_face_impl(m, det, img, face, opts, out, used), seq);
+}
