@@ -3,10 +3,14 @@
  *
  *   bench_detect [--dir DIR] [--min-size N] [--neighbors N] [--scale S]
  *                [--rel F] [--plain] [--no-fallback] [--reps R] [--eyes]
- *                [--limit N] [--default] [CASCADE.xml ...]
+ *                [--limit N] [--every-pass] [--default] [CASCADE.xml ...]
  *
  * --plain: no fallback passes and no relative-support filter, i.e. exactly
- * OpenCV's detectMultiScale; --default: the library's default cascade.
+ * OpenCV's detectMultiScale; --default: the library's default cascade;
+ * --every-pass: ft_detect_opts.every_pass (every pass's boxes, the
+ * candidates ft_shape_fit_face checks: recall = the face is among them).
+ * "largest": the share of images whose largest box (the one `landmarks`
+ * fits) is the face.
  *
  * A face counts as found when a box centre lies within 0.3 x face width of
  * the landmark-box centre and the box width is 0.5-2x the landmark-box width
@@ -99,6 +103,8 @@ int main(int argc, char **argv)
             o.fallback = 0, o.rel_support = 0;
         else if (!strcmp(argv[i], "--no-fallback"))
             o.fallback = 0;
+        else if (!strcmp(argv[i], "--every-pass"))
+            o.every_pass = 1;
         else if (!strcmp(argv[i], "--eyes"))
             eyes = 1;
         else if (!strcmp(argv[i], "--default"))
@@ -158,15 +164,15 @@ int main(int argc, char **argv)
             s[i].eye[1].x += lm.pt[42 + j].x / 6, s[i].eye[1].y += lm.pt[42 + j].y / 6;
         }
     }
-    printf("faces300w/val: %zu images; scale %.2f, minNeighbors %d, min size %d, "
-           "rel_support %.2f, fallback %d, min of %d runs, 1 thread\n", nn,
-           (double)o.scale_factor, o.min_neighbors, o.min_size,
-           (double)o.rel_support, o.fallback, reps);
-    printf("%-44s %7s %8s %9s%s\n", "cascade", "recall", "FP/img", "ms/img",
-           eyes ? "   eyes  eye-err" : "");
+    printf("%s: %zu images; scale %.2f, minNeighbors %d, min size %d, "
+           "rel_support %.2f, fallback %d, every pass %d, min of %d runs, 1 thread\n",
+           dir, nn, (double)o.scale_factor, o.min_neighbors, o.min_size,
+           (double)o.rel_support, o.fallback, o.every_pass, reps);
+    printf("%-44s %7s %8s %9s %8s%s\n", "cascade", "recall", "FP/img", "ms/img",
+           "largest", eyes ? "   eyes  eye-err" : "");
     for (k = 0; k < ncasc; k++) {
         ft_detector *d;
-        int found = 0, fp = 0, with_eyes = 0;
+        int found = 0, fp = 0, with_eyes = 0, largest = 0;
         double total_ms = 0, eye_err = 0;
         const char *name;
         if (ft_detector_load(cascades[k], &d) != FT_OK) {
@@ -191,6 +197,7 @@ int main(int argc, char **argv)
             }
             total_ms += best;
             m = match_face(f, n, s[i].lb);
+            largest += n > 0 && match_face(f, 1, s[i].lb) == 0;
             if (m >= 0) {
                 found++;
                 fp += n - 1;
@@ -211,8 +218,9 @@ int main(int argc, char **argv)
         }
         name = cascades[k] ? strrchr(cascades[k], '/') : "(default)";
         name = name ? (cascades[k] ? name + 1 : name) : cascades[k];
-        printf("%-44s %7.3f %8.3f %9.2f", name, nn ? (double)found / nn : 0.0,
-               nn ? (double)fp / nn : 0.0, nn ? total_ms / nn : 0.0);
+        printf("%-44s %7.3f %8.3f %9.2f %8.3f", name, nn ? (double)found / nn : 0.0,
+               nn ? (double)fp / nn : 0.0, nn ? total_ms / nn : 0.0,
+               nn ? (double)largest / nn : 0.0);
         if (eyes)
             printf("  %6.3f  %6.3f", found ? (double)with_eyes / found : 0.0,
                    with_eyes ? eye_err / with_eyes : 0.0);

@@ -145,6 +145,7 @@ int main(int argc, char **argv)
     Run r_ft_box("facetoon ASM, 300-W box"), r_ft_det("facetoon ASM, facetoon detector");
     Run r_ert_box("facetoon ERT, 300-W box"), r_ert_det("facetoon ERT, facetoon detector");
     Run r_auto_det("facetoon default, facetoon detector");
+    Run r_face_det("facetoon landmarks' face (ft_shape_fit_face)");
     char line[1024];
     int nfaces = 0;
     while (std::fgets(line, sizeof line, idx)) {
@@ -265,6 +266,25 @@ int main(int argc, char **argv)
             else
                 run_ft(faces[k].box, faces[k].has_eyes ? faces[k].eye : nullptr,
                        FT_BOX_DETECTOR, FT_FIT_AUTO, faces[k].angle, r_auto_det);
+            /* what `landmarks` gives: the largest face, wherever it is,
+             * through ft_shape_fit_face (its time includes the detector's
+             * other boxes where the fit is unsure) */
+            if (n == 0) {
+                r_face_det.missed++;
+            } else {
+                double t = 1e30;
+                bool ok = true;
+                for (int rep = 0; rep < repeat && ok; rep++) {
+                    double trep = cpu_ms();
+                    ok = ft_shape_fit_face(m, det, img, &faces[0], nullptr, &out,
+                                           nullptr) == FT_OK;
+                    t = std::min(t, cpu_ms() - trep);
+                }
+                if (ok)
+                    r_face_det.add(nme(out, gt), t);
+                else
+                    r_face_det.missed++;
+            }
             ft_faces_free(faces);
         }
         ft_image_destroy(rgb);
@@ -289,8 +309,10 @@ int main(int argc, char **argv)
         if (det)
             r_ert_det.print();
     }
-    if (det)
+    if (det) {
         r_auto_det.print();
+        r_face_det.print();
+    }
     ft_detector_destroy(det);
     ft_shape_model_destroy(m);
     return 0;

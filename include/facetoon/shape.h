@@ -147,7 +147,8 @@ FT_API FT_NODISCARD ft_status ft_shape_fit_from(const ft_shape_model *m,
  * of the eye-corner distance: mostly a box on part of the face, or on a
  * false detection next to it), det (may be NULL: no check) runs every
  * detection pass (ft_detect_opts.every_pass, from 0.7 x face's size or the
- * large faces' bound, whichever is smaller), each other box that overlaps
+ * large faces' bound, whichever is smaller; pyramid step 1.2), each other
+ * box that overlaps
  * face's is fitted the same way (one of several nearly equal boxes), and
  * the fit whose mirrored runs agree best is kept if they agree clearly
  * better (below 0.8 x the first fit's disagreement). *used (may be NULL)

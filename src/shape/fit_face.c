@@ -17,8 +17,12 @@
 /* Boxes overlapping a box already fitted (same angle) by more than this
  * intersection over union are not fitted again. */
 #define FT__FACE_DUP_IOU 0.5
-/* The candidates' scan reaches down to this x the face's size. */
+/* The candidates' scan reaches down to this x the face's size, with this
+ * pyramid step (1.1, the detector's: training faces 25 failures, held-out
+ * 9, 12.9 ms per scan; 1.2: 25 / 9 for about half the time; 1.3: 26 / 10;
+ * 1.4: 29 / 9). */
 #define FT__FACE_MIN_FRAC 0.7f
+#define FT__FACE_SCALE 1.2f
 
 static double ft__iou(const ft_rect *a, const ft_rect *b)
 {
@@ -98,6 +102,7 @@ static ft_status ft__fit_face_impl(const ft_shape_model *m, const ft_detector *d
         return st;
     ft_detect_opts_init(&dop);
     dop.every_pass = 1;
+    dop.scale_factor = FT__FACE_SCALE;
     side = img->width < img->height ? img->width : img->height;
     lo = (int)lrintf(FT_DETECT_AUTO_MIN_FRAC * (float)side);
     if (FT__FACE_MIN_FRAC * face->box.w < (float)lo)
