@@ -550,6 +550,55 @@ static void test_rgb_equals_gray(void **state)
     ft_detector_destroy(d);
 }
 
+/* Standard deviation of g over [x0,x1) x [y0,y1) (row stride w). */
+static double region_std(const uint8_t *g, int w, int x0, int y0, int x1, int y1)
+{
+    double s = 0, s2 = 0, n = 0;
+    int x, y;
+    for (y = y0; y < y1; y++)
+        for (x = x0; x < x1; x++) {
+            s += g[y * w + x];
+            s2 += (double)g[y * w + x] * g[y * w + x];
+            n++;
+        }
+    return sqrt(s2 / n - (s / n) * (s / n));
+}
+
+/* ft__clahe: each half of an image (a dark texture, a bright one) is
+ * stretched by its own tiles' maps, by no more than the clip limit allows
+ * (a map's slope is at most about clip: 3 here), and a flat image stays
+ * flat. */
+static void test_clahe(void **state)
+{
+    enum { W = 128, H = 96 };
+    static uint8_t g[W * H], out[W * H];
+    int x, y;
+    double dark_in, dark_out, bright_in, bright_out;
+    uint32_t r = 7;
+    (void)state;
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++) {
+            r = r * 1664525u + 1013904223u;
+            /* left: 8..23 in a checker texture; right: 180..250 */
+            g[y * W + x] = (uint8_t)(x < W / 2 ? 8 + ((x / 4 + y / 4) % 2) * 12 + (r >> 30)
+                                               : 180 + ((x / 4 + y / 4) % 2) * 60 + (r >> 29));
+        }
+    assert_int_equal(ft__clahe(g, W, H, 8, 3.f, out), FT_OK);
+    dark_in = region_std(g, W, 8, 8, W / 2 - 8, H - 8);
+    dark_out = region_std(out, W, 8, 8, W / 2 - 8, H - 8);
+    bright_in = region_std(g, W, W / 2 + 8, 8, W - 8, H - 8);
+    bright_out = region_std(out, W, W / 2 + 8, 8, W - 8, H - 8);
+    print_message("dark half std %.1f -> %.1f, bright half %.1f -> %.1f\n", dark_in,
+                  dark_out, bright_in, bright_out);
+    assert_true(dark_out > 1.5 * dark_in && dark_out < 3.2 * dark_in);
+    assert_true(bright_out > 0.8 * bright_in && bright_out < 3.2 * bright_in);
+    memset(g, 77, sizeof g);
+    assert_int_equal(ft__clahe(g, W, H, 8, 3.f, out), FT_OK);
+    assert_true(region_std(out, W, 0, 0, W, H) < 1e-9);
+    assert_int_equal(ft__clahe(g, W, H, 0, 3.f, out), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft__clahe(g, 3, 2, 8, 3.f, out), FT_OK); /* more tiles than pixels */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -566,6 +615,7 @@ int main(void)
         cmocka_unit_test(test_missing_file),
         cmocka_unit_test(test_threads_share_detector),
         cmocka_unit_test(test_rgb_equals_gray),
+        cmocka_unit_test(test_clahe),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

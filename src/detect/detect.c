@@ -12,6 +12,12 @@
 #include "detect/detect_internal.h"
 
 #define FT__GROUP_EPS 0.2 /* OpenCV's detectMultiScale grouping eps */
+/* every_pass's local-contrast pass (ft__clahe): 8 x 8 tiles, histograms
+ * clipped at 3 x the mean bin (not tuned: the first setting tried; of the
+ * 21 training faces on which no pass found the face, the default search on
+ * such a copy found 14) */
+#define FT__CLAHE_TILES 8
+#define FT__CLAHE_CLIP 3.f
 #define FT__EYE_SCALE 1.2 /* eye pyramid step; 1.1 finds 81% vs 79% of eye
                            * pairs on 300-W val for twice the time */
 
@@ -573,7 +579,9 @@ static void ft__rot_xform(int sgn, int w, int h, ft__xform *t)
 }
 
 /* opts.every_pass: each pass of the fallback chain, whatever the others
- * found, from min_size (automatic: the large faces' bound) up. */
+ * found, from min_size (automatic: the large faces' bound) up, then a
+ * padded pass on a locally equalised copy (ft__clahe) at the pyramid step
+ * min(scale_factor, FT_DETECT_DEFAULT_SCALE). */
 static ft_status ft__every_pass(const ft_detector *d, const uint8_t *gray, int w,
                                 int h, const ft_detect_opts *o, int side,
                                 ft__facevec *fv)
@@ -611,6 +619,43 @@ static ft_status ft__every_pass(const ft_detector *d, const uint8_t *gray, int w
         memset(&t, 0, sizeof t);
         t.m00 = t.m11 = 1;
         st = ft__pass1(d, second, gray, w, h, o, lo, o->max_size, &t, fv);
+    }
+    if (st == FT_OK && w + 2 * pad <= FT_MAX_DIM && h + 2 * pad <= FT_MAX_DIM) {
+        /* local contrast (a face in shadow next to a bright background),
+         * padded as the padded pass (such faces are often cut by the
+         * frame too) */
+        ft_image v;
+        uint8_t *loc = ft__alloc_array((size_t)w, (size_t)h), *eq = NULL;
+        st = loc ? ft__clahe(gray, w, h, FT__CLAHE_TILES, FT__CLAHE_CLIP, loc)
+                 : FT_ERR_NOMEM;
+        if (st == FT_OK) {
+            memset(&v, 0, sizeof v);
+            v.width = w;
+            v.height = h;
+            v.channels = 1;
+            v.stride = w;
+            v.data = loc;
+            eq = ft__alloc_array((size_t)w, (size_t)h);
+            if (eq)
+                ft__gray_equalize(&v, eq); /* as every pass's input */
+            ft__free(buf);
+            buf = eq ? ft__pad_gray(eq, w, h, pad) : NULL;
+            if (!buf)
+                st = FT_ERR_NOMEM;
+        }
+        if (st == FT_OK) {
+            /* its faces are weakly supported: at most the default step */
+            ft_detect_opts o2 = *o;
+            if (o2.scale_factor > FT_DETECT_DEFAULT_SCALE)
+                o2.scale_factor = FT_DETECT_DEFAULT_SCALE;
+            memset(&t, 0, sizeof t);
+            t.m00 = t.m11 = 1;
+            t.pad = pad;
+            st = ft__pass1(d, &d->face, buf, w + 2 * pad, h + 2 * pad, &o2, lo, o->max_size,
+                           &t, fv);
+        }
+        ft__free(loc);
+        ft__free(eq);
     }
     ft__free(buf);
     return st;

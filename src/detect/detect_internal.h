@@ -140,6 +140,12 @@ ft_status ft__cascade_scan(const ft__cascade *c, const uint8_t *gray, int w,
 ft_status ft__group_rects(ft__rectvec *r, int min_neighbors, double eps,
                           int **weights);
 
+/* CLAHE (contrast.c): the w x h gray image g (row stride w) equalised in
+ * tiles x tiles tiles, each tile's histogram clipped at clip x its mean
+ * bin count, the maps of the four nearest tile centres blended; into out
+ * (w x h). Errors: FT_ERR_INVALID_ARG, FT_ERR_NOMEM. */
+ft_status ft__clahe(const uint8_t *g, int w, int h, int tiles, float clip, uint8_t *out);
+
 /* Tilted integral image as OpenCV defines it:
  * T(X,Y) = sum over y < Y, |x - X + 1| <= Y - y - 1 of I(x,y), for X in
  * [0,w], Y in [0,h]; out has (w+1)*(h+1) entries, row stride w+1. Modular
