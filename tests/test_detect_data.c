@@ -181,9 +181,10 @@ static void test_astronaut_tilted(void **state)
 
 /* opts.every_pass: the passes the default skips once one has found a face
  * run too, each listing what it finds: on the astronaut the default
- * search's box comes back (within 3 px: the scan starts at another size), with more
- * boxes on the same face from the other passes (rotated, padded, the
- * second cascade; ft_shape_fit_face tries them where its fit is unsure),
+ * search's box comes back (within 3 px: the scan starts at another size),
+ * with more boxes on the same face from the other passes (rotated, the
+ * second cascade, the locally equalised padded copy; ft_shape_fit_face
+ * tries them where its fit is unsure),
  * and nothing smaller than min_size (here 0.7 x the face, as
  * ft_shape_fit_face asks: the face is smaller than the automatic search's
  * large-face bound). */

@@ -107,9 +107,9 @@ typedef struct ft_detect_opts {
      * 824 faces300w photos had 2 or 3. */
     float rel_support;
     /* 1: every pass runs whatever the earlier ones found (upright, rotated
-     * by +-FT_DETECT_FALLBACK_ANGLE, padded, the second cascade, then a
-     * padded copy equalised locally, CLAHE, for faces in shadow next to a
-     * bright background, at a step of at most the default's), each from
+     * by +-FT_DETECT_FALLBACK_ANGLE, the second cascade, then the padded
+     * copy, equalised locally (CLAHE) for faces in shadow next to a bright
+     * background and scanned at a step of at most the default's), each from
      * min_size (0: automatic, from FT_DETECT_AUTO_MIN_FRAC x the shorter
      * side) only, and every face of every pass is listed (the same face may
      * come back from several passes): candidates for a caller that checks

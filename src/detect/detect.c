@@ -578,10 +578,12 @@ static void ft__rot_xform(int sgn, int w, int h, ft__xform *t)
     t->m00 = cos(a), t->m01 = -sin(a), t->m10 = sin(a), t->m11 = cos(a);
 }
 
-/* opts.every_pass: each pass of the fallback chain, whatever the others
- * found, from min_size (automatic: the large faces' bound) up, then a
- * padded pass on a locally equalised copy (ft__clahe) at the pyramid step
- * min(scale_factor, FT_DETECT_DEFAULT_SCALE). */
+/* opts.every_pass: the passes of the fallback chain, whatever the others
+ * found, from min_size (automatic: the large faces' bound) up; the padded
+ * one runs on a locally equalised copy (ft__clahe) and at a pyramid step
+ * of at most FT_DETECT_DEFAULT_SCALE (a plain padded pass as well added
+ * nothing on the training faces: held-out 8 and training 25 failures
+ * through ft_shape_fit_face with or without it). */
 static ft_status ft__every_pass(const ft_detector *d, const uint8_t *gray, int w,
                                 int h, const ft_detect_opts *o, int side,
                                 ft__facevec *fv)
@@ -604,17 +606,6 @@ static ft_status ft__every_pass(const ft_detector *d, const uint8_t *gray, int w
         ft__rotate_gray(gray, w, h, &t, buf);
         st = ft__pass1(d, &d->face, buf, w, h, o, lo, o->max_size, &t, fv);
     }
-    if (st == FT_OK && w + 2 * pad <= FT_MAX_DIM && h + 2 * pad <= FT_MAX_DIM) {
-        ft__free(buf);
-        buf = ft__pad_gray(gray, w, h, pad);
-        if (!buf)
-            return FT_ERR_NOMEM;
-        memset(&t, 0, sizeof t);
-        t.m00 = t.m11 = 1;
-        t.pad = pad;
-        st = ft__pass1(d, &d->face, buf, w + 2 * pad, h + 2 * pad, o, lo, o->max_size,
-                       &t, fv);
-    }
     if (st == FT_OK && second) {
         memset(&t, 0, sizeof t);
         t.m00 = t.m11 = 1;
@@ -622,8 +613,7 @@ static ft_status ft__every_pass(const ft_detector *d, const uint8_t *gray, int w
     }
     if (st == FT_OK && w + 2 * pad <= FT_MAX_DIM && h + 2 * pad <= FT_MAX_DIM) {
         /* local contrast (a face in shadow next to a bright background),
-         * padded as the padded pass (such faces are often cut by the
-         * frame too) */
+         * on a padded copy (faces cut by the frame) */
         ft_image v;
         uint8_t *loc = ft__alloc_array((size_t)w, (size_t)h), *eq = NULL;
         st = loc ? ft__clahe(gray, w, h, FT__CLAHE_TILES, FT__CLAHE_CLIP, loc)
