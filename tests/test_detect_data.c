@@ -223,6 +223,35 @@ static void test_every_pass(void **state)
     assert_true(on_face >= 3);
     assert_true(turned >= 1);
     ft_faces_free(e);
+    e = NULL;
+    {
+        /* the astronaut 4x as large: the passes run on a 4 x 4 average (the
+         * face spans more than two windows); its boxes map back onto the
+         * face (the best-supported upright one within 5% of the default
+         * box, scaled) */
+        ft_image *big = NULL;
+        int best = -1;
+        assert_int_equal(ft_image_create(img->width * 4, img->height * 4, 3, &big), FT_OK);
+        for (j = 0; j < big->height; j++) {
+            int x;
+            for (x = 0; x < big->width; x++)
+                memcpy(ft_image_px(big, x, j), ft_image_px(img, x / 4, j / 4), 3);
+        }
+        o.min_size = (int)(0.7f * 4 * f[0].box.w);
+        assert_int_equal(ft_detect(d, big, &o, &e, &ne), FT_OK);
+        for (j = 0; j < ne; j++)
+            if (e[j].angle == 0 && (best < 0 || e[j].neighbors > e[best].neighbors))
+                best = j;
+        assert_true(best >= 0);
+        print_message("4x: %g %g %g (default box x4: %g %g %g)\n", e[best].box.x,
+                      e[best].box.y, e[best].box.w, 4 * f[0].box.x, 4 * f[0].box.y,
+                      4 * f[0].box.w);
+        assert_true(fabsf(e[best].box.x + e[best].box.w / 2 - 4 * fx) < 0.05f * 4 * f[0].box.w);
+        assert_true(fabsf(e[best].box.y + e[best].box.h / 2 - 4 * fy) < 0.05f * 4 * f[0].box.w);
+        assert_true(fabsf(e[best].box.w - 4 * f[0].box.w) < 0.1f * 4 * f[0].box.w);
+        ft_faces_free(e);
+        ft_image_destroy(big);
+    }
     ft_faces_free(f);
     ft_image_destroy(img);
     ft_detector_destroy(d);

@@ -112,8 +112,10 @@ typedef struct ft_detect_opts {
      * background and scanned at a step of at most the default's), each from
      * min_size (0: automatic, from FT_DETECT_AUTO_MIN_FRAC x the shorter
      * side) only, and every face of every pass is listed (the same face may
-     * come back from several passes): candidates for a caller that checks
-     * each (ft_shape_fit_face), not a face list. Default 0. */
+     * come back from several passes; where min_size spans two detection
+     * windows or more the passes read a block average of the image, its
+     * boxes mapped back): candidates for a caller that checks each
+     * (ft_shape_fit_face), not a face list. Default 0. */
     int every_pass;
     int reserved[3];
 } ft_detect_opts;

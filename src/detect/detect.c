@@ -584,12 +584,10 @@ static void ft__rot_xform(int sgn, int w, int h, ft__xform *t)
  * of at most FT_DETECT_DEFAULT_SCALE (a plain padded pass as well added
  * nothing on the training faces: held-out 8 and training 25 failures
  * through ft_shape_fit_face with or without it). */
-static ft_status ft__every_pass(const ft_detector *d, const uint8_t *gray, int w,
-                                int h, const ft_detect_opts *o, int side,
-                                ft__facevec *fv)
+static ft_status ft__every_pass1(const ft_detector *d, const uint8_t *gray, int w,
+                                 int h, const ft_detect_opts *o, int lo, int hi,
+                                 int side, ft__facevec *fv)
 {
-    int lo = o->min_size > 0 ? o->min_size
-                             : (int)lrintf(FT_DETECT_AUTO_MIN_FRAC * (float)side);
     int pad = (int)lrintf(FT_DETECT_FALLBACK_PAD * (float)side);
     const ft__cascade *second = ft__detector_second(d);
     uint8_t *buf = ft__alloc_array((size_t)(w + 2 * pad), (size_t)(h + 2 * pad));
@@ -600,16 +598,16 @@ static ft_status ft__every_pass(const ft_detector *d, const uint8_t *gray, int w
         return FT_ERR_NOMEM;
     memset(&t, 0, sizeof t);
     t.m00 = t.m11 = 1;
-    st = ft__pass1(d, &d->face, gray, w, h, o, lo, o->max_size, &t, fv);
+    st = ft__pass1(d, &d->face, gray, w, h, o, lo, hi, &t, fv);
     for (sgn = 1; st == FT_OK && sgn >= -1; sgn -= 2) {
         ft__rot_xform(sgn, w, h, &t);
         ft__rotate_gray(gray, w, h, &t, buf);
-        st = ft__pass1(d, &d->face, buf, w, h, o, lo, o->max_size, &t, fv);
+        st = ft__pass1(d, &d->face, buf, w, h, o, lo, hi, &t, fv);
     }
     if (st == FT_OK && second) {
         memset(&t, 0, sizeof t);
         t.m00 = t.m11 = 1;
-        st = ft__pass1(d, second, gray, w, h, o, lo, o->max_size, &t, fv);
+        st = ft__pass1(d, second, gray, w, h, o, lo, hi, &t, fv);
     }
     if (st == FT_OK && w + 2 * pad <= FT_MAX_DIM && h + 2 * pad <= FT_MAX_DIM) {
         /* local contrast (a face in shadow next to a bright background),
@@ -641,13 +639,64 @@ static ft_status ft__every_pass(const ft_detector *d, const uint8_t *gray, int w
             memset(&t, 0, sizeof t);
             t.m00 = t.m11 = 1;
             t.pad = pad;
-            st = ft__pass1(d, &d->face, buf, w + 2 * pad, h + 2 * pad, &o2, lo, o->max_size,
+            st = ft__pass1(d, &d->face, buf, w + 2 * pad, h + 2 * pad, &o2, lo, hi,
                            &t, fv);
         }
         ft__free(loc);
         ft__free(eq);
     }
     ft__free(buf);
+    return st;
+}
+
+/* every_pass: where the smallest face asked for spans FT__EVERY_WINDOWS
+ * windows or more, the passes run on a q x q average of the image (q =
+ * that many windows over the face's size: the scan of such faces reads a
+ * downscaled image anyway) so that the rotated, padded and equalised
+ * copies of a large photo cost little; the boxes are mapped back. */
+#define FT__EVERY_WINDOWS 2
+static ft_status ft__every_pass(const ft_detector *d, const uint8_t *gray, int w,
+                                int h, const ft_detect_opts *o, int side,
+                                ft__facevec *fv)
+{
+    int lo = o->min_size > 0 ? o->min_size
+                             : (int)lrintf(FT_DETECT_AUTO_MIN_FRAC * (float)side);
+    int q = lo / (FT__EVERY_WINDOWS * d->face.win_w), sw, sh, x, y, i, j;
+    size_t n0 = fv->n, k;
+    uint8_t *small;
+    ft_status st;
+    if (q < 2 || w / q < d->face.win_w || h / q < d->face.win_h)
+        return ft__every_pass1(d, gray, w, h, o, lo, o->max_size, side, fv);
+    sw = w / q;
+    sh = h / q;
+    small = ft__alloc_array((size_t)sw, (size_t)sh);
+    if (!small)
+        return FT_ERR_NOMEM;
+    for (y = 0; y < sh; y++)
+        for (x = 0; x < sw; x++) {
+            unsigned sum = 0;
+            for (j = 0; j < q; j++)
+                for (i = 0; i < q; i++)
+                    sum += gray[(size_t)(y * q + j) * (size_t)w + (size_t)(x * q + i)];
+            small[(size_t)y * (size_t)sw + (size_t)x] =
+                (uint8_t)((sum + (unsigned)(q * q) / 2) / (unsigned)(q * q));
+        }
+    st = ft__every_pass1(d, small, sw, sh, o, lo / q, o->max_size / q, side / q, fv);
+    ft__free(small);
+    for (k = n0; k < fv->n; k++) {
+        /* small pixel i covers source pixels q i .. q i + q - 1 */
+        ft_face *f = &fv->v[k];
+        float cx = (f->box.x + (f->box.w - 1) * 0.5f) * (float)q + (float)(q - 1) * 0.5f;
+        float cy = (f->box.y + (f->box.h - 1) * 0.5f) * (float)q + (float)(q - 1) * 0.5f;
+        f->box.w *= (float)q;
+        f->box.h *= (float)q;
+        f->box.x = cx - (f->box.w - 1) * 0.5f;
+        f->box.y = cy - (f->box.h - 1) * 0.5f;
+        if (f->angle == 0) {
+            f->box.x = (float)lrint(f->box.x);
+            f->box.y = (float)lrint(f->box.y);
+        }
+    }
     return st;
 }
 
