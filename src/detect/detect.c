@@ -12,6 +12,12 @@
 #include "detect/detect_internal.h"
 
 #define FT__GROUP_EPS 0.2 /* OpenCV's detectMultiScale grouping eps */
+/* every_pass's local-contrast pass (ft__clahe): 8 x 8 tiles, histograms
+ * clipped at 3 x the mean bin (not tuned: the first setting tried; of the
+ * 21 training faces on which no pass found the face, the default search on
+ * such a copy found 14) */
+#define FT__CLAHE_TILES 8
+#define FT__CLAHE_CLIP 3.f
 #define FT__EYE_SCALE 1.2 /* eye pyramid step; 1.1 finds 81% vs 79% of eye
                            * pairs on 300-W val for twice the time */
 
@@ -560,6 +566,140 @@ static void ft__rotate_gray(const uint8_t *src, int w, int h,
         }
 }
 
+/* The transform of the pass image turned by sgn x FT_DETECT_FALLBACK_ANGLE
+ * degrees about the centre of a w x h image. */
+static void ft__rot_xform(int sgn, int w, int h, ft__xform *t)
+{
+    double a = sgn * (double)FT_DETECT_FALLBACK_ANGLE * 3.14159265358979 / 180;
+    memset(t, 0, sizeof *t);
+    t->angle = sgn * FT_DETECT_FALLBACK_ANGLE;
+    t->cx = (w - 1) * 0.5;
+    t->cy = (h - 1) * 0.5;
+    t->m00 = cos(a), t->m01 = -sin(a), t->m10 = sin(a), t->m11 = cos(a);
+}
+
+/* opts.every_pass: the passes of the fallback chain, whatever the others
+ * found, from min_size (automatic: the large faces' bound) up; the padded
+ * one runs on a locally equalised copy (ft__clahe) and at a pyramid step
+ * of at most FT_DETECT_DEFAULT_SCALE (a plain padded pass as well added
+ * nothing on the training faces: held-out 8 and training 25 failures
+ * through ft_shape_fit_face with or without it). */
+static ft_status ft__every_pass1(const ft_detector *d, const uint8_t *gray, int w,
+                                 int h, const ft_detect_opts *o, int lo, int hi,
+                                 int side, ft__facevec *fv)
+{
+    int pad = (int)lrintf(FT_DETECT_FALLBACK_PAD * (float)side);
+    const ft__cascade *second = ft__detector_second(d);
+    uint8_t *buf = ft__alloc_array((size_t)(w + 2 * pad), (size_t)(h + 2 * pad));
+    ft__xform t;
+    ft_status st;
+    int sgn;
+    if (!buf)
+        return FT_ERR_NOMEM;
+    memset(&t, 0, sizeof t);
+    t.m00 = t.m11 = 1;
+    st = ft__pass1(d, &d->face, gray, w, h, o, lo, hi, &t, fv);
+    for (sgn = 1; st == FT_OK && sgn >= -1; sgn -= 2) {
+        ft__rot_xform(sgn, w, h, &t);
+        ft__rotate_gray(gray, w, h, &t, buf);
+        st = ft__pass1(d, &d->face, buf, w, h, o, lo, hi, &t, fv);
+    }
+    if (st == FT_OK && second) {
+        memset(&t, 0, sizeof t);
+        t.m00 = t.m11 = 1;
+        st = ft__pass1(d, second, gray, w, h, o, lo, hi, &t, fv);
+    }
+    if (st == FT_OK && w + 2 * pad <= FT_MAX_DIM && h + 2 * pad <= FT_MAX_DIM) {
+        /* local contrast (a face in shadow next to a bright background),
+         * on a padded copy (faces cut by the frame) */
+        ft_image v;
+        uint8_t *loc = ft__alloc_array((size_t)w, (size_t)h), *eq = NULL;
+        st = loc ? ft__clahe(gray, w, h, FT__CLAHE_TILES, FT__CLAHE_CLIP, loc)
+                 : FT_ERR_NOMEM;
+        if (st == FT_OK) {
+            memset(&v, 0, sizeof v);
+            v.width = w;
+            v.height = h;
+            v.channels = 1;
+            v.stride = w;
+            v.data = loc;
+            eq = ft__alloc_array((size_t)w, (size_t)h);
+            if (eq)
+                ft__gray_equalize(&v, eq); /* as every pass's input */
+            ft__free(buf);
+            buf = eq ? ft__pad_gray(eq, w, h, pad) : NULL;
+            if (!buf)
+                st = FT_ERR_NOMEM;
+        }
+        if (st == FT_OK) {
+            /* its faces are weakly supported: at most the default step */
+            ft_detect_opts o2 = *o;
+            if (o2.scale_factor > FT_DETECT_DEFAULT_SCALE)
+                o2.scale_factor = FT_DETECT_DEFAULT_SCALE;
+            memset(&t, 0, sizeof t);
+            t.m00 = t.m11 = 1;
+            t.pad = pad;
+            st = ft__pass1(d, &d->face, buf, w + 2 * pad, h + 2 * pad, &o2, lo, hi,
+                           &t, fv);
+        }
+        ft__free(loc);
+        ft__free(eq);
+    }
+    ft__free(buf);
+    return st;
+}
+
+/* every_pass: where the smallest face asked for spans FT__EVERY_WINDOWS
+ * windows or more, the passes run on a q x q average of the image (q =
+ * that many windows over the face's size: the scan of such faces reads a
+ * downscaled image anyway) so that the rotated, padded and equalised
+ * copies of a large photo cost little; the boxes are mapped back. */
+#define FT__EVERY_WINDOWS 2
+static ft_status ft__every_pass(const ft_detector *d, const uint8_t *gray, int w,
+                                int h, const ft_detect_opts *o, int side,
+                                ft__facevec *fv)
+{
+    int lo = o->min_size > 0 ? o->min_size
+                             : (int)lrintf(FT_DETECT_AUTO_MIN_FRAC * (float)side);
+    int q = lo / (FT__EVERY_WINDOWS * d->face.win_w), sw, sh, x, y, i, j;
+    size_t n0 = fv->n, k;
+    uint8_t *small;
+    ft_status st;
+    if (q < 2 || w / q < d->face.win_w || h / q < d->face.win_h)
+        return ft__every_pass1(d, gray, w, h, o, lo, o->max_size, side, fv);
+    sw = w / q;
+    sh = h / q;
+    small = ft__alloc_array((size_t)sw, (size_t)sh);
+    if (!small)
+        return FT_ERR_NOMEM;
+    for (y = 0; y < sh; y++)
+        for (x = 0; x < sw; x++) {
+            unsigned sum = 0;
+            for (j = 0; j < q; j++)
+                for (i = 0; i < q; i++)
+                    sum += gray[(size_t)(y * q + j) * (size_t)w + (size_t)(x * q + i)];
+            small[(size_t)y * (size_t)sw + (size_t)x] =
+                (uint8_t)((sum + (unsigned)(q * q) / 2) / (unsigned)(q * q));
+        }
+    st = ft__every_pass1(d, small, sw, sh, o, lo / q, o->max_size / q, side / q, fv);
+    ft__free(small);
+    for (k = n0; k < fv->n; k++) {
+        /* small pixel i covers source pixels q i .. q i + q - 1 */
+        ft_face *f = &fv->v[k];
+        float cx = (f->box.x + (f->box.w - 1) * 0.5f) * (float)q + (float)(q - 1) * 0.5f;
+        float cy = (f->box.y + (f->box.h - 1) * 0.5f) * (float)q + (float)(q - 1) * 0.5f;
+        f->box.w *= (float)q;
+        f->box.h *= (float)q;
+        f->box.x = cx - (f->box.w - 1) * 0.5f;
+        f->box.y = cy - (f->box.h - 1) * 0.5f;
+        if (f->angle == 0) {
+            f->box.x = (float)lrint(f->box.x);
+            f->box.y = (float)lrint(f->box.y);
+        }
+    }
+    return st;
+}
+
 static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
                     const ft_detect_opts *opts, ft_face **faces, int *n)
 {
@@ -604,6 +744,10 @@ static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
     memset(&t, 0, sizeof t);
     t.m00 = t.m11 = 1;
     side = w < h ? w : h;
+    if (o.every_pass) {
+        st = ft__every_pass(d, gray, w, h, &o, side, &fv);
+        goto found;
+    }
     st = ft__pass(d, &d->face, gray, w, h, &o, side, &t, &fv);
     if (st == FT_OK && fv.n == 0 && o.fallback) {
         /* 1: tilted heads (rotated copies, replicated border in the
@@ -616,11 +760,7 @@ static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
             goto done;
         }
         for (sgn = 1; st == FT_OK && fv.n == 0 && sgn >= -1; sgn -= 2) {
-            double a = sgn * (double)FT_DETECT_FALLBACK_ANGLE * 3.14159265358979 / 180;
-            t.angle = sgn * FT_DETECT_FALLBACK_ANGLE;
-            t.cx = (w - 1) * 0.5;
-            t.cy = (h - 1) * 0.5;
-            t.m00 = cos(a), t.m01 = -sin(a), t.m10 = sin(a), t.m11 = cos(a);
+            ft__rot_xform(sgn, w, h, &t);
             ft__rotate_gray(gray, w, h, &t, rot);
             st = ft__pass(d, &d->face, rot, w, h, &o, side, &t, &fv);
         }
@@ -641,6 +781,7 @@ static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
         t.m00 = t.m11 = 1;
         st = ft__pass(d, &d->second, gray, w, h, &o, side, &t, &fv);
     }
+found:
     if (st != FT_OK || fv.n == 0)
         goto done;
     qsort(fv.v, fv.n, sizeof *fv.v, ft__cmp_face);
