@@ -401,8 +401,10 @@ static void test_brow_raise(void **state)
     int i, j;
     (void)state;
     memset(&rest, 0, sizeof rest);
-    rest.eye_width[0] = rest.eye_width[1] = 0.5f;
-    rest.brow[0] = rest.brow[1] = 0.45f;   /* 0.9 corner distances up: row 30 */
+    /* corner distance 0.4 iod = the patch's unit (rows of 1.8 / (H - 1) of
+     * it); brows 0.9 corner distances up: row 30 */
+    rest.eye_width[0] = rest.eye_width[1] = 0.4f;
+    rest.brow[0] = rest.brow[1] = 0.36f;
     for (j = 0; j < H; j++)
         for (i = 0; i < W; i++)
             rest.brow_patch[0][j * W + i] = 100.0f + 50.0f * sinf(0.5f * (float)j + 0.2f * (float)i) +
@@ -414,6 +416,117 @@ static void test_brow_raise(void **state)
             m.brow_patch[0][j * W + i] = rest.brow_patch[0][(j + 5 < H ? j + 5 : H - 1) * W + i];
     assert_float_equal(ft_face_brow_raise(&m, &rest, 0), 5.0f * step, 0.3f * step);
     assert_true(isnan(ft_face_brow_raise(&m, &rest, 1)));   /* eye 1: no patch */
+}
+
+/* Distance from p to the segment a-b. */
+static float seg_dist(float px, float py, ft_point a, ft_point b)
+{
+    float dx = b.x - a.x, dy = b.y - a.y, l2 = dx * dx + dy * dy;
+    float t = l2 > 0.0f ? ((px - a.x) * dx + (py - a.y) * dy) / l2 : 0.0f;
+    t = t < 0.0f ? 0.0f : (t > 1.0f ? 1.0f : t);
+    return hypotf(px - a.x - t * dx, py - a.y - t * dy);
+}
+
+/* A face drawn from lm on grey skin: each brow (17-21, 22-26) a dark
+ * stroke 0.07 iod thick raised by `raise` iod above its points; each eye
+ * open (white between the lids 36-41 / 42-47, a dark iris, a dark lid
+ * line) or, when `closed`, a dark line between its corners as lm had
+ * them at rest (lm0). */
+static void draw_face(ft_image *im, const ft_landmarks *lm0, float iod, float raise, int closed)
+{
+    int x, y, k, i;
+    for (y = 0; y < im->height; y++)
+        for (x = 0; x < im->width; x++) {
+            float px = (float)x, py = (float)y, v = 170.0f;
+            for (k = 0; k < 2; k++) {
+                const ft_point *e = lm0->pt + 36 + 6 * k;
+                float cx = 0.0f, cy = 0.0f, up = 0.0f, lo = 0.0f, t;
+                for (i = 0; i < 4; i++) {   /* the brow stroke */
+                    ft_point a = lm0->pt[17 + 5 * k + i], b = lm0->pt[18 + 5 * k + i];
+                    a.y -= raise * iod;
+                    b.y -= raise * iod;
+                    if (seg_dist(px, py, a, b) < 0.035f * iod)
+                        v = 50.0f;
+                }
+                for (i = 0; i < 6; i++) {
+                    cx += e[i].x / 6.0f;
+                    cy += e[i].y / 6.0f;
+                }
+                /* the lids as parabolas through the corners and the lid points */
+                t = (px - e[0].x) / (e[3].x - e[0].x);
+                if (t < 0.0f || t > 1.0f)
+                    continue;
+                up = 0.5f * (e[1].y + e[2].y) - e[0].y;
+                lo = 0.5f * (e[4].y + e[5].y) - e[0].y;
+                {
+                    float base = e[0].y + t * (e[3].y - e[0].y), w = 4.0f * t * (1.0f - t);
+                    float yu = base + up * w, yl = base + lo * w;
+                    if (closed) {
+                        if (fabsf(py - (base + 0.3f * lo * w)) < 0.02f * iod)
+                            v = 40.0f;
+                    } else if (fabsf(py - yu) < 0.02f * iod) {
+                        v = 40.0f;
+                    } else if (py > yu && py < yl) {
+                        v = hypotf(px - cx, py - cy) < 0.09f * iod ? 45.0f : 235.0f;
+                    }
+                }
+            }
+            for (i = 0; i < im->channels; i++)
+                ft_image_px(im, x, y)[i] = (uint8_t)v;
+        }
+}
+
+/* The brows' raise does not move when the eyes close: a face drawn in code
+ * whose eyes shut while its brows stay, with landmarks as the cascade
+ * places them on a closed drawn eye (lids on the corner line and the
+ * corners pulled 15 % together, as measured on toons: 10-20 %); the brow
+ * patch framed by the corners read that as raised brows (0.1 corner
+ * distances; doc/bench-drive.md, drive5). And brows raised by 0.08 iod read
+ * 0.08 iod in rest's corner distances, with the eyes open or shut. */
+static void test_brow_lids(void **state)
+{
+    ft_landmarks lm0, lm;
+    ft_face_measure rest, m;
+    ft_image *im;
+    float iod, w;
+    int k, i, c, closed;
+    (void)state;
+    mean_face(&lm0, 200, 260, 100);
+    assert_int_equal(ft_face_measure_landmarks(&lm0, &rest), FT_OK);
+    iod = rest.iod;
+    assert_int_equal(ft_image_create(400, 400, 3, &im), FT_OK);
+    draw_face(im, &lm0, iod, 0.0f, 0);
+    assert_int_equal(ft_face_measure_eyes(im, &lm0, &rest), FT_OK);
+    for (k = 0; k < 2; k++)
+        assert_float_equal(ft_face_brow_raise(&rest, &rest, k), 0.0f, 1e-4f);
+    for (c = 0; c < 4; c++) {
+        float raise = c & 1 ? 0.08f : 0.0f;
+        closed = c >> 1;
+        lm = lm0;
+        for (k = 0; k < 2 && closed; k++) {
+            ft_point *e = lm.pt + 36 + 6 * k;
+            ft_point mid = {0.5f * (e[0].x + e[3].x), 0.5f * (e[0].y + e[3].y)};
+            e[0].x = mid.x + 0.85f * (e[0].x - mid.x);
+            e[3].x = mid.x + 0.85f * (e[3].x - mid.x);
+            for (i = 1; i < 6; i++) {
+                float t = (e[i].x - lm0.pt[36 + 6 * k].x) / (lm0.pt[39 + 6 * k].x - lm0.pt[36 + 6 * k].x);
+                e[i].x = e[0].x + t * (e[3].x - e[0].x);
+                e[i].y = e[0].y + t * (e[3].y - e[0].y);
+            }
+        }
+        for (i = 17; i < 27; i++)
+            lm.pt[i].y -= raise * iod;
+        draw_face(im, &lm0, iod, raise, closed);
+        assert_int_equal(ft_face_measure_landmarks(&lm, &m), FT_OK);
+        assert_int_equal(ft_face_measure_eyes(im, &lm, &m), FT_OK);
+        for (k = 0; k < 2; k++) {
+            float b = ft_face_brow_raise(&m, &rest, k);
+            w = rest.eye_width[k];
+            assert_false(isnan(b));
+            assert_float_equal(b, raise / w, 0.025f);
+        }
+    }
+    ft_image_destroy(im);
 }
 
 /* Angle of the eye line (eye centres, 36-41 to 42-47), degrees. */
@@ -670,6 +783,7 @@ int main(void)
         cmocka_unit_test(test_roll),       cmocka_unit_test(test_eye_openness),
         cmocka_unit_test(test_mouth_opening), cmocka_unit_test(test_mouth_cavity),
         cmocka_unit_test(test_brow_raise),
+        cmocka_unit_test(test_brow_lids),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -117,10 +117,12 @@ typedef struct ft_face_measure {
      * measured; the calibration's median is the rest template. */
     float mouth_patch[FT_MOUTH_PATCH_H * FT_MOUTH_PATCH_W];
     /* Each brow's appearance for its height (ft_face_brow_raise): the
-     * luminance on FT_BROW_PATCH_W x FT_BROW_PATCH_H points of the eye's
-     * corner frame: the corner distance across, from 1.8 x it above the
-     * corner line down to the line (rows from the top down); bilinear. All
-     * zero when not measured. */
+     * luminance on FT_BROW_PATCH_W x FT_BROW_PATCH_H points of a frame
+     * centred on the eye's corners' midpoint, turned with the eye line and
+     * scaled by the inter-ocular distance (unit B = 0.4 iod, a typical
+     * corner distance; the corners of a closing eye draw together): B
+     * across, from 1.8 B above the centre down to it (rows from the top
+     * down); bilinear. All zero when not measured. */
     float brow_patch[2][FT_BROW_PATCH_H * FT_BROW_PATCH_W];
 } ft_face_measure;
 
@@ -183,12 +185,14 @@ FT_API float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measu
 
 /* Raise of brow `eye` (0 image-left, 1) in m against the performer's rest,
  * in units of rest's eye corner distance, + up: the vertical shift that
- * best matches m's brow patch to rest's over a band of +-0.27 corner
- * distances about rest's brow height (the brow points' mean height), moved
- * up to 0.42 either way (mean-removed sum of squared differences, refined
- * by a parabola). The brow's texture moves with it where the shape's brow
- * points are dragged by the lids. NAN when rest has no patch or a flat one,
- * or when the best shift is at an end of the range. */
+ * best matches m's brow patch to rest's over a band of +-0.27 B (the
+ * patch's unit, 0.4 iod) about rest's brow height (the brow points' mean
+ * height), moved up to 0.42 B either way (mean-removed sum of squared
+ * differences, refined by a parabola). The brow's texture moves with it
+ * where the shape's brow points are dragged by the lids; the patch is not
+ * framed by the eye's own corner distance, which shrinks as the eye closes.
+ * NAN when rest has no patch or a flat one, or when the best shift is at
+ * an end of the range. */
 FT_API float ft_face_brow_raise(const ft_face_measure *m, const ft_face_measure *rest, int eye);
 
 /* ------------------------------------------------------------------ */

@@ -441,27 +441,32 @@ float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *res
     }
 }
 
-/* The brow's patch (ft_face_measure.brow_patch) from eye corners a -> b. */
+/* The brow's patch (ft_face_measure.brow_patch): centred on the eye's
+ * corners' midpoint c, but turned with the eye line (the eye centres
+ * el -> er) and scaled by the inter-ocular distance (unit FT__BUNIT iod, a
+ * typical corner distance). The cascade pulls a closing eye's corners
+ * together (by 10-20 % on toons), which scaled a patch framed by them and
+ * read a closing eye as raised brows (doc/bench-drive.md, drive5). */
 #define FT__BW FT_BROW_PATCH_W
 #define FT__BH FT_BROW_PATCH_H
-#define FT__BSTEP (1.8f / (FT__BH - 1))   /* corner distances per row */
+#define FT__BSTEP (1.8f / (FT__BH - 1))   /* patch units per row */
+#define FT__BUNIT 0.4f   /* the patch's unit, iod: a typical corner distance */
 
-static void ft__brow_patch(const ft_image *img, ft_point a, ft_point b, float *patch)
+static void ft__brow_patch(const ft_image *img, ft_point c, ft_point el, ft_point er, float *patch)
 {
-    float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
-    float cx = 0.5f * (a.x + b.x), cy = 0.5f * (a.y + b.y);
+    float ux = er.x - el.x, uy = er.y - el.y, len = hypotf(ux, uy) * FT__BUNIT;
     int i, j;
-    if (!(len >= 2.0f) || !isfinite(cx + cy)) {
+    if (!(len >= 2.0f) || !isfinite(c.x + c.y)) {
         memset(patch, 0, (size_t)FT__BW * FT__BH * sizeof *patch);
         return;
     }
-    ux /= len;
-    uy /= len;
+    ux /= len / FT__BUNIT;
+    uy /= len / FT__BUNIT;
     for (j = 0; j < FT__BH; j++)
         for (i = 0; i < FT__BW; i++) {
             float s = ((float)i / (FT__BW - 1) - 0.5f) * len;
             float d = (-1.8f + FT__BSTEP * (float)j) * len;
-            patch[j * FT__BW + i] = ft__lum_bl(img, cx + s * ux - d * uy, cy + s * uy + d * ux);
+            patch[j * FT__BW + i] = ft__lum_bl(img, c.x + s * ux - d * uy, c.y + s * uy + d * ux);
         }
 }
 
@@ -481,8 +486,8 @@ float ft_face_brow_raise(const ft_face_measure *m, const ft_face_measure *rest, 
         var += (r[k] - mean) * (r[k] - mean);
     if (!(var / n > 1.0))   /* flat or not measured */
         return NAN;
-    /* the band about rest's brow height (corner distances above the line) */
-    hb = rest->brow[eye] / rest->eye_width[eye];
+    /* the band about rest's brow height (patch units above the corners) */
+    hb = rest->brow[eye] / FT__BUNIT;
     if (!isfinite(hb))
         return NAN;
     jc = (int)lrintf((1.8f - hb) / FT__BSTEP);
@@ -491,7 +496,7 @@ float ft_face_brow_raise(const ft_face_measure *m, const ft_face_measure *rest, 
     if (j1 - j0 < 6)
         return NAN;
     sh = ft__best_shift_wh(m->brow_patch[eye], r, FT__BW, FT__BH, j0, j1, -14, 14, NULL);
-    return -sh * FT__BSTEP;
+    return -sh * FT__BSTEP * FT__BUNIT / rest->eye_width[eye];
 }
 
 static int ft__cmp_f(const void *a, const void *b)
@@ -524,9 +529,10 @@ static ft_status ft__face_measure_eyes_impl(const ft_image *img, const ft_landma
             }
         }
         ft__mouth_patch(img, lm->pt[48], lm->pt[54], ec[0], ec[1], m->mouth_patch);
+        for (k = 0; k < 2; k++)
+            ft__brow_patch(img, ft__mid(lm->pt[corner[k][0]], lm->pt[corner[k][1]]), ec[0], ec[1],
+                           m->brow_patch[k]);
     }
-    for (k = 0; k < 2; k++)
-        ft__brow_patch(img, lm->pt[corner[k][0]], lm->pt[corner[k][1]], m->brow_patch[k]);
     for (k = 0; k < 2; k++) {
         ft_point a = lm->pt[corner[k][0]], b = lm->pt[corner[k][1]];
         float ux = b.x - a.x, uy = b.y - a.y, len = hypotf(ux, uy);
