@@ -68,7 +68,7 @@
 
 #include "facetoon/facetoon.h"
 #include "bench_faces.h"
-#include "shape/ert_internal.h"
+#include "shape/ert_comp.h"
 
 #define MAXF 4096
 #define MAXV 32
@@ -231,6 +231,10 @@ static int parse_variant(const char *s, variant_t *v)
         }
         if (kind == 'a') {          /* restart aligned to part of the points */
             v->cfg.realign = (int)x;
+            continue;
+        }
+        if (kind == 'K') {          /* the model's component cascades */
+            v->cfg.comp = (int)x;
             continue;
         }
         if (kind == 'c') {          /* components refined (bit mask) */
@@ -478,6 +482,8 @@ int main(int argc, char **argv)
                     }
                 } else {
                     ft__ert_fit_cfg(m, ft__model_ert(m), img, start, &V->cfg, res, &sp);
+                    for (k = 0; k < V->cfg.comp && ft__model_ertc(m); k++)
+                        ft__ertc_apply(m, ft__model_ertc(m), img, res);
                 }
             }
             {

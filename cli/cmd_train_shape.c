@@ -41,6 +41,11 @@ static void ft__train_usage(FILE *f)
         "                        restarts from the mean in the pose found so far\n"
         "                        (default 0: none)\n"
         "      --no-ert          train the ASM only (no regression cascade)\n"
+        "      --no-components   no component refinement cascades (eyes, mouth)\n"
+        "      --components-from MODEL\n"
+        "                        keep MODEL's ASM and cascade as they are and train\n"
+        "                        only the component cascades onto it (the same\n"
+        "                        bytes as a whole run with the same faces and seed)\n"
         "      --threads N       worker threads, 1..8 (default 2)\n"
         "  -q, --quiet           no progress on stderr\n"
         "  -h, --help            this help\n");
@@ -78,11 +83,13 @@ int ft_cmd_train_shape(int argc, char **argv)
         {"mean-starts", no_argument, 0, 'A'},
         {"restart", required_argument, 0, 'P'},
         {"no-ert", no_argument, 0, 'N'},
+        {"no-components", no_argument, 0, 'K'},
+        {"components-from", required_argument, 0, 'F'},
         {"threads", required_argument, 0, 'j'},
         {"quiet", no_argument, 0, 'q'},
         {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
-    const char *cmd = argv[0], *data = NULL, *outp = NULL;
+    const char *cmd = argv[0], *data = NULL, *outp = NULL, *from = NULL;
     ft_shape_train_opts to;
     ft_shape_model *m = NULL;
     ft_shape_model_info info;
@@ -166,6 +173,8 @@ int ft_cmd_train_shape(int argc, char **argv)
             break;
         }
         case 'N': to.cascade = 0; break;
+        case 'K': to.components = 0; break;
+        case 'F': from = optarg; break;
         case 'j':
             if (!ft_cli_parse_int(optarg, 1, 8, &lv))
                 return ft_cli_usage(cmd, "--threads must be 1..8");
@@ -186,7 +195,19 @@ int ft_cmd_train_shape(int argc, char **argv)
     }
     t0 = clock();
     clock_gettime(CLOCK_MONOTONIC, &w0);
-    st = ft_shape_train(data, &to, &m);
+    if (from) {
+        ft_shape_model *base = NULL;
+        if (!to.components || !to.cascade)
+            return ft_cli_usage(cmd, "--components-from trains the components: "
+                                     "not with --no-components or --no-ert");
+        st = ft_shape_model_load(from, &base);
+        if (st != FT_OK)
+            return ft_cli_fail(from, "%s", ft_strerror(st));
+        st = ft_shape_train_components(data, &to, base, &m);
+        ft_shape_model_destroy(base);
+    } else {
+        st = ft_shape_train(data, &to, &m);
+    }
     if (st != FT_OK)
         return ft_cli_fail(cmd, "%s%s%s", ft_strerror(st),
                            strcmp(ft_last_error(), ft_strerror(st)) ? ": " : "",

@@ -1,7 +1,8 @@
 /* Fuzz target: active-shape-model file loading (ft_shape_model_load_mem).
  * Input: a model file. A model that loads must give a finite mean shape
  * and align it to a face; one with a regression cascade also runs it from
- * a box on a small synthetic image (every index it follows was validated).
+ * a box on a small synthetic image (every index it follows was validated),
+ * and its component cascades (version 6) from that box's start.
  * The file ends with a checksum of the bytes before it (version 5: XXH3-64,
  * before: FNV-1a 32); an input refused for its checksum alone is loaded
  * again with the checksum fixed, so mutations reach the fields behind it. */
@@ -10,6 +11,7 @@
 #include "fuzz_common.h"
 
 #include "../tests/ft_test_model.h" /* the checksums, computed independently */
+#include "../src/shape/ert_comp.h"    /* the component cascades' stage */
 
 static void load_one(const uint8_t *data, size_t size, int *bad_checksum)
 {
@@ -57,6 +59,12 @@ static void load_one(const uint8_t *data, size_t size, int *bad_checksum)
                 fo.method = FT_FIT_ERT;
                 if (ft_shape_fit(m, im, &box, NULL, &fo, &out) == FT_OK)
                     ft_fuzz_touch(&out, sizeof out);
+                if (ft__model_ertc(m)) {
+                    double s[2 * FT_NLANDMARKS];
+                    ft__ert_box_start(m, &box, FT_BOX_DETECTOR, 0, s);
+                    ft__ertc_apply(m, ft__model_ertc(m), im, s);
+                    ft_fuzz_touch(s, sizeof s);
+                }
                 ft_image_destroy(im);
             }
         }

@@ -22,7 +22,7 @@
 #include <zlib.h>
 
 #include "facetoon/facetoon.h"
-#include "shape/ert_internal.h"
+#include "shape/ert_comp.h"
 
 static const char *g_out;
 static int g_fail;
@@ -408,9 +408,37 @@ static ft__ert *ert_seed(int n_stages)
     return e;
 }
 
+/* Component cascades (version 6): a twin eye (36-41) and a mirrored part
+ * (48-51), one stage each, anchored on their points. */
+static ft__ertc *comp_seed(void)
+{
+    static const int lo[2] = {36, 48}, hi[2] = {41, 51};
+    static const unsigned fl[2] = {FT__ERTC_TWIN, FT__ERTC_AVG};
+    ft__ertc *c = calloc(1, sizeof *c);
+    int k, i;
+    if (!c)
+        return NULL;
+    for (k = 0; k < 2; k++) {
+        ft__ert *e = ert_seed(1);
+        if (!e) {
+            ft__ertc_free(c);
+            return NULL;
+        }
+        c->p[c->n].e = e;
+        c->p[c->n].flags = fl[k];
+        c->n++;
+        e->has_part = 1;
+        for (i = lo[k]; i <= hi[k]; i++)
+            e->part[i] = 1;
+        for (i = 0; i < e->n_feat; i++)
+            e->st[0].anchor[i] = (uint8_t)(lo[k] + i % (hi[k] - lo[k] + 1));
+    }
+    return c;
+}
+
 static void shape_seed(const char *name, int n_modes, int n_levels,
                        int prof_half, int cells, int bins, int rank,
-                       int n_priors, int ert_stages)
+                       int n_priors, int ert_stages, int comp)
 {
     ft_shape_model *m = calloc(1, sizeof *m);
     uint8_t *buf = NULL;
@@ -474,6 +502,11 @@ static void shape_seed(const char *name, int n_modes, int n_levels,
         if (!m->ert)
             g_fail = 1;
     }
+    if (comp) {
+        m->comp = comp_seed();
+        if (!m->comp)
+            g_fail = 1;
+    }
     if (ft_shape_model_encode(m, &buf, &len) == FT_OK)
         put("shape_model", name, buf, len);
     else
@@ -484,10 +517,11 @@ static void shape_seed(const char *name, int n_modes, int n_levels,
 
 static void shape_seeds(void)
 {
-    shape_seed("tiny.ftsm", 1, 1, 1, 1, 2, 0, 0, 0);
-    shape_seed("small.ftsm", 3, 2, 2, 2, 4, 2, 1, 0);
-    shape_seed("priors.ftsm", 2, 1, 3, 2, 2, 1, 2, 0);
-    shape_seed("cascade.ftsm", 2, 1, 1, 1, 2, 0, 2, 2);
+    shape_seed("tiny.ftsm", 1, 1, 1, 1, 2, 0, 0, 0, 0);
+    shape_seed("small.ftsm", 3, 2, 2, 2, 4, 2, 1, 0, 0);
+    shape_seed("priors.ftsm", 2, 1, 3, 2, 2, 1, 2, 0, 0);
+    shape_seed("cascade.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 0);
+    shape_seed("components.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 1);
 }
 
 /* ---- CLI argument lists and expression mixes ----------------------------- */

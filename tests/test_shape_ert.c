@@ -7,7 +7,7 @@
 #include "ft_test.h"
 #include "ft_test_face.h"
 #include "ft_test_model.h"
-#include "shape/ert_internal.h"
+#include "shape/ert_comp.h"
 
 #define NFACES 16
 #define SIDE 160
@@ -17,6 +17,8 @@ static ft_landmarks g_gt[NFACES];
 static ft_shape_model *g_m;   /* ASM + cascade, seed 7 */
 static uint8_t *g_buf;        /* its encoding */
 static size_t g_len;
+static uint8_t *g_cbuf;       /* g_m with component cascades (version 6) */
+static size_t g_clen;
 
 /* A grey face: light face disc on a mid background, dark blobs on the
  * landmarks (bigger on eyes and mouth), a dark jaw line. */
@@ -58,7 +60,7 @@ static float rnd(uint32_t *rs)
     return (float)((*rs >> 8) & 0xffff) / 65536.0f;
 }
 
-static ft_status train(unsigned seed, int cascade, ft_shape_model **m)
+static void train_opts(unsigned seed, int cascade, ft_shape_train_opts *po)
 {
     ft_shape_train_opts o;
     ft_shape_train_opts_init(&o);
@@ -72,6 +74,14 @@ static ft_status train(unsigned seed, int cascade, ft_shape_model **m)
     o.ert_oversample = 4;
     o.ert_restart = 1u << 2; /* the mean again in the found pose at stage 2 */
     o.threads = 2;
+    o.components = 0; /* test_components trains them */
+    *po = o;
+}
+
+static ft_status train(unsigned seed, int cascade, ft_shape_model **m)
+{
+    ft_shape_train_opts o;
+    train_opts(seed, cascade, &o);
     return ft_shape_train(g_dir, &o, m);
 }
 
@@ -122,6 +132,14 @@ static int setup(void **state)
         return -1;
     if (ft_shape_model_encode(g_m, &g_buf, &g_len) != FT_OK)
         return -1;
+    {
+        ft_shape_model *mc = NULL;
+        if (ft_shape_train_components(g_dir, NULL, g_m, &mc) != FT_OK)
+            return -1;
+        if (ft_shape_model_encode(mc, &g_cbuf, &g_clen) != FT_OK)
+            return -1;
+        ft_shape_model_destroy(mc);
+    }
     return 0;
 }
 
@@ -130,6 +148,7 @@ static int teardown(void **state)
     (void)state;
     ft_shape_model_destroy(g_m);
     free(g_buf);
+    free(g_cbuf);
     return 0;
 }
 
@@ -704,6 +723,237 @@ static void test_lost_box(void **state)
     assert_true(e_auto < 0.8 * e_one);
 }
 
+
+/* A synthetic face not in the training set (seeded apart from setup's). */
+static ft_image *new_face(uint32_t *rs, ft_landmarks *gt)
+{
+    ft_test_face_params p;
+    float c1 = rnd(rs), c2 = rnd(rs), c3 = rnd(rs);
+    ft_test_face_default(&p, 80 + 8 * (c1 - 0.5f), 78 + 8 * (c2 - 0.5f), 90 + 20 * c3);
+    p.eye_h *= 0.6f + 0.8f * rnd(rs);
+    p.mouth_h *= 0.5f + 1.5f * rnd(rs);
+    p.mouth_w *= 0.8f + 0.4f * rnd(rs);
+    ft_test_face(&p, gt);
+    return draw_face(gt);
+}
+
+/* err over points lo..hi */
+static double part_err(const double *s, const ft_landmarks *g, int lo, int hi)
+{
+    double e = 0;
+    int i;
+    for (i = lo; i <= hi; i++)
+        e += hypot(s[2 * i] - g->pt[i].x, s[2 * i + 1] - g->pt[i].y) / (hi - lo + 1);
+    return e;
+}
+
+/* The component cascades (ert_comp.h): trained with the face cascade by
+ * default (one eye model run on both eyes, the mouth); trained onto the
+ * component-less model (ft_shape_train_components) they give the very
+ * same file; on faces not trained on, from the true shape with each eye
+ * and the mouth moved and scaled about its centre, they bring every one
+ * of the three back (a wrong mirror of the twin eye, a wrong frame or
+ * move breaks it) and touch no other point; FT_FIT_AUTO runs them after
+ * the cascade (the other points as without them); the file is version 6
+ * and round-trips; a v5 copy without the section fits as before. */
+static void test_components(void **state)
+{
+    static const int lo[3] = {36, 42, 48}, hi[3] = {41, 47, 67};
+    ft_shape_train_opts o;
+    ft_shape_model *mc = NULL, *mc2 = NULL, *back = NULL;
+    ft_shape_model_info info;
+    uint8_t *b1, *b2, *b3;
+    size_t l1, l2, l3;
+    uint32_t rs = 999;
+    double e0[3] = {0, 0, 0}, e1[3] = {0, 0, 0};
+    int f, k, i;
+    (void)state;
+    train_opts(7, 1, &o);
+    o.components = 1;
+    assert_int_equal(ft_shape_train(g_dir, &o, &mc), FT_OK);
+    assert_non_null(ft__model_ertc(mc));
+    assert_null(ft__model_ertc(g_m));
+    assert_int_equal(ft__model_ertc(mc)->n, 2);
+    assert_int_equal(ft__model_ertc(mc)->p[0].flags, FT__ERTC_TWIN);
+    assert_int_equal(ft__model_ertc(mc)->p[1].flags, FT__ERTC_AVG);
+    assert_int_equal(ft_shape_train_components(g_dir, &o, g_m, &mc2), FT_OK);
+    assert_int_equal(ft_shape_model_encode(mc, &b1, &l1), FT_OK);
+    assert_int_equal(ft_shape_model_encode(mc2, &b2, &l2), FT_OK);
+    assert_int_equal(l1, l2);
+    assert_memory_equal(b1, b2, l1);
+    /* the ASM and the cascade are g_m's bytes */
+    assert_true(l1 > g_len);
+    assert_memory_equal(b1 + 8, g_buf + 8, g_len - 16);
+    assert_int_equal(ft_test_get_le32(b1 + 4), 6);
+    assert_int_equal(ft_shape_model_load_mem(b1, l1, &back), FT_OK);
+    ft_shape_model_get_info(back, &info);
+    assert_int_equal(info.version, 6);
+    assert_int_equal(ft_shape_model_encode(back, &b3, &l3), FT_OK);
+    assert_int_equal(l3, l1);
+    assert_memory_equal(b3, b1, l1);
+    free(b2);
+    free(b3);
+    ft_shape_model_destroy(mc2);
+    /* no base cascade: refused */
+    {
+        ft_shape_model *asm_only = NULL;
+        assert_int_equal(train(7, 0, &asm_only), FT_OK);
+        assert_int_equal(ft_shape_train_components(g_dir, &o, asm_only, &mc2),
+                         FT_ERR_INVALID_ARG);
+        assert_null(mc2);
+        ft_shape_model_destroy(asm_only);
+    }
+    for (f = 0; f < 8; f++) {
+        ft_landmarks gt, la, lb;
+        ft_image *im = new_face(&rs, &gt);
+        double s[FT__SM_DIM], r[FT__SM_DIM];
+        ft_rect box = ft_landmarks_bbox(&gt);
+        ft_fit_opts fo;
+        assert_non_null(im);
+        for (i = 0; i < 68; i++) {
+            s[2 * i] = gt.pt[i].x;
+            s[2 * i + 1] = gt.pt[i].y;
+        }
+        for (k = 0; k < 3; k++) {
+            double cx = 0, cy = 0, dx = (f & 1 ? 1 : -1) * (k == 2 ? 1.2 : 0.8),
+                   dy = (f & 2 ? 1 : -1) * 0.6, sc = f & 4 ? 1.08 : 0.93;
+            for (i = lo[k]; i <= hi[k]; i++) {
+                cx += s[2 * i] / (hi[k] - lo[k] + 1);
+                cy += s[2 * i + 1] / (hi[k] - lo[k] + 1);
+            }
+            for (i = lo[k]; i <= hi[k]; i++) {
+                s[2 * i] = cx + sc * (s[2 * i] - cx) + dx;
+                s[2 * i + 1] = cy + sc * (s[2 * i + 1] - cy) + dy;
+            }
+        }
+        memcpy(r, s, sizeof r);
+        ft__ertc_apply(mc, ft__model_ertc(mc), im, r);
+        for (k = 0; k < 3; k++) {
+            e0[k] += part_err(s, &gt, lo[k], hi[k]) / 8;
+            e1[k] += part_err(r, &gt, lo[k], hi[k]) / 8;
+        }
+        for (i = 0; i < 36; i++) {
+            assert_true(r[2 * i] == s[2 * i]);
+            assert_true(r[2 * i + 1] == s[2 * i + 1]);
+        }
+        /* the default fit: the cascade's points, the components' own */
+        ft_fit_opts_init(&fo);
+        fo.box_kind = FT_BOX_300W;
+        assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &fo, &la), FT_OK);
+        assert_int_equal(ft_shape_fit(back, im, &box, NULL, &fo, &lb), FT_OK);
+        for (i = 0; i < 36; i++)
+            assert_memory_equal(&la.pt[i], &lb.pt[i], sizeof la.pt[i]);
+        assert_true(memcmp(&la.pt[36], &lb.pt[36], 32 * sizeof la.pt[0]) != 0);
+        /* --method ert: the cascade alone */
+        fo.method = FT_FIT_ERT;
+        assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &fo, &la), FT_OK);
+        assert_int_equal(ft_shape_fit(back, im, &box, NULL, &fo, &lb), FT_OK);
+        assert_memory_equal(&la, &lb, sizeof la);
+        ft_image_destroy(im);
+    }
+    print_message("components from moved true shapes: eye %.2f -> %.2f px, other "
+                  "eye %.2f -> %.2f px, mouth %.2f -> %.2f px\n", e0[0], e1[0],
+                  e0[1], e1[1], e0[2], e1[2]);
+    for (k = 0; k < 3; k++)
+        assert_true(e1[k] < 0.6 * e0[k]);
+    /* the same seed, the same components; another seed, others */
+    ft_shape_model_destroy(mc2);
+    mc2 = NULL;
+    o.seed = 8;
+    assert_int_equal(ft_shape_train_components(g_dir, &o, g_m, &mc2), FT_OK);
+    assert_int_equal(ft_shape_model_encode(mc2, &b2, &l2), FT_OK);
+    assert_int_equal(l2, l1);
+    assert_true(memcmp(b1, b2, l1) != 0);
+    assert_memory_equal(b1, b2, g_len - 8);
+    free(b2);
+    ft_shape_model_destroy(mc2);
+    free(b1);
+    ft_shape_model_destroy(back);
+    ft_shape_model_destroy(mc);
+}
+
+/* g_cbuf with the u32 at off set to v (or cut bytes removed there),
+ * resealed (version field at 4 included), loaded */
+static ft_status load_cmut(size_t off, uint32_t v, size_t cut, char *why, size_t cap)
+{
+    uint8_t *b = malloc(g_clen);
+    ft_shape_model *m = NULL;
+    size_t len = g_clen - cut;
+    ft_status st;
+    assert_non_null(b);
+    memcpy(b, g_cbuf, g_clen);
+    if (cut)
+        memmove(b + off, b + off + cut, g_clen - off - cut);
+    else
+        ft_test_le32(b + off, v);
+    ft_test_model_reseal(b, len);
+    st = ft_shape_model_load_mem(b, len, &m);
+    snprintf(why, cap, "%s", st != FT_OK ? ft_last_error() : "");
+    if (st != FT_OK)
+        assert_null(m);
+    ft_shape_model_destroy(m);
+    free(b);
+    return st;
+}
+
+/* The component section (version 6): every field checked on load; a
+ * version 5 file holds none; a version 6 file without one loads. */
+static void test_comp_sections(void **state)
+{
+    size_t c0 = g_len - 8, p0 = c0 + 8, e0 = p0 + 20;
+    uint32_t eye1 = ft_test_get_le32(g_cbuf + p0 + 8); /* points 32-63 */
+    char why[256];
+    ft_shape_model *m = NULL;
+    (void)state;
+    assert_int_equal(ft_test_get_le32(g_cbuf + c0), FT__ERTC_TAG);
+    assert_int_equal(eye1, 0x3fu << 4); /* 36-41 */
+    assert_int_equal(load_cmut(c0, 0x12345678u, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_int_equal(load_cmut(c0 + 4, 0, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_int_equal(load_cmut(c0 + 4, 9, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_non_null(strstr(why, "component count"));
+    assert_int_equal(load_cmut(p0, 4, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_non_null(strstr(why, "flags"));
+    assert_int_equal(load_cmut(p0 + 12, 1u << 4, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_non_null(strstr(why, "beyond 67"));
+    assert_int_equal(load_cmut(p0 + 8, 1u << 4, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_non_null(strstr(why, "1 points"));
+    assert_int_equal(load_cmut(p0 + 8, eye1 | 1u << 10, 0, why, sizeof why),
+                     FT_ERR_CORRUPT);
+    assert_non_null(strstr(why, "mirror"));
+    assert_int_equal(load_cmut(p0 + 16, 6, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_int_equal(load_cmut(p0 + 16, 0x7ffffff0u, 0, why, sizeof why),
+                     FT_ERR_TRUNCATED);
+    /* the part's cascade: its own section's checks, and anchors on the part */
+    assert_int_equal(load_cmut(e0, 0, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_int_equal(load_cmut(e0 + 32 + 12, 0, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_non_null(strstr(why, "anchored off"));
+    assert_int_equal(load_cmut(e0 + 32 + 12, 68, 0, why, sizeof why), FT_ERR_CORRUPT);
+    /* cut short, bytes left over */
+    {
+        ft_status st = load_cmut(e0 + 100, 0, 8, why, sizeof why);
+        assert_true(st == FT_ERR_TRUNCATED || st == FT_ERR_CORRUPT);
+    }
+    assert_int_equal(load_cmut(g_clen - 12, 0, 4, why, sizeof why), FT_ERR_TRUNCATED);
+    /* version 5 has no component section: the bytes after the cascade */
+    assert_int_equal(load_cmut(4, 5, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_non_null(strstr(why, "unexpected bytes"));
+    /* version 6 without it: the cascade model it is */
+    {
+        uint8_t *b = malloc(g_len);
+        ft_shape_model_info info;
+        assert_non_null(b);
+        memcpy(b, g_buf, g_len);
+        ft_test_le32(b + 4, 6);
+        ft_test_model_reseal(b, g_len);
+        assert_int_equal(ft_shape_model_load_mem(b, g_len, &m), FT_OK);
+        assert_null(ft__model_ertc(m));
+        ft_shape_model_get_info(m, &info);
+        assert_int_equal(info.version, 6);
+        ft_shape_model_destroy(m);
+        free(b);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -717,6 +967,8 @@ int main(void)
         cmocka_unit_test(test_mirror),
         cmocka_unit_test(test_asm_retry),
         cmocka_unit_test(test_lost_box),
+        cmocka_unit_test(test_components),
+        cmocka_unit_test(test_comp_sections),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

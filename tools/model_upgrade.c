@@ -1,6 +1,7 @@
 /* ft_model_upgrade IN [OUT]: rewrite a shape model file (.ftsm, any
- * version this build reads: 2 to 5) in the current format version
- * (doc/model-format.md), OUT defaulting to IN (replaced atomically).
+ * version this build reads: 2 to 6) in the current format (version 6
+ * for a model with component cascades, else 5: doc/model-format.md), OUT
+ * defaulting to IN (replaced atomically).
  *
  *   build/ft_model_upgrade models/shape68.ftsm
  *
@@ -36,8 +37,9 @@ int main(int argc, char **argv)
 
     if (argc < 2 || argc > 3 || argv[1][0] == '-') {
         fprintf(stderr, "usage: ft_model_upgrade IN.ftsm [OUT.ftsm]\n"
-                        "rewrites a shape model in format version %d (OUT "
-                        "defaults to IN)\n", FT__SM_VERSION);
+                        "rewrites a shape model in the current format (version "
+                        "%d with component cascades, else %d; OUT defaults to "
+                        "IN)\n", FT__SM_VERSION, FT__SM_VERSION_XXH);
         return 2;
     }
     in = argv[1];
@@ -72,7 +74,8 @@ int main(int argc, char **argv)
         goto done;
     }
     snprintf(what, sizeof what, "version %d (%zu bytes) -> %s: version %d (%zu bytes)%s",
-             info.version, olen, out, FT__SM_VERSION, elen,
+             info.version, olen, out,
+             (int)(enc[4] | enc[5] << 8 | enc[6] << 16 | (unsigned)enc[7] << 24), elen,
              info.version == FT__SM_VERSION_FNV ? ", content unchanged" : "");
     printf("ft_model_upgrade: %s: %s\n", in, what);
     rc = 0;

@@ -228,10 +228,24 @@ typedef struct ft_shape_train_opts {
                            the rest uniform over the face */
     int ert_shape_starts; /* 1 (default): the sampled training starts carry
                              other faces' shapes; 0: the mean shape */
-    int reserved[1];
+    int components;     /* 1 (default, with the cascade): also train the
+                           component refinement cascades (one eye model for
+                           both eyes, the mouth) that FT_FIT_AUTO runs after
+                           the cascade (format version 6); 0: none */
 } ft_shape_train_opts;
 
 FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);
+
+/* Train only the component refinement cascades (opts->components on,
+ * opts->seed, threads, mirror, ert_weights, max_faces, progress used) from
+ * the faces of dir onto a copy of base, whose ASM and cascade are kept as
+ * they are (base must have a cascade: else FT_ERR_INVALID_ARG). The same
+ * faces and seed give the components ft_shape_train gives, byte for byte.
+ * Errors as ft_shape_train. */
+FT_API FT_NODISCARD ft_status ft_shape_train_components(const char *dir,
+                                                 const ft_shape_train_opts *opts,
+                                                 const ft_shape_model *base,
+                                                 ft_shape_model **out);
 
 /* Train a model. Errors: FT_ERR_IO (folder unreadable), FT_ERR_EMPTY (no
  * usable faces), FT_ERR_NOMEM, FT_ERR_INTERNAL (LAPACK failure);

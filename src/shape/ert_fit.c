@@ -9,7 +9,7 @@
 #include <string.h>
 
 #include "facetoon/landmarks.h"
-#include "ert_internal.h"
+#include "ert_comp.h"
 #include "kernels.h"
 
 /* ---- grey samples ------------------------------------------------------- */
@@ -87,6 +87,17 @@ void ft__ert_realign(const ft_shape_model *m, double *shape)
                       &shape[2 * i + 1]);
 }
 
+ft__sim ft__ert_frame(const ft__ert *e, const double *mean, const double *shape)
+{
+    double w[FT__SM_NPTS];
+    int i;
+    if (!e->has_part)
+        return ft__sim_fit(mean, shape, NULL, FT__SM_NPTS);
+    for (i = 0; i < FT__SM_NPTS; i++)
+        w[i] = e->part[i] ? 1.0 : 0.0;
+    return ft__sim_fit(mean, shape, w, FT__SM_NPTS);
+}
+
 /* box filter size for a start shape */
 static int ft__ert_filter(const ft_shape_model *m, const ft__ert *e,
                           const double *shape)
@@ -96,7 +107,7 @@ static int ft__ert_filter(const ft_shape_model *m, const ft__ert *e,
     int i;
     for (i = 0; i < FT__SM_DIM; i++)
         mean[i] = m->mean[i];
-    t0 = ft__sim_fit(mean, shape, NULL, FT__SM_NPTS);
+    t0 = ft__ert_frame(e, mean, shape);
     r = hypot(t0.a, t0.b) / e->radius_px;
     return r >= 2 ? (r < 64 ? (int)r : 64) : 1;
 }
@@ -119,7 +130,7 @@ static void ft__ert_stages(const ft_shape_model *m, const ft__ert *e,
         ft__sim T;
         if (t->flags & FT__ERT_RESTART)
             ft__ert_realign(m, shape);
-        T = ft__sim_fit(mean, shape, NULL, FT__SM_NPTS);
+        T = ft__ert_frame(e, mean, shape);
         for (i = 0; i < e->n_feat; i++) {
             int a = t->anchor[i];
             double ox = t->off[2 * i], oy = t->off[2 * i + 1];
@@ -171,6 +182,12 @@ static void ft__ert_stages(const ft_shape_model *m, const ft__ert *e,
             shape[2 * i + 1] += T.b * dx + T.a * dy;
         }
     }
+}
+
+int ft__ert_filter_for(const ft__ert *e, const ft_shape_model *m,
+                       const double *shape)
+{
+    return ft__ert_filter(m, e, shape);
 }
 
 void ft__ert_run(const ft_shape_model *m, const ft__ert *e, const ft_image *img,
@@ -594,6 +611,8 @@ ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
             }
         }
     }
+    for (k = 0; st == FT_OK && k < c->comp && m->comp; k++)
+        ft__ertc_apply(m, m->comp, img, out);
     if (spread)
         *spread = sp;
     return st;
@@ -619,6 +638,9 @@ ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
         c.lost = FT__ERT_LOST;
         for (k = 0; k < sizeof scales / sizeof scales[0] && k < 4; k++)
             c.lost_scale[c.n_lost++] = scales[k];
+        /* ... and the component cascades refine the kept fit (a model
+         * without them: none) */
+        c.comp = 1;
     }
     st = ft__ert_fit_box_cfg(m, img, box, eyes, o, &c, res, NULL);
     if (st == FT_OK)

@@ -16,6 +16,8 @@
 #ifndef FT_ERT_INTERNAL_H
 #define FT_ERT_INTERNAL_H
 
+#include <math.h>
+
 #include "shape_internal.h"
 
 #define FT__ERT_TAG 0x31545245u /* "ERT1" little-endian: format version 3 */
@@ -52,7 +54,16 @@ typedef struct ft__ert {
     int n_starts;       /* starts per fit (results: coordinate-wise median) */
     float start_shift;  /* extra starts shifted by this x RMS radius */
     ft__ert_stage *st;
+    /* a component cascade (ert_comp.h): the frame (the similarity of the
+     * mean's points), the feature anchors and the moves on the points with
+     * part[i] != 0 only; 0: the whole face */
+    int has_part;
+    unsigned char part[FT__SM_NPTS];
 } ft__ert;
+
+/* The similarity mapping the mean (xy interleaved doubles) onto shape: over
+ * every point, or over e's part. */
+ft__sim ft__ert_frame(const ft__ert *e, const double *mean, const double *shape);
 
 /* The cascade of a model (NULL when it has none). */
 const ft__ert *ft__model_ert(const ft_shape_model *m);
@@ -71,9 +82,11 @@ ft_status ft__ert_encode(const ft__ert *e, uint8_t **buf, size_t *len);
 ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
                          ft__ert **out, char *detail, size_t cap);
 /* The section's sizes against its length only (nothing allocated): run
- * before the checksum so that a cut file reads as truncated. */
+ * before the checksum so that a cut file reads as truncated. used NULL:
+ * the section must fill len; else bytes may follow (version 6: the
+ * component section) and *used gets the section's length. */
 ft_status ft__ert_check_size(const uint8_t *buf, size_t len, int version,
-                             char *detail, size_t cap);
+                             size_t *used, char *detail, size_t cap);
 
 /* Grey value (BT.601 luma, 0..255) at image point (x, y) of img, bilinear,
  * averaged over f x f taps one image pixel apart (at most 4 x 4, spread
@@ -173,6 +186,9 @@ typedef struct ft__ert_cfg {
     int n_alt;
     float alt[FT__ERT_MAX_ALT][4]; /* start moves: turn (degrees), scale,
                                       shift x, y (x RMS radius) */
+    int comp;                /* the model's component cascades refine the
+                                final fit (ft__ertc_apply) this many times
+                                (FT_FIT_AUTO: 1) */
 } ft__ert_cfg;
 
 /* The defaults: FT__ERT_PASSES passes, the last one mirrored, one start,
@@ -253,6 +269,14 @@ typedef struct ft__ert_face {
 } ft__ert_face;
 
 typedef struct ft__ert_train_opts {
+    /* NULL: the whole face; else the part (points with part[i] != 0) a
+     * component cascade is trained for (ft__ert_train_samples) */
+    const unsigned char *part;
+    float radius_px;        /* box filter: shape RMS radius / radius_px px
+                               (the whole face: 40) */
+    float box_pad;          /* the uniform feature points' box: the part's
+                               points' box padded by this x its larger side
+                               (the whole face: 0.1 of each side) */
     int n_stages, n_trees, depth, n_feat, n_basis, n_cand, oversample;
     float shrink, lambda;   /* learning rate; split pair prior exp(-d / lambda) */
     int mirror;
@@ -276,5 +300,57 @@ void ft__ert_train_opts_init(ft__ert_train_opts *o);
 ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
                         int n, const ft__ert_train_opts *o, ft__ert **out,
                         char *detail, size_t cap);
+
+/* ---- random numbers (splitmix64: the same stream on every machine) ---- */
+
+typedef struct ft__rng {
+    uint64_t s;
+} ft__rng;
+
+static inline uint64_t ft__rng_next(ft__rng *r)
+{
+    uint64_t z = (r->s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+static inline double ft__rng_uniform(ft__rng *r) /* [0, 1) */
+{
+    return (double)(ft__rng_next(r) >> 11) * (1.0 / 9007199254740992.0);
+}
+
+static inline int ft__rng_int(ft__rng *r, int n)
+{
+    return (int)(ft__rng_uniform(r) * n);
+}
+
+static inline double ft__rng_gauss(ft__rng *r)
+{
+    double u = ft__rng_uniform(r), v = ft__rng_uniform(r);
+    if (u < 1e-300)
+        u = 1e-300;
+    return sqrt(-2 * log(u)) * cos(6.283185307179586 * v);
+}
+
+/* One training start: face, orientation (the image read mirrored), box
+ * filter, current and true shape (image coordinates of the orientation). */
+typedef struct ft__ert_start {
+    int face, flip, f;
+    double cur[FT__SM_DIM];
+    double gt[FT__SM_DIM];
+} ft__ert_start;
+
+/* The stages of a cascade trained from the given starts (smp[0..ns) is
+ * moved along): the gradient boosting of ft__ert_train, for the whole face
+ * or (o->part) one component. *rng: the random stream's state, advanced. */
+ft_status ft__ert_train_samples(const ft_shape_model *m, const ft__ert_face *faces,
+                                const ft__ert_train_opts *o, ft__ert_start *smp,
+                                int ns, uint64_t *rng, ft__ert **out,
+                                char *detail, size_t cap);
+/* A sample's box filter for a cascade of filter radius radius_px (as the
+ * fit's). */
+int ft__ert_filter_for(const ft__ert *e, const ft_shape_model *m,
+                       const double *shape);
 
 #endif

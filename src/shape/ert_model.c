@@ -149,7 +149,7 @@ static uint16_t ft__er_u16(ft__er *r)
     } while (0)
 
 ft_status ft__ert_check_size(const uint8_t *buf, size_t len, int version,
-                             char *detail, size_t cap)
+                             size_t *used, char *detail, size_t cap)
 {
     ft__er q = {buf, len};
     uint32_t ns_, depth, nfeat, nbasis, v, tag;
@@ -202,6 +202,10 @@ ft_status ft__ert_check_size(const uint8_t *buf, size_t len, int version,
         }
         q.p += fixed;
         q.left -= fixed;
+    }
+    if (used) {
+        *used = len - q.left;
+        return FT_OK;
     }
     if (q.left) {
         ft__set_detail(detail, cap, "%zu unexpected bytes after the cascade", q.left);

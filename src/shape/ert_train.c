@@ -44,6 +44,7 @@ void ft__ert_train_opts_init(ft__ert_train_opts *o)
     o->shape_starts = 1;
     o->seed = 1;
     o->threads = 2;
+    o->radius_px = 40.0f;
 }
 
 /* training's feature values: grey x FT__ERT_VQ in int16 */
@@ -54,45 +55,9 @@ void ft__ert_train_opts_init(ft__ert_train_opts *o)
  * the training time; doc/bench-shape.md) */
 #define FT__ERT_SPLIT_SAMPLES (1 << 30)
 
-/* ---- random numbers (splitmix64: the same stream on every machine) ---- */
-
-typedef struct ft__rng {
-    uint64_t s;
-} ft__rng;
-
-static uint64_t ft__rng_next(ft__rng *r)
-{
-    uint64_t z = (r->s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
-
-static double ft__rng_uniform(ft__rng *r) /* [0, 1) */
-{
-    return (double)(ft__rng_next(r) >> 11) * (1.0 / 9007199254740992.0);
-}
-
-static int ft__rng_int(ft__rng *r, int n)
-{
-    return (int)(ft__rng_uniform(r) * n);
-}
-
-static double ft__rng_gauss(ft__rng *r)
-{
-    double u = ft__rng_uniform(r), v = ft__rng_uniform(r);
-    if (u < 1e-300)
-        u = 1e-300;
-    return sqrt(-2 * log(u)) * cos(6.283185307179586 * v);
-}
-
 /* ---- samples ------------------------------------------------------------ */
 
-typedef struct ft__sample {
-    int face, flip, f;
-    double cur[FT__SM_DIM];
-    double gt[FT__SM_DIM];
-} ft__sample;
+typedef ft__ert_start ft__sample;
 
 static void ft__mean_d(const ft_shape_model *m, double *mean)
 {
@@ -125,6 +90,7 @@ struct ft__job {
 
 struct ft__tctx {
     const ft_shape_model *m;
+    const ft__ert *e;
     const ft__ert_face *faces;
     ft__sample *smp;
     int n, F, P, nc;
@@ -176,7 +142,7 @@ static void ft__job_values(ft__job *j)
     for (s = j->lo; s < j->hi; s++) {
         const ft__sample *S = &c->smp[s];
         const ft_image *img = c->faces[S->face].grey;
-        ft__sim T = ft__sim_fit(mean, S->cur, NULL, FT__SM_NPTS);
+        ft__sim T = ft__ert_frame(c->e, mean, S->cur);
         int16_t *v = c->vals + (size_t)s * c->F;
         for (i = 0; i < c->F; i++) {
             int a = c->stage->anchor[i];
@@ -292,29 +258,34 @@ static void ft__stage_features(ft__trainer *T, ft__ert_stage *st, int stg)
 {
     const ft_shape_model *m = T->m;
     const ft__ert_train_opts *o = T->o;
-    int i, k, n_local = (int)(o->local_frac * T->e->n_feat);
+    int i, k, n_local = (int)(o->local_frac * T->e->n_feat), np = 0;
+    int pl[FT__SM_NPTS];
     double rs = o->local_r0;
+    for (k = 0; k < FT__SM_NPTS; k++)
+        if (!o->part || o->part[k])
+            pl[np++] = k;
     if (T->e->n_stages > 1)
         rs = o->local_r0 * pow(o->local_r1 / o->local_r0,
                                (double)stg / (T->e->n_stages - 1));
     for (i = 0; i < n_local; i++) {
         double rr = rs * sqrt(ft__rng_uniform(&T->rng));
         double th = 6.283185307179586 * ft__rng_uniform(&T->rng);
-        st->anchor[i] = (uint8_t)(i % FT__SM_NPTS);
+        st->anchor[i] = (uint8_t)pl[i % np];
         st->off[2 * i] = (float)(rr * cos(th));
         st->off[2 * i + 1] = (float)(rr * sin(th));
     }
     for (i = n_local; i < T->e->n_feat; i++) {
         double x = T->mbox[0] + ft__rng_uniform(&T->rng) * (T->mbox[2] - T->mbox[0]);
         double y = T->mbox[1] + ft__rng_uniform(&T->rng) * (T->mbox[3] - T->mbox[1]);
-        int best = 0;
+        int best = pl[0];
         double bd = 1e30;
-        for (k = 0; k < FT__SM_NPTS; k++) {
-            double d = (x - m->mean[2 * k]) * (x - m->mean[2 * k]) +
-                       (y - m->mean[2 * k + 1]) * (y - m->mean[2 * k + 1]);
+        for (k = 0; k < np; k++) {
+            int q = pl[k];
+            double d = (x - m->mean[2 * q]) * (x - m->mean[2 * q]) +
+                       (y - m->mean[2 * q + 1]) * (y - m->mean[2 * q + 1]);
             if (d < bd) {
                 bd = d;
-                best = k;
+                best = q;
             }
         }
         st->anchor[i] = (uint8_t)best;
@@ -496,68 +467,45 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
 
 /* ---- the whole cascade -------------------------------------------------- */
 
+/* the options a cascade can be trained with */
+static int ft__train_opts_ok(const ft__ert_train_opts *o)
+{
+    return !(o->n_stages < 1 || o->n_stages > FT__ERT_MAX_STAGES ||
+             o->n_trees < 1 || o->n_trees > FT__ERT_MAX_TREES || o->depth < 1 ||
+             o->depth > 7 || o->n_feat < 2 || o->n_feat > FT__ERT_MAX_FEAT ||
+             o->n_basis < 1 || o->n_basis > FT__SM_DIM || o->n_cand < 1 ||
+             o->n_cand > 256 || o->oversample < 1 || o->oversample > 100 ||
+             !(o->shrink > 0 && o->shrink <= 1) || !(o->lambda > 0) ||
+             !(o->local_frac >= 0 && o->local_frac <= 1) || !(o->local_r0 > 0) ||
+             !(o->local_r1 > 0) || !(o->shape_starts >= 0 && o->shape_starts <= 1) ||
+             o->threads < 1 ||
+             o->threads > 8);
+}
+
 ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
                         int n, const ft__ert_train_opts *o, ft__ert **out,
                         char *detail, size_t cap)
 {
     ft__trainer T;
-    ft__ert *e = NULL;
     ft__sample *smp = NULL;
-    double *rw = NULL, *U = NULL, *coef0 = NULL;
     double (*err)[4] = NULL;
-    int n_err = 0, ns, f, flip, j, s, i, k, p, stg, n_orient;
+    int n_err = 0, ns, f, flip, j, s, n_orient;
     ft_status st = FT_OK;
     *out = NULL;
     memset(&T, 0, sizeof T);
-    if (n < 1 || o->n_stages < 1 || o->n_stages > FT__ERT_MAX_STAGES ||
-        o->n_trees < 1 || o->n_trees > FT__ERT_MAX_TREES || o->depth < 1 ||
-        o->depth > 7 || o->n_feat < 2 || o->n_feat > FT__ERT_MAX_FEAT ||
-        o->n_basis < 1 || o->n_basis > FT__SM_DIM || o->n_cand < 1 ||
-        o->n_cand > 256 || o->oversample < 1 || o->oversample > 100 ||
-        !(o->shrink > 0 && o->shrink <= 1) || !(o->lambda > 0) ||
-        !(o->local_frac >= 0 && o->local_frac <= 1) || !(o->local_r0 > 0) ||
-        !(o->local_r1 > 0) || !(o->shape_starts >= 0 && o->shape_starts <= 1) ||
-        o->threads < 1 ||
-        o->threads > 8) {
+    if (n < 1 || o->part || !ft__train_opts_ok(o)) {
         ft__set_detail(detail, cap, "bad cascade training options");
         return FT_ERR_INVALID_ARG;
     }
-    T.m = m;
-    T.o = o;
     T.rng.s = 0x5EEDull * 1000003ull + o->seed;
     ft__mean_d(m, T.mean);
-    {
-        double wsum = 0, wp[FT__SM_NPTS];
-        for (i = 0; i < FT__SM_NPTS; i++) {
-            wp[i] = o->use_weights ? ft__default_weights[ft_shape_component(i)] : 1;
-            wsum += wp[i];
-        }
-        for (i = 0; i < FT__SM_NPTS; i++)
-            T.sw[i] = sqrt(wp[i] * FT__SM_NPTS / wsum);
-    }
-    {
-        float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f, px, py;
-        for (i = 0; i < FT__SM_NPTS; i++) {
-            x0 = fminf(x0, m->mean[2 * i]);
-            x1 = fmaxf(x1, m->mean[2 * i]);
-            y0 = fminf(y0, m->mean[2 * i + 1]);
-            y1 = fmaxf(y1, m->mean[2 * i + 1]);
-        }
-        px = 0.1f * (x1 - x0);
-        py = 0.1f * (y1 - y0);
-        T.mbox[0] = x0 - px;
-        T.mbox[1] = y0 - py;
-        T.mbox[2] = x1 + px;
-        T.mbox[3] = y1 + py;
-    }
 
     /* the empirical start errors: gt pose^-1 o detector start pose */
     err = ft__calloc((size_t)n, sizeof *err);
     n_orient = o->mirror ? 2 : 1;
     ns = n * n_orient * o->oversample;
     smp = ft__alloc_array((size_t)ns, sizeof *smp);
-    e = ft__calloc(1, sizeof *e);
-    if (!err || !smp || !e) {
+    if (!err || !smp) {
         st = FT_ERR_NOMEM;
         goto fail;
     }
@@ -671,11 +619,85 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
     ft__free(err);
     err = NULL;
 
+    st = ft__ert_train_samples(m, faces, o, smp, ns, &T.rng.s, out, detail, cap);
+fail:
+    if (st != FT_OK && detail && cap && !detail[0])
+        ft__set_detail(detail, cap, "%s", st == FT_ERR_NOMEM ? "out of memory"
+                                                             : ft_strerror(st));
+    ft__free(err);
+    ft__free(smp);
+    return st;
+}
+
+ft_status ft__ert_train_samples(const ft_shape_model *m, const ft__ert_face *faces,
+                                const ft__ert_train_opts *o, ft__ert_start *smp,
+                                int ns, uint64_t *rng, ft__ert **out,
+                                char *detail, size_t cap)
+{
+    ft__trainer T;
+    ft__ert *e = NULL;
+    double *rw = NULL, *U = NULL, *coef0 = NULL;
+    int s, i, k, p, stg;
+    ft_status st = FT_OK;
+    *out = NULL;
+    memset(&T, 0, sizeof T);
+    if (ns < 1 || !ft__train_opts_ok(o) || !(o->radius_px >= 1 && o->radius_px <= 1000) ||
+        !(o->box_pad >= 0 && o->box_pad <= 2)) {
+        ft__set_detail(detail, cap, "bad cascade training options");
+        return FT_ERR_INVALID_ARG;
+    }
+    T.m = m;
+    T.o = o;
+    T.rng.s = *rng;
+    ft__mean_d(m, T.mean);
+    {
+        double wsum = 0, wp[FT__SM_NPTS];
+        int np = 0;
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            int in = !o->part || o->part[i];
+            wp[i] = !in ? 0 : o->use_weights ? ft__default_weights[ft_shape_component(i)] : 1;
+            wsum += wp[i];
+            np += in;
+        }
+        for (i = 0; i < FT__SM_NPTS; i++)
+            T.sw[i] = wsum > 0 ? sqrt(wp[i] * np / wsum) : 0;
+    }
+    {
+        float x0 = 1e9f, y0 = 1e9f, x1 = -1e9f, y1 = -1e9f, px, py;
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            if (o->part && !o->part[i])
+                continue;
+            x0 = fminf(x0, m->mean[2 * i]);
+            x1 = fmaxf(x1, m->mean[2 * i]);
+            y0 = fminf(y0, m->mean[2 * i + 1]);
+            y1 = fmaxf(y1, m->mean[2 * i + 1]);
+        }
+        if (o->part) {
+            px = py = o->box_pad * fmaxf(x1 - x0, y1 - y0);
+        } else {
+            px = 0.1f * (x1 - x0);
+            py = 0.1f * (y1 - y0);
+        }
+        T.mbox[0] = x0 - px;
+        T.mbox[1] = y0 - py;
+        T.mbox[2] = x1 + px;
+        T.mbox[3] = y1 + py;
+    }
+    e = ft__calloc(1, sizeof *e);
+    if (!e) {
+        st = FT_ERR_NOMEM;
+        goto fail;
+    }
+    if (o->part) {
+        e->has_part = 1;
+        for (i = 0; i < FT__SM_NPTS; i++)
+            e->part[i] = o->part[i] ? 1 : 0;
+    }
     e->n_stages = o->n_stages;
     e->depth = o->depth;
     e->n_feat = o->n_feat;
     e->n_basis = o->n_basis;
-    e->radius_px = 40.0f;
+    e->radius_px = o->radius_px;
     e->n_starts = 1;
     e->start_shift = 0.05f;
     e->st = ft__calloc((size_t)e->n_stages, sizeof *e->st);
@@ -693,6 +715,7 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
         goto fail;
     T.e = e;
     T.c.m = m;
+    T.c.e = e;
     T.c.faces = faces;
     T.c.smp = smp;
     T.c.n = ns;
@@ -727,7 +750,7 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
         /* weighted residuals in the mean frame */
         for (s = 0; s < ns; s++) {
             ft__sample *S = &smp[s];
-            ft__sim Tm = ft__sim_fit(T.mean, S->cur, NULL, FT__SM_NPTS);
+            ft__sim Tm = ft__ert_frame(e, T.mean, S->cur);
             double q = Tm.a * Tm.a + Tm.b * Tm.b;
             double *r = rw + (size_t)s * FT__SM_DIM;
             for (i = 0; i < FT__SM_NPTS; i++) {
@@ -745,7 +768,9 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
         for (k = 0; k < e->n_basis; k++)
             for (i = 0; i < FT__SM_DIM; i++)
                 sg->basis[(size_t)k * FT__SM_DIM + i] =
-                    (float)(U[(size_t)k * FT__SM_DIM + i] / T.sw[i / 2]);
+                    T.sw[i / 2] > 0
+                        ? (float)(U[(size_t)k * FT__SM_DIM + i] / T.sw[i / 2])
+                        : 0.0f;
         for (s = 0; s < ns; s++) {
             const double *r = rw + (size_t)s * FT__SM_DIM;
             for (k = 0; k < e->n_basis; k++) {
@@ -777,7 +802,7 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
          * fit makes, up to float rounding) */
         for (s = 0; s < ns; s++) {
             ft__sample *S = &smp[s];
-            ft__sim Tm = ft__sim_fit(T.mean, S->cur, NULL, FT__SM_NPTS);
+            ft__sim Tm = ft__ert_frame(e, T.mean, S->cur);
             double delta[FT__SM_DIM];
             memset(delta, 0, sizeof delta);
             for (k = 0; k < e->n_basis; k++) {
@@ -797,6 +822,7 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
     }
     *out = e;
     e = NULL;
+    *rng = T.rng.s;
 fail:
     if (st != FT_OK && detail && cap && !detail[0])
         ft__set_detail(detail, cap, "%s", st == FT_ERR_NOMEM ? "out of memory"
@@ -814,8 +840,6 @@ fail:
     ft__free(rw);
     ft__free(coef0);
     ft__free(U);
-    ft__free(err);
-    ft__free(smp);
     ft__ert_free(e);
     return st;
 }

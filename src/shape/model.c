@@ -13,7 +13,7 @@
 #include <unistd.h>
 
 #include "facetoon/image.h"
-#include "ert_internal.h"
+#include "ert_comp.h"
 #include "le.h"
 
 #define FT__SM_MAGIC "FTSM"
@@ -84,6 +84,7 @@ void ft_shape_model_destroy(ft_shape_model *m)
         return;
     ft__model_free_arrays(m);
     ft__ert_free(m->ert);
+    ft__ertc_free(m->comp);
     ft__free(m);
 }
 
@@ -154,7 +155,7 @@ static ft_status ft__shape_model_encode_impl(const ft_shape_model *m, uint8_t **
     /* magic as bytes, then little-endian fields */
     ft__le_wr_u32(&w, (uint32_t)'F' | (uint32_t)'T' << 8 | (uint32_t)'S' << 16 |
                        (uint32_t)'M' << 24);
-    ft__le_wr_u32(&w, FT__SM_VERSION);
+    ft__le_wr_u32(&w, m->comp && m->ert ? FT__SM_VERSION : FT__SM_VERSION_XXH);
     ft__le_wr_u32(&w, (uint32_t)m->flags);
     ft__le_wr_u32(&w, FT__SM_NPTS);
     ft__le_wr_u32(&w, (uint32_t)m->n_modes);
@@ -204,6 +205,17 @@ static ft_status ft__shape_model_encode_impl(const ft_shape_model *m, uint8_t **
             if (q)
                 memcpy(q, eb, el);
             free(eb);
+        }
+        if (m->comp && !w.oom) {
+            /* version 6: the component section */
+            if (ft__ertc_encode(m->comp, &eb, &el) != FT_OK) {
+                w.oom = 1;
+            } else {
+                uint8_t *q = ft__le_wr_room(&w, el);
+                if (q)
+                    memcpy(q, eb, el);
+                free(eb);
+            }
         }
     }
     if (!w.oom) { /* version 5: XXH3-64 of every byte before it */
@@ -263,7 +275,7 @@ static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
     ft__rd r;
     ft_shape_model *m = NULL;
     ft_status st = FT_OK;
-    size_t extra = 0;
+    size_t extra = 0, ert_len = 0;
     uint32_t version, npts, v;
     size_t sum_bytes;
     int nonfinite = 0, l, i;
@@ -383,7 +395,13 @@ static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
         extra = r.left - need;
         if (extra > 0) {
             st = ft__ert_check_size(r.p + (need - sum_bytes), extra, (int)version,
+                                    version >= FT__SM_VERSION ? &ert_len : NULL,
                                     detail, cap);
+            if (version < FT__SM_VERSION)
+                ert_len = extra;
+            if (st == FT_OK && ert_len < extra)
+                st = ft__ertc_check_size(r.p + (need - sum_bytes) + ert_len,
+                                         extra - ert_len, detail, cap);
             if (st != FT_OK)
                 goto fail;
         }
@@ -441,7 +459,10 @@ static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
     if (nonfinite)
         FT__FAIL(FT_ERR_CORRUPT, "model holds non-finite or invalid numbers");
     if (extra > 0) {
-        st = ft__ert_decode(r.p, extra, (int)version, &m->ert, detail, cap);
+        st = ft__ert_decode(r.p, ert_len, (int)version, &m->ert, detail, cap);
+        if (st == FT_OK && ert_len < extra)
+            st = ft__ertc_decode(r.p + ert_len, extra - ert_len, &m->comp, detail,
+                                 cap);
         if (st != FT_OK)
             goto fail;
     }

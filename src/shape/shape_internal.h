@@ -11,7 +11,10 @@
  * profiles were measured on other images and are refused); 3: an optional
  * regression-cascade section follows the profiles (version 2 files are
  * read as ASM-only models) */
-#define FT__SM_VERSION 5      /* 5: the checksum is XXH3-64 (8 bytes) */
+#define FT__SM_VERSION 6      /* 6: component cascades after the cascade
+                                 (ert_comp.h); a model without them is
+                                 written as version 5, the same bytes */
+#define FT__SM_VERSION_XXH 5  /* 5: the checksum is XXH3-64 (8 bytes) */
 #define FT__SM_VERSION_FNV 4  /* the FNV-1a checksum (4 bytes): read */
 #define FT__SM_VERSION_ERT1 3 /* the cascade without stage flags: read */
 #define FT__SM_VERSION_ASM_ONLY 2
@@ -71,6 +74,7 @@ struct ft_shape_model {
     ft__box_prior priors[FT__SM_MAX_PRIORS];
     ft__profile *prof;          /* n_levels * FT__SM_NPTS, [level][point] */
     struct ft__ert *ert;        /* regression cascade (ert_internal.h) or NULL */
+    struct ft__ertc *comp;      /* its component cascades (ert_comp.h) or NULL */
     int file_version;           /* format version of the file it was loaded
                                    from; 0: made in memory */
 };

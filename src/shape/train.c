@@ -13,7 +13,7 @@
 #include "facetoon/detect.h"
 #include "facetoon/image.h"
 #include "facetoon/landmarks.h"
-#include "ert_internal.h"
+#include "ert_comp.h"
 
 /* Geometry of the profiles (model parameters written into the file). */
 #define FT__TR_CROP 192
@@ -46,6 +46,23 @@ void ft_shape_train_opts_init(ft_shape_train_opts *o)
     o->ert_weights = 1;
     o->ert_restart = 0;
     o->threads = 2;
+    o->components = 1;
+}
+
+/* the component cascades of the training options (ert_comp_train.c) */
+static ft_status ft__train_comp(ft_shape_model *m, const ft__ert_face *ef, int n,
+                                const ft_shape_train_opts *o, char *detail,
+                                size_t cap)
+{
+    ft__ertc_train_opts co;
+    ft__ertc_train_opts_init(&co);
+    co.mirror = o->mirror;
+    co.use_weights = o->ert_weights;
+    co.seed = o->seed;
+    co.threads = o->threads;
+    co.progress = o->progress;
+    co.user = o->user;
+    return ft__ertc_train(m, ef, n, &co, &m->comp, detail, cap);
 }
 
 typedef struct ft__face_rec {
@@ -754,6 +771,8 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
         eo.progress = o.progress;
         eo.user = o.user;
         st = ft__ert_train(m, ef, k, &eo, &m->ert, detail, cap);
+        if (st == FT_OK && o.components)
+            st = ft__train_comp(m, ef, k, &o, detail, cap);
         for (f = 0; f < k; f++)
             ft_image_destroy(ef[f].grey);
         ft__free(ef);
@@ -792,5 +811,102 @@ ft_status ft_shape_train(const char *dir, const ft_shape_train_opts *opts,
 {
     char detail[FT__ERR_CAP] = "";
     ft_status st = ft__shape_train_d(dir, opts, out, detail, sizeof detail);
+    return ft__fail_detail(st, detail);
+}
+
+static ft_status ft__train_components_d(const char *dir,
+                                        const ft_shape_train_opts *opts,
+                                        const ft_shape_model *base,
+                                        ft_shape_model **out, char *detail,
+                                        size_t cap)
+{
+    ft_shape_train_opts o;
+    ft__face_rec *faces = NULL;
+    ft__ert_face *ef = NULL;
+    ft_shape_model *m = NULL;
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    int n = 0, k = 0, f;
+    ft_status st;
+    if (detail && cap)
+        detail[0] = '\0';
+    if (!dir || !base || !out)
+        return FT_ERR_INVALID_ARG;
+    *out = NULL;
+    if (!base->ert) {
+        ft__set_detail(detail, cap, "the model has no regression cascade");
+        return FT_ERR_INVALID_ARG;
+    }
+    if (opts)
+        o = *opts;
+    else
+        ft_shape_train_opts_init(&o);
+    st = ft__lapack_load(detail, cap);
+    if (st != FT_OK)
+        return st;
+    /* a copy of base: its bytes as they are, its components replaced */
+    st = ft_shape_model_encode(base, &buf, &len);
+    if (st == FT_OK)
+        st = ft_shape_model_load_mem(buf, len, &m);
+    ft_free(buf);
+    if (st != FT_OK)
+        return st;
+    ft__ertc_free(m->comp);
+    m->comp = NULL;
+    m->file_version = 0;
+    st = ft__list_faces(dir, o.max_faces, &faces, &n, detail, cap);
+    if (st != FT_OK)
+        goto fail;
+    ef = ft__calloc((size_t)n, sizeof *ef);
+    if (!ef) {
+        st = FT_ERR_NOMEM;
+        goto fail;
+    }
+    /* the faces ft_shape_train's cascade trains on: those whose image
+     * loads, in its order */
+    for (f = 0; f < n; f++) {
+        ft_image *img = NULL;
+        if (o.progress)
+            o.progress(o.user, f, n);
+        if (ft_image_load(faces[f].img_path, NULL, &img) != FT_OK)
+            continue;
+        st = ft_image_convert(img, 1, &ef[k].grey);
+        ft_image_destroy(img);
+        if (st != FT_OK) {
+            st = FT_ERR_NOMEM;
+            goto fail;
+        }
+        memcpy(ef[k].gt, faces[f].pts, sizeof ef[k].gt);
+        k++;
+    }
+    if (o.progress)
+        o.progress(o.user, n, n);
+    if (k < 2) {
+        ft__set_detail(detail, cap, "too few readable training images");
+        st = FT_ERR_EMPTY;
+        goto fail;
+    }
+    st = ft__train_comp(m, ef, k, &o, detail, cap);
+    if (st != FT_OK)
+        goto fail;
+    *out = m;
+    m = NULL;
+fail:
+    if (ef)
+        for (f = 0; f < k; f++)
+            ft_image_destroy(ef[f].grey);
+    ft__free(ef);
+    ft__free_faces(faces, n);
+    ft_shape_model_destroy(m);
+    if (st == FT_ERR_NOMEM && detail && cap && !detail[0])
+        ft__set_detail(detail, cap, "out of memory");
+    return st;
+}
+
+ft_status ft_shape_train_components(const char *dir, const ft_shape_train_opts *opts,
+                                    const ft_shape_model *base, ft_shape_model **out)
+{
+    char detail[FT__ERR_CAP] = "";
+    ft_status st = ft__train_components_d(dir, opts, base, out, detail, sizeof detail);
     return ft__fail_detail(st, detail);
 }

@@ -1,0 +1,102 @@
+/* Component refinement cascades (format version 6): after the whole-face
+ * fit, each component (the eye, the mouth, ...) is refined by a small
+ * regression cascade of its own. Such a cascade is an ft__ert whose part
+ * (ert_internal.h) is the component's points: the frame of every stage is
+ * the similarity of the mean's component points onto the current ones, so
+ * its feature points (anchored on the component's points, offsets in
+ * units of the component, box filter radius_px finer than the face's)
+ * sample the component at its own scale, and its moves touch the
+ * component's points only. Trained on the true component shapes perturbed
+ * as the whole-face fit leaves them (ert_comp_train.c), fitted after it
+ * (ert_comp_fit.c), stored after the face's cascade (ert_comp_model.c,
+ * doc/model-format.md). Not installed. */
+#ifndef FT_ERT_COMP_H
+#define FT_ERT_COMP_H
+
+#include "ert_internal.h"
+
+#define FT__ERTC_TAG 0x31435245u /* "ERC1" little-endian */
+#define FT__ERTC_MAX 8
+
+/* part flags */
+#define FT__ERTC_TWIN 1u /* also fitted to the mirror partners of its
+                            points, on the mirrored image (one eye model
+                            for both eyes) */
+#define FT__ERTC_AVG 2u  /* also run on the mirrored image (points and
+                            image mirrored), the two averaged (a
+                            mirror-symmetric part: the mouth) */
+
+typedef struct ft__ertc_part {
+    unsigned flags;     /* FT__ERTC_* */
+    ft__ert *e;         /* e->has_part, e->part: the points */
+} ft__ertc_part;
+
+typedef struct ft__ertc {
+    int n;
+    ft__ertc_part p[FT__ERTC_MAX];
+} ft__ertc;
+
+void ft__ertc_free(ft__ertc *c);
+
+/* The section (after the face's cascade section of a version 6 file):
+ * encode into a malloc'ed buffer (length a multiple of 4); decode and
+ * validate [buf, buf + len) exactly; the sizes alone (before the
+ * checksum, nothing allocated). Errors FT_ERR_TRUNCATED, FT_ERR_CORRUPT,
+ * FT_ERR_NOMEM. */
+ft_status ft__ertc_encode(const ft__ertc *c, uint8_t **buf, size_t *len);
+ft_status ft__ertc_decode(const uint8_t *buf, size_t len, ft__ertc **out,
+                          char *detail, size_t cap);
+ft_status ft__ertc_check_size(const uint8_t *buf, size_t len, char *detail,
+                              size_t cap);
+
+/* The model's component cascades (NULL: none). */
+const ft__ertc *ft__model_ertc(const ft_shape_model *m);
+
+/* Refine shape (image coordinates, a whole-face fit, in place) with every
+ * component cascade of c: each starts from shape's points as given and
+ * writes its part's points (and with FT__ERTC_TWIN its mirror partners'). */
+void ft__ertc_apply(const ft_shape_model *m, const ft__ertc *c,
+                    const ft_image *img, double *shape);
+
+/* Components to train (bits of ft__ertc_train_opts.which) */
+enum {
+    FT__ERTC_EYE = 1u,        /* points 36-41 (and, twin, 42-47) */
+    FT__ERTC_EYE_BROW = 2u,   /* 17-21 + 36-41 (twin 22-26 + 42-47) */
+    FT__ERTC_MOUTH = 4u,      /* 48-67, averaged with its mirror run */
+    FT__ERTC_BROW = 8u,       /* 17-21 (twin 22-26) */
+    FT__ERTC_NOSE = 16u,      /* 27-35, averaged */
+    FT__ERTC_JAW = 32u        /* 0-7 (twin 9-16) */
+};
+
+/* How the training starts are perturbed from the true component shape
+ * (the residuals the whole-face fit leaves, measured on held-out faces:
+ * doc/bench-shape-fit.md): translation along the face's x and y (x the
+ * component's RMS radius),
+ * log scale and angle (radians) standard deviations of the component's
+ * similarity, and the shape residual: the difference of two other faces'
+ * aligned component shapes times shape_k. */
+typedef struct ft__ertc_perturb {
+    float shift_x, shift_y, log_scale, angle, shape_k;
+} ft__ertc_perturb;
+
+typedef struct ft__ertc_train_opts {
+    unsigned which;     /* FT__ERTC_* bits */
+    int n_stages, n_trees, depth, n_feat, n_basis, oversample;
+    float radius_px;    /* box filter radius (the face's cascade: 40) */
+    ft__ertc_perturb perturb[6]; /* by component bit 0..5 */
+    float spread;       /* every perturbation's spread times this (1) */
+    int mirror, use_weights, threads;
+    unsigned seed;      /* a stream of its own (not the face cascade's) */
+    void (*progress)(void *user, int done, int total);
+    void *user;
+} ft__ertc_train_opts;
+
+void ft__ertc_train_opts_init(ft__ertc_train_opts *o);
+
+/* Train the components of o->which on the faces (grey images and true
+ * points; boxes unused) for model m (its mean; the cascade unused). */
+ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
+                         int n, const ft__ertc_train_opts *o, ft__ertc **out,
+                         char *detail, size_t cap);
+
+#endif

@@ -1,0 +1,241 @@
+/* Training of the component cascades (ert_comp.h). For each component the
+ * training starts are the true shapes (each face and its mirror image, so
+ * that one eye model serves both eyes) with the component's points moved
+ * as the whole-face fit leaves them: a random similarity about the
+ * component's centre and a shape residual (the difference of two other
+ * faces' aligned component shapes, scaled), with the spreads measured on
+ * held-out faces (doc/bench-shape-fit.md). The boosting itself is the face
+ * cascade's (ft__ert_train_samples) on the component's points. Its random
+ * stream is its own (seeded apart from the face cascade's, one stream per
+ * component), so the components can be trained onto an existing model and
+ * give the same bytes as a whole training run. */
+#include <math.h>
+#include <string.h>
+
+#include "ert_comp.h"
+
+/* the components: points (lo..hi ranges), flags */
+typedef struct ft__ertc_def {
+    unsigned bit, flags;
+    int r[2][2]; /* up to two point ranges (second: lo > hi when unused) */
+} ft__ertc_def;
+
+static const ft__ertc_def ft__ertc_defs[6] = {
+    {FT__ERTC_EYE, FT__ERTC_TWIN, {{36, 41}, {1, 0}}},
+    {FT__ERTC_EYE_BROW, FT__ERTC_TWIN, {{17, 21}, {36, 41}}},
+    {FT__ERTC_MOUTH, FT__ERTC_AVG, {{48, 67}, {1, 0}}},
+    {FT__ERTC_BROW, FT__ERTC_TWIN, {{17, 21}, {1, 0}}},
+    {FT__ERTC_NOSE, FT__ERTC_AVG, {{27, 35}, {1, 0}}},
+    {FT__ERTC_JAW, FT__ERTC_TWIN, {{0, 7}, {1, 0}}},
+};
+
+void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
+{
+    /* held-out residuals of the default fit (302 training faces, the model
+     * trained on the other 1710): x, y shift sd (x the component's RMS
+     * radius), log scale sd, angle sd (radians), shape k */
+    static const float pt[6][5] = {
+        {0.19f, 0.15f, 0.087f, 0.054f, 0.52f}, /* eye */
+        {0.11f, 0.09f, 0.077f, 0.078f, 0.48f}, /* eye and brow */
+        {0.08f, 0.10f, 0.093f, 0.030f, 0.38f}, /* mouth */
+        {0.16f, 0.16f, 0.106f, 0.104f, 0.59f}, /* brow */
+        {0.055f, 0.077f, 0.050f, 0.031f, 0.38f}, /* nose */
+        {0.082f, 0.113f, 0.058f, 0.053f, 0.54f}, /* jaw half */
+    };
+    int k;
+    memset(o, 0, sizeof *o);
+    o->which = FT__ERTC_EYE | FT__ERTC_MOUTH;
+    o->n_stages = 6;
+    o->n_trees = 200;
+    o->depth = 4;
+    o->n_feat = 200;
+    o->n_basis = 16;
+    o->oversample = 10;
+    o->radius_px = 100.0f;
+    o->spread = 1.0f;
+    for (k = 0; k < 6; k++) {
+        o->perturb[k].shift_x = pt[k][0];
+        o->perturb[k].shift_y = pt[k][1];
+        o->perturb[k].log_scale = pt[k][2];
+        o->perturb[k].angle = pt[k][3];
+        o->perturb[k].shape_k = pt[k][4];
+    }
+    o->mirror = 1;
+    o->use_weights = 1;
+    o->threads = 2;
+    o->seed = 1;
+}
+
+/* sh (a whole shape) mapped into the mean frame by the similarity of the
+ * mean's part onto sh's part */
+static void ft__ertc_normalise(const ft__ert *e, const double *mean,
+                               const double *sh, double *out, ft__sim *G)
+{
+    ft__sim g = ft__ert_frame(e, mean, sh), gi = ft__sim_inverse(&g);
+    int i;
+    for (i = 0; i < FT__SM_NPTS; i++)
+        ft__sim_apply(&gi, sh[2 * i], sh[2 * i + 1], &out[2 * i], &out[2 * i + 1]);
+    if (G)
+        *G = g;
+}
+
+/* the samples of one component */
+static void ft__ertc_starts(const ft_shape_model *m, const ft__ert_face *faces,
+                            int n, const ft__ertc_train_opts *o, const ft__ert *e,
+                            const ft__ertc_perturb *pb, ft__rng *rng,
+                            ft__ert_start *smp)
+{
+    double mean[FT__SM_DIM], cx = 0, cy = 0, rr = 0;
+    int i, f, flip, j, s = 0, np = 0, n_orient = o->mirror ? 2 : 1;
+    for (i = 0; i < FT__SM_DIM; i++)
+        mean[i] = m->mean[i];
+    for (i = 0; i < FT__SM_NPTS; i++)
+        if (e->part[i]) {
+            cx += mean[2 * i];
+            cy += mean[2 * i + 1];
+            np++;
+        }
+    cx /= np;
+    cy /= np;
+    for (i = 0; i < FT__SM_NPTS; i++)
+        if (e->part[i])
+            rr += ((mean[2 * i] - cx) * (mean[2 * i] - cx) +
+                   (mean[2 * i + 1] - cy) * (mean[2 * i + 1] - cy)) / np;
+    rr = sqrt(rr);
+    for (f = 0; f < n; f++) {
+        int w = faces[f].grey->width;
+        for (flip = 0; flip < n_orient; flip++) {
+            double gt[FT__SM_DIM], gn[FT__SM_DIM];
+            ft__sim G;
+            if (flip)
+                ft__ert_flip(faces[f].gt, w, gt);
+            else
+                memcpy(gt, faces[f].gt, sizeof gt);
+            ft__ertc_normalise(e, mean, gt, gn, &G);
+            for (j = 0; j < o->oversample; j++, s++) {
+                ft__ert_start *S = &smp[s];
+                double an[FT__SM_DIM], bn[FT__SM_DIM], sh[FT__SM_DIM];
+                double sc, ang, ca, sa, tx, ty;
+                int q[2], k;
+                S->face = f;
+                S->flip = flip;
+                memcpy(S->gt, gt, sizeof gt);
+                /* the shape residual: two other faces' aligned shapes */
+                for (k = 0; k < 2; k++) {
+                    int qf;
+                    q[k] = ft__rng_int(rng, n);
+                    qf = ft__rng_int(rng, 2);
+                    if (qf)
+                        ft__ert_flip(faces[q[k]].gt, faces[q[k]].grey->width, sh);
+                    else
+                        memcpy(sh, faces[q[k]].gt, sizeof sh);
+                    ft__ertc_normalise(e, mean, sh, k ? bn : an, NULL);
+                }
+                sc = exp(o->spread * pb->log_scale * ft__rng_gauss(rng));
+                ang = o->spread * pb->angle * ft__rng_gauss(rng);
+                tx = o->spread * pb->shift_x * rr * ft__rng_gauss(rng);
+                ty = o->spread * pb->shift_y * rr * ft__rng_gauss(rng);
+                ca = sc * cos(ang);
+                sa = sc * sin(ang);
+                memcpy(S->cur, gt, sizeof gt);
+                for (i = 0; i < FT__SM_NPTS; i++) {
+                    double x, y;
+                    if (!e->part[i])
+                        continue;
+                    x = gn[2 * i] + o->spread * pb->shape_k * (an[2 * i] - bn[2 * i]) - cx;
+                    y = gn[2 * i + 1] + o->spread * pb->shape_k * (an[2 * i + 1] - bn[2 * i + 1]) - cy;
+                    ft__sim_apply(&G, cx + ca * x - sa * y + tx, cy + sa * x + ca * y + ty,
+                                  &S->cur[2 * i], &S->cur[2 * i + 1]);
+                }
+                S->f = ft__ert_filter_for(e, m, S->cur);
+            }
+        }
+    }
+}
+
+ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
+                         int n, const ft__ertc_train_opts *o, ft__ertc **out,
+                         char *detail, size_t cap)
+{
+    ft__ertc *c = NULL;
+    ft__ert_start *smp = NULL;
+    ft__ert proto;
+    ft_status st = FT_OK;
+    int k, i, ns;
+    *out = NULL;
+    if (n < 2 || !o->which || (o->which >> 6) || o->oversample < 1 ||
+        o->oversample > 100 || !(o->spread >= 0 && o->spread <= 4)) {
+        ft__set_detail(detail, cap, "bad component training options");
+        return FT_ERR_INVALID_ARG;
+    }
+    ns = n * (o->mirror ? 2 : 1) * o->oversample;
+    c = ft__calloc(1, sizeof *c);
+    smp = ft__alloc_array((size_t)ns, sizeof *smp);
+    if (!c || !smp) {
+        st = FT_ERR_NOMEM;
+        goto fail;
+    }
+    for (k = 0; k < 6; k++) {
+        const ft__ertc_def *d = &ft__ertc_defs[k];
+        ft__ert_train_opts eo;
+        ft__rng rng;
+        double mean[FT__SM_DIM], cx = 0, cy = 0, rr = 0;
+        int np = 0, r;
+        if (!(o->which & d->bit))
+            continue;
+        memset(&proto, 0, sizeof proto);
+        proto.has_part = 1;
+        proto.radius_px = o->radius_px;
+        for (r = 0; r < 2; r++)
+            for (i = d->r[r][0]; i <= d->r[r][1]; i++)
+                proto.part[i] = 1;
+        for (i = 0; i < FT__SM_DIM; i++)
+            mean[i] = m->mean[i];
+        for (i = 0; i < FT__SM_NPTS; i++)
+            if (proto.part[i]) {
+                cx += mean[2 * i];
+                cy += mean[2 * i + 1];
+                np++;
+            }
+        cx /= np;
+        cy /= np;
+        for (i = 0; i < FT__SM_NPTS; i++)
+            if (proto.part[i])
+                rr += ((mean[2 * i] - cx) * (mean[2 * i] - cx) +
+                       (mean[2 * i + 1] - cy) * (mean[2 * i + 1] - cy)) / np;
+        rr = sqrt(rr);
+        /* a stream per component, apart from the face cascade's */
+        rng.s = (0xC0C0ull + (uint64_t)k) * 1000003ull + o->seed;
+        ft__ertc_starts(m, faces, n, o, &proto, &o->perturb[k], &rng, smp);
+        ft__ert_train_opts_init(&eo);
+        eo.part = proto.part;
+        eo.radius_px = o->radius_px;
+        eo.box_pad = 0.3f;
+        eo.n_stages = o->n_stages;
+        eo.n_trees = o->n_trees;
+        eo.depth = o->depth;
+        eo.n_feat = o->n_feat;
+        eo.n_basis = o->n_basis < 2 * np ? o->n_basis : 2 * np;
+        eo.lambda = (float)rr;
+        eo.local_r0 = 1.5 * rr;
+        eo.local_r1 = 0.4 * rr;
+        eo.use_weights = o->use_weights;
+        eo.threads = o->threads;
+        eo.progress = o->progress;
+        eo.user = o->user;
+        st = ft__ert_train_samples(m, faces, &eo, smp, ns, &rng.s, &c->p[c->n].e,
+                                   detail, cap);
+        if (st != FT_OK)
+            goto fail;
+        c->p[c->n].flags = d->flags;
+        c->n++;
+    }
+    *out = c;
+    c = NULL;
+fail:
+    if (st == FT_ERR_NOMEM && detail && cap && !detail[0])
+        ft__set_detail(detail, cap, "out of memory");
+    ft__free(smp);
+    ft__ertc_free(c);
+    return st;
+}
