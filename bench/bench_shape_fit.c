@@ -25,7 +25,10 @@
  *             start's RMS radius
  *   V:aN      restart between passes aligned to points 0: all, 1: 17-67,
  *             2: 27-47;  V:cB  components refined from their own pose
- *             (bits: 1 eyes, 2 mouth, 4 brows, 8 nose)
+ *             (bits: 1 eyes, 2 mouth, 4 brows, 8 nose);  V:KN  the
+ *             model's component cascades (ert_comp.h) N times after the
+ *             fit;  V:VB  ... their part flags B ignored (2: no mirrored
+ *             average)
  *   V:AT      when the mirrored runs disagree by more than T: the ASM
  *             and one mirrored pass from it too, the fit that disagrees
  *             less kept;  V:BT  ... the ASM-started one kept;  V:CT  ...
@@ -235,6 +238,10 @@ static int parse_variant(const char *s, variant_t *v)
         }
         if (kind == 'K') {          /* the model's component cascades */
             v->cfg.comp = (int)x;
+            continue;
+        }
+        if (kind == 'V') {          /* ... their part flags ignored (bits) */
+            v->cfg.comp_skip = (unsigned)x;
             continue;
         }
         if (kind == 'c') {          /* components refined (bit mask) */
@@ -483,7 +490,8 @@ int main(int argc, char **argv)
                 } else {
                     ft__ert_fit_cfg(m, ft__model_ert(m), img, start, &V->cfg, res, &sp);
                     for (k = 0; k < V->cfg.comp && ft__model_ertc(m); k++)
-                        ft__ertc_apply(m, ft__model_ertc(m), img, res);
+                        ft__ertc_apply_flags(m, ft__model_ertc(m), img, V->cfg.comp_skip,
+                                             res);
                 }
             }
             {

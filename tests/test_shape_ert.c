@@ -758,14 +758,14 @@ static double part_err(const double *s, const ft_landmarks *g, int lo, int hi)
  * and round-trips; a v5 copy without the section fits as before. */
 static void test_components(void **state)
 {
-    static const int lo[3] = {36, 42, 48}, hi[3] = {41, 47, 67};
+    static const int lo[6] = {36, 42, 48, 17, 22, 27}, hi[6] = {41, 47, 67, 21, 26, 35};
     ft_shape_train_opts o;
     ft_shape_model *mc = NULL, *mc2 = NULL, *back = NULL;
     ft_shape_model_info info;
     uint8_t *b1, *b2, *b3;
     size_t l1, l2, l3;
     uint32_t rs = 999;
-    double e0[3] = {0, 0, 0}, e1[3] = {0, 0, 0};
+    double e0[6] = {0, 0, 0, 0, 0, 0}, e1[6] = {0, 0, 0, 0, 0, 0};
     int f, k, i;
     (void)state;
     train_opts(7, 1, &o);
@@ -773,9 +773,11 @@ static void test_components(void **state)
     assert_int_equal(ft_shape_train(g_dir, &o, &mc), FT_OK);
     assert_non_null(ft__model_ertc(mc));
     assert_null(ft__model_ertc(g_m));
-    assert_int_equal(ft__model_ertc(mc)->n, 2);
+    assert_int_equal(ft__model_ertc(mc)->n, 4); /* eye, mouth, brow, nose */
     assert_int_equal(ft__model_ertc(mc)->p[0].flags, FT__ERTC_TWIN);
     assert_int_equal(ft__model_ertc(mc)->p[1].flags, FT__ERTC_AVG);
+    assert_int_equal(ft__model_ertc(mc)->p[2].flags, FT__ERTC_TWIN);
+    assert_int_equal(ft__model_ertc(mc)->p[3].flags, FT__ERTC_AVG);
     assert_int_equal(ft_shape_train_components(g_dir, &o, g_m, &mc2), FT_OK);
     assert_int_equal(ft_shape_model_encode(mc, &b1, &l1), FT_OK);
     assert_int_equal(ft_shape_model_encode(mc2, &b2, &l2), FT_OK);
@@ -814,7 +816,7 @@ static void test_components(void **state)
             s[2 * i] = gt.pt[i].x;
             s[2 * i + 1] = gt.pt[i].y;
         }
-        for (k = 0; k < 3; k++) {
+        for (k = 0; k < 6; k++) {
             double cx = 0, cy = 0, dx = (f & 1 ? 1 : -1) * (k == 2 ? 1.2 : 0.8),
                    dy = (f & 2 ? 1 : -1) * 0.6, sc = f & 4 ? 1.08 : 0.93;
             for (i = lo[k]; i <= hi[k]; i++) {
@@ -828,22 +830,44 @@ static void test_components(void **state)
         }
         memcpy(r, s, sizeof r);
         ft__ertc_apply(mc, ft__model_ertc(mc), im, r);
-        for (k = 0; k < 3; k++) {
+        for (k = 0; k < 6; k++) {
             e0[k] += part_err(s, &gt, lo[k], hi[k]) / 8;
             e1[k] += part_err(r, &gt, lo[k], hi[k]) / 8;
         }
-        for (i = 0; i < 36; i++) {
+        for (i = 0; i < 17; i++) { /* the jaw: no component */
             assert_true(r[2 * i] == s[2 * i]);
             assert_true(r[2 * i + 1] == s[2 * i + 1]);
         }
-        /* the default fit: the cascade's points, the components' own */
+        /* the default fit: the cascade with its re-fits (above
+         * FT__ERT_COMP_REFINE, no eye blend), then the components */
         ft_fit_opts_init(&fo);
         fo.box_kind = FT_BOX_300W;
-        assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &fo, &la), FT_OK);
         assert_int_equal(ft_shape_fit(back, im, &box, NULL, &fo, &lb), FT_OK);
-        for (i = 0; i < 36; i++)
-            assert_memory_equal(&la.pt[i], &lb.pt[i], sizeof la.pt[i]);
-        assert_true(memcmp(&la.pt[36], &lb.pt[36], 32 * sizeof la.pt[0]) != 0);
+        {
+            static const float sc[] = FT__ERT_LOST_SCALES;
+            double w0[FT__SM_DIM], w1[FT__SM_DIM];
+            ft__ert_cfg c;
+            ft__ert_cfg_init(&c);
+            c.asm_refine = FT__ERT_COMP_REFINE;
+            c.asm_blend = FT__ERT_COMP_EYES;
+            c.asm_refine_level = back->n_levels - 1;
+            c.lost = FT__ERT_LOST;
+            for (k = 0; k < 3; k++)
+                c.lost_scale[c.n_lost++] = sc[k];
+            assert_int_equal(ft__ert_fit_box_cfg(back, im, &box, NULL, &fo, &c, w0, NULL),
+                             FT_OK);
+            c.comp = 1;
+            assert_int_equal(ft__ert_fit_box_cfg(back, im, &box, NULL, &fo, &c, w1, NULL),
+                             FT_OK);
+            for (i = 0; i < 68; i++) {
+                la.pt[i].x = (float)w1[2 * i];
+                la.pt[i].y = (float)w1[2 * i + 1];
+            }
+            assert_memory_equal(&la, &lb, sizeof la);
+            for (i = 0; i < 17; i++)
+                assert_true(w0[2 * i] == w1[2 * i] && w0[2 * i + 1] == w1[2 * i + 1]);
+            assert_true(memcmp(w0 + 34, w1 + 34, 102 * sizeof w0[0]) != 0);
+        }
         /* --method ert: the cascade alone */
         fo.method = FT_FIT_ERT;
         assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &fo, &la), FT_OK);
@@ -852,9 +876,10 @@ static void test_components(void **state)
         ft_image_destroy(im);
     }
     print_message("components from moved true shapes: eye %.2f -> %.2f px, other "
-                  "eye %.2f -> %.2f px, mouth %.2f -> %.2f px\n", e0[0], e1[0],
-                  e0[1], e1[1], e0[2], e1[2]);
-    for (k = 0; k < 3; k++)
+                  "eye %.2f -> %.2f px, mouth %.2f -> %.2f px, brows %.2f, %.2f -> "
+                  "%.2f, %.2f px, nose %.2f -> %.2f px\n", e0[0], e1[0], e0[1], e1[1],
+                  e0[2], e1[2], e0[3], e0[4], e1[3], e1[4], e0[5], e1[5]);
+    for (k = 0; k < 6; k++)
         assert_true(e1[k] < 0.6 * e0[k]);
     /* the same seed, the same components; another seed, others */
     ft_shape_model_destroy(mc2);
@@ -897,7 +922,7 @@ static ft_status load_cmut(size_t off, uint32_t v, size_t cut, char *why, size_t
 }
 
 /* The component section (version 6): every field checked on load; a
- * version 5 file holds none; a version 6 file without one loads. */
+ * version 5 file holds none; a version 6 file must. */
 static void test_comp_sections(void **state)
 {
     size_t c0 = g_len - 8, p0 = c0 + 8, e0 = p0 + 20;
@@ -937,19 +962,16 @@ static void test_comp_sections(void **state)
     /* version 5 has no component section: the bytes after the cascade */
     assert_int_equal(load_cmut(4, 5, 0, why, sizeof why), FT_ERR_CORRUPT);
     assert_non_null(strstr(why, "unexpected bytes"));
-    /* version 6 without it: the cascade model it is */
+    /* version 6 without it (a file cut where it begins): truncated */
     {
         uint8_t *b = malloc(g_len);
-        ft_shape_model_info info;
         assert_non_null(b);
         memcpy(b, g_buf, g_len);
         ft_test_le32(b + 4, 6);
         ft_test_model_reseal(b, g_len);
-        assert_int_equal(ft_shape_model_load_mem(b, g_len, &m), FT_OK);
-        assert_null(ft__model_ertc(m));
-        ft_shape_model_get_info(m, &info);
-        assert_int_equal(info.version, 6);
-        ft_shape_model_destroy(m);
+        assert_int_equal(ft_shape_model_load_mem(b, g_len, &m), FT_ERR_TRUNCATED);
+        assert_null(m);
+        assert_non_null(strstr(ft_last_error(), "component section"));
         free(b);
     }
 }

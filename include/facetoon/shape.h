@@ -86,8 +86,11 @@ typedef enum ft_fit_method {
                         carries a cascade (else the ASM): for ft_shape_fit
                         the cascade, re-fitted from the ASM's result where
                         it is unsure (about 3x the time of FT_FIT_ERT on
-                        average, up to 20x), from either box kind; for
-                        ft_shape_track the cascade: doc/bench-shape-fit.md */
+                        average, up to 20x), from either box kind, then
+                        the eyes and the mouth refined by the model's
+                        component cascades when it has them (format
+                        version 6); for ft_shape_track the cascade:
+                        doc/bench-shape-fit.md */
     FT_FIT_ERT = 1,  /* cascade of regression-tree ensembles (Kazemi &
                         Sullivan 2014) alone; FT_ERR_UNSUPPORTED for a
                         model without a cascade */

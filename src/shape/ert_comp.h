@@ -57,8 +57,12 @@ const ft__ertc *ft__model_ertc(const ft_shape_model *m);
  * writes its part's points (and with FT__ERTC_TWIN its mirror partners'). */
 void ft__ertc_apply(const ft_shape_model *m, const ft__ertc *c,
                     const ft_image *img, double *shape);
+/* ... with the parts' flags in skip ignored (measurement variants). */
+void ft__ertc_apply_flags(const ft_shape_model *m, const ft__ertc *c,
+                          const ft_image *img, unsigned skip, double *shape);
 
-/* Components to train (bits of ft__ertc_train_opts.which) */
+/* Components to train (bits of ft__ertc_train_opts.which; default eye,
+ * mouth, brow and nose: held-out doc/bench-shape-fit.md) */
 enum {
     FT__ERTC_EYE = 1u,        /* points 36-41 (and, twin, 42-47) */
     FT__ERTC_EYE_BROW = 2u,   /* 17-21 + 36-41 (twin 22-26 + 42-47) */

@@ -25,6 +25,12 @@ static void ft__ertc_run_mirrored(const ft_shape_model *m, const ft__ert *e,
 void ft__ertc_apply(const ft_shape_model *m, const ft__ertc *c,
                     const ft_image *img, double *shape)
 {
+    ft__ertc_apply_flags(m, c, img, 0, shape);
+}
+
+void ft__ertc_apply_flags(const ft_shape_model *m, const ft__ertc *c,
+                          const ft_image *img, unsigned skip, double *shape)
+{
     double in[FT__SM_DIM], s[FT__SM_DIM], u[FT__SM_DIM];
     int k, i;
     if (!c)
@@ -33,9 +39,10 @@ void ft__ertc_apply(const ft_shape_model *m, const ft__ertc *c,
     for (k = 0; k < c->n; k++) {
         const ft__ertc_part *p = &c->p[k];
         const ft__ert *e = p->e;
+        unsigned fl = p->flags & ~skip;
         memcpy(s, in, sizeof s);
         ft__ert_run(m, e, img, 0, e->n_stages, s);
-        if (p->flags & FT__ERTC_AVG) {
+        if (fl & FT__ERTC_AVG) {
             ft__ertc_run_mirrored(m, e, img, in, u);
             for (i = 0; i < FT__SM_DIM; i++)
                 s[i] = 0.5 * (s[i] + u[i]);
@@ -45,7 +52,7 @@ void ft__ertc_apply(const ft_shape_model *m, const ft__ertc *c,
                 shape[2 * i] = s[2 * i];
                 shape[2 * i + 1] = s[2 * i + 1];
             }
-        if (p->flags & FT__ERTC_TWIN) {
+        if (fl & FT__ERTC_TWIN) {
             /* the mirror partners' points are the part's points in the
              * mirrored image */
             ft__ertc_run_mirrored(m, e, img, in, u);

@@ -44,12 +44,12 @@ void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
     };
     int k;
     memset(o, 0, sizeof *o);
-    o->which = FT__ERTC_EYE | FT__ERTC_MOUTH;
+    o->which = FT__ERTC_EYE | FT__ERTC_MOUTH | FT__ERTC_BROW | FT__ERTC_NOSE;
     o->n_stages = 6;
     o->n_trees = 200;
     o->depth = 4;
     o->n_feat = 200;
-    o->n_basis = 16;
+    o->n_basis = 8;
     o->oversample = 10;
     o->radius_px = 100.0f;
     o->spread = 1.0f;

@@ -612,7 +612,7 @@ ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
         }
     }
     for (k = 0; st == FT_OK && k < c->comp && m->comp; k++)
-        ft__ertc_apply(m, m->comp, img, out);
+        ft__ertc_apply_flags(m, m->comp, img, c->comp_skip, out);
     if (spread)
         *spread = sp;
     return st;
@@ -633,7 +633,9 @@ ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
     if (o->method == FT_FIT_AUTO) {
         static const float scales[] = FT__ERT_LOST_SCALES;
         size_t k;
-        c.asm_refine = FT__ERT_ASM_REFINE;
+        c.asm_refine = m->comp ? FT__ERT_COMP_REFINE : FT__ERT_ASM_REFINE;
+        if (m->comp)
+            c.asm_blend = FT__ERT_COMP_EYES;
         c.asm_refine_level = m->n_levels - 1;
         c.lost = FT__ERT_LOST;
         for (k = 0; k < sizeof scales / sizeof scales[0] && k < 4; k++)

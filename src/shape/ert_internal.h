@@ -140,6 +140,13 @@ void ft__ert_box_start(const ft_shape_model *m, const ft_rect *box, int kind,
 #define FT__ERT_LOST 0.03f
 #define FT__ERT_LOST_SCALES {1.5f, 2.2f, 3.0f}
 #define FT__ERT_ASM_EYES 0.5f
+/* With the model's component cascades (ert_comp.h) FT_FIT_AUTO re-fits
+ * only above FT__ERT_COMP_REFINE (held-out 0.0409 at 0.03 and 0.035, 0.0410
+ * at 0.04, for 26% fewer instructions per fit at 0.035 than without the
+ * components at 0.025), without the eye blend (within 0.0001 either way),
+ * and the components then refine the kept fit: doc/bench-shape-fit.md. */
+#define FT__ERT_COMP_REFINE 0.035f
+#define FT__ERT_COMP_EYES 0.0f
 
 /* A configured fit (the measured variants: doc/bench-shape-fit.md). */
 typedef struct ft__ert_cfg {
@@ -189,6 +196,7 @@ typedef struct ft__ert_cfg {
     int comp;                /* the model's component cascades refine the
                                 final fit (ft__ertc_apply) this many times
                                 (FT_FIT_AUTO: 1) */
+    unsigned comp_skip;      /* ... with these part flags ignored (0) */
 } ft__ert_cfg;
 
 /* The defaults: FT__ERT_PASSES passes, the last one mirrored, one start,

@@ -393,12 +393,18 @@ static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
                      "%zu unexpected bytes after the model data",
                      r.left - need);
         extra = r.left - need;
+        if (extra == 0 && version >= FT__SM_VERSION)
+            FT__FAIL(FT_ERR_TRUNCATED,
+                     "truncated model: no cascade and components after the ASM data");
         if (extra > 0) {
             st = ft__ert_check_size(r.p + (need - sum_bytes), extra, (int)version,
                                     version >= FT__SM_VERSION ? &ert_len : NULL,
                                     detail, cap);
             if (version < FT__SM_VERSION)
                 ert_len = extra;
+            else if (st == FT_OK && ert_len == extra)
+                FT__FAIL(FT_ERR_TRUNCATED,
+                         "truncated model: no component section after the cascade");
             if (st == FT_OK && ert_len < extra)
                 st = ft__ertc_check_size(r.p + (need - sum_bytes) + ert_len,
                                          extra - ert_len, detail, cap);
