@@ -1,18 +1,22 @@
 /* The model file's format versions (doc/model-format.md): the shipped
- * model is version 5 (XXH3-64 checksum) and its version 4 form (FNV-1a)
- * still loads to the same model; a checksum that does not match its
- * version is refused in either; ft_model_upgrade (tools/model_upgrade.c)
- * turns the version 4 file into the version 5 one byte for byte. Uses only
- * the model committed in models/. */
+ * model is version 6 (its component cascades after the cascade); without
+ * them it is written as version 5 (XXH3-64 checksum), whose version 4 form
+ * (FNV-1a) still loads to the same model; a checksum that does not match
+ * its version is refused in either; ft_model_upgrade (tools/model_upgrade.c)
+ * turns the version 4 file into the version 5 one byte for byte and leaves
+ * the shipped file as it is. Uses only the model committed in models/. */
 #define _DEFAULT_SOURCE /* truncate */
 #include <sys/wait.h>
 
 #include "ft_test.h"
 #include "ft_test_model.h"
+#include "shape/ert_comp.h"
 
 #define MODEL FT_SOURCE_DIR "/models/shape68.ftsm"
 
-static uint8_t *g_buf; /* the shipped file (version 5) */
+static uint8_t *g_ship; /* the shipped file (version 6) */
+static size_t g_lship;
+static uint8_t *g_buf; /* its version 5 form: without the components */
 static size_t g_len;
 static uint8_t *g_v4;  /* its version 4 form */
 static size_t g_len4;
@@ -20,8 +24,18 @@ static size_t g_len4;
 static int setup(void **state)
 {
     (void)state;
-    if (ft_read_file(MODEL, (size_t)64 << 20, &g_buf, &g_len) != FT_OK)
+    ft_shape_model *m = NULL;
+    ft__ertc *c;
+    if (ft_read_file(MODEL, (size_t)64 << 20, &g_ship, &g_lship) != FT_OK)
         return -1;
+    if (ft_shape_model_load_mem(g_ship, g_lship, &m) != FT_OK)
+        return -1;
+    c = m->comp;
+    m->comp = NULL;
+    if (ft_shape_model_encode(m, &g_buf, &g_len) != FT_OK)
+        return -1;
+    m->comp = c;
+    ft_shape_model_destroy(m);
     g_v4 = ft_test_model_v4(g_buf, g_len, &g_len4);
     return g_v4 ? 0 : -1;
 }
@@ -29,6 +43,7 @@ static int setup(void **state)
 static int teardown(void **state)
 {
     (void)state;
+    ft_free(g_ship);
     ft_free(g_buf);
     free(g_v4);
     return 0;
@@ -36,17 +51,31 @@ static int teardown(void **state)
 
 static void test_shipped_is_current(void **state)
 {
-    uint64_t h = (uint64_t)XXH3_64bits(g_buf, g_len - 8);
+    uint64_t h = (uint64_t)XXH3_64bits(g_ship, g_lship - 8);
+    ft_shape_model *m = NULL;
+    uint8_t *e = NULL;
+    size_t l = 0;
     (void)state;
-    if (ft_test_get_le32(g_buf + 4) != 5)
-        printf("models/shape68.ftsm is format version %u, not 5: convert it with\n"
-               "  build/ft_model_upgrade models/shape68.ftsm\n"
-               "(doc/model-format.md; the model itself is unchanged)\n",
-               (unsigned)ft_test_get_le32(g_buf + 4));
-    assert_int_equal(ft_test_get_le32(g_buf + 4), 5);
+    if (ft_test_get_le32(g_ship + 4) != 6)
+        printf("models/shape68.ftsm is format version %u, not 6 (a model with "
+               "component cascades)\n", (unsigned)ft_test_get_le32(g_ship + 4));
+    assert_int_equal(ft_test_get_le32(g_ship + 4), 6);
     /* the trailer is XXH3-64 of every byte before it, little-endian */
-    assert_int_equal(ft_test_get_le32(g_buf + g_len - 8), (uint32_t)h);
-    assert_int_equal(ft_test_get_le32(g_buf + g_len - 4), (uint32_t)(h >> 32));
+    assert_int_equal(ft_test_get_le32(g_ship + g_lship - 8), (uint32_t)h);
+    assert_int_equal(ft_test_get_le32(g_ship + g_lship - 4), (uint32_t)(h >> 32));
+    /* its version 5 form: the same bytes up to the component section */
+    assert_int_equal(ft_test_get_le32(g_buf + 4), 5);
+    assert_true(g_lship > g_len);
+    assert_memory_equal(g_ship + 8, g_buf + 8, g_len - 16);
+    assert_int_equal(ft_test_get_le32(g_ship + g_len - 8), FT__ERTC_TAG);
+    /* it loads with its components and encodes to itself */
+    assert_int_equal(ft_shape_model_load_mem(g_ship, g_lship, &m), FT_OK);
+    assert_non_null(m->comp);
+    assert_int_equal(ft_shape_model_encode(m, &e, &l), FT_OK);
+    assert_int_equal(l, g_lship);
+    assert_memory_equal(e, g_ship, l);
+    ft_free(e);
+    ft_shape_model_destroy(m);
 }
 
 static void test_both_versions_load(void **state)
@@ -90,8 +119,8 @@ static void test_load_path(void **state)
     (void)state;
     assert_int_equal(ft_shape_model_load(MODEL, &m), FT_OK);
     assert_int_equal(ft_shape_model_encode(m, &e, &l), FT_OK);
-    assert_int_equal(l, g_len);
-    assert_memory_equal(e, g_buf, g_len);
+    assert_int_equal(l, g_lship);
+    assert_memory_equal(e, g_ship, g_lship);
     ft_free(e);
     ft_shape_model_destroy(m);
     ft_test_tmp_path(v4, sizeof v4, "path_v4.ftsm");
@@ -170,11 +199,11 @@ static void test_checksums(void **state)
     ft_test_model_reseal(c, g_len4);
     assert_int_equal(ft_shape_model_load_mem(c, g_len4, &m), FT_ERR_TRUNCATED);
     assert_null(m);
-    /* a version after 5 is refused by version */
+    /* a version after 6 is refused by version */
     memcpy(c, g_buf, g_len);
-    ft_test_le32(c + 4, 6);
+    ft_test_le32(c + 4, 7);
     assert_int_equal(ft_shape_model_load_mem(c, g_len, &m), FT_ERR_VERSION);
-    assert_non_null(strstr(ft_last_error(), "versions 2 to 5"));
+    assert_non_null(strstr(ft_last_error(), "versions 2 to 6"));
     free(c);
 }
 
@@ -223,6 +252,14 @@ static void test_upgrade_tool(void **state)
     snprintf(args, sizeof args, "'%s' '%s'", bad, out);
     assert_int_equal(run_upgrade(args), 1);
     assert_int_not_equal(access(out, F_OK), 0);
+    /* the shipped version 6 file stays as it is */
+    assert_int_equal(ft_write_file_atomic(v4, g_ship, g_lship), FT_OK);
+    snprintf(args, sizeof args, "'%s'", v4);
+    assert_int_equal(run_upgrade(args), 0);
+    assert_int_equal(ft_read_file(v4, (size_t)64 << 20, &got, &glen), FT_OK);
+    assert_int_equal(glen, g_lship);
+    assert_memory_equal(got, g_ship, g_lship);
+    ft_free(got);
     /* usage */
     assert_int_equal(run_upgrade(""), 2);
     unlink(v4);
