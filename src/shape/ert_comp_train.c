@@ -66,6 +66,29 @@ void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
     o->seed = 1;
 }
 
+/* the centre and RMS radius of the mean's points of part */
+static void ft__ertc_part_stats(const double *mean, const unsigned char *part,
+                                double *cx, double *cy, double *rr)
+{
+    double x = 0, y = 0, r = 0;
+    int i, np = 0;
+    for (i = 0; i < FT__SM_NPTS; i++)
+        if (part[i]) {
+            x += mean[2 * i];
+            y += mean[2 * i + 1];
+            np++;
+        }
+    x /= np;
+    y /= np;
+    for (i = 0; i < FT__SM_NPTS; i++)
+        if (part[i])
+            r += ((mean[2 * i] - x) * (mean[2 * i] - x) +
+                  (mean[2 * i + 1] - y) * (mean[2 * i + 1] - y)) / np;
+    *cx = x;
+    *cy = y;
+    *rr = sqrt(r);
+}
+
 /* sh (a whole shape) mapped into the mean frame by the similarity of the
  * mean's part onto sh's part */
 static void ft__ertc_normalise(const ft__ert *e, const double *mean,
@@ -85,23 +108,11 @@ static void ft__ertc_starts(const ft_shape_model *m, const ft__ert_face *faces,
                             const ft__ertc_perturb *pb, ft__rng *rng,
                             ft__ert_start *smp)
 {
-    double mean[FT__SM_DIM], cx = 0, cy = 0, rr = 0;
-    int i, f, flip, j, s = 0, np = 0, n_orient = o->mirror ? 2 : 1;
+    double mean[FT__SM_DIM], cx, cy, rr;
+    int i, f, flip, j, s = 0, n_orient = o->mirror ? 2 : 1;
     for (i = 0; i < FT__SM_DIM; i++)
         mean[i] = m->mean[i];
-    for (i = 0; i < FT__SM_NPTS; i++)
-        if (e->part[i]) {
-            cx += mean[2 * i];
-            cy += mean[2 * i + 1];
-            np++;
-        }
-    cx /= np;
-    cy /= np;
-    for (i = 0; i < FT__SM_NPTS; i++)
-        if (e->part[i])
-            rr += ((mean[2 * i] - cx) * (mean[2 * i] - cx) +
-                   (mean[2 * i + 1] - cy) * (mean[2 * i + 1] - cy)) / np;
-    rr = sqrt(rr);
+    ft__ertc_part_stats(mean, e->part, &cx, &cy, &rr);
     for (f = 0; f < n; f++) {
         int w = faces[f].grey->width;
         for (flip = 0; flip < n_orient; flip++) {
@@ -179,7 +190,7 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         const ft__ertc_def *d = &ft__ertc_defs[k];
         ft__ert_train_opts eo;
         ft__rng rng;
-        double mean[FT__SM_DIM], cx = 0, cy = 0, rr = 0;
+        double mean[FT__SM_DIM], cx, cy, rr;
         int np = 0, r;
         if (!(o->which & d->bit))
             continue;
@@ -192,18 +203,10 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         for (i = 0; i < FT__SM_DIM; i++)
             mean[i] = m->mean[i];
         for (i = 0; i < FT__SM_NPTS; i++)
-            if (proto.part[i]) {
-                cx += mean[2 * i];
-                cy += mean[2 * i + 1];
-                np++;
-            }
-        cx /= np;
-        cy /= np;
-        for (i = 0; i < FT__SM_NPTS; i++)
-            if (proto.part[i])
-                rr += ((mean[2 * i] - cx) * (mean[2 * i] - cx) +
-                       (mean[2 * i + 1] - cy) * (mean[2 * i + 1] - cy)) / np;
-        rr = sqrt(rr);
+            np += proto.part[i];
+        ft__ertc_part_stats(mean, proto.part, &cx, &cy, &rr);
+        (void)cx;
+        (void)cy;
         /* a stream per component, apart from the face cascade's */
         rng.s = (0xC0C0ull + (uint64_t)k) * 1000003ull + o->seed;
         ft__ertc_starts(m, faces, n, o, &proto, &o->perturb[k], &rng, smp);
