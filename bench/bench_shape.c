@@ -106,47 +106,22 @@ static void add(run_t *r, double nme, double ms, const double *comp)
 }
 
 /* Fit `repeat` times, keep the least CPU time; add the NME to the run (or
- * count a miss), and name the face when label is set and it fails. */
+ * count a miss), and name the face when label is set and it fails. With a
+ * face: ft_shape_fit_face from it (det: the candidates' detector, NULL for
+ * the plain fit from the face's box); else ft_shape_fit from box / eyes. */
 static void timed_fit(const ft_shape_model *m, const ft_image *img, const ft_rect *box,
-                      const ft_point *eyes, const ft_fit_opts *fo, int repeat,
-                      const ft_landmarks *gt, run_t *run, const char *label,
-                      const char *name)
+                      const ft_point *eyes, const ft_detector *det, const ft_face *face,
+                      const ft_fit_opts *fo, int repeat, const ft_landmarks *gt,
+                      run_t *run, const char *label, const char *name)
 {
     ft_landmarks out;
     double best = 1e30;
     int r;
     for (r = 0; r < repeat; r++) {
         double t0 = now_ms(), dt;
-        if (ft_shape_fit(m, img, box, eyes, fo, &out) != FT_OK)
-            break;
-        dt = now_ms() - t0;
-        if (dt < best)
-            best = dt;
-    }
-    if (best < 1e30) {
-        double e = nme_of(&out, gt), c[5];
-        comp_nme(&out, gt, c);
-        if (label && e > 0.10)
-            printf("%s: %s NME %.3f\n", label, name, e);
-        add(run, e, best, c);
-    } else {
-        run->missed++;
-    }
-}
-
-/* The same for ft_shape_fit_face from a detected face (det: the candidates'
- * detector, NULL for ft_shape_fit's plain fit from the face's box). */
-static void timed_fit_face(const ft_shape_model *m, const ft_detector *det,
-                           const ft_image *img, const ft_face *face,
-                           const ft_fit_opts *fo, int repeat, const ft_landmarks *gt,
-                           run_t *run, const char *label, const char *name)
-{
-    ft_landmarks out;
-    double best = 1e30;
-    int r;
-    for (r = 0; r < repeat; r++) {
-        double t0 = now_ms(), dt;
-        if (ft_shape_fit_face(m, det, img, face, fo, &out, NULL) != FT_OK)
+        ft_status st = face ? ft_shape_fit_face(m, det, img, face, fo, &out, NULL)
+                            : ft_shape_fit(m, img, box, eyes, fo, &out);
+        if (st != FT_OK)
             break;
         dt = now_ms() - t0;
         if (dt < best)
@@ -236,7 +211,7 @@ int main(int argc, char **argv)
             fo.use_weights = wi == 0;
             fo.box_kind = FT_BOX_300W;
             fo.method = method;
-            timed_fit(m, img, &box, NULL, &fo, repeat, &gt, &runs[wi],
+            timed_fit(m, img, &box, NULL, NULL, NULL, &fo, repeat, &gt, &runs[wi],
                       worst && wi == 0 ? "worst" : NULL, f[0]);
         }
         if (det) {
@@ -273,7 +248,7 @@ int main(int argc, char **argv)
                 fo.method = method;
                 fo.angle = faces[pick].angle;
                 timed_fit(m, img, &faces[pick].box,
-                          faces[pick].has_eyes && wi != 2 ? faces[pick].eye : NULL, &fo,
+                          faces[pick].has_eyes && wi != 2 ? faces[pick].eye : NULL, NULL, NULL, &fo,
                           repeat, &gt, &runs[2 + wi],
                           worst && wi == 0 ? "worst (detector)" : NULL, f[0]);
             }
@@ -292,7 +267,7 @@ int main(int argc, char **argv)
                     runs[6].missed++;
                     break;
                 }
-                timed_fit_face(m, wi ? det : NULL, img, &faces[0], &fo, repeat, &gt,
+                timed_fit(m, img, NULL, NULL, wi ? det : NULL, &faces[0], &fo, repeat, &gt,
                                &runs[5 + wi], worst ? names[5 + wi] : NULL, f[0]);
             }
             if (n > 0)

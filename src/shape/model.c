@@ -143,6 +143,21 @@ static void ft__wr_f32s(ft__le_wr *w, const float *f, size_t n)
         ft__le_wr_f32(w, f[i]);
 }
 
+/* Append a section encoded on its own (st: its encoder's status; buf is
+ * freed here). */
+static void ft__wr_section(ft__le_wr *w, ft_status st, uint8_t *buf, size_t len)
+{
+    uint8_t *q;
+    if (st != FT_OK) {
+        w->oom = 1;
+        return;
+    }
+    q = ft__le_wr_room(w, len);
+    if (q)
+        memcpy(q, buf, len);
+    free(buf);
+}
+
 static ft_status ft__shape_model_encode_impl(const ft_shape_model *m, uint8_t **buf,
                                 size_t *len)
 {
@@ -195,27 +210,16 @@ static ft_status ft__shape_model_encode_impl(const ft_shape_model *m, uint8_t **
             }
         }
     if (m->ert && !w.oom) {
+        uint8_t *eb = NULL;
+        size_t el = 0;
+        ft_status est;
         /* the cascade section: a multiple of 4 bytes */
-        uint8_t *eb;
-        size_t el;
-        if (ft__ert_encode(m->ert, &eb, &el) != FT_OK) {
-            w.oom = 1;
-        } else {
-            uint8_t *q = ft__le_wr_room(&w, el);
-            if (q)
-                memcpy(q, eb, el);
-            free(eb);
-        }
+        est = ft__ert_encode(m->ert, &eb, &el);
+        ft__wr_section(&w, est, eb, el);
+        /* version 6: the component section */
         if (m->comp && !w.oom) {
-            /* version 6: the component section */
-            if (ft__ertc_encode(m->comp, &eb, &el) != FT_OK) {
-                w.oom = 1;
-            } else {
-                uint8_t *q = ft__le_wr_room(&w, el);
-                if (q)
-                    memcpy(q, eb, el);
-                free(eb);
-            }
+            est = ft__ertc_encode(m->comp, &eb, &el);
+            ft__wr_section(&w, est, eb, el);
         }
     }
     if (!w.oom) { /* version 5: XXH3-64 of every byte before it */
