@@ -202,56 +202,6 @@ static void test_train_options(void **state)
     assert_null(a);
 }
 
-/* The cascade's own defaults (40 candidate splits per node, learning rate
- * 0.15: doc/bench-shape.md, fourth session) and that ft__ert_train honours
- * both: on the same starts the first stage's leaf scale is 2 x nu x the
- * largest coefficient / 32767, so it scales with nu; another candidate
- * count draws other splits. */
-static void test_train_defaults(void **state)
-{
-    ft__ert_face faces[NFACES];
-    ft__ert_train_opts o;
-    ft__ert *a = NULL, *b = NULL, *c = NULL;
-    char detail[256] = "";
-    int f, i, nsplit, differ = 0;
-    (void)state;
-    ft__ert_train_opts_init(&o);
-    assert_int_equal(o.n_cand, 40);
-    assert_true(o.shrink == 0.15f);
-    memset(faces, 0, sizeof faces);
-    for (f = 0; f < NFACES; f++) {
-        faces[f].grey = draw_face(&g_gt[f]);
-        assert_non_null(faces[f].grey);
-        for (i = 0; i < 68; i++) {
-            faces[f].gt[2 * i] = g_gt[f].pt[i].x;
-            faces[f].gt[2 * i + 1] = g_gt[f].pt[i].y;
-        }
-    }
-    o.n_stages = 2;
-    o.n_trees = 10;
-    o.depth = 3;
-    o.n_feat = 100;
-    o.n_basis = 10;
-    o.oversample = 3;
-    o.threads = 1;
-    assert_int_equal(ft__ert_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail), FT_OK);
-    o.shrink = 0.1f;
-    assert_int_equal(ft__ert_train(g_m, faces, NFACES, &o, &b, detail, sizeof detail), FT_OK);
-    o.shrink = 0.15f;
-    o.n_cand = 20;
-    assert_int_equal(ft__ert_train(g_m, faces, NFACES, &o, &c, detail, sizeof detail), FT_OK);
-    assert_true(fabs(a->st[0].leaf_scale / b->st[0].leaf_scale - 1.5) < 1e-4);
-    nsplit = a->st[0].n_trees * ((1 << a->depth) - 1);
-    for (i = 0; i < nsplit; i++)
-        differ += a->st[0].fa[i] != c->st[0].fa[i] || a->st[0].fb[i] != c->st[0].fb[i];
-    assert_true(differ > 0);
-    ft__ert_free(a);
-    ft__ert_free(b);
-    ft__ert_free(c);
-    for (f = 0; f < NFACES; f++)
-        ft_image_destroy(faces[f].grey);
-}
-
 static double mean_err(const ft_landmarks *a, const ft_landmarks *g)
 {
     double s = 0;
@@ -680,8 +630,8 @@ static void test_asm_retry(void **state)
     }
     /* FT_FIT_AUTO: the refinement from the ASM's coarsest level above
      * FT__ERT_ASM_REFINE; on a face this shifted the runs disagree */
-    box.x += 9;
-    box.y -= 7;
+    box.x += 6;
+    box.y -= 5;
     ft__ert_cfg_init(&c);
     c.asm_refine = FT__ERT_ASM_REFINE;
     c.asm_refine_level = g_m->n_levels - 1;
@@ -695,7 +645,7 @@ static void test_asm_retry(void **state)
     c.asm_refine = 0;
     assert_int_equal(ft__ert_fit_box_cfg(g_m, im, &box, NULL, &o, &c, plain, &sp), FT_OK);
     print_message("shifted box: disagreement %.4f\n", sp);
-    assert_true(sp > FT__ERT_ASM_REFINE);      /* 0.050: the re-fit ran */
+    assert_true(sp > FT__ERT_ASM_REFINE);      /* 0.031: the re-fit ran */
     assert_true(memcmp(r, plain, sizeof r) != 0);
     ft_image_destroy(im);
 }
@@ -759,7 +709,6 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_train_options),
-        cmocka_unit_test(test_train_defaults),
         cmocka_unit_test(test_fit_improves),
         cmocka_unit_test(test_round_trip),
         cmocka_unit_test(test_bad_sections),

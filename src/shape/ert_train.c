@@ -12,12 +12,9 @@
  * principal basis of the weighted residuals (n_basis of the 136
  * coordinates): the trees regress those coefficients, so the weights act
  * on the split choice and on the basis. Every split is chosen on all the
- * samples of its node, among 40 random candidate pairs, and the leaves are
- * shrunk by 0.15 (40 and 0.15 instead of 20 and 0.1: 0.0013 NME better on
- * the held-out faces under the default fit). Deterministic for a seed: one
- * random stream, and the threads only split sums over samples, which are
- * added in a fixed order. doc/bench-shape.md measures each choice on
- * held-out faces. */
+ * samples of its node. Deterministic for a seed: one random stream, and
+ * the threads only split sums over samples, which are added in a fixed
+ * order. doc/bench-shape.md measures each choice on held-out faces. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -35,9 +32,9 @@ void ft__ert_train_opts_init(ft__ert_train_opts *o)
     o->depth = 4;
     o->n_feat = 400;
     o->n_basis = 40;
-    o->n_cand = 40;
+    o->n_cand = 20;
     o->oversample = 20;
-    o->shrink = 0.15f;
+    o->shrink = 0.1f;
     o->lambda = 0.3f;
     o->mirror = 1;
     o->use_weights = 1;
