@@ -5,6 +5,7 @@
 #include <sndfile.h>
 
 #include "ft_test.h"
+#include "drive/glitch.h"
 #include "facetoon/driver.h"
 
 #define SAMPLE FT_DATA_DIR "/astronaut.png"
@@ -250,6 +251,59 @@ static void test_driver_frames(void **state)
     ft_image_destroy(img);
     ft_detector_destroy(det);
     ft_shape_model_destroy(model);
+}
+
+/* The driver's check of a fit that jumps (ft__drive_rigid_change, which
+ * FT__GLITCH 0.04 in driver.c thresholds): the head moving in the image
+ * plane (shift, turn, scale) and every expression (lids shut, mouth wide
+ * open, brows up) read near 0; a fit whose nose slid off the eyes by 0.15 of
+ * their distance, or whose eyes are squeezed together, reads above 0.04. */
+static void test_driver_glitch(void **state)
+{
+    ft_landmarks a, b;
+    float iod;
+    int i;
+    (void)state;
+    mean_face(&a, 200, 180, 120.0f);
+    iod = a.pt[45].x - a.pt[36].x;
+    assert_true(iod > 20);
+    assert_float_equal(ft__drive_rigid_change(&a, &a), 0.0f, 1e-6f);
+    /* head motion: turned 25 degrees, 1.3x larger, moved */
+    {
+        const float c = cosf(0.436f), s = sinf(0.436f);
+        for (i = 0; i < FT_NLANDMARKS; i++) {
+            float x = a.pt[i].x - 200, y = a.pt[i].y - 180;
+            b.pt[i].x = 1.3f * (c * x - s * y) + 260;
+            b.pt[i].y = 1.3f * (s * x + c * y) + 150;
+        }
+        assert_true(ft__drive_rigid_change(&b, &a) < 0.001f);
+        assert_true(ft__drive_rigid_change(&a, &b) < 0.001f);
+    }
+    /* expression: lids shut, mouth open by half the iod, brows raised */
+    b = a;
+    for (i = 37; i <= 47; i++)
+        if (i != 39 && i != 42 && i != 45)
+            b.pt[i].y = 0.5f * (a.pt[i < 42 ? 36 : 42].y + a.pt[i < 42 ? 39 : 45].y);
+    for (i = 17; i <= 26; i++)
+        b.pt[i].y -= 0.15f * iod;
+    for (i = 5; i <= 11; i++)
+        b.pt[i].y += 0.5f * iod;
+    for (i = 55; i <= 59; i++)
+        b.pt[i].y += 0.5f * iod;
+    assert_true(ft__drive_rigid_change(&b, &a) < 0.001f);
+    /* a jump: the nose slid sideways, or the eyes squeezed */
+    b = a;
+    for (i = 27; i <= 35; i++)
+        b.pt[i].x += 0.15f * iod;
+    assert_true(ft__drive_rigid_change(&b, &a) > 0.04f);
+    b = a;
+    for (i = 36; i <= 47; i++)
+        b.pt[i].x = 200 + 0.6f * (a.pt[i].x - 200);
+    assert_true(ft__drive_rigid_change(&b, &a) > 0.04f);
+    /* degenerate */
+    memset(&b, 0, sizeof b);
+    assert_true(isinf(ft__drive_rigid_change(&a, &b)));
+    assert_true(isinf(ft__drive_rigid_change(&b, &a)));
 }
 
 /* The eye's openness against a rest template: 1 for the rest patch, 0 for
@@ -779,6 +833,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_measure),    cmocka_unit_test(test_one_euro),
         cmocka_unit_test(test_map),        cmocka_unit_test(test_driver_frames),
+        cmocka_unit_test(test_driver_glitch),
         cmocka_unit_test(test_lipsync),    cmocka_unit_test(test_audio_file),
         cmocka_unit_test(test_roll),       cmocka_unit_test(test_eye_openness),
         cmocka_unit_test(test_mouth_opening), cmocka_unit_test(test_mouth_cavity),

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "../core/ft_internal.h"
+#include "drive/glitch.h"
 #include "facetoon/driver.h"
 #include "facetoon/expr.h"
 
@@ -33,6 +34,13 @@ enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
 #define FT__BROW_GAIN 1.6f
 #define FT__BROW_PX_GAIN 1.5f
 
+/* a tracked frame whose eye corners and nose change shape by more than this
+ * (RMS, x the inter-ocular distance, after a similarity alignment) from both
+ * the last accepted frame and the last tracked one is a fit that jumped: its
+ * pose is held for that frame (ft__drive_rigid_change). Animated drivers of the
+ * bench sets: at most 0.016 between frames; a jumped fit 0.073. */
+#define FT__GLITCH 0.04f
+
 /* the head roll's dead zone, degrees (ft__ch_to_params) */
 #define FT__ROLL_DEAD 0.5f
 
@@ -55,6 +63,8 @@ struct ft_driver {
     float last[FT__NCH];       /* last output channels */
     double lost_since;         /* time the face was lost, < 0: not lost */
     float lost_from[FT__NCH];  /* the pose held when it was lost */
+    ft_landmarks good, raw;    /* last accepted / last tracked landmarks */
+    int have_good, have_raw, held;
 };
 
 void ft_driver_opts_init(ft_driver_opts *o)
@@ -339,6 +349,7 @@ void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
     ft__ch_to_params(c, out, roll);
 }
 
+
 static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, double t,
                          ft_drive_result *out)
 {
@@ -361,6 +372,21 @@ static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, doubl
     d->started = 1;
     d->t_prev = t;
     d->frames++;
+    if (found && d->have_good && d->have_raw && !d->held &&
+        ft__drive_rigid_change(&lm, &d->good) > FT__GLITCH &&
+        ft__drive_rigid_change(&lm, &d->raw) > FT__GLITCH) {
+        /* a one-frame jump of the fit: hold the last pose for this frame
+         * (the next frame is taken whatever it reads: a real jump costs one
+         * frame) */
+        d->raw = lm;
+        d->held = 1;
+        out->lm = d->good;
+        ft__ch_to_params(d->last, &out->params, &out->roll);
+        out->found = 1;
+        out->calibrated = d->calibrated;
+        return FT_OK;
+    }
+    d->held = 0;
     if (found) {
         if (!d->calibrated)
             ft__calib_add(d, &out->m);
@@ -376,8 +402,11 @@ static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, doubl
         for (i = 0; i < FT__NCH; i++)
             d->last[i] = ft_one_euro_filter(&d->f[i], c[i], dt);
         out->lm = lm;
+        d->good = d->raw = lm;
+        d->have_good = d->have_raw = 1;
     } else {
         float w, n[FT__NCH];
+        d->have_raw = 0;
         d->lost++;
         if (d->lost_since < 0.0) {
             d->lost_since = t;
