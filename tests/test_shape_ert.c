@@ -301,25 +301,35 @@ static size_t section_offset(void)
     return l - 8; /* the XXH3 checksum */
 }
 
-static ft_status load_mutated(size_t off, uint32_t v, size_t cut, char *why,
-                              size_t cap)
+/* buf (len bytes) with the u32 at off set to v (or cut bytes removed
+ * there), resealed (version field at 4 included), loaded; why: the error */
+static ft_status load_mutated_buf(const uint8_t *buf, size_t blen, size_t off, uint32_t v,
+                                  size_t cut, char *why, size_t cap)
 {
-    uint8_t *b = malloc(g_len);
+    uint8_t *b = malloc(blen);
     ft_shape_model *m = NULL;
-    size_t len = g_len - cut;
+    size_t len = blen - cut;
     ft_status st;
     assert_non_null(b);
-    memcpy(b, g_buf, g_len);
+    memcpy(b, buf, blen);
     if (cut)
-        memmove(b + off, b + off + cut, g_len - off - cut);
+        memmove(b + off, b + off + cut, blen - off - cut);
     else
         ft_test_le32(b + off, v);
     ft_test_model_reseal(b, len);
     st = ft_shape_model_load_mem(b, len, &m);
     snprintf(why, cap, "%s", st != FT_OK ? ft_last_error() : "");
+    if (st != FT_OK)
+        assert_null(m);
     ft_shape_model_destroy(m);
     free(b);
     return st;
+}
+
+static ft_status load_mutated(size_t off, uint32_t v, size_t cut, char *why,
+                              size_t cap)
+{
+    return load_mutated_buf(g_buf, g_len, off, v, cut, why, cap);
 }
 
 static void test_bad_sections(void **state)
@@ -964,28 +974,10 @@ static void test_components(void **state)
     ft_shape_model_destroy(mc);
 }
 
-/* g_cbuf with the u32 at off set to v (or cut bytes removed there),
- * resealed (version field at 4 included), loaded */
+/* load_mutated on g_cbuf (the model with components) */
 static ft_status load_cmut(size_t off, uint32_t v, size_t cut, char *why, size_t cap)
 {
-    uint8_t *b = malloc(g_clen);
-    ft_shape_model *m = NULL;
-    size_t len = g_clen - cut;
-    ft_status st;
-    assert_non_null(b);
-    memcpy(b, g_cbuf, g_clen);
-    if (cut)
-        memmove(b + off, b + off + cut, g_clen - off - cut);
-    else
-        ft_test_le32(b + off, v);
-    ft_test_model_reseal(b, len);
-    st = ft_shape_model_load_mem(b, len, &m);
-    snprintf(why, cap, "%s", st != FT_OK ? ft_last_error() : "");
-    if (st != FT_OK)
-        assert_null(m);
-    ft_shape_model_destroy(m);
-    free(b);
-    return st;
+    return load_mutated_buf(g_cbuf, g_clen, off, v, cut, why, cap);
 }
 
 /* The component section (version 6): every field checked on load; a
