@@ -3,6 +3,7 @@
 #ifndef FT_BENCH_FACES_H
 #define FT_BENCH_FACES_H
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -36,6 +37,25 @@ static inline int ft_bench_load_face(const char *dir, const char *name,
         return 0;
     snprintf(path, sizeof path, "%s/%s.jpg", dir, name);
     return ft_image_load(path, NULL, img) == FT_OK;
+}
+
+/* The detection whose centre is nearest the annotated face (gt's box),
+ * accepted only when that centre lies inside the box; -1 when none does. */
+static inline int ft_bench_pick_face(const ft_face *faces, int n, const ft_landmarks *gt)
+{
+    ft_rect gb = ft_landmarks_bbox(gt);
+    double bd = 1e30;
+    int k, pick = -1;
+    for (k = 0; k < n; k++) {
+        double cx = faces[k].box.x + faces[k].box.w / 2,
+               cy = faces[k].box.y + faces[k].box.h / 2;
+        double d = hypot(cx - (gb.x + gb.w / 2), cy - (gb.y + gb.h / 2));
+        if (cx > gb.x && cx < gb.x + gb.w && cy > gb.y && cy < gb.y + gb.h && d < bd) {
+            bd = d;
+            pick = k;
+        }
+    }
+    return pick;
 }
 
 #endif

@@ -217,25 +217,12 @@ int main(int argc, char **argv)
         if (det) {
             ft_detect_opts dop;
             ft_face *faces = NULL;
-            int n = 0, k, pick = -1;
-            double bd = 1e30;
-            ft_rect gb = ft_landmarks_bbox(&gt);
+            int n = 0, pick;
             ft_detect_opts_init(&dop);
             dop.find_eyes = 1;
             if (ft_detect(det, img, &dop, &faces, &n) != FT_OK)
                 n = 0;
-            /* the detection whose centre is nearest the annotated face,
-             * accepted when it lies inside the landmark box */
-            for (k = 0; k < n; k++) {
-                double cx = faces[k].box.x + faces[k].box.w / 2,
-                       cy = faces[k].box.y + faces[k].box.h / 2;
-                double d = hypot(cx - (gb.x + gb.w / 2), cy - (gb.y + gb.h / 2));
-                if (cx > gb.x && cx < gb.x + gb.w && cy > gb.y && cy < gb.y + gb.h &&
-                    d < bd) {
-                    bd = d;
-                    pick = k;
-                }
-            }
+            pick = ft_bench_pick_face(faces, n, &gt);
             for (wi = 0; wi < 3; wi++) {
                 ft_fit_opts fo;
                 if (pick < 0) {

@@ -386,23 +386,12 @@ int main(int argc, char **argv)
         } else {
             ft_detect_opts dop;
             ft_face *faces = NULL;
-            int n = 0, pick = -1;
-            double bd = 1e30;
-            ft_rect gb = ft_landmarks_bbox(&gt);
+            int n = 0, pick;
             ft_detect_opts_init(&dop);
             dop.find_eyes = 1;
             if (ft_detect(det, img, &dop, &faces, &n) != FT_OK)
                 n = 0;
-            for (k = 0; k < n; k++) {
-                double cx = faces[k].box.x + faces[k].box.w / 2,
-                       cy = faces[k].box.y + faces[k].box.h / 2;
-                double dd = hypot(cx - (gb.x + gb.w / 2), cy - (gb.y + gb.h / 2));
-                if (cx > gb.x && cx < gb.x + gb.w && cy > gb.y && cy < gb.y + gb.h &&
-                    dd < bd) {
-                    bd = dd;
-                    pick = k;
-                }
-            }
+            pick = ft_bench_pick_face(faces, n, &gt);
             if (pick >= 0) {
                 d.found = 1;
                 d.box = faces[pick].box;
