@@ -30,10 +30,10 @@
  * not lag) and maps the result to rig parameters (units of rig.h, relative
  * to the performer's own face, so they fit any portrait). A frame where the
  * face is lost holds the last good pose, which then eases back to neutral.
- * A frame whose fit jumps (its eye corners and nose change shape, which no
- * head motion or expression does, against both the last accepted frame and
- * the last tracked one) holds the last pose for that frame alone; it is
- * found, not lost.
+ * A frame whose fit jumps (its eye corners and nose change shape against
+ * the frame before, which no head motion or expression does) holds the last
+ * pose for that frame alone, and the frame after it is taken whatever it
+ * reads; the held frame is found, not lost.
  *
  * The lip-sync: the jaw opening follows the loudness envelope of the speech
  * band (300-3400 Hz, band-pass biquads; the RMS of each frame's samples) as

@@ -35,9 +35,9 @@ enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
 #define FT__BROW_PX_GAIN 1.5f
 
 /* a tracked frame whose eye corners and nose change shape by more than this
- * (RMS, x the inter-ocular distance, after a similarity alignment) from both
- * the last accepted frame and the last tracked one is a fit that jumped: its
- * pose is held for that frame (ft__drive_rigid_change). Animated drivers of the
+ * (RMS, x the inter-ocular distance, after a similarity alignment) from the
+ * frame before it, when that one was taken, is a fit that jumped: its pose
+ * is held for that frame (ft__drive_rigid_change). Animated drivers of the
  * bench sets: at most 0.016 between frames; a jumped fit 0.073. */
 #define FT__GLITCH 0.04f
 
@@ -63,8 +63,9 @@ struct ft_driver {
     float last[FT__NCH];       /* last output channels */
     double lost_since;         /* time the face was lost, < 0: not lost */
     float lost_from[FT__NCH];  /* the pose held when it was lost */
-    ft_landmarks good, raw;    /* last accepted / last tracked landmarks */
-    int have_good, have_raw, held;
+    ft_landmarks good;         /* the last frame's landmarks, when taken */
+    int have_good;             /* the last frame was found and taken */
+    int held;                  /* the last frame was held (a jumped fit) */
 };
 
 void ft_driver_opts_init(ft_driver_opts *o)
@@ -372,13 +373,11 @@ static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, doubl
     d->started = 1;
     d->t_prev = t;
     d->frames++;
-    if (found && d->have_good && d->have_raw && !d->held &&
-        ft__drive_rigid_change(&lm, &d->good) > FT__GLITCH &&
-        ft__drive_rigid_change(&lm, &d->raw) > FT__GLITCH) {
+    if (found && d->have_good && !d->held &&
+        ft__drive_rigid_change(&lm, &d->good) > FT__GLITCH) {
         /* a one-frame jump of the fit: hold the last pose for this frame
          * (the next frame is taken whatever it reads: a real jump costs one
          * frame) */
-        d->raw = lm;
         d->held = 1;
         out->lm = d->good;
         ft__ch_to_params(d->last, &out->params, &out->roll);
@@ -402,11 +401,11 @@ static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, doubl
         for (i = 0; i < FT__NCH; i++)
             d->last[i] = ft_one_euro_filter(&d->f[i], c[i], dt);
         out->lm = lm;
-        d->good = d->raw = lm;
-        d->have_good = d->have_raw = 1;
+        d->good = lm;
+        d->have_good = 1;
     } else {
         float w, n[FT__NCH];
-        d->have_raw = 0;
+        d->have_good = 0;
         d->lost++;
         if (d->lost_since < 0.0) {
             d->lost_since = t;
