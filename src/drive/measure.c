@@ -264,24 +264,37 @@ float ft_face_eye_openness(const ft_face_measure *m, const ft_face_measure *rest
 #define FT__MSTEP (2.1f / (FT__MH - 1))   /* patch units per row */
 #define FT__MUNIT 0.85f   /* the patch's unit, iod: a typical corner distance */
 
+/* A w x h luminance patch centred on c, turned with the eye line (the eye
+ * centres el -> er) and scaled by the inter-ocular distance: `unit` iod is
+ * one patch unit, columns span it, row j lies (top + step j) units below c.
+ * An eye line under 2 pixels or a non-finite centre gives zeros. */
+static void ft__eye_frame_patch(const ft_image *img, ft_point c, ft_point el, ft_point er,
+                                float unit, int w, int h, float top, float step,
+                                float *patch)
+{
+    float ux = er.x - el.x, uy = er.y - el.y, len = hypotf(ux, uy) * unit;
+    int i, j;
+    if (!(len >= 2.0f) || !isfinite(c.x + c.y)) {
+        memset(patch, 0, (size_t)w * h * sizeof *patch);
+        return;
+    }
+    ux /= len / unit;
+    uy /= len / unit;
+    for (j = 0; j < h; j++)
+        for (i = 0; i < w; i++) {
+            float s = ((float)i / (w - 1) - 0.5f) * len;
+            float d = (top + step * (float)j) * len;
+            patch[j * w + i] = ft__lum_bl(img, c.x + s * ux - d * uy, c.y + s * uy + d * ux);
+        }
+}
+
 static void ft__mouth_patch(const ft_image *img, ft_point a, ft_point b, ft_point el, ft_point er,
                             float *patch)
 {
-    float ux = er.x - el.x, uy = er.y - el.y, len = hypotf(ux, uy) * FT__MUNIT;
-    float cx = 0.5f * (a.x + b.x), cy = 0.5f * (a.y + b.y);
-    int i, j;
-    if (!(len >= 2.0f) || !isfinite(cx + cy)) {
-        memset(patch, 0, (size_t)FT__MW * FT__MH * sizeof *patch);
-        return;
-    }
-    ux /= len / FT__MUNIT;
-    uy /= len / FT__MUNIT;
-    for (j = 0; j < FT__MH; j++)
-        for (i = 0; i < FT__MW; i++) {
-            float s = ((float)i / (FT__MW - 1) - 0.5f) * len;
-            float d = (-0.6f + FT__MSTEP * (float)j) * len;
-            patch[j * FT__MW + i] = ft__lum_bl(img, cx + s * ux - d * uy, cy + s * uy + d * ux);
-        }
+    ft_point c;
+    c.x = 0.5f * (a.x + b.x);
+    c.y = 0.5f * (a.y + b.y);
+    ft__eye_frame_patch(img, c, el, er, FT__MUNIT, FT__MW, FT__MH, -0.6f, FT__MSTEP, patch);
 }
 
 /* The shift (rows, refined) in [s0, s1] that best matches rows [j0, j1]
@@ -454,20 +467,7 @@ float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *res
 
 static void ft__brow_patch(const ft_image *img, ft_point c, ft_point el, ft_point er, float *patch)
 {
-    float ux = er.x - el.x, uy = er.y - el.y, len = hypotf(ux, uy) * FT__BUNIT;
-    int i, j;
-    if (!(len >= 2.0f) || !isfinite(c.x + c.y)) {
-        memset(patch, 0, (size_t)FT__BW * FT__BH * sizeof *patch);
-        return;
-    }
-    ux /= len / FT__BUNIT;
-    uy /= len / FT__BUNIT;
-    for (j = 0; j < FT__BH; j++)
-        for (i = 0; i < FT__BW; i++) {
-            float s = ((float)i / (FT__BW - 1) - 0.5f) * len;
-            float d = (-1.8f + FT__BSTEP * (float)j) * len;
-            patch[j * FT__BW + i] = ft__lum_bl(img, c.x + s * ux - d * uy, c.y + s * uy + d * ux);
-        }
+    ft__eye_frame_patch(img, c, el, er, FT__BUNIT, FT__BW, FT__BH, -1.8f, FT__BSTEP, patch);
 }
 
 float ft_face_brow_raise(const ft_face_measure *m, const ft_face_measure *rest, int eye)
