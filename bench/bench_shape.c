@@ -23,6 +23,7 @@
 #include <time.h>
 
 #include "facetoon/facetoon.h"
+#include "bench_common.h"
 #include "bench_faces.h"
 
 #define MAXF 4096
@@ -34,15 +35,6 @@ typedef struct {
     double ms;
     long fits;
 } run_t;
-
-/* CPU time of this thread: the machine's cores are shared, so wall time
- * mostly measures the neighbours; the wall time is printed as well. */
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
-}
 
 static double nme_of(const ft_landmarks *p, const ft_landmarks *g)
 {
@@ -118,12 +110,12 @@ static void timed_fit(const ft_shape_model *m, const ft_image *img, const ft_rec
     double best = 1e30;
     int r;
     for (r = 0; r < repeat; r++) {
-        double t0 = now_ms(), dt;
+        double t0 = ft_bench_cpu_ms(), dt;
         ft_status st = face ? ft_shape_fit_face(m, det, img, face, fo, &out, NULL)
                             : ft_shape_fit(m, img, box, eyes, fo, &out);
         if (st != FT_OK)
             break;
-        dt = now_ms() - t0;
+        dt = ft_bench_cpu_ms() - t0;
         if (dt < best)
             best = dt;
     }

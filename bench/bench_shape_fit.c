@@ -70,6 +70,7 @@
 #include <time.h>
 
 #include "facetoon/facetoon.h"
+#include "bench_common.h"
 #include "bench_faces.h"
 #include "shape/ert_comp.h"
 
@@ -96,13 +97,6 @@ typedef struct {
     float angle;
     ft_point eye[2];
 } det_t;
-
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
-}
 
 static int cmpd(const void *a, const void *b)
 {
@@ -430,17 +424,17 @@ int main(int argc, char **argv)
             fo.angle = d.angle;
             if ((V->asm_only || V->asm_start) && !asm_done) {
                 fo.method = FT_FIT_ASM;
-                t0 = now_ms();
+                t0 = ft_bench_cpu_ms();
                 if (ft_shape_fit(m, img, &d.box, d.has_eyes ? d.eye : NULL, &fo, &lm) !=
                     FT_OK) {
                     fprintf(stderr, "bench_shape_fit: ASM fit: %s\n", ft_last_error());
                     return 1;
                 }
-                asm_ms = now_ms() - t0;
+                asm_ms = ft_bench_cpu_ms() - t0;
                 to_d(&lm, asm_pts);
                 asm_done = 1;
             }
-            t0 = now_ms();
+            t0 = ft_bench_cpu_ms();
             if (V->shipped) {
                 fo.method = V->shipped == 2 ? FT_FIT_ERT : FT_FIT_AUTO;
                 if (ft_shape_fit(m, img, &d.box, d.has_eyes ? d.eye : NULL, &fo, &lm) !=
@@ -484,7 +478,7 @@ int main(int argc, char **argv)
                 }
             }
             {
-                double dt = now_ms() - t0 + (V->asm_only || V->asm_start ? asm_ms : 0);
+                double dt = ft_bench_cpu_ms() - t0 + (V->asm_only || V->asm_start ? asm_ms : 0);
                 V->ms += dt;
                 V->t[V->n] = dt;
             }
