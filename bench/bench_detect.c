@@ -30,13 +30,7 @@
 #include <unistd.h>
 
 #include "facetoon/facetoon.h"
-
-static double now_ms(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return t.tv_sec * 1e3 + t.tv_nsec / 1e6;
-}
+#include "bench_common.h"
 
 static int cmp_str(const void *a, const void *b)
 {
@@ -184,14 +178,14 @@ int main(int argc, char **argv)
             int n = 0, r, m;
             double best = 1e30;
             for (r = 0; r < reps; r++) {
-                double t0 = now_ms(), t1;
+                double t0 = ft_bench_cpu_ms(), t1;
                 ft_faces_free(f);
                 f = NULL;
                 if (ft_detect(d, s[i].img, &o, &f, &n) != FT_OK) {
                     fprintf(stderr, "bench_detect: ft_detect failed\n");
                     return 1;
                 }
-                t1 = now_ms();
+                t1 = ft_bench_cpu_ms();
                 if (t1 - t0 < best)
                     best = t1 - t0;
             }

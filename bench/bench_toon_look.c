@@ -23,18 +23,12 @@
 #include <time.h>
 
 #include "facetoon/facetoon.h"
+#include "bench_common.h"
 #include "facetoon/rig.h"
 #include "facetoon/toon.h"
 #include "toon_look_stats.h"
 
 #define FT_MAXF 64
-
-static double ft_cpu_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
-}
 
 static int ft_cmp_d(const void *a, const void *b)
 {
@@ -238,17 +232,17 @@ int main(int argc, char **argv)
             if (ft_animator_render(an, f512, &p, NULL, frame) != FT_OK)
                 return 1;
             ft_animator_landmarks(an, &p, &moved);
-            c0 = ft_cpu_ms();
+            c0 = ft_bench_cpu_ms();
             if (ft_toon_render_face(t, frame, &moved, p.eye_open, out) != FT_OK)
                 return 1;
-            c1 = ft_cpu_ms();
+            c1 = ft_bench_cpu_ms();
             cached[j] = c1 - c0;
             px_sum += ft_toon_last_rendered_pixels(t);
             ft_toon_reset(t);
-            c0 = ft_cpu_ms();
+            c0 = ft_bench_cpu_ms();
             if (ft_toon_render_face(t, frame, &moved, p.eye_open, out) != FT_OK)
                 return 1;
-            full[j] = ft_cpu_ms() - c0;
+            full[j] = ft_bench_cpu_ms() - c0;
             if (outdir && (j == 0 || j == 4 || j == 12 || j == 20)) {
                 if (snprintf(path, sizeof path, "%s/anim512_%02d.png", outdir, j) >= (int)sizeof path)
             return 1;

@@ -20,13 +20,7 @@
 #include <time.h>
 
 #include "facetoon/facetoon.h"
-
-static double now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return ts.tv_sec * 1e3 + ts.tv_nsec / 1e6;
-}
+#include "bench_common.h"
 
 static uint64_t g_rng = 88172645463325252ull;
 static double urand(void)
@@ -161,10 +155,10 @@ int main(int argc, char **argv)
             trk[0] = fit[0];
             ref = fit[0];
         } else {
-            double t0 = now_ms();
+            double t0 = ft_bench_cpu_ms();
             if (ft_shape_track(m, fr, &prev, &fo, &trk[k], &conf) != FT_OK)
                 return 1;
-            ms += now_ms() - t0;
+            ms += ft_bench_cpu_ms() - t0;
             conf_sum += conf;
             if (conf < conf_min)
                 conf_min = conf;
