@@ -77,6 +77,18 @@ int ft__self_dir(char *buf, size_t cap);
  * the configured DATADIR/facetoon) into out; 1 when it exists there. */
 int ft__data_file(const char *rel, char *out, size_t cap);
 
+/* Intersection over union of two rectangles (0 when they do not overlap
+ * or both are empty), in double. */
+static inline double ft__rect_iou(const ft_rect *a, const ft_rect *b)
+{
+    double x0 = a->x > b->x ? a->x : b->x, y0 = a->y > b->y ? a->y : b->y;
+    double x1 = a->x + a->w < b->x + b->w ? a->x + a->w : b->x + b->w;
+    double y1 = a->y + a->h < b->y + b->h ? a->y + a->h : b->y + b->h;
+    double in = (x1 > x0 && y1 > y0) ? (x1 - x0) * (y1 - y0) : 0;
+    double un = (double)a->w * a->h + (double)b->w * b->h - in;
+    return un > 0 ? in / un : 0;
+}
+
 static inline float ft__clampf(float v, float lo, float hi)
 {
     return v < lo ? lo : (v > hi ? hi : v);

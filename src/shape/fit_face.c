@@ -24,15 +24,6 @@
 #define FT__FACE_MIN_FRAC 0.7f
 #define FT__FACE_SCALE 1.2f
 
-static double ft__iou(const ft_rect *a, const ft_rect *b)
-{
-    double x0 = fmax(a->x, b->x), y0 = fmax(a->y, b->y);
-    double x1 = fmin(a->x + a->w, b->x + b->w), y1 = fmin(a->y + a->h, b->y + b->h);
-    double i = x1 > x0 && y1 > y0 ? (x1 - x0) * (y1 - y0) : 0;
-    double u = (double)a->w * a->h + (double)b->w * b->h - i;
-    return u > 0 ? i / u : 0;
-}
-
 ft_status ft__fit_face_pick(const ft_shape_model *m, const ft_image *img,
                             const ft_face *face, double spread,
                             const ft_face *cand, int n, const ft_fit_opts *opts,
@@ -49,11 +40,11 @@ ft_status ft__fit_face_pick(const ft_shape_model *m, const ft_image *img,
         ft_landmarks lm;
         double sp;
         ft_status st;
-        if (ft__iou(&c->box, &face->box) <= 0)
+        if (ft__rect_iou(&c->box, &face->box) <= 0)
             continue; /* another face */
         for (j = 0; j < ntried; j++)
             if (tried[j]->angle == c->angle &&
-                ft__iou(&tried[j]->box, &c->box) > FT__FACE_DUP_IOU)
+                ft__rect_iou(&tried[j]->box, &c->box) > FT__FACE_DUP_IOU)
                 break;
         if (j < ntried)
             continue;

@@ -485,16 +485,6 @@ static void ft__prior_add(double *acc, const double *pts, const ft_rect *box)
     acc[3] += 1;
 }
 
-static double ft__iou(const ft_rect *a, const ft_rect *b)
-{
-    double x0 = a->x > b->x ? a->x : b->x, y0 = a->y > b->y ? a->y : b->y;
-    double x1 = a->x + a->w < b->x + b->w ? a->x + a->w : b->x + b->w;
-    double y1 = a->y + a->h < b->y + b->h ? a->y + a->h : b->y + b->h;
-    double in = (x1 > x0 && y1 > y0) ? (x1 - x0) * (y1 - y0) : 0;
-    double un = (double)a->w * a->h + (double)b->w * b->h - in;
-    return un > 0 ? in / un : 0;
-}
-
 static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *opts,
                          ft_shape_model **out, char *detail, size_t cap)
 {
@@ -621,7 +611,7 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
             dop.find_eyes = 0;
             if (ft_detect(det, img, &dop, &fc, &nf) == FT_OK) {
                 for (k = 0; k < nf; k++) {
-                    double v = ft__iou(&fc[k].box, &gb);
+                    double v = ft__rect_iou(&fc[k].box, &gb);
                     if (v > bi) {
                         bi = v;
                         best = k;
