@@ -444,6 +444,39 @@ static void test_mouth_cavity(void **state)
     assert_float_equal(ft_face_mouth_opening(&m, &rest), 12.0f * step, 1.01f * step);
 }
 
+/* An open mouth drawn anew (a toon's: held-out lfpw_trainset_image_0318)
+ * whose lower band's best match is poor and lies UP from rest, above the
+ * upper band's: that is no located match, and the reading is the
+ * cavity's (the rows that changed), not the shift's negative opening. */
+static void test_mouth_false_low(void **state)
+{
+    ft_face_measure rest, m;
+    const int W = FT_MOUTH_PATCH_W, H = FT_MOUTH_PATCH_H;
+    const float step = 2.1f / (float)(H - 1);
+    float v;
+    int i, j;
+    (void)state;
+    memset(&rest, 0, sizeof rest);
+    for (j = 0; j < H; j++)
+        for (i = 0; i < W; i++)
+            rest.mouth_patch[j * W + i] = 100.0f + 40.0f * sinf(0.7f * (float)j + 0.3f * (float)i) +
+                                          25.0f * cosf(0.23f * (float)(j * j) / 7.0f);
+    rest.mouth_width = 0.85f;
+    m = rest;
+    /* from row 20 (0.02 corner distances below the corner line) down:
+     * rest's texture from 3 rows lower, with a new drawing over it (a
+     * +-30 checker), so every shift of the lower band (rows 22..35)
+     * matches poorly and the best lies 3 rows up */
+    for (j = 20; j < H; j++)
+        for (i = 0; i < W; i++)
+            m.mouth_patch[j * W + i] = rest.mouth_patch[(j + 3 < H ? j + 3 : H - 1) * W + i] +
+                                       ((i + j) % 2 ? 30.0f : -30.0f);
+    v = ft_face_mouth_opening(&m, &rest);
+    assert_false(isnan(v));
+    assert_true(v >= 2.5f * step);
+    assert_true(v <= 14.5f * step);
+}
+
 /* The brow's raise against a rest template: the patch's rows moved up by
  * k read k rows of 1.8 / (H - 1) corner distances; rest reads 0; a flat
  * rest NAN. */
@@ -837,6 +870,7 @@ int main(void)
         cmocka_unit_test(test_lipsync),    cmocka_unit_test(test_audio_file),
         cmocka_unit_test(test_roll),       cmocka_unit_test(test_eye_openness),
         cmocka_unit_test(test_mouth_opening), cmocka_unit_test(test_mouth_cavity),
+        cmocka_unit_test(test_mouth_false_low),
         cmocka_unit_test(test_brow_raise),
         cmocka_unit_test(test_brow_lids),
     };

@@ -447,9 +447,16 @@ float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *res
         vl /= cnt;
         /* a poor lower-band match: its shift may be a false match (val
          * 0050: jumps to 0.45 with the truth at 0.1); the cavity bounds
-         * it (fminf: the cavity alone where the shift is NAN) */
+         * it (fminf: the cavity alone where the shift is NAN). A poor
+         * match that puts the lower band at or above the upper one (an
+         * opening of 0 or less) is no located match either: a toon's
+         * open mouth is drawn anew, and its lower band matched 2.6-3.5
+         * rows UP on the widest frames (held-out lfpw_trainset_image_0318,
+         * doc/bench-drive.md, drive6), which read -0.06 there; the cavity
+         * alone then. */
         if (!(vl > 0.0) || el > FT__MQ * vl)
-            return fminf(open, ft__mouth_cavity(m, rest));
+            return open > 0.0f ? fminf(open, ft__mouth_cavity(m, rest))
+                               : ft__mouth_cavity(m, rest);
         return open;
     }
 }
