@@ -2,12 +2,15 @@
 /* Measures of `facetoon drive` and `animate --audio` (issue 16).
  *
  *   bench_drive corr REF DRIVEN [--method M] [--sheet OUT.png [--frames a,b,c,d,e]]
- *                    [--dump] [--truth TIMELINE.json]
+ *                    [--dump] [--truth TIMELINE.json] [--start PHOTO
+ *                    [--track-from prev|start|pose]] [--patches PREFIX]
  *       Re-detects the landmarks (fit_frame: by default the cascade tracked
  *       from the previous frame's shape) on two videos of the same face and
  *       prints the Pearson r of their eye opening, mouth opening and brow
  *       height at lags -3..3; --dump prints every frame's readings of both,
- *       --truth each clip's r against the timeline that animated it.
+ *       --truth each clip's r against the timeline that animated it;
+ *       --patches writes PREFIX_ref.png and PREFIX_driven.png, the pixel
+ *       measures' patches of every frame (write_patch_sheet).
  *   bench_drive speed PHOTO DRIVER [--size N] [--style S]
  *       Per-frame thread CPU time of ft_driver_feed + ft_pipeline_render
  *       (the driver's frames decoded beforehand, their middle 4:3 scaled to
@@ -93,6 +96,48 @@ static ft_landmarks g_photo_lm;
  * half the track's size; "never": the track goes on from its own previous
  * shape, a detection only when there is no track. */
 static int g_redetect_never;
+/* Where each frame's track starts (--track-from): "prev" (default) the
+ * previous frame's shape; "start" the start shape (--start) on every frame
+ * (the head does not move in these clips unless the timeline rolls it);
+ * "pose" the start shape moved onto the previous frame's head pose (a
+ * similarity of the eye corners and the nose), so no expression's drift of
+ * the points is carried from frame to frame while the head is followed. */
+static const char *g_track_from = "prev";
+
+/* lm = the start shape mapped by the similarity that best takes its eye
+ * corners and nose onto those of pose. */
+static void start_at_pose(const ft_landmarks *start, const ft_landmarks *pose, ft_landmarks *lm)
+{
+    static const int idx[] = {27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 39, 42, 45};
+    const int n = (int)(sizeof idx / sizeof idx[0]);
+    double ax = 0, ay = 0, bx = 0, by = 0, sxx = 0, sxy = 0, saa = 0, p, q;
+    int k;
+    for (k = 0; k < n; k++) {
+        ax += start->pt[idx[k]].x / n;
+        ay += start->pt[idx[k]].y / n;
+        bx += pose->pt[idx[k]].x / n;
+        by += pose->pt[idx[k]].y / n;
+    }
+    for (k = 0; k < n; k++) {
+        double u = start->pt[idx[k]].x - ax, v = start->pt[idx[k]].y - ay;
+        double x = pose->pt[idx[k]].x - bx, y = pose->pt[idx[k]].y - by;
+        sxx += u * x + v * y;
+        sxy += u * y - v * x;
+        saa += u * u + v * v;
+    }
+    *lm = *start;
+    if (!(saa > 0))
+        return;
+    p = sxx / saa;
+    q = sxy / saa;
+    for (k = 0; k < FT_NLANDMARKS; k++) {
+        double u = start->pt[k].x - ax, v = start->pt[k].y - ay;
+        lm->pt[k].x = (float)(bx + p * u - q * v);
+        lm->pt[k].y = (float)(by + q * u + p * v);
+    }
+}
+static ft_landmarks g_start_lm;   /* the clip's start shape, in its frame */
+static int g_have_start;
 
 static int load_start(const char *path)
 {
@@ -144,12 +189,20 @@ static int fit_frame(const ft_image *f, ft_landmarks *lm)
     ft_fit_opts_init(&fo);
     if (strcmp(g_method, "asm") != 0)
         fo.method = FT_FIT_ERT;
-    if (!strcmp(g_method, "track") && !g_have && g_first && start_shape(f, &g_prev))
+    if (!strcmp(g_method, "track") && !g_have && g_first && start_shape(f, &g_prev)) {
         g_have = 1;
+        g_start_lm = g_prev;
+        g_have_start = 1;
+    }
     g_first = 0;
     if (!strcmp(g_method, "track") && g_have) {
         float conf = 0;
-        if (ft_shape_track(g_model, f, &g_prev, &fo, &tr, &conf) == FT_OK) {
+        ft_landmarks from = g_prev;
+        if (g_have_start && !strcmp(g_track_from, "start"))
+            from = g_start_lm;
+        else if (g_have_start && !strcmp(g_track_from, "pose"))
+            start_at_pose(&g_start_lm, &g_prev, &from);
+        if (ft_shape_track(g_model, f, &from, &fo, &tr, &conf) == FT_OK) {
             if (conf >= FT_TRACK_REDETECT || g_redetect_never) {
                 g_prev = *lm = tr;
                 g_how = 'T';
@@ -269,9 +322,13 @@ static void keep_measure(measures *k, const ft_face_measure *m, int found)
 
 /* The pixel eye and mouth channels v, mv (one per frame) from the kept
  * measures: frames without a face repeat the previous value. */
+static const char *g_patch_sheet;   /* corr --patches: the sheet being written */
+static void write_patch_sheet(const measures *k, const char *path);
 static void fill_eyes(measures *k, double *v, double *mv, double *bv)
 {
     int i;
+    if (g_patch_sheet)
+        write_patch_sheet(k, g_patch_sheet);
     eyes_open(k->m, k->found, k->n, v, mv, bv, NULL);
     for (i = 0; i < k->n; i++) {
         if (!k->found[i] || !isfinite(v[i]))
@@ -284,6 +341,49 @@ static void fill_eyes(measures *k, double *v, double *mv, double *bv)
     free(k->m);
     free(k->found);
     memset(k, 0, sizeof *k);
+}
+
+/* corr --patches PREFIX: per clip a PNG of the pixel measures' patches,
+ * one column block per frame (the clip's rest first, as eyes_open makes
+ * it, then frames 0, 1, ...), 3 x 3 pixels per sample: the mouth patch on
+ * top, then the image-left eye's (mean added back at 128) and its brow's. */
+static void write_patch_sheet(const measures *k, const char *path)
+{
+    ft_face_measure rest;
+    ft_image *s = NULL;
+    const int Z = 3, cw = FT_EYE_PATCH_W + 1;
+    const int h = FT_MOUTH_PATCH_H + 1 + FT_EYE_PATCH_H + 1 + FT_BROW_PATCH_H;
+    int n = k->n + 1, c, x, y;
+    memset(&rest, 0, sizeof rest);
+    eyes_open(k->m, k->found, k->n, NULL, NULL, NULL, &rest);
+    if (ft_image_create(cw * n * Z, h * Z, 1, &s) != FT_OK)
+        return;
+    memset(s->data, 0, (size_t)s->stride * s->height);
+    for (c = 0; c < n; c++) {
+        const ft_face_measure *m = c == 0 ? &rest : (k->found[c - 1] ? &k->m[c - 1] : NULL);
+        if (!m)
+            continue;
+        for (y = 0; y < h; y++)
+            for (x = 0; x < FT_MOUTH_PATCH_W; x++) {
+                float v = -1.0f;
+                int y2 = y - FT_MOUTH_PATCH_H - 1, y3 = y2 - FT_EYE_PATCH_H - 1, a, b;
+                if (y < FT_MOUTH_PATCH_H)
+                    v = m->mouth_patch[y * FT_MOUTH_PATCH_W + x];
+                else if (y2 >= 0 && y2 < FT_EYE_PATCH_H && x < FT_EYE_PATCH_W)
+                    v = 128.0f + m->eye_patch[0][y2 * FT_EYE_PATCH_W + x];
+                else if (y3 >= 0 && x < FT_BROW_PATCH_W)
+                    v = m->brow_patch[0][y3 * FT_BROW_PATCH_W + x];
+                if (v < 0.0f)
+                    continue;
+                for (b = 0; b < Z; b++)
+                    for (a = 0; a < Z; a++)
+                        *ft_image_px(s, (c * cw + x) * Z + a, y * Z + b) =
+                            (uint8_t)(v > 255.0f ? 255.0f : v);
+            }
+    }
+    if (ft_image_save_png(s, path) != FT_OK)
+        fprintf(stderr, "cannot write %s\n", path);
+    ft_image_destroy(s);
 }
 
 /* The 68 landmarks as green 3 x 3 dots. */
@@ -315,6 +415,7 @@ static int measure_video(const char *path, series *s, ft_image **keep, int nkeep
     }
     g_have = 0;
     g_first = 1;
+    g_have_start = 0;
     while (ft_video_read(r, &f, &t) == FT_OK && f) {
         ft_landmarks lm;
         ft_face_measure m;
@@ -438,7 +539,7 @@ static int cmd_corr(int argc, char **argv)
     series a = {0}, b = {0};
     const char *sheet = NULL;
     int which[5], nkeep = 0, na, nb, i, dump = 0;
-    const char *start = NULL;
+    const char *start = NULL, *patches = NULL;
     ft_image *ka[5] = {0}, *kb[5] = {0};
     ft_timeline *tl = NULL;
     if (argc < 4)
@@ -458,8 +559,12 @@ static int cmd_corr(int argc, char **argv)
                 return 2;
         } else if (!strcmp(argv[i], "--dump")) {
             dump = 1;
+        } else if (!strcmp(argv[i], "--patches") && i + 1 < argc) {
+            patches = argv[++i];
         } else if (!strcmp(argv[i], "--start") && i + 1 < argc) {
             start = argv[++i];
+        } else if (!strcmp(argv[i], "--track-from") && i + 1 < argc) {
+            g_track_from = argv[++i];
         } else if (!strcmp(argv[i], "--redetect") && i + 1 < argc) {
             g_redetect_never = !strcmp(argv[++i], "never");
         } else if (!strcmp(argv[i], "--truth") && i + 1 < argc) {
@@ -475,8 +580,16 @@ static int cmd_corr(int argc, char **argv)
     }
     if (load_models() || (start && load_start(start)))
         return 1;
-    na = measure_video(argv[2], &a, ka, nkeep, which);
-    nb = measure_video(argv[3], &b, kb, nkeep, which);
+    {
+        char pa[4096], pb[4096];
+        snprintf(pa, sizeof pa, "%s_ref.png", patches ? patches : "");
+        snprintf(pb, sizeof pb, "%s_driven.png", patches ? patches : "");
+        g_patch_sheet = patches ? pa : NULL;
+        na = measure_video(argv[2], &a, ka, nkeep, which);
+        g_patch_sheet = patches ? pb : NULL;
+        nb = measure_video(argv[3], &b, kb, nkeep, which);
+        g_patch_sheet = NULL;
+    }
     if (na < 0 || nb < 0)
         return 1;
     if (dump) {

@@ -9,7 +9,7 @@
 # split /tmp/ertrain_HOLD, its faces 1, 51, ... 251: the drivers
 # the drive measures were chosen on), held2 (six pairs of the held-out faces
 # 25, 75, ... 275, used for nothing before), or all (the four).
-# Same environment as pair.sh (S, M, J, T, B, V, TR); run from a scratch
+# Same environment as pair.sh (S, M, J, JT, T, B, V, TR, FT); run from a scratch
 # folder holding tl.json. The full output of each pair goes to
 # pairs_<set>_<style>.log beside the table.
 set=${1:-all}; S=${S:-toon}; export S
@@ -28,7 +28,7 @@ all) list="$held $held2 $val $val2" ;;
 *) list=$set ;;   # or an explicit list "A:B A:B ..."
 esac
 log=pairs_$(echo "$set" | tr -c 'a-z0-9\n' _ | cut -c1-20)_$S.log; : > "$log"
-printf '| A -> B (%s, judge %s) | eyes | mouth | brows | goal |\n|---|---:|---:|---:|---|\n' "$S" "${J:-start}"
+printf '| A -> B (%s, judge %s%s) | eyes | mouth | brows | goal |\n|---|---:|---:|---:|---|\n' "$S" "${J:-start}" "${JT:+ from $JT}"
 np=0; npass=0
 for p in $list; do
   a=${p%%:*}; b=${p#*:}
