@@ -253,6 +253,108 @@ static void test_driver_frames(void **state)
     ft_shape_model_destroy(model);
 }
 
+/* The performer's closed eye (driver.c, ft__eye_calib): frames of the
+ * sample portrait whose eyes close to 0.3 twice (as a performer whose
+ * blink reads that little), at rest between. The first closure reads with
+ * the default gain (0.47 here); once it is complete its depth is the
+ * performer's closed eye, and the second, equal closure shuts the
+ * portrait's eyes (0.01). A single frame with the eyes shut is no
+ * closure: a closure after only that reads as a first one. */
+static float drive_closures(ft_driver *d, ft_animator *an, const ft_image *small, ft_image *frame,
+                            const int *seq, int n, float *first)
+{
+    ft_drive_result r;
+    float lo = 9.0f;
+    int i;
+    *first = 9.0f;
+    for (i = 0; i < n; i++) {
+        ft_rig_params p;
+        ft_rig_params_neutral(&p);
+        if (seq[i] == 1) {
+            p.eye_open[0] = p.eye_open[1] = 0.3f;
+            p.lower_lid[0] = p.lower_lid[1] = 0.3f;
+        } else if (seq[i] == 2) {
+            p.eye_open[0] = p.eye_open[1] = 0.0f;
+            p.lower_lid[0] = p.lower_lid[1] = 0.0f;
+        }
+        assert_int_equal(ft_animator_render(an, small, &p, NULL, frame), FT_OK);
+        assert_int_equal(ft_driver_feed(d, frame, i * 0.04, &r), FT_OK);
+        assert_true(r.found);
+        /* the lowest filtered eye of the first and of the last closure */
+        if (seq[i] == 1 && i < n / 2)
+            *first = fminf(*first, 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
+        if (seq[i] == 1 && i >= n / 2)
+            lo = fminf(lo, 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
+    }
+    return lo;
+}
+
+static void test_driver_eye_calib(void **state)
+{
+    /* 0 rest, 1 half-way, 2 shut */
+    static const int twice[] = {0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0,
+                                0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 0, 0};
+    static const int flick[] = {0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 2, 0,
+                                0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 0, 0};
+    const int n = (int)(sizeof twice / sizeof twice[0]);
+    ft_image *img = NULL, *small = NULL, *frame = NULL;
+    ft_detector *det = NULL;
+    ft_shape_model *model = NULL;
+    ft_face *faces = NULL;
+    ft_landmarks lm;
+    ft_rig rig;
+    ft_animator *an = NULL;
+    ft_driver *d = NULL;
+    ft_driver_opts o;
+    float first, second;
+    int nf = 0;
+    (void)state;
+    assert_int_equal(ft_image_load(SAMPLE, NULL, &img), FT_OK);
+    assert_int_equal(ft_image_convert(img, 3, &small), FT_OK);
+    assert_int_equal(ft_detector_load(NULL, &det), FT_OK);
+    assert_int_equal(ft_shape_model_load(NULL, &model), FT_OK);
+    assert_int_equal(ft_detect(det, small, NULL, &faces, &nf), FT_OK);
+    assert_true(nf >= 1);
+    assert_int_equal(ft_shape_fit(model, small, &faces[0].box, NULL, NULL, &lm), FT_OK);
+    ft_faces_free(faces);
+    assert_int_equal(ft_rig_from_landmarks(&lm, small->width, small->height, &rig), FT_OK);
+    assert_int_equal(ft_animator_create(&rig, small->width, small->height, &an), FT_OK);
+    assert_int_equal(ft_image_create(small->width, small->height, 3, &frame), FT_OK);
+    ft_driver_opts_init(&o);
+    o.model = model;
+    o.detector = det;
+    o.calib_frames = 5;
+    o.smooth = 0.0f;   /* the mapped values as they are */
+    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    second = drive_closures(d, an, small, frame, twice, n, &first);
+    /* the first closure only part-way (the default gain), the second shut */
+    assert_true(first > 0.2f);
+    assert_true(first < 0.9f);
+    assert_true(second < 0.1f);
+    ft_driver_destroy(d);
+    /* a one-frame shut eye calibrates nothing */
+    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    second = drive_closures(d, an, small, frame, flick, n, &first);
+    ft_driver_destroy(d);
+    assert_true(second < 0.1f);   /* the first closure is still complete */
+    {
+        static const int late[] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0,
+                                   0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 0, 0};
+        float f2, s2;
+        assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+        s2 = drive_closures(d, an, small, frame, late, n, &f2);
+        ft_driver_destroy(d);
+        /* only the flick before it: the closure reads as a first one */
+        assert_float_equal(s2, first, 0.05f);
+    }
+    ft_animator_destroy(an);
+    ft_image_destroy(frame);
+    ft_image_destroy(small);
+    ft_image_destroy(img);
+    ft_detector_destroy(det);
+    ft_shape_model_destroy(model);
+}
+
 /* The driver's check of a fit that jumps (ft__drive_rigid_change, which
  * FT__GLITCH 0.04 in driver.c thresholds): the head moving in the image
  * plane (shift, turn, scale) and every expression (lids shut, mouth wide
@@ -870,7 +972,7 @@ int main(void)
         cmocka_unit_test(test_lipsync),    cmocka_unit_test(test_audio_file),
         cmocka_unit_test(test_roll),       cmocka_unit_test(test_eye_openness),
         cmocka_unit_test(test_mouth_opening), cmocka_unit_test(test_mouth_cavity),
-        cmocka_unit_test(test_mouth_false_low),
+        cmocka_unit_test(test_mouth_false_low), cmocka_unit_test(test_driver_eye_calib),
         cmocka_unit_test(test_brow_raise),
         cmocka_unit_test(test_brow_lids),
     };

@@ -66,6 +66,13 @@ struct ft_driver {
     ft_landmarks good;         /* the last frame's landmarks, when taken */
     int have_good;             /* the last frame was found and taken */
     int held;                  /* the last frame was held (a jumped fit) */
+    /* the performer's closed eye (ft__eye_calib): per eye the last three
+     * openness readings, the lowest of the current closure (their median)
+     * and the deepest completed closure (NAN: none yet) */
+    float eye_hist[2][3];
+    int eye_nh[2];
+    float eye_run_low[2];
+    float eye_closed[2];
 };
 
 void ft_driver_opts_init(ft_driver_opts *o)
@@ -146,6 +153,8 @@ static ft_status ft__driver_create_impl(const ft_driver_opts *opts, ft_driver **
     ft__init_filters(d);
     ft__neutral_ch(d->last);
     d->lost_since = -1.0;
+    d->eye_run_low[0] = d->eye_run_low[1] = INFINITY;
+    d->eye_closed[0] = d->eye_closed[1] = NAN;
     *out = d;
     return FT_OK;
 fail:
@@ -250,8 +259,10 @@ static void ft__calib_add(ft_driver *d, const ft_face_measure *m)
         d->calibrated = 1;
 }
 
+/* eye_gain: per eye the closing gain of the openness reading (NULL:
+ * FT__EYE_GAIN); eye_a (may be NULL): the readings (NAN where none). */
 static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
-                       float gain, int blink, float *c)
+                       float gain, int blink, const float *eye_gain, float *eye_a, float *c)
 {
     int k;
     ft__neutral_ch(c);
@@ -266,8 +277,10 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
          * lid points barely move. */
         {
             float a = ft_face_eye_openness(m, rest, k);
+            if (eye_a)
+                eye_a[k] = a;
             if (isfinite(a))
-                r = 1.0f + FT__EYE_GAIN * (a - 1.0f);
+                r = 1.0f + (a < 1.0f && eye_gain ? eye_gain[k] : FT__EYE_GAIN) * (a - 1.0f);
         }
         r = 1.0f + gain * (r - 1.0f);
         if (!blink && r < 1.0f)
@@ -346,17 +359,67 @@ void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
     float c[FT__NCH];
     if (!m || !rest || !out)
         return;
-    ft__map_ch(m, rest, gain, blink, c);
+    ft__map_ch(m, rest, gain, blink, NULL, NULL, c);
     ft__ch_to_params(c, out, roll);
 }
 
+
+/* The performer's closed eye. The openness reading's range differs by
+ * performer (per unit of true opening 0.19-0.82 on the bench's drivers):
+ * one gain closed some portraits' eyes too far and others' hardly at all.
+ * A closure is the run of readings below rest, from the first under
+ * 1 - FT__EYE_EXC until the reading is back over halfway to rest; its
+ * depth is the lowest median of three consecutive readings (a one-frame
+ * misreading is no closure). The deepest completed closure is taken as
+ * the performer's closed eye: later closings map it to a shut eye
+ * (gain 1 / (1 - depth), within FT__EYE_GMIN..FT__EYE_GMAX); until the
+ * first closure has been seen, FT__EYE_GAIN. A performer who blinks
+ * therefore shuts the portrait's eyes from the second blink on, whatever
+ * their reading's range. */
+#define FT__EYE_EXC 0.1f
+#define FT__EYE_GMIN 1.0f
+#define FT__EYE_GMAX 4.0f
+
+static float ft__eye_close_gain(float closed)
+{
+    if (!isfinite(closed))
+        return FT__EYE_GAIN;
+    return ft__clampf(1.0f / fmaxf(1.0f - closed, 1e-3f), FT__EYE_GMIN, FT__EYE_GMAX);
+}
+
+static void ft__eye_calib(ft_driver *d, const float *eye_a)
+{
+    int k;
+    for (k = 0; k < 2; k++) {
+        float a = eye_a[k], *h = d->eye_hist[k], med, lo;
+        if (!isfinite(a))
+            continue;
+        h[0] = h[1];
+        h[1] = h[2];
+        h[2] = a;
+        if (d->eye_nh[k] < 3)
+            d->eye_nh[k]++;
+        if (d->eye_nh[k] < 3)
+            continue;
+        med = fmaxf(fminf(h[0], h[1]), fminf(fmaxf(h[0], h[1]), h[2]));
+        if (med < 1.0f - FT__EYE_EXC && med < d->eye_run_low[k])
+            d->eye_run_low[k] = med;
+        lo = d->eye_run_low[k];
+        if (isfinite(lo) && med > 1.0f - 0.5f * (1.0f - lo)) {
+            /* back over halfway: the closure is complete */
+            if (!(d->eye_closed[k] <= lo))
+                d->eye_closed[k] = lo;
+            d->eye_run_low[k] = INFINITY;
+        }
+    }
+}
 
 static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, double t,
                          ft_drive_result *out)
 {
     ft_landmarks lm;
     ft_status st;
-    float c[FT__NCH], dt;
+    float c[FT__NCH], dt, eg[2], ea[2];
     int found = 0, i;
     if (!d || !frame || !out || !isfinite(t))
         return FT_ERR_INVALID_ARG;
@@ -389,7 +452,11 @@ static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, doubl
     if (found) {
         if (!d->calibrated)
             ft__calib_add(d, &out->m);
-        ft__map_ch(&out->m, &d->rest, d->o.gain, d->o.blink, c);
+        for (i = 0; i < 2; i++)
+            eg[i] = ft__eye_close_gain(d->eye_closed[i]);
+        ft__map_ch(&out->m, &d->rest, d->o.gain, d->o.blink, eg, ea, c);
+        if (d->calibrated)
+            ft__eye_calib(d, ea);
         if (d->lost_since >= 0.0) {
             /* back from a loss: continue from the eased pose */
             for (i = 0; i < FT__NCH; i++) {
