@@ -299,7 +299,7 @@ FT_API int ft_driver_lost_frames(const ft_driver *d);
  * filtering (blink: follow the eye closing). The eyes' opening is
  * ft_face_eye_openness when rest has an eye patch, else the lid landmarks'
  * opening over rest's. The measured changes are scaled by fixed
- * calibration gains before `gain` (x2 the eye openness; x1.5 the mouth
+ * calibration gains before `gain` (x1.75 the eye openness; x1.5 the mouth
  * opening of ft_face_mouth_opening, x1.7 the inner lips' when it is NAN;
  * the brows: the mean of the brow points' height change x1.6 and of
  * ft_face_brow_raise x1.5 when it is finite; brow_dark is not used: it
