@@ -46,6 +46,9 @@ static void ft__train_usage(FILE *f)
         "                        keep MODEL's ASM and cascade as they are and train\n"
         "                        only the component cascades onto it (the same\n"
         "                        bytes as a whole run with the same faces and seed)\n"
+        "      --pts-origin N    the .pts points' top-left pixel centre: 1 at (1,1),\n"
+        "                        as 300-W's (default), 0 at (0,0); the component\n"
+        "                        cascades mirror their faces by it\n"
         "      --threads N       worker threads, 1..8 (default 2)\n"
         "  -q, --quiet           no progress on stderr\n"
         "  -h, --help            this help\n");
@@ -85,6 +88,7 @@ int ft_cmd_train_shape(int argc, char **argv)
         {"no-ert", no_argument, 0, 'N'},
         {"no-components", no_argument, 0, 'K'},
         {"components-from", required_argument, 0, 'F'},
+        {"pts-origin", required_argument, 0, 'G'},
         {"threads", required_argument, 0, 'j'},
         {"quiet", no_argument, 0, 'q'},
         {"help", no_argument, 0, 'h'},
@@ -174,6 +178,11 @@ int ft_cmd_train_shape(int argc, char **argv)
         }
         case 'N': to.cascade = 0; break;
         case 'K': to.components = 0; break;
+        case 'G':
+            if (!ft_cli_parse_int(optarg, 0, 1, &lv))
+                return ft_cli_usage(cmd, "--pts-origin must be 0 or 1");
+            to.pts_origin = (int)lv;
+            break;
         case 'F': from = optarg; break;
         case 'j':
             if (!ft_cli_parse_int(optarg, 1, 8, &lv))

@@ -2,8 +2,8 @@
  * Input: a model file. A model that loads must give a finite mean shape
  * and align it to a face; one with a regression cascade also runs it from
  * a box on a small synthetic image (every index it follows was validated),
- * and its component cascades (version 6) from that box's start.
- * The file ends with a checksum of the bytes before it (version 5: XXH3-64,
+ * and its component cascades (versions 6 and 7) from that box's start.
+ * The file ends with a checksum of the bytes before it (versions 5-7: XXH3-64,
  * before: FNV-1a 32); an input refused for its checksum alone is loaded
  * again with the checksum fixed, so mutations reach the fields behind it. */
 #include <math.h>

@@ -408,7 +408,7 @@ static ft__ert *ert_seed(int n_stages)
     return e;
 }
 
-/* Component cascades (version 6): a twin eye (36-41) and a mirrored part
+/* Component cascades (versions 6 and 7): a twin eye (36-41) and a mirrored part
  * (48-51), one stage each, anchored on their points. */
 static ft__ertc *comp_seed(void)
 {
@@ -436,9 +436,11 @@ static ft__ertc *comp_seed(void)
     return c;
 }
 
+/* version 0: the current format (7: int8 leaves); 5 or 6: the int16 forms
+ * older files hold (ft__shape_model_encode_version) */
 static void shape_seed(const char *name, int n_modes, int n_levels,
                        int prof_half, int cells, int bins, int rank,
-                       int n_priors, int ert_stages, int comp)
+                       int n_priors, int ert_stages, int comp, int version)
 {
     ft_shape_model *m = calloc(1, sizeof *m);
     uint8_t *buf = NULL;
@@ -507,7 +509,8 @@ static void shape_seed(const char *name, int n_modes, int n_levels,
         if (!m->comp)
             g_fail = 1;
     }
-    if (ft_shape_model_encode(m, &buf, &len) == FT_OK)
+    if ((version ? ft__shape_model_encode_version(m, version, &buf, &len)
+                 : ft_shape_model_encode(m, &buf, &len)) == FT_OK)
         put("shape_model", name, buf, len);
     else
         g_fail = 1;
@@ -517,11 +520,13 @@ static void shape_seed(const char *name, int n_modes, int n_levels,
 
 static void shape_seeds(void)
 {
-    shape_seed("tiny.ftsm", 1, 1, 1, 1, 2, 0, 0, 0, 0);
-    shape_seed("small.ftsm", 3, 2, 2, 2, 4, 2, 1, 0, 0);
-    shape_seed("priors.ftsm", 2, 1, 3, 2, 2, 1, 2, 0, 0);
-    shape_seed("cascade.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 0);
-    shape_seed("components.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 1);
+    shape_seed("tiny.ftsm", 1, 1, 1, 1, 2, 0, 0, 0, 0, 0);
+    shape_seed("small.ftsm", 3, 2, 2, 2, 4, 2, 1, 0, 0, 0);
+    shape_seed("priors.ftsm", 2, 1, 3, 2, 2, 1, 2, 0, 0, 0);
+    shape_seed("cascade.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 0, 0);
+    shape_seed("components.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 1, 0);
+    shape_seed("cascade_v5.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 0, 5);
+    shape_seed("components_v6.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 1, 6);
 }
 
 /* ---- CLI argument lists and expression mixes ----------------------------- */

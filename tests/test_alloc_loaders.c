@@ -25,6 +25,7 @@
 
 #include "ft_test.h"
 #include "facetoon/expr.h"
+#include "shape/shape_internal.h" /* ft__shape_model_encode_version */
 
 /* ---- the interposer ------------------------------------------------------ */
 
@@ -611,6 +612,16 @@ static void test_shape_model(void **state)
     b.buf = buf;
     b.len = len;
     run_all_failures("shape model", load_shape, &b, 0);
+    /* the same model in the version 6 form (int16 leaves) */
+    assert_int_equal(ft_shape_model_load_mem(buf, len, &m), FT_OK);
+    ft_free(buf);
+    buf = NULL;
+    st = ft__shape_model_encode_version(m, 6, &buf, &len);
+    ft_shape_model_destroy(m);
+    assert_int_equal(st, FT_OK);
+    b.buf = buf;
+    b.len = len;
+    run_all_failures("shape model, version 6", load_shape, &b, 0);
     ft_free(buf);
 }
 

@@ -141,6 +141,12 @@ static void test_errors(void **state)
     assert_int_equal(run("'%s' landmarks '%s' --box 600,600,50,50", FT_CLI, PHOTO), 1);
     assert_non_null(strstr(g_out, "outside"));
     assert_int_equal(run("'%s' landmarks '%s' --box 1,2", FT_CLI, PHOTO), 2);
+    /* train-shape's --pts-origin: 0 or 1 (checked before any face is read) */
+    assert_int_equal(run("'%s' train-shape --data /nonexistent -o x.ftsm --pts-origin 2",
+                         FT_CLI), 2);
+    assert_non_null(strstr(g_out, "--pts-origin must be 0 or 1"));
+    assert_int_equal(run("'%s' train-shape --help", FT_CLI), 0);
+    assert_non_null(strstr(g_out, "--pts-origin N"));
     assert_int_equal(run("'%s' landmarks '%s' -o x.txt", FT_CLI, PHOTO), 2);
     /* truncated model */
     assert_int_equal(ft_read_file(FT_SOURCE_DIR "/models/shape68.ftsm", 64 << 20, &m, &len),
@@ -153,13 +159,13 @@ static void test_errors(void **state)
     assert_int_equal(run("'%s' landmarks '%s' -m '%s'", FT_CLI, PHOTO, bad), 1);
     assert_non_null(strstr(g_out, "truncated"));
     /* another version */
-    m[4] = 7;
+    m[4] = 8;
     f = fopen(bad, "wb");
     assert_non_null(f);
     fwrite(m, 1, len, f);
     fclose(f);
     assert_int_equal(run("'%s' landmarks '%s' -m '%s'", FT_CLI, PHOTO, bad), 1);
-    assert_non_null(strstr(g_out, "version 7"));
+    assert_non_null(strstr(g_out, "version 8"));
     ft_free(m);
 }
 

@@ -17,9 +17,10 @@
 static char g_dir[512];
 static ft_landmarks g_gt[NFACES];
 static ft_shape_model *g_m;   /* ASM + cascade, seed 7 */
-static uint8_t *g_buf;        /* its encoding */
+static uint8_t *g_buf;        /* its encoding (version 7, an empty
+                                 component section) */
 static size_t g_len;
-static uint8_t *g_cbuf;       /* g_m with component cascades (version 6) */
+static uint8_t *g_cbuf;       /* g_m with component cascades (version 7) */
 static size_t g_clen;
 
 /* A grey face: light face disc on a mid background, dark blobs on the
@@ -77,6 +78,7 @@ static void train_opts(unsigned seed, int cascade, ft_shape_train_opts *po)
     o.ert_restart = 1u << 2; /* the mean again in the found pose at stage 2 */
     o.threads = 2;
     o.components = 0; /* test_components trains them */
+    o.pts_origin = 0; /* draw_face's points: the top-left pixel centre at 0 */
     *po = o;
 }
 
@@ -278,7 +280,7 @@ static void test_round_trip(void **state)
     assert_int_equal(l2, g_len);
     assert_memory_equal(b2, g_buf, l2);
     ft_shape_model_get_info(m, &info);
-    assert_int_equal(info.version, 5);
+    assert_int_equal(info.version, 7);
     assert_int_equal(info.ert_stages, 4);
     assert_int_equal(info.ert_trees, 25);
     assert_int_equal(info.ert_depth, 3);
@@ -286,6 +288,81 @@ static void test_round_trip(void **state)
     assert_int_equal(ft__model_ert(m)->st[2].flags, FT__ERT_RESTART);
     free(b2);
     ft_shape_model_destroy(m);
+}
+
+/* The leaves (doc/model-format.md): version 7 holds int8 times a
+ * multiplier per tree and coefficient, ceil(M / 127) for the largest
+ * magnitude M, the largest rounded up in magnitude, so leaves so rounded
+ * read back as they are; a trained model's leaves are so rounded already.
+ * Versions 4 to 6 hold int16 and read every value exactly as written (the
+ * fit of an older file is what it was). */
+static void test_leaf_forms(void **state)
+{
+    /* one tree's coefficient 0 over its 8 leaves, and what version 7 makes
+     * of it (multiplier ceil(12345 / 127) = 98) */
+    static const int16_t in[8] = {12345, -7, 300, -12344, 49, -48, 0, 147};
+    static const int16_t q7[8] = {12348, 0, 294, -12348, 98, 0, 0, 196};
+    /* saturated: 32767 > 127 x 255, multiplier 255 */
+    static const int16_t in2[8] = {32767, -32767, 255, 128, 127, -1, 5, 32000};
+    static const int16_t q72[8] = {32385, -32385, 255, 255, 0, 0, 0, 31875};
+    ft_shape_model *m = NULL, *m5 = NULL, *m7 = NULL;
+    ft__ert *e;
+    uint8_t *b5, *b7, *b7b;
+    size_t l5, l7, l7b, P, nl;
+    int j, s0, t;
+    (void)state;
+    /* a trained model: rounding changes nothing */
+    assert_int_equal(ft_shape_model_load_mem(g_buf, g_len, &m), FT_OK);
+    e = m->ert;
+    P = (size_t)e->n_basis;
+    nl = (size_t)1 << e->depth;
+    for (s0 = 0; s0 < e->n_stages; s0++) {
+        size_t n = (size_t)e->st[s0].n_trees * nl * P;
+        int16_t *copy = malloc(n * sizeof *copy);
+        assert_non_null(copy);
+        memcpy(copy, e->st[s0].leaf, n * sizeof *copy);
+        ft__ert_quantize(e);
+        assert_memory_equal(copy, e->st[s0].leaf, n * sizeof *copy);
+        free(copy);
+    }
+    /* two groups of stage 1's tree 3 set to other values */
+    for (j = 0; j < 8 && j < (int)nl; j++) {
+        e->st[1].leaf[(3 * nl + (size_t)j) * P] = in[j];
+        e->st[1].leaf[(3 * nl + (size_t)j) * P + 1] = in2[j];
+    }
+    /* version 5 (int16): read exactly */
+    assert_int_equal(ft__shape_model_encode_version(m, 5, &b5, &l5), FT_OK);
+    assert_int_equal(ft_test_get_le32(b5 + 4), 5);
+    assert_int_equal(ft_shape_model_load_mem(b5, l5, &m5), FT_OK);
+    for (j = 0; j < 8 && j < (int)nl; j++) {
+        assert_int_equal(m5->ert->st[1].leaf[(3 * nl + (size_t)j) * P], in[j]);
+        assert_int_equal(m5->ert->st[1].leaf[(3 * nl + (size_t)j) * P + 1], in2[j]);
+    }
+    /* version 7: rounded, and again the same bytes */
+    assert_int_equal(ft_shape_model_encode(m5, &b7, &l7), FT_OK);
+    assert_int_equal(ft_test_get_le32(b7 + 4), 7);
+    assert_true(l7 < l5);
+    assert_int_equal(ft_shape_model_load_mem(b7, l7, &m7), FT_OK);
+    for (j = 0; j < 8 && j < (int)nl; j++) {
+        assert_int_equal(m7->ert->st[1].leaf[(3 * nl + (size_t)j) * P], q7[j]);
+        assert_int_equal(m7->ert->st[1].leaf[(3 * nl + (size_t)j) * P + 1], q72[j]);
+    }
+    assert_int_equal(ft_shape_model_encode(m7, &b7b, &l7b), FT_OK);
+    assert_int_equal(l7b, l7);
+    assert_memory_equal(b7b, b7, l7);
+    /* ... and what ft__ert_quantize makes of the int16 leaves */
+    ft__ert_quantize(m5->ert);
+    for (s0 = 0; s0 < e->n_stages; s0++)
+        for (t = 0; t < e->st[s0].n_trees; t++)
+            assert_memory_equal(m5->ert->st[s0].leaf + (size_t)t * nl * P,
+                                m7->ert->st[s0].leaf + (size_t)t * nl * P,
+                                nl * P * sizeof(int16_t));
+    free(b5);
+    free(b7);
+    free(b7b);
+    ft_shape_model_destroy(m);
+    ft_shape_model_destroy(m5);
+    ft_shape_model_destroy(m7);
 }
 
 /* Offset of the cascade section in g_buf. */
@@ -355,9 +432,12 @@ static void test_bad_sections(void **state)
     /* version 3 files hold the "ERT1" section (no flags): an "ERT2" section
      * under version 3 is refused */
     {
-        size_t l4 = 0;
-        uint8_t *b = ft_test_model_v4(g_buf, g_len, &l4);
+        size_t l4 = 0, l5 = 0;
+        uint8_t *b5 = NULL, *b;
         ft_shape_model *m = NULL;
+        assert_int_equal(ft__shape_model_encode_version(g_m, 5, &b5, &l5), FT_OK);
+        b = ft_test_model_v4(b5, l5, &l4);
+        free(b5);
         assert_non_null(b);
         assert_int_equal(ft_shape_model_load_mem(b, l4, &m), FT_OK);
         ft_shape_model_destroy(m);
@@ -374,20 +454,54 @@ static void test_bad_sections(void **state)
     assert_int_equal(load_mutated(feat, 68, 0, why, sizeof why), FT_ERR_CORRUPT);
     assert_int_equal(load_mutated(feat + 4, nanbits, 0, why, sizeof why), FT_ERR_CORRUPT);
     assert_non_null(strstr(why, "offset"));
-    /* split feature index out of range, threshold NaN */
+    /* split feature index out of range (more than 256 features: u16
+     * indices, then the int16 threshold in 1/64 grey) */
+    assert_true(e->n_feat > 256);
     assert_int_equal(load_mutated(split, 0xffff0000u, 0, why, sizeof why),
                      FT_ERR_CORRUPT);
     assert_non_null(strstr(why, "feature index"));
-    assert_int_equal(load_mutated(split + 4, nanbits, 0, why, sizeof why),
-                     FT_ERR_CORRUPT);
+    {   /* the threshold: exact (training's 1/64 grey), any int16 reads */
+        uint32_t w = ft_test_get_le32(g_buf + split + 4);
+        assert_true(e->st[0].thr[0] * 64 ==
+                    (float)(int16_t)(uint16_t)(w & 0xffffu));
+        assert_int_equal(load_mutated(split + 4, (w & ~0xffffu) | 0x8001u, 0, why,
+                                      sizeof why),
+                         FT_OK);
+    }
     assert_int_equal(load_mutated(basis, nanbits, 0, why, sizeof why), FT_ERR_CORRUPT);
     /* a section cut short, or with bytes left over */
     {   /* 8 bytes gone in the middle: the later stages misalign */
         ft_status st = load_mutated(split, 0, 8, why, sizeof why);
         assert_true(st == FT_ERR_TRUNCATED || st == FT_ERR_CORRUPT);
     }
-    assert_int_equal(load_mutated(g_len - 12, 0, 4, why, sizeof why), FT_ERR_TRUNCATED);
+    /* the cascade's last 4 bytes gone (an empty component section after
+     * it): truncated */
+    assert_int_equal(load_mutated(g_len - 20, 0, 4, why, sizeof why), FT_ERR_TRUNCATED);
     assert_int_equal(load_mutated(s0, 0, 8, why, sizeof why), FT_ERR_CORRUPT);
+    /* version 7 leaves: a multiplier 0, an int8 -128 */
+    {
+        size_t mul = split + (((size_t)e->st[0].n_trees * (((size_t)1 << e->depth) - 1) * 6 +
+                               3) & ~(size_t)3);
+        size_t lv = mul + (size_t)e->st[0].n_trees * (size_t)e->n_basis;
+        uint32_t w = ft_test_get_le32(g_buf + mul - 4);
+        /* the splits' padding (25 x 7 splits of 6 bytes: 2 bytes) */
+        assert_int_equal(e->st[0].n_trees * 7 * 6 % 4, 2);
+        assert_int_equal(w >> 16, 0);
+        assert_int_equal(load_mutated(mul - 4, w | 1u << 16, 0, why, sizeof why),
+                         FT_ERR_CORRUPT);
+        assert_non_null(strstr(why, "split padding"));
+        w = ft_test_get_le32(g_buf + mul);
+        assert_true((w & 0xffu) >= 1);
+        assert_int_equal(load_mutated(mul, w & ~0xffu, 0, why, sizeof why),
+                         FT_ERR_CORRUPT);
+        assert_non_null(strstr(why, "multiplier"));
+        w = ft_test_get_le32(g_buf + lv);
+        assert_int_equal(load_mutated(lv, (w & ~0xffu) | 0x80u, 0, why, sizeof why),
+                         FT_ERR_CORRUPT);
+        assert_non_null(strstr(why, "-128"));
+        assert_int_equal(load_mutated(lv, (w & ~0xffu) | 0x81u, 0, why, sizeof why),
+                         FT_OK);
+    }
 }
 
 static void test_methods(void **state)
@@ -661,8 +775,8 @@ static void test_asm_retry(void **state)
     }
     /* FT_FIT_AUTO: the refinement from the ASM's coarsest level above
      * FT__ERT_ASM_REFINE; on a face this shifted the runs disagree */
-    box.x += 6;
-    box.y -= 5;
+    box.x += 8;
+    box.y -= 4;
     ft__ert_cfg_init(&c);
     c.asm_refine = FT__ERT_ASM_REFINE;
     c.asm_refine_level = g_m->n_levels - 1;
@@ -676,7 +790,7 @@ static void test_asm_retry(void **state)
     c.asm_refine = 0;
     assert_int_equal(ft__ert_fit_box_cfg(g_m, im, &box, NULL, &o, &c, plain, &sp), FT_OK);
     print_message("shifted box: disagreement %.4f\n", sp);
-    assert_true(sp > FT__ERT_ASM_REFINE);      /* 0.031: the re-fit ran */
+    assert_true(sp > FT__ERT_ASM_REFINE);      /* 0.050: the re-fit ran */
     assert_true(memcmp(r, plain, sizeof r) != 0);
     ft_image_destroy(im);
 }
@@ -827,22 +941,23 @@ static double part_err(const double *s, const ft_landmarks *g, int lo, int hi)
 /* The component cascades (ert_comp.h): trained with the face cascade by
  * default (one eye model run on both eyes, the mouth); trained onto the
  * component-less model (ft_shape_train_components) they give the very
- * same file; on faces not trained on, from the true shape with each eye
- * and the mouth moved and scaled about its centre, they bring every one
- * of the three back (a wrong mirror of the twin eye, a wrong frame or
- * move breaks it) and touch no other point; FT_FIT_AUTO runs them after
- * the cascade (the other points as without them); the file is version 6
- * and round-trips; a v5 copy without the section fits as before. */
+ * same file; on faces not trained on, from the true shape with each eye,
+ * brow, jaw half, the mouth and the nose moved and scaled about its
+ * centre, they bring every one back (a wrong mirror of a twin, a wrong
+ * frame or move breaks it) and leave the chin; FT_FIT_AUTO runs them after
+ * the cascade (the other points as without them); the file is version 7
+ * and round-trips. */
 static void test_components(void **state)
 {
-    static const int lo[6] = {36, 42, 48, 17, 22, 27}, hi[6] = {41, 47, 67, 21, 26, 35};
+    static const int lo[8] = {36, 42, 48, 17, 22, 27, 0, 9},
+                     hi[8] = {41, 47, 67, 21, 26, 35, 7, 16};
     ft_shape_train_opts o;
     ft_shape_model *mc = NULL, *mc2 = NULL, *back = NULL;
     ft_shape_model_info info;
     uint8_t *b1, *b2, *b3;
     size_t l1, l2, l3;
     uint32_t rs = 999;
-    double e0[6] = {0, 0, 0, 0, 0, 0}, e1[6] = {0, 0, 0, 0, 0, 0};
+    double e0[8] = {0, 0, 0, 0, 0, 0, 0, 0}, e1[8] = {0, 0, 0, 0, 0, 0, 0, 0};
     int f, k, i;
     (void)state;
     train_opts(7, 1, &o);
@@ -850,23 +965,45 @@ static void test_components(void **state)
     assert_int_equal(ft_shape_train(g_dir, &o, &mc), FT_OK);
     assert_non_null(ft__model_ertc(mc));
     assert_null(ft__model_ertc(g_m));
-    assert_int_equal(ft__model_ertc(mc)->n, 4); /* eye, mouth, brow, nose */
+    assert_int_equal(ft__model_ertc(mc)->n, 5); /* eye, mouth, brow, nose, jaw */
     assert_int_equal(ft__model_ertc(mc)->p[0].flags, FT__ERTC_TWIN);
     assert_int_equal(ft__model_ertc(mc)->p[1].flags, FT__ERTC_AVG);
     assert_int_equal(ft__model_ertc(mc)->p[2].flags, FT__ERTC_TWIN);
     assert_int_equal(ft__model_ertc(mc)->p[3].flags, FT__ERTC_AVG);
+    assert_int_equal(ft__model_ertc(mc)->p[4].flags, FT__ERTC_TWIN);
+    /* the default sizes (held-out, doc/bench-shape-fit.md "fifth session"):
+     * stages, trees, basis; first and last point of the eye, mouth, brow,
+     * nose, jaw half */
+    {
+        static const int want[5][5] = {{6, 500, 12, 36, 41}, {6, 500, 16, 48, 67},
+                                       {6, 500, 10, 17, 21}, {6, 500, 12, 27, 35},
+                                       {6, 500, 16, 0, 7}};
+        for (k = 0; k < 5; k++) {
+            const ft__ert *pe = ft__model_ertc(mc)->p[k].e;
+            int np = 0;
+            assert_int_equal(pe->n_stages, want[k][0]);
+            assert_int_equal(pe->st[0].n_trees, want[k][1]);
+            assert_int_equal(pe->st[pe->n_stages - 1].n_trees, want[k][1]);
+            assert_int_equal(pe->n_basis, want[k][2]);
+            for (i = 0; i < 68; i++)
+                np += pe->part[i];
+            assert_int_equal(np, want[k][4] - want[k][3] + 1);
+            assert_true(pe->part[want[k][3]] && pe->part[want[k][4]]);
+        }
+    }
     assert_int_equal(ft_shape_train_components(g_dir, &o, g_m, &mc2), FT_OK);
     assert_int_equal(ft_shape_model_encode(mc, &b1, &l1), FT_OK);
     assert_int_equal(ft_shape_model_encode(mc2, &b2, &l2), FT_OK);
     assert_int_equal(l1, l2);
     assert_memory_equal(b1, b2, l1);
-    /* the ASM and the cascade are g_m's bytes */
+    /* the ASM and the cascade are g_m's bytes (g_buf: then an empty
+     * component section) */
     assert_true(l1 > g_len);
-    assert_memory_equal(b1 + 8, g_buf + 8, g_len - 16);
-    assert_int_equal(ft_test_get_le32(b1 + 4), 6);
+    assert_memory_equal(b1 + 8, g_buf + 8, g_len - 24);
+    assert_int_equal(ft_test_get_le32(b1 + 4), 7);
     assert_int_equal(ft_shape_model_load_mem(b1, l1, &back), FT_OK);
     ft_shape_model_get_info(back, &info);
-    assert_int_equal(info.version, 6);
+    assert_int_equal(info.version, 7);
     assert_int_equal(ft_shape_model_encode(back, &b3, &l3), FT_OK);
     assert_int_equal(l3, l1);
     assert_memory_equal(b3, b1, l1);
@@ -893,7 +1030,7 @@ static void test_components(void **state)
             s[2 * i] = gt.pt[i].x;
             s[2 * i + 1] = gt.pt[i].y;
         }
-        for (k = 0; k < 6; k++) {
+        for (k = 0; k < 8; k++) {
             double cx = 0, cy = 0, dx = (f & 1 ? 1 : -1) * (k == 2 ? 1.2 : 0.8),
                    dy = (f & 2 ? 1 : -1) * 0.6, sc = f & 4 ? 1.08 : 0.93;
             for (i = lo[k]; i <= hi[k]; i++) {
@@ -907,14 +1044,12 @@ static void test_components(void **state)
         }
         memcpy(r, s, sizeof r);
         ft__ertc_apply(mc, ft__model_ertc(mc), im, r);
-        for (k = 0; k < 6; k++) {
+        for (k = 0; k < 8; k++) {
             e0[k] += part_err(s, &gt, lo[k], hi[k]) / 8;
             e1[k] += part_err(r, &gt, lo[k], hi[k]) / 8;
         }
-        for (i = 0; i < 17; i++) { /* the jaw: no component */
-            assert_true(r[2 * i] == s[2 * i]);
-            assert_true(r[2 * i + 1] == s[2 * i + 1]);
-        }
+        /* the chin (8): in no component */
+        assert_true(r[16] == s[16] && r[17] == s[17]);
         /* the default fit: the cascade with its re-fits (above
          * FT__ERT_COMP_REFINE, no eye blend), then the components */
         ft_fit_opts_init(&fo);
@@ -941,8 +1076,9 @@ static void test_components(void **state)
                 la.pt[i].y = (float)w1[2 * i + 1];
             }
             assert_memory_equal(&la, &lb, sizeof la);
-            for (i = 0; i < 17; i++)
-                assert_true(w0[2 * i] == w1[2 * i] && w0[2 * i + 1] == w1[2 * i + 1]);
+            /* the chin stays, the jaw halves and the rest move */
+            assert_true(w0[16] == w1[16] && w0[17] == w1[17]);
+            assert_true(memcmp(w0, w1, 16 * sizeof w0[0]) != 0);
             assert_true(memcmp(w0 + 34, w1 + 34, 102 * sizeof w0[0]) != 0);
         }
         /* --method ert: the cascade alone */
@@ -954,9 +1090,11 @@ static void test_components(void **state)
     }
     print_message("components from moved true shapes: eye %.2f -> %.2f px, other "
                   "eye %.2f -> %.2f px, mouth %.2f -> %.2f px, brows %.2f, %.2f -> "
-                  "%.2f, %.2f px, nose %.2f -> %.2f px\n", e0[0], e1[0], e0[1], e1[1],
-                  e0[2], e1[2], e0[3], e0[4], e1[3], e1[4], e0[5], e1[5]);
-    for (k = 0; k < 6; k++)
+                  "%.2f, %.2f px, nose %.2f -> %.2f px, jaw halves %.2f, %.2f -> %.2f, "
+                  "%.2f px\n", e0[0], e1[0], e0[1], e1[1],
+                  e0[2], e1[2], e0[3], e0[4], e1[3], e1[4], e0[5], e1[5], e0[6], e0[7],
+                  e1[6], e1[7]);
+    for (k = 0; k < 8; k++)
         assert_true(e1[k] < 0.6 * e0[k]);
     /* the same seed, the same components; another seed, others */
     ft_shape_model_destroy(mc2);
@@ -974,17 +1112,100 @@ static void test_components(void **state)
     ft_shape_model_destroy(mc);
 }
 
+/* The points' origin (ft_shape_train_opts.pts_origin, FT__ERTC_PTS1): the
+ * faces' points written 1 pixel right and down, as 300-W's .pts put the
+ * top-left pixel centre at (1, 1). Trained with pts_origin 1 the
+ * components mirror the faces about the right axis: on faces not trained
+ * on both eyes (the second fitted on the mirrored image) land on the
+ * shifted points; trained with 0 the mirrored faces were 2 pixels off and
+ * the eyes come out left of them (on these drawn faces about -0.1 and
+ * -0.25 px, against 0.0 and -0.03: the twin eye most; a fit that mirrors
+ * about the other axis than its training puts the twin eye 2 px off). */
+static void test_pts_origin(void **state)
+{
+    char dir1[600], path[700], src[700];
+    ft_shape_train_opts o;
+    ft_shape_model *mc[2] = {NULL, NULL};
+    double bias[2][2] = {{0, 0}, {0, 0}};
+    uint32_t rs = 4242;
+    int f, i, k, org;
+    (void)state;
+    snprintf(dir1, sizeof dir1, "%s/faces1", FT_TMP_DIR);
+    mkdir(dir1, 0777);
+    for (f = 0; f < NFACES; f++) {
+        ft_landmarks l1 = g_gt[f];
+        char *text = NULL;
+        FILE *fp;
+        for (i = 0; i < 68; i++) {
+            l1.pt[i].x += 1;
+            l1.pt[i].y += 1;
+        }
+        snprintf(src, sizeof src, "%s/f%02d.png", g_dir, f);
+        snprintf(path, sizeof path, "%s/f%02d.png", dir1, f);
+        {
+            uint8_t *png = NULL;
+            size_t plen = 0;
+            assert_int_equal(ft_read_file(src, (size_t)1 << 20, &png, &plen), FT_OK);
+            assert_int_equal(ft_write_file_atomic(path, png, plen), FT_OK);
+            ft_free(png);
+        }
+        assert_int_equal(ft_landmarks_format_pts(&l1, &text), FT_OK);
+        snprintf(path, sizeof path, "%s/f%02d.pts", dir1, f);
+        fp = fopen(path, "w");
+        assert_non_null(fp);
+        fputs(text, fp);
+        fclose(fp);
+        free(text);
+    }
+    train_opts(7, 1, &o);
+    o.components = 1;
+    for (org = 0; org < 2; org++) {
+        o.pts_origin = org;
+        assert_int_equal(ft_shape_train_components(dir1, &o, g_m, &mc[org]), FT_OK);
+        assert_int_equal(!!(ft__model_ertc(mc[org])->p[0].flags & FT__ERTC_PTS1), org);
+    }
+    for (f = 0; f < 8; f++) {
+        ft_landmarks gt;
+        ft_image *im = new_face(&rs, &gt);
+        double s[FT__SM_DIM], r[FT__SM_DIM];
+        assert_non_null(im);
+        for (i = 0; i < 68; i++) {
+            s[2 * i] = gt.pt[i].x + 1;
+            s[2 * i + 1] = gt.pt[i].y + 1;
+        }
+        for (i = 36; i < 48; i++) /* both eyes moved */
+            s[2 * i] += f & 1 ? 0.8 : -0.8;
+        for (org = 0; org < 2; org++) {
+            memcpy(r, s, sizeof r);
+            ft__ertc_apply(mc[org], ft__model_ertc(mc[org]), im, r);
+            for (k = 0; k < 2; k++)
+                for (i = 36 + 6 * k; i < 42 + 6 * k; i++)
+                    bias[org][k] += (r[2 * i] - (gt.pt[i].x + 1)) / 48;
+        }
+        ft_image_destroy(im);
+    }
+    print_message("eyes' mean x error, points at (1, 1): pts_origin 0 %+.2f, %+.2f px; "
+                  "1 %+.2f, %+.2f px\n", bias[0][0], bias[0][1], bias[1][0], bias[1][1]);
+    for (k = 0; k < 2; k++)
+        assert_true(fabs(bias[1][k]) < 0.15);
+    assert_true(bias[0][1] < bias[1][1] - 0.12); /* the twin eye */
+    ft_shape_model_destroy(mc[0]);
+    ft_shape_model_destroy(mc[1]);
+}
+
 /* load_mutated on g_cbuf (the model with components) */
 static ft_status load_cmut(size_t off, uint32_t v, size_t cut, char *why, size_t cap)
 {
     return load_mutated_buf(g_cbuf, g_clen, off, v, cut, why, cap);
 }
 
-/* The component section (version 6): every field checked on load; a
- * version 5 file holds none; a version 6 file must. */
+/* The component section (versions 6 and 7): every field checked on load;
+ * a version 5 file holds none; a version 6 file must, with at least one
+ * part; a version 7 file must, empty without components. */
 static void test_comp_sections(void **state)
 {
-    size_t c0 = g_len - 8, p0 = c0 + 8, e0 = p0 + 20;
+    size_t c0 = g_len - 16, p0 = c0 + 8, e0 = p0 + 20;
+    int k;
     uint32_t eye1 = ft_test_get_le32(g_cbuf + p0 + 8); /* points 32-63 */
     char why[256];
     ft_shape_model *m = NULL;
@@ -995,7 +1216,9 @@ static void test_comp_sections(void **state)
     assert_int_equal(load_cmut(c0 + 4, 0, 0, why, sizeof why), FT_ERR_CORRUPT);
     assert_int_equal(load_cmut(c0 + 4, 9, 0, why, sizeof why), FT_ERR_CORRUPT);
     assert_non_null(strstr(why, "component count"));
-    assert_int_equal(load_cmut(p0, 4, 0, why, sizeof why), FT_ERR_CORRUPT);
+    /* g_cbuf's components were trained with the default pts_origin 1 */
+    assert_int_equal(ft_test_get_le32(g_cbuf + p0), FT__ERTC_TWIN | FT__ERTC_PTS1);
+    assert_int_equal(load_cmut(p0, 8, 0, why, sizeof why), FT_ERR_CORRUPT);
     assert_non_null(strstr(why, "flags"));
     assert_int_equal(load_cmut(p0 + 12, 1u << 4, 0, why, sizeof why), FT_ERR_CORRUPT);
     assert_non_null(strstr(why, "beyond 67"));
@@ -1012,26 +1235,77 @@ static void test_comp_sections(void **state)
     assert_int_equal(load_cmut(e0 + 32 + 12, 0, 0, why, sizeof why), FT_ERR_CORRUPT);
     assert_non_null(strstr(why, "anchored off"));
     assert_int_equal(load_cmut(e0 + 32 + 12, 68, 0, why, sizeof why), FT_ERR_CORRUPT);
+    {   /* its splits (at most 256 features): u8 indices */
+        const ft__ert *pe;
+        size_t sp;
+        uint32_t w, nf;
+        assert_int_equal(ft_shape_model_load_mem(g_cbuf, g_clen, &m), FT_OK);
+        pe = ft__model_ertc(m)->p[0].e;
+        nf = (uint32_t)pe->n_feat;
+        assert_true(nf <= 256);
+        sp = e0 + 32 + 12 + (size_t)nf * 12 + (size_t)pe->n_basis * FT__SM_DIM * 4;
+        w = ft_test_get_le32(g_cbuf + sp);
+        assert_int_equal(w & 0xffu, pe->st[0].fa[0]);
+        assert_int_equal(w >> 8 & 0xffu, pe->st[0].fb[0]);
+        ft_shape_model_destroy(m);
+        m = NULL;
+        assert_int_equal(load_cmut(sp, (w & ~0xffu) | nf, 0, why, sizeof why),
+                         FT_ERR_CORRUPT);
+        assert_non_null(strstr(why, "feature index"));
+    }
     /* cut short, bytes left over */
     {
         ft_status st = load_cmut(e0 + 100, 0, 8, why, sizeof why);
         assert_true(st == FT_ERR_TRUNCATED || st == FT_ERR_CORRUPT);
     }
     assert_int_equal(load_cmut(g_clen - 12, 0, 4, why, sizeof why), FT_ERR_TRUNCATED);
-    /* version 5 has no component section: the bytes after the cascade */
-    assert_int_equal(load_cmut(4, 5, 0, why, sizeof why), FT_ERR_CORRUPT);
-    assert_non_null(strstr(why, "unexpected bytes"));
-    /* version 6 without it (a file cut where it begins): truncated */
+    /* the empty section of a model without components: read as none */
+    assert_int_equal(ft_test_get_le32(g_buf + c0), FT__ERTC_TAG);
+    assert_int_equal(ft_test_get_le32(g_buf + c0 + 4), 0);
+    assert_int_equal(ft_shape_model_load_mem(g_buf, g_len, &m), FT_OK);
+    assert_null(ft__model_ertc(m));
+    ft_shape_model_destroy(m);
+    m = NULL;
+    /* version 7 without it (a file cut where it begins): truncated */
+    assert_int_equal(load_mutated_buf(g_buf, g_len, c0, 0, 8, why, sizeof why),
+                     FT_ERR_TRUNCATED);
+    assert_non_null(strstr(why, "component section"));
+    /* the older forms: version 5 has no component section (the bytes after
+     * the cascade), version 6 must hold one with a part */
     {
-        uint8_t *b = malloc(g_len);
-        assert_non_null(b);
-        memcpy(b, g_buf, g_len);
-        ft_test_le32(b + 4, 6);
-        ft_test_model_reseal(b, g_len);
-        assert_int_equal(ft_shape_model_load_mem(b, g_len, &m), FT_ERR_TRUNCATED);
-        assert_null(m);
-        assert_non_null(strstr(ft_last_error(), "component section"));
-        free(b);
+        uint8_t *b5, *b6;
+        size_t l5, l6;
+        assert_int_equal(ft_shape_model_load_mem(g_cbuf, g_clen, &m), FT_OK);
+        /* version 6 holds no FT__ERTC_PTS1 */
+        assert_int_equal(ft__shape_model_encode_version(m, 6, &b6, &l6),
+                         FT_ERR_INVALID_ARG);
+        for (k = 0; k < m->comp->n; k++)
+            m->comp->p[k].flags &= ~FT__ERTC_PTS1;
+        assert_int_equal(ft__shape_model_encode_version(m, 6, &b6, &l6), FT_OK);
+        assert_int_equal(ft__shape_model_encode_version(m, 5, &b5, &l5), FT_OK);
+        ft_shape_model_destroy(m);
+        m = NULL;
+        assert_int_equal(ft_test_get_le32(b6 + 4), 6);
+        assert_int_equal(load_mutated_buf(b6, l6, 4, 6, 0, why, sizeof why), FT_OK);
+        assert_int_equal(load_mutated_buf(b6, l6, l5 - 8 + 8, FT__ERTC_TWIN | FT__ERTC_PTS1,
+                                          0, why, sizeof why),
+                         FT_ERR_CORRUPT);
+        assert_non_null(strstr(why, "flags"));
+        assert_int_equal(load_mutated_buf(b6, l6, 4, 5, 0, why, sizeof why),
+                         FT_ERR_CORRUPT);
+        assert_non_null(strstr(why, "unexpected bytes"));
+        assert_int_equal(load_mutated_buf(b5, l5, 4, 6, 0, why, sizeof why),
+                         FT_ERR_TRUNCATED);
+        assert_non_null(strstr(why, "component section"));
+        /* version 6: no empty section; no version 6 without components */
+        assert_int_equal(load_mutated_buf(b6, l6, l5 - 4, 0, 0, why, sizeof why),
+                         FT_ERR_CORRUPT);
+        assert_non_null(strstr(why, "component count"));
+        free(b6);
+        assert_int_equal(ft__shape_model_encode_version(g_m, 6, &b6, &l6),
+                         FT_ERR_INVALID_ARG);
+        assert_null(b6);
+        free(b5);
     }
 }
 
@@ -1042,6 +1316,7 @@ int main(void)
         cmocka_unit_test(test_train_options),
         cmocka_unit_test(test_fit_improves),
         cmocka_unit_test(test_round_trip),
+        cmocka_unit_test(test_leaf_forms),
         cmocka_unit_test(test_bad_sections),
         cmocka_unit_test(test_methods),
         cmocka_unit_test(test_track),
@@ -1050,6 +1325,7 @@ int main(void)
         cmocka_unit_test(test_lost_box),
         cmocka_unit_test(test_fit_face_pick),
         cmocka_unit_test(test_components),
+        cmocka_unit_test(test_pts_origin),
         cmocka_unit_test(test_comp_sections),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

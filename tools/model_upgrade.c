@@ -1,23 +1,25 @@
 /* ft_model_upgrade IN [OUT]: rewrite a shape model file (.ftsm, any
- * version this build reads: 2 to 6) in the current format (version 6
- * for a model with component cascades, else 5: doc/model-format.md), OUT
- * defaulting to IN (replaced atomically).
+ * version this build reads: 2 to 7) in the current format (version 7 for
+ * a model with a regression cascade, its leaves as int8 times a
+ * multiplier per tree and coefficient; 5 for an ASM-only model:
+ * doc/model-format.md), OUT defaulting to IN (replaced atomically).
  *
  *   build/ft_model_upgrade models/shape68.ftsm
  *
- * Only the container changes: the model is loaded with the validating
- * loader and written by the library's encoder; before anything is written
- * the output is loaded again and must encode to the very same bytes, and
- * for a version 4 input (the format before the XXH3 checksum) every byte
- * between the version field and the checksum must be the input's (the
- * same header, ASM data and cascade section). Exit status: 0 written,
- * 1 a file that does not load or a check that fails, 2 usage. */
+ * The model is loaded with the validating loader and written by the
+ * library's encoder; before anything is written the output is loaded
+ * again and must encode to the very same bytes. For an input of versions
+ * 4 to 6 with a cascade the leaves are rounded to the version 7 form
+ * (the report says "leaves quantised"); an ASM-only
+ * version 4 file must keep every byte between the version field and the
+ * checksum (the same header and ASM data). Exit status: 0 written, 1 a
+ * file that does not load or a check that fails, 2 usage. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "facetoon/facetoon.h"
-#include "shape/shape_internal.h"
+#include "shape/ert_comp.h"
 
 static int fail(const char *path, const char *what)
 {
@@ -38,8 +40,8 @@ int main(int argc, char **argv)
     if (argc < 2 || argc > 3 || argv[1][0] == '-') {
         fprintf(stderr, "usage: ft_model_upgrade IN.ftsm [OUT.ftsm]\n"
                         "rewrites a shape model in the current format (version "
-                        "%d with component cascades, else %d; OUT defaults to "
-                        "IN)\n", FT__SM_VERSION, FT__SM_VERSION_XXH);
+                        "%d with a regression cascade, else %d; OUT defaults "
+                        "to IN)\n", FT__SM_VERSION, FT__SM_VERSION_XXH);
         return 2;
     }
     in = argv[1];
@@ -62,8 +64,8 @@ int main(int argc, char **argv)
         rc = fail(in, "the rewritten model does not read back as written");
         goto done;
     }
-    /* version 4 -> 5 changes the version field and the checksum only */
-    if (info.version == FT__SM_VERSION_FNV &&
+    /* an ASM-only version 4 file: version field and checksum only */
+    if (info.version == FT__SM_VERSION_FNV && !m->ert &&
         (elen != olen + 4 || memcmp(enc, old, 4) != 0 ||
          memcmp(enc + 8, old + 8, olen - 12) != 0)) {
         rc = fail(in, "the version 4 content changed in the rewrite");
@@ -76,7 +78,8 @@ int main(int argc, char **argv)
     snprintf(what, sizeof what, "version %d (%zu bytes) -> %s: version %d (%zu bytes)%s",
              info.version, olen, out,
              (int)(enc[4] | enc[5] << 8 | enc[6] << 16 | (unsigned)enc[7] << 24), elen,
-             info.version == FT__SM_VERSION_FNV ? ", content unchanged" : "");
+             !m->ert ? ", content unchanged"
+             : info.version < FT__SM_VERSION_Q8 ? ", leaves quantised" : "");
     printf("ft_model_upgrade: %s: %s\n", in, what);
     rc = 0;
 done:

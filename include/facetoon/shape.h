@@ -259,7 +259,14 @@ typedef struct ft_shape_train_opts {
     int components;     /* 1 (default, with the cascade): also train the
                            component refinement cascades (one eye model for
                            both eyes, the mouth) that FT_FIT_AUTO runs after
-                           the cascade (format version 6); 0: none */
+                           the cascade (format version 7); 0: none */
+    int pts_origin;     /* where the .pts points put the centre of the
+                           top-left pixel: 1 (default) at (1, 1), as the
+                           iBUG 300-W annotations (measured: their mirrored
+                           faces line up so); 0 at (0, 0), facetoon's own
+                           convention. The component cascades mirror
+                           their training faces and their fit by it
+                           (doc/model-format.md, FT__ERTC_PTS1) */
 } ft_shape_train_opts;
 
 FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);

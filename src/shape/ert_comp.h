@@ -25,6 +25,10 @@
 #define FT__ERTC_AVG 2u  /* also run on the mirrored image (points and
                             image mirrored), the two averaged (a
                             mirror-symmetric part: the mouth) */
+#define FT__ERTC_PTS1 4u /* (version 7) trained on points whose top-left
+                            pixel centre is (1, 1), as 300-W's .pts: the
+                            mirror of x in an image w pixels wide is
+                            w + 1 - x (else w - 1 - x) */
 
 typedef struct ft__ertc_part {
     unsigned flags;     /* FT__ERTC_* */
@@ -38,16 +42,24 @@ typedef struct ft__ertc {
 
 void ft__ertc_free(ft__ertc *c);
 
-/* The section (after the face's cascade section of a version 6 file):
- * encode into a malloc'ed buffer (length a multiple of 4); decode and
- * validate [buf, buf + len) exactly; the sizes alone (before the
- * checksum, nothing allocated). Errors FT_ERR_TRUNCATED, FT_ERR_CORRUPT,
- * FT_ERR_NOMEM. */
-ft_status ft__ertc_encode(const ft__ertc *c, uint8_t **buf, size_t *len);
-ft_status ft__ertc_decode(const uint8_t *buf, size_t len, ft__ertc **out,
-                          char *detail, size_t cap);
-ft_status ft__ertc_check_size(const uint8_t *buf, size_t len, char *detail,
-                              size_t cap);
+/* The section (after the face's cascade section of a version 6 or 7
+ * file; its cascades in that version's form): encode into a malloc'ed
+ * buffer (length a multiple of 4; c NULL: the empty section of version 7);
+ * decode and validate [buf, buf + len) exactly (*out NULL for an empty
+ * section); the sizes alone (before the checksum, nothing allocated).
+ * Errors FT_ERR_TRUNCATED, FT_ERR_CORRUPT, FT_ERR_NOMEM. */
+ft_status ft__ertc_encode(const ft__ertc *c, int version, uint8_t **buf,
+                          size_t *len);
+ft_status ft__ertc_decode(const uint8_t *buf, size_t len, int version,
+                          ft__ertc **out, char *detail, size_t cap);
+ft_status ft__ertc_check_size(const uint8_t *buf, size_t len, int version,
+                              char *detail, size_t cap);
+
+/* s (a whole shape, image coordinates of a w pixels wide image whose
+ * top-left pixel centre is (origin, origin)) seen in the mirrored image,
+ * every point swapped with its mirror partner (ft__ert_flip for origin
+ * 0): x -> w - 1 + 2 origin - x. */
+void ft__ertc_flip(const double *s, int w, int origin, double *o);
 
 /* The model's component cascades (NULL: none). */
 const ft__ertc *ft__model_ertc(const ft_shape_model *m);
@@ -62,7 +74,7 @@ void ft__ertc_apply_flags(const ft_shape_model *m, const ft__ertc *c,
                           const ft_image *img, unsigned skip, double *shape);
 
 /* Components to train (bits of ft__ertc_train_opts.which; default eye,
- * mouth, brow and nose: held-out doc/bench-shape-fit.md) */
+ * mouth, brow, nose and jaw half: held-out doc/bench-shape-fit.md) */
 enum {
     FT__ERTC_EYE = 1u,        /* points 36-41 (and, twin, 42-47) */
     FT__ERTC_EYE_BROW = 2u,   /* 17-21 + 36-41 (twin 22-26 + 42-47) */
@@ -83,13 +95,23 @@ typedef struct ft__ertc_perturb {
     float shift_x, shift_y, log_scale, angle, shape_k;
 } ft__ertc_perturb;
 
+/* The size of one component's cascade: stages, trees per stage, basis
+ * vectors (at most twice the part's points). */
+typedef struct ft__ertc_size {
+    int n_stages, n_trees, n_basis;
+} ft__ertc_size;
+
 typedef struct ft__ertc_train_opts {
     unsigned which;     /* FT__ERTC_* bits */
-    int n_stages, n_trees, depth, n_feat, n_basis, oversample;
+    ft__ertc_size size[6]; /* by component bit 0..5 */
+    int depth, n_feat, oversample;
     float radius_px;    /* box filter radius (the face's cascade: 40) */
     ft__ertc_perturb perturb[6]; /* by component bit 0..5 */
     float spread;       /* every perturbation's spread times this (1) */
     int mirror, use_weights, threads;
+    int pts_origin;     /* 1: the points' top-left pixel centre is (1, 1)
+                           (300-W): mirrored as such (FT__ERTC_PTS1); 0:
+                           (0, 0) */
     unsigned seed;      /* a stream of its own (not the face cascade's) */
     void (*progress)(void *user, int done, int total);
     void *user;

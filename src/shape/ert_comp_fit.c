@@ -10,16 +10,26 @@ const ft__ertc *ft__model_ertc(const ft_shape_model *m)
     return m ? m->comp : NULL;
 }
 
+void ft__ertc_flip(const double *s, int w, int origin, double *o)
+{
+    int i;
+    ft__ert_flip(s, w, o);
+    if (origin)
+        for (i = 0; i < FT__SM_NPTS; i++)
+            o[2 * i] += 2.0 * origin;
+}
+
 /* the part's cascade from start (image coordinates) on the mirrored image:
  * the result in image coordinates */
-static void ft__ertc_run_mirrored(const ft_shape_model *m, const ft__ert *e,
+static void ft__ertc_run_mirrored(const ft_shape_model *m, const ft__ertc_part *p,
                                   const ft_image *img, const double *start,
                                   double *out)
 {
     double t[FT__SM_DIM];
-    ft__ert_flip(start, img->width, t);
-    ft__ert_run(m, e, img, 1, e->n_stages, t);
-    ft__ert_flip(t, img->width, out);
+    int org = p->flags & FT__ERTC_PTS1 ? 1 : 0;
+    ft__ertc_flip(start, img->width, org, t);
+    ft__ert_run(m, p->e, img, 1, p->e->n_stages, t);
+    ft__ertc_flip(t, img->width, org, out);
 }
 
 void ft__ertc_apply(const ft_shape_model *m, const ft__ertc *c,
@@ -43,7 +53,7 @@ void ft__ertc_apply_flags(const ft_shape_model *m, const ft__ertc *c,
         memcpy(s, in, sizeof s);
         ft__ert_run(m, e, img, 0, e->n_stages, s);
         if (fl & FT__ERTC_AVG) {
-            ft__ertc_run_mirrored(m, e, img, in, u);
+            ft__ertc_run_mirrored(m, p, img, in, u);
             for (i = 0; i < FT__SM_DIM; i++)
                 s[i] = 0.5 * (s[i] + u[i]);
         }
@@ -55,7 +65,7 @@ void ft__ertc_apply_flags(const ft_shape_model *m, const ft__ertc *c,
         if (fl & FT__ERTC_TWIN) {
             /* the mirror partners' points are the part's points in the
              * mirrored image */
-            ft__ertc_run_mirrored(m, e, img, in, u);
+            ft__ertc_run_mirrored(m, p, img, in, u);
             for (i = 0; i < FT__SM_NPTS; i++)
                 if (e->part[i]) {
                     int j = ft_shape_mirror_index(i);

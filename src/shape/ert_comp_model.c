@@ -18,15 +18,16 @@ void ft__ertc_free(ft__ertc *c)
     ft__free(c);
 }
 
-ft_status ft__ertc_encode(const ft__ertc *c, uint8_t **buf, size_t *len)
+ft_status ft__ertc_encode(const ft__ertc *c, int version, uint8_t **buf,
+                          size_t *len)
 {
     ft__le_wr w = {NULL, 0, 0, 0};
-    int k, i;
+    int k, i, n = c ? c->n : 0;
     *buf = NULL;
     *len = 0;
     ft__le_wr_u32(&w, FT__ERTC_TAG);
-    ft__le_wr_u32(&w, (uint32_t)c->n);
-    for (k = 0; k < c->n && !w.oom; k++) {
+    ft__le_wr_u32(&w, (uint32_t)n);
+    for (k = 0; k < n && !w.oom; k++) {
         const ft__ert *e = c->p[k].e;
         uint32_t mask[3] = {0, 0, 0};
         uint8_t *eb, *q;
@@ -37,7 +38,7 @@ ft_status ft__ertc_encode(const ft__ertc *c, uint8_t **buf, size_t *len)
         ft__le_wr_u32(&w, c->p[k].flags);
         for (i = 0; i < 3; i++)
             ft__le_wr_u32(&w, mask[i]);
-        if (ft__ert_encode(e, &eb, &el) != FT_OK) {
+        if (ft__ert_encode(e, version, &eb, &el) != FT_OK) {
             w.oom = 1;
             break;
         }
@@ -59,7 +60,7 @@ ft_status ft__ertc_encode(const ft__ertc *c, uint8_t **buf, size_t *len)
 /* The header of part k at p (left bytes): flags, points, cascade length;
  * checks all but the cascade's bytes. */
 static ft_status ft__ertc_part_head(const uint8_t *p, size_t left, int k,
-                                    unsigned *flags, unsigned char *part,
+                                    int version, unsigned *flags, unsigned char *part,
                                     size_t *elen, char *detail, size_t cap)
 {
     uint32_t mask[3];
@@ -72,7 +73,8 @@ static ft_status ft__ertc_part_head(const uint8_t *p, size_t left, int k,
     for (i = 0; i < 3; i++)
         mask[i] = ft__le_u32(p + 4 + 4 * i);
     *elen = ft__le_u32(p + 16);
-    if (*flags & ~(FT__ERTC_TWIN | FT__ERTC_AVG)) {
+    if (*flags & ~(FT__ERTC_TWIN | FT__ERTC_AVG |
+                   (version >= FT__SM_VERSION_Q8 ? FT__ERTC_PTS1 : 0u))) {
         ft__set_detail(detail, cap, "component %d: bad flags 0x%x", k, *flags);
         return FT_ERR_CORRUPT;
     }
@@ -106,8 +108,8 @@ static ft_status ft__ertc_part_head(const uint8_t *p, size_t left, int k,
     return FT_OK;
 }
 
-static ft_status ft__ertc_walk(const uint8_t *buf, size_t len, ft__ertc *c,
-                               char *detail, size_t cap)
+static ft_status ft__ertc_walk(const uint8_t *buf, size_t len, int version,
+                               ft__ertc *c, char *detail, size_t cap)
 {
     size_t off = 8;
     uint32_t n;
@@ -122,7 +124,8 @@ static ft_status ft__ertc_walk(const uint8_t *buf, size_t len, ft__ertc *c,
         return FT_ERR_CORRUPT;
     }
     n = ft__le_u32(buf + 4);
-    if (n < 1 || n > FT__ERTC_MAX) {
+    /* version 7 writes an empty section for a model without components */
+    if (n < (version >= FT__SM_VERSION_Q8 ? 0u : 1u) || n > FT__ERTC_MAX) {
         ft__set_detail(detail, cap, "bad component count %u", (unsigned)n);
         return FT_ERR_CORRUPT;
     }
@@ -130,17 +133,17 @@ static ft_status ft__ertc_walk(const uint8_t *buf, size_t len, ft__ertc *c,
         unsigned flags;
         unsigned char part[FT__SM_NPTS];
         size_t el;
-        st = ft__ertc_part_head(buf + off, len - off, k, &flags, part, &el, detail,
-                                cap);
+        st = ft__ertc_part_head(buf + off, len - off, k, version, &flags, part, &el,
+                                detail, cap);
         if (st != FT_OK)
             return st;
         off += 20;
         if (!c) {
-            st = ft__ert_check_size(buf + off, el, FT__SM_VERSION, NULL, detail, cap);
+            st = ft__ert_check_size(buf + off, el, version, NULL, detail, cap);
         } else {
             ft__ert *e = NULL;
             int i, a;
-            st = ft__ert_decode(buf + off, el, FT__SM_VERSION, &e, detail, cap);
+            st = ft__ert_decode(buf + off, el, version, &e, detail, cap);
             if (st == FT_OK) {
                 c->p[c->n].flags = flags;
                 c->p[c->n].e = e;
@@ -173,14 +176,14 @@ static ft_status ft__ertc_walk(const uint8_t *buf, size_t len, ft__ertc *c,
     return FT_OK;
 }
 
-ft_status ft__ertc_check_size(const uint8_t *buf, size_t len, char *detail,
-                              size_t cap)
+ft_status ft__ertc_check_size(const uint8_t *buf, size_t len, int version,
+                              char *detail, size_t cap)
 {
-    return ft__ertc_walk(buf, len, NULL, detail, cap);
+    return ft__ertc_walk(buf, len, version, NULL, detail, cap);
 }
 
-ft_status ft__ertc_decode(const uint8_t *buf, size_t len, ft__ertc **out,
-                          char *detail, size_t cap)
+ft_status ft__ertc_decode(const uint8_t *buf, size_t len, int version,
+                          ft__ertc **out, char *detail, size_t cap)
 {
     ft__ertc *c = ft__calloc(1, sizeof *c);
     ft_status st;
@@ -189,8 +192,8 @@ ft_status ft__ertc_decode(const uint8_t *buf, size_t len, ft__ertc **out,
         ft__set_detail(detail, cap, "out of memory");
         return FT_ERR_NOMEM;
     }
-    st = ft__ertc_walk(buf, len, c, detail, cap);
-    if (st != FT_OK) {
+    st = ft__ertc_walk(buf, len, version, c, detail, cap);
+    if (st != FT_OK || c->n == 0) { /* an empty section: no components */
         ft__ertc_free(c);
         return st;
     }

@@ -42,14 +42,19 @@ void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
         {0.055f, 0.077f, 0.050f, 0.031f, 0.38f}, /* nose */
         {0.082f, 0.113f, 0.058f, 0.053f, 0.54f}, /* jaw half */
     };
+    /* the eye, eye and brow, mouth, brow, nose, jaw half: held-out,
+     * doc/bench-shape-fit.md "fifth session" */
+    static const ft__ertc_size sz[6] = {
+        {6, 500, 12}, {6, 200, 8}, {6, 500, 16}, {6, 500, 10}, {6, 500, 12}, {6, 500, 16},
+    };
     int k;
     memset(o, 0, sizeof *o);
-    o->which = FT__ERTC_EYE | FT__ERTC_MOUTH | FT__ERTC_BROW | FT__ERTC_NOSE;
-    o->n_stages = 6;
-    o->n_trees = 200;
+    o->which = FT__ERTC_EYE | FT__ERTC_MOUTH | FT__ERTC_BROW | FT__ERTC_NOSE |
+               FT__ERTC_JAW;
+    for (k = 0; k < 6; k++)
+        o->size[k] = sz[k];
     o->depth = 4;
     o->n_feat = 200;
-    o->n_basis = 8;
     o->oversample = 10;
     o->radius_px = 100.0f;
     o->spread = 1.0f;
@@ -119,7 +124,7 @@ static void ft__ertc_starts(const ft_shape_model *m, const ft__ert_face *faces,
             double gt[FT__SM_DIM], gn[FT__SM_DIM];
             ft__sim G;
             if (flip)
-                ft__ert_flip(faces[f].gt, w, gt);
+                ft__ertc_flip(faces[f].gt, w, o->pts_origin, gt);
             else
                 memcpy(gt, faces[f].gt, sizeof gt);
             ft__ertc_normalise(e, mean, gt, gn, &G);
@@ -175,7 +180,8 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
     int k, i, ns;
     *out = NULL;
     if (n < 2 || !o->which || (o->which >> 6) || o->oversample < 1 ||
-        o->oversample > 100 || !(o->spread >= 0 && o->spread <= 4)) {
+        o->oversample > 100 || !(o->spread >= 0 && o->spread <= 4) ||
+        (o->pts_origin != 0 && o->pts_origin != 1)) {
         ft__set_detail(detail, cap, "bad component training options");
         return FT_ERR_INVALID_ARG;
     }
@@ -214,11 +220,11 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         eo.part = proto.part;
         eo.radius_px = o->radius_px;
         eo.box_pad = 0.3f;
-        eo.n_stages = o->n_stages;
-        eo.n_trees = o->n_trees;
+        eo.n_stages = o->size[k].n_stages;
+        eo.n_trees = o->size[k].n_trees;
         eo.depth = o->depth;
         eo.n_feat = o->n_feat;
-        eo.n_basis = o->n_basis < 2 * np ? o->n_basis : 2 * np;
+        eo.n_basis = o->size[k].n_basis < 2 * np ? o->size[k].n_basis : 2 * np;
         eo.lambda = (float)rr;
         eo.local_r0 = 1.5 * rr;
         eo.local_r1 = 0.4 * rr;
@@ -230,7 +236,7 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
                                    detail, cap);
         if (st != FT_OK)
             goto fail;
-        c->p[c->n].flags = d->flags;
+        c->p[c->n].flags = d->flags | (o->pts_origin ? FT__ERTC_PTS1 : 0u);
         c->n++;
     }
     *out = c;

@@ -22,6 +22,10 @@
 
 #define FT__ERT_TAG 0x31545245u /* "ERT1" little-endian: format version 3 */
 #define FT__ERT_TAG2 0x32545245u /* "ERT2": version 4, per-stage flags */
+#define FT__ERT_TAG3 0x33545245u /* "ERT3": version 7, int8 leaves */
+#define FT__ERT_QMAX 127         /* version 7 leaf: int8 -127..127 times a
+                                    multiplier 1..255 per tree and basis
+                                    coefficient */
 #define FT__ERT_RESTART 1u       /* stage flag: restart from the mean */
 #define FT__ERT_MAX_STAGES 32
 #define FT__ERT_MAX_DEPTH 8
@@ -73,12 +77,19 @@ const ft__ert *ft__model_ert(const ft_shape_model *m);
 ft_status ft__ert_alloc_stages(ft__ert *e);
 void ft__ert_free(ft__ert *e);
 
-/* File section (doc/model-format.md): encode (the current format, model
- * version 4) into a malloc'ed buffer whose length is a multiple of 4;
- * decode and validate the bytes [buf, buf + len) of a model file of
- * `version` (3: "ERT1" without stage flags, 4: "ERT2") (FT_ERR_TRUNCATED,
- * FT_ERR_CORRUPT, FT_ERR_NOMEM). */
-ft_status ft__ert_encode(const ft__ert *e, uint8_t **buf, size_t *len);
+/* File section (doc/model-format.md): encode for a model file of
+ * `version` (4 to 6: "ERT2", int16 leaves; 7: "ERT3", the leaves as int8
+ * times a multiplier per tree and coefficient, ft__ert_quantize's values)
+ * into a malloc'ed buffer whose length is a multiple of 4; decode and
+ * validate the bytes [buf, buf + len) of a model file of `version` (3:
+ * "ERT1" without stage flags, 4 to 6: "ERT2", 7: "ERT3")
+ * (FT_ERR_TRUNCATED, FT_ERR_CORRUPT, FT_ERR_NOMEM). */
+ft_status ft__ert_encode(const ft__ert *e, int version, uint8_t **buf, size_t *len);
+/* The leaves rounded in place to what a version 7 file holds (the int16
+ * values the decoder rebuilds: int8 times the multiplier ceil(M / 127) of
+ * each tree's coefficient, M its largest magnitude); leaves so rounded
+ * stay as they are, so a model re-encodes to the same bytes. */
+void ft__ert_quantize(ft__ert *e);
 ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
                          ft__ert **out, char *detail, size_t cap);
 /* The section's sizes against its length only (nothing allocated): run

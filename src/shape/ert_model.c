@@ -59,16 +59,112 @@ ft_status ft__ert_alloc_stages(ft__ert *e)
     return FT_OK;
 }
 
+/* ---- leaves of version 7: int8 times a multiplier per tree and basis
+ * coefficient ---------------------------------------------------------- */
+
+/* The largest magnitude M of one tree's coefficient over its n leaves
+ * v[0], v[step], ... */
+static int ft__ert_qgroup_max(const int16_t *v, size_t n, size_t step)
+{
+    int mx = 0;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        int a = v[i * step] < 0 ? -v[i * step] : v[i * step];
+        if (a > mx)
+            mx = a;
+    }
+    return mx;
+}
+
+/* its multiplier: ceil(M / 127), 1..255 (1 for M = 0) */
+static int ft__ert_qmul(int mx)
+{
+    int m = (mx + FT__ERT_QMAX - 1) / FT__ERT_QMAX;
+    return m < 1 ? 1 : m > 255 ? 255 : m;
+}
+
+/* v / m as an int8: to the nearest (halves away from 0), but the group's
+ * largest magnitude mx rounded up in magnitude (ceil(mx / m) * m lies in
+ * (127 (m - 1), 127 m], so quantised leaves quantise to themselves),
+ * clamped to +-127. */
+static int ft__ert_qval(int v, int m, int mx)
+{
+    int a = v < 0 ? -v : v, q = a == mx ? (a + m - 1) / m : (2 * a + m) / (2 * m);
+    if (q > FT__ERT_QMAX)
+        q = FT__ERT_QMAX;
+    return v < 0 ? -q : q;
+}
+
+void ft__ert_quantize(ft__ert *e)
+{
+    const size_t nl = ft__ert_nleaf(e), P = (size_t)e->n_basis;
+    int s, t;
+    size_t k, j;
+    for (s = 0; s < e->n_stages; s++)
+        for (t = 0; t < e->st[s].n_trees; t++)
+            for (k = 0; k < P; k++) {
+                int16_t *v = e->st[s].leaf + (size_t)t * nl * P + k;
+                int mx = ft__ert_qgroup_max(v, nl, P), m = ft__ert_qmul(mx);
+                for (j = 0; j < nl; j++)
+                    v[j * P] = (int16_t)(ft__ert_qval(v[j * P], m, mx) * m);
+            }
+}
+
+/* one stage's leaves in the version 7 form: T x Q u8 multipliers, then
+ * T x 2^D x Q int8, padded with 0 to 4 bytes */
+static void ft__ert_wr_qleaves(ft__le_wr *w, const ft__ert *e, const ft__ert_stage *t)
+{
+    const size_t nl = ft__ert_nleaf(e), P = (size_t)e->n_basis;
+    size_t nb = (size_t)t->n_trees * P * (1 + nl), k, j;
+    uint8_t *q = ft__le_wr_room(w, (nb + 3) & ~(size_t)3), *mul, *lv;
+    int tr;
+    if (!q)
+        return;
+    memset(q, 0, (nb + 3) & ~(size_t)3);
+    mul = q;
+    lv = q + (size_t)t->n_trees * P;
+    for (tr = 0; tr < t->n_trees; tr++)
+        for (k = 0; k < P; k++) {
+            const int16_t *v = t->leaf + (size_t)tr * nl * P + k;
+            int mx = ft__ert_qgroup_max(v, nl, P), m = ft__ert_qmul(mx);
+            mul[(size_t)tr * P + k] = (uint8_t)m;
+            for (j = 0; j < nl; j++)
+                lv[((size_t)tr * nl + j) * P + k] =
+                    (uint8_t)(int8_t)ft__ert_qval(v[j * P], m, mx);
+        }
+}
+
+/* Version 7 splits: the threshold as int16 in 1/64 grey (training's own
+ * fixed point, so a trained threshold is exact), the feature indices as
+ * u8 when there are at most 256 features; 4 or 6 bytes, the block padded
+ * to 4 bytes. Before: u16, u16, f32. */
+#define FT__ERT_TQ 64.0f
+static size_t ft__ert_split_bytes(size_t nsplit, size_t nfeat, int v7)
+{
+    if (!v7)
+        return nsplit * 8;
+    return (nsplit * (nfeat <= 256 ? 4 : 6) + 3) & ~(size_t)3;
+}
+
 /* ---- writer ------------------------------------------------------------- */
 
-ft_status ft__ert_encode(const ft__ert *e, uint8_t **buf, size_t *len)
+/* the bytes of one stage's leaves in the file */
+static size_t ft__ert_leaf_bytes(size_t n_trees, size_t nl, size_t nbasis, int v7)
+{
+    size_t nleafv = n_trees * nl * nbasis;
+    if (v7)
+        return (n_trees * nbasis + nleafv + 3) & ~(size_t)3;
+    return (nleafv + (nleafv & 1)) * 2;
+}
+
+ft_status ft__ert_encode(const ft__ert *e, int version, uint8_t **buf, size_t *len)
 {
     ft__le_wr w = {NULL, 0, 0, 0};
     size_t ns = ft__ert_nsplit(e), nl = ft__ert_nleaf(e), k;
     int s, i;
     *buf = NULL;
     *len = 0;
-    ft__le_wr_u32(&w, FT__ERT_TAG2);
+    ft__le_wr_u32(&w, version >= FT__SM_VERSION_Q8 ? FT__ERT_TAG3 : FT__ERT_TAG2);
     ft__le_wr_u32(&w, (uint32_t)e->n_stages);
     ft__le_wr_u32(&w, (uint32_t)e->depth);
     ft__le_wr_u32(&w, (uint32_t)e->n_feat);
@@ -90,10 +186,37 @@ ft_status ft__ert_encode(const ft__ert *e, uint8_t **buf, size_t *len)
         }
         for (k = 0; k < (size_t)e->n_basis * FT__SM_DIM; k++)
             ft__le_wr_f32(&w, t->basis[k]);
-        for (k = 0; k < nsplit; k++) {
-            ft__le_wr_u16(&w, t->fa[k]);
-            ft__le_wr_u16(&w, t->fb[k]);
-            ft__le_wr_f32(&w, t->thr[k]);
+        if (version >= FT__SM_VERSION_Q8) {
+            size_t nb = ft__ert_split_bytes(nsplit, (size_t)e->n_feat, 1);
+            uint8_t *q = ft__le_wr_room(&w, nb);
+            if (q) {
+                memset(q, 0, nb);
+                for (k = 0; k < nsplit; k++) {
+                    float tq = t->thr[k] * FT__ERT_TQ;
+                    long iv = lrintf(tq > 32767 ? 32767 : tq < -32767 ? -32767 : tq);
+                    if (e->n_feat <= 256) {
+                        q[0] = (uint8_t)t->fa[k];
+                        q[1] = (uint8_t)t->fb[k];
+                        q += 2;
+                    } else {
+                        ft__le_put_u16(q, t->fa[k]);
+                        ft__le_put_u16(q + 2, t->fb[k]);
+                        q += 4;
+                    }
+                    ft__le_put_u16(q, (uint16_t)(int16_t)iv);
+                    q += 2;
+                }
+            }
+        } else {
+            for (k = 0; k < nsplit; k++) {
+                ft__le_wr_u16(&w, t->fa[k]);
+                ft__le_wr_u16(&w, t->fb[k]);
+                ft__le_wr_f32(&w, t->thr[k]);
+            }
+        }
+        if (version >= FT__SM_VERSION_Q8) {
+            ft__ert_wr_qleaves(&w, e, t);
+            continue;
         }
         for (k = 0; k < nleafv; k++)
             ft__le_wr_u16(&w, (uint16_t)t->leaf[k]);
@@ -141,6 +264,14 @@ static uint16_t ft__er_u16(ft__er *r)
     return v;
 }
 
+/* the section's tag in a file of this version */
+static uint32_t ft__ert_tag_for(int version)
+{
+    return version >= FT__SM_VERSION_Q8 ? FT__ERT_TAG3
+           : version >= 4               ? FT__ERT_TAG2
+                                        : FT__ERT_TAG;
+}
+
 #define FT__EFAIL(code, ...)                                                  \
     do {                                                                      \
         ft__set_detail(detail, cap, __VA_ARGS__);                             \
@@ -160,11 +291,11 @@ ft_status ft__ert_check_size(const uint8_t *buf, size_t len, int version,
         return FT_ERR_TRUNCATED;
     }
     tag = ft__er_u32(&q);
-    if (tag != (version >= 4 ? FT__ERT_TAG2 : FT__ERT_TAG)) {
+    if (tag != ft__ert_tag_for(version)) {
         ft__set_detail(detail, cap, "unknown section after the shape model");
         return FT_ERR_CORRUPT;
     }
-    hdr = tag == FT__ERT_TAG2 ? 12 : 8;
+    hdr = tag == FT__ERT_TAG ? 8 : 12;
     ns_ = ft__er_u32(&q);
     depth = ft__er_u32(&q);
     nfeat = ft__er_u32(&q);
@@ -179,7 +310,7 @@ ft_status ft__ert_check_size(const uint8_t *buf, size_t len, int version,
     ns = ((size_t)1 << depth) - 1;
     nl = (size_t)1 << depth;
     for (s = 0; s < ns_; s++) {
-        size_t fixed, nleafv;
+        size_t fixed;
         if (q.left < hdr) {
             ft__set_detail(detail, cap, "truncated cascade stage %u", (unsigned)s);
             return FT_ERR_TRUNCATED;
@@ -193,9 +324,9 @@ ft_status ft__ert_check_size(const uint8_t *buf, size_t len, int version,
         (void)ft__er_u32(&q);
         if (hdr == 12)
             (void)ft__er_u32(&q);
-        nleafv = (size_t)v * nl * nbasis;
         fixed = (size_t)nfeat * 12 + (size_t)nbasis * FT__SM_DIM * 4 +
-                (size_t)v * ns * 8 + (nleafv + (nleafv & 1)) * 2;
+                ft__ert_split_bytes((size_t)v * ns, nfeat, tag == FT__ERT_TAG3) +
+                ft__ert_leaf_bytes(v, nl, nbasis, tag == FT__ERT_TAG3);
         if (q.left < fixed) {
             ft__set_detail(detail, cap, "truncated cascade stage %u", (unsigned)s);
             return FT_ERR_TRUNCATED;
@@ -228,10 +359,10 @@ ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
         return ft__set_detail(detail, cap, "truncated regression cascade header"),
                FT_ERR_TRUNCATED;
     tag = ft__er_u32(&r);
-    if (tag != (version >= 4 ? FT__ERT_TAG2 : FT__ERT_TAG))
+    if (tag != ft__ert_tag_for(version))
         return ft__set_detail(detail, cap, "unknown section after the shape model"),
                FT_ERR_CORRUPT;
-    hdr = tag == FT__ERT_TAG2 ? 12 : 8;
+    hdr = tag == FT__ERT_TAG ? 8 : 12;
     e = ft__calloc(1, sizeof *e);
     if (!e)
         return FT_ERR_NOMEM;
@@ -274,7 +405,7 @@ ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
     {
         ft__er q = r;
         for (s = 0; s < e->n_stages; s++) {
-            size_t fixed, nleafv;
+            size_t fixed;
             if (q.left < hdr)
                 FT__EFAIL(FT_ERR_TRUNCATED, "truncated cascade stage %d", s);
             v = ft__er_u32(&q);
@@ -285,9 +416,10 @@ ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
             (void)ft__er_u32(&q);
             if (hdr == 12)
                 (void)ft__er_u32(&q);
-            nleafv = (size_t)v * nl * (size_t)e->n_basis;
             fixed = (size_t)e->n_feat * 12 + (size_t)e->n_basis * FT__SM_DIM * 4 +
-                    (size_t)v * ns * 8 + (nleafv + (nleafv & 1)) * 2;
+                    ft__ert_split_bytes((size_t)v * ns, (size_t)e->n_feat,
+                                        tag == FT__ERT_TAG3) +
+                    ft__ert_leaf_bytes(v, nl, (size_t)e->n_basis, tag == FT__ERT_TAG3);
             if (q.left < fixed)
                 FT__EFAIL(FT_ERR_TRUNCATED, "truncated cascade stage %d", s);
             q.p += fixed;
@@ -330,16 +462,70 @@ ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
                 FT__EFAIL(FT_ERR_CORRUPT, "stage %d: basis value", s);
         }
         nsplit = (size_t)t->n_trees * ns;
-        for (k = 0; k < nsplit; k++) {
-            t->fa[k] = ft__er_u16(&r);
-            t->fb[k] = ft__er_u16(&r);
-            t->thr[k] = ft__er_f32(&r);
-            if (t->fa[k] >= e->n_feat || t->fb[k] >= e->n_feat)
-                FT__EFAIL(FT_ERR_CORRUPT, "stage %d: split %zu feature index", s, k);
-            if (!(fabsf(t->thr[k]) <= 1024))
-                FT__EFAIL(FT_ERR_CORRUPT, "stage %d: split %zu threshold", s, k);
+        if (tag == FT__ERT_TAG3) {
+            const size_t nb = ft__ert_split_bytes(nsplit, (size_t)e->n_feat, 1);
+            const uint8_t *q = r.p;
+            for (k = 0; k < nsplit; k++) {
+                if (e->n_feat <= 256) {
+                    t->fa[k] = q[0];
+                    t->fb[k] = q[1];
+                    q += 2;
+                } else {
+                    t->fa[k] = ft__le_u16(q);
+                    t->fb[k] = ft__le_u16(q + 2);
+                    q += 4;
+                }
+                t->thr[k] = (float)(int16_t)ft__le_u16(q) / FT__ERT_TQ;
+                q += 2;
+                if (t->fa[k] >= e->n_feat || t->fb[k] >= e->n_feat)
+                    FT__EFAIL(FT_ERR_CORRUPT, "stage %d: split %zu feature index", s, k);
+            }
+            for (; q < r.p + nb; q++)
+                if (*q)
+                    FT__EFAIL(FT_ERR_CORRUPT, "stage %d: split padding", s);
+            r.p += nb;
+            r.left -= nb;
+        } else {
+            for (k = 0; k < nsplit; k++) {
+                t->fa[k] = ft__er_u16(&r);
+                t->fb[k] = ft__er_u16(&r);
+                t->thr[k] = ft__er_f32(&r);
+                if (t->fa[k] >= e->n_feat || t->fb[k] >= e->n_feat)
+                    FT__EFAIL(FT_ERR_CORRUPT, "stage %d: split %zu feature index", s, k);
+                if (!(fabsf(t->thr[k]) <= 1024))
+                    FT__EFAIL(FT_ERR_CORRUPT, "stage %d: split %zu threshold", s, k);
+            }
         }
         nleafv = (size_t)t->n_trees * ft__ert_nleaf(e) * (size_t)e->n_basis;
+        if (tag == FT__ERT_TAG3) {
+            /* multipliers 1..255, int8 values -127..127 (-128 never
+             * written), padding 0 */
+            const size_t P = (size_t)e->n_basis, nq = (size_t)t->n_trees * P;
+            const size_t nb = ft__ert_leaf_bytes((size_t)t->n_trees, nl, P, 1);
+            const uint8_t *mul = r.p, *lv = r.p + nq;
+            for (k = 0; k < nq; k++)
+                if (mul[k] == 0)
+                    FT__EFAIL(FT_ERR_CORRUPT, "stage %d: leaf multiplier 0", s);
+            {
+                int bad = 0;
+                size_t tr, j, c;
+                for (tr = 0, k = 0; tr < (size_t)t->n_trees; tr++)
+                    for (j = 0; j < nl; j++)
+                        for (c = 0; c < P; c++, k++) {
+                            int q = (int8_t)lv[k];
+                            bad |= q < -FT__ERT_QMAX;
+                            t->leaf[k] = (int16_t)(q * mul[tr * P + c]);
+                        }
+                if (bad)
+                    FT__EFAIL(FT_ERR_CORRUPT, "stage %d: leaf value -128", s);
+            }
+            for (k = nq + nleafv; k < nb; k++)
+                if (r.p[k])
+                    FT__EFAIL(FT_ERR_CORRUPT, "stage %d: leaf padding", s);
+            r.p += nb;
+            r.left -= nb;
+            continue;
+        }
         for (k = 0; k < nleafv; k++)
             t->leaf[k] = (int16_t)ft__er_u16(&r);
         if (nleafv & 1)

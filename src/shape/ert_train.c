@@ -820,6 +820,7 @@ ft_status ft__ert_train_samples(const ft_shape_model *m, const ft__ert_face *fac
         }
         (void)p;
     }
+    ft__ert_quantize(e); /* the leaves as a version 7 file holds them */
     *out = e;
     e = NULL;
     *rng = T.rng.s;

@@ -158,8 +158,8 @@ static void ft__wr_section(ft__le_wr *w, ft_status st, uint8_t *buf, size_t len)
     free(buf);
 }
 
-static ft_status ft__shape_model_encode_impl(const ft_shape_model *m, uint8_t **buf,
-                                size_t *len)
+ft_status ft__shape_model_encode_version(const ft_shape_model *m, int version,
+                                         uint8_t **buf, size_t *len)
 {
     ft__le_wr w = {NULL, 0, 0, 0};
     int l, i;
@@ -167,10 +167,21 @@ static ft_status ft__shape_model_encode_impl(const ft_shape_model *m, uint8_t **
         return FT_ERR_INVALID_ARG;
     *buf = NULL;
     *len = 0;
+    if ((version != FT__SM_VERSION_XXH && version != FT__SM_VERSION_COMP &&
+         version != FT__SM_VERSION_Q8) ||
+        (version == FT__SM_VERSION_COMP && !(m->ert && m->comp)))
+        return FT_ERR_INVALID_ARG;
+    /* version 6 knows no 1-based points */
+    for (i = 0; version == FT__SM_VERSION_COMP && i < m->comp->n; i++)
+        if (m->comp->p[i].flags & FT__ERTC_PTS1)
+            return FT_ERR_INVALID_ARG;
+    /* an ASM-only model: version 5 (nothing to quantise) */
+    if (!m->ert)
+        version = FT__SM_VERSION_XXH;
     /* magic as bytes, then little-endian fields */
     ft__le_wr_u32(&w, (uint32_t)'F' | (uint32_t)'T' << 8 | (uint32_t)'S' << 16 |
                        (uint32_t)'M' << 24);
-    ft__le_wr_u32(&w, m->comp && m->ert ? FT__SM_VERSION : FT__SM_VERSION_XXH);
+    ft__le_wr_u32(&w, (uint32_t)version);
     ft__le_wr_u32(&w, (uint32_t)m->flags);
     ft__le_wr_u32(&w, FT__SM_NPTS);
     ft__le_wr_u32(&w, (uint32_t)m->n_modes);
@@ -214,11 +225,12 @@ static ft_status ft__shape_model_encode_impl(const ft_shape_model *m, uint8_t **
         size_t el = 0;
         ft_status est;
         /* the cascade section: a multiple of 4 bytes */
-        est = ft__ert_encode(m->ert, &eb, &el);
+        est = ft__ert_encode(m->ert, version, &eb, &el);
         ft__wr_section(&w, est, eb, el);
-        /* version 6: the component section */
-        if (m->comp && !w.oom) {
-            est = ft__ertc_encode(m->comp, &eb, &el);
+        /* versions 6 and 7: the component section (7: empty without
+         * components) */
+        if (version >= FT__SM_VERSION_COMP && !w.oom) {
+            est = ft__ertc_encode(m->comp, version, &eb, &el);
             ft__wr_section(&w, est, eb, el);
         }
     }
@@ -241,7 +253,8 @@ ft_status ft_shape_model_encode(const ft_shape_model *m, uint8_t **buf,
                                 size_t *len)
 {
     unsigned seq = ft__error_seq();
-    return ft__fail_new(ft__shape_model_encode_impl(m, buf, len), seq);
+    return ft__fail_new(ft__shape_model_encode_version(m, FT__SM_VERSION, buf, len),
+                        seq);
 }
 
 static ft_status ft__shape_model_save_impl(const ft_shape_model *m, const char *path)
@@ -397,21 +410,21 @@ static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
                      "%zu unexpected bytes after the model data",
                      r.left - need);
         extra = r.left - need;
-        if (extra == 0 && version >= FT__SM_VERSION)
+        if (extra == 0 && version >= FT__SM_VERSION_COMP)
             FT__FAIL(FT_ERR_TRUNCATED,
                      "truncated model: no cascade and components after the ASM data");
         if (extra > 0) {
             st = ft__ert_check_size(r.p + (need - sum_bytes), extra, (int)version,
-                                    version >= FT__SM_VERSION ? &ert_len : NULL,
+                                    version >= FT__SM_VERSION_COMP ? &ert_len : NULL,
                                     detail, cap);
-            if (version < FT__SM_VERSION)
+            if (version < FT__SM_VERSION_COMP)
                 ert_len = extra;
             else if (st == FT_OK && ert_len == extra)
                 FT__FAIL(FT_ERR_TRUNCATED,
                          "truncated model: no component section after the cascade");
             if (st == FT_OK && ert_len < extra)
                 st = ft__ertc_check_size(r.p + (need - sum_bytes) + ert_len,
-                                         extra - ert_len, detail, cap);
+                                         extra - ert_len, (int)version, detail, cap);
             if (st != FT_OK)
                 goto fail;
         }
@@ -471,8 +484,8 @@ static ft_status ft__shape_model_load_mem_d(const uint8_t *buf, size_t len,
     if (extra > 0) {
         st = ft__ert_decode(r.p, ert_len, (int)version, &m->ert, detail, cap);
         if (st == FT_OK && ert_len < extra)
-            st = ft__ertc_decode(r.p + ert_len, extra - ert_len, &m->comp, detail,
-                                 cap);
+            st = ft__ertc_decode(r.p + ert_len, extra - ert_len, (int)version,
+                                 &m->comp, detail, cap);
         if (st != FT_OK)
             goto fail;
     }
@@ -657,7 +670,10 @@ void ft_shape_model_get_info(const ft_shape_model *m, ft_shape_model_info *info)
     memset(info, 0, sizeof *info);
     if (!m)
         return;
-    info->version = m->file_version ? m->file_version : FT__SM_VERSION;
+    /* a model not read from a file: the version it is written in */
+    info->version = m->file_version ? m->file_version
+                    : m->ert        ? FT__SM_VERSION
+                                    : FT__SM_VERSION_XXH;
     if (m->ert) {
         info->ert_stages = m->ert->n_stages;
         info->ert_trees = m->ert->st[0].n_trees;

@@ -11,9 +11,13 @@
  * profiles were measured on other images and are refused); 3: an optional
  * regression-cascade section follows the profiles (version 2 files are
  * read as ASM-only models) */
-#define FT__SM_VERSION 6      /* 6: component cascades after the cascade
-                                 (ert_comp.h); a model without them is
-                                 written as version 5, the same bytes */
+#define FT__SM_VERSION 7      /* 7: int8 leaves (a multiplier per tree and
+                                 coefficient), the component section
+                                 (possibly empty) after the cascade; an
+                                 ASM-only model is written as version 5 */
+#define FT__SM_VERSION_Q8 7
+#define FT__SM_VERSION_COMP 6 /* 6: component cascades after the cascade
+                                 (ert_comp.h), int16 leaves: read */
 #define FT__SM_VERSION_XXH 5  /* 5: the checksum is XXH3-64 (8 bytes) */
 #define FT__SM_VERSION_FNV 4  /* the FNV-1a checksum (4 bytes): read */
 #define FT__SM_VERSION_ERT1 3 /* the cascade without stage flags: read */
@@ -219,6 +223,16 @@ void ft__pick_kernels2d(const ft_shape_model *m, ft__dist_fn *dist,
 /* Allocate an empty model's arrays for the sizes set in *m (n_modes,
  * n_levels, dims); used by the loader and by training. */
 ft_status ft__model_alloc(ft_shape_model *m);
+
+/* ft_shape_model_encode in a given format version (malloc'ed buffer):
+ * 7 (what ft_shape_model_encode writes for a model with a cascade), 6
+ * (the cascade and the components with int16 leaves; the model must have
+ * both) or 5 (int16 leaves, no components: they are left out). The older
+ * forms are for the tests of the loader's older versions and for
+ * measuring what the quantised leaves change. FT_ERR_INVALID_ARG for
+ * another version or a model version 6 cannot hold. */
+ft_status ft__shape_model_encode_version(const ft_shape_model *m, int version,
+                                         uint8_t **buf, size_t *len);
 
 /* Default component weights (eyes, brows, contour, mouth, nose). */
 extern const float ft__default_weights[5];

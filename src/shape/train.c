@@ -47,6 +47,7 @@ void ft_shape_train_opts_init(ft_shape_train_opts *o)
     o->ert_restart = 0;
     o->threads = 2;
     o->components = 1;
+    o->pts_origin = 1;
 }
 
 /* the component cascades of the training options (ert_comp_train.c) */
@@ -57,6 +58,7 @@ static ft_status ft__train_comp(ft_shape_model *m, const ft__ert_face *ef, int n
     ft__ertc_train_opts co;
     ft__ertc_train_opts_init(&co);
     co.mirror = o->mirror;
+    co.pts_origin = o->pts_origin;
     co.use_weights = o->ert_weights;
     co.seed = o->seed;
     co.threads = o->threads;
