@@ -774,9 +774,27 @@ static void test_asm_retry(void **state)
         assert_true(lm.pt[i].y == (float)plain[2 * i + 1]);
     }
     /* FT_FIT_AUTO: the refinement from the ASM's coarsest level above
-     * FT__ERT_ASM_REFINE; on a face this shifted the runs disagree */
-    box.x += 8;
-    box.y -= 4;
+     * FT__ERT_ASM_REFINE; on a face this shifted the runs disagree (the
+     * first of a few shifts where they do: the test cascade's leaves
+     * decide which) */
+    {
+        static const int sh[8][2] = {{8, -4}, {6, -5}, {8, -6}, {10, -6},
+                                     {-6, 8}, {4, -10}, {-8, -8}, {-10, -10}};
+        ft_rect b0 = box;
+        ft__ert_cfg_init(&c);
+        for (i = 0; i < 8; i++) {
+            box = b0;
+            box.x += (float)sh[i][0];
+            box.y += (float)sh[i][1];
+            assert_int_equal(ft__ert_fit_box_cfg(g_m, im, &box, NULL, &o, &c, plain, &sp),
+                             FT_OK);
+            if (sp > FT__ERT_ASM_REFINE + 0.005)
+                break;
+        }
+        print_message("shifted box (%d, %d): disagreement %.4f\n", i < 8 ? sh[i][0] : 0,
+                      i < 8 ? sh[i][1] : 0, sp);
+        assert_true(i < 8);
+    }
     ft__ert_cfg_init(&c);
     c.asm_refine = FT__ERT_ASM_REFINE;
     c.asm_refine_level = g_m->n_levels - 1;
@@ -789,8 +807,7 @@ static void test_asm_retry(void **state)
     }
     c.asm_refine = 0;
     assert_int_equal(ft__ert_fit_box_cfg(g_m, im, &box, NULL, &o, &c, plain, &sp), FT_OK);
-    print_message("shifted box: disagreement %.4f\n", sp);
-    assert_true(sp > FT__ERT_ASM_REFINE);      /* 0.050: the re-fit ran */
+    assert_true(sp > FT__ERT_ASM_REFINE);      /* the re-fit ran */
     assert_true(memcmp(r, plain, sizeof r) != 0);
     ft_image_destroy(im);
 }

@@ -88,9 +88,10 @@ typedef enum ft_fit_method {
                         the cascade, re-fitted from the ASM's result where
                         it is unsure (about 3x the time of FT_FIT_ERT on
                         average, up to 20x), from either box kind, then
-                        the eyes and the mouth refined by the model's
-                        component cascades when it has them (format
-                        version 6); for ft_shape_track the cascade:
+                        the eyes, mouth, brows, nose and jaw halves
+                        refined by the model's component cascades when it
+                        has them (format versions 6 and 7); for
+                        ft_shape_track the cascade:
                         doc/bench-shape-fit.md */
     FT_FIT_ERT = 1,  /* cascade of regression-tree ensembles (Kazemi &
                         Sullivan 2014) alone; FT_ERR_UNSUPPORTED for a
@@ -258,7 +259,8 @@ typedef struct ft_shape_train_opts {
                              other faces' shapes; 0: the mean shape */
     int components;     /* 1 (default, with the cascade): also train the
                            component refinement cascades (one eye model for
-                           both eyes, the mouth) that FT_FIT_AUTO runs after
+                           both eyes, the mouth, one brow model, the nose,
+                           one jaw-half model) that FT_FIT_AUTO runs after
                            the cascade (format version 7); 0: none */
     int pts_origin;     /* where the .pts points put the centre of the
                            top-left pixel: 1 (default) at (1, 1), as the

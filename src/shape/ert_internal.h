@@ -85,10 +85,11 @@ void ft__ert_free(ft__ert *e);
  * "ERT1" without stage flags, 4 to 6: "ERT2", 7: "ERT3")
  * (FT_ERR_TRUNCATED, FT_ERR_CORRUPT, FT_ERR_NOMEM). */
 ft_status ft__ert_encode(const ft__ert *e, int version, uint8_t **buf, size_t *len);
-/* The leaves rounded in place to what a version 7 file holds (the int16
- * values the decoder rebuilds: int8 times the multiplier ceil(M / 127) of
- * each tree's coefficient, M its largest magnitude); leaves so rounded
- * stay as they are, so a model re-encodes to the same bytes. */
+/* The leaves rounded in place to what a version 7 file holds: per tree
+ * and coefficient, values an int8 times one multiplier 1..255 represents
+ * exactly stay; the others become the nearest multiples of ceil(M / 127)
+ * (M their largest magnitude). Rounded leaves stay as they are, so a
+ * model re-encodes to the same bytes. */
 void ft__ert_quantize(ft__ert *e);
 ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
                          ft__ert **out, char *detail, size_t cap);

@@ -62,51 +62,82 @@ ft_status ft__ert_alloc_stages(ft__ert *e)
 /* ---- leaves of version 7: int8 times a multiplier per tree and basis
  * coefficient ---------------------------------------------------------- */
 
-/* The largest magnitude M of one tree's coefficient over its n leaves
- * v[0], v[step], ... */
-static int ft__ert_qgroup_max(const int16_t *v, size_t n, size_t step)
+static int ft__ert_gcd(int a, int b)
 {
-    int mx = 0;
+    while (b) {
+        int t = a % b;
+        a = b;
+        b = t;
+    }
+    return a;
+}
+
+/* The largest multiplier 1..255 that represents n values exactly as int8
+ * (-127..127) times it: the largest divisor of their gcd g that is at
+ * least ceil(mx / 127); 0 when there is none (1 for all zero). */
+static int ft__ert_qexact(int g, int mx)
+{
+    int d, lo = (mx + FT__ERT_QMAX - 1) / FT__ERT_QMAX;
+    if (g == 0)
+        return 1;
+    for (d = g < 255 ? g : 255; d >= lo && d >= 1; d--)
+        if (g % d == 0)
+            return d;
+    return 0;
+}
+
+/* One tree's coefficient over its n leaves v[0], v[step], ...: its
+ * multiplier and int8 values q. Values one multiplier represents exactly
+ * are kept (the largest such multiplier: a function of the values, so a
+ * file re-encodes to itself); else each becomes the nearest multiple
+ * (halves away from 0, at most 127 times) of ceil(M / 127) for M their
+ * largest magnitude (at most 255), and the multiplier is then that of the
+ * rounded values. */
+static int ft__ert_qgroup(const int16_t *v, size_t n, size_t step, int *q)
+{
+    int mx = 0, g = 0, m;
     size_t i;
     for (i = 0; i < n; i++) {
         int a = v[i * step] < 0 ? -v[i * step] : v[i * step];
-        if (a > mx)
-            mx = a;
+        mx = a > mx ? a : mx;
+        g = ft__ert_gcd(a, g);
     }
-    return mx;
-}
-
-/* its multiplier: ceil(M / 127), 1..255 (1 for M = 0) */
-static int ft__ert_qmul(int mx)
-{
-    int m = (mx + FT__ERT_QMAX - 1) / FT__ERT_QMAX;
-    return m < 1 ? 1 : m > 255 ? 255 : m;
-}
-
-/* v / m as an int8: to the nearest (halves away from 0), but the group's
- * largest magnitude mx rounded up in magnitude (ceil(mx / m) * m lies in
- * (127 (m - 1), 127 m], so quantised leaves quantise to themselves),
- * clamped to +-127. */
-static int ft__ert_qval(int v, int m, int mx)
-{
-    int a = v < 0 ? -v : v, q = a == mx ? (a + m - 1) / m : (2 * a + m) / (2 * m);
-    if (q > FT__ERT_QMAX)
-        q = FT__ERT_QMAX;
-    return v < 0 ? -q : q;
+    m = ft__ert_qexact(g, mx);
+    if (m > 0) {
+        for (i = 0; i < n; i++)
+            q[i] = v[i * step] / m;
+        return m;
+    }
+    m = (mx + FT__ERT_QMAX - 1) / FT__ERT_QMAX;
+    m = m > 255 ? 255 : m;
+    for (i = 0, mx = 0, g = 0; i < n; i++) {
+        int x = v[i * step], a = x < 0 ? -x : x, r = (2 * a + m) / (2 * m);
+        r = r > FT__ERT_QMAX ? FT__ERT_QMAX : r;
+        q[i] = r * m; /* the rounded value, for now */
+        mx = q[i] > mx ? q[i] : mx;
+        g = ft__ert_gcd(q[i], g);
+        if (x < 0)
+            q[i] = -q[i];
+    }
+    m = ft__ert_qexact(g, mx); /* >= the rounding's multiplier */
+    for (i = 0; i < n; i++)
+        q[i] /= m;
+    return m;
 }
 
 void ft__ert_quantize(ft__ert *e)
 {
     const size_t nl = ft__ert_nleaf(e), P = (size_t)e->n_basis;
+    int q[1 << FT__ERT_MAX_DEPTH];
     int s, t;
     size_t k, j;
     for (s = 0; s < e->n_stages; s++)
         for (t = 0; t < e->st[s].n_trees; t++)
             for (k = 0; k < P; k++) {
                 int16_t *v = e->st[s].leaf + (size_t)t * nl * P + k;
-                int mx = ft__ert_qgroup_max(v, nl, P), m = ft__ert_qmul(mx);
+                int m = ft__ert_qgroup(v, nl, P, q);
                 for (j = 0; j < nl; j++)
-                    v[j * P] = (int16_t)(ft__ert_qval(v[j * P], m, mx) * m);
+                    v[j * P] = (int16_t)(q[j] * m);
             }
 }
 
@@ -116,21 +147,20 @@ static void ft__ert_wr_qleaves(ft__le_wr *w, const ft__ert *e, const ft__ert_sta
 {
     const size_t nl = ft__ert_nleaf(e), P = (size_t)e->n_basis;
     size_t nb = (size_t)t->n_trees * P * (1 + nl), k, j;
-    uint8_t *q = ft__le_wr_room(w, (nb + 3) & ~(size_t)3), *mul, *lv;
-    int tr;
-    if (!q)
+    uint8_t *b = ft__le_wr_room(w, (nb + 3) & ~(size_t)3), *mul, *lv;
+    int q[1 << FT__ERT_MAX_DEPTH], tr;
+    if (!b)
         return;
-    memset(q, 0, (nb + 3) & ~(size_t)3);
-    mul = q;
-    lv = q + (size_t)t->n_trees * P;
+    memset(b, 0, (nb + 3) & ~(size_t)3);
+    mul = b;
+    lv = b + (size_t)t->n_trees * P;
     for (tr = 0; tr < t->n_trees; tr++)
         for (k = 0; k < P; k++) {
             const int16_t *v = t->leaf + (size_t)tr * nl * P + k;
-            int mx = ft__ert_qgroup_max(v, nl, P), m = ft__ert_qmul(mx);
+            int m = ft__ert_qgroup(v, nl, P, q);
             mul[(size_t)tr * P + k] = (uint8_t)m;
             for (j = 0; j < nl; j++)
-                lv[((size_t)tr * nl + j) * P + k] =
-                    (uint8_t)(int8_t)ft__ert_qval(v[j * P], m, mx);
+                lv[((size_t)tr * nl + j) * P + k] = (uint8_t)(int8_t)q[j];
         }
 }
 
@@ -506,6 +536,7 @@ ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
             for (k = 0; k < nq; k++)
                 if (mul[k] == 0)
                     FT__EFAIL(FT_ERR_CORRUPT, "stage %d: leaf multiplier 0", s);
+
             {
                 int bad = 0;
                 size_t tr, j, c;
