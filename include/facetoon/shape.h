@@ -274,9 +274,11 @@ typedef struct ft_shape_train_opts {
 FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);
 
 /* Train only the component refinement cascades (opts->components on,
- * opts->seed, threads, mirror, ert_weights, max_faces, progress used) from
- * the faces of dir onto a copy of base, whose ASM and cascade are kept as
- * they are (base must have a cascade: else FT_ERR_INVALID_ARG). The same
+ * opts->seed, threads, mirror, ert_weights, pts_origin, max_faces,
+ * progress used) from the faces of dir onto a copy of base, whose ASM and
+ * cascade are kept as they are (the cascade's leaves as format 7 rounds
+ * them, for a base read from an older file; base must have a cascade:
+ * else FT_ERR_INVALID_ARG). The same
  * faces and seed give the components ft_shape_train gives, byte for byte.
  * Errors as ft_shape_train. */
 FT_API FT_NODISCARD ft_status ft_shape_train_components(const char *dir,
