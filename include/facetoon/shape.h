@@ -88,9 +88,10 @@ typedef enum ft_fit_method {
                         the cascade, re-fitted from the ASM's result where
                         it is unsure (about 3x the time of FT_FIT_ERT on
                         average, up to 20x), from either box kind, then
-                        the eyes and the mouth refined by the model's
-                        component cascades when it has them (format
-                        version 6); for ft_shape_track the cascade:
+                        the eyes, mouth, brows, nose and jaw halves
+                        refined by the model's component cascades when it
+                        has them (format versions 6 and 7); for
+                        ft_shape_track the cascade:
                         doc/bench-shape-fit.md */
     FT_FIT_ERT = 1,  /* cascade of regression-tree ensembles (Kazemi &
                         Sullivan 2014) alone; FT_ERR_UNSUPPORTED for a
@@ -258,16 +259,26 @@ typedef struct ft_shape_train_opts {
                              other faces' shapes; 0: the mean shape */
     int components;     /* 1 (default, with the cascade): also train the
                            component refinement cascades (one eye model for
-                           both eyes, the mouth) that FT_FIT_AUTO runs after
-                           the cascade (format version 6); 0: none */
+                           both eyes, the mouth, one brow model, the nose,
+                           one jaw-half model) that FT_FIT_AUTO runs after
+                           the cascade (format version 7); 0: none */
+    int pts_origin;     /* where the .pts points put the centre of the
+                           top-left pixel: 1 (default) at (1, 1), as the
+                           iBUG 300-W annotations (measured: their mirrored
+                           faces line up so); 0 at (0, 0), facetoon's own
+                           convention. The component cascades mirror
+                           their training faces and their fit by it
+                           (doc/model-format.md, FT__ERTC_PTS1) */
 } ft_shape_train_opts;
 
 FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);
 
 /* Train only the component refinement cascades (opts->components on,
- * opts->seed, threads, mirror, ert_weights, max_faces, progress used) from
- * the faces of dir onto a copy of base, whose ASM and cascade are kept as
- * they are (base must have a cascade: else FT_ERR_INVALID_ARG). The same
+ * opts->seed, threads, mirror, ert_weights, pts_origin, max_faces,
+ * progress used) from the faces of dir onto a copy of base, whose ASM and
+ * cascade are kept as they are (the cascade's leaves as format 7 rounds
+ * them, for a base read from an older file; base must have a cascade:
+ * else FT_ERR_INVALID_ARG). The same
  * faces and seed give the components ft_shape_train gives, byte for byte.
  * Errors as ft_shape_train. */
 FT_API FT_NODISCARD ft_status ft_shape_train_components(const char *dir,
