@@ -425,8 +425,11 @@ static void test_bad_sections(void **state)
     assert_int_equal(load_mutated(s0 + 4, 1000, 0, why, sizeof why), FT_ERR_CORRUPT);
     assert_int_equal(load_mutated(s0 + 8, 9, 0, why, sizeof why), FT_ERR_CORRUPT);
     /* stage flags: an unknown bit, a restart on the first stage */
-    assert_int_equal(load_mutated(st0 + 8, 2, 0, why, sizeof why), FT_ERR_CORRUPT);
+    assert_int_equal(load_mutated(st0 + 8, 4, 0, why, sizeof why), FT_ERR_CORRUPT);
     assert_non_null(strstr(why, "flags"));
+    /* the points' origin (FT__ERT_PTS1) is stage 0's flag alone */
+    assert_int_equal(load_mutated(st0 + 8, FT__ERT_PTS1 | FT__ERT_RESTART, 0, why, sizeof why),
+                     FT_ERR_CORRUPT);
     assert_int_equal(load_mutated(st0 + 8, FT__ERT_RESTART, 0, why, sizeof why),
                      FT_ERR_CORRUPT);
     /* version 3 files hold the "ERT1" section (no flags): an "ERT2" section
@@ -1138,16 +1141,13 @@ static void test_components(void **state)
  * the eyes come out left of them (on these drawn faces about -0.1 and
  * -0.25 px, against 0.0 and -0.03: the twin eye most; a fit that mirrors
  * about the other axis than its training puts the twin eye 2 px off). */
-static void test_pts_origin(void **state)
+/* dir1 := g_dir's faces with their points written 1-based (300-W's .pts:
+ * the top-left pixel centre at (1, 1)) */
+static void write_faces_1based(char *dir1, size_t cap)
 {
-    char dir1[600], path[700], src[700];
-    ft_shape_train_opts o;
-    ft_shape_model *mc[2] = {NULL, NULL};
-    double bias[2][2] = {{0, 0}, {0, 0}};
-    uint32_t rs = 4242;
-    int f, i, k, org;
-    (void)state;
-    snprintf(dir1, sizeof dir1, "%s/faces1", FT_TMP_DIR);
+    char path[700], src[700];
+    int f, i;
+    snprintf(dir1, cap, "%s/faces1", FT_TMP_DIR);
     mkdir(dir1, 0777);
     for (f = 0; f < NFACES; f++) {
         ft_landmarks l1 = g_gt[f];
@@ -1174,6 +1174,18 @@ static void test_pts_origin(void **state)
         fclose(fp);
         free(text);
     }
+}
+
+static void test_pts_origin(void **state)
+{
+    char dir1[600];
+    ft_shape_train_opts o;
+    ft_shape_model *mc[2] = {NULL, NULL};
+    double bias[2][2] = {{0, 0}, {0, 0}};
+    uint32_t rs = 4242;
+    int f, i, k, org;
+    (void)state;
+    write_faces_1based(dir1, sizeof dir1);
     train_opts(7, 1, &o);
     o.components = 1;
     for (org = 0; org < 2; org++) {
@@ -1208,6 +1220,63 @@ static void test_pts_origin(void **state)
     assert_true(bias[0][1] < bias[1][1] - 0.12); /* the twin eye */
     ft_shape_model_destroy(mc[0]);
     ft_shape_model_destroy(mc[1]);
+}
+
+/* The whole face's cascade trained on 1-based points: its mirrored
+ * training faces and the fit's mirrored pass mirror about x = (w + 1) / 2
+ * (FT__ERT_PTS1, kept through a version 7 file); about the 0-based axis
+ * every mirrored face's points were 2 px off and the fit leaned left. */
+static void test_pts_origin_cascade(void **state)
+{
+    char dir1[600];
+    ft_shape_train_opts o;
+    ft_shape_model *m[2] = {NULL, NULL};
+    double bias[2] = {0, 0};
+    uint32_t rs = 777;
+    int f, i, org;
+    (void)state;
+    write_faces_1based(dir1, sizeof dir1);
+    train_opts(11, 1, &o);
+    for (org = 0; org < 2; org++) {
+        uint8_t *b = NULL;
+        size_t len = 0;
+        ft_shape_model *re = NULL;
+        o.pts_origin = org;
+        assert_int_equal(ft_shape_train(dir1, &o, &m[org]), FT_OK);
+        assert_int_equal(ft__model_ert(m[org])->origin, org);
+        assert_int_equal(ft_shape_model_encode(m[org], &b, &len), FT_OK);
+        assert_int_equal(ft_shape_model_load_mem(b, len, &re), FT_OK);
+        assert_int_equal(ft__model_ert(re)->origin, org);
+        ft_shape_model_destroy(re);
+        free(b);
+    }
+    for (f = 0; f < 8; f++) {
+        ft_landmarks gt, lm;
+        ft_image *im = new_face(&rs, &gt);
+        ft_rect box;
+        ft_fit_opts fo;
+        assert_non_null(im);
+        for (i = 0; i < 68; i++) {
+            gt.pt[i].x += 1;
+            gt.pt[i].y += 1;
+        }
+        box = ft_landmarks_bbox(&gt);
+        ft_fit_opts_init(&fo);
+        fo.box_kind = FT_BOX_300W;
+        fo.method = FT_FIT_ERT;
+        for (org = 0; org < 2; org++) {
+            assert_int_equal(ft_shape_fit(m[org], im, &box, NULL, &fo, &lm), FT_OK);
+            for (i = 0; i < 68; i++)
+                bias[org] += (lm.pt[i].x - gt.pt[i].x) / (8 * 68);
+        }
+        ft_image_destroy(im);
+    }
+    print_message("whole-face cascade, mean x error, points at (1, 1): "
+                  "pts_origin 0 %+.2f px, 1 %+.2f px\n", bias[0], bias[1]);
+    assert_true(fabs(bias[1]) < 0.25);
+    assert_true(bias[0] < bias[1] - 0.3);
+    ft_shape_model_destroy(m[0]);
+    ft_shape_model_destroy(m[1]);
 }
 
 /* load_mutated on g_cbuf (the model with components) */
@@ -1343,6 +1412,7 @@ int main(void)
         cmocka_unit_test(test_fit_face_pick),
         cmocka_unit_test(test_components),
         cmocka_unit_test(test_pts_origin),
+        cmocka_unit_test(test_pts_origin_cascade),
         cmocka_unit_test(test_comp_sections),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

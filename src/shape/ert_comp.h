@@ -55,11 +55,6 @@ ft_status ft__ertc_decode(const uint8_t *buf, size_t len, int version,
 ft_status ft__ertc_check_size(const uint8_t *buf, size_t len, int version,
                               char *detail, size_t cap);
 
-/* s (a whole shape, image coordinates of a w pixels wide image whose
- * top-left pixel centre is (origin, origin)) seen in the mirrored image,
- * every point swapped with its mirror partner (ft__ert_flip for origin
- * 0): x -> w - 1 + 2 origin - x. */
-void ft__ertc_flip(const double *s, int w, int origin, double *o);
 
 /* The model's component cascades (NULL: none). */
 const ft__ertc *ft__model_ertc(const ft_shape_model *m);

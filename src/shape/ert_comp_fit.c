@@ -10,15 +10,6 @@ const ft__ertc *ft__model_ertc(const ft_shape_model *m)
     return m ? m->comp : NULL;
 }
 
-void ft__ertc_flip(const double *s, int w, int origin, double *o)
-{
-    int i;
-    ft__ert_flip(s, w, o);
-    if (origin)
-        for (i = 0; i < FT__SM_NPTS; i++)
-            o[2 * i] += 2.0 * origin;
-}
-
 /* the part's cascade from start (image coordinates) on the mirrored image:
  * the result in image coordinates */
 static void ft__ertc_run_mirrored(const ft_shape_model *m, const ft__ertc_part *p,
@@ -27,9 +18,9 @@ static void ft__ertc_run_mirrored(const ft_shape_model *m, const ft__ertc_part *
 {
     double t[FT__SM_DIM];
     int org = p->flags & FT__ERTC_PTS1 ? 1 : 0;
-    ft__ertc_flip(start, img->width, org, t);
+    ft__ert_flip(start, img->width, org, t);
     ft__ert_run(m, p->e, img, 1, p->e->n_stages, t);
-    ft__ertc_flip(t, img->width, org, out);
+    ft__ert_flip(t, img->width, org, out);
 }
 
 void ft__ertc_apply(const ft_shape_model *m, const ft__ertc *c,

@@ -151,7 +151,7 @@ static ft_status ft__ertc_walk(const uint8_t *buf, size_t len, int version,
                 e->has_part = 1;
                 memcpy(e->part, part, sizeof part);
                 for (a = 0; a < e->n_stages; a++) {
-                    if (e->st[a].flags) {
+                    if (e->st[a].flags || e->origin) {
                         ft__set_detail(detail, cap, "component %d: stage flags", k);
                         return FT_ERR_CORRUPT;
                     }

@@ -124,7 +124,7 @@ static void ft__ertc_starts(const ft_shape_model *m, const ft__ert_face *faces,
             double gt[FT__SM_DIM], gn[FT__SM_DIM];
             ft__sim G;
             if (flip)
-                ft__ertc_flip(faces[f].gt, w, o->pts_origin, gt);
+                ft__ert_flip(faces[f].gt, w, o->pts_origin, gt);
             else
                 memcpy(gt, faces[f].gt, sizeof gt);
             ft__ertc_normalise(e, mean, gt, gn, &G);
@@ -142,7 +142,7 @@ static void ft__ertc_starts(const ft_shape_model *m, const ft__ert_face *faces,
                     q[k] = ft__rng_int(rng, n);
                     qf = ft__rng_int(rng, 2);
                     if (qf)
-                        ft__ert_flip(faces[q[k]].gt, faces[q[k]].grey->width, sh);
+                        ft__ert_flip(faces[q[k]].gt, faces[q[k]].grey->width, o->pts_origin, sh);
                     else
                         memcpy(sh, faces[q[k]].gt, sizeof sh);
                     ft__ertc_normalise(e, mean, sh, k ? bn : an, NULL);

@@ -320,12 +320,12 @@ static void ft__ert_to_lm(const double *s, ft_landmarks *out)
 
 /* ---- mirrored fits ------------------------------------------------------ */
 
-void ft__ert_flip(const double *s, int w, double *o)
+void ft__ert_flip(const double *s, int w, int origin, double *o)
 {
     int i;
     for (i = 0; i < FT__SM_NPTS; i++) {
         int j = ft_shape_mirror_index(i);
-        o[2 * i] = (w - 1) - s[2 * j];
+        o[2 * i] = (w - 1 + 2 * origin) - s[2 * j];
         o[2 * i + 1] = s[2 * j + 1];
     }
 }
@@ -340,9 +340,9 @@ static void ft__ert_run_or(const ft_shape_model *m, const ft__ert *e,
         ft__ert_run(m, e, img, 0, e->n_stages, shape);
         return;
     }
-    ft__ert_flip(shape, img->width, t);
+    ft__ert_flip(shape, img->width, e->origin, t);
     ft__ert_run(m, e, img, 1, e->n_stages, t);
-    ft__ert_flip(t, img->width, shape);
+    ft__ert_flip(t, img->width, e->origin, shape);
 }
 
 double ft__ert_disagree(const double *a, const double *b)

@@ -27,6 +27,9 @@
                                     multiplier 1..255 per tree and basis
                                     coefficient */
 #define FT__ERT_RESTART 1u       /* stage flag: restart from the mean */
+#define FT__ERT_PTS1 2u          /* stage 0's flag (version 7): trained on
+                                    points whose top-left pixel centre is
+                                    (1, 1) (300-W's .pts): mirrored as such */
 #define FT__ERT_MAX_STAGES 32
 #define FT__ERT_MAX_DEPTH 8
 #define FT__ERT_MAX_FEAT 2048
@@ -63,6 +66,10 @@ typedef struct ft__ert {
      * part[i] != 0 only; 0: the whole face */
     int has_part;
     unsigned char part[FT__SM_NPTS];
+    /* where its points put the top-left pixel's centre: (origin, origin);
+     * 1 for a cascade trained on 300-W's 1-based .pts (FT__ERT_PTS1), 0
+     * for files before it. The mirrored passes mirror about that axis. */
+    int origin;
 } ft__ert;
 
 /* The similarity mapping the mean (xy interleaved doubles) onto shape: over
@@ -109,10 +116,11 @@ float ft__ert_sample(const ft_image *img, double x, double y, int f, int flip);
 /* shape := the mean mapped onto shape by their similarity (in place) */
 void ft__ert_realign(const ft_shape_model *m, double *shape);
 /* o := s seen in the image w pixels wide mirrored about its vertical axis
- * (x -> w - 1 - x, every point swapped with its mirror partner); an
+ * (x -> w - 1 + 2 origin - x for points whose top-left pixel centre is
+ * (origin, origin), every point swapped with its mirror partner); an
  * involution, o != s. The fit's mirrored pass and training's mirrored
  * faces (ert_fit.c). */
-void ft__ert_flip(const double *s, int w, double *o);
+void ft__ert_flip(const double *s, int w, int origin, double *o);
 
 /* Run the cascade from one start shape (image coordinates, xy interleaved)
  * in place. flip as ft__ert_sample (the shape is then in mirrored image
@@ -313,6 +321,10 @@ typedef struct ft__ert_train_opts {
     int n_stages, n_trees, depth, n_feat, n_basis, n_cand, oversample;
     float shrink, lambda;   /* learning rate; split pair prior exp(-d / lambda) */
     int mirror;
+    int pts_origin;         /* the points' top-left pixel centre is
+                               (pts_origin, pts_origin): the mirrored faces'
+                               axis; the whole face's cascade stores it
+                               (FT__ERT_PTS1); 0 by default */
     int use_weights;        /* component weights on the residuals */
     float local_frac;       /* share of each stage's feature points placed
                                around the landmarks (the rest: uniform in

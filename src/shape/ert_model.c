@@ -194,6 +194,8 @@ ft_status ft__ert_encode(const ft__ert *e, int version, uint8_t **buf, size_t *l
     int s, i;
     *buf = NULL;
     *len = 0;
+    if (e->origin && version < FT__SM_VERSION_Q8)
+        return FT_ERR_INVALID_ARG; /* no place for the origin before 7 */
     ft__le_wr_u32(&w, version >= FT__SM_VERSION_Q8 ? FT__ERT_TAG3 : FT__ERT_TAG2);
     ft__le_wr_u32(&w, (uint32_t)e->n_stages);
     ft__le_wr_u32(&w, (uint32_t)e->depth);
@@ -208,7 +210,7 @@ ft_status ft__ert_encode(const ft__ert *e, int version, uint8_t **buf, size_t *l
         size_t nleafv = (size_t)t->n_trees * nl * (size_t)e->n_basis;
         ft__le_wr_u32(&w, (uint32_t)t->n_trees);
         ft__le_wr_f32(&w, t->leaf_scale);
-        ft__le_wr_u32(&w, (uint32_t)t->flags);
+        ft__le_wr_u32(&w, (uint32_t)t->flags | (s == 0 && e->origin ? FT__ERT_PTS1 : 0u));
         for (i = 0; i < e->n_feat; i++) {
             ft__le_wr_u32(&w, t->anchor[i]);
             ft__le_wr_f32(&w, t->off[2 * i]);
@@ -471,6 +473,10 @@ ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
             FT__EFAIL(FT_ERR_CORRUPT, "stage %d: bad leaf scale", s);
         if (hdr == 12) {
             v = ft__er_u32(&r);
+            if (s == 0 && version >= FT__SM_VERSION_Q8 && v == FT__ERT_PTS1) {
+                e->origin = 1; /* the cascade's, not a stage's */
+                v = 0;
+            }
             if (v & ~FT__ERT_RESTART || (s == 0 && v))
                 FT__EFAIL(FT_ERR_CORRUPT, "stage %d: bad flags 0x%x", s, (unsigned)v);
             t->flags = v;

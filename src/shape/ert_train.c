@@ -533,7 +533,7 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
             double gt[FT__SM_DIM];
             ft__sim G;
             if (flip)
-                ft__ert_flip(faces[f].gt, w, gt);
+                ft__ert_flip(faces[f].gt, w, o->pts_origin, gt);
             else
                 memcpy(gt, faces[f].gt, sizeof gt);
             G = ft__sim_fit(T.mean, gt, NULL, FT__SM_NPTS);
@@ -547,7 +547,7 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
                     ft__ert_box_start(m, &faces[f].box, FT_BOX_DETECTOR,
                                       faces[f].angle, start);
                     if (flip)
-                        ft__ert_flip(start, w, S->cur);
+                        ft__ert_flip(start, w, o->pts_origin, S->cur);
                     else
                         memcpy(S->cur, start, sizeof S->cur);
                 } else {
@@ -595,7 +595,7 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
                         if (q == f)
                             q = (q + 1) % n;
                         if (qf)
-                            ft__ert_flip(faces[q].gt, faces[q].grey->width, sh);
+                            ft__ert_flip(faces[q].gt, faces[q].grey->width, o->pts_origin, sh);
                         else
                             memcpy(sh, faces[q].gt, sizeof sh);
                         A = ft__sim_fit(T.mean, sh, NULL, FT__SM_NPTS);
@@ -710,6 +710,7 @@ ft_status ft__ert_train_samples(const ft_shape_model *m, const ft__ert_face *fac
         e->st[stg].n_trees = o->n_trees;
         e->st[stg].flags = stg > 0 && (o->restart_mask >> stg & 1u) ? FT__ERT_RESTART : 0;
     }
+    e->origin = o->pts_origin;
     st = ft__ert_alloc_stages(e);
     if (st != FT_OK)
         goto fail;

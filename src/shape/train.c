@@ -758,6 +758,7 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
         eo.local_frac = (float)o.ert_local / 100.0f;
         eo.shape_starts = o.ert_shape_starts ? 1.0f : 0.0f;
         eo.mirror = o.mirror;
+        eo.pts_origin = o.pts_origin;
         eo.seed = o.seed;
         eo.threads = o.threads;
         eo.progress = o.progress;
