@@ -40,6 +40,15 @@ static void ft__train_usage(FILE *f)
         "      --restart LIST    stages (comma list, 1..31) before which the cascade\n"
         "                        restarts from the mean in the pose found so far\n"
         "                        (default 0: none)\n"
+        "      --augment N       also train the cascade on N synthetic variants of\n"
+        "                        each face (turned, scaled, stretched, relit,\n"
+        "                        blurred, noised; 0..16, default 0)\n"
+        "      --augment-starts N  starts per variant and orientation, 1..100\n"
+        "                        (default 5)\n"
+        "      --augment-amount F  scale of the variants' random amounts, 0..3\n"
+        "                        (default 1)\n"
+        "      --leaf-reg F      cascade leaves and split scores as sum / (n + F)\n"
+        "                        over a node's n samples (default 0: the mean)\n"
         "      --no-ert          train the ASM only (no regression cascade)\n"
         "      --no-components   no component refinement cascades (eyes, mouth)\n"
         "      --components-from MODEL\n"
@@ -82,6 +91,10 @@ int ft_cmd_train_shape(int argc, char **argv)
         {"local", required_argument, 0, 'L'},
         {"mean-starts", no_argument, 0, 'A'},
         {"restart", required_argument, 0, 'P'},
+        {"augment", required_argument, 0, 'G'},
+        {"augment-starts", required_argument, 0, 'H'},
+        {"augment-amount", required_argument, 0, 'I'},
+        {"leaf-reg", required_argument, 0, 'Q'},
         {"no-ert", no_argument, 0, 'N'},
         {"no-components", no_argument, 0, 'K'},
         {"components-from", required_argument, 0, 'F'},
@@ -172,6 +185,26 @@ int ft_cmd_train_shape(int argc, char **argv)
             to.ert_restart = mask;
             break;
         }
+        case 'G':
+            if (!ft_cli_parse_int(optarg, 0, 16, &lv))
+                return ft_cli_usage(cmd, "--augment must be 0..16");
+            to.ert_augment = (int)lv;
+            break;
+        case 'H':
+            if (!ft_cli_parse_int(optarg, 1, 100, &lv))
+                return ft_cli_usage(cmd, "--augment-starts must be 1..100");
+            to.ert_augment_starts = (int)lv;
+            break;
+        case 'I':
+            if (!ft_cli_parse_float(optarg, 0, 3, &dv))
+                return ft_cli_usage(cmd, "--augment-amount must be in [0, 3]");
+            to.ert_augment_amount = (float)dv;
+            break;
+        case 'Q':
+            if (!ft_cli_parse_float(optarg, 0, 1e6, &dv))
+                return ft_cli_usage(cmd, "--leaf-reg must be in [0, 1e6]");
+            to.ert_leaf_reg = (float)dv;
+            break;
         case 'N': to.cascade = 0; break;
         case 'K': to.components = 0; break;
         case 'F': from = optarg; break;

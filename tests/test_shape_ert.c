@@ -1035,6 +1035,176 @@ static void test_comp_sections(void **state)
     }
 }
 
+/* grey at (x, y) of a one-channel image, nearest pixel, clamped */
+static int grey_at(const ft_image *im, double x, double y)
+{
+    int ix = (int)lround(x), iy = (int)lround(y);
+    ix = ix < 0 ? 0 : ix >= im->width ? im->width - 1 : ix;
+    iy = iy < 0 ? 0 : iy >= im->height ? im->height - 1 : iy;
+    return ft_image_px(im, ix, iy)[0];
+}
+
+/* points of d whose pixel is darker than the mean of the pixels 7 px away
+ * in four directions (draw_face's landmark blobs are 2-3 px wide) */
+static int dark_points(const ft__ert_face *d)
+{
+    int i, n = 0;
+    for (i = 0; i < 68; i++) {
+        double x = d->gt[2 * i], y = d->gt[2 * i + 1];
+        int ring = grey_at(d->grey, x + 7, y) + grey_at(d->grey, x - 7, y) +
+                   grey_at(d->grey, x, y + 7) + grey_at(d->grey, x, y - 7);
+        n += 4 * grey_at(d->grey, x, y) < ring;
+    }
+    return n;
+}
+
+/* The synthetic variants (ert_augment): each is its face warped with its
+ * points (draw_face's dark landmark blobs stay under the moved points, and
+ * not under the unmoved ones), turned, stretched and relit differently from
+ * the others, drawn from the seed and index alone (the same bytes again,
+ * other bytes for another index); amount 0 only moves the face into the
+ * canvas. Training with them gives other bytes than without and the same
+ * bytes twice; the leaf regularisation is wired; bad values are refused. */
+static void test_augment(void **state)
+{
+    double mean[FT__SM_DIM], rot[8], lum[8];
+    ft_shape_train_opts o;
+    ft_shape_model *a = NULL, *b = NULL;
+    uint8_t *ba, *bb;
+    size_t la, lb;
+    int f, v, i, nr = 0, moved = 0, unmoved = 0;
+    (void)state;
+    for (i = 0; i < FT__SM_DIM; i++)
+        mean[i] = g_m->mean[i];
+    for (f = 0; f < 4; f++) {
+        char path[600];
+        ft_image *im = NULL;
+        ft__ert_face src, d0;
+        memset(&src, 0, sizeof src);
+        snprintf(path, sizeof path, "%s/f%02d.png", g_dir, f);
+        assert_int_equal(ft_image_load(path, NULL, &im), FT_OK);
+        assert_int_equal(ft_image_convert(im, 1, &src.grey), FT_OK);
+        ft_image_destroy(im);
+        for (i = 0; i < 68; i++) {
+            src.gt[2 * i] = g_gt[f].pt[i].x;
+            src.gt[2 * i + 1] = g_gt[f].pt[i].y;
+        }
+        /* amount 0: the same pixels and points, moved by one shift */
+        assert_int_equal(ft__ert_aug_face(&src, mean, 0, 7, f, &d0), FT_OK);
+        {
+            double sx = d0.gt[0] - src.gt[0], sy = d0.gt[1] - src.gt[1];
+            int same = 0;
+            for (i = 0; i < 68; i++) {
+                assert_true(fabs(d0.gt[2 * i] - src.gt[2 * i] - sx) < 1e-6);
+                assert_true(fabs(d0.gt[2 * i + 1] - src.gt[2 * i + 1] - sy) < 1e-6);
+                same += abs(grey_at(d0.grey, src.gt[2 * i] + sx, src.gt[2 * i + 1] + sy) -
+                            grey_at(src.grey, src.gt[2 * i], src.gt[2 * i + 1])) <= 1;
+            }
+            assert_true(same >= 66); /* sub-pixel shift: rounding */
+        }
+        ft_image_destroy(d0.grey);
+        for (v = 0; v < 2; v++, nr++) {
+            ft__ert_face d, d2, d3, un;
+            ft__sim t;
+            double s = 0;
+            int x, y;
+            assert_int_equal(ft__ert_aug_face(&src, mean, 1, 7, 2 * f + v, &d), FT_OK);
+            assert_int_equal(ft__ert_aug_face(&src, mean, 1, 7, 2 * f + v, &d2), FT_OK);
+            assert_int_equal(ft__ert_aug_face(&src, mean, 1, 8, 2 * f + v, &d3), FT_OK);
+            assert_int_equal(d.grey->width, d2.grey->width);
+            assert_int_equal(d.grey->height, d2.grey->height);
+            for (y = 0; y < d.grey->height; y++)
+                assert_memory_equal(ft_image_px(d.grey, 0, y), ft_image_px(d2.grey, 0, y),
+                                    (size_t)d.grey->width);
+            assert_memory_equal(d.gt, d2.gt, sizeof d.gt);
+            assert_true(memcmp(d.gt, d3.gt, sizeof d.gt) != 0); /* other seed */
+            /* the points moved with the image: the blobs are under them */
+            moved += dark_points(&d);
+            /* ... and not under the points moved by the canvas shift only */
+            un = d;
+            {
+                double cx = 0, cy = 0, ox = 0, oy = 0;
+                for (i = 0; i < 68; i++) {
+                    cx += src.gt[2 * i] / 68;
+                    cy += src.gt[2 * i + 1] / 68;
+                    ox += d.gt[2 * i] / 68;
+                    oy += d.gt[2 * i + 1] / 68;
+                }
+                for (i = 0; i < 68; i++) {
+                    un.gt[2 * i] = src.gt[2 * i] - cx + ox;
+                    un.gt[2 * i + 1] = src.gt[2 * i + 1] - cy + oy;
+                }
+            }
+            unmoved += dark_points(&un);
+            t = ft__sim_fit(src.gt, d.gt, NULL, FT__SM_NPTS);
+            rot[nr] = atan2(t.b, t.a) * 180 / 3.141592653589793;
+            for (y = 0; y < d.grey->height; y++)
+                for (x = 0; x < d.grey->width; x++)
+                    s += ft_image_px(d.grey, x, y)[0];
+            lum[nr] = s / ((double)d.grey->width * d.grey->height);
+            assert_true(fabs(rot[nr]) <= 15.5); /* +-15 degrees */
+            ft_image_destroy(d.grey);
+            ft_image_destroy(d2.grey);
+            ft_image_destroy(d3.grey);
+        }
+        ft_image_destroy(src.grey);
+    }
+    print_message("variants: %d of %d points on their blobs, %d unmoved\n", moved,
+                  68 * nr, unmoved);
+    assert_true(moved >= 68 * nr * 9 / 10);
+    assert_true(unmoved < moved * 3 / 4);
+    {
+        double rmin = 1e9, rmax = -1e9, lmin = 1e9, lmax = -1e9;
+        for (i = 0; i < nr; i++) {
+            rmin = fmin(rmin, rot[i]);
+            rmax = fmax(rmax, rot[i]);
+            lmin = fmin(lmin, lum[i]);
+            lmax = fmax(lmax, lum[i]);
+        }
+        assert_true(rmax - rmin > 5);  /* turned differently */
+        assert_true(lmax - lmin > 5);  /* relit differently */
+    }
+    /* training with them */
+    train_opts(7, 1, &o);
+    o.ert_augment = 2;
+    o.ert_augment_starts = 2;
+    assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_OK);
+    assert_int_equal(ft_shape_train(g_dir, &o, &b), FT_OK);
+    assert_int_equal(ft_shape_model_encode(a, &ba, &la), FT_OK);
+    assert_int_equal(ft_shape_model_encode(b, &bb, &lb), FT_OK);
+    assert_int_equal(la, lb);
+    assert_memory_equal(ba, bb, la);
+    assert_int_equal(la, g_len);
+    assert_true(memcmp(ba, g_buf, la) != 0);
+    free(ba);
+    free(bb);
+    ft_shape_model_destroy(a);
+    ft_shape_model_destroy(b);
+    a = b = NULL;
+    train_opts(7, 1, &o);
+    o.ert_leaf_reg = 50;
+    assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_OK);
+    assert_int_equal(ft_shape_model_encode(a, &ba, &la), FT_OK);
+    assert_true(memcmp(ba, g_buf, la) != 0);
+    free(ba);
+    ft_shape_model_destroy(a);
+    a = NULL;
+    ft_shape_train_opts_init(&o);
+    assert_int_equal(o.ert_augment, 0);
+    train_opts(7, 1, &o);
+    o.ert_augment = 17;
+    assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_ERR_INVALID_ARG);
+    assert_null(a);
+    o.ert_augment = 1;
+    o.ert_augment_amount = -1;
+    assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_ERR_INVALID_ARG);
+    assert_null(a);
+    o.ert_augment_amount = 1;
+    o.ert_leaf_reg = -1;
+    assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_ERR_INVALID_ARG);
+    assert_null(a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1051,6 +1221,7 @@ int main(void)
         cmocka_unit_test(test_fit_face_pick),
         cmocka_unit_test(test_components),
         cmocka_unit_test(test_comp_sections),
+        cmocka_unit_test(test_augment),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -260,6 +260,15 @@ typedef struct ft_shape_train_opts {
                            component refinement cascades (one eye model for
                            both eyes, the mouth) that FT_FIT_AUTO runs after
                            the cascade (format version 6); 0: none */
+    int ert_augment;    /* synthetic variants of each face for the cascade
+                           (default 0, 0..16): warped by a random affine map
+                           with its points, relit, blurred, noised */
+    int ert_augment_starts; /* starts per variant and orientation (default 5,
+                               1..100) */
+    float ert_augment_amount; /* scale of the variants' random amounts
+                                 (default 1, 0..3) */
+    float ert_leaf_reg; /* cascade leaves and split scores as sum / (n +
+                           this) over a node's n samples (default 0: mean) */
 } ft_shape_train_opts;
 
 FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);

@@ -310,6 +310,18 @@ typedef struct ft__ert_train_opts {
     float shape_starts;     /* sampled starts carry this much (0..1) of
                                another face's shape instead of the mean */
     unsigned restart_mask;  /* bit s: FT__ERT_RESTART on stage s (s >= 1) */
+    int n_aug;              /* synthetic variants of each face (0: none):
+                               the face warped by a random affine map with
+                               its points, relit, blurred and noised
+                               (ert_train.c); each gives aug_oversample
+                               starts per orientation, sampled like the
+                               face's own (no detector start) */
+    int aug_oversample;
+    float aug_amount;       /* 1: the amounts of ert_train.c's
+                               ft__aug_params; scales every one of them */
+    float leaf_reg;         /* leaves and split scores regularised as
+                               sum / (n + leaf_reg) for n samples (0: the
+                               plain mean) */
     unsigned seed;
     int threads;
     void (*progress)(void *user, int done, int total);
@@ -317,6 +329,16 @@ typedef struct ft__ert_train_opts {
 } ft__ert_train_opts;
 
 void ft__ert_train_opts_init(ft__ert_train_opts *o);
+
+/* Synthetic variant `index` of a face (ft__ert_train_opts.n_aug; variant
+ * v of face f is index f n_aug + v) drawn from the stream of `seed` and
+ * index alone: src's image warped by a random affine map into a new grey
+ * image (dst->grey, the caller's) with src's points moved the same way
+ * (dst->gt), then relit, blurred and noised; amount scales every random
+ * amount (0: the face only moved into the variant's canvas). mean: the
+ * model's mean shape (xy doubles). FT_ERR_NOMEM. */
+ft_status ft__ert_aug_face(const ft__ert_face *src, const double *mean, double amount,
+                           unsigned seed, int index, ft__ert_face *dst);
 
 ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
                         int n, const ft__ert_train_opts *o, ft__ert **out,

@@ -12,9 +12,14 @@
  * principal basis of the weighted residuals (n_basis of the 136
  * coordinates): the trees regress those coefficients, so the weights act
  * on the split choice and on the basis. Every split is chosen on all the
- * samples of its node. Deterministic for a seed: one random stream, and
- * the threads only split sums over samples, which are added in a fixed
- * order. doc/bench-shape.md measures each choice on held-out faces. */
+ * samples of its node. Optionally (n_aug) synthetic variants of each face
+ * (warped with its points, relit, blurred, noised: ft__aug_render) add
+ * their own starts, and (leaf_reg) the leaves and split scores are
+ * regularised by the node's sample count. Deterministic for a seed: one
+ * random stream (the variants: one per variant, from the seed and its
+ * index), and the threads only split sums over samples, which are added in
+ * a fixed order. doc/bench-shape.md measures each choice on held-out
+ * faces. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -45,6 +50,8 @@ void ft__ert_train_opts_init(ft__ert_train_opts *o)
     o->seed = 1;
     o->threads = 2;
     o->radius_px = 40.0f;
+    o->aug_oversample = 5;
+    o->aug_amount = 1.0f;
 }
 
 /* training's feature values: grey x FT__ERT_VQ in int16 */
@@ -309,6 +316,7 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
     const ft__ert *e = T->e;
     const int P = c->P, nc = c->nc, n = c->n, depth = e->depth;
     const int ns = (1 << depth) - 1, nl = 1 << depth;
+    const double lreg = T->o->leaf_reg;
     int lo[256], hi[256]; /* node ranges in idx at the current level */
     int elo[128], ehi[128]; /* ... in eval */
     int d, nd, q, p, t, cand, s, thr;
@@ -391,7 +399,10 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
                     sr += R[p] * R[p];
                     sl += (tot[p] - R[p]) * (tot[p] - R[p]);
                 }
-                score = (nr ? sr / nr : 0) + (nlft ? sl / nlft : 0);
+                if (lreg > 0)
+                    score = sr / (nr + lreg) + sl / (nlft + lreg);
+                else
+                    score = (nr ? sr / nr : 0) + (nlft ? sl / nlft : 0);
                 if (score > bestv) {
                     bestv = score;
                     bc = cand;
@@ -451,7 +462,9 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
                 sum[p] += tg[p];
         }
         for (p = 0; p < P; p++) {
-            double v = cntl ? T->o->shrink * sum[p] / cntl / st->leaf_scale : 0;
+            double v = lreg > 0 ? T->o->shrink * sum[p] / (cntl + lreg) / st->leaf_scale
+                       : cntl ? T->o->shrink * sum[p] / cntl / st->leaf_scale
+                              : 0;
             long iv = lround(v);
             if (iv > 32767) iv = 32767;
             if (iv < -32767) iv = -32767;
@@ -463,6 +476,208 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
                 tg[p] -= (float)(lf[p] * (double)st->leaf_scale);
         }
     }
+}
+
+/* ---- synthetic variants of the training faces --------------------------- */
+
+/* Variants of one face at most (ft__ert_train_opts.n_aug). */
+#define FT__AUG_MAX 16
+/* A variant's canvas: a square of this many of the face's RMS radii (the
+ * feature points and the sampled starts stay inside; beyond, the samples
+ * repeat the border as on a photo's edge). */
+#define FT__AUG_CANVAS 4.6
+
+/* The random amounts, each scaled by aug_amount: an affine map (turn,
+ * scale, a stretch along the face's axes, shift in the canvas) of the face
+ * and its points, then on the grey values [1 2 1] blur passes, a light
+ * gradient across the face, gamma, contrast and brightness, sensor noise. */
+typedef struct ft__aug_params {
+    double rot;      /* degrees, uniform in +-rot */
+    double scale;    /* log scale, uniform in +-scale */
+    double aspect;   /* log width / height ratio, gaussian sd */
+    double shift;    /* face centre in the canvas, uniform in +-shift RMS radii */
+    double blur;     /* probability of each of two blur passes */
+    double light;    /* log gain per RMS radius along a random direction, sd */
+    double gamma;    /* log gamma, sd */
+    double contrast; /* log contrast about the canvas mean, sd */
+    double bright;   /* grey levels, sd */
+    double noise;    /* noise sd uniform in [0, noise] grey levels */
+} ft__aug_params;
+
+static const ft__aug_params ft__aug_params_def = {
+    15.0, 0.10, 0.05, 0.10, 0.35, 0.20, 0.25, 0.20, 10.0, 5.0,
+};
+
+/* [1 2 1] / 4 along rows then columns, edges repeated */
+static void ft__aug_blur(float *v, float *tmp, int w, int h)
+{
+    int x, y;
+    for (y = 0; y < h; y++) {
+        const float *r = v + (size_t)y * w;
+        float *o = tmp + (size_t)y * w;
+        for (x = 0; x < w; x++)
+            o[x] = 0.25f * (r[x > 0 ? x - 1 : 0] + 2 * r[x] + r[x + 1 < w ? x + 1 : x]);
+    }
+    for (y = 0; y < h; y++) {
+        const float *a = tmp + (size_t)(y > 0 ? y - 1 : 0) * w;
+        const float *b = tmp + (size_t)y * w;
+        const float *c = tmp + (size_t)(y + 1 < h ? y + 1 : y) * w;
+        float *o = v + (size_t)y * w;
+        for (x = 0; x < w; x++)
+            o[x] = 0.25f * (a[x] + 2 * b[x] + c[x]);
+    }
+}
+
+/* One variant of src (grey image, points) into dst, drawn from *r. */
+static ft_status ft__aug_render(const ft__ert_face *src, const double *mean,
+                                double amount, ft__rng *r, ft__ert_face *dst)
+{
+    const ft__aug_params *P = &ft__aug_params_def;
+    ft__sim G = ft__sim_fit(mean, src->gt, NULL, FT__SM_NPTS);
+    double R = hypot(G.a, G.b), phi = atan2(G.b, G.a);
+    double th = amount * P->rot * (2 * ft__rng_uniform(r) - 1) * 3.141592653589793 / 180;
+    double ls = amount * P->scale * (2 * ft__rng_uniform(r) - 1);
+    double la = amount * P->aspect * ft__rng_gauss(r);
+    double sx = exp(ls + 0.5 * la), sy = exp(ls - 0.5 * la), Ro, A[4], Ai[4], det;
+    double cp = cos(phi), sp = sin(phi), ct = cos(th), st = sin(th), ox, oy, ux, uy;
+    double gain, gam, con, bri, nsd, mv = 0;
+    float *v = NULL, *tmp = NULL;
+    int W, x, y, i, pass;
+    ft_status s;
+    /* A = turn(th) . turn(phi) . diag(sx, sy) . turn(-phi) */
+    {
+        double m00 = cp * cp * sx + sp * sp * sy, m01 = cp * sp * (sx - sy);
+        double m11 = sp * sp * sx + cp * cp * sy;
+        A[0] = ct * m00 - st * m01;
+        A[1] = ct * m01 - st * m11;
+        A[2] = st * m00 + ct * m01;
+        A[3] = st * m01 + ct * m11;
+    }
+    det = A[0] * A[3] - A[1] * A[2];
+    Ai[0] = A[3] / det;
+    Ai[1] = -A[1] / det;
+    Ai[2] = -A[2] / det;
+    Ai[3] = A[0] / det;
+    Ro = R * exp(ls);
+    W = (int)ceil(FT__AUG_CANVAS * Ro);
+    if (W < 16)
+        W = 16;
+    if (W > 4096)
+        W = 4096;
+    ox = 0.5 * W + amount * P->shift * Ro * (2 * ft__rng_uniform(r) - 1);
+    oy = 0.5 * W + amount * P->shift * Ro * (2 * ft__rng_uniform(r) - 1);
+    memset(dst, 0, sizeof *dst);
+    for (i = 0; i < FT__SM_NPTS; i++) {
+        double dx = src->gt[2 * i] - G.tx, dy = src->gt[2 * i + 1] - G.ty;
+        dst->gt[2 * i] = ox + A[0] * dx + A[1] * dy;
+        dst->gt[2 * i + 1] = oy + A[2] * dx + A[3] * dy;
+    }
+    v = ft__alloc_array((size_t)W * W, sizeof *v);
+    tmp = ft__alloc_array((size_t)W * W, sizeof *tmp);
+    if (!v || !tmp) {
+        ft__free(v);
+        ft__free(tmp);
+        return FT_ERR_NOMEM;
+    }
+    for (y = 0; y < W; y++)
+        for (x = 0; x < W; x++) {
+            double dx = x - ox, dy = y - oy;
+            v[(size_t)y * W + x] =
+                ft__ert_sample(src->grey, G.tx + Ai[0] * dx + Ai[1] * dy,
+                               G.ty + Ai[2] * dx + Ai[3] * dy, 1, 0);
+        }
+    for (pass = 0; pass < 2; pass++)
+        if (ft__rng_uniform(r) < amount * P->blur)
+            ft__aug_blur(v, tmp, W, W);
+    gain = amount * P->light * ft__rng_gauss(r);
+    {
+        double a = 6.283185307179586 * ft__rng_uniform(r);
+        ux = cos(a) * gain / Ro;
+        uy = sin(a) * gain / Ro;
+    }
+    gam = exp(amount * P->gamma * ft__rng_gauss(r));
+    con = exp(amount * P->contrast * ft__rng_gauss(r));
+    bri = amount * P->bright * ft__rng_gauss(r);
+    nsd = amount * P->noise * ft__rng_uniform(r);
+    for (y = 0; y < W; y++)
+        for (x = 0; x < W; x++) {
+            float *p = &v[(size_t)y * W + x];
+            double g = *p * exp((x - ox) * ux + (y - oy) * uy);
+            g = 255 * pow(fmin(fmax(g / 255, 0), 1), gam);
+            *p = (float)g;
+            mv += g;
+        }
+    mv /= (double)W * W;
+    s = ft_image_create(W, W, 1, &dst->grey);
+    if (s != FT_OK) {
+        ft__free(v);
+        ft__free(tmp);
+        return s;
+    }
+    for (y = 0; y < W; y++) {
+        uint8_t *o = ft_image_px(dst->grey, 0, y);
+        for (x = 0; x < W; x++) {
+            double g = mv + con * (v[(size_t)y * W + x] - mv) + bri;
+            if (nsd > 0)
+                g += nsd * ft__rng_gauss(r);
+            o[x] = (uint8_t)(g < 0 ? 0 : g > 255 ? 255 : lrint(g));
+        }
+    }
+    ft__free(v);
+    ft__free(tmp);
+    return FT_OK;
+}
+
+typedef struct ft__aug_ctx {
+    const ft__ert_face *faces; /* the n originals */
+    ft__ert_face *out;         /* n x n_aug variants, face-major */
+    ft_status *st;
+    const double *mean;
+    int n_aug;
+    double amount;
+    unsigned seed;
+} ft__aug_ctx;
+
+ft_status ft__ert_aug_face(const ft__ert_face *src, const double *mean, double amount,
+                           unsigned seed, int index, ft__ert_face *dst)
+{
+    ft__rng r;
+    r.s = (0xA06Dull * 1000003ull + seed) ^ ((uint64_t)(index + 1) * 0xD1B54A32D192ED03ull);
+    (void)ft__rng_next(&r);
+    return ft__aug_render(src, mean, amount, &r, dst);
+}
+
+/* variant `task` (of face task / n_aug) */
+static void ft__aug_task(void *ctx, int task)
+{
+    ft__aug_ctx *c = ctx;
+    c->st[task] = ft__ert_aug_face(&c->faces[task / c->n_aug], c->mean, c->amount,
+                                   c->seed, task, &c->out[task]);
+}
+
+/* The variants of faces[0..n) (n_aug each) into out[0 .. n n_aug). */
+static ft_status ft__aug_make(const ft__ert_face *faces, int n,
+                              const ft__ert_train_opts *o, const double *mean,
+                              ft__ert_face *out)
+{
+    ft__aug_ctx c;
+    int nt = n * o->n_aug, i;
+    ft_status st = FT_OK;
+    c.faces = faces;
+    c.out = out;
+    c.mean = mean;
+    c.n_aug = o->n_aug;
+    c.amount = o->aug_amount;
+    c.seed = o->seed;
+    c.st = ft__alloc_array((size_t)nt, sizeof *c.st);
+    if (!c.st)
+        return FT_ERR_NOMEM;
+    ft__parallel_for(nt, o->threads, ft__aug_task, &c);
+    for (i = 0; i < nt; i++)
+        if (c.st[i] != FT_OK)
+            st = c.st[i];
+    ft__free(c.st);
+    return st;
 }
 
 /* ---- the whole cascade -------------------------------------------------- */
@@ -478,7 +693,9 @@ static int ft__train_opts_ok(const ft__ert_train_opts *o)
              !(o->shrink > 0 && o->shrink <= 1) || !(o->lambda > 0) ||
              !(o->local_frac >= 0 && o->local_frac <= 1) || !(o->local_r0 > 0) ||
              !(o->local_r1 > 0) || !(o->shape_starts >= 0 && o->shape_starts <= 1) ||
-             o->threads < 1 ||
+             o->n_aug < 0 || o->n_aug > FT__AUG_MAX || o->aug_oversample < 1 ||
+             o->aug_oversample > 100 || !(o->aug_amount >= 0 && o->aug_amount <= 3) ||
+             !(o->leaf_reg >= 0 && o->leaf_reg <= 1e6) || o->threads < 1 ||
              o->threads > 8);
 }
 
@@ -488,8 +705,9 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
 {
     ft__trainer T;
     ft__sample *smp = NULL;
+    ft__ert_face *all = NULL; /* the faces, then their variants */
     double (*err)[4] = NULL;
-    int n_err = 0, ns, f, flip, j, s, n_orient;
+    int n_err = 0, ns, f, flip, j, s, n_orient, n_all = n;
     ft_status st = FT_OK;
     *out = NULL;
     memset(&T, 0, sizeof T);
@@ -504,10 +722,21 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
     err = ft__calloc((size_t)n, sizeof *err);
     n_orient = o->mirror ? 2 : 1;
     ns = n * n_orient * o->oversample;
+    if (o->n_aug > 0) {
+        n_all = n + n * o->n_aug;
+        ns += n * o->n_aug * n_orient * o->aug_oversample;
+    }
     smp = ft__alloc_array((size_t)ns, sizeof *smp);
-    if (!err || !smp) {
+    all = ft__calloc((size_t)n_all, sizeof *all);
+    if (!err || !smp || !all) {
         st = FT_ERR_NOMEM;
         goto fail;
+    }
+    memcpy(all, faces, sizeof *all * (size_t)n);
+    if (o->n_aug > 0) {
+        st = ft__aug_make(faces, n, o, T.mean, all + n);
+        if (st != FT_OK)
+            goto fail;
     }
     for (f = 0; f < n; f++) {
         ft__sim G, S, E, Gi;
@@ -526,23 +755,27 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
         n_err++;
     }
     /* starts */
+    /* starts: oversample per face and orientation, then aug_oversample per
+     * variant and orientation (its own face's index `orig` for the other
+     * face's shape) */
     s = 0;
-    for (f = 0; f < n; f++) {
-        int w = faces[f].grey->width;
+    for (f = 0; f < n_all; f++) {
+        int w = all[f].grey->width, orig = f < n ? f : (f - n) / o->n_aug;
+        int count = f < n ? o->oversample : o->aug_oversample;
         for (flip = 0; flip < n_orient; flip++) {
             double gt[FT__SM_DIM];
             ft__sim G;
             if (flip)
-                ft__ert_flip(faces[f].gt, w, gt);
+                ft__ert_flip(all[f].gt, w, gt);
             else
-                memcpy(gt, faces[f].gt, sizeof gt);
+                memcpy(gt, all[f].gt, sizeof gt);
             G = ft__sim_fit(T.mean, gt, NULL, FT__SM_NPTS);
-            for (j = 0; j < o->oversample; j++, s++) {
+            for (j = 0; j < count; j++, s++) {
                 ft__sample *S = &smp[s];
                 S->face = f;
                 S->flip = flip;
                 memcpy(S->gt, gt, sizeof gt);
-                if (j == 0 && faces[f].has_box) {
+                if (j == 0 && f < n && faces[f].has_box) {
                     double start[FT__SM_DIM];
                     ft__ert_box_start(m, &faces[f].box, FT_BOX_DETECTOR,
                                       faces[f].angle, start);
@@ -592,7 +825,7 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
                         int q = ft__rng_int(&T.rng, n), qf = ft__rng_int(&T.rng, 2), ii;
                         double sh[FT__SM_DIM], al[FT__SM_DIM];
                         ft__sim A, Ai;
-                        if (q == f)
+                        if (q == orig)
                             q = (q + 1) % n;
                         if (qf)
                             ft__ert_flip(faces[q].gt, faces[q].grey->width, sh);
@@ -619,11 +852,15 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
     ft__free(err);
     err = NULL;
 
-    st = ft__ert_train_samples(m, faces, o, smp, ns, &T.rng.s, out, detail, cap);
+    st = ft__ert_train_samples(m, all, o, smp, ns, &T.rng.s, out, detail, cap);
 fail:
     if (st != FT_OK && detail && cap && !detail[0])
         ft__set_detail(detail, cap, "%s", st == FT_ERR_NOMEM ? "out of memory"
                                                              : ft_strerror(st));
+    if (all)
+        for (f = n; f < n_all; f++)
+            ft_image_destroy(all[f].grey);
+    ft__free(all);
     ft__free(err);
     ft__free(smp);
     return st;

@@ -47,6 +47,10 @@ void ft_shape_train_opts_init(ft_shape_train_opts *o)
     o->ert_restart = 0;
     o->threads = 2;
     o->components = 1;
+    o->ert_augment = 0;
+    o->ert_augment_starts = 5;
+    o->ert_augment_amount = 1.0f;
+    o->ert_leaf_reg = 0.0f;
 }
 
 /* the component cascades of the training options (ert_comp_train.c) */
@@ -756,6 +760,10 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
         eo.local_frac = (float)o.ert_local / 100.0f;
         eo.shape_starts = o.ert_shape_starts ? 1.0f : 0.0f;
         eo.mirror = o.mirror;
+        eo.n_aug = o.ert_augment;
+        eo.aug_oversample = o.ert_augment_starts;
+        eo.aug_amount = o.ert_augment_amount;
+        eo.leaf_reg = o.ert_leaf_reg;
         eo.seed = o.seed;
         eo.threads = o.threads;
         eo.progress = o.progress;
