@@ -266,9 +266,19 @@ typedef struct ft_shape_train_opts {
                            top-left pixel: 1 (default) at (1, 1), as the
                            iBUG 300-W annotations (measured: their mirrored
                            faces line up so); 0 at (0, 0), facetoon's own
-                           convention. The component cascades mirror
-                           their training faces and their fit by it
-                           (doc/model-format.md, FT__ERTC_PTS1) */
+                           convention. The cascade and the component
+                           cascades mirror their training faces and their
+                           fit's mirrored passes by it (the model keeps it:
+                           doc/model-format.md); the ASM does not use it */
+    int ert_augment;    /* synthetic variants of each face for the cascade
+                           (default 0, 0..16): warped by a random affine map
+                           with its points, relit, blurred, noised */
+    int ert_augment_starts; /* starts per variant and orientation (default 5,
+                               1..100) */
+    float ert_augment_amount; /* scale of the variants' random amounts
+                                 (default 1, 0..3) */
+    float ert_leaf_reg; /* cascade leaves and split scores as sum / (n +
+                           this) over a node's n samples (default 0: mean) */
 } ft_shape_train_opts;
 
 FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);

@@ -48,6 +48,10 @@ void ft_shape_train_opts_init(ft_shape_train_opts *o)
     o->threads = 2;
     o->components = 1;
     o->pts_origin = 1;
+    o->ert_augment = 0;
+    o->ert_augment_starts = 5;
+    o->ert_augment_amount = 1.0f;
+    o->ert_leaf_reg = 0.0f;
 }
 
 /* the component cascades of the training options (ert_comp_train.c) */
@@ -759,6 +763,10 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
         eo.shape_starts = o.ert_shape_starts ? 1.0f : 0.0f;
         eo.mirror = o.mirror;
         eo.pts_origin = o.pts_origin;
+        eo.n_aug = o.ert_augment;
+        eo.aug_oversample = o.ert_augment_starts;
+        eo.aug_amount = o.ert_augment_amount;
+        eo.leaf_reg = o.ert_leaf_reg;
         eo.seed = o.seed;
         eo.threads = o.threads;
         eo.progress = o.progress;
