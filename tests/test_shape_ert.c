@@ -996,7 +996,7 @@ static void test_components(void **state)
      * nose, jaw half */
     {
         static const int want[5][5] = {{6, 500, 12, 36, 41}, {6, 500, 16, 48, 67},
-                                       {6, 500, 10, 17, 21}, {6, 500, 12, 27, 35},
+                                       {6, 200, 8, 17, 21}, {6, 200, 8, 27, 35},
                                        {6, 500, 16, 0, 7}};
         for (k = 0; k < 5; k++) {
             const ft__ert *pe = ft__model_ertc(mc)->p[k].e;

@@ -43,9 +43,13 @@ void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
         {0.082f, 0.113f, 0.058f, 0.053f, 0.54f}, /* jaw half */
     };
     /* the eye, eye and brow, mouth, brow, nose, jaw half: held-out,
-     * doc/bench-shape-fit.md "fifth session" */
+     * doc/bench-shape-fit.md "fifth session". The brow and the nose at
+     * 6 x 500 bought -0.0001 and -0.00005 of the NME for 7% of the fit's
+     * instructions, which the 0.7x-of-dlib budget did not leave (the jaw
+     * halves at 6 x 200 basis 8 would save 3% for +0.0002: kept at 6 x 500;
+     * doc/bench-shape.md, fifth session, lead) */
     static const ft__ertc_size sz[6] = {
-        {6, 500, 12}, {6, 200, 8}, {6, 500, 16}, {6, 500, 10}, {6, 500, 12}, {6, 500, 16},
+        {6, 500, 12}, {6, 200, 8}, {6, 500, 16}, {6, 200, 8}, {6, 200, 8}, {6, 500, 16},
     };
     int k;
     memset(o, 0, sizeof *o);

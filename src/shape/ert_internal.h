@@ -161,11 +161,15 @@ void ft__ert_box_start(const ft_shape_model *m, const ft_rect *box, int kind,
 #define FT__ERT_LOST_SCALES {1.5f, 2.2f, 3.0f}
 #define FT__ERT_ASM_EYES 0.5f
 /* With the model's component cascades (ert_comp.h) FT_FIT_AUTO re-fits
- * only above FT__ERT_COMP_REFINE (held-out 0.0409 at 0.03 and 0.035, 0.0410
- * at 0.04, for 26% fewer instructions per fit at 0.035 than without the
- * components at 0.025), without the eye blend (within 0.0001 either way),
- * and the components then refine the kept fit: doc/bench-shape-fit.md. */
-#define FT__ERT_COMP_REFINE 0.035f
+ * only above FT__ERT_COMP_REFINE, without the eye blend (within 0.0001
+ * either way), and the components then refine the kept fit:
+ * doc/bench-shape-fit.md. Fourth session's model: held-out 0.0409 at 0.03
+ * and 0.035, 0.0410 at 0.04. Fifth session's (origin 1, larger
+ * components; 301 held-out fits): 0.035 -> 0.045 keeps the faces below
+ * 0.1 NME (+0.00002, se 0.00008; all faces +0.0019, se 0.0019, 11 faces
+ * change) for 22% fewer instructions per fit (15.7 M -> 12.2 M); 0.06 is
+ * worse (+0.0003 / +0.0065). */
+#define FT__ERT_COMP_REFINE 0.045f
 #define FT__ERT_COMP_EYES 0.0f
 
 /* A configured fit (the measured variants: doc/bench-shape-fit.md). */
