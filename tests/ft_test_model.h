@@ -12,6 +12,21 @@
 #define XXH_INLINE_ALL
 #include <xxhash.h>
 
+#include "shape/ert_comp.h"
+
+/* m as a file before version 7 can hold it: the cascade and the
+ * component cascades mirrored as for 0-based points (a version 5 or 6
+ * form of a model trained on 300-W's 1-based points, for the tests of
+ * those versions' loaders; its fit differs by the mirror axis). */
+static inline void ft_test_model_origin0(ft_shape_model *m)
+{
+    int i;
+    if (m->ert)
+        m->ert->origin = 0;
+    for (i = 0; m->comp && i < m->comp->n; i++)
+        m->comp->p[i].flags &= ~FT__ERTC_PTS1;
+}
+
 static inline uint32_t ft_test_fnv1a(const uint8_t *p, size_t n)
 {
     uint32_t h = 2166136261u;

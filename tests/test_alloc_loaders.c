@@ -26,6 +26,7 @@
 #include "ft_test.h"
 #include "facetoon/expr.h"
 #include "shape/shape_internal.h" /* ft__shape_model_encode_version */
+#include "ft_test_model.h"
 
 /* ---- the interposer ------------------------------------------------------ */
 
@@ -616,6 +617,7 @@ static void test_shape_model(void **state)
     assert_int_equal(ft_shape_model_load_mem(buf, len, &m), FT_OK);
     ft_free(buf);
     buf = NULL;
+    ft_test_model_origin0(m);
     st = ft__shape_model_encode_version(m, 6, &buf, &len);
     ft_shape_model_destroy(m);
     assert_int_equal(st, FT_OK);

@@ -127,7 +127,15 @@ static void test_drive_video(void **state)
     remove(out);
     assert_int_equal(run("drive %s --video %s --fps 10 --neutral 2 --gain 1.5 --smooth 0.5 "
                          "--no-blink -q --size 96 -o %s", SAMPLE, dir, out), 0);
-    assert_int_equal(count_frames(out, NULL, NULL), 12);
+    /* the GIF shows a frame identical to the one before it by showing
+     * that one longer (src/encode/enc_gif.c): the rest frames before the
+     * mouth opens are one; the last frame still starts at 1.1 s */
+    {
+        long n = count_frames(out, &first, &last);
+        assert_true(n >= 2 && n <= 12);
+        assert_float_equal(first, 0.0, 1e-3);
+        assert_float_equal(last, 1.1, 0.002);
+    }
 }
 
 static void write_wav(const char *path, double secs, int rate)

@@ -19,6 +19,9 @@
 #define ASTRONAUT FT_DATA_DIR "/astronaut.png"
 
 static uint8_t *g_ship; /* the shipped file (version 7) */
+static uint8_t *g_ship0; /* ... as version 7 with origin 0 (ft_test_model_origin0):
+                            what the files of versions 4-6 below hold */
+static size_t g_lship0;
 static size_t g_lship;
 static uint8_t *g_v6;   /* its version 6 form (int16 leaves) */
 static size_t g_len6;
@@ -38,6 +41,11 @@ static int setup(void **state)
         return -1;
     if (ft_shape_model_load_mem(g_ship, g_lship, &m) != FT_OK)
         return -1;
+    if (!m->ert || m->ert->origin != 1) /* trained on 300-W's 1-based points */
+        return -1;
+    ft_test_model_origin0(m);
+    if (ft_shape_model_encode(m, &g_ship0, &g_lship0) != FT_OK)
+        return -1;
     if (ft__shape_model_encode_version(m, 6, &g_v6, &g_len6) != FT_OK ||
         ft__shape_model_encode_version(m, 5, &g_buf, &g_len) != FT_OK)
         return -1;
@@ -55,6 +63,7 @@ static int teardown(void **state)
 {
     (void)state;
     ft_free(g_ship);
+    ft_free(g_ship0);
     ft_free(g_v6);
     ft_free(g_buf);
     ft_free(g_nc);
@@ -144,8 +153,8 @@ static void fit(const ft_shape_model *m, const ft_image *im, ft_landmarks *lm)
 
 static void test_older_versions_load(void **state)
 {
-    const uint8_t *bufs[4] = {g_ship, g_v6, g_buf, g_v4};
-    const size_t lens[4] = {g_lship, g_len6, g_len, g_len4};
+    const uint8_t *bufs[4] = {g_ship0, g_v6, g_buf, g_v4};
+    const size_t lens[4] = {g_lship0, g_len6, g_len, g_len4};
     const int versions[4] = {7, 6, 5, 4};
     ft_shape_model *ms[4] = {NULL, NULL, NULL, NULL}, *nc = NULL;
     ft_landmarks lm[4], lnc;
@@ -170,8 +179,8 @@ static void test_older_versions_load(void **state)
         /* written again: the version 7 file (without the components) */
         assert_int_equal(ft_shape_model_encode(ms[k], &e, &l), FT_OK);
         if (k < 2) {
-            assert_int_equal(l, g_lship);
-            assert_memory_equal(e, g_ship, l);
+            assert_int_equal(l, g_lship0);
+            assert_memory_equal(e, g_ship0, l);
         } else {
             assert_int_equal(l, g_lnc);
             assert_memory_equal(e, g_nc, l);
@@ -183,6 +192,15 @@ static void test_older_versions_load(void **state)
     }
     /* the components move the points */
     assert_memory_not_equal(&lm[0], &lnc, sizeof lnc);
+    /* and the shipped file's origin (1) moves them from origin 0's */
+    {
+        ft_shape_model *sh = NULL;
+        ft_landmarks ls;
+        assert_int_equal(ft_shape_model_load_mem(g_ship, g_lship, &sh), FT_OK);
+        fit(sh, im, &ls);
+        assert_memory_not_equal(&ls, &lm[0], sizeof ls);
+        ft_shape_model_destroy(sh);
+    }
     for (k = 0; k < 4; k++)
         ft_shape_model_destroy(ms[k]);
     ft_shape_model_destroy(nc);
@@ -345,10 +363,11 @@ static void test_upgrade_tool(void **state)
     assert_int_equal(run_upgrade(args), 0);
     assert_int_equal(run_upgrade(args), 0);
     assert_file(v4, g_nc, g_lnc);
-    /* the version 6 form: the shipped file */
+    /* the version 6 form: the shipped file with origin 0 (version 6
+     * has no place for the origin) */
     assert_int_equal(ft_write_file_atomic(v4, g_v6, g_len6), FT_OK);
     assert_int_equal(run_upgrade(args), 0);
-    assert_file(v4, g_ship, g_lship);
+    assert_file(v4, g_ship0, g_lship0);
     /* a corrupt input: refused, nothing written */
     bytes = malloc(g_len4);
     assert_non_null(bytes);
