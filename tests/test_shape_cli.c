@@ -43,9 +43,9 @@ static void test_stdout_pts(void **state)
     assert_true(lm.pt[30].x > 200 && lm.pt[30].x < 250);
     assert_true(lm.pt[8].y > 160 && lm.pt[8].y < 200);
     /* the default from the detector is the regression cascade (no re-fit
-     * on this face), its eyes, mouth, brows and nose refined by the
-     * component cascades: the jaw is the cascade's, the rest moves a
-     * little; the ASM finds the same face, other points */
+     * on this face), its eyes, mouth, brows, nose and jaw halves refined
+     * by the component cascades: every part moves a little; the ASM finds
+     * the same face, other points */
     {
         ft_landmarks le, la;
         double d = 0, dc = 0, da = 0;
@@ -60,13 +60,13 @@ static void test_stdout_pts(void **state)
         for (i = 0; i < FT_NLANDMARKS; i++) {
             double di = hypot(le.pt[i].x - lm.pt[i].x, le.pt[i].y - lm.pt[i].y);
             if (i <= 16)
-                d += di;
+                d += di / 17;
             else
                 dc += di / (FT_NLANDMARKS - 17);
             da += hypot(la.pt[i].x - lm.pt[i].x, la.pt[i].y - lm.pt[i].y);
         }
-        assert_true(d == 0);
-        assert_true(dc > 0 && dc < 3); /* px, on a face 100 px wide */
+        assert_true(d > 0 && d < 3); /* px, on a face 100 px wide */
+        assert_true(dc > 0 && dc < 3);
         assert_true(da > 0);
         assert_int_equal(run("'%s' landmarks '%s' --method dlib", FT_CLI, PHOTO), 2);
         assert_non_null(strstr(g_out, "--method must be ert or asm"));
