@@ -152,37 +152,66 @@ static void test_map(void **state)
     assert_float_equal(roll, 10.0f, 1e-4f);
 }
 
+/* The sample portrait (RGB), its fit, rig and animator, a frame to render
+ * into, and the detector and model that found it: what a driver test
+ * renders and feeds. */
+typedef struct portrait {
+    ft_image *img, *small, *frame;
+    ft_detector *det;
+    ft_shape_model *model;
+    ft_animator *an;
+} portrait;
+
+static void portrait_open(portrait *q)
+{
+    ft_face *faces = NULL;
+    ft_landmarks lm;
+    ft_rig rig;
+    int nf = 0;
+    memset(q, 0, sizeof *q);
+    assert_int_equal(ft_image_load(SAMPLE, NULL, &q->img), FT_OK);
+    assert_int_equal(ft_image_convert(q->img, 3, &q->small), FT_OK);
+    assert_int_equal(ft_detector_load(NULL, &q->det), FT_OK);
+    assert_int_equal(ft_shape_model_load(NULL, &q->model), FT_OK);
+    assert_int_equal(ft_detect(q->det, q->small, NULL, &faces, &nf), FT_OK);
+    assert_true(nf >= 1);
+    assert_int_equal(ft_shape_fit(q->model, q->small, &faces[0].box, NULL, NULL, &lm), FT_OK);
+    ft_faces_free(faces);
+    assert_int_equal(ft_rig_from_landmarks(&lm, q->small->width, q->small->height, &rig), FT_OK);
+    assert_int_equal(ft_animator_create(&rig, q->small->width, q->small->height, &q->an), FT_OK);
+    assert_int_equal(ft_image_create(q->small->width, q->small->height, 3, &q->frame), FT_OK);
+}
+
+static void portrait_close(portrait *q)
+{
+    ft_animator_destroy(q->an);
+    ft_image_destroy(q->frame);
+    ft_image_destroy(q->small);
+    ft_image_destroy(q->img);
+    ft_detector_destroy(q->det);
+    ft_shape_model_destroy(q->model);
+}
+
 /* Frames of the sample portrait rendered with the rig: the driver must
  * read back the eye closing and the mouth opening they show. */
 static void test_driver_frames(void **state)
 {
-    ft_image *img = NULL, *small = NULL, *frame = NULL;
-    ft_detector *det = NULL;
-    ft_shape_model *model = NULL;
-    ft_face *faces = NULL;
-    ft_landmarks lm;
-    ft_rig rig;
-    ft_animator *an = NULL;
+    portrait q;
+    ft_image *small, *frame;
+    ft_animator *an;
     ft_driver *d = NULL;
     ft_driver_opts o;
     ft_drive_result r;
-    int nf = 0, i;
+    int i;
     float eye_min = 9, mouth_max = -9, eye_rest = 0, mouth_rest = 1;
     (void)state;
-    assert_int_equal(ft_image_load(SAMPLE, NULL, &img), FT_OK);
-    assert_int_equal(ft_image_convert(img, 3, &small), FT_OK);
-    assert_int_equal(ft_detector_load(NULL, &det), FT_OK);
-    assert_int_equal(ft_shape_model_load(NULL, &model), FT_OK);
-    assert_int_equal(ft_detect(det, small, NULL, &faces, &nf), FT_OK);
-    assert_true(nf >= 1);
-    assert_int_equal(ft_shape_fit(model, small, &faces[0].box, NULL, NULL, &lm), FT_OK);
-    ft_faces_free(faces);
-    assert_int_equal(ft_rig_from_landmarks(&lm, small->width, small->height, &rig), FT_OK);
-    assert_int_equal(ft_animator_create(&rig, small->width, small->height, &an), FT_OK);
-    assert_int_equal(ft_image_create(small->width, small->height, 3, &frame), FT_OK);
+    portrait_open(&q);
+    small = q.small;
+    frame = q.frame;
+    an = q.an;
     ft_driver_opts_init(&o);
-    o.model = model;
-    o.detector = det;
+    o.model = q.model;
+    o.detector = q.det;
     o.calib_frames = 5;
     assert_int_equal(ft_driver_create(&o, &d), FT_OK);
     /* 5 rest frames, then the eyes close and the mouth opens, then rest */
@@ -245,12 +274,7 @@ static void test_driver_frames(void **state)
         ft_image_destroy(flat);
     }
     ft_driver_destroy(d);
-    ft_animator_destroy(an);
-    ft_image_destroy(frame);
-    ft_image_destroy(small);
-    ft_image_destroy(img);
-    ft_detector_destroy(det);
-    ft_shape_model_destroy(model);
+    portrait_close(&q);
 }
 
 /* The performer's closed eye (driver.c, ft__eye_calib): frames of the
@@ -297,32 +321,20 @@ static void test_driver_eye_calib(void **state)
     static const int flick[] = {0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 2, 0,
                                 0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 0, 0};
     const int n = (int)(sizeof twice / sizeof twice[0]);
-    ft_image *img = NULL, *small = NULL, *frame = NULL;
-    ft_detector *det = NULL;
-    ft_shape_model *model = NULL;
-    ft_face *faces = NULL;
-    ft_landmarks lm;
-    ft_rig rig;
-    ft_animator *an = NULL;
+    portrait q;
+    ft_image *small, *frame;
+    ft_animator *an;
     ft_driver *d = NULL;
     ft_driver_opts o;
     float first, second;
-    int nf = 0;
     (void)state;
-    assert_int_equal(ft_image_load(SAMPLE, NULL, &img), FT_OK);
-    assert_int_equal(ft_image_convert(img, 3, &small), FT_OK);
-    assert_int_equal(ft_detector_load(NULL, &det), FT_OK);
-    assert_int_equal(ft_shape_model_load(NULL, &model), FT_OK);
-    assert_int_equal(ft_detect(det, small, NULL, &faces, &nf), FT_OK);
-    assert_true(nf >= 1);
-    assert_int_equal(ft_shape_fit(model, small, &faces[0].box, NULL, NULL, &lm), FT_OK);
-    ft_faces_free(faces);
-    assert_int_equal(ft_rig_from_landmarks(&lm, small->width, small->height, &rig), FT_OK);
-    assert_int_equal(ft_animator_create(&rig, small->width, small->height, &an), FT_OK);
-    assert_int_equal(ft_image_create(small->width, small->height, 3, &frame), FT_OK);
+    portrait_open(&q);
+    small = q.small;
+    frame = q.frame;
+    an = q.an;
     ft_driver_opts_init(&o);
-    o.model = model;
-    o.detector = det;
+    o.model = q.model;
+    o.detector = q.det;
     o.calib_frames = 5;
     o.smooth = 0.0f;   /* the mapped values as they are */
     assert_int_equal(ft_driver_create(&o, &d), FT_OK);
@@ -347,12 +359,7 @@ static void test_driver_eye_calib(void **state)
         /* only the flick before it: the closure reads as a first one */
         assert_float_equal(s2, first, 0.05f);
     }
-    ft_animator_destroy(an);
-    ft_image_destroy(frame);
-    ft_image_destroy(small);
-    ft_image_destroy(img);
-    ft_detector_destroy(det);
-    ft_shape_model_destroy(model);
+    portrait_close(&q);
 }
 
 /* The driver's check of a fit that jumps (ft__drive_rigid_change, which
@@ -507,6 +514,20 @@ static void test_mouth_opening(void **state)
     assert_true(isnan(ft_face_mouth_opening(&m, &rest)));
 }
 
+/* rest := a mouth patch of lip texture (no two rows alike), corner
+ * distance 0.85 */
+static void mouth_rest_texture(ft_face_measure *rest)
+{
+    const int W = FT_MOUTH_PATCH_W, H = FT_MOUTH_PATCH_H;
+    int i, j;
+    memset(rest, 0, sizeof *rest);
+    for (j = 0; j < H; j++)
+        for (i = 0; i < W; i++)
+            rest->mouth_patch[j * W + i] = 100.0f + 40.0f * sinf(0.7f * (float)j + 0.3f * (float)i) +
+                                           25.0f * cosf(0.23f * (float)(j * j) / 7.0f);
+    rest->mouth_width = 0.85f;
+}
+
 /* A mouth opened as a painted cavity (val 0050's bearded mouth: teeth and a
  * dark throat painted between the lips, nothing below moved): the lower
  * lip's band has no shift that matches, and the reading is the cavity's
@@ -520,12 +541,7 @@ static void test_mouth_cavity(void **state)
     float v;
     int i, j;
     (void)state;
-    memset(&rest, 0, sizeof rest);
-    for (j = 0; j < H; j++)
-        for (i = 0; i < W; i++)
-            rest.mouth_patch[j * W + i] = 100.0f + 40.0f * sinf(0.7f * (float)j + 0.3f * (float)i) +
-                                          25.0f * cosf(0.23f * (float)(j * j) / 7.0f);
-    rest.mouth_width = 0.85f;
+    mouth_rest_texture(&rest);
     m = rest;
     /* rows 20..31 (0.02..0.36 corner distances below the corner line):
      * teeth (255) on 20..23, a dark throat (10) on 24..31 */
@@ -558,12 +574,7 @@ static void test_mouth_false_low(void **state)
     float v;
     int i, j;
     (void)state;
-    memset(&rest, 0, sizeof rest);
-    for (j = 0; j < H; j++)
-        for (i = 0; i < W; i++)
-            rest.mouth_patch[j * W + i] = 100.0f + 40.0f * sinf(0.7f * (float)j + 0.3f * (float)i) +
-                                          25.0f * cosf(0.23f * (float)(j * j) / 7.0f);
-    rest.mouth_width = 0.85f;
+    mouth_rest_texture(&rest);
     m = rest;
     /* from row 20 (0.02 corner distances below the corner line) down:
      * rest's texture from 3 rows lower, with a new drawing over it (a
