@@ -34,6 +34,7 @@
 
 #include "bench_common.h"
 #include "av/av_decode.h"
+#include "drive/glitch.h"
 #include "facetoon/facetoon.h"
 
 /* Per frame, from the re-detected landmarks: eye opening, mouth opening
@@ -105,35 +106,18 @@ static int g_redetect_never;
 static const char *g_track_from = "prev";
 
 /* lm = the start shape mapped by the similarity that best takes its eye
- * corners and nose onto those of pose. */
+ * corners and nose onto those of pose (the driver's, ft__drive_rigid_sim). */
 static void start_at_pose(const ft_landmarks *start, const ft_landmarks *pose, ft_landmarks *lm)
 {
-    static const int idx[] = {27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 39, 42, 45};
-    const int n = (int)(sizeof idx / sizeof idx[0]);
-    double ax = 0, ay = 0, bx = 0, by = 0, sxx = 0, sxy = 0, saa = 0, p, q;
+    ft__rigid_sim s;
     int k;
-    for (k = 0; k < n; k++) {
-        ax += start->pt[idx[k]].x / n;
-        ay += start->pt[idx[k]].y / n;
-        bx += pose->pt[idx[k]].x / n;
-        by += pose->pt[idx[k]].y / n;
-    }
-    for (k = 0; k < n; k++) {
-        double u = start->pt[idx[k]].x - ax, v = start->pt[idx[k]].y - ay;
-        double x = pose->pt[idx[k]].x - bx, y = pose->pt[idx[k]].y - by;
-        sxx += u * x + v * y;
-        sxy += u * y - v * x;
-        saa += u * u + v * v;
-    }
     *lm = *start;
-    if (!(saa > 0))
+    if (!ft__drive_rigid_sim(start, pose, &s))
         return;
-    p = sxx / saa;
-    q = sxy / saa;
     for (k = 0; k < FT_NLANDMARKS; k++) {
-        double u = start->pt[k].x - ax, v = start->pt[k].y - ay;
-        lm->pt[k].x = (float)(bx + p * u - q * v);
-        lm->pt[k].y = (float)(by + q * u + p * v);
+        double u = start->pt[k].x - s.ax, v = start->pt[k].y - s.ay;
+        lm->pt[k].x = (float)(s.bx + s.p * u - s.q * v);
+        lm->pt[k].y = (float)(s.by + s.q * u + s.p * v);
     }
 }
 static ft_landmarks g_start_lm;   /* the clip's start shape, in its frame */
