@@ -566,6 +566,15 @@ static void ft__rotate_gray(const uint8_t *src, int w, int h,
         }
 }
 
+/* The transform of a pass image that is the image itself, padded by pad
+ * pixels on every side. */
+static void ft__id_xform(int pad, ft__xform *t)
+{
+    memset(t, 0, sizeof *t);
+    t->m00 = t->m11 = 1;
+    t->pad = pad;
+}
+
 /* The transform of the pass image turned by sgn x FT_DETECT_FALLBACK_ANGLE
  * degrees about the centre of a w x h image. */
 static void ft__rot_xform(int sgn, int w, int h, ft__xform *t)
@@ -596,8 +605,7 @@ static ft_status ft__every_pass1(const ft_detector *d, const uint8_t *gray, int 
     int sgn;
     if (!buf)
         return FT_ERR_NOMEM;
-    memset(&t, 0, sizeof t);
-    t.m00 = t.m11 = 1;
+    ft__id_xform(0, &t);
     st = ft__pass1(d, &d->face, gray, w, h, o, lo, hi, &t, fv);
     for (sgn = 1; st == FT_OK && sgn >= -1; sgn -= 2) {
         ft__rot_xform(sgn, w, h, &t);
@@ -605,8 +613,7 @@ static ft_status ft__every_pass1(const ft_detector *d, const uint8_t *gray, int 
         st = ft__pass1(d, &d->face, buf, w, h, o, lo, hi, &t, fv);
     }
     if (st == FT_OK && second) {
-        memset(&t, 0, sizeof t);
-        t.m00 = t.m11 = 1;
+        ft__id_xform(0, &t);
         st = ft__pass1(d, second, gray, w, h, o, lo, hi, &t, fv);
     }
     if (st == FT_OK && w + 2 * pad <= FT_MAX_DIM && h + 2 * pad <= FT_MAX_DIM) {
@@ -636,9 +643,7 @@ static ft_status ft__every_pass1(const ft_detector *d, const uint8_t *gray, int 
             ft_detect_opts o2 = *o;
             if (o2.scale_factor > FT_DETECT_DEFAULT_SCALE)
                 o2.scale_factor = FT_DETECT_DEFAULT_SCALE;
-            memset(&t, 0, sizeof t);
-            t.m00 = t.m11 = 1;
-            t.pad = pad;
+            ft__id_xform(pad, &t);
             st = ft__pass1(d, &d->face, buf, w + 2 * pad, h + 2 * pad, &o2, lo, hi,
                            &t, fv);
         }
@@ -741,8 +746,7 @@ static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
         return FT_ERR_NOMEM;
     ft__gray_equalize(img, gray);
 
-    memset(&t, 0, sizeof t);
-    t.m00 = t.m11 = 1;
+    ft__id_xform(0, &t);
     side = w < h ? w : h;
     if (o.every_pass) {
         st = ft__every_pass(d, gray, w, h, &o, side, &fv);
@@ -765,9 +769,7 @@ static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
             st = ft__pass(d, &d->face, rot, w, h, &o, side, &t, &fv);
         }
         if (st == FT_OK && fv.n == 0 && pw <= FT_MAX_DIM && ph <= FT_MAX_DIM) {
-            memset(&t, 0, sizeof t);
-            t.m00 = t.m11 = 1;
-            t.pad = pad;
+            ft__id_xform(pad, &t);
             padded = ft__pad_gray(gray, w, h, pad);
             if (!padded) {
                 st = FT_ERR_NOMEM;
@@ -777,8 +779,7 @@ static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
         }
     }
     if (st == FT_OK && fv.n == 0 && o.fallback && ft__detector_second(d)) {
-        memset(&t, 0, sizeof t);
-        t.m00 = t.m11 = 1;
+        ft__id_xform(0, &t);
         st = ft__pass(d, &d->second, gray, w, h, &o, side, &t, &fv);
     }
 found:
