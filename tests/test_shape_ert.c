@@ -223,6 +223,11 @@ static void test_train_options(void **state)
     o.ert_local = 101;
     assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_ERR_INVALID_ARG);
     assert_null(a);
+    /* the points' origin is 0 or 1 (the cascade keeps it as one flag) */
+    o.ert_local = 50;
+    o.pts_origin = 2;
+    assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_ERR_INVALID_ARG);
+    assert_null(a);
 }
 
 static double mean_err(const ft_landmarks *a, const ft_landmarks *g)

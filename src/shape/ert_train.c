@@ -700,7 +700,8 @@ static int ft__train_opts_ok(const ft__ert_train_opts *o)
              !(o->local_r1 > 0) || !(o->shape_starts >= 0 && o->shape_starts <= 1) ||
              o->n_aug < 0 || o->n_aug > FT__AUG_MAX || o->aug_oversample < 1 ||
              o->aug_oversample > 100 || !(o->aug_amount >= 0 && o->aug_amount <= 3) ||
-             !(o->leaf_reg >= 0 && o->leaf_reg <= 1e6) || o->threads < 1 ||
+             !(o->leaf_reg >= 0 && o->leaf_reg <= 1e6) ||
+             (o->pts_origin != 0 && o->pts_origin != 1) || o->threads < 1 ||
              o->threads > 8);
 }
 
