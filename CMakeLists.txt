@@ -222,7 +222,10 @@ list(REMOVE_DUPLICATES FT_ALL_LIBS)
 # every incompatible change of the public API, independently of the release
 # version. 1: ft_last_error() replaced the detail/cap parameters and the
 # per-object error getters; ft_pipeline_opts.fit_method is an ft_fit_method.
-set(FT_SOVERSION 1)
+# 2: ft_shape_train_opts grew past its reserved fields (the cascade's
+# training options, pts_origin, the augmentation options) and ft_face_measure
+# holds the eye, mouth and brow patches: both are allocated by the caller.
+set(FT_SOVERSION 2)
 add_library(facetoon_shared SHARED ${FT_OBJECTS})
 set_target_properties(facetoon_shared PROPERTIES OUTPUT_NAME facetoon
   VERSION ${PROJECT_VERSION} SOVERSION ${FT_SOVERSION}

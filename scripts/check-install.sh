@@ -17,7 +17,7 @@ pkgc() { PKG_CONFIG_PATH=$(dirname "$pc") pkg-config --define-variable=prefix="$
 pkgc --exists
 lib=$(find "$prefix" -name 'libfacetoon.so.*.*' | head -n 1)
 soname=$(objdump -p "$lib" | awk '/SONAME/ {print $2}')
-[ "$soname" = "libfacetoon.so.1" ] || { echo "check-install: SONAME is '$soname'" >&2; exit 1; }
+[ "$soname" = "libfacetoon.so.2" ] || { echo "check-install: SONAME is '$soname'" >&2; exit 1; }
 libdir=$(dirname "$lib")
 # shellcheck disable=SC2046
 cc -std=c11 -Wall -Werror -o "$prefix/example" "$top/examples/load_and_save.c" \

@@ -12,8 +12,8 @@ Finding the shared library, first match wins:
   2. the build tree, when the package is imported from a source checkout
      (``<checkout>/build/libfacetoon.so`` next to ``<checkout>/python/``);
   3. pkg-config: ``pkg-config --variable=libdir facetoon`` (honours
-     PKG_CONFIG_PATH), then libfacetoon.so.1 / libfacetoon.so in that folder;
-  4. the system loader: ``libfacetoon.so.1`` by name (LD_LIBRARY_PATH,
+     PKG_CONFIG_PATH), then libfacetoon.so.2 / libfacetoon.so in that folder;
+  4. the system loader: ``libfacetoon.so.2`` by name (LD_LIBRARY_PATH,
      ld.so.cache), then ctypes.util.find_library("facetoon").
 """
 import ctypes.util
@@ -221,9 +221,9 @@ def candidates():
                       os.path.join(checkout, "build", "libfacetoon.so")))
     libdir = _pkg_config_libdir()
     if libdir:
-        for name in ("libfacetoon.so.1", "libfacetoon.so"):
+        for name in ("libfacetoon.so.2", "libfacetoon.so"):
             found.append(("pkg-config", os.path.join(libdir, name)))
-    found.append(("system loader", "libfacetoon.so.1"))
+    found.append(("system loader", "libfacetoon.so.2"))
     name = ctypes.util.find_library("facetoon")
     if name:
         found.append(("system loader", name))

@@ -85,17 +85,17 @@ def test_lookup_through_pkg_config_then_the_system_loader(tmp_path):
     if shutil.which("pkg-config") is None:
         pytest.skip("no pkg-config command (scripts/setup.sh installs pkg-config)")
     libdir = os.path.dirname(os.path.abspath(lib))
-    if not os.path.exists(os.path.join(libdir, "libfacetoon.so.1")):
-        pytest.skip("no libfacetoon.so.1 next to %s" % lib)
+    if not os.path.exists(os.path.join(libdir, "libfacetoon.so.2")):
+        pytest.skip("no libfacetoon.so.2 next to %s" % lib)
     (tmp_path / "facetoon.pc").write_text(
         "libdir=%s\nName: facetoon\nDescription: test\nVersion: 0.1.0\n"
         "Libs: -L${libdir} -lfacetoon\n" % libdir)
     env = dict(os.environ, FACETOON_LIBRARY=None, PKG_CONFIG_PATH=str(tmp_path))
-    assert _which_library(env, tmp_path) == os.path.join(libdir, "libfacetoon.so.1")
+    assert _which_library(env, tmp_path) == os.path.join(libdir, "libfacetoon.so.2")
     # no pkg-config answer: the loader's search path (LD_LIBRARY_PATH here)
     env.update(PKG_CONFIG_PATH=None, PKG_CONFIG_LIBDIR=str(tmp_path / "none"),
                LD_LIBRARY_PATH=libdir)
-    assert _which_library(env, tmp_path) == "libfacetoon.so.1"
+    assert _which_library(env, tmp_path) == "libfacetoon.so.2"
 
 
 # --------------------------------------------------------------------------
