@@ -3,12 +3,17 @@
  * model's real profiles and on levels derived from synthetic images: the
  * Mahalanobis distance, a level's blur / gradients / cell histograms, and
  * the 2D descriptor; the fit's P^T W P, axpy and dot against their
- * formulas; the regression cascade's tree sums and basis projection
- * against its portable code, exactly. All come from the one kernel table (kernels.c). Where the CPU or the build has no SIMD kernels both
+ * formulas; the regression cascade's tree sums, basis projection and
+ * grey samples against its portable code, exactly. All come from the one
+ * kernel table (kernels.c). Where the CPU or the build has no SIMD kernels both
  * sides would run the portable code: the test skips (exit 77) there. */
+#define _DEFAULT_SOURCE /* MAP_ANONYMOUS */
 #include <math.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include "ft_test.h"
+#include "shape/ert_internal.h"
 #include "shape/kernels.h"
 
 #define MODEL FT_SOURCE_DIR "/models/shape68.ftsm"
@@ -306,6 +311,92 @@ static void test_ert_kernels(void **state)
             }
 }
 
+/* The cascade's samples (ert_sample) against the scalar ft__ert_sample, bit
+ * for bit: 3- and 4-channel images (views with padded rows too), points
+ * inside, on the edges, far outside and NaN, every box filter size the
+ * scalar code has, mirrored and not; each image's bytes once right after
+ * and once right before an unreadable page, so that a read outside them
+ * (which ASan does not see in a gather) crashes the test. */
+static void test_ert_sample(void **state)
+{
+    const ft__shape_kernels *K = ft__kern();
+    static const int dims[][4] = {/* w, h, channels, row padding */
+                                  {2, 1, 3, 0}, {2, 2, 4, 0}, {3, 7, 3, 0},   {17, 5, 3, 5},
+                                  {40, 33, 3, 0}, {40, 33, 4, 4}, {64, 48, 3, 1}};
+    uint32_t seed = 11;
+    size_t q;
+    (void)state;
+    assert_non_null(K->ert_sample);
+    for (q = 0; q < sizeof dims / sizeof dims[0]; q++) {
+        const int w = dims[q][0], h = dims[q][1], ch = dims[q][2];
+        const ptrdiff_t stride = (ptrdiff_t)w * ch + dims[q][3];
+        const size_t bytes = (size_t)stride * (size_t)(h - 1) + (size_t)w * ch;
+        const size_t pg = (size_t)sysconf(_SC_PAGESIZE);
+        const size_t span = (bytes + pg - 1) / pg * pg;
+        uint8_t *map = mmap(NULL, span + 2 * pg, PROT_READ | PROT_WRITE,
+                            MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+        uint8_t *px;
+        double shape[FT__SM_DIM];
+        uint8_t anchor[64];
+        float off[128], got[64], want;
+        ft_image img;
+        int i, f, flip, rep, end;
+        assert_true(map != MAP_FAILED);
+        assert_int_equal(mprotect(map, pg, PROT_NONE), 0);
+        assert_int_equal(mprotect(map + pg + span, pg, PROT_NONE), 0);
+        for (end = 0; end < 2; end++) {
+            px = map + pg + (end ? span - bytes : 0);
+            for (i = 0; i < (int)bytes; i++)
+                px[i] = (uint8_t)(256 * next01(&seed));
+            img.width = w;
+            img.height = h;
+            img.channels = ch;
+            img.stride = stride;
+            img.data = px;
+            img.owns = 0;
+            for (rep = 0; rep < 40; rep++) {
+                for (i = 0; i < FT__SM_NPTS; i++) {
+                    float u = next01(&seed);
+                    /* mostly inside; some on the edges, far outside, NaN */
+                    shape[2 * i] = u < 0.05f   ? -1e9
+                                   : u < 0.1f  ? w - 1
+                                   : u < 0.15f ? 0
+                                               : (w + 6) * next01(&seed) - 3;
+                    shape[2 * i + 1] = u > 0.97f   ? NAN
+                                       : u > 0.93f ? 1e12
+                                       : u > 0.9f  ? h - 1
+                                                   : (h + 6) * next01(&seed) - 3;
+                }
+                for (i = 0; i < 64; i++) {
+                    anchor[i] = (uint8_t)(FT__SM_NPTS * next01(&seed));
+                    off[2 * i] = 0.4f * next01(&seed) - 0.2f;
+                    off[2 * i + 1] = 0.4f * next01(&seed) - 0.2f;
+                }
+                for (f = 1; f <= 6; f++)
+                    for (flip = 0; flip < 2; flip++) {
+                        const double ta = 3 + 40 * next01(&seed), tb = 20 * next01(&seed) - 10;
+                        int k = K->ert_sample(&img, shape, anchor, off, 61, ta, tb, f, flip, got);
+                        assert_int_equal(k, 56);
+                        for (i = 0; i < k; i++) {
+                            const int a = anchor[i];
+                            const double ox = off[2 * i], oy = off[2 * i + 1];
+                            want = ft__ert_sample(&img, shape[2 * a] + ta * ox - tb * oy,
+                                                  shape[2 * a + 1] + tb * ox + ta * oy, f, flip);
+                            if (memcmp(&want, &got[i], sizeof want))
+                                fail_msg("sample %dx%dx%d f %d flip %d [%d]: %a (table) vs %a", w,
+                                         h, ch, f, flip, i, got[i], want);
+                        }
+                    }
+            }
+            /* images it leaves to the scalar code */
+            img.channels = 1;
+            img.stride = w;
+            assert_int_equal(K->ert_sample(&img, shape, anchor, off, 64, 1, 0, 1, 0, got), 0);
+        }
+        munmap(map, span + 2 * pg);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -313,6 +404,7 @@ int main(void)
         cmocka_unit_test(test_derive_and_descriptor),
         cmocka_unit_test(test_fit_kernels),
         cmocka_unit_test(test_ert_kernels),
+        cmocka_unit_test(test_ert_sample),
     };
     /* comparing the portable code with itself would prove nothing */
 #ifdef FT__AVX2

@@ -131,7 +131,10 @@ static void ft__ert_stages(const ft_shape_model *m, const ft__ert *e,
         if (t->flags & FT__ERT_RESTART)
             ft__ert_realign(m, shape);
         T = ft__ert_frame(e, mean, shape);
-        for (i = 0; i < e->n_feat; i++) {
+        i = K->ert_sample ? K->ert_sample(img, shape, t->anchor, t->off, e->n_feat,
+                                          T.a, T.b, f, flip, vals)
+                          : 0;
+        for (; i < e->n_feat; i++) {
             int a = t->anchor[i];
             double ox = t->off[2 * i], oy = t->off[2 * i + 1];
             vals[i] = ft__ert_sample_l(img, K->luma3, shape[2 * a] + T.a * ox - T.b * oy,

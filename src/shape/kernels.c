@@ -6,8 +6,9 @@
  * descriptor and its Mahalanobis distance (pyramid.c, descriptor.c), and
  * the fit's Gram matrix, axpy and dot product (fit.c). They differ from
  * the portable code only in float rounding (tests/test_shape_kernels.c),
- * except the regression cascade's tree sums and basis projection
- * (ert_fit.c), which give the portable code's numbers bit for bit. */
+ * except the regression cascade's tree sums, basis projection and grey
+ * samples (ert_fit.c), which give the portable code's numbers bit for
+ * bit. */
 #include <math.h>
 #include <pthread.h>
 #include <string.h>
@@ -471,6 +472,154 @@ ft__ert_project_avx2(const double *c, const int *ks, int nk, const float *basis,
             delta[i] += c[j] * basis[(size_t)ks[j] * FT__SM_DIM + i];
 }
 
+/* The cascade's grey samples (ert_fit.c: ft__ert_sample_l), 8 at a time:
+ * the same double coordinates, clamps and truncations, the luma as the
+ * three float products summed red + green first, the bilinear mix and the
+ * box filter's taps in the scalar code's order, each a plain multiply or
+ * add (no fused multiply-add): bit for bit the scalar values. A 3-channel
+ * pixel is read as the 4 bytes from the one before it (the first pixel of
+ * a row: from itself, which needs a second pixel in the row), so no read
+ * leaves the image's rows. */
+__attribute__((target("avx2,fma"), always_inline)) static inline __m256
+ft__ert_luma8(const uint8_t *data, __m256i off, __m256i x, int ch)
+{
+    const __m256i m8 = _mm256_set1_epi32(255);
+    __m256i v;
+    __m256 r, g, b;
+    if (ch == 3) {
+        __m256i back = _mm256_cmpgt_epi32(x, _mm256_setzero_si256()); /* -1: x >= 1 */
+        v = _mm256_i32gather_epi32((const int *)(const void *)data,
+                                   _mm256_add_epi32(off, back), 1);
+        v = _mm256_srlv_epi32(v, _mm256_and_si256(back, _mm256_set1_epi32(8)));
+    } else {
+        v = _mm256_i32gather_epi32((const int *)(const void *)data, off, 1);
+    }
+    r = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(v, m8)), _mm256_set1_ps(0.299f));
+    g = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(v, 8), m8)),
+                      _mm256_set1_ps(0.587f));
+    b = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(v, 16), m8)),
+                      _mm256_set1_ps(0.114f));
+    return _mm256_add_ps(_mm256_add_ps(r, g), b);
+}
+
+/* one clamped coordinate pair's truncation and fraction, 4 lanes */
+__attribute__((target("avx2,fma"), always_inline)) static inline __m256d
+ft__ert_clamp4(__m256d v, __m256d mx)
+{
+    v = _mm256_and_pd(v, _mm256_cmp_pd(v, _mm256_setzero_pd(), _CMP_GT_OQ)); /* NaN too */
+    return _mm256_min_pd(v, mx);
+}
+
+__attribute__((target("avx2,fma"), always_inline)) static inline __m256
+ft__ert_bilinear8(const uint8_t *data, int stride, int ch, int w, int h,
+                  __m256d xa, __m256d xb, __m256d ya, __m256d yb)
+{
+    const __m256d mx = _mm256_set1_pd(w - 1), my = _mm256_set1_pd(h - 1);
+    __m128i xia, xib, yia, yib;
+    __m256i x0, y0, x1, y1, r0, r1, c0, c1;
+    __m256 fx, fy, a, b, c, d;
+    xa = ft__ert_clamp4(xa, mx);
+    xb = ft__ert_clamp4(xb, mx);
+    ya = ft__ert_clamp4(ya, my);
+    yb = ft__ert_clamp4(yb, my);
+    xia = _mm256_cvttpd_epi32(xa);
+    xib = _mm256_cvttpd_epi32(xb);
+    yia = _mm256_cvttpd_epi32(ya);
+    yib = _mm256_cvttpd_epi32(yb);
+    fx = _mm256_set_m128(_mm256_cvtpd_ps(_mm256_sub_pd(xb, _mm256_cvtepi32_pd(xib))),
+                         _mm256_cvtpd_ps(_mm256_sub_pd(xa, _mm256_cvtepi32_pd(xia))));
+    fy = _mm256_set_m128(_mm256_cvtpd_ps(_mm256_sub_pd(yb, _mm256_cvtepi32_pd(yib))),
+                         _mm256_cvtpd_ps(_mm256_sub_pd(ya, _mm256_cvtepi32_pd(yia))));
+    x0 = _mm256_set_m128i(xib, xia);
+    y0 = _mm256_set_m128i(yib, yia);
+    /* x0 + 1 where it is inside, else x0 (compare gives -1) */
+    x1 = _mm256_sub_epi32(x0, _mm256_cmpgt_epi32(_mm256_set1_epi32(w - 1), x0));
+    y1 = _mm256_sub_epi32(y0, _mm256_cmpgt_epi32(_mm256_set1_epi32(h - 1), y0));
+    r0 = _mm256_mullo_epi32(y0, _mm256_set1_epi32(stride));
+    r1 = _mm256_mullo_epi32(y1, _mm256_set1_epi32(stride));
+    c0 = _mm256_mullo_epi32(x0, _mm256_set1_epi32(ch));
+    c1 = _mm256_mullo_epi32(x1, _mm256_set1_epi32(ch));
+    a = ft__ert_luma8(data, _mm256_add_epi32(r0, c0), x0, ch);
+    b = ft__ert_luma8(data, _mm256_add_epi32(r0, c1), x1, ch);
+    c = ft__ert_luma8(data, _mm256_add_epi32(r1, c0), x0, ch);
+    d = ft__ert_luma8(data, _mm256_add_epi32(r1, c1), x1, ch);
+    a = _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), fx));
+    c = _mm256_add_ps(c, _mm256_mul_ps(_mm256_sub_ps(d, c), fx));
+    return _mm256_add_ps(_mm256_mul_ps(a, _mm256_sub_ps(_mm256_set1_ps(1), fy)),
+                         _mm256_mul_ps(c, fy));
+}
+
+__attribute__((target("avx2,fma"))) static int
+ft__ert_sample_avx2(const ft_image *img, const double *shape, const uint8_t *anchor,
+                    const float *off, int n, double ta, double tb, int f, int flip,
+                    float *vals)
+{
+    const int w = img->width, h = img->height, ch = img->channels;
+    const __m256i perm = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+    const __m256d vta = _mm256_set1_pd(ta), vtb = _mm256_set1_pd(tb);
+    const __m256d wm1 = _mm256_set1_pd(w - 1);
+    int i, nt = f <= 1 ? 1 : (f < 4 ? f : 4), ti, tj;
+    double step = f <= 1 ? 0 : (double)f / nt, o = -0.5 * (nt - 1) * step;
+    /* 3 or 4 channels, two pixels a row at least (ch 3), every byte
+     * offset an int */
+    if ((ch != 3 && ch != 4) || w < 2 || h < 1 || img->stride < (ptrdiff_t)w * ch ||
+        (double)img->stride * h > 2147483647.0)
+        return 0;
+    for (i = 0; i + 8 <= n; i += 8) {
+        __m256i ai = _mm256_slli_epi32(
+            _mm256_cvtepu8_epi32(_mm_loadl_epi64((const __m128i *)(const void *)(anchor + i))), 1);
+        __m256 o0 = _mm256_permutevar8x32_ps(_mm256_loadu_ps(off + 2 * i), perm);
+        __m256 o1 = _mm256_permutevar8x32_ps(_mm256_loadu_ps(off + 2 * i + 8), perm);
+        __m256d oxa = _mm256_cvtps_pd(_mm256_castps256_ps128(o0));
+        __m256d oya = _mm256_cvtps_pd(_mm256_extractf128_ps(o0, 1));
+        __m256d oxb = _mm256_cvtps_pd(_mm256_castps256_ps128(o1));
+        __m256d oyb = _mm256_cvtps_pd(_mm256_extractf128_ps(o1, 1));
+        __m128i ia = _mm256_castsi256_si128(ai), ib = _mm256_extracti128_si256(ai, 1);
+        __m256d sxa = _mm256_i32gather_pd(shape, ia, 8), sxb = _mm256_i32gather_pd(shape, ib, 8);
+        __m256d sya = _mm256_i32gather_pd(shape + 1, ia, 8);
+        __m256d syb = _mm256_i32gather_pd(shape + 1, ib, 8);
+        /* shape + T.a ox - T.b oy, shape + T.b ox + T.a oy, left to right */
+        __m256d xa = _mm256_sub_pd(_mm256_add_pd(sxa, _mm256_mul_pd(vta, oxa)),
+                                   _mm256_mul_pd(vtb, oya));
+        __m256d xb = _mm256_sub_pd(_mm256_add_pd(sxb, _mm256_mul_pd(vta, oxb)),
+                                   _mm256_mul_pd(vtb, oyb));
+        __m256d ya = _mm256_add_pd(_mm256_add_pd(sya, _mm256_mul_pd(vtb, oxa)),
+                                   _mm256_mul_pd(vta, oya));
+        __m256d yb = _mm256_add_pd(_mm256_add_pd(syb, _mm256_mul_pd(vtb, oxb)),
+                                   _mm256_mul_pd(vta, oyb));
+        __m256 s;
+        if (flip) {
+            xa = _mm256_sub_pd(wm1, xa);
+            xb = _mm256_sub_pd(wm1, xb);
+        }
+        if (f <= 1) {
+            s = ft__ert_bilinear8(img->data, (int)img->stride, ch, w, h, xa, xb, ya, yb);
+        } else {
+            /* (x + o) + i step, j outer, summed in that order */
+            const __m256d vo = _mm256_set1_pd(o);
+            xa = _mm256_add_pd(xa, vo);
+            xb = _mm256_add_pd(xb, vo);
+            ya = _mm256_add_pd(ya, vo);
+            yb = _mm256_add_pd(yb, vo);
+            s = _mm256_setzero_ps();
+            for (tj = 0; tj < nt; tj++) {
+                const __m256d dy = _mm256_set1_pd(tj * step);
+                for (ti = 0; ti < nt; ti++) {
+                    const __m256d dx = _mm256_set1_pd(ti * step);
+                    s = _mm256_add_ps(s, ft__ert_bilinear8(img->data, (int)img->stride, ch, w, h,
+                                                           _mm256_add_pd(xa, dx),
+                                                           _mm256_add_pd(xb, dx),
+                                                           _mm256_add_pd(ya, dy),
+                                                           _mm256_add_pd(yb, dy)));
+                }
+            }
+            s = _mm256_div_ps(s, _mm256_set1_ps((float)(nt * nt)));
+        }
+        _mm256_storeu_ps(vals + i, s);
+    }
+    return i;
+}
+
 /* ---- the kernel table --------------------------------------------------- */
 
 static int ft__have_avx2(void)
@@ -506,6 +655,7 @@ static void ft__kern_fill(void)
         ft__kern_table.dot_dim = ft__dot_dim_avx2;
         ft__kern_table.ert_leaves = ft__ert_leaves_avx2;
         ft__kern_table.ert_project = ft__ert_project_avx2;
+        ft__kern_table.ert_sample = ft__ert_sample_avx2;
     }
 #endif
 }

@@ -54,6 +54,14 @@ typedef struct ft__shape_kernels {
      * code's sums. */
     void (*ert_project)(const double *c, const int *ks, int nk,
                         const float *basis, double *delta);
+    /* a cascade stage's feature samples (ert_fit.c): the first k of n
+     * vals[i] = ft__ert_sample(img, x, y, f, flip) at x = shape[2 a] +
+     * ta ox - tb oy, y = shape[2 a + 1] + tb ox + ta oy (a = anchor[i],
+     * ox, oy = off[2 i], off[2 i + 1]), bit for bit; returns k (a multiple
+     * of 8; 0 for an image it does not read: 1 channel, 1 pixel wide) */
+    int (*ert_sample)(const ft_image *img, const double *shape,
+                      const uint8_t *anchor, const float *off, int n, double ta,
+                      double tb, int f, int flip, float *vals);
     /* every build: the BT.601 luma weights times 0..255, as floats
      * (0.299f * v, 0.587f * v, 0.114f * v at [0][v], [1][v], [2][v]): the
      * sum of three is the float luma 0.299f * r + 0.587f * g + 0.114f * b
