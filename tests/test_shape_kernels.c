@@ -237,7 +237,7 @@ static void test_fit_kernels(void **state)
 static void test_ert_kernels(void **state)
 {
     const ft__shape_kernels *K = ft__kern();
-    static const int sizes[] = {40, 8, 13, 64, 77, 136};
+    static const int sizes[] = {40, 8, 13, 64, 77, 136, 12, 10, 14, 15, 16, 71};
     uint32_t seed = 7;
     size_t q;
     int r, g, b;
@@ -281,20 +281,24 @@ static void test_ert_kernels(void **state)
         for (i = 0; i < P; i++)
             if (acc[i] != ref[i])
                 fail_msg("leaf sum P %d [%d]: %d (table) vs %d", P, i, acc[i], ref[i]);
-        for (i = 0; i < FT__SM_DIM; i++)
-            d1[i] = d2[i] = 0;
         for (k = 0; k < P; k++)
             if (k % 5 != 2) { /* some rows left out, as zero sums are */
                 c[nk] = (double)ref[k] * 1.25e-5f;
                 ks[nk++] = k;
             }
-        K->ert_project(c, ks, nk, basis, d1);
-        for (k = 0; k < nk; k++)
+        for (r = 0; r < 4; r++) {
+            /* every coordinate, and ranges as a component's points give */
+            static const int c0s[4] = {0, 72, 97, 131}, c1s[4] = {FT__SM_DIM, 84, 136, 134};
             for (i = 0; i < FT__SM_DIM; i++)
-                d2[i] += c[k] * basis[(size_t)ks[k] * FT__SM_DIM + i];
-        for (i = 0; i < FT__SM_DIM; i++)
-            if (memcmp(&d1[i], &d2[i], sizeof d1[i]))
-                fail_msg("projection P %d [%d]: %a (table) vs %a", P, i, d1[i], d2[i]);
+                d1[i] = d2[i] = 0;
+            K->ert_project(c, ks, nk, basis, d1, c0s[r], c1s[r]);
+            for (k = 0; k < nk; k++)
+                for (i = c0s[r]; i < c1s[r]; i++)
+                    d2[i] += c[k] * basis[(size_t)ks[k] * FT__SM_DIM + i];
+            for (i = c0s[r]; i < c1s[r]; i++)
+                if (memcmp(&d1[i], &d2[i], sizeof d1[i]))
+                    fail_msg("projection P %d [%d]: %a (table) vs %a", P, i, d1[i], d2[i]);
+        }
         free(thr);
         free(basis);
         free(fa);

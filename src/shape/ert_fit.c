@@ -112,7 +112,10 @@ static int ft__ert_filter(const ft_shape_model *m, const ft__ert *e,
     return r >= 2 ? (r < 64 ? (int)r : 64) : 1;
 }
 
-/* stages [s0, s1) with box filter f */
+/* stages [s0, s1) with box filter f. A component cascade (e->has_part)
+ * moves the points from its first to its last part point only: the others
+ * feed none of its stages (its frame and feature anchors are its points'),
+ * and its fit keeps its points alone (ert_comp_fit.c). */
 static void ft__ert_stages(const ft_shape_model *m, const ft__ert *e,
                            const ft_image *img, int flip, int s0, int s1, int f,
                            double *shape)
@@ -122,9 +125,15 @@ static void ft__ert_stages(const ft_shape_model *m, const ft__ert *e,
     int32_t acc[FT__SM_DIM];
     const int ns = (1 << e->depth) - 1, nl = 1 << e->depth, P = e->n_basis;
     const ft__shape_kernels *K = ft__kern();
-    int s, i, k;
+    int s, i, k, p0 = 0, p1 = FT__SM_NPTS;
     for (i = 0; i < FT__SM_DIM; i++)
         mean[i] = m->mean[i];
+    if (e->has_part) {
+        for (p0 = 0; p0 < FT__SM_NPTS - 1 && !e->part[p0]; p0++)
+            ;
+        for (p1 = FT__SM_NPTS; p1 > p0 + 1 && !e->part[p1 - 1]; p1--)
+            ;
+    }
     for (s = s0; s < s1; s++) {
         const ft__ert_stage *t = &e->st[s];
         ft__sim T;
@@ -168,18 +177,18 @@ static void ft__ert_stages(const ft_shape_model *m, const ft__ert *e,
                     c[nk] = (double)acc[k] * t->leaf_scale;
                     ks[nk++] = k;
                 }
-            K->ert_project(c, ks, nk, t->basis, delta);
+            K->ert_project(c, ks, nk, t->basis, delta, 2 * p0, 2 * p1);
         } else {
             for (k = 0; k < P; k++) {
                 const float *b = t->basis + (size_t)k * FT__SM_DIM;
                 double c = (double)acc[k] * t->leaf_scale;
                 if (acc[k] == 0)
                     continue;
-                for (i = 0; i < FT__SM_DIM; i++)
+                for (i = 2 * p0; i < 2 * p1; i++)
                     delta[i] += c * b[i];
             }
         }
-        for (i = 0; i < FT__SM_NPTS; i++) {
+        for (i = p0; i < p1; i++) {
             double dx = delta[2 * i], dy = delta[2 * i + 1];
             shape[2 * i] += T.a * dx - T.b * dy;
             shape[2 * i + 1] += T.b * dx + T.a * dy;

@@ -407,16 +407,18 @@ ft__ert_walk(const float *vals, const uint16_t *a, const uint16_t *b,
 /* The walks as the portable code's (depth 4, the shipped cascade's,
  * unrolled), 64 at a time with their leaves prefetched; the leaves' first
  * 64 coefficients summed 8 at a time in registers (sign-extended to int32:
- * exact), the rest in acc. */
+ * exact), below 64 the 4 and 2 after the last 8 too, the rest in acc. */
 __attribute__((target("avx2,fma"))) static void
 ft__ert_leaves_avx2(const float *vals, const uint16_t *fa, const uint16_t *fb,
                     const float *thr, const int16_t *leaf, int n_trees, int depth,
                     int P, int32_t *acc)
 {
     const int ns = (1 << depth) - 1, nl = 1 << depth, nr = P / 8 < 8 ? P / 8 : 8;
-    const int nb = nr;
+    const int nb = nr, r4 = nr < 8 && P - 8 * nr >= 4;
+    const int r2 = nr < 8 && P - 8 * nr - 4 * r4 >= 2, jr = 8 * nr + 4 * r4 + 2 * r2;
     __m256i A0 = _mm256_setzero_si256(), A1 = A0, A2 = A0, A3 = A0, A4 = A0,
             A5 = A0, A6 = A0, A7 = A0;
+    __m128i B4 = _mm_setzero_si128(), B2 = B4;
     const int16_t *lfs[64];
     int k0, k, j;
     for (k0 = 0; k0 < n_trees; k0 += 64) {
@@ -438,25 +440,41 @@ ft__ert_leaves_avx2(const float *vals, const uint16_t *fa, const uint16_t *fb,
             const int16_t *lf = lfs[k];
             FT__ERT_ACC(0); FT__ERT_ACC(1); FT__ERT_ACC(2); FT__ERT_ACC(3);
             FT__ERT_ACC(4); FT__ERT_ACC(5); FT__ERT_ACC(6); FT__ERT_ACC(7);
-            for (j = 8 * nr; j < P; j++)
+            if (r4)
+                B4 = _mm_add_epi32(B4, _mm_cvtepi16_epi32(_mm_loadl_epi64(
+                                           (const __m128i *)(const void *)(lf + 8 * nr))));
+            if (r2) {
+                int32_t two;
+                memcpy(&two, lf + 8 * nr + 4 * r4, sizeof two);
+                B2 = _mm_add_epi32(B2, _mm_cvtepi16_epi32(_mm_cvtsi32_si128(two)));
+            }
+            for (j = jr; j < P; j++)
                 acc[j] += lf[j];
         }
     }
     FT__ERT_OUT(0); FT__ERT_OUT(1); FT__ERT_OUT(2); FT__ERT_OUT(3);
     FT__ERT_OUT(4); FT__ERT_OUT(5); FT__ERT_OUT(6); FT__ERT_OUT(7);
+    if (r4)
+        _mm_storeu_si128((__m128i *)(void *)(acc + 8 * nr),
+                         _mm_add_epi32(_mm_loadu_si128((const __m128i *)(const void *)(acc + 8 * nr)),
+                                       B4));
+    if (r2) {
+        acc[8 * nr + 4 * r4] += _mm_cvtsi128_si32(B2);
+        acc[8 * nr + 4 * r4 + 1] += _mm_extract_epi32(B2, 1);
+    }
 }
 #undef FT__ERT_ACC
 #undef FT__ERT_OUT
 
 /* 8 coordinates at a time in two registers over every row: per coordinate
  * the portable code's operations in its order (mul_pd and add_pd, not
- * fused). */
+ * fused); the blocks of 8 that hold [c0, c1). */
 __attribute__((target("avx2,fma"))) static void
 ft__ert_project_avx2(const double *c, const int *ks, int nk, const float *basis,
-                     double *delta)
+                     double *delta, int c0, int c1)
 {
     int i, j;
-    for (i = 0; i + 8 <= FT__SM_DIM; i += 8) {
+    for (i = c0 & ~7; i < c1 && i + 8 <= FT__SM_DIM; i += 8) {
         __m256d s0 = _mm256_loadu_pd(delta + i), s1 = _mm256_loadu_pd(delta + i + 4);
         for (j = 0; j < nk; j++) {
             const float *b = basis + (size_t)ks[j] * FT__SM_DIM + i;
@@ -467,7 +485,7 @@ ft__ert_project_avx2(const double *c, const int *ks, int nk, const float *basis,
         _mm256_storeu_pd(delta + i, s0);
         _mm256_storeu_pd(delta + i + 4, s1);
     }
-    for (; i < FT__SM_DIM; i++)
+    for (; i < c1; i++)
         for (j = 0; j < nk; j++)
             delta[i] += c[j] * basis[(size_t)ks[j] * FT__SM_DIM + i];
 }

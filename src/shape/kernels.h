@@ -51,9 +51,10 @@ typedef struct ft__shape_kernels {
     /* delta (FT__SM_DIM, zeroed by the caller) += c[j] * basis row ks[j]
      * for j = 0 .. nk - 1 in that order, a double multiply then a double
      * add per coordinate (no fused multiply-add): bit for bit the portable
-     * code's sums. */
+     * code's sums; at least the coordinates [c0, c1) (others may be
+     * computed as well) */
     void (*ert_project)(const double *c, const int *ks, int nk,
-                        const float *basis, double *delta);
+                        const float *basis, double *delta, int c0, int c1);
     /* a cascade stage's feature samples (ert_fit.c): the first k of n
      * vals[i] = ft__ert_sample(img, x, y, f, flip) at x = shape[2 a] +
      * ta ox - tb oy, y = shape[2 a + 1] + tb ox + ta oy (a = anchor[i],
