@@ -393,6 +393,9 @@ ft__ert_walk(const float *vals, const uint16_t *a, const uint16_t *b,
     return node;
 }
 
+/* trees walked (their leaves prefetched) before their sums: 128-1024 the
+ * same, 4-5% faster than 64 on the held-out fits, 32 10% slower */
+#define FT__ERT_BATCH 256
 #define FT__ERT_ACC(j)                                                          \
     if (nb > j)                                                                 \
         A##j = _mm256_add_epi32(A##j, _mm256_cvtepi16_epi32(_mm_loadu_si128(   \
@@ -405,7 +408,7 @@ ft__ert_walk(const float *vals, const uint16_t *a, const uint16_t *b,
                                              A##j))
 
 /* The walks as the portable code's (depth 4, the shipped cascade's,
- * unrolled), 64 at a time with their leaves prefetched; the leaves' first
+ * unrolled), FT__ERT_BATCH at a time with their leaves prefetched; the leaves' first
  * 64 coefficients summed 8 at a time in registers (sign-extended to int32:
  * exact), below 64 the 4 and 2 after the last 8 too, the rest in acc. */
 __attribute__((target("avx2,fma"))) static void
@@ -419,11 +422,11 @@ ft__ert_leaves_avx2(const float *vals, const uint16_t *fa, const uint16_t *fb,
     __m256i A0 = _mm256_setzero_si256(), A1 = A0, A2 = A0, A3 = A0, A4 = A0,
             A5 = A0, A6 = A0, A7 = A0;
     __m128i B4 = _mm_setzero_si128(), B2 = B4;
-    const int16_t *lfs[64];
+    const int16_t *lfs[FT__ERT_BATCH];
     int k0, k, j;
-    for (k0 = 0; k0 < n_trees; k0 += 64) {
-        const int nk = n_trees - k0 < 64 ? n_trees - k0 : 64;
-        /* the walks of 64 trees first, their leaves asked of memory (the
+    for (k0 = 0; k0 < n_trees; k0 += FT__ERT_BATCH) {
+        const int nk = n_trees - k0 < FT__ERT_BATCH ? n_trees - k0 : FT__ERT_BATCH;
+        /* the walks of the batch first, their leaves asked of memory (the
          * leaf table is megabytes: mostly not in cache), then the sums */
         for (k = 0; k < nk; k++) {
             const size_t q = (size_t)(k0 + k);
