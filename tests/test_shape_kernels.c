@@ -380,7 +380,7 @@ static void test_ert_sample(void **state)
                     for (flip = 0; flip < 2; flip++) {
                         const double ta = 3 + 40 * next01(&seed), tb = 20 * next01(&seed) - 10;
                         int k = K->ert_sample(&img, shape, anchor, off, 61, ta, tb, f, flip, got);
-                        assert_int_equal(k, 56);
+                        assert_int_equal(k, w * ch < 8 ? 0 : 56);
                         for (i = 0; i < k; i++) {
                             const int a = anchor[i];
                             const double ox = off[2 * i], oy = off[2 * i + 1];

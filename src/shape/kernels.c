@@ -497,30 +497,45 @@ ft__ert_project_avx2(const double *c, const int *ks, int nk, const float *basis,
  * the same double coordinates, clamps and truncations, the luma as the
  * three float products summed red + green first, the bilinear mix and the
  * box filter's taps in the scalar code's order, each a plain multiply or
- * add (no fused multiply-add): bit for bit the scalar values. A 3-channel
- * pixel is read as the 4 bytes from the one before it (the first pixel of
- * a row: from itself, which needs a second pixel in the row), so no read
- * leaves the image's rows. */
+ * add (no fused multiply-add): bit for bit the scalar values. A sample's
+ * two pixels of a row come in one 8-byte gather that stays inside the row
+ * (3 channels: from 2 bytes before the first; at the row's ends the 8
+ * first or last bytes), so rows of at least 8 bytes. */
 __attribute__((target("avx2,fma"), always_inline)) static inline __m256
-ft__ert_luma8(const uint8_t *data, __m256i off, __m256i x, int ch)
+ft__ert_luma_of(__m256i v)
 {
     const __m256i m8 = _mm256_set1_epi32(255);
-    __m256i v;
     __m256 r, g, b;
-    if (ch == 3) {
-        __m256i back = _mm256_cmpgt_epi32(x, _mm256_setzero_si256()); /* -1: x >= 1 */
-        v = _mm256_i32gather_epi32((const int *)(const void *)data,
-                                   _mm256_add_epi32(off, back), 1);
-        v = _mm256_srlv_epi32(v, _mm256_and_si256(back, _mm256_set1_epi32(8)));
-    } else {
-        v = _mm256_i32gather_epi32((const int *)(const void *)data, off, 1);
-    }
     r = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(v, m8)), _mm256_set1_ps(0.299f));
     g = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(v, 8), m8)),
                       _mm256_set1_ps(0.587f));
     b = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(v, 16), m8)),
                       _mm256_set1_ps(0.114f));
     return _mm256_add_ps(_mm256_add_ps(r, g), b);
+}
+
+/* the low 32 bits of u's and v's 64-bit lanes, u's first */
+__attribute__((target("avx2,fma"), always_inline)) static inline __m256i
+ft__lo32x8(__m256i u, __m256i v)
+{
+    __m256 t = _mm256_shuffle_ps(_mm256_castsi256_ps(u), _mm256_castsi256_ps(v), 0x88);
+    return _mm256_permute4x64_epi64(_mm256_castps_si256(t), 0xd8);
+}
+
+/* two neighbouring pixels' lumas of 8 samples: the 8 bytes at data + off
+ * shifted right by sh bits (0-63) hold the first pixel, then the second */
+__attribute__((target("avx2,fma"), always_inline)) static inline void
+ft__ert_pair8(const uint8_t *data, __m256i off, __m256i sh, int ch, __m256 *pa,
+              __m256 *pb)
+{
+    const long long *base = (const long long *)(const void *)data;
+    const __m128i nb = _mm_cvtsi32_si128(8 * ch);
+    __m256i g0 = _mm256_i32gather_epi64(base, _mm256_castsi256_si128(off), 1);
+    __m256i g1 = _mm256_i32gather_epi64(base, _mm256_extracti128_si256(off, 1), 1);
+    g0 = _mm256_srlv_epi64(g0, _mm256_cvtepu32_epi64(_mm256_castsi256_si128(sh)));
+    g1 = _mm256_srlv_epi64(g1, _mm256_cvtepu32_epi64(_mm256_extracti128_si256(sh, 1)));
+    *pa = ft__ert_luma_of(ft__lo32x8(g0, g1));
+    *pb = ft__ert_luma_of(ft__lo32x8(_mm256_srl_epi64(g0, nb), _mm256_srl_epi64(g1, nb)));
 }
 
 /* one clamped coordinate pair's truncation and fraction, 4 lanes */
@@ -537,7 +552,7 @@ ft__ert_bilinear8(const uint8_t *data, int stride, int ch, int w, int h,
 {
     const __m256d mx = _mm256_set1_pd(w - 1), my = _mm256_set1_pd(h - 1);
     __m128i xia, xib, yia, yib;
-    __m256i x0, y0, x1, y1, r0, r1, c0, c1;
+    __m256i x0, y0, y1, r0, r1;
     __m256 fx, fy, a, b, c, d;
     xa = ft__ert_clamp4(xa, mx);
     xb = ft__ert_clamp4(xb, mx);
@@ -553,17 +568,23 @@ ft__ert_bilinear8(const uint8_t *data, int stride, int ch, int w, int h,
                          _mm256_cvtpd_ps(_mm256_sub_pd(ya, _mm256_cvtepi32_pd(yia))));
     x0 = _mm256_set_m128i(xib, xia);
     y0 = _mm256_set_m128i(yib, yia);
-    /* x0 + 1 where it is inside, else x0 (compare gives -1) */
-    x1 = _mm256_sub_epi32(x0, _mm256_cmpgt_epi32(_mm256_set1_epi32(w - 1), x0));
+    /* y0 + 1 where it is inside, else y0 (compare gives -1) */
     y1 = _mm256_sub_epi32(y0, _mm256_cmpgt_epi32(_mm256_set1_epi32(h - 1), y0));
     r0 = _mm256_mullo_epi32(y0, _mm256_set1_epi32(stride));
     r1 = _mm256_mullo_epi32(y1, _mm256_set1_epi32(stride));
-    c0 = _mm256_mullo_epi32(x0, _mm256_set1_epi32(ch));
-    c1 = _mm256_mullo_epi32(x1, _mm256_set1_epi32(ch));
-    a = ft__ert_luma8(data, _mm256_add_epi32(r0, c0), x0, ch);
-    b = ft__ert_luma8(data, _mm256_add_epi32(r0, c1), x1, ch);
-    c = ft__ert_luma8(data, _mm256_add_epi32(r1, c0), x0, ch);
-    d = ft__ert_luma8(data, _mm256_add_epi32(r1, c1), x1, ch);
+    {
+        /* the 8 bytes of the row holding pixels x0 and x0 + 1 (at the
+         * right edge x0 and the bytes before it: there fx is 0 and the
+         * second pixel's value is not used) */
+        __m256i cx = _mm256_mullo_epi32(x0, _mm256_set1_epi32(ch));
+        __m256i st = _mm256_min_epi32(
+            _mm256_max_epi32(_mm256_sub_epi32(cx, _mm256_set1_epi32(ch == 3 ? 2 : 0)),
+                             _mm256_setzero_si256()),
+            _mm256_set1_epi32(ch * w - 8));
+        __m256i sh = _mm256_slli_epi32(_mm256_sub_epi32(cx, st), 3);
+        ft__ert_pair8(data, _mm256_add_epi32(r0, st), sh, ch, &a, &b);
+        ft__ert_pair8(data, _mm256_add_epi32(r1, st), sh, ch, &c, &d);
+    }
     a = _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), fx));
     c = _mm256_add_ps(c, _mm256_mul_ps(_mm256_sub_ps(d, c), fx));
     return _mm256_add_ps(_mm256_mul_ps(a, _mm256_sub_ps(_mm256_set1_ps(1), fy)),
@@ -581,9 +602,9 @@ ft__ert_sample_avx2(const ft_image *img, const double *shape, const uint8_t *anc
     const __m256d wm1 = _mm256_set1_pd(w - 1);
     int i, nt = f <= 1 ? 1 : (f < 4 ? f : 4), ti, tj;
     double step = f <= 1 ? 0 : (double)f / nt, o = -0.5 * (nt - 1) * step;
-    /* 3 or 4 channels, two pixels a row at least (ch 3), every byte
-     * offset an int */
-    if ((ch != 3 && ch != 4) || w < 2 || h < 1 || img->stride < (ptrdiff_t)w * ch ||
+    /* 3 or 4 channels, rows of 8 bytes at least, every byte offset an
+     * int */
+    if ((ch != 3 && ch != 4) || w * ch < 8 || h < 1 || img->stride < (ptrdiff_t)w * ch ||
         (double)img->stride * h > 2147483647.0)
         return 0;
     for (i = 0; i + 8 <= n; i += 8) {

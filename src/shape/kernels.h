@@ -59,7 +59,8 @@ typedef struct ft__shape_kernels {
      * vals[i] = ft__ert_sample(img, x, y, f, flip) at x = shape[2 a] +
      * ta ox - tb oy, y = shape[2 a + 1] + tb ox + ta oy (a = anchor[i],
      * ox, oy = off[2 i], off[2 i + 1]), bit for bit; returns k (a multiple
-     * of 8; 0 for an image it does not read: 1 channel, 1 pixel wide) */
+     * of 8; 0 for an image it does not read: 1 channel, rows under 8
+     * bytes) */
     int (*ert_sample)(const ft_image *img, const double *shape,
                       const uint8_t *anchor, const float *off, int n, double ta,
                       double tb, int f, int flip, float *vals);
