@@ -6,8 +6,9 @@
  * descriptor and its Mahalanobis distance (pyramid.c, descriptor.c), and
  * the fit's Gram matrix, axpy and dot product (fit.c). They differ from
  * the portable code only in float rounding (tests/test_shape_kernels.c),
- * except the regression cascade's tree sums and basis projection
- * (ert_fit.c), which give the portable code's numbers bit for bit. */
+ * except the regression cascade's tree sums, basis projection and grey
+ * samples (ert_fit.c), which give the portable code's numbers bit for
+ * bit. */
 #include <math.h>
 #include <pthread.h>
 #include <string.h>
@@ -392,6 +393,9 @@ ft__ert_walk(const float *vals, const uint16_t *a, const uint16_t *b,
     return node;
 }
 
+/* trees walked (their leaves prefetched) before their sums: 128-1024 the
+ * same, 4-5% faster than 64 on the held-out fits, 32 10% slower */
+#define FT__ERT_BATCH 256
 #define FT__ERT_ACC(j)                                                          \
     if (nb > j)                                                                 \
         A##j = _mm256_add_epi32(A##j, _mm256_cvtepi16_epi32(_mm_loadu_si128(   \
@@ -404,23 +408,25 @@ ft__ert_walk(const float *vals, const uint16_t *a, const uint16_t *b,
                                              A##j))
 
 /* The walks as the portable code's (depth 4, the shipped cascade's,
- * unrolled), 64 at a time with their leaves prefetched; the leaves' first
+ * unrolled), FT__ERT_BATCH at a time with their leaves prefetched; the leaves' first
  * 64 coefficients summed 8 at a time in registers (sign-extended to int32:
- * exact), the rest in acc. */
+ * exact), below 64 the 4 and 2 after the last 8 too, the rest in acc. */
 __attribute__((target("avx2,fma"))) static void
 ft__ert_leaves_avx2(const float *vals, const uint16_t *fa, const uint16_t *fb,
                     const float *thr, const int16_t *leaf, int n_trees, int depth,
                     int P, int32_t *acc)
 {
     const int ns = (1 << depth) - 1, nl = 1 << depth, nr = P / 8 < 8 ? P / 8 : 8;
-    const int nb = nr;
+    const int nb = nr, r4 = nr < 8 && P - 8 * nr >= 4;
+    const int r2 = nr < 8 && P - 8 * nr - 4 * r4 >= 2, jr = 8 * nr + 4 * r4 + 2 * r2;
     __m256i A0 = _mm256_setzero_si256(), A1 = A0, A2 = A0, A3 = A0, A4 = A0,
             A5 = A0, A6 = A0, A7 = A0;
-    const int16_t *lfs[64];
+    __m128i B4 = _mm_setzero_si128(), B2 = B4;
+    const int16_t *lfs[FT__ERT_BATCH];
     int k0, k, j;
-    for (k0 = 0; k0 < n_trees; k0 += 64) {
-        const int nk = n_trees - k0 < 64 ? n_trees - k0 : 64;
-        /* the walks of 64 trees first, their leaves asked of memory (the
+    for (k0 = 0; k0 < n_trees; k0 += FT__ERT_BATCH) {
+        const int nk = n_trees - k0 < FT__ERT_BATCH ? n_trees - k0 : FT__ERT_BATCH;
+        /* the walks of the batch first, their leaves asked of memory (the
          * leaf table is megabytes: mostly not in cache), then the sums */
         for (k = 0; k < nk; k++) {
             const size_t q = (size_t)(k0 + k);
@@ -437,25 +443,41 @@ ft__ert_leaves_avx2(const float *vals, const uint16_t *fa, const uint16_t *fb,
             const int16_t *lf = lfs[k];
             FT__ERT_ACC(0); FT__ERT_ACC(1); FT__ERT_ACC(2); FT__ERT_ACC(3);
             FT__ERT_ACC(4); FT__ERT_ACC(5); FT__ERT_ACC(6); FT__ERT_ACC(7);
-            for (j = 8 * nr; j < P; j++)
+            if (r4)
+                B4 = _mm_add_epi32(B4, _mm_cvtepi16_epi32(_mm_loadl_epi64(
+                                           (const __m128i *)(const void *)(lf + 8 * nr))));
+            if (r2) {
+                int32_t two;
+                memcpy(&two, lf + 8 * nr + 4 * r4, sizeof two);
+                B2 = _mm_add_epi32(B2, _mm_cvtepi16_epi32(_mm_cvtsi32_si128(two)));
+            }
+            for (j = jr; j < P; j++)
                 acc[j] += lf[j];
         }
     }
     FT__ERT_OUT(0); FT__ERT_OUT(1); FT__ERT_OUT(2); FT__ERT_OUT(3);
     FT__ERT_OUT(4); FT__ERT_OUT(5); FT__ERT_OUT(6); FT__ERT_OUT(7);
+    if (r4)
+        _mm_storeu_si128((__m128i *)(void *)(acc + 8 * nr),
+                         _mm_add_epi32(_mm_loadu_si128((const __m128i *)(const void *)(acc + 8 * nr)),
+                                       B4));
+    if (r2) {
+        acc[8 * nr + 4 * r4] += _mm_cvtsi128_si32(B2);
+        acc[8 * nr + 4 * r4 + 1] += _mm_extract_epi32(B2, 1);
+    }
 }
 #undef FT__ERT_ACC
 #undef FT__ERT_OUT
 
 /* 8 coordinates at a time in two registers over every row: per coordinate
  * the portable code's operations in its order (mul_pd and add_pd, not
- * fused). */
+ * fused); the blocks of 8 that hold [c0, c1). */
 __attribute__((target("avx2,fma"))) static void
 ft__ert_project_avx2(const double *c, const int *ks, int nk, const float *basis,
-                     double *delta)
+                     double *delta, int c0, int c1)
 {
     int i, j;
-    for (i = 0; i + 8 <= FT__SM_DIM; i += 8) {
+    for (i = c0 & ~7; i < c1 && i + 8 <= FT__SM_DIM; i += 8) {
         __m256d s0 = _mm256_loadu_pd(delta + i), s1 = _mm256_loadu_pd(delta + i + 4);
         for (j = 0; j < nk; j++) {
             const float *b = basis + (size_t)ks[j] * FT__SM_DIM + i;
@@ -466,9 +488,178 @@ ft__ert_project_avx2(const double *c, const int *ks, int nk, const float *basis,
         _mm256_storeu_pd(delta + i, s0);
         _mm256_storeu_pd(delta + i + 4, s1);
     }
-    for (; i < FT__SM_DIM; i++)
+    for (; i < c1; i++)
         for (j = 0; j < nk; j++)
             delta[i] += c[j] * basis[(size_t)ks[j] * FT__SM_DIM + i];
+}
+
+/* The cascade's grey samples (ert_fit.c: ft__ert_sample_l), 8 at a time:
+ * the same double coordinates, clamps and truncations, the luma as the
+ * three float products summed red + green first, the bilinear mix and the
+ * box filter's taps in the scalar code's order, each a plain multiply or
+ * add (no fused multiply-add): bit for bit the scalar values. A sample's
+ * two pixels of a row come in one 8-byte gather that stays inside the row
+ * (3 channels: from 2 bytes before the first; at the row's ends the 8
+ * first or last bytes), so rows of at least 8 bytes. */
+__attribute__((target("avx2,fma"), always_inline)) static inline __m256
+ft__ert_luma_of(__m256i v)
+{
+    const __m256i m8 = _mm256_set1_epi32(255);
+    __m256 r, g, b;
+    r = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(v, m8)), _mm256_set1_ps(0.299f));
+    g = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(v, 8), m8)),
+                      _mm256_set1_ps(0.587f));
+    b = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(v, 16), m8)),
+                      _mm256_set1_ps(0.114f));
+    return _mm256_add_ps(_mm256_add_ps(r, g), b);
+}
+
+/* the low 32 bits of u's and v's 64-bit lanes, u's first */
+__attribute__((target("avx2,fma"), always_inline)) static inline __m256i
+ft__lo32x8(__m256i u, __m256i v)
+{
+    __m256 t = _mm256_shuffle_ps(_mm256_castsi256_ps(u), _mm256_castsi256_ps(v), 0x88);
+    return _mm256_permute4x64_epi64(_mm256_castps_si256(t), 0xd8);
+}
+
+/* two neighbouring pixels' lumas of 8 samples: the 8 bytes at data + off
+ * shifted right by sh bits (0-63) hold the first pixel, then the second */
+__attribute__((target("avx2,fma"), always_inline)) static inline void
+ft__ert_pair8(const uint8_t *data, __m256i off, __m256i sh, int ch, __m256 *pa,
+              __m256 *pb)
+{
+    const long long *base = (const long long *)(const void *)data;
+    const __m128i nb = _mm_cvtsi32_si128(8 * ch);
+    __m256i g0 = _mm256_i32gather_epi64(base, _mm256_castsi256_si128(off), 1);
+    __m256i g1 = _mm256_i32gather_epi64(base, _mm256_extracti128_si256(off, 1), 1);
+    g0 = _mm256_srlv_epi64(g0, _mm256_cvtepu32_epi64(_mm256_castsi256_si128(sh)));
+    g1 = _mm256_srlv_epi64(g1, _mm256_cvtepu32_epi64(_mm256_extracti128_si256(sh, 1)));
+    *pa = ft__ert_luma_of(ft__lo32x8(g0, g1));
+    *pb = ft__ert_luma_of(ft__lo32x8(_mm256_srl_epi64(g0, nb), _mm256_srl_epi64(g1, nb)));
+}
+
+/* one clamped coordinate pair's truncation and fraction, 4 lanes */
+__attribute__((target("avx2,fma"), always_inline)) static inline __m256d
+ft__ert_clamp4(__m256d v, __m256d mx)
+{
+    v = _mm256_and_pd(v, _mm256_cmp_pd(v, _mm256_setzero_pd(), _CMP_GT_OQ)); /* NaN too */
+    return _mm256_min_pd(v, mx);
+}
+
+__attribute__((target("avx2,fma"), always_inline)) static inline __m256
+ft__ert_bilinear8(const uint8_t *data, int stride, int ch, int w, int h,
+                  __m256d xa, __m256d xb, __m256d ya, __m256d yb)
+{
+    const __m256d mx = _mm256_set1_pd(w - 1), my = _mm256_set1_pd(h - 1);
+    __m128i xia, xib, yia, yib;
+    __m256i x0, y0, y1, r0, r1;
+    __m256 fx, fy, a, b, c, d;
+    xa = ft__ert_clamp4(xa, mx);
+    xb = ft__ert_clamp4(xb, mx);
+    ya = ft__ert_clamp4(ya, my);
+    yb = ft__ert_clamp4(yb, my);
+    xia = _mm256_cvttpd_epi32(xa);
+    xib = _mm256_cvttpd_epi32(xb);
+    yia = _mm256_cvttpd_epi32(ya);
+    yib = _mm256_cvttpd_epi32(yb);
+    fx = _mm256_set_m128(_mm256_cvtpd_ps(_mm256_sub_pd(xb, _mm256_cvtepi32_pd(xib))),
+                         _mm256_cvtpd_ps(_mm256_sub_pd(xa, _mm256_cvtepi32_pd(xia))));
+    fy = _mm256_set_m128(_mm256_cvtpd_ps(_mm256_sub_pd(yb, _mm256_cvtepi32_pd(yib))),
+                         _mm256_cvtpd_ps(_mm256_sub_pd(ya, _mm256_cvtepi32_pd(yia))));
+    x0 = _mm256_set_m128i(xib, xia);
+    y0 = _mm256_set_m128i(yib, yia);
+    /* y0 + 1 where it is inside, else y0 (compare gives -1) */
+    y1 = _mm256_sub_epi32(y0, _mm256_cmpgt_epi32(_mm256_set1_epi32(h - 1), y0));
+    r0 = _mm256_mullo_epi32(y0, _mm256_set1_epi32(stride));
+    r1 = _mm256_mullo_epi32(y1, _mm256_set1_epi32(stride));
+    {
+        /* the 8 bytes of the row holding pixels x0 and x0 + 1 (at the
+         * right edge x0 and the bytes before it: there fx is 0 and the
+         * second pixel's value is not used) */
+        __m256i cx = _mm256_mullo_epi32(x0, _mm256_set1_epi32(ch));
+        __m256i st = _mm256_min_epi32(
+            _mm256_max_epi32(_mm256_sub_epi32(cx, _mm256_set1_epi32(ch == 3 ? 2 : 0)),
+                             _mm256_setzero_si256()),
+            _mm256_set1_epi32(ch * w - 8));
+        __m256i sh = _mm256_slli_epi32(_mm256_sub_epi32(cx, st), 3);
+        ft__ert_pair8(data, _mm256_add_epi32(r0, st), sh, ch, &a, &b);
+        ft__ert_pair8(data, _mm256_add_epi32(r1, st), sh, ch, &c, &d);
+    }
+    a = _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), fx));
+    c = _mm256_add_ps(c, _mm256_mul_ps(_mm256_sub_ps(d, c), fx));
+    return _mm256_add_ps(_mm256_mul_ps(a, _mm256_sub_ps(_mm256_set1_ps(1), fy)),
+                         _mm256_mul_ps(c, fy));
+}
+
+__attribute__((target("avx2,fma"))) static int
+ft__ert_sample_avx2(const ft_image *img, const double *shape, const uint8_t *anchor,
+                    const float *off, int n, double ta, double tb, int f, int flip,
+                    float *vals)
+{
+    const int w = img->width, h = img->height, ch = img->channels;
+    const __m256i perm = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+    const __m256d vta = _mm256_set1_pd(ta), vtb = _mm256_set1_pd(tb);
+    const __m256d wm1 = _mm256_set1_pd(w - 1);
+    int i, nt = f <= 1 ? 1 : (f < 4 ? f : 4), ti, tj;
+    double step = f <= 1 ? 0 : (double)f / nt, o = -0.5 * (nt - 1) * step;
+    /* 3 or 4 channels, rows of 8 bytes at least, every byte offset an
+     * int */
+    if ((ch != 3 && ch != 4) || w * ch < 8 || h < 1 || img->stride < (ptrdiff_t)w * ch ||
+        (double)img->stride * h > 2147483647.0)
+        return 0;
+    for (i = 0; i + 8 <= n; i += 8) {
+        __m256i ai = _mm256_slli_epi32(
+            _mm256_cvtepu8_epi32(_mm_loadl_epi64((const __m128i *)(const void *)(anchor + i))), 1);
+        __m256 o0 = _mm256_permutevar8x32_ps(_mm256_loadu_ps(off + 2 * i), perm);
+        __m256 o1 = _mm256_permutevar8x32_ps(_mm256_loadu_ps(off + 2 * i + 8), perm);
+        __m256d oxa = _mm256_cvtps_pd(_mm256_castps256_ps128(o0));
+        __m256d oya = _mm256_cvtps_pd(_mm256_extractf128_ps(o0, 1));
+        __m256d oxb = _mm256_cvtps_pd(_mm256_castps256_ps128(o1));
+        __m256d oyb = _mm256_cvtps_pd(_mm256_extractf128_ps(o1, 1));
+        __m128i ia = _mm256_castsi256_si128(ai), ib = _mm256_extracti128_si256(ai, 1);
+        __m256d sxa = _mm256_i32gather_pd(shape, ia, 8), sxb = _mm256_i32gather_pd(shape, ib, 8);
+        __m256d sya = _mm256_i32gather_pd(shape + 1, ia, 8);
+        __m256d syb = _mm256_i32gather_pd(shape + 1, ib, 8);
+        /* shape + T.a ox - T.b oy, shape + T.b ox + T.a oy, left to right */
+        __m256d xa = _mm256_sub_pd(_mm256_add_pd(sxa, _mm256_mul_pd(vta, oxa)),
+                                   _mm256_mul_pd(vtb, oya));
+        __m256d xb = _mm256_sub_pd(_mm256_add_pd(sxb, _mm256_mul_pd(vta, oxb)),
+                                   _mm256_mul_pd(vtb, oyb));
+        __m256d ya = _mm256_add_pd(_mm256_add_pd(sya, _mm256_mul_pd(vtb, oxa)),
+                                   _mm256_mul_pd(vta, oya));
+        __m256d yb = _mm256_add_pd(_mm256_add_pd(syb, _mm256_mul_pd(vtb, oxb)),
+                                   _mm256_mul_pd(vta, oyb));
+        __m256 s;
+        if (flip) {
+            xa = _mm256_sub_pd(wm1, xa);
+            xb = _mm256_sub_pd(wm1, xb);
+        }
+        if (f <= 1) {
+            s = ft__ert_bilinear8(img->data, (int)img->stride, ch, w, h, xa, xb, ya, yb);
+        } else {
+            /* (x + o) + i step, j outer, summed in that order */
+            const __m256d vo = _mm256_set1_pd(o);
+            xa = _mm256_add_pd(xa, vo);
+            xb = _mm256_add_pd(xb, vo);
+            ya = _mm256_add_pd(ya, vo);
+            yb = _mm256_add_pd(yb, vo);
+            s = _mm256_setzero_ps();
+            for (tj = 0; tj < nt; tj++) {
+                const __m256d dy = _mm256_set1_pd(tj * step);
+                for (ti = 0; ti < nt; ti++) {
+                    const __m256d dx = _mm256_set1_pd(ti * step);
+                    s = _mm256_add_ps(s, ft__ert_bilinear8(img->data, (int)img->stride, ch, w, h,
+                                                           _mm256_add_pd(xa, dx),
+                                                           _mm256_add_pd(xb, dx),
+                                                           _mm256_add_pd(ya, dy),
+                                                           _mm256_add_pd(yb, dy)));
+                }
+            }
+            s = _mm256_div_ps(s, _mm256_set1_ps((float)(nt * nt)));
+        }
+        _mm256_storeu_ps(vals + i, s);
+    }
+    return i;
 }
 
 /* ---- the kernel table --------------------------------------------------- */
@@ -506,6 +697,7 @@ static void ft__kern_fill(void)
         ft__kern_table.dot_dim = ft__dot_dim_avx2;
         ft__kern_table.ert_leaves = ft__ert_leaves_avx2;
         ft__kern_table.ert_project = ft__ert_project_avx2;
+        ft__kern_table.ert_sample = ft__ert_sample_avx2;
     }
 #endif
 }

@@ -51,9 +51,19 @@ typedef struct ft__shape_kernels {
     /* delta (FT__SM_DIM, zeroed by the caller) += c[j] * basis row ks[j]
      * for j = 0 .. nk - 1 in that order, a double multiply then a double
      * add per coordinate (no fused multiply-add): bit for bit the portable
-     * code's sums. */
+     * code's sums; at least the coordinates [c0, c1) (others may be
+     * computed as well) */
     void (*ert_project)(const double *c, const int *ks, int nk,
-                        const float *basis, double *delta);
+                        const float *basis, double *delta, int c0, int c1);
+    /* a cascade stage's feature samples (ert_fit.c): the first k of n
+     * vals[i] = ft__ert_sample(img, x, y, f, flip) at x = shape[2 a] +
+     * ta ox - tb oy, y = shape[2 a + 1] + tb ox + ta oy (a = anchor[i],
+     * ox, oy = off[2 i], off[2 i + 1]), bit for bit; returns k (a multiple
+     * of 8; 0 for an image it does not read: 1 channel, rows under 8
+     * bytes) */
+    int (*ert_sample)(const ft_image *img, const double *shape,
+                      const uint8_t *anchor, const float *off, int n, double ta,
+                      double tb, int f, int flip, float *vals);
     /* every build: the BT.601 luma weights times 0..255, as floats
      * (0.299f * v, 0.587f * v, 0.114f * v at [0][v], [1][v], [2][v]): the
      * sum of three is the float luma 0.299f * r + 0.587f * g + 0.114f * b
