@@ -1,5 +1,9 @@
-/* Core: status codes, image create/destroy/view/convert. */
+/* Core: status codes, image create/destroy/view/convert, the data
+ * folder's file search. */
+#define _POSIX_C_SOURCE 200809L
 #include "ft_test.h"
+
+#include "core/ft_internal.h"
 
 static void test_strerror(void **state)
 {
@@ -84,6 +88,34 @@ static void test_convert(void **state)
     ft_image_destroy(back);
 }
 
+/* FACETOON_DATA_DIR is the only place looked in when set; a path that
+ * does not fit the caller's buffer is no file, even where its cut prefix
+ * names a readable folder (it used to be taken for the file). */
+static void test_data_file(void **state)
+{
+    char env[400], out[256], path[600];
+    size_t n;
+    FILE *f;
+    (void)state;
+    ft_test_tmp_path(path, sizeof path, "model.bin");
+    f = fopen(path, "wb");
+    assert_non_null(f);
+    fclose(f);
+    setenv("FACETOON_DATA_DIR", ft_test_tmpdir(), 1);
+    assert_int_equal(ft__data_file("/model.bin", out, sizeof out), 1);
+    assert_string_equal(out, path);
+    assert_int_equal(ft__data_file("/absent.bin", out, sizeof out), 0);
+    /* <tmp>/./././... longer than out: its first 255 bytes are a folder */
+    n = (size_t)snprintf(env, sizeof env, "%s", ft_test_tmpdir());
+    while (n + 2 < sizeof env - 1)
+        n += (size_t)snprintf(env + n, sizeof env - n, "/.");
+    assert_true(n > sizeof out);
+    setenv("FACETOON_DATA_DIR", env, 1);
+    assert_int_equal(ft__data_file("/model.bin", out, sizeof out), 0);
+    unsetenv("FACETOON_DATA_DIR");
+    remove(path);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -91,6 +123,7 @@ int main(void)
         cmocka_unit_test(test_create_limits),
         cmocka_unit_test(test_view),
         cmocka_unit_test(test_convert),
+        cmocka_unit_test(test_data_file),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

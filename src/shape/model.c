@@ -519,32 +519,15 @@ static pthread_once_t ft__model_once = PTHREAD_ONCE_INIT;
 
 static void ft__find_model(void)
 {
-    char dir[4096], cand[4200];
+    char cand[4200];
     const char *env = getenv("FACETOON_DATA_DIR");
-    const char *rel[] = {"/share/facetoon", "/" FT_BIN_TO_DATA "/facetoon",
-                         "/" FT_LIB_TO_DATA "/facetoon"};
-    size_t i;
-    if (env && *env) {
-        /* an explicit folder is the only candidate */
-        snprintf(cand, sizeof cand, "%s" FT__MODEL_REL, env);
-        if (access(cand, R_OK) == 0)
-            snprintf(ft__model_path, sizeof ft__model_path, "%s", cand);
+    char *real;
+    if (!ft__data_file(FT__MODEL_REL, cand, sizeof cand))
         return;
-    }
-    if (ft__self_dir(dir, sizeof dir))
-        for (i = 0; i < sizeof rel / sizeof rel[0]; i++) {
-            snprintf(cand, sizeof cand, "%s%s" FT__MODEL_REL, dir, rel[i]);
-            if (access(cand, R_OK) == 0) {
-                char *real = realpath(cand, NULL); /* without the ".." */
-                snprintf(ft__model_path, sizeof ft__model_path, "%s",
-                         real ? real : cand);
-                free(real);
-                return;
-            }
-        }
-    if (access(FT_DATADIR FT__MODEL_REL, R_OK) == 0)
-        snprintf(ft__model_path, sizeof ft__model_path, "%s",
-                 FT_DATADIR FT__MODEL_REL);
+    /* an explicit folder is named as given; a found one without its ".." */
+    real = env && *env ? NULL : realpath(cand, NULL);
+    snprintf(ft__model_path, sizeof ft__model_path, "%s", real ? real : cand);
+    free(real);
 }
 
 const char *ft_shape_default_model_path(void)
