@@ -59,6 +59,9 @@ target_link_libraries(test_cli_drive PRIVATE PkgConfig::AV)
 # library reads them through its module, facetoon-sndfile.so)
 target_link_libraries(test_cli_drive PRIVATE PkgConfig::SNDFILE)
 target_link_libraries(test_drive PRIVATE PkgConfig::SNDFILE)
+# ... and decodes the driver clip it makes with `facetoon animate` through
+# the library's video reader (encode/av_video.c)
+target_link_libraries(test_drive PRIVATE ft_mod_encode)
 # test_lazy_modules runs `facetoon serve` without its web server module
 add_dependencies(test_lazy_modules facetoon)
 # test_alloc_loaders counts libxml2's allocations too (the library reads XML

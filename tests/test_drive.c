@@ -4,7 +4,10 @@
 #define _DEFAULT_SOURCE
 #include <sndfile.h>
 
+#include <sys/wait.h>
+
 #include "ft_test.h"
+#include "av/av_decode.h"
 #include "drive/glitch.h"
 #include "facetoon/driver.h"
 
@@ -974,6 +977,71 @@ static void test_audio_file(void **state)
     free(s);
 }
 
+/* The tracker on the bench's animated driver of held-out training face
+ * lfpw_trainset_image_0140 (`facetoon animate ... --timeline
+ * bench/drive/measure_timeline.json --no-blink --style photo --size 320`,
+ * as bench/drive/pair.sh makes it): on 4 of its 200 H.264 frames the
+ * detector that confirms the track every 5 frames finds no face (the head
+ * is turned 13 degrees), and a track dropped there restarted from the
+ * largest detection left, a 50 px false face below the chin (the eye
+ * distance fell to 0.38 of the face's). A confident track now survives
+ * FT__VERIFY_MISSES - 1 missed confirmations: every frame keeps the face's
+ * size. Skipped without ../shared/faces300w or the video module. */
+static void test_tracker_missed_detection(void **state)
+{
+    const char *photo = FT_SHARED_DIR "/faces300w/train/lfpw_trainset_image_0140.jpg";
+    char clip[1024], cmd[4096];
+    ft_shape_model *model = NULL;
+    ft_detector *det = NULL;
+    ft_tracker *t = NULL;
+    ft_video_reader *r = NULL;
+    const ft_image *f;
+    double ts, iod0 = 0.0;
+    int n = 0, rc, k;
+    (void)state;
+    if (access(photo, R_OK) != 0) {
+        printf("SKIP (test_tracker_missed_detection): %s is absent\n", photo);
+        skip();
+    }
+    snprintf(clip, sizeof clip, "%s/A0140.mp4", ft_test_tmpdir());
+    snprintf(cmd, sizeof cmd,
+             "%s animate %s --timeline %s/bench/drive/measure_timeline.json --no-blink "
+             "--style photo --size 320 -o %s -q",
+             FT_CLI, photo, FT_SOURCE_DIR, clip);
+    rc = system(cmd);
+    assert_true(WIFEXITED(rc) && WEXITSTATUS(rc) == 0);
+    assert_int_equal(ft_shape_model_load(NULL, &model), FT_OK);
+    assert_int_equal(ft_detector_load(NULL, &det), FT_OK);
+    assert_int_equal(ft_tracker_create(model, det, &t), FT_OK);
+    assert_int_equal(ft_video_open(clip, FT_VIDEO_FILE, 25.0, &r), FT_OK);
+    while (ft_video_read(r, &f, &ts) == FT_OK && f) {
+        ft_landmarks lm;
+        double ex = 0, ey = 0, fx = 0, fy = 0, iod;
+        int found = 0;
+        assert_int_equal(ft_tracker_next(t, f, &lm, &found), FT_OK);
+        assert_true(found);
+        for (k = 0; k < 6; k++) {
+            ex += lm.pt[36 + k].x / 6.0;
+            ey += lm.pt[36 + k].y / 6.0;
+            fx += lm.pt[42 + k].x / 6.0;
+            fy += lm.pt[42 + k].y / 6.0;
+        }
+        iod = hypot(fx - ex, fy - ey);
+        if (n == 0)
+            iod0 = iod;
+        if (iod < 0.8 * iod0 || iod > 1.25 * iod0)
+            printf("frame %d: eye distance %.1f, frame 0's %.1f\n", n, iod, iod0);
+        assert_true(iod >= 0.8 * iod0 && iod <= 1.25 * iod0);
+        n++;
+    }
+    assert_int_equal(n, 200);
+    ft_video_close(r);
+    ft_tracker_destroy(t);
+    ft_detector_destroy(det);
+    ft_shape_model_destroy(model);
+    remove(clip);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -986,6 +1054,7 @@ int main(void)
         cmocka_unit_test(test_mouth_false_low), cmocka_unit_test(test_driver_eye_calib),
         cmocka_unit_test(test_brow_raise),
         cmocka_unit_test(test_brow_lids),
+        cmocka_unit_test(test_tracker_missed_detection),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);
     return cmocka_run_group_tests(tests, NULL, NULL);

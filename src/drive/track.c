@@ -9,6 +9,13 @@
 #include "facetoon/landmarks.h"
 
 #define FT__VERIFY_EVERY 5   /* frames between confirming detections */
+/* Consecutive confirming detections that find no face near a confident
+ * track before it is dropped; after a miss they run on every frame. The
+ * detector misses a face now and then (the animated driver of held-out
+ * lfpw_trainset_image_0140, its head turned 13 degrees: 4 frames of 200),
+ * and dropping the track there restarted it from the largest detection
+ * left, a 50 px false face below the chin: a wrong pose in the output. */
+#define FT__VERIFY_MISSES 3
 
 struct ft_tracker {
     const ft_shape_model *model;
@@ -20,6 +27,7 @@ struct ft_tracker {
      * detection so derived boxes follow the detector's convention. */
     float kx, ky, kw, kh;
     int since_detect;
+    int misses;               /* consecutive confirming detections that missed */
     float contrast;           /* the face's luminance contrast when detected */
     ft_fit_method method;     /* the cascade when the model has one, else the ASM */
 };
@@ -246,16 +254,18 @@ static ft_status ft__tracker_next_impl(ft_tracker *t, const ft_image *frame,
             conf = 0.0f;
         else if (st != FT_OK)
             return st;
-        if (conf > 0.5f && ++t->since_detect >= FT__VERIFY_EVERY) {
+        if (conf > 0.5f && (t->misses > 0 || ++t->since_detect >= FT__VERIFY_EVERY)) {
             ft_rect near = ft__derive_box(t, out);
             st = ft__detect(t, frame, &near, &f, &n);
             if (st != FT_OK)
                 return st;
             t->since_detect = 0;
-            if (n == 0)
-                conf = 0.0f;
-            else
+            if (n > 0) {
+                t->misses = 0;
                 ft__learn_box(t, &f.box, out);
+            } else if (++t->misses >= FT__VERIFY_MISSES) {
+                conf = 0.0f;
+            }
         }
         if (conf > 0.5f) {
             t->prev = *out;
@@ -284,6 +294,7 @@ static ft_status ft__tracker_next_impl(ft_tracker *t, const ft_image *frame,
     t->prev = *out;
     t->have = 1;
     t->since_detect = 0;
+    t->misses = 0;
     *found = 1;
     return FT_OK;
 }
