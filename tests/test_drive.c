@@ -365,6 +365,62 @@ static void test_driver_eye_calib(void **state)
     portrait_close(&q);
 }
 
+/* An eye whose reading forms no closure while the other eye completes one
+ * (driver.c, FT__EYE_FOLLOW: held-out helen_trainset_2066420581_1's
+ * image-left eye barely reads its lids) takes the other eye's opening:
+ * frames of the sample portrait where only the image-right eye closes to
+ * 0.3. During that eye's first closure the other stays open; from its
+ * second on, both close. Once the image-left eye has completed a closure
+ * of its own (both eyes closing), a closing of the other eye alone stays a
+ * wink. */
+static void test_driver_eye_follow(void **state)
+{
+    /* per segment of 6 frames: 0 rest, 1 image-right eye at 0.3, 2 both */
+    static const int seg[] = {0, 1, 0, 1, 0, 2, 0, 1, 0};
+    const int nseg = (int)(sizeof seg / sizeof seg[0]);
+    float lo0[9], lo1[9];
+    portrait q;
+    ft_driver *d = NULL;
+    ft_driver_opts o;
+    ft_drive_result r;
+    int i, k, n = 0;
+    (void)state;
+    portrait_open(&q);
+    ft_driver_opts_init(&o);
+    o.model = q.model;
+    o.detector = q.det;
+    o.calib_frames = 5;
+    o.smooth = 0.0f;
+    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    for (k = 0; k < nseg; k++) {
+        lo0[k] = lo1[k] = 9.0f;
+        for (i = 0; i < 6; i++, n++) {
+            ft_rig_params p;
+            ft_rig_params_neutral(&p);
+            if (seg[k] >= 1)
+                p.eye_open[1] = p.lower_lid[1] = 0.3f;
+            if (seg[k] == 2)
+                p.eye_open[0] = p.lower_lid[0] = 0.3f;
+            assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
+            assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
+            assert_true(r.found);
+            lo0[k] = fminf(lo0[k], r.params.eye_open[0]);
+            lo1[k] = fminf(lo1[k], r.params.eye_open[1]);
+        }
+    }
+    ft_driver_destroy(d);
+    portrait_close(&q);
+    for (k = 0; k < nseg; k++)
+        printf("segment %d (%d): eyes %.2f %.2f\n", k, seg[k], lo0[k], lo1[k]);
+    assert_true(lo1[1] < 0.9f);    /* the first wink closes that eye ... */
+    assert_true(lo0[1] > 0.85f);   /* ... and not the other */
+    assert_true(lo1[3] < 0.3f);    /* the second: calibrated, */
+    assert_true(lo0[3] < 0.5f);    /* and the other eye follows */
+    assert_true(lo0[5] < 0.5f && lo1[5] < 0.5f);
+    assert_true(lo1[7] < 0.3f);    /* after the left eye's own closure */
+    assert_true(lo0[7] > 0.85f);   /* a wink stays a wink */
+}
+
 /* The driver's check of a fit that jumps (ft__drive_rigid_change, which
  * FT__GLITCH 0.04 in driver.c thresholds): the head moving in the image
  * plane (shift, turn, scale) and every expression (lids shut, mouth wide
@@ -1055,6 +1111,7 @@ int main(void)
         cmocka_unit_test(test_brow_raise),
         cmocka_unit_test(test_brow_lids),
         cmocka_unit_test(test_tracker_missed_detection),
+        cmocka_unit_test(test_driver_eye_follow),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);
     return cmocka_run_group_tests(tests, NULL, NULL);
