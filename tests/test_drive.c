@@ -8,6 +8,7 @@
 
 #include "ft_test.h"
 #include "av/av_decode.h"
+#include "drive/eye_lids.h"
 #include "drive/glitch.h"
 #include "facetoon/driver.h"
 
@@ -419,6 +420,103 @@ static void test_driver_eye_follow(void **state)
     assert_true(lo0[5] < 0.5f && lo1[5] < 0.5f);
     assert_true(lo1[7] < 0.3f);    /* after the left eye's own closure */
     assert_true(lo0[7] > 0.85f);   /* a wink stays a wink */
+}
+
+/* A slow closing is no blink (driver.c, ft__eye_gain): frames of the
+ * sample portrait whose eyes close to 0.3 over 0.6 s and open again, twice
+ * (as the bench's drivers, whose timeline never shuts the eyes). The
+ * second closure reads about as deep as the rig's 0.3, scaled by the lids'
+ * shifts, not shut (the deepest closure used to map to a shut eye); the
+ * same closures done as blinks (0.24 s, test_driver_eye_calib) shut it. */
+static void test_driver_eye_squint(void **state)
+{
+    portrait q;
+    ft_driver *d = NULL;
+    ft_driver_opts o;
+    ft_drive_result r;
+    float lo[2] = {9.0f, 9.0f};
+    int i, n = 0, c;
+    (void)state;
+    portrait_open(&q);
+    ft_driver_opts_init(&o);
+    o.model = q.model;
+    o.detector = q.det;
+    o.calib_frames = 5;
+    o.smooth = 0.0f;
+    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    for (i = 0; i < 6; i++, n++) {
+        assert_int_equal(ft_animator_render(q.an, q.small, NULL, NULL, q.frame), FT_OK);
+        assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
+    }
+    for (c = 0; c < 2; c++) {
+        /* 1 -> 0.3 -> 1 over 30 frames (1.2 s), then 6 at rest */
+        for (i = 0; i < 36; i++, n++) {
+            ft_rig_params p;
+            float e = i < 30 ? 1.0f - 0.7f * sinf(3.14159265f * (float)i / 30.0f) : 1.0f;
+            ft_rig_params_neutral(&p);
+            p.eye_open[0] = p.eye_open[1] = p.lower_lid[0] = p.lower_lid[1] = e;
+            assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
+            assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
+            assert_true(r.found);
+            lo[c] = fminf(lo[c], 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
+        }
+    }
+    ft_driver_destroy(d);
+    portrait_close(&q);
+    printf("slow closures to 0.3: %.2f, %.2f\n", lo[0], lo[1]);
+    assert_true(lo[1] > 0.1f);   /* not shut */
+    assert_true(lo[1] < 0.6f);   /* but closed */
+}
+
+/* The lids' opening (eye_lids.c): in a patch with an upper lid band (a
+ * dark lash line over lighter skin) and a lower one, the upper band moved
+ * down by u rows and the lower up by l rows read 1 - (u + l) / (the lids'
+ * distance in rows); rest reads 1; a flat rest NAN. */
+static void test_eye_lids(void **state)
+{
+    ft_face_measure rest, m;
+    const int W = FT_EYE_PATCH_W, H = FT_EYE_PATCH_H;
+    int i, j;
+    (void)state;
+    memset(&rest, 0, sizeof rest);
+    /* an eye 0.6 iod wide, lids 0.12 above and 0.06 below the corner line:
+     * window rows 12 - 0.12 / 0.72 * 24 = 8 and 12 + 2 = 14 (patch rows
+     * 9 and 15): 6 rows apart */
+    rest.eye_width[0] = rest.eye_width[1] = 0.6f;
+    rest.eye_upper[0] = rest.eye_upper[1] = 0.12f;
+    rest.eye_lower[0] = rest.eye_lower[1] = 0.06f;
+    for (j = 0; j < H; j++)
+        for (i = 0; i < W; i++) {
+            float v = 20.0f * sinf(0.9f * (float)j) + 3.0f * (float)(i % 3);   /* skin */
+            if (j == 9)
+                v = -80.0f;   /* the upper lash line */
+            else if (j == 8)
+                v = -30.0f;
+            else if (j == 15)
+                v = -50.0f;   /* the lower lid's */
+            else if (j > 9 && j < 15)
+                v = 60.0f;    /* the eye between */
+            rest.eye_patch[0][j * W + i] = v;
+        }
+    assert_float_equal(ft__eye_lids_open(&rest, &rest, 0), 1.0f, 0.02f);
+    /* the upper band 3 rows down, the lower 1 up (the aperture's rows
+     * between them, the skin outside as it was) */
+    m = rest;
+    for (j = 0; j < H; j++)
+        for (i = 0; i < W; i++) {
+            float v;
+            if (j >= 5 && j <= 13)
+                v = rest.eye_patch[0][(j - 3) * W + i];   /* rows 2..10 moved down 3 */
+            else if (j >= 14 && j <= 19)
+                v = rest.eye_patch[0][(j + 1) * W + i];   /* rows 15..20 moved up 1 */
+            else
+                v = rest.eye_patch[0][j * W + i];
+            m.eye_patch[0][j * W + i] = v;
+        }
+    assert_float_equal(ft__eye_lids_open(&m, &rest, 0), 1.0f - 4.0f / 6.0f, 0.05f);
+    /* a flat rest says nothing */
+    assert_true(isnan(ft__eye_lids_open(&m, &rest, 1)));
+    assert_true(isnan(ft__eye_lids_open(&m, &rest, 2)));
 }
 
 /* The driver's check of a fit that jumps (ft__drive_rigid_change, which
@@ -1112,6 +1210,8 @@ int main(void)
         cmocka_unit_test(test_brow_lids),
         cmocka_unit_test(test_tracker_missed_detection),
         cmocka_unit_test(test_driver_eye_follow),
+        cmocka_unit_test(test_driver_eye_squint),
+        cmocka_unit_test(test_eye_lids),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);
     return cmocka_run_group_tests(tests, NULL, NULL);

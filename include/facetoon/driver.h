@@ -24,9 +24,10 @@
  * frames confirms the track), measures the face (ft_face_measure), compares
  * it with the performer's rest values (the median of the first
  * calib_frames frames with a face, or one frame given by
- * ft_driver_set_rest) and, for the eyes, with the deepest closure the
- * performer has made so far (a blink then shuts the portrait's eyes however
- * little the performer's eyes read), filters every channel in time with a One-Euro filter
+ * ft_driver_set_rest) and, for the eyes, scales each eye's closing by how
+ * far its lids have moved in the frames so far and by the performer's
+ * deepest blink (a blink then shuts the portrait's eyes however little the
+ * performer's eyes read, and a squint that never shuts stays a squint), filters every channel in time with a One-Euro filter
  * (Casiez, Roussel & Vogel, CHI 2012: a low-pass whose cutoff rises with the
  * speed of the signal, so a face at rest does not jitter and a blink does
  * not lag) and maps the result to rig parameters (units of rig.h, relative
@@ -306,10 +307,11 @@ FT_API int ft_driver_lost_frames(const ft_driver *d);
  * inverts where a deep-set eye's shadow lies in its strip): the measures
  * read a rendered motion at about those scales' inverses
  * (doc/bench-drive.md). The driver (ft_driver_feed) also calibrates each
- * eye's closing from the performer's own closures: once a closure has come
- * and gone, the deepest one's reading maps to a shut eye (its closing gain
- * 1 / (1 - depth), 1..4, instead of the fixed one, which this function
- * keeps). */
+ * eye's closing from the performer's own frames (its closing gain, 1..4,
+ * from the lids' shifts against the eye's appearance where it closes, and
+ * at least 1 / (1 - depth) of the deepest blink; an eye whose reading forms
+ * no closure while the other's does follows the other), instead of the
+ * fixed one, which this function keeps. */
 FT_API void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
                    float gain, int blink, ft_rig_params *out, float *roll);
 

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "../core/ft_internal.h"
+#include "drive/eye_lids.h"
 #include "drive/glitch.h"
 #include "facetoon/driver.h"
 #include "facetoon/expr.h"
@@ -66,14 +67,20 @@ struct ft_driver {
     ft_landmarks good;         /* the last frame's landmarks, when taken */
     int have_good;             /* the last frame was found and taken */
     int held;                  /* the last frame was held (a jumped fit) */
-    /* the performer's closed eye (ft__eye_calib): per eye the last three
-     * openness readings, the lowest of the current closure (their median)
-     * and the deepest completed closure (NAN: none yet) */
+    /* the performer's eye (ft__eye_calib): per eye the last three
+     * openness readings and the lowest of the current closure (their
+     * median; INFINITY: none under way) */
     float eye_hist[2][3];
     int eye_nh[2];
     float eye_run_low[2];
-    float eye_closed[2];
+    double eye_run_t0[2];      /* when the current closure began */
+    float eye_blink[2];        /* the deepest blink's reading (NAN: none yet) */
+    float eye_closed[2];       /* the deepest completed closure's (NAN: none) */
     int eye_ncl[2];            /* completed closures per eye */
+    /* per eye, over the calibrated frames where it closes: sums of the
+     * appearance's closing x = 1 - openness times the lids' closing y
+     * (ft__eye_lids_open), and of x squared (ft__eye_gain) */
+    double eye_sxy[2], eye_sxx[2];
 };
 
 void ft_driver_opts_init(ft_driver_opts *o)
@@ -155,6 +162,7 @@ static ft_status ft__driver_create_impl(const ft_driver_opts *opts, ft_driver **
     ft__neutral_ch(d->last);
     d->lost_since = -1.0;
     d->eye_run_low[0] = d->eye_run_low[1] = INFINITY;
+    d->eye_blink[0] = d->eye_blink[1] = NAN;
     d->eye_closed[0] = d->eye_closed[1] = NAN;
     *out = d;
     return FT_OK;
@@ -378,18 +386,29 @@ void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
 }
 
 
-/* The performer's closed eye. The openness reading's range differs by
- * performer (per unit of true opening 0.19-0.82 on the bench's drivers):
- * one gain closed some portraits' eyes too far and others' hardly at all.
- * A closure is the run of readings below rest, from the first under
- * 1 - FT__EYE_EXC until the reading is back over halfway to rest; its
- * depth is the lowest median of three consecutive readings (a one-frame
- * misreading is no closure). The deepest completed closure is taken as
- * the performer's closed eye: later closings map it to a shut eye
- * (gain 1 / (1 - depth), within FT__EYE_GMIN..FT__EYE_GMAX); until the
- * first closure has been seen, FT__EYE_GAIN. A performer who blinks
- * therefore shuts the portrait's eyes from the second blink on, whatever
- * their reading's range. */
+/* The performer's eye: how far a closing of the appearance reading
+ * (ft_face_eye_openness) goes. That reading's range differs by performer
+ * and eye (per unit of true opening 0.07-0.99 on the held-out training
+ * drivers), so one gain closed some portraits' eyes too far and others'
+ * hardly at all. Two measures set the closing gain (ft__eye_gain):
+ * - the lids' shifts (ft__eye_lids_open) read the same closings at
+ *   0.46-0.98 on those drivers: over the frames where the eye closes, the
+ *   least-squares slope of the lids' closing on the appearance's, over
+ *   FT__EYE_S0 (chosen on the held-out pairs: the drivers' median eye
+ *   slope on the timeline about 1; 0.74, the lids' median slope, left it
+ *   at 0.83), with FT__EYE_GAIN as a prior of weight FT__EYE_T0 (squared
+ *   closing); it holds from the first closing on and does not assume that
+ *   any closure was a shut eye (the bench's drivers close to 0.2 of the
+ *   timeline and never shut);
+ * - a blink: a closure (the run of readings from the first median of three
+ *   consecutive ones under 1 - FT__EYE_EXC until the reading is back over
+ *   halfway to rest, its depth the lowest such median) that lasts at most
+ *   FT__EYE_BLINK_S and is at least as deep as every closure seen. Its
+ *   depth is a shut eye: the gain is at least 1 / (1 - depth). The lids'
+ *   bands are lost where the lids meet (their shift reads 0.25-0.3 of a
+ *   blink of helen_trainset_2165528796_1), so without this a blinking
+ *   performer's portrait did not shut its eyes.
+ * Within FT__EYE_GMIN..FT__EYE_GMAX. */
 #define FT__EYE_EXC 0.1f
 /* An eye whose reading has formed no closure while the other eye has
  * completed FT__EYE_FOLLOW of them takes that eye's opening (ft__map_ch):
@@ -403,14 +422,19 @@ void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
 #define FT__EYE_GMIN 1.0f
 #define FT__EYE_GMAX 4.0f
 
-static float ft__eye_close_gain(float closed)
+#define FT__EYE_S0 0.62
+#define FT__EYE_T0 0.2
+#define FT__EYE_BLINK_S 0.5
+static float ft__eye_gain(const ft_driver *d, int k)
 {
-    if (!isfinite(closed))
-        return FT__EYE_GAIN;
-    return ft__clampf(1.0f / fmaxf(1.0f - closed, 1e-3f), FT__EYE_GMIN, FT__EYE_GMAX);
+    double g = (d->eye_sxy[k] / FT__EYE_S0 + FT__EYE_GAIN * FT__EYE_T0) /
+               (d->eye_sxx[k] + FT__EYE_T0);
+    if (d->eye_blink[k] <= d->eye_closed[k])
+        g = fmax(g, 1.0 / fmax(1.0 - d->eye_blink[k], 1e-3));
+    return ft__clampf((float)g, FT__EYE_GMIN, FT__EYE_GMAX);
 }
 
-static void ft__eye_calib(ft_driver *d, const float *eye_a)
+static void ft__eye_calib(ft_driver *d, const ft_face_measure *m, const float *eye_a, double t)
 {
     int k;
     for (k = 0; k < 2; k++) {
@@ -425,14 +449,30 @@ static void ft__eye_calib(ft_driver *d, const float *eye_a)
         if (d->eye_nh[k] < 3)
             continue;
         med = fmaxf(fminf(h[0], h[1]), fminf(fmaxf(h[0], h[1]), h[2]));
-        if (med < 1.0f - FT__EYE_EXC && med < d->eye_run_low[k])
+        if (a < 1.0f) {
+            /* a closing eye: the lids' shifts against the appearance's
+             * closing (ft__eye_gain) */
+            float g = ft__eye_lids_open(m, &d->rest, k);
+            if (isfinite(g)) {
+                double x = 1.0 - a, y = 1.0 - g;
+                d->eye_sxy[k] += x * y;
+                d->eye_sxx[k] += x * x;
+            }
+        }
+        if (med < 1.0f - FT__EYE_EXC && med < d->eye_run_low[k]) {
+            if (!isfinite(d->eye_run_low[k]))
+                d->eye_run_t0[k] = t;
             d->eye_run_low[k] = med;
+        }
         lo = d->eye_run_low[k];
         if (isfinite(lo) && med > 1.0f - 0.5f * (1.0f - lo)) {
-            /* back over halfway: the closure is complete */
+            /* back over halfway: the closure is complete; a brief one is a
+             * blink, whose depth is the performer's shut eye */
+            d->eye_ncl[k]++;
             if (!(d->eye_closed[k] <= lo))
                 d->eye_closed[k] = lo;
-            d->eye_ncl[k]++;
+            if (t - d->eye_run_t0[k] <= FT__EYE_BLINK_S && !(d->eye_blink[k] <= lo))
+                d->eye_blink[k] = lo;
             d->eye_run_low[k] = INFINITY;
         }
     }
@@ -477,12 +517,12 @@ static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, doubl
         if (!d->calibrated)
             ft__calib_add(d, &out->m);
         for (i = 0; i < 2; i++) {
-            eg[i] = ft__eye_close_gain(d->eye_closed[i]);
+            eg[i] = ft__eye_gain(d, i);
             ef[i] = d->eye_ncl[i] == 0 && d->eye_ncl[1 - i] >= FT__EYE_FOLLOW;
         }
         ft__map_ch(&out->m, &d->rest, d->o.gain, d->o.blink, eg, ef, ea, c);
         if (d->calibrated)
-            ft__eye_calib(d, ea);
+            ft__eye_calib(d, &out->m, ea, t);
         if (d->lost_since >= 0.0) {
             /* back from a loss: continue from the eased pose */
             for (i = 0; i < FT__NCH; i++) {
