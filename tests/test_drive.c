@@ -468,6 +468,54 @@ static void test_driver_eye_squint(void **state)
     assert_true(lo[1] < 0.6f);   /* but closed */
 }
 
+/* A performer who has blinked and then shuts the eyes slowly (1 -> 0 -> 1
+ * over 1.2 s), twice: both slow closures shut the portrait's eyes. (On the
+ * sample the lids' gain alone does it; where the lids' reading is lost as
+ * they meet, the blinks' depth does, also after a slow closure a little
+ * deeper than them, FT__EYE_BLINK_DEEP: doc/bench-drive.md, drive7.) */
+static void test_driver_eye_slow_shut(void **state)
+{
+    portrait q;
+    ft_driver *d = NULL;
+    ft_driver_opts o;
+    ft_drive_result r;
+    float lo[2] = {9.0f, 9.0f};
+    int i, n = 0, c;
+    (void)state;
+    portrait_open(&q);
+    ft_driver_opts_init(&o);
+    o.model = q.model;
+    o.detector = q.det;
+    o.calib_frames = 5;
+    o.smooth = 0.0f;
+    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    for (i = 0; i < 36; i++, n++) {
+        /* rest, then two blinks (4 frames at 0.1, 0.16 s) */
+        ft_rig_params p;
+        ft_rig_params_neutral(&p);
+        if ((i >= 8 && i < 12) || (i >= 22 && i < 26))
+            p.eye_open[0] = p.eye_open[1] = p.lower_lid[0] = p.lower_lid[1] = 0.1f;
+        assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
+        assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
+    }
+    for (c = 0; c < 2; c++)
+        for (i = 0; i < 36; i++, n++) {
+            ft_rig_params p;
+            float e = i < 30 ? 1.0f - sinf(3.14159265f * (float)i / 30.0f) : 1.0f;
+            ft_rig_params_neutral(&p);
+            p.eye_open[0] = p.eye_open[1] = p.lower_lid[0] = p.lower_lid[1] = e;
+            assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
+            assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
+            assert_true(r.found);
+            lo[c] = fminf(lo[c], 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
+        }
+    ft_driver_destroy(d);
+    portrait_close(&q);
+    printf("slow full closures after blinks: %.2f, %.2f\n", lo[0], lo[1]);
+    assert_true(lo[0] < 0.1f);
+    assert_true(lo[1] < 0.1f);
+}
+
 /* The lids' opening (eye_lids.c): in a patch with an upper lid band (a
  * dark lash line over lighter skin) and a lower one, the upper band moved
  * down by u rows and the lower up by l rows read 1 - (u + l) / (the lids'
@@ -1211,6 +1259,7 @@ int main(void)
         cmocka_unit_test(test_tracker_missed_detection),
         cmocka_unit_test(test_driver_eye_follow),
         cmocka_unit_test(test_driver_eye_squint),
+        cmocka_unit_test(test_driver_eye_slow_shut),
         cmocka_unit_test(test_eye_lids),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);

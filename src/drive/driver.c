@@ -403,11 +403,13 @@ void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
  * - a blink: a closure (the run of readings from the first median of three
  *   consecutive ones under 1 - FT__EYE_EXC until the reading is back over
  *   halfway to rest, its depth the lowest such median) that lasts at most
- *   FT__EYE_BLINK_S and is at least as deep as every closure seen. Its
- *   depth is a shut eye: the gain is at least 1 / (1 - depth). The lids'
- *   bands are lost where the lids meet (their shift reads 0.25-0.3 of a
- *   blink of helen_trainset_2165528796_1), so without this a blinking
- *   performer's portrait did not shut its eyes.
+ *   FT__EYE_BLINK_S and closes at least FT__EYE_BLINK_DEEP of the deepest
+ *   closure seen (a brief shallow dip of the reading is no blink; a slow
+ *   full closure a little deeper than the blinks keeps them). Its depth is
+ *   a shut eye: the gain is at least 1 / (1 - depth). The lids' bands are
+ *   lost where the lids meet (their shift reads 0.25-0.3 of a blink of
+ *   helen_trainset_2165528796_1), so without this a blinking performer's
+ *   portrait did not shut its eyes.
  * Within FT__EYE_GMIN..FT__EYE_GMAX. */
 #define FT__EYE_EXC 0.1f
 /* An eye whose reading has formed no closure while the other eye has
@@ -425,11 +427,12 @@ void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
 #define FT__EYE_S0 0.62
 #define FT__EYE_T0 0.2
 #define FT__EYE_BLINK_S 0.5
+#define FT__EYE_BLINK_DEEP 0.8f
 static float ft__eye_gain(const ft_driver *d, int k)
 {
     double g = (d->eye_sxy[k] / FT__EYE_S0 + FT__EYE_GAIN * FT__EYE_T0) /
                (d->eye_sxx[k] + FT__EYE_T0);
-    if (d->eye_blink[k] <= d->eye_closed[k])
+    if (1.0f - d->eye_blink[k] >= FT__EYE_BLINK_DEEP * (1.0f - d->eye_closed[k]))
         g = fmax(g, 1.0 / fmax(1.0 - d->eye_blink[k], 1e-3));
     return ft__clampf((float)g, FT__EYE_GMIN, FT__EYE_GMAX);
 }
