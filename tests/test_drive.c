@@ -4,7 +4,11 @@
 #define _DEFAULT_SOURCE
 #include <sndfile.h>
 
+#include <sys/wait.h>
+
 #include "ft_test.h"
+#include "av/av_decode.h"
+#include "drive/eye_lids.h"
 #include "drive/glitch.h"
 #include "facetoon/driver.h"
 
@@ -360,6 +364,207 @@ static void test_driver_eye_calib(void **state)
         assert_float_equal(s2, first, 0.05f);
     }
     portrait_close(&q);
+}
+
+/* An eye whose reading forms no closure while the other eye completes one
+ * (driver.c, FT__EYE_FOLLOW: held-out helen_trainset_2066420581_1's
+ * image-left eye barely reads its lids) takes the other eye's opening:
+ * frames of the sample portrait where only the image-right eye closes to
+ * 0.3. During that eye's first closure the other stays open; from its
+ * second on, both close. Once the image-left eye has completed a closure
+ * of its own (both eyes closing), a closing of the other eye alone stays a
+ * wink. */
+static void test_driver_eye_follow(void **state)
+{
+    /* per segment of 6 frames: 0 rest, 1 image-right eye at 0.3, 2 both */
+    static const int seg[] = {0, 1, 0, 1, 0, 2, 0, 1, 0};
+    const int nseg = (int)(sizeof seg / sizeof seg[0]);
+    float lo0[9], lo1[9];
+    portrait q;
+    ft_driver *d = NULL;
+    ft_driver_opts o;
+    ft_drive_result r;
+    int i, k, n = 0;
+    (void)state;
+    portrait_open(&q);
+    ft_driver_opts_init(&o);
+    o.model = q.model;
+    o.detector = q.det;
+    o.calib_frames = 5;
+    o.smooth = 0.0f;
+    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    for (k = 0; k < nseg; k++) {
+        lo0[k] = lo1[k] = 9.0f;
+        for (i = 0; i < 6; i++, n++) {
+            ft_rig_params p;
+            ft_rig_params_neutral(&p);
+            if (seg[k] >= 1)
+                p.eye_open[1] = p.lower_lid[1] = 0.3f;
+            if (seg[k] == 2)
+                p.eye_open[0] = p.lower_lid[0] = 0.3f;
+            assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
+            assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
+            assert_true(r.found);
+            lo0[k] = fminf(lo0[k], r.params.eye_open[0]);
+            lo1[k] = fminf(lo1[k], r.params.eye_open[1]);
+        }
+    }
+    ft_driver_destroy(d);
+    portrait_close(&q);
+    for (k = 0; k < nseg; k++)
+        printf("segment %d (%d): eyes %.2f %.2f\n", k, seg[k], lo0[k], lo1[k]);
+    assert_true(lo1[1] < 0.9f);    /* the first wink closes that eye ... */
+    assert_true(lo0[1] > 0.85f);   /* ... and not the other */
+    assert_true(lo1[3] < 0.3f);    /* the second: calibrated, */
+    assert_true(lo0[3] < 0.5f);    /* and the other eye follows */
+    assert_true(lo0[5] < 0.5f && lo1[5] < 0.5f);
+    assert_true(lo1[7] < 0.3f);    /* after the left eye's own closure */
+    assert_true(lo0[7] > 0.85f);   /* a wink stays a wink */
+}
+
+/* A slow closing is no blink (driver.c, ft__eye_gain): frames of the
+ * sample portrait whose eyes close to 0.3 over 0.6 s and open again, twice
+ * (as the bench's drivers, whose timeline never shuts the eyes). The
+ * second closure reads about as deep as the rig's 0.3, scaled by the lids'
+ * shifts, not shut (the deepest closure used to map to a shut eye); the
+ * same closures done as blinks (0.24 s, test_driver_eye_calib) shut it. */
+static void test_driver_eye_squint(void **state)
+{
+    portrait q;
+    ft_driver *d = NULL;
+    ft_driver_opts o;
+    ft_drive_result r;
+    float lo[2] = {9.0f, 9.0f};
+    int i, n = 0, c;
+    (void)state;
+    portrait_open(&q);
+    ft_driver_opts_init(&o);
+    o.model = q.model;
+    o.detector = q.det;
+    o.calib_frames = 5;
+    o.smooth = 0.0f;
+    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    for (i = 0; i < 6; i++, n++) {
+        assert_int_equal(ft_animator_render(q.an, q.small, NULL, NULL, q.frame), FT_OK);
+        assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
+    }
+    for (c = 0; c < 2; c++) {
+        /* 1 -> 0.3 -> 1 over 30 frames (1.2 s), then 6 at rest */
+        for (i = 0; i < 36; i++, n++) {
+            ft_rig_params p;
+            float e = i < 30 ? 1.0f - 0.7f * sinf(3.14159265f * (float)i / 30.0f) : 1.0f;
+            ft_rig_params_neutral(&p);
+            p.eye_open[0] = p.eye_open[1] = p.lower_lid[0] = p.lower_lid[1] = e;
+            assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
+            assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
+            assert_true(r.found);
+            lo[c] = fminf(lo[c], 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
+        }
+    }
+    ft_driver_destroy(d);
+    portrait_close(&q);
+    printf("slow closures to 0.3: %.2f, %.2f\n", lo[0], lo[1]);
+    assert_true(lo[1] > 0.1f);   /* not shut */
+    assert_true(lo[1] < 0.6f);   /* but closed */
+}
+
+/* A performer who has blinked and then shuts the eyes slowly (1 -> 0 -> 1
+ * over 1.2 s), twice: both slow closures shut the portrait's eyes. (On the
+ * sample the lids' gain alone does it; where the lids' reading is lost as
+ * they meet, the blinks' depth does, also after a slow closure a little
+ * deeper than them, FT__EYE_BLINK_DEEP: doc/bench-drive.md, drive7.) */
+static void test_driver_eye_slow_shut(void **state)
+{
+    portrait q;
+    ft_driver *d = NULL;
+    ft_driver_opts o;
+    ft_drive_result r;
+    float lo[2] = {9.0f, 9.0f};
+    int i, n = 0, c;
+    (void)state;
+    portrait_open(&q);
+    ft_driver_opts_init(&o);
+    o.model = q.model;
+    o.detector = q.det;
+    o.calib_frames = 5;
+    o.smooth = 0.0f;
+    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    for (i = 0; i < 36; i++, n++) {
+        /* rest, then two blinks (4 frames at 0.1, 0.16 s) */
+        ft_rig_params p;
+        ft_rig_params_neutral(&p);
+        if ((i >= 8 && i < 12) || (i >= 22 && i < 26))
+            p.eye_open[0] = p.eye_open[1] = p.lower_lid[0] = p.lower_lid[1] = 0.1f;
+        assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
+        assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
+    }
+    for (c = 0; c < 2; c++)
+        for (i = 0; i < 36; i++, n++) {
+            ft_rig_params p;
+            float e = i < 30 ? 1.0f - sinf(3.14159265f * (float)i / 30.0f) : 1.0f;
+            ft_rig_params_neutral(&p);
+            p.eye_open[0] = p.eye_open[1] = p.lower_lid[0] = p.lower_lid[1] = e;
+            assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
+            assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
+            assert_true(r.found);
+            lo[c] = fminf(lo[c], 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
+        }
+    ft_driver_destroy(d);
+    portrait_close(&q);
+    printf("slow full closures after blinks: %.2f, %.2f\n", lo[0], lo[1]);
+    assert_true(lo[0] < 0.1f);
+    assert_true(lo[1] < 0.1f);
+}
+
+/* The lids' opening (eye_lids.c): in a patch with an upper lid band (a
+ * dark lash line over lighter skin) and a lower one, the upper band moved
+ * down by u rows and the lower up by l rows read 1 - (u + l) / (the lids'
+ * distance in rows); rest reads 1; a flat rest NAN. */
+static void test_eye_lids(void **state)
+{
+    ft_face_measure rest, m;
+    const int W = FT_EYE_PATCH_W, H = FT_EYE_PATCH_H;
+    int i, j;
+    (void)state;
+    memset(&rest, 0, sizeof rest);
+    /* an eye 0.6 iod wide, lids 0.12 above and 0.06 below the corner line:
+     * window rows 12 - 0.12 / 0.72 * 24 = 8 and 12 + 2 = 14 (patch rows
+     * 9 and 15): 6 rows apart */
+    rest.eye_width[0] = rest.eye_width[1] = 0.6f;
+    rest.eye_upper[0] = rest.eye_upper[1] = 0.12f;
+    rest.eye_lower[0] = rest.eye_lower[1] = 0.06f;
+    for (j = 0; j < H; j++)
+        for (i = 0; i < W; i++) {
+            float v = 20.0f * sinf(0.9f * (float)j) + 3.0f * (float)(i % 3);   /* skin */
+            if (j == 9)
+                v = -80.0f;   /* the upper lash line */
+            else if (j == 8)
+                v = -30.0f;
+            else if (j == 15)
+                v = -50.0f;   /* the lower lid's */
+            else if (j > 9 && j < 15)
+                v = 60.0f;    /* the eye between */
+            rest.eye_patch[0][j * W + i] = v;
+        }
+    assert_float_equal(ft__eye_lids_open(&rest, &rest, 0), 1.0f, 0.02f);
+    /* the upper band 3 rows down, the lower 1 up (the aperture's rows
+     * between them, the skin outside as it was) */
+    m = rest;
+    for (j = 0; j < H; j++)
+        for (i = 0; i < W; i++) {
+            float v;
+            if (j >= 5 && j <= 13)
+                v = rest.eye_patch[0][(j - 3) * W + i];   /* rows 2..10 moved down 3 */
+            else if (j >= 14 && j <= 19)
+                v = rest.eye_patch[0][(j + 1) * W + i];   /* rows 15..20 moved up 1 */
+            else
+                v = rest.eye_patch[0][j * W + i];
+            m.eye_patch[0][j * W + i] = v;
+        }
+    assert_float_equal(ft__eye_lids_open(&m, &rest, 0), 1.0f - 4.0f / 6.0f, 0.05f);
+    /* a flat rest says nothing */
+    assert_true(isnan(ft__eye_lids_open(&m, &rest, 1)));
+    assert_true(isnan(ft__eye_lids_open(&m, &rest, 2)));
 }
 
 /* The driver's check of a fit that jumps (ft__drive_rigid_change, which
@@ -974,6 +1179,71 @@ static void test_audio_file(void **state)
     free(s);
 }
 
+/* The tracker on the bench's animated driver of held-out training face
+ * lfpw_trainset_image_0140 (`facetoon animate ... --timeline
+ * bench/drive/measure_timeline.json --no-blink --style photo --size 320`,
+ * as bench/drive/pair.sh makes it): on 4 of its 200 H.264 frames the
+ * detector that confirms the track every 5 frames finds no face (the head
+ * is turned 13 degrees), and a track dropped there restarted from the
+ * largest detection left, a 50 px false face below the chin (the eye
+ * distance fell to 0.38 of the face's). A confident track now survives
+ * FT__VERIFY_MISSES - 1 missed confirmations: every frame keeps the face's
+ * size. Skipped without ../shared/faces300w or the video module. */
+static void test_tracker_missed_detection(void **state)
+{
+    const char *photo = FT_SHARED_DIR "/faces300w/train/lfpw_trainset_image_0140.jpg";
+    char clip[1024], cmd[4096];
+    ft_shape_model *model = NULL;
+    ft_detector *det = NULL;
+    ft_tracker *t = NULL;
+    ft_video_reader *r = NULL;
+    const ft_image *f;
+    double ts, iod0 = 0.0;
+    int n = 0, rc, k;
+    (void)state;
+    if (access(photo, R_OK) != 0) {
+        printf("SKIP (test_tracker_missed_detection): %s is absent\n", photo);
+        skip();
+    }
+    snprintf(clip, sizeof clip, "%s/A0140.mp4", ft_test_tmpdir());
+    snprintf(cmd, sizeof cmd,
+             "%s animate %s --timeline %s/bench/drive/measure_timeline.json --no-blink "
+             "--style photo --size 320 -o %s -q",
+             FT_CLI, photo, FT_SOURCE_DIR, clip);
+    rc = system(cmd);
+    assert_true(WIFEXITED(rc) && WEXITSTATUS(rc) == 0);
+    assert_int_equal(ft_shape_model_load(NULL, &model), FT_OK);
+    assert_int_equal(ft_detector_load(NULL, &det), FT_OK);
+    assert_int_equal(ft_tracker_create(model, det, &t), FT_OK);
+    assert_int_equal(ft_video_open(clip, FT_VIDEO_FILE, 25.0, &r), FT_OK);
+    while (ft_video_read(r, &f, &ts) == FT_OK && f) {
+        ft_landmarks lm;
+        double ex = 0, ey = 0, fx = 0, fy = 0, iod;
+        int found = 0;
+        assert_int_equal(ft_tracker_next(t, f, &lm, &found), FT_OK);
+        assert_true(found);
+        for (k = 0; k < 6; k++) {
+            ex += lm.pt[36 + k].x / 6.0;
+            ey += lm.pt[36 + k].y / 6.0;
+            fx += lm.pt[42 + k].x / 6.0;
+            fy += lm.pt[42 + k].y / 6.0;
+        }
+        iod = hypot(fx - ex, fy - ey);
+        if (n == 0)
+            iod0 = iod;
+        if (iod < 0.8 * iod0 || iod > 1.25 * iod0)
+            printf("frame %d: eye distance %.1f, frame 0's %.1f\n", n, iod, iod0);
+        assert_true(iod >= 0.8 * iod0 && iod <= 1.25 * iod0);
+        n++;
+    }
+    assert_int_equal(n, 200);
+    ft_video_close(r);
+    ft_tracker_destroy(t);
+    ft_detector_destroy(det);
+    ft_shape_model_destroy(model);
+    remove(clip);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -986,6 +1256,11 @@ int main(void)
         cmocka_unit_test(test_mouth_false_low), cmocka_unit_test(test_driver_eye_calib),
         cmocka_unit_test(test_brow_raise),
         cmocka_unit_test(test_brow_lids),
+        cmocka_unit_test(test_tracker_missed_detection),
+        cmocka_unit_test(test_driver_eye_follow),
+        cmocka_unit_test(test_driver_eye_squint),
+        cmocka_unit_test(test_driver_eye_slow_shut),
+        cmocka_unit_test(test_eye_lids),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);
     return cmocka_run_group_tests(tests, NULL, NULL);
