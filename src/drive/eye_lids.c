@@ -7,6 +7,7 @@
  * driver scales the appearance by them (driver.c, ft__eye_gain). */
 #include <math.h>
 
+#include "drive/band_shift.h"
 #include "drive/eye_lids.h"
 
 /* the eye patch's window (as ft_face_eye_openness): FT__EW x FT__EH cells
@@ -31,56 +32,6 @@ static float ft__row(float h, float w)
     return 0.5f * (FT__EH - 1) - h / (1.2f * w) * (FT__EH - 1);
 }
 
-/* The shift s in [s0, s1] (rows, refined to a fraction) whose rows j + s
- * of cur best match rows j0..j1 of rest (columns FT__C0..FT__C1 - 1, each
- * band's mean removed); at an end of the range, that end. */
-static float ft__band_shift(const float *cur, const float *rest, int j0, int j1, int s0, int s1)
-{
-    const int W = FT_EYE_PATCH_W;
-    double e[32], best = -1.0;
-    int s, j, i, n = 0, bs = s0, k;
-    for (s = s0; s <= s1 && n < 32; s++) {
-        double m1 = 0.0, m2 = 0.0, sse = 0.0;
-        int cnt = 0;
-        for (j = j0; j <= j1; j++) {
-            if (j + s < 0 || j + s >= FT__EH)
-                continue;
-            for (i = FT__C0; i < FT__C1; i++) {
-                m1 += cur[(j + s) * W + i];
-                m2 += rest[j * W + i];
-                cnt++;
-            }
-        }
-        if (cnt == 0) {
-            e[n++] = 1e30;
-            continue;
-        }
-        m1 /= cnt;
-        m2 /= cnt;
-        for (j = j0; j <= j1; j++) {
-            if (j + s < 0 || j + s >= FT__EH)
-                continue;
-            for (i = FT__C0; i < FT__C1; i++) {
-                double d = (cur[(j + s) * W + i] - m1) - (rest[j * W + i] - m2);
-                sse += d * d;
-            }
-        }
-        e[n] = sse / cnt;
-        if (best < 0.0 || e[n] < best) {
-            best = e[n];
-            bs = s;
-        }
-        n++;
-    }
-    k = bs - s0;
-    if (k > 0 && k < n - 1) {
-        double a = e[k - 1], b = e[k], c = e[k + 1], den = a - 2.0 * b + c;
-        if (den > 0.0)
-            return (float)bs + (float)(0.5 * (a - c) / den);
-    }
-    return (float)bs;
-}
-
 float ft__eye_lids_open(const ft_face_measure *m, const ft_face_measure *rest, int eye)
 {
     const int W = FT_EYE_PATCH_W;
@@ -103,7 +54,9 @@ float ft__eye_lids_open(const ft_face_measure *m, const ft_face_measure *rest, i
     if (!(ll - lu >= 1.0f) || ju - FT__UP < 0 || jl + FT__LDN > FT__EH - 1)
         return NAN;
     span = (int)ceilf(ll - lu) + 2;
-    su = ft__band_shift(p, r, ju - FT__UP, ju + FT__UDN, -3, span);
-    sl = ft__band_shift(p, r, jl - FT__LUP, jl + FT__LDN, -span, 3);
+    su = ft__band_shift(p, r, W, FT__EH, FT__C0, FT__C1, ju - FT__UP, ju + FT__UDN, -3, span, 1,
+                        NULL);
+    sl = ft__band_shift(p, r, W, FT__EH, FT__C0, FT__C1, jl - FT__LUP, jl + FT__LDN, -span, 3, 1,
+                        NULL);
     return 1.0f - (su - sl) / (ll - lu);
 }

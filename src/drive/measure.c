@@ -6,6 +6,7 @@
 
 #include "core/ft_internal.h"
 #include "facetoon/driver.h"
+#include "drive/band_shift.h"
 
 /* Signed height of p above the line through a with unit axis (ux, uy):
  * "up" is the axis turned by -90 degrees (towards the brows). */
@@ -297,62 +298,6 @@ static void ft__mouth_patch(const ft_image *img, ft_point a, ft_point b, ft_poin
     ft__eye_frame_patch(img, c, el, er, FT__MUNIT, FT__MW, FT__MH, -0.6f, FT__MSTEP, patch);
 }
 
-/* The shift (rows, refined) in [s0, s1] that best matches rows [j0, j1]
- * of rest with the rows shifted by it of cur (means removed); patches of
- * FT__MW columns and FT__MH rows. */
-#define ft__best_shift(cur, rest, j0, j1, s0, s1) \
-    ft__best_shift_wh(cur, rest, FT__MW, FT__MH, j0, j1, s0, s1, NULL)
-static float ft__best_shift_wh(const float *cur, const float *rest, int pw, int ph, int j0,
-                               int j1, int s0, int s1, double *best_e)
-{
-    double e[64], best = -1.0;
-    int s, j, i, n = 0, bs = s0, k;
-    for (s = s0; s <= s1 && n < 64; s++) {
-        double m1 = 0.0, m2 = 0.0, sse = 0.0;
-        int cnt = 0;
-        for (j = j0; j <= j1; j++) {
-            if (j + s < 0 || j + s >= ph)
-                continue;
-            for (i = 0; i < pw; i++) {
-                m1 += cur[(j + s) * pw + i];
-                m2 += rest[j * pw + i];
-                cnt++;
-            }
-        }
-        if (cnt == 0) {
-            e[n++] = 1e30;
-            continue;
-        }
-        m1 /= cnt;
-        m2 /= cnt;
-        for (j = j0; j <= j1; j++) {
-            if (j + s < 0 || j + s >= ph)
-                continue;
-            for (i = 0; i < pw; i++) {
-                double d = (cur[(j + s) * pw + i] - m1) - (rest[j * pw + i] - m2);
-                sse += d * d;
-            }
-        }
-        e[n] = sse / cnt;
-        if (best < 0.0 || e[n] < best) {
-            best = e[n];
-            bs = s;
-        }
-        n++;
-    }
-    k = bs - s0;
-    if (best_e)
-        *best_e = best;   /* the best shift's mean squared residual */
-    if (k > 0 && k < n - 1) {
-        double a = e[k - 1], b = e[k], c = e[k + 1], den = a - 2.0 * b + c;
-        if (den > 0.0)
-            return (float)bs + (float)(0.5 * (a - c) / den);
-    }
-    /* the best at an end of the range is no located match (a track that
-     * jumped, a mouth not where the corners say) */
-    return NAN;
-}
-
 /* The mouth's cavity (val 0050: a bearded mouth the rig opens as a painted
  * cavity, teeth and lips, under the moustache while the beard below barely
  * moves, so the lower band has no texture left to match): on each of the
@@ -420,8 +365,10 @@ float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *res
     {
         double el = 0.0, ml = 0.0, vl = 0.0;
         int j, i, cnt = 0;
-        float lo = ft__best_shift_wh(m->mouth_patch, rest->mouth_patch, FT__MW, FT__MH, jl0,
-                                     jl1, -4, 24, &el);
+        /* the bands' shifts (band_shift.c): NAN at an end of the range (a
+         * track that jumped, a mouth not where the corners say) */
+        float lo = ft__band_shift(m->mouth_patch, rest->mouth_patch, FT__MW, FT__MH, 0, FT__MW,
+                                  jl0, jl1, -4, 24, 0, &el);
         /* the upper band as far down as up (0.25 U): where the cascade's
          * mouth points jump up by 0.07 iod on a closed mouth (val 0123's
          * driver, lowered brows) the upper band's match lies 3.9-5.0 rows
@@ -431,7 +378,8 @@ float ft_face_mouth_opening(const ft_face_measure *m, const ft_face_measure *res
          * drivers (doc/bench-drive.md, drive4): 5 of 6 equal, one 0.969
          * -> 0.993 (bench_drive trace, mouth r); widening the lower
          * band's upward range to 8 as well changed none. */
-        float up = ft__best_shift(m->mouth_patch, rest->mouth_patch, ju0, ju1, -8, 8);
+        float up = ft__band_shift(m->mouth_patch, rest->mouth_patch, FT__MW, FT__MH, 0, FT__MW,
+                                  ju0, ju1, -8, 8, 0, NULL);
         /* patch units (FT__MUNIT iod) -> rest's corner distances */
         float open = (lo - up) * FT__MSTEP * FT__MUNIT / rest->mouth_width;
         for (j = jl0; j <= jl1; j++)
@@ -502,7 +450,8 @@ float ft_face_brow_raise(const ft_face_measure *m, const ft_face_measure *rest, 
     j1 = jc + 9 > FT__BH - 1 ? FT__BH - 1 : jc + 9;
     if (j1 - j0 < 6)
         return NAN;
-    sh = ft__best_shift_wh(m->brow_patch[eye], r, FT__BW, FT__BH, j0, j1, -14, 14, NULL);
+    sh = ft__band_shift(m->brow_patch[eye], r, FT__BW, FT__BH, 0, FT__BW, j0, j1, -14, 14, 0,
+                        NULL);
     return -sh * FT__BSTEP * FT__BUNIT / rest->eye_width[eye];
 }
 
