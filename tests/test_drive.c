@@ -196,6 +196,22 @@ static void portrait_close(portrait *q)
     ft_shape_model_destroy(q->model);
 }
 
+/* A driver of the portrait's detector and model, calibrated on its first
+ * 5 frames, its filter set to `smooth` (0: the mapped values as they
+ * are). */
+static ft_driver *portrait_driver(const portrait *q, float smooth)
+{
+    ft_driver_opts o;
+    ft_driver *d = NULL;
+    ft_driver_opts_init(&o);
+    o.model = q->model;
+    o.detector = q->det;
+    o.calib_frames = 5;
+    o.smooth = smooth;
+    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    return d;
+}
+
 /* Frames of the sample portrait rendered with the rig: the driver must
  * read back the eye closing and the mouth opening they show. */
 static void test_driver_frames(void **state)
@@ -336,12 +352,7 @@ static void test_driver_eye_calib(void **state)
     small = q.small;
     frame = q.frame;
     an = q.an;
-    ft_driver_opts_init(&o);
-    o.model = q.model;
-    o.detector = q.det;
-    o.calib_frames = 5;
-    o.smooth = 0.0f;   /* the mapped values as they are */
-    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    d = portrait_driver(&q, 0.0f);   /* the mapped values as they are */
     second = drive_closures(d, an, small, frame, twice, n, &first);
     /* the first closure only part-way (the default gain), the second shut */
     assert_true(first > 0.2f);
@@ -382,17 +393,11 @@ static void test_driver_eye_follow(void **state)
     float lo0[9], lo1[9];
     portrait q;
     ft_driver *d = NULL;
-    ft_driver_opts o;
     ft_drive_result r;
     int i, k, n = 0;
     (void)state;
     portrait_open(&q);
-    ft_driver_opts_init(&o);
-    o.model = q.model;
-    o.detector = q.det;
-    o.calib_frames = 5;
-    o.smooth = 0.0f;
-    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    d = portrait_driver(&q, 0.0f);
     for (k = 0; k < nseg; k++) {
         lo0[k] = lo1[k] = 9.0f;
         for (i = 0; i < 6; i++, n++) {
@@ -422,6 +427,28 @@ static void test_driver_eye_follow(void **state)
     assert_true(lo0[7] > 0.85f);   /* a wink stays a wink */
 }
 
+/* Two slow closings of both eyes fed to d from frame *n on: each 1 ->
+ * 1 - depth -> 1 over 30 frames (1.2 s at 25 fps), then 6 at rest; lo[c]:
+ * the lowest mean driven eye opening of closing c. */
+static void slow_closures(portrait *q, ft_driver *d, float depth, int *n, float lo[2])
+{
+    ft_drive_result r;
+    int c, i;
+    for (c = 0; c < 2; c++) {
+        lo[c] = 9.0f;
+        for (i = 0; i < 36; i++, (*n)++) {
+            ft_rig_params p;
+            float e = i < 30 ? 1.0f - depth * sinf(3.14159265f * (float)i / 30.0f) : 1.0f;
+            ft_rig_params_neutral(&p);
+            p.eye_open[0] = p.eye_open[1] = p.lower_lid[0] = p.lower_lid[1] = e;
+            assert_int_equal(ft_animator_render(q->an, q->small, &p, NULL, q->frame), FT_OK);
+            assert_int_equal(ft_driver_feed(d, q->frame, *n * 0.04, &r), FT_OK);
+            assert_true(r.found);
+            lo[c] = fminf(lo[c], 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
+        }
+    }
+}
+
 /* A slow closing is no blink (driver.c, ft__eye_gain): frames of the
  * sample portrait whose eyes close to 0.3 over 0.6 s and open again, twice
  * (as the bench's drivers, whose timeline never shuts the eyes). The
@@ -432,35 +459,17 @@ static void test_driver_eye_squint(void **state)
 {
     portrait q;
     ft_driver *d = NULL;
-    ft_driver_opts o;
     ft_drive_result r;
-    float lo[2] = {9.0f, 9.0f};
-    int i, n = 0, c;
+    float lo[2];
+    int i, n = 0;
     (void)state;
     portrait_open(&q);
-    ft_driver_opts_init(&o);
-    o.model = q.model;
-    o.detector = q.det;
-    o.calib_frames = 5;
-    o.smooth = 0.0f;
-    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    d = portrait_driver(&q, 0.0f);
     for (i = 0; i < 6; i++, n++) {
         assert_int_equal(ft_animator_render(q.an, q.small, NULL, NULL, q.frame), FT_OK);
         assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
     }
-    for (c = 0; c < 2; c++) {
-        /* 1 -> 0.3 -> 1 over 30 frames (1.2 s), then 6 at rest */
-        for (i = 0; i < 36; i++, n++) {
-            ft_rig_params p;
-            float e = i < 30 ? 1.0f - 0.7f * sinf(3.14159265f * (float)i / 30.0f) : 1.0f;
-            ft_rig_params_neutral(&p);
-            p.eye_open[0] = p.eye_open[1] = p.lower_lid[0] = p.lower_lid[1] = e;
-            assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
-            assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
-            assert_true(r.found);
-            lo[c] = fminf(lo[c], 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
-        }
-    }
+    slow_closures(&q, d, 0.7f, &n, lo);
     ft_driver_destroy(d);
     portrait_close(&q);
     printf("slow closures to 0.3: %.2f, %.2f\n", lo[0], lo[1]);
@@ -477,18 +486,12 @@ static void test_driver_eye_slow_shut(void **state)
 {
     portrait q;
     ft_driver *d = NULL;
-    ft_driver_opts o;
     ft_drive_result r;
-    float lo[2] = {9.0f, 9.0f};
-    int i, n = 0, c;
+    float lo[2];
+    int i, n = 0;
     (void)state;
     portrait_open(&q);
-    ft_driver_opts_init(&o);
-    o.model = q.model;
-    o.detector = q.det;
-    o.calib_frames = 5;
-    o.smooth = 0.0f;
-    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    d = portrait_driver(&q, 0.0f);
     for (i = 0; i < 36; i++, n++) {
         /* rest, then two blinks (4 frames at 0.1, 0.16 s) */
         ft_rig_params p;
@@ -498,17 +501,7 @@ static void test_driver_eye_slow_shut(void **state)
         assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
         assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
     }
-    for (c = 0; c < 2; c++)
-        for (i = 0; i < 36; i++, n++) {
-            ft_rig_params p;
-            float e = i < 30 ? 1.0f - sinf(3.14159265f * (float)i / 30.0f) : 1.0f;
-            ft_rig_params_neutral(&p);
-            p.eye_open[0] = p.eye_open[1] = p.lower_lid[0] = p.lower_lid[1] = e;
-            assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
-            assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
-            assert_true(r.found);
-            lo[c] = fminf(lo[c], 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
-        }
+    slow_closures(&q, d, 1.0f, &n, lo);
     ft_driver_destroy(d);
     portrait_close(&q);
     printf("slow full closures after blinks: %.2f, %.2f\n", lo[0], lo[1]);
