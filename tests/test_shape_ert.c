@@ -1570,6 +1570,113 @@ static void test_augment(void **state)
     assert_null(a);
 }
 
+/* Synthetic variants for the component cascades (ft__ertc_train_opts.n_aug,
+ * ert_comp_train.c: ert_train.c's warped and relit copies of each face with
+ * their points): the same bytes for a seed whatever the thread count, other
+ * bytes than without; an eye model trained mostly on variants (16 of each
+ * face's 17 starts) still takes the moved eyes of faces not trained on back
+ * to the drawn ones (it would not if the variants' points were off their
+ * pixels); bad values refused. */
+static void test_comp_augment(void **state)
+{
+    ft__ert_face faces[NFACES];
+    ft__ertc_train_opts o;
+    ft__ertc *a = NULL, *b = NULL, *c = NULL;
+    uint8_t *ba, *bb, *bc;
+    size_t la, lb, lc;
+    uint32_t rs = 4242;
+    double e0 = 0, e1 = 0;
+    int f, i;
+    char detail[128];
+    (void)state;
+    memset(faces, 0, sizeof faces);
+    for (f = 0; f < NFACES; f++) {
+        char path[600];
+        ft_image *im = NULL;
+        snprintf(path, sizeof path, "%s/f%02d.png", g_dir, f);
+        assert_int_equal(ft_image_load(path, NULL, &im), FT_OK);
+        assert_int_equal(ft_image_convert(im, 1, &faces[f].grey), FT_OK);
+        ft_image_destroy(im);
+        for (i = 0; i < 68; i++) {
+            faces[f].gt[2 * i] = g_gt[f].pt[i].x;
+            faces[f].gt[2 * i + 1] = g_gt[f].pt[i].y;
+        }
+    }
+    ft__ertc_train_opts_init(&o);
+    assert_int_equal(o.n_aug, FT__ERTC_AUG_DEFAULT);
+    assert_int_equal(o.aug_oversample, 5);
+    o.which = FT__ERTC_EYE;
+    o.size[0].n_stages = 4;
+    o.size[0].n_trees = 40;
+    o.size[0].n_basis = 8;
+    o.oversample = 2;
+    o.pts_origin = 0;
+    o.threads = 1;
+    o.n_aug = 0;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail), FT_OK);
+    o.oversample = 1;
+    o.n_aug = 4;
+    o.aug_oversample = 4;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &b, detail, sizeof detail), FT_OK);
+    o.threads = 2;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &c, detail, sizeof detail), FT_OK);
+    assert_int_equal(ft__ertc_encode(a, 7, &ba, &la), FT_OK);
+    assert_int_equal(ft__ertc_encode(b, 7, &bb, &lb), FT_OK);
+    assert_int_equal(ft__ertc_encode(c, 7, &bc, &lc), FT_OK);
+    assert_int_equal(la, lb);
+    assert_int_equal(lb, lc);
+    assert_memory_equal(bb, bc, lb);
+    assert_true(memcmp(ba + 8, bb + 8, la - 8) != 0);
+    free(ba);
+    free(bb);
+    free(bc);
+    for (f = 0; f < 8; f++) {
+        ft_landmarks gt;
+        ft_image *im = new_face(&rs, &gt);
+        double s[FT__SM_DIM], r[FT__SM_DIM], cx = 0, cy = 0;
+        assert_non_null(im);
+        for (i = 0; i < 68; i++) {
+            s[2 * i] = gt.pt[i].x;
+            s[2 * i + 1] = gt.pt[i].y;
+        }
+        for (i = 36; i <= 41; i++) {
+            cx += s[2 * i] / 6;
+            cy += s[2 * i + 1] / 6;
+        }
+        for (i = 36; i <= 41; i++) {
+            s[2 * i] = cx + (f & 4 ? 1.08 : 0.93) * (s[2 * i] - cx) + (f & 1 ? 0.8 : -0.8);
+            s[2 * i + 1] = cy + (f & 4 ? 1.08 : 0.93) * (s[2 * i + 1] - cy) +
+                           (f & 2 ? 0.6 : -0.6);
+        }
+        memcpy(r, s, sizeof r);
+        ft__ertc_apply(g_m, b, im, r);
+        e0 += part_err(s, &gt, 36, 41) / 8;
+        e1 += part_err(r, &gt, 36, 41) / 8;
+        ft_image_destroy(im);
+    }
+    print_message("eye model with variants, from moved true eyes: %.2f -> %.2f px\n", e0, e1);
+    assert_true(e1 < 0.35 * e0); /* 0.18 of 1.07 px; with the variants' points left
+                                  * unwarped 0.54 */
+    ft__ertc_free(a);
+    ft__ertc_free(b);
+    ft__ertc_free(c);
+    a = NULL;
+    o.n_aug = FT__AUG_MAX + 1;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail),
+                     FT_ERR_INVALID_ARG);
+    o.n_aug = 1;
+    o.aug_oversample = 0;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail),
+                     FT_ERR_INVALID_ARG);
+    o.aug_oversample = 1;
+    o.aug_amount = -1;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail),
+                     FT_ERR_INVALID_ARG);
+    assert_null(a);
+    for (f = 0; f < NFACES; f++)
+        ft_image_destroy(faces[f].grey);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1590,6 +1697,7 @@ int main(void)
         cmocka_unit_test(test_pts_origin_cascade),
         cmocka_unit_test(test_comp_sections),
         cmocka_unit_test(test_augment),
+        cmocka_unit_test(test_comp_augment),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

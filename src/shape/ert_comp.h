@@ -103,6 +103,20 @@ typedef struct ft__ertc_train_opts {
     float radius_px;    /* box filter radius (the face's cascade: 40) */
     ft__ertc_perturb perturb[6]; /* by component bit 0..5 */
     float spread;       /* every perturbation's spread times this (1) */
+    /* the boosting of each component (ft__ert_train_opts; defaults as the
+     * fourth session chose them): the local feature discs' radius on the
+     * first and last stage and the split pair prior's lambda, each x the
+     * part's RMS radius (mean units; 1.5, 0.4, 1), the share of local
+     * features (0.5), the learning rate (0.1), candidate splits per node
+     * (20), the uniform features' box padding x its larger side (0.3) */
+    double local_r0, local_r1, lambda;
+    float local_frac, shrink, box_pad;
+    int n_cand;
+    /* synthetic variants of each face (ft__ert_aug_make: the face warped
+     * with its points, relit, blurred, noised; 0: none), the starts of
+     * each per orientation, their amount (1: the face cascade's) */
+    int n_aug, aug_oversample;
+    float aug_amount;
     int mirror, use_weights, threads;
     int pts_origin;     /* 1: the points' top-left pixel centre is (1, 1)
                            (300-W): mirrored as such (FT__ERTC_PTS1); 0:
@@ -111,6 +125,9 @@ typedef struct ft__ertc_train_opts {
     void (*progress)(void *user, int done, int total);
     void *user;
 } ft__ertc_train_opts;
+
+/* ft__ertc_train_opts_init's n_aug */
+#define FT__ERTC_AUG_DEFAULT 0
 
 void ft__ertc_train_opts_init(ft__ertc_train_opts *o);
 

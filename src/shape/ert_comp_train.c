@@ -62,6 +62,16 @@ void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
     o->oversample = 10;
     o->radius_px = 100.0f;
     o->spread = 1.0f;
+    o->local_r0 = 1.5;
+    o->local_r1 = 0.4;
+    o->lambda = 1.0;
+    o->local_frac = 0.5f;
+    o->shrink = 0.1f;
+    o->box_pad = 0.3f;
+    o->n_cand = 20;
+    o->n_aug = FT__ERTC_AUG_DEFAULT;
+    o->aug_oversample = 5;
+    o->aug_amount = 1.0f;
     for (k = 0; k < 6; k++) {
         o->perturb[k].shift_x = pt[k][0];
         o->perturb[k].shift_y = pt[k][1];
@@ -111,9 +121,12 @@ static void ft__ertc_normalise(const ft__ert *e, const double *mean,
         *G = g;
 }
 
-/* the samples of one component */
+/* the samples of one component: o->oversample per face and orientation
+ * of faces[0..n), then o->aug_oversample per variant faces[n..n_all)
+ * (the shape residuals from the n faces' shapes) */
 static void ft__ertc_starts(const ft_shape_model *m, const ft__ert_face *faces,
-                            int n, const ft__ertc_train_opts *o, const ft__ert *e,
+                            int n, int n_all, const ft__ertc_train_opts *o,
+                            const ft__ert *e,
                             const ft__ertc_perturb *pb, ft__rng *rng,
                             ft__ert_start *smp)
 {
@@ -122,8 +135,8 @@ static void ft__ertc_starts(const ft_shape_model *m, const ft__ert_face *faces,
     for (i = 0; i < FT__SM_DIM; i++)
         mean[i] = m->mean[i];
     ft__ertc_part_stats(mean, e->part, &cx, &cy, &rr);
-    for (f = 0; f < n; f++) {
-        int w = faces[f].grey->width;
+    for (f = 0; f < n_all; f++) {
+        int w = faces[f].grey->width, count = f < n ? o->oversample : o->aug_oversample;
         for (flip = 0; flip < n_orient; flip++) {
             double gt[FT__SM_DIM], gn[FT__SM_DIM];
             ft__sim G;
@@ -132,7 +145,7 @@ static void ft__ertc_starts(const ft_shape_model *m, const ft__ert_face *faces,
             else
                 memcpy(gt, faces[f].gt, sizeof gt);
             ft__ertc_normalise(e, mean, gt, gn, &G);
-            for (j = 0; j < o->oversample; j++, s++) {
+            for (j = 0; j < count; j++, s++) {
                 ft__ert_start *S = &smp[s];
                 double an[FT__SM_DIM], bn[FT__SM_DIM], sh[FT__SM_DIM];
                 double sc, ang, ca, sa, tx, ty;
@@ -179,22 +192,41 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
 {
     ft__ertc *c = NULL;
     ft__ert_start *smp = NULL;
+    ft__ert_face *all = NULL;
     ft__ert proto;
     ft_status st = FT_OK;
-    int k, i, ns;
+    int k, i, ns, n_all = n, n_orient = o->mirror ? 2 : 1;
     *out = NULL;
     if (n < 2 || !o->which || (o->which >> 6) || o->oversample < 1 ||
         o->oversample > 100 || !(o->spread >= 0 && o->spread <= 4) ||
-        (o->pts_origin != 0 && o->pts_origin != 1)) {
+        (o->pts_origin != 0 && o->pts_origin != 1) || o->n_aug < 0 ||
+        o->n_aug > FT__AUG_MAX || o->aug_oversample < 1 || o->aug_oversample > 100 ||
+        !(o->aug_amount >= 0 && o->aug_amount <= 3)) {
         ft__set_detail(detail, cap, "bad component training options");
         return FT_ERR_INVALID_ARG;
     }
-    ns = n * (o->mirror ? 2 : 1) * o->oversample;
+    ns = n * n_orient * o->oversample;
+    if (o->n_aug > 0) {
+        n_all = n + n * o->n_aug;
+        ns += n * o->n_aug * n_orient * o->aug_oversample;
+    }
     c = ft__calloc(1, sizeof *c);
     smp = ft__alloc_array((size_t)ns, sizeof *smp);
-    if (!c || !smp) {
+    all = ft__calloc((size_t)n_all, sizeof *all);
+    if (!c || !smp || !all) {
         st = FT_ERR_NOMEM;
         goto fail;
+    }
+    memcpy(all, faces, sizeof *all * (size_t)n);
+    if (o->n_aug > 0) {
+        /* the face cascade's variants of the same seed (ert_train.c) */
+        double mean[FT__SM_DIM];
+        for (i = 0; i < FT__SM_DIM; i++)
+            mean[i] = m->mean[i];
+        st = ft__ert_aug_make(faces, n, o->n_aug, o->aug_amount, o->pts_origin,
+                              o->seed, o->threads, mean, all + n);
+        if (st != FT_OK)
+            goto fail;
     }
     for (k = 0; k < 6; k++) {
         const ft__ertc_def *d = &ft__ertc_defs[k];
@@ -219,24 +251,27 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         (void)cy;
         /* a stream per component, apart from the face cascade's */
         rng.s = (0xC0C0ull + (uint64_t)k) * 1000003ull + o->seed;
-        ft__ertc_starts(m, faces, n, o, &proto, &o->perturb[k], &rng, smp);
+        ft__ertc_starts(m, all, n, n_all, o, &proto, &o->perturb[k], &rng, smp);
         ft__ert_train_opts_init(&eo);
         eo.part = proto.part;
         eo.radius_px = o->radius_px;
-        eo.box_pad = 0.3f;
+        eo.box_pad = o->box_pad;
         eo.n_stages = o->size[k].n_stages;
         eo.n_trees = o->size[k].n_trees;
         eo.depth = o->depth;
         eo.n_feat = o->n_feat;
         eo.n_basis = o->size[k].n_basis < 2 * np ? o->size[k].n_basis : 2 * np;
-        eo.lambda = (float)rr;
-        eo.local_r0 = 1.5 * rr;
-        eo.local_r1 = 0.4 * rr;
+        eo.lambda = (float)(o->lambda * rr);
+        eo.local_r0 = o->local_r0 * rr;
+        eo.local_r1 = o->local_r1 * rr;
+        eo.local_frac = o->local_frac;
+        eo.shrink = o->shrink;
+        eo.n_cand = o->n_cand;
         eo.use_weights = o->use_weights;
         eo.threads = o->threads;
         eo.progress = o->progress;
         eo.user = o->user;
-        st = ft__ert_train_samples(m, faces, &eo, smp, ns, &rng.s, &c->p[c->n].e,
+        st = ft__ert_train_samples(m, all, &eo, smp, ns, &rng.s, &c->p[c->n].e,
                                    detail, cap);
         if (st != FT_OK)
             goto fail;
@@ -248,6 +283,10 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
 fail:
     if (st == FT_ERR_NOMEM && detail && cap && !detail[0])
         ft__set_detail(detail, cap, "out of memory");
+    if (all)
+        for (i = n; i < n_all; i++)
+            ft_image_destroy(all[i].grey);
+    ft__free(all);
     ft__free(smp);
     ft__ertc_free(c);
     return st;

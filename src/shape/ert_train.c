@@ -480,8 +480,6 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
 
 /* ---- synthetic variants of the training faces --------------------------- */
 
-/* Variants of one face at most (ft__ert_train_opts.n_aug). */
-#define FT__AUG_MAX 16
 /* A variant's canvas: a square of this many of the face's RMS radii (the
  * feature points and the sampled starts stay inside; beyond, the samples
  * repeat the border as on a photo's edge). */
@@ -659,25 +657,24 @@ static void ft__aug_task(void *ctx, int task)
                                    c->origin, c->seed, task, &c->out[task]);
 }
 
-/* The variants of faces[0..n) (n_aug each) into out[0 .. n n_aug). */
-static ft_status ft__aug_make(const ft__ert_face *faces, int n,
-                              const ft__ert_train_opts *o, const double *mean,
-                              ft__ert_face *out)
+ft_status ft__ert_aug_make(const ft__ert_face *faces, int n, int n_aug,
+                           double amount, int origin, unsigned seed,
+                           int threads, const double *mean, ft__ert_face *out)
 {
     ft__aug_ctx c;
-    int nt = n * o->n_aug, i;
+    int nt = n * n_aug, i;
     ft_status st = FT_OK;
     c.faces = faces;
     c.out = out;
     c.mean = mean;
-    c.n_aug = o->n_aug;
-    c.amount = o->aug_amount;
-    c.origin = o->pts_origin;
-    c.seed = o->seed;
+    c.n_aug = n_aug;
+    c.amount = amount;
+    c.origin = origin;
+    c.seed = seed;
     c.st = ft__alloc_array((size_t)nt, sizeof *c.st);
     if (!c.st)
         return FT_ERR_NOMEM;
-    ft__parallel_for(nt, o->threads, ft__aug_task, &c);
+    ft__parallel_for(nt, threads, ft__aug_task, &c);
     for (i = 0; i < nt; i++)
         if (c.st[i] != FT_OK)
             st = c.st[i];
@@ -740,7 +737,8 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
     }
     memcpy(all, faces, sizeof *all * (size_t)n);
     if (o->n_aug > 0) {
-        st = ft__aug_make(faces, n, o, T.mean, all + n);
+        st = ft__ert_aug_make(faces, n, o->n_aug, o->aug_amount, o->pts_origin, o->seed,
+                              o->threads, T.mean, all + n);
         if (st != FT_OK)
             goto fail;
     }
