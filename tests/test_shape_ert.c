@@ -1572,8 +1572,9 @@ static void test_augment(void **state)
 
 /* Synthetic variants for the component cascades (ft__ertc_train_opts.n_aug,
  * ert_comp_train.c: ert_train.c's warped and relit copies of each face with
- * their points): the same bytes for a seed whatever the thread count, other
- * bytes than without; an eye model trained mostly on variants (16 of each
+ * their points, for the components of aug_which): the same bytes for a
+ * seed whatever the thread count, other bytes than without (and the same
+ * when only an untrained component asks for them); an eye model trained mostly on variants (16 of each
  * face's 17 starts) still takes the moved eyes of faces not trained on back
  * to the drawn ones (it would not if the variants' points were off their
  * pixels); bad values refused. */
@@ -1603,20 +1604,32 @@ static void test_comp_augment(void **state)
         }
     }
     ft__ertc_train_opts_init(&o);
-    assert_int_equal(o.n_aug, FT__ERTC_AUG_DEFAULT);
+    assert_int_equal(o.n_aug, 2);
     assert_int_equal(o.aug_oversample, 5);
+    assert_int_equal(o.aug_which, FT__ERTC_AUG_DEFAULT);
     o.which = FT__ERTC_EYE;
     o.size[0].n_stages = 4;
     o.size[0].n_trees = 40;
     o.size[0].n_basis = 8;
-    o.oversample = 2;
+    o.oversample = 1;
     o.pts_origin = 0;
     o.threads = 1;
-    o.n_aug = 0;
-    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail), FT_OK);
-    o.oversample = 1;
     o.n_aug = 4;
     o.aug_oversample = 4;
+    o.aug_which = 0;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail), FT_OK);
+    /* variants for the mouth only: the eye model as without */
+    o.aug_which = FT__ERTC_MOUTH;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &c, detail, sizeof detail), FT_OK);
+    assert_int_equal(ft__ertc_encode(a, 7, &ba, &la), FT_OK);
+    assert_int_equal(ft__ertc_encode(c, 7, &bc, &lc), FT_OK);
+    assert_int_equal(la, lc);
+    assert_memory_equal(ba, bc, la);
+    free(ba);
+    free(bc);
+    ft__ertc_free(c);
+    c = NULL;
+    o.aug_which = FT__ERTC_EYE | FT__ERTC_MOUTH;
     assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &b, detail, sizeof detail), FT_OK);
     o.threads = 2;
     assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &c, detail, sizeof detail), FT_OK);
@@ -1661,6 +1674,10 @@ static void test_comp_augment(void **state)
     ft__ertc_free(b);
     ft__ertc_free(c);
     a = NULL;
+    o.aug_which = 1u << 6;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail),
+                     FT_ERR_INVALID_ARG);
+    o.aug_which = FT__ERTC_EYE;
     o.n_aug = FT__AUG_MAX + 1;
     assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail),
                      FT_ERR_INVALID_ARG);

@@ -113,9 +113,11 @@ typedef struct ft__ertc_train_opts {
     float local_frac, shrink, box_pad;
     int n_cand;
     /* synthetic variants of each face (ft__ert_aug_make: the face warped
-     * with its points, relit, blurred, noised; 0: none), the starts of
-     * each per orientation, their amount (1: the face cascade's) */
+     * with its points, relit, blurred, noised; 0: none) for the components
+     * of aug_which (FT__ERTC_* bits), the starts of each variant per
+     * orientation, their amount (1: the face cascade's) */
     int n_aug, aug_oversample;
+    unsigned aug_which;
     float aug_amount;
     int mirror, use_weights, threads;
     int pts_origin;     /* 1: the points' top-left pixel centre is (1, 1)
@@ -126,8 +128,8 @@ typedef struct ft__ertc_train_opts {
     void *user;
 } ft__ertc_train_opts;
 
-/* ft__ertc_train_opts_init's n_aug */
-#define FT__ERTC_AUG_DEFAULT 0
+/* ft__ertc_train_opts_init's aug_which (2 variants of 5 starts each) */
+#define FT__ERTC_AUG_DEFAULT 0u
 
 void ft__ertc_train_opts_init(ft__ertc_train_opts *o);
 

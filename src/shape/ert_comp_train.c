@@ -69,7 +69,8 @@ void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
     o->shrink = 0.1f;
     o->box_pad = 0.3f;
     o->n_cand = 20;
-    o->n_aug = FT__ERTC_AUG_DEFAULT;
+    o->n_aug = 2;
+    o->aug_which = FT__ERTC_AUG_DEFAULT;
     o->aug_oversample = 5;
     o->aug_amount = 1.0f;
     for (k = 0; k < 6; k++) {
@@ -196,17 +197,19 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
     ft__ert proto;
     ft_status st = FT_OK;
     int k, i, ns, n_all = n, n_orient = o->mirror ? 2 : 1;
+    int aug = o->n_aug > 0 && (o->which & o->aug_which);
     *out = NULL;
     if (n < 2 || !o->which || (o->which >> 6) || o->oversample < 1 ||
         o->oversample > 100 || !(o->spread >= 0 && o->spread <= 4) ||
         (o->pts_origin != 0 && o->pts_origin != 1) || o->n_aug < 0 ||
         o->n_aug > FT__AUG_MAX || o->aug_oversample < 1 || o->aug_oversample > 100 ||
-        !(o->aug_amount >= 0 && o->aug_amount <= 3)) {
+        !(o->aug_amount >= 0 && o->aug_amount <= 3) || (o->aug_which >> 6)) {
         ft__set_detail(detail, cap, "bad component training options");
         return FT_ERR_INVALID_ARG;
     }
+    /* (the most samples of a component: with the variants) */
     ns = n * n_orient * o->oversample;
-    if (o->n_aug > 0) {
+    if (aug) {
         n_all = n + n * o->n_aug;
         ns += n * o->n_aug * n_orient * o->aug_oversample;
     }
@@ -218,7 +221,7 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         goto fail;
     }
     memcpy(all, faces, sizeof *all * (size_t)n);
-    if (o->n_aug > 0) {
+    if (aug) {
         /* the face cascade's variants of the same seed (ert_train.c) */
         double mean[FT__SM_DIM];
         for (i = 0; i < FT__SM_DIM; i++)
@@ -233,7 +236,8 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         ft__ert_train_opts eo;
         ft__rng rng;
         double mean[FT__SM_DIM], cx, cy, rr;
-        int np = 0, r;
+        int np = 0, r, nf = o->aug_which & d->bit ? n_all : n;
+        int nsk = nf > n ? ns : n * n_orient * o->oversample;
         if (!(o->which & d->bit))
             continue;
         memset(&proto, 0, sizeof proto);
@@ -251,7 +255,7 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         (void)cy;
         /* a stream per component, apart from the face cascade's */
         rng.s = (0xC0C0ull + (uint64_t)k) * 1000003ull + o->seed;
-        ft__ertc_starts(m, all, n, n_all, o, &proto, &o->perturb[k], &rng, smp);
+        ft__ertc_starts(m, all, n, nf, o, &proto, &o->perturb[k], &rng, smp);
         ft__ert_train_opts_init(&eo);
         eo.part = proto.part;
         eo.radius_px = o->radius_px;
@@ -271,7 +275,7 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         eo.threads = o->threads;
         eo.progress = o->progress;
         eo.user = o->user;
-        st = ft__ert_train_samples(m, all, &eo, smp, ns, &rng.s, &c->p[c->n].e,
+        st = ft__ert_train_samples(m, all, &eo, smp, nsk, &rng.s, &c->p[c->n].e,
                                    detail, cap);
         if (st != FT_OK)
             goto fail;
