@@ -1000,7 +1000,7 @@ static void test_components(void **state)
      * stages, trees, basis; first and last point of the eye, mouth, brow,
      * nose, jaw half */
     {
-        static const int want[5][5] = {{6, 500, 12, 36, 41}, {6, 500, 16, 48, 67},
+        static const int want[5][5] = {{6, 500, 12, 36, 41}, {10, 500, 16, 48, 67},
                                        {6, 200, 8, 17, 21}, {6, 200, 8, 27, 35},
                                        {6, 500, 16, 0, 7}};
         for (k = 0; k < 5; k++) {
@@ -1144,8 +1144,9 @@ static void test_components(void **state)
  * on both eyes (the second fitted on the mirrored image) land on the
  * shifted points; trained with 0 the mirrored faces were 2 pixels off and
  * the eyes come out left of them (on these drawn faces about -0.1 and
- * -0.25 px, against 0.0 and -0.03: the twin eye most; a fit that mirrors
- * about the other axis than its training puts the twin eye 2 px off). */
+ * -0.25 px without the components' variants, -0.14 and -0.07 with them,
+ * against 0.0 and -0.03; a fit that mirrors about the other axis than its
+ * training puts the twin eye 2 px off). */
 /* dir1 := g_dir's faces with their points written 1-based (300-W's .pts:
  * the top-left pixel centre at (1, 1)) */
 static void write_faces_1based(char *dir1, size_t cap)
@@ -1222,7 +1223,12 @@ static void test_pts_origin(void **state)
                   "1 %+.2f, %+.2f px\n", bias[0][0], bias[0][1], bias[1][0], bias[1][1]);
     for (k = 0; k < 2; k++)
         assert_true(fabs(bias[1][k]) < 0.15);
-    assert_true(bias[0][1] < bias[1][1] - 0.12); /* the twin eye */
+    /* origin 0 leaves the eyes off: the twin eye most without the
+     * components' variants (-0.24 against -0.03 px), both eyes with them
+     * (-0.14, -0.07: a variant turns the wrong origin's pixel offset with
+     * its warp, so the mirrored faces' error no longer lies along x alone) */
+    assert_true(fabs(bias[0][0]) + fabs(bias[0][1]) >
+                fabs(bias[1][0]) + fabs(bias[1][1]) + 0.12);
     ft_shape_model_destroy(mc[0]);
     ft_shape_model_destroy(mc[1]);
 }

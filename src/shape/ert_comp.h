@@ -129,7 +129,7 @@ typedef struct ft__ertc_train_opts {
 } ft__ertc_train_opts;
 
 /* ft__ertc_train_opts_init's aug_which (2 variants of 5 starts each) */
-#define FT__ERTC_AUG_DEFAULT 0u
+#define FT__ERTC_AUG_DEFAULT (FT__ERTC_EYE | FT__ERTC_MOUTH | FT__ERTC_BROW | FT__ERTC_NOSE)
 
 void ft__ertc_train_opts_init(ft__ertc_train_opts *o);
 

@@ -49,7 +49,7 @@ void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
      * halves at 6 x 200 basis 8 would save 3% for +0.0002: kept at 6 x 500;
      * doc/bench-shape.md, fifth session, lead) */
     static const ft__ertc_size sz[6] = {
-        {6, 500, 12}, {6, 200, 8}, {6, 500, 16}, {6, 200, 8}, {6, 200, 8}, {6, 500, 16},
+        {6, 500, 12}, {6, 200, 8}, {10, 500, 16}, {6, 200, 8}, {6, 200, 8}, {6, 500, 16},
     };
     int k;
     memset(o, 0, sizeof *o);
