@@ -129,7 +129,8 @@ typedef struct ft__ertc_train_opts {
 } ft__ertc_train_opts;
 
 /* ft__ertc_train_opts_init's aug_which (2 variants of 5 starts each) */
-#define FT__ERTC_AUG_DEFAULT (FT__ERTC_EYE | FT__ERTC_MOUTH | FT__ERTC_BROW | FT__ERTC_NOSE)
+#define FT__ERTC_AUG_DEFAULT                                                  \
+    (FT__ERTC_EYE | FT__ERTC_MOUTH | FT__ERTC_BROW | FT__ERTC_NOSE | FT__ERTC_JAW)
 
 void ft__ertc_train_opts_init(ft__ertc_train_opts *o);
 

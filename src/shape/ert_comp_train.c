@@ -47,7 +47,9 @@ void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
      * 6 x 500 bought -0.0001 and -0.00005 of the NME for 7% of the fit's
      * instructions, which the 0.7x-of-dlib budget did not leave (the jaw
      * halves at 6 x 200 basis 8 would save 3% for +0.0002: kept at 6 x 500;
-     * doc/bench-shape.md, fifth session, lead) */
+     * doc/bench-shape.md, fifth session, lead). The mouth at 10 x 500 with
+     * the variants (aug_which): mouth -0.0007 for 4.9% of the fit's
+     * instructions (doc/bench-shape.md, sixth session) */
     static const ft__ertc_size sz[6] = {
         {6, 500, 12}, {6, 200, 8}, {10, 500, 16}, {6, 200, 8}, {6, 200, 8}, {6, 500, 16},
     };
