@@ -345,7 +345,6 @@ static void test_driver_eye_calib(void **state)
     ft_image *small, *frame;
     ft_animator *an;
     ft_driver *d = NULL;
-    ft_driver_opts o;
     float first, second;
     (void)state;
     portrait_open(&q);
@@ -360,7 +359,7 @@ static void test_driver_eye_calib(void **state)
     assert_true(second < 0.1f);
     ft_driver_destroy(d);
     /* a one-frame shut eye calibrates nothing */
-    assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+    d = portrait_driver(&q, 0.0f);
     second = drive_closures(d, an, small, frame, flick, n, &first);
     ft_driver_destroy(d);
     assert_true(second < 0.1f);   /* the first closure is still complete */
@@ -368,7 +367,7 @@ static void test_driver_eye_calib(void **state)
         static const int late[] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0,
                                    0, 0, 0, 0, 1, 1, 1, 1, 1, 1, 0, 0};
         float f2, s2;
-        assert_int_equal(ft_driver_create(&o, &d), FT_OK);
+        d = portrait_driver(&q, 0.0f);
         s2 = drive_closures(d, an, small, frame, late, n, &f2);
         ft_driver_destroy(d);
         /* only the flick before it: the closure reads as a first one */
