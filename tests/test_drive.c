@@ -1179,8 +1179,11 @@ static void test_audio_file(void **state)
  * is turned 13 degrees), and a track dropped there restarted from the
  * largest detection left, a 50 px false face below the chin (the eye
  * distance fell to 0.38 of the face's). A confident track now survives
- * FT__VERIFY_MISSES - 1 missed confirmations: every frame keeps the face's
- * size. Skipped without ../shared/faces300w or the video module. */
+ * FT__VERIFY_MISSES - 1 missed confirmations, and one dropped after
+ * FT__VERIFY_MISSES (frames 172-174 of the clip made with the sixth
+ * session's landmark model) is replaced only by a face where it was or of
+ * its size: every frame keeps the face's size. Skipped without
+ * ../shared/faces300w or the video module. */
 static void test_tracker_missed_detection(void **state)
 {
     const char *photo = FT_SHARED_DIR "/faces300w/train/lfpw_trainset_image_0140.jpg";

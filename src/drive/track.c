@@ -16,11 +16,19 @@
  * and dropping the track there restarted it from the largest detection
  * left, a 50 px false face below the chin: a wrong pose in the output. */
 #define FT__VERIFY_MISSES 3
+/* A track dropped that way (its fit still confident) is replaced only by a
+ * face where it was or by one of about its size (box width within this
+ * factor either way): the animated driver of lfpw_trainset_image_0140 made
+ * with the sixth session's landmark model has 3 missed confirmations in a
+ * row on frames 172-174, and the only detection left is a false face of
+ * half the size below the chin. */
+#define FT__KEEP_SIZE 0.67f
 
 struct ft_tracker {
     const ft_shape_model *model;
     const ft_detector *det;
     int have;                 /* a track is running */
+    int had;                  /* prev holds the last tracked face */
     ft_landmarks prev;
     /* The detector's box in the eye frame of the shape fitted in it
      * (centre offset and size in inter-ocular distances), learned on each
@@ -165,10 +173,11 @@ static float ft__iou(const ft_rect *a, const ft_rect *b)
     return un > 0.0f ? in / un : 0.0f;
 }
 
-/* Detect; the face overlapping `near` best (or the largest when near is
- * NULL). *n = 0 when none qualifies. */
+/* Detect; the face overlapping `near` best (IoU above 0.2), else, when
+ * `largest` is set, the largest face (also when near is NULL). *n = 0 when
+ * none qualifies. */
 static ft_status ft__detect(ft_tracker *t, const ft_image *frame, const ft_rect *near,
-                            ft_face *face, int *n)
+                            int largest, ft_face *face, int *n)
 {
     ft_detect_opts o;
     ft_face *faces = NULL;
@@ -182,17 +191,15 @@ static ft_status ft__detect(ft_tracker *t, const ft_image *frame, const ft_rect 
         return st;
     *n = 0;
     if (nf > 0) {
-        if (!near) {
-            best = 0;
-        } else {
-            for (i = 0; i < nf; i++) {
-                float v = ft__iou(&faces[i].box, near);
-                if (v > bi) {
-                    bi = v;
-                    best = i;
-                }
+        for (i = 0; near && i < nf; i++) {
+            float v = ft__iou(&faces[i].box, near);
+            if (v > bi) {
+                bi = v;
+                best = i;
             }
         }
+        if (best < 0 && largest)
+            best = 0;
     }
     if (best >= 0) {
         *face = faces[best];
@@ -243,7 +250,8 @@ static ft_status ft__tracker_next_impl(ft_tracker *t, const ft_image *frame,
 {
     ft_status st;
     ft_face f;
-    int n = 0;
+    ft_rect last = {0.0f, 0.0f, 0.0f, 0.0f};
+    int n = 0, keep = 0;
     if (!t || !frame || !out || !found)
         return FT_ERR_INVALID_ARG;
     *found = 0;
@@ -256,7 +264,7 @@ static ft_status ft__tracker_next_impl(ft_tracker *t, const ft_image *frame,
             return st;
         if (conf > 0.5f && (t->misses > 0 || ++t->since_detect >= FT__VERIFY_EVERY)) {
             ft_rect near = ft__derive_box(t, out);
-            st = ft__detect(t, frame, &near, &f, &n);
+            st = ft__detect(t, frame, &near, 0, &f, &n);
             if (st != FT_OK)
                 return st;
             t->since_detect = 0;
@@ -265,6 +273,7 @@ static ft_status ft__tracker_next_impl(ft_tracker *t, const ft_image *frame,
                 ft__learn_box(t, &f.box, out);
             } else if (++t->misses >= FT__VERIFY_MISSES) {
                 conf = 0.0f;
+                keep = 1;
             }
         }
         if (conf > 0.5f) {
@@ -274,9 +283,23 @@ static ft_status ft__tracker_next_impl(ft_tracker *t, const ft_image *frame,
         }
         t->have = 0;
     }
-    st = ft__detect(t, frame, NULL, &f, &n);
+    /* a new track: after a lost one, the face where it was, else the
+     * largest */
+    if (t->had)
+        last = ft__derive_box(t, &t->prev);
+    st = ft__detect(t, frame, t->had ? &last : NULL, 1, &f, &n);
     if (st != FT_OK)
         return st;
+    if (keep && (n == 0 || f.box.w < FT__KEEP_SIZE * last.w || f.box.w > last.w / FT__KEEP_SIZE)) {
+        /* a confident track that the detector keeps missing goes on where
+         * no face of its size is found elsewhere */
+        t->prev = *out;
+        t->have = 1;
+        t->misses = 0;
+        t->since_detect = 0;
+        *found = 1;
+        return FT_OK;
+    }
     if (n == 0)
         return FT_OK;
     {
@@ -293,6 +316,7 @@ static ft_status ft__tracker_next_impl(ft_tracker *t, const ft_image *frame,
     t->contrast = ft__face_contrast(frame, out);
     t->prev = *out;
     t->have = 1;
+    t->had = 1;
     t->since_detect = 0;
     t->misses = 0;
     *found = 1;
