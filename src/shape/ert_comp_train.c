@@ -198,8 +198,9 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
     ft__ert_face *all = NULL;
     ft__ert proto;
     ft_status st = FT_OK;
-    int k, i, ns, n_all = n, n_orient = o->mirror ? 2 : 1;
-    int aug = o->n_aug > 0 && (o->which & o->aug_which);
+    int k, i, ns, n_all, n_orient = o->mirror ? 2 : 1;
+    /* the variants, made once when a component trained here takes them */
+    int n_aug = o->which & o->aug_which ? o->n_aug : 0;
     *out = NULL;
     if (n < 2 || !o->which || (o->which >> 6) || o->oversample < 1 ||
         o->oversample > 100 || !(o->spread >= 0 && o->spread <= 4) ||
@@ -210,26 +211,21 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         return FT_ERR_INVALID_ARG;
     }
     /* (the most samples of a component: with the variants) */
-    ns = n * n_orient * o->oversample;
-    if (aug) {
-        n_all = n + n * o->n_aug;
-        ns += n * o->n_aug * n_orient * o->aug_oversample;
-    }
+    n_all = n + n * n_aug;
+    ns = n * n_orient * o->oversample + n * n_aug * n_orient * o->aug_oversample;
     c = ft__calloc(1, sizeof *c);
     smp = ft__alloc_array((size_t)ns, sizeof *smp);
-    all = ft__calloc((size_t)n_all, sizeof *all);
-    if (!c || !smp || !all) {
+    if (!c || !smp) {
         st = FT_ERR_NOMEM;
         goto fail;
     }
-    memcpy(all, faces, sizeof *all * (size_t)n);
-    if (aug) {
+    {
         /* the face cascade's variants of the same seed (ert_train.c) */
         double mean[FT__SM_DIM];
         for (i = 0; i < FT__SM_DIM; i++)
             mean[i] = m->mean[i];
-        st = ft__ert_aug_make(faces, n, o->n_aug, o->aug_amount, o->pts_origin,
-                              o->seed, o->threads, mean, all + n);
+        st = ft__ert_aug_make(faces, n, n_aug, o->aug_amount, o->pts_origin,
+                              o->seed, o->threads, mean, &all);
         if (st != FT_OK)
             goto fail;
     }
@@ -289,10 +285,7 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
 fail:
     if (st == FT_ERR_NOMEM && detail && cap && !detail[0])
         ft__set_detail(detail, cap, "out of memory");
-    if (all)
-        for (i = n; i < n_all; i++)
-            ft_image_destroy(all[i].grey);
-    ft__free(all);
+    ft__ert_aug_free(all, n, n_aug);
     ft__free(smp);
     ft__ertc_free(c);
     return st;

@@ -372,13 +372,15 @@ ft_status ft__ert_aug_face(const ft__ert_face *src, const double *mean, double a
 /* Variants of one face at most (ft__ert_train_opts.n_aug). */
 #define FT__AUG_MAX 16
 
-/* The variants 0 .. n_aug - 1 of each of faces[0..n) (index f n_aug + v),
- * face-major into out[0 .. n n_aug) (their grey images the caller's to
- * destroy, also on failure: those not made are NULL), on `threads`
- * threads (the same bytes for any count). FT_ERR_NOMEM. */
+/* *all := faces[0..n) followed by the variants 0 .. n_aug - 1 of each
+ * (index f n_aug + v, face-major; n_aug 0: the faces alone), made on
+ * `threads` threads (the same bytes for any count); the variants' grey
+ * images are made here, and ft__ert_aug_free releases them with the array.
+ * FT_ERR_NOMEM (*all NULL). */
 ft_status ft__ert_aug_make(const ft__ert_face *faces, int n, int n_aug,
                            double amount, int origin, unsigned seed,
-                           int threads, const double *mean, ft__ert_face *out);
+                           int threads, const double *mean, ft__ert_face **all);
+void ft__ert_aug_free(ft__ert_face *all, int n, int n_aug);
 
 ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
                         int n, const ft__ert_train_opts *o, ft__ert **out,

@@ -659,27 +659,50 @@ static void ft__aug_task(void *ctx, int task)
 
 ft_status ft__ert_aug_make(const ft__ert_face *faces, int n, int n_aug,
                            double amount, int origin, unsigned seed,
-                           int threads, const double *mean, ft__ert_face *out)
+                           int threads, const double *mean, ft__ert_face **all)
 {
     ft__aug_ctx c;
     int nt = n * n_aug, i;
     ft_status st = FT_OK;
+    *all = ft__calloc((size_t)(n + nt), sizeof **all);
+    if (!*all)
+        return FT_ERR_NOMEM;
+    memcpy(*all, faces, sizeof **all * (size_t)n);
+    if (nt == 0)
+        return FT_OK;
     c.faces = faces;
-    c.out = out;
+    c.out = *all + n;
     c.mean = mean;
     c.n_aug = n_aug;
     c.amount = amount;
     c.origin = origin;
     c.seed = seed;
     c.st = ft__alloc_array((size_t)nt, sizeof *c.st);
-    if (!c.st)
+    if (!c.st) {
+        ft__free(*all);
+        *all = NULL;
         return FT_ERR_NOMEM;
+    }
     ft__parallel_for(nt, threads, ft__aug_task, &c);
     for (i = 0; i < nt; i++)
         if (c.st[i] != FT_OK)
             st = c.st[i];
     ft__free(c.st);
+    if (st != FT_OK) {
+        ft__ert_aug_free(*all, n, n_aug);
+        *all = NULL;
+    }
     return st;
+}
+
+void ft__ert_aug_free(ft__ert_face *all, int n, int n_aug)
+{
+    int i;
+    if (!all)
+        return;
+    for (i = n; i < n + n * n_aug; i++)
+        ft_image_destroy(all[i].grey);
+    ft__free(all);
 }
 
 /* ---- the whole cascade -------------------------------------------------- */
@@ -730,18 +753,14 @@ ft_status ft__ert_train(const ft_shape_model *m, const ft__ert_face *faces,
         ns += n * o->n_aug * n_orient * o->aug_oversample;
     }
     smp = ft__alloc_array((size_t)ns, sizeof *smp);
-    all = ft__calloc((size_t)n_all, sizeof *all);
-    if (!err || !smp || !all) {
+    if (!err || !smp) {
         st = FT_ERR_NOMEM;
         goto fail;
     }
-    memcpy(all, faces, sizeof *all * (size_t)n);
-    if (o->n_aug > 0) {
-        st = ft__ert_aug_make(faces, n, o->n_aug, o->aug_amount, o->pts_origin, o->seed,
-                              o->threads, T.mean, all + n);
-        if (st != FT_OK)
-            goto fail;
-    }
+    st = ft__ert_aug_make(faces, n, o->n_aug, o->aug_amount, o->pts_origin, o->seed,
+                          o->threads, T.mean, &all);
+    if (st != FT_OK)
+        goto fail;
     for (f = 0; f < n; f++) {
         ft__sim G, S, E, Gi;
         double start[FT__SM_DIM];
@@ -861,10 +880,7 @@ fail:
     if (st != FT_OK && detail && cap && !detail[0])
         ft__set_detail(detail, cap, "%s", st == FT_ERR_NOMEM ? "out of memory"
                                                              : ft_strerror(st));
-    if (all)
-        for (f = n; f < n_all; f++)
-            ft_image_destroy(all[f].grey);
-    ft__free(all);
+    ft__ert_aug_free(all, n, o->n_aug);
     ft__free(err);
     ft__free(smp);
     return st;
