@@ -173,26 +173,35 @@ static float ft__iou(const ft_rect *a, const ft_rect *b)
     return un > 0.0f ? in / un : 0.0f;
 }
 
-/* Detect; the face overlapping `near` best (IoU above 0.2), else, when
- * `largest` is set, the largest face (also when near is NULL). *n = 0 when
- * none qualifies. */
-static ft_status ft__detect(ft_tracker *t, const ft_image *frame, const ft_rect *near,
-                            int largest, ft_face *face, int *n)
+/* A frame's faces (ft_detect without eyes), detected at most once per
+ * frame: the check of a track and a new track's start share them. */
+typedef struct ft__frame_faces {
+    ft_face *faces;
+    int nf, done;
+} ft__frame_faces;
+
+/* Of the frame's faces (detected now if not yet), the one overlapping
+ * `near` best (IoU above 0.2), else, when `largest` is set, the largest
+ * (also when near is NULL): *n = 1 and *face; *n = 0 when none qualifies. */
+static ft_status ft__detect(ft_tracker *t, const ft_image *frame, ft__frame_faces *ff,
+                            const ft_rect *near, int largest, ft_face *face, int *n)
 {
-    ft_detect_opts o;
-    ft_face *faces = NULL;
-    int nf = 0, i, best = -1;
+    int i, best = -1;
     float bi = 0.2f;
-    ft_status st;
-    ft_detect_opts_init(&o);
-    o.find_eyes = 0;
-    st = ft_detect(t->det, frame, &o, &faces, &nf);
-    if (st != FT_OK)
-        return st;
+    if (!ff->done) {
+        ft_detect_opts o;
+        ft_status st;
+        ft_detect_opts_init(&o);
+        o.find_eyes = 0;
+        st = ft_detect(t->det, frame, &o, &ff->faces, &ff->nf);
+        if (st != FT_OK)
+            return st;
+        ff->done = 1;
+    }
     *n = 0;
-    if (nf > 0) {
-        for (i = 0; near && i < nf; i++) {
-            float v = ft__iou(&faces[i].box, near);
+    if (ff->nf > 0) {
+        for (i = 0; near && i < ff->nf; i++) {
+            float v = ft__iou(&ff->faces[i].box, near);
             if (v > bi) {
                 bi = v;
                 best = i;
@@ -202,10 +211,9 @@ static ft_status ft__detect(ft_tracker *t, const ft_image *frame, const ft_rect 
             best = 0;
     }
     if (best >= 0) {
-        *face = faces[best];
+        *face = ff->faces[best];
         *n = 1;
     }
-    ft_faces_free(faces);
     return FT_OK;
 }
 
@@ -245,16 +253,13 @@ static ft_status ft__track_fit(ft_tracker *t, const ft_image *frame,
     return FT_OK;
 }
 
-static ft_status ft__tracker_next_impl(ft_tracker *t, const ft_image *frame,
-                          ft_landmarks *out, int *found)
+static ft_status ft__tracker_step(ft_tracker *t, const ft_image *frame, ft__frame_faces *ff,
+                                  ft_landmarks *out, int *found)
 {
     ft_status st;
     ft_face f;
     ft_rect last = {0.0f, 0.0f, 0.0f, 0.0f};
     int n = 0, keep = 0;
-    if (!t || !frame || !out || !found)
-        return FT_ERR_INVALID_ARG;
-    *found = 0;
     if (t->have) {
         float conf = 0.0f;
         st = ft__track_fit(t, frame, &t->prev, out, &conf);
@@ -264,7 +269,7 @@ static ft_status ft__tracker_next_impl(ft_tracker *t, const ft_image *frame,
             return st;
         if (conf > 0.5f && (t->misses > 0 || ++t->since_detect >= FT__VERIFY_EVERY)) {
             ft_rect near = ft__derive_box(t, out);
-            st = ft__detect(t, frame, &near, 0, &f, &n);
+            st = ft__detect(t, frame, ff, &near, 0, &f, &n);
             if (st != FT_OK)
                 return st;
             t->since_detect = 0;
@@ -287,7 +292,7 @@ static ft_status ft__tracker_next_impl(ft_tracker *t, const ft_image *frame,
      * largest */
     if (t->had)
         last = ft__derive_box(t, &t->prev);
-    st = ft__detect(t, frame, t->had ? &last : NULL, 1, &f, &n);
+    st = ft__detect(t, frame, ff, t->had ? &last : NULL, 1, &f, &n);
     if (st != FT_OK)
         return st;
     if (keep && (n == 0 || f.box.w < FT__KEEP_SIZE * last.w || f.box.w > last.w / FT__KEEP_SIZE)) {
@@ -321,6 +326,19 @@ static ft_status ft__tracker_next_impl(ft_tracker *t, const ft_image *frame,
     t->misses = 0;
     *found = 1;
     return FT_OK;
+}
+
+static ft_status ft__tracker_next_impl(ft_tracker *t, const ft_image *frame,
+                          ft_landmarks *out, int *found)
+{
+    ft__frame_faces ff = {NULL, 0, 0};
+    ft_status st;
+    if (!t || !frame || !out || !found)
+        return FT_ERR_INVALID_ARG;
+    *found = 0;
+    st = ft__tracker_step(t, frame, &ff, out, found);
+    ft_faces_free(ff.faces);
+    return st;
 }
 
 ft_status ft_tracker_next(ft_tracker *t, const ft_image *frame,
