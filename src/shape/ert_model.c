@@ -542,7 +542,6 @@ ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
             for (k = 0; k < nq; k++)
                 if (mul[k] == 0)
                     FT__EFAIL(FT_ERR_CORRUPT, "stage %d: leaf multiplier 0", s);
-
             {
                 int bad = 0;
                 size_t tr, j, c;
