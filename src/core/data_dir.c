@@ -12,7 +12,10 @@
 static int ft__data_try(char *out, size_t cap, const char *a, const char *b,
                         const char *c)
 {
-    int n = snprintf(out, cap, "%s%s%s", a, b, c);
+    int n;
+    if (!out || cap == 0)
+        return 0;
+    n = snprintf(out, cap, "%s%s%s", a, b, c);
     return n >= 0 && (size_t)n < cap && access(out, R_OK) == 0;
 }
 
