@@ -543,15 +543,26 @@ ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
                 if (mul[k] == 0)
                     FT__EFAIL(FT_ERR_CORRUPT, "stage %d: leaf multiplier 0", s);
             {
-                int bad = 0;
-                size_t tr, j, c;
-                for (tr = 0, k = 0; tr < (size_t)t->n_trees; tr++)
-                    for (j = 0; j < nl; j++)
-                        for (c = 0; c < P; c++, k++) {
-                            int q = (int8_t)lv[k];
-                            bad |= q < -FT__ERT_QMAX;
-                            t->leaf[k] = (int16_t)(q * mul[tr * P + c]);
-                        }
+                /* A tree's nl x P values times its P multipliers, repeated
+                 * nl times in mm: one flat loop the compiler vectorises
+                 * (P alone is shorter than a vector). The leaves are most
+                 * of a model's bytes and of its load time. */
+                uint8_t mm[(1 << FT__ERT_MAX_DEPTH) * FT__SM_DIM];
+                const size_t nv = nl * P;
+                const int8_t *restrict q = (const int8_t *)lv;
+                int16_t *restrict o = t->leaf;
+                uint8_t bad = 0;
+                size_t tr, have;
+                for (tr = 0; tr < (size_t)t->n_trees; tr++, q += nv, o += nv) {
+                    memcpy(mm, mul + tr * P, P);
+                    for (have = P; have < nv; have *= 2)
+                        memcpy(mm + have, mm, have < nv - have ? have : nv - have);
+                    for (k = 0; k < nv; k++) {
+                        int8_t x = q[k];
+                        bad |= (uint8_t)(x == -128);
+                        o[k] = (int16_t)(x * mm[k]);
+                    }
+                }
                 if (bad)
                     FT__EFAIL(FT_ERR_CORRUPT, "stage %d: leaf value -128", s);
             }
