@@ -1,5 +1,5 @@
 /* Core: status codes, image create/destroy/view/convert, the data
- * folder's file search. */
+ * folder's file search, the large-table allocation. */
 #define _POSIX_C_SOURCE 200809L
 #include "ft_test.h"
 
@@ -116,6 +116,35 @@ static void test_data_file(void **state)
     remove(path);
 }
 
+/* ft__calloc_big: zeroed, a 2 MB boundary from FT__HUGE_PAGE bytes on,
+ * the whole size writable, released through *block; an impossible size is
+ * NULL with no block. */
+static void test_calloc_big(void **state)
+{
+    const size_t sizes[] = {1, 4096, FT__HUGE_PAGE - 1, FT__HUGE_PAGE,
+                            3 * FT__HUGE_PAGE + 12345};
+    size_t i, k;
+    void *block = &block;
+    (void)state;
+    for (i = 0; i < sizeof sizes / sizeof sizes[0]; i++) {
+        unsigned char *p = ft__calloc_big(sizes[i], &block), acc = 0;
+        assert_non_null(p);
+        assert_non_null(block);
+        if (sizes[i] >= FT__HUGE_PAGE)
+            assert_int_equal((uintptr_t)p % FT__HUGE_PAGE, 0);
+        else
+            assert_ptr_equal(p, block);
+        for (k = 0; k < sizes[i]; k += 999)
+            acc |= p[k];
+        acc |= p[sizes[i] - 1];
+        assert_int_equal(acc, 0);
+        memset(p, 0xab, sizes[i]);
+        ft__free(block);
+    }
+    assert_null(ft__calloc_big(SIZE_MAX - 100, &block));
+    assert_null(block);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -124,6 +153,7 @@ int main(void)
         cmocka_unit_test(test_view),
         cmocka_unit_test(test_convert),
         cmocka_unit_test(test_data_file),
+        cmocka_unit_test(test_calloc_big),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

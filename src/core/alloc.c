@@ -1,6 +1,9 @@
+#define _DEFAULT_SOURCE /* madvise */
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/mman.h>
 
 #include "ft_internal.h"
 
@@ -33,6 +36,26 @@ void *ft__realloc(void *p, size_t size)
 void ft__free(void *p)
 {
     free(p);
+}
+
+void *ft__calloc_big(size_t size, void **block)
+{
+    const size_t huge = FT__HUGE_PAGE;
+    uintptr_t a;
+    size_t total;
+    *block = NULL;
+    if (size < huge) {
+        *block = ft__calloc(size, 1);
+        return *block;
+    }
+    if (!ft__add_size(size, huge, &total) || !(*block = ft__calloc(total, 1)))
+        return NULL;
+    a = ((uintptr_t)*block + huge - 1) & ~(uintptr_t)(huge - 1);
+#ifdef MADV_HUGEPAGE
+    /* only a hint: where the kernel has no huge pages, 4 KB ones */
+    (void)madvise((void *)a, size & ~(huge - 1), MADV_HUGEPAGE);
+#endif
+    return (void *)a;
 }
 
 void ft_free(void *p)

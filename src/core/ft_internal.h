@@ -35,6 +35,13 @@ void *ft__alloc_array(size_t n, size_t size);  /* uninitialised, checked */
 void *ft__realloc(void *p, size_t size);
 void ft__free(void *p);
 char *ft__strdup(const char *s);
+/* size zeroed bytes for a large table written once and then read at random
+ * (the landmark model's trees): from FT__HUGE_PAGE bytes on, the block
+ * starts on a 2 MB boundary and asks for transparent huge pages (Linux's
+ * MADV_HUGEPAGE, a hint), so that it is faulted in 2 MB at a time instead
+ * of 4 KB and costs fewer TLB misses. *block is what ft__free releases. */
+#define FT__HUGE_PAGE ((size_t)2 << 20)
+void *ft__calloc_big(size_t size, void **block);
 
 /* The thread-local error detail read by ft_last_error() (src/core/error.c).
  * Every failing public function sets it on the calling thread before it

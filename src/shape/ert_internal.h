@@ -61,6 +61,7 @@ typedef struct ft__ert {
     int n_starts;       /* starts per fit (results: coordinate-wise median) */
     float start_shift;  /* extra starts shifted by this x RMS radius */
     ft__ert_stage *st;
+    void *block;        /* every stage's arrays (ft__ert_alloc_stages) */
     /* a component cascade (ert_comp.h): the frame (the similarity of the
      * mean's points), the feature anchors and the moves on the points with
      * part[i] != 0 only; 0: the whole face */

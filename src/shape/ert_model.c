@@ -17,43 +17,61 @@ const ft__ert *ft__model_ert(const ft_shape_model *m)
 
 void ft__ert_free(ft__ert *e)
 {
-    int s;
     if (!e)
         return;
-    if (e->st)
-        for (s = 0; s < e->n_stages; s++) {
-            ft__ert_stage *t = &e->st[s];
-            ft__free(t->anchor);
-            ft__free(t->off);
-            ft__free(t->basis);
-            ft__free(t->fa);
-            ft__free(t->fb);
-            ft__free(t->thr);
-            ft__free(t->leaf);
-        }
+    ft__free(e->block);
     ft__free(e->st);
     ft__free(e);
 }
 
+/* one array of n x size bytes at *at in the block (64-byte aligned) */
+static int ft__ert_carve(size_t n, size_t size, size_t *at, size_t *off)
+{
+    size_t bytes, end;
+    if (!ft__mul_size(n, size, &bytes) || !ft__add_size(*at, bytes, &end) ||
+        !ft__add_size(end, 63, &end))
+        return 0;
+    *off = *at;
+    *at = end & ~(size_t)63;
+    return 1;
+}
+
+/* Every stage's arrays carved from one zeroed block (ft__calloc_big: the
+ * face cascade's 12 MB of trees in huge pages), in two passes: the offsets
+ * first (with every size's overflow check), then the pointers. */
 ft_status ft__ert_alloc_stages(ft__ert *e)
 {
-    int s;
-    for (s = 0; s < e->n_stages; s++) {
-        ft__ert_stage *t = &e->st[s];
-        size_t ns, nl;
-        if (!ft__mul_size((size_t)t->n_trees, ft__ert_nsplit(e), &ns) ||
-            !ft__mul_size((size_t)t->n_trees, ft__ert_nleaf(e), &nl) ||
-            !ft__mul_size(nl, (size_t)e->n_basis, &nl))
-            return FT_ERR_NOMEM;
-        t->anchor = ft__calloc((size_t)e->n_feat, 1);
-        t->off = ft__calloc((size_t)e->n_feat * 2, sizeof(float));
-        t->basis = ft__calloc((size_t)e->n_basis * FT__SM_DIM, sizeof(float));
-        t->fa = ft__calloc(ns, sizeof(uint16_t));
-        t->fb = ft__calloc(ns, sizeof(uint16_t));
-        t->thr = ft__calloc(ns, sizeof(float));
-        t->leaf = ft__calloc(nl, sizeof(int16_t));
-        if (!t->anchor || !t->off || !t->basis || !t->fa || !t->fb || !t->thr ||
-            !t->leaf)
+    size_t at = 0, o[7];
+    int s, pass;
+    uint8_t *base = NULL;
+    for (pass = 0; pass < 2; pass++) {
+        at = 0;
+        for (s = 0; s < e->n_stages; s++) {
+            ft__ert_stage *t = &e->st[s];
+            size_t ns, nl;
+            if (!ft__mul_size((size_t)t->n_trees, ft__ert_nsplit(e), &ns) ||
+                !ft__mul_size((size_t)t->n_trees, ft__ert_nleaf(e), &nl) ||
+                !ft__mul_size(nl, (size_t)e->n_basis, &nl) ||
+                !ft__ert_carve((size_t)e->n_feat, 1, &at, &o[0]) ||
+                !ft__ert_carve((size_t)e->n_feat * 2, sizeof(float), &at, &o[1]) ||
+                !ft__ert_carve((size_t)e->n_basis * FT__SM_DIM, sizeof(float), &at,
+                               &o[2]) ||
+                !ft__ert_carve(ns, sizeof(uint16_t), &at, &o[3]) ||
+                !ft__ert_carve(ns, sizeof(uint16_t), &at, &o[4]) ||
+                !ft__ert_carve(ns, sizeof(float), &at, &o[5]) ||
+                !ft__ert_carve(nl, sizeof(int16_t), &at, &o[6]))
+                return FT_ERR_NOMEM;
+            if (!base)
+                continue;
+            t->anchor = base + o[0];
+            t->off = (float *)(void *)(base + o[1]);
+            t->basis = (float *)(void *)(base + o[2]);
+            t->fa = (uint16_t *)(void *)(base + o[3]);
+            t->fb = (uint16_t *)(void *)(base + o[4]);
+            t->thr = (float *)(void *)(base + o[5]);
+            t->leaf = (int16_t *)(void *)(base + o[6]);
+        }
+        if (!base && !(base = ft__calloc_big(at, &e->block)))
             return FT_ERR_NOMEM;
     }
     return FT_OK;
