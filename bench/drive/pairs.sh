@@ -8,7 +8,11 @@
 # were run), held (six pairs of held-out TRAINING faces of the project's
 # split /tmp/ertrain_HOLD, its faces 1, 51, ... 251: the drivers
 # the drive measures were chosen on), held2 (six pairs of the held-out faces
-# 25, 75, ... 275, used for nothing before), or all (the four).
+# 25, 75, ... 275, used for nothing before), held3 (six pairs of the
+# held-out faces 12, 62, ... 262) and held4 (six pairs of the held-out faces
+# 37, 87, ... 287), both new in the seventh session (drive8): a detector
+# finds one face on each; drive8's choices were made on held ... held4),
+# or all (the six).
 # Same environment as pair.sh (S, M, J, JT, T, B, V, TR, FT); run from a scratch
 # folder holding tl.json. The full output of each pair goes to
 # pairs_<set>_<style>.log beside the table.
@@ -22,9 +26,16 @@ lfpw_trainset_image_0140:lfpw_trainset_image_0502 lfpw_trainset_image_0502:afw_1
 held2="afw_3729198156_2:helen_trainset_129408727_1 helen_trainset_129408727_1:helen_trainset_2066420581_1 \
 helen_trainset_2066420581_1:helen_trainset_2257804450_1 helen_trainset_2257804450_1:lfpw_trainset_image_0318 \
 lfpw_trainset_image_0318:lfpw_trainset_image_0674 lfpw_trainset_image_0674:afw_3729198156_2"
+held3="afw_237815567_3:helen_trainset_1124465440_1 helen_trainset_1124465440_1:helen_trainset_183204955_1 \
+helen_trainset_183204955_1:helen_trainset_2205474871_3 helen_trainset_2205474871_3:lfpw_trainset_image_0224 \
+lfpw_trainset_image_0224:lfpw_trainset_image_0580 lfpw_trainset_image_0580:afw_237815567_3"
+held4="afw_4538917191_23:helen_trainset_142661608_1 helen_trainset_142661608_1:helen_trainset_2106937488_1 \
+helen_trainset_2106937488_1:lfpw_trainset_image_0039 lfpw_trainset_image_0039:lfpw_trainset_image_0404 \
+lfpw_trainset_image_0404:lfpw_trainset_image_0762 lfpw_trainset_image_0762:afw_4538917191_23"
 case $set in
 val) list=$val ;; val2) list=$val2 ;; held) list=$held ;; held2) list=$held2 ;;
-all) list="$held $held2 $val $val2" ;;
+held3) list=$held3 ;; held4) list=$held4 ;;
+all) list="$held $held2 $held3 $held4 $val $val2" ;;
 *) list=$set ;;   # or an explicit list "A:B A:B ..."
 esac
 log=pairs_$(echo "$set" | tr -c 'a-z0-9\n' _ | cut -c1-20)_$S.log; : > "$log"
