@@ -10,6 +10,7 @@
 #include "av/av_decode.h"
 #include "drive/eye_lids.h"
 #include "drive/glitch.h"
+#include "drive/mix.h"
 #include "facetoon/driver.h"
 
 #define SAMPLE FT_DATA_DIR "/astronaut.png"
@@ -557,6 +558,106 @@ static void test_eye_lids(void **state)
     /* a flat rest says nothing */
     assert_true(isnan(ft__eye_lids_open(&m, &rest, 1)));
     assert_true(isnan(ft__eye_lids_open(&m, &rest, 2)));
+}
+
+/* A reproducible noise in -1..1 (a linear congruential generator). */
+static float noise(unsigned *st)
+{
+    *st = *st * 1664525u + 1013904223u;
+    return (float)(*st >> 8) / (float)(1u << 23) - 1.0f;
+}
+
+static double corr(const float *a, const float *b, int n)
+{
+    double ma = 0, mb = 0, sab = 0, saa = 0, sbb = 0;
+    int i;
+    for (i = 0; i < n; i++) {
+        ma += a[i] / n;
+        mb += b[i] / n;
+    }
+    for (i = 0; i < n; i++) {
+        sab += (a[i] - ma) * (b[i] - mb);
+        saa += (a[i] - ma) * (a[i] - ma);
+        sbb += (b[i] - mb) * (b[i] - mb);
+    }
+    return sab / sqrt(saa * sbb);
+}
+
+/* Two closing readings of one motion (mix.c): p = f + e_p, l = 2 f + e_l,
+ * the instrument z = f + e_z. Where p is the noisy one (as an eye's
+ * appearance on a small eye), the mix follows l / 2 and beats p; where l
+ * is (as lids that are lost), it stays about as good as p; before the motion, or with
+ * an instrument that moves against them, there is no mix (NAN). */
+static void test_eye_mix(void **state)
+{
+    enum { N = 200 };
+    float f[N], p[N], l[N], z[N], x[N];
+    unsigned st = 7;
+    int c, i;
+    (void)state;
+    for (c = 0; c < 2; c++) {
+        ft__mix a;
+        float np = c == 0 ? 0.45f : 0.02f, nl = c == 0 ? 0.04f : 0.9f;
+        memset(&a, 0, sizeof a);
+        for (i = 0; i < N; i++) {
+            f[i] = 0.4f * (1.0f - cosf(0.15f * (float)i));   /* 0..0.8 */
+            p[i] = f[i] + np * noise(&st);
+            l[i] = 2.0f * f[i] + nl * noise(&st);
+            z[i] = f[i] + 0.3f * noise(&st);
+            if (i == 0) /* no motion yet */
+                assert_true(isnan(ft__mix_read(&a, p[i], l[i], 0.5, 0.05)));
+            ft__mix_add(&a, p[i], l[i], z[i]);
+        }
+        for (i = 0; i < N; i++)
+            x[i] = ft__mix_read(&a, p[i], l[i], 0.5, 0.05);
+        for (i = 0; i < N; i++)
+            assert_false(isnan(x[i]));
+        if (c == 0) {
+            assert_true(corr(f, p, N) < 0.85);
+            assert_true(corr(f, x, N) > 0.98);
+        } else {
+            assert_true(corr(f, p, N) > 0.99);
+            assert_true(corr(f, l, N) < 0.85);
+            /* 0.999 -> 0.991 here: each noise is at least 0.05 of its
+             * reading's power, so a clean p is not trusted alone */
+            assert_true(corr(f, x, N) > corr(f, p, N) - 0.01);
+        }
+    }
+    {
+        /* an instrument against them: no mix */
+        ft__mix a;
+        memset(&a, 0, sizeof a);
+        for (i = 0; i < N; i++)
+            ft__mix_add(&a, f[i], 2.0f * f[i], -f[i]);
+        assert_true(isnan(ft__mix_read(&a, 0.5f, 1.0f, 0.5, 0.05)));
+    }
+}
+
+/* The brows' two readings (mix.c, ft__agree): points that follow the
+ * texture weigh about as much as it; points that stand still or move
+ * against it weigh nothing; before the texture has moved, 1 (the mean). */
+static void test_brow_agree(void **state)
+{
+    ft__agree a, b, c;
+    unsigned st = 3;
+    int i;
+    (void)state;
+    memset(&a, 0, sizeof a);
+    memset(&b, 0, sizeof b);
+    memset(&c, 0, sizeof c);
+    assert_float_equal(ft__agree_weight(&a, 1.0), 1.0f, 1e-6f);
+    for (i = 0; i < 100; i++) {
+        float y = 0.4f * sinf(0.2f * (float)i);
+        ft__agree_add(&a, 0.8f * y + 0.02f * noise(&st), y);
+        ft__agree_add(&b, -0.3f * y + 0.02f * noise(&st), y);
+        ft__agree_add(&c, 0.02f * noise(&st), y);
+        ft__agree_add(&c, NAN, y);   /* no reading: skipped */
+        if (i == 1)   /* barely moved: still about the mean */
+            assert_true(ft__agree_weight(&b, 1.0) > 0.9f);
+    }
+    assert_true(ft__agree_weight(&a, 1.0) > 0.95f);
+    assert_float_equal(ft__agree_weight(&b, 1.0), 0.0f, 1e-6f);
+    assert_true(ft__agree_weight(&c, 1.0) < 0.3f);
 }
 
 /* The driver's check of a fit that jumps (ft__drive_rigid_change, which
@@ -1256,6 +1357,8 @@ int main(void)
         cmocka_unit_test(test_driver_eye_squint),
         cmocka_unit_test(test_driver_eye_slow_shut),
         cmocka_unit_test(test_eye_lids),
+        cmocka_unit_test(test_eye_mix),
+        cmocka_unit_test(test_brow_agree),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -311,7 +311,12 @@ FT_API int ft_driver_lost_frames(const ft_driver *d);
  * from the lids' shifts against the eye's appearance where it closes, and
  * at least 1 / (1 - depth) of the deepest blink; an eye whose reading forms
  * no closure while the other's does follows the other), instead of the
- * fixed one, which this function keeps. */
+ * fixed one, which this function keeps; and, once the performer has moved,
+ * it reads each eye as the mix of its appearance and its lids' shifts
+ * weighed by their noise (a one-factor model of the two and of the other
+ * eye's and the lid landmarks' readings), and weighs the brow points
+ * against the brow texture by their agreement (0..1 against 1), where
+ * this function takes the appearance alone and the plain mean. */
 FT_API void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
                    float gain, int blink, ft_rig_params *out, float *roll);
 

@@ -6,6 +6,7 @@
 #include "../core/ft_internal.h"
 #include "drive/eye_lids.h"
 #include "drive/glitch.h"
+#include "drive/mix.h"
 #include "facetoon/driver.h"
 #include "facetoon/expr.h"
 
@@ -26,7 +27,8 @@ enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
  * same day 0.79-1.40 at gain 2, median 1.15, hence 1.75), mouth opening 0.40-0.89 (median 0.65), inner
  * lips 1.60-1.96 at the former gain 3 (median 1.76), brow points
  * 0.88-1.33 at gain 2 (median 1.24), brow texture 0.46-0.86 (median 0.65).
- * The brows are the mean of the points' and the texture's readings.
+ * The brows are the mean of the points' and the texture's readings, the
+ * points weighed by their agreement with the texture (ft__brow_weight).
  * The mouth is the cascade's inner lips alone: the dark-cavity reading it
  * was once maxed with inflated it on beards and shadows. */
 #define FT__EYE_GAIN 1.75f
@@ -81,6 +83,12 @@ struct ft_driver {
      * appearance's closing x = 1 - openness times the lids' closing y
      * (ft__eye_lids_open), and of x squared (ft__eye_gain) */
     double eye_sxy[2], eye_sxx[2];
+    /* per brow, over the calibrated frames: the points' raise against the
+     * texture's (ft__brow_weight) */
+    ft__agree brow_agree[2];
+    /* per eye, over the calibrated frames: the appearance's closing, the
+     * lids' and the instrument (ft__eye_mix) */
+    ft__mix eye_mix[2];
 };
 
 void ft_driver_opts_init(ft_driver_opts *o)
@@ -270,11 +278,16 @@ static void ft__calib_add(ft_driver *d, const ft_face_measure *m)
 
 /* eye_gain: per eye the closing gain of the openness reading (NULL:
  * FT__EYE_GAIN); eye_follow (may be NULL): per eye 1 where that eye takes
- * the other eye's opening (ft__eye_follow); eye_a (may be NULL): the
- * readings (NAN where none). */
+ * the other eye's opening (ft__eye_follow); brow_w (may be NULL: 1): per
+ * brow the weight of the brow points' reading against the texture's
+ * (ft__brow_weight); eye_mix (may be NULL): per eye the opening read
+ * by ft__eye_mix, used where finite instead of the appearance's; eye_a
+ * (may be NULL): the eye readings used (NAN where none); brow_rd (may be NULL): per brow the points' and then the
+ * texture's raise as mapped (NAN where the texture has none). */
 static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
                        float gain, int blink, const float *eye_gain, const int *eye_follow,
-                       float *eye_a, float *c)
+                       const float *brow_w, const float *eye_mix, float *eye_a,
+                       float *brow_rd, float *c)
 {
     float rr[2];
     int k;
@@ -287,7 +300,7 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
          * between the performer's open eye and its lid-covered template
          * (ft_face_eye_openness). It follows the lids where the shape's
          * lid points barely move. */
-        float a = ft_face_eye_openness(m, rest, k);
+        float a = eye_mix && isfinite(eye_mix[k]) ? eye_mix[k] : ft_face_eye_openness(m, rest, k);
         if (eye_a)
             eye_a[k] = a;
         if (isfinite(a))
@@ -322,9 +335,14 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
              * strip's darkness centroid, used before, inverts where a
              * deep-set eye's shadow lies in the strip (doc/bench-drive.md) */
             float db = m->brow[k] - rest->brow[k], bp = ft_face_brow_raise(m, rest, k);
-            c[FT__C_BROW0 + k] = a0 > 1e-3f ? FT__BROW_GAIN * gain * db / a0 : 0.0f;
-            if (isfinite(bp))
-                c[FT__C_BROW0 + k] = 0.5f * (c[FT__C_BROW0 + k] + FT__BROW_PX_GAIN * gain * 2.0f * bp);
+            float w = brow_w ? brow_w[k] : 1.0f, pts, px;
+            pts = a0 > 1e-3f ? FT__BROW_GAIN * gain * db / a0 : 0.0f;
+            px = isfinite(bp) ? FT__BROW_PX_GAIN * gain * 2.0f * bp : NAN;
+            c[FT__C_BROW0 + k] = isfinite(px) ? (w * pts + px) / (1.0f + w) : pts;
+            if (brow_rd) {
+                brow_rd[k] = pts;
+                brow_rd[2 + k] = px;
+            }
         }
     }
     if (rest->mouth_width > 1e-3f) {
@@ -381,7 +399,7 @@ void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
     float c[FT__NCH];
     if (!m || !rest || !out)
         return;
-    ft__map_ch(m, rest, gain, blink, NULL, NULL, NULL, c);
+    ft__map_ch(m, rest, gain, blink, NULL, NULL, NULL, NULL, NULL, NULL, c);
     ft__ch_to_params(c, out, roll);
 }
 
@@ -481,12 +499,79 @@ static void ft__eye_calib(ft_driver *d, const ft_face_measure *m, const float *e
     }
 }
 
+/* The brows: the brow points' raise and the brow texture's
+ * (ft_face_brow_raise) are averaged where they agree. The points follow a
+ * brow only as far as the shape fit sees it: on a fair brow under a fringe
+ * (held-out driver afw_237815567_3, a blond child) the points stood still
+ * or rose while the brows were lowered (r -0.33 against the timeline; the
+ * texture 0.91-0.96), and their mean halved the brows' motion and added
+ * that error (the driver's brows r 0.74, slope 0.41; doc/bench-drive.md,
+ * drive8). The points' weight against the texture's 1 is their
+ * correlation with it about rest over the calibrated frames (clamped to
+ * 0..1), reached once the texture has moved by FT__BROW_MOVE (sum of
+ * squared raises: about 25 frames of a 0.2 raise); before that 1 (the
+ * plain mean). The texture reads the brow's own pixels, so it is the one
+ * kept where they disagree. */
+#define FT__BROW_MOVE 1.0
+static float ft__brow_weight(const ft_driver *d, int k)
+{
+    return ft__agree_weight(&d->brow_agree[k], FT__BROW_MOVE);
+}
+
+static void ft__brow_calib(ft_driver *d, const float *br)
+{
+    int k;
+    for (k = 0; k < 2; k++)
+        ft__agree_add(&d->brow_agree[k], br[k], br[2 + k]);
+}
+
+/* The eye's two closing readings, mixed by their noise. The appearance's
+ * closing p = 1 - ft_face_eye_openness and the lids' l = 1 -
+ * ft__eye_lids_open read the same closing at scales and with noise of
+ * their own, and each fails on some performers where the other does not
+ * (held-out TRAINING drivers, r against the timeline: the appearance
+ * 0.62-0.72 on the small eyes of helen_trainset_1124465440_1, whose lids
+ * read 0.99-1.00; the lids 0.30 and -0.15 on an eye each of
+ * lfpw_trainset_image_0039 and afw_9545523490_2, whose appearance reads
+ * 0.93-0.94; doc/bench-drive.md, drive8). As one factor seen by several
+ * readings (p = f + e_p, l = s f + e_l, and the instrument z: the other
+ * eye's p + l and this eye's lid landmarks' closing 1 - (upper + lower) /
+ * rest's, whose errors are their own), the second moments about rest over
+ * the calibrated frames give the lids' scale s = E[l z] / E[p z], the
+ * factor's power E[p l] E[p z] / E[l z] and so each reading's noise; the
+ * mix is the noise-weighted mean of p and l / s (in the appearance's
+ * units, so the closing gain of ft__eye_gain applies to it as before), each
+ * noise at least FT__MIX_FLOOR of its reading's power. It applies once the
+ * appearance has closed by FT__MIX_MOVE (sum of squared closings: about 12
+ * frames of a 0.2 closing), fully from twice that, and only while p, l and
+ * z all covary positively (else the appearance alone, as before). */
+#define FT__MIX_FLOOR 0.05
+#define FT__MIX_MOVE 0.5
+static void ft__eye_mix(ft_driver *d, const ft_face_measure *m, float *out)
+{
+    float p[2], l[2], z[2];
+    int k;
+    for (k = 0; k < 2; k++) {
+        float tot0 = d->rest.eye_upper[k] + d->rest.eye_lower[k];
+        p[k] = 1.0f - ft_face_eye_openness(m, &d->rest, k);
+        l[k] = 1.0f - ft__eye_lids_open(m, &d->rest, k);
+        z[k] = tot0 > 1e-4f ? 1.0f - (m->eye_upper[k] + m->eye_lower[k]) / tot0 : NAN;
+    }
+    for (k = 0; k < 2; k++) {
+        float x;
+        if (d->calibrated)
+            ft__mix_add(&d->eye_mix[k], p[k], l[k], p[1 - k] + l[1 - k] + z[k]);
+        x = ft__mix_read(&d->eye_mix[k], p[k], l[k], FT__MIX_MOVE, FT__MIX_FLOOR);
+        out[k] = 1.0f - x;
+    }
+}
+
 static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, double t,
                          ft_drive_result *out)
 {
     ft_landmarks lm;
     ft_status st;
-    float c[FT__NCH], dt, eg[2], ea[2];
+    float c[FT__NCH], dt, eg[2], ea[2], bw[2], br[4], em[2];
     int found = 0, i, ef[2];
     if (!d || !frame || !out || !isfinite(t))
         return FT_ERR_INVALID_ARG;
@@ -523,9 +608,14 @@ static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, doubl
             eg[i] = ft__eye_gain(d, i);
             ef[i] = d->eye_ncl[i] == 0 && d->eye_ncl[1 - i] >= FT__EYE_FOLLOW;
         }
-        ft__map_ch(&out->m, &d->rest, d->o.gain, d->o.blink, eg, ef, ea, c);
-        if (d->calibrated)
+        for (i = 0; i < 2; i++)
+            bw[i] = ft__brow_weight(d, i);
+        ft__eye_mix(d, &out->m, em);
+        ft__map_ch(&out->m, &d->rest, d->o.gain, d->o.blink, eg, ef, bw, em, ea, br, c);
+        if (d->calibrated) {
             ft__eye_calib(d, &out->m, ea, t);
+            ft__brow_calib(d, br);
+        }
         if (d->lost_since >= 0.0) {
             /* back from a loss: continue from the eased pose */
             for (i = 0; i < FT__NCH; i++) {
