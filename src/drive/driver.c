@@ -115,8 +115,16 @@ static void ft__init_filters(ft_driver *d)
     /* Speed terms by the channels' ranges (eyes 0..1, brows +-0.5 a,
      * mouth 0..0.3, roll degrees): a blink or a jaw drop passes within a
      * frame at 25 fps while the rest cutoff (1.5 Hz at smooth 1) removes
-     * the fit's jitter. */
-    static const float beta[FT__NCH] = {2.0f, 2.0f, 2.0f, 2.0f, 3.0f, 3.0f, 8.0f, 5.0f, 0.1f};
+     * the fit's jitter. With half these terms a slow motion (an eye
+     * closing over half a second) came out a frame late: the driver's
+     * eyes and mouth lagged the timeline by +1 frame on 19 and 20 of the
+     * 24 held-out TRAINING drivers, their raw readings by 0 (bench_drive
+     * trace), and a judge's reading error of one frame more made a pair's
+     * best lag 2 (doc/bench-drive.md, drive8). Now 13 and 18 of them lag
+     * by 0; the frame-to-frame roughness of the eyes rose by a quarter and
+     * the sd at rest (still clips of ten held-out faces) from 0.010 to
+     * 0.011. */
+    static const float beta[FT__NCH] = {4.0f, 4.0f, 4.0f, 4.0f, 6.0f, 6.0f, 16.0f, 10.0f, 0.1f};
     int i;
     float s = d->o.smooth;
     for (i = 0; i < FT__NCH; i++)
