@@ -123,8 +123,9 @@ static void ft__init_filters(ft_driver *d)
      * best lag 2 (doc/bench-drive.md, drive8). Now 13 and 18 of them lag
      * by 0; the frame-to-frame roughness of the eyes rose by a quarter and
      * the sd at rest (still clips of ten held-out faces) from 0.010 to
-     * 0.011. */
-    static const float beta[FT__NCH] = {4.0f, 4.0f, 4.0f, 4.0f, 6.0f, 6.0f, 16.0f, 10.0f, 0.1f};
+     * 0.011. The brows, which lagged on 4 of them, keep their term: twice
+     * it only made them rougher (by a quarter). */
+    static const float beta[FT__NCH] = {4.0f, 4.0f, 4.0f, 4.0f, 3.0f, 3.0f, 16.0f, 10.0f, 0.1f};
     int i;
     float s = d->o.smooth;
     for (i = 0; i < FT__NCH; i++)
