@@ -427,6 +427,52 @@ static void test_driver_eye_follow(void **state)
     assert_true(lo0[7] > 0.85f);   /* a wink stays a wink */
 }
 
+/* A blink is deeper than the reading's noise (driver.c, ft__eye_noise): a
+ * performer whose eyes flutter at rest (the sample portrait rendered with
+ * its eyes' opening drawn at random in 0.7..1 every frame, as a face whose
+ * reading jitters) is not taken for a blinker: the flutter's dips, brief
+ * and shallow, no longer set the closing gain to a shut eye, so the
+ * portrait's eyes flutter less than the performer's (they closed 1.7 times
+ * as far), and real blinks (shut for three frames) still shut the
+ * portrait's eyes from the second on. */
+static float noise(unsigned *st);
+static void test_driver_eye_flutter(void **state)
+{
+    portrait q;
+    ft_driver *d;
+    ft_drive_result r;
+    unsigned st = 11;
+    double sum_in = 0.0, sum_out = 0.0;
+    float blink = 9.0f;
+    int i;
+    (void)state;
+    portrait_open(&q);
+    d = portrait_driver(&q, 0.0f);
+    for (i = 0; i < 120; i++) {
+        ft_rig_params p;
+        float e = i < 5 ? 1.0f : 0.85f + 0.15f * noise(&st);
+        if (i >= 100)   /* two blinks: the first sets the gain, the second shuts */
+            e = (i >= 100 && i < 103) || (i >= 110 && i < 113) ? 0.0f : 1.0f;
+        ft_rig_params_neutral(&p);
+        p.eye_open[0] = p.eye_open[1] = p.lower_lid[0] = p.lower_lid[1] = e;
+        assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
+        assert_int_equal(ft_driver_feed(d, q.frame, i * 0.04, &r), FT_OK);
+        assert_true(r.found);
+        if (i >= 60 && i < 100) {
+            sum_in += 1.0f - e;
+            sum_out += 1.0f - 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]);
+        }
+        if (i >= 110)
+            blink = fminf(blink, 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
+    }
+    ft_driver_destroy(d);
+    portrait_close(&q);
+    printf("flutter: performer closing %.3f, portrait %.3f; blink %.2f\n", sum_in / 40,
+           sum_out / 40, blink);
+    assert_true(sum_out < sum_in);   /* 0.08 against 0.17; 0.29 with any dip a blink */
+    assert_true(blink < 0.1f);
+}
+
 /* Two slow closings of both eyes fed to d from frame *n on: each 1 ->
  * 1 - depth -> 1 over 30 frames (1.2 s at 25 fps), then 6 at rest; lo[c]:
  * the lowest mean driven eye opening of closing c. */
@@ -1358,6 +1404,7 @@ int main(void)
         cmocka_unit_test(test_driver_eye_slow_shut),
         cmocka_unit_test(test_eye_lids),
         cmocka_unit_test(test_eye_mix),
+        cmocka_unit_test(test_driver_eye_flutter),
         cmocka_unit_test(test_brow_agree),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);

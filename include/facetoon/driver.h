@@ -309,8 +309,10 @@ FT_API int ft_driver_lost_frames(const ft_driver *d);
  * (doc/bench-drive.md). The driver (ft_driver_feed) also calibrates each
  * eye's closing from the performer's own frames (its closing gain, 1..4,
  * from the lids' shifts against the eye's appearance where it closes, and
- * at least 1 / (1 - depth) of the deepest blink; an eye whose reading forms
- * no closure while the other's does follows the other), instead of the
+ * at least 1 / (1 - depth) of the deepest blink, a blink being a brief
+ * closure deeper than five times the reading's noise at rest; an eye
+ * whose reading forms no closure while the other's does follows the
+ * other), instead of the
  * fixed one, which this function keeps; and, once the performer has moved,
  * it reads each eye as the mix of its appearance and its lids' shifts
  * weighed by their noise (a one-factor model of the two and of the other

@@ -47,6 +47,9 @@ enum { FT__C_EYE0, FT__C_EYE1, FT__C_LID0, FT__C_LID1, FT__C_BROW0, FT__C_BROW1,
 /* the head roll's dead zone, degrees (ft__ch_to_params) */
 #define FT__ROLL_DEAD 0.5f
 
+/* frames of an eye reading's noise estimate (ft__eye_noise) */
+#define FT__EYE_NW 25
+
 #define FT__NFIELDS ((int)(sizeof(ft_face_measure) / sizeof(float)))
 
 struct ft_driver {
@@ -79,6 +82,10 @@ struct ft_driver {
     float eye_blink[2];        /* the deepest blink's reading (NAN: none yet) */
     float eye_closed[2];       /* the deepest completed closure's (NAN: none) */
     int eye_ncl[2];            /* completed closures per eye */
+    /* per eye the last FT__EYE_NW |second differences| of the reading
+     * (ft__eye_noise), a ring from eye_nw's count */
+    float eye_d2[2][FT__EYE_NW];
+    int eye_nw[2];
     /* per eye, over the calibrated frames where it closes: sums of the
      * appearance's closing x = 1 - openness times the lids' closing y
      * (ft__eye_lids_open), and of x squared (ft__eye_gain) */
@@ -464,6 +471,33 @@ static float ft__eye_gain(const ft_driver *d, int k)
     return ft__clampf((float)g, FT__EYE_GMIN, FT__EYE_GMAX);
 }
 
+/* A blink is deeper than the reading's own noise: at least
+ * FT__EYE_BLINK_SNR times its sd at rest, estimated as the median of the
+ * last FT__EYE_NW absolute second differences of three readings all
+ * within FT__EYE_EXC of rest, over 1.65 (white noise of sd s: a second
+ * difference of sd 2.45 s, median absolute 1.65 s; a smooth motion adds
+ * little to it; 0, any closure, before there is one). On a still
+ * held-out face whose reading jitters by sd 0.06
+ * (helen_trainset_2257804450_1, a clip with a neutral timeline), dips of
+ * 0.15-0.18 counted as blinks, set the closing gain to its limit and
+ * shut the portrait's eyes by a third at rest (the eyes' sd 0.12;
+ * doc/bench-drive.md, drive8); a real blink reads 10-60 times the noise. */
+#define FT__EYE_BLINK_SNR 5.0f
+static float ft__eye_noise(const ft_driver *d, int k)
+{
+    float v[FT__EYE_NW], t;
+    int n = d->eye_nw[k] < FT__EYE_NW ? d->eye_nw[k] : FT__EYE_NW, i, j;
+    if (n == 0)
+        return 0.0f;
+    for (i = 0; i < n; i++) {   /* insertion sort */
+        t = d->eye_d2[k][i];
+        for (j = i; j > 0 && v[j - 1] > t; j--)
+            v[j] = v[j - 1];
+        v[j] = t;
+    }
+    return v[n / 2] / 1.65f;
+}
+
 static void ft__eye_calib(ft_driver *d, const ft_face_measure *m, const float *eye_a, double t)
 {
     int k;
@@ -479,6 +513,8 @@ static void ft__eye_calib(ft_driver *d, const ft_face_measure *m, const float *e
         if (d->eye_nh[k] < 3)
             continue;
         med = fmaxf(fminf(h[0], h[1]), fminf(fmaxf(h[0], h[1]), h[2]));
+        if (fminf(fminf(h[0], h[1]), h[2]) >= 1.0f - FT__EYE_EXC)   /* about rest */
+            d->eye_d2[k][d->eye_nw[k]++ % FT__EYE_NW] = fabsf(h[2] - 2.0f * h[1] + h[0]);
         if (a < 1.0f) {
             /* a closing eye: the lids' shifts against the appearance's
              * closing (ft__eye_gain) */
@@ -501,7 +537,8 @@ static void ft__eye_calib(ft_driver *d, const ft_face_measure *m, const float *e
             d->eye_ncl[k]++;
             if (!(d->eye_closed[k] <= lo))
                 d->eye_closed[k] = lo;
-            if (t - d->eye_run_t0[k] <= FT__EYE_BLINK_S && !(d->eye_blink[k] <= lo))
+            if (t - d->eye_run_t0[k] <= FT__EYE_BLINK_S && !(d->eye_blink[k] <= lo) &&
+                1.0f - lo >= FT__EYE_BLINK_SNR * ft__eye_noise(d, k))
                 d->eye_blink[k] = lo;
             d->eye_run_low[k] = INFINITY;
         }
