@@ -297,9 +297,10 @@ static void ft__calib_add(ft_driver *d, const ft_face_measure *m)
  * the other eye's opening (ft__eye_follow); brow_w (may be NULL: 1): per
  * brow the weight of the brow points' reading against the texture's
  * (ft__brow_weight); eye_mix (may be NULL): per eye the opening read
- * by ft__eye_mix, used where finite instead of the appearance's; eye_a
- * (may be NULL): the eye readings used (NAN where none); brow_rd (may be NULL): per brow the points' and then the
- * texture's raise as mapped (NAN where the texture has none). */
+ * by ft__eye_mix (the mix, or the appearance's alone), used where finite
+ * instead of the appearance's; eye_a (may be NULL): the eye readings used
+ * (NAN where none); brow_rd (may be NULL): per brow the points' and then
+ * the texture's raise as mapped (NAN where the texture has none). */
 static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
                        float gain, int blink, const float *eye_gain, const int *eye_follow,
                        const float *brow_w, const float *eye_mix, float *eye_a,
@@ -498,7 +499,9 @@ static float ft__eye_noise(const ft_driver *d, int k)
     return v[n / 2] / 1.65f;
 }
 
-static void ft__eye_calib(ft_driver *d, const ft_face_measure *m, const float *eye_a, double t)
+/* eye_a: per eye the reading used (ft__map_ch); lids: the lids' opening
+ * (ft__eye_lids_open, NAN where none) */
+static void ft__eye_calib(ft_driver *d, const float *eye_a, const float *lids, double t)
 {
     int k;
     for (k = 0; k < 2; k++) {
@@ -518,7 +521,7 @@ static void ft__eye_calib(ft_driver *d, const ft_face_measure *m, const float *e
         if (a < 1.0f) {
             /* a closing eye: the lids' shifts against the appearance's
              * closing (ft__eye_gain) */
-            float g = ft__eye_lids_open(m, &d->rest, k);
+            float g = lids[k];
             if (isfinite(g)) {
                 double x = 1.0 - a, y = 1.0 - g;
                 d->eye_sxy[k] += x * y;
@@ -593,14 +596,17 @@ static void ft__brow_calib(ft_driver *d, const float *br)
  * z all covary positively (else the appearance alone, as before). */
 #define FT__MIX_FLOOR 0.05
 #define FT__MIX_MOVE 0.5
-static void ft__eye_mix(ft_driver *d, const ft_face_measure *m, float *out)
+/* out: per eye the opening read (the appearance's where there is no mix);
+ * lids: the lids' opening */
+static void ft__eye_mix(ft_driver *d, const ft_face_measure *m, float *out, float *lids)
 {
     float p[2], l[2], z[2];
     int k;
     for (k = 0; k < 2; k++) {
         float tot0 = d->rest.eye_upper[k] + d->rest.eye_lower[k];
         p[k] = 1.0f - ft_face_eye_openness(m, &d->rest, k);
-        l[k] = 1.0f - ft__eye_lids_open(m, &d->rest, k);
+        lids[k] = ft__eye_lids_open(m, &d->rest, k);
+        l[k] = 1.0f - lids[k];
         z[k] = tot0 > 1e-4f ? 1.0f - (m->eye_upper[k] + m->eye_lower[k]) / tot0 : NAN;
     }
     for (k = 0; k < 2; k++) {
@@ -608,7 +614,7 @@ static void ft__eye_mix(ft_driver *d, const ft_face_measure *m, float *out)
         if (d->calibrated)
             ft__mix_add(&d->eye_mix[k], p[k], l[k], p[1 - k] + l[1 - k] + z[k]);
         x = ft__mix_read(&d->eye_mix[k], p[k], l[k], FT__MIX_MOVE, FT__MIX_FLOOR);
-        out[k] = 1.0f - x;
+        out[k] = 1.0f - (isfinite(x) ? x : p[k]);
     }
 }
 
@@ -617,7 +623,7 @@ static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, doubl
 {
     ft_landmarks lm;
     ft_status st;
-    float c[FT__NCH], dt, eg[2], ea[2], bw[2], br[4], em[2];
+    float c[FT__NCH], dt, eg[2], ea[2], bw[2], br[4], em[2], el[2];
     int found = 0, i, ef[2];
     if (!d || !frame || !out || !isfinite(t))
         return FT_ERR_INVALID_ARG;
@@ -656,10 +662,10 @@ static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, doubl
         }
         for (i = 0; i < 2; i++)
             bw[i] = ft__brow_weight(d, i);
-        ft__eye_mix(d, &out->m, em);
+        ft__eye_mix(d, &out->m, em, el);
         ft__map_ch(&out->m, &d->rest, d->o.gain, d->o.blink, eg, ef, bw, em, ea, br, c);
         if (d->calibrated) {
-            ft__eye_calib(d, &out->m, ea, t);
+            ft__eye_calib(d, ea, el, t);
             ft__brow_calib(d, br);
         }
         if (d->lost_since >= 0.0) {
