@@ -28,6 +28,7 @@
 #include "shape/lapack.h"
 
 #include "ert_internal.h"
+#include "kernels.h"
 
 void ft__ert_train_opts_init(ft__ert_train_opts *o)
 {
@@ -162,36 +163,35 @@ static void ft__job_values(ft__job *j)
     }
 }
 
-/* right-side sums of every candidate of every node, over idx[lo..hi) */
+/* right-side sums of every candidate of every node, over eval[lo..hi):
+ * blocks of consecutive samples of one node (eval is ordered by node), a
+ * candidate at a time (ft__ert_split_add: each sum gets the same adds in
+ * the same order as sample by sample) */
 static void ft__job_split_sums(ft__job *j)
 {
     ft__tctx *c = j->c;
     const int P = c->P, nc = c->nc, F = c->F;
-    int q, k, p;
+    const ft__shape_kernels *K = ft__kern();
+    double tb[FT__ERT_SPLIT_BLOCK * FT__SM_DIM]; /* the block's targets in double */
+    ptrdiff_t offs[FT__ERT_SPLIT_BLOCK];
+    int q, p, b, nb;
     memset(j->acc, 0, sizeof(double) * (size_t)c->n_nodes * nc * P);
     memset(j->cnt, 0, sizeof(int) * (size_t)c->n_nodes * nc);
-    for (q = j->lo; q < j->hi; q++) {
-        int s = c->eval[q], nd = c->node[s];
-        const int16_t *v = c->vals + (size_t)s * F;
-        const float *tf = c->targ + (size_t)s * P;
-        const uint16_t *cu = c->cu + (size_t)nd * nc, *cv = c->cv + (size_t)nd * nc;
-        const int *ct = c->ct + (size_t)nd * nc;
-        double t[FT__SM_DIM]; /* the targets in double once per sample */
-        int rk[256], nr = 0, r;
-        for (p = 0; p < P; p++)
-            t[p] = tf[p];
-        /* the candidates that send the sample right, listed without a
-         * branch per candidate (half of them would be mispredicted) */
-        for (k = 0; k < nc; k++) {
-            rk[nr] = k;
-            nr += v[cu[k]] - v[cv[k]] > ct[k];
-        }
-        for (r = 0; r < nr; r++) {
-            double *a = j->acc + ((size_t)nd * nc + rk[r]) * P;
+    for (q = j->lo; q < j->hi; q += nb) {
+        int nd = c->node[c->eval[q]];
+        for (nb = 0; nb < FT__ERT_SPLIT_BLOCK && q + nb < j->hi; nb++) {
+            int s = c->eval[q + nb];
+            const float *tf = c->targ + (size_t)s * P;
+            if (c->node[s] != nd)
+                break;
+            offs[nb] = (ptrdiff_t)s * F;
             for (p = 0; p < P; p++)
-                a[p] += t[p];
-            j->cnt[nd * nc + rk[r]]++;
+                tb[nb * P + p] = tf[p];
         }
+        b = nd * nc;
+        (K->ert_split_add ? K->ert_split_add : ft__ert_split_add)(
+            c->vals, offs, tb, nb, P, c->cu + b, c->cv + b, c->ct + b, nc,
+            j->acc + (size_t)b * P, j->cnt + b);
     }
 }
 

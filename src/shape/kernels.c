@@ -698,6 +698,7 @@ static void ft__kern_fill(void)
         ft__kern_table.ert_leaves = ft__ert_leaves_avx2;
         ft__kern_table.ert_project = ft__ert_project_avx2;
         ft__kern_table.ert_sample = ft__ert_sample_avx2;
+        ft__kern_table.ert_split_add = ft__ert_split_add_avx2;
     }
 #endif
 }

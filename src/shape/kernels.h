@@ -64,12 +64,36 @@ typedef struct ft__shape_kernels {
     int (*ert_sample)(const ft_image *img, const double *shape,
                       const uint8_t *anchor, const float *off, int n, double ta,
                       double tb, int f, int flip, float *vals);
+    /* the cascade training's split sums (ert_split.c): as
+     * ft__ert_split_add, bit for bit */
+    void (*ert_split_add)(const int16_t *vals, const ptrdiff_t *offs, const double *tb,
+                          int nb, int P, const uint16_t *cu, const uint16_t *cv,
+                          const int *ct, int nc, double *acc, int *cnt);
     /* every build: the BT.601 luma weights times 0..255, as floats
      * (0.299f * v, 0.587f * v, 0.114f * v at [0][v], [1][v], [2][v]): the
      * sum of three is the float luma 0.299f * r + 0.587f * g + 0.114f * b
      * bit for bit, without the conversions and products (ert_fit.c) */
     float luma3[3][256];
 } ft__shape_kernels;
+
+/* The most samples of one block of ft__ert_split_add. */
+#define FT__ERT_SPLIT_BLOCK 32
+
+/* The right-side sums of a node's nc candidate splits over a block of nb
+ * (<= FT__ERT_SPLIT_BLOCK) of its samples (ert_train.c, ert_split.c):
+ * sample j's feature values at vals + offs[j], its P targets at tb + j P.
+ * For each candidate k in order, for each sample j in order that it sends
+ * right (value cu[k] - value cv[k] > ct[k]): acc[k P + p] += tb[j P + p]
+ * (a double add each, in that order) and cnt[k]++. The portable code;
+ * ft__kern()->ert_split_add, where set, gives the same bits. */
+void ft__ert_split_add(const int16_t *vals, const ptrdiff_t *offs, const double *tb, int nb,
+                       int P, const uint16_t *cu, const uint16_t *cv, const int *ct,
+                       int nc, double *acc, int *cnt);
+#ifdef FT__AVX2
+void ft__ert_split_add_avx2(const int16_t *vals, const ptrdiff_t *offs, const double *tb,
+                            int nb, int P, const uint16_t *cu, const uint16_t *cv,
+                            const int *ct, int nc, double *acc, int *cnt);
+#endif
 
 extern const ft__shape_kernels *_Atomic ft__kern_ready;
 const ft__shape_kernels *ft__kern_init(void);
