@@ -47,8 +47,8 @@ static void check(split_fn fn, const char *name)
     static const int Ps[] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17,
                              19, 20, 23, 24, 28, 31, 32, 36, 39, 40, 41, 44, 47, 48,
                              49, 136};
-    static const int nbs[] = {0, 1, 7, FT__ERT_SPLIT_BLOCK};
-    static const int ncs[] = {1, 20, 40, 256};
+    static const int nbs[] = {0, 1, 7, 31, FT__ERT_SPLIT_BLOCK};
+    static const int ncs[] = {1, 20, 40, 65, 256};
     int16_t *vals = malloc(sizeof(int16_t) * NF * NS);
     double *tb = malloc(sizeof(double) * FT__ERT_SPLIT_BLOCK * FT__SM_DIM);
     double *a1 = malloc(sizeof(double) * 256 * FT__SM_DIM);

@@ -93,6 +93,7 @@ struct ft__job {
     int lo, hi;        /* range of the work items */
     double *acc;       /* per-thread sums */
     int *cnt;
+    double mx;         /* the stage's largest |coefficient| over the range */
     ft__job_fn fn;
 };
 
@@ -113,6 +114,24 @@ struct ft__tctx {
     int n_nodes;
     uint16_t *cu, *cv;
     int *ct;           /* thresholds, FT__ERT_VQ units */
+    /* the level's nodes: their ranges in eval and idx, target sums, the
+     * chosen splits; the samples' sides */
+    int elo[256], ehi[256], lo[256], hi[256];
+    double *tot;       /* 256 x P */
+    int sfa[128], sfb[128], sthr[128];
+    uint8_t *right;    /* n: idx[q] goes right */
+    /* the leaves: the tree's leaf table, the stage's scale, the shrinkage */
+    int16_t *leaf;
+    float leaf_scale;
+    double shrink, leaf_reg;
+    int n_tot_parts;   /* coefficient parts per node of the sums */
+    /* the stage's residuals, basis, coefficients (ft__job_residuals ...) */
+    const double *sw, *mean;
+    double *rw, *coef0;
+    const double *U;
+    int step;          /* the basis's second moments: every step-th sample */
+    double *C;
+    ft__ert_stage *sg;
 };
 
 static void ft__job_task(void *ctx, int t)
@@ -163,6 +182,30 @@ static void ft__job_values(ft__job *j)
     }
 }
 
+/* the feature values and targets of sample eval[q] (q < hi) towards the
+ * cache: the split sums read them a block later, rows far apart */
+static inline void ft__prefetch_sample(const ft__tctx *c, int q, int hi)
+{
+#if defined(__GNUC__) || defined(__clang__)
+    if (q < hi) {
+        int s = c->eval[q];
+        const char *r = (const char *)(c->vals + (size_t)s * c->F);
+        const char *t = (const char *)(c->targ + (size_t)s * c->P);
+        size_t b, nv = sizeof(int16_t) * (size_t)c->F, nt = sizeof(float) * (size_t)c->P;
+        for (b = 0; b < nv; b += 64)
+            __builtin_prefetch(r + b);
+        __builtin_prefetch(r + nv - 1);
+        for (b = 0; b < nt; b += 64)
+            __builtin_prefetch(t + b);
+        __builtin_prefetch(t + nt - 1);
+    }
+#else
+    (void)c;
+    (void)q;
+    (void)hi;
+#endif
+}
+
 /* right-side sums of every candidate of every node, over eval[lo..hi):
  * blocks of consecutive samples of one node (eval is ordered by node), a
  * candidate at a time (ft__ert_split_add: each sum gets the same adds in
@@ -185,6 +228,7 @@ static void ft__job_split_sums(ft__job *j)
             if (c->node[s] != nd)
                 break;
             offs[nb] = (ptrdiff_t)s * F;
+            ft__prefetch_sample(c, q + nb + FT__ERT_SPLIT_BLOCK, j->hi);
             for (p = 0; p < P; p++)
                 tb[nb * P + p] = tf[p];
         }
@@ -195,28 +239,136 @@ static void ft__job_split_sums(ft__job *j)
     }
 }
 
+/* The level's target sums over eval of node task / n_tot_parts, its part
+ * task % n_tot_parts of the coefficients: each sum in the samples' order,
+ * as one loop over the node would make it. */
+static void ft__task_tot(void *ctx, int task)
+{
+    ft__tctx *c = ctx;
+    const int P = c->P, nd = task / c->n_tot_parts, part = task % c->n_tot_parts;
+    const int p0 = P * part / c->n_tot_parts, p1 = P * (part + 1) / c->n_tot_parts;
+    double *tot = c->tot + (size_t)nd * P;
+    int q, p;
+    for (p = p0; p < p1; p++)
+        tot[p] = 0;
+    for (q = c->elo[nd]; q < c->ehi[nd]; q++) {
+        const float *tg = c->targ + (size_t)c->eval[q] * P;
+#if defined(__GNUC__) || defined(__clang__)
+        if (q + 8 < c->ehi[nd]) {
+            const float *tn = c->targ + (size_t)c->eval[q + 8] * P;
+            __builtin_prefetch(tn + p0);
+            __builtin_prefetch(tn + p1 - 1);
+        }
+#endif
+        for (p = p0; p < p1; p++)
+            tot[p] += tg[p];
+    }
+}
+
+/* the sides of idx[lo..hi) on their nodes' chosen splits */
+static void ft__job_sides(ft__job *j)
+{
+    ft__tctx *c = j->c;
+    int q;
+    for (q = j->lo; q < j->hi; q++) {
+        int sm = c->idx[q], nd = c->node[sm];
+        const int16_t *vv = c->vals + (size_t)sm * c->F;
+#if defined(__GNUC__) || defined(__clang__)
+        if (q + 8 < j->hi) {
+            int s8 = c->idx[q + 8], n8 = c->node[s8];
+            const int16_t *v8 = c->vals + (size_t)s8 * c->F;
+            __builtin_prefetch(v8 + c->sfa[n8]);
+            __builtin_prefetch(v8 + c->sfb[n8]);
+        }
+#endif
+        c->right[q] = vv[c->sfa[nd]] - vv[c->sfb[nd]] > c->sthr[nd];
+    }
+}
+
+/* Leaf `task`: its shrunk mean, quantised, and its samples' targets lose
+ * it. */
+static void ft__task_leaf(void *ctx, int task)
+{
+    ft__tctx *c = ctx;
+    const int P = c->P;
+    double sum[FT__SM_DIM];
+    int16_t *lf = c->leaf + (size_t)task * P;
+    int cntl = c->hi[task] - c->lo[task], q, p;
+    const double lreg = c->leaf_reg;
+    memset(sum, 0, sizeof(double) * (size_t)P);
+    for (q = c->lo[task]; q < c->hi[task]; q++) {
+        const float *tg = c->targ + (size_t)c->idx[q] * P;
+        for (p = 0; p < P; p++)
+            sum[p] += tg[p];
+    }
+    for (p = 0; p < P; p++) {
+        double v = lreg > 0 ? c->shrink * sum[p] / (cntl + lreg) / c->leaf_scale
+                   : cntl ? c->shrink * sum[p] / cntl / c->leaf_scale
+                          : 0;
+        long iv = lround(v);
+        if (iv > 32767) iv = 32767;
+        if (iv < -32767) iv = -32767;
+        lf[p] = (int16_t)iv;
+    }
+    for (q = c->lo[task]; q < c->hi[task]; q++) {
+        float *tg = c->targ + (size_t)c->idx[q] * P;
+        for (p = 0; p < P; p++)
+            tg[p] -= (float)(lf[p] * (double)c->leaf_scale);
+    }
+}
+
 /* ---- one stage ---------------------------------------------------------- */
 
-/* Principal basis of the weighted residuals: the n_basis leading
- * eigenvectors of their second-moment matrix (over at most 20000
- * samples), as columns of U (FT__SM_DIM x P, column-major by k). */
-static ft_status ft__stage_basis(const double *rw, int n, int P, double *U)
+/* Rows [i0, i1) of the second-moment matrix of every step-th residual
+ * (upper triangle), each entry summed over the samples in order. */
+static void ft__moment_rows(ft__tctx *c, int i0, int i1)
 {
-    double *C = ft__calloc((size_t)FT__SM_DIM * FT__SM_DIM, sizeof(double));
-    double ev[FT__SM_DIM];
-    int step = n > 20000 ? (n + 19999) / 20000 : 1, s, i, j, k;
-    lapack_int info;
-    if (!C)
-        return FT_ERR_NOMEM;
-    for (s = 0; s < n; s += step) {
-        const double *r = rw + (size_t)s * FT__SM_DIM;
-        for (i = 0; i < FT__SM_DIM; i++) {
+    int s, i, j;
+    for (s = 0; s < c->n; s += c->step) {
+        const double *r = c->rw + (size_t)s * FT__SM_DIM;
+        for (i = i0; i < i1; i++) {
             double ri = r[i];
-            double *row = C + (size_t)i * FT__SM_DIM;
+            double *row = c->C + (size_t)i * FT__SM_DIM;
             for (j = i; j < FT__SM_DIM; j++)
                 row[j] += ri * r[j];
         }
     }
+}
+
+/* task t of FT__MOMENT_TASKS: rows of about equal triangle areas */
+#define FT__MOMENT_TASKS 4
+static int ft__moment_row(int t)
+{
+    /* rows [0, i) hold 136 i - i (i - 1) / 2 entries: the first i with at
+     * least t / tasks of the triangle */
+    double all = FT__SM_DIM * (FT__SM_DIM + 1) / 2.0;
+    int i = 0;
+    while (i < FT__SM_DIM &&
+           FT__SM_DIM * (double)i - i * (i - 1) / 2.0 < all * t / FT__MOMENT_TASKS)
+        i++;
+    return i;
+}
+
+static void ft__task_moments(void *ctx, int t)
+{
+    ft__moment_rows(ctx, ft__moment_row(t), ft__moment_row(t + 1));
+}
+
+/* Principal basis of the weighted residuals c->rw: the n_basis leading
+ * eigenvectors of their second-moment matrix (over at most 20000
+ * samples), as columns of U (FT__SM_DIM x P, column-major by k). */
+static ft_status ft__stage_basis(ft__tctx *c, int P, int threads, double *U)
+{
+    double *C = ft__calloc((size_t)FT__SM_DIM * FT__SM_DIM, sizeof(double));
+    double ev[FT__SM_DIM];
+    int n = c->n, i, j, k;
+    lapack_int info;
+    if (!C)
+        return FT_ERR_NOMEM;
+    c->step = n > 20000 ? (n + 19999) / 20000 : 1;
+    c->C = C;
+    ft__parallel_for(FT__MOMENT_TASKS, threads, ft__task_moments, c);
+    c->C = NULL;
     for (i = 0; i < FT__SM_DIM; i++)
         for (j = 0; j < i; j++)
             C[(size_t)i * FT__SM_DIM + j] = C[(size_t)j * FT__SM_DIM + i];
@@ -240,6 +392,75 @@ static ft_status ft__stage_basis(const double *rw, int n, int P, double *U)
     }
     ft__free(C);
     return FT_OK;
+}
+
+/* weighted residuals of samples lo..hi in the mean frame */
+static void ft__job_residuals(ft__job *j)
+{
+    ft__tctx *c = j->c;
+    int s, i;
+    for (s = j->lo; s < j->hi; s++) {
+        ft__sample *S = &c->smp[s];
+        ft__sim Tm = ft__ert_frame(c->e, c->mean, S->cur);
+        double q = Tm.a * Tm.a + Tm.b * Tm.b;
+        double *r = c->rw + (size_t)s * FT__SM_DIM;
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            double dx = S->gt[2 * i] - S->cur[2 * i];
+            double dy = S->gt[2 * i + 1] - S->cur[2 * i + 1];
+            r[2 * i] = c->sw[i] * (Tm.a * dx + Tm.b * dy) / q;
+            r[2 * i + 1] = c->sw[i] * (-Tm.b * dx + Tm.a * dy) / q;
+        }
+    }
+}
+
+/* the residuals of samples lo..hi in the basis: the targets; their
+ * largest |coefficient| in j->mx */
+static void ft__job_project(ft__job *j)
+{
+    ft__tctx *c = j->c;
+    const int P = c->P;
+    double cmax = 0;
+    int s, k, i;
+    for (s = j->lo; s < j->hi; s++) {
+        const double *r = c->rw + (size_t)s * FT__SM_DIM;
+        for (k = 0; k < P; k++) {
+            const double *u = c->U + (size_t)k * FT__SM_DIM;
+            double v = 0;
+            for (i = 0; i < FT__SM_DIM; i++)
+                v += u[i] * r[i];
+            c->coef0[(size_t)s * P + k] = v;
+            c->targ[(size_t)s * P + k] = (float)v;
+            if (fabs(v) > cmax)
+                cmax = fabs(v);
+        }
+    }
+    j->mx = cmax;
+}
+
+/* move starts lo..hi by what the stage predicts (the same sums the fit
+ * makes, up to float rounding) */
+static void ft__job_move(ft__job *j)
+{
+    ft__tctx *c = j->c;
+    const int P = c->P;
+    int s, k, i;
+    for (s = j->lo; s < j->hi; s++) {
+        ft__sample *S = &c->smp[s];
+        ft__sim Tm = ft__ert_frame(c->e, c->mean, S->cur);
+        double delta[FT__SM_DIM];
+        memset(delta, 0, sizeof delta);
+        for (k = 0; k < P; k++) {
+            double v = c->coef0[(size_t)s * P + k] - c->targ[(size_t)s * P + k];
+            const float *b = c->sg->basis + (size_t)k * FT__SM_DIM;
+            for (i = 0; i < FT__SM_DIM; i++)
+                delta[i] += v * b[i];
+        }
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            double dx = delta[2 * i], dy = delta[2 * i + 1];
+            S->cur[2 * i] += Tm.a * dx - Tm.b * dy;
+            S->cur[2 * i + 1] += Tm.b * dx + Tm.a * dy;
+        }
+    }
 }
 
 typedef struct ft__trainer {
@@ -309,7 +530,12 @@ static void ft__feat_pos(const ft_shape_model *m, const ft__ert_stage *st, int i
     *y = m->mean[2 * st->anchor[i] + 1] + st->off[2 * i + 1];
 }
 
-/* One tree of stage st (tree index k) on the current targets. */
+/* One tree of stage st (tree index k) on the current targets. Serial: the
+ * random draws and the choice of the splits; on the threads, each with the
+ * sums in the order a single loop makes them: the split sums (samples in
+ * contiguous parts, added in order), the nodes' target sums (a node and
+ * part of the coefficients per task), the samples' sides, the leaves (a
+ * leaf per task). */
 static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
 {
     ft__tctx *c = &T->c;
@@ -317,9 +543,10 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
     const int P = c->P, nc = c->nc, n = c->n, depth = e->depth;
     const int ns = (1 << depth) - 1, nl = 1 << depth;
     const double lreg = T->o->leaf_reg;
-    int lo[256], hi[256]; /* node ranges in idx at the current level */
-    int elo[128], ehi[128]; /* ... in eval */
-    int d, nd, q, p, t, cand, s, thr;
+    const int threads = T->o->threads;
+    int *lo = c->lo, *hi = c->hi; /* node ranges in idx at the current level */
+    int *elo = c->elo, *ehi = c->ehi; /* ... in eval */
+    int d, nd, q, t, cand, s, thr;
     lo[0] = 0;
     hi[0] = n;
     for (s = 0; s < n; s++)
@@ -368,29 +595,30 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
                     c->eval[ne++] = c->idx[q];
                 ehi[nd] = ne;
             }
-            for (t = 0; t < T->o->threads; t++) {
+            for (t = 0; t < threads; t++) {
                 T->jobs[t].acc = T->acc_all + (size_t)t * 256 * nc * P;
                 T->jobs[t].cnt = T->cnt_all + (size_t)t * 256 * nc;
             }
-            ft__parallel(c, ft__job_split_sums, ne, T->o->threads, T->jobs);
+            ft__parallel(c, ft__job_split_sums, ne, threads, T->jobs);
         }
-        for (t = 1; t < T->o->threads; t++) {
+        for (t = 1; t < threads; t++) {
             for (q = 0; q < nn * nc * P; q++)
                 T->jobs[0].acc[q] += T->jobs[t].acc[q];
             for (q = 0; q < nn * nc; q++)
                 T->jobs[0].cnt[q] += T->jobs[t].cnt[q];
         }
-        /* pick the best split of each node; then partition */
+        /* the nodes' target sums: with fewer nodes than threads, parts of
+         * the coefficients too */
+        c->n_tot_parts = nn >= threads ? 1 : (threads + nn - 1) / nn;
+        if (c->n_tot_parts > P)
+            c->n_tot_parts = P;
+        ft__parallel_for(nn * c->n_tot_parts, threads, ft__task_tot, c);
+        /* pick the best split of each node */
         for (nd = 0; nd < nn; nd++) {
-            double tot[FT__SM_DIM], bestv = -1;
-            int bc = -1, ntot = ehi[nd] - elo[nd], a, b, w;
+            const double *tot = c->tot + (size_t)nd * P;
+            double bestv = -1;
+            int bc = -1, ntot = ehi[nd] - elo[nd], p;
             size_t si = (size_t)k * ns + first + nd;
-            memset(tot, 0, sizeof(double) * (size_t)P);
-            for (q = elo[nd]; q < ehi[nd]; q++) {
-                const float *tg = c->targ + (size_t)c->eval[q] * P;
-                for (p = 0; p < P; p++)
-                    tot[p] += tg[p];
-            }
             for (cand = 0; cand < nc && ntot > 0; cand++) {
                 const double *R = T->jobs[0].acc + ((size_t)nd * nc + cand) * P;
                 int nr = T->jobs[0].cnt[nd * nc + cand], nlft = ntot - nr;
@@ -419,23 +647,24 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
                 thr = c->ct[ci];
             }
             st->thr[si] = (float)thr / FT__ERT_VQ;
-            /* stable partition of [lo, hi): left then right */
-            a = lo[nd];
-            b = 0;
-            w = lo[nd];
-            {
-                int *right = c->node + n; /* scratch after node[] */
-                for (q = lo[nd]; q < hi[nd]; q++) {
-                    int sm = c->idx[q];
-                    const int16_t *vv = c->vals + (size_t)sm * c->F;
-                    if (vv[st->fa[si]] - vv[st->fb[si]] > thr)
-                        right[b++] = sm;
-                    else
-                        c->idx[w++] = sm;
-                }
-                memcpy(c->idx + w, right, sizeof(int) * (size_t)b);
+            c->sfa[nd] = st->fa[si];
+            c->sfb[nd] = st->fb[si];
+            c->sthr[nd] = thr;
+        }
+        /* the samples' sides (threads), then the stable partition of each
+         * node's range: left then right */
+        ft__parallel(c, ft__job_sides, n, threads, T->jobs);
+        for (nd = 0; nd < nn; nd++) {
+            int *right = c->node + n; /* scratch after node[] */
+            int b = 0, w = lo[nd];
+            for (q = lo[nd]; q < hi[nd]; q++) { /* (w <= q: no branch) */
+                int sm = c->idx[q], r = c->right[q];
+                right[b] = sm;
+                c->idx[w] = sm;
+                b += r;
+                w += 1 - r;
             }
-            (void)a;
+            memcpy(c->idx + w, right, sizeof(int) * (size_t)b);
             /* children ranges, stored after this level's (processed in
              * order, so write into a second array) */
             lo[nn + 2 * nd] = lo[nd];
@@ -451,31 +680,11 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
         }
     }
     /* leaves: shrunk means, quantised; the targets lose what the tree says */
-    for (nd = 0; nd < nl; nd++) {
-        double sum[FT__SM_DIM];
-        int16_t *lf = st->leaf + ((size_t)k * nl + nd) * P;
-        int cntl = hi[nd] - lo[nd];
-        memset(sum, 0, sizeof(double) * (size_t)P);
-        for (q = lo[nd]; q < hi[nd]; q++) {
-            const float *tg = c->targ + (size_t)c->idx[q] * P;
-            for (p = 0; p < P; p++)
-                sum[p] += tg[p];
-        }
-        for (p = 0; p < P; p++) {
-            double v = lreg > 0 ? T->o->shrink * sum[p] / (cntl + lreg) / st->leaf_scale
-                       : cntl ? T->o->shrink * sum[p] / cntl / st->leaf_scale
-                              : 0;
-            long iv = lround(v);
-            if (iv > 32767) iv = 32767;
-            if (iv < -32767) iv = -32767;
-            lf[p] = (int16_t)iv;
-        }
-        for (q = lo[nd]; q < hi[nd]; q++) {
-            float *tg = c->targ + (size_t)c->idx[q] * P;
-            for (p = 0; p < P; p++)
-                tg[p] -= (float)(lf[p] * (double)st->leaf_scale);
-        }
-    }
+    c->leaf = st->leaf + (size_t)k * nl * P;
+    c->leaf_scale = st->leaf_scale;
+    c->shrink = T->o->shrink;
+    c->leaf_reg = lreg;
+    ft__parallel_for(nl, threads, ft__task_leaf, c);
 }
 
 /* ---- synthetic variants of the training faces --------------------------- */
@@ -988,6 +1197,8 @@ ft_status ft__ert_train_samples(const ft_shape_model *m, const ft__ert_face *fac
     T.c.cu = ft__alloc_array((size_t)256 * o->n_cand, sizeof(uint16_t));
     T.c.cv = ft__alloc_array((size_t)256 * o->n_cand, sizeof(uint16_t));
     T.c.ct = ft__alloc_array((size_t)256 * o->n_cand, sizeof(int));
+    T.c.tot = ft__alloc_array((size_t)256 * e->n_basis, sizeof(double));
+    T.c.right = ft__alloc_array((size_t)ns, 1);
     T.acc_all = ft__alloc_array((size_t)o->threads * 256 * o->n_cand * e->n_basis,
                                 sizeof(double));
     T.cnt_all = ft__alloc_array((size_t)o->threads * 256 * o->n_cand, sizeof(int));
@@ -995,7 +1206,7 @@ ft_status ft__ert_train_samples(const ft_shape_model *m, const ft__ert_face *fac
     coef0 = ft__alloc_array((size_t)ns * e->n_basis, sizeof(double));
     U = ft__alloc_array((size_t)e->n_basis, FT__SM_DIM * sizeof(double));
     if (!T.c.vals || !T.c.targ || !T.c.idx || !T.c.node || !T.c.eval || !T.c.cu || !T.c.cv ||
-        !T.c.ct || !T.acc_all || !T.cnt_all || !rw || !coef0 || !U) {
+        !T.c.ct || !T.c.tot || !T.c.right || !T.acc_all || !T.cnt_all || !rw || !coef0 || !U) {
         st = FT_ERR_NOMEM;
         goto fail;
     }
@@ -1005,20 +1216,15 @@ ft_status ft__ert_train_samples(const ft_shape_model *m, const ft__ert_face *fac
         if (sg->flags & FT__ERT_RESTART)
             for (s = 0; s < ns; s++)
                 ft__ert_realign(m, smp[s].cur);
-        /* weighted residuals in the mean frame */
-        for (s = 0; s < ns; s++) {
-            ft__sample *S = &smp[s];
-            ft__sim Tm = ft__ert_frame(e, T.mean, S->cur);
-            double q = Tm.a * Tm.a + Tm.b * Tm.b;
-            double *r = rw + (size_t)s * FT__SM_DIM;
-            for (i = 0; i < FT__SM_NPTS; i++) {
-                double dx = S->gt[2 * i] - S->cur[2 * i];
-                double dy = S->gt[2 * i + 1] - S->cur[2 * i + 1];
-                r[2 * i] = T.sw[i] * (Tm.a * dx + Tm.b * dy) / q;
-                r[2 * i + 1] = T.sw[i] * (-Tm.b * dx + Tm.a * dy) / q;
-            }
-        }
-        st = ft__stage_basis(rw, ns, e->n_basis, U);
+        /* weighted residuals in the mean frame, their basis, the targets */
+        T.c.sw = T.sw;
+        T.c.mean = T.mean;
+        T.c.rw = rw;
+        T.c.coef0 = coef0;
+        T.c.U = U;
+        T.c.sg = sg;
+        ft__parallel(&T.c, ft__job_residuals, ns, o->threads, T.jobs);
+        st = ft__stage_basis(&T.c, e->n_basis, o->threads, U);
         if (st != FT_OK) {
             ft__set_detail(detail, cap, "cascade stage %d: LAPACK failure", stg);
             goto fail;
@@ -1029,19 +1235,10 @@ ft_status ft__ert_train_samples(const ft_shape_model *m, const ft__ert_face *fac
                     T.sw[i / 2] > 0
                         ? (float)(U[(size_t)k * FT__SM_DIM + i] / T.sw[i / 2])
                         : 0.0f;
-        for (s = 0; s < ns; s++) {
-            const double *r = rw + (size_t)s * FT__SM_DIM;
-            for (k = 0; k < e->n_basis; k++) {
-                const double *u = U + (size_t)k * FT__SM_DIM;
-                double c = 0;
-                for (i = 0; i < FT__SM_DIM; i++)
-                    c += u[i] * r[i];
-                coef0[(size_t)s * e->n_basis + k] = c;
-                T.c.targ[(size_t)s * e->n_basis + k] = (float)c;
-                if (fabs(c) > cmax)
-                    cmax = fabs(c);
-            }
-        }
+        ft__parallel(&T.c, ft__job_project, ns, o->threads, T.jobs);
+        for (i = 0; i < o->threads && i < 8; i++)
+            if (T.jobs[i].mx > cmax)
+                cmax = T.jobs[i].mx;
         sg->leaf_scale = (float)(2.0 * o->shrink * (cmax > 1e-6 ? cmax : 1e-6) / 32767);
         if (!(sg->leaf_scale < 1))
             sg->leaf_scale = 0.5f;
@@ -1056,26 +1253,7 @@ ft_status ft__ert_train_samples(const ft_shape_model *m, const ft__ert_face *fac
                 o->progress(o->user, stg * o->n_trees + k + 1,
                             e->n_stages * o->n_trees);
         }
-        /* move every start by what the stage predicts (the same sums the
-         * fit makes, up to float rounding) */
-        for (s = 0; s < ns; s++) {
-            ft__sample *S = &smp[s];
-            ft__sim Tm = ft__ert_frame(e, T.mean, S->cur);
-            double delta[FT__SM_DIM];
-            memset(delta, 0, sizeof delta);
-            for (k = 0; k < e->n_basis; k++) {
-                double c = coef0[(size_t)s * e->n_basis + k] -
-                           T.c.targ[(size_t)s * e->n_basis + k];
-                const float *b = sg->basis + (size_t)k * FT__SM_DIM;
-                for (i = 0; i < FT__SM_DIM; i++)
-                    delta[i] += c * b[i];
-            }
-            for (i = 0; i < FT__SM_NPTS; i++) {
-                double dx = delta[2 * i], dy = delta[2 * i + 1];
-                S->cur[2 * i] += Tm.a * dx - Tm.b * dy;
-                S->cur[2 * i + 1] += Tm.b * dx + Tm.a * dy;
-            }
-        }
+        ft__parallel(&T.c, ft__job_move, ns, o->threads, T.jobs);
         (void)p;
     }
     ft__ert_quantize(e); /* the leaves as a version 7 file holds them */
@@ -1094,6 +1272,8 @@ fail:
     ft__free(T.c.cu);
     ft__free(T.c.cv);
     ft__free(T.c.ct);
+    ft__free(T.c.tot);
+    ft__free(T.c.right);
     ft__free(T.acc_all);
     ft__free(T.cnt_all);
     ft__free(rw);
