@@ -132,6 +132,10 @@ struct ft__tctx {
     int step;          /* the basis's second moments: every step-th sample */
     double *C;
     ft__ert_stage *sg;
+    /* the stage's split pair prior: exp(-distance / lambda) of features
+     * u, v at pprior[u F + v] */
+    double *pprior;
+    double lambda;
 };
 
 static void ft__job_task(void *ctx, int t)
@@ -530,6 +534,19 @@ static void ft__feat_pos(const ft_shape_model *m, const ft__ert_stage *st, int i
     *y = m->mean[2 * st->anchor[i] + 1] + st->off[2 * i + 1];
 }
 
+/* row u = task of the stage's split pair prior */
+static void ft__task_prior(void *ctx, int u)
+{
+    ft__tctx *c = ctx;
+    double ux, uy, vx, vy;
+    int v;
+    ft__feat_pos(c->m, c->stage, u, &ux, &uy);
+    for (v = 0; v < c->F; v++) {
+        ft__feat_pos(c->m, c->stage, v, &vx, &vy);
+        c->pprior[(size_t)u * c->F + v] = exp(-hypot(ux - vx, uy - vy) / c->lambda);
+    }
+}
+
 /* One tree of stage st (tree index k) on the current targets. Serial: the
  * random draws and the choice of the splits; on the threads, each with the
  * sums in the order a single loop makes them: the split sums (samples in
@@ -560,15 +577,11 @@ static void ft__grow_tree(ft__trainer *T, ft__ert_stage *st, int k)
                 int u = 0, v = 0, tries;
                 size_t ci = (size_t)nd * nc + cand;
                 for (tries = 0; tries < 1000; tries++) {
-                    double ux, uy, vx, vy, dist;
                     u = ft__rng_int(&T->rng, e->n_feat);
                     v = ft__rng_int(&T->rng, e->n_feat);
                     if (u == v)
                         continue;
-                    ft__feat_pos(T->m, st, u, &ux, &uy);
-                    ft__feat_pos(T->m, st, v, &vx, &vy);
-                    dist = hypot(ux - vx, uy - vy);
-                    if (ft__rng_uniform(&T->rng) < exp(-dist / T->o->lambda))
+                    if (ft__rng_uniform(&T->rng) < c->pprior[(size_t)u * c->F + v])
                         break;
                 }
                 c->cu[ci] = (uint16_t)u;
@@ -1199,6 +1212,7 @@ ft_status ft__ert_train_samples(const ft_shape_model *m, const ft__ert_face *fac
     T.c.ct = ft__alloc_array((size_t)256 * o->n_cand, sizeof(int));
     T.c.tot = ft__alloc_array((size_t)256 * e->n_basis, sizeof(double));
     T.c.right = ft__alloc_array((size_t)ns, 1);
+    T.c.pprior = ft__alloc_array((size_t)e->n_feat * e->n_feat, sizeof(double));
     T.acc_all = ft__alloc_array((size_t)o->threads * 256 * o->n_cand * e->n_basis,
                                 sizeof(double));
     T.cnt_all = ft__alloc_array((size_t)o->threads * 256 * o->n_cand, sizeof(int));
@@ -1206,7 +1220,7 @@ ft_status ft__ert_train_samples(const ft_shape_model *m, const ft__ert_face *fac
     coef0 = ft__alloc_array((size_t)ns * e->n_basis, sizeof(double));
     U = ft__alloc_array((size_t)e->n_basis, FT__SM_DIM * sizeof(double));
     if (!T.c.vals || !T.c.targ || !T.c.idx || !T.c.node || !T.c.eval || !T.c.cu || !T.c.cv ||
-        !T.c.ct || !T.c.tot || !T.c.right || !T.acc_all || !T.cnt_all || !rw || !coef0 || !U) {
+        !T.c.ct || !T.c.tot || !T.c.right || !T.c.pprior || !T.acc_all || !T.cnt_all || !rw || !coef0 || !U) {
         st = FT_ERR_NOMEM;
         goto fail;
     }
@@ -1244,6 +1258,8 @@ ft_status ft__ert_train_samples(const ft_shape_model *m, const ft__ert_face *fac
             sg->leaf_scale = 0.5f;
         ft__stage_features(&T, sg, stg);
         T.c.stage = sg;
+        T.c.lambda = o->lambda;
+        ft__parallel_for(e->n_feat, o->threads, ft__task_prior, &T.c);
         ft__parallel(&T.c, ft__job_values, ns, o->threads, T.jobs);
         for (s = 0; s < ns; s++)
             T.c.idx[s] = s;
@@ -1274,6 +1290,7 @@ fail:
     ft__free(T.c.ct);
     ft__free(T.c.tot);
     ft__free(T.c.right);
+    ft__free(T.c.pprior);
     ft__free(T.acc_all);
     ft__free(T.cnt_all);
     ft__free(rw);
