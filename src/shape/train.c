@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/parallel.h"
 #include "shape/lapack.h"
 
 #include "facetoon/detect.h"
@@ -491,6 +492,143 @@ static void ft__prior_add(double *acc, const double *pts, const ft_rect *box)
     acc[3] += 1;
 }
 
+/* faces read and described at a time (ft__shape_train_d) */
+#define FT__TR_CHUNK 32
+
+/* one face of a chunk, as read on a thread */
+typedef struct ft__load_rec {
+    ft_status st;      /* FT_OK, or what failed after the image was read */
+    int loaded;        /* the image was read */
+    int has_box;       /* the detector found the face: its box */
+    ft_rect box;
+    float angle;
+    ft_image *grey;    /* for the cascade, when wanted */
+} ft__load_rec;
+
+typedef struct ft__load_ctx {
+    const ft_shape_model *m;
+    const ft__face_rec *faces;
+    const ft_detector *det;
+    int mirror, want_grey;
+    int f0, nf;        /* the chunk */
+    int n_per;         /* descriptors per face: orientations x levels x points */
+    ft__load_rec *rec; /* FT__TR_CHUNK */
+    float *g;          /* FT__TR_CHUNK x n_per x FT__SM_MAX_DESC */
+    ft__acc *acc;
+} ft__load_ctx;
+
+/* Face f0 + q of the chunk: read, detected (the box overlapping its points
+ * best), and its profiles' descriptors at every level, both orientations
+ * (the mirror: points swapped and the crop flipped). */
+static void ft__task_load_face(void *ctx, int q)
+{
+    ft__load_ctx *c = ctx;
+    const ft_shape_model *m = c->m;
+    const ft__face_rec *fr = &c->faces[c->f0 + q];
+    ft__load_rec *r = &c->rec[q];
+    ft_image *img = NULL;
+    int flip, l, i;
+    memset(r, 0, sizeof *r);
+    if (ft_image_load(fr->img_path, NULL, &img) != FT_OK)
+        return;
+    r->loaded = 1;
+    if (c->det) {
+        ft_detect_opts dop;
+        ft_face *fc = NULL;
+        int nf = 0, k, best = -1;
+        double bi = 0.3;
+        ft_landmarks gt;
+        ft_rect gb;
+        for (k = 0; k < FT__SM_NPTS; k++) {
+            gt.pt[k].x = (float)fr->pts[2 * k];
+            gt.pt[k].y = (float)fr->pts[2 * k + 1];
+        }
+        gb = ft_landmarks_bbox(&gt);
+        ft_detect_opts_init(&dop);
+        dop.find_eyes = 0;
+        if (ft_detect(c->det, img, &dop, &fc, &nf) == FT_OK) {
+            for (k = 0; k < nf; k++) {
+                double v = ft__rect_iou(&fc[k].box, &gb);
+                if (v > bi) {
+                    bi = v;
+                    best = k;
+                }
+            }
+            if (best >= 0) {
+                r->has_box = 1;
+                r->box = fc[best].box;
+                r->angle = fc[best].angle;
+            }
+            ft_faces_free(fc);
+        }
+    }
+    for (flip = 0; flip <= (c->mirror ? 1 : 0); flip++) {
+        ft__sim t = ft__gt_crop(m, fr->pts);
+        ft__sim ti = ft__sim_inverse(&t);
+        double cs[FT__SM_DIM];
+        ft__pyr pyr;
+        ft__src src;
+        for (i = 0; i < FT__SM_NPTS; i++) {
+            int j = flip ? ft_shape_mirror_index(i) : i;
+            double x, y;
+            ft__sim_apply(&ti, fr->pts[2 * j], fr->pts[2 * j + 1], &x, &y);
+            cs[2 * i] = flip ? (m->crop_size - 1) - x : x;
+            cs[2 * i + 1] = y;
+        }
+        if (ft__src_build(img, &t, m->crop_size, m->n_levels, &src) != FT_OK ||
+            ft__pyr_build(m, &src, &t, flip, 0, m->n_levels - 1, NULL, &pyr) != FT_OK) {
+            ft__src_free(&src);
+            ft_image_destroy(img);
+            r->st = FT_ERR_NOMEM;
+            return;
+        }
+        for (l = 0; l < m->n_levels; l++) {
+            const ft__level *L = &pyr.lv[l];
+            double ls[FT__SM_DIM];
+            float strip[64];
+            for (i = 0; i < FT__SM_DIM; i++)
+                ls[i] = ft__to_level(cs[i], l);
+            for (i = 0; i < FT__SM_NPTS; i++) {
+                float *g = c->g + ((size_t)q * c->n_per +
+                                   ((size_t)flip * m->n_levels + l) * FT__SM_NPTS + i) *
+                                      FT__SM_MAX_DESC;
+                if (ft__is_1d(m, l, i)) {
+                    double nx, ny;
+                    int len = 2 * (m->prof_half + 1) + 1;
+                    ft__contour_normal(ls, i, &nx, &ny);
+                    ft__strip_sample(L, ls[2 * i], ls[2 * i + 1], nx, ny, len, strip);
+                    ft__prof1d_at(strip, m->prof_half, len / 2, g);
+                } else {
+                    ft__desc2d(m, L, (int)lround(ls[2 * i]), (int)lround(ls[2 * i + 1]), g);
+                }
+            }
+        }
+        ft__pyr_free(&pyr);
+        ft__src_free(&src);
+    }
+    if (c->want_grey && ft_image_convert(img, 1, &r->grey) != FT_OK)
+        r->st = FT_ERR_NOMEM;
+    ft_image_destroy(img);
+}
+
+/* profile model `task` (level x point): the chunk's descriptors added in
+ * the faces' order, each face's orientations in order */
+static void ft__task_acc_add(void *ctx, int task)
+{
+    ft__load_ctx *c = ctx;
+    const int l = task / FT__SM_NPTS, i = task % FT__SM_NPTS;
+    int q, flip;
+    for (q = 0; q < c->nf; q++) {
+        if (!c->rec[q].loaded || c->rec[q].st != FT_OK)
+            continue;
+        for (flip = 0; flip <= (c->mirror ? 1 : 0); flip++)
+            ft__acc_add(&c->acc[task],
+                        c->g + ((size_t)q * c->n_per +
+                                ((size_t)flip * c->m->n_levels + l) * FT__SM_NPTS + i) *
+                                   FT__SM_MAX_DESC);
+    }
+}
+
 static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *opts,
                          ft_shape_model **out, char *detail, size_t cap)
 {
@@ -501,8 +639,10 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
     double *shapes = NULL, prior_acc[2][4];
     ft__acc *acc = NULL;
     ft__ert_face *ef = NULL;
-    int n = 0, nsh, f, l, i;
+    ft__load_ctx lc;
+    int n = 0, nsh, f, i;
     ft_status st;
+    memset(&lc, 0, sizeof lc);
     if (detail && cap)
         detail[0] = '\0';
     if (!dir || !out)
@@ -592,103 +732,62 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
         ft_detector_load(o.detector_cascade, &det) != FT_OK)
         det = NULL;
 
-    for (f = 0; f < n; f++) {
-        ft_image *img = NULL;
-        int flip;
-        if (o.progress)
-            o.progress(o.user, f, n);
-        if (ft_image_load(faces[f].img_path, NULL, &img) != FT_OK)
-            continue;
-        if (faces[f].has_det)
-            ft__prior_add(prior_acc[1], faces[f].pts, &faces[f].det);
-        if (det) {
-            ft_detect_opts dop;
-            ft_face *fc = NULL;
-            int nf = 0, k, best = -1;
-            double bi = 0.3;
-            ft_landmarks gt;
-            ft_rect gb;
-            for (k = 0; k < FT__SM_NPTS; k++) {
-                gt.pt[k].x = (float)faces[f].pts[2 * k];
-                gt.pt[k].y = (float)faces[f].pts[2 * k + 1];
-            }
-            gb = ft_landmarks_bbox(&gt);
-            ft_detect_opts_init(&dop);
-            dop.find_eyes = 0;
-            if (ft_detect(det, img, &dop, &fc, &nf) == FT_OK) {
-                for (k = 0; k < nf; k++) {
-                    double v = ft__rect_iou(&fc[k].box, &gb);
-                    if (v > bi) {
-                        bi = v;
-                        best = k;
-                    }
-                }
-                if (best >= 0)
-                    ft__prior_add(prior_acc[0], faces[f].pts, &fc[best].box);
-                if (best >= 0 && ef) {
-                    ef[f].has_box = 1;
-                    ef[f].box = fc[best].box;
-                    ef[f].angle = fc[best].angle;
-                }
-                ft_faces_free(fc);
-            }
-        }
-        for (flip = 0; flip <= (o.mirror ? 1 : 0); flip++) {
-            ft__sim t = ft__gt_crop(m, faces[f].pts);
-            ft__sim ti = ft__sim_inverse(&t);
-            double cs[FT__SM_DIM];
-            ft__pyr pyr;
-            ft__src src;
-            for (i = 0; i < FT__SM_NPTS; i++) {
-                int j = flip ? ft_shape_mirror_index(i) : i;
-                double x, y;
-                ft__sim_apply(&ti, faces[f].pts[2 * j], faces[f].pts[2 * j + 1],
-                              &x, &y);
-                cs[2 * i] = flip ? (m->crop_size - 1) - x : x;
-                cs[2 * i + 1] = y;
-            }
-            if (ft__src_build(img, &t, m->crop_size, m->n_levels, &src) != FT_OK ||
-                ft__pyr_build(m, &src, &t, flip, 0, m->n_levels - 1, NULL, &pyr) != FT_OK) {
-                ft__src_free(&src);
-                ft_image_destroy(img);
-                st = FT_ERR_NOMEM;
-                goto fail;
-            }
-            for (l = 0; l < m->n_levels; l++) {
-                const ft__level *L = &pyr.lv[l];
-                double ls[FT__SM_DIM];
-                float g[FT__SM_MAX_DESC], strip[64];
-                for (i = 0; i < FT__SM_DIM; i++)
-                    ls[i] = ft__to_level(cs[i], l);
-                for (i = 0; i < FT__SM_NPTS; i++) {
-                    ft__acc *a = &acc[l * FT__SM_NPTS + i];
-                    if (ft__is_1d(m, l, i)) {
-                        double nx, ny;
-                        int len = 2 * (m->prof_half + 1) + 1;
-                        ft__contour_normal(ls, i, &nx, &ny);
-                        ft__strip_sample(L, ls[2 * i], ls[2 * i + 1], nx, ny,
-                                         len, strip);
-                        ft__prof1d_at(strip, m->prof_half, len / 2, g);
-                    } else {
-                        ft__desc2d(m, L, (int)lround(ls[2 * i]),
-                                   (int)lround(ls[2 * i + 1]), g);
-                    }
-                    ft__acc_add(a, g);
-                }
-            }
-            ft__pyr_free(&pyr);
-            ft__src_free(&src);
-        }
-        if (ef) {
-            if (ft_image_convert(img, 1, &ef[f].grey) != FT_OK) {
-                ft_image_destroy(img);
-                st = FT_ERR_NOMEM;
-                goto fail;
-            }
-            memcpy(ef[f].gt, faces[f].pts, sizeof ef[f].gt);
-        }
-        ft_image_destroy(img);
+    /* the faces FT__TR_CHUNK at a time: read, detected and described on
+     * the threads, then summed in their order (ft__task_load_face,
+     * ft__task_acc_add): the same sums as one face after the other */
+    lc.m = m;
+    lc.faces = faces;
+    lc.det = det;
+    lc.mirror = o.mirror;
+    lc.want_grey = ef != NULL;
+    lc.acc = acc;
+    lc.n_per = (o.mirror ? 2 : 1) * m->n_levels * FT__SM_NPTS;
+    lc.rec = ft__calloc(FT__TR_CHUNK, sizeof *lc.rec);
+    lc.g = ft__alloc_array((size_t)FT__TR_CHUNK * lc.n_per, FT__SM_MAX_DESC * sizeof(float));
+    if (!lc.rec || !lc.g) {
+        st = FT_ERR_NOMEM;
+        goto fail;
     }
+    for (f = 0; f < n; f += FT__TR_CHUNK) {
+        int nf = n - f < FT__TR_CHUNK ? n - f : FT__TR_CHUNK, q;
+        lc.f0 = f;
+        lc.nf = nf;
+        ft__parallel_for(nf, o.threads, ft__task_load_face, &lc);
+        for (q = 0; q < nf; q++) {
+            ft__load_rec *r = &lc.rec[q];
+            if (o.progress)
+                o.progress(o.user, f + q, n);
+            if (r->st != FT_OK && st == FT_OK)
+                st = r->st;
+            if (!r->loaded || st != FT_OK)
+                continue;
+            if (faces[f + q].has_det)
+                ft__prior_add(prior_acc[1], faces[f + q].pts, &faces[f + q].det);
+            if (r->has_box) {
+                ft__prior_add(prior_acc[0], faces[f + q].pts, &r->box);
+                if (ef) {
+                    ef[f + q].has_box = 1;
+                    ef[f + q].box = r->box;
+                    ef[f + q].angle = r->angle;
+                }
+            }
+            if (ef) {
+                ef[f + q].grey = r->grey;
+                r->grey = NULL;
+                memcpy(ef[f + q].gt, faces[f + q].pts, sizeof ef[f + q].gt);
+            }
+        }
+        if (st != FT_OK) {
+            for (q = 0; q < nf; q++)
+                ft_image_destroy(lc.rec[q].grey);
+            goto fail;
+        }
+        ft__parallel_for(m->n_levels * FT__SM_NPTS, o.threads, ft__task_acc_add, &lc);
+    }
+    ft__free(lc.rec);
+    ft__free(lc.g);
+    lc.rec = NULL;
+    lc.g = NULL;
     if (o.progress)
         o.progress(o.user, n, n);
     for (i = 0; i < m->n_levels * FT__SM_NPTS; i++) {
@@ -786,6 +885,8 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
     *out = m;
     return FT_OK;
 fail:
+    ft__free(lc.rec);
+    ft__free(lc.g);
     if (ef) {
         for (f = 0; f < n; f++)
             ft_image_destroy(ef[f].grey);
