@@ -175,6 +175,31 @@ static void test_deterministic(void **state)
     ft_shape_model_destroy(b);
 }
 
+/* The training's work on the threads (faces read and described, split
+ * sums, nodes' sums, sides, leaves, residuals, basis, moves) adds in the
+ * same order whatever the thread count: 1 and 3 threads give the 2-thread
+ * bytes here (the split sums' parts could only move a split on a tie). */
+static void test_deterministic_threads(void **state)
+{
+    static const int threads[] = {1, 3};
+    size_t t;
+    (void)state;
+    for (t = 0; t < sizeof threads / sizeof threads[0]; t++) {
+        ft_shape_train_opts o;
+        ft_shape_model *a = NULL;
+        uint8_t *ba;
+        size_t la;
+        train_opts(7, 1, &o);
+        o.threads = threads[t];
+        assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_OK);
+        assert_int_equal(ft_shape_model_encode(a, &ba, &la), FT_OK);
+        assert_int_equal(la, g_len);
+        assert_memory_equal(ba, g_buf, la);
+        free(ba);
+        ft_shape_model_destroy(a);
+    }
+}
+
 /* The feature sampling and the start shapes are wired: half of each
  * stage's points (the default ert_local) sit around landmark i mod 68
  * within the stage's radius (0.6 mean units on the first stage, shrinking
@@ -1704,6 +1729,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_deterministic_threads),
         cmocka_unit_test(test_train_options),
         cmocka_unit_test(test_fit_improves),
         cmocka_unit_test(test_round_trip),
