@@ -57,7 +57,8 @@
  * failures among the faces whose mirrored/unmirrored disagreement exceeds
  * a few thresholds (what a retry rule would catch). --worst names each
  * variant's failed faces; --dump FILE writes one line per face and variant
- * (name, variant, NME, disagreement, the five component NMEs, then the
+ * (name, variant, NME, disagreement (default: the fit's final one, -1
+ * for the ASM), the five component NMEs, then the
  * 136 point coordinates in C99 hex floats: an exact record for comparing
  * two builds' fits). --300w fits
  * from the 300-W detector boxes of index.csv instead (FT_BOX_300W, no
@@ -437,8 +438,9 @@ int main(int argc, char **argv)
             t0 = ft_bench_cpu_ms();
             if (V->shipped) {
                 fo.method = V->shipped == 2 ? FT_FIT_ERT : FT_FIT_AUTO;
-                if (ft_shape_fit(m, img, &d.box, d.has_eyes ? d.eye : NULL, &fo, &lm) !=
-                    FT_OK) {
+                /* ft_shape_fit, with its final disagreement for the dump */
+                if (ft__shape_fit_spread(m, img, &d.box, d.has_eyes ? d.eye : NULL, &fo,
+                                         &lm, &sp) != FT_OK) {
                     fprintf(stderr, "bench_shape_fit: fit: %s\n", ft_last_error());
                     return 1;
                 }
