@@ -874,67 +874,6 @@ static void test_lost_box(void **state)
     assert_true(e_auto < 0.8 * e_one);
 }
 
-/* FT_FIT_AUTO from a small box on a part of the face away from its centre
- * (on one cheek, beside the nose): the other scales about the box's centre
- * stay there, the shifted starts (up, left, right) reach the face. Where
- * the fit is still unsure the shifted search runs and never makes the
- * fit's ASM match worse; over those faces the error drops; where it is
- * sure, the points are those of the search without shifts, bit for bit. */
-static void test_shifted_starts(void **state)
-{
-    double e_shift = 0, e_none = 0;
-    int f, n = 0;
-    (void)state;
-    for (f = 0; f < NFACES; f++) {
-        char path[600];
-        ft_image *im = NULL;
-        ft_rect gb = ft_landmarks_bbox(&g_gt[f]), box;
-        ft_fit_opts o;
-        ft__ert_cfg c;
-        double a[FT__SM_DIM], b[FT__SM_DIM], spa, spb;
-        ft_landmarks la, lb;
-        int i;
-        snprintf(path, sizeof path, "%s/f%02d.png", g_dir, f);
-        assert_int_equal(ft_image_load(path, NULL, &im), FT_OK);
-        /* a box 0.4 of the face's size on its right cheek */
-        box.w = 0.4f * gb.w;
-        box.h = 0.4f * gb.h;
-        box.x = gb.x + 0.62f * gb.w;
-        box.y = gb.y + 0.45f * gb.h;
-        ft_fit_opts_init(&o);
-        o.box_kind = FT_BOX_300W;
-        ft__ert_cfg_for(g_m, FT_FIT_AUTO, &c);
-        assert_int_equal(c.n_shift, 3);
-        assert_true(c.shift_lost > c.lost && c.lost > 0);
-        assert_int_equal(ft__ert_fit_box_cfg(g_m, im, &box, NULL, &o, &c, a, &spa), FT_OK);
-        /* ft_shape_fit is that configuration */
-        assert_int_equal(ft_shape_fit(g_m, im, &box, NULL, &o, &la), FT_OK);
-        for (i = 0; i < 68; i++) {
-            assert_true(la.pt[i].x == (float)a[2 * i]);
-            assert_true(la.pt[i].y == (float)a[2 * i + 1]);
-        }
-        c.n_shift = 0;
-        assert_int_equal(ft__ert_fit_box_cfg(g_m, im, &box, NULL, &o, &c, b, &spb), FT_OK);
-        for (i = 0; i < 68; i++) {
-            lb.pt[i].x = (float)b[2 * i];
-            lb.pt[i].y = (float)b[2 * i + 1];
-        }
-        if (spb > c.shift_lost) {
-            e_shift += mean_err(&la, &g_gt[f]);
-            e_none += mean_err(&lb, &g_gt[f]);
-            n++;
-        } else {
-            assert_memory_equal(a, b, sizeof a);
-        }
-        ft_image_destroy(im);
-    }
-    print_message("box on the cheek: %d of %d fits still unsure after the scales: "
-                  "%.2f px without the shifted starts, %.2f px with them\n", n,
-                  NFACES, n ? e_none / n : 0, n ? e_shift / n : 0);
-    assert_true(n >= 3);
-    assert_true(e_shift < 0.8 * e_none);
-}
-
 /* ft_shape_fit_face's choice (ft__fit_face_pick): from a box beside the
  * face (on its right half and past it) the default fit ends on the wrong
  * spot; given the right box and a box elsewhere (another face, not
@@ -1775,7 +1714,6 @@ int main(void)
         cmocka_unit_test(test_mirror),
         cmocka_unit_test(test_asm_retry),
         cmocka_unit_test(test_lost_box),
-        cmocka_unit_test(test_shifted_starts),
         cmocka_unit_test(test_fit_face_pick),
         cmocka_unit_test(test_components),
         cmocka_unit_test(test_pts_origin),

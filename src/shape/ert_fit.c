@@ -622,22 +622,6 @@ ft_status ft__ert_fit_box_cfg(const ft_shape_model *m, const ft_image *img,
                 memcpy(out, r2, sizeof r2);
             }
         }
-        /* still lost: the box may sit on a part of the face off its
-         * centre; larger starts moved off the box's centre */
-        for (k = 0; c->shift_lost > 0 && sp > c->shift_lost && k < c->n_shift && k < 4 &&
-                    st == FT_OK;
-             k++) {
-            double r2[FT__SM_DIM], sp2, sp20, cost2;
-            ft__ert_move(box_start, 0, c->shift[k][0], c->shift[k][1], c->shift[k][2],
-                         start);
-            st = ft__ert_fit_start(m, img, box, eyes, o, &c2, start, r2, &sp2, &sp20,
-                                   &cost2);
-            if (st == FT_OK && cost2 < cost) {
-                cost = cost2;
-                sp = sp2;
-                memcpy(out, r2, sizeof r2);
-            }
-        }
     }
     for (k = 0; st == FT_OK && k < c->comp && m->comp; k++)
         ft__ertc_apply_flags(m, m->comp, img, c->comp_skip, out);
@@ -653,38 +637,6 @@ ft_status ft__ert_fit_box(const ft_shape_model *m, const ft_image *img,
     return ft__ert_fit_box_spread(m, img, box, eyes, o, out, NULL);
 }
 
-void ft__ert_cfg_for(const ft_shape_model *m, ft_fit_method method, ft__ert_cfg *c)
-{
-    ft__ert_cfg_init(c);
-    c->n_starts = m->ert->n_starts;
-    c->start_shift = m->ert->start_shift;
-    /* FT_FIT_AUTO: the ASM where the cascade is unsure (FT_FIT_ERT is the
-     * cascade alone) */
-    if (method == FT_FIT_AUTO) {
-        static const float scales[] = FT__ERT_LOST_SCALES;
-        static const float dir[3][2] = {{0, -1}, {-1, 0}, {1, 0}};
-        size_t k;
-        c->asm_refine = m->comp ? FT__ERT_COMP_REFINE : FT__ERT_ASM_REFINE;
-        if (m->comp)
-            c->asm_blend = FT__ERT_COMP_EYES;
-        c->asm_refine_level = m->n_levels - 1;
-        c->lost = FT__ERT_LOST;
-        for (k = 0; k < sizeof scales / sizeof scales[0] && k < 4; k++)
-            c->lost_scale[c->n_lost++] = scales[k];
-        /* up, left, right, in image axes */
-        c->shift_lost = FT__ERT_SHIFT_LOST;
-        for (k = 0; k < 3; k++) {
-            c->shift[k][0] = FT__ERT_SHIFT_SCALE;
-            c->shift[k][1] = FT__ERT_SHIFT * dir[k][0];
-            c->shift[k][2] = FT__ERT_SHIFT * dir[k][1];
-        }
-        c->n_shift = 3;
-        /* ... and the component cascades refine the kept fit (a model
-         * without them: none) */
-        c->comp = 1;
-    }
-}
-
 ft_status ft__ert_fit_box_spread(const ft_shape_model *m, const ft_image *img,
                                  const ft_rect *box, const ft_point *eyes,
                                  const ft_fit_opts *o, ft_landmarks *out,
@@ -693,7 +645,25 @@ ft_status ft__ert_fit_box_spread(const ft_shape_model *m, const ft_image *img,
     ft__ert_cfg c;
     double res[FT__SM_DIM];
     ft_status st;
-    ft__ert_cfg_for(m, o->method, &c);
+    ft__ert_cfg_init(&c);
+    c.n_starts = m->ert->n_starts;
+    c.start_shift = m->ert->start_shift;
+    /* FT_FIT_AUTO: the ASM where the cascade is unsure (FT_FIT_ERT is the
+     * cascade alone) */
+    if (o->method == FT_FIT_AUTO) {
+        static const float scales[] = FT__ERT_LOST_SCALES;
+        size_t k;
+        c.asm_refine = m->comp ? FT__ERT_COMP_REFINE : FT__ERT_ASM_REFINE;
+        if (m->comp)
+            c.asm_blend = FT__ERT_COMP_EYES;
+        c.asm_refine_level = m->n_levels - 1;
+        c.lost = FT__ERT_LOST;
+        for (k = 0; k < sizeof scales / sizeof scales[0] && k < 4; k++)
+            c.lost_scale[c.n_lost++] = scales[k];
+        /* ... and the component cascades refine the kept fit (a model
+         * without them: none) */
+        c.comp = 1;
+    }
     st = ft__ert_fit_box_cfg(m, img, box, eyes, o, &c, res, spread);
     if (st == FT_OK)
         ft__ert_to_lm(res, out);

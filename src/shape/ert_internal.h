@@ -159,19 +159,6 @@ void ft__ert_box_start(const ft_shape_model *m, const ft_rect *box, int kind,
  * with the lowest match cost is kept. */
 #define FT__ERT_LOST 0.03f
 #define FT__ERT_LOST_SCALES {1.5f, 2.2f, 3.0f}
-/* ... and where the kept fit still disagrees by more than
- * FT__ERT_SHIFT_LOST (a box on a part of the face away from its centre: on
- * the mouth, on one cheek) also from the box start scaled by
- * FT__ERT_SHIFT_SCALE and moved up, left and right by FT__ERT_SHIFT x its
- * RMS radius (before the scaling: about 0.45 box widths), each re-fitted
- * the same way, the lowest ASM match cost kept. Held-out training faces
- * (10 of 301 pay): 2 change, both better, one failure less (0.58 ->
- * 0.07); shifts 1.5 / 2.2 and a scale of 3 rescue other single faces and
- * 2.2 sends a profile astray (0.35 -> 1.78): doc/bench-shape.md, seventh
- * session. */
-#define FT__ERT_SHIFT_LOST 0.04f
-#define FT__ERT_SHIFT_SCALE 2.2f
-#define FT__ERT_SHIFT 1.2f
 #define FT__ERT_ASM_EYES 0.5f
 /* With the model's component cascades (ert_comp.h) FT_FIT_AUTO re-fits
  * only above FT__ERT_COMP_REFINE, without the eye blend (within 0.0001
@@ -224,12 +211,6 @@ typedef struct ft__ert_cfg {
                                 keeps the lowest ASM match cost (0: never) */
     int n_lost;
     float lost_scale[4];
-    float shift_lost;        /* after them, a disagreement above this also
-                                fits from the starts shift[0..n_shift)
-                                (scale, shift x, y x the box start's RMS
-                                radius) the same way (0: never) */
-    int n_shift;
-    float shift[4][3];
     int lost_first;          /* 1: lost judged by the disagreement before
                                 the re-fit, 0: by the kept fit's */ /* the re-fit's ASM with all component weights
                                 1: bit 0 refining, bit 1 from the box */
@@ -245,10 +226,6 @@ typedef struct ft__ert_cfg {
 /* The defaults: FT__ERT_PASSES passes, the last one mirrored, one start,
  * no re-tries (asm_retry 0; the ASM-retry settings ready for it). */
 void ft__ert_cfg_init(ft__ert_cfg *c);
-/* The configuration ft_shape_fit uses for a method (FT_FIT_AUTO: the
- * re-fits, the lost and shifted starts, the components; else the cascade
- * alone) with m's cascade. */
-void ft__ert_cfg_for(const ft_shape_model *m, ft_fit_method method, ft__ert_cfg *c);
 
 /* Fit from `start` (image coordinates) with *c into out; *spread (may be
  * NULL) gets the last pass's mirrored/unmirrored disagreement
