@@ -38,6 +38,7 @@ typedef struct ft__ertc_part {
 typedef struct ft__ertc {
     int n;
     ft__ertc_part p[FT__ERTC_MAX];
+    void *block;        /* the parts' arrays (ft__ert_pool), when decoded */
 } ft__ertc;
 
 void ft__ertc_free(ft__ertc *c);

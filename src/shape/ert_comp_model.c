@@ -15,6 +15,7 @@ void ft__ertc_free(ft__ertc *c)
         return;
     for (k = 0; k < c->n; k++)
         ft__ert_free(c->p[k].e);
+    ft__free(c->block);
     ft__free(c);
 }
 
@@ -108,8 +109,11 @@ static ft_status ft__ertc_part_head(const uint8_t *p, size_t left, int k,
     return FT_OK;
 }
 
+/* c NULL: the sizes alone; else every part decoded into c, its arrays
+ * from pool (may be NULL) */
 static ft_status ft__ertc_walk(const uint8_t *buf, size_t len, int version,
-                               ft__ertc *c, char *detail, size_t cap)
+                               ft__ertc *c, ft__ert_pool *pool, char *detail,
+                               size_t cap)
 {
     size_t off = 8;
     uint32_t n;
@@ -143,7 +147,7 @@ static ft_status ft__ertc_walk(const uint8_t *buf, size_t len, int version,
         } else {
             ft__ert *e = NULL;
             int i, a;
-            st = ft__ert_decode(buf + off, el, version, &e, detail, cap);
+            st = ft__ert_decode_in(buf + off, el, version, pool, &e, detail, cap);
             if (st == FT_OK) {
                 c->p[c->n].flags = flags;
                 c->p[c->n].e = e;
@@ -179,20 +183,29 @@ static ft_status ft__ertc_walk(const uint8_t *buf, size_t len, int version,
 ft_status ft__ertc_check_size(const uint8_t *buf, size_t len, int version,
                               char *detail, size_t cap)
 {
-    return ft__ertc_walk(buf, len, version, NULL, detail, cap);
+    return ft__ertc_walk(buf, len, version, NULL, NULL, detail, cap);
 }
 
 ft_status ft__ertc_decode(const uint8_t *buf, size_t len, int version,
                           ft__ertc **out, char *detail, size_t cap)
 {
     ft__ertc *c = ft__calloc(1, sizeof *c);
+    ft__ert_pool pool = {NULL, 0, 0};
     ft_status st;
     *out = NULL;
-    if (!c) {
+    /* The parts' arrays in one pool: each part alone is under 2 MB, so
+     * blocks of their own would get no huge pages. A cascade's arrays take
+     * at most 3 times its section's bytes (int8 leaves and 4-byte splits
+     * widen to 2x; a stage of at least 568 bytes adds at most 448 bytes of
+     * alignment); a part that does not fit gets a block of its own. */
+    if (c && ft__mul_size(len, 3, &pool.cap))
+        pool.base = ft__calloc_big(pool.cap, &c->block);
+    if (!c || !pool.base) {
+        ft__ertc_free(c);
         ft__set_detail(detail, cap, "out of memory");
         return FT_ERR_NOMEM;
     }
-    st = ft__ertc_walk(buf, len, version, c, detail, cap);
+    st = ft__ertc_walk(buf, len, version, c, &pool, detail, cap);
     if (st != FT_OK || c->n == 0) { /* an empty section: no components */
         ft__ertc_free(c);
         return st;

@@ -101,6 +101,16 @@ ft_status ft__ert_encode(const ft__ert *e, int version, uint8_t **buf, size_t *l
 void ft__ert_quantize(ft__ert *e);
 ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
                          ft__ert **out, char *detail, size_t cap);
+/* Room that several cascades' arrays are carved from (the components',
+ * so that their few MB share huge pages): ft__ert_decode_in takes a
+ * cascade's arrays from it while it has room, else a block of their own.
+ * The pool's block outlives the cascades carved from it. */
+typedef struct ft__ert_pool {
+    uint8_t *base;
+    size_t cap, used;
+} ft__ert_pool;
+ft_status ft__ert_decode_in(const uint8_t *buf, size_t len, int version,
+                            ft__ert_pool *pool, ft__ert **out, char *detail, size_t cap);
 /* The section's sizes against its length only (nothing allocated): run
  * before the checksum so that a cut file reads as truncated. used NULL:
  * the section must fill len; else bytes may follow (version 6: the

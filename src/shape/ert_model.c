@@ -37,9 +37,10 @@ static int ft__ert_carve(size_t n, size_t size, size_t *at, size_t *off)
 }
 
 /* Every stage's arrays carved from one zeroed block (ft__calloc_big: the
- * face cascade's 12 MB of trees in huge pages), in two passes: the offsets
- * first (with every size's overflow check), then the pointers. */
-ft_status ft__ert_alloc_stages(ft__ert *e)
+ * face cascade's 12 MB of trees in huge pages) or from the pool's room
+ * (pool may be NULL), in two passes: the offsets first (with every size's
+ * overflow check), then the pointers. */
+static ft_status ft__ert_alloc_stages_in(ft__ert *e, ft__ert_pool *pool)
 {
     size_t at = 0, o[7];
     int s, pass;
@@ -71,10 +72,21 @@ ft_status ft__ert_alloc_stages(ft__ert *e)
             t->thr = (float *)(void *)(base + o[5]);
             t->leaf = (int16_t *)(void *)(base + o[6]);
         }
-        if (!base && !(base = ft__calloc_big(at, &e->block)))
+        if (base)
+            break;
+        if (pool && pool->base && at <= pool->cap - pool->used) {
+            base = pool->base + pool->used;
+            pool->used += at;
+        } else if (!(base = ft__calloc_big(at, &e->block))) {
             return FT_ERR_NOMEM;
+        }
     }
     return FT_OK;
+}
+
+ft_status ft__ert_alloc_stages(ft__ert *e)
+{
+    return ft__ert_alloc_stages_in(e, NULL);
 }
 
 /* ---- leaves of version 7: int8 times a multiplier per tree and basis
@@ -398,6 +410,12 @@ ft_status ft__ert_check_size(const uint8_t *buf, size_t len, int version,
 ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
                          ft__ert **out, char *detail, size_t cap)
 {
+    return ft__ert_decode_in(buf, len, version, NULL, out, detail, cap);
+}
+
+ft_status ft__ert_decode_in(const uint8_t *buf, size_t len, int version,
+                            ft__ert_pool *pool, ft__ert **out, char *detail, size_t cap)
+{
     ft__er r = {buf, len};
     ft__ert *e = NULL;
     ft_status st = FT_OK;
@@ -479,7 +497,7 @@ ft_status ft__ert_decode(const uint8_t *buf, size_t len, int version,
             FT__EFAIL(FT_ERR_CORRUPT, "%zu unexpected bytes after the cascade",
                       q.left);
     }
-    st = ft__ert_alloc_stages(e);
+    st = ft__ert_alloc_stages_in(e, pool);
     if (st != FT_OK)
         FT__EFAIL(st, "out of memory");
     for (s = 0; s < e->n_stages; s++) {
