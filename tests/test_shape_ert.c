@@ -1454,6 +1454,23 @@ static int dark_points(const ft__ert_face *d)
     return n;
 }
 
+/* drawn face f as the cascade training reads it: grey, its points */
+static void load_ert_face(int f, ft__ert_face *out)
+{
+    char path[600];
+    ft_image *im = NULL;
+    int i;
+    memset(out, 0, sizeof *out);
+    snprintf(path, sizeof path, "%s/f%02d.png", g_dir, f);
+    assert_int_equal(ft_image_load(path, NULL, &im), FT_OK);
+    assert_int_equal(ft_image_convert(im, 1, &out->grey), FT_OK);
+    ft_image_destroy(im);
+    for (i = 0; i < 68; i++) {
+        out->gt[2 * i] = g_gt[f].pt[i].x;
+        out->gt[2 * i + 1] = g_gt[f].pt[i].y;
+    }
+}
+
 /* The synthetic variants (ert_augment): each is its face warped with its
  * points (draw_face's dark landmark blobs stay under the moved points, and
  * not under the unmoved ones), turned, stretched and relit differently from
@@ -1473,18 +1490,8 @@ static void test_augment(void **state)
     for (i = 0; i < FT__SM_DIM; i++)
         mean[i] = g_m->mean[i];
     for (f = 0; f < 4; f++) {
-        char path[600];
-        ft_image *im = NULL;
         ft__ert_face src, d0;
-        memset(&src, 0, sizeof src);
-        snprintf(path, sizeof path, "%s/f%02d.png", g_dir, f);
-        assert_int_equal(ft_image_load(path, NULL, &im), FT_OK);
-        assert_int_equal(ft_image_convert(im, 1, &src.grey), FT_OK);
-        ft_image_destroy(im);
-        for (i = 0; i < 68; i++) {
-            src.gt[2 * i] = g_gt[f].pt[i].x;
-            src.gt[2 * i + 1] = g_gt[f].pt[i].y;
-        }
+        load_ert_face(f, &src);
         /* amount 0: the same pixels and points, moved by one shift */
         assert_int_equal(ft__ert_aug_face(&src, mean, 0, 0, 7, f, &d0), FT_OK);
         {
@@ -1621,19 +1628,8 @@ static void test_comp_augment(void **state)
     int f, i;
     char detail[128];
     (void)state;
-    memset(faces, 0, sizeof faces);
-    for (f = 0; f < NFACES; f++) {
-        char path[600];
-        ft_image *im = NULL;
-        snprintf(path, sizeof path, "%s/f%02d.png", g_dir, f);
-        assert_int_equal(ft_image_load(path, NULL, &im), FT_OK);
-        assert_int_equal(ft_image_convert(im, 1, &faces[f].grey), FT_OK);
-        ft_image_destroy(im);
-        for (i = 0; i < 68; i++) {
-            faces[f].gt[2 * i] = g_gt[f].pt[i].x;
-            faces[f].gt[2 * i + 1] = g_gt[f].pt[i].y;
-        }
-    }
+    for (f = 0; f < NFACES; f++)
+        load_ert_face(f, &faces[f]);
     ft__ertc_train_opts_init(&o);
     assert_int_equal(o.n_aug, 2);
     assert_int_equal(o.aug_oversample, 5);
