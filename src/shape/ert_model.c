@@ -36,51 +36,57 @@ static int ft__ert_carve(size_t n, size_t size, size_t *at, size_t *off)
     return 1;
 }
 
-/* Every stage's arrays carved from one zeroed block (ft__calloc_big: the
- * face cascade's 12 MB of trees in huge pages) or from the pool's room
- * (pool may be NULL), in two passes: the offsets first (with every size's
- * overflow check), then the pointers. */
-static ft_status ft__ert_alloc_stages_in(ft__ert *e, ft__ert_pool *pool)
+/* Every stage's arrays laid out one after the other: *bytes gets their
+ * total (0: a size overflows) and, where base is not NULL, the stages'
+ * pointers are set into it. */
+static int ft__ert_lay_out(ft__ert *e, uint8_t *base, size_t *bytes)
 {
     size_t at = 0, o[7];
-    int s, pass;
-    uint8_t *base = NULL;
-    for (pass = 0; pass < 2; pass++) {
-        at = 0;
-        for (s = 0; s < e->n_stages; s++) {
-            ft__ert_stage *t = &e->st[s];
-            size_t ns, nl;
-            if (!ft__mul_size((size_t)t->n_trees, ft__ert_nsplit(e), &ns) ||
-                !ft__mul_size((size_t)t->n_trees, ft__ert_nleaf(e), &nl) ||
-                !ft__mul_size(nl, (size_t)e->n_basis, &nl) ||
-                !ft__ert_carve((size_t)e->n_feat, 1, &at, &o[0]) ||
-                !ft__ert_carve((size_t)e->n_feat * 2, sizeof(float), &at, &o[1]) ||
-                !ft__ert_carve((size_t)e->n_basis * FT__SM_DIM, sizeof(float), &at,
-                               &o[2]) ||
-                !ft__ert_carve(ns, sizeof(uint16_t), &at, &o[3]) ||
-                !ft__ert_carve(ns, sizeof(uint16_t), &at, &o[4]) ||
-                !ft__ert_carve(ns, sizeof(float), &at, &o[5]) ||
-                !ft__ert_carve(nl, sizeof(int16_t), &at, &o[6]))
-                return FT_ERR_NOMEM;
-            if (!base)
-                continue;
-            t->anchor = base + o[0];
-            t->off = (float *)(void *)(base + o[1]);
-            t->basis = (float *)(void *)(base + o[2]);
-            t->fa = (uint16_t *)(void *)(base + o[3]);
-            t->fb = (uint16_t *)(void *)(base + o[4]);
-            t->thr = (float *)(void *)(base + o[5]);
-            t->leaf = (int16_t *)(void *)(base + o[6]);
-        }
-        if (base)
-            break;
-        if (pool && pool->base && at <= pool->cap - pool->used) {
-            base = pool->base + pool->used;
-            pool->used += at;
-        } else if (!(base = ft__calloc_big(at, &e->block))) {
-            return FT_ERR_NOMEM;
-        }
+    int s;
+    for (s = 0; s < e->n_stages; s++) {
+        ft__ert_stage *t = &e->st[s];
+        size_t ns, nl;
+        if (!ft__mul_size((size_t)t->n_trees, ft__ert_nsplit(e), &ns) ||
+            !ft__mul_size((size_t)t->n_trees, ft__ert_nleaf(e), &nl) ||
+            !ft__mul_size(nl, (size_t)e->n_basis, &nl) ||
+            !ft__ert_carve((size_t)e->n_feat, 1, &at, &o[0]) ||
+            !ft__ert_carve((size_t)e->n_feat * 2, sizeof(float), &at, &o[1]) ||
+            !ft__ert_carve((size_t)e->n_basis * FT__SM_DIM, sizeof(float), &at, &o[2]) ||
+            !ft__ert_carve(ns, sizeof(uint16_t), &at, &o[3]) ||
+            !ft__ert_carve(ns, sizeof(uint16_t), &at, &o[4]) ||
+            !ft__ert_carve(ns, sizeof(float), &at, &o[5]) ||
+            !ft__ert_carve(nl, sizeof(int16_t), &at, &o[6]))
+            return 0;
+        if (!base)
+            continue;
+        t->anchor = base + o[0];
+        t->off = (float *)(void *)(base + o[1]);
+        t->basis = (float *)(void *)(base + o[2]);
+        t->fa = (uint16_t *)(void *)(base + o[3]);
+        t->fb = (uint16_t *)(void *)(base + o[4]);
+        t->thr = (float *)(void *)(base + o[5]);
+        t->leaf = (int16_t *)(void *)(base + o[6]);
     }
+    *bytes = at;
+    return 1;
+}
+
+/* Every stage's arrays carved from the pool's room (pool may be NULL) or
+ * else from one zeroed block of their own (ft__calloc_big: the face
+ * cascade's 12 MB of trees in huge pages). */
+static ft_status ft__ert_alloc_stages_in(ft__ert *e, ft__ert_pool *pool)
+{
+    uint8_t *base;
+    size_t at;
+    if (!ft__ert_lay_out(e, NULL, &at))
+        return FT_ERR_NOMEM;
+    if (pool && at <= pool->cap - pool->used) {
+        base = pool->base + pool->used;
+        pool->used += at;
+    } else if (!(base = ft__calloc_big(at, &e->block))) {
+        return FT_ERR_NOMEM;
+    }
+    ft__ert_lay_out(e, base, &at);
     return FT_OK;
 }
 
