@@ -186,28 +186,30 @@ static void ft__job_values(ft__job *j)
     }
 }
 
+/* a memory read hint where the compiler has one (the training's hot loops
+ * read rows of megabyte tables far apart) */
+#if defined(__GNUC__) || defined(__clang__)
+#define FT__PREFETCH(p) __builtin_prefetch(p)
+#else
+#define FT__PREFETCH(p) ((void)(p))
+#endif
+
 /* the feature values and targets of sample eval[q] (q < hi) towards the
  * cache: the split sums read them a block later, rows far apart */
 static inline void ft__prefetch_sample(const ft__tctx *c, int q, int hi)
 {
-#if defined(__GNUC__) || defined(__clang__)
     if (q < hi) {
         int s = c->eval[q];
         const char *r = (const char *)(c->vals + (size_t)s * c->F);
         const char *t = (const char *)(c->targ + (size_t)s * c->P);
         size_t b, nv = sizeof(int16_t) * (size_t)c->F, nt = sizeof(float) * (size_t)c->P;
         for (b = 0; b < nv; b += 64)
-            __builtin_prefetch(r + b);
-        __builtin_prefetch(r + nv - 1);
+            FT__PREFETCH(r + b);
+        FT__PREFETCH(r + nv - 1);
         for (b = 0; b < nt; b += 64)
-            __builtin_prefetch(t + b);
-        __builtin_prefetch(t + nt - 1);
+            FT__PREFETCH(t + b);
+        FT__PREFETCH(t + nt - 1);
     }
-#else
-    (void)c;
-    (void)q;
-    (void)hi;
-#endif
 }
 
 /* right-side sums of every candidate of every node, over eval[lo..hi):
@@ -257,13 +259,11 @@ static void ft__task_tot(void *ctx, int task)
         tot[p] = 0;
     for (q = c->elo[nd]; q < c->ehi[nd]; q++) {
         const float *tg = c->targ + (size_t)c->eval[q] * P;
-#if defined(__GNUC__) || defined(__clang__)
         if (q + 8 < c->ehi[nd]) {
             const float *tn = c->targ + (size_t)c->eval[q + 8] * P;
-            __builtin_prefetch(tn + p0);
-            __builtin_prefetch(tn + p1 - 1);
+            FT__PREFETCH(tn + p0);
+            FT__PREFETCH(tn + p1 - 1);
         }
-#endif
         for (p = p0; p < p1; p++)
             tot[p] += tg[p];
     }
@@ -277,14 +277,12 @@ static void ft__job_sides(ft__job *j)
     for (q = j->lo; q < j->hi; q++) {
         int sm = c->idx[q], nd = c->node[sm];
         const int16_t *vv = c->vals + (size_t)sm * c->F;
-#if defined(__GNUC__) || defined(__clang__)
         if (q + 8 < j->hi) {
             int s8 = c->idx[q + 8], n8 = c->node[s8];
             const int16_t *v8 = c->vals + (size_t)s8 * c->F;
-            __builtin_prefetch(v8 + c->sfa[n8]);
-            __builtin_prefetch(v8 + c->sfb[n8]);
+            FT__PREFETCH(v8 + c->sfa[n8]);
+            FT__PREFETCH(v8 + c->sfb[n8]);
         }
-#endif
         c->right[q] = vv[c->sfa[nd]] - vv[c->sfb[nd]] > c->sthr[nd];
     }
 }
