@@ -486,16 +486,12 @@ static float ft__eye_gain(const ft_driver *d, int k)
 #define FT__EYE_BLINK_SNR 5.0f
 static float ft__eye_noise(const ft_driver *d, int k)
 {
-    float v[FT__EYE_NW], t;
-    int n = d->eye_nw[k] < FT__EYE_NW ? d->eye_nw[k] : FT__EYE_NW, i, j;
+    float v[FT__EYE_NW];
+    int n = d->eye_nw[k] < FT__EYE_NW ? d->eye_nw[k] : FT__EYE_NW;
     if (n == 0)
         return 0.0f;
-    for (i = 0; i < n; i++) {   /* insertion sort */
-        t = d->eye_d2[k][i];
-        for (j = i; j > 0 && v[j - 1] > t; j--)
-            v[j] = v[j - 1];
-        v[j] = t;
-    }
+    memcpy(v, d->eye_d2[k], sizeof(float) * (size_t)n);
+    qsort(v, (size_t)n, sizeof(float), ft__cmpf);
     return v[n / 2] / 1.65f;
 }
 
