@@ -71,3 +71,14 @@ target_link_libraries(test_alloc_loaders PRIVATE PkgConfig::XML2)
 target_compile_definitions(test_shape_versions PRIVATE
   FT_MODEL_UPGRADE="$<TARGET_FILE:ft_model_upgrade>")
 add_dependencies(test_shape_versions ft_model_upgrade)
+# test_cli_camera runs `facetoon drive --camera` against a fake V4L2 webcam:
+# tests/fakecam/fakecam.c, an LD_PRELOAD shim built here only (never
+# installed, never linked into anything) and without the sanitizers, which
+# a preloaded library cannot carry (the test preloads it before libasan).
+add_library(ft_fakecam MODULE ${CMAKE_CURRENT_SOURCE_DIR}/fakecam/fakecam.c)
+set_target_properties(ft_fakecam PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
+target_compile_options(ft_fakecam PRIVATE -fno-sanitize=all)
+target_link_options(ft_fakecam PRIVATE -fno-sanitize=all)
+target_link_libraries(ft_fakecam PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
+target_compile_definitions(test_cli_camera PRIVATE FT_FAKECAM_SO="$<TARGET_FILE:ft_fakecam>")
+add_dependencies(test_cli_camera ft_fakecam)
