@@ -52,6 +52,13 @@ static void ft__drive_sigint(int sig)
     ft__drive_stop = 1;
 }
 
+/* The camera reader's stop function (ft_video_set_stop): Ctrl-C. */
+static int ft__drive_stopped(void *arg)
+{
+    (void)arg;
+    return ft__drive_stop != 0;
+}
+
 typedef struct {
     const char *photo, *video, *camera, *out, *style, *model;
     int fps, size, blink, quiet;
@@ -109,6 +116,7 @@ static int ft__drive_run(const ft__drive_opts *o)
     int rc = FT_EXIT_FAIL, found_any = 0, last_ms = -1, n = 0;
     double fps, t_last = 0.0;
     long total;
+    char cam_stopped[256] = "";
     struct sigaction sa, old_sa;
 
     memset(&aud, 0, sizeof aud);
@@ -147,6 +155,8 @@ static int ft__drive_run(const ft__drive_opts *o)
         rc = ft_cli_fail(src, "%s", ft_last_error());
         goto done;
     }
+    if (o->camera)
+        ft_video_set_stop(r, ft__drive_stopped, NULL);
     fps = ft_video_fps(r);
     ft_anim_opts_init(&ao);
     ao.format = ft_anim_format_from_path(o->out);
@@ -194,9 +204,20 @@ static int ft__drive_run(const ft__drive_opts *o)
             break;
         }
         st = ft_video_read(r, &f, &t);
-        if (st != FT_OK) {
-            if (o->camera && n > 0 && ft__drive_stop)
+        if (st != FT_OK && o->camera) {
+            if (n > 0 && ft__drive_stop)
                 break;
+            if (n == 0 && ft__drive_stop) {
+                rc = ft_cli_fail(src, "interrupted before the camera sent a frame");
+                goto done_sig;
+            }
+            if (n > 0 && st == FT_ERR_IO) {
+                /* unplugged: the recording so far is the user's; keep it */
+                snprintf(cam_stopped, sizeof cam_stopped, "%s", ft_last_error());
+                break;
+            }
+        }
+        if (st != FT_OK) {
             rc = ft_cli_fail(src, "%s", ft_last_error());
             goto done_sig;
         }
@@ -254,6 +275,9 @@ done_sig:
     sigaction(SIGINT, &old_sa, NULL);
     ft_progress_end(prog, rc == FT_EXIT_OK);
     prog = NULL;
+    if (rc == FT_EXIT_OK && cam_stopped[0])
+        fprintf(ft_cli_stderr(), "facetoon: drive: %s: %s; %s ends after %d frames\n", src,
+                cam_stopped, o->out, n);
     if (rc == FT_EXIT_OK && !o->quiet) {
         int lost = ft_driver_lost_frames(d);
         fprintf(ft_cli_stderr(), "facetoon: drive: %s: %d frames, face lost in %d (%.1f%%)\n", o->out,

@@ -149,11 +149,10 @@ static int setup(void **state)
 typedef struct {
     const char *fourcc, *fail, *stop;
     int stop_after;
-    /* send SIGINT when the camera has delivered this many frames (0: never)
-     * and, if wait_phases, at least one frame of each phase of the clip */
-    int sigint_after, wait_phases;
-    /* extra wait (ms) before SIGINT once the frames are there */
-    int sigint_delay_ms;
+    /* send SIGINT when the camera has delivered this many frames and, if
+     * wait_phases, the frames phases_seen() wants, then waited
+     * sigint_delay_ms (both 0: no SIGINT) */
+    int sigint_after, wait_phases, sigint_delay_ms;
     double timeout_s;
 } cam_run;
 
@@ -292,9 +291,10 @@ static void run_camera(const cam_run *cr, cam_result *res, const char *const *ar
             res->rc = -2;
             break;
         }
-        if (cr->sigint_after > 0 && !sent) {
+        if ((cr->sigint_after > 0 || cr->sigint_delay_ms > 0) && !sent) {
             read_log(res);
-            if (res->ndq >= cr->sigint_after && (!cr->wait_phases || phases_seen(res))) {
+            if (res->streamon && res->ndq >= cr->sigint_after &&
+                (!cr->wait_phases || phases_seen(res))) {
                 if (cr->sigint_delay_ms)
                     sleep_ms(cr->sigint_delay_ms);
                 kill(pid, SIGINT);
@@ -418,13 +418,17 @@ static double pair_diff(const cam_result *res, const clip_frames *c, int ka, int
     return best;
 }
 
+/* The device was opened once and closed; after streaming, the stream was
+ * stopped and every buffer unmapped. (libavdevice 59's v4l2 input leaves
+ * its buffers mapped when STREAMON fails; the process exit frees them.) */
 static void expect_clean_close(const cam_result *res)
 {
     assert_int_equal(res->opened, 1);
     assert_int_equal(res->closed, 1);
-    assert_int_equal(res->mmaps, res->munmaps);
-    if (res->streamon)
+    if (res->ndq > 0) {
         assert_int_equal(res->streamoff, 1);
+        assert_int_equal(res->mmaps, res->munmaps);
+    }
 }
 
 /* The one test that checks that the preload takes the device at all. */
@@ -503,11 +507,164 @@ static void test_camera_mp4(void **state)
     free_clip(&c);
 }
 
+/* A toon GIF from the camera: complete, and its last frame starts at the
+ * last camera frame's time (a GIF shows a frame identical to the one
+ * before by showing that one longer, so it may have fewer frames). */
+static void test_camera_gif(void **state)
+{
+    cam_run cr = {0};
+    cam_result res;
+    char out[600];
+    const char *args[] = {"--size", "96", "-o", out, NULL};
+    clip_frames c;
+    int n, lost;
+    (void)state;
+    require_preload();
+    snprintf(out, sizeof out, "%s/live.gif", tmp);
+    remove(out);
+    cr.sigint_after = 14;
+    cr.timeout_s = 60;
+    run_camera(&cr, &res, args);
+    if (res.rc != 0)
+        printf("exit %d: %s", res.rc, res.err);
+    assert_int_equal(res.rc, 0);
+    n = summary(res.err, &lost);
+    assert_int_equal(n, res.ndq);
+    assert_true(n >= 14);
+    expect_clean_close(&res);
+    read_clip(out, &c);
+    assert_true(c.n >= 2 && c.n <= n);
+    assert_float_equal(c.t[0], 0.0, 1e-3);
+    assert_float_equal(c.t[c.n - 1], (double)(res.seq[n - 1] - res.seq[0]) / CAM_FPS, 0.011);
+    free_clip(&c);
+}
+
+/* A camera unplugged while recording (DQBUF fails with EIO or ENODEV, as
+ * uvcvideo does): the recording so far is kept, complete, exit 0, and a
+ * line says why it ended. */
+static void test_camera_unplugged(void **state)
+{
+    static const char *const how[] = {"eio", "enodev"};
+    char out[600];
+    const char *args[] = {"--size", "96", "-o", out, NULL};
+    unsigned i;
+    (void)state;
+    require_preload();
+    for (i = 0; i < 2; i++) {
+        cam_run cr = {0};
+        cam_result res;
+        clip_frames c;
+        int n, lost;
+        snprintf(out, sizeof out, "%s/unplugged_%s.mp4", tmp, how[i]);
+        remove(out);
+        cr.stop = how[i];
+        cr.stop_after = 12;
+        cr.timeout_s = 30;
+        run_camera(&cr, &res, args);
+        if (res.rc != 0)
+            printf("%s: exit %d: %s", how[i], res.rc, res.err);
+        assert_int_equal(res.rc, 0);
+        assert_non_null(strstr(res.err, "the camera stopped"));
+        assert_non_null(strstr(res.err, i == 0 ? "Input/output error" : "No such device"));
+        n = summary(res.err, &lost);
+        assert_int_equal(n, 12);
+        assert_int_equal(res.ndq, 12);
+        expect_clean_close(&res);
+        read_clip(out, &c);
+        assert_int_equal(c.n, 12);
+        assert_float_equal(c.t[11], 11.0 / CAM_FPS, 0.0015);
+        free_clip(&c);
+    }
+}
+
+/* A camera that stops sending frames without an error (frozen): Ctrl-C
+ * still ends the file at once with the frames it sent. */
+static void test_camera_frozen(void **state)
+{
+    cam_run cr = {0};
+    cam_result res;
+    char out[600];
+    const char *args[] = {"--size", "96", "-q", "-o", out, NULL};
+    clip_frames c;
+    (void)state;
+    require_preload();
+    snprintf(out, sizeof out, "%s/frozen.mp4", tmp);
+    remove(out);
+    cr.stop = "stall";
+    cr.stop_after = 10;
+    cr.sigint_after = 10;
+    cr.sigint_delay_ms = 400;
+    cr.timeout_s = 30;
+    run_camera(&cr, &res, args);
+    assert_int_equal(res.rc, 0);
+    assert_true(res.stop_secs < 3.0);
+    assert_string_equal(res.err, ""); /* -q */
+    assert_int_equal(res.ndq, 10);
+    expect_clean_close(&res);
+    read_clip(out, &c);
+    assert_int_equal(c.n, 10);
+    free_clip(&c);
+}
+
+/* Cameras that give no frame: one line, exit 1, no output file (nor its
+ * temporary), the device closed; never a hang. */
+static void expect_camera_fail(const char *what, const cam_run *cr, const char *needle)
+{
+    cam_result res;
+    char out[600];
+    const char *args[] = {"--size", "96", "-o", out, NULL};
+    snprintf(out, sizeof out, "%s/never.mp4", tmp);
+    remove(out);
+    run_camera(cr, &res, args);
+    if (res.rc != 1 || ft_test_count_lines(res.err) != 1 || !strstr(res.err, needle))
+        printf("%s: exit %d, stderr: %s", what, res.rc, res.err);
+    assert_int_equal(res.rc, 1);
+    assert_int_equal(ft_test_count_lines(res.err), 1);
+    assert_non_null(strstr(res.err, needle));
+    assert_int_not_equal(access(out, F_OK), 0);
+    assert_int_equal(ft_test_temps_left(), 0);
+    expect_clean_close(&res);
+}
+
+static void test_camera_bad(void **state)
+{
+    cam_run cr;
+    (void)state;
+    require_preload();
+    /* STREAMON refused (a USB camera without the bandwidth: ENOSPC) */
+    memset(&cr, 0, sizeof cr);
+    cr.fail = "streamon";
+    cr.timeout_s = 20;
+    expect_camera_fail("streamon", &cr, "cannot open the camera: No space left on device");
+    /* a pixel format libavdevice cannot use */
+    memset(&cr, 0, sizeof cr);
+    cr.fourcc = "XXXX";
+    cr.timeout_s = 20;
+    expect_camera_fail("unknown pixel format", &cr, "cannot open the camera");
+    /* unplugged before its first frame */
+    memset(&cr, 0, sizeof cr);
+    cr.stop = "eio";
+    cr.stop_after = 0;
+    cr.timeout_s = 20;
+    expect_camera_fail("unplugged at once", &cr, "Input/output error");
+    /* no frame ever, then Ctrl-C */
+    memset(&cr, 0, sizeof cr);
+    cr.stop = "stall";
+    cr.stop_after = 0;
+    cr.sigint_delay_ms = 1000;
+    cr.timeout_s = 20;
+    expect_camera_fail("interrupted before a frame", &cr, "interrupted");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_camera_preload),
         cmocka_unit_test(test_camera_mp4),
+        cmocka_unit_test(test_camera_gif),
+        cmocka_unit_test(test_camera_unplugged),
+        cmocka_unit_test(test_camera_frozen),
+        cmocka_unit_test(test_camera_bad),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);
     FT_TEST_REQUIRE_PATH(FT_CLI);

@@ -7,6 +7,7 @@
 #include <string.h>
 #include <strings.h>
 #include <sys/stat.h>
+#include <time.h>
 
 #include <libavcodec/avcodec.h>
 #include <libavdevice/avdevice.h>
@@ -32,6 +33,10 @@ struct ft_video_reader {
     int eof_sent;
     double t_last;
     long nread;
+    /* camera */
+    int camera;
+    int (*stop)(void *);
+    void *stop_arg;
     /* folder */
     char **files;
     int nfiles, next;
@@ -163,6 +168,17 @@ ft_status ft__avm_video_open(const char *path, ft_video_source src, double fps,
             goto fail;
         }
     }
+    if (src == FT_VIDEO_CAMERA) {
+        /* non-blocking: libavdevice retries a capture wait a signal
+         * interrupts, so a camera that sends nothing could not be left */
+        r->camera = 1;
+        r->fc = avformat_alloc_context();
+        if (!r->fc) {
+            st = FT_ERR_NOMEM;
+            goto fail;
+        }
+        r->fc->flags |= AVFMT_FLAG_NONBLOCK;
+    }
     err = avformat_open_input(&r->fc, path, ifmt, NULL);
     if (err < 0) {
         ft__av_detail(detail, cap, src == FT_VIDEO_CAMERA ? "cannot open the camera"
@@ -171,7 +187,9 @@ ft_status ft__avm_video_open(const char *path, ft_video_source src, double fps,
         st = src == FT_VIDEO_CAMERA ? FT_ERR_IO : FT_ERR_FORMAT;
         goto fail;
     }
-    err = avformat_find_stream_info(r->fc, NULL);
+    /* the v4l2 input knows its stream from the device (codec, size, rate);
+     * probing it would wait for frames */
+    err = r->camera ? 0 : avformat_find_stream_info(r->fc, NULL);
     if (err < 0) {
         ft__av_detail(detail, cap, "cannot read the stream information", err);
         st = FT_ERR_FORMAT;
@@ -242,6 +260,14 @@ double ft__avm_video_duration(const ft_video_reader *r)
     if (r->fc && r->fc->duration > 0)
         return r->fc->duration / (double)AV_TIME_BASE;
     return 0.0;
+}
+
+void ft__avm_video_set_stop(ft_video_reader *r, int (*stop)(void *), void *arg)
+{
+    if (r) {
+        r->stop = stop;
+        r->stop_arg = arg;
+    }
 }
 
 void ft__avm_video_close(ft_video_reader *r)
@@ -365,6 +391,21 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
         if (r->eof_sent)
             return FT_OK;
         err = av_read_frame(r->fc, r->pkt);
+        if (r->camera && err == AVERROR(EAGAIN)) {
+            /* no frame yet: wait a few ms (a camera sends one every 8-200) */
+            struct timespec ts = {0, 4000000L};
+            if (r->stop && r->stop(r->stop_arg)) {
+                ft__set_detail(detail, cap, "interrupted");
+                return FT_ERR_CANCELLED;
+            }
+            nanosleep(&ts, NULL);
+            continue;
+        }
+        if (r->camera && err < 0 && err != AVERROR_EOF) {
+            ft__av_detail(detail, cap, r->nread > 0 ? "the camera stopped" : "cannot read the camera",
+                          err);
+            return FT_ERR_IO;
+        }
         if (err == AVERROR_EOF || (err < 0 && r->nread > 0 && err != AVERROR(EAGAIN))) {
             r->eof_sent = 1;
             avcodec_send_packet(r->cc, NULL);

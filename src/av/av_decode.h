@@ -26,8 +26,11 @@ ft_status ft_video_open(const char *path, ft_video_source src, double fps,
                         ft_video_reader **out);
 /* Next frame: FT_OK and *frame (RGB, owned by the reader, valid until the
  * next call) shown from *t seconds after the first frame; *frame NULL at
- * the end. Errors: FT_ERR_CORRUPT (undecodable data), FT_ERR_IO,
- * FT_ERR_NOMEM, FT_ERR_FORMAT (a folder frame); ft_last_error() says more. */
+ * the end. A camera has no end: the call waits for its next frame. Errors:
+ * FT_ERR_CORRUPT (undecodable data), FT_ERR_IO (for a camera also when it
+ * stops sending, e.g. unplugged: "the camera stopped: ..."), FT_ERR_NOMEM,
+ * FT_ERR_FORMAT (a folder frame), FT_ERR_CANCELLED (the stop function of
+ * ft_video_set_stop said stop); ft_last_error() says more. */
 ft_status ft_video_read(ft_video_reader *r, const ft_image **frame, double *t);
 /* The stream's nominal frame rate (> 0), and its frame count when known
  * (0 otherwise); duration in seconds (0 unknown). */
@@ -35,6 +38,11 @@ double ft_video_fps(const ft_video_reader *r);
 long ft_video_frame_count(const ft_video_reader *r);
 double ft_video_duration(const ft_video_reader *r);
 void ft_video_close(ft_video_reader *r);   /* NULL is a no-op */
+/* While ft_video_read waits for a camera's next frame (a camera may send
+ * none for a long time, or ever), it calls stop(arg) every few
+ * milliseconds on the reading thread; nonzero ends the wait with
+ * FT_ERR_CANCELLED. stop NULL (the default) waits for ever. */
+void ft_video_set_stop(ft_video_reader *r, int (*stop)(void *), void *arg);
 
 /* Decode the first audio stream of a media file into interleaved float
  * (1 or 2 channels, the stream's rate). FT_OK with out->frames 0 when the

@@ -83,6 +83,7 @@ typedef struct ft_av_module {
     void (*video_close)(ft_video_reader *r);
     ft_status (*read_audio)(const char *path, ft_audio *out, char *detail,
                             size_t cap);
+    void (*video_set_stop)(ft_video_reader *r, int (*stop)(void *), void *arg);
     /* new members go here */
 } ft_av_module;
 
@@ -112,6 +113,7 @@ double ft__avm_video_fps(const ft_video_reader *r);
 long ft__avm_video_frame_count(const ft_video_reader *r);
 double ft__avm_video_duration(const ft_video_reader *r);
 void ft__avm_video_close(ft_video_reader *r);
+void ft__avm_video_set_stop(ft_video_reader *r, int (*stop)(void *), void *arg);
 ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail,
                              size_t cap);
 

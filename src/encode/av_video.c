@@ -54,6 +54,13 @@ void ft_video_close(ft_video_reader *r)
         m->video_close(r);
 }
 
+void ft_video_set_stop(ft_video_reader *r, int (*stop)(void *), void *arg)
+{
+    const ft_av_module *m = r ? ft__av_module_get(NULL, 0) : NULL;
+    if (m && m->size > offsetof(ft_av_module, video_set_stop) && m->video_set_stop)
+        m->video_set_stop(r, stop, arg);
+}
+
 ft_status ft_av_read_audio(const char *path, ft_audio *out)
 {
     char detail[FT__ERR_CAP] = "";
