@@ -21,7 +21,8 @@ static void ft__drive_help(void)
            "tracked, the performer's eye, brow and mouth openings and head roll are\n"
            "measured against their rest values and the portrait follows them. OUT keeps the\n"
            "driver's frame count and timing and, for .mp4/.webm, its audio track.\n"
-           "A camera is read until Ctrl-C, which ends the file cleanly.\n\n"
+           "A camera is read until Ctrl-C, which ends the file cleanly; so does a\n"
+           "camera unplugged while recording (a line says so).\n\n"
            "  -o, --output OUT    .gif .mp4 .webm .webp, or a folder of PNG frames\n"
            "      --video DRIVER  the performer's video or folder of frames\n"
            "      --camera DEV    a V4L2 webcam instead (e.g. /dev/video0)\n"
@@ -248,6 +249,9 @@ static int ft__drive_run(const ft__drive_opts *o)
         t_last = t;
         n++;
         ft_progress_step(prog, 1);
+        if (o->camera && n == 1 && !o->quiet)
+            fprintf(ft_cli_stderr(), "facetoon: drive: recording from %s to %s (Ctrl-C ends)\n",
+                    src, o->out);
     }
     if (n == 0) {
         rc = ft_cli_fail(src, "the video has no frames");

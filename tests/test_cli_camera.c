@@ -23,7 +23,7 @@
  * 0-8 and 26-29, the eyes shut in 11-13, the mouth open in 20-22) */
 #define CLIP_N 30
 
-static char tmp[512], dev[600], raw[600], logp[600];
+static char tmp[512], dev[600], raw[600], mjpg[600], logp[600];
 
 static double now_s(void)
 {
@@ -57,51 +57,69 @@ static uint8_t clamp8(double v)
     return (uint8_t)(v < 0 ? 0 : v > 255 ? 255 : lround(v));
 }
 
-/* The driver clip as the camera's raw frames: each RGB frame centred on a
+/* The driver clip as the camera's frames: each RGB frame centred on a
  * grey CAM_W x CAM_H frame, in YUYV (BT.601, limited range: what a webcam
- * sends and what libswscale assumes for it). */
-static int write_raw_frames(const char *clip, const char *path)
+ * sends and what libswscale assumes for it) to `path` and as JPEG (a
+ * 4-byte little-endian length, then the bytes: the shim's MJPG frames) to
+ * `jpath`. */
+static int write_camera_frames(const char *clip, const char *path, const char *jpath)
 {
     ft_video_reader *r = NULL;
+    ft_image *full = NULL;
     const ft_image *f;
     double t;
     int n = 0;
     uint8_t *yuyv = malloc((size_t)CAM_W * CAM_H * 2);
-    FILE *out = fopen(path, "wb");
+    FILE *out = fopen(path, "wb"), *jout = fopen(jpath, "wb");
     assert_non_null(yuyv);
     assert_non_null(out);
+    assert_non_null(jout);
+    assert_int_equal(ft_image_create(CAM_W, CAM_H, 3, &full), FT_OK);
     assert_int_equal(ft_video_open(clip, FT_VIDEO_FILE, 25.0, &r), FT_OK);
     while (ft_video_read(r, &f, &t) == FT_OK && f) {
-        int x, y, ox = (CAM_W - f->width) / 2, oy = (CAM_H - f->height) / 2;
+        int x, y, c, ox = (CAM_W - f->width) / 2, oy = (CAM_H - f->height) / 2;
+        uint8_t *jpg = NULL, len4[4];
+        size_t jlen = 0;
         assert_true(f->width <= CAM_W && f->height <= CAM_H);
         for (y = 0; y < CAM_H; y++)
+            for (x = 0; x < CAM_W; x++)
+                for (c = 0; c < 3; c++) {
+                    int sx = x - ox, sy = y - oy;
+                    ft_image_px(full, x, y)[c] =
+                        sx >= 0 && sy >= 0 && sx < f->width && sy < f->height
+                            ? ft_image_px(f, sx, sy)[c]
+                            : 110;
+                }
+        for (y = 0; y < CAM_H; y++)
             for (x = 0; x < CAM_W; x += 2) {
-                double rgb[2][3], u = 128, v = 128;
-                int i, c;
+                uint8_t *d = yuyv + ((size_t)y * CAM_W + x) * 2;
+                double u = 128, v = 128;
+                int i;
                 for (i = 0; i < 2; i++) {
-                    int sx = x + i - ox, sy = y - oy;
-                    for (c = 0; c < 3; c++)
-                        rgb[i][c] = sx >= 0 && sy >= 0 && sx < f->width && sy < f->height
-                                        ? ft_image_px(f, sx, sy)[c]
-                                        : 110.0;
+                    const uint8_t *p = ft_image_px(full, x + i, y);
+                    double R = p[0], G = p[1], B = p[2];
+                    d[i * 2] = clamp8(16 + (65.481 * R + 128.553 * G + 24.966 * B) / 255.0);
+                    u += (-37.797 * R - 74.203 * G + 112.0 * B) / 255.0 / 2;
+                    v += (112.0 * R - 93.786 * G - 18.214 * B) / 255.0 / 2;
                 }
-                for (i = 0; i < 2; i++) {
-                    double yy = 16 + (65.481 * rgb[i][0] + 128.553 * rgb[i][1] +
-                                      24.966 * rgb[i][2]) / 255.0;
-                    yuyv[((size_t)y * CAM_W + x) * 2 + (size_t)i * 2] = clamp8(yy);
-                    u += (-37.797 * rgb[i][0] - 74.203 * rgb[i][1] + 112.0 * rgb[i][2]) /
-                                   255.0 / 2;
-                    v += (112.0 * rgb[i][0] - 93.786 * rgb[i][1] - 18.214 * rgb[i][2]) /
-                                   255.0 / 2;
-                }
-                yuyv[((size_t)y * CAM_W + x) * 2 + 1] = clamp8(u);
-                yuyv[((size_t)y * CAM_W + x) * 2 + 3] = clamp8(v);
+                d[1] = clamp8(u);
+                d[3] = clamp8(v);
             }
         assert_int_equal(fwrite(yuyv, (size_t)CAM_W * CAM_H * 2, 1, out), 1);
+        assert_int_equal(ft_image_encode_jpeg(full, 90, &jpg, &jlen), FT_OK);
+        len4[0] = (uint8_t)jlen;
+        len4[1] = (uint8_t)(jlen >> 8);
+        len4[2] = (uint8_t)(jlen >> 16);
+        len4[3] = (uint8_t)(jlen >> 24);
+        assert_int_equal(fwrite(len4, 4, 1, jout), 1);
+        assert_int_equal(fwrite(jpg, jlen, 1, jout), 1);
+        ft_free(jpg);
         n++;
     }
     ft_video_close(r);
+    ft_image_destroy(full);
     fclose(out);
+    fclose(jout);
     free(yuyv);
     return n;
 }
@@ -114,6 +132,7 @@ static int setup(void **state)
     snprintf(tmp, sizeof tmp, "%s", ft_test_tmpdir());
     snprintf(dev, sizeof dev, "%s/video0", tmp);
     snprintf(raw, sizeof raw, "%s/camera.yuyv", tmp);
+    snprintf(mjpg, sizeof mjpg, "%s/camera.mjpg", tmp);
     snprintf(logp, sizeof logp, "%s/camera.log", tmp);
     snprintf(clip, sizeof clip, "%s/performer.mp4", tmp);
     snprintf(tl, sizeof tl, "%s/performer.json", tmp);
@@ -135,7 +154,7 @@ static int setup(void **state)
     remove(clip);
     if (run("animate %s --timeline %s --style photo --size 200 -q -o %s", SAMPLE, tl, clip))
         return -1;
-    if (write_raw_frames(clip, raw) != CLIP_N) {
+    if (write_camera_frames(clip, raw, mjpg) != CLIP_N) {
         printf("the driver clip does not have %d frames\n", CLIP_N);
         return -1;
     }
@@ -260,7 +279,8 @@ static void run_camera(const cam_run *cr, cam_result *res, const char *const *ar
         snprintf(asan, sizeof asan, "%s%sverify_asan_link_order=0", a ? a : "", a && *a ? ":" : "");
         setenv("ASAN_OPTIONS", asan, 1);
         setenv("FT_FAKECAM_PATH", dev, 1);
-        setenv("FT_FAKECAM_FRAMES", raw, 1);
+        setenv("FT_FAKECAM_FRAMES",
+               cr->fourcc && !strcmp(cr->fourcc, "MJPG") ? mjpg : raw, 1);
         snprintf(num, sizeof num, "%dx%d", CAM_W, CAM_H);
         setenv("FT_FAKECAM_SIZE", num, 1);
         snprintf(num, sizeof num, "%d", CAM_FPS);
@@ -459,7 +479,7 @@ static void test_camera_preload(void **state)
 
 /* Record until SIGINT: a complete MP4 with every frame the camera
  * delivered, at the camera's timestamps, moving as the performer does. */
-static void test_camera_mp4(void **state)
+static void check_recording(const char *fourcc, const char *name)
 {
     cam_run cr = {0};
     cam_result res;
@@ -468,9 +488,9 @@ static void test_camera_mp4(void **state)
     clip_frames c;
     int n, lost, i;
     double rest_max, eyes_min, mouth_min;
-    (void)state;
     require_preload();
-    snprintf(out, sizeof out, "%s/live.mp4", tmp);
+    cr.fourcc = fourcc;
+    snprintf(out, sizeof out, "%s/%s", tmp, name);
     remove(out);
     cr.sigint_after = CLIP_N + 2;
     cr.wait_phases = 1;
@@ -498,13 +518,26 @@ static void test_camera_mp4(void **state)
     rest_max = fmax(pair_diff(&res, &c, 4, 8, 8, 1), pair_diff(&res, &c, 26, 29, 29, 1));
     eyes_min = pair_diff(&res, &c, 8, 11, 13, 0);
     mouth_min = pair_diff(&res, &c, 16, 20, 22, 0);
-    printf("camera: %d frames (%d dropped by the camera), lost %d; difference to the rest "
-           "frame before: rest %.2f, eyes shut %.2f, mouth open %.2f\n", n, res.ndrop, lost,
+    printf("camera %s: %d frames (%d dropped by the camera), lost %d; difference to the rest "
+           "frame before: rest %.2f, eyes shut %.2f, mouth open %.2f\n", fourcc, n, res.ndrop, lost,
            rest_max, eyes_min, mouth_min);
     assert_true(rest_max >= 0 && eyes_min >= 0 && mouth_min >= 0);
     assert_true(eyes_min > 2 * rest_max + 1.0);
     assert_true(mouth_min > 2 * rest_max + 1.0);
     free_clip(&c);
+}
+
+static void test_camera_mp4(void **state)
+{
+    (void)state;
+    check_recording("YUYV", "live.mp4");
+}
+
+/* A camera that sends JPEG frames (most webcams above 640 x 480) */
+static void test_camera_mjpeg(void **state)
+{
+    (void)state;
+    check_recording("MJPG", "live_mjpeg.mp4");
 }
 
 /* A toon GIF from the camera: complete, and its last frame starts at the
@@ -661,6 +694,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_camera_preload),
         cmocka_unit_test(test_camera_mp4),
+        cmocka_unit_test(test_camera_mjpeg),
         cmocka_unit_test(test_camera_gif),
         cmocka_unit_test(test_camera_unplugged),
         cmocka_unit_test(test_camera_frozen),

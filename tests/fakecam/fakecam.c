@@ -16,7 +16,9 @@
  * with EINTR), or fails with EAGAIN on a descriptor opened O_NONBLOCK.
  * Frame k's pixels are frame k mod N of FT_FAKECAM_FRAMES, raw frames of
  * FT_FAKECAM_SIZE (WxH) in FT_FAKECAM_FOURCC (default YUYV, 2 bytes a
- * pixel) one after the other; the test writes them.
+ * pixel) one after the other; for MJPG (a compressed camera) each frame is
+ * a 4-byte little-endian length and that many bytes of JPEG. The test
+ * writes them.
  *
  * Environment:
  *   FT_FAKECAM_PATH    the device path (required; nothing is faked without)
@@ -77,6 +79,7 @@ static struct {
     size_t frame_bytes, buf_bytes;
     uint8_t *frames;        /* the raw frames file */
     size_t nframes;
+    size_t *frame_off, *frame_len; /* MJPG: each frame in frames */
     int nbuf, streaming;
     fc_buffer buf[FC_MAXBUF];
     int order_next;
@@ -148,23 +151,50 @@ static int fc_setup(void)
     if (logp && *logp && !fc.log)
         fc.log = fopen(logp, "a");
     free(fc.frames);
+    free(fc.frame_off);
+    free(fc.frame_len);
     fc.frames = NULL;
+    fc.frame_off = fc.frame_len = NULL;
     fc.nframes = 0;
     if (frames && *frames) {
         FILE *f = fopen(frames, "rb");
         long len;
+        size_t got;
         if (!f)
             return -1;
         fseek(f, 0, SEEK_END);
         len = ftell(f);
         fseek(f, 0, SEEK_SET);
-        fc.nframes = len > 0 ? (size_t)len / fc.frame_bytes : 0;
-        fc.frames = fc.nframes ? malloc(fc.nframes * fc.frame_bytes) : NULL;
-        if (!fc.frames || fread(fc.frames, fc.frame_bytes, fc.nframes, f) != fc.nframes) {
-            fclose(f);
-            return -1;
-        }
+        fc.frames = len > 0 ? malloc((size_t)len) : NULL;
+        got = fc.frames ? fread(fc.frames, 1, (size_t)len, f) : 0;
         fclose(f);
+        if (!fc.frames || got != (size_t)len)
+            return -1;
+        if (fc.fourcc == V4L2_PIX_FMT_MJPEG) {
+            size_t pos = 0, cap = 0;
+            while (pos + 4 <= got) {
+                size_t n = fc.frames[pos] | (size_t)fc.frames[pos + 1] << 8 |
+                           (size_t)fc.frames[pos + 2] << 16 | (size_t)fc.frames[pos + 3] << 24;
+                if (n == 0 || n > got - pos - 4)
+                    return -1;
+                if (fc.nframes == cap) {
+                    cap = cap ? cap * 2 : 64;
+                    fc.frame_off = realloc(fc.frame_off, cap * sizeof *fc.frame_off);
+                    fc.frame_len = realloc(fc.frame_len, cap * sizeof *fc.frame_len);
+                    if (!fc.frame_off || !fc.frame_len)
+                        return -1;
+                }
+                fc.frame_off[fc.nframes] = pos + 4;
+                fc.frame_len[fc.nframes++] = n;
+                if (n > fc.frame_bytes)
+                    return -1; /* over the buffer size */
+                pos += 4 + n;
+            }
+        } else {
+            fc.nframes = got / fc.frame_bytes;
+        }
+        if (fc.nframes == 0)
+            return -1;
     }
     fc.nbuf = 0;
     fc.streaming = 0;
@@ -333,17 +363,18 @@ static void fc_advance(void)
                 pick = i;
         if (pick >= 0) {
             fc_buffer *b = &fc.buf[pick];
+            size_t k = fc.nframes ? (size_t)(fc.next_frame % (long)fc.nframes) : 0;
+            size_t off = fc.frame_off ? fc.frame_off[k] : k * fc.frame_bytes;
+            size_t len = fc.frame_len ? fc.frame_len[k] : fc.frame_bytes;
             if (b->map) {
                 if (fc.nframes)
-                    memcpy(b->map,
-                           fc.frames + (size_t)(fc.next_frame % (long)fc.nframes) * fc.frame_bytes,
-                           fc.frame_bytes);
+                    memcpy(b->map, fc.frames + off, len);
                 else
-                    memset(b->map, 128, fc.frame_bytes);
+                    memset(b->map, 128, len);
             }
             b->state = FC_DONE;
             b->seq = (uint32_t)fc.next_frame;
-            b->bytes = (uint32_t)fc.frame_bytes;
+            b->bytes = (uint32_t)len;
             b->ts.tv_sec = (time_t)t;
             b->ts.tv_usec = (suseconds_t)((t - (double)b->ts.tv_sec) * 1e6);
             b->order = fc.order_next++;
@@ -385,7 +416,7 @@ static void fc_set_pix(struct v4l2_pix_format *p)
     p->height = (uint32_t)fc.h;
     p->pixelformat = fc.fourcc;
     p->field = V4L2_FIELD_NONE;
-    p->bytesperline = (uint32_t)fc.w * 2;
+    p->bytesperline = fc.fourcc == V4L2_PIX_FMT_MJPEG ? 0 : (uint32_t)fc.w * 2;
     p->sizeimage = (uint32_t)fc.frame_bytes;
     p->colorspace = V4L2_COLORSPACE_SRGB;
 }
@@ -470,7 +501,7 @@ static int fc_ioctl(unsigned long req, void *arg)
         struct v4l2_fmtdesc *d = arg;
         if (d->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || d->index != 0)
             return EINVAL;
-        d->flags = 0;
+        d->flags = fc.fourcc == V4L2_PIX_FMT_MJPEG ? V4L2_FMT_FLAG_COMPRESSED : 0;
         d->pixelformat = fc.fourcc;
         snprintf((char *)d->description, sizeof d->description, "fake camera format");
         return 0;
@@ -665,6 +696,8 @@ __attribute__((destructor)) static void fc_fini(void)
 {
     fc_unmap_all();
     free(fc.frames);
+    free(fc.frame_off);
+    free(fc.frame_len);
     fc.frames = NULL;
     if (fc.log)
         fclose(fc.log);
