@@ -124,23 +124,30 @@ static int write_camera_frames(const char *clip, const char *path, const char *j
     return n;
 }
 
-static int setup(void **state)
+/* The test folder's paths and the device node: any file (stat() must
+ * find it). */
+static int init_paths(void)
 {
-    char clip[600], tl[600];
     FILE *f;
-    (void)state;
     snprintf(tmp, sizeof tmp, "%s", ft_test_tmpdir());
     snprintf(dev, sizeof dev, "%s/video0", tmp);
     snprintf(raw, sizeof raw, "%s/camera.yuyv", tmp);
     snprintf(mjpg, sizeof mjpg, "%s/camera.mjpg", tmp);
     snprintf(logp, sizeof logp, "%s/camera.log", tmp);
-    snprintf(clip, sizeof clip, "%s/performer.mp4", tmp);
-    snprintf(tl, sizeof tl, "%s/performer.json", tmp);
-    /* the device node: any file (stat() must find it) */
     f = fopen(dev, "w");
     if (!f)
         return -1;
     fclose(f);
+    return 0;
+}
+
+static int setup(void **state)
+{
+    char clip[600], tl[600];
+    FILE *f;
+    (void)state;
+    snprintf(clip, sizeof clip, "%s/performer.mp4", tmp);
+    snprintf(tl, sizeof tl, "%s/performer.json", tmp);
     f = fopen(tl, "w");
     if (!f)
         return -1;
@@ -173,6 +180,9 @@ typedef struct {
      * sigint_delay_ms (both 0: no SIGINT) */
     int sigint_after, wait_phases, sigint_delay_ms;
     double timeout_s;
+    /* the leak checker of a sanitized build ignores libavdevice's leaks
+     * (tests/fakecam/lsan.supp: its v4l2 input's, when STREAMON fails) */
+    int libav_leaks;
 } cam_run;
 
 typedef struct {
@@ -278,6 +288,10 @@ static void run_camera(const cam_run *cr, cam_result *res, const char *const *ar
         /* a sanitized tool wants libasan first in the library list */
         snprintf(asan, sizeof asan, "%s%sverify_asan_link_order=0", a ? a : "", a && *a ? ":" : "");
         setenv("ASAN_OPTIONS", asan, 1);
+        if (cr->libav_leaks)
+            setenv("LSAN_OPTIONS",
+                   "suppressions=" FT_SOURCE_DIR "/tests/fakecam/lsan.supp:fast_unwind_on_malloc=0:print_suppressions=0",
+                   1);
         setenv("FT_FAKECAM_PATH", dev, 1);
         setenv("FT_FAKECAM_FRAMES",
                cr->fourcc && !strcmp(cr->fourcc, "MJPG") ? mjpg : raw, 1);
@@ -337,16 +351,6 @@ static void run_camera(const cam_run *cr, cam_result *res, const char *const *ar
     if (res->rc == -2)
         printf("facetoon drive --camera hung (killed after %.1f s); stderr: %s", res->secs,
                res->err);
-}
-
-/* Skip the whole test, visibly, when the preload cannot take the device
- * (no dynamic loader interposition in this build or platform). */
-static int preload_works;
-
-static void require_preload(void)
-{
-    if (!preload_works)
-        skip();
 }
 
 /* The summary line's counts ("OUT: N frames, face lost in L (x%)");
@@ -451,25 +455,25 @@ static void expect_clean_close(const cam_result *res)
     }
 }
 
-/* The one test that checks that the preload takes the device at all. */
-static void test_camera_preload(void **state)
+/* A device that is not a capture device: one line, exit 1, no output.
+ * (main runs it first to see whether the preload takes the device.) */
+static void run_not_capture(cam_result *res, const char *out)
 {
     cam_run cr = {0};
+    const char *args[] = {"-q", "-o", out, NULL};
+    cr.fail = "querycap";
+    cr.timeout_s = 30;
+    remove(out);
+    run_camera(&cr, res, args);
+}
+
+static void test_camera_not_capture(void **state)
+{
     cam_result res;
     char out[600];
-    const char *args[] = {"-q", "-o", out, NULL};
     (void)state;
-    snprintf(out, sizeof out, "%s/probe.mp4", tmp);
-    cr.fail = "querycap"; /* not a capture device: fails at once */
-    cr.timeout_s = 30;
-    run_camera(&cr, &res, args);
-    if (res.opened == 0) {
-        printf("SKIP: LD_PRELOAD=%s did not take %s (exit %d: %s); the camera tests are "
-               "skipped\n", FT_FAKECAM_SO, dev, res.rc, res.err);
-        skip();
-    }
-    preload_works = 1;
-    /* a device that is not a capture device: one line, exit 1, no output */
+    snprintf(out, sizeof out, "%s/never.mp4", tmp);
+    run_not_capture(&res, out);
     assert_int_equal(res.rc, 1);
     assert_int_equal(ft_test_count_lines(res.err), 1);
     assert_non_null(strstr(res.err, "cannot open the camera"));
@@ -488,7 +492,6 @@ static void check_recording(const char *fourcc, const char *name)
     clip_frames c;
     int n, lost, i;
     double rest_max, eyes_min, mouth_min;
-    require_preload();
     cr.fourcc = fourcc;
     snprintf(out, sizeof out, "%s/%s", tmp, name);
     remove(out);
@@ -552,7 +555,6 @@ static void test_camera_gif(void **state)
     clip_frames c;
     int n, lost;
     (void)state;
-    require_preload();
     snprintf(out, sizeof out, "%s/live.gif", tmp);
     remove(out);
     cr.sigint_after = 14;
@@ -582,7 +584,6 @@ static void test_camera_unplugged(void **state)
     const char *args[] = {"--size", "96", "-o", out, NULL};
     unsigned i;
     (void)state;
-    require_preload();
     for (i = 0; i < 2; i++) {
         cam_run cr = {0};
         cam_result res;
@@ -620,7 +621,6 @@ static void test_camera_frozen(void **state)
     const char *args[] = {"--size", "96", "-q", "-o", out, NULL};
     clip_frames c;
     (void)state;
-    require_preload();
     snprintf(out, sizeof out, "%s/frozen.mp4", tmp);
     remove(out);
     cr.stop = "stall";
@@ -663,10 +663,10 @@ static void test_camera_bad(void **state)
 {
     cam_run cr;
     (void)state;
-    require_preload();
     /* STREAMON refused (a USB camera without the bandwidth: ENOSPC) */
     memset(&cr, 0, sizeof cr);
     cr.fail = "streamon";
+    cr.libav_leaks = 1;
     cr.timeout_s = 20;
     expect_camera_fail("streamon", &cr, "cannot open the camera: No space left on device");
     /* a pixel format libavdevice cannot use */
@@ -692,7 +692,7 @@ static void test_camera_bad(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_camera_preload),
+        cmocka_unit_test(test_camera_not_capture),
         cmocka_unit_test(test_camera_mp4),
         cmocka_unit_test(test_camera_mjpeg),
         cmocka_unit_test(test_camera_gif),
@@ -700,7 +700,21 @@ int main(void)
         cmocka_unit_test(test_camera_frozen),
         cmocka_unit_test(test_camera_bad),
     };
+    cam_result probe;
+    char out[600];
     FT_TEST_REQUIRE_PATH(SAMPLE);
     FT_TEST_REQUIRE_PATH(FT_CLI);
+    FT_TEST_REQUIRE_PATH(FT_FAKECAM_SO);
+    if (init_paths() != 0)
+        return 1;
+    /* the fake camera needs the dynamic loader's LD_PRELOAD to reach the
+     * tool's libc calls: skip, loudly, where it does not */
+    snprintf(out, sizeof out, "%s/never.mp4", tmp);
+    run_not_capture(&probe, out);
+    if (probe.opened == 0) {
+        printf("SKIP: LD_PRELOAD=%s did not take %s (exit %d: %s)\n", FT_FAKECAM_SO, dev,
+               probe.rc, probe.err);
+        return FT_TEST_SKIP;
+    }
     return cmocka_run_group_tests(tests, setup, NULL);
 }
