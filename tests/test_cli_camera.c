@@ -38,20 +38,6 @@ static void sleep_ms(int ms)
     nanosleep(&ts, NULL);
 }
 
-static int run(const char *fmt, ...)
-{
-    char args[3000], out[256], err[2048];
-    va_list ap;
-    int rc;
-    va_start(ap, fmt);
-    vsnprintf(args, sizeof args, fmt, ap);
-    va_end(ap);
-    rc = ft_test_run_cli(args, out, sizeof out, err, sizeof err);
-    if (rc != 0)
-        printf("facetoon %s\n  -> %d: %s", args, rc, err);
-    return rc;
-}
-
 static uint8_t clamp8(double v)
 {
     return (uint8_t)(v < 0 ? 0 : v > 255 ? 255 : lround(v));
@@ -159,8 +145,15 @@ static int setup(void **state)
           "{\"t\":1.5,\"eyes\":1,\"mouth\":0}]}\n", f);
     fclose(f);
     remove(clip);
-    if (run("animate %s --timeline %s --style photo --size 200 -q -o %s", SAMPLE, tl, clip))
-        return -1;
+    {
+        char args[2000], out[256], err[2048];
+        snprintf(args, sizeof args, "animate %s --timeline %s --style photo --size 200 -q -o %s",
+                 SAMPLE, tl, clip);
+        if (ft_test_run_cli(args, out, sizeof out, err, sizeof err) != 0) {
+            printf("facetoon %s: %s", args, err);
+            return -1;
+        }
+    }
     if (write_camera_frames(clip, raw, mjpg) != CLIP_N) {
         printf("the driver clip does not have %d frames\n", CLIP_N);
         return -1;
@@ -661,32 +654,29 @@ static void expect_camera_fail(const char *what, const cam_run *cr, const char *
 
 static void test_camera_bad(void **state)
 {
-    cam_run cr;
+    static const struct {
+        const char *what, *needle;
+        cam_run cr;
+    } cases[] = {
+        /* STREAMON refused (a USB camera without the bandwidth) */
+        {"streamon", "cannot open the camera: No space left on device",
+         {.fail = "streamon", .libav_leaks = 1}},
+        /* a pixel format libavdevice cannot use */
+        {"unknown pixel format", "cannot open the camera", {.fourcc = "XXXX"}},
+        /* unplugged before its first frame */
+        {"unplugged at once", "cannot read the camera: Input/output error",
+         {.stop = "eio", .stop_after = 0}},
+        /* no frame ever, then Ctrl-C */
+        {"interrupted before a frame", "interrupted before the camera sent a frame",
+         {.stop = "stall", .stop_after = 0, .sigint_delay_ms = 1000}},
+    };
+    unsigned i;
     (void)state;
-    /* STREAMON refused (a USB camera without the bandwidth: ENOSPC) */
-    memset(&cr, 0, sizeof cr);
-    cr.fail = "streamon";
-    cr.libav_leaks = 1;
-    cr.timeout_s = 20;
-    expect_camera_fail("streamon", &cr, "cannot open the camera: No space left on device");
-    /* a pixel format libavdevice cannot use */
-    memset(&cr, 0, sizeof cr);
-    cr.fourcc = "XXXX";
-    cr.timeout_s = 20;
-    expect_camera_fail("unknown pixel format", &cr, "cannot open the camera");
-    /* unplugged before its first frame */
-    memset(&cr, 0, sizeof cr);
-    cr.stop = "eio";
-    cr.stop_after = 0;
-    cr.timeout_s = 20;
-    expect_camera_fail("unplugged at once", &cr, "Input/output error");
-    /* no frame ever, then Ctrl-C */
-    memset(&cr, 0, sizeof cr);
-    cr.stop = "stall";
-    cr.stop_after = 0;
-    cr.sigint_delay_ms = 1000;
-    cr.timeout_s = 20;
-    expect_camera_fail("interrupted before a frame", &cr, "interrupted");
+    for (i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        cam_run cr = cases[i].cr;
+        cr.timeout_s = 20;
+        expect_camera_fail(cases[i].what, &cr, cases[i].needle);
+    }
 }
 
 int main(void)

@@ -256,27 +256,7 @@ FC_API int open(const char *path, int flags, ...)
     return fc_open_path(path, flags, mode, 0, AT_FDCWD);
 }
 
-FC_API int open64(const char *path, int flags, ...)
-{
-    va_list ap;
-    mode_t mode;
-    va_start(ap, flags);
-    mode = fc_mode(flags, ap);
-    va_end(ap);
-    return fc_open_path(path, flags, mode, 0, AT_FDCWD);
-}
-
 FC_API int openat(int dirfd, const char *path, int flags, ...)
-{
-    va_list ap;
-    mode_t mode;
-    va_start(ap, flags);
-    mode = fc_mode(flags, ap);
-    va_end(ap);
-    return fc_open_path(path, flags, mode, 1, dirfd);
-}
-
-FC_API int openat64(int dirfd, const char *path, int flags, ...)
 {
     va_list ap;
     mode_t mode;
@@ -292,10 +272,11 @@ FC_API int __open_2(const char *path, int flags)
     return fc_open_path(path, flags, 0, 0, AT_FDCWD);
 }
 
-FC_API int __open64_2(const char *path, int flags)
-{
-    return fc_open_path(path, flags, 0, 0, AT_FDCWD);
-}
+/* the 64-bit offset names: the same calls on a 64-bit system */
+FC_API int open64(const char *path, int flags, ...) __attribute__((alias("open")));
+FC_API int openat64(int dirfd, const char *path, int flags, ...)
+    __attribute__((alias("openat")));
+FC_API int __open64_2(const char *path, int flags) __attribute__((alias("__open_2")));
 
 static void fc_unmap_all(void)
 {
