@@ -12,6 +12,8 @@
 #include <sys/wait.h>
 #include <time.h>
 
+#include <webp/demux.h>
+
 #include "ft_test_cli.h"
 #include "av/av_decode.h"
 
@@ -567,6 +569,61 @@ static void test_camera_gif(void **state)
     free_clip(&c);
 }
 
+/* An animated WebP from the camera: complete (libwebp decodes every frame)
+ * and it ends one camera frame after the last frame's start. */
+static void test_camera_webp(void **state)
+{
+    cam_run cr = {0};
+    cam_result res;
+    char out[600];
+    const char *args[] = {"--size", "96", "-q", "-o", out, NULL};
+    WebPData data;
+    WebPAnimDecoderOptions dopt;
+    WebPAnimDecoder *dec;
+    WebPAnimInfo info;
+    FILE *f;
+    long len;
+    int nf = 0, ts = 0;
+    (void)state;
+    snprintf(out, sizeof out, "%s/live.webp", tmp);
+    remove(out);
+    cr.sigint_after = 10;
+    cr.timeout_s = 60;
+    run_camera(&cr, &res, args);
+    if (res.rc != 0)
+        printf("exit %d: %s", res.rc, res.err);
+    assert_int_equal(res.rc, 0);
+    assert_true(res.ndq >= 10);
+    expect_clean_close(&res);
+    f = fopen(out, "rb");
+    assert_non_null(f);
+    fseek(f, 0, SEEK_END);
+    len = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    assert_true(len > 0);
+    data.size = (size_t)len;
+    data.bytes = malloc(data.size);
+    assert_non_null(data.bytes);
+    assert_int_equal(fread((void *)data.bytes, 1, data.size, f), data.size);
+    fclose(f);
+    assert_true(WebPAnimDecoderOptionsInit(&dopt));
+    dopt.color_mode = MODE_RGBA;
+    dec = WebPAnimDecoderNew(&data, &dopt);
+    assert_non_null(dec);
+    assert_true(WebPAnimDecoderGetInfo(dec, &info));
+    assert_true(info.frame_count >= 2 && (int)info.frame_count <= res.ndq);
+    while (WebPAnimDecoderHasMoreFrames(dec)) {
+        uint8_t *px;
+        assert_true(WebPAnimDecoderGetNext(dec, &px, &ts));
+        nf++;
+    }
+    assert_int_equal(nf, (int)info.frame_count);
+    /* libwebp gives each frame's end */
+    assert_int_equal(ts, (int)lround((res.seq[res.ndq - 1] - res.seq[0] + 1) * 1000.0 / CAM_FPS));
+    WebPAnimDecoderDelete(dec);
+    free((void *)data.bytes);
+}
+
 /* A camera unplugged while recording (DQBUF fails with EIO or ENODEV, as
  * uvcvideo does): the recording so far is kept, complete, exit 0, and a
  * line says why it ended. */
@@ -686,6 +743,7 @@ int main(void)
         cmocka_unit_test(test_camera_mp4),
         cmocka_unit_test(test_camera_mjpeg),
         cmocka_unit_test(test_camera_gif),
+        cmocka_unit_test(test_camera_webp),
         cmocka_unit_test(test_camera_unplugged),
         cmocka_unit_test(test_camera_frozen),
         cmocka_unit_test(test_camera_bad),
