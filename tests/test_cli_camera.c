@@ -169,7 +169,7 @@ static int setup(void **state)
 
 typedef struct {
     const char *fourcc, *fail, *stop;
-    int stop_after;
+    int stop_after, bad_every;
     /* send SIGINT when the camera has delivered this many frames and, if
      * wait_phases, the frames phases_seen() wants, then waited
      * sigint_delay_ms (both 0: no SIGINT) */
@@ -186,7 +186,7 @@ typedef struct {
     double stop_secs;  /* from SIGINT to the exit */
     char err[4096];    /* its stderr */
     /* from the camera's log */
-    int opened, closed, streamon, streamoff, mmaps, munmaps, ndq;
+    int opened, closed, streamon, streamoff, mmaps, munmaps, ndq, ndamaged;
     long seq[4096];
     int ndrop;
 } cam_result;
@@ -196,7 +196,7 @@ static void read_log(cam_result *res)
     FILE *f = fopen(logp, "r");
     char line[512];
     res->opened = res->closed = res->streamon = res->streamoff = 0;
-    res->mmaps = res->munmaps = res->ndq = res->ndrop = 0;
+    res->mmaps = res->munmaps = res->ndq = res->ndrop = res->ndamaged = 0;
     if (!f)
         return;
     while (fgets(line, sizeof line, f)) {
@@ -215,8 +215,10 @@ static void read_log(cam_result *res)
             res->munmaps++;
         else if (!strncmp(line, "drop ", 5))
             res->ndrop++;
-        else if (sscanf(line, "dqbuf seq=%ld", &seq) == 1 && res->ndq < 4096)
+        else if (sscanf(line, "dqbuf seq=%ld", &seq) == 1 && res->ndq < 4096) {
             res->seq[res->ndq++] = seq;
+            res->ndamaged += strstr(line, " damaged") != NULL;
+        }
     }
     fclose(f);
 }
@@ -298,6 +300,8 @@ static void run_camera(const cam_run *cr, cam_result *res, const char *const *ar
         setenv_opt("FT_FAKECAM_FOURCC", cr->fourcc);
         setenv_opt("FT_FAKECAM_FAIL", cr->fail);
         setenv_opt("FT_FAKECAM_STOP", cr->stop);
+        snprintf(num, sizeof num, "%d", cr->bad_every);
+        setenv("FT_FAKECAM_BAD_EVERY", num, 1);
         if (cr->stop) {
             snprintf(num, sizeof num, "%d", cr->stop_after);
             setenv("FT_FAKECAM_STOP_AFTER", num, 1);
@@ -661,6 +665,41 @@ static void test_camera_unplugged(void **state)
     }
 }
 
+/* A camera that sends a damaged frame now and then (a USB transfer that
+ * lost packets: V4L2_BUF_FLAG_ERROR, which libavdevice passes on as an
+ * empty packet): the damaged frames are left out, the recording goes on. */
+static void test_camera_damaged_frames(void **state)
+{
+    static const char *const fourcc[] = {"YUYV", "MJPG"};
+    char out[600];
+    const char *args[] = {"--size", "96", "-o", out, NULL};
+    unsigned i;
+    (void)state;
+    for (i = 0; i < 2; i++) {
+        cam_run cr = {0};
+        cam_result res;
+        clip_frames c;
+        int n, lost;
+        snprintf(out, sizeof out, "%s/damaged_%s.mp4", tmp, fourcc[i]);
+        remove(out);
+        cr.fourcc = fourcc[i];
+        cr.bad_every = 4;
+        cr.sigint_after = 16;
+        cr.timeout_s = 30;
+        run_camera(&cr, &res, args);
+        if (res.rc != 0)
+            printf("%s: exit %d: %s", fourcc[i], res.rc, res.err);
+        assert_int_equal(res.rc, 0);
+        assert_true(res.ndamaged >= 4);
+        n = summary(res.err, &lost);
+        assert_int_equal(n, res.ndq - res.ndamaged);
+        expect_clean_close(&res);
+        read_clip(out, &c);
+        assert_int_equal(c.n, n);
+        free_clip(&c);
+    }
+}
+
 /* A camera that stops sending frames without an error (frozen): Ctrl-C
  * still ends the file at once with the frames it sent. */
 static void test_camera_frozen(void **state)
@@ -746,6 +785,7 @@ int main(void)
         cmocka_unit_test(test_camera_webp),
         cmocka_unit_test(test_camera_unplugged),
         cmocka_unit_test(test_camera_frozen),
+        cmocka_unit_test(test_camera_damaged_frames),
         cmocka_unit_test(test_camera_bad),
     };
     cam_result probe;

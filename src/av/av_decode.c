@@ -384,10 +384,11 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
         }
         if (err == AVERROR_EOF)
             return FT_OK;
-        if (err != AVERROR(EAGAIN)) {
+        if (err != AVERROR(EAGAIN) && !r->camera) {
             ft__av_detail(detail, cap, "cannot decode the video", err);
             return FT_ERR_CORRUPT;
         }
+        /* (a camera's frame that does not decode is left out: below) */
         if (r->eof_sent)
             return FT_OK;
         err = av_read_frame(r->fc, r->pkt);
@@ -417,10 +418,14 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
             ft__av_detail(detail, cap, "cannot read the video", err);
             return FT_ERR_IO;
         }
-        if (r->pkt->stream_index == r->vs) {
+        if (r->pkt->stream_index == r->vs && r->camera && r->pkt->size == 0) {
+            /* a damaged capture (V4L2_BUF_FLAG_ERROR, or not the size the
+             * format wants): libavdevice hands it on empty */
+            av_packet_unref(r->pkt);
+        } else if (r->pkt->stream_index == r->vs) {
             err = avcodec_send_packet(r->cc, r->pkt);
             av_packet_unref(r->pkt);
-            if (err < 0 && err != AVERROR(EAGAIN)) {
+            if (err < 0 && err != AVERROR(EAGAIN) && !r->camera) {
                 ft__av_detail(detail, cap, "cannot decode the video", err);
                 return FT_ERR_CORRUPT;
             }

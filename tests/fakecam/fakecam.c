@@ -31,6 +31,9 @@
  *   FT_FAKECAM_STOP_AFTER N, FT_FAKECAM_STOP eio | enodev | stall: after N
  *                      frames DQBUF fails with EIO or ENODEV (unplugged),
  *                      or no frame comes any more (a frozen camera)
+ *   FT_FAKECAM_BAD_EVERY N  every Nth frame (sequence % N == N - 1) comes
+ *                      damaged: V4L2_BUF_FLAG_ERROR and half its bytes (a
+ *                      USB transfer that lost packets, as uvcvideo flags it)
  *   FT_FAKECAM_LOG     a file that gets one line per event (open, ioctls,
  *                      each frame delivered, mmap/munmap, close)
  */
@@ -66,6 +69,7 @@ typedef struct {
     int state;
     uint8_t *map;           /* the mmap()ed memory, NULL when not mapped */
     uint32_t seq, bytes;
+    int damaged;
     struct timeval ts;
     int order;              /* position in the queue (FIFO) */
 } fc_buffer;
@@ -89,6 +93,7 @@ static struct {
     long stop_after;        /* -1: never */
     int stop_errno;         /* 0: stall */
     int fail_streamon, fail_querycap;
+    int bad_every;
     FILE *log;
 } fc = {.mu = PTHREAD_RECURSIVE_MUTEX_INITIALIZER_NP, .fd = -1};
 
@@ -145,6 +150,7 @@ static int fc_setup(void)
     fc.fail_streamon = fail && strcmp(fail, "streamon") == 0;
     fc.fail_querycap = fail && strcmp(fail, "querycap") == 0;
     fc.stop_after = fc_env_int("FT_FAKECAM_STOP_AFTER", -1);
+    fc.bad_every = fc_env_int("FT_FAKECAM_BAD_EVERY", 0);
     fc.stop_errno = !stop || strcmp(stop, "eio") == 0 ? EIO
                     : strcmp(stop, "enodev") == 0     ? ENODEV
                                                       : 0;
@@ -355,7 +361,8 @@ static void fc_advance(void)
             }
             b->state = FC_DONE;
             b->seq = (uint32_t)fc.next_frame;
-            b->bytes = (uint32_t)len;
+            b->damaged = fc.bad_every > 0 && fc.next_frame % fc.bad_every == fc.bad_every - 1;
+            b->bytes = (uint32_t)(b->damaged ? len / 2 : len);
             b->ts.tv_sec = (time_t)t;
             b->ts.tv_usec = (suseconds_t)((t - (double)b->ts.tv_sec) * 1e6);
             b->order = fc.order_next++;
@@ -384,6 +391,8 @@ static void fc_fill_buffer(struct v4l2_buffer *vb, int i)
     if (b->state == FC_DONE)
         vb->flags |= V4L2_BUF_FLAG_DONE;
     if (b->state == FC_DONE || b->state == FC_USER) {
+        if (b->damaged)
+            vb->flags |= V4L2_BUF_FLAG_ERROR;
         vb->bytesused = b->bytes;
         vb->sequence = b->seq;
         vb->timestamp = b->ts;
@@ -426,8 +435,9 @@ static int fc_dqbuf(struct v4l2_buffer *vb)
             fc.buf[pick].state = FC_USER;
             fc_fill_buffer(vb, pick);
             fc.delivered++;
-            fc_log("dqbuf seq=%u index=%d t=%ld.%06ld", fc.buf[pick].seq, pick,
-                   (long)fc.buf[pick].ts.tv_sec, (long)fc.buf[pick].ts.tv_usec);
+            fc_log("dqbuf seq=%u index=%d t=%ld.%06ld%s", fc.buf[pick].seq, pick,
+                   (long)fc.buf[pick].ts.tv_sec, (long)fc.buf[pick].ts.tv_usec,
+                   fc.buf[pick].damaged ? " damaged" : "");
             return 0;
         }
         if (fc.nonblock)
