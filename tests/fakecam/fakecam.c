@@ -133,6 +133,8 @@ static int fc_setup(void)
     const char *frames = getenv("FT_FAKECAM_FRAMES"), *fail = getenv("FT_FAKECAM_FAIL");
     const char *stop = getenv("FT_FAKECAM_STOP"), *logp = getenv("FT_FAKECAM_LOG");
     long page = sysconf(_SC_PAGESIZE);
+    if (logp && *logp && !fc.log)
+        fc.log = fopen(logp, "a");
     fc.w = 320;
     fc.h = 240;
     if (size && sscanf(size, "%dx%d", &fc.w, &fc.h) != 2)
@@ -154,8 +156,6 @@ static int fc_setup(void)
     fc.stop_errno = !stop || strcmp(stop, "eio") == 0 ? EIO
                     : strcmp(stop, "enodev") == 0     ? ENODEV
                                                       : 0;
-    if (logp && *logp && !fc.log)
-        fc.log = fopen(logp, "a");
     free(fc.frames);
     free(fc.frame_off);
     free(fc.frame_len);
@@ -215,10 +215,12 @@ static int fc_open_common(int fd, int flags)
         return fd;
     pthread_mutex_lock(&fc.mu);
     if (fc.fd >= 0 || fc_setup() != 0) {
-        /* one open at a time (a webcam is busy), and a broken setup */
+        /* one open at a time (a webcam is busy); a bad FT_FAKECAM_* */
+        int err = fc.fd >= 0 ? EBUSY : EINVAL;
+        fc_log("open failed: %s", fc.fd >= 0 ? "busy" : "bad FT_FAKECAM_* settings or frames");
         pthread_mutex_unlock(&fc.mu);
         ((fc_close_fn)fc_next("close"))(fd);
-        errno = EBUSY;
+        errno = err;
         return -1;
     }
     fc.fd = fd;
