@@ -287,13 +287,14 @@ static void run_camera(const cam_run *cr, cam_result *res, const char *const *ar
         setenv("ASAN_OPTIONS", asan, 1);
         if (cr->libav_leaks)
             setenv("LSAN_OPTIONS",
-                   "suppressions=" FT_SOURCE_DIR "/tests/fakecam/lsan.supp:fast_unwind_on_malloc=0:print_suppressions=0",
+                   "suppressions=" FT_SOURCE_DIR "/tests/fakecam/lsan.supp"
+                   ":fast_unwind_on_malloc=0:print_suppressions=0",
                    1);
         setenv("FT_FAKECAM_PATH", dev, 1);
         /* (main's first run, before setup writes the frames: grey frames) */
-        setenv_opt("FT_FAKECAM_FRAMES", access(raw, R_OK) != 0                       ? NULL
+        setenv_opt("FT_FAKECAM_FRAMES", access(raw, R_OK) != 0 ? NULL
                                         : cr->fourcc && !strcmp(cr->fourcc, "MJPG") ? mjpg
-                                                                                      : raw);
+                                                                                    : raw);
         snprintf(num, sizeof num, "%dx%d", CAM_W, CAM_H);
         setenv("FT_FAKECAM_SIZE", num, 1);
         snprintf(num, sizeof num, "%d", CAM_FPS);

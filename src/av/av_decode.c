@@ -403,8 +403,8 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
             continue;
         }
         if (r->camera && err < 0 && err != AVERROR_EOF) {
-            ft__av_detail(detail, cap, r->nread > 0 ? "the camera stopped" : "cannot read the camera",
-                          err);
+            ft__av_detail(detail, cap,
+                          r->nread > 0 ? "the camera stopped" : "cannot read the camera", err);
             return FT_ERR_IO;
         }
         if (err == AVERROR_EOF || (err < 0 && r->nread > 0 && err != AVERROR(EAGAIN))) {
