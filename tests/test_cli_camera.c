@@ -748,7 +748,8 @@ static void expect_camera_fail(const char *what, const cam_run *cr, const char *
     assert_non_null(strstr(res.err, needle));
     assert_int_not_equal(access(out, F_OK), 0);
     assert_int_equal(ft_test_temps_left(), 0);
-    expect_clean_close(&res);
+    if (res.opened) /* (not when the open itself failed: busy) */
+        expect_clean_close(&res);
 }
 
 static void test_camera_bad(void **state)
@@ -760,6 +761,8 @@ static void test_camera_bad(void **state)
         /* STREAMON refused (a USB camera without the bandwidth) */
         {"streamon", "cannot open the camera: No space left on device",
          {.fail = "streamon", .libav_leaks = 1}},
+        /* in use by another program */
+        {"busy", "cannot open the camera: Device or resource busy", {.fail = "busy"}},
         /* a pixel format libavdevice cannot use */
         {"unknown pixel format", "cannot open the camera", {.fourcc = "XXXX"}},
         /* unplugged before its first frame */

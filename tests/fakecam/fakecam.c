@@ -27,7 +27,8 @@
  *   FT_FAKECAM_FPS     frames per second (default 25)
  *   FT_FAKECAM_FOURCC  the only pixel format offered (default YUYV)
  *   FT_FAKECAM_FAIL    "streamon": STREAMON fails with ENOSPC (the USB
- *                      bandwidth error); "querycap": not a capture device
+ *                      bandwidth error); "querycap": not a capture device;
+ *                      "busy": open fails with EBUSY (another program has it)
  *   FT_FAKECAM_STOP_AFTER N, FT_FAKECAM_STOP eio | enodev | stall: after N
  *                      frames DQBUF fails with EIO or ENODEV (unplugged),
  *                      or no frame comes any more (a frozen camera)
@@ -214,6 +215,14 @@ static int fc_open_common(int fd, int flags)
     if (fd < 0)
         return fd;
     pthread_mutex_lock(&fc.mu);
+    if (fc.fd < 0 && getenv("FT_FAKECAM_FAIL") && !strcmp(getenv("FT_FAKECAM_FAIL"), "busy")) {
+        fc_setup();
+        fc_log("busy");
+        pthread_mutex_unlock(&fc.mu);
+        ((fc_close_fn)fc_next("close"))(fd);
+        errno = EBUSY;
+        return -1;
+    }
     if (fc.fd >= 0 || fc_setup() != 0) {
         /* one open at a time (a webcam is busy); a bad FT_FAKECAM_* */
         int err = fc.fd >= 0 ? EBUSY : EINVAL;
