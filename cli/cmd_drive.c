@@ -284,8 +284,13 @@ done_sig:
                 cam_stopped, o->out, n);
     if (rc == FT_EXIT_OK && !o->quiet) {
         int lost = ft_driver_lost_frames(d);
-        fprintf(ft_cli_stderr(), "facetoon: drive: %s: %d frames, face lost in %d (%.1f%%)\n", o->out,
+        long skipped = ft_video_skipped(r);
+        fprintf(ft_cli_stderr(), "facetoon: drive: %s: %d frames, face lost in %d (%.1f%%)", o->out,
                 n, lost, n ? 100.0 * lost / n : 0.0);
+        if (skipped > 0)
+            fprintf(ft_cli_stderr(), "; %ld damaged camera frame%s left out", skipped,
+                    skipped == 1 ? "" : "s");
+        fputc('\n', ft_cli_stderr());
     }
 done:
     ft_progress_end(prog, 0);

@@ -696,6 +696,12 @@ static void test_camera_damaged_frames(void **state)
         assert_true(res.ndamaged >= 4);
         n = summary(res.err, &lost);
         assert_int_equal(n, res.ndq - res.ndamaged);
+        /* the summary line counts them */
+        {
+            char want[64];
+            snprintf(want, sizeof want, "; %d damaged camera frames left out\n", res.ndamaged);
+            assert_non_null(strstr(res.err, want));
+        }
         expect_clean_close(&res);
         read_clip(out, &c);
         assert_int_equal(c.n, n);

@@ -35,6 +35,7 @@ struct ft_video_reader {
     long nread;
     /* camera */
     int camera;
+    long skipped;             /* damaged frames left out */
     int (*stop)(void *);
     void *stop_arg;
     /* folder */
@@ -270,6 +271,11 @@ void ft__avm_video_set_stop(ft_video_reader *r, int (*stop)(void *), void *arg)
     }
 }
 
+long ft__avm_video_skipped(const ft_video_reader *r)
+{
+    return r ? r->skipped : 0;
+}
+
 void ft__avm_video_close(ft_video_reader *r)
 {
     int i;
@@ -388,7 +394,8 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
             ft__av_detail(detail, cap, "cannot decode the video", err);
             return FT_ERR_CORRUPT;
         }
-        /* (a camera's frame that does not decode is left out: below) */
+        if (err != AVERROR(EAGAIN))
+            r->skipped++; /* a camera's frame that does not decode */
         if (r->eof_sent)
             return FT_OK;
         err = av_read_frame(r->fc, r->pkt);
@@ -422,6 +429,7 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
             /* a damaged capture (V4L2_BUF_FLAG_ERROR, or not the size the
              * format wants): libavdevice hands it on empty */
             av_packet_unref(r->pkt);
+            r->skipped++;
         } else if (r->pkt->stream_index == r->vs) {
             err = avcodec_send_packet(r->cc, r->pkt);
             av_packet_unref(r->pkt);
@@ -429,6 +437,8 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
                 ft__av_detail(detail, cap, "cannot decode the video", err);
                 return FT_ERR_CORRUPT;
             }
+            if (err < 0 && err != AVERROR(EAGAIN))
+                r->skipped++;
         } else {
             av_packet_unref(r->pkt);
         }

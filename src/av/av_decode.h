@@ -43,6 +43,9 @@ void ft_video_close(ft_video_reader *r);   /* NULL is a no-op */
  * milliseconds on the reading thread; nonzero ends the wait with
  * FT_ERR_CANCELLED. stop NULL (the default) waits for ever. */
 void ft_video_set_stop(ft_video_reader *r, int (*stop)(void *), void *arg);
+/* A camera's damaged frames ft_video_read left out so far (flagged by the
+ * driver, or not decodable); 0 for files. */
+long ft_video_skipped(const ft_video_reader *r);
 
 /* Decode the first audio stream of a media file into interleaved float
  * (1 or 2 channels, the stream's rate). FT_OK with out->frames 0 when the

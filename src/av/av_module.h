@@ -84,6 +84,7 @@ typedef struct ft_av_module {
     ft_status (*read_audio)(const char *path, ft_audio *out, char *detail,
                             size_t cap);
     void (*video_set_stop)(ft_video_reader *r, int (*stop)(void *), void *arg);
+    long (*video_skipped)(const ft_video_reader *r);
     /* new members go here */
 } ft_av_module;
 
@@ -114,6 +115,7 @@ long ft__avm_video_frame_count(const ft_video_reader *r);
 double ft__avm_video_duration(const ft_video_reader *r);
 void ft__avm_video_close(ft_video_reader *r);
 void ft__avm_video_set_stop(ft_video_reader *r, int (*stop)(void *), void *arg);
+long ft__avm_video_skipped(const ft_video_reader *r);
 ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail,
                              size_t cap);
 

@@ -61,6 +61,14 @@ void ft_video_set_stop(ft_video_reader *r, int (*stop)(void *), void *arg)
         m->video_set_stop(r, stop, arg);
 }
 
+long ft_video_skipped(const ft_video_reader *r)
+{
+    const ft_av_module *m = r ? ft__av_module_get(NULL, 0) : NULL;
+    if (m && m->size > offsetof(ft_av_module, video_skipped) && m->video_skipped)
+        return m->video_skipped(r);
+    return 0;
+}
+
 ft_status ft_av_read_audio(const char *path, ft_audio *out)
 {
     char detail[FT__ERR_CAP] = "";
