@@ -523,6 +523,101 @@ static void test_driver_eye_squint(void **state)
     assert_true(lo[1] < 0.6f);   /* but closed */
 }
 
+/* A slow closure that the eye's reading sees only shallowly is no blink
+ * (driver.c, ft__eye_halfwidth): held-out drivers whose reading is
+ * compressed (lfpw_trainset_image_0762: the bench's 1.6 s closures to 0.2
+ * read 0.12-0.14 deep) lay under 1 - FT__EYE_EXC for the closures' lowest
+ * 0.3 s alone, and that counted as a blink, whose depth set the closing
+ * gain to a shut eye: the portrait's eyes would shut on a closure that
+ * only narrows them. Frames of the sample portrait whose eyes close to
+ * `depth` and open again over 40 frames (1.6 s: a linear fall and rise
+ * with 0.24 s at the bottom, as the bench's timeline), three times; the
+ * lowest mean driven eye of the last closure. */
+static float shallow_closures(float depth)
+{
+    portrait q;
+    ft_driver *d;
+    ft_drive_result r;
+    float lo = 9.0f;
+    int i, n = 0;
+    portrait_open(&q);
+    d = portrait_driver(&q, 0.0f);
+    for (i = 0; i < 10 + 3 * 40; i++, n++) {
+        ft_rig_params p;
+        int j = (i - 10) % 40;
+        float e = 1.0f;
+        if (i >= 10) {
+            float x = j < 17 ? (float)j / 17.0f : (j < 23 ? 1.0f : (float)(40 - j) / 17.0f);
+            e = 1.0f - (1.0f - depth) * x;
+        }
+        ft_rig_params_neutral(&p);
+        p.eye_open[0] = p.eye_open[1] = p.lower_lid[0] = p.lower_lid[1] = e;
+        assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
+        assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
+        assert_true(r.found);
+        if (i >= 10 + 2 * 40)
+            lo = fminf(lo, 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
+    }
+    ft_driver_destroy(d);
+    portrait_close(&q);
+    return lo;
+}
+
+static void test_driver_eye_shallow(void **state)
+{
+    float lo75, lo70;
+    (void)state;
+    lo75 = shallow_closures(0.75f);
+    lo70 = shallow_closures(0.7f);
+    printf("slow closures to 0.75, 0.70: portrait %.3f, %.3f\n", lo75, lo70);
+    /* narrowed, not shut: no further than the performer (0.88, 0.82;
+     * with the closure's duration from its first median under 0.9, as
+     * before, 0.56 and 0.69) */
+    assert_true(lo75 > 0.75f && lo75 < 0.97f);
+    assert_true(lo70 > 0.7f && lo70 < 0.97f);
+}
+
+/* A blink that the eye's reading sees shallowly still shuts the portrait's
+ * eyes (driver.c, FT__EYE_GMAX): frames of the sample portrait whose eyes
+ * blink to `depth` (3 frames) three times, 0.6 s apart; the lowest mean
+ * driven eye of the last blink. */
+static float shallow_blinks(float depth)
+{
+    portrait q;
+    ft_driver *d;
+    ft_drive_result r;
+    float lo = 9.0f;
+    int i;
+    portrait_open(&q);
+    d = portrait_driver(&q, 0.0f);
+    for (i = 0; i < 10 + 3 * 15; i++) {
+        ft_rig_params p;
+        float e = i >= 10 && (i - 10) % 15 < 3 ? depth : 1.0f;
+        ft_rig_params_neutral(&p);
+        p.eye_open[0] = p.eye_open[1] = p.lower_lid[0] = p.lower_lid[1] = e;
+        assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
+        assert_int_equal(ft_driver_feed(d, q.frame, i * 0.04, &r), FT_OK);
+        assert_true(r.found);
+        if (i >= 10 + 2 * 15)
+            lo = fminf(lo, 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
+    }
+    ft_driver_destroy(d);
+    portrait_close(&q);
+    return lo;
+}
+
+static void test_driver_eye_shallow_blink(void **state)
+{
+    float lo70, lo60;
+    (void)state;
+    lo70 = shallow_blinks(0.7f);
+    lo60 = shallow_blinks(0.6f);
+    printf("blinks to 0.70, 0.60: portrait %.3f, %.3f\n", lo70, lo60);
+    /* shut (0.03, 0.00; with the gain's former limit 4, 0.48 and 0.28) */
+    assert_true(lo70 < 0.2f);
+    assert_true(lo60 < 0.1f);
+}
+
 /* A performer who has blinked and then shuts the eyes slowly (1 -> 0 -> 1
  * over 1.2 s), twice: both slow closures shut the portrait's eyes. (On the
  * sample the lids' gain alone does it; where the lids' reading is lost as
@@ -1402,6 +1497,8 @@ int main(void)
         cmocka_unit_test(test_driver_eye_follow),
         cmocka_unit_test(test_driver_eye_squint),
         cmocka_unit_test(test_driver_eye_slow_shut),
+        cmocka_unit_test(test_driver_eye_shallow),
+        cmocka_unit_test(test_driver_eye_shallow_blink),
         cmocka_unit_test(test_eye_lids),
         cmocka_unit_test(test_eye_mix),
         cmocka_unit_test(test_driver_eye_flutter),
