@@ -774,6 +774,41 @@ static void test_eye_mix(void **state)
     }
 }
 
+/* An appearance that sees the closing compressed (p = 0.12 f, as held-out
+ * helen_trainset_1124465440_1's eyes) beside lids that read it (l = 0.8 f)
+ * is read as their mix from its first closure on (mix.h, FT__MIX_MOVE):
+ * within the first closure (40 frames, f up to 0.8; the appearance alone
+ * before the mix) the mix is there before the eye has reopened, and the
+ * closure reads closer to f than by p alone. With the former move 0.5 the
+ * appearance had not moved enough in the whole closure. */
+static void test_eye_mix_first_closure(void **state)
+{
+    enum { N = 40 };
+    float f[N], p[N], x[N];
+    unsigned st = 5;
+    ft__mix a;
+    int i, first = -1;
+    (void)state;
+    memset(&a, 0, sizeof a);
+    for (i = 0; i < N; i++) {
+        float l, z;
+        f[i] = 0.4f * (1.0f - cosf(6.2831853f * (float)i / (float)N));
+        p[i] = 0.12f * f[i] + 0.04f * noise(&st);
+        l = 0.8f * f[i] + 0.03f * noise(&st);
+        z = f[i] + 0.1f * noise(&st);
+        ft__mix_add(&a, p[i], l, z);
+        x[i] = ft__mix_read(&a, p[i], l, FT__MIX_MOVE, 0.05);
+        if (first < 0 && isfinite(x[i]))
+            first = i;
+        if (!isfinite(x[i]))
+            x[i] = p[i];
+    }
+    printf("first closure: mixed from frame %d of %d; r %.3f, appearance %.3f\n", first, N,
+           corr(f, x, N), corr(f, p, N));
+    assert_true(first >= 0 && first < 3 * N / 4);
+    assert_true(corr(f, x, N) > corr(f, p, N) + 0.02);
+}
+
 /* The brows' two readings (mix.c, ft__agree): points that follow the
  * texture weigh about as much as it; points that stand still or move
  * against it weigh nothing; before the texture has moved, 1 (the mean). */
@@ -1501,6 +1536,7 @@ int main(void)
         cmocka_unit_test(test_driver_eye_shallow_blink),
         cmocka_unit_test(test_eye_lids),
         cmocka_unit_test(test_eye_mix),
+        cmocka_unit_test(test_eye_mix_first_closure),
         cmocka_unit_test(test_driver_eye_flutter),
         cmocka_unit_test(test_brow_agree),
     };

@@ -631,11 +631,10 @@ static void ft__brow_calib(ft_driver *d, const float *br)
  * mix is the noise-weighted mean of p and l / s (in the appearance's
  * units, so the closing gain of ft__eye_gain applies to it as before), each
  * noise at least FT__MIX_FLOOR of its reading's power. It applies once the
- * appearance has closed by FT__MIX_MOVE (sum of squared closings: about 12
- * frames of a 0.2 closing), fully from twice that, and only while p, l and
- * z all covary positively (else the appearance alone, as before). */
+ * appearance has closed by FT__MIX_MOVE (mix.h), fully from twice that, and
+ * only while p, l and z all covary positively (else the appearance alone,
+ * as before). */
 #define FT__MIX_FLOOR 0.05
-#define FT__MIX_MOVE 0.5
 /* out: per eye the opening read (the appearance's where there is no mix);
  * lids: the lids' opening */
 static void ft__eye_mix(ft_driver *d, const ft_face_measure *m, float *out, float *lids)

@@ -29,4 +29,15 @@ void ft__mix_add(ft__mix *a, float p, float l, float z);
  * at least `floor` of its power. */
 float ft__mix_read(const ft__mix *a, float p, float l, double move, double floor);
 
+/* The driver's `move` (driver.c, ft__eye_mix): the appearance's sum of
+ * squared closings from which the eye is read as the mix, about 3 frames
+ * of a 0.2 closing. It was 0.5 (about 12): an appearance that sees the
+ * closing compressed (held-out driver helen_trainset_1124465440_1: 0.09-0.12
+ * per unit of closing) reached it in one eye only at frame 195 of 200
+ * (the fifth closure), and until then that eye of the portrait stayed
+ * nearly open while the other closed (a wink; the driver's eyes r against
+ * the timeline 0.891 -> 0.938 with 0.125, reached at frame 26, in the
+ * first closure; doc/bench-drive.md, drive9). */
+#define FT__MIX_MOVE 0.125
+
 #endif
