@@ -523,6 +523,101 @@ static void test_driver_eye_squint(void **state)
     assert_true(lo[1] < 0.6f);   /* but closed */
 }
 
+/* A slow closure that the eye's reading sees only shallowly is no blink
+ * (driver.c, ft__eye_halfwidth): held-out drivers whose reading is
+ * compressed (lfpw_trainset_image_0762: the bench's 1.6 s closures to 0.2
+ * read 0.12-0.14 deep) lay under 1 - FT__EYE_EXC for the closures' lowest
+ * 0.3 s alone, and that counted as a blink, whose depth set the closing
+ * gain to a shut eye: the portrait's eyes would shut on a closure that
+ * only narrows them. Frames of the sample portrait whose eyes close to
+ * `depth` and open again over 40 frames (1.6 s: a linear fall and rise
+ * with 0.24 s at the bottom, as the bench's timeline), three times; the
+ * lowest mean driven eye of the last closure. */
+static float shallow_closures(float depth)
+{
+    portrait q;
+    ft_driver *d;
+    ft_drive_result r;
+    float lo = 9.0f;
+    int i, n = 0;
+    portrait_open(&q);
+    d = portrait_driver(&q, 0.0f);
+    for (i = 0; i < 10 + 3 * 40; i++, n++) {
+        ft_rig_params p;
+        int j = (i - 10) % 40;
+        float e = 1.0f;
+        if (i >= 10) {
+            float x = j < 17 ? (float)j / 17.0f : (j < 23 ? 1.0f : (float)(40 - j) / 17.0f);
+            e = 1.0f - (1.0f - depth) * x;
+        }
+        ft_rig_params_neutral(&p);
+        p.eye_open[0] = p.eye_open[1] = p.lower_lid[0] = p.lower_lid[1] = e;
+        assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
+        assert_int_equal(ft_driver_feed(d, q.frame, n * 0.04, &r), FT_OK);
+        assert_true(r.found);
+        if (i >= 10 + 2 * 40)
+            lo = fminf(lo, 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
+    }
+    ft_driver_destroy(d);
+    portrait_close(&q);
+    return lo;
+}
+
+static void test_driver_eye_shallow(void **state)
+{
+    float lo75, lo70;
+    (void)state;
+    lo75 = shallow_closures(0.75f);
+    lo70 = shallow_closures(0.7f);
+    printf("slow closures to 0.75, 0.70: portrait %.3f, %.3f\n", lo75, lo70);
+    /* narrowed, not shut: no further than the performer (0.88, 0.82;
+     * with the closure's duration from its first median under 0.9, as
+     * before, 0.56 and 0.69) */
+    assert_true(lo75 > 0.75f && lo75 < 0.97f);
+    assert_true(lo70 > 0.7f && lo70 < 0.97f);
+}
+
+/* A blink that the eye's reading sees shallowly still shuts the portrait's
+ * eyes (driver.c, FT__EYE_GMAX): frames of the sample portrait whose eyes
+ * blink to `depth` (3 frames) three times, 0.6 s apart; the lowest mean
+ * driven eye of the last blink. */
+static float shallow_blinks(float depth)
+{
+    portrait q;
+    ft_driver *d;
+    ft_drive_result r;
+    float lo = 9.0f;
+    int i;
+    portrait_open(&q);
+    d = portrait_driver(&q, 0.0f);
+    for (i = 0; i < 10 + 3 * 15; i++) {
+        ft_rig_params p;
+        float e = i >= 10 && (i - 10) % 15 < 3 ? depth : 1.0f;
+        ft_rig_params_neutral(&p);
+        p.eye_open[0] = p.eye_open[1] = p.lower_lid[0] = p.lower_lid[1] = e;
+        assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
+        assert_int_equal(ft_driver_feed(d, q.frame, i * 0.04, &r), FT_OK);
+        assert_true(r.found);
+        if (i >= 10 + 2 * 15)
+            lo = fminf(lo, 0.5f * (r.params.eye_open[0] + r.params.eye_open[1]));
+    }
+    ft_driver_destroy(d);
+    portrait_close(&q);
+    return lo;
+}
+
+static void test_driver_eye_shallow_blink(void **state)
+{
+    float lo70, lo60;
+    (void)state;
+    lo70 = shallow_blinks(0.7f);
+    lo60 = shallow_blinks(0.6f);
+    printf("blinks to 0.70, 0.60: portrait %.3f, %.3f\n", lo70, lo60);
+    /* shut (0.03, 0.00; with the gain's former limit 4, 0.48 and 0.28) */
+    assert_true(lo70 < 0.2f);
+    assert_true(lo60 < 0.1f);
+}
+
 /* A performer who has blinked and then shuts the eyes slowly (1 -> 0 -> 1
  * over 1.2 s), twice: both slow closures shut the portrait's eyes. (On the
  * sample the lids' gain alone does it; where the lids' reading is lost as
@@ -677,6 +772,41 @@ static void test_eye_mix(void **state)
             ft__mix_add(&a, f[i], 2.0f * f[i], -f[i]);
         assert_true(isnan(ft__mix_read(&a, 0.5f, 1.0f, 0.5, 0.05)));
     }
+}
+
+/* An appearance that sees the closing compressed (p = 0.12 f, as held-out
+ * helen_trainset_1124465440_1's eyes) beside lids that read it (l = 0.8 f)
+ * is read as their mix from its first closure on (mix.h, FT__MIX_MOVE):
+ * within the first closure (40 frames, f up to 0.8; the appearance alone
+ * before the mix) the mix is there before the eye has reopened, and the
+ * closure reads closer to f than by p alone. With the former move 0.5 the
+ * appearance had not moved enough in the whole closure. */
+static void test_eye_mix_first_closure(void **state)
+{
+    enum { N = 40 };
+    float f[N], p[N], x[N];
+    unsigned st = 5;
+    ft__mix a;
+    int i, first = -1;
+    (void)state;
+    memset(&a, 0, sizeof a);
+    for (i = 0; i < N; i++) {
+        float l, z;
+        f[i] = 0.4f * (1.0f - cosf(6.2831853f * (float)i / (float)N));
+        p[i] = 0.12f * f[i] + 0.04f * noise(&st);
+        l = 0.8f * f[i] + 0.03f * noise(&st);
+        z = f[i] + 0.1f * noise(&st);
+        ft__mix_add(&a, p[i], l, z);
+        x[i] = ft__mix_read(&a, p[i], l, FT__MIX_MOVE, 0.05);
+        if (first < 0 && isfinite(x[i]))
+            first = i;
+        if (!isfinite(x[i]))
+            x[i] = p[i];
+    }
+    printf("first closure: mixed from frame %d of %d; r %.3f, appearance %.3f\n", first, N,
+           corr(f, x, N), corr(f, p, N));
+    assert_true(first >= 0 && first < 3 * N / 4);
+    assert_true(corr(f, x, N) > corr(f, p, N) + 0.02);
 }
 
 /* The brows' two readings (mix.c, ft__agree): points that follow the
@@ -1402,8 +1532,11 @@ int main(void)
         cmocka_unit_test(test_driver_eye_follow),
         cmocka_unit_test(test_driver_eye_squint),
         cmocka_unit_test(test_driver_eye_slow_shut),
+        cmocka_unit_test(test_driver_eye_shallow),
+        cmocka_unit_test(test_driver_eye_shallow_blink),
         cmocka_unit_test(test_eye_lids),
         cmocka_unit_test(test_eye_mix),
+        cmocka_unit_test(test_eye_mix_first_closure),
         cmocka_unit_test(test_driver_eye_flutter),
         cmocka_unit_test(test_brow_agree),
     };
