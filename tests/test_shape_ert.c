@@ -1721,6 +1721,71 @@ static void test_comp_augment(void **state)
         ft_image_destroy(faces[f].grey);
 }
 
+/* The components' starts pulled toward the mean (ft__ertc_perturb.pull;
+ * by default the mouth's only, 0.3): another share for the mouth leaves
+ * the eye's bytes, changes the mouth's and the same bytes come again; a
+ * share outside [0, 1] is refused. (Whether it
+ * helps is a held-out question: on these drawn faces a mouth model
+ * trained pulled and one trained without bring mouths moved 60-90% of the
+ * way to the mean mouth back equally well.) */
+static void test_comp_pull(void **state)
+{
+    ft__ert_face faces[NFACES];
+    ft__ertc_train_opts o;
+    ft__ertc *a = NULL, *b = NULL, *c = NULL;
+    uint8_t *ba, *bb;
+    size_t la, lb;
+    int f, k;
+    char detail[128];
+    (void)state;
+    for (f = 0; f < NFACES; f++)
+        load_ert_face(f, &faces[f]);
+    ft__ertc_train_opts_init(&o);
+    for (k = 0; k < 6; k++)
+        assert_true(o.perturb[k].pull == (k == 2 ? 0.3f : 0.0f));
+    o.which = FT__ERTC_EYE | FT__ERTC_MOUTH;
+    for (k = 0; k < 3; k += 2) {
+        o.size[k].n_stages = 4;
+        o.size[k].n_trees = 40;
+        o.size[k].n_basis = 8;
+    }
+    o.oversample = 6;
+    o.pts_origin = 0;
+    o.threads = 1;
+    o.n_aug = 0;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail), FT_OK);
+    o.perturb[2].pull = 1.0f;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &b, detail, sizeof detail), FT_OK);
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &c, detail, sizeof detail), FT_OK);
+    for (k = 0; k < 2; k++) {
+        assert_int_equal(ft__ert_encode(a->p[k].e, 7, &ba, &la), FT_OK);
+        assert_int_equal(ft__ert_encode(b->p[k].e, 7, &bb, &lb), FT_OK);
+        assert_int_equal(la, lb);
+        if (k == 0)
+            assert_memory_equal(ba, bb, la);
+        else
+            assert_true(memcmp(ba, bb, la) != 0);
+        free(ba);
+        assert_int_equal(ft__ert_encode(c->p[k].e, 7, &ba, &la), FT_OK);
+        assert_memory_equal(ba, bb, la);
+        free(ba);
+        free(bb);
+    }
+    ft__ertc_free(a);
+    ft__ertc_free(b);
+    ft__ertc_free(c);
+    a = NULL;
+    o.perturb[2].pull = 1.5f;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail),
+                     FT_ERR_INVALID_ARG);
+    o.perturb[2].pull = -0.1f;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail),
+                     FT_ERR_INVALID_ARG);
+    assert_null(a);
+    for (f = 0; f < NFACES; f++)
+        ft_image_destroy(faces[f].grey);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1743,6 +1808,7 @@ int main(void)
         cmocka_unit_test(test_comp_sections),
         cmocka_unit_test(test_augment),
         cmocka_unit_test(test_comp_augment),
+        cmocka_unit_test(test_comp_pull),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -89,6 +89,13 @@ enum {
  * aligned component shapes times shape_k. */
 typedef struct ft__ertc_perturb {
     float shift_x, shift_y, log_scale, angle, shape_k;
+    /* and the start's points pulled toward the mean's (in the part's
+     * frame) by a share uniform in [0, pull): the component at fit time
+     * starts from the face cascade's points, whose errors lean toward the
+     * mean shape (an open mouth found part closed); the share is drawn
+     * from a hash of the seed and the sample's index, so the random
+     * stream, and with pull 0 the bytes, are those without it */
+    float pull;
 } ft__ertc_perturb;
 
 /* The size of one component's cascade: stages, trees per stage, basis

@@ -82,6 +82,12 @@ void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
         o->perturb[k].angle = pt[k][3];
         o->perturb[k].shape_k = pt[k][4];
     }
+    /* the mouth's starts pulled toward the mean mouth by U[0, 0.3): mouth
+     * -0.00026 (se 0.00011) and -0.00030 (0.00010), NME -0.00008 (0.00003)
+     * and -0.00009 (0.00003) on two seeds, held-out; 0.6 -0.00033 /
+     * -0.00026 (0.00015 / 0.00016), 1.0 -0.00006 (0.00019): doc/bench-shape.md,
+     * eleventh session */
+    o->perturb[2].pull = 0.3f;
     o->mirror = 1;
     o->use_weights = 1;
     o->threads = 2;
@@ -124,6 +130,18 @@ static void ft__ertc_normalise(const ft__ert *e, const double *mean,
         *G = g;
 }
 
+/* a share in [0, 1) for sample s of the given seed's training, apart from
+ * the random stream (splitmix64's finaliser of the two) */
+static double ft__ertc_share(unsigned seed, int s)
+{
+    uint64_t h = ((uint64_t)s + ((uint64_t)(seed - 1u) << 32)) * 0x9E3779B97F4A7C15ull +
+                 0x1234567ull;
+    h ^= h >> 31;
+    h *= 0xBF58476D1CE4E5B9ull;
+    h ^= h >> 29;
+    return (double)(h >> 11) / 9007199254740992.0;
+}
+
 /* the samples of one component: o->oversample per face and orientation
  * of faces[0..n), then o->aug_oversample per variant faces[n..n_all)
  * (the shape residuals from the n faces' shapes) */
@@ -151,7 +169,7 @@ static void ft__ertc_starts(const ft_shape_model *m, const ft__ert_face *faces,
             for (j = 0; j < count; j++, s++) {
                 ft__ert_start *S = &smp[s];
                 double an[FT__SM_DIM], bn[FT__SM_DIM], sh[FT__SM_DIM];
-                double sc, ang, ca, sa, tx, ty;
+                double sc, ang, ca, sa, tx, ty, pull = 0;
                 int q[2], k;
                 S->face = f;
                 S->flip = flip;
@@ -174,12 +192,16 @@ static void ft__ertc_starts(const ft_shape_model *m, const ft__ert_face *faces,
                 ca = sc * cos(ang);
                 sa = sc * sin(ang);
                 memcpy(S->cur, gt, sizeof gt);
+                if (pb->pull > 0)
+                    pull = pb->pull * ft__ertc_share(o->seed, s);
                 for (i = 0; i < FT__SM_NPTS; i++) {
                     double x, y;
                     if (!e->part[i])
                         continue;
-                    x = gn[2 * i] + o->spread * pb->shape_k * (an[2 * i] - bn[2 * i]) - cx;
-                    y = gn[2 * i + 1] + o->spread * pb->shape_k * (an[2 * i + 1] - bn[2 * i + 1]) - cy;
+                    x = gn[2 * i] + o->spread * pb->shape_k * (an[2 * i] - bn[2 * i]) +
+                        pull * (mean[2 * i] - gn[2 * i]) - cx;
+                    y = gn[2 * i + 1] + o->spread * pb->shape_k * (an[2 * i + 1] - bn[2 * i + 1]) +
+                        pull * (mean[2 * i + 1] - gn[2 * i + 1]) - cy;
                     ft__sim_apply(&G, cx + ca * x - sa * y + tx, cy + sa * x + ca * y + ty,
                                   &S->cur[2 * i], &S->cur[2 * i + 1]);
                 }
@@ -210,6 +232,11 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         ft__set_detail(detail, cap, "bad component training options");
         return FT_ERR_INVALID_ARG;
     }
+    for (k = 0; k < 6; k++)
+        if (!(o->perturb[k].pull >= 0 && o->perturb[k].pull <= 1)) {
+            ft__set_detail(detail, cap, "bad component training options");
+            return FT_ERR_INVALID_ARG;
+        }
     /* (the most samples of a component: with the variants) */
     n_all = n + n * n_aug;
     ns = n * n_orient * o->oversample + n * n_aug * n_orient * o->aug_oversample;
