@@ -119,9 +119,13 @@ static void test_drive_video(void **state)
     assert_int_equal(count_frames(out, &first, &last), 12);
     assert_float_equal(first, 0.0, 1e-3);
     assert_float_equal(last, 1.1, 0.002);
-    /* a folder of frames in, a folder of frames out */
+    /* a folder of frames in, a folder of frames out (256 px: the face in
+     * them 30 px between the eye corners; at 200 px, 24 px, the open mouth
+     * of that folder's frames is below what the landmarks resolve, and
+     * whether the clip driven from it moved at all was the landmarks'
+     * noise) */
     snprintf(dir, sizeof dir, "%s/frames/", tmp);
-    assert_int_equal(run("drive %s --video %s --size 200 --style photo -q -o %s", SAMPLE, drv,
+    assert_int_equal(run("drive %s --video %s --size 256 --style photo -q -o %s", SAMPLE, drv,
                          dir), 0);
     snprintf(out, sizeof out, "%s/again.gif", tmp);
     remove(out);
