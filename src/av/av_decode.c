@@ -326,6 +326,19 @@ static ft_status ft__to_rgb(ft_video_reader *r)
     return FT_OK;
 }
 
+/* The decoder refused a packet or a frame (err, not EAGAIN): a file's
+ * data is corrupt (FT_ERR_CORRUPT, detail set); a camera's damaged frame
+ * is left out and counted (FT_OK). */
+static ft_status ft__decode_error(ft_video_reader *r, int err, char *detail, size_t cap)
+{
+    if (!r->camera) {
+        ft__av_detail(detail, cap, "cannot decode the video", err);
+        return FT_ERR_CORRUPT;
+    }
+    r->skipped++;
+    return FT_OK;
+}
+
 ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double *t,
                         char *detail, size_t cap)
 {
@@ -390,12 +403,8 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
         }
         if (err == AVERROR_EOF)
             return FT_OK;
-        if (err != AVERROR(EAGAIN) && !r->camera) {
-            ft__av_detail(detail, cap, "cannot decode the video", err);
+        if (err != AVERROR(EAGAIN) && ft__decode_error(r, err, detail, cap) != FT_OK)
             return FT_ERR_CORRUPT;
-        }
-        if (err != AVERROR(EAGAIN))
-            r->skipped++; /* a camera's frame that does not decode */
         if (r->eof_sent)
             return FT_OK;
         err = av_read_frame(r->fc, r->pkt);
@@ -433,12 +442,9 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
         } else if (r->pkt->stream_index == r->vs) {
             err = avcodec_send_packet(r->cc, r->pkt);
             av_packet_unref(r->pkt);
-            if (err < 0 && err != AVERROR(EAGAIN) && !r->camera) {
-                ft__av_detail(detail, cap, "cannot decode the video", err);
+            if (err < 0 && err != AVERROR(EAGAIN) &&
+                ft__decode_error(r, err, detail, cap) != FT_OK)
                 return FT_ERR_CORRUPT;
-            }
-            if (err < 0 && err != AVERROR(EAGAIN))
-                r->skipped++;
         } else {
             av_packet_unref(r->pkt);
         }
