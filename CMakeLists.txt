@@ -151,10 +151,11 @@ if(NOT FT_SANITIZE)
 endif()
 install(TARGETS facetoon_xml LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/facetoon)
 add_dependencies(ft_mod_detect facetoon_xml)
-ft_module(shape DEPS core io warp detect LIBS ${CMAKE_DL_LIBS} Threads::Threads m)
+# the shape module's training makes closed-eye faces with the rig (src/shape/ert_closed.c)
+ft_module(anim DEPS core io warp LIBS PkgConfig::CJSON m)
+ft_module(shape DEPS core io warp detect anim LIBS ${CMAKE_DL_LIBS} Threads::Threads m)
 # LAPACKE is dlopen()ed on first use (src/shape/lapack.h): only its header
 target_include_directories(ft_obj_shape SYSTEM PRIVATE ${LAPACKE_INCLUDE_DIRS} ${XXHASH_INC})
-ft_module(anim DEPS core io warp LIBS PkgConfig::CJSON m)
 ft_module(caricature DEPS core warp shape LIBS m)
 ft_module(toon DEPS core LIBS Threads::Threads m)
 # Cairo is in the module facetoon-cairo.so (src/toon/cairo_api.h): only its header

@@ -1786,6 +1786,173 @@ static void test_comp_pull(void **state)
         ft_image_destroy(faces[f].grey);
 }
 
+/* upper-lid gap of eye e (0: points 36-41, 1: 42-47): the mean of the
+ * two lid-pair distances */
+static double lid_gap(const double *s, int e)
+{
+    int a = 36 + 6 * e;
+    return (hypot(s[2 * (a + 1)] - s[2 * (a + 5)], s[2 * (a + 1) + 1] - s[2 * (a + 5) + 1]) +
+            hypot(s[2 * (a + 2)] - s[2 * (a + 4)], s[2 * (a + 2) + 1] - s[2 * (a + 4) + 1])) / 2;
+}
+
+/* Closed-eye variants (ert_closed.c): each is its face with the eyes
+ * closed part way by the rig (both lids toward the corner line, the gap
+ * down to shut, every point but the lids' and the brows' where it was,
+ * draw_face's dark lid blobs
+ * moved with the points, `open` the face's own points), the same bytes for
+ * a seed and index and others for another seed. Trained into the eye
+ * model (n_closed): the same bytes for any thread count, and for a
+ * component that does not take them the bytes without; on closed eyes of
+ * faces not trained on, started from the open eye (as the face cascade
+ * leaves a shut eye), the model trained with them closes the lids most of
+ * the way where the one without leaves them open. */
+static void test_comp_closed(void **state)
+{
+    ft__ert_face faces[NFACES];
+    ft__ertc_train_opts o;
+    ft__ertc *a = NULL, *b = NULL, *c = NULL;
+    uint8_t *ba, *bb;
+    size_t la, lb;
+    uint32_t rs = 777;
+    double open[FT__SM_DIM], g_a = 0, g_b = 0, g_t = 0, g_o = 0, min_ratio = 1;
+    int f, i, v, moved = 0;
+    char detail[128];
+    (void)state;
+    for (f = 0; f < NFACES; f++)
+        load_ert_face(f, &faces[f]);
+    for (f = 0; f < 4; f++)
+        for (v = 0; v < 4; v++) {
+            ft__ert_face d, d2, d3;
+            int e;
+            assert_int_equal(ft__ert_closed_face(&faces[f], 7, 4 * f + v, &d, open), FT_OK);
+            assert_non_null(d.grey);
+            assert_memory_equal(open, faces[f].gt, sizeof open);
+            for (i = 0; i < 68; i++) {
+                int lid = (i >= 37 && i <= 38) || (i >= 40 && i <= 41) ||
+                          (i >= 43 && i <= 44) || (i >= 46 && i <= 47);
+                double m = hypot(d.gt[2 * i] - open[2 * i], d.gt[2 * i + 1] - open[2 * i + 1]);
+                /* (the lid's field may reach a brow's inner end: its
+                 * point moves with the pixels) */
+                if (lid)
+                    moved += m > 0.3;
+                else if (i < 17 || i > 26)
+                    assert_true(m < 1e-3);
+            }
+            for (e = 0; e < 2; e++) {
+                double r = lid_gap(d.gt, e) / lid_gap(open, e);
+                assert_true(r <= 1.0 + 1e-6);
+                if (r < min_ratio)
+                    min_ratio = r;
+            }
+            /* the lid blobs went down with the points (dark_points counts
+             * every drawn point whose pixel is dark) */
+            assert_true(dark_points(&d) >= 60);
+            assert_int_equal(ft__ert_closed_face(&faces[f], 7, 4 * f + v, &d2, open), FT_OK);
+            assert_int_equal(ft__ert_closed_face(&faces[f], 8, 4 * f + v, &d3, open), FT_OK);
+            assert_memory_equal(d.grey->data, d2.grey->data,
+                                (size_t)d.grey->stride * (size_t)d.grey->height);
+            assert_memory_equal(d.gt, d2.gt, sizeof d.gt);
+            assert_true(memcmp(d.gt, d3.gt, sizeof d.gt) != 0);
+            ft_image_destroy(d.grey);
+            ft_image_destroy(d2.grey);
+            ft_image_destroy(d3.grey);
+        }
+    print_message("closed variants: the smallest lid gap %.2f of the face's\n", min_ratio);
+    assert_true(moved >= 80); /* of 128 lid points */
+    assert_true(min_ratio < 0.15);
+
+    ft__ertc_train_opts_init(&o);
+    assert_int_equal(o.closed_which, FT__ERTC_EYE);
+    o.which = FT__ERTC_EYE;
+    o.size[0].n_stages = 4;
+    o.size[0].n_trees = 40;
+    o.size[0].n_basis = 8;
+    o.oversample = 2;
+    o.pts_origin = 0;
+    o.threads = 1;
+    o.n_aug = 0;
+    o.n_closed = 0;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail), FT_OK);
+    /* variants asked for the mouth only: the eye model's bytes as without */
+    o.n_closed = 4;
+    o.closed_oversample = 3;
+    o.closed_which = FT__ERTC_MOUTH;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &b, detail, sizeof detail), FT_OK);
+    assert_int_equal(ft__ert_encode(a->p[0].e, 7, &ba, &la), FT_OK);
+    assert_int_equal(ft__ert_encode(b->p[0].e, 7, &bb, &lb), FT_OK);
+    assert_int_equal(la, lb);
+    assert_memory_equal(ba, bb, la);
+    free(bb);
+    ft__ertc_free(b);
+    o.closed_which = FT__ERTC_EYE;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &b, detail, sizeof detail), FT_OK);
+    o.threads = 2;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &c, detail, sizeof detail), FT_OK);
+    assert_int_equal(ft__ert_encode(b->p[0].e, 7, &bb, &lb), FT_OK);
+    assert_true(la != lb || memcmp(ba, bb, la) != 0);
+    free(ba);
+    assert_int_equal(ft__ert_encode(c->p[0].e, 7, &ba, &la), FT_OK);
+    assert_int_equal(la, lb);
+    assert_memory_equal(ba, bb, la);
+    free(ba);
+    free(bb);
+    /* faces not trained on, their eyes shut to 0.3 or less of the gap */
+    for (f = 0; f < 12; f++) {
+        ft_landmarks gt;
+        ft__ert_face src, d;
+        double ra[FT__SM_DIM], rb[FT__SM_DIM];
+        int e, idx;
+        memset(&src, 0, sizeof src);
+        src.grey = new_face(&rs, &gt);
+        assert_non_null(src.grey);
+        for (i = 0; i < 68; i++) {
+            src.gt[2 * i] = gt.pt[i].x;
+            src.gt[2 * i + 1] = gt.pt[i].y;
+        }
+        for (idx = 1000 * (f + 1);; idx++) {
+            assert_int_equal(ft__ert_closed_face(&src, 99, idx, &d, open), FT_OK);
+            assert_non_null(d.grey);
+            if (lid_gap(d.gt, 0) < 0.3 * lid_gap(open, 0) &&
+                lid_gap(d.gt, 1) < 0.3 * lid_gap(open, 1))
+                break;
+            ft_image_destroy(d.grey);
+        }
+        memcpy(ra, open, sizeof ra);
+        memcpy(rb, open, sizeof rb);
+        ft__ertc_apply(g_m, a, d.grey, ra);
+        ft__ertc_apply(g_m, b, d.grey, rb);
+        for (e = 0; e < 2; e++) {
+            g_o += lid_gap(open, e) / 24;
+            g_t += lid_gap(d.gt, e) / 24;
+            g_a += lid_gap(ra, e) / 24;
+            g_b += lid_gap(rb, e) / 24;
+        }
+        ft_image_destroy(d.grey);
+        ft_image_destroy(src.grey);
+    }
+    print_message("shut eyes: lid gap open %.2f px, truth %.2f, eye model without the "
+                  "variants %.2f, with %.2f\n", g_o, g_t, g_a, g_b);
+    assert_true(fabs(g_b - g_t) < 0.5 * fabs(g_a - g_t));
+    ft__ertc_free(a);
+    ft__ertc_free(b);
+    ft__ertc_free(c);
+    a = NULL;
+    o.n_closed = FT__AUG_MAX + 1;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail),
+                     FT_ERR_INVALID_ARG);
+    o.n_closed = 2;
+    o.closed_pull = 1.5f;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail),
+                     FT_ERR_INVALID_ARG);
+    o.closed_pull = 1;
+    o.closed_oversample = 0;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &a, detail, sizeof detail),
+                     FT_ERR_INVALID_ARG);
+    assert_null(a);
+    for (f = 0; f < NFACES; f++)
+        ft_image_destroy(faces[f].grey);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1809,6 +1976,7 @@ int main(void)
         cmocka_unit_test(test_augment),
         cmocka_unit_test(test_comp_augment),
         cmocka_unit_test(test_comp_pull),
+        cmocka_unit_test(test_comp_closed),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

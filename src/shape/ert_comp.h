@@ -127,6 +127,13 @@ typedef struct ft__ertc_train_opts {
     int n_aug, aug_oversample;
     unsigned aug_which;
     float aug_amount;
+    /* closed-eye variants of each face (ft__ert_closed_make; 0: none) for
+     * the components of closed_which, their starts per orientation, and
+     * the pull of those starts toward the face's open eye: a share
+     * uniform in [0, closed_pull) */
+    int n_closed, closed_oversample;
+    unsigned closed_which;
+    float closed_pull;
     int mirror, use_weights, threads;
     int pts_origin;     /* 1: the points' top-left pixel centre is (1, 1)
                            (300-W): mirrored as such (FT__ERTC_PTS1); 0:
@@ -141,6 +148,29 @@ typedef struct ft__ertc_train_opts {
     (FT__ERTC_EYE | FT__ERTC_MOUTH | FT__ERTC_BROW | FT__ERTC_NOSE | FT__ERTC_JAW)
 
 void ft__ertc_train_opts_init(ft__ertc_train_opts *o);
+
+/* Closed-eye variants (ert_closed.c): face[0..n) with their open shapes
+ * (face[i].open points into open[i]). */
+typedef struct ft__ert_closed {
+    ft__ert_face *face;
+    double (*open)[FT__SM_DIM];
+    int n;
+} ft__ert_closed;
+
+/* Variant `index` of src (variant v of face f is index f n_closed + v)
+ * from the stream of seed and index alone: src's grey image with each
+ * eye's upper lid closed to a random opening by the rig's lid fields
+ * (rig.h), its points moved by them (dst->gt), open := src's points.
+ * A face the rig refuses gets no variant: FT_OK with dst->grey NULL.
+ * FT_ERR_NOMEM. */
+ft_status ft__ert_closed_face(const ft__ert_face *src, unsigned seed, int index,
+                              ft__ert_face *dst, double *open);
+/* n_closed variants of each of faces[0..n) on `threads` threads (the same
+ * bytes for any count), face-major, those the rig refuses left out;
+ * ft__ert_closed_free releases them. FT_ERR_NOMEM (*out empty). */
+ft_status ft__ert_closed_make(const ft__ert_face *faces, int n, int n_closed,
+                              unsigned seed, int threads, ft__ert_closed *out);
+void ft__ert_closed_free(ft__ert_closed *c);
 
 /* Train the components of o->which on the faces (grey images and true
  * points; boxes unused) for model m (its mean; the cascade unused). */

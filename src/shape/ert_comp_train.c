@@ -75,6 +75,10 @@ void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
     o->aug_which = FT__ERTC_AUG_DEFAULT;
     o->aug_oversample = 5;
     o->aug_amount = 1.0f;
+    o->n_closed = 0;
+    o->closed_oversample = 5;
+    o->closed_which = FT__ERTC_EYE;
+    o->closed_pull = 1.0f;
     for (k = 0; k < 6; k++) {
         o->perturb[k].shift_x = pt[k][0];
         o->perturb[k].shift_y = pt[k][1];
@@ -130,46 +134,60 @@ static void ft__ertc_normalise(const ft__ert *e, const double *mean,
         *G = g;
 }
 
-/* a share in [0, 1) for sample s of the given seed's training, apart from
- * the random stream (splitmix64's finaliser of the two) */
-static double ft__ertc_share(unsigned seed, int s)
+/* a share in [0, 1) for sample s of the given seed's training, from a
+ * stream of its own (seed, tag and index), apart from the starts' random
+ * stream (as ft__ert_aug_face's variants) */
+static double ft__ertc_share(unsigned seed, unsigned tag, int s)
 {
-    uint64_t h = ((uint64_t)s + ((uint64_t)(seed - 1u) << 32)) * 0x9E3779B97F4A7C15ull +
-                 0x1234567ull;
-    h ^= h >> 31;
-    h *= 0xBF58476D1CE4E5B9ull;
-    h ^= h >> 29;
-    return (double)(h >> 11) / 9007199254740992.0;
+    ft__rng r;
+    r.s = ((uint64_t)tag * 1000003ull + seed) ^ ((uint64_t)(s + 1) * 0xD1B54A32D192ED03ull);
+    (void)ft__rng_next(&r);
+    return ft__rng_uniform(&r);
 }
 
 /* the samples of one component: o->oversample per face and orientation
  * of faces[0..n), then o->aug_oversample per variant faces[n..n_all)
  * (the shape residuals from the n faces' shapes) */
-static void ft__ertc_starts(const ft_shape_model *m, const ft__ert_face *faces,
-                            int n, int n_all, const ft__ertc_train_opts *o,
-                            const ft__ert *e,
-                            const ft__ertc_perturb *pb, ft__rng *rng,
-                            ft__ert_start *smp)
+static int ft__ertc_starts(const ft_shape_model *m, const ft__ert_face *faces,
+                           int n, int n_all, int c0, int c1,
+                           const ft__ertc_train_opts *o, const ft__ert *e,
+                           const ft__ertc_perturb *pb, ft__rng *rng,
+                           ft__ert_start *smp)
 {
     double mean[FT__SM_DIM], cx, cy, rr;
     int i, f, flip, j, s = 0, n_orient = o->mirror ? 2 : 1;
     for (i = 0; i < FT__SM_DIM; i++)
         mean[i] = m->mean[i];
     ft__ertc_part_stats(mean, e->part, &cx, &cy, &rr);
-    for (f = 0; f < n_all; f++) {
-        int w = faces[f].grey->width, count = f < n ? o->oversample : o->aug_oversample;
+    for (f = 0; f < c1; f = f + 1 == n_all ? c0 : f + 1) {
+        int w = faces[f].grey->width;
+        int count = f < n ? o->oversample : f >= c0 ? o->closed_oversample : o->aug_oversample;
         for (flip = 0; flip < n_orient; flip++) {
-            double gt[FT__SM_DIM], gn[FT__SM_DIM];
+            double gt[FT__SM_DIM], gn[FT__SM_DIM], op[FT__SM_DIM], on[FT__SM_DIM];
             ft__sim G;
             if (flip)
                 ft__ert_flip(faces[f].gt, w, o->pts_origin, gt);
             else
                 memcpy(gt, faces[f].gt, sizeof gt);
+            if (faces[f].open) {
+                if (flip)
+                    ft__ert_flip(faces[f].open, w, o->pts_origin, op);
+                else
+                    memcpy(op, faces[f].open, sizeof op);
+            }
             ft__ertc_normalise(e, mean, gt, gn, &G);
+            if (faces[f].open) {
+                /* the open shape in the closed one's frame */
+                ft__sim gi = ft__sim_inverse(&G);
+                for (i = 0; i < FT__SM_NPTS; i++)
+                    ft__sim_apply(&gi, op[2 * i], op[2 * i + 1], &on[2 * i], &on[2 * i + 1]);
+            } else {
+                memcpy(on, gn, sizeof on);
+            }
             for (j = 0; j < count; j++, s++) {
                 ft__ert_start *S = &smp[s];
                 double an[FT__SM_DIM], bn[FT__SM_DIM], sh[FT__SM_DIM];
-                double sc, ang, ca, sa, tx, ty, pull = 0;
+                double sc, ang, ca, sa, tx, ty, pull = 0, shut = 0;
                 int q[2], k;
                 S->face = f;
                 S->flip = flip;
@@ -193,15 +211,19 @@ static void ft__ertc_starts(const ft_shape_model *m, const ft__ert_face *faces,
                 sa = sc * sin(ang);
                 memcpy(S->cur, gt, sizeof gt);
                 if (pb->pull > 0)
-                    pull = pb->pull * ft__ertc_share(o->seed, s);
+                    pull = pb->pull * ft__ertc_share(o->seed, 0x9B11u, s);
+                /* a closed eye's start opened part way again */
+                if (faces[f].open)
+                    shut = o->closed_pull * ft__ertc_share(o->seed, 0xC105Eu, s);
                 for (i = 0; i < FT__SM_NPTS; i++) {
                     double x, y;
                     if (!e->part[i])
                         continue;
                     x = gn[2 * i] + o->spread * pb->shape_k * (an[2 * i] - bn[2 * i]) +
-                        pull * (mean[2 * i] - gn[2 * i]) - cx;
+                        pull * (mean[2 * i] - gn[2 * i]) + shut * (on[2 * i] - gn[2 * i]) - cx;
                     y = gn[2 * i + 1] + o->spread * pb->shape_k * (an[2 * i + 1] - bn[2 * i + 1]) +
-                        pull * (mean[2 * i + 1] - gn[2 * i + 1]) - cy;
+                        pull * (mean[2 * i + 1] - gn[2 * i + 1]) +
+                        shut * (on[2 * i + 1] - gn[2 * i + 1]) - cy;
                     ft__sim_apply(&G, cx + ca * x - sa * y + tx, cy + sa * x + ca * y + ty,
                                   &S->cur[2 * i], &S->cur[2 * i + 1]);
                 }
@@ -209,6 +231,7 @@ static void ft__ertc_starts(const ft_shape_model *m, const ft__ert_face *faces,
             }
         }
     }
+    return s;
 }
 
 ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
@@ -217,18 +240,24 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
 {
     ft__ertc *c = NULL;
     ft__ert_start *smp = NULL;
-    ft__ert_face *all = NULL;
+    ft__ert_face *all = NULL, *use = NULL;
+    ft__ert_closed cl;
     ft__ert proto;
     ft_status st = FT_OK;
     int k, i, ns, n_all, n_orient = o->mirror ? 2 : 1;
     /* the variants, made once when a component trained here takes them */
     int n_aug = o->which & o->aug_which ? o->n_aug : 0;
+    int n_closed = o->which & o->closed_which ? o->n_closed : 0;
     *out = NULL;
+    memset(&cl, 0, sizeof cl);
     if (n < 2 || !o->which || (o->which >> 6) || o->oversample < 1 ||
         o->oversample > 100 || !(o->spread >= 0 && o->spread <= 4) ||
         (o->pts_origin != 0 && o->pts_origin != 1) || o->n_aug < 0 ||
         o->n_aug > FT__AUG_MAX || o->aug_oversample < 1 || o->aug_oversample > 100 ||
-        !(o->aug_amount >= 0 && o->aug_amount <= 3) || (o->aug_which >> 6)) {
+        !(o->aug_amount >= 0 && o->aug_amount <= 3) || (o->aug_which >> 6) ||
+        o->n_closed < 0 || o->n_closed > FT__AUG_MAX || o->closed_oversample < 1 ||
+        o->closed_oversample > 100 || (o->closed_which >> 6) ||
+        !(o->closed_pull >= 0 && o->closed_pull <= 1)) {
         ft__set_detail(detail, cap, "bad component training options");
         return FT_ERR_INVALID_ARG;
     }
@@ -239,7 +268,8 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         }
     /* (the most samples of a component: with the variants) */
     n_all = n + n * n_aug;
-    ns = n * n_orient * o->oversample + n * n_aug * n_orient * o->aug_oversample;
+    ns = n * n_orient * o->oversample + n * n_aug * n_orient * o->aug_oversample +
+         n * n_closed * n_orient * o->closed_oversample;
     c = ft__calloc(1, sizeof *c);
     smp = ft__alloc_array((size_t)ns, sizeof *smp);
     if (!c || !smp) {
@@ -256,13 +286,27 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         if (st != FT_OK)
             goto fail;
     }
+    /* the faces, their variants, then the closed-eye variants */
+    st = ft__ert_closed_make(faces, n, n_closed, o->seed, o->threads, &cl);
+    if (st != FT_OK)
+        goto fail;
+    use = all;
+    if (cl.n) {
+        use = ft__alloc_array((size_t)(n_all + cl.n), sizeof *use);
+        if (!use) {
+            st = FT_ERR_NOMEM;
+            goto fail;
+        }
+        memcpy(use, all, sizeof *use * (size_t)n_all);
+        memcpy(use + n_all, cl.face, sizeof *use * (size_t)cl.n);
+    }
     for (k = 0; k < 6; k++) {
         const ft__ertc_def *d = &ft__ertc_defs[k];
         ft__ert_train_opts eo;
         ft__rng rng;
         double mean[FT__SM_DIM], cx, cy, rr;
-        int np = 0, r, nf = o->aug_which & d->bit ? n_all : n;
-        int nsk = nf > n ? ns : n * n_orient * o->oversample;
+        int np = 0, r, nsk, nf = o->aug_which & d->bit ? n_all : n;
+        int nc = o->closed_which & d->bit ? cl.n : 0;
         if (!(o->which & d->bit))
             continue;
         memset(&proto, 0, sizeof proto);
@@ -280,7 +324,8 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         (void)cy;
         /* a stream per component, apart from the face cascade's */
         rng.s = (0xC0C0ull + (uint64_t)k) * 1000003ull + o->seed;
-        ft__ertc_starts(m, all, n, nf, o, &proto, &o->perturb[k], &rng, smp);
+        nsk = ft__ertc_starts(m, use, n, nf, nc ? n_all : nf, nc ? n_all + nc : nf, o,
+                              &proto, &o->perturb[k], &rng, smp);
         ft__ert_train_opts_init(&eo);
         eo.part = proto.part;
         eo.radius_px = o->radius_px;
@@ -300,7 +345,7 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         eo.threads = o->threads;
         eo.progress = o->progress;
         eo.user = o->user;
-        st = ft__ert_train_samples(m, all, &eo, smp, nsk, &rng.s, &c->p[c->n].e,
+        st = ft__ert_train_samples(m, use, &eo, smp, nsk, &rng.s, &c->p[c->n].e,
                                    detail, cap);
         if (st != FT_OK)
             goto fail;
@@ -312,6 +357,9 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
 fail:
     if (st == FT_ERR_NOMEM && detail && cap && !detail[0])
         ft__set_detail(detail, cap, "out of memory");
+    if (use != all)
+        ft__free(use);
+    ft__ert_closed_free(&cl);
     ft__ert_aug_free(all, n, n_aug);
     ft__free(smp);
     ft__ertc_free(c);

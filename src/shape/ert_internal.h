@@ -322,6 +322,9 @@ typedef struct ft__ert_face {
     int has_box;        /* the detector found it: box, angle */
     ft_rect box;
     float angle;
+    /* a closed-eye variant's points before the closing (ert_closed.c);
+     * NULL for every other face */
+    const double *open;
 } ft__ert_face;
 
 typedef struct ft__ert_train_opts {
