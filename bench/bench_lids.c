@@ -1,7 +1,8 @@
 /* bench_lids: does the landmark fit follow closed eyes?
  *
  *   bench_lids --data DIR [--model M] [--levels 1,0.75,0.5,0.25,0] [--max N]
- *              [--dump FILE] [--chain] [--draw DIR] [--draw-max K]
+ *              [--only NAME,...] [--size N] [--dump FILE] [--chain] [--lower]
+ *              [--draw DIR] [--draw-max K]
  *
  * DIR is a 300-W style folder (index.csv, NAME.jpg + NAME.pts). Public API
  * only: what `facetoon landmarks` and `render --style photo` do.
@@ -16,6 +17,12 @@
  *    path is measured too: ft_shape_track from the open frame's (c = 1)
  *    fit ("track" rows; --chain: from the previous level's tracked points
  *    instead, levels in the order given, as a blink's frames come).
+ *    The rig's closed eye (eye_open 0) has its upper margin on the corner
+ *    line and the lower lid where it was: an eye whose lower lid lies well
+ *    below the corners still shows a band of eyeball (the true opening at
+ *    c = 0 is about a third of the open one on the held-out faces).
+ *    --lower moves the lower lid too (lower_lid = c: at 0 both margins on
+ *    the corner line, a fully shut eye).
  *    A face the rig refuses or the detector misses on any frame is left
  *    out of every level (counted), so every level has the same faces.
  * 2. Real narrow eyes: the fit on the un-rendered photo against the
@@ -38,7 +45,9 @@
  *   NAME PATH LEVEL eye_nme nme true_open0 true_open1 fit_open0 fit_open1
  *   track_conf x36 y36 ... x47 y47   (the fitted eye points)
  * PATH is photo (LEVEL 1), fit or track; conf is -1 but on track lines.
- * --draw DIR writes for the first K (default 6) faces a PNG of the eye
+ * --only runs only the faces named (index.csv names). --size N first
+ * resizes each photo and its annotation so the longer side is N (as
+ * `render --size N`, ft_image_resize; default: the photo's own size). --draw DIR writes for the first K (default 6) faces a PNG of the eye
  * region at every level (5x, nearest, the levels top to bottom): truth green +, fit red x, track blue x. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -341,14 +350,16 @@ static void tile(ft_image *sheet, int oy, const ft_image *frame, int x0, int y0,
 static void usage(void)
 {
     fprintf(stderr, "usage: bench_lids --data DIR [--model M] [--levels 1,0.75,0.5,0.25,0] "
-                    "[--max N] [--dump FILE] [--chain] [--draw DIR] [--draw-max K]\n");
+                    "[--max N] [--only NAME,...] [--size N] [--dump FILE] [--chain] [--lower] "
+                    "[--draw DIR] "
+                    "[--draw-max K]\n");
 }
 
 int main(int argc, char **argv)
 {
     const char *dir = NULL, *model = NULL, *levels = "1,0.75,0.5,0.25,0", *dump = NULL;
-    const char *draw = NULL;
-    int max = 0, chain = 0, draw_max = 6, nl = 0, nf = 0, cap = 0, i, j, l;
+    const char *draw = NULL, *only = NULL;
+    int max = 0, chain = 0, lower = 0, size = 0, draw_max = 6, nl = 0, nf = 0, cap = 0, i, j, l;
     int moved_faces = 0, rig_refused = 0, det_missed = 0, drawn = 0, same_photo = 0, n_open_frames = 0;
     double worst_truth = 0, worst_other = 0, sum_dev = 0, t0 = ft_bench_now_ms(), c0 = ft_bench_cpu_ms();
     long frames = 0;
@@ -366,8 +377,11 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--max") && i + 1 < argc) max = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--dump") && i + 1 < argc) dump = argv[++i];
         else if (!strcmp(argv[i], "--chain")) chain = 1;
+        else if (!strcmp(argv[i], "--lower")) lower = 1;
+        else if (!strcmp(argv[i], "--size") && i + 1 < argc) size = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--draw") && i + 1 < argc) draw = argv[++i];
         else if (!strcmp(argv[i], "--draw-max") && i + 1 < argc) draw_max = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
         else {
             usage();
             return 2;
@@ -426,10 +440,28 @@ int main(int argc, char **argv)
         face_t *F;
         if (nfld < 2 || !strcmp(f[0], "name"))
             continue;
+        if (only) {   /* f[0] as a whole item of the comma list */
+            const char *q = only;
+            size_t len = strlen(f[0]);
+            while ((q = strstr(q, f[0])) && ((q != only && q[-1] != ',') ||
+                                            (q[len] && q[len] != ',')))
+                q++;
+            if (!q)
+                continue;
+        }
         if (max && nf >= max)
             break;
         if (!ft_bench_load_face(dir, f[0], &gt, &img))
             continue;
+        if (size > 0) {   /* as render --size: the photo and its points */
+            ft_image *sized = NULL;
+            if (ft_image_resize(img, size, &sized, &gt) != FT_OK) {
+                fprintf(stderr, "bench_lids: %s: %s\n", f[0], ft_last_error());
+                return 1;
+            }
+            ft_image_destroy(img);
+            img = sized;
+        }
         if (nf == cap) {
             face_t *g = realloc(fs, (size_t)(cap = cap ? 2 * cap : 512) * sizeof *fs);
             if (!g) {
@@ -469,6 +501,8 @@ int main(int argc, char **argv)
             l = j == 0 ? nl : j - 1;   /* the open frame first */
             ft_rig_params_neutral(&p);
             p.eye_open[0] = p.eye_open[1] = l < nl ? lv[l] : 1.0f;
+            if (lower)
+                p.lower_lid[0] = p.lower_lid[1] = p.eye_open[0];
             if (ft_image_create(rgb->width, rgb->height, 3, &frame[l]) != FT_OK) {
                 fprintf(stderr, "bench_lids: out of memory\n");
                 return 1;
@@ -574,11 +608,15 @@ int main(int argc, char **argv)
         int used = 0;
         for (i = 0; i < nf; i++)
             used += fs[i].part1;
-        printf("bench_lids: %d faces from %s, model %s; levels %s\n", nf, dir,
+        printf("bench_lids: %d faces from %s, model %s; levels %s", nf, dir,
                model ? model : "(shipped)", levels);
-        printf("Rendered closures (rig from the annotation, photo style, both eyes at each level; "
+        if (size > 0)
+            printf("; photos resized to %d px (longer side)", size);
+        printf("\n");
+        printf("Rendered closures (rig from the annotation, photo style, both eyes at each level%s; "
                "the fit as `landmarks`, the track %s): %d faces used, %d refused by the rig, "
                "%d missed by the detector on a frame (left out of every level)\n",
+               lower ? ", the lower lids too (--lower)" : "",
                chain ? "from the previous level's track (--chain)" : "from the open frame's fit",
                used, rig_refused, det_missed);
         printf("open frame (eyes 1): identical to the photo on %d of %d faces; its truth's eye "
