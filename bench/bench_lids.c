@@ -31,24 +31,30 @@
  *
  * Eye opening (per eye): (|37-41| + |38-40|) / 2 / |36-39| (the other eye
  * 43-47, 44-46, 42-45). Eye NME: mean error of points 36-47 over the
- * truth's |36-45|. A fit whose eye NME exceeds 0.10 is a failure: counted,
- * kept in the eye NME mean, left out of the opening figures (as
- * /tmp/l12/opening.py). Per level: eye NME, failures, mean true and
- * fitted opening (both eyes), their ratio, and "followed": the drop of
- * the fitted opening from the open frame's fit over the drop of the true
- * one (1 = the fit closes as far as the lid, 0 = not at all); per path
- * the slope and Pearson r of the fitted opening against the true one over
+ * truth's |36-45|; the same of the upper-lid points (37, 38, 43, 44), the
+ * lower lid's (40, 41, 46, 47) and the corners (36, 39, 42, 45). A fit
+ * whose eye NME exceeds 0.10 is a failure: counted, kept in the eye NME
+ * mean, left out of the opening figures (as /tmp/l12/opening.py). Per
+ * level: eye NME (mean, median, by part), failures, mean true and fitted
+ * opening (both eyes), their ratio, and "followed": the drop of the
+ * fitted opening from the open frame's fit over the drop of the true one
+ * (1 = the fit closes as far as the lid, 0 = not at all); per path the
+ * slope and Pearson r of the fitted opening against the true one over
  * every level, face and eye (and each eye alone).
  *
  * --dump FILE: one line per face and row, for comparing two models face
  * by face (bench/lids_paired.py A B):
  *   NAME PATH LEVEL eye_nme nme true_open0 true_open1 fit_open0 fit_open1
- *   track_conf x36 y36 ... x47 y47   (the fitted eye points)
- * PATH is photo (LEVEL 1), fit or track; conf is -1 but on track lines.
+ *   conf x36 y36 ... x47 y47 tx36 ty36 ... tx47 ty47
+ * PATH is photo (LEVEL 1), fit or track; conf is ft_shape_track's on
+ * track lines, else -1; x, y the fitted eye points, tx, ty the truth's
+ * (the annotation on photo lines).
  * --only runs only the faces named (index.csv names). --size N first
  * resizes each photo and its annotation so the longer side is N (as
- * `render --size N`, ft_image_resize; default: the photo's own size). --draw DIR writes for the first K (default 6) faces a PNG of the eye
- * region at every level (5x, nearest, the levels top to bottom): truth green +, fit red x, track blue x. */
+ * `render --size N`, ft_image_resize; default: the photo's own size).
+ * --draw DIR writes for the first K (--draw-max, default 6) faces a PNG
+ * of the eye region at every level (5x, nearest, the levels top to
+ * bottom): truth green +, fit red x, track blue x. */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
 #include <stdio.h>
@@ -64,8 +70,9 @@ enum { P_FIT = 0, P_TRACK, NPATH };
 
 typedef struct {
     double eye_nme, nme, topen[2], fopen[2];
+    double part[3];          /* eye NME of the upper lids, lower lids, corners */
     float conf;
-    ft_landmarks fit;
+    ft_landmarks fit, truth;
 } rec_t;
 
 typedef struct {
@@ -94,13 +101,18 @@ static void score(const ft_landmarks *fit, const ft_landmarks *truth, float conf
 {
     double io = dist(truth, 36, 45), se = 0, sa = 0;
     int i;
+    r->part[0] = r->part[1] = r->part[2] = 0;
     for (i = 0; i < FT_NLANDMARKS; i++) {
         double d = hypot(fit->pt[i].x - truth->pt[i].x, fit->pt[i].y - truth->pt[i].y);
         sa += d;
-        if (i >= 36 && i <= 47)
+        if (i >= 36 && i <= 47) {
+            int k = (i - 36) % 6;   /* 0, 3 corners; 1, 2 upper; 4, 5 lower */
             se += d;
+            r->part[k == 0 || k == 3 ? 2 : k < 3 ? 0 : 1] += d / 4 / io;
+        }
     }
     r->eye_nme = se / 12 / io;
+    r->truth = *truth;
     r->nme = sa / FT_NLANDMARKS / io;
     for (i = 0; i < 2; i++) {
         r->topen[i] = opening(truth, i);
@@ -190,11 +202,11 @@ static void report_path(const char *title, face_t *fs, int nf, int path, const f
     memset(&all, 0, sizeof all);
     memset(eye, 0, sizeof eye);
     printf("\n%s\n", title);
-    printf("| level | faces | eye NME | median | failures | true opening | fitted opening | fitted / true | followed |%s\n",
+    printf("| level | faces | eye NME | median | upper / lower / corners | failures | true opening | fitted opening | fitted / true | followed |%s\n",
            path == P_TRACK ? " conf < 0.5 |" : "");
-    printf("|---|---|---|---|---|---|---|---|---|%s\n", path == P_TRACK ? "---|" : "");
+    printf("|---|---|---|---|---|---|---|---|---|---|%s\n", path == P_TRACK ? "---|" : "");
     for (l = 0; l < nl; l++) {
-        double en = 0, to = 0, fo = 0, dt = 0, df = 0;
+        double en = 0, to = 0, fo = 0, dt = 0, df = 0, pt[3] = {0, 0, 0};
         int n = 0, fail = 0, ne = 0, low = 0;
         for (i = 0; i < nf; i++) {
             const rec_t *q = &fs[i].lv[path][l], *o = &fs[i].open;
@@ -202,6 +214,8 @@ static void report_path(const char *title, face_t *fs, int nf, int path, const f
                 continue;
             med[n++] = q->eye_nme;
             en += q->eye_nme;
+            for (k = 0; k < 3; k++)
+                pt[k] += q->part[k];
             if (path == P_TRACK && q->conf < FT_TRACK_REDETECT)
                 low++;
             if (failed(q) || failed(o)) {
@@ -221,8 +235,9 @@ static void report_path(const char *title, face_t *fs, int nf, int path, const f
         if (!n)
             continue;
         qsort(med, (size_t)n, sizeof *med, cmpd);
-        printf("| %.2f | %d | %.4f | %.4f | %d | %.3f | %.3f | %.2f |", lv[l], n, en / n,
-               n % 2 ? med[n / 2] : 0.5 * (med[n / 2 - 1] + med[n / 2]), fail,
+        printf("| %.2f | %d | %.4f | %.4f | %.4f / %.4f / %.4f | %d | %.3f | %.3f | %.2f |",
+               lv[l], n, en / n, n % 2 ? med[n / 2] : 0.5 * (med[n / 2 - 1] + med[n / 2]),
+               pt[0] / n, pt[1] / n, pt[2] / n, fail,
                ne ? to / ne : NAN, ne ? fo / ne : NAN, to > 0 ? fo / to : NAN);
         if (fabs(dt) > 1e-3 * (ne ? ne : 1))
             printf(" %.2f |", df / dt);
@@ -297,6 +312,8 @@ static void dump_rec(FILE *df, const char *name, const char *path, double level,
             q->nme, q->topen[0], q->topen[1], q->fopen[0], q->fopen[1], q->conf);
     for (i = 36; i <= 47; i++)
         fprintf(df, " %.2f %.2f", q->fit.pt[i].x, q->fit.pt[i].y);
+    for (i = 36; i <= 47; i++)
+        fprintf(df, " %.2f %.2f", q->truth.pt[i].x, q->truth.pt[i].y);
     fprintf(df, "\n");
 }
 
