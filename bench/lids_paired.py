@@ -3,10 +3,11 @@
 same faces and levels) compared face by face.
 
 For every row kind (photo; fit and track at each level) over the faces
-both dumps hold: the paired difference B - A of the eye NME and of the
-opening error |fitted - true| (both eyes averaged; a face is left out of
-the opening figures when either fit's eye NME exceeds 0.10, as
-bench_lids does), with its standard error and how many faces got better
+both dumps hold: the paired difference B - A of the eye NME (all faces,
+and the faces whose two fits are both at most 0.10) and of the opening
+error |fitted - true| (both eyes averaged; a face is left out of the
+opening figures when either fit's eye NME exceeds 0.10, as bench_lids
+does), with its standard error and how many faces got better
 / worse, and each model's "followed" (the drop of the mean fitted
 opening from the open frame's fit over the drop of the true one; the open
 frame is the level-1 fit row, so the dumps need level 1 among --levels).
@@ -58,14 +59,16 @@ def row(a, b, names, path, level, tag):
     ok = [n for n in names
           if a[(n, path, level)]['eye'] <= 0.1 and b[(n, path, level)]['eye'] <= 0.1]
     do = [operr(b[(n, path, level)]) - operr(a[(n, path, level)]) for n in ok]
+    dk = [b[(n, path, level)]['eye'] - a[(n, path, level)]['eye'] for n in ok]
     me, se = paired(de)
+    mk, sk = paired(dk)
     mo, so = paired(do)
     better = sum(1 for x in de if x < 0)
     worse = sum(1 for x in de if x > 0)
     out = (f"| {tag} | {len(names)} | {sum(a[(n, path, level)]['eye'] for n in names) / len(names):.4f}"
            f" | {sum(b[(n, path, level)]['eye'] for n in names) / len(names):.4f}"
            f" | {me:+.5f} ({se:.5f}) {better}b/{worse}w"
-           f" | {mo:+.5f} ({so:.5f}) n {len(ok)} |")
+           f" | {mk:+.5f} ({sk:.5f}) | {mo:+.5f} ({so:.5f}) | {len(ok)} |")
     if path != 'photo' and level != 1.0:
         out += (f" {followed(a, names, path, level):.2f} -> "
                 f"{followed(b, names, path, level):.2f} |")
@@ -83,8 +86,9 @@ def main():
     kinds = sorted({(k[1], k[2]) for k in keys},
                    key=lambda t: ({'photo': 0, 'fit': 1, 'track': 2}.get(t[0], 3), -t[1]))
     print(f"A = {sys.argv[1]}, B = {sys.argv[2]}: paired B - A (se), b/w = faces better / worse")
-    print("| rows | faces | eye NME A | eye NME B | eye NME B - A | opening error B - A | followed A -> B |")
-    print("|---|---|---|---|---|---|---|")
+    print("| rows | faces | eye NME A | eye NME B | eye NME B - A | the same, both <= 0.10 | "
+          "opening error B - A | faces <= 0.10 | followed A -> B |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for path, level in kinds:
         names = sorted(k[0] for k in keys if k[1] == path and k[2] == level)
         if path == 'photo':
