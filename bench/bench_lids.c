@@ -1,8 +1,8 @@
 /* bench_lids: does the landmark fit follow closed eyes?
  *
  *   bench_lids --data DIR [--model M] [--levels 1,0.75,0.5,0.25,0] [--max N]
- *              [--only NAME,...] [--size N] [--dump FILE] [--chain] [--lower]
- *              [--draw DIR] [--draw-max K]
+ *              [--only NAME,...] [--size N] [--method auto|ert|asm] [--dump FILE]
+ *              [--chain] [--lower] [--draw DIR] [--draw-max K]
  *
  * DIR is a 300-W style folder (index.csv, NAME.jpg + NAME.pts). Public API
  * only: what `facetoon landmarks` and `render --style photo` do.
@@ -49,7 +49,8 @@
  * PATH is photo (LEVEL 1), fit or track; conf is ft_shape_track's on
  * track lines, else -1; x, y the fitted eye points, tx, ty the truth's
  * (the annotation on photo lines).
- * --only runs only the faces named (index.csv names). --size N first
+ * --method sets ft_fit_opts.method of the fit and the track (default auto,
+ * the product's). --only runs only the faces named (index.csv names). --size N first
  * resizes each photo and its annotation so the longer side is N (as
  * `render --size N`, ft_image_resize; default: the photo's own size).
  * --draw DIR writes for the first K (--draw-max, default 6) faces a PNG
@@ -124,6 +125,8 @@ static void score(const ft_landmarks *fit, const ft_landmarks *truth, float conf
 
 /* Detect on img, take the detection nearest `near` (bench_faces.h), fit
  * it as `landmarks` does. 0 when no detection qualifies or the fit fails. */
+static ft_fit_method g_method = FT_FIT_AUTO;   /* --method */
+
 static int detect_fit(const ft_shape_model *m, const ft_detector *det, const ft_image *img,
                       const ft_landmarks *near, ft_landmarks *out)
 {
@@ -133,6 +136,7 @@ static int detect_fit(const ft_shape_model *m, const ft_detector *det, const ft_
     int n = 0, pick, ok = 0;
     ft_fit_opts_init(&fo);
     fo.box_kind = FT_BOX_DETECTOR;
+    fo.method = g_method;
     ft_detect_opts_init(&dop);
     /* the eyes are for the ASM's start; the cascade starts from the box */
     dop.find_eyes = ft_shape_fit_method(m, &fo) == FT_FIT_ASM;
@@ -367,8 +371,8 @@ static void tile(ft_image *sheet, int oy, const ft_image *frame, int x0, int y0,
 static void usage(void)
 {
     fprintf(stderr, "usage: bench_lids --data DIR [--model M] [--levels 1,0.75,0.5,0.25,0] "
-                    "[--max N] [--only NAME,...] [--size N] [--dump FILE] [--chain] [--lower] "
-                    "[--draw DIR] "
+                    "[--max N] [--only NAME,...] [--size N] [--method auto|ert|asm] [--dump FILE] "
+                    "[--chain] [--lower] [--draw DIR] "
                     "[--draw-max K]\n");
 }
 
@@ -395,6 +399,16 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--dump") && i + 1 < argc) dump = argv[++i];
         else if (!strcmp(argv[i], "--chain")) chain = 1;
         else if (!strcmp(argv[i], "--lower")) lower = 1;
+        else if (!strcmp(argv[i], "--method") && i + 1 < argc) {
+            i++;
+            if (!strcmp(argv[i], "auto")) g_method = FT_FIT_AUTO;
+            else if (!strcmp(argv[i], "ert")) g_method = FT_FIT_ERT;
+            else if (!strcmp(argv[i], "asm")) g_method = FT_FIT_ASM;
+            else {
+                usage();
+                return 2;
+            }
+        }
         else if (!strcmp(argv[i], "--size") && i + 1 < argc) size = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--draw") && i + 1 < argc) draw = argv[++i];
         else if (!strcmp(argv[i], "--draw-max") && i + 1 < argc) draw_max = atoi(argv[++i]);
@@ -568,6 +582,7 @@ int main(int argc, char **argv)
                 ft_fit_opts fo;
                 float conf = 0;
                 ft_fit_opts_init(&fo);
+                fo.method = g_method;
                 if (ft_shape_track(m, frame[l], &from, &fo, &trk[l], &conf) != FT_OK) {
                     /* the driver would re-detect: the fit from the box */
                     trk[l] = fit[l];
@@ -625,8 +640,9 @@ int main(int argc, char **argv)
         int used = 0;
         for (i = 0; i < nf; i++)
             used += fs[i].part1;
-        printf("bench_lids: %d faces from %s, model %s; levels %s", nf, dir,
-               model ? model : "(shipped)", levels);
+        printf("bench_lids: %d faces from %s, model %s; levels %s; method %s", nf, dir,
+               model ? model : "(shipped)", levels,
+               g_method == FT_FIT_ERT ? "ert" : g_method == FT_FIT_ASM ? "asm" : "auto");
         if (size > 0)
             printf("; photos resized to %d px (longer side)", size);
         printf("\n");
