@@ -91,8 +91,8 @@ typedef enum ft_fit_method {
                         the eyes, mouth, brows, nose and jaw halves
                         refined by the model's component cascades when it
                         has them (format versions 6 and 7); for
-                        ft_shape_track the cascade:
-                        doc/bench-shape-fit.md */
+                        ft_shape_track the cascade, then the component
+                        cascades: doc/bench-shape-fit.md */
     FT_FIT_ERT = 1,  /* cascade of regression-tree ensembles (Kazemi &
                         Sullivan 2014) alone; FT_ERR_UNSUPPORTED for a
                         model without a cascade */
@@ -174,7 +174,8 @@ FT_API FT_NODISCARD ft_status ft_shape_fit_face(const ft_shape_model *m,
  * agree with a face where prev was; below FT_TRACK_REDETECT the caller
  * should run the detector again and restart with ft_shape_fit. With
  * FT_FIT_ERT / FT_FIT_AUTO and a cascade the regression runs from prev's
- * pose; with FT_FIT_ASM it is ft_shape_fit_from. Errors as
+ * pose (FT_FIT_AUTO: then the component cascades, when the model has
+ * them); with FT_FIT_ASM it is ft_shape_fit_from. Errors as
  * ft_shape_fit_from. */
 #define FT_TRACK_REDETECT 0.5f
 FT_API FT_NODISCARD ft_status ft_shape_track(const ft_shape_model *m,
@@ -279,12 +280,17 @@ typedef struct ft_shape_train_opts {
                                  (default 1, 0..3) */
     float ert_leaf_reg; /* cascade leaves and split scores as sum / (n +
                            this) over a node's n samples (default 0: mean) */
+    int closed_eyes;    /* closed-eye variants of each face for the eye
+                           component cascade (default 2, 0..16): the face
+                           with its eyes closed part way by the rig's lid
+                           fields, its points moved with them, so that the
+                           fit follows a blink and a shut eye */
 } ft_shape_train_opts;
 
 FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);
 
 /* Train only the component refinement cascades (opts->components on,
- * opts->seed, threads, mirror, ert_weights, pts_origin, max_faces,
+ * opts->seed, threads, mirror, ert_weights, pts_origin, closed_eyes, max_faces,
  * progress used) from the faces of dir onto a copy of base, whose ASM and
  * cascade are kept as they are (the cascade's leaves as format 7 rounds
  * them, for a base read from an older file; base must have a cascade:

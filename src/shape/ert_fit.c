@@ -749,6 +749,12 @@ static ft_status ft__shape_track_impl(const ft_shape_model *m, const ft_image *i
     ft__ert_multi(m, m->ert, img, start, FT__TRACK_STARTS, FT__TRACK_SHIFT, 1,
                   runs, res);
     spread = ft__ert_spread(runs, FT__TRACK_STARTS, res);
+    /* FT_FIT_AUTO: the component cascades refine the kept shape, as after a
+     * fit from a box (without them the track followed a closing eye 0.31
+     * of the way, the fit 0.42: bench_lids); the confidence stays the
+     * cascade runs' agreement */
+    if (o.method == FT_FIT_AUTO && m->comp)
+        ft__ertc_apply(m, m->comp, img, res);
     ft__ert_to_lm(res, out);
     if (confidence) {
         double q = spread / FT__TRACK_SPREAD;
