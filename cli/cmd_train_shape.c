@@ -47,6 +47,9 @@ static void ft__train_usage(FILE *f)
         "                        (default 5)\n"
         "      --augment-amount F  scale of the variants' random amounts, 0..3\n"
         "                        (default 1)\n"
+        "      --closed-eyes N   also train the eye model on N copies of each face\n"
+        "                        with the eyes closed part way by the rig (0..16,\n"
+        "                        default 2)\n"
         "      --leaf-reg F      cascade leaves and split scores as sum / (n + F)\n"
         "                        over a node's n samples (default 0: the mean)\n"
         "      --no-ert          train the ASM only (no regression cascade)\n"
@@ -100,6 +103,7 @@ int ft_cmd_train_shape(int argc, char **argv)
         {"augment-starts", required_argument, 0, 'H'},
         {"augment-amount", required_argument, 0, 'I'},
         {"leaf-reg", required_argument, 0, 'Q'},
+        {"closed-eyes", required_argument, 0, 'B'},
         {"no-ert", no_argument, 0, 'N'},
         {"no-components", no_argument, 0, 'K'},
         {"components-from", required_argument, 0, 'F'},
@@ -205,6 +209,11 @@ int ft_cmd_train_shape(int argc, char **argv)
             if (!ft_cli_parse_float(optarg, 0, 3, &dv))
                 return ft_cli_usage(cmd, "--augment-amount must be in [0, 3]");
             to.ert_augment_amount = (float)dv;
+            break;
+        case 'B':
+            if (!ft_cli_parse_int(optarg, 0, 16, &lv))
+                return ft_cli_usage(cmd, "--closed-eyes must be 0..16");
+            to.closed_eyes = (int)lv;
             break;
         case 'Q':
             if (!ft_cli_parse_float(optarg, 0, 1e6, &dv))

@@ -1606,6 +1606,14 @@ static void test_augment(void **state)
     o.ert_leaf_reg = -1;
     assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_ERR_INVALID_ARG);
     assert_null(a);
+    o.ert_leaf_reg = 0;
+    assert_int_equal(o.closed_eyes, 2);
+    o.closed_eyes = 17;
+    assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_ERR_INVALID_ARG);
+    assert_null(a);
+    o.closed_eyes = -1;
+    assert_int_equal(ft_shape_train_components(g_dir, &o, g_m, &a), FT_ERR_INVALID_ARG);
+    assert_null(a);
 }
 
 /* Synthetic variants for the component cascades (ft__ertc_train_opts.n_aug,

@@ -53,6 +53,7 @@ void ft_shape_train_opts_init(ft_shape_train_opts *o)
     o->ert_augment_starts = 5;
     o->ert_augment_amount = 1.0f;
     o->ert_leaf_reg = 0.0f;
+    o->closed_eyes = 2;
 }
 
 /* the component cascades of the training options (ert_comp_train.c) */
@@ -65,6 +66,7 @@ static ft_status ft__train_comp(ft_shape_model *m, const ft__ert_face *ef, int n
     co.mirror = o->mirror;
     co.pts_origin = o->pts_origin;
     co.use_weights = o->ert_weights;
+    co.n_closed = o->closed_eyes;
     co.seed = o->seed;
     co.threads = o->threads;
     co.progress = o->progress;
@@ -661,6 +663,10 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
                        FT__SM_MAX_LEVELS);
         return FT_ERR_INVALID_ARG;
     }
+    if (o.closed_eyes < 0 || o.closed_eyes > FT__AUG_MAX) {
+        ft__set_detail(detail, cap, "closed-eye variants must be 0..%d", FT__AUG_MAX);
+        return FT_ERR_INVALID_ARG;
+    }
     st = ft__list_faces(dir, o.max_faces, &faces, &n, detail, cap);
     if (st != FT_OK)
         return st;
@@ -943,6 +949,10 @@ static ft_status ft__train_components_d(const char *dir,
         o = *opts;
     else
         ft_shape_train_opts_init(&o);
+    if (o.closed_eyes < 0 || o.closed_eyes > FT__AUG_MAX) {
+        ft__set_detail(detail, cap, "closed-eye variants must be 0..%d", FT__AUG_MAX);
+        return FT_ERR_INVALID_ARG;
+    }
     st = ft__lapack_load(detail, cap);
     if (st != FT_OK)
         return st;
