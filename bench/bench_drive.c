@@ -1,11 +1,12 @@
 #define _POSIX_C_SOURCE 200809L
 /* Measures of `facetoon drive` and `animate --audio` (issue 16).
  *
- *   bench_drive corr REF DRIVEN [--method M] [--sheet OUT.png [--frames a,b,c,d,e]]
+ *   bench_drive corr REF DRIVEN [--method M] [--fit auto|ert] [--sheet OUT.png [--frames a,b,c,d,e]]
  *                    [--dump] [--truth TIMELINE.json] [--start PHOTO
  *                    [--track-from prev|start|pose]] [--patches PREFIX]
- *       Re-detects the landmarks (fit_frame: by default the cascade tracked
- *       from the previous frame's shape) on two videos of the same face and
+ *       Re-detects the landmarks (fit_frame: by default the product's fit,
+ *       the cascade and its component cascades, tracked from the previous
+ *       frame's shape; --fit ert the cascade alone) on two videos of the same face and
  *       prints the Pearson r of their eye opening, mouth opening and brow
  *       height at lags -3..3; --dump prints every frame's readings of both,
  *       --truth each clip's r against the timeline that animated it;
@@ -83,6 +84,11 @@ static ft_shape_model *g_model;
  * re-detecting when its confidence drops), "ert" or "asm" (every frame
  * from a fresh detection). */
 static const char *g_method = "track";
+/* The fit those methods run (--fit): "auto" (default) the product's
+ * FT_FIT_AUTO, the cascade then the component cascades, as `landmarks` and
+ * the driver fit (twelfth session); "ert" the cascade alone (the judge of
+ * the sessions before). */
+static ft_fit_method g_fit = FT_FIT_AUTO;
 static int g_have, g_first;   /* g_first: the clip's first frame is next */
 static ft_landmarks g_prev;
 
@@ -136,7 +142,7 @@ static int load_start(const char *path)
         return -1;
     }
     ft_fit_opts_init(&fo);
-    fo.method = FT_FIT_ERT;
+    fo.method = g_fit;
     ok = ft_shape_fit(g_model, g_photo, &faces[0].box, faces[0].has_eyes ? faces[0].eye : NULL,
                       &fo, &g_photo_lm) == FT_OK;
     ft_faces_free(faces);
@@ -173,7 +179,7 @@ static int fit_frame(const ft_image *f, ft_landmarks *lm)
     ft_fit_opts fo;
     ft_fit_opts_init(&fo);
     if (strcmp(g_method, "asm") != 0)
-        fo.method = FT_FIT_ERT;
+        fo.method = g_fit;
     if (!strcmp(g_method, "track") && !g_have && g_first && start_shape(f, &g_prev)) {
         g_have = 1;
         g_start_lm = g_prev;
@@ -537,6 +543,11 @@ static int cmd_corr(int argc, char **argv)
             nkeep = 5;
         } else if (!strcmp(argv[i], "--method") && i + 1 < argc) {
             g_method = argv[++i];
+        } else if (!strcmp(argv[i], "--fit") && i + 1 < argc) {
+            i++;
+            if (strcmp(argv[i], "auto") && strcmp(argv[i], "ert"))
+                return 2;
+            g_fit = !strcmp(argv[i], "ert") ? FT_FIT_ERT : FT_FIT_AUTO;
         } else if (!strcmp(argv[i], "--frames") && i + 1 < argc) {
             /* the sheet's five frames, "a,b,c,d,e" */
             if (sscanf(argv[++i], "%d,%d,%d,%d,%d", &which[0], &which[1], &which[2], &which[3],
@@ -1093,7 +1104,7 @@ static int cmd_follow(int argc, char **argv)
         int ok = 0;
         ft_fit_opts_init(&fo);
         if (!strcmp(method, "ert") || !strcmp(method, "track"))
-            fo.method = FT_FIT_ERT;
+            fo.method = g_fit;
         if (!strcmp(method, "track") && have) {
             float conf = 0;
             ok = ft_shape_track(g_model, f, &prev, &fo, &lm, &conf) == FT_OK &&

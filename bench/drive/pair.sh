@@ -20,6 +20,8 @@
 # T=TIMELINE another timeline than tl.json (its clips are named after it), e.g.
 # one with a "roll" key (bench/drive/roll_timeline.json): corr then also
 # correlates the re-detected head roll.
+# FIT=ert judges with the cascade alone (bench_drive corr --fit ert: the
+# judge before the twelfth session); the default is the product's fit.
 # FT=BINARY drives with another facetoon (e.g. a build of main, for a before
 # / after figure with the same judge); B's bench_drive judges.
 # A third argument writes a contact sheet (reference above, driven below).
@@ -34,4 +36,4 @@ a=$1; b=$2; pa=$(photo "$a"); pb=$(photo "$b")
 ${FT:-$B/facetoon} drive "$pb" --video A$a$t.mp4 --style $S --size 512 -o D${a}_${b}_$S$t.mp4 -q || exit 1
 echo "== A $a -> B $b ($S${t:+, $T}, re-detected by $M, judge $J${JT:+ from $JT})"
 [ "$J" = start ] && js="--start $pb --track-from $JT" || js=
-$B/bench/bench_drive corr R${b}_$S$t.mp4 D${a}_${b}_$S$t.mp4 --method $M $js ${3:+--sheet $3}
+$B/bench/bench_drive corr R${b}_$S$t.mp4 D${a}_${b}_$S$t.mp4 --method $M ${FIT:+--fit $FIT} $js ${3:+--sheet $3}

@@ -75,8 +75,13 @@ void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
     o->aug_which = FT__ERTC_AUG_DEFAULT;
     o->aug_oversample = 5;
     o->aug_amount = 1.0f;
-    o->n_closed = 0;
-    o->closed_oversample = 5;
+    /* two closed-eye variants of each face with two starts each: the
+     * held-out fit follows a rendered closing 0.68-0.79 of the way (0.38
+     * without), the eye NME +0.00001 / +0.00003 (se 0.00013) on two seeds;
+     * five starts each followed 0.73-0.79 for +0.00026 (doc/bench-shape.md,
+     * twelfth session) */
+    o->n_closed = 2;
+    o->closed_oversample = 2;
     o->closed_which = FT__ERTC_EYE;
     o->closed_pull = 1.0f;
     for (k = 0; k < 6; k++) {
