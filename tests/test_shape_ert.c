@@ -613,6 +613,9 @@ static void test_methods(void **state)
     ft_image_destroy(im);
 }
 
+/* ft_shape_track from the true shape: near it, confident; on noise less
+ * confident; bad arguments refused; with component cascades FT_FIT_AUTO
+ * refines the cascade's track with them. */
 static void test_track(void **state)
 {
     ft_image *im = NULL, *blank = NULL;
@@ -644,6 +647,51 @@ static void test_track(void **state)
     far.pt[5].x = NAN;
     assert_int_equal(ft_shape_track(g_m, im, &far, NULL, &out, &conf), FT_ERR_RANGE);
     assert_true(conf == 0);
+    {
+        /* with component cascades (g_cbuf): FT_FIT_AUTO tracks with the
+         * cascade, then refines with them (the FT_FIT_ERT track's points
+         * through ft__ertc_apply), at the cascade's confidence, closer to
+         * the face */
+        ft_shape_model *mc = NULL;
+        ft_fit_opts fo;
+        ft_landmarks ert, aut;
+        double sh[FT__SM_DIM];
+        float c_ert = -1, c_aut = -1;
+        int moved = 0;
+        assert_int_equal(ft_shape_model_load_mem(g_cbuf, g_clen, &mc), FT_OK);
+        ft_fit_opts_init(&fo);
+        fo.method = FT_FIT_ERT;
+        assert_int_equal(ft_shape_track(mc, im, &g_gt[3], &fo, &ert, &c_ert), FT_OK);
+        fo.method = FT_FIT_AUTO;
+        assert_int_equal(ft_shape_track(mc, im, &g_gt[3], &fo, &aut, &c_aut), FT_OK);
+        assert_true(c_ert == c_aut);
+        for (i = 0; i < 68; i++) {
+            sh[2 * i] = ert.pt[i].x;
+            sh[2 * i + 1] = ert.pt[i].y;
+        }
+        ft__ertc_apply(mc, ft__model_ertc(mc), im, sh);
+        {
+            double dmax = 0;
+            for (i = 0; i < 68; i++) {
+                double d = hypot(aut.pt[i].x - sh[2 * i], aut.pt[i].y - sh[2 * i + 1]);
+                dmax = d > dmax ? d : dmax;
+                moved += hypotf(aut.pt[i].x - ert.pt[i].x, aut.pt[i].y - ert.pt[i].y) > 1e-3f;
+            }
+            print_message("track: FT_FIT_AUTO against the cascade's track refined by the "
+                          "components: at most %.2g px apart; %d points moved, error "
+                          "%.3f -> %.3f px\n", dmax, moved, mean_err(&ert, &g_gt[3]),
+                          mean_err(&aut, &g_gt[3]));
+            /* (the cascade's points pass through float here, not there,
+             * and a rounding may turn a tree's split: 0.55 px) */
+            assert_true(dmax < 1.0);
+            assert_true(mean_err(&aut, &g_gt[3]) < 0.8 * mean_err(&ert, &g_gt[3]));
+            /* the chin's point is in no component: the cascade's */
+            assert_float_equal(aut.pt[8].x, ert.pt[8].x, 1e-4);
+            assert_float_equal(aut.pt[8].y, ert.pt[8].y, 1e-4);
+        }
+        assert_true(moved > 20);
+        ft_shape_model_destroy(mc);
+    }
     ft_image_destroy(im);
     ft_image_destroy(blank);
 }
@@ -1219,6 +1267,8 @@ static void test_pts_origin(void **state)
     write_faces_1based(dir1, sizeof dir1);
     train_opts(7, 1, &o);
     o.components = 1;
+    o.closed_eyes = 0; /* (the closed-eye variants blur the origin's effect
+                          * on the eye model: +0.02 / -0.04 px with them) */
     for (org = 0; org < 2; org++) {
         o.pts_origin = org;
         assert_int_equal(ft_shape_train_components(dir1, &o, g_m, &mc[org]), FT_OK);

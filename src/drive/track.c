@@ -84,14 +84,17 @@ static ft_status ft__tracker_create_impl(const ft_shape_model *model,
     t->kw = t->kh = 2.2f;
     {
         /* The regression cascade follows lids and lips from frame to frame
-         * where the ASM barely moves (doc/bench-drive.md), and with the
-         * component cascades after it (FT_FIT_AUTO) a closing eye further
-         * (bench_lids: 0.38 of a closing against the cascade alone's 0.25);
-         * detections are fitted with the same method so every frame's
-         * points share one convention (the rest calibration mixes them). */
+         * where the ASM barely moves (doc/bench-drive.md); detections are
+         * fitted with the same method so every frame's points share one
+         * convention (the rest calibration mixes them). The component
+         * cascades (FT_FIT_AUTO) follow a closing eye further (bench_lids),
+         * but the eye gains of driver.c are calibrated on this reading: with
+         * them a performer's eyes fluttering between 0.7 and 1 closed the
+         * portrait's 0.46-0.52 on average, 2.7 times as far
+         * (test_driver_eye_flutter; doc/bench-drive.md, twelfth session). */
         ft_shape_model_info info;
         ft_shape_model_get_info(model, &info);
-        t->method = info.ert_stages > 0 ? FT_FIT_AUTO : FT_FIT_ASM;
+        t->method = info.ert_stages > 0 ? FT_FIT_ERT : FT_FIT_ASM;
     }
     *out = t;
     return FT_OK;
