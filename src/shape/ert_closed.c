@@ -19,9 +19,7 @@
  * opening (1 as photographed, 0 shut) */
 static void ft__closed_levels(unsigned seed, int index, float open[2])
 {
-    ft__rng r;
-    r.s = (0xC105Eull * 1000003ull + seed) ^ ((uint64_t)(index + 1) * 0xD1B54A32D192ED03ull);
-    (void)ft__rng_next(&r);
+    ft__rng r = ft__rng_at(0xC105Eu, seed, index);
     open[0] = (float)ft__rng_uniform(&r);
     /* half the variants close both eyes alike (a blink), half apart */
     open[1] = ft__rng_uniform(&r) < 0.5 ? open[0] : (float)ft__rng_uniform(&r);

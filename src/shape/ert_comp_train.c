@@ -140,13 +140,10 @@ static void ft__ertc_normalise(const ft__ert *e, const double *mean,
 }
 
 /* a share in [0, 1) for sample s of the given seed's training, from a
- * stream of its own (seed, tag and index), apart from the starts' random
- * stream (as ft__ert_aug_face's variants) */
+ * stream of its own (ft__rng_at), apart from the starts' random stream */
 static double ft__ertc_share(unsigned seed, unsigned tag, int s)
 {
-    ft__rng r;
-    r.s = ((uint64_t)tag * 1000003ull + seed) ^ ((uint64_t)(s + 1) * 0xD1B54A32D192ED03ull);
-    (void)ft__rng_next(&r);
+    ft__rng r = ft__rng_at(tag, seed, s);
     return ft__rng_uniform(&r);
 }
 

@@ -424,6 +424,18 @@ static inline int ft__rng_int(ft__rng *r, int n)
     return (int)(ft__rng_uniform(r) * n);
 }
 
+/* A stream of its own for item `index` of a seed's training, apart from
+ * every other (tag: the use's constant): the same numbers whatever the
+ * order or thread the items are made in (the synthetic and closed-eye
+ * variants, the components' per-sample shares). */
+static inline ft__rng ft__rng_at(uint64_t tag, unsigned seed, int index)
+{
+    ft__rng r;
+    r.s = (tag * 1000003ull + seed) ^ ((uint64_t)(index + 1) * 0xD1B54A32D192ED03ull);
+    (void)ft__rng_next(&r);
+    return r;
+}
+
 static inline double ft__rng_gauss(ft__rng *r)
 {
     double u = ft__rng_uniform(r), v = ft__rng_uniform(r);

@@ -863,9 +863,7 @@ typedef struct ft__aug_ctx {
 ft_status ft__ert_aug_face(const ft__ert_face *src, const double *mean, double amount,
                            int origin, unsigned seed, int index, ft__ert_face *dst)
 {
-    ft__rng r;
-    r.s = (0xA06Dull * 1000003ull + seed) ^ ((uint64_t)(index + 1) * 0xD1B54A32D192ED03ull);
-    (void)ft__rng_next(&r);
+    ft__rng r = ft__rng_at(0xA06Du, seed, index);
     return ft__aug_render(src, mean, amount, origin, &r, dst);
 }
 

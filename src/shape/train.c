@@ -56,6 +56,15 @@ void ft_shape_train_opts_init(ft_shape_train_opts *o)
     o->closed_eyes = 2;
 }
 
+/* opts->closed_eyes in range (both training entry points) */
+static int ft__closed_eyes_ok(const ft_shape_train_opts *o, char *detail, size_t cap)
+{
+    if (o->closed_eyes >= 0 && o->closed_eyes <= FT__AUG_MAX)
+        return 1;
+    ft__set_detail(detail, cap, "closed-eye variants must be 0..%d", FT__AUG_MAX);
+    return 0;
+}
+
 /* the component cascades of the training options (ert_comp_train.c) */
 static ft_status ft__train_comp(ft_shape_model *m, const ft__ert_face *ef, int n,
                                 const ft_shape_train_opts *o, char *detail,
@@ -663,10 +672,8 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
                        FT__SM_MAX_LEVELS);
         return FT_ERR_INVALID_ARG;
     }
-    if (o.closed_eyes < 0 || o.closed_eyes > FT__AUG_MAX) {
-        ft__set_detail(detail, cap, "closed-eye variants must be 0..%d", FT__AUG_MAX);
+    if (!ft__closed_eyes_ok(&o, detail, cap))
         return FT_ERR_INVALID_ARG;
-    }
     st = ft__list_faces(dir, o.max_faces, &faces, &n, detail, cap);
     if (st != FT_OK)
         return st;
@@ -949,10 +956,8 @@ static ft_status ft__train_components_d(const char *dir,
         o = *opts;
     else
         ft_shape_train_opts_init(&o);
-    if (o.closed_eyes < 0 || o.closed_eyes > FT__AUG_MAX) {
-        ft__set_detail(detail, cap, "closed-eye variants must be 0..%d", FT__AUG_MAX);
+    if (!ft__closed_eyes_ok(&o, detail, cap))
         return FT_ERR_INVALID_ARG;
-    }
     st = ft__lapack_load(detail, cap);
     if (st != FT_OK)
         return st;
