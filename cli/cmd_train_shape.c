@@ -50,6 +50,11 @@ static void ft__train_usage(FILE *f)
         "      --closed-eyes N   also train the eye model on N copies of each face\n"
         "                        with the eyes closed part way by the rig (0..16,\n"
         "                        default 2)\n"
+        "      --cascade-chroma N  chroma feature points per stage of the face's\n"
+        "                        cascade, besides its 400 luma ones (0..1024,\n"
+        "                        default 0)\n"
+        "      --no-chroma       the component cascades read the luma only (no\n"
+        "                        chroma feature points; a format 7 file)\n"
         "      --leaf-reg F      cascade leaves and split scores as sum / (n + F)\n"
         "                        over a node's n samples (default 0: the mean)\n"
         "      --no-ert          train the ASM only (no regression cascade)\n"
@@ -104,6 +109,8 @@ int ft_cmd_train_shape(int argc, char **argv)
         {"augment-amount", required_argument, 0, 'I'},
         {"leaf-reg", required_argument, 0, 'Q'},
         {"closed-eyes", required_argument, 0, 'B'},
+        {"no-chroma", no_argument, 0, 'U'},
+        {"cascade-chroma", required_argument, 0, 'X'},
         {"no-ert", no_argument, 0, 'N'},
         {"no-components", no_argument, 0, 'K'},
         {"components-from", required_argument, 0, 'F'},
@@ -219,6 +226,12 @@ int ft_cmd_train_shape(int argc, char **argv)
             if (!ft_cli_parse_float(optarg, 0, 1e6, &dv))
                 return ft_cli_usage(cmd, "--leaf-reg must be in [0, 1e6]");
             to.ert_leaf_reg = (float)dv;
+            break;
+        case 'U': to.chroma = 0; break;
+        case 'X':
+            if (!ft_cli_parse_int(optarg, 0, 1024, &lv))
+                return ft_cli_usage(cmd, "--cascade-chroma must be 0..1024");
+            to.ert_chroma = (int)lv;
             break;
         case 'N': to.cascade = 0; break;
         case 'K': to.components = 0; break;

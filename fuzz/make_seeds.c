@@ -408,7 +408,7 @@ static ft__ert *ert_seed(int n_stages)
     return e;
 }
 
-/* Component cascades (versions 6 and 7): a twin eye (36-41) and a mirrored part
+/* Component cascades (versions 6 to 8): a twin eye (36-41) and a mirrored part
  * (48-51), one stage each, anchored on their points. */
 static ft__ertc *comp_seed(void)
 {
@@ -509,6 +509,12 @@ static void shape_seed(const char *name, int n_modes, int n_levels,
         if (!m->comp)
             g_fail = 1;
     }
+    /* comp 2 (version 8): the face cascade's and the mirrored part's last
+     * two feature points read the chroma */
+    if (comp == 2 && m->ert && m->comp) {
+        m->ert->n_chroma = 2;
+        m->comp->p[1].e->n_chroma = 2;
+    }
     if ((version ? ft__shape_model_encode_version(m, version, &buf, &len)
                  : ft_shape_model_encode(m, &buf, &len)) == FT_OK)
         put("shape_model", name, buf, len);
@@ -527,6 +533,7 @@ static void shape_seeds(void)
     shape_seed("components.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 1, 0);
     shape_seed("cascade_v5.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 0, 5);
     shape_seed("components_v6.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 1, 6);
+    shape_seed("chroma_v8.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 2, 0);
 }
 
 /* ---- CLI argument lists and expression mixes ----------------------------- */

@@ -27,6 +27,25 @@ static inline void ft_test_model_origin0(ft_shape_model *m)
         m->comp->p[i].flags &= ~FT__ERTC_PTS1;
 }
 
+/* m without its component cascades that read the chroma (what versions 4
+ * to 7 can hold; the face cascade's own chroma is not dropped); returns
+ * how many were dropped. */
+static inline int ft_test_model_luma_only(ft_shape_model *m)
+{
+    int k, n = 0, dropped = 0;
+    for (k = 0; m->comp && k < m->comp->n; k++) {
+        if (m->comp->p[k].e->n_chroma) {
+            ft__ert_free(m->comp->p[k].e); /* (a loaded part's arrays: the pool's) */
+            dropped++;
+            continue;
+        }
+        m->comp->p[n++] = m->comp->p[k];
+    }
+    if (m->comp)
+        m->comp->n = n;
+    return dropped;
+}
+
 static inline uint32_t ft_test_fnv1a(const uint8_t *p, size_t n)
 {
     uint32_t h = 2166136261u;

@@ -613,11 +613,12 @@ static void test_shape_model(void **state)
     b.buf = buf;
     b.len = len;
     run_all_failures("shape model", load_shape, &b, 0);
-    /* the same model in the version 6 form (int16 leaves) */
+    /* its luma-only part in the version 6 form (int16 leaves) */
     assert_int_equal(ft_shape_model_load_mem(buf, len, &m), FT_OK);
     ft_free(buf);
     buf = NULL;
     ft_test_model_origin0(m);
+    ft_test_model_luma_only(m);
     st = ft__shape_model_encode_version(m, 6, &buf, &len);
     ft_shape_model_destroy(m);
     assert_int_equal(st, FT_OK);

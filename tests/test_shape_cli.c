@@ -145,8 +145,12 @@ static void test_errors(void **state)
     assert_int_equal(run("'%s' train-shape --data /nonexistent -o x.ftsm --pts-origin 2",
                          FT_CLI), 2);
     assert_non_null(strstr(g_out, "--pts-origin must be 0 or 1"));
+    assert_int_equal(run("'%s' train-shape --data /nonexistent -o x.ftsm --cascade-chroma 1025",
+                         FT_CLI), 2);
+    assert_non_null(strstr(g_out, "--cascade-chroma must be 0..1024"));
     assert_int_equal(run("'%s' train-shape --help", FT_CLI), 0);
     assert_non_null(strstr(g_out, "--pts-origin N"));
+    assert_non_null(strstr(g_out, "--no-chroma"));
     assert_int_equal(run("'%s' landmarks '%s' -o x.txt", FT_CLI, PHOTO), 2);
     /* truncated model */
     assert_int_equal(ft_read_file(FT_SOURCE_DIR "/models/shape68.ftsm", 64 << 20, &m, &len),
@@ -159,13 +163,13 @@ static void test_errors(void **state)
     assert_int_equal(run("'%s' landmarks '%s' -m '%s'", FT_CLI, PHOTO, bad), 1);
     assert_non_null(strstr(g_out, "truncated"));
     /* another version */
-    m[4] = 8;
+    m[4] = 9;
     f = fopen(bad, "wb");
     assert_non_null(f);
     fwrite(m, 1, len, f);
     fclose(f);
     assert_int_equal(run("'%s' landmarks '%s' -m '%s'", FT_CLI, PHOTO, bad), 1);
-    assert_non_null(strstr(g_out, "version 8"));
+    assert_non_null(strstr(g_out, "version 9"));
     ft_free(m);
 }
 

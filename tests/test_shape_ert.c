@@ -10,6 +10,7 @@
 #include "shape/ert_internal.h"
 #include "shape/fit_face.h"
 #include "shape/ert_comp.h"
+#include "shape/le.h"
 
 #define NFACES 16
 #define SIDE 160
@@ -20,7 +21,8 @@ static ft_shape_model *g_m;   /* ASM + cascade, seed 7 */
 static uint8_t *g_buf;        /* its encoding (version 7, an empty
                                  component section) */
 static size_t g_len;
-static uint8_t *g_cbuf;       /* g_m with component cascades (version 7) */
+static uint8_t *g_cbuf;       /* g_m with luma-only component cascades
+                                 (version 7) */
 static size_t g_clen;
 
 /* A grey face: light face disc on a mid background, dark blobs on the
@@ -138,7 +140,10 @@ static int setup(void **state)
         return -1;
     {
         ft_shape_model *mc = NULL;
-        if (ft_shape_train_components(g_dir, NULL, g_m, &mc) != FT_OK)
+        ft_shape_train_opts co;
+        ft_shape_train_opts_init(&co);
+        co.chroma = 0; /* luma-only components: a version 7 file */
+        if (ft_shape_train_components(g_dir, &co, g_m, &mc) != FT_OK)
             return -1;
         if (ft_shape_model_encode(mc, &g_cbuf, &g_clen) != FT_OK)
             return -1;
@@ -204,7 +209,9 @@ static void test_deterministic_threads(void **state)
  * stage's points (the default ert_local) sit around landmark i mod 68
  * within the stage's radius (0.6 mean units on the first stage, shrinking
  * to 0.15 on the last); ert_local 0 and mean starts give other bytes; an
- * out-of-range percentage is refused. */
+ * out-of-range percentage is refused; the face cascade's chroma points
+ * (ert_chroma) come after its luma ones, laid out alike, and make the file
+ * version 8. */
 static void test_train_options(void **state)
 {
     const ft__ert *e = ft__model_ert(g_m);
@@ -251,6 +258,30 @@ static void test_train_options(void **state)
     /* the points' origin is 0 or 1 (the cascade keeps it as one flag) */
     o.ert_local = 50;
     o.pts_origin = 2;
+    assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_ERR_INVALID_ARG);
+    assert_null(a);
+    o.pts_origin = 1;
+    /* chroma points of the face cascade: after its 400 luma ones, laid out
+     * alike (the first half around the landmarks); a version 8 file; the
+     * components' chroma switch is 0 or 1 */
+    o.components = 0;
+    o.ert_chroma = 20;
+    assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_OK);
+    e = ft__model_ert(a);
+    assert_int_equal(e->n_feat, 420);
+    assert_int_equal(e->n_chroma, 20);
+    for (i = 400; i < 410; i++)
+        assert_int_equal(e->st[0].anchor[i], i - 400);
+    assert_int_equal(ft_shape_model_encode(a, &ba, &la), FT_OK);
+    assert_int_equal(ft_test_get_le32(ba + 4), 8);
+    free(ba);
+    ft_shape_model_destroy(a);
+    a = NULL;
+    o.ert_chroma = 1025;
+    assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_ERR_INVALID_ARG);
+    assert_non_null(strstr(ft_last_error(), "chroma"));
+    o.ert_chroma = 0;
+    o.chroma = 2;
     assert_int_equal(ft_shape_train(g_dir, &o, &a), FT_ERR_INVALID_ARG);
     assert_null(a);
 }
@@ -1043,8 +1074,8 @@ static double part_err(const double *s, const ft_landmarks *g, int lo, int hi)
  * brow, jaw half, the mouth and the nose moved and scaled about its
  * centre, they bring every one back (a wrong mirror of a twin, a wrong
  * frame or move breaks it) and leave the chin; FT_FIT_AUTO runs them after
- * the cascade (the other points as without them); the file is version 7
- * and round-trips. */
+ * the cascade (the other points as without them); the file is version 8
+ * (the mouth's and the jaw halves' chroma points) and round-trips. */
 static void test_components(void **state)
 {
     static const int lo[8] = {36, 42, 48, 17, 22, 27, 0, 9},
@@ -1071,11 +1102,12 @@ static void test_components(void **state)
     assert_int_equal(ft__model_ertc(mc)->p[4].flags, FT__ERTC_TWIN);
     /* the default sizes (held-out, doc/bench-shape-fit.md "fifth session"):
      * stages, trees, basis; first and last point of the eye, mouth, brow,
-     * nose, jaw half */
+     * nose, jaw half; their chroma feature points (doc/bench-shape.md,
+     * thirteenth session) */
     {
-        static const int want[5][5] = {{6, 500, 12, 36, 41}, {10, 500, 16, 48, 67},
-                                       {6, 200, 8, 17, 21}, {6, 200, 8, 27, 35},
-                                       {6, 500, 16, 0, 7}};
+        static const int want[5][6] = {{6, 500, 12, 36, 41, 0}, {10, 500, 16, 48, 67, 100},
+                                       {6, 200, 8, 17, 21, 0}, {6, 200, 8, 27, 35, 0},
+                                       {6, 500, 16, 0, 7, 100}};
         for (k = 0; k < 5; k++) {
             const ft__ert *pe = ft__model_ertc(mc)->p[k].e;
             int np = 0;
@@ -1083,6 +1115,8 @@ static void test_components(void **state)
             assert_int_equal(pe->st[0].n_trees, want[k][1]);
             assert_int_equal(pe->st[pe->n_stages - 1].n_trees, want[k][1]);
             assert_int_equal(pe->n_basis, want[k][2]);
+            assert_int_equal(pe->n_chroma, want[k][5]);
+            assert_int_equal(pe->n_feat, 200 + want[k][5]);
             for (i = 0; i < 68; i++)
                 np += pe->part[i];
             assert_int_equal(np, want[k][4] - want[k][3] + 1);
@@ -1094,14 +1128,21 @@ static void test_components(void **state)
     assert_int_equal(ft_shape_model_encode(mc2, &b2, &l2), FT_OK);
     assert_int_equal(l1, l2);
     assert_memory_equal(b1, b2, l1);
-    /* the ASM and the cascade are g_m's bytes (g_buf: then an empty
-     * component section) */
-    assert_true(l1 > g_len);
-    assert_memory_equal(b1 + 8, g_buf + 8, g_len - 24);
-    assert_int_equal(ft_test_get_le32(b1 + 4), 7);
+    /* the ASM and the cascade are g_m's bytes (g_m as version 8: then an
+     * empty component section); the chroma points make it version 8 */
+    {
+        uint8_t *b8;
+        size_t l8;
+        assert_int_equal(ft__shape_model_encode_version(g_m, 8, &b8, &l8), FT_OK);
+        assert_int_equal(l8, g_len + 4);
+        assert_true(l1 > l8);
+        assert_memory_equal(b1 + 8, b8 + 8, l8 - 24);
+        free(b8);
+    }
+    assert_int_equal(ft_test_get_le32(b1 + 4), 8);
     assert_int_equal(ft_shape_model_load_mem(b1, l1, &back), FT_OK);
     ft_shape_model_get_info(back, &info);
-    assert_int_equal(info.version, 7);
+    assert_int_equal(info.version, 8);
     assert_int_equal(ft_shape_model_encode(back, &b3, &l3), FT_OK);
     assert_int_equal(l3, l1);
     assert_memory_equal(b3, b1, l1);
@@ -1806,6 +1847,7 @@ static void test_comp_pull(void **state)
         o.size[k].n_stages = 4;
         o.size[k].n_trees = 40;
         o.size[k].n_basis = 8;
+        o.size[k].n_chroma = 0; /* (version 7 sections below) */
     }
     o.oversample = 6;
     o.pts_origin = 0;
@@ -2011,6 +2053,210 @@ static void test_comp_closed(void **state)
         ft_image_destroy(faces[f].grey);
 }
 
+/* A colour face whose lips differ from the skin in chroma alone: skin
+ * (200, 170, 150) and lips (230, 150, 175) have the same luma (176.7 and
+ * 176.8), R - G 30 against 80; the eyes and brows dark as draw_face's. */
+static ft_image *draw_face_rgb(const ft_landmarks *lm)
+{
+    ft_image *im = NULL;
+    int x, y, i;
+    float cx = 0, cy = 0;
+    if (ft_image_create(SIDE, SIDE, 3, &im) != FT_OK)
+        return NULL;
+    for (i = 0; i < 68; i++) {
+        cx += lm->pt[i].x / 68;
+        cy += lm->pt[i].y / 68;
+    }
+    for (y = 0; y < SIDE; y++)
+        for (x = 0; x < SIDE; x++) {
+            float dx = (x - cx) / (lm->pt[16].x - lm->pt[0].x) * 2;
+            float dy = (y - cy) / (lm->pt[8].y - lm->pt[19].y) * 2;
+            int skin = dx * dx + dy * dy < 1.1f, bi = 0;
+            uint8_t *p = ft_image_px(im, x, y);
+            float best = 1e9f;
+            p[0] = p[1] = p[2] = 80;
+            if (skin) {
+                p[0] = 200;
+                p[1] = 170;
+                p[2] = 150;
+            }
+            for (i = 0; i < 68; i++) {
+                float ex = x - lm->pt[i].x, ey = y - lm->pt[i].y;
+                float d = ex * ex + ey * ey;
+                if (d < best) {
+                    best = d;
+                    bi = i;
+                }
+            }
+            if (bi >= 48 && best < 9.0f) {
+                p[0] = 230;
+                p[1] = 150;
+                p[2] = 175;
+            } else if (best < (bi >= 36 && bi < 48 ? 9.0f : 4.0f)) {
+                p[0] = p[1] = p[2] = (uint8_t)(30 + 3 * (bi % 7));
+            }
+        }
+    return im;
+}
+
+static ft_image *new_face_rgb(uint32_t *rs, ft_landmarks *gt)
+{
+    ft_test_face_params p;
+    float c1 = rnd(rs), c2 = rnd(rs), c3 = rnd(rs);
+    ft_test_face_default(&p, 80 + 8 * (c1 - 0.5f), 78 + 8 * (c2 - 0.5f), 90 + 20 * c3);
+    p.mouth_h *= 0.5f + 1.5f * rnd(rs);
+    p.mouth_w *= 0.8f + 0.4f * rnd(rs);
+    p.mouth_y *= 0.9f + 0.2f * rnd(rs);
+    ft_test_face(&p, gt);
+    return draw_face_rgb(gt);
+}
+
+/* Chroma feature points (ft__ert.n_chroma): the chroma plane of a
+ * training face is R - G + 128 (none for a grey photo) and the fit reads
+ * the same floats from the photo itself (a grey photo: 128). A mouth model
+ * trained with chroma points finds lips that only the chroma shows, where
+ * the luma-only one cannot; it needs format 8 (version 7 refuses it, a
+ * model of luma-only cascades stays version 7), round-trips, and a chroma
+ * count past the feature count is refused. */
+static void test_comp_chroma(void **state)
+{
+    ft__ert_face faces[NFACES];
+    ft_landmarks gts[NFACES];
+    ft__ertc_train_opts o;
+    ft__ertc *lum = NULL, *chr = NULL, *back = NULL;
+    ft_image *grey = NULL, *plane = NULL;
+    uint8_t *b7, *b8, *b8b;
+    size_t l7, l8, l8b;
+    uint32_t rs = 777;
+    double e0 = 0, el = 0, ec = 0;
+    int f, i, k;
+    char detail[128];
+    (void)state;
+    for (f = 0; f < NFACES; f++) {
+        ft_image *im = new_face_rgb(&rs, &gts[f]);
+        assert_non_null(im);
+        memset(&faces[f], 0, sizeof faces[f]);
+        assert_int_equal(ft_image_convert(im, 1, &faces[f].grey), FT_OK);
+        assert_int_equal(ft__ert_chroma_plane(im, &faces[f].chroma), FT_OK);
+        assert_non_null(faces[f].chroma);
+        for (i = 0; i < 68; i++) {
+            faces[f].gt[2 * i] = gts[f].pt[i].x;
+            faces[f].gt[2 * i + 1] = gts[f].pt[i].y;
+        }
+        if (f == 0) {
+            /* the plane, and the photo read as the plane */
+            const uint8_t *p = ft_image_px(im, 40, 40);
+            int c = (int)p[0] - (int)p[1] + 128;
+            assert_int_equal(ft_image_px(faces[f].chroma, 40, 40)[0], c);
+            for (k = 0; k < 200; k++) {
+                double x = 2 + 150 * rnd(&rs), y = 2 + 150 * rnd(&rs);
+                int fl = k & 1, box = k & 2 ? 3 : 1;
+                assert_true(ft__ert_sample_chroma(im, x, y, box, fl) ==
+                            ft__ert_sample(faces[f].chroma, x, y, box, fl));
+            }
+            assert_int_equal(ft_image_convert(im, 1, &grey), FT_OK);
+            assert_int_equal(ft__ert_chroma_plane(grey, &plane), FT_OK);
+            assert_null(plane); /* a grey photo has none */
+            assert_true(ft__ert_sample_chroma(grey, 50.5, 60.25, 1, 0) == 128.0f);
+        }
+        ft_image_destroy(im);
+    }
+    ft__ertc_train_opts_init(&o);
+    o.which = FT__ERTC_MOUTH;
+    o.size[2].n_stages = 4;
+    o.size[2].n_trees = 40;
+    o.size[2].n_basis = 8;
+    o.size[2].n_chroma = 0;
+    o.n_feat = 100;
+    o.oversample = 3;
+    o.n_aug = 1;
+    o.aug_oversample = 2;
+    o.pts_origin = 0;
+    o.threads = 2;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &lum, detail, sizeof detail), FT_OK);
+    o.size[2].n_chroma = 60;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &chr, detail, sizeof detail), FT_OK);
+    assert_int_equal(lum->p[0].e->n_chroma, 0);
+    assert_int_equal(chr->p[0].e->n_chroma, 60);
+    assert_int_equal(chr->p[0].e->n_feat, 160);
+    for (f = 0; f < 8; f++) {
+        ft_landmarks gt;
+        ft_image *im = new_face_rgb(&rs, &gt);
+        double s[FT__SM_DIM], a[FT__SM_DIM], b[FT__SM_DIM], cx = 0, cy = 0;
+        assert_non_null(im);
+        for (i = 0; i < 68; i++) {
+            s[2 * i] = gt.pt[i].x;
+            s[2 * i + 1] = gt.pt[i].y;
+        }
+        for (i = 48; i <= 67; i++) {
+            cx += s[2 * i] / 20;
+            cy += s[2 * i + 1] / 20;
+        }
+        for (i = 48; i <= 67; i++) {
+            s[2 * i] = cx + (f & 4 ? 1.12 : 0.9) * (s[2 * i] - cx) + (f & 1 ? 2.0 : -2.0);
+            s[2 * i + 1] = cy + (f & 4 ? 1.12 : 0.9) * (s[2 * i + 1] - cy) +
+                           (f & 2 ? 1.5 : -1.5);
+        }
+        memcpy(a, s, sizeof a);
+        memcpy(b, s, sizeof b);
+        ft__ertc_apply(g_m, lum, im, a);
+        ft__ertc_apply(g_m, chr, im, b);
+        e0 += part_err(s, &gt, 48, 67) / 8;
+        el += part_err(a, &gt, 48, 67) / 8;
+        ec += part_err(b, &gt, 48, 67) / 8;
+        if (f == 0) {
+            /* the grey photo: every chroma point reads 128, the fit runs */
+            ft_image *g1 = NULL;
+            double c[FT__SM_DIM];
+            memcpy(c, s, sizeof c);
+            assert_int_equal(ft_image_convert(im, 1, &g1), FT_OK);
+            ft__ertc_apply(g_m, chr, g1, c);
+            for (i = 0; i < FT__SM_DIM; i++)
+                assert_true(isfinite(c[i]));
+            ft_image_destroy(g1);
+        }
+        ft_image_destroy(im);
+    }
+    print_message("isoluminant lips, from moved true mouths: %.2f px; the luma model "
+                  "%.2f, with chroma points %.2f\n", e0, el, ec);
+    assert_true(ec < 0.5 * e0);
+    assert_true(ec < 0.6 * el);
+    /* the file: version 8 only */
+    assert_int_equal(ft__ertc_encode(chr, 7, &b7, &l7), FT_ERR_INVALID_ARG);
+    assert_int_equal(ft__ertc_encode(lum, 7, &b7, &l7), FT_OK);
+    free(b7);
+    assert_int_equal(ft__ertc_encode(chr, 8, &b8, &l8), FT_OK);
+    assert_int_equal(ft__ertc_decode(b8, l8, 8, &back, detail, sizeof detail), FT_OK);
+    assert_int_equal(back->p[0].e->n_chroma, 60);
+    assert_int_equal(ft__ertc_encode(back, 8, &b8b, &l8b), FT_OK);
+    assert_int_equal(l8, l8b);
+    assert_memory_equal(b8, b8b, l8);
+    free(b8b);
+    ft__ertc_free(back);
+    back = NULL;
+    /* the part's cascade at 28 (section tag, count; flags, mask, length),
+     * its chroma count after its 32-byte header: past n_feat - 2 refused */
+    assert_int_equal(ft__le_u32(b8 + 28 + 12), 160);
+    assert_int_equal(ft__le_u32(b8 + 28 + 32), 60);
+    ft__le_put_u32(b8 + 28 + 32, 159);
+    assert_int_equal(ft__ertc_decode(b8, l8, 8, &back, detail, sizeof detail),
+                     FT_ERR_CORRUPT);
+    assert_non_null(strstr(detail, "chroma"));
+    assert_null(back);
+    free(b8);
+    /* fewer than 2 luma points: refused */
+    o.size[2].n_chroma = 99;
+    o.n_feat = 1;
+    assert_int_equal(ft__ertc_train(g_m, faces, NFACES, &o, &back, detail, sizeof detail),
+                     FT_ERR_INVALID_ARG);
+    assert_null(back);
+    ft__ertc_free(lum);
+    ft__ertc_free(chr);
+    ft_image_destroy(grey);
+    for (f = 0; f < NFACES; f++)
+        ft__ert_face_free_planes(&faces[f]);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -2035,6 +2281,7 @@ int main(void)
         cmocka_unit_test(test_comp_augment),
         cmocka_unit_test(test_comp_pull),
         cmocka_unit_test(test_comp_closed),
+        cmocka_unit_test(test_comp_chroma),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -1,13 +1,14 @@
 /* The model file's format versions (doc/model-format.md): the shipped
- * model is version 7 (int8 leaves with a multiplier per tree and
- * coefficient, its component cascades after the cascade). The same model
- * written in the older forms (version 6: int16 leaves with the
- * components; 5: without them; 4: the FNV-1a checksum) loads to the same
- * leaves and fits to the same points bit for bit; a checksum that does not
- * match its version is refused in each; ft_model_upgrade
- * (tools/model_upgrade.c) turns every older form into the version 7 one
- * and leaves the shipped file as it is. Uses only the model committed in
- * models/ and the sample photo. */
+ * model is version 8 (int8 leaves with a multiplier per tree and
+ * coefficient, its component cascades after the cascade, the mouth's
+ * reading the chroma too). Its luma-only part (the model without the
+ * chroma-reading components: version 7) written in the older forms
+ * (version 6: int16 leaves with the components; 5: without them; 4: the
+ * FNV-1a checksum) loads to the same leaves and fits to the same points
+ * bit for bit; a checksum that does not match its version is refused in
+ * each; ft_model_upgrade (tools/model_upgrade.c) turns every older form
+ * into the version 7 one and leaves the shipped file as it is. Uses only
+ * the model committed in models/ and the sample photo. */
 #define _DEFAULT_SOURCE /* truncate */
 #include <sys/wait.h>
 
@@ -18,9 +19,10 @@
 #define MODEL FT_SOURCE_DIR "/models/shape68.ftsm"
 #define ASTRONAUT FT_DATA_DIR "/astronaut.png"
 
-static uint8_t *g_ship; /* the shipped file (version 7) */
-static uint8_t *g_ship0; /* ... as version 7 with origin 0 (ft_test_model_origin0):
-                            what the files of versions 4-6 below hold */
+static uint8_t *g_ship; /* the shipped file (version 8) */
+static uint8_t *g_ship0; /* its luma-only part as version 7 with origin 0
+                            (ft_test_model_origin0): what the files of
+                            versions 4-6 below hold */
 static size_t g_lship0;
 static size_t g_lship;
 static uint8_t *g_v6;   /* its version 6 form (int16 leaves) */
@@ -44,6 +46,9 @@ static int setup(void **state)
     if (!m->ert || m->ert->origin != 1) /* trained on 300-W's 1-based points */
         return -1;
     ft_test_model_origin0(m);
+    /* the luma-only part (the shipped model's mouth reads the chroma) */
+    if (ft_test_model_luma_only(m) < 1)
+        return -1;
     if (ft_shape_model_encode(m, &g_ship0, &g_lship0) != FT_OK)
         return -1;
     if (ft__shape_model_encode_version(m, 6, &g_v6, &g_len6) != FT_OK ||
@@ -95,11 +100,11 @@ static void test_shipped_is_current(void **state)
     uint8_t *e = NULL;
     size_t l = 0, a = asm_bytes();
     (void)state;
-    if (ft_test_get_le32(g_ship + 4) != 7)
-        printf("models/shape68.ftsm is format version %u, not 7 (int8 leaves; "
-               "ft_model_upgrade rewrites it)\n",
+    if (ft_test_get_le32(g_ship + 4) != 8)
+        printf("models/shape68.ftsm is format version %u, not 8 (int8 leaves, "
+               "chroma feature points; ft_model_upgrade rewrites it)\n",
                (unsigned)ft_test_get_le32(g_ship + 4));
-    assert_int_equal(ft_test_get_le32(g_ship + 4), 7);
+    assert_int_equal(ft_test_get_le32(g_ship + 4), 8);
     assert_true(g_lship <= (size_t)10000000); /* issue 18: <= 10 MB */
     /* the trailer is XXH3-64 of every byte before it, little-endian */
     assert_int_equal(ft_test_get_le32(g_ship + g_lship - 8), (uint32_t)h);
@@ -110,7 +115,7 @@ static void test_shipped_is_current(void **state)
     assert_int_equal(ft_test_get_le32(g_buf + 4), 5);
     assert_memory_equal(g_ship + 8, g_v6 + 8, a - 8);
     assert_memory_equal(g_ship + 8, g_buf + 8, a - 8);
-    assert_int_equal(ft_test_get_le32(g_ship + a), FT__ERT_TAG3);
+    assert_int_equal(ft_test_get_le32(g_ship + a), FT__ERT_TAG4);
     assert_int_equal(ft_test_get_le32(g_v6 + a), FT__ERT_TAG2);
     assert_true(g_len6 > g_lship + g_lship / 4);
     /* without the components: an empty component section ends it */
@@ -316,11 +321,17 @@ static void test_checksums(void **state)
     ft_test_model_reseal(c, g_lship);
     assert_int_equal(ft_shape_model_load_mem(c, g_lship, &m), FT_ERR_CORRUPT);
     assert_null(m);
-    /* a version after 7 is refused by version */
+    /* the version 8 sections under version 7: refused by their tag */
     memcpy(c, g_ship, g_lship);
-    ft_test_le32(c + 4, 8);
+    ft_test_le32(c + 4, 7);
+    ft_test_model_reseal(c, g_lship);
+    assert_int_equal(ft_shape_model_load_mem(c, g_lship, &m), FT_ERR_CORRUPT);
+    assert_null(m);
+    /* a version after 8 is refused by version */
+    memcpy(c, g_ship, g_lship);
+    ft_test_le32(c + 4, 9);
     assert_int_equal(ft_shape_model_load_mem(c, g_lship, &m), FT_ERR_VERSION);
-    assert_non_null(strstr(ft_last_error(), "versions 2 to 7"));
+    assert_non_null(strstr(ft_last_error(), "versions 2 to 8"));
     free(c);
 }
 

@@ -1,7 +1,8 @@
 /* ft_model_upgrade IN [OUT]: rewrite a shape model file (.ftsm, any
- * version this build reads: 2 to 7) in the current format (version 7 for
+ * version this build reads: 2 to 8) in the current format (version 7 for
  * a model with a regression cascade, its leaves as int8 times a
- * multiplier per tree and coefficient; 5 for an ASM-only model:
+ * multiplier per tree and coefficient, 8 when a cascade of it reads the
+ * chroma; 5 for an ASM-only model:
  * doc/model-format.md), OUT defaulting to IN (replaced atomically).
  *
  *   build/ft_model_upgrade models/shape68.ftsm

@@ -285,12 +285,23 @@ typedef struct ft_shape_train_opts {
                            with its eyes closed part way by the rig's lid
                            fields, its points moved with them, so that the
                            fit follows a blink and a shut eye */
+    int chroma;         /* 1 (default): the mouth's and the jaw halves'
+                           component cascades also read the photo's chroma
+                           (R - G) at 100 feature points of their own: lips
+                           and skin, skin and background differ in it where
+                           their brightness hardly does; the model is then
+                           written as format version 8. 0: the luma only
+                           (version 7) */
+    int ert_chroma;     /* chroma feature points per stage of the face's
+                           cascade, besides its luma ones (default 0,
+                           0..1024; any: format version 8) */
 } ft_shape_train_opts;
 
 FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);
 
 /* Train only the component refinement cascades (opts->components on,
- * opts->seed, threads, mirror, ert_weights, pts_origin, closed_eyes, max_faces,
+ * opts->seed, threads, mirror, ert_weights, pts_origin, closed_eyes, chroma,
+ * max_faces,
  * progress used) from the faces of dir onto a copy of base, whose ASM and
  * cascade are kept as they are (the cascade's leaves as format 7 rounds
  * them, for a base read from an older file; base must have a cascade:

@@ -33,7 +33,7 @@ ft_status ft__ert_closed_face(const ft__ert_face *src, unsigned seed, int index,
     ft_animator *an = NULL;
     ft_rig_params p;
     ft_render_opts ro;
-    ft_image *g = NULL;
+    ft_image *g = NULL, *c = NULL;
     ft_status st;
     int w = src->grey->width, h = src->grey->height, i;
     memset(dst, 0, sizeof *dst);
@@ -65,6 +65,12 @@ ft_status ft__ert_closed_face(const ft__ert_face *src, unsigned seed, int index,
         ro.threads = 1;
         st = ft_animator_render(an, src->grey, &p, &ro, g);
     }
+    /* the chroma plane closed by the same fields */
+    if (st == FT_OK && src->chroma) {
+        st = ft_image_create(w, h, 1, &c);
+        if (st == FT_OK)
+            st = ft_animator_render(an, src->chroma, &p, &ro, c);
+    }
     if (st == FT_OK) {
         ft_animator_landmarks(an, &p, &out);
         for (i = 0; i < FT_NLANDMARKS; i++) {
@@ -72,12 +78,15 @@ ft_status ft__ert_closed_face(const ft__ert_face *src, unsigned seed, int index,
             dst->gt[2 * i + 1] = out.pt[i].y;
         }
         dst->grey = g;
+        dst->chroma = c;
         dst->has_box = src->has_box;
         dst->box = src->box;
         dst->angle = src->angle;
         g = NULL;
+        c = NULL;
     }
     ft_image_destroy(g);
+    ft_image_destroy(c);
     ft_animator_destroy(an);
     ft__free(rig);
     return st;
@@ -150,7 +159,7 @@ void ft__ert_closed_free(ft__ert_closed *c)
 {
     int i;
     for (i = 0; i < c->n; i++)
-        ft_image_destroy(c->face[i].grey);
+        ft__ert_face_free_planes(&c->face[i]);
     ft__free(c->face);
     ft__free(c->open);
     memset(c, 0, sizeof *c);

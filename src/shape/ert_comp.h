@@ -102,6 +102,8 @@ typedef struct ft__ertc_perturb {
  * vectors (at most twice the part's points). */
 typedef struct ft__ertc_size {
     int n_stages, n_trees, n_basis;
+    int n_chroma;       /* chroma feature points per stage, after the n_feat
+                           luma ones (ft__ert.n_chroma) */
 } ft__ertc_size;
 
 typedef struct ft__ertc_train_opts {

@@ -24,6 +24,7 @@ ft_status ft__ertc_encode(const ft__ertc *c, int version, uint8_t **buf,
 {
     ft__le_wr w = {NULL, 0, 0, 0};
     int k, i, n = c ? c->n : 0;
+    ft_status st = FT_ERR_NOMEM;
     *buf = NULL;
     *len = 0;
     ft__le_wr_u32(&w, FT__ERTC_TAG);
@@ -39,7 +40,8 @@ ft_status ft__ertc_encode(const ft__ertc *c, int version, uint8_t **buf,
         ft__le_wr_u32(&w, c->p[k].flags);
         for (i = 0; i < 3; i++)
             ft__le_wr_u32(&w, mask[i]);
-        if (ft__ert_encode(e, version, &eb, &el) != FT_OK) {
+        st = ft__ert_encode(e, version, &eb, &el);
+        if (st != FT_OK) {
             w.oom = 1;
             break;
         }
@@ -51,7 +53,8 @@ ft_status ft__ertc_encode(const ft__ertc *c, int version, uint8_t **buf,
     }
     if (w.oom) {
         free(w.p);
-        return FT_ERR_NOMEM;
+        return st == FT_OK ? FT_ERR_NOMEM : st; /* (a version without room for
+                                                   a cascade's fields) */
     }
     *buf = w.p;
     *len = w.len;

@@ -49,9 +49,14 @@ void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
      * halves at 6 x 200 basis 8 would save 3% for +0.0002: kept at 6 x 500;
      * doc/bench-shape.md, fifth session, lead). The mouth at 10 x 500 with
      * the variants (aug_which): mouth -0.0007 for 4.9% of the fit's
-     * instructions (doc/bench-shape.md, sixth session) */
+     * instructions (doc/bench-shape.md, sixth session). The mouth and the
+     * jaw half also read the chroma at 100 feature points of their own
+     * (held-out, each retrained alone: mouth -0.0010, jaw -0.0017; the eye,
+     * brow and nose gained nothing: doc/bench-shape.md, thirteenth
+     * session) */
     static const ft__ertc_size sz[6] = {
-        {6, 500, 12}, {6, 200, 8}, {10, 500, 16}, {6, 200, 8}, {6, 200, 8}, {6, 500, 16},
+        {6, 500, 12, 0}, {6, 200, 8, 0}, {10, 500, 16, 100}, {6, 200, 8, 0}, {6, 200, 8, 0},
+        {6, 500, 16, 100},
     };
     int k;
     memset(o, 0, sizeof *o);
@@ -335,7 +340,8 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         eo.n_stages = o->size[k].n_stages;
         eo.n_trees = o->size[k].n_trees;
         eo.depth = o->depth;
-        eo.n_feat = o->n_feat;
+        eo.n_feat = o->n_feat + o->size[k].n_chroma;
+        eo.n_chroma = o->size[k].n_chroma;
         eo.n_basis = o->size[k].n_basis < 2 * np ? o->size[k].n_basis : 2 * np;
         eo.lambda = (float)(o->lambda * rr);
         eo.local_r0 = o->local_r0 * rr;

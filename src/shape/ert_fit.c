@@ -15,11 +15,18 @@
 /* ---- grey samples ------------------------------------------------------- */
 
 /* lut: ft__kern()->luma3 (the luma 0.299f * r + 0.587f * g + 0.114f * b
- * with its products looked up: the same float) */
+ * with its products looked up: the same float); NULL: the chroma
+ * (ft__ert_chroma_plane) */
 static inline float ft__ert_luma(const ft_image *img, const float (*lut)[256],
                                  int x, int y)
 {
     const uint8_t *p = ft_image_px(img, x, y);
+    if (!lut) {
+        int c = (int)p[0] - (int)p[1] + 128;
+        if (img->channels < 3)
+            return 128.0f;
+        return (float)(c < 0 ? 0 : c > 255 ? 255 : c);
+    }
     if (img->channels < 3)
         return p[0];
     return lut[0][p[0]] + lut[1][p[1]] + lut[2][p[2]];
@@ -70,6 +77,29 @@ static inline float ft__ert_sample_l(const ft_image *img, const float (*lut)[256
 float ft__ert_sample(const ft_image *img, double x, double y, int f, int flip)
 {
     return ft__ert_sample_l(img, ft__kern()->luma3, x, y, f, flip);
+}
+
+float ft__ert_sample_chroma(const ft_image *img, double x, double y, int f, int flip)
+{
+    return ft__ert_sample_l(img, NULL, x, y, f, flip);
+}
+
+ft_status ft__ert_chroma_plane(const ft_image *img, ft_image **out)
+{
+    ft_status st;
+    int x, y;
+    *out = NULL;
+    if (img->channels < 3)
+        return FT_OK;
+    st = ft_image_create(img->width, img->height, 1, out);
+    if (st != FT_OK)
+        return st;
+    for (y = 0; y < img->height; y++) {
+        uint8_t *o = ft_image_px(*out, 0, y);
+        for (x = 0; x < img->width; x++)
+            o[x] = (uint8_t)ft__ert_luma(img, NULL, x, y);
+    }
+    return FT_OK;
 }
 
 /* ---- the cascade ------------------------------------------------------- */
@@ -124,6 +154,7 @@ static void ft__ert_stages(const ft_shape_model *m, const ft__ert *e,
     float vals[FT__ERT_MAX_FEAT];
     int32_t acc[FT__SM_DIM];
     const int ns = (1 << e->depth) - 1, nl = 1 << e->depth, P = e->n_basis;
+    const int n_luma = e->n_feat - e->n_chroma;
     const ft__shape_kernels *K = ft__kern();
     int s, i, k, p0 = 0, p1 = FT__SM_NPTS;
     for (i = 0; i < FT__SM_DIM; i++)
@@ -140,13 +171,14 @@ static void ft__ert_stages(const ft_shape_model *m, const ft__ert *e,
         if (t->flags & FT__ERT_RESTART)
             ft__ert_realign(m, shape);
         T = ft__ert_frame(e, mean, shape);
-        i = K->ert_sample ? K->ert_sample(img, shape, t->anchor, t->off, e->n_feat,
+        i = K->ert_sample ? K->ert_sample(img, shape, t->anchor, t->off, n_luma,
                                           T.a, T.b, f, flip, vals)
                           : 0;
         for (; i < e->n_feat; i++) {
             int a = t->anchor[i];
             double ox = t->off[2 * i], oy = t->off[2 * i + 1];
-            vals[i] = ft__ert_sample_l(img, K->luma3, shape[2 * a] + T.a * ox - T.b * oy,
+            vals[i] = ft__ert_sample_l(img, i < n_luma ? K->luma3 : NULL,
+                                     shape[2 * a] + T.a * ox - T.b * oy,
                                      shape[2 * a + 1] + T.b * ox + T.a * oy, f,
                                      flip);
         }

@@ -23,6 +23,9 @@
 #define FT__ERT_TAG 0x31545245u /* "ERT1" little-endian: format version 3 */
 #define FT__ERT_TAG2 0x32545245u /* "ERT2": version 4, per-stage flags */
 #define FT__ERT_TAG3 0x33545245u /* "ERT3": version 7, int8 leaves */
+#define FT__ERT_TAG4 0x34545245u /* "ERT4": version 8, the chroma feature
+                                    count after the header (the tags
+                                    order as their versions) */
 #define FT__ERT_QMAX 127         /* version 7 leaf: int8 -127..127 times a
                                     multiplier 1..255 per tree and basis
                                     coefficient */
@@ -60,6 +63,9 @@ typedef struct ft__ert {
     float radius_px;    /* box filter: f = shape RMS radius / radius_px px */
     int n_starts;       /* starts per fit (results: coordinate-wise median) */
     float start_shift;  /* extra starts shifted by this x RMS radius */
+    int n_chroma;       /* the last n_chroma feature points of every stage
+                           read the chroma plane (ft__ert_sample_chroma),
+                           the others the luma; 0 before version 8 */
     ft__ert_stage *st;
     void *block;        /* every stage's arrays (ft__ert_alloc_stages) */
     /* a component cascade (ert_comp.h): the frame (the similarity of the
@@ -76,6 +82,16 @@ typedef struct ft__ert {
 /* The similarity mapping the mean (xy interleaved doubles) onto shape: over
  * every point, or over e's part. */
 ft__sim ft__ert_frame(const ft__ert *e, const double *mean, const double *shape);
+
+/* The chroma the cascades read: R - G + 128 of a pixel, clamped to
+ * 0..255 (lips and skin, the caruncle and the sclera differ in it where
+ * the luma hardly does), 128 for a grey image. ft__ert_chroma_plane makes
+ * a training face's 1-channel plane of it (*out NULL for a 1-channel
+ * image); ft__ert_sample_chroma reads it from the photo itself, as
+ * ft__ert_sample reads the luma (a sample of the plane with
+ * ft__ert_sample gives the same float). */
+ft_status ft__ert_chroma_plane(const ft_image *img, ft_image **out);
+float ft__ert_sample_chroma(const ft_image *img, double x, double y, int f, int flip);
 
 /* The cascade of a model (NULL when it has none). */
 const ft__ert *ft__model_ert(const ft_shape_model *m);
@@ -318,6 +334,8 @@ int ft__ert_wanted(const ft_shape_model *m, const ft_fit_opts *o, int tracking,
  * FT_BOX_DETECTOR prior). */
 typedef struct ft__ert_face {
     ft_image *grey;
+    ft_image *chroma;   /* ft__ert_chroma_plane of the photo; NULL for a
+                           grey photo (its chroma reads 128 everywhere) */
     double gt[FT__SM_DIM];
     int has_box;        /* the detector found it: box, angle */
     ft_rect box;
@@ -326,6 +344,9 @@ typedef struct ft__ert_face {
      * NULL for every other face */
     const double *open;
 } ft__ert_face;
+
+/* Destroy a training face's images (grey, chroma) and clear them. */
+void ft__ert_face_free_planes(ft__ert_face *f);
 
 typedef struct ft__ert_train_opts {
     /* NULL: the whole face; else the part (points with part[i] != 0) a
@@ -361,6 +382,8 @@ typedef struct ft__ert_train_opts {
     int aug_oversample;
     float aug_amount;       /* 1: the amounts of ert_train.c's
                                ft__aug_params; scales every one of them */
+    int n_chroma;           /* of the n_feat feature points, this many (the
+                               last) read the chroma plane (0: none) */
     float leaf_reg;         /* leaves and split scores regularised as
                                sum / (n + leaf_reg) for n samples (0: the
                                plain mean) */

@@ -223,6 +223,8 @@ static size_t ft__ert_leaf_bytes(size_t n_trees, size_t nl, size_t nbasis, int v
     return (nleafv + (nleafv & 1)) * 2;
 }
 
+static uint32_t ft__ert_tag_for(int version);
+
 ft_status ft__ert_encode(const ft__ert *e, int version, uint8_t **buf, size_t *len)
 {
     ft__le_wr w = {NULL, 0, 0, 0};
@@ -232,7 +234,9 @@ ft_status ft__ert_encode(const ft__ert *e, int version, uint8_t **buf, size_t *l
     *len = 0;
     if (e->origin && version < FT__SM_VERSION_Q8)
         return FT_ERR_INVALID_ARG; /* no place for the origin before 7 */
-    ft__le_wr_u32(&w, version >= FT__SM_VERSION_Q8 ? FT__ERT_TAG3 : FT__ERT_TAG2);
+    if (e->n_chroma && version < FT__SM_VERSION_CHROMA)
+        return FT_ERR_INVALID_ARG; /* ... nor for chroma features before 8 */
+    ft__le_wr_u32(&w, ft__ert_tag_for(version));
     ft__le_wr_u32(&w, (uint32_t)e->n_stages);
     ft__le_wr_u32(&w, (uint32_t)e->depth);
     ft__le_wr_u32(&w, (uint32_t)e->n_feat);
@@ -240,6 +244,8 @@ ft_status ft__ert_encode(const ft__ert *e, int version, uint8_t **buf, size_t *l
     ft__le_wr_f32(&w, e->radius_px);
     ft__le_wr_u32(&w, (uint32_t)e->n_starts);
     ft__le_wr_f32(&w, e->start_shift);
+    if (version >= FT__SM_VERSION_CHROMA)
+        ft__le_wr_u32(&w, (uint32_t)e->n_chroma);
     for (s = 0; s < e->n_stages; s++) {
         const ft__ert_stage *t = &e->st[s];
         size_t nsplit = (size_t)t->n_trees * ns;
@@ -335,9 +341,10 @@ static uint16_t ft__er_u16(ft__er *r)
 /* the section's tag in a file of this version */
 static uint32_t ft__ert_tag_for(int version)
 {
-    return version >= FT__SM_VERSION_Q8 ? FT__ERT_TAG3
-           : version >= 4               ? FT__ERT_TAG2
-                                        : FT__ERT_TAG;
+    return version >= FT__SM_VERSION_CHROMA ? FT__ERT_TAG4
+           : version >= FT__SM_VERSION_Q8   ? FT__ERT_TAG3
+           : version >= 4                   ? FT__ERT_TAG2
+                                            : FT__ERT_TAG;
 }
 
 #define FT__EFAIL(code, ...)                                                  \
@@ -375,6 +382,17 @@ ft_status ft__ert_check_size(const uint8_t *buf, size_t len, int version,
     }
     q.p += 12;
     q.left -= 12;
+    if (tag == FT__ERT_TAG4) {
+        if (q.left < 4) {
+            ft__set_detail(detail, cap, "truncated regression cascade header");
+            return FT_ERR_TRUNCATED;
+        }
+        v = ft__er_u32(&q);
+        if (v > nfeat - 2) {
+            ft__set_detail(detail, cap, "bad chroma feature count %u", (unsigned)v);
+            return FT_ERR_CORRUPT;
+        }
+    }
     ns = ((size_t)1 << depth) - 1;
     nl = (size_t)1 << depth;
     for (s = 0; s < ns_; s++) {
@@ -393,8 +411,8 @@ ft_status ft__ert_check_size(const uint8_t *buf, size_t len, int version,
         if (hdr == 12)
             (void)ft__er_u32(&q);
         fixed = (size_t)nfeat * 12 + (size_t)nbasis * FT__SM_DIM * 4 +
-                ft__ert_split_bytes((size_t)v * ns, nfeat, tag == FT__ERT_TAG3) +
-                ft__ert_leaf_bytes(v, nl, nbasis, tag == FT__ERT_TAG3);
+                ft__ert_split_bytes((size_t)v * ns, nfeat, tag >= FT__ERT_TAG3) +
+                ft__ert_leaf_bytes(v, nl, nbasis, tag >= FT__ERT_TAG3);
         if (q.left < fixed) {
             ft__set_detail(detail, cap, "truncated cascade stage %u", (unsigned)s);
             return FT_ERR_TRUNCATED;
@@ -467,6 +485,14 @@ ft_status ft__ert_decode_in(const uint8_t *buf, size_t len, int version,
     e->start_shift = ft__er_f32(&r);
     if (!(e->start_shift >= 0 && e->start_shift <= 1))
         FT__EFAIL(FT_ERR_CORRUPT, "bad start shift");
+    if (tag == FT__ERT_TAG4) {
+        if (r.left < 4)
+            FT__EFAIL(FT_ERR_TRUNCATED, "truncated regression cascade header");
+        v = ft__er_u32(&r);
+        if (v > (uint32_t)e->n_feat - 2)
+            FT__EFAIL(FT_ERR_CORRUPT, "bad chroma feature count %u", (unsigned)v);
+        e->n_chroma = (int)v;
+    }
     e->st = ft__calloc((size_t)e->n_stages, sizeof *e->st);
     if (!e->st) {
         e->n_stages = 0;
@@ -492,8 +518,8 @@ ft_status ft__ert_decode_in(const uint8_t *buf, size_t len, int version,
                 (void)ft__er_u32(&q);
             fixed = (size_t)e->n_feat * 12 + (size_t)e->n_basis * FT__SM_DIM * 4 +
                     ft__ert_split_bytes((size_t)v * ns, (size_t)e->n_feat,
-                                        tag == FT__ERT_TAG3) +
-                    ft__ert_leaf_bytes(v, nl, (size_t)e->n_basis, tag == FT__ERT_TAG3);
+                                        tag >= FT__ERT_TAG3) +
+                    ft__ert_leaf_bytes(v, nl, (size_t)e->n_basis, tag >= FT__ERT_TAG3);
             if (q.left < fixed)
                 FT__EFAIL(FT_ERR_TRUNCATED, "truncated cascade stage %d", s);
             q.p += fixed;
@@ -540,7 +566,7 @@ ft_status ft__ert_decode_in(const uint8_t *buf, size_t len, int version,
                 FT__EFAIL(FT_ERR_CORRUPT, "stage %d: basis value", s);
         }
         nsplit = (size_t)t->n_trees * ns;
-        if (tag == FT__ERT_TAG3) {
+        if (tag >= FT__ERT_TAG3) {
             const size_t nb = ft__ert_split_bytes(nsplit, (size_t)e->n_feat, 1);
             const uint8_t *q = r.p;
             for (k = 0; k < nsplit; k++) {
@@ -575,7 +601,7 @@ ft_status ft__ert_decode_in(const uint8_t *buf, size_t len, int version,
             }
         }
         nleafv = (size_t)t->n_trees * ft__ert_nleaf(e) * (size_t)e->n_basis;
-        if (tag == FT__ERT_TAG3) {
+        if (tag >= FT__ERT_TAG3) {
             /* multipliers 1..255, int8 values -127..127 (-128 never
              * written), padding 0 */
             const size_t P = (size_t)e->n_basis, nq = (size_t)t->n_trees * P;

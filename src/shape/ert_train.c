@@ -174,13 +174,19 @@ static void ft__job_values(ft__job *j)
         const ft__sample *S = &c->smp[s];
         const ft_image *img = c->faces[S->face].grey;
         ft__sim T = ft__ert_frame(c->e, mean, S->cur);
+        const ft_image *cimg = c->faces[S->face].chroma;
+        const int n_luma = c->F - c->e->n_chroma;
         int16_t *v = c->vals + (size_t)s * c->F;
         for (i = 0; i < c->F; i++) {
             int a = c->stage->anchor[i];
             double ox = c->stage->off[2 * i], oy = c->stage->off[2 * i + 1];
-            float g = ft__ert_sample(img, S->cur[2 * a] + T.a * ox - T.b * oy,
-                                     S->cur[2 * a + 1] + T.b * ox + T.a * oy, S->f,
-                                     S->flip);
+            double x = S->cur[2 * a] + T.a * ox - T.b * oy;
+            double y = S->cur[2 * a + 1] + T.b * ox + T.a * oy;
+            /* the chroma points read the face's plane (none: a grey photo,
+             * 128 as ft__ert_sample_chroma reads it) */
+            float g = i < n_luma ? ft__ert_sample(img, x, y, S->f, S->flip)
+                      : cimg     ? ft__ert_sample(cimg, x, y, S->f, S->flip)
+                                 : 128.0f;
             v[i] = (int16_t)lrintf(g * FT__ERT_VQ); /* 0..255 x 64 */
         }
     }
@@ -479,16 +485,17 @@ typedef struct ft__trainer {
     ft__rng rng;
 } ft__trainer;
 
-/* Feature points of stage stg: the first local_frac of them around the
- * landmarks (as in LBF: landmark i mod 68, uniform in a disc whose radius
- * shrinks from local_r0 on stage 0 to local_r1 on the last stage, mean
- * units), the rest uniform in the mean shape's padded bounding box,
- * anchored to the nearest landmark (Kazemi & Sullivan). */
-static void ft__stage_features(ft__trainer *T, ft__ert_stage *st, int stg)
+/* Feature points [i0, i1) of stage stg: the first local_frac of them
+ * around the landmarks (as in LBF: landmark i mod 68, uniform in a disc
+ * whose radius shrinks from local_r0 on stage 0 to local_r1 on the last
+ * stage, mean units), the rest uniform in the mean shape's padded bounding
+ * box, anchored to the nearest landmark (Kazemi & Sullivan). */
+static void ft__stage_feature_range(ft__trainer *T, ft__ert_stage *st, int stg,
+                                    int i0, int i1)
 {
     const ft_shape_model *m = T->m;
     const ft__ert_train_opts *o = T->o;
-    int i, k, n_local = (int)(o->local_frac * T->e->n_feat), np = 0;
+    int i, k, n_local = i0 + (int)(o->local_frac * (i1 - i0)), np = 0;
     int pl[FT__SM_NPTS];
     double rs = o->local_r0;
     for (k = 0; k < FT__SM_NPTS; k++)
@@ -497,14 +504,14 @@ static void ft__stage_features(ft__trainer *T, ft__ert_stage *st, int stg)
     if (T->e->n_stages > 1)
         rs = o->local_r0 * pow(o->local_r1 / o->local_r0,
                                (double)stg / (T->e->n_stages - 1));
-    for (i = 0; i < n_local; i++) {
+    for (i = i0; i < n_local; i++) {
         double rr = rs * sqrt(ft__rng_uniform(&T->rng));
         double th = 6.283185307179586 * ft__rng_uniform(&T->rng);
-        st->anchor[i] = (uint8_t)pl[i % np];
+        st->anchor[i] = (uint8_t)pl[(i - i0) % np];
         st->off[2 * i] = (float)(rr * cos(th));
         st->off[2 * i + 1] = (float)(rr * sin(th));
     }
-    for (i = n_local; i < T->e->n_feat; i++) {
+    for (i = n_local; i < i1; i++) {
         double x = T->mbox[0] + ft__rng_uniform(&T->rng) * (T->mbox[2] - T->mbox[0]);
         double y = T->mbox[1] + ft__rng_uniform(&T->rng) * (T->mbox[3] - T->mbox[1]);
         int best = pl[0];
@@ -524,6 +531,16 @@ static void ft__stage_features(ft__trainer *T, ft__ert_stage *st, int stg)
     }
 }
 
+/* Feature points of stage stg: the luma's, then the chroma's, each laid
+ * out alike */
+static void ft__stage_features(ft__trainer *T, ft__ert_stage *st, int stg)
+{
+    int n_luma = T->e->n_feat - T->e->n_chroma;
+    ft__stage_feature_range(T, st, stg, 0, n_luma);
+    if (T->e->n_chroma)
+        ft__stage_feature_range(T, st, stg, n_luma, T->e->n_feat);
+}
+
 /* mean-frame position of feature i of a stage */
 static void ft__feat_pos(const ft_shape_model *m, const ft__ert_stage *st, int i,
                          double *x, double *y)
@@ -537,11 +554,13 @@ static void ft__task_prior(void *ctx, int u)
 {
     ft__tctx *c = ctx;
     double ux, uy, vx, vy;
-    int v;
+    int v, n_luma = c->F - c->e->n_chroma;
     ft__feat_pos(c->m, c->stage, u, &ux, &uy);
     for (v = 0; v < c->F; v++) {
         ft__feat_pos(c->m, c->stage, v, &vx, &vy);
-        c->pprior[(size_t)u * c->F + v] = exp(-hypot(ux - vx, uy - vy) / c->lambda);
+        /* a pair reads one plane: a luma less a chroma means nothing */
+        c->pprior[(size_t)u * c->F + v] =
+            (u < n_luma) == (v < n_luma) ? exp(-hypot(ux - vx, uy - vy) / c->lambda) : 0;
     }
 }
 
@@ -761,7 +780,7 @@ static ft_status ft__aug_render(const ft__ert_face *src, const double *mean,
     double cp = cos(phi), sp = sin(phi), ct = cos(th), st = sin(th), ox, oy, ux, uy;
     double gain, gam, con, bri, nsd, mv = 0;
     float *v = NULL, *tmp = NULL;
-    int W, x, y, i, pass;
+    int W, x, y, i, pass, blurred[2];
     ft_status s;
     /* A = turn(th) . turn(phi) . diag(sx, sy) . turn(-phi) */
     {
@@ -807,9 +826,11 @@ static ft_status ft__aug_render(const ft__ert_face *src, const double *mean,
                 ft__ert_sample(src->grey, G.tx + Ai[0] * dx + Ai[1] * dy,
                                G.ty + Ai[2] * dx + Ai[3] * dy, 1, 0);
         }
-    for (pass = 0; pass < 2; pass++)
-        if (ft__rng_uniform(r) < amount * P->blur)
+    for (pass = 0; pass < 2; pass++) {
+        blurred[pass] = ft__rng_uniform(r) < amount * P->blur;
+        if (blurred[pass])
             ft__aug_blur(v, tmp, W, W);
+    }
     gain = amount * P->light * ft__rng_gauss(r);
     {
         double a = 6.283185307179586 * ft__rng_uniform(r);
@@ -842,6 +863,33 @@ static ft_status ft__aug_render(const ft__ert_face *src, const double *mean,
             if (nsd > 0)
                 g += nsd * ft__rng_gauss(r);
             o[x] = (uint8_t)(g < 0 ? 0 : g > 255 ? 255 : lrint(g));
+        }
+    }
+    /* the chroma plane moved and blurred the same way (not relit: the
+     * luma's draws alone) */
+    if (src->chroma) {
+        for (y = 0; y < W; y++)
+            for (x = 0; x < W; x++) {
+                double dx = x - ox, dy = y - oy;
+                v[(size_t)y * W + x] =
+                    ft__ert_sample(src->chroma, G.tx + Ai[0] * dx + Ai[1] * dy,
+                                   G.ty + Ai[2] * dx + Ai[3] * dy, 1, 0);
+            }
+        for (pass = 0; pass < 2; pass++)
+            if (blurred[pass])
+                ft__aug_blur(v, tmp, W, W);
+        s = ft_image_create(W, W, 1, &dst->chroma);
+        if (s != FT_OK) {
+            ft_image_destroy(dst->grey);
+            dst->grey = NULL;
+            ft__free(v);
+            ft__free(tmp);
+            return s;
+        }
+        for (y = 0; y < W; y++) {
+            uint8_t *o = ft_image_px(dst->chroma, 0, y);
+            for (x = 0; x < W; x++)
+                o[x] = (uint8_t)lrintf(v[(size_t)y * W + x]);
         }
     }
     ft__free(v);
@@ -919,8 +967,16 @@ void ft__ert_aug_free(ft__ert_face *all, int n, int n_aug)
     if (!all)
         return;
     for (i = n; i < n + n * n_aug; i++)
-        ft_image_destroy(all[i].grey);
+        ft__ert_face_free_planes(&all[i]);
     ft__free(all);
+}
+
+void ft__ert_face_free_planes(ft__ert_face *f)
+{
+    ft_image_destroy(f->grey);
+    ft_image_destroy(f->chroma);
+    f->grey = NULL;
+    f->chroma = NULL;
 }
 
 /* ---- the whole cascade -------------------------------------------------- */
@@ -938,7 +994,8 @@ static int ft__train_opts_ok(const ft__ert_train_opts *o)
              !(o->local_r1 > 0) || !(o->shape_starts >= 0 && o->shape_starts <= 1) ||
              o->n_aug < 0 || o->n_aug > FT__AUG_MAX || o->aug_oversample < 1 ||
              o->aug_oversample > 100 || !(o->aug_amount >= 0 && o->aug_amount <= 3) ||
-             !(o->leaf_reg >= 0 && o->leaf_reg <= 1e6) ||
+             !(o->leaf_reg >= 0 && o->leaf_reg <= 1e6) || o->n_chroma < 0 ||
+             o->n_chroma > o->n_feat - 2 ||
              (o->pts_origin != 0 && o->pts_origin != 1) || o->threads < 1 ||
              o->threads > 8);
 }
@@ -1172,6 +1229,7 @@ ft_status ft__ert_train_samples(const ft_shape_model *m, const ft__ert_face *fac
     e->depth = o->depth;
     e->n_feat = o->n_feat;
     e->n_basis = o->n_basis;
+    e->n_chroma = o->n_chroma;
     e->radius_px = o->radius_px;
     e->n_starts = 1;
     e->start_shift = 0.05f;

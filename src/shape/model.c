@@ -158,6 +158,22 @@ static void ft__wr_section(ft__le_wr *w, ft_status st, uint8_t *buf, size_t len)
     free(buf);
 }
 
+/* the version a model is written in: 8 only where a cascade reads the
+ * chroma, so that every other model keeps its version 7 bytes */
+static int ft__sm_version_for(const ft_shape_model *m)
+{
+    const ft__ertc *c = ft__model_ertc(m);
+    int k;
+    if (!m->ert)
+        return FT__SM_VERSION_XXH;
+    if (m->ert->n_chroma)
+        return FT__SM_VERSION_CHROMA;
+    for (k = 0; c && k < c->n; k++)
+        if (c->p[k].e->n_chroma)
+            return FT__SM_VERSION_CHROMA;
+    return FT__SM_VERSION_Q8;
+}
+
 ft_status ft__shape_model_encode_version(const ft_shape_model *m, int version,
                                          uint8_t **buf, size_t *len)
 {
@@ -168,7 +184,7 @@ ft_status ft__shape_model_encode_version(const ft_shape_model *m, int version,
     *buf = NULL;
     *len = 0;
     if ((version != FT__SM_VERSION_XXH && version != FT__SM_VERSION_COMP &&
-         version != FT__SM_VERSION_Q8) ||
+         version != FT__SM_VERSION_Q8 && version != FT__SM_VERSION_CHROMA) ||
         (version == FT__SM_VERSION_COMP && !(m->ert && m->comp)))
         return FT_ERR_INVALID_ARG;
     /* version 6 knows no 1-based points */
@@ -253,7 +269,9 @@ ft_status ft_shape_model_encode(const ft_shape_model *m, uint8_t **buf,
                                 size_t *len)
 {
     unsigned seq = ft__error_seq();
-    return ft__fail_new(ft__shape_model_encode_version(m, FT__SM_VERSION, buf, len),
+    if (!m || !buf || !len)
+        return ft__fail_new(FT_ERR_INVALID_ARG, seq);
+    return ft__fail_new(ft__shape_model_encode_version(m, ft__sm_version_for(m), buf, len),
                         seq);
 }
 
@@ -654,9 +672,7 @@ void ft_shape_model_get_info(const ft_shape_model *m, ft_shape_model_info *info)
     if (!m)
         return;
     /* a model not read from a file: the version it is written in */
-    info->version = m->file_version ? m->file_version
-                    : m->ert        ? FT__SM_VERSION
-                                    : FT__SM_VERSION_XXH;
+    info->version = m->file_version ? m->file_version : ft__sm_version_for(m);
     if (m->ert) {
         info->ert_stages = m->ert->n_stages;
         info->ert_trees = m->ert->st[0].n_trees;

@@ -11,11 +11,14 @@
  * profiles were measured on other images and are refused); 3: an optional
  * regression-cascade section follows the profiles (version 2 files are
  * read as ASM-only models) */
-#define FT__SM_VERSION 7      /* 7: int8 leaves (a multiplier per tree and
+#define FT__SM_VERSION 8      /* 8: cascades whose feature points read the
+                                 chroma too (ft__ert.n_chroma); a model
+                                 without them is written as version 7, an
+                                 ASM-only model as version 5 */
+#define FT__SM_VERSION_CHROMA 8
+#define FT__SM_VERSION_Q8 7   /* 7: int8 leaves (a multiplier per tree and
                                  coefficient), the component section
-                                 (possibly empty) after the cascade; an
-                                 ASM-only model is written as version 5 */
-#define FT__SM_VERSION_Q8 7
+                                 (possibly empty) after the cascade */
 #define FT__SM_VERSION_COMP 6 /* 6: component cascades after the cascade
                                  (ert_comp.h), int16 leaves: read */
 #define FT__SM_VERSION_XXH 5  /* 5: the checksum is XXH3-64 (8 bytes) */

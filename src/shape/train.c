@@ -54,11 +54,20 @@ void ft_shape_train_opts_init(ft_shape_train_opts *o)
     o->ert_augment_amount = 1.0f;
     o->ert_leaf_reg = 0.0f;
     o->closed_eyes = 2;
+    o->chroma = 1;
 }
 
-/* opts->closed_eyes in range (both training entry points) */
-static int ft__closed_eyes_ok(const ft_shape_train_opts *o, char *detail, size_t cap)
+/* opts->closed_eyes and chroma in range (both training entry points) */
+static int ft__train_opts_in_range(const ft_shape_train_opts *o, char *detail, size_t cap)
 {
+    if (o->chroma != 0 && o->chroma != 1) {
+        ft__set_detail(detail, cap, "chroma must be 0 or 1");
+        return 0;
+    }
+    if (o->ert_chroma < 0 || o->ert_chroma > 1024) {
+        ft__set_detail(detail, cap, "cascade chroma points must be 0..1024");
+        return 0;
+    }
     if (o->closed_eyes >= 0 && o->closed_eyes <= FT__AUG_MAX)
         return 1;
     ft__set_detail(detail, cap, "closed-eye variants must be 0..%d", FT__AUG_MAX);
@@ -71,7 +80,10 @@ static ft_status ft__train_comp(ft_shape_model *m, const ft__ert_face *ef, int n
                                 size_t cap)
 {
     ft__ertc_train_opts co;
+    int k;
     ft__ertc_train_opts_init(&co);
+    for (k = 0; k < 6 && !o->chroma; k++)
+        co.size[k].n_chroma = 0;
     co.mirror = o->mirror;
     co.pts_origin = o->pts_origin;
     co.use_weights = o->ert_weights;
@@ -514,6 +526,7 @@ typedef struct ft__load_rec {
     ft_rect box;
     float angle;
     ft_image *grey;    /* for the cascade, when wanted */
+    ft_image *chroma;  /* ... and its chroma plane (NULL: a grey photo) */
 } ft__load_rec;
 
 typedef struct ft__load_ctx {
@@ -521,6 +534,7 @@ typedef struct ft__load_ctx {
     const ft__face_rec *faces;
     const ft_detector *det;
     int mirror, want_grey;
+    int want_chroma;   /* ... and its chroma plane (a cascade reads it) */
     int f0, nf;        /* the chunk */
     int n_per;         /* descriptors per face: orientations x levels x points */
     ft__load_rec *rec; /* FT__TR_CHUNK */
@@ -617,7 +631,8 @@ static void ft__task_load_face(void *ctx, int q)
         ft__pyr_free(&pyr);
         ft__src_free(&src);
     }
-    if (c->want_grey && ft_image_convert(img, 1, &r->grey) != FT_OK)
+    if (c->want_grey && (ft_image_convert(img, 1, &r->grey) != FT_OK ||
+                         (c->want_chroma && ft__ert_chroma_plane(img, &r->chroma) != FT_OK)))
         r->st = FT_ERR_NOMEM;
     ft_image_destroy(img);
 }
@@ -672,7 +687,7 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
                        FT__SM_MAX_LEVELS);
         return FT_ERR_INVALID_ARG;
     }
-    if (!ft__closed_eyes_ok(&o, detail, cap))
+    if (!ft__train_opts_in_range(&o, detail, cap))
         return FT_ERR_INVALID_ARG;
     st = ft__list_faces(dir, o.max_faces, &faces, &n, detail, cap);
     if (st != FT_OK)
@@ -753,6 +768,7 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
     lc.det = det;
     lc.mirror = o.mirror;
     lc.want_grey = ef != NULL;
+    lc.want_chroma = ef != NULL && (o.ert_chroma > 0 || (o.components && o.chroma));
     lc.acc = acc;
     lc.n_per = (o.mirror ? 2 : 1) * m->n_levels * FT__SM_NPTS;
     lc.rec = ft__calloc(FT__TR_CHUNK, sizeof *lc.rec);
@@ -786,13 +802,17 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
             }
             if (ef) {
                 ef[f + q].grey = r->grey;
+                ef[f + q].chroma = r->chroma;
                 r->grey = NULL;
+                r->chroma = NULL;
                 memcpy(ef[f + q].gt, faces[f + q].pts, sizeof ef[f + q].gt);
             }
         }
         if (st != FT_OK) {
-            for (q = 0; q < nf; q++)
+            for (q = 0; q < nf; q++) {
                 ft_image_destroy(lc.rec[q].grey);
+                ft_image_destroy(lc.rec[q].chroma);
+            }
             goto fail;
         }
         ft__parallel_for(m->n_levels * FT__SM_NPTS, o.threads, ft__task_acc_add, &lc);
@@ -879,6 +899,8 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
         eo.aug_oversample = o.ert_augment_starts;
         eo.aug_amount = o.ert_augment_amount;
         eo.leaf_reg = o.ert_leaf_reg;
+        eo.n_feat += o.ert_chroma;
+        eo.n_chroma = o.ert_chroma;
         eo.seed = o.seed;
         eo.threads = o.threads;
         eo.progress = o.progress;
@@ -887,7 +909,7 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
         if (st == FT_OK && o.components)
             st = ft__train_comp(m, ef, k, &o, detail, cap);
         for (f = 0; f < k; f++)
-            ft_image_destroy(ef[f].grey);
+            ft__ert_face_free_planes(&ef[f]);
         ft__free(ef);
         ef = NULL;
         if (st != FT_OK)
@@ -902,7 +924,7 @@ fail:
     ft__free(lc.g);
     if (ef) {
         for (f = 0; f < n; f++)
-            ft_image_destroy(ef[f].grey);
+            ft__ert_face_free_planes(&ef[f]);
         ft__free(ef);
     }
     if (acc) {
@@ -956,7 +978,7 @@ static ft_status ft__train_components_d(const char *dir,
         o = *opts;
     else
         ft_shape_train_opts_init(&o);
-    if (!ft__closed_eyes_ok(&o, detail, cap))
+    if (!ft__train_opts_in_range(&o, detail, cap))
         return FT_ERR_INVALID_ARG;
     st = ft__lapack_load(detail, cap);
     if (st != FT_OK)
@@ -988,8 +1010,11 @@ static ft_status ft__train_components_d(const char *dir,
         if (ft_image_load(faces[f].img_path, NULL, &img) != FT_OK)
             continue;
         st = ft_image_convert(img, 1, &ef[k].grey);
+        if (st == FT_OK && o.chroma)
+            st = ft__ert_chroma_plane(img, &ef[k].chroma);
         ft_image_destroy(img);
         if (st != FT_OK) {
+            ft__ert_face_free_planes(&ef[k]);
             st = FT_ERR_NOMEM;
             goto fail;
         }
@@ -1011,7 +1036,7 @@ static ft_status ft__train_components_d(const char *dir,
 fail:
     if (ef)
         for (f = 0; f < k; f++)
-            ft_image_destroy(ef[f].grey);
+            ft__ert_face_free_planes(&ef[f]);
     ft__free(ef);
     ft__free_faces(faces, n);
     ft_shape_model_destroy(m);
