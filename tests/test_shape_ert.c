@@ -25,14 +25,18 @@ static uint8_t *g_cbuf;       /* g_m with luma-only component cascades
                                  (version 7) */
 static size_t g_clen;
 
-/* A grey face: light face disc on a mid background, dark blobs on the
- * landmarks (bigger on eyes and mouth), a dark jaw line. */
-static ft_image *draw_face(const ft_landmarks *lm)
+/* A face drawn on its points: light face disc on a mid background, dark
+ * blobs on the landmarks (bigger on eyes and mouth). Grey (rgb 0): the
+ * disc 180, the background 80. In colour (rgb 1) the lips differ from the
+ * skin in chroma alone: skin (200, 170, 150) and lips (230, 150, 175) have
+ * the same luma (176.7 and 176.8), R - G 30 against 80. */
+static ft_image *draw_face_ex(const ft_landmarks *lm, int rgb)
 {
+    static const uint8_t skin[3] = {200, 170, 150}, lips[3] = {230, 150, 175};
     ft_image *im = NULL;
-    int x, y, i;
+    int x, y, i, c, nc = rgb ? 3 : 1;
     float cx = 0, cy = 0;
-    if (ft_image_create(SIDE, SIDE, 1, &im) != FT_OK)
+    if (ft_image_create(SIDE, SIDE, nc, &im) != FT_OK)
         return NULL;
     for (i = 0; i < 68; i++) {
         cx += lm->pt[i].x / 68;
@@ -42,8 +46,9 @@ static ft_image *draw_face(const ft_landmarks *lm)
         for (x = 0; x < SIDE; x++) {
             float dx = (x - cx) / (lm->pt[16].x - lm->pt[0].x) * 2;
             float dy = (y - cy) / (lm->pt[8].y - lm->pt[19].y) * 2;
-            float v = dx * dx + dy * dy < 1.1f ? 180 : 80, best = 1e9f;
-            int bi = 0;
+            int in = dx * dx + dy * dy < 1.1f, bi = 0;
+            float best = 1e9f;
+            uint8_t *p = ft_image_px(im, x, y);
             for (i = 0; i < 68; i++) {
                 float ex = x - lm->pt[i].x, ey = y - lm->pt[i].y;
                 float d = ex * ex + ey * ey;
@@ -52,11 +57,22 @@ static ft_image *draw_face(const ft_landmarks *lm)
                     bi = i;
                 }
             }
-            if (best < ((bi >= 36 && bi < 48) || bi >= 48 ? 9.0f : 4.0f))
-                v = 30 + 3 * (float)(bi % 7);
-            ft_image_px(im, x, y)[0] = (uint8_t)v;
+            for (c = 0; c < nc; c++)
+                p[c] = in ? (rgb ? skin[c] : 180) : 80;
+            if (rgb && bi >= 48 && best < 9.0f) {
+                for (c = 0; c < 3; c++)
+                    p[c] = lips[c];
+            } else if (best < ((bi >= 36 && bi < 48) || bi >= 48 ? 9.0f : 4.0f)) {
+                for (c = 0; c < nc; c++)
+                    p[c] = (uint8_t)(30 + 3 * (bi % 7));
+            }
         }
     return im;
+}
+
+static ft_image *draw_face(const ft_landmarks *lm)
+{
+    return draw_face_ex(lm, 0);
 }
 
 static float rnd(uint32_t *rs)
@@ -2053,52 +2069,6 @@ static void test_comp_closed(void **state)
         ft_image_destroy(faces[f].grey);
 }
 
-/* A colour face whose lips differ from the skin in chroma alone: skin
- * (200, 170, 150) and lips (230, 150, 175) have the same luma (176.7 and
- * 176.8), R - G 30 against 80; the eyes and brows dark as draw_face's. */
-static ft_image *draw_face_rgb(const ft_landmarks *lm)
-{
-    ft_image *im = NULL;
-    int x, y, i;
-    float cx = 0, cy = 0;
-    if (ft_image_create(SIDE, SIDE, 3, &im) != FT_OK)
-        return NULL;
-    for (i = 0; i < 68; i++) {
-        cx += lm->pt[i].x / 68;
-        cy += lm->pt[i].y / 68;
-    }
-    for (y = 0; y < SIDE; y++)
-        for (x = 0; x < SIDE; x++) {
-            float dx = (x - cx) / (lm->pt[16].x - lm->pt[0].x) * 2;
-            float dy = (y - cy) / (lm->pt[8].y - lm->pt[19].y) * 2;
-            int skin = dx * dx + dy * dy < 1.1f, bi = 0;
-            uint8_t *p = ft_image_px(im, x, y);
-            float best = 1e9f;
-            p[0] = p[1] = p[2] = 80;
-            if (skin) {
-                p[0] = 200;
-                p[1] = 170;
-                p[2] = 150;
-            }
-            for (i = 0; i < 68; i++) {
-                float ex = x - lm->pt[i].x, ey = y - lm->pt[i].y;
-                float d = ex * ex + ey * ey;
-                if (d < best) {
-                    best = d;
-                    bi = i;
-                }
-            }
-            if (bi >= 48 && best < 9.0f) {
-                p[0] = 230;
-                p[1] = 150;
-                p[2] = 175;
-            } else if (best < (bi >= 36 && bi < 48 ? 9.0f : 4.0f)) {
-                p[0] = p[1] = p[2] = (uint8_t)(30 + 3 * (bi % 7));
-            }
-        }
-    return im;
-}
-
 static ft_image *new_face_rgb(uint32_t *rs, ft_landmarks *gt)
 {
     ft_test_face_params p;
@@ -2108,7 +2078,7 @@ static ft_image *new_face_rgb(uint32_t *rs, ft_landmarks *gt)
     p.mouth_w *= 0.8f + 0.4f * rnd(rs);
     p.mouth_y *= 0.9f + 0.2f * rnd(rs);
     ft_test_face(&p, gt);
-    return draw_face_rgb(gt);
+    return draw_face_ex(gt, 1);
 }
 
 /* Chroma feature points (ft__ert.n_chroma): the chroma plane of a

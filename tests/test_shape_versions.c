@@ -117,7 +117,7 @@ static void test_shipped_is_current(void **state)
     assert_memory_equal(g_ship + 8, g_buf + 8, a - 8);
     assert_int_equal(ft_test_get_le32(g_ship + a), FT__ERT_TAG4);
     assert_int_equal(ft_test_get_le32(g_v6 + a), FT__ERT_TAG2);
-    assert_true(g_len6 > g_lship + g_lship / 4);
+    assert_true(g_len6 > g_lship0 + g_lship0 / 4); /* (the luma-only part's) */
     /* without the components: an empty component section ends it */
     assert_int_equal(ft_test_get_le32(g_nc + g_lnc - 16), FT__ERTC_TAG);
     assert_int_equal(ft_test_get_le32(g_nc + g_lnc - 12), 0);

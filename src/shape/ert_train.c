@@ -765,6 +765,21 @@ static void ft__aug_blur(float *v, float *tmp, int w, int h)
     }
 }
 
+/* v (W x W) := the plane src sampled through the variant's map: pixel
+ * (x, y) reads src at G.t + Ai (x - ox, y - oy) */
+static void ft__aug_warp(const ft_image *src, const ft__sim *G, const double *Ai,
+                         double ox, double oy, int W, float *v)
+{
+    int x, y;
+    for (y = 0; y < W; y++)
+        for (x = 0; x < W; x++) {
+            double dx = x - ox, dy = y - oy;
+            v[(size_t)y * W + x] =
+                ft__ert_sample(src, G->tx + Ai[0] * dx + Ai[1] * dy,
+                               G->ty + Ai[2] * dx + Ai[3] * dy, 1, 0);
+        }
+}
+
 /* One variant of src (grey image, points) into dst, drawn from *r. */
 static ft_status ft__aug_render(const ft__ert_face *src, const double *mean,
                                 double amount, int origin, ft__rng *r,
@@ -819,13 +834,7 @@ static ft_status ft__aug_render(const ft__ert_face *src, const double *mean,
         ft__free(tmp);
         return FT_ERR_NOMEM;
     }
-    for (y = 0; y < W; y++)
-        for (x = 0; x < W; x++) {
-            double dx = x - ox, dy = y - oy;
-            v[(size_t)y * W + x] =
-                ft__ert_sample(src->grey, G.tx + Ai[0] * dx + Ai[1] * dy,
-                               G.ty + Ai[2] * dx + Ai[3] * dy, 1, 0);
-        }
+    ft__aug_warp(src->grey, &G, Ai, ox, oy, W, v);
     for (pass = 0; pass < 2; pass++) {
         blurred[pass] = ft__rng_uniform(r) < amount * P->blur;
         if (blurred[pass])
@@ -868,13 +877,7 @@ static ft_status ft__aug_render(const ft__ert_face *src, const double *mean,
     /* the chroma plane moved and blurred the same way (not relit: the
      * luma's draws alone) */
     if (src->chroma) {
-        for (y = 0; y < W; y++)
-            for (x = 0; x < W; x++) {
-                double dx = x - ox, dy = y - oy;
-                v[(size_t)y * W + x] =
-                    ft__ert_sample(src->chroma, G.tx + Ai[0] * dx + Ai[1] * dy,
-                                   G.ty + Ai[2] * dx + Ai[3] * dy, 1, 0);
-            }
+        ft__aug_warp(src->chroma, &G, Ai, ox, oy, W, v);
         for (pass = 0; pass < 2; pass++)
             if (blurred[pass])
                 ft__aug_blur(v, tmp, W, W);
