@@ -2128,6 +2128,8 @@ static void test_comp_chroma(void **state)
             assert_int_equal(ft__ert_chroma_plane(grey, &plane), FT_OK);
             assert_null(plane); /* a grey photo has none */
             assert_true(ft__ert_sample_chroma(grey, 50.5, 60.25, 1, 0) == 128.0f);
+            /* its last pixel too (a grey pixel has no second byte to read) */
+            assert_true(ft__ert_sample_chroma(grey, SIDE - 1, SIDE - 1, 1, 0) == 128.0f);
         }
         ft_image_destroy(im);
     }

@@ -22,9 +22,10 @@ static inline float ft__ert_luma(const ft_image *img, const float (*lut)[256],
 {
     const uint8_t *p = ft_image_px(img, x, y);
     if (!lut) {
-        int c = (int)p[0] - (int)p[1] + 128;
-        if (img->channels < 3)
+        int c;
+        if (img->channels < 3) /* (no p[1] to read) */
             return 128.0f;
+        c = (int)p[0] - (int)p[1] + 128;
         return (float)(c < 0 ? 0 : c > 255 ? 255 : c);
     }
     if (img->channels < 3)
