@@ -1073,6 +1073,32 @@ static ft_image *new_face(uint32_t *rs, ft_landmarks *gt)
     return draw_face(gt);
 }
 
+/* s := g's points, interleaved */
+static void lm_to_shape(const ft_landmarks *g, double *s)
+{
+    int i;
+    for (i = 0; i < 68; i++) {
+        s[2 * i] = g->pt[i].x;
+        s[2 * i + 1] = g->pt[i].y;
+    }
+}
+
+/* points lo..hi of s scaled by sc about their centre, then moved by
+ * (dx, dy) */
+static void move_part(double *s, int lo, int hi, double sc, double dx, double dy)
+{
+    double cx = 0, cy = 0;
+    int i;
+    for (i = lo; i <= hi; i++) {
+        cx += s[2 * i] / (hi - lo + 1);
+        cy += s[2 * i + 1] / (hi - lo + 1);
+    }
+    for (i = lo; i <= hi; i++) {
+        s[2 * i] = cx + sc * (s[2 * i] - cx) + dx;
+        s[2 * i + 1] = cy + sc * (s[2 * i + 1] - cy) + dy;
+    }
+}
+
 /* err over points lo..hi */
 static double part_err(const double *s, const ft_landmarks *g, int lo, int hi)
 {
@@ -1181,22 +1207,10 @@ static void test_components(void **state)
         ft_rect box = ft_landmarks_bbox(&gt);
         ft_fit_opts fo;
         assert_non_null(im);
-        for (i = 0; i < 68; i++) {
-            s[2 * i] = gt.pt[i].x;
-            s[2 * i + 1] = gt.pt[i].y;
-        }
-        for (k = 0; k < 8; k++) {
-            double cx = 0, cy = 0, dx = (f & 1 ? 1 : -1) * (k == 2 ? 1.2 : 0.8),
-                   dy = (f & 2 ? 1 : -1) * 0.6, sc = f & 4 ? 1.08 : 0.93;
-            for (i = lo[k]; i <= hi[k]; i++) {
-                cx += s[2 * i] / (hi[k] - lo[k] + 1);
-                cy += s[2 * i + 1] / (hi[k] - lo[k] + 1);
-            }
-            for (i = lo[k]; i <= hi[k]; i++) {
-                s[2 * i] = cx + sc * (s[2 * i] - cx) + dx;
-                s[2 * i + 1] = cy + sc * (s[2 * i + 1] - cy) + dy;
-            }
-        }
+        lm_to_shape(&gt, s);
+        for (k = 0; k < 8; k++)
+            move_part(s, lo[k], hi[k], f & 4 ? 1.08 : 0.93,
+                      (f & 1 ? 1 : -1) * (k == 2 ? 1.2 : 0.8), (f & 2 ? 1 : -1) * 0.6);
         memcpy(r, s, sizeof r);
         ft__ertc_apply(mc, ft__model_ertc(mc), im, r);
         for (k = 0; k < 8; k++) {
@@ -1740,7 +1754,7 @@ static void test_comp_augment(void **state)
     size_t la, lb, lc;
     uint32_t rs = 4242;
     double e0 = 0, e1 = 0;
-    int f, i;
+    int f;
     char detail[128];
     (void)state;
     for (f = 0; f < NFACES; f++)
@@ -1788,21 +1802,10 @@ static void test_comp_augment(void **state)
     for (f = 0; f < 8; f++) {
         ft_landmarks gt;
         ft_image *im = new_face(&rs, &gt);
-        double s[FT__SM_DIM], r[FT__SM_DIM], cx = 0, cy = 0;
+        double s[FT__SM_DIM], r[FT__SM_DIM];
         assert_non_null(im);
-        for (i = 0; i < 68; i++) {
-            s[2 * i] = gt.pt[i].x;
-            s[2 * i + 1] = gt.pt[i].y;
-        }
-        for (i = 36; i <= 41; i++) {
-            cx += s[2 * i] / 6;
-            cy += s[2 * i + 1] / 6;
-        }
-        for (i = 36; i <= 41; i++) {
-            s[2 * i] = cx + (f & 4 ? 1.08 : 0.93) * (s[2 * i] - cx) + (f & 1 ? 0.8 : -0.8);
-            s[2 * i + 1] = cy + (f & 4 ? 1.08 : 0.93) * (s[2 * i + 1] - cy) +
-                           (f & 2 ? 0.6 : -0.6);
-        }
+        lm_to_shape(&gt, s);
+        move_part(s, 36, 41, f & 4 ? 1.08 : 0.93, f & 1 ? 0.8 : -0.8, f & 2 ? 0.6 : -0.6);
         memcpy(r, s, sizeof r);
         ft__ertc_apply(g_m, b, im, r);
         e0 += part_err(s, &gt, 36, 41) / 8;
@@ -2154,21 +2157,10 @@ static void test_comp_chroma(void **state)
     for (f = 0; f < 8; f++) {
         ft_landmarks gt;
         ft_image *im = new_face_rgb(&rs, &gt);
-        double s[FT__SM_DIM], a[FT__SM_DIM], b[FT__SM_DIM], cx = 0, cy = 0;
+        double s[FT__SM_DIM], a[FT__SM_DIM], b[FT__SM_DIM];
         assert_non_null(im);
-        for (i = 0; i < 68; i++) {
-            s[2 * i] = gt.pt[i].x;
-            s[2 * i + 1] = gt.pt[i].y;
-        }
-        for (i = 48; i <= 67; i++) {
-            cx += s[2 * i] / 20;
-            cy += s[2 * i + 1] / 20;
-        }
-        for (i = 48; i <= 67; i++) {
-            s[2 * i] = cx + (f & 4 ? 1.12 : 0.9) * (s[2 * i] - cx) + (f & 1 ? 2.0 : -2.0);
-            s[2 * i + 1] = cy + (f & 4 ? 1.12 : 0.9) * (s[2 * i + 1] - cy) +
-                           (f & 2 ? 1.5 : -1.5);
-        }
+        lm_to_shape(&gt, s);
+        move_part(s, 48, 67, f & 4 ? 1.12 : 0.9, f & 1 ? 2.0 : -2.0, f & 2 ? 1.5 : -1.5);
         memcpy(a, s, sizeof a);
         memcpy(b, s, sizeof b);
         ft__ertc_apply(g_m, lum, im, a);
