@@ -55,6 +55,10 @@ static void ft__train_usage(FILE *f)
         "                        default 0)\n"
         "      --no-chroma       the component cascades read the luma only (no\n"
         "                        chroma feature points; a format 7 file)\n"
+        "      --no-second-pass  no second runs of the cascades' last stages in\n"
+        "                        the fit's component refinement (a format 8 or 7\n"
+        "                        file; default: the face's last 4 stages and each\n"
+        "                        component's last 3-9 run again)\n"
         "      --leaf-reg F      cascade leaves and split scores as sum / (n + F)\n"
         "                        over a node's n samples (default 0: the mean)\n"
         "      --no-ert          train the ASM only (no regression cascade)\n"
@@ -110,6 +114,7 @@ int ft_cmd_train_shape(int argc, char **argv)
         {"leaf-reg", required_argument, 0, 'Q'},
         {"closed-eyes", required_argument, 0, 'B'},
         {"no-chroma", no_argument, 0, 'U'},
+        {"no-second-pass", no_argument, 0, 'V'},
         {"cascade-chroma", required_argument, 0, 'X'},
         {"no-ert", no_argument, 0, 'N'},
         {"no-components", no_argument, 0, 'K'},
@@ -228,6 +233,7 @@ int ft_cmd_train_shape(int argc, char **argv)
             to.ert_leaf_reg = (float)dv;
             break;
         case 'U': to.chroma = 0; break;
+        case 'V': to.second_pass = 0; break;
         case 'X':
             if (!ft_cli_parse_int(optarg, 0, 1024, &lv))
                 return ft_cli_usage(cmd, "--cascade-chroma must be 0..1024");

@@ -511,9 +511,15 @@ static void shape_seed(const char *name, int n_modes, int n_levels,
     }
     /* comp 2 (version 8): the face cascade's and the mirrored part's last
      * two feature points read the chroma */
-    if (comp == 2 && m->ert && m->comp) {
+    if (comp >= 2 && m->ert && m->comp) {
         m->ert->n_chroma = 2;
         m->comp->p[1].e->n_chroma = 2;
+    }
+    /* comp 3 (version 9): and the face cascade's last stage and the twin
+     * part's last two run again */
+    if (comp == 3 && m->ert && m->comp) {
+        m->ert->n_again = 1;
+        m->comp->p[0].e->n_again = m->comp->p[0].e->n_stages < 2 ? m->comp->p[0].e->n_stages : 2;
     }
     if ((version ? ft__shape_model_encode_version(m, version, &buf, &len)
                  : ft_shape_model_encode(m, &buf, &len)) == FT_OK)
@@ -534,6 +540,7 @@ static void shape_seeds(void)
     shape_seed("cascade_v5.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 0, 5);
     shape_seed("components_v6.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 1, 6);
     shape_seed("chroma_v8.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 2, 0);
+    shape_seed("again_v9.ftsm", 2, 1, 1, 1, 2, 0, 2, 2, 3, 0);
 }
 
 /* ---- CLI argument lists and expression mixes ----------------------------- */

@@ -27,12 +27,30 @@ static inline void ft_test_model_origin0(ft_shape_model *m)
         m->comp->p[i].flags &= ~FT__ERTC_PTS1;
 }
 
-/* m without its component cascades that read the chroma (what versions 4
- * to 7 can hold; the face cascade's own chroma is not dropped); returns
- * how many were dropped. */
+/* m without second runs (every cascade's n_again 0: what versions 4 to 8
+ * can hold); returns how many cascades had one. */
+static inline int ft_test_model_no_again(ft_shape_model *m)
+{
+    int k, n = 0;
+    if (m->ert && m->ert->n_again) {
+        m->ert->n_again = 0;
+        n++;
+    }
+    for (k = 0; m->comp && k < m->comp->n; k++)
+        if (m->comp->p[k].e->n_again) {
+            m->comp->p[k].e->n_again = 0;
+            n++;
+        }
+    return n;
+}
+
+/* m without its component cascades that read the chroma and without
+ * second runs (what versions 4 to 7 can hold; the face cascade's own
+ * chroma is not dropped); returns how many parts were dropped. */
 static inline int ft_test_model_luma_only(ft_shape_model *m)
 {
     int k, n = 0, dropped = 0;
+    ft_test_model_no_again(m);
     for (k = 0; m->comp && k < m->comp->n; k++) {
         if (m->comp->p[k].e->n_chroma) {
             ft__ert_free(m->comp->p[k].e); /* (a loaded part's arrays: the pool's) */

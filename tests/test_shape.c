@@ -136,8 +136,9 @@ static void test_round_trip(void **state)
     assert_memory_equal(buf, g_buf, len);
     ft_free(buf);
     ft_shape_model_get_info(g_m, &info);
-    assert_int_equal(info.version, 8); /* int8 leaves, component cascades, the
-                                          mouth's and jaw's chroma points */
+    assert_int_equal(info.version, 9); /* int8 leaves, component cascades, the
+                                          mouth's and jaw's chroma points, the
+                                          second runs */
     assert_int_equal(info.n_points, 68);
     assert_true(info.n_levels >= 3);
     assert_true(info.n_modes >= 5 && info.n_modes <= 136);

@@ -163,13 +163,13 @@ static void test_errors(void **state)
     assert_int_equal(run("'%s' landmarks '%s' -m '%s'", FT_CLI, PHOTO, bad), 1);
     assert_non_null(strstr(g_out, "truncated"));
     /* another version */
-    m[4] = 9;
+    m[4] = 10;
     f = fopen(bad, "wb");
     assert_non_null(f);
     fwrite(m, 1, len, f);
     fclose(f);
     assert_int_equal(run("'%s' landmarks '%s' -m '%s'", FT_CLI, PHOTO, bad), 1);
-    assert_non_null(strstr(g_out, "version 9"));
+    assert_non_null(strstr(g_out, "version 10"));
     ft_free(m);
 }
 

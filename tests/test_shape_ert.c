@@ -158,7 +158,9 @@ static int setup(void **state)
         ft_shape_model *mc = NULL;
         ft_shape_train_opts co;
         ft_shape_train_opts_init(&co);
-        co.chroma = 0; /* luma-only components: a version 7 file */
+        co.chroma = 0; /* luma-only components without second runs: a
+                          version 7 file */
+        co.second_pass = 0;
         if (ft_shape_train_components(g_dir, &co, g_m, &mc) != FT_OK)
             return -1;
         if (ft_shape_model_encode(mc, &g_cbuf, &g_clen) != FT_OK)
@@ -1116,8 +1118,9 @@ static double part_err(const double *s, const ft_landmarks *g, int lo, int hi)
  * brow, jaw half, the mouth and the nose moved and scaled about its
  * centre, they bring every one back (a wrong mirror of a twin, a wrong
  * frame or move breaks it) and leave the chin; FT_FIT_AUTO runs them after
- * the cascade (the other points as without them); the file is version 8
- * (the mouth's and the jaw halves' chroma points) and round-trips. */
+ * the cascade (the other points as without them); the file is version 9
+ * (the mouth's and the jaw halves' chroma points, the second runs of the
+ * face's and every part's last stages) and round-trips. */
 static void test_components(void **state)
 {
     static const int lo[8] = {36, 42, 48, 17, 22, 27, 0, 9},
@@ -1145,11 +1148,15 @@ static void test_components(void **state)
     /* the default sizes (held-out, doc/bench-shape-fit.md "fifth session"):
      * stages, trees, basis; first and last point of the eye, mouth, brow,
      * nose, jaw half; their chroma feature points (doc/bench-shape.md,
-     * thirteenth session) */
+     * thirteenth session); their second runs' stages (fourteenth) */
+    assert_int_equal(mc->ert->n_again, FT__ERT_AGAIN_FACE);
+    assert_int_equal(g_m->ert->n_again, 0); /* (trained without components) */
     {
-        static const int want[5][6] = {{6, 500, 12, 36, 41, 0}, {10, 500, 16, 48, 67, 100},
-                                       {6, 200, 8, 17, 21, 0}, {6, 200, 8, 27, 35, 0},
-                                       {6, 500, 16, 0, 7, 100}};
+        static const int want[5][7] = {{6, 500, 12, 36, 41, 0, 5},
+                                       {10, 500, 16, 48, 67, 100, 9},
+                                       {6, 200, 8, 17, 21, 0, 3},
+                                       {6, 200, 8, 27, 35, 0, 5},
+                                       {6, 500, 16, 0, 7, 100, 4}};
         for (k = 0; k < 5; k++) {
             const ft__ert *pe = ft__model_ertc(mc)->p[k].e;
             int np = 0;
@@ -1158,6 +1165,7 @@ static void test_components(void **state)
             assert_int_equal(pe->st[pe->n_stages - 1].n_trees, want[k][1]);
             assert_int_equal(pe->n_basis, want[k][2]);
             assert_int_equal(pe->n_chroma, want[k][5]);
+            assert_int_equal(pe->n_again, want[k][6]);
             assert_int_equal(pe->n_feat, 200 + want[k][5]);
             for (i = 0; i < 68; i++)
                 np += pe->part[i];
@@ -1170,21 +1178,24 @@ static void test_components(void **state)
     assert_int_equal(ft_shape_model_encode(mc2, &b2, &l2), FT_OK);
     assert_int_equal(l1, l2);
     assert_memory_equal(b1, b2, l1);
-    /* the ASM and the cascade are g_m's bytes (g_m as version 8: then an
-     * empty component section); the chroma points make it version 8 */
+    /* the ASM and the cascade are g_m's bytes (g_m as version 9 with the
+     * face's second run: then an empty component section); the second
+     * runs make it version 9 */
     {
-        uint8_t *b8;
-        size_t l8;
-        assert_int_equal(ft__shape_model_encode_version(g_m, 8, &b8, &l8), FT_OK);
-        assert_int_equal(l8, g_len + 4);
-        assert_true(l1 > l8);
-        assert_memory_equal(b1 + 8, b8 + 8, l8 - 24);
-        free(b8);
+        uint8_t *b9;
+        size_t l9;
+        g_m->ert->n_again = FT__ERT_AGAIN_FACE;
+        assert_int_equal(ft__shape_model_encode_version(g_m, 9, &b9, &l9), FT_OK);
+        g_m->ert->n_again = 0;
+        assert_int_equal(l9, g_len + 8);
+        assert_true(l1 > l9);
+        assert_memory_equal(b1 + 8, b9 + 8, l9 - 24);
+        free(b9);
     }
-    assert_int_equal(ft_test_get_le32(b1 + 4), 8);
+    assert_int_equal(ft_test_get_le32(b1 + 4), 9);
     assert_int_equal(ft_shape_model_load_mem(b1, l1, &back), FT_OK);
     ft_shape_model_get_info(back, &info);
-    assert_int_equal(info.version, 8);
+    assert_int_equal(info.version, 9);
     assert_int_equal(ft_shape_model_encode(back, &b3, &l3), FT_OK);
     assert_int_equal(l3, l1);
     assert_memory_equal(b3, b1, l1);
@@ -1217,8 +1228,18 @@ static void test_components(void **state)
             e0[k] += part_err(s, &gt, lo[k], hi[k]) / 8;
             e1[k] += part_err(r, &gt, lo[k], hi[k]) / 8;
         }
-        /* the chin (8): in no component */
-        assert_true(r[16] == s[16] && r[17] == s[17]);
+        {
+            /* the chin (8): in no component, moved only by the face's
+             * cascade's second run (its last stages, before the parts) */
+            double q[FT__SM_DIM];
+            memcpy(q, s, sizeof q);
+            ft__ertc_apply_flags(mc, ft__model_ertc(mc), im, FT__ERTC_SKIP_AGAIN, q);
+            assert_true(q[16] == s[16] && q[17] == s[17]);
+            memcpy(q, s, sizeof q);
+            ft__ert_run_last(mc, mc->ert, im, 0, mc->ert->n_again, q);
+            assert_true(r[16] == q[16] && r[17] == q[17]);
+            assert_true(r[16] != s[16] || r[17] != s[17]);
+        }
         /* the default fit: the cascade with its re-fits (above
          * FT__ERT_COMP_REFINE, no eye blend), then the components */
         ft_fit_opts_init(&fo);
@@ -1245,8 +1266,14 @@ static void test_components(void **state)
                 la.pt[i].y = (float)w1[2 * i + 1];
             }
             assert_memory_equal(&la, &lb, sizeof la);
-            /* the chin stays, the jaw halves and the rest move */
-            assert_true(w0[16] == w1[16] && w0[17] == w1[17]);
+            /* that is the refinement of the cascade's fit */
+            {
+                double q[FT__SM_DIM];
+                memcpy(q, w0, sizeof q);
+                ft__ertc_apply(back, ft__model_ertc(back), im, q);
+                assert_memory_equal(q, w1, sizeof q);
+            }
+            /* the jaw halves and the rest move */
             assert_true(memcmp(w0, w1, 16 * sizeof w0[0]) != 0);
             assert_true(memcmp(w0 + 34, w1 + 34, 102 * sizeof w0[0]) != 0);
         }
@@ -1340,6 +1367,8 @@ static void test_pts_origin(void **state)
     o.components = 1;
     o.closed_eyes = 0; /* (the closed-eye variants blur the origin's effect
                           * on the eye model: +0.02 / -0.04 px with them) */
+    o.second_pass = 0; /* (the eye's second run takes most of a wrong
+                          origin's offset off again: -0.07 / -0.02 px) */
     for (org = 0; org < 2; org++) {
         o.pts_origin = org;
         assert_int_equal(ft_shape_train_components(dir1, &o, g_m, &mc[org]), FT_OK);
@@ -2221,6 +2250,123 @@ static void test_comp_chroma(void **state)
         ft__ert_face_free_planes(&faces[f]);
 }
 
+/* the offset of the first cascade section of tag `tag` in buf (the
+ * face's: it comes first), 0 if none */
+static size_t find_tag(const uint8_t *buf, size_t len, uint32_t tag)
+{
+    size_t k;
+    for (k = 8; k + 4 <= len; k += 4)
+        if (ft_test_get_le32(buf + k) == tag)
+            return k;
+    return 0;
+}
+
+/* The second runs (ft__ert.n_again, format version 9): by default the
+ * training sets the face's cascade's last FT__ERT_AGAIN_FACE stages and
+ * each part's chosen count (ft__ertc_second_runs), --no-second-pass none;
+ * the trees are the same either way (the files differ by the counts
+ * alone); with them the refinement brings moved true parts closer than
+ * without; a version 8 file cannot hold them; a count above the
+ * cascade's stages is refused on load; the file round-trips. */
+static void test_second_runs(void **state)
+{
+    static const int lo[6] = {36, 42, 48, 17, 22, 27}, hi[6] = {41, 47, 67, 21, 26, 35};
+    static const int want[5] = {5, 9, 3, 5, 4}; /* eye, mouth, brow, nose, jaw */
+    ft_shape_train_opts o;
+    ft_shape_model *a = NULL, *b = NULL, *back = NULL;
+    ft_shape_model_info info;
+    uint8_t *ba = NULL, *bb = NULL, *b2 = NULL, *b8 = NULL;
+    size_t la, lb, l2, l8, off;
+    uint32_t rs = 4711;
+    double ea = 0, eb = 0, e0 = 0;
+    char why[256];
+    int k, f;
+    (void)state;
+    train_opts(7, 1, &o);
+    o.components = 1;
+    assert_int_equal(ft_shape_train_components(g_dir, &o, g_m, &a), FT_OK);
+    o.second_pass = 0;
+    assert_int_equal(ft_shape_train_components(g_dir, &o, g_m, &b), FT_OK);
+    o.second_pass = 2;
+    assert_int_equal(ft_shape_train_components(g_dir, &o, g_m, &back), FT_ERR_INVALID_ARG);
+    assert_null(back);
+    assert_non_null(strstr(ft_last_error(), "second_pass"));
+    /* the counts */
+    assert_int_equal(a->ert->n_stages, 4);
+    assert_int_equal(a->ert->n_again, 4); /* (FT__ERT_AGAIN_FACE, at most all) */
+    assert_int_equal(b->ert->n_again, 0);
+    assert_int_equal(ft__model_ertc(a)->n, 5);
+    for (k = 0; k < 5; k++) {
+        assert_int_equal(ft__model_ertc(a)->p[k].e->n_again, want[k]);
+        assert_int_equal(ft__model_ertc(b)->p[k].e->n_again, 0);
+    }
+    ft_shape_model_get_info(a, &info);
+    assert_int_equal(info.version, 9);
+    ft_shape_model_get_info(b, &info);
+    assert_int_equal(info.version, 8);
+    /* version 8 has no place for them */
+    assert_int_equal(ft__shape_model_encode_version(a, 8, &b8, &l8), FT_ERR_INVALID_ARG);
+    assert_null(b8);
+    /* round trip; a count out of range refused */
+    assert_int_equal(ft_shape_model_encode(a, &ba, &la), FT_OK);
+    assert_int_equal(ft_shape_model_load_mem(ba, la, &back), FT_OK);
+    assert_int_equal(ft_shape_model_encode(back, &b2, &l2), FT_OK);
+    assert_int_equal(l2, la);
+    assert_memory_equal(b2, ba, la);
+    ft_free(b2);
+    ft_shape_model_destroy(back);
+    off = find_tag(ba, la, FT__ERT_TAG5);
+    assert_true(off > 0);
+    assert_int_equal(ft_test_get_le32(ba + off + 4), 4);  /* stages */
+    assert_int_equal(ft_test_get_le32(ba + off + 36), 4); /* the count */
+    assert_int_equal(load_mutated_buf(ba, la, off + 36, 4, 0, why, sizeof why), FT_OK);
+    assert_int_equal(load_mutated_buf(ba, la, off + 36, 5, 0, why, sizeof why),
+                     FT_ERR_CORRUPT);
+    assert_non_null(strstr(why, "second-run stage count 5"));
+    /* the same trees: without the counts, b's bytes */
+    assert_int_equal(ft_test_model_no_again(a), 6);
+    assert_int_equal(ft_shape_model_encode(a, &b2, &l2), FT_OK);
+    assert_int_equal(ft_shape_model_encode(b, &bb, &lb), FT_OK);
+    assert_int_equal(l2, lb);
+    assert_memory_equal(b2, bb, lb);
+    assert_int_equal(la, lb + 6 * 4);
+    ft_free(b2);
+    ft_free(bb);
+    ft_shape_model_destroy(a);
+    assert_int_equal(ft_shape_model_load_mem(ba, la, &a), FT_OK);
+    ft_free(ba);
+    /* closer from moved true parts */
+    for (f = 0; f < 8; f++) {
+        ft_landmarks gt;
+        ft_image *im = new_face(&rs, &gt);
+        double s[FT__SM_DIM], ra[FT__SM_DIM], rb[FT__SM_DIM];
+        assert_non_null(im);
+        lm_to_shape(&gt, s);
+        for (k = 0; k < 6; k++)
+            move_part(s, lo[k], hi[k], f & 4 ? 1.16 : 0.86,
+                      (f & 1 ? 1 : -1) * (k == 2 ? 2.4 : 1.6), (f & 2 ? 1 : -1) * 1.2);
+        memcpy(ra, s, sizeof ra);
+        memcpy(rb, s, sizeof rb);
+        ft__ertc_apply(a, ft__model_ertc(a), im, ra);
+        ft__ertc_apply(b, ft__model_ertc(b), im, rb);
+        for (k = 0; k < 6; k++) {
+            e0 += part_err(s, &gt, lo[k], hi[k]) / 48;
+            ea += part_err(ra, &gt, lo[k], hi[k]) / 48;
+            eb += part_err(rb, &gt, lo[k], hi[k]) / 48;
+        }
+        /* FT__ERTC_SKIP_AGAIN: the refinement without them */
+        memcpy(ra, s, sizeof ra);
+        ft__ertc_apply_flags(a, ft__model_ertc(a), im, FT__ERTC_SKIP_AGAIN, ra);
+        assert_memory_equal(ra, rb, sizeof ra);
+        ft_image_destroy(im);
+    }
+    print_message("second runs: moved eyes, mouth, brows, nose %.3f px -> %.3f px "
+                  "without them, %.3f px with them\n", e0, eb, ea);
+    assert_true(ea < 0.95 * eb);
+    ft_shape_model_destroy(a);
+    ft_shape_model_destroy(b);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -2246,6 +2392,7 @@ int main(void)
         cmocka_unit_test(test_comp_pull),
         cmocka_unit_test(test_comp_closed),
         cmocka_unit_test(test_comp_chroma),
+        cmocka_unit_test(test_second_runs),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -1,8 +1,10 @@
 /* The model file's format versions (doc/model-format.md): the shipped
- * model is version 8 (int8 leaves with a multiplier per tree and
+ * model is version 9 (int8 leaves with a multiplier per tree and
  * coefficient, its component cascades after the cascade, the mouth's
- * reading the chroma too). Its luma-only part (the model without the
- * chroma-reading components: version 7) written in the older forms
+ * reading the chroma too, the second runs of the cascades' last stages);
+ * without its second runs it is version 8. Its luma-only part (the
+ * model without the chroma-reading components and the second runs:
+ * version 7) written in the older forms
  * (version 6: int16 leaves with the components; 5: without them; 4: the
  * FNV-1a checksum) loads to the same leaves and fits to the same points
  * bit for bit; a checksum that does not match its version is refused in
@@ -19,7 +21,9 @@
 #define MODEL FT_SOURCE_DIR "/models/shape68.ftsm"
 #define ASTRONAUT FT_DATA_DIR "/astronaut.png"
 
-static uint8_t *g_ship; /* the shipped file (version 8) */
+static uint8_t *g_ship; /* the shipped file (version 9) */
+static uint8_t *g_v8;   /* it without its second runs (version 8) */
+static size_t g_lv8;
 static uint8_t *g_ship0; /* its luma-only part as version 7 with origin 0
                             (ft_test_model_origin0): what the files of
                             versions 4-6 below hold */
@@ -45,6 +49,10 @@ static int setup(void **state)
         return -1;
     if (!m->ert || m->ert->origin != 1) /* trained on 300-W's 1-based points */
         return -1;
+    if (ft_test_model_no_again(m) < 2)
+        return -1;
+    if (ft_shape_model_encode(m, &g_v8, &g_lv8) != FT_OK)
+        return -1;
     ft_test_model_origin0(m);
     /* the luma-only part (the shipped model's mouth reads the chroma) */
     if (ft_test_model_luma_only(m) < 1)
@@ -69,6 +77,7 @@ static int teardown(void **state)
     (void)state;
     ft_free(g_ship);
     ft_free(g_ship0);
+    ft_free(g_v8);
     ft_free(g_v6);
     ft_free(g_buf);
     ft_free(g_nc);
@@ -100,11 +109,11 @@ static void test_shipped_is_current(void **state)
     uint8_t *e = NULL;
     size_t l = 0, a = asm_bytes();
     (void)state;
-    if (ft_test_get_le32(g_ship + 4) != 8)
-        printf("models/shape68.ftsm is format version %u, not 8 (int8 leaves, "
-               "chroma feature points; ft_model_upgrade rewrites it)\n",
+    if (ft_test_get_le32(g_ship + 4) != 9)
+        printf("models/shape68.ftsm is format version %u, not 9 (int8 leaves, "
+               "chroma feature points, second runs; ft_model_upgrade rewrites it)\n",
                (unsigned)ft_test_get_le32(g_ship + 4));
-    assert_int_equal(ft_test_get_le32(g_ship + 4), 8);
+    assert_int_equal(ft_test_get_le32(g_ship + 4), 9);
     assert_true(g_lship <= (size_t)10000000); /* issue 18: <= 10 MB */
     /* the trailer is XXH3-64 of every byte before it, little-endian */
     assert_int_equal(ft_test_get_le32(g_ship + g_lship - 8), (uint32_t)h);
@@ -115,7 +124,14 @@ static void test_shipped_is_current(void **state)
     assert_int_equal(ft_test_get_le32(g_buf + 4), 5);
     assert_memory_equal(g_ship + 8, g_v6 + 8, a - 8);
     assert_memory_equal(g_ship + 8, g_buf + 8, a - 8);
-    assert_int_equal(ft_test_get_le32(g_ship + a), FT__ERT_TAG4);
+    assert_int_equal(ft_test_get_le32(g_ship + a), FT__ERT_TAG5);
+    /* without the second runs: version 8, a 4-byte shorter header in each
+     * of its cascades (the face's and the parts') */
+    assert_int_equal(ft_test_get_le32(g_v8 + 4), 8);
+    assert_int_equal(ft_test_get_le32(g_v8 + a), FT__ERT_TAG4);
+    assert_memory_equal(g_ship + 8, g_v8 + 8, a - 8);
+    assert_true(g_lv8 < g_lship && (g_lship - g_lv8) % 4 == 0 &&
+                (g_lship - g_lv8) / 4 >= 2);
     assert_int_equal(ft_test_get_le32(g_v6 + a), FT__ERT_TAG2);
     assert_true(g_len6 > g_lship0 + g_lship0 / 4); /* (the luma-only part's) */
     /* without the components: an empty component section ends it */
@@ -197,14 +213,19 @@ static void test_older_versions_load(void **state)
     }
     /* the components move the points */
     assert_memory_not_equal(&lm[0], &lnc, sizeof lnc);
-    /* and the shipped file's origin (1) moves them from origin 0's */
+    /* and the shipped file's origin (1) moves them from origin 0's, its
+     * second runs from its version 8 form's */
     {
-        ft_shape_model *sh = NULL;
-        ft_landmarks ls;
+        ft_shape_model *sh = NULL, *s8 = NULL;
+        ft_landmarks ls, l8;
         assert_int_equal(ft_shape_model_load_mem(g_ship, g_lship, &sh), FT_OK);
+        assert_int_equal(ft_shape_model_load_mem(g_v8, g_lv8, &s8), FT_OK);
         fit(sh, im, &ls);
+        fit(s8, im, &l8);
         assert_memory_not_equal(&ls, &lm[0], sizeof ls);
+        assert_memory_not_equal(&ls, &l8, sizeof ls);
         ft_shape_model_destroy(sh);
+        ft_shape_model_destroy(s8);
     }
     for (k = 0; k < 4; k++)
         ft_shape_model_destroy(ms[k]);
@@ -322,16 +343,28 @@ static void test_checksums(void **state)
     assert_int_equal(ft_shape_model_load_mem(c, g_lship, &m), FT_ERR_CORRUPT);
     assert_null(m);
     /* the version 8 sections under version 7: refused by their tag */
-    memcpy(c, g_ship, g_lship);
+    memcpy(c, g_v8, g_lv8);
     ft_test_le32(c + 4, 7);
+    ft_test_model_reseal(c, g_lv8);
+    assert_int_equal(ft_shape_model_load_mem(c, g_lv8, &m), FT_ERR_CORRUPT);
+    assert_null(m);
+    /* the version 9 sections under version 8: refused by their tag; the
+     * version 8 ones under version 9 too */
+    memcpy(c, g_ship, g_lship);
+    ft_test_le32(c + 4, 8);
     ft_test_model_reseal(c, g_lship);
     assert_int_equal(ft_shape_model_load_mem(c, g_lship, &m), FT_ERR_CORRUPT);
     assert_null(m);
-    /* a version after 8 is refused by version */
-    memcpy(c, g_ship, g_lship);
+    memcpy(c, g_v8, g_lv8);
     ft_test_le32(c + 4, 9);
+    ft_test_model_reseal(c, g_lv8);
+    assert_int_equal(ft_shape_model_load_mem(c, g_lv8, &m), FT_ERR_CORRUPT);
+    assert_null(m);
+    /* a version after 9 is refused by version */
+    memcpy(c, g_ship, g_lship);
+    ft_test_le32(c + 4, 10);
     assert_int_equal(ft_shape_model_load_mem(c, g_lship, &m), FT_ERR_VERSION);
-    assert_non_null(strstr(ft_last_error(), "versions 2 to 8"));
+    assert_non_null(strstr(ft_last_error(), "versions 2 to 9"));
     free(c);
 }
 

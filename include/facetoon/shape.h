@@ -295,13 +295,21 @@ typedef struct ft_shape_train_opts {
     int ert_chroma;     /* chroma feature points per stage of the face's
                            cascade, besides its luma ones (default 0,
                            0..1024; any: format version 8) */
+    int second_pass;    /* 1 (default): with components, the fit's
+                           refinement runs the last stages of the face's
+                           cascade and of every component cascade a second
+                           time from the refined shape (how many: chosen on
+                           held-out faces; it costs fit time, not training
+                           time or file size); the model is then written
+                           as format version 9. 0: none (also for the
+                           base's cascade of ft_shape_train_components) */
 } ft_shape_train_opts;
 
 FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);
 
 /* Train only the component refinement cascades (opts->components on,
  * opts->seed, threads, mirror, ert_weights, pts_origin, closed_eyes, chroma,
- * max_faces,
+ * second_pass (for the components and the base's cascade), max_faces,
  * progress used) from the faces of dir onto a copy of base, whose ASM and
  * cascade are kept as they are (the cascade's leaves as format 7 rounds
  * them, for a base read from an older file; base must have a cascade:

@@ -29,6 +29,8 @@
                             pixel centre is (1, 1), as 300-W's .pts: the
                             mirror of x in an image w pixels wide is
                             w + 1 - x (else w - 1 - x) */
+#define FT__ERTC_SKIP_AGAIN 256u /* not a part flag: in the skip of
+                            ft__ertc_apply_flags, no second runs */
 
 typedef struct ft__ertc_part {
     unsigned flags;     /* FT__ERTC_* */
@@ -61,11 +63,17 @@ ft_status ft__ertc_check_size(const uint8_t *buf, size_t len, int version,
 const ft__ertc *ft__model_ertc(const ft_shape_model *m);
 
 /* Refine shape (image coordinates, a whole-face fit, in place) with every
- * component cascade of c: each starts from shape's points as given and
- * writes its part's points (and with FT__ERTC_TWIN its mirror partners'). */
+ * component cascade of c (nothing when c is NULL): first the last
+ * m->ert->n_again stages of the face's cascade once more (unmirrored),
+ * then every part from that shape, each writing its part's points (and
+ * with FT__ERTC_TWIN its mirror partners'), then every part whose cascade
+ * has n_again > 0 its last n_again stages again from the shape the first
+ * runs gave, with the same flags (the second runs: doc/bench-shape.md,
+ * fourteenth session). */
 void ft__ertc_apply(const ft_shape_model *m, const ft__ertc *c,
                     const ft_image *img, double *shape);
-/* ... with the parts' flags in skip ignored (measurement variants). */
+/* ... with the parts' flags in skip ignored, and with
+ * FT__ERTC_SKIP_AGAIN in skip no second runs (measurement variants). */
 void ft__ertc_apply_flags(const ft_shape_model *m, const ft__ertc *c,
                           const ft_image *img, unsigned skip, double *shape);
 
@@ -104,6 +112,8 @@ typedef struct ft__ertc_size {
     int n_stages, n_trees, n_basis;
     int n_chroma;       /* chroma feature points per stage, after the n_feat
                            luma ones (ft__ert.n_chroma) */
+    int n_again;        /* the fit's second run: the last n_again stages
+                           (ft__ert.n_again; all when fewer) */
 } ft__ertc_size;
 
 typedef struct ft__ertc_train_opts {
@@ -150,6 +160,10 @@ typedef struct ft__ertc_train_opts {
     (FT__ERTC_EYE | FT__ERTC_MOUTH | FT__ERTC_BROW | FT__ERTC_NOSE | FT__ERTC_JAW)
 
 void ft__ertc_train_opts_init(ft__ertc_train_opts *o);
+/* The shipped configuration's second runs: n_again of every component's
+ * size (ft__ertc_train_opts_init leaves them 0; train-shape sets them
+ * unless --no-second-pass) */
+void ft__ertc_second_runs(ft__ertc_train_opts *o);
 
 /* Closed-eye variants (ert_closed.c): face[0..n) with their open shapes
  * (face[i].open points into open[i]). */

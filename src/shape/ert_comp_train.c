@@ -29,6 +29,22 @@ static const ft__ertc_def ft__ertc_defs[6] = {
     {FT__ERTC_JAW, FT__ERTC_TWIN, {{0, 7}, {1, 0}}},
 };
 
+void ft__ertc_second_runs(ft__ertc_train_opts *o)
+{
+    /* held-out, each part alone, its second run from stage 0..4 of 6 (the
+     * mouth's of 10): the eye's last 5 stages -0.00030 (se 0.00011), the
+     * mouth's last 9 -0.00112 (0.00018), the brow's last 3 -0.00037
+     * (0.00012; all 6: +0.00093), the nose's last 5 -0.00071 (0.00012),
+     * the jaw half's last 4 -0.00058 (0.00024); a third run helped the
+     * mouth and nose a little more (-0.00011 NME for +12% of the fit's
+     * instructions), the others less (doc/bench-shape.md, fourteenth
+     * session) */
+    static const int again[6] = {5, 0, 9, 3, 5, 4};
+    int k;
+    for (k = 0; k < 6; k++)
+        o->size[k].n_again = again[k];
+}
+
 void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
 {
     /* held-out residuals of the default fit (302 training faces, the model
@@ -53,10 +69,10 @@ void ft__ertc_train_opts_init(ft__ertc_train_opts *o)
      * jaw half also read the chroma at 100 feature points of their own
      * (held-out, each retrained alone: mouth -0.0010, jaw -0.0017; the eye,
      * brow and nose gained nothing: doc/bench-shape.md, thirteenth
-     * session) */
+     * session). No second runs (n_again 0): ft__ertc_second_runs */
     static const ft__ertc_size sz[6] = {
-        {6, 500, 12, 0}, {6, 200, 8, 0}, {10, 500, 16, 100}, {6, 200, 8, 0}, {6, 200, 8, 0},
-        {6, 500, 16, 100},
+        {6, 500, 12, 0, 0}, {6, 200, 8, 0, 0}, {10, 500, 16, 100, 0}, {6, 200, 8, 0, 0},
+        {6, 200, 8, 0, 0}, {6, 500, 16, 100, 0},
     };
     int k;
     memset(o, 0, sizeof *o);
@@ -342,6 +358,7 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
         eo.depth = o->depth;
         eo.n_feat = o->n_feat + o->size[k].n_chroma;
         eo.n_chroma = o->size[k].n_chroma;
+        eo.n_again = o->size[k].n_again;
         eo.n_basis = o->size[k].n_basis < 2 * np ? o->size[k].n_basis : 2 * np;
         eo.lambda = (float)(o->lambda * rr);
         eo.local_r0 = o->local_r0 * rr;

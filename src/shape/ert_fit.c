@@ -235,6 +235,16 @@ int ft__ert_filter_for(const ft__ert *e, const ft_shape_model *m,
     return ft__ert_filter(m, e, shape);
 }
 
+void ft__ert_run_last(const ft_shape_model *m, const ft__ert *e, const ft_image *img,
+                      int flip, int n, double *shape)
+{
+    if (n > e->n_stages)
+        n = e->n_stages;
+    if (n > 0)
+        ft__ert_stages(m, e, img, flip, e->n_stages - n, e->n_stages,
+                       ft__ert_filter(m, e, shape), shape);
+}
+
 void ft__ert_run(const ft_shape_model *m, const ft__ert *e, const ft_image *img,
                  int flip, int n_stages, double *shape)
 {

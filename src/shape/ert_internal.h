@@ -26,6 +26,8 @@
 #define FT__ERT_TAG4 0x34545245u /* "ERT4": version 8, the chroma feature
                                     count after the header (the tags
                                     order as their versions) */
+#define FT__ERT_TAG5 0x35545245u /* "ERT5": version 9, then the count of
+                                    last stages run again */
 #define FT__ERT_QMAX 127         /* version 7 leaf: int8 -127..127 times a
                                     multiplier 1..255 per tree and basis
                                     coefficient */
@@ -66,6 +68,11 @@ typedef struct ft__ert {
     int n_chroma;       /* the last n_chroma feature points of every stage
                            read the chroma plane (ft__ert_sample_chroma),
                            the others the luma; 0 before version 8 */
+    int n_again;        /* the fit's refinement (ft__ertc_apply) runs the
+                           last n_again stages (0..n_stages) a second time
+                           from the refined shape: a component cascade
+                           after every part's first run, the face's
+                           cascade before them; 0 before version 9 */
     ft__ert_stage *st;
     void *block;        /* every stage's arrays (ft__ert_alloc_stages) */
     /* a component cascade (ert_comp.h): the frame (the similarity of the
@@ -154,6 +161,10 @@ void ft__ert_flip(const double *s, int w, int origin, double *o);
  * coordinates). Used by the fit and by training's evaluation. */
 void ft__ert_run(const ft_shape_model *m, const ft__ert *e, const ft_image *img,
                  int flip, int n_stages, double *shape);
+/* ... only its last n stages (0: nothing; the box filter chosen from the
+ * shape given, as ft__ert_run does) */
+void ft__ert_run_last(const ft_shape_model *m, const ft__ert *e, const ft_image *img,
+                      int flip, int n, double *shape);
 
 /* The start of a fit from a box: the mean placed by the model's box prior
  * for `kind` (as the ASM's start), turned by angle_deg about the box
@@ -197,6 +208,12 @@ void ft__ert_box_start(const ft_shape_model *m, const ft_rect *box, int kind,
  * change) for 22% fewer instructions per fit (15.7 M -> 12.2 M); 0.06 is
  * worse (+0.0003 / +0.0065). */
 #define FT__ERT_COMP_REFINE 0.045f
+/* The face's cascade's second run in the component refinement
+ * (ft__ert.n_again, ft__ertc_apply): its last 4 stages of 10, chosen on
+ * the held-out split with the components' second runs (those with 2 and 6
+ * stages gained less; doc/bench-shape.md, fourteenth session). Set by
+ * training with components (ft_shape_train_opts.second_pass). */
+#define FT__ERT_AGAIN_FACE 4
 #define FT__ERT_COMP_EYES 0.0f
 
 /* A configured fit (the measured variants: doc/bench-shape-fit.md). */
@@ -384,6 +401,10 @@ typedef struct ft__ert_train_opts {
                                ft__aug_params; scales every one of them */
     int n_chroma;           /* of the n_feat feature points, this many (the
                                last) read the chroma plane (0: none) */
+    int n_again;            /* ft__ert.n_again of the cascade: its last
+                               n_again stages (all when fewer) run again in
+                               the fit's refinement (0: none, the default);
+                               the fit only, training is the same */
     float leaf_reg;         /* leaves and split scores regularised as
                                sum / (n + leaf_reg) for n samples (0: the
                                plain mean) */

@@ -236,6 +236,8 @@ ft_status ft__ert_encode(const ft__ert *e, int version, uint8_t **buf, size_t *l
         return FT_ERR_INVALID_ARG; /* no place for the origin before 7 */
     if (e->n_chroma && version < FT__SM_VERSION_CHROMA)
         return FT_ERR_INVALID_ARG; /* ... nor for chroma features before 8 */
+    if (e->n_again && version < FT__SM_VERSION_AGAIN)
+        return FT_ERR_INVALID_ARG; /* ... nor for second runs before 9 */
     ft__le_wr_u32(&w, ft__ert_tag_for(version));
     ft__le_wr_u32(&w, (uint32_t)e->n_stages);
     ft__le_wr_u32(&w, (uint32_t)e->depth);
@@ -246,6 +248,8 @@ ft_status ft__ert_encode(const ft__ert *e, int version, uint8_t **buf, size_t *l
     ft__le_wr_f32(&w, e->start_shift);
     if (version >= FT__SM_VERSION_CHROMA)
         ft__le_wr_u32(&w, (uint32_t)e->n_chroma);
+    if (version >= FT__SM_VERSION_AGAIN)
+        ft__le_wr_u32(&w, (uint32_t)e->n_again);
     for (s = 0; s < e->n_stages; s++) {
         const ft__ert_stage *t = &e->st[s];
         size_t nsplit = (size_t)t->n_trees * ns;
@@ -341,7 +345,8 @@ static uint16_t ft__er_u16(ft__er *r)
 /* the section's tag in a file of this version */
 static uint32_t ft__ert_tag_for(int version)
 {
-    return version >= FT__SM_VERSION_CHROMA ? FT__ERT_TAG4
+    return version >= FT__SM_VERSION_AGAIN    ? FT__ERT_TAG5
+           : version >= FT__SM_VERSION_CHROMA ? FT__ERT_TAG4
            : version >= FT__SM_VERSION_Q8   ? FT__ERT_TAG3
            : version >= 4                   ? FT__ERT_TAG2
                                             : FT__ERT_TAG;
@@ -382,14 +387,18 @@ ft_status ft__ert_check_size(const uint8_t *buf, size_t len, int version,
     }
     q.p += 12;
     q.left -= 12;
-    if (tag == FT__ERT_TAG4) {
-        if (q.left < 4) {
+    if (tag >= FT__ERT_TAG4) {
+        if (q.left < (tag >= FT__ERT_TAG5 ? 8u : 4u)) {
             ft__set_detail(detail, cap, "truncated regression cascade header");
             return FT_ERR_TRUNCATED;
         }
         v = ft__er_u32(&q);
         if (v > nfeat - 2) {
             ft__set_detail(detail, cap, "bad chroma feature count %u", (unsigned)v);
+            return FT_ERR_CORRUPT;
+        }
+        if (tag >= FT__ERT_TAG5 && (v = ft__er_u32(&q)) > ns_) {
+            ft__set_detail(detail, cap, "bad second-run stage count %u", (unsigned)v);
             return FT_ERR_CORRUPT;
         }
     }
@@ -485,13 +494,19 @@ ft_status ft__ert_decode_in(const uint8_t *buf, size_t len, int version,
     e->start_shift = ft__er_f32(&r);
     if (!(e->start_shift >= 0 && e->start_shift <= 1))
         FT__EFAIL(FT_ERR_CORRUPT, "bad start shift");
-    if (tag == FT__ERT_TAG4) {
-        if (r.left < 4)
+    if (tag >= FT__ERT_TAG4) {
+        if (r.left < (tag >= FT__ERT_TAG5 ? 8u : 4u))
             FT__EFAIL(FT_ERR_TRUNCATED, "truncated regression cascade header");
         v = ft__er_u32(&r);
         if (v > (uint32_t)e->n_feat - 2)
             FT__EFAIL(FT_ERR_CORRUPT, "bad chroma feature count %u", (unsigned)v);
         e->n_chroma = (int)v;
+        if (tag >= FT__ERT_TAG5) {
+            v = ft__er_u32(&r);
+            if (v > (uint32_t)e->n_stages)
+                FT__EFAIL(FT_ERR_CORRUPT, "bad second-run stage count %u", (unsigned)v);
+            e->n_again = (int)v;
+        }
     }
     e->st = ft__calloc((size_t)e->n_stages, sizeof *e->st);
     if (!e->st) {

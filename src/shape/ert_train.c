@@ -998,7 +998,8 @@ static int ft__train_opts_ok(const ft__ert_train_opts *o)
              o->n_aug < 0 || o->n_aug > FT__AUG_MAX || o->aug_oversample < 1 ||
              o->aug_oversample > 100 || !(o->aug_amount >= 0 && o->aug_amount <= 3) ||
              !(o->leaf_reg >= 0 && o->leaf_reg <= 1e6) || o->n_chroma < 0 ||
-             o->n_chroma > o->n_feat - 2 ||
+             o->n_chroma > o->n_feat - 2 || o->n_again < 0 ||
+             o->n_again > FT__ERT_MAX_STAGES ||
              (o->pts_origin != 0 && o->pts_origin != 1) || o->threads < 1 ||
              o->threads > 8);
 }
@@ -1233,6 +1234,7 @@ ft_status ft__ert_train_samples(const ft_shape_model *m, const ft__ert_face *fac
     e->n_feat = o->n_feat;
     e->n_basis = o->n_basis;
     e->n_chroma = o->n_chroma;
+    e->n_again = o->n_again < o->n_stages ? o->n_again : o->n_stages;
     e->radius_px = o->radius_px;
     e->n_starts = 1;
     e->start_shift = 0.05f;

@@ -158,20 +158,22 @@ static void ft__wr_section(ft__le_wr *w, ft_status st, uint8_t *buf, size_t len)
     free(buf);
 }
 
-/* the version a model is written in: 8 only where a cascade reads the
- * chroma, so that every other model keeps its version 7 bytes */
+/* the version a model is written in: 9 only where a cascade runs its
+ * last stages again, 8 only where one reads the chroma, so that every
+ * other model keeps its version 7 (or 8) bytes */
 static int ft__sm_version_for(const ft_shape_model *m)
 {
     const ft__ertc *c = ft__model_ertc(m);
-    int k;
+    int k, again, chroma;
     if (!m->ert)
         return FT__SM_VERSION_XXH;
-    if (m->ert->n_chroma)
-        return FT__SM_VERSION_CHROMA;
-    for (k = 0; c && k < c->n; k++)
-        if (c->p[k].e->n_chroma)
-            return FT__SM_VERSION_CHROMA;
-    return FT__SM_VERSION_Q8;
+    again = m->ert->n_again > 0;
+    chroma = m->ert->n_chroma > 0;
+    for (k = 0; c && k < c->n; k++) {
+        again |= c->p[k].e->n_again > 0;
+        chroma |= c->p[k].e->n_chroma > 0;
+    }
+    return again ? FT__SM_VERSION_AGAIN : chroma ? FT__SM_VERSION_CHROMA : FT__SM_VERSION_Q8;
 }
 
 ft_status ft__shape_model_encode_version(const ft_shape_model *m, int version,
@@ -184,8 +186,13 @@ ft_status ft__shape_model_encode_version(const ft_shape_model *m, int version,
     *buf = NULL;
     *len = 0;
     if ((version != FT__SM_VERSION_XXH && version != FT__SM_VERSION_COMP &&
-         version != FT__SM_VERSION_Q8 && version != FT__SM_VERSION_CHROMA) ||
+         version != FT__SM_VERSION_Q8 && version != FT__SM_VERSION_CHROMA &&
+         version != FT__SM_VERSION_AGAIN) ||
         (version == FT__SM_VERSION_COMP && !(m->ert && m->comp)))
+        return FT_ERR_INVALID_ARG;
+    /* no version before 8 knows chroma points, none before 9 second runs */
+    if (m->ert && ft__sm_version_for(m) > FT__SM_VERSION_Q8 &&
+        version < ft__sm_version_for(m))
         return FT_ERR_INVALID_ARG;
     /* version 6 knows no 1-based points */
     for (i = 0; version == FT__SM_VERSION_COMP && i < m->comp->n; i++)

@@ -11,11 +11,15 @@
  * profiles were measured on other images and are refused); 3: an optional
  * regression-cascade section follows the profiles (version 2 files are
  * read as ASM-only models) */
-#define FT__SM_VERSION 8      /* 8: cascades whose feature points read the
-                                 chroma too (ft__ert.n_chroma); a model
-                                 without them is written as version 7, an
-                                 ASM-only model as version 5 */
-#define FT__SM_VERSION_CHROMA 8
+#define FT__SM_VERSION 9      /* 9: cascades whose last stages run a second
+                                 time in the fit's refinement
+                                 (ft__ert.n_again); a model without them is
+                                 written as version 8 (chroma feature
+                                 points) or 7, an ASM-only model as
+                                 version 5 */
+#define FT__SM_VERSION_AGAIN 9
+#define FT__SM_VERSION_CHROMA 8 /* 8: cascades whose feature points read
+                                   the chroma too (ft__ert.n_chroma) */
 #define FT__SM_VERSION_Q8 7   /* 7: int8 leaves (a multiplier per tree and
                                  coefficient), the component section
                                  (possibly empty) after the cascade */

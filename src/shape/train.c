@@ -55,6 +55,7 @@ void ft_shape_train_opts_init(ft_shape_train_opts *o)
     o->ert_leaf_reg = 0.0f;
     o->closed_eyes = 2;
     o->chroma = 1;
+    o->second_pass = 1;
 }
 
 /* opts->closed_eyes and chroma in range (both training entry points) */
@@ -62,6 +63,10 @@ static int ft__train_opts_in_range(const ft_shape_train_opts *o, char *detail, s
 {
     if (o->chroma != 0 && o->chroma != 1) {
         ft__set_detail(detail, cap, "chroma must be 0 or 1");
+        return 0;
+    }
+    if (o->second_pass != 0 && o->second_pass != 1) {
+        ft__set_detail(detail, cap, "second_pass must be 0 or 1");
         return 0;
     }
     if (o->ert_chroma < 0 || o->ert_chroma > 1024) {
@@ -82,6 +87,8 @@ static ft_status ft__train_comp(ft_shape_model *m, const ft__ert_face *ef, int n
     ft__ertc_train_opts co;
     int k;
     ft__ertc_train_opts_init(&co);
+    if (o->second_pass)
+        ft__ertc_second_runs(&co);
     for (k = 0; k < 6 && !o->chroma; k++)
         co.size[k].n_chroma = 0;
     co.mirror = o->mirror;
@@ -901,6 +908,8 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
         eo.leaf_reg = o.ert_leaf_reg;
         eo.n_feat += o.ert_chroma;
         eo.n_chroma = o.ert_chroma;
+        /* the face's second run belongs to the component refinement */
+        eo.n_again = o.components && o.second_pass ? FT__ERT_AGAIN_FACE : 0;
         eo.seed = o.seed;
         eo.threads = o.threads;
         eo.progress = o.progress;
@@ -993,6 +1002,9 @@ static ft_status ft__train_components_d(const char *dir,
     ft__ertc_free(m->comp);
     m->comp = NULL;
     m->file_version = 0;
+    m->ert->n_again = !o.second_pass                           ? 0
+                      : m->ert->n_stages < FT__ERT_AGAIN_FACE ? m->ert->n_stages
+                                                              : FT__ERT_AGAIN_FACE;
     st = ft__list_faces(dir, o.max_faces, &faces, &n, detail, cap);
     if (st != FT_OK)
         goto fail;
