@@ -90,7 +90,9 @@ typedef enum ft_fit_method {
                         average, up to 20x), from either box kind, then
                         the eyes, mouth, brows, nose and jaw halves
                         refined by the model's component cascades when it
-                        has them (format versions 6 and 7); for
+                        has them (format versions 6 to 9; version 9: with
+                        the second runs of the cascades' last stages the
+                        file names, doc/model-format.md); for
                         ft_shape_track the cascade, then the component
                         cascades: doc/bench-shape-fit.md */
     FT_FIT_ERT = 1,  /* cascade of regression-tree ensembles (Kazemi &
