@@ -22,7 +22,15 @@ foreach(src ${FT_TEST_SRCS})
   if(mod STREQUAL "cli")
     add_dependencies(${name} facetoon)
   endif()
-  add_test(NAME ${name} COMMAND ${name})
+  if(name STREQUAL "test_shape_ert")
+    # two halves, run in parallel, each well under the timeout: the
+    # cascade's tests and the component cascades'
+    add_test(NAME ${name} COMMAND ${name} cascade)
+    add_test(NAME ${name}_components COMMAND ${name} components)
+    set_tests_properties(${name}_components PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  else()
+    add_test(NAME ${name} COMMAND ${name})
+  endif()
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()
 # test_encode decodes the videos it writes with libav* itself (libfacetoon

@@ -112,7 +112,6 @@ static int setup(void **state)
     uint32_t rs = 12345;
     int f, i;
     (void)state;
-    snprintf(g_dir, sizeof g_dir, "%s/faces", FT_TMP_DIR);
     mkdir(FT_TMP_DIR, 0777);
     mkdir(g_dir, 0777);
     for (f = 0; f < NFACES; f++) {
@@ -1324,7 +1323,7 @@ static void write_faces_1based(char *dir1, size_t cap)
 {
     char path[700], src[700];
     int f, i;
-    snprintf(dir1, cap, "%s/faces1", FT_TMP_DIR);
+    snprintf(dir1, cap, "%s_1based", g_dir);
     mkdir(dir1, 0777);
     for (f = 0; f < NFACES; f++) {
         ft_landmarks l1 = g_gt[f];
@@ -2367,9 +2366,11 @@ static void test_second_runs(void **state)
     ft_shape_model_destroy(b);
 }
 
-int main(void)
+/* argv[1]: "cascade" or "components" runs that half (two ctest tests, in
+ * parallel: each well under the timeout); none: every test */
+int main(int argc, char **argv)
 {
-    const struct CMUnitTest tests[] = {
+    const struct CMUnitTest cascade[] = {
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_deterministic_threads),
         cmocka_unit_test(test_train_options),
@@ -2383,16 +2384,30 @@ int main(void)
         cmocka_unit_test(test_asm_retry),
         cmocka_unit_test(test_lost_box),
         cmocka_unit_test(test_fit_face_pick),
-        cmocka_unit_test(test_components),
         cmocka_unit_test(test_pts_origin),
         cmocka_unit_test(test_pts_origin_cascade),
-        cmocka_unit_test(test_comp_sections),
         cmocka_unit_test(test_augment),
+    };
+    const struct CMUnitTest components[] = {
+        cmocka_unit_test(test_components),
+        cmocka_unit_test(test_comp_sections),
         cmocka_unit_test(test_comp_augment),
         cmocka_unit_test(test_comp_pull),
         cmocka_unit_test(test_comp_closed),
         cmocka_unit_test(test_comp_chroma),
         cmocka_unit_test(test_second_runs),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    const char *half = argc > 1 ? argv[1] : "";
+    int rc = 0;
+    if (*half && strcmp(half, "cascade") && strcmp(half, "components")) {
+        fprintf(stderr, "usage: test_shape_ert [cascade|components]\n");
+        return 2;
+    }
+    /* each half its own training folder (they run at the same time) */
+    snprintf(g_dir, sizeof g_dir, "%s/faces%s%s", FT_TMP_DIR, *half ? "_" : "", half);
+    if (strcmp(half, "components"))
+        rc |= cmocka_run_group_tests_name("cascade", cascade, setup, teardown);
+    if (strcmp(half, "cascade"))
+        rc |= cmocka_run_group_tests_name("components", components, setup, teardown);
+    return rc;
 }
