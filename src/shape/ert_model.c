@@ -342,6 +342,13 @@ static uint16_t ft__er_u16(ft__er *r)
     return v;
 }
 
+/* the counts after the fixed header in a section with this tag: the
+ * chroma feature count (ERT4 on), the second-run stage count (ERT5) */
+static size_t ft__ert_count_bytes(uint32_t tag)
+{
+    return tag >= FT__ERT_TAG5 ? 8 : tag >= FT__ERT_TAG4 ? 4 : 0;
+}
+
 /* the section's tag in a file of this version */
 static uint32_t ft__ert_tag_for(int version)
 {
@@ -388,7 +395,7 @@ ft_status ft__ert_check_size(const uint8_t *buf, size_t len, int version,
     q.p += 12;
     q.left -= 12;
     if (tag >= FT__ERT_TAG4) {
-        if (q.left < (tag >= FT__ERT_TAG5 ? 8u : 4u)) {
+        if (q.left < ft__ert_count_bytes(tag)) {
             ft__set_detail(detail, cap, "truncated regression cascade header");
             return FT_ERR_TRUNCATED;
         }
@@ -495,7 +502,7 @@ ft_status ft__ert_decode_in(const uint8_t *buf, size_t len, int version,
     if (!(e->start_shift >= 0 && e->start_shift <= 1))
         FT__EFAIL(FT_ERR_CORRUPT, "bad start shift");
     if (tag >= FT__ERT_TAG4) {
-        if (r.left < (tag >= FT__ERT_TAG5 ? 8u : 4u))
+        if (r.left < ft__ert_count_bytes(tag))
             FT__EFAIL(FT_ERR_TRUNCATED, "truncated regression cascade header");
         v = ft__er_u32(&r);
         if (v > (uint32_t)e->n_feat - 2)

@@ -180,7 +180,7 @@ ft_status ft__shape_model_encode_version(const ft_shape_model *m, int version,
                                          uint8_t **buf, size_t *len)
 {
     ft__le_wr w = {NULL, 0, 0, 0};
-    int l, i;
+    int l, i, need;
     if (!m || !buf || !len)
         return FT_ERR_INVALID_ARG;
     *buf = NULL;
@@ -191,8 +191,8 @@ ft_status ft__shape_model_encode_version(const ft_shape_model *m, int version,
         (version == FT__SM_VERSION_COMP && !(m->ert && m->comp)))
         return FT_ERR_INVALID_ARG;
     /* no version before 8 knows chroma points, none before 9 second runs */
-    if (m->ert && ft__sm_version_for(m) > FT__SM_VERSION_Q8 &&
-        version < ft__sm_version_for(m))
+    need = m->ert ? ft__sm_version_for(m) : 0;
+    if (need > FT__SM_VERSION_Q8 && version < need)
         return FT_ERR_INVALID_ARG;
     /* version 6 knows no 1-based points */
     for (i = 0; version == FT__SM_VERSION_COMP && i < m->comp->n; i++)

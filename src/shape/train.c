@@ -79,6 +79,16 @@ static int ft__train_opts_in_range(const ft_shape_train_opts *o, char *detail, s
     return 0;
 }
 
+/* the face cascade's second run in the component refinement (ft__ert.n_again):
+ * its last FT__ERT_AGAIN_FACE stages, all when it has fewer; none without
+ * components or second_pass */
+static int ft__face_again(int components, int second_pass, int n_stages)
+{
+    if (!components || !second_pass)
+        return 0;
+    return n_stages < FT__ERT_AGAIN_FACE ? n_stages : FT__ERT_AGAIN_FACE;
+}
+
 /* the component cascades of the training options (ert_comp_train.c) */
 static ft_status ft__train_comp(ft_shape_model *m, const ft__ert_face *ef, int n,
                                 const ft_shape_train_opts *o, char *detail,
@@ -909,7 +919,7 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
         eo.n_feat += o.ert_chroma;
         eo.n_chroma = o.ert_chroma;
         /* the face's second run belongs to the component refinement */
-        eo.n_again = o.components && o.second_pass ? FT__ERT_AGAIN_FACE : 0;
+        eo.n_again = ft__face_again(o.components, o.second_pass, eo.n_stages);
         eo.seed = o.seed;
         eo.threads = o.threads;
         eo.progress = o.progress;
@@ -1002,9 +1012,7 @@ static ft_status ft__train_components_d(const char *dir,
     ft__ertc_free(m->comp);
     m->comp = NULL;
     m->file_version = 0;
-    m->ert->n_again = !o.second_pass                           ? 0
-                      : m->ert->n_stages < FT__ERT_AGAIN_FACE ? m->ert->n_stages
-                                                              : FT__ERT_AGAIN_FACE;
+    m->ert->n_again = ft__face_again(1, o.second_pass, m->ert->n_stages);
     st = ft__list_faces(dir, o.max_faces, &faces, &n, detail, cap);
     if (st != FT_OK)
         goto fail;
