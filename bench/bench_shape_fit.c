@@ -11,6 +11,10 @@
  * variant), and every variant of LIST (comma separated) fits from it:
  *
  *   default   ft_shape_fit as shipped (FT_FIT_AUTO, detector box, eyes)
+ *   face      ft_shape_fit_face from the same detection without its eyes:
+ *             what `landmarks` does (the detector's other boxes of the
+ *             face tried where the fit ends unsure; the dump's
+ *             disagreement is -1)
  *   ert       ft_shape_fit with FT_FIT_ERT
  *   asm       ft_shape_fit with FT_FIT_ASM (box and eyes)
  *   pN        the cascade, N passes (each after the first from the mean in
@@ -134,6 +138,10 @@ static int parse_variant(const char *s, variant_t *v)
     }
     if (!strcmp(s, "ert")) {
         v->shipped = 2;
+        return 0;
+    }
+    if (!strcmp(s, "face")) {
+        v->shipped = 3;
         return 0;
     }
     if (!strcmp(s, "asm")) {
@@ -288,7 +296,7 @@ int main(int argc, char **argv)
     int limit = 0, worst = 0, box300 = 0, i, nv = 0, nfaces = 0, k;
     char path[4096], line[1024], buf[1024];
     FILE *idx, *cf = NULL;
-    int cache_write = 0;
+    int cache_write = 0, need_det = 0;
     ft_shape_model *m;
     ft_detector *det = NULL;
     static variant_t vs[MAXV];
@@ -337,7 +345,9 @@ int main(int argc, char **argv)
             cache_write = 1;
         }
     }
-    if ((!cf || cache_write) && ft_detector_load(NULL, &det) != FT_OK) {
+    for (i = 0; i < nv; i++)
+        need_det |= vs[i].shipped == 3;
+    if ((!cf || cache_write || need_det) && ft_detector_load(NULL, &det) != FT_OK) {
         fprintf(stderr, "bench_shape_fit: detector: %s\n", ft_last_error());
         return 1;
     }
@@ -436,7 +446,19 @@ int main(int argc, char **argv)
                 asm_done = 1;
             }
             t0 = ft_bench_cpu_ms();
-            if (V->shipped) {
+            if (V->shipped == 3) {
+                ft_face fc;
+                /* no eyes: `landmarks` searches for none with the cascade */
+                memset(&fc, 0, sizeof fc);
+                fc.box = d.box;
+                fc.angle = d.angle;
+                if (ft_shape_fit_face(m, det, img, &fc, &fo, &lm, NULL) != FT_OK) {
+                    fprintf(stderr, "bench_shape_fit: face fit: %s\n", ft_last_error());
+                    return 1;
+                }
+                to_d(&lm, res);
+                sp = -1;
+            } else if (V->shipped) {
                 fo.method = V->shipped == 2 ? FT_FIT_ERT : FT_FIT_AUTO;
                 /* ft_shape_fit, with its final disagreement for the dump */
                 if (ft__shape_fit_spread(m, img, &d.box, d.has_eyes ? d.eye : NULL, &fo,
