@@ -161,6 +161,18 @@ FT_API FT_NODISCARD ft_status ft_detect(const ft_detector *d, const ft_image *im
                                  int *n);
 FT_API void ft_faces_free(ft_face *faces);
 
+/* The eye search of opts.find_eyes on one face: the detector's eye cascade
+ * in the upper band of face->box (an upright box: face->angle 0) on the
+ * image equalised as ft_detect's upright pass, each half of the box on its
+ * own. Sets face->has_eyes and face->eye where both eyes are found (what
+ * ft_detect with find_eyes gives that box); else has_eyes 0, also for a
+ * turned box or a detector without an eye cascade (ft_detector_load_mem's).
+ * For a caller holding a box without eyes (ft_shape_fit_face). Errors:
+ * FT_ERR_INVALID_ARG (NULL pointers, bad image, a box not finite or under
+ * 1 pixel), FT_ERR_NOMEM, FT_ERR_TOO_LARGE. */
+FT_API FT_NODISCARD ft_status ft_detect_eyes(const ft_detector *d, const ft_image *img,
+                                             ft_face *face);
+
 #ifdef __cplusplus
 }
 #endif

@@ -807,3 +807,51 @@ ft_status ft_detect(const ft_detector *d, const ft_image *img,
     unsigned seq = ft__error_seq();
     return ft__fail_new(ft__detect_impl(d, img, opts, faces, n), seq);
 }
+
+static ft_status ft__detect_eyes_impl(const ft_detector *d, const ft_image *img,
+                                      ft_face *face)
+{
+    const ft__cascade *eye;
+    ft__xform t;
+    ft__irect r;
+    uint8_t *gray;
+    size_t npix;
+    ft_status st;
+    if (!d || !img || !face || !img->data)
+        return FT_ERR_INVALID_ARG;
+    if (img->width < 1 || img->height < 1 || img->width > FT_MAX_DIM ||
+        img->height > FT_MAX_DIM ||
+        (img->channels != 1 && img->channels != 3 && img->channels != 4) ||
+        img->stride < (ptrdiff_t)img->width * img->channels)
+        return FT_ERR_INVALID_ARG;
+    if (!(fabsf(face->box.x) <= FT_MAX_DIM && fabsf(face->box.y) <= FT_MAX_DIM &&
+          face->box.w >= 1 && face->box.w <= FT_MAX_DIM && face->box.h >= 1 &&
+          face->box.h <= FT_MAX_DIM))
+        return FT_ERR_INVALID_ARG;
+    face->has_eyes = 0;
+    memset(face->eye, 0, sizeof face->eye);
+    if (face->angle != 0 || !(eye = ft__detector_eye(d)))
+        return FT_OK;
+    if (!ft__mul_size((size_t)img->width, (size_t)img->height, &npix))
+        return FT_ERR_TOO_LARGE;
+    gray = ft__alloc_array(npix, 1);
+    if (!gray)
+        return FT_ERR_NOMEM;
+    /* the upright pass's image and the face's box in it, as ft_detect's
+     * find_eyes searches them */
+    ft__gray_equalize(img, gray);
+    ft__id_xform(0, &t);
+    r.x = (int)lrintf(face->box.x);
+    r.y = (int)lrintf(face->box.y);
+    r.w = (int)lrintf(face->box.w);
+    r.h = (int)lrintf(face->box.h);
+    st = ft__face_eyes(eye, gray, img->width, img->height, &r, &t, face);
+    ft__free(gray);
+    return st;
+}
+
+ft_status ft_detect_eyes(const ft_detector *d, const ft_image *img, ft_face *face)
+{
+    unsigned seq = ft__error_seq();
+    return ft__fail_new(ft__detect_eyes_impl(d, img, face), seq);
+}
