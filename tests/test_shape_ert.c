@@ -1061,6 +1061,46 @@ static void test_fit_face_pick(void **state)
                      FT_ERR_INVALID_ARG);
 }
 
+/* ft__fit_face_eye_off: the fit's two eye centres' distances from the
+ * detected eyes, summed, over the eyes' distance; ft__fit_face_settled
+ * keeps an unsure fit whose eyes agree within 0.3 (ft_shape_fit_face then
+ * tries no other box). */
+static void test_fit_face_eyes(void **state)
+{
+    ft_landmarks sh = g_gt[0];
+    ft_point eyes[2];
+    double d;
+    int k, i;
+    (void)state;
+    memset(eyes, 0, sizeof eyes);
+    for (k = 0; k < 2; k++)
+        for (i = 0; i < 6; i++) {
+            eyes[k].x += g_gt[0].pt[36 + 6 * k + i].x / 6.0f;
+            eyes[k].y += g_gt[0].pt[36 + 6 * k + i].y / 6.0f;
+        }
+    d = hypot(eyes[1].x - eyes[0].x, eyes[1].y - eyes[0].y);
+    assert_true(fabs(ft__fit_face_eye_off(&g_gt[0], eyes)) < 1e-5);
+    assert_true(ft__fit_face_settled(&g_gt[0], eyes));
+    assert_true(ft__fit_face_eye_off(&g_gt[0], NULL) == -1);
+    assert_false(ft__fit_face_settled(&g_gt[0], NULL));
+    for (i = 0; i < 68; i++) /* 0.1 x d each: 0.2 */
+        sh.pt[i].y += (float)(0.1 * d);
+    assert_true(fabs(ft__fit_face_eye_off(&sh, eyes) - 0.2) < 1e-4);
+    assert_true(ft__fit_face_settled(&sh, eyes));
+    for (i = 0; i < 68; i++) /* 0.2 x d each: 0.4 */
+        sh.pt[i].y += (float)(0.1 * d);
+    assert_true(fabs(ft__fit_face_eye_off(&sh, eyes) - 0.4) < 1e-4);
+    assert_false(ft__fit_face_settled(&sh, eyes));
+    /* the eyes swapped: each fitted eye a whole distance away */
+    {
+        ft_point sw[2] = {eyes[1], eyes[0]};
+        assert_true(fabs(ft__fit_face_eye_off(&g_gt[0], sw) - 2.0) < 1e-4);
+        assert_false(ft__fit_face_settled(&g_gt[0], sw));
+        sw[1] = sw[0]; /* no distance between them */
+        assert_true(ft__fit_face_eye_off(&g_gt[0], sw) == -1);
+    }
+}
+
 /* A synthetic face not in the training set (seeded apart from setup's). */
 static ft_image *new_face(uint32_t *rs, ft_landmarks *gt)
 {
@@ -2384,6 +2424,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_asm_retry),
         cmocka_unit_test(test_lost_box),
         cmocka_unit_test(test_fit_face_pick),
+        cmocka_unit_test(test_fit_face_eyes),
         cmocka_unit_test(test_pts_origin),
         cmocka_unit_test(test_pts_origin_cascade),
         cmocka_unit_test(test_augment),

@@ -151,18 +151,21 @@ FT_API FT_NODISCARD ft_status ft_shape_fit_from(const ft_shape_model *m,
  * when the fit is the default (FT_FIT_AUTO with a cascade) and it ends
  * unsure of the face (its mirrored runs still disagree by more than 0.03
  * of the eye-corner distance: mostly a box on part of the face, or on a
- * false detection next to it), det (may be NULL: no check) runs every
- * detection pass (ft_detect_opts.every_pass, from 0.7 x face's size or the
- * large faces' bound, whichever is smaller; pyramid step 1.2), each other
- * box that overlaps
- * face's is fitted the same way (one of several nearly equal boxes), and
- * the fit whose mirrored runs agree best is kept if they agree clearly
- * better (below 0.8 x the first fit's disagreement). *used (may be NULL)
- * receives the face whose box the kept fit started from (face itself
- * when nothing was better). Held-out training faces: BENCHMARKS.md
- * (issue 18, detector box). Costs nothing more where the first fit is
- * sure (about 19 faces in 20); else the passes and up to a few more fits.
- * Errors as ft_shape_fit and ft_detect. */
+ * false detection next to it), det (may be NULL: no check) finds the eyes
+ * in face's box (face->eye when has_eyes, else ft_detect_eyes) and keeps
+ * the fit when its eye centres lie within 0.3 of the eyes' distance of
+ * them (the two distances summed). Else it runs every detection pass
+ * (ft_detect_opts.every_pass, from 0.7 x face's size or the large faces'
+ * bound, whichever is smaller; pyramid step 1.2), each other box that
+ * overlaps face's is fitted the same way (one of several nearly equal
+ * boxes), and the fit whose mirrored runs agree best is kept if they
+ * agree clearly better (below 0.8 x the first fit's disagreement). *used
+ * (may be NULL) receives the face whose box the kept fit started from
+ * (face itself when nothing was better). Held-out training faces:
+ * BENCHMARKS.md (issue 18, detector box). Costs nothing more where the
+ * first fit is sure (about 19 faces in 20); else the eye search and, where
+ * the eyes disagree or are not found, the passes and up to a few more
+ * fits. Errors as ft_shape_fit and ft_detect. */
 FT_API FT_NODISCARD ft_status ft_shape_fit_face(const ft_shape_model *m,
                                                 const ft_detector *det,
                                                 const ft_image *img,

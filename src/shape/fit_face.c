@@ -1,5 +1,6 @@
 /* The fit of a detected face, with the detector's other boxes of that face
- * tried where the fit ends unsure of it (ft_shape_fit_face). */
+ * tried where the fit ends unsure of it and its eyes are not the ones the
+ * detector finds in its box (ft_shape_fit_face). */
 #include <math.h>
 
 #include "core/ft_internal.h"
@@ -23,6 +24,44 @@
  * 1.4: 29 / 9). */
 #define FT__FACE_MIN_FRAC 0.7f
 #define FT__FACE_SCALE 1.2f
+
+/* An unsure first fit whose eyes agree with the eyes detected in its box
+ * (ft__fit_face_eye_off at most this) is on the face: the other boxes are
+ * not tried. The eye search's error is about 0.06 of the eyes' distance
+ * per eye (ft_detect_opts.find_eyes). On the 1710 training faces of the
+ * held-out split (the model trained on them) 9 fits changed: one NME
+ * 1.88 -> 0.034 (the other boxes' pick had been a neighbour's box that
+ * barely overlaps, its fit's mirrored runs agreeing better), two worse
+ * by 0.03 and 0.01 (another box had helped them), six within 0.004;
+ * failures 26 -> 25. The 302 held-out faces: one 0.087 -> 0.074, no other
+ * change; 11% fewer instructions per ft_shape_fit_face (the passes skipped
+ * cost more than the eye searches added). doc/bench-shape.md, sixteenth
+ * session. */
+#define FT__FACE_EYES_AGREE 0.3
+
+double ft__fit_face_eye_off(const ft_landmarks *lm, const ft_point *eyes)
+{
+    double c[2][2] = {{0, 0}, {0, 0}}, d;
+    int i, k;
+    if (!eyes)
+        return -1;
+    for (k = 0; k < 2; k++)
+        for (i = 0; i < 6; i++) {
+            c[k][0] += lm->pt[36 + 6 * k + i].x / 6.0;
+            c[k][1] += lm->pt[36 + 6 * k + i].y / 6.0;
+        }
+    d = hypot(eyes[1].x - eyes[0].x, eyes[1].y - eyes[0].y);
+    if (!(d > 0))
+        return -1;
+    return (hypot(c[0][0] - eyes[0].x, c[0][1] - eyes[0].y) +
+            hypot(c[1][0] - eyes[1].x, c[1][1] - eyes[1].y)) / d;
+}
+
+int ft__fit_face_settled(const ft_landmarks *first, const ft_point *eyes)
+{
+    double off = ft__fit_face_eye_off(first, eyes);
+    return off >= 0 && off <= FT__FACE_EYES_AGREE;
+}
 
 ft_status ft__fit_face_pick(const ft_shape_model *m, const ft_image *img,
                             const ft_face *face, double spread,
@@ -73,7 +112,7 @@ static ft_status ft__fit_face_impl(const ft_shape_model *m, const ft_detector *d
 {
     ft_fit_opts o;
     ft_detect_opts dop;
-    ft_face *cand = NULL;
+    ft_face *cand = NULL, ef;
     double sp = -1;
     ft_status st;
     int n = 0, side, lo;
@@ -91,6 +130,18 @@ static ft_status ft__fit_face_impl(const ft_shape_model *m, const ft_detector *d
         *used = *face;
     if (st != FT_OK || !det || o.method != FT_FIT_AUTO || sp <= FT__FACE_DOUBT)
         return st;
+    /* the eyes in the face's box: where the fit agrees with them, its box
+     * is on the face */
+    ef = *face;
+    if (!ef.has_eyes) {
+        st = ft_detect_eyes(det, img, &ef);
+        if (st == FT_ERR_NOMEM)
+            return st;
+        if (st != FT_OK)
+            ef.has_eyes = 0; /* a box the search refuses: no eyes */
+    }
+    if (ef.has_eyes && ft__fit_face_settled(out, ef.eye))
+        return FT_OK;
     ft_detect_opts_init(&dop);
     dop.every_pass = 1;
     dop.scale_factor = FT__FACE_SCALE;

@@ -14,6 +14,16 @@
  * opts (its own angle; no eyes), and the fit that disagrees least replaces
  * out when below FT__FACE_GAIN x spread. *used (may be NULL): the face
  * whose box out came from. Errors: FT_ERR_NOMEM. */
+/* How far lm's eye centres (the means of points 36-41 and 42-47) lie from
+ * the detected eyes[0] (on the image's left) and eyes[1]: the two
+ * distances summed, over the eyes' distance; -1 when eyes is NULL. */
+double ft__fit_face_eye_off(const ft_landmarks *lm, const ft_point *eyes);
+
+/* 1 when an unsure first fit's eyes agree with the detected eyes (may be
+ * NULL: 0) closely enough (ft__fit_face_eye_off at most 0.3) that
+ * ft_shape_fit_face keeps it without trying other boxes. */
+int ft__fit_face_settled(const ft_landmarks *first, const ft_point *eyes);
+
 ft_status ft__fit_face_pick(const ft_shape_model *m, const ft_image *img,
                             const ft_face *face, double spread,
                             const ft_face *cand, int n, const ft_fit_opts *opts,
