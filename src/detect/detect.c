@@ -705,6 +705,31 @@ static ft_status ft__every_pass(const ft_detector *d, const uint8_t *gray, int w
     return st;
 }
 
+/* 1 when img is an image ft_detect reads (1, 3 or 4 channels, within
+ * FT_MAX_DIM, its rows as long as its width) */
+static int ft__detect_img_ok(const ft_image *img)
+{
+    return img && img->data && img->width >= 1 && img->height >= 1 &&
+           img->width <= FT_MAX_DIM && img->height <= FT_MAX_DIM &&
+           (img->channels == 1 || img->channels == 3 || img->channels == 4) &&
+           img->stride >= (ptrdiff_t)img->width * img->channels;
+}
+
+/* img's gray, equalised, as the upright pass reads it (*gray: free with
+ * ft__free) */
+static ft_status ft__detect_gray(const ft_image *img, uint8_t **gray)
+{
+    size_t npix;
+    *gray = NULL;
+    if (!ft__mul_size((size_t)img->width, (size_t)img->height, &npix))
+        return FT_ERR_TOO_LARGE;
+    *gray = ft__alloc_array(npix, 1);
+    if (!*gray)
+        return FT_ERR_NOMEM;
+    ft__gray_equalize(img, *gray);
+    return FT_OK;
+}
+
 static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
                     const ft_detect_opts *opts, ft_face **faces, int *n)
 {
@@ -713,19 +738,13 @@ static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
     ft__xform t;
     uint8_t *gray = NULL, *padded = NULL, *rot = NULL;
     ft_status st = FT_OK;
-    size_t npix;
     int w, h, side;
 
     if (faces)
         *faces = NULL;
     if (n)
         *n = 0;
-    if (!d || !img || !faces || !n || !img->data)
-        return FT_ERR_INVALID_ARG;
-    if (img->width < 1 || img->height < 1 || img->width > FT_MAX_DIM ||
-        img->height > FT_MAX_DIM ||
-        (img->channels != 1 && img->channels != 3 && img->channels != 4) ||
-        img->stride < (ptrdiff_t)img->width * img->channels)
+    if (!d || !faces || !n || !ft__detect_img_ok(img))
         return FT_ERR_INVALID_ARG;
     if (opts)
         o = *opts;
@@ -739,12 +758,9 @@ static ft_status ft__detect_impl(const ft_detector *d, const ft_image *img,
     h = img->height;
     if (w < d->face.win_w || h < d->face.win_h)
         return FT_OK;
-    if (!ft__mul_size((size_t)w, (size_t)h, &npix))
-        return FT_ERR_TOO_LARGE;
-    gray = ft__alloc_array(npix, 1);
-    if (!gray)
-        return FT_ERR_NOMEM;
-    ft__gray_equalize(img, gray);
+    st = ft__detect_gray(img, &gray);
+    if (st != FT_OK)
+        return st;
 
     ft__id_xform(0, &t);
     side = w < h ? w : h;
@@ -815,14 +831,8 @@ static ft_status ft__detect_eyes_impl(const ft_detector *d, const ft_image *img,
     ft__xform t;
     ft__irect r;
     uint8_t *gray;
-    size_t npix;
     ft_status st;
-    if (!d || !img || !face || !img->data)
-        return FT_ERR_INVALID_ARG;
-    if (img->width < 1 || img->height < 1 || img->width > FT_MAX_DIM ||
-        img->height > FT_MAX_DIM ||
-        (img->channels != 1 && img->channels != 3 && img->channels != 4) ||
-        img->stride < (ptrdiff_t)img->width * img->channels)
+    if (!d || !face || !ft__detect_img_ok(img))
         return FT_ERR_INVALID_ARG;
     if (!(fabsf(face->box.x) <= FT_MAX_DIM && fabsf(face->box.y) <= FT_MAX_DIM &&
           face->box.w >= 1 && face->box.w <= FT_MAX_DIM && face->box.h >= 1 &&
@@ -832,14 +842,11 @@ static ft_status ft__detect_eyes_impl(const ft_detector *d, const ft_image *img,
     memset(face->eye, 0, sizeof face->eye);
     if (face->angle != 0 || !(eye = ft__detector_eye(d)))
         return FT_OK;
-    if (!ft__mul_size((size_t)img->width, (size_t)img->height, &npix))
-        return FT_ERR_TOO_LARGE;
-    gray = ft__alloc_array(npix, 1);
-    if (!gray)
-        return FT_ERR_NOMEM;
     /* the upright pass's image and the face's box in it, as ft_detect's
      * find_eyes searches them */
-    ft__gray_equalize(img, gray);
+    st = ft__detect_gray(img, &gray);
+    if (st != FT_OK)
+        return st;
     ft__id_xform(0, &t);
     r.x = (int)lrintf(face->box.x);
     r.y = (int)lrintf(face->box.y);
