@@ -133,13 +133,9 @@ static ft_status ft__fit_face_impl(const ft_shape_model *m, const ft_detector *d
     /* the eyes in the face's box: where the fit agrees with them, its box
      * is on the face */
     ef = *face;
-    if (!ef.has_eyes) {
-        st = ft_detect_eyes(det, img, &ef);
-        if (st == FT_ERR_NOMEM)
-            return st;
-        if (st != FT_OK)
-            ef.has_eyes = 0; /* a box the search refuses: no eyes */
-    }
+    /* a box the search refuses leaves no eyes: only memory is an error */
+    if (!ef.has_eyes && ft_detect_eyes(det, img, &ef) == FT_ERR_NOMEM)
+        return FT_ERR_NOMEM;
     if (ef.has_eyes && ft__fit_face_settled(out, ef.eye))
         return FT_OK;
     ft_detect_opts_init(&dop);
