@@ -64,6 +64,36 @@ static void test_extreme_box_roundtrip(void **state)
     ft_free(txt);
 }
 
+static void test_eye_centres(void **state)
+{
+    /* each eye's six points on a circle about a centre of its own, and
+     * every other point far away: the centres come back, in 36-41,
+     * 42-47 order, untouched by the rest */
+    ft_landmarks lm = sample_points();
+    ft_point eye[2];
+    static const float cx[2] = {120.5f, 183.25f}, cy[2] = {96.0f, 101.75f};
+    int i, k;
+    (void)state;
+    for (i = 0; i < FT_NLANDMARKS; i++)
+        lm.pt[i].x += 5000.0f;
+    for (k = 0; k < 2; k++)
+        for (i = 0; i < 6; i++) {
+            double a = i * 3.14159265358979 / 3.0;
+            lm.pt[36 + 6 * k + i].x = cx[k] + (float)(9.0 * cos(a));
+            lm.pt[36 + 6 * k + i].y = cy[k] + (float)(4.0 * sin(a));
+        }
+    ft_landmarks_eye_centres(&lm, eye);
+    for (k = 0; k < 2; k++) {
+        assert_float_equal(eye[k].x, cx[k], 1e-4);
+        assert_float_equal(eye[k].y, cy[k], 1e-4);
+    }
+    /* one lid point moved by 6 px moves its eye's centre by 1 px only */
+    lm.pt[44].y += 6.0f;
+    ft_landmarks_eye_centres(&lm, eye);
+    assert_float_equal(eye[0].y, cy[0], 1e-4);
+    assert_float_equal(eye[1].y, cy[1] + 1.0f, 1e-4);
+}
+
 static void test_bad_landmarks(void **state)
 {
     ft_landmarks a = sample_points(), b;
@@ -99,6 +129,7 @@ int main(void)
         cmocka_unit_test(test_pts_roundtrip),
         cmocka_unit_test(test_json_roundtrip),
         cmocka_unit_test(test_extreme_box_roundtrip),
+        cmocka_unit_test(test_eye_centres),
         cmocka_unit_test(test_bad_landmarks),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -39,6 +39,11 @@ FT_API ft_status ft_landmarks_check(const ft_landmarks *lm, int width, int heigh
 /* Bounding box of the points. */
 FT_API ft_rect ft_landmarks_bbox(const ft_landmarks *lm);
 
+/* The two eye centres: eye[0] the mean of points 36-41 (the eye on the
+ * image's left in a frontal face), eye[1] of points 42-47 (summed in
+ * double, then rounded). */
+FT_API void ft_landmarks_eye_centres(const ft_landmarks *lm, ft_point eye[2]);
+
 /* Format as .pts text or as the JSON document for n faces (boxes may be
  * NULL). *out is NUL-terminated; release it with ft_free. */
 FT_API FT_NODISCARD ft_status ft_landmarks_format_pts(const ft_landmarks *lm,

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "facetoon/caricature.h"
+#include "facetoon/landmarks.h"
 #include "../core/ft_internal.h"
 #include "warp/compose.h"
 #include "warp/mesh.h"
@@ -113,7 +114,8 @@ typedef struct ft__frame {
 static int ft__face_frame(const ft_landmarks *f, ft__frame *fr)
 {
     double minx = 1e30, maxx = -1e30, miny = 1e30, maxy = -1e30, top;
-    double ex[2] = {0, 0}, ey[2] = {0, 0}, ang, ox = 0, oy = 0, qx, qy;
+    double ang, ox = 0, oy = 0, qx, qy;
+    ft_point eye[2];
     int i;
     for (i = 0; i < FT_NLANDMARKS; i++) {
         double x = f->pt[i].x, y = f->pt[i].y;
@@ -122,13 +124,8 @@ static int ft__face_frame(const ft_landmarks *f, ft__frame *fr)
         ox += x / FT_NLANDMARKS;
         oy += y / FT_NLANDMARKS;
     }
-    for (i = 0; i < 6; i++) {
-        ex[0] += f->pt[36 + i].x / 6.0;
-        ey[0] += f->pt[36 + i].y / 6.0;
-        ex[1] += f->pt[42 + i].x / 6.0;
-        ey[1] += f->pt[42 + i].y / 6.0;
-    }
-    ang = atan2(ey[1] - ey[0], ex[1] - ex[0]);
+    ft_landmarks_eye_centres(f, eye);
+    ang = atan2((double)eye[1].y - eye[0].y, (double)eye[1].x - eye[0].x);
     if (!(fabs(ang) <= 0.7853981633974483))
         ang = 0.0; /* eyes swapped or degenerate: use the image axes */
     fr->ca = cos(ang);

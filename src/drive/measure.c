@@ -6,6 +6,7 @@
 
 #include "core/ft_internal.h"
 #include "facetoon/driver.h"
+#include "facetoon/landmarks.h"
 #include "drive/band_shift.h"
 
 /* Signed height of p above the line through a with unit axis (ux, uy):
@@ -37,15 +38,7 @@ static ft_status ft__face_measure_landmarks_impl(const ft_landmarks *lm, ft_face
     for (i = 0; i < FT_NLANDMARKS; i++)
         if (!isfinite(lm->pt[i].x) || !isfinite(lm->pt[i].y))
             return FT_ERR_INVALID_ARG;
-    for (k = 0; k < 2; k++) {
-        float sx = 0.0f, sy = 0.0f;
-        for (i = 0; i < 6; i++) {
-            sx += lm->pt[36 + 6 * k + i].x;
-            sy += lm->pt[36 + 6 * k + i].y;
-        }
-        ec[k].x = sx / 6.0f;
-        ec[k].y = sy / 6.0f;
-    }
+    ft_landmarks_eye_centres(lm, ec);
     fx = ec[1].x - ec[0].x;
     fy = ec[1].y - ec[0].y;
     iod = hypotf(fx, fy);
@@ -477,13 +470,7 @@ static ft_status ft__face_measure_eyes_impl(const ft_image *img, const ft_landma
         ft__eye_patch(img, lm->pt[corner[k][0]], lm->pt[corner[k][1]], m->eye_patch[k]);
     {
         ft_point ec[2];
-        for (k = 0; k < 2; k++) {
-            ec[k].x = ec[k].y = 0.0f;
-            for (i = 0; i < 6; i++) {
-                ec[k].x += lm->pt[36 + 6 * k + i].x / 6.0f;
-                ec[k].y += lm->pt[36 + 6 * k + i].y / 6.0f;
-            }
-        }
+        ft_landmarks_eye_centres(lm, ec);
         ft__mouth_patch(img, lm->pt[48], lm->pt[54], ec[0], ec[1], m->mouth_patch);
         for (k = 0; k < 2; k++)
             ft__brow_patch(img, ft__mid(lm->pt[corner[k][0]], lm->pt[corner[k][1]]), ec[0], ec[1],

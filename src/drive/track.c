@@ -118,20 +118,6 @@ void ft_tracker_reset(ft_tracker *t)
         t->have = 0;
 }
 
-static void ft__eyes(const ft_landmarks *lm, ft_point eye[2])
-{
-    int k, i;
-    for (k = 0; k < 2; k++) {
-        float sx = 0.0f, sy = 0.0f;
-        for (i = 0; i < 6; i++) {
-            sx += lm->pt[36 + 6 * k + i].x;
-            sy += lm->pt[36 + 6 * k + i].y;
-        }
-        eye[k].x = sx / 6.0f;
-        eye[k].y = sy / 6.0f;
-    }
-}
-
 static float ft__iod(const ft_point eye[2])
 {
     return hypotf(eye[1].x - eye[0].x, eye[1].y - eye[0].y);
@@ -141,7 +127,7 @@ static void ft__learn_box(ft_tracker *t, const ft_rect *box, const ft_landmarks 
 {
     ft_point e[2];
     float d, cx, cy;
-    ft__eyes(lm, e);
+    ft_landmarks_eye_centres(lm, e);
     d = ft__iod(e);
     if (!(d > 2.0f))
         return;
@@ -158,7 +144,7 @@ static ft_rect ft__derive_box(const ft_tracker *t, const ft_landmarks *lm)
     ft_point e[2];
     ft_rect r;
     float d, cx, cy;
-    ft__eyes(lm, e);
+    ft_landmarks_eye_centres(lm, e);
     d = ft__iod(e);
     cx = 0.5f * (e[0].x + e[1].x) + t->kx * d;
     cy = 0.5f * (e[0].y + e[1].y) + t->ky * d;
@@ -234,7 +220,7 @@ static ft_status ft__track_fit(ft_tracker *t, const ft_image *frame,
     ft_status st;
     ft_point ne[2];
     float d0, d1, moved, conf = 0.0f;
-    ft__eyes(prev, e);
+    ft_landmarks_eye_centres(prev, e);
     ft_fit_opts_init(&fo);
     fo.method = t->method;
     st = ft_shape_track(t->model, frame, prev, &fo, out, &conf);
@@ -242,7 +228,7 @@ static ft_status ft__track_fit(ft_tracker *t, const ft_image *frame,
         return st;
     /* Plausibility of the track: the face keeps its size and does not jump
      * by more than an eye distance between frames. */
-    ft__eyes(out, ne);
+    ft_landmarks_eye_centres(out, ne);
     d0 = ft__iod(e);
     d1 = ft__iod(ne);
     moved = hypotf(ne[0].x + ne[1].x - e[0].x - e[1].x,

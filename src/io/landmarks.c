@@ -46,6 +46,20 @@ ft_rect ft_landmarks_bbox(const ft_landmarks *lm)
     return r;
 }
 
+void ft_landmarks_eye_centres(const ft_landmarks *lm, ft_point eye[2])
+{
+    int i, k;
+    for (k = 0; k < 2; k++) {
+        double sx = 0.0, sy = 0.0;
+        for (i = 0; i < 6; i++) {
+            sx += lm->pt[36 + 6 * k + i].x;
+            sy += lm->pt[36 + 6 * k + i].y;
+        }
+        eye[k].x = (float)(sx / 6.0);
+        eye[k].y = (float)(sy / 6.0);
+    }
+}
+
 /* .pts: a header of "key: value" lines, "{", 68 pairs, "}". Parsed from a
  * NUL-terminated copy with strtod; every token is checked. */
 static ft_status ft__parse_pts(const char *text, ft_landmarks *out)

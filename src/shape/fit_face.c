@@ -5,6 +5,7 @@
 
 #include "core/ft_internal.h"
 #include "ert_internal.h"
+#include "facetoon/landmarks.h"
 #include "fit_face.h"
 
 /* The first fit's disagreement above which the other boxes are tried: the
@@ -41,20 +42,16 @@
 
 double ft__fit_face_eye_off(const ft_landmarks *lm, const ft_point *eyes)
 {
-    double c[2][2] = {{0, 0}, {0, 0}}, d;
-    int i, k;
+    ft_point c[2];
+    double d;
     if (!eyes)
         return -1;
-    for (k = 0; k < 2; k++)
-        for (i = 0; i < 6; i++) {
-            c[k][0] += lm->pt[36 + 6 * k + i].x / 6.0;
-            c[k][1] += lm->pt[36 + 6 * k + i].y / 6.0;
-        }
+    ft_landmarks_eye_centres(lm, c);
     d = hypot(eyes[1].x - eyes[0].x, eyes[1].y - eyes[0].y);
     if (!(d > 0))
         return -1;
-    return (hypot(c[0][0] - eyes[0].x, c[0][1] - eyes[0].y) +
-            hypot(c[1][0] - eyes[1].x, c[1][1] - eyes[1].y)) / d;
+    return (hypot(c[0].x - eyes[0].x, c[0].y - eyes[0].y) +
+            hypot(c[1].x - eyes[1].x, c[1].y - eyes[1].y)) / d;
 }
 
 int ft__fit_face_settled(const ft_landmarks *first, const ft_point *eyes)
