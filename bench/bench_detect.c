@@ -140,7 +140,6 @@ int main(int argc, char **argv)
         char path[4096];
         ft_landmarks lm;
         ft_rect box;
-        int j;
         snprintf(path, sizeof path, "%s/%s", dir, names[i]);
         if (ft_image_load(path, NULL, &s[i].img) != FT_OK) {
             fprintf(stderr, "bench_detect: cannot load %s\n", path);
@@ -152,11 +151,7 @@ int main(int argc, char **argv)
             return 1;
         }
         s[i].lb = ft_landmarks_bbox(&lm);
-        s[i].eye[0].x = s[i].eye[0].y = s[i].eye[1].x = s[i].eye[1].y = 0;
-        for (j = 0; j < 6; j++) {
-            s[i].eye[0].x += lm.pt[36 + j].x / 6, s[i].eye[0].y += lm.pt[36 + j].y / 6;
-            s[i].eye[1].x += lm.pt[42 + j].x / 6, s[i].eye[1].y += lm.pt[42 + j].y / 6;
-        }
+        ft_landmarks_eye_centres(&lm, s[i].eye);
     }
     printf("%s: %zu images; scale %.2f, minNeighbors %d, min size %d, "
            "rel_support %.2f, fallback %d, every pass %d, min of %d runs, 1 thread\n",

@@ -947,15 +947,11 @@ static int cmd_trace(int argc, char **argv)
                                  ft_face_brow_raise(&res.m, &rest, 1));
                 }
                 /* the mouth corners' midpoint below the eyes' centre, iod */
-                double ex = 0, ey = 0, fx = 0, fy = 0, mid;
-                for (k = 0; k < 6; k++) {
-                    ex += res.lm.pt[36 + k].x / 6.0;
-                    ey += res.lm.pt[36 + k].y / 6.0;
-                    fx += res.lm.pt[42 + k].x / 6.0;
-                    fy += res.lm.pt[42 + k].y / 6.0;
-                }
-                mid = (0.5 * (res.lm.pt[48].y + res.lm.pt[54].y) - 0.5 * (ey + fy)) /
-                      hypot(fx - ex, fy - ey);
+                ft_point ec[2];
+                double mid;
+                ft_landmarks_eye_centres(&res.lm, ec);
+                mid = (0.5 * (res.lm.pt[48].y + res.lm.pt[54].y) - 0.5 * (ec[0].y + ec[1].y)) /
+                      hypot(ec[1].x - ec[0].x, (double)ec[1].y - ec[0].y);
                 float lid[2] = {NAN, NAN}, pe[2] = {NAN, NAN}, pb[2] = {NAN, NAN};
                 if (res.found)
                     for (k = 0; k < 2; k++) {
