@@ -14,7 +14,11 @@ the NME and the jaw's error. Last, the correlation of each half's slide
 with a few things the fit knows (its yaw, the jaw's width, the chin, and,
 with --cache, the detector box's offset and size in the fitted face's
 frame) and with the errors of the half's end points along the contour.
-VARIANT defaults to "default". Needs numpy (python3-numpy)."""
+Then, for every part (brows, eyes, nose bridge, outer lip, jaw halves), the
+share of its squared error that is its common shift (the mean of its
+points' errors), the correlations of the parts' shifts along and across
+the annotated eye line, and the NME with the whole face's best similarity
+taken out. VARIANT defaults to "default". Needs numpy (python3-numpy)."""
 import os
 import sys
 
@@ -109,7 +113,50 @@ def main(argv):
         print('  %-28s left %+.2f  right %+.2f'
               % (name, np.corrcoef(v, left)[0, 1], np.corrcoef(v, right)[0, 1]))
     print('  the other half\'s slide      %+.2f' % np.corrcoef(left, right)[0, 1])
+    parts_report(F, T, iod)
     return 0
+
+
+PARTS = [('brow 17-21', range(17, 22)), ('brow 22-26', range(22, 27)),
+         ('eye 36-41', range(36, 42)), ('eye 42-47', range(42, 48)),
+         ('nose bridge 27-30', range(27, 31)), ('outer lip 48-59', range(48, 60)),
+         ('jaw 0-7', range(0, 8)), ('jaw 9-16', range(9, 17))]
+
+
+def best_similarity(P, Q):
+    """P moved by the similarity that best maps it onto Q (least squares)."""
+    pm, qm = P.mean(0), Q.mean(0)
+    pc, qc = P - pm, Q - qm
+    n2 = (pc ** 2).sum()
+    a = (pc * qc).sum() / n2
+    b = (pc[:, 0] * qc[:, 1] - pc[:, 1] * qc[:, 0]).sum() / n2
+    return pc @ np.array([[a, b], [-b, a]]) + qm
+
+
+def parts_report(F, T, iod):
+    e0, e1 = T[:, 36:42].mean(1), T[:, 42:48].mean(1)
+    ex = (e1 - e0) / np.linalg.norm(e1 - e0, axis=1)[:, None]
+    ey = np.stack([-ex[:, 1], ex[:, 0]], 1)
+    shift = {}
+    print('each part\'s common shift:')
+    for name, idx in PARTS:
+        idx = list(idx)
+        r = (F[:, idx] - T[:, idx]) / iod[:, None, None]
+        m = r.mean(1)
+        share = 1 - ((r - m[:, None]) ** 2).sum(2).mean() / (r ** 2).sum(2).mean()
+        shift[name] = np.stack([(m * ex).sum(1), (m * ey).sum(1)], 1)
+        print('  %-18s error %.4f, its shift %.0f%% of the squared error'
+              % (name, np.linalg.norm(r, axis=2).mean(), 100 * share))
+    for axis, label in ((0, 'along'), (1, 'across')):
+        print('correlations of the shifts %s the eye line:' % label)
+        for a, _ in PARTS:
+            print('  %-18s %s' % (a, ' '.join(
+                '%+.2f' % np.corrcoef(shift[a][:, axis], shift[b][:, axis])[0, 1]
+                for b, _ in PARTS)))
+    G = np.array([best_similarity(F[i], T[i]) for i in range(len(F))])
+    print('NME %.4f; with the whole face\'s best similarity taken out %.4f'
+          % ((np.linalg.norm(F - T, axis=2).mean(1) / iod).mean(),
+             (np.linalg.norm(G - T, axis=2).mean(1) / iod).mean()))
 
 
 if __name__ == '__main__':
