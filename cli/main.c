@@ -21,7 +21,7 @@ static const ft_cli_cmd ft_cli_cmds[] = {
     {"animate", ft_cmd_animate, "render a looping animation"},
     {"drive", ft_cmd_drive, "animate a portrait from a performer's video or webcam"},
     {"caricature", ft_cmd_caricature, "exaggerate a face like a caricature"},
-    {"train-shape", ft_cmd_train_shape, "train the active shape model"},
+    {"train-shape", ft_cmd_train_shape, "train the landmark models (ASM + regression trees)"},
     {"serve", ft_cmd_serve, "a local web studio with live sliders and export"},
 };
 #define FT_NCMDS (sizeof ft_cli_cmds / sizeof ft_cli_cmds[0])
