@@ -24,11 +24,7 @@ import sys
 
 import numpy as np
 
-
-def read_pts(path):
-    text = open(path).read()
-    body = text.split('{', 1)[1].split('}', 1)[0].split()
-    return np.array([float(x) for x in body]).reshape(68, 2)
+from shape_pts import dump_points, read_pts, similarity
 
 
 def main(argv):
@@ -45,10 +41,11 @@ def main(argv):
     names, fit, truth = [], [], []
     for line in open(dump):
         f = line.split()
-        if len(f) < 9 + 136 or f[1] != variant or float(f[2]) > 0.1:
+        p = dump_points(f) if f[1:2] == [variant] and float(f[2]) <= 0.1 else None
+        if p is None:
             continue
         names.append(f[0])
-        fit.append(np.array([float.fromhex(x) for x in f[9:9 + 136]]).reshape(68, 2))
+        fit.append(p)
         truth.append(read_pts(os.path.join(data, f[0] + '.pts')))
     if not names:
         sys.stderr.write('shape_jaw_slide: no faces of variant %s in %s\n' % (variant, dump))
@@ -125,12 +122,8 @@ PARTS = [('brow 17-21', range(17, 22)), ('brow 22-26', range(22, 27)),
 
 def best_similarity(P, Q):
     """P moved by the similarity that best maps it onto Q (least squares)."""
-    pm, qm = P.mean(0), Q.mean(0)
-    pc, qc = P - pm, Q - qm
-    n2 = (pc ** 2).sum()
-    a = (pc * qc).sum() / n2
-    b = (pc[:, 0] * qc[:, 1] - pc[:, 1] * qc[:, 0]).sum() / n2
-    return pc @ np.array([[a, b], [-b, a]]) + qm
+    A, t = similarity(P, Q)
+    return P @ A.T + t
 
 
 def parts_report(F, T, iod):

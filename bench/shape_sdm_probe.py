@@ -40,12 +40,9 @@ from multiprocessing import Pool
 import numpy as np
 from PIL import Image
 
+from shape_pts import dump_points, read_pts, similarity
+
 NB = 8
-
-
-def read_pts(path):
-    body = open(path).read().split('{')[1].split('}')[0].split()
-    return np.array([float(v) for v in body]).reshape(-1, 2)
 
 
 def read_gray(path):
@@ -57,9 +54,9 @@ def read_dump(path, variant):
     out = {}
     for line in open(path):
         f = line.split()
-        if len(f) < 9 + 136 or f[1] != variant:
-            continue
-        out[f[0]] = np.array([float.fromhex(v) for v in f[9:9 + 136]]).reshape(68, 2)
+        p = dump_points(f) if f[1:2] == [variant] else None
+        if p is not None:
+            out[f[0]] = p
     return out
 
 
@@ -71,17 +68,6 @@ def load_set(d):
         if im:
             out.append((os.path.basename(b), im, read_pts(p)))
     return out
-
-
-def similarity(src, dst):
-    """A (2x2), t with dst ~ src A^T + t, least squares over the rows."""
-    ms, md = src.mean(0), dst.mean(0)
-    s, d = src - ms, dst - md
-    ss = (s * s).sum()
-    a = (s * d).sum() / ss
-    b = (s[:, 0] * d[:, 1] - s[:, 1] * d[:, 0]).sum() / ss
-    A = np.array([[a, -b], [b, a]])
-    return A, md - ms @ A.T
 
 
 def bilinear(img, x, y):
