@@ -1206,14 +1206,9 @@ static void test_brow_lids(void **state)
 /* Angle of the eye line (eye centres, 36-41 to 42-47), degrees. */
 static float eye_line_deg(const ft_landmarks *lm)
 {
-    float x[2] = {0, 0}, y[2] = {0, 0};
-    int k, i;
-    for (k = 0; k < 2; k++)
-        for (i = 0; i < 6; i++) {
-            x[k] += lm->pt[36 + 6 * k + i].x / 6.0f;
-            y[k] += lm->pt[36 + 6 * k + i].y / 6.0f;
-        }
-    return atan2f(y[1] - y[0], x[1] - x[0]) * (180.0f / (float)M_PI);
+    ft_point e[2];
+    ft_landmarks_eye_centres(lm, e);
+    return atan2f(e[1].y - e[0].y, e[1].x - e[0].x) * (180.0f / (float)M_PI);
 }
 
 /* The head roll of the rig: a rolled render turns the re-detected eye line

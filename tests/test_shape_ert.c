@@ -1070,14 +1070,9 @@ static void test_fit_face_eyes(void **state)
     ft_landmarks sh = g_gt[0];
     ft_point eyes[2];
     double d;
-    int k, i;
+    int i;
     (void)state;
-    memset(eyes, 0, sizeof eyes);
-    for (k = 0; k < 2; k++)
-        for (i = 0; i < 6; i++) {
-            eyes[k].x += g_gt[0].pt[36 + 6 * k + i].x / 6.0f;
-            eyes[k].y += g_gt[0].pt[36 + 6 * k + i].y / 6.0f;
-        }
+    ft_landmarks_eye_centres(&g_gt[0], eyes);
     d = hypot(eyes[1].x - eyes[0].x, eyes[1].y - eyes[0].y);
     assert_true(fabs(ft__fit_face_eye_off(&g_gt[0], eyes)) < 1e-5);
     assert_true(ft__fit_face_settled(&g_gt[0], eyes));

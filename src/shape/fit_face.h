@@ -11,7 +11,8 @@
 
 /* How far lm's eye centres (the means of points 36-41 and 42-47) lie from
  * the detected eyes[0] (on the image's left) and eyes[1]: the two
- * distances summed, over the eyes' distance; -1 when eyes is NULL. */
+ * distances summed, over the eyes' distance; -1 when eyes is NULL or the
+ * two detected eyes coincide. */
 double ft__fit_face_eye_off(const ft_landmarks *lm, const ft_point *eyes);
 
 /* 1 when an unsure first fit's eyes agree with the detected eyes (may be
