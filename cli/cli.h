@@ -33,6 +33,10 @@ void ft_cli_capture_begin(char *buf, size_t cap, const char *subject);
 void ft_cli_capture_end(void);
 /* Same for a status code. */
 int ft_cli_fail_status(const char *what, ft_status st);
+/* The same for a file being written: the library's detail (ft_last_error:
+ * "cannot write x.png: No space left on device"), since the path need not
+ * exist yet and what it is says nothing. */
+int ft_cli_fail_write(const char *what, ft_status st);
 /* "facetoon: <cmd>: <reason> (see 'facetoon <cmd> --help')"; returns
  * FT_EXIT_USAGE. */
 int ft_cli_usage(const char *cmd, const char *fmt, ...)

@@ -31,23 +31,38 @@ void ft_cli_capture_end(void)
     ft__capture.buf = NULL;
 }
 
+/* 1 when msg names what inside it ("cannot write <what>: ...") */
+static int ft__names(const char *msg, const char *what, size_t wl)
+{
+    const char *p;
+    for (p = strstr(msg, what); p; p = strstr(p + 1, what))
+        if (p > msg && p[-1] == ' ' && p[wl] == ':')
+            return 1;
+    return 0;
+}
+
 /* Print (or capture) "facetoon: <what>: <message><tail>". A message that
  * already starts with "<what>: " (a library detail naming its path) does
- * not repeat it. */
+ * not repeat it, and one that names it inside ("cannot write <what>: No
+ * space left on device") is printed without the "<what>: " in front. */
 static void ft__emit(const char *what, const char *tail, const char *fmt,
                      va_list ap)
 {
     char msg[1024];
     const char *m = msg;
     size_t wl = what ? strlen(what) : 0;
+    int named = 0;
     vsnprintf(msg, sizeof msg, fmt, ap);
     if (wl && strncmp(msg, what, wl) == 0 && msg[wl] == ':' && msg[wl + 1] == ' ')
         m = msg + wl + 2;
+    else if (wl && ft__names(msg, what, wl))
+        named = 1;
     if (ft__capture.buf) {
         size_t n = 0;
         if (ft__capture.buf[0])   /* keep the first message */
             return;
-        if (!ft__capture.subject || !what || strcmp(what, ft__capture.subject) != 0)
+        if (!named && (!ft__capture.subject || !what ||
+                       strcmp(what, ft__capture.subject) != 0))
             n = (size_t)snprintf(ft__capture.buf, ft__capture.cap, "%s: ",
                                  what ? what : "error");
         if (n < ft__capture.cap)
@@ -57,12 +72,13 @@ static void ft__emit(const char *what, const char *tail, const char *fmt,
     {
         char lib[256];
         FILE *err = ft_cli_stderr();
+        const char *w = named ? "" : what ? what : "error", *sep = named ? "" : ": ";
         /* a line a library printed itself on the way to this failure
          * names its cause: keep it, on the same line */
         if (strcmp(tail, "\n") == 0 && ft_cli_library_message(lib, sizeof lib))
-            fprintf(err, "facetoon: %s: %s (%s)\n", what ? what : "error", m, lib);
+            fprintf(err, "facetoon: %s%s%s (%s)\n", w, sep, m, lib);
         else
-            fprintf(err, "facetoon: %s: %s%s", what ? what : "error", m, tail);
+            fprintf(err, "facetoon: %s%s%s%s", w, sep, m, tail);
     }
 }
 
@@ -73,6 +89,12 @@ int ft_cli_fail(const char *what, const char *fmt, ...)
     ft__emit(what, "\n", fmt, ap);
     va_end(ap);
     return FT_EXIT_FAIL;
+}
+
+int ft_cli_fail_write(const char *what, ft_status st)
+{
+    const char *d = ft_last_error();
+    return ft_cli_fail(what, "%s", d && *d ? d : ft_strerror(st));
 }
 
 int ft_cli_fail_status(const char *what, ft_status st)

@@ -1,10 +1,15 @@
 /* Errors that name their cause, one line, exit code as before (issue 17):
  * missing / folder inputs, the model path said once, timeline size, order,
  * duplicates and trailing text, landmarks out of the image or degenerate,
- * a too-small --box, the batch summary of an "a/" input; and the capped
+ * a too-small --box, the batch summary of an "a/" input, a full disk
+ * under a still (its reason, the path once); and the capped
  * working size (a 2560 px photo works at 2048 unless --full-size). */
 #define _GNU_SOURCE
 #include "ft_test_cli.h"
+
+#include <errno.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
 
 #define ASTRONAUT FT_DATA_DIR "/astronaut.png"
 
@@ -144,6 +149,40 @@ static void test_batch_summary(void **state)
     assert_non_null(strstr(err, "adir"));
 }
 
+/* A still that cannot be written (a full disk: the full device under a
+ * .png / .pts name) names the disk's reason, not "No such file". */
+static void test_full_disk(void **state)
+{
+    char png[600], pts[600];
+    int made;
+    (void)state;
+    ft_test_tmp_path(png, sizeof png, "full.png");
+    ft_test_tmp_path(pts, sizeof pts, "full.pts");
+    unlink(png);
+    unlink(pts);
+    made = mknod(png, S_IFCHR | 0666, makedev(1, 7)) == 0 &&
+           mknod(pts, S_IFCHR | 0666, makedev(1, 7)) == 0;
+    if (!made) {
+        printf("# no mknod (%s): skipped\n", strerror(errno));
+        unlink(png);
+        skip();
+    }
+    assert_int_equal(cli("render %s -o '%s' --style photo --size 64", ASTRONAUT, png), 1);
+    assert_int_equal(ft_test_count_lines(err), 1);
+    assert_non_null(strstr(err, strerror(ENOSPC)));
+    /* the path once */
+    assert_non_null(strstr(err, png));
+    assert_null(strstr(strstr(err, png) + 1, png));
+    assert_int_equal(cli("caricature %s -o '%s'", ASTRONAUT, png), 1);
+    assert_int_equal(ft_test_count_lines(err), 1);
+    assert_non_null(strstr(err, strerror(ENOSPC)));
+    assert_int_equal(cli("landmarks %s -o '%s'", ASTRONAUT, pts), 1);
+    assert_int_equal(ft_test_count_lines(err), 1);
+    assert_non_null(strstr(err, strerror(ENOSPC)));
+    unlink(png);
+    unlink(pts);
+}
+
 /* A 2560 px photo: worked at 2048 by default, at 2560 with --full-size. */
 static void test_working_size_cap(void **state)
 {
@@ -202,6 +241,7 @@ int main(void)
         cmocka_unit_test(test_timelines),
         cmocka_unit_test(test_points),
         cmocka_unit_test(test_batch_summary),
+        cmocka_unit_test(test_full_disk),
         cmocka_unit_test(test_working_size_cap),
     };
     FT_TEST_REQUIRE_PATH(ASTRONAUT);

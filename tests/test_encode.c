@@ -5,7 +5,12 @@
 #include "ft_test.h"
 
 #include <dirent.h>
+#include <errno.h>
 #include <fcntl.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <gif_lib.h>
 #include <libavcodec/avcodec.h>
@@ -608,6 +613,55 @@ static void test_failed_encode_leaves_nothing(void **state)
     }
 }
 
+/* A write that fails part way (the file size limit, as a full disk would)
+ * names the frame in the folder asked for, not in the temporary one, and
+ * leaves nothing behind. In a child: the limit is per process. */
+static void test_failed_write_names_destination(void **state)
+{
+    char dir[512];
+    pid_t pid;
+    int status;
+    (void)state;
+    ft_test_tmp_path(dir, sizeof dir, "limited/");
+    fflush(stdout);
+    pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        struct rlimit rl = {256, 256};
+        ft_anim_opts o;
+        ft_anim_writer *wr = NULL;
+        ft_status st;
+        int i, bad = 0;
+        char want[600];
+        signal(SIGXFSZ, SIG_IGN); /* the write then fails with EFBIG */
+        if (setrlimit(RLIMIT_FSIZE, &rl) != 0)
+            _exit(3);
+        ft_anim_opts_init(&o);
+        o.format = FT_ANIM_PNG_FRAMES;
+        if (ft_anim_writer_create(W * 4, H * 4, &o, &wr) != FT_OK)
+            _exit(4);
+        for (i = 0; i < NF; i++) {
+            ft_image *fr = scene(W * 4, H * 4, 3, i);
+            bad |= ft_anim_writer_add(wr, fr, i * 40) != FT_OK;
+            ft_image_destroy(fr);
+        }
+        st = ft_anim_writer_finish(wr, dir, NF * 40);
+        printf("# limited: %s\n", ft_last_error());
+        snprintf(want, sizeof want, "cannot write %sframe_", dir);
+        bad |= st != FT_ERR_IO || !strstr(ft_last_error(), want) ||
+               strstr(ft_last_error(), ".facetoon-") ||
+               !strstr(ft_last_error(), strerror(EFBIG));
+        ft_anim_writer_destroy(wr);
+        fflush(stdout);
+        _exit(bad ? 1 : 0);
+    }
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    assert_true(WIFEXITED(status));
+    assert_int_equal(WEXITSTATUS(status), 0);
+    assert_int_equal(leftovers(), 0);
+    assert_int_equal(access(dir, F_OK), -1);
+}
+
 static void test_invalid(void **state)
 {
     ft_anim_opts o;
@@ -831,6 +885,7 @@ int main(void)
         cmocka_unit_test(test_webm),
         cmocka_unit_test(test_webp),
         cmocka_unit_test(test_png_frames),
+        cmocka_unit_test(test_failed_write_names_destination),
         cmocka_unit_test(test_failed_encode_leaves_nothing),
         cmocka_unit_test(test_single_frame_and_tiny),
         cmocka_unit_test(test_alpha),

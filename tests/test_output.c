@@ -141,6 +141,30 @@ static void test_device_written_not_replaced(void **state)
     assert_int_equal(ft_test_temps_left(), 0);
 }
 
+/* A write that fails says which file and why (a full disk: the full
+ * device, or mknod's copy of it), not only "cannot read or write file". */
+static void test_write_failure_names_cause(void **state)
+{
+    char p[512];
+    const char *path = "/dev/full";
+    (void)state;
+    ft_test_tmp_path(p, sizeof p, "full.png");
+    unlink(p);
+    if (mknod(p, S_IFCHR | 0666, makedev(1, 7)) == 0)
+        path = p;
+    if (access(path, W_OK) != 0) {
+        printf("# no full device (%s): skipped\n", strerror(errno));
+        skip();
+    }
+    assert_int_equal(ft_write_file_atomic(path, "\x89PNG", 4), FT_ERR_IO);
+    assert_non_null(strstr(ft_last_error(), "cannot write"));
+    assert_non_null(strstr(ft_last_error(), path));
+    assert_non_null(strstr(ft_last_error(), strerror(ENOSPC)));
+    if (path == p)
+        unlink(p);
+    assert_int_equal(ft_test_temps_left(), 0);
+}
+
 static void test_folder_refused_for_file(void **state)
 {
     char p[512];
@@ -251,6 +275,7 @@ int main(void)
         cmocka_unit_test(test_long_name),
         cmocka_unit_test(test_fifo_written_not_replaced),
         cmocka_unit_test(test_device_written_not_replaced),
+        cmocka_unit_test(test_write_failure_names_cause),
         cmocka_unit_test(test_folder_refused_for_file),
         cmocka_unit_test(test_remove_temps),
         cmocka_unit_test(test_commit_unregisters),

@@ -214,9 +214,14 @@ static ft_status ft__png_write_frame(ft_anim_writer *w, int i, const uint8_t *p,
         if (close(fd) != 0)
             st = FT_ERR_IO;
     }
-    if (st != FT_OK)
-        ft__set_detail(w->detail, sizeof w->detail, "cannot write %s: %s",
-                       file, strerror(errno));
+    if (st != FT_OK) {
+        /* the frame's name in the folder asked for, not in the temporary
+         * one (gone once the writer is aborted) */
+        const char *d = w->path ? w->path : dir;
+        size_t dl = strlen(d);
+        ft__set_detail(w->detail, sizeof w->detail, "cannot write %s%sframe_%05d.png: %s",
+                       d, dl && d[dl - 1] == '/' ? "" : "/", i, strerror(errno));
+    }
     ft__free(file);
     return st;
 }

@@ -429,9 +429,13 @@ static ft_status ft__output_write_impl(ft_output *o, const void *buf, size_t len
     while (len) {
         ssize_t n = write(o->fd, p, len);
         if (n < 0) {
+            char detail[FT__ERR_CAP];
             if (errno == EINTR)
                 continue;
-            return FT_ERR_IO;
+            /* the destination's name, not the temporary one's */
+            ft__detail(detail, sizeof detail, "cannot write %s: %s",
+                       o->is_stdout ? "standard output" : o->path, strerror(errno));
+            return ft__fail_detail(FT_ERR_IO, detail);
         }
         p += n;
         len -= (size_t)n;
