@@ -118,7 +118,9 @@ int ft_cli_fail_status(const char *what, ft_status st)
             return ft_cli_fail(what, "file too large (over the size limit for "
                                      "a %s file)", dot + 1);
     }
-    return ft_cli_fail(what, "%s", ft_strerror(st));
+    /* the library's detail when it has one ("point 3 of 68: not two
+     * numbers"), else the status's text */
+    return ft_cli_fail(what, "%s", ft_last_error());
 }
 
 int ft_cli_usage(const char *cmd, const char *fmt, ...)

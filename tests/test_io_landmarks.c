@@ -94,24 +94,40 @@ static void test_eye_centres(void **state)
     assert_float_equal(eye[1].y, cy[1] + 1.0f, 1e-4);
 }
 
+#define T5 "version: 1\nn_points: 5\n{\n1 2\n}\n"
+#define T1 "{\"faces\":[{\"points\":[[1,2]]}]}"
+
 static void test_bad_landmarks(void **state)
 {
     ft_landmarks a = sample_points(), b;
     char *txt = NULL, *p;
     (void)state;
     assert_int_equal(ft_landmarks_parse("", 0, 0, &b, NULL), FT_ERR_EMPTY);
-    assert_int_equal(ft_landmarks_parse("version: 1\nn_points: 5\n{\n1 2\n}\n", 30, 0, &b, NULL),
+    /* each refusal says what is wrong (ft_last_error) */
+    assert_int_equal(ft_landmarks_parse(T5, strlen(T5), 0, &b, NULL),
                      FT_ERR_CORRUPT);
-    assert_int_equal(ft_landmarks_parse("{\"faces\":[{\"points\":[[1,2]]}]}", 31, 0, &b, NULL),
+    assert_string_equal(ft_last_error(), "n_points is 5: facetoon reads the 68-point iBUG layout");
+    assert_int_equal(ft_landmarks_parse(T1, strlen(T1), 0, &b, NULL),
                      FT_ERR_CORRUPT);
+    assert_string_equal(ft_last_error(), "face 0: \"points\" is not 68 [x, y] pairs");
     assert_int_equal(ft_landmarks_parse("{\"faces\":", 9, 0, &b, NULL), FT_ERR_CORRUPT);
+    assert_string_equal(ft_last_error(), "not valid JSON");
+    assert_int_equal(ft_landmarks_parse("{\"faces\":[]}", 12, 0, &b, NULL), FT_ERR_RANGE);
+    assert_string_equal(ft_last_error(), "no face 0: the file has 0");
+    assert_int_equal(ft_landmarks_parse("hello", 5, 0, &b, NULL), FT_ERR_CORRUPT);
+    assert_non_null(strstr(ft_last_error(), "no '{'"));
     assert_int_equal(ft_landmarks_format_pts(&a, &txt), FT_OK);
-    /* truncated .pts */
+    /* truncated .pts: the first point missing named */
     assert_int_equal(ft_landmarks_parse(txt, strlen(txt) / 2, 0, &b, NULL), FT_ERR_CORRUPT);
+    assert_non_null(strstr(ft_last_error(), " of 68: not two numbers"));
+    assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 1, &b, NULL), FT_ERR_RANGE);
+    assert_string_equal(ft_last_error(), "no face 1: a .pts file holds one face");
     /* NaN and inf */
     p = strstr(txt, "{\n") + 2;
     memcpy(p, "nan   ", 6);
     assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 0, &b, NULL), FT_ERR_RANGE);
+    assert_string_equal(ft_last_error(),
+                        "point 1 of 68: not a finite coordinate within +-1000000");
     memcpy(p, "inf   ", 6);
     assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 0, &b, NULL), FT_ERR_RANGE);
     ft_free(txt);

@@ -70,39 +70,43 @@ static ft_status ft__parse_pts(const char *text, ft_landmarks *out)
 
     brace = strchr(p, '{');
     if (!brace)
-        return FT_ERR_CORRUPT;
+        return ft__fail(FT_ERR_CORRUPT, "not a .pts file: no '{' before the points");
     /* header */
     {
         const char *np = strstr(p, "n_points:");
         if (np && np < brace) {
             long v = strtol(np + 9, &end, 10);
             if (end == np + 9 || v < 0 || v > 100000)
-                return FT_ERR_CORRUPT;
+                return ft__fail(FT_ERR_CORRUPT, "bad n_points line");
             npoints = (int)v;
         }
     }
     if (npoints != -1 && npoints != FT_NLANDMARKS)
-        return FT_ERR_CORRUPT;
+        return ft__fail(FT_ERR_CORRUPT, "n_points is %d: facetoon reads the %d-point "
+                        "iBUG layout", npoints, FT_NLANDMARKS);
     p = brace + 1;
     for (i = 0; i < FT_NLANDMARKS; i++) {
         double x, y;
         x = strtod(p, &end);
+        if (end != p) {
+            p = end;
+            y = strtod(p, &end);
+        }
         if (end == p)
-            return FT_ERR_CORRUPT;
-        p = end;
-        y = strtod(p, &end);
-        if (end == p)
-            return FT_ERR_CORRUPT;
+            return ft__fail(FT_ERR_CORRUPT, "point %d of %d: not two numbers", i + 1,
+                            FT_NLANDMARKS);
         p = end;
         if (!ft__coord_ok(x) || !ft__coord_ok(y))
-            return FT_ERR_RANGE;
+            return ft__fail(FT_ERR_RANGE, "point %d of %d: not a finite coordinate "
+                            "within +-%.0f", i + 1, FT_NLANDMARKS, (double)FT__COORD_MAX);
         out->pt[i].x = (float)x;
         out->pt[i].y = (float)y;
     }
     while (*p && isspace((unsigned char)*p))
         p++;
     if (*p != '}')
-        return FT_ERR_CORRUPT;
+        return ft__fail(FT_ERR_CORRUPT, "no '}' after %d points (more points, or "
+                        "text after them)", FT_NLANDMARKS);
     return FT_OK;
 }
 
@@ -114,28 +118,38 @@ static ft_status ft__parse_json(const char *text, int face_index,
     int i;
 
     if (!root)
-        return FT_ERR_CORRUPT;
+        return ft__fail(FT_ERR_CORRUPT, "not valid JSON");
     faces = cJSON_GetObjectItemCaseSensitive(root, "faces");
-    if (!cJSON_IsArray(faces))
+    if (!cJSON_IsArray(faces)) {
+        st = ft__fail(FT_ERR_CORRUPT, "no \"faces\" array");
         goto done;
+    }
     if (face_index < 0 || face_index >= cJSON_GetArraySize(faces)) {
-        st = FT_ERR_RANGE;
+        st = ft__fail(FT_ERR_RANGE, "no face %d: the file has %d", face_index,
+                      cJSON_GetArraySize(faces));
         goto done;
     }
     face = cJSON_GetArrayItem(faces, face_index);
     pts = cJSON_GetObjectItemCaseSensitive(face, "points");
-    if (!cJSON_IsArray(pts) || cJSON_GetArraySize(pts) != FT_NLANDMARKS)
+    if (!cJSON_IsArray(pts) || cJSON_GetArraySize(pts) != FT_NLANDMARKS) {
+        st = ft__fail(FT_ERR_CORRUPT, "face %d: \"points\" is not %d [x, y] pairs",
+                      face_index, FT_NLANDMARKS);
         goto done;
+    }
     for (i = 0; i < FT_NLANDMARKS; i++) {
         cJSON *pt = cJSON_GetArrayItem(pts, i), *x, *y;
-        if (!cJSON_IsArray(pt) || cJSON_GetArraySize(pt) != 2)
+        x = cJSON_IsArray(pt) && cJSON_GetArraySize(pt) == 2 ? cJSON_GetArrayItem(pt, 0)
+                                                               : NULL;
+        y = x ? cJSON_GetArrayItem(pt, 1) : NULL;
+        if (!cJSON_IsNumber(x) || !cJSON_IsNumber(y)) {
+            st = ft__fail(FT_ERR_CORRUPT, "face %d, point %d of %d: not [x, y] numbers",
+                          face_index, i + 1, FT_NLANDMARKS);
             goto done;
-        x = cJSON_GetArrayItem(pt, 0);
-        y = cJSON_GetArrayItem(pt, 1);
-        if (!cJSON_IsNumber(x) || !cJSON_IsNumber(y))
-            goto done;
+        }
         if (!ft__coord_ok(x->valuedouble) || !ft__coord_ok(y->valuedouble)) {
-            st = FT_ERR_RANGE;
+            st = ft__fail(FT_ERR_RANGE, "face %d, point %d of %d: not a finite "
+                          "coordinate within +-%.0f", face_index, i + 1, FT_NLANDMARKS,
+                          (double)FT__COORD_MAX);
             goto done;
         }
         out->pt[i].x = (float)x->valuedouble;
@@ -147,7 +161,9 @@ static ft_status ft__parse_json(const char *text, int face_index,
         for (i = 0; i < 4; i++) {
             cJSON *e = cJSON_GetArrayItem(b, i);
             if (!cJSON_IsNumber(e) || !ft__box_ok(e->valuedouble)) {
-                st = FT_ERR_RANGE;
+                st = ft__fail(FT_ERR_RANGE, "face %d: \"box\" value %d is not a "
+                              "finite number within +-%.0f", face_index, i + 1,
+                              2.0 * FT__COORD_MAX);
                 goto done;
             }
             v[i] = e->valuedouble;
@@ -180,7 +196,7 @@ static ft_status ft__landmarks_parse_impl(const char *buf, size_t len, int face_
     if (len > FT_LANDMARKS_MAX_BYTES)
         return FT_ERR_TOO_LARGE;
     if (memchr(buf, '\0', len))
-        return FT_ERR_CORRUPT;
+        return ft__fail(FT_ERR_CORRUPT, "not a text file (a NUL byte)");
     text = ft__malloc(len + 1);
     if (!text)
         return FT_ERR_NOMEM;
@@ -191,7 +207,9 @@ static ft_status ft__landmarks_parse_impl(const char *buf, size_t len, int face_
     if (*p == '{' || *p == '[') {
         st = ft__parse_json(text, face_index, &tmp, box);
     } else {
-        st = face_index == 0 ? ft__parse_pts(text, &tmp) : FT_ERR_RANGE;
+        st = face_index == 0 ? ft__parse_pts(text, &tmp)
+                             : ft__fail(FT_ERR_RANGE, "no face %d: a .pts file holds "
+                                        "one face", face_index);
         if (st == FT_OK && box)
             *box = ft_landmarks_bbox(&tmp);
     }
