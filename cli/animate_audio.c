@@ -21,10 +21,10 @@ static int ft__load_audio(const char *path, ft_audio *a)
         st = ft_av_read_audio(path, a);
         if (st == FT_OK && a->frames == 0) {
             ft_audio_free(a);
-            return ft_cli_fail(path, "not a sound file (%s)", detail);
+            return ft_cli_fail(path, "no sound in it");
         }
         if (st != FT_OK)
-            return ft_cli_fail(path, "not a sound file (%s)", detail);
+            return ft_cli_fail(path, "not a sound file libsndfile or FFmpeg reads");
     }
     if (st != FT_OK)
         return ft_cli_fail(path, "%s", detail[0] ? detail : ft_strerror(st));

@@ -1,10 +1,12 @@
 /* `facetoon landmarks` end to end on data/astronaut.png (skipped when the
  * photo or the built tool is absent): .pts on stdout, JSON file, --box,
- * --from, --draw, and the errors for a box outside the image and for a
- * corrupt or truncated model. */
+ * --from, --draw, and the errors for a box outside the image, for a
+ * corrupt or truncated model and for a training folder without usable faces. */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include "ft_test.h"
 
@@ -148,6 +150,30 @@ static void test_errors(void **state)
     assert_int_equal(run("'%s' train-shape --data /nonexistent -o x.ftsm --cascade-chroma 1025",
                          FT_CLI), 2);
     assert_non_null(strstr(g_out, "--cascade-chroma must be 0..1024"));
+    /* a training folder without usable faces: the reason, one line */
+    assert_int_equal(run("'%s' train-shape --data /nonexistent -o x.ftsm", FT_CLI), 1);
+    assert_non_null(strstr(g_out, "cannot open training folder /nonexistent: No such file"));
+    {
+        char dir[600], path[700];
+        snprintf(dir, sizeof dir, "%s/trainbad", ft_test_tmpdir());
+        mkdir(dir, 0755);
+        snprintf(path, sizeof path, "%s/a.pts", dir);
+        f = fopen(path, "w");
+        assert_non_null(f);
+        fputs("version: 1\nn_points: 68\n{\n1 2\n}\n", f);
+        fclose(f);
+        snprintf(path, sizeof path, "%s/a.png", dir);
+        f = fopen(path, "w");
+        assert_non_null(f);
+        fclose(f);
+        assert_int_equal(run("'%s' train-shape --data '%s' -o '%s/x.ftsm'", FT_CLI, dir,
+                             dir), 1);
+        printf("# %s", g_out);
+        assert_non_null(strstr(g_out, "1 .pts unreadable, first a.pts: point 2 of 68"));
+        assert_null(strchr(strchr(g_out, '\n') + 1, '\n'));
+        snprintf(path, sizeof path, "%s/x.ftsm", dir);
+        assert_int_equal(access(path, F_OK), -1);
+    }
     assert_int_equal(run("'%s' train-shape --help", FT_CLI), 0);
     assert_non_null(strstr(g_out, "--pts-origin N"));
     assert_non_null(strstr(g_out, "--no-chroma"));

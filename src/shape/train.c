@@ -3,6 +3,7 @@
  * pyramid level (1D normal gradient profiles on the contour, 2D
  * gradient-orientation patches inside the face), mean + inverse covariance. */
 #include <dirent.h>
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -199,11 +200,14 @@ static ft_status ft__list_faces(const char *dir, int max_faces,
     DIR *d = opendir(dir);
     struct dirent *e;
     ft__face_rec *f = NULL;
-    int n = 0, capn = 0;
+    int n = 0, capn = 0, nbad = 0, nlone = 0;
+    char bad[160] = "";   /* the first unreadable .pts and why */
+    ft_status st;
     *out = NULL;
     *nout = 0;
     if (!d) {
-        ft__set_detail(detail, cap, "cannot open training folder %s", dir);
+        ft__set_detail(detail, cap, "cannot open training folder %s: %s", dir,
+                       strerror(errno));
         return FT_ERR_IO;
     }
     while ((e = readdir(d)) != NULL) {
@@ -223,12 +227,23 @@ static ft_status ft__list_faces(const char *dir, int max_faces,
         memcpy(base, e->d_name, len - 4);
         base[len - 4] = '\0';
         pts_path = ft__join(dir, base, ".pts");
-        if (!pts_path || ft_landmarks_load(pts_path, 0, &lm, NULL) != FT_OK) {
-            ft__free(pts_path);
+        if (!pts_path) {
+            ft__free(base);
+            goto nomem;
+        }
+        st = ft_landmarks_load(pts_path, 0, &lm, NULL);
+        ft__free(pts_path);
+        if (st == FT_ERR_NOMEM) {
+            ft__free(base);
+            goto nomem;
+        }
+        if (st != FT_OK) {
+            /* not a face to train on; said when no face is left */
+            if (nbad++ == 0)
+                snprintf(bad, sizeof bad, "%s: %s", e->d_name, ft_last_error());
             ft__free(base);
             continue;
         }
-        ft__free(pts_path);
         for (k = 0; k < sizeof exts / sizeof exts[0] && !img; k++) {
             FILE *fp;
             img = ft__join(dir, base, exts[k]);
@@ -240,6 +255,7 @@ static ft_status ft__list_faces(const char *dir, int max_faces,
             }
         }
         if (!img) {
+            nlone++;
             ft__free(base);
             continue;
         }
@@ -266,7 +282,14 @@ static ft_status ft__list_faces(const char *dir, int max_faces,
     closedir(d);
     if (n == 0) {
         ft__free(f);
-        ft__set_detail(detail, cap, "no NAME.pts with NAME.jpg/.png in %s", dir);
+        if (nbad)
+            ft__set_detail(detail, cap, "no usable NAME.pts with NAME.jpg/.png in %s "
+                           "(%d .pts unreadable, first %s)", dir, nbad, bad);
+        else if (nlone)
+            ft__set_detail(detail, cap, "no NAME.pts with NAME.jpg/.png in %s "
+                           "(%d .pts without an image)", dir, nlone);
+        else
+            ft__set_detail(detail, cap, "no NAME.pts with NAME.jpg/.png in %s", dir);
         return FT_ERR_EMPTY;
     }
     qsort(f, (size_t)n, sizeof *f, ft__cmp_name);
