@@ -1,5 +1,6 @@
 /* Safe output files (facetoon/output.h, ft_write_file_atomic): devices and
- * FIFOs are written, never renamed over; umask and kept modes; 255-byte
+ * FIFOs are written, never renamed over; umask and kept modes; symlinks
+ * kept, their targets replaced; 255-byte
  * names; the signal-safe removal of temporaries; stale temporaries. */
 #define _GNU_SOURCE
 #include "ft_test.h"
@@ -54,6 +55,70 @@ static void test_replaced_file_keeps_mode(void **state)
     assert_int_equal(ft_write_file_atomic(p, "x", 1), FT_OK);
     assert_int_equal(stat(p, &sb), 0);
     assert_int_equal(sb.st_mode & 0777, 0640);
+}
+
+/* A symlink to an existing file or folder: the target is replaced, the
+ * link stays a link (the temporary goes next to the target); a dangling
+ * link is replaced by the file. */
+static void test_symlink_target_replaced(void **state)
+{
+    char dir[512], target[600], link[512], fdir[600], flink[512], f0[700];
+    char buf[16] = "";
+    struct stat sb;
+    ft_output *o = NULL;
+    FILE *fp;
+    (void)state;
+    ft_test_tmp_path(dir, sizeof dir, "elsewhere");
+    mkdir(dir, 0755);
+    snprintf(target, sizeof target, "%s/real.txt", dir);
+    fp = fopen(target, "w");
+    assert_non_null(fp);
+    fputs("old", fp);
+    fclose(fp);
+    assert_int_equal(chmod(target, 0640), 0);
+    ft_test_tmp_path(link, sizeof link, "link.txt");
+    unlink(link);
+    assert_int_equal(symlink(target, link), 0);
+    assert_int_equal(ft_write_file_atomic(link, "new", 3), FT_OK);
+    assert_int_equal(lstat(link, &sb), 0);
+    assert_true(S_ISLNK(sb.st_mode));
+    assert_int_equal(stat(target, &sb), 0);
+    assert_int_equal(sb.st_mode & 0777, 0640);
+    fp = fopen(target, "r");
+    assert_non_null(fp);
+    assert_non_null(fgets(buf, sizeof buf, fp));
+    fclose(fp);
+    assert_string_equal(buf, "new");
+    /* a folder of frames behind a link */
+    snprintf(fdir, sizeof fdir, "%s/frames", dir);
+    mkdir(fdir, 0755);
+    ft_test_tmp_path(flink, sizeof flink, "flink");
+    unlink(flink);
+    assert_int_equal(symlink(fdir, flink), 0);
+    assert_int_equal(ft_output_open(flink, FT_OUTPUT_FOLDER, &o), FT_OK);
+    snprintf(f0, sizeof f0, "%s/frame_00000.png", ft_output_temp_path(o));
+    fp = fopen(f0, "w");
+    assert_non_null(fp);
+    fclose(fp);
+    ft_output_set_frames(o, 1);
+    assert_int_equal(ft_output_commit(o), FT_OK);
+    assert_int_equal(lstat(flink, &sb), 0);
+    assert_true(S_ISLNK(sb.st_mode));
+    snprintf(f0, sizeof f0, "%s/frame_00000.png", fdir);
+    assert_int_equal(access(f0, F_OK), 0);
+    /* dangling: the path becomes the file */
+    unlink(link);
+    assert_int_equal(symlink("nowhere/x.txt", link), 0);
+    assert_int_equal(ft_write_file_atomic(link, "n", 1), FT_OK);
+    assert_int_equal(lstat(link, &sb), 0);
+    assert_true(S_ISREG(sb.st_mode));
+    unlink(link);
+    unlink(flink);
+    unlink(f0);
+    rmdir(fdir);
+    unlink(target);
+    rmdir(dir);
+    assert_int_equal(ft_test_temps_left(), 0);
 }
 
 static void test_long_name(void **state)
@@ -272,6 +337,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_new_file_honours_umask),
         cmocka_unit_test(test_replaced_file_keeps_mode),
+        cmocka_unit_test(test_symlink_target_replaced),
         cmocka_unit_test(test_long_name),
         cmocka_unit_test(test_fifo_written_not_replaced),
         cmocka_unit_test(test_device_written_not_replaced),

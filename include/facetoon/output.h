@@ -8,6 +8,9 @@
  *    on ft_output_commit: the path never holds a partial file.
  *  - A new file gets 0666 minus the umask; a replaced file keeps its mode
  *    (and, when the process may, its owner).
+ *  - A symlink to an existing file or folder stays a link: its target is
+ *    what is replaced (the temporary is made next to the target). A
+ *    dangling link is replaced by the new file.
  *  - "-" is stdout; an existing character device or FIFO (/dev/null, a
  *    named pipe) is opened and written directly, never renamed over; any
  *    other non-regular path (block device, socket, a folder for a file) is
@@ -55,7 +58,8 @@ FT_API int ft_output_fd(const ft_output *o);
 FT_API const char *ft_output_temp_path(const ft_output *o);
 /* 1 when the output is written directly (stdout, device, FIFO). */
 FT_API int ft_output_is_direct(const ft_output *o);
-/* Write all of buf (retries short writes). FT_ERR_IO with errno kept. */
+/* Write all of buf (retries short writes). FT_ERR_IO with errno kept and
+ * ft_last_error() "cannot write <path>: <reason>" (the path as given). */
 FT_API FT_NODISCARD ft_status ft_output_write(ft_output *o, const void *buf,
                                               size_t len);
 /* FOLDER outputs: frames frame_00000.png .. frame_<n-1> now exist in the

@@ -9,6 +9,7 @@
 #include <stdarg.h>
 #include <stdatomic.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
@@ -43,9 +44,17 @@ struct ft_output {
     gid_t gid;
     int slot;             /* registry slot, -1 when none */
     int nframes;
-    char *path;           /* the destination */
+    char *path;           /* the destination as named (messages) */
+    char *dest;           /* a symlink's resolved target, renamed over in
+                             its place (the link is kept); NULL: path */
     char *tmp;            /* temporary file / folder, NULL when direct */
 };
+
+/* The path renamed over: a symlink's target, else the path itself. */
+static const char *ft__dest(const ft_output *o)
+{
+    return o->dest ? o->dest : o->path;
+}
 
 static void ft__detail(char *d, size_t cap, const char *fmt, ...)
 #if defined(__GNUC__)
@@ -255,6 +264,7 @@ static int ft__make_temp(const char *dir, int folder, char **tmpp, int *fdp)
 static void ft__free_output(ft_output *o)
 {
     ft__free(o->path);
+    ft__free(o->dest);
     ft__free(o->tmp);
     ft__free(o);
 }
@@ -263,7 +273,7 @@ static ft_status ft__output_open_d(const char *path, ft_output_kind kind,
                          ft_output **out, char *detail, size_t cap)
 {
     ft_output *o;
-    struct stat sb;
+    struct stat sb, lsb;
     char *dir;
     int folder = kind == FT_OUTPUT_FOLDER;
 
@@ -334,8 +344,28 @@ static ft_status ft__output_open_d(const char *path, ft_output_kind kind,
         o->mode = sb.st_mode & 07777;
         o->uid = sb.st_uid;
         o->gid = sb.st_gid;
+        /* a symlink to the file (or folder): its target is replaced, the
+         * link stays (the temporary goes next to the target, for the
+         * rename) */
+        if (lstat(o->path, &lsb) == 0 && S_ISLNK(lsb.st_mode)) {
+            char *real = realpath(o->path, NULL);
+            int e = errno;
+            if (real) {
+                o->dest = ft__strdup(real);
+                free(real);
+                e = ENOMEM;
+            }
+            if (!o->dest) {
+                ft__free_output(o);
+                if (e == ENOMEM)
+                    return FT_ERR_NOMEM;
+                ft__detail(detail, cap, "cannot resolve the link %s: %s", path,
+                           strerror(e));
+                return FT_ERR_IO;
+            }
+        }
     }
-    dir = ft__dirname(o->path);
+    dir = ft__dirname(ft__dest(o));
     if (!dir) {
         ft__free_output(o);
         return FT_ERR_NOMEM;
@@ -430,12 +460,15 @@ static ft_status ft__output_write_impl(ft_output *o, const void *buf, size_t len
         ssize_t n = write(o->fd, p, len);
         if (n < 0) {
             char detail[FT__ERR_CAP];
-            if (errno == EINTR)
+            int e = errno;
+            if (e == EINTR)
                 continue;
             /* the destination's name, not the temporary one's */
             ft__detail(detail, sizeof detail, "cannot write %s: %s",
-                       o->is_stdout ? "standard output" : o->path, strerror(errno));
-            return ft__fail_detail(FT_ERR_IO, detail);
+                       o->is_stdout ? "standard output" : o->path, strerror(e));
+            ft__fail_detail(FT_ERR_IO, detail);
+            errno = e; /* kept for the caller */
+            return FT_ERR_IO;
         }
         p += n;
         len -= (size_t)n;
@@ -515,10 +548,10 @@ static ft_status ft__output_commit_d(ft_output *o, char *detail, size_t cap)
         if (stat(o->path, &sb) == 0)
             chmod(o->tmp, sb.st_mode & 07777);
         /* move the earlier frame set aside */
-        char *dir = ft__dirname(o->path);
+        char *dir = ft__dirname(ft__dest(o));
         int fd = -1;
         if (!dir || !ft__make_temp(dir, 1, &aside, &fd) || rmdir(aside) != 0 ||
-            rename(o->path, aside) != 0) {
+            rename(ft__dest(o), aside) != 0) {
             e = errno;
             ft__detail(detail, cap, "cannot replace folder %s: %s", o->path,
                        strerror(e));
@@ -533,12 +566,12 @@ static ft_status ft__output_commit_d(ft_output *o, char *detail, size_t cap)
      * leave the temporary behind, never remove the final file. */
     ft__unregister(o->slot);
     o->slot = -1;
-    if (rename(o->tmp, o->path) != 0) {
+    if (rename(o->tmp, ft__dest(o)) != 0) {
         e = errno;
         ft__detail(detail, cap, "cannot rename to %s: %s", o->path,
                    strerror(e));
         if (aside)
-            rename(aside, o->path);
+            rename(aside, ft__dest(o));
         ft__free(aside);
         ft_output_abort(o);
         return FT_ERR_IO;
