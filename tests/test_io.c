@@ -482,6 +482,10 @@ static void test_files_atomic(void **state)
     }
     /* reading */
     assert_int_equal(ft_image_load("/nonexistent/x.png", NULL, &b), FT_ERR_IO);
+    assert_string_equal(ft_last_error(), "cannot open /nonexistent/x.png: No such file or directory");
+    /* a folder opens but does not read */
+    assert_int_equal(ft_image_load(ft_test_tmpdir(), NULL, &b), FT_ERR_IO);
+    assert_non_null(strstr(ft_last_error(), "Is a directory"));
     snprintf(named, sizeof named, "%s/empty.png", dir);
     assert_int_equal(ft_write_file_atomic(named, "", 0), FT_OK);
     assert_int_equal(ft_image_load(named, NULL, &b), FT_ERR_EMPTY);

@@ -94,7 +94,7 @@ static ft_status ft__read_file_impl(const char *path, size_t max_bytes, uint8_t 
     *lenp = 0;
     f = strcmp(path, "-") == 0 ? stdin : fopen(path, "rb");
     if (!f)
-        return FT_ERR_IO;
+        return ft__fail(FT_ERR_IO, "cannot open %s: %s", path, strerror(errno));
     for (;;) {
         size_t n;
         if (len == cap) {
@@ -121,12 +121,13 @@ static ft_status ft__read_file_impl(const char *path, size_t max_bytes, uint8_t 
         n = fread(buf + len, 1, cap - len, f);
         len += n;
         if (n == 0) {
-            int err = ferror(f);
-            if (f != stdin)
+            int err = ferror(f), e = errno, in = f == stdin;
+            if (!in)
                 fclose(f);
             if (err) {
                 ft__free(buf);
-                return FT_ERR_IO;
+                return ft__fail(FT_ERR_IO, "cannot read %s: %s",
+                                in ? "standard input" : path, strerror(e));
             }
             break;
         }
