@@ -91,6 +91,15 @@ def _c_detail(buf):
     return ffi.string(buf).decode("utf-8", "replace")
 
 
+def _file_error(code, func, cpath):
+    """_error for a call on the file cpath, with the library's detail
+    ("cannot open x.png: No such file or directory"); the path is named
+    once."""
+    detail = _c_detail(_lib().ft_last_error())
+    path = os.fsdecode(cpath)
+    return _error(code, detail, func if path in detail else "%s: %s" % (func, path))
+
+
 # --------------------------------------------------------------------------
 # The library, the shared detector and shape model
 # --------------------------------------------------------------------------
@@ -321,14 +330,14 @@ def load_image(path, max_pixels=0):
     out = ffi.new("ft_image **")
     st = lib.ft_image_load(cpath, lo, out)
     if st != 0:
-        raise _error(st, "", "facetoon.load_image: %s" % os.fsdecode(cpath))
+        raise _file_error(st, "facetoon.load_image", cpath)
     img = out[0]
     try:
         if img.channels != 3:
             rgb = ffi.new("ft_image **")
             st = lib.ft_image_convert(img, 3, rgb)
             if st != 0:
-                raise _error(st, "", "facetoon.load_image: %s" % os.fsdecode(cpath))
+                raise _file_error(st, "facetoon.load_image", cpath)
             lib.ft_image_destroy(img)
             img = rgb[0]
         return _to_array(img)
@@ -348,7 +357,7 @@ def save_image(rgb, path, quality=92):
         st = lib.ft_image_save_png(img, cpath)
     del keep
     if st != 0:
-        raise _error(st, "", "facetoon.save_image: %s" % os.fsdecode(cpath))
+        raise _file_error(st, "facetoon.save_image", cpath)
 
 
 # --------------------------------------------------------------------------
@@ -603,7 +612,7 @@ def _timeline(expr, duration, fps, blink, seed, timeline):
     # Neutral -> expr -> hold -> neutral: the timeline of `facetoon animate`.
     st = lib.ft_timeline_create_default(_mix(expr), duration, fps, 0, 1 if blink else 0, out)
     if st != 0:
-        raise _error(st, "", "facetoon.animate: timeline")
+        raise _error(st, _c_detail(lib.ft_last_error()), "facetoon.animate: timeline")
     tl = ffi.gc(out[0], lib.ft_timeline_destroy)
     lib.ft_timeline_set_seed(tl, seed)
     return tl

@@ -158,7 +158,10 @@ def test_library_errors_carry_status_and_detail(tmp_path):
     with pytest.raises(facetoon.FileError) as e:
         facetoon.load_image(tmp_path / "missing.png")
     assert e.value.status == "FT_ERR_IO" and isinstance(e.value, OSError)
-    assert "missing.png" in str(e.value) and "[FT_ERR_IO]" in str(e.value)
+    assert "missing.png" in str(e.value) and "[FT_ERR_IO" in str(e.value)
+    # the library's reason, the path once
+    assert "No such file or directory" in str(e.value)
+    assert str(e.value).count("missing.png") == 1
     junk = tmp_path / "junk.png"
     junk.write_bytes(b"\x89PNG\r\n\x1a\n" + b"\0" * 40)
     with pytest.raises(facetoon.FileError) as e:
