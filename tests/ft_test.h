@@ -205,6 +205,16 @@ static inline void ft_test_tmp_path(char *buf, size_t cap, const char *name)
     snprintf(buf, cap, "%s/%s", ft_test_tmpdir(), name);
 }
 
+/* Write text (NULL: nothing, an empty file) to path, replacing it. */
+static inline void ft_test_write_text(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    if (text)
+        fputs(text, f);
+    assert_int_equal(fclose(f), 0);
+}
+
 /* Entries of the test folder whose name holds ".facetoon-" (the
  * temporaries of an output being written). */
 static inline int ft_test_temps_left(void)

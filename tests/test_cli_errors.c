@@ -28,14 +28,6 @@ static int cli(const char *fmt, ...)
     return rc;
 }
 
-static void write_text(const char *path, const char *text)
-{
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    fputs(text, f);
-    fclose(f);
-}
-
 static void test_inputs(void **state)
 {
     char gif[600];
@@ -62,15 +54,15 @@ static void test_timelines(void **state)
     (void)state;
     ft_test_tmp_path(tl, sizeof tl, "t.json");
     ft_test_tmp_path(gif, sizeof gif, "t.gif");
-    write_text(tl, "{\"duration\": 2, \"keyframes\": [{\"t\": 1}, {\"t\": 0.5}]}");
+    ft_test_write_text(tl, "{\"duration\": 2, \"keyframes\": [{\"t\": 1}, {\"t\": 0.5}]}");
     assert_int_equal(cli("animate %s --timeline '%s' -o '%s' -q", ASTRONAUT, tl, gif), 1);
     assert_non_null(strstr(err, "keyframe 1"));
     assert_non_null(strstr(err, "time order"));
-    write_text(tl, "{\"duration\": 2, \"keyframes\": [{\"t\": 0}, {\"t\": 1}, {\"t\": 1}]}");
+    ft_test_write_text(tl, "{\"duration\": 2, \"keyframes\": [{\"t\": 0}, {\"t\": 1}, {\"t\": 1}]}");
     assert_int_equal(cli("animate %s --timeline '%s' -o '%s' -q", ASTRONAUT, tl, gif), 1);
     assert_non_null(strstr(err, "keyframe 2"));
     assert_non_null(strstr(err, "repeats"));
-    write_text(tl, "{\"duration\": 2, \"keyframes\": [{\"t\": 0}]} trailing");
+    ft_test_write_text(tl, "{\"duration\": 2, \"keyframes\": [{\"t\": 0}]} trailing");
     assert_int_equal(cli("animate %s --timeline '%s' -o '%s' -q", ASTRONAUT, tl, gif), 1);
     assert_non_null(strstr(err, "after the timeline"));
     f = fopen(tl, "w");
@@ -117,7 +109,7 @@ static void test_points(void **state)
         moved = lm;
         moved.pt[40].y = 700; /* point 41 far below the 512 x 512 photo */
         assert_int_equal(ft_landmarks_format_pts(&moved, &text), FT_OK);
-        write_text(pts, text);
+        ft_test_write_text(pts, text);
         free(text);
         assert_int_equal(cli("animate %s --points '%s' -o '%s' -q", ASTRONAUT, pts, gif), 1);
         assert_non_null(strstr(err, "point 41"));
@@ -127,7 +119,7 @@ static void test_points(void **state)
         moved = lm;
         moved.pt[8].y = 530;
         assert_int_equal(ft_landmarks_format_pts(&moved, &text), FT_OK);
-        write_text(pts, text);
+        ft_test_write_text(pts, text);
         free(text);
         assert_int_equal(cli("render %s --points '%s' -o '%s/p.png' --size 64", ASTRONAUT,
                              pts, ft_test_tmpdir()), 0);
@@ -206,7 +198,7 @@ static void test_working_size_cap(void **state)
         lm.pt[i].y = (float)((lm.pt[i].y + 0.5) * 5 - 0.5);
     }
     assert_int_equal(ft_landmarks_format_pts(&lm, &text), FT_OK);
-    write_text(pts, text);
+    ft_test_write_text(pts, text);
     free(text);
     assert_int_equal(cli("render '%s' --points '%s' -o '%s' --style photo", big, pts, png), 0);
     assert_int_equal(ft_image_load(png, NULL, &o), FT_OK);

@@ -71,10 +71,7 @@ static void test_symlink_target_replaced(void **state)
     ft_test_tmp_path(dir, sizeof dir, "elsewhere");
     mkdir(dir, 0755);
     snprintf(target, sizeof target, "%s/real.txt", dir);
-    fp = fopen(target, "w");
-    assert_non_null(fp);
-    fputs("old", fp);
-    fclose(fp);
+    ft_test_write_text(target, "old");
     assert_int_equal(chmod(target, 0640), 0);
     ft_test_tmp_path(link, sizeof link, "link.txt");
     unlink(link);
@@ -97,9 +94,7 @@ static void test_symlink_target_replaced(void **state)
     assert_int_equal(symlink(fdir, flink), 0);
     assert_int_equal(ft_output_open(flink, FT_OUTPUT_FOLDER, &o), FT_OK);
     snprintf(f0, sizeof f0, "%s/frame_00000.png", ft_output_temp_path(o));
-    fp = fopen(f0, "w");
-    assert_non_null(fp);
-    fclose(fp);
+    ft_test_write_text(f0, NULL);
     ft_output_set_frames(o, 1);
     assert_int_equal(ft_output_commit(o), FT_OK);
     assert_int_equal(lstat(flink, &sb), 0);

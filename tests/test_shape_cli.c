@@ -158,14 +158,9 @@ static void test_errors(void **state)
         snprintf(dir, sizeof dir, "%s/trainbad", ft_test_tmpdir());
         mkdir(dir, 0755);
         snprintf(path, sizeof path, "%s/a.pts", dir);
-        f = fopen(path, "w");
-        assert_non_null(f);
-        fputs("version: 1\nn_points: 68\n{\n1 2\n}\n", f);
-        fclose(f);
+        ft_test_write_text(path, "version: 1\nn_points: 68\n{\n1 2\n}\n");
         snprintf(path, sizeof path, "%s/a.png", dir);
-        f = fopen(path, "w");
-        assert_non_null(f);
-        fclose(f);
+        ft_test_write_text(path, NULL);
         assert_int_equal(run("'%s' train-shape --data '%s' -o '%s/x.ftsm'", FT_CLI, dir,
                              dir), 1);
         printf("# %s", g_out);
