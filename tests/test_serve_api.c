@@ -5,6 +5,8 @@
 #include <cjson/cJSON.h>
 #include <gif_lib.h>
 #include <pthread.h>
+#include <signal.h>
+#include <sys/resource.h>
 
 #include "ft_test_serve.h"
 
@@ -641,6 +643,41 @@ static void test_command_line(void **state)
     assert_null(strstr(ft_test_server_log(&g_srv), "warning"));
 }
 
+/* An export the server cannot write (its file size limit, as a full disk
+ * would be): 500 with the reason, and the server's private folder not
+ * named. The limit is set for the server alone (inherited at its start). */
+static void test_export_write_failure(void **state)
+{
+    ft_test_server s;
+    ft_test_http h;
+    struct rlimit old, rl;
+    char path[300], *id;
+    void (*prev)(int);
+    (void)state;
+    assert_int_equal(getrlimit(RLIMIT_FSIZE, &old), 0);
+    rl = old;
+    rl.rlim_cur = 4096;
+    prev = signal(SIGXFSZ, SIG_IGN); /* a write past the limit fails: EFBIG */
+    assert_int_equal(setrlimit(RLIMIT_FSIZE, &rl), 0);
+    assert_int_equal(ft_test_server_start(&s, NULL), 0);
+    assert_int_equal(setrlimit(RLIMIT_FSIZE, &old), 0);
+    signal(SIGXFSZ, prev);
+    id = ft__upload(&s, NULL);
+    snprintf(path, sizeof path, "api/faces/%s/export.gif?duration=1&fps=10", id);
+    assert_int_equal(ft_test_http_do(&s, "GET", path, NULL, 0, &h), 0);
+    printf("# %ld %.*s\n", h.status, (int)h.len, h.body ? (const char *)h.body : "");
+    ft__assert_error(&h, 500, "cannot write the export file: File too large");
+    assert_null(strstr((const char *)h.body, "facetoon-serve-"));
+    ft_test_http_free(&h);
+    /* the server goes on serving */
+    snprintf(path, sizeof path, "api/faces/%s/frame.jpg?t=0.1", id);
+    assert_int_equal(ft_test_http_do(&s, "GET", path, NULL, 0, &h), 0);
+    assert_int_equal(h.status, 200);
+    ft_test_http_free(&h);
+    free(id);
+    assert_int_equal(ft_test_server_stop(&s), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -653,6 +690,7 @@ int main(void)
         cmocka_unit_test(test_frame_errors),
         cmocka_unit_test(test_landmarks),
         cmocka_unit_test(test_exports),
+        cmocka_unit_test(test_export_write_failure),
         cmocka_unit_test(test_delete),
         cmocka_unit_test(test_lru_eviction),
         cmocka_unit_test(test_busy_and_limits),

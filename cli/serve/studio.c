@@ -327,6 +327,19 @@ int ft_srv_face_fork(const ft_srv_face *f, const ft_srv_env *env,
     return 0;
 }
 
+/* detail with the server's own file name (path) put as "the export file":
+ * the private folder is nobody's business (a full disk still says so) */
+static void ft__hide_path(char *detail, const char *path)
+{
+    static const char word[] = "the export file";
+    size_t pl = strlen(path), wl = sizeof word - 1;
+    char *p = strstr(detail, path);
+    if (!p || pl < wl)
+        return;
+    memcpy(p, word, wl);
+    memmove(p + wl, p + pl, strlen(p + pl) + 1);
+}
+
 int ft_srv_export_run(ft_pipeline *pl, const ft_srv_env *env,
                       const ft_srv_export *ex, ft_anim_format fmt,
                       ft_srv_cancel_fn cancelled, void *user, uint8_t **buf,
@@ -370,6 +383,7 @@ int ft_srv_export_run(ft_pipeline *pl, const ft_srv_env *env,
     if (st != FT_OK) {
         char detail[200];
         snprintf(detail, sizeof detail, "%s", ft__detail(pl, st));
+        ft__hide_path(detail, path);
         ft_pipeline_destroy(pl);
         unlink(path);
         if (st == FT_ERR_CANCELLED && w.why == 2)
