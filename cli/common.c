@@ -1,4 +1,5 @@
 #define _GNU_SOURCE
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -149,7 +150,8 @@ int ft_cli_parse_int(const char *s, long lo, long hi, long *out)
 {
     char *end;
     long v;
-    if (!s || !*s)
+    /* strtol / strtod skip leading blanks: " 5" is refused as "5 " is */
+    if (!s || !*s || isspace((unsigned char)*s))
         return 0;
     errno = 0;
     v = strtol(s, &end, 10);
@@ -163,7 +165,8 @@ int ft_cli_parse_float(const char *s, double lo, double hi, double *out)
 {
     char *end;
     double v;
-    if (!s || !*s)
+    /* strtol / strtod skip leading blanks: " 5" is refused as "5 " is */
+    if (!s || !*s || isspace((unsigned char)*s))
         return 0;
     errno = 0;
     v = strtod(s, &end);
