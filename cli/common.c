@@ -32,10 +32,12 @@ void ft_cli_capture_end(void)
     ft__capture.buf = NULL;
 }
 
-/* 1 when msg names what inside it ("cannot write <what>: ...") */
+/* 1 when msg is a library's "cannot <verb> <what>: <reason>" */
 static int ft__names(const char *msg, const char *what, size_t wl)
 {
     const char *p;
+    if (strncmp(msg, "cannot ", 7) != 0)
+        return 0;
     for (p = strstr(msg, what); p; p = strstr(p + 1, what))
         if (p > msg && p[-1] == ' ' && p[wl] == ':')
             return 1;
