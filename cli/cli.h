@@ -33,10 +33,12 @@ void ft_cli_capture_begin(char *buf, size_t cap, const char *subject);
 void ft_cli_capture_end(void);
 /* Same for a status code. */
 int ft_cli_fail_status(const char *what, ft_status st);
-/* The same for a file being written: the library's detail (ft_last_error:
- * "cannot write x.png: No space left on device"), since the path need not
- * exist yet and what it is says nothing. */
-int ft_cli_fail_write(const char *what, ft_status st);
+/* The same with the library's detail as it is (ft_last_error: "cannot
+ * write x.png: No space left on device", "point 3 of 68: not two
+ * numbers"), else the status's text: for a file being written (the path
+ * need not exist yet, so what it is says nothing), and what
+ * ft_cli_fail_status gives once its checks of an input path are done. */
+int ft_cli_fail_detail(const char *what, ft_status st);
 /* "facetoon: <cmd>: <reason> (see 'facetoon <cmd> --help')"; returns
  * FT_EXIT_USAGE. */
 int ft_cli_usage(const char *cmd, const char *fmt, ...)

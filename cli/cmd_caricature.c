@@ -120,7 +120,7 @@ int ft_cmd_caricature(int argc, char **argv)
     }
     st = jpeg ? ft_image_save_jpeg(styled, 92, outp) : ft_image_save_png(styled, outp);
     if (st != FT_OK) {
-        rc = ft_cli_fail_write(outp, st);
+        rc = ft_cli_fail_detail(outp, st);
         goto done;
     }
     if (points_out) {
@@ -128,7 +128,7 @@ int ft_cmd_caricature(int argc, char **argv)
         if (st == FT_OK)
             st = ft_write_file_atomic(points_out, text, strlen(text));
         if (st != FT_OK) {
-            rc = ft_cli_fail_write(points_out, st);
+            rc = ft_cli_fail_detail(points_out, st);
             goto done;
         }
     }

@@ -335,7 +335,7 @@ int ft_cmd_landmarks(int argc, char **argv)
     if (outp) {
         st = ft_write_file_atomic(outp, text, strlen(text));
         if (st != FT_OK) {
-            rc = ft_cli_fail_write(outp, st);
+            rc = ft_cli_fail_detail(outp, st);
             goto done;
         }
     } else {
@@ -348,7 +348,7 @@ int ft_cmd_landmarks(int argc, char **argv)
     if (draw) {
         st = ft__draw(img, lms, boxes, nout, draw);
         if (st != FT_OK) {
-            rc = ft_cli_fail_write(draw, st);
+            rc = ft_cli_fail_detail(draw, st);
             goto done;
         }
     }

@@ -274,18 +274,18 @@ int ft_cmd_train_shape(int argc, char **argv)
                                      "not with --no-components or --no-ert");
         st = ft_shape_model_load(from, &base);
         if (st != FT_OK)
-            return ft_cli_fail(from, "%s", ft_last_error());
+            return ft_cli_fail_detail(from, st);
         st = ft_shape_train_components(data, &to, base, &m);
         ft_shape_model_destroy(base);
     } else {
         st = ft_shape_train(data, &to, &m);
     }
     if (st != FT_OK) /* the detail says it all ("no NAME.pts ... in DIR") */
-        return ft_cli_fail(cmd, "%s", ft_last_error());
+        return ft_cli_fail_detail(cmd, st);
     st = ft_shape_model_save(m, outp);
     if (st != FT_OK) {
         ft_shape_model_destroy(m);
-        return ft_cli_fail_write(outp, st);
+        return ft_cli_fail_detail(outp, st);
     }
     clock_gettime(CLOCK_MONOTONIC, &w1);
     ft_shape_model_get_info(m, &info);

@@ -94,7 +94,7 @@ int ft_cli_fail(const char *what, const char *fmt, ...)
     return FT_EXIT_FAIL;
 }
 
-int ft_cli_fail_write(const char *what, ft_status st)
+int ft_cli_fail_detail(const char *what, ft_status st)
 {
     const char *d = ft_last_error();
     return ft_cli_fail(what, "%s", d && *d ? d : ft_strerror(st));
@@ -121,9 +121,7 @@ int ft_cli_fail_status(const char *what, ft_status st)
             return ft_cli_fail(what, "file too large (over the size limit for "
                                      "a %s file)", dot + 1);
     }
-    /* the library's detail when it has one ("point 3 of 68: not two
-     * numbers"), else the status's text */
-    return ft_cli_fail(what, "%s", ft_last_error());
+    return ft_cli_fail_detail(what, st);
 }
 
 int ft_cli_usage(const char *cmd, const char *fmt, ...)

@@ -326,7 +326,7 @@ int ft_cli_render_one(const char *cmd, const char *in, const char *out,
              ? ft_image_save_jpeg(styled, 92, out)
              : ft_image_save_png(styled, out);
     if (st != FT_OK) {
-        rc = ft_cli_fail_write(out, st);
+        rc = ft_cli_fail_detail(out, st);
         goto done;
     }
     if (o->points_out) {
@@ -336,7 +336,7 @@ int ft_cli_render_one(const char *cmd, const char *in, const char *out,
             st = ft_write_file_atomic(o->points_out, text, strlen(text));
         ft_free(text);
         if (st != FT_OK)
-            rc = ft_cli_fail_write(o->points_out, st);
+            rc = ft_cli_fail_detail(o->points_out, st);
     }
 done:
     ft_image_destroy(styled);
