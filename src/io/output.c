@@ -349,19 +349,20 @@ static ft_status ft__output_open_d(const char *path, ft_output_kind kind,
          * rename) */
         if (lstat(o->path, &lsb) == 0 && S_ISLNK(lsb.st_mode)) {
             char *real = realpath(o->path, NULL);
-            int e = errno;
-            if (real) {
-                o->dest = ft__strdup(real);
-                free(real);
-                e = ENOMEM;
-            }
-            if (!o->dest) {
+            if (!real) {
+                int e = errno;
                 ft__free_output(o);
                 if (e == ENOMEM)
                     return FT_ERR_NOMEM;
                 ft__detail(detail, cap, "cannot resolve the link %s: %s", path,
                            strerror(e));
                 return FT_ERR_IO;
+            }
+            o->dest = ft__strdup(real); /* ft__free's, like the other fields */
+            free(real);
+            if (!o->dest) {
+                ft__free_output(o);
+                return FT_ERR_NOMEM;
             }
         }
     }
