@@ -470,6 +470,13 @@ static void test_expr_names_and_parse(void **state)
     assert_int_equal(ft_expr_mix_parse("happy=2.5", &m), FT_ERR_RANGE);
     assert_int_equal(ft_expr_mix_parse("happy=nan", &m), FT_ERR_RANGE);
     assert_int_equal(ft_expr_mix_parse(NULL, &m), FT_ERR_INVALID_ARG);
+    /* One expression twice, by the same name or an alias, is refused (the
+     * first weight would be dropped without a word). */
+    assert_int_equal(ft_expr_mix_parse("happiness=0.5,fear,happiness=0.3", &m),
+                     FT_ERR_INVALID_ARG);
+    assert_string_equal(ft_last_error(), "happiness is given twice");
+    assert_int_equal(ft_expr_mix_parse("sadness=1,Sad=0.2", &m), FT_ERR_INVALID_ARG);
+    assert_string_equal(ft_last_error(), "'Sad' is sadness again");
 }
 
 /* Mixes are weighted sums of the units' offsets; the result is clamped. */
@@ -561,6 +568,8 @@ static void test_timeline_json(void **state)
         "{\"duration\": 1, \"keyframes\": [{\"t\": 2}]}",
         "{\"keyframes\": [{\"t\": 0, \"expr\": {\"happy\": 3}}]}",
         "{\"loop\": 1, \"keyframes\": [{\"t\": 0}]}", "{\"keyframes\": [1]}",
+        "{\"keyframes\": [{\"t\": 0, \"expr\": {\"happy\": 1, \"happiness\": 0.5}}]}",
+        "{\"keyframes\": [{\"t\": 0, \"expr\": \"fear=1,fear=0\"}]}",
     };
     ft_timeline *tl = NULL;
     ft_rig_params p;

@@ -46,4 +46,8 @@ static inline float ft__smooth01(float t)
     return t * t * (3.0f - 2.0f * t);
 }
 
+/* Describes NAME (as written, naming expression E) met a second time in
+ * one mix: "happiness is given twice", "'happy' is happiness again". */
+void ft__expr_twice_detail(char *detail, size_t cap, const char *name, int e);
+
 #endif

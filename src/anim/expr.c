@@ -46,11 +46,21 @@ void ft_expr_mix_zero(ft_expr_mix *m)
         memset(m, 0, sizeof *m);
 }
 
+void ft__expr_twice_detail(char *detail, size_t cap, const char *name, int e)
+{
+    const char *canon = ft_expr_name((ft_expr)e);
+    if (strcasecmp(name, canon) == 0)
+        ft__set_detail(detail, cap, "%s is given twice", canon);
+    else
+        ft__set_detail(detail, cap, "'%s' is %s again", name, canon);
+}
+
 static ft_status ft__expr_mix_parse_d(const char *s, ft_expr_mix *out, char *detail,
                             size_t cap)
 {
     ft_expr_mix mix;
     const char *p = s;
+    unsigned seen = 0;
     if (!s || !out) {
         ft__set_detail(detail, cap, "no expression given");
         return FT_ERR_INVALID_ARG;
@@ -95,6 +105,11 @@ static ft_status ft__expr_mix_parse_d(const char *s, ft_expr_mix *out, char *det
             ft__set_detail(detail, cap, "expected '=' or ',' after '%s'", name);
             return FT_ERR_INVALID_ARG;
         }
+        if (seen & (1u << e)) {
+            ft__expr_twice_detail(detail, cap, name, e);
+            return FT_ERR_INVALID_ARG;
+        }
+        seen |= 1u << e;
         mix.w[e] = (float)w;
     }
     *out = mix;

@@ -469,6 +469,7 @@ static ft_status ft__timeline_parse_json_d(const char *json, size_t len, ft_time
             }
         } else if (ex && cJSON_IsObject(ex)) {
             const cJSON *w;
+            unsigned seen = 0;
             cJSON_ArrayForEach(w, ex) {
                 int e = ft_expr_from_name(w->string);
                 if (e < 0) {
@@ -484,6 +485,14 @@ static ft_status ft__timeline_parse_json_d(const char *json, size_t len, ft_time
                     st = FT_ERR_RANGE;
                     goto done;
                 }
+                if (seen & (1u << e)) {
+                    char twice[96];
+                    ft__expr_twice_detail(twice, sizeof twice, w->string, e);
+                    ft__set_detail(detail, cap, "keyframe %d: %s", idx, twice);
+                    st = FT_ERR_INVALID_ARG;
+                    goto done;
+                }
+                seen |= 1u << e;
                 kf.mix.w[e] = (float)w->valuedouble;
             }
         } else if (ex) {
