@@ -174,7 +174,7 @@ int ft_cmd_animate(int argc, char **argv)
             o.quiet = 1;
             break;
         case FT__A_DURATION:
-            if (!ft_cli_parse_float(optarg, 0.0, 600.0, &v) || v <= 0.0)
+            if (!ft_cli_parse_float(optarg, 0.0, 600.0, &v) || !((float)v > 0.0f))
                 return ft_cli_usage(cmd, "--duration must be a number of seconds in (0, 600], not '%s'", optarg);
             o.duration = (float)v;
             break;

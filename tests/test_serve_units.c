@@ -195,6 +195,7 @@ static void test_params_frame_errors(void **state)
         {"trapezoid=sideways", "'trapezoid'"}, {"trapezoid=upright:2", "'trapezoid'"},
         {"style=oil", "'style'"},          {"t=-1", "'t'"},
         {"duration=0", "'duration'"},      {"expr=glee=1", "'expr'"},
+        {"duration=1e-50", "'duration'"},  {"expr=fear,fear=1", "'expr'"},
         {"bogus=1", "'bogus'"},            {"eyes=1&eyes=0.5", "'eyes'"},
         {"fps=10", "'fps'"},               {"happiness", "'happiness'"},
     };
@@ -231,7 +232,8 @@ static void test_params_export(void **state)
     assert_float_equal(e.look.mix.w[FT_EXPR_SURPRISE], 1.0f, 1e-6);
     assert_string_equal(e.look.style, "soft");
     {
-        static const char *const bad[] = {"duration=0", "duration=601", "fps=0", "fps=121",
+        static const char *const bad[] = {"duration=0", "duration=601", "duration=1e-50",
+                                          "fps=0", "fps=121",
                                           "fps=2.5", "loop=2", "seed=-1", "t=1", "x=1"};
         size_t i;
         for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {

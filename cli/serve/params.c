@@ -179,7 +179,7 @@ static int ft__look_param(ft_srv_look *l, const char *key, const char *v,
         return 1;
     }
     if (frame_route && strcmp(key, "duration") == 0) {
-        if (!ft__num(v, 0.0, FT_TIMELINE_MAX_SECONDS, &d) || d <= 0.0)
+        if (!ft__num(v, 0.0, FT_TIMELINE_MAX_SECONDS, &d) || !((float)d > 0.0f))
             return ft__bad(err, cap, key, "wants a length in (0, %g] seconds, not '%s'",
                            (double)FT_TIMELINE_MAX_SECONDS, v ? v : "");
         l->duration = (float)d;
@@ -244,7 +244,7 @@ int ft_srv_parse_export(const ft_srv_query *q, ft_srv_export *out, char *err,
         if (r > 0)
             continue;
         if (strcmp(k, "duration") == 0) {
-            if (!ft__num(v, 0.0, FT_TIMELINE_MAX_SECONDS, &d) || d <= 0.0)
+            if (!ft__num(v, 0.0, FT_TIMELINE_MAX_SECONDS, &d) || !((float)d > 0.0f))
                 return ft__bad(err, cap, k, "wants a length in (0, %g] seconds, not '%s'",
                                (double)FT_TIMELINE_MAX_SECONDS, v ? v : "");
             out->duration = (float)d;
