@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "face.h"
 #include "serve/api.h"
 #include "serve/http.h"
 #include "serve/sessions.h"
@@ -142,6 +143,10 @@ int ft_cmd_serve(int argc, char **argv)
     app.env.detector = det;
     app.env.max_pixels = 40000000u;
     app.env.max_side = 1024;
+    /* A 40 MP upload is decoded straight to the CLI's working size (its
+     * rows averaged as they are read): the full-size photo never exists,
+     * and the face is searched on 4 MP at most, not 40. */
+    app.env.decode_side = FT_CLI_WORK_SIZE;
     app.env.tmpdir = tmpdir;
     app.env.export_seconds = export_s;
     app.max_exports = (int)exports;
@@ -179,6 +184,8 @@ int ft_cmd_serve(int argc, char **argv)
     while (sigwait(&set, &sig) != 0);
     fprintf(ft_cli_stderr(), "facetoon: serve: stopping (%s)\n", sig == SIGINT ? "SIGINT" : "SIGTERM");
     rc = FT_EXIT_OK;
+    /* running exports end at their next frame instead of being waited for */
+    atomic_store(&app.stopping, 1);
 done:
     ft_srv_http_stop(http);
     ft_srv_store_destroy(app.store);

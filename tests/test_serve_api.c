@@ -3,10 +3,14 @@
  * free loopback port. Uses the sample photo (skips without it). */
 #define _GNU_SOURCE
 #include <cjson/cJSON.h>
+#include <dirent.h>
 #include <gif_lib.h>
 #include <pthread.h>
 #include <signal.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 
 #include "ft_test_serve.h"
 
@@ -116,6 +120,24 @@ static void test_page(void **state)
     assert_int_equal(ft_test_http_do(&g_srv, "POST", "", "x", 1, &h), 0);
     ft__assert_error(&h, 405, "not allowed");
     ft_test_http_free(&h);
+    /* an unknown path is a 404 with any method */
+    assert_int_equal(ft_test_http_do(&g_srv, "POST", "nonexistent", "x", 1, &h), 0);
+    ft__assert_error(&h, 404, "not found");
+    ft_test_http_free(&h);
+    {   /* a body on a route that reads none gets the route's answer, not 413 */
+        size_t n = 200 * 1024;
+        char *big = calloc(1, n);
+        assert_int_equal(ft_test_http_do(&g_srv, "POST", "", big, n, &h), 0);
+        ft__assert_error(&h, 405, "not allowed");
+        ft_test_http_free(&h);
+        assert_int_equal(ft_test_http_do(&g_srv, "PUT", "api/faces", big, n, &h), 0);
+        ft__assert_error(&h, 405, "not allowed");
+        ft_test_http_free(&h);
+        assert_int_equal(ft_test_http_do(&g_srv, "DELETE", "nothing/here", big, n, &h), 0);
+        ft__assert_error(&h, 404, "not found");
+        ft_test_http_free(&h);
+        free(big);
+    }
 }
 
 static void test_upload(void **state)
@@ -215,6 +237,24 @@ static void test_upload_too_large(void **state)
     assert_int_equal(ft_test_server_stop(&s), 0);
 }
 
+/* An endless request body (zeros), given up to cap bytes. */
+typedef struct ft__endless {
+    size_t given, cap;
+} ft__endless;
+
+static size_t ft__endless_read(char *buf, size_t sz, size_t n, void *user)
+{
+    ft__endless *e = user;
+    size_t k = sz * n;
+    if (!e->cap)
+        e->cap = (size_t)64 << 20;
+    if (k > e->cap - e->given)
+        k = e->cap - e->given;
+    memset(buf, 0, k);
+    e->given += k;
+    return k;
+}
+
 /* A body declared at more than FT__DRAIN_FACTOR (4) x the limit is refused
  * before it is read. A client that announces it (Expect: 100-continue, as
  * curl does for large bodies) gets the 413 instead of the go-ahead and never
@@ -273,6 +313,32 @@ static void test_upload_far_too_large(void **state)
         ft__assert_error(&h, 413, "limit");
     ft_test_http_free(&h);
     free(big);
+    {   /* without a length (chunked), an endless body: read up to 4x the
+         * limit, then the connection is closed */
+        CURL *c = curl_easy_init();
+        struct curl_slist *hdr = curl_slist_append(NULL, "Transfer-Encoding: chunked");
+        char url[1024];
+        ft__endless src = {0};
+        CURLcode rc;
+        hdr = curl_slist_append(hdr, "Expect:");
+        snprintf(url, sizeof url, "%sapi/faces", s.url);
+        memset(&h, 0, sizeof h);
+        curl_easy_setopt(c, CURLOPT_URL, url);
+        curl_easy_setopt(c, CURLOPT_POST, 1L);
+        curl_easy_setopt(c, CURLOPT_READFUNCTION, ft__endless_read);
+        curl_easy_setopt(c, CURLOPT_READDATA, &src);
+        curl_easy_setopt(c, CURLOPT_HTTPHEADER, hdr);
+        curl_easy_setopt(c, CURLOPT_WRITEFUNCTION, ft__http_write);
+        curl_easy_setopt(c, CURLOPT_WRITEDATA, &h);
+        curl_easy_setopt(c, CURLOPT_TIMEOUT, 60L);
+        curl_easy_setopt(c, CURLOPT_NOSIGNAL, 1L);
+        rc = curl_easy_perform(c);
+        printf("# chunked: %s after %zu MB given\n", curl_easy_strerror(rc), src.given >> 20);
+        assert_true(src.given < src.cap);  /* the server stopped reading first */
+        ft_test_http_free(&h);
+        curl_slist_free_all(hdr);
+        curl_easy_cleanup(c);
+    }
     /* The same server still takes the sample. */
     free(ft__upload(&s, NULL));
     assert_int_equal(ft_test_server_stop(&s), 0);
@@ -406,6 +472,39 @@ static void test_landmarks(void **state)
             ft__assert_error(&h, 400, "'landmarks'");
             ft_test_http_free(&h);
         }
+    }
+    {   /* JSON with something after it is not JSON; whitespace is */
+        char *good = ft__landmarks_body(face, 0, 0.0, 0.0);
+        size_t n = strlen(good);
+        char *tail = malloc(n + 8);
+        memcpy(tail, good, n);
+        memcpy(tail + n, "\r\n", 3);
+        assert_int_equal(ft_test_http_do(&g_srv, "PUT", path, tail, n + 2, &h), 0);
+        assert_int_equal(h.status, 200);
+        ft_test_http_free(&h);
+        memcpy(tail + n, "garbage", 8);
+        assert_int_equal(ft_test_http_do(&g_srv, "PUT", path, tail, n + 7, &h), 0);
+        ft__assert_error(&h, 400, "not JSON");
+        ft_test_http_free(&h);
+        free(tail);
+        free(good);
+    }
+    {   /* 68 points on one spot: 400 whatever the last frame's caricature
+         * was (the points are rebuilt with it) */
+        char one[68 * 12 + 32];
+        size_t n = (size_t)snprintf(one, sizeof one, "{\"landmarks\": [");
+        int k;
+        for (k = 0; k < 68; k++)
+            n += (size_t)snprintf(one + n, sizeof one - n, "%s[100,100]", k ? "," : "");
+        snprintf(one + n, sizeof one - n, "]}");
+        ft_image_destroy(ft__get_frame(&g_srv, id, "exaggerate=2"));
+        assert_int_equal(ft_test_http_do(&g_srv, "PUT", path, one, strlen(one), &h), 0);
+        ft__assert_error(&h, 400, "'landmarks'");
+        ft_test_http_free(&h);
+        ft_image_destroy(ft__get_frame(&g_srv, id, "exaggerate=1"));
+        assert_int_equal(ft_test_http_do(&g_srv, "PUT", path, one, strlen(one), &h), 0);
+        ft__assert_error(&h, 400, "'landmarks'");
+        ft_test_http_free(&h);
     }
     body = ft__landmarks_body(face, 3, -5000.0, 0.0);
     assert_int_equal(ft_test_http_do(&g_srv, "PUT", path, body, strlen(body), &h), 0);
@@ -622,6 +721,81 @@ static void test_busy_and_limits(void **state)
     assert_int_equal(ft_test_server_stop(&s), 0);
 }
 
+/* Sends "GET path" on a raw connection, waits ms, and closes it: a client
+ * that gives up (a closed browser tab). */
+static void ft__get_and_leave(const ft_test_server *s, const char *path, int ms)
+{
+    struct sockaddr_in a;
+    char req[512];
+    int fd = socket(AF_INET, SOCK_STREAM, 0), port = 0, n;
+    assert_true(fd >= 0);
+    assert_int_equal(sscanf(s->url, "http://127.0.0.1:%d/", &port), 1);
+    memset(&a, 0, sizeof a);
+    a.sin_family = AF_INET;
+    a.sin_port = htons((uint16_t)port);
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    assert_int_equal(connect(fd, (struct sockaddr *)&a, sizeof a), 0);
+    n = snprintf(req, sizeof req, "GET /%s HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n", path);
+    assert_int_equal(write(fd, req, (size_t)n), n);
+    usleep((useconds_t)ms * 1000);
+    close(fd);
+}
+
+static double ft__now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* An export nobody waits for any more ends: its client left (the slot is
+ * free again for the next export), or the server is stopping (SIGTERM
+ * does not wait for a long export to finish). */
+static void test_export_ends_early(void **state)
+{
+    static const char *const opts[] = {"--max-exports", "1", "--export-timeout", "3600", NULL};
+    ft_test_server s;
+    ft_test_http h;
+    ft__bg bg;
+    pthread_t th;
+    char path[256], *id;
+    double t0;
+    int i, got200 = 0;
+    (void)state;
+    assert_int_equal(ft_test_server_start(&s, opts), 0);
+    id = ft__upload(&s, NULL);
+    /* a 10-minute export, abandoned after half a second */
+    snprintf(path, sizeof path, "api/faces/%s/export.gif?duration=600&fps=60", id);
+    ft__get_and_leave(&s, path, 500);
+    snprintf(path, sizeof path, "api/faces/%s/export.gif?duration=0.2&fps=5", id);
+    for (i = 0; i < 100 && !got200; i++) {   /* at most ~10 s */
+        assert_int_equal(ft_test_http_do(&s, "GET", path, NULL, 0, &h), 0);
+        if (h.status == 200)
+            got200 = 1;
+        else
+            ft__assert_error(&h, 503, "busy");
+        ft_test_http_free(&h);
+        if (!got200)
+            usleep(100 * 1000);
+    }
+    printf("# the next export ran after %d busy answers\n", i - 1);
+    assert_true(got200);
+
+    /* SIGTERM during a 10-minute export: the server stops at its next frame */
+    memset(&bg, 0, sizeof bg);
+    bg.s = &s;
+    snprintf(bg.path, sizeof bg.path, "api/faces/%s/export.mp4?duration=600&fps=60", id);
+    assert_int_equal(pthread_create(&th, NULL, ft__bg_get, &bg), 0);
+    usleep(500 * 1000);
+    t0 = ft__now();
+    assert_int_equal(ft_test_server_stop(&s), 0);
+    printf("# stopped %.2f s after SIGTERM\n", ft__now() - t0);
+    assert_true(ft__now() - t0 < 30.0);   /* the export alone would take minutes */
+    pthread_join(th, NULL);
+    ft_test_http_free(&bg.h);
+    free(id);
+}
+
 static void test_command_line(void **state)
 {
     static const char *const bad[] = {
@@ -678,6 +852,52 @@ static void test_export_write_failure(void **state)
     assert_int_equal(ft_test_server_stop(&s), 0);
 }
 
+/* The server's private folder gone (removed from under it): the export
+ * fails with 500 and the folder is not named. */
+static void test_export_folder_gone(void **state)
+{
+    static const char *const opts[] = {NULL};
+    char tmp[300], dir[600], moved[620], path[300], *id;
+    const char *old = getenv("TMPDIR");
+    char *keep = old ? strdup(old) : NULL;
+    ft_test_server s;
+    ft_test_http h;
+    DIR *d;
+    struct dirent *e;
+    (void)state;
+    snprintf(tmp, sizeof tmp, "%s/serve-tmp-%d", ft_test_tmpdir(), (int)getpid());
+    mkdir(tmp, 0755);
+    setenv("TMPDIR", tmp, 1);
+    assert_int_equal(ft_test_server_start(&s, opts), 0);
+    if (keep)
+        setenv("TMPDIR", keep, 1);
+    else
+        unsetenv("TMPDIR");
+    free(keep);
+    dir[0] = '\0';
+    d = opendir(tmp);
+    assert_non_null(d);
+    while ((e = readdir(d)) != NULL)
+        if (strncmp(e->d_name, "facetoon-serve-", 15) == 0)
+            snprintf(dir, sizeof dir, "%s/%s", tmp, e->d_name);
+    closedir(d);
+    assert_true(dir[0] != '\0');
+    snprintf(moved, sizeof moved, "%s.moved", dir);
+    assert_int_equal(rename(dir, moved), 0);
+    id = ft__upload(&s, NULL);
+    snprintf(path, sizeof path, "api/faces/%s/export.gif?duration=0.2&fps=5", id);
+    assert_int_equal(ft_test_http_do(&s, "GET", path, NULL, 0, &h), 0);
+    printf("# %ld %.*s\n", h.status, (int)h.len, h.body ? (const char *)h.body : "");
+    ft__assert_error(&h, 500, "the server's temporary folder");
+    assert_null(strstr((const char *)h.body, "facetoon-serve-"));
+    assert_null(strstr((const char *)h.body, tmp));
+    ft_test_http_free(&h);
+    assert_int_equal(rename(moved, dir), 0);
+    free(id);
+    assert_int_equal(ft_test_server_stop(&s), 0);
+    assert_int_equal(rmdir(tmp), 0);   /* the server removed its folder */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -691,9 +911,11 @@ int main(void)
         cmocka_unit_test(test_landmarks),
         cmocka_unit_test(test_exports),
         cmocka_unit_test(test_export_write_failure),
+        cmocka_unit_test(test_export_folder_gone),
         cmocka_unit_test(test_delete),
         cmocka_unit_test(test_lru_eviction),
         cmocka_unit_test(test_busy_and_limits),
+        cmocka_unit_test(test_export_ends_early),
         cmocka_unit_test(test_command_line),
     };
     FT_TEST_REQUIRE_PATH(FT_DATA_DIR "/astronaut.png");

@@ -67,6 +67,13 @@ size_t ft_srv_body_limit(const char *method, const char *path, size_t max_upload
     return 64 * 1024;
 }
 
+int ft_srv_body_read(const char *method, const char *path)
+{
+    ft_srv_route r;
+    ft_srv_route_match(method, path, &r);
+    return r.method_ok && (r.kind == FT_ROUTE_FACES || r.kind == FT_ROUTE_LANDMARKS);
+}
+
 static void ft__upload(ft_srv_app *app, const ft_srv_request *req, ft_srv_response *res)
 {
     ft_srv_face *f = NULL;
@@ -95,9 +102,23 @@ static void ft__upload(ft_srv_app *app, const ft_srv_request *req, ft_srv_respon
     ft_srv_store_release(app->store, held);
 }
 
-static int ft__cancelled(void *user)
+/* What an export polls after each frame. */
+typedef struct ft__export_ctx {
+    ft_srv_app *app;
+    ft_srv_session *s;
+    const ft_srv_request *req;
+} ft__export_ctx;
+
+static ft_srv_cancel ft__cancelled(void *user)
 {
-    return ft_srv_session_cancelled(user);
+    const ft__export_ctx *x = user;
+    if (ft_srv_session_cancelled(x->s))
+        return FT_SRV_CANCEL_DELETED;
+    if (atomic_load(&x->app->stopping))
+        return FT_SRV_CANCEL_STOPPING;
+    if (x->req->client_gone && x->req->client_gone(x->req->client_ctx))
+        return FT_SRV_CANCEL_GONE;
+    return FT_SRV_GO_ON;
 }
 
 static void ft__with_session(ft_srv_app *app, const ft_srv_route *rt,
@@ -152,8 +173,11 @@ static void ft__with_session(ft_srv_app *app, const ft_srv_route *rt,
     switch (rt->kind) {
     case FT_ROUTE_FACE:
         if (strcmp(req->method, "DELETE") == 0) {
-            ft_srv_store_remove(app->store, rt->id);
-            ft__set_body(res, 204, NULL, NULL, 0);
+            /* of two DELETEs at once, the one that removed it says so */
+            if (ft_srv_store_remove(app->store, rt->id) == 0)
+                ft__set_body(res, 204, NULL, NULL, 0);
+            else
+                ft_srv_error(res, 404, "no such face (deleted or evicted)");
             goto out;
         }
         ft__json(res, 200, ft_srv_face_json(f, rt->id));
@@ -168,10 +192,11 @@ static void ft__with_session(ft_srv_app *app, const ft_srv_route *rt,
         break;
     case FT_ROUTE_EXPORT: {
         ft_pipeline *pl = NULL;
+        ft__export_ctx x = {app, s, req};
         if (ft_srv_face_fork(f, &app->env, &ex.look, &pl, &r) != 0)
             break;
         ft_srv_session_unlock(s);   /* frames go on meanwhile */
-        if (ft_srv_export_run(pl, &app->env, &ex, rt->format, ft__cancelled, s, &buf,
+        if (ft_srv_export_run(pl, &app->env, &ex, rt->format, ft__cancelled, &x, &buf,
                               &len, &r) == 0) {
             static const char *const types[] = {
                 [FT_ANIM_GIF] = "image/gif", [FT_ANIM_MP4] = "video/mp4",
@@ -204,7 +229,9 @@ void ft_srv_handle(ft_srv_app *app, const ft_srv_request *req, ft_srv_response *
 
     memset(res, 0, sizeof *res);
     ft_srv_route_match(req->method, req->path, &rt);
-    if (rt.kind == FT_ROUTE_NONE) {
+    /* a path that is no asset is not found, whatever the method */
+    if (rt.kind == FT_ROUTE_NONE ||
+        (rt.kind == FT_ROUTE_ASSET && !ft_srv_asset_find(req->path))) {
         snprintf(msg, sizeof msg, "not found: %.100s", req->path);
         ft_srv_error(res, 404, msg);
         return;
@@ -218,11 +245,6 @@ void ft_srv_handle(ft_srv_app *app, const ft_srv_request *req, ft_srv_response *
     }
     if (rt.kind == FT_ROUTE_ASSET) {
         const ft_srv_asset *a = ft_srv_asset_find(req->path);
-        if (!a) {
-            snprintf(msg, sizeof msg, "not found: %.100s", req->path);
-            ft_srv_error(res, 404, msg);
-            return;
-        }
         res->status = 200;
         res->content_type = a->content_type;
         res->body = (uint8_t *)a->data;

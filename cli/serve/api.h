@@ -18,6 +18,7 @@ typedef struct ft_srv_app {
     int max_exports;          /* exports running at once; more get 503 */
     atomic_int exports;
     int lock_wait_ms;         /* how long a request waits for a busy session */
+    atomic_int stopping;      /* set when the server stops: exports end */
 } ft_srv_app;
 
 typedef struct ft_srv_request {
@@ -26,6 +27,10 @@ typedef struct ft_srv_request {
     const ft_srv_query *query;
     const uint8_t *body;
     size_t body_len;
+    /* nonzero once the client has closed its connection (may be NULL):
+     * a long export stops then */
+    int (*client_gone)(void *ctx);
+    void *client_ctx;
 } ft_srv_request;
 
 typedef struct ft_srv_response {
@@ -47,5 +52,9 @@ void ft_srv_response_free(ft_srv_response *res);
 
 /* Body limit of a route (bytes), given the upload limit. */
 size_t ft_srv_body_limit(const char *method, const char *path, size_t max_upload);
+/* 1 when the answer depends on the request's body (an upload, landmarks);
+ * 0 when a body is ignored (a 404, a 405, a GET): one over the limit
+ * then gets that answer instead of a 413. */
+int ft_srv_body_read(const char *method, const char *path);
 
 #endif

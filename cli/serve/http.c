@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <netdb.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -28,7 +29,9 @@ struct ft_srv_http {
 typedef struct ft__conn {
     uint8_t *body;
     size_t len, cap, limit;
+    size_t dropped;     /* bytes read and dropped once over the limit */
     int too_large;
+    int body_read;      /* the answer depends on the body (ft_srv_body_read) */
 } ft__conn;
 
 static enum MHD_Result ft__collect(void *cls, enum MHD_ValueKind kind,
@@ -37,6 +40,21 @@ static enum MHD_Result ft__collect(void *cls, enum MHD_ValueKind kind,
     (void)kind;
     ft_srv_query_add(cls, key, value);
     return MHD_YES;
+}
+
+/* The client has closed its end (or the connection broke): a request still
+ * being worked on is for nobody. Called on the connection's own thread. */
+static int ft__client_gone(void *ctx)
+{
+    const union MHD_ConnectionInfo *ci =
+        MHD_get_connection_info(ctx, MHD_CONNECTION_INFO_CONNECTION_FD);
+    struct pollfd p;
+    if (!ci)
+        return 0;
+    p.fd = ci->connect_fd;
+    p.events = POLLRDHUP;
+    p.revents = 0;
+    return poll(&p, 1, 0) > 0 && (p.revents & (POLLRDHUP | POLLHUP | POLLERR)) != 0;
 }
 
 static enum MHD_Result ft__send(struct MHD_Connection *c, ft_srv_response *res)
@@ -80,6 +98,38 @@ static enum MHD_Result ft__error(struct MHD_Connection *c, int status, const cha
     return ft__send(c, &res);
 }
 
+/* The request answered by the application, with its body (or none). */
+static enum MHD_Result ft__answer(ft_srv_http *h, struct MHD_Connection *c, const char *url,
+                                  const char *method, const uint8_t *body, size_t len)
+{
+    ft_srv_request req;
+    ft_srv_response res;
+    ft_srv_query q;
+    ft_srv_query_init(&q);
+    MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, ft__collect, &q);
+    req.method = method;
+    req.path = url;
+    req.query = &q;
+    req.body = body;
+    req.body_len = len;
+    req.client_gone = ft__client_gone;
+    req.client_ctx = c;
+    ft_srv_handle(h->app, &req, &res);
+    return ft__send(c, &res);
+}
+
+/* A body over the limit: 413 where the answer depends on it; elsewhere
+ * (404, 405, a GET) the answer it would have had without it. */
+static enum MHD_Result ft__over_limit(ft_srv_http *h, struct MHD_Connection *c,
+                                      const ft__conn *cc, const char *url, const char *method)
+{
+    char msg[128];
+    if (!cc->body_read)
+        return ft__answer(h, c, url, method, NULL, 0);
+    snprintf(msg, sizeof msg, "the body is over the %zu byte limit", cc->limit);
+    return ft__error(c, 413, msg);
+}
+
 static enum MHD_Result ft__access(void *cls, struct MHD_Connection *c, const char *url,
                                   const char *method, const char *version,
                                   const char *upload_data, size_t *upload_size,
@@ -87,9 +137,6 @@ static enum MHD_Result ft__access(void *cls, struct MHD_Connection *c, const cha
 {
     ft_srv_http *h = cls;
     ft__conn *cc = *con_cls;
-    ft_srv_request req;
-    ft_srv_response res;
-    ft_srv_query q;
     (void)version;
 
     if (!cc) {
@@ -99,10 +146,10 @@ static enum MHD_Result ft__access(void *cls, struct MHD_Connection *c, const cha
             return MHD_NO;
         *con_cls = cc;
         cc->limit = ft_srv_body_limit(method, url, h->max_upload);
+        cc->body_read = ft_srv_body_read(method, url);
         cl = MHD_lookup_connection_value(c, MHD_HEADER_KIND,
                                          MHD_HTTP_HEADER_CONTENT_LENGTH);
         if (cl && cc->limit > 0 && strtoull(cl, NULL, 10) > cc->limit) {
-            char msg[128];
             cc->too_large = 1;
             /* A body up to FT__DRAIN_FACTOR x the limit is read and dropped,
              * and the 413 answered after it: an answer sent while the
@@ -112,16 +159,20 @@ static enum MHD_Result ft__access(void *cls, struct MHD_Connection *c, const cha
              * the reset). */
             if (strtoull(cl, NULL, 10) / FT__DRAIN_FACTOR <= cc->limit)
                 return MHD_YES;
-            snprintf(msg, sizeof msg, "the body is over the %zu byte limit", cc->limit);
-            return ft__error(c, 413, msg);
+            return ft__over_limit(h, c, cc, url, method);
         }
         return MHD_YES;
     }
     if (*upload_size) {
         size_t n = *upload_size;
         *upload_size = 0;
-        if (cc->too_large)
-            return MHD_YES;
+        if (cc->too_large) {
+            /* a body without a length (chunked) is drained as far as one
+             * declared over the limit would be; past that the connection
+             * is closed (as one declared that large is refused unread) */
+            cc->dropped += n;
+            return cc->dropped / FT__DRAIN_FACTOR <= cc->limit ? MHD_YES : MHD_NO;
+        }
         if (n > cc->limit - cc->len || cc->len + n > cc->limit) {
             cc->too_large = 1;
             free(cc->body);
@@ -151,20 +202,9 @@ static enum MHD_Result ft__access(void *cls, struct MHD_Connection *c, const cha
         cc->len += n;
         return MHD_YES;
     }
-    if (cc->too_large) {
-        char msg[128];
-        snprintf(msg, sizeof msg, "the body is over the %zu byte limit", cc->limit);
-        return ft__error(c, 413, msg);
-    }
-    ft_srv_query_init(&q);
-    MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, ft__collect, &q);
-    req.method = method;
-    req.path = url;
-    req.query = &q;
-    req.body = cc->body;
-    req.body_len = cc->len;
-    ft_srv_handle(h->app, &req, &res);
-    return ft__send(c, &res);
+    if (cc->too_large)
+        return ft__over_limit(h, c, cc, url, method);
+    return ft__answer(h, c, url, method, cc->body, cc->len);
 }
 
 static void ft__completed(void *cls, struct MHD_Connection *c, void **con_cls,

@@ -1,5 +1,5 @@
 /* libmicrohttpd, the HTTP server of `facetoon serve` (http.c), lives in the
- * module facetoon-http.so (src/ext/mhd.c, found as core/module.h says;
+ * module facetoon-http.so (src/ext/http.c, found as core/module.h says;
  * FT_HTTP_MODULE names it), loaded when the server starts: the other
  * commands never map libmicrohttpd and GnuTLS. http.c includes this header
  * instead of <microhttpd.h>: its MHD_* calls go through the module's
@@ -13,13 +13,14 @@
 #include "core/module.h"
 #include "facetoon/core.h"
 
-#define FT__MHD_ABI 1u
+#define FT__MHD_ABI 2u
 
 /* every function of the library the code calls */
 #define FT__MHD_FNS(X) \
     X(MHD_add_response_header) \
     X(MHD_create_response_from_buffer) \
     X(MHD_destroy_response) \
+    X(MHD_get_connection_info) \
     X(MHD_get_connection_values) \
     X(MHD_get_daemon_info) \
     X(MHD_lookup_connection_value) \
@@ -47,6 +48,7 @@ static inline const ft__mhd_api *ft__mhd(void)
 #define MHD_add_response_header(...) (ft__mhd()->MHD_add_response_header(__VA_ARGS__))
 #define MHD_create_response_from_buffer(...) (ft__mhd()->MHD_create_response_from_buffer(__VA_ARGS__))
 #define MHD_destroy_response(...) (ft__mhd()->MHD_destroy_response(__VA_ARGS__))
+#define MHD_get_connection_info(...) (ft__mhd()->MHD_get_connection_info(__VA_ARGS__))
 #define MHD_get_connection_values(...) (ft__mhd()->MHD_get_connection_values(__VA_ARGS__))
 #define MHD_get_daemon_info(...) (ft__mhd()->MHD_get_daemon_info(__VA_ARGS__))
 #define MHD_lookup_connection_value(...) (ft__mhd()->MHD_lookup_connection_value(__VA_ARGS__))

@@ -58,6 +58,7 @@ int ft_srv_face_create(const ft_srv_env *env, const uint8_t *buf, size_t len,
         return ft__fail(r, 415, "not an image: the body is neither PNG nor JPEG");
     ft_load_opts_init(&lo);
     lo.max_pixels = env->max_pixels;
+    lo.max_side = env->decode_side;
     st = ft_image_load_mem(buf, len, &lo, &img);
     if (st == FT_ERR_TOO_LARGE)
         return ft__fail(r, 413, "the image has more than %llu pixels",
@@ -161,14 +162,20 @@ int ft_srv_face_put_landmarks(ft_srv_face *f, const char *json, size_t len,
                               ft_srv_result *r)
 {
     cJSON *o, *arr, *p;
+    const char *end = NULL;
     ft_landmarks lm;
     ft_status st;
     int i, w = ft_pipeline_width(f->pl), h = ft_pipeline_height(f->pl);
 
     r->status = 0;
-    o = cJSON_ParseWithLength(json, len);
-    if (!o)
+    o = cJSON_ParseWithLengthOpts(json, len, &end, 0);
+    while (o && end < json + len && (*end == ' ' || *end == '\t' || *end == '\r' ||
+                                     *end == '\n'))
+        end++;
+    if (!o || end != json + len) {
+        cJSON_Delete(o);
         return ft__fail(r, 400, "bad parameter 'landmarks': the body is not JSON");
+    }
     arr = cJSON_GetObjectItemCaseSensitive(o, "landmarks");
     if (!cJSON_IsArray(arr) || cJSON_GetArraySize(arr) != FT_NLANDMARKS) {
         cJSON_Delete(o);
@@ -200,7 +207,8 @@ int ft_srv_face_put_landmarks(ft_srv_face *f, const char *json, size_t len,
     }
     cJSON_Delete(o);
     st = ft_pipeline_set_landmarks(f->pl, &lm);
-    if (st == FT_ERR_RANGE)
+    /* points the rig or the current caricature cannot take */
+    if (st == FT_ERR_RANGE || st == FT_ERR_INVALID_ARG)
         return ft__fail(r, 400, "bad parameter 'landmarks': %s", ft__detail(f->pl, st));
     if (st != FT_OK)
         return ft__fail(r, st == FT_ERR_NOMEM ? 503 : 500, "cannot use the landmarks: %s",
@@ -280,7 +288,8 @@ typedef struct ft__export_watch {
     void *user;
     struct timespec start;
     double limit;
-    int why;              /* 1 cancelled, 2 time limit */
+    ft_srv_cancel why;
+    int timed_out;
 } ft__export_watch;
 
 static int ft__export_progress(void *user, int done, int total)
@@ -289,14 +298,12 @@ static int ft__export_progress(void *user, int done, int total)
     struct timespec now;
     (void)done;
     (void)total;
-    if (w->cancelled && w->cancelled(w->user)) {
-        w->why = 1;
+    if (w->cancelled && (w->why = w->cancelled(w->user)) != FT_SRV_GO_ON)
         return 1;
-    }
     clock_gettime(CLOCK_MONOTONIC, &now);
     if ((double)(now.tv_sec - w->start.tv_sec) +
             1e-9 * (double)(now.tv_nsec - w->start.tv_nsec) > w->limit) {
-        w->why = 2;
+        w->timed_out = 1;
         return 1;
     }
     return 0;
@@ -327,17 +334,34 @@ int ft_srv_face_fork(const ft_srv_face *f, const ft_srv_env *env,
     return 0;
 }
 
-/* detail with the server's own file name (path) put as "the export file":
- * the private folder is nobody's business (a full disk still says so) */
-static void ft__hide_path(char *detail, const char *path)
+/* The library's detail of a failed export, with the server's own names
+ * hidden: the export file's path becomes "the export file" and any other
+ * mention of the private folder "the server's temporary folder" (a full
+ * disk still says so; where the folder is is nobody's business). */
+static void ft__hide_paths(char *out, size_t cap, const char *detail, const char *path,
+                           const char *dir)
 {
-    static const char word[] = "the export file";
-    size_t pl = strlen(path), wl = sizeof word - 1;
-    char *p = strstr(detail, path);
-    if (!p || pl < wl)
-        return;
-    memcpy(p, word, wl);
-    memmove(p + wl, p + pl, strlen(p + pl) + 1);
+    size_t pl = strlen(path), dl = strlen(dir), n = 0;
+    const char *p = detail;
+    while (*p && n + 1 < cap) {
+        const char *word = NULL;
+        size_t skip = 0;
+        if (strncmp(p, path, pl) == 0) {
+            word = "the export file";
+            skip = pl;
+        } else if (dl > 0 && strncmp(p, dir, dl) == 0) {
+            word = "the server's temporary folder";
+            skip = dl;
+        }
+        if (word) {
+            int w = snprintf(out + n, cap - n, "%s", word);
+            n = w < 0 || (size_t)w >= cap - n ? cap - 1 : n + (size_t)w;
+            p += skip;
+        } else {
+            out[n++] = *p++;
+        }
+    }
+    out[n] = '\0';
 }
 
 int ft_srv_export_run(ft_pipeline *pl, const ft_srv_env *env,
@@ -382,15 +406,18 @@ int ft_srv_export_run(ft_pipeline *pl, const ft_srv_env *env,
     ft_timeline_destroy(tl);
     if (st != FT_OK) {
         char detail[200];
-        snprintf(detail, sizeof detail, "%s", ft__detail(pl, st));
-        ft__hide_path(detail, path);
+        ft__hide_paths(detail, sizeof detail, ft__detail(pl, st), path, env->tmpdir);
         ft_pipeline_destroy(pl);
         unlink(path);
-        if (st == FT_ERR_CANCELLED && w.why == 2)
+        if (st == FT_ERR_CANCELLED && w.timed_out)
             return ft__fail(r, 503, "the export took longer than the %g s limit",
                             env->export_seconds);
-        if (st == FT_ERR_CANCELLED)
+        if (st == FT_ERR_CANCELLED && w.why == FT_SRV_CANCEL_DELETED)
             return ft__fail(r, 404, "the face was deleted during the export");
+        if (st == FT_ERR_CANCELLED && w.why == FT_SRV_CANCEL_STOPPING)
+            return ft__fail(r, 503, "the server is stopping");
+        if (st == FT_ERR_CANCELLED)
+            return ft__fail(r, 503, "the export was stopped: the client went away");
         return ft__fail(r, st == FT_ERR_NOMEM ? 503 : 500, "cannot export: %s", detail);
     }
     ft_pipeline_destroy(pl);

@@ -20,6 +20,8 @@ typedef struct ft_srv_env {
     const ft_detector *detector;
     uint64_t max_pixels;     /* decoded photos over this are refused (413) */
     int max_side;            /* working size: longer side at most this */
+    int decode_side;         /* photos are decoded shrunk to at most this
+                                (where the face is found), as the CLI does */
     const char *tmpdir;      /* private folder for export files */
     double export_seconds;   /* export time limit */
 } ft_srv_env;
@@ -56,10 +58,17 @@ int ft_srv_face_frame(ft_srv_face *f, const ft_srv_look *look, uint8_t **jpeg,
  * from the face's working photo and current landmarks with the export's
  * style and caricature; ft_srv_export_run (no lock needed) renders and
  * encodes it in format fmt into a malloc'ed buffer and destroys the
- * pipeline. cancelled (may be NULL) is polled after each frame.
- * Failures: 400, 404 (cancelled: the session went away), 503 (over the
- * time limit, out of memory), 500. */
-typedef int (*ft_srv_cancel_fn)(void *user);
+ * pipeline. cancelled (may be NULL) is polled after each frame and
+ * says why to stop, if it should.
+ * Failures: 400, 404 (the session went away), 503 (over the time limit,
+ * the server stopping or the client gone, out of memory), 500. */
+typedef enum ft_srv_cancel {
+    FT_SRV_GO_ON = 0,
+    FT_SRV_CANCEL_DELETED,   /* the face was deleted or evicted */
+    FT_SRV_CANCEL_STOPPING,  /* the server is stopping */
+    FT_SRV_CANCEL_GONE       /* the client closed its connection */
+} ft_srv_cancel;
+typedef ft_srv_cancel (*ft_srv_cancel_fn)(void *user);
 int ft_srv_face_fork(const ft_srv_face *f, const ft_srv_env *env,
                      const ft_srv_look *look, ft_pipeline **out,
                      ft_srv_result *r);
