@@ -82,6 +82,22 @@ static void test_convert(void **state)
     assert_int_equal(ft_image_convert(rgba, 3, &back), FT_OK);
     assert_int_equal(ft_test_diff_pixels(rgb, back), 0);
     assert_int_equal(ft_image_copy_pixels(rgb, g), FT_ERR_INVALID_ARG);
+    {   /* RGBA to RGB or grey: composited onto white, as a viewer shows it */
+        ft_image *flat = NULL, *grey = NULL;
+        uint8_t *p = ft_image_px(rgba, 1, 1), *q = ft_image_px(rgba, 2, 1);
+        p[0] = 0, p[1] = 0, p[2] = 0, p[3] = 0;          /* transparent black */
+        q[0] = 200, q[1] = 100, q[2] = 0, q[3] = 128;    /* half-covering orange */
+        assert_int_equal(ft_image_convert(rgba, 3, &flat), FT_OK);
+        assert_memory_equal(ft_image_px(flat, 1, 1), "\xff\xff\xff", 3);
+        assert_int_equal(ft_image_px(flat, 2, 1)[0], (200 * 128 + 255 * 127 + 127) / 255);
+        assert_int_equal(ft_image_px(flat, 2, 1)[1], (100 * 128 + 255 * 127 + 127) / 255);
+        assert_int_equal(ft_image_px(flat, 2, 1)[2], (255 * 127 + 127) / 255);
+        assert_int_equal(ft_image_px(flat, 5, 3)[0], ft_image_px(rgb, 5, 3)[0]); /* opaque */
+        assert_int_equal(ft_image_convert(rgba, 1, &grey), FT_OK);
+        assert_int_equal(ft_image_px(grey, 1, 1)[0], 255);
+        ft_image_destroy(flat);
+        ft_image_destroy(grey);
+    }
     ft_image_destroy(rgb);
     ft_image_destroy(g);
     ft_image_destroy(rgba);

@@ -53,7 +53,9 @@ FT_API void ft_image_destroy(ft_image *img);
 FT_API ft_image ft_image_view(const ft_image *img, int x, int y, int w, int h);
 
 /* New image with the same pixels converted to `channels` (1, 3 or 4): grey
- * uses BT.601 luma, alpha is dropped or set opaque. */
+ * uses BT.601 luma; RGBA to grey or RGB is composited onto white (what a
+ * viewer shows: a transparent background becomes white, not the colours
+ * hidden under it), and alpha is set opaque where none was. */
 FT_API FT_NODISCARD ft_status ft_image_convert(const ft_image *src, int channels,
                                         ft_image **out);
 

@@ -66,6 +66,13 @@ unsigned ft__error_seq(void);
 ft_status ft__fail_new(ft_status st, unsigned seq);
 void ft__error_clear(void);
 
+/* An 8-bit colour value c under alpha a, composited onto white: what a
+ * viewer shows of a transparent pixel on a white page. */
+static inline uint8_t ft__over_white(unsigned c, unsigned a)
+{
+    return (uint8_t)((c * a + 255u * (255u - a) + 127u) / 255u);
+}
+
 /* Copy a formatted message into a fixed per-object detail buffer. */
 void ft__set_detail(char *buf, size_t cap, const char *fmt, ...)
 #if defined(__GNUC__)

@@ -100,8 +100,14 @@ static ft_status ft__image_convert_impl(const ft_image *src, int channels, ft_im
                 r = s[0];
                 g = s[1];
                 b = s[2];
-                if (src->channels == 4)
+                if (src->channels == 4 && channels != 4) {
+                    /* no alpha in the result: composited onto white */
+                    r = ft__over_white(r, s[3]);
+                    g = ft__over_white(g, s[3]);
+                    b = ft__over_white(b, s[3]);
+                } else if (src->channels == 4) {
                     a = s[3];
+                }
             }
             if (channels == 1) {
                 uint8_t rgb[3] = {r, g, b};

@@ -139,9 +139,7 @@ void ft__enc_pack(const ft_image *src, uint8_t *dst, int dc, int dw, int dh)
             for (x = 0; x < src->width; x++) {
                 unsigned a = s[4 * x + 3], k;
                 for (k = 0; k < 3; k++)
-                    d[3 * x + k] =
-                        (uint8_t)((s[4 * x + k] * a + 255u * (255u - a) + 127u) /
-                                  255u);
+                    d[3 * x + k] = ft__over_white(s[4 * x + k], a);
             }
         }
         for (x = src->width; x < dw; x++)
