@@ -150,9 +150,9 @@ static int ft__cli_points(const char *points, int face_index, int w, int h,
     return FT_EXIT_OK;
 }
 
-long ft_cli_memory_limit(ft_load_opts *lo)
+unsigned long long ft_cli_memory_available(void)
 {
-    unsigned long long avail = 0, px;
+    unsigned long long avail = 0;
     struct rlimit rl;
     FILE *fp = fopen("/proc/meminfo", "r");
     char line[256];
@@ -169,6 +169,12 @@ long ft_cli_memory_limit(ft_load_opts *lo)
     if (getrlimit(RLIMIT_DATA, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY &&
         (avail == 0 || rl.rlim_cur < avail))
         avail = rl.rlim_cur;
+    return avail;
+}
+
+long ft_cli_memory_limit(ft_load_opts *lo)
+{
+    unsigned long long avail = ft_cli_memory_available(), px;
     if (avail == 0)
         return 0;
     px = avail / FT_CLI_BYTES_PER_PIXEL;
@@ -207,8 +213,19 @@ int ft_cli_face_create(const char *in, const ft_cli_anim_opts *o, ft_cli_face *f
     ft_load_opts_init(&lo);
     if (!o->full_size)
         lo.max_side = o->size > FT_CLI_WORK_SIZE ? o->size : FT_CLI_WORK_SIZE;
-    if (o->full_size || o->size > FT_CLI_WORK_SIZE)
+    if (o->full_size) {
         mem_mb = ft_cli_memory_limit(&lo);
+    } else if (o->size > FT_CLI_WORK_SIZE) {
+        /* decoded shrunk (or grown) to --size: at most size x size pixels
+         * to work on, whatever the photo's own size */
+        unsigned long long avail = ft_cli_memory_available(),
+                           need = (unsigned long long)o->size * (unsigned long long)o->size *
+                                  FT_CLI_BYTES_PER_PIXEL;
+        if (avail > 0 && need > avail)
+            return ft_cli_fail(in, "--size %d needs up to %llu MB of memory, %llu MB are "
+                               "available: give a smaller --size", o->size, need >> 20,
+                               avail >> 20);
+    }
     st = ft_image_load_sized(in, &lo, &img, &full_w, &full_h);
     if (st == FT_ERR_TOO_LARGE && mem_mb > 0 && lo.max_pixels < FT_DEFAULT_MAX_PIXELS)
         return ft_cli_fail(in, "too large to work on at full size with the %ld MB of "

@@ -74,6 +74,9 @@ enum {
  * decoder refuses a photo too large from its header. Returns the limit in
  * MB that was applied, 0 when none. */
 long ft_cli_memory_limit(ft_load_opts *lo);
+/* The memory there is for a job in bytes (the least of MemAvailable,
+ * RLIMIT_AS and RLIMIT_DATA), 0 when it cannot be told. */
+unsigned long long ft_cli_memory_available(void);
 
 #define FT_CLI_FACE_LONGOPTS                                                  \
     {"expr", required_argument, NULL, FT_CLI_OPT_EXPR},                       \

@@ -311,6 +311,59 @@ static void test_memory_limits_one_line(void **state)
     assert_int_equal(ft_test_temps_left(), 0);
 }
 
+/* --size above the 2048 px cap: the memory check is for the size asked
+ * for, not the photo's own. An 81 MP photo at --size 2200 (about 300 MB of
+ * work) runs under a 3 GB limit, where its full size (5 GB) would not; a
+ * --size the memory cannot hold is refused up front, naming --size. */
+static void test_size_memory_check(void **state)
+{
+    char big[600], pts[600], out[600], err[4096];
+    ft_image *im = NULL;
+    FILE *f;
+    int st, i;
+    (void)state;
+#if defined(__SANITIZE_ADDRESS__)
+    skip(); /* ASan reserves terabytes of address space up front */
+#endif
+    ft_test_tmp_path(big, sizeof big, "big81.png");
+    ft_test_tmp_path(pts, sizeof pts, "big81.pts");
+    ft_test_tmp_path(out, sizeof out, "big81_out.png");
+    assert_int_equal(ft_image_create(9000, 9000, 1, &im), FT_OK);
+    memset(im->data, 90, (size_t)im->stride * 9000);
+    assert_int_equal(ft_image_save_png(im, big), FT_OK);
+    ft_image_destroy(im);
+    f = fopen(pts, "w");
+    assert_non_null(f);
+    fprintf(f, "version: 1\nn_points: 68\n{\n");
+    for (i = 0; i < 68; i++)   /* a face-sized grid in the middle */
+        fprintf(f, "%d %d\n", 3000 + (i % 17) * 180, 3000 + (i / 17) * 700);
+    fprintf(f, "}\n");
+    fclose(f);
+    g_as_limit = (rlim_t)3 << 30;
+    {
+        const char *a[] = {"render", big, "--points", pts, "--size", "2200", "--style",
+                           "photo", "-o", out, NULL};
+        st = run(a, -1, err, sizeof err);
+    }
+    if (!WIFEXITED(st) || WEXITSTATUS(st) != 0)
+        fail_msg("--size 2200 under 3 GB: status %d, stderr: %s", st, err);
+    assert_true(fsize(out) > 0);
+    unlink(out);
+    {
+        const char *a[] = {"render", big, "--points", pts, "--size", "8192", "-o", out, NULL};
+        st = run(a, -1, err, sizeof err);
+    }
+    g_as_limit = 0;
+    assert_true(WIFEXITED(st));
+    assert_int_equal(WEXITSTATUS(st), 1);
+    assert_int_equal(ft_test_count_lines(err), 1);
+    if (!strstr(err, "--size 8192 needs"))
+        fail_msg("stderr: %s", err);
+    assert_int_equal(fsize(out), -1);
+    unlink(big);
+    unlink(pts);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -319,6 +372,7 @@ int main(void)
         cmocka_unit_test(test_signal_removes_temporaries),
         cmocka_unit_test(test_umask_and_long_name),
         cmocka_unit_test(test_memory_limits_one_line),
+        cmocka_unit_test(test_size_memory_check),
     };
     FT_TEST_REQUIRE_PATH(ASTRONAUT);
     snprintf(g_photo, sizeof g_photo, "%s", ASTRONAUT);
