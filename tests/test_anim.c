@@ -83,6 +83,7 @@ static void test_rig_errors(void **state)
             lm.pt[i] = lm.pt[0];
     }
     assert_int_equal(ft_rig_from_landmarks(&lm, 128, 128, &rig), FT_ERR_RANGE);
+    assert_non_null(strstr(ft_last_error(), "too small: its eyes are 0.0 px apart"));
     fx_points(128, &lm);
     {
         int i;   /* upside down: the mouth above the eyes */
@@ -90,6 +91,7 @@ static void test_rig_errors(void **state)
             lm.pt[i].y = 127.0f - lm.pt[i].y;
     }
     assert_int_equal(ft_rig_from_landmarks(&lm, 128, 128, &rig), FT_ERR_RANGE);
+    assert_string_equal(ft_last_error(), "the mouth is not below the eyes");
 }
 
 static void test_neutral_identity(void **state)

@@ -220,7 +220,8 @@ static ft_status ft__rig_from_landmarks_impl(const ft_landmarks *lm, int width, 
         if (!isfinite(lm->pt[i].x) || !isfinite(lm->pt[i].y))
             return FT_ERR_INVALID_ARG;
     if (ft_landmarks_check(lm, width, height, 0.5f * (float)(width + height)) != FT_OK)
-        return FT_ERR_RANGE;
+        return ft__fail(FT_ERR_RANGE, "the points lie far outside the %dx%d image", width,
+                        height);
     memset(out, 0, sizeof *out);
     out->lm = *lm;
     out->width = width;
@@ -228,9 +229,12 @@ static ft_status ft__rig_from_landmarks_impl(const ft_landmarks *lm, int width, 
     c0 = ft__mid(lm->pt[36], lm->pt[39]);
     c1 = ft__mid(lm->pt[42], lm->pt[45]);
     s = ft__dist(c0, c1);
-    if (!(s >= 4.0f) || ft__dist(lm->pt[36], lm->pt[39]) < 1.0f ||
-        ft__dist(lm->pt[42], lm->pt[45]) < 1.0f || ft__dist(lm->pt[48], lm->pt[54]) < 1.0f)
-        return FT_ERR_RANGE;
+    if (!(s >= 4.0f))
+        return ft__fail(FT_ERR_RANGE, "the face is too small: its eyes are %.1f px apart, "
+                        "at least 4 are needed", (double)s);
+    if (ft__dist(lm->pt[36], lm->pt[39]) < 1.0f || ft__dist(lm->pt[42], lm->pt[45]) < 1.0f ||
+        ft__dist(lm->pt[48], lm->pt[54]) < 1.0f)
+        return ft__fail(FT_ERR_RANGE, "an eye or the mouth is less than 1 px wide");
     /* The face's "up": perpendicular to the line between the eyes. */
     ux = (c1.x - c0.x) / s;
     uy = (c1.y - c0.y) / s;
@@ -245,7 +249,7 @@ static ft_status ft__rig_from_landmarks_impl(const ft_landmarks *lm, int width, 
     /* The mouth must sit below the eyes. */
     if (((out->mouth.center.x - c0.x) * out->up.x +
          (out->mouth.center.y - c0.y) * out->up.y) > -0.2f * s)
-        return FT_ERR_RANGE;
+        return ft__fail(FT_ERR_RANGE, "the mouth is not below the eyes");
     return FT_OK;
 }
 
