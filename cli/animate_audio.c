@@ -6,6 +6,7 @@
 
 #include "animate_audio.h"
 #include "progress.h"
+#include "safety.h"
 #include "av/av_decode.h"
 #include "facetoon/driver.h"
 #include "facetoon/pipeline.h"
@@ -23,8 +24,10 @@ static int ft__load_audio(const char *path, ft_audio *a)
             ft_audio_free(a);
             return ft_cli_fail(path, "no sound in it");
         }
-        if (st != FT_OK)
+        if (st == FT_ERR_FORMAT)
             return ft_cli_fail(path, "not a sound file libsndfile or FFmpeg reads");
+        if (st != FT_OK)   /* FFmpeg reads it, but it will not do (too long, ...) */
+            return ft_cli_fail(path, "%s", ft_last_error());
     }
     if (st != FT_OK)
         return ft_cli_fail(path, "%s", detail[0] ? detail : ft_strerror(st));
@@ -50,6 +53,13 @@ int ft_cli_animate_audio(const char *cmd, const char *in, const char *out,
     int rc = FT_EXIT_FAIL, nf, i, fps = o->fps;
 
     memset(&a, 0, sizeof a);
+    {
+        const char *ins[] = {in, o->audio, o->points, o->model, o->timeline};
+        rc = ft_cli_check_output(cmd, out, ins, 5);
+        if (rc != FT_EXIT_OK)
+            return rc;
+        rc = FT_EXIT_FAIL;
+    }
     if (ft__load_audio(o->audio, &a) != FT_EXIT_OK)
         return FT_EXIT_FAIL;
     dur = (double)a.frames / a.sample_rate;

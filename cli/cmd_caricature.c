@@ -13,6 +13,7 @@
 #include <strings.h>
 
 #include "cli.h"
+#include "safety.h"
 #include "face.h"
 
 static void ft__car_help(void)
@@ -102,6 +103,11 @@ int ft_cmd_caricature(int argc, char **argv)
     if (points_out && !ft__ends_with(points_out, ".pts"))
         return ft_cli_usage(cmd, "--points-out must name a .pts file, not '%s'",
                             points_out);
+    {
+        const char *outs[] = {outp, points_out}, *ins[] = {path, points, model};
+        if (ft_cli_check_outputs(cmd, outs, 2, ins, 3) != FT_EXIT_OK)
+            return FT_EXIT_USAGE;
+    }
 
     ft_cli_anim_opts_init(&o, "photo");
     o.style = sty;

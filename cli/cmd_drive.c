@@ -1,13 +1,17 @@
 /* facetoon drive: animate a portrait from a performer's video or webcam. */
 #define _GNU_SOURCE
 #include <getopt.h>
+#include <limits.h>
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <string.h>
 
+#include "batch.h"
 #include "cli.h"
 #include "progress.h"
+#include "safety.h"
+#include "style_opts.h"
 #include "av/av_decode.h"
 #include "facetoon/driver.h"
 #include "facetoon/pipeline.h"
@@ -24,6 +28,9 @@ static void ft__drive_help(void)
            "A camera is read until Ctrl-C, which ends the file cleanly; so does a\n"
            "camera unplugged while recording (a line says so).\n\n"
            "  -o, --output OUT    .gif .mp4 .webm .webp, or a folder of PNG frames\n"
+           "                      (a path ending in '/' or an existing folder)\n"
+           "      --format F      gif, mp4, webm, webp or png (frames): overrides\n"
+           "                      the extension\n"
            "      --video DRIVER  the performer's video or folder of frames\n"
            "      --camera DEV    a V4L2 webcam instead (e.g. /dev/video0)\n"
            "      --fps N         frame rate of a folder of frames (1..120, default 25)\n"
@@ -42,7 +49,7 @@ static void ft__drive_help(void)
 
 enum {
     FT__D_VIDEO = 0x1400, FT__D_CAMERA, FT__D_FPS, FT__D_SIZE, FT__D_STYLE, FT__D_GAIN,
-    FT__D_SMOOTH, FT__D_NOBLINK, FT__D_NEUTRAL, FT__D_MODEL
+    FT__D_SMOOTH, FT__D_NOBLINK, FT__D_NEUTRAL, FT__D_MODEL, FT__D_FORMAT
 };
 
 static volatile sig_atomic_t ft__drive_stop;
@@ -62,6 +69,7 @@ static int ft__drive_stopped(void *arg)
 
 typedef struct {
     const char *photo, *video, *camera, *out, *style, *model;
+    ft_anim_format format;   /* of out */
     int fps, size, blink, quiet;
     long neutral;
     float gain, smooth;
@@ -160,9 +168,7 @@ static int ft__drive_run(const ft__drive_opts *o)
         ft_video_set_stop(r, ft__drive_stopped, NULL);
     fps = ft_video_fps(r);
     ft_anim_opts_init(&ao);
-    ao.format = ft_anim_format_from_path(o->out);
-    if (ao.format == FT_ANIM_UNKNOWN)
-        ao.format = FT_ANIM_PNG_FRAMES;
+    ao.format = o->format;
     st = ft_anim_writer_create(ft_pipeline_width(pl), ft_pipeline_height(pl), &ao, &w);
     if (st != FT_OK) {
         rc = ft_cli_fail(o->out, "cannot start the animation: %s", ft_strerror(st));
@@ -235,8 +241,9 @@ static int ft__drive_run(const ft__drive_opts *o)
             rc = ft_cli_fail(o->photo, "frame %d: %s", n, ft_last_error());
             goto done_sig;
         }
-        ms = (int)lround(t * 1000.0);
-        if (ms <= last_ms)
+        /* past INT_MAX ms the writer refuses the frame (its limit) */
+        ms = t * 1000.0 < (double)INT_MAX ? (int)lround(t * 1000.0) : INT_MAX;
+        if (ms <= last_ms && last_ms < INT_MAX)
             ms = last_ms + 1;
         st = ft_anim_writer_add(w, frame, ms);
         ft_image_destroy(frame);
@@ -263,10 +270,12 @@ static int ft__drive_run(const ft__drive_opts *o)
     }
     {
         double dur = ft_video_duration(r);
-        int end = (int)lround((t_last + 1.0 / fps) * 1000.0);
+        double end_s = t_last + 1.0 / fps;
+        int end;
         if (!o->camera && dur > t_last && dur < t_last + 2.0 / fps)
-            end = (int)lround(dur * 1000.0);
-        if (end <= last_ms)
+            end_s = dur;
+        end = end_s * 1000.0 < (double)INT_MAX ? (int)lround(end_s * 1000.0) : INT_MAX;
+        if (end <= last_ms && last_ms < INT_MAX)
             end = last_ms + 1;
         st = ft_anim_writer_finish(w, o->out, end);
     }
@@ -318,11 +327,12 @@ int ft_cmd_drive(int argc, char **argv)
         {"no-blink", no_argument, NULL, FT__D_NOBLINK},
         {"neutral", required_argument, NULL, FT__D_NEUTRAL},
         {"model", required_argument, NULL, FT__D_MODEL},
+        {"format", required_argument, NULL, FT__D_FORMAT},
         {"quiet", no_argument, NULL, 'q'},
         {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
-    const char *cmd = argv[0];
+    const char *cmd = argv[0], *format_opt = NULL;
     ft__drive_opts o;
     double v;
     long n;
@@ -364,9 +374,14 @@ int ft_cmd_drive(int argc, char **argv)
                 return ft_cli_usage(cmd, "--size must be an integer in 16..8192, not '%s'", optarg);
             o.size = (int)n;
             break;
-        case FT__D_STYLE:
+        case FT__D_STYLE: {
+            ft_cli_style check;
+            ft_cli_style_init(&check, "toon");
+            if (ft_cli_style_option(&check, cmd, FT_CLI_OPT_STYLE, optarg) < 0)
+                return FT_EXIT_USAGE;
             o.style = optarg;
             break;
+        }
         case FT__D_GAIN:
             if (!ft_cli_parse_float(optarg, 0.0, 4.0, &v))
                 return ft_cli_usage(cmd, "--gain must be a number in 0..4, not '%s'", optarg);
@@ -388,6 +403,9 @@ int ft_cmd_drive(int argc, char **argv)
         case FT__D_MODEL:
             o.model = optarg;
             break;
+        case FT__D_FORMAT:
+            format_opt = optarg;
+            break;
         case ':':
             return ft_cli_usage(cmd, "option '%s' needs a value", argv[optind - 1]);
         default:
@@ -407,5 +425,15 @@ int ft_cmd_drive(int argc, char **argv)
         return ft_cli_usage(cmd, "--neutral needs --video (a camera cannot be rewound)");
     if (strcmp(o.out, "-") == 0)
         return ft_cli_usage(cmd, "-o - (stdout) is not supported by drive");
+    {
+        char err[256];
+        int f;
+        const char *ins[] = {o.photo, o.video, o.model};
+        if (ft_batch_resolve_format(o.out, format_opt, FT_ANIM_UNKNOWN, &f, err, sizeof err) != 0)
+            return ft_cli_usage(cmd, "%s", err);
+        o.format = (ft_anim_format)f;
+        if (ft_cli_check_output(cmd, o.out, ins, 3) != FT_EXIT_OK)
+            return FT_EXIT_USAGE;
+    }
     return ft__drive_run(&o);
 }

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "safety.h"
 
 static void ft__lm_help(void)
 {
@@ -206,6 +207,11 @@ int ft_cmd_landmarks(int argc, char **argv)
         return ft_cli_usage(cmd, "--box and --from exclude each other");
     if (outp && !ft__ends_with(outp, ".pts") && !ft__ends_with(outp, ".json"))
         return ft_cli_usage(cmd, "-o must name a .pts or .json file, not '%s'", outp);
+    {
+        const char *outs[] = {outp, draw}, *ins[] = {path, from, model};
+        if (ft_cli_check_outputs(cmd, outs, 2, ins, 3) != FT_EXIT_OK)
+            return FT_EXIT_USAGE;
+    }
 
     st = ft_image_load(path, NULL, &img);
     if (st != FT_OK)

@@ -86,5 +86,8 @@ int ft_cmd_render(int argc, char **argv)
                        strcasecmp(out + len - 4, ".jpg") == 0)) ||
           (len > 5 && strcasecmp(out + len - 5, ".jpeg") == 0)))
         return ft_cli_usage(cmd, "-o must name a .png or .jpg file, not '%s'", out);
+    len = o.points_out ? strlen(o.points_out) : 0;
+    if (o.points_out && !(len > 4 && strcasecmp(o.points_out + len - 4, ".pts") == 0))
+        return ft_cli_usage(cmd, "--points-out must name a .pts file, not '%s'", o.points_out);
     return ft_cli_render_one(cmd, image, out, &o);
 }

@@ -322,10 +322,9 @@ int ft_cli_render_one(const char *cmd, const char *in, const char *out,
     ft_status st;
     int rc;
     {
-        const char *ins[] = {in, o->points, o->model, o->timeline};
-        rc = ft_cli_check_output(cmd, out, ins, 4);
-        if (rc == FT_EXIT_OK && o->points_out)
-            rc = ft_cli_check_output(cmd, o->points_out, ins, 4);
+        const char *ins[] = {in, o->points, o->model, o->timeline}, *outs[] = {out,
+                                                                        o->points_out};
+        rc = ft_cli_check_outputs(cmd, outs, 2, ins, 4);
         if (rc != FT_EXIT_OK)
             return rc;
     }

@@ -3,6 +3,7 @@
  * signal removes the temporaries of the writes in progress. */
 #define _GNU_SOURCE
 #include <signal.h>
+#include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -36,23 +37,57 @@ void ft_cli_install_signal_cleanup(void)
     }
 }
 
-int ft_cli_check_output(const char *cmd, const char *out,
-                        const char *const *inputs, int n)
+/* 1 when a and b name the same file: the same device and inode when both
+ * exist; when one does not exist yet, the same folder (device + inode) and
+ * the same last component. */
+static int ft__same_file(const char *a, const char *b)
 {
-    struct stat so, si;
-    int i;
-    if (!out || strcmp(out, "-") == 0)
-        return FT_EXIT_OK;
-    if (stat(out, &so) == 0) {
+    struct stat sa, sb;
+    int ea = stat(a, &sa) == 0, eb = stat(b, &sb) == 0;
+    if (ea && eb)
+        return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+    if (ea != eb)
+        return 0;
+    {
+        const char *na = strrchr(a, '/'), *nb = strrchr(b, '/');
+        char da[4096], db[4096];
+        snprintf(da, sizeof da, "%.*s", na ? (int)(na - a) + 1 : 1, na ? a : ".");
+        snprintf(db, sizeof db, "%.*s", nb ? (int)(nb - b) + 1 : 1, nb ? b : ".");
+        na = na ? na + 1 : a;
+        nb = nb ? nb + 1 : b;
+        return strcmp(na, nb) == 0 && stat(da, &sa) == 0 && stat(db, &sb) == 0 &&
+               sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+    }
+}
+
+int ft_cli_check_outputs(const char *cmd, const char *const *outs, int nout,
+                         const char *const *inputs, int n)
+{
+    int i, j;
+    for (j = 0; j < nout; j++) {
+        const char *out = outs[j];
+        if (!out || strcmp(out, "-") == 0)
+            continue;
         for (i = 0; i < n; i++) {
             if (!inputs[i] || strcmp(inputs[i], "-") == 0)
                 continue;
-            if (stat(inputs[i], &si) == 0 && si.st_dev == so.st_dev &&
-                si.st_ino == so.st_ino)
+            if (ft__same_file(out, inputs[i]))
                 return ft_cli_usage(cmd, "the output %s is the input %s: "
                                     "refusing to overwrite it", out, inputs[i]);
         }
+        for (i = 0; i < j; i++)
+            if (outs[i] && strcmp(outs[i], "-") != 0 && ft__same_file(out, outs[i]))
+                return ft_cli_usage(cmd, "%s is given as two outputs: one would "
+                                    "overwrite the other", out);
     }
-    ft_output_remove_stale(out);
+    for (j = 0; j < nout; j++)
+        if (outs[j] && strcmp(outs[j], "-") != 0)
+            ft_output_remove_stale(outs[j]);
     return FT_EXIT_OK;
+}
+
+int ft_cli_check_output(const char *cmd, const char *out,
+                        const char *const *inputs, int n)
+{
+    return ft_cli_check_outputs(cmd, &out, 1, inputs, n);
 }

@@ -7,11 +7,16 @@
  * and then die of the same signal. */
 void ft_cli_install_signal_cleanup(void);
 
-/* When out is an existing file that is the same file (device + inode) as
- * one of the n inputs (NULL entries skipped), print a usage error for cmd
+/* When out is the same file (device + inode) as one of the n inputs
+ * (NULL entries skipped), print a usage error for cmd
  * and return FT_EXIT_USAGE; else remove stale temporaries of earlier,
  * killed runs next to out and return FT_EXIT_OK. */
 int ft_cli_check_output(const char *cmd, const char *out,
                         const char *const *inputs, int n);
+/* The same for nout outputs (NULL entries skipped), which must also be
+ * different files from each other (a file that does not exist yet counts
+ * by its folder and name). */
+int ft_cli_check_outputs(const char *cmd, const char *const *outs, int nout,
+                         const char *const *inputs, int n);
 
 #endif

@@ -276,7 +276,7 @@ static void test_bad_input(void **state)
     {
         char gif[600], dir[600];
         snprintf(gif, sizeof gif, "%s/never.gif", tmp);
-        snprintf(dir, sizeof dir, "%s/never_frames", tmp);
+        snprintf(dir, sizeof dir, "%s/never_frames/", tmp);
         remove(gif);
         rmdir(dir);
         snprintf(args, sizeof args, "drive %s --camera /dev/video99 -o %s", SAMPLE, gif);
@@ -294,6 +294,24 @@ static void test_bad_input(void **state)
                              out), 2);
     assert_int_equal(run_err(args, sizeof args, "drive %s --video %s --gain 9 -o %s", SAMPLE,
                              drv, out), 2);
+    {   /* an output drive cannot tell the format of is not taken for a frame
+         * folder (x.png/ was made); a bad style is refused before any work */
+        char odd[700];
+        struct stat sb;
+        snprintf(odd, sizeof odd, "%s/typo.mp5", tmp);
+        assert_int_equal(run_err(args, sizeof args, "drive %s --video %s -q -o %s", SAMPLE,
+                                 drv, odd), 2);
+        assert_non_null(strstr(args, "cannot tell the format"));
+        assert_true(stat(odd, &sb) != 0);
+        assert_int_equal(run_err(args, sizeof args, "drive %s --video %s -q -o %s --format gif",
+                                 SAMPLE, drv, odd), 0);
+        assert_int_equal(stat(odd, &sb), 0);
+        assert_true(S_ISREG(sb.st_mode));
+        remove(odd);
+        assert_int_equal(run_err(args, sizeof args, "drive %s --video %s --style oil -o %s",
+                                 SAMPLE, drv, out), 2);
+        assert_non_null(strstr(args, "--style wants one of"));
+    }
 }
 
 int main(void)

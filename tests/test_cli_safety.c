@@ -123,6 +123,98 @@ static void test_output_is_input(void **state)
     unlink(lnk);
 }
 
+/* Every other command that reads one file and writes another refuses to
+ * write over its input, and a command with two outputs refuses one file
+ * for both: exit 2, one line, the file untouched. The refusal comes before
+ * any input is read, so the voice and the video here are stand-ins. */
+static void test_other_outputs_are_not_inputs(void **state)
+{
+    char ph[600], wav[600], vid[600], pts[600], r[600], err[4096];
+    static const struct {
+        const char *args[14];
+        const char *victim;   /* "@PH", "@WAV", "@VID", "@PTS" or "@R" */
+        const char *says;
+    } rows[] = {
+        {{"animate", "@PH", "--audio", "@WAV", "-o", "@WAV", "--format", "mp4", NULL}, "@WAV",
+         "is the input"},
+        {{"animate", "@PH", "--audio", "@WAV", "-o", "@PH", "--format", "mp4", NULL}, "@PH",
+         "is the input"},
+        {{"drive", "@PH", "--video", "@VID", "-o", "@VID", NULL}, "@VID", "is the input"},
+        {{"drive", "@PH", "--video", "@VID", "-o", "@PH", "--format", "gif", NULL}, "@PH",
+         "is the input"},
+        {{"caricature", "@PH", "-o", "@PH", NULL}, "@PH", "is the input"},
+        {{"caricature", "@PH", "-o", "@R", "--points", "@PTS", "--points-out", "@PTS", NULL},
+         "@PTS", "is the input"},
+        {{"landmarks", "@PH", "--draw", "@PH", NULL}, "@PH", "is the input"},
+        {{"landmarks", "@PH", "--from", "@PTS", "-o", "@PTS", NULL}, "@PTS", "is the input"},
+        {{"render", "@PH", "-o", "@R", "--points", "@PTS", "--points-out", "@PTS", NULL},
+         "@PTS", "is the input"},
+        {{"render", "@PH", "-o", "@R", "--points-out", "@R", NULL}, "@R", ".pts file"},
+    };
+    size_t i;
+    int st;
+    (void)state;
+    ft_test_tmp_path(ph, sizeof ph, "in-photo.png");
+    ft_test_tmp_path(wav, sizeof wav, "in-voice.wav");
+    ft_test_tmp_path(vid, sizeof vid, "in-driver.mp4");
+    ft_test_tmp_path(pts, sizeof pts, "in-points.pts");
+    ft_test_tmp_path(r, sizeof r, "in-render.png");
+    {
+        ft_image *im = NULL;
+        assert_int_equal(ft_image_load(g_photo, NULL, &im), FT_OK);
+        assert_int_equal(ft_image_save_png(im, ph), FT_OK);
+        assert_int_equal(ft_image_save_png(im, r), FT_OK);
+        ft_image_destroy(im);
+    }
+    ft_test_write_text(wav, "RIFF stand-in for a voice");
+    ft_test_write_text(vid, "stand-in for a driver video");
+    ft_test_write_text(pts, "version: 1\nn_points: 68\n{\n}\n");
+    for (i = 0; i < sizeof rows / sizeof rows[0]; i++) {
+        const char *a[14], *victim;
+        struct stat before, after;
+        int k;
+        for (k = 0; rows[i].args[k]; k++) {
+            const char *x = rows[i].args[k];
+            a[k] = strcmp(x, "@PH") == 0    ? ph
+                   : strcmp(x, "@WAV") == 0 ? wav
+                   : strcmp(x, "@VID") == 0 ? vid
+                   : strcmp(x, "@PTS") == 0 ? pts
+                   : strcmp(x, "@R") == 0   ? r
+                                            : x;
+        }
+        a[k] = NULL;
+        victim = strcmp(rows[i].victim, "@PH") == 0    ? ph
+                 : strcmp(rows[i].victim, "@WAV") == 0 ? wav
+                 : strcmp(rows[i].victim, "@VID") == 0 ? vid
+                 : strcmp(rows[i].victim, "@PTS") == 0 ? pts
+                                                       : r;
+        assert_int_equal(stat(victim, &before), 0);
+        st = run(a, -1, err, sizeof err);
+        printf("  facetoon %s ... -> %d: %s", rows[i].args[0],
+               WIFEXITED(st) ? WEXITSTATUS(st) : -1, err);
+        assert_true(WIFEXITED(st));
+        assert_int_equal(WEXITSTATUS(st), 2);
+        assert_int_equal(ft_test_count_lines(err), 1);
+        assert_non_null(strstr(err, rows[i].says));
+        assert_int_equal(stat(victim, &after), 0);
+        assert_int_equal(after.st_size, before.st_size);
+        assert_int_equal(after.st_ino, before.st_ino);
+        assert_int_equal(after.st_mtime, before.st_mtime);
+    }
+    /* two outputs on one file that does not exist yet */
+    {
+        char both[600];
+        const char *a[] = {"landmarks", ph, "-o", NULL, "--draw", NULL, NULL};
+        ft_test_tmp_path(both, sizeof both, "both.pts");
+        unlink(both);
+        a[3] = a[5] = both;
+        st = run(a, -1, err, sizeof err);
+        assert_int_equal(WEXITSTATUS(st), 2);
+        assert_non_null(strstr(err, "two outputs"));
+        assert_int_equal(fsize(both), -1);
+    }
+}
+
 static void *drain(void *arg)
 {
     static long total;
@@ -368,6 +460,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_output_is_input),
+        cmocka_unit_test(test_other_outputs_are_not_inputs),
         cmocka_unit_test(test_device_and_fifo),
         cmocka_unit_test(test_signal_removes_temporaries),
         cmocka_unit_test(test_umask_and_long_name),
