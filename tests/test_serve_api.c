@@ -817,6 +817,23 @@ static void test_command_line(void **state)
     assert_null(strstr(ft_test_server_log(&g_srv), "warning"));
 }
 
+/* A GIF export of face id that fails with 500 saying `says`, naming
+ * neither the server's private folder nor `hidden` (may be NULL). */
+static void ft__export_500(const ft_test_server *s, const char *id, const char *query,
+                           const char *says, const char *hidden)
+{
+    ft_test_http h;
+    char path[300];
+    snprintf(path, sizeof path, "api/faces/%s/export.gif?%s", id, query);
+    assert_int_equal(ft_test_http_do(s, "GET", path, NULL, 0, &h), 0);
+    printf("# %ld %.*s\n", h.status, (int)h.len, h.body ? (const char *)h.body : "");
+    ft__assert_error(&h, 500, says);
+    assert_null(strstr((const char *)h.body, "facetoon-serve-"));
+    if (hidden)
+        assert_null(strstr((const char *)h.body, hidden));
+    ft_test_http_free(&h);
+}
+
 /* An export the server cannot write (its file size limit, as a full disk
  * would be): 500 with the reason, and the server's private folder not
  * named. The limit is set for the server alone (inherited at its start). */
@@ -837,12 +854,8 @@ static void test_export_write_failure(void **state)
     assert_int_equal(setrlimit(RLIMIT_FSIZE, &old), 0);
     signal(SIGXFSZ, prev);
     id = ft__upload(&s, NULL);
-    snprintf(path, sizeof path, "api/faces/%s/export.gif?duration=1&fps=10", id);
-    assert_int_equal(ft_test_http_do(&s, "GET", path, NULL, 0, &h), 0);
-    printf("# %ld %.*s\n", h.status, (int)h.len, h.body ? (const char *)h.body : "");
-    ft__assert_error(&h, 500, "cannot write the export file: File too large");
-    assert_null(strstr((const char *)h.body, "facetoon-serve-"));
-    ft_test_http_free(&h);
+    ft__export_500(&s, id, "duration=1&fps=10", "cannot write the export file: File too large",
+                   NULL);
     /* the server goes on serving */
     snprintf(path, sizeof path, "api/faces/%s/frame.jpg?t=0.1", id);
     assert_int_equal(ft_test_http_do(&s, "GET", path, NULL, 0, &h), 0);
@@ -857,11 +870,10 @@ static void test_export_write_failure(void **state)
 static void test_export_folder_gone(void **state)
 {
     static const char *const opts[] = {NULL};
-    char tmp[300], dir[600], moved[620], path[300], *id;
+    char tmp[300], dir[600], moved[620], *id;
     const char *old = getenv("TMPDIR");
     char *keep = old ? strdup(old) : NULL;
     ft_test_server s;
-    ft_test_http h;
     DIR *d;
     struct dirent *e;
     (void)state;
@@ -885,13 +897,7 @@ static void test_export_folder_gone(void **state)
     snprintf(moved, sizeof moved, "%s.moved", dir);
     assert_int_equal(rename(dir, moved), 0);
     id = ft__upload(&s, NULL);
-    snprintf(path, sizeof path, "api/faces/%s/export.gif?duration=0.2&fps=5", id);
-    assert_int_equal(ft_test_http_do(&s, "GET", path, NULL, 0, &h), 0);
-    printf("# %ld %.*s\n", h.status, (int)h.len, h.body ? (const char *)h.body : "");
-    ft__assert_error(&h, 500, "the server's temporary folder");
-    assert_null(strstr((const char *)h.body, "facetoon-serve-"));
-    assert_null(strstr((const char *)h.body, tmp));
-    ft_test_http_free(&h);
+    ft__export_500(&s, id, "duration=0.2&fps=5", "the server's temporary folder", tmp);
     assert_int_equal(rename(moved, dir), 0);
     free(id);
     assert_int_equal(ft_test_server_stop(&s), 0);
