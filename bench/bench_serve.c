@@ -11,6 +11,9 @@
  *       the server's RSS after a warm-up round (the same with 10 frames per
  *       client), at the peak and after every session is deleted. Bounded:
  *       fixed counts and a 300 s alarm.
+ *   bench_serve --big N          N uploads of a 40 MP photo at once (the
+ *       sample grown to 6300 x 6300, JPEG): the server's peak RSS (VmHWM)
+ *       before and after, the wall time, how many found the face.
  *   bench_serve --inproc N       only the in-process reference, 1 thread,
  *       N frames, no server: the driver for instruction counts, e.g.
  *       valgrind --tool=callgrind --toggle-collect=ft_pipeline_render
@@ -427,9 +430,99 @@ static int ft__load(void)
     return atomic_load(&g_errors) == 0 && rss1 <= rss0 * 11 / 10 ? 0 : 1;
 }
 
+static long ft__hwm_kb(pid_t pid)
+{
+    char path[64], line[256];
+    long kb = -1;
+    FILE *f;
+    snprintf(path, sizeof path, "/proc/%d/status", (int)pid);
+    f = fopen(path, "r");
+    if (!f)
+        return -1;
+    while (fgets(line, sizeof line, f))
+        if (strncmp(line, "VmHWM:", 6) == 0)
+            kb = strtol(line + 6, NULL, 10);
+    fclose(f);
+    return kb;
+}
+
+typedef struct ft__big_up {
+    const uint8_t *jpg;
+    size_t len;
+    long status;
+    char id[64];
+} ft__big_up;
+
+static void *ft__big_one(void *arg)
+{
+    ft__big_up *u = arg;
+    ft_test_http h;
+    u->status = 0;
+    if (ft_test_http_do(&g_srv, "POST", "api/faces", u->jpg, u->len, &h) == 0) {
+        cJSON *o = cJSON_ParseWithLength((const char *)h.body, h.len);
+        cJSON *id = o ? cJSON_GetObjectItemCaseSensitive(o, "id") : NULL;
+        u->status = h.status;
+        if (cJSON_IsString(id))
+            snprintf(u->id, sizeof u->id, "%s", id->valuestring);
+        cJSON_Delete(o);
+    }
+    ft_test_http_free(&h);
+    return NULL;
+}
+
+/* n uploads of a 40 MP photo at once (each deleted after). */
+static int ft__big(int n)
+{
+    ft_image *img = NULL, *big = NULL;
+    uint8_t *jpg = NULL;
+    size_t len = 0;
+    ft__big_up *u = calloc((size_t)n, sizeof *u);
+    pthread_t *th = calloc((size_t)n, sizeof *th);
+    struct timespec t0, t1;
+    long hwm0, hwm1;
+    int i, found = 0;
+    if (!u || !th || ft_image_load_mem(g_png, g_png_len, NULL, &img) != FT_OK ||
+        ft_image_resize(img, 6300, &big, NULL) != FT_OK ||
+        ft_image_encode_jpeg(big, 90, &jpg, &len) != FT_OK) {
+        fprintf(stderr, "cannot make the 40 MP photo\n");
+        return 1;
+    }
+    ft_image_destroy(img);
+    ft_image_destroy(big);
+    hwm0 = ft__hwm_kb(g_srv.pid);
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (i = 0; i < n; i++) {
+        u[i].jpg = jpg;
+        u[i].len = len;
+        pthread_create(&th[i], NULL, ft__big_one, &u[i]);
+    }
+    for (i = 0; i < n; i++)
+        pthread_join(th[i], NULL);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    hwm1 = ft__hwm_kb(g_srv.pid);
+    for (i = 0; i < n; i++) {
+        if (u[i].status == 201) {
+            found++;
+            ft__delete(u[i].id);
+        } else {
+            fprintf(stderr, "upload %d: status %ld\n", i, u[i].status);
+            atomic_fetch_add(&g_errors, 1);
+        }
+    }
+    printf("big: %d uploads of a 6300x6300 JPEG (%zu KB) at once: %d faces found, %.2f s "
+           "wall; server peak RSS %ld KB before, %ld KB after (+%ld KB, %ld KB per upload)\n",
+           n, len >> 10, found, (double)(t1.tv_sec - t0.tv_sec) +
+           1e-9 * (double)(t1.tv_nsec - t0.tv_nsec), hwm0, hwm1, hwm1 - hwm0,
+           (hwm1 - hwm0) / n);
+    free(jpg);
+    free(u);
+    free(th);
+    return atomic_load(&g_errors) == 0 ? 0 : 1;
+}
+
 int main(int argc, char **argv)
 {
-    int n = 200, load = 0, inproc = 0, i, rc = 0;
+    int n = 200, load = 0, inproc = 0, big = 0, i, rc = 0;
     for (i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--requests") == 0 && i + 1 < argc)
             n = atoi(argv[++i]);
@@ -437,8 +530,11 @@ int main(int argc, char **argv)
             load = 1;
         else if (strcmp(argv[i], "--inproc") == 0 && i + 1 < argc)
             inproc = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--big") == 0 && i + 1 < argc)
+            big = atoi(argv[++i]);
         else {
-            fprintf(stderr, "usage: bench_serve [--requests N] [--load] [--inproc N]\n");
+            fprintf(stderr,
+                    "usage: bench_serve [--requests N] [--load] [--big N] [--inproc N]\n");
             return 2;
         }
     }
@@ -473,6 +569,8 @@ int main(int argc, char **argv)
     printf("server %s (pid %d), photo 512x512, style toon\n", g_srv.url, (int)g_srv.pid);
     if (load) {
         rc = ft__load();
+    } else if (big > 0) {
+        rc = ft__big(big > 64 ? 64 : big);
     } else {
         double *all = calloc((size_t)n * 8, sizeof *all), wall, ref1 = 0, ref8 = 0;
         int k;
