@@ -18,6 +18,7 @@
  */
 #define _GNU_SOURCE /* dladdr */
 #include <dlfcn.h>
+#include <fcntl.h>
 
 #include <libxml/xmlerror.h>
 #include <libxml/parser.h>
@@ -522,6 +523,88 @@ static void test_huge_header_no_big_alloc(void **state)
     assert_true(biggest < ((size_t)1 << 20));
 }
 
+/* path made a sparse file of `size` bytes (no disk used) that starts with
+ * `head` (may be NULL). */
+static void sparse_file(const char *path, off_t size, const void *head, size_t hlen)
+{
+    int fd = open(path, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    assert_true(fd >= 0);
+    if (head)
+        assert_int_equal(write(fd, head, hlen), (ssize_t)hlen);
+    assert_int_equal(ftruncate(fd, size), 0);
+    assert_int_equal(close(fd), 0);
+}
+
+/* A regular file is read into one buffer of its size (fstat; it was grown
+ * by doubling, 7 reallocations for 3 MB); what is not an image is refused
+ * from its first bytes and a file over the 2 GB limit from its size, before
+ * any large buffer exists (a sparse 1 GB of zeros was read whole to say
+ * "unrecognised file format", a sparse 3 GB PNG read up to 2 GB to say
+ * "image exceeds the pixel limit"). */
+static void test_file_read_sized(void **state)
+{
+    static const uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    char path[600];
+    uint8_t *data, *buf = NULL;
+    size_t size = (size_t)3 << 20, len = 0, i;
+    ft_image *im = NULL;
+    ft_status st;
+    unsigned seed = 5;
+    FILE *f;
+    (void)state;
+    snprintf(path, sizeof path, "%s/three_mb.bin", ft_test_tmpdir());
+    data = malloc(size);
+    assert_non_null(data);
+    for (i = 0; i < size; i++) {
+        seed = seed * 1103515245u + 12345u;
+        data[i] = (uint8_t)(seed >> 16);
+    }
+    f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(data, 1, size, f), size);
+    assert_int_equal(fclose(f), 0);
+    arm(0);
+    st = ft_read_file(path, (size_t)64 << 20, &buf, &len);
+    disarm();
+    printf("  3 MB file: %ld allocations, largest %zu bytes\n", alloc_calls, biggest);
+    assert_int_equal(st, FT_OK);
+    assert_int_equal(len, size);
+    assert_memory_equal(buf, data, size);
+    assert_int_equal(biggest, size + 1); /* its size, and one byte to see the end */
+    assert_true(alloc_calls <= 3);       /* stdio's FILE and buffer, the data */
+    ft_free(buf);
+    free(data);
+    unlink(path);
+
+    snprintf(path, sizeof path, "%s/zeros.png", ft_test_tmpdir());
+    sparse_file(path, (off_t)1 << 30, NULL, 0);
+    arm(0);
+    st = ft_image_load(path, NULL, &im);
+    disarm();
+    printf("  sparse 1 GB of zeros: %s; %ld allocations, largest %zu bytes\n",
+           ft_last_error(), alloc_calls, biggest);
+    assert_int_equal(st, FT_ERR_FORMAT);
+    assert_null(im);
+    assert_string_equal(ft_last_error(), "unrecognised file format");
+    assert_int_equal(live_count, 0);
+    assert_true(biggest < ((size_t)1 << 20));
+    unlink(path);
+
+    snprintf(path, sizeof path, "%s/huge.png", ft_test_tmpdir());
+    sparse_file(path, (off_t)3 << 30, sig, sizeof sig);
+    arm(0);
+    st = ft_image_load(path, NULL, &im);
+    disarm();
+    printf("  sparse 3 GB PNG: %s; %ld allocations, largest %zu bytes\n",
+           ft_last_error(), alloc_calls, biggest);
+    assert_int_equal(st, FT_ERR_TOO_LARGE);
+    assert_null(im);
+    assert_string_equal(ft_last_error(), "file larger than the 2 GB limit");
+    assert_int_equal(live_count, 0);
+    assert_true(biggest < ((size_t)1 << 20));
+    unlink(path);
+}
+
 static void test_landmarks(void **state)
 {
     ft_landmarks lm[2];
@@ -643,6 +726,7 @@ int main(void)
         cmocka_unit_test(test_images),
         cmocka_unit_test(test_image_file),
         cmocka_unit_test(test_huge_header_no_big_alloc),
+        cmocka_unit_test(test_file_read_sized),
         cmocka_unit_test(test_landmarks),
         cmocka_unit_test(test_timeline),
         cmocka_unit_test(test_cascade),

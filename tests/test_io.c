@@ -490,6 +490,7 @@ static void test_files_atomic(void **state)
     assert_int_equal(ft_write_file_atomic(named, "", 0), FT_OK);
     assert_int_equal(ft_image_load(named, NULL, &b), FT_ERR_EMPTY);
     assert_int_equal(ft_read_file(path, 10, &buf, &len), FT_ERR_TOO_LARGE);
+    assert_string_equal(ft_last_error(), "file larger than the 10 bytes limit");
     ft_image_destroy(a);
 }
 

@@ -91,7 +91,13 @@ FT_API ft_file_format ft_detect_format(const uint8_t *buf, size_t len);
 FT_API FT_NODISCARD ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
                                          const ft_load_opts *opts,
                                          ft_image **out);
-/* ft_image_load that also gives the photo's full (upright) size, which
+/* ft_image_load / _sized read a file ("-": standard input): one that does
+ * not start as a PNG or a JPEG is refused from its first bytes
+ * (FT_ERR_FORMAT) before the rest is read, so a device or a stream of
+ * something else costs one small read; one over 2 GB is refused from its
+ * size (FT_ERR_TOO_LARGE, "file larger than the 2 GB limit"). Standard
+ * input and FIFOs are read as they come.
+ * ft_image_load_sized also gives the photo's full (upright) size, which
  * differs from the image's when opts->max_side shrank it (full_w / full_h
  * may be NULL). */
 FT_API FT_NODISCARD ft_status ft_image_load_sized(const char *path,
@@ -137,7 +143,10 @@ FT_API FT_NODISCARD ft_status ft_write_file_atomic(const char *path,
                                             const void *buf, size_t len);
 
 /* Read a whole file into a buffer (release it with ft_free), refusing files over max_bytes
- * (FT_ERR_TOO_LARGE). Empty files give FT_ERR_EMPTY. */
+ * (FT_ERR_TOO_LARGE, "file larger than the N MB limit"; a regular file from
+ * its size, before it is read, into one buffer of that size; a stream, such
+ * as "-" for standard input, once it has given more). Empty files give
+ * FT_ERR_EMPTY. */
 FT_API FT_NODISCARD ft_status ft_read_file(const char *path, size_t max_bytes,
                                     uint8_t **buf, size_t *len);
 

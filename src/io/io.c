@@ -81,64 +81,140 @@ ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
     return ft__fail_new(ft__image_load_mem_impl(buf, len, opts, out), seq);
 }
 
-static ft_status ft__read_file_impl(const char *path, size_t max_bytes, uint8_t **bufp,
-                       size_t *lenp)
+/* "2 GB", "1 MB", "64 KB" or "10 bytes": a size limit in a message. */
+static void ft__size_text(size_t n, char *buf, size_t cap)
+{
+    if (n >= ((size_t)1 << 30) && n % ((size_t)1 << 30) == 0)
+        snprintf(buf, cap, "%zu GB", n >> 30);
+    else if (n >= ((size_t)1 << 20) && n % ((size_t)1 << 20) == 0)
+        snprintf(buf, cap, "%zu MB", n >> 20);
+    else if (n >= 1024 && n % 1024 == 0)
+        snprintf(buf, cap, "%zu KB", n >> 10);
+    else
+        snprintf(buf, cap, "%zu bytes", n);
+}
+
+static ft_status ft__too_big(size_t max_bytes)
+{
+    char lim[32];
+    ft__size_text(max_bytes, lim, sizeof lim);
+    return ft__fail(FT_ERR_TOO_LARGE, "file larger than the %s limit", lim);
+}
+
+/* Its first bytes: FT_OK when they start a PNG or a JPEG. */
+static ft_status ft__image_sniff(const uint8_t *head, size_t n)
+{
+    return ft_detect_format(head, n) != FT_FORMAT_UNKNOWN ? FT_OK : FT_ERR_FORMAT;
+}
+
+/* The first bytes sniff is given (when it is set): a file shorter than this
+ * is left whole to the decoder, which tells truncated from unknown. */
+#define FT__SNIFF_LEN 8
+
+/* ft_read_file, with sniff (may be NULL) judging the first FT__SNIFF_LEN
+ * bytes before anything else is read or allocated, so that a stream or a
+ * large file that is not what the caller reads costs one small read. A
+ * regular file's buffer is allocated once, at its size (fstat), and one
+ * over max_bytes is refused before it is read; streams (standard input, a
+ * FIFO, a device) have no size and grow the buffer as they come. */
+static ft_status ft__read_file_sniff(const char *path, size_t max_bytes,
+                                     ft_status (*sniff)(const uint8_t *, size_t),
+                                     uint8_t **bufp, size_t *lenp)
 {
     FILE *f;
-    uint8_t *buf = NULL;
-    size_t len = 0, cap = 0;
+    struct stat sb;
+    uint8_t head[FT__SNIFF_LEN], *buf = NULL;
+    size_t len = 0, cap = 0, n;
+    int in;
+    ft_status st = FT_OK;
 
-    if (!path || !bufp || !lenp)
+    if (!path || !bufp || !lenp || max_bytes == SIZE_MAX)
         return FT_ERR_INVALID_ARG;
     *bufp = NULL;
     *lenp = 0;
-    f = strcmp(path, "-") == 0 ? stdin : fopen(path, "rb");
+    in = strcmp(path, "-") == 0;
+    f = in ? stdin : fopen(path, "rb");
     if (!f)
         return ft__fail(FT_ERR_IO, "cannot open %s: %s", path, strerror(errno));
-    for (;;) {
-        size_t n;
+    if (fstat(fileno(f), &sb) == 0 && S_ISREG(sb.st_mode) && sb.st_size > 0) {
+        /* what is left from the current offset (standard input may be a
+         * file read partly); the size is a first guess only, a file that
+         * grows while it is read is read on */
+        off_t at = lseek(fileno(f), 0, SEEK_CUR);
+        uint64_t left = (uint64_t)sb.st_size;
+        if (at > 0)
+            left = at < sb.st_size ? left - (uint64_t)at : 0;
+        if (left > max_bytes) {
+            st = ft__too_big(max_bytes);
+            goto done;
+        }
+        if (left > 0)
+            cap = (size_t)left + 1; /* + 1: the end is seen without a regrowth */
+    }
+    n = fread(head, 1, sizeof head, f);
+    if (ferror(f))
+        goto failed;
+    if (n == sizeof head && sniff && (st = sniff(head, n)) != FT_OK)
+        goto done;
+    if (n < sizeof head)
+        cap = n; /* all there is */
+    else if (cap < sizeof head)
+        cap = max_bytes < 65536 ? max_bytes + 1 : 65536;
+    if (cap < n)
+        cap = n;
+    if (cap > 0) {
+        buf = ft__malloc(cap);
+        if (!buf) {
+            st = FT_ERR_NOMEM;
+            goto done;
+        }
+        memcpy(buf, head, n);
+        len = n;
+    }
+    /* a full head: there may be more (a short read is the end) */
+    while (n > 0 && len >= sizeof head) {
         if (len == cap) {
-            size_t ncap = cap ? cap * 2 : 65536;
+            size_t ncap = cap <= max_bytes / 2 ? cap * 2 : max_bytes + 1;
             uint8_t *nb;
-            if (cap >= max_bytes) {
-                ft__free(buf);
-                if (f != stdin)
-                    fclose(f);
-                return FT_ERR_TOO_LARGE;
-            }
-            if (ncap > max_bytes)
-                ncap = max_bytes;
+            if (len > max_bytes)
+                break;
             nb = ft__realloc(buf, ncap);
             if (!nb) {
-                ft__free(buf);
-                if (f != stdin)
-                    fclose(f);
-                return FT_ERR_NOMEM;
+                st = FT_ERR_NOMEM;
+                goto done;
             }
             buf = nb;
             cap = ncap;
         }
         n = fread(buf + len, 1, cap - len, f);
         len += n;
-        if (n == 0) {
-            int err = ferror(f), e = errno, in = f == stdin;
-            if (!in)
-                fclose(f);
-            if (err) {
-                ft__free(buf);
-                return ft__fail(FT_ERR_IO, "cannot read %s: %s",
-                                in ? "standard input" : path, strerror(e));
-            }
-            break;
-        }
+        if (ferror(f))
+            goto failed;
     }
-    if (len == 0) {
+    if (len > max_bytes)
+        st = ft__too_big(max_bytes);
+    else if (len == 0)
+        st = FT_ERR_EMPTY;
+    goto done;
+failed:
+    st = ft__fail(FT_ERR_IO, "cannot read %s: %s", in ? "standard input" : path,
+                  strerror(errno));
+done:
+    if (!in)
+        fclose(f);
+    if (st != FT_OK) {
         ft__free(buf);
-        return FT_ERR_EMPTY;
+        return st;
     }
     *bufp = buf;
     *lenp = len;
     return FT_OK;
+}
+
+static ft_status ft__read_file_impl(const char *path, size_t max_bytes, uint8_t **bufp,
+                       size_t *lenp)
+{
+    return ft__read_file_sniff(path, max_bytes, NULL, bufp, lenp);
 }
 
 ft_status ft_read_file(const char *path, size_t max_bytes, uint8_t **bufp,
@@ -172,7 +248,9 @@ static ft_status ft__image_load_sized_impl(const char *path, const ft_load_opts 
     if (!out)
         return FT_ERR_INVALID_ARG;
     *out = NULL;
-    st = ft_read_file(path, FT__MAX_FILE_BYTES, &buf, &len);
+    /* not a PNG or a JPEG (a device, a stream, a large file of something
+     * else): refused from its first bytes, before the rest is read */
+    st = ft__read_file_sniff(path, FT__MAX_FILE_BYTES, ft__image_sniff, &buf, &len);
     if (st != FT_OK)
         return st;
     st = ft__load_mem(buf, len, opts, out, &fw, &fh);

@@ -1,0 +1,159 @@
+/* Image loading against hostile input: what is not an image is refused
+ * from its first bytes (a stream of zeros through a FIFO), and a FIFO or
+ * standard input still carries a real image. All fixtures are made here. */
+#define _DEFAULT_SOURCE
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/mman.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+
+#include "ft_test.h"
+
+/* ---- helpers ------------------------------------------------------------ */
+
+/* A child that opens `fifo` for writing (or writes to fd when fifo is
+ * NULL) and writes `data` (or zeros when data is NULL) until `total` bytes
+ * or a failed write (the reader went away). *written, in memory shared
+ * with the parent, counts what the reader took or the pipe holds. */
+static pid_t writer(const char *fifo, int fd, const uint8_t *data, long total,
+                    volatile long *written)
+{
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        static uint8_t zeros[65536];
+        long done = 0;
+        signal(SIGPIPE, SIG_IGN);
+        if (fifo)
+            fd = open(fifo, O_WRONLY);
+        if (fd < 0)
+            _exit(1);
+        while (done < total) {
+            long n = total - done < (long)sizeof zeros ? total - done : (long)sizeof zeros;
+            ssize_t w = write(fd, data ? data + done : zeros, (size_t)n);
+            if (w <= 0)
+                break;
+            done += w;
+            *written = done;
+        }
+        close(fd);
+        _exit(0);
+    }
+    return pid;
+}
+
+/* w x h RGB of pseudo-random bytes: a PNG of it does not compress. */
+static ft_image *noise_image(int w, int h, unsigned seed)
+{
+    ft_image *im = NULL;
+    int x, y;
+    assert_int_equal(ft_image_create(w, h, 3, &im), FT_OK);
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w * 3; x++) {
+            seed = seed * 1103515245u + 12345u;
+            im->data[(ptrdiff_t)y * im->stride + x] = (uint8_t)(seed >> 16);
+        }
+    return im;
+}
+
+static volatile long *shared_counter(void)
+{
+    void *p = mmap(NULL, sizeof(long), PROT_READ | PROT_WRITE,
+                   MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+    assert_true(p != MAP_FAILED);
+    *(volatile long *)p = 0;
+    return p;
+}
+
+static void wait_child(pid_t pid)
+{
+    int status = 0;
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    assert_true(WIFEXITED(status));
+}
+
+/* ---- streams ------------------------------------------------------------ */
+
+/* 64 MB of zeros through a FIFO (as /dev/zero would be, for ever): refused
+ * as no image format after the first bytes. Before, all of it was read
+ * (doubling the buffer up to the 2 GB file limit for /dev/zero, then "image
+ * exceeds the pixel limit"); now the writer gets no further than what the
+ * pipe holds (64 KB) and the reader's first read. */
+static void test_fifo_of_zeros_refused_early(void **state)
+{
+    char fifo[600];
+    volatile long *written = shared_counter();
+    ft_image *im = (ft_image *)0x1;
+    ft_status st;
+    pid_t pid;
+    (void)state;
+    ft_test_tmp_path(fifo, sizeof fifo, "zeros.fifo");
+    unlink(fifo);
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    pid = writer(fifo, -1, NULL, (long)64 << 20, written);
+    st = ft_image_load(fifo, NULL, &im);
+    wait_child(pid);
+    printf("  FIFO of zeros: %s after the writer wrote %ld bytes\n", ft_last_error(),
+           *written);
+    assert_int_equal(st, FT_ERR_FORMAT);
+    assert_null(im);
+    assert_string_equal(ft_last_error(), "unrecognised file format");
+    assert_true(*written < (1L << 20));
+    unlink(fifo);
+    munmap((void *)written, sizeof(long));
+}
+
+/* A real PNG still loads through a FIFO and through standard input ("-"),
+ * which have no size to read ahead: the buffer grows as the data comes. */
+static void test_fifo_and_stdin_still_load(void **state)
+{
+    ft_image *a = noise_image(200, 150, 7), *b = NULL;
+    uint8_t *png = NULL;
+    size_t plen = 0;
+    char fifo[600];
+    volatile long *written = shared_counter();
+    int fds[2], saved;
+    pid_t pid;
+    (void)state;
+    assert_int_equal(ft_image_encode_png(a, &png, &plen), FT_OK);
+    assert_true(plen > 65536); /* more than the first read */
+    ft_test_tmp_path(fifo, sizeof fifo, "png.fifo");
+    unlink(fifo);
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    pid = writer(fifo, -1, png, (long)plen, written);
+    assert_int_equal(ft_image_load(fifo, NULL, &b), FT_OK);
+    wait_child(pid);
+    assert_int_equal(ft_test_diff_pixels(a, b), 0);
+    ft_image_destroy(b);
+    b = NULL;
+    unlink(fifo);
+    /* standard input: a pipe in place of fd 0 for the call */
+    assert_int_equal(pipe(fds), 0);
+    pid = writer(NULL, fds[1], png, (long)plen, written);
+    close(fds[1]);
+    saved = dup(0);
+    assert_true(saved >= 0);
+    assert_int_equal(dup2(fds[0], 0), 0);
+    close(fds[0]);
+    clearerr(stdin);
+    assert_int_equal(ft_image_load("-", NULL, &b), FT_OK);
+    assert_int_equal(dup2(saved, 0), 0);
+    close(saved);
+    clearerr(stdin);
+    wait_child(pid);
+    assert_int_equal(ft_test_diff_pixels(a, b), 0);
+    ft_image_destroy(b);
+    ft_free(png);
+    ft_image_destroy(a);
+    munmap((void *)written, sizeof(long));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_fifo_of_zeros_refused_early),
+        cmocka_unit_test(test_fifo_and_stdin_still_load),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
