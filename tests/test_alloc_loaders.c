@@ -20,6 +20,7 @@
 #include <dlfcn.h>
 #include <fcntl.h>
 
+#include <png.h>
 #include <libxml/xmlerror.h>
 #include <libxml/parser.h>
 #include <pthread.h>
@@ -69,6 +70,8 @@ static void *live[LIVE_CAP];
 static void *live_site[LIVE_CAP];   /* caller of the allocation */
 static size_t live_size[LIVE_CAP];
 static long live_count;
+static size_t live_bytes;  /* their sizes added up */
+static size_t peak_bytes;  /* the most live_bytes was since arm() */
 
 NOASAN static size_t live_hash(const void *p)
 {
@@ -87,6 +90,9 @@ NOASAN static void live_add(void *p, size_t n, void *site)
     live_site[i] = site;
     live_size[i] = n;
     live_count++;
+    live_bytes += n;
+    if (live_bytes > peak_bytes)
+        peak_bytes = live_bytes;
 }
 
 /* 1 when every live block was allocated from inside the shared object
@@ -123,13 +129,17 @@ static void live_print(void)
         }
 }
 
-NOASAN static int live_del(void *p)
+/* 1 (and *size, when size is set, its size) when p was live. */
+NOASAN static int live_del(void *p, size_t *size)
 {
     size_t i = live_hash(p);
     while (live[i]) {
         if (live[i] == p) {
             live[i] = TOMB;
             live_count--;
+            live_bytes -= live_size[i];
+            if (size)
+                *size = live_size[i];
             return 1;
         }
         i = (i + 1) & (LIVE_CAP - 1);
@@ -141,6 +151,8 @@ static void live_reset(void)
 {
     memset(live, 0, sizeof live);
     live_count = 0;
+    live_bytes = 0;
+    peak_bytes = 0;
 }
 
 /* 1 when this allocation must fail. */
@@ -192,13 +204,14 @@ NOASAN void *realloc(void *old, size_t n)
 {
     void *p;
     int tracked;
+    size_t old_n = 0;
     if (inject(n))
         return NULL;
-    tracked = old && counting() && live_del(old);
+    tracked = old && counting() && live_del(old, &old_n);
     p = real_realloc(old, n);
     if (!p) {
         if (tracked)
-            live_add(old, 0, __builtin_return_address(0));
+            live_add(old, old_n, __builtin_return_address(0));
         return NULL;
     }
     if (counting() && (tracked || !old))
@@ -211,7 +224,7 @@ NOASAN void free(void *p)
     if (!p)
         return;
     if (counting())
-        live_del(p);
+        live_del(p, NULL);
     real_free(p);
 }
 
@@ -523,6 +536,108 @@ static void test_huge_header_no_big_alloc(void **state)
     assert_true(biggest < ((size_t)1 << 20));
 }
 
+/* ---- a PNG of text chunks ----------------------------------------------- */
+
+typedef struct {
+    uint8_t *buf;
+    size_t len, cap;
+} membuf;
+
+static void mb_write(png_structp png, png_bytep d, png_size_t n)
+{
+    membuf *m = png_get_io_ptr(png);
+    if (m->len + n > m->cap) {
+        m->cap = (m->len + n) * 2;
+        m->buf = realloc(m->buf, m->cap);
+        assert_non_null(m->buf);
+    }
+    memcpy(m->buf + m->len, d, n);
+    m->len += n;
+}
+
+static void mb_flush(png_structp png)
+{
+    (void)png;
+}
+
+/* img (grey) as a PNG with `before` zTXt chunks before its pixels and
+ * `after` behind them, each of `text_len` bytes of text (some KB once
+ * compressed), plus a tEXt, a compressed iTXt and a sPLT. */
+static membuf png_with_text(const ft_image *img, int before, int after, size_t text_len)
+{
+    membuf m = {NULL, 0, 0};
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL);
+    png_infop info = png_create_info_struct(png);
+    char *text = malloc(text_len + 1);
+    png_text t[64];
+    png_sPLT_entry e = {10, 20, 30, 255, 1};
+    png_sPLT_t splt;
+    int k, y;
+    assert_non_null(text);
+    assert_true(before + 2 <= 64 && after <= 64);
+    memset(text, 'a', text_len);
+    text[text_len] = '\0';
+    memset(t, 0, sizeof t);
+    for (k = 0; k < 64; k++) {
+        t[k].compression = PNG_TEXT_COMPRESSION_zTXt;
+        t[k].key = (char *)"Comment";
+        t[k].text = text;
+        t[k].text_length = text_len;
+    }
+    t[before].compression = PNG_TEXT_COMPRESSION_NONE;
+    t[before].text = (char *)"plain";
+    t[before].text_length = 5;
+    t[before + 1].compression = PNG_ITXT_COMPRESSION_zTXt;
+    t[before + 1].lang = (char *)"en";
+    t[before + 1].lang_key = (char *)"Comment";
+    splt.name = (char *)"palette";
+    splt.depth = 8;
+    splt.entries = &e;
+    splt.nentries = 1;
+    png_set_write_fn(png, &m, mb_write, mb_flush);
+    png_set_IHDR(png, info, (png_uint_32)img->width, (png_uint_32)img->height, 8,
+                 PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+                 PNG_FILTER_TYPE_DEFAULT);
+    png_set_text(png, info, t, before + 2);
+    png_set_sPLT(png, info, &splt, 1);
+    png_write_info(png, info);
+    for (y = 0; y < img->height; y++)
+        png_write_row(png, img->data + (ptrdiff_t)y * img->stride);
+    if (after)
+        png_set_text(png, info, t, after);
+    png_write_end(png, info);
+    png_destroy_write_struct(&png, &info);
+    free(text);
+    return m;
+}
+
+/* Text chunks that inflate to far more than the file: 8 zTXt chunks of
+ * 16 MB each before the pixels and 4 after, in a 200 KB PNG. libpng kept
+ * every one (up to 1000, each within the 64 MB chunk limit): 168 MB at the
+ * peak here, 2.5 GB and 20 s for 40 chunks of 60 MB. They are skipped now:
+ * the image decodes, its pixels exact, and the decoder's memory stays that
+ * of a small image. */
+static void test_png_text_chunks_skipped(void **state)
+{
+    ft_image *a = ft_test_gradient(64, 48, 1, 4), *im = NULL;
+    membuf m = png_with_text(a, 8, 4, (size_t)16 << 20);
+    ft_status st;
+    (void)state;
+    arm(0);
+    st = ft_image_load_mem(m.buf, m.len, NULL, &im);
+    disarm();
+    printf("  %zu-byte PNG, 12 zTXt chunks of 16 MB: %ld allocations, peak %zu bytes\n",
+           m.len, alloc_calls, peak_bytes);
+    assert_int_equal(st, FT_OK);
+    assert_int_equal(im->channels, 1);
+    assert_int_equal(ft_test_diff_pixels(a, im), 0);
+    ft_image_destroy(im);
+    assert_true(m.len < ((size_t)1 << 20));
+    assert_true(peak_bytes < ((size_t)1 << 20));
+    free(m.buf);
+    ft_image_destroy(a);
+}
+
 /* path made a sparse file of `size` bytes (no disk used) that starts with
  * `head` (may be NULL). */
 static void sparse_file(const char *path, off_t size, const void *head, size_t hlen)
@@ -727,6 +842,7 @@ int main(void)
         cmocka_unit_test(test_image_file),
         cmocka_unit_test(test_huge_header_no_big_alloc),
         cmocka_unit_test(test_file_read_sized),
+        cmocka_unit_test(test_png_text_chunks_skipped),
         cmocka_unit_test(test_landmarks),
         cmocka_unit_test(test_timeline),
         cmocka_unit_test(test_cascade),

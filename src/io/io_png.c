@@ -99,6 +99,15 @@ ft_status ft__png_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
      * pixel buffer exists; the product is checked against max_pixels. */
     png_set_user_limits(png, 0x7fffffff, 0x7fffffff);
     png_set_chunk_malloc_max(png, (png_alloc_size_t)64 << 20);
+    /* facetoon reads no text and no suggested palettes: those chunks are
+     * skipped unread (their CRC checked) instead of inflated and kept.
+     * libpng keeps up to 1000 of them and the malloc limit above is per
+     * chunk, so 40 zTXt chunks of 60 MB each cost 2.5 GB and 20 s. The
+     * chunk cache bounds whatever else is stored (unknown chunks are
+     * dropped by default). */
+    png_set_keep_unknown_chunks(png, PNG_HANDLE_CHUNK_NEVER,
+                                (png_const_bytep)"tEXt\0zTXt\0iTXt\0sPLT\0", 4);
+    png_set_chunk_cache_max(png, 32);
     png_read_info(png, info);
     png_get_IHDR(png, info, &w, &h, &depth, &ctype, NULL, NULL, NULL);
     if (w > FT_MAX_DIM || h > FT_MAX_DIM ||
