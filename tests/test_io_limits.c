@@ -10,6 +10,8 @@
 
 #include "ft_test.h"
 
+#include <jpeglib.h>
+
 /* ---- helpers ------------------------------------------------------------ */
 
 /* A child that opens `fifo` for writing (or writes to fd when fifo is
@@ -149,11 +151,116 @@ static void test_fifo_and_stdin_still_load(void **state)
     munmap((void *)written, sizeof(long));
 }
 
+/* ---- JPEG --------------------------------------------------------------- */
+
+/* img as a progressive JPEG (libjpeg's simple progression), malloc'ed. */
+static uint8_t *progressive_jpeg(const ft_image *img, size_t *len)
+{
+    struct jpeg_compress_struct c;
+    struct jpeg_error_mgr e;
+    unsigned char *buf = NULL;
+    unsigned long n = 0;
+    int y;
+    c.err = jpeg_std_error(&e);
+    jpeg_create_compress(&c);
+    jpeg_mem_dest(&c, &buf, &n);
+    c.image_width = (JDIMENSION)img->width;
+    c.image_height = (JDIMENSION)img->height;
+    c.input_components = img->channels;
+    c.in_color_space = img->channels == 1 ? JCS_GRAYSCALE : JCS_RGB;
+    jpeg_set_defaults(&c);
+    jpeg_set_quality(&c, 90, TRUE);
+    jpeg_simple_progression(&c);
+    jpeg_start_compress(&c, TRUE);
+    for (y = 0; y < img->height; y++) {
+        JSAMPROW r = img->data + (ptrdiff_t)y * img->stride;
+        jpeg_write_scanlines(&c, &r, 1);
+    }
+    jpeg_finish_compress(&c);
+    jpeg_destroy_compress(&c);
+    *len = n;
+    return buf;
+}
+
+/* Scans (SOS markers) in a JPEG, and where the last one starts. */
+static int count_scans(const uint8_t *jpg, size_t len, size_t *last)
+{
+    size_t i;
+    int n = 0;
+    for (i = 2; i + 1 < len; i++)
+        if (jpg[i] == 0xFF && jpg[i + 1] == 0xDA) {
+            n++;
+            *last = i;
+        }
+    return n;
+}
+
+/* jpg with its last scan (an AC refinement, up to its EOI) repeated until
+ * the file has `scans` scans: what a scan bomb is made of (libjpeg warns
+ * of a bogus progression and decodes on). malloc'ed. */
+static uint8_t *repeat_last_scan(const uint8_t *jpg, size_t len, int scans, size_t *outlen)
+{
+    size_t last = 0, seg, at;
+    int have = count_scans(jpg, len, &last), k;
+    uint8_t *out;
+    assert_true(have >= 2 && have <= scans);
+    assert_true(jpg[len - 2] == 0xFF && jpg[len - 1] == 0xD9);
+    seg = len - 2 - last;
+    out = malloc(len + (size_t)(scans - have) * seg);
+    assert_non_null(out);
+    memcpy(out, jpg, len - 2);
+    at = len - 2;
+    for (k = have; k < scans; k++, at += seg)
+        memcpy(out + at, jpg + last, seg);
+    out[at++] = 0xFF;
+    out[at++] = 0xD9;
+    *outlen = at;
+    return out;
+}
+
+/* A progressive JPEG with one scan repeated: 1000 scans decode (libjpeg
+ * warns, facetoon does not mind), 1001 are refused with their own message,
+ * whether decoded whole or shrunk (max_side). Before, every scan was
+ * decoded: 20000 of them in a 1.5 MB file took 45 s. */
+static void test_jpeg_scan_limit(void **state)
+{
+    ft_image *a = ft_test_gradient(24, 16, 3, 64), *im = NULL;
+    size_t len = 0, blen = 0, last = 0;
+    uint8_t *jpg = progressive_jpeg(a, &len), *bomb;
+    ft_load_opts lo;
+    int shrunk;
+    (void)state;
+    assert_int_equal(count_scans(jpg, len, &last), 10);
+    assert_int_equal(ft_image_load_mem(jpg, len, NULL, &im), FT_OK);
+    assert_true(ft_test_psnr(a, im) > 30.0);
+    ft_image_destroy(im);
+    im = NULL;
+    ft_load_opts_init(&lo);
+    for (shrunk = 0; shrunk < 2; shrunk++) {
+        lo.max_side = shrunk ? 8 : 0;
+        bomb = repeat_last_scan(jpg, len, 1000, &blen);
+        assert_int_equal(ft_image_load_mem(bomb, blen, &lo, &im), FT_OK);
+        assert_int_equal(im->width, shrunk ? 8 : 24);
+        ft_image_destroy(im);
+        im = NULL;
+        free(bomb);
+        bomb = repeat_last_scan(jpg, len, 1001, &blen);
+        assert_int_equal(ft_image_load_mem(bomb, blen, &lo, &im), FT_ERR_UNSUPPORTED);
+        assert_null(im);
+        assert_string_equal(ft_last_error(),
+                            "JPEG with more than 1000 scans (a progressive one has about 10)");
+        free(bomb);
+    }
+    free(jpg);
+    ft_image_destroy(a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_fifo_of_zeros_refused_early),
         cmocka_unit_test(test_fifo_and_stdin_still_load),
+        cmocka_unit_test(test_jpeg_scan_limit),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -37,6 +37,26 @@ void ft__jpeg_output_message(j_common_ptr cinfo)
     (void)cinfo;
 }
 
+/* Scans a JPEG may have. A progressive file has about 10 (libjpeg's simple
+ * progression: 10 for colour, 6 for grey), but nothing in the format stops
+ * a scan from being repeated, and each one is a pass over the whole image's
+ * coefficients: 20000 repeats of a 33-byte scan in a 1.5 MB file took 45 s
+ * (libjpeg-turbo's djpeg has -maxscans for this). */
+#define FT__JPEG_MAX_SCANS 1000
+
+/* libjpeg's progress monitor, called as it reads the input (for a
+ * progressive file, once per row of MCUs of each scan and at each scan's
+ * start): stops the decoding once the scans are too many. */
+static void ft__jpeg_progress(j_common_ptr cinfo)
+{
+    ft__jpeg_err *e = (ft__jpeg_err *)cinfo->err;
+    if (cinfo->is_decompressor &&
+        ((j_decompress_ptr)cinfo)->input_scan_number > FT__JPEG_MAX_SCANS) {
+        e->too_many_scans = 1;
+        longjmp(e->jb, 1);
+    }
+}
+
 /* libexif drops entries silently when an allocation fails; its allocator
  * hooks take no context, so a failure is noted in a per-thread flag that
  * ft__exif_orientation resets and reads around each parse. */
@@ -137,6 +157,7 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     ft__shrink shrink;
     int volatile shrinking = 0;
     struct jpeg_decompress_struct cinfo;
+    struct jpeg_progress_mgr progress;
     ft__jpeg_err jerr;
     ft_image *volatile img = NULL;
     volatile ft_status st = FT_ERR_CORRUPT;
@@ -154,8 +175,12 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     jerr.pub.emit_message = ft__jpeg_emit;
     jerr.pub.output_message = ft__jpeg_output_message;
     jerr.truncated = 0;
+    jerr.too_many_scans = 0;
     if (setjmp(jerr.jb)) {
-        if (jerr.truncated || jerr.pub.msg_code == JERR_INPUT_EMPTY ||
+        if (jerr.too_many_scans)
+            st = ft__fail(FT_ERR_UNSUPPORTED, "JPEG with more than %d scans (a "
+                          "progressive one has about 10)", FT__JPEG_MAX_SCANS);
+        else if (jerr.truncated || jerr.pub.msg_code == JERR_INPUT_EMPTY ||
             jerr.pub.msg_code == JERR_INPUT_EOF)
             st = FT_ERR_TRUNCATED;
         else if (jerr.pub.msg_code == JERR_OUT_OF_MEMORY)
@@ -170,6 +195,10 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
         return st;
     }
     jpeg_create_decompress(&cinfo);
+    /* every read of the input (the header, the scans, shrunk or not) */
+    memset(&progress, 0, sizeof progress);
+    progress.progress_monitor = ft__jpeg_progress;
+    cinfo.progress = &progress;
     /* libjpeg's own memory limit guards its internal buffers. */
     cinfo.mem->max_memory_to_use = 512L << 20;
     jpeg_mem_src(&cinfo, buf, (unsigned long)len);

@@ -15,6 +15,7 @@ typedef struct {
     struct jpeg_error_mgr pub;
     jmp_buf jb;
     int truncated;
+    int too_many_scans; /* the decoder's progress monitor stopped it */
     /* jpeg_mem_dest's output lives here: memory whose address escapes,
      * so it stays valid across the longjmp. */
     unsigned char *outbuf;
