@@ -11,6 +11,9 @@
 #include "ft_test.h"
 
 #include <jpeglib.h>
+#include <jerror.h>
+
+#include "io/io_jpeg_internal.h"
 
 /* ---- helpers ------------------------------------------------------------ */
 
@@ -153,8 +156,9 @@ static void test_fifo_and_stdin_still_load(void **state)
 
 /* ---- JPEG --------------------------------------------------------------- */
 
-/* img as a progressive JPEG (libjpeg's simple progression), malloc'ed. */
-static uint8_t *progressive_jpeg(const ft_image *img, size_t *len)
+/* img as a progressive JPEG (libjpeg's simple progression; colour 4:2:0,
+ * or 4:4:4 with full_chroma), malloc'ed. */
+static uint8_t *progressive_jpeg_c(const ft_image *img, int full_chroma, size_t *len)
 {
     struct jpeg_compress_struct c;
     struct jpeg_error_mgr e;
@@ -170,6 +174,11 @@ static uint8_t *progressive_jpeg(const ft_image *img, size_t *len)
     c.in_color_space = img->channels == 1 ? JCS_GRAYSCALE : JCS_RGB;
     jpeg_set_defaults(&c);
     jpeg_set_quality(&c, 90, TRUE);
+    if (full_chroma && img->channels == 3) {
+        int ci;
+        for (ci = 0; ci < 3; ci++)
+            c.comp_info[ci].h_samp_factor = c.comp_info[ci].v_samp_factor = 1;
+    }
     jpeg_simple_progression(&c);
     jpeg_start_compress(&c, TRUE);
     for (y = 0; y < img->height; y++) {
@@ -180,6 +189,21 @@ static uint8_t *progressive_jpeg(const ft_image *img, size_t *len)
     jpeg_destroy_compress(&c);
     *len = n;
     return buf;
+}
+
+static uint8_t *progressive_jpeg(const ft_image *img, size_t *len)
+{
+    return progressive_jpeg_c(img, 0, len);
+}
+
+/* The offset of jpg's first marker FF `code` (0 when there is none). */
+static size_t find_marker(const uint8_t *jpg, size_t len, int code)
+{
+    size_t i;
+    for (i = 2; i + 1 < len; i++)
+        if (jpg[i] == 0xFF && jpg[i + 1] == code)
+            return i;
+    return 0;
 }
 
 /* Scans (SOS markers) in a JPEG, and where the last one starts. */
@@ -255,12 +279,170 @@ static void test_jpeg_scan_limit(void **state)
     ft_image_destroy(a);
 }
 
+/* A JPEG that libjpeg cannot decode here for what it is, not for bad data:
+ * each says so (FT_ERR_UNSUPPORTED) instead of "corrupt data". Made from a
+ * baseline JPEG by changing its SOF marker: 12-bit (SOF1, precision 12),
+ * lossless (SOF3), hierarchical (SOF5); and, encoded by libjpeg, a JPEG of
+ * 2 components, which has no colour space to convert from. */
+static void test_jpeg_unsupported_variants(void **state)
+{
+    static const struct {
+        int sof, precision;
+        const char *detail;
+    } cases[] = {
+        {0xC1, 12, "12-bit JPEG is not supported"},
+        {0xC3, 8, "lossless JPEG is not supported"},
+        {0xC5, 8, "hierarchical JPEG is not supported"},
+    };
+    ft_image *a = ft_test_gradient(32, 24, 3, 8), *im = NULL;
+    uint8_t *jpg = NULL, *v;
+    size_t len = 0, sof, k;
+    (void)state;
+    assert_int_equal(ft_image_encode_jpeg(a, 90, &jpg, &len), FT_OK);
+    sof = find_marker(jpg, len, 0xC0);
+    assert_true(sof > 0);
+    v = malloc(len);
+    assert_non_null(v);
+    for (k = 0; k < sizeof cases / sizeof *cases; k++) {
+        memcpy(v, jpg, len);
+        v[sof + 1] = (uint8_t)cases[k].sof;
+        v[sof + 4] = (uint8_t)cases[k].precision;
+        assert_int_equal(ft_image_load_mem(v, len, NULL, &im), FT_ERR_UNSUPPORTED);
+        assert_null(im);
+        assert_string_equal(ft_last_error(), cases[k].detail);
+    }
+    free(v);
+    ft_free(jpg);
+    {   /* two components (JCS_UNKNOWN), written by libjpeg */
+        struct jpeg_compress_struct c;
+        struct jpeg_error_mgr e;
+        unsigned char *buf = NULL;
+        unsigned long n = 0;
+        uint8_t row[2 * 16];
+        int y;
+        c.err = jpeg_std_error(&e);
+        jpeg_create_compress(&c);
+        jpeg_mem_dest(&c, &buf, &n);
+        c.image_width = 16;
+        c.image_height = 8;
+        c.input_components = 2;
+        c.in_color_space = JCS_UNKNOWN;
+        jpeg_set_defaults(&c);
+        jpeg_set_colorspace(&c, JCS_UNKNOWN);
+        jpeg_start_compress(&c, TRUE);
+        memset(row, 100, sizeof row);
+        for (y = 0; y < 8; y++) {
+            JSAMPROW r = row;
+            jpeg_write_scanlines(&c, &r, 1);
+        }
+        jpeg_finish_compress(&c);
+        jpeg_destroy_compress(&c);
+        assert_int_equal(ft_image_load_mem(buf, n, NULL, &im), FT_ERR_UNSUPPORTED);
+        assert_null(im);
+        assert_string_equal(ft_last_error(), "JPEG with 2 colour components is not supported");
+        free(buf);
+    }
+    ft_image_destroy(a);
+}
+
+/* libjpeg's memory limit. A progressive JPEG keeps the whole image's
+ * coefficients, 2 bytes per pixel and component: a 9984 x 9984 4:4:4 one
+ * (within the 100 MP default) needs 570 MB, over the 512 MB limit every
+ * file had, and was refused as "corrupt data" (JERR_NO_BACKING_STORE). The
+ * limit now follows the pixel limit (read from a header only: no 100 MP
+ * decode here), and a buffer over it is FT_ERR_TOO_LARGE with its own
+ * message (a decoder with a 512 KB limit on a small progressive JPEG). */
+static void test_jpeg_memory_limit(void **state)
+{
+    ft_image *a = ft_test_gradient(512, 256, 3, 16);
+    size_t len = 0, sof;
+    uint8_t *jpg = progressive_jpeg_c(a, 1, &len);
+    struct jpeg_decompress_struct d;
+    ft__jpeg_err jerr;
+    volatile ft_status st = FT_OK;
+    uint64_t need = 0;
+    int ci;
+    (void)state;
+    memset(&d, 0, sizeof d);
+    memset(&jerr, 0, sizeof jerr);
+    d.err = jpeg_std_error(&jerr.pub);
+    jerr.pub.error_exit = ft__jpeg_error_exit;
+    jerr.pub.emit_message = ft__jpeg_emit;
+    jerr.pub.output_message = ft__jpeg_output_message;
+    /* its SOF2 made to claim 9984 x 9984: only the header is read */
+    sof = find_marker(jpg, len, 0xC2);
+    assert_true(sof > 0);
+    jpg[sof + 5] = 9984 >> 8;
+    jpg[sof + 6] = 9984 & 0xFF;
+    jpg[sof + 7] = 9984 >> 8;
+    jpg[sof + 8] = 9984 & 0xFF;
+    if (setjmp(jerr.jb) == 0) {
+        jpeg_create_decompress(&d);
+        jpeg_mem_src(&d, jpg, (unsigned long)len);
+        jpeg_read_header(&d, TRUE);
+        assert_true(jpeg_has_multiple_scans(&d));
+        for (ci = 0; ci < d.num_components; ci++)   /* as jdcoefct.c asks */
+            need += (uint64_t)((d.comp_info[ci].width_in_blocks + d.comp_info[ci].h_samp_factor - 1) /
+                               d.comp_info[ci].h_samp_factor * d.comp_info[ci].h_samp_factor) *
+                    ((d.comp_info[ci].height_in_blocks + d.comp_info[ci].v_samp_factor - 1) /
+                     d.comp_info[ci].v_samp_factor * d.comp_info[ci].v_samp_factor) *
+                    sizeof(JBLOCK);
+        printf("  9984 x 9984 progressive 4:4:4: %llu MB of coefficients, limit %ld MB\n",
+               (unsigned long long)(need >> 20),
+               ft__jpeg_memory_limit(&d, FT_DEFAULT_MAX_PIXELS) >> 20);
+        assert_true(need > ((uint64_t)512 << 20));
+        assert_true((uint64_t)ft__jpeg_memory_limit(&d, FT_DEFAULT_MAX_PIXELS) > need);
+    } else {
+        fail_msg("reading the header failed: %s", ft_strerror(ft__jpeg_decode_error(&d)));
+    }
+    jpeg_destroy_decompress(&d);
+    free(jpg);
+    /* a real refusal: the 512 x 256 original with a 512 KB limit (it needs
+     * 768 KB of coefficients) */
+    jpg = progressive_jpeg_c(a, 1, &len);
+    memset(&d, 0, sizeof d);
+    d.err = jpeg_std_error(&jerr.pub);
+    jerr.pub.error_exit = ft__jpeg_error_exit;
+    jerr.pub.emit_message = ft__jpeg_emit;
+    jerr.pub.output_message = ft__jpeg_output_message;
+    if (setjmp(jerr.jb) == 0) {
+        jpeg_create_decompress(&d);
+        jpeg_mem_src(&d, jpg, (unsigned long)len);
+        jpeg_read_header(&d, TRUE);
+        d.mem->max_memory_to_use = 512L << 10;
+        jpeg_start_decompress(&d);
+    } else {
+        st = ft__jpeg_decode_error(&d);
+    }
+    assert_int_equal(jerr.pub.msg_code, JERR_NO_BACKING_STORE);
+    assert_int_equal(st, FT_ERR_TOO_LARGE);
+    assert_string_equal(ft_last_error(), "JPEG needs more than the decoder's 512 KB memory limit");
+    jpeg_destroy_decompress(&d);
+    /* and the loader decodes it, whole and shrunk */
+    {
+        ft_image *im = NULL;
+        ft_load_opts lo;
+        ft_load_opts_init(&lo);
+        assert_int_equal(ft_image_load_mem(jpg, len, &lo, &im), FT_OK);
+        assert_true(ft_test_psnr(a, im) > 30.0);
+        ft_image_destroy(im);
+        lo.max_side = 100;
+        assert_int_equal(ft_image_load_mem(jpg, len, &lo, &im), FT_OK);
+        assert_int_equal(im->width, 100);
+        ft_image_destroy(im);
+    }
+    free(jpg);
+    ft_image_destroy(a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_fifo_of_zeros_refused_early),
         cmocka_unit_test(test_fifo_and_stdin_still_load),
         cmocka_unit_test(test_jpeg_scan_limit),
+        cmocka_unit_test(test_jpeg_unsupported_variants),
+        cmocka_unit_test(test_jpeg_memory_limit),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -86,7 +86,10 @@ FT_API ft_file_format ft_detect_format(const uint8_t *buf, size_t len);
  * becomes RGBA. JPEG EXIF orientation is applied (unless disabled). The
  * header's size is checked against max_pixels before pixels are allocated.
  * Errors: FT_ERR_IO (cannot open/read), FT_ERR_EMPTY, FT_ERR_FORMAT,
- * FT_ERR_TRUNCATED, FT_ERR_CORRUPT, FT_ERR_TOO_LARGE, FT_ERR_NOMEM.
+ * FT_ERR_TRUNCATED, FT_ERR_CORRUPT, FT_ERR_TOO_LARGE, FT_ERR_NOMEM,
+ * FT_ERR_UNSUPPORTED (a JPEG that is 12-bit, lossless, hierarchical or of
+ * more than 1000 scans: a progressive one has about 10); ft_last_error()
+ * says which. Text chunks of a PNG (tEXt, zTXt, iTXt) are not read.
  * opts may be NULL. *out is owned by the caller. */
 FT_API FT_NODISCARD ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
                                          const ft_load_opts *opts,

@@ -1,5 +1,6 @@
 /* JPEG decode/encode through libjpeg-turbo (libjpeg API), EXIF orientation
  * through libexif. */
+#include <limits.h>
 #include <stdio.h>
 #include <setjmp.h>
 #include <stdlib.h>
@@ -150,6 +151,64 @@ ft_status ft__apply_orientation(const ft_image *src, int o, ft_image **out)
     return FT_OK;
 }
 
+long ft__jpeg_memory_limit(const struct jpeg_decompress_struct *cinfo,
+                           uint64_t max_pixels)
+{
+    uint64_t comps = cinfo->num_components > 0 ? (uint64_t)cinfo->num_components : 1;
+    uint64_t pad = 32 * ((uint64_t)cinfo->image_width + cinfo->image_height) + 1024;
+    uint64_t need;
+    if (max_pixels > ((uint64_t)1 << 48))
+        return LONG_MAX;
+    need = (max_pixels + pad) * comps * sizeof(JCOEF) + ((uint64_t)64 << 20);
+    return need > (uint64_t)LONG_MAX ? LONG_MAX : (long)need;
+}
+
+ft_status ft__jpeg_decode_error(j_decompress_ptr cinfo)
+{
+    ft__jpeg_err *e = (ft__jpeg_err *)cinfo->err;
+    int code = e->pub.msg_code, m = e->pub.msg_parm.i[0];
+    if (e->too_many_scans)
+        return ft__fail(FT_ERR_UNSUPPORTED, "JPEG with more than %d scans (a "
+                        "progressive one has about 10)", FT__JPEG_MAX_SCANS);
+    if (e->truncated || code == JERR_INPUT_EMPTY || code == JERR_INPUT_EOF)
+        return FT_ERR_TRUNCATED;
+    switch (code) {
+    case JERR_OUT_OF_MEMORY:
+        return FT_ERR_NOMEM;
+    case JERR_IMAGE_TOO_BIG:
+        return FT_ERR_TOO_LARGE;
+    case JERR_NO_BACKING_STORE: {
+        /* a buffer over max_memory_to_use, which libjpeg would keep on disk */
+        long lim = cinfo->mem->max_memory_to_use;
+        int mb = lim >= (1L << 20);
+        return ft__fail(FT_ERR_TOO_LARGE, "JPEG needs more than the decoder's "
+                        "%ld %s memory limit", mb ? lim >> 20 : lim >> 10, mb ? "MB" : "KB");
+    }
+    case JERR_BAD_PRECISION:
+        return ft__fail(FT_ERR_UNSUPPORTED, "%d-bit JPEG is not supported",
+                        cinfo->data_precision);
+    case JERR_SOF_UNSUPPORTED:
+        /* SOF3/7/11/15 lossless, 5/6/13/14 hierarchical (differential) */
+        if (m == 0xC3 || m == 0xC7 || m == 0xCB || m == 0xCF)
+            return ft__fail(FT_ERR_UNSUPPORTED, "lossless JPEG is not supported");
+        if (m == 0xC5 || m == 0xC6 || m == 0xCD || m == 0xCE)
+            return ft__fail(FT_ERR_UNSUPPORTED, "hierarchical JPEG is not supported");
+        return ft__fail(FT_ERR_UNSUPPORTED, "JPEG process (SOF marker 0x%02X) is not "
+                        "supported", m);
+    case JERR_ARITH_NOTIMPL:
+        return ft__fail(FT_ERR_UNSUPPORTED, "arithmetic-coded JPEG is not supported");
+    case JERR_CONVERSION_NOTIMPL:
+        return ft__fail(FT_ERR_UNSUPPORTED, "JPEG with %d colour components is not "
+                        "supported", cinfo->num_components);
+    case JERR_NOT_COMPILED:
+    case JERR_NOTIMPL:
+        return ft__fail(FT_ERR_UNSUPPORTED, "JPEG uses a feature libjpeg does not "
+                        "support here");
+    default:
+        return FT_ERR_CORRUPT;
+    }
+}
+
 ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
                           int apply_orientation, int max_side, ft_image **out,
                           int *ow, int *oh)
@@ -177,16 +236,8 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     jerr.truncated = 0;
     jerr.too_many_scans = 0;
     if (setjmp(jerr.jb)) {
-        if (jerr.too_many_scans)
-            st = ft__fail(FT_ERR_UNSUPPORTED, "JPEG with more than %d scans (a "
-                          "progressive one has about 10)", FT__JPEG_MAX_SCANS);
-        else if (jerr.truncated || jerr.pub.msg_code == JERR_INPUT_EMPTY ||
-            jerr.pub.msg_code == JERR_INPUT_EOF)
-            st = FT_ERR_TRUNCATED;
-        else if (jerr.pub.msg_code == JERR_OUT_OF_MEMORY)
-            st = FT_ERR_NOMEM;
-        else if (jerr.pub.msg_code == JERR_IMAGE_TOO_BIG)
-            st = FT_ERR_TOO_LARGE;
+        if (st == FT_ERR_CORRUPT) /* libjpeg's error (ours set st first) */
+            st = ft__jpeg_decode_error(&cinfo);
         jpeg_destroy_decompress(&cinfo);
         ft_image_destroy(img);
         ft__free(cmyk_row);
@@ -199,8 +250,6 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     memset(&progress, 0, sizeof progress);
     progress.progress_monitor = ft__jpeg_progress;
     cinfo.progress = &progress;
-    /* libjpeg's own memory limit guards its internal buffers. */
-    cinfo.mem->max_memory_to_use = 512L << 20;
     jpeg_mem_src(&cinfo, buf, (unsigned long)len);
     if (apply_orientation)
         jpeg_save_markers(&cinfo, JPEG_APP0 + 1, 0xFFFF);
@@ -214,6 +263,7 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
         st = FT_ERR_TOO_LARGE;
         longjmp(jerr.jb, 1);
     }
+    cinfo.mem->max_memory_to_use = ft__jpeg_memory_limit(&cinfo, max_pixels);
     if (apply_orientation) {
         jpeg_saved_marker_ptr m;
         for (m = cinfo.marker_list; m; m = m->next)
@@ -256,7 +306,8 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     jpeg_start_decompress(&cinfo);
     if (cmyk) {
         if (cinfo.output_components != 4) {
-            st = FT_ERR_UNSUPPORTED;
+            st = ft__fail(FT_ERR_UNSUPPORTED, "CMYK JPEG decoded to %d components",
+                          cinfo.output_components);
             longjmp(jerr.jb, 1);
         }
         cmyk_row = ft__alloc_array((size_t)cinfo.output_width, 4);
@@ -265,7 +316,8 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
             longjmp(jerr.jb, 1);
         }
     } else if (cinfo.output_components != channels) {
-        st = FT_ERR_UNSUPPORTED;
+        st = ft__fail(FT_ERR_UNSUPPORTED, "JPEG decoded to %d components, not %d",
+                      cinfo.output_components, channels);
         longjmp(jerr.jb, 1);
     }
     if (shrinking) {
