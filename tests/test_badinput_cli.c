@@ -8,7 +8,7 @@
  *   row                         expectation
  *   empty file                  exit 1, one line, "empty file"
  *   truncated JPEG / PNG        exit 1, one line, "truncated file"
- *   PNG header 100000x100000    exit 1, "pixel limit", small peak memory
+ *   PNG header 100000x100000    exit 1, "side limit of 65535", small peak memory
  *   photo with no face          exit 1, "no face found" (detect, landmarks)
  *   several faces               largest first; landmarks --face N picks one
  *   greyscale / alpha           found like the colour original
@@ -331,7 +331,7 @@ static void test_huge_png_header(void **state)
     ft_test_png_header(png, 100000, 100000);
     write_bytes(p, png, sizeof png);
     run_cli(&r, det);
-    expect_fail(&r, "pixel limit");
+    expect_fail(&r, "a side over the side limit of 65535");
     /* 30 GB of pixels were never allocated (generous bound: sanitizer
      * builds start at ~100 MB). */
     printf("  100000x100000 header: peak RSS %ld KB\n", r.maxrss_kb);

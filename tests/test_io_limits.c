@@ -435,6 +435,48 @@ static void test_jpeg_memory_limit(void **state)
     ft_image_destroy(a);
 }
 
+/* ---- size limits -------------------------------------------------------- */
+
+/* An image refused for its size says which limit and its size: a 16 x
+ * 100000 PNG has 1.6 MP, within the pixel limit, but a side over 65535
+ * (it said "image exceeds the pixel limit", as every refusal did); a JPEG
+ * side over libjpeg's 65500; the pixel limit with the count, the default's
+ * and a settable one. */
+static void test_size_limit_messages(void **state)
+{
+    uint8_t hdr[FT_TEST_PNG_HEADER_LEN], *jpg = NULL;
+    ft_image *a = ft_test_gradient(40, 30, 3, 4), *im = NULL;
+    size_t hlen, jlen = 0, sof;
+    ft_load_opts lo;
+    (void)state;
+    hlen = ft_test_png_header(hdr, 16, 100000);
+    assert_int_equal(ft_image_load_mem(hdr, hlen, NULL, &im), FT_ERR_TOO_LARGE);
+    assert_string_equal(ft_last_error(),
+                        "image is 16 x 100000 pixels, a side over the side limit of 65535");
+    hlen = ft_test_png_header(hdr, 20000, 20000);
+    assert_int_equal(ft_image_load_mem(hdr, hlen, NULL, &im), FT_ERR_TOO_LARGE);
+    assert_string_equal(ft_last_error(),
+                        "image is 20000 x 20000 pixels (400 MP), over the pixel limit of 100 MP");
+    assert_int_equal(ft_image_encode_jpeg(a, 90, &jpg, &jlen), FT_OK);
+    ft_load_opts_init(&lo);
+    lo.max_pixels = 1000;
+    assert_int_equal(ft_image_load_mem(jpg, jlen, &lo, &im), FT_ERR_TOO_LARGE);
+    assert_string_equal(ft_last_error(),
+                        "image is 40 x 30 pixels (1200), over the pixel limit of 1000");
+    sof = find_marker(jpg, jlen, 0xC0);
+    assert_true(sof > 0);
+    jpg[sof + 5] = 0;      /* height 16 */
+    jpg[sof + 6] = 16;
+    jpg[sof + 7] = 0xFF;   /* width 65510 */
+    jpg[sof + 8] = 0xE6;
+    assert_int_equal(ft_image_load_mem(jpg, jlen, NULL, &im), FT_ERR_TOO_LARGE);
+    assert_string_equal(ft_last_error(),
+                        "image is 65510 x 16 pixels, a side over the side limit of 65500");
+    assert_null(im);
+    ft_free(jpg);
+    ft_image_destroy(a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -443,6 +485,7 @@ int main(void)
         cmocka_unit_test(test_jpeg_scan_limit),
         cmocka_unit_test(test_jpeg_unsupported_variants),
         cmocka_unit_test(test_jpeg_memory_limit),
+        cmocka_unit_test(test_size_limit_messages),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

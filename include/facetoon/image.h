@@ -84,7 +84,9 @@ FT_API ft_file_format ft_detect_format(const uint8_t *buf, size_t len);
 /* Decode a PNG or JPEG from memory or from a file. The output has 1, 3 or 4
  * channels of 8 bits: 16-bit PNG is reduced, palette expanded, grey+alpha
  * becomes RGBA. JPEG EXIF orientation is applied (unless disabled). The
- * header's size is checked against max_pixels before pixels are allocated.
+ * header's size is checked against max_pixels and the side limit
+ * (FT_MAX_DIM; 65500 for JPEG) before pixels are allocated
+ * (FT_ERR_TOO_LARGE, the detail saying which and the size).
  * Errors: FT_ERR_IO (cannot open/read), FT_ERR_EMPTY, FT_ERR_FORMAT,
  * FT_ERR_TRUNCATED, FT_ERR_CORRUPT, FT_ERR_TOO_LARGE, FT_ERR_NOMEM,
  * FT_ERR_UNSUPPORTED (a JPEG that is 12-bit, lossless, hierarchical or of

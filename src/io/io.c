@@ -2,6 +2,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
 #include <fcntl.h>
+#include <inttypes.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -32,6 +33,29 @@ ft_file_format ft_detect_format(const uint8_t *buf, size_t len)
     if (len >= 3 && buf[0] == 0xFF && buf[1] == 0xD8 && buf[2] == 0xFF)
         return FT_FORMAT_JPEG;
     return FT_FORMAT_UNKNOWN;
+}
+
+/* A pixel count in a message: "400 MP" from a million on, else plain. */
+static void ft__pixels_text(uint64_t n, char *buf, size_t cap)
+{
+    if (n >= 1000000)
+        snprintf(buf, cap, "%g MP", (double)n / 1e6);
+    else
+        snprintf(buf, cap, "%" PRIu64, n);
+}
+
+ft_status ft__image_too_large(uint64_t w, uint64_t h, uint64_t max_side,
+                              uint64_t max_pixels)
+{
+    char px[32], lim[32];
+    if (w > max_side || h > max_side)
+        return ft__fail(FT_ERR_TOO_LARGE, "image is %" PRIu64 " x %" PRIu64
+                        " pixels, a side over the side limit of %" PRIu64,
+                        w, h, max_side);
+    ft__pixels_text(w * h, px, sizeof px);
+    ft__pixels_text(max_pixels, lim, sizeof lim);
+    return ft__fail(FT_ERR_TOO_LARGE, "image is %" PRIu64 " x %" PRIu64
+                    " pixels (%s), over the pixel limit of %s", w, h, px, lim);
 }
 
 static ft_status ft__load_mem(const uint8_t *buf, size_t len,

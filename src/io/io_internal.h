@@ -13,6 +13,11 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
                           int apply_orientation, int max_side, ft_image **out,
                           int *ow, int *oh);
 
+/* FT_ERR_TOO_LARGE for a w x h image, its detail set: a side over max_side
+ * (FT_MAX_DIM; libjpeg's own 65500), else more than max_pixels. */
+ft_status ft__image_too_large(uint64_t w, uint64_t h, uint64_t max_side,
+                              uint64_t max_pixels);
+
 /* Row-by-row area-average downscaler (shrink.c). */
 typedef struct {
     int w, h, ch, nw, nh;

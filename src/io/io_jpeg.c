@@ -176,6 +176,11 @@ ft_status ft__jpeg_decode_error(j_decompress_ptr cinfo)
     case JERR_OUT_OF_MEMORY:
         return FT_ERR_NOMEM;
     case JERR_IMAGE_TOO_BIG:
+        /* a side over libjpeg's JPEG_MAX_DIMENSION, raised with the header */
+        if (cinfo->image_width > JPEG_MAX_DIMENSION ||
+            cinfo->image_height > JPEG_MAX_DIMENSION)
+            return ft__image_too_large(cinfo->image_width, cinfo->image_height,
+                                       JPEG_MAX_DIMENSION, UINT64_MAX);
         return FT_ERR_TOO_LARGE;
     case JERR_NO_BACKING_STORE: {
         /* a buffer over max_memory_to_use, which libjpeg would keep on disk */
@@ -260,7 +265,8 @@ ft_status ft__jpeg_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     }
     if (cinfo.image_width > FT_MAX_DIM || cinfo.image_height > FT_MAX_DIM ||
         (uint64_t)cinfo.image_width * cinfo.image_height > max_pixels) {
-        st = FT_ERR_TOO_LARGE;
+        st = ft__image_too_large(cinfo.image_width, cinfo.image_height, FT_MAX_DIM,
+                                 max_pixels);
         longjmp(jerr.jb, 1);
     }
     cinfo.mem->max_memory_to_use = ft__jpeg_memory_limit(&cinfo, max_pixels);

@@ -112,7 +112,7 @@ ft_status ft__png_decode(const uint8_t *buf, size_t len, uint64_t max_pixels,
     png_get_IHDR(png, info, &w, &h, &depth, &ctype, NULL, NULL, NULL);
     if (w > FT_MAX_DIM || h > FT_MAX_DIM ||
         (uint64_t)w * (uint64_t)h > max_pixels) {
-        st = FT_ERR_TOO_LARGE;
+        st = ft__image_too_large(w, h, FT_MAX_DIM, max_pixels);
         png_longjmp(png, 1);
     }
     if (depth == 16)
