@@ -477,6 +477,42 @@ static void test_size_limit_messages(void **state)
     ft_image_destroy(a);
 }
 
+/* ---- shrinking ---------------------------------------------------------- */
+
+/* One output pixel of a shrunk decode may cover more than 2^32 / 255 =
+ * 16.8 M input pixels: a 5000 x 5000 PNG at max_side 1 (25 M each). Its sums
+ * were 32-bit and wrapped (a white 9000 x 9000 gave 43, not 255). */
+static void test_shrink_large_area(void **state)
+{
+    static const uint8_t values[2] = {255, 201};
+    ft_image *a = NULL, *im = NULL;
+    uint8_t *png = NULL;
+    size_t len = 0;
+    ft_load_opts lo;
+    int k;
+    (void)state;
+    assert_int_equal(ft_image_create(5000, 5000, 1, &a), FT_OK);
+    ft_load_opts_init(&lo);
+    for (k = 0; k < 2; k++) {
+        memset(a->data, values[k], (size_t)a->stride * (size_t)a->height);
+        assert_int_equal(ft_image_encode_png(a, &png, &len), FT_OK);
+        lo.max_side = 1;
+        assert_int_equal(ft_image_load_mem(png, len, &lo, &im), FT_OK);
+        assert_int_equal(im->width, 1);
+        assert_int_equal(im->height, 1);
+        assert_int_equal(im->data[0], values[k]);
+        ft_image_destroy(im);
+        /* 2 x 2 output pixels: 6.25 M inputs each, within 32 bits before too */
+        lo.max_side = 2;
+        assert_int_equal(ft_image_load_mem(png, len, &lo, &im), FT_OK);
+        assert_int_equal(im->width, 2);
+        assert_int_equal(ft_image_px(im, 1, 1)[0], values[k]);
+        ft_image_destroy(im);
+        ft_free(png);
+    }
+    ft_image_destroy(a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -486,6 +522,7 @@ int main(void)
         cmocka_unit_test(test_jpeg_unsupported_variants),
         cmocka_unit_test(test_jpeg_memory_limit),
         cmocka_unit_test(test_size_limit_messages),
+        cmocka_unit_test(test_shrink_large_area),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -23,7 +23,8 @@ typedef struct {
     int w, h, ch, nw, nh;
     double s;
     ft_image *out;
-    uint32_t *acc;   /* nw * ch sums of the current output row */
+    uint64_t *acc;   /* nw * ch sums of the current output row (an output
+                        pixel may cover more than 2^32 / 255 inputs) */
     int *x0;         /* nw + 1 column starts */
     int oy, rows;
 } ft__shrink;

@@ -77,7 +77,7 @@ void ft__shrink_row(ft__shrink *k, int y, const uint8_t *row)
     for (x = 0; x < k->nw; x++) {
         const uint8_t *p = row + (size_t)k->x0[x] * ch;
         int n = k->x0[x + 1] - k->x0[x], i;
-        uint32_t *a = k->acc + (size_t)x * ch;
+        uint64_t *a = k->acc + (size_t)x * ch;
         for (i = 0; i < n; i++, p += ch)
             for (c = 0; c < ch; c++)
                 a[c] += p[c];
@@ -86,8 +86,8 @@ void ft__shrink_row(ft__shrink *k, int y, const uint8_t *row)
     if (y + 1 >= ft__shrink_y1(k, k->oy)) {
         uint8_t *d = k->out->data + (ptrdiff_t)k->oy * k->out->stride;
         for (x = 0; x < k->nw; x++) {
-            uint32_t n = (uint32_t)(k->x0[x + 1] - k->x0[x]) * (uint32_t)k->rows;
-            uint32_t *a = k->acc + (size_t)x * ch;
+            uint64_t n = (uint64_t)(k->x0[x + 1] - k->x0[x]) * (uint64_t)k->rows;
+            uint64_t *a = k->acc + (size_t)x * ch;
             for (c = 0; c < ch; c++)
                 d[x * ch + c] = (uint8_t)((a[c] + n / 2) / n);
         }
