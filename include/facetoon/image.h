@@ -86,14 +86,25 @@ FT_API ft_file_format ft_detect_format(const uint8_t *buf, size_t len);
 /* Decode a PNG or JPEG from memory or from a file. The output has 1, 3 or 4
  * channels of 8 bits: 16-bit PNG is reduced, palette expanded, grey+alpha
  * becomes RGBA. JPEG EXIF orientation is applied (unless disabled). The
- * header's size is checked against max_pixels before pixels are allocated.
+ * header's size is checked against max_pixels and the side limit
+ * (FT_MAX_DIM; 65500 for JPEG) before pixels are allocated
+ * (FT_ERR_TOO_LARGE, the detail saying which and the size).
  * Errors: FT_ERR_IO (cannot open/read), FT_ERR_EMPTY, FT_ERR_FORMAT,
- * FT_ERR_TRUNCATED, FT_ERR_CORRUPT, FT_ERR_TOO_LARGE, FT_ERR_NOMEM.
+ * FT_ERR_TRUNCATED, FT_ERR_CORRUPT, FT_ERR_TOO_LARGE, FT_ERR_NOMEM,
+ * FT_ERR_UNSUPPORTED (a JPEG that is 12-bit, lossless, hierarchical or of
+ * more than 1000 scans: a progressive one has about 10); ft_last_error()
+ * says which. Text chunks of a PNG (tEXt, zTXt, iTXt) are not read.
  * opts may be NULL. *out is owned by the caller. */
 FT_API FT_NODISCARD ft_status ft_image_load_mem(const uint8_t *buf, size_t len,
                                          const ft_load_opts *opts,
                                          ft_image **out);
-/* ft_image_load that also gives the photo's full (upright) size, which
+/* ft_image_load / _sized read a file ("-": standard input): one that does
+ * not start as a PNG or a JPEG is refused from its first bytes
+ * (FT_ERR_FORMAT) before the rest is read, so a device or a stream of
+ * something else costs one small read; one over 2 GB is refused from its
+ * size (FT_ERR_TOO_LARGE, "file larger than the 2 GB limit"). Standard
+ * input and FIFOs are read as they come.
+ * ft_image_load_sized also gives the photo's full (upright) size, which
  * differs from the image's when opts->max_side shrank it (full_w / full_h
  * may be NULL). */
 FT_API FT_NODISCARD ft_status ft_image_load_sized(const char *path,
@@ -139,7 +150,10 @@ FT_API FT_NODISCARD ft_status ft_write_file_atomic(const char *path,
                                             const void *buf, size_t len);
 
 /* Read a whole file into a buffer (release it with ft_free), refusing files over max_bytes
- * (FT_ERR_TOO_LARGE). Empty files give FT_ERR_EMPTY. */
+ * (FT_ERR_TOO_LARGE, "file larger than the N MB limit"; a regular file from
+ * its size, before it is read, into one buffer of that size; a stream, such
+ * as "-" for standard input, once it has given more). Empty files give
+ * FT_ERR_EMPTY. */
 FT_API FT_NODISCARD ft_status ft_read_file(const char *path, size_t max_bytes,
                                     uint8_t **buf, size_t *len);
 
