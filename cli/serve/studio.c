@@ -60,9 +60,8 @@ int ft_srv_face_create(const ft_srv_env *env, const uint8_t *buf, size_t len,
     lo.max_pixels = env->max_pixels;
     lo.max_side = env->decode_side;
     st = ft_image_load_mem(buf, len, &lo, &img);
-    if (st == FT_ERR_TOO_LARGE)
-        return ft__fail(r, 413, "the image has more than %llu pixels",
-                        (unsigned long long)env->max_pixels);
+    if (st == FT_ERR_TOO_LARGE)   /* which limit, and the image's size */
+        return ft__fail(r, 413, "%s", ft__detail(NULL, st));
     if (st == FT_ERR_NOMEM)
         return ft__fail(r, 503, "out of memory decoding the image");
     if (st != FT_OK)
