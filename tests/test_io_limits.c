@@ -242,8 +242,8 @@ static uint8_t *repeat_last_scan(const uint8_t *jpg, size_t len, int scans, size
     return out;
 }
 
-/* A progressive JPEG with one scan repeated: 1000 scans decode (libjpeg
- * warns, facetoon does not mind), 1001 are refused with their own message,
+/* A progressive JPEG with one scan repeated: 100 scans decode (libjpeg
+ * warns, facetoon does not mind), 101 are refused with their own message,
  * whether decoded whole or shrunk (max_side). Before, every scan was
  * decoded: 20000 of them in a 1.5 MB file took 45 s. */
 static void test_jpeg_scan_limit(void **state)
@@ -262,17 +262,17 @@ static void test_jpeg_scan_limit(void **state)
     ft_load_opts_init(&lo);
     for (shrunk = 0; shrunk < 2; shrunk++) {
         lo.max_side = shrunk ? 8 : 0;
-        bomb = repeat_last_scan(jpg, len, 1000, &blen);
+        bomb = repeat_last_scan(jpg, len, 100, &blen);
         assert_int_equal(ft_image_load_mem(bomb, blen, &lo, &im), FT_OK);
         assert_int_equal(im->width, shrunk ? 8 : 24);
         ft_image_destroy(im);
         im = NULL;
         free(bomb);
-        bomb = repeat_last_scan(jpg, len, 1001, &blen);
+        bomb = repeat_last_scan(jpg, len, 101, &blen);
         assert_int_equal(ft_image_load_mem(bomb, blen, &lo, &im), FT_ERR_UNSUPPORTED);
         assert_null(im);
         assert_string_equal(ft_last_error(),
-                            "JPEG with more than 1000 scans (a progressive one has about 10)");
+                            "JPEG with more than 100 scans (a progressive one has about 10)");
         free(bomb);
     }
     free(jpg);

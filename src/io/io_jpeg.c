@@ -42,8 +42,10 @@ void ft__jpeg_output_message(j_common_ptr cinfo)
  * progression: 10 for colour, 6 for grey), but nothing in the format stops
  * a scan from being repeated, and each one is a pass over the whole image's
  * coefficients: 20000 repeats of a 33-byte scan in a 1.5 MB file took 45 s
- * (libjpeg-turbo's djpeg has -maxscans for this). */
-#define FT__JPEG_MAX_SCANS 1000
+ * (libjpeg-turbo's djpeg has -maxscans for this). 100 is ten times what an
+ * encoder writes and costs a tenth of the 1000 first chosen (1.7 s on an
+ * 8192 x 8192 file of repeated scans). */
+#define FT__JPEG_MAX_SCANS 100
 
 /* libjpeg's progress monitor, called as it reads the input (for a
  * progressive file, once per row of MCUs of each scan and at each scan's
