@@ -236,6 +236,7 @@ def _mix(expr):
     if not hasattr(expr, "items"):
         raise TypeError('expr must be a dict such as {"happiness": 0.8}, not %s'
                         % type(expr).__name__)
+    seen = {}
     for key, w in expr.items():
         if not isinstance(key, str):
             raise TypeError("expr keys must be expression names, not %r" % (key,))
@@ -243,6 +244,10 @@ def _mix(expr):
         if i < 0:
             raise ValueError("expr: unknown expression %r (known: %s)"
                              % (key, ", ".join(EXPRESSIONS)))
+        if i in seen:  # an alias and its name: one weight would be dropped
+            raise ValueError("expr: %r and %r name the same expression (%s)"
+                             % (seen[i], key, EXPRESSIONS[i]))
+        seen[i] = key
         mix.w[i] = _number("expr[%r]" % key, w, 0.0, 2.0)
     return mix
 

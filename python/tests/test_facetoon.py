@@ -133,6 +133,7 @@ def test_bad_arguments_raise(sample, tmp_path):
     for kw, exc in [({"expr": {"boredom": 1}}, ValueError), ({"expr": {"happiness": 2.5}}, ValueError),
                     ({"expr": {"happiness": float("nan")}}, ValueError),
                     ({"expr": "happiness"}, TypeError), ({"expr": {1: 1}}, TypeError),
+                    ({"expr": {"happy": 1, "happiness": 0.5}}, ValueError),
                     ({"eyes": 3}, ValueError), ({"mouth": 1}, ValueError),
                     ({"brows": -2}, ValueError), ({"eyes": "1"}, TypeError),
                     ({"style": "cubist"}, ValueError), ({"style": None, "exaggerate": 4},
