@@ -227,7 +227,10 @@ int ft_cli_face_create(const char *in, const ft_cli_anim_opts *o, ft_cli_face *f
                                avail >> 20);
     }
     st = ft_image_load_sized(in, &lo, &img, &full_w, &full_h);
-    if (st == FT_ERR_TOO_LARGE && mem_mb > 0 && lo.max_pixels < FT_DEFAULT_MAX_PIXELS)
+    /* the memory's pixel limit, not the side or the file size limit (their
+     * refusals say so, and are printed as they are) */
+    if (st == FT_ERR_TOO_LARGE && mem_mb > 0 && lo.max_pixels < FT_DEFAULT_MAX_PIXELS &&
+        strstr(ft_last_error(), "pixel limit"))
         return ft_cli_fail(in, "too large to work on at full size with the %ld MB of "
                            "memory available (%d bytes a pixel are needed): drop "
                            "--full-size or give --size", mem_mb, FT_CLI_BYTES_PER_PIXEL);
