@@ -11,8 +11,13 @@
     'face-sliders': [['eyes', 0, 2, 0.05, 1], ['mouth', -0.5, 0.8, 0.02, 0], ['brows', -1, 1, 0.05, 0]],
     'style-sliders': [['exaggerate', 0, 3, 0.05, 1], ['amount', 0, 1, 0.05, 0.3, 'trapezoid amount']],
   };
-  const state = { face: null, sel: 30, playing: false, t0: 0, busy: false, dirty: false,
-                  previewUrl: null, photoUrl: null, frames: 0, lastMs: 0 };
+  // face: the session as uploaded (id, width, height, box, landmarks); its
+  // landmarks are the page's, edited here and sent to the server.
+  // detBox, zoomView: the detector's box and the zoomed view around it, set
+  // once per upload (the server's box follows the edited points, the view
+  // must not: a dragged point would jump away from the pointer).
+  const state = { face: null, detBox: null, zoomView: null, sel: 30, playing: false, t0: 0,
+                  busy: false, dirty: false, previewUrl: null, photoUrl: null, frames: 0, lastMs: 0 };
 
   function makeSliders() {
     for (const [box, list] of Object.entries(SLIDERS)) {
@@ -102,6 +107,8 @@
       return;
     }
     state.face = await res.json();
+    state.detBox = state.face.box.slice();
+    state.zoomView = zoomView(state.face);
     layoutPreview();
     say('Face found: ' + state.face.width + ' x ' + state.face.height + ' px, 68 landmarks. Drag a point to correct it.');
     enable(true);
@@ -137,8 +144,9 @@
     svg.appendChild(photo);
     const box = document.createElementNS(SVGNS, 'rect');
     box.setAttribute('class', 'box');
-    box.setAttribute('x', f.box[0]); box.setAttribute('y', f.box[1]);
-    box.setAttribute('width', f.box[2]); box.setAttribute('height', f.box[3]);
+    const b = state.detBox;
+    box.setAttribute('x', b[0]); box.setAttribute('y', b[1]);
+    box.setAttribute('width', b[2]); box.setAttribute('height', b[3]);
     svg.appendChild(box);
     const r = Math.max(1.2, v[2] / 150);
     f.landmarks.forEach((p, i) => {
@@ -154,16 +162,20 @@
     pointInfo();
   }
 
-  // The part of the photo both views show: the face box grown 2.2 times
-  // (square, clipped to the photo), or the whole photo.
-  function view() {
-    const f = state.face;
-    if (!$('zoom').checked) return [0, 0, f.width, f.height];
+  // The zoomed view: the detector's face box grown 2.2 times (square,
+  // clipped to the photo). Computed once per upload.
+  function zoomView(f) {
     const cx = f.box[0] + f.box[2] / 2, cy = f.box[1] + f.box[3] / 2;
-    let s = Math.min(Math.max(f.box[2], f.box[3]) * 2.2, f.width, f.height);
+    const s = Math.min(Math.max(f.box[2], f.box[3]) * 2.2, f.width, f.height);
     const x = Math.min(Math.max(cx - s / 2, 0), f.width - s);
     const y = Math.min(Math.max(cy - s / 2, 0), f.height - s);
     return [x, y, s, s];
+  }
+
+  // The part of the photo both panels show: the zoomed view or the whole photo.
+  function view() {
+    const f = state.face;
+    return $('zoom').checked ? state.zoomView : [0, 0, f.width, f.height];
   }
 
   function layoutPreview() {
