@@ -148,7 +148,7 @@
     box.setAttribute('x', b[0]); box.setAttribute('y', b[1]);
     box.setAttribute('width', b[2]); box.setAttribute('height', b[3]);
     svg.appendChild(box);
-    const r = Math.max(1.2, v[2] / 150);
+    const r = pointRadius();
     f.landmarks.forEach((p, i) => {
       const c = document.createElementNS(SVGNS, 'circle');
       c.setAttribute('class', 'pt' + (i === state.sel ? ' sel' : ''));
@@ -160,6 +160,19 @@
       svg.appendChild(c);
     });
     pointInfo();
+  }
+
+  // Points are drawn 3.5 CSS px in radius, whatever the zoom and the
+  // editor's width (the radius is in photo pixels: redone on a resize).
+  const POINT_CSS_PX = 3.5;
+  function pointRadius() {
+    const w = $('points').getBoundingClientRect().width;
+    return POINT_CSS_PX * view()[2] / (w || 400);
+  }
+  function sizePoints() {
+    if (!state.face || $('editor').hidden) return;
+    const r = pointRadius();
+    $('points').querySelectorAll('circle').forEach((c) => c.setAttribute('r', r));
   }
 
   // The zoomed view: the detector's face box grown 2.2 times (square,
@@ -195,12 +208,30 @@
     $('point-info').textContent = `Selected landmark ${state.sel}: (${p[0].toFixed(1)}, ${p[1].toFixed(1)})`;
   }
 
-  function svgPoint(ev) {
+  // The pointer in photo pixels, plus an offset (where the point was grabbed).
+  function svgPoint(ev, off) {
     const svg = $('points'), pt = svg.createSVGPoint();
     pt.x = ev.clientX; pt.y = ev.clientY;
     const q = pt.matrixTransform(svg.getScreenCTM().inverse());
+    return [q.x + (off ? off[0] : 0), q.y + (off ? off[1] : 0)];
+  }
+  function clampToPhoto(xy) {
     const f = state.face;
-    return [Math.min(Math.max(q.x, 0), f.width - 1), Math.min(Math.max(q.y, 0), f.height - 1)];
+    return [Math.min(Math.max(xy[0], 0), f.width - 1), Math.min(Math.max(xy[1], 0), f.height - 1)];
+  }
+
+  // The landmark nearest the pointer, if within reach (12 CSS px for a
+  // mouse, 22 for a finger): points a few px wide stay grabbable on a phone,
+  // and of two points that overlap (the mouth corners) the nearer is taken.
+  function pickPoint(ev) {
+    const q = svgPoint(ev), k = $('points').getScreenCTM().a;
+    const reach = (ev.pointerType === 'mouse' ? 12 : 22) / k;
+    let best = -1, bd = Infinity;
+    state.face.landmarks.forEach((p, i) => {
+      const d = Math.hypot(p[0] - q[0], p[1] - q[1]);
+      if (d < bd) { bd = d; best = i; }
+    });
+    return bd <= reach ? best : -1;
   }
 
   function movePoint(i, xy) {
@@ -236,19 +267,26 @@
 
   function setupPoints() {
     const svg = $('points');
-    let drag = -1;
+    let drag = -1, grab = null;
     svg.addEventListener('pointerdown', (ev) => {
-      const i = ev.target.dataset ? ev.target.dataset.index : undefined;
-      if (i === undefined) return;
-      drag = Number(i);
+      if (!state.face || ev.button > 0) return;
+      const i = pickPoint(ev);
+      if (i < 0) return;
+      drag = i;
+      // Keep the point where it is relative to the pointer (no jump on grab).
+      const p = state.face.landmarks[i], q = svgPoint(ev);
+      grab = [p[0] - q[0], p[1] - q[1]];
       select(drag);
+      svg.focus({ preventScroll: true });
       svg.setPointerCapture(ev.pointerId);
       ev.preventDefault();
     });
-    svg.addEventListener('pointermove', (ev) => { if (drag >= 0) movePoint(drag, svgPoint(ev)); });
+    svg.addEventListener('pointermove', (ev) => {
+      if (drag >= 0) movePoint(drag, clampToPhoto(svgPoint(ev, grab)));
+    });
     const end = (ev) => {
       if (drag < 0) return;
-      movePoint(drag, svgPoint(ev));
+      movePoint(drag, clampToPhoto(svgPoint(ev, grab)));
       drag = -1;
       putLandmarks();
     };
@@ -387,6 +425,7 @@
   setupDrop();
   setupPoints();
   $('zoom').addEventListener('change', () => { if (state.face) { drawPoints(); layoutPreview(); } });
+  new ResizeObserver(sizePoints).observe($('points'));
   $('play').addEventListener('click', () => (state.playing ? stop() : play()));
   $('export').addEventListener('click', exportAnim);
   // Leaving the page frees the face on the server.
