@@ -17,7 +17,11 @@
   // once per upload (the server's box follows the edited points, the view
   // must not: a dragged point would jump away from the pointer).
   const state = { face: null, detBox: null, zoomView: null, sel: 30, playing: false, t0: 0,
-                  busy: false, dirty: false, previewUrl: null, photoUrl: null, frames: 0, lastMs: 0 };
+                  previewUrl: null, photoUrl: null, frames: 0, lastMs: 0 };
+  // The preview's frame loop: one request at a time (busy), another wanted
+  // (dirty), the pending animation frame (raf), the last request's number
+  // (seq) and the number of the frame shown (shown).
+  const pv = { busy: false, dirty: false, raf: 0, seq: 0, shown: 0 };
 
   function makeSliders() {
     for (const [box, list] of Object.entries(SLIDERS)) {
@@ -65,10 +69,33 @@
   }
 
   function say(msg) { $('status').textContent = msg; }
-  function alertMsg(msg) {
+  // The alert under the photo. kind tells what it is about ('frame',
+  // 'points', 'upload', 'session'), so a later success clears only its own.
+  let alertKind = '';
+  function alertMsg(msg, kind) {
     const a = $('alert');
     a.textContent = msg || '';
     a.hidden = !msg;
+    alertKind = msg ? kind || '' : '';
+  }
+  function clearAlert(kind) { if (alertKind === kind) alertMsg(''); }
+  const UNREACHABLE = 'The server cannot be reached (is facetoon serve still running?)';
+
+  // The face is gone on the server (a restart, an eviction, a DELETE):
+  // back to the empty page.
+  function sessionEnded() {
+    state.face = null;
+    stop();
+    clearTimeout(putTimer);
+    $('editor').hidden = true;
+    $('preview').hidden = true;
+    $('preview-empty').hidden = false;
+    $('point-info').textContent = '';
+    $('timing').textContent = '';
+    delete $('timing').dataset.busy;
+    enable(false);
+    say('');
+    alertMsg('This session has ended (the server was restarted or let the face go); drop the photo again.', 'session');
   }
 
   async function apiError(res) {
@@ -310,64 +337,114 @@
   }
 
   // ---- preview --------------------------------------------------------
-  // One frame request in flight; a change meanwhile asks for one more when
-  // it returns, so the preview follows a moving slider without a queue.
+  // One loop: one frame request in flight at a time; a change meanwhile
+  // marks it dirty and the loop asks again when the answer is shown, so the
+  // preview follows a moving slider without a queue. Playing, the loop asks
+  // for the next t frame on the next animation frame.
   function requestPreview() {
     if (!state.face) return;
-    state.dirty = true;
-    if (!state.busy) fetchFrame();
+    pv.dirty = true;
+    $('timing').dataset.busy = '1';
+    pump();
+  }
+
+  function pump() {
+    if (pv.busy || pv.raf) return;
+    if (state.face && state.playing) {
+      pv.raf = requestAnimationFrame(() => {
+        pv.raf = 0;
+        if (state.face && (state.playing || pv.dirty)) fetchFrame(); else pump();
+      });
+    } else if (state.face && pv.dirty) {
+      fetchFrame();
+    } else {
+      delete $('timing').dataset.busy;
+    }
+  }
+
+  function playDuration() {
+    const d = Number($('duration').value);
+    return d >= 0.5 && d <= 20 ? d : 3;
   }
 
   async function fetchFrame() {
-    if (!state.face) return;
-    state.busy = true;
-    state.dirty = false;
+    const face = state.face;
+    pv.busy = true;
+    pv.dirty = false;
+    const seq = ++pv.seq;
     $('timing').dataset.busy = '1';
     const p = lookParams();
     if (state.playing) {
-      const dur = Number($('duration').value) || 3;
+      const dur = playDuration();
       p.set('t', (((performance.now() - state.t0) / 1000) % dur).toFixed(3));
       p.set('duration', dur);
     }
     const t = performance.now();
     try {
-      const res = await fetch('/api/faces/' + state.face.id + '/frame.jpg?' + p.toString());
-      if (res.ok) {
+      const res = await fetch('/api/faces/' + face.id + '/frame.jpg?' + p.toString());
+      if (face !== state.face) {
+        // a new photo meanwhile: this frame is not its
+      } else if (res.ok) {
         const url = URL.createObjectURL(await res.blob());
-        const img = $('preview');
-        await new Promise((ok) => { img.onload = ok; img.onerror = ok; img.src = url; });
-        if (state.previewUrl) URL.revokeObjectURL(state.previewUrl);
-        state.previewUrl = url;
-        img.hidden = false;
-        $('preview-empty').hidden = true;
-        state.frames++;
-        state.lastMs = performance.now() - t;
-        $('timing').textContent = `frame ${state.frames}: ${state.lastMs.toFixed(0)} ms`;
-        img.dataset.params = p.toString() + '&';
-        img.dataset.frames = String(state.frames);
+        // Decoded on an image of its own, then shown, unless a newer frame
+        // already is (never an older answer over a newer one).
+        const dec = new Image();
+        dec.src = url;
+        let ok = true;
+        await dec.decode().catch(() => { ok = false; });
+        if (!ok || face !== state.face || seq < pv.shown) {
+          URL.revokeObjectURL(url);
+          if (!ok && face === state.face) alertMsg('The preview frame could not be decoded.', 'frame');
+        } else {
+          pv.shown = seq;
+          const img = $('preview');
+          img.src = url;
+          await img.decode().catch(() => {});
+          if (state.previewUrl) URL.revokeObjectURL(state.previewUrl);
+          state.previewUrl = url;
+          img.hidden = false;
+          $('preview-empty').hidden = true;
+          clearAlert('frame');
+          state.frames++;
+          state.lastMs = performance.now() - t;
+          $('timing').textContent = `frame ${state.frames}: ${state.lastMs.toFixed(0)} ms`;
+          img.dataset.params = p.toString() + '&';
+          img.dataset.frames = String(state.frames);
+        }
+      } else if (res.status === 404) {
+        sessionEnded();
       } else {
-        alertMsg(await apiError(res));
+        const msg = await apiError(res);
+        if (face === state.face) {
+          if (state.playing) stop();
+          alertMsg('The preview failed: ' + msg, 'frame');
+        }
       }
     } catch (e) {
-      alertMsg('The server cannot be reached: ' + e.message);
+      // The server is gone: stop playing (no request storm), say so.
+      if (face === state.face) {
+        if (state.playing) stop();
+        alertMsg(UNREACHABLE + '; the preview stopped.', 'frame');
+      }
     }
-    state.busy = false;
-    if (!state.playing && !state.dirty) delete $('timing').dataset.busy;
-    if (state.playing) requestAnimationFrame(fetchFrame);
-    else if (state.dirty) fetchFrame();
+    pv.busy = false;
+    pump();
   }
 
   function play() {
+    if (!state.face) return;
     state.playing = true;
     state.t0 = performance.now();
     $('play').textContent = 'Pause';
     $('play').setAttribute('aria-pressed', 'true');
-    if (!state.busy) fetchFrame();
+    $('timing').dataset.busy = '1';
+    pump();
   }
   function stop() {
     state.playing = false;
     $('play').textContent = 'Play';
     $('play').setAttribute('aria-pressed', 'false');
+    pump();
   }
 
   // ---- export ---------------------------------------------------------
