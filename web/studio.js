@@ -134,6 +134,7 @@
       return;
     }
     state.face = await res.json();
+    state.face.saved = state.face.landmarks.map((p) => p.slice());
     state.detBox = state.face.box.slice();
     state.zoomView = zoomView(state.face);
     layoutPreview();
@@ -275,22 +276,64 @@
     pointInfo();
   }
 
+  // Saving the landmarks. The page's points are the truth: a reply never
+  // overwrites them (points moved after a PUT was sent stay where they
+  // are). One PUT at a time; edits made while one is out send another when
+  // it returns, so the server ends with the latest points. face.saved: the
+  // last points the server accepted (a rejected set goes back to them).
+  const put = { busy: false, dirty: false };
   let putTimer = null;
-  async function putLandmarks() {
-    const res = await fetch('/api/faces/' + state.face.id + '/landmarks', {
-      method: 'PUT', headers: { 'Content-Type': 'application/json' },
-      body: JSON.stringify({ landmarks: state.face.landmarks }) });
-    if (!res.ok) {
-      alertMsg('The landmarks were not accepted: ' + (await apiError(res)));
-      return;
-    }
-    alertMsg('');
-    state.face = await res.json();
-    drawPoints();
-    say('Landmarks updated: the rig follows.');
-    requestPreview();
+  function putLandmarks() {
+    clearTimeout(putTimer);
+    putTimer = null;
+    if (!state.face) return;
+    put.dirty = true;
+    if (!put.busy) sendLandmarks();
   }
   function putSoon() { clearTimeout(putTimer); putTimer = setTimeout(putLandmarks, 150); }
+
+  async function sendLandmarks() {
+    const face = state.face;
+    put.busy = true;
+    put.dirty = false;
+    const sent = face.landmarks.map((p) => p.slice());
+    try {
+      const res = await fetch('/api/faces/' + face.id + '/landmarks', {
+        method: 'PUT', headers: { 'Content-Type': 'application/json' },
+        body: JSON.stringify({ landmarks: sent }) });
+      if (face !== state.face) {
+        // a new photo meanwhile
+      } else if (res.ok) {
+        const reply = await res.json();
+        face.saved = sent;
+        face.unsaved = false;
+        if (!put.dirty) face.box = reply.box;   // the server's box for these points
+        clearAlert('points');
+        if (!put.dirty) say('Landmarks updated: the rig follows.');
+        requestPreview();
+      } else if (res.status === 404) {
+        sessionEnded();
+      } else {
+        const msg = await apiError(res);
+        if (face === state.face) {
+          let back = '';
+          if (!put.dirty) {
+            face.landmarks = face.saved.map((p) => p.slice());
+            drawPoints();
+            back = '; the points went back to the last ones accepted';
+          }
+          alertMsg('The landmarks were not accepted: ' + msg + back + '.', 'points');
+        }
+      }
+    } catch (e) {
+      if (face === state.face) {
+        face.unsaved = true;   // sent again once a frame comes through
+        alertMsg(UNREACHABLE + ': the landmarks were not saved.', 'points');
+      }
+    }
+    put.busy = false;
+    if (put.dirty && state.face) sendLandmarks();
+  }
 
   function setupPoints() {
     const svg = $('points');
@@ -405,6 +448,7 @@
           img.hidden = false;
           $('preview-empty').hidden = true;
           clearAlert('frame');
+          if (face.unsaved && !put.busy) putLandmarks();
           state.frames++;
           state.lastMs = performance.now() - t;
           $('timing').textContent = `frame ${state.frames}: ${state.lastMs.toFixed(0)} ms`;
@@ -494,9 +538,11 @@
     $('file').addEventListener('change', () => upload($('file').files[0]));
   }
 
-  // For scripts and the browser test: the current face (id, size, box,
-  // landmarks) as the server last described it.
-  window.ftStudio = { face: () => state.face };
+  // For scripts and the browser test: the current face (id, size, box as
+  // the server last described it, landmarks as on the page), and whether
+  // landmark edits are still on their way to the server.
+  window.ftStudio = { face: () => state.face,
+                      saving: () => put.busy || put.dirty || putTimer !== null };
 
   makeSliders();
   setupDrop();
