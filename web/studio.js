@@ -103,44 +103,77 @@
   }
 
   // ---- upload ---------------------------------------------------------
+  // Uploads are numbered: only the latest one's answer is used, and a face
+  // made for an earlier one is deleted. The face shown stays until a new one
+  // is found: a photo that fails keeps the previous session and its edits.
+  let uploadSeq = 0;
+  function dropFace(id) { fetch('/api/faces/' + id, { method: 'DELETE' }).catch(() => {}); }
+
+  function uploadError(status, msg) {
+    if (status === 422)
+      return 'No face found in this photo. Try a photo with one face seen from the front, well lit and not too small.';
+    if (status === 413) {
+      let m = /over the (\d+) byte limit/.exec(msg);
+      if (m) {
+        const mb = Number(m[1]) / 1048576;
+        return `This photo is over the server's upload limit of ${mb >= 10 ? mb.toFixed(0) : mb.toFixed(1)} MB.`;
+      }
+      m = /more than (\d+) pixels/.exec(msg);
+      if (m) return `This photo has more than ${Math.round(Number(m[1]) / 1e6)} megapixels, the most the server takes.`;
+    }
+    return 'This photo cannot be used: ' + msg;
+  }
+
+  function showEmpty() {
+    $('editor').hidden = true;
+    $('preview').hidden = true;
+    $('preview-empty').hidden = false;
+    enable(false);
+  }
+
   async function upload(file) {
     if (!file) return;
+    const seq = ++uploadSeq;
     alertMsg('');
     say('Finding the face in ' + file.name + ' ...');
-    if (state.face) {
-      fetch('/api/faces/' + state.face.id, { method: 'DELETE' }).catch(() => {});
-      state.face = null;
-    }
     stop();
-    let res;
+    let res, face = null, msg = '';
     try {
       res = await fetch('/api/faces', { method: 'POST', body: file,
                                         headers: { 'Content-Type': 'application/octet-stream' } });
+      if (res.ok) face = await res.json(); else msg = await apiError(res);
     } catch (e) {
+      if (seq !== uploadSeq) return;
       say('');
-      alertMsg('The server cannot be reached: ' + e.message);
+      alertMsg(UNREACHABLE + ': ' + file.name + ' was not sent.' +
+               (state.face ? ' The previous photo is still loaded.' : ''), 'upload');
       return;
     }
-    if (!res.ok) {
-      const msg = await apiError(res);
-      say('');
-      $('editor').hidden = true;
-      $('preview').hidden = true;
-      $('preview-empty').hidden = false;
-      enable(false);
-      alertMsg(res.status === 422
-        ? 'No face found in this photo. Try a photo with one face seen from the front, well lit and not too small.'
-        : 'This photo cannot be used: ' + msg);
+    if (seq !== uploadSeq) {   // a later upload is on its way: this face is not wanted
+      if (face) dropFace(face.id);
       return;
     }
-    state.face = await res.json();
-    state.face.saved = state.face.landmarks.map((p) => p.slice());
-    state.detBox = state.face.box.slice();
-    state.zoomView = zoomView(state.face);
+    if (!face) {
+      say('');
+      alertMsg(uploadError(res.status, msg) + (state.face ? ' The previous photo is still loaded.' : ''), 'upload');
+      if (!state.face) showEmpty();
+      return;
+    }
+    // The new face is there: only now the previous one goes.
+    if (state.face) dropFace(state.face.id);
+    clearTimeout(putTimer);
+    putTimer = null;
+    state.face = face;
+    face.saved = face.landmarks.map((p) => p.slice());
+    state.detBox = face.box.slice();
+    state.zoomView = zoomView(face);
+    $('editor').hidden = true;
+    $('preview').hidden = true;
+    $('preview-empty').hidden = false;
     layoutPreview();
-    say('Face found: ' + state.face.width + ' x ' + state.face.height + ' px, 68 landmarks. Drag a point to correct it.');
+    say('Face found: ' + face.width + ' x ' + face.height + ' px, 68 landmarks. Drag a point to correct it.');
     enable(true);
-    await loadPhoto();
+    if (!await loadPhoto(face)) return;
     drawPoints();
     requestPreview();
   }
@@ -150,14 +183,27 @@
     $('export').disabled = !on;
   }
 
-  async function loadPhoto() {
+  async function loadPhoto(face) {
     // The backdrop is the server's neutral frame in the "photo" style: the
     // working-size photo, so the landmarks' coordinates match it exactly.
-    const res = await fetch('/api/faces/' + state.face.id + '/frame.jpg?style=photo');
-    if (!res.ok) return;
+    let res, blob;
+    try {
+      res = await fetch('/api/faces/' + face.id + '/frame.jpg?style=photo');
+      if (res.ok) blob = await res.blob();
+    } catch (e) {
+      if (face === state.face) alertMsg(UNREACHABLE + ': the photo did not load.', 'frame');
+      return false;
+    }
+    if (face !== state.face) return false;
+    if (res.status === 404) { sessionEnded(); return false; }
+    if (!res.ok) {
+      alertMsg('The photo did not load: ' + (await apiError(res)), 'frame');
+      return false;
+    }
     if (state.photoUrl) URL.revokeObjectURL(state.photoUrl);
-    state.photoUrl = URL.createObjectURL(await res.blob());
+    state.photoUrl = URL.createObjectURL(blob);
     $('editor').hidden = false;
+    return true;
   }
 
   // ---- landmarks ------------------------------------------------------

@@ -190,11 +190,22 @@ async function main() {
       g.fillStyle = grad; g.fillRect(0, 0, 160, 120);
       return c.toDataURL('image/png').split(',')[1];
     });
+    // The previous session is deleted only once a new face is found: it
+    // stays, with its edits, and the page still shows it.
+    const prevId = face.id;
     await page.setInputFiles('#file', { name: 'wall.png', mimeType: 'image/png', buffer: Buffer.from(grey, 'base64') });
     await page.waitForSelector('#alert:not([hidden])', { timeout: 20000 });
     const alertText = await page.textContent('#alert');
-    check(/No face found/.test(alertText) && await page.locator('#export').isDisabled(),
-          'a photo without a face: "' + alertText.slice(0, 40) + '...", export disabled');
+    const kept = await page.evaluate(async (id) => ({
+      get: (await fetch('/api/faces/' + id)).status,
+      shown: window.ftStudio.face() && window.ftStudio.face().id === id,
+      editor: !document.getElementById('editor').hidden,
+      preview: getComputedStyle(document.getElementById('preview')).display !== 'none',
+    }), prevId);
+    check(/No face found/.test(alertText) && /previous photo is still loaded/.test(alertText) &&
+          kept.get === 200 && kept.shown && kept.editor && kept.preview &&
+          await page.locator('#export').isEnabled(),
+          'a photo without a face: "' + alertText.slice(0, 40) + '...", the previous session kept (GET ' + kept.get + ')');
     check(external.length === 0, 'no request left the server (' + external.join(', ') + ')');
     check(pageErrors.length === 0, 'no script errors (' + pageErrors.join('; ') + ')');
     console.log('PASS');
