@@ -68,7 +68,11 @@
     return p;
   }
 
-  function say(msg) { $('status').textContent = msg; }
+  // The status line by the Export button; err: an error (shown as one).
+  function say(msg, err) {
+    $('status').textContent = msg;
+    $('status').classList.toggle('error', !!err);
+  }
   // The alert under the photo. kind tells what it is about ('frame',
   // 'points', 'upload', 'session'), so a later success clears only its own.
   let alertKind = '';
@@ -538,32 +542,52 @@
   }
 
   // ---- export ---------------------------------------------------------
+  // The length box, checked before anything is sent: NaN when out of range.
+  function exportDuration() {
+    const box = $('duration'), d = Number(box.value);
+    return box.value.trim() !== '' && d >= Number(box.min) && d <= Number(box.max) ? d : NaN;
+  }
+
   async function exportAnim() {
-    const fmt = $('format').value;
+    const face = state.face;
+    if (!face) return;
+    const fmt = $('format').value, box = $('duration');
+    const dur = exportDuration();
+    if (Number.isNaN(dur)) {
+      say(`The length must be ${box.min} to ${box.max} s.`, true);
+      box.focus();
+      return;
+    }
     const p = lookParams();
-    p.set('duration', $('duration').value || '3');
+    p.set('duration', String(dur));
     p.set('fps', '25');
     p.set('loop', '1');
     $('export').disabled = true;
     say('Exporting ' + fmt.toUpperCase() + ' ...');
     try {
-      const res = await fetch('/api/faces/' + state.face.id + '/export.' + fmt + '?' + p.toString());
-      if (!res.ok) {
+      const res = await fetch('/api/faces/' + face.id + '/export.' + fmt + '?' + p.toString());
+      if (face !== state.face) {
+        // a new photo meanwhile (the old face, deleted, stopped its export)
         say('');
-        alertMsg('Export failed: ' + (await apiError(res)));
-        return;
+      } else if (res.status === 404) {
+        sessionEnded();
+      } else if (!res.ok) {
+        say('Export failed: ' + (await apiError(res)), true);
+      } else {
+        const blob = await res.blob();
+        const a = document.createElement('a');
+        a.href = URL.createObjectURL(blob);
+        a.download = 'facetoon.' + fmt;
+        document.body.appendChild(a);
+        a.click();
+        a.remove();
+        setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+        say(`Exported facetoon.${fmt} (${(blob.size / 1024).toFixed(0)} KB).`);
       }
-      const blob = await res.blob();
-      const a = document.createElement('a');
-      a.href = URL.createObjectURL(blob);
-      a.download = 'facetoon.' + fmt;
-      document.body.appendChild(a);
-      a.click();
-      a.remove();
-      setTimeout(() => URL.revokeObjectURL(a.href), 10000);
-      say(`Exported facetoon.${fmt} (${(blob.size / 1024).toFixed(0)} KB).`);
+    } catch (e) {
+      if (face === state.face) say('Export failed: the server cannot be reached (is facetoon serve still running?).', true);
     } finally {
-      $('export').disabled = false;
+      $('export').disabled = !state.face;
     }
   }
 
