@@ -40,14 +40,21 @@
         });
       }
     }
+    // The trapezoid amount means nothing without a trapezoid.
+    const amountUsed = () => { $('s-amount').disabled = $('trapezoid').value === 'none'; };
+    amountUsed();
     $('style').addEventListener('change', requestPreview);
-    $('trapezoid').addEventListener('change', requestPreview);
+    $('trapezoid').addEventListener('change', () => { amountUsed(); requestPreview(); });
     $('reset').addEventListener('click', () => {
       document.querySelectorAll('input[type=range]').forEach((i) => {
         i.value = i.dataset.default;
         $(i.id + '-out').textContent = Number(i.value).toFixed(2);
       });
-      $('trapezoid').value = 'none';
+      for (const id of ['trapezoid', 'style']) {
+        const sel = $(id);
+        sel.value = [...sel.options].find((o) => o.defaultSelected).value;
+      }
+      amountUsed();
       requestPreview();
     });
   }
@@ -594,6 +601,13 @@
   // ---- wiring ---------------------------------------------------------
   function setupDrop() {
     const drop = $('drop');
+    // A photo dropped anywhere else on the page must not make the browser
+    // leave the page to show it.
+    document.addEventListener('dragover', (ev) => {
+      ev.preventDefault();
+      if (!drop.contains(ev.target)) ev.dataTransfer.dropEffect = 'none';
+    });
+    document.addEventListener('drop', (ev) => ev.preventDefault());
     drop.addEventListener('dragover', (ev) => { ev.preventDefault(); drop.classList.add('over'); });
     drop.addEventListener('dragleave', () => drop.classList.remove('over'));
     drop.addEventListener('drop', (ev) => {
@@ -604,8 +618,14 @@
     drop.addEventListener('keydown', (ev) => {
       if (ev.key === 'Enter' || ev.key === ' ') { ev.preventDefault(); $('file').click(); }
     });
-    drop.addEventListener('click', (ev) => { if (ev.target === drop) $('file').click(); });
-    $('file').addEventListener('change', () => upload($('file').files[0]));
+    // Anywhere in the box opens the file chooser; the label and the input
+    // already do by themselves.
+    drop.addEventListener('click', (ev) => { if (!ev.target.closest('label, input')) $('file').click(); });
+    $('file').addEventListener('change', () => {
+      const file = $('file').files[0];
+      $('file').value = '';   // picking the same file again is a change too
+      upload(file);
+    });
   }
 
   // For scripts and the browser test: the current face (id, size, box as
