@@ -52,7 +52,7 @@
       });
       for (const id of ['trapezoid', 'style']) {
         const sel = $(id);
-        sel.value = [...sel.options].find((o) => o.defaultSelected).value;
+        sel.value = ([...sel.options].find((o) => o.defaultSelected) || sel.options[0]).value;
       }
       amountUsed();
       requestPreview();
@@ -98,13 +98,10 @@
     state.face = null;
     stop();
     clearTimeout(putTimer);
-    $('editor').hidden = true;
-    $('preview').hidden = true;
-    $('preview-empty').hidden = false;
+    putTimer = null;
+    showEmpty();
     $('point-info').textContent = '';
     $('timing').textContent = '';
-    delete $('timing').dataset.busy;
-    enable(false);
     say('');
     alertMsg('This session has ended (the server was restarted or let the face go); drop the photo again.', 'session');
   }
@@ -174,6 +171,7 @@
     if (state.face) dropFace(state.face.id);
     clearTimeout(putTimer);
     putTimer = null;
+    put.dirty = false;   // edits of the previous face are not to be sent
     state.face = face;
     face.saved = face.landmarks.map((p) => p.slice());
     state.detBox = face.box.slice();
