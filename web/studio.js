@@ -129,13 +129,15 @@
       m = /more than (\d+) pixels/.exec(msg);
       if (m) return `This photo has more than ${Math.round(Number(m[1]) / 1e6)} megapixels, the most the server takes.`;
     }
-    return 'This photo cannot be used: ' + msg;
+    return 'This file cannot be used: ' + msg.replace(/[^.!?]$/, '$&.');
   }
 
   function showEmpty() {
     $('editor').hidden = true;
     $('preview').hidden = true;
     $('preview-empty').hidden = false;
+    $('preview-box').classList.remove('zoomed');
+    $('preview-box').style.aspectRatio = '';
     enable(false);
   }
 
