@@ -2,8 +2,13 @@
 // Browser test of `facetoon serve`: Debian's chromium, headless, driven by
 // playwright-core (no browser download). Loads the page, uploads the sample
 // photo, moves the happiness slider with the keyboard and checks that the
-// preview's pixels change, drags one landmark and checks the server took it,
-// exports a GIF and decodes it (header + ImageDecoder frame count).
+// preview's pixels change, drags one landmark and checks the server took it
+// (and that the view did not move under the pointer), nudges a point with
+// the keys against a slow PUT (no edit lost), plays while a slider moves
+// (one frame request at a time, frames in order), exports a GIF and decodes
+// it, then the failures: a faceless photo (the previous session kept), a
+// session gone on the server (back to the empty page), the server stopped
+// (upload, export, landmarks and play each say so; no script error).
 // Usage: node studio.test.js FACETOON SAMPLE.png [SCREENSHOT.png]
 // Exit 0 pass, 1 fail, 77 skip (no playwright-core, chromium or sample).
 'use strict';
@@ -80,6 +85,23 @@ async function main() {
     await page.goto(url);
     check(await page.title() === 'facetoon studio', 'the page loads');
     check(await page.locator('label[for=s-happiness]').count() === 1, 'the happiness slider is labelled');
+    // [hidden] beats `.preview-box img { display: block }`: no broken-image
+    // icon before the first frame.
+    const empty = await page.evaluate(() => ({
+      preview: getComputedStyle(document.getElementById('preview')).display,
+      fileTab: document.getElementById('file').tabIndex,
+      amount: document.getElementById('s-amount').disabled,
+    }));
+    check(empty.preview === 'none' && empty.fileTab === -1 && empty.amount,
+          'empty page: the hidden preview is not displayed, the file input is no tab stop, the trapezoid amount is off');
+    // A photo dropped beside the box must not make the browser leave the page.
+    check(await page.evaluate(() => {
+      const dt = new DataTransfer();
+      dt.items.add(new File(['x'], 'x.png', { type: 'image/png' }));
+      const ev = new DragEvent('drop', { dataTransfer: dt, bubbles: true, cancelable: true });
+      document.querySelector('header').dispatchEvent(ev);
+      return ev.defaultPrevented;
+    }), 'a drop outside the drop box is caught by the page');
 
     // Upload the sample photo.
     await page.setInputFiles('#file', sample);
@@ -87,6 +109,7 @@ async function main() {
                                null, { timeout: 30000 });
     check(await page.locator('#points circle').count() === 68, 'the 68 landmarks are drawn');
     check(await page.locator('#alert').isHidden(), 'no error message');
+    check(await page.inputValue('#file') === '', 'the file input is emptied (the same file can be picked again)');
 
     // Pixels of the preview image (decoded by the browser), kept in the page.
     const pixels = (slot) => page.evaluate((k) => {
@@ -129,11 +152,16 @@ async function main() {
     const circle = page.locator('#points circle[data-index="8"]');
     const b = await circle.boundingBox();
     const scale = await page.evaluate(() => document.getElementById('points').getScreenCTM().a);
+    const layout = () => page.evaluate(() => ({ view: document.getElementById('points').getAttribute('viewBox'),
+                                                 preview: document.getElementById('preview').style.cssText }));
+    const layout0 = await layout();
     const put = page.waitForResponse((r) => r.url().endsWith('/landmarks') && r.request().method() === 'PUT');
-    await page.mouse.move(b.x + b.width / 2, b.y + b.height / 2);
+    const x0 = b.x + b.width / 2, y0 = b.y + b.height / 2;
+    const x1 = x0 - 12 * scale, y1 = y0 + 6 * scale;
+    await page.mouse.move(x0, y0);
     await page.mouse.down();
-    await page.mouse.move(b.x + b.width / 2 - 6 * scale, b.y + b.height / 2 + 3 * scale, { steps: 3 });
-    await page.mouse.move(b.x + b.width / 2 - 12 * scale, b.y + b.height / 2 + 6 * scale, { steps: 3 });
+    await page.mouse.move(x0 - 6 * scale, y0 + 3 * scale, { steps: 3 });
+    await page.mouse.move(x1, y1, { steps: 3 });
     await page.mouse.up();
     const res = await put;
     check(res.status() === 200, 'PUT landmarks answered 200');
@@ -141,6 +169,38 @@ async function main() {
     const dx = moved[0] - face0[0], dy = moved[1] - face0[1];
     check(Math.abs(dx + 12) < 2.5 && Math.abs(dy - 6) < 2.5,
           `landmark 8 (chin) moved by (${dx.toFixed(1)}, ${dy.toFixed(1)}) px on the server`);
+    // The server's box now follows the points; the view must not (it used
+    // to re-zoom, leaving the point ~63 px from the pointer).
+    await idle();
+    const layout1 = await layout(), b1 = await circle.boundingBox();
+    const off = Math.hypot(b1.x + b1.width / 2 - x1, b1.y + b1.height / 2 - y1);
+    check(layout1.view === layout0.view && layout1.preview === layout0.preview && off < 1.5,
+          `after the PUT the editor and preview crops are unchanged and the point is under the pointer (${off.toFixed(1)} px)`);
+
+    // Nudge the selected point (8) with Shift+Right three times, each a PUT
+    // of its own, while every PUT takes 300 ms: a reply must not put back
+    // points moved after it was sent (it used to: +10 px instead of +30).
+    await page.route('**/landmarks', async (route) => {
+      await new Promise((ok) => setTimeout(ok, 300));
+      await route.continue();
+    });
+    const k0 = await page.evaluate(() => window.ftStudio.face().landmarks[8][0]);
+    await page.focus('#points');
+    for (let i = 0; i < 3; i++) {
+      await page.keyboard.press('Shift+ArrowRight');
+      await page.waitForTimeout(200);
+    }
+    await page.waitForFunction(() => !window.ftStudio.saving(), null, { timeout: 10000 });
+    await page.unroute('**/landmarks');
+    const nudged = await page.evaluate(async () => {
+      const f = window.ftStudio.face();
+      const srv = await (await fetch('/api/faces/' + f.id)).json();
+      return { local: f.landmarks[8][0], server: srv.landmarks[8][0] };
+    });
+    check(Math.abs(nudged.local - k0 - 30) < 0.01 && Math.abs(nudged.server - k0 - 30) < 0.02,
+          `3 x Shift+Right against a slow PUT: +${(nudged.local - k0).toFixed(1)} px on the page, ` +
+          `+${(nudged.server - k0).toFixed(1)} on the server (30 expected)`);
+    await idle();
 
     // Play: frames of the looping animation (t advancing) until paused.
     const nPlay = await frames();
@@ -149,16 +209,72 @@ async function main() {
                                       /(^|&)t=/.test(document.getElementById('preview').dataset.params),
                                nPlay, { timeout: 20000 });
     check(await page.getAttribute('#play', 'aria-pressed') === 'true', 'play runs the animation (t frames)');
+    // Playing while a slider moves, frames answered after 10-80 ms at
+    // random: one frame request at a time (a change used to start a second
+    // loop), and the frames shown go forward in t.
+    await page.route('**/frame.jpg?*', async (route) => {
+      const r = await route.fetch();
+      await new Promise((ok) => setTimeout(ok, 10 + Math.random() * 70));
+      await route.fulfill({ response: r });
+    });
+    const storm = await page.evaluate(async () => {
+      const realFetch = window.fetch;
+      let cur = 0, max = 0;
+      window.fetch = function (u) {
+        if (!String(u).includes('/frame.jpg')) return realFetch.apply(this, arguments);
+        max = Math.max(max, ++cur);
+        return realFetch.apply(this, arguments).finally(() => { cur--; });
+      };
+      const el = document.getElementById('s-happiness'), img = document.getElementById('preview');
+      const ts = [];
+      let last = '';
+      const t0 = performance.now();
+      while (performance.now() - t0 < 900) {
+        el.value = (Math.round(Math.random() * 40) * 0.05).toFixed(2);
+        el.dispatchEvent(new Event('input'));
+        if (img.dataset.params !== last) {
+          last = img.dataset.params;
+          const m = /(?:^|&)t=([\d.]+)/.exec(last);
+          if (m) ts.push(Number(m[1]));
+        }
+        await new Promise((ok) => setTimeout(ok, 8));
+      }
+      el.value = '0.5';
+      el.dispatchEvent(new Event('input'));
+      window.fetch = realFetch;
+      let back = 0;
+      for (let i = 1; i < ts.length; i++) if (ts[i] < ts[i - 1] && ts[i - 1] - ts[i] < 1.5) back++;
+      return { max, shown: ts.length, back };
+    });
+    check(storm.max === 1 && storm.shown >= 3 && storm.back === 0,
+          `playing while a slider moves: at most ${storm.max} frame request at a time, ` +
+          `${storm.shown} frames shown, ${storm.back} going back in t`);
     await page.keyboard.press('Space');   /* the focused button pauses it */
     check(await page.getAttribute('#play', 'aria-pressed') === 'false' &&
           await page.textContent('#play') === 'Play', 'the keyboard pauses it');
     await idle();
+    await page.unroute('**/frame.jpg?*');
+    const last = await page.evaluate(() => document.getElementById('preview').dataset.params);
+    check(last.includes('happiness=0.5&') && !/(^|&)t=/.test(last),
+          'after the pause the still for the last slider value is shown');
 
     if (shot) {
       await idle();
       await page.screenshot({ path: shot, fullPage: true });
       console.log('screenshot: ' + shot);
     }
+
+    // A length out of range is refused by the page, by the Export button.
+    let exports = 0;
+    const countExports = (r) => { if (r.url().includes('/export.')) exports++; };
+    page.on('request', countExports);
+    await page.fill('#duration', '0');
+    await page.click('#export');
+    const bad = await page.evaluate(() => ({ text: document.getElementById('status').textContent,
+                                             err: document.getElementById('status').classList.contains('error') }));
+    check(/length must be 0\.5 to 20 s/.test(bad.text) && bad.err && exports === 0,
+          'export length 0: "' + bad.text + '" by the button, nothing sent');
+    page.off('request', countExports);
 
     // Export a 1 s GIF; the browser downloads it.
     await page.selectOption('#format', 'gif');
@@ -180,6 +296,7 @@ async function main() {
     const face = await page.evaluate(() => window.ftStudio.face());
     check(dec.w === face.width && dec.h === face.height && dec.frames > 1,
           `the GIF decodes: ${dec.w}x${dec.h}, ${dec.frames} frames`);
+    check(!(await page.getAttribute('#status', 'class')).includes('error'), 'the export cleared the length error');
     // A photo without a face: the page says so clearly.
     const grey = await page.evaluate(() => {
       const c = document.createElement('canvas');
@@ -206,6 +323,57 @@ async function main() {
           kept.get === 200 && kept.shown && kept.editor && kept.preview &&
           await page.locator('#export').isEnabled(),
           'a photo without a face: "' + alertText.slice(0, 40) + '...", the previous session kept (GET ' + kept.get + ')');
+
+    // The session ends on the server (an eviction, a restart): the next
+    // frame's 404 takes the page back to its empty state.
+    await page.evaluate(async (id) => { await fetch('/api/faces/' + id, { method: 'DELETE' }); }, prevId);
+    await page.fill('#s-happiness', '1');
+    await page.waitForFunction(() => /session has ended/.test(document.getElementById('alert').textContent),
+                               null, { timeout: 10000 });
+    const gone = await page.evaluate(() => ({
+      face: window.ftStudio.face(),
+      editor: document.getElementById('editor').hidden,
+      preview: getComputedStyle(document.getElementById('preview')).display,
+      play: document.getElementById('play').disabled, exp: document.getElementById('export').disabled,
+    }));
+    check(gone.face === null && gone.editor && gone.preview === 'none' && gone.play && gone.exp,
+          'a session gone on the server: "This session has ended", the empty page, Play and Export off');
+
+    // The server stops. Each action says so, none throws.
+    await page.setInputFiles('#file', sample);
+    await page.waitForFunction(() => window.ftStudio.face() && document.getElementById('preview').dataset.frames,
+                               null, { timeout: 30000 });
+    await idle();
+    const exited = new Promise((ok) => srv.once('exit', ok));
+    srv.kill('SIGTERM');
+    await exited;
+    await page.setInputFiles('#file', sample);
+    await page.waitForFunction(() => /cannot be reached/.test(document.getElementById('alert').textContent),
+                               null, { timeout: 10000 });
+    const down = await page.evaluate(() => ({
+      face: !!window.ftStudio.face(), editor: !document.getElementById('editor').hidden,
+      exp: !document.getElementById('export').disabled, alert: document.getElementById('alert').textContent,
+    }));
+    check(down.face && down.editor && down.exp && /previous photo is still loaded/.test(down.alert),
+          'upload with the server down: "' + down.alert.slice(0, 40) + '...", the previous session still shown');
+    await page.click('#export');
+    await page.waitForFunction(() => /Export failed: the server cannot be reached/.test(document.getElementById('status').textContent) &&
+                                     !document.getElementById('export').disabled, null, { timeout: 10000 });
+    check(true, 'export with the server down: "Export failed: the server cannot be reached" by the button');
+    await page.focus('#points');
+    await page.keyboard.press('ArrowLeft');
+    await page.waitForFunction(() => /landmarks were not saved/.test(document.getElementById('alert').textContent),
+                               null, { timeout: 10000 });
+    check(true, 'a landmark moved with the server down: "the landmarks were not saved"');
+    let frameReqs = 0;
+    page.on('request', (r) => { if (r.url().includes('/frame.jpg')) frameReqs++; });
+    await page.click('#play');
+    await page.waitForFunction(() => document.getElementById('play').getAttribute('aria-pressed') === 'false' &&
+                                     /preview stopped/.test(document.getElementById('alert').textContent),
+                               null, { timeout: 10000 });
+    await page.waitForTimeout(300);
+    check(frameReqs <= 2, `play with the server down stops after ${frameReqs} frame request(s)`);
+
     check(external.length === 0, 'no request left the server (' + external.join(', ') + ')');
     check(pageErrors.length === 0, 'no script errors (' + pageErrors.join('; ') + ')');
     console.log('PASS');
