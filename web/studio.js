@@ -404,7 +404,7 @@
       const p = state.face.landmarks[i], q = svgPoint(ev);
       grab = [p[0] - q[0], p[1] - q[1]];
       select(drag);
-      svg.focus({ preventScroll: true });
+      svg.focus({ preventScroll: true, focusVisible: false });   // N / P and the arrows work next; no ring for a pointer
       svg.setPointerCapture(ev.pointerId);
       ev.preventDefault();
     });
