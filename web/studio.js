@@ -505,6 +505,7 @@
           img.hidden = false;
           $('preview-empty').hidden = true;
           clearAlert('frame');
+          clearAlert('upload');   // e.g. "No face found" for a photo tried meanwhile
           if (face.unsaved && !put.busy) putLandmarks();
           state.frames++;
           state.lastMs = performance.now() - t;
