@@ -124,7 +124,7 @@
       let m = /over the (\d+) byte limit/.exec(msg);
       if (m) {
         const mb = Number(m[1]) / 1048576;
-        return `This photo is over the server's upload limit of ${mb >= 10 ? mb.toFixed(0) : mb.toFixed(1)} MB.`;
+        return `This photo is over the server's upload limit of ${Number.isInteger(mb) ? mb : mb.toFixed(1)} MB.`;
       }
       m = /more than (\d+) pixels/.exec(msg);
       if (m) return `This photo has more than ${Math.round(Number(m[1]) / 1e6)} megapixels, the most the server takes.`;
