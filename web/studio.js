@@ -11,8 +11,17 @@
     'face-sliders': [['eyes', 0, 2, 0.05, 1], ['mouth', -0.5, 0.8, 0.02, 0], ['brows', -1, 1, 0.05, 0]],
     'style-sliders': [['exaggerate', 0, 3, 0.05, 1], ['amount', 0, 1, 0.05, 0.3, 'trapezoid amount']],
   };
-  const state = { face: null, sel: 30, playing: false, t0: 0, busy: false, dirty: false,
+  // face: the session as uploaded (id, width, height, box, landmarks); its
+  // landmarks are the page's, edited here and sent to the server.
+  // detBox, zoomView: the detector's box and the zoomed view around it, set
+  // once per upload (the server's box follows the edited points, the view
+  // must not: a dragged point would jump away from the pointer).
+  const state = { face: null, detBox: null, zoomView: null, sel: 30, playing: false, t0: 0,
                   previewUrl: null, photoUrl: null, frames: 0, lastMs: 0 };
+  // The preview's frame loop: one request at a time (busy), another wanted
+  // (dirty), the pending animation frame (raf), the last request's number
+  // (seq) and the number of the frame shown (shown).
+  const pv = { busy: false, dirty: false, raf: 0, seq: 0, shown: 0 };
 
   function makeSliders() {
     for (const [box, list] of Object.entries(SLIDERS)) {
@@ -31,14 +40,21 @@
         });
       }
     }
+    // The trapezoid amount means nothing without a trapezoid.
+    const amountUsed = () => { $('s-amount').disabled = $('trapezoid').value === 'none'; };
+    amountUsed();
     $('style').addEventListener('change', requestPreview);
-    $('trapezoid').addEventListener('change', requestPreview);
+    $('trapezoid').addEventListener('change', () => { amountUsed(); requestPreview(); });
     $('reset').addEventListener('click', () => {
       document.querySelectorAll('input[type=range]').forEach((i) => {
         i.value = i.dataset.default;
         $(i.id + '-out').textContent = Number(i.value).toFixed(2);
       });
-      $('trapezoid').value = 'none';
+      for (const id of ['trapezoid', 'style']) {
+        const sel = $(id);
+        sel.value = ([...sel.options].find((o) => o.defaultSelected) || sel.options[0]).value;
+      }
+      amountUsed();
       requestPreview();
     });
   }
@@ -59,11 +75,35 @@
     return p;
   }
 
-  function say(msg) { $('status').textContent = msg; }
-  function alertMsg(msg) {
+  // The status line by the Export button; err: an error (shown as one).
+  function say(msg, err) {
+    $('status').textContent = msg;
+    $('status').classList.toggle('error', !!err);
+  }
+  // The alert under the photo. kind tells what it is about ('frame',
+  // 'points', 'upload', 'session'), so a later success clears only its own.
+  let alertKind = '';
+  function alertMsg(msg, kind) {
     const a = $('alert');
     a.textContent = msg || '';
     a.hidden = !msg;
+    alertKind = msg ? kind || '' : '';
+  }
+  function clearAlert(kind) { if (alertKind === kind) alertMsg(''); }
+  const UNREACHABLE = 'The server cannot be reached (is facetoon serve still running?)';
+
+  // The face is gone on the server (a restart, an eviction, a DELETE):
+  // back to the empty page.
+  function sessionEnded() {
+    state.face = null;
+    stop();
+    clearTimeout(putTimer);
+    putTimer = null;
+    showEmpty();
+    $('point-info').textContent = '';
+    $('timing').textContent = '';
+    say('');
+    alertMsg('This session has ended (the server was restarted or let the face go); drop the photo again.', 'session');
   }
 
   async function apiError(res) {
@@ -71,41 +111,80 @@
   }
 
   // ---- upload ---------------------------------------------------------
+  // Uploads are numbered: only the latest one's answer is used, and a face
+  // made for an earlier one is deleted. The face shown stays until a new one
+  // is found: a photo that fails keeps the previous session and its edits.
+  let uploadSeq = 0;
+  function dropFace(id) { fetch('/api/faces/' + id, { method: 'DELETE' }).catch(() => {}); }
+
+  function uploadError(status, msg) {
+    if (status === 422)
+      return 'No face found in this photo. Try a photo with one face seen from the front, well lit and not too small.';
+    if (status === 413) {
+      let m = /over the (\d+) byte limit/.exec(msg);
+      if (m) {
+        const mb = Number(m[1]) / 1048576;
+        return `This photo is over the server's upload limit of ${Number.isInteger(mb) ? mb : mb.toFixed(1)} MB.`;
+      }
+      m = /more than (\d+) pixels/.exec(msg);
+      if (m) return `This photo has more than ${Math.round(Number(m[1]) / 1e6)} megapixels, the most the server takes.`;
+    }
+    return 'This file cannot be used: ' + msg.replace(/[^.!?]$/, '$&.');
+  }
+
+  function showEmpty() {
+    $('editor').hidden = true;
+    $('preview').hidden = true;
+    $('preview-empty').hidden = false;
+    $('preview-box').classList.remove('zoomed');
+    $('preview-box').style.aspectRatio = '';
+    enable(false);
+  }
+
   async function upload(file) {
     if (!file) return;
+    const seq = ++uploadSeq;
     alertMsg('');
     say('Finding the face in ' + file.name + ' ...');
-    if (state.face) {
-      fetch('/api/faces/' + state.face.id, { method: 'DELETE' }).catch(() => {});
-      state.face = null;
-    }
     stop();
-    let res;
+    let res, face = null, msg = '';
     try {
       res = await fetch('/api/faces', { method: 'POST', body: file,
                                         headers: { 'Content-Type': 'application/octet-stream' } });
+      if (res.ok) face = await res.json(); else msg = await apiError(res);
     } catch (e) {
+      if (seq !== uploadSeq) return;
       say('');
-      alertMsg('The server cannot be reached: ' + e.message);
+      alertMsg(UNREACHABLE + ': ' + file.name + ' was not sent.' +
+               (state.face ? ' The previous photo is still loaded.' : ''), 'upload');
       return;
     }
-    if (!res.ok) {
-      const msg = await apiError(res);
-      say('');
-      $('editor').hidden = true;
-      $('preview').hidden = true;
-      $('preview-empty').hidden = false;
-      enable(false);
-      alertMsg(res.status === 422
-        ? 'No face found in this photo. Try a photo with one face seen from the front, well lit and not too small.'
-        : 'This photo cannot be used: ' + msg);
+    if (seq !== uploadSeq) {   // a later upload is on its way: this face is not wanted
+      if (face) dropFace(face.id);
       return;
     }
-    state.face = await res.json();
+    if (!face) {
+      say('');
+      alertMsg(uploadError(res.status, msg) + (state.face ? ' The previous photo is still loaded.' : ''), 'upload');
+      if (!state.face) showEmpty();
+      return;
+    }
+    // The new face is there: only now the previous one goes.
+    if (state.face) dropFace(state.face.id);
+    clearTimeout(putTimer);
+    putTimer = null;
+    put.dirty = false;   // edits of the previous face are not to be sent
+    state.face = face;
+    face.saved = face.landmarks.map((p) => p.slice());
+    state.detBox = face.box.slice();
+    state.zoomView = zoomView(face);
+    $('editor').hidden = true;
+    $('preview').hidden = true;
+    $('preview-empty').hidden = false;
     layoutPreview();
-    say('Face found: ' + state.face.width + ' x ' + state.face.height + ' px, 68 landmarks. Drag a point to correct it.');
+    say('Face found: ' + face.width + ' x ' + face.height + ' px, 68 landmarks. Drag a point to correct it.');
     enable(true);
-    await loadPhoto();
+    if (!await loadPhoto(face)) return;
     drawPoints();
     requestPreview();
   }
@@ -115,14 +194,27 @@
     $('export').disabled = !on;
   }
 
-  async function loadPhoto() {
+  async function loadPhoto(face) {
     // The backdrop is the server's neutral frame in the "photo" style: the
     // working-size photo, so the landmarks' coordinates match it exactly.
-    const res = await fetch('/api/faces/' + state.face.id + '/frame.jpg?style=photo');
-    if (!res.ok) return;
+    let res, blob;
+    try {
+      res = await fetch('/api/faces/' + face.id + '/frame.jpg?style=photo');
+      if (res.ok) blob = await res.blob();
+    } catch (e) {
+      if (face === state.face) alertMsg(UNREACHABLE + ': the photo did not load.', 'frame');
+      return false;
+    }
+    if (face !== state.face) return false;
+    if (res.status === 404) { sessionEnded(); return false; }
+    if (!res.ok) {
+      alertMsg('The photo did not load: ' + (await apiError(res)), 'frame');
+      return false;
+    }
     if (state.photoUrl) URL.revokeObjectURL(state.photoUrl);
-    state.photoUrl = URL.createObjectURL(await res.blob());
+    state.photoUrl = URL.createObjectURL(blob);
     $('editor').hidden = false;
+    return true;
   }
 
   // ---- landmarks ------------------------------------------------------
@@ -137,10 +229,11 @@
     svg.appendChild(photo);
     const box = document.createElementNS(SVGNS, 'rect');
     box.setAttribute('class', 'box');
-    box.setAttribute('x', f.box[0]); box.setAttribute('y', f.box[1]);
-    box.setAttribute('width', f.box[2]); box.setAttribute('height', f.box[3]);
+    const b = state.detBox;
+    box.setAttribute('x', b[0]); box.setAttribute('y', b[1]);
+    box.setAttribute('width', b[2]); box.setAttribute('height', b[3]);
     svg.appendChild(box);
-    const r = Math.max(1.2, v[2] / 150);
+    const r = pointRadius();
     f.landmarks.forEach((p, i) => {
       const c = document.createElementNS(SVGNS, 'circle');
       c.setAttribute('class', 'pt' + (i === state.sel ? ' sel' : ''));
@@ -154,16 +247,33 @@
     pointInfo();
   }
 
-  // The part of the photo both views show: the face box grown 2.2 times
-  // (square, clipped to the photo), or the whole photo.
-  function view() {
-    const f = state.face;
-    if (!$('zoom').checked) return [0, 0, f.width, f.height];
+  // Points are drawn 3.5 CSS px in radius, whatever the zoom and the
+  // editor's width (the radius is in photo pixels: redone on a resize).
+  const POINT_CSS_PX = 3.5;
+  function pointRadius() {
+    const w = $('points').getBoundingClientRect().width;
+    return POINT_CSS_PX * view()[2] / (w || 400);
+  }
+  function sizePoints() {
+    if (!state.face || $('editor').hidden) return;
+    const r = pointRadius();
+    $('points').querySelectorAll('circle').forEach((c) => c.setAttribute('r', r));
+  }
+
+  // The zoomed view: the detector's face box grown 2.2 times (square,
+  // clipped to the photo). Computed once per upload.
+  function zoomView(f) {
     const cx = f.box[0] + f.box[2] / 2, cy = f.box[1] + f.box[3] / 2;
-    let s = Math.min(Math.max(f.box[2], f.box[3]) * 2.2, f.width, f.height);
+    const s = Math.min(Math.max(f.box[2], f.box[3]) * 2.2, f.width, f.height);
     const x = Math.min(Math.max(cx - s / 2, 0), f.width - s);
     const y = Math.min(Math.max(cy - s / 2, 0), f.height - s);
     return [x, y, s, s];
+  }
+
+  // The part of the photo both panels show: the zoomed view or the whole photo.
+  function view() {
+    const f = state.face;
+    return $('zoom').checked ? state.zoomView : [0, 0, f.width, f.height];
   }
 
   function layoutPreview() {
@@ -183,12 +293,30 @@
     $('point-info').textContent = `Selected landmark ${state.sel}: (${p[0].toFixed(1)}, ${p[1].toFixed(1)})`;
   }
 
-  function svgPoint(ev) {
+  // The pointer in photo pixels, plus an offset (where the point was grabbed).
+  function svgPoint(ev, off) {
     const svg = $('points'), pt = svg.createSVGPoint();
     pt.x = ev.clientX; pt.y = ev.clientY;
     const q = pt.matrixTransform(svg.getScreenCTM().inverse());
+    return [q.x + (off ? off[0] : 0), q.y + (off ? off[1] : 0)];
+  }
+  function clampToPhoto(xy) {
     const f = state.face;
-    return [Math.min(Math.max(q.x, 0), f.width - 1), Math.min(Math.max(q.y, 0), f.height - 1)];
+    return [Math.min(Math.max(xy[0], 0), f.width - 1), Math.min(Math.max(xy[1], 0), f.height - 1)];
+  }
+
+  // The landmark nearest the pointer, if within reach (12 CSS px for a
+  // mouse, 22 for a finger): points a few px wide stay grabbable on a phone,
+  // and of two points that overlap (the mouth corners) the nearer is taken.
+  function pickPoint(ev) {
+    const q = svgPoint(ev), k = $('points').getScreenCTM().a;
+    const reach = (ev.pointerType === 'mouse' ? 12 : 22) / k;
+    let best = -1, bd = Infinity;
+    state.face.landmarks.forEach((p, i) => {
+      const d = Math.hypot(p[0] - q[0], p[1] - q[1]);
+      if (d < bd) { bd = d; best = i; }
+    });
+    return bd <= reach ? best : -1;
   }
 
   function movePoint(i, xy) {
@@ -205,38 +333,87 @@
     pointInfo();
   }
 
+  // Saving the landmarks. The page's points are the truth: a reply never
+  // overwrites them (points moved after a PUT was sent stay where they
+  // are). One PUT at a time; edits made while one is out send another when
+  // it returns, so the server ends with the latest points. face.saved: the
+  // last points the server accepted (a rejected set goes back to them).
+  const put = { busy: false, dirty: false };
   let putTimer = null;
-  async function putLandmarks() {
-    const res = await fetch('/api/faces/' + state.face.id + '/landmarks', {
-      method: 'PUT', headers: { 'Content-Type': 'application/json' },
-      body: JSON.stringify({ landmarks: state.face.landmarks }) });
-    if (!res.ok) {
-      alertMsg('The landmarks were not accepted: ' + (await apiError(res)));
-      return;
-    }
-    alertMsg('');
-    state.face = await res.json();
-    drawPoints();
-    say('Landmarks updated: the rig follows.');
-    requestPreview();
+  function putLandmarks() {
+    clearTimeout(putTimer);
+    putTimer = null;
+    if (!state.face) return;
+    put.dirty = true;
+    if (!put.busy) sendLandmarks();
   }
   function putSoon() { clearTimeout(putTimer); putTimer = setTimeout(putLandmarks, 150); }
 
+  async function sendLandmarks() {
+    const face = state.face;
+    put.busy = true;
+    put.dirty = false;
+    const sent = face.landmarks.map((p) => p.slice());
+    try {
+      const res = await fetch('/api/faces/' + face.id + '/landmarks', {
+        method: 'PUT', headers: { 'Content-Type': 'application/json' },
+        body: JSON.stringify({ landmarks: sent }) });
+      if (face !== state.face) {
+        // a new photo meanwhile
+      } else if (res.ok) {
+        const reply = await res.json();
+        face.saved = sent;
+        face.unsaved = false;
+        if (!put.dirty) face.box = reply.box;   // the server's box for these points
+        clearAlert('points');
+        if (!put.dirty) say('Landmarks updated: the rig follows.');
+        requestPreview();
+      } else if (res.status === 404) {
+        sessionEnded();
+      } else {
+        const msg = await apiError(res);
+        if (face === state.face) {
+          let back = '';
+          if (!put.dirty) {
+            face.landmarks = face.saved.map((p) => p.slice());
+            drawPoints();
+            back = '; the points went back to the last ones accepted';
+          }
+          alertMsg('The landmarks were not accepted: ' + msg + back + '.', 'points');
+        }
+      }
+    } catch (e) {
+      if (face === state.face) {
+        face.unsaved = true;   // sent again once a frame comes through
+        alertMsg(UNREACHABLE + ': the landmarks were not saved.', 'points');
+      }
+    }
+    put.busy = false;
+    if (put.dirty && state.face) sendLandmarks();
+  }
+
   function setupPoints() {
     const svg = $('points');
-    let drag = -1;
+    let drag = -1, grab = null;
     svg.addEventListener('pointerdown', (ev) => {
-      const i = ev.target.dataset ? ev.target.dataset.index : undefined;
-      if (i === undefined) return;
-      drag = Number(i);
+      if (!state.face || ev.button > 0) return;
+      const i = pickPoint(ev);
+      if (i < 0) return;
+      drag = i;
+      // Keep the point where it is relative to the pointer (no jump on grab).
+      const p = state.face.landmarks[i], q = svgPoint(ev);
+      grab = [p[0] - q[0], p[1] - q[1]];
       select(drag);
+      svg.focus({ preventScroll: true, focusVisible: false });   // N / P and the arrows work next; no ring for a pointer
       svg.setPointerCapture(ev.pointerId);
       ev.preventDefault();
     });
-    svg.addEventListener('pointermove', (ev) => { if (drag >= 0) movePoint(drag, svgPoint(ev)); });
+    svg.addEventListener('pointermove', (ev) => {
+      if (drag >= 0) movePoint(drag, clampToPhoto(svgPoint(ev, grab)));
+    });
     const end = (ev) => {
       if (drag < 0) return;
-      movePoint(drag, svgPoint(ev));
+      movePoint(drag, clampToPhoto(svgPoint(ev, grab)));
       drag = -1;
       putLandmarks();
     };
@@ -260,99 +437,178 @@
   }
 
   // ---- preview --------------------------------------------------------
-  // One frame request in flight; a change meanwhile asks for one more when
-  // it returns, so the preview follows a moving slider without a queue.
+  // One loop: one frame request in flight at a time; a change meanwhile
+  // marks it dirty and the loop asks again when the answer is shown, so the
+  // preview follows a moving slider without a queue. Playing, the loop asks
+  // for the next t frame on the next animation frame.
   function requestPreview() {
     if (!state.face) return;
-    state.dirty = true;
-    if (!state.busy) fetchFrame();
+    pv.dirty = true;
+    $('timing').dataset.busy = '1';
+    pump();
+  }
+
+  function pump() {
+    if (pv.busy || pv.raf) return;
+    if (state.face && state.playing) {
+      pv.raf = requestAnimationFrame(() => {
+        pv.raf = 0;
+        if (state.face && (state.playing || pv.dirty)) fetchFrame(); else pump();
+      });
+    } else if (state.face && pv.dirty) {
+      fetchFrame();
+    } else {
+      delete $('timing').dataset.busy;
+    }
+  }
+
+  function playDuration() {
+    const d = Number($('duration').value);
+    return d >= 0.5 && d <= 20 ? d : 3;
   }
 
   async function fetchFrame() {
-    if (!state.face) return;
-    state.busy = true;
-    state.dirty = false;
+    const face = state.face;
+    pv.busy = true;
+    pv.dirty = false;
+    const seq = ++pv.seq;
     $('timing').dataset.busy = '1';
     const p = lookParams();
     if (state.playing) {
-      const dur = Number($('duration').value) || 3;
+      const dur = playDuration();
       p.set('t', (((performance.now() - state.t0) / 1000) % dur).toFixed(3));
       p.set('duration', dur);
     }
     const t = performance.now();
     try {
-      const res = await fetch('/api/faces/' + state.face.id + '/frame.jpg?' + p.toString());
-      if (res.ok) {
+      const res = await fetch('/api/faces/' + face.id + '/frame.jpg?' + p.toString());
+      if (face !== state.face) {
+        // a new photo meanwhile: this frame is not its
+      } else if (res.ok) {
         const url = URL.createObjectURL(await res.blob());
-        const img = $('preview');
-        await new Promise((ok) => { img.onload = ok; img.onerror = ok; img.src = url; });
-        if (state.previewUrl) URL.revokeObjectURL(state.previewUrl);
-        state.previewUrl = url;
-        img.hidden = false;
-        $('preview-empty').hidden = true;
-        state.frames++;
-        state.lastMs = performance.now() - t;
-        $('timing').textContent = `frame ${state.frames}: ${state.lastMs.toFixed(0)} ms`;
-        img.dataset.params = p.toString() + '&';
-        img.dataset.frames = String(state.frames);
+        // Decoded on an image of its own, then shown, unless a newer frame
+        // already is (never an older answer over a newer one).
+        const dec = new Image();
+        dec.src = url;
+        let ok = true;
+        await dec.decode().catch(() => { ok = false; });
+        if (!ok || face !== state.face || seq < pv.shown) {
+          URL.revokeObjectURL(url);
+          if (!ok && face === state.face) alertMsg('The preview frame could not be decoded.', 'frame');
+        } else {
+          pv.shown = seq;
+          const img = $('preview');
+          img.src = url;
+          await img.decode().catch(() => {});
+          if (state.previewUrl) URL.revokeObjectURL(state.previewUrl);
+          state.previewUrl = url;
+          img.hidden = false;
+          $('preview-empty').hidden = true;
+          clearAlert('frame');
+          clearAlert('upload');   // e.g. "No face found" for a photo tried meanwhile
+          if (face.unsaved && !put.busy) putLandmarks();
+          state.frames++;
+          state.lastMs = performance.now() - t;
+          $('timing').textContent = `frame ${state.frames}: ${state.lastMs.toFixed(0)} ms`;
+          img.dataset.params = p.toString() + '&';
+          img.dataset.frames = String(state.frames);
+        }
+      } else if (res.status === 404) {
+        sessionEnded();
       } else {
-        alertMsg(await apiError(res));
+        const msg = await apiError(res);
+        if (face === state.face) {
+          if (state.playing) stop();
+          alertMsg('The preview failed: ' + msg, 'frame');
+        }
       }
     } catch (e) {
-      alertMsg('The server cannot be reached: ' + e.message);
+      // The server is gone: stop playing (no request storm), say so.
+      if (face === state.face) {
+        if (state.playing) stop();
+        alertMsg(UNREACHABLE + '; the preview stopped.', 'frame');
+      }
     }
-    state.busy = false;
-    if (!state.playing && !state.dirty) delete $('timing').dataset.busy;
-    if (state.playing) requestAnimationFrame(fetchFrame);
-    else if (state.dirty) fetchFrame();
+    pv.busy = false;
+    pump();
   }
 
   function play() {
+    if (!state.face) return;
     state.playing = true;
     state.t0 = performance.now();
     $('play').textContent = 'Pause';
     $('play').setAttribute('aria-pressed', 'true');
-    if (!state.busy) fetchFrame();
+    $('timing').dataset.busy = '1';
+    pump();
   }
   function stop() {
     state.playing = false;
     $('play').textContent = 'Play';
     $('play').setAttribute('aria-pressed', 'false');
+    pump();
   }
 
   // ---- export ---------------------------------------------------------
+  // The length box, checked before anything is sent: NaN when out of range.
+  function exportDuration() {
+    const box = $('duration'), d = Number(box.value);
+    return box.value.trim() !== '' && d >= Number(box.min) && d <= Number(box.max) ? d : NaN;
+  }
+
   async function exportAnim() {
-    const fmt = $('format').value;
+    const face = state.face;
+    if (!face) return;
+    const fmt = $('format').value, box = $('duration');
+    const dur = exportDuration();
+    if (Number.isNaN(dur)) {
+      say(`The length must be ${box.min} to ${box.max} s.`, true);
+      box.focus();
+      return;
+    }
     const p = lookParams();
-    p.set('duration', $('duration').value || '3');
+    p.set('duration', String(dur));
     p.set('fps', '25');
     p.set('loop', '1');
     $('export').disabled = true;
     say('Exporting ' + fmt.toUpperCase() + ' ...');
     try {
-      const res = await fetch('/api/faces/' + state.face.id + '/export.' + fmt + '?' + p.toString());
-      if (!res.ok) {
+      const res = await fetch('/api/faces/' + face.id + '/export.' + fmt + '?' + p.toString());
+      if (face !== state.face) {
+        // a new photo meanwhile (the old face, deleted, stopped its export)
         say('');
-        alertMsg('Export failed: ' + (await apiError(res)));
-        return;
+      } else if (res.status === 404) {
+        sessionEnded();
+      } else if (!res.ok) {
+        say('Export failed: ' + (await apiError(res)), true);
+      } else {
+        const blob = await res.blob();
+        const a = document.createElement('a');
+        a.href = URL.createObjectURL(blob);
+        a.download = 'facetoon.' + fmt;
+        document.body.appendChild(a);
+        a.click();
+        a.remove();
+        setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+        say(`Exported facetoon.${fmt} (${(blob.size / 1024).toFixed(0)} KB).`);
       }
-      const blob = await res.blob();
-      const a = document.createElement('a');
-      a.href = URL.createObjectURL(blob);
-      a.download = 'facetoon.' + fmt;
-      document.body.appendChild(a);
-      a.click();
-      a.remove();
-      setTimeout(() => URL.revokeObjectURL(a.href), 10000);
-      say(`Exported facetoon.${fmt} (${(blob.size / 1024).toFixed(0)} KB).`);
+    } catch (e) {
+      if (face === state.face) say('Export failed: the server cannot be reached (is facetoon serve still running?).', true);
     } finally {
-      $('export').disabled = false;
+      $('export').disabled = !state.face;
     }
   }
 
   // ---- wiring ---------------------------------------------------------
   function setupDrop() {
     const drop = $('drop');
+    // A photo dropped anywhere else on the page must not make the browser
+    // leave the page to show it.
+    document.addEventListener('dragover', (ev) => {
+      ev.preventDefault();
+      if (!drop.contains(ev.target)) ev.dataTransfer.dropEffect = 'none';
+    });
+    document.addEventListener('drop', (ev) => ev.preventDefault());
     drop.addEventListener('dragover', (ev) => { ev.preventDefault(); drop.classList.add('over'); });
     drop.addEventListener('dragleave', () => drop.classList.remove('over'));
     drop.addEventListener('drop', (ev) => {
@@ -363,18 +619,27 @@
     drop.addEventListener('keydown', (ev) => {
       if (ev.key === 'Enter' || ev.key === ' ') { ev.preventDefault(); $('file').click(); }
     });
-    drop.addEventListener('click', (ev) => { if (ev.target === drop) $('file').click(); });
-    $('file').addEventListener('change', () => upload($('file').files[0]));
+    // Anywhere in the box opens the file chooser; the label and the input
+    // already do by themselves.
+    drop.addEventListener('click', (ev) => { if (!ev.target.closest('label, input')) $('file').click(); });
+    $('file').addEventListener('change', () => {
+      const file = $('file').files[0];
+      $('file').value = '';   // picking the same file again is a change too
+      upload(file);
+    });
   }
 
-  // For scripts and the browser test: the current face (id, size, box,
-  // landmarks) as the server last described it.
-  window.ftStudio = { face: () => state.face };
+  // For scripts and the browser test: the current face (id, size, box as
+  // the server last described it, landmarks as on the page), and whether
+  // landmark edits are still on their way to the server.
+  window.ftStudio = { face: () => state.face,
+                      saving: () => put.busy || put.dirty || putTimer !== null };
 
   makeSliders();
   setupDrop();
   setupPoints();
   $('zoom').addEventListener('change', () => { if (state.face) { drawPoints(); layoutPreview(); } });
+  new ResizeObserver(sizePoints).observe($('points'));
   $('play').addEventListener('click', () => (state.playing ? stop() : play()));
   $('export').addEventListener('click', exportAnim);
   // Leaving the page frees the face on the server.
