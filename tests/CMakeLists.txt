@@ -37,6 +37,9 @@ endforeach()
 # links none: its video module is loaded at run time)
 target_link_libraries(test_encode PRIVATE PkgConfig::AV)
 target_link_libraries(test_encode_stream PRIVATE PkgConfig::AV)
+# ... and test_encode_avread writes its driver fixtures with libavformat
+# (tests/ft_test_avmux.h) for the video module's readers
+target_link_libraries(test_encode_avread PRIVATE PkgConfig::AV)
 # the shared library exports its FT_API functions and nothing else
 add_test(NAME check_exports COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_exports.sh
   $<TARGET_FILE:facetoon_shared> ${CMAKE_SOURCE_DIR}/include)

@@ -1,11 +1,13 @@
 /* facetoon drive and animate --audio through the built binary: a driver
  * clip made with facetoon itself, frame counts and timing, the audio track,
- * and the bad inputs (one line, exit 1, no output). */
+ * drivers as phones write them (tests/ft_test_avmux.h: turned by a display
+ * matrix), and the bad inputs (one line, exit 1, no output). */
 #define _DEFAULT_SOURCE
 #include <sndfile.h>
 #include <libavformat/avformat.h>
 
 #include "ft_test_cli.h"
+#include "ft_test_avmux.h"
 #include "av/av_decode.h"
 
 #define SAMPLE FT_DATA_DIR "/astronaut.png"
@@ -202,6 +204,119 @@ static void test_animate_audio(void **state)
     assert_int_equal(count_frames(withaudio, NULL, NULL), 26);
 }
 
+/* drv's frames stored turned a quarter counter-clockwise (200 x 200: the
+ * face lies on its side), as sideways.mp4; and as phone.mp4 with the
+ * display matrix a phone writes for them (rotate=90: show them turned
+ * clockwise). */
+static void sideways_driver(const char *sideways, const char *phone)
+{
+    ft_video_reader *r = NULL;
+    ft_image *frames[12];
+    const ft_image *f;
+    int32_t m[9];
+    ft_test_mux mx;
+    double t;
+    int n = 0, i, x, y;
+    assert_int_equal(ft_video_open(drv, FT_VIDEO_FILE, 25.0, &r), FT_OK);
+    while (ft_video_read(r, &f, &t) == FT_OK && f && n < 12) {
+        assert_int_equal(ft_image_create(f->height, f->width, 3, &frames[n]), FT_OK);
+        for (y = 0; y < frames[n]->height; y++)
+            for (x = 0; x < frames[n]->width; x++)
+                memcpy(frames[n]->data + (size_t)y * frames[n]->stride + (size_t)x * 3,
+                       f->data + (size_t)x * f->stride + (size_t)(f->width - 1 - y) * 3, 3);
+        n++;
+    }
+    ft_video_close(r);
+    assert_int_equal(n, 12);
+    assert_int_equal(ft_test_write_mp4(sideways, frames, n, 10), 0);
+    for (i = 0; i < n; i++)
+        ft_image_destroy(frames[i]);
+    av_display_rotation_set(m, 90.0);
+    memset(&mx, 0, sizeof mx);
+    mx.matrix = m;
+    assert_int_equal(ft_test_remux(sideways, phone, "mp4", &mx), 0);
+}
+
+/* Frames of path where the tracker finds a face with its eyes level
+ * (within 10 degrees): an upright face; *n the frames. */
+static int level_faces(const char *path, int *n)
+{
+    ft_shape_model *model = NULL;
+    ft_detector *det = NULL;
+    ft_tracker *tr = NULL;
+    ft_video_reader *r = NULL;
+    const ft_image *f;
+    double t;
+    int level = 0;
+    assert_int_equal(ft_shape_model_load(NULL, &model), FT_OK);
+    assert_int_equal(ft_detector_load(NULL, &det), FT_OK);
+    assert_int_equal(ft_tracker_create(model, det, &tr), FT_OK);
+    assert_int_equal(ft_video_open(path, FT_VIDEO_FILE, 25.0, &r), FT_OK);
+    *n = 0;
+    while (ft_video_read(r, &f, &t) == FT_OK && f) {
+        ft_landmarks lm;
+        int found = 0, k;
+        double ex = 0, ey = 0, fx = 0, fy = 0;
+        assert_int_equal(ft_tracker_next(tr, f, &lm, &found), FT_OK);
+        (*n)++;
+        if (!found)
+            continue;
+        for (k = 0; k < 6; k++) {
+            ex += lm.pt[36 + k].x;
+            ey += lm.pt[36 + k].y;
+            fx += lm.pt[42 + k].x;
+            fy += lm.pt[42 + k].y;
+        }
+        if (fabs(atan2(fy - ey, fx - ex)) * 180.0 / M_PI < 10.0)
+            level++;
+    }
+    ft_video_close(r);
+    ft_tracker_destroy(tr);
+    ft_detector_destroy(det);
+    ft_shape_model_destroy(model);
+    return level;
+}
+
+/* The frame count and lost count of drive's summary line. */
+static void summary(const char *err, int *frames, int *lost)
+{
+    const char *p = strstr(err, " frames, face lost in ");
+    *frames = *lost = -1;
+    assert_non_null(p);
+    while (p > err && p[-1] >= '0' && p[-1] <= '9')
+        p--;
+    assert_int_equal(sscanf(p, "%d frames, face lost in %d", frames, lost), 2);
+}
+
+static void test_drive_phone_video(void **state)
+{
+    char side[600], phone[600], out[600], err[2048];
+    int frames, lost, np, ns, lp, ls;
+    (void)state;
+    snprintf(side, sizeof side, "%s/sideways.mp4", tmp);
+    snprintf(phone, sizeof phone, "%s/phone.mp4", tmp);
+    snprintf(out, sizeof out, "%s/phone_driven.mp4", tmp);
+    /* a phone's video: read upright, the face found in every frame */
+    sideways_driver(side, phone);
+    remove(out);
+    assert_int_equal(run_err(err, sizeof err, "drive %s --video %s --size 96 -o %s", SAMPLE,
+                             phone, out), 0);
+    summary(err, &frames, &lost);
+    printf("rotate=90 driver: %d frames, face lost in %d\n", frames, lost);
+    /* (the writer shows a frame the same as the one before it longer) */
+    assert_int_equal(frames, count_frames(phone, NULL, NULL));
+    assert_true(frames >= 10);
+    assert_int_equal(lost, 0);
+    /* the frames drive tracks: an upright face in every one (the stored
+     * frames have none: the tracker's fit on them, where it reports one,
+     * is not level) */
+    lp = level_faces(phone, &np);
+    ls = level_faces(side, &ns);
+    printf("level faces: phone %d of %d frames, sideways %d of %d\n", lp, np, ls, ns);
+    assert_int_equal(lp, np);
+    assert_int_equal(ls, 0);
+}
+
 static void expect_fail(const char *what, const char *args, const char *out)
 {
     char err[2048];
@@ -301,6 +416,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_drive_video),
         cmocka_unit_test(test_animate_audio),
+        cmocka_unit_test(test_drive_phone_video),
         cmocka_unit_test(test_bad_input),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);

@@ -13,6 +13,7 @@
 #include <libavdevice/avdevice.h>
 #include <libavformat/avformat.h>
 #include <libavutil/channel_layout.h>
+#include <libavutil/display.h>
 #include <libavutil/log.h>
 #include <libswresample/swresample.h>
 #include <libswscale/swscale.h>
@@ -33,6 +34,10 @@ struct ft_video_reader {
     int eof_sent;
     double t_last;
     long nread;
+    /* the stream's display matrix, a multiple of 90 degrees: the stored
+     * frame's (x, y) is shown at (X, Y), X = y or x (transpose), flipped
+     * (W - 1 - X) with xneg, Y likewise with yneg */
+    int transpose, xneg, yneg;
     /* camera */
     int camera;
     long skipped;             /* damaged frames left out */
@@ -42,7 +47,8 @@ struct ft_video_reader {
     char **files;
     int nfiles, next;
     double fps;
-    ft_image *img;            /* the current RGB frame */
+    ft_image *img;            /* the current RGB frame, as stored */
+    ft_image *shown;          /* img turned upright (display matrix) */
     ft_image *loaded;
 };
 
@@ -115,6 +121,39 @@ static ft_status ft__open_folder(ft_video_reader *r, const char *path, char *det
     }
     qsort(r->files, (size_t)r->nfiles, sizeof *r->files, ft__strcmp_p);
     return FT_OK;
+}
+
+/* The turn and flip of the stream's display matrix (libavutil/display.h:
+ * the stored pixel (p, q) is shown at p' = a p + c q, q' = b p + d q, with
+ * a = m[0], b = m[1], c = m[3], d = m[4]) when it is a multiple of 90
+ * degrees, which is what phones write (rotate=90: a = d = 0, b = 1,
+ * c = -1, shown turned a quarter clockwise) and how FFmpeg's own tools
+ * show it. Another angle (a skewed or scaled matrix) leaves the frames as
+ * stored. */
+static void ft__display_orient(ft_video_reader *r, const AVStream *st)
+{
+    size_t size = 0;
+    const int32_t *m = (const int32_t *)av_stream_get_side_data(
+        st, AV_PKT_DATA_DISPLAYMATRIX, &size);
+    double a, b, c, d, big, tol;
+    if (!m || size < 9 * sizeof(int32_t))
+        return;
+    a = m[0] / 65536.0;
+    b = m[1] / 65536.0;
+    c = m[3] / 65536.0;
+    d = m[4] / 65536.0;
+    big = fmax(fmax(fabs(a), fabs(b)), fmax(fabs(c), fabs(d)));
+    if (!(big > 0.0))
+        return;
+    tol = 1e-3 * big;
+    if (fabs(b) <= tol && fabs(c) <= tol && fabs(a) > tol && fabs(d) > tol) {
+        r->xneg = a < 0.0;
+        r->yneg = d < 0.0;
+    } else if (fabs(a) <= tol && fabs(d) <= tol && fabs(b) > tol && fabs(c) > tol) {
+        r->transpose = 1;
+        r->xneg = c < 0.0;  /* X = c q: the stored row */
+        r->yneg = b < 0.0;  /* Y = b p: the stored column */
+    }
 }
 
 ft_status ft__avm_video_open(const char *path, ft_video_source src, double fps,
@@ -224,6 +263,8 @@ ft_status ft__avm_video_open(const char *path, ft_video_source src, double fps,
         if (fr.num > 0 && fr.den > 0)
             r->fps = av_q2d(fr);
     }
+    if (!r->camera)
+        ft__display_orient(r, r->fc->streams[r->vs]);
     *out = r;
     return FT_OK;
 fail:
@@ -291,6 +332,7 @@ void ft__avm_video_close(ft_video_reader *r)
     if (r->fc)
         avformat_close_input(&r->fc);
     ft_image_destroy(r->img);
+    ft_image_destroy(r->shown);
     ft_image_destroy(r->loaded);
     ft__free(r);
 }
@@ -323,6 +365,44 @@ static ft_status ft__to_rgb(ft_video_reader *r)
     dst[1] = dst[2] = dst[3] = NULL;
     ds[0] = (int)r->img->stride;
     sws_scale(r->sws, (const uint8_t *const *)f->data, f->linesize, 0, f->height, dst, ds);
+    return FT_OK;
+}
+
+/* r->img turned upright into r->shown (the display matrix's turn and flip,
+ * ft__display_orient). */
+static ft_status ft__orient(ft_video_reader *r, char *detail, size_t cap)
+{
+    const ft_image *s = r->img;
+    int w = r->transpose ? s->height : s->width, h = r->transpose ? s->width : s->height;
+    int x, y;
+    if (!r->shown || r->shown->width != w || r->shown->height != h) {
+        ft_status st;
+        ft_image_destroy(r->shown);
+        r->shown = NULL;
+        st = ft_image_create(w, h, 3, &r->shown);
+        if (st != FT_OK) {
+            ft__set_detail(detail, cap, st == FT_ERR_NOMEM
+                                            ? "out of memory for a %d x %d frame"
+                                            : "cannot hold a %d x %d frame",
+                           w, h);
+            return st;
+        }
+    }
+    for (y = 0; y < s->height; y++) {
+        const uint8_t *src = s->data + (size_t)y * s->stride;
+        for (x = 0; x < s->width; x++, src += 3) {
+            int X = r->transpose ? y : x, Y = r->transpose ? x : y;
+            uint8_t *d;
+            if (r->xneg)
+                X = w - 1 - X;
+            if (r->yneg)
+                Y = h - 1 - Y;
+            d = r->shown->data + (size_t)Y * r->shown->stride + (size_t)X * 3;
+            d[0] = src[0];
+            d[1] = src[1];
+            d[2] = src[2];
+        }
+    }
     return FT_OK;
 }
 
@@ -395,9 +475,14 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
                 ft__set_detail(detail, cap, "cannot convert a frame");
                 return st;
             }
+            if (r->transpose || r->xneg || r->yneg) {
+                st = ft__orient(r, detail, cap);
+                if (st != FT_OK)
+                    return st;
+            }
             r->t_last = tt;
             r->nread++;
-            *frame = r->img;
+            *frame = r->transpose || r->xneg || r->yneg ? r->shown : r->img;
             *t = tt;
             return FT_OK;
         }

@@ -18,7 +18,12 @@ typedef enum { FT_VIDEO_FILE = 0, FT_VIDEO_CAMERA } ft_video_source;
 /* Open a video file (anything libavformat demuxes), a folder of PNG/JPEG
  * frames (sorted by name, shown at `fps`), or with FT_VIDEO_CAMERA a V4L2
  * device. fps (> 0) is the folder's frame rate; for files and cameras it is
- * only a fallback when the stream has no timing. Errors: FT_ERR_IO (cannot
+ * only a fallback when the stream has no timing. A file's frames come out
+ * the way players show them: a display matrix on the video stream (what
+ * phones write for a video filmed upright on a sideways sensor, "rotate=90")
+ * that turns by a multiple of 90 degrees, or flips, is applied (so the
+ * frames of a rotate=90 or 270 video are stored-height wide); another angle
+ * is left as stored. Errors: FT_ERR_IO (cannot
  * open), FT_ERR_FORMAT (no video stream / not media), FT_ERR_EMPTY (no
  * frames in a folder), FT_ERR_UNSUPPORTED (no decoder / no v4l2 support,
  * or no video module), FT_ERR_NOMEM; ft_last_error() says more. */
