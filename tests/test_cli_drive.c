@@ -1,7 +1,8 @@
 /* facetoon drive and animate --audio through the built binary: a driver
  * clip made with facetoon itself, frame counts and timing, the audio track,
- * drivers as phones write them (tests/ft_test_avmux.h: turned by a display
- * matrix), and the bad inputs (one line, exit 1, no output). */
+ * drivers as phones and cameras write them (tests/ft_test_avmux.h: turned
+ * by a display matrix, cut short), and the bad inputs (one line, exit 1, no
+ * output). */
 #define _DEFAULT_SOURCE
 #include <sndfile.h>
 #include <libavformat/avformat.h>
@@ -317,6 +318,32 @@ static void test_drive_phone_video(void **state)
     assert_int_equal(ls, 0);
 }
 
+/* The driver cut short in its last packet (a download that stopped): the
+ * frames before it. */
+static void test_drive_cut_short(void **state)
+{
+    char cut[600], out[600], err[2048];
+    int64_t pos[64];
+    int size[64], np, last = 0, k, frames, lost;
+    (void)state;
+    snprintf(cut, sizeof cut, "%s/cut.mp4", tmp);
+    snprintf(out, sizeof out, "%s/cut_driven.mp4", tmp);
+    np = ft_test_packet_spans(drv, pos, size, 64);
+    assert_int_equal(np, 12);
+    for (k = 1; k < np; k++)
+        if (pos[k] > pos[last])
+            last = k;
+    assert_true(size[last] > 4);
+    assert_int_equal(ft_test_copy_prefix(drv, cut, (long)(pos[last] + size[last] / 2)), 0);
+    remove(out);
+    assert_int_equal(run_err(err, sizeof err, "drive %s --video %s --size 96 -o %s", SAMPLE, cut,
+                             out), 0);
+    summary(err, &frames, &lost);
+    printf("cut short: %d frames\n", frames);
+    assert_int_equal(frames, 11);
+    assert_int_equal(count_frames(out, NULL, NULL), 11);
+}
+
 static void expect_fail(const char *what, const char *args, const char *out)
 {
     char err[2048];
@@ -417,6 +444,7 @@ int main(void)
         cmocka_unit_test(test_drive_video),
         cmocka_unit_test(test_animate_audio),
         cmocka_unit_test(test_drive_phone_video),
+        cmocka_unit_test(test_drive_cut_short),
         cmocka_unit_test(test_bad_input),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);

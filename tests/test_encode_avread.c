@@ -1,6 +1,7 @@
 /* The video module's readers (av/av_decode.h) on driver files made here
  * (tests/ft_test_avmux.h: the library's own MP4 writer, then libavformat):
- * a display matrix turns the frames upright. */
+ * a display matrix turns the frames upright, a file cut short keeps its
+ * frames. */
 #define _DEFAULT_SOURCE
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -144,10 +145,102 @@ static void test_display_matrix(void **state)
     ft_image_destroy(u);
 }
 
+/* ------------------------------------------------------------------ */
+/* Files cut short                                                      */
+/* ------------------------------------------------------------------ */
+
+/* A textured clip whose every frame moves (each packet holds data). */
+static void textured_clip(const char *path, int n)
+{
+    ft_image *frames[40];
+    int i, x, y;
+    assert_true(n <= 40);
+    for (i = 0; i < n; i++) {
+        assert_int_equal(ft_image_create(160, 120, 3, &frames[i]), FT_OK);
+        for (y = 0; y < 120; y++)
+            for (x = 0; x < 160; x++) {
+                uint8_t *p = frames[i]->data + (size_t)y * frames[i]->stride + (size_t)x * 3;
+                unsigned v = (unsigned)((x + 3 * i) * 7 ^ (y * 13)) * 2654435761u;
+                p[0] = (uint8_t)(v >> 24);
+                p[1] = (uint8_t)(v >> 16);
+                p[2] = (uint8_t)((x + y + 5 * i) * 3);
+            }
+    }
+    assert_int_equal(ft_test_write_mp4(path, frames, n, 25), 0);
+    for (i = 0; i < n; i++)
+        ft_image_destroy(frames[i]);
+}
+
+/* Frames read to the end (-1 - the status on an error). */
+static int read_all(const char *path, double *last)
+{
+    ft_video_reader *r = NULL;
+    const ft_image *f;
+    double t, prev = -1.0;
+    int n = 0;
+    ft_status st;
+    assert_int_equal(ft_video_open(path, FT_VIDEO_FILE, 25.0, &r), FT_OK);
+    while ((st = ft_video_read(r, &f, &t)) == FT_OK && f) {
+        assert_true(t > prev);
+        prev = t;
+        n++;
+    }
+    ft_video_close(r);
+    if (last)
+        *last = prev;
+    return st == FT_OK ? n : -1 - (int)st;
+}
+
+static void test_truncated(void **state)
+{
+    char clip[600], cut[600];
+    int64_t pos[64];
+    int size[64], np, k, n;
+    double last;
+    FILE *f;
+    (void)state;
+    snprintf(clip, sizeof clip, "%s/whole.mp4", ft_test_tmpdir());
+    snprintf(cut, sizeof cut, "%s/cut.mp4", ft_test_tmpdir());
+    textured_clip(clip, 30);
+    np = ft_test_packet_spans(clip, pos, size, 64);
+    assert_int_equal(np, 30);
+    assert_int_equal(read_all(clip, NULL), 30);
+    /* cut in the middle of packet 20 (file order: decoding order): the
+     * 20 whole packets before it are 20 frames */
+    k = 20;
+    assert_true(pos[k] > 0 && size[k] > 8);
+    assert_int_equal(ft_test_copy_prefix(clip, cut, (long)(pos[k] + size[k] / 2)), 0);
+    n = read_all(cut, &last);
+    printf("cut in packet %d of %d: %d frames, the last at %.3f s\n", k, np, n, last);
+    assert_true(n >= k && n <= k + 1);
+    assert_true(last >= (k - 1) / 25.0 - 1e-6);
+    /* cut just after a whole packet: the same, no error either */
+    assert_int_equal(ft_test_copy_prefix(clip, cut, (long)(pos[k] + size[k])), 0);
+    n = read_all(cut, NULL);
+    assert_true(n >= k + 1 && n <= k + 2);
+    /* cut inside the first packet: nothing decodes, the file is corrupt */
+    assert_int_equal(ft_test_copy_prefix(clip, cut, (long)(pos[0] + size[0] / 2)), 0);
+    assert_int_equal(read_all(cut, NULL), -1 - (int)FT_ERR_CORRUPT);
+    assert_non_null(strstr(ft_last_error(), "cannot decode the video"));
+    /* damage with more video after it stays an error: packet 20's first
+     * NAL length made larger than the packet */
+    assert_int_equal(ft_test_copy_prefix(clip, cut, 1L << 30), 0);
+    f = fopen(cut, "r+b");
+    assert_non_null(f);
+    assert_int_equal(fseek(f, (long)pos[k], SEEK_SET), 0);
+    assert_int_equal(fwrite("\x7f\xff\xff\xff", 1, 4, f), 4);
+    fclose(f);
+    assert_int_equal(read_all(cut, NULL), -1 - (int)FT_ERR_CORRUPT);
+    assert_non_null(strstr(ft_last_error(), "cannot decode the video"));
+    remove(clip);
+    remove(cut);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_display_matrix),
+        cmocka_unit_test(test_truncated),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -34,6 +34,11 @@ struct ft_video_reader {
     int eof_sent;
     double t_last;
     long nread;
+    long nsent;               /* packets the decoder took */
+    int bad;                  /* a file's decode error after good data (an
+                                 AVERROR): the end of the video if no video
+                                 packet follows it, else the reason it fails */
+    int drain_errors;         /* decode errors while draining the end */
     /* the stream's display matrix, a multiple of 90 degrees: the stored
      * frame's (x, y) is shown at (X, Y), X = y or x (transpose), flipped
      * (W - 1 - X) with xneg, Y likewise with yneg */
@@ -406,16 +411,35 @@ static ft_status ft__orient(ft_video_reader *r, char *detail, size_t cap)
     return FT_OK;
 }
 
-/* The decoder refused a packet or a frame (err, not EAGAIN): a file's
- * data is corrupt (FT_ERR_CORRUPT, detail set); a camera's damaged frame
- * is left out and counted (FT_OK). */
+/* The decoder refused a packet or a frame (err, not EAGAIN): a camera's
+ * damaged frame is left out and counted (FT_OK); so, for now, is a file's
+ * once the decoder took a packet before it (r->bad keeps the first error:
+ * the end of a truncated file when no video packet follows, else
+ * ft__avm_video_read fails with it); before that the file is corrupt
+ * (FT_ERR_CORRUPT, detail set). */
 static ft_status ft__decode_error(ft_video_reader *r, int err, char *detail, size_t cap)
 {
-    if (!r->camera) {
-        ft__av_detail(detail, cap, "cannot decode the video", err);
+    if (r->camera) {
+        r->skipped++;
+        return FT_OK;
+    }
+    if (r->nread > 0 || r->nsent > 0) {
+        if (!r->bad)
+            r->bad = err;
+        return FT_OK;
+    }
+    ft__av_detail(detail, cap, "cannot decode the video", err);
+    return FT_ERR_CORRUPT;
+}
+
+/* The end of a file's frames: FT_OK (no frame), unless a decode error
+ * came before any frame did. */
+static ft_status ft__video_end(ft_video_reader *r, char *detail, size_t cap)
+{
+    if (r->bad && r->nread == 0) {
+        ft__av_detail(detail, cap, "cannot decode the video", r->bad);
         return FT_ERR_CORRUPT;
     }
-    r->skipped++;
     return FT_OK;
 }
 
@@ -487,11 +511,16 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
             return FT_OK;
         }
         if (err == AVERROR_EOF)
-            return FT_OK;
-        if (err != AVERROR(EAGAIN) && ft__decode_error(r, err, detail, cap) != FT_OK)
-            return FT_ERR_CORRUPT;
+            return ft__video_end(r, detail, cap);
+        if (err != AVERROR(EAGAIN)) {
+            if (ft__decode_error(r, err, detail, cap) != FT_OK)
+                return FT_ERR_CORRUPT;
+            /* draining after the end: the frames still in the decoder */
+            if (r->eof_sent && ++r->drain_errors < 64)
+                continue;
+        }
         if (r->eof_sent)
-            return FT_OK;
+            return ft__video_end(r, detail, cap);
         err = av_read_frame(r->fc, r->pkt);
         if (r->camera && err == AVERROR(EAGAIN)) {
             /* no frame yet: wait a few ms (a camera sends one every 8-200) */
@@ -508,7 +537,9 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
                           r->nread > 0 ? "the camera stopped" : "cannot read the camera", err);
             return FT_ERR_IO;
         }
-        if (err == AVERROR_EOF || (err < 0 && r->nread > 0 && err != AVERROR(EAGAIN))) {
+        /* a read error after data: the end of a truncated file */
+        if (err == AVERROR_EOF ||
+            (err < 0 && (r->nread > 0 || r->nsent > 0) && err != AVERROR(EAGAIN))) {
             r->eof_sent = 1;
             avcodec_send_packet(r->cc, NULL);
             continue;
@@ -525,10 +556,17 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
             av_packet_unref(r->pkt);
             r->skipped++;
         } else if (r->pkt->stream_index == r->vs) {
+            if (r->bad) {
+                /* the damage was not the file's end */
+                av_packet_unref(r->pkt);
+                ft__av_detail(detail, cap, "cannot decode the video", r->bad);
+                return FT_ERR_CORRUPT;
+            }
             err = avcodec_send_packet(r->cc, r->pkt);
             av_packet_unref(r->pkt);
-            if (err < 0 && err != AVERROR(EAGAIN) &&
-                ft__decode_error(r, err, detail, cap) != FT_OK)
+            if (err == 0)
+                r->nsent++;
+            else if (err != AVERROR(EAGAIN) && ft__decode_error(r, err, detail, cap) != FT_OK)
                 return FT_ERR_CORRUPT;
         } else {
             av_packet_unref(r->pkt);

@@ -31,7 +31,10 @@ ft_status ft_video_open(const char *path, ft_video_source src, double fps,
                         ft_video_reader **out);
 /* Next frame: FT_OK and *frame (RGB, owned by the reader, valid until the
  * next call) shown from *t seconds after the first frame; *frame NULL at
- * the end. A camera has no end: the call waits for its next frame. Errors:
+ * the end. A camera has no end: the call waits for its next frame. A
+ * file whose data is damaged at its end (cut short: a download or a copy
+ * that stopped) ends with its last decodable frame; damage with more video
+ * after it is FT_ERR_CORRUPT. Errors:
  * FT_ERR_CORRUPT (undecodable data), FT_ERR_IO (for a camera also when it
  * stops sending, e.g. unplugged: "the camera stopped: ..."), FT_ERR_NOMEM,
  * FT_ERR_FORMAT (a folder frame), FT_ERR_CANCELLED (the stop function of
