@@ -1,7 +1,7 @@
 /* The video module's readers (av/av_decode.h) on driver files made here
  * (tests/ft_test_avmux.h: the library's own MP4 writer, then libavformat):
  * a display matrix turns the frames upright, a file cut short keeps its
- * frames. */
+ * frames, a huge frame's memory is "out of memory". */
 #define _DEFAULT_SOURCE
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -236,11 +236,122 @@ static void test_truncated(void **state)
     remove(cut);
 }
 
+/* ------------------------------------------------------------------ */
+/* A frame too large for the memory                                     */
+/* ------------------------------------------------------------------ */
+
+/* One 16000 x 16000 black-and-white PNG frame in Matroska (a few KB; as
+ * RGB 768 MB). */
+static void huge_frame_clip(const char *path)
+{
+    const AVCodec *codec = avcodec_find_encoder(AV_CODEC_ID_PNG);
+    AVCodecContext *cc;
+    AVFormatContext *oc = NULL;
+    AVStream *st;
+    AVFrame *fr = av_frame_alloc();
+    AVPacket *p = av_packet_alloc();
+    int y;
+    assert_non_null(codec);
+    cc = avcodec_alloc_context3(codec);
+    assert_non_null(cc);
+    cc->width = cc->height = 16000;
+    cc->pix_fmt = AV_PIX_FMT_MONOBLACK;
+    cc->time_base = (AVRational){1, 25};
+    assert_true(avcodec_open2(cc, codec, NULL) >= 0);
+    fr->format = cc->pix_fmt;
+    fr->width = fr->height = 16000;
+    assert_true(av_frame_get_buffer(fr, 0) >= 0);
+    for (y = 0; y < 16000; y++)
+        memset(fr->data[0] + (size_t)y * (size_t)fr->linesize[0], y & 64 ? 0xff : 0,
+               16000 / 8);
+    fr->pts = 0;
+    assert_true(avformat_alloc_output_context2(&oc, NULL, "matroska", path) >= 0);
+    st = avformat_new_stream(oc, NULL);
+    assert_non_null(st);
+    assert_true(avcodec_parameters_from_context(st->codecpar, cc) >= 0);
+    st->time_base = cc->time_base;
+    assert_true(avio_open(&oc->pb, path, AVIO_FLAG_WRITE) >= 0);
+    assert_true(avformat_write_header(oc, NULL) >= 0);
+    assert_true(avcodec_send_frame(cc, fr) >= 0);
+    assert_true(avcodec_send_frame(cc, NULL) >= 0);
+    while (avcodec_receive_packet(cc, p) >= 0) {
+        av_packet_rescale_ts(p, cc->time_base, st->time_base);
+        p->stream_index = st->index;
+        assert_true(av_interleaved_write_frame(oc, p) >= 0);
+    }
+    assert_true(av_write_trailer(oc) >= 0);
+    avio_closep(&oc->pb);
+    avformat_free_context(oc);
+    av_packet_free(&p);
+    av_frame_free(&fr);
+    avcodec_free_context(&cc);
+}
+
+static long vm_bytes(void)
+{
+    long pages = 0;
+    FILE *f = fopen("/proc/self/statm", "r");
+    if (!f)
+        return -1;
+    if (fscanf(f, "%ld", &pages) != 1)
+        pages = -1;
+    fclose(f);
+    return pages < 0 ? -1 : pages * sysconf(_SC_PAGESIZE);
+}
+
+static void test_huge_frame_nomem(void **state)
+{
+    char clip[600];
+    pid_t pid;
+    int status;
+    (void)state;
+#if defined(__SANITIZE_ADDRESS__)
+    printf("SKIP (test_huge_frame_nomem): the address sanitizer reserves the address space\n");
+    skip();
+#endif
+    snprintf(clip, sizeof clip, "%s/huge.mkv", ft_test_tmpdir());
+    huge_frame_clip(clip);
+    pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        /* the child: the reader open (the module loaded), then 400 MB more
+         * address space than it holds: the 768 MB frame cannot be had */
+        ft_video_reader *r = NULL;
+        const ft_image *f = NULL;
+        double t;
+        struct rlimit rl;
+        ft_status st;
+        long vm;
+        if (ft_video_open(clip, FT_VIDEO_FILE, 25.0, &r) != FT_OK)
+            _exit(10);
+        vm = vm_bytes();
+        if (vm < 0)
+            _exit(11);
+        rl.rlim_cur = rl.rlim_max = (rlim_t)vm + ((rlim_t)400 << 20);
+        if (setrlimit(RLIMIT_AS, &rl) != 0)
+            _exit(12);
+        st = ft_video_read(r, &f, &t);
+        printf("huge frame: status %d, '%s'\n", (int)st, ft_last_error());
+        fflush(stdout);
+        if (st != FT_ERR_NOMEM)
+            _exit(13);
+        if (!strstr(ft_last_error(), "out of memory for a 16000 x 16000 frame"))
+            _exit(14);
+        ft_video_close(r);
+        _exit(0);
+    }
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    assert_true(WIFEXITED(status));
+    assert_int_equal(WEXITSTATUS(status), 0);
+    remove(clip);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_display_matrix),
         cmocka_unit_test(test_truncated),
+        cmocka_unit_test(test_huge_frame_nomem),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

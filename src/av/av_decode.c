@@ -15,6 +15,7 @@
 #include <libavutil/channel_layout.h>
 #include <libavutil/display.h>
 #include <libavutil/log.h>
+#include <libavutil/pixdesc.h>
 #include <libswresample/swresample.h>
 #include <libswscale/swscale.h>
 
@@ -342,30 +343,44 @@ void ft__avm_video_close(ft_video_reader *r)
     ft__free(r);
 }
 
-/* Convert the decoded frame to r->img (RGB). */
-static ft_status ft__to_rgb(ft_video_reader *r)
+/* Convert the decoded frame to r->img (RGB), detail set on failure. */
+static ft_status ft__to_rgb(ft_video_reader *r, char *detail, size_t cap)
 {
     AVFrame *f = r->fr;
     uint8_t *dst[4];
     int ds[4] = {0};
     ft_status st;
-    if (f->width < 1 || f->height < 1 || f->width > FT_MAX_DIM || f->height > FT_MAX_DIM)
+    if (f->width < 1 || f->height < 1 || f->width > FT_MAX_DIM || f->height > FT_MAX_DIM - 2) {
+        ft__set_detail(detail, cap, "a %d x %d frame (at most %d x %d)", f->width, f->height,
+                       FT_MAX_DIM, FT_MAX_DIM - 2);
         return FT_ERR_CORRUPT;
+    }
     if (!r->img || r->img->width != f->width || r->img->height != f->height) {
         ft_image_destroy(r->img);
         r->img = NULL;
         /* swscale's SIMD stores run up to 32 bytes past the last pixel:
          * two spare rows (not part of the image) take them. */
         st = ft_image_create(f->width, f->height + 2, 3, &r->img);
-        if (st != FT_OK)
+        if (st != FT_OK) {
+            ft__set_detail(detail, cap, st == FT_ERR_NOMEM
+                                            ? "out of memory for a %d x %d frame"
+                                            : "cannot hold a %d x %d frame",
+                           f->width, f->height);
             return st;
+        }
         r->img->height = f->height;
     }
     r->sws = sws_getCachedContext(r->sws, f->width, f->height, (enum AVPixelFormat)f->format,
                                   f->width, f->height, AV_PIX_FMT_RGB24, SWS_BILINEAR, NULL,
                                   NULL, NULL);
-    if (!r->sws)
+    if (!r->sws) {
+        /* sws_getContext fails for a pixel format it has no conversion
+         * of, or for the memory of its tables */
+        const char *fmt = av_get_pix_fmt_name((enum AVPixelFormat)f->format);
+        ft__set_detail(detail, cap, "cannot convert %s frames to RGB (or out of memory)",
+                       fmt ? fmt : "its");
         return FT_ERR_UNSUPPORTED;
+    }
     dst[0] = r->img->data;
     dst[1] = dst[2] = dst[3] = NULL;
     ds[0] = (int)r->img->stride;
@@ -493,17 +508,12 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
             }
             if (r->nread > 0 && !(tt > r->t_last))
                 tt = r->t_last + 0.5 / r->fps;  /* keep the order */
-            st = ft__to_rgb(r);
+            st = ft__to_rgb(r, detail, cap);
             av_frame_unref(r->fr);
-            if (st != FT_OK) {
-                ft__set_detail(detail, cap, "cannot convert a frame");
-                return st;
-            }
-            if (r->transpose || r->xneg || r->yneg) {
+            if (st == FT_OK && (r->transpose || r->xneg || r->yneg))
                 st = ft__orient(r, detail, cap);
-                if (st != FT_OK)
-                    return st;
-            }
+            if (st != FT_OK)
+                return st;
             r->t_last = tt;
             r->nread++;
             *frame = r->transpose || r->xneg || r->yneg ? r->shown : r->img;

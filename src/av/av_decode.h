@@ -36,7 +36,8 @@ ft_status ft_video_open(const char *path, ft_video_source src, double fps,
  * that stopped) ends with its last decodable frame; damage with more video
  * after it is FT_ERR_CORRUPT. Errors:
  * FT_ERR_CORRUPT (undecodable data), FT_ERR_IO (for a camera also when it
- * stops sending, e.g. unplugged: "the camera stopped: ..."), FT_ERR_NOMEM,
+ * stops sending, e.g. unplugged: "the camera stopped: ..."), FT_ERR_NOMEM
+ * (a frame too large for the memory: "out of memory for a W x H frame"),
  * FT_ERR_FORMAT (a folder frame), FT_ERR_CANCELLED (the stop function of
  * ft_video_set_stop said stop); ft_last_error() says more. */
 ft_status ft_video_read(ft_video_reader *r, const ft_image **frame, double *t);
