@@ -1,8 +1,8 @@
 /* facetoon drive and animate --audio through the built binary: a driver
  * clip made with facetoon itself, frame counts and timing, the audio track,
  * drivers as phones and cameras write them (tests/ft_test_avmux.h: turned
- * by a display matrix, cut short), and the bad inputs (one line, exit 1, no
- * output). */
+ * by a display matrix, sound starting late, cut short), and the bad inputs
+ * (one line, exit 1, no output). */
 #define _DEFAULT_SOURCE
 #include <sndfile.h>
 #include <libavformat/avformat.h>
@@ -344,6 +344,44 @@ static void test_drive_cut_short(void **state)
     assert_int_equal(count_frames(out, NULL, NULL), 11);
 }
 
+/* The driver's sound where it lies against the video: starting 1 s after
+ * the first frame. */
+static void test_drive_sound_timing(void **state)
+{
+    char mux[600], out[600];
+    ft_test_mux mx;
+    ft_audio a;
+    size_t n, i;
+    int16_t *pcm;
+    (void)state;
+    snprintf(out, sizeof out, "%s/sound_driven.mp4", tmp);
+    /* starting 1 s late: the output's sound starts there too */
+    n = 16000;
+    pcm = malloc(n * sizeof *pcm);
+    assert_non_null(pcm);
+    for (i = 0; i < n; i++)
+        pcm[i] = (int16_t)lrint(16384.0 * sin(2 * M_PI * 440.0 * (double)i / 16000));
+    snprintf(mux, sizeof mux, "%s/late_sound.mov", tmp);
+    memset(&mx, 0, sizeof mx);
+    mx.pcm = pcm;
+    mx.n = n;
+    mx.rate = 16000;
+    mx.audio_start = 1.0;
+    assert_int_equal(ft_test_remux(drv, mux, "mov", &mx), 0);
+    remove(out);
+    assert_int_equal(run("drive %s --video %s --size 96 -q -o %s", SAMPLE, mux, out), 0);
+    assert_int_equal(ft_av_read_audio(out, &a), FT_OK);
+    assert_true(a.frames > 0);
+    for (i = 0; i < a.frames; i++)
+        if (fabsf(a.samples[i * (size_t)a.channels]) > 0.05f)
+            break;
+    printf("late sound: the output's from %.3f s\n", (double)i / a.sample_rate);
+    assert_float_equal((double)i / a.sample_rate, 1.0, 0.05);
+    ft_audio_free(&a);
+    free(pcm);
+    remove(mux);
+}
+
 static void expect_fail(const char *what, const char *args, const char *out)
 {
     char err[2048];
@@ -445,6 +483,7 @@ int main(void)
         cmocka_unit_test(test_animate_audio),
         cmocka_unit_test(test_drive_phone_video),
         cmocka_unit_test(test_drive_cut_short),
+        cmocka_unit_test(test_drive_sound_timing),
         cmocka_unit_test(test_bad_input),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);

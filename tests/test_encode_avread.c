@@ -1,7 +1,8 @@
 /* The video module's readers (av/av_decode.h) on driver files made here
  * (tests/ft_test_avmux.h: the library's own MP4 writer, then libavformat):
  * a display matrix turns the frames upright, a file cut short keeps its
- * frames, a huge frame's memory is "out of memory". */
+ * frames, a huge frame's memory is "out of memory", and the audio track
+ * sits on the video's timeline (offsets, holes, a file cut short). */
 #define _DEFAULT_SOURCE
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -346,12 +347,197 @@ static void test_huge_frame_nomem(void **state)
     remove(clip);
 }
 
+/* ------------------------------------------------------------------ */
+/* The audio track on the video's timeline                              */
+/* ------------------------------------------------------------------ */
+
+#define RATE 16000
+
+/* 1 s of sound: silence, then from 0.3 s a 440 Hz tone at half scale. */
+static int16_t *marker_sound(size_t *n)
+{
+    size_t i;
+    int16_t *s = calloc(RATE, sizeof *s);
+    assert_non_null(s);
+    for (i = (size_t)(0.3 * RATE); i < RATE; i++)
+        s[i] = (int16_t)lrint(16384.0 * sin(2 * M_PI * 440.0 * (double)i / RATE));
+    *n = RATE;
+    return s;
+}
+
+/* A 1.2 s clip (10 fps, 64 x 48) to carry the sound. */
+static void carrier_clip(const char *path, int nframes)
+{
+    ft_image *u = upright(), *frames[64];
+    int i;
+    assert_true(nframes <= 64);
+    for (i = 0; i < nframes; i++)
+        frames[i] = u;
+    assert_int_equal(ft_test_write_mp4(path, frames, nframes, 10), 0);
+    ft_image_destroy(u);
+}
+
+/* The first sample louder than 0.05, in seconds (-1: none). */
+static double onset(const ft_audio *a, double from)
+{
+    size_t i;
+    for (i = (size_t)(from * a->sample_rate); i < a->frames; i++)
+        if (fabsf(a->samples[i * (size_t)a->channels]) > 0.05f)
+            return (double)i / a->sample_rate;
+    return -1.0;
+}
+
+/* a's samples from t0 to t1 s against src's from t0 - shift: the largest
+ * difference. */
+static double max_diff(const ft_audio *a, const int16_t *src, size_t n, double shift, double t0,
+                       double t1)
+{
+    size_t i;
+    double worst = 0.0;
+    for (i = (size_t)(t0 * RATE); i < (size_t)(t1 * RATE) && i < a->frames; i++) {
+        long j = (long)i - lround(shift * RATE);
+        double want = j >= 0 && (size_t)j < n ? src[j] / 32768.0 : 0.0;
+        worst = fmax(worst, fabs(a->samples[i] - want));
+    }
+    return worst;
+}
+
+static void test_audio_timeline(void **state)
+{
+    char clip[600], mux[600];
+    size_t n;
+    int16_t *pcm = marker_sound(&n);
+    ft_test_mux mx;
+    ft_audio a;
+    const char *fmts[2] = {"matroska", "mov"};
+    int k;
+    (void)state;
+    snprintf(clip, sizeof clip, "%s/carrier.mp4", ft_test_tmpdir());
+    carrier_clip(clip, 12);
+    for (k = 0; k < 2; k++) {
+        double on;
+        snprintf(mux, sizeof mux, "%s/late_audio.%s", ft_test_tmpdir(), k ? "mov" : "mkv");
+        /* the sound starts 1 s after the first frame: 1 s of silence
+         * before it, every sample at its time */
+        memset(&mx, 0, sizeof mx);
+        mx.pcm = pcm;
+        mx.n = n;
+        mx.rate = RATE;
+        mx.audio_start = 1.0;
+        assert_int_equal(ft_test_remux(clip, mux, fmts[k], &mx), 0);
+        assert_int_equal(ft_av_read_audio(mux, &a), FT_OK);
+        assert_int_equal(a.sample_rate, RATE);
+        assert_int_equal(a.channels, 1);
+        on = onset(&a, 0.0);
+        printf("%s, audio 1 s late: %zu frames, the tone from %.4f s\n", fmts[k], a.frames, on);
+        assert_float_equal(on, 1.3, 0.001);
+        assert_true(max_diff(&a, pcm, n, 1.0, 0.0, 2.0) < 1e-3);
+        assert_int_equal(a.frames, 2 * RATE);
+        ft_audio_free(&a);
+        /* the video starts 0.2 s after the sound: its first 0.2 s are
+         * dropped */
+        mx.audio_start = 0.0;
+        mx.video_start = 0.2;
+        assert_int_equal(ft_test_remux(clip, mux, fmts[k], &mx), 0);
+        assert_int_equal(ft_av_read_audio(mux, &a), FT_OK);
+        on = onset(&a, 0.0);
+        printf("%s, video 0.2 s late: %zu frames, the tone from %.4f s\n", fmts[k], a.frames, on);
+        assert_float_equal(on, 0.1, 0.001);
+        assert_true(max_diff(&a, pcm, n, -0.2, 0.0, 0.8) < 1e-3);
+        assert_int_equal(a.frames, (size_t)(0.8 * RATE));
+        ft_audio_free(&a);
+    }
+    /* a hole in the timestamps (Matroska keeps them): packets from
+     * 0.512 s to 0.768 s left out; silence there, the rest at its time */
+    snprintf(mux, sizeof mux, "%s/hole.mkv", ft_test_tmpdir());
+    memset(&mx, 0, sizeof mx);
+    mx.pcm = pcm;
+    mx.n = n;
+    mx.rate = RATE;
+    mx.gap_at = 0.5;
+    mx.gap_len = 0.25;
+    assert_int_equal(ft_test_remux(clip, mux, "matroska", &mx), 0);
+    assert_int_equal(ft_av_read_audio(mux, &a), FT_OK);
+    assert_int_equal(a.frames, RATE);
+    assert_true(max_diff(&a, pcm, n, 0.0, 0.0, 0.512) < 1e-3);
+    assert_true(onset(&a, 0.512) > 0.7679 && onset(&a, 0.512) < 0.7681);
+    assert_true(max_diff(&a, pcm, n, 0.0, 0.768, 1.0) < 1e-3);
+    ft_audio_free(&a);
+    remove(clip);
+    remove(mux);
+    free(pcm);
+}
+
+/* A file with sound cut short in its last audio packet (AAC, the library's
+ * writer): the sound up to there, no error. */
+static void test_audio_cut_short(void **state)
+{
+    char clip[600], cut[600];
+    ft_image *u = upright();
+    ft_anim_writer *w = NULL;
+    ft_anim_opts ao;
+    float *s = calloc(RATE * 2, sizeof *s);
+    int64_t pos[256];
+    int size[256], np, i, last = -1;
+    ft_audio a;
+    (void)state;
+    assert_non_null(s);
+    for (i = 0; i < RATE * 2; i++)
+        s[i] = (float)(0.5 * sin(2 * M_PI * 440.0 * i / RATE));
+    snprintf(clip, sizeof clip, "%s/with_sound.mp4", ft_test_tmpdir());
+    snprintf(cut, sizeof cut, "%s/with_sound_cut.mp4", ft_test_tmpdir());
+    ft_anim_opts_init(&ao);
+    ao.format = FT_ANIM_MP4;
+    assert_int_equal(ft_anim_writer_create(64, 48, &ao, &w), FT_OK);
+    assert_int_equal(ft_anim_writer_set_audio(w, s, RATE * 2, 1, RATE), FT_OK);
+    for (i = 0; i < 20; i++)
+        assert_int_equal(ft_anim_writer_add(w, u, i * 100), FT_OK);
+    assert_int_equal(ft_anim_writer_finish(w, clip, 2000), FT_OK);
+    ft_anim_writer_destroy(w);
+    ft_image_destroy(u);
+    free(s);
+    /* the audio packet furthest into the file (of those that hold sound:
+     * the encoder's last ones are a few bytes) */
+    {
+        AVFormatContext *fc = NULL;
+        AVPacket *p = av_packet_alloc();
+        np = 0;
+        assert_true(avformat_open_input(&fc, clip, NULL, NULL) >= 0);
+        assert_true(avformat_find_stream_info(fc, NULL) >= 0);
+        while (av_read_frame(fc, p) >= 0 && np < 256) {
+            if (fc->streams[p->stream_index]->codecpar->codec_type == AVMEDIA_TYPE_AUDIO &&
+                p->size > 64 && (last < 0 || p->pos > pos[last])) {
+                pos[np] = p->pos;
+                size[np] = p->size;
+                last = np++;
+            }
+            av_packet_unref(p);
+        }
+        av_packet_free(&p);
+        avformat_close_input(&fc);
+    }
+    assert_true(last >= 0);
+    assert_int_equal(ft_test_copy_prefix(clip, cut, (long)(pos[last] + size[last] / 2)), 0);
+    assert_int_equal(ft_av_read_audio(clip, &a), FT_OK);
+    printf("whole: %zu frames", a.frames);
+    assert_true(a.frames >= (size_t)(1.9 * RATE));
+    ft_audio_free(&a);
+    assert_int_equal(ft_av_read_audio(cut, &a), FT_OK);
+    printf(", cut short: %zu frames\n", a.frames);
+    assert_true(a.frames > (size_t)RATE / 2);
+    ft_audio_free(&a);
+    remove(clip);
+    remove(cut);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_display_matrix),
         cmocka_unit_test(test_truncated),
         cmocka_unit_test(test_huge_frame_nomem),
+        cmocka_unit_test(test_audio_timeline),
+        cmocka_unit_test(test_audio_cut_short),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -22,6 +22,9 @@
 #include "../core/ft_internal.h"
 #include "av_module.h"
 
+/* the longest audio track read (ft_av_read_audio) */
+#define FT__AUDIO_MAX_S 600
+
 struct ft_video_reader {
     /* media */
     AVFormatContext *fc;
@@ -588,27 +591,80 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
 /* Audio track                                                          */
 /* ------------------------------------------------------------------ */
 
-static ft_status ft__append(ft_audio *a, size_t *capf, const float *src, int n)
+/* The audio collected so far, on the video's timeline: frame 0 is the
+ * video's first frame (or, without a video stream, the audio's own first
+ * sample). */
+typedef struct {
+    ft_audio *a;
+    size_t capf;              /* frames allocated */
+    size_t lim;               /* frames kept at most: more is too long */
+    int64_t tl;               /* timeline frame of the next sample given */
+} ft__abuf;
+
+/* Room for a->frames + n frames (n <= lim - frames). */
+static ft_status ft__ab_room(ft__abuf *b, size_t n)
 {
-    size_t need = a->frames + (size_t)n;
-    if (need > (size_t)600 * (size_t)a->sample_rate)
-        return FT_ERR_TOO_LARGE;
-    if (need > *capf) {
-        size_t nc = *capf ? *capf * 2 : 65536;
+    ft_audio *a = b->a;
+    size_t need = a->frames + n;
+    if (need > b->capf) {
+        size_t nc = b->capf ? b->capf * 2 : 65536, bytes;
         float *p;
         while (nc < need)
             nc *= 2;
-        p = ft__realloc(a->samples, nc * (size_t)a->channels * sizeof *p);
-        if (!p)
+        if (nc > b->lim)
+            nc = b->lim;
+        if (!ft__mul_size(nc, (size_t)a->channels * sizeof *p, &bytes) ||
+            !(p = ft__realloc(a->samples, bytes)))
             return FT_ERR_NOMEM;
         a->samples = p;
-        *capf = nc;
+        b->capf = nc;
     }
-    memcpy(a->samples + a->frames * (size_t)a->channels, src,
-           (size_t)n * (size_t)a->channels * sizeof *src);
-    a->frames = need;
     return FT_OK;
 }
+
+/* Append n frames (src NULL: silence) at the timeline's b->tl: the part
+ * before frame 0 is dropped, a gap after the last frame is filled with
+ * silence. */
+static ft_status ft__ab_put(ft__abuf *b, const float *src, size_t n)
+{
+    ft_audio *a = b->a;
+    size_t ch = (size_t)a->channels;
+    ft_status st;
+    if (b->tl < 0) {
+        size_t drop = (uint64_t)-b->tl < n ? (size_t)-b->tl : n;
+        b->tl += (int64_t)drop;
+        n -= drop;
+        if (src)
+            src += drop * ch;
+    }
+    while (n > 0 || b->tl > (int64_t)a->frames) {
+        /* the gap first, then the samples */
+        int gap = b->tl > (int64_t)a->frames;
+        size_t m = gap ? (size_t)(b->tl - (int64_t)a->frames) : n;
+        if (m > b->lim - a->frames)
+            return FT_ERR_TOO_LARGE;
+        st = ft__ab_room(b, m);
+        if (st != FT_OK)
+            return st;
+        if (gap || !src)
+            memset(a->samples + a->frames * ch, 0, m * ch * sizeof *a->samples);
+        else
+            memcpy(a->samples + a->frames * ch, src, m * ch * sizeof *src);
+        a->frames += m;
+        if (!gap) {
+            b->tl += (int64_t)m;
+            n -= m;
+            if (src)
+                src += m * ch;
+        }
+    }
+    return FT_OK;
+}
+
+/* A gap in the audio's timestamps is filled with silence from this long
+ * on (shorter ones are the rounding of timestamps, e.g. to milliseconds
+ * in Matroska): the samples stay within it of their time. */
+#define FT__AUDIO_GAP_S 0.02
 
 ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size_t cap)
 {
@@ -619,9 +675,12 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
     AVPacket *pkt = NULL;
     AVFrame *fr = NULL;
     AVChannelLayout outl;
+    AVRational atb;
     float *tmp = NULL;
-    int tmpcap = 0, as, err, eof = 0, och;
-    size_t capf = 0;
+    int tmpcap = 0, as, vs, err, eof = 0, och, rate, started = 0, have_ref = 0, bad = 0;
+    long ngood = 0;
+    double ref = 0.0;
+    ft__abuf b;
     ft_status st = FT_OK;
 
     if (detail && cap)
@@ -629,6 +688,8 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
     if (!path || !out)
         return FT_ERR_INVALID_ARG;
     memset(out, 0, sizeof *out);
+    memset(&b, 0, sizeof b);
+    b.a = out;
     pthread_once(&ft__dec_once, ft__dec_init);
     err = avformat_open_input(&fc, path, NULL, NULL);
     if (err < 0) {
@@ -643,6 +704,16 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
     as = av_find_best_stream(fc, AVMEDIA_TYPE_AUDIO, -1, -1, &codec, 0);
     if (as < 0 || !codec)
         goto done; /* no audio: out->frames 0 */
+    atb = fc->streams[as]->time_base;
+    /* the video's first frame is the timeline's 0 (ft__avm_video_read
+     * times frames from it); the stream the video reader picks, not a
+     * cover picture */
+    vs = av_find_best_stream(fc, AVMEDIA_TYPE_VIDEO, -1, -1, NULL, 0);
+    if (vs >= 0 && !(fc->streams[vs]->disposition & AV_DISPOSITION_ATTACHED_PIC) &&
+        fc->streams[vs]->start_time != AV_NOPTS_VALUE) {
+        ref = fc->streams[vs]->start_time * av_q2d(fc->streams[vs]->time_base);
+        have_ref = 1;
+    }
     cc = avcodec_alloc_context3(codec);
     pkt = av_packet_alloc();
     fr = av_frame_alloc();
@@ -656,11 +727,17 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
         st = FT_ERR_UNSUPPORTED;
         goto done;
     }
+    if (cc->sample_rate < 1) {
+        ft__set_detail(detail, cap, "the audio stream has no sample rate");
+        st = FT_ERR_FORMAT;
+        goto done;
+    }
     och = cc->ch_layout.nb_channels >= 2 ? 2 : 1;
+    rate = cc->sample_rate;
     av_channel_layout_default(&outl, och);
     if (cc->ch_layout.order == AV_CHANNEL_ORDER_UNSPEC)
         av_channel_layout_default(&cc->ch_layout, cc->ch_layout.nb_channels);
-    if (swr_alloc_set_opts2(&swr, &outl, AV_SAMPLE_FMT_FLT, cc->sample_rate, &cc->ch_layout,
+    if (swr_alloc_set_opts2(&swr, &outl, AV_SAMPLE_FMT_FLT, rate, &cc->ch_layout,
                             cc->sample_fmt, cc->sample_rate, 0, NULL) < 0 ||
         swr_init(swr) < 0) {
         ft__set_detail(detail, cap, "cannot convert the audio samples");
@@ -668,11 +745,31 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
         goto done;
     }
     out->channels = och;
-    out->sample_rate = cc->sample_rate;
+    out->sample_rate = rate;
+    b.lim = (size_t)FT__AUDIO_MAX_S * (size_t)rate;
     while (st == FT_OK) {
         err = avcodec_receive_frame(cc, fr);
         if (err == 0) {
+            int64_t pts = fr->best_effort_timestamp;
             int n = swr_get_out_samples(swr, fr->nb_samples);
+            ngood++;
+            if (pts != AV_NOPTS_VALUE) {
+                /* where this frame's first sample belongs on the timeline,
+                 * against where it would come out (after the resampler's
+                 * delay) */
+                double ts = pts * av_q2d(atb);
+                int64_t delay = swr_get_delay(swr, rate), want;
+                if (!have_ref) {
+                    ref = ts - (started ? (double)(b.tl + delay) / rate : 0.0);
+                    have_ref = 1;
+                }
+                want = llround((ts - ref) * rate);
+                if (!started)
+                    b.tl = want;
+                else if (want - (b.tl + delay) > llround(FT__AUDIO_GAP_S * rate))
+                    b.tl = want - delay;
+            }
+            started = 1;
             if (n > tmpcap) {
                 float *p = ft__realloc(tmp, (size_t)n * (size_t)och * sizeof *p);
                 if (!p) {
@@ -689,15 +786,21 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
             }
             av_frame_unref(fr);
             if (n > 0)
-                st = ft__append(out, &capf, tmp, n);
+                st = ft__ab_put(&b, tmp, (size_t)n);
             continue;
         }
         if (err == AVERROR_EOF)
             break;
         if (err != AVERROR(EAGAIN)) {
-            ft__set_detail(detail, cap, "cannot decode the audio");
-            st = FT_ERR_CORRUPT;
-            break;
+            /* after good data: the end of a truncated file, unless another
+             * audio packet follows */
+            if (ngood == 0) {
+                ft__av_detail(detail, cap, "cannot decode the audio", err);
+                st = FT_ERR_CORRUPT;
+                break;
+            }
+            if (!bad)
+                bad = err;
         }
         if (eof)
             break;
@@ -707,12 +810,38 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
             avcodec_send_packet(cc, NULL);
             continue;
         }
-        if (pkt->stream_index == as)
-            avcodec_send_packet(cc, pkt);
+        if (pkt->stream_index == as) {
+            if (bad) {
+                av_packet_unref(pkt);
+                ft__av_detail(detail, cap, "cannot decode the audio", bad);
+                st = FT_ERR_CORRUPT;
+                break;
+            }
+            err = avcodec_send_packet(cc, pkt);
+            if (err < 0 && err != AVERROR(EAGAIN)) {
+                if (ngood == 0) {
+                    av_packet_unref(pkt);
+                    ft__av_detail(detail, cap, "cannot decode the audio", err);
+                    st = FT_ERR_CORRUPT;
+                    break;
+                }
+                bad = err;
+            }
+        }
         av_packet_unref(pkt);
     }
+    /* what the resampler still holds */
+    while (st == FT_OK && tmp) {
+        uint8_t *o[1] = {(uint8_t *)tmp};
+        int n = swr_convert(swr, o, tmpcap, NULL, 0);
+        if (n <= 0)
+            break;
+        st = ft__ab_put(&b, tmp, (size_t)n);
+    }
     if (st == FT_ERR_TOO_LARGE)
-        ft__set_detail(detail, cap, "audio longer than 600 s");
+        ft__set_detail(detail, cap, "audio longer than %d s", FT__AUDIO_MAX_S);
+    else if (st == FT_ERR_NOMEM)
+        ft__set_detail(detail, cap, "out of memory for the audio track");
 done:
     ft__free(tmp);
     swr_free(&swr);

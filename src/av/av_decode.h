@@ -57,8 +57,14 @@ void ft_video_set_stop(ft_video_reader *r, int (*stop)(void *), void *arg);
 long ft_video_skipped(const ft_video_reader *r);
 
 /* Decode the first audio stream of a media file into interleaved float
- * (1 or 2 channels, the stream's rate). FT_OK with out->frames 0 when the
- * file has no audio stream. Errors: FT_ERR_IO, FT_ERR_FORMAT, FT_ERR_CORRUPT,
+ * (1 or 2 channels, the stream's rate). The samples are placed on the video's
+ * timeline: sample 0 is at the first video frame's time (ft_video_read's
+ * t = 0), so audio that starts later is preceded by silence and audio
+ * from before the video is dropped; without a video stream, at the
+ * audio's own first timestamp. A gap in the audio's timestamps over 20 ms
+ * is filled with silence (overlaps are not corrected). Damage at the
+ * file's end ends the audio there. FT_OK with out->frames 0 when the file
+ * has no audio stream. Errors: FT_ERR_IO, FT_ERR_FORMAT, FT_ERR_CORRUPT,
  * FT_ERR_TOO_LARGE (over 600 s), FT_ERR_NOMEM, FT_ERR_UNSUPPORTED (no video
  * module); ft_last_error() says more. Free with ft_audio_free. */
 ft_status ft_av_read_audio(const char *path, ft_audio *out);
