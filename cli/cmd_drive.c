@@ -20,7 +20,8 @@ static void ft__drive_help(void)
            "DRIVER (any video FFmpeg reads, or a folder of PNG/JPEG frames) is\n"
            "tracked, the performer's eye, brow and mouth openings and head roll are\n"
            "measured against their rest values and the portrait follows them. OUT keeps the\n"
-           "driver's frame count and timing and, for .mp4/.webm, its audio track.\n"
+           "driver's frame count and timing and, for .mp4/.webm, its audio track (the\n"
+           "part under the video, at most 600 s: audio beyond is dropped).\n"
            "A camera is read until Ctrl-C, which ends the file cleanly; so does a\n"
            "camera unplugged while recording (a line says so).\n\n"
            "  -o, --output OUT    .gif .mp4 .webm .webp, or a folder of PNG frames\n"
@@ -169,7 +170,9 @@ static int ft__drive_run(const ft__drive_opts *o)
         goto done;
     }
     if (!o->camera && (ao.format == FT_ANIM_MP4 || ao.format == FT_ANIM_WEBM)) {
-        st = ft_av_read_audio(src, &aud);
+        /* the audio under the video (and a margin): the rest is dropped */
+        double vdur = ft_video_duration(r);
+        st = ft_av_read_audio_max(src, vdur > 0.0 ? vdur + 1.0 : INFINITY, &aud);
         if (st == FT_OK && aud.frames > 0) {
             st = ft_anim_writer_set_audio(w, aud.samples, aud.frames, aud.channels,
                                           aud.sample_rate);

@@ -1,8 +1,8 @@
 /* facetoon drive and animate --audio through the built binary: a driver
  * clip made with facetoon itself, frame counts and timing, the audio track,
  * drivers as phones and cameras write them (tests/ft_test_avmux.h: turned
- * by a display matrix, sound starting late, cut short), and the bad inputs
- * (one line, exit 1, no output). */
+ * by a display matrix, sound starting late or far longer than the video,
+ * cut short), and the bad inputs (one line, exit 1, no output). */
 #define _DEFAULT_SOURCE
 #include <sndfile.h>
 #include <libavformat/avformat.h>
@@ -83,6 +83,27 @@ static int stream_span(const char *path, double span[2][2])
     }
     n = (int)fc->nb_streams;
     av_packet_free(&p);
+    avformat_close_input(&fc);
+    return n;
+}
+
+/* The durations (seconds) of the video [0] and audio [1] streams as the
+ * file states them; returns the number of streams. */
+static int stream_durations(const char *path, double d[2])
+{
+    AVFormatContext *fc = NULL;
+    unsigned i;
+    int n;
+    d[0] = d[1] = -1.0;
+    assert_true(avformat_open_input(&fc, path, NULL, NULL) >= 0);
+    assert_true(avformat_find_stream_info(fc, NULL) >= 0);
+    for (i = 0; i < fc->nb_streams; i++) {
+        AVStream *s = fc->streams[i];
+        int k = s->codecpar->codec_type == AVMEDIA_TYPE_AUDIO;
+        if (s->duration != AV_NOPTS_VALUE)
+            d[k] = s->duration * av_q2d(s->time_base);
+    }
+    n = (int)fc->nb_streams;
     avformat_close_input(&fc);
     return n;
 }
@@ -345,12 +366,13 @@ static void test_drive_cut_short(void **state)
 }
 
 /* The driver's sound where it lies against the video: starting 1 s after
- * the first frame. */
+ * the first frame, and 700 s long under the 1.2 s video. */
 static void test_drive_sound_timing(void **state)
 {
     char mux[600], out[600];
     ft_test_mux mx;
     ft_audio a;
+    double d[2];
     size_t n, i;
     int16_t *pcm;
     (void)state;
@@ -378,6 +400,27 @@ static void test_drive_sound_timing(void **state)
     printf("late sound: the output's from %.3f s\n", (double)i / a.sample_rate);
     assert_float_equal((double)i / a.sample_rate, 1.0, 0.05);
     ft_audio_free(&a);
+    free(pcm);
+    remove(mux);
+    /* 700 s (over the 600 s a sound track may have): the part under the
+     * video */
+    n = (size_t)700 * 8000;
+    pcm = malloc(n * sizeof *pcm);
+    assert_non_null(pcm);
+    for (i = 0; i < n; i++)
+        pcm[i] = (int16_t)lrint(8000.0 * sin(2 * M_PI * 300.0 * (double)i / 8000));
+    snprintf(mux, sizeof mux, "%s/long_sound.mkv", tmp);
+    mx.pcm = pcm;
+    mx.n = n;
+    mx.rate = 8000;
+    mx.audio_start = 0.0;
+    assert_int_equal(ft_test_remux(drv, mux, "matroska", &mx), 0);
+    remove(out);
+    assert_int_equal(run("drive %s --video %s --size 96 -q -o %s", SAMPLE, mux, out), 0);
+    assert_int_equal(stream_durations(out, d), 2);
+    printf("long sound: video %.3f s, audio %.3f s\n", d[0], d[1]);
+    assert_float_equal(d[0], 1.2, 0.01);
+    assert_float_equal(d[1], 1.2, 0.05);
     free(pcm);
     remove(mux);
 }

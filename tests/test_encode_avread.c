@@ -2,7 +2,7 @@
  * (tests/ft_test_avmux.h: the library's own MP4 writer, then libavformat):
  * a display matrix turns the frames upright, a file cut short keeps its
  * frames, a huge frame's memory is "out of memory", and the audio track
- * sits on the video's timeline (offsets, holes, a file cut short). */
+ * sits on the video's timeline (offsets, holes) and is cut to a maximum. */
 #define _DEFAULT_SOURCE
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -530,6 +530,47 @@ static void test_audio_cut_short(void **state)
     remove(cut);
 }
 
+/* An audio track far longer than its video (and than the 600 s cap). */
+static void test_audio_max(void **state)
+{
+    char clip[600], mux[600];
+    size_t n = (size_t)700 * 8000, i;
+    int16_t *pcm = malloc(n * sizeof *pcm);
+    ft_test_mux mx;
+    ft_audio a;
+    (void)state;
+    assert_non_null(pcm);
+    for (i = 0; i < n; i++)
+        pcm[i] = (int16_t)lrint(8000.0 * sin(2 * M_PI * 300.0 * (double)i / 8000));
+    snprintf(clip, sizeof clip, "%s/carrier.mp4", ft_test_tmpdir());
+    snprintf(mux, sizeof mux, "%s/long_audio.mkv", ft_test_tmpdir());
+    carrier_clip(clip, 12);
+    memset(&mx, 0, sizeof mx);
+    mx.pcm = pcm;
+    mx.n = n;
+    mx.rate = 8000;
+    assert_int_equal(ft_test_remux(clip, mux, "matroska", &mx), 0);
+    /* all of it: too long */
+    assert_int_equal(ft_av_read_audio(mux, &a), FT_ERR_TOO_LARGE);
+    assert_non_null(strstr(ft_last_error(), "longer than 600 s"));
+    assert_null(a.samples);
+    /* the part under the video (1.2 s and a margin) */
+    assert_int_equal(ft_av_read_audio_max(mux, 2.2, &a), FT_OK);
+    assert_int_equal(a.sample_rate, 8000);
+    assert_int_equal(a.frames, 17600);
+    for (i = 0; i < a.frames; i++)
+        assert_true(fabs(a.samples[i] - pcm[i] / 32768.0) < 1e-4);
+    ft_audio_free(&a);
+    /* a maximum over 600 s is 600 s */
+    assert_int_equal(ft_av_read_audio_max(mux, 1e9, &a), FT_OK);
+    assert_int_equal(a.frames, (size_t)600 * 8000);
+    ft_audio_free(&a);
+    assert_int_equal(ft_av_read_audio_max(mux, -1.0, &a), FT_ERR_INVALID_ARG);
+    remove(clip);
+    remove(mux);
+    free(pcm);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -538,6 +579,7 @@ int main(void)
         cmocka_unit_test(test_huge_frame_nomem),
         cmocka_unit_test(test_audio_timeline),
         cmocka_unit_test(test_audio_cut_short),
+        cmocka_unit_test(test_audio_max),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -308,6 +308,12 @@ double ft__avm_video_duration(const ft_video_reader *r)
         return 0.0;
     if (r->files)
         return r->nfiles / r->fps;
+    if (r->fc && r->vs >= 0) {
+        /* the video stream's own length: the file's may be its audio's */
+        const AVStream *s = r->fc->streams[r->vs];
+        if (s->duration > 0 && s->duration != AV_NOPTS_VALUE)
+            return s->duration * av_q2d(s->time_base);
+    }
     if (r->fc && r->fc->duration > 0)
         return r->fc->duration / (double)AV_TIME_BASE;
     return 0.0;
@@ -597,7 +603,10 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
 typedef struct {
     ft_audio *a;
     size_t capf;              /* frames allocated */
-    size_t lim;               /* frames kept at most: more is too long */
+    size_t lim;               /* frames kept at most */
+    int cut;                  /* reaching lim ends the audio (a maximum was
+                                 asked for); without, it is too long */
+    int full;                 /* lim reached (cut) */
     int64_t tl;               /* timeline frame of the next sample given */
 } ft__abuf;
 
@@ -630,6 +639,8 @@ static ft_status ft__ab_put(ft__abuf *b, const float *src, size_t n)
     ft_audio *a = b->a;
     size_t ch = (size_t)a->channels;
     ft_status st;
+    if (b->full)
+        return FT_OK;
     if (b->tl < 0) {
         size_t drop = (uint64_t)-b->tl < n ? (size_t)-b->tl : n;
         b->tl += (int64_t)drop;
@@ -641,8 +652,12 @@ static ft_status ft__ab_put(ft__abuf *b, const float *src, size_t n)
         /* the gap first, then the samples */
         int gap = b->tl > (int64_t)a->frames;
         size_t m = gap ? (size_t)(b->tl - (int64_t)a->frames) : n;
-        if (m > b->lim - a->frames)
-            return FT_ERR_TOO_LARGE;
+        if (m > b->lim - a->frames) {
+            if (!b->cut)
+                return FT_ERR_TOO_LARGE;
+            m = b->lim - a->frames;
+            b->full = 1;
+        }
         st = ft__ab_room(b, m);
         if (st != FT_OK)
             return st;
@@ -657,6 +672,8 @@ static ft_status ft__ab_put(ft__abuf *b, const float *src, size_t n)
             if (src)
                 src += m * ch;
         }
+        if (b->full)
+            return FT_OK;
     }
     return FT_OK;
 }
@@ -666,7 +683,8 @@ static ft_status ft__ab_put(ft__abuf *b, const float *src, size_t n)
  * in Matroska): the samples stay within it of their time. */
 #define FT__AUDIO_GAP_S 0.02
 
-ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size_t cap)
+static ft_status ft__read_audio(const char *path, double max_s, ft_audio *out, char *detail,
+                                size_t cap)
 {
     AVFormatContext *fc = NULL;
     AVCodecContext *cc = NULL;
@@ -679,13 +697,13 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
     float *tmp = NULL;
     int tmpcap = 0, as, vs, err, eof = 0, och, rate, started = 0, have_ref = 0, bad = 0;
     long ngood = 0;
-    double ref = 0.0;
+    double ref = 0.0, keep_s;
     ft__abuf b;
     ft_status st = FT_OK;
 
     if (detail && cap)
         detail[0] = '\0';
-    if (!path || !out)
+    if (!path || !out || !(max_s >= 0.0))
         return FT_ERR_INVALID_ARG;
     memset(out, 0, sizeof *out);
     memset(&b, 0, sizeof b);
@@ -746,8 +764,10 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
     }
     out->channels = och;
     out->sample_rate = rate;
-    b.lim = (size_t)FT__AUDIO_MAX_S * (size_t)rate;
-    while (st == FT_OK) {
+    keep_s = max_s > 0.0 && max_s < FT__AUDIO_MAX_S ? max_s : FT__AUDIO_MAX_S;
+    b.lim = (size_t)ceil(keep_s * rate);
+    b.cut = max_s > 0.0;
+    while (st == FT_OK && !b.full) {
         err = avcodec_receive_frame(cc, fr);
         if (err == 0) {
             int64_t pts = fr->best_effort_timestamp;
@@ -831,7 +851,7 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
         av_packet_unref(pkt);
     }
     /* what the resampler still holds */
-    while (st == FT_OK && tmp) {
+    while (st == FT_OK && !b.full && tmp) {
         uint8_t *o[1] = {(uint8_t *)tmp};
         int n = swr_convert(swr, o, tmpcap, NULL, 0);
         if (n <= 0)
@@ -853,4 +873,15 @@ done:
     if (st != FT_OK)
         ft_audio_free(out);
     return st;
+}
+
+ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size_t cap)
+{
+    return ft__read_audio(path, 0.0, out, detail, cap);
+}
+
+ft_status ft__avm_read_audio_max(const char *path, double max_s, ft_audio *out, char *detail,
+                                 size_t cap)
+{
+    return ft__read_audio(path, max_s, out, detail, cap);
 }

@@ -42,7 +42,8 @@ ft_status ft_video_open(const char *path, ft_video_source src, double fps,
  * ft_video_set_stop said stop); ft_last_error() says more. */
 ft_status ft_video_read(ft_video_reader *r, const ft_image **frame, double *t);
 /* The stream's nominal frame rate (> 0), and its frame count when known
- * (0 otherwise); duration in seconds (0 unknown). */
+ * (0 otherwise); duration in seconds (0 unknown): the video stream's,
+ * else the file's. */
 double ft_video_fps(const ft_video_reader *r);
 long ft_video_frame_count(const ft_video_reader *r);
 double ft_video_duration(const ft_video_reader *r);
@@ -68,5 +69,10 @@ long ft_video_skipped(const ft_video_reader *r);
  * FT_ERR_TOO_LARGE (over 600 s), FT_ERR_NOMEM, FT_ERR_UNSUPPORTED (no video
  * module); ft_last_error() says more. Free with ft_audio_free. */
 ft_status ft_av_read_audio(const char *path, ft_audio *out);
+/* The same keeping only the first max_s seconds of that timeline (the
+ * audio under a video of that length), and at most 600 s: what lies
+ * beyond is not read, and is not an error. max_s 0 is ft_av_read_audio.
+ * Errors: those of ft_av_read_audio, FT_ERR_INVALID_ARG (max_s < 0). */
+ft_status ft_av_read_audio_max(const char *path, double max_s, ft_audio *out);
 
 #endif

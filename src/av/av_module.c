@@ -39,5 +39,6 @@ const ft_av_module *ft_av_module_entry(const ft_av_host *host)
     ft__av_table.read_audio = ft__avm_read_audio;
     ft__av_table.video_set_stop = ft__avm_video_set_stop;
     ft__av_table.video_skipped = ft__avm_video_skipped;
+    ft__av_table.read_audio_max = ft__avm_read_audio_max;
     return &ft__av_table;
 }

@@ -85,6 +85,10 @@ typedef struct ft_av_module {
                             size_t cap);
     void (*video_set_stop)(ft_video_reader *r, int (*stop)(void *), void *arg);
     long (*video_skipped)(const ft_video_reader *r);
+    /* read_audio keeping at most max_s seconds from the video's start
+     * (ft_av_read_audio_max) */
+    ft_status (*read_audio_max)(const char *path, double max_s, ft_audio *out,
+                                char *detail, size_t cap);
     /* new members go here */
 } ft_av_module;
 
@@ -118,6 +122,8 @@ void ft__avm_video_set_stop(ft_video_reader *r, int (*stop)(void *), void *arg);
 long ft__avm_video_skipped(const ft_video_reader *r);
 ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail,
                              size_t cap);
+ft_status ft__avm_read_audio_max(const char *path, double max_s, ft_audio *out,
+                                 char *detail, size_t cap);
 
 /* Host side (src/encode/av_load.c): the module, loaded on first call
  * (thread-safe). On failure returns NULL with a one-line reason in detail,

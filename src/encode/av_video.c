@@ -77,3 +77,14 @@ ft_status ft_av_read_audio(const char *path, ft_audio *out)
         return ft__fail_detail(FT_ERR_UNSUPPORTED, detail);
     return ft__fail_detail(m->read_audio(path, out, detail, sizeof detail), detail);
 }
+
+ft_status ft_av_read_audio_max(const char *path, double max_s, ft_audio *out)
+{
+    char detail[FT__ERR_CAP] = "";
+    const ft_av_module *m = ft__av_module_get(detail, sizeof detail);
+    if (!m)
+        return ft__fail_detail(FT_ERR_UNSUPPORTED, detail);
+    if (m->size <= offsetof(ft_av_module, read_audio_max) || !m->read_audio_max)
+        return ft__fail_detail(m->read_audio(path, out, detail, sizeof detail), detail);
+    return ft__fail_detail(m->read_audio_max(path, max_s, out, detail, sizeof detail), detail);
+}
