@@ -1441,6 +1441,33 @@ static void test_audio_file(void **state)
     assert_int_equal(ft_audio_load(empty, &a), FT_ERR_EMPTY);
     assert_int_equal(ft_audio_load("/nonexistent/x.wav", &a), FT_ERR_IO);
     free(s);
+    /* the limits say which was hit: 601 s (at 4 kHz: 4.8 MB), 17 channels */
+    {
+        static const struct { int rate, channels; double secs; const char *says; } big[2] = {
+            {4000, 1, 601.0, "601 s long: at most 600 s"},
+            {8000, 17, 0.01, "17 channels: at most 16"},
+        };
+        int k;
+        for (k = 0; k < 2; k++) {
+            size_t frames = (size_t)(big[k].secs * big[k].rate);
+            float *z = calloc(frames * (size_t)big[k].channels, sizeof *z);
+            assert_non_null(z);
+            memset(&info, 0, sizeof info);
+            info.samplerate = big[k].rate;
+            info.channels = big[k].channels;
+            info.format = SF_FORMAT_WAV | SF_FORMAT_PCM_16;
+            sf = sf_open(wav, SFM_WRITE, &info);
+            assert_non_null(sf);
+            assert_int_equal(sf_writef_float(sf, z, (sf_count_t)frames), (sf_count_t)frames);
+            sf_close(sf);
+            free(z);
+            assert_int_equal(ft_audio_load(wav, &a), FT_ERR_TOO_LARGE);
+            printf("%s\n", ft_last_error());
+            assert_non_null(strstr(ft_last_error(), big[k].says));
+            assert_null(a.samples);
+        }
+        remove(wav);
+    }
 }
 
 static int cmp_double(const void *a, const void *b)

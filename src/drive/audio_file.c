@@ -43,10 +43,15 @@ static ft_status ft__audio_load_d(const char *path, ft_audio *out, char *detail,
         ft__set_detail(detail, cap, "no samples");
         return FT_ERR_EMPTY;
     }
-    if (info.frames > (sf_count_t)FT__AUDIO_MAX_S * info.samplerate || info.channels > 16) {
+    if (info.frames > (sf_count_t)FT__AUDIO_MAX_S * info.samplerate) {
         sf_close(sf);
-        ft__set_detail(detail, cap, "longer than %d s or more than 16 channels",
-                       FT__AUDIO_MAX_S);
+        ft__set_detail(detail, cap, "%.0f s long: at most %d s",
+                       (double)info.frames / info.samplerate, FT__AUDIO_MAX_S);
+        return FT_ERR_TOO_LARGE;
+    }
+    if (info.channels > 16) {
+        sf_close(sf);
+        ft__set_detail(detail, cap, "%d channels: at most 16", info.channels);
         return FT_ERR_TOO_LARGE;
     }
     if (!ft__mul_size((size_t)info.frames, (size_t)info.channels, &total) ||
