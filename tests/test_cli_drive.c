@@ -2,7 +2,8 @@
  * clip made with facetoon itself, frame counts and timing, the audio track,
  * drivers as phones and cameras write them (tests/ft_test_avmux.h: turned
  * by a display matrix, sound starting late or far longer than the video,
- * cut short), and the bad inputs (one line, exit 1, no output). */
+ * cut short), sound at rates the encoders do not take, and the bad inputs
+ * (one line, exit 1, no output). */
 #define _DEFAULT_SOURCE
 #include <sndfile.h>
 #include <libavformat/avformat.h>
@@ -425,6 +426,30 @@ static void test_drive_sound_timing(void **state)
     remove(mux);
 }
 
+/* A voice at 4 kHz (under what the MP4 and WebM audio take) and at
+ * 384 kHz (over what the lip-sync takes): resampled, not refused. */
+static void test_animate_audio_rates(void **state)
+{
+    static const int rates[2] = {4000, 384000};
+    char wav[600], out[600];
+    int k;
+    (void)state;
+    for (k = 0; k < 2; k++) {
+        double span[2][2];
+        snprintf(wav, sizeof wav, "%s/voice_%d.wav", tmp, rates[k]);
+        snprintf(out, sizeof out, "%s/talk_%d.mp4", tmp, rates[k]);
+        write_wav(wav, 1.3, rates[k]);
+        remove(out);
+        assert_int_equal(run("animate %s --audio %s --size 96 --fps 20 -q -o %s", SAMPLE, wav,
+                             out),
+                         0);
+        assert_int_equal(count_frames(out, NULL, NULL), 26);
+        assert_int_equal(stream_span(out, span), 2);
+        assert_float_equal(span[1][1], 1.3, 0.05);
+        remove(wav);
+    }
+}
+
 static void expect_fail(const char *what, const char *args, const char *out)
 {
     char err[2048];
@@ -527,6 +552,7 @@ int main(void)
         cmocka_unit_test(test_drive_phone_video),
         cmocka_unit_test(test_drive_cut_short),
         cmocka_unit_test(test_drive_sound_timing),
+        cmocka_unit_test(test_animate_audio_rates),
         cmocka_unit_test(test_bad_input),
     };
     FT_TEST_REQUIRE_PATH(SAMPLE);

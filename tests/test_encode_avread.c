@@ -2,7 +2,8 @@
  * (tests/ft_test_avmux.h: the library's own MP4 writer, then libavformat):
  * a display matrix turns the frames upright, a file cut short keeps its
  * frames, a huge frame's memory is "out of memory", and the audio track
- * sits on the video's timeline (offsets, holes) and is cut to a maximum. */
+ * sits on the video's timeline (offsets, holes), is cut to a maximum, and
+ * comes at a rate the lip-sync and the writers take. */
 #define _DEFAULT_SOURCE
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -571,6 +572,122 @@ static void test_audio_max(void **state)
     free(pcm);
 }
 
+/* ------------------------------------------------------------------ */
+/* Sample rates                                                         */
+/* ------------------------------------------------------------------ */
+
+/* A 16-bit mono WAV of f(t) for secs at rate. */
+static void write_wav16(const char *path, int rate, double secs, double (*f)(double))
+{
+    FILE *fp = fopen(path, "wb");
+    size_t n = (size_t)(secs * rate), i;
+    uint32_t data = (uint32_t)(n * 2), v32;
+    uint16_t v16;
+    assert_non_null(fp);
+#define PUT32(x) (v32 = (uint32_t)(x), fwrite(&v32, 4, 1, fp))
+#define PUT16(x) (v16 = (uint16_t)(x), fwrite(&v16, 2, 1, fp))
+    fwrite("RIFF", 1, 4, fp);
+    PUT32(36 + data);
+    fwrite("WAVEfmt ", 1, 8, fp);
+    PUT32(16);
+    PUT16(1);
+    PUT16(1);
+    PUT32(rate);
+    PUT32(rate * 2);
+    PUT16(2);
+    PUT16(16);
+    fwrite("data", 1, 4, fp);
+    PUT32(data);
+    for (i = 0; i < n; i++)
+        PUT16((int16_t)lrint(32767.0 * f((double)i / rate)));
+#undef PUT32
+#undef PUT16
+    fclose(fp);
+}
+
+static double tone500(double t)
+{
+    return 0.5 * sin(2 * M_PI * 500.0 * t);
+}
+
+static double tone1k(double t)
+{
+    return 0.5 * sin(2 * M_PI * 1000.0 * t);
+}
+
+/* 1 kHz and, above what 48 kHz holds, 150 kHz (which a rate going down
+ * without a filter folds back to 6 kHz) */
+static double tone1k_150k(double t)
+{
+    return 0.5 * sin(2 * M_PI * 1000.0 * t) + 0.3 * sin(2 * M_PI * 150000.0 * t);
+}
+
+/* RMS of a's samples (first channel) minus f, over the middle 80 %. */
+static double rms_error(const ft_audio *a, double (*f)(double))
+{
+    size_t i, i0 = a->frames / 10, i1 = a->frames - a->frames / 10;
+    double e = 0.0;
+    for (i = i0; i < i1; i++) {
+        double d = a->samples[i * (size_t)a->channels] - f((double)i / a->sample_rate);
+        e += d * d;
+    }
+    return sqrt(e / (double)(i1 - i0));
+}
+
+static void test_audio_rates(void **state)
+{
+    char low[600], high[600];
+    ft_audio a;
+    int pass;
+    (void)state;
+    snprintf(low, sizeof low, "%s/4k.wav", ft_test_tmpdir());
+    snprintf(high, sizeof high, "%s/384k.wav", ft_test_tmpdir());
+    write_wav16(low, 4000, 1.0, tone500);
+    write_wav16(high, 384000, 1.0, tone1k_150k);
+    /* both loaders: libsndfile's (ft_audio_load) and FFmpeg's */
+    for (pass = 0; pass < 2; pass++) {
+        const char *who = pass ? "ft_av_read_audio" : "ft_audio_load";
+        ft_lipsync *ls = NULL;
+        double e;
+        assert_int_equal(pass ? ft_av_read_audio(low, &a) : ft_audio_load(low, &a), FT_OK);
+        e = rms_error(&a, tone500);
+        printf("%s: 4000 Hz -> %d Hz, %zu frames, error %.5f\n", who, a.sample_rate, a.frames,
+               e);
+        assert_int_equal(a.sample_rate, 8000);
+        assert_true(a.frames >= 7990 && a.frames <= 8010);
+        assert_true(e < 0.01);
+        /* what the lip-sync and an MP4's audio take */
+        assert_int_equal(ft_lipsync_create(a.sample_rate, 25.0f, NULL, &ls), FT_OK);
+        ft_lipsync_destroy(ls);
+        {
+            ft_anim_writer *w = NULL;
+            ft_anim_opts ao;
+            ft_anim_opts_init(&ao);
+            ao.format = FT_ANIM_MP4;
+            assert_int_equal(ft_anim_writer_create(64, 48, &ao, &w), FT_OK);
+            assert_int_equal(ft_anim_writer_set_audio(w, a.samples, a.frames, a.channels,
+                                                      a.sample_rate),
+                             FT_OK);
+            ft_anim_writer_destroy(w);
+        }
+        ft_audio_free(&a);
+        assert_int_equal(pass ? ft_av_read_audio(high, &a) : ft_audio_load(high, &a), FT_OK);
+        e = rms_error(&a, tone1k);
+        printf("%s: 384000 Hz -> %d Hz, %zu frames, error %.5f\n", who, a.sample_rate, a.frames,
+               e);
+        assert_int_equal(a.sample_rate, 48000);
+        assert_true(a.frames >= 47990 && a.frames <= 48010);
+        /* the 150 kHz tone is filtered out, not folded to 6 kHz (an
+         * error of 0.21 RMS) */
+        assert_true(e < 0.01);
+        assert_int_equal(ft_lipsync_create(a.sample_rate, 25.0f, NULL, &ls), FT_OK);
+        ft_lipsync_destroy(ls);
+        ft_audio_free(&a);
+    }
+    remove(low);
+    remove(high);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -580,6 +697,7 @@ int main(void)
         cmocka_unit_test(test_audio_timeline),
         cmocka_unit_test(test_audio_cut_short),
         cmocka_unit_test(test_audio_max),
+        cmocka_unit_test(test_audio_rates),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

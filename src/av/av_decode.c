@@ -21,9 +21,7 @@
 
 #include "../core/ft_internal.h"
 #include "av_module.h"
-
-/* the longest audio track read (ft_av_read_audio) */
-#define FT__AUDIO_MAX_S 600
+#include "drive/audio_rate.h"
 
 struct ft_video_reader {
     /* media */
@@ -751,7 +749,7 @@ static ft_status ft__read_audio(const char *path, double max_s, ft_audio *out, c
         goto done;
     }
     och = cc->ch_layout.nb_channels >= 2 ? 2 : 1;
-    rate = cc->sample_rate;
+    rate = ft__audio_rate_for(cc->sample_rate);
     av_channel_layout_default(&outl, och);
     if (cc->ch_layout.order == AV_CHANNEL_ORDER_UNSPEC)
         av_channel_layout_default(&cc->ch_layout, cc->ch_layout.nb_channels);

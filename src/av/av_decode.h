@@ -58,7 +58,9 @@ void ft_video_set_stop(ft_video_reader *r, int (*stop)(void *), void *arg);
 long ft_video_skipped(const ft_video_reader *r);
 
 /* Decode the first audio stream of a media file into interleaved float
- * (1 or 2 channels, the stream's rate). The samples are placed on the video's
+ * (1 or 2 channels; the stream's rate when it is 8000..192000 Hz, else
+ * resampled to 8000 Hz from below, 48000 Hz from above, what the lip-sync
+ * and the video writers both take). The samples are placed on the video's
  * timeline: sample 0 is at the first video frame's time (ft_video_read's
  * t = 0), so audio that starts later is preceded by silence and audio
  * from before the video is dropped; without a video stream, at the

@@ -4,9 +4,8 @@
 
 #include "../core/ft_internal.h"
 #include "facetoon/driver.h"
+#include "drive/audio_rate.h"
 #include "drive/sndfile_api.h"
-
-#define FT__AUDIO_MAX_S 600
 
 static ft_status ft__audio_load_d(const char *path, ft_audio *out, char *detail, size_t cap)
 {
@@ -70,6 +69,25 @@ static ft_status ft__audio_load_d(const char *path, ft_audio *out, char *detail,
     out->frames = (size_t)got;
     out->channels = info.channels;
     out->sample_rate = info.samplerate;
+    if (ft__audio_rate_for(info.samplerate) != info.samplerate) {
+        /* a rate the lip-sync or the video writers' audio cannot take */
+        int rate = ft__audio_rate_for(info.samplerate);
+        float *rs = NULL;
+        size_t n = 0;
+        ft_status st = ft__audio_resample(buf, out->frames, info.channels, info.samplerate,
+                                          rate, &rs, &n);
+        if (st != FT_OK) {
+            ft_audio_free(out);
+            ft__set_detail(detail, cap, "%s resampling %d Hz to %d Hz",
+                           st == FT_ERR_NOMEM ? "out of memory" : "failed", info.samplerate,
+                           rate);
+            return st;
+        }
+        ft__free(buf);
+        out->samples = rs;
+        out->frames = n;
+        out->sample_rate = rate;
+    }
     return FT_OK;
 }
 
