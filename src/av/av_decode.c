@@ -13,12 +13,15 @@
 #include <libavdevice/avdevice.h>
 #include <libavformat/avformat.h>
 #include <libavutil/channel_layout.h>
+#include <libavutil/display.h>
 #include <libavutil/log.h>
+#include <libavutil/pixdesc.h>
 #include <libswresample/swresample.h>
 #include <libswscale/swscale.h>
 
 #include "../core/ft_internal.h"
 #include "av_module.h"
+#include "drive/audio_rate.h"
 
 struct ft_video_reader {
     /* media */
@@ -33,6 +36,15 @@ struct ft_video_reader {
     int eof_sent;
     double t_last;
     long nread;
+    long nsent;               /* packets the decoder took */
+    int bad;                  /* a file's decode error after good data (an
+                                 AVERROR): the end of the video if no video
+                                 packet follows it, else the reason it fails */
+    int drain_errors;         /* decode errors while draining the end */
+    /* the stream's display matrix, a multiple of 90 degrees: the stored
+     * frame's (x, y) is shown at (X, Y), X = y or x (transpose), flipped
+     * (W - 1 - X) with xneg, Y likewise with yneg */
+    int transpose, xneg, yneg;
     /* camera */
     int camera;
     long skipped;             /* damaged frames left out */
@@ -42,7 +54,8 @@ struct ft_video_reader {
     char **files;
     int nfiles, next;
     double fps;
-    ft_image *img;            /* the current RGB frame */
+    ft_image *img;            /* the current RGB frame, as stored */
+    ft_image *shown;          /* img turned upright (display matrix) */
     ft_image *loaded;
 };
 
@@ -115,6 +128,39 @@ static ft_status ft__open_folder(ft_video_reader *r, const char *path, char *det
     }
     qsort(r->files, (size_t)r->nfiles, sizeof *r->files, ft__strcmp_p);
     return FT_OK;
+}
+
+/* The turn and flip of the stream's display matrix (libavutil/display.h:
+ * the stored pixel (p, q) is shown at p' = a p + c q, q' = b p + d q, with
+ * a = m[0], b = m[1], c = m[3], d = m[4]) when it is a multiple of 90
+ * degrees, which is what phones write (rotate=90: a = d = 0, b = 1,
+ * c = -1, shown turned a quarter clockwise) and how FFmpeg's own tools
+ * show it. Another angle (a skewed or scaled matrix) leaves the frames as
+ * stored. */
+static void ft__display_orient(ft_video_reader *r, const AVStream *st)
+{
+    size_t size = 0;
+    const int32_t *m = (const int32_t *)av_stream_get_side_data(
+        st, AV_PKT_DATA_DISPLAYMATRIX, &size);
+    double a, b, c, d, big, tol;
+    if (!m || size < 9 * sizeof(int32_t))
+        return;
+    a = m[0] / 65536.0;
+    b = m[1] / 65536.0;
+    c = m[3] / 65536.0;
+    d = m[4] / 65536.0;
+    big = fmax(fmax(fabs(a), fabs(b)), fmax(fabs(c), fabs(d)));
+    if (!(big > 0.0))
+        return;
+    tol = 1e-3 * big;
+    if (fabs(b) <= tol && fabs(c) <= tol && fabs(a) > tol && fabs(d) > tol) {
+        r->xneg = a < 0.0;
+        r->yneg = d < 0.0;
+    } else if (fabs(a) <= tol && fabs(d) <= tol && fabs(b) > tol && fabs(c) > tol) {
+        r->transpose = 1;
+        r->xneg = c < 0.0;  /* X = c q: the stored row */
+        r->yneg = b < 0.0;  /* Y = b p: the stored column */
+    }
 }
 
 ft_status ft__avm_video_open(const char *path, ft_video_source src, double fps,
@@ -224,6 +270,8 @@ ft_status ft__avm_video_open(const char *path, ft_video_source src, double fps,
         if (fr.num > 0 && fr.den > 0)
             r->fps = av_q2d(fr);
     }
+    if (!r->camera)
+        ft__display_orient(r, r->fc->streams[r->vs]);
     *out = r;
     return FT_OK;
 fail:
@@ -258,6 +306,12 @@ double ft__avm_video_duration(const ft_video_reader *r)
         return 0.0;
     if (r->files)
         return r->nfiles / r->fps;
+    if (r->fc && r->vs >= 0) {
+        /* the video stream's own length: the file's may be its audio's */
+        const AVStream *s = r->fc->streams[r->vs];
+        if (s->duration > 0 && s->duration != AV_NOPTS_VALUE)
+            return s->duration * av_q2d(s->time_base);
+    }
     if (r->fc && r->fc->duration > 0)
         return r->fc->duration / (double)AV_TIME_BASE;
     return 0.0;
@@ -291,34 +345,49 @@ void ft__avm_video_close(ft_video_reader *r)
     if (r->fc)
         avformat_close_input(&r->fc);
     ft_image_destroy(r->img);
+    ft_image_destroy(r->shown);
     ft_image_destroy(r->loaded);
     ft__free(r);
 }
 
-/* Convert the decoded frame to r->img (RGB). */
-static ft_status ft__to_rgb(ft_video_reader *r)
+/* Convert the decoded frame to r->img (RGB), detail set on failure. */
+static ft_status ft__to_rgb(ft_video_reader *r, char *detail, size_t cap)
 {
     AVFrame *f = r->fr;
     uint8_t *dst[4];
     int ds[4] = {0};
     ft_status st;
-    if (f->width < 1 || f->height < 1 || f->width > FT_MAX_DIM || f->height > FT_MAX_DIM)
+    if (f->width < 1 || f->height < 1 || f->width > FT_MAX_DIM || f->height > FT_MAX_DIM - 2) {
+        ft__set_detail(detail, cap, "a %d x %d frame (at most %d x %d)", f->width, f->height,
+                       FT_MAX_DIM, FT_MAX_DIM - 2);
         return FT_ERR_CORRUPT;
+    }
     if (!r->img || r->img->width != f->width || r->img->height != f->height) {
         ft_image_destroy(r->img);
         r->img = NULL;
         /* swscale's SIMD stores run up to 32 bytes past the last pixel:
          * two spare rows (not part of the image) take them. */
         st = ft_image_create(f->width, f->height + 2, 3, &r->img);
-        if (st != FT_OK)
+        if (st != FT_OK) {
+            ft__set_detail(detail, cap, st == FT_ERR_NOMEM
+                                            ? "out of memory for a %d x %d frame"
+                                            : "cannot hold a %d x %d frame",
+                           f->width, f->height);
             return st;
+        }
         r->img->height = f->height;
     }
     r->sws = sws_getCachedContext(r->sws, f->width, f->height, (enum AVPixelFormat)f->format,
                                   f->width, f->height, AV_PIX_FMT_RGB24, SWS_BILINEAR, NULL,
                                   NULL, NULL);
-    if (!r->sws)
+    if (!r->sws) {
+        /* sws_getContext fails for a pixel format it has no conversion
+         * of, or for the memory of its tables */
+        const char *fmt = av_get_pix_fmt_name((enum AVPixelFormat)f->format);
+        ft__set_detail(detail, cap, "cannot convert %s frames to RGB (or out of memory)",
+                       fmt ? fmt : "its");
         return FT_ERR_UNSUPPORTED;
+    }
     dst[0] = r->img->data;
     dst[1] = dst[2] = dst[3] = NULL;
     ds[0] = (int)r->img->stride;
@@ -326,16 +395,73 @@ static ft_status ft__to_rgb(ft_video_reader *r)
     return FT_OK;
 }
 
-/* The decoder refused a packet or a frame (err, not EAGAIN): a file's
- * data is corrupt (FT_ERR_CORRUPT, detail set); a camera's damaged frame
- * is left out and counted (FT_OK). */
+/* r->img turned upright into r->shown (the display matrix's turn and flip,
+ * ft__display_orient). */
+static ft_status ft__orient(ft_video_reader *r, char *detail, size_t cap)
+{
+    const ft_image *s = r->img;
+    int w = r->transpose ? s->height : s->width, h = r->transpose ? s->width : s->height;
+    int x, y;
+    if (!r->shown || r->shown->width != w || r->shown->height != h) {
+        ft_status st;
+        ft_image_destroy(r->shown);
+        r->shown = NULL;
+        st = ft_image_create(w, h, 3, &r->shown);
+        if (st != FT_OK) {
+            ft__set_detail(detail, cap, st == FT_ERR_NOMEM
+                                            ? "out of memory for a %d x %d frame"
+                                            : "cannot hold a %d x %d frame",
+                           w, h);
+            return st;
+        }
+    }
+    for (y = 0; y < s->height; y++) {
+        const uint8_t *src = s->data + (size_t)y * s->stride;
+        for (x = 0; x < s->width; x++, src += 3) {
+            int X = r->transpose ? y : x, Y = r->transpose ? x : y;
+            uint8_t *d;
+            if (r->xneg)
+                X = w - 1 - X;
+            if (r->yneg)
+                Y = h - 1 - Y;
+            d = r->shown->data + (size_t)Y * r->shown->stride + (size_t)X * 3;
+            d[0] = src[0];
+            d[1] = src[1];
+            d[2] = src[2];
+        }
+    }
+    return FT_OK;
+}
+
+/* The decoder refused a packet or a frame (err, not EAGAIN): a camera's
+ * damaged frame is left out and counted (FT_OK); so, for now, is a file's
+ * once the decoder took a packet before it (r->bad keeps the first error:
+ * the end of a truncated file when no video packet follows, else
+ * ft__avm_video_read fails with it); before that the file is corrupt
+ * (FT_ERR_CORRUPT, detail set). */
 static ft_status ft__decode_error(ft_video_reader *r, int err, char *detail, size_t cap)
 {
-    if (!r->camera) {
-        ft__av_detail(detail, cap, "cannot decode the video", err);
+    if (r->camera) {
+        r->skipped++;
+        return FT_OK;
+    }
+    if (r->nread > 0 || r->nsent > 0) {
+        if (!r->bad)
+            r->bad = err;
+        return FT_OK;
+    }
+    ft__av_detail(detail, cap, "cannot decode the video", err);
+    return FT_ERR_CORRUPT;
+}
+
+/* The end of a file's frames: FT_OK (no frame), unless a decode error
+ * came before any frame did. */
+static ft_status ft__video_end(ft_video_reader *r, char *detail, size_t cap)
+{
+    if (r->bad && r->nread == 0) {
+        ft__av_detail(detail, cap, "cannot decode the video", r->bad);
         return FT_ERR_CORRUPT;
     }
-    r->skipped++;
     return FT_OK;
 }
 
@@ -389,24 +515,29 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
             }
             if (r->nread > 0 && !(tt > r->t_last))
                 tt = r->t_last + 0.5 / r->fps;  /* keep the order */
-            st = ft__to_rgb(r);
+            st = ft__to_rgb(r, detail, cap);
             av_frame_unref(r->fr);
-            if (st != FT_OK) {
-                ft__set_detail(detail, cap, "cannot convert a frame");
+            if (st == FT_OK && (r->transpose || r->xneg || r->yneg))
+                st = ft__orient(r, detail, cap);
+            if (st != FT_OK)
                 return st;
-            }
             r->t_last = tt;
             r->nread++;
-            *frame = r->img;
+            *frame = r->transpose || r->xneg || r->yneg ? r->shown : r->img;
             *t = tt;
             return FT_OK;
         }
         if (err == AVERROR_EOF)
-            return FT_OK;
-        if (err != AVERROR(EAGAIN) && ft__decode_error(r, err, detail, cap) != FT_OK)
-            return FT_ERR_CORRUPT;
+            return ft__video_end(r, detail, cap);
+        if (err != AVERROR(EAGAIN)) {
+            if (ft__decode_error(r, err, detail, cap) != FT_OK)
+                return FT_ERR_CORRUPT;
+            /* draining after the end: the frames still in the decoder */
+            if (r->eof_sent && ++r->drain_errors < 64)
+                continue;
+        }
         if (r->eof_sent)
-            return FT_OK;
+            return ft__video_end(r, detail, cap);
         err = av_read_frame(r->fc, r->pkt);
         if (r->camera && err == AVERROR(EAGAIN)) {
             /* no frame yet: wait a few ms (a camera sends one every 8-200) */
@@ -423,7 +554,9 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
                           r->nread > 0 ? "the camera stopped" : "cannot read the camera", err);
             return FT_ERR_IO;
         }
-        if (err == AVERROR_EOF || (err < 0 && r->nread > 0 && err != AVERROR(EAGAIN))) {
+        /* a read error after data: the end of a truncated file */
+        if (err == AVERROR_EOF ||
+            (err < 0 && (r->nread > 0 || r->nsent > 0) && err != AVERROR(EAGAIN))) {
             r->eof_sent = 1;
             avcodec_send_packet(r->cc, NULL);
             continue;
@@ -440,10 +573,17 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
             av_packet_unref(r->pkt);
             r->skipped++;
         } else if (r->pkt->stream_index == r->vs) {
+            if (r->bad) {
+                /* the damage was not the file's end */
+                av_packet_unref(r->pkt);
+                ft__av_detail(detail, cap, "cannot decode the video", r->bad);
+                return FT_ERR_CORRUPT;
+            }
             err = avcodec_send_packet(r->cc, r->pkt);
             av_packet_unref(r->pkt);
-            if (err < 0 && err != AVERROR(EAGAIN) &&
-                ft__decode_error(r, err, detail, cap) != FT_OK)
+            if (err == 0)
+                r->nsent++;
+            else if (err != AVERROR(EAGAIN) && ft__decode_error(r, err, detail, cap) != FT_OK)
                 return FT_ERR_CORRUPT;
         } else {
             av_packet_unref(r->pkt);
@@ -455,29 +595,94 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
 /* Audio track                                                          */
 /* ------------------------------------------------------------------ */
 
-static ft_status ft__append(ft_audio *a, size_t *capf, const float *src, int n)
+/* The audio collected so far, on the video's timeline: frame 0 is the
+ * video's first frame (or, without a video stream, the audio's own first
+ * sample). */
+typedef struct {
+    ft_audio *a;
+    size_t capf;              /* frames allocated */
+    size_t lim;               /* frames kept at most */
+    int cut;                  /* reaching lim ends the audio (a maximum was
+                                 asked for); without, it is too long */
+    int full;                 /* lim reached (cut) */
+    int64_t tl;               /* timeline frame of the next sample given */
+} ft__abuf;
+
+/* Room for a->frames + n frames (n <= lim - frames). */
+static ft_status ft__ab_room(ft__abuf *b, size_t n)
 {
-    size_t need = a->frames + (size_t)n;
-    if (need > (size_t)600 * (size_t)a->sample_rate)
-        return FT_ERR_TOO_LARGE;
-    if (need > *capf) {
-        size_t nc = *capf ? *capf * 2 : 65536;
+    ft_audio *a = b->a;
+    size_t need = a->frames + n;
+    if (need > b->capf) {
+        size_t nc = b->capf ? b->capf * 2 : 65536, bytes;
         float *p;
         while (nc < need)
             nc *= 2;
-        p = ft__realloc(a->samples, nc * (size_t)a->channels * sizeof *p);
-        if (!p)
+        if (nc > b->lim)
+            nc = b->lim;
+        if (!ft__mul_size(nc, (size_t)a->channels * sizeof *p, &bytes) ||
+            !(p = ft__realloc(a->samples, bytes)))
             return FT_ERR_NOMEM;
         a->samples = p;
-        *capf = nc;
+        b->capf = nc;
     }
-    memcpy(a->samples + a->frames * (size_t)a->channels, src,
-           (size_t)n * (size_t)a->channels * sizeof *src);
-    a->frames = need;
     return FT_OK;
 }
 
-ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size_t cap)
+/* Append n frames (src NULL: silence) at the timeline's b->tl: the part
+ * before frame 0 is dropped, a gap after the last frame is filled with
+ * silence. */
+static ft_status ft__ab_put(ft__abuf *b, const float *src, size_t n)
+{
+    ft_audio *a = b->a;
+    size_t ch = (size_t)a->channels;
+    ft_status st;
+    if (b->full)
+        return FT_OK;
+    if (b->tl < 0) {
+        size_t drop = (uint64_t)-b->tl < n ? (size_t)-b->tl : n;
+        b->tl += (int64_t)drop;
+        n -= drop;
+        if (src)
+            src += drop * ch;
+    }
+    while (n > 0 || b->tl > (int64_t)a->frames) {
+        /* the gap first, then the samples */
+        int gap = b->tl > (int64_t)a->frames;
+        size_t m = gap ? (size_t)(b->tl - (int64_t)a->frames) : n;
+        if (m > b->lim - a->frames) {
+            if (!b->cut)
+                return FT_ERR_TOO_LARGE;
+            m = b->lim - a->frames;
+            b->full = 1;
+        }
+        st = ft__ab_room(b, m);
+        if (st != FT_OK)
+            return st;
+        if (gap || !src)
+            memset(a->samples + a->frames * ch, 0, m * ch * sizeof *a->samples);
+        else
+            memcpy(a->samples + a->frames * ch, src, m * ch * sizeof *src);
+        a->frames += m;
+        if (!gap) {
+            b->tl += (int64_t)m;
+            n -= m;
+            if (src)
+                src += m * ch;
+        }
+        if (b->full)
+            return FT_OK;
+    }
+    return FT_OK;
+}
+
+/* A gap in the audio's timestamps is filled with silence from this long
+ * on (shorter ones are the rounding of timestamps, e.g. to milliseconds
+ * in Matroska): the samples stay within it of their time. */
+#define FT__AUDIO_GAP_S 0.02
+
+static ft_status ft__read_audio(const char *path, double max_s, ft_audio *out, char *detail,
+                                size_t cap)
 {
     AVFormatContext *fc = NULL;
     AVCodecContext *cc = NULL;
@@ -486,16 +691,21 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
     AVPacket *pkt = NULL;
     AVFrame *fr = NULL;
     AVChannelLayout outl;
+    AVRational atb;
     float *tmp = NULL;
-    int tmpcap = 0, as, err, eof = 0, och;
-    size_t capf = 0;
+    int tmpcap = 0, as, vs, err, eof = 0, och, rate, started = 0, have_ref = 0, bad = 0;
+    long ngood = 0;
+    double ref = 0.0, keep_s;
+    ft__abuf b;
     ft_status st = FT_OK;
 
     if (detail && cap)
         detail[0] = '\0';
-    if (!path || !out)
+    if (!path || !out || !(max_s >= 0.0))
         return FT_ERR_INVALID_ARG;
     memset(out, 0, sizeof *out);
+    memset(&b, 0, sizeof b);
+    b.a = out;
     pthread_once(&ft__dec_once, ft__dec_init);
     err = avformat_open_input(&fc, path, NULL, NULL);
     if (err < 0) {
@@ -510,6 +720,16 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
     as = av_find_best_stream(fc, AVMEDIA_TYPE_AUDIO, -1, -1, &codec, 0);
     if (as < 0 || !codec)
         goto done; /* no audio: out->frames 0 */
+    atb = fc->streams[as]->time_base;
+    /* the video's first frame is the timeline's 0 (ft__avm_video_read
+     * times frames from it); the stream the video reader picks, not a
+     * cover picture */
+    vs = av_find_best_stream(fc, AVMEDIA_TYPE_VIDEO, -1, -1, NULL, 0);
+    if (vs >= 0 && !(fc->streams[vs]->disposition & AV_DISPOSITION_ATTACHED_PIC) &&
+        fc->streams[vs]->start_time != AV_NOPTS_VALUE) {
+        ref = fc->streams[vs]->start_time * av_q2d(fc->streams[vs]->time_base);
+        have_ref = 1;
+    }
     cc = avcodec_alloc_context3(codec);
     pkt = av_packet_alloc();
     fr = av_frame_alloc();
@@ -523,11 +743,17 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
         st = FT_ERR_UNSUPPORTED;
         goto done;
     }
+    if (cc->sample_rate < 1) {
+        ft__set_detail(detail, cap, "the audio stream has no sample rate");
+        st = FT_ERR_FORMAT;
+        goto done;
+    }
     och = cc->ch_layout.nb_channels >= 2 ? 2 : 1;
+    rate = ft__audio_rate_for(cc->sample_rate);
     av_channel_layout_default(&outl, och);
     if (cc->ch_layout.order == AV_CHANNEL_ORDER_UNSPEC)
         av_channel_layout_default(&cc->ch_layout, cc->ch_layout.nb_channels);
-    if (swr_alloc_set_opts2(&swr, &outl, AV_SAMPLE_FMT_FLT, cc->sample_rate, &cc->ch_layout,
+    if (swr_alloc_set_opts2(&swr, &outl, AV_SAMPLE_FMT_FLT, rate, &cc->ch_layout,
                             cc->sample_fmt, cc->sample_rate, 0, NULL) < 0 ||
         swr_init(swr) < 0) {
         ft__set_detail(detail, cap, "cannot convert the audio samples");
@@ -535,11 +761,33 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
         goto done;
     }
     out->channels = och;
-    out->sample_rate = cc->sample_rate;
-    while (st == FT_OK) {
+    out->sample_rate = rate;
+    keep_s = max_s > 0.0 && max_s < FT__AUDIO_MAX_S ? max_s : FT__AUDIO_MAX_S;
+    b.lim = (size_t)ceil(keep_s * rate);
+    b.cut = max_s > 0.0;
+    while (st == FT_OK && !b.full) {
         err = avcodec_receive_frame(cc, fr);
         if (err == 0) {
+            int64_t pts = fr->best_effort_timestamp;
             int n = swr_get_out_samples(swr, fr->nb_samples);
+            ngood++;
+            if (pts != AV_NOPTS_VALUE) {
+                /* where this frame's first sample belongs on the timeline,
+                 * against where it would come out (after the resampler's
+                 * delay) */
+                double ts = pts * av_q2d(atb);
+                int64_t delay = swr_get_delay(swr, rate), want;
+                if (!have_ref) {
+                    ref = ts - (started ? (double)(b.tl + delay) / rate : 0.0);
+                    have_ref = 1;
+                }
+                want = llround((ts - ref) * rate);
+                if (!started)
+                    b.tl = want;
+                else if (want - (b.tl + delay) > llround(FT__AUDIO_GAP_S * rate))
+                    b.tl = want - delay;
+            }
+            started = 1;
             if (n > tmpcap) {
                 float *p = ft__realloc(tmp, (size_t)n * (size_t)och * sizeof *p);
                 if (!p) {
@@ -556,15 +804,21 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
             }
             av_frame_unref(fr);
             if (n > 0)
-                st = ft__append(out, &capf, tmp, n);
+                st = ft__ab_put(&b, tmp, (size_t)n);
             continue;
         }
         if (err == AVERROR_EOF)
             break;
         if (err != AVERROR(EAGAIN)) {
-            ft__set_detail(detail, cap, "cannot decode the audio");
-            st = FT_ERR_CORRUPT;
-            break;
+            /* after good data: the end of a truncated file, unless another
+             * audio packet follows */
+            if (ngood == 0) {
+                ft__av_detail(detail, cap, "cannot decode the audio", err);
+                st = FT_ERR_CORRUPT;
+                break;
+            }
+            if (!bad)
+                bad = err;
         }
         if (eof)
             break;
@@ -574,12 +828,38 @@ ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size
             avcodec_send_packet(cc, NULL);
             continue;
         }
-        if (pkt->stream_index == as)
-            avcodec_send_packet(cc, pkt);
+        if (pkt->stream_index == as) {
+            if (bad) {
+                av_packet_unref(pkt);
+                ft__av_detail(detail, cap, "cannot decode the audio", bad);
+                st = FT_ERR_CORRUPT;
+                break;
+            }
+            err = avcodec_send_packet(cc, pkt);
+            if (err < 0 && err != AVERROR(EAGAIN)) {
+                if (ngood == 0) {
+                    av_packet_unref(pkt);
+                    ft__av_detail(detail, cap, "cannot decode the audio", err);
+                    st = FT_ERR_CORRUPT;
+                    break;
+                }
+                bad = err;
+            }
+        }
         av_packet_unref(pkt);
     }
+    /* what the resampler still holds */
+    while (st == FT_OK && !b.full && tmp) {
+        uint8_t *o[1] = {(uint8_t *)tmp};
+        int n = swr_convert(swr, o, tmpcap, NULL, 0);
+        if (n <= 0)
+            break;
+        st = ft__ab_put(&b, tmp, (size_t)n);
+    }
     if (st == FT_ERR_TOO_LARGE)
-        ft__set_detail(detail, cap, "audio longer than 600 s");
+        ft__set_detail(detail, cap, "audio longer than %d s", FT__AUDIO_MAX_S);
+    else if (st == FT_ERR_NOMEM)
+        ft__set_detail(detail, cap, "out of memory for the audio track");
 done:
     ft__free(tmp);
     swr_free(&swr);
@@ -591,4 +871,15 @@ done:
     if (st != FT_OK)
         ft_audio_free(out);
     return st;
+}
+
+ft_status ft__avm_read_audio(const char *path, ft_audio *out, char *detail, size_t cap)
+{
+    return ft__read_audio(path, 0.0, out, detail, cap);
+}
+
+ft_status ft__avm_read_audio_max(const char *path, double max_s, ft_audio *out, char *detail,
+                                 size_t cap)
+{
+    return ft__read_audio(path, max_s, out, detail, cap);
 }

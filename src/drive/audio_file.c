@@ -4,9 +4,8 @@
 
 #include "../core/ft_internal.h"
 #include "facetoon/driver.h"
+#include "drive/audio_rate.h"
 #include "drive/sndfile_api.h"
-
-#define FT__AUDIO_MAX_S 600
 
 static ft_status ft__audio_load_d(const char *path, ft_audio *out, char *detail, size_t cap)
 {
@@ -43,10 +42,15 @@ static ft_status ft__audio_load_d(const char *path, ft_audio *out, char *detail,
         ft__set_detail(detail, cap, "no samples");
         return FT_ERR_EMPTY;
     }
-    if (info.frames > (sf_count_t)FT__AUDIO_MAX_S * info.samplerate || info.channels > 16) {
+    if (info.frames > (sf_count_t)FT__AUDIO_MAX_S * info.samplerate) {
         sf_close(sf);
-        ft__set_detail(detail, cap, "longer than %d s or more than 16 channels",
-                       FT__AUDIO_MAX_S);
+        ft__set_detail(detail, cap, "%.0f s long: at most %d s",
+                       (double)info.frames / info.samplerate, FT__AUDIO_MAX_S);
+        return FT_ERR_TOO_LARGE;
+    }
+    if (info.channels > 16) {
+        sf_close(sf);
+        ft__set_detail(detail, cap, "%d channels: at most 16", info.channels);
         return FT_ERR_TOO_LARGE;
     }
     if (!ft__mul_size((size_t)info.frames, (size_t)info.channels, &total) ||
@@ -65,6 +69,25 @@ static ft_status ft__audio_load_d(const char *path, ft_audio *out, char *detail,
     out->frames = (size_t)got;
     out->channels = info.channels;
     out->sample_rate = info.samplerate;
+    if (ft__audio_rate_for(info.samplerate) != info.samplerate) {
+        /* a rate the lip-sync or the video writers' audio cannot take */
+        int rate = ft__audio_rate_for(info.samplerate);
+        float *rs = NULL;
+        size_t n = 0;
+        ft_status st = ft__audio_resample(buf, out->frames, info.channels, info.samplerate,
+                                          rate, &rs, &n);
+        if (st != FT_OK) {
+            ft_audio_free(out);
+            ft__set_detail(detail, cap, "%s resampling %d Hz to %d Hz",
+                           st == FT_ERR_NOMEM ? "out of memory" : "failed", info.samplerate,
+                           rate);
+            return st;
+        }
+        ft__free(buf);
+        out->samples = rs;
+        out->frames = n;
+        out->sample_rate = rate;
+    }
     return FT_OK;
 }
 
