@@ -18,7 +18,9 @@ static int ft__load_audio(const char *path, ft_audio *a)
     ft_status st = ft_audio_load(path, a);
     if (st != FT_OK)
         snprintf(detail, sizeof detail, "%s", ft_last_error());
-    if (st == FT_ERR_FORMAT) {
+    /* not a sound file libsndfile reads, or a sample rate it is not given
+     * at (FFmpeg resamples it) */
+    if (st == FT_ERR_FORMAT || st == FT_ERR_UNSUPPORTED) {
         st = ft_av_read_audio(path, a);
         if (st == FT_OK && a->frames == 0) {
             ft_audio_free(a);

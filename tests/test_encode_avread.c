@@ -638,18 +638,22 @@ static void test_audio_rates(void **state)
 {
     char low[600], high[600];
     ft_audio a;
-    int pass;
     (void)state;
     snprintf(low, sizeof low, "%s/4k.wav", ft_test_tmpdir());
     snprintf(high, sizeof high, "%s/384k.wav", ft_test_tmpdir());
     write_wav16(low, 4000, 1.0, tone500);
     write_wav16(high, 384000, 1.0, tone1k_150k);
-    /* both loaders: libsndfile's (ft_audio_load) and FFmpeg's */
-    for (pass = 0; pass < 2; pass++) {
-        const char *who = pass ? "ft_av_read_audio" : "ft_audio_load";
+    /* libsndfile's loader refuses the rates, saying so; FFmpeg's resamples
+     * them (libswresample), and `animate --audio` falls back to it */
+    assert_int_equal(ft_audio_load(low, &a), FT_ERR_UNSUPPORTED);
+    assert_string_equal(ft_last_error(), "sampled at 4000 Hz: 8000..192000 Hz are read here");
+    assert_int_equal(ft_audio_load(high, &a), FT_ERR_UNSUPPORTED);
+    assert_non_null(strstr(ft_last_error(), "384000 Hz"));
+    {
+        const char *who = "ft_av_read_audio";
         ft_lipsync *ls = NULL;
         double e;
-        assert_int_equal(pass ? ft_av_read_audio(low, &a) : ft_audio_load(low, &a), FT_OK);
+        assert_int_equal(ft_av_read_audio(low, &a), FT_OK);
         e = rms_error(&a, tone500);
         printf("%s: 4000 Hz -> %d Hz, %zu frames, error %.5f\n", who, a.sample_rate, a.frames,
                e);
@@ -671,7 +675,7 @@ static void test_audio_rates(void **state)
             ft_anim_writer_destroy(w);
         }
         ft_audio_free(&a);
-        assert_int_equal(pass ? ft_av_read_audio(high, &a) : ft_audio_load(high, &a), FT_OK);
+        assert_int_equal(ft_av_read_audio(high, &a), FT_OK);
         e = rms_error(&a, tone1k);
         printf("%s: 384000 Hz -> %d Hz, %zu frames, error %.5f\n", who, a.sample_rate, a.frames,
                e);

@@ -366,14 +366,13 @@ typedef struct ft_audio {
 } ft_audio;
 
 /* Read a sound file with libsndfile (WAV, FLAC, Ogg, ...) into *out (free
- * with ft_audio_free), at the file's sample rate when it is 8000..192000 Hz,
- * which both ft_lipsync_create and ft_anim_writer_set_audio take; a rate
- * below is resampled to 8000 Hz, one above to 48000 Hz (a windowed-sinc
- * filter: what the new rate cannot hold is removed, not folded back).
- * Errors: FT_ERR_IO (cannot open), FT_ERR_FORMAT (not a sound file),
- * FT_ERR_EMPTY (no samples), FT_ERR_TOO_LARGE (over 600 s, or over 16
- * channels: the message says which), FT_ERR_NOMEM; ft_last_error() says
- * more. */
+ * with ft_audio_free), at the file's sample rate, which must be
+ * 8000..192000 Hz (what both ft_lipsync_create and ft_anim_writer_set_audio
+ * take; `facetoon animate --audio` reads other rates through FFmpeg, which
+ * resamples them). Errors: FT_ERR_IO (cannot open), FT_ERR_FORMAT (not a
+ * sound file), FT_ERR_EMPTY (no samples), FT_ERR_TOO_LARGE (over 600 s, or
+ * over 16 channels: the message says which), FT_ERR_UNSUPPORTED (a sample
+ * rate outside 8000..192000 Hz), FT_ERR_NOMEM; ft_last_error() says more. */
 FT_API FT_NODISCARD ft_status ft_audio_load(const char *path, ft_audio *out);
 FT_API void ft_audio_free(ft_audio *a);
 /* Mix down to mono into a new buffer (*mono, malloc'ed: free()). */

@@ -53,6 +53,14 @@ static ft_status ft__audio_load_d(const char *path, ft_audio *out, char *detail,
         ft__set_detail(detail, cap, "%d channels: at most 16", info.channels);
         return FT_ERR_TOO_LARGE;
     }
+    if (ft__audio_rate_for(info.samplerate) != info.samplerate) {
+        /* a rate the lip-sync or the video writers' audio cannot take; the
+         * video module's reader resamples it (libswresample) */
+        sf_close(sf);
+        ft__set_detail(detail, cap, "sampled at %d Hz: %d..%d Hz are read here",
+                       info.samplerate, FT__AUDIO_RATE_MIN, FT__AUDIO_RATE_MAX);
+        return FT_ERR_UNSUPPORTED;
+    }
     if (!ft__mul_size((size_t)info.frames, (size_t)info.channels, &total) ||
         !(buf = ft__alloc_array(total, sizeof(float)))) {
         sf_close(sf);
@@ -69,25 +77,6 @@ static ft_status ft__audio_load_d(const char *path, ft_audio *out, char *detail,
     out->frames = (size_t)got;
     out->channels = info.channels;
     out->sample_rate = info.samplerate;
-    if (ft__audio_rate_for(info.samplerate) != info.samplerate) {
-        /* a rate the lip-sync or the video writers' audio cannot take */
-        int rate = ft__audio_rate_for(info.samplerate);
-        float *rs = NULL;
-        size_t n = 0;
-        ft_status st = ft__audio_resample(buf, out->frames, info.channels, info.samplerate,
-                                          rate, &rs, &n);
-        if (st != FT_OK) {
-            ft_audio_free(out);
-            ft__set_detail(detail, cap, "%s resampling %d Hz to %d Hz",
-                           st == FT_ERR_NOMEM ? "out of memory" : "failed", info.samplerate,
-                           rate);
-            return st;
-        }
-        ft__free(buf);
-        out->samples = rs;
-        out->frames = n;
-        out->sample_rate = rate;
-    }
     return FT_OK;
 }
 
