@@ -36,9 +36,11 @@ static uint8_t *g_png;
 static size_t g_png_len;
 static atomic_int g_errors;
 
-static long ft__rss_kb(pid_t pid)
+/* A "Vm...:" line of the server's /proc status, KB (-1 when unread). */
+static long ft__status_kb(pid_t pid, const char *field)
 {
     char path[64], line[256];
+    size_t n = strlen(field);
     long kb = -1;
     FILE *f;
     snprintf(path, sizeof path, "/proc/%d/status", (int)pid);
@@ -46,10 +48,20 @@ static long ft__rss_kb(pid_t pid)
     if (!f)
         return -1;
     while (fgets(line, sizeof line, f))
-        if (strncmp(line, "VmRSS:", 6) == 0)
-            kb = strtol(line + 6, NULL, 10);
+        if (strncmp(line, field, n) == 0)
+            kb = strtol(line + n, NULL, 10);
     fclose(f);
     return kb;
+}
+
+static long ft__rss_kb(pid_t pid)
+{
+    return ft__status_kb(pid, "VmRSS:");
+}
+
+static long ft__hwm_kb(pid_t pid)
+{
+    return ft__status_kb(pid, "VmHWM:");
 }
 
 /* CPU time (user + system) the server has used, ms. */
@@ -428,22 +440,6 @@ static int ft__load(void)
     }
     free(all);
     return atomic_load(&g_errors) == 0 && rss1 <= rss0 * 11 / 10 ? 0 : 1;
-}
-
-static long ft__hwm_kb(pid_t pid)
-{
-    char path[64], line[256];
-    long kb = -1;
-    FILE *f;
-    snprintf(path, sizeof path, "/proc/%d/status", (int)pid);
-    f = fopen(path, "r");
-    if (!f)
-        return -1;
-    while (fgets(line, sizeof line, f))
-        if (strncmp(line, "VmHWM:", 6) == 0)
-            kb = strtol(line + 6, NULL, 10);
-    fclose(f);
-    return kb;
 }
 
 typedef struct ft__big_up {

@@ -26,6 +26,7 @@
 #include <pthread.h>
 
 #include "ft_test.h"
+#include "ft_test_png.h"
 #include "facetoon/expr.h"
 #include "shape/shape_internal.h" /* ft__shape_model_encode_version */
 #include "ft_test_model.h"
@@ -537,28 +538,6 @@ static void test_huge_header_no_big_alloc(void **state)
 }
 
 /* ---- a PNG of text chunks ----------------------------------------------- */
-
-typedef struct {
-    uint8_t *buf;
-    size_t len, cap;
-} membuf;
-
-static void mb_write(png_structp png, png_bytep d, png_size_t n)
-{
-    membuf *m = png_get_io_ptr(png);
-    if (m->len + n > m->cap) {
-        m->cap = (m->len + n) * 2;
-        m->buf = realloc(m->buf, m->cap);
-        assert_non_null(m->buf);
-    }
-    memcpy(m->buf + m->len, d, n);
-    m->len += n;
-}
-
-static void mb_flush(png_structp png)
-{
-    (void)png;
-}
 
 /* img (grey) as a PNG with `before` zTXt chunks before its pixels and
  * `after` behind them, each of `text_len` bytes of text (some KB once

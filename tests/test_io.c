@@ -5,25 +5,9 @@
 #include <libexif/exif-data.h>
 
 #include "ft_test.h"
+#include "ft_test_png.h"
 
 /* ---- helpers ------------------------------------------------------------ */
-
-typedef struct {
-    uint8_t *buf;
-    size_t len, cap;
-} membuf;
-
-static void mb_write(png_structp png, png_bytep d, png_size_t n)
-{
-    membuf *m = png_get_io_ptr(png);
-    if (m->len + n > m->cap) {
-        m->cap = (m->len + n) * 2;
-        m->buf = realloc(m->buf, m->cap);
-    }
-    memcpy(m->buf + m->len, d, n);
-    m->len += n;
-}
-static void mb_flush(png_structp png) { (void)png; }
 
 /* Write a w x h PNG of the given libpng colour type / bit depth with a
  * deterministic pattern; sample value v(x,y) = (x*7 + y*13) & 0xFF. */
