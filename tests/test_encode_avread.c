@@ -33,9 +33,10 @@ static ft_image *upright(void)
             int right = x >= 32, low = y >= 24;
             static const uint8_t col[4][3] = {
                 {220, 30, 30}, {30, 200, 40}, {40, 50, 210}, {235, 235, 235}};
+            static const uint8_t dark[3] = {10, 10, 10};
             const uint8_t *c = col[low * 2 + right];
             if (x >= 4 && x < 12 && y >= 4 && y < 12)
-                c = (const uint8_t[3]){10, 10, 10};
+                c = dark;
             p[0] = c[0];
             p[1] = c[1];
             p[2] = c[2];
