@@ -215,6 +215,36 @@ static void test_other_outputs_are_not_inputs(void **state)
     }
 }
 
+/* Started with stdout closed, `-o -` fails (EBADF) for every format: the
+ * scratch file an MP4 is assembled in must not become fd 1, where the
+ * final copy to "stdout" went into the scratch file itself (exit 0, the
+ * clip lost). */
+static void test_closed_stdout(void **state)
+{
+    static const char *const fmts[] = {"mp4", "webm", "gif", "webp"};
+    size_t i;
+    (void)state;
+    for (i = 0; i < sizeof fmts / sizeof fmts[0]; i++) {
+        int status = 0;
+        pid_t pid = fork();
+        assert_true(pid >= 0);
+        if (pid == 0) {
+            int null = open("/dev/null", O_WRONLY);
+            dup2(null, 2);
+            close(1);
+            execl(FT_CLI, FT_CLI, "animate", g_photo, "-o", "-", "--format", fmts[i],
+                  "--duration", "0.2", "--size", "128", "-q", (char *)NULL);
+            _exit(127);
+        }
+        waitpid(pid, &status, 0);
+        printf("  -o - --format %s, stdout closed: exit %d\n", fmts[i],
+               WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+        assert_true(WIFEXITED(status));
+        assert_int_equal(WEXITSTATUS(status), 1);
+    }
+    assert_int_equal(ft_test_temps_left(), 0);
+}
+
 static void *drain(void *arg)
 {
     static long total;
@@ -462,6 +492,7 @@ int main(void)
         cmocka_unit_test(test_output_is_input),
         cmocka_unit_test(test_other_outputs_are_not_inputs),
         cmocka_unit_test(test_device_and_fifo),
+        cmocka_unit_test(test_closed_stdout),
         cmocka_unit_test(test_signal_removes_temporaries),
         cmocka_unit_test(test_umask_and_long_name),
         cmocka_unit_test(test_memory_limits_one_line),

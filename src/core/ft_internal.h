@@ -66,6 +66,12 @@ unsigned ft__error_seq(void);
 ft_status ft__fail_new(ft_status st, unsigned seq);
 void ft__error_clear(void);
 
+/* fd itself, or, when it is 0, 1 or 2 (a program started with a standard
+ * stream closed), a copy of it from 3 up with fd closed (-1 and errno when
+ * that fails): a file the library opens must not become the program's
+ * stdout or stderr, where its own output (or a '-o -' copy) would land. */
+int ft__fd_above_std(int fd);
+
 /* An 8-bit colour value c under alpha a, composited onto white: what a
  * viewer shows of a transparent pixel on a white page. */
 static inline uint8_t ft__over_white(unsigned c, unsigned a)

@@ -194,7 +194,7 @@ static ft_status ft__png_write_frame(ft_anim_writer *w, int i, const uint8_t *p,
     sprintf(file, "%s/frame_%05d.png", dir, i);
     /* recorded before the file exists: a signal then removes it too */
     ft_output_set_frames(w->out, i + 1);
-    fd = open(file, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    fd = ft__fd_above_std(open(file, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666));
     if (fd >= 0) {
         size_t left = len;
         st = FT_OK;

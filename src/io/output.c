@@ -248,6 +248,10 @@ static int ft__make_temp(const char *dir, int folder, char **tmpp, int *fdp)
             }
         } else {
             int fd = open(t, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+            if (fd >= 0 && (fd = ft__fd_above_std(fd)) < 0) {
+                unlink(t);
+                break;
+            }
             if (fd >= 0) {
                 *fdp = fd;
                 *tmpp = t;
@@ -322,7 +326,7 @@ static ft_status ft__output_open_d(const char *path, ft_output_kind kind,
         } else if (S_ISREG(sb.st_mode)) {
             o->replace = 1;
         } else if (S_ISCHR(sb.st_mode) || S_ISFIFO(sb.st_mode)) {
-            int fd = open(o->path, O_WRONLY | O_CLOEXEC | O_NOCTTY);
+            int fd = ft__fd_above_std(open(o->path, O_WRONLY | O_CLOEXEC | O_NOCTTY));
             if (fd < 0) {
                 ft__detail(detail, cap, "cannot open %s: %s", o->path,
                            strerror(errno));
