@@ -11,6 +11,7 @@
 
 #include "batch.h"
 #include "cli.h"
+#include "safety.h"
 #include "facetoon/encode.h"
 #include "progress.h"
 
@@ -241,6 +242,11 @@ int ft_batch_output_paths(const char *const *inputs, int n, const char *outdir,
                          b, k, ext, *ext ? "" : "/");
             for (j = 0; j < i; j++)
                 if (strcmp(outs[j], p) == 0)
+                    clash = 1;
+            /* nor any photo of the batch (a PNG named a.gif is read by
+             * its content): that name is skipped, the next one taken */
+            for (j = 0; j < n && !clash; j++)
+                if (strcmp(inputs[j], "-") != 0 && ft_cli_same_file(p, inputs[j]))
                     clash = 1;
             if (!clash) {
                 outs[i] = p;

@@ -37,27 +37,24 @@ void ft_cli_install_signal_cleanup(void)
     }
 }
 
-/* 1 when a and b name the same file: the same device and inode when both
- * exist; when one does not exist yet, the same folder (device + inode) and
- * the same last component. */
-static int ft__same_file(const char *a, const char *b)
+/* 1 when out names a folder (a frame folder: its path ends in '/' or it
+ * is one) and file lies directly in it: writing the frames would replace
+ * the folder's files. */
+static int ft__inside_folder(const char *out, const char *file)
 {
-    struct stat sa, sb;
-    int ea = stat(a, &sa) == 0, eb = stat(b, &sb) == 0;
-    if (ea && eb)
-        return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
-    if (ea != eb)
+    struct stat so, sp;
+    size_t n = strlen(out);
+    const char *slash = strrchr(file, '/');
+    char parent[4096];
+    if (n == 0 || (stat(out, &so) != 0 && out[n - 1] != '/'))
         return 0;
-    {
-        const char *na = strrchr(a, '/'), *nb = strrchr(b, '/');
-        char da[4096], db[4096];
-        snprintf(da, sizeof da, "%.*s", na ? (int)(na - a) + 1 : 1, na ? a : ".");
-        snprintf(db, sizeof db, "%.*s", nb ? (int)(nb - b) + 1 : 1, nb ? b : ".");
-        na = na ? na + 1 : a;
-        nb = nb ? nb + 1 : b;
-        return strcmp(na, nb) == 0 && stat(da, &sa) == 0 && stat(db, &sb) == 0 &&
-               sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
-    }
+    if (out[n - 1] != '/' && !S_ISDIR(so.st_mode))
+        return 0;
+    if (stat(out, &so) != 0)   /* a folder not made yet holds nothing */
+        return 0;
+    snprintf(parent, sizeof parent, "%.*s", slash ? (int)(slash - file) + 1 : 1,
+             slash ? file : ".");
+    return stat(parent, &sp) == 0 && sp.st_dev == so.st_dev && sp.st_ino == so.st_ino;
 }
 
 int ft_cli_check_outputs(const char *cmd, const char *const *outs, int nout,
@@ -71,12 +68,16 @@ int ft_cli_check_outputs(const char *cmd, const char *const *outs, int nout,
         for (i = 0; i < n; i++) {
             if (!inputs[i] || strcmp(inputs[i], "-") == 0)
                 continue;
-            if (ft__same_file(out, inputs[i]))
+            if (ft_cli_same_file(out, inputs[i]))
                 return ft_cli_usage(cmd, "the output %s is the input %s: "
                                     "refusing to overwrite it", out, inputs[i]);
+            if (ft__inside_folder(out, inputs[i]))
+                return ft_cli_usage(cmd, "the input %s is in the output folder %s, "
+                                    "whose files the frames replace: refusing", inputs[i],
+                                    out);
         }
         for (i = 0; i < j; i++)
-            if (outs[i] && strcmp(outs[i], "-") != 0 && ft__same_file(out, outs[i]))
+            if (outs[i] && strcmp(outs[i], "-") != 0 && ft_cli_same_file(out, outs[i]))
                 return ft_cli_usage(cmd, "%s is given as two outputs: one would "
                                     "overwrite the other", out);
     }

@@ -13,6 +13,10 @@ void ft_cli_install_signal_cleanup(void);
  * killed runs next to out and return FT_EXIT_OK. */
 int ft_cli_check_output(const char *cmd, const char *out,
                         const char *const *inputs, int n);
+/* 1 when a and b name the same file: the same device and inode, or, for
+ * files not made yet, the same folder and name. */
+int ft_cli_same_file(const char *a, const char *b);
+
 /* The same for nout outputs (NULL entries skipped), which must also be
  * different files from each other (a file that does not exist yet counts
  * by its folder and name). */

@@ -201,6 +201,59 @@ static void test_other_outputs_are_not_inputs(void **state)
         assert_int_equal(after.st_ino, before.st_ino);
         assert_int_equal(after.st_mtime, before.st_mtime);
     }
+    /* a photo inside the frame folder that would be written */
+    {
+        char dir[600], inside[700], slash[700];
+        struct stat before, after;
+        ft_test_tmp_path(dir, sizeof dir, "frames-in");
+        mkdir(dir, 0755);
+        snprintf(inside, sizeof inside, "%s/frame_00000.png", dir);
+        snprintf(slash, sizeof slash, "%s/", dir);
+        {
+            ft_image *im = NULL;
+            assert_int_equal(ft_image_load(g_photo, NULL, &im), FT_OK);
+            assert_int_equal(ft_image_save_png(im, inside), FT_OK);
+            ft_image_destroy(im);
+        }
+        assert_int_equal(stat(inside, &before), 0);
+        {
+            const char *a[] = {"animate", inside, "-o", slash, "--duration", "0.2", "-q", NULL};
+            st = run(a, -1, err, sizeof err);
+        }
+        assert_int_equal(WEXITSTATUS(st), 2);
+        assert_non_null(strstr(err, "in the output folder"));
+        assert_int_equal(stat(inside, &after), 0);
+        assert_int_equal(after.st_mtime, before.st_mtime);
+        assert_int_equal(after.st_size, before.st_size);
+    }
+    /* a batch whose output name is another of its photos (a PNG named
+     * .gif): that name is skipped */
+    {
+        char dir[600], a_png[700], a_gif[700], next[700];
+        struct stat before, after;
+        ft_test_tmp_path(dir, sizeof dir, "batch-out");
+        mkdir(dir, 0755);
+        snprintf(a_gif, sizeof a_gif, "%s/in-photo.gif", dir);
+        snprintf(next, sizeof next, "%s/in-photo-2.gif", dir);
+        snprintf(a_png, sizeof a_png, "%s/", dir);
+        {
+            ft_image *im = NULL;
+            assert_int_equal(ft_image_load(g_photo, NULL, &im), FT_OK);
+            assert_int_equal(ft_image_save_png(im, a_gif), FT_OK);
+            ft_image_destroy(im);
+        }
+        assert_int_equal(stat(a_gif, &before), 0);
+        {
+            const char *a[] = {"animate", ph, a_gif, "-o", a_png, "--duration", "0.2",
+                               "--size", "128", "-q", NULL};
+            st = run(a, -1, err, sizeof err);
+        }
+        assert_int_equal(WEXITSTATUS(st), 0);
+        assert_int_equal(stat(a_gif, &after), 0);
+        assert_int_equal(after.st_mtime, before.st_mtime);
+        assert_int_equal(after.st_ino, before.st_ino);
+        assert_true(fsize(next) > 0);
+    }
     /* two outputs on one file that does not exist yet */
     {
         char both[600];
