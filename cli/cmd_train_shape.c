@@ -3,10 +3,15 @@
 #define _GNU_SOURCE
 #include <getopt.h>
 #include <stdio.h>
+#include <unistd.h>
+#include <sys/stat.h>
+#include <strings.h>
+#include <errno.h>
 #include <string.h>
 #include <time.h>
 
 #include "cli.h"
+#include "safety.h"
 
 static void ft__train_usage(FILE *f)
 {
@@ -85,6 +90,34 @@ static void ft__train_progress(void *user, int done, int total)
         fprintf(ft_cli_stderr(), "train-shape: %d/%d\n", done, total);
         *last = pct;
     }
+}
+
+/* Before the minutes of training: the model's file is none of the inputs,
+ * not a photo or .pts file of the training folder, not a folder, and its
+ * folder exists. */
+static int ft__check_model_output(const char *cmd, const char *outp, const char *data,
+                                  const char *from, const char *cascade)
+{
+    static const char *const ext[] = {".pts", ".png", ".jpg", ".jpeg", ".csv"};
+    const char *ins[] = {from, cascade}, *slash = strrchr(outp, '/');
+    char dir[4096];
+    struct stat so, sd;
+    size_t i, n = strlen(outp);
+    if (ft_cli_check_output(cmd, outp, ins, 2) != FT_EXIT_OK)
+        return FT_EXIT_USAGE;
+    if (n == 0 || outp[n - 1] == '/' || (stat(outp, &so) == 0 && S_ISDIR(so.st_mode)))
+        return ft_cli_usage(cmd, "-o must name the model's file, not a folder ('%s')", outp);
+    snprintf(dir, sizeof dir, "%.*s", slash ? (int)(slash - outp) + 1 : 1, slash ? outp : ".");
+    if (stat(dir, &so) != 0 || !S_ISDIR(so.st_mode))
+        return ft_cli_usage(cmd, "-o %s: no folder %s to write it in", outp, dir);
+    if (stat(data, &sd) == 0 && so.st_dev == sd.st_dev && so.st_ino == sd.st_ino)
+        for (i = 0; i < sizeof ext / sizeof ext[0]; i++) {
+            size_t m = strlen(ext[i]);
+            if (n > m && strcasecmp(outp + n - m, ext[i]) == 0)
+                return ft_cli_usage(cmd, "-o %s is a training file of %s: refusing to "
+                                    "overwrite it", outp, data);
+        }
+    return FT_EXIT_OK;
 }
 
 int ft_cmd_train_shape(int argc, char **argv)
@@ -254,13 +287,22 @@ int ft_cmd_train_shape(int argc, char **argv)
             break;
         case 'q': quiet = 1; break;
         case 'h': ft__train_usage(stdout); return FT_EXIT_OK;
-        default: return ft_cli_usage(cmd, "unknown option");
+        default: return ft_cli_bad_option(cmd, argv, optind, optopt);
         }
     }
     if (optind < argc)
         return ft_cli_usage(cmd, "unexpected argument '%s'", argv[optind]);
     if (!data || !outp)
         return ft_cli_usage(cmd, "--data DIR and -o MODEL are required");
+    if (ft__check_model_output(cmd, outp, data, from, to.detector_cascade) != FT_EXIT_OK)
+        return FT_EXIT_USAGE;
+    if (to.detector_cascade) {   /* the training would quietly do without it */
+        struct stat sc;
+        if (stat(to.detector_cascade, &sc) != 0 || access(to.detector_cascade, R_OK) != 0)
+            return ft_cli_fail(to.detector_cascade, "%s", strerror(errno));
+        if (!S_ISREG(sc.st_mode))
+            return ft_cli_fail(to.detector_cascade, "not a cascade file");
+    }
     if (!quiet) {
         to.progress = ft__train_progress;
         to.user = &last;

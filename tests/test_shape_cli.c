@@ -168,6 +168,30 @@ static void test_errors(void **state)
         assert_null(strchr(strchr(g_out, '\n') + 1, '\n'));
         snprintf(path, sizeof path, "%s/x.ftsm", dir);
         assert_int_equal(access(path, F_OK), -1);
+        /* the model's file, checked before any training: not a training
+         * file, not an input, not a folder, in a folder that exists */
+        assert_int_equal(run("'%s' train-shape --data '%s' -o '%s/a.pts'", FT_CLI, dir, dir), 2);
+        assert_non_null(strstr(g_out, "is a training file of"));
+        assert_int_equal(run("'%s' train-shape --data '%s' -o '%s/a.PNG'", FT_CLI, dir, dir), 2);
+        assert_int_equal(run("'%s' train-shape --data '%s' --components-from '%s/a.png' -o "
+                             "'%s/a.png'", FT_CLI, dir, dir, dir), 2);
+        assert_non_null(strstr(g_out, "is the input"));
+        assert_int_equal(run("'%s' train-shape --data '%s' -o '%s/'", FT_CLI, dir, dir), 2);
+        assert_non_null(strstr(g_out, "not a folder"));
+        assert_int_equal(run("'%s' train-shape --data '%s' -o /nonexistent/m.ftsm", FT_CLI,
+                             dir), 2);
+        assert_non_null(strstr(g_out, "no folder /nonexistent/"));
+        assert_int_equal(run("'%s' train-shape --data '%s' -o '%s/m.ftsm' --cascade '%s'",
+                             FT_CLI, dir, dir, dir), 1);
+        assert_non_null(strstr(g_out, "not a cascade file"));
+        assert_int_equal(run("'%s' train-shape --bogus", FT_CLI), 2);
+        assert_non_null(strstr(g_out, "'--bogus'"));
+        {   /* the .pts is as it was written */
+            struct stat sb;
+            snprintf(path, sizeof path, "%s/a.pts", dir);
+            assert_int_equal(stat(path, &sb), 0);
+            assert_int_equal(sb.st_size, (off_t)strlen("version: 1\nn_points: 68\n{\n1 2\n}\n"));
+        }
     }
     assert_int_equal(run("'%s' train-shape --help", FT_CLI), 0);
     assert_non_null(strstr(g_out, "--pts-origin N"));

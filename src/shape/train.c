@@ -796,9 +796,18 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
         }
     }
     memset(prior_acc, 0, sizeof prior_acc);
-    if (o.use_detector &&
-        ft_detector_load(o.detector_cascade, &det) != FT_OK)
-        det = NULL;
+    if (o.use_detector) {
+        st = ft_detector_load(o.detector_cascade, &det);
+        /* a cascade asked for by name must be there; without one given, a
+         * machine without opencv-data trains without the detector prior */
+        if (st != FT_OK && o.detector_cascade) {
+            ft__set_detail(detail, cap, "%s", ft_last_error()); /* names the file */
+            goto fail;
+        }
+        if (st != FT_OK)
+            det = NULL;
+        st = FT_OK;
+    }
 
     /* the faces FT__TR_CHUNK at a time: read, detected and described on
      * the threads, then summed in their order (ft__task_load_face,
