@@ -191,7 +191,7 @@ int ft_cmd_demo(int argc, char **argv)
     rc = ft_cli_animate_one(cmd, image, out, &o);
     ft_timeline_destroy(tl);
     if (rc != FT_EXIT_OK)
-        return FT_EXIT_FAIL;
+        return rc;   /* a usage error (the output is the --image) stays one */
     if (!o.quiet && strcmp(out, "-") != 0)
         fprintf(ft_cli_stderr(), "facetoon: demo: wrote %s\n", out);
     return FT_EXIT_OK;

@@ -223,7 +223,8 @@ int ft_cmd_landmarks(int argc, char **argv)
     }
     if (from) {
         ft_landmarks start;
-        st = ft_landmarks_load(from, 0, &start, NULL);
+        /* --face N picks the N-th face of a JSON file (a .pts holds one) */
+        st = ft_landmarks_load(from, face_index < 0 ? 0 : face_index, &start, NULL);
         if (st != FT_OK) {
             rc = ft_cli_fail_status(from, st);
             goto done;

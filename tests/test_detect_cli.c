@@ -80,6 +80,14 @@ static void test_failures(void **state)
     assert_int_equal(run(args, out, sizeof out, err, sizeof err), 1);
     assert_int_equal(ft_test_count_lines(err), 1);
     assert_int_equal(strncmp(err, "facetoon: detect: ", 18), 0);
+    /* a cascade that is not there, or a folder: the file and the reason */
+    snprintf(args, sizeof args, "'%s' --cascade '%s/none.xml'", ASTRONAUT, ft_test_tmpdir());
+    assert_int_equal(run(args, out, sizeof out, err, sizeof err), 1);
+    assert_non_null(strstr(err, "cannot open "));
+    assert_non_null(strstr(err, "none.xml: No such file or directory"));
+    snprintf(args, sizeof args, "'%s' --cascade '%s'", ASTRONAUT, ft_test_tmpdir());
+    assert_int_equal(run(args, out, sizeof out, err, sizeof err), 1);
+    assert_non_null(strstr(err, "Is a directory"));
 
     /* no face: exit 1, "IMAGE: no face found" */
     assert_int_equal(ft_image_create(120, 90, 3, &flat), FT_OK);

@@ -101,6 +101,32 @@ static void test_json_box_from_draw(void **state)
     assert_int_equal(run("'%s' landmarks '%s' --from '%s'", FT_CLI, PHOTO, pts), 0);
     assert_int_equal(ft_landmarks_parse(g_out, strlen(g_out), 0, &lm, NULL), FT_OK);
     assert_true(fabsf(lm2.pt[36].x - lm.pt[36].x) < 6);
+    {   /* --from a JSON of two faces: --face N starts from the N-th (the
+         * second is the first moved 150 px right, off the face), a third is not there */
+        char two[512];
+        FILE *f;
+        int k, i;
+        snprintf(two, sizeof two, "%s/two.json", ft_test_tmpdir());
+        f = fopen(two, "w");
+        assert_non_null(f);
+        fprintf(f, "{\"faces\": [");
+        for (k = 0; k < 2; k++) {
+            fprintf(f, "%s{\"points\": [", k ? ", " : "");
+            for (i = 0; i < FT_NLANDMARKS; i++)
+                fprintf(f, "%s[%.2f, %.2f]", i ? ", " : "", lm2.pt[i].x + 150.0 * k,
+                        lm2.pt[i].y);
+            fprintf(f, "]}");
+        }
+        fprintf(f, "]}\n");
+        fclose(f);
+        assert_int_equal(run("'%s' landmarks '%s' --from '%s' --face 1", FT_CLI, PHOTO, two), 0);
+        assert_int_equal(ft_landmarks_parse(g_out, strlen(g_out), 0, &lm, NULL), FT_OK);
+        printf("# --face 1 from the moved start: point 0 at x %.1f (the first face's %.1f)\n",
+               lm.pt[0].x, lm2.pt[0].x);
+        assert_true(lm.pt[0].x > lm2.pt[0].x + 100.0f);
+        assert_int_equal(run("'%s' landmarks '%s' --from '%s' --face 2", FT_CLI, PHOTO, two), 1);
+        assert_non_null(strstr(g_out, "no face 2"));
+    }
 }
 
 /* The small face next to a large one (ft_test_two_faces): --face 1 fits

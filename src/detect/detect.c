@@ -55,8 +55,14 @@ static ft_status ft__load_file(const char *path, ft__cascade *c, char *detail,
     if (ft__cascade_load_compiled(path, c) == FT_OK)
         return FT_OK;
     st = ft_read_file(path, FT__CASCADE_MAX_BYTES, &buf, &len);
-    if (st != FT_OK) {
-        ft__set_detail(detail, cap, "%s: %s", path, ft_strerror(st));
+    if (st != FT_OK) {   /* ft_read_file's detail names the file and why */
+        const char *why = ft_last_error();
+        if (st == FT_ERR_EMPTY || !why[0])
+            ft__set_detail(detail, cap, "%s: %s", path, ft_strerror(st));
+        else if (!strstr(why, path))
+            ft__set_detail(detail, cap, "%s: %s", path, why);
+        else
+            ft__set_detail(detail, cap, "%s", why);
         return st == FT_ERR_EMPTY ? FT_ERR_CORRUPT : st;
     }
     st = ft__cascade_parse((const char *)buf, len, c, detail, cap);
