@@ -1,5 +1,6 @@
 /* facetoon: command-line entry point and subcommand dispatch. */
 #define _POSIX_C_SOURCE 200809L
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -43,7 +44,28 @@ static void ft_cli_help(FILE *f)
             "Exit status: 0 success, 1 runtime failure, 2 usage error.\n");
 }
 
+/* What went to stdout (the help, the version, detect's boxes, landmarks'
+ * points) must have reached it: a closed or full stdout is a failure. */
+static int ft__stdout_done(int rc)
+{
+    if (fflush(stdout) == 0 && !ferror(stdout))
+        return rc;
+    if (rc == FT_EXIT_OK) {
+        fprintf(ft_cli_stderr(), "facetoon: cannot write to stdout: %s\n",
+                errno ? strerror(errno) : "write error");
+        return FT_EXIT_FAIL;
+    }
+    return rc;
+}
+
+static int ft__main(int argc, char **argv);
+
 int main(int argc, char **argv)
+{
+    return ft__stdout_done(ft__main(argc, argv));
+}
+
+static int ft__main(int argc, char **argv)
 {
     size_t i;
     /* OpenBLAS (loaded with LAPACKE on the first shape fit, and by some of

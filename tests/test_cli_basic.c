@@ -12,6 +12,13 @@ static void test_version_help(void **state)
     assert_non_null(strstr(out, "Usage: facetoon"));
     assert_non_null(strstr(out, "animate"));
     assert_int_equal(ft_test_run_cli("", out, sizeof out, err, sizeof err), 2);
+    /* what goes to stdout must get there: a full or closed stdout fails */
+    assert_int_equal(ft_test_run_cli("--version >/dev/full", out, sizeof out, err, sizeof err),
+                     1);
+    assert_non_null(strstr(err, "cannot write to stdout: No space left on device"));
+    assert_int_equal(ft_test_run_cli("animate --help >&-", out, sizeof out, err, sizeof err),
+                     1);
+    assert_int_equal(ft_test_count_lines(err), 1);
 }
 
 static void test_usage_errors(void **state)
