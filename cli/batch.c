@@ -198,14 +198,18 @@ int ft_batch_output_paths(const char *const *inputs, int n, const char *outdir,
     }
     if (!ext)
         ext = "";
+    if (stat(outdir, &sb) != 0 && errno == ENOTDIR) {
+        /* "afile/" where afile is a file */
+        snprintf(err, cap, "not a folder");
+        return -1;
+    }
     if (stat(outdir, &sb) != 0) {
         if (mkdir(outdir, 0755) != 0) {
-            snprintf(err, cap, "cannot create folder %s: %s", outdir,
-                     strerror(errno));
+            snprintf(err, cap, "cannot create the folder: %s", strerror(errno));
             return -1;
         }
     } else if (!S_ISDIR(sb.st_mode)) {
-        snprintf(err, cap, "%s is not a folder", outdir);
+        snprintf(err, cap, "not a folder");
         return -1;
     }
     dl = strlen(outdir);
