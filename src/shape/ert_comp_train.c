@@ -273,7 +273,12 @@ ft_status ft__ertc_train(const ft_shape_model *m, const ft__ert_face *faces,
     int n_closed = o->which & o->closed_which ? o->n_closed : 0;
     *out = NULL;
     memset(&cl, 0, sizeof cl);
-    if (n < 2 || !o->which || (o->which >> 6) || o->oversample < 1 ||
+    if (n < 2) {
+        ft__set_detail(detail, cap, "%d usable face%s: the component cascades need at "
+                       "least 2 (or --no-components)", n, n == 1 ? "" : "s");
+        return FT_ERR_INVALID_ARG;
+    }
+    if (!o->which || (o->which >> 6) || o->oversample < 1 ||
         o->oversample > 100 || !(o->spread >= 0 && o->spread <= 4) ||
         (o->pts_origin != 0 && o->pts_origin != 1) || o->n_aug < 0 ||
         o->n_aug > FT__AUG_MAX || o->aug_oversample < 1 || o->aug_oversample > 100 ||
