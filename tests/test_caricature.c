@@ -1,5 +1,6 @@
 /* Caricature maps on synthetic faces: identity, injectivity, Brennan point
  * motion, identity far from the face, option parsing, errors. */
+#include <unistd.h>
 #include "ft_test.h"
 #include "ft_test_face.h"
 
@@ -353,6 +354,16 @@ static void test_errors(void **state)
     /* all points in one spot: degenerate */
     memset(&face, 0, sizeof face);
     assert_int_equal(ft_caricature_build(&face, &face, &o, m, NULL), FT_ERR_INVALID_ARG);
+    /* a point far outside (finite): its triangles are clipped in double
+     * (the int conversion overflowed and the fill ran for minutes) */
+    make_face(&face, &mean);
+    face.pt[30].x = 1e30f;
+    alarm(60);
+    {
+        ft_status st = ft_caricature_build(&face, &mean, &o, m, NULL);
+        assert_true(st == FT_OK || st == FT_ERR_INVALID_ARG || st == FT_ERR_RANGE);
+    }
+    alarm(0);
     ft_map_destroy(m);
 }
 

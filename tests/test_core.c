@@ -1,6 +1,7 @@
 /* Core: status codes, image create/destroy/view/convert, the data
  * folder's file search, the large-table allocation. */
 #define _POSIX_C_SOURCE 200809L
+#include <limits.h>
 #include "ft_test.h"
 
 #include "core/ft_internal.h"
@@ -82,6 +83,22 @@ static void test_convert(void **state)
     assert_int_equal(ft_image_convert(rgba, 3, &back), FT_OK);
     assert_int_equal(ft_test_diff_pixels(rgb, back), 0);
     assert_int_equal(ft_image_copy_pixels(rgb, g), FT_ERR_INVALID_ARG);
+    {   /* an ft_image filled in by hand is checked: sides, channels, stride */
+        ft_image bad = *rgb, *o = rgb;
+        bad.width = -4;
+        assert_int_equal(ft_image_convert(&bad, 1, &o), FT_ERR_INVALID_ARG);
+        assert_null(o);
+        assert_non_null(strstr(ft_last_error(), "not a valid image: -4 x 8"));
+        bad = *rgb;
+        bad.stride = 5;
+        assert_int_equal(ft_image_copy_pixels(&bad, rgb), FT_ERR_INVALID_ARG);
+        bad = *rgb;
+        bad.channels = 2;
+        assert_int_equal(ft_image_convert(&bad, 3, &o), FT_ERR_INVALID_ARG);
+        /* a view past INT_MAX is clipped, not overflowed */
+        bad = ft_image_view(rgb, INT_MAX, INT_MAX, INT_MAX, INT_MAX);
+        assert_int_equal(bad.width, 0);
+    }
     {   /* RGBA to RGB or grey: composited onto white, as a viewer shows it */
         ft_image *flat = NULL, *grey = NULL;
         uint8_t *p = ft_image_px(rgba, 1, 1), *q = ft_image_px(rgba, 2, 1);

@@ -48,6 +48,10 @@ static void test_failures_set_detail(void **state)
     assert_int_equal(ft_expr_mix_parse("happiness=0.5,hapiness=1", &mix), FT_ERR_INVALID_ARG);
     assert_non_null(strstr(ft_last_error(), "hapiness"));
     assert_null(strchr(ft_last_error(), '\n'));
+    /* a file name with a line break still gives a one-line detail */
+    assert_int_equal(ft_image_load("/nonexistent/a\nb.png", NULL, &im), FT_ERR_IO);
+    assert_null(strchr(ft_last_error(), '\n'));
+    assert_non_null(strstr(ft_last_error(), "/nonexistent/a b.png"));
 
     /* a function that has nothing to add: the status's text */
     assert_int_equal(ft_image_create(0, 5, 3, &im), FT_ERR_INVALID_ARG);

@@ -478,9 +478,27 @@ static void test_files_atomic(void **state)
     ft_image_destroy(a);
 }
 
+/* An ft_image filled in by hand is checked before it is encoded. */
+static void test_encode_checks_image(void **state)
+{
+    ft_image *a = ft_test_gradient(8, 8, 3, 2), bad = *a;
+    uint8_t *buf = NULL;
+    size_t len = 0;
+    (void)state;
+    bad.width = 70000;
+    assert_int_equal(ft_image_encode_png(&bad, &buf, &len), FT_ERR_INVALID_ARG);
+    assert_non_null(strstr(ft_last_error(), "not a valid image: 70000 x 8"));
+    bad = *a;
+    bad.stride = 5;
+    assert_int_equal(ft_image_encode_jpeg(&bad, 90, &buf, &len), FT_ERR_INVALID_ARG);
+    assert_null(buf);
+    ft_image_destroy(a);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_encode_checks_image),
         cmocka_unit_test(test_png_roundtrip_exact),
         cmocka_unit_test(test_png_view_stride),
         cmocka_unit_test(test_png_variants),

@@ -1,4 +1,5 @@
 /* .pts / JSON landmark files. */
+#include <math.h>
 #include "ft_test.h"
 
 static ft_landmarks sample_points(void)
@@ -29,6 +30,19 @@ static void test_pts_roundtrip(void **state)
     assert_float_equal(box.x, 10.0f, 1e-3);
     assert_float_equal(box.w, 67 * 1.25f, 1e-3);
     assert_int_equal(ft_landmarks_parse(txt, strlen(txt), 1, &b, NULL), FT_ERR_RANGE);
+    ft_free(txt);
+    /* what the parsers would not read back is not written: NaN, or a value
+     * whose text would not fit the buffer (1e30 overran it) */
+    txt = NULL;
+    a.pt[5].x = NAN;
+    assert_int_equal(ft_landmarks_format_pts(&a, &txt), FT_ERR_RANGE);
+    assert_null(txt);
+    assert_non_null(strstr(ft_last_error(), "point 6 of 68"));
+    a.pt[5].x = 1e30f;
+    assert_int_equal(ft_landmarks_format_json(&a, NULL, 1, &txt), FT_ERR_RANGE);
+    assert_null(txt);
+    a.pt[5].x = 1e6f;
+    assert_int_equal(ft_landmarks_format_pts(&a, &txt), FT_OK);
     ft_free(txt);
 }
 

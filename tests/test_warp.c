@@ -1,5 +1,6 @@
 /* warp: identity, fast remap against the float reference, threads, ROI,
  * composition (also of a formula with a map), reset, extend rules, errors. */
+#include <math.h>
 #include "ft_test.h"
 #include "warp/compose.h"
 
@@ -341,6 +342,29 @@ static void test_errors(void **state)
     assert_int_equal(ft_remap(NULL, m, NULL, g), FT_ERR_INVALID_ARG);
     ft_map_destroy(NULL);
     ft_map_reset_roi(NULL);
+    {   /* the ROI is a public field: one past the map is clipped, in the
+         * remap and in the reset (both read and wrote outside the map) */
+        ft_image *out = NULL;
+        assert_int_equal(ft_image_create(8, 8, 3, &out), FT_OK);
+        m->roi_x0 = -100;
+        m->roi_x1 = 1000;
+        m->roi_y0 = -5;
+        m->roi_y1 = 99;
+        assert_int_equal(ft_remap(src, m, NULL, out), FT_OK);
+        assert_int_equal(ft_test_diff_pixels(src, out), 0);   /* the identity map */
+        ft_map_reset_roi(m);
+        ft_image_destroy(out);
+    }
+    {   /* a forward field of NaN: no pixel read outside the field */
+        float fw[8] = {NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN};
+        ft_map *m2 = NULL;
+        long unconverged = 0;
+        ft_status st;
+        assert_int_equal(ft_map_create(2, 2, &m2), FT_OK);
+        st = ft_map_invert_forward(fw, 2, 2, 0, 0, 2, 2, 5, m2, &unconverged);
+        assert_true(st == FT_OK || st == FT_ERR_INVALID_ARG);
+        ft_map_destroy(m2);
+    }
     ft_map_destroy(m);
     ft_image_destroy(src);
     ft_image_destroy(dst);

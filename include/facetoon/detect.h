@@ -3,8 +3,7 @@
  *
  * Usage:
  *     ft_detector *d;
- *     char why[256];
- *     if (ft_detector_load(NULL, &d, why, sizeof why) != FT_OK) ... // default
+ *     if (ft_detector_load(NULL, &d) != FT_OK) ... // default; ft_last_error() says why
  *     ft_detect_opts o;  ft_detect_opts_init(&o);
  *     ft_face *faces;  int n;
  *     if (ft_detect(d, img, &o, &faces, &n) == FT_OK) { ...; ft_faces_free(faces); }

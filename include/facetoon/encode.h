@@ -152,8 +152,10 @@ FT_API FT_NODISCARD ft_status ft_anim_writer_create(int width, int height,
  * from timestamp_ms. Timestamps start anywhere >= 0, must strictly
  * increase and stay <= 1e9 ms (FT_ERR_RANGE beyond). The frame is copied or encoded at once: the caller may reuse it.
  * Errors: FT_ERR_INVALID_ARG (size, channels, timestamp order),
- * FT_ERR_ENCODE, FT_ERR_NOMEM; after a failure the writer refuses further
- * frames and finish. */
+ * FT_ERR_ENCODE, FT_ERR_NOMEM. A frame refused for its arguments (size,
+ * channels, timestamp) is left out and the writer goes on; after an
+ * encoder or output failure (FT_ERR_ENCODE, FT_ERR_NOMEM) it refuses
+ * further frames and finish. */
 FT_API FT_NODISCARD ft_status ft_anim_writer_add(ft_anim_writer *w,
                                           const ft_image *frame,
                                           int timestamp_ms);

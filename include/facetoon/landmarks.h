@@ -45,7 +45,9 @@ FT_API ft_rect ft_landmarks_bbox(const ft_landmarks *lm);
 FT_API void ft_landmarks_eye_centres(const ft_landmarks *lm, ft_point eye[2]);
 
 /* Format as .pts text or as the JSON document for n faces (boxes may be
- * NULL). *out is NUL-terminated; release it with ft_free. */
+ * NULL). *out is NUL-terminated; release it with ft_free. A point or box
+ * value that is not finite or lies past 1e6 (what the parsers read back)
+ * is FT_ERR_RANGE, nothing written. */
 FT_API FT_NODISCARD ft_status ft_landmarks_format_pts(const ft_landmarks *lm,
                                                char **out);
 FT_API FT_NODISCARD ft_status ft_landmarks_format_json(const ft_landmarks *lms,

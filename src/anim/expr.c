@@ -130,6 +130,8 @@ ft_status ft_expr_mix_parse(const char *s, ft_expr_mix *out)
  */
 void ft_expr_unit(ft_expr e, ft_rig_params *p)
 {
+    if (!p)
+        return;
     ft_rig_params_neutral(p);
     switch (e) {
     case FT_EXPR_HAPPINESS:              /* AU6 + AU12 */

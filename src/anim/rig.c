@@ -214,7 +214,7 @@ static ft_status ft__rig_from_landmarks_impl(const ft_landmarks *lm, int width, 
     float s, ux, uy;
     int i;
 
-    if (!lm || !out || width < 1 || height < 1)
+    if (!lm || !out || width < 1 || height < 1 || width > FT_MAX_DIM || height > FT_MAX_DIM)
         return FT_ERR_INVALID_ARG;
     for (i = 0; i < FT_NLANDMARKS; i++)
         if (!isfinite(lm->pt[i].x) || !isfinite(lm->pt[i].y))

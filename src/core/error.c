@@ -29,6 +29,15 @@ const char *ft_last_error(void)
     return ft__last_error;
 }
 
+/* The detail is one line: a line break in it (a file name may hold one)
+ * becomes a space. */
+static void ft__one_line(char *s)
+{
+    for (; *s; s++)
+        if (*s == '\n' || *s == '\r')
+            *s = ' ';
+}
+
 ft_status ft__fail(ft_status st, const char *fmt, ...)
 {
     va_list ap;
@@ -37,6 +46,7 @@ ft_status ft__fail(ft_status st, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(ft__last_error, sizeof ft__last_error, fmt, ap);
     va_end(ap);
+    ft__one_line(ft__last_error);
     ft__last_error_seq++;
     return st;
 }
@@ -49,6 +59,7 @@ ft_status ft__fail_detail(ft_status st, const char *detail)
         detail = ft_strerror(st);
     if (detail != ft__last_error)
         snprintf(ft__last_error, sizeof ft__last_error, "%s", detail);
+    ft__one_line(ft__last_error);
     ft__last_error_seq++;
     return st;
 }

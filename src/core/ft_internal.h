@@ -72,6 +72,13 @@ void ft__error_clear(void);
  * stdout or stderr, where its own output (or a '-o -' copy) would land. */
 int ft__fd_above_std(int fd);
 
+/* FT_OK for NULL (the caller's own check answers it) or an image with data,
+ * 1..FT_MAX_DIM pixels a side, 1, 3 or 4 channels and a stride of at least
+ * a row; else FT_ERR_INVALID_ARG with a detail (a public ft_image may be
+ * filled in by hand). */
+struct ft_image;
+ft_status ft__image_check(const struct ft_image *img);
+
 /* An 8-bit colour value c under alpha a, composited onto white: what a
  * viewer shows of a transparent pixel on a white page. */
 static inline uint8_t ft__over_white(unsigned c, unsigned a)
@@ -109,9 +116,10 @@ static inline double ft__rect_iou(const ft_rect *a, const ft_rect *b)
     return un > 0 ? in / un : 0;
 }
 
+/* v in [lo, hi]; NaN gives lo (an int conversion of it must stay in range) */
 static inline float ft__clampf(float v, float lo, float hi)
 {
-    return v < lo ? lo : (v > hi ? hi : v);
+    return !(v >= lo) ? lo : (v > hi ? hi : v);
 }
 
 /* The 2x2 cell of a bilinear sample at (x, y) in a w x h grid, clamped

@@ -48,15 +48,31 @@ void ft_image_destroy(ft_image *img)
     ft__free(img);
 }
 
+ft_status ft__image_check(const ft_image *img)
+{
+    if (!img)
+        return FT_OK;   /* the caller's own NULL check answers */
+    if (!img->data || img->width < 1 || img->height < 1 || img->width > FT_MAX_DIM ||
+        img->height > FT_MAX_DIM || (img->channels != 1 && img->channels != 3 &&
+                                     img->channels != 4) ||
+        img->stride < (ptrdiff_t)img->width * img->channels)
+        return ft__fail(FT_ERR_INVALID_ARG,
+                        "not a valid image: %d x %d, %d channels, stride %td, %s data",
+                        img->width, img->height, img->channels, img->stride,
+                        img->data ? "with" : "no");
+    return FT_OK;
+}
+
 ft_image ft_image_view(const ft_image *img, int x, int y, int w, int h)
 {
     ft_image v;
     int x1, y1;
     memset(&v, 0, sizeof v);
-    if (!img)
+    if (!img || img->width < 1 || img->height < 1)
         return v;
-    x1 = x + w;
-    y1 = y + h;
+    /* in 64 bits: x + w may pass INT_MAX */
+    x1 = (int)((long long)x + w > img->width ? img->width : (long long)x + w);
+    y1 = (int)((long long)y + h > img->height ? img->height : (long long)y + h);
     x = ft__clampi(x, 0, img->width);
     y = ft__clampi(y, 0, img->height);
     x1 = ft__clampi(x1, 0, img->width);
@@ -128,6 +144,11 @@ static ft_status ft__image_convert_impl(const ft_image *src, int channels, ft_im
 ft_status ft_image_convert(const ft_image *src, int channels, ft_image **out)
 {
     unsigned seq = ft__error_seq();
+    if (ft__image_check(src) != FT_OK) {
+        if (out)
+            *out = NULL;
+        return FT_ERR_INVALID_ARG;
+    }
     return ft__fail_new(ft__image_convert_impl(src, channels, out), seq);
 }
 
@@ -148,5 +169,7 @@ static ft_status ft__image_copy_pixels_impl(const ft_image *src, ft_image *dst)
 ft_status ft_image_copy_pixels(const ft_image *src, ft_image *dst)
 {
     unsigned seq = ft__error_seq();
+    if (ft__image_check(src) != FT_OK || ft__image_check(dst) != FT_OK)
+        return FT_ERR_INVALID_ARG;
     return ft__fail_new(ft__image_copy_pixels_impl(src, dst), seq);
 }

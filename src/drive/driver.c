@@ -107,6 +107,8 @@ struct ft_driver {
 
 void ft_driver_opts_init(ft_driver_opts *o)
 {
+    if (!o)
+        return;
     memset(o, 0, sizeof *o);
     o->gain = 1.0f;
     o->smooth = 1.0f;

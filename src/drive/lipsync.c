@@ -69,6 +69,8 @@ struct ft_lipsync {
 
 void ft_lipsync_opts_init(ft_lipsync_opts *o)
 {
+    if (!o)
+        return;
     memset(o, 0, sizeof *o);
     o->gain = 1.0f;
     o->max_open = 0.22f;

@@ -555,5 +555,7 @@ ft_status ft_face_measure_eyes(const ft_image *img, const ft_landmarks *lm,
                                ft_face_measure *m)
 {
     unsigned seq = ft__error_seq();
+    if (ft__image_check(img) != FT_OK)
+        return FT_ERR_INVALID_ARG;
     return ft__fail_new(ft__face_measure_eyes_impl(img, lm, m), seq);
 }

@@ -9,6 +9,8 @@
 void ft_one_euro_init(ft_one_euro *f, float min_cutoff, float beta,
                       float d_cutoff)
 {
+    if (!f)
+        return;
     f->min_cutoff = min_cutoff;
     f->beta = beta;
     f->d_cutoff = d_cutoff;
@@ -17,6 +19,8 @@ void ft_one_euro_init(ft_one_euro *f, float min_cutoff, float beta,
 
 void ft_one_euro_reset(ft_one_euro *f)
 {
+    if (!f)
+        return;
     f->x = 0.0f;
     f->dx = 0.0f;
     f->started = 0;
@@ -32,6 +36,8 @@ static float ft__alpha(float fc, float dt)
 float ft_one_euro_filter(ft_one_euro *f, float x, float dt)
 {
     float dx, fc;
+    if (!f)
+        return x;
     if (!isfinite(x))
         return f->started ? f->x : x;
     if (!f->started || !(dt > 0.0f) || !(f->min_cutoff > 0.0f)) {

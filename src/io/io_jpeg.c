@@ -494,5 +494,7 @@ ft_status ft_image_encode_jpeg(const ft_image *img, int quality, uint8_t **bufp,
                                size_t *lenp)
 {
     unsigned seq = ft__error_seq();
+    if (ft__image_check(img) != FT_OK)
+        return FT_ERR_INVALID_ARG;
     return ft__fail_new(ft__image_encode_jpeg_impl(img, quality, bufp, lenp), seq);
 }

@@ -291,5 +291,7 @@ static ft_status ft__image_encode_png_impl(const ft_image *img, uint8_t **bufp, 
 ft_status ft_image_encode_png(const ft_image *img, uint8_t **bufp, size_t *lenp)
 {
     unsigned seq = ft__error_seq();
+    if (ft__image_check(img) != FT_OK)
+        return FT_ERR_INVALID_ARG;
     return ft__fail_new(ft__image_encode_png_impl(img, bufp, lenp), seq);
 }

@@ -308,5 +308,7 @@ ft_status ft_jpeg_stream_encode(ft_jpeg_stream *s, const ft_image *img, uint8_t 
                                 size_t *lenp)
 {
     unsigned seq = ft__error_seq();
+    if (ft__image_check(img) != FT_OK)
+        return FT_ERR_INVALID_ARG;
     return ft__fail_new(ft__jpeg_stream_encode_impl(s, img, bufp, lenp), seq);
 }

@@ -49,6 +49,8 @@ ft_rect ft_landmarks_bbox(const ft_landmarks *lm)
 void ft_landmarks_eye_centres(const ft_landmarks *lm, ft_point eye[2])
 {
     int i, k;
+    if (!lm || !eye)
+        return;
     for (k = 0; k < 2; k++) {
         double sx = 0.0, sy = 0.0;
         for (i = 0; i < 6; i++) {
@@ -268,6 +270,25 @@ ft_status ft_landmarks_check(const ft_landmarks *lm, int width, int height,
     return ft__fail_new(ft__landmarks_check_impl(lm, width, height, margin), seq);
 }
 
+/* A point the files can hold: finite, within FT__COORD_MAX (what the
+ * parsers read back; it also bounds the text each number takes). */
+static int ft__writable(double v)
+{
+    return v >= -FT__COORD_MAX && v <= FT__COORD_MAX;
+}
+
+static ft_status ft__points_writable(const ft_landmarks *lm)
+{
+    int i;
+    for (i = 0; i < FT_NLANDMARKS; i++)
+        if (!ft__writable(lm->pt[i].x) || !ft__writable(lm->pt[i].y))
+            return ft__fail(FT_ERR_RANGE, "point %d of %d (%g, %g) is not a coordinate "
+                            "a landmark file holds (finite, within %g)", i + 1,
+                            FT_NLANDMARKS, (double)lm->pt[i].x, (double)lm->pt[i].y,
+                            FT__COORD_MAX);
+    return FT_OK;
+}
+
 static ft_status ft__landmarks_format_pts_impl(const ft_landmarks *lm, char **out)
 {
     size_t cap = 64 + (size_t)FT_NLANDMARKS * 40, len = 0;
@@ -275,6 +296,8 @@ static ft_status ft__landmarks_format_pts_impl(const ft_landmarks *lm, char **ou
     int i;
     if (!lm || !out)
         return FT_ERR_INVALID_ARG;
+    if (ft__points_writable(lm) != FT_OK)
+        return FT_ERR_RANGE;
     s = malloc(cap);
     if (!s)
         return FT_ERR_NOMEM;
@@ -302,6 +325,14 @@ static ft_status ft__landmarks_format_json_impl(const ft_landmarks *lms, const f
     int f, i;
     if (!out || n < 0 || (n > 0 && !lms))
         return FT_ERR_INVALID_ARG;
+    for (f = 0; f < n; f++) {
+        if (ft__points_writable(&lms[f]) != FT_OK)
+            return FT_ERR_RANGE;
+        if (boxes && !(ft__writable(boxes[f].x) && ft__writable(boxes[f].y) &&
+                       ft__writable(boxes[f].w) && ft__writable(boxes[f].h)))
+            return ft__fail(FT_ERR_RANGE, "box %d is not finite or past %g", f + 1,
+                            FT__COORD_MAX);
+    }
     cap = 32 + (size_t)n * (128 + (size_t)FT_NLANDMARKS * 40);
     s = malloc(cap);
     if (!s)

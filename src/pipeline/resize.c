@@ -98,5 +98,10 @@ ft_status ft_image_resize(const ft_image *img, int size, ft_image **out,
                           ft_landmarks *lm)
 {
     unsigned seq = ft__error_seq();
+    if (ft__image_check(img) != FT_OK) {
+        if (out)
+            *out = NULL;
+        return FT_ERR_INVALID_ARG;
+    }
     return ft__fail_new(ft__image_resize_impl(img, size, out, lm), seq);
 }

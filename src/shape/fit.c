@@ -1218,6 +1218,8 @@ ft_status ft_shape_fit(const ft_shape_model *m, const ft_image *img,
                        const ft_rect *box, const ft_point *eyes,
                        const ft_fit_opts *opts, ft_landmarks *out)
 {
+    if (ft__image_check(img) != FT_OK)
+        return FT_ERR_INVALID_ARG;
     return ft__shape_fit_spread(m, img, box, eyes, opts, out, NULL);
 }
 

@@ -155,5 +155,7 @@ ft_status ft_shape_fit_face(const ft_shape_model *m, const ft_detector *det,
                             const ft_fit_opts *opts, ft_landmarks *out, ft_face *used)
 {
     unsigned seq = ft__error_seq();
+    if (ft__image_check(img) != FT_OK)
+        return FT_ERR_INVALID_ARG;
     return ft__fail_new(ft__fit_face_impl(m, det, img, face, opts, out, used), seq);
 }

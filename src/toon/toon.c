@@ -1088,6 +1088,8 @@ ft_status ft_toon_apply(const ft_image *src, const ft_toon_opts *opts,
                         ft_image *dst)
 {
     unsigned seq = ft__error_seq();
+    if (ft__image_check(src) != FT_OK)
+        return FT_ERR_INVALID_ARG;
     return ft__fail_new(ft__toon_apply_impl(src, opts, dst), seq);
 }
 

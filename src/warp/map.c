@@ -196,11 +196,17 @@ ft_status ft_remap_reference(const ft_image *src, const ft_map *map,
 void ft_map_reset_roi(ft_map *m)
 {
     int x, y;
+    int x0, x1, y0, y1;
     if (!m || !m->xy)
         return;
-    for (y = m->roi_y0; y < m->roi_y1; y++) {
+    /* the ROI is a public field: clipped to the map */
+    x0 = m->roi_x0 < 0 ? 0 : m->roi_x0;
+    y0 = m->roi_y0 < 0 ? 0 : m->roi_y0;
+    x1 = m->roi_x1 > m->width ? m->width : m->roi_x1;
+    y1 = m->roi_y1 > m->height ? m->height : m->roi_y1;
+    for (y = y0; y < y1; y++) {
         float *p = m->xy + ((size_t)y * m->width) * 2;
-        for (x = m->roi_x0; x < m->roi_x1; x++) {
+        for (x = x0; x < x1; x++) {
             p[2 * x] = (float)x;
             p[2 * x + 1] = (float)y;
         }
@@ -329,6 +335,9 @@ static void ft__remap_rows(const ft_image *src, const ft_map *map,
         uint8_t *d = dst->data + (ptrdiff_t)y * dst->stride;
         int in = roi_rows && y >= map->roi_y0 && y < map->roi_y1;
         int rx0 = in ? map->roi_x0 : w, rx1 = in ? map->roi_x1 : w;
+        /* the ROI is a public field: one set outside the map is clipped */
+        rx0 = rx0 < 0 ? 0 : (rx0 > w ? w : rx0);
+        rx1 = rx1 < rx0 ? rx0 : (rx1 > w ? w : rx1);
         if (can_copy && y < src->height) {
             const uint8_t *s = src->data + (ptrdiff_t)y * src->stride;
             if (rx0 > 0)

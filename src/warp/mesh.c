@@ -166,12 +166,18 @@ void ft__mesh_raster(const double *sx, const double *sy, const double *dx,
         maxx = fmax(dx[v[0]], fmax(dx[v[1]], dx[v[2]]));
         miny = fmin(dy[v[0]], fmin(dy[v[1]], dy[v[2]]));
         maxy = fmax(dy[v[0]], fmax(dy[v[1]], dy[v[2]]));
-        x0 = (int)fmax(0.0, ceil(minx - 1e-6));
-        x1 = (int)fmin((double)W - 1, floor(maxx + 1e-6));
-        y0 = (int)fmax(0.0, ceil(miny - 1e-6));
-        y1 = (int)fmin((double)H - 1, floor(maxy + 1e-6));
-        if (x1 < x0 || y1 < y0)
-            continue;
+        {   /* clipped in double: a vertex far outside (1e30) or NaN must
+             * not reach an int conversion (it overflowed to INT_MIN, and
+             * the loop below ran 2^31 times a row) */
+            double fx0 = fmax(0.0, ceil(minx - 1e-6)), fx1 = fmin((double)W - 1, floor(maxx + 1e-6));
+            double fy0 = fmax(0.0, ceil(miny - 1e-6)), fy1 = fmin((double)H - 1, floor(maxy + 1e-6));
+            if (!(fx1 >= fx0 && fy1 >= fy0))
+                continue;
+            x0 = (int)fx0;
+            x1 = (int)fx1;
+            y0 = (int)fy0;
+            y1 = (int)fy1;
+        }
         for (y = y0; y <= y1; y++)
             for (x = x0; x <= x1; x++) {
                 float *p;
