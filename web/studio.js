@@ -82,14 +82,20 @@
   }
   // The alert under the photo. kind tells what it is about ('frame',
   // 'points', 'upload', 'session'), so a later success clears only its own.
-  let alertKind = '';
+  // alertN counts the alerts raised: a success clears only one raised
+  // before it was asked for (a frame requested before a failed upload does
+  // not hide that upload's message).
+  let alertKind = '', alertN = 0;
   function alertMsg(msg, kind) {
     const a = $('alert');
     a.textContent = msg || '';
     a.hidden = !msg;
     alertKind = msg ? kind || '' : '';
+    if (msg) alertN++;
   }
-  function clearAlert(kind) { if (alertKind === kind) alertMsg(''); }
+  function clearAlert(kind, asked) {
+    if (alertKind === kind && (asked === undefined || asked >= alertN)) alertMsg('');
+  }
   const UNREACHABLE = 'The server cannot be reached (is facetoon serve still running?)';
 
   // The face is gone on the server (a restart, an eviction, a DELETE):
@@ -471,7 +477,7 @@
     const face = state.face;
     pv.busy = true;
     pv.dirty = false;
-    const seq = ++pv.seq;
+    const seq = ++pv.seq, asked = alertN;
     $('timing').dataset.busy = '1';
     const p = lookParams();
     if (state.playing) {
@@ -504,8 +510,8 @@
           state.previewUrl = url;
           img.hidden = false;
           $('preview-empty').hidden = true;
-          clearAlert('frame');
-          clearAlert('upload');   // e.g. "No face found" for a photo tried meanwhile
+          clearAlert('frame', asked);
+          clearAlert('upload', asked);   // e.g. "No face found" for a photo tried before
           if (face.unsaved && !put.busy) putLandmarks();
           state.frames++;
           state.lastMs = performance.now() - t;
@@ -546,6 +552,12 @@
     state.playing = false;
     $('play').textContent = 'Play';
     $('play').setAttribute('aria-pressed', 'false');
+    // paused: the still of the sliders as they are (the last frame shown
+    // was one of the animation's, or one in flight may be)
+    if (state.face) {
+      pv.dirty = true;
+      $('timing').dataset.busy = '1';
+    }
     pump();
   }
 

@@ -252,11 +252,16 @@ async function main() {
     await page.keyboard.press('Space');   /* the focused button pauses it */
     check(await page.getAttribute('#play', 'aria-pressed') === 'false' &&
           await page.textContent('#play') === 'Play', 'the keyboard pauses it');
-    await idle();
+    await idle();   /* no delayed frame left in the route's hands */
     await page.unroute('**/frame.jpg?*');
-    const last = await page.evaluate(() => document.getElementById('preview').dataset.params);
-    check(last.includes('happiness=0.5&') && !/(^|&)t=/.test(last),
-          'after the pause the still for the last slider value is shown');
+    /* waited for, not read once: on a loaded machine the page may be idle
+     * for a moment between the pause and the still's request */
+    const stillShown = await page.waitForFunction(() => {
+      const p = document.getElementById('preview').dataset.params || '';
+      return p.includes('happiness=0.5&') && !/(^|&)t=/.test(p);
+    }, null, { timeout: 10000 }).then(() => true, () => false);
+    await idle();
+    check(stillShown, 'after the pause the still for the last slider value is shown');
 
     if (shot) {
       await idle();
