@@ -102,7 +102,7 @@
   // back to the empty page.
   function sessionEnded() {
     state.face = null;
-    stop();
+    halt();
     clearTimeout(putTimer);
     putTimer = null;
     showEmpty();
@@ -152,7 +152,7 @@
     const seq = ++uploadSeq;
     alertMsg('');
     say('Finding the face in ' + file.name + ' ...');
-    stop();
+    halt();
     let res, face = null, msg = '';
     try {
       res = await fetch('/api/faces', { method: 'POST', body: file,
@@ -524,14 +524,14 @@
       } else {
         const msg = await apiError(res);
         if (face === state.face) {
-          if (state.playing) stop();
+          if (state.playing) halt();
           alertMsg('The preview failed: ' + msg, 'frame');
         }
       }
     } catch (e) {
       // The server is gone: stop playing (no request storm), say so.
       if (face === state.face) {
-        if (state.playing) stop();
+        if (state.playing) halt();
         alertMsg(UNREACHABLE + '; the preview stopped.', 'frame');
       }
     }
@@ -548,12 +548,18 @@
     $('timing').dataset.busy = '1';
     pump();
   }
-  function stop() {
+  // Playing ends without a frame asked for: an upload, a failed frame, an
+  // ended session (a request then would only fail again, or race the
+  // upload's message).
+  function halt() {
     state.playing = false;
     $('play').textContent = 'Play';
     $('play').setAttribute('aria-pressed', 'false');
-    // paused: the still of the sliders as they are (the last frame shown
-    // was one of the animation's, or one in flight may be)
+  }
+  // The user pauses: the still of the sliders as they are (the last frame
+  // shown was one of the animation's, or one in flight may be).
+  function stop() {
+    halt();
     if (state.face) {
       pv.dirty = true;
       $('timing').dataset.busy = '1';

@@ -345,9 +345,13 @@ async function main() {
           'a session gone on the server: "This session has ended", the empty page, Play and Export off');
 
     // The server stops. Each action says so, none throws.
+    // (the preview's frame count is left from the ended session: wait for a
+    // frame of the new face, and for its editor, before the server stops)
+    const shownBefore = await frames();
     await page.setInputFiles('#file', sample);
-    await page.waitForFunction(() => window.ftStudio.face() && document.getElementById('preview').dataset.frames,
-                               null, { timeout: 30000 });
+    await page.waitForFunction((n) => window.ftStudio.face() && !document.getElementById('editor').hidden &&
+                                      Number(document.getElementById('preview').dataset.frames) > n,
+                               shownBefore, { timeout: 30000 });
     await idle();
     const exited = new Promise((ok) => srv.once('exit', ok));
     srv.kill('SIGTERM');
