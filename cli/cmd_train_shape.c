@@ -82,14 +82,30 @@ static void ft__train_usage(FILE *f)
         "  -h, --help            this help\n");
 }
 
+/* what the library's callbacks report to */
+typedef struct ft__train_report {
+    int last;      /* last percentage printed */
+    int skipped;   /* files the training went without */
+} ft__train_report;
+
+/* the first skipped files are named, the rest counted at the end */
+#define FT__TRAIN_SKIPS_NAMED 10
+
 static void ft__train_progress(void *user, int done, int total)
 {
-    int *last = user;
+    ft__train_report *r = user;
     int pct = total > 0 ? done * 100 / total : 100;
-    if (pct / 10 != *last / 10 || done == total) {
+    if (pct / 10 != r->last / 10 || done == total) {
         fprintf(ft_cli_stderr(), "train-shape: %d/%d\n", done, total);
-        *last = pct;
+        r->last = pct;
     }
+}
+
+static void ft__train_skip(void *user, const char *file, const char *why)
+{
+    ft__train_report *r = user;
+    if (r->skipped++ < FT__TRAIN_SKIPS_NAMED)
+        fprintf(ft_cli_stderr(), "facetoon: train-shape: skipped %s: %s\n", file, why);
 }
 
 /* Before the minutes of training: the model's file is none of the inputs,
@@ -161,7 +177,8 @@ int ft_cmd_train_shape(int argc, char **argv)
     ft_shape_train_opts to;
     ft_shape_model *m = NULL;
     ft_shape_model_info info;
-    int c, quiet = 0, last = -100;
+    int c, quiet = 0;
+    ft__train_report rep = {-100, 0};
     long lv;
     double dv;
     ft_status st;
@@ -303,10 +320,10 @@ int ft_cmd_train_shape(int argc, char **argv)
         if (!S_ISREG(sc.st_mode))
             return ft_cli_fail(to.detector_cascade, "not a cascade file");
     }
-    if (!quiet) {
+    to.user = &rep;
+    to.skip = ft__train_skip;   /* said even with --quiet: not progress */
+    if (!quiet)
         to.progress = ft__train_progress;
-        to.user = &last;
-    }
     t0 = clock();
     clock_gettime(CLOCK_MONOTONIC, &w0);
     if (from) {
@@ -322,6 +339,9 @@ int ft_cmd_train_shape(int argc, char **argv)
     } else {
         st = ft_shape_train(data, &to, &m);
     }
+    if (rep.skipped > FT__TRAIN_SKIPS_NAMED)
+        fprintf(ft_cli_stderr(), "facetoon: train-shape: skipped %d files in all "
+                "(the first %d named above)\n", rep.skipped, FT__TRAIN_SKIPS_NAMED);
     if (st != FT_OK) /* the detail says it all ("no NAME.pts ... in DIR") */
         return ft_cli_fail_detail(cmd, st);
     st = ft_shape_model_save(m, outp);

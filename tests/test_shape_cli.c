@@ -157,6 +157,44 @@ static void test_second_face(void **state)
     assert_non_null(strstr(g_out, "only 2 faces found"));
 }
 
+/* train-shape names each file it goes without, the others train: an
+ * unreadable .pts, a .pts without its image, an image that does not load
+ * (the ASM alone on two copies of the sample: a fraction of a second) */
+static void test_train_skips(void **state)
+{
+    char dir[600], path[700];
+    const char *names[] = {"a", "b"};
+    int i;
+    (void)state;
+    snprintf(dir, sizeof dir, "%s/trainskips", ft_test_tmpdir());
+    mkdir(dir, 0755);
+    for (i = 0; i < 2; i++) {
+        assert_int_equal(run("cp '%s' '%s/%s.png' && '%s' landmarks '%s' -o '%s/%s.pts'",
+                             PHOTO, dir, names[i], FT_CLI, PHOTO, dir, names[i]), 0);
+    }
+    assert_int_equal(run("cd '%s' && cp a.pts lone.pts && cp a.pts d.pts && echo junk > d.jpg",
+                         dir), 0);
+    snprintf(path, sizeof path, "%s/c.pts", dir);
+    ft_test_write_text(path, "x");
+    assert_int_equal(run("'%s' train-shape --data '%s' -o '%s/m.ftsm' --no-ert --no-detector -q",
+                         FT_CLI, dir, dir), 0);
+    printf("# %s", g_out);
+    assert_non_null(strstr(g_out, "facetoon: train-shape: skipped "));
+    assert_non_null(strstr(g_out, "/c.pts: not a .pts file"));
+    assert_non_null(strstr(g_out, "/lone.pts: no lone.jpg, .png or .jpeg beside it\n"));
+    assert_non_null(strstr(g_out, "/d.jpg: "));
+    {   /* three lines, in name order, and the model written */
+        const char *c = strstr(g_out, "/c.pts"), *l = strstr(g_out, "/lone.pts");
+        int lines = 0;
+        for (i = 0; g_out[i]; i++)
+            lines += g_out[i] == '\n';
+        assert_int_equal(lines, 3);
+        assert_true(c < l);
+    }
+    snprintf(path, sizeof path, "%s/m.ftsm", dir);
+    assert_int_equal(access(path, F_OK), 0);
+}
+
 static void test_errors(void **state)
 {
     char bad[512];
@@ -251,6 +289,7 @@ int main(void)
         cmocka_unit_test(test_json_box_from_draw),
         cmocka_unit_test(test_second_face),
         cmocka_unit_test(test_errors),
+        cmocka_unit_test(test_train_skips),
     };
     FT_TEST_REQUIRE_PATH(PHOTO);
     FT_TEST_REQUIRE_PATH(FT_CLI);

@@ -691,6 +691,13 @@ static void test_track(void **state)
                      FT_ERR_INVALID_ARG);
     assert_int_equal(ft_shape_track(g_m, im, NULL, NULL, &out, &conf),
                      FT_ERR_INVALID_ARG);
+    {   /* a hand-filled image's rows are checked */
+        ft_image bad = *im;
+        bad.stride = bad.width * bad.channels - 1;
+        assert_int_equal(ft_shape_track(g_m, &bad, &g_gt[3], NULL, &out, &conf),
+                         FT_ERR_INVALID_ARG);
+        assert_non_null(strstr(ft_last_error(), "not a valid image"));
+    }
     far = g_gt[3];
     far.pt[5].x = NAN;
     assert_int_equal(ft_shape_track(g_m, im, &far, NULL, &out, &conf), FT_ERR_RANGE);
@@ -2401,6 +2408,107 @@ static void test_second_runs(void **state)
     ft_shape_model_destroy(b);
 }
 
+/* Files the training cannot use are skipped and told to opts.skip, each
+ * once, on the calling thread: an unreadable .pts, a .pts without an
+ * image, an image that does not load; the rest trains (ASM only and the
+ * components' own pass over the photos). */
+typedef struct skip_log {
+    int n, pts_bad, lone, img_bad;
+    char why[3][200];
+} skip_log;
+
+static void on_skip(void *user, const char *file, const char *why)
+{
+    skip_log *l = user;
+    const char *b = strrchr(file, '/');
+    b = b ? b + 1 : file;
+    assert_non_null(why);
+    assert_true(why[0] != '\0' && !strchr(why, '\n'));
+    if (!strcmp(b, "bad.pts")) {
+        l->pts_bad++;
+        snprintf(l->why[0], sizeof l->why[0], "%s", why);
+    } else if (!strcmp(b, "lone.pts")) {
+        l->lone++;
+        snprintf(l->why[1], sizeof l->why[1], "%s", why);
+    } else if (!strcmp(b, "broken.png")) {
+        l->img_bad++;
+        snprintf(l->why[2], sizeof l->why[2], "%s", why);
+    }
+    l->n++;
+}
+
+static void test_skipped_files(void **state)
+{
+    char dir[600], path[700], src[700];
+    ft_shape_train_opts o;
+    ft_shape_model *m = NULL;
+    skip_log log;
+    int f, pass;
+    FILE *fp;
+    (void)state;
+    snprintf(dir, sizeof dir, "%s_skips", g_dir);
+    mkdir(dir, 0777);
+    for (f = 0; f < NFACES; f++) {
+        static const char *const ext[] = {"png", "pts"};
+        int e;
+        for (e = 0; e < 2; e++) {
+            uint8_t *buf = NULL;
+            size_t len = 0;
+            snprintf(src, sizeof src, "%s/f%02d.%s", g_dir, f, ext[e]);
+            snprintf(path, sizeof path, "%s/f%02d.%s", dir, f, ext[e]);
+            assert_int_equal(ft_read_file(src, (size_t)1 << 20, &buf, &len), FT_OK);
+            assert_int_equal(ft_write_file_atomic(path, buf, len), FT_OK);
+            if (e == 1) { /* lone.pts and broken.pts: a good face's points */
+                snprintf(path, sizeof path, "%s/%s.pts", dir, f ? "broken" : "lone");
+                if (f < 2)
+                    assert_int_equal(ft_write_file_atomic(path, buf, len), FT_OK);
+            }
+            ft_free(buf);
+        }
+    }
+    snprintf(path, sizeof path, "%s/bad.pts", dir);
+    assert_non_null(fp = fopen(path, "w"));
+    fputs("version: 1\nn_points: 68\n{\n1 2\n}\n", fp);
+    fclose(fp);
+    snprintf(path, sizeof path, "%s/bad.png", dir);
+    assert_non_null(fp = fopen(path, "w"));
+    fputs("never read", fp);
+    fclose(fp);
+    snprintf(path, sizeof path, "%s/broken.png", dir);
+    assert_non_null(fp = fopen(path, "w"));
+    fputs("\x89PNG\r\n\x1a\n not the rest of one", fp);
+    fclose(fp);
+
+    for (pass = 0; pass < 2; pass++) {
+        train_opts(7, pass, &o);
+        memset(&log, 0, sizeof log);
+        o.skip = on_skip;
+        o.user = &log;
+        if (pass == 0) {       /* the ASM alone: the listing and the load pass */
+            assert_int_equal(ft_shape_train(dir, &o, &m), FT_OK);
+        } else {               /* the components read the photos themselves */
+            o.components = 1;
+            o.closed_eyes = 0;
+            o.second_pass = 0;
+            assert_int_equal(ft_shape_train_components(dir, &o, g_m, &m), FT_OK);
+        }
+        print_message("pass %d skipped %d: bad.pts: %s | lone.pts: %s | broken.png: %s\n",
+                      pass, log.n, log.why[0], log.why[1], log.why[2]);
+        assert_int_equal(log.n, 3);
+        assert_int_equal(log.pts_bad, 1);
+        assert_int_equal(log.lone, 1);
+        assert_int_equal(log.img_bad, 1);
+        assert_non_null(strstr(log.why[1], "no lone.jpg, .png or .jpeg beside it"));
+        assert_non_null(m);
+        ft_shape_model_destroy(m);
+        m = NULL;
+    }
+    /* without a callback the same training goes on quietly */
+    train_opts(7, 0, &o);
+    assert_int_equal(ft_shape_train(dir, &o, &m), FT_OK);
+    ft_shape_model_destroy(m);
+}
+
 /* argv[1]: "cascade" or "components" runs that half (two ctest tests, in
  * parallel: each well under the timeout); none: every test */
 int main(int argc, char **argv)
@@ -2423,6 +2531,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_pts_origin),
         cmocka_unit_test(test_pts_origin_cascade),
         cmocka_unit_test(test_augment),
+        cmocka_unit_test(test_skipped_files),
     };
     const struct CMUnitTest components[] = {
         cmocka_unit_test(test_components),

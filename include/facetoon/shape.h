@@ -308,6 +308,14 @@ typedef struct ft_shape_train_opts {
                            time or file size); the model is then written
                            as format version 9. 0: none (also for the
                            base's cascade of ft_shape_train_components) */
+    /* a face not trained on (may be NULL): called once per skipped file,
+     * on the calling thread, with user: an unreadable NAME.pts or a .pts
+     * with no NAME.jpg, .png or .jpeg beside it (in name order once the
+     * folder is listed, and only when a face is left: else FT_ERR_EMPTY's
+     * detail names the first), an image that does not load (when it is
+     * read); file is its path in dir, why one line. The training goes on
+     * with the others */
+    void (*skip)(void *user, const char *file, const char *why);
 } ft_shape_train_opts;
 
 FT_API void ft_shape_train_opts_init(ft_shape_train_opts *o);

@@ -193,13 +193,79 @@ static void ft__read_index(const char *dir, ft__face_rec *f, int n)
     fclose(fp);
 }
 
-static ft_status ft__list_faces(const char *dir, int max_faces,
+/* opts->skip, if any, told of a file not trained on */
+static void ft__train_skip(const ft_shape_train_opts *o, const char *dir,
+                           const char *name, const char *why)
+{
+    char path[4096];
+    if (!o->skip)
+        return;
+    if (dir)
+        snprintf(path, sizeof path, "%s%s%s", dir,
+                 dir[0] && dir[strlen(dir) - 1] != '/' ? "/" : "", name);
+    else
+        snprintf(path, sizeof path, "%s", name);
+    o->skip(o->user, path, why);
+}
+
+/* A file the listing skips, told to opts->skip once the listing is done
+ * and some face is left (none left: the listing's own error says why). */
+typedef struct ft__skip_rec {
+    char *name, *why;
+} ft__skip_rec;
+
+typedef struct ft__skips {
+    ft__skip_rec *v;
+    int n, cap;
+} ft__skips;
+
+static int ft__skips_add(ft__skips *s, const char *name, const char *why)
+{
+    size_t ln = strlen(name) + 1, lw = strlen(why) + 1;
+    char *a;
+    if (s->n == s->cap) {
+        int nc = s->cap ? 2 * s->cap : 16;
+        ft__skip_rec *nv = ft__realloc(s->v, (size_t)nc * sizeof *nv);
+        if (!nv)
+            return 0;
+        s->v = nv;
+        s->cap = nc;
+    }
+    a = ft__malloc(ln + lw);
+    if (!a)
+        return 0;
+    memcpy(a, name, ln);
+    memcpy(a + ln, why, lw);
+    s->v[s->n].name = a;
+    s->v[s->n].why = a + ln;
+    s->n++;
+    return 1;
+}
+
+static int ft__cmp_skip(const void *a, const void *b)
+{
+    return strcmp(((const ft__skip_rec *)a)->name, ((const ft__skip_rec *)b)->name);
+}
+
+static void ft__skips_free(ft__skips *s)
+{
+    int i;
+    for (i = 0; i < s->n; i++)
+        ft__free(s->v[i].name);
+    ft__free(s->v);
+    s->v = NULL;
+    s->n = s->cap = 0;
+}
+
+static ft_status ft__list_faces(const char *dir, const ft_shape_train_opts *o,
                                 ft__face_rec **out, int *nout, char *detail,
                                 size_t cap)
 {
+    int max_faces = o->max_faces;
     DIR *d = opendir(dir);
     struct dirent *e;
     ft__face_rec *f = NULL;
+    ft__skips sk = {NULL, 0, 0};
     int n = 0, capn = 0, nbad = 0, nlone = 0;
     char bad[160] = "";   /* the first unreadable .pts and why */
     ft_status st;
@@ -238,9 +304,14 @@ static ft_status ft__list_faces(const char *dir, int max_faces,
             goto nomem;
         }
         if (st != FT_OK) {
-            /* not a face to train on; said when no face is left */
+            /* not a face to train on: told to opts->skip, and said when no
+             * face is left */
             if (nbad++ == 0)
                 snprintf(bad, sizeof bad, "%s: %s", e->d_name, ft_last_error());
+            if (o->skip && !ft__skips_add(&sk, e->d_name, ft_last_error())) {
+                ft__free(base);
+                goto nomem;
+            }
             ft__free(base);
             continue;
         }
@@ -255,7 +326,13 @@ static ft_status ft__list_faces(const char *dir, int max_faces,
             }
         }
         if (!img) {
+            char why[4200];
             nlone++;
+            snprintf(why, sizeof why, "no %s.jpg, .png or .jpeg beside it", base);
+            if (o->skip && !ft__skips_add(&sk, e->d_name, why)) {
+                ft__free(base);
+                goto nomem;
+            }
             ft__free(base);
             continue;
         }
@@ -280,6 +357,13 @@ static ft_status ft__list_faces(const char *dir, int max_faces,
         n++;
     }
     closedir(d);
+    if (n > 0 && sk.n) {   /* in name order (readdir's is the disk's) */
+        int i;
+        qsort(sk.v, (size_t)sk.n, sizeof *sk.v, ft__cmp_skip);
+        for (i = 0; i < sk.n; i++)
+            ft__train_skip(o, dir, sk.v[i].name, sk.v[i].why);
+    }
+    ft__skips_free(&sk);
     if (n == 0) {
         ft__free(f);
         if (nbad)
@@ -316,6 +400,7 @@ static ft_status ft__list_faces(const char *dir, int max_faces,
     return FT_OK;
 nomem:
     closedir(d);
+    ft__skips_free(&sk);
     ft__free_faces(f, n);
     return FT_ERR_NOMEM;
 }
@@ -560,8 +645,9 @@ static void ft__prior_add(double *acc, const double *pts, const ft_rect *box)
 
 /* one face of a chunk, as read on a thread */
 typedef struct ft__load_rec {
-    ft_status st;      /* FT_OK, or what failed after the image was read */
+    ft_status st;      /* FT_OK, or what failed (out of memory) */
     int loaded;        /* the image was read */
+    char why[160];     /* else why not (a file to skip) */
     int has_box;       /* the detector found the face: its box */
     ft_rect box;
     float angle;
@@ -593,9 +679,17 @@ static void ft__task_load_face(void *ctx, int q)
     ft__load_rec *r = &c->rec[q];
     ft_image *img = NULL;
     int flip, l, i;
+    ft_status lst;
     memset(r, 0, sizeof *r);
-    if (ft_image_load(fr->img_path, NULL, &img) != FT_OK)
+    lst = ft_image_load(fr->img_path, NULL, &img);
+    if (lst == FT_ERR_NOMEM) {
+        r->st = lst;
         return;
+    }
+    if (lst != FT_OK) {   /* ft_last_error is this thread's */
+        snprintf(r->why, sizeof r->why, "%s", ft_last_error());
+        return;
+    }
     r->loaded = 1;
     if (c->det) {
         ft_detect_opts dop;
@@ -729,7 +823,7 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
     }
     if (!ft__train_opts_in_range(&o, detail, cap))
         return FT_ERR_INVALID_ARG;
-    st = ft__list_faces(dir, o.max_faces, &faces, &n, detail, cap);
+    st = ft__list_faces(dir, &o, &faces, &n, detail, cap);
     if (st != FT_OK)
         return st;
     m = ft__calloc(1, sizeof *m);
@@ -837,8 +931,12 @@ static ft_status ft__shape_train_d(const char *dir, const ft_shape_train_opts *o
                 o.progress(o.user, f + q, n);
             if (r->st != FT_OK && st == FT_OK)
                 st = r->st;
-            if (!r->loaded || st != FT_OK)
+            if (st != FT_OK)
                 continue;
+            if (!r->loaded) {
+                ft__train_skip(&o, NULL, faces[f + q].img_path, r->why);
+                continue;
+            }
             if (faces[f + q].has_det)
                 ft__prior_add(prior_acc[1], faces[f + q].pts, &faces[f + q].det);
             if (r->has_box) {
@@ -1045,7 +1143,7 @@ static ft_status ft__train_components_d(const char *dir,
     m->comp = NULL;
     m->file_version = 0;
     m->ert->n_again = ft__face_again(1, o.second_pass, m->ert->n_stages);
-    st = ft__list_faces(dir, o.max_faces, &faces, &n, detail, cap);
+    st = ft__list_faces(dir, &o, &faces, &n, detail, cap);
     if (st != FT_OK)
         goto fail;
     ef = ft__calloc((size_t)n, sizeof *ef);
@@ -1059,8 +1157,14 @@ static ft_status ft__train_components_d(const char *dir,
         ft_image *img = NULL;
         if (o.progress)
             o.progress(o.user, f, n);
-        if (ft_image_load(faces[f].img_path, NULL, &img) != FT_OK)
+        st = ft_image_load(faces[f].img_path, NULL, &img);
+        if (st == FT_ERR_NOMEM)
+            goto fail;
+        if (st != FT_OK) {
+            ft__train_skip(&o, NULL, faces[f].img_path, ft_last_error());
+            st = FT_OK;
             continue;
+        }
         st = ft_image_convert(img, 1, &ef[k].grey);
         if (st == FT_OK && o.chroma)
             st = ft__ert_chroma_plane(img, &ef[k].chroma);
