@@ -38,7 +38,8 @@ int ft_batch_workers(const ft_batch_opts *o, int n)
 
 int ft_batch_job_threads(const ft_batch_opts *o, int n)
 {
-    int t = ft_batch_cpus() / ft_batch_workers(o, n);
+    int all = o && o->threads > 0 ? o->threads : ft_batch_cpus();
+    int t = all / ft_batch_workers(o, n);
     return t < 1 ? 1 : t;
 }
 

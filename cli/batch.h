@@ -44,7 +44,8 @@ void ft_batch_opts_init(ft_batch_opts *o);
 /* Number of workers ft_batch_run would start for n inputs. */
 int ft_batch_workers(const ft_batch_opts *o, int n);
 
-/* Threads each job may use so that workers * job threads ~ CPUs (>= 1). */
+/* Threads each job may use so that workers * job threads ~ the threads in
+ * all: o->threads, or the online CPUs when 0 (>= 1). */
 int ft_batch_job_threads(const ft_batch_opts *o, int n);
 
 int ft_batch_run(const char *const *inputs, char *const *outputs, int n,

@@ -44,7 +44,9 @@ static void ft__animate_help(void)
            "      --method M      landmark fit: ert (the regression cascade alone) or asm\n"
            "                      (Active Shape Model); default from the detector: the\n"
            "                      cascade, re-fitted from the ASM where it is unsure\n"
-           "      --threads N     resampling threads (1..64, default 1)\n"
+           "      --threads N     resampling threads (1..64, default 1); with several\n"
+           "                      photos the threads in all, at most N photos at a time\n"
+           "                      (default: one photo per CPU)\n"
            "  -q, --quiet         no progress on stderr\n"
            "%s"
            "  -h, --help          show this help\n\n"
@@ -101,6 +103,9 @@ static int ft__animate_batch(const char *cmd, char **inputs, int n,
     bo.label = cmd;
     bo.quiet = o->quiet;
     o->format = (int)f;
+    /* --threads N is the threads in all: N photos at a time at most, the
+     * rest shared among them; without it one photo per CPU */
+    bo.threads = o->threads_given ? o->threads : 0;
     o->threads = ft_batch_job_threads(&bo, n);
     o->quiet = 1; /* the batch reports progress over the photos */
     if (ft_batch_output_paths((const char *const *)inputs, n, outdir, ext, &outs, err,

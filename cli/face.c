@@ -69,6 +69,7 @@ int ft_cli_face_option(ft_cli_anim_opts *o, const char *cmd, int opt,
         if (!ft_cli_parse_int(arg, 1, 64, &n))
             break;
         o->threads = (int)n;
+        o->threads_given = 1;
         return 1;
     case FT_CLI_OPT_METHOD:
         if (ft_cli_parse_method(arg, &o->method) != 0)

@@ -29,6 +29,7 @@ typedef struct ft_cli_anim_opts {
     unsigned seed;            /* blink schedule seed */
     const char *timeline;     /* --timeline FILE.json, or NULL */
     int threads;              /* remap threads (1) */
+    int threads_given;        /* --threads was given (a batch caps its workers by it) */
     int quiet;                /* no progress on stderr */
     ft_cli_style style;       /* --exaggerate / --trapezoid / --style */
     const char *points_out;   /* render: write the frame's landmarks (.pts) */

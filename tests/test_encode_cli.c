@@ -163,7 +163,8 @@ static void test_batch_failures(void **state)
     bo.progress_tty = 0;
     assert_int_equal(ft_batch_workers(&bo, 6), 3);
     assert_int_equal(ft_batch_workers(&bo, 2), 2);
-    assert_true(ft_batch_job_threads(&bo, 6) >= 1);
+    assert_int_equal(ft_batch_job_threads(&bo, 6), 1);  /* 3 threads in all */
+    assert_int_equal(ft_batch_job_threads(&bo, 1), 3);  /* one photo takes them */
     assert_int_equal(ft_batch_run(in, out, 6, job, &c, &bo), 1);
     for (i = 0; i < 6; i++)
         assert_int_equal(c.runs[i], 1); /* everyone ran, once */
