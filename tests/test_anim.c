@@ -107,6 +107,17 @@ static void test_neutral_identity(void **state)
         memset(f.out->data, 0xCD, (size_t)f.out->stride * f.out->height);
         assert_int_equal(ft_animator_render(f.an, f.img, NULL, NULL, f.out), FT_OK);
         assert_int_equal(ft_test_diff_pixels(f.img, f.out), 0);
+        {   /* hand-filled images are checked: a short stride, no data */
+            ft_image bad = *f.out;
+            bad.stride = bad.width * bad.channels - 1;
+            assert_int_equal(ft_animator_render(f.an, f.img, NULL, NULL, &bad),
+                             FT_ERR_INVALID_ARG);
+            assert_non_null(strstr(ft_last_error(), "not a valid image"));
+            bad = *f.img;
+            bad.data = NULL;
+            assert_int_equal(ft_animator_render(f.an, &bad, NULL, NULL, f.out),
+                             FT_ERR_INVALID_ARG);
+        }
         ft_expr_mix_zero(&m);
         ft_expr_to_params(&m, &p);
         ft_rig_params_apply_controls(&p, 1.0f, 0.0f, 0.0f);

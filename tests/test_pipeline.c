@@ -540,6 +540,13 @@ static void test_last_error(void **state)
     assert_int_equal(ft_pipeline_create(im, &po, &pl), FT_ERR_INVALID_ARG);
     assert_non_null(strstr(ft_last_error(), "negative"));
     po.face_index = 0;
+    {   /* an ft_image filled in by hand: its rows checked */
+        ft_image bad = *im;
+        bad.stride = bad.width;   /* an RGB row needs 3 x width */
+        assert_int_equal(ft_pipeline_create(&bad, &po, &pl), FT_ERR_INVALID_ARG);
+        assert_non_null(strstr(ft_last_error(), "not a valid image"));
+        assert_null(pl);
+    }
     /* exaggeration needs the model: a missing one is named */
     po.caricature.exaggerate = 1.8f;
     po.model_path = "/nonexistent/model.ftsm";

@@ -353,6 +353,32 @@ static void test_errors(void **state)
         assert_int_equal(ft_remap(src, m, NULL, out), FT_OK);
         assert_int_equal(ft_test_diff_pixels(src, out), 0);   /* the identity map */
         ft_map_reset_roi(m);
+        {   /* opts' enums and an ft_image filled in by hand are checked, in
+             * both remaps (an unknown interp was taken for bilinear, a short
+             * stride written past its rows) */
+            ft_remap_opts ro;
+            ft_image short_rows = *out;
+            int ref;
+            for (ref = 0; ref < 2; ref++) {
+                ft_status (*remap)(const ft_image *, const ft_map *, const ft_remap_opts *,
+                                   ft_image *) = ref ? ft_remap_reference : ft_remap;
+                ft_remap_opts_init(&ro);
+                ro.interp = (ft_interp)7;
+                assert_int_equal(remap(src, m, &ro, out), FT_ERR_INVALID_ARG);
+                assert_non_null(strstr(ft_last_error(), "interp 7 is neither"));
+                ft_remap_opts_init(&ro);
+                ro.extend = (ft_extend)-1;
+                assert_int_equal(remap(src, m, &ro, out), FT_ERR_INVALID_ARG);
+                assert_non_null(strstr(ft_last_error(), "extend -1 is neither"));
+                short_rows.stride = 8;    /* 8 x 3 channels need 24 */
+                assert_int_equal(remap(src, m, NULL, &short_rows), FT_ERR_INVALID_ARG);
+                assert_non_null(strstr(ft_last_error(), "not a valid image: 8 x 8, 3 channels, stride 8"));
+                ft_remap_opts_init(&ro);
+                ro.interp = FT_INTERP_NEAREST;
+                ro.extend = FT_EXTEND_BACKGROUND;
+                assert_int_equal(remap(src, m, &ro, out), FT_OK);
+            }
+        }
         ft_image_destroy(out);
     }
     {   /* a forward field of NaN: no pixel read outside the field */

@@ -162,9 +162,10 @@ static ft_status ft__animator_render_with_impl(ft_animator *an, const ft_image *
     ft_remap_opts ro;
     ft_status st;
     const ft_map *use;
-    if (!an || !src || !dst || src->width != an->width || src->height != an->height ||
-        dst->width != an->width || dst->height != an->height ||
-        dst->channels != src->channels)
+    if (!an || !src || !dst || ft__image_check(src) != FT_OK ||
+        ft__image_check(dst) != FT_OK || src->width != an->width ||
+        src->height != an->height || dst->width != an->width ||
+        dst->height != an->height || dst->channels != src->channels)
         return FT_ERR_INVALID_ARG;
     if (post && (post->width != an->width || post->height != an->height))
         return FT_ERR_INVALID_ARG;

@@ -148,6 +148,8 @@ static ft_status ft__pipeline_create_impl(const ft_image *img, const ft_pipeline
     }
     if (!img || !img->data || !out)
         return ft__pipeline_fail(NULL, FT_ERR_INVALID_ARG, "no image or no output");
+    if (ft__image_check(img) != FT_OK)   /* its detail says what */
+        return FT_ERR_INVALID_ARG;
     if (opts->face_index < 0)
         return ft__pipeline_fail(NULL, FT_ERR_INVALID_ARG,
                                  "face index %d is negative", opts->face_index);

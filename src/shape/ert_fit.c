@@ -746,9 +746,7 @@ static ft_status ft__shape_track_impl(const ft_shape_model *m, const ft_image *i
     int i;
     if (confidence)
         *confidence = 0;
-    if (!m || !img || !prev || !out || !img->data || img->width < 1 ||
-        img->height < 1 ||
-        (img->channels != 1 && img->channels != 3 && img->channels != 4))
+    if (!m || !img || !prev || !out || ft__image_check(img) != FT_OK)
         return FT_ERR_INVALID_ARG;
     if (opts)
         o = *opts;

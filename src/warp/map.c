@@ -154,17 +154,38 @@ static void ft__remap_px_slow(const ft_image *src, const ft_remap_opts *opts,
         d[c] = (uint8_t)ft__clampf(acc[c] + 0.5f, 0.0f, 255.0f);
 }
 
+/* ft_remap's arguments: images as ft__image_check wants them (a public
+ * ft_image may be filled in by hand), the map's size, opts' enums */
+static ft_status ft__remap_args(const ft_image *src, const ft_map *map,
+                                const ft_remap_opts *opts, const ft_image *dst)
+{
+    if (!src || !map || !dst || !map->xy)
+        return FT_ERR_INVALID_ARG;
+    if (ft__image_check(src) != FT_OK || ft__image_check(dst) != FT_OK)
+        return FT_ERR_INVALID_ARG;
+    if (dst->width != map->width || dst->height != map->height ||
+        dst->channels != src->channels || src->data == dst->data)
+        return FT_ERR_INVALID_ARG;
+    if (opts && opts->interp != FT_INTERP_BILINEAR && opts->interp != FT_INTERP_NEAREST)
+        return ft__fail(FT_ERR_INVALID_ARG, "interp %d is neither FT_INTERP_BILINEAR "
+                        "nor FT_INTERP_NEAREST", (int)opts->interp);
+    if (opts && opts->extend != FT_EXTEND_CLAMP && opts->extend != FT_EXTEND_BACKGROUND)
+        return ft__fail(FT_ERR_INVALID_ARG, "extend %d is neither FT_EXTEND_CLAMP nor "
+                        "FT_EXTEND_BACKGROUND", (int)opts->extend);
+    return FT_OK;
+}
+
 static ft_status ft__remap_reference_impl(const ft_image *src, const ft_map *map,
                              const ft_remap_opts *opts, ft_image *dst)
 {
     ft_remap_opts def;
     int x, y, ch;
     size_t row;
+    ft_status st;
 
-    if (!src || !map || !dst || !src->data || !dst->data || !map->xy ||
-        dst->width != map->width || dst->height != map->height ||
-        dst->channels != src->channels || src->data == dst->data)
-        return FT_ERR_INVALID_ARG;
+    st = ft__remap_args(src, map, opts, dst);
+    if (st != FT_OK)
+        return st;
     if (!opts) {
         ft_remap_opts_init(&def);
         opts = &def;
@@ -381,11 +402,11 @@ static ft_status ft__remap_impl(const ft_image *src, const ft_map *map,
     ft_remap_opts def;
     ft__remap_ctx c;
     int nt;
+    ft_status st;
 
-    if (!src || !map || !dst || !src->data || !dst->data || !map->xy ||
-        dst->width != map->width || dst->height != map->height ||
-        dst->channels != src->channels || src->data == dst->data)
-        return FT_ERR_INVALID_ARG;
+    st = ft__remap_args(src, map, opts, dst);
+    if (st != FT_OK)
+        return st;
     if (!opts) {
         ft_remap_opts_init(&def);
         opts = &def;
