@@ -1,7 +1,10 @@
 /* facetoon animate: a looping animation of one photo. */
 #define _GNU_SOURCE
+#include <ctype.h>
+#include <errno.h>
 #include <getopt.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
@@ -30,7 +33,7 @@ static void ft__animate_help(void)
            "      --size N        scale the photo so its longer side is N pixels\n"
            "      --loop          end where it starts (seamless loop)\n"
            "      --no-blink      no automatic blinks\n"
-           "      --seed N        blink schedule (default 1)\n"
+           "      --seed N        blink schedule, 0..4294967295 (default 1)\n"
            "      --audio WAV     lip-sync to a voice (WAV, or any sound FFmpeg\n"
            "                      reads): the duration follows it, .mp4/.webm carry it\n"
            "      --timeline F    keyframes from a JSON file (overrides --expr,\n"
@@ -58,6 +61,22 @@ enum {
     FT__A_DURATION = 0x1300, FT__A_FPS, FT__A_LOOP, FT__A_NOBLINK, FT__A_SEED,
     FT__A_TIMELINE, FT__A_FORMAT, FT__A_AUDIO
 };
+
+/* --seed: 0..4294967295, the range of a timeline file's "seed" and of the
+ * studio's (a long may be 32 bits) */
+static int ft__parse_seed(const char *s, unsigned *out)
+{
+    char *end;
+    unsigned long long v;
+    if (!s || !isdigit((unsigned char)*s))
+        return 0;
+    errno = 0;
+    v = strtoull(s, &end, 10);
+    if (errno || *end || v > 4294967295ull)
+        return 0;
+    *out = (unsigned)v;
+    return 1;
+}
 
 /* One photo of a batch: messages are captured into err (one line). */
 static int ft__animate_job(void *ctx, int index, const char *input,
@@ -195,9 +214,9 @@ int ft_cmd_animate(int argc, char **argv)
             o.blink = 0;
             break;
         case FT__A_SEED:
-            if (!ft_cli_parse_int(optarg, 0, 2147483647L, &n))
-                return ft_cli_usage(cmd, "--seed must be a non-negative integer, not '%s'", optarg);
-            o.seed = (unsigned)n;
+            if (!ft__parse_seed(optarg, &o.seed))
+                return ft_cli_usage(cmd, "--seed must be an integer in 0..4294967295, not '%s'",
+                                    optarg);
             break;
         case FT__A_TIMELINE:
             o.timeline = optarg;

@@ -138,6 +138,27 @@ static void test_animate_frames(void **state)
                          FT_CLI, img_path, dir, pts_path, tl), 1);
 }
 
+/* --seed takes the blink schedule's whole range, 0..4294967295, as the
+ * timeline file's "seed" and the studio's seed do (doc/api.md) */
+static void test_seed_range(void **state)
+{
+    char gif[600];
+    (void)state;
+    snprintf(gif, sizeof gif, "%s/seed.gif", ft_test_tmpdir());
+#define Q " -q --duration 0.2 --fps 5 --style photo > /dev/null 2>&1"
+    assert_int_equal(run("%s animate %s -o %s --points %s --seed 4294967295" Q, FT_CLI,
+                         img_path, gif, pts_path), 0);
+    assert_int_equal(run("%s animate %s -o %s --points %s --seed 2147483648" Q, FT_CLI,
+                         img_path, gif, pts_path), 0);
+    assert_int_equal(run("%s animate %s -o %s --points %s --seed 0" Q, FT_CLI,
+                         img_path, gif, pts_path), 0);
+    assert_int_equal(run("%s animate %s -o %s --points %s --seed 4294967296" Q, FT_CLI,
+                         img_path, gif, pts_path), 2);
+    assert_int_equal(run("%s animate %s -o %s --points %s --seed -1" Q, FT_CLI,
+                         img_path, gif, pts_path), 2);
+#undef Q
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -145,6 +166,7 @@ int main(void)
         cmocka_unit_test(test_render),
         cmocka_unit_test(test_usage_errors),
         cmocka_unit_test(test_animate_frames),
+        cmocka_unit_test(test_seed_range),
     };
     FT_TEST_REQUIRE_PATH(FT_CLI);
     return cmocka_run_group_tests(tests, setup, NULL);
