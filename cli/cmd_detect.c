@@ -19,8 +19,8 @@ static void ft__detect_help(void)
            "  --json          print {\"faces\":[{\"box\":[x,y,w,h],\"score\":s}]}\n"
            "  --cascade FILE  OpenCV cascade XML, Haar or LBP (default:\n"
            "                  %s)\n"
-           "  --min-size N    smallest face side in pixels (default: a quarter of\n"
-           "                  the shorter image side)\n"
+           "  --min-size N    smallest face side in pixels (default: 8%% of the\n"
+           "                  shorter image side)\n"
            "  -h, --help      show this help\n"
            "\n"
            "Exit status: 0 faces found, 1 no face or runtime error, 2 usage error.\n",
