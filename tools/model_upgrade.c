@@ -1,8 +1,9 @@
 /* ft_model_upgrade IN [OUT]: rewrite a shape model file (.ftsm, any
- * version this build reads: 2 to 8) in the current format (version 7 for
+ * version this build reads: 2 to 9) in the current format (version 7 for
  * a model with a regression cascade, its leaves as int8 times a
  * multiplier per tree and coefficient, 8 when a cascade of it reads the
- * chroma; 5 for an ASM-only model:
+ * chroma, 9 when some cascade runs its last stages a second time; 5 for
+ * an ASM-only model:
  * doc/model-format.md), OUT defaulting to IN (replaced atomically).
  *
  *   build/ft_model_upgrade models/shape68.ftsm
@@ -41,8 +42,10 @@ int main(int argc, char **argv)
     if (argc < 2 || argc > 3 || argv[1][0] == '-') {
         fprintf(stderr, "usage: ft_model_upgrade IN.ftsm [OUT.ftsm]\n"
                         "rewrites a shape model in the current format (version "
-                        "%d with a regression cascade, else %d; OUT defaults "
-                        "to IN)\n", FT__SM_VERSION, FT__SM_VERSION_XXH);
+                        "%d with a regression cascade, %d when it reads the "
+                        "chroma, %d with second runs; else %d; OUT defaults "
+                        "to IN)\n", FT__SM_VERSION_Q8, FT__SM_VERSION_CHROMA,
+                FT__SM_VERSION_AGAIN, FT__SM_VERSION_XXH);
         return 2;
     }
     in = argv[1];
