@@ -13,10 +13,12 @@
  *     ft_caricature_opts co;  ft_caricature_opts_init(&co);
  *     co.exaggerate = 1.6f;
  *     co.trapezoid = FT_TRAPEZOID_INVERTED;  co.trapezoid_amount = 0.3f;
- *     ft_map *m;  ft_map_create(img->width, img->height, &m);
+ *     ft_map *m;
+ *     if (ft_map_create(img->width, img->height, &m) != FT_OK) ...
  *     ft_landmarks out_pts;
  *     if (ft_caricature_build(&face, &mean, &co, m, &out_pts) != FT_OK) ...
- *     ft_remap(img, m, NULL, out_img);
+ *     if (ft_remap(img, m, NULL, out_img) != FT_OK) ...
+ *     ft_map_destroy(m);
  *
  * The map is the composition T o B of two parts, both identity far from the
  * face and both injective (no fold, no tear):

@@ -8,15 +8,19 @@
  *     if (ft_driver_create(&o, &d) != FT_OK) ...
  *     for (each frame, at t seconds) {
  *         ft_drive_result r;
- *         ft_driver_feed(d, frame, t, &r);     // r.params: the rig's pose
- *         ft_pipeline_render(pl, &r.params, &out, NULL);
+ *         if (ft_driver_feed(d, frame, t, &r) != FT_OK) ...   // r.params: the rig's pose
+ *         if (ft_pipeline_render(pl, &r.params, &out, NULL) != FT_OK) ...
+ *         ...; ft_image_destroy(out);
  *     }
  *     ft_driver_destroy(d);
  *
  * Usage (voice):
- *     ft_lipsync *ls;  ft_lipsync_create(16000, 25.0f, NULL, &ls);
- *     ft_lipsync_feed(ls, samples, n);          // mono float, any block size
- *     while (ft_lipsync_next(ls, &mouth) == 1) ...  // one result per frame
+ *     ft_lipsync *ls;
+ *     if (ft_lipsync_create(16000, 25.0f, NULL, &ls) != FT_OK) ...
+ *     if (ft_lipsync_feed(ls, samples, n) != FT_OK) ...  // mono float, any block size
+ *     ft_rig_params mouth;
+ *     while (ft_lipsync_next(ls, &mouth, NULL) == 1) ...  // one result per frame
+ *     ft_lipsync_destroy(ls);
  *
  * What the driver does per frame: it finds the face (ft_detect on the first
  * frame and whenever the track is lost; otherwise the shape fit starts from

@@ -7,18 +7,20 @@
  *     ft_anim_opts o;  ft_anim_opts_init(&o);
  *     o.format = ft_anim_format_from_path("out.gif");
  *     ft_anim_writer *w;
- *     ft_anim_writer_create(512, 512, &o, &w);
- *     for (i = 0; i < n; i++) ft_anim_writer_add(w, frame[i], i * 40);
+ *     if (ft_anim_writer_create(512, 512, &o, &w) != FT_OK) ...
+ *     for (i = 0; i < n; i++)
+ *         if (ft_anim_writer_add(w, frame[i], i * 40) != FT_OK) ...
  *     if (ft_anim_writer_finish(w, "out.gif", n * 40) != FT_OK)
  *         puts(ft_last_error());
  *     ft_anim_writer_destroy(w);
  *
  * Streaming (long clips): give the destination first and frames are
  * written as they come, in a temporary file next to it:
- *     ft_anim_writer_create(512, 512, &o, &w);
- *     ft_anim_writer_start(w, "out.gif");           // output opened now
- *     for (...) ft_anim_writer_add(w, frame[i], i * 40);
- *     ft_anim_writer_close(w, n * 40);               // renamed into place
+ *     if (ft_anim_writer_create(512, 512, &o, &w) != FT_OK) ...
+ *     if (ft_anim_writer_start(w, "out.gif") != FT_OK) ...  // output opened now
+ *     for (...) if (ft_anim_writer_add(w, frame[i], i * 40) != FT_OK) ...
+ *     if (ft_anim_writer_close(w, n * 40) != FT_OK) ...     // renamed into place
+ *     ft_anim_writer_destroy(w);
  *
  * Output is atomic: nothing appears at the path unless finish / close
  * succeeds. Files are written through facetoon/output.h: a temporary file

@@ -4,15 +4,15 @@
  *
  * Usage:
  *     ft_expr_mix mix;
- *     if (ft_expr_mix_parse("happiness=0.8,surprise=0.2", &mix)) ...
+ *     if (ft_expr_mix_parse("happiness=0.8,surprise=0.2", &mix) != FT_OK) ...
  *     ft_rig_params p;
  *     ft_expr_to_params(&mix, &p);              // weighted sum of the units
  *
  *     ft_timeline *tl;
- *     ft_timeline_create_default(&mix, 3.0f, 25, 1, 1, &tl);
+ *     if (ft_timeline_create_default(&mix, 3.0f, 25, 1, 1, &tl) != FT_OK) ...
  *     for (i = 0; i < ft_timeline_frames(tl); i++) {
  *         ft_timeline_eval(tl, ft_timeline_frame_time(tl, i), &p);
- *         ft_animator_render(an, img, &p, NULL, frame);
+ *         if (ft_animator_render(an, img, &p, NULL, frame) != FT_OK) ...
  *     }
  *     ft_timeline_destroy(tl);
  *

@@ -8,7 +8,7 @@
  *     lo.max_pixels = 40000000;            // optional, default 100 MP
  *     if (ft_image_load("face.jpg", &lo, &img) != FT_OK) ...;
  *     ft_image crop = ft_image_view(img, 10, 10, 64, 64);   // no copy
- *     ft_image_save_png(&crop, "crop.png");
+ *     if (ft_image_save_png(&crop, "crop.png") != FT_OK) ...
  *     ft_image_destroy(img);
  *
  * Pixels are 8-bit, interleaved: 1 channel = grey, 3 = RGB, 4 = RGBA with

@@ -9,9 +9,10 @@
  *     if (ft_pipeline_create(img, &po, &pl) != FT_OK)
  *         puts(ft_last_error());        // "no face found", ...
  *     ft_timeline *tl;
- *     ft_timeline_create_default(&mix, 3.0f, 25, 1, 1, &tl);
+ *     if (ft_timeline_create_default(&mix, 3.0f, 25, 1, 1, &tl) != FT_OK) ...
  *     ft_anim_opts ao;  ft_anim_opts_init(&ao);  ao.format = FT_ANIM_GIF;
- *     ft_pipeline_run(pl, tl, &ao, "out.gif", NULL, NULL);
+ *     if (ft_pipeline_run(pl, tl, &ao, "out.gif", NULL, NULL) != FT_OK)
+ *         puts(ft_last_error());
  *     ft_timeline_destroy(tl);
  *     ft_pipeline_destroy(pl);
  *

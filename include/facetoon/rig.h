@@ -6,10 +6,10 @@
  *     ft_rig rig;
  *     if (ft_rig_from_landmarks(&lm, img->width, img->height, &rig) != FT_OK) ...
  *     ft_animator *an;
- *     ft_animator_create(&rig, img->width, img->height, &an);
+ *     if (ft_animator_create(&rig, img->width, img->height, &an) != FT_OK) ...
  *     ft_rig_params p;  ft_rig_params_neutral(&p);
  *     p.eye_open[0] = p.eye_open[1] = 0.0f;         // both eyes closed
- *     ft_animator_render(an, img, &p, NULL, frame);  // one backward map + remap
+ *     if (ft_animator_render(an, img, &p, NULL, frame) != FT_OK) ...  // one backward map + remap
  *     ft_animator_destroy(an);
  *
  * Geometry (DESIGN.md section 2). Every organ has its own frame: origin,

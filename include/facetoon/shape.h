@@ -7,7 +7,7 @@
  *     if (ft_shape_model_load(NULL, &m) != FT_OK) puts(ft_last_error());  // shipped model
  *     ft_fit_opts fo;  ft_fit_opts_init(&fo);
  *     ft_landmarks lm;
- *     ft_shape_fit(m, img, &face_box, NULL, &fo, &lm);
+ *     if (ft_shape_fit(m, img, &face_box, NULL, &fo, &lm) != FT_OK) ...
  *     ft_shape_model_destroy(m);
  *
  * A loaded model is immutable and may be shared between threads: every fit

@@ -26,14 +26,15 @@
  *
  * Usage (one frame):
  *     ft_toon_opts to;
- *     ft_toon_preset("comic", &to);          // or ft_toon_opts_init(&to)
- *     ft_toon_apply(img, &to, out);          // out: same size and channels
+ *     if (ft_toon_preset("comic", &to) != FT_OK) ...  // or ft_toon_opts_init(&to)
+ *     if (ft_toon_apply(img, &to, out) != FT_OK) ...   // out: same size and channels
  *
  * Usage (animation, with the frame cache):
- *     ft_toon *t;  ft_toon_create(&to, &t);
- *     for each frame: ft_toon_render(t, frame, out);
+ *     ft_toon *t;
+ *     if (ft_toon_create(&to, &t) != FT_OK) ...
+ *     for each frame: if (ft_toon_render(t, frame, out) != FT_OK) ...
  *     // or, with the face strokes from the rig's moved landmarks:
- *     for each frame: ft_toon_render_face(t, frame, &moved, p.eye_open, out);
+ *     for each frame: if (ft_toon_render_face(t, frame, &moved, p.eye_open, out) != FT_OK) ...
  *     ft_toon_destroy(t);
  *
  * Locality and stability: every flat-layer filter has a finite support, so

@@ -14,10 +14,11 @@
  * lets a frame whose animation touches only the face copy the rest.
  *
  * Usage:
- *     ft_map *m;  ft_map_create(w, h, &m);       // identity map
+ *     ft_map *m;
+ *     if (ft_map_create(w, h, &m) != FT_OK) ...  // identity map
  *     ... write m->xy inside [roi_x0, roi_x1) x [roi_y0, roi_y1) ...
  *     ft_remap_opts ro;  ft_remap_opts_init(&ro);
- *     ft_remap(src, m, &ro, dst);
+ *     if (ft_remap(src, m, &ro, dst) != FT_OK) ...
  *     ft_map_destroy(m);
  */
 #ifndef FACETOON_WARP_H
