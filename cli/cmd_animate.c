@@ -36,9 +36,10 @@ static void ft__animate_help(void)
            "      --seed N        blink schedule, 0..4294967295 (default 1)\n"
            "      --audio WAV     lip-sync to a voice (WAV, or any sound FFmpeg\n"
            "                      reads): the duration follows it, .mp4/.webm carry it\n"
-           "      --timeline F    keyframes from a JSON file (overrides --expr,\n"
-           "                      --duration, --fps, --loop, --seed, --eyes,\n"
-           "                      --mouth, --brows); see doc/timeline.md\n"
+           "      --timeline F    keyframes from a JSON file, which sets what --expr,\n"
+           "                      --duration, --fps, --loop, --seed, --eyes, --mouth\n"
+           "                      and --brows set (not given with it); see\n"
+           "                      doc/timeline.md\n"
            "      --eyes X        eye opening multiplier over the whole clip (0..2)\n"
            "      --mouth X       extra mouth opening over the whole clip (-0.5..0.8)\n"
            "      --brows X       brow raise over the whole clip (-1..1)\n"
@@ -174,6 +175,7 @@ int ft_cmd_animate(int argc, char **argv)
         {NULL, 0, NULL, 0},
     };
     const char *cmd = argv[0], *out = NULL, *format_opt = NULL;
+    const char *timeline_sets = NULL;   /* an option a --timeline file sets */
     ft_cli_anim_opts o;
     double v;
     long n;
@@ -183,7 +185,19 @@ int ft_cmd_animate(int argc, char **argv)
     optind = 0;
     opterr = 0;
     while ((opt = getopt_long(argc, argv, ":o:qh", longopts, NULL)) != -1) {
-        int r = ft_cli_face_style_option(&o, cmd, opt, optarg);
+        int r;
+        switch (opt) {
+        case FT_CLI_OPT_EXPR: timeline_sets = "--expr"; break;
+        case FT_CLI_OPT_EYES: timeline_sets = "--eyes"; break;
+        case FT_CLI_OPT_MOUTH: timeline_sets = "--mouth"; break;
+        case FT_CLI_OPT_BROWS: timeline_sets = "--brows"; break;
+        case FT__A_DURATION: timeline_sets = "--duration"; break;
+        case FT__A_FPS: timeline_sets = "--fps"; break;
+        case FT__A_LOOP: timeline_sets = "--loop"; break;
+        case FT__A_SEED: timeline_sets = "--seed"; break;
+        default: break;
+        }
+        r = ft_cli_face_style_option(&o, cmd, opt, optarg);
         if (r < 0)
             return FT_EXIT_USAGE;
         if (r > 0)
@@ -240,6 +254,8 @@ int ft_cmd_animate(int argc, char **argv)
         return ft_cli_usage(cmd, "missing -o OUT");
     if (o.audio && (argc - optind > 1 || o.timeline))
         return ft_cli_usage(cmd, "--audio takes one photo and no --timeline");
+    if (o.timeline && timeline_sets) /* it was silently ignored */
+        return ft_cli_usage(cmd, "%s is set by the --timeline file: not both", timeline_sets);
     if (argc - optind > 1)
         return ft__animate_batch(cmd, argv + optind, argc - optind, out, format_opt, &o);
     {

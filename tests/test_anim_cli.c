@@ -130,6 +130,25 @@ static void test_animate_frames(void **state)
                          FT_CLI, img_path, dir, pts_path, tl), 0);
     snprintf(path, sizeof path, "%sframe_%05d.png", dir, 3);
     assert_int_equal(access(path, R_OK), 0);
+    {   /* what the file sets is not also given (it was silently dropped):
+         * a usage error naming the option, nothing written */
+        static const char *const sets[] = {"--expr sad", "--eyes 0.5", "--mouth 0.2",
+                                           "--brows 0.3", "--duration 2", "--fps 10",
+                                           "--loop", "--seed 9"};
+        char gif[600];
+        size_t k;
+        snprintf(gif, sizeof gif, "%s/tl_both.gif", ft_test_tmpdir());
+        for (k = 0; k < sizeof sets / sizeof sets[0]; k++) {
+            char opt[32], *sp;
+            assert_int_equal(run("%s animate %s -o %s --points %s --timeline %s -q %s 2> %s.err",
+                                 FT_CLI, img_path, gif, pts_path, tl, sets[k], gif), 2);
+            assert_int_not_equal(access(gif, F_OK), 0);
+            snprintf(opt, sizeof opt, "%s", sets[k]);
+            if ((sp = strchr(opt, ' ')) != NULL)
+                *sp = '\0';
+            assert_int_equal(run("grep -q -- '%s is set by the --timeline file' %s.err", opt, gif), 0);
+        }
+    }
     f = fopen(tl, "w");
     assert_non_null(f);
     fputs("{\"keyframes\": [{\"t\": 0, \"ease\": \"wobbly\"}]}", f);
