@@ -39,7 +39,7 @@ static void ft__lm_help(void)
            "\n"
            "Exit status: 0 ok, 1 runtime error (no face, bad box, bad model), 2 usage.\n",
            ft_shape_default_model_path() ? ft_shape_default_model_path()
-                                         : "models/shape68.ftsm");
+                                         : "none found: set FACETOON_DATA_DIR");
 }
 
 static int ft__parse_box(const char *s, ft_rect *r)

@@ -141,9 +141,9 @@ static ft_image *load_astronaut(void)
 }
 
 /* The portrait's head and shoulders: a 256 x 256 crop of the 512 x 512
- * photo in which the ~74 px face fills more than a quarter of the side, so
- * that the detector's automatic minimum size (a quarter of the shorter
- * side) keeps it in every fixture made from it. */
+ * photo in which the ~74 px face fills more than a quarter of the side,
+ * well above the detector's automatic minimum size (8% of the shorter
+ * side), in every fixture made from it. */
 static ft_image *astronaut(void)
 {
     ft_image *im = load_astronaut(), *crop = NULL;

@@ -230,6 +230,15 @@ static void test_errors(void **state)
         printf("# %s", g_out);
         assert_non_null(strstr(g_out, "1 .pts unreadable, first a.pts: point 2 of 68"));
         assert_null(strchr(strchr(g_out, '\n') + 1, '\n'));
+        /* both kinds counted: lone.pts has no photo */
+        assert_int_equal(run("cd '%s' && '%s' landmarks '%s' -o lone.pts", dir, FT_CLI, PHOTO), 0);
+        assert_int_equal(run("'%s' train-shape --data '%s' -o '%s/x.ftsm'", FT_CLI, dir,
+                             dir), 1);
+        assert_non_null(strstr(g_out, "(1 .pts unreadable, first a.pts: point 2 of 68: not "
+                                      "two numbers; 1 .pts without an image)\n"));
+        assert_null(strchr(strchr(g_out, '\n') + 1, '\n'));
+        snprintf(path, sizeof path, "%s/lone.pts", dir);
+        assert_int_equal(unlink(path), 0);
         snprintf(path, sizeof path, "%s/x.ftsm", dir);
         assert_int_equal(access(path, F_OK), -1);
         /* the model's file, checked before any training: not a training

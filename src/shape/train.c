@@ -366,7 +366,11 @@ static ft_status ft__list_faces(const char *dir, const ft_shape_train_opts *o,
     ft__skips_free(&sk);
     if (n == 0) {
         ft__free(f);
-        if (nbad)
+        if (nbad && nlone)
+            ft__set_detail(detail, cap, "no usable NAME.pts with NAME.jpg/.png in %s "
+                           "(%d .pts unreadable, first %s; %d .pts without an image)",
+                           dir, nbad, bad, nlone);
+        else if (nbad)
             ft__set_detail(detail, cap, "no usable NAME.pts with NAME.jpg/.png in %s "
                            "(%d .pts unreadable, first %s)", dir, nbad, bad);
         else if (nlone)
