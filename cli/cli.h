@@ -56,6 +56,8 @@ int ft_cli_parse_float(const char *s, double lo, double hi, double *out);
 int ft_cli_one_image(const char *cmd, int argc, char **argv, int optind_,
                      const char **path);
 /* --face N: FT_EXIT_OK and *index, or the usage error. */
+/* --face N: 0..FT_CLI_MAX_FACE in every command (the messages say 100000) */
+#define FT_CLI_MAX_FACE 100000
 int ft_cli_parse_face(const char *cmd, const char *arg, int *index);
 /* The usage error for getopt's '?' or ':' (an unknown short option, or
  * one without its value, in optopt; else the argument at optind - 1). */

@@ -213,8 +213,8 @@ int ft_cli_one_image(const char *cmd, int argc, char **argv, int optind_,
 int ft_cli_parse_face(const char *cmd, const char *arg, int *index)
 {
     long v;
-    if (!ft_cli_parse_int(arg, 0, 100000, &v))
-        return ft_cli_usage(cmd, "--face must be an index >= 0, not '%s'", arg);
+    if (!ft_cli_parse_int(arg, 0, FT_CLI_MAX_FACE, &v))
+        return ft_cli_usage(cmd, "--face must be an integer in 0..100000, not '%s'", arg);
     *index = (int)v;
     return FT_EXIT_OK;
 }

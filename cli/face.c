@@ -53,7 +53,7 @@ int ft_cli_face_option(ft_cli_anim_opts *o, const char *cmd, int opt,
         o->points = arg;
         return 1;
     case FT_CLI_OPT_FACE:
-        if (!ft_cli_parse_int(arg, 0, 1000, &n))
+        if (!ft_cli_parse_int(arg, 0, FT_CLI_MAX_FACE, &n))
             break;
         o->face_index = (int)n;
         return 1;
@@ -84,7 +84,7 @@ int ft_cli_face_option(ft_cli_anim_opts *o, const char *cmd, int opt,
     {
         static const char *const what[] = {
             "--eyes must be a number in 0..2", "--mouth must be a number in -0.5..0.8",
-            "--brows must be a number in -1..1", "", "--face must be an integer in 0..1000",
+            "--brows must be a number in -1..1", "", "--face must be an integer in 0..100000",
             "", "--size must be an integer in 16..8192", "--threads must be an integer in 1..64",
             "--method must be ert or asm"};
         ft_cli_usage(cmd, "%s, not '%s'", what[opt - FT_CLI_OPT_EYES], arg);
