@@ -10,8 +10,42 @@
 #include <fcntl.h>
 #include <pthread.h>
 #include <signal.h>
+#include <stdio.h>
+#include <sys/syscall.h>
 #include <sys/sysmacros.h>
 #include <sys/wait.h>
+
+/* rename and renameat2 of this program (the library is linked in
+ * statically, so its calls land here): the system's, then, when armed
+ * with a path, SIGTERM right after the first one that moved something to
+ * or from it (a signal in the middle of a commit). */
+static const char *volatile ft__arm;
+
+static void ft__renamed(const char *from, const char *to)
+{
+    const char *a = ft__arm;
+    if (a && (strcmp(from, a) == 0 || strcmp(to, a) == 0)) {
+        ft__arm = NULL;
+        raise(SIGTERM);
+    }
+}
+
+int rename(const char *from, const char *to)
+{
+    int r = (int)syscall(SYS_renameat2, AT_FDCWD, from, AT_FDCWD, to, 0);
+    if (r == 0)
+        ft__renamed(from, to);
+    return r;
+}
+
+int renameat2(int fromdir, const char *from, int todir, const char *to,
+              unsigned int flags)
+{
+    int r = (int)syscall(SYS_renameat2, fromdir, from, todir, to, flags);
+    if (r == 0)
+        ft__renamed(from, to);
+    return r;
+}
 
 static void test_new_file_honours_umask(void **state)
 {
@@ -327,6 +361,151 @@ static void test_stale_temps(void **state)
     assert_int_equal(ft_test_temps_left(), 0);
 }
 
+/* "frame_NNNNN.png" of dir holding text. */
+static void put_frame(const char *dir, int i, const char *text)
+{
+    char f[700];
+    snprintf(f, sizeof f, "%s/frame_%05d.png", dir, i);
+    ft_test_write_text(f, text);
+}
+
+/* The text of dir's frame i ("" when there is none). */
+static void read_frame(const char *dir, int i, char *buf, size_t cap)
+{
+    char f[700];
+    FILE *fp;
+    snprintf(f, sizeof f, "%s/frame_%05d.png", dir, i);
+    buf[0] = 0;
+    fp = fopen(f, "r");
+    if (!fp)
+        return;
+    if (!fgets(buf, (int)cap, fp))
+        buf[0] = 0;
+    fclose(fp);
+}
+
+/* The frame folder being replaced was deleted while the frames were
+ * written: the new one takes its place (it was refused: "cannot replace
+ * folder: No such file or directory", the frames thrown away). */
+static void test_folder_commit_dest_deleted(void **state)
+{
+    char p[512], buf[16];
+    ft_output *o = NULL;
+    (void)state;
+    ft_test_tmp_path(p, sizeof p, "gone_frames");
+    ft_test_rm_tree(p, 0);
+    assert_int_equal(mkdir(p, 0755), 0);
+    put_frame(p, 0, "old");
+    assert_int_equal(ft_output_open(p, FT_OUTPUT_FOLDER, &o), FT_OK);
+    put_frame(ft_output_temp_path(o), 0, "new");
+    ft_output_set_frames(o, 1);
+    ft_test_rm_tree(p, 0);
+    assert_int_equal(ft_output_commit(o), FT_OK);
+    read_frame(p, 0, buf, sizeof buf);
+    assert_string_equal(buf, "new");
+    ft_test_rm_tree(p, 0);
+    assert_int_equal(ft_test_temps_left(), 0);
+}
+
+/* ... or replaced by a file: refused, the file kept under its name (it
+ * was moved aside under a temporary name and left there, and the new
+ * folder took the file's mode, 0644: not even listable). */
+static void test_folder_commit_dest_became_file(void **state)
+{
+    char p[512], buf[16] = "";
+    ft_output *o = NULL;
+    FILE *fp;
+    (void)state;
+    ft_test_tmp_path(p, sizeof p, "file_frames");
+    ft_test_rm_tree(p, 0);
+    unlink(p);
+    assert_int_equal(mkdir(p, 0755), 0);
+    assert_int_equal(ft_output_open(p, FT_OUTPUT_FOLDER, &o), FT_OK);
+    put_frame(ft_output_temp_path(o), 0, "new");
+    ft_output_set_frames(o, 1);
+    assert_int_equal(rmdir(p), 0);
+    ft_test_write_text(p, "mine");
+    assert_int_equal(ft_output_commit(o), FT_ERR_IO);
+    assert_non_null(strstr(ft_last_error(), "not a folder"));
+    fp = fopen(p, "r");
+    assert_non_null(fp);
+    assert_non_null(fgets(buf, sizeof buf, fp));
+    fclose(fp);
+    assert_string_equal(buf, "mine");
+    unlink(p);
+    assert_int_equal(ft_test_temps_left(), 0);
+}
+
+static void on_term(int sig)
+{
+    (void)sig;
+    ft_output_remove_temps(); /* what the tool's handler does */
+    _exit(7);
+}
+
+/* A signal while a frame folder replaces an earlier one: the name holds
+ * the old frames or the new ones, never nothing, and no temporary is left
+ * (the old set was moved aside under a temporary name, then the new one
+ * renamed in: a signal between the two removed the new frames and left
+ * the old ones hidden, removed by the next run as stale). */
+static void test_folder_commit_signal(void **state)
+{
+    char p[512], a[512], b[512], f0[16], f1[16];
+    pid_t pid;
+    int status;
+    (void)state;
+    /* the exchange this needs: skipped where the file system has none */
+    ft_test_tmp_path(a, sizeof a, "xchg_a");
+    ft_test_tmp_path(b, sizeof b, "xchg_b");
+    rmdir(a);
+    rmdir(b);
+    assert_int_equal(mkdir(a, 0755), 0);
+    assert_int_equal(mkdir(b, 0755), 0);
+    status = (int)syscall(SYS_renameat2, AT_FDCWD, a, AT_FDCWD, b, 2 /* RENAME_EXCHANGE */);
+    rmdir(a);
+    rmdir(b);
+    if (status != 0) {
+        printf("# no RENAME_EXCHANGE in %s (%s): skipped\n", ft_test_tmpdir(),
+               strerror(errno));
+        skip();
+    }
+    ft_test_tmp_path(p, sizeof p, "signalled_frames");
+    ft_test_rm_tree(p, 0);
+    assert_int_equal(mkdir(p, 0755), 0);
+    put_frame(p, 0, "old");
+    put_frame(p, 1, "old");
+    put_frame(p, 2, "old");
+    fflush(stdout);
+    pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        ft_output *o = NULL;
+        signal(SIGTERM, on_term);
+        if (ft_output_open(p, FT_OUTPUT_FOLDER, &o) != FT_OK)
+            _exit(3);
+        put_frame(ft_output_temp_path(o), 0, "new");
+        ft_output_set_frames(o, 1);
+        ft__arm = p;
+        if (ft_output_commit(o) != FT_OK)
+            _exit(5);
+        _exit(4); /* the signal did not come */
+    }
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    assert_true(WIFEXITED(status));
+    assert_int_equal(WEXITSTATUS(status), 7);
+    read_frame(p, 0, f0, sizeof f0);
+    read_frame(p, 1, f1, sizeof f1);
+    /* the new set whole, or the old one whole */
+    if (strcmp(f0, "new") == 0)
+        assert_string_equal(f1, "");
+    else {
+        assert_string_equal(f0, "old");
+        assert_string_equal(f1, "old");
+    }
+    ft_test_rm_tree(p, 0);
+    assert_int_equal(ft_test_temps_left(), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -341,6 +520,9 @@ int main(void)
         cmocka_unit_test(test_remove_temps),
         cmocka_unit_test(test_commit_unregisters),
         cmocka_unit_test(test_stale_temps),
+        cmocka_unit_test(test_folder_commit_dest_deleted),
+        cmocka_unit_test(test_folder_commit_dest_became_file),
+        cmocka_unit_test(test_folder_commit_signal),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -17,7 +17,11 @@
  *    refused with FT_ERR_IO and a one-line detail.
  *  - A FOLDER output (PNG frame sets) is a temporary folder renamed into
  *    place; an existing folder at the path (already checked by the caller)
- *    is moved aside and its frame_NNNNN.png files removed afterwards.
+ *    is exchanged with it in one step (renameat2 RENAME_EXCHANGE; where the
+ *    file system has none, moved aside first) and its frame_NNNNN.png files
+ *    removed afterwards. Deleted meanwhile, the new folder just takes the
+ *    name; replaced by anything but a folder, the commit fails and leaves
+ *    it.
  *
  * Every temporary file and folder is recorded in a fixed table until it is
  * committed or aborted: ft_output_remove_temps() removes them and is

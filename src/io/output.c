@@ -1,6 +1,6 @@
 /* Safe output files: temporary file or folder + rename, direct writes to
  * stdout / devices / FIFOs, a signal-safe table of the temporaries. */
-#define _DEFAULT_SOURCE
+#define _GNU_SOURCE /* renameat2 */
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -186,6 +186,24 @@ static void ft__remove_frames_dir(const char *dir)
     }
     closedir(d);
     rmdir(dir);
+}
+
+/* 1 + the highest frame_NNNNN.png number in dir (0: none, or unreadable). */
+static int ft__frames_in(const char *dir)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0;
+    if (!d)
+        return 0;
+    while ((e = readdir(d)) != NULL)
+        if (ft__is_frame_name(e->d_name)) {
+            int k = atoi(e->d_name + 6);
+            if (k >= n)
+                n = k + 1;
+        }
+    closedir(d);
+    return n;
 }
 
 /* The folder part of path ("." when none), newly allocated. */
@@ -549,23 +567,58 @@ static ft_status ft__output_commit_d(ft_output *o, char *detail, size_t cap)
         }
         o->fd = -1;
     } else if (o->replace) {
+        /* The folder found at the open, as it is now: gone (deleted
+         * meanwhile), the new one is simply renamed in; anything but a
+         * folder is refused, not moved aside (its name would be a
+         * temporary one's, and the new folder would take its mode). */
         struct stat sb;
-        if (stat(o->path, &sb) == 0)
-            chmod(o->tmp, sb.st_mode & 07777);
-        /* move the earlier frame set aside */
-        char *dir = ft__dirname(ft__dest(o));
-        int fd = -1;
-        if (!dir || !ft__make_temp(dir, 1, &aside, &fd) || rmdir(aside) != 0 ||
-            rename(ft__dest(o), aside) != 0) {
+        if (lstat(ft__dest(o), &sb) != 0) {
             e = errno;
-            ft__detail(detail, cap, "cannot replace folder %s: %s", o->path,
-                       strerror(e));
-            ft__free(dir);
-            ft__free(aside);
+            if (e != ENOENT) {
+                ft__detail(detail, cap, "cannot replace folder %s: %s", o->path,
+                           strerror(e));
+                ft_output_abort(o);
+                return FT_ERR_IO;
+            }
+        } else if (!S_ISDIR(sb.st_mode)) {
+            ft__detail(detail, cap, "%s exists and is not a folder", o->path);
             ft_output_abort(o);
             return FT_ERR_IO;
+        } else {
+            chmod(o->tmp, sb.st_mode & 07777);
+#ifdef RENAME_EXCHANGE
+            /* One step: the new folder takes the name, the earlier frames
+             * the temporary one (still in the table: a signal from here
+             * on removes them, never the new folder, and no moment
+             * leaves the name empty). */
+            int had = ft__frames_in(ft__dest(o));
+            if (o->slot >= 0 && had > o->nframes) /* all of them, then */
+                atomic_store(&ft__slots[o->slot].nframes, had);
+            if (renameat2(AT_FDCWD, o->tmp, AT_FDCWD, ft__dest(o),
+                          RENAME_EXCHANGE) == 0) {
+                ft__remove_frames_dir(o->tmp);
+                ft__unregister(o->slot);
+                o->slot = -1;
+                ft__free_output(o);
+                return FT_OK;
+            }
+            /* not supported here (EINVAL, ENOSYS): moved aside below */
+#endif
+            /* move the earlier frame set aside */
+            char *dir = ft__dirname(ft__dest(o));
+            int fd = -1;
+            if (!dir || !ft__make_temp(dir, 1, &aside, &fd) || rmdir(aside) != 0 ||
+                rename(ft__dest(o), aside) != 0) {
+                e = errno;
+                ft__detail(detail, cap, "cannot replace folder %s: %s", o->path,
+                           strerror(e));
+                ft__free(dir);
+                ft__free(aside);
+                ft_output_abort(o);
+                return FT_ERR_IO;
+            }
+            ft__free(dir);
         }
-        ft__free(dir);
     }
     /* Out of the table before the rename: a signal from here on can only
      * leave the temporary behind, never remove the final file. */
