@@ -2,6 +2,7 @@
  * One line per face, largest first: "x y w h score"; or JSON
  * {"faces":[{"box":[x,y,w,h],"score":s}]}. Exit 1 when no face is found. */
 #define _GNU_SOURCE
+#include <errno.h>
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -104,8 +105,9 @@ int ft_cmd_detect(int argc, char **argv)
     }
     ft_faces_free(faces);
     rc = FT_EXIT_OK;
-    if (fflush(stdout) != 0)
-        rc = ft_cli_fail(cmd, "cannot write the output");
+    if (fflush(stdout) != 0 || ferror(stdout)) /* one line: the write's */
+        return ft_cli_fail(cmd, "cannot write to stdout: %s",
+                           errno ? strerror(errno) : "write error");
     if (nfaces == 0)
         rc = ft_cli_fail(path, "no face found");
     return rc;

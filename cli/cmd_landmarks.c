@@ -3,6 +3,7 @@
  * 68 ASM landmarks (iBUG layout, 0-based coordinates). Without -o the .pts
  * of the chosen face (default: the largest) goes to stdout. */
 #define _GNU_SOURCE
+#include <errno.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
@@ -347,8 +348,9 @@ int ft_cmd_landmarks(int argc, char **argv)
         }
     } else {
         fputs(text, stdout);
-        if (fflush(stdout) != 0) {
-            rc = ft_cli_fail(cmd, "cannot write the output");
+        if (fflush(stdout) != 0 || ferror(stdout)) {
+            rc = ft_cli_fail(cmd, "cannot write to stdout: %s",
+                             errno ? strerror(errno) : "write error");
             goto done;
         }
     }

@@ -99,6 +99,16 @@ static void test_failures(void **state)
     assert_int_equal(run(args, out, sizeof out, err, sizeof err), 1);
     assert_string_equal(out, "");
     assert_non_null(strstr(err, "flat.png: no face found"));
+    /* boxes that cannot be written: one line that says why (it was
+     * "cannot write the output", and with no face a second line) */
+    snprintf(args, sizeof args, "--json '%s' >/dev/full", path);
+    assert_int_equal(run(args, out, sizeof out, err, sizeof err), 1);
+    assert_string_equal(err, "facetoon: detect: cannot write to stdout: "
+                             "No space left on device\n");
+    snprintf(args, sizeof args, "'%s' >/dev/full", ASTRONAUT);
+    assert_int_equal(run(args, out, sizeof out, err, sizeof err), 1);
+    assert_string_equal(err, "facetoon: detect: cannot write to stdout: "
+                             "No space left on device\n");
 
     /* usage errors: exit 2 */
     snprintf(args, sizeof args, "--min-size abc '%s'", ASTRONAUT);

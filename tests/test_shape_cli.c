@@ -73,6 +73,11 @@ static void test_stdout_pts(void **state)
         assert_int_equal(run("'%s' landmarks '%s' --method dlib", FT_CLI, PHOTO), 2);
         assert_non_null(strstr(g_out, "--method must be ert or asm"));
     }
+    /* points that cannot be written say why (it was only "cannot write
+     * the output") */
+    assert_int_equal(run("{ '%s' landmarks '%s' >/dev/full; }", FT_CLI, PHOTO), 1);
+    assert_string_equal(g_out, "facetoon: landmarks: cannot write to stdout: "
+                               "No space left on device\n");
 }
 
 static void test_json_box_from_draw(void **state)
