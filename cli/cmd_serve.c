@@ -1,5 +1,6 @@
 /* facetoon serve: the local web studio (cli/serve/ holds the server). */
 #define _GNU_SOURCE
+#include <errno.h>
 #include <getopt.h>
 #include <malloc.h>
 #include <pthread.h>
@@ -127,9 +128,13 @@ int ft_cmd_serve(int argc, char **argv)
     /* Exports are encoded into this private folder and read back; its file
      * names are the server's own. */
     tmp = getenv("TMPDIR");
-    snprintf(tmpdir, sizeof tmpdir, "%s/facetoon-serve-XXXXXX", tmp && *tmp ? tmp : "/tmp");
+    if (!tmp || !*tmp)
+        tmp = "/tmp";
+    snprintf(tmpdir, sizeof tmpdir, "%s/facetoon-serve-XXXXXX", tmp);
     if (!mkdtemp(tmpdir)) {
-        ft_cli_fail(tmpdir, "cannot create the temporary folder");
+        /* the folder it is made in and why (the name tried is no one's) */
+        ft_cli_fail(cmd, "cannot create a temporary folder in %s: %s", tmp,
+                    strerror(errno));
         goto done_nodir;
     }
 

@@ -4,6 +4,7 @@
 #define _GNU_SOURCE
 #include <cjson/cJSON.h>
 #include <dirent.h>
+#include <errno.h>
 #include <gif_lib.h>
 #include <pthread.h>
 #include <signal.h>
@@ -812,6 +813,29 @@ static void test_command_line(void **state)
         assert_true(WIFEXITED(rc));
         if (WEXITSTATUS(rc) != 2)
             fail_msg("'%s' exited %d, wanted 2", bad[i], WEXITSTATUS(rc));
+    }
+    /* No private folder can be made: one line with the folder and why
+     * (it named the template mkdtemp had tried, and no reason). */
+    {
+        char file[512], err[1024] = "", want[700], line[1200];
+        FILE *f;
+        size_t n;
+        snprintf(file, sizeof file, "%s/tmpdir-is-a-file", ft_test_tmpdir());
+        ft_test_write_text(file, "x");
+        snprintf(line, sizeof line, "TMPDIR='%s' %s serve --port 0 2>&1 >/dev/null", file,
+                 FT_CLI);
+        f = popen(line, "r");
+        assert_non_null(f);
+        n = fread(err, 1, sizeof err - 1, f);
+        err[n] = '\0';
+        rc = pclose(f);
+        assert_true(WIFEXITED(rc));
+        assert_int_equal(WEXITSTATUS(rc), 1);
+        snprintf(want, sizeof want,
+                 "facetoon: serve: cannot create a temporary folder in %s: %s\n", file,
+                 strerror(ENOTDIR));
+        assert_string_equal(err, want);
+        unlink(file);
     }
     /* The default server is on loopback: no warning on its stderr. */
     assert_null(strstr(ft_test_server_log(&g_srv), "warning"));
