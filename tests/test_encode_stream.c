@@ -7,6 +7,9 @@
 
 #include <dirent.h>
 #include <fcntl.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <gif_lib.h>
 #include <libavformat/avformat.h>
 #include <webp/demux.h>
@@ -557,6 +560,61 @@ static void test_streaming_webp_stdout(void **state)
     check_webp(p, 0, 96, 64, nf, wts(nf));
 }
 
+/* MP4 and WebM to stdout go through a scratch file in $TMPDIR: when it
+ * cannot be written (the file size limit here, as a full $TMPDIR would),
+ * the message says it was the scratch file and where, not only "cannot
+ * finish the file" after the output's name ("-"), whose pipe is fine. In
+ * a child: the limit is per process. */
+static void test_stdout_scratch_failure_named(void **state)
+{
+    static const ft_anim_format fmts[] = {FT_ANIM_MP4, FT_ANIM_WEBM};
+    size_t k;
+    (void)state;
+    for (k = 0; k < sizeof fmts / sizeof fmts[0]; k++) {
+        pid_t pid;
+        int status;
+        fflush(stdout);
+        pid = fork();
+        assert_true(pid >= 0);
+        if (pid == 0) {
+            struct rlimit rl = {8192, 8192};
+            ft_anim_writer *wr = NULL;
+            ft_anim_opts o;
+            ft_status st = FT_OK;
+            char want[700];
+            int i, fd = open("/dev/null", O_WRONLY);
+            if (fd < 0 || dup2(fd, 1) < 0)
+                _exit(3);
+            signal(SIGXFSZ, SIG_IGN); /* the write then fails with EFBIG */
+            if (setrlimit(RLIMIT_FSIZE, &rl) != 0)
+                _exit(3);
+            setenv("TMPDIR", ft_test_tmpdir(), 1);
+            ft_anim_opts_init(&o);
+            o.format = fmts[k];
+            if (ft_anim_writer_create(320, 240, &o, &wr) != FT_OK ||
+                ft_anim_writer_start(wr, "-") != FT_OK)
+                _exit(4);
+            for (i = 0; i < 40 && st == FT_OK; i++) {
+                ft_image *fr = noisy(320, 240, i);
+                st = ft_anim_writer_add(wr, fr, i * 40);
+                ft_image_destroy(fr);
+            }
+            if (st == FT_OK)
+                st = ft_anim_writer_close(wr, 40 * 40);
+            ft_anim_writer_destroy(wr);
+            fprintf(stderr, "# %s to stdout, limited: %s\n", ft_anim_format_name(fmts[k]),
+                    ft_last_error());
+            snprintf(want, sizeof want, "(the scratch file in %s): %s", ft_test_tmpdir(),
+                     strerror(EFBIG));
+            _exit(st != FT_OK && strstr(ft_last_error(), want) ? 0 : 1);
+        }
+        assert_int_equal(waitpid(pid, &status, 0), pid);
+        assert_true(WIFEXITED(status));
+        assert_int_equal(WEXITSTATUS(status), 0);
+        assert_int_equal(temp_bytes(), -1);
+    }
+}
+
 static void test_streaming_webp_chunks(void **state)
 {
     (void)state;
@@ -661,6 +719,7 @@ int main(void)
         cmocka_unit_test(test_streaming_webp_chunks),
         cmocka_unit_test(test_streaming_webp_chunks_alpha),
         cmocka_unit_test(test_streaming_webp_stdout),
+        cmocka_unit_test(test_stdout_scratch_failure_named),
         cmocka_unit_test(test_short_webp_same_as_finish),
         cmocka_unit_test(test_webp_destroy_without_close),
     };

@@ -68,6 +68,34 @@ static void ft__av_err(ft_anim_writer *w, const char *what, int err)
     ft__set_detail(w->detail, sizeof w->detail, "%s: %s", what, msg);
 }
 
+/* A write to the scratch file (the output is stdout, a device or a FIFO)
+ * that failed: "WHAT (the scratch file in DIR): WHY", since the output
+ * named in front of it is not the file that is full. */
+static void ft__av_scratch_note(ft_anim_writer *w, const ft__av_state *s)
+{
+    char buf[sizeof w->detail];
+    const char *t, *slash, *colon;
+    if (!s->scratch)
+        return;
+    t = ft_output_temp_path(s->scratch);
+    slash = t ? strrchr(t, '/') : NULL;
+    colon = strstr(w->detail, ": ");
+    if (!slash || !colon)
+        return;
+    snprintf(buf, sizeof buf, "%.*s (the scratch file in %.*s)%s",
+             (int)(colon - w->detail), w->detail,
+             slash == t ? 1 : (int)(slash - t), t, colon);
+    memcpy(w->detail, buf, sizeof buf);
+}
+
+/* ft__av_err for a write to the muxer's file. */
+static void ft__av_io_err(ft_anim_writer *w, const ft__av_state *s, const char *what,
+                          int err)
+{
+    ft__av_err(w, what, err);
+    ft__av_scratch_note(w, s);
+}
+
 static void ft__av_destroy(void *state)
 {
     ft__av_state *s = state;
@@ -327,7 +355,7 @@ static ft_status ft__av_mux_open(ft_anim_writer *w, ft__av_state *s,
     err = avio_open(&s->oc->pb, url, AVIO_FLAG_WRITE);
     ft__free(url);
     if (err < 0) {
-        ft__av_err(w, "cannot write the temporary file", err);
+        ft__av_io_err(w, s, "cannot write the temporary file", err);
         return FT_ERR_IO;
     }
     if (!s->webm)
@@ -335,7 +363,7 @@ static ft_status ft__av_mux_open(ft_anim_writer *w, ft__av_state *s,
     err = avformat_write_header(s->oc, &mopts);
     av_dict_free(&mopts);
     if (err < 0) {
-        ft__av_err(w, "cannot write the header", err);
+        ft__av_io_err(w, s, "cannot write the header", err);
         return FT_ERR_ENCODE;
     }
     return FT_OK;
@@ -366,7 +394,7 @@ static ft_status ft__av_mux(ft_anim_writer *w, ft__av_state *s, int k)
                 av_packet_free(&s->pkt[i]);
             memmove(s->pkt, s->pkt + k, (size_t)(s->npkt - k) * sizeof *s->pkt);
             s->npkt -= k;
-            ft__av_err(w, "cannot write a packet", err);
+            ft__av_io_err(w, s, "cannot write a packet", err);
             return FT_ERR_IO;
         }
     }
@@ -509,17 +537,19 @@ static ft_status ft__av_finish(ft_anim_writer *w, void *state, const int *ts,
         return st;
     if (s->aud) {
         st = ft__av_audio_write(s->aud, s->oc, w->detail, sizeof w->detail);
+        if (st == FT_ERR_IO)
+            ft__av_scratch_note(w, s);
         if (st != FT_OK)
             return st;
     }
     err = av_write_trailer(s->oc);
     if (err < 0) {
-        ft__av_err(w, "cannot finish the file", err);
+        ft__av_io_err(w, s, "cannot finish the file", err);
         return FT_ERR_IO;
     }
     err = avio_closep(&s->oc->pb);
     if (err < 0) {
-        ft__av_err(w, "cannot finish the file", err);
+        ft__av_io_err(w, s, "cannot finish the file", err);
         return FT_ERR_IO;
     }
     if (s->scratch) {
