@@ -553,6 +553,16 @@ static void test_png_frames(void **state)
     snprintf(f, sizeof f, "%sframe_%05d.png", dir, NF);
     assert_int_not_equal(access(f, F_OK), 0);
     assert_int_equal(leftovers(), 0);
+    /* A set of over 100000 frames (six digits from there on) is a frame
+     * set too: replaced, not refused as a folder holding other files. */
+    snprintf(f, sizeof f, "%sframe_%05d.png", dir, 100000);
+    fp = fopen(f, "w");
+    assert_non_null(fp);
+    fclose(fp);
+    assert_int_equal(write_anim(FT_ANIM_PNG_FRAMES, dir, 80, 0, 0, W, H, 3, NF,
+                                NULL, 0), FT_OK);
+    assert_int_not_equal(access(f, F_OK), 0);
+    assert_int_equal(leftovers(), 0);
     /* A folder with other files is never replaced. */
     snprintf(f, sizeof f, "%snotes.txt", dir);
     fp = fopen(f, "w");

@@ -436,6 +436,46 @@ static void test_folder_commit_dest_became_file(void **state)
     assert_int_equal(ft_test_temps_left(), 0);
 }
 
+/* Frames written into the temporary folder and removed before the commit
+ * (the folder around it removed part way, as `rm -rf` does while the
+ * frames come): refused, not renamed in as a set with holes (exit 0, the
+ * frames that came after the removal alone). */
+static void test_folder_commit_frames_removed(void **state)
+{
+    char p[512], f[700];
+    ft_output *o = NULL;
+    (void)state;
+    ft_test_tmp_path(p, sizeof p, "holed_frames");
+    ft_test_rm_tree(p, 0);
+    assert_int_equal(ft_output_open(p, FT_OUTPUT_FOLDER, &o), FT_OK);
+    put_frame(ft_output_temp_path(o), 0, "a");
+    put_frame(ft_output_temp_path(o), 1, "b");
+    put_frame(ft_output_temp_path(o), 2, "c");
+    ft_output_set_frames(o, 3);
+    snprintf(f, sizeof f, "%s/frame_00000.png", ft_output_temp_path(o));
+    assert_int_equal(unlink(f), 0);
+    assert_int_equal(ft_output_commit(o), FT_ERR_IO);
+    assert_non_null(strstr(ft_last_error(), "1 of its 3 frames were removed"));
+    assert_int_not_equal(access(p, F_OK), 0);
+    assert_int_equal(ft_test_temps_left(), 0);
+}
+
+/* Frame 100000 on has six digits: still a frame file, removed with the
+ * others (it kept the temporary folder from being removed). */
+static void test_folder_six_digit_frames(void **state)
+{
+    char p[512];
+    ft_output *o = NULL;
+    (void)state;
+    ft_test_tmp_path(p, sizeof p, "long_frames");
+    ft_test_rm_tree(p, 0);
+    assert_int_equal(ft_output_open(p, FT_OUTPUT_FOLDER, &o), FT_OK);
+    put_frame(ft_output_temp_path(o), 0, "a");
+    put_frame(ft_output_temp_path(o), 100000, "b");
+    ft_output_abort(o);
+    assert_int_equal(ft_test_temps_left(), 0);
+}
+
 static void on_term(int sig)
 {
     (void)sig;
@@ -523,6 +563,8 @@ int main(void)
         cmocka_unit_test(test_folder_commit_dest_deleted),
         cmocka_unit_test(test_folder_commit_dest_became_file),
         cmocka_unit_test(test_folder_commit_signal),
+        cmocka_unit_test(test_folder_commit_frames_removed),
+        cmocka_unit_test(test_folder_six_digit_frames),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

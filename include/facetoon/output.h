@@ -21,7 +21,9 @@
  *    file system has none, moved aside first) and its frame_NNNNN.png files
  *    removed afterwards. Deleted meanwhile, the new folder just takes the
  *    name; replaced by anything but a folder, the commit fails and leaves
- *    it.
+ *    it. A folder whose frame files (as ft_output_set_frames counted them)
+ *    are not all there at the commit, removed while they were written, is
+ *    refused too.
  *
  * Every temporary file and folder is recorded in a fixed table until it is
  * committed or aborted: ft_output_remove_temps() removes them and is

@@ -140,15 +140,15 @@ static ft_status ft__png_add(ft_anim_writer *w, void *state,
     return s->npend == s->threads ? ft__png_flush(w, s) : FT_OK;
 }
 
+/* "frame_NNNNN.png": five digits, more from frame 100000 on. */
 static int ft__is_frame_name(const char *n)
 {
     int i;
     if (strncmp(n, "frame_", 6) != 0)
         return 0;
-    for (i = 6; i < 11; i++)
-        if (n[i] < '0' || n[i] > '9')
-            return 0;
-    return strcmp(n + 11, ".png") == 0;
+    for (i = 6; n[i] >= '0' && n[i] <= '9'; i++)
+        ;
+    return i >= 11 && i <= 16 && strcmp(n + i, ".png") == 0;
 }
 
 int ft__enc_png_folder_ok(ft_anim_writer *w, const char *path)

@@ -151,15 +151,15 @@ void ft_output_remove_temps(void)
     }
 }
 
+/* "frame_NNNNN.png": five digits, more from frame 100000 on. */
 static int ft__is_frame_name(const char *n)
 {
     int i;
     if (strncmp(n, "frame_", 6) != 0)
         return 0;
-    for (i = 6; i < 11; i++)
-        if (n[i] < '0' || n[i] > '9')
-            return 0;
-    return strcmp(n + 11, ".png") == 0;
+    for (i = 6; n[i] >= '0' && n[i] <= '9'; i++)
+        ;
+    return i >= 11 && i <= 16 && strcmp(n + i, ".png") == 0;
 }
 
 /* Remove the frame_NNNNN.png files of dir and dir itself (not signal-safe:
@@ -204,6 +204,22 @@ static int ft__frames_in(const char *dir)
         }
     closedir(d);
     return n;
+}
+
+/* How many of the frame files 0..n-1 are not in dir. */
+static int ft__frames_missing(const char *dir, int n)
+{
+    char *name = ft__malloc(strlen(dir) + 32);
+    struct stat sb;
+    int i, missing = 0;
+    if (!name)
+        return 0; /* not checked */
+    for (i = 0; i < n; i++) {
+        ft__frame_name(name, strlen(dir) + 32, dir, i);
+        missing += name[0] && lstat(name, &sb) != 0;
+    }
+    ft__free(name);
+    return missing;
 }
 
 /* The folder part of path ("." when none), newly allocated. */
@@ -566,7 +582,15 @@ static ft_status ft__output_commit_d(ft_output *o, char *detail, size_t cap)
             return FT_ERR_IO;
         }
         o->fd = -1;
-    } else if (o->replace) {
+    } else if (o->nframes > 0 && (e = ft__frames_missing(o->tmp, o->nframes)) > 0) {
+        /* frames written and gone (the temporary folder, or the folder
+         * around it, removed while they were written): not a frame set */
+        ft__detail(detail, cap, "cannot write %s: %d of its %d frames were removed "
+                   "while it was written", o->path, e, o->nframes);
+        ft_output_abort(o);
+        return FT_ERR_IO;
+    }
+    if (o->kind == FT_OUTPUT_FOLDER && o->replace) {
         /* The folder found at the open, as it is now: gone (deleted
          * meanwhile), the new one is simply renamed in; anything but a
          * folder is refused, not moved aside (its name would be a
