@@ -60,6 +60,8 @@ static void ft__emit(const char *what, const char *tail, const char *fmt,
         m = msg + wl + 2;
     else if (wl && ft__names(msg, what, wl))
         named = 1;
+    else if (what && strcmp(what, "-") == 0 && ft__names(msg, "standard output", 15))
+        named = 1; /* "-" as the library names it */
     if (ft__capture.buf) {
         size_t n = 0;
         if (ft__capture.buf[0])   /* keep the first message */

@@ -298,6 +298,30 @@ static void test_closed_stdout(void **state)
     assert_int_equal(ft_test_temps_left(), 0);
 }
 
+/* `-o -` into a full stdout: one line that names standard output (it
+ * said "cannot write -"), for every format. */
+static void test_full_stdout(void **state)
+{
+    static const char *const fmts[] = {"mp4", "webm", "gif", "webp"};
+    size_t i;
+    (void)state;
+    if (access("/dev/full", W_OK) != 0) {
+        printf("# no /dev/full (%s): skipped\n", strerror(errno));
+        skip();
+    }
+    for (i = 0; i < sizeof fmts / sizeof fmts[0]; i++) {
+        char args[1024], out[64], err[4096];
+        snprintf(args, sizeof args,
+                 "animate '%s' -o - --format %s --duration 0.2 --size 128 -q >/dev/full",
+                 g_photo, fmts[i]);
+        assert_int_equal(ft_test_run_cli(args, out, sizeof out, err, sizeof err), 1);
+        printf("  -o - --format %s, stdout full: %s", fmts[i], err);
+        assert_string_equal(err, "facetoon: cannot write standard output: "
+                                 "No space left on device\n");
+    }
+    assert_int_equal(ft_test_temps_left(), 0);
+}
+
 static void *drain(void *arg)
 {
     static long total;
@@ -546,6 +570,7 @@ int main(void)
         cmocka_unit_test(test_other_outputs_are_not_inputs),
         cmocka_unit_test(test_device_and_fifo),
         cmocka_unit_test(test_closed_stdout),
+        cmocka_unit_test(test_full_stdout),
         cmocka_unit_test(test_signal_removes_temporaries),
         cmocka_unit_test(test_umask_and_long_name),
         cmocka_unit_test(test_memory_limits_one_line),

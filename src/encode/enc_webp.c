@@ -136,8 +136,8 @@ static ft_status ft__webp_put(ft_anim_writer *w, ft__webp_state *s,
     st = ft_output_write(s->sink, buf, len);
     if (st != FT_OK)
         ft__set_detail(w->detail, sizeof w->detail, "cannot write %s: %s",
-                       s->sink == w->out && w->path ? w->path
-                                                    : "a scratch file",
+                       s->sink == w->out ? ft__enc_out_name(w)
+                                         : "a scratch file",
                        strerror(errno));
     else
         s->size += len;
@@ -392,8 +392,8 @@ static ft_status ft__webp_end_file(ft_anim_writer *w, ft__webp_state *s)
         st = FT_ERR_IO;
     if (st != FT_OK) {
         ft__set_detail(w->detail, sizeof w->detail, "cannot write %s: %s",
-                       s->sink == w->out && w->path ? w->path
-                                                    : "a scratch file",
+                       s->sink == w->out ? ft__enc_out_name(w)
+                                         : "a scratch file",
                        strerror(errno));
         return st;
     }

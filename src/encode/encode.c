@@ -307,8 +307,15 @@ ft_status ft__enc_write(ft_anim_writer *w, const void *buf, size_t len)
     ft_status st = ft_output_write(w->out, buf, len);
     if (st != FT_OK)
         ft__set_detail(w->detail, sizeof w->detail, "cannot write %s: %s",
-                       w->path ? w->path : "the output", strerror(errno));
+                       ft__enc_out_name(w), strerror(errno));
     return st;
+}
+
+const char *ft__enc_out_name(const ft_anim_writer *w)
+{
+    if (!w->path)
+        return "the output";
+    return strcmp(w->path, "-") == 0 ? "standard output" : w->path;
 }
 
 /* Open the destination (both modes). */

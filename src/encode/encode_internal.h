@@ -51,6 +51,8 @@ struct ft__enc_backend {
 /* Write to w->out, with "cannot write <path>: <reason>" in w->detail on
  * failure. */
 ft_status ft__enc_write(ft_anim_writer *w, const void *buf, size_t len);
+/* The output as messages name it: its path, "standard output" for "-". */
+const char *ft__enc_out_name(const ft_anim_writer *w);
 
 extern const ft__enc_backend ft__enc_gif;
 extern const ft__enc_backend ft__enc_webp;
