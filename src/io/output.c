@@ -1,6 +1,6 @@
 /* Safe output files: temporary file or folder + rename, direct writes to
  * stdout / devices / FIFOs, a signal-safe table of the temporaries. */
-#define _DEFAULT_SOURCE
+#define _GNU_SOURCE /* renameat2 */
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -151,15 +151,15 @@ void ft_output_remove_temps(void)
     }
 }
 
+/* "frame_NNNNN.png": five digits, more from frame 100000 on. */
 static int ft__is_frame_name(const char *n)
 {
     int i;
     if (strncmp(n, "frame_", 6) != 0)
         return 0;
-    for (i = 6; i < 11; i++)
-        if (n[i] < '0' || n[i] > '9')
-            return 0;
-    return strcmp(n + 11, ".png") == 0;
+    for (i = 6; n[i] >= '0' && n[i] <= '9'; i++)
+        ;
+    return i >= 11 && i <= 16 && strcmp(n + i, ".png") == 0;
 }
 
 /* Remove the frame_NNNNN.png files of dir and dir itself (not signal-safe:
@@ -186,6 +186,40 @@ static void ft__remove_frames_dir(const char *dir)
     }
     closedir(d);
     rmdir(dir);
+}
+
+/* 1 + the highest frame_NNNNN.png number in dir (0: none, or unreadable). */
+static int ft__frames_in(const char *dir)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0;
+    if (!d)
+        return 0;
+    while ((e = readdir(d)) != NULL)
+        if (ft__is_frame_name(e->d_name)) {
+            int k = atoi(e->d_name + 6);
+            if (k >= n)
+                n = k + 1;
+        }
+    closedir(d);
+    return n;
+}
+
+/* How many of the frame files 0..n-1 are not in dir. */
+static int ft__frames_missing(const char *dir, int n)
+{
+    char *name = ft__malloc(strlen(dir) + 32);
+    struct stat sb;
+    int i, missing = 0;
+    if (!name)
+        return 0; /* not checked */
+    for (i = 0; i < n; i++) {
+        ft__frame_name(name, strlen(dir) + 32, dir, i);
+        missing += name[0] && lstat(name, &sb) != 0;
+    }
+    ft__free(name);
+    return missing;
 }
 
 /* The folder part of path ("." when none), newly allocated. */
@@ -548,24 +582,67 @@ static ft_status ft__output_commit_d(ft_output *o, char *detail, size_t cap)
             return FT_ERR_IO;
         }
         o->fd = -1;
-    } else if (o->replace) {
+    } else if (o->nframes > 0 && (e = ft__frames_missing(o->tmp, o->nframes)) > 0) {
+        /* frames written and gone (the temporary folder, or the folder
+         * around it, removed while they were written): not a frame set */
+        ft__detail(detail, cap, "cannot write %s: %d of its %d frames were removed "
+                   "while it was written", o->path, e, o->nframes);
+        ft_output_abort(o);
+        return FT_ERR_IO;
+    }
+    if (o->kind == FT_OUTPUT_FOLDER && o->replace) {
+        /* The folder found at the open, as it is now: gone (deleted
+         * meanwhile), the new one is simply renamed in; anything but a
+         * folder is refused, not moved aside (its name would be a
+         * temporary one's, and the new folder would take its mode). */
         struct stat sb;
-        if (stat(o->path, &sb) == 0)
-            chmod(o->tmp, sb.st_mode & 07777);
-        /* move the earlier frame set aside */
-        char *dir = ft__dirname(ft__dest(o));
-        int fd = -1;
-        if (!dir || !ft__make_temp(dir, 1, &aside, &fd) || rmdir(aside) != 0 ||
-            rename(ft__dest(o), aside) != 0) {
+        if (lstat(ft__dest(o), &sb) != 0) {
             e = errno;
-            ft__detail(detail, cap, "cannot replace folder %s: %s", o->path,
-                       strerror(e));
-            ft__free(dir);
-            ft__free(aside);
+            if (e != ENOENT) {
+                ft__detail(detail, cap, "cannot replace folder %s: %s", o->path,
+                           strerror(e));
+                ft_output_abort(o);
+                return FT_ERR_IO;
+            }
+        } else if (!S_ISDIR(sb.st_mode)) {
+            ft__detail(detail, cap, "%s exists and is not a folder", o->path);
             ft_output_abort(o);
             return FT_ERR_IO;
+        } else {
+            chmod(o->tmp, sb.st_mode & 07777);
+#ifdef RENAME_EXCHANGE
+            /* One step: the new folder takes the name, the earlier frames
+             * the temporary one (still in the table: a signal from here
+             * on removes them, never the new folder, and no moment
+             * leaves the name empty). */
+            int had = ft__frames_in(ft__dest(o));
+            if (o->slot >= 0 && had > o->nframes) /* all of them, then */
+                atomic_store(&ft__slots[o->slot].nframes, had);
+            if (renameat2(AT_FDCWD, o->tmp, AT_FDCWD, ft__dest(o),
+                          RENAME_EXCHANGE) == 0) {
+                ft__remove_frames_dir(o->tmp);
+                ft__unregister(o->slot);
+                o->slot = -1;
+                ft__free_output(o);
+                return FT_OK;
+            }
+            /* not supported here (EINVAL, ENOSYS): moved aside below */
+#endif
+            /* move the earlier frame set aside */
+            char *dir = ft__dirname(ft__dest(o));
+            int fd = -1;
+            if (!dir || !ft__make_temp(dir, 1, &aside, &fd) || rmdir(aside) != 0 ||
+                rename(ft__dest(o), aside) != 0) {
+                e = errno;
+                ft__detail(detail, cap, "cannot replace folder %s: %s", o->path,
+                           strerror(e));
+                ft__free(dir);
+                ft__free(aside);
+                ft_output_abort(o);
+                return FT_ERR_IO;
+            }
+            ft__free(dir);
         }
-        ft__free(dir);
     }
     /* Out of the table before the rename: a signal from here on can only
      * leave the temporary behind, never remove the final file. */
