@@ -209,6 +209,9 @@ def _to_array(cimg):
                                            strides=(stride, c, 1)).copy()
 
 
+_NUMBERS = (int, float, np.integer, np.floating)
+
+
 def _number(name, v, lo, hi):
     if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
         raise TypeError("%s must be a number, not %s" % (name, type(v).__name__))
@@ -526,30 +529,14 @@ class Face:
         exception is re-raised), e.g. KeyboardInterrupt. Nothing appears at
         path unless the whole animation is written. Returns the frame count.
         """
+        return self._run(_anim_args(path, expr, duration, fps, eyes, mouth, brows,
+                                    blink, seed, format, timeline, progress))
+
+    def _run(self, args):
+        """ft_pipeline_run with the checked arguments of _anim_args."""
         lib = _lib()
         run = _fn("ft_pipeline_run")
-        cpath = _path(path)
-        ao = ffi.new("ft_anim_opts *")
-        lib.ft_anim_opts_init(ao)
-        if format is None:
-            ao.format = lib.ft_anim_format_from_path(cpath)
-            if ao.format == 0:
-                raise ValueError("cannot tell the animation format from %r: use a .gif, "
-                                 ".webp, .mp4 or .webm name or give format=" % (path,))
-        else:
-            if not isinstance(format, str):
-                raise TypeError("format must be a string, not %s" % type(format).__name__)
-            ao.format = lib.ft_anim_format_from_name(format.encode())
-            if ao.format == 0:
-                raise ValueError("format must be one of %s, not %r"
-                                 % (", ".join(_FORMATS), format))
-        ao.loop_count = 0
-        controls = (_number("eyes", eyes, 0.0, 2.0), _number("mouth", mouth, -0.5, 0.8),
-                    _number("brows", brows, -1.0, 1.0))
-        if timeline is not None and controls != (1.0, 0.0, 0.0):
-            raise ValueError("eyes / mouth / brows go into the timeline's keyframes "
-                             "when a timeline is given")
-        tl = _timeline(expr, duration, fps, blink, seed, timeline)
+        cpath, ao, tl, controls, progress = args
         frames = lib.ft_timeline_frames(tl)
         state = {"exc": None}
 
@@ -595,6 +582,47 @@ class Face:
         self.close()
 
 
+def _anim_args(path, expr, duration, fps, eyes, mouth, brows, blink, seed, format,
+               timeline, progress):
+    """animate's arguments, checked (before any detection): (path as bytes,
+    ft_anim_opts, ft_timeline, (eyes, mouth, brows), progress)."""
+    lib = _lib()
+    cpath = _path(path)
+    ao = ffi.new("ft_anim_opts *")
+    lib.ft_anim_opts_init(ao)
+    if format is None:
+        ao.format = lib.ft_anim_format_from_path(cpath)
+        if ao.format == 0:
+            raise ValueError("cannot tell the animation format from %r: use a .gif, "
+                             ".webp, .mp4 or .webm name or give format=" % (path,))
+    else:
+        if not isinstance(format, str):
+            raise TypeError("format must be a string, not %s" % type(format).__name__)
+        ao.format = lib.ft_anim_format_from_name(format.encode()) \
+            if format.isascii() and "\0" not in format else 0
+        if ao.format == 0:
+            raise ValueError("format must be one of %s, not %r"
+                             % (", ".join(_FORMATS), format))
+    ao.loop_count = 0
+    controls = (_number("eyes", eyes, 0.0, 2.0), _number("mouth", mouth, -0.5, 0.8),
+                _number("brows", brows, -1.0, 1.0))
+    if progress is not None and not callable(progress):
+        raise TypeError("progress must be a callable progress(done, total) or None, not %s"
+                        % type(progress).__name__)
+    if timeline is not None:
+        # what the timeline sets (as `facetoon animate --timeline` refuses
+        # --duration, --fps, --seed, --eyes, ... beside it): not silently dropped
+        given = [n for n, v, d in (("duration", duration, 2.0), ("fps", fps, 25),
+                                   ("seed", seed, 1), ("eyes", eyes, 1.0),
+                                   ("mouth", mouth, 0.0), ("brows", brows, 0.0))
+                 if isinstance(v, bool) or not isinstance(v, _NUMBERS) or v != d]
+        if given:
+            raise ValueError("%s: set by the timeline (its duration, fps, seed and its "
+                             "keyframes' eyes / mouth / brows), not both" % " / ".join(given))
+    tl = _timeline(expr, duration, fps, blink, seed, timeline)
+    return cpath, ao, tl, controls, progress
+
+
 def _timeline(expr, duration, fps, blink, seed, timeline):
     lib = _lib()
     out = ffi.new("ft_timeline **")
@@ -637,6 +665,7 @@ def render(rgb, expr=None, eyes=1.0, mouth=0.0, brows=0.0, exaggerate=1.0,
     See Face.render for expr / eyes / mouth / brows and Face for the rest.
     style="photo" with the neutral defaults returns the photo unchanged.
     Raises NoFaceError (a ValueError) when no face is found."""
+    _params(expr, eyes, mouth, brows)    # checked before the detection
     return Face(rgb, landmarks=landmarks, face=face, exaggerate=exaggerate,
                 style=style).render(expr, eyes, mouth, brows)
 
@@ -647,7 +676,7 @@ def animate(rgb, path, expr=None, duration=2.0, fps=25, eyes=1.0, mouth=0.0,
     """Write a looping animation of the face in rgb to path (GIF, WebP, MP4,
     WebM by extension); returns the frame count. size: longer side of the
     frames (0 = the photo's). See Face and Face.animate for the rest."""
+    args = _anim_args(path, expr, duration, fps, eyes, mouth, brows, blink, seed,
+                      format, timeline, progress)   # checked before the detection
     return Face(rgb, landmarks=landmarks, face=face, size=size, exaggerate=exaggerate,
-                style=style).animate(path, expr, duration, fps, eyes, mouth, brows,
-                                     blink=blink, seed=seed, format=format,
-                                     timeline=timeline, progress=progress)
+                style=style)._run(args)

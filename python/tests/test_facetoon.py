@@ -433,3 +433,41 @@ def test_animate_into_a_missing_folder(sample, tmp_path):
     with pytest.raises(facetoon.FileError) as e:
         face.animate(tmp_path / "no" / "such" / "dir.gif", duration=0.2, fps=10)
     assert isinstance(e.value, OSError) and "dir.gif" in str(e.value)
+
+
+
+# --------------------------------------------------------------------------
+# Arguments a Python user may pass by mistake: each raises, none is dropped
+
+
+def test_one_call_helpers_check_arguments_before_detection(tmp_path):
+    # a bad argument is its own error, not the NoFaceError of a blank image
+    blank = np.full((64, 64, 3), 128, np.uint8)
+    for kw, words in [({"expr": {"boredom": 1}}, "unknown expression"),
+                      ({"mouth": 1}, "mouth must be")]:
+        with pytest.raises(ValueError, match=words) as e:
+            facetoon.render(blank, **kw)
+        assert not isinstance(e.value, facetoon.NoFaceError)
+    for kw, words in [({"format": "avi"}, "format must be"), ({"fps": 0}, "fps must be"),
+                      ({"eyes": 3}, "eyes must be")]:
+        with pytest.raises(ValueError, match=words) as e:
+            facetoon.animate(blank, tmp_path / "a.gif", **kw)
+        assert not isinstance(e.value, facetoon.NoFaceError)
+    with pytest.raises(TypeError, match="progress must be"):
+        facetoon.animate(blank, tmp_path / "a.gif", progress=5)
+
+
+def test_timeline_refuses_what_it_sets(sample, tmp_path):
+    # as `facetoon animate --timeline` refuses --duration, --fps, --seed, ...
+    tl = json.dumps({"duration": 0.4, "fps": 5, "blink": False,
+                     "keyframes": [{"t": 0, "expr": {}}, {"t": 0.4, "expr": {"happy": 1}}]})
+    face = facetoon.Face(sample, size=64)
+    for kw in ({"duration": 5}, {"fps": 50}, {"seed": 3}, {"duration": float("nan")},
+               {"eyes": 0.5}):
+        with pytest.raises(ValueError, match="set by the timeline") as e:
+            face.animate(tmp_path / "t.gif", timeline=tl, **kw)
+        assert next(iter(kw)) in str(e.value)
+    assert not os.listdir(tmp_path)
+    # the defaults (given or not) and blink=False go with it
+    assert face.animate(tmp_path / "t.gif", timeline=tl, duration=2, fps=25, seed=1,
+                        blink=False) == 2
