@@ -213,12 +213,16 @@ _NUMBERS = (int, float, np.integer, np.floating)
 
 
 def _number(name, v, lo, hi):
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+    if isinstance(v, bool) or not isinstance(v, _NUMBERS):
         raise TypeError("%s must be a number, not %s" % (name, type(v).__name__))
-    v = float(v)
-    if not (math.isfinite(v) and lo <= v <= hi):
+    try:
+        f = float(v)
+    except OverflowError:           # an int beyond the float range: out of range too
+        raise ValueError("%s must be a number in %g..%g, not an integer of %d digits"
+                         % (name, lo, hi, len(str(abs(v))))) from None
+    if not (math.isfinite(f) and lo <= f <= hi):
         raise ValueError("%s must be a number in %g..%g, not %r" % (name, lo, hi, v))
-    return v
+    return f
 
 
 def _integer(name, v, lo, hi):
@@ -243,7 +247,8 @@ def _mix(expr):
     for key, w in expr.items():
         if not isinstance(key, str):
             raise TypeError("expr keys must be expression names, not %r" % (key,))
-        i = lib.ft_expr_from_name(key.encode())
+        # a NUL would end the C string early ("happy\0x" read as "happy")
+        i = lib.ft_expr_from_name(key.encode()) if key.isascii() and "\0" not in key else -1
         if i < 0:
             raise ValueError("expr: unknown expression %r (known: %s)"
                              % (key, ", ".join(EXPRESSIONS)))
@@ -291,9 +296,15 @@ def styles():
 def _points(a, name="landmarks"):
     """An ft_landmarks from a (68, 2) array-like of finite numbers."""
     try:
-        arr = np.asarray(a, dtype=np.float64)
-    except (TypeError, ValueError):
+        arr = np.asarray(a)
+    except (TypeError, ValueError):     # ragged nesting
         raise TypeError("%s must be a (68, 2) array of numbers" % name) from None
+    # ints and floats only: numpy would also turn strings ("12.5"), bools
+    # and complex numbers (dropping the imaginary part) into float64
+    if arr.dtype.kind not in "iuf":
+        raise TypeError("%s must be a (68, 2) array of numbers, not dtype %s"
+                        % (name, arr.dtype))
+    arr = arr.astype(np.float64)
     if arr.shape != (68, 2):
         raise ValueError("%s must have shape (68, 2), not %s" % (name, arr.shape))
     if not np.all(np.isfinite(arr)):
@@ -310,14 +321,13 @@ def _from_points(lm):
 
 
 def _path(path, name="path"):
-    if isinstance(path, bytes):
-        return path
-    if isinstance(path, (str, os.PathLike)):
-        p = os.fspath(path)
-        if isinstance(p, str):
-            return os.fsencode(p)
-        return p
-    raise TypeError("%s must be a str or os.PathLike, not %s" % (name, type(path).__name__))
+    if not isinstance(path, (str, bytes, os.PathLike)):
+        raise TypeError("%s must be a str, bytes or os.PathLike, not %s"
+                        % (name, type(path).__name__))
+    p = os.fsencode(os.fspath(path))
+    if b"\0" in p:   # the C string would end there: another file (as open())
+        raise ValueError("%s: embedded null byte in %r" % (name, path))
+    return p
 
 
 # --------------------------------------------------------------------------
@@ -359,8 +369,9 @@ def save_image(rgb, path, quality=92):
     lib = _lib()
     img, keep = _image(rgb)
     cpath = _path(path)
+    quality = _integer("quality", quality, 1, 100)
     if cpath.lower().endswith((b".jpg", b".jpeg")):
-        st = lib.ft_image_save_jpeg(img, _integer("quality", quality, 1, 100), cpath)
+        st = lib.ft_image_save_jpeg(img, quality, cpath)
     else:
         st = lib.ft_image_save_png(img, cpath)
     del keep

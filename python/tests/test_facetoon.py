@@ -471,3 +471,48 @@ def test_timeline_refuses_what_it_sets(sample, tmp_path):
     # the defaults (given or not) and blink=False go with it
     assert face.animate(tmp_path / "t.gif", timeline=tl, duration=2, fps=25, seed=1,
                         blink=False) == 2
+
+
+
+def test_nul_in_a_path_or_a_name_is_refused(sample_path, tmp_path):
+    # the C string would end at the NUL: another file, another name
+    img = np.zeros((16, 16, 3), np.uint8)
+    for p in (sample_path + "\0.x", os.fsencode(sample_path) + b"\0.x"):
+        with pytest.raises(ValueError, match="null byte"):
+            facetoon.load_image(p)
+    with pytest.raises(ValueError, match="null byte"):
+        facetoon.save_image(img, str(tmp_path / "x.png") + "\0.jpg")
+    blank = np.full((64, 64, 3), 128, np.uint8)
+    with pytest.raises(ValueError, match="null byte"):
+        facetoon.animate(blank, str(tmp_path / "a.gif") + "\0.webp")
+    with pytest.raises(ValueError, match="format must be"):
+        facetoon.animate(blank, tmp_path / "a.bin", format="gif\0x")
+    with pytest.raises(ValueError, match="unknown expression"):
+        facetoon.render(blank, expr={"happy\0x": 1})
+    assert not os.listdir(tmp_path)
+
+
+def test_numbers_beyond_the_float_range_are_a_valueerror(sample):
+    face = facetoon.Face(sample, size=64, style="photo")
+    for kw in ({"eyes": 2 ** 1024}, {"brows": -(2 ** 1024)}, {"expr": {"fear": 10 ** 400}}):
+        with pytest.raises(ValueError, match="must be a number in"):
+            face.render(**kw)
+
+
+def test_landmarks_must_be_numbers(sample, sample_landmarks):
+    # numpy would read "12.5" strings, drop imaginary parts, take bools as 0/1
+    for bad in (sample_landmarks.astype(str), sample_landmarks.astype(complex),
+                sample_landmarks > 100, [(None, 1)] * 68):
+        with pytest.raises(TypeError, match="array of numbers"):
+            facetoon.Face(sample, landmarks=bad)
+    ints = [tuple(int(v) for v in p) for p in sample_landmarks]   # a list of tuples
+    assert facetoon.Face(sample, landmarks=ints, size=64).width == 64
+
+
+def test_save_image_checks_quality_for_every_format(tmp_path):
+    img = np.zeros((8, 8, 3), np.uint8)
+    with pytest.raises(ValueError, match="quality"):
+        facetoon.save_image(img, tmp_path / "x.png", quality=0)
+    with pytest.raises(TypeError, match="quality"):
+        facetoon.save_image(img, tmp_path / "x.png", quality="high")
+    assert not os.listdir(tmp_path)
