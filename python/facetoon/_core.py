@@ -10,6 +10,8 @@ from ._ffi import STATUS_NAMES, ffi, load
 EXPRESSIONS = ("happiness", "sadness", "fear", "anger", "disgust", "surprise")
 _FORMATS = ("gif", "mp4", "webm", "webp", "png")   # names ft_anim_format_from_name knows
 _MAX_DIM = 65535                                  # FT_MAX_DIM
+_MAX_FACE = 100000                                # the CLI's --face N: 0..100000
+_MAX_SIZE = 8192                                  # the CLI's --size N: 16..8192
 
 # --------------------------------------------------------------------------
 # Errors
@@ -420,10 +422,11 @@ class Face:
     def __init__(self, rgb, landmarks=None, face=0, size=0, exaggerate=1.0,
                  style="toon"):
         img, keep = _image(rgb)
-        face = _integer("face", face, 0, 1000)
-        size = _integer("size", size, 0, _MAX_DIM)
+        face = _integer("face", face, 0, _MAX_FACE)
+        size = _integer("size", size, 0, _MAX_SIZE)
         if size and size < 16:
-            raise ValueError("size must be 0 (the photo's) or at least 16, not %d" % size)
+            raise ValueError("size must be 0 (the photo's) or in 16..%d, not %d"
+                             % (_MAX_SIZE, size))
         lm = _points(landmarks) if landmarks is not None else None
         self._exaggerate = _number("exaggerate", exaggerate, 0.0, 3.0)
         self._style = style

@@ -516,3 +516,17 @@ def test_save_image_checks_quality_for_every_format(tmp_path):
     with pytest.raises(TypeError, match="quality"):
         facetoon.save_image(img, tmp_path / "x.png", quality="high")
     assert not os.listdir(tmp_path)
+
+
+
+def test_face_index_and_size_take_the_clis_ranges(sample):
+    # --face N: 0..100000 in every command; --size N: 16..8192
+    with pytest.raises(facetoon.NoFaceError, match="only 1 face found"):
+        facetoon.landmarks(sample, face=5000)
+    with pytest.raises(ValueError, match=r"0\.\.100000"):
+        facetoon.landmarks(sample, face=100001)
+    for size in (8193, 65535):
+        with pytest.raises(ValueError, match=r"0\.\.8192"):
+            facetoon.Face(sample, size=size)
+    with pytest.raises(ValueError, match=r"16\.\.8192"):
+        facetoon.Face(sample, size=15)
