@@ -469,30 +469,38 @@ class Face:
             raise ValueError("facetoon.Face: used after close()")
         return self._pl
 
+    # The properties take the lock too: another thread's close() would free
+    # the pipeline under them, its render(exaggerate=...) rebuild it.
     @property
     def width(self):
-        return _lib().ft_pipeline_width(self._live())
+        with self._lock:
+            return _lib().ft_pipeline_width(self._live())
 
     @property
     def height(self):
-        return _lib().ft_pipeline_height(self._live())
+        with self._lock:
+            return _lib().ft_pipeline_height(self._live())
 
     @property
     def landmarks(self):
         """The (68, 2) landmarks on the working-size photo."""
         lm = ffi.new("ft_landmarks *")
-        _lib().ft_pipeline_landmarks(self._live(), lm)
+        with self._lock:
+            _lib().ft_pipeline_landmarks(self._live(), lm)
         return _from_points(lm)
 
     @property
     def box(self):
         """The face box (x, y, w, h) on the working-size photo."""
         r = ffi.new("ft_rect *")
-        _lib().ft_pipeline_box(self._live(), r)
+        with self._lock:
+            _lib().ft_pipeline_box(self._live(), r)
         return (r.x, r.y, r.w, r.h)
 
     def _restyle(self, exaggerate, style):
         lib = _lib()
+        if style is not None:
+            _style(style)        # both checked before either is applied
         if exaggerate is not None:
             k = _number("exaggerate", exaggerate, 0.0, 3.0)
             if k != self._exaggerate:

@@ -435,7 +435,6 @@ def test_animate_into_a_missing_folder(sample, tmp_path):
     assert isinstance(e.value, OSError) and "dir.gif" in str(e.value)
 
 
-
 # --------------------------------------------------------------------------
 # Arguments a Python user may pass by mistake: each raises, none is dropped
 
@@ -471,7 +470,6 @@ def test_timeline_refuses_what_it_sets(sample, tmp_path):
     # the defaults (given or not) and blink=False go with it
     assert face.animate(tmp_path / "t.gif", timeline=tl, duration=2, fps=25, seed=1,
                         blink=False) == 2
-
 
 
 def test_nul_in_a_path_or_a_name_is_refused(sample_path, tmp_path):
@@ -518,7 +516,6 @@ def test_save_image_checks_quality_for_every_format(tmp_path):
     assert not os.listdir(tmp_path)
 
 
-
 def test_face_index_and_size_take_the_clis_ranges(sample):
     # --face N: 0..100000 in every command; --size N: 16..8192
     with pytest.raises(facetoon.NoFaceError, match="only 1 face found"):
@@ -530,3 +527,27 @@ def test_face_index_and_size_take_the_clis_ranges(sample):
             facetoon.Face(sample, size=size)
     with pytest.raises(ValueError, match=r"16\.\.8192"):
         facetoon.Face(sample, size=15)
+
+
+def test_properties_wait_for_the_faces_lock(sample):
+    # another thread's close() frees the pipeline (or render(exaggerate=)
+    # rebuilds it): .landmarks / .box / .width must not read it meanwhile
+    face = facetoon.Face(sample, size=64)
+    got = []
+    for prop in ("landmarks", "box", "width", "height"):
+        face._lock.acquire()
+        t = threading.Thread(target=lambda: got.append(getattr(face, prop)))
+        t.start()
+        t.join(0.3)
+        busy = t.is_alive()
+        face._lock.release()
+        t.join()
+        assert busy, prop
+    assert len(got) == 4 and got[2] == 64
+
+
+def test_a_refused_restyle_changes_nothing(sample):
+    face = facetoon.Face(sample, style="photo")
+    with pytest.raises(ValueError, match="style must be one of"):
+        face.render(exaggerate=2.0, style="cubist")
+    assert np.array_equal(face.render(), sample)      # still exaggerate 1, photo
