@@ -10,6 +10,8 @@ from ._ffi import STATUS_NAMES, ffi, load
 EXPRESSIONS = ("happiness", "sadness", "fear", "anger", "disgust", "surprise")
 _FORMATS = ("gif", "mp4", "webm", "webp", "png")   # names ft_anim_format_from_name knows
 _MAX_DIM = 65535                                  # FT_MAX_DIM
+_MAX_FACE = 100000                                # the CLI's --face N: 0..100000
+_MAX_SIZE = 8192                                  # the CLI's --size N: 16..8192
 
 # --------------------------------------------------------------------------
 # Errors
@@ -209,13 +211,20 @@ def _to_array(cimg):
                                            strides=(stride, c, 1)).copy()
 
 
+_NUMBERS = (int, float, np.integer, np.floating)
+
+
 def _number(name, v, lo, hi):
-    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+    if isinstance(v, bool) or not isinstance(v, _NUMBERS):
         raise TypeError("%s must be a number, not %s" % (name, type(v).__name__))
-    v = float(v)
-    if not (math.isfinite(v) and lo <= v <= hi):
+    try:
+        f = float(v)
+    except OverflowError:           # an int beyond the float range: out of range too
+        raise ValueError("%s must be a number in %g..%g, not an integer of %d digits"
+                         % (name, lo, hi, len(str(abs(v))))) from None
+    if not (math.isfinite(f) and lo <= f <= hi):
         raise ValueError("%s must be a number in %g..%g, not %r" % (name, lo, hi, v))
-    return v
+    return f
 
 
 def _integer(name, v, lo, hi):
@@ -240,7 +249,8 @@ def _mix(expr):
     for key, w in expr.items():
         if not isinstance(key, str):
             raise TypeError("expr keys must be expression names, not %r" % (key,))
-        i = lib.ft_expr_from_name(key.encode())
+        # a NUL would end the C string early ("happy\0x" read as "happy")
+        i = lib.ft_expr_from_name(key.encode()) if key.isascii() and "\0" not in key else -1
         if i < 0:
             raise ValueError("expr: unknown expression %r (known: %s)"
                              % (key, ", ".join(EXPRESSIONS)))
@@ -288,9 +298,15 @@ def styles():
 def _points(a, name="landmarks"):
     """An ft_landmarks from a (68, 2) array-like of finite numbers."""
     try:
-        arr = np.asarray(a, dtype=np.float64)
-    except (TypeError, ValueError):
+        arr = np.asarray(a)
+    except (TypeError, ValueError):     # ragged nesting
         raise TypeError("%s must be a (68, 2) array of numbers" % name) from None
+    # ints and floats only: numpy would also turn strings ("12.5"), bools
+    # and complex numbers (dropping the imaginary part) into float64
+    if arr.dtype.kind not in "iuf":
+        raise TypeError("%s must be a (68, 2) array of numbers, not dtype %s"
+                        % (name, arr.dtype))
+    arr = arr.astype(np.float64)
     if arr.shape != (68, 2):
         raise ValueError("%s must have shape (68, 2), not %s" % (name, arr.shape))
     if not np.all(np.isfinite(arr)):
@@ -307,14 +323,13 @@ def _from_points(lm):
 
 
 def _path(path, name="path"):
-    if isinstance(path, bytes):
-        return path
-    if isinstance(path, (str, os.PathLike)):
-        p = os.fspath(path)
-        if isinstance(p, str):
-            return os.fsencode(p)
-        return p
-    raise TypeError("%s must be a str or os.PathLike, not %s" % (name, type(path).__name__))
+    if not isinstance(path, (str, bytes, os.PathLike)):
+        raise TypeError("%s must be a str, bytes or os.PathLike, not %s"
+                        % (name, type(path).__name__))
+    p = os.fsencode(os.fspath(path))
+    if b"\0" in p:   # the C string would end there: another file (as open())
+        raise ValueError("%s: embedded null byte in %r" % (name, path))
+    return p
 
 
 # --------------------------------------------------------------------------
@@ -356,8 +371,9 @@ def save_image(rgb, path, quality=92):
     lib = _lib()
     img, keep = _image(rgb)
     cpath = _path(path)
+    quality = _integer("quality", quality, 1, 100)
     if cpath.lower().endswith((b".jpg", b".jpeg")):
-        st = lib.ft_image_save_jpeg(img, _integer("quality", quality, 1, 100), cpath)
+        st = lib.ft_image_save_jpeg(img, quality, cpath)
     else:
         st = lib.ft_image_save_png(img, cpath)
     del keep
@@ -406,10 +422,11 @@ class Face:
     def __init__(self, rgb, landmarks=None, face=0, size=0, exaggerate=1.0,
                  style="toon"):
         img, keep = _image(rgb)
-        face = _integer("face", face, 0, 1000)
-        size = _integer("size", size, 0, _MAX_DIM)
+        face = _integer("face", face, 0, _MAX_FACE)
+        size = _integer("size", size, 0, _MAX_SIZE)
         if size and size < 16:
-            raise ValueError("size must be 0 (the photo's) or at least 16, not %d" % size)
+            raise ValueError("size must be 0 (the photo's) or in 16..%d, not %d"
+                             % (_MAX_SIZE, size))
         lm = _points(landmarks) if landmarks is not None else None
         self._exaggerate = _number("exaggerate", exaggerate, 0.0, 3.0)
         self._style = style
@@ -452,30 +469,38 @@ class Face:
             raise ValueError("facetoon.Face: used after close()")
         return self._pl
 
+    # The properties take the lock too: another thread's close() would free
+    # the pipeline under them, its render(exaggerate=...) rebuild it.
     @property
     def width(self):
-        return _lib().ft_pipeline_width(self._live())
+        with self._lock:
+            return _lib().ft_pipeline_width(self._live())
 
     @property
     def height(self):
-        return _lib().ft_pipeline_height(self._live())
+        with self._lock:
+            return _lib().ft_pipeline_height(self._live())
 
     @property
     def landmarks(self):
         """The (68, 2) landmarks on the working-size photo."""
         lm = ffi.new("ft_landmarks *")
-        _lib().ft_pipeline_landmarks(self._live(), lm)
+        with self._lock:
+            _lib().ft_pipeline_landmarks(self._live(), lm)
         return _from_points(lm)
 
     @property
     def box(self):
         """The face box (x, y, w, h) on the working-size photo."""
         r = ffi.new("ft_rect *")
-        _lib().ft_pipeline_box(self._live(), r)
+        with self._lock:
+            _lib().ft_pipeline_box(self._live(), r)
         return (r.x, r.y, r.w, r.h)
 
     def _restyle(self, exaggerate, style):
         lib = _lib()
+        if style is not None:
+            _style(style)        # both checked before either is applied
         if exaggerate is not None:
             k = _number("exaggerate", exaggerate, 0.0, 3.0)
             if k != self._exaggerate:
@@ -526,30 +551,14 @@ class Face:
         exception is re-raised), e.g. KeyboardInterrupt. Nothing appears at
         path unless the whole animation is written. Returns the frame count.
         """
+        return self._run(_anim_args(path, expr, duration, fps, eyes, mouth, brows,
+                                    blink, seed, format, timeline, progress))
+
+    def _run(self, args):
+        """ft_pipeline_run with the checked arguments of _anim_args."""
         lib = _lib()
         run = _fn("ft_pipeline_run")
-        cpath = _path(path)
-        ao = ffi.new("ft_anim_opts *")
-        lib.ft_anim_opts_init(ao)
-        if format is None:
-            ao.format = lib.ft_anim_format_from_path(cpath)
-            if ao.format == 0:
-                raise ValueError("cannot tell the animation format from %r: use a .gif, "
-                                 ".webp, .mp4 or .webm name or give format=" % (path,))
-        else:
-            if not isinstance(format, str):
-                raise TypeError("format must be a string, not %s" % type(format).__name__)
-            ao.format = lib.ft_anim_format_from_name(format.encode())
-            if ao.format == 0:
-                raise ValueError("format must be one of %s, not %r"
-                                 % (", ".join(_FORMATS), format))
-        ao.loop_count = 0
-        controls = (_number("eyes", eyes, 0.0, 2.0), _number("mouth", mouth, -0.5, 0.8),
-                    _number("brows", brows, -1.0, 1.0))
-        if timeline is not None and controls != (1.0, 0.0, 0.0):
-            raise ValueError("eyes / mouth / brows go into the timeline's keyframes "
-                             "when a timeline is given")
-        tl = _timeline(expr, duration, fps, blink, seed, timeline)
+        cpath, ao, tl, controls, progress = args
         frames = lib.ft_timeline_frames(tl)
         state = {"exc": None}
 
@@ -595,6 +604,47 @@ class Face:
         self.close()
 
 
+def _anim_args(path, expr, duration, fps, eyes, mouth, brows, blink, seed, format,
+               timeline, progress):
+    """animate's arguments, checked (before any detection): (path as bytes,
+    ft_anim_opts, ft_timeline, (eyes, mouth, brows), progress)."""
+    lib = _lib()
+    cpath = _path(path)
+    ao = ffi.new("ft_anim_opts *")
+    lib.ft_anim_opts_init(ao)
+    if format is None:
+        ao.format = lib.ft_anim_format_from_path(cpath)
+        if ao.format == 0:
+            raise ValueError("cannot tell the animation format from %r: use a .gif, "
+                             ".webp, .mp4 or .webm name or give format=" % (path,))
+    else:
+        if not isinstance(format, str):
+            raise TypeError("format must be a string, not %s" % type(format).__name__)
+        ao.format = lib.ft_anim_format_from_name(format.encode()) \
+            if format.isascii() and "\0" not in format else 0
+        if ao.format == 0:
+            raise ValueError("format must be one of %s, not %r"
+                             % (", ".join(_FORMATS), format))
+    ao.loop_count = 0
+    controls = (_number("eyes", eyes, 0.0, 2.0), _number("mouth", mouth, -0.5, 0.8),
+                _number("brows", brows, -1.0, 1.0))
+    if progress is not None and not callable(progress):
+        raise TypeError("progress must be a callable progress(done, total) or None, not %s"
+                        % type(progress).__name__)
+    if timeline is not None:
+        # what the timeline sets (as `facetoon animate --timeline` refuses
+        # --duration, --fps, --seed, --eyes, ... beside it): not silently dropped
+        given = [n for n, v, d in (("duration", duration, 2.0), ("fps", fps, 25),
+                                   ("seed", seed, 1), ("eyes", eyes, 1.0),
+                                   ("mouth", mouth, 0.0), ("brows", brows, 0.0))
+                 if isinstance(v, bool) or not isinstance(v, _NUMBERS) or v != d]
+        if given:
+            raise ValueError("%s: set by the timeline (its duration, fps, seed and its "
+                             "keyframes' eyes / mouth / brows), not both" % " / ".join(given))
+    tl = _timeline(expr, duration, fps, blink, seed, timeline)
+    return cpath, ao, tl, controls, progress
+
+
 def _timeline(expr, duration, fps, blink, seed, timeline):
     lib = _lib()
     out = ffi.new("ft_timeline **")
@@ -637,6 +687,7 @@ def render(rgb, expr=None, eyes=1.0, mouth=0.0, brows=0.0, exaggerate=1.0,
     See Face.render for expr / eyes / mouth / brows and Face for the rest.
     style="photo" with the neutral defaults returns the photo unchanged.
     Raises NoFaceError (a ValueError) when no face is found."""
+    _params(expr, eyes, mouth, brows)    # checked before the detection
     return Face(rgb, landmarks=landmarks, face=face, exaggerate=exaggerate,
                 style=style).render(expr, eyes, mouth, brows)
 
@@ -647,7 +698,7 @@ def animate(rgb, path, expr=None, duration=2.0, fps=25, eyes=1.0, mouth=0.0,
     """Write a looping animation of the face in rgb to path (GIF, WebP, MP4,
     WebM by extension); returns the frame count. size: longer side of the
     frames (0 = the photo's). See Face and Face.animate for the rest."""
+    args = _anim_args(path, expr, duration, fps, eyes, mouth, brows, blink, seed,
+                      format, timeline, progress)   # checked before the detection
     return Face(rgb, landmarks=landmarks, face=face, size=size, exaggerate=exaggerate,
-                style=style).animate(path, expr, duration, fps, eyes, mouth, brows,
-                                     blink=blink, seed=seed, format=format,
-                                     timeline=timeline, progress=progress)
+                style=style)._run(args)

@@ -433,3 +433,121 @@ def test_animate_into_a_missing_folder(sample, tmp_path):
     with pytest.raises(facetoon.FileError) as e:
         face.animate(tmp_path / "no" / "such" / "dir.gif", duration=0.2, fps=10)
     assert isinstance(e.value, OSError) and "dir.gif" in str(e.value)
+
+
+# --------------------------------------------------------------------------
+# Arguments a Python user may pass by mistake: each raises, none is dropped
+
+
+def test_one_call_helpers_check_arguments_before_detection(tmp_path):
+    # a bad argument is its own error, not the NoFaceError of a blank image
+    blank = np.full((64, 64, 3), 128, np.uint8)
+    for kw, words in [({"expr": {"boredom": 1}}, "unknown expression"),
+                      ({"mouth": 1}, "mouth must be")]:
+        with pytest.raises(ValueError, match=words) as e:
+            facetoon.render(blank, **kw)
+        assert not isinstance(e.value, facetoon.NoFaceError)
+    for kw, words in [({"format": "avi"}, "format must be"), ({"fps": 0}, "fps must be"),
+                      ({"eyes": 3}, "eyes must be")]:
+        with pytest.raises(ValueError, match=words) as e:
+            facetoon.animate(blank, tmp_path / "a.gif", **kw)
+        assert not isinstance(e.value, facetoon.NoFaceError)
+    with pytest.raises(TypeError, match="progress must be"):
+        facetoon.animate(blank, tmp_path / "a.gif", progress=5)
+
+
+def test_timeline_refuses_what_it_sets(sample, tmp_path):
+    # as `facetoon animate --timeline` refuses --duration, --fps, --seed, ...
+    tl = json.dumps({"duration": 0.4, "fps": 5, "blink": False,
+                     "keyframes": [{"t": 0, "expr": {}}, {"t": 0.4, "expr": {"happy": 1}}]})
+    face = facetoon.Face(sample, size=64)
+    for kw in ({"duration": 5}, {"fps": 50}, {"seed": 3}, {"duration": float("nan")},
+               {"eyes": 0.5}):
+        with pytest.raises(ValueError, match="set by the timeline") as e:
+            face.animate(tmp_path / "t.gif", timeline=tl, **kw)
+        assert next(iter(kw)) in str(e.value)
+    assert not os.listdir(tmp_path)
+    # the defaults (given or not) and blink=False go with it
+    assert face.animate(tmp_path / "t.gif", timeline=tl, duration=2, fps=25, seed=1,
+                        blink=False) == 2
+
+
+def test_nul_in_a_path_or_a_name_is_refused(sample_path, tmp_path):
+    # the C string would end at the NUL: another file, another name
+    img = np.zeros((16, 16, 3), np.uint8)
+    for p in (sample_path + "\0.x", os.fsencode(sample_path) + b"\0.x"):
+        with pytest.raises(ValueError, match="null byte"):
+            facetoon.load_image(p)
+    with pytest.raises(ValueError, match="null byte"):
+        facetoon.save_image(img, str(tmp_path / "x.png") + "\0.jpg")
+    blank = np.full((64, 64, 3), 128, np.uint8)
+    with pytest.raises(ValueError, match="null byte"):
+        facetoon.animate(blank, str(tmp_path / "a.gif") + "\0.webp")
+    with pytest.raises(ValueError, match="format must be"):
+        facetoon.animate(blank, tmp_path / "a.bin", format="gif\0x")
+    with pytest.raises(ValueError, match="unknown expression"):
+        facetoon.render(blank, expr={"happy\0x": 1})
+    assert not os.listdir(tmp_path)
+
+
+def test_numbers_beyond_the_float_range_are_a_valueerror(sample):
+    face = facetoon.Face(sample, size=64, style="photo")
+    for kw in ({"eyes": 2 ** 1024}, {"brows": -(2 ** 1024)}, {"expr": {"fear": 10 ** 400}}):
+        with pytest.raises(ValueError, match="must be a number in"):
+            face.render(**kw)
+
+
+def test_landmarks_must_be_numbers(sample, sample_landmarks):
+    # numpy would read "12.5" strings, drop imaginary parts, take bools as 0/1
+    for bad in (sample_landmarks.astype(str), sample_landmarks.astype(complex),
+                sample_landmarks > 100, [(None, 1)] * 68):
+        with pytest.raises(TypeError, match="array of numbers"):
+            facetoon.Face(sample, landmarks=bad)
+    ints = [tuple(int(v) for v in p) for p in sample_landmarks]   # a list of tuples
+    assert facetoon.Face(sample, landmarks=ints, size=64).width == 64
+
+
+def test_save_image_checks_quality_for_every_format(tmp_path):
+    img = np.zeros((8, 8, 3), np.uint8)
+    with pytest.raises(ValueError, match="quality"):
+        facetoon.save_image(img, tmp_path / "x.png", quality=0)
+    with pytest.raises(TypeError, match="quality"):
+        facetoon.save_image(img, tmp_path / "x.png", quality="high")
+    assert not os.listdir(tmp_path)
+
+
+def test_face_index_and_size_take_the_clis_ranges(sample):
+    # --face N: 0..100000 in every command; --size N: 16..8192
+    with pytest.raises(facetoon.NoFaceError, match="only 1 face found"):
+        facetoon.landmarks(sample, face=5000)
+    with pytest.raises(ValueError, match=r"0\.\.100000"):
+        facetoon.landmarks(sample, face=100001)
+    for size in (8193, 65535):
+        with pytest.raises(ValueError, match=r"0\.\.8192"):
+            facetoon.Face(sample, size=size)
+    with pytest.raises(ValueError, match=r"16\.\.8192"):
+        facetoon.Face(sample, size=15)
+
+
+def test_properties_wait_for_the_faces_lock(sample):
+    # another thread's close() frees the pipeline (or render(exaggerate=)
+    # rebuilds it): .landmarks / .box / .width must not read it meanwhile
+    face = facetoon.Face(sample, size=64)
+    got = []
+    for prop in ("landmarks", "box", "width", "height"):
+        face._lock.acquire()
+        t = threading.Thread(target=lambda: got.append(getattr(face, prop)))
+        t.start()
+        t.join(0.3)
+        busy = t.is_alive()
+        face._lock.release()
+        t.join()
+        assert busy, prop
+    assert len(got) == 4 and got[2] == 64
+
+
+def test_a_refused_restyle_changes_nothing(sample):
+    face = facetoon.Face(sample, style="photo")
+    with pytest.raises(ValueError, match="style must be one of"):
+        face.render(exaggerate=2.0, style="cubist")
+    assert np.array_equal(face.render(), sample)      # still exaggerate 1, photo
