@@ -536,7 +536,7 @@ class Face:
                 lib.ft_image_destroy(out[0])
         return (frame, _from_points(moved)) if return_landmarks else frame
 
-    def animate(self, path, expr=None, duration=2.0, fps=25, eyes=1.0, mouth=0.0,
+    def animate(self, path, expr=None, duration=3.0, fps=25, eyes=1.0, mouth=0.0,
                 brows=0.0, blink=True, seed=1, format=None, timeline=None,
                 progress=None):
         """Write an animation to path: neutral -> expr -> hold -> neutral over
@@ -634,7 +634,7 @@ def _anim_args(path, expr, duration, fps, eyes, mouth, brows, blink, seed, forma
     if timeline is not None:
         # what the timeline sets (as `facetoon animate --timeline` refuses
         # --duration, --fps, --seed, --eyes, ... beside it): not silently dropped
-        given = [n for n, v, d in (("duration", duration, 2.0), ("fps", fps, 25),
+        given = [n for n, v, d in (("duration", duration, 3.0), ("fps", fps, 25),
                                    ("seed", seed, 1), ("eyes", eyes, 1.0),
                                    ("mouth", mouth, 0.0), ("brows", brows, 0.0))
                  if isinstance(v, bool) or not isinstance(v, _NUMBERS) or v != d]
@@ -692,7 +692,7 @@ def render(rgb, expr=None, eyes=1.0, mouth=0.0, brows=0.0, exaggerate=1.0,
                 style=style).render(expr, eyes, mouth, brows)
 
 
-def animate(rgb, path, expr=None, duration=2.0, fps=25, eyes=1.0, mouth=0.0,
+def animate(rgb, path, expr=None, duration=3.0, fps=25, eyes=1.0, mouth=0.0,
             brows=0.0, exaggerate=1.0, style="toon", size=0, landmarks=None,
             face=0, blink=True, seed=1, format=None, timeline=None, progress=None):
     """Write a looping animation of the face in rgb to path (GIF, WebP, MP4,

@@ -468,7 +468,7 @@ def test_timeline_refuses_what_it_sets(sample, tmp_path):
         assert next(iter(kw)) in str(e.value)
     assert not os.listdir(tmp_path)
     # the defaults (given or not) and blink=False go with it
-    assert face.animate(tmp_path / "t.gif", timeline=tl, duration=2, fps=25, seed=1,
+    assert face.animate(tmp_path / "t.gif", timeline=tl, duration=3, fps=25, seed=1,
                         blink=False) == 2
 
 
