@@ -793,6 +793,10 @@ static void test_export_ends_early(void **state)
     printf("# stopped %.2f s after SIGTERM\n", ft__now() - t0);
     assert_true(ft__now() - t0 < 30.0);   /* the export alone would take minutes */
     pthread_join(th, NULL);
+    /* ... and the export's client is told so (the connection was closed
+     * with no answer) */
+    assert_int_equal(bg.rc, 0);
+    ft__assert_error(&bg.h, 503, "the server is stopping");
     ft_test_http_free(&bg.h);
     free(id);
 }

@@ -4,9 +4,11 @@
 #include <netdb.h>
 #include <netinet/in.h>
 #include <poll.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <sys/socket.h>
 
 #include "http.h"
@@ -19,6 +21,7 @@
 struct ft_srv_http {
     struct MHD_Daemon *d;
     ft_srv_app *app;
+    atomic_int requests;   /* begun and not yet answered in full */
     size_t max_upload;
     int port;
     int loopback;
@@ -145,6 +148,7 @@ static enum MHD_Result ft__access(void *cls, struct MHD_Connection *c, const cha
         if (!cc)
             return MHD_NO;
         *con_cls = cc;
+        atomic_fetch_add(&h->requests, 1);
         cc->limit = ft_srv_body_limit(method, url, h->max_upload);
         cc->body_read = ft_srv_body_read(method, url);
         cl = MHD_lookup_connection_value(c, MHD_HEADER_KIND,
@@ -210,14 +214,15 @@ static enum MHD_Result ft__access(void *cls, struct MHD_Connection *c, const cha
 static void ft__completed(void *cls, struct MHD_Connection *c, void **con_cls,
                           enum MHD_RequestTerminationCode toe)
 {
+    ft_srv_http *h = cls;
     ft__conn *cc = *con_cls;
-    (void)cls;
     (void)c;
     (void)toe;
     if (cc) {
         free(cc->body);
         free(cc);
         *con_cls = NULL;
+        atomic_fetch_sub(&h->requests, 1);
     }
 }
 
@@ -308,10 +313,22 @@ const char *ft_srv_http_host(const ft_srv_http *h)
     return h->host;
 }
 
+/* how long a stop waits for the requests under way to be answered (an
+ * export ends at its next frame with 503 "the server is stopping") */
+#define FT__STOP_DRAIN_MS 5000
+
 void ft_srv_http_stop(ft_srv_http *h)
 {
+    int waited = 0;
     if (!h)
         return;
+    /* MHD_stop_daemon closes every connection at once: an answer being
+     * made (a stopped export's 503) never reached its client */
+    while (atomic_load(&h->requests) > 0 && waited < FT__STOP_DRAIN_MS) {
+        struct timespec ts = {0, 10 * 1000 * 1000};
+        nanosleep(&ts, NULL);
+        waited += 10;
+    }
     MHD_stop_daemon(h->d);
     free(h);
 }

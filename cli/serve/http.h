@@ -29,7 +29,8 @@ int ft_srv_http_port(const ft_srv_http *h);
 int ft_srv_http_is_loopback(const ft_srv_http *h);
 /* The address as text ("127.0.0.1", "[::1]") for the URL. */
 const char *ft_srv_http_host(const ft_srv_http *h);
-/* Stop: waits for running requests. NULL is a no-op. */
+/* Stop: waits (at most 5 s) for the requests under way to be answered,
+ * then closes every connection. NULL is a no-op. */
 void ft_srv_http_stop(ft_srv_http *h);
 
 #endif
