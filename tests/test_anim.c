@@ -490,6 +490,13 @@ static void test_expr_names_and_parse(void **state)
     assert_string_equal(ft_last_error(), "happiness is given twice");
     assert_int_equal(ft_expr_mix_parse("sadness=1,Sad=0.2", &m), FT_ERR_INVALID_ARG);
     assert_string_equal(ft_last_error(), "'Sad' is sadness again");
+    /* "" is the neutral mix; a string of separators only is refused */
+    m.w[FT_EXPR_FEAR] = 0.5f;
+    assert_int_equal(ft_expr_mix_parse("", &m), FT_OK);
+    assert_true(m.w[FT_EXPR_FEAR] == 0.0f);
+    assert_int_equal(ft_expr_mix_parse(",", &m), FT_ERR_INVALID_ARG);
+    assert_non_null(strstr(ft_last_error(), "',' names no expression"));
+    assert_int_equal(ft_expr_mix_parse(" , ", &m), FT_ERR_INVALID_ARG);
 }
 
 /* Mixes are weighted sums of the units' offsets; the result is clamped. */

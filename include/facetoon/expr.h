@@ -72,7 +72,8 @@ FT_API int ft_expr_from_name(const char *name);
 
 FT_API void ft_expr_mix_zero(ft_expr_mix *m);
 /* Parse "name=w,name=w" (a bare name means weight 1; "" names none: the
- * neutral mix, as a timeline's "expr": {}). Weights must be
+ * neutral mix, as a timeline's "expr": {}; only commas or spaces are an
+ * error). Weights must be
  * finite and in [0, FT_EXPR_MAX_WEIGHT]; each expression is named at
  * most once (an alias counts as its expression). Errors: FT_ERR_INVALID_ARG
  * (syntax, unknown name), FT_ERR_RANGE (weight); ft_last_error() says why. */

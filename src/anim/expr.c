@@ -112,6 +112,11 @@ static ft_status ft__expr_mix_parse_d(const char *s, ft_expr_mix *out, char *det
         seen |= 1u << e;
         mix.w[e] = (float)w;
     }
+    if (!seen && *s) {   /* "," or "  ": a typo, not the neutral "" */
+        ft__set_detail(detail, cap, "'%s' names no expression (happiness, sadness, fear, "
+                       "anger, disgust, surprise)", s);
+        return FT_ERR_INVALID_ARG;
+    }
     *out = mix;
     return FT_OK;
 }
