@@ -22,7 +22,9 @@ static void ft__on_signal(int sig)
 
 void ft_cli_install_signal_cleanup(void)
 {
-    static const int sigs[] = {SIGINT, SIGTERM, SIGHUP};
+    /* SIGXCPU: a CPU time limit (ulimit -t) whose soft limit is under the
+     * hard one; its default action would leave the temporaries behind */
+    static const int sigs[] = {SIGINT, SIGTERM, SIGHUP, SIGXCPU};
     struct sigaction sa;
     size_t i;
     memset(&sa, 0, sizeof sa);
@@ -35,6 +37,11 @@ void ft_cli_install_signal_cleanup(void)
             continue;
         sigaction(sigs[i], &sa, NULL);
     }
+    /* A file size limit (ulimit -f) is an error like a full disk: the write
+     * fails with EFBIG and the command says "cannot write FILE: File too
+     * large", removing its temporary; SIGXFSZ's default action kills it
+     * with no message and leaves the temporary behind. */
+    signal(SIGXFSZ, SIG_IGN);
 }
 
 /* 1 when out names a folder (a frame folder: its path ends in '/' or it

@@ -2,9 +2,10 @@
 #ifndef FT_CLI_SAFETY_H
 #define FT_CLI_SAFETY_H
 
-/* Install SIGINT / SIGTERM / SIGHUP handlers that remove the library's
- * temporary files and folders (ft_output_remove_temps, async-signal-safe)
- * and then die of the same signal. */
+/* Install SIGINT / SIGTERM / SIGHUP / SIGXCPU handlers that remove the
+ * library's temporary files and folders (ft_output_remove_temps,
+ * async-signal-safe) and then die of the same signal; ignore SIGXFSZ (a
+ * write over ulimit -f fails with EFBIG, reported like a full disk). */
 void ft_cli_install_signal_cleanup(void);
 
 /* When out is the same file (device + inode) as one of the n inputs

@@ -21,6 +21,8 @@
 
 static char g_photo[600];
 static rlim_t g_as_limit; /* the child's RLIMIT_AS when non-zero */
+static int g_lim_res = -1; /* another limit of the child (RLIMIT_*), or -1 */
+static struct rlimit g_lim;
 
 /* Run the tool (no shell); returns the wait status. umask_ >= 0 sets the
  * child's umask; stderr goes to errbuf. */
@@ -46,6 +48,10 @@ static int run(const char *const *args, int umask_, char *errbuf, size_t cap)
             struct rlimit rl = {g_as_limit, g_as_limit};
             setrlimit(RLIMIT_AS, &rl);
             alarm(60); /* a hang is a failure (SIGALRM), not a stuck suite */
+        }
+        if (g_lim_res >= 0) {
+            setrlimit(g_lim_res, &g_lim);
+            alarm(60);
         }
         execv(FT_CLI, (char *const *)argv);
         _exit(127);
@@ -420,6 +426,66 @@ static void test_signal_removes_temporaries(void **state)
     interrupted("mp4", "hup.mp4", SIGHUP);
 }
 
+/* A file size limit (ulimit -f) is reported like a full disk: exit 1, one
+ * line "cannot write FILE: File too large", the file that was there kept,
+ * no temporary left. (SIGXFSZ's default action killed the tool with no
+ * message and left its temporary behind.) */
+static void test_file_size_limit(void **state)
+{
+    static const char *const outs[] = {"fsize.gif", "fsize.png", "fsize.webp"};
+    char out[600], err[4096];
+    size_t i;
+    int st;
+    (void)state;
+    for (i = 0; i < sizeof outs / sizeof outs[0]; i++) {
+        const char *render = strstr(outs[i], ".png") ? "render" : "animate";
+        const char *a[] = {render, g_photo, "-o", out, "-q", NULL};
+        ft_test_tmp_path(out, sizeof out, outs[i]);
+        ft_test_write_text(out, "keep me\n");
+        if (strcmp(render, "render") == 0)
+            a[4] = NULL; /* render has no -q */
+        g_lim_res = RLIMIT_FSIZE;
+        g_lim.rlim_cur = g_lim.rlim_max = 4096;
+        st = run(a, -1, err, sizeof err);
+        g_lim_res = -1;
+        if (!WIFEXITED(st))
+            fail_msg("%s: killed by signal %d (stderr: %s)", outs[i],
+                     WIFSIGNALED(st) ? WTERMSIG(st) : 0, err);
+        assert_int_equal(WEXITSTATUS(st), 1);
+        assert_int_equal(ft_test_count_lines(err), 1);
+        assert_non_null(strstr(err, "File too large"));
+        assert_int_equal(fsize(out), 8);
+        assert_int_equal(ft_test_temps_left(), 0);
+        unlink(out);
+    }
+}
+
+/* A CPU time limit whose soft limit is under the hard one (SIGXCPU, then
+ * SIGKILL at the hard one): the tool dies of SIGXCPU like of SIGTERM, its
+ * temporary removed and the file that was there kept. */
+static void test_cpu_limit_removes_temporaries(void **state)
+{
+    char out[600], err[4096];
+    int st;
+    (void)state;
+    ft_test_tmp_path(out, sizeof out, "cpu.gif");
+    ft_test_write_text(out, "keep me\n");
+    {
+        const char *a[] = {"animate", g_photo, "-o", out, "--duration", "60",
+                           "--size", "1024", "--threads", "1", "-q", NULL};
+        g_lim_res = RLIMIT_CPU;
+        g_lim.rlim_cur = 1;
+        g_lim.rlim_max = 30;
+        st = run(a, -1, err, sizeof err);
+        g_lim_res = -1;
+    }
+    assert_true(WIFSIGNALED(st));
+    assert_int_equal(WTERMSIG(st), SIGXCPU);
+    assert_int_equal(ft_test_temps_left(), 0);
+    assert_int_equal(fsize(out), 8);
+    unlink(out);
+}
+
 static void test_umask_and_long_name(void **state)
 {
     char out[600], name[256], err[4096];
@@ -572,6 +638,8 @@ int main(void)
         cmocka_unit_test(test_closed_stdout),
         cmocka_unit_test(test_full_stdout),
         cmocka_unit_test(test_signal_removes_temporaries),
+        cmocka_unit_test(test_file_size_limit),
+        cmocka_unit_test(test_cpu_limit_removes_temporaries),
         cmocka_unit_test(test_umask_and_long_name),
         cmocka_unit_test(test_memory_limits_one_line),
         cmocka_unit_test(test_size_memory_check),
