@@ -322,10 +322,12 @@ static ft_status ft__gif_hash_to_liq(ft_anim_writer *w, ft__gif_state *s)
         }
     le = liq_histogram_add_colors(s->hist, s->attr, e, (int)k, 0);
     ft__free(e);
+    if (le == LIQ_OUT_OF_MEMORY)
+        return FT_ERR_NOMEM; /* "out of memory", not the code */
     if (le != LIQ_OK) {
         ft__set_detail(w->detail, sizeof w->detail,
                        "libimagequant histogram error %d", (int)le);
-        return le == LIQ_OUT_OF_MEMORY ? FT_ERR_NOMEM : FT_ERR_ENCODE;
+        return FT_ERR_ENCODE;
     }
     return FT_OK;
 }
@@ -443,6 +445,10 @@ static ColorMapObject *ft__gif_map(const liq_palette *pal, int *tidx)
 
 static ft_status ft__gif_giferr(ft_anim_writer *w, int err)
 {
+    /* giflib writes only to the memory buffer (ft__gif_write): a failed
+     * write is its growth failing, out of memory as giflib's own */
+    if (err == E_GIF_ERR_NOT_ENOUGH_MEM || err == E_GIF_ERR_WRITE_FAILED)
+        return FT_ERR_NOMEM;
     ft__set_detail(w->detail, sizeof w->detail, "giflib: %s",
                    GifErrorString(err));
     return FT_ERR_ENCODE;
@@ -719,9 +725,11 @@ static ft_status ft__gif_remap(liq_attr *attr, char *detail, size_t cap,
     if (le != LIQ_OK) {
         if (gpal)
             return FT_OK; /* keep the global palette */
+        if (le == LIQ_OUT_OF_MEMORY)
+            return FT_ERR_NOMEM;
         ft__set_detail(detail, cap,
                        "libimagequant could not build a palette (%d)", (int)le);
-        return le == LIQ_OUT_OF_MEMORY ? FT_ERR_NOMEM : FT_ERR_ENCODE;
+        return FT_ERR_ENCODE;
     }
     ft__gif_pal_set(lpal, liq_get_palette(local));
     if (gpal) {
@@ -889,7 +897,10 @@ static ft_status ft__gif_begin(ft_anim_writer *w, ft__gif_state *s, int loops)
         st = ft__gif_hash_to_liq(w, s);
         if (st != FT_OK)
             return st;
-        if (liq_histogram_quantize(s->hist, s->attr, &s->global) != LIQ_OK) {
+        liq_error le = liq_histogram_quantize(s->hist, s->attr, &s->global);
+        if (le == LIQ_OUT_OF_MEMORY)
+            return FT_ERR_NOMEM;
+        if (le != LIQ_OK) {
             ft__set_detail(w->detail, sizeof w->detail,
                            "libimagequant could not build a palette");
             return FT_ERR_ENCODE;

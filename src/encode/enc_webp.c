@@ -50,7 +50,28 @@ typedef struct {
     uint64_t size;        /* bytes written to sink */
     unsigned alpha;       /* some frame has alpha: VP8X flag */
     WebPData key;         /* a chunk's first frame as a still (alpha) */
+    int nomem;            /* an allocation in libwebp failed (ft__webp_fail) */
 } ft__webp_state;
+
+/* libwebp failed. A failed allocation inside it comes back as a mux or
+ * encoding error ("ERROR adding frame. WebPMuxError: -1.", often from a
+ * later call than the one whose allocation failed: libwebp drops a
+ * candidate encoding it could not store and trips over it when the frame
+ * is pushed), or as the picture's VP8_ENC_ERROR_OUT_OF_MEMORY. The failed
+ * malloc leaves errno at ENOMEM: s->nomem records it after every libwebp
+ * call (errno cleared before each). That is out of memory; anything else
+ * is "WebP: <libwebp's text>". */
+static ft_status ft__webp_fail(ft_anim_writer *w, ft__webp_state *s, const char *what,
+                               int pic_err)
+{
+    if (s->nomem || errno == ENOMEM || pic_err == VP8_ENC_ERROR_OUT_OF_MEMORY) {
+        w->detail[0] = '\0'; /* "out of memory" */
+        return FT_ERR_NOMEM;
+    }
+    ft__set_detail(w->detail, sizeof w->detail, "WebP: %s", what);
+    return FT_ERR_ENCODE;
+}
+
 
 static ft_status ft__webp_new_encoder(ft_anim_writer *w, ft__webp_state *s)
 {
@@ -228,12 +249,11 @@ static ft_status ft__webp_flush(ft_anim_writer *w, ft__webp_state *s, int end)
     WebPDataInit(&data);
     memset(&it, 0, sizeof it);
     memset(&kit, 0, sizeof kit);
+    errno = 0;
     if (!WebPAnimEncoderAdd(s->enc, NULL, end, NULL) ||
         !WebPAnimEncoderAssemble(s->enc, &data)) {
-        ft__set_detail(w->detail, sizeof w->detail, "WebP: %s",
-                       WebPAnimEncoderGetError(s->enc));
         WebPDataClear(&data);
-        return FT_ERR_ENCODE;
+        return ft__webp_fail(w, s, WebPAnimEncoderGetError(s->enc), 0);
     }
     WebPAnimEncoderDelete(s->enc);
     s->enc = NULL;
@@ -349,26 +369,29 @@ static ft_status ft__webp_add(ft_anim_writer *w, void *state,
         WebPMemoryWriterInit(&mw);
         pic.writer = WebPMemoryWrite;
         pic.custom_ptr = &mw;
+        errno = 0;
         ok = WebPEncode(&s->config, &pic);
+        s->nomem |= errno == ENOMEM;
         pic.writer = NULL;
         pic.custom_ptr = NULL;
         if (!ok) {
+            int pic_err = (int)pic.error_code;
             WebPMemoryWriterClear(&mw);
             WebPPictureFree(&pic);
-            ft__set_detail(w->detail, sizeof w->detail,
-                           "WebP: cannot encode a key frame");
-            return FT_ERR_ENCODE;
+            return ft__webp_fail(w, s, "cannot encode a key frame", pic_err);
         }
         WebPDataClear(&s->key);
         s->key.bytes = mw.mem;
         s->key.size = mw.size;
     }
+    errno = 0;
     ok = WebPAnimEncoderAdd(s->enc, &pic, ts - s->chunk_t0, &s->config);
-    WebPPictureFree(&pic);
-    if (!ok) {
-        ft__set_detail(w->detail, sizeof w->detail, "WebP: %s",
-                       WebPAnimEncoderGetError(s->enc));
-        return FT_ERR_ENCODE;
+    s->nomem |= errno == ENOMEM;
+    {
+        int pic_err = (int)pic.error_code;
+        WebPPictureFree(&pic);
+        if (!ok)
+            return ft__webp_fail(w, s, WebPAnimEncoderGetError(s->enc), pic_err);
     }
     s->chunk_n++;
     return FT_OK;
@@ -444,12 +467,11 @@ static ft_status ft__webp_finish(ft_anim_writer *w, void *state,
         return st == FT_OK ? ft__webp_end_file(w, s) : st;
     }
     WebPDataInit(&data);
+    errno = 0;
     if (!WebPAnimEncoderAdd(s->enc, NULL, end, NULL) ||
         !WebPAnimEncoderAssemble(s->enc, &data)) {
-        ft__set_detail(w->detail, sizeof w->detail, "WebP: %s",
-                       WebPAnimEncoderGetError(s->enc));
         WebPDataClear(&data);
-        return FT_ERR_ENCODE;
+        return ft__webp_fail(w, s, WebPAnimEncoderGetError(s->enc), 0);
     }
     st = ft__enc_write(w, data.bytes, data.size);
     WebPDataClear(&data);
