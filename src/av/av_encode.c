@@ -68,6 +68,21 @@ static void ft__av_err(ft_anim_writer *w, const char *what, int err)
     ft__set_detail(w->detail, sizeof w->detail, "%s: %s", what, msg);
 }
 
+/* An encoder call that failed with err, errno cleared before it. Out of
+ * memory is AVERROR(ENOMEM), or a failed allocation inside the codec
+ * library that FFmpeg reports as something else (libvpx's "memory
+ * allocation failed" comes back as AVERROR_INVALIDDATA): the failed
+ * malloc left errno at ENOMEM. */
+static ft_status ft__av_enc_fail(ft_anim_writer *w, int err)
+{
+    if (err == AVERROR(ENOMEM) || errno == ENOMEM) {
+        w->detail[0] = '\0'; /* "out of memory" */
+        return FT_ERR_NOMEM;
+    }
+    ft__av_err(w, "video encoding", err);
+    return FT_ERR_ENCODE;
+}
+
 /* A write to the scratch file (the output is stdout, a device or a FIFO)
  * that failed: "WHAT (the scratch file in DIR): WHY", since the output
  * named in front of it is not the file that is full. */
@@ -189,11 +204,20 @@ static ft_status ft__av_create(ft_anim_writer *w, void **state, int webm)
         av_opt_set(s->cc->priv_data, "tune", "animation", 0);
         av_opt_set(s->cc->priv_data, "profile", "high", 0);
     }
+    errno = 0;
     err = avcodec_open2(s->cc, s->codec, NULL);
     if (err < 0) {
-        ft__av_err(w, "cannot open the video encoder", err);
+        /* libx264 and libvpx out of memory come back as AVERROR_EXTERNAL
+         * and AVERROR(EINVAL) */
+        ft_status st = FT_ERR_ENCODE;
+        if (err == AVERROR(ENOMEM) || errno == ENOMEM) {
+            ft__set_detail(w->detail, sizeof w->detail,
+                           "cannot open the video encoder: out of memory");
+            st = FT_ERR_NOMEM;
+        } else
+            ft__av_err(w, "cannot open the video encoder", err);
         ft__av_destroy(s);
-        return FT_ERR_ENCODE;
+        return st;
     }
     s->yuv = av_frame_alloc();
     if (!s->yuv) {
@@ -244,6 +268,7 @@ static ft_status ft__av_drain(ft_anim_writer *w, ft__av_state *s)
         int err;
         if (!p)
             return FT_ERR_NOMEM;
+        errno = 0;
         err = avcodec_receive_packet(s->cc, p);
         if (err == AVERROR(EAGAIN) || err == AVERROR_EOF) {
             av_packet_free(&p);
@@ -251,8 +276,7 @@ static ft_status ft__av_drain(ft_anim_writer *w, ft__av_state *s)
         }
         if (err < 0) {
             av_packet_free(&p);
-            ft__av_err(w, "video encoding", err);
-            return FT_ERR_ENCODE;
+            return ft__av_enc_fail(w, err);
         }
         if (s->npkt == s->cap) {
             int ncap = s->cap ? s->cap * 2 : 64;
@@ -282,11 +306,10 @@ static ft_status ft__av_add(ft_anim_writer *w, void *state,
     sws_scale(s->sws, src, srcstride, 0, s->eh, s->yuv->data,
               s->yuv->linesize);
     s->yuv->pts = ts;
+    errno = 0;
     err = avcodec_send_frame(s->cc, s->yuv);
-    if (err < 0) {
-        ft__av_err(w, "video encoding", err);
-        return FT_ERR_ENCODE;
-    }
+    if (err < 0)
+        return ft__av_enc_fail(w, err);
     {
         ft_status st = ft__av_drain(w, s);
         if (st != FT_OK || !w->streaming || w->audio.frames)
@@ -502,11 +525,10 @@ static ft_status ft__av_finish(ft_anim_writer *w, void *state, const int *ts,
     ft_status st;
 
     /* Flush the encoder. */
+    errno = 0;
     err = avcodec_send_frame(s->cc, NULL);
-    if (err < 0) {
-        ft__av_err(w, "video encoding", err);
-        return FT_ERR_ENCODE;
-    }
+    if (err < 0)
+        return ft__av_enc_fail(w, err);
     st = ft__av_drain(w, s);
     if (st != FT_OK)
         return st;

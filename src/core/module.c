@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "core/ft_internal.h"
@@ -37,8 +38,15 @@ void *ft__module_open(const char *file, const char *env_name, const char *what,
         h = dlopen(cand[i], RTLD_NOW | RTLD_LOCAL);
         if (!h) {
             const char *e = dlerror();
-            ft__set_detail(why, cap, "cannot load the %s: %s", what,
-                           e ? e : cand[i]);
+            struct rlimit rl;
+            /* Out of address space (ulimit -v): the loader's mmap of the
+             * module or of a library it needs failed, and dlerror says
+             * only "failed to map segment from shared object" (no errno). */
+            int nomem = e && strstr(e, "failed to map segment") &&
+                        getrlimit(RLIMIT_AS, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY;
+            ft__set_detail(why, cap, "cannot load the %s: %s%s%s", what,
+                           nomem ? "out of memory (" : "", e ? e : cand[i],
+                           nomem ? ")" : "");
         }
         return h; /* the first one found, usable or not */
     }
