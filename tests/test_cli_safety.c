@@ -576,6 +576,42 @@ static void test_memory_limits_one_line(void **state)
     assert_int_equal(ft_test_temps_left(), 0);
 }
 
+/* The cartoon's face strokes under a memory limit: Cairo 1.16's
+ * rasterisers longjmp on a failed allocation, some to a jump buffer not set
+ * (demo under 60 MB of address space died of SIGSEGV at its first frame,
+ * leaving its temporary); the strokes ask for their memory first. Every
+ * limit around the first frame's: one line and exit 1, or the clip. */
+static void test_memory_limits_strokes(void **state)
+{
+    char out[600], err[4096];
+    const char *a[] = {"demo", "-o", out, "--duration", "3.6", "-q", NULL};
+    int kb, st, ok = 0, failed = 0;
+    (void)state;
+#if defined(__SANITIZE_ADDRESS__)
+    skip(); /* ASan reserves terabytes of address space up front */
+#endif
+    ft_test_tmp_path(out, sizeof out, "strokes.gif");
+    for (kb = 56000; kb <= 72000; kb += 500) {
+        unlink(out);
+        g_as_limit = (rlim_t)kb << 10;
+        st = run(a, -1, err, sizeof err);
+        g_as_limit = 0;
+        if (!WIFEXITED(st))
+            fail_msg("%d KB: killed by signal %d, stderr:\n%s", kb, WTERMSIG(st), err);
+        if (WEXITSTATUS(st) == 0) {
+            ok++;
+            continue;
+        }
+        failed++;
+        if (WEXITSTATUS(st) != 1 || ft_test_count_lines(err) != 1)
+            fail_msg("%d KB: exit %d, stderr:\n%s", kb, WEXITSTATUS(st), err);
+        assert_int_equal(fsize(out), -1);
+    }
+    printf("# 56-72 MB: %d runs out of memory (one line each), %d clips\n", failed, ok);
+    unlink(out);
+    assert_int_equal(ft_test_temps_left(), 0);
+}
+
 /* --size above the 2048 px cap: the memory check is for the size asked
  * for, not the photo's own. An 81 MP photo at --size 2200 (about 300 MB of
  * work) runs under a 3 GB limit, where its full size (5 GB) would not; a
@@ -642,6 +678,7 @@ int main(void)
         cmocka_unit_test(test_cpu_limit_removes_temporaries),
         cmocka_unit_test(test_umask_and_long_name),
         cmocka_unit_test(test_memory_limits_one_line),
+        cmocka_unit_test(test_memory_limits_strokes),
         cmocka_unit_test(test_size_memory_check),
     };
     FT_TEST_REQUIRE_PATH(ASTRONAUT);

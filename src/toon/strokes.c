@@ -24,6 +24,7 @@
 #define FT__CR_SEG 8           /* curve samples per landmark segment */
 #define FT__CR_MAXP 20         /* landmarks per curve */
 #define FT__CR_MAXS (FT__CR_MAXP * FT__CR_SEG + 1)
+#define FT__CAIRO_ROOM ((size_t)1 << 20) /* Cairo's pools for one stroke, besides its mask */
 
 typedef struct ft__rgb {
     double r, g, b;
@@ -560,6 +561,19 @@ ft_status ft__toon_draw_face(const ft_toon_opts *opts, const ft_landmarks *moved
     if (cairo_surface_status(sf) != CAIRO_STATUS_SUCCESS) {
         cairo_surface_destroy(sf);
         return FT_ERR_NOMEM;
+    }
+    {   /* Cairo 1.16's rasterisers longjmp on a failed allocation, some to
+         * a jump buffer no longer (or not yet) set (a crash, not a
+         * CAIRO_STATUS_NO_MEMORY: demo under ulimit -v 60 MB): the memory
+         * its stroke needs at most, a mask of the region and its pools, is
+         * asked for first and given back, so that an exhausted memory is
+         * an error here instead */
+        void *room = ft__malloc((size_t)(x1 - x0) * (size_t)(y1 - y0) + FT__CAIRO_ROOM);
+        if (!room) {
+            cairo_surface_destroy(sf);
+            return ft__fail(FT_ERR_NOMEM, "out of memory drawing the face's strokes");
+        }
+        ft__free(room);
     }
     cr = cairo_create(sf);
     if (cairo_status(cr) != CAIRO_STATUS_SUCCESS) {
