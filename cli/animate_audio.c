@@ -129,7 +129,7 @@ int ft_cli_animate_audio(const char *cmd, const char *in, const char *out,
         ao.format = FT_ANIM_PNG_FRAMES;
     st = ft_anim_writer_create(ft_pipeline_width(pl), ft_pipeline_height(pl), &ao, &w);
     if (st != FT_OK) {
-        rc = ft_cli_fail(out, "cannot start the animation: %s", ft_strerror(st));
+        rc = ft_cli_fail(out, "cannot start the animation: %s", ft_last_error());
         goto done;
     }
     if (ao.format == FT_ANIM_MP4 || ao.format == FT_ANIM_WEBM) {

@@ -172,7 +172,7 @@ static int ft__drive_run(const ft__drive_opts *o)
     ao.format = o->format;
     st = ft_anim_writer_create(ft_pipeline_width(pl), ft_pipeline_height(pl), &ao, &w);
     if (st != FT_OK) {
-        rc = ft_cli_fail(o->out, "cannot start the animation: %s", ft_strerror(st));
+        rc = ft_cli_fail(o->out, "cannot start the animation: %s", ft_last_error());
         goto done;
     }
     if (!o->camera && (ao.format == FT_ANIM_MP4 || ao.format == FT_ANIM_WEBM)) {

@@ -199,6 +199,17 @@ static void test_animate_audio(void **state)
     snprintf(out2, sizeof out2, "%s/talk.webm", tmp);
     write_wav(wav, 1.3, 16000);
     remove(out);
+    {   /* the encoder that cannot start says why (it said only 'unsupported
+         * feature', e.g. for a module that failed to map under ulimit -v) */
+        char err[2048];
+        setenv("FT_AV_MODULE", "/nonexistent/facetoon-av.so", 1);
+        assert_int_equal(run_err(err, sizeof err, "animate %s --audio %s --size 128 -q -o %s",
+                                 SAMPLE, wav, out), 1);
+        unsetenv("FT_AV_MODULE");
+        assert_non_null(strstr(err, "cannot start the animation: video support module not "
+                                    "found: /nonexistent/facetoon-av.so"));
+        assert_int_not_equal(access(out, F_OK), 0);
+    }
     /* the photo style: this clip is the driver video below, and the face
      * detector looks for photographed faces (it misses the drawn toon face
      * at 128 px) */
