@@ -2,7 +2,12 @@
  * Input: the bytes of one encoded file. Decoded images are capped at 1 MP
  * (the 100 MP default would let one input eat the fuzzer's RSS limit);
  * every output byte is read, and small results are re-encoded as PNG and
- * decoded again, which must give the same pixels. */
+ * decoded again, which must give the same pixels. A decoded image is then
+ * decoded again shrunk (ft_load_opts.max_side, the CLI's working size:
+ * row-by-row area average, JPEG DCT scaling), the side chosen from the
+ * input's size, EXIF orientation on or off from its last byte: it must
+ * decode too, with the same channels and a longer side of exactly
+ * min(max_side, the full image's longer side). */
 #include "fuzz_common.h"
 
 #define FUZZ_MAX_PIXELS ((uint64_t)1 << 20)
@@ -54,6 +59,20 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         return 0;
     }
     check_image(img);
+    {
+        int longer = img->width >= img->height ? img->width : img->height;
+        int m = 1 + (int)(size % 97u), l2;
+        ft_image *small = (ft_image *)&o;
+        o.max_side = m;
+        o.no_orientation = data[size - 1] & 1;
+        st = ft_image_load_mem(data, size, &o, &small);
+        FT_FUZZ_CHECK(st == FT_OK);
+        check_image(small);
+        FT_FUZZ_CHECK(small->channels == img->channels);
+        l2 = small->width >= small->height ? small->width : small->height;
+        FT_FUZZ_CHECK(l2 == (longer < m ? longer : m));
+        ft_image_destroy(small);
+    }
     if ((uint64_t)img->width * (uint64_t)img->height <= 4096)
         roundtrip_png(img);
     ft_image_destroy(img);
