@@ -27,7 +27,9 @@ if(FT_FUZZ)
     target_link_options(ft_mod_${m} INTERFACE -fsanitize=address,undefined)
   endforeach()
   target_link_options(facetoon_static INTERFACE -fsanitize=address,undefined)
-  target_link_options(facetoon_shared PRIVATE -fsanitize=address,undefined)
+  # PUBLIC: an executable linking the shared library (python/ft_py_abi_layout)
+  # needs the sanitizer runtimes too, which clang puts only in executables
+  target_link_options(facetoon_shared PUBLIC -fsanitize=address,undefined)
 endif()
 
 # Seed corpora, generated in code.
