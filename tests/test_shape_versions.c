@@ -182,6 +182,10 @@ static void test_older_versions_load(void **state)
     ft_image *im = NULL;
     int k;
     (void)state;
+    if (access(ASTRONAUT, R_OK) != 0) {   /* made by scripts/setup.sh */
+        print_message("SKIP: %s is absent\n", ASTRONAUT);
+        skip();
+    }
     assert_int_equal(ft_image_load(ASTRONAUT, NULL, &im), FT_OK);
     assert_int_equal(ft_shape_model_load_mem(g_nc, g_lnc, &nc), FT_OK);
     assert_null(nc->comp);
