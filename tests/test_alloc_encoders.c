@@ -26,20 +26,7 @@
 
 #include "ft_test.h"
 
-void *__interceptor_malloc(size_t) __attribute__((weak));
-void *__interceptor_calloc(size_t, size_t) __attribute__((weak));
-void *__interceptor_realloc(void *, size_t) __attribute__((weak));
-void __interceptor_free(void *) __attribute__((weak));
-void *__libc_malloc(size_t);
-void *__libc_calloc(size_t, size_t);
-void *__libc_realloc(void *, size_t);
-void __libc_free(void *);
-
-#define real_malloc (__interceptor_malloc ? __interceptor_malloc : __libc_malloc)
-#define real_calloc (__interceptor_calloc ? __interceptor_calloc : __libc_calloc)
-#define real_realloc (__interceptor_realloc ? __interceptor_realloc : __libc_realloc)
-#define real_free (__interceptor_free ? __interceptor_free : __libc_free)
-#define NOASAN __attribute__((no_sanitize_address))
+#include "ft_test_alloc.h"   /* real_malloc ..., NOASAN */
 
 static int armed;
 static pthread_t owner;
