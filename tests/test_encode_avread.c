@@ -239,6 +239,58 @@ static void test_truncated(void **state)
     remove(cut);
 }
 
+/* Two MPEG-TS recordings joined end to end (cat a.ts b.ts): the second
+ * one's timestamps start over. Its frames go on at the clip's own pace
+ * after the first's (they were read half a frame apart: played twice as
+ * fast). */
+static void append_file(FILE *out, const char *path)
+{
+    char buf[4096];
+    size_t n;
+    FILE *in = fopen(path, "rb");
+    assert_non_null(in);
+    while ((n = fread(buf, 1, sizeof buf, in)) > 0)
+        assert_int_equal(fwrite(buf, 1, n, out), n);
+    fclose(in);
+}
+
+static void test_joined_segments(void **state)
+{
+    static const ft_test_mux plain = {0};
+    char clip[600], seg[600], joined[600];
+    ft_video_reader *r = NULL;
+    const ft_image *f;
+    double t, prev = -1.0;
+    int n = 0;
+    FILE *out;
+    (void)state;
+    snprintf(clip, sizeof clip, "%s/seg.mp4", ft_test_tmpdir());
+    snprintf(seg, sizeof seg, "%s/seg.ts", ft_test_tmpdir());
+    snprintf(joined, sizeof joined, "%s/joined.ts", ft_test_tmpdir());
+    textured_clip(clip, 12);
+    assert_int_equal(ft_test_remux(clip, seg, "mpegts", &plain), 0);
+    out = fopen(joined, "wb");
+    assert_non_null(out);
+    append_file(out, seg);
+    append_file(out, seg);
+    fclose(out);
+    assert_int_equal(ft_video_open(joined, FT_VIDEO_FILE, 25.0, &r), FT_OK);
+    while (ft_video_read(r, &f, &t) == FT_OK && f) {
+        if (n > 0 && fabs(t - prev - 0.04) > 0.002)
+            printf("frame %d at %.3f s, the one before at %.3f s\n", n, t, prev);
+        if (n > 0)
+            assert_float_equal(t - prev, 0.04, 0.002);
+        prev = t;
+        n++;
+    }
+    ft_video_close(r);
+    assert_int_equal(n, 24);
+    assert_float_equal(prev, 23 * 0.04, 0.002);
+    remove(clip);
+    remove(seg);
+    remove(joined);
+}
+
 /* ------------------------------------------------------------------ */
 /* A frame too large for the memory                                     */
 /* ------------------------------------------------------------------ */
@@ -698,6 +750,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_display_matrix),
         cmocka_unit_test(test_truncated),
+        cmocka_unit_test(test_joined_segments),
         cmocka_unit_test(test_huge_frame_nomem),
         cmocka_unit_test(test_audio_timeline),
         cmocka_unit_test(test_audio_cut_short),

@@ -33,6 +33,9 @@ struct ft_video_reader {
     int vs;                   /* stream index */
     int64_t pts0;             /* first frame's timestamp */
     int have_pts0;
+    double t_shift;           /* seconds added after timestamps jumped back
+                                 (files joined end to end: a second MPEG-TS
+                                 segment starts over at its own zero) */
     int eof_sent;
     double t_last;
     long nread;
@@ -511,10 +514,17 @@ ft_status ft__avm_video_read(ft_video_reader *r, const ft_image **frame, double 
                     r->pts0 = pts;
                     r->have_pts0 = 1;
                 }
-                tt = (double)(pts - r->pts0) * av_q2d(tb);
+                tt = (double)(pts - r->pts0) * av_q2d(tb) + r->t_shift;
             }
-            if (r->nread > 0 && !(tt > r->t_last))
+            if (r->nread > 0 && tt < r->t_last - fmax(2.0 / r->fps, 0.1)) {
+                /* a jump back by more than two frames (and 0.1 s) is a new
+                 * segment, not jitter: it goes on one frame after the last
+                 * one (half-frame steps from there played it fast) */
+                r->t_shift += r->t_last + 1.0 / r->fps - tt;
+                tt = r->t_last + 1.0 / r->fps;
+            } else if (r->nread > 0 && !(tt > r->t_last)) {
                 tt = r->t_last + 0.5 / r->fps;  /* keep the order */
+            }
             st = ft__to_rgb(r, detail, cap);
             av_frame_unref(r->fr);
             if (st == FT_OK && (r->transpose || r->xneg || r->yneg))
