@@ -230,6 +230,37 @@ static void test_gif_delays_exact(void **state)
     gif_free(&gi);
 }
 
+/* Over 50 fps a GIF frame would last 1 cs, which browsers and FFmpeg show
+ * as 10 cs (a 60 fps clip played ~4x slow, a 1000 fps one 10x): every
+ * delay is 2 cs at least, frames are dropped, the timing kept. */
+static void test_gif_fast_clips(void **state)
+{
+    static const int fps[] = {60, 100, 1000};
+    char path[512];
+    size_t k;
+    (void)state;
+    for (k = 0; k < sizeof fps / sizeof fps[0]; k++) {
+        gif_info gi;
+        int ts[NF], i, sum = 0, end = (int)(NF * 1000.0 / fps[k] + 0.5);
+        for (i = 0; i < NF; i++)
+            ts[i] = (int)(i * 1000.0 / fps[k] + 0.5);
+        ft_test_tmp_path(path, sizeof path, "fast.gif");
+        assert_int_equal(write_anim(FT_ANIM_GIF, path, 80, 0, FT_GIF_PALETTE_AUTO,
+                                    W, H, 4, NF, ts, end), FT_OK);
+        gif_decode(path, &gi);
+        for (i = 0; i < gi.n; i++) {
+            assert_true(gi.delay[i] >= 2);
+            sum += gi.delay[i];
+        }
+        print_message("%d fps, %d frames of %d ms: %d GIF frames, %d cs\n", fps[k], NF,
+                      end, gi.n, sum);
+        assert_true(gi.n >= 1 && gi.n < NF);
+        /* the clip's length (under 2 cs: 2 cs) */
+        assert_int_equal(sum, (end + 5) / 10 < 2 ? 2 : (end + 5) / 10);
+        gif_free(&gi);
+    }
+}
+
 static void test_gif_merge_and_once(void **state)
 {
     /* identical frames merge into one longer frame; loop 1 = no loop block;
@@ -889,6 +920,7 @@ int main(void)
         cmocka_unit_test(test_invalid),
         cmocka_unit_test(test_gif_roundtrip),
         cmocka_unit_test(test_gif_delays_exact),
+        cmocka_unit_test(test_gif_fast_clips),
         cmocka_unit_test(test_gif_merge_and_once),
         cmocka_unit_test(test_gif_palettes),
         cmocka_unit_test(test_mp4),

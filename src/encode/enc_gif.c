@@ -6,8 +6,12 @@
  * first), with a mask of which pixels changed, and counts its colours.
  * Delays: a frame starts at round(ts / 10) centiseconds and ends where the
  * next starts (the last at round(end / 10)), so rounding never accumulates;
- * a frame whose start equals the next one's is never on screen and is
- * dropped, and a frame identical to the one shown extends it.
+ * a frame is on screen at least FT__GIF_MIN_CS: browsers and FFmpeg show a
+ * delay of 0 or 1 cs as 10 cs (a 60 fps clip played slow), so a frame that
+ * would end sooner gives its place to the next one, which takes its start
+ * (frames of a clip over 50 fps are dropped, the timing kept), and the
+ * last one lasts 2 cs at least; a frame identical to the one shown extends
+ * it.
  * finish():
  *  - palette: GLOBAL = one palette from the time-weighted colour counts of
  *    all frames; PER_FRAME = libimagequant palette per frame rectangle (a
@@ -28,6 +32,9 @@
 #include <libimagequant.h>
 
 #include "../core/ft_internal.h"
+
+/* the shortest delay players show as written (centiseconds) */
+#define FT__GIF_MIN_CS 2
 #include "encode_internal.h"
 #include "core/parallel.h"
 
@@ -405,18 +412,21 @@ static ft_status ft__gif_add(ft_anim_writer *w, void *state,
 
     /* packed RGB; no alpha here: RGBA is flattened onto white */
     ft__enc_pack(frame, s->spare, 3, s->W, s->H);
-    if (s->have_pend && c > s->pend_start) {
+    if (s->have_pend && c >= s->pend_start + FT__GIF_MIN_CS) {
         ft_status st = ft__gif_confirm(w, s);
         if (st == FT_OK && w->streaming)
             st = ft__gif_stream(w, s);
         if (st != FT_OK)
             return st;
+        s->have_pend = 0;
     }
-    /* else the pending frame would be on screen 0 cs: it is dropped */
+    /* else the pending frame would be on screen under 2 cs: it is dropped,
+     * this one shown from its start instead */
     t = s->pend;
     s->pend = s->spare;
     s->spare = t;
-    s->pend_start = c;
+    if (!s->have_pend)
+        s->pend_start = c;
     s->have_pend = 1;
     return FT_OK;
 }
@@ -1073,8 +1083,8 @@ static ft_status ft__gif_finish(ft_anim_writer *w, void *state, const int *ts,
         st = ft__gif_confirm(w, s);
         if (st != FT_OK)
             return st;
-        if (cend <= s->pend_start) /* everything shorter than 5 ms */
-            cend = s->pend_start + 1;
+        if (cend < s->pend_start + FT__GIF_MIN_CS) /* (everything under 15 ms too) */
+            cend = s->pend_start + FT__GIF_MIN_CS;
     }
     if (!s->started) {
         for (k = 0; k < s->n; k++) {
