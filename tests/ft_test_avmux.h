@@ -32,6 +32,18 @@ typedef struct {
     double audio_start, gap_at, gap_len;
 } ft_test_mux;
 
+/* n samples of a freq Hz sine at amplitude amp (of 32767), rate Hz, for
+ * ft_test_mux.pcm (malloc'd; free it). Asserts on no memory. */
+static inline int16_t *ft_test_tone16(size_t n, double amp, double freq, int rate)
+{
+    int16_t *pcm = malloc(n * sizeof *pcm);
+    size_t i;
+    assert_non_null(pcm);
+    for (i = 0; i < n; i++)
+        pcm[i] = (int16_t)lrint(amp * sin(2 * M_PI * freq * (double)i / rate));
+    return pcm;
+}
+
 /* Write frames (RGB, all w x h) as an MP4 with the library's writer, one
  * every 1/fps s. Returns 0 on success. */
 static inline int ft_test_write_mp4(const char *path, ft_image *const *frames, int n, int fps)

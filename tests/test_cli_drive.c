@@ -391,10 +391,7 @@ static void test_drive_sound_timing(void **state)
     snprintf(out, sizeof out, "%s/sound_driven.mp4", tmp);
     /* starting 1 s late: the output's sound starts there too */
     n = 16000;
-    pcm = malloc(n * sizeof *pcm);
-    assert_non_null(pcm);
-    for (i = 0; i < n; i++)
-        pcm[i] = (int16_t)lrint(16384.0 * sin(2 * M_PI * 440.0 * (double)i / 16000));
+    pcm = ft_test_tone16(n, 16384.0, 440.0, 16000);
     snprintf(mux, sizeof mux, "%s/late_sound.mov", tmp);
     memset(&mx, 0, sizeof mx);
     mx.pcm = pcm;
@@ -417,10 +414,7 @@ static void test_drive_sound_timing(void **state)
     /* 700 s (over the 600 s a sound track may have): the part under the
      * video */
     n = (size_t)700 * 8000;
-    pcm = malloc(n * sizeof *pcm);
-    assert_non_null(pcm);
-    for (i = 0; i < n; i++)
-        pcm[i] = (int16_t)lrint(8000.0 * sin(2 * M_PI * 300.0 * (double)i / 8000));
+    pcm = ft_test_tone16(n, 8000.0, 300.0, 8000);
     snprintf(mux, sizeof mux, "%s/long_sound.mkv", tmp);
     mx.pcm = pcm;
     mx.n = n;

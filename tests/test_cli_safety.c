@@ -73,6 +73,15 @@ static long fsize(const char *p)
     return stat(p, &sb) == 0 ? (long)sb.st_size : -1;
 }
 
+/* the sample photo written as a PNG at path (whatever its name says) */
+static void photo_as_png(const char *path)
+{
+    ft_image *im = NULL;
+    assert_int_equal(ft_image_load(g_photo, NULL, &im), FT_OK);
+    assert_int_equal(ft_image_save_png(im, path), FT_OK);
+    ft_image_destroy(im);
+}
+
 static void test_output_is_input(void **state)
 {
     char in[600], lnk[600], pts[600], err[4096];
@@ -80,12 +89,7 @@ static void test_output_is_input(void **state)
     int st;
     (void)state;
     ft_test_tmp_path(in, sizeof in, "same.png");
-    {
-        ft_image *im = NULL;
-        assert_int_equal(ft_image_load(g_photo, NULL, &im), FT_OK);
-        assert_int_equal(ft_image_save_png(im, in), FT_OK);
-        ft_image_destroy(im);
-    }
+    photo_as_png(in);
     assert_int_equal(stat(in, &before), 0);
     {
         const char *a[] = {"render", in, "-o", in, NULL};
@@ -215,12 +219,7 @@ static void test_other_outputs_are_not_inputs(void **state)
         mkdir(dir, 0755);
         snprintf(inside, sizeof inside, "%s/frame_00000.png", dir);
         snprintf(slash, sizeof slash, "%s/", dir);
-        {
-            ft_image *im = NULL;
-            assert_int_equal(ft_image_load(g_photo, NULL, &im), FT_OK);
-            assert_int_equal(ft_image_save_png(im, inside), FT_OK);
-            ft_image_destroy(im);
-        }
+        photo_as_png(inside);
         assert_int_equal(stat(inside, &before), 0);
         {
             const char *a[] = {"animate", inside, "-o", slash, "--duration", "0.2", "-q", NULL};
@@ -242,12 +241,7 @@ static void test_other_outputs_are_not_inputs(void **state)
         snprintf(a_gif, sizeof a_gif, "%s/in-photo.gif", dir);
         snprintf(next, sizeof next, "%s/in-photo-2.gif", dir);
         snprintf(a_png, sizeof a_png, "%s/", dir);
-        {
-            ft_image *im = NULL;
-            assert_int_equal(ft_image_load(g_photo, NULL, &im), FT_OK);
-            assert_int_equal(ft_image_save_png(im, a_gif), FT_OK);
-            ft_image_destroy(im);
-        }
+        photo_as_png(a_gif);   /* a PNG named .gif */
         assert_int_equal(stat(a_gif, &before), 0);
         {
             const char *a[] = {"animate", ph, a_gif, "-o", a_png, "--duration", "0.2",

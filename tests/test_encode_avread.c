@@ -589,13 +589,10 @@ static void test_audio_max(void **state)
 {
     char clip[600], mux[600];
     size_t n = (size_t)700 * 8000, i;
-    int16_t *pcm = malloc(n * sizeof *pcm);
+    int16_t *pcm = ft_test_tone16(n, 8000.0, 300.0, 8000);
     ft_test_mux mx;
     ft_audio a;
     (void)state;
-    assert_non_null(pcm);
-    for (i = 0; i < n; i++)
-        pcm[i] = (int16_t)lrint(8000.0 * sin(2 * M_PI * 300.0 * (double)i / 8000));
     snprintf(clip, sizeof clip, "%s/carrier.mp4", ft_test_tmpdir());
     snprintf(mux, sizeof mux, "%s/long_audio.mkv", ft_test_tmpdir());
     carrier_clip(clip, 12);
@@ -687,6 +684,24 @@ static double rms_error(const ft_audio *a, double (*f)(double))
     return sqrt(e / (double)(i1 - i0));
 }
 
+/* 1 s at `from` Hz read through FFmpeg: resampled to `to` Hz, within 0.01
+ * RMS of f, and what the lip-sync takes. a: free with ft_audio_free. */
+static void read_resampled(const char *path, int from, int to, double (*f)(double),
+                           ft_audio *a)
+{
+    ft_lipsync *ls = NULL;
+    double e;
+    assert_int_equal(ft_av_read_audio(path, a), FT_OK);
+    e = rms_error(a, f);
+    printf("ft_av_read_audio: %d Hz -> %d Hz, %zu frames, error %.5f\n", from, a->sample_rate,
+           a->frames, e);
+    assert_int_equal(a->sample_rate, to);
+    assert_true(a->frames >= (size_t)to - 10 && a->frames <= (size_t)to + 10);
+    assert_true(e < 0.01);
+    assert_int_equal(ft_lipsync_create(a->sample_rate, 25.0f, NULL, &ls), FT_OK);
+    ft_lipsync_destroy(ls);
+}
+
 static void test_audio_rates(void **state)
 {
     char low[600], high[600];
@@ -703,42 +718,21 @@ static void test_audio_rates(void **state)
     assert_int_equal(ft_audio_load(high, &a), FT_ERR_UNSUPPORTED);
     assert_non_null(strstr(ft_last_error(), "384000 Hz"));
     {
-        const char *who = "ft_av_read_audio";
-        ft_lipsync *ls = NULL;
-        double e;
-        assert_int_equal(ft_av_read_audio(low, &a), FT_OK);
-        e = rms_error(&a, tone500);
-        printf("%s: 4000 Hz -> %d Hz, %zu frames, error %.5f\n", who, a.sample_rate, a.frames,
-               e);
-        assert_int_equal(a.sample_rate, 8000);
-        assert_true(a.frames >= 7990 && a.frames <= 8010);
-        assert_true(e < 0.01);
-        /* what the lip-sync and an MP4's audio take */
-        assert_int_equal(ft_lipsync_create(a.sample_rate, 25.0f, NULL, &ls), FT_OK);
-        ft_lipsync_destroy(ls);
-        {
-            ft_anim_writer *w = NULL;
-            ft_anim_opts ao;
-            ft_anim_opts_init(&ao);
-            ao.format = FT_ANIM_MP4;
-            assert_int_equal(ft_anim_writer_create(64, 48, &ao, &w), FT_OK);
-            assert_int_equal(ft_anim_writer_set_audio(w, a.samples, a.frames, a.channels,
-                                                      a.sample_rate),
-                             FT_OK);
-            ft_anim_writer_destroy(w);
-        }
+        ft_anim_writer *w = NULL;
+        ft_anim_opts ao;
+        read_resampled(low, 4000, 8000, tone500, &a);
+        /* what an MP4's audio takes */
+        ft_anim_opts_init(&ao);
+        ao.format = FT_ANIM_MP4;
+        assert_int_equal(ft_anim_writer_create(64, 48, &ao, &w), FT_OK);
+        assert_int_equal(ft_anim_writer_set_audio(w, a.samples, a.frames, a.channels,
+                                                  a.sample_rate),
+                         FT_OK);
+        ft_anim_writer_destroy(w);
         ft_audio_free(&a);
-        assert_int_equal(ft_av_read_audio(high, &a), FT_OK);
-        e = rms_error(&a, tone1k);
-        printf("%s: 384000 Hz -> %d Hz, %zu frames, error %.5f\n", who, a.sample_rate, a.frames,
-               e);
-        assert_int_equal(a.sample_rate, 48000);
-        assert_true(a.frames >= 47990 && a.frames <= 48010);
-        /* the 150 kHz tone is filtered out, not folded to 6 kHz (an
-         * error of 0.21 RMS) */
-        assert_true(e < 0.01);
-        assert_int_equal(ft_lipsync_create(a.sample_rate, 25.0f, NULL, &ls), FT_OK);
-        ft_lipsync_destroy(ls);
+        /* the 150 kHz tone is filtered out, not folded to 6 kHz (an error of
+         * 0.21 RMS) */
+        read_resampled(high, 384000, 48000, tone1k, &a);
         ft_audio_free(&a);
     }
     remove(low);

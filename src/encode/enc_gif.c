@@ -32,11 +32,11 @@
 #include <libimagequant.h>
 
 #include "../core/ft_internal.h"
+#include "encode_internal.h"
+#include "core/parallel.h"
 
 /* the shortest delay players show as written (centiseconds) */
 #define FT__GIF_MIN_CS 2
-#include "encode_internal.h"
-#include "core/parallel.h"
 
 /* AUTO: a frame whose changed pixels come out of the global palette (after
  * dithering) with a mean squared error per channel over this (33 dB PSNR)
