@@ -120,6 +120,9 @@
   // Uploads are numbered: only the latest one's answer is used, and a face
   // made for an earlier one is deleted. The face shown stays until a new one
   // is found: a photo that fails keeps the previous session and its edits.
+  // Playing is left alone: the face shown plays on meanwhile, and the new
+  // face, once found, plays on from there (the loop asks for state.face's
+  // frames).
   let uploadSeq = 0;
   function dropFace(id) { fetch('/api/faces/' + id, { method: 'DELETE' }).catch(() => {}); }
 
@@ -152,7 +155,6 @@
     const seq = ++uploadSeq;
     alertMsg('');
     say('Finding the face in ' + file.name + ' ...');
-    halt();
     let res, face = null, msg = '';
     try {
       res = await fetch('/api/faces', { method: 'POST', body: file,
@@ -475,6 +477,7 @@
 
   async function fetchFrame() {
     const face = state.face;
+    const change = pv.dirty;   // asked for by a change, not only the next t of playing
     pv.busy = true;
     pv.dirty = false;
     const seq = ++pv.seq, asked = alertN;
@@ -511,7 +514,9 @@
           img.hidden = false;
           $('preview-empty').hidden = true;
           clearAlert('frame', asked);
-          clearAlert('upload', asked);   // e.g. "No face found" for a photo tried before
+          // e.g. "No face found" for a photo tried before: it goes once the
+          // user works on with the face kept, not with the next frame played
+          if (change) clearAlert('upload', asked);
           if (face.unsaved && !put.busy) putLandmarks();
           state.frames++;
           state.lastMs = performance.now() - t;
@@ -548,9 +553,9 @@
     $('timing').dataset.busy = '1';
     pump();
   }
-  // Playing ends without a frame asked for: an upload, a failed frame, an
-  // ended session (a request then would only fail again, or race the
-  // upload's message).
+  // Playing ends without a frame asked for: a failed frame, an ended
+  // session (a request then would only fail again, or race an upload's
+  // message).
   function halt() {
     state.playing = false;
     $('play').textContent = 'Play';

@@ -5,10 +5,12 @@
 // preview's pixels change, drags one landmark and checks the server took it
 // (and that the view did not move under the pointer), nudges a point with
 // the keys against a slow PUT (no edit lost), plays while a slider moves
-// (one frame request at a time, frames in order), exports a GIF and decodes
-// it, then the failures: a faceless photo (the previous session kept), a
-// session gone on the server (back to the empty page), the server stopped
-// (upload, export, landmarks and play each say so; no script error).
+// (one frame request at a time, frames in order), uploads new photos while
+// playing (a faceless one: the face kept plays on; another face: it plays
+// on at once), exports a GIF and decodes it, then the failures: a faceless
+// photo (the previous session kept), a session gone on the server (back to
+// the empty page), the server stopped (upload, export, landmarks and play
+// each say so; no script error).
 // Usage: node studio.test.js FACETOON SAMPLE.png [SCREENSHOT.png]
 // Exit 0 pass, 1 fail, 77 skip (no playwright-core, chromium or sample).
 'use strict';
@@ -263,6 +265,100 @@ async function main() {
     await idle();
     check(stillShown, 'after the pause the still for the last slider value is shown');
 
+    // New photos while playing: an upload leaves playing alone (it used to
+    // stop it, leaving the animation's last frame up: for good when the
+    // photo failed). Two photos: one without a face (a grey ramp) and the
+    // sample mirrored (another face, its frames unlike the first's).
+    const grey = await page.evaluate(() => {
+      const c = document.createElement('canvas');
+      c.width = 160; c.height = 120;
+      const g = c.getContext('2d');
+      const grad = g.createLinearGradient(0, 0, 160, 0);
+      grad.addColorStop(0, '#444'); grad.addColorStop(1, '#bbb');
+      g.fillStyle = grad; g.fillRect(0, 0, 160, 120);
+      return c.toDataURL('image/png').split(',')[1];
+    });
+    const mirrored = await page.evaluate(async (b64) => {
+      const img = new Image();
+      img.src = URL.createObjectURL(new Blob([Uint8Array.from(atob(b64), (c) => c.charCodeAt(0))], { type: 'image/png' }));
+      await img.decode();
+      URL.revokeObjectURL(img.src);
+      const c = document.createElement('canvas');
+      c.width = img.naturalWidth; c.height = img.naturalHeight;
+      const g = c.getContext('2d');
+      g.scale(-1, 1);
+      g.drawImage(img, -c.width, 0);
+      return c.toDataURL('image/png').split(',')[1];
+    }, fs.readFileSync(sample).toString('base64'));
+    // Resolves true once `more` frames of the animation (t frames) were
+    // shown after the n-th; false after 15 s.
+    const playsOn = (n, more) => page.waitForFunction(([k, m]) => {
+      const img = document.getElementById('preview');
+      return Number(img.dataset.frames) >= k + m && /(^|&)t=/.test(img.dataset.params);
+    }, [n, more], { timeout: 15000 }).then(() => true, () => false);
+    const playState = () => page.evaluate(() => ({
+      id: window.ftStudio.face() && window.ftStudio.face().id,
+      pressed: document.getElementById('play').getAttribute('aria-pressed'),
+      label: document.getElementById('play').textContent,
+      alert: document.getElementById('alert').hidden ? '' : document.getElementById('alert').textContent,
+    }));
+    const id0 = (await playState()).id;
+    await page.click('#play');
+    check(await playsOn(await frames(), 3), 'play again, for the uploads');
+    // The photo without a face: the face shown plays on, and the message
+    // stays up (a frame of the animation is no change of the user's).
+    await page.setInputFiles('#file', { name: 'wall.png', mimeType: 'image/png', buffer: Buffer.from(grey, 'base64') });
+    await page.waitForSelector('#alert:not([hidden])', { timeout: 20000 });
+    const onFail = await playsOn(await frames(), 5);
+    const failed = await playState();
+    check(onFail && failed.id === id0 && failed.pressed === 'true' && failed.label === 'Pause' &&
+          /No face found/.test(failed.alert) && /previous photo is still loaded/.test(failed.alert),
+          'a photo without a face uploaded while playing: the face kept plays on, Pause pressed, ' +
+          'the message up ("' + failed.alert.slice(0, 30) + '...")');
+    // The mirrored sample: once found, its animation plays on at once.
+    await page.setInputFiles('#file', { name: 'mirrored.png', mimeType: 'image/png', buffer: Buffer.from(mirrored, 'base64') });
+    await page.waitForFunction((id) => window.ftStudio.face() && window.ftStudio.face().id !== id &&
+                                       !document.getElementById('editor').hidden, id0, { timeout: 30000 });
+    const onNew = await playsOn(await frames(), 5);
+    const found = await playState();
+    // The frame shown is the new face's at its t: caught as it is shown
+    // (when its number is set, the image and its parameters agree; none in
+    // 10 s: null) and compared with the same frame asked for again.
+    const same = onNew && await page.evaluate(async (id) => {
+      const img = document.getElementById('preview');
+      const grab = (im) => {
+        const c = document.createElement('canvas');
+        c.width = im.naturalWidth; c.height = im.naturalHeight;
+        const g = c.getContext('2d');
+        g.drawImage(im, 0, 0);
+        return g.getImageData(0, 0, c.width, c.height).data;
+      };
+      const shown = await new Promise((ok) => {
+        const mo = new MutationObserver(() => { mo.disconnect(); ok({ px: grab(img), params: img.dataset.params }); });
+        mo.observe(img, { attributes: true, attributeFilter: ['data-frames'] });
+        setTimeout(() => { mo.disconnect(); ok(null); }, 10000);
+      });
+      if (!shown || !/(^|&)t=/.test(shown.params)) return null;
+      const q = new Image();
+      q.src = URL.createObjectURL(await (await fetch('/api/faces/' + id + '/frame.jpg?' + shown.params.slice(0, -1))).blob());
+      await q.decode();
+      URL.revokeObjectURL(q.src);
+      const px = grab(q);
+      let n = 0;
+      for (let i = 0; i < px.length; i += 4)
+        if (Math.max(Math.abs(px[i] - shown.px[i]), Math.abs(px[i + 1] - shown.px[i + 1]), Math.abs(px[i + 2] - shown.px[i + 2])) > 24) n++;
+      return { t: /(?:^|&)t=([\d.]+)/.exec(shown.params)[1], off: px.length === shown.px.length ? n : -1 };
+    }, found.id);
+    check(onNew && found.pressed === 'true' && found.label === 'Pause' && !found.alert && same && same.off === 0,
+          'a photo with a face uploaded while playing: the new face plays on at once, Pause pressed' +
+          (same ? ` (the frame shown at t=${same.t} is the new face's, ${same.off} pixels off)` : ''));
+    await page.click('#play');
+    await page.waitForFunction(() => !/(^|&)t=/.test(document.getElementById('preview').dataset.params || 't='),
+                               null, { timeout: 10000 });
+    await idle();
+    check(await page.getAttribute('#play', 'aria-pressed') === 'false' && await page.textContent('#play') === 'Play',
+          'paused again: the new face\'s still, Play');
+
     if (shot) {
       await idle();
       await page.screenshot({ path: shot, fullPage: true });
@@ -303,15 +399,6 @@ async function main() {
           `the GIF decodes: ${dec.w}x${dec.h}, ${dec.frames} frames`);
     check(!(await page.getAttribute('#status', 'class')).includes('error'), 'the export cleared the length error');
     // A photo without a face: the page says so clearly.
-    const grey = await page.evaluate(() => {
-      const c = document.createElement('canvas');
-      c.width = 160; c.height = 120;
-      const g = c.getContext('2d');
-      const grad = g.createLinearGradient(0, 0, 160, 0);
-      grad.addColorStop(0, '#444'); grad.addColorStop(1, '#bbb');
-      g.fillStyle = grad; g.fillRect(0, 0, 160, 120);
-      return c.toDataURL('image/png').split(',')[1];
-    });
     // The previous session is deleted only once a new face is found: it
     // stays, with its edits, and the page still shows it.
     const prevId = face.id;
