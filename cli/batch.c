@@ -174,6 +174,15 @@ int ft_batch_run(const char *const *inputs, char *const *outputs, int n,
     return s.failed ? 1 : 0;
 }
 
+void ft_batch_remove_made_dir(const char *outdir, int *made)
+{
+    if (!made || !*made)
+        return;
+    /* rmdir removes an empty folder only: whatever is in it stays */
+    rmdir(outdir);
+    *made = 0;
+}
+
 void ft_batch_free_paths(char **outs, int n)
 {
     int i;
@@ -185,7 +194,8 @@ void ft_batch_free_paths(char **outs, int n)
 }
 
 int ft_batch_output_paths(const char *const *inputs, int n, const char *outdir,
-                          const char *ext, char ***outsp, char *err, size_t cap)
+                          const char *ext, char ***outsp, int *made, char *err,
+                          size_t cap)
 {
     char **outs;
     struct stat sb;
@@ -193,6 +203,8 @@ int ft_batch_output_paths(const char *const *inputs, int n, const char *outdir,
     int i, j;
 
     *outsp = NULL;
+    if (made)
+        *made = 0;
     if (!outdir || !*outdir) {
         snprintf(err, cap, "no output folder");
         return -1;
@@ -209,6 +221,8 @@ int ft_batch_output_paths(const char *const *inputs, int n, const char *outdir,
             snprintf(err, cap, "cannot create the folder: %s", strerror(errno));
             return -1;
         }
+        if (made)
+            *made = 1;
     } else if (!S_ISDIR(sb.st_mode)) {
         snprintf(err, cap, "not a folder");
         return -1;
@@ -219,6 +233,7 @@ int ft_batch_output_paths(const char *const *inputs, int n, const char *outdir,
     outs = calloc((size_t)(n > 0 ? n : 1), sizeof *outs);
     if (!outs) {
         snprintf(err, cap, "out of memory");
+        ft_batch_remove_made_dir(outdir, made);
         return -1;
     }
     for (i = 0; i < n; i++) {
@@ -237,6 +252,7 @@ int ft_batch_output_paths(const char *const *inputs, int n, const char *outdir,
             if (!p) {
                 ft_batch_free_paths(outs, n);
                 snprintf(err, cap, "out of memory");
+                ft_batch_remove_made_dir(outdir, made);
                 return -1;
             }
             if (k == 1)

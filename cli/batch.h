@@ -2,10 +2,13 @@
  * -o outdir/`).
  *
  *     char **outs;
- *     if (ft_batch_output_paths(inputs, n, "outdir/", ".gif", &outs, err,
- *                               sizeof err) != 0) ...;
+ *     int made;
+ *     if (ft_batch_output_paths(inputs, n, "outdir/", ".gif", &outs, &made,
+ *                               err, sizeof err) != 0) ...;
  *     ft_batch_opts bo;  ft_batch_opts_init(&bo);  bo.label = "animate";
  *     int rc = ft_batch_run(inputs, outs, n, job, ctx, &bo);
+ *     if (rc != 0)
+ *         ft_batch_remove_made_dir("outdir/", &made); // nothing in it: gone
  *     ft_batch_free_paths(outs, n);
  *     return rc;
  *
@@ -54,12 +57,20 @@ int ft_batch_run(const char *const *inputs, char *const *outputs, int n,
 /* Output paths: outdir/<input's base name without extension><ext>, one per
  * input, made unique with "-2", "-3", ... when inputs share a base name
  * (a/x.jpg, b/x.jpg -> x.gif, x-2.gif). ext "" (PNG frame folders) gives
- * folder names ending in '/'. Creates outdir when absent (one level).
- * Returns 0, or -1 with a reason in err. *outs (n malloc'ed strings) is
- * freed with ft_batch_free_paths. */
+ * folder names ending in '/'. Creates outdir when absent (one level);
+ * *made (when not NULL) says whether it did. Returns 0, or -1 with a
+ * reason in err (a folder it made is removed again). *outs (n malloc'ed
+ * strings) is freed with ft_batch_free_paths. */
 int ft_batch_output_paths(const char *const *inputs, int n, const char *outdir,
-                          const char *ext, char ***outs, char *err, size_t cap);
+                          const char *ext, char ***outs, int *made, char *err,
+                          size_t cap);
 void ft_batch_free_paths(char **outs, int n);
+/* A run that failed: when *made (outdir was created by
+ * ft_batch_output_paths), remove outdir if it is still empty (a folder
+ * that holds anything, the photos that did succeed or a file put there
+ * meanwhile, stays); *made is then 0. A folder that was there before the
+ * run is never touched. */
+void ft_batch_remove_made_dir(const char *outdir, int *made);
 
 /* The output format of a command: --format NAME when given (format_opt not
  * NULL), else from the output path's extension ("x.gif", "dir/" = PNG

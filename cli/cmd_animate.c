@@ -11,6 +11,7 @@
 #include "batch.h"
 #include "face.h"
 #include "animate_audio.h"
+#include "safety.h"
 
 static void ft__animate_help(void)
 {
@@ -19,7 +20,8 @@ static void ft__animate_help(void)
            "Animate the face in IMAGE: the expression eases in, holds and eases\n"
            "out, with natural blinks. With several photos, all cores work on them\n"
            "and OUTDIR/<name>.<format> is written for each; one bad photo does not\n"
-           "stop the others.\n\n"
+           "stop the others (exit 1 if any failed). OUTDIR/ is made when absent,\n"
+           "and removed again if every photo fails (a folder that was there stays).\n\n"
            "  -o, --output OUT    .gif .mp4 .webm .webp, or a folder of PNG frames\n"
            "                      (a path ending in '/' or an existing folder);\n"
            "                      '-' writes to stdout (GIF unless --format)\n"
@@ -104,7 +106,7 @@ static int ft__animate_batch(const char *cmd, char **inputs, int n,
     ft_shape_model *model = NULL;
     ft_detector *det = NULL;
     ft_status st;
-    int rc;
+    int rc, made = 0;
     size_t len = strlen(outdir);
     struct stat sb;
 
@@ -130,9 +132,11 @@ static int ft__animate_batch(const char *cmd, char **inputs, int n,
     bo.threads = o->threads_given ? o->threads : 0;
     o->threads = ft_batch_job_threads(&bo, n);
     o->quiet = 1; /* the batch reports progress over the photos */
-    if (ft_batch_output_paths((const char *const *)inputs, n, outdir, ext, &outs, err,
-                              sizeof err) != 0)
+    if (ft_batch_output_paths((const char *const *)inputs, n, outdir, ext, &outs, &made,
+                              err, sizeof err) != 0)
         return ft_cli_fail(outdir, "%s", err);
+    if (made) /* a folder this run made goes again if nothing is written */
+        ft_cli_remove_on_signal(outdir);
     /* The cascade and the shape model are loaded once for all the photos. */
     rc = FT_EXIT_OK;
     if (!o->points || ft_cli_style_needs_mean(&o->style)) {
@@ -154,6 +158,9 @@ static int ft__animate_batch(const char *cmd, char **inputs, int n,
     ft_detector_destroy(det);
     ft_shape_model_destroy(model);
     ft_batch_free_paths(outs, n);
+    if (rc != FT_EXIT_OK)
+        ft_batch_remove_made_dir(outdir, &made);
+    ft_cli_remove_on_signal(NULL);
     return rc;
 }
 

@@ -12,10 +12,26 @@
 #include "cli.h"
 #include "safety.h"
 
+/* A folder the run made (a batch's output folder), removed by a signal
+ * when nothing is left in it once the temporaries are gone. */
+static char ft__made_dir[4096];
+static volatile sig_atomic_t ft__made_dir_set;
+
+void ft_cli_remove_on_signal(const char *dir)
+{
+    ft__made_dir_set = 0;
+    if (dir && strlen(dir) < sizeof ft__made_dir) {
+        memcpy(ft__made_dir, dir, strlen(dir) + 1);
+        ft__made_dir_set = 1;
+    }
+}
+
 static void ft__on_signal(int sig)
 {
     /* only async-signal-safe calls: unlink/rmdir, signal, raise */
     ft_output_remove_temps();
+    if (ft__made_dir_set)
+        rmdir(ft__made_dir); /* only when empty */
     signal(sig, SIG_DFL);
     raise(sig);
 }

@@ -7,6 +7,9 @@
  * async-signal-safe) and then die of the same signal; ignore SIGXFSZ (a
  * write over ulimit -f fails with EFBIG, reported like a full disk). */
 void ft_cli_install_signal_cleanup(void);
+/* A folder this run made (dir, copied; NULL forgets it): those signals
+ * then also remove it if it is empty once the temporaries are removed. */
+void ft_cli_remove_on_signal(const char *dir);
 
 /* When out is the same file (device + inode) as one of the n inputs
  * (NULL entries skipped), print a usage error for cmd

@@ -95,12 +95,69 @@ static void test_batch(void **state)
     assert_int_equal(run(args, err, sizeof err), 2);
 }
 
+/* Entries of a folder other than . and ..; -1 when it cannot be read. */
+static int entries(const char *dir)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0;
+    if (!d)
+        return -1;
+    while ((e = readdir(d)) != NULL)
+        n += strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0;
+    closedir(d);
+    return n;
+}
+
+/* A batch in which every photo fails: exit 1, and the output folder the
+ * run made (nothing was written into it) is gone again, for a GIF batch,
+ * a batch of PNG frame folders, and a run that fails before the first
+ * photo (the model). A folder that was there before the run stays, and
+ * so does what is in it. */
+static void test_batch_all_failed(void **state)
+{
+    static const char *const extra[] = {"", "--format png", "--model /nonexistent.ftsm"};
+    char dir[600], bad[700], bad2[700], args[2400], err[4096], path[800];
+    struct stat sb;
+    unsigned i;
+    (void)state;
+    snprintf(dir, sizeof dir, "%s/allbad", ft_test_tmpdir());
+    snprintf(bad, sizeof bad, "%s/broken.png", ft_test_tmpdir());
+    snprintf(bad2, sizeof bad2, "%s/broken2.jpg", ft_test_tmpdir());
+    ft_test_write_text(bad, "not a png");
+    ft_test_write_text(bad2, "not a jpeg");
+    for (i = 0; i < sizeof extra / sizeof extra[0]; i++) {
+        ft_test_rm_tree(dir, 0);
+        snprintf(args, sizeof args, "animate %s %s -o %s/ %s --duration 0.4 --fps 5 -q", bad,
+                 bad2, dir, extra[i]);
+        assert_int_equal(run(args, err, sizeof err), 1);
+        if (stat(dir, &sb) == 0)
+            fail_msg("'%s' left the folder it made (%d entries); stderr: %s", extra[i],
+                     entries(dir), err);
+        assert_int_equal(ft_test_temps_left(), 0);
+    }
+    /* a folder that was there, empty or not, is kept */
+    assert_int_equal(mkdir(dir, 0755), 0);
+    snprintf(args, sizeof args, "animate %s %s -o %s/ -q", bad, bad2, dir);
+    assert_int_equal(run(args, err, sizeof err), 1);
+    assert_int_equal(entries(dir), 0);
+    snprintf(path, sizeof path, "%s/mine.txt", dir);
+    ft_test_write_text(path, "the user's\n");
+    snprintf(args, sizeof args, "animate %s %s -o %s -q", bad, bad2, dir);
+    assert_int_equal(run(args, err, sizeof err), 1);
+    assert_int_equal(entries(dir), 1);
+    assert_int_equal(stat(path, &sb), 0);
+    assert_int_equal(sb.st_size, 11);
+    ft_test_rm_tree(dir, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_demo_gif),
         cmocka_unit_test(test_demo_usage),
         cmocka_unit_test(test_batch),
+        cmocka_unit_test(test_batch_all_failed),
     };
     FT_TEST_REQUIRE_PATH(FT_DATA_DIR "/astronaut.png");
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -420,6 +420,79 @@ static void test_signal_removes_temporaries(void **state)
     interrupted("mp4", "hup.mp4", SIGHUP);
 }
 
+/* Entries of dir whose name holds ".facetoon-"; -1 when dir is absent. */
+static int temps_in(const char *dir)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0;
+    if (!d)
+        return -1;
+    while ((e = readdir(d)) != NULL)
+        if (strstr(e->d_name, ".facetoon-"))
+            n++;
+    closedir(d);
+    return n;
+}
+
+/* A batch killed before any photo is done: its temporaries go, and so
+ * does the output folder it made, empty once they are gone; a folder that
+ * was there stays. GIF only: in a batch of PNG frame folders the workers
+ * go on writing frames while the handler (on the main thread) removes
+ * them, and frame files made meanwhile keep their temporary folders (and
+ * so the output folder) -- a known gap of the signal clean-up with
+ * several writer threads, not of the folder's removal. */
+static void test_signal_removes_made_batch_folder(void **state)
+{
+    static const char *const fmts[] = {"gif"};
+    char dir[600], slash[610], ef[600];
+    struct timespec ts = {0, 20 * 1000 * 1000};
+    unsigned k;
+    int keep;
+    (void)state;
+    ft_test_tmp_path(dir, sizeof dir, "sigbatch");
+    snprintf(slash, sizeof slash, "%s/", dir);
+    ft_test_tmp_path(ef, sizeof ef, "sig-stderr.txt");
+    for (keep = 0; keep < 2; keep++) {
+        for (k = 0; k < sizeof fmts / sizeof fmts[0]; k++) {
+            const char *argv[] = {FT_CLI, "animate", g_photo, g_photo, "-o", slash,
+                                  "--format", fmts[k], "--duration", "600", "--size", "96",
+                                  "-q", NULL};
+            struct stat sb;
+            pid_t pid;
+            int status = 0, i;
+            ft_test_rm_tree(dir, 0);
+            if (keep)
+                assert_int_equal(mkdir(dir, 0755), 0);
+            pid = fork();
+            assert_true(pid >= 0);
+            if (pid == 0) {
+                int fd = open(ef, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+                dup2(fd, 2);
+                execv(FT_CLI, (char *const *)argv);
+                _exit(127);
+            }
+            /* both photos under way (a temporary each): a temporary a
+             * worker made while the handler ran would be left */
+            for (i = 0; i < 1500 && temps_in(dir) < 2; i++)
+                nanosleep(&ts, NULL);
+            assert_int_equal(temps_in(dir), 2);
+            kill(pid, SIGTERM);
+            waitpid(pid, &status, 0);
+            assert_true(WIFSIGNALED(status));
+            assert_int_equal(WTERMSIG(status), SIGTERM);
+            if (keep) {
+                if (temps_in(dir) != 0)
+                    fail_msg("%s batch: %d temporaries left", fmts[k], temps_in(dir));
+            } else if (stat(dir, &sb) == 0) {
+                fail_msg("%s batch: the folder it made is left (%d temporaries in it)",
+                         fmts[k], temps_in(dir));
+            }
+        }
+    }
+    ft_test_rm_tree(dir, 0);
+}
+
 /* A file size limit (ulimit -f) is reported like a full disk: exit 1, one
  * line "cannot write FILE: File too large", the file that was there kept,
  * no temporary left. (SIGXFSZ's default action killed the tool with no
@@ -668,6 +741,7 @@ int main(void)
         cmocka_unit_test(test_closed_stdout),
         cmocka_unit_test(test_full_stdout),
         cmocka_unit_test(test_signal_removes_temporaries),
+        cmocka_unit_test(test_signal_removes_made_batch_folder),
         cmocka_unit_test(test_file_size_limit),
         cmocka_unit_test(test_cpu_limit_removes_temporaries),
         cmocka_unit_test(test_umask_and_long_name),

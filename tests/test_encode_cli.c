@@ -209,11 +209,14 @@ static void test_batch_paths(void **state)
     char dir[512], file[600], err[1024]; /* > dir + message: no -Wformat-truncation */
     char **outs;
     FILE *fp;
+    struct stat sb;
+    int made = -1;
     (void)state;
     snprintf(dir, sizeof dir, "%s/out", ft_test_tmpdir());
-    rmdir(dir);
-    assert_int_equal(ft_batch_output_paths(in, 6, dir, ".gif", &outs, err,
+    ft_test_rm_tree(dir, 0);
+    assert_int_equal(ft_batch_output_paths(in, 6, dir, ".gif", &outs, &made, err,
                                            sizeof err), 0);
+    assert_int_equal(made, 1);
     snprintf(file, sizeof file, "%s/x.gif", dir);
     assert_string_equal(outs[0], file);
     snprintf(file, sizeof file, "%s/x-2.gif", dir);
@@ -227,15 +230,28 @@ static void test_batch_paths(void **state)
     snprintf(file, sizeof file, "%s/x-3.gif", dir);
     assert_string_equal(outs[5], file);
     ft_batch_free_paths(outs, 6);
-    {
-        struct stat sb;
-        assert_int_equal(stat(dir, &sb), 0); /* created */
-        assert_true(S_ISDIR(sb.st_mode));
-    }
-    /* PNG frame folders; a trailing '/' on outdir */
+    assert_int_equal(stat(dir, &sb), 0); /* created */
+    assert_true(S_ISDIR(sb.st_mode));
+    /* a failed run removes the folder it made while it is empty, and only
+     * then */
+    snprintf(file, sizeof file, "%s/x.gif", dir);
+    ft_test_write_text(file, "done\n");
+    ft_batch_remove_made_dir(dir, &made);
+    assert_int_equal(made, 0);
+    assert_int_equal(stat(file, &sb), 0);
+    unlink(file);
+    made = 1;
+    ft_batch_remove_made_dir(dir, &made);
+    assert_int_equal(stat(dir, &sb), -1);
+    /* PNG frame folders; a trailing '/' on outdir; a folder that is there
+     * is not "made", nor removed */
+    assert_int_equal(mkdir(dir, 0755), 0);
     snprintf(file, sizeof file, "%s/", dir);
-    assert_int_equal(ft_batch_output_paths(in, 1, file, "", &outs, err,
+    assert_int_equal(ft_batch_output_paths(in, 1, file, "", &outs, &made, err,
                                            sizeof err), 0);
+    assert_int_equal(made, 0);
+    ft_batch_remove_made_dir(file, &made);
+    assert_int_equal(stat(dir, &sb), 0);
     snprintf(file, sizeof file, "%s/x/", dir);
     assert_string_equal(outs[0], file);
     ft_batch_free_paths(outs, 1);
@@ -244,9 +260,10 @@ static void test_batch_paths(void **state)
     fp = fopen(file, "w");
     assert_non_null(fp);
     fclose(fp);
-    assert_int_equal(ft_batch_output_paths(in, 1, file, ".gif", &outs, err,
+    assert_int_equal(ft_batch_output_paths(in, 1, file, ".gif", &outs, &made, err,
                                            sizeof err), -1);
     assert_null(outs);
+    assert_int_equal(made, 0);
     assert_non_null(strstr(err, "not a folder"));
 }
 
