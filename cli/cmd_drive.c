@@ -24,8 +24,11 @@ static void ft__drive_help(void)
            "DRIVER (any video FFmpeg reads, or a folder of PNG/JPEG frames) is\n"
            "tracked, the performer's eye, brow and mouth openings and head roll are\n"
            "measured against their rest values and the portrait follows them. OUT keeps the\n"
-           "driver's frame count and timing and, for .mp4/.webm, its audio track (the\n"
-           "part under the video, at most 600 s: audio beyond is dropped).\n"
+           "driver's timing and, as .mp4, .webm or PNG frames, its frame count (a GIF\n"
+           "or WebP shows a frame the same as the one before by showing that one\n"
+           "longer, and a GIF frame lasts 2 cs at least); .mp4/.webm keep its audio\n"
+           "track (the part under the video, at most 600 s: audio beyond is dropped).\n"
+           "A summary line counts the driver's frames and those where the face was lost.\n"
            "A camera is read until Ctrl-C, which ends the file cleanly; so does a\n"
            "camera unplugged while recording (a line says so).\n\n"
            "  -o, --output OUT    .gif .mp4 .webm .webp, or a folder of PNG frames\n"
@@ -292,13 +295,17 @@ done_sig:
     ft_progress_end(prog, rc == FT_EXIT_OK);
     prog = NULL;
     if (rc == FT_EXIT_OK && cam_stopped[0])
-        fprintf(ft_cli_stderr(), "facetoon: drive: %s: %s; %s ends after %d frames\n", src,
-                cam_stopped, o->out, n);
+        fprintf(ft_cli_stderr(), "facetoon: drive: %s: %s; %s ends after %d camera frames\n",
+                src, cam_stopped, o->out, n);
     if (rc == FT_EXIT_OK && !o->quiet) {
         int lost = ft_driver_lost_frames(d);
         long skipped = ft_video_skipped(r);
-        fprintf(ft_cli_stderr(), "facetoon: drive: %s: %d frames, face lost in %d (%.1f%%)", o->out,
-                n, lost, n ? 100.0 * lost / n : 0.0);
+        /* n counts the driver's frames, not the file's: a GIF or WebP shows
+         * a frame the same as the one before by showing that one longer,
+         * and a GIF frame lasts 2 cs at least (encode.h) */
+        fprintf(ft_cli_stderr(),
+                "facetoon: drive: %s: made from %d driver frames, face lost in %d (%.1f%%)",
+                o->out, n, lost, n ? 100.0 * lost / n : 0.0);
         if (skipped > 0)
             fprintf(ft_cli_stderr(), "; %ld damaged camera frame%s left out", skipped,
                     skipped == 1 ? "" : "s");

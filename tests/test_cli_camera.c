@@ -355,17 +355,17 @@ static void run_camera(const cam_run *cr, cam_result *res, const char *const *ar
                res->err);
 }
 
-/* The summary line's counts ("OUT: N frames, face lost in L (x%)");
- * -1 when absent. */
+/* The summary line's counts ("OUT: made from N driver frames, face lost
+ * in L (x%)"); -1 when absent. */
 static int summary(const char *err, int *lost)
 {
-    const char *p = strstr(err, " frames, face lost in "), *q;
+    const char *p = strstr(err, " driver frames, face lost in "), *q;
     *lost = -1;
     if (!p)
         return -1;
     for (q = p; q > err && q[-1] >= '0' && q[-1] <= '9'; q--)
         ;
-    if (q == p || sscanf(p, " frames, face lost in %d", lost) != 1)
+    if (q == p || sscanf(p, " driver frames, face lost in %d", lost) != 1)
         return -1;
     return atoi(q);
 }
@@ -656,6 +656,7 @@ static void test_camera_unplugged(void **state)
             printf("%s: exit %d: %s", how[i], res.rc, res.err);
         assert_int_equal(res.rc, 0);
         assert_non_null(strstr(res.err, "the camera stopped"));
+        assert_non_null(strstr(res.err, "ends after 12 camera frames"));
         assert_non_null(strstr(res.err, i == 0 ? "Input/output error" : "No such device"));
         n = summary(res.err, &lost);
         assert_int_equal(n, 12);

@@ -140,7 +140,7 @@ static void test_drive_video(void **state)
     assert_int_equal(run_err(err, sizeof err, "drive %s --video %s --size 128 -o %s", SAMPLE,
                              drv, out), 0);
     /* the summary line counts the lost frames */
-    assert_non_null(strstr(err, "12 frames, face lost in 0"));
+    assert_non_null(strstr(err, "made from 12 driver frames, face lost in 0"));
     assert_int_equal(count_frames(out, &first, &last), 12);
     assert_float_equal(first, 0.0, 1e-3);
     assert_float_equal(last, 1.1, 0.002);
@@ -314,12 +314,12 @@ static int level_faces(const char *path, int *n)
 /* The frame count and lost count of drive's summary line. */
 static void summary(const char *err, int *frames, int *lost)
 {
-    const char *p = strstr(err, " frames, face lost in ");
+    const char *p = strstr(err, " driver frames, face lost in ");
     *frames = *lost = -1;
     assert_non_null(p);
     while (p > err && p[-1] >= '0' && p[-1] <= '9')
         p--;
-    assert_int_equal(sscanf(p, "%d frames, face lost in %d", frames, lost), 2);
+    assert_int_equal(sscanf(p, "%d driver frames, face lost in %d", frames, lost), 2);
 }
 
 static void test_drive_phone_video(void **state)
@@ -375,6 +375,35 @@ static void test_drive_cut_short(void **state)
     printf("cut short: %d frames\n", frames);
     assert_int_equal(frames, 11);
     assert_int_equal(count_frames(out, NULL, NULL), 11);
+}
+
+/* drive's summary line counts the driver's frames and says so: the GIF
+ * driven by a 100 fps clip holds fewer (a GIF frame is on screen 2 cs at
+ * least: src/encode/enc_gif.c), and the line named it with the driver's
+ * count ("OUT: 30 frames, ..."). */
+static void test_drive_summary_counts(void **state)
+{
+    char fast[600], out[600], err[2048], want[800];
+    long nd, ng;
+    (void)state;
+    snprintf(fast, sizeof fast, "%s/fast.mp4", tmp);
+    snprintf(out, sizeof out, "%s/fast_driven.gif", tmp);
+    remove(fast);
+    remove(out);
+    assert_int_equal(run("animate %s --duration 0.3 --fps 100 --style photo --size 200 -o %s -q",
+                         SAMPLE, fast), 0);
+    nd = count_frames(fast, NULL, NULL);
+    assert_int_equal(nd, 30);
+    assert_int_equal(run_err(err, sizeof err, "drive %s --video %s --size 96 -o %s", SAMPLE, fast,
+                             out), 0);
+    ng = count_frames(out, NULL, NULL);
+    printf("100 fps driver: %ld frames, the GIF %ld; %s", nd, ng, err);
+    assert_true(ng >= 2 && ng < nd);
+    snprintf(want, sizeof want, "facetoon: drive: %s: made from %ld driver frames, face lost in ",
+             out, nd);
+    assert_non_null(strstr(err, want));
+    snprintf(want, sizeof want, "%s: %ld frames", out, nd);
+    assert_null(strstr(err, want));
 }
 
 /* The driver's sound where it lies against the video: starting 1 s after
@@ -574,6 +603,7 @@ int main(void)
         cmocka_unit_test(test_animate_audio),
         cmocka_unit_test(test_drive_phone_video),
         cmocka_unit_test(test_drive_cut_short),
+        cmocka_unit_test(test_drive_summary_counts),
         cmocka_unit_test(test_drive_sound_timing),
         cmocka_unit_test(test_animate_audio_rates),
         cmocka_unit_test(test_bad_input),
