@@ -161,7 +161,12 @@ int ft_cli_animate_audio(const char *cmd, const char *in, const char *out,
         ft_image_destroy(frame);
         frame = NULL;
         if (st != FT_OK) {
-            rc = ft_cli_fail(out, "frame %d: %s", i, ft_last_error());
+            /* an output failure names its file, which need not be this
+             * frame's (see src/pipeline/run.c) */
+            if (st == FT_ERR_IO)
+                rc = ft_cli_fail(out, "%s", ft_last_error());
+            else
+                rc = ft_cli_fail(out, "frame %d: %s", i, ft_last_error());
             goto done;
         }
         ft_progress_step(prog, 1);

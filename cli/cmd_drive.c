@@ -255,7 +255,12 @@ static int ft__drive_run(const ft__drive_opts *o)
         ft_image_destroy(frame);
         frame = NULL;
         if (st != FT_OK) {
-            rc = ft_cli_fail(o->out, "frame %d: %s", n, ft_last_error());
+            /* an output failure names its file, which need not be this
+             * frame's (see src/pipeline/run.c) */
+            if (st == FT_ERR_IO)
+                rc = ft_cli_fail(o->out, "%s", ft_last_error());
+            else
+                rc = ft_cli_fail(o->out, "frame %d: %s", n, ft_last_error());
             goto done_sig;
         }
         last_ms = ms;

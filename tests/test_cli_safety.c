@@ -527,6 +527,33 @@ static void test_file_size_limit(void **state)
     }
 }
 
+/* The same limit on a folder of PNG frames, which are encoded and written
+ * a batch at a time (one per thread): the line names the frame file that
+ * could not be written, with no other frame number beside it (it said
+ * "frame 1: cannot write DIR/frame_00000.png", the frame being added when
+ * the batch before it was written); no folder, no temporary is left. */
+static void test_frames_size_limit(void **state)
+{
+    char dir[600], want[1400], err[4096];
+    const char *a[] = {"animate", g_photo, "-o", dir, "--duration", "0.4", "-q", NULL};
+    struct stat sb;
+    int st;
+    (void)state;
+    ft_test_tmp_path(dir, sizeof dir, "fsize_frames/");
+    ft_test_rm_tree(dir, 0);
+    g_lim_res = RLIMIT_FSIZE;
+    g_lim.rlim_cur = g_lim.rlim_max = 4096;
+    st = run(a, -1, err, sizeof err);
+    g_lim_res = -1;
+    assert_true(WIFEXITED(st));
+    assert_int_equal(WEXITSTATUS(st), 1);
+    snprintf(want, sizeof want, "facetoon: %s: cannot write %sframe_00000.png: %s\n", dir, dir,
+             strerror(EFBIG));
+    assert_string_equal(err, want);
+    assert_int_equal(stat(dir, &sb), -1);
+    assert_int_equal(ft_test_temps_left(), 0);
+}
+
 /* A CPU time limit whose soft limit is under the hard one (SIGXCPU, then
  * SIGKILL at the hard one): the tool dies of SIGXCPU like of SIGTERM, its
  * temporary removed and the file that was there kept. */
@@ -743,6 +770,7 @@ int main(void)
         cmocka_unit_test(test_signal_removes_temporaries),
         cmocka_unit_test(test_signal_removes_made_batch_folder),
         cmocka_unit_test(test_file_size_limit),
+        cmocka_unit_test(test_frames_size_limit),
         cmocka_unit_test(test_cpu_limit_removes_temporaries),
         cmocka_unit_test(test_umask_and_long_name),
         cmocka_unit_test(test_memory_limits_one_line),

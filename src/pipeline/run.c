@@ -78,6 +78,14 @@ static ft_status ft__pipeline_run_impl(ft_pipeline *pl, const ft_timeline *tl,
         }
         st = ft_anim_writer_add(w, styled, (int)((int64_t)i * 1000 / fps));
         ft_image_destroy(styled);
+        if (st == FT_ERR_IO) {
+            /* the output failed: the writer names the file ("cannot write
+             * DIR/frame_00000.png: ..."); the frame being added is not
+             * the one being written (PNG and GIF frames are written a
+             * batch at a time, after later frames came), so no number */
+            ft__pipeline_fail(pl, st, "%s", ft__writer_msg(w, st));
+            goto done;
+        }
         if (st != FT_OK) {
             ft__pipeline_fail(pl, st, "frame %d: %s", i, ft__writer_msg(w, st));
             goto done;
