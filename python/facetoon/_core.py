@@ -549,7 +549,9 @@ class Face:
         progress(done, total) is called after each frame; a true return
         value cancels (CancelledError), as does an exception it raises (that
         exception is re-raised), e.g. KeyboardInterrupt. Nothing appears at
-        path unless the whole animation is written. Returns the frame count.
+        path unless the whole animation is written. Returns the number of
+        frames rendered (a GIF or WebP file may hold fewer: identical frames
+        merge).
         """
         return self._run(_anim_args(path, expr, duration, fps, eyes, mouth, brows,
                                     blink, seed, format, timeline, progress))
@@ -696,7 +698,7 @@ def animate(rgb, path, expr=None, duration=3.0, fps=25, eyes=1.0, mouth=0.0,
             brows=0.0, exaggerate=1.0, style="toon", size=0, landmarks=None,
             face=0, blink=True, seed=1, format=None, timeline=None, progress=None):
     """Write a looping animation of the face in rgb to path (GIF, WebP, MP4,
-    WebM by extension); returns the frame count. size: longer side of the
+    WebM by extension); returns the number of frames rendered. size: longer side of the
     frames (0 = the photo's). See Face and Face.animate for the rest."""
     args = _anim_args(path, expr, duration, fps, eyes, mouth, brows, blink, seed,
                       format, timeline, progress)   # checked before the detection
