@@ -1,7 +1,8 @@
 /* Safe output files (facetoon/output.h, ft_write_file_atomic): devices and
  * FIFOs are written, never renamed over; umask and kept modes; symlinks
  * kept, their targets replaced; 255-byte
- * names; the signal-safe removal of temporaries; stale temporaries. */
+ * names; the signal-safe removal of temporaries, and ft_output_stop
+ * against writing threads; stale temporaries. */
 #define _GNU_SOURCE
 #include "ft_test.h"
 
@@ -546,6 +547,107 @@ static void test_folder_commit_signal(void **state)
     assert_int_equal(ft_test_temps_left(), 0);
 }
 
+/* Writers for test_stop_with_writers: a PNG frame folder written forever
+ * (frames made in the temporary folder), and small files replaced over
+ * and over (temporaries made and renamed into place). */
+static void *stop_frames(void *arg)
+{
+    ft_anim_writer *w = NULL;
+    ft_anim_opts ao;
+    ft_image *im = NULL;
+    int t = 0;
+    ft_anim_opts_init(&ao);
+    ao.format = FT_ANIM_PNG_FRAMES;
+    ao.threads = 2;
+    if (ft_anim_writer_create(8, 8, &ao, &w) != FT_OK || ft_image_create(8, 8, 3, &im) != FT_OK ||
+        ft_anim_writer_start(w, arg) != FT_OK)
+        _exit(20);
+    memset(im->data, 90, (size_t)im->stride * 8);
+    for (;; t += 40)
+        if (ft_anim_writer_add(w, im, t) != FT_OK)
+            _exit(21); /* a writer never fails because of the stop */
+    return NULL;
+}
+
+static void *stop_files(void *arg)
+{
+    for (;;)
+        if (ft_write_file_atomic(arg, "data\n", 5) != FT_OK)
+            _exit(22);
+    return NULL;
+}
+
+/* 1 when a frame file is in a temporary folder in the test folder. */
+static int stop_frame_made(void)
+{
+    DIR *d = opendir(ft_test_tmpdir());
+    struct dirent *e;
+    int found = 0;
+    while (d && !found && (e = readdir(d)) != NULL) {
+        char f[1024];
+        if (strncmp(e->d_name, ".facetoon-", 10) != 0)
+            continue;
+        snprintf(f, sizeof f, "%s/%s/frame_00003.png", ft_test_tmpdir(), e->d_name);
+        found = access(f, F_OK) == 0;
+    }
+    if (d)
+        closedir(d);
+    return found;
+}
+
+/* ft_output_stop while other threads make temporaries, frame files in
+ * them and rename files into place: when it returns no temporary is left,
+ * none comes after (the writers wait, never fail), and the replaced file
+ * is whole. (ft_output_remove_temps in a handler left the frames made
+ * while it ran, and their folders.) */
+static void test_stop_with_writers(void **state)
+{
+    char frames[512], file[512];
+    pid_t pid;
+    int status, left;
+    (void)state;
+    ft_test_tmp_path(frames, sizeof frames, "stop_frames");
+    ft_test_tmp_path(file, sizeof file, "stop_file.txt");
+    ft_test_rm_tree(frames, 0);
+    unlink(file);
+    fflush(stdout);
+    pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        struct timespec ms = {0, 1000 * 1000};
+        pthread_t a, b, c;
+        int i;
+        if (pthread_create(&a, NULL, stop_frames, frames) != 0 ||
+            pthread_create(&b, NULL, stop_frames, frames) != 0 ||
+            pthread_create(&c, NULL, stop_files, file) != 0)
+            _exit(10);
+        for (i = 0; i < 20000 && !stop_frame_made(); i++)
+            nanosleep(&ms, NULL);
+        if (!stop_frame_made())
+            _exit(11);
+        ft_output_stop();
+        if (ft_test_temps_left() != 0)
+            _exit(12);
+        for (i = 0; i < 100; i++) /* and none comes later */
+            nanosleep(&ms, NULL);
+        ft_output_stop(); /* again on this thread: nothing */
+        _exit(ft_test_temps_left() != 0 ? 13 : 0);
+    }
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    left = ft_test_temps_left();
+    ft_output_remove_stale(frames); /* a failed run's, not the next test's */
+    assert_true(WIFEXITED(status));
+    assert_int_equal(WEXITSTATUS(status), 0);
+    assert_int_equal(left, 0);
+    {
+        struct stat sb;
+        if (stat(file, &sb) == 0) /* the file made before the stop, whole */
+            assert_int_equal((int)sb.st_size, 5);
+    }
+    assert_int_equal(access(frames, F_OK), -1);
+    unlink(file);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -565,6 +667,7 @@ int main(void)
         cmocka_unit_test(test_folder_commit_signal),
         cmocka_unit_test(test_folder_commit_frames_removed),
         cmocka_unit_test(test_folder_six_digit_frames),
+        cmocka_unit_test(test_stop_with_writers),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -26,10 +26,14 @@
  *    refused too.
  *
  * Every temporary file and folder is recorded in a fixed table until it is
- * committed or aborted: ft_output_remove_temps() removes them and is
- * async-signal-safe (call it from a SIGINT/SIGTERM/SIGHUP handler before
- * _exit). ft_output_remove_stale() removes temporary files of this naming
- * left by processes that no longer exist (a SIGKILL leaves at most one).
+ * committed or aborted. A program that ends on a signal removes them with
+ * ft_output_stop() on a thread that takes the signals (sigwait, every other
+ * thread blocking them): no file is made in a temporary after it, so none
+ * is left even while other threads write. ft_output_remove_temps() is the
+ * async-signal-safe sweep for a signal handler before _exit; a file another
+ * thread makes meanwhile can stay. ft_output_remove_stale() removes
+ * temporary files of this naming left by processes that no longer exist (a
+ * SIGKILL leaves at most one).
  */
 #ifndef FACETOON_OUTPUT_H
 #define FACETOON_OUTPUT_H
@@ -80,8 +84,22 @@ FT_API FT_NODISCARD ft_status ft_output_commit(ft_output *o);
 FT_API void ft_output_abort(ft_output *o);
 
 /* Remove every registered temporary file and folder now. Async-signal-
- * safe (only unlink and rmdir); the writes they belonged to then fail. */
+ * safe (only unlink and rmdir); the writes they belonged to then fail. A
+ * file or temporary that another thread makes while it runs (or after) is
+ * not removed: see ft_output_stop. */
 FT_API void ft_output_remove_temps(void);
+/* For a program about to end on a signal: remove every registered
+ * temporary file and folder, and let no thread make one again. It waits
+ * for such a step in progress on another thread (a system call or two),
+ * and from then on, for the rest of the process, a thread that would make
+ * a temporary, make a file in one (the frame files, the MP4/WebM muxer's
+ * open) or rename one into place (ft_output_open, ft_output_commit, the
+ * writers) waits instead, without failing or reporting anything. So call
+ * it on the thread that took the signal (sigwait, every other thread
+ * blocking it; not in a handler: it takes a lock) and then end the process
+ * (raise the signal with its default action, or _exit). Calling it again on
+ * that thread does nothing. */
+FT_API void ft_output_stop(void);
 /* Remove ".facetoon-<pid>-*" files and folders next to path ("-": in
  * $TMPDIR) whose process is gone and whose owner is this user. Returns how
  * many were removed. */

@@ -375,7 +375,11 @@ static ft_status ft__av_mux_open(ft_anim_writer *w, ft__av_state *s,
         }
         s->oc->max_interleave_delta = 0; /* interleave every packet by time */
     }
+    /* The file is there (the temporary, made at the open), but the muxer
+     * opens it by name with O_CREAT: not once ft_output_stop removed it. */
+    ft__avh_output_create_begin();
     err = avio_open(&s->oc->pb, url, AVIO_FLAG_WRITE);
+    ft__avh_output_create_end();
     ft__free(url);
     if (err < 0) {
         ft__av_io_err(w, s, "cannot write the temporary file", err);

@@ -45,6 +45,16 @@ ft_status ft__avh_output_open_scratch(ft_output **out, char *detail, size_t cap)
     return ft__av_host->output_open_scratch(out, detail, cap);
 }
 
+void ft__avh_output_create_begin(void)
+{
+    ft__av_host->output_create_begin();
+}
+
+void ft__avh_output_create_end(void)
+{
+    ft__av_host->output_create_end();
+}
+
 const char *ft_output_temp_path(const ft_output *o)
 {
     return ft__av_host->output_temp_path(o);

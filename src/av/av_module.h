@@ -60,6 +60,10 @@ typedef struct ft_av_host {
     const char *(*output_temp_path)(const ft_output *o);
     int (*output_is_direct)(const ft_output *o);
     void (*output_abort)(ft_output *o);
+    /* around the muxer's open of the temporary file (it creates the file
+     * again when a sweep removed it): io/output_internal.h */
+    void (*output_create_begin)(void);
+    void (*output_create_end)(void);
 } ft_av_host;
 
 /* The module's operations. */
@@ -105,6 +109,9 @@ extern const ft_av_host *ft__av_host;
  * the library's public functions, on the calling thread, hand them to
  * ft_last_error(). */
 ft_status ft__avh_output_open_scratch(ft_output **out, char *detail, size_t cap);
+/* Inside the module: the host's output_create_begin / _end. */
+void ft__avh_output_create_begin(void);
+void ft__avh_output_create_end(void);
 extern const ft__enc_backend ft__av_enc_mp4;
 extern const ft__enc_backend ft__av_enc_webm;
 /* Inside the module: the decoder (av_decode.c), the table's decoding

@@ -11,6 +11,7 @@
 #include "core/module.h"
 #include "encode_internal.h"
 #include "facetoon/output.h"
+#include "io/output_internal.h"
 
 /* The host table's scratch opener: the module gets the detail in its
  * buffer (the call runs on the caller's thread, like every module call). */
@@ -28,7 +29,8 @@ static const ft_av_host ft__av_host_table = {
     ft_write_file_atomic, ft_image_create, ft_image_destroy, ft_image_convert,
     ft_image_load,    ft_audio_free,      ft_strerror,
     ft__enc_write,    ft__host_open_scratch, ft_output_temp_path,
-    ft_output_is_direct, ft_output_abort,
+    ft_output_is_direct, ft_output_abort, ft__output_create_begin,
+    ft__output_create_end,
 };
 
 /* Loaded once and kept; a failed search is retried on the next call (the

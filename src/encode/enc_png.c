@@ -13,6 +13,7 @@
 #include "../core/ft_internal.h"
 #include "encode_internal.h"
 #include "core/parallel.h"
+#include "io/output_internal.h"
 
 /* Frames are PNG-encoded as they come, `threads` at a time: copies wait
  * in pend[] until there is one per thread, then all are encoded at once
@@ -186,15 +187,11 @@ static ft_status ft__png_write_frame(ft_anim_writer *w, int i, const uint8_t *p,
                                      size_t len)
 {
     const char *dir = ft_output_temp_path(w->out);
-    char *file = ft__malloc(strlen(dir) + 32);
-    int fd;
     ft_status st = FT_ERR_IO;
-    if (!file)
+    /* recorded before it is made, and not made once ft_output_stop ran */
+    int fd = ft__output_create_frame(w->out, i);
+    if (fd < 0 && errno == ENOMEM)
         return FT_ERR_NOMEM;
-    sprintf(file, "%s/frame_%05d.png", dir, i);
-    /* recorded before the file exists: a signal then removes it too */
-    ft_output_set_frames(w->out, i + 1);
-    fd = ft__fd_above_std(open(file, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666));
     if (fd >= 0) {
         size_t left = len;
         st = FT_OK;
@@ -222,7 +219,6 @@ static ft_status ft__png_write_frame(ft_anim_writer *w, int i, const uint8_t *p,
         ft__set_detail(w->detail, sizeof w->detail, "cannot write %s%sframe_%05d.png: %s",
                        d, dl && d[dl - 1] == '/' ? "" : "/", i, strerror(errno));
     }
-    ft__free(file);
     return st;
 }
 

@@ -5,6 +5,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
+#include <pthread.h>
 #include <signal.h>
 #include <stdarg.h>
 #include <stdatomic.h>
@@ -17,6 +18,7 @@
 
 #include "facetoon/output.h"
 #include "../core/ft_internal.h"
+#include "output_internal.h"
 
 #define FT__TMP_PREFIX ".facetoon-"
 #define FT__SLOTS 64
@@ -32,6 +34,14 @@ typedef struct {
 } ft__slot;
 
 static ft__slot ft__slots[FT__SLOTS];
+
+/* ft_output_stop against the writers: making a temporary (and recording
+ * it), making a file in one and renaming one into place happen under this
+ * lock, which ft_output_stop takes for good, so no file is made in a
+ * temporary after its sweep began and none is left out of it. */
+static pthread_mutex_t ft__create_mu = PTHREAD_MUTEX_INITIALIZER;
+static atomic_int ft__stopped;
+static pthread_t ft__stop_thread; /* the one that holds the lock, then */
 
 struct ft_output {
     ft_output_kind kind;
@@ -149,6 +159,28 @@ void ft_output_remove_temps(void)
         else
             unlink(s->path);
     }
+}
+
+void ft__output_create_begin(void)
+{
+    pthread_mutex_lock(&ft__create_mu);
+}
+
+void ft__output_create_end(void)
+{
+    int e = errno; /* the caller's reason, if any, is kept */
+    pthread_mutex_unlock(&ft__create_mu);
+    errno = e;
+}
+
+void ft_output_stop(void)
+{
+    if (atomic_load(&ft__stopped) && pthread_equal(ft__stop_thread, pthread_self()))
+        return; /* again on the thread that stopped: done already */
+    pthread_mutex_lock(&ft__create_mu); /* never unlocked */
+    ft__stop_thread = pthread_self();
+    atomic_store(&ft__stopped, 1);
+    ft_output_remove_temps();
 }
 
 /* "frame_NNNNN.png": five digits, more from frame 100000 on. */
@@ -299,6 +331,20 @@ static int ft__make_temp(const char *dir, int folder, char **tmpp, int *fdp)
     return 0;
 }
 
+/* ft__make_temp for o (o->tmp, o->fd) and its record in the table, as one
+ * step for ft_output_stop: a sweep removes the temporary or finds none
+ * made. 0 with errno on failure. */
+static int ft__make_temp_registered(const char *dir, int folder, ft_output *o)
+{
+    int ok;
+    ft__output_create_begin();
+    ok = ft__make_temp(dir, folder, &o->tmp, &o->fd);
+    if (ok)
+        o->slot = ft__register(o->tmp, folder);
+    ft__output_create_end();
+    return ok;
+}
+
 static void ft__free_output(ft_output *o)
 {
     ft__free(o->path);
@@ -409,7 +455,7 @@ static ft_status ft__output_open_d(const char *path, ft_output_kind kind,
         ft__free_output(o);
         return FT_ERR_NOMEM;
     }
-    if (!ft__make_temp(dir, folder, &o->tmp, &o->fd)) {
+    if (!ft__make_temp_registered(dir, folder, o)) {
         int e = errno;
         if (e == ENOMEM) {
             ft__free(dir);
@@ -423,7 +469,6 @@ static ft_status ft__output_open_d(const char *path, ft_output_kind kind,
         return FT_ERR_IO;
     }
     ft__free(dir);
-    o->slot = ft__register(o->tmp, folder);
     *out = o;
     return FT_OK;
 }
@@ -457,13 +502,12 @@ static ft_status ft__output_open_scratch_d(ft_output **out, char *detail, size_t
         ft__free(o);
         return FT_ERR_NOMEM;
     }
-    if (!ft__make_temp(td, 0, &o->tmp, &o->fd)) {
+    if (!ft__make_temp_registered(td, 0, o)) {
         ft__detail(detail, cap, "cannot create a file in %s: %s", td,
                    strerror(errno));
         ft__free_output(o);
         return FT_ERR_IO;
     }
-    o->slot = ft__register(o->tmp, 0);
     *out = o;
     return FT_OK;
 }
@@ -530,6 +574,34 @@ void ft_output_set_frames(ft_output *o, int n)
         atomic_store(&ft__slots[o->slot].nframes, n);
 }
 
+int ft__output_create_frame(ft_output *o, int i)
+{
+    char *name;
+    size_t cap;
+    int fd, e;
+    if (!o || o->kind != FT_OUTPUT_FOLDER || !o->tmp || i < 0) {
+        errno = EINVAL;
+        return -1;
+    }
+    cap = strlen(o->tmp) + 32;
+    name = ft__malloc(cap);
+    if (!name) {
+        errno = ENOMEM;
+        return -1;
+    }
+    ft__frame_name(name, cap, o->tmp, i);
+    /* recorded before the file exists: a sweep then removes it too */
+    if (i + 1 > o->nframes)
+        ft_output_set_frames(o, i + 1);
+    ft__output_create_begin();
+    fd = ft__fd_above_std(open(name, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666));
+    ft__output_create_end();
+    e = errno;
+    ft__free(name);
+    errno = e;
+    return fd;
+}
+
 void ft_output_abort(ft_output *o)
 {
     if (!o)
@@ -549,7 +621,7 @@ void ft_output_abort(ft_output *o)
 static ft_status ft__output_commit_d(ft_output *o, char *detail, size_t cap)
 {
     char *aside = NULL;
-    int e;
+    int e, had = 0, aside_slot = -1;
     if (detail && cap)
         detail[0] = 0;
     if (!o)
@@ -590,6 +662,11 @@ static ft_status ft__output_commit_d(ft_output *o, char *detail, size_t cap)
         ft_output_abort(o);
         return FT_ERR_IO;
     }
+    if (o->kind == FT_OUTPUT_FOLDER && o->replace)
+        had = ft__frames_in(ft__dest(o)); /* before the lock: a readdir */
+    /* From here to the rename into place, one step for ft_output_stop: a
+     * sweep finds the temporary in the table, or the final file out of it. */
+    ft__output_create_begin();
     if (o->kind == FT_OUTPUT_FOLDER && o->replace) {
         /* The folder found at the open, as it is now: gone (deleted
          * meanwhile), the new one is simply renamed in; anything but a
@@ -599,12 +676,14 @@ static ft_status ft__output_commit_d(ft_output *o, char *detail, size_t cap)
         if (lstat(ft__dest(o), &sb) != 0) {
             e = errno;
             if (e != ENOENT) {
+                ft__output_create_end();
                 ft__detail(detail, cap, "cannot replace folder %s: %s", o->path,
                            strerror(e));
                 ft_output_abort(o);
                 return FT_ERR_IO;
             }
         } else if (!S_ISDIR(sb.st_mode)) {
+            ft__output_create_end();
             ft__detail(detail, cap, "%s exists and is not a folder", o->path);
             ft_output_abort(o);
             return FT_ERR_IO;
@@ -612,14 +691,14 @@ static ft_status ft__output_commit_d(ft_output *o, char *detail, size_t cap)
             chmod(o->tmp, sb.st_mode & 07777);
 #ifdef RENAME_EXCHANGE
             /* One step: the new folder takes the name, the earlier frames
-             * the temporary one (still in the table: a signal from here
+             * the temporary one (still in the table: a sweep from here
              * on removes them, never the new folder, and no moment
              * leaves the name empty). */
-            int had = ft__frames_in(ft__dest(o));
             if (o->slot >= 0 && had > o->nframes) /* all of them, then */
                 atomic_store(&ft__slots[o->slot].nframes, had);
             if (renameat2(AT_FDCWD, o->tmp, AT_FDCWD, ft__dest(o),
                           RENAME_EXCHANGE) == 0) {
+                ft__output_create_end();
                 ft__remove_frames_dir(o->tmp);
                 ft__unregister(o->slot);
                 o->slot = -1;
@@ -634,6 +713,7 @@ static ft_status ft__output_commit_d(ft_output *o, char *detail, size_t cap)
             if (!dir || !ft__make_temp(dir, 1, &aside, &fd) || rmdir(aside) != 0 ||
                 rename(ft__dest(o), aside) != 0) {
                 e = errno;
+                ft__output_create_end();
                 ft__detail(detail, cap, "cannot replace folder %s: %s", o->path,
                            strerror(e));
                 ft__free(dir);
@@ -642,24 +722,33 @@ static ft_status ft__output_commit_d(ft_output *o, char *detail, size_t cap)
                 return FT_ERR_IO;
             }
             ft__free(dir);
+            /* in the table until it is removed below */
+            aside_slot = ft__register(aside, 1);
+            if (aside_slot >= 0)
+                atomic_store(&ft__slots[aside_slot].nframes, had);
         }
     }
-    /* Out of the table before the rename: a signal from here on can only
-     * leave the temporary behind, never remove the final file. */
+    /* Out of the table before the rename (the lock makes the two one
+     * step): a sweep never removes the final file. */
     ft__unregister(o->slot);
     o->slot = -1;
     if (rename(o->tmp, ft__dest(o)) != 0) {
         e = errno;
-        ft__detail(detail, cap, "cannot rename to %s: %s", o->path,
-                   strerror(e));
         if (aside)
             rename(aside, ft__dest(o));
+        ft__unregister(aside_slot);
+        ft__output_create_end();
+        ft__detail(detail, cap, "cannot rename to %s: %s", o->path,
+                   strerror(e));
         ft__free(aside);
         ft_output_abort(o);
         return FT_ERR_IO;
     }
-    if (aside)
+    ft__output_create_end();
+    if (aside) {
         ft__remove_frames_dir(aside);
+        ft__unregister(aside_slot);
+    }
     ft__free(aside);
     ft__free_output(o);
     return FT_OK;
