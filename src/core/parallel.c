@@ -2,8 +2,11 @@
  * stack) to the pool's list and asks for up to threads - 1 helpers; the
  * caller and the helpers take task numbers from the job's counter until
  * none is left; the caller returns once every helper that joined has left
- * the job. Workers sleep on a condition variable between jobs. */
+ * the job. Workers sleep on a condition variable between jobs. Workers
+ * block the termination signals (ft__par_grow). */
+#define _POSIX_C_SOURCE 200809L
 #include <pthread.h>
+#include <signal.h>
 #include <stdatomic.h>
 
 #include "core/ft_internal.h"
@@ -64,22 +67,40 @@ static void *ft__par_worker(void *arg)
     return NULL;
 }
 
-/* Starts workers until there are n (or one cannot start). Under the lock. */
+/* Starts workers until there are n (or one cannot start). Under the lock.
+ * A worker starts with SIGINT, SIGTERM, SIGHUP, SIGQUIT and SIGXCPU
+ * blocked (the library installs no handler and takes no signal): sent to
+ * the process, they go to one of the program's own threads, which may be
+ * the one thread that takes them (sigwait) or run a handler there, never
+ * beside the program's writes on a worker. */
 static void ft__par_grow(int n)
 {
+    sigset_t block, old;
+    int masked;
+    if (ft__par_workers >= n)
+        return;
+    sigemptyset(&block);
+    sigaddset(&block, SIGINT);
+    sigaddset(&block, SIGTERM);
+    sigaddset(&block, SIGHUP);
+    sigaddset(&block, SIGQUIT);
+    sigaddset(&block, SIGXCPU);
+    masked = pthread_sigmask(SIG_BLOCK, &block, &old) == 0; /* inherited */
     while (ft__par_workers < n) {
         pthread_t t;
         pthread_attr_t a;
         int ok;
         if (pthread_attr_init(&a) != 0)
-            return;
+            break;
         pthread_attr_setdetachstate(&a, PTHREAD_CREATE_DETACHED);
         ok = pthread_create(&t, &a, ft__par_worker, NULL) == 0;
         pthread_attr_destroy(&a);
         if (!ok)
-            return;
+            break;
         ft__par_workers++;
     }
+    if (masked)
+        pthread_sigmask(SIG_SETMASK, &old, NULL);
 }
 
 void ft__parallel_for(int ntasks, int threads, void (*fn)(void *ctx, int task),
