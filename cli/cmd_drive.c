@@ -4,6 +4,7 @@
 #include <limits.h>
 #include <math.h>
 #include <signal.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -56,19 +57,21 @@ enum {
     FT__D_SMOOTH, FT__D_NOBLINK, FT__D_NEUTRAL, FT__D_MODEL, FT__D_FORMAT
 };
 
-static volatile sig_atomic_t ft__drive_stop;
+/* Set at SIGINT (by the tool's signal thread, ft_cli_on_signal): the
+ * recording or the run ends at the next frame. */
+static atomic_int ft__drive_stop;
 
 static void ft__drive_sigint(int sig)
 {
     (void)sig;
-    ft__drive_stop = 1;
+    atomic_store(&ft__drive_stop, 1);
 }
 
 /* The camera reader's stop function (ft_video_set_stop): Ctrl-C. */
 static int ft__drive_stopped(void *arg)
 {
     (void)arg;
-    return ft__drive_stop != 0;
+    return atomic_load(&ft__drive_stop) != 0;
 }
 
 typedef struct {
@@ -130,7 +133,6 @@ static int ft__drive_run(const ft__drive_opts *o)
     double fps, t_last = 0.0;
     long total;
     char cam_stopped[256] = "";
-    struct sigaction sa, old_sa;
 
     memset(&aud, 0, sizeof aud);
     st = ft_image_load(o->photo, NULL, &photo);
@@ -197,10 +199,7 @@ static int ft__drive_run(const ft__drive_opts *o)
             goto done;
         }
     }
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = ft__drive_sigint;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &old_sa);
+    ft_cli_on_signal(SIGINT, ft__drive_sigint);
     total = ft_video_frame_count(r);
     prog = ft_progress_start(o->camera ? o->camera : o->video, total > 0 ? (int)total : 1,
                              o->quiet || total <= 0);
@@ -296,7 +295,7 @@ static int ft__drive_run(const ft__drive_opts *o)
     }
     rc = FT_EXIT_OK;
 done_sig:
-    sigaction(SIGINT, &old_sa, NULL);
+    ft_cli_on_signal(SIGINT, NULL);
     ft_progress_end(prog, rc == FT_EXIT_OK);
     prog = NULL;
     if (rc == FT_EXIT_OK && cam_stopped[0])

@@ -4,7 +4,9 @@
 #include <getopt.h>
 #include <malloc.h>
 #include <pthread.h>
+#include <semaphore.h>
 #include <signal.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -12,6 +14,7 @@
 
 #include "cli.h"
 #include "face.h"
+#include "safety.h"
 #include "serve/api.h"
 #include "serve/http.h"
 #include "serve/sessions.h"
@@ -34,6 +37,17 @@ static void ft__serve_help(void)
            "  -h, --help              show this help\n\n"
            "Stops on Ctrl-C (SIGINT) or SIGTERM. Exit status: 0 ok, 1 failure,\n"
            "2 usage error.\n");
+}
+
+/* Posted by the tool's signal thread at SIGINT / SIGTERM (which one in
+ * ft__serve_sig): the main thread waits for it. */
+static sem_t ft__serve_stop;
+static atomic_int ft__serve_sig;
+
+static void ft__serve_on_signal(int sig)
+{
+    atomic_store(&ft__serve_sig, sig);
+    sem_post(&ft__serve_stop); /* async-signal-safe, like the store */
 }
 
 enum {
@@ -63,7 +77,6 @@ int ft_cmd_serve(int argc, char **argv)
     ft_srv_http_opts ho;
     ft_srv_http *http = NULL;
     ft_status st;
-    sigset_t set;
     int opt, sig, rc = FT_EXIT_FAIL;
 
     optind = 0;
@@ -157,13 +170,12 @@ int ft_cmd_serve(int argc, char **argv)
     app.max_exports = (int)exports;
     app.lock_wait_ms = 10000;
 
-    /* Signals are taken by sigwait below; the server's threads inherit
-     * the mask. */
+    /* SIGINT and SIGTERM stop the server (the tool's signal thread posts
+     * ft__serve_stop, below), instead of the clean-up and death. */
     signal(SIGPIPE, SIG_IGN);
-    sigemptyset(&set);
-    sigaddset(&set, SIGINT);
-    sigaddset(&set, SIGTERM);
-    pthread_sigmask(SIG_BLOCK, &set, NULL);
+    sem_init(&ft__serve_stop, 0, 0);
+    ft_cli_on_signal(SIGINT, ft__serve_on_signal);
+    ft_cli_on_signal(SIGTERM, ft__serve_on_signal);
 
     memset(&ho, 0, sizeof ho);
     ho.host = host;
@@ -184,14 +196,16 @@ int ft_cmd_serve(int argc, char **argv)
     printf("facetoon serve: studio at http://%s:%d/ (Ctrl-C to stop)\n",
            ft_srv_http_host(http), ft_srv_http_port(http));
     fflush(stdout);
-    do
-        sig = 0;
-    while (sigwait(&set, &sig) != 0);
+    while (sem_wait(&ft__serve_stop) != 0)
+        ;
+    sig = atomic_load(&ft__serve_sig);
     fprintf(ft_cli_stderr(), "facetoon: serve: stopping (%s)\n", sig == SIGINT ? "SIGINT" : "SIGTERM");
     rc = FT_EXIT_OK;
     /* running exports end at their next frame instead of being waited for */
     atomic_store(&app.stopping, 1);
 done:
+    ft_cli_on_signal(SIGINT, NULL);
+    ft_cli_on_signal(SIGTERM, NULL);
     ft_srv_http_stop(http);
     ft_srv_store_destroy(app.store);
     rmdir(tmpdir);

@@ -1,8 +1,7 @@
 /* Output safety of the tool: an output that is one of the inputs is
- * refused (device + inode: hard links and other spellings count), and a
- * signal removes the temporaries of the writes in progress. */
+ * refused (device + inode: hard links and other spellings count); the
+ * signal clean-up is in signals.c. */
 #define _GNU_SOURCE
-#include <signal.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -11,54 +10,6 @@
 #include "facetoon/output.h"
 #include "cli.h"
 #include "safety.h"
-
-/* A folder the run made (a batch's output folder), removed by a signal
- * when nothing is left in it once the temporaries are gone. */
-static char ft__made_dir[4096];
-static volatile sig_atomic_t ft__made_dir_set;
-
-void ft_cli_remove_on_signal(const char *dir)
-{
-    ft__made_dir_set = 0;
-    if (dir && strlen(dir) < sizeof ft__made_dir) {
-        memcpy(ft__made_dir, dir, strlen(dir) + 1);
-        ft__made_dir_set = 1;
-    }
-}
-
-static void ft__on_signal(int sig)
-{
-    /* only async-signal-safe calls: unlink/rmdir, signal, raise */
-    ft_output_remove_temps();
-    if (ft__made_dir_set)
-        rmdir(ft__made_dir); /* only when empty */
-    signal(sig, SIG_DFL);
-    raise(sig);
-}
-
-void ft_cli_install_signal_cleanup(void)
-{
-    /* SIGXCPU: a CPU time limit (ulimit -t) whose soft limit is under the
-     * hard one; its default action would leave the temporaries behind */
-    static const int sigs[] = {SIGINT, SIGTERM, SIGHUP, SIGXCPU};
-    struct sigaction sa;
-    size_t i;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = ft__on_signal;
-    sigfillset(&sa.sa_mask); /* no second handler runs inside the first */
-    for (i = 0; i < sizeof sigs / sizeof sigs[0]; i++) {
-        struct sigaction old;
-        /* a signal ignored by the parent (nohup) stays ignored */
-        if (sigaction(sigs[i], NULL, &old) == 0 && old.sa_handler == SIG_IGN)
-            continue;
-        sigaction(sigs[i], &sa, NULL);
-    }
-    /* A file size limit (ulimit -f) is an error like a full disk: the write
-     * fails with EFBIG and the command says "cannot write FILE: File too
-     * large", removing its temporary; SIGXFSZ's default action kills it
-     * with no message and leaves the temporary behind. */
-    signal(SIGXFSZ, SIG_IGN);
-}
 
 /* 1 when out names a folder (a frame folder: its path ends in '/' or it
  * is one) and file lies directly in it: writing the frames would replace
