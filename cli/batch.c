@@ -178,8 +178,9 @@ void ft_batch_remove_made_dir(const char *outdir, int *made)
 {
     if (!made || !*made)
         return;
-    /* rmdir removes an empty folder only: whatever is in it stays */
-    rmdir(outdir);
+    /* rmdir removes an empty folder only: whatever is in it stays; the
+     * signal clean-up forgets it */
+    ft_cli_rmdir_made(outdir);
     *made = 0;
 }
 
@@ -217,7 +218,8 @@ int ft_batch_output_paths(const char *const *inputs, int n, const char *outdir,
         return -1;
     }
     if (stat(outdir, &sb) != 0) {
-        if (mkdir(outdir, 0755) != 0) {
+        /* recorded for the signal clean-up (removed again when empty) */
+        if (ft_cli_mkdir_removed_on_signal(outdir) != 0) {
             snprintf(err, cap, "cannot create the folder: %s", strerror(errno));
             return -1;
         }

@@ -58,9 +58,11 @@ int ft_batch_run(const char *const *inputs, char *const *outputs, int n,
  * input, made unique with "-2", "-3", ... when inputs share a base name
  * (a/x.jpg, b/x.jpg -> x.gif, x-2.gif). ext "" (PNG frame folders) gives
  * folder names ending in '/'. Creates outdir when absent (one level);
- * *made (when not NULL) says whether it did. Returns 0, or -1 with a
- * reason in err (a folder it made is removed again). *outs (n malloc'ed
- * strings) is freed with ft_batch_free_paths. */
+ * *made (when not NULL) says whether it did, and a signal's clean-up then
+ * removes it if it is empty (ft_cli_mkdir_removed_on_signal; forgotten by
+ * ft_batch_remove_made_dir or ft_cli_remove_on_signal(NULL)). Returns 0,
+ * or -1 with a reason in err (a folder it made is removed again). *outs
+ * (n malloc'ed strings) is freed with ft_batch_free_paths. */
 int ft_batch_output_paths(const char *const *inputs, int n, const char *outdir,
                           const char *ext, char ***outs, int *made, char *err,
                           size_t cap);

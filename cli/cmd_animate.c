@@ -135,8 +135,6 @@ static int ft__animate_batch(const char *cmd, char **inputs, int n,
     if (ft_batch_output_paths((const char *const *)inputs, n, outdir, ext, &outs, &made,
                               err, sizeof err) != 0)
         return ft_cli_fail(outdir, "%s", err);
-    if (made) /* a folder this run made goes again if nothing is written */
-        ft_cli_remove_on_signal(outdir);
     /* The cascade and the shape model are loaded once for all the photos. */
     rc = FT_EXIT_OK;
     if (!o->points || ft_cli_style_needs_mean(&o->style)) {

@@ -1,10 +1,11 @@
 /* The CLI's progress reporting (cli/progress.c) and batch runner
- * (cli/batch.c, with cli/same_file.c), compiled in here: they are part of the facetoon tool, not
- * of the library. */
+ * (cli/batch.c, with cli/same_file.c and cli/signals.c), compiled in
+ * here: they are part of the facetoon tool, not of the library. */
 #define _GNU_SOURCE
 #include "../cli/progress.c"
 #include "../cli/batch.c"
 #include "../cli/same_file.c"
+#include "../cli/signals.c"
 #include "../cli/lib_stderr.c"
 
 #include "ft_test.h"
