@@ -437,14 +437,10 @@ static int temps_in(const char *dir)
 
 /* A batch killed before any photo is done: its temporaries go, and so
  * does the output folder it made, empty once they are gone; a folder that
- * was there stays. GIF only: in a batch of PNG frame folders the workers
- * go on writing frames while the handler (on the main thread) removes
- * them, and frame files made meanwhile keep their temporary folders (and
- * so the output folder) -- a known gap of the signal clean-up with
- * several writer threads, not of the folder's removal. */
+ * was there stays. (PNG frame folders too: see test_signal_png_batch.) */
 static void test_signal_removes_made_batch_folder(void **state)
 {
-    static const char *const fmts[] = {"gif"};
+    static const char *const fmts[] = {"gif", "png"};
     char dir[600], slash[610], ef[600];
     struct timespec ts = {0, 20 * 1000 * 1000};
     unsigned k;
@@ -491,6 +487,272 @@ static void test_signal_removes_made_batch_folder(void **state)
         }
     }
     ft_test_rm_tree(dir, 0);
+}
+
+/* Entries named ".facetoon-*" in dir and in the folders under it, at any
+ * depth (symbolic links not followed). */
+static int temps_under(const char *dir)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0;
+    if (!d)
+        return 0;
+    while ((e = readdir(d)) != NULL) {
+        char p[1200];
+        struct stat sb;
+        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
+            continue;
+        if (strstr(e->d_name, ".facetoon-"))
+            n++;
+        snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+        if (lstat(p, &sb) == 0 && S_ISDIR(sb.st_mode))
+            n += temps_under(p);
+    }
+    closedir(d);
+    return n;
+}
+
+/* Entries of dir other than "." and ".."; -1 when dir is absent. */
+static int entries_in(const char *dir)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0;
+    if (!d)
+        return -1;
+    while ((e = readdir(d)) != NULL)
+        if (strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0)
+            n++;
+    closedir(d);
+    return n;
+}
+
+/* 1 when a temporary folder in dir holds its first frame file. */
+static int frame_in_temp(const char *dir)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int found = 0;
+    if (!d)
+        return 0;
+    while (!found && (e = readdir(d)) != NULL) {
+        char p[1200];
+        struct stat sb;
+        if (strncmp(e->d_name, ".facetoon-", 10) != 0)
+            continue;
+        snprintf(p, sizeof p, "%s/%s/frame_00000.png", dir, e->d_name);
+        found = lstat(p, &sb) == 0;
+    }
+    closedir(d);
+    return found;
+}
+
+/* Run the tool (argv without FT_CLI) until a frame file is in a temporary
+ * folder in watch (at most ~30 s), then delay_ms more, then send sig; it
+ * must die of sig. */
+static void kill_after_first_frame(const char *const *args, const char *watch,
+                                   int delay_ms, int sig)
+{
+    char ef[600];
+    const char *argv[40];
+    struct timespec poll = {0, 2 * 1000 * 1000};
+    struct timespec delay = {delay_ms / 1000, (long)(delay_ms % 1000) * 1000000L};
+    int n = 0, status = 0, i;
+    pid_t pid;
+    ft_test_tmp_path(ef, sizeof ef, "sig-stderr.txt");
+    argv[n++] = FT_CLI;
+    while (*args)
+        argv[n++] = *args++;
+    argv[n] = NULL;
+    pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        int fd = open(ef, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        dup2(fd, 2);
+        alarm(120); /* a hang is a failure (SIGALRM), not a stuck suite */
+        execv(FT_CLI, (char *const *)argv);
+        _exit(127);
+    }
+    for (i = 0; i < 15000 && !frame_in_temp(watch); i++)
+        nanosleep(&poll, NULL);
+    if (!frame_in_temp(watch)) {
+        kill(pid, SIGKILL);
+        waitpid(pid, &status, 0);
+        fail_msg("no frame file in a temporary of %s after 30 s", watch);
+    }
+    if (delay_ms > 0)
+        nanosleep(&delay, NULL);
+    kill(pid, sig);
+    waitpid(pid, &status, 0);
+    if (!WIFSIGNALED(status) || WTERMSIG(status) != sig) {
+        char err[2048] = "";
+        FILE *f = fopen(ef, "rb");
+        size_t k = f ? fread(err, 1, sizeof err - 1, f) : 0;
+        err[k] = 0;
+        if (f)
+            fclose(f);
+        fail_msg("signal %d after %d ms: %s %d (stderr: %s)", sig, delay_ms,
+                 WIFSIGNALED(status) ? "killed by signal" : "exit",
+                 WIFSIGNALED(status) ? WTERMSIG(status) : WEXITSTATUS(status), err);
+    }
+}
+
+/* A batch of PNG frame folders (each photo encoded and written by its own
+ * worker thread, a batch of frames at a time, while the signal is taken)
+ * killed right after its first frame file and at a few later points: no
+ * ".facetoon-" temporary or frame file is left anywhere next to or in the
+ * output folder, and the folder the run made is gone (no photo was
+ * done); one that was there stays, empty. (The handler swept the
+ * temporaries while the workers went on writing frames into them: 15 to
+ * 200 frames and their folders stayed.) */
+static void test_signal_png_batch(void **state)
+{
+    static const int delays[] = {0, 40, 150, 400};
+    char base[600], dir[700], slash[710];
+    unsigned k;
+    int keep;
+    (void)state;
+    ft_test_tmp_path(base, sizeof base, "sigpng");
+    snprintf(dir, sizeof dir, "%s/out", base);
+    snprintf(slash, sizeof slash, "%s/", dir);
+    for (keep = 0; keep < 2; keep++) {
+        for (k = 0; k < sizeof delays / sizeof delays[0]; k++) {
+            const char *a[] = {"animate", g_photo, g_photo, "-o", slash, "--format", "png",
+                               "--duration", "600", "--size", "96", "-q", NULL};
+            ft_test_rm_tree(base, 0);
+            assert_int_equal(mkdir(base, 0755), 0);
+            if (keep)
+                assert_int_equal(mkdir(dir, 0755), 0);
+            kill_after_first_frame(a, dir, delays[k], SIGTERM);
+            if (temps_under(base) != 0)
+                fail_msg("%s folder, SIGTERM %d ms after the first frame: %d temporaries "
+                         "left", keep ? "an existing" : "a new", delays[k], temps_under(base));
+            assert_int_equal(entries_in(dir), keep ? 0 : -1);
+        }
+    }
+    {
+        /* three photos on two threads (one waits for a worker), Ctrl-C */
+        const char *a[] = {"animate", g_photo, g_photo, g_photo, "--threads", "2",
+                           "-o", slash, "--format", "png", "--duration", "600",
+                           "--size", "96", "-q", NULL};
+        for (k = 0; k < 2; k++) {
+            ft_test_rm_tree(base, 0);
+            assert_int_equal(mkdir(base, 0755), 0);
+            kill_after_first_frame(a, dir, k ? 200 : 0, SIGINT);
+            assert_int_equal(temps_under(base), 0);
+            assert_int_equal(entries_in(dir), -1);
+        }
+    }
+    ft_test_rm_tree(base, 0);
+}
+
+/* One PNG frame folder on two threads (frames encoded on the library's
+ * workers, written by the main thread), and demo's: killed after the first
+ * frame file and later, no temporary is left and no folder is made. */
+static void test_signal_png_threads(void **state)
+{
+    static const int delays[] = {0, 60, 300};
+    char base[600], frames[700];
+    unsigned k;
+    (void)state;
+    ft_test_tmp_path(base, sizeof base, "sigpng1");
+    snprintf(frames, sizeof frames, "%s/frames/", base);
+    for (k = 0; k < sizeof delays / sizeof delays[0] + 1; k++) {
+        const char *anim[] = {"animate", g_photo, "-o", frames, "--format", "png",
+                              "--threads", "2", "--duration", "600", "--size", "96",
+                              "-q", NULL};
+        const char *demo[] = {"demo", "-o", frames, "--size", "128", "--duration", "60",
+                              "-q", NULL};
+        int is_demo = k == sizeof delays / sizeof delays[0];
+        ft_test_rm_tree(base, 0);
+        assert_int_equal(mkdir(base, 0755), 0);
+        kill_after_first_frame(is_demo ? demo : anim, base, is_demo ? 50 : delays[k],
+                               SIGTERM);
+        if (temps_under(base) != 0)
+            fail_msg("%s: %d temporaries left", is_demo ? "demo" : "animate",
+                     temps_under(base));
+        assert_int_equal(entries_in(base), 0);
+    }
+    ft_test_rm_tree(base, 0);
+}
+
+/* Many short MP4 and GIF clips in a batch: temporaries are made, the
+ * muxer opens them, finished clips are renamed into place all the time on
+ * both workers; SIGTERM at a few points leaves no temporary, and every
+ * file in the folder is a finished clip. */
+static void test_signal_short_clips_batch(void **state)
+{
+    static const char *const fmts[] = {"mp4", "gif"};
+    char base[600], dir[700], slash[710];
+    unsigned k;
+    (void)state;
+    ft_test_tmp_path(base, sizeof base, "sigclips");
+    snprintf(dir, sizeof dir, "%s/out", base);
+    snprintf(slash, sizeof slash, "%s/", dir);
+    for (k = 0; k < 4; k++) {
+        const char *a[40];
+        struct timespec poll = {0, 5 * 1000 * 1000};
+        struct timespec later = {0, (long)(k / 2 + 1) * 120 * 1000000L};
+        char ef[600];
+        int n = 0, i, status = 0;
+        pid_t pid;
+        a[n++] = FT_CLI;
+        a[n++] = "animate";
+        for (i = 0; i < 24; i++)
+            a[n++] = g_photo;
+        a[n++] = "-o";
+        a[n++] = slash;
+        a[n++] = "--format";
+        a[n++] = fmts[k % 2];
+        a[n++] = "--duration";
+        a[n++] = "0.2";
+        a[n++] = "--size";
+        a[n++] = "64";
+        a[n++] = "-q";
+        a[n] = NULL;
+        ft_test_rm_tree(base, 0);
+        assert_int_equal(mkdir(base, 0755), 0);
+        ft_test_tmp_path(ef, sizeof ef, "sig-stderr.txt");
+        pid = fork();
+        assert_true(pid >= 0);
+        if (pid == 0) {
+            int fd = open(ef, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+            dup2(fd, 2);
+            alarm(120);
+            execv(FT_CLI, (char *const *)a);
+            _exit(127);
+        }
+        /* the first clip done (a file that is not a temporary), then on */
+        for (i = 0; i < 6000 && entries_in(dir) - temps_under(dir) < 1; i++)
+            nanosleep(&poll, NULL);
+        nanosleep(&later, NULL);
+        kill(pid, SIGTERM);
+        waitpid(pid, &status, 0);
+        if (!WIFSIGNALED(status) || WTERMSIG(status) != SIGTERM)
+            fail_msg("%s clips: not killed by SIGTERM (status %#x); the batch ended before "
+                     "it?", fmts[k % 2], (unsigned)status);
+        if (temps_under(base) != 0)
+            fail_msg("%s clips: %d temporaries left", fmts[k % 2], temps_under(base));
+        {
+            DIR *d = opendir(dir);
+            struct dirent *e;
+            int clips = 0;
+            assert_non_null(d);
+            while ((e = readdir(d)) != NULL) {
+                char p[1200];
+                if (e->d_name[0] == '.')
+                    continue;
+                snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+                assert_non_null(strstr(e->d_name, fmts[k % 2]));
+                assert_true(fsize(p) > 100);
+                clips++;
+            }
+            closedir(d);
+            assert_true(clips >= 1);
+        }
+    }
+    ft_test_rm_tree(base, 0);
 }
 
 /* A file size limit (ulimit -f) is reported like a full disk: exit 1, one
@@ -769,6 +1031,9 @@ int main(void)
         cmocka_unit_test(test_full_stdout),
         cmocka_unit_test(test_signal_removes_temporaries),
         cmocka_unit_test(test_signal_removes_made_batch_folder),
+        cmocka_unit_test(test_signal_png_batch),
+        cmocka_unit_test(test_signal_png_threads),
+        cmocka_unit_test(test_signal_short_clips_batch),
         cmocka_unit_test(test_file_size_limit),
         cmocka_unit_test(test_frames_size_limit),
         cmocka_unit_test(test_cpu_limit_removes_temporaries),
