@@ -35,12 +35,15 @@ static void ft__serve_help(void)
            "      --max-exports N     exports running at once (1..64, default 2)\n"
            "      --export-timeout S  export time limit in seconds (0.1..3600, default 120)\n"
            "  -h, --help              show this help\n\n"
-           "Stops on Ctrl-C (SIGINT) or SIGTERM. Exit status: 0 ok, 1 failure,\n"
-           "2 usage error.\n");
+           "Stops on Ctrl-C (SIGINT), SIGTERM or SIGHUP (and on SIGXCPU, a CPU\n"
+           "time limit, with status 1), removing its private folder. Exit status:\n"
+           "0 ok, 1 failure, 2 usage error.\n");
 }
 
-/* Posted by the tool's signal thread at SIGINT / SIGTERM (which one in
- * ft__serve_sig): the main thread waits for it. */
+/* Posted by the tool's signal thread at SIGINT / SIGTERM / SIGHUP /
+ * SIGXCPU (which one in ft__serve_sig): the main thread waits for it. */
+static const int ft__serve_sigs[] = {SIGINT, SIGTERM, SIGHUP, SIGXCPU};
+#define FT__SERVE_NSIGS ((int)(sizeof ft__serve_sigs / sizeof ft__serve_sigs[0]))
 static sem_t ft__serve_stop;
 static atomic_int ft__serve_sig;
 
@@ -77,7 +80,7 @@ int ft_cmd_serve(int argc, char **argv)
     ft_srv_http_opts ho;
     ft_srv_http *http = NULL;
     ft_status st;
-    int opt, sig, rc = FT_EXIT_FAIL;
+    int opt, sig, i, rc = FT_EXIT_FAIL;
 
     optind = 0;
     opterr = 0;
@@ -170,12 +173,14 @@ int ft_cmd_serve(int argc, char **argv)
     app.max_exports = (int)exports;
     app.lock_wait_ms = 10000;
 
-    /* SIGINT and SIGTERM stop the server (the tool's signal thread posts
-     * ft__serve_stop, below), instead of the clean-up and death. */
+    /* The termination signals stop the server (the tool's signal thread
+     * posts ft__serve_stop, below), instead of the clean-up and death: a
+     * death would leave the private folder and the exports' temporaries
+     * in it. */
     signal(SIGPIPE, SIG_IGN);
     sem_init(&ft__serve_stop, 0, 0);
-    ft_cli_on_signal(SIGINT, ft__serve_on_signal);
-    ft_cli_on_signal(SIGTERM, ft__serve_on_signal);
+    for (i = 0; i < FT__SERVE_NSIGS; i++)
+        ft_cli_on_signal(ft__serve_sigs[i], ft__serve_on_signal);
 
     memset(&ho, 0, sizeof ho);
     ho.host = host;
@@ -199,13 +204,17 @@ int ft_cmd_serve(int argc, char **argv)
     while (sem_wait(&ft__serve_stop) != 0)
         ;
     sig = atomic_load(&ft__serve_sig);
-    fprintf(ft_cli_stderr(), "facetoon: serve: stopping (%s)\n", sig == SIGINT ? "SIGINT" : "SIGTERM");
-    rc = FT_EXIT_OK;
+    fprintf(ft_cli_stderr(), "facetoon: serve: stopping (%s)\n",
+            sig == SIGINT    ? "SIGINT"
+            : sig == SIGTERM ? "SIGTERM"
+            : sig == SIGHUP  ? "SIGHUP"
+                             : "SIGXCPU: CPU time limit reached");
+    rc = sig == SIGXCPU ? FT_EXIT_FAIL : FT_EXIT_OK;
     /* running exports end at their next frame instead of being waited for */
     atomic_store(&app.stopping, 1);
 done:
-    ft_cli_on_signal(SIGINT, NULL);
-    ft_cli_on_signal(SIGTERM, NULL);
+    for (i = 0; i < FT__SERVE_NSIGS; i++)
+        ft_cli_on_signal(ft__serve_sigs[i], NULL);
     ft_srv_http_stop(http);
     ft_srv_store_destroy(app.store);
     rmdir(tmpdir);

@@ -96,17 +96,24 @@ static inline int ft_test_server_start(ft_test_server *s, const char *const *ext
     return -1;
 }
 
-/* SIGTERM and wait: returns the exit status (0 = clean stop). */
-static inline int ft_test_server_stop(ft_test_server *s)
+/* sig and wait: returns the exit status (0 = clean stop), 128 + the
+ * signal for a death by one. */
+static inline int ft_test_server_stop_by(ft_test_server *s, int sig)
 {
     int status = -1;
     if (s->pid <= 0)
         return -1;
-    kill(s->pid, SIGTERM);
+    kill(s->pid, sig);
     if (waitpid(s->pid, &status, 0) != s->pid)
         return -1;
     s->pid = 0;
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+/* SIGTERM and wait (ft_test_server_stop_by). */
+static inline int ft_test_server_stop(ft_test_server *s)
+{
+    return ft_test_server_stop_by(s, SIGTERM);
 }
 
 /* The server's stderr so far (static buffer). */

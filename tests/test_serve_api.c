@@ -932,6 +932,37 @@ static void test_export_folder_gone(void **state)
     assert_int_equal(rmdir(tmp), 0);   /* the server removed its folder */
 }
 
+/* Every termination signal stops the server the way SIGTERM does: its
+ * private folder goes (a death by SIGHUP or SIGXCPU left it), SIGXCPU (a
+ * CPU time limit) with status 1. */
+static void test_stop_signals(void **state)
+{
+    static const char *const opts[] = {NULL};
+    static const int sigs[] = {SIGINT, SIGHUP, SIGXCPU};
+    static const int want[] = {0, 0, 1};
+    char tmp[300];
+    unsigned k;
+    (void)state;
+    for (k = 0; k < sizeof sigs / sizeof sigs[0]; k++) {
+        const char *old = getenv("TMPDIR");
+        char *keep = old ? strdup(old) : NULL;
+        ft_test_server s;
+        snprintf(tmp, sizeof tmp, "%s/serve-sig-%d-%u", ft_test_tmpdir(), (int)getpid(), k);
+        mkdir(tmp, 0755);
+        setenv("TMPDIR", tmp, 1);
+        assert_int_equal(ft_test_server_start(&s, opts), 0);
+        if (keep)
+            setenv("TMPDIR", keep, 1);
+        else
+            unsetenv("TMPDIR");
+        free(keep);
+        if (ft_test_server_stop_by(&s, sigs[k]) != want[k])
+            fail_msg("signal %d: not the exit status %d", sigs[k], want[k]);
+        if (rmdir(tmp) != 0)   /* the server removed its folder */
+            fail_msg("signal %d: the server's folder is left in %s", sigs[k], tmp);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -951,6 +982,7 @@ int main(void)
         cmocka_unit_test(test_busy_and_limits),
         cmocka_unit_test(test_export_ends_early),
         cmocka_unit_test(test_command_line),
+        cmocka_unit_test(test_stop_signals),
     };
     FT_TEST_REQUIRE_PATH(FT_DATA_DIR "/astronaut.png");
     curl_global_init(CURL_GLOBAL_DEFAULT);
