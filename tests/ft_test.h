@@ -215,18 +215,29 @@ static inline void ft_test_write_text(const char *path, const char *text)
     assert_int_equal(fclose(f), 0);
 }
 
+/* Entries of dir other than "." and ".." whose name holds part (NULL:
+ * every entry); -1 when dir cannot be read. */
+static inline int ft_test_dir_entries(const char *dir, const char *part)
+{
+    DIR *d = opendir(dir);
+    struct dirent *e;
+    int n = 0;
+    if (!d)
+        return -1;
+    while ((e = readdir(d)) != NULL)
+        if (strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0 &&
+            (!part || strstr(e->d_name, part)))
+            n++;
+    closedir(d);
+    return n;
+}
+
 /* Entries of the test folder whose name holds ".facetoon-" (the
  * temporaries of an output being written). */
 static inline int ft_test_temps_left(void)
 {
-    DIR *d = opendir(ft_test_tmpdir());
-    struct dirent *e;
-    int n = 0;
-    assert_non_null(d);
-    while ((e = readdir(d)) != NULL)
-        if (strstr(e->d_name, ".facetoon-"))
-            n++;
-    closedir(d);
+    int n = ft_test_dir_entries(ft_test_tmpdir(), ".facetoon-");
+    assert_true(n >= 0);
     return n;
 }
 

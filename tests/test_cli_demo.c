@@ -95,19 +95,6 @@ static void test_batch(void **state)
     assert_int_equal(run(args, err, sizeof err), 2);
 }
 
-/* Entries of a folder other than . and ..; -1 when it cannot be read. */
-static int entries(const char *dir)
-{
-    DIR *d = opendir(dir);
-    struct dirent *e;
-    int n = 0;
-    if (!d)
-        return -1;
-    while ((e = readdir(d)) != NULL)
-        n += strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0;
-    closedir(d);
-    return n;
-}
 
 /* A batch in which every photo fails: exit 1, and the output folder the
  * run made (nothing was written into it) is gone again, for a GIF batch,
@@ -133,19 +120,19 @@ static void test_batch_all_failed(void **state)
         assert_int_equal(run(args, err, sizeof err), 1);
         if (stat(dir, &sb) == 0)
             fail_msg("'%s' left the folder it made (%d entries); stderr: %s", extra[i],
-                     entries(dir), err);
+                     ft_test_dir_entries(dir, NULL), err);
         assert_int_equal(ft_test_temps_left(), 0);
     }
     /* a folder that was there, empty or not, is kept */
     assert_int_equal(mkdir(dir, 0755), 0);
     snprintf(args, sizeof args, "animate %s %s -o %s/ -q", bad, bad2, dir);
     assert_int_equal(run(args, err, sizeof err), 1);
-    assert_int_equal(entries(dir), 0);
+    assert_int_equal(ft_test_dir_entries(dir, NULL), 0);
     snprintf(path, sizeof path, "%s/mine.txt", dir);
     ft_test_write_text(path, "the user's\n");
     snprintf(args, sizeof args, "animate %s %s -o %s -q", bad, bad2, dir);
     assert_int_equal(run(args, err, sizeof err), 1);
-    assert_int_equal(entries(dir), 1);
+    assert_int_equal(ft_test_dir_entries(dir, NULL), 1);
     assert_int_equal(stat(path, &sb), 0);
     assert_int_equal(sb.st_size, 11);
     ft_test_rm_tree(dir, 0);

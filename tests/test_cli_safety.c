@@ -423,16 +423,7 @@ static void test_signal_removes_temporaries(void **state)
 /* Entries of dir whose name holds ".facetoon-"; -1 when dir is absent. */
 static int temps_in(const char *dir)
 {
-    DIR *d = opendir(dir);
-    struct dirent *e;
-    int n = 0;
-    if (!d)
-        return -1;
-    while ((e = readdir(d)) != NULL)
-        if (strstr(e->d_name, ".facetoon-"))
-            n++;
-    closedir(d);
-    return n;
+    return ft_test_dir_entries(dir, ".facetoon-");
 }
 
 /* A batch killed before any photo is done: its temporaries go, and so
@@ -509,21 +500,6 @@ static int temps_under(const char *dir)
         if (lstat(p, &sb) == 0 && S_ISDIR(sb.st_mode))
             n += temps_under(p);
     }
-    closedir(d);
-    return n;
-}
-
-/* Entries of dir other than "." and ".."; -1 when dir is absent. */
-static int entries_in(const char *dir)
-{
-    DIR *d = opendir(dir);
-    struct dirent *e;
-    int n = 0;
-    if (!d)
-        return -1;
-    while ((e = readdir(d)) != NULL)
-        if (strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0)
-            n++;
     closedir(d);
     return n;
 }
@@ -628,7 +604,7 @@ static void test_signal_png_batch(void **state)
             if (temps_under(base) != 0)
                 fail_msg("%s folder, SIGTERM %d ms after the first frame: %d temporaries "
                          "left", keep ? "an existing" : "a new", delays[k], temps_under(base));
-            assert_int_equal(entries_in(dir), keep ? 0 : -1);
+            assert_int_equal(ft_test_dir_entries(dir, NULL), keep ? 0 : -1);
         }
     }
     {
@@ -641,7 +617,7 @@ static void test_signal_png_batch(void **state)
             assert_int_equal(mkdir(base, 0755), 0);
             kill_after_first_frame(a, dir, k ? 200 : 0, SIGINT);
             assert_int_equal(temps_under(base), 0);
-            assert_int_equal(entries_in(dir), -1);
+            assert_int_equal(ft_test_dir_entries(dir, NULL), -1);
         }
     }
     ft_test_rm_tree(base, 0);
@@ -672,7 +648,7 @@ static void test_signal_png_threads(void **state)
         if (temps_under(base) != 0)
             fail_msg("%s: %d temporaries left", is_demo ? "demo" : "animate",
                      temps_under(base));
-        assert_int_equal(entries_in(base), 0);
+        assert_int_equal(ft_test_dir_entries(base, NULL), 0);
     }
     ft_test_rm_tree(base, 0);
 }
@@ -724,7 +700,7 @@ static void test_signal_short_clips_batch(void **state)
             _exit(127);
         }
         /* the first clip done (a file that is not a temporary), then on */
-        for (i = 0; i < 6000 && entries_in(dir) - temps_under(dir) < 1; i++)
+        for (i = 0; i < 6000 && ft_test_dir_entries(dir, NULL) - temps_under(dir) < 1; i++)
             nanosleep(&poll, NULL);
         nanosleep(&later, NULL);
         kill(pid, SIGTERM);
