@@ -381,25 +381,37 @@ static void test_device_and_fifo(void **state)
     assert_int_equal(ft_test_temps_left(), 0);
 }
 
-/* Start a long animation, wait until its temporary exists, send sig. */
-static void interrupted(const char *fmt, const char *name, int sig)
+/* Start the tool on argv (argv[0] = FT_CLI), its stderr into
+ * "<tmpdir>/sig-stderr.txt", and return its pid; a child still running
+ * after 120 s ends by SIGALRM (a hang is a failure, not a stuck suite). */
+static pid_t spawn(const char *const *argv)
 {
-    char out[600], ef[600];
-    const char *argv[] = {FT_CLI, "animate", g_photo, "-o", out, "--format", fmt,
-                          "--duration", "600", "--size", "96", "-q", NULL};
-    struct timespec ts = {0, 20 * 1000 * 1000};
+    char ef[600];
     pid_t pid;
-    int status = 0, i;
-    ft_test_tmp_path(out, sizeof out, name);
     ft_test_tmp_path(ef, sizeof ef, "sig-stderr.txt");
     pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
         int fd = open(ef, O_WRONLY | O_CREAT | O_TRUNC, 0644);
         dup2(fd, 2);
+        alarm(120);
         execv(FT_CLI, (char *const *)argv);
         _exit(127);
     }
+    return pid;
+}
+
+/* Start a long animation, wait until its temporary exists, send sig. */
+static void interrupted(const char *fmt, const char *name, int sig)
+{
+    char out[600];
+    const char *argv[] = {FT_CLI, "animate", g_photo, "-o", out, "--format", fmt,
+                          "--duration", "600", "--size", "96", "-q", NULL};
+    struct timespec ts = {0, 20 * 1000 * 1000};
+    pid_t pid;
+    int status = 0, i;
+    ft_test_tmp_path(out, sizeof out, name);
+    pid = spawn(argv);
     for (i = 0; i < 1500 && ft_test_temps_left() == 0; i++)
         nanosleep(&ts, NULL);
     assert_true(ft_test_temps_left() > 0);
@@ -432,14 +444,13 @@ static int temps_in(const char *dir)
 static void test_signal_removes_made_batch_folder(void **state)
 {
     static const char *const fmts[] = {"gif", "png"};
-    char dir[600], slash[610], ef[600];
+    char dir[600], slash[610];
     struct timespec ts = {0, 20 * 1000 * 1000};
     unsigned k;
     int keep;
     (void)state;
     ft_test_tmp_path(dir, sizeof dir, "sigbatch");
     snprintf(slash, sizeof slash, "%s/", dir);
-    ft_test_tmp_path(ef, sizeof ef, "sig-stderr.txt");
     for (keep = 0; keep < 2; keep++) {
         for (k = 0; k < sizeof fmts / sizeof fmts[0]; k++) {
             const char *argv[] = {FT_CLI, "animate", g_photo, g_photo, "-o", slash,
@@ -451,14 +462,7 @@ static void test_signal_removes_made_batch_folder(void **state)
             ft_test_rm_tree(dir, 0);
             if (keep)
                 assert_int_equal(mkdir(dir, 0755), 0);
-            pid = fork();
-            assert_true(pid >= 0);
-            if (pid == 0) {
-                int fd = open(ef, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-                dup2(fd, 2);
-                execv(FT_CLI, (char *const *)argv);
-                _exit(127);
-            }
+            pid = spawn(argv);
             /* both photos under way (a temporary each): a temporary a
              * worker made while the handler ran would be left */
             for (i = 0; i < 1500 && temps_in(dir) < 2; i++)
@@ -541,15 +545,7 @@ static void kill_after_first_frame(const char *const *args, const char *watch,
     while (*args)
         argv[n++] = *args++;
     argv[n] = NULL;
-    pid = fork();
-    assert_true(pid >= 0);
-    if (pid == 0) {
-        int fd = open(ef, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-        dup2(fd, 2);
-        alarm(120); /* a hang is a failure (SIGALRM), not a stuck suite */
-        execv(FT_CLI, (char *const *)argv);
-        _exit(127);
-    }
+    pid = spawn(argv);
     for (i = 0; i < 15000 && !frame_in_temp(watch); i++)
         nanosleep(&poll, NULL);
     if (!frame_in_temp(watch)) {
@@ -670,7 +666,6 @@ static void test_signal_short_clips_batch(void **state)
         const char *a[40];
         struct timespec poll = {0, 5 * 1000 * 1000};
         struct timespec later = {0, (long)(k / 2 + 1) * 120 * 1000000L};
-        char ef[600];
         int n = 0, i, status = 0;
         pid_t pid;
         a[n++] = FT_CLI;
@@ -689,16 +684,7 @@ static void test_signal_short_clips_batch(void **state)
         a[n] = NULL;
         ft_test_rm_tree(base, 0);
         assert_int_equal(mkdir(base, 0755), 0);
-        ft_test_tmp_path(ef, sizeof ef, "sig-stderr.txt");
-        pid = fork();
-        assert_true(pid >= 0);
-        if (pid == 0) {
-            int fd = open(ef, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-            dup2(fd, 2);
-            alarm(120);
-            execv(FT_CLI, (char *const *)a);
-            _exit(127);
-        }
+        pid = spawn(a);
         /* the first clip done (a file that is not a temporary), then on */
         for (i = 0; i < 6000 && ft_test_dir_entries(dir, NULL) - temps_under(dir) < 1; i++)
             nanosleep(&poll, NULL);
