@@ -12,6 +12,7 @@ set(CMAKE_C_FLAGS_RELWITHDEBINFO "-O2 -g")
 
 option(FT_WERROR "Treat warnings as errors" OFF)
 option(FT_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(FT_TSAN "Build with ThreadSanitizer (run with TSAN_OPTIONS=suppressions=tests/tsan.supp)" OFF)
 option(FT_BUILD_TESTS "Build the test suite" ON)
 option(FT_BUILD_BENCH "Build the benchmarks" ON)
 option(FT_NATIVE "Tune for this machine's CPU (-march=native)" OFF)
@@ -33,6 +34,53 @@ if(FT_SANITIZE)
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# ThreadSanitizer cannot share a process with ASan: one or the other.
+# tests/tsan.supp names the reports that come from uninstrumented libraries
+# (ctest's tests get it through TSAN_OPTIONS, tests/CMakeLists.txt).
+if(FT_TSAN AND FT_SANITIZE)
+  message(FATAL_ERROR "FT_TSAN and FT_SANITIZE are mutually exclusive "
+    "(ThreadSanitizer and AddressSanitizer cannot run in one process): "
+    "configure a separate build folder for each")
+endif()
+if(FT_TSAN)
+  if(CMAKE_VERSION VERSION_LESS 3.22)
+    message(FATAL_ERROR "FT_TSAN needs CMake 3.22 or later (the tests' "
+      "TSAN_OPTIONS are set with ENVIRONMENT_MODIFICATION)")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
+# In a ThreadSanitizer build, every test of the calling folder runs with the
+# project's TSan options before the caller's own TSAN_OPTIONS (which win):
+#  - suppressions: tests/tsan.supp, the reports from uninstrumented
+#    libraries (each entry says why it is not ours);
+#  - halt_on_error, second_deadlock_stack: stop at the first report, with
+#    both stacks of a lock-order inversion;
+#  - die_after_fork=0: tests fork children (the CLI, an out-of-memory
+#    child) after the library's worker pool has started threads; the
+#    children that start threads of their own are not refused;
+#  - allocator_may_return_null=1: the out-of-memory tests want malloc's
+#    NULL (glibc's answer), not TSan's abort.
+# Timeouts are FT_TSAN_TIMEOUT_FACTOR times longer (TSan runs code 5-100x
+# slower).
+set(FT_TSAN_TIMEOUT_FACTOR 10 CACHE STRING "FT_TSAN: the tests' timeouts are multiplied by this")
+function(ft_tsan_tests)
+  if(NOT FT_TSAN)
+    return()
+  endif()
+  set(opts "suppressions=${CMAKE_SOURCE_DIR}/tests/tsan.supp:halt_on_error=1")
+  string(APPEND opts ":second_deadlock_stack=1:die_after_fork=0:allocator_may_return_null=1:")
+  get_property(tests DIRECTORY PROPERTY TESTS)
+  foreach(t ${tests})
+    get_test_property(${t} TIMEOUT tmo)
+    if(NOT tmo)
+      set(tmo 1500)   # ctest's default
+    endif()
+    math(EXPR tmo "${tmo} * ${FT_TSAN_TIMEOUT_FACTOR}")
+    set_tests_properties(${t} PROPERTIES TIMEOUT ${tmo}
+      ENVIRONMENT_MODIFICATION "TSAN_OPTIONS=string_prepend:${opts}")
+  endforeach()
+endfunction()
 
 # ---------------------------------------------------------------------------
 # Dependencies: every one is a Debian package; say which are missing.

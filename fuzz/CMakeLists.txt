@@ -96,3 +96,5 @@ foreach(src ${FT_FUZZ_SRCS})
     endif()
   endif()
 endforeach()
+
+ft_tsan_tests()   # FT_TSAN: the tests' TSAN_OPTIONS and timeouts (CMakeLists.txt)

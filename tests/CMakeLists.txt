@@ -93,3 +93,5 @@ target_link_options(ft_fakecam PRIVATE -fno-sanitize=all)
 target_link_libraries(ft_fakecam PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
 target_compile_definitions(test_cli_camera PRIVATE FT_FAKECAM_SO="$<TARGET_FILE:ft_fakecam>")
 add_dependencies(test_cli_camera ft_fakecam)
+
+ft_tsan_tests()   # FT_TSAN: the tests' TSAN_OPTIONS and timeouts (CMakeLists.txt)

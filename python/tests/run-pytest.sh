@@ -11,7 +11,7 @@ if ! "$py" -c 'import importlib.util as u, sys; sys.exit(not all(u.find_spec(m) 
   exit 77
 fi
 if [ "${FT_PY_PRELOAD:-}" = none ]; then
-  echo "SKIP: sanitizer build, but the compiler has no shared libasan.so to preload" \
+  echo "SKIP: sanitizer build, but the compiler has no shared libasan.so / libtsan.so to preload" \
        "into the (uninstrumented) interpreter"
   exit 77
 fi
