@@ -22,12 +22,13 @@
 /* OpenBLAS (under liblapacke) has ~16 000 symbolic relocations, nearly all
  * to its own symbols: with RTLD_DEEPBIND they are looked up in its own
  * objects first instead of after every object of the program (2x fewer
- * instructions for the dlopen in the tool). Not under AddressSanitizer,
- * whose interceptors a deep-bound library would bypass (it refuses it). */
-#if defined(__SANITIZE_ADDRESS__)
+ * instructions for the dlopen in the tool). Not under AddressSanitizer or
+ * ThreadSanitizer, whose interceptors a deep-bound library would bypass
+ * (their runtimes refuse it). */
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define FT__LAPACK_DL_FLAGS (RTLD_NOW | RTLD_LOCAL)
 #elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
 #define FT__LAPACK_DL_FLAGS (RTLD_NOW | RTLD_LOCAL)
 #endif
 #endif
