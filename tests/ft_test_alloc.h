@@ -26,6 +26,10 @@ void __libc_free(void *);
 
 /* The interposer runs before the sanitizer has mapped its shadow memory
  * (its start-up frees memory), so it must not be instrumented. */
+#if defined(__SANITIZE_THREAD__)
+#define NOASAN __attribute__((no_sanitize_thread))
+#else
 #define NOASAN __attribute__((no_sanitize_address))
+#endif
 
 #endif

@@ -27,6 +27,21 @@
 
 static char tmp[512], dev[600], raw[600], mjpg[600], logp[600];
 
+/* The checks that need the tool to keep up with the 20 fps camera (every
+ * frame delivered, none dropped for want of a free buffer) are skipped in
+ * a ThreadSanitizer build, whose tool runs 10-100x slower (about 2 frames
+ * a second here). The other tests still run the capture under TSan. */
+#if defined(__SANITIZE_THREAD__)
+#define SKIP_IF_TOO_SLOW(name)                                                \
+    do {                                                                      \
+        printf("SKIP (%s): ThreadSanitizer runs the tool too slowly for a "  \
+               "20 fps camera\n", name);                                     \
+        skip();                                                               \
+    } while (0)
+#else
+#define SKIP_IF_TOO_SLOW(name) ((void)0)
+#endif
+
 static double now_s(void)
 {
     struct timespec ts;
@@ -535,6 +550,7 @@ static void check_recording(const char *fourcc, const char *name)
 static void test_camera_mp4(void **state)
 {
     (void)state;
+    SKIP_IF_TOO_SLOW("test_camera_mp4");
     check_recording("YUYV", "live.mp4");
 }
 
@@ -542,6 +558,7 @@ static void test_camera_mp4(void **state)
 static void test_camera_mjpeg(void **state)
 {
     (void)state;
+    SKIP_IF_TOO_SLOW("test_camera_mjpeg");
     check_recording("MJPG", "live_mjpeg.mp4");
 }
 
@@ -641,6 +658,7 @@ static void test_camera_unplugged(void **state)
     const char *args[] = {"--size", "96", "-o", out, NULL};
     unsigned i;
     (void)state;
+    SKIP_IF_TOO_SLOW("test_camera_unplugged");
     for (i = 0; i < 2; i++) {
         cam_run cr = {0};
         cam_result res;
@@ -679,6 +697,7 @@ static void test_camera_damaged_frames(void **state)
     const char *args[] = {"--size", "96", "-o", out, NULL};
     unsigned i;
     (void)state;
+    SKIP_IF_TOO_SLOW("test_camera_damaged_frames");
     for (i = 0; i < 2; i++) {
         cam_run cr = {0};
         cam_result res;
@@ -720,6 +739,7 @@ static void test_camera_frozen(void **state)
     const char *args[] = {"--size", "96", "-q", "-o", out, NULL};
     clip_frames c;
     (void)state;
+    SKIP_IF_TOO_SLOW("test_camera_frozen");
     snprintf(out, sizeof out, "%s/frozen.mp4", tmp);
     remove(out);
     cr.stop = "stall";

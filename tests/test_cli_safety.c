@@ -871,8 +871,8 @@ static void test_memory_limits_one_line(void **state)
     char out[600];
     int lo = 64, hi = 2048, mb;
     (void)state;
-#if defined(__SANITIZE_ADDRESS__)
-    skip(); /* ASan reserves terabytes of address space up front */
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+    skip(); /* ASan and TSan reserve terabytes of address space up front */
 #endif
     ft_test_tmp_path(out, sizeof out, "limited.mp4");
     assert_int_equal(limited_run(lo, out), 0);
@@ -905,8 +905,8 @@ static void test_memory_limits_strokes(void **state)
     const char *a[] = {"demo", "-o", out, "--duration", "3.6", "-q", NULL};
     int kb, st, ok = 0, failed = 0;
     (void)state;
-#if defined(__SANITIZE_ADDRESS__)
-    skip(); /* ASan reserves terabytes of address space up front */
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+    skip(); /* ASan and TSan reserve terabytes of address space up front */
 #endif
     ft_test_tmp_path(out, sizeof out, "strokes.gif");
     for (kb = 56000; kb <= 72000; kb += 500) {
@@ -941,8 +941,8 @@ static void test_size_memory_check(void **state)
     FILE *f;
     int st, i;
     (void)state;
-#if defined(__SANITIZE_ADDRESS__)
-    skip(); /* ASan reserves terabytes of address space up front */
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+    skip(); /* ASan and TSan reserve terabytes of address space up front */
 #endif
     ft_test_tmp_path(big, sizeof big, "big81.png");
     ft_test_tmp_path(pts, sizeof pts, "big81.pts");

@@ -570,6 +570,14 @@ static void test_stdout_scratch_failure_named(void **state)
     static const ft_anim_format fmts[] = {FT_ANIM_MP4, FT_ANIM_WEBM};
     size_t k;
     (void)state;
+#if defined(__SANITIZE_THREAD__)
+    /* The forked child starts the encoder's threads while the parent's
+     * worker pool is running: TSan supports no thread creation in the child
+     * of a multi-threaded process ("dup thread with used id"). */
+    printf("SKIP (test_stdout_scratch_failure_named): ThreadSanitizer cannot "
+           "run threads in a forked child\n");
+    skip();
+#endif
     for (k = 0; k < sizeof fmts / sizeof fmts[0]; k++) {
         pid_t pid;
         int status;
