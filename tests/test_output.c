@@ -648,6 +648,69 @@ static void test_stop_with_writers(void **state)
     unlink(file);
 }
 
+/* Outputs opened from several threads at once (batch workers, the
+ * server's connection threads): every temporary gets its own name and
+ * every output lands whole. The temporaries' names come from one shared
+ * state, which a ThreadSanitizer build sees raced on when it is not
+ * atomic. */
+#define FT__PAR_WRITERS 4
+#define FT__PAR_FILES 25
+
+static void *parallel_writer(void *arg)
+{
+    long k = (long)(intptr_t)arg, bad = 0;
+    int i;
+    for (i = 0; i < FT__PAR_FILES; i++) {
+        char p[512], name[64];
+        ft_output *o = NULL;
+        snprintf(name, sizeof name, "par_%ld_%d.bin", k, i);
+        ft_test_tmp_path(p, sizeof p, name);
+        if (ft_output_open(p, FT_OUTPUT_FILE, &o) != FT_OK) {
+            bad++;
+            continue;
+        }
+        if (ft_output_write(o, name, strlen(name)) != FT_OK) {
+            ft_output_abort(o);
+            bad++;
+            continue;
+        }
+        if (ft_output_commit(o) != FT_OK)
+            bad++;
+    }
+    return (void *)(intptr_t)bad;
+}
+
+static void test_parallel_opens(void **state)
+{
+    pthread_t t[FT__PAR_WRITERS];
+    long k;
+    int i;
+    (void)state;
+    for (k = 0; k < FT__PAR_WRITERS; k++)
+        assert_int_equal(pthread_create(&t[k], NULL, parallel_writer, (void *)(intptr_t)k), 0);
+    for (k = 0; k < FT__PAR_WRITERS; k++) {
+        void *bad;
+        pthread_join(t[k], &bad);
+        assert_int_equal((intptr_t)bad, 0);
+    }
+    for (k = 0; k < FT__PAR_WRITERS; k++)
+        for (i = 0; i < FT__PAR_FILES; i++) {
+            char p[512], name[64], got[64] = "";
+            FILE *f;
+            size_t n;
+            snprintf(name, sizeof name, "par_%ld_%d.bin", k, i);
+            ft_test_tmp_path(p, sizeof p, name);
+            f = fopen(p, "rb");
+            assert_non_null(f);
+            n = fread(got, 1, sizeof got - 1, f);
+            fclose(f);
+            got[n] = 0;
+            assert_string_equal(got, name);
+            unlink(p);
+        }
+    assert_int_equal(ft_test_temps_left(), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -668,6 +731,7 @@ int main(void)
         cmocka_unit_test(test_folder_commit_frames_removed),
         cmocka_unit_test(test_folder_six_digit_frames),
         cmocka_unit_test(test_stop_with_writers),
+        cmocka_unit_test(test_parallel_opens),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

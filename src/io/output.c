@@ -271,19 +271,23 @@ static char *ft__dirname(const char *path)
     return d;
 }
 
-static unsigned long ft__rand_state;
+/* The temporaries' name suffixes: a counter shared by every thread (batch
+ * workers and server threads open outputs at once), stepped atomically so
+ * that two calls never start from the same state, mixed with the clock. */
+static atomic_ulong ft__rand_state;
 
 static unsigned long ft__next_rand(void)
 {
     struct timespec ts;
     unsigned long x;
     clock_gettime(CLOCK_MONOTONIC, &ts);
-    x = ft__rand_state ^ (unsigned long)ts.tv_nsec ^
-        ((unsigned long)ts.tv_sec << 20) ^ (unsigned long)(uintptr_t)&ts;
+    x = atomic_fetch_add_explicit(&ft__rand_state, 0x9E3779B97F4A7C15ul,
+                                  memory_order_relaxed);
+    x ^= (unsigned long)ts.tv_nsec ^ ((unsigned long)ts.tv_sec << 20) ^
+         (unsigned long)(uintptr_t)&ts;
     x ^= x << 13;
     x ^= x >> 7;
     x ^= x << 17;
-    ft__rand_state = x + 0x9E3779B97F4A7C15ul;
     return x;
 }
 
