@@ -893,27 +893,34 @@ static void test_export_write_failure(void **state)
     assert_int_equal(ft_test_server_stop(&s), 0);
 }
 
+/* Start a server (opts) whose private folder is made in tmp (made here):
+ * TMPDIR names tmp for the server only, the test's own is put back. */
+static void ft__start_in(ft_test_server *s, const char *const *opts, const char *tmp)
+{
+    const char *old = getenv("TMPDIR");
+    char *keep = old ? strdup(old) : NULL;
+    mkdir(tmp, 0755);
+    setenv("TMPDIR", tmp, 1);
+    assert_int_equal(ft_test_server_start(s, opts), 0);
+    if (keep)
+        setenv("TMPDIR", keep, 1);
+    else
+        unsetenv("TMPDIR");
+    free(keep);
+}
+
 /* The server's private folder gone (removed from under it): the export
  * fails with 500 and the folder is not named. */
 static void test_export_folder_gone(void **state)
 {
     static const char *const opts[] = {NULL};
     char tmp[300], dir[600], moved[620], *id;
-    const char *old = getenv("TMPDIR");
-    char *keep = old ? strdup(old) : NULL;
     ft_test_server s;
     DIR *d;
     struct dirent *e;
     (void)state;
     snprintf(tmp, sizeof tmp, "%s/serve-tmp-%d", ft_test_tmpdir(), (int)getpid());
-    mkdir(tmp, 0755);
-    setenv("TMPDIR", tmp, 1);
-    assert_int_equal(ft_test_server_start(&s, opts), 0);
-    if (keep)
-        setenv("TMPDIR", keep, 1);
-    else
-        unsetenv("TMPDIR");
-    free(keep);
+    ft__start_in(&s, opts, tmp);
     dir[0] = '\0';
     d = opendir(tmp);
     assert_non_null(d);
@@ -944,18 +951,9 @@ static void test_stop_signals(void **state)
     unsigned k;
     (void)state;
     for (k = 0; k < sizeof sigs / sizeof sigs[0]; k++) {
-        const char *old = getenv("TMPDIR");
-        char *keep = old ? strdup(old) : NULL;
         ft_test_server s;
         snprintf(tmp, sizeof tmp, "%s/serve-sig-%d-%u", ft_test_tmpdir(), (int)getpid(), k);
-        mkdir(tmp, 0755);
-        setenv("TMPDIR", tmp, 1);
-        assert_int_equal(ft_test_server_start(&s, opts), 0);
-        if (keep)
-            setenv("TMPDIR", keep, 1);
-        else
-            unsetenv("TMPDIR");
-        free(keep);
+        ft__start_in(&s, opts, tmp);
         if (ft_test_server_stop_by(&s, sigs[k]) != want[k])
             fail_msg("signal %d: not the exit status %d", sigs[k], want[k]);
         if (rmdir(tmp) != 0)   /* the server removed its folder */
