@@ -961,12 +961,13 @@ static int cmd_trace(int argc, char **argv)
                     }
                 printf("%3d %d true %.3f %.3f %+.3f  rig %.3f %.3f %+.3f  lm eye %.3f %.3f "
                        "mouth %.3f brow %.3f corners %.3f  px eye %.3f mouth %.3f brow %.3f"
-                       "  per eye px %.3f %.3f lids %.3f %.3f brow %.3f %.3f\n",
+                       "  per eye px %.3f %.3f lids %.3f %.3f brow %.3f %.3f rig %.3f %.3f\n",
                        i, res.found, v[3][i], v[4][i], v[5][i], v[0][i], v[1][i], v[2][i],
                        res.m.eye_upper[0] + res.m.eye_lower[0],
                        res.m.eye_upper[1] + res.m.eye_lower[1], res.m.mouth_open,
                        0.5 * (res.m.brow[0] + res.m.brow[1]), mid, eo, mo, bo, pe[0], pe[1],
-                       lid[0], lid[1], pb[0], pb[1]);
+                       lid[0], lid[1], pb[0], pb[1], res.params.eye_open[0],
+                       res.params.eye_open[1]);
             }
         } else {
             printf("%3d %d tex %.3f %.3f eye %.3f %.3f mouth %.3f dark %.3f brow %.3f | eye_open "

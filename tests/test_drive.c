@@ -650,6 +650,57 @@ static void test_driver_eye_slow_shut(void **state)
     assert_true(lo[1] < 0.1f);
 }
 
+/* The eyes close together (driver.c, ft__eye_couple_apply): a performer
+ * who has not blinked holds the eyes shut for 0.9 s, one eye's closing
+ * read at half the other's (frames of the sample portrait with the
+ * image-left eye shut and the other at 0.5, as a driver whose reading of
+ * one eye is compressed: bench/drive/held_closure.sh). The portrait's
+ * shallower eye follows the shut one (it stayed at the performer's half
+ * before: 0.65, the shut eye 0.11). After it, a wink of the image-left eye
+ * alone leaves the other open: the coupling is learned from the closings
+ * both eyes make, and a wink's other eye does not close. */
+static void test_driver_eye_held_couple(void **state)
+{
+    portrait q;
+    ft_driver *d;
+    ft_drive_result r;
+    float held[2] = {0.0f, 0.0f}, wink[2] = {9.0f, 9.0f};
+    int i, nh = 0;
+    (void)state;
+    portrait_open(&q);
+    d = portrait_driver(&q, 0.0f);
+    for (i = 0; i < 70; i++) {
+        ft_rig_params p;
+        int k;
+        ft_rig_params_neutral(&p);
+        if (i >= 8 && i < 31) {            /* held: 23 frames, 0.92 s */
+            p.eye_open[0] = p.lower_lid[0] = 0.0f;
+            p.eye_open[1] = p.lower_lid[1] = 0.5f;
+        }
+        if (i >= 50 && i < 54)             /* a wink of the image-left eye */
+            p.eye_open[0] = p.lower_lid[0] = 0.0f;
+        assert_int_equal(ft_animator_render(q.an, q.small, &p, NULL, q.frame), FT_OK);
+        assert_int_equal(ft_driver_feed(d, q.frame, i * 0.04, &r), FT_OK);
+        assert_true(r.found);
+        if (i >= 16 && i < 31) {           /* the held closure's second half */
+            for (k = 0; k < 2; k++)
+                held[k] += r.params.eye_open[k];
+            nh++;
+        }
+        if (i >= 50 && i < 56)
+            for (k = 0; k < 2; k++)
+                wink[k] = fminf(wink[k], r.params.eye_open[k]);
+    }
+    ft_driver_destroy(d);
+    portrait_close(&q);
+    printf("held shut / at 0.5: portrait %.3f %.3f; wink: %.3f %.3f\n", held[0] / nh,
+           held[1] / nh, wink[0], wink[1]);
+    assert_true(held[0] / nh < 0.2f);
+    assert_true(held[1] / nh < 0.25f);   /* follows the shut eye (0.65 before) */
+    assert_true(wink[0] < 0.3f);
+    assert_true(wink[1] > 0.85f);        /* a wink stays a wink */
+}
+
 /* The lids' opening (eye_lids.c): in a patch with an upper lid band (a
  * dark lash line over lighter skin) and a lower one, the upper band moved
  * down by u rows and the lower up by l rows read 1 - (u + l) / (the lids'
@@ -1574,6 +1625,7 @@ int main(void)
         cmocka_unit_test(test_driver_eye_follow),
         cmocka_unit_test(test_driver_eye_squint),
         cmocka_unit_test(test_driver_eye_slow_shut),
+        cmocka_unit_test(test_driver_eye_held_couple),
         cmocka_unit_test(test_driver_eye_shallow),
         cmocka_unit_test(test_driver_eye_shallow_blink),
         cmocka_unit_test(test_eye_lids),

@@ -103,6 +103,10 @@ struct ft_driver {
     /* per eye, over the calibrated frames: the appearance's closing, the
      * lids' and the instrument (ft__eye_mix) */
     ft__mix eye_mix[2];
+    /* per eye, over the calibrated frames where both eyes close: sums of
+     * the other eye's mapped closing times this eye's, and of this eye's
+     * squared (ft__eye_couple) */
+    double eye_cxy[2], eye_cxx[2];
 };
 
 void ft_driver_opts_init(ft_driver_opts *o)
@@ -301,18 +305,64 @@ static void ft__calib_add(ft_driver *d, const ft_face_measure *m)
         d->calibrated = 1;
 }
 
-/* eye_gain: per eye the closing gain of the openness reading (NULL:
- * FT__EYE_GAIN); eye_follow (may be NULL): per eye 1 where that eye takes
- * the other eye's opening (ft__eye_follow); brow_w (may be NULL: 1): per
- * brow the weight of the brow points' reading against the texture's
- * (ft__brow_weight); eye_mix (may be NULL): per eye the opening read
- * by ft__eye_mix (the mix, or the appearance's alone), used where finite
- * instead of the appearance's; eye_a (may be NULL): the eye readings used
- * (NAN where none); brow_rd (may be NULL): per brow the points' and then
+/* The eyes' side of the mapping, per eye (ft__map_ch): in, the closing
+ * gain of the reading (ft__eye_gain), whether the eye takes the other eye's
+ * opening (ft__eye_follow), the opening read by ft__eye_mix (the mix, or
+ * the appearance's alone; used where finite instead of the appearance's)
+ * and the coupling factor (ft__eye_couple); out, the reading used (NAN
+ * where none) and the eye's own mapped closing, before the coupling and the
+ * following. */
+typedef struct ft__eye_map {
+    float gain[2];
+    int follow[2];
+    float mix[2];
+    float couple[2];
+    float a[2];
+    float closing[2];
+} ft__eye_map;
+
+/* eyes closing by less than this are not coupled; nor does a frame teach
+ * the coupling unless both close by more (ft__eye_couple) */
+#define FT__COUPLE_MIN 0.1f
+
+static float ft__smoothstep(float x)
+{
+    x = ft__clampf(x, 0.0f, 1.0f);
+    return x * x * (3.0f - 2.0f * x);
+}
+
+/* The eyes of a face close together: where both eyes close, an eye whose
+ * mapped closing c is the shallower is taken to min(c_o, f' c), c_o the
+ * other eye's, f its coupling factor (ft__eye_couple, at least 1) and f'
+ * that factor from c = 2 FT__COUPLE_MIN on, easing to 1 at FT__COUPLE_MIN
+ * and below (the other eye of a wink moves a little with it: 0.05-0.09 of
+ * a closing on the sample portrait, test_driver_eye_follow). A
+ * closure held shut before any blink (bench/drive/held_closure.sh) shut
+ * one of the portrait's eyes and left the other at 0.2-0.7 on 9 of 20
+ * held-out training drivers: that eye's reading (appearance and lids) sees
+ * the closing compressed, and without a blink nothing sets its gain to a
+ * shut eye (doc/bench-drive.md, twenty-third session). A wink keeps the
+ * other eye's own closing (its own c is about 0: f c stays small). */
+static void ft__eye_couple_apply(const float *couple, float *rr)
+{
+    float c[2] = {1.0f - rr[0], 1.0f - rr[1]};
+    int k;
+    for (k = 0; k < 2; k++) {
+        float co = c[1 - k], f;
+        if (!(c[k] > FT__COUPLE_MIN && co > c[k]))
+            continue;
+        f = 1.0f + (couple[k] - 1.0f) * ft__smoothstep((c[k] - FT__COUPLE_MIN) / FT__COUPLE_MIN);
+        rr[k] = 1.0f - fminf(co, f * c[k]);
+    }
+}
+
+/* e (may be NULL: the appearance's reading with FT__EYE_GAIN, no
+ * following, no coupling): the eyes (ft__eye_map); brow_w (may be NULL: 1):
+ * per brow the weight of the brow points' reading against the texture's
+ * (ft__brow_weight); brow_rd (may be NULL): per brow the points' and then
  * the texture's raise as mapped (NAN where the texture has none). */
 static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
-                       float gain, int blink, const float *eye_gain, const int *eye_follow,
-                       const float *brow_w, const float *eye_mix, float *eye_a,
+                       float gain, int blink, ft__eye_map *e, const float *brow_w,
                        float *brow_rd, float *c)
 {
     float rr[2];
@@ -326,18 +376,22 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
          * between the performer's open eye and its lid-covered template
          * (ft_face_eye_openness). It follows the lids where the shape's
          * lid points barely move. */
-        float a = eye_mix && isfinite(eye_mix[k]) ? eye_mix[k] : ft_face_eye_openness(m, rest, k);
-        if (eye_a)
-            eye_a[k] = a;
+        float a = e && isfinite(e->mix[k]) ? e->mix[k] : ft_face_eye_openness(m, rest, k);
+        if (e)
+            e->a[k] = a;
         if (isfinite(a))
-            r = 1.0f + (a < 1.0f && eye_gain ? eye_gain[k] : FT__EYE_GAIN) * (a - 1.0f);
+            r = 1.0f + (a < 1.0f && e ? e->gain[k] : FT__EYE_GAIN) * (a - 1.0f);
         rr[k] = 1.0f + gain * (r - 1.0f);
+        if (e)
+            e->closing[k] = 1.0f - rr[k];
     }
-    if (eye_follow && (eye_follow[0] || eye_follow[1])) {
+    if (e)
+        ft__eye_couple_apply(e->couple, rr);
+    if (e && (e->follow[0] || e->follow[1])) {
         float o0 = rr[0], o1 = rr[1];
-        if (eye_follow[0])
+        if (e->follow[0])
             rr[0] = o1;
-        if (eye_follow[1])
+        if (e->follow[1])
             rr[1] = o0;
     }
     for (k = 0; k < 2; k++) {
@@ -386,11 +440,6 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
     c[FT__C_ROLL] = gain * (m->roll - rest->roll);
 }
 
-static float ft__smoothstep(float x)
-{
-    x = ft__clampf(x, 0.0f, 1.0f);
-    return x * x * (3.0f - 2.0f * x);
-}
 
 static void ft__ch_to_params(const float *c, ft_rig_params *p, float *roll)
 {
@@ -425,7 +474,7 @@ void ft_driver_map(const ft_face_measure *m, const ft_face_measure *rest,
     float c[FT__NCH];
     if (!m || !rest || !out)
         return;
-    ft__map_ch(m, rest, gain, blink, NULL, NULL, NULL, NULL, NULL, NULL, c);
+    ft__map_ch(m, rest, gain, blink, NULL, NULL, NULL, c);
     ft__ch_to_params(c, out, roll);
 }
 
@@ -616,6 +665,36 @@ static void ft__brow_calib(ft_driver *d, const float *br)
         ft__agree_add(&d->brow_agree[k], br[k], br[2 + k]);
 }
 
+/* The coupling factor of eye k (ft__eye_couple_apply): the least-squares
+ * slope of the other eye's mapped closing on this eye's, over the
+ * calibrated frames where both close by at least FT__COUPLE_MIN, with 1 as
+ * a prior of weight FT__COUPLE_T (squared closing: the slope is about the
+ * data's after a few frames of a closure), within 1..FT__COUPLE_MAX. Learned
+ * from the closings the two eyes make together, so a performer whose eyes
+ * read alike keeps 1 (an eye closed further than the other on purpose
+ * stays so), and a wink, which the other eye does not share, teaches
+ * nothing. On the held-out drivers whose held closure shut one eye only,
+ * the other eye's closing was 0.3-0.8 of it (slopes 1.3-3.1). */
+#define FT__COUPLE_T 0.1
+#define FT__COUPLE_MAX 4.0f
+static float ft__eye_couple(const ft_driver *d, int k)
+{
+    double f = (d->eye_cxy[k] + FT__COUPLE_T) / (d->eye_cxx[k] + FT__COUPLE_T);
+    return ft__clampf((float)f, 1.0f, FT__COUPLE_MAX);
+}
+
+/* closing: per eye its own mapped closing (ft__eye_map) */
+static void ft__couple_calib(ft_driver *d, const float *closing)
+{
+    int k;
+    if (!(closing[0] >= FT__COUPLE_MIN && closing[1] >= FT__COUPLE_MIN))
+        return;
+    for (k = 0; k < 2; k++) {
+        d->eye_cxy[k] += (double)closing[1 - k] * closing[k];
+        d->eye_cxx[k] += (double)closing[k] * closing[k];
+    }
+}
+
 /* The eye's two closing readings, mixed by their noise. The appearance's
  * closing p = 1 - ft_face_eye_openness and the lids' l = 1 -
  * ft__eye_lids_open read the same closing at scales and with noise of
@@ -664,8 +743,9 @@ static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, doubl
 {
     ft_landmarks lm;
     ft_status st;
-    float c[FT__NCH], dt, eg[2], ea[2], bw[2], br[4], em[2], el[2];
-    int found = 0, i, ef[2];
+    float c[FT__NCH], dt, bw[2], br[4], el[2];
+    ft__eye_map e;
+    int found = 0, i;
     if (!d || !frame || !out || !isfinite(t))
         return FT_ERR_INVALID_ARG;
     if (d->started && !(t > d->t_prev))
@@ -698,15 +778,17 @@ static ft_status ft__driver_feed_impl(ft_driver *d, const ft_image *frame, doubl
         if (!d->calibrated)
             ft__calib_add(d, &out->m);
         for (i = 0; i < 2; i++) {
-            eg[i] = ft__eye_gain(d, i);
-            ef[i] = d->eye_ncl[i] == 0 && d->eye_ncl[1 - i] >= FT__EYE_FOLLOW;
+            e.gain[i] = ft__eye_gain(d, i);
+            e.follow[i] = d->eye_ncl[i] == 0 && d->eye_ncl[1 - i] >= FT__EYE_FOLLOW;
+            e.couple[i] = ft__eye_couple(d, i);
         }
         for (i = 0; i < 2; i++)
             bw[i] = ft__brow_weight(d, i);
-        ft__eye_mix(d, &out->m, em, el);
-        ft__map_ch(&out->m, &d->rest, d->o.gain, d->o.blink, eg, ef, bw, em, ea, br, c);
+        ft__eye_mix(d, &out->m, e.mix, el);
+        ft__map_ch(&out->m, &d->rest, d->o.gain, d->o.blink, &e, bw, br, c);
         if (d->calibrated) {
-            ft__eye_calib(d, ea, el, t);
+            ft__eye_calib(d, e.a, el, t);
+            ft__couple_calib(d, e.closing);
             ft__brow_calib(d, br);
         }
         if (d->lost_since >= 0.0) {
