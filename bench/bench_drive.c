@@ -17,10 +17,12 @@
  *       (the driver's frames decoded beforehand, their middle 4:3 scaled to
  *       320 x 240; no encoding), and of one
  *       plain shape fit per frame as the same run's reference.
- *   bench_drive frames CLIP SHEET.png [INDEX...]
+ *   bench_drive frames CLIP SHEET.png [--min-face F] [INDEX...]
  *       Per frame the re-detected eye line's angle (head roll), eye and
  *       mouth openings; the frames INDEX... side by side with their
- *       landmarks in SHEET.png.
+ *       landmarks in SHEET.png. --min-face: detections narrower than F of
+ *       the frame's width are false ones (default 0.2, the pairs' portrait
+ *       rule; 0 for a clip whose face is smaller, e.g. the sample's).
  *   bench_drive audio SPEECH.wav OUT.mp4|webm
  *       Pearson r of the output's re-detected mouth opening against the
  *       speech envelope (RMS per frame window), and the start / end of the
@@ -104,6 +106,9 @@ static ft_landmarks g_photo_lm;
  * half the track's size; "never": the track goes on from its own previous
  * shape, a detection only when there is no track. */
 static int g_redetect_never;
+/* detections narrower than this share of the frame's width are false ones
+ * (fit_frame) */
+static float g_min_face = 0.2f;
 /* Where each frame's track starts (--track-from): "prev" (default) the
  * previous frame's shape; "start" the start shape (--start) on every frame
  * (the head does not move in these clips unless the timeline rolls it);
@@ -206,8 +211,8 @@ static int fit_frame(const ft_image *f, ft_landmarks *lm)
         n = 0;
     /* The clips are portraits (the face spans a third of the frame or
      * more): a detection under a fifth of the frame's width is a false one
-     * in the background (seen on val 0050's toon). */
-    if (n > 0 && faces[0].box.w < 0.2f * (float)f->width)
+     * in the background (seen on val 0050's toon); frames --min-face. */
+    if (n > 0 && faces[0].box.w < g_min_face * (float)f->width)
         n = 0;
     if (tracked) {
         /* The track's confidence fell: a detection restarts it unless
@@ -1209,8 +1214,13 @@ static int cmd_frames(int argc, char **argv)
     ft_image *keep[16] = {0};
     if (argc < 4 || load_models())
         return 2;
-    for (k = 4; k < argc && nw < 16; k++)
+    for (k = 4; k < argc && nw < 16; k++) {
+        if (!strcmp(argv[k], "--min-face") && k + 1 < argc) {
+            g_min_face = strtof(argv[++k], NULL);
+            continue;
+        }
         want[nw++] = atoi(argv[k]);
+    }
     if (ft_video_open(argv[2], FT_VIDEO_FILE, 25.0, &r) != FT_OK) {
         fprintf(stderr, "%s: %s\n", argv[2], ft_last_error());
         return 1;
@@ -1283,7 +1293,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: bench_drive corr REF DRIVEN [--sheet OUT.png] | speed PHOTO "
                         "DRIVER [--size N] [--style S] [--reps N] | audio SPEECH.wav OUT | trace "
                         "DRIVER [TIMELINE.json] | follow CLIP TIMELINE.json [--method M] | frames CLIP "
-                        "SHEET.png [INDEX...]\n");
+                        "SHEET.png [--min-face F] [INDEX...]\n");
     ft_detector_destroy(g_det);
     ft_shape_model_destroy(g_model);
     return rc;
