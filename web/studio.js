@@ -16,7 +16,9 @@
   // detBox, zoomView: the detector's box and the zoomed view around it, set
   // once per upload (the server's box follows the edited points, the view
   // must not: a dragged point would jump away from the pointer).
-  const state = { face: null, detBox: null, zoomView: null, sel: 30, playing: false, t0: 0,
+  // sel: the selected landmark's index, -1 for none (each new face starts
+  // with none: an index of the previous face means nothing on it).
+  const state = { face: null, detBox: null, zoomView: null, sel: -1, playing: false, t0: 0,
                   previewUrl: null, photoUrl: null, frames: 0, lastMs: 0 };
   // The preview's frame loop: one request at a time (busy), another wanted
   // (dirty), the pending animation frame (raf), the last request's number
@@ -183,6 +185,7 @@
     putTimer = null;
     put.dirty = false;   // edits of the previous face are not to be sent
     state.face = face;
+    state.sel = -1;
     face.saved = face.landmarks.map((p) => p.slice());
     state.detBox = face.box.slice();
     state.zoomView = zoomView(face);
@@ -297,6 +300,10 @@
   }
 
   function pointInfo() {
+    if (state.sel < 0) {
+      $('point-info').textContent = 'No landmark selected: drag a point, or press N / P to pick one.';
+      return;
+    }
     const p = state.face.landmarks[state.sel];
     $('point-info').textContent = `Selected landmark ${state.sel}: (${p[0].toFixed(1)}, ${p[1].toFixed(1)})`;
   }
@@ -429,11 +436,14 @@
     svg.addEventListener('pointercancel', end);
     svg.addEventListener('keydown', (ev) => {
       if (!state.face) return;
-      const step = ev.shiftKey ? 10 : 1, p = state.face.landmarks[state.sel].slice();
-      const f = state.face;
+      const f = state.face, none = state.sel < 0;
+      const step = ev.shiftKey ? 10 : 1, p = none ? null : f.landmarks[state.sel].slice();
+      // with none selected, N picks the first point and P the last; the
+      // arrows move nothing
+      if (none && ev.key.startsWith('Arrow')) return;
       switch (ev.key) {
         case 'n': case 'N': select(state.sel + 1); break;
-        case 'p': case 'P': select(state.sel - 1); break;
+        case 'p': case 'P': select(none ? -1 : state.sel - 1); break;
         case 'ArrowLeft': p[0] = Math.max(0, p[0] - step); movePoint(state.sel, p); putSoon(); break;
         case 'ArrowRight': p[0] = Math.min(f.width - 1, p[0] + step); movePoint(state.sel, p); putSoon(); break;
         case 'ArrowUp': p[1] = Math.max(0, p[1] - step); movePoint(state.sel, p); putSoon(); break;

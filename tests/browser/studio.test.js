@@ -7,10 +7,11 @@
 // the keys against a slow PUT (no edit lost), plays while a slider moves
 // (one frame request at a time, frames in order), uploads new photos while
 // playing (a faceless one: the face kept plays on; another face: it plays
-// on at once), exports a GIF and decodes it, then the failures: a faceless
-// photo (the previous session kept), a session gone on the server (back to
-// the empty page), the server stopped (upload, export, landmarks and play
-// each say so; no script error).
+// on at once; the landmark selected stays through the faceless one and
+// none is selected on the new face), exports a GIF and decodes it, then
+// the failures: a faceless photo (the previous session kept), a session
+// gone on the server (back to the empty page), the server stopped (upload,
+// export, landmarks and play each say so; no script error).
 // Usage: node studio.test.js FACETOON SAMPLE.png [SCREENSHOT.png]
 // Exit 0 pass, 1 fail, 77 skip (no playwright-core, chromium or sample).
 'use strict';
@@ -302,6 +303,11 @@ async function main() {
       label: document.getElementById('play').textContent,
       alert: document.getElementById('alert').hidden ? '' : document.getElementById('alert').textContent,
     }));
+    // The landmarks drawn as selected and the line that names the selection.
+    const selection = () => page.evaluate(() => ({
+      sel: [...document.querySelectorAll('#points circle.sel')].map((c) => Number(c.dataset.index)),
+      info: document.getElementById('point-info').textContent,
+    }));
     const id0 = (await playState()).id;
     await page.click('#play');
     check(await playsOn(await frames(), 3), 'play again, for the uploads');
@@ -315,6 +321,10 @@ async function main() {
           /No face found/.test(failed.alert) && /previous photo is still loaded/.test(failed.alert),
           'a photo without a face uploaded while playing: the face kept plays on, Pause pressed, ' +
           'the message up ("' + failed.alert.slice(0, 30) + '...")');
+    // ... and the landmark selected on it (8, dragged above) stays selected.
+    const selKept = await selection();
+    check(selKept.sel.length === 1 && selKept.sel[0] === 8 && /^Selected landmark 8:/.test(selKept.info),
+          `a photo without a face keeps the selection: landmark ${selKept.sel.join(', ')} ("${selKept.info}")`);
     // The mirrored sample: once found, its animation plays on at once.
     await page.setInputFiles('#file', { name: 'mirrored.png', mimeType: 'image/png', buffer: Buffer.from(mirrored, 'base64') });
     await page.waitForFunction((id) => window.ftStudio.face() && window.ftStudio.face().id !== id &&
@@ -358,12 +368,35 @@ async function main() {
     await idle();
     check(await page.getAttribute('#play', 'aria-pressed') === 'false' && await page.textContent('#play') === 'Play',
           'paused again: the new face\'s still, Play');
+    // The new face starts with no landmark selected (landmark 8 of the
+    // previous face used to stay selected, and the arrow keys moved the new
+    // face's point 8): none drawn as selected, the keys move nothing and
+    // send nothing until N picks one.
+    const selNew = await selection();
+    check(selNew.sel.length === 0 && /^No landmark selected/.test(selNew.info),
+          `the new face has no landmark selected ([${selNew.sel.join(', ')}], "${selNew.info}")`);
+    let puts = 0;
+    const countPuts = (r) => { if (r.url().endsWith('/landmarks') && r.method() === 'PUT') puts++; };
+    page.on('request', countPuts);
+    const pts0 = await page.evaluate(() => JSON.stringify(window.ftStudio.face().landmarks));
+    await page.focus('#points');
+    await page.keyboard.press('ArrowRight');
+    await page.keyboard.press('Shift+ArrowUp');
+    await page.waitForTimeout(400);   /* past the 150 ms before a key's PUT */
+    const pts1 = await page.evaluate(() => JSON.stringify(window.ftStudio.face().landmarks));
+    page.off('request', countPuts);
+    check(pts1 === pts0 && puts === 0 && !(await page.evaluate(() => window.ftStudio.saving())),
+          `with no landmark selected the arrow keys move no point (${puts} PUT sent)`);
 
     if (shot) {
       await idle();
       await page.screenshot({ path: shot, fullPage: true });
       console.log('screenshot: ' + shot);
     }
+    await page.keyboard.press('n');
+    const selN = await selection();
+    check(selN.sel.length === 1 && selN.sel[0] === 0 && /^Selected landmark 0:/.test(selN.info),
+          `N then selects landmark 0 ("${selN.info}")`);
 
     // A length out of range is refused by the page, by the Export button.
     let exports = 0;
@@ -457,6 +490,7 @@ async function main() {
                                      !document.getElementById('export').disabled, null, { timeout: 10000 });
     check(true, 'export with the server down: "Export failed: the server cannot be reached" by the button');
     await page.focus('#points');
+    await page.keyboard.press('n');   /* the face uploaded again has none selected */
     await page.keyboard.press('ArrowLeft');
     await page.waitForFunction(() => /landmarks were not saved/.test(document.getElementById('alert').textContent),
                                null, { timeout: 10000 });
