@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "progress.h"
 
 /* Per-thread message capture (batch workers); inactive when buf is NULL. */
 static _Thread_local struct {
@@ -78,6 +79,9 @@ static void ft__emit(const char *what, const char *tail, const char *fmt,
         char lib[256];
         FILE *err = ft_cli_stderr();
         const char *w = named ? "" : what ? what : "error", *sep = named ? "" : ": ";
+        /* not on the line of a progress bar (drive's "interrupted" at
+         * Ctrl-C, a full disk mid-animation) */
+        ft_progress_end_line();
         /* a line a library printed itself on the way to this failure
          * names its cause: keep it, on the same line */
         if (strcmp(tail, "\n") == 0 && ft_cli_library_message(lib, sizeof lib))

@@ -2,6 +2,7 @@
  * See progress.h. */
 #define _GNU_SOURCE
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/ioctl.h>
@@ -18,8 +19,71 @@ struct ft_progress {
     int total, done;
     double t0, last;     /* ms */
     int shown;           /* something was printed */
-    int bar_len;         /* characters of the bar line on screen */
+    int bar_len;         /* characters of the bar line on screen (under
+                          * ft__line_mu: ft_progress_end_line zeroes it) */
 };
+
+/* The terminal line a bar is drawn on, without its newline until the bar
+ * is cleared or replaced by its closing line. One for all bars (there is
+ * one terminal). ft__line_mu is held for every write of a bar and orders
+ * them with ft_progress_end_line*; ft__line_owner is the bar whose line is
+ * open (under the lock), ft__line_fd its descriptor, -1 when no line is
+ * open: set before the bar is written and cleared after its line is
+ * closed, so that the fallback signal handler, which takes no lock, ends
+ * a line that is being written too. */
+static pthread_mutex_t ft__line_mu = PTHREAD_MUTEX_INITIALIZER;
+static ft_progress *ft__line_owner;
+static atomic_int ft__line_fd = -1;
+_Static_assert(ATOMIC_INT_LOCK_FREE == 2,
+               "ft__line_fd is read in a signal handler: it must be lock-free");
+
+/* p's line is closed (cleared, or ended by a newline). ft__line_mu held. */
+static void ft__line_closed(ft_progress *p)
+{
+    p->bar_len = 0;
+    if (ft__line_owner == p) {
+        ft__line_owner = NULL;
+        atomic_store(&ft__line_fd, -1);
+    }
+}
+
+void ft_progress_end_line(void)
+{
+    pthread_mutex_lock(&ft__line_mu);
+    if (ft__line_owner) {
+        FILE *out = ft__line_owner->o.out;
+        fputc('\n', out);
+        fflush(out);
+        ft__line_closed(ft__line_owner);
+    }
+    pthread_mutex_unlock(&ft__line_mu);
+}
+
+void ft_progress_end_line_in_handler(void)
+{
+    int fd = atomic_exchange(&ft__line_fd, -1);
+    if (fd >= 0) {
+        ssize_t w = write(fd, "\n", 1);
+        (void)w;
+    }
+}
+
+void ft_progress_end_line_at_signal(void)
+{
+    struct timespec until;
+    /* a bar stuck in its write (a terminal stopped with Ctrl-S) holds the
+     * lock: the process dies without the newline rather than waiting */
+    clock_gettime(CLOCK_REALTIME, &until);
+    until.tv_nsec += 500 * 1000 * 1000;
+    if (until.tv_nsec >= 1000 * 1000 * 1000) {
+        until.tv_sec++;
+        until.tv_nsec -= 1000 * 1000 * 1000;
+    }
+    if (pthread_mutex_timedlock(&ft__line_mu, &until) != 0)
+        return;
+    ft_progress_end_line_in_handler(); /* the bar's bytes are flushed */
+    /* ft__line_mu is never unlocked: no bar is drawn again */
+}
 
 static double ft_prog_now(void)
 {
@@ -131,9 +195,14 @@ static void ft_prog_draw(ft_progress *p, double now)
             line[n] = 0;
         }
         /* \r then the line, padded over a longer previous one */
+        pthread_mutex_lock(&ft__line_mu);
+        atomic_store(&ft__line_fd, fileno(p->o.out));
+        ft__line_owner = p;
         fprintf(p->o.out, "\r%s%*s", line,
                 p->bar_len > n ? p->bar_len - n : 0, "");
+        fflush(p->o.out);
         p->bar_len = n;
+        pthread_mutex_unlock(&ft__line_mu);
     } else {
         fprintf(p->o.out, "facetoon: %s: %d/%d (%d%%)%s\n", p->label, p->done,
                 p->total, pct, eta);
@@ -181,15 +250,18 @@ void ft_progress_message(ft_progress *p, FILE *fallback, const char *line)
         }
         return;
     }
+    int redraw;
     pthread_mutex_lock(&p->lock);
-    if (p->o.tty && p->bar_len > 0)
+    pthread_mutex_lock(&ft__line_mu);
+    redraw = p->o.tty && p->bar_len > 0;
+    if (redraw)
         fprintf(p->o.out, "\r%*s\r", p->bar_len, "");
     fprintf(p->o.out, "%s\n", line);
-    if (p->o.tty && p->bar_len > 0) {
-        p->bar_len = 0;
-        ft_prog_draw(p, ft_prog_now());
-    }
     fflush(p->o.out);
+    ft__line_closed(p);
+    pthread_mutex_unlock(&ft__line_mu);
+    if (redraw)
+        ft_prog_draw(p, ft_prog_now());
     pthread_mutex_unlock(&p->lock);
 }
 
@@ -199,6 +271,7 @@ void ft_progress_end(ft_progress *p, int ok)
     if (!p)
         return;
     pthread_mutex_lock(&p->lock);
+    pthread_mutex_lock(&ft__line_mu);
     if (p->shown) {
         double el = ft_prog_now() - p->t0;
         if (el < 10000)
@@ -211,6 +284,8 @@ void ft_progress_end(ft_progress *p, int ok)
                 ok ? "done" : "stopped at", p->done, p->total, t);
         fflush(p->o.out);
     }
+    ft__line_closed(p); /* and p is no longer the line's owner */
+    pthread_mutex_unlock(&ft__line_mu);
     pthread_mutex_unlock(&p->lock);
     pthread_mutex_destroy(&p->lock);
     free(p);

@@ -44,4 +44,21 @@ void ft_progress_message(ft_progress *p, FILE *fallback, const char *line);
 /* Finish: ok = 0 says the work failed. Frees p. */
 void ft_progress_end(ft_progress *p, int ok);
 
+/* A bar drawn on a terminal stays on its line, without a newline, until it
+ * is redrawn, cleared or ended. When such a line is open (and only then),
+ * these end it with "\n", so that what is printed next (a message, the
+ * shell's prompt after a death by signal) starts a line of its own.
+ * ft_progress_end_line: before a message of the tool's (ft_cli_fail); the
+ * bar, if its work goes on, is drawn again on the next line.
+ * ft_progress_end_line_at_signal: on the signal thread, just before the
+ * process dies of a signal; no bar is drawn after it (it keeps the lock
+ * the bars are written under).
+ * ft_progress_end_line_in_handler: the same in a signal handler (the
+ * fallback when the signal thread could not start): async-signal-safe, no
+ * lock (one atomic exchange and write(2)); a bar being drawn on another
+ * thread meanwhile may leave part of itself after the newline. */
+void ft_progress_end_line(void);
+void ft_progress_end_line_at_signal(void);
+void ft_progress_end_line_in_handler(void);
+
 #endif

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "facetoon/output.h"
+#include "progress.h"
 #include "safety.h"
 
 /* The termination signals the tool cleans up after. SIGXCPU: a CPU time
@@ -103,8 +104,9 @@ static void ft__die_of(int sig)
 
 /* The fallback when the signal thread cannot start: a handler, on
  * whichever thread the signal lands. Only async-signal-safe calls: unlink
- * and rmdir, signal, raise; the hooks are async-signal-safe too. A file
- * another thread makes while it runs can stay. */
+ * and rmdir, write (a progress bar's newline), signal, raise; the hooks
+ * are async-signal-safe too. A file another thread makes while it runs
+ * can stay. */
 static void ft__on_signal(int sig)
 {
     int k = ft__sig_index(sig);
@@ -116,6 +118,7 @@ static void ft__on_signal(int sig)
     ft_output_remove_temps();
     if (ft__made_dir_set)
         rmdir(ft__made_dir); /* only when empty */
+    ft_progress_end_line_in_handler();
     signal(sig, SIG_DFL);
     raise(sig);
 }
@@ -125,8 +128,10 @@ static void ft__on_signal(int sig)
  * and lets no other be made (the writers wait from then on), so the sweep
  * leaves nothing, whatever the other threads are writing; the made folder
  * goes when it is empty then (nothing can be renamed into it any more).
- * The process then dies of the signal with ft__sig_mu held: a thread
- * that exits meanwhile waits for that (ft__exit_waits). */
+ * A progress bar on the terminal gets its newline (the shell's prompt
+ * would follow on its line), and no bar is drawn after it. The process
+ * then dies of the signal with ft__sig_mu held: a thread that exits
+ * meanwhile waits for that (ft__exit_waits). */
 static void *ft__sig_thread(void *arg)
 {
     (void)arg;
@@ -146,6 +151,7 @@ static void *ft__sig_thread(void *arg)
         ft_output_stop();
         if (ft__made_dir_set)
             rmdir(ft__made_dir); /* only when empty */
+        ft_progress_end_line_at_signal();
         ft__die_of(sig);
     }
     return NULL;

@@ -1,18 +1,20 @@
 /* Output safety through the tool: an output that is an input is refused
  * (device + inode, exit 2); a device node and a FIFO are written, not
  * replaced; SIGINT / SIGTERM / SIGHUP mid-write leave no temporary and
- * nothing under the final name; the umask is honoured; a 255-byte name
- * works. */
+ * nothing under the final name, nor a progress bar without its newline on
+ * a terminal; the umask is honoured; a 255-byte name works. */
 #define _GNU_SOURCE
 #include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <poll.h>
 #include <pthread.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/sysmacros.h>
 #include <sys/types.h>
 #include <sys/wait.h>
+#include <termios.h>
 #include <time.h>
 
 #include "ft_test_cli.h"
@@ -381,9 +383,13 @@ static void test_device_and_fifo(void **state)
     assert_int_equal(ft_test_temps_left(), 0);
 }
 
+/* The child's stderr in spawn when >= 0 (a terminal), instead of the file. */
+static int g_err_fd = -1;
+
 /* Start the tool on argv (argv[0] = FT_CLI), its stderr into
- * "<tmpdir>/sig-stderr.txt", and return its pid; a child still running
- * after 120 s ends by SIGALRM (a hang is a failure, not a stuck suite). */
+ * "<tmpdir>/sig-stderr.txt" (or g_err_fd), and return its pid; a child
+ * still running after 120 s ends by SIGALRM (a hang is a failure, not a
+ * stuck suite). */
 static pid_t spawn(const char *const *argv)
 {
     char ef[600];
@@ -392,7 +398,7 @@ static pid_t spawn(const char *const *argv)
     pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
-        int fd = open(ef, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        int fd = g_err_fd >= 0 ? g_err_fd : open(ef, O_WRONLY | O_CREAT | O_TRUNC, 0644);
         dup2(fd, 2);
         alarm(120);
         execv(FT_CLI, (char *const *)argv);
@@ -430,6 +436,160 @@ static void test_signal_removes_temporaries(void **state)
     interrupted("gif", "int.gif", SIGINT);
     interrupted("png", "term_frames", SIGTERM);
     interrupted("mp4", "hup.mp4", SIGHUP);
+}
+
+/* A pseudo-terminal for the tool's stderr (its progress bar is drawn on a
+ * terminal only): returns the master, non-blocking; *slave is the other
+ * end, opened (kept open here, so what the tool wrote stays readable after
+ * it died), with output processing off ("\n" is not made "\r\n"). */
+static int open_pty(int *slave)
+{
+    struct termios t;
+    int m = posix_openpt(O_RDWR | O_NOCTTY);
+    assert_true(m >= 0);
+    assert_int_equal(grantpt(m), 0);
+    assert_int_equal(unlockpt(m), 0);
+    *slave = open(ptsname(m), O_RDWR | O_NOCTTY);
+    assert_true(*slave >= 0);
+    assert_int_equal(tcgetattr(*slave, &t), 0);
+    t.c_oflag &= ~(tcflag_t)OPOST;
+    assert_int_equal(tcsetattr(*slave, TCSANOW, &t), 0);
+    assert_int_equal(fcntl(m, F_SETFL, fcntl(m, F_GETFL) | O_NONBLOCK), 0);
+    /* not the tool's but as its stderr (dup2 drops the flag there) */
+    assert_int_equal(fcntl(m, F_SETFD, FD_CLOEXEC), 0);
+    assert_int_equal(fcntl(*slave, F_SETFD, FD_CLOEXEC), 0);
+    return m;
+}
+
+static double now_ms(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec * 1e3 + (double)t.tv_nsec / 1e6;
+}
+
+/* Read the master into buf (holding *len bytes, NUL-terminated) for
+ * total_ms at most: until quiet_ms pass without a byte, or stop is in it
+ * (NULL: no stop). */
+static void pty_read(int m, char *buf, size_t *len, size_t cap, int total_ms, int quiet_ms,
+                     const char *stop)
+{
+    struct pollfd p = {m, POLLIN, 0};
+    double end = now_ms() + total_ms;
+    while (*len + 1 < cap && !(stop && strstr(buf, stop)) && now_ms() < end &&
+           poll(&p, 1, quiet_ms) > 0) {
+        ssize_t k = read(m, buf + *len, cap - 1 - *len);
+        if (k <= 0)
+            break;
+        *len += (size_t)k;
+        buf[*len] = 0;
+    }
+}
+
+/* Run the tool (argv without FT_CLI) with stderr on a terminal; send sig
+ * once the progress bar is drawn (bar 1), or after 1.5 s (bar 0: none is
+ * wanted); everything it wrote there into buf; returns the wait status. */
+static int signal_on_terminal(const char *const *args, int bar, int sig, char *buf,
+                              size_t cap)
+{
+    const char *argv[40];
+    struct timespec later = {1, 500 * 1000 * 1000};
+    size_t len = 0;
+    int n = 0, status = 0, slave, m;
+    pid_t pid;
+    argv[n++] = FT_CLI;
+    while (*args)
+        argv[n++] = *args++;
+    argv[n] = NULL;
+    m = open_pty(&slave);
+    buf[0] = 0;
+    g_err_fd = slave;
+    pid = spawn(argv);
+    g_err_fd = -1;
+    if (bar) /* the bar: "\rfacetoon: LABEL [###...] 3/100 ..." after 1 s */
+        pty_read(m, buf, &len, cap, 30000, 30000, "\r");
+    else
+        nanosleep(&later, NULL);
+    if (bar && !strchr(buf, '\r')) {
+        kill(pid, SIGKILL);
+        waitpid(pid, &status, 0);
+        fail_msg("no progress bar on the terminal after 30 s: \"%s\"", buf);
+    }
+    pty_read(m, buf, &len, cap, 250, 250, NULL); /* a redraw or two: mid-bar */
+    kill(pid, sig);
+    waitpid(pid, &status, 0);
+    pty_read(m, buf, &len, cap, 5000, 300, NULL);
+    close(slave);
+    close(m);
+    return status;
+}
+
+/* A run killed while its progress bar is drawn on a terminal ends the bar's
+ * line first: the bytes after its last "\r" are the bar and one "\n" (the
+ * shell's prompt, or "Terminated", used to follow on the bar's line); a
+ * run with no bar shown writes nothing (no empty line). drive's Ctrl-C,
+ * which ends the run with a message, puts that message on a line of its
+ * own, after the bar's. */
+static void test_signal_ends_progress_line(void **state)
+{
+    static const int sigs[] = {SIGINT, SIGTERM, SIGHUP, SIGXCPU};
+    char out[600], buf[65536];
+    unsigned k;
+    int st;
+    (void)state;
+    ft_test_tmp_path(out, sizeof out, "bar.gif");
+    for (k = 0; k < sizeof sigs / sizeof sigs[0]; k++) {
+        const char *a[] = {"animate", g_photo, "-o", out, "--duration", "600",
+                           "--fps", "120", "--size", "96", NULL};
+        const char *tail;
+        st = signal_on_terminal(a, 1, sigs[k], buf, sizeof buf);
+        if (!WIFSIGNALED(st) || WTERMSIG(st) != sigs[k])
+            fail_msg("signal %d: status %#x, stderr \"%s\"", sigs[k], st, buf);
+        tail = strrchr(buf, '\r') + 1;
+        if (strncmp(tail, "facetoon: ", 10) != 0 || !strchr(tail, '%') ||
+            strchr(tail, '\n') != buf + strlen(buf) - 1)
+            fail_msg("signal %d: after the bar's last \\r: \"%s\" (the bar and one \\n "
+                     "expected)", sigs[k], tail);
+        assert_int_equal(ft_test_temps_left(), 0);
+    }
+    {
+        /* no bar drawn (-q): nothing at all */
+        const char *a[] = {"animate", g_photo, "-o", out, "--duration", "600",
+                           "--fps", "120", "--size", "96", "-q", NULL};
+        st = signal_on_terminal(a, 0, SIGTERM, buf, sizeof buf);
+        if (!WIFSIGNALED(st) || WTERMSIG(st) != SIGTERM)
+            fail_msg("-q, SIGTERM: status %#x, stderr \"%s\"", st, buf);
+        if (buf[0])
+            fail_msg("-q, SIGTERM: \"%s\" on the terminal (nothing expected)", buf);
+    }
+    {
+        /* drive on a folder of 3000 frames (links to the photo), Ctrl-C */
+        char dir[600], lnk[700], gif[600];
+        const char *a[] = {"drive", g_photo, "--video", dir, "-o", gif, "--size", "96", NULL};
+        const char *msg, *bol;
+        int i;
+        ft_test_tmp_path(dir, sizeof dir, "bar-frames");
+        ft_test_tmp_path(gif, sizeof gif, "bar-drive.gif");
+        ft_test_rm_tree(dir, 0);
+        assert_int_equal(mkdir(dir, 0755), 0);
+        for (i = 0; i < 3000; i++) {
+            snprintf(lnk, sizeof lnk, "%s/f%05d.png", dir, i);
+            assert_int_equal(symlink(g_photo, lnk), 0);
+        }
+        st = signal_on_terminal(a, 1, SIGINT, buf, sizeof buf);
+        ft_test_rm_tree(dir, 0);
+        if (!WIFEXITED(st) || WEXITSTATUS(st) != 1)
+            fail_msg("drive, SIGINT: status %#x, stderr \"%s\"", st, buf);
+        msg = strstr(buf, ": interrupted\n");
+        if (!msg)
+            fail_msg("drive, SIGINT: no \"interrupted\" in \"%s\"", buf);
+        for (bol = msg; bol > buf && bol[-1] != '\n' && bol[-1] != '\r'; bol--)
+            ;
+        if (bol == buf || bol[-1] != '\n' || strncmp(bol, "facetoon: ", 10) != 0)
+            fail_msg("drive, SIGINT: the message is not on a line of its own: \"%s\"", buf);
+        assert_int_equal(buf[strlen(buf) - 1], '\n');
+        assert_int_equal(ft_test_temps_left(), 0);
+    }
 }
 
 /* Entries of dir whose name holds ".facetoon-"; -1 when dir is absent. */
@@ -996,6 +1156,7 @@ int main(void)
         cmocka_unit_test(test_signal_png_batch),
         cmocka_unit_test(test_signal_png_threads),
         cmocka_unit_test(test_signal_short_clips_batch),
+        cmocka_unit_test(test_signal_ends_progress_line),
         cmocka_unit_test(test_file_size_limit),
         cmocka_unit_test(test_frames_size_limit),
         cmocka_unit_test(test_cpu_limit_removes_temporaries),

@@ -2,6 +2,8 @@
  * (cli/batch.c, with cli/same_file.c and cli/signals.c), compiled in
  * here: they are part of the facetoon tool, not of the library. */
 #define _GNU_SOURCE
+#include <sys/wait.h>
+
 #include "../cli/progress.c"
 #include "../cli/batch.c"
 #include "../cli/same_file.c"
@@ -73,6 +75,17 @@ static void test_progress_short_work_is_silent(void **state)
     ft_progress_end(NULL, 0);
 }
 
+/* A bar on f drawn at every step from the first, 60 columns wide. */
+static void bar_opts(ft_progress_opts *o, FILE *f)
+{
+    ft_progress_opts_init(o);
+    o->out = f;
+    o->tty = 1;
+    o->delay_ms = 0;
+    o->interval_ms = 0;
+    o->width = 60;
+}
+
 static void test_progress_bar(void **state)
 {
     FILE *f = tmpfile();
@@ -81,12 +94,7 @@ static void test_progress_bar(void **state)
     char *s, *line;
     int i;
     (void)state;
-    ft_progress_opts_init(&o);
-    o.out = f;
-    o.tty = 1;
-    o.delay_ms = 0;
-    o.interval_ms = 0;
-    o.width = 60;
+    bar_opts(&o, f);
     p = ft_progress_start_opts("animate", 20, &o);
     for (i = 0; i < 20; i++) {
         ft_progress_step(p, 1);
@@ -110,6 +118,75 @@ static void test_progress_bar(void **state)
     }
     free(s);
     fclose(f);
+}
+
+/* A bar's open line is ended by one "\n" before a message, and then drawn
+ * again below it; with no line open (the bar ended), nothing is added. The
+ * fallback signal handler (ft__on_signal, run here in a child that dies of
+ * it) ends an open line too, and only an open one. */
+static void test_progress_end_line(void **state)
+{
+    FILE *f = tmpfile();
+    ft_progress_opts o;
+    ft_progress *p;
+    char *s, *last;
+    int mode;
+    (void)state;
+    bar_opts(&o, f);
+    p = ft_progress_start_opts("animate", 4, &o);
+    ft_progress_end_line(); /* nothing drawn yet: nothing */
+    ft_progress_step(p, 1);
+    ft_progress_end_line();
+    ft_progress_end_line(); /* no second one */
+    ft_progress_step(p, 1);
+    ft_progress_end(p, 1);
+    ft_progress_end_line(); /* ended: nothing */
+    s = slurp(f);
+    last = strstr(s, "] 1/4  25%");
+    assert_non_null(last);
+    /* its line ended, the bar drawn again on the next one */
+    last += strcspn(last, "\n\r");
+    assert_int_equal(strncmp(last, "\n\rfacetoon: animate [", 21), 0);
+    /* two lines: that one and the closing line */
+    assert_true(strchr(s, '\n') == last && strchr(last + 1, '\n') == s + strlen(s) - 1);
+    assert_int_equal(s[strlen(s) - 1], '\n');
+    free(s);
+    fclose(f);
+
+    for (mode = 0; mode < 2; mode++) { /* 0: the bar open, 1: ended */
+        char path[600];
+        int status = 0;
+        pid_t pid;
+        ft_test_tmp_path(path, sizeof path, "handler-bar.txt");
+        pid = fork();
+        assert_true(pid >= 0);
+        if (pid == 0) {
+            o.out = fopen(path, "w");
+            p = ft_progress_start_opts("animate", 4, &o);
+            ft_progress_step(p, 1);
+            if (mode == 1)
+                ft_progress_end(p, 0);
+            ft__on_signal(SIGTERM); /* as if it had landed here */
+            _exit(3);
+        }
+        assert_int_equal(waitpid(pid, &status, 0), pid);
+        assert_true(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM);
+        f = fopen(path, "rb");
+        assert_non_null(f);
+        assert_int_equal(fseek(f, 0, SEEK_END), 0);
+        s = slurp(f);
+        fclose(f);
+        last = strrchr(s, '\r');
+        assert_non_null(last);
+        if (mode == 0)
+            assert_non_null(strstr(last, "] 1/4  25%"));
+        else
+            assert_non_null(strstr(last, "animate: stopped at 1/4 in "));
+        /* one "\n", at the end */
+        assert_true(strchr(last, '\n') == s + strlen(s) - 1);
+        free(s);
+        unlink(path);
+    }
 }
 
 /* ---- batch ------------------------------------------------------------ */
@@ -308,6 +385,7 @@ int main(void)
         cmocka_unit_test(test_progress_lines),
         cmocka_unit_test(test_progress_short_work_is_silent),
         cmocka_unit_test(test_progress_bar),
+        cmocka_unit_test(test_progress_end_line),
         cmocka_unit_test(test_batch_failures),
         cmocka_unit_test(test_batch_paths),
         cmocka_unit_test(test_resolve_format),
