@@ -26,8 +26,17 @@
  * with FT_ERR_UNSUPPORTED. Loader limits: 64 MB of XML, windows <= 256 px,
  * 4096 stages, 10^6 weak classifiers and features, 1024 nodes per tree.
  *
- * Threads: a loaded detector is immutable; one may be used from several
- * threads at once (each call allocates its own scratch memory).
+ * Threads: detection only reads the detector. ft_detect, ft_detect_eyes,
+ * ft_detector_window and what calls them (ft_shape_fit_face, the pipeline,
+ * the driver) may run on several threads at once with one detector (each
+ * call allocates its own scratch memory; the default detector's second
+ * and eye cascades are parsed on first use under a lock of its own).
+ * ft_detector_load_eyes changes the detector: call it before the detector
+ * is shared, before anything searches for eyes with it. Once a detection
+ * has (ft_detect with find_eyes, ft_detect_eyes), the eye cascade is fixed
+ * and ft_detector_load_eyes fails (it would free a cascade that another
+ * thread may be scanning). ft_detector_destroy comes after every other
+ * call on the detector has returned.
  */
 #ifndef FACETOON_DETECT_H
 #define FACETOON_DETECT_H
@@ -140,10 +149,14 @@ FT_API void ft_detector_destroy(ft_detector *d);   /* NULL is a no-op */
 FT_API const char *ft_detector_default_path(void);
 FT_API const char *ft_detector_default_eye_path(void);
 
-/* Replace the eye cascade used by opts.find_eyes (ft_detector_load's
- * detector loads FT_DETECT_DEFAULT_EYE_CASCADE, when present, on first use;
- * ft_detector_load_mem's has none). Not thread-safe against concurrent ft_detect on the same detector:
- * call it before sharing d. Errors as ft_detector_load. */
+/* Replace the eye cascade used by opts.find_eyes and ft_detect_eyes
+ * (ft_detector_load's detector loads FT_DETECT_DEFAULT_EYE_CASCADE, when
+ * present, on first use; ft_detector_load_mem's has none). Call it before
+ * d is used to search for eyes, and so before it is shared between
+ * threads (see "Threads" above); it may be called several times until
+ * then. Errors as ft_detector_load, and FT_ERR_INVALID_ARG for NULL
+ * arguments or once a detection has searched for eyes with d (the eye
+ * cascade in use is kept; ft_last_error() says so). */
 FT_API FT_NODISCARD ft_status ft_detector_load_eyes(ft_detector *d, const char *path);
 
 /* Size of the face cascade's detection window (0 x 0 for NULL). */

@@ -97,10 +97,8 @@ static ft_status ft__detector_new(const char *xml, size_t len, const char *path,
         ft__free(d);
         return st;
     }
-    if (!xml && !path) {
-        d->lazy_default = 1;
-        pthread_mutex_init(&d->lazy_mu, NULL);
-    }
+    d->lazy_default = !xml && !path;
+    pthread_mutex_init(&d->mu, NULL);
     *out = d;
     return FT_OK;
 }
@@ -112,7 +110,7 @@ static const ft__cascade *ft__detector_second(const ft_detector *cd)
     ft_detector *d = (ft_detector *)cd; /* allocated non-const by us */
     if (!d->lazy_default)
         return d->second.nstages > 0 ? &d->second : NULL;
-    pthread_mutex_lock(&d->lazy_mu);
+    pthread_mutex_lock(&d->mu);
     if (!d->second_tried) {
         d->second_tried = 1;
         if (access(FT_DETECT_SECOND_CASCADE, R_OK) == 0) {
@@ -128,27 +126,30 @@ static const ft__cascade *ft__detector_second(const ft_detector *cd)
             d->second_dy = 0.160f - 0.131f * d->second_scale;
         }
     }
-    pthread_mutex_unlock(&d->lazy_mu);
+    pthread_mutex_unlock(&d->mu);
     return d->second.nstages > 0 ? &d->second : NULL;
 }
 
-/* The eye cascade: the one given to ft_detector_load_eyes, else for the
- * default detector the default eye cascade, loaded on first use (optional:
- * without it find_eyes finds nothing). NULL when there is none. */
+/* The eye cascade, for a detection that searches for eyes: the one given
+ * to ft_detector_load_eyes, else for the default detector the default eye
+ * cascade, loaded on first use (optional: without it find_eyes finds
+ * nothing). NULL when there is none. From here on the detector's eye
+ * cascade is fixed (eye_used: ft_detector_load_eyes refuses). */
 static const ft__cascade *ft__detector_eye(const ft_detector *cd)
 {
     ft_detector *d = (ft_detector *)cd; /* allocated non-const by us */
-    if (!d->lazy_default)
-        return d->eye.nstages > 0 ? &d->eye : NULL;
-    pthread_mutex_lock(&d->lazy_mu);
-    if (!d->eye_tried) {
+    const ft__cascade *eye;
+    pthread_mutex_lock(&d->mu);
+    d->eye_used = 1;
+    if (d->lazy_default && !d->eye_tried) {
         d->eye_tried = 1;
         if (access(FT_DETECT_DEFAULT_EYE_CASCADE, R_OK) == 0 &&
             ft__load_file(FT_DETECT_DEFAULT_EYE_CASCADE, &d->eye, NULL, 0) != FT_OK)
             memset(&d->eye, 0, sizeof d->eye);
     }
-    pthread_mutex_unlock(&d->lazy_mu);
-    return d->eye.nstages > 0 ? &d->eye : NULL;
+    eye = d->eye.nstages > 0 ? &d->eye : NULL;
+    pthread_mutex_unlock(&d->mu);
+    return eye;
 }
 
 ft_status ft_detector_load_mem(const char *xml, size_t len, ft_detector **out)
@@ -177,13 +178,21 @@ ft_status ft_detector_load_eyes(ft_detector *d, const char *path)
     st = ft__load_file(path, &c, detail, sizeof detail);
     if (st != FT_OK)
         return ft__fail_detail(st, detail);
-    if (d->lazy_default)
-        pthread_mutex_lock(&d->lazy_mu);
+    pthread_mutex_lock(&d->mu);
+    if (d->eye_used) {
+        /* a detection on another thread may be scanning the cascade in
+         * place: it is not freed under it */
+        pthread_mutex_unlock(&d->mu);
+        ft__cascade_free(&c);
+        return ft__fail(FT_ERR_INVALID_ARG,
+                        "the eye cascade cannot be replaced once the detector has "
+                        "searched for eyes (ft_detector_load_eyes comes before the "
+                        "detector is used)");
+    }
     ft__cascade_free(&d->eye);
     d->eye = c;
     d->eye_tried = 1; /* the default eye cascade is no longer wanted */
-    if (d->lazy_default)
-        pthread_mutex_unlock(&d->lazy_mu);
+    pthread_mutex_unlock(&d->mu);
     return FT_OK;
 }
 
@@ -202,8 +211,7 @@ void ft_detector_destroy(ft_detector *d)
     ft__cascade_free(&d->face);
     ft__cascade_free(&d->eye);
     ft__cascade_free(&d->second);
-    if (d->lazy_default)
-        pthread_mutex_destroy(&d->lazy_mu);
+    pthread_mutex_destroy(&d->mu);
     ft__free(d);
 }
 

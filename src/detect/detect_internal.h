@@ -81,12 +81,15 @@ struct ft_detector {
      * width factor, in units of the second's box width */
     float second_dx, second_dy, second_scale;
     /* The default detector loads its second and eye cascades on first use
-     * (ft__detector_second / ft__detector_eye), under lazy_mu: a detection
-     * that finds a face with the primary cascade and asks for no eyes never
-     * parses them. */
+     * (ft__detector_second / ft__detector_eye), under mu: a detection that
+     * finds a face with the primary cascade and asks for no eyes never
+     * parses them. Every detector hands its eye cascade out under mu and
+     * sets eye_used then: ft_detector_load_eyes, which frees the cascade it
+     * replaces, refuses once it is set (a detection may be using it). */
     int lazy_default;      /* created by ft_detector_load(NULL) */
     int second_tried, eye_tried;
-    pthread_mutex_t lazy_mu;
+    int eye_used;          /* a detection searched for eyes (under mu) */
+    pthread_mutex_t mu;
 };
 
 /* Parse an OpenCV "new format" cascade XML document into *c (zeroed by the
