@@ -409,12 +409,15 @@
 
   function setupPoints() {
     const svg = $('points');
-    let drag = -1, grab = null;
+    // drag: the point being dragged (-1: none) of the face dragFace; a new
+    // face arriving during a drag ends it (its point is not the new face's)
+    let drag = -1, grab = null, dragFace = null;
     svg.addEventListener('pointerdown', (ev) => {
       if (!state.face || ev.button > 0) return;
       const i = pickPoint(ev);
       if (i < 0) return;
       drag = i;
+      dragFace = state.face;
       // Keep the point where it is relative to the pointer (no jump on grab).
       const p = state.face.landmarks[i], q = svgPoint(ev);
       grab = [p[0] - q[0], p[1] - q[1]];
@@ -423,11 +426,15 @@
       svg.setPointerCapture(ev.pointerId);
       ev.preventDefault();
     });
+    const dragging = () => {
+      if (drag >= 0 && dragFace !== state.face) drag = -1;
+      return drag >= 0;
+    };
     svg.addEventListener('pointermove', (ev) => {
-      if (drag >= 0) movePoint(drag, clampToPhoto(svgPoint(ev, grab)));
+      if (dragging()) movePoint(drag, clampToPhoto(svgPoint(ev, grab)));
     });
     const end = (ev) => {
-      if (drag < 0) return;
+      if (!dragging()) return;
       movePoint(drag, clampToPhoto(svgPoint(ev, grab)));
       drag = -1;
       putLandmarks();

@@ -473,6 +473,31 @@ async function main() {
                                       Number(document.getElementById('preview').dataset.frames) > n,
                                shownBefore, { timeout: 30000 });
     await idle();
+    // A drag under way when a new face arrives ends there: its point is not
+    // the new face's (it used to move and save the new face's point 8).
+    {
+      const c8 = await page.locator('#points circle[data-index="8"]').boundingBox();
+      const gx = c8.x + c8.width / 2, gy = c8.y + c8.height / 2;
+      const idA = await page.evaluate(() => window.ftStudio.face().id);
+      await page.mouse.move(gx, gy);
+      await page.mouse.down();
+      await page.mouse.move(gx - 4, gy + 2, { steps: 2 });
+      await page.setInputFiles('#file', sample);
+      await page.waitForFunction((id) => window.ftStudio.face() && window.ftStudio.face().id !== id &&
+                                         !document.getElementById('editor').hidden, idA, { timeout: 30000 });
+      await idle();
+      let dragPuts = 0;
+      const countDragPuts = (r) => { if (r.url().endsWith('/landmarks') && r.method() === 'PUT') dragPuts++; };
+      page.on('request', countDragPuts);
+      const ptsB = await page.evaluate(() => JSON.stringify(window.ftStudio.face().landmarks));
+      await page.mouse.move(gx - 30, gy + 20, { steps: 3 });
+      await page.mouse.up();
+      await page.waitForTimeout(400);
+      page.off('request', countDragPuts);
+      const ptsB1 = await page.evaluate(() => JSON.stringify(window.ftStudio.face().landmarks));
+      check(ptsB1 === ptsB && dragPuts === 0,
+            `a drag begun on the previous face moves no point of the new one (${dragPuts} PUT sent)`);
+    }
     const exited = new Promise((ok) => srv.once('exit', ok));
     srv.kill('SIGTERM');
     await exited;
