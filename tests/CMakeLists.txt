@@ -28,6 +28,13 @@ foreach(src ${FT_TEST_SRCS})
     add_test(NAME ${name} COMMAND ${name} cascade)
     add_test(NAME ${name}_components COMMAND ${name} components)
     set_tests_properties(${name}_components PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  elseif(name STREQUAL "test_cli_safety")
+    # two parts, run in parallel, each in its own temporary folder: the
+    # runs that write on several threads beside the signal thread and the
+    # other outputs' checks
+    add_test(NAME ${name} COMMAND ${name} outputs)
+    add_test(NAME ${name}_threads COMMAND ${name} threads)
+    set_tests_properties(${name}_threads PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
   else()
     add_test(NAME ${name} COMMAND ${name})
   endif()

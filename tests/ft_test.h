@@ -163,11 +163,29 @@ static inline ft_status ft_test_two_faces(const ft_image *astronaut, ft_image **
     return FT_OK;
 }
 
+/* The per-test temporary folder's name when the test runs in parts
+ * (ft_test_tmpdir_part); "" otherwise. */
+static inline char *ft__test_tmpdir_name(void)
+{
+    static char name[sizeof FT_TMP_DIR + 64];
+    return name;
+}
+
+/* A test run as several ctest tests at once (one executable, a part named
+ * on its command line) gives each part its own temporary folder,
+ * FT_TMP_DIR_<part>: one part's temporaries are never counted by another
+ * (ft_test_temps_left). Called in main, before any test. */
+static inline void ft_test_tmpdir_part(const char *part)
+{
+    snprintf(ft__test_tmpdir_name(), sizeof FT_TMP_DIR + 64, "%s_%s", FT_TMP_DIR, part);
+}
+
 /* Make (and return) the per-test temporary folder. */
 static inline const char *ft_test_tmpdir(void)
 {
-    mkdir(FT_TMP_DIR, 0755);
-    return FT_TMP_DIR;
+    const char *d = ft__test_tmpdir_name()[0] ? ft__test_tmpdir_name() : FT_TMP_DIR;
+    mkdir(d, 0755);
+    return d;
 }
 
 /* Remove everything under dir (dir itself too unless keep): what remove()

@@ -1143,29 +1143,48 @@ static void test_size_memory_check(void **state)
     unlink(pts);
 }
 
-int main(void)
+/* argv[1]: "threads" runs the tests whose runs write on several threads
+ * beside the signal thread (the signals' clean-up, the progress bar's
+ * line ended at a signal, a frame batch's write failure), "outputs" the
+ * others (two ctest tests, in parallel, each with its own temporary
+ * folder); none: every test. */
+int main(int argc, char **argv)
 {
-    const struct CMUnitTest tests[] = {
+    const struct CMUnitTest outputs[] = {
         cmocka_unit_test(test_output_is_input),
         cmocka_unit_test(test_other_outputs_are_not_inputs),
         cmocka_unit_test(test_device_and_fifo),
         cmocka_unit_test(test_closed_stdout),
         cmocka_unit_test(test_full_stdout),
+        cmocka_unit_test(test_file_size_limit),
+        cmocka_unit_test(test_umask_and_long_name),
+        cmocka_unit_test(test_memory_limits_one_line),
+        cmocka_unit_test(test_memory_limits_strokes),
+        cmocka_unit_test(test_size_memory_check),
+    };
+    const struct CMUnitTest threads[] = {
         cmocka_unit_test(test_signal_removes_temporaries),
         cmocka_unit_test(test_signal_removes_made_batch_folder),
         cmocka_unit_test(test_signal_png_batch),
         cmocka_unit_test(test_signal_png_threads),
         cmocka_unit_test(test_signal_short_clips_batch),
         cmocka_unit_test(test_signal_ends_progress_line),
-        cmocka_unit_test(test_file_size_limit),
         cmocka_unit_test(test_frames_size_limit),
         cmocka_unit_test(test_cpu_limit_removes_temporaries),
-        cmocka_unit_test(test_umask_and_long_name),
-        cmocka_unit_test(test_memory_limits_one_line),
-        cmocka_unit_test(test_memory_limits_strokes),
-        cmocka_unit_test(test_size_memory_check),
     };
+    const char *part = argc > 1 ? argv[1] : "";
+    int rc = 0;
+    if (*part && strcmp(part, "threads") && strcmp(part, "outputs")) {
+        fprintf(stderr, "usage: test_cli_safety [outputs|threads]\n");
+        return 2;
+    }
+    if (*part)
+        ft_test_tmpdir_part(part);
     FT_TEST_REQUIRE_PATH(ASTRONAUT);
     snprintf(g_photo, sizeof g_photo, "%s", ASTRONAUT);
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    if (strcmp(part, "threads"))
+        rc |= cmocka_run_group_tests_name("outputs", outputs, NULL, NULL);
+    if (strcmp(part, "outputs"))
+        rc |= cmocka_run_group_tests_name("threads", threads, NULL, NULL);
+    return rc;
 }
