@@ -23,11 +23,14 @@ foreach(src ${FT_TEST_SRCS})
     add_dependencies(${name} facetoon)
   endif()
   if(name STREQUAL "test_shape_ert")
-    # two halves, run in parallel, each well under the timeout: the
-    # cascade's tests and the component cascades'
+    # three parts, run in parallel, each well under the timeout: the
+    # cascade's tests, the component cascades' and the training on 1-3
+    # threads
     add_test(NAME ${name} COMMAND ${name} cascade)
     add_test(NAME ${name}_components COMMAND ${name} components)
-    set_tests_properties(${name}_components PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+    add_test(NAME ${name}_threads COMMAND ${name} threads)
+    set_tests_properties(${name}_components ${name}_threads PROPERTIES
+      SKIP_RETURN_CODE 77 TIMEOUT 300)
   elseif(name STREQUAL "test_cli_safety")
     # two parts, run in parallel, each in its own temporary folder: the
     # runs that write on several threads beside the signal thread and the

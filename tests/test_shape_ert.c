@@ -107,7 +107,8 @@ static ft_status train(unsigned seed, int cascade, ft_shape_model **m)
     return ft_shape_train(g_dir, &o, m);
 }
 
-static int setup(void **state)
+/* The training folder's faces and the 2-thread model g_m (g_buf). */
+static int setup_cascade(void **state)
 {
     uint32_t rs = 12345;
     int f, i;
@@ -153,6 +154,14 @@ static int setup(void **state)
         return -1;
     if (ft_shape_model_encode(g_m, &g_buf, &g_len) != FT_OK)
         return -1;
+    return 0;
+}
+
+/* The faces, the 2-thread model g_m (g_buf), its components (g_cbuf). */
+static int setup(void **state)
+{
+    if (setup_cascade(state) != 0)
+        return -1;
     {
         ft_shape_model *mc = NULL;
         ft_shape_train_opts co;
@@ -175,6 +184,8 @@ static int teardown(void **state)
     ft_shape_model_destroy(g_m);
     free(g_buf);
     free(g_cbuf);
+    g_m = NULL; /* the next group's setup may not make them all */
+    g_buf = g_cbuf = NULL;
     return 0;
 }
 
@@ -2509,13 +2520,13 @@ static void test_skipped_files(void **state)
     ft_shape_model_destroy(m);
 }
 
-/* argv[1]: "cascade" or "components" runs that half (two ctest tests, in
- * parallel: each well under the timeout); none: every test */
+/* argv[1]: "cascade", "components" or "threads" (the training on 1-3
+ * threads) runs that part (three ctest tests, in parallel: each well under
+ * the timeout); none: every test */
 int main(int argc, char **argv)
 {
     const struct CMUnitTest cascade[] = {
         cmocka_unit_test(test_deterministic),
-        cmocka_unit_test(test_deterministic_threads),
         cmocka_unit_test(test_train_options),
         cmocka_unit_test(test_fit_improves),
         cmocka_unit_test(test_round_trip),
@@ -2542,17 +2553,23 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_comp_chroma),
         cmocka_unit_test(test_second_runs),
     };
+    const struct CMUnitTest threads[] = {
+        cmocka_unit_test(test_deterministic_threads),
+    };
     const char *half = argc > 1 ? argv[1] : "";
     int rc = 0;
-    if (*half && strcmp(half, "cascade") && strcmp(half, "components")) {
-        fprintf(stderr, "usage: test_shape_ert [cascade|components]\n");
+    if (*half && strcmp(half, "cascade") && strcmp(half, "components") &&
+        strcmp(half, "threads")) {
+        fprintf(stderr, "usage: test_shape_ert [cascade|components|threads]\n");
         return 2;
     }
-    /* each half its own training folder (they run at the same time) */
+    /* each part its own training folder (they run at the same time) */
     snprintf(g_dir, sizeof g_dir, "%s/faces%s%s", FT_TMP_DIR, *half ? "_" : "", half);
-    if (strcmp(half, "components"))
+    if (!*half || !strcmp(half, "cascade"))
         rc |= cmocka_run_group_tests_name("cascade", cascade, setup, teardown);
-    if (strcmp(half, "cascade"))
+    if (!*half || !strcmp(half, "threads"))
+        rc |= cmocka_run_group_tests_name("threads", threads, setup_cascade, teardown);
+    if (!*half || !strcmp(half, "components"))
         rc |= cmocka_run_group_tests_name("components", components, setup, teardown);
     return rc;
 }
