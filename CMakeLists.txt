@@ -61,6 +61,9 @@ endif()
 #    children that start threads of their own are not refused;
 #  - allocator_may_return_null=1: the out-of-memory tests want malloc's
 #    NULL (glibc's answer), not TSan's abort.
+# A report in the test's output fails it whatever its exit status: that of
+# a child process whose status the test does not check (a server stopped
+# with SIGTERM in the browser test) but whose stderr it shows.
 # Timeouts are FT_TSAN_TIMEOUT_FACTOR times longer (TSan runs code 5-100x
 # slower).
 set(FT_TSAN_TIMEOUT_FACTOR 10 CACHE STRING "FT_TSAN: the tests' timeouts are multiplied by this")
@@ -78,7 +81,8 @@ function(ft_tsan_tests)
     endif()
     math(EXPR tmo "${tmo} * ${FT_TSAN_TIMEOUT_FACTOR}")
     set_tests_properties(${t} PROPERTIES TIMEOUT ${tmo}
-      ENVIRONMENT_MODIFICATION "TSAN_OPTIONS=string_prepend:${opts}")
+      ENVIRONMENT_MODIFICATION "TSAN_OPTIONS=string_prepend:${opts}"
+      FAIL_REGULAR_EXPRESSION "WARNING: ThreadSanitizer:|ThreadSanitizer: reported")
   endforeach()
 endfunction()
 
