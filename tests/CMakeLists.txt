@@ -25,7 +25,7 @@ foreach(src ${FT_TEST_SRCS})
   if(name STREQUAL "test_shape_ert")
     # three parts, run in parallel, each well under the timeout: the
     # cascade's tests, the component cascades' and the training on 1-3
-    # threads
+    # threads (labelled threads below)
     add_test(NAME ${name} COMMAND ${name} cascade)
     add_test(NAME ${name}_components COMMAND ${name} components)
     add_test(NAME ${name}_threads COMMAND ${name} threads)
@@ -33,8 +33,8 @@ foreach(src ${FT_TEST_SRCS})
       SKIP_RETURN_CODE 77 TIMEOUT 300)
   elseif(name STREQUAL "test_cli_safety")
     # two parts, run in parallel, each in its own temporary folder: the
-    # runs that write on several threads beside the signal thread and the
-    # other outputs' checks
+    # runs that write on several threads beside the signal thread (labelled
+    # threads below) and the other outputs' checks
     add_test(NAME ${name} COMMAND ${name} outputs)
     add_test(NAME ${name}_threads COMMAND ${name} threads)
     set_tests_properties(${name}_threads PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
@@ -103,5 +103,53 @@ target_link_options(ft_fakecam PRIVATE -fno-sanitize=all)
 target_link_libraries(ft_fakecam PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
 target_compile_definitions(test_cli_camera PRIVATE FT_FAKECAM_SO="$<TARGET_FILE:ft_fakecam>")
 add_dependencies(test_cli_camera ft_fakecam)
+
+# LABEL threads: the tests that start threads on purpose, which .ci/run
+# runs in a ThreadSanitizer build (FT_CTEST_ARGS="-L ^threads$"; README.md).
+# A new test whose threads share the library's or the tool's state is
+# listed here. Each, and what its threads do:
+#   test_warp, test_anim      the library's worker pool (core/parallel.c):
+#                             remap and map build on 2-8 threads
+#   test_encode               PNG frames encoded 3 at a time on the pool
+#   test_encode_stream        GIF, WebP, MP4 and PNG frame writers on 2
+#                             threads, streaming and at finish
+#   test_error                ft_last_error per thread; a pipeline on 2
+#                             remap threads; the video module from a thread
+#   test_detect               one detector shared by 4 threads
+#   test_detect_lazy          the default detector's lazy cascades loaded by
+#                             threads at once
+#   test_detect_eyes          eye cascades loaded (or refused) while two
+#                             threads search for eyes
+#   test_shape                one shape model shared by 3 fitting threads
+#   test_shape_ert_threads    the shape training's pool jobs on 1-3 threads
+#   test_output               outputs opened from 4 threads at once (the
+#                             temporaries' names), ft_output_stop beside
+#                             writers, a FIFO's reader thread
+#   test_encode_cli           the tool's batch workers (cli/batch.c) and its
+#                             progress lines
+#   test_cli_demo             an animate batch of several photos
+#   test_cli_safety_threads   the signal thread's clean-up while batch
+#                             workers and the pool write, and the progress
+#                             bar's line it ends (cli/signals.c)
+#   test_serve_units          the server's sessions and their locks
+#   test_serve_api            `facetoon serve`: connection threads, shared
+#                             detector and model, stop signals
+#   test_serve_browser        the studio in chromium: a browser's
+#                             overlapping requests (edits, uploads while
+#                             frames play), the server stopped under it
+# Not labelled, though threads run in them: test_shape_ert and
+# test_shape_ert_components (more training on 2 threads, the component
+# cascades' taking minutes under TSan), test_cli_camera (no thread of its
+# own beyond the signal thread's atomic flag; a 20 fps camera in real
+# time), test_pipeline (its one thread test, an error's detail per thread,
+# is test_error's too), python_pytest (python/; its thread tests are
+# test_detect_lazy's and a Python-level lock's) and the rest, which run the
+# pool only through the encoders' default thread count (the machine's CPUs).
+set_tests_properties(
+  test_warp test_anim test_encode test_encode_stream test_error test_detect
+  test_detect_lazy test_detect_eyes test_shape test_shape_ert_threads test_output
+  test_encode_cli test_cli_demo test_cli_safety_threads test_serve_units
+  test_serve_api test_serve_browser
+  PROPERTIES LABELS threads)
 
 ft_tsan_tests()   # FT_TSAN: the tests' TSAN_OPTIONS and timeouts (CMakeLists.txt)

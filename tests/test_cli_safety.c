@@ -1145,9 +1145,10 @@ static void test_size_memory_check(void **state)
 
 /* argv[1]: "threads" runs the tests whose runs write on several threads
  * beside the signal thread (the signals' clean-up, the progress bar's
- * line ended at a signal, a frame batch's write failure), "outputs" the
- * others (two ctest tests, in parallel, each with its own temporary
- * folder); none: every test. */
+ * line ended at a signal, a frame batch's write failure): labelled
+ * threads, run under ThreadSanitizer by .ci/run; "outputs" runs the others
+ * (two ctest tests, in parallel, each with its own temporary folder);
+ * none: every test. */
 int main(int argc, char **argv)
 {
     const struct CMUnitTest outputs[] = {

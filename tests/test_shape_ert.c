@@ -2520,9 +2520,11 @@ static void test_skipped_files(void **state)
     ft_shape_model_destroy(m);
 }
 
-/* argv[1]: "cascade", "components" or "threads" (the training on 1-3
- * threads) runs that part (three ctest tests, in parallel: each well under
- * the timeout); none: every test */
+/* argv[1]: "cascade", "components" or "threads" runs that part (three
+ * ctest tests, in parallel: each well under the timeout; "threads", the
+ * training on 1-3 threads, is labelled threads and runs under
+ * ThreadSanitizer in .ci/run, where the others take minutes); none: every
+ * test */
 int main(int argc, char **argv)
 {
     const struct CMUnitTest cascade[] = {
