@@ -1,6 +1,7 @@
 /* Progress reporting on stderr: a bar on terminals, plain lines otherwise.
  * See progress.h. */
 #define _GNU_SOURCE
+#include <poll.h>
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdlib.h>
@@ -59,10 +60,19 @@ void ft_progress_end_line(void)
     pthread_mutex_unlock(&ft__line_mu);
 }
 
+/* The newline only where the terminal takes it within 0.1 s: one whose
+ * output is stopped (Ctrl-S) would hold the write, and the process with
+ * it, until the output resumes (poll and write are async-signal-safe). */
 void ft_progress_end_line_in_handler(void)
 {
     int fd = atomic_exchange(&ft__line_fd, -1);
-    if (fd >= 0) {
+    struct pollfd p;
+    if (fd < 0)
+        return;
+    p.fd = fd;
+    p.events = POLLOUT;
+    p.revents = 0;
+    if (poll(&p, 1, 100) == 1 && (p.revents & POLLOUT)) {
         ssize_t w = write(fd, "\n", 1);
         (void)w;
     }

@@ -592,6 +592,48 @@ static void test_signal_ends_progress_line(void **state)
     }
 }
 
+/* A terminal whose output is stopped (Ctrl-S, here tcflow TCOOFF) does not
+ * keep a run from dying of its signal: the bar's newline is written only
+ * where the terminal takes it at once (it used to block in that write
+ * until the output was resumed). The run dies within 2 s, its temporaries
+ * gone. */
+static void test_signal_stopped_terminal(void **state)
+{
+    char out[600], buf[65536];
+    const char *argv[] = {FT_CLI, "animate", g_photo, "-o", out, "--duration", "600",
+                          "--fps", "120", "--size", "96", NULL};
+    size_t len = 0;
+    int slave, m, status = 0, i;
+    pid_t pid, w = 0;
+    (void)state;
+    ft_test_tmp_path(out, sizeof out, "stopped.gif");
+    m = open_pty(&slave);
+    buf[0] = 0;
+    g_err_fd = slave;
+    pid = spawn(argv);
+    g_err_fd = -1;
+    pty_read(m, buf, &len, sizeof buf, 30000, 30000, "\r");
+    assert_int_equal(tcflow(slave, TCOOFF), 0);
+    kill(pid, SIGTERM);
+    for (i = 0; i < 200 && (w = waitpid(pid, &status, WNOHANG)) == 0; i++) {
+        struct timespec t = {0, 10 * 1000 * 1000};
+        nanosleep(&t, NULL);
+    }
+    assert_int_equal(tcflow(slave, TCOON), 0);
+    if (w == 0) {
+        kill(pid, SIGKILL);
+        waitpid(pid, &status, 0);
+    }
+    pty_read(m, buf, &len, sizeof buf, 2000, 300, NULL);
+    close(slave);
+    close(m);
+    if (w == 0)
+        fail_msg("SIGTERM on a stopped terminal: still running after 2 s");
+    if (!WIFSIGNALED(status) || WTERMSIG(status) != SIGTERM)
+        fail_msg("SIGTERM on a stopped terminal: status %#x", status);
+    assert_int_equal(ft_test_temps_left(), 0);
+}
+
 /* Entries of dir whose name holds ".facetoon-"; -1 when dir is absent. */
 static int temps_in(const char *dir)
 {
@@ -1170,6 +1212,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_signal_png_threads),
         cmocka_unit_test(test_signal_short_clips_batch),
         cmocka_unit_test(test_signal_ends_progress_line),
+        cmocka_unit_test(test_signal_stopped_terminal),
         cmocka_unit_test(test_frames_size_limit),
         cmocka_unit_test(test_cpu_limit_removes_temporaries),
     };
