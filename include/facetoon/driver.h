@@ -31,7 +31,11 @@
  * ft_driver_set_rest) and, for the eyes, scales each eye's closing by how
  * far its lids have moved in the frames so far and by the performer's
  * deepest blink (a blink then shuts the portrait's eyes however little the
- * performer's eyes read, and a squint that never shuts stays a squint), filters every channel in time with a One-Euro filter
+ * performer's eyes read, and a squint that never shuts stays a squint);
+ * where both eyes close, the one read as closing less follows the other by
+ * a factor learned from the closings they make together (eyes held shut
+ * before any blink shut both; a wink stays a wink), filters every channel
+ * in time with a One-Euro filter
  * (Casiez, Roussel & Vogel, CHI 2012: a low-pass whose cutoff rises with the
  * speed of the signal, so a face at rest does not jitter and a blink does
  * not lag) and maps the result to rig parameters (units of rig.h, relative
@@ -311,12 +315,13 @@ FT_API int ft_driver_lost_frames(const ft_driver *d);
  * inverts where a deep-set eye's shadow lies in its strip): the measures
  * read a rendered motion at about those scales' inverses
  * (doc/bench-drive.md). The driver (ft_driver_feed) also calibrates each
- * eye's closing from the performer's own frames (its closing gain, 1..4,
+ * eye's closing from the performer's own frames (its closing gain, 1..8,
  * from the lids' shifts against the eye's appearance where it closes, and
  * at least 1 / (1 - depth) of the deepest blink, a blink being a brief
  * closure deeper than five times the reading's noise at rest; an eye
  * whose reading forms no closure while the other's does follows the
- * other), instead of the
+ * other; where both close, the shallower is taken towards the other's
+ * closing by the slope learned between them, 1..4), instead of the
  * fixed one, which this function keeps; and, once the performer has moved,
  * it reads each eye as the mix of its appearance and its lids' shifts
  * weighed by their noise (a one-factor model of the two and of the other
