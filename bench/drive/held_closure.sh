@@ -7,9 +7,12 @@
 # prints the eye opening the driver gives the portrait (its rig's eye
 # value): the mean over frames 5-20 (rest) and 34-50 (held shut: 0 would be
 # the portrait's eyes shut). Run from a scratch folder; TR: the training
-# folder (default ../shared/faces300w/train beside the source tree).
+# folder (default ../shared/faces300w/train beside the source tree); TL:
+# another timeline with the same frames (e.g. the eyes held at 0.35, a
+# squint, to check that it is not taken for a shut eye; its clips are named
+# A_<name>.mp4 too, so use another scratch folder).
 names=$1; B=${2:-build}; here=$(cd "$(dirname "$0")" && pwd)
-TR=${TR:-$here/../../../shared/faces300w/train}; tl=$here/held_closure_timeline.json
+TR=${TR:-$here/../../../shared/faces300w/train}; tl=${TL:-$here/held_closure_timeline.json}
 for n in $(cat "$names"); do
   [ -f "A_$n.mp4" ] || "$B/facetoon" animate "$TR/$n.jpg" --timeline "$tl" --style photo \
     --size 480 -o "A_$n.mp4" -q || { echo "$n: animate failed"; continue; }
