@@ -103,10 +103,10 @@ struct ft_driver {
     /* per eye, over the calibrated frames: the appearance's closing, the
      * lids' and the instrument (ft__eye_mix) */
     ft__mix eye_mix[2];
-    /* per eye, over the calibrated frames where both eyes close: sums of
-     * the other eye's mapped closing times this eye's, and of this eye's
-     * squared (ft__eye_couple) */
-    double eye_cxy[2], eye_cxx[2];
+    /* over the calibrated frames where both eyes close: the second
+     * moments of the two eyes' mapped closings (x the image-left eye's, y
+     * the other's; ft__eye_couple) */
+    ft__agree eye_pair;
 };
 
 void ft_driver_opts_init(ft_driver_opts *o)
@@ -440,7 +440,6 @@ static void ft__map_ch(const ft_face_measure *m, const ft_face_measure *rest,
     c[FT__C_ROLL] = gain * (m->roll - rest->roll);
 }
 
-
 static void ft__ch_to_params(const float *c, ft_rig_params *p, float *roll)
 {
     int k;
@@ -679,20 +678,16 @@ static void ft__brow_calib(ft_driver *d, const float *br)
 #define FT__COUPLE_MAX 4.0f
 static float ft__eye_couple(const ft_driver *d, int k)
 {
-    double f = (d->eye_cxy[k] + FT__COUPLE_T) / (d->eye_cxx[k] + FT__COUPLE_T);
+    const ft__agree *a = &d->eye_pair;
+    double f = (a->xy + FT__COUPLE_T) / ((k == 0 ? a->xx : a->yy) + FT__COUPLE_T);
     return ft__clampf((float)f, 1.0f, FT__COUPLE_MAX);
 }
 
 /* closing: per eye its own mapped closing (ft__eye_map) */
 static void ft__couple_calib(ft_driver *d, const float *closing)
 {
-    int k;
-    if (!(closing[0] >= FT__COUPLE_MIN && closing[1] >= FT__COUPLE_MIN))
-        return;
-    for (k = 0; k < 2; k++) {
-        d->eye_cxy[k] += (double)closing[1 - k] * closing[k];
-        d->eye_cxx[k] += (double)closing[k] * closing[k];
-    }
+    if (closing[0] >= FT__COUPLE_MIN && closing[1] >= FT__COUPLE_MIN)
+        ft__agree_add(&d->eye_pair, closing[0], closing[1]);
 }
 
 /* The eye's two closing readings, mixed by their noise. The appearance's
