@@ -55,8 +55,10 @@ void ft_progress_end(ft_progress *p, int ok);
  * the bars are written under).
  * ft_progress_end_line_in_handler: the same in a signal handler (the
  * fallback when the signal thread could not start): async-signal-safe, no
- * lock (one atomic exchange and write(2)); a bar being drawn on another
- * thread meanwhile may leave part of itself after the newline. */
+ * lock (one atomic exchange, poll(2) and write(2)); a bar being drawn on
+ * another thread meanwhile may leave part of itself after the newline.
+ * Both write the newline only where the terminal takes it within 0.1 s (a
+ * terminal whose output is stopped does not hold the dying process). */
 void ft_progress_end_line(void);
 void ft_progress_end_line_at_signal(void);
 void ft_progress_end_line_in_handler(void);

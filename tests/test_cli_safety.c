@@ -488,15 +488,18 @@ static void pty_read(int m, char *buf, size_t *len, size_t cap, int total_ms, in
 
 /* Run the tool (argv without FT_CLI) with stderr on a terminal; send sig
  * once the progress bar is drawn (bar 1), or after 1.5 s (bar 0: none is
- * wanted); everything it wrote there into buf; returns the wait status. */
-static int signal_on_terminal(const char *const *args, int bar, int sig, char *buf,
-                              size_t cap)
+ * wanted), the terminal's output stopped first where `stopped` (as Ctrl-S,
+ * resumed once the run is gone); everything it wrote there into buf;
+ * returns the wait status. A run still alive 30 s after the signal (2 s
+ * with the output stopped) fails the test. */
+static int signal_on_terminal(const char *const *args, int bar, int sig, int stopped,
+                              char *buf, size_t cap)
 {
     const char *argv[40];
-    struct timespec later = {1, 500 * 1000 * 1000};
+    struct timespec later = {1, 500 * 1000 * 1000}, tick = {0, 10 * 1000 * 1000};
     size_t len = 0;
-    int n = 0, status = 0, slave, m;
-    pid_t pid;
+    int n = 0, status = 0, slave, m, i;
+    pid_t pid, w = 0;
     argv[n++] = FT_CLI;
     while (*args)
         argv[n++] = *args++;
@@ -516,11 +519,23 @@ static int signal_on_terminal(const char *const *args, int bar, int sig, char *b
         fail_msg("no progress bar on the terminal after 30 s: \"%s\"", buf);
     }
     pty_read(m, buf, &len, cap, 250, 250, NULL); /* a redraw or two: mid-bar */
+    if (stopped)
+        assert_int_equal(tcflow(slave, TCOOFF), 0);
     kill(pid, sig);
-    waitpid(pid, &status, 0);
+    for (i = 0; i < (stopped ? 200 : 3000) && (w = waitpid(pid, &status, WNOHANG)) == 0; i++)
+        nanosleep(&tick, NULL);
+    if (stopped)
+        assert_int_equal(tcflow(slave, TCOON), 0);
+    if (w == 0) {
+        kill(pid, SIGKILL);
+        waitpid(pid, &status, 0);
+    }
     pty_read(m, buf, &len, cap, 5000, 300, NULL);
     close(slave);
     close(m);
+    if (w == 0)
+        fail_msg("signal %d%s: still running %d s after it", sig,
+                 stopped ? " on a stopped terminal" : "", stopped ? 2 : 30);
     return status;
 }
 
@@ -542,7 +557,7 @@ static void test_signal_ends_progress_line(void **state)
         const char *a[] = {"animate", g_photo, "-o", out, "--duration", "600",
                            "--fps", "120", "--size", "96", NULL};
         const char *tail;
-        st = signal_on_terminal(a, 1, sigs[k], buf, sizeof buf);
+        st = signal_on_terminal(a, 1, sigs[k], 0, buf, sizeof buf);
         if (!WIFSIGNALED(st) || WTERMSIG(st) != sigs[k])
             fail_msg("signal %d: status %#x, stderr \"%s\"", sigs[k], st, buf);
         tail = strrchr(buf, '\r') + 1;
@@ -556,7 +571,7 @@ static void test_signal_ends_progress_line(void **state)
         /* no bar drawn (-q): nothing at all */
         const char *a[] = {"animate", g_photo, "-o", out, "--duration", "600",
                            "--fps", "120", "--size", "96", "-q", NULL};
-        st = signal_on_terminal(a, 0, SIGTERM, buf, sizeof buf);
+        st = signal_on_terminal(a, 0, SIGTERM, 0, buf, sizeof buf);
         if (!WIFSIGNALED(st) || WTERMSIG(st) != SIGTERM)
             fail_msg("-q, SIGTERM: status %#x, stderr \"%s\"", st, buf);
         if (buf[0])
@@ -576,7 +591,7 @@ static void test_signal_ends_progress_line(void **state)
             snprintf(lnk, sizeof lnk, "%s/f%05d.png", dir, i);
             assert_int_equal(symlink(g_photo, lnk), 0);
         }
-        st = signal_on_terminal(a, 1, SIGINT, buf, sizeof buf);
+        st = signal_on_terminal(a, 1, SIGINT, 0, buf, sizeof buf);
         ft_test_rm_tree(dir, 0);
         if (!WIFEXITED(st) || WEXITSTATUS(st) != 1)
             fail_msg("drive, SIGINT: status %#x, stderr \"%s\"", st, buf);
@@ -600,37 +615,14 @@ static void test_signal_ends_progress_line(void **state)
 static void test_signal_stopped_terminal(void **state)
 {
     char out[600], buf[65536];
-    const char *argv[] = {FT_CLI, "animate", g_photo, "-o", out, "--duration", "600",
-                          "--fps", "120", "--size", "96", NULL};
-    size_t len = 0;
-    int slave, m, status = 0, i;
-    pid_t pid, w = 0;
+    const char *a[] = {"animate", g_photo, "-o", out, "--duration", "600",
+                       "--fps", "120", "--size", "96", NULL};
+    int st;
     (void)state;
     ft_test_tmp_path(out, sizeof out, "stopped.gif");
-    m = open_pty(&slave);
-    buf[0] = 0;
-    g_err_fd = slave;
-    pid = spawn(argv);
-    g_err_fd = -1;
-    pty_read(m, buf, &len, sizeof buf, 30000, 30000, "\r");
-    assert_int_equal(tcflow(slave, TCOOFF), 0);
-    kill(pid, SIGTERM);
-    for (i = 0; i < 200 && (w = waitpid(pid, &status, WNOHANG)) == 0; i++) {
-        struct timespec t = {0, 10 * 1000 * 1000};
-        nanosleep(&t, NULL);
-    }
-    assert_int_equal(tcflow(slave, TCOON), 0);
-    if (w == 0) {
-        kill(pid, SIGKILL);
-        waitpid(pid, &status, 0);
-    }
-    pty_read(m, buf, &len, sizeof buf, 2000, 300, NULL);
-    close(slave);
-    close(m);
-    if (w == 0)
-        fail_msg("SIGTERM on a stopped terminal: still running after 2 s");
-    if (!WIFSIGNALED(status) || WTERMSIG(status) != SIGTERM)
-        fail_msg("SIGTERM on a stopped terminal: status %#x", status);
+    st = signal_on_terminal(a, 1, SIGTERM, 1, buf, sizeof buf);
+    if (!WIFSIGNALED(st) || WTERMSIG(st) != SIGTERM)
+        fail_msg("SIGTERM on a stopped terminal: status %#x", st);
     assert_int_equal(ft_test_temps_left(), 0);
 }
 
